@@ -1,0 +1,161 @@
+"""Pivots and the radius function R(θ) (paper Section 4, the first curve of the constrained toppling graph).
+
+The part turns counter-clockwise by θ ≥ 0.  Edge k (vertex k → vertex k+1, direction ψ_k at θ = 0) lies flat on the
+table when ψ_k + θ ≡ 0 (mod 2π); the part then pivots about that edge's LEFT end until the next edge lands.  So the
+pivots follow v1, vn, v(n-1), … and the landing angles are the cumulative exterior angles at those vertices.
+
+R(θ) is the height of the COM above the table; its local minima are the stable orientations (an edge on the table with
+the COM above it), its local maxima the unstable ones (the COM straight above the pivot).  g(θ) = x_COM − x_C is the
+COM's horizontal offset from the pivot: g > 0 is the rolling phase (gravity resists the turn), g < 0 settling.
+
+All angles in radians, lengths in millimetres; vertex and edge indices are 0-based here (1-based in files/reports).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..part import Geometry, PartError
+
+TWO_PI = 2.0 * np.pi
+
+__all__ = ["rotate", "edge_directions", "landing_angles", "pivot_index", "pivot_segments", "com_offset",
+           "radius_function", "ToppleRange", "toppling_range", "resolve_target"]
+
+
+def rotate(points, theta):
+    """Rotate points (..., 2) counter-clockwise by theta (broadcast over leading axes): returns (..., 2)."""
+    points = np.asarray(points, dtype=float)
+    c, s = np.cos(theta), np.sin(theta)
+    x, z = points[..., 0], points[..., 1]
+    return np.stack([c * x - s * z, s * x + c * z], axis=-1)
+
+
+def edge_directions(vertices) -> np.ndarray:
+    """ψ_k (n,): direction of edge k = v_k → v_(k+1) at θ = 0, in [0, 2π)."""
+    d = np.roll(vertices, -1, axis=0) - vertices
+    return np.mod(np.arctan2(d[:, 1], d[:, 0]), TWO_PI)
+
+
+def landing_angles(vertices) -> tuple[np.ndarray, np.ndarray]:
+    """The pivot sequence: (angles (n,), pivots (n,)).
+
+    angles[j] is the rotation at which the j-th pivot takes over (angles[0] = 0), pivots[j] the vertex index: the
+    part pivots about vertex pivots[j] for θ in [angles[j], angles[j+1]).  Edge k lands at θ = (−ψ_k) mod 2π.
+    """
+    n = len(vertices)
+    psi = edge_directions(vertices)
+    order = np.mod(-np.arange(n), n)            # edges e1, en, e(n-1), ...: the order they land in
+    angles = np.mod(-psi[order], TWO_PI)
+    angles[0] = 0.0
+    return angles, order                          # edge k lands with its left end, vertex k, as the new pivot
+
+
+def pivot_index(vertices, thetas) -> np.ndarray:
+    """Pivot vertex (m,) at each θ: the lowest vertex, the left-most on a tie (paper: C stays on the table)."""
+    angles, pivots = landing_angles(vertices)
+    thetas = np.asarray(thetas, dtype=float)
+    j = np.searchsorted(angles, np.mod(thetas, TWO_PI), side="right") - 1
+    return pivots[np.clip(j, 0, len(pivots) - 1)]
+
+
+def pivot_segments(vertices, theta_max: float):
+    """[(theta0, theta1, pivot), ...] covering [0, theta_max], split where an edge lands."""
+    angles, pivots = landing_angles(vertices)
+    out = []
+    for j, (a, p) in enumerate(zip(angles, pivots)):
+        b = angles[j + 1] if j + 1 < len(angles) else TWO_PI
+        if a >= theta_max:
+            break
+        out.append((float(a), float(min(b, theta_max)), int(p)))
+    return out
+
+
+def com_offset(geometry: Geometry, thetas) -> np.ndarray:
+    """g(θ) (m,): horizontal offset of the COM from the current pivot (mm); > 0 means gravity resists the turn."""
+    thetas = np.asarray(thetas, dtype=float)
+    piv = geometry.vertices[pivot_index(geometry.vertices, thetas)]
+    return rotate(geometry.com - piv, thetas)[..., 0]
+
+
+def radius_function(geometry: Geometry, thetas) -> np.ndarray:
+    """R(θ) (m,): height of the COM above the table (mm)."""
+    thetas = np.asarray(thetas, dtype=float)
+    piv = geometry.vertices[pivot_index(geometry.vertices, thetas)]
+    return rotate(geometry.com - piv, thetas)[..., 1]
+
+
+@dataclass(frozen=True)
+class ToppleRange:
+    """The toppling range of a part, angles in radians.
+
+    stable: rotations of the stable orientations (local minima of R) in [0, 2π) — 0 first;
+    unstable: rotations where the COM is straight above the pivot (local maxima of R);
+    theta_t: the first unstable angle (the rolling phase ends, settling begins);
+    theta_n: the first stable orientation after theta_t (where toppling would come to rest);
+    landings: every landing angle up to theta_n with the new pivot (vertex index), in order.
+    """
+
+    stable: tuple
+    unstable: tuple
+    theta_t: float
+    theta_n: float
+    landings: tuple
+
+
+def toppling_range(geometry: Geometry) -> ToppleRange:
+    """Stable and unstable orientations and θt, θn from the piecewise-sinusoidal R(θ) (exact, no sampling)."""
+    v, com = geometry.vertices, geometry.com
+    angles, pivots = landing_angles(v)
+    n = len(v)
+    stable, unstable = [], []
+    for j in range(n):
+        a = angles[j]
+        b = angles[j + 1] if j + 1 < n else TWO_PI
+        rel = com - v[pivots[j]]
+        # g(θ) = |rel| cos(arg(rel) + θ) on this segment: it is > 0 at the start of the segment iff the COM is right of
+        # the new pivot; the landing is a local minimum of R if the COM was left of the previous pivot (g_prev < 0).
+        g_start = rotate(rel, a)[0]
+        if j == 0:
+            prev_rel = com - v[pivots[-1]]
+            g_prev = rotate(prev_rel, TWO_PI)[0]
+        else:
+            g_prev = rotate(com - v[pivots[j - 1]], a)[0]
+        if g_start > 0 and g_prev < 0:
+            stable.append(float(a))
+        # unstable: arg(rel) + θ = π/2 (mod 2π) inside (a, b)
+        t = np.mod(np.pi / 2 - np.arctan2(rel[1], rel[0]), TWO_PI)
+        if a < t < b:
+            unstable.append(float(t))
+    if not stable or stable[0] != 0.0:
+        raise PartError("outline", "the resting pose is not stable (the COM is not above the resting edge)")
+    theta_t = unstable[0] if unstable else TWO_PI
+    later = [s for s in stable if s > theta_t]
+    theta_n = later[0] if later else TWO_PI
+    landings = tuple((float(a), int(p)) for a, p in zip(angles, pivots) if 0 < a <= theta_n)
+    return ToppleRange(tuple(stable), tuple(unstable), float(theta_t), float(theta_n), landings)
+
+
+def resolve_target(geometry: Geometry, rng: ToppleRange | None = None) -> float:
+    """θd in radians: the target angle, or the landing angle of `target_edge`; checked against (0, θn].
+
+    Raises PartError("target_angle" / "target_edge") naming the reachable range when the target cannot be reached by
+    toppling from the resting pose (the paper considers one stable orientation to the next).
+    """
+    rng = rng or toppling_range(geometry)
+    if geometry.target_edge is not None:
+        k = geometry.target_edge - 1
+        theta = float(np.mod(-edge_directions(geometry.vertices)[k], TWO_PI))
+        if not (0 < theta <= rng.theta_n + 1e-12):
+            raise PartError("target_edge", f"edge {k + 1} lands at {np.degrees(theta):.2f}°, beyond the next stable "
+                                           f"orientation θn = {np.degrees(rng.theta_n):.2f}°; choose an edge that "
+                                           f"lands at or before θn")
+        return theta
+    theta = geometry.target_angle
+    if not (0 < theta <= rng.theta_n + 1e-12):
+        sign = "-" if geometry.mirrored else ""
+        raise PartError("target_angle", f"{sign}{np.degrees(theta):.3f}° is beyond the next stable orientation "
+                                        f"θn = {sign}{np.degrees(rng.theta_n):.3f}° (the part would come to rest "
+                                        f"there first); choose 0 < |target_angle| <= {np.degrees(rng.theta_n):.3f}")
+    return float(theta)

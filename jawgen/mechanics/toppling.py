@@ -1,0 +1,371 @@
+"""The constrained toppling graph and its verdict (paper Section 4.3, Figure 7).
+
+For a constraining-tip height dA' the graph combines, over θ from the resting pose to the target θd:
+R(θ) (radius function), V_i(θ) (vertex heights), H_i(θ) (rolling height, lower end of the driven-mode window on edge
+e_i), J_i(θ) (jamming height while settling) and h_s,i(θ) (the height below which closing the jaws would turn the part
+backwards).  A toppling-tip height h is feasible when, at every θ, tip A touches the part on some edge e_i and
+
+1. rolling: while g > 0 (and while settling if C and A' alone could hold the part) h lies in the driven window;
+2. jamming: while settling (g < 0), h is above J_i(θ);
+3. contact: h is below the top of the part (A does not pass over it); A' touches the part (constraint);
+4. closing: the jaws drive the turn forward, ds/dθ < 0 (a requirement the paper leaves implicit);
+5. pivot slip: C slides right relative to the left jaw (the table-friction direction assumed by 1 and 2).
+
+Everything here is in millimetres and radians on a `Geometry`; `jawgen.api` converts from and to the part's units.
+The θ grid (default step 0.1°, plus both sides of every landing) is the resolution of the verdict.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..part import Geometry
+from .heights import pose, tip_contact
+from .jamming import jam_window, jamming_height
+from .radius import ToppleRange, landing_angles, toppling_range
+from .rolling import closing_height, driven_window, edge_windows, holding, pivot_slip_rate
+
+__all__ = ["CRITERIA", "theta_grid", "ToppleState", "evaluate", "ToppleGraph", "toppling_graph", "Verdict",
+           "verdict", "candidate_heights", "feasible_intervals"]
+
+#: criterion names used in verdicts, design.json reasons and reports
+CRITERIA = ("rolling", "jamming", "contact", "constraint", "closing", "pivot_slip")
+
+DEFAULT_STEP = np.radians(0.1)
+
+
+def theta_grid(geometry: Geometry, theta_d: float, step: float = DEFAULT_STEP) -> np.ndarray:
+    """Sample angles in [0, θd): a uniform grid plus points just either side of every landing in range."""
+    n = max(int(np.ceil(theta_d / step)), 2)
+    base = np.linspace(0.0, theta_d, n + 1)[:-1]
+    angles, _ = landing_angles(geometry.vertices)
+    near = [a + d for a in angles[1:] if 0 < a < theta_d for d in (-1e-7, 1e-7)]
+    last = [theta_d * (1 - 1e-9)]
+    g = np.unique(np.concatenate([base, near, last]))
+    return g[(g >= 0) & (g < theta_d)]
+
+
+def _alphas(geometry, mu_table, mu_tip):
+    mu_b = geometry.mu_table if mu_table is None else mu_table
+    mu_t = geometry.mu_tip if mu_tip is None else mu_tip
+    return float(np.arctan(mu_t)), float(np.arctan(mu_b))
+
+
+def _edge_lengths(geometry):
+    return np.linalg.norm(np.roll(geometry.vertices, -1, axis=0) - geometry.vertices, axis=1)
+
+
+@dataclass(frozen=True, eq=False)
+class ToppleState:
+    """The mechanics at each sampled θ for fixed tip heights (arrays (m,), heights in mm, edges 0-based/−1)."""
+
+    thetas: np.ndarray
+    g: np.ndarray
+    pivot: np.ndarray
+    edge_A: np.ndarray
+    edge_A_prime: np.ndarray
+    point_A: np.ndarray
+    point_A_prime: np.ndarray
+    rolls: np.ndarray
+    rolling_lo: np.ndarray
+    rolling_hi: np.ndarray
+    holds: np.ndarray
+    jams: np.ndarray
+    jam_top: np.ndarray
+    closes: np.ndarray
+    closing_height: np.ndarray
+    slip_rate: np.ndarray
+    top: np.ndarray
+
+    def failures(self) -> dict:
+        """criterion → (m,) bool where it fails."""
+        contact = self.edge_A >= 0
+        constraint = self.edge_A_prime >= 0
+        both = contact & constraint
+        driven = (self.g > 0) | self.holds
+        return {
+            "contact": ~contact,
+            "constraint": contact & ~constraint,
+            "pivot_slip": both & (self.slip_rate < 0),
+            "rolling": both & driven & ~self.rolls,
+            "jamming": both & ~driven & self.jams,
+            "closing": both & ~self.closes,
+        }
+
+    @property
+    def ok(self) -> np.ndarray:
+        bad = np.zeros(len(self.thetas), bool)
+        for f in self.failures().values():
+            bad |= f
+        return ~bad
+
+
+def evaluate(geometry: Geometry, thetas, d_A: float, d_A_prime: float, *, mu_table=None, mu_tip=None) -> ToppleState:
+    """Evaluate every toppling criterion at angles `thetas` (m,) for tips at heights d_A, d_A_prime (mm)."""
+    alpha_t, alpha_b = _alphas(geometry, mu_table, mu_tip)
+    p = pose(geometry, thetas)
+    m = len(p.thetas)
+    cA = tip_contact(p, d_A, "right")
+    cP = tip_contact(p, d_A_prime, "left")
+    size = geometry.size
+    lengths = _edge_lengths(geometry)
+    k = np.maximum(cA.edge, 0)
+    ap_point = np.where(cP.found[:, None], cP.point, np.array([-size, d_A_prime]))
+    ap_phi = np.where(cP.found, cP.phi, 1.5 * np.pi)
+    win = edge_windows(cA.start[:, None], cA.phi[:, None], lengths[k][:, None], ap_point[:, None],
+                       ap_phi[:, None], p.com[:, None], alpha_t, alpha_b)
+    stick_tol = 1e-9 * size
+    lo, hi = driven_window(win, ap_point[:, 0][:, None], stick_tol)           # (m, 1, 2)
+    lo, hi = lo[:, 0], hi[:, 0]
+    h = float(d_A)
+    rolls = np.any((lo <= h) & (h <= hi), axis=-1)
+    valid = lo <= hi
+    rolling_lo = np.where(valid.any(-1), np.min(np.where(valid, lo, np.inf), axis=-1), np.nan)
+    rolling_hi = np.where(valid.any(-1), np.max(np.where(valid, hi, -np.inf), axis=-1), np.nan)
+    jlo, jhi = jam_window(win)
+    jam_possible = np.any((jlo[:, 0] <= h) & (h <= jhi[:, 0]), axis=-1)
+    jam_top = jamming_height(win)[:, 0]
+    holds = holding(ap_point, ap_phi, p.com, alpha_t, alpha_b)
+    slip = pivot_slip_rate(ap_point, ap_phi)
+    h_s = closing_height(cA.start, cA.phi, slip)
+    found = cA.found & cP.found
+    nan = np.where(found, 1.0, np.nan)
+    return ToppleState(
+        thetas=p.thetas, g=p.g, pivot=p.pivot, edge_A=cA.edge, edge_A_prime=cP.edge,
+        point_A=cA.point, point_A_prime=cP.point,
+        rolls=found & rolls, rolling_lo=rolling_lo * nan, rolling_hi=rolling_hi * nan,
+        holds=found & holds, jams=found & jam_possible & ~holds, jam_top=jam_top * nan,
+        closes=found & (h > h_s), closing_height=h_s * nan, slip_rate=slip * np.where(cP.found, 1.0, np.nan),
+        top=p.heights.max(axis=1),
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class ToppleGraph:
+    """The constrained toppling graph for one dA' (Figure 7).  Arrays (m,) or (m, n) over θ and edges, mm.
+
+    H[:, i]: rolling height on edge i (lower end of the driven window; NaN where no contact on e_i rolls or e_i is not
+    on the right chain); H_top[:, i] the upper end where it is below the edge's top; J[:, i] the jamming height while
+    settling; closing[:, i] h_s; V the vertex heights; right[:, i] edge i on the right chain; allowed_lo/hi (m, P)
+    the feasible height pieces at each θ (empty where lo > hi); feasible: the dA intervals feasible at every θ.
+    """
+
+    d_A_prime: float
+    thetas: np.ndarray
+    R: np.ndarray
+    g: np.ndarray
+    V: np.ndarray
+    right: np.ndarray
+    H: np.ndarray
+    H_top: np.ndarray
+    J: np.ndarray
+    closing: np.ndarray
+    holds: np.ndarray
+    edge_A_prime: np.ndarray
+    slip_rate: np.ndarray
+    allowed_lo: np.ndarray
+    allowed_hi: np.ndarray
+    feasible: list = field(default_factory=list)
+
+
+def toppling_graph(geometry: Geometry, d_A_prime: float, theta_d: float, *, thetas=None, mu_table=None,
+                   mu_tip=None) -> ToppleGraph:
+    """All curves of the constrained toppling graph for tip A' at d_A_prime (mm), θ in [0, θd), vectorised over
+    (θ, edge); and the feasible dA intervals."""
+    alpha_t, alpha_b = _alphas(geometry, mu_table, mu_tip)
+    thetas = theta_grid(geometry, theta_d) if thetas is None else np.asarray(thetas, float)
+    p = pose(geometry, thetas)
+    m, n = p.phi.shape
+    cP = tip_contact(p, d_A_prime, "left")
+    size = geometry.size
+    ap_point = np.where(cP.found[:, None], cP.point, np.array([-size, d_A_prime]))
+    ap_phi = np.where(cP.found, cP.phi, 1.5 * np.pi)
+    start = p.vertices                                                         # (m, n, 2)
+    z0, z1 = p.heights, np.roll(p.heights, -1, axis=1)
+    right = np.sin(p.phi) > 0
+    lengths = np.broadcast_to(_edge_lengths(geometry), (m, n))
+    win = edge_windows(start, p.phi, lengths, ap_point[:, None], ap_phi[:, None], p.com[:, None], alpha_t, alpha_b)
+    lo, hi = driven_window(win, ap_point[:, 0][:, None], 1e-9 * size)          # (m, n, 2)
+    valid = (lo <= hi) & right[..., None]
+    H = np.where(valid.any(-1), np.min(np.where(valid, lo, np.inf), -1), np.nan)
+    Hhi = np.where(valid.any(-1), np.max(np.where(valid, hi, -np.inf), -1), np.nan)
+    H_top = np.where(Hhi < z1 - 1e-12 * size, Hhi, np.nan)
+    J = np.where(right, jamming_height(win), np.nan)
+    holds = holding(ap_point, ap_phi, p.com, alpha_t, alpha_b)
+    slip = pivot_slip_rate(ap_point, ap_phi)
+    h_s = closing_height(start, p.phi, slip[:, None])
+    closing = np.where(right, h_s, np.nan)
+    # Allowed heights at each θ: driven window (rolling, or settling while C and A' could hold the part), else the
+    # edge above the jamming height; always above h_s; nothing when A' has no contact or C would slide left.
+    driven = ((p.g > 0) | holds)[:, None, None]
+    jam_floor = np.where(np.isnan(J), -np.inf, J)[..., None]
+    settle_lo = np.concatenate([np.maximum(z0, jam_floor[..., 0])[..., None], np.full((m, n, 1), np.inf)], -1)
+    settle_hi = np.concatenate([z1[..., None], np.full((m, n, 1), -np.inf)], -1)
+    a_lo = np.where(driven, lo, settle_lo)
+    a_hi = np.where(driven, hi, settle_hi)
+    a_lo = np.maximum(a_lo, h_s[..., None])
+    ok_theta = (cP.found & (slip >= 0))[:, None, None]
+    keep = right[..., None] & ok_theta & (a_lo < a_hi)
+    allowed_lo = np.where(keep, a_lo, np.inf).reshape(m, -1)
+    allowed_hi = np.where(keep, a_hi, -np.inf).reshape(m, -1)
+    feas = feasible_intervals(allowed_lo, allowed_hi, min_width=1e-9 * size)
+    return ToppleGraph(d_A_prime, p.thetas, p.com[:, 1], p.g, p.heights, right, H, H_top, J, closing, holds,
+                       cP.edge, slip, allowed_lo, allowed_hi, feas)
+
+
+def feasible_intervals(lo: np.ndarray, hi: np.ndarray, min_width: float = 0.0) -> list:
+    """Heights allowed at EVERY row: ∩_rows ∪_pieces [lo, hi].  lo, hi (m, P); empty pieces have lo > hi.
+
+    Computed as the complement of the union of all rows' gaps (sort by start, running maximum of ends).
+    """
+    m, P = lo.shape
+    empty = ~(lo <= hi)
+    lo = np.where(empty, np.inf, lo)
+    hi = np.where(empty, -np.inf, hi)
+    order = np.argsort(lo, axis=1)
+    slo = np.take_along_axis(lo, order, 1)
+    shi = np.maximum.accumulate(np.take_along_axis(hi, order, 1), axis=1)
+    # gaps per row: (-inf, slo[0]), (shi[j], slo[j+1]), (shi[-1], inf)
+    g_start = np.concatenate([np.full((m, 1), -np.inf), shi], axis=1).ravel()
+    g_end = np.concatenate([slo, np.full((m, 1), np.inf)], axis=1).ravel()
+    real = g_start < g_end
+    g_start, g_end = g_start[real], g_end[real]
+    if g_start.size == 0:
+        return [(0.0, np.inf)]
+    o = np.argsort(g_start)
+    g_start, g_end = g_start[o], np.maximum.accumulate(g_end[o])
+    # allowed = complement of the union of gaps
+    out = []
+    cursor = g_end[0]
+    for s, e in zip(g_start[1:], g_end[1:]):
+        if s > cursor:
+            if s - cursor > min_width:
+                out.append((float(cursor), float(s)))
+        cursor = max(cursor, e)
+    if np.isfinite(cursor):
+        out.append((float(cursor), np.inf))
+    return [(max(a, 0.0), b) for a, b in out if b > max(a, 0.0)]
+
+
+def merged_pieces(lo_row: np.ndarray, hi_row: np.ndarray) -> list:
+    """Union of the pieces [lo, hi] of one row as sorted disjoint intervals."""
+    keep = lo_row <= hi_row
+    pieces = sorted(zip(lo_row[keep].tolist(), hi_row[keep].tolist()))
+    out = []
+    for a, b in pieces:
+        if out and a <= out[-1][1] + 1e-12 * max(1.0, abs(a)):
+            out[-1][1] = max(out[-1][1], b)
+        else:
+            out.append([a, b])
+    return out
+
+
+def height_margin(graph: "ToppleGraph", d_A: float) -> np.ndarray:
+    """Signed distance (m,) of d_A to the boundary of the allowed heights at each θ: > 0 inside (how far A may move
+    before some criterion fails at that θ), < 0 outside."""
+    out = np.empty(len(graph.thetas))
+    for i in range(len(graph.thetas)):
+        best = -np.inf
+        for a, b in merged_pieces(graph.allowed_lo[i], graph.allowed_hi[i]):
+            best = max(best, min(d_A - a, b - d_A))
+        out[i] = best
+    return out
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """The toppling verdict for tip heights (dA, dA'): ok, or the first criterion that fails, where and why."""
+
+    ok: bool
+    criterion: str | None = None
+    edge: int | None = None          # 1-based edge (of A; of A' for "constraint" and "pivot_slip")
+    angle_deg: float | None = None
+    message: str = ""
+    margins: dict = field(default_factory=dict)
+
+
+def verdict(geometry: Geometry, d_A: float, d_A_prime: float, theta_d: float, *, thetas=None, fmt=None,
+            mu_table=None, mu_tip=None) -> Verdict:
+    """Check the criteria at every sampled θ in [0, θd) for tips at d_A, d_A_prime (mm).
+
+    fmt(length_mm) -> str formats a length for messages (default "x.xxx mm").
+    """
+    fmt = fmt or (lambda v: f"{v:.3f} mm")
+    thetas = theta_grid(geometry, theta_d) if thetas is None else thetas
+    st = evaluate(geometry, thetas, d_A, d_A_prime, mu_table=mu_table, mu_tip=mu_tip)
+    fails = st.failures()
+    first = {c: int(np.argmax(f)) for c, f in fails.items() if f.any()}
+    margins = _margins(st, d_A)
+    if not first:
+        return Verdict(True, message=f"A at {fmt(d_A)} with A' at {fmt(d_A_prime)} topples the part to "
+                                     f"{np.degrees(theta_d):.2f}°", margins=margins)
+    crit = min(first, key=lambda c: (first[c], CRITERIA.index(c)))
+    i = first[crit]
+    ang = float(np.degrees(st.thetas[i]))
+    edge_A = int(st.edge_A[i]) + 1 if st.edge_A[i] >= 0 else None
+    edge_P = int(st.edge_A_prime[i]) + 1 if st.edge_A_prime[i] >= 0 else None
+    if crit == "contact":
+        msg = (f"tip A at {fmt(d_A)} passes over the part at {ang:.2f}° (the part's top is {fmt(st.top[i])}); "
+               f"lower A")
+        edge = None
+    elif crit == "constraint":
+        msg = (f"tip A' at {fmt(d_A_prime)} loses the part at {ang:.2f}° (no left-side edge at that height); "
+               f"lower A'")
+        edge = None
+    elif crit == "pivot_slip":
+        msg = (f"at {ang:.2f}° with A' on e{edge_P}, the pivot would slide left relative to the left jaw "
+               f"(−dx_A'/dθ = {fmt(st.slip_rate[i])}/rad < 0); choose another A' height")
+        edge = edge_P
+    elif crit == "rolling":
+        lo, hi = st.rolling_lo[i], st.rolling_hi[i]
+        if np.isnan(lo):
+            why = f"no contact on e{edge_A} rolls the part there"
+        elif d_A < lo:
+            why = f"A is below the rolling height H_{edge_A} = {fmt(lo)}"
+        else:
+            why = f"A is above the top of the rolling window on e{edge_A}, {fmt(hi)}"
+        tail = " (C would lift or the part slide back)" if st.g[i] > 0 else ""
+        msg = f"rolling fails on e{edge_A} at {ang:.2f}°: {why}{tail}; raise A, lower A' or reduce mu_tip"
+        edge = edge_A
+    elif crit == "jamming":
+        msg = (f"the part may jam while settling on e{edge_A} at {ang:.2f}°: A is below the jamming height "
+               f"J_{edge_A} = {fmt(st.jam_top[i])}; raise A or reduce mu_tip")
+        edge = edge_A
+    else:  # closing
+        msg = (f"at {ang:.2f}° on e{edge_A}, closing the jaws would turn the part backwards (ds/dθ >= 0 below "
+               f"{fmt(st.closing_height[i])}); raise A")
+        edge = edge_A
+    return Verdict(False, crit, edge, ang, msg, margins)
+
+
+def _margins(st: ToppleState, d_A: float) -> dict:
+    """Smallest height margins (mm) of A to the curves over θ: rolling (to H), jamming (to J), closing (to h_s),
+    contact (to the top of the part).  Negative where violated."""
+    driven = (st.g > 0) | st.holds
+    out = {}
+    r = np.where(driven, np.minimum(d_A - st.rolling_lo, st.rolling_hi - d_A), np.nan)
+    out["rolling"] = float(np.nanmin(r)) if np.isfinite(r).any() else None
+    j = np.where(~driven & np.isfinite(st.jam_top), d_A - st.jam_top, np.nan)
+    out["jamming"] = float(np.nanmin(j)) if np.isfinite(j).any() else None
+    c = d_A - st.closing_height
+    out["closing"] = float(np.nanmin(c)) if np.isfinite(c).any() else None
+    out["contact"] = float(np.min(st.top - d_A))
+    return out
+
+
+def candidate_heights(geometry: Geometry) -> list:
+    """The paper's A' candidates: ε above the lower vertex of each left-chain edge at θ = 0 (Section 4.1: a lower A'
+    gives a smaller primary region), as [(d_A_prime mm, edge index 0-based)].  ε = 0 is replaced by 10⁻³ of the part's
+    size so the tip does not sit exactly on a vertex."""
+    v = geometry.vertices
+    eps = geometry.epsilon if geometry.epsilon > 0 else 1e-3 * geometry.size
+    nxt = np.roll(v, -1, axis=0)
+    out = []
+    for k in range(len(v)):
+        d = nxt[k] - v[k]
+        if d[1] < 0:                                  # going down: a left-chain edge at θ = 0
+            h = nxt[k, 1] + eps
+            if h < v[k, 1]:
+                out.append((float(h), k))
+    return sorted(out)

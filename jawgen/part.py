@@ -1,0 +1,415 @@
+"""The part model: part files, units, validation and the canonical planar geometry.
+
+A part is a convex prism seen along its extrusion axis Y: an outline in the XZ plane, a centre of mass, a thickness,
+friction coefficients and the target rotation.  Everything a user writes is in the part's own `units`; the mechanics
+work in millimetres and radians on `Part.geometry`, the canonical frame of the paper (Section 3, Figure 3):
+
+* vertices counter-clockwise, v1 = (0, 0) the pivot C (left end of the resting edge), v2 on +X so e1 = v1→v2 lies on
+  the table; edge k runs from vertex k to vertex k+1;
+* the part topples counter-clockwise (to the left).  A part whose target is clockwise (`target_angle < 0`) is mirrored
+  in X first, solved, and its results are mirrored back (`Geometry.to_file_frame`).
+
+Errors are `PartError`, a `ValueError` that names the offending field and says how to fix it.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["PartError", "Gripper", "Part", "Geometry", "load_part", "part_from_dict", "UNITS_MM"]
+
+#: millimetres per unit of each accepted unit name.
+UNITS_MM = {"mm": 1.0, "cm": 10.0, "in": 25.4, "m": 1000.0}
+
+
+class PartError(ValueError):
+    """Bad part input.  `field` names the part-file field, the message says what is wrong and how to fix it."""
+
+    def __init__(self, field: str, message: str):
+        self.field = field
+        super().__init__(f"{field}: {message}")
+
+
+def _number(value, name: str, *, positive=False, nonneg=False, allow_none=False) -> float | None:
+    """A finite real number (not a bool, not a string), or a PartError naming `name`."""
+    if value is None and allow_none:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise PartError(name, f"must be a number, got {type(value).__name__} {value!r}; write it without quotes")
+    value = float(value)
+    if not math.isfinite(value):
+        raise PartError(name, f"must be finite, got {value}")
+    if positive and value <= 0:
+        raise PartError(name, f"must be > 0, got {value}")
+    if nonneg and value < 0:
+        raise PartError(name, f"must be >= 0, got {value}")
+    return value
+
+
+def _friction(value, name: str) -> tuple[float, float]:
+    """A friction coefficient as a (low, high) range: a number gives (µ, µ)."""
+    if isinstance(value, (list, tuple)):
+        if len(value) != 2:
+            raise PartError(name, f"a range must be [low, high], got {len(value)} values")
+        low, high = (_number(v, name) for v in value)
+    else:
+        low = high = _number(value, name)
+    if low < 0 or high < 0:
+        raise PartError(name, f"friction coefficients must be >= 0, got {value!r}")
+    if low > high:
+        raise PartError(name, f"range [low, high] has low > high: {value!r}; swap them")
+    if high > 10:
+        raise PartError(name, f"friction coefficient {high} is implausibly large (> 10); check the value")
+    return (low, high)
+
+
+def _points(value, name: str, dim: int = 2) -> np.ndarray:
+    if not isinstance(value, (list, tuple, np.ndarray)):
+        raise PartError(name, f"must be a list of [x, z] points, got {type(value).__name__}")
+    rows = []
+    for i, row in enumerate(value):
+        if not isinstance(row, (list, tuple, np.ndarray)) or len(row) != dim:
+            raise PartError(name, f"point {i + 1} must be a list of {dim} numbers, got {row!r}")
+        rows.append([_number(c, f"{name}[{i + 1}]") for c in row])
+    return np.asarray(rows, dtype=float).reshape(-1, dim)
+
+
+@dataclass(frozen=True)
+class Gripper:
+    """Gripper and machining parameters, in millimetres (angles in radians, force in newtons).
+
+    Part files give the lengths in the part's units; `Gripper.from_dict` converts.  Defaults suit a small pneumatic
+    parallel gripper (M3 finger mounting) and a 1 mm end mill.
+    """
+
+    tip_radius: float = 1.0
+    clearance: float = 0.3
+    tool_radius: float = 0.5
+    table_gap: float = 0.5
+    stroke: float | None = None
+    grip_force: float = 20.0
+    wall_min: float = 1.0
+    finger_margin: float = 1.0
+    mount_bolt: float = 3.4
+    mount_cbore_dia: float = 6.5
+    mount_cbore_depth: float = 3.3
+    mount_spacing: float = 12.0
+    mount_base_thickness: float = 8.0
+    angle_tol: float = math.radians(0.5)
+    close_speed: float = 5.0
+
+    #: fields that are lengths (converted from the part's units); the rest keep their own units.
+    LENGTHS = ("tip_radius", "clearance", "tool_radius", "table_gap", "stroke", "wall_min", "finger_margin",
+               "mount_bolt", "mount_cbore_dia", "mount_cbore_depth", "mount_spacing", "mount_base_thickness")
+
+    @classmethod
+    def from_dict(cls, table: dict | None, scale: float) -> "Gripper":
+        """Build from a part file's `[gripper]` table (lengths in part units, `scale` mm per unit)."""
+        table = dict(table or {})
+        known = {f.name for f in fields(cls)}
+        values = {}
+        for key, raw in table.items():
+            name = f"gripper.{key}"
+            if key == "angle_tol_deg":
+                values["angle_tol"] = math.radians(_number(raw, name, positive=True))
+                continue
+            if key not in known or key == "angle_tol":
+                continue  # unknown keys are allowed (other tools add fields); they are ignored
+            if key == "stroke":
+                v = _number(raw, name, positive=True, allow_none=True)
+            elif key in ("tip_radius", "clearance", "table_gap"):
+                v = _number(raw, name, nonneg=True)
+            else:
+                v = _number(raw, name, positive=True)
+            values[key] = v * scale if (key in cls.LENGTHS and v is not None) else v
+        return cls(**values)
+
+
+@dataclass(frozen=True, eq=False)
+class Geometry:
+    """The canonical planar problem in millimetres and radians (what the mechanics consume).
+
+    vertices : (n, 2) counter-clockwise convex hull, v1 = (0, 0) the pivot, v2 = (L1, 0) on +X.
+    com      : (2,) centre of mass.
+    mu_table, mu_tip : nominal friction (mid-range); the ranges are kept for the robustness analysis.
+    target_angle : θd in radians (> 0 after mirroring).
+    mirrored : True if the file's part was mirrored in X (a clockwise target).
+    origin   : (2,) where v1 sits in the file's frame (mm, after mirroring), to map results back.
+    """
+
+    vertices: np.ndarray
+    com: np.ndarray
+    thickness: float
+    mu_table: float
+    mu_tip: float
+    mu_table_range: tuple
+    mu_tip_range: tuple
+    epsilon: float
+    com_uncertainty: float
+    target_angle: float | None
+    target_edge: int | None
+    mirrored: bool
+    origin: np.ndarray
+    scale: float
+
+    @property
+    def n(self) -> int:
+        return len(self.vertices)
+
+    @property
+    def size(self) -> float:
+        """The outline's diameter (mm), the length scale for tolerances."""
+        v = self.vertices
+        return float(np.max(np.linalg.norm(v[:, None, :] - v[None, :, :], axis=-1)))
+
+    def to_file_frame(self, points) -> np.ndarray:
+        """Map canonical points (..., 2) in mm back to the part file's frame and units."""
+        p = np.asarray(points, dtype=float) + self.origin
+        if self.mirrored:
+            p = p * np.array([-1.0, 1.0])
+        return p / self.scale
+
+
+@dataclass(frozen=True, eq=False)
+class Part:
+    """A part as its file gives it, in its own `units` (see DESIGN.md "Part file").
+
+    `Part(...)` validates its fields; `part.geometry` is the canonical planar problem in millimetres.
+    `target_angle` is in degrees (> 0 counter-clockwise, < 0 clockwise: solved mirrored); alternatively
+    `target_edge` names the edge (numbered 1..n counter-clockwise from the pivot, e1 on the table) that should end
+    on the table.
+    """
+
+    outline: object
+    com: object
+    mu_table: object
+    mu_tip: object
+    target_angle: float | None = None
+    units: str = "mm"
+    thickness: float = 10.0
+    name: str = "part"
+    epsilon: float = 0.0
+    com_uncertainty: float = 0.0
+    target_edge: int | None = None
+    gripper: Gripper | dict | None = None
+    d_A_prime: tuple = ()
+    source: str | None = None
+    notes: tuple = field(default=(), compare=False)
+    extra: dict = field(default_factory=dict, compare=False)
+
+    def __post_init__(self):
+        if not isinstance(self.units, str) or self.units not in UNITS_MM:
+            raise PartError("units", f"unknown unit {self.units!r}; use one of {', '.join(UNITS_MM)}")
+        scale = UNITS_MM[self.units]
+        outline = _points(self.outline, "outline")
+        com = _points([self.com], "com")[0] if not isinstance(self.com, np.ndarray) else np.asarray(self.com, float)
+        if com.shape != (2,) or not np.all(np.isfinite(com)):
+            raise PartError("com", f"must be [x, z], got {self.com!r}")
+        object.__setattr__(self, "outline", outline)
+        object.__setattr__(self, "com", com)
+        object.__setattr__(self, "mu_table", _friction(self.mu_table, "mu_table"))
+        object.__setattr__(self, "mu_tip", _friction(self.mu_tip, "mu_tip"))
+        object.__setattr__(self, "thickness", _number(self.thickness, "thickness", positive=True))
+        object.__setattr__(self, "epsilon", _number(self.epsilon, "epsilon", nonneg=True))
+        object.__setattr__(self, "com_uncertainty", _number(self.com_uncertainty, "com_uncertainty", nonneg=True))
+        if not isinstance(self.name, str) or not self.name.strip():
+            raise PartError("name", "must be a non-empty string")
+        if any(c in self.name for c in "/\\\0") or self.name in (".", ".."):
+            raise PartError("name", f"{self.name!r} cannot be used as a folder name; use letters, digits, - and _")
+        if self.target_angle is None and self.target_edge is None:
+            raise PartError("target_angle", "missing: give the target rotation in degrees (e.g. target_angle = 37), "
+                                            "or target_edge = the edge number that should end on the table")
+        if self.target_angle is not None:
+            t = _number(self.target_angle, "target_angle")
+            if t == 0 or abs(t) >= 360:
+                raise PartError("target_angle", f"must be non-zero and within (-360, 360) degrees, got {t}")
+            object.__setattr__(self, "target_angle", t)
+        if self.target_edge is not None:
+            if isinstance(self.target_edge, bool) or not isinstance(self.target_edge, (int, np.integer)):
+                raise PartError("target_edge", f"must be an edge number (integer >= 2), got {self.target_edge!r}")
+        if not isinstance(self.gripper, Gripper):
+            if self.gripper is not None and not isinstance(self.gripper, dict):
+                raise PartError("gripper", "must be a table of gripper settings")
+            object.__setattr__(self, "gripper", Gripper.from_dict(self.gripper, scale))
+        dap = self.d_A_prime
+        if isinstance(dap, (int, float)) and not isinstance(dap, bool):
+            dap = (dap,)
+        if not isinstance(dap, (list, tuple)):
+            raise PartError("d_A_prime", "must be a height or a list of heights")
+        object.__setattr__(self, "d_A_prime",
+                           tuple(_number(d, "d_A_prime", positive=True) for d in dap))
+        self.geometry  # validate the geometry now, so a bad Part never exists
+
+    @property
+    def scale(self) -> float:
+        """Millimetres per unit of this part."""
+        return UNITS_MM[self.units]
+
+    @property
+    def mirrored(self) -> bool:
+        return self.target_angle is not None and self.target_angle < 0
+
+    @cached_property
+    def geometry(self) -> Geometry:
+        return canonical_geometry(self)
+
+
+def convex_hull_ccw(points: np.ndarray, tol: float) -> np.ndarray:
+    """Counter-clockwise convex hull (k, 2) of points (n, 2), collinear points dropped (Andrew's monotone chain)."""
+    keys = np.round(points / tol) if tol > 0 else points
+    _, first = np.unique(keys, axis=0, return_index=True)
+    pts = points[np.sort(first)]
+    pts = pts[np.lexsort((pts[:, 1], pts[:, 0]))]
+
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    def half(seq):
+        out = []
+        for p in seq:
+            while len(out) >= 2 and cross(out[-2], out[-1], p) <= tol * np.linalg.norm(out[-1] - out[-2]):
+                out.pop()
+            out.append(p)
+        return out
+
+    lower, upper = half(pts), half(pts[::-1])
+    return np.array(lower[:-1] + upper[:-1], dtype=float)
+
+
+def canonical_geometry(part: Part) -> Geometry:
+    """Validate a part's outline and COM and express them in the canonical frame (see module docstring)."""
+    scale = part.scale
+    pts = part.outline * scale
+    com = part.com * scale
+    mirrored = part.mirrored
+    if mirrored:
+        pts = pts * np.array([-1.0, 1.0])
+        com = com * np.array([-1.0, 1.0])
+    if len(pts) < 3:
+        raise PartError("outline", f"needs at least 3 points, got {len(pts)}")
+    span = float(np.max(np.ptp(pts, axis=0))) if len(pts) else 0.0
+    if span <= 0:
+        raise PartError("outline", "all points coincide; give at least 3 distinct points")
+    tol = 1e-9 * span
+    distinct = np.unique(np.round(pts / tol), axis=0)
+    if len(distinct) < 3:
+        raise PartError("outline", f"needs at least 3 distinct points, got {len(distinct)}")
+    hull = convex_hull_ccw(pts, tol)
+    if len(hull) < 3:
+        raise PartError("outline", "the points are collinear: the outline has no area; give a 2D outline")
+    area = 0.5 * np.sum(hull[:, 0] * np.roll(hull[:, 1], -1) - np.roll(hull[:, 0], -1) * hull[:, 1])
+    if area <= 1e-12 * span * span:
+        raise PartError("outline", "the points are (nearly) collinear: the outline has no area")
+    # The resting edge: the lowest vertices must form a horizontal edge.
+    zmin = hull[:, 1].min()
+    low = np.flatnonzero(hull[:, 1] <= zmin + 1e-9 * span)
+    if len(low) < 2:
+        raise PartError("outline", "the part must rest on an edge: the lowest point is a single vertex. Give the "
+                                   "outline in its resting pose, with the resting edge horizontal at the bottom")
+    left = low[np.argmin(hull[low, 0])]
+    hull = np.roll(hull, -left, axis=0)
+    origin = hull[0].copy()
+    vertices = hull - origin
+    vertices[np.abs(vertices[:, 1]) <= 1e-9 * span, 1] = 0.0
+    com_c = com - origin
+    # COM strictly inside the hull
+    edges = np.roll(vertices, -1, axis=0) - vertices
+    rel = com_c - vertices
+    side = edges[:, 0] * rel[:, 1] - edges[:, 1] * rel[:, 0]
+    if np.any(side <= 1e-12 * span * span):
+        raise PartError("com", f"the centre of mass {part.com.tolist()} lies outside (or on the boundary of) the "
+                               "outline's convex hull; check its coordinates (same frame and units as outline)")
+    length1 = vertices[1, 0]
+    if not (0 < com_c[0] < length1):
+        raise PartError("outline", "the resting edge is not stable: the centre of mass is not above it (COM x "
+                                   "must lie strictly between the ends of the lowest edge); give the outline in a "
+                                   "stable resting pose")
+    dropped = len(distinct) - len(vertices)
+    target = math.radians(abs(part.target_angle)) if part.target_angle is not None else None
+    target_edge = part.target_edge
+    if target_edge is not None and not (2 <= int(target_edge) <= len(vertices)):
+        raise PartError("target_edge", f"must be an edge number 2..{len(vertices)} of the convex outline")
+    g = Geometry(
+        vertices=vertices, com=com_c, thickness=part.thickness * scale,
+        mu_table=float(np.mean(part.mu_table)), mu_tip=float(np.mean(part.mu_tip)),
+        mu_table_range=part.mu_table, mu_tip_range=part.mu_tip,
+        epsilon=part.epsilon * scale, com_uncertainty=part.com_uncertainty * scale,
+        target_angle=target, target_edge=None if target_edge is None else int(target_edge),
+        mirrored=mirrored, origin=origin, scale=scale,
+    )
+    object.__setattr__(g, "dropped_points", int(dropped))
+    return g
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# part files
+
+_REQUIRED = ("units", "mu_table", "mu_tip")
+_KNOWN = {"name", "units", "thickness", "outline", "com", "mu_table", "mu_tip", "epsilon", "target_angle",
+          "target_edge", "com_uncertainty", "gripper", "d_A_prime", "mesh", "density", "use_hull", "initial_pose",
+          "target_pose", "toppling_edge", "sweep", "description", "source"}
+
+
+def part_from_dict(data: dict, *, name: str = "part", base: Path | None = None, source: str | None = None) -> Part:
+    """Build a Part from a part-file table (see DESIGN.md).  Unknown fields are kept in `Part.extra`."""
+    if not isinstance(data, dict):
+        raise PartError("file", "a part file must be a TOML table of fields")
+    for key in _REQUIRED:
+        if key not in data:
+            raise PartError(key, f"missing required field {key!r} (see README: part-file format)")
+    if "target_angle" not in data and "target_edge" not in data and "target_pose" not in data:
+        raise PartError("target_angle", "missing: give target_angle in degrees (or target_edge)")
+    nm = data.get("name", name)
+    units = data["units"]
+    if not isinstance(units, str) or units not in UNITS_MM:
+        raise PartError("units", f"unknown unit {units!r}; use one of {', '.join(UNITS_MM)}")
+    if "mesh" in data:
+        from_mesh = _mesh_fields(data, base)
+        outline, com, thickness = from_mesh["outline"], from_mesh["com"], from_mesh["thickness"]
+        extra = {"mesh": from_mesh}
+    else:
+        for key in ("outline", "com", "thickness"):
+            if key not in data:
+                raise PartError(key, f"missing required field {key!r} (or give `mesh` instead of an outline)")
+        outline, com, thickness = data["outline"], data["com"], data["thickness"]
+        extra = {}
+    extra.update({k: v for k, v in data.items() if k not in _KNOWN})
+    return Part(
+        outline=outline, com=com, mu_table=data["mu_table"], mu_tip=data["mu_tip"],
+        target_angle=data.get("target_angle"), units=units, thickness=thickness, name=nm,
+        epsilon=data.get("epsilon", 0.0), com_uncertainty=data.get("com_uncertainty", 0.0),
+        target_edge=data.get("target_edge"), gripper=data.get("gripper"), d_A_prime=data.get("d_A_prime", ()),
+        source=source, extra=extra,
+    )
+
+
+def _mesh_fields(data: dict, base: Path | None) -> dict:
+    """Reduce a mesh part to its planar problem (outline, com, thickness in the part's units)."""
+    try:
+        from . import mesh as meshmod
+    except ImportError as exc:  # pragma: no cover - the module ships with jawgen
+        raise PartError("mesh", f"mesh support is unavailable: {exc}")
+    return meshmod.part_fields(data, base)
+
+
+def load_part(path) -> Part:
+    """Read and validate a part file (TOML).  Raises PartError naming the field on bad input."""
+    try:
+        import tomllib
+    except ImportError:  # Python < 3.11
+        import tomli as tomllib
+    path = Path(path)
+    if not path.is_file():
+        raise PartError("file", f"no part file at {path}; check the path")
+    try:
+        raw = path.read_bytes()
+        data = tomllib.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise PartError("file", f"{path} is not UTF-8 text; save the part file as UTF-8")
+    except tomllib.TOMLDecodeError as exc:
+        raise PartError("file", f"{path} is not valid TOML: {exc}")
+    return part_from_dict(data, name=path.stem, base=path.parent, source=str(path))
