@@ -94,10 +94,77 @@ def tip_contact(p: Pose, height, side: str) -> Contact:
     rows = np.arange(m)
     start = p.vertices[rows, k]
     phi = p.phi[rows, k]
-    w = (h - start[:, 1]) / np.sin(phi)
-    point = start + w[:, None] * np.stack([np.cos(phi), np.sin(phi)], axis=-1)
+    with np.errstate(divide="ignore", invalid="ignore"):   # rows without contact are masked below
+        w = (h - start[:, 1]) / np.sin(phi)
+        point = start + w[:, None] * np.stack([np.cos(phi), np.sin(phi)], axis=-1)
     point[:, 1] = h                                                         # exact height
     nan = ~found
     w = np.where(nan, np.nan, w)
     point[nan] = np.nan
     return Contact(edge, point, w, phi, start)
+
+
+@dataclass(frozen=True, eq=False)
+class DiscContact:
+    """Where a round tip (disc of radius r, centre at a fixed height) touches the part, per θ (arrays (m,)).
+
+    The centre lies on the boundary of the part grown by r (P ⊕ disc): on an edge grown outwards by r (contact on
+    that edge, `edge` >= 0) or on the arc round a vertex (contact at that vertex, `vertex` >= 0).  With r = 0 this is
+    `tip_contact`.  `normal` is the part's outward unit normal at the contact (pointing at the centre); the centre is
+    `point + r·normal`.
+    """
+
+    edge: np.ndarray       # (m,) edge index or −1
+    vertex: np.ndarray     # (m,) vertex index (contact at a vertex) or −1
+    point: np.ndarray      # (m, 2) contact point relative to C
+    normal: np.ndarray     # (m, 2) outward normal at the contact
+    centre: np.ndarray     # (m, 2) tip centre relative to C
+
+    @property
+    def found(self) -> np.ndarray:
+        return (self.edge >= 0) | (self.vertex >= 0)
+
+
+def disc_contact(p: Pose, centre_height, radius: float, side: str) -> DiscContact:
+    """The contact of a disc tip of `radius` whose centre is at `centre_height` (scalar or (m,)) pushing from the
+    right (side "right", tip A or B) or the left (side "left", A' or B').  The extreme point of P ⊕ disc at that
+    height on that side is the centre; vectorised over θ and edges."""
+    if radius <= 0:
+        c = tip_contact(p, centre_height, side)
+        nrm = np.stack([np.sin(c.phi), -np.cos(c.phi)], axis=-1)
+        nrm[~c.found] = np.nan
+        return DiscContact(c.edge, np.full(len(c.edge), -1), c.point, nrm, c.point.copy())
+    m, n = p.phi.shape
+    zc = np.broadcast_to(np.asarray(centre_height, dtype=float), (m,))[:, None]
+    sgn = 1.0 if side == "right" else -1.0
+    v0 = p.vertices
+    v1 = np.roll(v0, -1, axis=1)
+    nrm = np.stack([np.sin(p.phi), -np.cos(p.phi)], axis=-1)                # outward normals (m, n, 2)
+    a = v0 + radius * nrm
+    b = v1 + radius * nrm
+    zlo, zhi = np.minimum(a[..., 1], b[..., 1]), np.maximum(a[..., 1], b[..., 1])
+    facing = sgn * nrm[..., 0] > 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (zc - a[..., 1]) / (b[..., 1] - a[..., 1])
+    on_edge = facing & (zlo <= zc) & (zc <= zhi) & np.isfinite(t)
+    x_edge = np.where(on_edge, a[..., 0] + t * (b[..., 0] - a[..., 0]), -np.inf * sgn)
+    dz = zc - v0[..., 1]
+    inside = np.abs(dz) <= radius
+    x_vert = np.where(inside, v0[..., 0] + sgn * np.sqrt(np.maximum(radius * radius - dz * dz, 0.0)), -np.inf * sgn)
+    if side == "right":
+        ie, iv = np.argmax(x_edge, axis=1), np.argmax(x_vert, axis=1)
+    else:
+        ie, iv = np.argmin(x_edge, axis=1), np.argmin(x_vert, axis=1)
+    rows = np.arange(m)
+    xe, xv = x_edge[rows, ie], x_vert[rows, iv]
+    use_edge = np.isfinite(xe) & (~np.isfinite(xv) | (sgn * xe >= sgn * xv - 1e-12 * radius))
+    found = np.isfinite(xe) | np.isfinite(xv)
+    centre = np.stack([np.where(use_edge, xe, xv), zc[:, 0]], axis=-1)
+    normal = np.where(use_edge[:, None], nrm[rows, ie], (centre - v0[rows, iv]) / radius)
+    point = centre - radius * normal
+    edge = np.where(found & use_edge, ie, -1)
+    vertex = np.where(found & ~use_edge, iv, -1)
+    point[~found] = np.nan
+    normal[~found] = np.nan
+    centre[~found] = np.nan
+    return DiscContact(edge, vertex, point, normal, centre)

@@ -199,3 +199,66 @@ def closing_height(start, phi, slip_rate) -> np.ndarray:
     """
     s, c = np.sin(phi), np.cos(phi)
     return slip_rate * s * s - start[..., 0] * s * c + start[..., 1] * c * c
+
+
+# ------------------------------------------------------------------------------------------------------------------
+# Direct balance at given contacts (any contact: on an edge or, for a round tip, at a vertex)
+
+def contact_force_direction(point, normal, alpha) -> np.ndarray:
+    """Direction (..., 2) of a sliding tip's force on the part at a contact with outward normal `normal`.
+
+    The part slips past the tip along t = (−n_z, n_x) at θ̇·x_p / n_x (x_p the contact's offset from C), so the
+    friction force opposes that: the inward normal −n rotated by +α where x_p / n_x > 0, by −α where < 0.
+    """
+    inward = np.arctan2(-normal[..., 1], -normal[..., 0])
+    slip = point[..., 0] / normal[..., 0]
+    return unit(inward + np.where(slip >= 0, alpha, -alpha))
+
+
+def tip_advance_rate(point, normal) -> np.ndarray:
+    """dx_centre/dθ (mm/rad) of a tip (centre at fixed height) that stays in contact as the part turns about C:
+    −p_z + p_x·n_z/n_x for the contact point p and outward normal n (the same for a flat or a round tip)."""
+    return -point[..., 1] + point[..., 0] * normal[..., 1] / normal[..., 0]
+
+
+def solve_balance(W1, W2, W3, com) -> np.ndarray:
+    """Magnitudes x (m, 3) with x1·W1 + x2·W2 + x3·W3 = −G (weight 1 at com (m, 2)); NaN where singular."""
+    M = np.stack([W1, W2, W3], axis=-1)
+    rhs = np.zeros(W1.shape)
+    rhs[..., 1] = 1.0
+    rhs[..., 2] = com[..., 0]
+    det = np.linalg.det(M)
+    scale = np.prod(np.linalg.norm(M, axis=-2), axis=-1)
+    ok = np.abs(det) > 1e-12 * np.maximum(scale, 1e-300)
+    x = np.full(rhs.shape, np.nan)
+    if np.any(ok):
+        x[ok] = np.linalg.solve(M[ok], rhs[ok][..., None])[..., 0]
+    return x
+
+
+def _nonneg(x, strict_first=False):
+    tol = 1e-12 * np.nanmax(np.abs(x), axis=-1, initial=1.0)
+    ok = np.all(x >= -tol[..., None], axis=-1)
+    if strict_first:
+        ok &= x[..., 0] > tol
+    return ok & np.all(np.isfinite(x), axis=-1)
+
+
+def contact_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_b, stick_tol):
+    """(rolls, holds, jam_possible) (m,) bools at given A and A' contacts (point, outward normal (m, 2)).
+
+    rolls: the driven mode balances with a > 0 (A' on the cone edge its slip picks, anywhere in the cone if it sticks);
+    holds: table + A' (anywhere in its cone) alone balance gravity; jam_possible: table + A' cone + A (a > 0) balance.
+    """
+    W_A = wrench(point_A, contact_force_direction(point_A, normal_A, alpha_t))
+    inward_P = np.arctan2(-normal_P[..., 1], -normal_P[..., 0])
+    W_l = wrench(point_P, unit(inward_P + alpha_t))
+    W_r = wrench(point_P, unit(inward_P - alpha_t))
+    W_C = np.broadcast_to(wrench(np.zeros(2), np.array([-np.sin(alpha_b), np.cos(alpha_b)])), W_A.shape)
+    with_l = _nonneg(solve_balance(W_A, W_C, W_l, com), True)
+    with_r = _nonneg(solve_balance(W_A, W_C, W_r, com), True)
+    cone = _nonneg(solve_balance(W_A, W_l, W_r, com), True)
+    holds = _nonneg(solve_balance(W_C, W_l, W_r, com))
+    x = point_P[..., 0]
+    rolls = np.where(x < -stick_tol, with_l, np.where(x > stick_tol, with_r, with_l | with_r | cone))
+    return rolls, holds, with_l | with_r | cone

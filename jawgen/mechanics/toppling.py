@@ -21,10 +21,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..part import Geometry
-from .heights import pose, tip_contact
+from .heights import disc_contact, pose, tip_contact
 from .jamming import jam_window, jamming_height
 from .radius import ToppleRange, landing_angles, toppling_range
-from .rolling import closing_height, driven_window, edge_windows, holding, pivot_slip_rate
+from .rolling import (closing_height, contact_statics, driven_window, edge_windows, holding, pivot_slip_rate,
+                      tip_advance_rate)
 
 __all__ = ["CRITERIA", "theta_grid", "ToppleState", "evaluate", "ToppleGraph", "toppling_graph", "Verdict",
            "verdict", "candidate_heights", "feasible_intervals"]
@@ -77,11 +78,21 @@ class ToppleState:
     closing_height: np.ndarray
     slip_rate: np.ndarray
     top: np.ndarray
+    found_A: np.ndarray = None
+    found_A_prime: np.ndarray = None
+    ds_dtheta: np.ndarray = None
+    vertex_A: np.ndarray = None
+    vertex_A_prime: np.ndarray = None
+    centre_A: np.ndarray = None
+    centre_A_prime: np.ndarray = None
+    normal_A: np.ndarray = None
+    normal_A_prime: np.ndarray = None
+    edge_A_low: np.ndarray = None
 
     def failures(self) -> dict:
         """criterion → (m,) bool where it fails."""
-        contact = self.edge_A >= 0
-        constraint = self.edge_A_prime >= 0
+        contact = self.found_A
+        constraint = self.found_A_prime
         both = contact & constraint
         driven = (self.g > 0) | self.holds
         return {
@@ -101,43 +112,56 @@ class ToppleState:
         return ~bad
 
 
-def evaluate(geometry: Geometry, thetas, d_A: float, d_A_prime: float, *, mu_table=None, mu_tip=None) -> ToppleState:
-    """Evaluate every toppling criterion at angles `thetas` (m,) for tips at heights d_A, d_A_prime (mm)."""
+def evaluate(geometry: Geometry, thetas, d_A: float, d_A_prime: float, *, mu_table=None, mu_tip=None,
+             tip_radius: float = 0.0) -> ToppleState:
+    """Evaluate every toppling criterion at angles `thetas` (m,) for tips at heights d_A, d_A_prime (mm).
+
+    With tip_radius = 0 the heights are the contact heights (the paper's point tips); with tip_radius > 0 they are the
+    heights of the tip centres and each contact is found on the part grown by the radius (`heights.disc_contact`), so
+    the true contact moves with θ.  The predicates (rolls, holds, jams) come from a direct force balance at the
+    contacts; the windows (rolling_lo/hi, jam_top, on the contact's edge, contact heights) from `rolling.edge_windows`.
+    """
     alpha_t, alpha_b = _alphas(geometry, mu_table, mu_tip)
     p = pose(geometry, thetas)
-    m = len(p.thetas)
-    cA = tip_contact(p, d_A, "right")
-    cP = tip_contact(p, d_A_prime, "left")
+    cA = disc_contact(p, d_A, tip_radius, "right")
+    cP = disc_contact(p, d_A_prime, tip_radius, "left")
     size = geometry.size
+    found = cA.found & cP.found
+    dummy_n = np.array([1.0, 0.0])
+    pA = np.where(found[:, None], cA.point, np.array([size, d_A]))
+    nA = np.where(found[:, None], cA.normal, dummy_n)
+    pP = np.where(found[:, None], cP.point, np.array([-size, d_A_prime]))
+    nP = np.where(found[:, None], cP.normal, -dummy_n)
+    stick_tol = 1e-9 * size
+    rolls, holds, jam_possible = contact_statics(pA, nA, pP, nP, p.com, alpha_t, alpha_b, stick_tol)
+    slip = -tip_advance_rate(pP, nP)
+    ds = tip_advance_rate(pA, nA) + slip
+    # windows on A's edge (contact heights), for margins and reports
     lengths = _edge_lengths(geometry)
     k = np.maximum(cA.edge, 0)
-    ap_point = np.where(cP.found[:, None], cP.point, np.array([-size, d_A_prime]))
-    ap_phi = np.where(cP.found, cP.phi, 1.5 * np.pi)
-    win = edge_windows(cA.start[:, None], cA.phi[:, None], lengths[k][:, None], ap_point[:, None],
-                       ap_phi[:, None], p.com[:, None], alpha_t, alpha_b)
-    stick_tol = 1e-9 * size
-    lo, hi = driven_window(win, ap_point[:, 0][:, None], stick_tol)           # (m, 1, 2)
+    start = p.vertices[np.arange(len(k)), k]
+    phi = p.phi[np.arange(len(k)), k]
+    ap_phi = np.arctan2(nP[:, 0], -nP[:, 1])                 # edge direction φ from n = (sin φ, −cos φ)
+    win = edge_windows(start[:, None], phi[:, None], lengths[k][:, None], pP[:, None], ap_phi[:, None],
+                       p.com[:, None], alpha_t, alpha_b)
+    lo, hi = driven_window(win, pP[:, 0][:, None], stick_tol)
     lo, hi = lo[:, 0], hi[:, 0]
-    h = float(d_A)
-    rolls = np.any((lo <= h) & (h <= hi), axis=-1)
     valid = lo <= hi
-    rolling_lo = np.where(valid.any(-1), np.min(np.where(valid, lo, np.inf), axis=-1), np.nan)
-    rolling_hi = np.where(valid.any(-1), np.max(np.where(valid, hi, -np.inf), axis=-1), np.nan)
-    jlo, jhi = jam_window(win)
-    jam_possible = np.any((jlo[:, 0] <= h) & (h <= jhi[:, 0]), axis=-1)
-    jam_top = jamming_height(win)[:, 0]
-    holds = holding(ap_point, ap_phi, p.com, alpha_t, alpha_b)
-    slip = pivot_slip_rate(ap_point, ap_phi)
-    h_s = closing_height(cA.start, cA.phi, slip)
-    found = cA.found & cP.found
-    nan = np.where(found, 1.0, np.nan)
+    on_edge = (cA.edge >= 0) & found
+    nan = np.where(on_edge, 1.0, np.nan)
+    rolling_lo = np.where(valid.any(-1), np.min(np.where(valid, lo, np.inf), axis=-1), np.nan) * nan
+    rolling_hi = np.where(valid.any(-1), np.max(np.where(valid, hi, -np.inf), axis=-1), np.nan) * nan
+    jam_top = jamming_height(win)[:, 0] * nan
+    h_s = closing_height(start, phi, slip) * nan
     return ToppleState(
-        thetas=p.thetas, g=p.g, pivot=p.pivot, edge_A=cA.edge, edge_A_prime=cP.edge,
-        point_A=cA.point, point_A_prime=cP.point,
-        rolls=found & rolls, rolling_lo=rolling_lo * nan, rolling_hi=rolling_hi * nan,
-        holds=found & holds, jams=found & jam_possible & ~holds, jam_top=jam_top * nan,
-        closes=found & (h > h_s), closing_height=h_s * nan, slip_rate=slip * np.where(cP.found, 1.0, np.nan),
-        top=p.heights.max(axis=1),
+        thetas=p.thetas, g=p.g, pivot=p.pivot, edge_A=np.where(cA.found, cA.edge, -1),
+        edge_A_prime=np.where(cP.found, cP.edge, -1), point_A=cA.point, point_A_prime=cP.point,
+        rolls=found & rolls, rolling_lo=rolling_lo, rolling_hi=rolling_hi,
+        holds=found & holds, jams=found & jam_possible & ~holds, jam_top=jam_top,
+        closes=found & (ds < 0), closing_height=h_s, slip_rate=np.where(cP.found, slip, np.nan),
+        top=p.heights.max(axis=1), found_A=cA.found, found_A_prime=cP.found, ds_dtheta=np.where(found, ds, np.nan),
+        vertex_A=cA.vertex, vertex_A_prime=cP.vertex, centre_A=cA.centre, centre_A_prime=cP.centre,
+        normal_A=cA.normal, normal_A_prime=cP.normal, edge_A_low=start[:, 1] * nan,
     )
 
 
@@ -286,14 +310,14 @@ class Verdict:
 
 
 def verdict(geometry: Geometry, d_A: float, d_A_prime: float, theta_d: float, *, thetas=None, fmt=None,
-            mu_table=None, mu_tip=None) -> Verdict:
+            mu_table=None, mu_tip=None, tip_radius: float = 0.0) -> Verdict:
     """Check the criteria at every sampled θ in [0, θd) for tips at d_A, d_A_prime (mm).
 
     fmt(length_mm) -> str formats a length for messages (default "x.xxx mm").
     """
     fmt = fmt or (lambda v: f"{v:.3f} mm")
     thetas = theta_grid(geometry, theta_d) if thetas is None else thetas
-    st = evaluate(geometry, thetas, d_A, d_A_prime, mu_table=mu_table, mu_tip=mu_tip)
+    st = evaluate(geometry, thetas, d_A, d_A_prime, mu_table=mu_table, mu_tip=mu_tip, tip_radius=tip_radius)
     fails = st.failures()
     first = {c: int(np.argmax(f)) for c, f in fails.items() if f.any()}
     margins = _margins(st, d_A)
@@ -333,24 +357,28 @@ def verdict(geometry: Geometry, d_A: float, d_A_prime: float, theta_d: float, *,
                f"J_{edge_A} = {fmt(st.jam_top[i])}; raise A or reduce mu_tip")
         edge = edge_A
     else:  # closing
-        msg = (f"at {ang:.2f}° on e{edge_A}, closing the jaws would turn the part backwards (ds/dθ >= 0 below "
-               f"{fmt(st.closing_height[i])}); raise A")
+        msg = (f"at {ang:.2f}° on e{edge_A}, closing the jaws would turn the part backwards "
+               f"(ds/dθ = {fmt(st.ds_dtheta[i])}/rad >= 0); raise A")
         edge = edge_A
     return Verdict(False, crit, edge, ang, msg, margins)
 
 
 def _margins(st: ToppleState, d_A: float) -> dict:
-    """Smallest height margins (mm) of A to the curves over θ: rolling (to H), jamming (to J), closing (to h_s),
-    contact (to the top of the part).  Negative where violated."""
+    """Smallest margins over θ: rolling (contact height above H, mm), jamming (above J, mm), closing (−ds/dθ, the
+    rate at which closing turns the part forward, mm/rad), contact (top of the part above A, mm).  Negative where
+    violated."""
     driven = (st.g > 0) | st.holds
     out = {}
-    r = np.where(driven, np.minimum(d_A - st.rolling_lo, st.rolling_hi - d_A), np.nan)
+    h = st.point_A[:, 1]                          # the contact height (= d_A for point tips)
+    # only where H_i is a real bound (above the edge's lower vertex); H_i = V_i means every contact on e_i rolls
+    real = st.rolling_lo > st.edge_A_low + 1e-9 * np.nanmax(st.top)
+    r = np.where(driven & real, h - st.rolling_lo, np.nan)
     out["rolling"] = float(np.nanmin(r)) if np.isfinite(r).any() else None
-    j = np.where(~driven & np.isfinite(st.jam_top), d_A - st.jam_top, np.nan)
+    j = np.where(~driven & np.isfinite(st.jam_top), h - st.jam_top, np.nan)
     out["jamming"] = float(np.nanmin(j)) if np.isfinite(j).any() else None
-    c = d_A - st.closing_height
+    c = -st.ds_dtheta
     out["closing"] = float(np.nanmin(c)) if np.isfinite(c).any() else None
-    out["contact"] = float(np.min(st.top - d_A))
+    out["contact"] = float(np.nanmin(st.top - h)) if np.isfinite(h).any() else None
     return out
 
 

@@ -1,0 +1,78 @@
+"""The pipeline commands of the `jawgen` CLI: design, check, verify, poses, batch (thin wrappers of the library)."""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from .part import PartError, load_part
+
+
+def _cli():
+    from . import cli
+
+    return cli
+
+
+def _fmt_tips(tips: dict, units: str) -> str:
+    return (f"dA = {tips['d_A']:.4g}, dA' = {tips['d_A_prime']:.4g}, dB = {tips['d_B']:.4g}, "
+            f"dB' = {tips['d_B_prime']:.4g}, xAB = {tips['x_AB']:.4g}, xA'B' = {tips['x_A_prime_B_prime']:.4g} "
+            f"({units})")
+
+
+def cmd_design(args) -> int:
+    from .pipeline import run
+
+    cli = _cli()
+    part = load_part(args.part)
+    out = Path(args.output) if args.output else Path("out") / part.name
+    res = run(part, out, jaws=args.jaws, report=not args.no_report, verify=args.verify, sweep=args.sweep,
+              simulate_with=args.simulate_with)
+    doc = json.loads((out / "design.json").read_text())
+    if args.json:
+        cli._emit_json(doc)
+    else:
+        if doc["feasible"]:
+            cli._log(args, f"{part.name}: design found — {_fmt_tips(doc['tips'], doc['units'])}")
+            m = doc["margins"]
+            cli._log(args, "  margins: " + ", ".join(f"{k} {v:.4g}" for k, v in m.items() if v is not None))
+            cli._log(args, f"  contact edges: A {doc['contact_edges']['A']}, A' {doc['contact_edges']['A_prime']}, "
+                           f"B e{doc['contact_edges']['B']}, B' e{doc['contact_edges']['B_prime']}; "
+                           f"{len(doc['alternatives'])} alternatives")
+        else:
+            cli._log(args, f"{part.name}: no compensatory grasp to {doc['target_angle_deg']:.2f}°", 0)
+            for r in doc["reasons"]:
+                cli._log(args, f"  - {r}", 0)
+        for m in res.messages:
+            print(f"jawgen: {m}", file=sys.stderr)
+        cli._log(args, f"  wrote {out}/ ({len(res.files)} files, {res.timings.get('total', 0):.2f} s)")
+    return res.exit_code
+
+
+def register(sub, common):
+    d = sub.add_parser("design", parents=[common], help="design the tips and jaws of a part and write out/<part>/",
+                       description="Toppling analysis, tip design, jaw solids, checks and report for one part. "
+                                   "Writes DIR/design.json (and jaws, checks.json, report.html) into a temporary "
+                                   "folder and moves it into place.")
+    d.add_argument("part", help="part file (.toml)")
+    d.add_argument("-o", "--output", help="output folder (default out/<part name>/)")
+    d.add_argument("--jaws", choices=("tips", "swept", "both", "none"), default="both",
+                   help="jaw styles to build (default both)")
+    d.add_argument("--no-report", action="store_true", help="skip report.html and grasp.gif")
+    d.add_argument("--verify", action="store_true", help="also simulate the grasp (needs jawgen[sim])")
+    d.add_argument("--sweep", choices=("2d", "3d"), default="2d", help="cut the jaws from the 2D or 3D sweep")
+    d.add_argument("--simulate-with", choices=("capsules", "jaws"), default="capsules",
+                   help="with --verify: tips as capsules, or the generated jaw meshes")
+    d.add_argument("--json", action="store_true", help="print design.json only")
+    d.set_defaults(func=cmd_design)
+    _register_more(sub, common)
+
+
+def _register_more(sub, common):
+    """Further commands; each registers only if its module is present."""
+    for name in ("check", "verify", "poses", "batch"):
+        try:
+            mod = __import__(f"jawgen.cli_{name}", fromlist=["register"])
+        except ImportError:
+            continue
+        mod.register(sub, common)

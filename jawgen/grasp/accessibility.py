@@ -1,0 +1,89 @@
+"""Accessibility of the fixturing tips B and B' (paper Section 5.1, Figures 8-9).
+
+B (right jaw) and B' (left jaw) must touch the part at θd and at no earlier angle.  In a jaw's frame the part sweeps
+a region while it turns; B may sit only where its disc touches the final pose and stays clear of every earlier pose
+(θ <= θd − angle_tol) and of the approach corridor (the part at θ = 0 sliding in from the open jaw).  That is the
+part of the final outline's boundary outside the sweep over [0, θd − tol].  The paper's local test — the vertex
+function (28) and the critical height h_c of eq. (32) (lost in extraction; MECHANICS.md restores it) — is a necessary
+condition of this one and serves as a cross-check in the tests.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+
+from ..mechanics.heights import disc_contact, pose
+from .trajectory import Trajectory
+
+__all__ = ["FixturingCandidates", "early_poses", "fixturing_candidates", "critical_height"]
+
+
+def early_poses(traj: Trajectory, side: str, theta_stop: float, step: float = np.radians(0.05),
+                opening: float = 0.0):
+    """Shapely polygons (m,) of the part in the side's jaw frame for θ in [0, theta_stop], plus the approach
+    corridor (the θ = 0 pose slid away from the jaw by `opening`, as one convex polygon) when opening > 0."""
+    n = max(int(np.ceil(max(theta_stop, 0.0) / step)), 1)
+    th = np.linspace(0.0, max(theta_stop, 0.0), n + 1)
+    V = traj.part_vertices(side, th)
+    polys = list(shapely.polygons(V))
+    if opening > 0:
+        sgn = -1.0 if side == "right" else 1.0                   # the part is further from an opened jaw
+        both = np.concatenate([V[0], V[0] + np.array([sgn * opening, 0.0])])
+        polys.append(shapely.convex_hull(shapely.multipoints(both)))
+    return np.array(polys, dtype=object), th
+
+
+@dataclass(frozen=True, eq=False)
+class FixturingCandidates:
+    """Candidate fixturing-tip placements on one jaw at θd (arrays (k,)), in that jaw's frame, mm."""
+
+    side: str
+    heights: np.ndarray        # tip-centre heights
+    centre: np.ndarray         # (k, 2) tip centres
+    contact: np.ndarray        # (k, 2) contact points at θd (jaw frame)
+    contact_rel: np.ndarray    # (k, 2) contact points relative to C at θd
+    normal: np.ndarray         # (k, 2) outward normals at the contacts
+    edge: np.ndarray           # (k,) edge index (−1 at a vertex)
+    vertex: np.ndarray         # (k,) vertex index (−1 on an edge)
+    clearance: np.ndarray      # (k,) gap between the tip and every earlier pose (mm); > 0 accessible
+    found: np.ndarray          # (k,) the tip touches the final pose at that height
+
+    @property
+    def accessible(self) -> np.ndarray:
+        return self.found & (self.clearance > 0)
+
+
+def fixturing_candidates(traj: Trajectory, side: str, heights, angle_tol: float, opening: float,
+                         step: float = np.radians(0.05)) -> FixturingCandidates:
+    """Where a fixturing tip of the trajectory's tip radius may sit on `side` at each centre height in `heights`."""
+    heights = np.asarray(heights, float)
+    th_d = traj.theta_d * (1 - 1e-12)
+    pd = pose(traj.geometry, np.full(len(heights), th_d))
+    c = disc_contact(pd, heights, traj.tip_radius, side)
+    X = traj.offset(side, [th_d])[0]
+    shift = np.array([X, 0.0])
+    centre = c.centre + shift
+    polys, _ = early_poses(traj, side, traj.theta_d - angle_tol, step, opening)
+    pts = shapely.points(np.where(c.found[:, None], centre, 0.0))
+    if len(polys):
+        dist = shapely.distance(pts[:, None], polys[None, :]).min(axis=1)
+    else:
+        dist = np.full(len(heights), np.inf)
+    clearance = np.where(c.found, dist - traj.tip_radius, -np.inf)
+    return FixturingCandidates(side, heights, centre, c.point + shift, c.point, c.normal, c.edge, c.vertex,
+                               clearance, c.found)
+
+
+def critical_height(lower_A, phi_A, d_A, lower_B, phi_B) -> np.ndarray:
+    """h_c of the paper's eq. (32) (restored in MECHANICS.md): on the B edge (lower vertex (X_j, Z_j), direction φ_j),
+    with tip A at height d_A on an edge with lower vertex (X_i, Z_i) and direction φ_i (all relative to C at θd),
+    the points below h_c move out towards a fixed B as θ grows, those above recede.  Point tips.
+
+    h_c = Z_j + sin²φ_j · [Z_i − Z_j − X_j cot φ_j + X_i cot φ_i + (d_A − Z_i) / sin²φ_i]
+    """
+    Xi, Zi = lower_A[..., 0], lower_A[..., 1]
+    Xj, Zj = lower_B[..., 0], lower_B[..., 1]
+    si, sj = np.sin(phi_A), np.sin(phi_B)
+    return Zj + sj * sj * (Zi - Zj - Xj / np.tan(phi_B) + Xi / np.tan(phi_A) + (d_A - Zi) / (si * si))

@@ -1,0 +1,372 @@
+"""The tip design search: from the toppling graph to complete, ranked four-tip designs (paper Sections 3 and 5).
+
+For every A' candidate with feasible toppling heights, the most robust dA values (largest height margin to every
+toppling criterion over θ) are re-checked with the true contact of the round tips; for each such (dA, dA') the
+accessible fixturing placements B (right jaw) and B' (left jaw) are found on the final pose, and every pair is scored
+by frictionless form closure.
+
+Robustness score (documented in docs/mechanics.md): the smallest of the normalised margins
+    toppling height margin / L,  B clearance to earlier poses / L,  B' clearance / L,  closure margin,
+with L the part's size; a design is valid only if all are positive.  The best design and up to 10 alternatives are
+returned; when none exists, `reasons` says which phase fails where, and what would help.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..mechanics import toppling
+from ..mechanics.analysis import Analysis, analyze
+from ..mechanics.heights import disc_contact, pose
+from ..part import Part
+from .accessibility import fixturing_candidates
+from .closure import closure_margin, contact_wrenches
+from .trajectory import Trajectory, trajectory
+
+__all__ = ["TipDesign", "Design", "design", "tips_to_dict"]
+
+
+@dataclass(frozen=True, eq=False)
+class TipDesign:
+    """One four-tip design, canonical frame, mm.  Heights are tip-centre heights above the table; x_AB = x_B − x_A
+    (right jaw), x_ApBp = x_B' − x_A' (left jaw), world X; contacts at θd relative to the pivot."""
+
+    d_A: float
+    d_A_prime: float
+    d_B: float
+    d_B_prime: float
+    x_AB: float
+    x_ApBp: float
+    tip_radius: float
+    centres: dict            # name -> (2,) tip centre in its jaw frame
+    contacts: dict           # name -> {"point": (2,) rel. C at θd, "normal": (2,), "edge": int, "vertex": int}
+    edges_A: tuple           # edges A touches over the motion (0-based), in order
+    edges_A_prime: tuple
+    margins: dict            # mm except form_closure (dimensionless)
+    score: float
+    traj: Trajectory = field(repr=False)
+
+
+@dataclass(frozen=True, eq=False)
+class Design:
+    """The result of the search for one part."""
+
+    part: Part
+    analysis: Analysis
+    best: TipDesign | None
+    alternatives: tuple
+    reasons: tuple
+
+    @property
+    def feasible(self) -> bool:
+        return self.best is not None
+
+    def to_dict(self) -> dict:
+        """design.json (DESIGN.md contract): lengths in the part's units, angles in degrees, edges 1-based."""
+        p, g = self.part, self.part.geometry
+        sign = -1.0 if g.mirrored else 1.0
+        out = {
+            "part": p.name, "units": p.units, "feasible": self.feasible,
+            "target_angle_deg": float(round(sign * np.degrees(self.analysis.theta_d), 9)),
+            "direction": "clockwise" if g.mirrored else "counter-clockwise",
+            "tip_radius": round(p.gripper.tip_radius / p.scale, 9),
+        }
+        if self.best is not None:
+            out.update(tips_to_dict(self.best, p))
+        else:
+            out.update({"tips": None, "contacts": {}, "contact_edges": {}, "margins": {}})
+        out["alternatives"] = [tips_to_dict(t, p) for t in self.alternatives]
+        out["reasons"] = list(self.reasons)
+        return out
+
+
+def _r(v, scale):
+    return None if v is None else float(round(v / scale, 9)) + 0.0
+
+
+def tips_to_dict(t: TipDesign, part: Part) -> dict:
+    g, sc = part.geometry, part.scale
+    sign = -1.0 if g.mirrored else 1.0
+    theta = t.traj.theta_d * (1 - 1e-12)
+    contacts = {}
+    for name, c in t.contacts.items():
+        body = t.traj.to_body(np.asarray(c["point"])[None], theta)[0]
+        filept = g.to_file_frame(body)
+        contacts[name] = {"point": [float(round(x, 9)) + 0.0 for x in filept],
+                          "edge": int(c["edge"]) + 1 if c["edge"] >= 0 else None,
+                          "vertex": int(c["vertex"]) + 1 if c["vertex"] >= 0 else None}
+    margins = {k: (None if v is None else float(round(v, 9)) if k == "form_closure" else _r(v, sc))
+               for k, v in t.margins.items()}
+    return {
+        "tips": {"d_A": _r(t.d_A, sc), "d_A_prime": _r(t.d_A_prime, sc), "d_B": _r(t.d_B, sc),
+                 "d_B_prime": _r(t.d_B_prime, sc), "x_AB": _r(sign * t.x_AB, sc),
+                 "x_A_prime_B_prime": _r(sign * t.x_ApBp, sc)},
+        "contacts": contacts,
+        "contact_edges": {"A": [e + 1 for e in t.edges_A], "A_prime": [e + 1 for e in t.edges_A_prime],
+                          "B": contacts["B"]["edge"], "B_prime": contacts["B_prime"]["edge"]},
+        "margins": margins,
+        "score": float(round(t.score, 9)),
+    }
+
+
+def _edge_sequence(ids) -> tuple:
+    seq = []
+    for e in ids:
+        e = int(e)
+        if e >= 0 and (not seq or seq[-1] != e):
+            seq.append(e)
+    return tuple(seq)
+
+
+def _toppling_choices(graph: toppling.ToppleGraph, intervals_mm, per_interval: int = 25, keep: int = 7):
+    """Toppling heights spread over the feasible intervals (mm), with their height margin over θ: the most robust
+    one and others across the band whose margin is at least a quarter of the best (closure and accessibility, not
+    only toppling, decide the final choice)."""
+    out = []
+    for lo, hi in intervals_mm:
+        if not np.isfinite(hi) or hi <= lo:
+            continue
+        for h in np.linspace(lo, hi, per_interval + 2)[1:-1]:
+            out.append((float(np.min(toppling.height_margin(graph, h))), float(h)))
+    if not out:
+        return []
+    best = max(m for m, _ in out)
+    good = sorted((h, m) for m, h in out if m >= 0.25 * best)
+    idx = np.unique(np.linspace(0, len(good) - 1, min(keep, len(good))).round().astype(int))
+    return [(good[i][1], good[i][0]) for i in idx]
+
+
+def access_margin(heights, accessible) -> np.ndarray:
+    """(k,) for each accessible height, how far (mm) the tip may move up or down before it is inaccessible (the
+    distance to the nearest inaccessible sample, or to the end of the sampled range); 0 where inaccessible."""
+    h = np.asarray(heights, float)
+    ok = np.asarray(accessible, bool)
+    out = np.zeros(len(h))
+    bad = h[~ok]
+    for i in np.flatnonzero(ok):
+        below = bad[bad < h[i]]
+        above = bad[bad > h[i]]
+        d_lo = h[i] - below.max() if below.size else h[i] - h[0]
+        d_hi = above.min() - h[i] if above.size else h[-1] - h[i]
+        out[i] = min(d_lo, d_hi)
+    return out
+
+
+def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = None, max_alternatives: int = 10,
+           per_side: int = 160) -> Design:
+    """Search complete four-tip designs for a part; the best first.  See the module docstring.
+
+    d_A, d_A_prime (part units, optional) pin the toppling / constraining tip heights (tip centres): the search then
+    only chooses what is left free.
+    """
+    analysis = analyze(part, d_A_prime=d_A_prime)
+    g = part.geometry
+    grip = part.gripper
+    r = grip.tip_radius
+    L = g.size
+    theta_d = analysis.theta_d
+    tol = grip.angle_tol
+    opening = grip.stroke / 2 if grip.stroke else float(np.ptp(g.vertices[:, 0]))
+    reasons = []
+    designs = []
+    thetas = toppling.theta_grid(g, theta_d)
+    any_topple = False
+    access_fail = []
+    closure_fail = 0
+    for cand in analysis.candidates:
+        if d_A_prime is not None and not (cand.requested and abs(cand.d_A_prime - d_A_prime) < 1e-9):
+            continue
+        if not cand.feasible_d_A and d_A is None:
+            continue
+        ap_centre = _centre(part, cand)
+        intervals = [(lo * part.scale, hi * part.scale) for lo, hi in cand.feasible_d_A]
+        if d_A is not None:
+            h = d_A * part.scale
+            choices = [(h, float(np.min(toppling.height_margin(cand.graph, h))))]
+        else:
+            choices = _toppling_choices(cand.graph, intervals)
+        for dA, margin_pt in choices:
+            v = toppling.verdict(g, dA, ap_centre, theta_d, thetas=thetas, tip_radius=r)
+            if not v.ok:
+                continue
+            any_topple = True
+            st = toppling.evaluate(g, thetas, dA, ap_centre, tip_radius=r)
+            topple_margin = margin_pt if r == 0 else min(margin_pt, _disc_margin(g, thetas, dA, ap_centre, r,
+                                                                                  theta_d))
+            try:
+                traj = trajectory(g, theta_d, dA, ap_centre, r)
+            except ValueError:
+                continue
+            found = _fixture(part, traj, st, topple_margin, v, opening, tol, per_side, L)
+            if found is None:
+                access_fail.append((dA, ap_centre))
+                continue
+            if not found:
+                closure_fail += 1
+                continue
+            designs.extend(found)
+    designs.sort(key=lambda d: -d.score)
+    if designs:
+        best = designs[0]
+        alts = []
+        seen = {(round(best.d_A, 6), round(best.d_A_prime, 6), round(best.d_B, 6), round(best.d_B_prime, 6))}
+        for d in designs[1:]:
+            key = (round(d.d_A, 6), round(d.d_A_prime, 6), round(d.d_B, 6), round(d.d_B_prime, 6))
+            if key not in seen:
+                seen.add(key)
+                alts.append(d)
+            if len(alts) >= max_alternatives:
+                break
+        return Design(part, analysis, best, tuple(alts), ())
+    if d_A is not None and not any_topple:
+        dap = d_A_prime if d_A_prime is not None else None
+        reasons = []
+        for cand in analysis.candidates:
+            if dap is not None and not (cand.requested and abs(cand.d_A_prime - dap) < 1e-9):
+                continue
+            v = toppling.verdict(g, d_A * part.scale, _centre(part, cand), theta_d, thetas=thetas, tip_radius=r,
+                                 fmt=lambda x: f"{x / part.scale:.4g} {part.units}")
+            reasons.append(f"{v.criterion}: with dA = {d_A:.4g} {part.units} and dA' = {cand.d_A_prime:.4g} "
+                           f"{part.units}: {v.message}")
+        return Design(part, analysis, None, (), tuple(reasons))
+    reasons = _explain(part, analysis, any_topple, access_fail, closure_fail)
+    return Design(part, analysis, None, (), tuple(reasons))
+
+
+def _centre(part, cand) -> float:
+    """Tip-centre height (mm) of an A' candidate: a requested height is the centre; the paper's ε placement is for
+    the contact, so its centre is lifted by r·n_z of the A' edge at θ = 0."""
+    r = part.gripper.tip_radius
+    h = cand.d_A_prime * part.scale
+    if cand.requested or r == 0:
+        return h
+    c0 = disc_contact(pose(part.geometry, [0.0]), h, 0.0, "left")
+    return h + r * float(c0.normal[0, 1]) if c0.found[0] else h
+
+
+def _disc_margin(g, thetas, dA, dAp, r, theta_d, delta_frac=0.02):
+    """Toppling height margin for round tips, by bisection on the exact verdict up and down from dA (mm)."""
+    L = g.size
+    out = []
+    for sgn in (1.0, -1.0):
+        lo, hi = 0.0, delta_frac * L * 5
+        if toppling.verdict(g, dA + sgn * hi, dAp, theta_d, thetas=thetas, tip_radius=r).ok:
+            out.append(hi)
+            continue
+        for _ in range(12):
+            mid = 0.5 * (lo + hi)
+            if toppling.verdict(g, dA + sgn * mid, dAp, theta_d, thetas=thetas, tip_radius=r).ok:
+                lo = mid
+            else:
+                hi = mid
+        out.append(lo)
+    return min(out)
+
+
+def _fixture(part, traj, st, topple_margin, verdict, opening, tol, per_side, L):
+    """Designs for one (dA, dA'): accessible B, B' pairs in form closure, scored.  None if no accessible B or B'."""
+    g, r, grip = part.geometry, traj.tip_radius, part.gripper
+    th_d = traj.theta_d * (1 - 1e-12)
+    pd = pose(g, [th_d])
+    top = float(pd.heights.max())
+    z0 = grip.table_gap + max(r, 1e-6 * L)
+    heights = np.linspace(z0, top + r, per_side + 2)[1:-1]
+    cB = fixturing_candidates(traj, "right", heights, tol, opening)
+    cBp = fixturing_candidates(traj, "left", heights, tol, opening)
+    # the first tips at θd
+    cA = disc_contact(pd, traj.d_A, r, "right")
+    cAp = disc_contact(pd, traj.d_A_prime, r, "left")
+    if not (cA.found[0] and cAp.found[0]):
+        return []
+    cAx = {"right": traj.a_x["right"], "left": traj.a_x["left"]}
+    # B must not overlap A on its jaw (disc distance > 2r): both centres are fixed in the jaw frame
+    A_centre = np.array([cAx["right"], traj.d_A])
+    Ap_centre = np.array([cAx["left"], traj.d_A_prime])
+    # fixturing tips sit on an edge (a vertex contact has no definite normal), clear of the first tip's disc
+    okB = cB.accessible & (cB.edge >= 0) & (np.linalg.norm(cB.centre - A_centre, axis=1) > 2 * r + 1e-9 * L)
+    okBp = cBp.accessible & (cBp.edge >= 0) & (np.linalg.norm(cBp.centre - Ap_centre, axis=1) > 2 * r + 1e-9 * L)
+    if not okB.any() or not okBp.any():
+        return None
+    iB, iBp = np.flatnonzero(okB), np.flatnonzero(okBp)
+    P = np.zeros((len(iB), len(iBp), 4, 2))
+    N = np.zeros_like(P)
+    P[:, :, 0], N[:, :, 0] = cA.point[0], cA.normal[0]
+    P[:, :, 1], N[:, :, 1] = cAp.point[0], cAp.normal[0]
+    P[:, :, 2], N[:, :, 2] = cB.contact_rel[iB][:, None], cB.normal[iB][:, None]
+    P[:, :, 3], N[:, :, 3] = cBp.contact_rel[iBp][None, :], cBp.normal[iBp][None, :]
+    q = closure_margin(contact_wrenches(P, N, L))
+    ok = q > 1e-9
+    if not ok.any():
+        return []
+    accB = access_margin(cB.heights, okB)[iB][:, None]
+    accBp = access_margin(cBp.heights, okBp)[iBp][None, :]
+    clrB = cB.clearance[iB][:, None]
+    clrBp = cBp.clearance[iBp][None, :]
+    score = np.minimum.reduce([np.full(q.shape, topple_margin / L), accB / L * np.ones_like(q),
+                               accBp / L * np.ones_like(q), q])
+    score = np.where(ok, score, -np.inf)
+    order = np.argsort(-score, axis=None)[:5]
+    out = []
+    vm = verdict.margins
+    for flat in order:
+        i, j = np.unravel_index(flat, score.shape)
+        if not np.isfinite(score[i, j]):
+            break
+        b, bp = iB[i], iBp[j]
+        centres = {"A": A_centre, "B": cB.centre[b], "A_prime": Ap_centre, "B_prime": cBp.centre[bp]}
+        contacts = {
+            "A": {"point": cA.point[0], "normal": cA.normal[0], "edge": int(cA.edge[0]), "vertex": int(cA.vertex[0])},
+            "A_prime": {"point": cAp.point[0], "normal": cAp.normal[0], "edge": int(cAp.edge[0]),
+                        "vertex": int(cAp.vertex[0])},
+            "B": {"point": cB.contact_rel[b], "normal": cB.normal[b], "edge": int(cB.edge[b]),
+                  "vertex": int(cB.vertex[b])},
+            "B_prime": {"point": cBp.contact_rel[bp], "normal": cBp.normal[bp], "edge": int(cBp.edge[bp]),
+                        "vertex": int(cBp.vertex[bp])},
+        }
+        margins = {"toppling": topple_margin, "rolling": vm.get("rolling"), "jamming": vm.get("jamming"),
+                   "closing": vm.get("closing"), "accessibility": float(min(accB[i, 0], accBp[0, j])),
+                   "early_touch_clearance": float(min(clrB[i, 0], clrBp[0, j])),
+                   "form_closure": float(q[i, j])}
+        out.append(TipDesign(
+            d_A=traj.d_A, d_A_prime=traj.d_A_prime, d_B=float(cB.heights[b]), d_B_prime=float(cBp.heights[bp]),
+            x_AB=float(cB.centre[b, 0] - A_centre[0]), x_ApBp=float(cBp.centre[bp, 0] - Ap_centre[0]),
+            tip_radius=r, centres=centres, contacts=contacts,
+            edges_A=_edge_sequence(st.edge_A), edges_A_prime=_edge_sequence(st.edge_A_prime),
+            margins=margins, score=float(score[i, j]), traj=traj))
+    return out
+
+
+def _explain(part, analysis, any_topple, access_fail, closure_fail) -> list:
+    """Reasons a user can act on, for a part with no design."""
+    sc, u = part.scale, part.units
+    g = part.geometry
+    out = []
+    if not any(c.feasible_d_A for c in analysis.candidates) or not any_topple:
+        for cand in analysis.candidates:
+            # the most telling failure: the verdict at the height with the best (least negative) margin
+            G = cand.graph
+            tops = np.nanmax(G.V, axis=1)
+            hs = np.linspace(0.02, 0.98, 25) * float(np.min(tops))
+            best = max(hs, key=lambda h: float(np.min(toppling.height_margin(G, h))))
+            v = toppling.verdict(g, best, cand.d_A_prime * sc, analysis.theta_d,
+                                 fmt=lambda x: f"{x / sc:.4g} {u}")
+            if v.ok:  # feasible for point tips but not with the round tips
+                out.append(f"with dA' = {cand.d_A_prime:.4g} {u}: point tips would topple the part, but not tips of "
+                           f"radius {part.gripper.tip_radius / sc:.4g} {u}; try a smaller tip_radius")
+            else:
+                out.append(f"{v.criterion}: with dA' = {cand.d_A_prime:.4g} {u} (on e{cand.edge}) no toppling "
+                           f"height works; the most robust try, dA = {best / sc:.4g} {u}, fails: {v.message}")
+        out.append("no toppling-tip height rolls the part to the target for any constraining-tip height: try a "
+                   "smaller target angle, a lower A' (epsilon), or lower tip friction (mu_tip)")
+        return out
+    if access_fail:
+        dA, dAp = access_fail[0]
+        out.append(f"accessibility: for every feasible toppling design (e.g. dA = {dA / sc:.4g} {u}, dA' = "
+                   f"{dAp / sc:.4g} {u}) no fixturing height on one side of the final pose stays clear of the part's "
+                   f"earlier poses (B or B' would touch before the target); try a target closer to a landing, or a "
+                   f"smaller tip_radius / angle tolerance")
+    if closure_fail:
+        out.append(f"form closure: {closure_fail} feasible toppling design(s) had accessible B and B' but no pair "
+                   f"closes the grasp with A and A' without friction; try another target angle")
+    return out

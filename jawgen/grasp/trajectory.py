@@ -1,0 +1,126 @@
+"""The part's trajectory relative to each jaw (paper Section 5.1, Figures 8 and 11).
+
+The jaws only translate along X.  While A and A' keep contact and C stays on the table, the part's pose relative to a
+jaw is fixed by θ alone: the tip centre is fixed in the jaw, so the pivot sits at X(θ) = a_x − x_centre(θ) in that jaw's
+frame, where x_centre(θ) is the tip centre's offset from C (`heights.disc_contact`) and a_x the centre's jaw-frame x.
+Jaw frame (a contract): z = 0 the table, x = 0 where that jaw's first tip touches the part at θ = 0.
+
+Body points q map into a jaw frame as  p = Rot(θ)·(q − c_k) + (X(θ), 0)  with c_k the current pivot vertex.
+Lengths in mm, angles in radians.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..mechanics.heights import disc_contact, pose
+from ..mechanics.radius import landing_angles, pivot_index, rotate
+from ..part import Geometry
+
+__all__ = ["Trajectory", "trajectory", "SIDES"]
+
+#: the first tip of each jaw
+SIDES = {"right": "A", "left": "A_prime"}
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """Poses of the part relative to both jaws for θ in [0, θd].
+
+    d_A, d_A_prime: tip-centre heights (mm); tip_radius (mm); a_x: jaw-frame x of each first tip's centre
+    {"right": .., "left": ..}; breaks: angles where the motion is not smooth (landings, tip contact changes).
+    """
+
+    geometry: Geometry
+    theta_d: float
+    d_A: float
+    d_A_prime: float
+    tip_radius: float
+    a_x: dict
+    breaks: tuple
+
+    def tip_height(self, side: str) -> float:
+        return self.d_A if side == "right" else self.d_A_prime
+
+    def centre_offset(self, side: str, thetas) -> np.ndarray:
+        """x of the side's first tip centre relative to C (m,)."""
+        p = pose(self.geometry, thetas)
+        return disc_contact(p, self.tip_height(side), self.tip_radius, side).centre[:, 0]
+
+    def offset(self, side: str, thetas) -> np.ndarray:
+        """X(θ) (m,): the pivot's x in the side's jaw frame."""
+        return self.a_x[side] - self.centre_offset(side, np.atleast_1d(thetas))
+
+    def part_vertices(self, side: str, thetas) -> np.ndarray:
+        """(m, n, 2) the part's vertices in the side's jaw frame at each θ."""
+        thetas = np.atleast_1d(np.asarray(thetas, float))
+        p = pose(self.geometry, thetas)
+        X = self.a_x[side] - disc_contact(p, self.tip_height(side), self.tip_radius, side).centre[:, 0]
+        return p.vertices + np.stack([X, np.zeros_like(X)], axis=-1)[:, None, :]
+
+    def left_in_right(self, thetas) -> np.ndarray:
+        """(m,) x of the left jaw frame's origin in the right jaw frame (the jaws' relative position)."""
+        return self.offset("right", thetas) - self.offset("left", thetas)
+
+    def to_body(self, points, theta: float) -> np.ndarray:
+        """Points (k, 2) given relative to the pivot at θ → canonical body coordinates."""
+        piv = pivot_index(self.geometry.vertices, [theta])[0]
+        return rotate(np.asarray(points, float), -theta) + self.geometry.vertices[piv]
+
+    def segments(self, side: str):
+        """Smooth pieces of the motion for the certified sweep: [(θ0, θ1, pivot body coords (2,)), ...]."""
+        out = []
+        b = list(self.breaks)
+        for t0, t1 in zip(b[:-1], b[1:]):
+            if t1 - t0 <= 1e-12:
+                continue
+            piv = pivot_index(self.geometry.vertices, [0.5 * (t0 + t1)])[0]
+            out.append((t0, t1, self.geometry.vertices[piv].copy()))
+        return out
+
+    def offset_accel_bound(self, side: str, t0: float, t1: float, samples: int = 33, safety: float = 2.0) -> float:
+        """Bound of |X''| on [t0, t1] (mm/rad²) inside one smooth piece: the largest second difference on a grid of
+        `samples` points times `safety` (X is smooth between breaks; the factor covers the curvature between grid
+        points).  Documented in docs/sweep.md as a numerical, not interval-arithmetic, bound."""
+        th = np.linspace(t0, t1, samples)
+        h = th[1] - th[0]
+        if h <= 0:
+            return 0.0
+        X = self.offset(side, th)
+        d2 = np.abs(np.diff(X, 2)) / (h * h)
+        return float(safety * d2.max()) if d2.size else 0.0
+
+
+def _contact_id(geometry, thetas, height, radius, side):
+    c = disc_contact(pose(geometry, thetas), height, radius, side)
+    return np.where(c.edge >= 0, c.edge, -2 - c.vertex)
+
+
+def trajectory(geometry: Geometry, theta_d: float, d_A: float, d_A_prime: float, tip_radius: float = 0.0,
+               step: float = np.radians(0.1)) -> Trajectory:
+    """Build the trajectory for tip centres at heights d_A (right jaw), d_A_prime (left jaw), mm."""
+    p0 = pose(geometry, [0.0])
+    a_x = {}
+    for side, h in (("right", d_A), ("left", d_A_prime)):
+        c = disc_contact(p0, h, tip_radius, side)
+        if not c.found[0]:
+            raise ValueError(f"tip at {h} mm does not touch the part at θ = 0 on the {side}")
+        a_x[side] = float(c.centre[0, 0] - c.point[0, 0])      # = r·n_x: the contact at θ = 0 is at x = 0
+    # breaks: landings and the angles where a first tip changes edge (the motion has a kink there for point tips)
+    angles, _ = landing_angles(geometry.vertices)
+    br = [0.0, theta_d] + [float(a) for a in angles[1:] if 0 < a < theta_d]
+    th = np.linspace(0.0, theta_d, max(int(np.ceil(theta_d / step)), 2) + 1)
+    for side, h in (("right", d_A), ("left", d_A_prime)):
+        ids = _contact_id(geometry, th, h, tip_radius, side)
+        for i in np.flatnonzero(ids[1:] != ids[:-1]):
+            lo, hi = th[i], th[i + 1]
+            for _ in range(40):                                   # bisection to ~1e-12 rad
+                mid = 0.5 * (lo + hi)
+                if _contact_id(geometry, [mid], h, tip_radius, side)[0] == ids[i]:
+                    lo = mid
+                else:
+                    hi = mid
+            br.append(0.5 * (lo + hi))
+    return Trajectory(geometry, float(theta_d), float(d_A), float(d_A_prime), float(tip_radius), a_x,
+                      tuple(sorted(set(br))))

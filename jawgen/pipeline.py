@@ -1,0 +1,111 @@
+"""One design run: part → design → jaws → checks → report → out/<part>/ (what `jawgen design` and `jawgen batch` call).
+
+Output is written into a temporary folder beside the destination and moved into place only when complete, so an
+interrupted run leaves the earlier output intact (the previous folder is swapped out in one rename and then removed).
+Files are deterministic for identical input (sorted keys, fixed float rounding, no timestamps).
+"""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .part import Part
+
+__all__ = ["RunResult", "run", "write_json", "atomic_output"]
+
+
+def write_json(path: Path, obj) -> None:
+    """Deterministic JSON (2-space indent, no NaN) with a trailing newline."""
+    Path(path).write_text(json.dumps(obj, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+
+
+class atomic_output:
+    """Context manager: yields a temporary folder next to `dest`; on success it replaces `dest` atomically."""
+
+    def __init__(self, dest):
+        self.dest = Path(dest)
+
+    def __enter__(self) -> Path:
+        self.dest.parent.mkdir(parents=True, exist_ok=True)
+        self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.dest.name}.tmp-", dir=self.dest.parent))
+        return self.tmp
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc_type is not None:
+            shutil.rmtree(self.tmp, ignore_errors=True)
+            return False
+        old = None
+        if self.dest.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{self.dest.name}.old-", dir=self.dest.parent))
+            os.rmdir(old)
+            os.replace(self.dest, old)
+        os.replace(self.tmp, self.dest)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
+        return False
+
+
+@dataclass
+class RunResult:
+    """What a run produced: exit code (0 design + jaws ok, 1 no design or a failed check), the design, the check
+    report (or None), the files written (names inside the output folder), timings (s)."""
+
+    exit_code: int
+    design: object
+    checks: object = None
+    files: list = field(default_factory=list)
+    timings: dict = field(default_factory=dict)
+    out_dir: Path | None = None
+    messages: list = field(default_factory=list)
+
+
+def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify: bool = False,
+        sweep: str = "2d", simulate_with: str = "capsules", log=None) -> RunResult:
+    """Design `part` and write everything into `out_dir` (design.json, jaws, checks.json, report)."""
+    from .grasp.search import design as search
+
+    log = log or (lambda msg: None)
+    t0 = time.perf_counter()
+    timings = {}
+    d = search(part)
+    timings["design"] = time.perf_counter() - t0
+    result = RunResult(1, d, timings=timings, out_dir=Path(out_dir))
+    with atomic_output(out_dir) as tmp:
+        doc = d.to_dict()
+        if d.feasible and jaws != "none":
+            from .cad.build import build_and_check
+            t = time.perf_counter()
+            built = build_and_check(d, tmp, styles=("tips", "swept") if jaws == "both" else (jaws,), sweep=sweep)
+            timings["jaws"] = time.perf_counter() - t
+            result.checks = built.checks
+            result.files += built.files
+            doc["checks_ok"] = bool(built.checks.ok)
+            doc["files"] = sorted(built.files)
+            if not built.checks.ok:
+                doc["reasons"] = doc.get("reasons", []) + [f"check failed: {m}" for m in built.failures]
+                result.messages += built.failures
+        write_json(tmp / "design.json", doc)
+        result.files.append("design.json")
+        if verify and d.feasible:
+            from .verify import verify_design
+            t = time.perf_counter()
+            ver = verify_design(d, simulate_with=simulate_with, jaw_dir=tmp)
+            write_json(tmp / "verify.json", ver)
+            result.files.append("verify.json")
+            timings["verify"] = time.perf_counter() - t
+            if not ver.get("success"):
+                result.messages.append("physics verification failed: " + "; ".join(ver.get("reasons", [])))
+        if report:
+            from .report import write_report
+            t = time.perf_counter()
+            result.files += write_report(d, tmp, checks=result.checks)
+            timings["report"] = time.perf_counter() - t
+    ok = d.feasible and (result.checks is None or result.checks.ok) and not result.messages
+    result.exit_code = 0 if ok else 1
+    timings["total"] = time.perf_counter() - t0
+    return result

@@ -1,0 +1,115 @@
+"""Golden cases from the paper's lever (Sections 4 and 6, MECHANICS.md) and properties of the toppling graph."""
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+import jawgen
+from jawgen.mechanics import radius, toppling
+from jawgen.mechanics.heights import disc_contact, pose, tip_contact
+
+
+def test_lever_pivots_and_kink_at_e6_landing(lever):
+    g = lever.geometry
+    rng = radius.toppling_range(g)
+    landing = rng.landings[0]
+    assert landing[1] == 5                                       # pivot moves v1 -> v6
+    assert math.degrees(landing[0]) == pytest.approx(37.0, abs=0.1)
+    # R(θ) has a kink there: its slope jumps
+    a = landing[0]
+    h = 1e-5
+    R = radius.radius_function(g, [a - 2 * h, a - h, a + h, a + 2 * h])
+    left, right = (R[1] - R[0]) / h, (R[3] - R[2]) / h
+    assert abs(left - right) > 1.0                              # mm/rad
+    assert math.degrees(rng.theta_t) == pytest.approx(72.4, abs=0.2)   # about v6 (MECHANICS: ~72°)
+    assert rng.theta_t > a
+
+
+def test_lever_A_switches_from_e2_to_e1_near_29deg(lever):
+    g = lever.geometry
+    th = np.radians(np.linspace(0, 36.9, 3691))
+    c = tip_contact(pose(g, th), 20.0, "right")
+    switch = np.degrees(th[np.flatnonzero(np.diff(c.edge))[0] + 1])
+    assert c.edge[0] == 1 and c.edge[-1] == 0                    # e2 then e1 (0-based 1, 0)
+    assert switch == pytest.approx(29.2, abs=0.3)
+
+
+def test_lever_design_heights_feasible(lever):
+    v = jawgen.toppling_verdict(lever, d_A=2.0, d_A_prime=0.9)
+    assert v.ok, v.message
+    res = jawgen.analyze(lever).to_dict()
+    cand = [c for c in res["candidates"] if c["d_A_prime"] == pytest.approx(0.9)][0]
+    assert any(lo <= 2.0 <= hi for lo, hi in cand["feasible_d_A"])
+
+
+def test_lever_printed_heights_fail_rolling_before_37(lever):
+    v = jawgen.toppling_verdict(lever, d_A=0.9, d_A_prime=2.0)
+    assert not v.ok and v.criterion == "rolling"
+    assert 30 < v.angle_deg < 37
+    assert "e1" in v.message and v.edge == 1
+
+
+def test_verdict_agrees_with_feasible_intervals(lever):
+    g = lever.geometry
+    td = radius.resolve_target(g)
+    G = toppling.toppling_graph(g, 8.7, td)
+    for h in np.linspace(1, 40, 79):
+        inside = any(lo + 1e-6 < h < hi - 1e-6 for lo, hi in G.feasible)
+        edge = any(abs(h - lo) < 1e-6 or abs(h - hi) < 1e-6 for lo, hi in G.feasible)
+        if not edge:
+            assert toppling.verdict(g, h, 8.7, td).ok == inside, h
+
+
+def test_target_too_far_is_a_field_error(lever):
+    with pytest.raises(jawgen.PartError) as e:
+        jawgen.toppling_verdict(lever, 2.0, 0.9, target_angle_deg=140)
+    assert e.value.field == "target_angle"
+
+
+def test_bad_heights_are_field_errors(lever):
+    with pytest.raises(jawgen.PartError) as e:
+        jawgen.toppling_verdict(lever, -1.0, 0.9)
+    assert e.value.field == "d_A"
+
+
+def test_candidates_are_epsilon_above_left_vertices(lever):
+    g = lever.geometry
+    hs = [h for h, _ in toppling.candidate_heights(g)]
+    assert hs[0] == pytest.approx(1.0)                           # ε above v1 on e6 (mm)
+    assert any(h == pytest.approx(7.7 + 1.0) for h in hs)        # ε above v6 on e5
+
+
+def test_round_tip_contact_moves_with_theta(lever):
+    g = lever.geometry
+    th = np.radians([0.0, 20.0])
+    c = disc_contact(pose(g, th), 20.0, 1.0, "right")
+    assert np.allclose(np.linalg.norm(c.centre - c.point, axis=1), 1.0)
+    assert abs(c.point[0, 1] - c.point[1, 1]) > 0.05            # the true contact height changes
+
+
+def test_jamming_blocks_low_tip_while_settling():
+    # a tall thin part tipped past its unstable angle: with high tip friction a low toppling tip can jam
+    p = jawgen.Part(outline=[[0, 0], [10, 0], [10, 40], [0, 40]], com=[5, 20], mu_table=0.5, mu_tip=0.8,
+                    target_angle=60)
+    g = p.geometry
+    rng = radius.toppling_range(g)
+    assert rng.theta_t < math.radians(60)
+    G = toppling.toppling_graph(g, 1.0, math.radians(60))
+    settling = (G.g < 0) & ~G.holds
+    assert settling.any()
+    assert np.isfinite(G.J[settling]).any()                     # some jamming window exists while settling
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(0.2, 0.95), st.floats(0.05, 0.8), st.floats(0.05, 0.8))
+def test_box_rolling_window_monotone(frac, mu_b, mu_t):
+    # a 20x30 box toppled at a fraction of its height: if a tip rolls it at the start, any higher tip on the same
+    # edge does too (the window on the vertical edge is [H, top])
+    p = jawgen.Part(outline=[[0, 0], [20, 0], [20, 30], [0, 30]], com=[10, 15], mu_table=mu_b, mu_tip=mu_t,
+                    target_angle=20)
+    g = p.geometry
+    st_ = toppling.evaluate(g, [0.01], frac * 30, 1.0)
+    if st_.rolls[0]:
+        higher = toppling.evaluate(g, [0.01], min(frac * 30 + 2, 29.9), 1.0)
+        assert higher.rolls[0]
