@@ -47,7 +47,7 @@ class FixturingCandidates:
     normal: np.ndarray         # (k, 2) outward normals at the contacts
     edge: np.ndarray           # (k,) edge index (−1 at a vertex)
     vertex: np.ndarray         # (k,) vertex index (−1 on an edge)
-    clearance: np.ndarray      # (k,) gap between the tip and every earlier pose (mm); > 0 accessible
+    clearance: np.ndarray      # (k,) signed gap between the tip and every earlier pose (mm); > 0 accessible
     found: np.ndarray          # (k,) the tip touches the final pose at that height
 
     @property
@@ -68,7 +68,11 @@ def fixturing_candidates(traj: Trajectory, side: str, heights, angle_tol: float,
     polys, _ = early_poses(traj, side, traj.theta_d - angle_tol, step, opening)
     pts = shapely.points(np.where(c.found[:, None], centre, 0.0))
     if len(polys):
-        dist = shapely.distance(pts[:, None], polys[None, :]).min(axis=1)
+        # signed distance to each earlier pose: negative inside it (a point tip buried in the part)
+        rings = shapely.get_exterior_ring(polys)
+        d = shapely.distance(pts[:, None], rings[None, :])
+        inside = shapely.contains_xy(polys[None, :], centre[:, None, 0], centre[:, None, 1])
+        dist = np.where(inside, -d, d).min(axis=1)
     else:
         dist = np.full(len(heights), np.inf)
     clearance = np.where(c.found, dist - traj.tip_radius, -np.inf)

@@ -344,19 +344,22 @@ def _explain(part, analysis, any_topple, access_fail, closure_fail) -> list:
     out = []
     if not any(c.feasible_d_A for c in analysis.candidates) or not any_topple:
         for cand in analysis.candidates:
-            # the most telling failure: the verdict at the height with the best (least negative) margin
+            # the most telling failure: the height that gets the part furthest before a criterion fails
             G = cand.graph
-            tops = np.nanmax(G.V, axis=1)
-            hs = np.linspace(0.02, 0.98, 25) * float(np.min(tops))
-            best = max(hs, key=lambda h: float(np.min(toppling.height_margin(G, h))))
-            v = toppling.verdict(g, best, cand.d_A_prime * sc, analysis.theta_d,
-                                 fmt=lambda x: f"{x / sc:.4g} {u}")
+            top0 = float(np.nanmax(G.V[0]))
+            best = None
+            for h in np.linspace(0.03, 0.97, 25) * top0:
+                v = toppling.verdict(g, h, cand.d_A_prime * sc, analysis.theta_d, fmt=lambda x: f"{x / sc:.4g} {u}")
+                if best is None or (v.angle_deg or 1e9) > (best[1].angle_deg or 1e9):
+                    best = (h, v)
+            h, v = best
             if v.ok:  # feasible for point tips but not with the round tips
                 out.append(f"with dA' = {cand.d_A_prime:.4g} {u}: point tips would topple the part, but not tips of "
                            f"radius {part.gripper.tip_radius / sc:.4g} {u}; try a smaller tip_radius")
             else:
                 out.append(f"{v.criterion}: with dA' = {cand.d_A_prime:.4g} {u} (on e{cand.edge}) no toppling "
-                           f"height works; the most robust try, dA = {best / sc:.4g} {u}, fails: {v.message}")
+                           f"height works; the best, dA = {h / sc:.4g} {u}, gets to {v.angle_deg:.1f}° and fails: "
+                           f"{v.message}")
         out.append("no toppling-tip height rolls the part to the target for any constraining-tip height: try a "
                    "smaller target angle, a lower A' (epsilon), or lower tip friction (mu_tip)")
         return out
@@ -369,4 +372,45 @@ def _explain(part, analysis, any_topple, access_fail, closure_fail) -> list:
     if closure_fail:
         out.append(f"form closure: {closure_fail} feasible toppling design(s) had accessible B and B' but no pair "
                    f"closes the grasp with A and A' without friction; try another target angle")
+    return out
+
+
+def check_design(part: Part, d_A: float, d_A_prime: float, d_B: float, d_B_prime: float) -> dict:
+    """Check a given four-tip design (tip-centre heights in part units) phase by phase: toppling verdict, whether B
+    and B' are accessible (touch the final pose and no earlier one), and the closure margin.  Returns a dict with
+    `ok`, and `toppling`, `B`, `B_prime`, `closure` entries each with `ok` and a `message`."""
+    from ..mechanics.analysis import toppling_verdict
+
+    g, sc, u = part.geometry, part.scale, part.units
+    grip = part.gripper
+    r = grip.tip_radius
+    theta_d = analyze(part).theta_d
+    v = toppling.verdict(g, d_A * sc, d_A_prime * sc, theta_d, tip_radius=r, fmt=lambda x: f"{x / sc:.4g} {u}")
+    out = {"toppling": {"ok": v.ok, "criterion": v.criterion, "angle_deg": v.angle_deg, "message": v.message}}
+    traj = trajectory(g, theta_d, d_A * sc, d_A_prime * sc, r)
+    opening = grip.stroke / 2 if grip.stroke else float(np.ptp(g.vertices[:, 0]))
+    contacts = {}
+    for name, side, h in (("B", "right", d_B), ("B_prime", "left", d_B_prime)):
+        c = fixturing_candidates(traj, side, [h * sc], grip.angle_tol, opening)
+        ok = bool(c.accessible[0])
+        if not c.found[0]:
+            msg = f"{name} at {h:.4g} {u} does not touch the part at the target angle"
+        elif ok:
+            msg = f"{name} at {h:.4g} {u} touches e{int(c.edge[0]) + 1} at the target and no earlier pose"
+        else:
+            msg = (f"{name} at {h:.4g} {u} is not accessible: it would touch the part {-c.clearance[0] / sc:.3g} {u} "
+                   f"deep before θd − {np.degrees(grip.angle_tol):.2g}°")
+        out[name] = {"ok": ok, "clearance": float(c.clearance[0] / sc), "message": msg}
+        contacts[name] = (c.contact_rel[0], c.normal[0], c.found[0])
+    pd = pose(g, [theta_d * (1 - 1e-12)])
+    cA = disc_contact(pd, d_A * sc, r, "right")
+    cAp = disc_contact(pd, d_A_prime * sc, r, "left")
+    if cA.found[0] and cAp.found[0] and contacts["B"][2] and contacts["B_prime"][2]:
+        P = np.stack([cA.point[0], cAp.point[0], contacts["B"][0], contacts["B_prime"][0]])
+        N = np.stack([cA.normal[0], cAp.normal[0], contacts["B"][1], contacts["B_prime"][1]])
+        q = float(closure_margin(contact_wrenches(P, N, g.size)))
+        out["closure"] = {"ok": q > 0, "margin": q, "message": f"closure margin {q:.4g}"}
+    else:
+        out["closure"] = {"ok": False, "margin": None, "message": "a tip does not touch the part at θd"}
+    out["ok"] = all(out[k]["ok"] for k in ("toppling", "B", "B_prime", "closure"))
     return out
