@@ -78,7 +78,28 @@ class Design:
             out.update({"tips": None, "contacts": {}, "contact_edges": {}, "margins": {}})
         out["alternatives"] = [tips_to_dict(t, p) for t in self.alternatives]
         out["reasons"] = list(self.reasons)
+        out["part_input"] = part_input(p)
         return out
+
+
+def part_input(p: Part) -> dict:
+    """The part as a part-file table (its own units), so design.json is self-contained (`jawgen verify`)."""
+    grip = {k: (getattr(p.gripper, k) / p.scale if k in p.gripper.LENGTHS and getattr(p.gripper, k) is not None
+                else getattr(p.gripper, k))
+            for k in ("tip_radius", "clearance", "tool_radius", "table_gap", "stroke", "grip_force", "wall_min",
+                      "finger_margin")}
+    grip = {k: float(round(v, 12)) for k, v in grip.items() if v is not None}
+    grip["angle_tol_deg"] = float(round(np.degrees(p.gripper.angle_tol), 12))
+    d = {"name": p.name, "units": p.units, "outline": p.outline.tolist(), "com": p.com.tolist(),
+         "thickness": p.thickness, "mu_table": list(p.mu_table), "mu_tip": list(p.mu_tip), "epsilon": p.epsilon,
+         "com_uncertainty": p.com_uncertainty, "gripper": grip}
+    if p.target_angle is not None:
+        d["target_angle"] = p.target_angle
+    if p.target_edge is not None:
+        d["target_edge"] = p.target_edge
+    if p.d_A_prime:
+        d["d_A_prime"] = list(p.d_A_prime)
+    return d
 
 
 def _r(v, scale):

@@ -1,0 +1,526 @@
+"""Tests for jawgen.mesh: loading, mass properties, exact stable poses, landing probabilities, the planar problem,
+and the shipped mesh parts (parts/make_mesh_parts.py)."""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+import shapely
+import trimesh
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+from scipy.spatial import ConvexHull
+from scipy.spatial.transform import Rotation
+
+from jawgen.mesh import (adjacent_poses, hull_tolerance, load_mesh, mass_properties, planar_problem, posed_mesh,
+                         stable_poses)
+
+ROOT = Path(__file__).resolve().parents[1]
+PARTS = ROOT / "parts"
+# JAWGEN_HYPOTHESIS_EXAMPLES raises the example count for a local fuzz run
+HYPOTHESIS = settings(deadline=None, max_examples=int(os.environ.get("JAWGEN_HYPOTHESIS_EXAMPLES", 40)),
+                      suppress_health_check=[HealthCheck.too_slow])
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# fixtures and independent reference implementations
+
+
+def prism(polygon_xy, length: float) -> trimesh.Trimesh:
+    """The polygon (in XY) extruded along +Z by `length`."""
+    return trimesh.creation.extrude_polygon(shapely.Polygon(polygon_xy), length)
+
+
+def triangular_prism(length: float = 20.0) -> trimesh.Trimesh:
+    return prism([(0, 0), (10, 0), (5, 5 * np.sqrt(3))], length)
+
+
+def brute_force_facets(vertices: np.ndarray, com: np.ndarray, tol: float):
+    """Independent reference: each hull plane's vertex set, its polygon (shapely), and the COM-projection test.
+
+    Returns dicts with the outward normal, polygon area, `stable` (shapely strict containment of the projected
+    COM) and `margin` (distance of the projected COM from the polygon boundary)."""
+    hull = ConvexHull(vertices)
+    facets, seen = [], set()
+    for equation in hull.equations:
+        normal, offset = equation[:3], -equation[3]
+        on_plane = np.flatnonzero(np.abs(vertices @ normal - offset) <= tol)
+        key = frozenset(on_plane.tolist())
+        if key in seen:
+            continue
+        seen.add(key)
+        pts = vertices[on_plane]
+        centre = pts.mean(axis=0)
+        # in-plane coordinates from the SVD of the facet points (a basis built differently from the module's)
+        _, _, vt = np.linalg.svd(pts - centre)
+        basis = vt[:2]
+        polygon = shapely.convex_hull(shapely.multipoints((pts - centre) @ basis.T))
+        projected = com - (com @ normal - offset) * normal
+        point = shapely.Point(*((projected - centre) @ basis.T))
+        facets.append({"normal": normal, "area": polygon.area, "stable": polygon.contains(point),
+                       "margin": polygon.exterior.distance(point)})
+    return facets
+
+
+def monte_carlo_shares(vertices: np.ndarray, com: np.ndarray, normals: np.ndarray, n: int = 200_000):
+    """Fraction of uniformly random directions from `com` whose ray leaves the hull through each facet."""
+    rng = np.random.default_rng(12345)
+    directions = rng.normal(size=(n, 3))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    offsets = (vertices @ normals.T).max(axis=0) - normals @ com
+    speed = directions @ normals.T
+    with np.errstate(divide="ignore"):
+        distance = np.where(speed > 0, offsets / speed, np.inf)
+    return np.bincount(np.argmin(distance, axis=1), minlength=len(normals)) / n
+
+
+def match(poses, normal) -> int:
+    """Index of the pose whose normal equals `normal`."""
+    dots = np.array([p.normal @ normal for p in poses])
+    assert dots.max() > 1 - 1e-9, f"no facet with normal {normal}"
+    return int(np.argmax(dots))
+
+
+def check_against_brute_force(mesh: trimesh.Trimesh, com: np.ndarray):
+    poses = stable_poses(mesh, com)
+    tol = hull_tolerance(mesh.vertices)
+    reference = brute_force_facets(np.asarray(mesh.vertices), com, tol)
+    assert len(poses) == len(reference)
+    for facet in reference:
+        pose = poses[match(poses, facet["normal"])]
+        assert pose.area == pytest.approx(facet["area"], rel=1e-9, abs=1e-9)
+        if facet["margin"] > 100 * tol:  # decide only where the reference is clear-cut
+            assert pose.stable == facet["stable"]
+    return poses
+
+
+def random_convex_mesh(seed: int, count: int) -> trimesh.Trimesh:
+    points = np.random.default_rng(seed).uniform(-10, 10, size=(count, 3))
+    return trimesh.convex.convex_hull(points)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# stable poses
+
+
+def test_box_poses_merge_coplanar_triangles_and_match_analytic_solid_angles():
+    size = np.array([10.0, 20.0, 30.0])
+    box = trimesh.creation.box(size).subdivide()  # 8 coplanar triangles and mid-edge vertices on every face
+    poses = check_against_brute_force(box, np.zeros(3))
+    assert len(poses) == 6
+    assert all(p.stable and len(p.facet_vertices) == 4 for p in poses)
+    for pose in poses:
+        axis = int(np.argmax(np.abs(pose.normal)))
+        a, b = np.delete(size, axis)
+        d = size[axis] / 2
+        # solid angle of an a x b rectangle seen from distance d above its centre
+        omega = 4 * np.arctan(a * b / (2 * d * np.sqrt(4 * d**2 + a**2 + b**2)))
+        assert pose.solid_angle == pytest.approx(omega, rel=1e-12)
+        assert pose.probability == pytest.approx(omega / (4 * np.pi), rel=1e-12)
+        assert pose.height == pytest.approx(d)
+        assert pose.area == pytest.approx(a * b)
+
+
+def test_cube_probabilities_are_one_sixth():
+    poses = stable_poses(trimesh.creation.box([7.0, 7.0, 7.0]), np.zeros(3))
+    assert [p.stable for p in poses] == [True] * 6
+    np.testing.assert_allclose([p.probability for p in poses], 1 / 6, rtol=1e-12)
+    assert sum(p.probability for p in poses) == pytest.approx(1.0, abs=1e-12)
+
+
+def test_triangular_prism_poses_angles_and_trimesh_cross_check():
+    mesh = triangular_prism(20.0)
+    poses = check_against_brute_force(mesh, mesh.center_mass)
+    assert len(poses) == 5 and all(p.stable for p in poses)
+    assert sorted(len(p.facet_vertices) for p in poses) == [3, 3, 4, 4, 4]
+    angles = sorted(round(pair["angle_deg"], 9) for pair in adjacent_poses(mesh, mesh.center_mass, poses))
+    assert angles == [90.0] * 6 + [120.0] * 3  # rolling a triangular prism across a long edge turns it 120 deg
+    # trimesh's (sampling) poses, with no COM noise, agree where every facet is stable
+    transforms, probabilities = trimesh.poses.compute_stable_poses(mesh, center_mass=mesh.center_mass,
+                                                                  n_samples=1, threshold=0.0)
+    for transform, probability in zip(transforms, probabilities):
+        normal = np.linalg.inv(transform)[:3, :3] @ [0.0, 0.0, -1.0]
+        assert poses[match(poses, normal)].probability == pytest.approx(probability, abs=1e-9)
+
+
+@HYPOTHESIS
+@given(seed=st.integers(0, 2**32 - 1), count=st.integers(5, 30), blend=st.floats(0.0, 0.9))
+def test_random_polyhedron_poses_match_brute_force(seed, count, blend):
+    mesh = random_convex_mesh(seed, count)
+    assume(mesh.volume > 50.0)
+    # a COM anywhere inside, not only the centroid: blend towards a random vertex
+    vertex = mesh.vertices[seed % len(mesh.vertices)]
+    com = (1 - blend) * mesh.center_mass + blend * vertex
+    poses = check_against_brute_force(mesh, com)
+    stable = [p for p in poses if p.stable]
+    assert stable, "every convex solid has a stable facet"
+    assert sum(p.probability for p in stable) == pytest.approx(1.0, abs=1e-12)
+    assert all(p.probability == 0.0 for p in poses if not p.stable)
+    for pose in poses:
+        # heights: support value minus COM offset; rolling always goes to a lower COM and ends on a stable facet
+        assert pose.height == pytest.approx((mesh.vertices @ pose.normal).max() - pose.normal @ com)
+        if not pose.stable:
+            assert pose.rolls_onto == pose.neighbours[pose.exit_edge]
+            assert poses[pose.rolls_onto].height < pose.height
+        # the table-frame transform puts the facet on z = 0, the part above it, the COM over the origin
+        placed = posed_mesh(mesh, pose.transform)
+        assert placed.bounds[0, 2] == pytest.approx(0.0, abs=1e-9)
+        corners = pose.facet_vertices @ pose.rotation.T + pose.transform[:3, 3]
+        np.testing.assert_allclose(corners[:, 2], 0.0, atol=1e-6)
+        np.testing.assert_allclose(pose.transform[:3, :3] @ com + pose.transform[:3, 3],
+                                   [0.0, 0.0, pose.height], atol=1e-9)
+
+
+@HYPOTHESIS
+@given(points=st.lists(st.tuples(*[st.integers(-6, 6)] * 3), min_size=6, max_size=25, unique=True))
+def test_lattice_polyhedron_poses_merge_exactly_coplanar_faces(points):
+    """Integer points: many exactly coplanar hull triangles and collinear points on facet edges."""
+    points = np.array(points, dtype=np.float64)
+    try:
+        mesh = trimesh.convex.convex_hull(points)
+    except Exception:
+        assume(False)
+    with np.errstate(invalid="ignore", divide="ignore"):  # flat hulls: trimesh divides by a zero volume
+        assume(mesh.volume > 5.0 and mesh.is_volume)
+    poses = check_against_brute_force(mesh, mesh.center_mass)
+    assert sum(p.probability for p in poses) == pytest.approx(1.0, abs=1e-12)
+    # neighbours are symmetric: each edge appears once in each facet it bounds
+    for pose in poses:
+        for other in pose.neighbours:
+            assert pose.index in poses[other].neighbours
+    # Euler: V - E + F = 2 on the merged polytope
+    edges = sum(len(p.facet_vertices) for p in poses) // 2
+    corners = {tuple(v) for p in poses for v in np.round(p.facet_vertices, 9)}
+    assert len(corners) - edges + len(poses) == 2
+
+
+def test_solid_angles_match_monte_carlo_ray_casting():
+    for mesh, com in [(trimesh.creation.box([10, 20, 30]), np.array([1.0, -2.0, 3.0])),
+                      (random_convex_mesh(7, 20), None)]:
+        com = mesh.center_mass if com is None else com
+        poses = stable_poses(mesh, com)
+        normals = np.array([p.normal for p in poses])
+        estimate = monte_carlo_shares(np.asarray(mesh.vertices), com, normals)
+        exact = np.array([p.solid_angle for p in poses]) / (4 * np.pi)
+        assert exact.sum() == pytest.approx(1.0, abs=1e-9)
+        np.testing.assert_allclose(estimate, exact, atol=0.004)  # ~4 standard errors at 200k rays
+
+
+def test_unstable_facet_passes_its_share_to_the_facet_it_rolls_onto():
+    # obtuse triangle A B C: the centroid (13.3, 1) lies beyond B, so face AB is unstable and rolls over B onto BC
+    mesh = prism([(0, 0), (10, 0), (30, 3)], 40.0)
+    com = mesh.center_mass
+    poses = stable_poses(mesh, com)
+    ab, bc = match(poses, [0, -1, 0]), match(poses, np.array([3.0, -20.0, 0]) / np.hypot(3, 20))
+    assert not poses[ab].stable and poses[ab].probability == 0.0
+    assert poses[ab].rolls_onto == bc and poses[bc].stable
+    normals = np.array([p.normal for p in poses])
+    shares = monte_carlo_shares(np.asarray(mesh.vertices), com, normals)
+    assert poses[bc].probability == pytest.approx(shares[ab] + shares[bc], abs=0.005)
+    # the exit edge is the one at B (x = 10): it is parallel to the extrusion and its corners have x = 10
+    edge = poses[ab].facet_vertices[[poses[ab].exit_edge, (poses[ab].exit_edge + 1) % 4]]
+    np.testing.assert_allclose(edge[:, 0], 10.0)
+    np.testing.assert_allclose(np.sort(edge[:, 2]), [0.0, 40.0])
+
+
+def test_facet_vertices_are_counter_clockwise_about_the_outward_normal():
+    poses = stable_poses(random_convex_mesh(3, 25), random_convex_mesh(3, 25).center_mass)
+    for pose in poses:
+        v = pose.facet_vertices
+        signed = 0.5 * np.cross(v - v[0], np.roll(v, -1, axis=0) - v[0]).sum(axis=0) @ pose.normal
+        assert signed == pytest.approx(pose.area, rel=1e-9)
+        assert np.linalg.det(pose.rotation) == pytest.approx(1.0)
+        np.testing.assert_allclose(pose.rotation @ pose.normal, [0, 0, -1], atol=1e-12)
+
+
+def test_com_outside_or_on_the_hull_is_rejected():
+    box = trimesh.creation.box([10, 10, 10])
+    for com in ([6.0, 0.0, 0.0], [5.0, 0.0, 0.0]):
+        with pytest.raises(ValueError, match="com"):
+            stable_poses(box, com)
+        with pytest.raises(ValueError, match="com"):
+            mass_properties(box, com=com)
+    with pytest.raises(ValueError, match="com"):
+        stable_poses(box, [0.0, 0.0])
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# mass properties and loading
+
+
+def test_mass_properties_density_and_com_override():
+    box = trimesh.creation.box([10, 10, 10])
+    props = mass_properties(box, density=2.7)
+    assert props.volume_mm3 == pytest.approx(1000.0)
+    assert props.mass_kg == pytest.approx(2.7e-3)  # 1 cm^3 of aluminium is 2.7 g
+    np.testing.assert_allclose(props.com, 0.0, atol=1e-12)
+    override = mass_properties(box, com=[1.0, 2.0, -3.0])
+    assert override.mass_kg is None and override.com_given
+    np.testing.assert_allclose(override.com, [1.0, 2.0, -3.0])
+    for bad in (0.0, -1.0, float("nan"), True, "2.7"):
+        with pytest.raises(ValueError, match="density"):
+            mass_properties(box, density=bad)
+
+
+def test_load_mesh_formats_scale_and_scene(tmp_path):
+    box = trimesh.creation.box([10, 20, 30])
+    for suffix in ("stl", "obj", "ply"):
+        box.export(tmp_path / f"box.{suffix}")
+        mesh = load_mesh(tmp_path / f"box.{suffix}", scale=25.4)
+        assert mesh.is_watertight and mesh.volume == pytest.approx(6000.0 * 25.4**3, rel=1e-6)
+    scene = trimesh.Scene([box, box.copy().apply_translation([50, 0, 0])])
+    scene.export(tmp_path / "two.glb")
+    assert load_mesh(tmp_path / "two.glb").volume == pytest.approx(12000.0, rel=1e-6)
+    inverted = box.copy()
+    inverted.invert()
+    inverted.export(tmp_path / "inverted.stl")
+    assert load_mesh(tmp_path / "inverted.stl").volume == pytest.approx(6000.0, rel=1e-6)
+    with pytest.raises(ValueError, match="scale"):
+        load_mesh(tmp_path / "box.stl", scale=0)
+
+
+def test_load_mesh_errors(tmp_path):
+    with pytest.raises(ValueError, match="mesh: file not found"):
+        load_mesh(tmp_path / "missing.stl")
+    (tmp_path / "garbage.stl").write_bytes(np.random.default_rng(0).bytes(700))
+    with pytest.raises(ValueError, match="mesh:"):
+        load_mesh(tmp_path / "garbage.stl")
+    (tmp_path / "empty.stl").write_bytes(b"")
+    with pytest.raises(ValueError, match="mesh:.*empty"):
+        load_mesh(tmp_path / "empty.stl")
+    (tmp_path / "garbage.ply").write_bytes(b"not a ply file at all")
+    with pytest.raises(ValueError, match="mesh: could not read"):
+        load_mesh(tmp_path / "garbage.ply")
+
+    box = trimesh.creation.box([10, 20, 30])
+    open_box = trimesh.Trimesh(box.vertices, box.faces[:-2])  # one face missing
+    open_box.export(tmp_path / "open.stl")
+    with pytest.raises(ValueError, match="not watertight.*use_hull"):
+        load_mesh(tmp_path / "open.stl")
+    hull = load_mesh(tmp_path / "open.stl", use_hull=True)
+    assert hull.is_watertight and hull.volume == pytest.approx(6000.0)
+
+    # a closed surface with no volume: a tetrahedron whose four points are coplanar
+    flat = trimesh.Trimesh([[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0]],
+                           [[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]], process=False)
+    flat.export(tmp_path / "flat.stl")
+    with pytest.raises(ValueError, match="mesh:.*(volume|flat|watertight)"):
+        load_mesh(tmp_path / "flat.stl")
+    with pytest.raises(ValueError, match="mesh:.*flat"):
+        load_mesh(tmp_path / "flat.stl", use_hull=True)
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# the planar problem
+
+
+def _rigid_motion(seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    motion = np.eye(4)
+    motion[:3, :3] = Rotation.random(random_state=rng).as_matrix()
+    motion[:3, 3] = rng.uniform(-50, 50, 3)
+    return motion
+
+
+def _check_planar_frame(mesh, problem, poses):
+    """Conventions every planar problem obeys: the frame, the outline, the tipping direction."""
+    transform = problem.transform
+    assert np.linalg.det(transform[:3, :3]) == pytest.approx(1.0)  # right-handed, no mirror
+    placed = posed_mesh(mesh, transform)
+    tol = 1e-6 * max(1.0, np.linalg.norm(np.ptp(mesh.vertices, axis=0)))
+    assert placed.bounds[0, 2] == pytest.approx(0.0, abs=tol)  # resting facet on the table, part above it
+    initial = poses[problem.initial_pose]
+    facet = initial.facet_vertices @ transform[:3, :3].T + transform[:3, 3]
+    np.testing.assert_allclose(facet[:, 2], 0.0, atol=tol)
+    assert facet[:, 0].min() == pytest.approx(0.0, abs=tol)  # the facet lies towards +X of the pivot edge
+    pivot = problem.pivot_edge @ transform[:3, :3].T + transform[:3, 3]
+    np.testing.assert_allclose(pivot[:, [0, 2]], 0.0, atol=tol)  # the pivot edge is the Y axis,
+    assert pivot[1, 1] > pivot[0, 1]  # and Y runs from its first corner to its second
+    # outline: CCW, from C = (0, 0) then v2 = (w, 0) on the table, and it is the projection's convex hull
+    outline = problem.outline
+    np.testing.assert_array_equal(outline[0], [0.0, 0.0])
+    assert outline[1, 1] == 0.0 and outline[1, 0] > 0
+    assert shapely.Polygon(outline).exterior.is_ccw
+    projection = shapely.convex_hull(shapely.multipoints(placed.vertices[:, [0, 2]]))
+    assert shapely.Polygon(outline).symmetric_difference(projection).area < 1e-9 * projection.area
+    assert 0 < problem.com[0] < outline[1, 0]  # a stable initial pose: the COM is over the resting edge
+    np.testing.assert_allclose(problem.com_3d[[0, 2]], problem.com)
+    assert problem.thickness == pytest.approx(np.ptp(placed.vertices[:, 1]))
+    assert problem.y_range[0] == pytest.approx(-problem.thickness / 2, abs=tol)
+    assert problem.y_range[1] == pytest.approx(problem.thickness / 2, abs=tol)
+    # the exterior angle at the pivot of the outline is the landing angle
+    a, b = outline[1] - outline[0], outline[-1] - outline[0]
+    interior = np.arccos(a @ b / np.linalg.norm(a) / np.linalg.norm(b))
+    assert np.pi - interior == pytest.approx(problem.landing_angle, abs=1e-9)
+    # tipping counter-clockwise in XZ (the right-handed rotation about -Y) by the landing angle lands the
+    # landing facet on the table, and nothing passes below the table on the way
+    landing = poses[problem.landing_pose]
+    for theta in np.linspace(0.0, problem.landing_angle, 7):
+        c, s = np.cos(theta), np.sin(theta)
+        tip = np.array([[c, 0, -s], [0, 1, 0], [s, 0, c]])
+        assert (placed.vertices @ tip.T)[:, 2].min() >= -tol
+    np.testing.assert_allclose(tip @ transform[:3, :3] @ landing.normal, [0, 0, -1], atol=1e-9)
+    # at the start the right side rises and the COM moves towards -X: the part falls to the left
+    c, s = np.cos(1e-3), np.sin(1e-3)
+    start = placed.vertices @ np.array([[c, 0, -s], [0, 1, 0], [s, 0, c]]).T
+    right_side = placed.vertices[:, 0] > outline[1, 0] / 2
+    assert (start[right_side, 2] > placed.vertices[right_side, 2]).all()
+    assert c * problem.com[0] - s * problem.com[1] < problem.com[0]
+
+
+@HYPOTHESIS
+@given(seed=st.integers(0, 2**32 - 1), count=st.integers(3, 9), length=st.floats(1.0, 60.0),
+       convex=st.booleans())
+def test_outline_of_an_extruded_polygon_is_the_polygon(seed, count, length, convex):
+    rng = np.random.default_rng(seed)
+    # a star-shaped polygon (non-convex in general) or its convex hull
+    angles = np.sort(rng.uniform(0, 2 * np.pi, count + 3))
+    radii = rng.uniform(5.0, 25.0, len(angles))
+    polygon = shapely.Polygon(np.column_stack([radii * np.cos(angles), radii * np.sin(angles)]))
+    assume(polygon.is_valid and polygon.area > 30.0)
+    if convex:
+        polygon = polygon.convex_hull
+    motion = _rigid_motion(seed)
+    mesh = prism(polygon.exterior.coords[:-1], length).apply_transform(motion)
+    com = mesh.center_mass
+    poses = stable_poses(mesh, com)
+    extrusion = motion[:3, :3] @ [0.0, 0.0, 1.0]
+    sides = [p for p in poses if p.stable and abs(p.normal @ extrusion) < 1e-9]
+    assert sides, "a prism can always rest on one of its side faces"
+    for side in sides[:2]:
+        k = len(side.facet_vertices)
+        edges = [j for j in range(k)
+                 if abs(np.cross(side.facet_vertices[(j + 1) % k] - side.facet_vertices[j], extrusion)).max()
+                 < 1e-6 * length]
+        assert len(edges) == 2  # a side face is a rectangle with two edges along the extrusion
+        for edge in edges:
+            problem = planar_problem(mesh, com, side.index, toppling_edge=edge)
+            _check_planar_frame(mesh, problem, poses)
+            assert problem.target_angle is None
+            assert problem.thickness == pytest.approx(length, rel=1e-9)
+            # the polygon, carried into the planar frame, is the outline (up to a 2D rigid motion or mirror)
+            ring = np.column_stack([np.asarray(polygon.convex_hull.exterior.coords)[:-1],
+                                    np.zeros(len(polygon.convex_hull.exterior.coords) - 1)])
+            moved = ring @ motion[:3, :3].T + motion[:3, 3]
+            planar = moved @ problem.transform[:3, :3].T + problem.transform[:3, 3]
+            expected = shapely.Polygon(planar[:, [0, 2]])
+            difference = shapely.Polygon(problem.outline).symmetric_difference(expected).area
+            assert difference < 1e-6 * polygon.area
+
+
+def test_planar_problem_with_target_pose_gives_the_target_angle():
+    # a hexagonal prism rotates 60 deg from one side face onto the next
+    hexagon = [(10 * np.cos(a), 10 * np.sin(a)) for a in np.arange(6) * np.pi / 3]
+    mesh = prism(hexagon, 8.0).apply_transform(_rigid_motion(5))
+    poses = stable_poses(mesh, mesh.center_mass)
+    side = next(p for p in poses if len(p.facet_vertices) == 4)
+    for edge, target in enumerate(side.neighbours):
+        problem = planar_problem(mesh, mesh.center_mass, side.index, target_pose=int(target))
+        _check_planar_frame(mesh, problem, poses)
+        expected = 60.0 if len(poses[target].facet_vertices) == 4 else 90.0
+        assert np.degrees(problem.target_angle) == pytest.approx(expected)
+        assert problem.toppling_edge == edge and problem.landing_pose == target
+        same = planar_problem(mesh, mesh.center_mass, side.index, toppling_edge=edge)
+        np.testing.assert_allclose(same.transform, problem.transform)
+
+
+def test_planar_problem_argument_errors():
+    box = trimesh.creation.box([10, 20, 30])
+    com = np.zeros(3)
+    poses = stable_poses(box, com)
+    opposite = match(poses, -poses[0].normal)
+    with pytest.raises(ValueError, match="target_pose.*shares no edge"):
+        planar_problem(box, com, 0, target_pose=opposite)
+    with pytest.raises(ValueError, match="exactly one"):
+        planar_problem(box, com, 0)
+    with pytest.raises(ValueError, match="exactly one"):
+        planar_problem(box, com, 0, target_pose=int(poses[0].neighbours[0]), toppling_edge=0)
+    with pytest.raises(ValueError, match="toppling_edge.*out of range"):
+        planar_problem(box, com, 0, toppling_edge=4)
+    with pytest.raises(ValueError, match="initial_pose"):
+        planar_problem(box, com, 6, toppling_edge=0)
+    with pytest.raises(ValueError, match="initial_pose"):
+        planar_problem(box, com, 1.0, toppling_edge=0)
+    obtuse = prism([(0, 0), (10, 0), (30, 3)], 40.0)
+    unstable = next(p for p in stable_poses(obtuse, obtuse.center_mass) if not p.stable)
+    with pytest.raises(ValueError, match="initial_pose.*not stable"):
+        planar_problem(obtuse, obtuse.center_mass, unstable.index, toppling_edge=0)
+    with pytest.raises(ValueError, match="transform"):
+        posed_mesh(box, np.diag([2.0, 1.0, 1.0, 1.0]))
+
+
+def test_posed_mesh_keeps_a_mirrored_solid_outward():
+    box = trimesh.creation.box([10, 20, 30])
+    mirrored = posed_mesh(box, np.diag([-1.0, 1.0, 1.0, 1.0]))
+    assert mirrored.is_watertight and mirrored.volume == pytest.approx(6000.0)
+    assert box.vertices[0, 0] == -mirrored.vertices[0, 0]  # a copy: the input is not moved
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# the shipped mesh parts
+
+
+def _generator():
+    spec = importlib.util.spec_from_file_location("make_mesh_parts", PARTS / "make_mesh_parts.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_generator_is_deterministic_and_the_shipped_files_are_current(tmp_path):
+    generator = _generator()
+    first = generator.write_parts(tmp_path / "a")
+    second = generator.write_parts(tmp_path / "b")
+    for a, b in zip(first, second):
+        assert a.read_bytes() == b.read_bytes(), a.name
+        shipped = PARTS / a.relative_to(tmp_path / "a")
+        assert shipped.read_bytes() == a.read_bytes(), f"{shipped} is stale: rerun parts/make_mesh_parts.py"
+
+
+@pytest.mark.parametrize("name", ["l-bracket", "boss-lever"])
+def test_shipped_parts_load_and_describe_a_plausible_grasp(name):
+    text = (PARTS / f"{name}.toml").read_text()
+    assert text.startswith(f"# {name}: generated by parts/make_mesh_parts.py")
+    fields = tomllib.loads(text)
+    assert fields["name"] == name and fields["units"] == "mm"
+    stl = PARTS / fields["mesh"]
+    assert stl.stat().st_size < 200_000
+    mesh = load_mesh(stl)
+    com = mass_properties(mesh, density=fields["density"]).com
+    poses = stable_poses(mesh, com)
+    assert any(p.stable for p in poses)
+    assert sum(p.probability for p in poses) == pytest.approx(1.0, abs=1e-12)
+    initial = fields["initial_pose"]
+    assert poses[initial].stable
+    assert 20.0 <= fields["target_angle"] <= 80.0
+    for key in ("mu_table", "mu_tip", "epsilon"):
+        assert isinstance(fields[key], float)
+    if "target_pose" in fields:
+        problem = planar_problem(mesh, com, initial, target_pose=fields["target_pose"])
+        assert poses[fields["target_pose"]].stable
+        assert fields["target_angle"] == pytest.approx(np.degrees(problem.target_angle), abs=1e-5)
+    else:
+        problem = planar_problem(mesh, com, initial, toppling_edge=fields["toppling_edge"])
+        assert fields["target_angle"] < np.degrees(problem.landing_angle)
+    _check_planar_frame(mesh, problem, poses)
+
+
+def test_boss_lever_thickness_varies_along_y():
+    mesh = load_mesh(PARTS / "meshes" / "boss-lever.stl")
+    com = mass_properties(mesh).com
+    fields = tomllib.loads((PARTS / "boss-lever.toml").read_text())
+    problem = planar_problem(mesh, com, fields["initial_pose"], target_pose=fields["target_pose"])
+    assert problem.thickness == pytest.approx(12.0)  # 6 mm plate + 6 mm boss
+    placed = posed_mesh(mesh, problem.transform)
+    # away from the boss the part spans only the plate's 6 mm
+    plate_only = placed.vertices[placed.vertices[:, 2] < 20.0]
+    assert np.ptp(plate_only[:, 1]) == pytest.approx(6.0)
+    # the COM lies off the mid-plane, in the plate's half, but shifted from the plate's centre towards the boss
+    plate_centre = 0.5 * (plate_only[:, 1].min() + plate_only[:, 1].max())
+    assert abs(plate_centre) == pytest.approx(3.0)
+    assert 0.1 < problem.com_3d[1] / plate_centre < 0.95
