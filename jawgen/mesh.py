@@ -723,3 +723,68 @@ def _check_com(mesh: trimesh.Trimesh, com, facets: _Facets | None = None) -> np.
             "mesh centroid"
         )
     return com
+
+
+# ----------------------------------------------------------------------------------------------------------------
+# part files with `mesh = ...` (called by jawgen.part.part_from_dict)
+
+def part_fields(data: dict, base) -> dict:
+    """Reduce a mesh part-file table to its planar problem, in the part's units.
+
+    Fields: `mesh` (path relative to the part file, inside its folder), `units`, `density` (g/cm³) or `com`
+    ([x, y, z] in units), optional `use_hull`, `initial_pose` (default: the most probable stable pose),
+    `target_pose` or `toppling_edge`.  Returns {"outline", "com", "thickness"} (part units) plus "problem"
+    (PlanarProblem, mm), "mesh" (the loaded mesh, mm), "poses", "path".  Errors name the field (PartError).
+    """
+    from .part import UNITS_MM, PartError
+
+    def fail(exc):
+        msg = str(exc)
+        field = msg.split(":", 1)[0] if ":" in msg and " " not in msg.split(":", 1)[0] else "mesh"
+        text = msg.split(":", 1)[1].strip() if field != "mesh" or msg.startswith("mesh:") else msg
+        return PartError(field, text)
+
+    raw = data["mesh"]
+    if not isinstance(raw, str) or not raw.strip():
+        raise PartError("mesh", f"must be a file path (a string), got {raw!r}")
+    base = Path(base) if base is not None else Path.cwd()
+    path = (base / raw).resolve() if not Path(raw).is_absolute() else Path(raw).resolve()
+    try:
+        path.relative_to(base.resolve())
+    except ValueError:
+        raise PartError("mesh", f"{raw!r} points outside the part file's folder {base}; keep meshes beside the "
+                                f"part file (e.g. meshes/part.stl)")
+    scale = UNITS_MM[data["units"]]
+    use_hull = data.get("use_hull", False)
+    if not isinstance(use_hull, bool):
+        raise PartError("use_hull", f"must be true or false, got {use_hull!r}")
+    if "density" not in data and "com" not in data:
+        raise PartError("density", "a mesh part needs `density` (g/cm^3) or `com` ([x, y, z] in the part's units)")
+    try:
+        mesh = load_mesh(path, scale=scale, use_hull=use_hull)
+        com = data.get("com")
+        if com is not None:
+            if not isinstance(com, list) or len(com) != 3 or any(
+                    isinstance(c, bool) or not isinstance(c, (int, float)) for c in com):
+                raise PartError("com", f"a mesh part's com must be [x, y, z] numbers, got {com!r}")
+            com = np.asarray(com, float) * scale
+        density = data.get("density")
+        if density is not None:
+            density = _positive_finite(density, "density", "give the material density in g/cm^3")
+        mp = mass_properties(mesh, density=density, com=com)
+        poses = stable_poses(mesh, mp.com)
+        initial = data.get("initial_pose")
+        if initial is None:
+            initial = next(p.index for p in poses if p.stable)
+        target_pose, edge = data.get("target_pose"), data.get("toppling_edge")
+        if target_pose is None and edge is None:
+            raise PartError("toppling_edge", "a mesh part needs `target_pose` (a pose from `jawgen poses`) or "
+                                             "`toppling_edge` (an edge of the initial pose's facet)")
+        pp = planar_problem(mesh, mp.com, initial, target_pose=target_pose, toppling_edge=edge)
+    except PartError:
+        raise
+    except ValueError as exc:
+        raise fail(exc) from None
+    return {"outline": (pp.outline / scale).tolist(), "com": (pp.com / scale).tolist(),
+            "thickness": float(pp.thickness / scale), "problem": pp, "mesh": mesh, "poses": poses, "path": str(path),
+            "mass": mp}

@@ -30,6 +30,7 @@ import trimesh
 from jawgen.mesh import load_mesh, mass_properties, planar_problem, stable_poses
 
 HERE = Path(__file__).resolve().parent
+LEVER_TARGET_DEG = 20.0
 SEGMENTS = 64  # around a boss or a hole: < 0.1 % radius chord error, a few hundred triangles
 
 # The lever's outline in XZ, counter-clockwise from the pivot v1. e6 = v6 -> v1 leaves v1 at 135 deg, so the
@@ -161,13 +162,16 @@ def build_parts() -> dict[str, tuple[bytes, Callable[[Path], str]]]:
         e6_normal = np.array([-np.sqrt(0.5), 0.0, -np.sqrt(0.5)])  # outward normal of e6 (v6 -> v1 at 135 deg)
         target = next(p for p in poses if p.normal @ e6_normal > 0.999)
         problem = planar_problem(mesh, com, initial.index, target_pose=target.index)
-        angle = round(float(np.degrees(problem.target_angle)), 6)
-        fields = _common_fields("boss-lever") | {"initial_pose": initial.index, "target_pose": target.index,
-                                                  "target_angle": angle}
+        landing = float(np.degrees(problem.target_angle))
+        # The full 45 deg turn onto the slanted edge passes θt (about 30 deg) and no toppling height rolls it there
+        # with these frictions; 20 deg, in the rolling phase, has a compensatory grasp (jawgen design finds one).
+        fields = _common_fields("boss-lever") | {"initial_pose": initial.index,
+                                                  "toppling_edge": int(problem.toppling_edge),
+                                                  "target_angle": LEVER_TARGET_DEG}
         note = (f"Chosen: initial_pose {initial.index} (standing on its 30 mm bottom edge, p = "
-                f"{initial.probability:.4f}), tipped onto target_pose {target.index} (its slanted 16 mm edge, "
-                f"stable: {target.stable}) over edge {problem.toppling_edge} of the initial facet: "
-                f"target_angle {angle:.3f} deg as computed by jawgen.mesh.planar_problem.")
+                f"{initial.probability:.4f}), tipped over edge {problem.toppling_edge} of the initial facet, "
+                f"towards pose {target.index} (its slanted 16 mm edge, stable: {target.stable}, reached after "
+                f"{landing:.3f} deg); the target is {LEVER_TARGET_DEG:.0f} deg, before θt.")
         return _toml_text("boss-lever", "A 6 mm lever plate with a 16 mm boss 6 mm proud on one face and a 7 mm "
                           "bore.", fields, poses, note)
 

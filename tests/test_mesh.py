@@ -514,7 +514,7 @@ def test_boss_lever_thickness_varies_along_y():
     mesh = load_mesh(PARTS / "meshes" / "boss-lever.stl")
     com = mass_properties(mesh).com
     fields = tomllib.loads((PARTS / "boss-lever.toml").read_text())
-    problem = planar_problem(mesh, com, fields["initial_pose"], target_pose=fields["target_pose"])
+    problem = planar_problem(mesh, com, fields["initial_pose"], toppling_edge=fields["toppling_edge"])
     assert problem.thickness == pytest.approx(12.0)  # 6 mm plate + 6 mm boss
     placed = posed_mesh(mesh, problem.transform)
     # away from the boss the part spans only the plate's 6 mm

@@ -155,7 +155,7 @@ def _toppling_choices(graph: toppling.ToppleGraph, intervals_mm, per_interval: i
     best = max(m for m, _ in out)
     good = sorted((h, m) for m, h in out if m >= 0.25 * best)
     idx = np.unique(np.linspace(0, len(good) - 1, min(keep, len(good))).round().astype(int))
-    return [(good[i][1], good[i][0]) for i in idx]
+    return [good[i] for i in idx]                                 # (height, margin)
 
 
 def access_margin(heights, accessible) -> np.ndarray:
@@ -371,9 +371,10 @@ def _explain(part, analysis, any_topple, access_fail, closure_fail) -> list:
             best = None
             for h in np.linspace(0.03, 0.97, 25) * top0:
                 v = toppling.verdict(g, h, cand.d_A_prime * sc, analysis.theta_d, fmt=lambda x: f"{x / sc:.4g} {u}")
-                if best is None or (v.angle_deg or 1e9) > (best[1].angle_deg or 1e9):
-                    best = (h, v)
-            h, v = best
+                reach = 1e9 if v.angle_deg is None else v.angle_deg
+                if best is None or reach > best[2]:
+                    best = (h, v, reach)
+            h, v, _ = best
             if v.ok:  # feasible for point tips but not with the round tips
                 out.append(f"with dA' = {cand.d_A_prime:.4g} {u}: point tips would topple the part, but not tips of "
                            f"radius {part.gripper.tip_radius / sc:.4g} {u}; try a smaller tip_radius")

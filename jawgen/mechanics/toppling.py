@@ -253,7 +253,7 @@ def feasible_intervals(lo: np.ndarray, hi: np.ndarray, min_width: float = 0.0) -
     # gaps per row: (-inf, slo[0]), (shi[j], slo[j+1]), (shi[-1], inf)
     g_start = np.concatenate([np.full((m, 1), -np.inf), shi], axis=1).ravel()
     g_end = np.concatenate([slo, np.full((m, 1), np.inf)], axis=1).ravel()
-    real = g_start < g_end
+    real = g_end - g_start > min_width          # a zero-width gap is two allowed pieces meeting (an edge switch)
     g_start, g_end = g_start[real], g_end[real]
     if g_start.size == 0:
         return [(0.0, np.inf)]
