@@ -83,6 +83,7 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
             built = build_and_check(d, tmp, styles=("tips", "swept") if jaws == "both" else (jaws,), sweep=sweep)
             timings["jaws"] = time.perf_counter() - t
             result.checks = built.checks
+            result.jaws = built.profiles
             result.files += built.files
             doc["checks_ok"] = bool(built.checks.ok)
             doc["files"] = sorted(built.files)
@@ -103,7 +104,7 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
         if report:
             from .report import write_report
             t = time.perf_counter()
-            result.files += write_report(d, tmp, checks=result.checks)
+            result.files += write_report(d, tmp, checks=result.checks, jaws=getattr(result, "jaws", None))
             timings["report"] = time.perf_counter() - t
     ok = d.feasible and (result.checks is None or result.checks.ok) and not result.messages
     result.exit_code = 0 if ok else 1

@@ -160,8 +160,9 @@ def disc_contact(p: Pose, centre_height, radius: float, side: str) -> DiscContac
     use_edge = np.isfinite(xe) & (~np.isfinite(xv) | (sgn * xe >= sgn * xv - 1e-12 * radius))
     found = np.isfinite(xe) | np.isfinite(xv)
     centre = np.stack([np.where(use_edge, xe, xv), zc[:, 0]], axis=-1)
-    normal = np.where(use_edge[:, None], nrm[rows, ie], (centre - v0[rows, iv]) / radius)
-    point = centre - radius * normal
+    with np.errstate(invalid="ignore"):             # rows without contact (inf) are masked below
+        normal = np.where(use_edge[:, None], nrm[rows, ie], (centre - v0[rows, iv]) / radius)
+        point = centre - radius * normal
     edge = np.where(found & use_edge, ie, -1)
     vertex = np.where(found & ~use_edge, iv, -1)
     point[~found] = np.nan
