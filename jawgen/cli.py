@@ -89,11 +89,17 @@ def cmd_plot_graph(args) -> int:
 # ----------------------------------------------------------------------------------------------------------------
 
 def build_parser() -> argparse.ArgumentParser:
+    top = argparse.ArgumentParser(add_help=False)
+    top.add_argument("-q", "--quiet", action="store_true", help="print only errors and the result")
+    top.add_argument("-v", "--verbose", action="count", default=0, help="more detail (repeat for tracebacks)")
+    # the subcommands accept the same flags; SUPPRESS keeps `jawgen -q CMD` from being reset by CMD's defaults
     common = argparse.ArgumentParser(add_help=False)
-    common.add_argument("-q", "--quiet", action="store_true", help="print only errors and the result")
-    common.add_argument("-v", "--verbose", action="count", default=0, help="more detail (repeat for tracebacks)")
+    common.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS,
+                        help="print only errors and the result")
+    common.add_argument("-v", "--verbose", action="count", default=argparse.SUPPRESS,
+                        help="more detail (repeat for tracebacks)")
     p = _Parser(prog="jawgen", description="Design gripper jaws that re-orient a part while they grasp it.",
-                parents=[common],
+                parents=[top],
                 epilog="Exit codes: 0 ok, 1 no design / failed check (reasons printed), 2 bad input.")
     p.add_argument("--version", action="version", version=f"jawgen {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)

@@ -1,8 +1,22 @@
-"""Plots (matplotlib, imported only here so the analysis stays fast): the constrained toppling graph (the paper's
-Figures 5 and 7) and pictures of the grasp.  All functions take part-unit values and return a matplotlib Figure."""
+"""Plots (matplotlib, imported only inside these functions so the analysis stays fast): the constrained toppling graph
+(the paper's Figures 5 and 7), the part, pictures of the grasp, dimensioned jaw drawings and the grasp animation.
+
+The `*_figure` functions take part-unit values (display frame: x to the right as the user sees the part, z up, the
+table at z = 0) and return a matplotlib Figure; `figure_png` turns one into deterministic PNG bytes.  `gif_bytes`
+draws `Scene`s with Pillow (no matplotlib: fast, fixed frames).
+"""
 from __future__ import annotations
 
+import io
+from dataclasses import dataclass
+
 import numpy as np
+
+#: colours of the four tips (A and A' match the graph's dA and dA' lines)
+TIP_COLOURS = {"A": "#d62728", "B": "#ff7f0e", "A_prime": "#9467bd", "B_prime": "#2ca02c"}
+TIP_LABELS = {"A": "A", "B": "B", "A_prime": "A′", "B_prime": "B′"}
+PART_FACE, PART_EDGE = "#cfe0f5", "#1f4e89"
+JAW_FACE, JAW_EDGE = "#d9d9d9", "#4d4d4d"
 
 
 def _plt():
@@ -14,7 +28,7 @@ def _plt():
     return plt
 
 
-def toppling_graph_figure(analysis, candidate=None, d_A=None, title=None):
+def toppling_graph_figure(analysis, candidate=None, d_A=None, title=None, figsize=(8.5, 5.2), dpi=110):
     """The constrained toppling graph of one A' candidate: R(θ), the right-chain vertex heights V_ir(θ), the rolling
     heights H_i(θ) (solid, per edge), the jamming heights J_i(θ) (dashed), the height h_s below which closing turns the
     part back (dotted), the feasible dA band shaded, A' and (optionally) the chosen dA drawn as lines."""
@@ -27,7 +41,7 @@ def toppling_graph_figure(analysis, candidate=None, d_A=None, title=None):
     G = candidate.graph
     th = np.degrees(G.thetas)
     sign = -1.0 if part.geometry.mirrored else 1.0
-    fig, ax = plt.subplots(figsize=(8.5, 5.2), dpi=110)
+    fig, ax = plt.subplots(figsize=figsize, dpi=dpi)
     n = G.V.shape[1]
     colors = plt.cm.tab10(np.arange(n) % 10)
     for i in range(n):
@@ -58,6 +72,9 @@ def toppling_graph_figure(analysis, candidate=None, d_A=None, title=None):
         ax.axhspan(lo, hi, color="tab:green", alpha=0.13, zorder=0)
     if candidate.feasible_d_A:
         ax.plot([], [], color="tab:green", alpha=0.3, lw=8, label="feasible dA")
+    if not candidate.feasible_d_A:
+        ax.annotate("no feasible dA for this dA'", (0.98, 0.97), xycoords="axes fraction", ha="right", va="top",
+                    fontsize=10, color="tab:red", fontweight="bold")
     ax.axhline(candidate.d_A_prime, color="tab:purple", lw=1.2, ls="-.", label=f"dA' = {candidate.d_A_prime:.3g}")
     if d_A is not None:
         ax.axhline(d_A, color="tab:red", lw=1.4, label=f"dA = {d_A:.3g}")
@@ -81,3 +98,437 @@ def toppling_graph_figure(analysis, candidate=None, d_A=None, title=None):
     ax.legend(fontsize=7, loc="upper left", ncol=2, framealpha=0.85)
     fig.tight_layout()
     return fig
+
+
+# ------------------------------------------------------------------------------------------------ output
+def figure_png(fig) -> bytes:
+    """PNG bytes of a figure (fixed dpi of the figure, no metadata: identical input gives identical bytes); closes
+    the figure."""
+    plt = _plt()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", metadata={"Software": None})
+    plt.close(fig)
+    return buf.getvalue()
+
+
+# ------------------------------------------------------------------------------------------------- scenes
+@dataclass(frozen=True, eq=False)
+class Scene:
+    """One picture of the grasp, display frame, part units (x to the right as the user sees the part, z up, the
+    table z = 0).
+
+    part: (n, 2) outline; com, pivot: (2,); tips: ((name, centre (2,), radius), ...) with names "A", "B",
+    "A_prime", "B_prime"; jaws: ((label, rings, holes), ...) with rings a tuple of (k, 2) arrays (the exterior
+    first, then any interior rings) and holes ((centre (2,), diameter), ...); label: caption text.
+    """
+
+    part: np.ndarray
+    com: np.ndarray
+    pivot: np.ndarray
+    tips: tuple
+    jaws: tuple = ()
+    label: str = ""
+
+
+def scene_bounds(scenes, margin: float = 0.08, with_jaws: bool = False) -> tuple:
+    """(xmin, zmin, xmax, zmax) covering every scene's part and tips (and jaws if with_jaws), grown by `margin`
+    times the larger extent; zmin is below the table so that it shows."""
+    pts = []
+    for s in scenes:
+        pts.append(s.part)
+        for _, c, r in s.tips:
+            pts.append(np.array([c - r, c + r]))
+        if with_jaws:
+            for _, rings, _ in s.jaws:
+                pts.append(rings[0])
+    P = np.concatenate(pts)
+    lo, hi = P.min(axis=0), P.max(axis=0)
+    ext = float(max(hi - lo))
+    lo = lo - margin * ext
+    hi = hi + margin * ext
+    lo[1] = min(lo[1], -margin * ext)
+    return (float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1]))
+
+
+def _ring_path(rings):
+    from matplotlib.path import Path as MPath
+
+    verts, codes = [], []
+    for r in rings:
+        r = np.asarray(r, float)
+        verts += [*r, r[0]]
+        codes += [MPath.MOVETO] + [MPath.LINETO] * (len(r) - 1) + [MPath.CLOSEPOLY]
+    return MPath(np.asarray(verts), codes)
+
+
+def draw_scene(ax, scene: Scene, bounds=None, *, labels: bool = True, fontsize: float = 7):
+    """Draw a Scene on matplotlib axes: table, jaw profiles (grey, with mount holes), the part (blue, COM and
+    pivot marked), the tips as discs; without jaw profiles each jaw's two tips are joined by a line (one rigid
+    jaw)."""
+    from matplotlib.patches import Circle, PathPatch, Polygon as MPolygon
+
+    if bounds is None:
+        bounds = scene_bounds([scene])
+    x0, z0, x1, z1 = bounds
+    ax.axhspan(z0, 0.0, color="#eeeeee", zorder=0)
+    ax.axhline(0.0, color="0.35", lw=1.0, zorder=1)
+    for _, rings, holes in scene.jaws:
+        # add_artist: the limits are set below (add_patch's limit update is slow for long outlines)
+        ax.add_artist(PathPatch(_ring_path(rings), facecolor=JAW_FACE, edgecolor="none", zorder=2))
+        # the outline over the part: an overlap of jaw and part would show
+        ax.add_artist(PathPatch(_ring_path(rings), fill=False, edgecolor=JAW_EDGE, lw=0.7, zorder=3.5))
+        for c, d in holes:
+            ax.add_patch(Circle(c, d / 2, facecolor="white", edgecolor=JAW_EDGE, lw=0.5, zorder=2.5))
+    ax.add_patch(MPolygon(scene.part, closed=True, facecolor=PART_FACE, edgecolor=PART_EDGE, lw=1.1, zorder=3))
+    ax.plot(*scene.com, marker="o", ms=3.5, color=PART_EDGE, zorder=4)
+    ax.plot(*scene.pivot, marker="^", ms=4, color="k", zorder=4)
+    if not scene.jaws:
+        tips = {n: c for n, c, _ in scene.tips}
+        for a, b in (("A", "B"), ("A_prime", "B_prime")):
+            if a in tips and b in tips:
+                ax.plot(*np.array([tips[a], tips[b]]).T, color="0.45", lw=1.4, zorder=4.5)
+    size = max(x1 - x0, z1 - z0)
+    for name, c, r in scene.tips:
+        col = TIP_COLOURS.get(name, "k")
+        rr = r if r > 0 else 0.006 * size
+        ax.add_patch(Circle(c, rr, facecolor=col, edgecolor="k", lw=0.4, alpha=0.9, zorder=5))
+        if labels:
+            dx = 0.025 * size * (1 if name in ("A", "B") else -1)
+            ax.annotate(TIP_LABELS.get(name, name), c, xytext=(c[0] + dx, c[1]), fontsize=fontsize, color=col,
+                        ha="left" if dx > 0 else "right", va="center", fontweight="bold", zorder=6)
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(z0, z1)
+    ax.set_aspect("equal")
+    ax.tick_params(labelsize=6)
+    if scene.label:
+        ax.set_title(scene.label, fontsize=fontsize + 1)
+
+
+def grasp_strip_figure(scenes, units: str, *, ncols: int = 4, bounds=None, title=None, panel_in: float = 2.6,
+                       dpi: int = 100):
+    """A grid of grasp pictures (Scenes) with shared limits, `ncols` per row, part units."""
+    plt = _plt()
+    scenes = list(scenes)
+    bounds = bounds or scene_bounds(scenes)
+    ncols = max(1, min(ncols, len(scenes)))
+    nrows = -(-len(scenes) // ncols)
+    x0, z0, x1, z1 = bounds
+    aspect = (z1 - z0) / (x1 - x0)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(panel_in * ncols, panel_in * aspect * nrows + 0.45 * nrows +
+                                                    (0.3 if title else 0)), dpi=dpi, squeeze=False)
+    for ax, s in zip(axes.flat, scenes):
+        draw_scene(ax, s, bounds)
+    for ax in list(axes.flat)[len(scenes):]:
+        ax.set_visible(False)
+    for ax in axes[-1]:
+        ax.set_xlabel(f"x ({units})", fontsize=7)
+    for ax in axes[:, 0]:
+        ax.set_ylabel(f"z ({units})", fontsize=7)
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def part_figure(vertices, com, units: str, *, tips=(), title=None, figsize=(5.6, 4.2), dpi=100):
+    """The part as the part file gives it (its frame and units): outline with the vertices v1..vn and edges
+    e1..en of the paper's numbering (v1 the pivot, e1 on the table, counter-clockwise in the canonical frame),
+    the COM, and optional tip heights `tips` ((name, centre (2,), radius), ...) drawn as discs."""
+    from matplotlib.patches import Circle, Polygon as MPolygon
+
+    plt = _plt()
+    V = np.asarray(vertices, float)
+    com = np.asarray(com, float)
+    lo, hi = V.min(axis=0), V.max(axis=0)
+    size = float(max(hi - lo))
+    aspect = (hi[1] - lo[1] + 0.38 * size) / (hi[0] - lo[0] + 0.3 * size)
+    figsize = (figsize[0], float(np.clip(figsize[0] * aspect * 0.95 + 0.7, 2.4, figsize[1] * 1.6)))
+    fig, ax = plt.subplots(figsize=figsize, dpi=dpi)
+    z_table = float(lo[1])
+    ax.axhspan(z_table - 0.08 * size, z_table, color="#eeeeee", zorder=0)
+    ax.axhline(z_table, color="0.35", lw=1.0)
+    ax.add_patch(MPolygon(V, closed=True, facecolor=PART_FACE, edgecolor=PART_EDGE, lw=1.4, zorder=2))
+    centroid = V.mean(axis=0)
+    n = len(V)
+    for i in range(n):
+        out = V[i] - centroid
+        out = out / (np.linalg.norm(out) or 1.0)
+        ax.plot(*V[i], "o", ms=3, color=PART_EDGE, zorder=3)
+        ax.annotate(f"v{i + 1}", V[i] + 0.06 * size * out, fontsize=8, ha="center", va="center", color=PART_EDGE)
+        m = 0.5 * (V[i] + V[(i + 1) % n])
+        d = V[(i + 1) % n] - V[i]
+        nrm = np.array([d[1], -d[0]]) / (np.linalg.norm(d) or 1.0)
+        if np.dot(nrm, m - centroid) < 0:
+            nrm = -nrm
+        ax.annotate(f"e{i + 1}", m + 0.05 * size * nrm, fontsize=8, ha="center", va="center", color="0.25",
+                    style="italic")
+    ax.plot(*com, marker="o", ms=7, mfc="white", mec="k", zorder=4)
+    ax.plot(*com, marker="+", ms=7, color="k", zorder=5)
+    ax.annotate("COM", com, xytext=(5, 5), textcoords="offset points", fontsize=8)
+    for name, c, r in tips:
+        col = TIP_COLOURS.get(name, "k")
+        ax.add_patch(Circle(c, max(r, 0.006 * size), facecolor=col, edgecolor="k", lw=0.4, zorder=5))
+        ax.annotate(TIP_LABELS.get(name, name), c, xytext=(6 if c[0] > centroid[0] else -6, 0),
+                    textcoords="offset points", fontsize=8, color=col, fontweight="bold",
+                    ha="left" if c[0] > centroid[0] else "right", va="center")
+    pts = np.concatenate([V] + [np.atleast_2d(c) for _, c, _ in tips]) if tips else V
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    pad = 0.15 * size
+    ax.set_xlim(lo[0] - pad, hi[0] + pad)
+    ax.set_ylim(z_table - 0.08 * size, hi[1] + pad)
+    ax.set_aspect("equal")
+    ax.set_xlabel(f"x ({units})")
+    ax.set_ylabel(f"z ({units})")
+    ax.grid(alpha=0.25)
+    ax.set_title(title or "The part (part-file frame)", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+# ------------------------------------------------------------------------------------- dimensioned drawing
+def _decimals(units: str) -> int:
+    return {"mm": 2, "cm": 3, "in": 4, "m": 5}.get(units, 3)
+
+
+def _dim(ax, p0, p1, at: float, text: str, horizontal: bool, ext: tuple = (None, None), fontsize=7, color="k"):
+    """A dimension between p0 and p1 (display coords): a double arrow at `at` (z for horizontal dims, x for
+    vertical ones), extension lines from the measured points (or from ext[i] if given) to the arrow, text at its
+    middle."""
+    (x0, z0), (x1, z1) = p0, p1
+    kw = dict(color=color, lw=0.5)
+    if horizontal:
+        for x, z, e in ((x0, z0, ext[0]), (x1, z1, ext[1])):
+            zf = z if e is None else e
+            ax.plot([x, x], [zf, at], **kw)
+        a, b = (x0, at), (x1, at)
+        mid = (0.5 * (x0 + x1), at)
+        rot, va, ha = 0, "bottom", "center"
+    else:
+        for x, z, e in ((x0, z0, ext[0]), (x1, z1, ext[1])):
+            xf = x if e is None else e
+            ax.plot([xf, at], [z, z], **kw)
+        a, b = (at, z0), (at, z1)
+        mid = (at, 0.5 * (z0 + z1))
+        rot, va, ha = 90, "center", "right"
+    ax.annotate("", a, xytext=b, arrowprops=dict(arrowstyle="<|-|>", color=color, lw=0.6, shrinkA=0, shrinkB=0,
+                                                 mutation_scale=6))
+    off = (0, 1.5) if horizontal else (-1.5, 0)
+    ax.annotate(text, mid, xytext=off, textcoords="offset points", rotation=rot, va=va, ha=ha, fontsize=fontsize,
+                color=color, bbox=dict(boxstyle="square,pad=0.1", fc="white", ec="none", alpha=0.8))
+
+
+def jaw_drawing_figure(profile, *, scale: float, units: str, xsign: float = 1.0, open_dir: float | None = None,
+                       title: str = "", width_in: float = 7.2, dpi: int = 100):
+    """A dimensioned drawing of one jaw profile (a `jawgen.cad.profiles.JawProfile`, jaw frame, mm), in part units
+    (mm / `scale`), x multiplied by `xsign` (−1 draws a mirrored part as the user sees it).  open_dir: +1 or −1,
+    the drawing's x direction from the jaw's body towards the part (the tips' side); default from profile.side.
+
+    Datum: x = 0 where the jaw's first tip touches the part at θ = 0, z = 0 the table.  Dimensioned: every tip
+    centre's height above the table, the x offset from the first tip centre to the second, the overall width and
+    height, the bottom face's height (table gap), the mount holes' height, their distances from the back face, and
+    the back face's distance from the datum; a note gives the tip radii, the tool radius (smallest inside corner),
+    the clearance, the finger width along Y and the holes."""
+    from matplotlib.patches import Circle, PathPatch
+
+    plt = _plt()
+    dec = _decimals(units)
+    f = lambda v: f"{v:.{dec}f}" if abs(v) >= 0.5 * 10 ** -dec else f"{0.0:.{dec}f}"
+    S = np.array([xsign, 1.0]) / scale
+
+    def tr(a):
+        return np.asarray(a, float) * S
+
+    poly = profile.polygon
+    polys = list(getattr(poly, "geoms", [poly]))
+    rings = []
+    for p in polys:
+        rings += [tr(np.asarray(p.exterior.coords)[:-1])] + [tr(np.asarray(r.coords)[:-1]) for r in p.interiors]
+    P = np.concatenate(rings)
+    xmin, zmin = P.min(axis=0)
+    xmax, zmax = P.max(axis=0)
+    W, H = xmax - xmin, zmax - zmin
+    if open_dir is None:
+        open_dir = (-1.0 if profile.side == "right" else 1.0) * xsign
+    so = 1.0 if open_dir > 0 else -1.0                  # towards the part (the tips' side)
+    x_open, x_back = (xmax, xmin) if so > 0 else (xmin, xmax)
+    gap = 0.07 * max(W, H)
+    holes = sorted(profile.holes, key=lambda h: abs(tr(h.centre)[0] - x_back))
+    teeth = sorted(profile.teeth, key=lambda t: t.centre[1])
+    n_below = len(holes) + 1
+    xlim = (min(xmin, 0.0) - (1.6 + 1.1 * len(teeth)) * gap if so < 0 else min(xmin, 0.0) - 4.2 * gap,
+            max(xmax, 0.0) + (1.6 + 1.1 * len(teeth)) * gap if so > 0 else max(xmax, 0.0) + 4.2 * gap)
+    ylim = (min(zmin, 0.0) - (1.0 + 1.1 * n_below) * gap, zmax + 3.2 * gap)
+    notes_h, title_h = 0.72, 0.35
+    ax_w = width_in
+    ax_h = ax_w * (ylim[1] - ylim[0]) / (xlim[1] - xlim[0])
+    if ax_h > 8.5:                                      # a tall jaw: keep the page height reasonable
+        ax_w *= 8.5 / ax_h
+        ax_h = 8.5
+    fig_h = ax_h + notes_h + title_h
+    fig = plt.figure(figsize=(width_in, fig_h), dpi=dpi)
+    ax = fig.add_axes(((1 - ax_w / width_in) / 2, notes_h / fig_h, ax_w / width_in, ax_h / fig_h))
+    ax.add_artist(PathPatch(_ring_path(rings), facecolor="#e6e6e6", edgecolor="k", lw=1.0, zorder=2))
+    ax.axhline(0.0, color="0.4", lw=0.8, ls=(0, (6, 3)), zorder=1)
+    ax.annotate("table z = 0", (xlim[0] if so < 0 else xlim[1], 0.0), xytext=(4 if so < 0 else -4, 3),
+                textcoords="offset points", fontsize=7, color="0.35", ha="left" if so < 0 else "right")
+    # datum
+    ax.plot([0, 0], [-0.5 * gap, 0.5 * gap], color="tab:blue", lw=0.8, zorder=5)
+    ax.plot([-0.5 * gap, 0.5 * gap], [0, 0], color="tab:blue", lw=0.8, zorder=5)
+    ax.add_patch(Circle((0, 0), 0.22 * gap, fill=False, ec="tab:blue", lw=0.8, zorder=5))
+    ax.annotate("datum", (0, 0), xytext=(0, -0.5 * gap), textcoords="data", fontsize=7, color="tab:blue",
+                ha="center", va="top")
+    for t in teeth:
+        c, r = tr(t.centre), t.radius / scale
+        col = TIP_COLOURS.get(t.name, "k")
+        ax.add_patch(Circle(c, max(r, 1e-9), fill=False, ec=col, lw=1.1, zorder=3))
+        ax.plot(*c, "+", color=col, ms=6, zorder=4)
+        ax.annotate(f"{TIP_LABELS.get(t.name, t.name)} R{f(r)}", c, xytext=(8 * so, 6), textcoords="offset points",
+                    fontsize=7.5, color=col, fontweight="bold", ha="left" if so > 0 else "right", va="bottom",
+                    bbox=dict(boxstyle="square,pad=0.1", fc="white", ec="none", alpha=0.85), zorder=6)
+    for h in holes:
+        c = tr(h.centre)
+        ax.add_patch(Circle(c, h.diameter / 2 / scale, fill=False, ec="k", lw=0.8, zorder=3))
+        ax.add_patch(Circle(c, h.cbore_diameter / 2 / scale, fill=False, ec="k", lw=0.5, ls="--", zorder=3))
+        ax.plot(*c, "+", color="k", ms=6, zorder=4)
+    # tip heights: vertical dims on the open side, one level per tip
+    for k, t in enumerate(teeth):
+        c = tr(t.centre)
+        at = x_open + so * (1.0 + 1.1 * k) * gap
+        _dim(ax, (c[0], 0.0), (c[0], c[1]), at, f(c[1]), horizontal=False, ext=(x_open, None),
+             color=TIP_COLOURS.get(t.name, "k"))
+    # above: the offset from the first tip centre to the second, and the overall width
+    names = [t.name for t in profile.teeth]
+    if len(names) >= 2:
+        a, b = tr(profile.teeth[0].centre), tr(profile.teeth[1].centre)
+        lab = f"x{TIP_LABELS.get(names[0], names[0])}{TIP_LABELS.get(names[1], names[1])} = {f(b[0] - a[0])}"
+        _dim(ax, (a[0], a[1]), (b[0], b[1]), zmax + 1.0 * gap, lab, horizontal=True)
+    _dim(ax, (xmin, zmax), (xmax, zmax), zmax + 2.2 * gap, f"overall {f(W)}", horizontal=True)
+    # back side: overall height, hole height, bottom face height
+    _dim(ax, (x_back, zmin), (x_back, zmax), x_back - so * 2.2 * gap, f"overall {f(H)}", horizontal=False)
+    if holes:
+        c0 = tr(holes[0].centre)
+        _dim(ax, (x_back, 0.0), (c0[0], c0[1]), x_back - so * 1.1 * gap, f(c0[1]), horizontal=False,
+             ext=(x_back, None))
+    if zmin > 0:
+        _dim(ax, (x_back, 0.0), (x_back, zmin), x_back - so * 3.3 * gap, f(zmin), horizontal=False)
+    # below: each hole from the back face, the back face from the datum
+    z_low = min(zmin, 0.0)
+    for k, h in enumerate(holes):
+        c = tr(h.centre)
+        _dim(ax, (x_back, zmin), (c[0], c[1]), z_low - (1.0 + 1.1 * k) * gap, f(abs(x_back - c[0])),
+             horizontal=True)
+    _dim(ax, (0.0, 0.0), (x_back, zmin), z_low - (1.0 + 1.1 * len(holes)) * gap,
+         f"back face {f(abs(x_back))} from datum", horizontal=True)
+    ax.set_xlim(*xlim)
+    ax.set_ylim(*ylim)
+    ax.set_aspect("equal")
+    ax.axis("off")
+    fig.suptitle(title, fontsize=10, y=1 - 0.1 / fig_h, va="top")
+    notes = [f"Lengths in {units}.  Datum x = 0: the first tip's contact with the part at θ = 0;  z = 0: the table."]
+    radii = sorted({round(t.radius / scale, 9) for t in profile.teeth})
+    notes.append("Tip discs R " + ", ".join(f(r) for r in radii) + f";  every inside corner ≥ R"
+                 f"{f(profile.tool_radius / scale)} (tool radius);  clearance to the part {f(profile.clearance / scale)}.")
+    notes.append(f"Finger width along Y {f(profile.width / scale)} (mount strip {f(profile.base_width / scale)}), "
+                 f"centred on the part's mid-plane.")
+    if holes:
+        h = holes[0]
+        notes.append(f"{len(holes)} holes ⌀{f(h.diameter / scale)} through along Y, counterbore "
+                     f"⌀{f(h.cbore_diameter / scale)} × {f(h.cbore_depth / scale)} deep on the −Y face (dashed).")
+    fig.text(0.02, 0.08 / fig_h, "\n".join(notes), fontsize=7, va="bottom", ha="left")
+    return fig
+
+
+# --------------------------------------------------------------------------------------------------- GIF
+def _rgb(hex_colour: str) -> tuple:
+    h = hex_colour.lstrip("#")
+    return tuple(int(h[i:i + 2], 16) for i in (0, 2, 4))
+
+
+def _gif_palette():
+    """A fixed palette (Pillow "P" image): the drawing colours and three blends of every pair (the smoothed edges),
+    so every frame maps to the same colours."""
+    from PIL import Image
+
+    base = [(255, 255, 255), (0, 0, 0), (235, 235, 235), (90, 90, 90), (110, 110, 110), _rgb(JAW_FACE),
+            _rgb(JAW_EDGE), _rgb(PART_FACE), _rgb(PART_EDGE)] + [_rgb(c) for c in TIP_COLOURS.values()]
+    cols = list(base)
+    for i in range(len(base)):
+        for j in range(i + 1, len(base)):
+            for f in (0.25, 0.5, 0.75):
+                cols.append(tuple(int(round((1 - f) * a + f * b)) for a, b in zip(base[i], base[j])))
+    flat = [v for c in cols[:256] for v in c]
+    flat += [0] * (768 - len(flat))
+    pal = Image.new("P", (1, 1))
+    pal.putpalette(flat)
+    return pal
+
+
+def _gif_font(size: int):
+    """DejaVu Sans (shipped with matplotlib: it has θ) at `size` px, else Pillow's default font."""
+    from PIL import ImageFont
+
+    try:
+        import matplotlib
+        from pathlib import Path
+
+        return ImageFont.truetype(str(Path(matplotlib.get_data_path()) / "fonts" / "ttf" / "DejaVuSans.ttf"), size)
+    except Exception:                                   # pragma: no cover - a matplotlib without its fonts
+        return ImageFont.load_default()
+
+
+def gif_bytes(scenes, bounds, *, width: int = 480, durations=None, supersample: int = 2, font_size: int = 13) -> bytes:
+    """An animated GIF of `scenes` (Pillow), all framed by `bounds` (xmin, zmin, xmax, zmax, part units), `width`
+    pixels wide.  durations: ms per frame (default 60).  Frames are drawn `supersample` times larger, reduced
+    (smooth edges) and mapped to one fixed palette; identical scenes give identical bytes."""
+    from PIL import Image, ImageDraw
+
+    x0, z0, x1, z1 = bounds
+    bar = 22
+    height = int(round(width * (z1 - z0) / (x1 - x0))) + bar
+    ss = supersample
+    W, H = width * ss, height * ss
+    k = W / (x1 - x0)
+
+    def px(pts):
+        pts = np.atleast_2d(np.asarray(pts, float))
+        return [(float((p[0] - x0) * k), float(H - bar * ss - (p[1] - z0) * k)) for p in pts]
+
+    font = _gif_font(font_size * ss)
+    pal = _gif_palette()
+    frames = []
+    for s in scenes:
+        im = Image.new("RGB", (W, H), (255, 255, 255))
+        d = ImageDraw.Draw(im)
+        ztab = px([(x0, 0.0)])[0][1]
+        d.rectangle([0, ztab, W, H - bar * ss], fill=(235, 235, 235))
+        d.line([(0, ztab), (W, ztab)], fill=(90, 90, 90), width=ss)
+        for _, rings, holes in s.jaws:
+            d.polygon(px(rings[0]), fill=_rgb(JAW_FACE))
+            for r in rings[1:]:
+                d.polygon(px(r), fill=(255, 255, 255))
+        d.polygon(px(s.part), fill=_rgb(PART_FACE), outline=_rgb(PART_EDGE), width=2 * ss)
+        for _, rings, holes in s.jaws:                   # outlines over the part: an overlap would show
+            for r in rings:
+                d.line(px(np.vstack([r, r[:1]])), fill=_rgb(JAW_EDGE), width=ss)
+            for c, dia in holes:
+                (cx, cz), rr = px([c])[0], dia / 2 * k
+                d.ellipse([cx - rr, cz - rr, cx + rr, cz + rr], fill=(255, 255, 255), outline=_rgb(JAW_EDGE), width=ss)
+        cx, cz = px([s.com])[0]
+        d.ellipse([cx - 3 * ss, cz - 3 * ss, cx + 3 * ss, cz + 3 * ss], fill=_rgb(PART_EDGE))
+        if not s.jaws:
+            tips = {n: c for n, c, _ in s.tips}
+            for a, b in (("A", "B"), ("A_prime", "B_prime")):
+                if a in tips and b in tips:
+                    d.line(px([tips[a], tips[b]]), fill=(110, 110, 110), width=3 * ss)
+        for name, c, r in s.tips:
+            (cx, cz), rr = px([c])[0], max(r * k, 2.5 * ss)
+            d.ellipse([cx - rr, cz - rr, cx + rr, cz + rr], fill=_rgb(TIP_COLOURS.get(name, "#000000")),
+                      outline=(0, 0, 0), width=1)
+        d.text((6 * ss, H - (bar - 3) * ss), s.label, fill=(0, 0, 0), font=font)
+        small = im.resize((width, height), Image.LANCZOS)
+        frames.append(small.quantize(palette=pal, dither=Image.Dither.NONE))
+    durations = list(durations) if durations is not None else [60] * len(frames)
+    buf = io.BytesIO()
+    frames[0].save(buf, format="GIF", save_all=True, append_images=frames[1:], duration=durations, loop=0,
+                   optimize=False, disposal=1)
+    return buf.getvalue()

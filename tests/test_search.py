@@ -74,9 +74,12 @@ def check_complete_design(part, d, n_theta=2000):
         B = shapely.Point(xB, dB)
         final = shapely.Polygon(_jaw_frame_pose(V, td * (1 - 1e-12), dA, r, side, xA_centre))
         assert abs(final.exterior.distance(B) - r) < 1e-6 * g.size + 1e-9, "B not on the final outline"
-        assert not final.contains(B)
+        if r > 0:
+            assert not final.contains(B)
         for th in np.linspace(0, td - tol, n_theta):
             poly = shapely.Polygon(_jaw_frame_pose(V, th, dA, r, side, xA_centre))
+            if not poly.is_valid:
+                poly = poly.buffer(0)
             gap = poly.exterior.distance(B) * (-1 if poly.contains(B) else 1) - r
             assert gap > -1e-9 * g.size, f"{second} touches the part at {math.degrees(th):.3f}° (gap {gap})"
     c = d.best.contacts

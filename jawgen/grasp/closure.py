@@ -29,6 +29,12 @@ def closure_margin(wrenches) -> np.ndarray:
     """(...) signed distance from the origin to the boundary of conv(4 wrenches (..., 4, 3)); > 0 iff form closure."""
     W = np.asarray(wrenches, float)
     out = np.full(W.shape[:-2], np.inf)
+    # four wrenches in one plane (e.g. two pairs of contacts sharing a normal) cannot positively span R³: the flat
+    # tetrahedron's faces all lie in that plane and their orientation is meaningless, so the margin is 0 there
+    e = W[..., 1:, :] - W[..., :1, :]
+    volume = np.abs(np.linalg.det(e))
+    scale = np.max(np.linalg.norm(e, axis=-1), axis=-1) ** 3
+    flat = volume <= 1e-9 * np.maximum(scale, 1e-300)
     for opp, face in zip(range(4), _FACES):
         a, b, c = (W[..., i, :] for i in face)
         nrm = np.cross(b - a, c - a)
@@ -41,4 +47,4 @@ def closure_margin(wrenches) -> np.ndarray:
         dist = -np.sum((0.0 - a) * nrm, axis=-1)                      # > 0 when the origin is inside this face
         dist = np.where(norm > 1e-15, dist, 0.0)                      # a flat tetrahedron spans no volume
         out = np.minimum(out, dist)
-    return out
+    return np.where(flat, 0.0, out)

@@ -194,6 +194,7 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
     thetas = toppling.theta_grid(g, theta_d)
     any_topple = False
     access_fail = []
+    traj_fail = []
     closure_fail = 0
     for cand in analysis.candidates:
         if d_A_prime is not None and not (cand.requested and abs(cand.d_A_prime - d_A_prime) < 1e-9):
@@ -217,7 +218,8 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
                                                                                   theta_d))
             try:
                 traj = trajectory(g, theta_d, dA, ap_centre, r)
-            except ValueError:
+            except ValueError as exc:        # a tip loses the part between the verdict's samples
+                traj_fail.append(str(exc))
                 continue
             found = _fixture(part, traj, st, topple_margin, v, opening, tol, per_side, L)
             if found is None:
@@ -252,6 +254,12 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
                            f"{part.units}: {v.message}")
         return Design(part, analysis, None, (), tuple(reasons))
     reasons = _explain(part, analysis, any_topple, access_fail, closure_fail)
+    if traj_fail:
+        reasons.append(f"contact: {traj_fail[0]} (between the analysis samples); the band of toppling heights is too "
+                       f"narrow there: try a smaller target angle")
+    if not reasons:
+        reasons.append("no design satisfies every phase (rolling, accessibility, closure) at once; try another "
+                       "target angle or smaller tips")
     return Design(part, analysis, None, (), tuple(reasons))
 
 

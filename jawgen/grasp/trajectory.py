@@ -49,8 +49,10 @@ class Trajectory:
         return disc_contact(p, self.tip_height(side), self.tip_radius, side).centre[:, 0]
 
     def offset(self, side: str, thetas) -> np.ndarray:
-        """X(θ) (m,): the pivot's x in the side's jaw frame."""
-        return self.a_x[side] - self.centre_offset(side, np.atleast_1d(thetas))
+        """X(θ): the pivot's x in the side's jaw frame, the shape of `thetas` (a float for a scalar)."""
+        th = np.asarray(thetas, dtype=float)
+        X = self.a_x[side] - self.centre_offset(side, th.reshape(-1))
+        return X.reshape(th.shape) if th.ndim else float(X[0])
 
     def part_vertices(self, side: str, thetas) -> np.ndarray:
         """(m, n, 2) the part's vertices in the side's jaw frame at each θ."""
@@ -98,7 +100,7 @@ def _contact_id(geometry, thetas, height, radius, side):
 
 
 def trajectory(geometry: Geometry, theta_d: float, d_A: float, d_A_prime: float, tip_radius: float = 0.0,
-               step: float = np.radians(0.1)) -> Trajectory:
+               step: float = np.radians(0.02)) -> Trajectory:
     """Build the trajectory for tip centres at heights d_A (right jaw), d_A_prime (left jaw), mm."""
     p0 = pose(geometry, [0.0])
     a_x = {}
@@ -110,9 +112,12 @@ def trajectory(geometry: Geometry, theta_d: float, d_A: float, d_A_prime: float,
     # breaks: landings and the angles where a first tip changes edge (the motion has a kink there for point tips)
     angles, _ = landing_angles(geometry.vertices)
     br = [0.0, theta_d] + [float(a) for a in angles[1:] if 0 < a < theta_d]
-    th = np.linspace(0.0, theta_d, max(int(np.ceil(theta_d / step)), 2) + 1)
+    th = np.linspace(0.0, theta_d * (1 - 1e-12), max(int(np.ceil(theta_d / step)), 2) + 1)
     for side, h in (("right", d_A), ("left", d_A_prime)):
         ids = _contact_id(geometry, th, h, tip_radius, side)
+        if np.any(ids == -1):                                    # −2 − (−1): neither an edge nor a vertex
+            lost = float(np.degrees(th[np.argmax(ids == -1)]))
+            raise ValueError(f"the {side} jaw's first tip at {h} mm loses the part at {lost:.3f}°")
         for i in np.flatnonzero(ids[1:] != ids[:-1]):
             lo, hi = th[i], th[i + 1]
             for _ in range(40):                                   # bisection to ~1e-12 rad

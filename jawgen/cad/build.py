@@ -1,0 +1,149 @@
+"""From a tip design to checked jaw files: sweeps → profiles → solids → checks → export (issue 4).
+
+`jaw_inputs(design)` builds, for each jaw, the certified swept region of the part relative to that jaw (approach,
+rotation, release; `grasp.sweep`), dense sampled poses for the checks, and the tips in the jaw frame.
+`build_and_check(design, folder, styles)` makes the profiles and solids of each style, runs every check, and writes the
+files only if all checks pass (a failed check leaves no jaw files).  Every exported file is in millimetres, in its jaw's
+frame (z = 0 the table, y = 0 the part's mid-plane, x = 0 where the jaw's first tip touches the part at θ = 0); the
+assembly file is in the right jaw's frame.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import shapely
+
+from ..grasp.sweep import MotionSegment, Translation, swept_region
+from ..mechanics.radius import pivot_index
+
+__all__ = ["jaw_inputs", "Built", "build_and_check", "convex_pieces", "SWEEP_TOL"]
+
+#: certified sweep error (mm): 1 µm
+SWEEP_TOL = 1e-3
+
+
+def _opening(design) -> float:
+    """How far each jaw opens (mm) for the approach and the release: half the stroke, or the part's width."""
+    g, grip = design.part.geometry, design.part.gripper
+    return grip.stroke / 2 if grip.stroke else float(np.ptp(g.vertices[:, 0]))
+
+
+def jaw_inputs(design, *, tol: float = SWEEP_TOL, pose_step: float = np.radians(0.1)) -> dict:
+    """{side: JawInputs} for the design's best tips (canonical frame, mm)."""
+    from .profiles import JawInputs, Tip
+
+    t = design.best
+    traj = t.traj
+    g = design.part.geometry
+    td = traj.theta_d
+    opening = _opening(design)
+    th = np.linspace(0.0, td, max(int(np.ceil(td / pose_step)), 2) + 1)
+    sep = traj.left_in_right(th)
+    out = {}
+    for side, names in (("right", ("A", "B")), ("left", ("A_prime", "B_prime"))):
+        sgn = -1.0 if side == "right" else 1.0           # the part is at −x of the open right jaw, +x of the left
+        segs = [MotionSegment(a, b, piv, (lambda s: (lambda x: traj.offset(s, x)))(side),
+                              (lambda s: (lambda lo, hi: traj.offset_accel_bound(s, lo, hi)))(side))
+                for a, b, piv in traj.segments(side)]
+        X0 = float(traj.offset(side, [0.0])[0])
+        Xd = float(traj.offset(side, [td])[0])
+        piv0 = g.vertices[pivot_index(g.vertices, [0.0])[0]]
+        pivd = g.vertices[pivot_index(g.vertices, [td * (1 - 1e-12)])[0]]
+        trans = [Translation(0.0, piv0, X0 + sgn * opening, X0),              # approach
+                 Translation(td * (1 - 1e-12), pivd, Xd, Xd + sgn * opening)]  # release
+        region = swept_region(g.vertices, segs, trans, tol=tol)
+        V = traj.part_vertices(side, th)
+        poses = tuple((float(a), shapely.Polygon(v)) for a, v in zip(th, V))
+        tips = []
+        for name in names:
+            c = t.contacts[name]
+            contact_jaw = np.asarray(c["point"]) + np.array([Xd, 0.0])
+            tips.append(Tip(name, t.centres[name], t.tip_radius, contact_jaw,
+                            0.0 if name in ("A", "A_prime") else td))
+        travel = opening + abs(float(sep[0] - sep[-1])) / 2
+        out[side] = JawInputs(side, tuple(tips), region.polygon, poses, td, g.thickness, travel,
+                              design.part.gripper)
+        object.__setattr__(out[side], "certified_error", region.certified_error)
+    return out
+
+
+@dataclass
+class Built:
+    """Result of `build_and_check`: files written (names), the CheckReport, failure messages, profiles
+    {(side, style): JawProfile}, inputs {side: JawInputs}."""
+
+    files: list = field(default_factory=list)
+    checks: object = None
+    failures: list = field(default_factory=list)
+    profiles: dict = field(default_factory=dict)
+    inputs: dict = field(default_factory=dict)
+    solids: dict = field(default_factory=dict)
+
+
+def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d") -> Built:
+    """Build the jaws of `design` in each style, check them, and write them into `folder` if every check passes."""
+    from .. import checks as chk
+    from . import export, profiles, solids
+
+    folder = Path(folder)
+    inputs = jaw_inputs(design)
+    built = Built(inputs=inputs)
+    reports = []
+    for style in styles:
+        make = profiles.tips_profile if style == "tips" else profiles.swept_profile
+        for side in ("right", "left"):
+            prof = make(inputs[side])
+            solid = solids.jaw_solid(prof, inputs[side])
+            built.profiles[(side, style)] = prof
+            built.solids[(side, style)] = solid
+            reports.append(chk.run_checks(prof, solid, inputs[side], label=f"{side} jaw ({style})"))
+    built.checks = chk.merge_reports(reports)
+    (folder / "checks.json").write_text(chk.report_json(built.checks), encoding="utf-8")
+    built.files.append("checks.json")
+    if not built.checks.ok:
+        built.failures = [f"{c.name}: {c.message}" for c in built.checks.checks if not c.ok]
+        return built
+    mirrored = design.part.geometry.mirrored
+    for (side, style), prof in sorted(built.profiles.items()):
+        out_side = {"right": "left", "left": "right"}[side] if mirrored else side
+        solid = built.solids[(side, style)]
+        if mirrored:
+            solid = solids.mirror_x(solid)
+            prof = profiles.mirror_profile(prof)
+        base = f"jaw_{out_side}_{style}"
+        export.write_stl(folder / f"{base}.stl", solid)
+        export.write_3mf(folder / f"{base}.3mf", {base: solid})
+        export.write_dxf(folder / f"{base}.dxf", prof)
+        built.files += [f"{base}.stl", f"{base}.3mf", f"{base}.dxf"]
+    style = styles[-1]
+    if not mirrored:  # (a mirrored part's assembly would need mirrored inputs too; the jaw files suffice there)
+        export.write_assembly(folder / "assembly.glb", (built.solids[("right", style)], inputs["right"]),
+                              (built.solids[("left", style)], inputs["left"]))
+        built.files.append("assembly.glb")
+    return built
+
+
+def convex_pieces(folder: Path) -> dict:
+    """Convex pieces of the swept jaws (jaw frames, mm) for `--simulate-with jaws`, from the DXF profiles."""
+    import ezdxf
+
+    out = {}
+    for side in ("right", "left"):
+        path = Path(folder) / f"jaw_{side}_swept.dxf"
+        if not path.is_file():
+            raise ValueError(f"no {path.name} in {folder}: run `jawgen design` with the swept jaws first")
+        doc = ezdxf.readfile(path)
+        polys = []
+        for e in doc.modelspace().query("LWPOLYLINE"):
+            pts = np.array([p[:2] for p in e.get_points("xy")])
+            if len(pts) >= 3:
+                polys.append(shapely.Polygon(pts).buffer(0))
+        body = shapely.union_all(polys)
+        tri = shapely.constrained_delaunay_triangles(body) if hasattr(shapely, "constrained_delaunay_triangles") \
+            else shapely.delaunay_triangles(body)
+        pieces = [np.asarray(t.exterior.coords)[:-1] for t in getattr(tri, "geoms", [tri])
+                  if t.area > 1e-9 and body.contains(t.representative_point())]
+        out[side] = pieces
+    return out

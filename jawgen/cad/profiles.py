@@ -1,0 +1,687 @@
+"""Two-dimensional jaw profiles in a jaw's XZ frame (jawgen issue 4, item 1).
+
+Each jaw is a plate extruded along Y, so its shape is a planar profile. Two styles:
+
+* ``tips``  -- a finger (a rectangular block) carrying the jaw's two tips as rounded teeth: a disc of the tip
+  radius at the tip centre with a neck back to the block. Everything that is not a tooth keeps the clearance
+  from the part's sweep.
+* ``swept`` -- the paper's Figure 11: a block reaching over the part minus the sweep dilated by the clearance,
+  with the two teeth left standing so that they reach through the clearance band and touch. The cut follows the
+  part along its whole path, so the jaw guides it.
+
+Jaw frame (a contract): millimetres, z = 0 the table, y = 0 the part's mid-plane, x = 0 where the jaw's first
+tip (A on the right jaw, A' on the left) touches the part at theta = 0. The right jaw's body lies to +x of its
+tips and closes towards -x; the left jaw is its mirror image. A left jaw is built by mirroring its inputs in x,
+building a right jaw and mirroring the result back, so both sides share one code path.
+
+Machinability: the removed air is made a union of tool-radius discs (``machinable_air``; every concave corner of
+the material is filleted with at least the tool radius), the block starts at ``table_gap`` above the table, and
+material thinner than ``wall_min`` is opened away before the teeth are added.
+
+Polygons approximate circles with ``QUAD_SEGS`` segments per quarter turn; dilations use the circumscribed radius
+so that a buffered polygon contains the exact dilation (the clearance is never undercut by chords).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+
+import numpy as np
+import shapely
+from shapely.geometry import MultiPolygon, Point, Polygon, box
+from shapely.geometry.polygon import orient
+from shapely.ops import nearest_points
+
+#: Segments per quarter circle for every buffer: chord sagitta r (1 - cos(pi/128)) = 3.0e-4 r.
+QUAD_SEGS = 32
+#: Half the angle subtended by one chord of a buffered circle (rad).
+_HALF_STEP = math.pi / (4 * QUAD_SEGS)
+#: A vertex this close (relative to max(1, r)) to a tooth circle lies on it (buffers keep disc vertices exact).
+ON_CIRCLE_TOL = 1e-7
+#: Conservative simplification of the input sweep: dilate by 2 SIMPLIFY_TOL, simplify by SIMPLIFY_TOL (mm).
+SIMPLIFY_TOL = 1e-4
+STYLES = ("tips", "swept")
+SIDES = ("right", "left")
+
+
+# ----------------------------------------------------------------------------------------------- inputs
+def _as_point(value, name: str) -> np.ndarray:
+    arr = np.array(value, dtype=np.float64).reshape(-1)
+    if arr.shape != (2,) or not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be two finite numbers (x, z) in mm, got {value!r}")
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class Tip:
+    """One gripper tip in its jaw's frame.
+
+    name: "A", "B" (right jaw) or "A_prime", "B_prime" (left jaw).
+    centre: (2,) disc centre (x, z), mm.  radius: mm; 0 is the paper's point tip (the profile then uses a
+    machinable nose of the tool radius, see ``effective_teeth``).  contact: (2,) contact point on the part at the
+    final angle, mm.  touches_from: angle (rad) from which the tip may touch (0 for A/A', theta_d for B/B').
+    """
+
+    name: str
+    centre: np.ndarray
+    radius: float
+    contact: np.ndarray
+    touches_from: float = 0.0
+
+    def __post_init__(self):
+        if not isinstance(self.name, str) or not self.name:
+            raise ValueError(f"Tip.name must be a non-empty string, got {self.name!r}")
+        object.__setattr__(self, "centre", _as_point(self.centre, f"Tip {self.name}: centre"))
+        object.__setattr__(self, "contact", _as_point(self.contact, f"Tip {self.name}: contact"))
+        radius = float(self.radius)
+        if not math.isfinite(radius) or radius < 0:
+            raise ValueError(f"Tip {self.name}: radius must be a finite number >= 0 mm, got {self.radius!r}")
+        object.__setattr__(self, "radius", radius)
+        touches_from = float(self.touches_from)
+        if not math.isfinite(touches_from):
+            raise ValueError(f"Tip {self.name}: touches_from must be a finite angle in rad")
+        object.__setattr__(self, "touches_from", touches_from)
+
+
+@dataclass(frozen=True)
+class GripperSpec:
+    """Gripper and machining parameters (mm unless noted); the defaults fit a small pneumatic parallel gripper.
+
+    Mounting defaults are for M3 socket-head cap screws (ISO 4762): 3.4 mm clearance holes (ISO 273 medium),
+    6.5 mm x 3.3 mm counterbores, two holes 12 mm apart; check them against the gripper's datasheet.
+    """
+
+    tip_radius: float = 1.0
+    clearance: float = 0.3
+    tool_radius: float = 0.5
+    table_gap: float = 0.5
+    stroke: float | None = None
+    grip_force: float = 20.0  # N
+    wall_min: float = 1.0
+    finger_margin: float = 1.0
+    mount_bolt: float = 3.4
+    mount_cbore_dia: float = 6.5
+    mount_cbore_depth: float = 3.3
+    mount_spacing: float = 12.0
+    mount_base_thickness: float = 8.0
+    angle_tol: float = math.radians(0.5)  # rad
+
+    def __post_init__(self):
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name == "stroke" and value is None:
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+                raise ValueError(f"gripper.{f.name} must be a number, got {value!r}")
+            value = float(value)
+            positive = f.name in ("tool_radius", "wall_min", "mount_bolt", "mount_cbore_dia", "mount_spacing",
+                                  "mount_base_thickness", "mount_cbore_depth", "stroke")
+            if not math.isfinite(value) or value < 0 or (positive and value == 0):
+                need = "> 0" if positive else ">= 0"
+                raise ValueError(f"gripper.{f.name} must be a finite number {need}, got {value!r}")
+            object.__setattr__(self, f.name, value)
+        if self.mount_cbore_dia <= self.mount_bolt:
+            raise ValueError("gripper.mount_cbore_dia must exceed gripper.mount_bolt (the counterbore seats the head)")
+
+
+def gripper_spec(gripper) -> GripperSpec:
+    """Read the gripper attributes from any object (None: all defaults), falling back to GripperSpec defaults."""
+    if isinstance(gripper, GripperSpec):
+        return gripper
+    if gripper is None:
+        return GripperSpec()
+    values = {}
+    for f in fields(GripperSpec):
+        value = gripper.get(f.name) if isinstance(gripper, dict) else getattr(gripper, f.name, None)
+        if value is not None:
+            values[f.name] = value
+    return GripperSpec(**values)
+
+
+@dataclass(frozen=True, eq=False)
+class JawInputs:
+    """Everything one jaw's profile is built from, in that jaw's frame (mm, rad).
+
+    side: "right" (body to +x of its tips, closes towards -x) or "left" (mirror).  tips: the jaw's tips, the first
+    one (A or A') defining x = 0.  sweep: a conservative region containing every point the part occupies relative
+    to this jaw over approach, motion and release.  poses: ((theta, Polygon), ...) dense sampled part poses in the
+    jaw frame.  final_theta: theta_d.  thickness: part thickness along Y.  travel: jaw travel open -> closed.
+    gripper: any object with GripperSpec's attributes (missing ones take the defaults).
+    """
+
+    side: str
+    tips: tuple
+    sweep: Polygon
+    poses: tuple
+    final_theta: float
+    thickness: float
+    travel: float
+    gripper: object = None
+
+    def __post_init__(self):
+        if self.side not in SIDES:
+            raise ValueError(f"JawInputs.side must be 'right' or 'left', got {self.side!r}")
+        tips = tuple(self.tips)
+        if not tips or not all(isinstance(t, Tip) for t in tips):
+            raise ValueError("JawInputs.tips must be a non-empty sequence of Tip")
+        if len({t.name for t in tips}) != len(tips):
+            raise ValueError("JawInputs.tips must have distinct names")
+        object.__setattr__(self, "tips", tips)
+        if not isinstance(self.sweep, (Polygon, MultiPolygon)) or self.sweep.is_empty or not self.sweep.is_valid:
+            raise ValueError("JawInputs.sweep must be a valid, non-empty shapely Polygon (fix it with make_valid)")
+        poses = tuple((float(theta), poly) for theta, poly in self.poses)
+        if not poses or not all(isinstance(p, Polygon) and not p.is_empty for _, p in poses):
+            raise ValueError("JawInputs.poses must be a non-empty sequence of (theta, shapely Polygon)")
+        object.__setattr__(self, "poses", poses)
+        for name in ("final_theta", "thickness", "travel"):
+            value = float(getattr(self, name))
+            if not math.isfinite(value):
+                raise ValueError(f"JawInputs.{name} must be finite")
+            object.__setattr__(self, name, value)
+        if self.thickness <= 0:
+            raise ValueError(f"JawInputs.thickness must be > 0 mm, got {self.thickness}")
+        if self.travel < 0:
+            raise ValueError(f"JawInputs.travel must be >= 0 mm, got {self.travel}")
+
+    @property
+    def spec(self) -> GripperSpec:
+        """The gripper parameters with defaults filled in."""
+        return gripper_spec(self.gripper)
+
+
+# ---------------------------------------------------------------------------------------------- outputs
+@dataclass(frozen=True, eq=False)
+class TipArc:
+    """A run of the profile's exterior that follows a tooth circle exactly (for DXF bulges).
+
+    centre (2,), radius (mm); start, end (rad, from +x): the arc runs counter-clockwise from start to end, the
+    same direction as the profile's counter-clockwise exterior.
+    """
+
+    tip: str
+    centre: np.ndarray
+    radius: float
+    start: float
+    end: float
+
+
+@dataclass(frozen=True, eq=False)
+class MountHole:
+    """A counterbored bolt hole through the jaw along Y; centre (2,) (x, z) mm; the counterbore is on the -Y face."""
+
+    centre: np.ndarray
+    diameter: float
+    cbore_diameter: float
+    cbore_depth: float
+
+
+@dataclass(frozen=True, eq=False)
+class JawProfile:
+    """A jaw's material in its XZ frame, ready to extrude, export and check.
+
+    polygon: material, counter-clockwise exterior, no mount holes (they are ``holes``).  style: "tips"/"swept".
+    side: "right"/"left".  arcs: tooth-circle runs of the exterior.  holes: mount holes.  bbox: (xmin, zmin,
+    xmax, zmax) of polygon.  teeth: the tips as machined (a point tip becomes a nose of the tool radius).
+    block: (x0, z0, x1, z1) stock block the profile was cut from.  mount: (x0, z0, x1, z1) strip holding the
+    bolt holes (above the sweep).  width: finger width along Y; base_width: width of the mount strip along Y.
+    clearance, tool_radius, table_gap, wall_min: the values the profile was built for (mm).
+    """
+
+    polygon: Polygon
+    style: str
+    side: str
+    arcs: tuple
+    holes: tuple
+    bbox: tuple
+    teeth: tuple
+    block: tuple
+    mount: tuple
+    width: float
+    base_width: float
+    clearance: float
+    tool_radius: float
+    table_gap: float
+    wall_min: float
+    dimensions: dict = field(default_factory=dict)
+
+
+# --------------------------------------------------------------------------------------------- geometry
+def circumscribed(radius: float) -> float:
+    """Buffer distance whose QUAD_SEGS polygon contains the exact disc of ``radius`` (chords touch the circle)."""
+    return radius / math.cos(_HALF_STEP)
+
+
+def disc(centre, radius: float) -> Polygon:
+    """Polygon inscribed in the circle (centre (2,), radius mm), 4 QUAD_SEGS segments."""
+    return Point(float(centre[0]), float(centre[1])).buffer(radius, quad_segs=QUAD_SEGS)
+
+
+def mirror_x(geom):
+    """Geometry mirrored in x (x -> -x); orientation flips, validity is kept."""
+    return shapely.transform(geom, lambda xy: xy * np.array([-1.0, 1.0]))
+
+
+def signed_distance(points, polygon: Polygon) -> np.ndarray:
+    """Signed distance (mm) from points (N, 2) to polygon: positive outside, negative inside. Shape (N,)."""
+    pts = np.atleast_2d(np.asarray(points, dtype=np.float64))
+    geoms = shapely.points(pts)
+    dist = shapely.distance(geoms, polygon)
+    inside = shapely.contains_xy(polygon, pts[:, 0], pts[:, 1])
+    if np.any(inside):
+        dist[inside] = -shapely.distance(geoms[inside], polygon.exterior)
+    return dist
+
+
+def tip_distances(tip_centre, tip_radius: float, polygons) -> np.ndarray:
+    """Signed distance (mm) from a disc tip to each polygon (M,), negative = penetration depth. Shape (M,)."""
+    polys = np.asarray(polygons, dtype=object)
+    centre = shapely.points(np.asarray(tip_centre, dtype=np.float64))
+    dist = shapely.distance(centre, polys)
+    inside = shapely.contains_xy(polys, float(tip_centre[0]), float(tip_centre[1]))
+    if np.any(inside):
+        dist[inside] = -shapely.distance(centre, shapely.get_exterior_ring(polys[inside]))
+    return dist - tip_radius
+
+
+def opening(geom, radius: float):
+    """Morphological opening (erode then dilate by radius, mm): the union of radius-discs inside geom."""
+    return geom.buffer(-radius, quad_segs=QUAD_SEGS).buffer(radius, quad_segs=QUAD_SEGS)
+
+
+def closing(geom, radius: float):
+    """Morphological closing (dilate then erode by radius, mm): fills concave corners with radius fillets."""
+    return geom.buffer(radius, quad_segs=QUAD_SEGS).buffer(-radius, quad_segs=QUAD_SEGS)
+
+
+def machinable_air(sweep, clearance: float, tool_radius: float):
+    """Smallest convenient union of tool discs containing sweep dilated by clearance (mm).
+
+    With tool_radius <= clearance, sweep + clearance already is a union of tool discs. Otherwise the discs' centres
+    are S = (sweep eroded by d) + (the corner slivers that erosion loses), d = tool_radius - clearance, so that
+    S + d covers the sweep and air = S + tool_radius covers sweep + clearance; flat stretches keep exactly the
+    clearance, sharp convex corners of the sweep get up to tool_radius.
+    """
+    if tool_radius <= clearance:
+        return sweep.buffer(circumscribed(clearance), quad_segs=QUAD_SEGS)
+    d = tool_radius - clearance
+    core = sweep.buffer(-d, quad_segs=QUAD_SEGS)
+    slivers = sweep.difference(core.buffer(d, quad_segs=QUAD_SEGS)) if not core.is_empty else sweep
+    centres = shapely.union(core, slivers)
+    return centres.buffer(circumscribed(tool_radius), quad_segs=QUAD_SEGS)
+
+
+def _polygons(geom) -> list:
+    if geom.is_empty:
+        return []
+    if isinstance(geom, Polygon):
+        return [geom]
+    return [g for g in getattr(geom, "geoms", []) if isinstance(g, Polygon) and not g.is_empty]
+
+
+def outward_normal(polygon: Polygon, point) -> np.ndarray:
+    """Unit outward normal (2,) of polygon's exterior at its boundary point nearest to point (vertex: bisector)."""
+    ring = np.asarray(orient(polygon, 1.0).exterior.coords)
+    a, b = ring[:-1], ring[1:]
+    edge = b - a
+    length = np.hypot(edge[:, 0], edge[:, 1])
+    keep = length > 0
+    a, edge, length = a[keep], edge[keep], length[keep]
+    p = np.asarray(point, dtype=np.float64)
+    t = np.clip(np.einsum("ij,ij->i", p - a, edge) / length**2, 0.0, 1.0)
+    dist = np.hypot(*(a + t[:, None] * edge - p).T)
+    near = dist <= dist.min() + 1e-9 * max(1.0, float(length.max()))
+    normals = np.column_stack([edge[:, 1], -edge[:, 0]]) / length[:, None]
+    n = normals[near].sum(axis=0)
+    return n / np.linalg.norm(n)
+
+
+def grasp_pose(inputs: JawInputs) -> tuple:
+    """(index, theta, polygon) of the pose at theta_d where the tips touch best (release poses share theta_d)."""
+    thetas = np.array([theta for theta, _ in inputs.poses])
+    final = np.flatnonzero(np.abs(thetas - inputs.final_theta) <= 1e-9 * max(1.0, abs(inputs.final_theta)))
+    if final.size == 0:
+        final = np.array([int(np.argmin(np.abs(thetas - inputs.final_theta)))])
+    polys = np.array([inputs.poses[i][1] for i in final], dtype=object)
+    worst = np.zeros(final.size)
+    for tip in inputs.tips:
+        worst = np.maximum(worst, np.abs(tip_distances(tip.centre, tip.radius, polys)))
+    best = int(final[int(np.argmin(worst))])
+    return best, inputs.poses[best][0], inputs.poses[best][1]
+
+
+def effective_teeth(inputs: JawInputs, spec: GripperSpec | None = None) -> tuple:
+    """The tips as machined: a point tip (radius 0) becomes a nose of the tool radius tangent to the part at
+    theta_d, centred at contact + tool_radius * n (n the part's outward normal at the contact). Others unchanged.
+    """
+    spec = spec or inputs.spec
+    _, _, final = grasp_pose(inputs)
+    teeth = []
+    for tip in inputs.tips:
+        if tip.radius > 0:
+            teeth.append(tip)
+            continue
+        normal = outward_normal(final, tip.contact)
+        nose = spec.tool_radius
+        teeth.append(Tip(tip.name, tip.contact + nose * normal, nose, tip.contact, tip.touches_from))
+    return tuple(teeth)
+
+
+def tooth_zone_radius(tooth: Tip, spec: GripperSpec) -> float:
+    """Radius (mm) about a tooth centre inside which material belongs to the tooth (disc, neck root, fillets):
+    tooth radius + clearance + 2 tool radii. Outside it every point of the jaw keeps the clearance."""
+    return tooth.radius + spec.clearance + 2.0 * spec.tool_radius
+
+
+# ---------------------------------------------------------------------------------------------- mirrors
+def _mirror_tip(tip: Tip) -> Tip:
+    flip = np.array([-1.0, 1.0])
+    return Tip(tip.name, tip.centre * flip, tip.radius, tip.contact * flip, tip.touches_from)
+
+
+def mirror_inputs(inputs: JawInputs) -> JawInputs:
+    """The same jaw seen in a mirror x -> -x, with the side swapped (a left jaw becomes a right one)."""
+    return JawInputs(
+        side="right" if inputs.side == "left" else "left",
+        tips=tuple(_mirror_tip(t) for t in inputs.tips),
+        sweep=mirror_x(inputs.sweep),
+        poses=tuple((theta, mirror_x(p)) for theta, p in inputs.poses),
+        final_theta=inputs.final_theta,
+        thickness=inputs.thickness,
+        travel=inputs.travel,
+        gripper=inputs.gripper,
+    )
+
+
+def _mirror_box(b):
+    x0, z0, x1, z1 = b
+    return (-x1, z0, -x0, z1)
+
+
+# ---------------------------------------------------------------------------------------------- profile
+def tips_profile(inputs: JawInputs) -> JawProfile:
+    """The "tips" jaw: a block behind the deepest tooth carrying both tips as rounded teeth (disc + neck).
+
+    The block's front face passes through the deepest tooth centre; the block and the necks are cut by the
+    machinable air around the sweep, so only the tooth discs come closer than the clearance.
+    """
+    return _profile(inputs, "tips")
+
+
+def swept_profile(inputs: JawInputs) -> JawProfile:
+    """The "swept" jaw (paper Figure 11): a block from the final pose's centroid outwards, minus the machinable
+    air around the sweep (sweep + clearance, a union of tool discs), with the teeth left standing to touch."""
+    return _profile(inputs, "swept")
+
+
+def _profile(inputs: JawInputs, style: str) -> JawProfile:
+    if not isinstance(inputs, JawInputs):
+        raise ValueError(f"inputs must be a JawInputs, got {type(inputs).__name__}")
+    spec = inputs.spec
+    if inputs.side == "right":
+        return _right_profile(inputs, style, spec, "right")
+    return mirror_profile(_right_profile(mirror_inputs(inputs), style, spec, "left"))
+
+
+def mirror_profile(profile: JawProfile) -> JawProfile:
+    """The profile mirrored in x (x -> -x) with its side swapped: a right jaw becomes a left one and back."""
+    flip = np.array([-1.0, 1.0])
+    polygon = orient(mirror_x(profile.polygon), 1.0)
+    teeth = tuple(_mirror_tip(t) for t in profile.teeth)
+    holes = tuple(MountHole(h.centre * flip, h.diameter, h.cbore_diameter, h.cbore_depth) for h in profile.holes)
+    return JawProfile(
+        polygon=polygon, style=profile.style, side="left" if profile.side == "right" else "right",
+        arcs=tip_arcs(polygon, teeth), holes=holes, bbox=tuple(polygon.bounds), teeth=teeth,
+        block=_mirror_box(profile.block), mount=_mirror_box(profile.mount), width=profile.width,
+        base_width=profile.base_width, clearance=profile.clearance, tool_radius=profile.tool_radius,
+        table_gap=profile.table_gap, wall_min=profile.wall_min,
+        dimensions=_mirror_dimensions(profile.dimensions, teeth),
+    )
+
+
+def _mirror_dimensions(dims: dict, teeth) -> dict:
+    out = dict(dims)
+    for key in ("x_front", "x_back", "x_split"):
+        if out.get(key) is not None:
+            out[key] = -out[key]
+    out["tips"] = _tip_dimensions(teeth)
+    return out
+
+
+def _tip_dimensions(teeth) -> dict:
+    return {t.name: {"centre": [float(v) for v in t.centre], "radius": t.radius,
+                     "contact": [float(v) for v in t.contact]} for t in teeth}
+
+
+def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) -> JawProfile:
+    """Build a right-side profile (body to +x of the tips); side names the jaw in error messages (a left jaw is
+    built mirrored)."""
+    c, tool, wall = spec.clearance, spec.tool_radius, spec.wall_min
+    teeth = effective_teeth(inputs, spec)
+    for tooth in teeth:
+        if tooth.contact[1] < spec.table_gap:
+            raise ValueError(
+                f"tip {tooth.name}: contact at z = {tooth.contact[1]:.3f} mm is below gripper.table_gap = "
+                f"{spec.table_gap} mm; raise the tip or lower table_gap")
+    # Conservative simplification: the dilated sweep contains the sweep even after Douglas-Peucker.
+    sweep = shapely.simplify(inputs.sweep.buffer(2 * SIMPLIFY_TOL, quad_segs=4), SIMPLIFY_TOL)
+    air = machinable_air(sweep, c, tool)
+
+    _, _, final = grasp_pose(inputs)
+    centres = np.array([t.centre for t in teeth])
+    radii = np.array([t.radius for t in teeth])
+    x_split = float(final.centroid.x)
+    x0 = float(centres[:, 0].max()) if style == "tips" else min(x_split, float(centres[:, 0].min()))
+    tab_len = spec.mount_spacing + spec.mount_cbore_dia + 2 * wall
+    x1 = max(x0 + tab_len, float((centres[:, 0] + radii).max()) + 2 * wall)
+    z0 = spec.table_gap
+    over = shapely.intersection(air, box(x0, -1e9, x1, 1e9))  # the air over the block
+    part_top = over.bounds[3] if not over.is_empty else -math.inf
+    z_tab = max(part_top, float((centres[:, 1] + radii).max()), z0) + wall
+    tab_h = spec.mount_cbore_dia + 2 * wall
+    z1 = z_tab + tab_h
+    block = (x0, z0, x1, z1)
+    mount = (x1 - tab_len, z_tab, x1, z1)
+    z_hole = z_tab + tab_h / 2
+    x_hole = x1 - wall - spec.mount_cbore_dia / 2
+    holes = tuple(MountHole(np.array([x, z_hole]), spec.mount_bolt, spec.mount_cbore_dia, spec.mount_cbore_depth)
+                  for x in (x_hole - spec.mount_spacing, x_hole))
+
+    body = box(*block).difference(air)
+    body = opening(body, wall / 2)  # no material thinner than the minimum wall
+    tab = box(*mount)
+    pieces = [p for p in _polygons(body) if p.intersects(tab)]
+    if not pieces:
+        raise ValueError(f"{side} jaw ({style}): the sweep cuts through the whole block; widen the stroke or "
+                         "move the tips")
+    body = max(pieces, key=lambda p: p.area)
+
+    grown = [body]
+    for tooth, r in zip(teeth, radii):
+        h = max(r, 0.55 * wall)  # neck half-width: at least the minimum wall
+        reach = max(x0 - tooth.centre[0], 0.0) + r + c + 2 * h
+        back = disc(tooth.centre + np.array([reach, 0.0]), h)
+        neck = shapely.convex_hull(shapely.union(disc(tooth.centre, r), back)).difference(air)
+        neck = neck.intersection(box(-1e9, z0, x1, z1))  # the neck ends inside the block, never behind it
+        grown.append(shapely.union(disc(tooth.centre, r), neck))
+    material = shapely.union_all(grown)
+    material = closing(material, tool)  # tool-radius fillets in every concave corner
+    material = material.intersection(box(-1e9, z0, 1e9, 1e9))
+    parts = _polygons(material)
+    if len(parts) != 1:
+        main = max(parts, key=lambda p: p.area)
+        loose = [t.name for t in teeth if not main.intersects(Point(*t.centre))]
+        raise ValueError(f"{side} jaw ({style}): tooth {', '.join(loose) or '?'} is detached from the body: the "
+                         "sweep cuts its neck; raise tip_radius, lower clearance or move the tip")
+    polygon = orient(_snap_to_circles(parts[0], teeth, tool), 1.0)
+    width = inputs.thickness + 2 * spec.finger_margin
+    base_width = max(width, spec.mount_base_thickness, spec.mount_cbore_depth + wall)
+    dims = {
+        "x_front": x0, "x_back": x1, "x_split": x_split if style == "swept" else None,
+        "z_bottom": z0, "z_top": z1, "mount_z": z_hole, "mount_spacing": spec.mount_spacing,
+        "part_top": part_top, "tips": _tip_dimensions(teeth),
+    }
+    return JawProfile(
+        polygon=polygon, style=style, side="right", arcs=tip_arcs(polygon, teeth), holes=holes,
+        bbox=tuple(polygon.bounds), teeth=teeth, block=block, mount=mount, width=width, base_width=base_width,
+        clearance=c, tool_radius=tool, table_gap=spec.table_gap, wall_min=wall, dimensions=dims,
+    )
+
+
+def _snap_to_circles(polygon: Polygon, teeth, tool_radius: float) -> Polygon:
+    """Project vertices that closing regenerated next to a tooth circle back onto it (exact arcs for DXF).
+
+    Closing by the tool radius R moves a disc's vertices radially by at most R (1/cos(h) - 1), h half a buffer
+    step (1.5e-4 mm for R = 0.5); only vertices that close are moved, so fillet vertices stay where they are.
+    """
+    tol = 1.25 * tool_radius * (1.0 / math.cos(_HALF_STEP) - 1.0) + 1e-12
+
+    def snap(coords):
+        xy = np.array(coords, dtype=np.float64)
+        for tooth in teeth:
+            d = xy - tooth.centre
+            rho = np.hypot(d[:, 0], d[:, 1])
+            near = (np.abs(rho - tooth.radius) <= tol) & (rho > 0)
+            xy[near] = tooth.centre + d[near] * (tooth.radius / rho[near])[:, None]
+        return xy
+
+    snapped = Polygon(snap(polygon.exterior.coords), [snap(r.coords) for r in polygon.interiors])
+    return snapped if snapped.is_valid else polygon
+
+
+def tip_arcs(polygon: Polygon, teeth) -> tuple:
+    """Runs of the exterior whose vertices lie on a tooth circle with chord steps of at most one buffer segment.
+
+    Returns TipArc tuples, each running counter-clockwise (the exterior is counter-clockwise).
+    """
+    ring = np.asarray(orient(polygon, 1.0).exterior.coords)[:-1]
+    n = len(ring)
+    arcs = []
+    max_step = 2 * _HALF_STEP * 1.05  # one 2*pi/(4*QUAD_SEGS) chord, with slack
+    for tooth in teeth:
+        d = ring - tooth.centre
+        on = np.abs(np.hypot(d[:, 0], d[:, 1]) - tooth.radius) <= ON_CIRCLE_TOL * max(1.0, tooth.radius)
+        ang = np.arctan2(d[:, 1], d[:, 0])
+        step = np.mod(np.roll(ang, -1) - ang, 2 * np.pi)
+        seg = on & np.roll(on, -1) & (step > 0) & (step <= max_step)
+        if not seg.any():
+            continue
+        if seg.all():
+            arcs.append(TipArc(tooth.name, tooth.centre, tooth.radius, 0.0, 2 * np.pi))
+            continue
+        start = int(np.flatnonzero(~seg)[0])  # begin scanning just after a non-arc segment
+        i = 0
+        while i < n:
+            k = (start + i) % n
+            if seg[k]:
+                j = i
+                while j < n and seg[(start + j) % n]:
+                    j += 1
+                a = (start + i) % n
+                sweep_angle = float(step[[(start + m) % n for m in range(i, j)]].sum())
+                arcs.append(TipArc(tooth.name, tooth.centre, tooth.radius, float(ang[a]),
+                                   float(ang[a]) + sweep_angle))
+                i = j
+            else:
+                i += 1
+    return tuple(arcs)
+
+
+def segment_bulges(polygon: Polygon, arcs) -> np.ndarray:
+    """DXF bulge per exterior segment (N,) of the counter-clockwise exterior: tan(angle / 4) where the segment
+    follows one of the tooth arcs, else 0."""
+    ring = np.asarray(orient(polygon, 1.0).exterior.coords)[:-1]
+    bulges = np.zeros(len(ring))
+    nxt = np.roll(ring, -1, axis=0)
+    for arc in arcs:
+        d0, d1 = ring - arc.centre, nxt - arc.centre
+        tol = ON_CIRCLE_TOL * max(1.0, arc.radius)
+        on = (np.abs(np.hypot(*d0.T) - arc.radius) <= tol) & (np.abs(np.hypot(*d1.T) - arc.radius) <= tol)
+        a0 = np.arctan2(d0[:, 1], d0[:, 0])
+        step = np.mod(np.arctan2(d1[:, 1], d1[:, 0]) - a0, 2 * np.pi)
+        rel = np.mod(a0 - arc.start, 2 * np.pi)
+        inside = rel + step <= (arc.end - arc.start) + 1e-9
+        hit = on & inside & (step > 0) & (step < np.pi / 2)
+        bulges[hit] = np.tan(step[hit] / 4)
+    return bulges
+
+
+# --------------------------------------------------------------------------------------- synthetic inputs
+def _touch_x(polygon: Polygon, height: float, radius: float, side: float) -> float:
+    """x (mm) of a disc centre at ``height`` touching convex ``polygon`` from side +1 (right) or -1 (left).
+
+    Exact: the boundary of polygon + radius is made of the edges offset outwards by radius and the vertex arcs;
+    the extreme point of its cut with the line z = height lies on one of those pieces.
+    """
+    ring = np.asarray(orient(polygon, 1.0).exterior.coords)
+    a, b = ring[:-1], ring[1:]
+    edge = b - a
+    length = np.hypot(edge[:, 0], edge[:, 1])
+    normal = np.column_stack([edge[:, 1], -edge[:, 0]]) / np.where(length > 0, length, 1.0)[:, None]
+    p, q = a + radius * normal, b + radius * normal
+    dz = q[:, 1] - p[:, 1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (height - p[:, 1]) / dz
+    crossing = (dz != 0) & (t >= 0) & (t <= 1)
+    xs = [p[crossing, 0] + t[crossing] * (q[crossing, 0] - p[crossing, 0])]
+    flat = (dz == 0) & (p[:, 1] == height)
+    xs += [p[flat, 0], q[flat, 0]]
+    dh = height - a[:, 1]
+    reach = np.abs(dh) <= radius
+    half = np.sqrt(np.maximum(radius**2 - dh[reach] ** 2, 0.0))
+    xs += [a[reach, 0] + half, a[reach, 0] - half]
+    xs = np.concatenate(xs)
+    if xs.size == 0:
+        raise ValueError(f"a tip of radius {radius} mm at z = {height} mm cannot touch the part: move the tip")
+    return float(xs.max() if side > 0 else xs.min())
+
+
+def synthetic_inputs(outline, final_theta: float, tips, *, side: str = "right", gripper=None,
+                     thickness: float = 6.0, n_poses: int = 181, opening: float | None = None) -> JawInputs:
+    """Exact inputs for tests and examples: a convex part rotating about a fixed pivot at the origin.
+
+    outline: (N, 2) part outline in its resting pose, mm, pivot at (0, 0).  final_theta: rad, > 0
+    counter-clockwise.  tips: ((name, centre_height, radius, touches_from), ...), the first one (A or A') rides
+    the part throughout: the jaw translates along x so that it keeps touching; the others are placed to touch the
+    final pose.  opening: approach/release distance (default the part's width).  The sweep is the union of convex
+    hulls of consecutive poses plus the approach and release translations, dilated by twice the largest
+    distance a mid-sample pose leaves it (so it is conservative).
+    """
+    from shapely import affinity
+
+    s = 1.0 if side == "right" else -1.0
+    part = orient(shapely.convex_hull(shapely.multipoints(np.asarray(outline, dtype=np.float64))), 1.0)
+    thetas = np.linspace(0.0, final_theta, n_poses)
+    name0, h0, r0, from0 = tips[0]
+    world = [affinity.rotate(part, t, origin=(0, 0), use_radians=True) for t in thetas]
+    x_tip = np.array([_touch_x(p, h0, r0, s) for p in world])
+    q0 = nearest_points(world[0], Point(x_tip[0], h0))[0] if r0 > 0 else Point(x_tip[0], h0)
+    shift = -(x_tip - (x_tip[0] - q0.x))  # jaw frame x = world x + shift(theta)
+    poses = [affinity.translate(p, dx) for p, dx in zip(world, shift)]
+    final = poses[-1]
+    made = []
+    for k, (name, height, radius, touches_from) in enumerate(tips):
+        cx = x_tip[0] - q0.x if k == 0 else _touch_x(final, height, radius, s)
+        centre = np.array([cx, height])
+        contact = nearest_points(final, Point(*centre))[0] if radius > 0 else Point(*centre)
+        made.append(Tip(name, centre, radius, np.array([contact.x, contact.y]), touches_from))
+    opening = float(part.bounds[2] - part.bounds[0]) if opening is None else float(opening)
+    back = -s * opening  # approach: the part arrives from the open side; release: it leaves the same way
+    hulls = [shapely.convex_hull(shapely.union(a, b)) for a, b in zip(poses[:-1], poses[1:])]
+    hulls.append(shapely.convex_hull(shapely.union(poses[0], affinity.translate(poses[0], back))))
+    hulls.append(shapely.convex_hull(shapely.union(final, affinity.translate(final, back))))
+    sweep = shapely.union_all(hulls)
+    mids = 0.5 * (thetas[:-1] + thetas[1:])
+    mid_world = [affinity.rotate(part, t, origin=(0, 0), use_radians=True) for t in mids]
+    mid_shift = -(np.array([_touch_x(p, h0, r0, s) for p in mid_world]) - (x_tip[0] - q0.x))
+    mid_pts = np.vstack([np.asarray(affinity.translate(p, dx).exterior.coords) for p, dx in zip(mid_world, mid_shift)])
+    err = float(np.max(shapely.distance(shapely.points(mid_pts), sweep))) if len(mid_pts) else 0.0
+    sweep = sweep.buffer(2 * err + 1e-6, quad_segs=QUAD_SEGS)
+    steps = [affinity.translate(poses[0], back * f) for f in (1.0, 0.5, 0.1)]
+    release = [affinity.translate(final, back * f) for f in (0.1, 0.5, 1.0)]
+    pose_list = ([(0.0, p) for p in steps] + [(float(t), p) for t, p in zip(thetas, poses)]
+                 + [(float(final_theta), p) for p in release])
+    travel = opening + abs(float(shift[-1] - shift[0]))
+    return JawInputs(side=side, tips=tuple(made), sweep=sweep, poses=tuple(pose_list),
+                     final_theta=float(final_theta), thickness=thickness, travel=travel, gripper=gripper)

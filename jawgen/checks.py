@@ -1,0 +1,464 @@
+"""Checks on jaw profiles and solids, with structured results for checks.json (jawgen issue 4, item 4).
+
+Every check returns a ``Check(name, ok, value, limit, where, message)``; ``check_jaw`` gathers them into a
+``CheckReport``. Distances are in mm, angles in ``where`` in degrees. A failed check names the jaw, the angle and
+the point where it failed.
+
+Clearance checks measure against the sampled part poses (not the sweep), exactly with shapely's polygon
+distances; a disc tip's distance is the exact centre-to-polygon distance minus its radius. Tolerances:
+
+* ``TOL`` (1e-3 mm): numerical tolerance for contact and clearance (the profile's circles are polygons with a
+  chord sagitta of 3e-4 r, the sweep is simplified by 1e-4 mm);
+* tool radius: the uncut air may leave at most ``TOOL_DEPTH_TOL`` (5e-3 mm) of material and an area of
+  (``TOOL_AREA_TOL`` (1e-4 mm) + twice the buffer chords' sagitta) times the profile's perimeter.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from shapely.geometry import Point, Polygon, box
+
+from jawgen.cad.profiles import (
+    JawInputs,
+    JawProfile,
+    QUAD_SEGS,
+    disc,
+    grasp_pose,
+    opening,
+    tip_distances,
+    tooth_zone_radius,
+)
+
+TOL = 1e-3
+TOOL_DEPTH_TOL = 5e-3
+TOOL_AREA_TOL = 1e-4
+
+
+@dataclass(frozen=True)
+class Check:
+    """One check: name, pass/fail, the measured value and its limit (mm unless the name says otherwise),
+    where it was worst (jaw, angle in degrees, point) and a message a user can act on."""
+
+    name: str
+    ok: bool
+    value: float | None
+    limit: float | None
+    where: dict | None
+    message: str
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict (floats, lists, None)."""
+        return {"name": self.name, "ok": bool(self.ok), "value": _json(self.value), "limit": _json(self.limit),
+                "where": _json(self.where), "message": self.message}
+
+
+@dataclass(frozen=True)
+class CheckReport:
+    """All checks of one or more jaws; ok is True when every check passed."""
+
+    ok: bool
+    checks: tuple
+
+    @classmethod
+    def of(cls, checks) -> "CheckReport":
+        checks = tuple(checks)
+        return cls(ok=all(c.ok for c in checks), checks=checks)
+
+    def failed(self) -> tuple:
+        """The checks that failed."""
+        return tuple(c for c in self.checks if not c.ok)
+
+    def to_dict(self) -> dict:
+        """JSON-ready dict for checks.json: {"ok": bool, "checks": [...]}."""
+        return {"ok": bool(self.ok), "checks": [c.to_dict() for c in self.checks]}
+
+
+def _json(value):
+    if value is None or isinstance(value, (bool, str)):
+        return value
+    if isinstance(value, dict):
+        return {str(k): _json(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [_json(v) for v in value]
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
+def _label(profile: JawProfile | None, inputs: JawInputs) -> dict:
+    where = {"jaw": inputs.side}
+    if profile is not None:
+        where["style"] = profile.style
+    return where
+
+
+def _pt(geom) -> list:
+    return [float(geom.x), float(geom.y)]
+
+
+def _ends(line):
+    """The two end points of a shortest line (equal when the geometries touch or overlap)."""
+    a, b = shapely.get_coordinates(line)[[0, -1]]
+    return Point(*a), Point(*b)
+
+
+def _poses(inputs: JawInputs):
+    thetas = np.array([t for t, _ in inputs.poses])
+    polys = np.array([p for _, p in inputs.poses], dtype=object)
+    return thetas, polys
+
+
+# ------------------------------------------------------------------------------------------- clearance
+def material_depth(material, polygon: Polygon) -> float:
+    """How deep (mm) material reaches into polygon: the thickness of their overlap, twice the radius of the
+    largest circle inscribed in any piece of it (a lens of depth d or a strip of width d gives d). 0 when they
+    only touch or are apart."""
+    inter = shapely.intersection(material, polygon)
+    pieces = [g for g in getattr(inter, "geoms", [inter]) if isinstance(g, Polygon) and g.area > 0]
+    if not pieces:
+        return 0.0
+    # GEOS refines the circle to within the tolerance; 1e-4 mm keeps the depth within 2e-4 mm of the truth
+    radii = shapely.length(shapely.maximum_inscribed_circle(np.array(pieces, dtype=object), 1e-4))
+    return float(2.0 * np.max(radii))
+
+
+def check_body_clearance(profile: JawProfile, inputs: JawInputs, *, tol: float = TOL) -> Check:
+    """Distance from the jaw with its teeth removed (discs of ``tooth_zone_radius`` about each tooth) to every
+    sampled pose must be at least clearance - tol. Reports the minimum, its angle and the jaw point."""
+    spec = inputs.spec
+    zones = shapely.union_all([disc(t.centre, tooth_zone_radius(t, spec)) for t in profile.teeth])
+    body = profile.polygon.difference(zones)
+    thetas, polys = _poses(inputs)
+    dist = shapely.distance(body, polys)
+    k = int(np.argmin(dist))
+    jaw_pt, part_pt = _ends(shapely.shortest_line(body, polys[k]))
+    limit = spec.clearance - tol
+    where = {**_label(profile, inputs), "theta_deg": math.degrees(thetas[k]), "pose_index": k,
+             "point": _pt(jaw_pt), "part_point": _pt(part_pt)}
+    ok = bool(dist[k] >= limit)
+    msg = (f"{inputs.side} jaw ({profile.style}): minimum clearance {dist[k]:.4f} mm at theta = "
+           f"{math.degrees(thetas[k]):.2f} deg, jaw point ({jaw_pt.x:.3f}, {jaw_pt.y:.3f})")
+    if not ok:
+        msg += f" is below the clearance {spec.clearance} mm: the jaw body comes too close to the part"
+    return Check("body_clearance", ok, float(dist[k]), limit, where, msg)
+
+
+def _excluded_radius(tooth, design_tip, inputs) -> float:
+    """Material about a tooth that the penetration check leaves to the tip checks: the disc itself, or for a
+    point tip machined as a nose the nose and its fillets (nose radius + 2 tool radii; see check_nose)."""
+    if design_tip.radius > 0:
+        return tooth.radius + 1e-6
+    return tooth.radius + 2 * inputs.spec.tool_radius
+
+
+def check_material_penetration(profile: JawProfile, inputs: JawInputs, *, tol: float = TOL) -> Check:
+    """No jaw material except the tooth discs themselves may enter any pose deeper than tol (necks, fillets)."""
+    design = {t.name: t for t in inputs.tips}
+    discs = shapely.union_all([disc(t.centre, _excluded_radius(t, design[t.name], inputs)) for t in profile.teeth])
+    rest = profile.polygon.difference(discs)
+    thetas, polys = _poses(inputs)
+    hits = np.flatnonzero(shapely.intersects(rest, polys))
+    depth = np.zeros(len(polys))
+    for i in hits:
+        depth[i] = material_depth(rest, polys[i])
+    k = int(np.argmax(depth))
+    where = {**_label(profile, inputs), "theta_deg": math.degrees(thetas[k]), "pose_index": k}
+    if depth[k] > 0:
+        inter = shapely.intersection(rest, polys[k])
+        where["point"] = _pt(inter.representative_point())
+    ok = bool(depth[k] <= tol)
+    msg = (f"{inputs.side} jaw ({profile.style}): deepest non-tooth material inside the part {depth[k]:.4f} mm"
+           + ("" if ok else f" at theta = {math.degrees(thetas[k]):.2f} deg, point {where.get('point')}: the jaw "
+              "collides with the part"))
+    return Check("material_penetration", ok, float(-depth[k]), -tol, where, msg)
+
+
+def check_tips(inputs: JawInputs, *, tol: float = TOL, profile: JawProfile | None = None) -> tuple:
+    """Tip checks against the sampled poses, with the design tips (a radius-0 tip is the paper's point):
+
+    * tip_penetration: every tip's signed distance to every pose >= -tol;
+    * tip_access: a tip with touches_from > 0 (B, B') keeps distance > tol at every pose with
+      theta < touches_from - angle_tol;
+    * tip_touch: at the grasp pose (theta_d) every tip's |distance| <= tol.
+    """
+    spec = inputs.spec
+    thetas, polys = _poses(inputs)
+    label = _label(profile, inputs)
+    worst_pen = (math.inf, None, None)
+    worst_access = (math.inf, None, None, None)
+    for tip in inputs.tips:
+        dist = tip_distances(tip.centre, tip.radius, polys)
+        k = int(np.argmin(dist))
+        if dist[k] < worst_pen[0]:
+            worst_pen = (float(dist[k]), tip, k)
+        if tip.touches_from > 0:
+            early = thetas < tip.touches_from - spec.angle_tol
+            if early.any():
+                idx = np.flatnonzero(early)
+                j = int(idx[np.argmin(dist[idx])])
+                hit = idx[dist[idx] <= tol]
+                first = float(np.min(thetas[hit])) if hit.size else None
+                if dist[j] < worst_access[0]:
+                    worst_access = (float(dist[j]), tip, j, first)
+    checks = []
+    value, tip, k = worst_pen
+    where = {**label, "tip": tip.name, "theta_deg": math.degrees(thetas[k]), "pose_index": k,
+             "point": [float(v) for v in tip.centre]}
+    ok = value >= -tol
+    checks.append(Check("tip_penetration", ok, value, -tol, where,
+                        f"{inputs.side} jaw: smallest tip-to-part distance {value:.4f} mm (tip {tip.name}, theta = "
+                        f"{math.degrees(thetas[k]):.2f} deg)"
+                        + ("" if ok else ": the tip penetrates the part")))
+    value, tip, k, first = worst_access
+    if tip is None:
+        checks.append(Check("tip_access", True, None, tol, label,
+                            f"{inputs.side} jaw: no tip with touches_from > 0, nothing to check"))
+    else:
+        ok = value > tol
+        where = {**label, "tip": tip.name, "theta_deg": math.degrees(thetas[k]), "pose_index": k,
+                 "point": _pt(_ends(shapely.shortest_line(Point(*tip.centre), polys[k]))[1]),
+                 "first_touch_deg": None if first is None else math.degrees(first)}
+        checks.append(Check(
+            "tip_access", ok, value, tol, where,
+            f"{inputs.side} jaw: tip {tip.name} keeps {value:.4f} mm from the part before theta_d - angle_tol"
+            + ("" if ok else f"; it first touches at theta = {where['first_touch_deg']:.2f} deg, worst at "
+               f"{math.degrees(thetas[k]):.2f} deg, part point {where['point']}: it is not accessible, move it")))
+    k, theta_d, final = grasp_pose(inputs)
+    dists = {t.name: float(tip_distances(t.centre, t.radius, [final])[0]) for t in inputs.tips}
+    name = max(dists, key=lambda n: abs(dists[n]))
+    ok = abs(dists[name]) <= tol
+    checks.append(Check(
+        "tip_touch", ok, dists[name], tol, {**label, "tip": name, "theta_deg": math.degrees(theta_d),
+                                            "pose_index": k, "distances": dists},
+        f"{inputs.side} jaw: at theta_d the tips' distances to the part are "
+        + ", ".join(f"{n} {d:+.4f}" for n, d in dists.items()) + " mm"
+        + ("" if ok else f"; tip {name} does not touch within {tol} mm")))
+    return tuple(checks)
+
+
+def check_teeth_reach(profile: JawProfile, inputs: JawInputs, *, tol: float = TOL) -> Check:
+    """The profile's material reaches each tip's contact at theta_d: the profile's distance to the contact
+    point <= tol and it contains the tooth disc (up to the polygon's chords)."""
+    worst = (0.0, None)
+    for tooth in profile.teeth:
+        gap = float(profile.polygon.distance(Point(*tooth.contact)))
+        missing = disc(tooth.centre, tooth.radius).difference(profile.polygon).area
+        # a missing sliver of area ~ chord x depth counts by its depth: area over the tooth's diameter
+        gap = max(gap, missing / (2 * tooth.radius))
+        if gap >= worst[0]:
+            worst = (gap, tooth)
+    gap, tooth = worst
+    ok = gap <= tol
+    where = {**_label(profile, inputs), "tip": tooth.name, "point": [float(v) for v in tooth.contact]}
+    return Check("teeth_reach", ok, gap, tol, where,
+                 f"{inputs.side} jaw ({profile.style}): the teeth reach their contacts within {gap:.2e} mm"
+                 + ("" if ok else f"; tooth {tooth.name} is short of its contact, or cut"))
+
+
+def check_nose(profile: JawProfile, inputs: JawInputs, *, tol: float = TOL) -> Check | None:
+    """For point tips (radius 0) machined as noses: how deep the nose and its fillets (material within nose
+    radius + 2 tool radii of its centre) reach into the point-tip poses. The part is pushed aside by that much,
+    so it must stay below the clearance. None when no tip is a point."""
+    design = {t.name: t for t in inputs.tips}
+    noses = [t for t in profile.teeth if design[t.name].radius == 0]
+    if not noses:
+        return None
+    thetas, polys = _poses(inputs)
+    worst = (0.0, noses[0], 0)
+    for nose in noses:
+        zone = profile.polygon.intersection(disc(nose.centre, _excluded_radius(nose, design[nose.name], inputs)))
+        for k in np.flatnonzero(shapely.intersects(zone, polys)):
+            depth = material_depth(zone, polys[k])
+            if depth > worst[0]:
+                worst = (depth, nose, int(k))
+    depth, nose, k = worst
+    limit = inputs.spec.clearance
+    ok = depth <= limit
+    return Check("nose_deviation", ok, depth, limit,
+                 {**_label(profile, inputs), "tip": nose.name, "theta_deg": math.degrees(thetas[k])},
+                 f"{inputs.side} jaw: point tip {nose.name} is machined as a {nose.radius} mm nose, which overlaps "
+                 f"the point-tip poses by up to {depth:.4f} mm (theta = {math.degrees(thetas[k]):.2f} deg)"
+                 + ("" if ok else ": more than the clearance, plan the motion for disc tips instead"))
+
+
+# -------------------------------------------------------------------------------------- machinability
+def check_table_gap(profile: JawProfile, inputs: JawInputs) -> Check:
+    """No material below z = table_gap (lowest vertex of the profile)."""
+    gap = inputs.spec.table_gap
+    zmin = float(profile.polygon.bounds[1])
+    ring = shapely.get_coordinates(profile.polygon)
+    low = ring[int(np.argmin(ring[:, 1]))]
+    ok = zmin >= gap - 1e-9
+    return Check("table_gap", ok, zmin, gap, {**_label(profile, inputs), "point": [float(v) for v in low]},
+                 f"{inputs.side} jaw ({profile.style}): lowest material at z = {zmin:.4f} mm"
+                 + ("" if ok else f", below table_gap {gap} mm: the jaw would rub the table"))
+
+
+def check_wall(profile: JawProfile, inputs: JawInputs) -> Check:
+    """Minimum wall: the profile minus the counterbores, eroded by wall_min / 2, stays one piece, and the
+    eroded core reaches within (tooth radius + wall_min / 2) of every tooth centre (the teeth stay attached)."""
+    w = inputs.spec.wall_min
+    solid = profile.polygon
+    for hole in profile.holes:
+        solid = solid.difference(disc(hole.centre, hole.cbore_diameter / 2))
+    core = solid.buffer(-w / 2, quad_segs=QUAD_SEGS)
+    # pieces of (numerically) zero area are erosion remnants of features exactly wall_min thick, not islands
+    pieces = [] if core.is_empty else [p for p in getattr(core, "geoms", [core]) if p.area > 1e-6 * w * w]
+    where = _label(profile, inputs)
+    if len(pieces) != 1:
+        if pieces:
+            small = min(pieces, key=lambda p: p.area)
+            where["point"] = _pt(small.representative_point())
+        return Check("wall_min", False, float(len(pieces)), 1.0, where,
+                     f"{inputs.side} jaw ({profile.style}): eroding by wall_min/2 = {w / 2} mm leaves {len(pieces)} "
+                     f"pieces: a wall is thinner than {w} mm near {where.get('point')}")
+    reach = {t.name: float(core.distance(Point(*t.centre))) - (t.radius + w / 2) for t in profile.teeth}
+    name = max(reach, key=reach.get)
+    ok = reach[name] <= 1e-9
+    where.update(tip=name)
+    return Check("wall_min", ok, reach[name], 0.0, where,
+                 f"{inputs.side} jaw ({profile.style}): walls are at least {w} mm and the teeth stay attached"
+                 if ok else f"{inputs.side} jaw ({profile.style}): tooth {name} hangs on a neck thinner than {w} mm")
+
+
+def check_tool_radius(profile: JawProfile, inputs: JawInputs) -> Check:
+    """Every concave corner of the material has at least the tool radius: the air around the profile must equal
+    its opening by the tool radius. Fails when the uncut residue is deeper than TOOL_DEPTH_TOL or larger than
+    TOOL_AREA_TOL x the air boundary length; reports the worst residue's location."""
+    tool = inputs.spec.tool_radius
+    x0, z0, x1, z1 = profile.polygon.bounds
+    margin = 4 * tool + 1.0
+    frame = box(x0 - margin, z0 - margin, x1 + margin, z1 + margin)
+    air = frame.difference(profile.polygon)
+    cut = opening(air, tool)
+    residue = air.difference(cut).intersection(profile.polygon.buffer(tool, quad_segs=QUAD_SEGS))
+    pieces = [g for g in getattr(residue, "geoms", [residue]) if not g.is_empty and g.area > 0]
+    area = float(sum(p.area for p in pieces))
+    depth, where_pt = 0.0, None
+    cut_boundary = cut.boundary
+    for piece in pieces:
+        coords = shapely.get_coordinates(piece)
+        d = shapely.distance(shapely.points(coords), cut_boundary)
+        i = int(np.argmax(d))
+        if d[i] > depth:
+            depth, where_pt = float(d[i]), [float(v) for v in coords[i]]
+    # buffer chords (sagitta s = R (1 - cos(pi / 4 QUAD_SEGS))) leave slivers of about 2 s per unit length
+    sagitta = tool * (1.0 - math.cos(math.pi / (4 * QUAD_SEGS)))
+    area_limit = (TOOL_AREA_TOL + 2 * sagitta) * profile.polygon.exterior.length
+    ok = depth <= TOOL_DEPTH_TOL and area <= area_limit
+    where = {**_label(profile, inputs), "point": where_pt, "area": area, "area_limit": area_limit}
+    return Check("tool_radius", ok, depth, TOOL_DEPTH_TOL, where,
+                 f"{inputs.side} jaw ({profile.style}): a {tool} mm tool leaves {depth:.2e} mm ({area:.2e} mm^2)"
+                 + ("" if ok else f" uncut at {where_pt}: a concave corner is sharper than the tool radius"))
+
+
+def check_stroke(inputs: JawInputs) -> Check:
+    """The jaw travel from open to closed fits the gripper stroke (always ok without a stroke limit)."""
+    stroke = inputs.spec.stroke
+    ok = stroke is None or inputs.travel <= stroke
+    return Check("stroke", ok, inputs.travel, stroke, {"jaw": inputs.side},
+                 f"{inputs.side} jaw travels {inputs.travel:.3f} mm"
+                 + (", no stroke limit" if stroke is None else f" of a {stroke} mm stroke")
+                 + ("" if ok else ": choose a gripper with a longer stroke"))
+
+
+# ----------------------------------------------------------------------------------------------- mesh
+def check_mesh(solid, *, jaw: str = "") -> tuple:
+    """Mesh checks of a jaw solid (manifold3d.Manifold or trimesh.Trimesh): manifold status clean, watertight,
+    consistent winding, positive volume, one connected body, and an STL written and read back still watertight."""
+    from jawgen.cad.export import stl_bytes
+    from jawgen.cad.solids import to_trimesh
+
+    label = {"jaw": jaw} if jaw else {}
+    checks = []
+    if hasattr(solid, "status"):
+        status = solid.status()
+        ok = status.name == "NoError"
+        checks.append(Check("manifold_status", ok, None, None, label, f"manifold3d status {status.name}"))
+        mesh = to_trimesh(solid)
+    else:
+        mesh = solid
+    checks.append(Check("watertight", bool(mesh.is_watertight), None, None, label,
+                        "mesh is watertight" if mesh.is_watertight else "mesh has open edges"))
+    checks.append(Check("winding", bool(mesh.is_winding_consistent), None, None, label,
+                        "winding is consistent" if mesh.is_winding_consistent else "face winding is inconsistent"))
+    volume = float(mesh.volume)
+    checks.append(Check("volume", volume > 0, volume, 0.0, label, f"volume {volume:.3f} mm^3"))
+    bodies = int(mesh.body_count)
+    checks.append(Check("one_body", bodies == 1, float(bodies), 1.0, label, f"{bodies} connected bodies"))
+    checks.append(check_stl_roundtrip(stl_bytes(mesh), jaw=jaw))
+    return tuple(checks)
+
+
+def check_stl_roundtrip(data: bytes, *, jaw: str = "") -> Check:
+    """Binary STL bytes read back with trimesh.load (which merges vertices) must be watertight."""
+    import io
+
+    import trimesh
+
+    mesh = trimesh.load(io.BytesIO(data), file_type="stl")
+    ok = bool(mesh.is_watertight)
+    return Check("stl_roundtrip", ok, float(len(mesh.faces)), None, {"jaw": jaw} if jaw else {},
+                 f"STL read back: {len(mesh.faces)} triangles, " + ("watertight" if ok else "NOT watertight"))
+
+
+def check_stl_file(path, *, jaw: str = "") -> Check:
+    """As check_stl_roundtrip, for an STL file on disk."""
+    with open(path, "rb") as handle:
+        return check_stl_roundtrip(handle.read(), jaw=jaw)
+
+
+# ----------------------------------------------------------------------------------------------- all
+def check_profile(profile: JawProfile, inputs: JawInputs, *, tol: float = TOL) -> tuple:
+    """All 2D checks of one jaw profile against its inputs (clearance, tips, machinability, stroke)."""
+    if profile.side != inputs.side:
+        raise ValueError(f"profile.side {profile.side!r} does not match inputs.side {inputs.side!r}")
+    checks = [
+        check_body_clearance(profile, inputs, tol=tol),
+        check_material_penetration(profile, inputs, tol=tol),
+        *check_tips(inputs, tol=tol, profile=profile),
+        check_teeth_reach(profile, inputs, tol=tol),
+        check_table_gap(profile, inputs),
+        check_wall(profile, inputs),
+        check_tool_radius(profile, inputs),
+        check_stroke(inputs),
+    ]
+    nose = check_nose(profile, inputs, tol=tol)
+    if nose is not None:
+        checks.append(nose)
+    return tuple(checks)
+
+
+def check_jaw(profile: JawProfile, inputs: JawInputs, solid=None, *, tol: float = TOL,
+              label: str | None = None) -> CheckReport:
+    """Every check of one jaw: the profile's, and the mesh checks when its solid is given. Each check's
+    where["label"] is label (default "<side> jaw (<style>)"), so merged reports stay readable."""
+    label = label or f"{inputs.side} jaw ({profile.style})"
+    checks = list(check_profile(profile, inputs, tol=tol))
+    if solid is not None:
+        checks += check_mesh(solid, jaw=f"{inputs.side}/{profile.style}")
+    return CheckReport.of(dataclasses.replace(c, where={**(c.where or {}), "label": label}) for c in checks)
+
+
+def run_checks(profile: JawProfile, solid, inputs: JawInputs, *, label: str | None = None,
+               tol: float = TOL) -> CheckReport:
+    """check_jaw with the pipeline's argument order (profile, solid, inputs)."""
+    return check_jaw(profile, inputs, solid, tol=tol, label=label)
+
+
+def merge_reports(reports) -> CheckReport:
+    """One CheckReport holding the checks of several, in order."""
+    return CheckReport.of(c for r in reports for c in r.checks)
+
+
+def report_json(report: CheckReport) -> str:
+    """checks.json text: report.to_dict() as indented JSON (stable key order, no NaN)."""
+    import json
+
+    return json.dumps(report.to_dict(), indent=2, allow_nan=False) + "\n"

@@ -1,0 +1,113 @@
+"""`jawgen batch DIR -o OUTDIR`: every part file of a folder through the pipeline, in parallel (a thin wrapper of
+`jawgen.batch.run_batch`); a progress bar on stderr, a summary table, OUTDIR/summary.csv."""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+_BAR = 24
+
+
+def _jobs(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = -1
+    if n < 0:
+        raise argparse.ArgumentTypeError(f"must be a whole number >= 0 (0 = all cores), got {text!r}")
+    return n
+
+
+def progress_bar(stream=None, width: int = _BAR):
+    """A `progress(done, total, row)` callback drawing a text bar on `stream` (stderr): redrawn in place on a
+    terminal, one line per finished part otherwise (logs, CI)."""
+    stream = stream or sys.stderr
+    tty = hasattr(stream, "isatty") and stream.isatty()
+    t0 = time.perf_counter()
+    state = {"len": 0}
+
+    def update(done: int, total: int, row) -> None:
+        filled = width * done // max(total, 1)
+        what = "" if row is None else f"  {row.part}: {row.status}"
+        line = f"[{'#' * filled}{'.' * (width - filled)}] {done}/{total}  {time.perf_counter() - t0:.1f} s{what}"
+        if tty:
+            stream.write("\r" + line.ljust(state["len"]) + ("\n" if done == total else ""))
+            state["len"] = len(line)
+        elif row is not None:
+            stream.write(line + "\n")
+        stream.flush()
+
+    return update
+
+
+def _num(v) -> str:
+    return "—" if v is None else f"{v:.4g}"
+
+
+def _yes(v) -> str:
+    return "—" if v is None else ("yes" if v else "NO")
+
+
+def summary_table(rows, width: int = 60) -> str:
+    """The summary as an aligned text table (messages shortened to `width` characters; summary.csv has them all)."""
+    head = ("part", "feasible", "dA", "dA'", "dB", "dB'", "units", "checks", "time s", "status", "message")
+    body = []
+    for r in rows:
+        msg = r.message if len(r.message) <= width else r.message[: width - 1] + "…"
+        body.append((r.part, _yes(r.feasible), _num(r.d_A), _num(r.d_A_prime), _num(r.d_B), _num(r.d_B_prime),
+                     r.units or "—", _yes(r.checks_ok), f"{r.time_s:.2f}", r.status, msg))
+    cols = list(zip(head, *body))
+    w = [max(len(c) for c in col) for col in cols]
+    fmt = lambda cells: "  ".join(c.ljust(n) for c, n in zip(cells, w)).rstrip()  # noqa: E731
+    return "\n".join([fmt(head), fmt(["-" * n for n in w])] + [fmt(b) for b in body])
+
+
+def cmd_batch(args) -> int:
+    from . import cli
+    from .batch import BatchError, part_files, run_batch
+
+    try:
+        files = part_files(args.folder)
+        if not files:
+            raise BatchError(f"no *.toml part files in {args.folder}")
+        show = not args.quiet
+        res = run_batch(files, args.output, jobs=args.jobs, dask=args.dask,
+                        progress=progress_bar(sys.stderr) if show else None,
+                        jaws=args.jaws, report=not args.no_report)
+    except (BatchError, ImportError) as exc:
+        print(f"jawgen: error: {exc}", file=sys.stderr)
+        return cli.EXIT_BAD_INPUT
+    for r in res.rows:
+        if r.exit_code >= cli.EXIT_BAD_INPUT:
+            print(f"jawgen: {r.file}: {r.status}: {r.message}", file=sys.stderr)
+    if args.json:
+        cli._emit_json(res.to_dict())
+    else:
+        n_ok = sum(r.exit_code == 0 for r in res.rows)
+        print(summary_table(res.rows))  # the result: printed even with -q
+        cli._log(args, f"{n_ok}/{len(res.rows)} parts ok in {res.total_s:.1f} s; wrote {res.summary_csv} "
+                       f"(exit {res.exit_code})")
+    return res.exit_code
+
+
+def register(sub, common):
+    b = sub.add_parser("batch", parents=[common], help="design every part file of a folder (in parallel)",
+                       description="Run `jawgen design` for every *.toml part file in FOLDER (sorted, not "
+                                   "recursive), each into OUTDIR/<part name>/, in N worker processes or on a Dask "
+                                   "cluster. One part's failure does not stop the others. Prints a summary table "
+                                   "and writes OUTDIR/summary.csv.",
+                       epilog="Exit code: the worst part's — 0 all ok, 1 a part with no design or a failed check, "
+                              "2 a bad part file, 3 an internal error.")
+    b.add_argument("folder", help="folder holding the part files (*.toml)")
+    b.add_argument("-o", "--output", required=True, help="output folder (one sub-folder per part, summary.csv)")
+    b.add_argument("-j", "--jobs", type=_jobs, default=1,
+                   help="worker processes (default 1; 0 = all cores; with --dask local the worker count)")
+    b.add_argument("--dask", metavar="ADDRESS",
+                   help="run on a Dask cluster at ADDRESS (tcp://host:8786), or 'local' for a new LocalCluster "
+                        "(pip install 'jawgen[dask]'); the workers must see OUTDIR")
+    b.add_argument("--jaws", choices=("tips", "swept", "both", "none"), default="both",
+                   help="jaw styles to build (default both)")
+    b.add_argument("--no-report", action="store_true", help="skip report.html and grasp.gif")
+    b.add_argument("--json", action="store_true", help="print the batch result as JSON only")
+    b.set_defaults(func=cmd_batch)
