@@ -444,3 +444,31 @@ def check_design(part: Part, d_A: float, d_A_prime: float, d_B: float, d_B_prime
         out["closure"] = {"ok": False, "margin": None, "message": "a tip does not touch the part at θd"}
     out["ok"] = all(out[k]["ok"] for k in ("toppling", "B", "B_prime", "closure"))
     return out
+
+
+def design_from_tips(part: Part, tips: dict) -> Design:
+    """A Design holding exactly the given tips (design.json "tips", part units), for re-checking written output."""
+    g, sc = part.geometry, part.scale
+    r = part.gripper.tip_radius
+    analysis = analyze(part)
+    theta_d = analysis.theta_d
+    sign = -1.0 if g.mirrored else 1.0
+    traj = trajectory(g, theta_d, tips["d_A"] * sc, tips["d_A_prime"] * sc, r)
+    pd = pose(g, [theta_d * (1 - 1e-12)])
+    centres, contacts = {}, {}
+    for name, side, h, base, off in (("A", "right", tips["d_A"], None, 0.0), ("A_prime", "left", tips["d_A_prime"],
+                                                                                None, 0.0),
+                                     ("B", "right", tips["d_B"], "A", tips["x_AB"]),
+                                     ("B_prime", "left", tips["d_B_prime"], "A_prime", tips["x_A_prime_B_prime"])):
+        c = disc_contact(pd, h * sc, r, side)
+        if not c.found[0]:
+            raise ValueError(f"tip {name} at {h} {part.units} does not touch the part at the target angle")
+        x = traj.a_x[side] if base is None else centres[base][0] + sign * off * sc
+        centres[name] = np.array([x, h * sc])
+        contacts[name] = {"point": c.point[0], "normal": c.normal[0], "edge": int(c.edge[0]),
+                          "vertex": int(c.vertex[0])}
+    st = toppling.evaluate(g, toppling.theta_grid(g, theta_d), traj.d_A, traj.d_A_prime, tip_radius=r)
+    t = TipDesign(traj.d_A, traj.d_A_prime, tips["d_B"] * sc, tips["d_B_prime"] * sc, sign * tips["x_AB"] * sc,
+                  sign * tips["x_A_prime_B_prime"] * sc, r, centres, contacts, _edge_sequence(st.edge_A),
+                  _edge_sequence(st.edge_A_prime), {}, 0.0, traj)
+    return Design(part, analysis, t, (), ())

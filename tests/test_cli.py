@@ -1,0 +1,123 @@
+"""Every public command through the CLI, as a user runs it (subprocesses): analyze, plot-graph, design, check,
+verify, poses; exit codes and output contracts (DESIGN.md)."""
+import json
+
+import pytest
+
+from conftest import run_cli
+
+
+def test_version_and_help():
+    r = run_cli("--version")
+    assert r.returncode == 0 and "jawgen" in r.stdout
+    for cmd in ("analyze", "plot-graph", "design", "check", "verify", "poses", "batch"):
+        h = run_cli(cmd, "--help")
+        assert h.returncode == 0 and "usage" in h.stdout.lower(), cmd
+
+
+def test_analyze_json_contract():
+    r = run_cli("analyze", "parts/videotape-lever.toml", "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)                                  # stdout is only the JSON
+    for key in ("part", "units", "pivots", "stable_angles_deg", "unstable_angles_deg", "theta_t_deg",
+                "theta_n_deg", "target_angle_deg", "candidates"):
+        assert key in d
+    assert d["units"] == "cm" and d["target_angle_deg"] == pytest.approx(37.0)
+    c = [c for c in d["candidates"] if c["d_A_prime"] == pytest.approx(0.9)][0]
+    assert c["edge"] == 5 and any(lo <= 2.0 <= hi for lo, hi in c["feasible_d_A"])
+    txt = run_cli("analyze", "parts/videotape-lever.toml")
+    assert txt.returncode == 0 and "feasible dA" in txt.stdout
+
+
+def test_plot_graph_writes_png(tmp_path):
+    out = tmp_path / "g.png"
+    r = run_cli("plot-graph", "parts/videotape-lever.toml", "-o", out, "--d-A", "2.0", "--d-A-prime", "0.9")
+    assert r.returncode == 0, r.stderr
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 20_000
+
+
+@pytest.fixture(scope="module")
+def lever_out(tmp_path_factory):
+    out = tmp_path_factory.mktemp("lever") / "videotape-lever"
+    r = run_cli("design", "parts/videotape-lever.toml", "-o", out, "--no-report")
+    return out, r
+
+
+def test_design_writes_contract_files(lever_out):
+    out, r = lever_out
+    assert r.returncode == 0, r.stdout + r.stderr
+    names = {p.name for p in out.iterdir()}
+    for side in ("right", "left"):
+        for style in ("tips", "swept"):
+            for ext in ("stl", "3mf", "dxf"):
+                assert f"jaw_{side}_{style}.{ext}" in names
+    assert {"design.json", "checks.json", "assembly.glb"} <= names
+    d = json.loads((out / "design.json").read_text())
+    assert d["feasible"] is True and d["units"] == "cm"
+    assert set(d["tips"]) == {"d_A", "d_A_prime", "d_B", "d_B_prime", "x_AB", "x_A_prime_B_prime"}
+    for key in ("contacts", "contact_edges", "margins", "alternatives", "reasons"):
+        assert key in d
+    assert json.loads((out / "checks.json").read_text())["ok"] is True
+    assert not list(out.parent.glob(".*tmp*"))                # no temporary folder left behind
+
+
+def test_design_json_only_stdout(tmp_path):
+    r = run_cli("design", "parts/videotape-lever.toml", "-o", tmp_path / "o", "--no-report", "--jaws", "none",
+                "--json")
+    assert r.returncode == 0
+    assert json.loads(r.stdout)["feasible"] is True
+
+
+def test_check_command(lever_out):
+    out, _ = lever_out
+    r = run_cli("check", out, "--json")
+    assert r.returncode == 0, r.stderr
+    res = json.loads(r.stdout)
+    assert res["ok"] and any(c["name"] == "file_matches_design" for c in res["checks"])
+
+
+def test_check_command_catches_a_tampered_file(lever_out, tmp_path):
+    import shutil
+
+    out, _ = lever_out
+    bad = tmp_path / "bad"
+    shutil.copytree(out, bad)
+    import trimesh
+
+    m = trimesh.load(bad / "jaw_right_tips.stl", force="mesh")
+    m.apply_scale(1.01)
+    m.export(bad / "jaw_right_tips.stl")
+    r = run_cli("check", bad)
+    assert r.returncode == 1 and "file_matches_design" in r.stdout
+
+
+def test_verify_command(lever_out):
+    pytest.importorskip("mujoco")
+    out, _ = lever_out
+    r = run_cli("verify", out / "design.json")
+    assert r.returncode == 0, r.stdout + r.stderr
+    v = json.loads((out / "verify.json").read_text())
+    assert v["success"] is True and "toppling" in v and "full" in v
+
+
+def test_no_design_exit_1(tmp_path):
+    r = run_cli("design", "parts/no-grasp-plate.toml", "-o", tmp_path / "o", "--no-report")
+    assert r.returncode == 1
+    assert "rolling" in r.stdout
+    d = json.loads((tmp_path / "o" / "design.json").read_text())
+    assert d["feasible"] is False and d["reasons"]
+    assert not list((tmp_path / "o").glob("jaw_*"))
+
+
+def test_poses_json_contract():
+    r = run_cli("poses", "parts/l-bracket.toml", "--json", "--no-design")
+    assert r.returncode == 0, r.stderr
+    rows = json.loads(r.stdout)
+    assert isinstance(rows, list) and rows
+    assert all({"normal", "stable", "probability"} <= set(p) for p in rows)
+    assert sum(p["probability"] for p in rows if p["stable"]) == pytest.approx(1.0)
+
+
+def test_usage_error_exit_2():
+    r = run_cli("design")
+    assert r.returncode == 2 and "error" in r.stderr
