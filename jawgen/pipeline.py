@@ -6,6 +6,7 @@ Files are deterministic for identical input (sorted keys, fixed float rounding, 
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import shutil
@@ -65,7 +66,7 @@ class RunResult:
 
 
 def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify: bool = False,
-        sweep: str = "2d", simulate_with: str = "capsules", log=None) -> RunResult:
+        sweep: str = "2d", simulate_with: str = "capsules", log=None, max_tries: int = 6) -> RunResult:
     """Design `part` and write everything into `out_dir` (design.json, jaws, checks.json, report)."""
     from .grasp.search import design as search
 
@@ -80,7 +81,31 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
         if d.feasible and jaws != "none":
             from .cad.build import build_and_check
             t = time.perf_counter()
-            built = build_and_check(d, tmp, styles=("tips", "swept") if jaws == "both" else (jaws,), sweep=sweep)
+            styles = ("tips", "swept") if jaws == "both" else (jaws,)
+            # the best design whose jaws pass every check: the ranked alternatives are tried in order
+            tried = []
+            for cand in (d.best,) + tuple(d.alternatives)[:max_tries - 1]:
+                trial = dataclasses.replace(d, best=cand, alternatives=tuple(a for a in d.alternatives
+                                                                                 if a is not cand))
+                for f in tmp.iterdir():
+                    if f.is_file():
+                        f.unlink()
+                built = build_and_check(trial, tmp, styles=styles, sweep=sweep)
+                tried.append(built)
+                if built.checks.ok:
+                    break
+            if built.checks.ok:
+                d = result.design = trial
+            elif len(tried) > 1:  # none passes: report the best-scored design's checks
+                for f in tmp.iterdir():
+                    if f.is_file():
+                        f.unlink()
+                built = build_and_check(d, tmp, styles=styles, sweep=sweep)
+            doc = d.to_dict()
+            if len(tried) > 1:
+                doc["design_choice"] = (f"alternative {len(tried) - 1} of the ranked list: the better-scored "
+                                        f"designs failed their jaw checks" if built.checks.ok else
+                                        f"all {len(tried)} designs tried failed their jaw checks")
             timings["jaws"] = time.perf_counter() - t
             result.checks = built.checks
             result.jaws = built.profiles

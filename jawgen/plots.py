@@ -68,6 +68,26 @@ def toppling_graph_figure(analysis, candidate=None, d_A=None, title=None, figsiz
         if np.isfinite(c).any():
             ax.plot(th, c, color=colors[i], lw=1.0, ls=":", zorder=2)
     ax.plot(th, G.R / sc, color="k", lw=2.0, label="R (COM height)", zorder=4)
+    # the heights allowed at each θ (every criterion holds there), and the angles where no height is allowed
+    lo_all, hi_all = getattr(G, "allowed_lo", None), getattr(G, "allowed_hi", None)
+    if lo_all is not None and hi_all is not None and lo_all.size:
+        ok = lo_all <= hi_all
+        for p in range(lo_all.shape[1]):
+            if ok[:, p].any():
+                ax.fill_between(th, np.where(ok[:, p], lo_all[:, p], np.nan) / sc,
+                                np.where(ok[:, p], hi_all[:, p], np.nan) / sc, where=ok[:, p], color="tab:olive",
+                                alpha=0.16, lw=0, zorder=0.5)
+        if ok.any():
+            ax.fill_between([], [], [], color="tab:olive", alpha=0.3, lw=0, label="allowed at this θ")
+        none = ~ok.any(axis=1)
+        if none.any():
+            edges = np.flatnonzero(np.diff(np.concatenate([[0], none.astype(int), [0]])))
+            for a, b in zip(edges[::2], edges[1::2]):
+                t0 = th[a]
+                t1 = th[b] if b < len(th) else th[-1]
+                ax.axvspan(t0, max(t1, t0 + 0.004 * (th[-1] - th[0] or 1.0)), color="tab:red", alpha=0.12, lw=0,
+                           zorder=0.4)
+            ax.plot([], [], color="tab:red", alpha=0.3, lw=8, label="no height allowed")
     for lo, hi in candidate.feasible_d_A:
         ax.axhspan(lo, hi, color="tab:green", alpha=0.13, zorder=0)
     if candidate.feasible_d_A:
@@ -130,6 +150,21 @@ class Scene:
     label: str = ""
 
 
+def jaw_links(scene: Scene, reach: float) -> list:
+    """Schematic jaws for a scene without profiles: for each jaw, a (4, 2) polyline from its first tip out, away
+    from the part, by `reach` beyond its outer tip, across to the second tip's height and back in to it (it stays
+    on the tips' outer side, so it does not cross the part the way a straight line would)."""
+    tips = {n: np.asarray(c, float) for n, c, _ in scene.tips}
+    cx = float(np.mean(scene.part[:, 0]))
+    out = []
+    for a, b in (("A", "B"), ("A_prime", "B_prime")):
+        if a in tips and b in tips:
+            s = 1.0 if (tips[a][0] + tips[b][0]) / 2 >= cx else -1.0
+            x = (max if s > 0 else min)(tips[a][0], tips[b][0]) + s * reach
+            out.append(np.array([tips[a], [x, tips[a][1]], [x, tips[b][1]], tips[b]]))
+    return out
+
+
 def scene_bounds(scenes, margin: float = 0.08, with_jaws: bool = False) -> tuple:
     """(xmin, zmin, xmax, zmax) covering every scene's part and tips (and jaws if with_jaws), grown by `margin`
     times the larger extent; zmin is below the table so that it shows."""
@@ -138,6 +173,9 @@ def scene_bounds(scenes, margin: float = 0.08, with_jaws: bool = False) -> tuple
         pts.append(s.part)
         for _, c, r in s.tips:
             pts.append(np.array([c - r, c + r]))
+        if not s.jaws:
+            size = float(np.ptp(s.part, axis=0).max())
+            pts += jaw_links(s, 0.05 * size)
         if with_jaws:
             for _, rings, _ in s.jaws:
                 pts.append(rings[0])
@@ -182,20 +220,19 @@ def draw_scene(ax, scene: Scene, bounds=None, *, labels: bool = True, fontsize: 
     ax.add_patch(MPolygon(scene.part, closed=True, facecolor=PART_FACE, edgecolor=PART_EDGE, lw=1.1, zorder=3))
     ax.plot(*scene.com, marker="o", ms=3.5, color=PART_EDGE, zorder=4)
     ax.plot(*scene.pivot, marker="^", ms=4, color="k", zorder=4)
-    if not scene.jaws:
-        tips = {n: c for n, c, _ in scene.tips}
-        for a, b in (("A", "B"), ("A_prime", "B_prime")):
-            if a in tips and b in tips:
-                ax.plot(*np.array([tips[a], tips[b]]).T, color="0.45", lw=1.4, zorder=4.5)
     size = max(x1 - x0, z1 - z0)
+    if not scene.jaws:
+        for line in jaw_links(scene, 0.04 * size):
+            ax.plot(*line.T, color="0.45", lw=1.4, zorder=4.5)
     for name, c, r in scene.tips:
         col = TIP_COLOURS.get(name, "k")
-        rr = r if r > 0 else 0.006 * size
+        rr = r if r > 0 else 0.01 * size
         ax.add_patch(Circle(c, rr, facecolor=col, edgecolor="k", lw=0.4, alpha=0.9, zorder=5))
-        if labels:
-            dx = 0.025 * size * (1 if name in ("A", "B") else -1)
-            ax.annotate(TIP_LABELS.get(name, name), c, xytext=(c[0] + dx, c[1]), fontsize=fontsize, color=col,
-                        ha="left" if dx > 0 else "right", va="center", fontweight="bold", zorder=6)
+        if labels:                                      # above the tip, on its outer side (clear of the links)
+            s = 1.0 if c[0] >= float(np.mean(scene.part[:, 0])) else -1.0
+            ax.annotate(TIP_LABELS.get(name, name), c, xytext=(3 * s, 3), textcoords="offset points",
+                        fontsize=fontsize, color=col, ha="left" if s > 0 else "right", va="bottom",
+                        fontweight="bold", zorder=6)
     ax.set_xlim(x0, x1)
     ax.set_ylim(z0, z1)
     ax.set_aspect("equal")
@@ -206,27 +243,31 @@ def draw_scene(ax, scene: Scene, bounds=None, *, labels: bool = True, fontsize: 
 
 def grasp_strip_figure(scenes, units: str, *, ncols: int = 4, bounds=None, title=None, panel_in: float = 2.6,
                        dpi: int = 100):
-    """A grid of grasp pictures (Scenes) with shared limits, `ncols` per row, part units."""
+    """A grid of grasp pictures (Scenes) with shared limits, `ncols` per row, part units.  The layout is fixed in
+    inches (no tight_layout: it costs more than drawing)."""
     plt = _plt()
     scenes = list(scenes)
     bounds = bounds or scene_bounds(scenes)
     ncols = max(1, min(ncols, len(scenes)))
     nrows = -(-len(scenes) // ncols)
     x0, z0, x1, z1 = bounds
-    aspect = (z1 - z0) / (x1 - x0)
-    fig, axes = plt.subplots(nrows, ncols, figsize=(panel_in * ncols, panel_in * aspect * nrows + 0.45 * nrows +
-                                                    (0.3 if title else 0)), dpi=dpi, squeeze=False)
+    panel_h = panel_in * (z1 - z0) / (x1 - x0)
+    left, right, gap_w, gap_h, bottom, top = 0.55, 0.12, 0.3, 0.62, 0.45, 0.28 + (0.3 if title else 0.0)
+    fig_w = left + right + ncols * panel_in + (ncols - 1) * gap_w
+    fig_h = bottom + top + nrows * panel_h + (nrows - 1) * gap_h
+    fig, axes = plt.subplots(nrows, ncols, figsize=(fig_w, fig_h), dpi=dpi, squeeze=False)
+    fig.subplots_adjust(left=left / fig_w, right=1 - right / fig_w, bottom=bottom / fig_h, top=1 - top / fig_h,
+                        wspace=gap_w / panel_in, hspace=gap_h / panel_h)
     for ax, s in zip(axes.flat, scenes):
         draw_scene(ax, s, bounds)
     for ax in list(axes.flat)[len(scenes):]:
         ax.set_visible(False)
     for ax in axes[-1]:
-        ax.set_xlabel(f"x ({units})", fontsize=7)
+        ax.set_xlabel(f"x ({units})", fontsize=7, labelpad=1)
     for ax in axes[:, 0]:
-        ax.set_ylabel(f"z ({units})", fontsize=7)
+        ax.set_ylabel(f"z ({units})", fontsize=7, labelpad=1)
     if title:
         fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
     return fig
 
 
@@ -516,10 +557,8 @@ def gif_bytes(scenes, bounds, *, width: int = 480, durations=None, supersample: 
         cx, cz = px([s.com])[0]
         d.ellipse([cx - 3 * ss, cz - 3 * ss, cx + 3 * ss, cz + 3 * ss], fill=_rgb(PART_EDGE))
         if not s.jaws:
-            tips = {n: c for n, c, _ in s.tips}
-            for a, b in (("A", "B"), ("A_prime", "B_prime")):
-                if a in tips and b in tips:
-                    d.line(px([tips[a], tips[b]]), fill=(110, 110, 110), width=3 * ss)
+            for line in jaw_links(s, 0.04 * (x1 - x0)):
+                d.line(px(line), fill=(110, 110, 110), width=3 * ss, joint="curve")
         for name, c, r in s.tips:
             (cx, cz), rr = px([c])[0], max(r * k, 2.5 * ss)
             d.ellipse([cx - rr, cz - rr, cx + rr, cz + rr], fill=_rgb(TIP_COLOURS.get(name, "#000000")),

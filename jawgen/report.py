@@ -28,7 +28,7 @@ import numpy as np
 from .mechanics.heights import disc_contact, pose
 
 __all__ = ["REPORT_FILES", "write_report", "report_html", "chosen_candidate", "key_angles", "grasp_scene",
-           "animation_scenes", "target_scenes", "profile_xsign", "STRIP_STYLES"]
+           "animation_scenes", "target_scenes", "profile_xsign", "jaw_gaps", "STRIP_STYLES"]
 
 #: the files write_report writes, relative to out_dir
 REPORT_FILES = ("report.html", "grasp.gif")
@@ -419,6 +419,28 @@ def _jaw_styles(jaws) -> list:
     return [s for s in STRIP_STYLES if s in present] + sorted(present - set(STRIP_STYLES))
 
 
+def jaw_gaps(design, jaws) -> dict:
+    """{style: smallest distance (mm) between the two jaws' profiles at θd} (the jaws are closest at θd: they only
+    close), 0 when they touch or overlap; styles with both sides only."""
+    import shapely
+
+    t = design.best.traj
+    L = float(t.left_in_right([t.theta_d])[0])
+    out = {}
+    for st in _jaw_styles(jaws):
+        placed = {}
+        for (side, s), prof in jaws.items():
+            if s != st:
+                continue
+            cside = _profile_side(prof, design)
+            xs = profile_xsign(prof, design)
+            geom = shapely.transform(prof.polygon, lambda c, xs=xs: c * np.array([xs, 1.0]))
+            placed[cside] = shapely.affinity.translate(geom, L if cside == "left" else 0.0)
+        if len(placed) == 2:
+            out[st] = float(shapely.distance(placed["right"], placed["left"]))
+    return out
+
+
 def _strip_section(design, jaws) -> str:
     from . import plots
 
@@ -445,7 +467,25 @@ def _strip_section(design, jaws) -> str:
         + ("The jaw profiles are drawn in grey, one row per style. " if jaws else
            "No jaw profiles were given: the grey lines join the two tips of one jaw. ")
         + "B and B′ must touch only at θd.</p>",
-        _table(("θ (deg)", "event"), rows)])
+        _table(("θ (deg)", "event"), rows), _gap_note(design, jaws)])
+
+
+def _gap_note(design, jaws) -> str:
+    if not jaws:
+        return ""
+    gaps = jaw_gaps(design, jaws)
+    if not gaps:
+        return ""
+    u, sc = design.part.units, design.part.scale
+    c = design.part.gripper.clearance
+    rows = []
+    for st, gap in gaps.items():
+        ok = gap > c
+        rows.append((st, _Raw(f'<td class="num">{gap / sc:.4g}</td>'), _ok_cell(ok),
+                     "the jaws stay apart" if ok else "the two jaws touch or come closer than the clearance: they "
+                                                      "would collide with each other at θd"))
+    return ("<h3>Jaw to jaw</h3>" + _table(("style", f"smallest gap between the jaws at θd ({u})", "result", "note"),
+                                          rows))
 
 
 def _numbers_section(design, dd) -> str:
@@ -465,7 +505,7 @@ def _numbers_section(design, dd) -> str:
         rows.append((_NAME[n], _ROLE[n], _physical_side(design, _JAW_OF[n]), _Raw(f'<td class="num">{tips[key[n]]:.4g}'
                                                                                    "</td>"),
                      _Raw(f'<td class="num">{x_jaw:.4g}</td>'), _fmt(c.get("point"), 5), where))
-    t1 = _table(("tip", "role", "jaw", f"height dX ({u})", f"x in its jaw frame ({u})",
+    t1 = _table(("tip", "role", "jaw", f"height ({u})", f"x in its jaw frame ({u})",
                  f"contact at θd ({u}, part-file frame)", "edge touched"), rows)
     offs = _table(("offset", f"value ({u})", "meaning"), [
         ("xAB", f"{tips['x_AB']:.4g}", "x_B − x_A, tip centres, world X"),
@@ -505,6 +545,31 @@ def _check_unit(c) -> str:
     return {"volume": "mm³", "one_body": "bodies", "stl_roundtrip": "faces"}.get(name, "")
 
 
+#: `where` keys of checks.json left out of the report (they repeat the jaw column or are internal)
+_WHERE_SKIP = {"jaw", "style", "label", "pose_index"}
+
+
+def _where_item(key, value, scale, units) -> str:
+    """One entry of a check's `where` (checks.json: points, distances in mm, areas in mm², angles in degrees) in the
+    report's units."""
+    num = lambda v: isinstance(v, (int, float)) and not isinstance(v, bool)
+    if key in ("point", "part_point") and isinstance(value, (list, tuple)) and len(value) == 2 and all(
+            num(v) for v in value):
+        return f"{'at' if key == 'point' else 'part point'} ({_fmt(value[0] / scale)}, {_fmt(value[1] / scale)}) {units}"
+    if key == "theta_deg" and num(value):
+        return f"θ {_fmt(value)}°"
+    if key.endswith("_deg"):
+        return f"{key[:-4].replace('_', ' ')} {_fmt(value)}°"
+    if key in ("area", "area_limit") and num(value):
+        return f"{key.replace('_', ' ')} {_fmt(value / scale ** 2)} {units}²"
+    if key == "distances" and isinstance(value, dict):
+        return "distances " + ", ".join(f"{_NAME.get(k, k)} {_fmt(v / scale if num(v) else v, 3)}"
+                                        for k, v in value.items()) + f" {units}"
+    if key == "tip":
+        return f"tip {_NAME.get(value, value)}"
+    return f"{key} {_fmt(value)}"
+
+
 def _checks_section(design, checks) -> str:
     if checks is None:
         return "<p>No checks were run (no jaws were built).</p>"
@@ -520,7 +585,7 @@ def _checks_section(design, checks) -> str:
             unit = u
         where = c.get("where") or {}
         jaw = "/".join(str(where[k]) for k in ("jaw", "style") if k in where)
-        extra = ", ".join(f"{k} {_fmt(v)}" for k, v in where.items() if k not in ("jaw", "style"))
+        extra = ", ".join(_where_item(k, v, sc, u) for k, v in where.items() if k not in _WHERE_SKIP)
         rows.append((_ok_cell(c.get("ok")), c.get("name", ""), jaw, _Raw(f'<td class="num">{_fmt(val)}</td>'),
                      _Raw(f'<td class="num">{_fmt(lim)}</td>'), unit, extra, c.get("message", "")))
     n_bad = sum(1 for c in d.get("checks", []) if not c.get("ok"))
@@ -575,6 +640,10 @@ def _jaw_table(profile, xs, scale, units) -> str:
         rows.append(row)
     rows.append(["size (width × height)", f(xb - xa), f(z1 - z0), f"finger width along Y {f(profile.width)}"]
                 + ([f"{xb - xa:.3f}", f"{z1 - z0:.3f}"] if mm else []))
+    rows.append(["tool radius", "", "", f"R {f(profile.tool_radius)}: every inside corner at least this"]
+                + (["", ""] if mm else []))
+    rows.append(["clearance", "", "", f"{f(profile.clearance)}: jaw to part away from the tips"]
+                + (["", ""] if mm else []))
     heads = ["feature", f"x ({units})", f"z ({units})", "note"] + (["x (mm)", "z (mm)"] if mm else [])
     return _table(heads, rows)
 
@@ -625,6 +694,12 @@ def report_html(design, checks=None, jaws=None, gif: bytes | None = None) -> str
                     f'dA′ = {t["d_A_prime"]:.4g}, dB = {t["d_B"]:.4g}, dB′ = {t["d_B_prime"]:.4g}; xAB = '
                     f'{t["x_AB"]:.4g}, xA′B′ = {t["x_A_prime_B_prime"]:.4g}; tip radius {dd["tip_radius"]:.4g}. '
                     f'{len(design.alternatives)} alternatives.</div>')
+        gaps = jaw_gaps(design, jaws) if jaws else {}
+        touching = [st for st, gap in gaps.items() if gap <= p.gripper.clearance]
+        if touching:
+            head.append('<div class="box bad"><b>The two jaws collide:</b> in the style(s) ' +
+                        ", ".join(f"“{_e(st)}”" for st in touching) + " the left and right jaws touch or come "
+                        "closer than the clearance at θd (see Grasp pictures, Jaw to jaw).</div>")
         if checks is not None and not checks.ok:
             bad = [c for c in checks.to_dict()["checks"] if not c["ok"]]
             head.append('<div class="box bad"><b>Checks failed:</b><ul>' + "".join(

@@ -85,11 +85,14 @@ def test_jaw_solid_is_a_clean_solid_of_the_expected_volume(jaws, key):
     for hole in prof.holes:
         expected -= cylinder_area(hole.diameter / 2) * (wb - hole.cbore_depth)
         expected -= cylinder_area(hole.cbore_diameter / 2) * hole.cbore_depth
-    assert solid.volume() == pytest.approx(expected, rel=1e-9)
+    # jaw_solid simplifies by SIMPLIFY_TOL (surfaces move < 1e-4 mm): the volume may change by at most
+    # surface area x tolerance
+    from jawgen.cad.solids import SIMPLIFY_TOL
+    assert solid.volume() == pytest.approx(expected, abs=solid.surface_area() * SIMPLIFY_TOL)
     # y extent: centred on the part's mid-plane
     bb = solid.bounding_box()
     assert bb[1] == pytest.approx(-max(width, wb) / 2) and bb[4] == pytest.approx(max(width, wb) / 2)
-    assert bb[0] == pytest.approx(prof.bbox[0], abs=1e-6) and bb[3] == pytest.approx(prof.bbox[2], abs=1e-6)
+    assert bb[0] == pytest.approx(prof.bbox[0], abs=SIMPLIFY_TOL) and bb[3] == pytest.approx(prof.bbox[2], abs=SIMPLIFY_TOL)
 
 
 def test_holes_and_counterbores_are_where_the_profile_says(jaws):

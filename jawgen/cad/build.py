@@ -94,7 +94,12 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d")
     for style in styles:
         make = profiles.tips_profile if style == "tips" else profiles.swept_profile
         for side in ("right", "left"):
-            prof = make(inputs[side])
+            try:
+                prof = make(inputs[side])
+            except ValueError as exc:  # the profile cannot be built (e.g. the sweep cuts a tooth's neck)
+                reports.append(chk.CheckReport.of([chk.Check("profile", False, None, None,
+                                                             {"label": f"{side} jaw ({style})"}, str(exc))]))
+                continue
             solid = solids.jaw_solid(prof, inputs[side])
             built.profiles[(side, style)] = prof
             built.solids[(side, style)] = solid

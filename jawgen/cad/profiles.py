@@ -248,6 +248,10 @@ class JawProfile:
 
 
 # --------------------------------------------------------------------------------------------- geometry
+#: mm, the smallest gap between the two swept jaws' blocks at θd
+JAW_GAP = 1.0
+
+
 def circumscribed(radius: float) -> float:
     """Buffer distance whose QUAD_SEGS polygon contains the exact disc of ``radius`` (chords touch the circle)."""
     return radius / math.cos(_HALF_STEP)
@@ -472,9 +476,14 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
     centres = np.array([t.centre for t in teeth])
     radii = np.array([t.radius for t in teeth])
     x_split = float(final.centroid.x)
+    # a swept block starts half a jaw gap past the final pose's centroid, so the two jaws' blocks, which start from
+    # the same point, keep JAW_GAP between them at θd (the teeth may still reach across)
+    x_split = x_split + JAW_GAP / 2
     x0 = float(centres[:, 0].max()) if style == "tips" else min(x_split, float(centres[:, 0].min()))
     tab_len = spec.mount_spacing + spec.mount_cbore_dia + 2 * wall
-    x1 = max(x0 + tab_len, float((centres[:, 0] + radii).max()) + 2 * wall)
+    # the block reaches past everything the part sweeps (and past the teeth) by a wall, so the body behind every
+    # tooth is whole material and the necks have something to join
+    x1 = max(x0 + tab_len, float((centres[:, 0] + radii).max()) + 2 * wall, float(air.bounds[2]) + 2 * wall)
     z0 = spec.table_gap
     over = shapely.intersection(air, box(x0, -1e9, x1, 1e9))  # the air over the block
     part_top = over.bounds[3] if not over.is_empty else -math.inf
@@ -500,11 +509,26 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
     grown = [body]
     for tooth, r in zip(teeth, radii):
         h = max(r, 0.55 * wall)  # neck half-width: at least the minimum wall
-        reach = max(x0 - tooth.centre[0], 0.0) + r + c + 2 * h
-        back = disc(tooth.centre + np.array([reach, 0.0]), h)
-        neck = shapely.convex_hull(shapely.union(disc(tooth.centre, r), back)).difference(air)
-        neck = neck.intersection(box(-1e9, z0, x1, z1))  # the neck ends inside the block, never behind it
-        grown.append(shapely.union(disc(tooth.centre, r), neck))
+        tip_disc = disc(tooth.centre, r)
+        best = None
+        # straight back first; where the sweep wraps round the tip (a corner of the part passes just above or below
+        # it), slanted necks and one straight up to the mount reach the body through the free air instead
+        for angle in (0.0, 20.0, -20.0, 40.0, -40.0, 60.0, -60.0, 90.0):
+            a = math.radians(angle)
+            reach = max(x0 - tooth.centre[0], 0.0) / max(math.cos(a), 0.3) + r + c + 2 * h
+            if angle == 90.0:
+                reach = max(z1 - tooth.centre[1], 0.0) + h
+            back = disc(tooth.centre + reach * np.array([math.cos(a), math.sin(a)]), h)
+            neck = shapely.convex_hull(shapely.union(tip_disc, back)).difference(air)
+            neck = neck.intersection(box(-1e9, z0, x1, z1))  # the neck ends inside the block, never behind it
+            piece = shapely.union(tip_disc, neck)
+            joined = shapely.union(piece, body)
+            if len(_polygons(joined)) == 1:
+                best = piece
+                break
+            if best is None:
+                best = piece
+        grown.append(best)
     material = shapely.union_all(grown)
     material = closing(material, tool)  # tool-radius fillets in every concave corner
     material = material.intersection(box(-1e9, z0, 1e9, 1e9))

@@ -61,6 +61,10 @@ def _y_cylinder(centre, radius: float, y0: float, y1: float):
     return cyl.rotate([90.0, 0.0, 0.0]).translate([float(centre[0]), y1, float(centre[1])])
 
 
+#: mm, manifold3d simplification tolerance applied to every jaw solid
+SIMPLIFY_TOL = 1e-4
+
+
 def jaw_solid(profile: JawProfile, inputs: JawInputs):
     """The jaw as a manifold3d.Manifold (mm): profile extruded over thickness + 2 finger_margin centred on
     y = 0, the mount strip thickened to base_width, minus two bolt holes along Y with counterbores on -Y."""
@@ -77,6 +81,9 @@ def jaw_solid(profile: JawProfile, inputs: JawInputs):
     for hole in profile.holes:
         solid = solid - _y_cylinder(hole.centre, hole.diameter / 2, -wb / 2 - 1.0, wb / 2 + 1.0)
         solid = solid - _y_cylinder(hole.centre, hole.cbore_diameter / 2, -wb / 2 - 1.0, -wb / 2 + hole.cbore_depth)
+    # collapse sub-0.1 µm slivers the booleans leave (hole/extrusion intersections): an STL stores float32, which
+    # would merge their vertices and break watertightness; surfaces move by < SIMPLIFY_TOL, far below every check
+    solid = solid.simplify(SIMPLIFY_TOL)
     solid.num_tri()  # booleans are lazy: evaluate here so that errors and timings belong to this call
     return solid
 

@@ -17,7 +17,11 @@ import shapely
 from ..mechanics.heights import disc_contact, pose
 from .trajectory import Trajectory
 
-__all__ = ["FixturingCandidates", "early_poses", "fixturing_candidates", "critical_height"]
+#: smallest gap (mm) between a fixturing tip and any pose before θd − tol for it to count as accessible: above the
+#: jaw checks' numerical tolerance (1 µm), so a tip the search accepts also passes `checks.tip_access`
+ACCESS_MIN_GAP = 2e-3
+
+__all__ = ["ACCESS_MIN_GAP", "FixturingCandidates", "early_poses", "fixturing_candidates", "critical_height"]
 
 
 def early_poses(traj: Trajectory, side: str, theta_stop: float, step: float = np.radians(0.05),
@@ -52,7 +56,7 @@ class FixturingCandidates:
 
     @property
     def accessible(self) -> np.ndarray:
-        return self.found & (self.clearance > 0)
+        return self.found & (self.clearance > ACCESS_MIN_GAP)
 
 
 def fixturing_candidates(traj: Trajectory, side: str, heights, angle_tol: float, opening: float,

@@ -181,10 +181,17 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
     d_A, d_A_prime (part units, optional) pin the toppling / constraining tip heights (tip centres): the search then
     only chooses what is left free.
     """
-    analysis = analyze(part, d_A_prime=d_A_prime)
     g = part.geometry
     grip = part.gripper
     r = grip.tip_radius
+    asked = [] if d_A_prime is None else [d_A_prime]
+    analysis = analyze(part, d_A_prime=asked or None)
+    if d_A_prime is None and r > 0:
+        # the paper's ε candidates can put a round tip's disc into the table; add the lowest admissible height
+        low = grip.table_gap + r
+        lifted = sorted({round(low / part.scale, 9) for c in analysis.candidates if _centre(part, c) < low})
+        if lifted:
+            analysis = analyze(part, d_A_prime=lifted)
     L = g.size
     theta_d = analysis.theta_d
     tol = grip.angle_tol
@@ -195,6 +202,7 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
     any_topple = False
     access_fail = []
     traj_fail = []
+    low_tips = []
     closure_fail = 0
     for cand in analysis.candidates:
         if d_A_prime is not None and not (cand.requested and abs(cand.d_A_prime - d_A_prime) < 1e-9):
@@ -202,6 +210,10 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
         if not cand.feasible_d_A and d_A is None:
             continue
         ap_centre = _centre(part, cand)
+        low = grip.table_gap + r                       # a tip's disc must stay above the table gap
+        if ap_centre < low:
+            low_tips.append(cand.d_A_prime)
+            continue
         intervals = [(lo * part.scale, hi * part.scale) for lo, hi in cand.feasible_d_A]
         if d_A is not None:
             h = d_A * part.scale
@@ -209,6 +221,9 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
         else:
             choices = _toppling_choices(cand.graph, intervals)
         for dA, margin_pt in choices:
+            if dA < low:
+                low_tips.append(dA / part.scale)
+                continue
             v = toppling.verdict(g, dA, ap_centre, theta_d, thetas=thetas, tip_radius=r)
             if not v.ok:
                 continue
@@ -254,6 +269,10 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
                            f"{part.units}: {v.message}")
         return Design(part, analysis, None, (), tuple(reasons))
     reasons = _explain(part, analysis, any_topple, access_fail, closure_fail)
+    if low_tips and not any_topple:
+        reasons.append(f"contact: some feasible tip heights (e.g. {low_tips[0]:.4g} {part.units}) put a tip's disc "
+                       f"below the table gap ({(grip.table_gap + r) / part.scale:.4g} {part.units} for the centre); "
+                       f"use a smaller tip_radius or table_gap")
     if traj_fail:
         reasons.append(f"contact: {traj_fail[0]} (between the analysis samples); the band of toppling heights is too "
                        f"narrow there: try a smaller target angle")

@@ -40,6 +40,7 @@ __all__ = [
     "step_bound",
     "sweep_angles",
     "swept_region",
+    "distance_to_sweep",
 ]
 
 # Clipper2 inside manifold3d rounds coordinates to a 1e-8 grid (measured: ≤ 3.7e-9 mm per vertex, any
@@ -49,6 +50,10 @@ _GRID_ALLOWANCE = 2e-8  # mm
 _DEGENERATE_HALF_WIDTH = 4e-8  # mm
 # Mitre joins with a limit ≥ 1 contain the exact (round) Minkowski offset and add at most one vertex a corner.
 _MITRE_LIMIT = 2.0
+# Steps per piece: a piece is the hull of its body points at every angle of `_GROUP` consecutive steps.
+_GROUP = 2
+# Pieces per C++ batch union before the pairwise tree.
+_BATCH = 32
 # Largest angle step: the rotation-chord inequality in docs/sweep.md holds for dθ ≤ 2π; stay well inside.
 _MAX_STEP = math.pi / 2
 
@@ -260,26 +265,32 @@ def _offsets(segment: MotionSegment, angles: np.ndarray) -> np.ndarray:
     return X
 
 
-def _leading_pieces(outline, segment, angles, accels):
-    """Body points of every piece of one segment, posed at both ends of its step.
+def _leading_pieces(outline, segment, angles, accels, group):
+    """Body points of every piece of one segment, posed at every angle of its group of steps.
 
-    Returns (points (N, 2) jaw frame mm, piece index (N,) sorted by step). Pieces: for each step, the leading
-    boundary chains up to the foot of the step's estimated instantaneous centre, and "tails" covering the
-    uncertainty of the foot position (from the accel bound), see docs/sweep.md.
+    Steps are taken `group` at a time (the last group may be shorter). Returns (points (N, 2) jaw frame mm,
+    piece index (N,) sorted by group, X at `angles`). Pieces of a group: the leading boundary chains up to the
+    foot of the group's estimated instantaneous centre, and "tails" covering the uncertainty of that foot (from
+    the accel bound); see docs/sweep.md.
     """
     rel = outline - segment.pivot
     edge = np.roll(rel, -1, axis=0) - rel
     length2 = (edge * edge).sum(axis=1)
     length = np.sqrt(length2)
     X = _offsets(segment, angles)
-    theta_a, theta_b, dtheta = angles[:-1], angles[1:], np.diff(angles)
-    slope = np.diff(X) / dtheta  # = X'(ξ) for some ξ in the step
+    k = len(angles) - 1
+    first = np.arange(0, k, group)
+    last = np.minimum(first + group, k)
+    theta_a, theta_b = angles[first], angles[last]
+    span = theta_b - theta_a
+    slope = (X[last] - X[first]) / span  # = X'(ξ) for some ξ in the group
+    accel = np.maximum.reduceat(accels, first)
     mid = 0.5 * (theta_a + theta_b)
     # Instantaneous centre in the body frame (relative to the pivot): R(θ)·u = (0, X') ⇒ u = X'·(sin θ, cos θ).
     centre = slope[:, None] * np.stack([np.sin(mid), np.cos(mid)], axis=-1)
-    foot = ((centre[:, None, :] - rel) * edge).sum(axis=-1) / length2  # (k, n) parameter along each edge
-    # |X'(φ) − slope| ≤ M·dθ and |u(φ) − u(mid)| ≤ dθ/2 bound how far the centre moves within the step.
-    centre_drift = accels * dtheta + np.abs(slope) * dtheta / 2
+    foot = ((centre[:, None, :] - rel) * edge).sum(axis=-1) / length2  # (groups, n) parameter along each edge
+    # |X'(φ) − slope| ≤ M·span and |u(φ) − u(mid)| ≤ span/2 bound how far the centre moves within the group.
+    centre_drift = accel * span + np.abs(slope) * span / 2
     foot_hi = foot + centre_drift[:, None] / length
 
     in_chain = foot >= 0
@@ -296,26 +307,27 @@ def _leading_pieces(outline, segment, angles, accels):
     tail_hi = np.clip(foot_hi, 0.0, 1.0)
     tail = (foot_hi >= 0) & ~(in_chain & (tau >= 1)) & ((tail_hi > tail_lo) | ~in_chain)
 
-    # Per step: chains first (ids 0..n_chains-1), then tails.
+    # Per group: chains first (ids 0..n_chains-1), then tails.
     n_tails = tail.sum(axis=1)
-    per_step = n_chains + n_tails
-    base = np.concatenate([[0], np.cumsum(per_step)[:-1]])
-    steps, cols = np.nonzero(in_chain)
-    chain_pieces = base[steps] + chain_id[steps, cols]
-    chain_points = rel[cols] + tau[steps, cols, None] * edge[cols]
-    s_steps, s_cols = np.nonzero(start)
-    start_pieces = base[s_steps] + chain_id[s_steps, s_cols]
-    t_steps, t_cols = np.nonzero(tail)
-    tail_rank = np.cumsum(tail, axis=1)[t_steps, t_cols] - 1
-    tail_pieces = base[t_steps] + n_chains[t_steps] + tail_rank
-    tail_lo_points = rel[t_cols] + tail_lo[t_steps, t_cols, None] * edge[t_cols]
-    tail_hi_points = rel[t_cols] + tail_hi[t_steps, t_cols, None] * edge[t_cols]
+    base = np.concatenate([[0], np.cumsum(n_chains + n_tails)[:-1]])
+    groups, cols = np.nonzero(in_chain)
+    chain_pieces = base[groups] + chain_id[groups, cols]
+    chain_points = rel[cols] + tau[groups, cols, None] * edge[cols]
+    s_groups, s_cols = np.nonzero(start)
+    start_pieces = base[s_groups] + chain_id[s_groups, s_cols]
+    t_groups, t_cols = np.nonzero(tail)
+    tail_rank = np.cumsum(tail, axis=1)[t_groups, t_cols] - 1
+    tail_pieces = base[t_groups] + n_chains[t_groups] + tail_rank
+    tail_lo_points = rel[t_cols] + tail_lo[t_groups, t_cols, None] * edge[t_cols]
+    tail_hi_points = rel[t_cols] + tail_hi[t_groups, t_cols, None] * edge[t_cols]
 
     body = np.concatenate([chain_points, rel[s_cols], tail_lo_points, tail_hi_points])
-    step = np.concatenate([steps, s_steps, t_steps, t_steps])
+    owner = np.concatenate([groups, s_groups, t_groups, t_groups])
     piece = np.concatenate([chain_pieces, start_pieces, tail_pieces, tail_pieces])
-    posed = np.concatenate([_pose(body, theta_a[step], X[:-1][step]), _pose(body, theta_b[step], X[1:][step])])
-    piece = np.concatenate([piece, piece])
+    # every angle of the group (the last group repeats its final angle to keep the array rectangular)
+    index = np.minimum(first[:, None] + np.arange(group + 1), last[:, None])[owner]  # (N, group + 1)
+    posed = _pose(body[:, None, :], angles[index], X[index]).reshape(-1, 2)
+    piece = np.repeat(piece, group + 1)
     order = np.argsort(piece, kind="stable")
     return posed[order], piece[order], X
 
@@ -334,9 +346,12 @@ def _hull_sections(points: np.ndarray, piece: np.ndarray) -> list:
 
 
 def _tree_union(sections: list):
-    """Pairwise tree union (neighbours in motion order overlap most; measured far faster than batch_boolean)."""
+    """Union of CrossSections: C++ batch unions of `_BATCH` consecutive pieces (neighbours in motion order overlap),
+    then a pairwise tree. Measured: 1.1 ms for 280 lever pieces, against 1.8 ms for a plain pairwise tree and
+    N²-like growth for one batch of everything."""
     if not sections:
         return manifold3d.CrossSection()
+    sections = [manifold3d.CrossSection.compose(sections[i:i + _BATCH]) for i in range(0, len(sections), _BATCH)]
     while len(sections) > 1:
         paired = [a + b for a, b in zip(sections[0::2], sections[1::2])]
         if len(sections) % 2:
@@ -395,7 +410,7 @@ def _validate_outline(outline) -> np.ndarray:
 
 
 def swept_region(outline, segments: Sequence[MotionSegment], translations: Sequence[Translation] = (),
-                 tol: float = 1e-3, simplify: float = 0.0) -> SweptRegion:
+                 tol: float = 1e-3, simplify: float = 0.0, *, steps_per_piece: int = _GROUP) -> SweptRegion:
     """Conservative region swept by a convex part over smooth motion segments and translation corridors.
 
     outline: (n, 2) body vertices, CCW, convex, mm. segments: MotionSegment items (pose continuity between them
@@ -403,6 +418,9 @@ def swept_region(outline, segments: Sequence[MotionSegment], translations: Seque
     simplify: mm, optional Douglas-Peucker tolerance s (0 ≤ s < tol); the steps then meet tol − s, the raw union is
     simplified by s (moving its boundary by at most s) and the dilation is bound + s, so containment still holds
     and `certified_error` = bound + s ≤ tol.
+    steps_per_piece: each piece is the hull of its boundary chain at the angles of this many consecutive steps.
+    Containment holds for any value; it trades time against overshoot (measured raw overshoot over the exact
+    sweep: 1 → ~1e-8 mm, 2 (default) → ≤ 0.75·tol, 3 → up to ~2·tol; time roughly ∝ 1/steps_per_piece).
     Returns SweptRegion (see there). Follows the paper's swept-jaw construction (Fig. 11), made conservative.
     """
     outline = _validate_outline(outline)
@@ -412,6 +430,9 @@ def swept_region(outline, segments: Sequence[MotionSegment], translations: Seque
         raise ValueError(f"tol must be > 0 mm, got {tol}")
     if not 0 <= simplify < tol:
         raise ValueError(f"simplify must satisfy 0 <= simplify < tol ({tol} mm), got {simplify}")
+    if isinstance(steps_per_piece, (bool, np.bool_)) or not isinstance(steps_per_piece, (int, np.integer)) \
+            or steps_per_piece < 1:
+        raise ValueError(f"steps_per_piece must be an integer >= 1, got {steps_per_piece!r}")
     segments, translations = tuple(segments), tuple(translations)
     if not segments and not translations:
         raise ValueError("swept_region needs at least one MotionSegment or Translation")
@@ -427,7 +448,7 @@ def swept_region(outline, segments: Sequence[MotionSegment], translations: Seque
         angles, accels, bounds = _adaptive_steps(outline, segment, tol - simplify)
         bound = max(bound, float(bounds.max()))
         n_poses += len(angles)
-        points, piece, X = _leading_pieces(outline, segment, angles, accels)
+        points, piece, X = _leading_pieces(outline, segment, angles, accels, int(steps_per_piece))
         rel = outline - segment.pivot
         # The start pose is the seed of the sweep (docs/sweep.md); the end pose only helps robustness.
         sections.append(manifold3d.CrossSection([_pose(rel, angles[0], X[0])]))
@@ -459,3 +480,53 @@ def swept_region(outline, segments: Sequence[MotionSegment], translations: Seque
         polygon = shapely.make_valid(polygon)
     return SweptRegion(polygon=polygon, certified_error=certified, n_poses=n_poses, raw=raw)
 
+
+
+def _distance_to_convex(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
+    """Distance (mm) of points (..., 2) to a convex CCW polygon (n, 2); 0 inside."""
+    start, edge = polygon, np.roll(polygon, -1, axis=0) - polygon
+    offset = points[..., None, :] - start
+    t = np.clip((offset * edge).sum(-1) / (edge * edge).sum(-1), 0.0, 1.0)
+    distance = np.linalg.norm(offset - t[..., None] * edge, axis=-1).min(axis=-1)
+    inside = ((edge[:, 0] * offset[..., 1] - edge[:, 1] * offset[..., 0]) >= 0).all(axis=-1)
+    return np.where(inside, 0.0, distance)
+
+
+def distance_to_sweep(points, outline, segment: MotionSegment, samples: int = 2000, refine: int = 40,
+                      chunk: int = 64) -> np.ndarray:
+    """Reference distance (mm) from jaw-frame points (m, 2) to the exact swept set of one segment (no step error).
+
+    dist(p, sweep) = min over θ of dist(body_θ(p), outline), body_θ(p) = Rot(−θ)(p − (X(θ), 0)) + pivot: the point
+    is followed in the body frame, the minimum taken on `samples` angles and refined by golden-section search
+    (`refine` iterations) around the best one. Every evaluated angle gives a true distance to a pose, so the result
+    is an upper bound of the exact distance (tight once the minimum is bracketed). For verification and benchmarks,
+    not for the design loop: costs m × samples × n work. Returns (m,).
+    """
+    outline = _validate_outline(outline)
+    points = _as_points(points, "points", "(m, 2)")
+    grid = np.linspace(segment.theta0, segment.theta1, int(samples))
+
+    def body(p, theta):
+        cos, sin = np.cos(theta), np.sin(theta)
+        x, z = p[..., 0] - _offsets(segment, np.atleast_1d(theta).ravel()).reshape(np.shape(theta)), p[..., 1]
+        return np.stack([cos * x + sin * z, -sin * x + cos * z], axis=-1) + segment.pivot
+
+    best_distance = np.empty(len(points))
+    best_angle = np.empty(len(points))
+    for i in range(0, len(points), chunk):
+        block = points[i:i + chunk]
+        d = _distance_to_convex(body(block[:, None, :], np.broadcast_to(grid, (len(block), len(grid)))), outline)
+        k = d.argmin(axis=1)
+        best_distance[i:i + chunk] = d[np.arange(len(block)), k]
+        best_angle[i:i + chunk] = grid[k]
+    h = grid[1] - grid[0] if len(grid) > 1 else 0.0
+    lo = np.maximum(best_angle - h, segment.theta0)
+    hi = np.minimum(best_angle + h, segment.theta1)
+    ratio = (math.sqrt(5.0) - 1.0) / 2.0
+    for _ in range(int(refine)):
+        a, b = hi - ratio * (hi - lo), lo + ratio * (hi - lo)
+        fa, fb = _distance_to_convex(body(points, a), outline), _distance_to_convex(body(points, b), outline)
+        left = fa < fb
+        hi, lo = np.where(left, b, hi), np.where(left, lo, a)
+    final = _distance_to_convex(body(points, 0.5 * (lo + hi)), outline)
+    return np.minimum(best_distance, final)

@@ -1,0 +1,698 @@
+"""Jaws cut from the true 3D sweep of a mesh part (jawgen issue 7, item 4). Derivations: docs/sweep3d.md.
+
+The 2D pipeline cuts every jaw from the sweep of the part's convex outline, extruded through the whole jaw width.
+A part that is thinner in places (a plate with a boss) then gets jaws that stay clear of its thickest section
+everywhere. Here the jaw is cut from the region the actual mesh occupies relative to the jaw:
+
+1. `convex_pieces`: the mesh is cut into slabs along Y between consecutive vertex levels. Inside a slab no vertex
+   lies strictly between the planes, so the slab's hull is the hull of the points where the mesh's edges cross its
+   two planes (exact, computed from the edges; no plane clipping, which is ambiguous at faces lying in the plane).
+   A slab whose two end sections have the same XZ hull is a *prism* (convex polygon x [y0, y1]); otherwise it is a
+   general convex *hull* piece. Equal neighbouring prisms are merged. Non-convex cross-sections are hulled (a bore
+   is filled), which is conservative and never looser than the 2D outline.
+2. `sweep3d`: the motion of the part relative to one jaw is planar (rotation about Y, translation along X), with
+   the same MotionSegments and approach/release Translations as `build.jaw_inputs`. A prism's exact sweep is its
+   polygon's 2D sweep times [y0, y1], so prisms use `grasp.sweep.swept_region` (hulls of the leading chains of
+   consecutive poses on the certified adaptive grid, dilated by the certified error: no first-order overshoot).
+   A hull piece uses the hulls of consecutive poses of the whole piece on the grid of `grasp.sweep.sweep_angles`
+   (every step's `step_bound` <= tol), each grown by the bound with a cube (Minkowski sum; a cube contains the
+   ball). The pieces are unioned with a pairwise tree.
+3. `swept3d_jaw`: the jaw is a stack of 2D profiles along Y. The Y axis is cut into bands at the piece ranges
+   grown by the clearance; in each band the material is the 2D profile pipeline (block minus the machinable air of
+   the pieces present there, opening by half the minimum wall, the teeth of the 2D profile added, closing by the
+   tool radius); runs of material along Y thinner than the minimum wall are removed; the bands are extruded,
+   unioned, and the mounting features of `solids.jaw_solid` added. Hull pieces are subtracted in 3D (grown by
+   the clearance with a polytope containing the ball) and the teeth re-added.
+
+Frames: the mesh is given in the planar frame of `jawgen.mesh.PlanarProblem` (mm, y = 0 the mid-plane); the
+trajectory works in the canonical body frame of `Part.geometry` (x mirrored for a clockwise target, v1 at the
+origin); every result is in the jaw frame of `build.jaw_inputs` (mm), like `Built.solids`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from functools import partial
+
+import manifold3d
+import numpy as np
+import shapely
+from shapely.geometry import MultiPolygon, Polygon, box
+from shapely.geometry.polygon import orient
+
+from ..grasp.sweep import MotionSegment, Translation, sweep_angles, swept_region
+from ..mechanics.radius import pivot_index
+
+__all__ = ["Piece", "Sweep3D", "canonical_mesh", "planar_mesh", "prism_mesh", "convex_pieces", "jaw_motion",
+           "pose_matrix", "sweep3d", "swept3d_jaw", "build_3d_swept_jaws", "check_clearance_3d"]
+
+#: Overlap (mm) added at both ends of every extruded prism piece so that neighbouring slabs overlap instead of
+#: touching on a shared plane (a conservative growth along Y).
+Y_OVERLAP = 1e-5
+#: Allowance (mm) added to every dilation for floating-point rounding of the posed points and of the hulls.
+_ALLOWANCE = 1e-7
+#: Bands along Y thinner than this (mm) are merged with their neighbour (the union of both airs is cut there).
+_MIN_BAND = 1e-6
+#: Largest number of convex pieces; beyond it the cheapest neighbours (least hull volume added) are merged.
+MAX_PIECES = 16
+
+
+# --------------------------------------------------------------------------------------------- mesh input
+def _mesh_arrays(mesh) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices (n, 3) float64, faces (f, 3) int64) of a trimesh.Trimesh, a manifold3d.Manifold or a (V, F) pair."""
+    if isinstance(mesh, manifold3d.Manifold):
+        m = mesh.to_mesh64()
+        return np.asarray(m.vert_properties, dtype=np.float64)[:, :3], np.asarray(m.tri_verts, dtype=np.int64)
+    if isinstance(mesh, (tuple, list)) and len(mesh) == 2:
+        V, F = mesh
+    else:
+        V, F = getattr(mesh, "vertices", None), getattr(mesh, "faces", None)
+        if V is None or F is None:
+            raise ValueError("mesh must be a trimesh.Trimesh, a manifold3d.Manifold or a (vertices, faces) pair, "
+                             f"got {type(mesh).__name__}")
+    V = np.asarray(V, dtype=np.float64)
+    F = np.asarray(F, dtype=np.int64)
+    if V.ndim != 2 or V.shape[1] != 3 or len(V) < 4 or F.ndim != 2 or F.shape[1] != 3 or len(F) < 4:
+        raise ValueError(f"mesh needs (n >= 4, 3) vertices and (f >= 4, 3) faces, got {V.shape} and {F.shape}")
+    if not np.isfinite(V).all():
+        raise ValueError("mesh vertices must be finite (no NaN or infinity)")
+    return V, F
+
+
+def canonical_mesh(mesh_planar, geometry) -> tuple[np.ndarray, np.ndarray]:
+    """The mesh (planar frame, mm) in the canonical body frame of `geometry` (= traj.geometry): x mirrored when
+    the part is solved mirrored, then v1 moved to the origin. Returns (vertices (n, 3), faces (f, 3)), faces
+    re-wound after a mirror so that they stay outward. Raises ValueError when the mesh's XZ hull is not the
+    geometry's outline (a mesh in another frame, or of another part)."""
+    V, F = _mesh_arrays(mesh_planar)
+    V = V.copy()
+    if geometry.mirrored:
+        V[:, 0] = -V[:, 0]
+        F = F[:, ::-1]
+    V[:, 0] -= geometry.origin[0]
+    V[:, 2] -= geometry.origin[1]
+    hull = shapely.convex_hull(shapely.multipoints(V[:, [0, 2]]))
+    outline = Polygon(geometry.vertices)
+    size = max(float(geometry.size), 1.0)
+    gap = shapely.hausdorff_distance(hull, outline)
+    if not gap <= 1e-4 * size:
+        raise ValueError(f"mesh_planar does not match the trajectory's part: its XZ hull is {gap:.3g} mm from the "
+                         "part's outline; pass the mesh in the planar frame (jawgen.mesh.posed_mesh(mesh, "
+                         "problem.transform)) of the same part")
+    return V, F
+
+
+def prism_mesh(outline, y0: float, y1: float) -> tuple[np.ndarray, np.ndarray]:
+    """A convex polygon (k, 2) in XZ (any orientation, mm) extruded over y0 < y1: (vertices (2k, 3), faces)."""
+    poly = orient(shapely.convex_hull(shapely.multipoints(np.asarray(outline, dtype=np.float64))), 1.0)
+    if not isinstance(poly, Polygon) or poly.area <= 0 or not y1 > y0:
+        raise ValueError("prism_mesh needs a polygon with area and y0 < y1")
+    xz = np.asarray(poly.exterior.coords)[:-1]
+    k = len(xz)
+    V = np.vstack([np.column_stack([xz[:, 0], np.full(k, y0), xz[:, 1]]),
+                   np.column_stack([xz[:, 0], np.full(k, y1), xz[:, 1]])])
+    # Seen along +Y, a counter-clockwise XZ polygon turns clockwise (X right, Z up, Y into the page is -Y in a
+    # right-handed view), so the y0 cap (outward normal -Y) uses the XZ order and the y1 cap the reverse.
+    faces = [[0, i, i + 1] for i in range(1, k - 1)] + [[k, k + i + 1, k + i] for i in range(1, k - 1)]
+    for i in range(k):
+        j = (i + 1) % k
+        faces += [[i, k + i, j], [j, k + i, k + j]]
+    F = np.asarray(faces, dtype=np.int64)
+    m = manifold3d.Manifold(manifold3d.Mesh64(np.ascontiguousarray(V), np.ascontiguousarray(F, dtype=np.uint64)))
+    if m.status().name != "NoError" or m.volume() <= 0:
+        F = F[:, ::-1]
+    return V, F
+
+
+def planar_mesh(part) -> tuple[np.ndarray, np.ndarray]:
+    """The part as a mesh in its planar frame (mm): a mesh part's mesh moved by its PlanarProblem's transform, or
+    for an outline part the outline (file frame, mm) extruded over the thickness centred on y = 0."""
+    info = part.extra.get("mesh") if isinstance(getattr(part, "extra", None), dict) else None
+    if info and "mesh" in info and "problem" in info:
+        mesh, T = info["mesh"], np.asarray(info["problem"].transform, dtype=np.float64)
+        V = np.asarray(mesh.vertices, dtype=np.float64) @ T[:3, :3].T + T[:3, 3]
+        F = np.asarray(mesh.faces, dtype=np.int64)
+        if np.linalg.det(T[:3, :3]) < 0:
+            F = F[:, ::-1]
+        return V, F
+    t = float(part.thickness) * part.scale
+    return prism_mesh(np.asarray(part.outline, dtype=np.float64) * part.scale, -t / 2, t / 2)
+
+
+def _manifold(V: np.ndarray, F: np.ndarray) -> manifold3d.Manifold:
+    m = manifold3d.Manifold(manifold3d.Mesh64(np.ascontiguousarray(V, dtype=np.float64),
+                                              np.ascontiguousarray(F, dtype=np.uint64)))
+    if m.status().name != "NoError" or m.is_empty():
+        raise ValueError(f"the mesh is not a closed manifold solid (manifold3d status {m.status().name})")
+    if m.volume() < 0:
+        raise ValueError("the mesh encloses a negative volume (inside-out faces)")
+    return m
+
+
+# ----------------------------------------------------------------------------------------- convex pieces
+@dataclass(frozen=True, eq=False)
+class Piece:
+    """One convex piece of the part, canonical body frame (mm).
+
+    kind: "prism" (polygon x [y0, y1]) or "hull" (the convex hull of points).
+    points: (k, 3) the piece's hull points (for a prism: the polygon at both ends).
+    polygon: (m, 2) counter-clockwise convex XZ polygon of a prism, None for a hull piece.
+    y0, y1: the piece's extent along Y.
+    """
+
+    kind: str
+    points: np.ndarray
+    polygon: np.ndarray | None
+    y0: float
+    y1: float
+
+
+def _hull2d(xz: np.ndarray, tol: float) -> np.ndarray | None:
+    """Counter-clockwise convex hull (m, 2) of XZ points, near-duplicate corners dropped; None when flat."""
+    from ..part import convex_hull_ccw
+
+    if len(xz) < 3:
+        return None
+    hull = convex_hull_ccw(np.asarray(xz, dtype=np.float64), tol)
+    if len(hull) < 3 or Polygon(hull).area <= tol * tol:
+        return None
+    return hull
+
+
+def _slab_points(V, edges, ya, yb, tol):
+    """Points of the mesh's edges at y = ya and y = yb for an open slab (ya, yb) holding no vertex: each edge with
+    one end at or below ya and the other at or above yb, interpolated at both planes. (Pa (k, 3), Pb (k, 3))."""
+    y = V[:, 1]
+    a, b = edges[:, 0], edges[:, 1]
+    lo = np.minimum(y[a], y[b])
+    hi = np.maximum(y[a], y[b])
+    span = (lo <= ya + tol) & (hi >= yb - tol) & (hi - lo > tol)
+    pa, pb = V[a[span]], V[b[span]]
+    dy = pb[:, 1] - pa[:, 1]
+
+    def at(level):
+        t = (level - pa[:, 1]) / dy
+        p = pa + t[:, None] * (pb - pa)
+        p[:, 1] = level
+        return p
+
+    return at(ya), at(yb)
+
+
+def convex_pieces(vertices, faces, *, max_pieces: int = MAX_PIECES, tol: float | None = None) -> tuple:
+    """Convex pieces covering a closed mesh (canonical frame, mm): slabs along Y between consecutive vertex levels,
+    each the exact convex hull of the mesh inside it; neighbouring prisms with the same polygon merged; then, while
+    there are more than `max_pieces`, the neighbouring pair whose merged hull adds the least volume is merged
+    (conservative). `tol` (mm, default 1e-6 x the bounding-box diagonal) clusters levels and compares sections.
+    Returns a tuple of Piece ordered along +Y. See docs/sweep3d.md for why this is exact for the shipped parts."""
+    V = np.asarray(vertices, dtype=np.float64)
+    F = np.asarray(faces, dtype=np.int64)
+    if tol is None:
+        tol = 1e-6 * max(float(np.linalg.norm(np.ptp(V, axis=0))), 1e-9)
+    edges = np.unique(np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1), axis=0)
+    ys = np.sort(V[:, 1])
+    levels = [ys[0]]
+    for value in ys[1:]:
+        if value - levels[-1] > tol:
+            levels.append(value)
+    levels = np.asarray(levels)
+    # snap vertex y to their level, so that "no vertex strictly inside a slab" holds exactly
+    V = V.copy()
+    V[:, 1] = levels[np.clip(np.searchsorted(levels, V[:, 1] - tol), 0, len(levels) - 1)]
+    pieces = []
+    for ya, yb in zip(levels[:-1], levels[1:]):
+        Pa, Pb = _slab_points(V, edges, ya, yb, tol)
+        if len(Pa) < 3:
+            continue  # the mesh has a gap along Y here
+        ha, hb = _hull2d(Pa[:, [0, 2]], tol), _hull2d(Pb[:, [0, 2]], tol)
+        points = np.vstack([Pa, Pb])
+        if ha is not None and hb is not None and shapely.hausdorff_distance(Polygon(ha), Polygon(hb)) <= tol:
+            poly = _hull2d(points[:, [0, 2]], tol)
+            k = len(poly)
+            ends = np.vstack([np.column_stack([poly[:, 0], np.full(k, ya), poly[:, 1]]),
+                              np.column_stack([poly[:, 0], np.full(k, yb), poly[:, 1]])])
+            pieces.append(Piece("prism", ends, poly, float(ya), float(yb)))
+        else:
+            pieces.append(Piece("hull", points, None, float(ya), float(yb)))
+    if not pieces:
+        raise ValueError("the mesh has no volume between its Y levels; give a closed solid")
+    merged = [pieces[0]]
+    for piece in pieces[1:]:
+        last = merged[-1]
+        if (piece.kind == last.kind == "prism" and abs(piece.y0 - last.y1) <= tol
+                and shapely.hausdorff_distance(Polygon(piece.polygon), Polygon(last.polygon)) <= tol):
+            poly, k = last.polygon, len(last.polygon)
+            ends = np.vstack([np.column_stack([poly[:, 0], np.full(k, last.y0), poly[:, 1]]),
+                              np.column_stack([poly[:, 0], np.full(k, piece.y1), poly[:, 1]])])
+            merged[-1] = Piece("prism", ends, poly, last.y0, piece.y1)
+        else:
+            merged.append(piece)
+    while len(merged) > max(1, int(max_pieces)):
+        costs = []
+        for i in range(len(merged) - 1):
+            both = np.vstack([merged[i].points, merged[i + 1].points])
+            costs.append(manifold3d.Manifold.hull_points(both).volume()
+                         - manifold3d.Manifold.hull_points(merged[i].points).volume()
+                         - manifold3d.Manifold.hull_points(merged[i + 1].points).volume())
+        i = int(np.argmin(costs))
+        both = np.vstack([merged[i].points, merged[i + 1].points])
+        merged[i:i + 2] = [Piece("hull", both, None, merged[i].y0, merged[i + 1].y1)]
+    return tuple(merged)
+
+
+# ---------------------------------------------------------------------------------------------- motion
+def jaw_motion(traj, side: str, opening: float) -> tuple[list, list]:
+    """(MotionSegments, Translations) of the part relative to one jaw, exactly as `build.jaw_inputs` builds them:
+    the smooth pieces of `traj.segments(side)` and the approach (θ = 0) and release (θd) corridors of `opening` mm.
+    """
+    if side not in ("right", "left"):
+        raise ValueError(f"side must be 'right' or 'left', got {side!r}")
+    g = traj.geometry
+    td = traj.theta_d
+    sgn = -1.0 if side == "right" else 1.0
+    segs = [MotionSegment(a, b, piv, partial(traj.offset, side), partial(traj.offset_accel_bound, side))
+            for a, b, piv in traj.segments(side)]
+    X0 = float(traj.offset(side, [0.0])[0])
+    Xd = float(traj.offset(side, [td])[0])
+    piv0 = g.vertices[pivot_index(g.vertices, [0.0])[0]]
+    pivd = g.vertices[pivot_index(g.vertices, [td * (1 - 1e-12)])[0]]
+    trans = [Translation(0.0, piv0, X0 + sgn * opening, X0),
+             Translation(td * (1 - 1e-12), pivd, Xd, Xd + sgn * opening)]
+    return segs, trans
+
+
+def _rot_matrix(theta, pivot, X) -> np.ndarray:
+    """3x4 matrix of p = Rot(θ)·(q − pivot) + (X, 0, 0), Rot turning (x, z) counter-clockwise about Y."""
+    c, s = math.cos(theta), math.sin(theta)
+    px, pz = float(pivot[0]), float(pivot[1])
+    return np.array([[c, 0.0, -s, X - (c * px - s * pz)],
+                     [0.0, 1.0, 0.0, 0.0],
+                     [s, 0.0, c, -(s * px + c * pz)]])
+
+
+def pose_matrix(traj, side: str, theta: float, X: float | None = None) -> np.ndarray:
+    """3x4 transform taking canonical body points (mm) to the side's jaw frame at angle θ (rad); X overrides the
+    pivot's jaw-frame x (for the approach and release corridors)."""
+    g = traj.geometry
+    piv = g.vertices[pivot_index(g.vertices, [min(theta, traj.theta_d * (1 - 1e-12))])[0]]
+    X = float(traj.offset(side, [theta])[0]) if X is None else float(X)
+    return _rot_matrix(theta, piv, X)
+
+
+def _pose3(points: np.ndarray, pivot, thetas, X) -> np.ndarray:
+    """(m, k, 3) posed copies of points (k, 3) at angles thetas (m,) with pivot x offsets X (m,)."""
+    rel_x = points[:, 0] - pivot[0]
+    rel_z = points[:, 2] - pivot[1]
+    c, s = np.cos(thetas)[:, None], np.sin(thetas)[:, None]
+    x = c * rel_x - s * rel_z + np.asarray(X)[:, None]
+    z = s * rel_x + c * rel_z
+    y = np.broadcast_to(points[:, 1], x.shape)
+    return np.stack([x, y, z], axis=-1)
+
+
+# ---------------------------------------------------------------------------------------------- sweep
+@dataclass(frozen=True, eq=False)
+class Sweep3D:
+    """Result of `sweep3d`: the region the mesh occupies relative to one jaw (jaw frame, mm).
+
+    solid: manifold3d.Manifold containing every point of the part over approach, motion and release; it contains
+        the union of the pieces' step hulls dilated by `certified_error`.
+    certified_error: mm, the largest step bound used (<= tol): the union of step hulls may miss a swept point
+        by at most this much. Prism pieces overshoot the true sweep by about this much (plus mitre corners, see
+        `grasp.sweep`); hull pieces overshoot to first order in the angle step (docs/sweep3d.md).
+    n_poses: poses evaluated (all pieces). pieces: the Piece tuple (canonical body frame).
+    regions: per piece, the 2D `SweptRegion` of a prism piece (jaw-frame XZ), None for a hull piece.
+    clouds: per piece, for a hull piece a tuple of (k, 3) posed point sets, one per step or corridor (jaw frame),
+        whose hulls cover the piece's motion up to `bounds[i]`; () for a prism.
+    bounds: per piece, its certified error (mm). side: "right"/"left". seconds: build time.
+    """
+
+    solid: manifold3d.Manifold
+    certified_error: float
+    n_poses: int
+    pieces: tuple
+    regions: tuple
+    clouds: tuple
+    bounds: tuple
+    side: str
+    seconds: float = 0.0
+    y_range: tuple = field(default=(0.0, 0.0))
+
+    def hull_air(self, radius: float) -> manifold3d.Manifold:
+        """Union of the hull pieces' step hulls grown by `radius` + their bound (mm), with a polytope that
+        contains the ball of that radius (so the result contains the hull pieces' sweep ⊕ ball(radius)).
+        Empty when every piece is a prism."""
+        solids = []
+        for piece_clouds, bound in zip(self.clouds, self.bounds):
+            if piece_clouds:
+                offsets = _ball_cover(radius + bound + _ALLOWANCE)
+                solids += [manifold3d.Manifold.hull_points((c[:, None, :] + offsets).reshape(-1, 3))
+                           for c in piece_clouds]
+        return _tree_union(solids)
+
+
+def _tree_union(solids: list) -> manifold3d.Manifold:
+    """Pairwise tree union (LIBRARY-NOTES: batch_boolean grows as N^2)."""
+    if not solids:
+        return manifold3d.Manifold()
+    while len(solids) > 1:
+        paired = [a + b for a, b in zip(solids[0::2], solids[1::2])]
+        if len(solids) % 2:
+            paired.append(solids[-1])
+        solids = paired
+    return solids[0]
+
+
+_CUBE = np.array([[sx, sy, sz] for sx in (-1.0, 1.0) for sy in (-1.0, 1.0) for sz in (-1.0, 1.0)])
+
+
+def _ball_cover(radius: float) -> np.ndarray:
+    """Vertices (42, 3) of a polytope containing the ball of `radius` about the origin: a once-subdivided
+    icosahedron scaled so that its smallest face distance (its inradius) is `radius` (overshoot ~ 5 %)."""
+    base = _icosphere_unit()
+    return base * radius
+
+
+def _icosphere_unit(cache={}) -> np.ndarray:
+    if "v" in cache:
+        return cache["v"]
+    from scipy.spatial import ConvexHull
+
+    t = (1 + 5 ** 0.5) / 2
+    v = [[-1, t, 0], [1, t, 0], [-1, -t, 0], [1, -t, 0], [0, -1, t], [0, 1, t], [0, -1, -t], [0, 1, -t],
+         [t, 0, -1], [t, 0, 1], [-t, 0, -1], [-t, 0, 1]]
+    v = np.asarray(v, dtype=np.float64)
+    v /= np.linalg.norm(v, axis=1)[:, None]
+    hull = ConvexHull(v)
+    mids = []
+    for tri in hull.simplices:
+        for i, j in ((0, 1), (1, 2), (2, 0)):
+            m = v[tri[i]] + v[tri[j]]
+            mids.append(m / np.linalg.norm(m))
+    pts = np.unique(np.round(np.vstack([v, mids]), 12), axis=0)
+    inradius = float(-ConvexHull(pts).equations[:, 3].max())  # unit outward normals: n·x + d <= 0
+    cache["v"] = pts / inradius
+    return cache["v"]
+
+
+def _extrude_band(geom, y0: float, y1: float):
+    """A shapely (Multi)Polygon in XZ extruded over [y0, y1] as a Manifold (empty for an empty geometry)."""
+    contours = []
+    for poly in _polygons(geom):
+        poly = orient(poly, 1.0)
+        contours.append(np.asarray(poly.exterior.coords, dtype=np.float64)[:-1])
+        contours += [np.asarray(r.coords, dtype=np.float64)[:-1] for r in poly.interiors]
+    if not contours:
+        return manifold3d.Manifold()
+    section = manifold3d.CrossSection([np.ascontiguousarray(c) for c in contours])
+    # extrude along +Z, rotate [90, 0, 0]: (u, v, w) -> (u, -w, v), the solid spans y in [-(y1 - y0), 0]
+    return manifold3d.Manifold.extrude(section, float(y1 - y0)).rotate([90.0, 0.0, 0.0]).translate([0.0, y1, 0.0])
+
+
+def _polygons(geom) -> list:
+    if geom is None or geom.is_empty:
+        return []
+    if isinstance(geom, Polygon):
+        return [geom]
+    return [g for g in getattr(geom, "geoms", []) if isinstance(g, Polygon) and not g.is_empty]
+
+
+def sweep3d(mesh_planar, traj, side: str, tol: float = 1e-3, *, opening: float | None = None,
+            method: str = "auto", max_pieces: int = MAX_PIECES) -> Sweep3D:
+    """Certified region swept by the mesh relative to one jaw over approach, motion and release.
+
+    mesh_planar: the part in its planar frame (mm; trimesh.Trimesh, manifold3d.Manifold or (V, F)), e.g.
+        `planar_mesh(part)`. traj: the design's `Trajectory` (`design.best.traj`). side: "right" or "left".
+    tol: mm, certified error budget (`build.SWEEP_TOL` = 1 µm in the pipeline). opening: mm, the approach and
+        release travel (`build._opening(design)`; default the outline's width, i.e. no stroke limit).
+    method: "auto" (prisms via their exact 2D sweep, other pieces via 3D step hulls) or "hulls" (every piece via
+        3D step hulls; for comparisons). max_pieces: see `convex_pieces`.
+    Returns Sweep3D (jaw frame, mm). Raises ValueError for a mesh that is not this trajectory's part.
+    """
+    start = time.perf_counter()
+    if method not in ("auto", "hulls"):
+        raise ValueError(f"method must be 'auto' or 'hulls', got {method!r}")
+    tol = float(tol)
+    if not (math.isfinite(tol) and tol > 0):
+        raise ValueError(f"tol must be a finite number > 0 mm, got {tol}")
+    g = traj.geometry
+    V, F = canonical_mesh(mesh_planar, g)
+    if opening is None:
+        opening = float(np.ptp(g.vertices[:, 0]))
+    segs, trans = jaw_motion(traj, side, float(opening))
+    pieces = convex_pieces(V, F, max_pieces=max_pieces)
+    solids, regions, clouds, bounds, n_poses = [], [], [], [], 0
+    for piece in pieces:
+        if piece.kind == "prism" and method == "auto":
+            region = swept_region(piece.polygon, segs, trans, tol=tol)
+            regions.append(region)
+            clouds.append(())
+            bounds.append(region.certified_error)
+            n_poses += region.n_poses
+            solids.append(_extrude_band(region.polygon, piece.y0 - Y_OVERLAP, piece.y1 + Y_OVERLAP))
+            continue
+        pts = piece.points
+        piece_clouds, bound = [], 0.0
+        for seg in segs:
+            angles, step_bounds = sweep_angles(pts[:, [0, 2]], seg, tol)
+            bound = max(bound, float(np.max(step_bounds)))
+            X = np.asarray(seg.offset(angles), dtype=np.float64)
+            posed = _pose3(pts, seg.pivot, angles, X)
+            piece_clouds += [np.vstack([posed[i], posed[i + 1]]) for i in range(len(angles) - 1)]
+            n_poses += len(angles)
+        for corridor in trans:
+            posed = _pose3(pts, corridor.pivot, np.full(2, corridor.theta), np.array([corridor.x_from, corridor.x_to]))
+            piece_clouds.append(posed.reshape(-1, 3))
+            n_poses += 2
+        grow = (bound + _ALLOWANCE) * _CUBE
+        solids += [manifold3d.Manifold.hull_points((c[:, None, :] + grow).reshape(-1, 3)) for c in piece_clouds]
+        regions.append(None)
+        clouds.append(tuple(piece_clouds))
+        bounds.append(bound)
+    solid = _tree_union(solids)
+    solid.num_tri()  # booleans are lazy: evaluate inside the timing
+    return Sweep3D(solid=solid, certified_error=float(max(bounds)), n_poses=int(n_poses), pieces=pieces,
+                   regions=tuple(regions), clouds=tuple(clouds), bounds=tuple(float(b) for b in bounds),
+                   side=side, seconds=time.perf_counter() - start,
+                   y_range=(float(V[:, 1].min()), float(V[:, 1].max())))
+
+
+# ----------------------------------------------------------------------------------------------- jaw
+def _snap_ranges(ranges, half_width: float, wall: float) -> list[tuple[float, float]]:
+    """Grown Y ranges of the cut with no thin material left along Y: an end closer than `wall` to a jaw face is
+    moved beyond the face, and a gap narrower than `wall` between two ranges is closed (the lower range is
+    extended to the upper one; its air then also covers the gap, where the material would be a fin)."""
+    out = []
+    for lo, hi in ranges:
+        if lo < -half_width + wall:
+            lo = -half_width - 1.0
+        if hi > half_width - wall:
+            hi = half_width + 1.0
+        out.append([lo, hi])
+    for _ in range(len(out)):
+        changed = False
+        for a in out:
+            for b in out:
+                if 0.0 < b[0] - a[1] < wall:
+                    a[1] = b[0]
+                    changed = True
+        if not changed:
+            break
+    return [(lo, hi) for lo, hi in out]
+
+
+def _bands(ranges, half_width: float) -> list[tuple[float, float]]:
+    """Consecutive Y bands of the jaw [-half_width, half_width], cut at every range end inside it."""
+    stops = sorted({-half_width, half_width, *(v for r in ranges for v in r if -half_width < v < half_width)})
+    merged = [stops[0]]
+    for s in stops[1:]:
+        if s - merged[-1] > _MIN_BAND:
+            merged.append(s)
+    merged[-1] = half_width
+    return list(zip(merged[:-1], merged[1:]))
+
+
+def _essential(indices, airs: list) -> tuple:
+    """The airs of `indices` that no other one of them contains, largest first (a contained air adds nothing to
+    the union and would only perturb its boundary numerically), as a sorted tuple of indices."""
+    keep = []
+    for i in sorted(indices, key=lambda k: -airs[k].area):
+        if not any(_contains(airs[j], airs[i]) for j in keep):
+            keep.append(i)
+    return tuple(sorted(keep))
+
+
+def _contains(outer, inner, slack: float = 1e-6) -> bool:
+    """inner lies in outer up to `slack` mm: every vertex of inner within slack of outer, and the area of inner
+    outside outer at most slack times its perimeter."""
+    pts = shapely.points(shapely.get_coordinates(inner))
+    if float(np.max(shapely.distance(pts, outer))) > slack:
+        return False
+    return bool(shapely.difference(inner, outer).area <= slack * inner.length)
+
+
+def _mount(solid, profile):
+    """The mounting features of `solids.jaw_solid`: the mount strip thickened to base_width, two bolt holes along Y
+    with counterbores on -Y. (Same code as jaw_solid; see the report for the refactor that would share it.)"""
+    from .solids import _y_cylinder
+
+    wb = profile.base_width
+    if wb > profile.width:
+        x0, z0, x1, z1 = profile.mount
+        solid = solid + manifold3d.Manifold.cube([x1 - x0, wb, z1 - z0]).translate([x0, -wb / 2, z0])
+    for hole in profile.holes:
+        solid = solid - _y_cylinder(hole.centre, hole.diameter / 2, -wb / 2 - 1.0, wb / 2 + 1.0)
+        solid = solid - _y_cylinder(hole.centre, hole.cbore_diameter / 2, -wb / 2 - 1.0, -wb / 2 + hole.cbore_depth)
+    return solid
+
+
+def tooth_zones(teeth, spec):
+    """Union of the discs (XZ) of `profiles.tooth_zone_radius` about each tooth: the material that belongs to the
+    teeth (disc, neck root, fillets), excluded from the body clearance checks."""
+    from .profiles import disc, tooth_zone_radius
+
+    return shapely.union_all([disc(t.centre, tooth_zone_radius(t, spec)) for t in teeth])
+
+
+def swept3d_jaw(profile2d_block, sweep: Sweep3D, inputs, style: str = "swept", *, bands_out: list | None = None):
+    """A jaw solid cut from the 3D sweep (jaw frame, mm; manifold3d.Manifold).
+
+    profile2d_block: the 2D JawProfile of the same jaw and style (`profiles.swept_profile(inputs)`): its `block`,
+        `teeth`, `mount`, `holes`, `width`, `base_width` and the material of its teeth are reused. sweep: the
+        `sweep3d` of the same side. inputs: the side's JawInputs (gripper parameters). style: "swept" or "tips"
+        (must be the profile's).
+    The jaw is the block extruded over the profile's width, minus the sweep grown by the clearance (per band along
+    Y, the pieces present there: machinable 2D air x range grown by the clearance; hull pieces in 3D), with thin
+    material removed (opening by wall_min/2 in XZ, runs thinner than wall_min along Y), the teeth of the 2D profile
+    left standing, tool-radius fillets (closing), and the mounting features of `solids.jaw_solid`.
+    bands_out: if a list is given, (y0, y1, shapely material) of every band is appended (for tests and DXF).
+    """
+    from .profiles import JawProfile, SIMPLIFY_TOL, closing, machinable_air, opening
+
+    if not isinstance(profile2d_block, JawProfile):
+        raise ValueError(f"profile2d_block must be a JawProfile, got {type(profile2d_block).__name__}")
+    if not isinstance(sweep, Sweep3D):
+        raise ValueError(f"sweep must be a Sweep3D, got {type(sweep).__name__}")
+    prof = profile2d_block
+    if style != prof.style:
+        raise ValueError(f"style {style!r} does not match the profile's style {prof.style!r}")
+    if prof.side != inputs.side or sweep.side != inputs.side:
+        raise ValueError(f"profile ({prof.side}), sweep ({sweep.side}) and inputs ({inputs.side}) must be the same jaw")
+    spec = inputs.spec
+    c, tool, wall = spec.clearance, spec.tool_radius, spec.wall_min
+    half = prof.width / 2
+    x0, z0, x1, z1 = prof.block
+    block = box(x0, z0, x1, z1)
+    teeth2d = shapely.intersection(prof.polygon, tooth_zones(prof.teeth, spec))
+
+    airs, ranges = [], []
+    for piece, region in zip(sweep.pieces, sweep.regions):
+        if region is None:
+            continue
+        poly = shapely.simplify(region.polygon.buffer(2 * SIMPLIFY_TOL, quad_segs=4), SIMPLIFY_TOL)
+        airs.append(machinable_air(poly, c, tool))
+        ranges.append((piece.y0 - Y_OVERLAP - c, piece.y1 + Y_OVERLAP + c))
+    ranges = _snap_ranges(ranges, half, wall)
+    bands, actives = [], []
+    for ya, yb in _bands(ranges, half):
+        active = _essential([i for i, (lo, hi) in enumerate(ranges) if lo < yb - 1e-12 and hi > ya + 1e-12], airs)
+        if bands and actives[-1] == active:
+            bands[-1] = (bands[-1][0], yb)  # same air: one band (stacked equal prisms only slow the union)
+        else:
+            bands.append((ya, yb))
+            actives.append(active)
+    above = box(-1e9, z0, 1e9, 1e9)
+    materials = []
+    for active in actives:
+        body = block.difference(shapely.union_all([airs[i] for i in active])) if active else block
+        body = opening(body, wall / 2)
+        materials.append(shapely.intersection(closing(shapely.union(body, teeth2d), tool), above))
+    solids = [_extrude_band(m, ya, yb) for (ya, yb), m in zip(bands, materials)]
+    if bands_out is not None:
+        bands_out.extend((ya, yb, m) for (ya, yb), m in zip(bands, materials))
+    solid = _tree_union(solids)
+    if any(cl for cl in sweep.clouds):
+        solid = solid - sweep.hull_air(c)
+        solid = solid + _extrude_band(teeth2d, -half, half)
+    solid = _mount(solid, prof)
+    parts = solid.decompose()
+    if len(parts) > 1:
+        solid = max(parts, key=lambda m: m.volume())
+    solid.num_tri()
+    return solid
+
+
+# ---------------------------------------------------------------------------------------------- glue
+def build_3d_swept_jaws(design, inputs, *, tol: float | None = None, profiles_2d: dict | None = None,
+                        details: dict | None = None) -> dict:
+    """{side: Manifold} swept-style jaws cut from the 3D sweep of the design's part (canonical jaw frames, mm, the
+    frames of `Built.solids`; mirror them for a mirrored part as build_and_check does).
+
+    design: `jawgen.design(part)` result; inputs: `build.jaw_inputs(design)`. profiles_2d: optional
+    {side: swept JawProfile} already built (else `profiles.swept_profile(inputs[side])`). tol: certified sweep
+    error (default build.SWEEP_TOL). details: if a dict is given, it receives {side: {"sweep": Sweep3D,
+    "profile": JawProfile, "seconds": float}}.
+    """
+    from . import build, profiles
+
+    tol = build.SWEEP_TOL if tol is None else tol
+    mesh = planar_mesh(design.part)
+    traj = design.best.traj
+    out = {}
+    for side in ("right", "left"):
+        start = time.perf_counter()
+        prof = (profiles_2d or {}).get(side) or profiles.swept_profile(inputs[side])
+        sw = sweep3d(mesh, traj, side, tol, opening=build._opening(design))
+        out[side] = swept3d_jaw(prof, sw, inputs[side], "swept")
+        if details is not None:
+            details[side] = {"sweep": sw, "profile": prof, "seconds": time.perf_counter() - start}
+    return out
+
+
+def check_clearance_3d(solid, mesh_planar, traj, side: str, thetas, clearance: float, *, teeth=(), spec=None,
+                       tol: float = 1e-3, opening: float | None = None, corridor_samples: int = 4,
+                       label: str = ""):
+    """Minimum distance (mm) between the jaw solid with its teeth removed and the posed mesh at sampled poses.
+
+    solid: the jaw (jaw frame). mesh_planar, traj, side: as for `sweep3d`. thetas: angles (rad) in [0, θd].
+    clearance: mm, the gap the jaw body must keep. teeth: the profile's teeth (`JawProfile.teeth`); the discs of
+    `profiles.tooth_zone_radius` about them (through the whole jaw along Y) are removed before measuring, as in
+    `checks.check_body_clearance`. spec: GripperSpec for the zone radius (default inputs' defaults). opening: mm;
+    when given, `corridor_samples` poses along each of the approach and release corridors are measured too.
+    Uses manifold3d `min_gap` with a search length of clearance + 1 mm (a farther pose reports that length).
+    Returns a `jawgen.checks.Check` named "body_clearance_3d" (ok when the minimum >= clearance - tol).
+    """
+    from ..checks import Check
+    from .profiles import gripper_spec
+
+    spec = gripper_spec(spec)
+    g = traj.geometry
+    V, F = canonical_mesh(mesh_planar, g)
+    part = _manifold(V, F)
+    body = solid
+    if teeth:
+        lo, hi = solid.bounding_box()[1] - 1.0, solid.bounding_box()[4] + 1.0
+        zones = _extrude_band(tooth_zones(teeth, spec), lo, hi)
+        body = solid - zones
+    poses = [(float(t), pose_matrix(traj, side, float(t))) for t in np.atleast_1d(np.asarray(thetas, float))]
+    if opening is not None and corridor_samples > 0:
+        _, trans = jaw_motion(traj, side, float(opening))
+        for corridor in trans:
+            for f in np.linspace(0.0, 1.0, int(corridor_samples)):
+                X = corridor.x_from + f * (corridor.x_to - corridor.x_from)
+                poses.append((corridor.theta, _rot_matrix(corridor.theta, corridor.pivot, X)))
+    search = float(clearance) + 1.0
+    gaps = np.array([body.min_gap(part.transform(T), search) for _, T in poses])
+    k = int(np.argmin(gaps))
+    limit = float(clearance) - tol
+    ok = bool(gaps[k] >= limit)
+    theta_deg = math.degrees(poses[k][0])
+    where = {"jaw": side, "theta_deg": theta_deg, "pose_index": k, "n_poses": len(poses)}
+    if label:
+        where["label"] = label
+    msg = f"{side} jaw (3D sweep): minimum clearance {gaps[k]:.4f} mm to the mesh at theta = {theta_deg:.2f} deg"
+    if not ok:
+        msg += f" is below the clearance {clearance} mm: the jaw body comes too close to the part"
+    return Check("body_clearance_3d", ok, float(gaps[k]), limit, where, msg)
