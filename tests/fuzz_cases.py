@@ -52,7 +52,8 @@ OPEN_BUGS = frozenset({
     "name-too-long",          # name of 300 characters, `jawgen design` without -o: OSError, exit 3
     "output-path-oserror",    # -o under a file, or too long: OSError, exit 3 instead of 2
     "output-replaces-foreign-dir",  # -o an existing folder (or file) that is not jawgen output: it is deleted
-    "concurrent-same-output",  # two runs into the same -o folder at once: one fails with exit 3
+    "stale-temp-folders",     # a SIGKILLed run leaves .DIR.tmp-* beside DIR; later runs never remove it
+    "output-folder-mode",     # the output folder is made by mkdtemp: mode 0700 whatever the umask
     "mesh-missing-module-message",  # 3MF without lxml: "needs the Python package 'None'"
     "mesh-inconsistent-winding",    # a mesh with flipped triangles loads with a wrong volume and COM
     "utf8-bom",               # a part file saved "UTF-8 with BOM" is rejected as invalid TOML
