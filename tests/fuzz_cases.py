@@ -58,6 +58,7 @@ OPEN_BUGS = frozenset({
     "mesh-inconsistent-winding",    # a mesh with flipped triangles loads with a wrong volume and COM
     "utf8-bom",               # a part file saved "UTF-8 with BOM" is rejected as invalid TOML
     "length-overflow",        # a length finite in its units but not in mm (1e308 in): inf in the JSON, exit 3
+    "dxf-hash-seed",          # DXF bytes depend on PYTHONHASHSEED (ezdxf CLASSES order): not reproducible
     "design-tie-break",       # tied design scores are ordered by float noise: the design changes with the scale
 })
 
@@ -669,9 +670,11 @@ def mutated(draw, base: Base):
             pts = np.repeat(rng.normal(size=(10, 3)) * 10, 3, axis=0)
         finite = pts[np.all(np.isfinite(pts), axis=1)]
         try:
-            hull = trimesh.convex.convex_hull(finite)
-            blob = _stl_bytes(hull) if len(hull.faces) else b""
-        except Exception:  # qhull refuses flat input: write the points as a triangle soup
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                hull = trimesh.convex.convex_hull(finite)
+                blob = _stl_bytes(hull) if len(hull.faces) else b""
+        except Exception:  # qhull refuses flat input: an empty file
             blob = b""
         if how == "nan" and len(blob) > 84:
             arr = bytearray(blob)

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import hashlib
 import os
-import signal
+import shutil
 import subprocess
 import sys
 import time
@@ -59,25 +59,27 @@ def snapshot(folder: Path) -> dict:
 
 @pytest.fixture(scope="module")
 def baseline(tmp_path_factory):
-    """A complete earlier output of the lever per variant: {variant: (folder, snapshot) or skip reason}."""
+    """baseline(variant) -> (folder, snapshot): a complete earlier output of the lever, made once per variant; skips
+    the test when that variant cannot finish yet."""
     root = tmp_path_factory.mktemp("baseline")
-    out = {}
-    for variant in VARIANTS:
-        dest = root / variant
-        res = run_design(LEVER, dest, variant)
-        if res.returncode in (0, 1) and (dest / "design.json").is_file():
-            out[variant] = (dest, snapshot(dest))
-        else:
-            out[variant] = f"`jawgen design {LEVER}` ({variant}) exits {res.returncode}: {res.stderr.strip()[-300:]}"
-    assert not isinstance(out["minimal"], str), out["minimal"]
-    return out
+    cache = {}
 
+    def get(variant):
+        if variant not in cache:
+            dest = root / variant
+            res = run_design(LEVER, dest, variant)
+            if res.returncode in (0, 1) and (dest / "design.json").is_file():
+                cache[variant] = (dest, snapshot(dest))
+            else:
+                cache[variant] = (f"`jawgen design {LEVER}` ({variant}) exits {res.returncode}: "
+                                  f"{res.stderr.strip()[-300:]}")
+        got = cache[variant]
+        if isinstance(got, str):
+            assert variant != "minimal", got  # the minimal pipeline must always work
+            pytest.skip(f"no complete output to protect yet: {got}")
+        return got
 
-def _baseline(baseline, variant):
-    got = baseline[variant]
-    if isinstance(got, str):
-        pytest.skip(f"no complete output to protect yet: {got}")
-    return got
+    return get
 
 
 def _leftovers(root: Path, name: str) -> list:
@@ -111,21 +113,29 @@ def temp_design_written(root, name):
     return any((p / "design.json").exists() for p in root.iterdir() if p.name.startswith(f".{name}.tmp-"))
 
 
-KILL_POINTS = [0.05, 0.3, 0.8, 1.5, 2.5, temp_folder_exists, temp_design_written]
+def temp_jaws_written(root, name):
+    return any(len(list(p.glob("*.stl"))) >= 2 for p in root.iterdir() if p.name.startswith(f".{name}.tmp-"))
 
 
-@pytest.mark.parametrize("variant", list(VARIANTS))
+#: seconds after the start (importing; searching), or a moment seen in the output root (the temporary folder
+#: exists; it holds jaws; it holds design.json, i.e. just before the swap)
+KILL_POINTS = {"minimal": [0.05, 0.8, 2.0, temp_folder_exists, temp_design_written],
+               "full": [0.05, 2.0, temp_folder_exists, temp_jaws_written, temp_design_written]}
+SLOW_FULL = pytest.param("full", marks=pytest.mark.slow)
+
+
+@pytest.mark.parametrize("variant", ["minimal", SLOW_FULL])
 def test_killed_run_keeps_earlier_output(variant, baseline, tmp_path):
     """SIGKILL `jawgen design` at several points: DIR always holds a complete output identical to the earlier one
     (the old one survived, or the new one — same input, same bytes — was moved in whole)."""
-    src, want = _baseline(baseline, variant)
+    src, want = baseline(variant)
     root = tmp_path / "root"
+    root.mkdir()
     dest = root / "lever"
     mid_run = 0
-    for when in KILL_POINTS:
-        if dest.exists():
-            subprocess.run(["rm", "-rf", str(dest)], check=True)
-        subprocess.run(["cp", "-a", str(src), str(dest)], check=True)
+    for when in KILL_POINTS[variant]:
+        shutil.rmtree(dest, ignore_errors=True)
+        shutil.copytree(src, dest)
         (dest / "earlier-run.marker").write_text("from the earlier run\n")
         proc = subprocess.Popen(design_cmd(LEVER, dest, variant), cwd=ROOT, stdout=subprocess.DEVNULL,
                                 stderr=subprocess.DEVNULL)
@@ -138,7 +148,7 @@ def test_killed_run_keeps_earlier_output(variant, baseline, tmp_path):
         assert got == want, f"killed at {label} (old output survived: {survived}): DIR differs from a complete run"
         if not alive:
             assert not survived, f"the run finished before the kill at {label}, but DIR was not replaced"
-    assert mid_run >= 4, f"only {mid_run} of {len(KILL_POINTS)} kills hit a running process: the test is vacuous"
+    assert mid_run >= 3, f"only {mid_run} of {len(KILL_POINTS[variant])} kills hit a running process: vacuous"
 
 
 @known_bug("stale-temp-folders")
@@ -211,7 +221,7 @@ def test_concurrent_runs_into_one_root(tmp_path, baseline):
     for part in CONCURRENT:
         name = Path(part).stem
         if name == "videotape-lever":
-            solo[name] = baseline["minimal"][1]
+            solo[name] = baseline("minimal")[1]
             continue
         res = run_design(part, tmp_path / "solo" / name, "minimal")
         assert res.returncode in (0, 1), res.stderr
@@ -228,10 +238,11 @@ def test_concurrent_runs_into_one_root(tmp_path, baseline):
     assert sorted(p.name for p in root.iterdir()) == sorted(procs), "temporary folders left in the shared root"
 
 
-@pytest.mark.parametrize("variant", list(VARIANTS))
+@pytest.mark.parametrize("variant", ["minimal", pytest.param("full", marks=[pytest.mark.slow,
+                                                                            known_bug("dxf-hash-seed")])])
 def test_identical_input_identical_bytes(variant, baseline, tmp_path):
     """Two runs (different processes, different hash seeds) write the same files with the same bytes."""
-    src, first = _baseline(baseline, variant)
+    src, first = baseline(variant)
     res = run_design(LEVER, tmp_path / "again", variant, seed="12345")
     assert res.returncode in (0, 1), res.stderr
     second = snapshot(tmp_path / "again")

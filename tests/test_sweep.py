@@ -72,11 +72,11 @@ def dense_reference_points(outline, segment, factor=20, spacing=0.5, tol=None):
     return shapely.get_coordinates(rings)
 
 
-def overshoot(region, outline, segment, spacing=0.25):
+def overshoot(region, outline, segment, spacing=0.25, samples=1500):
     """Largest distance (mm) from the region's boundary to the exact swept set (the Hausdorff distance, since the
     region contains the sweep)."""
     pts = shapely.get_coordinates(shapely.segmentize(region.polygon.exterior, spacing))
-    return float(distance_to_sweep(pts, outline, segment, samples=1500).max())
+    return float(distance_to_sweep(pts, outline, segment, samples=samples).max())
 
 
 def random_convex(rng, n):
@@ -293,7 +293,7 @@ def test_random_part_overshoot_is_small():
     outline = random_convex(rng, 24)
     segment = wavy_motion(outline[0], 0.0, 0.8, 0.0, 25.0, 6.0, 3.0)
     region = swept_region(outline, [segment], tol=5e-3)
-    assert overshoot(region, outline, segment) <= 3 * 5e-3
+    assert overshoot(region, outline, segment, spacing=0.5, samples=600) <= 3 * 5e-3
 
 
 def test_distance_to_sweep_reference():

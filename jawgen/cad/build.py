@@ -104,6 +104,21 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d")
             built.profiles[(side, style)] = prof
             built.solids[(side, style)] = solid
             reports.append(chk.run_checks(prof, solid, inputs[side], label=f"{side} jaw ({style})"))
+    traj = design.best.traj
+    shift = float(traj.left_in_right([traj.theta_d * (1 - 1e-12)])[0])
+    for style in styles:
+        right, left = built.profiles.get(("right", style)), built.profiles.get(("left", style))
+        if right is None or left is None:
+            continue
+        import shapely.affinity as aff
+
+        gap = float(right.polygon.distance(aff.translate(left.polygon, xoff=shift)))
+        need = min(profiles.JAW_GAP / 2, design.part.gripper.clearance)
+        reports.append(chk.CheckReport.of([chk.Check(
+            "jaw_gap", gap >= need, gap, need, {"label": f"both jaws ({style})", "angle_deg": float(
+                np.degrees(traj.theta_d))},
+            f"the two {style} jaws are {gap:.4g} mm apart at θd (need >= {need:.3g} mm)"
+            + ("" if gap >= need else ": they would collide; choose other tips or a smaller part clearance"))]))
     built.checks = chk.merge_reports(reports)
     (folder / "checks.json").write_text(chk.report_json(built.checks), encoding="utf-8")
     built.files.append("checks.json")

@@ -248,8 +248,7 @@ class JawProfile:
 
 
 # --------------------------------------------------------------------------------------------- geometry
-#: mm, the smallest gap between the two swept jaws' blocks at θd
-JAW_GAP = 1.0
+from ..grasp.search import JAW_GAP  # noqa: E402  (shared with the search)
 
 
 def circumscribed(radius: float) -> float:
@@ -479,7 +478,8 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
     # a swept block starts half a jaw gap past the final pose's centroid, so the two jaws' blocks, which start from
     # the same point, keep JAW_GAP between them at θd (the teeth may still reach across)
     x_split = x_split + JAW_GAP / 2
-    x0 = float(centres[:, 0].max()) if style == "tips" else min(x_split, float(centres[:, 0].min()))
+    # the swept block never crosses the split (it would meet the other jaw's block); teeth beyond it reach back
+    x0 = float(centres[:, 0].max()) if style == "tips" else x_split
     tab_len = spec.mount_spacing + spec.mount_cbore_dia + 2 * wall
     # the block reaches past everything the part sweeps (and past the teeth) by a wall, so the body behind every
     # tooth is whole material and the necks have something to join

@@ -17,12 +17,15 @@ everywhere. Here the jaw is cut from the region the actual mesh occupies relativ
    A hull piece uses the hulls of consecutive poses of the whole piece on the grid of `grasp.sweep.sweep_angles`
    (every step's `step_bound` <= tol), each grown by the bound with a cube (Minkowski sum; a cube contains the
    ball). The pieces are unioned with a pairwise tree.
+   For the jaw (method "auto") a hull piece is first covered by a staircase of prisms (`prism_cover`), so that
+   every piece is a prism.
 3. `swept3d_jaw`: the jaw is a stack of 2D profiles along Y. The Y axis is cut into bands at the piece ranges
    grown by the clearance; in each band the material is the 2D profile pipeline (block minus the machinable air of
    the pieces present there, opening by half the minimum wall, the teeth of the 2D profile added, closing by the
-   tool radius); runs of material along Y thinner than the minimum wall are removed; the bands are extruded,
-   unioned, and the mounting features of `solids.jaw_solid` added. Hull pieces are subtracted in 3D (grown by
-   the clearance with a polytope containing the ball) and the teeth re-added.
+   tool radius); ranges ending near a jaw face or near each other are snapped so that no fin thinner than the
+   minimum wall is left along Y; the bands are extruded and unioned, and the mounting features of
+   `solids.jaw_solid` added. (Subtracting 3D hulls from the stack instead left float32-fragile slivers where the
+   hulls graze a band's faces: the STL did not read back watertight.)
 
 Frames: the mesh is given in the planar frame of `jawgen.mesh.PlanarProblem` (mm, y = 0 the mid-plane); the
 trajectory works in the canonical body frame of `Part.geometry` (x mirrored for a clockwise target, v1 at the
@@ -33,7 +36,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import partial
 
 import manifold3d
@@ -57,6 +60,12 @@ _ALLOWANCE = 1e-7
 _MIN_BAND = 1e-6
 #: Largest number of convex pieces; beyond it the cheapest neighbours (least hull volume added) are merged.
 MAX_PIECES = 16
+#: Slab sections (and neighbouring prisms) this close (Hausdorff, mm) are one prism with the hull of both.
+MERGE_TOL = 1e-3
+#: A non-prism piece is covered by prisms (a staircase along Y) whose sections step by at most this (mm)...
+COVER_TOL = 0.1
+#: ...using at most this many prisms for the whole part (the budget is shared in proportion to the taper).
+MAX_PRISMS = 24
 
 
 # --------------------------------------------------------------------------------------------- mesh input
@@ -160,6 +169,8 @@ class Piece:
     points: (k, 3) the piece's hull points (for a prism: the polygon at both ends).
     polygon: (m, 2) counter-clockwise convex XZ polygon of a prism, None for a hull piece.
     y0, y1: the piece's extent along Y.
+    cover_error: mm; 0 for a piece of the mesh itself, else how far this prism (of `prism_cover`) may overshoot
+        the part inside it.
     """
 
     kind: str
@@ -167,6 +178,7 @@ class Piece:
     polygon: np.ndarray | None
     y0: float
     y1: float
+    cover_error: float = 0.0
 
 
 def _hull2d(xz: np.ndarray, tol: float) -> np.ndarray | None:
@@ -201,11 +213,14 @@ def _slab_points(V, edges, ya, yb, tol):
     return at(ya), at(yb)
 
 
-def convex_pieces(vertices, faces, *, max_pieces: int = MAX_PIECES, tol: float | None = None) -> tuple:
+def convex_pieces(vertices, faces, *, max_pieces: int = MAX_PIECES, tol: float | None = None,
+                  merge_tol: float = MERGE_TOL) -> tuple:
     """Convex pieces covering a closed mesh (canonical frame, mm): slabs along Y between consecutive vertex levels,
-    each the exact convex hull of the mesh inside it; neighbouring prisms with the same polygon merged; then, while
-    there are more than `max_pieces`, the neighbouring pair whose merged hull adds the least volume is merged
-    (conservative). `tol` (mm, default 1e-6 x the bounding-box diagonal) clusters levels and compares sections.
+    each the exact convex hull of the mesh inside it. A slab whose end sections' XZ hulls are within `merge_tol`
+    (Hausdorff, mm) is a prism with the hull of both; neighbouring prisms within `merge_tol` of each other are
+    merged (polygon: the hull of both, so the merge only grows the cover); then, while there are more than
+    `max_pieces`, the neighbouring pair whose merged hull adds the least volume is merged into a hull piece.
+    `tol` (mm, default 1e-6 x the bounding-box diagonal) clusters the vertex levels.
     Returns a tuple of Piece ordered along +Y. See docs/sweep3d.md for why this is exact for the shipped parts."""
     V = np.asarray(vertices, dtype=np.float64)
     F = np.asarray(faces, dtype=np.int64)
@@ -228,7 +243,7 @@ def convex_pieces(vertices, faces, *, max_pieces: int = MAX_PIECES, tol: float |
             continue  # the mesh has a gap along Y here
         ha, hb = _hull2d(Pa[:, [0, 2]], tol), _hull2d(Pb[:, [0, 2]], tol)
         points = np.vstack([Pa, Pb])
-        if ha is not None and hb is not None and shapely.hausdorff_distance(Polygon(ha), Polygon(hb)) <= tol:
+        if ha is not None and hb is not None and shapely.hausdorff_distance(Polygon(ha), Polygon(hb)) <= merge_tol:
             poly = _hull2d(points[:, [0, 2]], tol)
             k = len(poly)
             ends = np.vstack([np.column_stack([poly[:, 0], np.full(k, ya), poly[:, 1]]),
@@ -242,8 +257,9 @@ def convex_pieces(vertices, faces, *, max_pieces: int = MAX_PIECES, tol: float |
     for piece in pieces[1:]:
         last = merged[-1]
         if (piece.kind == last.kind == "prism" and abs(piece.y0 - last.y1) <= tol
-                and shapely.hausdorff_distance(Polygon(piece.polygon), Polygon(last.polygon)) <= tol):
-            poly, k = last.polygon, len(last.polygon)
+                and shapely.hausdorff_distance(Polygon(piece.polygon), Polygon(last.polygon)) <= merge_tol):
+            poly = _hull2d(np.vstack([last.polygon, piece.polygon]), tol)
+            k = len(poly)
             ends = np.vstack([np.column_stack([poly[:, 0], np.full(k, last.y0), poly[:, 1]]),
                               np.column_stack([poly[:, 0], np.full(k, piece.y1), poly[:, 1]])])
             merged[-1] = Piece("prism", ends, poly, last.y0, piece.y1)
@@ -260,6 +276,67 @@ def convex_pieces(vertices, faces, *, max_pieces: int = MAX_PIECES, tol: float |
         both = np.vstack([merged[i].points, merged[i + 1].points])
         merged[i:i + 2] = [Piece("hull", both, None, merged[i].y0, merged[i + 1].y1)]
     return tuple(merged)
+
+
+def _prism(poly: np.ndarray, y0: float, y1: float, cover_error: float = 0.0) -> Piece:
+    k = len(poly)
+    ends = np.vstack([np.column_stack([poly[:, 0], np.full(k, y0), poly[:, 1]]),
+                      np.column_stack([poly[:, 0], np.full(k, y1), poly[:, 1]])])
+    return Piece("prism", ends, poly, float(y0), float(y1), float(cover_error))
+
+
+def prism_cover(pieces, *, cover_tol: float = COVER_TOL, max_prisms: int = MAX_PRISMS) -> tuple:
+    """The pieces with every hull piece replaced by a staircase of prisms that contains it (canonical frame, mm).
+
+    A convex hull piece is cut at its vertex levels and, between two of them, into n equal sub-slabs. Inside a
+    sub-slab the piece is the hull of its two end sections (no vertex lies strictly between), so the prism of the
+    XZ hull of both sections over the sub-slab contains it. Between vertex levels the sections are Minkowski
+    interpolations, so the sections of one sub-slab differ by d/n, d the Hausdorff distance of the end sections;
+    n = ceil(d / cover_tol), shrunk in proportion when the part would need more than `max_prisms` prisms.
+    Each prism records its `cover_error` (d/n, mm): how far it may overshoot the piece. Exact prisms pass through.
+    """
+    plan = []  # (piece index, [(ya, yb, Pa, Pb, d), ...]) for hull pieces
+    for index, piece in enumerate(pieces):
+        if piece.kind != "hull":
+            continue
+        hull = manifold3d.Manifold.hull_points(piece.points).to_mesh64()
+        V = np.array(hull.vert_properties, dtype=np.float64)[:, :3].copy()
+        F = np.asarray(hull.tri_verts, dtype=np.int64)
+        tol = 1e-9 * max(float(np.linalg.norm(np.ptp(V, axis=0))), 1e-9)
+        edges = np.unique(np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1), axis=0)
+        levels = np.unique(np.round(V[:, 1] / tol) * tol)
+        V[:, 1] = levels[np.argmin(np.abs(V[:, 1][:, None] - levels[None, :]), axis=1)]
+        runs = []
+        for ya, yb in zip(levels[:-1], levels[1:]):
+            Pa, Pb = _slab_points(V, edges, ya, yb, tol)
+            ha, hb = _hull2d(Pa[:, [0, 2]], tol), _hull2d(Pb[:, [0, 2]], tol)
+            d = shapely.hausdorff_distance(*(Polygon(h) if h is not None else shapely.multipoints(P[:, [0, 2]])
+                                              for h, P in ((ha, Pa), (hb, Pb))))
+            runs.append((ya, yb, Pa, Pb, float(d)))
+        plan.append((index, runs))
+    wanted = [max(1, math.ceil(d / cover_tol)) for _, runs in plan for *_, d in runs]
+    budget = max(len(wanted), int(max_prisms) - sum(p.kind == "prism" for p in pieces))
+    if sum(wanted) > budget:
+        scale = budget / sum(wanted)
+        wanted = [max(1, int(w * scale)) for w in wanted]
+    counts = iter(wanted)
+    covers = {}
+    for index, runs in plan:
+        prisms = []
+        for ya, yb, Pa, Pb, d in runs:
+            n = next(counts)
+            for i in range(n):
+                t0, t1 = i / n, (i + 1) / n
+                ends = np.vstack([Pa + t0 * (Pb - Pa), Pa + t1 * (Pb - Pa)])  # edge points move linearly
+                poly = _hull2d(ends[:, [0, 2]], 1e-12 * max(1.0, float(np.abs(ends).max())))
+                if poly is None:
+                    continue
+                prisms.append(_prism(poly, ya + t0 * (yb - ya), ya + t1 * (yb - ya), d / n))
+        covers[index] = prisms
+    out = []
+    for index, piece in enumerate(pieces):
+        out.extend(covers.get(index, [piece]))
+    return tuple(out)
 
 
 # ---------------------------------------------------------------------------------------------- motion
@@ -322,7 +399,9 @@ class Sweep3D:
     certified_error: mm, the largest step bound used (<= tol): the union of step hulls may miss a swept point
         by at most this much. Prism pieces overshoot the true sweep by about this much (plus mitre corners, see
         `grasp.sweep`); hull pieces overshoot to first order in the angle step (docs/sweep3d.md).
-    n_poses: poses evaluated (all pieces). pieces: the Piece tuple (canonical body frame).
+    n_poses: poses evaluated (all pieces). pieces: the Piece tuple swept (canonical body frame): with
+        method "auto" the exact prisms and the prism covers of the other pieces (`prism_cover`).
+    cover_error: mm, the largest `Piece.cover_error` (how far a staircase cover may overshoot a tapered piece).
     regions: per piece, the 2D `SweptRegion` of a prism piece (jaw-frame XZ), None for a hull piece.
     clouds: per piece, for a hull piece a tuple of (k, 3) posed point sets, one per step or corridor (jaw frame),
         whose hulls cover the piece's motion up to `bounds[i]`; () for a prism.
@@ -337,20 +416,8 @@ class Sweep3D:
     clouds: tuple
     bounds: tuple
     side: str
+    cover_error: float = 0.0
     seconds: float = 0.0
-    y_range: tuple = field(default=(0.0, 0.0))
-
-    def hull_air(self, radius: float) -> manifold3d.Manifold:
-        """Union of the hull pieces' step hulls grown by `radius` + their bound (mm), with a polytope that
-        contains the ball of that radius (so the result contains the hull pieces' sweep ⊕ ball(radius)).
-        Empty when every piece is a prism."""
-        solids = []
-        for piece_clouds, bound in zip(self.clouds, self.bounds):
-            if piece_clouds:
-                offsets = _ball_cover(radius + bound + _ALLOWANCE)
-                solids += [manifold3d.Manifold.hull_points((c[:, None, :] + offsets).reshape(-1, 3))
-                           for c in piece_clouds]
-        return _tree_union(solids)
 
 
 def _tree_union(solids: list) -> manifold3d.Manifold:
@@ -366,35 +433,6 @@ def _tree_union(solids: list) -> manifold3d.Manifold:
 
 
 _CUBE = np.array([[sx, sy, sz] for sx in (-1.0, 1.0) for sy in (-1.0, 1.0) for sz in (-1.0, 1.0)])
-
-
-def _ball_cover(radius: float) -> np.ndarray:
-    """Vertices (42, 3) of a polytope containing the ball of `radius` about the origin: a once-subdivided
-    icosahedron scaled so that its smallest face distance (its inradius) is `radius` (overshoot ~ 5 %)."""
-    base = _icosphere_unit()
-    return base * radius
-
-
-def _icosphere_unit(cache={}) -> np.ndarray:
-    if "v" in cache:
-        return cache["v"]
-    from scipy.spatial import ConvexHull
-
-    t = (1 + 5 ** 0.5) / 2
-    v = [[-1, t, 0], [1, t, 0], [-1, -t, 0], [1, -t, 0], [0, -1, t], [0, 1, t], [0, -1, -t], [0, 1, -t],
-         [t, 0, -1], [t, 0, 1], [-t, 0, -1], [-t, 0, 1]]
-    v = np.asarray(v, dtype=np.float64)
-    v /= np.linalg.norm(v, axis=1)[:, None]
-    hull = ConvexHull(v)
-    mids = []
-    for tri in hull.simplices:
-        for i, j in ((0, 1), (1, 2), (2, 0)):
-            m = v[tri[i]] + v[tri[j]]
-            mids.append(m / np.linalg.norm(m))
-    pts = np.unique(np.round(np.vstack([v, mids]), 12), axis=0)
-    inradius = float(-ConvexHull(pts).equations[:, 3].max())  # unit outward normals: n·x + d <= 0
-    cache["v"] = pts / inradius
-    return cache["v"]
 
 
 def _extrude_band(geom, y0: float, y1: float):
@@ -427,8 +465,10 @@ def sweep3d(mesh_planar, traj, side: str, tol: float = 1e-3, *, opening: float |
         `planar_mesh(part)`. traj: the design's `Trajectory` (`design.best.traj`). side: "right" or "left".
     tol: mm, certified error budget (`build.SWEEP_TOL` = 1 µm in the pipeline). opening: mm, the approach and
         release travel (`build._opening(design)`; default the outline's width, i.e. no stroke limit).
-    method: "auto" (prisms via their exact 2D sweep, other pieces via 3D step hulls) or "hulls" (every piece via
-        3D step hulls; for comparisons). max_pieces: see `convex_pieces`.
+    method: "auto" (every piece a prism, the pieces that are not covered by prisms, `prism_cover`; each prism
+        swept exactly through its 2D sweep: what `swept3d_jaw` needs) or "hulls" (the exact convex pieces swept
+        as 3D hulls of consecutive poses on the certified grid, grown by the bound; a general construction used
+        to cross-check the prisms). max_pieces: see `convex_pieces`.
     Returns Sweep3D (jaw frame, mm). Raises ValueError for a mesh that is not this trajectory's part.
     """
     start = time.perf_counter()
@@ -443,9 +483,11 @@ def sweep3d(mesh_planar, traj, side: str, tol: float = 1e-3, *, opening: float |
         opening = float(np.ptp(g.vertices[:, 0]))
     segs, trans = jaw_motion(traj, side, float(opening))
     pieces = convex_pieces(V, F, max_pieces=max_pieces)
+    if method == "auto":
+        pieces = prism_cover(pieces)
     solids, regions, clouds, bounds, n_poses = [], [], [], [], 0
     for piece in pieces:
-        if piece.kind == "prism" and method == "auto":
+        if method == "auto":
             region = swept_region(piece.polygon, segs, trans, tol=tol)
             regions.append(region)
             clouds.append(())
@@ -475,15 +517,17 @@ def sweep3d(mesh_planar, traj, side: str, tol: float = 1e-3, *, opening: float |
     solid.num_tri()  # booleans are lazy: evaluate inside the timing
     return Sweep3D(solid=solid, certified_error=float(max(bounds)), n_poses=int(n_poses), pieces=pieces,
                    regions=tuple(regions), clouds=tuple(clouds), bounds=tuple(float(b) for b in bounds),
-                   side=side, seconds=time.perf_counter() - start,
-                   y_range=(float(V[:, 1].min()), float(V[:, 1].max())))
+                   side=side, cover_error=float(max(p.cover_error for p in pieces)),
+                   seconds=time.perf_counter() - start)
 
 
 # ----------------------------------------------------------------------------------------------- jaw
-def _snap_ranges(ranges, half_width: float, wall: float) -> list[tuple[float, float]]:
-    """Grown Y ranges of the cut with no thin material left along Y: an end closer than `wall` to a jaw face is
-    moved beyond the face, and a gap narrower than `wall` between two ranges is closed (the lower range is
-    extended to the upper one; its air then also covers the gap, where the material would be a fin)."""
+def _snap_ranges(ranges, airs, half_width: float, wall: float, contains) -> list[tuple[float, float]]:
+    """Grown Y ranges of the cut with no fin thinner than `wall` left along Y. A range ending closer than `wall` to
+    a jaw face runs through the face. A run of material between two cuts lies between the end of one range a and
+    the start of another b; when that gap is narrower than `wall`, the columns cut by both a and b that some part
+    of the gap leaves uncut (no range covering that part cuts them) would hold a fin, and a is extended to b.
+    contains(j, i): whether air j contains air i (see `_containment`)."""
     out = []
     for lo, hi in ranges:
         if lo < -half_width + wall:
@@ -493,14 +537,34 @@ def _snap_ranges(ranges, half_width: float, wall: float) -> list[tuple[float, fl
         out.append([lo, hi])
     for _ in range(len(out)):
         changed = False
-        for a in out:
-            for b in out:
-                if 0.0 < b[0] - a[1] < wall:
+        for i, a in enumerate(out):
+            for j, b in enumerate(out):
+                if i != j and 0.0 < b[0] - a[1] < wall and _has_fin(i, j, out, airs, contains):
                     a[1] = b[0]
                     changed = True
         if not changed:
             break
     return [(lo, hi) for lo, hi in out]
+
+
+def _has_fin(i: int, j: int, ranges, airs, contains) -> bool:
+    """Whether columns cut by both ranges i and j keep material somewhere in the gap between them (see
+    `_snap_ranges`)."""
+    lo, hi = ranges[i][1], ranges[j][0]
+    stops = sorted({lo, hi, *(v for r in ranges for v in r if lo < v < hi)})
+    both = None
+    for u, v in zip(stops[:-1], stops[1:]):
+        covering = [k for k, r in enumerate(ranges) if k not in (i, j) and r[0] <= u and r[1] >= v]
+        if any(contains(k, i) or contains(k, j) for k in covering):
+            continue  # one air covering this part of the gap already cuts every column of i or of j
+        if both is None:
+            both = shapely.intersection(airs[i], airs[j])
+            if _negligible(both, _CONTAIN_SLACK):
+                return False
+        left = shapely.difference(both, shapely.union_all([airs[k] for k in covering])) if covering else both
+        if not _negligible(left, _CONTAIN_SLACK):
+            return True
+    return False
 
 
 def _bands(ranges, half_width: float) -> list[tuple[float, float]]:
@@ -514,23 +578,45 @@ def _bands(ranges, half_width: float) -> list[tuple[float, float]]:
     return list(zip(merged[:-1], merged[1:]))
 
 
-def _essential(indices, airs: list) -> tuple:
+def _essential(indices, airs: list, contains) -> tuple:
     """The airs of `indices` that no other one of them contains, largest first (a contained air adds nothing to
     the union and would only perturb its boundary numerically), as a sorted tuple of indices."""
     keep = []
     for i in sorted(indices, key=lambda k: -airs[k].area):
-        if not any(_contains(airs[j], airs[i]) for j in keep):
+        if not any(contains(j, i) for j in keep):
             keep.append(i)
     return tuple(sorted(keep))
 
 
-def _contains(outer, inner, slack: float = 1e-6) -> bool:
-    """inner lies in outer up to `slack` mm: every vertex of inner within slack of outer, and the area of inner
-    outside outer at most slack times its perimeter."""
-    pts = shapely.points(shapely.get_coordinates(inner))
-    if float(np.max(shapely.distance(pts, outer))) > slack:
+#: Slack (mm) of the containment, fin and equal-band tests: leftovers thinner than twice this are numerical noise
+#: (kept apart, they would make slivers that float32 STL coordinates cannot represent).
+_CONTAIN_SLACK = 1e-5
+
+
+def _negligible(geom, slack: float) -> bool:
+    """geom (a leftover of a difference) is thinner than 2 slack mm everywhere: empty, or its largest inscribed
+    circle has a radius <= slack."""
+    pieces = _polygons(geom)
+    if not pieces:
+        return True
+    pieces = np.array(pieces, dtype=object)
+    # a piece at most 2 slack thick has an area of at most slack x its perimeter: a cheap test first
+    if np.any(shapely.area(pieces) > slack * shapely.length(pieces)):
         return False
-    return bool(shapely.difference(inner, outer).area <= slack * inner.length)
+    radii = shapely.length(shapely.maximum_inscribed_circle(pieces, slack / 4))
+    return bool(np.max(radii) <= slack)
+
+
+def _containment(airs: list, slack: float = _CONTAIN_SLACK):
+    """contains(j, i): air j contains air i up to `slack` mm (memoised over one jaw)."""
+    memo = {}
+
+    def contains(j: int, i: int) -> bool:
+        if (j, i) not in memo:
+            memo[(j, i)] = _negligible(shapely.difference(airs[i], airs[j]), slack)
+        return memo[(j, i)]
+
+    return contains
 
 
 def _mount(solid, profile):
@@ -563,10 +649,15 @@ def swept3d_jaw(profile2d_block, sweep: Sweep3D, inputs, style: str = "swept", *
         `teeth`, `mount`, `holes`, `width`, `base_width` and the material of its teeth are reused. sweep: the
         `sweep3d` of the same side. inputs: the side's JawInputs (gripper parameters). style: "swept" or "tips"
         (must be the profile's).
-    The jaw is the block extruded over the profile's width, minus the sweep grown by the clearance (per band along
-    Y, the pieces present there: machinable 2D air x range grown by the clearance; hull pieces in 3D), with thin
-    material removed (opening by wall_min/2 in XZ, runs thinner than wall_min along Y), the teeth of the 2D profile
-    left standing, tool-radius fillets (closing), and the mounting features of `solids.jaw_solid`.
+    The jaw is the block extruded over the profile's width, minus the sweep grown by the clearance: each prism's
+    machinable 2D air (`profiles.machinable_air`, which contains its sweep ⊕ clearance) over its Y range grown by
+    the clearance (a cylinder contains the ball). Y is cut into bands at those ranges; in each band the material
+    is the 2D profile pipeline: block minus the airs present, opening by wall_min/2, the 2D profile's teeth (its
+    material within `profiles.tooth_zone_radius` of each tooth) added, closing by the tool radius, nothing below
+    table_gap. A range ending within wall_min of a jaw face runs through it and gaps narrower than wall_min
+    between ranges are closed, so no fin thinner than wall_min is left along Y. The bands are extruded and
+    unioned (pairwise tree), the mounting features of `solids.jaw_solid` added, and the largest connected body
+    kept.
     bands_out: if a list is given, (y0, y1, shapely material) of every band is appended (for tests and DXF).
     """
     from .profiles import JawProfile, SIMPLIFY_TOL, closing, machinable_air, opening
@@ -575,6 +666,8 @@ def swept3d_jaw(profile2d_block, sweep: Sweep3D, inputs, style: str = "swept", *
         raise ValueError(f"profile2d_block must be a JawProfile, got {type(profile2d_block).__name__}")
     if not isinstance(sweep, Sweep3D):
         raise ValueError(f"sweep must be a Sweep3D, got {type(sweep).__name__}")
+    if any(region is None for region in sweep.regions):
+        raise ValueError("swept3d_jaw needs a sweep of prisms: build it with sweep3d(..., method='auto')")
     prof = profile2d_block
     if style != prof.style:
         raise ValueError(f"style {style!r} does not match the profile's style {prof.style!r}")
@@ -589,34 +682,34 @@ def swept3d_jaw(profile2d_block, sweep: Sweep3D, inputs, style: str = "swept", *
 
     airs, ranges = [], []
     for piece, region in zip(sweep.pieces, sweep.regions):
-        if region is None:
-            continue
         poly = shapely.simplify(region.polygon.buffer(2 * SIMPLIFY_TOL, quad_segs=4), SIMPLIFY_TOL)
         airs.append(machinable_air(poly, c, tool))
         ranges.append((piece.y0 - Y_OVERLAP - c, piece.y1 + Y_OVERLAP + c))
-    ranges = _snap_ranges(ranges, half, wall)
+    contains = _containment(airs)
+    ranges = _snap_ranges(ranges, airs, half, wall, contains)
     bands, actives = [], []
     for ya, yb in _bands(ranges, half):
-        active = _essential([i for i, (lo, hi) in enumerate(ranges) if lo < yb - 1e-12 and hi > ya + 1e-12], airs)
+        active = _essential([i for i, (lo, hi) in enumerate(ranges) if lo < yb - 1e-12 and hi > ya + 1e-12], airs,
+                            contains)
         if bands and actives[-1] == active:
             bands[-1] = (bands[-1][0], yb)  # same air: one band (stacked equal prisms only slow the union)
         else:
             bands.append((ya, yb))
             actives.append(active)
     above = box(-1e9, z0, 1e9, 1e9)
-    materials = []
-    for active in actives:
+    stack = []  # (y0, y1, material)
+    for (ya, yb), active in zip(bands, actives):
         body = block.difference(shapely.union_all([airs[i] for i in active])) if active else block
         body = opening(body, wall / 2)
-        materials.append(shapely.intersection(closing(shapely.union(body, teeth2d), tool), above))
-    solids = [_extrude_band(m, ya, yb) for (ya, yb), m in zip(bands, materials)]
+        material = shapely.intersection(closing(shapely.union(body, teeth2d), tool), above)
+        if stack and _negligible(shapely.symmetric_difference(stack[-1][2], material), _CONTAIN_SLACK):
+            stack[-1] = (stack[-1][0], yb, stack[-1][2])  # the same material as the band below: one band
+        else:
+            stack.append((ya, yb, material))
     if bands_out is not None:
-        bands_out.extend((ya, yb, m) for (ya, yb), m in zip(bands, materials))
-    solid = _tree_union(solids)
-    if any(cl for cl in sweep.clouds):
-        solid = solid - sweep.hull_air(c)
-        solid = solid + _extrude_band(teeth2d, -half, half)
-    solid = _mount(solid, prof)
+        bands_out.extend(stack)
+    solids = [_extrude_band(m, ya, yb) for ya, yb, m in stack]
+    solid = _mount(_tree_union(solids), prof)
     parts = solid.decompose()
     if len(parts) > 1:
         solid = max(parts, key=lambda m: m.volume())

@@ -24,7 +24,11 @@ from .accessibility import fixturing_candidates
 from .closure import closure_margin, contact_wrenches
 from .trajectory import Trajectory, trajectory
 
-__all__ = ["TipDesign", "Design", "design", "tips_to_dict"]
+__all__ = ["TipDesign", "Design", "design", "tips_to_dict", "JAW_GAP"]
+
+#: mm, the gap kept between the two swept jaws' blocks at θd: each starts half of it past the final pose's centroid
+#: (cad.profiles); teeth that reach across are caught by the jaw_gap check and the pipeline tries the alternatives
+JAW_GAP = 1.0
 
 
 @dataclass(frozen=True, eq=False)

@@ -2,23 +2,22 @@
 
 The part is a convex polygon (body frame, CCW, mm). Relative to a jaw, which only translates along X, the part
 rotates by θ about its pivot vertex while the pivot slides on the table z = 0 to X(θ) (DESIGN.md "Frames";
-paper Figs. 4, 10, 11):
+the paper's swept jaw, Fig. 11):
 
     p_jaw(θ) = Rot(θ)·(q − pivot) + (X(θ), 0),      Rot(θ) = [[cos θ, −sin θ], [sin θ, cos θ]].
 
-`swept_region` returns a polygon that provably contains every point the part ever occupies, and that is within
-`certified_error` (≤ `tol`) of a union of pieces each lying within the true swept set up to second order in the
-angle step. How (derivations in docs/sweep.md):
+`swept_region` returns a polygon that provably contains every point the part ever occupies and exceeds the exact
+swept set by about `certified_error` (≤ `tol`). How (derivations in docs/sweep.md):
 
 1. Angle steps are chosen per segment so that `step_bound` ≤ tol: every material point stays within that distance
-   of the straight segment between its two end positions (rotation sagitta + interpolation error of X).
+   of the straight segment between its two end positions (rotation chord error + interpolation error of X).
 2. A point enters the part only through the part's *leading* boundary (where the boundary moves outward). For a
    rigid motion with instantaneous centre c, edge j is leading before the foot of c on it and trailing after.
-   So the swept set of a step is the start pose plus the sweep of the leading boundary chains, and each chain's
-   sweep lies (within the step bound) in the convex hull of the chain's two end positions. Hulls of whole poses
-   would also be conservative but overshoot to FIRST order in the step wherever the sweep has a reflex corner,
-   e.g. at the fixed tip the part slides along (measured: 50 µm at 80 poses for the lever, at the tip A).
-3. The union of all pieces (manifold3d / Clipper2, pairwise tree) is dilated by the certified error.
+   So the swept set is the start pose plus the sweep of the leading boundary chains, and each chain's sweep lies
+   (within the step bound) in the convex hull of the chain at the ends of its steps. Hulls of whole poses are also
+   conservative but overshoot to FIRST order in the step wherever the sweep has a reflex corner, e.g. at tip A,
+   which the part slides along (measured for the lever at 1 µm: 47 µm into the tip).
+3. The union of all pieces (manifold3d's Clipper2) is dilated by the certified error (mitre offset).
 """
 
 from __future__ import annotations
@@ -138,7 +137,8 @@ class SweptRegion:
     polygon: conservative region (shapely Polygon, valid, hole-free, jaw frame, mm): it contains every point the
         part occupies during the motion, and contains `raw` dilated by `certified_error`.
     certified_error: mm; the largest distance by which `raw` may miss a swept point (step bound + simplification
-        tolerance). The polygon overshoots the true swept set by about this much (plus a mitre-corner allowance).
+        tolerance), ≤ tol. The polygon exceeds the exact swept set by about this much plus the (measured, not
+        certified) overshoot of `raw`, which is ≤ 0.75·tol with the default steps_per_piece (docs/sweep.md).
     n_poses: number of distinct poses evaluated (angle grid points of all segments, two per translation).
     raw: union of the pieces before dilation (shapely Polygon or MultiPolygon).
     """
@@ -238,16 +238,17 @@ def _adaptive_steps(outline: np.ndarray, segment: MotionSegment, tol: float):
 
     edges, accels = [segment.theta0], []
     first = _accel(segment, segment.theta0, segment.theta1)
-    stack = [(segment.theta0, segment.theta1, first, n_steps(segment.theta0, segment.theta1, first))]
+    stack = [(segment.theta0, segment.theta1, first, n_steps(segment.theta0, segment.theta1, first), True)]
     while stack:
-        a, b, accel, n = stack.pop()
-        if n > 1 and (b - a) > 64 * np.spacing(max(abs(a), abs(b))):
+        a, b, accel, n, may_split = stack.pop()
+        if may_split and n > 1 and (b - a) > 64 * np.spacing(max(abs(a), abs(b))):
             mid = 0.5 * (a + b)
             accel_l, accel_r = _accel(segment, a, mid), _accel(segment, mid, b)
             n_l, n_r = n_steps(a, mid, accel_l), n_steps(mid, b, accel_r)
-            if n_l + n_r <= n - max(1, n // 32):  # worth it: recurse, left half first so edges stay increasing
-                stack.append((mid, b, accel_r, n_r))
-                stack.append((a, mid, accel_l, n_l))
+            if n_l + n_r < n:  # the halves save steps; split further only if they save enough to pay the calls
+                further = n_l + n_r <= n - max(1, n // 32)
+                stack.append((mid, b, accel_r, n_r, further))  # left half on top: edges stay increasing
+                stack.append((a, mid, accel_l, n_l, further))
                 continue
         edges.extend(np.linspace(a, b, n + 1)[1:])
         accels.extend([accel] * n)
@@ -334,11 +335,13 @@ def _leading_pieces(outline, segment, angles, accels, group):
 
 def _hull_sections(points: np.ndarray, piece: np.ndarray) -> list:
     """One manifold3d CrossSection (convex hull) per piece; degenerate (collinear) pieces become thin diamonds."""
-    cuts = np.flatnonzero(np.diff(piece)) + 1
+    cuts = np.concatenate([[0], np.flatnonzero(np.diff(piece)) + 1, [len(piece)]]).tolist()
     sections = []
     diamond = _DEGENERATE_HALF_WIDTH * np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
-    for group in np.split(points, cuts):
-        section = manifold3d.CrossSection.hull_points(group)
+    hull = manifold3d.CrossSection.hull_points
+    for lo, hi in zip(cuts[:-1], cuts[1:]):  # plain slicing: np.split costs ~5 µs a piece
+        group = points[lo:hi]
+        section = hull(group)
         if section.is_empty():
             section = manifold3d.CrossSection.hull_points((group[:, None, :] + diamond).reshape(-1, 2))
         sections.append(section)
@@ -476,10 +479,9 @@ def swept_region(outline, segments: Sequence[MotionSegment], translations: Seque
         raise ValueError("the segments and translations do not form one connected motion (the swept region "
                          f"has {len(outers)} separate parts); pass a continuous motion")
     polygon = Polygon(outers[0])  # a swept convex part is simply connected: filling holes is conservative
-    if not polygon.is_valid:
-        polygon = shapely.make_valid(polygon)
+    if not polygon.is_valid:  # e.g. a ring pinched at a point: a tiny extra dilation repairs it conservatively
+        polygon = Polygon(shapely.buffer(polygon, 10 * _GRID_ALLOWANCE, join_style="mitre").exterior)
     return SweptRegion(polygon=polygon, certified_error=certified, n_poses=n_poses, raw=raw)
-
 
 
 def _distance_to_convex(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
