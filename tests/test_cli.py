@@ -121,3 +121,13 @@ def test_poses_json_contract():
 def test_usage_error_exit_2():
     r = run_cli("design")
     assert r.returncode == 2 and "error" in r.stderr
+
+
+def test_mesh_part_end_to_end_with_3d_sweep(tmp_path):
+    out = tmp_path / "boss"
+    r = run_cli("design", "parts/boss-lever.toml", "-o", out, "--no-report", "--sweep", "3d")
+    assert r.returncode == 0, r.stdout + r.stderr
+    checks = json.loads((out / "checks.json").read_text())
+    assert checks["ok"]
+    c3 = [c for c in checks["checks"] if c["name"] == "body_clearance_3d"]
+    assert len(c3) == 2 and all(c["ok"] for c in c3)

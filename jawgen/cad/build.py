@@ -100,10 +100,24 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d")
                 reports.append(chk.CheckReport.of([chk.Check("profile", False, None, None,
                                                              {"label": f"{side} jaw ({style})"}, str(exc))]))
                 continue
-            solid = solids.jaw_solid(prof, inputs[side])
+            extra = []
+            if sweep == "3d" and style == "swept":
+                # the jaw follows the part's real 3D sweep (thinner places get more material), checked in 3D too
+                from . import sweep3d
+
+                mesh, traj, op = sweep3d.planar_mesh(design.part), design.best.traj, _opening(design)
+                sw = sweep3d.sweep3d(mesh, traj, side, SWEEP_TOL, opening=op)
+                solid = sweep3d.swept3d_jaw(prof, sw, inputs[side], "swept")
+                extra.append(sweep3d.check_clearance_3d(
+                    solid, mesh, traj, side, np.linspace(0, traj.theta_d, 61), inputs[side].spec.clearance,
+                    teeth=prof.teeth, spec=inputs[side].spec, opening=op, label=f"{side} jaw (swept, 3d)"))
+            else:
+                solid = solids.jaw_solid(prof, inputs[side])
             built.profiles[(side, style)] = prof
             built.solids[(side, style)] = solid
             reports.append(chk.run_checks(prof, solid, inputs[side], label=f"{side} jaw ({style})"))
+            if extra:
+                reports.append(chk.CheckReport.of(extra))
     traj = design.best.traj
     shift = float(traj.left_in_right([traj.theta_d * (1 - 1e-12)])[0])
     for style in styles:

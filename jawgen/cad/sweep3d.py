@@ -23,9 +23,10 @@ everywhere. Here the jaw is cut from the region the actual mesh occupies relativ
    grown by the clearance; in each band the material is the 2D profile pipeline (block minus the machinable air of
    the pieces present there, opening by half the minimum wall, the teeth of the 2D profile added, closing by the
    tool radius); ranges ending near a jaw face or near each other are snapped so that no fin thinner than the
-   minimum wall is left along Y; the bands are extruded and unioned, and the mounting features of
-   `solids.jaw_solid` added. (Subtracting 3D hulls from the stack instead left float32-fragile slivers where the
-   hulls graze a band's faces: the STL did not read back watertight.)
+   minimum wall is left along Y. The stack is split into disjoint XZ columns and written directly as one closed
+   mesh (caps and walls sharing every vertex), then the mounting features of `solids.jaw_solid` are added.
+   (Unions of stacked prisms were slow and left kissing caps unmerged; subtracting 3D hulls from the stack left
+   float32-fragile slivers where the hulls graze a band's faces: the STL did not read back watertight.)
 
 Frames: the mesh is given in the planar frame of `jawgen.mesh.PlanarProblem` (mm, y = 0 the mid-plane); the
 trajectory works in the canonical body frame of `Part.geometry` (x mirrored for a clockwise target, v1 at the
@@ -42,7 +43,7 @@ from functools import partial
 import manifold3d
 import numpy as np
 import shapely
-from shapely.geometry import MultiPolygon, Polygon, box
+from shapely.geometry import MultiLineString, Polygon, box
 from shapely.geometry.polygon import orient
 
 from ..grasp.sweep import MotionSegment, Translation, sweep_angles, swept_region
@@ -65,7 +66,7 @@ MERGE_TOL = 1e-3
 #: A non-prism piece is covered by prisms (a staircase along Y) whose sections step by at most this (mm)...
 COVER_TOL = 0.1
 #: ...using at most this many prisms for the whole part (the budget is shared in proportion to the taper).
-MAX_PRISMS = 24
+MAX_PRISMS = 12
 
 
 # --------------------------------------------------------------------------------------------- mesh input
@@ -397,14 +398,15 @@ class Sweep3D:
     solid: manifold3d.Manifold containing every point of the part over approach, motion and release; it contains
         the union of the pieces' step hulls dilated by `certified_error`.
     certified_error: mm, the largest step bound used (<= tol): the union of step hulls may miss a swept point
-        by at most this much. Prism pieces overshoot the true sweep by about this much (plus mitre corners, see
-        `grasp.sweep`); hull pieces overshoot to first order in the angle step (docs/sweep3d.md).
+        by at most this much. With method "auto" the sweep overshoots the true one by about this much (plus mitre
+        corners, see `grasp.sweep`) plus `cover_error`; with "hulls" to first order in the angle step, at most
+        half the largest displacement of a point within one step (docs/sweep3d.md).
     n_poses: poses evaluated (all pieces). pieces: the Piece tuple swept (canonical body frame): with
         method "auto" the exact prisms and the prism covers of the other pieces (`prism_cover`).
     cover_error: mm, the largest `Piece.cover_error` (how far a staircase cover may overshoot a tapered piece).
-    regions: per piece, the 2D `SweptRegion` of a prism piece (jaw-frame XZ), None for a hull piece.
-    clouds: per piece, for a hull piece a tuple of (k, 3) posed point sets, one per step or corridor (jaw frame),
-        whose hulls cover the piece's motion up to `bounds[i]`; () for a prism.
+    regions: per piece, its 2D `SweptRegion` (jaw-frame XZ) with method "auto", None with method "hulls".
+    clouds: per piece, with method "hulls" a tuple of (k, 3) posed point sets, one per step or corridor (jaw
+        frame), whose hulls cover the piece's motion up to `bounds[i]`; () with method "auto".
     bounds: per piece, its certified error (mm). side: "right"/"left". seconds: build time.
     """
 
@@ -458,7 +460,8 @@ def _polygons(geom) -> list:
 
 
 def sweep3d(mesh_planar, traj, side: str, tol: float = 1e-3, *, opening: float | None = None,
-            method: str = "auto", max_pieces: int = MAX_PIECES) -> Sweep3D:
+            method: str = "auto", max_pieces: int = MAX_PIECES, cover_tol: float = COVER_TOL,
+            max_prisms: int = MAX_PRISMS) -> Sweep3D:
     """Certified region swept by the mesh relative to one jaw over approach, motion and release.
 
     mesh_planar: the part in its planar frame (mm; trimesh.Trimesh, manifold3d.Manifold or (V, F)), e.g.
@@ -468,7 +471,7 @@ def sweep3d(mesh_planar, traj, side: str, tol: float = 1e-3, *, opening: float |
     method: "auto" (every piece a prism, the pieces that are not covered by prisms, `prism_cover`; each prism
         swept exactly through its 2D sweep: what `swept3d_jaw` needs) or "hulls" (the exact convex pieces swept
         as 3D hulls of consecutive poses on the certified grid, grown by the bound; a general construction used
-        to cross-check the prisms). max_pieces: see `convex_pieces`.
+        to cross-check the prisms). max_pieces: see `convex_pieces`; cover_tol, max_prisms: see `prism_cover`.
     Returns Sweep3D (jaw frame, mm). Raises ValueError for a mesh that is not this trajectory's part.
     """
     start = time.perf_counter()
@@ -484,7 +487,7 @@ def sweep3d(mesh_planar, traj, side: str, tol: float = 1e-3, *, opening: float |
     segs, trans = jaw_motion(traj, side, float(opening))
     pieces = convex_pieces(V, F, max_pieces=max_pieces)
     if method == "auto":
-        pieces = prism_cover(pieces)
+        pieces = prism_cover(pieces, cover_tol=cover_tol, max_prisms=max_prisms)
     solids, regions, clouds, bounds, n_poses = [], [], [], [], 0
     for piece in pieces:
         if method == "auto":
@@ -505,7 +508,8 @@ def sweep3d(mesh_planar, traj, side: str, tol: float = 1e-3, *, opening: float |
             piece_clouds += [np.vstack([posed[i], posed[i + 1]]) for i in range(len(angles) - 1)]
             n_poses += len(angles)
         for corridor in trans:
-            posed = _pose3(pts, corridor.pivot, np.full(2, corridor.theta), np.array([corridor.x_from, corridor.x_to]))
+            ends = np.array([corridor.x_from, corridor.x_to])
+            posed = _pose3(pts, corridor.pivot, np.full(2, corridor.theta), ends)
             piece_clouds.append(posed.reshape(-1, 3))
             n_poses += 2
         grow = (bound + _ALLOWANCE) * _CUBE
@@ -619,6 +623,147 @@ def _containment(airs: list, slack: float = _CONTAIN_SLACK):
     return contains
 
 
+def _split_negligible(geom, slack: float):
+    """(the polygons of geom that are not negligible, the negligible ones), each as one geometry."""
+    big, small = [], []
+    for poly in _polygons(geom):
+        (small if _negligible(poly, slack) else big).append(poly)
+    return shapely.union_all(big) if big else Polygon(), shapely.union_all(small) if small else Polygon()
+
+
+def _columns(stack, slack: float = _CONTAIN_SLACK) -> list:
+    """The stacked bands [(y0, y1, material)] as disjoint XZ regions, each with the sorted band indices that
+    hold material there: [(region, [k, ...]), ...]. Built band by band (each region split into its parts inside
+    and outside the next band's material); a sliver thinner than 2 slack is given to its sibling, so that a
+    band's boundary lying within slack of a region boundary snaps onto it (changing the material by at most
+    slack) instead of leaving a step that float32 STL coordinates cannot hold."""
+    regions = []
+    for k, (_, _, material) in enumerate(stack):
+        new, rest = [], material
+        for region, bands in regions:
+            inside, inside_small = _split_negligible(shapely.intersection(region, material), slack)
+            outside, outside_small = _split_negligible(shapely.difference(region, material), slack)
+            inside = shapely.union(inside, outside_small)
+            outside = shapely.union(outside, inside_small)
+            if not inside.is_empty and inside.area > 0:
+                new.append((inside, bands + [k]))
+            if not outside.is_empty and outside.area > 0:
+                new.append((outside, bands))
+            rest = shapely.difference(rest, region)
+        rest, _ = _split_negligible(rest, slack)
+        if not rest.is_empty and rest.area > 0:
+            new.append((rest, [k]))
+        regions = new
+    return regions
+
+
+def _stack_solid(stack) -> manifold3d.Manifold:
+    """The union of the bands [(y0, y1, material)] extruded along Y (consecutive bands, y1 of one = y0 of the
+    next), as one Manifold. Built directly as a mesh (`_stack_mesh`); if that mesh is not 2-manifold (material
+    of two columns touching only along an edge), by a union of the columns' prisms instead."""
+    columns = _columns(stack)
+    mesh = _stack_mesh(stack, columns)
+    if mesh is not None:
+        return mesh
+    solids = []
+    for region, bands in columns:
+        start = bands[0]
+        for prev, k in zip(bands, bands[1:] + [None]):
+            if k is not None and k == prev + 1:
+                continue
+            solids.append(_extrude_band(region, stack[start][0], stack[prev][1]))
+            start = k
+    return _tree_union(solids)
+
+
+def _stack_mesh(stack, columns):
+    """The stacked bands as a closed triangle mesh, or None when it would not be manifold.
+
+    The columns' boundaries are noded and polygonized into faces, each holding material in a set of bands. Caps
+    (triangulated faces) close every run of bands; walls (quads, one per noded edge and band) stand where the two
+    faces beside an edge differ in that band. Every vertex is shared exactly, so no boolean is needed (a union of
+    prisms sharing walls and caps spends most of its time on their coincident faces). Returns a Manifold."""
+    levels = [stack[0][0]] + [yb for _, yb, _ in stack]
+    rings = []
+    for region, _ in columns:
+        for poly in _polygons(region):
+            rings.append(poly.exterior)
+            rings.extend(poly.interiors)
+    if not rings:
+        return None
+    faces = [orient(f, 1.0) for f in shapely.get_parts(shapely.polygonize_full(
+        [shapely.node(MultiLineString([np.asarray(r.coords) for r in rings]))])[0])]
+    faces = [f for f in faces if f.area > 0]
+    regions = np.array([r for r, _ in columns], dtype=object)
+    n_bands = len(stack)
+    flags = np.zeros((len(faces) + 1, n_bands), dtype=bool)  # the last row: outside every face
+    tree = shapely.STRtree(regions)
+    for i, face in enumerate(faces):
+        probe = face.representative_point()
+        hits = [h for h in tree.query(probe) if regions[h].covers(probe)]
+        if hits:
+            flags[i, columns[hits[0]][1]] = True
+    vid: dict = {}
+    verts: list = []
+
+    def vertex(xz, level):
+        key = (xz[0], xz[1], level)
+        if key not in vid:
+            vid[key] = len(verts)
+            verts.append((xz[0], levels[level], xz[1]))
+        return vid[key]
+
+    tris = []
+    left_of: dict = {}
+    for i, face in enumerate(faces):
+        contours = [np.asarray(face.exterior.coords)[:-1]] + [np.asarray(r.coords)[:-1] for r in face.interiors]
+        for c in contours:
+            for p, q in zip(c, np.roll(c, -1, axis=0)):
+                left_of[(p[0], p[1], q[0], q[1])] = i
+        row = flags[i]
+        if not row.any():
+            continue
+        pts = np.vstack(contours)
+        local = manifold3d.triangulate([np.ascontiguousarray(c) for c in contours])
+        for k in range(n_bands + 1):
+            below = row[k - 1] if k > 0 else False
+            above = row[k] if k < n_bands else False
+            if below == above:
+                continue
+            ids = [vertex(pt, k) for pt in pts]
+            for t in local:
+                a, b, c = ids[t[0]], ids[t[1]], ids[t[2]]
+                tris.append((a, b, c) if above else (a, c, b))  # counter-clockwise in (x, z) faces -Y
+    outside = len(faces)
+    for (px, pz, qx, qz), i in left_of.items():
+        j = left_of.get((qx, qz, px, pz), outside)
+        if j < i and j != outside:
+            continue  # each inner edge once
+        for k in range(n_bands):
+            if flags[i, k] == flags[j, k]:
+                continue
+            a0, b0 = vertex((px, pz), k), vertex((qx, qz), k)
+            a1, b1 = vertex((px, pz), k + 1), vertex((qx, qz), k + 1)
+            if flags[i, k]:  # material on the left of p -> q: the wall faces right
+                tris += [(a0, b1, b0), (a0, a1, b1)]
+            else:
+                tris += [(a0, b0, b1), (a0, b1, a1)]
+    if not tris:
+        return None
+    tri = np.asarray(tris, dtype=np.int64)
+    edges = np.sort(np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]]), axis=1)
+    if (np.unique(edges, axis=0, return_counts=True)[1] != 2).any():
+        return None  # columns touching only along an edge: not a 2-manifold (trimesh would call it open)
+    try:
+        solid = manifold3d.Manifold(manifold3d.Mesh64(np.ascontiguousarray(verts, dtype=np.float64),
+                                                      np.ascontiguousarray(tris, dtype=np.uint64)))
+    except Exception:  # noqa: BLE001 - manifold3d rejects a non-manifold mesh; the caller falls back
+        return None
+    if solid.status().name != "NoError" or solid.is_empty():
+        return None
+    return solid
+
+
 def _mount(solid, profile):
     """The mounting features of `solids.jaw_solid`: the mount strip thickened to base_width, two bolt holes along Y
     with counterbores on -Y. (Same code as jaw_solid; see the report for the refactor that would share it.)"""
@@ -653,11 +798,11 @@ def swept3d_jaw(profile2d_block, sweep: Sweep3D, inputs, style: str = "swept", *
     machinable 2D air (`profiles.machinable_air`, which contains its sweep ⊕ clearance) over its Y range grown by
     the clearance (a cylinder contains the ball). Y is cut into bands at those ranges; in each band the material
     is the 2D profile pipeline: block minus the airs present, opening by wall_min/2, the 2D profile's teeth (its
-    material within `profiles.tooth_zone_radius` of each tooth) added, closing by the tool radius, nothing below
-    table_gap. A range ending within wall_min of a jaw face runs through it and gaps narrower than wall_min
-    between ranges are closed, so no fin thinner than wall_min is left along Y. The bands are extruded and
-    unioned (pairwise tree), the mounting features of `solids.jaw_solid` added, and the largest connected body
-    kept.
+    material within `profiles.tooth_zone_radius` of each tooth or outside the block: discs and necks) added,
+    closing by the tool radius, nothing below table_gap. A range ending within wall_min of a jaw face runs
+    through it and gaps narrower than wall_min that would leave a fin are closed (`_snap_ranges`), so no fin
+    thinner than wall_min is left along Y. The stack becomes one closed mesh (`_stack_solid`), the mounting
+    features of `solids.jaw_solid` are added, and the largest connected body is kept (a detached tooth raises).
     bands_out: if a list is given, (y0, y1, shapely material) of every band is appended (for tests and DXF).
     """
     from .profiles import JawProfile, SIMPLIFY_TOL, closing, machinable_air, opening
@@ -672,13 +817,16 @@ def swept3d_jaw(profile2d_block, sweep: Sweep3D, inputs, style: str = "swept", *
     if style != prof.style:
         raise ValueError(f"style {style!r} does not match the profile's style {prof.style!r}")
     if prof.side != inputs.side or sweep.side != inputs.side:
-        raise ValueError(f"profile ({prof.side}), sweep ({sweep.side}) and inputs ({inputs.side}) must be the same jaw")
+        raise ValueError(f"profile ({prof.side}), sweep ({sweep.side}) and inputs ({inputs.side}) must be the "
+                         "same jaw")
     spec = inputs.spec
     c, tool, wall = spec.clearance, spec.tool_radius, spec.wall_min
     half = prof.width / 2
     x0, z0, x1, z1 = prof.block
     block = box(x0, z0, x1, z1)
-    teeth2d = shapely.intersection(prof.polygon, tooth_zones(prof.teeth, spec))
+    # the teeth as the 2D profile made them: its material in the tooth zones and outside the block (the necks of
+    # the "tips" style cross free space to the block); the bands rebuild the rest
+    teeth2d = prof.polygon.difference(block.difference(tooth_zones(prof.teeth, spec)))
 
     airs, ranges = [], []
     for piece, region in zip(sweep.pieces, sweep.regions):
@@ -708,11 +856,19 @@ def swept3d_jaw(profile2d_block, sweep: Sweep3D, inputs, style: str = "swept", *
             stack.append((ya, yb, material))
     if bands_out is not None:
         bands_out.extend(stack)
-    solids = [_extrude_band(m, ya, yb) for ya, yb, m in stack]
-    solid = _mount(_tree_union(solids), prof)
+    body = _stack_solid(stack)
+    expected = sum((yb - ya) * m.area for ya, yb, m in stack)
+    if not abs(body.volume() - expected) <= 1e-6 * expected + 1e-6:
+        raise RuntimeError(f"{inputs.side} jaw (3D sweep): the stacked bands have {body.volume():.6f} mm^3, their "
+                           f"profiles {expected:.6f} mm^3 (a failed union; please report this part)")
+    solid = _mount(body, prof)
     parts = solid.decompose()
-    if len(parts) > 1:
+    if len(parts) > 1:  # islands that no band connects to the body (the 2D profile drops them too)
         solid = max(parts, key=lambda m: m.volume())
+        for tooth in prof.teeth:
+            cube = manifold3d.Manifold.cube([1e-3] * 3, True).translate([tooth.centre[0], 0.0, tooth.centre[1]])
+            if (solid ^ cube).volume() <= 0:
+                raise RuntimeError(f"{inputs.side} jaw (3D sweep): tooth {tooth.name} is detached from the body")
     solid.num_tri()
     return solid
 

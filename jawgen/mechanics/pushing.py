@@ -52,7 +52,7 @@ edge) at every θ and fails where the tips push (a > 0, a' >= 0) only with a neg
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from itertools import combinations
 
 import numpy as np

@@ -42,7 +42,7 @@ Lengths in mm and angles in radians on a Geometry; with a Part the API takes and
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from itertools import product
 
 import numpy as np
@@ -55,13 +55,14 @@ from .radius import resolve_target, rotate
 from .rolling import (EdgeWindows, contact_force_direction, driven_window, halfline_intersection, pair_window,
                       solve_balance, tip_force_direction, unit, wrench)
 
-__all__ = ["TIP_FRICTION", "Sample", "Failure", "RobustVerdict", "RobustClosure", "statics", "perturbed_geometry",
+__all__ = ["TIP_FRICTION", "ROBUST_CRITERIA", "Sample", "Failure", "RobustVerdict", "RobustClosure", "statics", "perturbed_geometry",
            "vertex_perturbations", "robust_verdict", "robust_closure", "robustness_report"]
 
 #: how the tip friction range applies: one coefficient for both tips, or each tip on its own
 TIP_FRICTION = ("shared", "independent")
 
-#: criteria of the robust verdict: the toppling criteria plus liftoff while settling (see pushing.liftoff_check)
+#: criteria a robust verdict's failures name: the toppling criteria, liftoff while settling (pushing.liftoff_check)
+#: and "outline" (a perturbed outline that cannot rest on e1)
 ROBUST_CRITERIA = toppling.CRITERIA + ("liftoff", "outline")
 
 
@@ -274,8 +275,9 @@ class Failure:
 class RobustVerdict:
     """Does the toppling verdict hold over the whole uncertainty set?
 
-    robust: every checked sample passes (and the nominal verdict);  certified: the friction and COM parts of the check
-    are exact (corner theorem, rolling phase only; the vertex moves are always sampled);  worst_margins: criterion →
+    robust: every checked sample passes (and the nominal verdict);  certified: no friction or COM sampling was needed —
+    on every outline the corner theorem decided (rolling phase, independent-tip corners all passing or a diagonal corner
+    failing); the vertex moves are always sampled;  worst_margins: criterion →
     smallest margin over all samples (lengths in the caller's units; closing per radian), worst_samples: which sample
     gave it;  first_failure: the failing sample whose failure comes earliest in θ;  failures: one per failing sample
     (earliest first);  checked: counts;  nominal: the nominal toppling.Verdict.
@@ -459,7 +461,6 @@ def robust_verdict(part_or_geometry, d_A, d_A_prime, theta_d=None, tip_radius=No
     nominal = toppling.verdict(g, dA, dAp, td, tip_radius=r, fmt=fmt)
     ends = lambda rng: sorted(set(map(float, rng)))
     corners = list(product(ends(rb), ends(rt), ends(rt)))                # (µ_b, µ_A, µ_A')
-    shared_corner = [c[1] == c[2] for c in corners]
     dgs = [0.0] if rc <= 0 else [-rc, rc]
     geoms = [("nominal", g, None)]
     for label, delta in vertex_perturbations(g, eps, n_random, seed):
@@ -507,9 +508,9 @@ def robust_verdict(part_or_geometry, d_A, d_A_prime, theta_d=None, tip_radius=No
             diag = np.array([c[1] == c[2] for c in mus])
             failing = np.array([x is not None for x in _first(fails, base.thetas)])
             record(label, base, mus, dgv, fails, margins, keep=diag)
-            if (failing & ~diag).any():
-                certified = False                      # an off-diagonal corner fails: sample the shared µ_tip
-                if not (failing & diag).any():
+            if (failing & ~diag).any() and not (failing & diag).any():
+                certified = False                      # only off-diagonal corners fail: sample the shared µ_tip
+                if True:
                     mt = np.linspace(rt[0], rt[1], n_mu_tip) if rt[1] > rt[0] else np.array([rt[0]])
                     extra = [(b_, float(t_), float(t_)) for b_ in ends(rb) for t_ in mt]
                     mu_points.update(extra)
@@ -663,56 +664,53 @@ def robustness_report(part: Part, design, *, tip_friction: str = "shared", n_ran
                 "closure": None, "pushing": None, "liftoff": None, "message": "no design to check"}
     theta_d = best.traj.theta_d
     r = best.tip_radius
-    rv = robust_verdict(g, best.d_A, best.d_A_prime, theta_d, r, tip_friction=tip_friction, n_random=n_random,
-                        seed=seed, max_failures=max_failures)
-    rc = robust_closure(g, best.d_A, best.d_A_prime, best.d_B, best.d_B_prime, theta_d, r, n_random=n_random,
-                        seed=seed)
-    lift = pushing.liftoff_check(g, best.d_A, best.d_A_prime, theta_d, r)
+    sign = -1.0 if g.mirrored else 1.0
+    fmt = lambda v: f"{v / sc:.4g} {u}"
+    rv = robust_verdict(part, best.d_A / sc, best.d_A_prime / sc, sign * np.degrees(theta_d), r / sc,
+                        tip_friction=tip_friction, n_random=n_random, seed=seed, max_failures=max_failures)
+    rc = robust_closure(part, best.d_A / sc, best.d_A_prime / sc, best.d_B / sc, best.d_B_prime / sc,
+                        sign * np.degrees(theta_d), r / sc, n_random=n_random, seed=seed)
+    lift = pushing.liftoff_check(g, best.d_A, best.d_A_prime, theta_d, r, fmt=fmt)
     opening = part.gripper.stroke / 2 if part.gripper.stroke else None
     rp = pushing.robust_offset_range(g, best.d_A, best.d_A_prime, tip_radius=r, opening=opening, n_random=n_random,
-                                     seed=seed)
-    sign = -1.0 if g.mirrored else 1.0
+                                     seed=seed, fmt=fmt)
 
-    def length(v):
-        return None if v is None or not np.isfinite(v) else float(round(v / sc, 9))
+    def rnd(v):
+        return None if v is None or not np.isfinite(v) else float(round(v, 9)) + 0.0
 
-    wm = {}
-    for k, v in rv.worst_margins.items():
-        wm[k] = float(round(v if k == "liftoff" else v, 9))          # robust_verdict on a Geometry returns mm
-        if k != "liftoff":
-            wm[k] = length(v)
-    wm["form_closure"] = float(round(rc.worst_margin, 9)) if np.isfinite(rc.worst_margin) else None
+    wm = {k: rnd(v) for k, v in rv.worst_margins.items()}                 # part units (liftoff: per unit weight)
+    wm["form_closure"] = rnd(rc.worst_margin)
     lo, hi = rp.lo, rp.hi
     if g.mirrored:
         lo, hi = -hi, -lo
-    fails = [{"criterion": f.criterion, "angle_deg": None if f.angle_deg is None else float(round(sign * f.angle_deg, 6)),
-              "edge": f.edge, "sample": f.sample.to_dict(sc), "message": _units_msg(f.message, sc, u)}
-             for f in rv.failures[:max_failures]]
+    fails = [{"criterion": f.criterion, "angle_deg": rnd(f.angle_deg), "edge": f.edge, "sample": f.sample.to_dict(sc),
+              "message": f.message} for f in rv.failures[:max_failures]]
     fails += [{"criterion": "form_closure", "angle_deg": None, "edge": None, "sample": {"vertices": lab},
                "message": msg} for lab, msg in rc.failures[:max_failures]]
     if not lift.ok:
-        fails.append({"criterion": "liftoff", "angle_deg": lift.angle_deg and float(round(sign * lift.angle_deg, 6)),
-                      "edge": lift.edge, "sample": {"vertices": "nominal"}, "message": lift.message})
+        fails.append({"criterion": "liftoff", "angle_deg": rnd(sign * lift.angle_deg), "edge": lift.edge,
+                      "sample": {"vertices": "nominal"}, "message": lift.message})
     robust = rv.robust and rc.robust and lift.ok
     push = {
         "A": rp.sides["A"], "A_prime": rp.sides["A_prime"],
-        "offset_range": [length(lo) if np.isfinite(lo) else None, length(hi) if np.isfinite(hi) else None],
+        "offset_range": [rnd(lo / sc), rnd(hi / sc)],
         "all_offsets": bool(rp.sides["A"]["slides"] and rp.sides["A_prime"]["slides"]),
         "message": rp.message,
     }
-    parts = [rv.message, rc.message, lift.message, rp.message]
+    if g.mirrored:
+        push["A"], push["A_prime"] = dict(push["A"]), dict(push["A_prime"])
+        push["sides_note"] = "A is on the right jaw of the canonical (mirrored) frame, i.e. the left jaw in the file"
     return {
         "robust": bool(robust), "certified": bool(rv.certified), "model": model, "worst_margins": wm,
         "worst_samples": {k: s.to_dict(sc) for k, s in rv.worst_samples.items()},
-        "failures": fails, "checked": {k: int(v) for k, v in rv.checked.items() if k != "failing_samples"}
-        | {"closure_samples": rc.checked},
+        "failures": fails,
+        "checked": {"mu_corners": int(rv.checked["mu_corners"]), "vertex_samples": int(rv.checked["vertex_samples"]),
+                    "com_samples": int(rv.checked["com_samples"]), "closure_samples": int(rc.checked),
+                    "pushing_samples": int(rp.sides["A"]["checked"] + rp.sides["A_prime"]["checked"])},
         "closure": {"robust": rc.robust, "worst_margin": wm["form_closure"], "worst_sample": rc.worst_sample,
-                    "nominal_margin": float(round(rc.nominal_margin, 9)), "edge_changes": list(rc.edge_changes)},
+                    "nominal_margin": rnd(rc.nominal_margin), "edge_changes": list(rc.edge_changes)},
         "pushing": push,
-        "liftoff": {"ok": lift.ok, "message": lift.message},
-        "message": " ".join(parts),
+        "liftoff": {"ok": lift.ok, "angle_deg": rnd(None if lift.angle_deg is None else sign * lift.angle_deg),
+                    "phase": lift.phase, "message": lift.message},
+        "message": f"{rv.message}. {rc.message}. {lift.message}. Pushing: {rp.message}.",
     }
-
-
-def _units_msg(msg, sc, u):
-    return msg
