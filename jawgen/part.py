@@ -102,6 +102,26 @@ class Gripper:
     angle_tol: float = math.radians(0.5)
     close_speed: float = 5.0
 
+    def __post_init__(self):
+        # every field a finite number (stroke may be None); tool, wall, mount sizes and stroke strictly positive
+        positive = ("tool_radius", "wall_min", "mount_bolt", "mount_cbore_dia", "mount_spacing",
+                    "mount_base_thickness", "mount_cbore_depth", "stroke", "close_speed")
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name == "stroke" and value is None:
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+                raise PartError(f"gripper.{f.name}", f"must be a number, got {value!r}")
+            value = float(value)
+            strict = f.name in positive
+            if not math.isfinite(value) or value < 0 or (strict and value == 0):
+                raise PartError(f"gripper.{f.name}", f"must be a finite number {'> 0' if strict else '>= 0'}, "
+                                                     f"got {value!r}")
+            object.__setattr__(self, f.name, value)
+        if self.mount_cbore_dia <= self.mount_bolt:
+            raise PartError("gripper.mount_cbore_dia", "must exceed gripper.mount_bolt (the counterbore seats the "
+                                                       "screw head)")
+
     #: fields that are lengths (converted from the part's units); the rest keep their own units.
     LENGTHS = ("tip_radius", "clearance", "tool_radius", "table_gap", "stroke", "wall_min", "finger_margin",
                "mount_bolt", "mount_cbore_dia", "mount_cbore_depth", "mount_spacing", "mount_base_thickness")

@@ -33,6 +33,8 @@ from shapely.geometry import MultiPolygon, Point, Polygon, box
 from shapely.geometry.polygon import orient
 from shapely.ops import nearest_points
 
+from ..part import Gripper
+
 #: Segments per quarter circle for every buffer: chord sagitta r (1 - cos(pi/128)) = 3.0e-4 r.
 QUAD_SEGS = 32
 #: Half the angle subtended by one chord of a buffered circle (rad).
@@ -85,45 +87,8 @@ class Tip:
         object.__setattr__(self, "touches_from", touches_from)
 
 
-@dataclass(frozen=True)
-class GripperSpec:
-    """Gripper and machining parameters (mm unless noted); the defaults fit a small pneumatic parallel gripper.
-
-    Mounting defaults are for M3 socket-head cap screws (ISO 4762): 3.4 mm clearance holes (ISO 273 medium),
-    6.5 mm x 3.3 mm counterbores, two holes 12 mm apart; check them against the gripper's datasheet.
-    """
-
-    tip_radius: float = 1.0
-    clearance: float = 0.3
-    tool_radius: float = 0.5
-    table_gap: float = 0.5
-    stroke: float | None = None
-    grip_force: float = 20.0  # N
-    wall_min: float = 1.0
-    finger_margin: float = 1.0
-    mount_bolt: float = 3.4
-    mount_cbore_dia: float = 6.5
-    mount_cbore_depth: float = 3.3
-    mount_spacing: float = 12.0
-    mount_base_thickness: float = 8.0
-    angle_tol: float = math.radians(0.5)  # rad
-
-    def __post_init__(self):
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if f.name == "stroke" and value is None:
-                continue
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-                raise ValueError(f"gripper.{f.name} must be a number, got {value!r}")
-            value = float(value)
-            positive = f.name in ("tool_radius", "wall_min", "mount_bolt", "mount_cbore_dia", "mount_spacing",
-                                  "mount_base_thickness", "mount_cbore_depth", "stroke")
-            if not math.isfinite(value) or value < 0 or (positive and value == 0):
-                need = "> 0" if positive else ">= 0"
-                raise ValueError(f"gripper.{f.name} must be a finite number {need}, got {value!r}")
-            object.__setattr__(self, f.name, value)
-        if self.mount_cbore_dia <= self.mount_bolt:
-            raise ValueError("gripper.mount_cbore_dia must exceed gripper.mount_bolt (the counterbore seats the head)")
+#: the gripper and machining parameters are the part model's (one definition, validated there)
+GripperSpec = Gripper
 
 
 def gripper_spec(gripper) -> GripperSpec:
