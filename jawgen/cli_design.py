@@ -27,13 +27,14 @@ def cmd_design(args) -> int:
     part = load_part(args.part)
     out = Path(args.output) if args.output else Path("out") / part.name
     res = run(part, out, jaws=args.jaws, report=not args.no_report, verify=args.verify, sweep=args.sweep,
-              simulate_with=args.simulate_with)
+              simulate_with=args.simulate_with, robust=not args.no_robustness)
     doc = json.loads((out / "design.json").read_text())
     if args.json:
         cli._emit_json(doc)
     else:
         if doc["feasible"]:
-            cli._log(args, f"{part.name}: design found — {_fmt_tips(doc['tips'], doc['units'])}")
+            rb = {True: " (robust)", False: " (NOT robust: see design.json robustness)", None: ""}[doc.get("robust")]
+            cli._log(args, f"{part.name}: design found{rb} — {_fmt_tips(doc['tips'], doc['units'])}")
             m = doc["margins"]
             cli._log(args, "  margins: " + ", ".join(f"{k} {v:.4g}" for k, v in m.items() if v is not None))
             cli._log(args, f"  contact edges: A {doc['contact_edges']['A']}, A' {doc['contact_edges']['A_prime']}, "
@@ -63,6 +64,9 @@ def register(sub, common):
     d.add_argument("--sweep", choices=("2d", "3d"), default="2d", help="cut the jaws from the 2D or 3D sweep")
     d.add_argument("--simulate-with", choices=("capsules", "jaws"), default="capsules",
                    help="with --verify: tips as capsules, or the generated jaw meshes")
+    d.add_argument("--no-robustness", action="store_true",
+                   help="skip the uncertainty analysis (friction ranges, ε, COM disc); design.json then has no "
+                        "`robust` flag")
     d.add_argument("--json", action="store_true", help="print design.json only")
     d.set_defaults(func=cmd_design)
     _register_more(sub, common)

@@ -51,6 +51,24 @@ class atomic_output:
         return False
 
 
+def prefer_robust(part: Part, design, tries: int = 3):
+    """(design, robustness report): the best-scored of the first `tries` designs that holds over the whole
+    uncertainty set (friction ranges, vertices within ε, the COM disc; mechanics.robust), else the best one with its
+    report (robust = false, failures listed).  The report's "_for" entry holds the TipDesign it describes."""
+    from .mechanics.robust import robustness_report
+
+    first = None
+    for cand in (design.best,) + tuple(design.alternatives)[:tries - 1]:
+        trial = dataclasses.replace(design, best=cand,
+                                    alternatives=tuple(a for a in design.alternatives if a is not cand))
+        rep = robustness_report(part, trial)
+        rep["_for"] = cand
+        if rep["robust"]:
+            return trial, rep
+        first = first or (trial, rep)
+    return first
+
+
 @dataclass
 class RunResult:
     """What a run produced: exit code (0 design + jaws ok, 1 no design or a failed check), the design, the check
@@ -66,7 +84,8 @@ class RunResult:
 
 
 def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify: bool = False,
-        sweep: str = "2d", simulate_with: str = "capsules", log=None, max_tries: int = 6) -> RunResult:
+        sweep: str = "2d", simulate_with: str = "capsules", log=None, max_tries: int = 6, robust: bool = True,
+        robust_tries: int = 3) -> RunResult:
     """Design `part` and write everything into `out_dir` (design.json, jaws, checks.json, report)."""
     from .grasp.search import design as search
 
@@ -75,6 +94,11 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
     timings = {}
     d = search(part)
     timings["design"] = time.perf_counter() - t0
+    robustness = None
+    if robust and d.feasible:
+        t = time.perf_counter()
+        d, robustness = prefer_robust(part, d, robust_tries)
+        timings["robustness"] = time.perf_counter() - t
     result = RunResult(1, d, timings=timings, out_dir=Path(out_dir))
     with atomic_output(out_dir) as tmp:
         doc = d.to_dict()
@@ -115,6 +139,13 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
             if not built.checks.ok:
                 doc["reasons"] = doc.get("reasons", []) + [f"check failed: {m}" for m in built.failures]
                 result.messages += built.failures
+        if robustness is not None:
+            if robustness.get("_for") is not d.best:           # the jaw checks chose another design
+                from .mechanics.robust import robustness_report
+                robustness = robustness_report(part, d)
+            robustness.pop("_for", None)
+            doc["robust"] = bool(robustness["robust"])
+            doc["robustness"] = robustness
         write_json(tmp / "design.json", doc)
         result.files.append("design.json")
         if verify and d.feasible:

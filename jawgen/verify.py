@@ -62,15 +62,28 @@ def _verdict(part, tips, jaw_pieces=None) -> dict:
 def verify_design(design, *, simulate_with: str = "capsules", jaw_dir=None) -> dict:
     """Simulate a feasible Design (from jawgen.design) and return the verify.json dict."""
     tips = design.to_dict()["tips"]
-    pieces = _jaw_pieces(design.part, jaw_dir) if simulate_with == "jaws" else None
+    pieces = _jaw_pieces(design.part, tips, jaw_dir) if simulate_with == "jaws" else None
     return _verdict(design.part, tips, pieces)
 
 
-def _jaw_pieces(part, jaw_dir):
-    """Convex pieces of the swept jaws' profiles (jaw frames, mm) from the DXF/profile data of a design folder."""
+def _jaw_pieces(part, tips, jaw_dir, margin: float = 2.0):
+    """Convex pieces of the swept jaws' profiles (canonical jaw frames, mm) from the DXF files of a design folder,
+    kept only within `margin` mm of where the part goes relative to each jaw (approach and rotation)."""
+    import shapely
+
     from .cad.build import convex_pieces
 
-    return convex_pieces(Path(jaw_dir))
+    g, sc, grip = part.geometry, part.scale, part.gripper
+    theta_d = analyze(part).theta_d
+    tr = trajectory(g, theta_d, tips["d_A"] * sc, tips["d_A_prime"] * sc, grip.tip_radius)
+    opening = grip.stroke / 2 if grip.stroke else float(np.ptp(g.vertices[:, 0]))
+    th = np.linspace(0.0, theta_d, max(int(np.ceil(np.degrees(theta_d) * 4)), 2) + 1)
+    keep = {}
+    for side, sgn in (("right", -1.0), ("left", 1.0)):
+        V = tr.part_vertices(side, th)
+        hulls = shapely.convex_hull(shapely.multipoints([np.vstack([v, v + [sgn * opening, 0.0]]) for v in V]))
+        keep[side] = shapely.union_all(hulls).buffer(margin)
+    return convex_pieces(Path(jaw_dir), keep=keep, mirrored=g.mirrored)
 
 
 def verify_file(design_json, *, simulate_with: str = "capsules") -> dict:
@@ -80,5 +93,5 @@ def verify_file(design_json, *, simulate_with: str = "capsules") -> dict:
     if not doc.get("feasible"):
         raise ValueError(f"{path}: the design is not feasible; there is nothing to verify")
     part = part_from_dict(doc["part_input"], name=doc["part"])
-    pieces = _jaw_pieces(part, path.parent) if simulate_with == "jaws" else None
+    pieces = _jaw_pieces(part, doc["tips"], path.parent) if simulate_with == "jaws" else None
     return _verdict(part, doc["tips"], pieces)

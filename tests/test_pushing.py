@@ -12,7 +12,6 @@ the all-stick balance without gravity.
 import math
 
 import numpy as np
-import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linprog
@@ -191,7 +190,7 @@ def test_tall_narrow_box_pushed_high_is_caught_and_offsets_restricted():
     rng = pushing.offset_range(g, 50.0, 5.0, tip_radius=1.0, opening=20.0)
     assert rng.lo == -20.0 and rng.hi == 0.0
     assert "x0 <= 0" in rng.message
-    o = oracle_modes(g.vertices, g.com, 0.3, 0.2, "A", 50.0 - 0.0)   # point tip at the same contact height (side)
+    o = oracle_modes(g.vertices, g.com, 0.3, 0.2, "A", 50.0)   # a vertical face: the round tip touches at 50 mm
     assert o["tip_leading"] and not o["slide"]
 
 
@@ -202,7 +201,8 @@ def test_lever_pushing_and_offset_range(lever):
     d = jawgen.design(lever).best
     v = pushing.pushing_verdict(g, d.d_A, d.d_A_prime, tip_radius=d.tip_radius)
     assert v.ok, v.message
-    assert v.A.modes == {**v.A.modes, "slide": True, "tip_leading": False, "tip_trailing": False, "jam": False}
+    assert {m: v.A.modes[m] for m in pushing.MODES} == {"slide": True, "tip_leading": False, "tip_trailing": False,
+                                                        "jam": False}
     rng = pushing.offset_range(g, d.d_A, d.d_A_prime, tip_radius=d.tip_radius)
     assert rng.lo == -np.inf and rng.hi == np.inf and "every part offset" in rng.message
     for side, c in (("A", v.A), ("A_prime", v.A_prime)):

@@ -159,25 +159,75 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d")
     return built
 
 
-def convex_pieces(folder: Path) -> dict:
-    """Convex pieces of the swept jaws (jaw frames, mm) for `--simulate-with jaws`, from the DXF profiles."""
+def convex_pieces(folder: Path, *, keep: dict | None = None, mirrored: bool = False, simplify: float = 3e-3,
+                  min_area: float = 1e-4) -> dict:
+    """Convex pieces of the swept jaws (jaw frames, mm) for `--simulate-with jaws`, from the DXF profiles.
+
+    Returns {"right": [(k, 2) arrays], "left": [...]} for the canonical (solved) jaws: for a mirrored part the files'
+    sides are swapped and x is negated back.  keep: optional {side: shapely geometry} in the canonical jaw frame; only
+    the material inside it is kept (the part can touch nothing else).  The profile is simplified by `simplify` mm (the
+    swept cut is densely sampled; MuJoCo needs few, well-shaped pieces) and decomposed into convex pieces by merging
+    the triangles of a constrained triangulation while their union stays convex; slivers below min_area mm² are
+    dropped (MuJoCo rejects meshes of tiny volume).
+    """
     import ezdxf
+    from shapely.geometry.polygon import orient
 
     out = {}
     for side in ("right", "left"):
-        path = Path(folder) / f"jaw_{side}_swept.dxf"
+        fside = {"right": "left", "left": "right"}[side] if mirrored else side
+        path = Path(folder) / f"jaw_{fside}_swept.dxf"
         if not path.is_file():
             raise ValueError(f"no {path.name} in {folder}: run `jawgen design` with the swept jaws first")
         doc = ezdxf.readfile(path)
-        polys = []
-        for e in doc.modelspace().query("LWPOLYLINE"):
-            pts = np.array([p[:2] for p in e.get_points("xy")])
-            if len(pts) >= 3:
-                polys.append(shapely.Polygon(pts).buffer(0))
-        body = shapely.union_all(polys)
-        tri = shapely.constrained_delaunay_triangles(body) if hasattr(shapely, "constrained_delaunay_triangles") \
-            else shapely.delaunay_triangles(body)
-        pieces = [np.asarray(t.exterior.coords)[:-1] for t in getattr(tri, "geoms", [tri])
-                  if t.area > 1e-9 and body.contains(t.representative_point())]
+        rings = [np.array([p[:2] for p in e.get_points("xy")]) for e in doc.modelspace().query("LWPOLYLINE")
+                 if e.dxf.layer == "PROFILE"]
+        rings = [r for r in rings if len(r) >= 3]
+        if not rings:
+            raise ValueError(f"{path.name} has no PROFILE polyline")
+        # the outer boundary is the largest ring, the others are holes in it
+        rings.sort(key=lambda r: -shapely.Polygon(r).area)
+        body = shapely.Polygon(rings[0], rings[1:]).buffer(0)
+        if mirrored:
+            body = shapely.transform(body, lambda xy: xy * np.array([-1.0, 1.0]))
+        if keep is not None:
+            body = body.intersection(keep[side])
+        body = body.simplify(simplify)
+        pieces = []
+        for poly in getattr(body, "geoms", [body]):
+            if poly.geom_type != "Polygon" or poly.area < min_area:
+                continue
+            for c in _convex_decomposition(orient(poly, 1.0)):
+                if c.area >= min_area:
+                    pieces.append(np.asarray(orient(c, 1.0).exterior.coords)[:-1])
         out[side] = pieces
     return out
+
+
+def _convex_decomposition(poly, rel_tol: float = 1e-6) -> list:
+    """Convex polygons covering `poly`: its constrained triangulation, neighbours merged greedily while convex."""
+    tri = shapely.constrained_delaunay_triangles(poly)
+    pieces = [t for t in getattr(tri, "geoms", [tri]) if t.area > 1e-12]
+    merged = True
+    while merged:
+        merged = False
+        pieces.sort(key=lambda p: -p.area)
+        tree = shapely.STRtree(pieces)
+        used = [False] * len(pieces)
+        out = []
+        for i, p in enumerate(pieces):
+            if used[i]:
+                continue
+            used[i] = True
+            cur = p
+            for j in tree.query(cur):
+                if used[j]:
+                    continue
+                u = cur.union(pieces[j])
+                if u.geom_type == "Polygon" and u.convex_hull.area - u.area <= rel_tol * u.area:
+                    cur = u.convex_hull
+                    used[j] = True
+                    merged = True
+            out.append(cur)
+        pieces = out
+    return pieces

@@ -53,14 +53,15 @@ class FixturingCandidates:
     vertex: np.ndarray         # (k,) vertex index (−1 on an edge)
     clearance: np.ndarray      # (k,) signed gap between the tip and every earlier pose (mm); > 0 accessible
     found: np.ndarray          # (k,) the tip touches the final pose at that height
+    min_gap: float = ACCESS_MIN_GAP
 
     @property
     def accessible(self) -> np.ndarray:
-        return self.found & (self.clearance > ACCESS_MIN_GAP)
+        return self.found & (self.clearance > self.min_gap)
 
 
 def fixturing_candidates(traj: Trajectory, side: str, heights, angle_tol: float, opening: float,
-                         step: float = np.radians(0.05)) -> FixturingCandidates:
+                         step: float = np.radians(0.05), min_gap: float = ACCESS_MIN_GAP) -> FixturingCandidates:
     """Where a fixturing tip of the trajectory's tip radius may sit on `side` at each centre height in `heights`."""
     heights = np.asarray(heights, float)
     th_d = traj.theta_d * (1 - 1e-12)
@@ -81,7 +82,7 @@ def fixturing_candidates(traj: Trajectory, side: str, heights, angle_tol: float,
         dist = np.full(len(heights), np.inf)
     clearance = np.where(c.found, dist - traj.tip_radius, -np.inf)
     return FixturingCandidates(side, heights, centre, c.point + shift, c.point, c.normal, c.edge, c.vertex,
-                               clearance, c.found)
+                               clearance, c.found, min_gap)
 
 
 def critical_height(lower_A, phi_A, d_A, lower_B, phi_B) -> np.ndarray:

@@ -20,7 +20,7 @@ from ..mechanics import toppling
 from ..mechanics.analysis import Analysis, analyze
 from ..mechanics.heights import disc_contact, pose
 from ..part import Part
-from .accessibility import fixturing_candidates
+from .accessibility import ACCESS_MIN_GAP, fixturing_candidates
 from .closure import closure_margin, contact_wrenches
 from .trajectory import Trajectory, trajectory
 
@@ -29,6 +29,9 @@ __all__ = ["TipDesign", "Design", "design", "tips_to_dict", "JAW_GAP"]
 #: mm, the gap kept between the two swept jaws' blocks at θd: each starts half of it past the final pose's centroid
 #: (cad.profiles); teeth that reach across are caught by the jaw_gap check and the pipeline tries the alternatives
 JAW_GAP = 1.0
+
+#: smallest closure margin a design may have (the ε-quality, dimensionless): below it a simulated grasp slips out
+MIN_CLOSURE = 0.005
 
 
 @dataclass(frozen=True, eq=False)
@@ -162,18 +165,21 @@ def _toppling_choices(graph: toppling.ToppleGraph, intervals_mm, per_interval: i
     return [good[i] for i in idx]                                 # (height, margin)
 
 
-def access_margin(heights, accessible) -> np.ndarray:
+def access_margin(heights, accessible, low: float | None = None, high: float | None = None) -> np.ndarray:
     """(k,) for each accessible height, how far (mm) the tip may move up or down before it is inaccessible (the
-    distance to the nearest inaccessible sample, or to the end of the sampled range); 0 where inaccessible."""
+    distance to the nearest inaccessible sample, or to the ends of the admissible range [low, high], by default the
+    sampled range); 0 where inaccessible."""
     h = np.asarray(heights, float)
+    low = h[0] if low is None else low
+    high = h[-1] if high is None else high
     ok = np.asarray(accessible, bool)
     out = np.zeros(len(h))
     bad = h[~ok]
     for i in np.flatnonzero(ok):
         below = bad[bad < h[i]]
         above = bad[bad > h[i]]
-        d_lo = h[i] - below.max() if below.size else h[i] - h[0]
-        d_hi = above.min() - h[i] if above.size else h[-1] - h[i]
+        d_lo = h[i] - below.max() if below.size else h[i] - low
+        d_hi = above.min() - h[i] if above.size else high - h[i]
         out[i] = min(d_lo, d_hi)
     return out
 
@@ -324,8 +330,9 @@ def _fixture(part, traj, st, topple_margin, verdict, opening, tol, per_side, L):
     top = float(pd.heights.max())
     z0 = grip.table_gap + max(r, 1e-6 * L)
     heights = np.linspace(z0, top + r, per_side + 2)[1:-1]
-    cB = fixturing_candidates(traj, "right", heights, tol, opening)
-    cBp = fixturing_candidates(traj, "left", heights, tol, opening)
+    gap = max(ACCESS_MIN_GAP, 5e-4 * L)       # a first touch the physics can resolve, not a numerical one
+    cB = fixturing_candidates(traj, "right", heights, tol, opening, min_gap=gap)
+    cBp = fixturing_candidates(traj, "left", heights, tol, opening, min_gap=gap)
     # the first tips at θd
     cA = disc_contact(pd, traj.d_A, r, "right")
     cAp = disc_contact(pd, traj.d_A_prime, r, "left")
@@ -348,16 +355,16 @@ def _fixture(part, traj, st, topple_margin, verdict, opening, tol, per_side, L):
     P[:, :, 2], N[:, :, 2] = cB.contact_rel[iB][:, None], cB.normal[iB][:, None]
     P[:, :, 3], N[:, :, 3] = cBp.contact_rel[iBp][None, :], cBp.normal[iBp][None, :]
     q = closure_margin(contact_wrenches(P, N, L))
-    ok = q > 1e-9
+    ok = q > MIN_CLOSURE
     if not ok.any():
         return []
-    accB = access_margin(cB.heights, okB)[iB][:, None]
-    accBp = access_margin(cBp.heights, okBp)[iBp][None, :]
+    accB = access_margin(cB.heights, okB, z0, top + r)[iB][:, None]
+    accBp = access_margin(cBp.heights, okBp, z0, top + r)[iBp][None, :]
     clrB = cB.clearance[iB][:, None]
     clrBp = cBp.clearance[iBp][None, :]
     score = np.minimum.reduce([np.full(q.shape, topple_margin / L), accB / L * np.ones_like(q),
                                accBp / L * np.ones_like(q), q])
-    score = np.where(ok, score, -np.inf)
+    score = np.where(ok & (score > 0), score, -np.inf)
     order = np.argsort(-score, axis=None)[:5]
     out = []
     vm = verdict.margins

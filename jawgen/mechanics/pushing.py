@@ -8,11 +8,11 @@ works only if the part SLIDES during that push: translates with both ends of its
 tipping over a corner of e1 and without wedging.
 
 Model (planar, quasi-static, rigid, Coulomb): the table contact is two point contacts at the ends of e1 (v1 = C and v2:
-the pressure distribution over the resting edge is represented by its two extreme points, which is exact for the
-set of table wrenches a rigid edge contact can transmit); the pushing tip touches the part where its disc meets the
-θ = 0 outline (`heights.disc_contact`), with friction µ_tip; weight 1 at the COM.  In the pusher's frame mirrored so that
-the pusher is on the right and moves at (−1, 0) (tip A as is; tip A' mirrored in X), call L the LEADING end of e1 (the
-one ahead in the push direction, v1 for A, v2 for A') and T the trailing end.  A candidate motion is consistent when its
+the pressure distribution over the resting edge is represented by its two extreme points, which is exact for the set of
+table wrenches a rigid edge contact can transmit); the pushing tip touches the part where its disc meets the θ = 0
+outline (`heights.disc_contact`), with friction µ_tip; weight 1 at the COM. In the pusher's frame mirrored so that the
+pusher is on the right and moves at (−1, 0) (tip A as is; tip A' mirrored in X), call L the LEADING end of e1 (the one
+ahead in the push direction, v1 for A, v2 for A') and T the trailing end. A candidate motion is consistent when its
 kinematics are possible and a force balance exists with each friction force on the cone edge opposing its slip, normal
 forces >= 0 and a pushing force a > 0:
 
@@ -25,8 +25,8 @@ forces >= 0 and a pushing force a > 0:
   ω > 0.  So L sticks (u = 0) only if k_L > 0 — then L's force is anywhere in its cone — or slides: backwards (u < 0,
   always possible) or forwards (u > 0, needs k_L > 0), its friction on one cone edge;
 * ``tip_trailing`` — the same over T with ω < 0 (L lifts): T sticks only if k_T < 0;
-* ``jam`` — the tip, L and T all stick and their forces balance with NO gravity and a > 0: the table can resist any push,
-  so the closing jaw stalls (or crushes the part): stick-and-jam.
+* ``jam`` — the tip, L and T all stick and their forces balance with NO gravity and a > 0: the table can resist any
+  push, so the closing jaw stalls (or crushes the part): stick-and-jam.
 
 For tip A, tip_leading is toppling over v1 in the intended sense but BEFORE A' is there to control it (early);
 tip_trailing is toppling over v2, the wrong way.  For tip A', tip_leading is over v2 (the wrong way) and tip_trailing
@@ -35,18 +35,18 @@ between two consistent modes, so an ambiguous push is not trusted).  Each balanc
 a balance exists iff one with at most three generators does; every basis is solved by Cramer's rule, vectorised), and
 tests check every decision against a brute-force LP over contact-force magnitudes and twists.
 
-**Offsets** (`offset_range`).  A symmetric gripper closes both jaws at equal speed about its centre.  Let x0 be the
-offset of the part from the centre (along +X, canonical frame) measured so that x0 = 0 is the placement at which A and A'
-touch simultaneously.  For x0 > 0 tip A touches first and pushes the part |x0| until A' touches (the gap 2|x0| closes at
-twice the jaw speed), for x0 < 0 A' does; the part then sits exactly centred and the compensatory grasp proceeds.  On a
-uniform table the distance pushed does not change the quasi-static mode, so only the side matters: the design works for
-all offsets if both sides slide, for x0 >= 0 (x0 <= 0) if only A (A') does, and only for x0 = 0 if neither; each jaw's
+**Offsets** (`offset_range`). A symmetric gripper closes both jaws at equal speed about its centre. Let x0 be the offset
+of the part from the centre (along +X, canonical frame) measured so that x0 = 0 is the placement at which A and A' touch
+simultaneously. For x0 > 0 tip A touches first and pushes the part |x0| until A' touches (the gap 2|x0| closes at twice
+the jaw speed), for x0 < 0 A' does; the part then sits exactly centred and the compensatory grasp proceeds. On a uniform
+table the distance pushed does not change the quasi-static mode, so only the side matters: the design works for all
+offsets if both sides slide, for x0 >= 0 (x0 <= 0) if only A (A') does, and only for x0 = 0 if neither; each jaw's
 travel (`opening`, half the stroke) bounds |x0|.
 
 **Liftoff** (`liftoff_check`).  The rolling criterion already keeps C on the table in the driven mode: its balance
 requires the table magnitude c >= 0 (`rolling.pair_window`, x1 >= 0; `contact_statics` the same), so where the tips
-would need the table to pull (the top of the rolling window, "C would lift") the rolling verdict fails.  What it does not
-cover is settling WITHOUT the driven mode (g < 0 and C, A' cannot hold the part), where only jamming is checked:
+would need the table to pull (the top of the rolling window, "C would lift") the rolling verdict fails.  What it does
+not cover is settling WITHOUT the driven mode (g < 0 and C, A' cannot hold the part), where only jamming is checked:
 `liftoff_check` evaluates the driven-mode balance (A and A' on the cone edges their slip picks, table force on its left
 edge) at every θ and fails where the tips push (a > 0, a' >= 0) only with a negative normal force at C.
 """
@@ -444,7 +444,8 @@ def liftoff_check(geometry: Geometry, d_A: float, d_A_prime: float, theta_d: flo
     e = int(st.edge_A[i]) + 1 if st.edge_A[i] >= 0 else None
     phase = "rolling" if driven[i] else "settling"
     covered = bool(np.all(driven[lift]))
-    msg = (f"liftoff at {ang:.2f}° ({phase}{', A on e%d' % e if e else ''}): the tips at {fmt(d_A)} and {fmt(d_A_prime)} "
+    where = f"{phase}, A on e{e}" if e else phase
+    msg = (f"liftoff at {ang:.2f}° ({where}): the tips at {fmt(d_A)} and {fmt(d_A_prime)} "
            f"would push the part only with a negative normal force at C ({nc[i]:.3g} of the weight), i.e. lift it "
            f"off the table" + ("; the rolling criterion already rejects this" if phase == "rolling" else
                                 "; the toppling verdict does not check this (settling without the driven mode): "

@@ -55,8 +55,8 @@ from .radius import resolve_target, rotate
 from .rolling import (EdgeWindows, contact_force_direction, driven_window, halfline_intersection, pair_window,
                       solve_balance, tip_force_direction, unit, wrench)
 
-__all__ = ["TIP_FRICTION", "ROBUST_CRITERIA", "Sample", "Failure", "RobustVerdict", "RobustClosure", "statics", "perturbed_geometry",
-           "vertex_perturbations", "robust_verdict", "robust_closure", "robustness_report"]
+__all__ = ["TIP_FRICTION", "ROBUST_CRITERIA", "Sample", "Failure", "RobustVerdict", "RobustClosure", "statics",
+           "perturbed_geometry", "vertex_perturbations", "robust_verdict", "robust_closure", "robustness_report"]
 
 #: how the tip friction range applies: one coefficient for both tips, or each tip on its own
 TIP_FRICTION = ("shared", "independent")
@@ -545,8 +545,9 @@ def robust_verdict(part_or_geometry, d_A, d_A_prime, theta_d=None, tip_radius=No
     worst_u = {k: (v if k == "liftoff" else v / sc) for k, v in worst.items()}
     robust = not failures
     if robust:
-        msg = (f"robust: the toppling verdict holds at all {checked['mu_corners']} friction points, "
-               f"{checked['vertex_samples']} vertex perturbations and {checked['com_samples']} COM offsets"
+        pl = lambda n, w: f"{n} {w}{'' if n == 1 else 's'}"
+        msg = (f"robust: the toppling verdict holds at {pl(checked['mu_corners'], 'friction point')}, "
+               f"{pl(checked['vertex_samples'], 'vertex perturbation')} and {pl(checked['com_samples'], 'COM offset')}"
                + (" (friction and COM exact by the corner theorem; vertices sampled)" if certified else
                   " (friction/COM partly sampled: settling, or a shared µ_tip off the corners)"))
         tight = [(k, worst[k]) for k in ("rolling", "rolling_top", "jamming") if k in worst]

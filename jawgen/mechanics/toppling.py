@@ -384,7 +384,8 @@ def _margins(st: ToppleState, d_A: float) -> dict:
 
 def candidate_heights(geometry: Geometry) -> list:
     """The paper's A' candidates: ε above the lower vertex of each left-chain edge at θ = 0 (Section 4.1: a lower A'
-    gives a smaller primary region), as [(d_A_prime mm, edge index 0-based)].  ε = 0 is replaced by 10⁻³ of the part's
+    gives a smaller primary region), and 2ε above it (robust to that vertex moving by ε), as [(d_A_prime mm, edge
+    index 0-based)].  ε = 0 is replaced by 10⁻³ of the part's
     size so the tip does not sit exactly on a vertex."""
     v = geometry.vertices
     eps = geometry.epsilon if geometry.epsilon > 0 else 1e-3 * geometry.size
@@ -393,7 +394,7 @@ def candidate_heights(geometry: Geometry) -> list:
     for k in range(len(v)):
         d = nxt[k] - v[k]
         if d[1] < 0:                                  # going down: a left-chain edge at θ = 0
-            h = nxt[k, 1] + eps
-            if h < v[k, 1]:
-                out.append((float(h), k))
+            for h in (nxt[k, 1] + eps, nxt[k, 1] + 2 * eps):   # ε, and 2ε so a vertex moved by ε stays below A'
+                if h < v[k, 1]:
+                    out.append((float(h), k))
     return sorted(out)
