@@ -74,7 +74,7 @@ def cmd_batch(args) -> int:
         show = not args.quiet
         res = run_batch(files, args.output, jobs=args.jobs, dask=args.dask,
                         progress=progress_bar(sys.stderr) if show else None,
-                        jaws=args.jaws, report=not args.no_report)
+                        jaws=args.jaws, report=not args.no_report, robust=not args.no_robustness)
     except (BatchError, ImportError) as exc:
         print(f"jawgen: error: {exc}", file=sys.stderr)
         return cli.EXIT_BAD_INPUT
@@ -109,5 +109,6 @@ def register(sub, common):
     b.add_argument("--jaws", choices=("tips", "swept", "both", "none"), default="both",
                    help="jaw styles to build (default both)")
     b.add_argument("--no-report", action="store_true", help="skip report.html and grasp.gif")
+    b.add_argument("--no-robustness", action="store_true", help="skip the uncertainty analysis of each design")
     b.add_argument("--json", action="store_true", help="print the batch result as JSON only")
     b.set_defaults(func=cmd_batch)

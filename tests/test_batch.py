@@ -30,7 +30,10 @@ PLATE = "no-grasp-plate.toml"
 # valid TOML, but a number written as a string: bad input naming the field
 BROKEN_TEXT = ('name = "broken"\nunits = "mm"\nthickness = 5\noutline = [[0, 0], [20, 0], [20, 10], [0, 10]]\n'
                'com = [10, 5]\nmu_table = 0.2\nmu_tip = 0.1\ntarget_angle = "37"\n')
-OPTS = {"report": False}  # the run options of every batch here (and of the reference runs)
+#: the run options of every batch here (and of the reference runs): one jaw style and no robustness analysis keep
+#: the three full batches of the shipped parts affordable; the batch machinery is the same for every option
+OPTS = {"report": False, "jaws": "tips", "robust": False}
+CLI_OPTS = ("--no-report", "--jaws", "tips", "--no-robustness")
 
 
 def _read_csv(path: Path) -> list[dict]:
@@ -72,7 +75,7 @@ def reference(parts_dir, tmp_path_factory) -> dict:
 def cli_batch(parts_dir, tmp_path_factory):
     """`jawgen batch DIR -o OUT --no-report -j 2` as a user runs it."""
     out = tmp_path_factory.mktemp("batch-out") / "out"
-    proc = run_cli("batch", parts_dir, "-o", out, "--no-report", "-j", "2", timeout=600)
+    proc = run_cli("batch", parts_dir, "-o", out, *CLI_OPTS, "-j", "2", timeout=600)
     return proc, out
 
 

@@ -57,13 +57,15 @@ def test_design_writes_contract_files(lever_out):
     assert set(d["tips"]) == {"d_A", "d_A_prime", "d_B", "d_B_prime", "x_AB", "x_A_prime_B_prime"}
     for key in ("contacts", "contact_edges", "margins", "alternatives", "reasons"):
         assert key in d
+    # the uncertainty analysis: the lever's ε and friction give a robust design (A' 2ε above v6)
+    assert d["robust"] is True and d["robustness"]["checked"]["vertex_samples"] > 0
     assert json.loads((out / "checks.json").read_text())["ok"] is True
     assert not list(out.parent.glob(".*tmp*"))                # no temporary folder left behind
 
 
 def test_design_json_only_stdout(tmp_path):
     r = run_cli("design", "parts/videotape-lever.toml", "-o", tmp_path / "o", "--no-report", "--jaws", "none",
-                "--json")
+                "--no-robustness", "--json")
     assert r.returncode == 0
     assert json.loads(r.stdout)["feasible"] is True
 
@@ -125,7 +127,7 @@ def test_usage_error_exit_2():
 
 def test_mesh_part_end_to_end_with_3d_sweep(tmp_path):
     out = tmp_path / "boss"
-    r = run_cli("design", "parts/boss-lever.toml", "-o", out, "--no-report", "--sweep", "3d")
+    r = run_cli("design", "parts/boss-lever.toml", "-o", out, "--no-report", "--sweep", "3d", "--no-robustness")
     assert r.returncode == 0, r.stdout + r.stderr
     checks = json.loads((out / "checks.json").read_text())
     assert checks["ok"]
