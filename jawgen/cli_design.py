@@ -26,8 +26,15 @@ def cmd_design(args) -> int:
     cli = _cli()
     part = load_part(args.part)
     out = Path(args.output) if args.output else Path("out") / part.name
-    res = run(part, out, jaws=args.jaws, report=not args.no_report, verify=args.verify, sweep=args.sweep,
-              simulate_with=args.simulate_with, robust=not args.no_robustness)
+    try:
+        if out.exists() and (not out.is_dir() or (any(out.iterdir()) and not (out / "design.json").is_file())):
+            # never replace something that is not jawgen output (a file, or a folder of the user's)
+            raise PartError("output", f"{out} exists and is not a jawgen output folder (no design.json in it); "
+                                      f"choose a new or empty folder with -o")
+        res = run(part, out, jaws=args.jaws, report=not args.no_report, verify=args.verify, sweep=args.sweep,
+                  simulate_with=args.simulate_with, robust=not args.no_robustness)
+    except OSError as exc:
+        raise PartError("output", f"cannot write {out}: {exc.strerror or exc}; choose another folder with -o")
     doc = json.loads((out / "design.json").read_text())
     if args.json:
         cli._emit_json(doc)

@@ -169,14 +169,22 @@ def load_mesh(path: str | os.PathLike, scale: float = 1.0, use_hull: bool = Fals
     """
     scale = _positive_finite(scale, "scale", "give the mesh's units as millimetres per unit, e.g. 25.4 for inches")
     path = Path(path)
-    if not path.is_file():
+    try:
+        exists = "\0" not in str(path) and path.is_file()
+    except (OSError, ValueError):
+        exists = False
+    if not exists:
         raise ValueError(f"mesh: file not found: '{path}'; fix the `mesh` path (relative to the part file)")
     try:
-        loaded = trimesh.load(str(path))
+        import warnings
+
+        with warnings.catch_warnings(), np.errstate(all="ignore"):   # garbage files: the error below says it
+            warnings.simplefilter("ignore")
+            loaded = trimesh.load(str(path))
     except ModuleNotFoundError as exc:
         raise ValueError(
-            f"mesh: reading '{path.name}' needs the Python package '{exc.name}'; install it or convert the mesh "
-            "to STL"
+            f"mesh: reading '{path.name}' needs " + (f"the Python package '{exc.name}'" if exc.name else str(exc))
+            + "; install it or convert the mesh to STL"
         ) from exc
     except Exception as exc:  # trimesh raises many types for malformed files
         raise ValueError(
@@ -204,6 +212,12 @@ def load_mesh(path: str | os.PathLike, scale: float = 1.0, use_hull: bool = Fals
             f"mesh: '{path.name}' is not watertight (it has holes or open edges); repair it, or set "
             "`use_hull = true` to use its convex hull"
         )
+    if not mesh.is_winding_consistent:
+        # a flipped triangle makes the volume and the COM wrong without any other sign: repair, or refuse
+        trimesh.repair.fix_winding(mesh)
+        if not mesh.is_winding_consistent:
+            raise ValueError(f"mesh: '{path.name}' has inconsistently oriented triangles that cannot be repaired; "
+                             "fix the mesh or set `use_hull = true`")
     if mesh.volume < 0:
         mesh.invert()  # inside-out winding: the solid is still well defined
     diagonal = float(np.linalg.norm(np.ptp(mesh.vertices, axis=0)))
@@ -736,6 +750,15 @@ def part_fields(data: dict, base) -> dict:
     `target_pose` or `toppling_edge`.  Returns {"outline", "com", "thickness"} (part units) plus "problem"
     (PlanarProblem, mm), "mesh" (the loaded mesh, mm), "poses", "path".  Errors name the field (PartError).
     """
+    import warnings
+
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        # a malformed mesh makes numpy warn on the way to the error we raise: the error is the message
+        warnings.simplefilter("ignore")
+        return _part_fields(data, base)
+
+
+def _part_fields(data: dict, base) -> dict:
     from .part import UNITS_MM, PartError
 
     def fail(exc):
@@ -748,7 +771,14 @@ def part_fields(data: dict, base) -> dict:
     if not isinstance(raw, str) or not raw.strip():
         raise PartError("mesh", f"must be a file path (a string), got {raw!r}")
     base = Path(base) if base is not None else Path.cwd()
-    path = (base / raw).resolve() if not Path(raw).is_absolute() else Path(raw).resolve()
+    if "\0" in raw or len(raw.encode("utf-8")) > 1024:
+        raise PartError("mesh", "is not a usable file path (a NUL byte or over 1024 bytes); give the mesh file's "
+                                "path relative to the part file")
+    try:
+        path = (base / raw).resolve() if not Path(raw).is_absolute() else Path(raw).resolve()
+    except (OSError, ValueError) as exc:
+        raise PartError("mesh", f"{raw!r} is not a usable path ({exc}); give the mesh file's path relative to the "
+                                f"part file")
     try:
         path.relative_to(base.resolve())
     except ValueError:

@@ -135,7 +135,10 @@ class Gripper:
         for key, raw in table.items():
             name = f"gripper.{key}"
             if key == "angle_tol_deg":
-                values["angle_tol"] = math.radians(_number(raw, name, positive=True))
+                tol = _number(raw, name, positive=True)
+                if tol > 10:
+                    raise PartError(name, f"{tol}° is not a tolerance; use a small angle (default 0.5°, at most 10°)")
+                values["angle_tol"] = math.radians(tol)
                 continue
             if key not in known or key == "angle_tol":
                 continue  # unknown keys are allowed (other tools add fields); they are ignored
@@ -238,6 +241,9 @@ class Part:
         object.__setattr__(self, "com_uncertainty", _number(self.com_uncertainty, "com_uncertainty", nonneg=True))
         if not isinstance(self.name, str) or not self.name.strip():
             raise PartError("name", "must be a non-empty string")
+        if len(self.name.encode("utf-8")) > 200:
+            raise PartError("name", f"is {len(self.name)} characters long; use at most 200 (it names the output "
+                                    f"folder)")
         if any(c in self.name for c in "/\\\0") or self.name in (".", ".."):
             raise PartError("name", f"{self.name!r} cannot be used as a folder name; use letters, digits, - and _")
         if self.target_angle is None and self.target_edge is None:
@@ -255,6 +261,10 @@ class Part:
             if self.gripper is not None and not isinstance(self.gripper, dict):
                 raise PartError("gripper", "must be a table of gripper settings")
             object.__setattr__(self, "gripper", Gripper.from_dict(self.gripper, scale))
+        for name in ("thickness", "epsilon", "com_uncertainty"):
+            if not math.isfinite(getattr(self, name) * scale):
+                raise PartError(name, f"{getattr(self, name)} {self.units} overflows in millimetres; check the value "
+                                      f"and units")
         dap = self.d_A_prime
         if isinstance(dap, (int, float)) and not isinstance(dap, bool):
             dap = (dap,)
@@ -262,6 +272,8 @@ class Part:
             raise PartError("d_A_prime", "must be a height or a list of heights")
         object.__setattr__(self, "d_A_prime",
                            tuple(_number(d, "d_A_prime", positive=True) for d in dap))
+        if any(d * scale > 1e9 for d in self.d_A_prime):
+            raise PartError("d_A_prime", "a height beyond 1e9 mm; check the value and units")
         self.geometry  # validate the geometry now, so a bad Part never exists
 
     @property
@@ -279,25 +291,34 @@ class Part:
 
 
 def convex_hull_ccw(points: np.ndarray, tol: float) -> np.ndarray:
-    """Counter-clockwise convex hull (k, 2) of points (n, 2), collinear points dropped (Andrew's monotone chain)."""
-    keys = np.round(points / tol) if tol > 0 else points
+    """Counter-clockwise convex hull (k, 2) of points (n, 2), collinear points dropped (Andrew's monotone chain).
+
+    The chain runs on the points snapped to a grid of `tol` (so float noise such as x = ±1e-15 on a vertical side
+    cannot reorder the points or leave a spurious corner); the hull's vertices keep their original coordinates.
+    """
+    keys = np.round(points / tol) if tol > 0 else points.copy()
     _, first = np.unique(keys, axis=0, return_index=True)
-    pts = points[np.sort(first)]
-    pts = pts[np.lexsort((pts[:, 1], pts[:, 0]))]
+    first = np.sort(first)
+    pts, snapped = points[first], keys[first]
+    order = np.lexsort((snapped[:, 1], snapped[:, 0]))
+    pts, snapped = pts[order], snapped[order]
 
     def cross(o, a, b):
         return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
 
-    def half(seq):
+    def half(idx):
         out = []
-        for p in seq:
-            while len(out) >= 2 and cross(out[-2], out[-1], p) <= tol * np.linalg.norm(out[-1] - out[-2]):
+        for i in idx:
+            # drop a corner within one grid step (tol) of the line through its neighbours
+            while len(out) >= 2 and cross(snapped[out[-2]], snapped[out[-1]], snapped[i]) <= np.linalg.norm(
+                    snapped[out[-1]] - snapped[out[-2]]):
                 out.pop()
-            out.append(p)
+            out.append(i)
         return out
 
-    lower, upper = half(pts), half(pts[::-1])
-    return np.array(lower[:-1] + upper[:-1], dtype=float)
+    idx = list(range(len(pts)))
+    lower, upper = half(idx), half(idx[::-1])
+    return pts[lower[:-1] + upper[:-1]].astype(float)
 
 
 def canonical_geometry(part: Part) -> Geometry:
@@ -311,6 +332,10 @@ def canonical_geometry(part: Part) -> Geometry:
         com = com * np.array([-1.0, 1.0])
     if len(pts) < 3:
         raise PartError("outline", f"needs at least 3 points, got {len(pts)}")
+    if not np.all(np.isfinite(pts)) or np.max(np.abs(pts)) > 1e9:
+        raise PartError("outline", "coordinates beyond 1e9 mm (1000 km); check the values and `units`")
+    if np.max(np.ptp(pts, axis=0)) < 1e-6:
+        raise PartError("outline", "the outline is smaller than 1e-6 mm; check the values and `units`")
     span = float(np.max(np.ptp(pts, axis=0))) if len(pts) else 0.0
     if span <= 0:
         raise PartError("outline", "all points coincide; give at least 3 distinct points")
@@ -427,7 +452,7 @@ def load_part(path) -> Part:
         raise PartError("file", f"no part file at {path}; check the path")
     try:
         raw = path.read_bytes()
-        data = tomllib.loads(raw.decode("utf-8"))
+        data = tomllib.loads(raw.decode("utf-8-sig"))          # a BOM (Windows editors) is fine
     except UnicodeDecodeError:
         raise PartError("file", f"{path} is not UTF-8 text; save the part file as UTF-8")
     except tomllib.TOMLDecodeError as exc:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import re
 import shutil
 import tempfile
 import time
@@ -25,24 +26,61 @@ def write_json(path: Path, obj) -> None:
     Path(path).write_text(json.dumps(obj, indent=2, allow_nan=False) + "\n", encoding="utf-8")
 
 
+def _exchange(a: Path, b: Path) -> bool:
+    """Atomically swap two paths (Linux renameat2 RENAME_EXCHANGE); False where the system cannot."""
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        fn = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    AT_FDCWD, RENAME_EXCHANGE = -100, 2
+    return fn(AT_FDCWD, os.fsencode(a), AT_FDCWD, os.fsencode(b), RENAME_EXCHANGE) == 0
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
 class atomic_output:
-    """Context manager: yields a temporary folder next to `dest`; on success it replaces `dest` atomically."""
+    """Context manager: yields a temporary folder next to `dest`; on success it replaces `dest` atomically.
+
+    The temporary folder's name carries the writer's pid, so leftovers of killed runs are removed by the next run.
+    Where the system supports it the old and new folders are exchanged in one step (no moment without `dest`).
+    """
 
     def __init__(self, dest):
         self.dest = Path(dest)
 
     def __enter__(self) -> Path:
         self.dest.parent.mkdir(parents=True, exist_ok=True)
-        self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.dest.name}.tmp-", dir=self.dest.parent))
+        for stale in self.dest.parent.glob(f".{self.dest.name}.*-p*-*"):
+            m = re.search(r"-p(\d+)-", stale.name)
+            if m and not _alive(int(m.group(1))):
+                shutil.rmtree(stale, ignore_errors=True)
+        self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.dest.name}.tmp-p{os.getpid()}-", dir=self.dest.parent))
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(self.tmp, 0o777 & ~umask)                      # as a plain mkdir would make it
         return self.tmp
 
     def __exit__(self, exc_type, exc, tb):
         if exc_type is not None:
             shutil.rmtree(self.tmp, ignore_errors=True)
             return False
+        if self.dest.exists() and _exchange(self.tmp, self.dest):
+            shutil.rmtree(self.tmp, ignore_errors=True)         # now holds the old output
+            return False
         old = None
         if self.dest.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{self.dest.name}.old-", dir=self.dest.parent))
+            old = Path(tempfile.mkdtemp(prefix=f".{self.dest.name}.old-p{os.getpid()}-", dir=self.dest.parent))
             os.rmdir(old)
             os.replace(self.dest, old)
         os.replace(self.tmp, self.dest)

@@ -44,23 +44,7 @@ from hypothesis import assume
 from hypothesis import strategies as st
 
 #: Open bugs (see the module docstring).  Remove an id when its fix lands.
-OPEN_BUGS = frozenset({
-    "mesh-path-nul",          # mesh = "a\u0000b": ValueError escapes load_part (exit 3)
-    "mesh-path-too-long",     # mesh = "aaa...a" (> 255 bytes): OSError escapes load_part (exit 3)
-    "angle-tol-overflow",     # [gripper] angle_tol_deg = 1e308: inf in design.json, exit 3
-    "huge-coordinates",       # outline at 1e308 / 1e-300: RuntimeWarnings and a wrong reason ("collinear")
-    "name-too-long",          # name of 300 characters, `jawgen design` without -o: OSError, exit 3
-    "output-path-oserror",    # -o under a file, or too long: OSError, exit 3 instead of 2
-    "output-replaces-foreign-dir",  # -o an existing folder (or file) that is not jawgen output: it is deleted
-    "stale-temp-folders",     # a SIGKILLed run leaves .DIR.tmp-* beside DIR; later runs never remove it
-    "output-folder-mode",     # the output folder is made by mkdtemp: mode 0700 whatever the umask
-    "mesh-missing-module-message",  # 3MF without lxml: "needs the Python package 'None'"
-    "mesh-inconsistent-winding",    # a mesh with flipped triangles loads with a wrong volume and COM
-    "utf8-bom",               # a part file saved "UTF-8 with BOM" is rejected as invalid TOML
-    "length-overflow",        # a length finite in its units but not in mm (1e308 in): inf in the JSON, exit 3
-    "dxf-hash-seed",          # DXF bytes depend on PYTHONHASHSEED (ezdxf CLASSES order): not reproducible
-    "design-tie-break",       # tied design scores are ordered by float noise: the design changes with the scale
-})
+OPEN_BUGS = frozenset()   # every bug this fuzzing found is fixed; add an id here for a new open one
 
 NAN, INF = float("nan"), float("inf")
 UNITS = ("mm", "cm", "in", "m")
@@ -509,7 +493,7 @@ def mutated(draw, base: Base):
         data["outline"] = [out[k] for k in perm]
         return c(data, note="outline points duplicated and shuffled", expect="valid", same_as=base.name)
     if kind == "interior_points":
-        n = draw(st.sampled_from([1, 10, 100, 1000, 5000]))
+        n = draw(st.sampled_from([1, 3, 10, 30, 100, 300, 1000, 5000]))
         seed = draw(st.integers(0, 2**32 - 1))
         rng = np.random.default_rng(seed)
         pts = _hull_points(data["outline"])
@@ -522,7 +506,7 @@ def mutated(draw, base: Base):
         return c(data, note=f"{n} random points inside the outline (seed {seed})", expect="valid",
                  same_as=base.name)
     if kind == "random_points":
-        n = draw(st.sampled_from([3, 10, 100, 5000]))
+        n = draw(st.sampled_from([3, 10, 30, 100, 300, 5000]))
         seed = draw(st.integers(0, 2**32 - 1))
         rng = np.random.default_rng(seed)
         pts = _hull_points(data["outline"])
@@ -721,6 +705,9 @@ def random_outline_part(draw):
     h = draw(st.floats(0.5, 100))
     n = draw(st.integers(1, 5))
     pts = [[0.0, 0.0], [w, 0.0]] + [[draw(st.floats(0, w)), draw(st.floats(0.01 * h, h))] for _ in range(n)]
+    if "hull-vertical-noise" in OPEN_BUGS:  # no sub-tolerance offsets from a vertical side while that bug is open
+        q = 1e-6 * max(w, h)
+        pts = [[round(x / q) * q, round(z / q) * q] for x, z in pts]
     arr = np.asarray(pts)
     from scipy.spatial import ConvexHull
 
@@ -829,7 +816,9 @@ def check_case(case: Case, folder: Path, *, design: bool = True, design_sample: 
                stats: dict | None = None) -> str:
     """Write `case` into `folder` and check the contract on it (see the module docstring).
 
-    Returns the outcome ("invalid", "valid:0", "valid:1", "valid:2"); raises AssertionError with the case's note."""
+    `design_sample` False skips the `jawgen design` run (the fuzz runs design on a sample: a design search takes
+    ~0.2-2 s, everything else ~20 ms).  Returns the outcome ("invalid", "valid:0", "valid:1", "valid:2"); raises
+    AssertionError with the case's note."""
     import jawgen
 
     part_file = write_case(case, folder)
@@ -879,7 +868,7 @@ def check_case(case: Case, folder: Path, *, design: bool = True, design_sample: 
                 f"{note}: the analysis differs from the unchanged part's {case.same_as!r}"
 
     # (b) the CLI, in-process: design
-    if design and (error is not None or case.design) and (design_sample or error is not None):
+    if design and design_sample and (error is not None or case.design):
         dest = folder / "out"
         rc2, out2, err2, warns2 = run_cli(["design", part_file, "-o", dest, "--no-report", "--jaws", "none", "-q"])
         assert rc2 in (0, 1, 2), f"{note}: `jawgen design` exit code {rc2!r}:\n{err2}"

@@ -21,6 +21,7 @@ import shutil
 import tempfile
 import tomllib
 import warnings
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -44,10 +45,13 @@ def known_bug(bug_id: str):
     return pytest.mark.xfail(bug_id in F.OPEN_BUGS, reason=f"open bug {bug_id} (docs/errors.md)", strict=True)
 
 
-def _run_case(case, pick: int = 0):
+def _run_case(case, design_one_in: int = 1):
+    """check_case in a fresh folder; `jawgen design` runs on one case in `design_one_in`, chosen by a hash of the
+    part file (a hypothesis-drawn integer would be 0 far more often than 1 in N)."""
     folder = Path(tempfile.mkdtemp(prefix="jawgen-fuzz-"))
+    sample = zlib.crc32(case.files["part.toml"]) % design_one_in == 0
     try:
-        return F.check_case(case, folder, design_sample=pick == 0)
+        return F.check_case(case, folder, design_sample=sample)
     finally:
         shutil.rmtree(folder, ignore_errors=True)
 
@@ -166,18 +170,19 @@ def test_hand_picked_hostile_file(case):
 # the fuzz runs
 
 @settings(max_examples=200, **FUZZ)
-@given(case=F.cases(), pick=st.integers(0, 2))
-def test_fuzz_quick(case, pick):
-    """~200 random and mutated part files (design runs on a third of the valid ones)."""
-    _run_case(case, pick)
+@given(case=F.cases())
+def test_fuzz_quick(case):
+    """200 random and mutated part files: loader and `analyze` on all, `design` on one in ten."""
+    _run_case(case, design_one_in=10)
 
 
 @pytest.mark.slow
 @settings(max_examples=10_000, **FUZZ)
-@given(case=F.cases(), pick=st.integers(0, 24))
-def test_fuzz_10000(case, pick):
-    """10,000 random and mutated part files (design runs on every rejected one and 1 in 25 valid ones)."""
-    _run_case(case, pick)
+@given(case=F.cases())
+def test_fuzz_10000(case):
+    """10,000 random and mutated part files: loader and `analyze` on all, `design` on one in fifty (~200 runs).
+    About 5 min of CPU (design ~2 min of it); on 2 shared cores under load it takes longer."""
+    _run_case(case, design_one_in=50)
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -206,6 +211,13 @@ def test_huge_angle_tolerance(tmp_path):
     # radians(1e308) is finite, degrees(...) of it is inf: design.json cannot be written (exit 3)
     data = dict(F.bases()["box"].data, gripper={"angle_tol_deg": 1e308})
     F.check_case(F.Case({"part.toml": F._doc(data)}, "any", None, "angle_tol_deg = 1e308"), tmp_path)
+
+
+@known_bug("length-overflow")
+def test_length_finite_in_its_units_but_not_in_mm(tmp_path):
+    # d_A_prime = 1e308 in is finite, 2.5e309 mm is not: `analyze --json` writes inf (exit 3); check the mm value
+    data = dict(F.bases()["tri-in"].data, d_A_prime=1e308)
+    F.check_case(F.Case({"part.toml": F._doc(data)}, "any", None, "d_A_prime = 1e308 in"), tmp_path)
 
 
 @known_bug("huge-coordinates")
@@ -265,8 +277,19 @@ def test_mesh_with_a_flipped_triangle(tmp_path):
     except PartError as exc:
         assert exc.field == "mesh", str(exc)
         return
-    np.testing.assert_allclose(got.com, want.com, atol=1e-9)
+    g, w = got.extra["mesh"]["mass"], want.extra["mesh"]["mass"]
+    assert g.volume_mm3 == pytest.approx(w.volume_mm3, rel=1e-9)
+    np.testing.assert_allclose(g.com, w.com, atol=1e-9)  # the 3D COM (the planar one may hide an offset)
     np.testing.assert_allclose(got.geometry.vertices, want.geometry.vertices, atol=1e-9)
+
+
+@pytest.mark.parametrize("value", [pytest.param("inf", marks=known_bug("cli-d-A-prime-inf")),
+                                   pytest.param("1e309", marks=known_bug("cli-d-A-prime-inf")), "nan", "-1", "0"])
+def test_cli_d_A_prime_must_be_a_positive_finite_height(value):
+    rc, out, err, _ = F.run_cli(["analyze", Path(__file__).parents[1] / "parts" / "no-grasp-plate.toml",
+                                 "--d-A-prime", value, "--json"])
+    assert rc == 2, err
+    assert err.startswith("jawgen: error: d_A_prime: ") and len(err.strip().splitlines()) == 1, err
 
 
 @known_bug("utf8-bom")
@@ -309,6 +332,17 @@ def _by_height(doc, scale=1.0):
     return {round(c["d_A_prime"] / scale, 6): c["feasible_d_A"] for c in doc["candidates"]}
 
 
+def _match(g: dict, w: dict) -> dict:
+    """Pair each candidate height of `w` with the one of `g` within 1e-5 of the largest height (rounding)."""
+    tol = 1e-5 * max(w)
+    out = {}
+    for h in w:
+        near = [k for k in g if abs(k - h) <= tol]
+        assert len(near) == 1, (h, sorted(g), sorted(w))
+        out[h] = g[near[0]]
+    return out
+
+
 def assert_same_analysis(got, want, *, scale=1.0, angle_tol=1e-6, abs_tol=1e-9, rel_tol=1e-6, sign=1.0):
     """`got` is `want` with every length times `scale` (and every angle times `sign`)."""
     for key in ("theta_t_deg", "theta_n_deg", "target_angle_deg"):
@@ -317,9 +351,8 @@ def assert_same_analysis(got, want, *, scale=1.0, angle_tol=1e-6, abs_tol=1e-9, 
     for a, b in zip(got["stable_angles_deg"], want["stable_angles_deg"]):
         assert a == pytest.approx(sign * b, abs=angle_tol)
     assert got["feasible"] == want["feasible"]
-    g, w = _by_height(got, scale), _by_height(want)
-    common = set(g) & set(w)
-    assert common and all(h in g for h in w), (sorted(g), sorted(w))
+    w = _by_height(want)
+    g = _match(_by_height(got, scale), w)
     for h in w:
         assert len(g[h]) == len(w[h]), (h, g[h], w[h])
         for (lo, hi), (wlo, whi) in zip(g[h], w[h]):
@@ -376,6 +409,22 @@ def test_very_short_edge(cut):
 
 
 VERTICAL = [[0, 0], [4.1, 0], [5.61, 2.24], [3.6, 3.75], [0, 3.49]]
+
+
+@known_bug("hull-vertical-noise")
+@pytest.mark.parametrize("noise", [1e-15, 1e-12, 1e-10], ids=["1e-15", "1e-12", "1e-10"])
+def test_vertical_side_with_float_noise(noise):
+    """A square whose left side carries float noise (as CAD exports write it: x = ±1e-15 instead of 0) is the square:
+    4 vertices, in both toppling directions.  Today the monotone-chain hull (part.convex_hull_ccw) sorts the
+    near-vertical points by their noise, not along the side, and drops the top corner: "the part must rest on an
+    edge" or a spurious fifth vertex."""
+    import itertools
+
+    for signs in itertools.product([-1, 0, 1], repeat=3):
+        o = [[0, 0], [80, 0], [80, 80], [signs[0] * noise, 80], [signs[1] * noise, 40], [signs[2] * noise, 20]]
+        for target in (30, -30):
+            p = Part(outline=o, com=[40, 40], mu_table=0.1, mu_tip=0.1, target_angle=target)
+            assert len(p.geometry.vertices) == 4, (o, target, p.geometry.vertices)
 
 
 def test_vertical_left_side():
@@ -479,17 +528,18 @@ def test_design_mirror():
 
 @pytest.mark.slow
 @known_bug("design-tie-break")
-@pytest.mark.parametrize("size_mm", [1e-3, 1e4], ids=["1e-3mm", "1e4mm"])
-def test_design_scale_invariance(size_mm):
-    """The whole design, gripper scaled too, at 1e-3 mm and 1e4 mm: the same tips up to scale.  Today candidates
-    with exactly equal scores are ordered by float noise (np.argsort of tied values), so at 1e4 mm B moves from
-    d_B = 29.69 to 29.06 (mm, rescaled)."""
+def test_design_scale_invariance():
+    """The whole design, gripper scaled too, at 3.7, 20, 147 (1e4 mm) and 1000 times the lever's 68 mm: the same tips
+    up to scale.  Today several candidates have exactly equal scores (the toppling margin bounds them all) and are
+    ordered by float noise (np.argsort / list.sort of tied floats), so another tie wins at another scale (seen: a
+    different d_B at 20 x, a different d_A at 3.7 x).  (Small parts are not compared: accessibility keeps an absolute 2 µm gap,
+    grasp/accessibility.py ACCESS_MIN_GAP, so a 1 mm lever designs differently and a 0.1 mm one not at all.)"""
     base = _tips(lever(units="mm", s=10.0))
-    s = size_mm / LEVER_SIZE_MM
-    doc = _tips(lever(units="mm", s=10.0 * s))
-    assert doc["feasible"] == base["feasible"]
-    for k, v in base["tips"].items():
-        assert doc["tips"][k] == pytest.approx(s * v, rel=1e-5, abs=2e-9), k
+    for factor in (3.7, 20.0, 1e4 / LEVER_SIZE_MM, 1000.0):
+        doc = _tips(lever(units="mm", s=10.0 * factor))
+        assert doc["feasible"] == base["feasible"]
+        for k, v in base["tips"].items():
+            assert doc["tips"][k] == pytest.approx(factor * v, rel=1e-5, abs=2e-9), (factor, k)
 
 
 @pytest.mark.slow

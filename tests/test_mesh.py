@@ -9,6 +9,8 @@ import tomllib
 from pathlib import Path
 
 import numpy as np
+
+import jawgen.mesh as mesh_module
 import pytest
 import shapely
 import trimesh

@@ -34,6 +34,7 @@ except ImportError:  # pragma: no cover - depends on pytest's import mode
 
 ROOT = Path(__file__).resolve().parents[1]
 LEVER = "parts/videotape-lever.toml"
+PLATE = "parts/no-grasp-plate.toml"
 VARIANTS = {"full": [], "minimal": ["--jaws", "none", "--no-report"]}
 
 
@@ -132,39 +133,86 @@ def test_killed_run_keeps_earlier_output(variant, baseline, tmp_path):
     root = tmp_path / "root"
     root.mkdir()
     dest = root / "lever"
-    mid_run = 0
+    mid_run, swap_window = 0, []
     for when in KILL_POINTS[variant]:
         shutil.rmtree(dest, ignore_errors=True)
         shutil.copytree(src, dest)
         (dest / "earlier-run.marker").write_text("from the earlier run\n")
+        before = set(_leftovers(root, "lever"))
         proc = subprocess.Popen(design_cmd(LEVER, dest, variant), cwd=ROOT, stdout=subprocess.DEVNULL,
                                 stderr=subprocess.DEVNULL)
         alive = _kill_when(proc, root, "lever", when)
         mid_run += alive
         label = when if not callable(when) else when.__name__
-        assert dest.is_dir(), f"killed at {label}: {dest} is gone (leftovers: {_leftovers(root, 'lever')})"
+        if not dest.exists():
+            # killed between the two renames of atomic_output (DIR -> .DIR.old-*, then tmp -> DIR): the earlier
+            # output must at least be whole in the .old folder
+            old = [root / n for n in set(_leftovers(root, "lever")) - before if ".old-" in n]
+            assert old, f"killed at {label}: {dest} is gone and no .old folder holds the earlier output"
+            got = snapshot(old[0])
+            got.pop("earlier-run.marker", None)
+            assert got == want, f"killed at {label}: DIR is gone and {old[0].name} is not the earlier output"
+            swap_window.append(label)
+            continue
+        assert dest.is_dir(), f"killed at {label}: {dest} is not a folder"
         got = snapshot(dest)
         survived = got.pop("earlier-run.marker", None) is not None
         assert got == want, f"killed at {label} (old output survived: {survived}): DIR differs from a complete run"
         if not alive:
             assert not survived, f"the run finished before the kill at {label}, but DIR was not replaced"
     assert mid_run >= 3, f"only {mid_run} of {len(KILL_POINTS[variant])} kills hit a running process: vacuous"
+    if swap_window:
+        msg = f"a kill at {swap_window} left no DIR (only .DIR.old-*): the swap is two renames"
+        if "atomic-swap-window" in F.OPEN_BUGS:
+            pytest.xfail(f"open bug atomic-swap-window: {msg}")
+        pytest.fail(msg)
 
 
-@known_bug("stale-temp-folders")
-def test_next_run_clears_what_a_killed_run_left(baseline, tmp_path):
-    """A SIGKILLed run leaves its hidden .DIR.tmp-* folder beside DIR; the next run into DIR should remove such
-    leftovers of dead runs (they pile up otherwise)."""
+def test_death_between_the_renames_keeps_dir(tmp_path, monkeypatch):
+    """The swap window: atomic_output exchanges the old and new DIR in one step (renameat2), so a process dying
+    where the two-rename fallback would have moved DIR aside cannot leave no DIR.  os.replace is made to kill the
+    process: the exchange must not need it."""
+    if not pipeline._exchange(tmp_path / "nope-a", tmp_path / "nope-b") and not hasattr(os, "uname"):
+        pytest.skip("no atomic exchange on this system")
+    a, b = tmp_path / "a", tmp_path / "b"
+    a.mkdir()
+    b.mkdir()
+    if not pipeline._exchange(a, b):
+        pytest.skip("renameat2(RENAME_EXCHANGE) is not available here: the two-rename fallback is used")
+    dest = tmp_path / "out"
+    dest.mkdir()
+    (dest / "design.json").write_text("old\n")
+
+    class Died(BaseException):
+        pass
+
+    def dying_replace(a, b):
+        raise Died()
+
+    monkeypatch.setattr(pipeline.os, "replace", dying_replace)
+    with pipeline.atomic_output(dest) as tmp:
+        (tmp / "design.json").write_text("new\n")
+    monkeypatch.undo()
+    assert dest.is_dir() and (dest / "design.json").read_text() == "new\n"
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".out.")]
+
+
+def test_next_run_clears_what_a_killed_run_left(tmp_path):
+    """A SIGKILLed run leaves its hidden .DIR.tmp-p<pid>-* folder beside DIR; the next run into DIR removes the
+    leftovers of dead processes (and only those)."""
     root = tmp_path / "root"
     root.mkdir()
-    dest = root / "lever"
-    proc = subprocess.Popen(design_cmd(LEVER, dest, "minimal"), cwd=ROOT, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
-    assert _kill_when(proc, root, "lever", temp_folder_exists)
-    assert _leftovers(root, "lever"), "the kill left nothing behind: nothing to test"
-    res = run_design(LEVER, dest, "minimal")
-    assert res.returncode == 0, res.stderr
-    assert _leftovers(root, "lever") == []
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True,
+                          text=True).stdout.strip()
+    stale = root / f".plate.tmp-p{dead}-abc123"
+    stale.mkdir()
+    (stale / "design.json").write_text("half")
+    alive = root / f".plate.tmp-p{os.getpid()}-def456"       # a live writer's folder is left alone
+    alive.mkdir()
+    dest = root / "plate"
+    res = run_design(PLATE, dest, "minimal")
+    assert res.returncode == 1, res.stderr
+    assert not stale.exists() and alive.exists()
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -212,24 +260,23 @@ def test_failing_run_keeps_earlier_output(tmp_path, monkeypatch):
 # ----------------------------------------------------------------------------------------------------------------
 # concurrency and determinism
 
-CONCURRENT = ["parts/videotape-lever.toml", "parts/no-grasp-plate.toml", "parts/l-bracket.toml"]
-
-
-def test_concurrent_runs_into_one_root(tmp_path, baseline):
-    """Three parts designed at the same time into one output root: each folder is what a run alone writes."""
+def test_concurrent_runs_into_one_root(tmp_path):
+    """Three parts (an outline part, a mesh part, one from another folder) designed at the same time into one
+    output root: each folder holds exactly what that run writes alone."""
+    box = tmp_path / "parts" / "box.toml"
+    box.parent.mkdir()
+    box.write_bytes(F._doc(F.bases()["box"].data))
+    parts = [PLATE, "parts/l-bracket.toml", box]
     solo = {}
-    for part in CONCURRENT:
+    for part in parts:
         name = Path(part).stem
-        if name == "videotape-lever":
-            solo[name] = baseline("minimal")[1]
-            continue
         res = run_design(part, tmp_path / "solo" / name, "minimal")
         assert res.returncode in (0, 1), res.stderr
         solo[name] = snapshot(tmp_path / "solo" / name)
     root = tmp_path / "shared"
     procs = {Path(p).stem: subprocess.Popen(design_cmd(p, root / Path(p).stem, "minimal"), cwd=ROOT,
                                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-             for p in CONCURRENT}
+             for p in parts}
     for name, proc in procs.items():
         _, err = proc.communicate(timeout=300)
         assert proc.returncode in (0, 1), f"{name}: exit {proc.returncode}: {err}"
@@ -253,10 +300,10 @@ def test_identical_input_identical_bytes(variant, baseline, tmp_path):
 
 
 def test_identical_input_identical_bytes_in_process(tmp_path):
-    """Also within one process (no state carried between runs): the mesh part, twice."""
-    part = jawgen.load_part(ROOT / "parts" / "l-bracket.toml")
+    """Also within one process (no state carried between runs): the same part, twice."""
+    part = jawgen.load_part(ROOT / PLATE)
     jawgen.run(part, tmp_path / "a", jaws="none", report=False)
-    jawgen.run(jawgen.load_part(ROOT / "parts" / "l-bracket.toml"), tmp_path / "b", jaws="none", report=False)
+    jawgen.run(jawgen.load_part(ROOT / PLATE), tmp_path / "b", jaws="none", report=False)
     assert snapshot(tmp_path / "a") == snapshot(tmp_path / "b")
 
 

@@ -54,7 +54,7 @@ def contact_motion(outline=LEVER, v=1, w=2, height=20.0, theta1=THETA_D):
 
 
 def wavy_motion(pivot, theta0, theta1, a, b, c, k, phase=0.0):
-    """X = a + bθ + c·sin(kθ + phase); |X''| ≤ |c|k², and on [lo, hi] the sampled max plus the curvature slack."""
+    """X = a + bθ + c·sin(kθ + phase), with the exact global bound |X''| ≤ |c|k² on every interval."""
 
     def accel(lo, hi):
         return abs(c) * k * k
@@ -256,7 +256,7 @@ def test_steps_per_piece_keeps_containment(steps_per_piece):
 
 
 def test_sweep_angles_adapt_and_certify():
-    """Steps are finer where |X''| is large: X = c·sin(kθ) only matters on the first half via a split bound."""
+    """Steps are finer where |X''| is large: X'' = 400 on [0, 0.5) and 1 after (X is C¹), and the bound says so."""
     pivot = np.zeros(2)
     square = np.array([[0, 0], [5, 0], [5, 5], [0, 5]], float)
 

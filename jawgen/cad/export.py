@@ -187,6 +187,11 @@ def dxf_bytes(profile) -> bytes:
     stream = io.StringIO()
     with _FixedDxfMetadata():  # creation stamps CREATED_BY_EZDXF, writing $TDUPDATE and WRITTEN_BY_EZDXF
         doc = dxf_document(profile)
+        # the CLASSES section's order follows a set's (hash-seed dependent) order: sort it for identical bytes
+        from collections import OrderedDict
+
+        doc.classes.add_required_classes(doc.dxfversion)
+        doc.classes.classes = OrderedDict(sorted(doc.classes.classes.items()))
         doc.write(stream)
     return stream.getvalue().encode(doc.output_encoding)
 

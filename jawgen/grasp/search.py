@@ -254,7 +254,9 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
                 closure_fail += 1
                 continue
             designs.extend(found)
-    designs.sort(key=lambda d: -d.score)
+    # ties (equal scores to float noise) break on the closure margin, then the heights: scale-invariant order
+    designs.sort(key=lambda d: (-round(d.score, 9), -round(d.margins["form_closure"], 9), round(d.d_A, 6),
+                                round(d.d_A_prime, 6), round(d.d_B, 6), round(d.d_B_prime, 6)))
     if designs:
         best = designs[0]
         alts = []
@@ -365,7 +367,7 @@ def _fixture(part, traj, st, topple_margin, verdict, opening, tol, per_side, L):
     score = np.minimum.reduce([np.full(q.shape, topple_margin / L), accB / L * np.ones_like(q),
                                accBp / L * np.ones_like(q), q])
     score = np.where(ok & (score > 0), score, -np.inf)
-    order = np.argsort(-score, axis=None)[:5]
+    order = np.lexsort((-q.ravel(), -np.round(score, 9).ravel()))[:5]
     out = []
     vm = verdict.margins
     for flat in order:

@@ -88,8 +88,8 @@ def analyze(part: Part, d_A_prime=None, *, mu_table=None, mu_tip=None) -> Analys
         asked += list(np.atleast_1d(d_A_prime).astype(float))
     heights = [(h, k, False) for h, k in toppling.candidate_heights(g)]
     for h in asked:
-        if not (h > 0):
-            raise PartError("d_A_prime", f"constraining-tip heights must be > 0, got {h}")
+        if not (np.isfinite(h) and h > 0):
+            raise PartError("d_A_prime", f"constraining-tip heights must be finite and > 0, got {h}")
         heights.append((h * part.scale, None, True))
     cands, seen = [], set()
     thetas = toppling.theta_grid(g, theta_d)
