@@ -9,8 +9,6 @@ import tomllib
 from pathlib import Path
 
 import numpy as np
-
-import jawgen.mesh as mesh_module
 import pytest
 import shapely
 import trimesh
@@ -173,7 +171,7 @@ def test_random_polyhedron_poses_match_brute_force(seed, count, blend):
         placed = posed_mesh(mesh, pose.transform)
         assert placed.bounds[0, 2] == pytest.approx(0.0, abs=1e-9)
         corners = pose.facet_vertices @ pose.rotation.T + pose.transform[:3, 3]
-        np.testing.assert_allclose(corners[:, 2], 0.0, atol=1e-6)
+        np.testing.assert_allclose(corners[:, 2], 0.0, atol=10 * hull_tolerance(mesh.vertices))  # coplanar to the merge tolerance
         np.testing.assert_allclose(pose.transform[:3, :3] @ com + pose.transform[:3, 3],
                                    [0.0, 0.0, pose.height], atol=1e-9)
 
