@@ -57,7 +57,6 @@ def check_folder(folder) -> dict:
 
 def cmd_check(args) -> int:
     from . import cli
-    from .pipeline import write_json
 
     folder = Path(args.folder)
     if not (folder / "design.json").is_file():

@@ -441,8 +441,6 @@ def check_design(part: Part, d_A: float, d_A_prime: float, d_B: float, d_B_prime
     """Check a given four-tip design (tip-centre heights in part units) phase by phase: toppling verdict, whether B
     and B' are accessible (touch the final pose and no earlier one), and the closure margin.  Returns a dict with
     `ok`, and `toppling`, `B`, `B_prime`, `closure` entries each with `ok` and a `message`."""
-    from ..mechanics.analysis import toppling_verdict
-
     g, sc, u = part.geometry, part.scale, part.units
     grip = part.gripper
     r = grip.tip_radius

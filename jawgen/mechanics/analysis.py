@@ -13,7 +13,7 @@ import numpy as np
 
 from ..part import Part, PartError
 from . import toppling
-from .radius import ToppleRange, landing_angles, pivot_segments, resolve_target, toppling_range
+from .radius import ToppleRange, pivot_segments, resolve_target, toppling_range
 
 __all__ = ["Candidate", "Analysis", "analyze", "toppling_verdict"]
 
@@ -51,7 +51,7 @@ class Analysis:
         return any(c.feasible_d_A for c in self.candidates)
 
     def to_dict(self) -> dict:
-        g, s, sc = self.part.geometry, self.sign, self.part.scale
+        g, s = self.part.geometry, self.sign
         deg = lambda a: float(np.round(s * np.degrees(a), 6))
         segs = pivot_segments(g.vertices, self.range.theta_n)
         return {

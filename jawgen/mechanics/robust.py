@@ -52,8 +52,9 @@ from . import toppling
 from .heights import disc_contact, pose
 from .jamming import jamming_height
 from .radius import resolve_target, rotate
-from .rolling import (EdgeWindows, contact_force_direction, driven_window, halfline_intersection, pair_window,
-                      solve_balance, tip_force_direction, unit, wrench)
+from .rolling import (EdgeWindows, contact_force_direction, driven_window, edge_windows, solve_balance, unit,
+                      wrench)
+
 
 __all__ = ["TIP_FRICTION", "ROBUST_CRITERIA", "Sample", "Failure", "RobustVerdict", "RobustClosure", "statics",
            "perturbed_geometry", "vertex_perturbations", "robust_verdict", "robust_closure", "robustness_report"]
@@ -131,27 +132,7 @@ def statics(point_A, normal_A, point_P, normal_P, g, alpha_b, alpha_A, alpha_P, 
 
 def _edge_windows(start, phi, length, ap_point, ap_phi, com, alpha_A, alpha_P, alpha_b) -> EdgeWindows:
     """rolling.edge_windows with a friction half-angle per contact (A, A', table), all broadcast."""
-    tangent = unit(phi)
-    n_ap = ap_phi + np.pi / 2
-    gen_table = (np.zeros(2), np.stack([-np.sin(alpha_b), np.cos(alpha_b)], axis=-1))
-    gen_ccw = (ap_point, unit(n_ap + alpha_P))
-    gen_cw = (ap_point, unit(n_ap - alpha_P))
-    right_lo, right_hi = halfline_intersection((start[..., 0],), (tangent[..., 0],))
-    left_lo, left_hi = halfline_intersection((-start[..., 0],), (-tangent[..., 0],))
-    sin_phi = tangent[..., 1]
-
-    def windows(g1, g2):
-        out_lo, out_hi = [], []
-        for sign, (rlo, rhi) in ((1.0, (right_lo, right_hi)), (-1.0, (left_lo, left_hi))):
-            u_A = tip_force_direction(phi, alpha_A, sign)
-            lo, hi = pair_window(start, tangent, u_A, g1, g2, com)
-            lo = np.maximum(np.maximum(lo, rlo), 0.0)
-            hi = np.minimum(np.minimum(hi, rhi), length)
-            out_lo.append(start[..., 1] + lo * sin_phi)
-            out_hi.append(start[..., 1] + hi * sin_phi)
-        return np.stack(out_lo, axis=-1), np.stack(out_hi, axis=-1)
-
-    return EdgeWindows(windows(gen_table, gen_ccw), windows(gen_table, gen_cw), windows(gen_ccw, gen_cw))
+    return edge_windows(start, phi, length, ap_point, ap_phi, com, alpha_A, alpha_b, alpha_prime=alpha_P)
 
 
 # ------------------------------------------------------------------------------------------------------------------

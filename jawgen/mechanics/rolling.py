@@ -117,14 +117,16 @@ class EdgeWindows:
     cone_only: tuple
 
 
-def edge_windows(start, phi, length, aprime_point, aprime_phi, com, alpha_t, alpha_b) -> EdgeWindows:
+def edge_windows(start, phi, length, aprime_point, aprime_phi, com, alpha_t, alpha_b, alpha_prime=None) -> EdgeWindows:
     """Windows of tip A on edges (start (m, k, 2), phi (m, k), length (m, k)) given the A' contact per θ
-    (aprime_point (m, 1, 2), aprime_phi (m, 1)) and the COM (m, 1, 2).  Friction half-angles in radians."""
+    (aprime_point (m, 1, 2), aprime_phi (m, 1)) and the COM (m, 1, 2).  Friction half-angles in radians (scalars or
+    arrays broadcast with the rest): alpha_t at A, alpha_prime at A' (default alpha_t), alpha_b at the table."""
+    alpha_prime = alpha_t if alpha_prime is None else alpha_prime
     tangent = unit(phi)
     n_ap = aprime_phi + np.pi / 2
-    gen_table = (np.zeros(2), np.array([-np.sin(alpha_b), np.cos(alpha_b)]))
-    gen_ccw = (aprime_point, unit(n_ap + alpha_t))
-    gen_cw = (aprime_point, unit(n_ap - alpha_t))
+    gen_table = (np.zeros(2), np.stack([-np.sin(alpha_b), np.cos(alpha_b)], axis=-1))
+    gen_ccw = (aprime_point, unit(n_ap + alpha_prime))
+    gen_cw = (aprime_point, unit(n_ap - alpha_prime))
     # Split the edge at C's vertical: x_A(w) = start_x + w cos φ >= 0 on the right part, <= 0 on the left part.
     right_lo, right_hi = halfline_intersection((start[..., 0],), (tangent[..., 0],))
     left_lo, left_hi = halfline_intersection((-start[..., 0],), (-tangent[..., 0],))

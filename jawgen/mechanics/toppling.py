@@ -22,8 +22,8 @@ import numpy as np
 
 from ..part import Geometry
 from .heights import disc_contact, pose, tip_contact
-from .jamming import jam_window, jamming_height
-from .radius import ToppleRange, landing_angles, toppling_range
+from .jamming import jamming_height
+from .radius import landing_angles
 from .rolling import (closing_height, contact_statics, driven_window, edge_windows, holding, pivot_slip_rate,
                       tip_advance_rate)
 
