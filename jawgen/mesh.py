@@ -174,7 +174,7 @@ def load_mesh(path: str | os.PathLike, scale: float = 1.0, use_hull: bool = Fals
     except (OSError, ValueError):
         exists = False
     if not exists:
-        raise ValueError(f"mesh: file not found: '{path}'; fix the `mesh` path (relative to the part file)")
+        raise ValueError(f"mesh: file not found: {str(path)!r}; fix the `mesh` path (relative to the part file)")
     try:
         import warnings
 
@@ -183,22 +183,22 @@ def load_mesh(path: str | os.PathLike, scale: float = 1.0, use_hull: bool = Fals
             loaded = trimesh.load(str(path))
     except ModuleNotFoundError as exc:
         raise ValueError(
-            f"mesh: reading '{path.name}' needs " + (f"the Python package '{exc.name}'" if exc.name else str(exc))
+            f"mesh: reading {path.name!r} needs " + (f"the Python package '{exc.name}'" if exc.name else str(exc))
             + "; install it or convert the mesh to STL"
         ) from exc
     except Exception as exc:  # trimesh raises many types for malformed files
         raise ValueError(
-            f"mesh: could not read '{path}' ({type(exc).__name__}: {exc}); give an STL, OBJ, PLY or 3MF file"
+            f"mesh: could not read {str(path)!r} ({type(exc).__name__}: {exc}); give an STL, OBJ, PLY or 3MF file"
         ) from exc
 
     if isinstance(loaded, trimesh.Scene):
         loaded = loaded.to_mesh() if len(loaded.geometry) else trimesh.Trimesh()
     if not isinstance(loaded, trimesh.Trimesh):
         raise ValueError(
-            f"mesh: '{path.name}' holds no triangle mesh (got {type(loaded).__name__}); give a closed surface mesh"
+            f"mesh: {path.name!r} holds no triangle mesh (got {type(loaded).__name__}); give a closed surface mesh"
         )
     if len(loaded.faces) == 0 or len(loaded.vertices) < 4:
-        raise ValueError(f"mesh: '{path.name}' is empty or unreadable (no triangles); give a closed surface mesh")
+        raise ValueError(f"mesh: {path.name!r} is empty or unreadable (no triangles); give a closed surface mesh")
 
     mesh = trimesh.Trimesh(vertices=np.asarray(loaded.vertices, dtype=np.float64) * scale,
                            faces=np.asarray(loaded.faces), process=True)
@@ -206,24 +206,24 @@ def load_mesh(path: str | os.PathLike, scale: float = 1.0, use_hull: bool = Fals
         try:
             mesh = _hull_mesh(mesh.vertices)
         except ValueError as exc:
-            raise ValueError(f"mesh: '{path.name}': {exc}") from exc
+            raise ValueError(f"mesh: {path.name!r}: {exc}") from exc
     elif not mesh.is_watertight:
         raise ValueError(
-            f"mesh: '{path.name}' is not watertight (it has holes or open edges); repair it, or set "
+            f"mesh: {path.name!r} is not watertight (it has holes or open edges); repair it, or set "
             "`use_hull = true` to use its convex hull"
         )
     if not mesh.is_winding_consistent:
         # a flipped triangle makes the volume and the COM wrong without any other sign: repair, or refuse
         trimesh.repair.fix_winding(mesh)
         if not mesh.is_winding_consistent:
-            raise ValueError(f"mesh: '{path.name}' has inconsistently oriented triangles that cannot be repaired; "
+            raise ValueError(f"mesh: {path.name!r} has inconsistently oriented triangles that cannot be repaired; "
                              "fix the mesh or set `use_hull = true`")
     if mesh.volume < 0:
         mesh.invert()  # inside-out winding: the solid is still well defined
     diagonal = float(np.linalg.norm(np.ptp(mesh.vertices, axis=0)))
     if not np.isfinite(mesh.volume) or not mesh.volume > 1e-9 * diagonal**3:
         raise ValueError(
-            f"mesh: '{path.name}' encloses no volume ({mesh.volume:.3g} mm^3); give a closed solid, not a sheet"
+            f"mesh: {path.name!r} encloses no volume ({mesh.volume:.3g} mm^3); give a closed solid, not a sheet"
         )
     return mesh
 

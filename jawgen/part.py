@@ -324,8 +324,9 @@ def convex_hull_ccw(points: np.ndarray, tol: float) -> np.ndarray:
 def canonical_geometry(part: Part) -> Geometry:
     """Validate a part's outline and COM and express them in the canonical frame (see module docstring)."""
     scale = part.scale
-    pts = part.outline * scale
-    com = part.com * scale
+    with np.errstate(over="ignore", invalid="ignore"):       # overflow is reported below as a field error
+        pts = part.outline * scale
+        com = part.com * scale
     mirrored = part.mirrored
     if mirrored:
         pts = pts * np.array([-1.0, 1.0])
@@ -336,6 +337,8 @@ def canonical_geometry(part: Part) -> Geometry:
         raise PartError("outline", "coordinates beyond 1e9 mm (1000 km); check the values and `units`")
     if np.max(np.ptp(pts, axis=0)) < 1e-6:
         raise PartError("outline", "the outline is smaller than 1e-6 mm; check the values and `units`")
+    if not np.all(np.isfinite(com)) or np.max(np.abs(com)) > 1e9:
+        raise PartError("com", "coordinates beyond 1e9 mm (1000 km); check the values and `units`")
     span = float(np.max(np.ptp(pts, axis=0))) if len(pts) else 0.0
     if span <= 0:
         raise PartError("outline", "all points coincide; give at least 3 distinct points")

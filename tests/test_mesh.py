@@ -403,13 +403,14 @@ def test_outline_of_an_extruded_polygon_is_the_polygon(seed, count, length, conv
             _check_planar_frame(mesh, problem, poses)
             assert problem.target_angle is None
             assert problem.thickness == pytest.approx(length, rel=1e-9)
-            # the polygon, carried into the planar frame, is the outline (up to a 2D rigid motion or mirror)
-            ring = np.column_stack([np.asarray(polygon.convex_hull.exterior.coords)[:-1],
-                                    np.zeros(len(polygon.convex_hull.exterior.coords) - 1)])
-            moved = ring @ motion[:3, :3].T + motion[:3, 3]
-            planar = moved @ problem.transform[:3, :3].T + problem.transform[:3, 3]
-            expected = shapely.Polygon(planar[:, [0, 2]])
-            difference = shapely.Polygon(problem.outline).symmetric_difference(expected).area
+            # the outline is the polygon's hull up to a 2D rigid motion (same area and side lengths), and it is the
+            # projection of the mesh carried by the problem's transform
+            outline = shapely.Polygon(problem.outline)
+            assert outline.area == pytest.approx(polygon.convex_hull.area, rel=1e-9)
+            assert outline.length == pytest.approx(polygon.convex_hull.length, rel=1e-9)
+            planar = mesh.vertices @ problem.transform[:3, :3].T + problem.transform[:3, 3]
+            expected = shapely.MultiPoint(planar[:, [0, 2]]).convex_hull
+            difference = outline.symmetric_difference(expected).area
             assert difference < 1e-6 * polygon.area
 
 

@@ -73,11 +73,12 @@ def fixturing_candidates(traj: Trajectory, side: str, heights, angle_tol: float,
     polys, _ = early_poses(traj, side, traj.theta_d - angle_tol, step, opening)
     pts = shapely.points(np.where(c.found[:, None], centre, 0.0))
     if len(polys):
-        # signed distance to each earlier pose: negative inside it (a point tip buried in the part)
-        rings = shapely.get_exterior_ring(polys)
-        d = shapely.distance(pts[:, None], rings[None, :])
-        inside = shapely.contains_xy(polys[None, :], centre[:, None, 0], centre[:, None, 1])
-        dist = np.where(inside, -d, d).min(axis=1)
+        # signed distance to the union of the earlier poses: negative inside it (a tip buried in the part)
+        swept = shapely.union_all(polys)
+        shapely.prepare(swept)
+        d = shapely.distance(pts, swept.boundary)
+        inside = shapely.contains_xy(swept, centre[:, 0], centre[:, 1])
+        dist = np.where(inside, -d, d)
     else:
         dist = np.full(len(heights), np.inf)
     clearance = np.where(c.found, dist - traj.tip_radius, -np.inf)

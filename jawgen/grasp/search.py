@@ -314,7 +314,7 @@ def _disc_margin(g, thetas, dA, dAp, r, theta_d, delta_frac=0.02):
         if toppling.verdict(g, dA + sgn * hi, dAp, theta_d, thetas=thetas, tip_radius=r).ok:
             out.append(hi)
             continue
-        for _ in range(12):
+        for _ in range(8):                         # to 1/256 of the probe span (0.04 % of the part's size)
             mid = 0.5 * (lo + hi)
             if toppling.verdict(g, dA + sgn * mid, dAp, theta_d, thetas=thetas, tip_radius=r).ok:
                 lo = mid
@@ -408,13 +408,12 @@ def _explain(part, analysis, any_topple, access_fail, closure_fail) -> list:
             # the most telling failure: the height that gets the part furthest before a criterion fails
             G = cand.graph
             top0 = float(np.nanmax(G.V[0]))
-            best = None
-            for h in np.linspace(0.03, 0.97, 25) * top0:
-                v = toppling.verdict(g, h, cand.d_A_prime * sc, analysis.theta_d, fmt=lambda x: f"{x / sc:.4g} {u}")
-                reach = 1e9 if v.angle_deg is None else v.angle_deg
-                if best is None or reach > best[2]:
-                    best = (h, v, reach)
-            h, v, _ = best
+            # the height whose allowed run over θ is longest, read off the graph; one verdict for its message
+            hs = np.linspace(0.03, 0.97, 25) * top0
+            ok = ((G.allowed_lo[None] <= hs[:, None, None]) & (hs[:, None, None] <= G.allowed_hi[None])).any(-1)
+            reach = np.where(ok.all(1), len(G.thetas), ok.argmin(1))
+            h = float(hs[int(np.argmax(reach))])
+            v = toppling.verdict(g, h, cand.d_A_prime * sc, analysis.theta_d, fmt=lambda x: f"{x / sc:.4g} {u}")
             if v.ok:  # feasible for point tips but not with the round tips
                 out.append(f"with dA' = {cand.d_A_prime:.4g} {u}: point tips would topple the part, but not tips of "
                            f"radius {part.gripper.tip_radius / sc:.4g} {u}; try a smaller tip_radius")

@@ -98,7 +98,11 @@ def analyze(part: Part, d_A_prime=None, *, mu_table=None, mu_tip=None) -> Analys
         if key in seen:
             continue
         seen.add(key)
-        graph = toppling.toppling_graph(g, h_mm, theta_d, thetas=thetas, mu_table=mu_table, mu_tip=mu_tip)
+        # exact pruning: the feasible set is an intersection over θ rows, so if a quarter of the rows already leave
+        # nothing, all of them do; only the candidates that survive get the full graph
+        graph = toppling.toppling_graph(g, h_mm, theta_d, thetas=thetas[::4], mu_table=mu_table, mu_tip=mu_tip)
+        if graph.feasible:
+            graph = toppling.toppling_graph(g, h_mm, theta_d, thetas=thetas, mu_table=mu_table, mu_tip=mu_tip)
         edge0 = int(graph.edge_A_prime[0]) + 1 if graph.edge_A_prime[0] >= 0 else None
         cands.append(Candidate(round(h_mm / part.scale, 9), edge0 if k is None else k + 1,
                                _to_units(part, graph.feasible), graph, requested))

@@ -259,16 +259,12 @@ def feasible_intervals(lo: np.ndarray, hi: np.ndarray, min_width: float = 0.0) -
         return [(0.0, np.inf)]
     o = np.argsort(g_start)
     g_start, g_end = g_start[o], np.maximum.accumulate(g_end[o])
-    # allowed = complement of the union of gaps
-    out = []
-    cursor = g_end[0]
-    for s, e in zip(g_start[1:], g_end[1:]):
-        if s > cursor:
-            if s - cursor > min_width:
-                out.append((float(cursor), float(s)))
-        cursor = max(cursor, e)
-    if np.isfinite(cursor):
-        out.append((float(cursor), np.inf))
+    # allowed = complement of the union of gaps: between the running end of the gaps so far and the next gap's start
+    cur, nxt = g_end[:-1], g_start[1:]
+    keep = nxt - cur > min_width
+    out = list(zip(cur[keep].tolist(), nxt[keep].tolist()))
+    if np.isfinite(g_end[-1]):
+        out.append((float(g_end[-1]), np.inf))
     return [(max(a, 0.0), b) for a, b in out if b > max(a, 0.0)]
 
 
