@@ -426,12 +426,9 @@ def _tree_union(solids: list) -> manifold3d.Manifold:
     """Pairwise tree union (LIBRARY-NOTES: batch_boolean grows as N^2)."""
     if not solids:
         return manifold3d.Manifold()
-    while len(solids) > 1:
-        paired = [a + b for a, b in zip(solids[0::2], solids[1::2])]
-        if len(solids) % 2:
-            paired.append(solids[-1])
-        solids = paired
-    return solids[0]
+    from ..grasp.sweep import tree_union
+
+    return tree_union(solids)
 
 
 _CUBE = np.array([[sx, sy, sz] for sx in (-1.0, 1.0) for sy in (-1.0, 1.0) for sz in (-1.0, 1.0)])

@@ -355,12 +355,18 @@ def _tree_union(sections: list):
     if not sections:
         return manifold3d.CrossSection()
     sections = [manifold3d.CrossSection.compose(sections[i:i + _BATCH]) for i in range(0, len(sections), _BATCH)]
-    while len(sections) > 1:
-        paired = [a + b for a, b in zip(sections[0::2], sections[1::2])]
-        if len(sections) % 2:
-            paired.append(sections[-1])
-        sections = paired
-    return sections[0]
+    return tree_union(sections)
+
+
+def tree_union(items):
+    """Union of a non-empty list of manifold3d solids or cross-sections by a pairwise tree of `+` (LIBRARY-NOTES:
+    one batch boolean of everything grows as N²)."""
+    while len(items) > 1:
+        paired = [a + b for a, b in zip(items[0::2], items[1::2])]
+        if len(items) % 2:
+            paired.append(items[-1])
+        items = paired
+    return items[0]
 
 
 def _contours(section) -> tuple[list[np.ndarray], list[np.ndarray]]:
