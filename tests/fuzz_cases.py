@@ -602,7 +602,8 @@ def mutated(draw, base: Base):
         if how == "random":
             blob = draw(st.binary(max_size=2000))
         elif how == "truncated":
-            blob = good[:draw(st.integers(0, len(good) - 1))]
+            # cut into the last record, not just its trailing newline (a text mesh without its final "\n" is valid)
+            blob = good[:draw(st.integers(0, max(0, len(good.rstrip()) - 2)))]
         elif how == "empty":
             blob = b""
         elif how == "header":
