@@ -89,6 +89,13 @@ class atomic_output:
         return False
 
 
+def _clear(folder: Path) -> None:
+    """Remove the files a previous jaw build left in the (temporary) output folder."""
+    for f in folder.iterdir():
+        if f.is_file():
+            f.unlink()
+
+
 def prefer_robust(part: Part, design, tries: int = 3):
     """(design, robustness report): the best-scored of the first `tries` designs that holds over the whole
     uncertainty set (friction ranges, vertices within ε, the COM disc; mechanics.robust), else the best one with its
@@ -122,12 +129,11 @@ class RunResult:
 
 
 def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify: bool = False,
-        sweep: str = "2d", simulate_with: str = "capsules", log=None, max_tries: int = 6, robust: bool = True,
+        sweep: str = "2d", simulate_with: str = "capsules", max_tries: int = 6, robust: bool = True,
         robust_tries: int = 3) -> RunResult:
     """Design `part` and write everything into `out_dir` (design.json, jaws, checks.json, report)."""
     from .grasp.search import design as search
 
-    log = log or (lambda msg: None)
     t0 = time.perf_counter()
     timings = {}
     d = search(part)
@@ -149,9 +155,7 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
             for cand in (d.best,) + tuple(d.alternatives)[:max_tries - 1]:
                 trial = dataclasses.replace(d, best=cand, alternatives=tuple(a for a in d.alternatives
                                                                                  if a is not cand))
-                for f in tmp.iterdir():
-                    if f.is_file():
-                        f.unlink()
+                _clear(tmp)
                 built = build_and_check(trial, tmp, styles=styles, sweep=sweep)
                 tried.append(built)
                 if built.checks.ok:
@@ -159,9 +163,7 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
             if built.checks.ok:
                 d = result.design = trial
             elif len(tried) > 1:  # none passes: report the best-scored design's checks
-                for f in tmp.iterdir():
-                    if f.is_file():
-                        f.unlink()
+                _clear(tmp)
                 built = build_and_check(d, tmp, styles=styles, sweep=sweep)
             doc = d.to_dict()
             if len(tried) > 1:
