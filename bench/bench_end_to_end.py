@@ -7,10 +7,12 @@ Measured, each in a fresh process and interleaved over the repeats (medians):
   `python -X importtime -c "import jawgen"` once (the slowest top-level imports);
 * which heavy modules `import jawgen` loads (matplotlib, trimesh, mujoco, ezdxf, scipy.optimize, scipy, shapely,
   manifold3d).
-Wall time is `time.perf_counter` around the child; peak memory is the child's maxrss
+Wall time is `time.perf_counter` around the child; CPU time (user + system) and peak memory are the child's
 (`resource.getrusage(RUSAGE_CHILDREN)` read in a one-off wrapper process per run, so each figure is that run's own).
 
-Goal: the run without the report within 3x of the import baseline.
+Goal: the run without the report within 3x of the import baseline (wall time, the headline). The CPU-time ratio is
+printed too: on a shared machine other jobs inflate wall times, CPU times much less (but `jawgen design` builds the two
+jaws in two threads, so its CPU time can exceed its wall time on an idle machine).
 Run: `python bench/bench_end_to_end.py [--repeats K]` (default 3, ~1 min). The last printed line is one JSON object.
 """
 from __future__ import annotations
@@ -29,14 +31,15 @@ ROOT = Path(__file__).resolve().parent.parent
 LEVER = ROOT / "parts" / "videotape-lever.toml"
 HEAVY = ("matplotlib", "trimesh", "mujoco", "ezdxf", "scipy.optimize", "scipy", "shapely", "manifold3d", "PIL")
 
-# runs argv in a child, prints {"wall": s, "maxrss_kb": KB, "rc": code}; maxrss of RUSAGE_CHILDREN is the largest
-# child this wrapper waited for, i.e. exactly that one child
+# runs argv in a child, prints {"wall": s, "cpu": s, "maxrss_kb": KB, "rc": code}; RUSAGE_CHILDREN covers exactly
+# the one child this wrapper waited for (its CPU = user + system, all its threads)
 _WRAPPER = r"""
 import json, resource, subprocess, sys, time
 t = time.perf_counter()
 rc = subprocess.run(sys.argv[1:], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE).returncode
 wall = time.perf_counter() - t
-print(json.dumps({"wall": wall, "maxrss_kb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss, "rc": rc}))
+ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+print(json.dumps({"wall": wall, "cpu": ru.ru_utime + ru.ru_stime, "maxrss_kb": ru.ru_maxrss, "rc": rc}))
 """
 
 
@@ -99,6 +102,7 @@ def main(argv=None) -> int:
         shutil.rmtree(tmp, ignore_errors=True)
 
     med = {k: statistics.median(m["wall"] for m in v) for k, v in runs.items()}
+    cpu = {k: statistics.median(m["cpu"] for m in v) for k, v in runs.items()}
     rss = {k: statistics.median(m["maxrss_kb"] for m in v) / 1024 for k, v in runs.items()}
     loaded = json.loads(subprocess.run(
         [sys.executable, "-c", f"import jawgen, sys, json; print(json.dumps([m for m in {list(HEAVY)!r} "
@@ -111,24 +115,29 @@ def main(argv=None) -> int:
 
     ratio = med["no_report"] / med["baseline"]
     ratio_r = med["report"] / med["baseline"]
+    ratio_cpu = cpu["no_report"] / cpu["baseline"]
     import_net = med["import_jawgen"] - med["pass"]
     print(f"\n`jawgen design {Path(args.part).name}` as a process (median of {args.repeats}, wall s / peak MiB)")
-    print(f"{'run':<44} {'wall s':>7} {'peak MiB':>9} {'x baseline':>10} {'exit':>5}")
+    print(f"{'run':<44} {'wall s':>7} {'CPU s':>7} {'peak MiB':>9} {'x baseline':>10} {'CPU x':>6} {'exit':>5}")
     for key, label in (("no_report", "jawgen design --no-report"), ("report", "jawgen design (with report)"),
                        ("baseline", "python -c 'import numpy, shapely, trimesh, manifold3d'"),
                        ("import_jawgen", "python -c 'import jawgen'"), ("pass", "python -c pass")):
-        print(f"{label:<44} {med[key]:>7.2f} {rss[key]:>9.0f} {med[key] / med['baseline']:>10.2f} {rcs[key]:>5}")
+        print(f"{label:<44} {med[key]:>7.2f} {cpu[key]:>7.2f} {rss[key]:>9.0f} {med[key] / med['baseline']:>10.2f} "
+              f"{cpu[key] / cpu['baseline']:>6.2f} {rcs[key]:>5}")
     print(f"\njawgen's own import: {1e3 * import_net:.0f} ms (timed, minus `pass`); -X importtime cumulative "
           f"{(jawgen_us or 0) / 1e3:.0f} ms; slowest: " + ", ".join(f"{t['module']} {t['cumulative_ms']} ms"
                                                                     for t in top[:5]))
     print(f"heavy modules after `import jawgen`: {loaded or 'none'}; after touching jawgen.design/jawgen.run: "
           f"{loaded_design or 'none'}")
     print(f"report output files: {len(files)}")
-    print(f"goal (no-report run within 3x of the import baseline): ratio {ratio:.2f} -> "
-          f"{'met' if ratio <= 3 else 'MISSED'}")
+    print(f"goal (no-report run within 3x of the import baseline): wall ratio {ratio:.2f} -> "
+          f"{'met' if ratio <= 3 else 'MISSED'} (CPU-time ratio {ratio_cpu:.2f}; load average "
+          f"{os.getloadavg()[0]:.2f})")
     result = {"no_report_s": round(med["no_report"], 3), "report_s": round(med["report"], 3),
               "baseline_import_s": round(med["baseline"], 3), "ratio_no_report": round(ratio, 2),
-              "ratio_report": round(ratio_r, 2), "peak_mib_no_report": round(rss["no_report"]),
+              "ratio_report": round(ratio_r, 2), "ratio_cpu_no_report": round(ratio_cpu, 2),
+              "cpu_no_report_s": round(cpu["no_report"], 3), "cpu_baseline_s": round(cpu["baseline"], 3),
+              "peak_mib_no_report": round(rss["no_report"]),
               "peak_mib_report": round(rss["report"]), "peak_mib_baseline": round(rss["baseline"]),
               "import_jawgen_ms": round(1e3 * import_net), "importtime_jawgen_ms": round((jawgen_us or 0) / 1e3),
               "heavy_modules_on_import": loaded, "heavy_modules_with_design_run": loaded_design,

@@ -96,22 +96,30 @@ def _clear(folder: Path) -> None:
             f.unlink()
 
 
+def _with_best(design, cand):
+    """The design with `cand` as its best and the others, in rank order, as its alternatives."""
+    return dataclasses.replace(design, best=cand, alternatives=tuple(
+        t for t in (design.best,) + tuple(design.alternatives) if t is not cand))
+
+
 def prefer_robust(part: Part, design, tries: int = 3):
     """(design, robustness report): the best-scored of the first `tries` designs that holds over the whole
     uncertainty set (friction ranges, vertices within ε, the COM disc; mechanics.robust), else the best one with its
-    report (robust = false, failures listed).  The report's "_for" entry holds the TipDesign it describes."""
+    report (robust = false, failures listed).  The report's "_for" entry holds the TipDesign it describes.
+
+    Candidates are screened with `first_failure=True` (a failing design is dropped at its first failure); for a
+    robust design that screen is the full report."""
     from .mechanics.robust import robustness_report
 
-    first = None
-    for cand in (design.best,) + tuple(design.alternatives)[:tries - 1]:
-        trial = dataclasses.replace(design, best=cand,
-                                    alternatives=tuple(a for a in design.alternatives if a is not cand))
-        rep = robustness_report(part, trial)
-        rep["_for"] = cand
+    for cand in ((design.best,) + tuple(design.alternatives))[:tries]:
+        trial = _with_best(design, cand)
+        rep = robustness_report(part, trial, first_failure=True)
         if rep["robust"]:
+            rep["_for"] = cand
             return trial, rep
-        first = first or (trial, rep)
-    return first
+    rep = robustness_report(part, design)
+    rep["_for"] = design.best
+    return design, rep
 
 
 @dataclass
@@ -130,8 +138,9 @@ class RunResult:
 
 def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify: bool = False,
         sweep: str = "2d", simulate_with: str = "capsules", max_tries: int = 6, robust: bool = True,
-        robust_tries: int = 3) -> RunResult:
-    """Design `part` and write everything into `out_dir` (design.json, jaws, checks.json, report)."""
+        robust_tries: int = 3, workers: int = 1) -> RunResult:
+    """Design `part` and write everything into `out_dir` (design.json, jaws, checks.json, report).
+    workers = 2 builds the two jaws in two threads (`cad.build.build_and_check`): the same output, sooner."""
     from .grasp.search import design as search
 
     t0 = time.perf_counter()
@@ -153,10 +162,9 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
             # the best design whose jaws pass every check: the ranked alternatives are tried in order
             tried = []
             for cand in (d.best,) + tuple(d.alternatives)[:max_tries - 1]:
-                trial = dataclasses.replace(d, best=cand, alternatives=tuple(a for a in d.alternatives
-                                                                                 if a is not cand))
+                trial = _with_best(d, cand)
                 _clear(tmp)
-                built = build_and_check(trial, tmp, styles=styles, sweep=sweep)
+                built = build_and_check(trial, tmp, styles=styles, sweep=sweep, workers=workers)
                 tried.append(built)
                 if built.checks.ok:
                     break
@@ -164,7 +172,7 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
                 d = result.design = trial
             elif len(tried) > 1:  # none passes: report the best-scored design's checks
                 _clear(tmp)
-                built = build_and_check(d, tmp, styles=styles, sweep=sweep)
+                built = build_and_check(d, tmp, styles=styles, sweep=sweep, workers=workers)
             doc = d.to_dict()
             if len(tried) > 1:
                 doc["design_choice"] = (f"alternative {len(tried) - 1} of the ranked list: the better-scored "

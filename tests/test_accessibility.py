@@ -39,7 +39,8 @@ def test_sweep_accessibility_implies_critical_height(lever, dA):
     tr = trajectory(g, td, dA, 8.7, 0.0)
     hs = np.linspace(1.0, 50.0, 300)
     tol = 0.002                                                  # rad: close to the local (instantaneous) test
-    c = fixturing_candidates(tr, "right", hs, angle_tol=tol, opening=0.0)
+    # at so small a tolerance the clearances near h_c are a few µm: certify the earlier poses' region to 0.25 µm
+    c = fixturing_candidates(tr, "right", hs, angle_tol=tol, opening=0.0, tol=2.5e-4)
     pd = pose(g, [td * (1 - 1e-12)])
     cA = tip_contact(pd, dA, "right")
     checked = 0
@@ -86,3 +87,94 @@ def test_closure_margin_sign_matches_lp():
         assert (q > 0) == _lp_closure(P, N)
         agree += 1
     assert agree > 350
+
+
+@pytest.mark.parametrize("dA, dAp, r", [(12.0, 9.3, 1.0), (20.0, 9.0, 0.0), (16.0, 10.3, 1.0)])
+def test_early_region_contains_dense_poses_and_is_tight(lever, dA, dAp, r):
+    """The certified region the fixturing tips are tested against holds every earlier pose (θ every 0.005°, and
+    the approach corridor's end) and exceeds them by no more than a few times its tolerance."""
+    import shapely
+
+    from jawgen.grasp.accessibility import early_region
+
+    g = lever.geometry
+    td = radius.resolve_target(g)
+    tr = trajectory(g, td, dA, dAp, r)
+    stop = td - lever.gripper.angle_tol
+    tol = 1e-3
+    for side in ("right", "left"):
+        region = early_region(tr, side, stop, opening=30.0, tol=tol)
+        th = np.linspace(0.0, stop, int(np.degrees(stop) / 0.005) + 1)
+        V = tr.part_vertices(side, th).reshape(-1, 2)
+        sgn = -1.0 if side == "right" else 1.0
+        V = np.concatenate([V, tr.part_vertices(side, [0.0])[0] + [sgn * 30.0, 0.0]])
+        outside = ~shapely.contains_xy(region, V[:, 0], V[:, 1])
+        assert not outside.any(), f"{side}: {outside.sum()} pose vertices outside the region"
+        union = shapely.union_all(shapely.polygons(tr.part_vertices(side, th[::4])))
+        # the region's boundary is within a few tolerances of the dense poses' (the sampled union undercuts by
+        # at most the chord error, ~1e-5 mm here; kinks of X(θ) at contact changes add a little)
+        assert shapely.hausdorff_distance(region.exterior, shapely.union(union, shapely.convex_hull(
+            shapely.multipoints(V[-len(g.vertices):].tolist() + tr.part_vertices(side, [0.0])[0].tolist()))
+        ).exterior, densify=0.05) < 0.05
+
+
+def test_fixturing_clearance_is_conservative(lever):
+    """A fixturing tip's clearance to the certified region is at most its clearance to dense sampled poses."""
+    import shapely
+
+    g = lever.geometry
+    td = radius.resolve_target(g)
+    tr = trajectory(g, td, 12.0, 9.3, 1.0)
+    hs = np.linspace(1.0, 50.0, 120)
+    tol = lever.gripper.angle_tol
+    for side in ("right", "left"):
+        c = fixturing_candidates(tr, side, hs, tol, opening=0.0)
+        th = np.linspace(0.0, td - tol, 4000)
+        polys = shapely.polygons(tr.part_vertices(side, th))
+        ok = c.found & np.isfinite(c.clearance)
+        for centre, clr in zip(c.centre[ok], c.clearance[ok]):
+            p = shapely.Point(centre)
+            inside = shapely.contains(polys, p).any()
+            d = shapely.distance(polys, p).min() if not inside else -1.0
+            if not inside:
+                assert clr <= d - r_of(tr) + 1e-9
+                assert clr >= d - r_of(tr) - 0.05                  # and not needlessly pessimistic
+            else:
+                assert clr < 0
+
+
+def r_of(tr):
+    return tr.tip_radius
+
+
+def test_trajectory_accel_bound_covers_the_offset_curvature(lever):
+    """offset_accel_bound(side, a, b) ≥ |X''| on [a, b] (fine central differences), for random sub-intervals of
+    each smooth piece; the contact-change breaks separate different contacts to 1e-12 rad."""
+    from jawgen.grasp.trajectory import _contact_id
+
+    g = lever.geometry
+    td = radius.resolve_target(g)
+    rng = np.random.default_rng(3)
+    for dA, dAp, r in ((12.0, 9.3, 1.0), (20.0, 9.0, 0.0)):
+        tr = trajectory(g, td, dA, dAp, r)
+        for side in ("right", "left"):
+            h = tr.tip_height(side)
+            for t0, t1, _ in tr.segments(side):
+                ids = _contact_id(g, [t0 + 1e-11, t1 - 1e-11], h, r, side)
+                for _ in range(6):
+                    a, b = np.sort(rng.uniform(t0, t1, 2))
+                    x = np.linspace(a, b, 201)
+                    step = 1e-4
+                    x = x[(x - step > t0) & (x + step < t1)]
+                    if x.size == 0:
+                        continue
+                    d2 = np.abs(tr.offset(side, x + step) - 2 * tr.offset(side, x) + tr.offset(side, x - step))
+                    assert tr.offset_accel_bound(side, a, b) >= d2.max() / step ** 2 - 1e-6
+        # every break is a landing or a place where a first tip's contact changes, located to 1e-10 rad
+        landings = [a for a in radius.landing_angles(g.vertices)[0][1:] if 0 < a < td]
+        for t in tr.breaks[1:-1]:
+            if min([abs(t - a) for a in landings] + [1.0]) < 1e-12:
+                continue
+            changes = [len(set(_contact_id(g, [t - 1e-10, t + 1e-10], tr.tip_height(s), r, s))) > 1
+                       for s in ("right", "left")]
+            assert any(changes), f"break at {np.degrees(t):.6f}° is neither a landing nor a contact change"

@@ -385,3 +385,74 @@ def test_liftoff_check_matches_lp_while_settling():
     check()
     print(counts)
     assert counts["compared"] >= 30 and 0 < counts["lift"] < counts["compared"]
+
+
+# ---- the batched robust offset range ----------------------------------------------------------------------------
+
+def _offset_sides_one_outline_at_a_time(g, d_A, d_A_prime, tip_radius, n_grid=5, n_com=5):
+    """robust_offset_range's side verdicts computed the plain way: a loop over the outlines, push_modes per outline."""
+    from jawgen.mechanics import robust
+
+    fmt = lambda v: f"{v:.3f} mm"
+    rb, rt, rc = g.mu_table_range, g.mu_tip_range, g.com_uncertainty
+    gb = np.linspace(rb[0], rb[1], n_grid) if rb[1] > rb[0] else np.array([rb[0]])
+    gt = np.linspace(rt[0], rt[1], n_grid) if rt[1] > rt[0] else np.array([rt[0]])
+    dgc = np.linspace(-rc, rc, n_com) if rc > 0 else np.array([0.0])
+    B, T, D = (a.ravel() for a in np.meshgrid(gb, gt, dgc, indexing="ij"))
+    geoms = [("nominal", g)] + [(lab, G) for lab, G, _ in robust._outlines(g, g.epsilon, 24, 0)]
+    out = {}
+    for side, h in (("A", d_A), ("A_prime", d_A_prime)):
+        fail, count = None, 0
+        for label, G in geoms:
+            if G is None:
+                fail = fail or "the perturbed outline cannot rest on e1"
+                continue
+            fr = pushing._push_frame(G, h, tip_radius, side)
+            count += len(B)
+            if fr is None:
+                fail = fail or "the tip does not touch the perturbed part"
+                continue
+            p, n, cx, xl, xt, _ = fr
+            sgn = 1.0 if side == "A" else -1.0
+            modes = pushing.push_modes(p, n, cx + sgn * D, xl, xt, np.arctan(T), np.arctan(B), G.size)
+            on = np.stack([modes[m] for m in pushing.MODES])
+            ok = on[0] & ~on[1:].any(0)
+            if not ok.all() and fail is None:
+                i = int(np.argmin(ok))
+                m = {k: bool(modes[k][i]) for k in pushing.MODES}
+                fail = (f"µ_table {B[i]:.4g}, µ_tip {T[i]:.4g}, COM {fmt(abs(D[i]))} "
+                        f"{'right' if D[i] >= 0 else 'left'}, vertices {label}: "
+                        + pushing._describe(side, pushing._outcome(m), m, fmt, h))
+        out[side] = (fail, count)
+    return out
+
+
+def test_robust_offset_range_matches_one_outline_at_a_time(lever):
+    """robust_offset_range decides every (side, outline, grid sample) case in ONE push_modes call; its verdicts, first
+    failing samples and counts are those of the plain loop over the outlines, on cases that slide, tip, jam and miss."""
+    import dataclasses
+
+    g = lever.geometry
+    box = Part(outline=[[0, 0], [10, 0], [10, 60], [0, 60]], com=[5, 30], mu_table=0.3, mu_tip=0.2, target_angle=20,
+               units="mm").geometry
+    wedge = Part(outline=[[0, 0], [40, 0], [0, 6]], com=[12, 2], mu_table=0.5, mu_tip=0.3, target_angle=10,
+                 units="mm").geometry
+    cases = [(g, 12.1, 10.3, 1.0),
+             (dataclasses.replace(g, mu_table_range=(0.3, 0.6)), 11.9, 9.3, 1.0),
+             (dataclasses.replace(g, mu_table_range=(1.0, 1.3), com_uncertainty=1.0), 10.6, 11.0, 1.0),
+             (dataclasses.replace(g, mu_table_range=(0.3, 0.47), epsilon=2.0), 11.9, 9.3, 0.0),   # fails on v1 ccw
+             (dataclasses.replace(box, epsilon=0.5, mu_table_range=(0.2, 0.4)), 16.0, 17.0, 0.0),
+             (dataclasses.replace(wedge, epsilon=3.0), 3.0, 5.5, 0.5)]
+    seen = set()
+    for geo, a, b, r in cases:
+        got = pushing.robust_offset_range(geo, a, b, tip_radius=r)
+        want = _offset_sides_one_outline_at_a_time(geo, a, b, r)
+        for side in ("A", "A_prime"):
+            fail, count = want[side]
+            d = got.sides[side]
+            assert (d["failing"], d["checked"]) == (fail, count), (side, d["failing"], fail)
+            assert d["slides"] == (d["slides_nominal"] and fail is None)
+            seen.add("fails" if fail else "slides")
+            seen.add("miss" if fail and "touch" in fail else "contact")
+            seen.add("perturbed" if fail and "vertices nominal" not in fail else "nominal")
+    assert seen == {"fails", "slides", "miss", "contact", "perturbed", "nominal"}

@@ -305,13 +305,14 @@ def _lever20():
 
 
 def test_lever_with_20_percent_friction_ranges():
-    """µ ±20 % and ε = 0.1 cm.  The search's best design puts A' ε above v6 (dA' = 0.93 cm): it is robust to the
-    friction ranges alone, but a vertex moved by ε (v6 up / e5 tilted) makes the pivot slip or rolling fail at 0° —
-    the report says so.  Pinning dA' = 1.1 cm (2ε above v6) gives a design that is robust to all of it."""
+    """µ ±20 % and ε = 0.1 cm.  A' ε above v6 (tip centre dA' = 0.93 cm, the paper's placement; the search's best
+    ties with it on score and may pick either): robust to the friction ranges alone, but a vertex moved by ε (v6
+    up / e5 tilted) makes the pivot slip or rolling fail at 0° — the report says so.  Pinning dA' = 1.1 cm (2ε above
+    v6) gives a design that is robust to all of it."""
     import json
 
     part = _lever20()
-    des = jawgen.design(part)
+    des = jawgen.design(part, d_A_prime=0.93)
     best = des.best
     sc = part.scale
     td = des.analysis.theta_d
@@ -446,3 +447,85 @@ def test_settling_target_is_sampled_and_agrees_with_the_oracle():
                     assert ok in (None, True), (mb, mt, s, th)
                     checked += ok is not None
     assert passing > 0 and checked > 30
+
+
+# ---- the batched evaluation and the first_failure mode ----------------------------------------------------------
+
+def _lever7():
+    """The lever with a seventh vertex just outside the middle of e4, so that moving it inward by ε drops it from the
+    hull: the perturbed outlines have 6 and 7 vertices (the batched passes group them by vertex count)."""
+    return Part(outline=[[0, 0], [4.1, 0], [5.61, 2.24], [3.6, 3.75], [2.31, 3.63], [1.02, 3.49], [-1.02, 0.77]],
+                com=[1.53, 1.58], mu_table=[0.15, 0.2], mu_tip=[0.07, 0.1], target_angle=37, units="cm",
+                epsilon=0.1, gripper={"tip_radius": 0.1})
+
+
+@pytest.mark.parametrize("which", ["lever", "lever7"])
+def test_batched_outlines_match_one_outline_at_a_time(lever, which):
+    """robust_verdict and robust_closure evaluate all perturbed outlines in one stacked pass; each outline's rows,
+    margins, first failures and closure margins must be exactly what the one-outline functions give (_base from
+    toppling.evaluate, _criteria, _first, _closure_at)."""
+    import dataclasses as dc
+
+    part = lever if which == "lever" else _lever7()
+    g = part.geometry
+    des = jawgen.design(part)
+    best = des.best
+    td, r = best.traj.theta_d, best.tip_radius
+    outl = [g] + [G for _, G, _ in robust._outlines(g, 2 * g.epsilon, 24, 0) if G is not None]
+    assert len({G.n for G in outl}) == (1 if which == "lever" else 2)
+    big, starts, closing, contact = robust._bases(outl, td, best.d_A, best.d_A_prime, r)
+    mus = np.array([(0.15, 0.07, 0.1), (0.2, 0.1, 0.1), (0.176, 0.087, 0.087)])
+    dg = [0.0, -0.05, 0.05]
+    fails, terms = robust._criteria_rows(big, *mus.T, dg)
+    margins, first, at = robust._per_outline(fails, terms, starts)
+    ends = list(starts[1:]) + [len(big.thetas)]
+    for k, G in enumerate(outl):
+        one = robust._base(G, toppling.theta_grid(G, td), best.d_A, best.d_A_prime, r)
+        rows = slice(starts[k], ends[k])
+        for f in dc.fields(one):
+            want, got = getattr(one, f.name), getattr(big, f.name)
+            if f.name == "fixed_fails":
+                assert all(np.array_equal(want[c], got[c][rows]) for c in want)
+            elif f.name in ("closing", "contact"):
+                assert want == (closing if f.name == "closing" else contact)[k]
+            elif f.name == "size":
+                assert np.all(got[rows] == want)
+            else:
+                assert np.array_equal(want, got[rows], equal_nan=want.dtype.kind == "f"), f.name
+        f1, m1 = robust._criteria(one, *mus.T, dg)
+        for c in m1:
+            assert np.array_equal(m1[c], margins[c][:, k], equal_nan=True), c
+        for i, x in enumerate(robust._first(f1, one.thetas)):
+            assert (x is None and first[i, k] < 0) or x == (robust._FIRST_ORDER[first[i, k]], at[i, k])
+    heights = (best.d_A, best.d_A_prime, best.d_B, best.d_B_prime)
+    th = td * (1 - 1e-12)
+    assert robust._closures(outl, th, heights, r) == [robust._closure_at(G, th, heights, r) for G in outl]
+
+
+def test_first_failure_agrees_with_the_full_report(lever):
+    """robustness_report(first_failure=True) ranks candidates: on a robust design (the lever with A' 2ε above v6) it
+    is the full report exactly; on a non-robust one (A' ε above v6, docs/robustness.md §8) it says not robust, in the
+    same format, with the failures it found among the full report's."""
+    import json
+
+    robust_des = jawgen.design(lever, d_A_prime=1.1)
+    fragile_des = jawgen.design(lever, d_A_prime=0.9)
+    full_r = robust.robustness_report(lever, robust_des)
+    fast_r = robust.robustness_report(lever, robust_des, first_failure=True)
+    assert full_r["robust"] and fast_r == full_r
+    full_f = robust.robustness_report(lever, fragile_des)
+    fast_f = robust.robustness_report(lever, fragile_des, first_failure=True)
+    json.dumps(fast_f, allow_nan=False)
+    assert not full_f["robust"] and not fast_f["robust"]
+    assert fast_f.keys() == full_f.keys() and fast_f["failures"]
+    assert all(f.keys() == full_f["failures"][0].keys() for f in fast_f["failures"])
+    assert {f["message"] for f in fast_f["failures"]} <= {f["message"] for f in full_f["failures"]}
+    # on every shipped design and its first alternatives, the two modes agree on "robust"
+    for name in ("hexagon", "triangle", "trapezoid"):
+        part = jawgen.load_part(PARTS / f"{name}.toml")
+        des = jawgen.design(part)
+        for cand in (des.best,) + tuple(des.alternatives)[:1]:
+            trial = dataclasses.replace(des, best=cand)
+            full = robust.robustness_report(part, trial)
+            fast = robust.robustness_report(part, trial, first_failure=True)
+            assert fast["robust"] == full["robust"] and (fast == full if full["robust"] else fast["failures"])

@@ -1,6 +1,7 @@
 """Tip design (issue 3): complete designs are accessible and in form closure by checks written independently here."""
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -126,6 +127,31 @@ def test_infeasible_part_gives_reasons(cli, tmp_path):
     assert doc["feasible"] is False and doc["reasons"]
     assert any(k in doc["reasons"][0] for k in ("rolling", "jamming", "closing", "contact", "pivot_slip"))
     assert not list((tmp_path / "o").glob("*.stl"))
+
+
+PARTS = Path(__file__).resolve().parents[1] / "parts"
+
+
+@pytest.mark.parametrize("name", ["videotape-lever", "triangle", "hexagon", "wedge-rightward"])
+def test_branch_and_bound_gives_the_exhaustive_result(name):
+    """The search skips (dA, dA') choices whose score bound cannot reach the returned list: the same designs,
+    alternatives and margins as visiting every choice."""
+    part = jawgen.load_part(PARTS / f"{name}.toml")
+    assert design(part).to_dict() == design(part, exhaustive=True).to_dict()
+
+
+@settings(max_examples=8, deadline=None, suppress_health_check=list(HealthCheck))
+@given(strategies.convex_parts(3, 8))
+def test_branch_and_bound_on_random_parts(spec):
+    p0 = jawgen.Part(outline=spec.vertices, com=spec.com, mu_table=spec.mu_table, mu_tip=spec.mu_tip,
+                     target_angle=1.0, thickness=5.0)
+    rng = jawgen.analyze(p0).range
+    target = 0.6 * math.degrees(min([a for a, _ in rng.landings] + [rng.theta_n]))
+    if target < 2:
+        return
+    part = dataclasses.replace(p0, target_angle=target)
+    fast, full = design(part, per_side=40), design(part, per_side=40, exhaustive=True)
+    assert fast.to_dict() == full.to_dict()
 
 
 @settings(max_examples=12, deadline=None, suppress_health_check=list(HealthCheck))

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import shapely
 
-from ..grasp.sweep import MotionSegment, Translation, swept_region
+from ..grasp.sweep import Translation, swept_region
 from ..mechanics.radius import pivot_index
 
 __all__ = ["jaw_inputs", "Built", "build_and_check", "convex_pieces", "SWEEP_TOL"]
@@ -44,9 +44,7 @@ def jaw_inputs(design, *, tol: float = SWEEP_TOL, pose_step: float = np.radians(
     out = {}
     for side, names in (("right", ("A", "B")), ("left", ("A_prime", "B_prime"))):
         sgn = -1.0 if side == "right" else 1.0           # the part is at −x of the open right jaw, +x of the left
-        segs = [MotionSegment(a, b, piv, (lambda s: (lambda x: traj.offset(s, x)))(side),
-                              (lambda s: (lambda lo, hi: traj.offset_accel_bound(s, lo, hi)))(side))
-                for a, b, piv in traj.segments(side)]
+        segs = traj.motion_segments(side)
         X0 = float(traj.offset(side, [0.0])[0])
         Xd = float(traj.offset(side, [td])[0])
         piv0 = g.vertices[pivot_index(g.vertices, [0.0])[0]]
@@ -82,23 +80,27 @@ class Built:
     solids: dict = field(default_factory=dict)
 
 
-def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d") -> Built:
-    """Build the jaws of `design` in each style, check them, and write them into `folder` if every check passes."""
+def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d", workers: int = 1) -> Built:
+    """Build the jaws of `design` in each style, check them, and write them into `folder` if every check passes.
+    workers = 2 builds the two jaws in two threads (the same files and checks, sooner on two cores)."""
     from .. import checks as chk
     from . import export, profiles, solids
 
     folder = Path(folder)
     inputs = jaw_inputs(design)
     built = Built(inputs=inputs)
-    reports = []
-    for style in styles:
-        make = profiles.tips_profile if style == "tips" else profiles.swept_profile
-        for side in ("right", "left"):
+
+    def one_side(side):
+        """(profiles, solids, reports) of every style of one jaw; the two jaws share nothing they modify."""
+        profs, sols, reps = {}, {}, {}
+        for style in styles:
+            reps[style] = []
+            make = profiles.tips_profile if style == "tips" else profiles.swept_profile
             try:
                 prof = make(inputs[side])
             except ValueError as exc:  # the profile cannot be built (e.g. the sweep cuts a tooth's neck)
-                reports.append(chk.CheckReport.of([chk.Check("profile", False, None, None,
-                                                             {"label": f"{side} jaw ({style})"}, str(exc))]))
+                reps[style].append(chk.CheckReport.of([chk.Check("profile", False, None, None,
+                                                                 {"label": f"{side} jaw ({style})"}, str(exc))]))
                 continue
             extra = []
             if sweep == "3d" and style == "swept":
@@ -113,11 +115,26 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d")
                     teeth=prof.teeth, spec=inputs[side].spec, opening=op, label=f"{side} jaw (swept, 3d)"))
             else:
                 solid = solids.jaw_solid(prof, inputs[side])
-            built.profiles[(side, style)] = prof
-            built.solids[(side, style)] = solid
-            reports.append(chk.run_checks(prof, solid, inputs[side], label=f"{side} jaw ({style})"))
+            profs[(side, style)], sols[(side, style)] = prof, solid
+            reps[style].append(chk.run_checks(prof, solid, inputs[side], label=f"{side} jaw ({style})"))
             if extra:
-                reports.append(chk.CheckReport.of(extra))
+                reps[style].append(chk.CheckReport.of(extra))
+        return profs, sols, reps
+
+    if workers > 1:
+        # shapely releases the GIL in its geometry operations, so the two jaws overlap on two cores
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(max_workers=2) as pool:
+            results = list(pool.map(one_side, ("right", "left")))
+    else:
+        results = [one_side(side) for side in ("right", "left")]
+    reports = []
+    for style in styles:                                 # the serial order: by style, then right before left
+        for profs, sols, reps in results:
+            built.profiles.update({k: v for k, v in profs.items() if k[1] == style})
+            built.solids.update({k: v for k, v in sols.items() if k[1] == style})
+            reports.extend(reps[style])
     traj = design.best.traj
     shift = float(traj.left_in_right([traj.theta_d * (1 - 1e-12)])[0])
     for style in styles:

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields
+from functools import cached_property
 
 import numpy as np
 import shapely
@@ -154,6 +155,20 @@ class JawInputs:
     def spec(self) -> GripperSpec:
         """The gripper parameters with defaults filled in."""
         return gripper_spec(self.gripper)
+
+    @cached_property
+    def mirrored(self) -> "JawInputs":
+        """`mirror_inputs(self)`, made once (both jaw styles of a left jaw are built from it)."""
+        return mirror_inputs(self)
+
+    @cached_property
+    def air(self):
+        """The machinable air about the sweep (`machinable_air` of the conservatively simplified sweep, with the
+        spec's clearance and tool radius), made once for both jaw styles."""
+        spec = self.spec
+        # Conservative simplification: the dilated sweep contains the sweep even after Douglas-Peucker.
+        sweep = shapely.simplify(self.sweep.buffer(2 * SIMPLIFY_TOL, quad_segs=4), SIMPLIFY_TOL)
+        return machinable_air(sweep, spec.clearance, spec.tool_radius)
 
 
 # ---------------------------------------------------------------------------------------------- outputs
@@ -389,7 +404,7 @@ def _profile(inputs: JawInputs, style: str) -> JawProfile:
     spec = inputs.spec
     if inputs.side == "right":
         return _right_profile(inputs, style, spec, "right")
-    return mirror_profile(_right_profile(mirror_inputs(inputs), style, spec, "left"))
+    return mirror_profile(_right_profile(inputs.mirrored, style, spec, "left"))
 
 
 def mirror_profile(profile: JawProfile) -> JawProfile:
@@ -432,9 +447,7 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
             raise ValueError(
                 f"tip {tooth.name}: contact at z = {tooth.contact[1]:.3f} mm is below gripper.table_gap = "
                 f"{spec.table_gap} mm; raise the tip or lower table_gap")
-    # Conservative simplification: the dilated sweep contains the sweep even after Douglas-Peucker.
-    sweep = shapely.simplify(inputs.sweep.buffer(2 * SIMPLIFY_TOL, quad_segs=4), SIMPLIFY_TOL)
-    air = machinable_air(sweep, c, tool)
+    air = inputs.air
 
     _, _, final = grasp_pose(inputs)
     centres = np.array([t.centre for t in teeth])

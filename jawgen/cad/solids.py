@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import shapely
 from shapely.geometry.polygon import orient
 
 from jawgen.cad.profiles import JawInputs, JawProfile
@@ -52,6 +53,14 @@ def extrude_xz(polygon, width: float):
     return solid.rotate([90.0, 0.0, 0.0]).translate([0.0, width / 2, 0.0])
 
 
+def _circle(centre, radius: float):
+    """The XZ section (shapely Polygon, mm) of `_y_cylinder`: the circle's inscribed polygon with
+    `circle_segments(radius)` vertices."""
+    n = circle_segments(radius)
+    a = 2 * np.pi * np.arange(n) / n
+    return shapely.Polygon(np.column_stack([centre[0] + radius * np.cos(a), centre[1] + radius * np.sin(a)]))
+
+
 def _y_cylinder(centre, radius: float, y0: float, y1: float):
     """Cylinder along Y from y0 to y1 through the XZ point centre (mm)."""
     import manifold3d
@@ -72,14 +81,19 @@ def jaw_solid(profile: JawProfile, inputs: JawInputs):
 
     if not isinstance(profile, JawProfile):
         raise ValueError(f"profile must be a JawProfile, got {type(profile).__name__}")
-    solid = extrude_xz(profile.polygon, profile.width)
     wb = profile.base_width
+    # the bolt holes run along Y through the whole finger: cut them from the profile before extruding (two 3D
+    # booleans fewer a jaw); only a base strip wider than the finger needs them cut in 3D as well
+    bolts = [_circle(hole.centre, hole.diameter / 2) for hole in profile.holes]
+    section = profile.polygon.difference(shapely.union_all(bolts)) if bolts else profile.polygon
+    solid = extrude_xz(section, profile.width)
     if wb > profile.width:
         x0, z0, x1, z1 = profile.mount
         base = manifold3d.Manifold.cube([x1 - x0, wb, z1 - z0]).translate([x0, -wb / 2, z0])
         solid = solid + base
+        for hole in profile.holes:
+            solid = solid - _y_cylinder(hole.centre, hole.diameter / 2, -wb / 2 - 1.0, wb / 2 + 1.0)
     for hole in profile.holes:
-        solid = solid - _y_cylinder(hole.centre, hole.diameter / 2, -wb / 2 - 1.0, wb / 2 + 1.0)
         solid = solid - _y_cylinder(hole.centre, hole.cbore_diameter / 2, -wb / 2 - 1.0, -wb / 2 + hole.cbore_depth)
     # collapse sub-0.1 µm slivers the booleans leave (hole/extrusion intersections): an STL stores float32, which
     # would merge their vertices and break watertightness; surfaces move by < SIMPLIFY_TOL, far below every check

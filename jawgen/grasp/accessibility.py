@@ -15,13 +15,20 @@ import numpy as np
 import shapely
 
 from ..mechanics.heights import disc_contact, pose
+from ..mechanics.radius import pivot_index
+from .sweep import Translation, swept_region
 from .trajectory import Trajectory
+
+#: certified error (mm) of the swept region the fixturing tips are tested against (`early_region`); the region
+#: contains every earlier pose, so a tip the search accepts keeps more than ACCESS_MIN_GAP from the true poses
+ACCESS_SWEEP_TOL = 1e-3
 
 #: smallest gap (mm) between a fixturing tip and any pose before θd − tol for it to count as accessible: above the
 #: jaw checks' numerical tolerance (1 µm), so a tip the search accepts also passes `checks.tip_access`
 ACCESS_MIN_GAP = 2e-3
 
-__all__ = ["ACCESS_MIN_GAP", "FixturingCandidates", "early_poses", "fixturing_candidates", "critical_height"]
+__all__ = ["ACCESS_MIN_GAP", "ACCESS_SWEEP_TOL", "FixturingCandidates", "early_poses", "early_region",
+           "fixturing_candidates", "critical_height"]
 
 
 def early_poses(traj: Trajectory, side: str, theta_stop: float, step: float = np.radians(0.05),
@@ -60,9 +67,31 @@ class FixturingCandidates:
         return self.found & (self.clearance > self.min_gap)
 
 
+def early_region(traj: Trajectory, side: str, theta_stop: float, opening: float = 0.0, tol: float = ACCESS_SWEEP_TOL):
+    """The region (shapely Polygon, the side's jaw frame, mm) the part sweeps for θ in [0, theta_stop] (rad), with
+    the approach corridor (the θ = 0 pose slid away from the jaw by `opening`, mm) when opening > 0.
+
+    It is `grasp.sweep.swept_region` of the trajectory's smooth pieces cut at theta_stop: it contains every earlier
+    pose and exceeds them by at most about 1.75·tol (docs/sweep.md), so a tip clear of it is clear of the part.
+    """
+    g = traj.geometry
+    segs = traj.motion_segments(side, theta_stop)
+    trans = []
+    if opening > 0:
+        sgn = -1.0 if side == "right" else 1.0                   # the part is further from an opened jaw
+        X0 = float(traj.offset(side, [0.0])[0])
+        piv0 = g.vertices[pivot_index(g.vertices, [0.0])[0]]
+        trans.append(Translation(0.0, piv0, X0 + sgn * opening, X0))
+    if not segs and not trans:                                   # nothing turns before theta_stop
+        return shapely.Polygon(traj.part_vertices(side, [0.0])[0])
+    return swept_region(g.vertices, segs, trans, tol=tol).polygon
+
+
 def fixturing_candidates(traj: Trajectory, side: str, heights, angle_tol: float, opening: float,
-                         step: float = np.radians(0.05), min_gap: float = ACCESS_MIN_GAP) -> FixturingCandidates:
-    """Where a fixturing tip of the trajectory's tip radius may sit on `side` at each centre height in `heights`."""
+                         tol: float = ACCESS_SWEEP_TOL, min_gap: float = ACCESS_MIN_GAP) -> FixturingCandidates:
+    """Where a fixturing tip of the trajectory's tip radius may sit on `side` at each centre height in `heights`
+    (mm, (k,)): its contact with the final pose and its signed clearance to the region swept before
+    θd − angle_tol (rad) including the approach corridor (`early_region`, certified to `tol` mm)."""
     heights = np.asarray(heights, float)
     th_d = traj.theta_d * (1 - 1e-12)
     pd = pose(traj.geometry, np.full(len(heights), th_d))
@@ -70,17 +99,13 @@ def fixturing_candidates(traj: Trajectory, side: str, heights, angle_tol: float,
     X = traj.offset(side, [th_d])[0]
     shift = np.array([X, 0.0])
     centre = c.centre + shift
-    polys, _ = early_poses(traj, side, traj.theta_d - angle_tol, step, opening)
+    swept = early_region(traj, side, traj.theta_d - angle_tol, opening, tol)
     pts = shapely.points(np.where(c.found[:, None], centre, 0.0))
-    if len(polys):
-        # signed distance to the union of the earlier poses: negative inside it (a tip buried in the part)
-        swept = shapely.union_all(polys)
-        shapely.prepare(swept)
-        d = shapely.distance(pts, swept.boundary)
-        inside = shapely.contains_xy(swept, centre[:, 0], centre[:, 1])
-        dist = np.where(inside, -d, d)
-    else:
-        dist = np.full(len(heights), np.inf)
+    # signed distance to the earlier poses' region: negative inside it (a tip buried in the part)
+    shapely.prepare(swept)
+    d = shapely.distance(pts, swept.boundary)
+    inside = shapely.contains_xy(swept, centre[:, 0], centre[:, 1])
+    dist = np.where(inside, -d, d)
     clearance = np.where(c.found, dist - traj.tip_radius, -np.inf)
     return FixturingCandidates(side, heights, centre, c.point + shift, c.point, c.normal, c.edge, c.vertex,
                                clearance, c.found, min_gap)

@@ -185,23 +185,25 @@ def access_margin(heights, accessible, low: float | None = None, high: float | N
 
 
 def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = None, max_alternatives: int = 10,
-           per_side: int = 160) -> Design:
+           per_side: int = 160, exhaustive: bool = False) -> Design:
     """Search complete four-tip designs for a part; the best first.  See the module docstring.
 
     d_A, d_A_prime (part units, optional) pin the toppling / constraining tip heights (tip centres): the search then
-    only chooses what is left free.
+    only chooses what is left free.  The (dA, dA') choices are visited best toppling margin first and skipped once
+    they cannot enter the returned designs (branch and bound on the score); exhaustive=True visits every one (the
+    same result, slower: for checking the bound).
     """
     g = part.geometry
     grip = part.gripper
     r = grip.tip_radius
     asked = [] if d_A_prime is None else [d_A_prime]
-    analysis = analyze(part, d_A_prime=asked or None)
     if d_A_prime is None and r > 0:
         # the paper's ε candidates can put a round tip's disc into the table; add the lowest admissible height
         low = grip.table_gap + r
-        lifted = sorted({round(low / part.scale, 9) for c in analysis.candidates if _centre(part, c) < low})
-        if lifted:
-            analysis = analyze(part, d_A_prime=lifted)
+        heights = [(h, False) for h, _ in toppling.candidate_heights(g)] + \
+                  [(h * part.scale, True) for h in part.d_A_prime]
+        asked = sorted({round(low / part.scale, 9) for h, req in heights if _centre_height(part, h, req) < low})
+    analysis = analyze(part, d_A_prime=asked or None)
     L = g.size
     theta_d = analysis.theta_d
     tol = grip.angle_tol
@@ -214,6 +216,9 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
     traj_fail = []
     low_tips = []
     closure_fail = 0
+    # every (dA, dA') worth a look, with the point-tip height margin: an upper bound of the score of any design made
+    # from it (the score is the smallest normalised margin, the toppling one among them)
+    choices = []
     for cand in analysis.candidates:
         if d_A_prime is not None and not (cand.requested and abs(cand.d_A_prime - d_A_prime) < 1e-9):
             continue
@@ -227,42 +232,59 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
         intervals = [(lo * part.scale, hi * part.scale) for lo, hi in cand.feasible_d_A]
         if d_A is not None:
             h = d_A * part.scale
-            choices = [(h, float(np.min(toppling.height_margin(cand.graph, h))))]
+            picks = [(h, float(np.min(toppling.height_margin(cand.graph, h))))]
         else:
-            choices = _toppling_choices(cand.graph, intervals)
-        for dA, margin_pt in choices:
+            picks = _toppling_choices(cand.graph, intervals)
+        for dA, margin_pt in picks:
             if dA < low:
                 low_tips.append(dA / part.scale)
                 continue
-            v = toppling.verdict(g, dA, ap_centre, theta_d, thetas=thetas, tip_radius=r)
-            if not v.ok:
-                continue
-            any_topple = True
-            st = toppling.evaluate(g, thetas, dA, ap_centre, tip_radius=r)
-            topple_margin = margin_pt if r == 0 else min(margin_pt, _disc_margin(g, thetas, dA, ap_centre, r,
-                                                                                  theta_d))
-            try:
-                traj = trajectory(g, theta_d, dA, ap_centre, r)
-            except ValueError as exc:        # a tip loses the part between the verdict's samples
-                traj_fail.append(str(exc))
-                continue
-            found = _fixture(part, traj, st, topple_margin, v, opening, tol, per_side, L)
-            if found is None:
-                access_fail.append((dA, ap_centre))
-                continue
-            if not found:
-                closure_fail += 1
-                continue
-            designs.extend(found)
+            choices.append((dA, ap_centre, margin_pt))
+    # branch and bound: best bound first; once `keep` distinct designs are found, a choice whose bound is below the
+    # keep-th best score cannot enter the returned list (scores are compared rounded to 1e-9, as in the sort below)
+    choices.sort(key=lambda c: (-c[2], c[0], c[1]))
+    keep = max_alternatives + 1
+    found_scores = {}                                  # design key -> score
+    for dA, ap_centre, margin_pt in choices:
+        bounded = len(found_scores) >= keep and not exhaustive
+        if bounded:
+            kth = sorted(found_scores.values(), reverse=True)[keep - 1]
+            if margin_pt / L < kth - 1e-9:
+                break
+        v = toppling.verdict(g, dA, ap_centre, theta_d, thetas=thetas, tip_radius=r)
+        if not v.ok:
+            continue
+        any_topple = True
+        try:
+            traj = trajectory(g, theta_d, dA, ap_centre, r)
+        except ValueError as exc:        # a tip loses the part between the verdict's samples
+            traj_fail.append(str(exc))
+            continue
+        fx = _fixturing(part, traj, opening, tol, per_side, L)
+        if fx is None:
+            access_fail.append((dA, ap_centre))
+            continue
+        if not fx.pairs:
+            closure_fail += 1
+            continue
+        # the round tips' own margin (bisection on the exact verdict) only where it can change the ranking
+        if bounded and fx.best_other < kth - 1e-9:
+            continue
+        topple_margin = margin_pt if r == 0 else min(margin_pt, _disc_margin(g, thetas, dA, ap_centre, r, theta_d))
+        st = toppling.evaluate(g, thetas, dA, ap_centre, tip_radius=r)
+        found = _designs(fx, traj, st, topple_margin, v, L)
+        designs.extend(found)
+        for t in found:
+            found_scores[_key(t)] = max(t.score, found_scores.get(_key(t), -np.inf))
     # ties (equal scores to float noise) break on the closure margin, then the heights: scale-invariant order
     designs.sort(key=lambda d: (-round(d.score, 9), -round(d.margins["form_closure"], 9), round(d.d_A, 6),
                                 round(d.d_A_prime, 6), round(d.d_B, 6), round(d.d_B_prime, 6)))
     if designs:
         best = designs[0]
         alts = []
-        seen = {(round(best.d_A, 6), round(best.d_A_prime, 6), round(best.d_B, 6), round(best.d_B_prime, 6))}
+        seen = {_key(best)}
         for d in designs[1:]:
-            key = (round(d.d_A, 6), round(d.d_A_prime, 6), round(d.d_B, 6), round(d.d_B_prime, 6))
+            key = _key(d)
             if key not in seen:
                 seen.add(key)
                 alts.append(d)
@@ -294,12 +316,21 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
     return Design(part, analysis, None, (), tuple(reasons))
 
 
+def _key(t: TipDesign) -> tuple:
+    """What makes two designs the same: their four heights (mm, to 1 nm)."""
+    return (round(t.d_A, 6), round(t.d_A_prime, 6), round(t.d_B, 6), round(t.d_B_prime, 6))
+
+
 def _centre(part, cand) -> float:
-    """Tip-centre height (mm) of an A' candidate: a requested height is the centre; the paper's ε placement is for
-    the contact, so its centre is lifted by r·n_z of the A' edge at θ = 0."""
+    """Tip-centre height (mm) of an A' candidate (`_centre_height`)."""
+    return _centre_height(part, cand.d_A_prime * part.scale, cand.requested)
+
+
+def _centre_height(part, h: float, requested: bool) -> float:
+    """Tip-centre height (mm) of an A' height h (mm): a requested height is the centre; the paper's ε placement is
+    for the contact, so its centre is lifted by r·n_z of the A' edge at θ = 0."""
     r = part.gripper.tip_radius
-    h = cand.d_A_prime * part.scale
-    if cand.requested or r == 0:
+    if requested or r == 0:
         return h
     c0 = disc_contact(pose(part.geometry, [0.0]), h, 0.0, "left")
     return h + r * float(c0.normal[0, 1]) if c0.found[0] else h
@@ -324,8 +355,40 @@ def _disc_margin(g, thetas, dA, dAp, r, theta_d, delta_frac=0.02):
     return min(out)
 
 
-def _fixture(part, traj, st, topple_margin, verdict, opening, tol, per_side, L):
-    """Designs for one (dA, dA'): accessible B, B' pairs in form closure, scored.  None if no accessible B or B'."""
+@dataclass(frozen=True, eq=False)
+class _Fixturing:
+    """The accessible fixturing placements of one (dA, dA') and their closure margins (`_fixturing`)."""
+
+    cA: object
+    cAp: object
+    cB: object
+    cBp: object
+    iB: np.ndarray             # (kB,) accessible B indices into cB
+    iBp: np.ndarray            # (kB',) accessible B' indices into cBp
+    q: np.ndarray              # (kB, kB') closure margins
+    accB: np.ndarray           # (kB, 1) access margins (mm)
+    accBp: np.ndarray          # (1, kB')
+    L: float
+
+    @property
+    def pairs(self) -> bool:
+        """Some accessible pair closes the grasp."""
+        return bool((self.q > MIN_CLOSURE).any())
+
+    def other_scores(self) -> np.ndarray:
+        """(kB, kB') the score of each pair without the toppling margin; −inf where it does not close."""
+        s = np.minimum.reduce([self.accB / self.L * np.ones_like(self.q), self.accBp / self.L * np.ones_like(self.q),
+                               self.q])
+        return np.where((self.q > MIN_CLOSURE) & (s > 0), s, -np.inf)
+
+    @property
+    def best_other(self) -> float:
+        return float(self.other_scores().max()) if self.q.size else -np.inf
+
+
+def _fixturing(part, traj, opening, tol, per_side, L):
+    """Accessible B, B' placements for one (dA, dA') and the closure margin of every pair; None if B or B' has
+    no accessible placement."""
     g, r, grip = part.geometry, traj.tip_radius, part.gripper
     th_d = traj.theta_d * (1 - 1e-12)
     pd = pose(g, [th_d])
@@ -333,17 +396,18 @@ def _fixture(part, traj, st, topple_margin, verdict, opening, tol, per_side, L):
     z0 = grip.table_gap + max(r, 1e-6 * L)
     heights = np.linspace(z0, top + r, per_side + 2)[1:-1]
     gap = max(ACCESS_MIN_GAP, 5e-4 * L)       # a first touch the physics can resolve, not a numerical one
-    cB = fixturing_candidates(traj, "right", heights, tol, opening, min_gap=gap)
-    cBp = fixturing_candidates(traj, "left", heights, tol, opening, min_gap=gap)
+    # the earlier poses' region certified to an eighth of that gap: it overshoots the poses by < 1/4 of the gap
+    cB = fixturing_candidates(traj, "right", heights, tol, opening, tol=gap / 8, min_gap=gap)
+    cBp = fixturing_candidates(traj, "left", heights, tol, opening, tol=gap / 8, min_gap=gap)
     # the first tips at θd
     cA = disc_contact(pd, traj.d_A, r, "right")
     cAp = disc_contact(pd, traj.d_A_prime, r, "left")
+    empty = np.zeros((0, 0))
     if not (cA.found[0] and cAp.found[0]):
-        return []
-    cAx = {"right": traj.a_x["right"], "left": traj.a_x["left"]}
+        return _Fixturing(cA, cAp, cB, cBp, np.zeros(0, int), np.zeros(0, int), empty, empty, empty, L)
     # B must not overlap A on its jaw (disc distance > 2r): both centres are fixed in the jaw frame
-    A_centre = np.array([cAx["right"], traj.d_A])
-    Ap_centre = np.array([cAx["left"], traj.d_A_prime])
+    A_centre = np.array([traj.a_x["right"], traj.d_A])
+    Ap_centre = np.array([traj.a_x["left"], traj.d_A_prime])
     # fixturing tips sit on an edge (a vertex contact has no definite normal), clear of the first tip's disc
     okB = cB.accessible & (cB.edge >= 0) & (np.linalg.norm(cB.centre - A_centre, axis=1) > 2 * r + 1e-9 * L)
     okBp = cBp.accessible & (cBp.edge >= 0) & (np.linalg.norm(cBp.centre - Ap_centre, axis=1) > 2 * r + 1e-9 * L)
@@ -357,16 +421,21 @@ def _fixture(part, traj, st, topple_margin, verdict, opening, tol, per_side, L):
     P[:, :, 2], N[:, :, 2] = cB.contact_rel[iB][:, None], cB.normal[iB][:, None]
     P[:, :, 3], N[:, :, 3] = cBp.contact_rel[iBp][None, :], cBp.normal[iBp][None, :]
     q = closure_margin(contact_wrenches(P, N, L))
-    ok = q > MIN_CLOSURE
-    if not ok.any():
-        return []
     accB = access_margin(cB.heights, okB, z0, top + r)[iB][:, None]
     accBp = access_margin(cBp.heights, okBp, z0, top + r)[iBp][None, :]
+    return _Fixturing(cA, cAp, cB, cBp, iB, iBp, q, accB, accBp, L)
+
+
+def _designs(fx: _Fixturing, traj, st, topple_margin, verdict, L) -> list:
+    """The up to 5 best-scored designs of one (dA, dA') (score: the module docstring)."""
+    r = traj.tip_radius
+    cA, cAp, cB, cBp, iB, iBp, q = fx.cA, fx.cAp, fx.cB, fx.cBp, fx.iB, fx.iBp, fx.q
+    A_centre = np.array([traj.a_x["right"], traj.d_A])
+    Ap_centre = np.array([traj.a_x["left"], traj.d_A_prime])
     clrB = cB.clearance[iB][:, None]
     clrBp = cBp.clearance[iBp][None, :]
-    score = np.minimum.reduce([np.full(q.shape, topple_margin / L), accB / L * np.ones_like(q),
-                               accBp / L * np.ones_like(q), q])
-    score = np.where(ok & (score > 0), score, -np.inf)
+    score = np.minimum(topple_margin / L, fx.other_scores())
+    score = np.where(score > 0, score, -np.inf)
     order = np.lexsort((-q.ravel(), -np.round(score, 9).ravel()))[:5]
     out = []
     vm = verdict.margins
@@ -386,7 +455,7 @@ def _fixture(part, traj, st, topple_margin, verdict, opening, tol, per_side, L):
                         "vertex": int(cBp.vertex[bp])},
         }
         margins = {"toppling": topple_margin, "rolling": vm.get("rolling"), "jamming": vm.get("jamming"),
-                   "closing": vm.get("closing"), "accessibility": float(min(accB[i, 0], accBp[0, j])),
+                   "closing": vm.get("closing"), "accessibility": float(min(fx.accB[i, 0], fx.accBp[0, j])),
                    "early_touch_clearance": float(min(clrB[i, 0], clrBp[0, j])),
                    "form_closure": float(q[i, j])}
         out.append(TipDesign(

@@ -11,12 +11,14 @@ Lengths in mm, angles in radians.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
 from ..mechanics.heights import disc_contact, pose
 from ..mechanics.radius import landing_angles, pivot_index, rotate
 from ..part import Geometry
+from .sweep import MotionSegment
 
 __all__ = ["Trajectory", "trajectory", "SIDES"]
 
@@ -81,22 +83,76 @@ class Trajectory:
             out.append((t0, t1, self.geometry.vertices[piv].copy()))
         return out
 
-    def offset_accel_bound(self, side: str, t0: float, t1: float, samples: int = 33, safety: float = 2.0) -> float:
-        """Bound of |X''| on [t0, t1] (mm/rad²) inside one smooth piece: the largest second difference on a grid of
-        `samples` points times `safety` (X is smooth between breaks; the factor covers the curvature between grid
-        points).  Documented in docs/sweep.md as a numerical, not interval-arithmetic, bound."""
-        th = np.linspace(t0, t1, samples)
-        h = th[1] - th[0]
-        if h <= 0:
+    def motion_segments(self, side: str, theta_stop: float | None = None) -> list:
+        """The side's motion for the certified sweep (`grasp.sweep.MotionSegment` items) over [0, theta_stop] (rad;
+        default θd), one per smooth piece."""
+        stop = self.theta_d if theta_stop is None else min(float(theta_stop), self.theta_d)
+        out = []
+        for t0, t1, piv in self.segments(side):
+            t1 = min(t1, stop)
+            if t1 - t0 <= 1e-12:
+                continue
+            out.append(MotionSegment(t0, t1, piv, lambda x: self.offset(side, x),
+                                     lambda lo, hi: self.offset_accel_bound(side, lo, hi)))
+        return out
+
+    def offset_accel_bound(self, side: str, t0: float, t1: float, safety: float = 2.0) -> float:
+        """Bound of |X''| on [t0, t1] (mm/rad²) inside one smooth piece: `safety` times the largest second
+        difference of X on the piece's fine grid (`_accel_table`) whose stencils meet [t0, t1].  X is smooth between
+        breaks; the factor covers the curvature between grid points.  Documented in docs/sweep.md as a numerical,
+        not interval-arithmetic, bound."""
+        mid = 0.5 * (t0 + t1)
+        for a, b, th, d2 in self._accel_table[side]:
+            if a <= mid <= b:
+                break
+        else:
             return 0.0
-        X = self.offset(side, th)
-        d2 = np.abs(np.diff(X, 2)) / (h * h)
-        return float(safety * d2.max()) if d2.size else 0.0
+        if d2.size == 0:
+            return 0.0
+        h = th[1] - th[0]
+        nodes = th[1:-1]
+        near = (nodes >= t0 - h) & (nodes <= t1 + h)
+        if not near.any():
+            near = np.abs(nodes - mid) == np.abs(nodes - mid).min()
+        return float(safety * d2[near].max())
+
+    @cached_property
+    def _accel_table(self) -> dict:
+        """{side: [(θ0, θ1, grid (k,), |second difference| / h² at the interior nodes (k − 2,)), ...]} per smooth
+        piece, at most 0.05° apart (one vectorised pose evaluation per side, shared by every bound query)."""
+        out = {}
+        for side in ("right", "left"):
+            rows = []
+            for t0, t1, _ in self.segments(side):
+                n = max(64, int(np.ceil((t1 - t0) / np.radians(0.05))))
+                th = np.linspace(t0, t1, n + 1)
+                h = th[1] - th[0]
+                X = self.offset(side, th)
+                rows.append((t0, t1, th, np.abs(np.diff(X, 2)) / (h * h)))
+            out[side] = rows
+        return out
 
 
 def _contact_id(geometry, thetas, height, radius, side):
     c = disc_contact(pose(geometry, thetas), height, radius, side)
     return np.where(c.edge >= 0, c.edge, -2 - c.vertex)
+
+
+def _refine_changes(geometry, lo, hi, before, height, radius, side, points: int = 33, width: float = 1e-13) -> list:
+    """Angles (rad) where the tip's contact changes from `before` (k,) inside each bracket [lo, hi] (k,): all
+    brackets at once, cut into `points` − 1 pieces a round around the first sample with another contact, until
+    narrower than `width` (about 7 rounds from the trajectory's 0.02° samples)."""
+    lo, hi = np.asarray(lo, float).copy(), np.asarray(hi, float).copy()
+    frac = np.linspace(0.0, 1.0, points)
+    while np.any(hi - lo > width):
+        grid = lo[:, None] + (hi - lo)[:, None] * frac[None, :]          # (k, points)
+        ids = _contact_id(geometry, grid.ravel(), height, radius, side).reshape(grid.shape)
+        other = ids != before[:, None]
+        other[:, -1] = True                                             # hi is on the far side by construction
+        j = np.maximum(np.argmax(other, axis=1), 1)
+        rows = np.arange(len(lo))
+        lo, hi = grid[rows, j - 1], grid[rows, j]
+    return [float(x) for x in 0.5 * (lo + hi)]
 
 
 def trajectory(geometry: Geometry, theta_d: float, d_A: float, d_A_prime: float, tip_radius: float = 0.0,
@@ -118,14 +174,8 @@ def trajectory(geometry: Geometry, theta_d: float, d_A: float, d_A_prime: float,
         if np.any(ids == -1):                                    # −2 − (−1): neither an edge nor a vertex
             lost = float(np.degrees(th[np.argmax(ids == -1)]))
             raise ValueError(f"the {side} jaw's first tip at {h} mm loses the part at {lost:.3f}°")
-        for i in np.flatnonzero(ids[1:] != ids[:-1]):
-            lo, hi = th[i], th[i + 1]
-            for _ in range(40):                                   # bisection to ~1e-12 rad
-                mid = 0.5 * (lo + hi)
-                if _contact_id(geometry, [mid], h, tip_radius, side)[0] == ids[i]:
-                    lo = mid
-                else:
-                    hi = mid
-            br.append(0.5 * (lo + hi))
+        change = np.flatnonzero(ids[1:] != ids[:-1])
+        if change.size:
+            br.extend(_refine_changes(geometry, th[change], th[change + 1], ids[change], h, tip_radius, side))
     return Trajectory(geometry, float(theta_d), float(d_A), float(d_A_prime), float(tip_radius), a_x,
                       tuple(sorted(set(br))))

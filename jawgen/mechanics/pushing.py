@@ -60,7 +60,7 @@ import numpy as np
 from ..part import Geometry
 from . import toppling
 from .heights import disc_contact, pose
-from .robust import perturbed_geometry, statics, vertex_perturbations
+from .robust import _outlines, _stack_poses, statics
 from .rolling import unit, wrench
 
 __all__ = ["MODES", "push_modes", "PushSide", "PushingVerdict", "pushing_side", "pushing_verdict", "OffsetRange",
@@ -146,15 +146,16 @@ def push_modes(point, normal, com_x, x_lead, x_trail, alpha_t, alpha_b, length=1
 
     point, normal (..., 2): the tip's contact on the part and the part's outward normal there (n_x > 0), relative to
     any origin on the table line; com_x (...): the COM's x; x_lead < x_trail (...): the ends of the resting edge;
-    alpha_t, alpha_b: friction half-angles (rad); length: a length scale for the moments (the part's size).
+    alpha_t, alpha_b: friction half-angles (rad); length (...): a length scale for the moments (the part's size).
     Returns {mode: bool (...)} for MODES plus the sub-modes "lead_stick", "lead_slide_back", "lead_slide_fwd",
     "trail_stick", "trail_slide_back", "trail_slide_fwd" (back = the corner moves with the push, −X)."""
     point, normal = np.asarray(point, float), np.asarray(normal, float)
     com_x, x_lead, x_trail = (np.asarray(a, float) for a in (com_x, x_lead, x_trail))
-    alpha_t, alpha_b = np.asarray(alpha_t, float), np.asarray(alpha_b, float)
+    alpha_t, alpha_b, length = np.asarray(alpha_t, float), np.asarray(alpha_b, float), np.asarray(length, float)
     shape = np.broadcast_shapes(point.shape[:-1], normal.shape[:-1], com_x.shape, x_lead.shape, x_trail.shape,
-                                alpha_t.shape, alpha_b.shape)
-    p = np.broadcast_to(point, shape + (2,)) / length
+                                alpha_t.shape, alpha_b.shape, length.shape)
+    length = np.broadcast_to(length, shape)        # one scale per case: many outlines can be decided in one call
+    p = np.broadcast_to(point, shape + (2,)) / length[..., None]
     n = np.broadcast_to(normal, shape + (2,))
     cx = np.broadcast_to(com_x, shape) / length
     xs = {"lead": np.broadcast_to(x_lead, shape) / length, "trail": np.broadcast_to(x_trail, shape) / length}
@@ -341,13 +342,41 @@ def offset_range(geometry: Geometry, d_A: float, d_A_prime: float, *, tip_radius
     return OffsetRange(lo, hi, {"A": v.A.to_dict(), "A_prime": v.A_prime.to_dict()}, msg)
 
 
+def _push_frames(geoms, height, tip_radius, side):
+    """`_push_frame` for many outlines at once: [(p, n, cx, x_lead, x_trail) or None] in the order of `geoms`
+    (Geometry or None).  The θ = 0 poses of outlines with the same vertex count are stacked into one Pose and their
+    contacts found by ONE disc_contact call (it works row by row, so each row is what a call on its own gives)."""
+    out = [None] * len(geoms)
+    groups = {}
+    for i, G in enumerate(geoms):
+        if G is not None:
+            groups.setdefault(G.n, []).append(i)
+    for idx in groups.values():
+        stacked = _stack_poses([pose(geoms[i], [0.0]) for i in idx])
+        c = disc_contact(stacked, height, tip_radius, "right" if side == "A" else "left")
+        for row, i in enumerate(idx):
+            if not c.found[row]:
+                continue
+            G = geoms[i]
+            L1 = float(G.vertices[1, 0])
+            p, n, cx = c.point[row].copy(), c.normal[row].copy(), float(G.com[0])
+            if side == "A":
+                out[i] = (p, n, cx, 0.0, L1)
+            else:
+                m = np.array([-1.0, 1.0])
+                out[i] = (p * m, n * m, -cx, -L1, 0.0)
+    return out
+
+
 def robust_offset_range(geometry: Geometry, d_A: float, d_A_prime: float, *, tip_radius: float = 0.0, opening=None,
-                        n_grid: int = 5, n_com: int = 5, n_random: int = 24, seed: int = 0, fmt=None) -> OffsetRange:
+                        n_grid: int = 5, n_com: int = 5, n_random: int = 24, seed: int = 0, fmt=None,
+                        _perturbed=None) -> OffsetRange:
     """`offset_range` over the uncertainty set: a side counts as sliding only if it slides for every µ_table × µ_tip
     on an n_grid × n_grid grid of the ranges (corners included), every COM x offset in linspace(−r, r, n_com)
     (r = com_uncertainty; gravity enters only through x_COM) and every vertex perturbation of
     `robust.vertex_perturbations`.  The modes' decisions are not convex in the parameters, hence the grid.  The sides'
-    dicts add `failing`: the first failing sample, if any, and `checked`: the number of samples."""
+    dicts add `failing`: the first failing sample, if any, and `checked`: the number of samples.
+    (`_perturbed`: robust._outlines(geometry, ε, n_random, seed), if the caller has them.)"""
     fmt = fmt or (lambda v: f"{v:.3f} mm")
     rb, rt = geometry.mu_table_range, geometry.mu_tip_range
     gb = np.linspace(rb[0], rb[1], n_grid) if rb[1] > rb[0] else np.array([rb[0]])
@@ -356,36 +385,54 @@ def robust_offset_range(geometry: Geometry, d_A: float, d_A_prime: float, *, tip
     dgc = np.linspace(-rc, rc, n_com) if rc > 0 else np.array([0.0])
     B, T, D = np.meshgrid(gb, gt, dgc, indexing="ij")
     B, T, D = B.ravel(), T.ravel(), D.ravel()
-    geoms = [("nominal", geometry)]
-    for label, delta in vertex_perturbations(geometry, geometry.epsilon, n_random, seed):
-        try:
-            geoms.append((label, perturbed_geometry(geometry, delta)))
-        except ValueError:
-            geoms.append((label, None))
+    if _perturbed is None:
+        _perturbed = _outlines(geometry, geometry.epsilon, n_random, seed)
+    geoms = [("nominal", geometry)] + [(label, G) for label, G, _ in _perturbed]
+    outlines = [G for _, G in geoms]
+    # Every (side, outline) case with a contact, decided in ONE push_modes call over (case, grid sample): the
+    # decisions are per element, so this is exactly the per-outline loop, without its per-call overhead.
+    frames = {side: _push_frames(outlines, h, tip_radius, side) for side, h in (("A", d_A), ("A_prime", d_A_prime))}
+    cases = [(side, i) for side in frames for i, fr in enumerate(frames[side]) if fr is not None]
+    ok_at, nominal_modes = {}, {}
+    if cases:
+        fr = [frames[s][i] for s, i in cases]
+        P = np.array([f[0] for f in fr])
+        N = np.array([f[1] for f in fr])
+        CX, XL, XT = (np.array([f[k] for f in fr]) for k in (2, 3, 4))
+        SG = np.array([1.0 if s == "A" else -1.0 for s, _ in cases])
+        size = np.array([outlines[i].size for _, i in cases])
+        # one more sample column: the nominal µ and COM (pushing_side on the nominal part; cx ± 0.0 is cx exactly)
+        BB, TT, DD = (np.append(a, v) for a, v in ((B, geometry.mu_table), (T, geometry.mu_tip), (D, 0.0)))
+        modes = push_modes(P[:, None], N[:, None], CX[:, None] + SG[:, None] * DD[None, :], XL[:, None], XT[:, None],
+                           np.arctan(TT)[None, :], np.arctan(BB)[None, :], size[:, None])
+        on = np.stack([modes[m][:, :-1] for m in MODES])                                 # (4, cases, samples)
+        ok = on[0] & ~on[1:].any(0)
+        ok_at = {c: (ok[k], {m: modes[m][k, :-1] for m in MODES}) for k, c in enumerate(cases)}
+        nominal_modes = {s: {m: bool(v[k, -1]) for m, v in modes.items()} for k, (s, i) in enumerate(cases) if i == 0}
     sides = {}
     for side, h in (("A", d_A), ("A_prime", d_A_prime)):
-        nominal = pushing_side(geometry, h, side, tip_radius=tip_radius, fmt=fmt)
+        if side in nominal_modes:         # what pushing_side(geometry, h, side) gives, from the column above
+            out = _outcome(nominal_modes[side])
+            nominal = PushSide(side, float(h), True, None, None, nominal_modes[side], out, out == "slide",
+                               _describe(side, out, nominal_modes[side], fmt, h))
+        else:
+            nominal = pushing_side(geometry, h, side, tip_radius=tip_radius, fmt=fmt)
         fail, count = None, 0
-        for label, G in geoms:
+        for i, (label, G) in enumerate(geoms):
             if G is None:
                 fail = fail or (label, "the perturbed outline cannot rest on e1")
                 continue
-            fr = _push_frame(G, h, tip_radius, side)
             count += len(B)
-            if fr is None:
+            if (side, i) not in ok_at:
                 fail = fail or (label, "the tip does not touch the perturbed part")
                 continue
-            p, n, cx, xl, xt, _ = fr
-            sgn = 1.0 if side == "A" else -1.0
-            modes = push_modes(p, n, cx + sgn * D, xl, xt, np.arctan(T), np.arctan(B), G.size)
-            on = np.stack([modes[m] for m in MODES])
-            ok = on[0] & ~on[1:].any(0)
+            ok, modes = ok_at[(side, i)]
             if not ok.all() and fail is None:
-                i = int(np.argmin(ok))
-                out = _outcome({m: bool(modes[m][i]) for m in MODES})
-                fail = (label, f"µ_table {B[i]:.4g}, µ_tip {T[i]:.4g}, COM {fmt(abs(D[i]))} "
-                               f"{'right' if D[i] >= 0 else 'left'}, vertices {label}: "
-                               + _describe(side, out, {m: bool(modes[m][i]) for m in MODES}, fmt, h))
+                j = int(np.argmin(ok))
+                out = _outcome({m: bool(modes[m][j]) for m in MODES})
+                fail = (label, f"µ_table {B[j]:.4g}, µ_tip {T[j]:.4g}, COM {fmt(abs(D[j]))} "
+                               f"{'right' if D[j] >= 0 else 'left'}, vertices {label}: "
+                               + _describe(side, out, {m: bool(modes[m][j]) for m in MODES}, fmt, h))
         d = nominal.to_dict()
         d["slides_nominal"] = d["slides"]
         d["slides"] = bool(nominal.slides and fail is None)

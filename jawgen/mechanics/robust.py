@@ -37,6 +37,13 @@ vertex by ε along ±(outward bisector) and ±(tangent), all vertices out, all i
 every vertex to a random point of its ε-circle.  A perturbed part rests on its (perturbed) edge e1 and is re-expressed
 in the canonical frame (`perturbed_geometry`); each is checked at all friction corners and COM extremes.
 
+**Evaluation.**  The samples are checked in a few array passes, not one outline at a time: the θ grids of all perturbed
+outlines are stacked into one set of rows (`_bases`: one disc_contact call per tip for all of them), each pass over
+friction/COM samples (corners; the shared-µ_tip samples; the settling grid) runs on all those rows at once, and the
+minima and first failures are then taken per outline (`_per_outline`).  Every term is per row, so the results are
+those of the one-outline functions (`_base`, `_criteria`, `_first`; a test checks it).  The perturbed outlines are
+built once per report and shared by the verdict, closure and pushing checks.
+
 Lengths in mm and angles in radians on a Geometry; with a Part the API takes and returns the part's units and degrees.
 """
 from __future__ import annotations
@@ -49,11 +56,11 @@ import numpy as np
 
 from ..part import Geometry, Part, convex_hull_ccw
 from . import toppling
-from .heights import disc_contact, pose
+from .heights import Pose, disc_contact, pose
 from .jamming import jamming_height
 from .radius import resolve_target, rotate
-from .rolling import (EdgeWindows, contact_force_direction, driven_window, edge_windows, solve_balance, unit,
-                      wrench)
+from .rolling import (EdgeWindows, contact_force_direction, driven_window, edge_windows, solve_balance,
+                      tip_advance_rate, unit, wrench)
 
 
 __all__ = ["TIP_FRICTION", "ROBUST_CRITERIA", "Sample", "Failure", "RobustVerdict", "RobustClosure", "statics",
@@ -312,6 +319,7 @@ class _Base:
 
 
 def _base(geometry: Geometry, thetas, d_A, d_A_prime, tip_radius) -> _Base:
+    """The _Base of one outline at `thetas`, from toppling.evaluate (the reference for the batched `_bases`)."""
     st = toppling.evaluate(geometry, thetas, d_A, d_A_prime, tip_radius=tip_radius)
     p = pose(geometry, st.thetas)
     size = geometry.size
@@ -336,11 +344,89 @@ def _base(geometry: Geometry, thetas, d_A, d_A_prime, tip_radius) -> _Base:
         contact=float(np.nanmin(st.top - h)) if np.isfinite(h).any() else None, size=size)
 
 
-def _criteria(b: _Base, mu_b, mu_A, mu_P, dg):
-    """Failures (S, m) per criterion and margins (S,) for samples (S,) of friction and COM offset on one outline."""
+def _stack_poses(poses) -> Pose:
+    """One Pose whose rows are the rows of `poses` (all with the same vertex count), in order."""
+    fields = ("thetas", "pivot", "vertices", "com", "phi")
+    return Pose(*(np.concatenate([getattr(q, f) for q in poses]) for f in fields))
+
+
+def _bases(outlines, theta_d, d_A, d_A_prime, tip_radius):
+    """`_base` of many outlines at once: (ONE _Base whose M rows are every outline's θ grid one after the other, the
+    first row of each outline starts (K,), closing [K], contact [K]).  In that _Base `size` is per row (M,), and
+    closing and contact are None: they are per outline, returned beside it (float or None, as `_base` gives them).
+
+    Only the part of toppling.evaluate that _base uses is computed (contacts, µ-free failures, ds/dθ, the part's
+    top), from the same functions and formulas: pose per outline, then the contacts of all rows by one disc_contact
+    call per vertex count (it works row by row, so every row is what evaluate computes for its outline).  What the
+    robust verdict never reads (evaluate's windows and µ-dependent predicates at the nominal µ) is skipped."""
+    rows = []                                                   # per outline: (pose, size, edge lengths)
+    for G in outlines:
+        p = pose(G, toppling.theta_grid(G, theta_d))
+        lengths = np.linalg.norm(np.roll(G.vertices, -1, axis=0) - G.vertices, axis=1)
+        rows.append((p, G.size, lengths))
+    counts = np.array([len(p.thetas) for p, _, _ in rows])
+    starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(int)
+    M = int(counts.sum())
+    groups = {}
+    for k, (p, _, _) in enumerate(rows):
+        groups.setdefault(p.phi.shape[1], []).append(k)
+    out = {}
+    for n, ks in groups.items():
+        P = _stack_poses([rows[k][0] for k in ks])
+        size = np.concatenate([np.full(counts[k], rows[k][1]) for k in ks])
+        lengths = np.concatenate([np.broadcast_to(rows[k][2], (counts[k], n)) for k in ks])
+        cA = disc_contact(P, d_A, tip_radius, "right")
+        cP = disc_contact(P, d_A_prime, tip_radius, "left")
+        found = cA.found & cP.found
+        # evaluate's placeholders where a tip misses, and its ds/dθ and pivot slip rate (toppling.evaluate)
+        pA = np.where(found[:, None], cA.point, np.stack([size, np.full(len(size), d_A)], -1))
+        nA = np.where(found[:, None], cA.normal, np.array([1.0, 0.0]))
+        pP = np.where(found[:, None], cP.point, np.stack([-size, np.full(len(size), d_A_prime)], -1))
+        nP = np.where(found[:, None], cP.normal, np.array([-1.0, 0.0]))
+        slip = -tip_advance_rate(pP, nP)
+        ds = tip_advance_rate(pA, nA) + slip
+        slip_rate = np.where(cP.found, slip, np.nan)
+        closes = found & (ds < 0)
+        edge_A = np.where(cA.found, cA.edge, -1)
+        k = np.maximum(edge_A, 0)
+        r = np.arange(len(k))
+        h = cA.point[:, 1]
+        out[n] = dict(
+            thetas=P.thetas, g=P.g, found=found, pA=pA, nA=nA, pP=pP, nP=nP, h=h,
+            start=P.vertices[r, k], phi=P.phi[r, k], length=lengths[r, k],
+            z_top=P.heights[r, (k + 1) % n], ap_phi=np.arctan2(nP[:, 0], -nP[:, 1]),
+            on_edge=(edge_A >= 0) & found, edge_A=edge_A, size=size,
+            ds=np.where(found, ds, np.nan), top_gap=P.heights.max(axis=1) - h,
+            fixed_fails={"contact": ~cA.found, "constraint": cA.found & ~cP.found,
+                         "pivot_slip": found & (slip_rate < 0), "closing": found & ~closes})
+    if len(out) == 1:
+        cols = next(iter(out.values()))
+    else:                                     # a vertex dropped out of some outline: put the rows back in order
+        order = np.concatenate([np.arange(starts[k], starts[k] + counts[k]) for ks in groups.values() for k in ks])
+        inv = np.empty(M, int)
+        inv[order] = np.arange(M)
+        parts = list(out.values())
+        cols = {key: np.concatenate([o[key] for o in parts])[inv] for key in parts[0] if key != "fixed_fails"}
+        cols["fixed_fails"] = {c: np.concatenate([o["fixed_fails"][c] for o in parts])[inv]
+                               for c in parts[0]["fixed_fails"]}
+    ds, top_gap = cols.pop("ds"), cols.pop("top_gap")
+    big = _Base(**cols, closing=None, contact=None)
+    # closing = the smallest −ds/dθ, contact = the smallest (top − h), per outline (None where all NaN)
+    closing, contact = [], []
+    for s, c in zip(starts, counts):
+        cl, ct = -ds[s:s + c], top_gap[s:s + c]
+        closing.append(float(np.nanmin(cl)) if np.isfinite(cl).any() else None)
+        contact.append(float(np.nanmin(ct)) if np.isfinite(ct).any() else None)
+    return big, starts, closing, contact
+
+
+def _criteria_rows(b: _Base, mu_b, mu_A, mu_P, dg):
+    """Failures (S, m) per criterion and the margins' terms (S, m) for samples (S,) of friction and COM offset, at
+    every row of `b` (one outline, or many stacked by `_bases`: every term is per row, the minimum over θ is taken
+    per outline by `_per_outline`)."""
     ab, aA, aP = (np.arctan(np.asarray(x, float))[:, None] for x in (mu_b, mu_A, mu_P))
     g = b.g[None, :] + np.asarray(dg, float)[:, None]                                   # (S, m)
-    stick = 1e-9 * b.size
+    stick = 1e-9 * np.asarray(b.size, float)                                           # () or (m,)
     s = statics(b.pA, b.nA, b.pP, b.nP, g, ab, aA, aP, stick)
     found = b.found[None, :]
     driven = (g > 0) | s["holds"]
@@ -353,28 +439,58 @@ def _criteria(b: _Base, mu_b, mu_A, mu_P, dg):
     com[..., 0, 0] = g
     win = _edge_windows(b.start[:, None], b.phi[:, None], b.length[:, None], b.pP[:, None], b.ap_phi[:, None], com,
                         aA[..., None], aP[..., None], ab[..., None])
-    lo, hi = driven_window(win, b.pP[:, 0][:, None], stick)
+    lo, hi = driven_window(win, b.pP[:, 0][:, None], stick[..., None, None])
     lo, hi = lo[..., 0, :], hi[..., 0, :]                                              # (S, m, 2)
     valid = lo <= hi
     nan = np.where(b.on_edge, 1.0, np.nan)
     r_lo = np.where(valid.any(-1), np.min(np.where(valid, lo, np.inf), -1), np.nan) * nan
     r_hi = np.where(valid.any(-1), np.max(np.where(valid, hi, -np.inf), -1), np.nan) * nan
     jam_top = jamming_height(win)[..., 0] * nan
-    tol = 1e-9 * b.size
+    tol = 1e-9 * np.asarray(b.size, float)
     h = b.h[None, :]
     edge_low = b.start[:, 1][None, :]
-
-    def low(x):
-        with np.errstate(all="ignore"):
-            return np.where(np.isfinite(x).any(-1), np.nanmin(np.where(np.isfinite(x), x, np.inf), -1), np.nan)
-
-    margins = {
-        "rolling": low(np.where(driven & (r_lo > edge_low + tol), h - r_lo, np.nan)),
-        "rolling_top": low(np.where(driven & (r_hi < b.z_top[None, :] - tol), r_hi - h, np.nan)),
-        "jamming": low(np.where(~driven & np.isfinite(jam_top), h - jam_top, np.nan)),
-        "liftoff": low(np.where(~driven, s["normal_C"], np.nan)),
+    terms = {
+        "rolling": np.where(driven & (r_lo > edge_low + tol), h - r_lo, np.nan),
+        "rolling_top": np.where(driven & (r_hi < b.z_top[None, :] - tol), r_hi - h, np.nan),
+        "jamming": np.where(~driven & np.isfinite(jam_top), h - jam_top, np.nan),
+        "liftoff": np.where(~driven, s["normal_C"], np.nan),
     }
-    return fails, margins
+    return fails, terms
+
+
+def _low(x, starts):
+    """(S, K): per outline (rows starts[k]:starts[k+1]) the smallest finite value of x (S, m), NaN if none."""
+    m = np.minimum.reduceat(np.where(np.isfinite(x), x, np.inf), starts, axis=1)
+    return np.where(m < np.inf, m, np.nan)
+
+
+def _per_outline(fails, terms, starts):
+    """Per sample and outline: (margins {criterion: (S, K)}, first (S, K) criterion index into _FIRST_ORDER or −1,
+    at (S, K) the index of its first failing row, relative to the outline's first row)."""
+    margins = {k: _low(v, starts) for k, v in terms.items()}
+    S, m = next(iter(fails.values())).shape
+    big = np.iinfo(np.int64).max
+    idx = np.arange(m)
+    first = np.full((S, len(starts)), -1)
+    at = np.full((S, len(starts)), big)
+    for ci, c in enumerate(_FIRST_ORDER):
+        f = fails.get(c)
+        if f is None:
+            continue
+        j = np.minimum.reduceat(np.where(f, idx, big), starts, axis=1)
+        better = j < at                        # strictly earlier: an equal θ keeps the earlier criterion (_first)
+        first = np.where(better, ci, first)
+        at = np.where(better, j, at)
+    return margins, first, np.where(first >= 0, at - starts[None, :], -1)
+
+
+def _criteria(b: _Base, mu_b, mu_A, mu_P, dg):
+    """Failures (S, m) per criterion and margins (S,) for samples (S,) of friction and COM offset on one outline."""
+    fails, terms = _criteria_rows(b, mu_b, mu_A, mu_P, dg)
+    return fails, {k: v[:, 0] for k, v in _per_outline(fails, terms, np.array([0]))[0].items()}
+
+
+_FIRST_ORDER = toppling.CRITERIA + ("liftoff",)
 
 
 def _first(fails, thetas):
@@ -383,7 +499,7 @@ def _first(fails, thetas):
     out = []
     for i in range(S):
         best = None
-        for c in toppling.CRITERIA + ("liftoff",):
+        for c in _FIRST_ORDER:
             f = fails.get(c)
             if f is None or not f[i].any():
                 continue
@@ -420,9 +536,21 @@ def _resolve(part_or_geometry, d_A, d_A_prime, theta_d, tip_radius):
     return g, float(d_A), float(d_A_prime), td, 0.0 if tip_radius is None else float(tip_radius), 1.0, None, 1.0
 
 
+def _outlines(geometry: Geometry, epsilon: float, n_random: int, seed: int) -> list:
+    """[(label, perturbed Geometry or None, why not or None)] for every `vertex_perturbations` move."""
+    out = []
+    for label, delta in vertex_perturbations(geometry, epsilon, n_random, seed):
+        try:
+            out.append((label, perturbed_geometry(geometry, delta), None))
+        except ValueError as exc:
+            out.append((label, None, str(exc)))
+    return out
+
+
 def robust_verdict(part_or_geometry, d_A, d_A_prime, theta_d=None, tip_radius=None, *, tip_friction="shared",
                    mu_table_range=None, mu_tip_range=None, epsilon=None, com_uncertainty=None, n_random=24,
-                   seed=0, n_mu_tip=9, n_grid=5, n_com=7, max_failures=50) -> RobustVerdict:
+                   seed=0, n_mu_tip=9, n_grid=5, n_com=7, max_failures=50, first_failure=False,
+                   _perturbed=None) -> RobustVerdict:
     """The toppling verdict over the uncertainty set (module docstring): every µ_table and µ_tip in their ranges, every
     vertex within ε, the COM anywhere in its disc.
 
@@ -430,6 +558,11 @@ def robust_verdict(part_or_geometry, d_A, d_A_prime, theta_d=None, tip_radius=No
     gripper), theta_d in degrees (default: the part's target); margins in the part's units.  With a Geometry: mm and
     radians (tip_radius default 0, the paper's point tips).  The ranges, ε and com_uncertainty default to the part's
     (same units as the other lengths); tip_friction "shared" (one µ_tip for both tips) or "independent".
+
+    first_failure: stop as soon as the verdict is known to be "not robust" (after the nominal verdict, the outlines
+    that cannot rest on e1, or the friction corners of all outlines): `failures`, `worst_margins` and `checked` then
+    cover only what was checked.  A robust verdict is the same either way.  (`_perturbed`: `_outlines(...)` for the
+    same ε, n_random and seed, if the caller has them.)
     """
     if tip_friction not in TIP_FRICTION:
         raise ValueError(f"tip_friction must be one of {TIP_FRICTION}, got {tip_friction!r}")
@@ -443,78 +576,102 @@ def robust_verdict(part_or_geometry, d_A, d_A_prime, theta_d=None, tip_radius=No
     ends = lambda rng: sorted(set(map(float, rng)))
     corners = list(product(ends(rb), ends(rt), ends(rt)))                # (µ_b, µ_A, µ_A')
     dgs = [0.0] if rc <= 0 else [-rc, rc]
-    geoms = [("nominal", g, None)]
-    for label, delta in vertex_perturbations(g, eps, n_random, seed):
-        try:
-            geoms.append((label, perturbed_geometry(g, delta), None))
-        except ValueError as exc:
-            geoms.append((label, None, str(exc)))
+    geoms = [("nominal", g, None)] + list(_outlines(g, eps, n_random, seed) if _perturbed is None else _perturbed)
     failures, worst, worst_at = [], {}, {}
     certified = True
     mu_points, com_points = set(corners), set(dgs)
+    mus = [c for c in corners for _ in dgs]
+    dgv = [d for _ in corners for d in dgs]
+    diag = np.array([c[1] == c[2] for c in mus])
+    mt = np.linspace(rt[0], rt[1], n_mu_tip) if rt[1] > rt[0] else np.array([rt[0]])
+    extra = [(b_, float(t_), float(t_)) for b_ in ends(rb) for t_ in mt]     # the shared µ_tip, sampled
+    mus2 = [m for m in extra for _ in dgs]
+    dg2 = [d for _ in extra for d in dgs]
+    gb = np.linspace(rb[0], rb[1], n_grid) if rb[1] > rb[0] else np.array([rb[0]])
+    gt = np.linspace(rt[0], rt[1], n_grid) if rt[1] > rt[0] else np.array([rt[0]])
+    pts = ([(float(b_), float(t_), float(t_)) for b_ in gb for t_ in gt] if tip_friction == "shared" else
+           [(float(b_), float(t_), float(v_)) for b_ in gb for t_ in gt for v_ in gt])       # the settling grid
+    dgc = [float(d) for d in (np.linspace(-rc, rc, n_com) if rc > 0 else [0.0])]
+    mus3 = [m for m in pts for _ in dgc]
+    dg3 = [d for _ in pts for d in dgc]
 
-    def record(label, base, mus, dgv, fails, margins, keep=None):
-        """Fold samples into the worst margins and the failure list (only those with keep True)."""
-        firsts = _first(fails, base.thetas)
-        for i in range(len(mus)):
+    # Every outline's θ grid stacked into one set of rows (`_bases`), and each pass over the samples done for all
+    # outlines at once: every term is per row, the minima and first failures are taken per outline (`_per_outline`),
+    # and the results are then folded in in the order of the per-outline loop, so worst samples (first of equals)
+    # and the failure list come out as that loop gives them.
+    good = [k for k, (_, G, _) in enumerate(geoms) if G is not None]
+    stop = first_failure and (not nominal.ok or len(good) < len(geoms))
+    passes = {}                                   # name -> (rows' _Base, outline -> segment, margins, first, at)
+
+    def run(name, b, seg_of, starts, mus_, dg_):
+        if len(starts):
+            fl, terms = _criteria_rows(b, *np.array(mus_).T, dg_)
+            passes[name] = (b, seg_of, starts) + _per_outline(fl, terms, starts)
+
+    if good and not stop:
+        big, starts, closing, contact = _bases([geoms[k][1] for k in good], td, dA, dAp, r)
+        seg = {k: s for s, k in enumerate(good)}
+        run("corners", big, seg, starts, mus, dgv)
+        failing = passes["corners"][4] >= 0                                                  # (S, K)
+        fails_now = (failing[diag] if tip_friction == "shared" else failing).any()
+        if not (first_failure and fails_now):
+            counts = np.diff(np.append(starts, len(big.thetas)))
+            row_seg = np.repeat(np.arange(len(good)), counts)
+            if tip_friction == "shared":          # only off-diagonal corners fail: sample the shared µ_tip
+                need = (failing & ~diag[:, None]).any(0) & ~(failing & diag[:, None]).any(0)
+                if need.any():
+                    certified = False
+                    mu_points.update(extra)
+                    keep = need[row_seg]
+                    n_k = np.bincount(row_seg[keep], minlength=len(good))
+                    run("extra", big.take(keep), {good[s]: t for t, s in enumerate(np.flatnonzero(need))},
+                        np.concatenate([[0], np.cumsum(n_k[need])[:-1]]).astype(int), mus2, dg2)
+            # θ where some COM of the disc is not in the rolling phase: the corner theorem does not apply there; a grid
+            unsure = big.g - rc <= 0
+            if unsure.any():
+                certified = False
+                mu_points.update(pts)
+                com_points.update(dgc)
+                n_k = np.bincount(row_seg[unsure], minlength=len(good))
+                has = n_k > 0
+                run("settling", big.take(unsure), {good[s]: t for t, s in enumerate(np.flatnonzero(has))},
+                    np.concatenate([[0], np.cumsum(n_k[has])[:-1]]).astype(int), mus3, dg3)
+
+    def record(name, k, label, mus_, dgv_, keep=None):
+        """Fold outline k's samples of pass `name` into the worst margins and the failure list (only those with keep
+        True)."""
+        b, seg_of, starts, margins, first, at = passes[name]
+        s = seg_of[k]
+        for i in range(len(mus_)):
             if keep is not None and not keep[i]:
                 continue
-            smp = Sample(*mus[i], dgv[i], label)
+            smp = Sample(*mus_[i], dgv_[i], label)
             for key, val in margins.items():
-                v = val[i]
+                v = val[i, s]
                 if np.isfinite(v) and (key not in worst or v < worst[key]):
                     worst[key], worst_at[key] = float(v), smp
-            if firsts[i] is None:
+            if first[i, s] < 0:
                 continue
-            crit, j = firsts[i]
-            e = int(base.edge_A[j]) + 1 if base.edge_A[j] >= 0 else None
-            ang = sign * float(np.degrees(base.thetas[j]))
+            crit, j = _FIRST_ORDER[first[i, s]], starts[s] + at[i, s]
+            e = int(b.edge_A[j]) + 1 if b.edge_A[j] >= 0 else None
+            ang = sign * float(np.degrees(b.thetas[j]))
             failures.append(Failure(crit, ang, e, smp, f"{crit} fails at {ang:.2f}°" + (f" (A on e{e})" if e else "")
                                     + f": {_WHY[crit]}; with {smp.describe(fmt_mm, (rb, rt))}"))
 
-    for label, G, err in geoms:
+    for k, (label, G, err) in enumerate(geoms):
         if G is None:
             failures.append(Failure("outline", None, None, Sample(g.mu_table, g.mu_tip, g.mu_tip, 0.0, label),
                                     f"vertices {label}: {err}"))
             continue
-        base = _base(G, toppling.theta_grid(G, td), dA, dAp, r)
-        for key in ("closing", "contact"):
-            v = getattr(base, key)
+        if "corners" not in passes:
+            continue
+        for key, v in (("closing", closing[seg[k]]), ("contact", contact[seg[k]])):
             if v is not None and (key not in worst or v < worst[key]):
                 worst[key], worst_at[key] = v, Sample(g.mu_table, g.mu_tip, g.mu_tip, 0.0, label)
-        mus = [c for c in corners for _ in dgs]
-        dgv = [d for _ in corners for d in dgs]
-        fails, margins = _criteria(base, *np.array(mus).T, dgv)
-        if tip_friction == "shared":
-            diag = np.array([c[1] == c[2] for c in mus])
-            failing = np.array([x is not None for x in _first(fails, base.thetas)])
-            record(label, base, mus, dgv, fails, margins, keep=diag)
-            if (failing & ~diag).any() and not (failing & diag).any():
-                certified = False                      # only off-diagonal corners fail: sample the shared µ_tip
-                if True:
-                    mt = np.linspace(rt[0], rt[1], n_mu_tip) if rt[1] > rt[0] else np.array([rt[0]])
-                    extra = [(b_, float(t_), float(t_)) for b_ in ends(rb) for t_ in mt]
-                    mu_points.update(extra)
-                    mus2 = [m for m in extra for _ in dgs]
-                    dg2 = [d for _ in extra for d in dgs]
-                    record(label, base, mus2, dg2, *_criteria(base, *np.array(mus2).T, dg2))
-        else:
-            record(label, base, mus, dgv, fails, margins)
-        # θ where some COM of the disc is not in the rolling phase: the corner theorem does not apply there; a grid
-        unsure = base.g - rc <= 0
-        if unsure.any():
-            certified = False
-            sub = base.take(unsure)
-            gb = np.linspace(rb[0], rb[1], n_grid) if rb[1] > rb[0] else np.array([rb[0]])
-            gt = np.linspace(rt[0], rt[1], n_grid) if rt[1] > rt[0] else np.array([rt[0]])
-            pts = ([(float(b_), float(t_), float(t_)) for b_ in gb for t_ in gt] if tip_friction == "shared" else
-                   [(float(b_), float(t_), float(v_)) for b_ in gb for t_ in gt for v_ in gt])
-            dgc = [float(d) for d in (np.linspace(-rc, rc, n_com) if rc > 0 else [0.0])]
-            mu_points.update(pts)
-            com_points.update(dgc)
-            mus3 = [m for m in pts for _ in dgc]
-            dg3 = [d for _ in pts for d in dgc]
-            record(label, sub, mus3, dg3, *_criteria(sub, *np.array(mus3).T, dg3))
+        record("corners", k, label, mus, dgv, keep=diag if tip_friction == "shared" else None)
+        for name, mus_, dg_ in (("extra", mus2, dg2), ("settling", mus3, dg3)):
+            if name in passes and k in passes[name][1]:
+                record(name, k, label, mus_, dg_)
     if not nominal.ok:
         failures.insert(0, Failure(nominal.criterion, None if nominal.angle_deg is None else sign * nominal.angle_deg,
                                    nominal.edge, Sample(g.mu_table, g.mu_tip, g.mu_tip),
@@ -578,30 +735,57 @@ def _closure_at(G, theta, heights, r):
     return q, tuple(ids)
 
 
+def _closures(outlines, theta, heights, r):
+    """`_closure_at` for many outlines (Geometry or None) at once: [(q, ids) or (None, None)] in their order.  The
+    poses at θ of outlines with the same vertex count are stacked, so each tip's contacts are one disc_contact call
+    and the margins one closure_margin call (both work row by row: each row is what the call on its own gives)."""
+    from ..grasp.closure import closure_margin, contact_wrenches   # the grasp layer's closure measure (one-way use)
+
+    out = [(None, None)] * len(outlines)
+    groups = {}
+    for i, G in enumerate(outlines):
+        if G is not None:
+            groups.setdefault(G.n, []).append(i)
+    for idx in groups.values():
+        P = _stack_poses([pose(outlines[i], [theta]) for i in idx])
+        cs = [disc_contact(P, h, r, side) for h, side in zip(heights, ("right", "left", "right", "left"))]
+        ok = np.all([c.found for c in cs], axis=0)
+        if not ok.any():
+            continue
+        pts = np.stack([c.point[ok] for c in cs], axis=1)                                # (N, 4, 2)
+        nrm = np.stack([c.normal[ok] for c in cs], axis=1)
+        size = np.array([outlines[i].size for i, k in zip(idx, ok) if k])
+        q = closure_margin(contact_wrenches(pts, nrm, size[:, None]))
+        ids = np.stack([np.where(c.edge >= 0, c.edge, -2 - c.vertex) for c in cs], axis=1)
+        for row, i in enumerate(np.asarray(idx)[ok]):
+            out[i] = (float(q[row]), tuple(int(x) for x in ids[np.flatnonzero(ok)[row]]))
+    return out
+
+
 def robust_closure(part_or_geometry, d_A, d_A_prime, d_B, d_B_prime, theta_d=None, tip_radius=None, *, epsilon=None,
-                   n_random=24, seed=0) -> RobustClosure:
+                   n_random=24, seed=0, _perturbed=None) -> RobustClosure:
     """Form closure (frictionless, the paper's Section 5.2) of the four tips at θd on the nominal outline and on every
     sampled vertex perturbation (`vertex_perturbations`): the tips stay at their heights (tip centres), the contacts
-    are where each tip's disc meets the perturbed outline at θd.  Units as `robust_verdict`."""
+    are where each tip's disc meets the perturbed outline at θd.  Units as `robust_verdict`.  (`_perturbed`:
+    `_outlines(...)` for the same ε, n_random and seed, if the caller has them.)"""
     g, dA, dAp, td, r, sc, fmt, _ = _resolve(part_or_geometry, d_A, d_A_prime, theta_d, tip_radius)
     heights = (dA, dAp, d_B * sc, d_B_prime * sc) if isinstance(part_or_geometry, Part) else (dA, dAp, d_B, d_B_prime)
     eps = g.epsilon if epsilon is None else epsilon * sc
     th = td * (1 - 1e-12)
-    q0, ids0 = _closure_at(g, th, heights, r)
+    outl = _outlines(g, eps, n_random, seed) if _perturbed is None else _perturbed
+    qs = _closures([g] + [G for _, G, _ in outl], th, heights, r)
+    q0, ids0 = qs[0]
     if q0 is None:
         return RobustClosure(False, -np.inf, "nominal", -np.inf, (("nominal", "a tip does not touch the part"),),
                              (), 0, "not in closure: a tip does not touch the nominal part at θd")
     worst, worst_lab, failures, changes, n = q0, "nominal", [], [], 0
     if q0 <= 0:
         failures.append(("nominal", f"the nominal grasp is not in form closure (margin {q0:.3g})"))
-    for label, delta in vertex_perturbations(g, eps, n_random, seed):
+    for (label, G, err), (q, ids) in zip(outl, qs[1:]):
         n += 1
-        try:
-            G = perturbed_geometry(g, delta)
-        except ValueError as exc:
-            failures.append((label, str(exc)))
+        if G is None:
+            failures.append((label, err))
             continue
-        q, ids = _closure_at(G, th, heights, r)
         if q is None:
             failures.append((label, "a tip does not touch the perturbed part at θd"))
             worst, worst_lab = -np.inf, label
@@ -623,13 +807,19 @@ def robust_closure(part_or_geometry, d_A, d_A_prime, d_B, d_B_prime, theta_d=Non
 # design.json entry
 
 def robustness_report(part: Part, design, *, tip_friction: str = "shared", n_random: int = 24, seed: int = 0,
-                      max_failures: int = 20) -> dict:
+                      max_failures: int = 20, first_failure: bool = False) -> dict:
     """The `robustness` entry of design.json for the best design of `design` (a grasp.search.Design): lengths in the
     part's units, angles in degrees (the part file's sign).  Keys: robust, certified, model, worst_margins,
     worst_samples, failures, checked {mu_corners, vertex_samples, com_samples}, closure, pushing, liftoff, message.
 
     `robust` = the toppling verdict over the uncertainty set, form closure on every perturbed outline, and no liftoff;
-    the pushing phase is reported with the range of part offsets for which it works (`pushing.offset_range`)."""
+    the pushing phase is reported with the range of part offsets for which it works (`pushing.offset_range`).
+
+    first_failure: for ranking candidates.  The checks run cheapest first (liftoff, form closure, the robust toppling
+    verdict) and the report returns as soon as one fails, with "robust": False and the failures found so far; the
+    checks not run are None ("closure", "pushing", "liftoff"), and worst_margins, checked cover what ran.  The
+    pushing phase does not decide `robust`, so it runs only for a robust design, whose report is then identical to
+    the full one."""
     from . import pushing
 
     sc, u = part.scale, part.units
@@ -648,51 +838,66 @@ def robustness_report(part: Part, design, *, tip_friction: str = "shared", n_ran
     r = best.tip_radius
     sign = -1.0 if g.mirrored else 1.0
     fmt = lambda v: f"{v / sc:.4g} {u}"
-    rv = robust_verdict(part, best.d_A / sc, best.d_A_prime / sc, sign * np.degrees(theta_d), r / sc,
-                        tip_friction=tip_friction, n_random=n_random, seed=seed, max_failures=max_failures)
-    rc = robust_closure(part, best.d_A / sc, best.d_A_prime / sc, best.d_B / sc, best.d_B_prime / sc,
-                        sign * np.degrees(theta_d), r / sc, n_random=n_random, seed=seed)
+    outl = _outlines(g, g.epsilon, n_random, seed)        # the perturbed outlines, shared by all the checks
+    rv = rc = rp = None
     lift = pushing.liftoff_check(g, best.d_A, best.d_A_prime, theta_d, r, fmt=fmt)
-    opening = part.gripper.stroke / 2 if part.gripper.stroke else None
-    rp = pushing.robust_offset_range(g, best.d_A, best.d_A_prime, tip_radius=r, opening=opening, n_random=n_random,
-                                     seed=seed, fmt=fmt)
+    if not (first_failure and not lift.ok):
+        rc = robust_closure(part, best.d_A / sc, best.d_A_prime / sc, best.d_B / sc, best.d_B_prime / sc,
+                            sign * np.degrees(theta_d), r / sc, n_random=n_random, seed=seed, _perturbed=outl)
+    if not (first_failure and not (lift.ok and rc.robust)):
+        rv = robust_verdict(part, best.d_A / sc, best.d_A_prime / sc, sign * np.degrees(theta_d), r / sc,
+                            tip_friction=tip_friction, n_random=n_random, seed=seed, max_failures=max_failures,
+                            first_failure=first_failure, _perturbed=outl)
+    robust = bool(rv is not None and rv.robust and rc.robust and lift.ok)
+    if robust or not first_failure:
+        opening = part.gripper.stroke / 2 if part.gripper.stroke else None
+        rp = pushing.robust_offset_range(g, best.d_A, best.d_A_prime, tip_radius=r, opening=opening,
+                                         n_random=n_random, seed=seed, fmt=fmt, _perturbed=outl)
 
     def rnd(v):
         return None if v is None or not np.isfinite(v) else float(round(v, 9)) + 0.0
 
-    wm = {k: rnd(v) for k, v in rv.worst_margins.items()}                 # part units (liftoff: per unit weight)
-    wm["form_closure"] = rnd(rc.worst_margin)
-    lo, hi = rp.lo, rp.hi
-    if g.mirrored:
-        lo, hi = -hi, -lo
+    wm = {k: rnd(v) for k, v in rv.worst_margins.items()} if rv else {}   # part units (liftoff: per unit weight)
+    if rc:
+        wm["form_closure"] = rnd(rc.worst_margin)
     fails = [{"criterion": f.criterion, "angle_deg": rnd(f.angle_deg), "edge": f.edge, "sample": f.sample.to_dict(sc),
-              "message": f.message} for f in rv.failures[:max_failures]]
+              "message": f.message} for f in (rv.failures[:max_failures] if rv else ())]
     fails += [{"criterion": "form_closure", "angle_deg": None, "edge": None, "sample": {"vertices": lab},
-               "message": msg} for lab, msg in rc.failures[:max_failures]]
+               "message": msg} for lab, msg in (rc.failures[:max_failures] if rc else ())]
     if not lift.ok:
         fails.append({"criterion": "liftoff", "angle_deg": rnd(sign * lift.angle_deg), "edge": lift.edge,
                       "sample": {"vertices": "nominal"}, "message": lift.message})
-    robust = rv.robust and rc.robust and lift.ok
-    push = {
-        "A": rp.sides["A"], "A_prime": rp.sides["A_prime"],
-        "offset_range": [rnd(lo / sc), rnd(hi / sc)],
-        "all_offsets": bool(rp.sides["A"]["slides"] and rp.sides["A_prime"]["slides"]),
-        "message": rp.message,
-    }
-    if g.mirrored:
-        push["A"], push["A_prime"] = dict(push["A"]), dict(push["A_prime"])
-        push["sides_note"] = "A is on the right jaw of the canonical (mirrored) frame, i.e. the left jaw in the file"
+    push = None
+    if rp is not None:
+        lo, hi = rp.lo, rp.hi
+        if g.mirrored:
+            lo, hi = -hi, -lo
+        push = {
+            "A": rp.sides["A"], "A_prime": rp.sides["A_prime"],
+            "offset_range": [rnd(lo / sc), rnd(hi / sc)],
+            "all_offsets": bool(rp.sides["A"]["slides"] and rp.sides["A_prime"]["slides"]),
+            "message": rp.message,
+        }
+        if g.mirrored:
+            push["A"], push["A_prime"] = dict(push["A"]), dict(push["A_prime"])
+            push["sides_note"] = ("A is on the right jaw of the canonical (mirrored) frame, i.e. the left jaw in the "
+                                  "file")
+    msgs = [rv.message if rv else None, rc.message if rc else None, lift.message]
+    message = ". ".join(m for m in msgs if m) + (f". Pushing: {rp.message}." if rp else
+                                                 ". (stopped at the first failure)")
     return {
-        "robust": bool(robust), "certified": bool(rv.certified), "model": model, "worst_margins": wm,
-        "worst_samples": {k: s.to_dict(sc) for k, s in rv.worst_samples.items()},
+        "robust": robust, "certified": bool(rv is not None and rv.certified), "model": model, "worst_margins": wm,
+        "worst_samples": {k: s.to_dict(sc) for k, s in rv.worst_samples.items()} if rv else {},
         "failures": fails,
-        "checked": {"mu_corners": int(rv.checked["mu_corners"]), "vertex_samples": int(rv.checked["vertex_samples"]),
-                    "com_samples": int(rv.checked["com_samples"]), "closure_samples": int(rc.checked),
-                    "pushing_samples": int(rp.sides["A"]["checked"] + rp.sides["A_prime"]["checked"])},
+        "checked": {"mu_corners": int(rv.checked["mu_corners"]) if rv else 0,
+                    "vertex_samples": int(rv.checked["vertex_samples"]) if rv else 0,
+                    "com_samples": int(rv.checked["com_samples"]) if rv else 0,
+                    "closure_samples": int(rc.checked) if rc else 0,
+                    "pushing_samples": int(rp.sides["A"]["checked"] + rp.sides["A_prime"]["checked"]) if rp else 0},
         "closure": {"robust": rc.robust, "worst_margin": wm["form_closure"], "worst_sample": rc.worst_sample,
-                    "nominal_margin": rnd(rc.nominal_margin), "edge_changes": list(rc.edge_changes)},
+                    "nominal_margin": rnd(rc.nominal_margin), "edge_changes": list(rc.edge_changes)} if rc else None,
         "pushing": push,
         "liftoff": {"ok": lift.ok, "angle_deg": rnd(None if lift.angle_deg is None else sign * lift.angle_deg),
                     "phase": lift.phase, "message": lift.message},
-        "message": f"{rv.message}. {rc.message}. {lift.message}. Pushing: {rp.message}.",
+        "message": message,
     }
