@@ -353,8 +353,10 @@ def main(argv=None):
     rnd = next(r for r in rows if r["case"] == "random40" and r["tol_um"] == 1.0)
     summary = {
         "speedup": round(head["speedup_profile"], 1), "certified_error_um": round(head["cert_2d_um"], 4),
+        "certified_error_3d_um": round(head["undercut_3d_um"], 4),
         "speedup_10um": round(ten["speedup_profile"], 1), "speedup_3d_boolean_cut": round(head["speedup"], 1),
         "speedup_random40": round(rnd["speedup_profile"], 1),
+        "triangles_2d_random40": rnd["tri_2d_profile"], "triangles_3d_random40": rnd["tri_3d"],
         "triangles_2d": head["tri_2d_profile"], "triangles_3d": head["tri_3d"],
         "time_2d_ms": round(head["cpu_2d_profile_ms"], 3), "time_2d_3d_boolean_ms": round(head["cpu_2d_ms"], 3),
         "time_3d_ms": round(head["cpu_3d_ms"], 2), "poses": head["poses"],

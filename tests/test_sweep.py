@@ -307,6 +307,97 @@ def test_distance_to_sweep_reference():
     assert distance_to_sweep(p, square, turning)[0] == pytest.approx(2 - math.sqrt(2), abs=1e-9)
 
 
+# --- dropped pieces and filled notches (internals the certificate relies on) ------------------------------------
+@pytest.mark.parametrize("seed", range(6))
+def test_inside_pose_matches_shapely(seed):
+    """The wedge point-in-pose test agrees with shapely off the boundary and counts boundary points as inside."""
+    from jawgen.grasp.sweep import _inside_pose, _wedges
+
+    rng = np.random.default_rng(seed)
+    outline = random_convex(rng, int(rng.integers(3, 40)))
+    pivot = outline[int(rng.integers(len(outline)))]
+    theta, X = float(rng.uniform(-2, 2)), float(rng.uniform(-30, 30))
+    pose = pose_points(outline, pivot, theta, X)[0]
+    lo, hi = pose.min(axis=0) - 5, pose.max(axis=0) + 5
+    points = rng.uniform(lo, hi, (4000, 2))
+    polygon = shapely.Polygon(pose)
+    inside = _inside_pose(points, theta, X, _wedges(outline - pivot))
+    clear = shapely.distance(polygon.exterior, shapely.points(points)) > 1e-7
+    expected = shapely.contains_xy(polygon, points[:, 0], points[:, 1])
+    assert (inside == expected)[clear].all()
+    t = rng.uniform(0, 1, (len(pose), 1))
+    boundary = np.concatenate([pose, pose + t * (np.roll(pose, -1, axis=0) - pose)])
+    assert _inside_pose(boundary, theta, X, _wedges(outline - pivot)).all()
+    # a point 1e-6 mm outside the middle of every edge is outside
+    edge = np.roll(pose, -1, axis=0) - pose
+    normal = np.stack([edge[:, 1], -edge[:, 0]], axis=-1) / np.linalg.norm(edge, axis=1)[:, None]
+    assert not _inside_pose(pose + 0.5 * edge + 1e-6 * normal, theta, X, _wedges(outline - pivot)).any()
+
+
+@pytest.mark.parametrize("case", ["lever", "random"])
+def test_dropping_pieces_inside_the_end_poses_keeps_the_union(case, monkeypatch):
+    """Pieces inside the start or end pose are dropped before the union; the union must not change."""
+    import jawgen.grasp.sweep as sweep
+
+    if case == "lever":
+        outline, (segment, _, _) = LEVER, contact_motion()
+    else:
+        outline = random_convex(np.random.default_rng(11), 30)
+        segment = wavy_motion(outline[0], 0.0, 0.7, 0.0, 20.0, 5.0, 3.0)
+    dropped = swept_region(outline, [segment], tol=1e-3)
+    monkeypatch.setattr(sweep, "_pieces_inside", lambda points, starts, counts, test, *args: np.zeros_like(test))
+    full = swept_region(outline, [segment], tol=1e-3)
+    assert full.raw.symmetric_difference(dropped.raw).area <= 1e-8
+    assert shapely.hausdorff_distance(full.raw, dropped.raw) <= 1e-7
+    assert full.certified_error == dropped.certified_error
+
+
+def test_fill_notches_only_grows_and_stays_within_budget():
+    """Shallow reflex vertices (notches) are removed, deep ones and convex vertices kept; outward only."""
+    from jawgen.grasp.sweep import _fill_notches
+
+    angles = np.linspace(0, 2 * np.pi, 200, endpoint=False)
+    ring = np.stack([10 * np.cos(angles), 10 * np.sin(angles)], axis=-1)
+    depth = np.zeros(len(ring))
+    sagitta = 10 * (1 - math.cos(2 * np.pi / 200))  # of the neighbours' chord: deeper than it is a notch
+    depth[10:60:7] = sagitta + 2e-4  # shallow notches, 2e-4 mm inside their chord
+    depth[100] = 0.5  # a deep one
+    ring = ring * (1 - depth / 10)[:, None]
+    budget = 5e-4
+    for oriented in (ring, ring[::-1]):
+        out = _fill_notches(oriented, budget)
+        before, after = shapely.Polygon(oriented), shapely.Polygon(out)
+        assert after.is_valid and after.covers(before)
+        assert shapely.hausdorff_distance(before, after) <= 2 * budget + 1e-12
+        kept = {tuple(p) for p in np.round(out, 12)}
+        assert tuple(np.round(ring[100], 12)) in kept  # the deep notch stays
+        assert all(tuple(np.round(ring[i], 12)) not in kept for i in range(10, 60, 7))
+        assert len(out) == len(ring) - 8
+    assert _fill_notches(ring, 0.0) is ring
+
+
+def test_extend_edges_only_grows_and_stays_within_budget():
+    """A short chamfer edge is replaced by the extensions of its neighbours (restoring the corner); outward only,
+    within the budget; long edges are kept."""
+    from jawgen.grasp.sweep import _extend_edges
+
+    angles = np.linspace(0, 2 * np.pi, 12, endpoint=False)
+    ring = np.stack([10 * np.cos(angles), 10 * np.sin(angles)], axis=-1)
+    corner = ring[3]
+    cut = [corner + 1e-3 * (ring[2] - corner) / np.linalg.norm(ring[2] - corner),
+           corner + 1e-3 * (ring[4] - corner) / np.linalg.norm(ring[4] - corner)]
+    chamfered = np.concatenate([ring[:3], cut, ring[4:]])
+    budget = 1e-3
+    for oriented in (chamfered, chamfered[::-1]):
+        out = _extend_edges(oriented, budget)
+        before, after = shapely.Polygon(oriented), shapely.Polygon(out)
+        assert len(out) == len(chamfered) - 1
+        assert after.is_valid and after.buffer(1e-12).covers(before)  # the old vertices lie on the new edges
+        assert shapely.hausdorff_distance(before, after) <= budget
+        assert np.min(np.linalg.norm(out - corner, axis=1)) <= 1e-9  # the corner is back
+    assert _extend_edges(ring, budget) is ring  # a regular 12-gon has no short edge
+
+
 # --- input errors -----------------------------------------------------------------------------------------------
 def test_bad_inputs_raise_value_error():
     segment, _, _ = contact_motion()

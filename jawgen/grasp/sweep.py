@@ -17,7 +17,10 @@ swept set by about `certified_error` (≤ `tol`). How (derivations in docs/sweep
    (within the step bound) in the convex hull of the chain at the ends of its steps. Hulls of whole poses are also
    conservative but overshoot to FIRST order in the step wherever the sweep has a reflex corner, e.g. at tip A,
    which the part slides along (measured for the lever at 1 µm: 47 µm into the tip).
-3. The union of all pieces (manifold3d's Clipper2) is dilated by the certified error (mitre offset).
+3. Pieces that lie inside the segment's start or end pose (exact poses, both in the union) are dropped before the
+   union: convexity makes that a point-in-polygon test, and it leaves 30-40 % of the pieces on the bench cases.
+4. The union of the rest (manifold3d's Clipper2) is dilated by the certified error (mitre offset); nearly straight
+   notches and short edges of the result are simplified outward only (≤ 3/8·tol), which only grows it.
 """
 
 from __future__ import annotations
@@ -51,8 +54,16 @@ _DEGENERATE_HALF_WIDTH = 4e-8  # mm
 _MITRE_LIMIT = 2.0
 # Steps per piece: a piece is the hull of its body points at every angle of `_GROUP` consecutive steps.
 _GROUP = 2
-# Pieces per C++ batch union before the pairwise tree.
-_BATCH = 32
+# Sections per C++ batch union (at every level of the union tree).
+_BATCH = 16
+# Outward-only simplification of the final region, so containment is untouched: reflex vertices closer than
+# _NOTCH_BUDGET·tol to their neighbours' chord are removed in two passes (`_fill_notches`), then edges whose
+# neighbours' extensions meet within _NOTCH_BUDGET·tol of them (`_extend_edges`); the region grows by ≤ 3/8·tol.
+# Removes Clipper's grid-size double vertices and nearly straight notches (40-gon, 1 µm: 12 of 251 vertices).
+_NOTCH_BUDGET = 0.125
+# How far (mm) outside a cover pose a piece point may be and still count as inside (rounding of boundary points);
+# well below the grid allowance, which therefore still covers Clipper's rounding (≤ 3.7e-9 mm) plus this.
+_COVER_SLACK = 1e-9
 # Largest angle step: the rotation-chord inequality in docs/sweep.md holds for dθ ≤ 2π; stay well inside.
 _MAX_STEP = math.pi / 2
 
@@ -83,6 +94,22 @@ def _finite_float(value, name: str) -> float:
     if not math.isfinite(number):
         raise ValueError(f"{name} must be finite, got {value!r}")
     return number
+
+
+def _next(a: np.ndarray) -> np.ndarray:
+    """np.roll(a, -1, axis=0) (row i holds a[i + 1], cyclically) at a fraction of its cost on small arrays."""
+    return np.concatenate((a[1:], a[:1]))
+
+
+def _prev(a: np.ndarray) -> np.ndarray:
+    """np.roll(a, 1, axis=0) (row i holds a[i − 1], cyclically)."""
+    return np.concatenate((a[-1:], a[:-1]))
+
+
+def _area2(ring: np.ndarray) -> float:
+    """Twice the signed area (mm²) of a closed ring (m, 2) without repeated end point; > 0 counter-clockwise."""
+    x, z = ring[:, 0], ring[:, 1]
+    return float(x @ _next(z) - _next(x) @ z)
 
 
 @dataclass(frozen=True)
@@ -138,7 +165,9 @@ class SweptRegion:
         part occupies during the motion, and contains `raw` dilated by `certified_error`.
     certified_error: mm; the largest distance by which `raw` may miss a swept point (step bound + simplification
         tolerance), ≤ tol. The polygon exceeds the exact swept set by about this much plus the (measured, not
-        certified) overshoot of `raw`, which is ≤ 0.75·tol with the default steps_per_piece (docs/sweep.md).
+        certified) overshoot of `raw`, which is ≤ 0.75·tol with the default steps_per_piece (docs/sweep.md), plus at
+        most 3/8·tol where the dilated union was simplified (outward only: shallow notches filled, short edges
+        replaced by the extensions of their neighbours).
     n_poses: number of distinct poses evaluated (angle grid points of all segments, two per translation).
     raw: union of the pieces before dilation (shapely Polygon or MultiPolygon).
     """
@@ -236,7 +265,7 @@ def _adaptive_steps(outline: np.ndarray, segment: MotionSegment, tol: float):
         h = min(math.sqrt(8.0 * target / (radius + accel)) if radius + accel > 0 else _MAX_STEP, _MAX_STEP)
         return max(1, math.ceil((b - a) / h))
 
-    edges, accels = [segment.theta0], []
+    final = []  # (a, b, accel, steps) of the final intervals, in increasing order
     first = _accel(segment, segment.theta0, segment.theta1)
     stack = [(segment.theta0, segment.theta1, first, n_steps(segment.theta0, segment.theta1, first), True)]
     while stack:
@@ -250,12 +279,18 @@ def _adaptive_steps(outline: np.ndarray, segment: MotionSegment, tol: float):
                 stack.append((mid, b, accel_r, n_r, further))  # left half on top: edges stay increasing
                 stack.append((a, mid, accel_l, n_l, further))
                 continue
-        edges.extend(np.linspace(a, b, n + 1)[1:])
-        accels.extend([accel] * n)
-    angles = np.asarray(edges)
-    angles[-1] = segment.theta1
-    bounds = step_bound(radius, np.asarray(accels), np.diff(angles))
-    return angles, np.asarray(accels), np.atleast_1d(bounds)
+        final.append((a, b, accel, n))
+    a, b, accel, n = (np.array(column) for column in zip(*final))
+    # equal steps on each final interval, built at once: a + (b − a)·j/n for j = 1..n
+    interval = np.repeat(np.arange(len(n)), n)
+    j = np.arange(1, len(interval) + 1) - np.repeat(np.cumsum(n) - n, n)
+    angles = np.concatenate([[segment.theta0], a[interval] + (b - a)[interval] * (j / n[interval])])
+    angles[np.cumsum(n)] = b  # interval ends exactly, as np.linspace gives them
+    accels = accel[interval]
+    dtheta = np.diff(angles)
+    # step_bound without its input checks (all values here are finite, ≥ 0 and dθ ≤ _MAX_STEP)
+    bounds = radius * (1.0 - np.cos(0.5 * dtheta)) + accels * dtheta**2 / 8.0
+    return angles, accels, bounds
 
 
 def _offsets(segment: MotionSegment, angles: np.ndarray) -> np.ndarray:
@@ -270,12 +305,12 @@ def _leading_pieces(outline, segment, angles, accels, group):
     """Body points of every piece of one segment, posed at every angle of its group of steps.
 
     Steps are taken `group` at a time (the last group may be shorter). Returns (points (N, 2) jaw frame mm,
-    piece index (N,) sorted by group, X at `angles`). Pieces of a group: the leading boundary chains up to the
-    foot of the group's estimated instantaneous centre, and "tails" covering the uncertainty of that foot (from
-    the accel bound); see docs/sweep.md.
+    grouped by piece and the pieces sorted by group; points per piece (pieces,); X at `angles` (k + 1,)). Pieces
+    of a group: the leading boundary chains up to the foot of the group's estimated instantaneous centre, and
+    "tails" covering the uncertainty of that foot (from the accel bound); see docs/sweep.md.
     """
     rel = outline - segment.pivot
-    edge = np.roll(rel, -1, axis=0) - rel
+    edge = _next(rel) - rel
     length2 = (edge * edge).sum(axis=1)
     length = np.sqrt(length2)
     X = _offsets(segment, angles)
@@ -289,15 +324,15 @@ def _leading_pieces(outline, segment, angles, accels, group):
     mid = 0.5 * (theta_a + theta_b)
     # Instantaneous centre in the body frame (relative to the pivot): R(θ)·u = (0, X') ⇒ u = X'·(sin θ, cos θ).
     centre = slope[:, None] * np.stack([np.sin(mid), np.cos(mid)], axis=-1)
-    foot = ((centre[:, None, :] - rel) * edge).sum(axis=-1) / length2  # (groups, n) parameter along each edge
+    foot = (centre @ edge.T - (rel * edge).sum(axis=1)) / length2  # (groups, n) parameter along each edge
     # |X'(φ) − slope| ≤ M·span and |u(φ) − u(mid)| ≤ span/2 bound how far the centre moves within the group.
     centre_drift = accel * span + np.abs(slope) * span / 2
     foot_hi = foot + centre_drift[:, None] / length
 
     in_chain = foot >= 0
     tau = np.clip(foot, 0.0, 1.0)
-    link = in_chain & (foot >= 1) & np.roll(in_chain, -1, axis=1)
-    start = in_chain & ~np.roll(link, 1, axis=1)
+    link = in_chain & (foot >= 1) & _next(in_chain.T).T
+    start = in_chain & ~_prev(link.T).T
     cyclic = in_chain.any(axis=1) & ~start.any(axis=1)  # cannot happen for a rigid motion; stay safe
     if cyclic.any():
         start[cyclic, np.argmax(in_chain[cyclic], axis=1)] = True
@@ -311,35 +346,97 @@ def _leading_pieces(outline, segment, angles, accels, group):
     # Per group: chains first (ids 0..n_chains-1), then tails.
     n_tails = tail.sum(axis=1)
     base = np.concatenate([[0], np.cumsum(n_chains + n_tails)[:-1]])
-    groups, cols = np.nonzero(in_chain)
-    chain_pieces = base[groups] + chain_id[groups, cols]
-    chain_points = rel[cols] + tau[groups, cols, None] * edge[cols]
-    s_groups, s_cols = np.nonzero(start)
-    start_pieces = base[s_groups] + chain_id[s_groups, s_cols]
-    t_groups, t_cols = np.nonzero(tail)
-    tail_rank = np.cumsum(tail, axis=1)[t_groups, t_cols] - 1
+    n = len(rel)
+    flat = np.flatnonzero(in_chain)  # flat indices into (groups, n): cheaper than 2-D fancy indexing
+    groups, cols = np.divmod(flat, n)
+    chain_pieces = base[groups] + chain_id.ravel()[flat]
+    chain_points = rel[cols] + tau.ravel()[flat, None] * edge[cols]
+    s_flat = np.flatnonzero(start)
+    s_groups, s_cols = np.divmod(s_flat, n)
+    start_pieces = base[s_groups] + chain_id.ravel()[s_flat]
+    t_flat = np.flatnonzero(tail)
+    t_groups, t_cols = np.divmod(t_flat, n)
+    tail_rank = np.cumsum(tail, axis=1).ravel()[t_flat] - 1
     tail_pieces = base[t_groups] + n_chains[t_groups] + tail_rank
-    tail_lo_points = rel[t_cols] + tail_lo[t_groups, t_cols, None] * edge[t_cols]
-    tail_hi_points = rel[t_cols] + tail_hi[t_groups, t_cols, None] * edge[t_cols]
+    tail_lo_points = rel[t_cols] + tail_lo.ravel()[t_flat, None] * edge[t_cols]
+    tail_hi_points = rel[t_cols] + tail_hi.ravel()[t_flat, None] * edge[t_cols]
 
     body = np.concatenate([chain_points, rel[s_cols], tail_lo_points, tail_hi_points])
     owner = np.concatenate([groups, s_groups, t_groups, t_groups])
     piece = np.concatenate([chain_pieces, start_pieces, tail_pieces, tail_pieces])
-    # every angle of the group (the last group repeats its final angle to keep the array rectangular)
-    index = np.minimum(first[:, None] + np.arange(group + 1), last[:, None])[owner]  # (N, group + 1)
-    posed = _pose(body[:, None, :], angles[index], X[index]).reshape(-1, 2)
-    piece = np.repeat(piece, group + 1)
-    order = np.argsort(piece, kind="stable")
-    return posed[order], piece[order], X
+    order = np.argsort(piece, kind="stable")  # sort the body points, before they are posed (g + 1 times fewer)
+    body, owner = body[order], owner[order]
+    # cos, sin and X at every angle of each group (the last group repeats its final angle to stay rectangular)
+    slots = np.minimum(first[:, None] + np.arange(group + 1), last[:, None])  # (groups, group + 1)
+    table = np.stack([np.cos(angles)[slots], np.sin(angles)[slots], X[slots]], axis=-1)[owner]  # (M, g + 1, 3)
+    cos, sin = table[..., 0], table[..., 1]
+    bx, bz = body[:, 0, None], body[:, 1, None]
+    posed = np.stack([cos * bx - sin * bz + table[..., 2], sin * bx + cos * bz], axis=-1)
+    counts = np.bincount(piece, minlength=int(base[-1] + n_chains[-1] + n_tails[-1])) * (group + 1)
+    return posed.reshape(-1, 2), counts, X
 
 
-def _hull_sections(points: np.ndarray, piece: np.ndarray) -> list:
-    """One manifold3d CrossSection (convex hull) per piece; degenerate (collinear) pieces become thin diamonds."""
-    cuts = np.concatenate([[0], np.flatnonzero(np.diff(piece)) + 1, [len(piece)]]).tolist()
+def _pseudo_angle(x: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """A strictly increasing function of the polar angle of (x, z) in [0, 2π), valued in [0, 4) (the "diamond
+    angle"): orders directions like atan2 at a fraction of its cost. (0, 0) maps to 0."""
+    d = z / np.maximum(np.abs(x) + np.abs(z), 1e-300)
+    return np.where(x >= 0, np.where(z >= 0, d, 4.0 + d), 2.0 - d)
+
+
+def _wedges(rel: np.ndarray) -> tuple:
+    """Precomputed wedge test of the outline rel (n, 2) (relative to the pivot, CCW, convex) for `_inside_pose`:
+    (centre o (2,), vertices − o rotated to start at the smallest direction (n, 2), their pseudo-angles (n,)
+    increasing, edges (n, 2), limits (n,))."""
+    centre = rel.mean(axis=0)  # the vertex centroid: strictly inside a convex polygon of positive area
+    v = rel - centre
+    alpha = _pseudo_angle(v[:, 0], v[:, 1])
+    k0 = int(np.argmin(alpha))
+    v, alpha = np.concatenate((v[k0:], v[:k0])), np.concatenate((alpha[k0:], alpha[:k0]))
+    edge = _next(v) - v
+    # b is inside edge i iff cross(e_i, b − v_i) ≥ −slack·|e_i|, i.e. e_x·b_z − e_z·b_x ≥ limit_i
+    limit = edge[:, 0] * v[:, 1] - edge[:, 1] * v[:, 0] - _COVER_SLACK * np.sqrt((edge * edge).sum(axis=1))
+    return centre, alpha, edge, limit
+
+
+def _inside_pose(points: np.ndarray, theta: float, X: float, wedges: tuple) -> np.ndarray:
+    """Mask (N,) of the points (N, 2) (jaw frame, mm) that lie in the exact pose K(θ) (pivot at (X, 0)).
+
+    wedges: `_wedges` of the outline. Each point is taken to the body frame around the vertex centroid o,
+    b = R(−θ)(p − (X, 0)) − o; the vertices' directions from o increase around the polygon, so a binary search on
+    the direction of b finds the wedge o, v_i, v_i+1 that holds b, and b is in K iff it is on the inner side of
+    edge i: O(N log n) instead of N·n half-plane tests. Points up to _COVER_SLACK outside count as inside
+    (rounding of points on the boundary); the grid allowance absorbs that.
+    """
+    centre, alpha, edge, limit = wedges
+    cos, sin = math.cos(theta), math.sin(theta)
+    x = points[:, 0] - (cos * centre[0] - sin * centre[1] + X)  # p − (X, 0) − R(θ)·o
+    z = points[:, 1] - (sin * centre[0] + cos * centre[1])
+    bx, bz = cos * x + sin * z, cos * z - sin * x
+    wedge = np.searchsorted(alpha, _pseudo_angle(bx, bz), side="right") - 1  # −1: the wedge v_n−1, v_0
+    return edge[wedge, 0] * bz - edge[wedge, 1] * bx >= limit[wedge]
+
+
+def _pieces_inside(points: np.ndarray, starts: np.ndarray, counts: np.ndarray, test: np.ndarray, theta: float,
+                   X: float, wedges: tuple) -> np.ndarray:
+    """Mask (pieces,): the pieces selected by `test` whose every point (points[starts[i]:starts[i] + counts[i]])
+    lies in the pose K(θ); K(θ) is convex, so then the piece (their convex hull) lies in it."""
+    if test.all():
+        return np.logical_and.reduceat(_inside_pose(points, theta, X, wedges), starts)
+    inside = test.copy()
+    if inside.any():
+        rows = np.repeat(inside, counts)
+        inside[inside] = np.logical_and.reduceat(_inside_pose(points[rows], theta, X, wedges),
+                                                 np.cumsum(counts[inside]) - counts[inside])
+    return inside
+
+
+def _hull_sections(points: np.ndarray, cuts: list) -> list:
+    """One manifold3d CrossSection (convex hull) per piece points[lo:hi] for consecutive (lo, hi) in `cuts`;
+    degenerate (collinear) pieces become thin diamonds."""
     sections = []
     diamond = _DEGENERATE_HALF_WIDTH * np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
     hull = manifold3d.CrossSection.hull_points
-    for lo, hi in zip(cuts[:-1], cuts[1:]):  # plain slicing: np.split costs ~5 µs a piece
+    for lo, hi in cuts:  # plain slicing: np.split costs ~5 µs a piece
         group = points[lo:hi]
         section = hull(group)
         if section.is_empty():
@@ -348,14 +445,38 @@ def _hull_sections(points: np.ndarray, piece: np.ndarray) -> list:
     return sections
 
 
+def _segment_sections(outline: np.ndarray, segment: MotionSegment, angles: np.ndarray, accels: np.ndarray,
+                      group: int) -> list:
+    """CrossSections whose union contains the segment's swept set up to the step bound, in motion order.
+
+    The start pose (the seed, docs/sweep.md), the leading-chain pieces and the end pose. A piece that lies inside
+    the start or the end pose (both exact poses of the part, both in the union) is dropped: the union is
+    unchanged, and Clipper gets 40 % (lever) / 30 % (40-gon) of the pieces. K(θ) is convex, so a piece (a convex
+    hull) lies in it iff all its points do.
+    """
+    points, counts, X = _leading_pieces(outline, segment, angles, accels, group)
+    rel = outline - segment.pivot
+    ends = np.cumsum(counts)
+    starts = ends - counts
+    wedges = _wedges(rel)
+    keep = ~_pieces_inside(points, starts, counts, np.ones(len(counts), bool), angles[0], X[0], wedges)
+    keep &= ~_pieces_inside(points, starts, counts, keep, angles[-1], X[-1], wedges)  # the rest: the end pose
+    sections = [manifold3d.CrossSection([_pose(rel, angles[0], X[0])])]
+    sections.extend(_hull_sections(points, list(zip(starts[keep].tolist(), ends[keep].tolist()))))
+    sections.append(manifold3d.CrossSection([_pose(rel, angles[-1], X[-1])]))
+    return sections
+
+
 def _tree_union(sections: list):
     """Union of CrossSections: C++ batch unions of `_BATCH` consecutive pieces (neighbours in motion order overlap),
-    then a pairwise tree. Measured: 1.1 ms for 280 lever pieces, against 1.8 ms for a plain pairwise tree and
-    N²-like growth for one batch of everything."""
+    then batch unions of `_BATCH` of those, and so on. Measured (lever, 1 µm, 114 sections): 0.34 ms, against
+    0.40 ms with a pairwise tree after the first level, 0.45 ms with batches of 32 and 1.1 ms for one batch of
+    everything (which grows like N², LIBRARY-NOTES)."""
     if not sections:
         return manifold3d.CrossSection()
-    sections = [manifold3d.CrossSection.compose(sections[i:i + _BATCH]) for i in range(0, len(sections), _BATCH)]
-    return tree_union(sections)
+    while len(sections) > 1:
+        sections = [manifold3d.CrossSection.compose(sections[i:i + _BATCH]) for i in range(0, len(sections), _BATCH)]
+    return sections[0]
 
 
 def tree_union(items):
@@ -376,9 +497,7 @@ def _contours(section) -> tuple[list[np.ndarray], list[np.ndarray]]:
         contour = np.asarray(contour, dtype=np.float64)
         if len(contour) < 3:
             continue
-        area2 = float(np.dot(contour[:, 0], np.roll(contour[:, 1], -1)) - np.dot(np.roll(contour[:, 0], -1),
-                                                                                   contour[:, 1]))
-        (outers if area2 > 0 else holes).append(contour)
+        (outers if _area2(contour) > 0 else holes).append(contour)
     return outers, holes
 
 
@@ -400,20 +519,91 @@ def _to_shapely(section) -> Polygon | MultiPolygon:
     return MultiPolygon(polygons)
 
 
+def _fill_notches(ring: np.ndarray, budget: float, passes: int = 2) -> np.ndarray:
+    """Outward-only simplification of a closed ring (m, 2), mm, without repeated end point: removes reflex vertices
+    (notches) that lie within `budget` (mm) of the chord of their neighbours, in `passes` passes.
+
+    Removing a reflex vertex v between a and b adds the triangle a, v, b, whose points are within dev(v) of the old
+    boundary when the foot of v lies on the chord; each pass removes no two neighbours, so the region only grows,
+    by at most `passes`·budget (Hausdorff). Growing keeps every containment of the swept region. Returns `ring`
+    itself when nothing is removed.
+    """
+    if len(ring) < 6 or budget <= 0:
+        return ring
+    sign = 1.0 if _area2(ring) > 0 else -1.0  # interior on the left of a counter-clockwise ring
+    out = ring
+    for _ in range(passes):
+        m = len(out)
+        if m < 6:
+            break
+        before, after = _prev(out), _next(out)
+        chord, offset = after - before, out - before
+        chord2 = (chord * chord).sum(axis=1)
+        along = (offset * chord).sum(axis=1)
+        # sign·cross > 0: v is on the interior side of its chord, i.e. a reflex vertex
+        inward = sign * (chord[:, 0] * offset[:, 1] - chord[:, 1] * offset[:, 0])
+        notch = (inward >= 0) & (inward <= budget * np.sqrt(chord2)) & (along >= 0) & (along <= chord2) \
+            & (chord2 > 0)
+        # an independent set: even positions (the last one counts as odd when m is odd, it neighbours 0), and odd
+        # positions whose neighbours are no candidates
+        index = np.arange(m)
+        even = (index % 2 == 0) & ~((m % 2 == 1) & (index == m - 1))
+        drop = notch & (even | ~(_prev(notch) | _next(notch)))
+        if not drop.any():
+            break
+        out = out[~drop]
+    return out
+
+
+def _extend_edges(ring: np.ndarray, budget: float) -> np.ndarray:
+    """Outward-only simplification of a closed ring (m, 2), mm: removes edges v_i v_i+1 by extending their
+    neighbouring edges to their intersection w where the triangle v_i, w, v_i+1 has height ≤ `budget` (mm).
+
+    w lies beyond v_i on the line v_i−1 v_i and beyond v_i+1 on the line v_i+2 v_i+1, on the outer side, and both
+    base angles are acute, so the region gains exactly that triangle, all of whose points are within its height of
+    the removed edge. No two edges that share a vertex are removed in one call. Returns `ring` itself when nothing
+    is removed.
+    """
+    if len(ring) < 6 or budget <= 0:
+        return ring
+    sign = 1.0 if _area2(ring) > 0 else -1.0
+    after = _next(ring)
+    into, edge, back = ring - _prev(ring), after - ring, after - _next(after)  # v_i − v_i−1, v_i+1 − v_i, ...
+    den = into[:, 0] * back[:, 1] - into[:, 1] * back[:, 0]
+    safe = np.where(den == 0, 1.0, den)
+    s = (edge[:, 0] * back[:, 1] - edge[:, 1] * back[:, 0]) / safe  # w = v_i + s·into = v_i+1 + u·back
+    u = (edge[:, 0] * into[:, 1] - edge[:, 1] * into[:, 0]) / safe
+    w = ring + s[:, None] * into
+    length = np.sqrt((edge * edge).sum(axis=1))
+    offset = w - ring
+    height = -sign * (edge[:, 0] * offset[:, 1] - edge[:, 1] * offset[:, 0])  # > 0: w outside (right of a CCW edge)
+    ok = (den != 0) & (s > 0) & (u > 0) & (height >= 0) & (height <= budget * length) & (length > 0) \
+        & ((into * edge).sum(axis=1) > 0) & ((edge * back).sum(axis=1) < 0)  # acute base angles
+    m = len(ring)
+    index = np.arange(m)
+    even = (index % 2 == 0) & ~((m % 2 == 1) & (index == m - 1))
+    take = ok & (even | ~(_prev(ok) | _next(ok)))
+    if not take.any():
+        return ring
+    out = ring.copy()
+    out[take] = w[take]  # v_i moves to w; v_i+1 goes
+    return out[~_prev(take)]
+
+
 def _validate_outline(outline) -> np.ndarray:
     points = _as_points(outline, "outline", "(n, 2)")
     if len(points) < 3:
         raise ValueError(f"outline needs at least 3 vertices, got {len(points)}")
-    edge = np.roll(points, -1, axis=0) - points
+    edge = _next(points) - points
     length = np.linalg.norm(edge, axis=1)
     scale = float(np.abs(points).max()) or 1.0
     if (length <= 1e-12 * scale).any():
         raise ValueError("outline has repeated consecutive vertices; remove them")
-    turn = edge[:, 0] * np.roll(edge, -1, axis=0)[:, 1] - edge[:, 1] * np.roll(edge, -1, axis=0)[:, 0]
-    area2 = float((points[:, 0] * np.roll(points[:, 1], -1) - np.roll(points[:, 0], -1) * points[:, 1]).sum())
-    if area2 <= 0:
+    following = _next(edge)
+    turn = edge[:, 0] * following[:, 1] - edge[:, 1] * following[:, 0]
+    if _area2(points) <= 0:
         raise ValueError("outline must be counter-clockwise with positive area (reverse the vertex order)")
-    if (turn < -1e-9 * length * np.roll(length, -1)).any():
+    if (turn < -1e-9 * length * _next(length)).any():
         raise ValueError("outline must be convex (pass its convex hull, counter-clockwise)")
     return points
 
@@ -457,12 +647,7 @@ def swept_region(outline, segments: Sequence[MotionSegment], translations: Seque
         angles, accels, bounds = _adaptive_steps(outline, segment, tol - simplify)
         bound = max(bound, float(bounds.max()))
         n_poses += len(angles)
-        points, piece, X = _leading_pieces(outline, segment, angles, accels, int(steps_per_piece))
-        rel = outline - segment.pivot
-        # The start pose is the seed of the sweep (docs/sweep.md); the end pose only helps robustness.
-        sections.append(manifold3d.CrossSection([_pose(rel, angles[0], X[0])]))
-        sections.extend(_hull_sections(points, piece))
-        sections.append(manifold3d.CrossSection([_pose(rel, angles[-1], X[-1])]))
+        sections.extend(_segment_sections(outline, segment, angles, accels, int(steps_per_piece)))
     for corridor in translations:
         rel = outline - corridor.pivot
         ends = _pose(rel[None], corridor.theta, np.array([[corridor.x_from], [corridor.x_to]]))
@@ -484,7 +669,10 @@ def swept_region(outline, segments: Sequence[MotionSegment], translations: Seque
     if len(outers) != 1:
         raise ValueError("the segments and translations do not form one connected motion (the swept region "
                          f"has {len(outers)} separate parts); pass a continuous motion")
-    polygon = Polygon(outers[0])  # a swept convex part is simply connected: filling holes is conservative
+    ring = _extend_edges(_fill_notches(outers[0], _NOTCH_BUDGET * tol), _NOTCH_BUDGET * tol)
+    polygon = Polygon(ring)  # a swept convex part is simply connected: filling holes is conservative
+    if ring is not outers[0] and not polygon.is_valid:  # a filled notch crossed the boundary: do without
+        polygon = Polygon(outers[0])
     if not polygon.is_valid:  # e.g. a ring pinched at a point: a tiny extra dilation repairs it conservatively
         polygon = Polygon(shapely.buffer(polygon, 10 * _GRID_ALLOWANCE, join_style="mitre").exterior)
     return SweptRegion(polygon=polygon, certified_error=certified, n_poses=n_poses, raw=raw)

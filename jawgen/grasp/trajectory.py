@@ -119,12 +119,13 @@ class Trajectory:
     @cached_property
     def _accel_table(self) -> dict:
         """{side: [(θ0, θ1, grid (k,), |second difference| / h² at the interior nodes (k − 2,)), ...]} per smooth
-        piece, at most 0.05° apart (one vectorised pose evaluation per side, shared by every bound query)."""
+        piece, at most 0.02° apart like the trajectory's own samples: one vectorised pose evaluation per side, shared
+        by every bound query."""
         out = {}
         for side in ("right", "left"):
             rows = []
             for t0, t1, _ in self.segments(side):
-                n = max(64, int(np.ceil((t1 - t0) / np.radians(0.05))))
+                n = max(64, int(np.ceil((t1 - t0) / np.radians(0.02))))
                 th = np.linspace(t0, t1, n + 1)
                 h = th[1] - th[0]
                 X = self.offset(side, th)
