@@ -11,8 +11,7 @@ Wall time is `time.perf_counter` around the child; CPU time (user + system) and 
 (`resource.getrusage(RUSAGE_CHILDREN)` read in a one-off wrapper process per run, so each figure is that run's own).
 
 Goal: the run without the report within 3x of the import baseline (wall time, the headline). The CPU-time ratio is
-printed too: on a shared machine other jobs inflate wall times, CPU times much less (but `jawgen design` builds the two
-jaws in two threads, so its CPU time can exceed its wall time on an idle machine).
+printed too: on a shared machine other jobs inflate wall times, CPU times much less.
 Run: `python bench/bench_end_to_end.py [--repeats K]` (default 3, ~1 min). The last printed line is one JSON object.
 """
 from __future__ import annotations

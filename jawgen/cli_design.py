@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import json
-import os
 import sys
 from pathlib import Path
 
@@ -32,10 +31,8 @@ def cmd_design(args) -> int:
             # never replace something that is not jawgen output (a file, or a folder of the user's)
             raise PartError("output", f"{out} exists and is not a jawgen output folder (no design.json in it); "
                                       f"choose a new or empty folder with -o")
-        # one part: its two jaws may use two cores (a batch runs its parts in parallel instead)
         res = run(part, out, jaws=args.jaws, report=not args.no_report, verify=args.verify, sweep=args.sweep,
-                  simulate_with=args.simulate_with, robust=not args.no_robustness,
-                  workers=min(2, os.cpu_count() or 1))
+                  simulate_with=args.simulate_with, robust=not args.no_robustness)
     except OSError as exc:
         raise PartError("output", f"cannot write {out}: {exc.strerror or exc}; choose another folder with -o")
     doc = json.loads((out / "design.json").read_text())

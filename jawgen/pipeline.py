@@ -138,9 +138,8 @@ class RunResult:
 
 def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify: bool = False,
         sweep: str = "2d", simulate_with: str = "capsules", max_tries: int = 6, robust: bool = True,
-        robust_tries: int = 3, workers: int = 1) -> RunResult:
-    """Design `part` and write everything into `out_dir` (design.json, jaws, checks.json, report).
-    workers = 2 builds the two jaws in two threads (`cad.build.build_and_check`): the same output, sooner."""
+        robust_tries: int = 3) -> RunResult:
+    """Design `part` and write everything into `out_dir` (design.json, jaws, checks.json, report)."""
     from .grasp.search import design as search
 
     t0 = time.perf_counter()
@@ -164,7 +163,7 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
             for cand in (d.best,) + tuple(d.alternatives)[:max_tries - 1]:
                 trial = _with_best(d, cand)
                 _clear(tmp)
-                built = build_and_check(trial, tmp, styles=styles, sweep=sweep, workers=workers)
+                built = build_and_check(trial, tmp, styles=styles, sweep=sweep)
                 tried.append(built)
                 if built.checks.ok:
                     break
@@ -172,7 +171,7 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
                 d = result.design = trial
             elif len(tried) > 1:  # none passes: report the best-scored design's checks
                 _clear(tmp)
-                built = build_and_check(d, tmp, styles=styles, sweep=sweep, workers=workers)
+                built = build_and_check(d, tmp, styles=styles, sweep=sweep)
             doc = d.to_dict()
             if len(tried) > 1:
                 doc["design_choice"] = (f"alternative {len(tried) - 1} of the ranked list: the better-scored "

@@ -80,9 +80,8 @@ class Built:
     solids: dict = field(default_factory=dict)
 
 
-def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d", workers: int = 1) -> Built:
-    """Build the jaws of `design` in each style, check them, and write them into `folder` if every check passes.
-    workers = 2 builds the two jaws in two threads (the same files and checks, sooner on two cores)."""
+def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d") -> Built:
+    """Build the jaws of `design` in each style, check them, and write them into `folder` if every check passes."""
     from .. import checks as chk
     from . import export, profiles, solids
 
@@ -91,7 +90,7 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d",
     built = Built(inputs=inputs)
 
     def one_side(side):
-        """(profiles, solids, reports) of every style of one jaw; the two jaws share nothing they modify."""
+        """(profiles, solids, {style: reports}) of every style of one jaw (both styles share its sweep's air)."""
         profs, sols, reps = {}, {}, {}
         for style in styles:
             reps[style] = []
@@ -121,14 +120,7 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d",
                 reps[style].append(chk.CheckReport.of(extra))
         return profs, sols, reps
 
-    if workers > 1:
-        # shapely releases the GIL in its geometry operations, so the two jaws overlap on two cores
-        from concurrent.futures import ThreadPoolExecutor
-
-        with ThreadPoolExecutor(max_workers=2) as pool:
-            results = list(pool.map(one_side, ("right", "left")))
-    else:
-        results = [one_side(side) for side in ("right", "left")]
+    results = [one_side(side) for side in ("right", "left")]
     reports = []
     for style in styles:                                 # the serial order: by style, then right before left
         for profs, sols, reps in results:
