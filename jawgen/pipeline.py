@@ -163,13 +163,14 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
             for cand in (d.best,) + tuple(d.alternatives)[:max_tries - 1]:
                 trial = _with_best(d, cand)
                 _clear(tmp)
-                built = build_and_check(trial, tmp, styles=styles, sweep=sweep)
+                # fail fast: a jaw gap or profile failure rejects a candidate before its solids are made
+                built = build_and_check(trial, tmp, styles=styles, sweep=sweep, fail_fast=True)
                 tried.append(built)
                 if built.checks.ok:
                     break
             if built.checks.ok:
                 d = result.design = trial
-            elif len(tried) > 1:  # none passes: report the best-scored design's checks
+            else:  # none passes: report every check of the best-scored design
                 _clear(tmp)
                 built = build_and_check(d, tmp, styles=styles, sweep=sweep)
             doc = d.to_dict()

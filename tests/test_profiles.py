@@ -12,6 +12,7 @@ from shapely import affinity
 from shapely.geometry import Point, Polygon, box
 
 from jawgen.cad.profiles import (
+    QUAD_SEGS,
     GripperSpec,
     JawInputs,
     Tip,
@@ -173,14 +174,16 @@ def test_machinable_air_covers_and_is_union_of_tool_discs():
         # a union of tool discs: opening by the tool radius changes (almost) nothing
         cut = opening(air, r)
         residue = air.difference(cut)
-        sagitta = r * (1 - math.cos(math.pi / 128))  # buffer chords
+        sagitta = r * (1 - math.cos(math.pi / (4 * QUAD_SEGS)))  # buffer chords
         assert residue.area < (2 * sagitta + 1e-4) * air.exterior.length
         if not residue.is_empty:
             depth = shapely.distance(shapely.points(shapely.get_coordinates(residue)), cut.boundary)
             assert np.max(depth) < 5e-3
         # and it stays close: no point of air beyond max(c, r) of the sweep (plus chords)
         far = boundary_points(air, step=0.05)
-        assert np.max(shapely.distance(shapely.points(far), sweep)) <= max(c, r) * 1.001 + 1e-6
+        # (the circumscribed radius r / cos(π / 4 QUAD_SEGS) of the chords)
+        assert np.max(shapely.distance(shapely.points(far), sweep)) <= max(c, r) / math.cos(
+            math.pi / (4 * QUAD_SEGS)) * 1.0001 + 1e-6
 
 
 def test_effective_teeth_nose_for_point_tips():

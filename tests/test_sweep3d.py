@@ -4,6 +4,7 @@ One design (the shipped mesh part boss-lever) serves every test: its trajectory 
 outline extruded over its thickness), for which the 3D path must agree with the 2D one.
 """
 
+import math
 import time
 from pathlib import Path
 
@@ -197,14 +198,17 @@ def test_prism_jaw_agrees_with_the_2d_jaw(boss, prism, side):
     assert jaw3.volume() == pytest.approx(jaw2.volume(), rel=1e-4)
     # The bands rebuild the 2D profile's material with the same operations but not bit for bit (the profile
     # snaps vertices within ~2e-4 mm of a tooth circle onto it, its outer faces sit up to ~1e-4 mm inside the
-    # block, closings are applied once more): they agree to within the checks' tolerance, and where the 3D jaw
-    # has material the 2D one lacks, it keeps the clearance from the sweep.
+    # block, closings are applied once more): they agree to within the checks' tolerance or two chord sagittas of
+    # the largest arc (tool or tip radius; each construction's arcs are chords of the true ones), and where the 3D
+    # jaw has material the 2D one lacks, it keeps the clearance from the sweep.
     assert jaw3.bounding_box() == pytest.approx(jaw2.bounding_box(), abs=5e-4)
     spec = boss["inputs"][side].spec
     zones = s3.tooth_zones(boss["profiles"][side].teeth, spec)
+    radius = max([spec.tool_radius] + [t.radius for t in boss["profiles"][side].teeth])
+    agree = max(checks.TOL, 2 * radius * (1 - math.cos(math.pi / (4 * profiles.QUAD_SEGS))))
     for y in (-5.0, 0.0, 5.0):  # through the finger and, at y = -5, the counterbores
         a, b = slice_xz(jaw3, y), slice_xz(jaw2, y)
-        assert shapely.hausdorff_distance(a, b) < checks.TOL
+        assert shapely.hausdorff_distance(a, b) < agree
         assert a.symmetric_difference(b).area < 2e-4 * b.area
         extra = shapely.difference(a, b).difference(zones)
         assert shapely.distance(extra, boss["inputs"][side].sweep) >= spec.clearance - 1e-4

@@ -80,55 +80,31 @@ class Built:
     solids: dict = field(default_factory=dict)
 
 
-def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d") -> Built:
-    """Build the jaws of `design` in each style, check them, and write them into `folder` if every check passes."""
+def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d", fail_fast: bool = False) -> Built:
+    """Build the jaws of `design` in each style, check them, and write them into `folder` if every check passes.
+
+    The profiles come first, then the jaw-to-jaw gap (2D only), then the solids and every jaw's checks.  With
+    fail_fast, a profile that cannot be built or a failed jaw gap ends the build there (checks.json then holds the
+    checks made so far): the pipeline tries its ranked alternatives that way and rebuilds in full for its report."""
     from .. import checks as chk
     from . import export, profiles, solids
 
     folder = Path(folder)
     inputs = jaw_inputs(design)
     built = Built(inputs=inputs)
-
-    def one_side(side):
-        """(profiles, solids, {style: reports}) of every style of one jaw (both styles share its sweep's air)."""
-        profs, sols, reps = {}, {}, {}
-        for style in styles:
-            reps[style] = []
-            make = profiles.tips_profile if style == "tips" else profiles.swept_profile
+    reports = {}                                          # (side, style) -> [CheckReport]
+    for style in styles:
+        make = profiles.tips_profile if style == "tips" else profiles.swept_profile
+        for side in ("right", "left"):
             try:
-                prof = make(inputs[side])
+                built.profiles[(side, style)] = make(inputs[side])
+                reports[(side, style)] = []
             except ValueError as exc:  # the profile cannot be built (e.g. the sweep cuts a tooth's neck)
-                reps[style].append(chk.CheckReport.of([chk.Check("profile", False, None, None,
-                                                                 {"label": f"{side} jaw ({style})"}, str(exc))]))
-                continue
-            extra = []
-            if sweep == "3d" and style == "swept":
-                # the jaw follows the part's real 3D sweep (thinner places get more material), checked in 3D too
-                from . import sweep3d
-
-                mesh, traj, op = sweep3d.planar_mesh(design.part), design.best.traj, _opening(design)
-                sw = sweep3d.sweep3d(mesh, traj, side, SWEEP_TOL, opening=op)
-                solid = sweep3d.swept3d_jaw(prof, sw, inputs[side], "swept")
-                extra.append(sweep3d.check_clearance_3d(
-                    solid, mesh, traj, side, np.linspace(0, traj.theta_d, 61), inputs[side].spec.clearance,
-                    teeth=prof.teeth, spec=inputs[side].spec, opening=op, label=f"{side} jaw (swept, 3d)"))
-            else:
-                solid = solids.jaw_solid(prof, inputs[side])
-            profs[(side, style)], sols[(side, style)] = prof, solid
-            reps[style].append(chk.run_checks(prof, solid, inputs[side], label=f"{side} jaw ({style})"))
-            if extra:
-                reps[style].append(chk.CheckReport.of(extra))
-        return profs, sols, reps
-
-    results = [one_side(side) for side in ("right", "left")]
-    reports = []
-    for style in styles:                                 # the serial order: by style, then right before left
-        for profs, sols, reps in results:
-            built.profiles.update({k: v for k, v in profs.items() if k[1] == style})
-            built.solids.update({k: v for k, v in sols.items() if k[1] == style})
-            reports.extend(reps[style])
+                reports[(side, style)] = [chk.CheckReport.of([chk.Check(
+                    "profile", False, None, None, {"label": f"{side} jaw ({style})"}, str(exc))])]
     traj = design.best.traj
     shift = float(traj.left_in_right([traj.theta_d * (1 - 1e-12)])[0])
+    gaps = []
     for style in styles:
         right, left = built.profiles.get(("right", style)), built.profiles.get(("left", style))
         if right is None or left is None:
@@ -137,11 +113,37 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d")
 
         gap = float(right.polygon.distance(aff.translate(left.polygon, xoff=shift)))
         need = min(profiles.JAW_GAP / 2, design.part.gripper.clearance)
-        reports.append(chk.CheckReport.of([chk.Check(
+        gaps.append(chk.CheckReport.of([chk.Check(
             "jaw_gap", gap >= need, gap, need, {"label": f"both jaws ({style})", "angle_deg": float(
                 np.degrees(traj.theta_d))},
             f"the two {style} jaws are {gap:.4g} mm apart at θd (need >= {need:.3g} mm)"
             + ("" if gap >= need else ": they would collide; choose other tips or a smaller part clearance"))]))
+    early_fail = any(not r.ok for rs in reports.values() for r in rs) or any(not r.ok for r in gaps)
+    if not (fail_fast and early_fail):
+        for style in styles:
+            for side in ("right", "left"):
+                prof = built.profiles.get((side, style))
+                if prof is None:
+                    continue
+                if sweep == "3d" and style == "swept":
+                    # the jaw follows the part's real 3D sweep (thinner places get more material), checked in 3D
+                    from . import sweep3d
+
+                    mesh, op = sweep3d.planar_mesh(design.part), _opening(design)
+                    sw = sweep3d.sweep3d(mesh, traj, side, SWEEP_TOL, opening=op)
+                    solid = sweep3d.swept3d_jaw(prof, sw, inputs[side], "swept")
+                    extra = [sweep3d.check_clearance_3d(
+                        solid, mesh, traj, side, np.linspace(0, traj.theta_d, 61), inputs[side].spec.clearance,
+                        teeth=prof.teeth, spec=inputs[side].spec, opening=op, label=f"{side} jaw (swept, 3d)")]
+                else:
+                    solid, extra = solids.jaw_solid(prof, inputs[side]), []
+                built.solids[(side, style)] = solid
+                reports[(side, style)].append(chk.run_checks(prof, solid, inputs[side],
+                                                             label=f"{side} jaw ({style})"))
+                if extra:
+                    reports[(side, style)].append(chk.CheckReport.of(extra))
+    # the order of checks.json: by style, right before left, then the gaps
+    reports = [r for style in styles for side in ("right", "left") for r in reports[(side, style)]] + gaps
     built.checks = chk.merge_reports(reports)
     (folder / "checks.json").write_text(chk.report_json(built.checks), encoding="utf-8")
     built.files.append("checks.json")

@@ -36,8 +36,10 @@ from shapely.ops import nearest_points
 
 from ..part import Gripper
 
-#: Segments per quarter circle for every buffer: chord sagitta r (1 - cos(pi/128)) = 3.0e-4 r.
-QUAD_SEGS = 32
+#: Segments per quarter circle for every buffer: chord sagitta r (1 - cos(pi/64)) = 1.2e-3 r (1.2 µm on the default
+#: 1 mm tool radius), always on the side of more air (dilations use the circumscribed radius).  32 halved no check's
+#: margin that matters and cost 1.5x the jaw build time (2026-12-14: 0.87 → 0.56 s CPU for the lever's four jaws).
+QUAD_SEGS = 16
 #: Half the angle subtended by one chord of a buffered circle (rad).
 _HALF_STEP = math.pi / (4 * QUAD_SEGS)
 #: A vertex this close (relative to max(1, r)) to a tooth circle lies on it (buffers keep disc vertices exact).
