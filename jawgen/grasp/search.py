@@ -245,6 +245,7 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
     choices.sort(key=lambda c: (-c[2], c[0], c[1]))
     keep = max_alternatives + 1
     found_scores = {}                                  # design key -> score
+    side_cache = {}                                    # (side, first-tip height) -> FixturingCandidates
     for dA, ap_centre, margin_pt in choices:
         bounded = len(found_scores) >= keep and not exhaustive
         if bounded:
@@ -260,7 +261,7 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
         except ValueError as exc:        # a tip loses the part between the verdict's samples
             traj_fail.append(str(exc))
             continue
-        fx = _fixturing(part, traj, opening, tol, per_side, L)
+        fx = _fixturing(part, traj, opening, tol, per_side, L, side_cache)
         if fx is None:
             access_fail.append((dA, ap_centre))
             continue
@@ -386,9 +387,10 @@ class _Fixturing:
         return float(self.other_scores().max()) if self.q.size else -np.inf
 
 
-def _fixturing(part, traj, opening, tol, per_side, L):
+def _fixturing(part, traj, opening, tol, per_side, L, cache=None):
     """Accessible B, B' placements for one (dA, dA') and the closure margin of every pair; None if B or B' has
-    no accessible placement."""
+    no accessible placement.  cache: an optional dict {(side, first-tip height): FixturingCandidates} shared by the
+    calls of one search."""
     g, r, grip = part.geometry, traj.tip_radius, part.gripper
     th_d = traj.theta_d * (1 - 1e-12)
     pd = pose(g, [th_d])
@@ -397,8 +399,18 @@ def _fixturing(part, traj, opening, tol, per_side, L):
     heights = np.linspace(z0, top + r, per_side + 2)[1:-1]
     gap = max(ACCESS_MIN_GAP, 5e-4 * L)       # a first touch the physics can resolve, not a numerical one
     # the earlier poses' region certified to an eighth of that gap: it overshoots the poses by < 1/4 of the gap
-    cB = fixturing_candidates(traj, "right", heights, tol, opening, tol=gap / 8, min_gap=gap)
-    cBp = fixturing_candidates(traj, "left", heights, tol, opening, tol=gap / 8, min_gap=gap)
+    # a jaw's motion, so its fixturing candidates, depend on its own first tip only: B' is the same for every dA
+    found = []
+    for side in ("right", "left"):
+        key = (side, traj.tip_height(side))
+        if cache is None or key not in cache:
+            c = fixturing_candidates(traj, side, heights, tol, opening, tol=gap / 8, min_gap=gap)
+            if cache is None:
+                found.append(c)
+                continue
+            cache[key] = c
+        found.append(cache[key])
+    cB, cBp = found
     # the first tips at θd
     cA = disc_contact(pd, traj.d_A, r, "right")
     cAp = disc_contact(pd, traj.d_A_prime, r, "left")

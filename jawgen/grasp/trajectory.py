@@ -31,7 +31,9 @@ class Trajectory:
     """Poses of the part relative to both jaws for θ in [0, θd].
 
     d_A, d_A_prime: tip-centre heights (mm); tip_radius (mm); a_x: jaw-frame x of each first tip's centre
-    {"right": .., "left": ..}; breaks: angles where the motion is not smooth (landings, tip contact changes).
+    {"right": .., "left": ..}; breaks: angles where the motion is not smooth (landings, tip contact changes);
+    side_breaks: {side: the breaks of that jaw's motion} — 0, θd, the landings and its own tip's contact changes (a
+    jaw's motion depends on its own tip only, so it is the same for every height of the other tip).
     """
 
     geometry: Geometry
@@ -41,6 +43,7 @@ class Trajectory:
     tip_radius: float
     a_x: dict
     breaks: tuple
+    side_breaks: dict = None
 
     def tip_height(self, side: str) -> float:
         return self.d_A if side == "right" else self.d_A_prime
@@ -75,7 +78,7 @@ class Trajectory:
     def segments(self, side: str):
         """Smooth pieces of the motion for the certified sweep: [(θ0, θ1, pivot body coords (2,)), ...]."""
         out = []
-        b = list(self.breaks)
+        b = list(self.breaks if self.side_breaks is None else self.side_breaks[side])
         for t0, t1 in zip(b[:-1], b[1:]):
             if t1 - t0 <= 1e-12:
                 continue
@@ -110,11 +113,12 @@ class Trajectory:
         if d2.size == 0:
             return 0.0
         h = th[1] - th[0]
-        nodes = th[1:-1]
-        near = (nodes >= t0 - h) & (nodes <= t1 + h)
-        if not near.any():
-            near = np.abs(nodes - mid) == np.abs(nodes - mid).min()
-        return float(safety * d2[near].max())
+        nodes = th[1:-1]                                  # increasing: the stencils meeting [t0, t1] are a slice
+        lo, hi = int(np.searchsorted(nodes, t0 - h, "left")), int(np.searchsorted(nodes, t1 + h, "right"))
+        if hi <= lo:                                      # [t0, t1] between two nodes: the nearer one
+            k = int(np.clip(np.searchsorted(nodes, mid), 1, len(nodes) - 1))
+            lo, hi = (k - 1, k) if abs(nodes[k - 1] - mid) <= abs(nodes[k] - mid) else (k, k + 1)
+        return float(safety * d2[lo:hi].max())
 
     @cached_property
     def _accel_table(self) -> dict:
@@ -168,15 +172,17 @@ def trajectory(geometry: Geometry, theta_d: float, d_A: float, d_A_prime: float,
         a_x[side] = float(c.centre[0, 0] - c.point[0, 0])      # = r·n_x: the contact at θ = 0 is at x = 0
     # breaks: landings and the angles where a first tip changes edge (the motion has a kink there for point tips)
     angles, _ = landing_angles(geometry.vertices)
-    br = [0.0, theta_d] + [float(a) for a in angles[1:] if 0 < a < theta_d]
+    shared = [0.0, theta_d] + [float(a) for a in angles[1:] if 0 < a < theta_d]   # both jaws' breaks
     th = np.linspace(0.0, theta_d * (1 - 1e-12), max(int(np.ceil(theta_d / step)), 2) + 1)
+    side_breaks = {}
     for side, h in (("right", d_A), ("left", d_A_prime)):
         ids = _contact_id(geometry, th, h, tip_radius, side)
         if np.any(ids == -1):                                    # −2 − (−1): neither an edge nor a vertex
             lost = float(np.degrees(th[np.argmax(ids == -1)]))
             raise ValueError(f"the {side} jaw's first tip at {h} mm loses the part at {lost:.3f}°")
         change = np.flatnonzero(ids[1:] != ids[:-1])
-        if change.size:
-            br.extend(_refine_changes(geometry, th[change], th[change + 1], ids[change], h, tip_radius, side))
+        own = _refine_changes(geometry, th[change], th[change + 1], ids[change], h, tip_radius, side) \
+            if change.size else []
+        side_breaks[side] = tuple(sorted(set(shared + own)))
     return Trajectory(geometry, float(theta_d), float(d_A), float(d_A_prime), float(tip_radius), a_x,
-                      tuple(sorted(set(br))))
+                      tuple(sorted(set(side_breaks["right"]) | set(side_breaks["left"]))), side_breaks)
