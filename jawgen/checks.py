@@ -163,6 +163,7 @@ def check_material_penetration(profile: JawProfile, inputs: JawInputs, *, tol: f
     discs = shapely.union_all([disc(t.centre, _excluded_radius(t, design[t.name], inputs)) for t in profile.teeth])
     rest = profile.polygon.difference(discs)
     thetas, polys = _poses(inputs)
+    shapely.prepare(rest)                                  # one geometry against hundreds of poses
     hits = np.flatnonzero(shapely.intersects(rest, polys))
     depth = np.zeros(len(polys))
     for i in hits:
@@ -341,12 +342,15 @@ def check_tool_radius(profile: JawProfile, inputs: JawInputs) -> Check:
     pieces = [g for g in getattr(residue, "geoms", [residue]) if not g.is_empty and g.area > 0]
     area = float(sum(p.area for p in pieces))
     depth, where_pt = 0.0, None
-    cut_boundary = cut.boundary
-    for piece in pieces:
-        coords = shapely.get_coordinates(piece)
+    if pieces:
+        # every residue vertex's distance to the cut boundary in one call (the first deepest point wins, as a loop
+        # over the pieces in order would find it)
+        cut_boundary = cut.boundary
+        shapely.prepare(cut_boundary)
+        coords = shapely.get_coordinates(np.array(pieces, dtype=object))
         d = shapely.distance(shapely.points(coords), cut_boundary)
         i = int(np.argmax(d))
-        if d[i] > depth:
+        if d[i] > 0.0:
             depth, where_pt = float(d[i]), [float(v) for v in coords[i]]
     # buffer chords (sagitta s = R (1 - cos(pi / 4 QUAD_SEGS))) leave slivers of about 2 s per unit length
     sagitta = tool * (1.0 - math.cos(math.pi / (4 * QUAD_SEGS)))
