@@ -2,7 +2,10 @@
 
 import io
 import math
+import subprocess
+import sys
 import zipfile
+from pathlib import Path
 
 import ezdxf
 import numpy as np
@@ -13,6 +16,7 @@ from jawgen.cad import export
 from jawgen.cad.profiles import grasp_pose, swept_profile, synthetic_inputs, tip_distances, tips_profile
 from jawgen.cad.solids import jaw_solid, to_trimesh
 
+ROOT = Path(__file__).resolve().parent.parent
 SQUARE = [[0, 0], [20, 0], [20, 20], [0, 20]]
 TD = math.radians(30)
 
@@ -105,7 +109,8 @@ def test_dxf_reads_back_audits_clean_and_has_exact_tip_arcs(jaws, tmp_path):
 
 def test_dxf_bytes_do_not_depend_on_time(jaws, monkeypatch):
     prof = jaws[("right", "tips")][0]
-    first = export.dxf_bytes(prof)
+    first = export.dxf_bytes_ezdxf(prof)
+    assert export.dxf_bytes(prof) == first
     import datetime as dt
 
     import ezdxf.document
@@ -116,8 +121,136 @@ def test_dxf_bytes_do_not_depend_on_time(jaws, monkeypatch):
             return dt.datetime(2031, 5, 6, 7, 8, 9)
 
     monkeypatch.setattr(ezdxf.document, "datetime", Later)
-    assert export.dxf_bytes(prof) == first
+    assert export.dxf_bytes_ezdxf(prof) == first
     assert ezdxf.options.write_fixed_meta_data_for_testing is False  # the global option is restored
+
+
+# ------------------------------------------------------------------- fast DXF writer against the ezdxf reference
+PARTS = ("videotape-lever", "triangle", "hexagon")
+
+
+@pytest.fixture(scope="module")
+def real_profiles():
+    """{label: JawProfile} of real parts: both styles and sides, and each mirrored (as a mirrored part's files)."""
+    import jawgen
+    from jawgen.cad import profiles
+    from jawgen.cad.build import jaw_inputs
+    from jawgen.grasp.search import design
+
+    out = {}
+    for name in PARTS:
+        inputs = jaw_inputs(design(jawgen.load_part(ROOT / "parts" / f"{name}.toml")))
+        for make in (profiles.tips_profile, profiles.swept_profile):
+            for side in ("right", "left"):
+                prof = make(inputs[side])
+                out[f"{name}-{side}-{prof.style}"] = prof
+                out[f"{name}-{side}-{prof.style}-mirrored"] = profiles.mirror_profile(prof)
+    return out
+
+
+def _with_interiors(prof, n):
+    """prof with n small discs cut out of its block (interior rings), the rest unchanged."""
+    from dataclasses import replace
+
+    from shapely.geometry import Point
+
+    x0, z0, x1, z1 = prof.mount
+    polygon = prof.polygon
+    for i in range(n):
+        polygon = polygon.difference(Point(x0 + (x1 - x0) * (i + 1) / (n + 1), (z0 + z1) / 2 - 2.0).buffer(0.4))
+    assert len(polygon.interiors) == n
+    return replace(prof, polygon=polygon)
+
+
+def _odd_numbers(prof):
+    """prof with coordinates and radii whose str() needs an exponent, a sign or numpy scalars, and no arcs."""
+    from dataclasses import replace
+
+    from shapely.geometry import Polygon
+
+    from jawgen.cad.profiles import MountHole
+
+    polygon = Polygon([(0.0, 0.0), (1e-07, -0.0), (123456789.125, 1e16), (-2.5e-05, 3.0)])
+    holes = (MountHole(np.array([-0.0, 1e-05]), np.float64(3.4), 1e-05, 1.0),
+             MountHole(np.array([1e20, -7.0]), 3, 6.5, 1.0))
+    return replace(prof, polygon=polygon, arcs=(), holes=holes)
+
+
+def _edge_profiles(jaws):
+    prof = jaws[("right", "swept")][0]
+    from dataclasses import replace
+
+    return {"one-interior": _with_interiors(prof, 1), "three-interiors": _with_interiors(prof, 3),
+            "no-holes": replace(prof, holes=()), "odd-numbers": _odd_numbers(prof),
+            **{f"synthetic-{side}-{style}": p for (side, style), (p, _, _) in jaws.items()}}
+
+
+def _same_ezdxf() -> bool:
+    """The installed ezdxf is the one the fast writer's template was made with (byte identity is only promised
+    then; after an upgrade the read-back test still checks the content, and the template wants regenerating)."""
+    from jawgen.cad import dxf_template
+
+    return dxf_template.EZDXF_VERSION == ezdxf.__version__
+
+
+def test_fast_dxf_writer_matches_the_ezdxf_reference_byte_for_byte(jaws, real_profiles):
+    if not _same_ezdxf():
+        pytest.skip(f"template from another ezdxf than {ezdxf.__version__}: regenerate (export.dxf_template_source)")
+    cases = {**real_profiles, **_edge_profiles(jaws)}
+    assert sum(len(p.polygon.interiors) for p in cases.values()) >= 4
+    for label, prof in cases.items():
+        fast, reference = export.dxf_bytes(prof), export.dxf_bytes_ezdxf(prof)
+        if fast != reference:  # show the first differing line, not two 200 kB blobs
+            a, b = fast.decode().split("\n"), reference.decode().split("\n")
+            i = next((i for i, (x, y) in enumerate(zip(a, b)) if x != y), min(len(a), len(b)))
+            pytest.fail(f"{label}: line {i + 1}: fast {a[i:i + 3]!r} != ezdxf {b[i:i + 3]!r}")
+
+
+def test_fast_dxf_file_reads_back_audits_clean_with_the_same_entities(jaws, real_profiles, tmp_path):
+    cases = {"lever": real_profiles["videotape-lever-right-swept"], **_edge_profiles(jaws)}
+    for label, prof in cases.items():
+        path = export.write_dxf(tmp_path / f"{label}.dxf", prof)
+        doc = ezdxf.readfile(path)
+        assert not doc.audit().has_errors, label
+        reference = ezdxf.read(io.StringIO(export.dxf_bytes_ezdxf(prof).decode()))
+        got, want = list(doc.modelspace()), list(reference.modelspace())
+        assert len(got) == len(want) == 1 + len(prof.polygon.interiors) + 2 * len(prof.holes)
+        for a, b in zip(got, want):
+            assert (a.dxftype(), a.dxf.layer) == (b.dxftype(), b.dxf.layer), label
+            if _same_ezdxf():
+                assert (a.dxf.handle, a.dxf.owner) == (b.dxf.handle, b.dxf.owner), label
+            if a.dxftype() == "LWPOLYLINE":
+                assert a.closed and list(a.get_points("xyseb")) == list(b.get_points("xyseb"))
+            else:
+                assert (a.dxf.center, a.dxf.radius) == (b.dxf.center, b.dxf.radius)
+        if _same_ezdxf():
+            assert doc.header["$HANDSEED"] == reference.header["$HANDSEED"]
+
+
+def test_fast_dxf_writer_does_not_import_ezdxf(tmp_path):
+    code = (
+        "import math, sys\n"
+        "from jawgen.cad import export\n"
+        "from jawgen.cad.profiles import synthetic_inputs, tips_profile\n"
+        f"inputs = synthetic_inputs({SQUARE!r}, {TD!r}, [('A', 18.0, 1.0, 0.0), ('B', 14.0, 1.0, {TD!r})],"
+        " side='right', n_poses=61)\n"
+        "prof = tips_profile(inputs)\n"
+        "before = 'ezdxf' in sys.modules\n"
+        "data = export.dxf_bytes(prof)\n"
+        f"export.write_dxf({str(tmp_path / 'x.dxf')!r}, prof)\n"
+        "print(before, any(m == 'ezdxf' or m.startswith('ezdxf.') for m in sys.modules), len(data) > 0)\n"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
+    assert result.stdout.split() == ["False", "False", "True"], result.stderr
+
+
+def test_dxf_template_is_what_ezdxf_writes_today():
+    from jawgen.cad import dxf_template
+
+    if not _same_ezdxf():
+        pytest.skip(f"template from ezdxf {dxf_template.EZDXF_VERSION}, installed {ezdxf.__version__}: regenerate it "
+                    f"(export.dxf_template_source)")
+    assert Path(dxf_template.__file__).read_text(encoding="utf-8") == export.dxf_template_source()
 
 
 def test_assembly_glb_and_stl(jaws, tmp_path):

@@ -6,7 +6,8 @@ writer writes exactly the path it is given, and identical input gives identical 
 and objects is fixed.
 
 3MF is written with the standard library: trimesh's 3MF exporter needs lxml (not a jawgen dependency) and puts
-random UUIDs into the file.
+random UUIDs into the file. DXF is written from a template of ezdxf's output (without importing ezdxf, see the
+DXF section); the ezdxf writer is kept as the reference it is tested against.
 """
 
 from __future__ import annotations
@@ -133,30 +134,53 @@ def read_3mf(path_or_bytes) -> dict:
 
 
 # ------------------------------------------------------------------------------------------------ DXF
+# Two writers of one file. `dxf_bytes` (the one jawgen runs) writes the ENTITIES section itself and takes every
+# other byte from jawgen/cad/dxf_template.py, the boilerplate ezdxf writes for this document: importing ezdxf
+# (fontTools, pyparsing, ssl, ...) and building its document cost more than all other DXF work together.
+# `dxf_bytes_ezdxf` builds and writes the document with ezdxf; it is the reference the fast writer is tested
+# against byte for byte (tests/test_export.py), and `dxf_template_source` regenerates the template from it.
+
+_DXF_LAYERS = (("PROFILE", 7), ("HOLES", 1), ("CBORE", 3))
+
+
+def _dxf_empty_document():
+    """The ezdxf R2010 document (units mm, layers PROFILE / HOLES / CBORE) before any entity is added."""
+    import ezdxf
+
+    doc = ezdxf.new("R2010", setup=True)
+    doc.units = ezdxf.units.MM
+    doc.header["$MEASUREMENT"] = 1
+    for name, colour in _DXF_LAYERS:
+        doc.layers.add(name, color=colour)
+    return doc
+
+
+def _dxf_rings(profile):
+    """(exterior, bulges, interiors) of the profile's polygon oriented counter-clockwise: exterior (N, 2) and
+    each interior (M, 2) vertex arrays without the closing vertex (mm), bulges (N,) per exterior segment."""
+    from shapely.geometry.polygon import orient
+
+    from jawgen.cad.profiles import segment_bulges
+
+    polygon = orient(profile.polygon, 1.0)
+    ring = np.asarray(polygon.exterior.coords)[:-1]
+    interiors = [np.asarray(interior.coords)[:-1] for interior in polygon.interiors]
+    return ring, segment_bulges(polygon, profile.arcs), interiors
+
+
 def dxf_document(profile):
     """An ezdxf R2010 document (units mm) of a jaw profile in its XZ frame (DXF X = x, DXF Y = z).
 
     Layers: PROFILE (closed LWPOLYLINEs; segments that follow a tooth circle carry its bulge, so tooth arcs are
     exact), HOLES (bolt holes, circles) and CBORE (counterbores, circles, machined from the -Y face).
     """
-    import ezdxf
-    from shapely.geometry.polygon import orient
-
-    from jawgen.cad.profiles import segment_bulges
-
-    doc = ezdxf.new("R2010", setup=True)
-    doc.units = ezdxf.units.MM
-    doc.header["$MEASUREMENT"] = 1
-    for name, colour in (("PROFILE", 7), ("HOLES", 1), ("CBORE", 3)):
-        doc.layers.add(name, color=colour)
+    doc = _dxf_empty_document()
     msp = doc.modelspace()
-    polygon = orient(profile.polygon, 1.0)
-    ring = np.asarray(polygon.exterior.coords)[:-1]
-    bulges = segment_bulges(polygon, profile.arcs)
+    ring, bulges, interiors = _dxf_rings(profile)
     points = [(float(x), float(z), 0.0, 0.0, float(b)) for (x, z), b in zip(ring, bulges)]
     msp.add_lwpolyline(points, format="xyseb", close=True, dxfattribs={"layer": "PROFILE"})
-    for interior in polygon.interiors:
-        msp.add_lwpolyline([(float(x), float(z)) for x, z in np.asarray(interior.coords)[:-1]], format="xy",
+    for interior in interiors:
+        msp.add_lwpolyline([(float(x), float(z)) for x, z in interior], format="xy",
                            close=True, dxfattribs={"layer": "PROFILE"})
     for hole in profile.holes:
         centre = (float(hole.centre[0]), float(hole.centre[1]))
@@ -182,18 +206,148 @@ class _FixedDxfMetadata:
         return False
 
 
-def dxf_bytes(profile) -> bytes:
-    """DXF text (as bytes) of a profile, with fixed dates and GUIDs so identical input gives identical bytes."""
+def _ezdxf_text(make_document) -> str:
+    """DXF text of the document make_document() builds, written by ezdxf with fixed metadata."""
     stream = io.StringIO()
     with _FixedDxfMetadata():  # creation stamps CREATED_BY_EZDXF, writing $TDUPDATE and WRITTEN_BY_EZDXF
-        doc = dxf_document(profile)
+        doc = make_document()
         # the CLASSES section's order follows a set's (hash-seed dependent) order: sort it for identical bytes
         from collections import OrderedDict
 
         doc.classes.add_required_classes(doc.dxfversion)
         doc.classes.classes = OrderedDict(sorted(doc.classes.classes.items()))
         doc.write(stream)
-    return stream.getvalue().encode(doc.output_encoding)
+    assert doc.output_encoding == "utf-8"  # R2010+: what dxf_bytes encodes with
+    return stream.getvalue()
+
+
+def dxf_bytes_ezdxf(profile) -> bytes:
+    """The reference DXF (bytes) of a profile, built and written by ezdxf (imported here, slow): fixed dates and
+    GUIDs, so identical input gives identical bytes. dxf_bytes must return exactly these bytes."""
+    return _ezdxf_text(lambda: dxf_document(profile)).encode("utf-8")
+
+
+# The fields of the ezdxf boilerplate that depend on the number of entities: ezdxf hands out handles in order,
+# the entities take the ones from FIRST_HANDLE on, and writing then creates the APPIDs HATCHBACKGROUNDCOLOR and
+# EZDXF and the DICTIONARYVAR WRITTEN_BY_EZDXF (referenced by its dictionary) with the next three; $HANDSEED is
+# the handle after those. dxf_template.CHUNKS is the text between these fields, in this order.
+_DXF_SLOTS = ("handseed", "appid_hatchbackgroundcolor", "appid_ezdxf", "entities", "dictvar_reference",
+              "dictvar_handle")
+
+
+def _dxf_fields(first: int, n_entities: int, entities: str) -> dict:
+    """{slot: text} of the handle-dependent fields for n_entities entities (text entities) from handle first."""
+    after = first + n_entities
+    return {"handseed": f"{after + 3:X}", "appid_hatchbackgroundcolor": f"{after:X}",
+            "appid_ezdxf": f"{after + 1:X}", "entities": entities, "dictvar_reference": f"{after + 2:X}",
+            "dictvar_handle": f"{after + 2:X}"}
+
+
+def dxf_template_source() -> str:
+    """Python source of jawgen/cad/dxf_template.py, cut from the DXF ezdxf writes for a document with no entity
+    (imports ezdxf). Regenerate the module after an ezdxf upgrade changes the reference's bytes:
+
+        from pathlib import Path; from jawgen.cad import dxf_template, export
+        Path(dxf_template.__file__).write_text(export.dxf_template_source(), encoding="utf-8")
+    """
+    import ezdxf
+
+    box = {}
+
+    def make():
+        box["doc"] = doc = _dxf_empty_document()
+        box["first"] = int(str(doc.entitydb.handles), 16)  # the next free handle, taken by the first entity
+        box["owner"] = doc.modelspace().block_record_handle
+        return doc
+
+    text = _ezdxf_text(make)
+    fields = _dxf_fields(box["first"], 0, "")
+    # each field as it appears in the text, with enough context to be unique
+    marks = {"handseed": "  9\n$HANDSEED\n  5\n{}\n",
+             "appid_hatchbackgroundcolor": "  0\nAPPID\n  5\n{}\n",
+             "appid_ezdxf": "  0\nAPPID\n  5\n{}\n",
+             "entities": "  0\nSECTION\n  2\nENTITIES\n{}  0\nENDSEC\n",
+             "dictvar_reference": "  3\nWRITTEN_BY_EZDXF\n350\n{}\n",
+             "dictvar_handle": "  0\nDICTIONARYVAR\n  5\n{}\n"}
+    chunks, rest = [], text
+    for slot in _DXF_SLOTS:
+        before, after = marks[slot].split("{}")
+        mark = before + fields[slot] + after
+        if text.count(mark) != 1:
+            raise RuntimeError(f"DXF template: {slot} ({mark!r}) is not exactly once in ezdxf's output")
+        head, _, rest = rest.partition(mark)
+        chunks.append(head + before)
+        rest = after + rest
+    chunks.append(rest)
+    lines = [
+        '"""The fixed text of the DXF files jawgen writes (generated by jawgen.cad.export.dxf_template_source; do not',
+        'edit): everything ezdxf writes for jawgen\'s R2010 document except the ENTITIES section and the handles that',
+        'depend on the number of entities. dxf_bytes fills those in; tests/test_export.py checks the result against',
+        'ezdxf byte for byte."""',
+        "",
+        "#: the ezdxf version the text was cut from",
+        f"EZDXF_VERSION = {ezdxf.__version__!r}",
+        f"#: handle of the first entity (hex {box['first']:X})",
+        f"FIRST_HANDLE = {box['first']}",
+        "#: owner handle of every entity: the model space's BLOCK_RECORD",
+        f"OWNER = {box['owner']!r}",
+        "#: the text before, between and after the fields (export._DXF_SLOTS):",
+        f"#: {', '.join(_DXF_SLOTS)}",
+        "CHUNKS = (",
+    ]
+    for chunk in chunks:
+        lines.append("    (")
+        lines += [f"        {line!r}" for line in chunk.splitlines(keepends=True)] or ["        ''"]
+        lines.append("    ),")
+    lines.append(")")
+    return "\n".join(lines) + "\n"
+
+
+def _lwpolyline(handle: int, owner: str, points, bulges=None) -> str:
+    """A closed LWPOLYLINE on layer PROFILE as ezdxf writes it: points (N, 2) mm, bulges (N,) or None.
+
+    ezdxf writes every tag as "%3d\\n%s\\n" with the value a Python float, i.e. its shortest repr (1e-05,
+    -0.0, 1e+20); it leaves out zero widths and zero bulges and the default elevation, thickness and extrusion.
+    """
+    out = [f"  0\nLWPOLYLINE\n  5\n{handle:X}\n330\n{owner}\n100\nAcDbEntity\n  8\nPROFILE\n100\nAcDbPolyline\n"
+           f" 90\n{len(points)}\n 70\n1\n"]
+    coords = np.asarray(points, dtype=np.float64).tolist()
+    if bulges is None:
+        out += [f" 10\n{x!r}\n 20\n{y!r}\n" for x, y in coords]
+    else:
+        out += [f" 10\n{x!r}\n 20\n{y!r}\n 42\n{b!r}\n" if b else f" 10\n{x!r}\n 20\n{y!r}\n"
+                for (x, y), b in zip(coords, np.asarray(bulges, dtype=np.float64).tolist())]
+    return "".join(out)
+
+
+def _circle(handle: int, owner: str, layer: str, centre, radius: float) -> str:
+    """A CIRCLE as ezdxf writes it: centre (x, y) mm at z = 0.0, radius mm."""
+    return (f"  0\nCIRCLE\n  5\n{handle:X}\n330\n{owner}\n100\nAcDbEntity\n  8\n{layer}\n100\nAcDbCircle\n"
+            f" 10\n{float(centre[0])!r}\n 20\n{float(centre[1])!r}\n 30\n0.0\n 40\n{float(radius)!r}\n")
+
+
+def dxf_bytes(profile) -> bytes:
+    """DXF text (as bytes, R2010, mm) of a profile: the same bytes as dxf_bytes_ezdxf (fixed dates and GUIDs,
+    so identical input gives identical bytes), written without ezdxf. See dxf_document for the layers."""
+    from jawgen.cad import dxf_template as template
+
+    ring, bulges, interiors = _dxf_rings(profile)
+    handle, owner, entities = template.FIRST_HANDLE, template.OWNER, []
+    # the order dxf_document adds them in: outline, interior rings, then per hole its circle and counterbore
+    entities.append(_lwpolyline(handle, owner, ring, bulges))
+    handle += 1
+    for interior in interiors:
+        entities.append(_lwpolyline(handle, owner, interior))
+        handle += 1
+    for hole in profile.holes:
+        entities.append(_circle(handle, owner, "HOLES", hole.centre, hole.diameter / 2))
+        entities.append(_circle(handle + 1, owner, "CBORE", hole.centre, hole.cbore_diameter / 2))
+        handle += 2
+    fields = _dxf_fields(template.FIRST_HANDLE, handle - template.FIRST_HANDLE, "".join(entities))
+    out = [template.CHUNKS[0]]
+    for slot, chunk in zip(_DXF_SLOTS, template.CHUNKS[1:]):
+        out += [fields[slot], chunk]
+    return "".join(out).encode("utf-8")
 
 
 def write_dxf(path, profile) -> Path:
