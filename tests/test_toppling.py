@@ -113,3 +113,94 @@ def test_box_rolling_window_monotone(frac, mu_b, mu_t):
     if st_.rolls[0]:
         higher = toppling.evaluate(g, [0.01], min(frac * 30 + 2, 29.9), 1.0)
         assert higher.rolls[0]
+
+
+# ---- verdict_ok_many: the array-wise verdict over heights ----------------------------------------------------------
+
+try:  # tests/ may or may not be a package
+    from .strategies import convex_parts
+except ImportError:  # pragma: no cover
+    from strategies import convex_parts
+
+
+def _ok_many_agrees(g, hs, dAp, td, thetas, r, **mu):
+    """verdict_ok_many against the scalar verdicts; returns the scalar verdicts' criteria (None where ok)."""
+    many = toppling.verdict_ok_many(g, hs, dAp, td, thetas=thetas, tip_radius=r, **mu)
+    vs = [toppling.verdict(g, h, dAp, td, thetas=thetas, tip_radius=r, **mu) for h in hs]
+    assert many.shape == (len(hs),) and many.dtype == bool
+    assert many.tolist() == [v.ok for v in vs], (dAp, r, mu)
+    return [v.criterion for v in vs]
+
+
+@pytest.mark.parametrize("r", [0.0, 1.0])
+def test_verdict_ok_many_matches_verdict_on_lever(lever, r):
+    g = lever.geometry
+    td = radius.resolve_target(g)
+    th = toppling.theta_grid(g, td)
+    hs = np.linspace(0.5, 40.0, 24)
+    seen = set()
+    for dAp in (8.7, 9.7, 10.3, 20.0):
+        seen |= set(_ok_many_agrees(g, hs, dAp, td, th, r))
+    seen |= set(_ok_many_agrees(g, hs, 10.3, td, th, r, mu_table=0.0, mu_tip=0.0))
+    seen |= set(_ok_many_agrees(g, hs, 10.3, td, None, r, mu_table=0.6, mu_tip=0.4))   # default θ grid
+    assert None in seen and len(seen - {None}) >= 2                 # some heights work, some fail in different ways
+    assert toppling.verdict_ok_many(g, [], 8.7, td).shape == (0,)
+
+
+def test_verdict_ok_many_every_criterion():
+    # single-θ grids on the lever and a tall box: every criterion is the one that fails for some height, and the
+    # array-wise verdict agrees with the scalar one at every height, with point and round tips
+    lever = jawgen.load_part(__import__("pathlib").Path(__file__).parents[1] / "parts" / "videotape-lever.toml")
+    box = jawgen.Part(outline=[[0, 0], [10, 0], [10, 40], [0, 40]], com=[5, 20], mu_table=0.5, mu_tip=0.8,
+                      target_angle=60)
+    cases = [(lever, 3.83, 1.266, 0.0), (lever, 30.6, 1.266, 1.358), (lever, 30.6, 1.986, 1.358),
+             (lever, 3.83, 0.0, 0.0), (box, 12.2, 1.527, 0.0), (box, 37.2, 0.745, 0.825), (box, 29.4, 1.05, 0.8246),
+             (box, 37.2, 1.527, 0.825)]
+    seen = set()
+    for part, dAp, theta, r in cases:
+        g = part.geometry
+        hs = np.linspace(0.01, 1.0, 30) * np.ptp(g.vertices[:, 1])
+        seen |= set(_ok_many_agrees(g, hs, dAp, theta + 0.01, np.array([theta]), r))
+    assert seen >= set(toppling.CRITERIA) | {None}, seen
+
+
+@settings(max_examples=12, deadline=None, derandomize=True, database=None)
+@given(spec=convex_parts(), frac=st.floats(0.1, 0.9), radius_frac=st.sampled_from([0.0, 0.01, 0.03]))
+def test_verdict_ok_many_matches_verdict_on_random_parts(spec, frac, radius_frac):
+    try:
+        part = jawgen.Part(outline=spec.vertices.tolist(), com=spec.com.tolist(), mu_table=spec.mu_table,
+                           mu_tip=spec.mu_tip, units="mm", thickness=10.0, target_angle=1.0)
+    except Exception:  # validation rejected the part
+        return
+    g = part.geometry
+    rng = radius.toppling_range(g)
+    td = min(rng.theta_n, 2 * np.pi) * 0.95
+    th = toppling.theta_grid(g, td)[::3]
+    top = np.ptp(g.vertices[:, 1])
+    hs = np.linspace(0.02, 1.0, 16) * top
+    for h_p, _ in toppling.candidate_heights(g)[:3] + [(frac * top, None)]:
+        _ok_many_agrees(g, hs, h_p, td, th, radius_frac * g.size)
+
+
+def test_height_margins_equal_the_scalar_margin_and_frames_change_nothing(lever):
+    """height_margins (k heights at once) equals height_margin per height; evaluate and verdict give the same with a
+    shared pose frame, a frame for another grid is ignored, and no frame outlives its caller."""
+    from jawgen.mechanics import analysis
+
+    a = analysis.analyze(lever)
+    g = lever.geometry
+    cand = next(c for c in a.candidates if c.feasible_d_A)
+    hs = np.linspace(0.5, 40.0, 23)
+    many = toppling.height_margins(cand.graph, hs)
+    for h, row in zip(hs, many):
+        assert np.array_equal(row, toppling.height_margin(cand.graph, h))
+    thetas = toppling.theta_grid(g, a.theta_d)
+    frame = toppling.pose_frame(g, thetas)
+    other = toppling.pose_frame(g, thetas[::2])
+    for dA in (10.0, 14.0, 30.0):
+        plain = toppling.verdict(g, dA, 9.3, a.theta_d, thetas=thetas, tip_radius=1.0)
+        for fr in (frame, other):
+            v = toppling.verdict(g, dA, 9.3, a.theta_d, thetas=thetas, tip_radius=1.0, frame=fr)
+            assert (v.ok, v.criterion, v.angle_deg, v.margins) == (plain.ok, plain.criterion, plain.angle_deg,
+                                                                    plain.margins)
+    assert not hasattr(toppling, "_POSE_FRAMES")

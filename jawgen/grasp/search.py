@@ -155,8 +155,8 @@ def _toppling_choices(graph: toppling.ToppleGraph, intervals_mm, per_interval: i
     for lo, hi in intervals_mm:
         if not np.isfinite(hi) or hi <= lo:
             continue
-        for h in np.linspace(lo, hi, per_interval + 2)[1:-1]:
-            out.append((float(np.min(toppling.height_margin(graph, h))), float(h)))
+        hs = np.linspace(lo, hi, per_interval + 2)[1:-1]
+        out += [(float(m), float(h)) for m, h in zip(toppling.height_margins(graph, hs).min(axis=1), hs)]
     if not out:
         return []
     best = max(m for m, _ in out)
@@ -243,6 +243,7 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
     # branch and bound: best bound first; once `keep` distinct designs are found, a choice whose bound is below the
     # keep-th best score cannot enter the returned list (scores are compared rounded to 1e-9, as in the sort below)
     choices.sort(key=lambda c: (-c[2], c[0], c[1]))
+    frame = toppling.pose_frame(g, thetas)             # poses and tip contacts shared by every verdict below
     keep = max_alternatives + 1
     found_scores = {}                                  # design key -> score
     side_cache = {}                                    # (side, first-tip height) -> FixturingCandidates
@@ -252,7 +253,7 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
             kth = sorted(found_scores.values(), reverse=True)[keep - 1]
             if margin_pt / L < kth - 1e-9:
                 break
-        v = toppling.verdict(g, dA, ap_centre, theta_d, thetas=thetas, tip_radius=r)
+        v = toppling.verdict(g, dA, ap_centre, theta_d, thetas=thetas, tip_radius=r, frame=frame)
         if not v.ok:
             continue
         any_topple = True
@@ -271,8 +272,9 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
         # the round tips' own margin (bisection on the exact verdict) only where it can change the ranking
         if bounded and fx.best_other < kth - 1e-9:
             continue
-        topple_margin = margin_pt if r == 0 else min(margin_pt, _disc_margin(g, thetas, dA, ap_centre, r, theta_d))
-        st = toppling.evaluate(g, thetas, dA, ap_centre, tip_radius=r)
+        topple_margin = margin_pt if r == 0 else min(margin_pt, _disc_margin(g, thetas, dA, ap_centre, r, theta_d,
+                                                                               frame=frame))
+        st = toppling.evaluate(g, thetas, dA, ap_centre, tip_radius=r, frame=frame)
         found = _designs(fx, traj, st, topple_margin, v, L)
         designs.extend(found)
         for t in found:
@@ -337,23 +339,26 @@ def _centre_height(part, h: float, requested: bool) -> float:
     return h + r * float(c0.normal[0, 1]) if c0.found[0] else h
 
 
-def _disc_margin(g, thetas, dA, dAp, r, theta_d, delta_frac=0.02):
-    """Toppling height margin for round tips, by bisection on the exact verdict up and down from dA (mm)."""
+def _disc_margin(g, thetas, dA, dAp, r, theta_d, delta_frac=0.02, frame=None):
+    """Toppling height margin (mm) for round tips: how far dA may move up and down with the exact verdict still ok,
+    capped at the probe span 0.1·L; by bisection to 1/256 of the span (0.04 % of the part's size), the two sides
+    stepped together in one `toppling.verdict_ok_many` call per step."""
     L = g.size
-    out = []
-    for sgn in (1.0, -1.0):
-        lo, hi = 0.0, delta_frac * L * 5
-        if toppling.verdict(g, dA + sgn * hi, dAp, theta_d, thetas=thetas, tip_radius=r).ok:
-            out.append(hi)
-            continue
-        for _ in range(8):                         # to 1/256 of the probe span (0.04 % of the part's size)
+    span = delta_frac * L * 5
+    sgn = np.array([1.0, -1.0])                                                # up, down
+
+    def ok_at(offsets):                                                        # (2,) offsets -> (2,) bool
+        return toppling.verdict_ok_many(g, dA + sgn * offsets, dAp, theta_d, thetas=thetas, tip_radius=r,
+                                        frame=frame)
+
+    whole = ok_at(np.full(2, span))
+    lo, hi = np.zeros(2), np.full(2, span)
+    if not whole.all():
+        for _ in range(8):
             mid = 0.5 * (lo + hi)
-            if toppling.verdict(g, dA + sgn * mid, dAp, theta_d, thetas=thetas, tip_radius=r).ok:
-                lo = mid
-            else:
-                hi = mid
-        out.append(lo)
-    return min(out)
+            ok = ok_at(mid)
+            lo, hi = np.where(ok, mid, lo), np.where(ok, hi, mid)
+    return float(np.where(whole, span, lo).min())
 
 
 @dataclass(frozen=True, eq=False)

@@ -134,38 +134,68 @@ def disc_contact(p: Pose, centre_height, radius: float, side: str) -> DiscContac
         nrm = np.stack([np.sin(c.phi), -np.cos(c.phi)], axis=-1)
         nrm[~c.found] = np.nan
         return DiscContact(c.edge, np.full(len(c.edge), -1), c.point, nrm, c.point.copy())
-    m, n = p.phi.shape
-    zc = np.broadcast_to(np.asarray(centre_height, dtype=float), (m,))[:, None]
+    return _disc_contact(p, _disc_frame(p, radius, side), centre_height)
+
+
+@dataclass(frozen=True, eq=False)
+class _DiscFrame:
+    """The height-independent part of `disc_contact` for one pose, radius (mm) and side: the part grown by the radius,
+    edge by edge (arrays (m, n)): each grown edge a → b, its height range and whether it faces the tip."""
+
+    radius: float
+    sgn: float              # +1 right, −1 left
+    nrm: np.ndarray         # (m, n, 2) outward edge normals
+    ax: np.ndarray
+    az: np.ndarray
+    dx: np.ndarray          # b − a
+    dz: np.ndarray
+    zlo: np.ndarray
+    zhi: np.ndarray
+    facing: np.ndarray
+
+
+def _disc_frame(p: Pose, radius: float, side: str) -> _DiscFrame:
     sgn = 1.0 if side == "right" else -1.0
     v0 = p.vertices
-    v1 = np.roll(v0, -1, axis=1)
+    v1 = np.concatenate([v0[:, 1:], v0[:, :1]], axis=1)                      # np.roll(v0, -1, axis=1)
     nrm = np.stack([np.sin(p.phi), -np.cos(p.phi)], axis=-1)                # outward normals (m, n, 2)
     a = v0 + radius * nrm
     b = v1 + radius * nrm
     zlo, zhi = np.minimum(a[..., 1], b[..., 1]), np.maximum(a[..., 1], b[..., 1])
-    facing = sgn * nrm[..., 0] > 0
+    return _DiscFrame(float(radius), sgn, nrm, a[..., 0], a[..., 1], b[..., 0] - a[..., 0], b[..., 1] - a[..., 1],
+                      zlo, zhi, sgn * nrm[..., 0] > 0)
+
+
+def _disc_contact(p: Pose, f: _DiscFrame, centre_height) -> DiscContact:
+    """`disc_contact` (radius > 0) from its height-independent part `f`; centre_height scalar or (m,)."""
+    m, n = p.phi.shape
+    radius, sgn = f.radius, f.sgn
+    zc = np.broadcast_to(np.asarray(centre_height, dtype=float), (m,))[:, None]
     with np.errstate(divide="ignore", invalid="ignore"):
-        t = (zc - a[..., 1]) / (b[..., 1] - a[..., 1])
-    on_edge = facing & (zlo <= zc) & (zc <= zhi) & np.isfinite(t)
-    x_edge = np.where(on_edge, a[..., 0] + t * (b[..., 0] - a[..., 0]), -np.inf * sgn)
+        t = (zc - f.az) / f.dz
+    on_edge = f.facing & (f.zlo <= zc) & (zc <= f.zhi) & np.isfinite(t)
+    x_edge = np.where(on_edge, f.ax + t * f.dx, -np.inf * sgn)
+    v0 = p.vertices
     dz = zc - v0[..., 1]
     inside = np.abs(dz) <= radius
     x_vert = np.where(inside, v0[..., 0] + sgn * np.sqrt(np.maximum(radius * radius - dz * dz, 0.0)), -np.inf * sgn)
-    if side == "right":
+    if sgn > 0:
         ie, iv = np.argmax(x_edge, axis=1), np.argmax(x_vert, axis=1)
     else:
         ie, iv = np.argmin(x_edge, axis=1), np.argmin(x_vert, axis=1)
     rows = np.arange(m)
     xe, xv = x_edge[rows, ie], x_vert[rows, iv]
-    use_edge = np.isfinite(xe) & (~np.isfinite(xv) | (sgn * xe >= sgn * xv - 1e-12 * radius))
-    found = np.isfinite(xe) | np.isfinite(xv)
+    fe, fv = np.isfinite(xe), np.isfinite(xv)
+    use_edge = fe & (~fv | (sgn * xe >= sgn * xv - 1e-12 * radius))
+    found = fe | fv
     centre = np.stack([np.where(use_edge, xe, xv), zc[:, 0]], axis=-1)
     with np.errstate(invalid="ignore"):             # rows without contact (inf) are masked below
-        normal = np.where(use_edge[:, None], nrm[rows, ie], (centre - v0[rows, iv]) / radius)
+        normal = np.where(use_edge[:, None], f.nrm[rows, ie], (centre - v0[rows, iv]) / radius)
         point = centre - radius * normal
     edge = np.where(found & use_edge, ie, -1)
     vertex = np.where(found & ~use_edge, iv, -1)
-    point[~found] = np.nan
-    normal[~found] = np.nan
-    centre[~found] = np.nan
+    if not found.all():
+        point[~found] = np.nan
+        normal[~found] = np.nan
+        centre[~found] = np.nan
     return DiscContact(edge, vertex, point, normal, centre)

@@ -117,39 +117,174 @@ class EdgeWindows:
     cone_only: tuple
 
 
+def _lead(x, nd: int) -> np.ndarray:
+    """x as an array of exactly `nd` dimensions (leading axes of length 1 added)."""
+    x = np.asarray(x, dtype=float)
+    return x.reshape((1,) * (nd - x.ndim) + x.shape)
+
+
+def _pair_terms(W1, W2, com_x, nd: int):
+    """The generator-pair terms of `pair_window` for pairs of wrenches W1, W2 (3 components each, arrays (P, ...)).
+
+    With −G = (0, 1, g) (g = com_x, (...)), returns (A, B, degenerate): A (3 half-lines × 3 components) and B (3
+    half-lines), arrays (P, ...), such that for tip A's wrench W_A0 = (u, start × u) and k = t × u the half-lines of
+    `pair_window` are α_j + β_j w >= 0 with −α_j = W_A0 · A_j and β_j = k·B_j (the sign s = sign N_a folded in), and
+    degenerate (P, ...) where N_a = 0.  Every product is the one `triple` (np.cross, then the sum) forms, so the
+    windows are bit-identical to `pair_window`'s.
+    """
+    a0, a1, a2 = W1
+    b0, b1, b2 = W2
+    g = _lead(com_x, nd)[None]
+    c0, c1, c2 = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0       # W_1 × W_2 (np.cross's order)
+    s = np.sign((0.0 * c0 + c1) + g * c2)                                    # N_a = (−G) · (W_1 × W_2)
+    ms = -s
+    # (−G) × W_2 = (b2 − g b1, g b0, −b0) and W_1 × (−G) = (a1 g − a2, −a0 g, a0), each with np.cross's products
+    A = ((ms * c0, ms * c1, ms * c2),
+         (ms * (b2 - g * b1), ms * (g * b0 - 0.0 * b2), ms * (0.0 * b1 - b0)),
+         (ms * (a1 * g - a2), ms * (a2 * 0.0 - a0 * g), ms * (a0 - a1 * 0.0)))
+    B = (s * c2, s * -b0, s * a0)                                    # D1/k = u1 × u2, N11/k = −u2x, N21/k = u1x
+    return A, B, s == 0
+
+
+@dataclass(frozen=True, eq=False)
+class _TipTerms:
+    """What `pair_window` needs of tip A's edges for both cone edges of A, independent of A' (arrays (2, 1, ...) over
+    side (right of C: ccw cone edge; left of C: cw edge) × pair × element; sz, tz (...)): u_A = (ux, uz), k = t × u_A,
+    wm = start × u_A, and the edge's w range on each side, side_lo/side_hi."""
+
+    ux: np.ndarray
+    uz: np.ndarray
+    k: np.ndarray
+    wm: np.ndarray
+    sz: np.ndarray
+    tz: np.ndarray
+    side_lo: np.ndarray
+    side_hi: np.ndarray
+    zero_slope: bool
+    k_positive: bool
+
+
+def _tip_terms(sx, sz, phi, length, alpha_t, nd: int | None = None) -> _TipTerms:
+    """`_TipTerms` of edges with first vertex (sx, sz) relative to C, direction phi and length (...), friction
+    half-angle alpha_t at A (rad), broadcast to `nd` dimensions (default: theirs)."""
+    if nd is None:
+        nd = max(np.ndim(sx), np.ndim(sz), np.ndim(phi), np.ndim(length), np.ndim(alpha_t))
+    sx, sz, phi, length, alpha_t = (_lead(v, nd) for v in (sx, sz, phi, length, alpha_t))
+    tx, tz = np.cos(phi), np.sin(phi)
+    base = phi + np.pi / 2
+    ang = np.stack(np.broadcast_arrays(base + alpha_t, base + -alpha_t))  # tip_force_direction, slip +t / −t
+    ux, uz = np.cos(ang)[:, None], np.sin(ang)[:, None]                    # (2, 1, ...)
+    k = tx * uz - tz * ux                                                  # t × u_A
+    wm = sx * uz - sz * ux                                                 # start × u_A
+    # the edge (0 <= w <= length) and the side of C: x_A(w) = sx + w cos φ >= 0 (right) or <= 0 (left)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r0 = -sx / tx
+    side_lo = np.stack([np.where(tx > 0, r0, -np.inf), np.where(tx < 0, r0, -np.inf)])
+    side_hi = np.stack([np.where(tx < 0, r0, np.inf), np.where(tx > 0, r0, np.inf)])
+    if np.any(tx == 0):
+        flat = tx == 0
+        cut = np.stack(np.broadcast_arrays(flat & (sx < 0), flat & (sx > 0)))
+        side_lo = np.where(cut, np.inf, side_lo)
+        side_hi = np.where(cut, -np.inf, side_hi)
+    side_lo = np.maximum(side_lo, 0.0)[:, None]
+    side_hi = np.minimum(side_hi, length)[:, None]
+    zero_slope = bool(np.any(np.abs(k) < 1e-20))   # else k·B_j = 0 only where B_j = 0 (no underflow: |B_j| >= 1e-280)
+    return _TipTerms(ux, uz, k, wm, sz, tz, side_lo, side_hi, zero_slope, bool(np.all(k > 0)))
+
+
+def _windows(tip: _TipTerms, A, B, degenerate):
+    """Height windows (lo, hi), arrays (2, P, ...): side (right of C, left of C) × generator pair × element.
+
+    tip from `_tip_terms`, A, B, degenerate from `_pair_terms`.  This is `pair_window` for both cone edges of A, cut to
+    the edge and the side of C and expressed as heights — the arithmetic of `edge_windows`, once for all pairs.  The
+    half-line w >= root (β_j > 0) or w <= root (β_j < 0) is taken where it applies (`where=`); with k = t × u_A > 0
+    (|k| = cos α) the sign of β_j = k·B_j is that of B_j, so the masks are those of the small B_j arrays.
+    """
+    nd = tip.ux.ndim
+    big = tuple(_lead(v, nd) for row in A for v in row)
+    ux, uz, k, wm = tip.ux, tip.uz, tip.k, tip.wm
+    shape = np.broadcast_shapes(ux.shape, big[0].shape, tip.side_lo.shape)
+    lo = np.array(np.broadcast_to(tip.side_lo, shape))            # the edge and the side of C (order-free maximum)
+    hi = np.array(np.broadcast_to(tip.side_hi, shape))
+    k_positive = tip.k_positive
+    num, tmp = np.empty(shape), np.empty(shape)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for j in range(3):
+            np.multiply(ux, big[3 * j], out=num)
+            np.multiply(uz, big[3 * j + 1], out=tmp)
+            num += tmp
+            np.multiply(wm, big[3 * j + 2], out=tmp)
+            num += tmp                                                   # −α_j = −s·(W_A0 · ...), as `triple`
+            Bj = _lead(B[j], nd)
+            den = np.multiply(k, Bj, out=tmp)                            # β_j
+            root = np.divide(num, den, out=num)
+            exact_zero = tip.zero_slope or np.any(np.abs(B[j]) < 1e-280)   # β_j = 0 (or underflow) possible
+            if k_positive and not exact_zero:
+                up, down = Bj > 0, Bj < 0
+            else:
+                up, down = den > 0, den < 0
+            np.maximum(lo, root, out=lo, where=np.broadcast_to(up, shape))
+            np.minimum(hi, root, out=hi, where=np.broadcast_to(down, shape))
+            if exact_zero:
+                # α_j < 0 with β_j = 0: empty (num is the root now; recompute the sign of −α_j)
+                n0 = (ux * big[3 * j] + uz * big[3 * j + 1]) + wm * big[3 * j + 2]
+                bad = (k * Bj == 0) & (n0 > 0)
+                lo = np.where(bad, np.inf, lo)
+                hi = np.where(bad, -np.inf, hi)
+    if np.any(degenerate):                                                  # a = 0 forced: A cannot push
+        lo = np.where(degenerate, np.inf, lo)
+        hi = np.where(degenerate, -np.inf, hi)
+    with np.errstate(invalid="ignore"):                               # inf · 0 on a flat edge: NaN, empty
+        lo *= tip.tz
+        lo += tip.sz
+        hi *= tip.tz
+        hi += tip.sz
+    return lo, hi
+
+
+def _window_terms(aprime_point, aprime_phi, com, alpha_t, alpha_b, alpha_prime, nd):
+    """`_pair_terms` for the three pairs of `edge_windows`: (table, A' ccw), (table, A' cw), (A' ccw, A' cw)."""
+    n_ap = aprime_phi + np.pi / 2
+    ang = np.stack(np.broadcast_arrays(*(_lead(v, nd) for v in (n_ap + alpha_prime, n_ap - alpha_prime))))
+    dx, dz = np.cos(ang), np.sin(ang)                                 # unit(n_ap ± α'), (2, ...)
+    px, pz = _lead(aprime_point[..., 0], nd), _lead(aprime_point[..., 1], nd)
+    mom = px * dz - pz * dx                                           # wrench(aprime_point, ·)
+    tx, tz = _lead(-np.sin(alpha_b), nd), _lead(np.cos(alpha_b), nd)
+    t2 = 0.0 * tz - 0.0 * tx                                          # the table force acts at C
+    W1 = [np.stack(np.broadcast_arrays(t, t, c[0])) for t, c in ((tx, dx), (tz, dz), (t2, mom))]
+    W2 = [np.stack(np.broadcast_arrays(c[0], c[1], c[1])) for c in (dx, dz, mom)]
+    return _pair_terms(W1, W2, com[..., 0], nd)
+
+
 def edge_windows(start, phi, length, aprime_point, aprime_phi, com, alpha_t, alpha_b, alpha_prime=None) -> EdgeWindows:
     """Windows of tip A on edges (start (m, k, 2), phi (m, k), length (m, k)) given the A' contact per θ
     (aprime_point (m, 1, 2), aprime_phi (m, 1)) and the COM (m, 1, 2).  Friction half-angles in radians (scalars or
     arrays broadcast with the rest): alpha_t at A, alpha_prime at A' (default alpha_t), alpha_b at the table."""
     alpha_prime = alpha_t if alpha_prime is None else alpha_prime
-    tangent = unit(phi)
-    n_ap = aprime_phi + np.pi / 2
-    gen_table = (np.zeros(2), np.stack([-np.sin(alpha_b), np.cos(alpha_b)], axis=-1))
-    gen_ccw = (aprime_point, unit(n_ap + alpha_prime))
-    gen_cw = (aprime_point, unit(n_ap - alpha_prime))
-    # Split the edge at C's vertical: x_A(w) = start_x + w cos φ >= 0 on the right part, <= 0 on the left part.
-    right_lo, right_hi = halfline_intersection((start[..., 0],), (tangent[..., 0],))
-    left_lo, left_hi = halfline_intersection((-start[..., 0],), (-tangent[..., 0],))
-    sin_phi = tangent[..., 1]
+    lo, hi = _edge_windows_stacked(start, phi, length, aprime_point, aprime_phi, com, alpha_t, alpha_b, alpha_prime)
+    side = lambda x, j: np.stack([x[0, j], x[1, j]], axis=-1)
+    return EdgeWindows(*((side(lo, j), side(hi, j)) for j in range(3)))
 
-    def windows(g1, g2):
-        out_lo, out_hi = [], []
-        for sign, (rlo, rhi) in ((1.0, (right_lo, right_hi)), (-1.0, (left_lo, left_hi))):
-            u_A = tip_force_direction(phi, alpha_t, sign)
-            lo, hi = pair_window(start, tangent, u_A, g1, g2, com[..., :])
-            lo = np.maximum(np.maximum(lo, rlo), 0.0)
-            hi = np.minimum(np.minimum(hi, rhi), length)
-            out_lo.append(start[..., 1] + lo * sin_phi)
-            out_hi.append(start[..., 1] + hi * sin_phi)
-        return np.stack(out_lo, axis=-1), np.stack(out_hi, axis=-1)
 
-    return EdgeWindows(windows(gen_table, gen_ccw), windows(gen_table, gen_cw), windows(gen_ccw, gen_cw))
+def _edge_windows_stacked(start, phi, length, aprime_point, aprime_phi, com, alpha_t, alpha_b, alpha_prime):
+    """`edge_windows` as two arrays (lo, hi) (2 sides, 3 pairs, ...)."""
+    start = np.asarray(start, dtype=float)
+    nd = max(start.ndim - 1, np.ndim(phi), np.ndim(length), np.ndim(aprime_phi), np.ndim(com) - 1,
+             np.ndim(aprime_point) - 1, np.ndim(alpha_t), np.ndim(alpha_b), np.ndim(alpha_prime))
+    A, B, degenerate = _window_terms(aprime_point, aprime_phi, com, alpha_t, alpha_b, alpha_prime, nd)
+    return _windows(_tip_terms(start[..., 0], start[..., 1], phi, length, alpha_t, nd), A, B, degenerate)
 
 
 def _hull(*windows):
     lo = np.minimum.reduce([np.where(w[0] <= w[1], w[0], np.inf) for w in windows])
     hi = np.maximum.reduce([np.where(w[0] <= w[1], w[1], -np.inf) for w in windows])
     return lo, hi
+
+
+def _stacked_hull(lo, hi):
+    """Hull over the pair axis (axis 1) of stacked windows (2, 3, ...) → (2, ...); empty where lo > hi."""
+    valid = lo <= hi
+    return np.min(np.where(valid, lo, np.inf), axis=1), np.max(np.where(valid, hi, -np.inf), axis=1)
 
 
 def driven_window(win: EdgeWindows, aprime_x, stick_tol):
@@ -160,6 +295,14 @@ def driven_window(win: EdgeWindows, aprime_x, stick_tol):
     lo = np.where(x < -stick_tol, win.with_ccw[0], np.where(x > stick_tol, win.with_cw[0], stick[0]))
     hi = np.where(x < -stick_tol, win.with_ccw[1], np.where(x > stick_tol, win.with_cw[1], stick[1]))
     return lo, hi
+
+
+def _driven_stacked(lo, hi, hull, aprime_x, stick_tol):
+    """`driven_window` on stacked windows (2, 3, ...) with their hull (2, ...): (lo, hi) (2, ...)."""
+    left, right = aprime_x < -stick_tol, aprime_x > stick_tol
+    d_lo = np.where(left, lo[:, 0], np.where(right, lo[:, 1], hull[0]))
+    d_hi = np.where(left, hi[:, 0], np.where(right, hi[:, 1], hull[1]))
+    return d_lo, d_hi
 
 
 def holding(aprime_point, aprime_phi, com, alpha_t, alpha_b) -> np.ndarray:
@@ -246,21 +389,67 @@ def _nonneg(x, strict_first=False):
     return ok & np.all(np.isfinite(x), axis=-1)
 
 
+#: the columns of the four systems of `contact_statics` in [W_A, W_C, W_A'ccw, W_A'cw]: with_l, with_r, cone, holds
+_STATICS_COLUMNS = np.array([[0, 1, 2], [0, 1, 3], [0, 2, 3], [1, 2, 3]])
+
+
+def _solve_stacked(W, columns, com_x) -> np.ndarray:
+    """`solve_balance` of the systems whose columns are W[columns[s]] (W (q, m, 3), columns (S, 3)): x (S, m, 3).
+
+    The same matrices, determinant test and LAPACK solve as `solve_balance` (each matrix is solved on its own, so the
+    result is bit-identical), built by one gather instead of one stack per system."""
+    M = np.moveaxis(W[columns], 1, -1)                                 # (S, m, 3, 3), columns last
+    rhs = np.zeros(M.shape[:-1])
+    rhs[..., 1] = 1.0
+    rhs[..., 2] = com_x
+    det = np.linalg.det(M)
+    norms = np.sqrt(np.add.reduce(W * W, axis=-1))[columns]            # column norms (S, 3, m)
+    scale = (norms[:, 0] * norms[:, 1]) * norms[:, 2]
+    ok = np.abs(det) > 1e-12 * np.maximum(scale, 1e-300)
+    if ok.all():
+        return np.linalg.solve(M, rhs[..., None])[..., 0]
+    x = np.full(rhs.shape, np.nan)
+    if np.any(ok):
+        x[ok] = np.linalg.solve(M[ok], rhs[ok][..., None])[..., 0]
+    return x
+
+
+def _nonneg_fast(x, strict_first=False):
+    """`_nonneg` for x (..., 3); the NaN-aware maximum only where a system was singular."""
+    ax = np.abs(x)
+    finite = np.isfinite(x).all(axis=-1)
+    tol = 1e-12 * (np.max(ax, axis=-1, initial=1.0) if finite.all() else np.nanmax(ax, axis=-1, initial=1.0))
+    ok = (x >= -tol[..., None]).all(axis=-1)
+    if strict_first:
+        ok &= x[..., 0] > tol
+    return ok & finite
+
+
 def contact_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_b, stick_tol):
     """(rolls, holds, jam_possible) (m,) bools at given A and A' contacts (point, outward normal (m, 2)).
 
     rolls: the driven mode balances with a > 0 (A' on the cone edge its slip picks, anywhere in the cone if it sticks);
     holds: table + A' (anywhere in its cone) alone balance gravity; jam_possible: table + A' cone + A (a > 0) balance.
+    The four 3×3 systems (`solve_balance`) are solved in one batch, each matrix on its own (bit-identical).
     """
-    W_A = wrench(point_A, contact_force_direction(point_A, normal_A, alpha_t))
-    inward_P = np.arctan2(-normal_P[..., 1], -normal_P[..., 0])
-    W_l = wrench(point_P, unit(inward_P + alpha_t))
-    W_r = wrench(point_P, unit(inward_P - alpha_t))
-    W_C = np.broadcast_to(wrench(np.zeros(2), np.array([-np.sin(alpha_b), np.cos(alpha_b)])), W_A.shape)
-    with_l = _nonneg(solve_balance(W_A, W_C, W_l, com), True)
-    with_r = _nonneg(solve_balance(W_A, W_C, W_r, com), True)
-    cone = _nonneg(solve_balance(W_A, W_l, W_r, com), True)
-    holds = _nonneg(solve_balance(W_C, W_l, W_r, com))
-    x = point_P[..., 0]
-    rolls = np.where(x < -stick_tol, with_l, np.where(x > stick_tol, with_r, with_l | with_r | cone))
+    pA, nA, pP, nP = (np.asarray(v, dtype=float) for v in (point_A, normal_A, point_P, normal_P))
+    shape = np.broadcast_shapes(pA.shape, nA.shape, pP.shape, nP.shape)
+    # directions: contact_force_direction at A; the two cone edges at A' (inward normal ± α)
+    slip = pA[..., 0] / nA[..., 0]
+    inward_A = np.arctan2(-nA[..., 1], -nA[..., 0])
+    inward_P = np.arctan2(-nP[..., 1], -nP[..., 0])
+    ang = np.stack(np.broadcast_arrays(inward_A + np.where(slip >= 0, alpha_t, -alpha_t), inward_P + alpha_t,
+                                       inward_P - alpha_t))
+    dx, dz = np.cos(ang), np.sin(ang)
+    px = np.stack(np.broadcast_arrays(pA[..., 0], pP[..., 0], pP[..., 0]))
+    pz = np.stack(np.broadcast_arrays(pA[..., 1], pP[..., 1], pP[..., 1]))
+    W = np.empty((4,) + shape[:-1] + (3,))
+    W[0::2, ..., 0], W[0::2, ..., 1], W[0::2, ..., 2] = dx[:2], dz[:2], (px * dz - pz * dx)[:2]     # A, A'ccw
+    W[3, ..., 0], W[3, ..., 1], W[3, ..., 2] = dx[2], dz[2], (px[2] * dz[2] - pz[2] * dx[2])         # A'cw
+    W[1] = wrench(np.zeros(2), np.array([-np.sin(alpha_b), np.cos(alpha_b)]))                        # table
+    x = _solve_stacked(W, _STATICS_COLUMNS, np.asarray(com)[..., 0])
+    with_l, with_r, cone = _nonneg_fast(x[:3], True)
+    holds = _nonneg_fast(x[3])
+    xp = pP[..., 0]
+    rolls = np.where(xp < -stick_tol, with_l, np.where(xp > stick_tol, with_r, with_l | with_r | cone))
     return rolls, holds, with_l | with_r | cone

@@ -12,7 +12,8 @@ backwards).  A toppling-tip height h is feasible when, at every θ, tip A touche
 5. pivot slip: C slides right relative to the left jaw (the table-friction direction assumed by 1 and 2).
 
 Everything here is in millimetres and radians on a `Geometry`; `jawgen.api` converts from and to the part's units.
-The θ grid (default step 0.1°, plus both sides of every landing) is the resolution of the verdict.
+The θ grid (default step 0.1°, plus both sides of every landing) is the resolution of the verdict.  `verdict_ok_many`
+answers `verdict(...).ok` for many dA at once (for grid searches over the height).
 """
 from __future__ import annotations
 
@@ -21,14 +22,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..part import Geometry
-from .heights import disc_contact, pose, tip_contact
-from .jamming import jamming_height
+from .heights import DiscContact, Pose, _disc_contact, _disc_frame, disc_contact, pose, tip_contact
 from .radius import landing_angles
-from .rolling import (closing_height, contact_statics, driven_window, edge_windows, holding, pivot_slip_rate,
-                      tip_advance_rate)
+from .rolling import (_TipTerms, _driven_stacked, _stacked_hull, _tip_terms, _window_terms, _windows, closing_height,
+                      contact_statics, holding, pivot_slip_rate, tip_advance_rate)
 
 __all__ = ["CRITERIA", "theta_grid", "ToppleState", "evaluate", "ToppleGraph", "toppling_graph", "Verdict",
-           "verdict", "candidate_heights", "feasible_intervals"]
+           "verdict", "verdict_ok_many", "candidate_heights", "feasible_intervals", "PoseFrame", "pose_frame",
+           "height_margin", "height_margins"]
 
 #: criterion names used in verdicts, design.json reasons and reports
 CRITERIA = ("rolling", "jamming", "contact", "constraint", "closing", "pivot_slip")
@@ -112,19 +113,80 @@ class ToppleState:
         return ~bad
 
 
+class PoseFrame:
+    """What evaluate / verdict / verdict_ok_many would recompute for every pair of heights on the same part and θ
+    grid: the pose, the edge lengths, the part's top, the grown part per tip radius and side (`heights._DiscFrame`)
+    and the tip contacts per height (memoised as they are asked for).  Make one with `pose_frame(geometry, thetas)`
+    and pass it as `frame=` to the calls of one search; a frame made for another part or grid is not used (it is
+    checked against copies of the vertices, COM and θ).  No state outlives the caller's frame."""
+
+    def __init__(self, geometry: Geometry, thetas: np.ndarray):
+        self.geometry = geometry
+        self.vertices = np.array(geometry.vertices, dtype=float)
+        self.com = np.array(geometry.com, dtype=float)
+        self.thetas = thetas.copy()
+        self.pose = pose(geometry, thetas.copy())
+        self.lengths = _edge_lengths(geometry)
+        self.top = self.pose.heights.max(axis=1)
+        self.discs = {}
+        self.contacts = {}
+
+    def matches(self, geometry: Geometry, thetas: np.ndarray) -> bool:
+        return (self.geometry is geometry and self.thetas.shape == thetas.shape and np.array_equal(self.thetas, thetas)
+                and np.array_equal(self.vertices, geometry.vertices) and np.array_equal(self.com, geometry.com))
+
+    def contact(self, height, radius: float, side: str) -> DiscContact:
+        """heights.disc_contact(self.pose, height, radius, side) for a scalar height (memoised)."""
+        if np.ndim(height) != 0:                    # heights per θ: not memoised
+            return disc_contact(self.pose, height, radius, side)
+        key = (side, float(height), float(radius))
+        c = self.contacts.get(key)
+        if c is None:
+            if radius <= 0:
+                c = disc_contact(self.pose, height, radius, side)
+            else:
+                f = self.discs.get((side, float(radius)))
+                if f is None:
+                    f = self.discs[(side, float(radius))] = _disc_frame(self.pose, radius, side)
+                c = _disc_contact(self.pose, f, height)
+            if len(self.contacts) >= 256:
+                self.contacts.clear()
+            self.contacts[key] = c
+        return c
+
+
+def pose_frame(geometry: Geometry, thetas) -> PoseFrame:
+    """A `PoseFrame` for the part and the θ grid (m,) rad, to pass as `frame=` to evaluate and the verdicts."""
+    return PoseFrame(geometry, np.atleast_1d(np.asarray(thetas, dtype=float)))
+
+
+def _pose_frame(geometry: Geometry, thetas, frame: PoseFrame | None) -> PoseFrame:
+    """The caller's frame when it is for this part and grid, else a fresh one (used for this call only)."""
+    thetas = np.atleast_1d(np.asarray(thetas, dtype=float))
+    if frame is not None and frame.matches(geometry, thetas):
+        return frame
+    return PoseFrame(geometry, thetas)
+
+
+def _copy_contact(c: DiscContact) -> DiscContact:
+    return DiscContact(c.edge.copy(), c.vertex.copy(), c.point.copy(), c.normal.copy(), c.centre.copy())
+
+
 def evaluate(geometry: Geometry, thetas, d_A: float, d_A_prime: float, *, mu_table=None, mu_tip=None,
-             tip_radius: float = 0.0) -> ToppleState:
+             tip_radius: float = 0.0, frame: PoseFrame | None = None) -> ToppleState:
     """Evaluate every toppling criterion at angles `thetas` (m,) for tips at heights d_A, d_A_prime (mm).
 
     With tip_radius = 0 the heights are the contact heights (the paper's point tips); with tip_radius > 0 they are the
     heights of the tip centres and each contact is found on the part grown by the radius (`heights.disc_contact`), so
     the true contact moves with θ.  The predicates (rolls, holds, jams) come from a direct force balance at the
     contacts; the windows (rolling_lo/hi, jam_top, on the contact's edge, contact heights) from `rolling.edge_windows`.
+    frame: a `pose_frame(geometry, thetas)` shared by many calls on the same part and grid (the same result, sooner).
     """
     alpha_t, alpha_b = _alphas(geometry, mu_table, mu_tip)
-    p = pose(geometry, thetas)
-    cA = disc_contact(p, d_A, tip_radius, "right")
-    cP = disc_contact(p, d_A_prime, tip_radius, "left")
+    fr = _pose_frame(geometry, thetas, frame)
+    p = fr.pose
+    cA = _copy_contact(fr.contact(d_A, tip_radius, "right"))
+    cP = _copy_contact(fr.contact(d_A_prime, tip_radius, "left"))
     size = geometry.size
     found = cA.found & cP.found
     dummy_n = np.array([1.0, 0.0])
@@ -137,29 +199,31 @@ def evaluate(geometry: Geometry, thetas, d_A: float, d_A_prime: float, *, mu_tab
     slip = -tip_advance_rate(pP, nP)
     ds = tip_advance_rate(pA, nA) + slip
     # windows on A's edge (contact heights), for margins and reports
-    lengths = _edge_lengths(geometry)
+    lengths = fr.lengths
     k = np.maximum(cA.edge, 0)
     start = p.vertices[np.arange(len(k)), k]
     phi = p.phi[np.arange(len(k)), k]
     ap_phi = np.arctan2(nP[:, 0], -nP[:, 1])                 # edge direction φ from n = (sin φ, −cos φ)
-    win = edge_windows(start[:, None], phi[:, None], lengths[k][:, None], pP[:, None], ap_phi[:, None],
-                       p.com[:, None], alpha_t, alpha_b)
-    lo, hi = driven_window(win, pP[:, 0][:, None], stick_tol)
-    lo, hi = lo[:, 0], hi[:, 0]
+    tip = _tip_terms(start[:, 0, None], start[:, 1, None], phi[:, None], lengths[k][:, None], alpha_t, 2)
+    lo, hi = _windows(tip, *_window_terms(pP[:, None], ap_phi[:, None], p.com[:, None], alpha_t, alpha_b, alpha_t, 2))
+    hull = _stacked_hull(lo, hi)                              # (2 sides, m, 1): the jamming window
+    lo, hi = _driven_stacked(lo, hi, hull, pP[:, 0][:, None], stick_tol)
+    lo, hi = lo[..., 0], hi[..., 0]                           # (2, m)
     valid = lo <= hi
     on_edge = (cA.edge >= 0) & found
     nan = np.where(on_edge, 1.0, np.nan)
-    rolling_lo = np.where(valid.any(-1), np.min(np.where(valid, lo, np.inf), axis=-1), np.nan) * nan
-    rolling_hi = np.where(valid.any(-1), np.max(np.where(valid, hi, -np.inf), axis=-1), np.nan) * nan
-    jam_top = jamming_height(win)[:, 0] * nan
+    any_valid = valid.any(0)
+    rolling_lo = np.where(any_valid, np.min(np.where(valid, lo, np.inf), axis=0), np.nan) * nan
+    rolling_hi = np.where(any_valid, np.max(np.where(valid, hi, -np.inf), axis=0), np.nan) * nan
+    jam_top = _jam_top(hull)[:, 0] * nan
     h_s = closing_height(start, phi, slip) * nan
     return ToppleState(
-        thetas=p.thetas, g=p.g, pivot=p.pivot, edge_A=np.where(cA.found, cA.edge, -1),
+        thetas=p.thetas.copy(), g=p.g.copy(), pivot=p.pivot.copy(), edge_A=np.where(cA.found, cA.edge, -1),
         edge_A_prime=np.where(cP.found, cP.edge, -1), point_A=cA.point, point_A_prime=cP.point,
         rolls=found & rolls, rolling_lo=rolling_lo, rolling_hi=rolling_hi,
         holds=found & holds, jams=found & jam_possible & ~holds, jam_top=jam_top,
         closes=found & (ds < 0), closing_height=h_s, slip_rate=np.where(cP.found, slip, np.nan),
-        top=p.heights.max(axis=1), found_A=cA.found, found_A_prime=cP.found, ds_dtheta=np.where(found, ds, np.nan),
+        top=fr.top.copy(), found_A=cA.found, found_A_prime=cP.found, ds_dtheta=np.where(found, ds, np.nan),
         vertex_A=cA.vertex, vertex_A_prime=cP.vertex, centre_A=cA.centre, centre_A_prime=cP.centre,
         normal_A=cA.normal, normal_A_prime=cP.normal, edge_A_low=start[:, 1] * nan,
     )
@@ -193,49 +257,115 @@ class ToppleGraph:
     feasible: list = field(default_factory=list)
 
 
+def _jam_top(hull) -> np.ndarray:
+    """`jamming.jamming_height` from the stacked hull (lo, hi) (2 sides, ...): the top over both sides, NaN if none."""
+    lo, hi = hull
+    top = np.max(np.where(lo <= hi, hi, -np.inf), axis=0)
+    return np.where(np.isfinite(top), top, np.nan)
+
+
+@dataclass(frozen=True, eq=False)
+class _GraphFrame:
+    """What `toppling_graph` computes before it knows dA': the pose on one θ grid and tip A's terms on the right chain.
+
+    Only right-chain edges (sin φ > 0) can carry tip A, so the per-(θ, edge) work is done on them alone: cols (m, r)
+    lists each row's right-chain edges first (padded with others, masked by right_c), and the arrays below are (m, r)
+    gathered along it.  alpha_t, alpha_b: friction half-angles (rad) at the tips and the table.
+    """
+
+    pose: Pose
+    alpha_t: float
+    alpha_b: float
+    right: np.ndarray       # (m, n)
+    cols: np.ndarray        # (m, r) edge indices
+    right_c: np.ndarray     # (m, r)
+    z0: np.ndarray          # (m, r) heights of the edges' first and second vertices
+    z1: np.ndarray
+    hs_b: np.ndarray        # (m, r) the θ-only terms of h_s (`rolling.closing_height`): x_v sin φ cos φ, z_v cos² φ
+    hs_c: np.ndarray
+    sin2: np.ndarray        # (m, r) sin φ
+    tip: _TipTerms          # on (m, r)
+    size: float             # geometry.size (mm)
+
+
+def _graph_frame(geometry: Geometry, thetas, alpha_t: float, alpha_b: float) -> _GraphFrame:
+    """The dA'-independent part of `toppling_graph` on the θ grid `thetas` (m,)."""
+    p = pose(geometry, thetas)
+    m, n = p.phi.shape
+    s = np.sin(p.phi)
+    right = s > 0
+    r = max(int(right.sum(axis=1).max(initial=0)), 1)
+    cols = np.argsort(~right, axis=1, kind="stable")[:, :r]
+    take = lambda a: np.take_along_axis(a, cols, axis=1)
+    z0 = p.heights
+    z1 = np.roll(z0, -1, axis=1)
+    sx, sz, phi = take(p.vertices[..., 0]), take(z0), take(p.phi)
+    lengths = np.broadcast_to(_edge_lengths(geometry), (m, n))
+    tip = _tip_terms(sx, sz, phi, take(lengths), alpha_t, 2)
+    sc, cc = tip.tz, np.cos(phi)
+    return _GraphFrame(p, alpha_t, alpha_b, right, cols, take(right), sz, take(z1), sx * sc * cc, sz * cc * cc, sc, tip,
+                       geometry.size)
+
+
+def _scatter(frame: _GraphFrame, values, fill) -> np.ndarray:
+    """(m, r, ...) values on the frame's columns → (m, n, ...) with `fill` elsewhere."""
+    m, n = frame.right.shape
+    out = np.full((m, n) + values.shape[2:], fill)
+    idx = frame.cols.reshape(frame.cols.shape + (1,) * (values.ndim - 2))
+    np.put_along_axis(out, idx, values, axis=1)
+    return out
+
+
 def toppling_graph(geometry: Geometry, d_A_prime: float, theta_d: float, *, thetas=None, mu_table=None,
                    mu_tip=None) -> ToppleGraph:
     """All curves of the constrained toppling graph for tip A' at d_A_prime (mm), θ in [0, θd), vectorised over
     (θ, edge); and the feasible dA intervals."""
     alpha_t, alpha_b = _alphas(geometry, mu_table, mu_tip)
     thetas = theta_grid(geometry, theta_d) if thetas is None else np.asarray(thetas, float)
-    p = pose(geometry, thetas)
+    return _toppling_graph(geometry, d_A_prime, _graph_frame(geometry, thetas, alpha_t, alpha_b))
+
+
+def _toppling_graph(geometry: Geometry, d_A_prime: float, frame: _GraphFrame) -> ToppleGraph:
+    """`toppling_graph` on a precomputed frame (the same θ grid and friction for every dA' of a part)."""
+    p, alpha_t, alpha_b = frame.pose, frame.alpha_t, frame.alpha_b
     m, n = p.phi.shape
     cP = tip_contact(p, d_A_prime, "left")
-    size = geometry.size
+    size = frame.size
     ap_point = np.where(cP.found[:, None], cP.point, np.array([-size, d_A_prime]))
     ap_phi = np.where(cP.found, cP.phi, 1.5 * np.pi)
-    start = p.vertices                                                         # (m, n, 2)
-    z0, z1 = p.heights, np.roll(p.heights, -1, axis=1)
-    right = np.sin(p.phi) > 0
-    lengths = np.broadcast_to(_edge_lengths(geometry), (m, n))
-    win = edge_windows(start, p.phi, lengths, ap_point[:, None], ap_phi[:, None], p.com[:, None], alpha_t, alpha_b)
-    lo, hi = driven_window(win, ap_point[:, 0][:, None], 1e-9 * size)          # (m, n, 2)
-    valid = (lo <= hi) & right[..., None]
-    H = np.where(valid.any(-1), np.min(np.where(valid, lo, np.inf), -1), np.nan)
-    Hhi = np.where(valid.any(-1), np.max(np.where(valid, hi, -np.inf), -1), np.nan)
-    H_top = np.where(Hhi < z1 - 1e-12 * size, Hhi, np.nan)
-    J = np.where(right, jamming_height(win), np.nan)
+    right = frame.right_c
+    lo, hi = _windows(frame.tip, *_window_terms(ap_point[:, None], ap_phi[:, None], p.com[:, None], alpha_t, alpha_b,
+                                                alpha_t, 2))          # (2 sides, 3 pairs, m, r)
+    hull = _stacked_hull(lo, hi)
+    lo, hi = _driven_stacked(lo, hi, hull, ap_point[:, 0][:, None], 1e-9 * size)      # (2, m, r)
+    valid = (lo <= hi) & right
+    any_valid = valid.any(0)
+    H = np.where(any_valid, np.min(np.where(valid, lo, np.inf), 0), np.nan)
+    Hhi = np.where(any_valid, np.max(np.where(valid, hi, -np.inf), 0), np.nan)
+    H_top = np.where(Hhi < frame.z1 - 1e-12 * size, Hhi, np.nan)
+    J = np.where(right, _jam_top(hull), np.nan)
     holds = holding(ap_point, ap_phi, p.com, alpha_t, alpha_b)
     slip = pivot_slip_rate(ap_point, ap_phi)
-    h_s = closing_height(start, p.phi, slip[:, None])
+    s = frame.sin2
+    h_s = slip[:, None] * s * s - frame.hs_b + frame.hs_c                      # rolling.closing_height
     closing = np.where(right, h_s, np.nan)
     # Allowed heights at each θ: driven window (rolling, or settling while C and A' could hold the part), else the
     # edge above the jamming height; always above h_s; nothing when A' has no contact or C would slide left.
-    driven = ((p.g > 0) | holds)[:, None, None]
-    jam_floor = np.where(np.isnan(J), -np.inf, J)[..., None]
-    settle_lo = np.concatenate([np.maximum(z0, jam_floor[..., 0])[..., None], np.full((m, n, 1), np.inf)], -1)
-    settle_hi = np.concatenate([z1[..., None], np.full((m, n, 1), -np.inf)], -1)
-    a_lo = np.where(driven, lo, settle_lo)
-    a_hi = np.where(driven, hi, settle_hi)
-    a_lo = np.maximum(a_lo, h_s[..., None])
-    ok_theta = (cP.found & (slip >= 0))[:, None, None]
-    keep = right[..., None] & ok_theta & (a_lo < a_hi)
-    allowed_lo = np.where(keep, a_lo, np.inf).reshape(m, -1)
-    allowed_hi = np.where(keep, a_hi, -np.inf).reshape(m, -1)
-    feas = feasible_intervals(allowed_lo, allowed_hi, min_width=1e-9 * size)
-    return ToppleGraph(d_A_prime, p.thetas, p.com[:, 1], p.g, p.heights, right, H, H_top, J, closing, holds,
-                       cP.edge, slip, allowed_lo, allowed_hi, feas)
+    driven = ((p.g > 0) | holds)[:, None]
+    jam_floor = np.where(np.isnan(J), -np.inf, J)
+    a_lo = np.stack([np.where(driven, lo[0], np.maximum(frame.z0, jam_floor)), np.where(driven, lo[1], np.inf)])
+    a_hi = np.stack([np.where(driven, hi[0], frame.z1), np.where(driven, hi[1], -np.inf)])
+    a_lo = np.maximum(a_lo, h_s)
+    ok_theta = (cP.found & (slip >= 0))[:, None]
+    keep = right & ok_theta & (a_lo < a_hi)
+    allowed_lo = np.moveaxis(np.where(keep, a_lo, np.inf), 0, -1)               # (m, r, 2)
+    allowed_hi = np.moveaxis(np.where(keep, a_hi, -np.inf), 0, -1)
+    # the pieces off the right chain are empty: they change no row's union, so the intersection needs only these
+    feas = feasible_intervals(allowed_lo.reshape(m, -1), allowed_hi.reshape(m, -1), min_width=1e-9 * size)
+    return ToppleGraph(d_A_prime, p.thetas, p.com[:, 1], p.g, p.heights, frame.right, _scatter(frame, H, np.nan),
+                       _scatter(frame, H_top, np.nan), _scatter(frame, J, np.nan), _scatter(frame, closing, np.nan),
+                       holds, cP.edge, slip, _scatter(frame, allowed_lo, np.inf).reshape(m, -1),
+                       _scatter(frame, allowed_hi, -np.inf).reshape(m, -1), feas)
 
 
 def feasible_intervals(lo: np.ndarray, hi: np.ndarray, min_width: float = 0.0) -> list:
@@ -284,13 +414,23 @@ def merged_pieces(lo_row: np.ndarray, hi_row: np.ndarray) -> list:
 def height_margin(graph: "ToppleGraph", d_A: float) -> np.ndarray:
     """Signed distance (m,) of d_A to the boundary of the allowed heights at each θ: > 0 inside (how far A may move
     before some criterion fails at that θ), < 0 outside."""
-    out = np.empty(len(graph.thetas))
-    for i in range(len(graph.thetas)):
-        best = -np.inf
-        for a, b in merged_pieces(graph.allowed_lo[i], graph.allowed_hi[i]):
-            best = max(best, min(d_A - a, b - d_A))
-        out[i] = best
-    return out
+    return height_margins(graph, [d_A])[0]
+
+
+def height_margins(graph: "ToppleGraph", d_As) -> np.ndarray:
+    """`height_margin` for k heights d_As (mm) at once: (k, m).  At each θ the allowed set's merged pieces [a, b]
+    (`merged_pieces`, made once for all heights) give max over pieces of min(d − a, b − d); −inf where nothing is
+    allowed."""
+    d = np.asarray(d_As, dtype=float).reshape(-1)
+    rows = [merged_pieces(lo, hi) for lo, hi in zip(graph.allowed_lo, graph.allowed_hi)]
+    width = max([len(r) for r in rows] + [1])
+    a = np.full((len(rows), width), np.nan)
+    b = np.full((len(rows), width), np.nan)
+    for i, r in enumerate(rows):
+        if r:
+            a[i, :len(r)], b[i, :len(r)] = np.asarray(r, dtype=float).T
+    margin = np.minimum(d[:, None, None] - a[None], b[None] - d[:, None, None])    # (k, m, pieces)
+    return np.where(np.isnan(margin), -np.inf, margin).max(axis=2)
 
 
 @dataclass(frozen=True)
@@ -306,14 +446,15 @@ class Verdict:
 
 
 def verdict(geometry: Geometry, d_A: float, d_A_prime: float, theta_d: float, *, thetas=None, fmt=None,
-            mu_table=None, mu_tip=None, tip_radius: float = 0.0) -> Verdict:
+            mu_table=None, mu_tip=None, tip_radius: float = 0.0, frame: PoseFrame | None = None) -> Verdict:
     """Check the criteria at every sampled θ in [0, θd) for tips at d_A, d_A_prime (mm).
 
-    fmt(length_mm) -> str formats a length for messages (default "x.xxx mm").
+    fmt(length_mm) -> str formats a length for messages (default "x.xxx mm").  frame: as in `evaluate`.
     """
     fmt = fmt or (lambda v: f"{v:.3f} mm")
     thetas = theta_grid(geometry, theta_d) if thetas is None else thetas
-    st = evaluate(geometry, thetas, d_A, d_A_prime, mu_table=mu_table, mu_tip=mu_tip, tip_radius=tip_radius)
+    st = evaluate(geometry, thetas, d_A, d_A_prime, mu_table=mu_table, mu_tip=mu_tip, tip_radius=tip_radius,
+                  frame=frame)
     fails = st.failures()
     first = {c: int(np.argmax(f)) for c, f in fails.items() if f.any()}
     margins = _margins(st, d_A)
@@ -357,6 +498,62 @@ def verdict(geometry: Geometry, d_A: float, d_A_prime: float, theta_d: float, *,
                f"(ds/dθ = {fmt(st.ds_dtheta[i])}/rad >= 0); raise A")
         edge = edge_A
     return Verdict(False, crit, edge, ang, msg, margins)
+
+
+def verdict_ok_many(geometry: Geometry, d_As, d_A_prime: float, theta_d: float, *, thetas=None, tip_radius: float = 0.0,
+                    mu_table=None, mu_tip=None, frame: PoseFrame | None = None) -> np.ndarray:
+    """`verdict(geometry, h, d_A_prime, theta_d, ...).ok` for every toppling-tip height h in d_As (k,) at once: (k,)
+    bool, True where every criterion (rolling, jamming, contact, constraint, closing, pivot slip; paper Section 4.3
+    with the driven-mode balance of Section 4.1, eqs. (10)-(14), and the jamming test of Section 4.2) holds at every
+    sampled θ in [0, θd).
+
+    Heights in mm (tip centres when tip_radius > 0, as in `evaluate`), angles in rad; thetas (m,) defaults to
+    `theta_grid(geometry, theta_d)`.  One array evaluation over the k × m (height, θ) pairs — the tip contacts
+    (`heights.disc_contact`), the four force balances of `rolling.contact_statics` and ds/dθ — with the same arithmetic
+    row by row as `evaluate`, so the answers are exactly the scalar verdicts'.  The windows and margins that only
+    `verdict`'s messages need are not computed, so a grid search over heights costs a few calls instead of one
+    verdict per height.  frame: as in `evaluate`.
+    """
+    d_As = np.asarray(d_As, dtype=float).reshape(-1)
+    k = len(d_As)
+    if k == 0:
+        return np.zeros(0, bool)
+    alpha_t, alpha_b = _alphas(geometry, mu_table, mu_tip)
+    thetas = theta_grid(geometry, theta_d) if thetas is None else thetas
+    fr = _pose_frame(geometry, thetas, frame)
+    p = fr.pose
+    m = len(p.thetas)
+    size = geometry.size
+    cP = fr.contact(d_A_prime, tip_radius, "left")                              # the same A' contact for every h
+    h_rows = np.repeat(d_As, m)                                                 # row i·m + j: height i, θ_j
+    tiled = Pose(np.tile(p.thetas, k), np.tile(p.pivot, k), np.tile(p.vertices, (k, 1, 1)), np.tile(p.com, (k, 1)),
+                 np.tile(p.phi, (k, 1)))
+    if tip_radius <= 0:
+        cA = disc_contact(tiled, h_rows, tip_radius, "right")
+    else:
+        f = fr.discs.get(("right", float(tip_radius)))
+        if f is None:
+            f = fr.discs[("right", float(tip_radius))] = _disc_frame(p, tip_radius, "right")
+        tile = lambda a: np.tile(a, (k,) + (1,) * (a.ndim - 1))
+        f = type(f)(f.radius, f.sgn, tile(f.nrm), tile(f.ax), tile(f.az), tile(f.dx), tile(f.dz), tile(f.zlo),
+                    tile(f.zhi), tile(f.facing))
+        cA = _disc_contact(tiled, f, h_rows)
+    found_A = cA.found
+    found_P = np.tile(cP.found, k)
+    found = found_A & found_P
+    bad = ~found                                         # contact (no A contact) or constraint (A has, A' has not)
+    # the force balances only where both tips touch (elsewhere the verdict already fails); row by row as evaluate
+    rows = np.flatnonzero(found)
+    if rows.size:
+        j = rows % m
+        pA, nA = cA.point[rows], cA.normal[rows]
+        pP, nP = cP.point[j], cP.normal[j]
+        rolls, holds, jam_possible = contact_statics(pA, nA, pP, nP, p.com[j], alpha_t, alpha_b, 1e-9 * size)
+        slip = -tip_advance_rate(pP, nP)
+        ds = tip_advance_rate(pA, nA) + slip
+        driven = (p.g[j] > 0) | holds
+        bad[rows] = (slip < 0) | (driven & ~rolls) | (~driven & jam_possible & ~holds) | ~(ds < 0)
+    return ~bad.reshape(k, m).any(axis=1)
 
 
 def _margins(st: ToppleState, d_A: float) -> dict:
