@@ -81,7 +81,9 @@ def test_feasible_friction_and_com_sets_are_intervals():
     stats = {"samples": 0, "nontrivial": 0, "cut_low": {}, "cut_high": {}}
     axes = ("mu_b", "mu_A", "mu_P", "g")
 
-    @settings(max_examples=15, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
+    # 30 examples: derandomized Hypothesis still draws on constants from the modules loaded so far, so the examples
+    # depend on which tests ran before; 15 gave 10-24 non-trivial samples, 30 keeps the threshold met in any order
+    @settings(max_examples=30, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
     @given(part=convex_parts(max_vertices=9), seed=st.integers(0, 2**31 - 1))
     def check(part, seed):
         rng = np.random.default_rng(seed)
