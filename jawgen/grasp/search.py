@@ -168,20 +168,19 @@ def _toppling_choices(graph: toppling.ToppleGraph, intervals_mm, per_interval: i
 def access_margin(heights, accessible, low: float | None = None, high: float | None = None) -> np.ndarray:
     """(k,) for each accessible height, how far (mm) the tip may move up or down before it is inaccessible (the
     distance to the nearest inaccessible sample, or to the ends of the admissible range [low, high], by default the
-    sampled range); 0 where inaccessible."""
+    sampled range); 0 where inaccessible.  heights (k,) increasing."""
     h = np.asarray(heights, float)
     low = h[0] if low is None else low
     high = h[-1] if high is None else high
     ok = np.asarray(accessible, bool)
-    out = np.zeros(len(h))
     bad = h[~ok]
-    for i in np.flatnonzero(ok):
-        below = bad[bad < h[i]]
-        above = bad[bad > h[i]]
-        d_lo = h[i] - below.max() if below.size else h[i] - low
-        d_hi = above.min() - h[i] if above.size else high - h[i]
-        out[i] = min(d_lo, d_hi)
-    return out
+    # the nearest inaccessible sample below and above each height (heights increase, so bad does too)
+    j = np.searchsorted(bad, h)                                  # bad[j - 1] < h <= bad[j]
+    below = np.where(j > 0, bad[np.maximum(j - 1, 0)] if bad.size else 0.0, np.nan)
+    above = np.where(j < bad.size, bad[np.minimum(j, bad.size - 1)] if bad.size else 0.0, np.nan)
+    d_lo = np.where(np.isnan(below), h - low, h - below)
+    d_hi = np.where(np.isnan(above), high - h, above - h)
+    return np.where(ok, np.minimum(d_lo, d_hi), 0.0)
 
 
 def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = None, max_alternatives: int = 10,
