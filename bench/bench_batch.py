@@ -42,8 +42,10 @@ SEED = 9
 
 
 def jawgen_cmd() -> list:
-    exe = shutil.which("jawgen")
-    return [exe] if exe else [sys.executable, "-m", "jawgen"]
+    """The `jawgen` console script of this interpreter (the one the baseline runs), not the first on PATH: a pyenv
+    shim there is a bash script that adds ~0.1 s to every start; `python -m jawgen` where there is no script."""
+    exe = Path(sys.executable).parent / "jawgen"
+    return [str(exe)] if exe.is_file() else [sys.executable, "-m", "jawgen"]
 
 
 LEVER_CM = np.array([[0, 0], [4.1, 0], [5.61, 2.24], [3.6, 3.75], [1.02, 3.49], [-1.02, 0.77]])

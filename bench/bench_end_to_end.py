@@ -48,8 +48,10 @@ def measure(argv) -> dict:
 
 
 def jawgen_cmd() -> list:
-    exe = shutil.which("jawgen")
-    return [exe] if exe else [sys.executable, "-m", "jawgen"]
+    """The `jawgen` console script of this interpreter (the one the baseline runs), not the first on PATH: a pyenv
+    shim there is a bash script that adds ~0.1 s to every start; `python -m jawgen` where there is no script."""
+    exe = Path(sys.executable).parent / "jawgen"
+    return [str(exe)] if exe.is_file() else [sys.executable, "-m", "jawgen"]
 
 
 def importtime_top(limit: int = 8):

@@ -68,14 +68,21 @@ _RELS = (
 )
 
 
-def _model_xml(meshes: dict) -> bytes:
-    from xml.sax.saxutils import quoteattr
+def _quoteattr(text: str) -> str:
+    """An XML attribute value in double quotes (what xml.sax.saxutils.quoteattr gives for a name without quotes; its
+    import costs ~9 ms of every design)."""
+    for raw, ref in (("&", "&amp;"), ("<", "&lt;"), (">", "&gt;"), ('"', "&quot;"), ("\n", "&#10;"),
+                     ("\r", "&#13;"), ("\t", "&#9;")):
+        text = text.replace(raw, ref)
+    return f'"{text}"'
 
+
+def _model_xml(meshes: dict) -> bytes:
     out = io.StringIO()
     out.write('<?xml version="1.0" encoding="UTF-8"?>\n<model unit="millimeter" xml:lang="en-US" '
               'xmlns="http://schemas.microsoft.com/3dmanufacturing/core/2015/02"><resources>')
     for i, (name, mesh) in enumerate(meshes.items(), start=1):
-        out.write(f'<object id="{i}" name={quoteattr(str(name))} type="model"><mesh><vertices>')
+        out.write(f'<object id="{i}" name={_quoteattr(str(name))} type="model"><mesh><vertices>')
         # repr-exact floats: a file reads back to the same float64 coordinates
         out.write("".join(f'<vertex x="{x!r}" y="{y!r}" z="{z!r}"/>'
                           for x, y, z in np.asarray(mesh.vertices, dtype=np.float64).tolist()))

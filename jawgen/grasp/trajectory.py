@@ -105,7 +105,7 @@ class Trajectory:
         breaks; the factor covers the curvature between grid points.  Documented in docs/sweep.md as a numerical,
         not interval-arithmetic, bound."""
         mid = 0.5 * (t0 + t1)
-        for a, b, th, d2 in self._accel_table[side]:
+        for a, b, th, d2 in self._accel_rows(side):
             if a <= mid <= b:
                 break
         else:
@@ -124,9 +124,12 @@ class Trajectory:
     def _accel_table(self) -> dict:
         """{side: [(θ0, θ1, grid (k,), |second difference| / h² at the interior nodes (k − 2,)), ...]} per smooth
         piece, at most 0.02° apart like the trajectory's own samples: one vectorised pose evaluation per side, shared
-        by every bound query."""
-        out = {}
-        for side in ("right", "left"):
+        by every bound query; each side's rows are made when first asked for (`_accel_rows`)."""
+        return {}
+
+    def _accel_rows(self, side: str) -> list:
+        rows = self._accel_table.get(side)
+        if rows is None:
             rows = []
             for t0, t1, _ in self.segments(side):
                 n = max(64, int(np.ceil((t1 - t0) / np.radians(0.02))))
@@ -134,8 +137,8 @@ class Trajectory:
                 h = th[1] - th[0]
                 X = self.offset(side, th)
                 rows.append((t0, t1, th, np.abs(np.diff(X, 2)) / (h * h)))
-            out[side] = rows
-        return out
+            self._accel_table[side] = rows
+        return rows
 
 
 def _contact_id(geometry, thetas, height, radius, side):
