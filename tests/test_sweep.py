@@ -352,10 +352,24 @@ def test_dropping_pieces_inside_the_end_poses_keeps_the_union(case, monkeypatch)
     assert full.certified_error == dropped.certified_error
 
 
-def test_fill_notches_only_grows_and_stays_within_budget():
-    """Shallow reflex vertices (notches) are removed, deep ones and convex vertices kept; outward only."""
-    from jawgen.grasp.sweep import _fill_notches
+def _growth(before, after, rng, samples=4000):
+    """Largest distance (mm) from points of `after` (its densified boundary and random points of after − before)
+    to the polygon `before`: a sampled one-sided Hausdorff distance."""
+    extra = after.difference(before)
+    points = [shapely.get_coordinates(shapely.segmentize(after.exterior, after.length / 20000))]
+    if not extra.is_empty:
+        x0, z0, x1, z1 = extra.bounds
+        cloud = rng.uniform([x0, z0], [x1, z1], (samples * 20, 2))
+        points.append(cloud[shapely.contains_xy(extra, cloud[:, 0], cloud[:, 1])][:samples])
+    points = np.concatenate(points)
+    return float(shapely.distance(before, shapely.points(points)).max())
 
+
+def test_simplify_outward_fills_shallow_notches_within_budget():
+    """Shallow reflex vertices (notches) are removed, deep ones and convex vertices kept; outward only."""
+    from jawgen.grasp.sweep import _simplify_outward
+
+    rng = np.random.default_rng(0)
     angles = np.linspace(0, 2 * np.pi, 200, endpoint=False)
     ring = np.stack([10 * np.cos(angles), 10 * np.sin(angles)], axis=-1)
     depth = np.zeros(len(ring))
@@ -365,22 +379,23 @@ def test_fill_notches_only_grows_and_stays_within_budget():
     ring = ring * (1 - depth / 10)[:, None]
     budget = 5e-4
     for oriented in (ring, ring[::-1]):
-        out = _fill_notches(oriented, budget)
+        out = _simplify_outward(oriented, budget)
         before, after = shapely.Polygon(oriented), shapely.Polygon(out)
         assert after.is_valid and after.covers(before)
-        assert shapely.hausdorff_distance(before, after) <= 2 * budget + 1e-12
+        assert _growth(before, after, rng) <= budget + 1e-12
         kept = {tuple(p) for p in np.round(out, 12)}
         assert tuple(np.round(ring[100], 12)) in kept  # the deep notch stays
         assert all(tuple(np.round(ring[i], 12)) not in kept for i in range(10, 60, 7))
         assert len(out) == len(ring) - 8
-    assert _fill_notches(ring, 0.0) is ring
+    assert _simplify_outward(ring, 0.0) is ring
 
 
-def test_extend_edges_only_grows_and_stays_within_budget():
+def test_simplify_outward_restores_a_chamfered_corner():
     """A short chamfer edge is replaced by the extensions of its neighbours (restoring the corner); outward only,
     within the budget; long edges are kept."""
-    from jawgen.grasp.sweep import _extend_edges
+    from jawgen.grasp.sweep import _simplify_outward
 
+    rng = np.random.default_rng(1)
     angles = np.linspace(0, 2 * np.pi, 12, endpoint=False)
     ring = np.stack([10 * np.cos(angles), 10 * np.sin(angles)], axis=-1)
     corner = ring[3]
@@ -389,13 +404,81 @@ def test_extend_edges_only_grows_and_stays_within_budget():
     chamfered = np.concatenate([ring[:3], cut, ring[4:]])
     budget = 1e-3
     for oriented in (chamfered, chamfered[::-1]):
-        out = _extend_edges(oriented, budget)
+        out = _simplify_outward(oriented, budget)
         before, after = shapely.Polygon(oriented), shapely.Polygon(out)
         assert len(out) == len(chamfered) - 1
         assert after.is_valid and after.buffer(1e-12).covers(before)  # the old vertices lie on the new edges
-        assert shapely.hausdorff_distance(before, after) <= budget
+        assert _growth(before, after, rng) <= budget + 1e-12
         assert np.min(np.linalg.norm(out - corner, axis=1)) <= 1e-9  # the corner is back
-    assert _extend_edges(ring, budget) is ring  # a regular 12-gon has no short edge
+    assert _simplify_outward(ring, budget) is ring  # a regular 12-gon has no short edge or notch
+
+
+def test_simplify_outward_removes_clipper_double_vertices():
+    """A grid-size double vertex (a convex and a reflex vertex 1e-8 mm apart, ±90° turns, as Clipper's mitre
+    offset leaves next to reflex corners) loses its reflex vertex: the triangle it adds is within 1e-8 mm of the
+    old boundary although the vertex's foot is off its neighbours' chord."""
+    from jawgen.grasp.sweep import _simplify_outward
+
+    angles = np.linspace(0, 2 * np.pi, 40, endpoint=False)
+    ring = np.stack([10 * np.cos(angles), 10 * np.sin(angles)], axis=-1)
+    v = ring[5]
+    inward = -v / np.linalg.norm(v)
+    doubled = np.concatenate([ring[:6], [v + 1e-8 * inward], ring[6:]])  # v convex, then its reflex twin
+    out = _simplify_outward(doubled, 1e-7)
+    assert len(out) == len(ring)
+    before, after = shapely.Polygon(doubled), shapely.Polygon(out)
+    assert after.buffer(1e-12).covers(before)
+    assert shapely.hausdorff_distance(before, after) <= 1e-7
+
+
+def test_simplify_outward_spends_the_budget_against_the_input():
+    """On a concave stretch every vertex is a shallow notch; successive notch steps may not add up their depths
+    beyond the budget: the result stays within the budget of the INPUT ring (err is tracked per edge)."""
+    from jawgen.grasp.sweep import _simplify_outward
+
+    rng = np.random.default_rng(2)
+    # a square with a shallow concave arc (sagitta 2e-3 mm over 100 vertices) along its top side
+    t = np.linspace(0, 1, 101)[1:-1]
+    arc = np.stack([10 - 10 * t, 10 - 8e-3 * t * (1 - t)], axis=-1)  # from (10, 10) to (0, 10), bending inward
+    ring = np.concatenate([[[0, 0], [10, 0], [10, 10]], arc, [[0, 10]]])
+    before = shapely.Polygon(ring)
+    assert before.is_valid and before.exterior.is_ccw
+    depth = 8e-3 * (1 / 100) ** 2  # each vertex's depth below its neighbours' chord (second difference)
+    for budget in (0.5 * depth, 1.5 * depth, 5 * depth, 1e-3):
+        for moves in ("n", "nen", "nnnnnnnn"):
+            out = _simplify_outward(ring, budget, moves)
+            after = shapely.Polygon(out)
+            assert after.is_valid and after.buffer(1e-12).covers(before)
+            assert _growth(before, after, rng) <= budget * (1 + 1e-9) + 1e-12
+            if budget < depth:
+                assert len(out) == len(ring)
+            else:
+                assert len(out) < len(ring)
+    assert len(_simplify_outward(ring, 1e-2, "nnnnnnnnnnnn")) < 20  # a budget beyond the sagitta: nearly a square
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 10_000), st.integers(8, 120), st.floats(1e-4, 5e-2), st.sampled_from(["n", "e", "nen", "nenenene"]))
+def test_simplify_outward_property_only_grows_within_budget(seed, n, budget, moves):
+    """Random star-shaped rings with radial noise: the result (when simple) covers the input and lies within the
+    budget of it."""
+    from jawgen.grasp.sweep import _simplify_outward
+
+    rng = np.random.default_rng(seed)
+    angles = np.sort(rng.uniform(0, 2 * np.pi, n))
+    radius = 5 + rng.uniform(-1, 1) * np.sin(3 * angles) + rng.normal(0, 0.02, n)
+    ring = np.stack([radius * np.cos(angles), radius * np.sin(angles)], axis=-1)
+    before = shapely.Polygon(ring)
+    if not before.is_valid:
+        return
+    for oriented in (ring, ring[::-1]):
+        out = _simplify_outward(oriented, budget, moves)
+        after = shapely.Polygon(out)
+        assert len(out) <= len(ring)
+        if not after.is_valid:  # swept_region then keeps the unsimplified ring
+            continue
+        assert after.buffer(1e-9).covers(before)
+        assert _growth(before, after, rng, samples=1000) <= budget * (1 + 1e-9) + 1e-9
 
 
 # --- input errors -----------------------------------------------------------------------------------------------

@@ -56,11 +56,13 @@ _MITRE_LIMIT = 2.0
 _GROUP = 2
 # Sections per C++ batch union (at every level of the union tree).
 _BATCH = 16
-# Outward-only simplification of the final region, so containment is untouched: reflex vertices closer than
-# _NOTCH_BUDGET·tol to their neighbours' chord are removed in two passes (`_fill_notches`), then edges whose
-# neighbours' extensions meet within _NOTCH_BUDGET·tol of them (`_extend_edges`); the region grows by ≤ 3/8·tol.
-# Removes Clipper's grid-size double vertices and nearly straight notches (40-gon, 1 µm: 12 of 251 vertices).
-_NOTCH_BUDGET = 0.125
+# Outward-only simplification of the final region, so containment is untouched (`_simplify_outward`): shallow
+# reflex vertices go and short edges are replaced by the extensions of their neighbours while every point of the
+# result stays within _OUTWARD_BUDGET·tol of the dilated union (tracked per edge against the input ring).
+# Removes Clipper's grid-size double vertices and nearly straight notches (40-gon, 1 µm: 20 of 251 vertices).
+_OUTWARD_BUDGET = 0.375
+# The moves in order (n: notches, e: extensions): measured on the bench cases, further steps remove ≤ 1 vertex.
+_OUTWARD_MOVES = "nen"
 # How far (mm) outside a cover pose a piece point may be and still count as inside (rounding of boundary points);
 # well below the grid allowance, which therefore still covers Clipper's rounding (≤ 3.7e-9 mm) plus this.
 _COVER_SLACK = 1e-9
@@ -519,75 +521,116 @@ def _to_shapely(section) -> Polygon | MultiPolygon:
     return MultiPolygon(polygons)
 
 
-def _fill_notches(ring: np.ndarray, budget: float, passes: int = 2) -> np.ndarray:
-    """Outward-only simplification of a closed ring (m, 2), mm, without repeated end point: removes reflex vertices
-    (notches) that lie within `budget` (mm) of the chord of their neighbours, in `passes` passes.
-
-    Removing a reflex vertex v between a and b adds the triangle a, v, b, whose points are within dev(v) of the old
-    boundary when the foot of v lies on the chord; each pass removes no two neighbours, so the region only grows,
-    by at most `passes`·budget (Hausdorff). Growing keeps every containment of the swept region. Returns `ring`
-    itself when nothing is removed.
-    """
-    if len(ring) < 6 or budget <= 0:
-        return ring
-    sign = 1.0 if _area2(ring) > 0 else -1.0  # interior on the left of a counter-clockwise ring
-    out = ring
-    for _ in range(passes):
-        m = len(out)
-        if m < 6:
-            break
-        before, after = _prev(out), _next(out)
-        chord, offset = after - before, out - before
-        chord2 = (chord * chord).sum(axis=1)
-        along = (offset * chord).sum(axis=1)
-        # sign·cross > 0: v is on the interior side of its chord, i.e. a reflex vertex
-        inward = sign * (chord[:, 0] * offset[:, 1] - chord[:, 1] * offset[:, 0])
-        notch = (inward >= 0) & (inward <= budget * np.sqrt(chord2)) & (along >= 0) & (along <= chord2) \
-            & (chord2 > 0)
-        # an independent set: even positions (the last one counts as odd when m is odd, it neighbours 0), and odd
-        # positions whose neighbours are no candidates
-        index = np.arange(m)
-        even = (index % 2 == 0) & ~((m % 2 == 1) & (index == m - 1))
-        drop = notch & (even | ~(_prev(notch) | _next(notch)))
-        if not drop.any():
-            break
-        out = out[~drop]
-    return out
+def _roll1(a: np.ndarray) -> np.ndarray:
+    """a[i + 1] at row i, cyclically (1-D)."""
+    return np.concatenate((a[1:], a[:1]))
 
 
-def _extend_edges(ring: np.ndarray, budget: float) -> np.ndarray:
-    """Outward-only simplification of a closed ring (m, 2), mm: removes edges v_i v_i+1 by extending their
-    neighbouring edges to their intersection w where the triangle v_i, w, v_i+1 has height ≤ `budget` (mm).
+def _rollm1(a: np.ndarray) -> np.ndarray:
+    """a[i − 1] at row i, cyclically (1-D)."""
+    return np.concatenate((a[-1:], a[:-1]))
 
-    w lies beyond v_i on the line v_i−1 v_i and beyond v_i+1 on the line v_i+2 v_i+1, on the outer side, and both
-    base angles are acute, so the region gains exactly that triangle, all of whose points are within its height of
-    the removed edge. No two edges that share a vertex are removed in one call. Returns `ring` itself when nothing
-    is removed.
-    """
-    if len(ring) < 6 or budget <= 0:
-        return ring
-    sign = 1.0 if _area2(ring) > 0 else -1.0
-    after = _next(ring)
-    into, edge, back = ring - _prev(ring), after - ring, after - _next(after)  # v_i − v_i−1, v_i+1 − v_i, ...
-    den = into[:, 0] * back[:, 1] - into[:, 1] * back[:, 0]
-    safe = np.where(den == 0, 1.0, den)
-    s = (edge[:, 0] * back[:, 1] - edge[:, 1] * back[:, 0]) / safe  # w = v_i + s·into = v_i+1 + u·back
-    u = (edge[:, 0] * into[:, 1] - edge[:, 1] * into[:, 0]) / safe
-    w = ring + s[:, None] * into
-    length = np.sqrt((edge * edge).sum(axis=1))
-    offset = w - ring
-    height = -sign * (edge[:, 0] * offset[:, 1] - edge[:, 1] * offset[:, 0])  # > 0: w outside (right of a CCW edge)
-    ok = (den != 0) & (s > 0) & (u > 0) & (height >= 0) & (height <= budget * length) & (length > 0) \
-        & ((into * edge).sum(axis=1) > 0) & ((edge * back).sum(axis=1) < 0)  # acute base angles
-    m = len(ring)
-    index = np.arange(m)
-    even = (index % 2 == 0) & ~((m % 2 == 1) & (index == m - 1))
-    take = ok & (even | ~(_prev(ok) | _next(ok)))
+
+def _independent(candidate: np.ndarray) -> np.ndarray:
+    """An independent subset (no two cyclic neighbours) of the `candidate` mask (m,): the candidates at even
+    positions (the last one counts as odd when m is odd, it neighbours 0) and those at odd positions whose
+    neighbours are no candidates."""
+    m = len(candidate)
+    even = (np.arange(m) & 1) == 0
+    if m & 1:
+        even[-1] = False
+    return candidate & (even | ~(_rollm1(candidate) | _roll1(candidate)))
+
+
+def _notch_move(x, z, err, budget):
+    """One notch step of `_simplify_outward` on a counter-clockwise ring (x, z) with edge bounds err (all (m,))."""
+    bx, bz, ax, az = _rollm1(x), _rollm1(z), _roll1(x), _roll1(z)
+    cx, cz, ox, oz = ax - bx, az - bz, x - bx, z - bz
+    chord2 = cx * cx + cz * cz
+    along = ox * cx + oz * cz
+    inward = cx * oz - cz * ox  # ≥ 0: v on the interior side of its chord (reflex or straight)
+    depth = np.where((along >= 0) & (along <= chord2), inward / np.sqrt(chord2 + (chord2 == 0)), np.inf)
+    cost = np.minimum(np.minimum(np.hypot(ox, oz), np.hypot(ax - x, az - z)), depth)
+    merged = np.maximum(_rollm1(err), err) + cost
+    take = (inward >= 0) & (chord2 > 0) & (merged <= budget)
     if not take.any():
+        return None
+    take = _independent(take)
+    index = np.flatnonzero(take)
+    err = err.copy()
+    err[index - 1] = merged[index]  # the new edge a -> b starts at a, the vertex before v (index −1 wraps)
+    keep = ~take
+    return x[keep], z[keep], err[keep]
+
+
+def _extension_move(x, z, err, budget):
+    """One extension step of `_simplify_outward` (edge i = v_i -> v_i+1 replaced by the extensions of its
+    neighbours to their intersection w) on a counter-clockwise ring; None when nothing is removed."""
+    x1, z1 = _roll1(x), _roll1(z)
+    ix, iz = x - _rollm1(x), z - _rollm1(z)  # v_i − v_i−1
+    ex, ez = x1 - x, z1 - z  # v_i+1 − v_i
+    kx, kz = x1 - _roll1(x1), z1 - _roll1(z1)  # v_i+1 − v_i+2
+    den = ix * kz - iz * kx
+    bad = den == 0
+    safe = den + bad
+    s = (ex * kz - ez * kx) / safe  # w = v_i + s·(v_i − v_i−1) = v_i+1 + u·(v_i+1 − v_i+2)
+    u = (ex * iz - ez * ix) / safe
+    wx, wz = s * ix, s * iz  # w − v_i
+    length = np.hypot(ex, ez)
+    height = ez * wx - ex * wz  # |e|·(distance of w outside the edge) (right of a CCW edge)
+    acute = (ix * ex + iz * ez > 0) & (ex * kx + ez * kz < 0)
+    cost = np.minimum(np.minimum(np.hypot(wx, wz), np.hypot(wx - ex, wz - ez)),
+                      np.where(acute, height / (length + (length == 0)), np.inf))
+    grown = err + cost
+    take = ~bad & (s > 0) & (u > 0) & (height >= 0) & (length > 0) & (grown <= budget)
+    if not take.any():
+        return None
+    take = _independent(take)
+    index = np.flatnonzero(take)
+    following = (index + 1) % len(x)
+    line = err.copy()  # the neighbouring edges are extended by up to `grown` (distinct indices in each step)
+    line[index - 1] = np.maximum(line[index - 1], grown[index])  # edge i − 1 (index −1 wraps)
+    line[following] = np.maximum(line[following], grown[index])  # edge i + 1
+    line[index] = line[following]  # v_i moves to w and starts the old edge i + 1; v_i+1 goes
+    x, z = x.copy(), z.copy()
+    x[index] += wx[index]
+    z[index] += wz[index]
+    keep = ~_rollm1(take)
+    return x[keep], z[keep], line[keep]
+
+
+def _simplify_outward(ring: np.ndarray, budget: float, moves: str = _OUTWARD_MOVES) -> np.ndarray:
+    """Outward-only simplification of a closed ring (m, 2), mm, without repeated end point: the result contains the
+    ring's region, and every point of the result lies within `budget` (mm) of it (one-sided Hausdorff).
+
+    Two moves, each adding triangles outside the current region, applied in the order `moves` gives ("n" notch,
+    "e" extension), each step on an independent set of the ring (`_independent`):
+    * *notch*: a reflex vertex v between a and b goes; the region gains the triangle a, v, b, each point of which
+      lies within g = min(|v − a|, |v − b|, dist(v, ab) when the foot of v lies on ab) of the old edges av, vb;
+    * *extension*: an edge v_i v_i+1 goes and its neighbours are extended to their intersection w (beyond v_i and
+      beyond v_i+1, on the outer side); the region gains the triangle v_i, w, v_i+1, each point of which lies
+      within g = min(|w − v_i|, |w − v_i+1|, its height when both base angles are acute) of the removed edge.
+    Every edge carries err, a bound on the distance of its points from the INPUT region (0 at the start); a move
+    is allowed only if the largest err of the edges it replaces plus g is ≤ budget, and the new edges carry that
+    value (an extended edge the larger of it and its own). So the budget is spent against the input ring, not per
+    step. Returns `ring` itself when nothing is removed.
+    """
+    if len(ring) < 6 or budget <= 0:
         return ring
-    out = ring.copy()
-    out[take] = w[take]  # v_i moves to w; v_i+1 goes
-    return out[~_prev(take)]
+    clockwise = _area2(ring) < 0
+    points = ring[::-1] if clockwise else ring
+    state = (np.ascontiguousarray(points[:, 0]), np.ascontiguousarray(points[:, 1]), np.zeros(len(ring)))
+    changed = False
+    for move in moves:
+        if len(state[0]) < 6:
+            break
+        result = (_notch_move if move == "n" else _extension_move)(*state, budget)
+        if result is not None:
+            state, changed = result, True
+    if not changed:
+        return ring
+    out = np.stack(state[:2], axis=-1)
+    return out[::-1] if clockwise else out
 
 
 def _validate_outline(outline) -> np.ndarray:
@@ -669,7 +712,7 @@ def swept_region(outline, segments: Sequence[MotionSegment], translations: Seque
     if len(outers) != 1:
         raise ValueError("the segments and translations do not form one connected motion (the swept region "
                          f"has {len(outers)} separate parts); pass a continuous motion")
-    ring = _extend_edges(_fill_notches(outers[0], _NOTCH_BUDGET * tol), _NOTCH_BUDGET * tol)
+    ring = _simplify_outward(outers[0], _OUTWARD_BUDGET * tol)
     polygon = Polygon(ring)  # a swept convex part is simply connected: filling holes is conservative
     if ring is not outers[0] and not polygon.is_valid:  # a filled notch crossed the boundary: do without
         polygon = Polygon(outers[0])
