@@ -146,10 +146,10 @@ def _contact_id(geometry, thetas, height, radius, side):
     return np.where(c.edge >= 0, c.edge, -2 - c.vertex)
 
 
-def _refine_changes(geometry, lo, hi, before, height, radius, side, points: int = 33, width: float = 1e-13) -> list:
+def _refine_changes(geometry, lo, hi, before, height, radius, side, points: int = 129, width: float = 1e-12) -> list:
     """Angles (rad) where the tip's contact changes from `before` (k,) inside each bracket [lo, hi] (k,): all
     brackets at once, cut into `points` − 1 pieces a round around the first sample with another contact, until
-    narrower than `width` (about 7 rounds from the trajectory's 0.02° samples)."""
+    narrower than `width` (4 rounds from the trajectory's 0.02° samples)."""
     lo, hi = np.asarray(lo, float).copy(), np.asarray(hi, float).copy()
     frac = np.linspace(0.0, 1.0, points)
     while np.any(hi - lo > width):
