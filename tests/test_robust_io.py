@@ -60,17 +60,19 @@ def snapshot(folder: Path) -> dict:
 
 @pytest.fixture(scope="module")
 def baseline(tmp_path_factory):
-    """baseline(variant) -> (folder, snapshot): a complete earlier output of the lever, made once per variant; skips
-    the test when that variant cannot finish yet."""
+    """baseline(variant) -> (folder, snapshot, seconds the run took): a complete earlier output of the lever, made
+    once per variant; skips the test when that variant cannot finish yet."""
     root = tmp_path_factory.mktemp("baseline")
     cache = {}
 
     def get(variant):
         if variant not in cache:
             dest = root / variant
+            t0 = time.monotonic()
             res = run_design(LEVER, dest, variant)
+            took = time.monotonic() - t0
             if res.returncode in (0, 1) and (dest / "design.json").is_file():
-                cache[variant] = (dest, snapshot(dest))
+                cache[variant] = (dest, snapshot(dest), took)
             else:
                 cache[variant] = (f"`jawgen design {LEVER}` ({variant}) exits {res.returncode}: "
                                   f"{res.stderr.strip()[-300:]}")
@@ -118,10 +120,11 @@ def temp_jaws_written(root, name):
     return any(len(list(p.glob("*.stl"))) >= 2 for p in root.iterdir() if p.name.startswith(f".{name}.tmp-"))
 
 
-#: seconds after the start (importing; searching), or a moment seen in the output root (the temporary folder
-#: exists; it holds jaws; it holds design.json, i.e. just before the swap)
-KILL_POINTS = {"minimal": [0.05, 0.8, 2.0, temp_folder_exists, temp_design_written],
-               "full": [0.05, 2.0, temp_folder_exists, temp_jaws_written, temp_design_written]}
+#: seconds after the start (0.05: importing), a share of the run's own duration ("40%": searching, building — the
+#: run is timed once, so the kills stay mid-run however fast it gets), or a moment seen in the output root (the
+#: temporary folder exists; it holds jaws; it holds design.json, i.e. just before the swap)
+KILL_POINTS = {"minimal": [0.05, "30%", "60%", temp_folder_exists, temp_design_written],
+               "full": [0.05, "50%", temp_folder_exists, temp_jaws_written, temp_design_written]}
 SLOW_FULL = pytest.param("full", marks=pytest.mark.slow)
 
 
@@ -129,7 +132,7 @@ SLOW_FULL = pytest.param("full", marks=pytest.mark.slow)
 def test_killed_run_keeps_earlier_output(variant, baseline, tmp_path):
     """SIGKILL `jawgen design` at several points: DIR always holds a complete output identical to the earlier one
     (the old one survived, or the new one — same input, same bytes — was moved in whole)."""
-    src, want = baseline(variant)
+    src, want, took = baseline(variant)
     root = tmp_path / "root"
     root.mkdir()
     dest = root / "lever"
@@ -141,7 +144,7 @@ def test_killed_run_keeps_earlier_output(variant, baseline, tmp_path):
         before = set(_leftovers(root, "lever"))
         proc = subprocess.Popen(design_cmd(LEVER, dest, variant), cwd=ROOT, stdout=subprocess.DEVNULL,
                                 stderr=subprocess.DEVNULL)
-        alive = _kill_when(proc, root, "lever", when)
+        alive = _kill_when(proc, root, "lever", float(when[:-1]) / 100 * took if isinstance(when, str) else when)
         mid_run += alive
         label = when if not callable(when) else when.__name__
         if not dest.exists():
@@ -289,7 +292,7 @@ def test_concurrent_runs_into_one_root(tmp_path):
                                                                             known_bug("dxf-hash-seed")])])
 def test_identical_input_identical_bytes(variant, baseline, tmp_path):
     """Two runs (different processes, different hash seeds) write the same files with the same bytes."""
-    src, first = baseline(variant)
+    src, first, _ = baseline(variant)
     res = run_design(LEVER, tmp_path / "again", variant, seed="12345")
     assert res.returncode in (0, 1), res.stderr
     second = snapshot(tmp_path / "again")
