@@ -11,6 +11,27 @@ ROOT = Path(__file__).resolve().parents[1]
 PARTS = ROOT / "parts"
 
 
+def _import_every_jawgen_module() -> None:
+    """Hypothesis (6.13x+) also draws constants found in the project's loaded modules, so which examples even a
+    derandomized test sees depends on what earlier tests imported. Importing every jawgen module up front makes the
+    examples the same in any test order, in one process or spread over xdist workers."""
+    import importlib
+    import pkgutil
+
+    import jawgen
+
+    for info in pkgutil.walk_packages(jawgen.__path__, "jawgen."):
+        if info.name.endswith("__main__"):                # running it would start the command line
+            continue
+        try:
+            importlib.import_module(info.name)
+        except ImportError:  # an optional extra (mujoco, dask) that is not installed
+            pass
+
+
+_import_every_jawgen_module()
+
+
 @pytest.fixture(scope="session")
 def lever():
     import jawgen
