@@ -3,7 +3,8 @@
 B (right jaw) and B' (left jaw) must touch the part at θd and at no earlier angle.  In a jaw's frame the part sweeps
 a region while it turns; B may sit only where its disc touches the final pose and stays clear of every earlier pose
 (θ <= θd − angle_tol) and of the approach corridor (the part at θ = 0 sliding in from the open jaw).  That is the
-part of the final outline's boundary outside the sweep over [0, θd − tol].  The paper's local test — the vertex
+part of the final outline's boundary outside the sweep over [0, θd − tol], taken as the certified swept region of
+`grasp.sweep` (`early_region`: it contains every earlier pose).  The paper's local test — the vertex
 function (28) and the critical height h_c of eq. (32) (lost in extraction; MECHANICS.md restores it) — is a necessary
 condition of this one and serves as a cross-check in the tests.
 """
@@ -27,23 +28,8 @@ ACCESS_SWEEP_TOL = 1e-3
 #: jaw checks' numerical tolerance (1 µm), so a tip the search accepts also passes `checks.tip_access`
 ACCESS_MIN_GAP = 2e-3
 
-__all__ = ["ACCESS_MIN_GAP", "ACCESS_SWEEP_TOL", "FixturingCandidates", "early_poses", "early_region",
-           "fixturing_candidates", "critical_height"]
-
-
-def early_poses(traj: Trajectory, side: str, theta_stop: float, step: float = np.radians(0.05),
-                opening: float = 0.0):
-    """Shapely polygons (m,) of the part in the side's jaw frame for θ in [0, theta_stop], plus the approach
-    corridor (the θ = 0 pose slid away from the jaw by `opening`, as one convex polygon) when opening > 0."""
-    n = max(int(np.ceil(max(theta_stop, 0.0) / step)), 1)
-    th = np.linspace(0.0, max(theta_stop, 0.0), n + 1)
-    V = traj.part_vertices(side, th)
-    polys = list(shapely.polygons(V))
-    if opening > 0:
-        sgn = -1.0 if side == "right" else 1.0                   # the part is further from an opened jaw
-        both = np.concatenate([V[0], V[0] + np.array([sgn * opening, 0.0])])
-        polys.append(shapely.convex_hull(shapely.multipoints(both)))
-    return np.array(polys, dtype=object), th
+__all__ = ["ACCESS_MIN_GAP", "ACCESS_SWEEP_TOL", "FixturingCandidates", "early_region", "fixturing_candidates",
+           "critical_height"]
 
 
 @dataclass(frozen=True, eq=False)
