@@ -226,7 +226,9 @@ def test_robust_verdict_corners_cover_the_box_on_random_parts():
     toppling graph."""
     counts = {"designs": 0, "decided": 0}
 
-    @settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
+    # 80 examples: how many random parts have a usable band varies with the Hypothesis version (25 examples gave 13
+    # designs on 6.155, 4 on 6.173)
+    @settings(max_examples=80, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
     @given(part=convex_parts(max_vertices=8), spread=st.floats(0.05, 0.4), seed=st.integers(0, 2**31 - 1))
     def check(part, spread, seed):
         geom = Part(outline=part.vertices.tolist(), com=part.com.tolist(),
