@@ -137,14 +137,10 @@ def test_fixturing_clearance_is_conservative(lever):
             inside = shapely.contains(polys, p).any()
             d = shapely.distance(polys, p).min() if not inside else -1.0
             if not inside:
-                assert clr <= d - r_of(tr) + 1e-9
-                assert clr >= d - r_of(tr) - 0.05                  # and not needlessly pessimistic
+                assert clr <= d - tr.tip_radius + 1e-9
+                assert clr >= d - tr.tip_radius - 0.05                  # and not needlessly pessimistic
             else:
                 assert clr < 0
-
-
-def r_of(tr):
-    return tr.tip_radius
 
 
 def test_trajectory_accel_bound_covers_the_offset_curvature(lever):

@@ -203,4 +203,4 @@ def test_height_margins_equal_the_scalar_margin_and_frames_change_nothing(lever)
             v = toppling.verdict(g, dA, 9.3, a.theta_d, thetas=thetas, tip_radius=1.0, frame=fr)
             assert (v.ok, v.criterion, v.angle_deg, v.margins) == (plain.ok, plain.criterion, plain.angle_deg,
                                                                     plain.margins)
-    assert not hasattr(toppling, "_POSE_FRAMES")
+    assert not hasattr(toppling, "_POSE_FRAMES"), "a module-level frame cache is back: frames belong to the caller"

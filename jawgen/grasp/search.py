@@ -13,6 +13,7 @@ returned; when none exists, `reasons` says which phase fails where, and what wou
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -380,6 +381,7 @@ class _Fixturing:
         """Some accessible pair closes the grasp."""
         return bool((self.q > MIN_CLOSURE).any())
 
+    @cached_property
     def other_scores(self) -> np.ndarray:
         """(kB, kB') the score of each pair without the toppling margin; −inf where it does not close."""
         s = np.minimum.reduce([self.accB / self.L * np.ones_like(self.q), self.accBp / self.L * np.ones_like(self.q),
@@ -388,7 +390,7 @@ class _Fixturing:
 
     @property
     def best_other(self) -> float:
-        return float(self.other_scores().max()) if self.q.size else -np.inf
+        return float(self.other_scores.max()) if self.q.size else -np.inf
 
 
 def _fixturing(part, traj, opening, tol, per_side, L, cache=None):
@@ -450,7 +452,7 @@ def _designs(fx: _Fixturing, traj, st, topple_margin, verdict, L) -> list:
     Ap_centre = np.array([traj.a_x["left"], traj.d_A_prime])
     clrB = cB.clearance[iB][:, None]
     clrBp = cBp.clearance[iBp][None, :]
-    score = np.minimum(topple_margin / L, fx.other_scores())
+    score = np.minimum(topple_margin / L, fx.other_scores)
     score = np.where(score > 0, score, -np.inf)
     order = np.lexsort((-q.ravel(), -np.round(score, 9).ravel()))[:5]
     out = []
