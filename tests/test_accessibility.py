@@ -1,6 +1,7 @@
 """Accessibility (paper Section 5.1) cross-checked against the paper's critical height h_c (eq. 32, MECHANICS.md),
 the trajectory's frame contract, and the closure margin against an LP."""
 import math
+import re
 
 import numpy as np
 import pytest
@@ -29,6 +30,27 @@ def test_trajectory_frame_contract(lever):
         V = tr.part_vertices("right", [th])[0]
         ct = tip_contact(pose(g, [th]), 20.0, "right")
         assert ct.point[0, 0] + tr.offset("right", [th])[0] == pytest.approx(0.0, abs=1e-9)
+
+
+@pytest.mark.parametrize("r", [0.0, 1.5])
+def test_trajectory_memo_gives_the_same_motion(lever, r):
+    """A memo shared by the calls of one search reuses each jaw's own motion (a_x, contact-change breaks) and the
+    grid pose: every trajectory equals the one built without it, in any order, and errors are the same."""
+    g = lever.geometry
+    td = radius.resolve_target(g)
+    memo = {}
+    pairs = [(14.0, 9.0), (20.0, 9.0), (14.0, 10.3), (12.1, 10.3), (20.0, 9.0), (45.0, 9.0), (14.0, -5.0)]
+    for dA, dAp in pairs:
+        try:
+            plain = trajectory(g, td, dA, dAp, r)
+        except ValueError as exc:
+            with pytest.raises(ValueError, match=re.escape(str(exc))):
+                trajectory(g, td, dA, dAp, r, memo=memo)
+            continue
+        shared = trajectory(g, td, dA, dAp, r, memo=memo)
+        assert shared.a_x == plain.a_x
+        assert shared.breaks == plain.breaks and shared.side_breaks == plain.side_breaks
+    assert any(k[0] == "breaks" for k in memo)          # the memo was used
 
 
 @pytest.mark.parametrize("dA", [9.0, 14.0, 20.0])

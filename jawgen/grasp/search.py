@@ -247,6 +247,7 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
     keep = max_alternatives + 1
     found_scores = {}                                  # design key -> score
     side_cache = {}                                    # (side, first-tip height) -> FixturingCandidates
+    motions = {}                                       # each jaw's own motion, per first-tip height (`trajectory`)
     for dA, ap_centre, margin_pt in choices:
         bounded = len(found_scores) >= keep and not exhaustive
         if bounded:
@@ -258,11 +259,11 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
             continue
         any_topple = True
         try:
-            traj = trajectory(g, theta_d, dA, ap_centre, r)
+            traj = trajectory(g, theta_d, dA, ap_centre, r, memo=motions)
         except ValueError as exc:        # a tip loses the part between the verdict's samples
             traj_fail.append(str(exc))
             continue
-        fx = _fixturing(part, traj, opening, tol, per_side, L, side_cache)
+        fx = _fixturing(part, traj, opening, tol, per_side, L, side_cache, min_score=kth - 1e-9 if bounded else None)
         if fx is None:
             access_fail.append((dA, ap_centre))
             continue
@@ -393,10 +394,11 @@ class _Fixturing:
         return float(self.other_scores.max()) if self.q.size else -np.inf
 
 
-def _fixturing(part, traj, opening, tol, per_side, L, cache=None):
+def _fixturing(part, traj, opening, tol, per_side, L, cache=None, min_score=None):
     """Accessible B, B' placements for one (dA, dA') and the closure margin of every pair; None if B or B' has
     no accessible placement.  cache: an optional dict {(side, first-tip height): FixturingCandidates} shared by the
-    calls of one search."""
+    calls of one search.  min_score: only the placements whose access margin / L reaches it are paired (a pair's
+    score is at most either margin / L, so the others cannot score that much; the branch and bound's cut)."""
     g, r, grip = part.geometry, traj.tip_radius, part.gripper
     th_d = traj.theta_d * (1 - 1e-12)
     pd = pose(g, [th_d])
@@ -431,7 +433,12 @@ def _fixturing(part, traj, opening, tol, per_side, L, cache=None):
     okBp = cBp.accessible & (cBp.edge >= 0) & (np.linalg.norm(cBp.centre - Ap_centre, axis=1) > 2 * r + 1e-9 * L)
     if not okB.any() or not okBp.any():
         return None
-    iB, iBp = np.flatnonzero(okB), np.flatnonzero(okBp)
+    accB_all = access_margin(cB.heights, okB, z0, top + r)
+    accBp_all = access_margin(cBp.heights, okBp, z0, top + r)
+    useB, useBp = okB, okBp
+    if min_score is not None:
+        useB, useBp = okB & (accB_all / L >= min_score), okBp & (accBp_all / L >= min_score)
+    iB, iBp = np.flatnonzero(useB), np.flatnonzero(useBp)
     P = np.zeros((len(iB), len(iBp), 4, 2))
     N = np.zeros_like(P)
     P[:, :, 0], N[:, :, 0] = cA.point[0], cA.normal[0]
@@ -439,8 +446,8 @@ def _fixturing(part, traj, opening, tol, per_side, L, cache=None):
     P[:, :, 2], N[:, :, 2] = cB.contact_rel[iB][:, None], cB.normal[iB][:, None]
     P[:, :, 3], N[:, :, 3] = cBp.contact_rel[iBp][None, :], cBp.normal[iBp][None, :]
     q = closure_margin(contact_wrenches(P, N, L))
-    accB = access_margin(cB.heights, okB, z0, top + r)[iB][:, None]
-    accBp = access_margin(cBp.heights, okBp, z0, top + r)[iBp][None, :]
+    accB = accB_all[iB][:, None]
+    accBp = accBp_all[iBp][None, :]
     return _Fixturing(cA, cAp, cB, cBp, iB, iBp, q, accB, accBp, L)
 
 

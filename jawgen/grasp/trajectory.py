@@ -15,7 +15,7 @@ from functools import cached_property
 
 import numpy as np
 
-from ..mechanics.heights import disc_contact, pose
+from ..mechanics.heights import _disc_contact, _disc_frame, disc_contact, pose
 from ..mechanics.radius import landing_angles, pivot_index, rotate
 from ..part import Geometry
 from .sweep import MotionSegment
@@ -163,29 +163,64 @@ def _refine_changes(geometry, lo, hi, before, height, radius, side, points: int 
     return [float(x) for x in 0.5 * (lo + hi)]
 
 
+def _first_touch_x(geometry, height, radius, side) -> float:
+    """a_x: the jaw-frame x of a first tip's centre at `height` (mm) = r·n_x (the contact at θ = 0 is at x = 0)."""
+    c = disc_contact(pose(geometry, [0.0]), height, radius, side)
+    if not c.found[0]:
+        raise ValueError(f"tip at {height} mm does not touch the part at θ = 0 on the {side}")
+    return float(c.centre[0, 0] - c.point[0, 0])
+
+
+def _own_breaks(geometry, height, radius, side, th, grid_pose, grown=None) -> tuple:
+    """The angles (rad) where a first tip's contact at `height` (mm) changes edge or vertex, found on the
+    trajectory grid `th` (its pose `grid_pose`; `grown`: its `heights._DiscFrame` for a round tip, optional) and
+    refined to 1e-12 rad."""
+    g = disc_contact(grid_pose, height, radius, side) if grown is None else _disc_contact(grid_pose, grown, height)
+    ids = np.where(g.edge >= 0, g.edge, -2 - g.vertex)
+    if np.any(ids == -1):                                        # −2 − (−1): neither an edge nor a vertex
+        lost = float(np.degrees(th[np.argmax(ids == -1)]))
+        raise ValueError(f"the {side} jaw's first tip at {height} mm loses the part at {lost:.3f}°")
+    change = np.flatnonzero(ids[1:] != ids[:-1])
+    return tuple(_refine_changes(geometry, th[change], th[change + 1], ids[change], height, radius, side)
+                 if change.size else [])
+
+
+def _memo(memo, key, make):
+    """memo[key], made by make() the first time (or make() without a memo)."""
+    if memo is None:
+        return make()
+    if key not in memo:
+        memo[key] = make()
+    return memo[key]
+
+
 def trajectory(geometry: Geometry, theta_d: float, d_A: float, d_A_prime: float, tip_radius: float = 0.0,
-               step: float = np.radians(0.02)) -> Trajectory:
-    """Build the trajectory for tip centres at heights d_A (right jaw), d_A_prime (left jaw), mm."""
-    p0 = pose(geometry, [0.0])
-    a_x = {}
-    for side, h in (("right", d_A), ("left", d_A_prime)):
-        c = disc_contact(p0, h, tip_radius, side)
-        if not c.found[0]:
-            raise ValueError(f"tip at {h} mm does not touch the part at θ = 0 on the {side}")
-        a_x[side] = float(c.centre[0, 0] - c.point[0, 0])      # = r·n_x: the contact at θ = 0 is at x = 0
+               step: float = np.radians(0.02), memo: dict | None = None) -> Trajectory:
+    """Build the trajectory for tip centres at heights d_A (right jaw), d_A_prime (left jaw), mm.
+
+    memo: an optional dict the caller owns and passes to every call of one search on one part: a jaw's motion
+    depends on its own tip only, so each (side, height) and the grid pose are computed once (the same result)."""
     # breaks: landings and the angles where a first tip changes edge (the motion has a kink there for point tips)
     angles, _ = landing_angles(geometry.vertices)
     shared = [0.0, theta_d] + [float(a) for a in angles[1:] if 0 < a < theta_d]   # both jaws' breaks
-    th = np.linspace(0.0, theta_d * (1 - 1e-12), max(int(np.ceil(theta_d / step)), 2) + 1)
+    grid_key = ("grid", id(geometry), float(theta_d), float(step))
+    if memo is not None and grid_key in memo:
+        th, grid_pose = memo[grid_key][1:]
+    else:
+        th = np.linspace(0.0, theta_d * (1 - 1e-12), max(int(np.ceil(theta_d / step)), 2) + 1)
+        grid_pose = pose(geometry, th)
+        if memo is not None:                   # the geometry is kept with it so that its id stays unique
+            memo[grid_key] = (geometry, th, grid_pose)
+    tips = (("right", d_A), ("left", d_A_prime))
+    a_x = {side: _memo(memo, ("a_x", id(geometry), side, float(h), float(tip_radius)),
+                       lambda s=side, h=h: _first_touch_x(geometry, h, tip_radius, s)) for side, h in tips}
     side_breaks = {}
-    for side, h in (("right", d_A), ("left", d_A_prime)):
-        ids = _contact_id(geometry, th, h, tip_radius, side)
-        if np.any(ids == -1):                                    # −2 − (−1): neither an edge nor a vertex
-            lost = float(np.degrees(th[np.argmax(ids == -1)]))
-            raise ValueError(f"the {side} jaw's first tip at {h} mm loses the part at {lost:.3f}°")
-        change = np.flatnonzero(ids[1:] != ids[:-1])
-        own = _refine_changes(geometry, th[change], th[change + 1], ids[change], h, tip_radius, side) \
-            if change.size else []
-        side_breaks[side] = tuple(sorted(set(shared + own)))
+    for side, h in tips:
+        # the part grown by a round tip on the grid is the same for every height of that side
+        grown = None if memo is None or tip_radius <= 0 else _memo(
+            memo, ("grown", side, grid_key, float(tip_radius)), lambda s=side: _disc_frame(grid_pose, tip_radius, s))
+        own = _memo(memo, ("breaks", side, grid_key, float(h), float(tip_radius)),
+                    lambda s=side, h=h, f=grown: _own_breaks(geometry, h, tip_radius, s, th, grid_pose, f))
+        side_breaks[side] = tuple(sorted(set(shared + list(own))))
     return Trajectory(geometry, float(theta_d), float(d_A), float(d_A_prime), float(tip_radius), a_x,
                       tuple(sorted(set(side_breaks["right"]) | set(side_breaks["left"]))), side_breaks)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..part import Geometry
-from .radius import edge_directions, pivot_index, rotate
+from .radius import _landing_angles, _pivot_index, edge_directions
 
 __all__ = ["Pose", "pose", "vertex_heights", "Contact", "tip_contact"]
 
@@ -42,12 +42,19 @@ class Pose:
 def pose(geometry: Geometry, thetas) -> Pose:
     """Pose of the part at each θ (m,) with the pivot at the origin."""
     thetas = np.atleast_1d(np.asarray(thetas, dtype=float))
-    piv = pivot_index(geometry.vertices, thetas)
-    base = geometry.vertices[piv]                                           # (m, 2)
-    verts = rotate(geometry.vertices[None, :, :] - base[:, None, :], thetas[:, None])
+    v = geometry.vertices
+    psi = edge_directions(v)                                                # once for the pivots and φ
+    piv = _pivot_index(_landing_angles(psi), thetas)
+    base = v[piv]                                                           # (m, 2)
+    c, s = np.cos(thetas), np.sin(thetas)                                   # `rotate`, sharing cos and sin
+    rel = v[None, :, :] - base[:, None, :]
+    x, z = rel[..., 0], rel[..., 1]
+    cc, ss = c[:, None], s[:, None]
+    verts = np.stack([cc * x - ss * z, ss * x + cc * z], axis=-1)
     verts[np.arange(len(thetas)), piv] = 0.0                                # exact zero at the pivot
-    com = rotate(geometry.com[None, :] - base, thetas)
-    phi = edge_directions(geometry.vertices)[None, :] + thetas[:, None]
+    rc = geometry.com[None, :] - base
+    com = np.stack([c * rc[:, 0] - s * rc[:, 1], s * rc[:, 0] + c * rc[:, 1]], axis=-1)
+    phi = psi[None, :] + thetas[:, None]
     return Pose(thetas, piv, verts, com, phi)
 
 

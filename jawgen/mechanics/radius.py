@@ -44,8 +44,12 @@ def landing_angles(vertices) -> tuple[np.ndarray, np.ndarray]:
     angles[j] is the rotation at which the j-th pivot takes over (angles[0] = 0), pivots[j] the vertex index: the
     part pivots about vertex pivots[j] for θ in [angles[j], angles[j+1]).  Edge k lands at θ = (−ψ_k) mod 2π.
     """
-    n = len(vertices)
-    psi = edge_directions(vertices)
+    return _landing_angles(edge_directions(vertices))
+
+
+def _landing_angles(psi) -> tuple[np.ndarray, np.ndarray]:
+    """`landing_angles` from the edge directions ψ (n,)."""
+    n = len(psi)
     order = np.mod(-np.arange(n), n)            # edges e1, en, e(n-1), ...: the order they land in
     angles = np.mod(-psi[order], TWO_PI)
     angles[0] = 0.0
@@ -54,7 +58,12 @@ def landing_angles(vertices) -> tuple[np.ndarray, np.ndarray]:
 
 def pivot_index(vertices, thetas) -> np.ndarray:
     """Pivot vertex (m,) at each θ: the lowest vertex, the left-most on a tie (paper: C stays on the table)."""
-    angles, pivots = landing_angles(vertices)
+    return _pivot_index(landing_angles(vertices), thetas)
+
+
+def _pivot_index(landing, thetas) -> np.ndarray:
+    """`pivot_index` from `landing_angles`' (angles, pivots)."""
+    angles, pivots = landing
     thetas = np.asarray(thetas, dtype=float)
     j = np.searchsorted(angles, np.mod(thetas, TWO_PI), side="right") - 1
     return pivots[np.clip(j, 0, len(pivots) - 1)]
