@@ -186,6 +186,21 @@ def test_machinable_air_covers_and_is_union_of_tool_discs():
             math.pi / (4 * QUAD_SEGS)) * 1.0001 + 1e-6
 
 
+def test_machinable_air_follows_a_finely_sampled_curve():
+    # a 256-gon: every vertex is a convex corner of 1.4°; none is sharp enough to need a tool-radius bump, so the
+    # air keeps the clearance all round (before AIR_EPS, each vertex kept a sliver and the air stood up to r off)
+    sweep = Point(0, 0).buffer(5.0, quad_segs=64)
+    c, r = 0.3, 1.0
+    air = machinable_air(sweep, c, r)
+    far = shapely.distance(shapely.points(boundary_points(air, step=0.05)), sweep)
+    assert far.min() >= c - 1e-6
+    assert far.max() <= c + 0.01
+    # a real corner still gets the tool radius: the square's corners stand r / cos(π / 4 QUAD_SEGS) off
+    sq_air = machinable_air(box(0, 0, 4, 4), c, r)
+    corner = shapely.distance(shapely.points(boundary_points(sq_air, step=0.05)), box(0, 0, 4, 4)).max()
+    assert corner > 0.9 * r
+
+
 def test_effective_teeth_nose_for_point_tips():
     inputs = lever_inputs("right", radius=0.0)
     teeth = effective_teeth(inputs)

@@ -87,8 +87,9 @@ def _model_xml(meshes: dict) -> bytes:
         out.write("".join(f'<vertex x="{x!r}" y="{y!r}" z="{z!r}"/>'
                           for x, y, z in np.asarray(mesh.vertices, dtype=np.float64).tolist()))
         out.write("</vertices><triangles>")
-        out.write("".join(f'<triangle v1="{a}" v2="{b}" v3="{c}"/>'
-                          for a, b, c in np.asarray(mesh.faces, dtype=np.int64).tolist()))
+        faces = np.asarray(mesh.faces, dtype=np.int64)
+        # one %-format over the whole table: half the time of a format per triangle, the same text
+        out.write(('<triangle v1="%d" v2="%d" v3="%d"/>' * len(faces)) % tuple(faces.ravel().tolist()))
         out.write("</triangles></mesh></object>")
     out.write("</resources><build>")
     out.write("".join(f'<item objectid="{i}"/>' for i in range(1, len(meshes) + 1)))

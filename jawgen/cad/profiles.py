@@ -233,6 +233,11 @@ class JawProfile:
 from ..grasp.search import JAW_GAP  # noqa: E402  (shared with the search)
 
 
+#: mm, the margin (beyond the buffer chords) by which `machinable_air` may exceed the clearance along the sweep's
+#: flat and gently curved stretches, so that their vertices get no tool-radius bumps
+AIR_EPS = 1e-4
+
+
 def circumscribed(radius: float) -> float:
     """Buffer distance whose QUAD_SEGS polygon contains the exact disc of ``radius`` (chords touch the circle)."""
     return radius / math.cos(_HALF_STEP)
@@ -283,17 +288,28 @@ def closing(geom, radius: float):
 def machinable_air(sweep, clearance: float, tool_radius: float):
     """Smallest convenient union of tool discs containing sweep dilated by clearance (mm).
 
-    With tool_radius <= clearance, sweep + clearance already is a union of tool discs. Otherwise the discs' centres
-    are S = (sweep eroded by d) + (the corner slivers that erosion loses), d = tool_radius - clearance, so that
-    S + d covers the sweep and air = S + tool_radius covers sweep + clearance; flat stretches keep exactly the
-    clearance, sharp convex corners of the sweep get up to tool_radius.
+    With tool_radius <= clearance, sweep + clearance already is a union of tool discs.  Otherwise, with
+    d = tool_radius − clearance, core = sweep eroded by d and G = the buffer polygon of the core by a reach
+    ρ = d + e slightly above d, the discs' centres are S = (core + e) ∪ (sweep − G): a sweep point inside G lies within
+    ρ of the core, so its clearance disc is inside core + e + tool_radius, and every other sweep point is a centre
+    itself.  So the air S + tool_radius covers sweep + clearance and is a union of tool discs.  e (2-3 µm: twice
+    the buffer chords' error at d plus AIR_EPS) lets the vertices of a finely sampled curve fall inside G, so flat
+    and gently curved stretches keep the clearance + e, and only corners sharper than about 2·acos(d / ρ) (8° at
+    d = 0.5 mm) keep a sliver of centres and stand up to tool_radius off the sweep.  (With e = 0 every vertex of a
+    curved sweep kept a sliver and a tool-radius bump: a quarter of the lever's air boundary stood up to
+    tool_radius off the part, and the buffer of ~180 pieces took 30 ms.)
     """
     if tool_radius <= clearance:
         return sweep.buffer(circumscribed(clearance), quad_segs=QUAD_SEGS)
     d = tool_radius - clearance
     core = sweep.buffer(-d, quad_segs=QUAD_SEGS)
-    slivers = sweep.difference(core.buffer(d, quad_segs=QUAD_SEGS)) if not core.is_empty else sweep
-    centres = shapely.union(core, slivers)
+    if core.is_empty:
+        return sweep.buffer(circumscribed(tool_radius), quad_segs=QUAD_SEGS)
+    reach = circumscribed(d + 2.0 * (circumscribed(d) - d) + AIR_EPS)
+    # buffer polygons lie inside the exact offset of their distance: G ⊂ core ⊕ reach, and the circumscribed
+    # (reach − d) polygon contains core ⊕ (reach − d)
+    slivers = sweep.difference(core.buffer(reach, quad_segs=QUAD_SEGS))
+    centres = shapely.union(core.buffer(circumscribed(reach - d), quad_segs=QUAD_SEGS), slivers)
     return centres.buffer(circumscribed(tool_radius), quad_segs=QUAD_SEGS)
 
 
