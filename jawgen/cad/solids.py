@@ -9,6 +9,11 @@ leaves at least ``wall_min`` under the screw head.
 
 manifold3d extrudes along +Z; ``rotate([90, 0, 0])`` maps the section's (u, v) to (x, z) with the extrusion
 along -Y, then a translation centres it. Circles use segments for a chord sagitta of at most ``CHORD_TOL``.
+
+Without a thickened strip the jaw is meshed directly as a stepped extrusion (`_stepped_mesh`: caps, step annuli and
+walls sharing every vertex, no boolean; about a third of the boolean construction's time); with one, or when that
+mesh cannot be built, by booleans (`_boolean_solid`). Both give the same solid up to the triangulation and the
+boolean path's simplification (< SIMPLIFY_TOL).
 """
 
 from __future__ import annotations
@@ -53,12 +58,17 @@ def extrude_xz(polygon, width: float):
     return solid.rotate([90.0, 0.0, 0.0]).translate([0.0, width / 2, 0.0])
 
 
+def _circle_xz(centre, radius: float) -> np.ndarray:
+    """The vertices (n, 2) of `_circle`, counter-clockwise, x and z in mm."""
+    n = circle_segments(radius)
+    a = 2 * np.pi * np.arange(n) / n
+    return np.column_stack([centre[0] + radius * np.cos(a), centre[1] + radius * np.sin(a)])
+
+
 def _circle(centre, radius: float):
     """The XZ section (shapely Polygon, mm) of `_y_cylinder`: the circle's inscribed polygon with
     `circle_segments(radius)` vertices."""
-    n = circle_segments(radius)
-    a = 2 * np.pi * np.arange(n) / n
-    return shapely.Polygon(np.column_stack([centre[0] + radius * np.cos(a), centre[1] + radius * np.sin(a)]))
+    return shapely.Polygon(_circle_xz(centre, radius))
 
 
 def _y_cylinder(centre, radius: float, y0: float, y1: float):
@@ -70,17 +80,189 @@ def _y_cylinder(centre, radius: float, y0: float, y1: float):
     return cyl.rotate([90.0, 0.0, 0.0]).translate([float(centre[0]), y1, float(centre[1])])
 
 
-#: mm, manifold3d simplification tolerance applied to every jaw solid
+#: mm, manifold3d simplification tolerance applied to a jaw solid built with booleans (`_boolean_solid`)
 SIMPLIFY_TOL = 1e-4
+#: mm, consecutive profile vertices closer than this (or than 4 float32 steps of the largest coordinate) are merged
+#: before the direct mesh is built: a binary STL stores float32, which would merge them and break watertightness
+MERGE_TOL = 1e-5
+#: Vertices of the polygon around each hole that splits the cap triangulation (`_stepped_mesh`).
+_SPLIT_SEGMENTS = 16
 
 
-def jaw_solid(profile: JawProfile, inputs: JawInputs):
-    """The jaw as a manifold3d.Manifold (mm): profile extruded over thickness + 2 finger_margin centred on
-    y = 0, the mount strip thickened to base_width, minus two bolt holes along Y with counterbores on -Y."""
+def _drop_close(ring: np.ndarray, tol: float) -> np.ndarray:
+    """A closed ring (n, 2) without the vertices closer than tol (mm) to the previous vertex kept."""
+    while True:
+        close = np.hypot(*(ring - np.roll(ring, 1, axis=0)).T) < tol  # vertex k within tol of vertex k - 1
+        if not close.any():
+            return ring
+        first = close & ~np.roll(close, 1)  # the first of each run (its predecessor stays); the rest is seen again
+        if not first.any():
+            return ring[:1]  # every vertex within tol of the next: nothing left
+        ring = ring[~first]
+
+
+def _float32_distinct(xz: np.ndarray) -> bool:
+    """True when no two points (n, 2) of one plane become equal in float32 (what an STL reader would merge)."""
+    key = np.ascontiguousarray(xz, dtype=np.float32) + np.float32(0.0)  # -0.0 -> 0.0
+    key = key.view(np.uint64).ravel()
+    return len(np.unique(key)) == len(key)
+
+
+def _triangulate(polygons) -> np.ndarray:
+    """manifold3d.triangulate of XZ polygons (counter-clockwise outer, clockwise holes): (k, 3) int64 indices into
+    their points in order, triangles counter-clockwise."""
     import manifold3d
 
-    if not isinstance(profile, JawProfile):
-        raise ValueError(f"profile must be a JawProfile, got {type(profile).__name__}")
+    return np.asarray(manifold3d.triangulate([np.ascontiguousarray(p) for p in polygons]), dtype=np.int64)
+
+
+def _ring_between(outer: np.ndarray, outer_start: float, inner: np.ndarray, inner_start: float) -> np.ndarray:
+    """Triangles (k, 3) of the region between two concentric regular polygons, both counter-clockwise, vertex j of
+    a ring with n vertices at the angle start + 2 pi j / n (rad, 0 <= start < 2 pi / n) about the common centre;
+    indices into the outer vertices followed by the inner ones, counter-clockwise. The rings are zipped in the order
+    of their edges' mid-angles. For concentric regular polygons, the inner one inside the outer's incircle, every
+    triangle is valid: an outer edge has every inner vertex on its inner side, and the outer vertex joined to an
+    inner edge is within half an outer step of it in angle, hence beyond its line. Should a triangle not be strictly
+    counter-clockwise (rings not as described), the region is ear-clipped instead."""
+    import manifold3d
+
+    m, n = len(outer), len(inner)
+    mids = np.concatenate([outer_start + 2 * np.pi * (np.arange(m) + 0.5) / m,
+                           inner_start + 2 * np.pi * (np.arange(n) + 0.5) / n])
+    step_outer = np.argsort(mids, kind="stable") < m  # per step: advance along the outer ring, else the inner one
+    o = np.cumsum(step_outer) - step_outer
+    i = np.cumsum(~step_outer) - ~step_outer
+    tri = np.where(step_outer[:, None],
+                   np.column_stack([o % m, (o + 1) % m, m + i % n]),
+                   np.column_stack([m + (i + 1) % n, m + i % n, o % m]))
+    pts = np.vstack([outer, inner])
+    a, b, c = pts[tri[:, 0]], pts[tri[:, 1]], pts[tri[:, 2]]
+    if np.all((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]) > 0):
+        return tri
+    tri = np.asarray(manifold3d.triangulate([np.ascontiguousarray(outer), np.ascontiguousarray(inner[::-1])]),
+                     dtype=np.int64)
+    return np.where(tri < m, tri, m + (n - 1) - (tri - m))  # the hole was passed clockwise
+
+
+def _stepped_mesh(profile: JawProfile):
+    """The jaw of a profile with base_width <= width, meshed directly (no boolean); a manifold3d.Manifold, or None
+    when the mesh cannot be built this way (a counterbore not strictly inside the profile, counterbores too close,
+    vertices an STL would merge, ...): the caller then uses `_boolean_solid`.
+
+    The solid is the profile (XZ, mm) extruded over y in [-w/2, w/2], w = profile.width, minus each bolt circle and,
+    over [-w/2, -w/2 + cbore_depth], minus the counterbore circle: the circles of `_circle`, so the geometry is the
+    boolean construction's up to the triangulation (and profile vertices within MERGE_TOL, or 4 float32 steps, of
+    the previous one dropped). Faces: the cap at y = -w/2 (profile minus counterbores), the cap
+    at +w/2 (profile minus bolts), the step annulus of each hole (counterbore minus bolt, facing -Y), the walls of
+    the profile's rings over the whole width, of each counterbore over its depth and of each bolt hole over the
+    rest; every vertex is shared between the faces that meet there. A counter-clockwise triangle in (x, z) faces -Y
+    (`extrude_xz` maps the section's (u, v) to (x, z)).
+    """
+    import manifold3d
+
+    polygon = profile.polygon
+    if not isinstance(polygon, shapely.Polygon) or polygon.is_empty:
+        return None
+    w = float(profile.width)
+    y0, y1 = -w / 2, w / 2
+    polygon = orient(polygon, 1.0)  # exterior counter-clockwise, interiors clockwise: material left of every edge
+    raw = [np.asarray(polygon.exterior.coords, dtype=np.float64)[:-1]]
+    raw += [np.asarray(r.coords, dtype=np.float64)[:-1] for r in polygon.interiors]
+    scale = max(float(np.abs(r).max()) for r in raw)
+    tol = max(MERGE_TOL, 4 * float(np.finfo(np.float32).eps) * scale)
+    margin = 10 * tol  # circles stay this far from the profile's edges and from each other
+    rings = [_drop_close(r, tol) for r in raw]
+    if any(len(r) < 3 for r in rings) or not _float32_distinct(np.vstack(rings)):
+        return None
+    boundary = polygon.boundary
+    holes = []  # [centre, cbore radius, bolt radius, step y, room: free radius around the centre]
+    for hole in profile.holes:
+        rb, rc, depth = hole.diameter / 2, hole.cbore_diameter / 2, hole.cbore_depth
+        if not (rb > margin and rc > rb + margin and margin < depth < w - margin):
+            return None
+        centre = shapely.Point(float(hole.centre[0]), float(hole.centre[1]))
+        room = boundary.distance(centre)
+        if not (polygon.contains(centre) and room > rc + margin):
+            return None
+        holes.append([np.asarray(hole.centre, dtype=np.float64), rc, rb, y0 + depth, room])
+    for i, a in enumerate(holes):
+        for b in holes[i + 1:]:
+            gap = float(np.hypot(*(a[0] - b[0])))
+            if not gap > a[1] + b[1] + margin:
+                return None
+            a[4] = min(a[4], gap / 2)
+            b[4] = min(b[4], gap / 2)
+
+    verts: list = []
+    count = 0
+
+    def block(xz, y):
+        """Vertex ids of the XZ points (k, 2) at height y."""
+        nonlocal count
+        verts.append(np.column_stack([xz[:, 0], np.full(len(xz), y), xz[:, 1]]))
+        count += len(xz)
+        return np.arange(count - len(xz), count)
+
+    lo = [block(r, y0) for r in rings]
+    hi = [block(r, y1) for r in rings]
+    walls = list(zip(lo, hi))
+    tris = []
+
+    # A regular polygon around each hole, between the counterbore and the room left about it, splits each cap:
+    # the profile's long rings are then ear-clipped once for both caps (ear clipping dominates the cost), and the
+    # rest of each cap lies between concentric rings (`_ring_between`).
+    cos = math.cos(math.pi / _SPLIT_SEGMENTS)
+    split = all((h[1] + margin) / cos < h[4] - margin for h in holes)
+    holes_lo, holes_hi = [], []  # (clockwise hole polygon, its vertex ids) in each cap's triangulation
+
+    def between(outer, outer_start, inner, inner_start, ids, up):
+        t = np.concatenate(ids)[_ring_between(outer, outer_start, inner, inner_start)]
+        tris.append(t[:, ::-1] if up else t)
+
+    for centre, rc, rb, ys, room in holes:
+        cb, bolt = _circle_xz(centre, rc), _circle_xz(centre, rb)  # counter-clockwise, vertex 0 at angle 0
+        cb_lo, cb_step = block(cb, y0), block(cb, ys)
+        bolt_step, bolt_hi = block(bolt, ys), block(bolt, y1)
+        # the material is outside the circles: their walls run clockwise
+        walls += [(cb_lo[::-1], cb_step[::-1]), (bolt_step[::-1], bolt_hi[::-1])]
+        between(cb, 0.0, bolt, 0.0, [cb_step, bolt_step], False)  # the step annulus faces -Y
+        if split:
+            radius = ((rc + margin) / cos + room - margin) / 2
+            angle = np.pi * (2 * np.arange(_SPLIT_SEGMENTS) + 1) / _SPLIT_SEGMENTS
+            ring = np.column_stack([centre[0] + radius * np.cos(angle), centre[1] + radius * np.sin(angle)])
+            ring_lo, ring_hi = block(ring, y0), block(ring, y1)
+            between(ring, np.pi / _SPLIT_SEGMENTS, cb, 0.0, [ring_lo, cb_lo], False)
+            between(ring, np.pi / _SPLIT_SEGMENTS, bolt, 0.0, [ring_hi, bolt_hi], True)
+            holes_lo.append((ring[::-1], ring_lo[::-1]))
+            holes_hi.append((ring[::-1], ring_hi[::-1]))
+        else:
+            holes_lo.append((cb[::-1], cb_lo[::-1]))
+            holes_hi.append((bolt[::-1], bolt_hi[::-1]))
+    if split:
+        t = _triangulate(rings + [p for p, _ in holes_lo])
+        tris.append(np.concatenate(lo + [i for _, i in holes_lo])[t])
+        tris.append(np.concatenate(hi + [i for _, i in holes_hi])[t][:, ::-1])
+    else:
+        tris.append(np.concatenate(lo + [i for _, i in holes_lo])[_triangulate(rings + [p for p, _ in holes_lo])])
+        t = _triangulate(rings + [p for p, _ in holes_hi])
+        tris.append(np.concatenate(hi + [i for _, i in holes_hi])[t][:, ::-1])
+    for a0, a1 in walls:  # the material is left of each edge p -> q (p at a0, q at b0): the wall faces right
+        b0, b1 = np.roll(a0, -1), np.roll(a1, -1)
+        tris.append(np.column_stack([a0, b1, b0]))
+        tris.append(np.column_stack([a0, a1, b1]))
+    mesh = manifold3d.Mesh64(np.ascontiguousarray(np.vstack(verts)),
+                             np.ascontiguousarray(np.vstack(tris), dtype=np.uint64))
+    solid = manifold3d.Manifold(mesh)
+    if solid.status() != manifold3d.Error.NoError or solid.is_empty():
+        return None
+    return solid
+
+
+def _boolean_solid(profile: JawProfile, *, simplify: bool = True):
+    """The jaw of any profile built with manifold3d booleans (the thickened mount strip, or the fallback of
+    `_stepped_mesh`), simplified by SIMPLIFY_TOL unless simplify is False. A manifold3d.Manifold (mm)."""
+    import manifold3d
+
     wb = profile.base_width
     # the bolt holes run along Y through the whole finger: cut them from the profile before extruding (two 3D
     # booleans fewer a jaw); only a base strip wider than the finger needs them cut in 3D as well
@@ -97,9 +279,26 @@ def jaw_solid(profile: JawProfile, inputs: JawInputs):
         solid = solid - _y_cylinder(hole.centre, hole.cbore_diameter / 2, -wb / 2 - 1.0, -wb / 2 + hole.cbore_depth)
     # collapse sub-0.1 µm slivers the booleans leave (hole/extrusion intersections): an STL stores float32, which
     # would merge their vertices and break watertightness; surfaces move by < SIMPLIFY_TOL, far below every check
-    solid = solid.simplify(SIMPLIFY_TOL)
+    if simplify:
+        solid = solid.simplify(SIMPLIFY_TOL)
     solid.num_tri()  # booleans are lazy: evaluate here so that errors and timings belong to this call
     return solid
+
+
+def jaw_solid(profile: JawProfile, inputs: JawInputs):
+    """The jaw as a manifold3d.Manifold (mm): profile extruded over thickness + 2 finger_margin centred on
+    y = 0, the mount strip thickened to base_width, minus two bolt holes along Y with counterbores on -Y.
+
+    Without a thickened strip (base_width <= width) the mesh is built directly (`_stepped_mesh`: no boolean; the
+    vertices are the profile's, near-duplicates within MERGE_TOL dropped, and those of `_circle`); otherwise, or
+    when that mesh cannot be built, with booleans (`_boolean_solid`, simplified by SIMPLIFY_TOL)."""
+    if not isinstance(profile, JawProfile):
+        raise ValueError(f"profile must be a JawProfile, got {type(profile).__name__}")
+    if profile.base_width <= profile.width:
+        solid = _stepped_mesh(profile)
+        if solid is not None:
+            return solid
+    return _boolean_solid(profile)
 
 
 def mirror_x(solid):
