@@ -5,10 +5,14 @@ Every check returns a ``Check(name, ok, value, limit, where, message)``; ``check
 the point where it failed.
 
 Clearance checks measure against the sampled part poses (not the sweep), exactly with shapely's polygon
-distances; a disc tip's distance is the exact centre-to-polygon distance minus its radius. Tolerances:
+distances; a disc tip's distance is the exact centre-to-polygon distance minus its radius. The searches for the
+closest pose (body_clearance) and the deepest uncut point (tool_radius) skip only what a bound proves cannot be the
+extreme, so they give the plain computation's value and first index (``_min_pose_distance``,
+``_max_line_distance``); the STL round trip reads the written bytes back without a second parse when they are the
+mesh's own float32 triangles (``_mesh_stl_roundtrip``). Tolerances:
 
 * ``TOL`` (1e-3 mm): numerical tolerance for contact and clearance (the profile's circles are polygons with a
-  chord sagitta of 3e-4 r, the sweep is simplified by 1e-4 mm);
+  chord sagitta of 1.2e-3 r, the sweep is simplified by 1e-4 mm);
 * tool radius: the uncut air may leave at most ``TOOL_DEPTH_TOL`` (5e-3 mm) of material and an area of
   (``TOOL_AREA_TOL`` (1e-4 mm) + twice the buffer chords' sagitta) times the profile's perimeter.
 """
@@ -115,6 +119,82 @@ def _poses(inputs: JawInputs):
 
 
 # ------------------------------------------------------------------------------------------- clearance
+#: _min_pose_distance: exact distances on every _STRIDE-th pose first; gaps of at most _DIRECT poses are done whole
+_STRIDE = 16
+_DIRECT = 4
+#: ... and when at least this fraction of the unmeasured poses is still open, all of those at once
+_DENSE = 0.5
+#: rounding slack of the distance bounds, relative to the coordinates' magnitude (GEOS and numpy err by ~1e-15)
+_SLACK = 1e-9
+
+
+def _pose_vertices(polys):
+    """(n, m, 2) coordinates of polygons that all have m coordinates and no holes (vertex j of one corresponds to
+    vertex j of every other), else None."""
+    counts = shapely.get_num_coordinates(polys)
+    if counts.size == 0 or np.any(counts != counts[0]) or np.any(shapely.get_num_interior_rings(polys) != 0):
+        return None
+    return shapely.get_coordinates(polys).reshape(len(polys), int(counts[0]), 2)
+
+
+def _min_pose_distance(geom, polys) -> tuple:
+    """(k, d): the first index k of the smallest of ``shapely.distance(geom, polys)`` and that distance d, the same
+    as that full computation, with GEOS distances for only part of the polygons when the minimum stands out.
+
+    The bound: for two polygons P, Q whose rings correspond vertex by vertex (the poses: one outline moved),
+    |dist(G, P) - dist(G, Q)| <= delta, the largest distance between corresponding vertices. Move each point of
+    P's ring along the straight interpolation of its edge's end points: it moves by at most delta, so every point
+    of one ring is within delta of the other; and a point farther than delta from Q's ring keeps its winding number
+    (so its inside/outside) from P's ring to Q's, which covers GEOS's 0 for overlapping geometries. No convexity or
+    rigidity is needed. So: exact distances on every _STRIDE-th polygon; then, while some polygon's bound from its
+    nearest measured neighbours (distance - delta) can still reach the running minimum (plus a rounding slack),
+    exact distances at the middles of such gaps (short gaps whole; all such polygons when they are most of the
+    rest). The polygons left out are farther than the minimum, so neither it nor its first index can change.
+
+    A jaw that keeps the clearance over a long stretch of the motion (a swept jaw) needs most poses anyway: then
+    this costs about what the full computation does."""
+    polys = np.asarray(polys, dtype=object)
+    n = len(polys)
+    verts = _pose_vertices(polys) if n > 2 * _STRIDE else None
+    box_ = np.asarray(shapely.bounds(geom), dtype=np.float64)
+    if verts is None or not np.all(np.isfinite(box_)):
+        dist = shapely.distance(geom, polys)
+        k = int(np.argmin(dist))
+        return k, float(dist[k])
+    slack = _SLACK * max(1.0, float(np.max(np.abs(verts))), float(np.max(np.abs(box_))))
+    dist = np.full(n, np.inf)
+    known = np.zeros(n, dtype=bool)
+    new = np.unique(np.r_[np.arange(0, n, _STRIDE), n - 1])
+    while new.size:
+        dist[new] = shapely.distance(geom, polys[new])
+        known[new] = True
+        if np.isnan(dist[new]).any():  # not a plain distance (NaN): keep the full computation's semantics
+            dist = shapely.distance(geom, polys)
+            k = int(np.argmin(dist))
+            return k, float(dist[k])
+        measured, todo = np.flatnonzero(known), np.flatnonzero(~known)
+        lo = measured[np.searchsorted(measured, todo) - 1]     # nearest measured poses on either side
+        hi = measured[np.searchsorted(measured, todo)]
+        reach = np.maximum(dist[lo] - _displacement(verts[todo], verts[lo]),
+                           dist[hi] - _displacement(verts[todo], verts[hi]))
+        open_ = reach <= float(np.min(dist)) + slack
+        if not open_.any():
+            break
+        if np.count_nonzero(open_) >= _DENSE * todo.size:
+            new = todo[open_]
+            continue
+        lo, hi = lo[open_], hi[open_]
+        short = hi - lo <= _DIRECT
+        new = np.unique(np.r_[todo[open_][short], (lo[~short] + hi[~short]) // 2])
+    k = int(np.argmin(dist))
+    return k, float(dist[k])
+
+
+def _displacement(a, b):
+    """(n,) largest distance between corresponding vertices of a[i] and b[i], both (n, m, 2)."""
+    return np.sqrt(np.max(np.sum((a - b) ** 2, axis=-1), axis=-1))
+
+
 def material_depth(material, polygon: Polygon) -> float:
     """How deep (mm) material reaches into polygon: the thickness of their overlap, twice the radius of the
     largest circle inscribed in any piece of it (a lens of depth d or a strip of width d gives d). 0 when they
@@ -135,18 +215,17 @@ def check_body_clearance(profile: JawProfile, inputs: JawInputs, *, tol: float =
     zones = shapely.union_all([disc(t.centre, tooth_zone_radius(t, spec)) for t in profile.teeth])
     body = profile.polygon.difference(zones)
     thetas, polys = _poses(inputs)
-    dist = shapely.distance(body, polys)
-    k = int(np.argmin(dist))
+    k, value = _min_pose_distance(body, polys)
     jaw_pt, part_pt = _ends(shapely.shortest_line(body, polys[k]))
     limit = spec.clearance - tol
     where = {**_label(profile, inputs), "theta_deg": math.degrees(thetas[k]), "pose_index": k,
              "point": _pt(jaw_pt), "part_point": _pt(part_pt)}
-    ok = bool(dist[k] >= limit)
-    msg = (f"{inputs.side} jaw ({profile.style}): minimum clearance {dist[k]:.4f} mm at theta = "
+    ok = bool(value >= limit)
+    msg = (f"{inputs.side} jaw ({profile.style}): minimum clearance {value:.4f} mm at theta = "
            f"{math.degrees(thetas[k]):.2f} deg, jaw point ({jaw_pt.x:.3f}, {jaw_pt.y:.3f})")
     if not ok:
         msg += f" is below the clearance {spec.clearance} mm: the jaw body comes too close to the part"
-    return Check("body_clearance", ok, float(dist[k]), limit, where, msg)
+    return Check("body_clearance", ok, value, limit, where, msg)
 
 
 def _excluded_radius(tooth, design_tip, inputs) -> float:
@@ -328,6 +407,61 @@ def check_wall(profile: JawProfile, inputs: JawInputs) -> Check:
                  if ok else f"{inputs.side} jaw ({profile.style}): tooth {name} hangs on a neck thinner than {w} mm")
 
 
+def _max_line_distance(coords, lines) -> tuple:
+    """(i, d): the first index i of the largest of ``shapely.distance(shapely.points(coords), lines)`` and that
+    distance d, the same as that full computation, with GEOS distances for only a few points.
+
+    Each point's numpy distance to the segments at its two nearest vertices of lines bounds its distance to lines
+    from above (any segment of lines does). The point with the largest bound gets its exact distance d0; only points
+    whose bound (plus a rounding slack) reaches d0 can be the farthest or tie with it, and only those are measured
+    exactly."""
+    parts = [g for g in shapely.get_parts(lines) if len(g.coords) >= 2]
+    if len(coords) < 64 or not parts or any(g.geom_type not in ("LineString", "LinearRing") for g in parts):
+        d = shapely.distance(shapely.points(coords), lines)
+        i = int(np.argmax(d))
+        return i, float(d[i])
+    from scipy.spatial import cKDTree  # loaded with trimesh anyway
+
+    starts, verts, before, after = [], [], [], []
+    offset = 0
+    for g in parts:
+        c = shapely.get_coordinates(g)
+        m = len(c) - 1                                          # segments c[j] -> c[j + 1]
+        starts.append(c)
+        j = np.arange(m + 1)
+        if m > 1 and np.array_equal(c[0], c[-1]):               # a closed ring: its last vertex is its first
+            j = j[:-1]
+            before.append(offset + (j - 1) % m)
+        else:
+            before.append(offset + np.maximum(j - 1, 0))
+        after.append(offset + np.minimum(j, m - 1))
+        verts.append(c[j])
+        offset += m + 1                                         # segment s runs from point s to point s + 1
+    ends = np.concatenate(starts)
+    verts = np.concatenate(verts)
+    before, after = np.concatenate(before), np.concatenate(after)
+    k = min(2, len(verts))
+    near = cKDTree(verts).query(coords, k=k)[1].reshape(len(coords), k)
+    segs = np.concatenate([before[near], after[near]], axis=1)  # (n, 2k) segment indices
+    ax, ay = ends[segs, 0], ends[segs, 1]
+    bx, by = ends[segs + 1, 0] - ax, ends[segs + 1, 1] - ay
+    px, py = coords[:, 0:1] - ax, coords[:, 1:2] - ay
+    len2 = bx * bx + by * by
+    t = np.clip(np.divide(px * bx + py * by, len2, out=np.zeros_like(len2), where=len2 > 0), 0.0, 1.0)
+    upper = np.sqrt(np.min((px - t * bx) ** 2 + (py - t * by) ** 2, axis=1))
+    slack = _SLACK * max(1.0, float(np.max(np.abs(coords))), float(np.max(np.abs(verts))))
+    i0 = int(np.argmax(upper))
+    d0 = float(shapely.distance(shapely.points(coords[i0]), lines))
+    if not math.isfinite(d0):
+        d = shapely.distance(shapely.points(coords), lines)
+        i = int(np.argmax(d))
+        return i, float(d[i])
+    cand = np.flatnonzero(upper + slack >= d0)                  # holds i0; in order, so argmax finds the first
+    d = shapely.distance(shapely.points(coords[cand]), lines)
+    j = int(np.argmax(d))
+    return int(cand[j]), float(d[j])
+
+
 def check_tool_radius(profile: JawProfile, inputs: JawInputs) -> Check:
     """Every concave corner of the material has at least the tool radius: the air around the profile must equal
     its opening by the tool radius. Fails when the uncut residue is deeper than TOOL_DEPTH_TOL or larger than
@@ -339,19 +473,19 @@ def check_tool_radius(profile: JawProfile, inputs: JawInputs) -> Check:
     air = frame.difference(profile.polygon)
     cut = opening(air, tool)
     residue = air.difference(cut).intersection(profile.polygon.buffer(tool, quad_segs=QUAD_SEGS))
-    pieces = [g for g in getattr(residue, "geoms", [residue]) if not g.is_empty and g.area > 0]
-    area = float(sum(p.area for p in pieces))
+    parts = shapely.get_parts(residue)
+    areas = shapely.area(parts)
+    keep = ~shapely.is_empty(parts) & (areas > 0)
+    pieces = parts[keep]
+    area = float(sum(areas[keep].tolist()))  # summed in order, as a loop over the pieces would
     depth, where_pt = 0.0, None
-    if pieces:
-        # every residue vertex's distance to the cut boundary in one call (the first deepest point wins, as a loop
-        # over the pieces in order would find it)
-        cut_boundary = cut.boundary
-        shapely.prepare(cut_boundary)
-        coords = shapely.get_coordinates(np.array(pieces, dtype=object))
-        d = shapely.distance(shapely.points(coords), cut_boundary)
-        i = int(np.argmax(d))
-        if d[i] > 0.0:
-            depth, where_pt = float(d[i]), [float(v) for v in coords[i]]
+    if pieces.size:
+        # the residue vertex farthest from the cut boundary (the first deepest point wins, as a loop over the pieces
+        # in order would find it)
+        coords = shapely.get_coordinates(pieces)
+        i, d = _max_line_distance(coords, cut.boundary)
+        if d > 0.0:
+            depth, where_pt = d, [float(v) for v in coords[i]]
     # buffer chords (sagitta s = R (1 - cos(pi / 4 QUAD_SEGS))) leave slivers of about 2 s per unit length
     sagitta = tool * (1.0 - math.cos(math.pi / (4 * QUAD_SEGS)))
     area_limit = (TOOL_AREA_TOL + 2 * sagitta) * profile.polygon.exterior.length
@@ -396,8 +530,43 @@ def check_mesh(solid, *, jaw: str = "") -> tuple:
     checks.append(Check("volume", volume > 0, volume, 0.0, label, f"volume {volume:.3f} mm^3"))
     bodies = int(mesh.body_count)
     checks.append(Check("one_body", bodies == 1, float(bodies), 1.0, label, f"{bodies} connected bodies"))
-    checks.append(check_stl_roundtrip(stl_bytes(mesh), jaw=jaw))
+    checks.append(_mesh_stl_roundtrip(mesh, stl_bytes(mesh), jaw=jaw))
     return tuple(checks)
+
+
+#: one triangle of a binary STL (what trimesh reads and writes)
+_STL_RECORD = np.dtype([("normals", "<f4", (3,)), ("vertices", "<f4", (3, 3)), ("attributes", "<u2")])
+
+
+def _mesh_stl_roundtrip(mesh, data: bytes, *, jaw: str = "") -> Check:
+    """check_stl_roundtrip(data) for data = the binary STL of mesh, without parsing it into a second mesh when
+    data holds exactly mesh's triangles in float32 (and nothing non-finite). trimesh.load would then read back
+    one vertex per triangle corner, with mesh's float32 coordinates, and merge equal ones (by coordinates only):
+    the same identification as trimesh merging mesh's own float32 vertices, so the read-back mesh has the same
+    triangles, vertex labels aside. If that merge joins no two vertices, it is mesh itself. Otherwise (or for any
+    other data) trimesh.load decides."""
+    import trimesh
+
+    faces = np.asarray(mesh.faces, dtype=np.int64)
+    vertices = np.asarray(mesh.vertices, dtype=np.float32)
+    n = len(faces)
+    exact = (n > 0 and len(data) == 84 + _STL_RECORD.itemsize * n
+             and int.from_bytes(data[80:84], "little") == n and bool(np.all(np.isfinite(vertices))))
+    if exact:
+        written = np.frombuffer(data, dtype=_STL_RECORD, offset=84)["vertices"]
+        exact = bool(np.array_equal(written, vertices[faces]))
+    if not exact:
+        return check_stl_roundtrip(data, jaw=jaw)
+    merged = trimesh.Trimesh(vertices=vertices, faces=faces, process=True)
+    used = np.zeros(len(vertices), dtype=bool)
+    used[faces] = True
+    same = len(merged.vertices) == int(np.count_nonzero(used))
+    return _stl_check(bool(mesh.is_watertight) if same else bool(merged.is_watertight), n, jaw)
+
+
+def _stl_check(ok: bool, faces: int, jaw: str) -> Check:
+    return Check("stl_roundtrip", ok, float(faces), None, {"jaw": jaw} if jaw else {},
+                 f"STL read back: {faces} triangles, " + ("watertight" if ok else "NOT watertight"))
 
 
 def check_stl_roundtrip(data: bytes, *, jaw: str = "") -> Check:
@@ -407,9 +576,7 @@ def check_stl_roundtrip(data: bytes, *, jaw: str = "") -> Check:
     import trimesh
 
     mesh = trimesh.load(io.BytesIO(data), file_type="stl")
-    ok = bool(mesh.is_watertight)
-    return Check("stl_roundtrip", ok, float(len(mesh.faces)), None, {"jaw": jaw} if jaw else {},
-                 f"STL read back: {len(mesh.faces)} triangles, " + ("watertight" if ok else "NOT watertight"))
+    return _stl_check(bool(mesh.is_watertight), len(mesh.faces), jaw)
 
 
 def check_stl_file(path, *, jaw: str = "") -> Check:

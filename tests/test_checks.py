@@ -241,3 +241,183 @@ def test_material_depth():
     assert checks.material_depth(box(0, 0, 1, 1), box(1, 0, 2, 1)) == 0.0
     assert checks.material_depth(Point(0, 0).buffer(1), box(5, 5, 6, 6)) == 0.0
     assert shapely.is_valid(a)
+
+
+# ------------------------------------------------------------------------------ fast paths = plain computation
+def plain_min(geom, polys):
+    dist = shapely.distance(geom, np.asarray(polys, dtype=object))
+    k = int(np.argmin(dist))
+    return k, float(dist[k])
+
+
+def body_of(prof, inputs):
+    from jawgen.cad.profiles import tooth_zone_radius
+
+    zones = shapely.union_all([disc(t.centre, tooth_zone_radius(t, inputs.spec)) for t in prof.teeth])
+    return prof.polygon.difference(zones)
+
+
+def pose_array(inputs):
+    return np.array([p for _, p in inputs.poses], dtype=object)
+
+
+@pytest.fixture
+def distance_calls(monkeypatch):
+    """How many geometries shapely.distance measured (it is the expensive call the fast paths save)."""
+    count = [0]
+    plain = shapely.distance
+
+    def counting(a, b, **kw):
+        count[0] += max(np.size(a), np.size(b))
+        return plain(a, b, **kw)
+
+    monkeypatch.setattr(shapely, "distance", counting)
+    return count
+
+
+def test_min_pose_distance_equals_full_on_jaws(square, right_swept):
+    prof, inputs = right_swept
+    cases = []
+    for side in ("right", "left"):
+        for make in (tips_profile, swept_profile):
+            p = make(square[side])
+            cases.append((body_of(p, square[side]), pose_array(square[side])))
+    for radius in (1.0, 0.0):
+        lever = synthetic_inputs(LEVER, LEVER_TD, [("A", 20.0, radius, 0.0), ("B", 27.0, radius, LEVER_TD)],
+                                 side="right", n_poses=61)
+        cases.append((body_of(swept_profile(lever), lever), pose_array(lever)))
+    # failing bodies: a bump into the clearance, and the jaw pushed into the part (distance 0 at many poses: the
+    # first of the tied poses must win)
+    good = checks.check_body_clearance(prof, inputs)
+    jaw_pt, part_pt = np.array(good.where["point"]), np.array(good.where["part_point"])
+    toward = (part_pt - jaw_pt) / np.linalg.norm(part_pt - jaw_pt)
+    bumped = prof.polygon.union(disc(jaw_pt + 0.15 * toward, 0.3))
+    cases.append((body_of(dataclasses.replace(prof, polygon=bumped), inputs), pose_array(inputs)))
+    for dx in (-0.25, -1.0, -3.0):
+        moved = dataclasses.replace(prof, polygon=affinity.translate(prof.polygon, dx, 0.0))
+        cases.append((body_of(moved, inputs), pose_array(inputs)))
+    zeros = 0
+    for geom, polys in cases:
+        k, d = checks._min_pose_distance(geom, polys)
+        assert (k, d) == plain_min(geom, polys)
+        zeros += d == 0.0
+    assert zeros >= 2  # the overlapping cases were among them
+
+
+def test_min_pose_distance_sharp_minimum_ties_and_fallback(distance_calls):
+    # squares sliding past a small obstacle: a sharp minimum between the sampled poses, then a tie with an
+    # identical later pose (the first must win), then poses that overlap it (distance 0, the first of them wins)
+    obstacle = shapely.Polygon([(50.37, 2.5), (51.0, 4.0), (49.7, 4.0)])   # a tip pointing down
+    xs = np.r_[np.linspace(0.0, 100.0, 137), [50.37]]
+    squares = [shapely.Polygon([(x, 0.0), (x + 1.0, 1.0), (x, 2.0), (x - 1.0, 1.0)]) for x in xs]  # diamonds
+    k, d = checks._min_pose_distance(obstacle, squares)
+    assert distance_calls[0] < len(squares) / 4  # most poses were bounded away, not measured
+    assert (k, d) == plain_min(obstacle, squares) and k == len(squares) - 1
+    tied = squares + [squares[k]]
+    assert checks._min_pose_distance(obstacle, tied) == plain_min(obstacle, tied) == (k, d)
+    low = [affinity.translate(s, 0.0, 1.0) for s in squares]  # now overlapping the obstacle near x = 50
+    k0, d0 = checks._min_pose_distance(obstacle, low)
+    assert d0 == 0.0 and (k0, d0) == plain_min(obstacle, low)
+    # polygons without corresponding vertices: the plain computation
+    mixed = squares[:40] + [Point(50.0, 1.0).buffer(1.0)] + squares[40:]
+    assert checks._min_pose_distance(obstacle, mixed) == plain_min(obstacle, mixed)
+
+
+def test_min_pose_distance_non_rigid_non_convex():
+    # the bound needs corresponding vertices only: a star deformed a little differently at every step
+    rng = np.random.default_rng(7)
+    angles = np.linspace(0.0, 2 * np.pi, 10, endpoint=False)
+    star = np.c_[np.cos(angles), np.sin(angles)] * np.where(np.arange(10) % 2, 4.0, 9.0)[:, None]
+    steps = np.cumsum(rng.normal(0.0, 0.15, size=(200, 10, 2)), axis=0)
+    shift = np.c_[np.linspace(-20.0, 20.0, 200), np.zeros(200)][:, None, :]
+    polys = [shapely.Polygon(star + s + t) for s, t in zip(steps, shift)]
+    obstacle = Point(0.0, 11.0).buffer(1.5)
+    for geom in (obstacle, obstacle.buffer(2.0), box(-30, 12, 30, 14), box(-30, 6, 30, 14)):
+        assert checks._min_pose_distance(geom, polys) == plain_min(geom, polys)
+
+
+def plain_max(coords, lines):
+    d = shapely.distance(shapely.points(coords), lines)
+    i = int(np.argmax(d))
+    return i, float(d[i])
+
+
+def test_max_line_distance_equals_full(distance_calls):
+    ring = Point(0.0, 0.0).buffer(10.0, quad_segs=64)
+    holed = ring.difference(box(-3, -3, 3, 3))
+    lines = [ring.boundary, holed.boundary, shapely.LineString([(-12, 0), (0, 5), (12, 0)])]
+    rng = np.random.default_rng(3)
+    pts = rng.uniform(-11.0, 11.0, size=(500, 2))
+    on = shapely.get_coordinates(ring.boundary)[:100]                 # on the line: distance 0
+    for line in lines:
+        for coords in (pts, np.vstack([on, pts]), np.vstack([pts, pts[::-1]]), on):
+            assert checks._max_line_distance(coords, line) == plain_max(coords, line)
+    distance_calls[0] = 0
+    checks._max_line_distance(np.vstack([on, pts]), holed.boundary)
+    assert distance_calls[0] < 20  # only a few of the 600 points were measured exactly
+
+
+def test_tool_radius_residue_depth_equals_full(right_swept):
+    from jawgen.cad.profiles import QUAD_SEGS, opening
+
+    prof, inputs = right_swept
+    x0, z0, x1, z1 = prof.block
+    for boss in (box(x1 - 1e-9, (z0 + z1) / 2, x1 + 2.0, (z0 + z1) / 2 + 2.0), None):
+        poly = prof.polygon if boss is None else prof.polygon.union(boss)
+        tool = inputs.spec.tool_radius
+        bx0, bz0, bx1, bz1 = poly.bounds
+        m = 4 * tool + 1.0
+        air = box(bx0 - m, bz0 - m, bx1 + m, bz1 + m).difference(poly)
+        cut = opening(air, tool)
+        residue = air.difference(cut).intersection(poly.buffer(tool, quad_segs=QUAD_SEGS))
+        pieces = [g for g in getattr(residue, "geoms", [residue]) if not g.is_empty and g.area > 0]
+        coords = shapely.get_coordinates(np.array(pieces, dtype=object))
+        i, d = plain_max(coords, cut.boundary)
+        result = checks.check_tool_radius(dataclasses.replace(prof, polygon=poly), inputs)
+        assert result.value == d and result.where["point"] == [float(v) for v in coords[i]]
+
+
+def _merging_meshes():
+    good = trimesh.creation.box()
+    split_v = np.vstack([good.vertices, good.vertices[:1] + 1e-12])   # one vertex split, equal in float32
+    faces = good.faces.copy()
+    later = faces == 0
+    later[:2] = False
+    faces[later] = len(split_v) - 1
+    far_v = np.vstack([good.vertices, good.vertices[:1] + 1e-3])        # split for real
+    return {
+        "box": good,
+        "holey": trimesh.Trimesh(good.vertices, good.faces[1:], process=False),
+        "split": trimesh.Trimesh(split_v, faces, process=False),
+        "split_far": trimesh.Trimesh(far_v, faces, process=False),
+        "unreferenced": trimesh.Trimesh(np.vstack([good.vertices, [[9.0, 9.0, 9.0]]]), good.faces, process=False),
+        "tiny": trimesh.Trimesh(good.vertices * 1e-9, good.faces, process=False),  # trimesh merges it all
+    }
+
+
+def test_mesh_stl_roundtrip_equals_trimesh_load(right_swept, monkeypatch):
+    from jawgen.cad.export import stl_bytes
+    from jawgen.cad.solids import to_trimesh
+
+    prof, inputs = right_swept
+    meshes = _merging_meshes()
+    meshes["jaw"] = to_trimesh(jaw_solid(prof, inputs))
+    expected = {name: checks.check_stl_roundtrip(stl_bytes(m), jaw="j") for name, m in meshes.items()}
+    assert [expected[n].ok for n in ("box", "holey", "split", "split_far", "tiny", "jaw")] == [
+        True, False, True, False, False, True]
+    assert not meshes["split"].is_watertight  # watertight only once trimesh merges the split vertex
+    # the fast path never parses the file: make trimesh.load unusable
+    monkeypatch.setattr(trimesh, "load", lambda *a, **k: pytest.fail("trimesh.load was called"))
+    for name, mesh in meshes.items():
+        got = checks._mesh_stl_roundtrip(mesh, stl_bytes(mesh), jaw="j")
+        assert got == expected[name], name
+
+
+def test_mesh_stl_roundtrip_falls_back_on_other_bytes():
+    from jawgen.cad.export import stl_bytes
+
+    good = trimesh.creation.box()
+    other = trimesh.Trimesh(good.vertices, good.faces[1:], process=False)
+    data = stl_bytes(other)
+    assert checks._mesh_stl_roundtrip(good, data) == checks.check_stl_roundtrip(data)
+    assert not checks._mesh_stl_roundtrip(good, data).ok
