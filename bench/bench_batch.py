@@ -12,8 +12,8 @@ target 0.6 of the first landing, which mostly have none; the default gripper).
 Goals: -j 2 at least 1.7x the throughput of -j 1; the per-part cost in a batch at most half a separate process's.
 Note: the machine has 2 cores shared with other jobs, so -j 2 competes with them (the load average is printed).
 
-Run: `python bench/bench_batch.py` (N = 20, 1 repeat, ~2-3 min), `--random 100` for the full goal (~10 min),
-`--repeats K`. The last printed line is one JSON object.
+Run: `python bench/bench_batch.py` (N = 20, 1 repeat, ~1-2 min), `--random 100 --repeats 3` for the full goal (~4 min
+on a quiet machine: one part's time in one batch is a single sample, so take the median of a few). The last printed line is one JSON object.
 """
 from __future__ import annotations
 
