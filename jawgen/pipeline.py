@@ -111,13 +111,14 @@ def prefer_robust(part: Part, design, tries: int = 3):
     robust design that screen is the full report."""
     from .mechanics.robust import robustness_report
 
+    memo = {}            # candidates often share dA, dA' (only B, B' differ): their verdict is computed once
     for cand in ((design.best,) + tuple(design.alternatives))[:tries]:
         trial = _with_best(design, cand)
-        rep = robustness_report(part, trial, first_failure=True)
+        rep = robustness_report(part, trial, first_failure=True, memo=memo)
         if rep["robust"]:
             rep["_for"] = cand
             return trial, rep
-    rep = robustness_report(part, design)
+    rep = robustness_report(part, design, memo=memo)
     rep["_for"] = design.best
     return design, rep
 

@@ -533,3 +533,34 @@ def test_first_failure_agrees_with_the_full_report(lever):
             full = robust.robustness_report(part, trial)
             fast = robust.robustness_report(part, trial, first_failure=True)
             assert fast["robust"] == full["robust"] and (fast == full if full["robust"] else fast["failures"])
+
+
+@pytest.mark.parametrize("name", ["hexagon", "wedge", "trapezoid"])
+def test_memo_gives_the_same_reports(name):
+    """A memo shared by the reports of ranked candidates (pipeline.prefer_robust) reuses the outlines, liftoff and
+    verdict of each (dA, dA'): every report, screened or full, is the one computed without it, and the memo is
+    really shared (the hexagon's and the wedge's first candidates differ in B, B' only)."""
+    from jawgen.pipeline import prefer_robust
+
+    part = jawgen.load_part(PARTS / f"{name}.toml")
+    des = jawgen.design(part)
+    cands = ((des.best,) + tuple(des.alternatives))[:3]
+    memo = {}
+    for cand in cands:
+        trial = dataclasses.replace(des, best=cand)
+        for ff in (True, False):
+            assert robust.robustness_report(part, trial, first_failure=ff, memo=memo) == \
+                robust.robustness_report(part, trial, first_failure=ff)
+    verdicts = [k for k in memo if k[1] == "verdict"]
+    if len({(c.d_A, c.d_A_prime) for c in cands}) == 1:
+        assert len(verdicts) == 2                       # one screened and one full verdict for all three
+    # prefer_robust (memoised) picks and reports as the plain loop would
+    chosen, rep = prefer_robust(part, des)
+    for cand in cands:
+        plain = robust.robustness_report(part, dataclasses.replace(des, best=cand), first_failure=True)
+        if plain["robust"]:
+            assert rep["_for"] is cand and {k: v for k, v in rep.items() if k != "_for"} == plain
+            break
+    else:
+        assert rep["_for"] is des.best
+        assert {k: v for k, v in rep.items() if k != "_for"} == robust.robustness_report(part, des)

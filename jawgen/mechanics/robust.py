@@ -807,7 +807,7 @@ def robust_closure(part_or_geometry, d_A, d_A_prime, d_B, d_B_prime, theta_d=Non
 # design.json entry
 
 def robustness_report(part: Part, design, *, tip_friction: str = "shared", n_random: int = 24, seed: int = 0,
-                      max_failures: int = 20, first_failure: bool = False) -> dict:
+                      max_failures: int = 20, first_failure: bool = False, memo: dict | None = None) -> dict:
     """The `robustness` entry of design.json for the best design of `design` (a grasp.search.Design): lengths in the
     part's units, angles in degrees (the part file's sign).  Keys: robust, certified, model, worst_margins,
     worst_samples, failures, checked {mu_corners, vertex_samples, com_samples}, closure, pushing, liftoff, message.
@@ -819,7 +819,12 @@ def robustness_report(part: Part, design, *, tip_friction: str = "shared", n_ran
     verdict) and the report returns as soon as one fails, with "robust": False and the failures found so far; the
     checks not run are None ("closure", "pushing", "liftoff"), and worst_margins, checked cover what ran.  The
     pushing phase does not decide `robust`, so it runs only for a robust design, whose report is then identical to
-    the full one."""
+    the full one.
+
+    memo: an optional dict the caller owns, shared by the reports of several designs of the SAME part (e.g. ranked
+    candidates): the perturbed outlines, and the liftoff check and robust toppling verdict of each (dA, dA') (they do
+    not depend on B, B', which often are all that differs between candidates), are then computed once.  The
+    reports are the same as without it."""
     from . import pushing
 
     sc, u = part.scale, part.units
@@ -838,16 +843,28 @@ def robustness_report(part: Part, design, *, tip_friction: str = "shared", n_ran
     r = best.tip_radius
     sign = -1.0 if g.mirrored else 1.0
     fmt = lambda v: f"{v / sc:.4g} {u}"
-    outl = _outlines(g, g.epsilon, n_random, seed)        # the perturbed outlines, shared by all the checks
+    memo = {} if memo is None else memo
+
+    def cached(key, make):
+        key = (id(part),) + key                           # a memo passed for another part is not used
+        if key not in memo:
+            memo[key] = make()
+        return memo[key]
+
+    tips = (best.d_A, best.d_A_prime, theta_d, r)
+    # the perturbed outlines, shared by all the checks
+    outl = cached(("outlines", g.epsilon, n_random, seed), lambda: _outlines(g, g.epsilon, n_random, seed))
     rv = rc = rp = None
-    lift = pushing.liftoff_check(g, best.d_A, best.d_A_prime, theta_d, r, fmt=fmt)
+    lift = cached(("liftoff",) + tips, lambda: pushing.liftoff_check(g, best.d_A, best.d_A_prime, theta_d, r, fmt=fmt))
     if not (first_failure and not lift.ok):
-        rc = robust_closure(part, best.d_A / sc, best.d_A_prime / sc, best.d_B / sc, best.d_B_prime / sc,
-                            sign * np.degrees(theta_d), r / sc, n_random=n_random, seed=seed, _perturbed=outl)
+        rc = cached(("closure",) + tips + (best.d_B, best.d_B_prime, n_random, seed), lambda: robust_closure(
+            part, best.d_A / sc, best.d_A_prime / sc, best.d_B / sc, best.d_B_prime / sc, sign * np.degrees(theta_d),
+            r / sc, n_random=n_random, seed=seed, _perturbed=outl))
     if not (first_failure and not (lift.ok and rc.robust)):
-        rv = robust_verdict(part, best.d_A / sc, best.d_A_prime / sc, sign * np.degrees(theta_d), r / sc,
-                            tip_friction=tip_friction, n_random=n_random, seed=seed, max_failures=max_failures,
-                            first_failure=first_failure, _perturbed=outl)
+        rv = cached(("verdict",) + tips + (tip_friction, n_random, seed, max_failures, first_failure),
+                    lambda: robust_verdict(part, best.d_A / sc, best.d_A_prime / sc, sign * np.degrees(theta_d), r / sc,
+                                           tip_friction=tip_friction, n_random=n_random, seed=seed,
+                                           max_failures=max_failures, first_failure=first_failure, _perturbed=outl))
     robust = bool(rv is not None and rv.robust and rc.robust and lift.ok)
     if robust or not first_failure:
         opening = part.gripper.stroke / 2 if part.gripper.stroke else None
