@@ -141,9 +141,13 @@ class Trajectory:
         return rows
 
 
-def _contact_id(geometry, thetas, height, radius, side):
-    c = disc_contact(pose(geometry, thetas), height, radius, side)
+def _ids(c) -> np.ndarray:
+    """What a DiscContact touches, as one integer per θ: the edge (>= 0), or −2 − the vertex (−1: nothing)."""
     return np.where(c.edge >= 0, c.edge, -2 - c.vertex)
+
+
+def _contact_id(geometry, thetas, height, radius, side):
+    return _ids(disc_contact(pose(geometry, thetas), height, radius, side))
 
 
 def _refine_changes(geometry, lo, hi, before, height, radius, side, points: int = 129, width: float = 1e-12) -> list:
@@ -175,8 +179,8 @@ def _own_breaks(geometry, height, radius, side, th, grid_pose, grown=None) -> tu
     """The angles (rad) where a first tip's contact at `height` (mm) changes edge or vertex, found on the
     trajectory grid `th` (its pose `grid_pose`; `grown`: its `heights._DiscFrame` for a round tip, optional) and
     refined to 1e-12 rad."""
-    g = disc_contact(grid_pose, height, radius, side) if grown is None else _disc_contact(grid_pose, grown, height)
-    ids = np.where(g.edge >= 0, g.edge, -2 - g.vertex)
+    ids = _ids(disc_contact(grid_pose, height, radius, side) if grown is None else
+               _disc_contact(grid_pose, grown, height))
     if np.any(ids == -1):                                        # −2 − (−1): neither an edge nor a vertex
         lost = float(np.degrees(th[np.argmax(ids == -1)]))
         raise ValueError(f"the {side} jaw's first tip at {height} mm loses the part at {lost:.3f}°")
