@@ -20,12 +20,14 @@ def check_folder(folder) -> dict:
     from . import checks as chk
     from .grasp.search import design_from_tips
     from .part import part_from_dict
+    from . import __version__
 
     folder = Path(folder)
     doc = json.loads((folder / "design.json").read_text())
     if not doc.get("feasible"):
         raise ValueError(f"{folder}/design.json holds no feasible design (reasons: {doc.get('reasons')})")
     part = part_from_dict(doc["part_input"], name=doc["part"])
+    written = doc.get("jawgen_version")                   # absent before jawgen recorded it
     design = design_from_tips(part, doc["tips"])
     inputs = jaw_inputs(design)
     mirrored = part.geometry.mirrored
@@ -45,11 +47,15 @@ def check_folder(folder) -> dict:
             mesh.merge_vertices()
             vol_file, vol_built = float(mesh.volume), float(solids.to_trimesh(solid).volume)
             same = abs(vol_file - vol_built) <= 1e-6 * max(vol_built, 1.0)
+            msg = (f"{stl.name}: watertight {mesh.is_watertight}, winding {mesh.is_winding_consistent}, volume "
+                   f"{vol_file:.3f} mm³ (rebuilt from design.json: {vol_built:.3f} mm³)")
+            if not same and written != __version__:
+                msg += (f"; the folder was written by {'jawgen ' + written if written else 'an older jawgen'} and "
+                        f"rebuilt by jawgen {__version__}, whose jaws may differ: re-run `jawgen design` to "
+                        f"compare like with like")
             reports.append(chk.CheckReport.of([chk.Check(
                 "file_matches_design", bool(same and mesh.is_watertight and mesh.is_winding_consistent),
-                vol_file, vol_built, {"label": label, "file": stl.name},
-                f"{stl.name}: watertight {mesh.is_watertight}, winding {mesh.is_winding_consistent}, volume "
-                f"{vol_file:.3f} mm³ (rebuilt from design.json: {vol_built:.3f} mm³)")]))
+                vol_file, vol_built, {"label": label, "file": stl.name}, msg)]))
     if not reports:
         raise ValueError(f"no jaw files (jaw_*_*.stl) in {folder}")
     return chk.merge_reports(reports).to_dict()

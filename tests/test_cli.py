@@ -4,6 +4,7 @@ import json
 
 import pytest
 
+import jawgen
 from conftest import run_cli
 
 
@@ -91,6 +92,28 @@ def test_check_command_catches_a_tampered_file(lever_out, tmp_path):
     m.export(bad / "jaw_right_tips.stl")
     r = run_cli("check", bad)
     assert r.returncode == 1 and "file_matches_design" in r.stdout
+    assert "written by" not in r.stdout                        # same version: no hint
+
+
+def test_check_names_the_version_that_wrote_an_old_folder(lever_out, tmp_path):
+    """design.json records the jawgen version; a folder from another version whose jaws differ gets a hint."""
+    import shutil
+
+    import trimesh
+
+    out, _ = lever_out
+    assert json.loads((out / "design.json").read_text())["jawgen_version"] == jawgen.__version__
+    old = tmp_path / "old"
+    shutil.copytree(out, old)
+    doc = json.loads((old / "design.json").read_text())
+    del doc["jawgen_version"]                                  # as folders written before it was recorded
+    (old / "design.json").write_text(json.dumps(doc))
+    m = trimesh.load(old / "jaw_right_swept.stl", force="mesh")
+    m.apply_scale(1.01)                                        # a jaw of another shape
+    m.export(old / "jaw_right_swept.stl")
+    r = run_cli("check", old)
+    assert r.returncode == 1
+    assert "written by an older jawgen" in r.stdout and "re-run `jawgen design`" in r.stdout
 
 
 def test_verify_command(lever_out):

@@ -87,7 +87,15 @@ class Design:
         out["alternatives"] = [tips_to_dict(t, p) for t in self.alternatives]
         out["reasons"] = list(self.reasons)
         out["part_input"] = part_input(p)
+        # the jaws are rebuilt from this file by `jawgen check`: their geometry may change between versions
+        out["jawgen_version"] = _version()
         return out
+
+
+def _version() -> str:
+    from .. import __version__
+
+    return __version__
 
 
 def part_input(p: Part) -> dict:
