@@ -564,7 +564,7 @@ def gif_bytes(scenes, bounds, *, width: int = 480, durations=None, supersample: 
             d.ellipse([cx - rr, cz - rr, cx + rr, cz + rr], fill=_rgb(TIP_COLOURS.get(name, "#000000")),
                       outline=(0, 0, 0), width=1)
         d.text((6 * ss, H - (bar - 3) * ss), s.label, fill=(0, 0, 0), font=font)
-        small = im.reduce(ss)                            # the box average of ss × ss samples: 1/14 of LANCZOS's time
+        small = im.reduce(ss)                            # the box average of ss × ss samples: a tenth of LANCZOS's time
         frames.append(small.quantize(palette=pal, dither=Image.Dither.NONE))
     durations = list(durations) if durations is not None else [60] * len(frames)
     buf = io.BytesIO()
