@@ -292,10 +292,11 @@ def machinable_air(sweep, clearance: float, tool_radius: float):
     d = tool_radius − clearance, core = sweep eroded by d and G = the buffer polygon of the core by a reach
     ρ = d + e slightly above d, the discs' centres are S = (core + e) ∪ (sweep − G): a sweep point inside G lies within
     ρ of the core, so its clearance disc is inside core + e + tool_radius, and every other sweep point is a centre
-    itself.  So the air S + tool_radius covers sweep + clearance and is a union of tool discs.  e (2-3 µm: twice
-    the buffer chords' error at d plus AIR_EPS) lets the vertices of a finely sampled curve fall inside G, so flat
-    and gently curved stretches keep the clearance + e, and only corners sharper than about 2·acos(d / ρ) (8° at
-    d = 0.5 mm) keep a sliver of centres and stand up to tool_radius off the sweep.  (With e = 0 every vertex of a
+    itself.  So the air S + tool_radius covers sweep + clearance and is a union of tool discs.  e (twice the buffer
+    chords' error at d plus AIR_EPS, with the circumscribed factor: 1.9 µm at d = 0.5 mm, ~3.8e-3·d) lets the
+    vertices of a finely sampled curve fall inside G, so flat and gently curved stretches keep the clearance + e,
+    and only corners sharper than about 2·acos(d / ρ) (10°) keep a sliver of centres and stand up to tool_radius
+    off the sweep.  (With e = 0 every vertex of a
     curved sweep kept a sliver and a tool-radius bump: a quarter of the lever's air boundary stood up to
     tool_radius off the part, and the buffer of ~180 pieces took 30 ms.)
     """
