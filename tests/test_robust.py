@@ -551,7 +551,7 @@ def test_memo_gives_the_same_reports(name):
         for ff in (True, False):
             assert robust.robustness_report(part, trial, first_failure=ff, memo=memo) == \
                 robust.robustness_report(part, trial, first_failure=ff)
-    verdicts = [k for k in memo if k[1] == "verdict"]
+    verdicts = [k for k in memo if len(k) > 1 and k[1] == "verdict"]
     if len({(c.d_A, c.d_A_prime) for c in cands}) == 1:
         assert len(verdicts) == 2                       # one screened and one full verdict for all three
     # prefer_robust (memoised) picks and reports as the plain loop would

@@ -844,6 +844,7 @@ def robustness_report(part: Part, design, *, tip_friction: str = "shared", n_ran
     sign = -1.0 if g.mirrored else 1.0
     fmt = lambda v: f"{v / sc:.4g} {u}"
     memo = {} if memo is None else memo
+    memo.setdefault(("part", id(part)), part)             # kept alive with the memo, so its id stays unique
 
     def cached(key, make):
         key = (id(part),) + key                           # a memo passed for another part is not used
