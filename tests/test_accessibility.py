@@ -12,7 +12,7 @@ from jawgen.grasp.accessibility import critical_height, fixturing_candidates
 from jawgen.grasp.closure import closure_margin, contact_wrenches
 from jawgen.grasp.trajectory import trajectory
 from jawgen.mechanics import radius
-from jawgen.mechanics.heights import pose, tip_contact
+from jawgen.mechanics.heights import disc_contact, pose, tip_contact
 
 
 def test_trajectory_frame_contract(lever):
@@ -51,6 +51,24 @@ def test_trajectory_memo_gives_the_same_motion(lever, r):
         assert shared.a_x == plain.a_x
         assert shared.breaks == plain.breaks and shared.side_breaks == plain.side_breaks
     assert any(k[0] == "breaks" for k in memo)          # the memo was used
+
+
+def test_trajectory_finds_a_loss_of_contact_between_its_samples():
+    """A 95 m part (found by the fuzz test): turning 0.02° moves its top by ~30 mm, so a 1 mm tip near the top passes
+    over it for 0.009° between two trajectory samples.  The trajectory must say the tip loses the part (the sweep
+    would otherwise get no offset there), and the search turn that into a reason, not an internal error."""
+    part = jawgen.Part(outline=[[0.0, 0.0], [44.5, 0.0], [0.125, 83.9794337155869], [0.0, 83.75]],
+                       com=[11.15625, 41.93235842889672], mu_table=0.0, mu_tip=2.8e-187,
+                       target_angle=83.9794337155869, units="m", thickness=15.86)
+    g = part.geometry
+    h, r = 39348.543639, 1.0
+    td = g.target_angle
+    th = np.linspace(0.0, td * (1 - 1e-12), int(np.ceil(td / np.radians(0.02))) + 1)   # the trajectory's samples
+    assert disc_contact(pose(g, th), h, r, "right").found.all()          # every sample touches: the loss is between
+    with pytest.raises(ValueError, match=r"right jaw's first tip at 39348.543639 mm loses the part at 62\.14"):
+        trajectory(g, td, h, 94.98, r)
+    d = jawgen.design(part)
+    assert not d.feasible and any("loses the part" in s for s in d.reasons)
 
 
 @pytest.mark.parametrize("dA", [9.0, 14.0, 20.0])

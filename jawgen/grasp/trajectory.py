@@ -184,9 +184,39 @@ def _own_breaks(geometry, height, radius, side, th, grid_pose, grown=None) -> tu
     if np.any(ids == -1):                                        # −2 − (−1): neither an edge nor a vertex
         lost = float(np.degrees(th[np.argmax(ids == -1)]))
         raise ValueError(f"the {side} jaw's first tip at {height} mm loses the part at {lost:.3f}°")
+    lost = _first_pass_over(geometry, height, radius, th, grid_pose)
+    if lost is not None:                                         # between two samples (a vertex passing under it)
+        raise ValueError(f"the {side} jaw's first tip at {height} mm loses the part at {np.degrees(lost):.3f}°")
     change = np.flatnonzero(ids[1:] != ids[:-1])
     return tuple(_refine_changes(geometry, th[change], th[change + 1], ids[change], height, radius, side)
                  if change.size else [])
+
+
+def _first_pass_over(geometry, height, radius, th, grid_pose, pieces: int = 128, rounds: int = 3):
+    """The first angle (rad) in [th[0], th[-1]] at which a tip centred at `height` (mm) passes over the part, or
+    None.  A disc tip touches the part's side iff height <= top(θ) + radius (the grown part's side spans every
+    height up to there), and top(θ), the highest vertex, moves at most L·|dθ| (L the part's size), so on a grid
+    step [a, b] the margin top + radius − height stays above its mean at a and b minus L·(b − a)/2.  Steps where that
+    bound is not positive are cut into `pieces` and sampled, `rounds` times; a step still unproven after that (the
+    top within ~L·dθ/10⁷ of the tip) counts as a loss.  Certified, unlike the grid samples alone: a ~95 m part
+    turning 0.02° moves its top by ~30 mm, more than a 1 mm tip."""
+    L = geometry.size
+    lo, hi = th[:-1], th[1:]
+    margin = grid_pose.heights.max(axis=1) + radius - height
+    m0, m1 = margin[:-1], margin[1:]
+    for _ in range(rounds):
+        open_ = 0.5 * (m0 + m1) - 0.5 * L * (hi - lo) <= 0.0
+        if not open_.any():
+            return None
+        frac = np.linspace(0.0, 1.0, pieces + 1)
+        grid = lo[open_, None] + (hi - lo)[open_, None] * frac[None, :]         # (k, pieces + 1)
+        m = pose(geometry, grid.ravel()).heights.max(axis=1).reshape(grid.shape) + radius - height
+        if (m < 0).any():
+            return float(grid.ravel()[np.argmax((m < 0).ravel())])
+        lo, hi = grid[:, :-1].ravel(), grid[:, 1:].ravel()
+        m0, m1 = m[:, :-1].ravel(), m[:, 1:].ravel()
+    open_ = 0.5 * (m0 + m1) - 0.5 * L * (hi - lo) <= 0.0
+    return float(lo[open_][0]) if open_.any() else None
 
 
 def _memo(memo, key, make):
