@@ -309,9 +309,11 @@ def convex_hull_ccw(points: np.ndarray, tol: float) -> np.ndarray:
     def half(idx):
         out = []
         for i in idx:
-            # drop a corner within one grid step (tol) of the line through its neighbours
+            # drop a corner within one grid step (tol) of the line through its neighbours: cross(o, a, b) is
+            # |b − o| times a's distance from the line o → b (|a − o| here kept a's neighbour-to-be and dropped a
+            # real corner: a 40 × 1 mm sliver lost its top vertex)
             while len(out) >= 2 and cross(snapped[out[-2]], snapped[out[-1]], snapped[i]) <= np.linalg.norm(
-                    snapped[out[-1]] - snapped[out[-2]]):
+                    snapped[i] - snapped[out[-2]]):
                 out.pop()
             out.append(i)
         return out

@@ -293,6 +293,20 @@ def test_cli_d_A_prime_must_be_a_positive_finite_height(value):
 
 
 @known_bug("utf8-bom")
+def test_hull_keeps_the_top_of_a_mirrored_sliver(tmp_path):
+    """Found on CI's Hypothesis 6.173: a 40 × 1 mm sliver with a clockwise target (solved mirrored) lost its top
+    vertex in the loader's hull, whose near-collinear test measured the wrong point's distance; its centroid then
+    fell outside the "hull" and the valid part was rejected."""
+    outline = [[0.0, 0.0], [40.0, 0.0], [4e-08, 0.4375], [5.960464477539063e-08, 1.0]]
+    for target in (1.0, -1.0):
+        part = Part(outline=outline, com=[13.333333353201548, 0.3333333333333333], mu_table=0.0, mu_tip=0.0,
+                    target_angle=target)
+        assert len(part.geometry.vertices) == 3 and part.geometry.vertices[2, 1] == 1.0
+    data = {"units": "mm", "thickness": 1.0, "outline": outline, "com": [13.333333353201548, 0.3333333333333333],
+            "mu_table": 0.0, "mu_tip": 0.0, "target_angle": -1.0}
+    F.check_case(F.Case({"part.toml": F._doc(data)}, "valid", None, "mirrored sliver"), tmp_path)
+
+
 def test_part_file_with_utf8_bom(tmp_path):
     # Windows editors save "UTF-8 with BOM"; tomllib rejects the BOM: "Invalid statement (at line 1, column 1)"
     base = F.bases()["box"]
