@@ -87,15 +87,11 @@ class Design:
         out["alternatives"] = [tips_to_dict(t, p) for t in self.alternatives]
         out["reasons"] = list(self.reasons)
         out["part_input"] = part_input(p)
+        from .. import __version__  # here, not at import: the package imports this module
+
         # the jaws are rebuilt from this file by `jawgen check`: their geometry may change between versions
-        out["jawgen_version"] = _version()
+        out["jawgen_version"] = __version__
         return out
-
-
-def _version() -> str:
-    from .. import __version__
-
-    return __version__
 
 
 def part_input(p: Part) -> dict:
