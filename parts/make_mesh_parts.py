@@ -53,7 +53,7 @@ def _extrude_xz(outline, y0: float, y1: float) -> m3.Manifold:
 
 def _cylinder_y(centre_xz, radius: float, y0: float, y1: float) -> m3.Manifold:
     """Cylinder of `radius` with its axis along Y through (x, z) = centre_xz, from y0 to y1."""
-    cylinder = m3.Manifold.cylinder(y1 - y0, radius, circular_segments=SEGMENTS)
+    cylinder = m3.Manifold.cylinder(y1 - y0, radius, radius, SEGMENTS)  # positional: 3.x and 4.x name it differently
     return cylinder.rotate([-90.0, 0.0, 0.0]).translate([centre_xz[0], y0, centre_xz[1]])
 
 
@@ -63,7 +63,7 @@ def bracket_manifold() -> m3.Manifold:
     length, width, height, t = b["length"], b["width"], b["height"], b["flange"]
     profile = [(0.0, 0.0), (length, 0.0), (length, t), (t, t), (t, height), (0.0, height)]
     body = _extrude_xz(profile, -0.5 * width, 0.5 * width)
-    hole = m3.Manifold.cylinder(t + 2.0, b["hole_radius"], circular_segments=SEGMENTS)
+    hole = m3.Manifold.cylinder(t + 2.0, b["hole_radius"], b["hole_radius"], SEGMENTS)
     return body - hole.translate([b["hole_x"], 0.0, -1.0])
 
 

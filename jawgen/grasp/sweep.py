@@ -477,7 +477,8 @@ def _tree_union(sections: list):
     if not sections:
         return manifold3d.CrossSection()
     while len(sections) > 1:
-        sections = [manifold3d.CrossSection.compose(sections[i:i + _BATCH]) for i in range(0, len(sections), _BATCH)]
+        sections = [manifold3d.CrossSection.batch_boolean(sections[i:i + _BATCH], manifold3d.OpType.Add)
+                    for i in range(0, len(sections), _BATCH)]
     return sections[0]
 
 
