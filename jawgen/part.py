@@ -78,6 +78,18 @@ def _points(value, name: str, dim: int = 2) -> np.ndarray:
     return np.asarray(rows, dtype=float).reshape(-1, dim)
 
 
+#: `[gripper] drive`: both jaws at one speed (most parallel grippers), the left or the right jaw still (a vise, a
+#: one-sided gripper), or any split of the closing speed (a gripper nobody knows); docs/mechanics.md §4
+DRIVES = ("symmetric", "left-fixed", "right-fixed", "any")
+
+
+def canonical_drive(drive: str, mirrored: bool) -> str:
+    """The drive in the canonical frame: a clockwise target is solved on the part mirrored in X, where the part
+    file's left jaw is the right one."""
+    swap = {"left-fixed": "right-fixed", "right-fixed": "left-fixed"}
+    return swap.get(drive, drive) if mirrored else drive
+
+
 @dataclass(frozen=True)
 class Gripper:
     """Gripper and machining parameters, in millimetres (angles in radians, force in newtons).
@@ -101,14 +113,17 @@ class Gripper:
     mount_base_thickness: float = 8.0
     angle_tol: float = math.radians(0.5)
     close_speed: float = 5.0
+    drive: str = "symmetric"
 
     def __post_init__(self):
+        if self.drive not in DRIVES:
+            raise PartError("gripper.drive", f"must be one of {', '.join(map(repr, DRIVES))}, got {self.drive!r}")
         # every field a finite number (stroke may be None); tool, wall, mount sizes and stroke strictly positive
         positive = ("tool_radius", "wall_min", "mount_bolt", "mount_cbore_dia", "mount_spacing",
                     "mount_base_thickness", "mount_cbore_depth", "stroke", "close_speed")
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name == "stroke" and value is None:
+            if (f.name == "stroke" and value is None) or f.name == "drive":
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
                 raise PartError(f"gripper.{f.name}", f"must be a number, got {value!r}")
@@ -142,6 +157,9 @@ class Gripper:
                 continue
             if key not in known or key == "angle_tol":
                 continue  # unknown keys are allowed (other tools add fields); they are ignored
+            if key == "drive":
+                values[key] = raw       # checked against DRIVES in __post_init__
+                continue
             if key == "stroke":
                 v = _number(raw, name, positive=True, allow_none=True)
             elif key in ("tip_radius", "clearance", "table_gap"):
@@ -178,6 +196,7 @@ class Geometry:
     mirrored: bool
     origin: np.ndarray
     scale: float
+    drive: str = "symmetric"        # `[gripper] drive` in this (canonical) frame: `canonical_drive`
 
     @property
     def n(self) -> int:
@@ -390,6 +409,7 @@ def canonical_geometry(part: Part) -> Geometry:
         epsilon=part.epsilon * scale, com_uncertainty=part.com_uncertainty * scale,
         target_angle=target, target_edge=None if target_edge is None else int(target_edge),
         mirrored=mirrored, origin=origin, scale=scale,
+        drive=canonical_drive(part.gripper.drive if isinstance(part.gripper, Gripper) else "symmetric", mirrored),
     )
     object.__setattr__(g, "dropped_points", int(dropped))
     return g

@@ -14,7 +14,11 @@ from the physics of the brief:
 * Contact A' (left jaw, pushes towards +X) at height dA' lies on the left boundary (sin(phi') < 0); inward normal
   n' = angle(phi' + pi/2).  Driven mode: counter-clockwise cone edge (n' + alpha_t) if the contact is left of C
   (x' < 0), clockwise edge (n' - alpha_t) if right of C, anywhere in the cone if |x'| is tiny (the tip sticks).
-* Table at C: force on the left edge of its cone, u_C = (-sin alpha_b, cos alpha_b).
+* Table at C: the friction force opposes C's slide along the table.  drive="any" (every split of the closing
+  speed): always the left edge of its cone, u_C = (-sin alpha_b, cos alpha_b).  A known drive (jaw speeds v_L of the
+  left jaw towards +X, v_R of the right jaw towards -X: "symmetric" 1, 1; "left-fixed" 0, 1; "right-fixed" 1, 0)
+  fixes C's velocity by the kinematics (`pivot_velocity`): the left edge where C slides right, the right edge
+  (sin alpha_b, cos alpha_b) where it slides left, anywhere in the cone where it stands still.
 * alpha_b = atan(mu_table), alpha_t = atan(mu_tip).  Moments are taken about the origin (the pivot),
   M = r_x F_z - r_z F_x.
 
@@ -232,6 +236,58 @@ def toppling_angles(vertices, com) -> dict:
 
 
 # --------------------------------------------------------------------------------------------------------------
+# kinematics of the drive
+# --------------------------------------------------------------------------------------------------------------
+#: jaw speeds (v_L towards +X, v_R towards -X) of the drives that fix them
+JAW_SPEEDS = {"symmetric": (1.0, 1.0), "left-fixed": (0.0, 1.0), "right-fixed": (1.0, 0.0)}
+#: C's speed below this (relative to the part size per unit jaw speed) counts as "C stands still"
+STILL_TOL = 1e-7
+_FD_STEP = 1e-6
+
+
+def _contact_x(vertices, com, theta, height, side, pivot):
+    """x of the tip contact at `height` in the pose at theta, relative to the pivot, if that pose keeps `pivot`."""
+    p = pose(vertices, com, theta)
+    c = boundary_contact(p, height, side)
+    return None if c is None or p.pivot != pivot else float(c.point[0])
+
+
+def pivot_velocity(vertices, com, theta: float, d_A: float, d_A_prime: float, drive: str) -> tuple:
+    """(C's velocity along the table, the turn rate theta_dot) per unit jaw speed, point tips at heights d_A (right
+    jaw) and d_A_prime (left jaw) kept in contact, C on the table.
+
+    The tips translate horizontally: x_left = x_C + x'(theta) moves at +v_L, x_right = x_C + x_A(theta) at -v_R.
+    Differentiating both, v_L = c_dot + theta_dot dx'/dtheta and -v_R = c_dot + theta_dot dx_A/dtheta, two linear
+    equations in (c_dot, theta_dot), solved here; dx/dtheta by central (or, at a landing, one-sided) differences of
+    the brute-force contacts.  (nan, nan) where the rates cannot be formed (a tip leaves the part)."""
+    v_L, v_R = JAW_SPEEDS[drive]
+    p0 = pose(vertices, com, theta)
+    rates = []
+    for h, side in ((d_A, "right"), (d_A_prime, "left")):
+        c = boundary_contact(p0, h, side)
+        if c is None:
+            return math.nan, math.nan
+        x0 = float(c.point[0])
+        xp = _contact_x(vertices, com, theta + _FD_STEP, h, side, p0.pivot)
+        xm = _contact_x(vertices, com, theta - _FD_STEP, h, side, p0.pivot) if theta > _FD_STEP else None
+        if xp is not None and xm is not None:
+            rates.append((xp - xm) / (2 * _FD_STEP))
+        elif xp is not None:
+            rates.append((xp - x0) / _FD_STEP)
+        elif xm is not None:
+            rates.append((x0 - xm) / _FD_STEP)
+        else:
+            return math.nan, math.nan
+    rate_A, rate_P = rates
+    # [1, rate_P; 1, rate_A] (c_dot, theta_dot) = (v_L, -v_R)
+    det = rate_A - rate_P
+    if abs(det) < 1e-15:
+        return math.nan, math.nan
+    theta_dot = (-v_R - v_L) / det
+    return v_L - theta_dot * rate_P, theta_dot
+
+
+# --------------------------------------------------------------------------------------------------------------
 # statics
 # --------------------------------------------------------------------------------------------------------------
 def _column(direction: np.ndarray, point: np.ndarray, L: float) -> np.ndarray:
@@ -306,6 +362,8 @@ class OracleResult:
     contact_A_prime: Contact | None
     a_prime_generators: tuple = ()     #: A' cone edge(s) used for `rolls`: "ccw", "cw" or both
     a_generators: tuple = ()           #: A cone edge(s): ("ccw",) under the brief's rule
+    table_generators: tuple = ("left",)  #: table cone edge(s): the left one where C slides right (drive "any")
+    c_dot: float = math.nan            #: C's velocity along the table per unit jaw speed (nan for drive "any")
     rolls: LPVerdict | None = None
     holds: LPVerdict | None = None
     jam_possible: LPVerdict | None = None
@@ -344,7 +402,7 @@ class OracleResult:
 
 def evaluate_sample(vertices, com, mu_table: float, mu_tip: float, theta: float, d_A: float, d_A_prime: float,
                     predicates=("rolls", "holds", "jam_possible"), margins: bool = True,
-                    a_cone: str = "ccw") -> OracleResult:
+                    a_cone: str = "ccw", drive: str = "any") -> OracleResult:
     """Brute-force evaluation at one sample: pose, contacts, and the LP verdicts named in `predicates`.
 
     vertices, com: canonical frame (see module doc); theta in rad; d_A, d_A_prime heights above the table in the
@@ -353,7 +411,10 @@ def evaluate_sample(vertices, com, mu_table: float, mu_tip: float, theta: float,
     a_cone picks the cone edge of the A force: "ccw" (default, the rule of the brief: always n rotated by
     +alpha_t) or "slip" (a diagnostic alternative: the same sign rule as for A' -- ccw edge where the contact is
     right of C, x_A > 0, cw edge where x_A < 0, both where |x_A| is tiny -- i.e. friction opposing the slip
-    theta_dot * x_A / sin(phi) along the edge)."""
+    theta_dot * x_A / sin(phi) along the edge).
+
+    drive: "any" (the table force on its left cone edge) or one of JAW_SPEEDS, whose kinematics (`pivot_velocity`)
+    pick the table's cone edge."""
     p = pose(vertices, com, theta)
     L = p.size
     cA = boundary_contact(p, d_A, "right")
@@ -379,8 +440,23 @@ def evaluate_sample(vertices, com, mu_table: float, mu_tip: float, theta: float,
     n_ang = cAp.phi + math.pi / 2
     col_ccw = _column(_angle_vec(n_ang + at), cAp.point, L)
     col_cw = _column(_angle_vec(n_ang - at), cAp.point, L)
-    colC = _column(np.array([-math.sin(ab), math.cos(ab)]), np.zeros(2), L)
+    colC_left = _column(np.array([-math.sin(ab), math.cos(ab)]), np.zeros(2), L)
+    colC_right = _column(np.array([math.sin(ab), math.cos(ab)]), np.zeros(2), L)
     colG = _column(np.array([0.0, -1.0]), p.com, L)
+    if drive == "any":
+        t_gens = ("left",)
+    else:
+        c_dot, theta_dot = pivot_velocity(vertices, com, theta, d_A, d_A_prime, drive)
+        res.c_dot = c_dot
+        if not (theta_dot > 0) or c_dot > STILL_TOL * L:   # jaws that do not turn the part: no drive to speak of
+            t_gens = ("left",)
+        elif c_dot < -STILL_TOL * L:
+            t_gens = ("right",)
+        else:
+            t_gens = ("left", "right")
+    res.table_generators = t_gens
+    colsC = [colC_left if t == "left" else colC_right for t in t_gens]
+    namesC = [f"c_{t}" for t in t_gens] if len(t_gens) > 1 else ["c"]
 
     xp = float(cAp.point[0])
     if xp < -STICK_TOL * L:
@@ -392,14 +468,15 @@ def evaluate_sample(vertices, com, mu_table: float, mu_tip: float, theta: float,
     res.a_prime_generators = gens
 
     if "rolls" in predicates:
-        cols = colsA + [col_ccw if gname == "ccw" else col_cw for gname in gens] + [colC, colG]
-        names = namesA + [f"a_prime_{gname}" for gname in gens] + ["c", "w"]
+        cols = colsA + [col_ccw if gname == "ccw" else col_cw for gname in gens] + colsC + [colG]
+        names = namesA + [f"a_prime_{gname}" for gname in gens] + namesC + ["w"]
         res.rolls = _verdict(names, np.column_stack(cols), [strictA, len(cols) - 1], margins)
     if "holds" in predicates:
-        res.holds = _verdict(["a_prime_ccw", "a_prime_cw", "c", "w"],
-                             np.column_stack([col_ccw, col_cw, colC, colG]), [3], margins)
+        cols = [col_ccw, col_cw] + colsC + [colG]
+        res.holds = _verdict(["a_prime_ccw", "a_prime_cw"] + namesC + ["w"], np.column_stack(cols),
+                             [len(cols) - 1], margins)
     if "jam_possible" in predicates:
-        res.jam_possible = _verdict(namesA + ["a_prime_ccw", "a_prime_cw", "c", "w"],
-                                    np.column_stack(colsA + [col_ccw, col_cw, colC, colG]),
-                                    [strictA, len(colsA) + 3], margins)
+        cols = colsA + [col_ccw, col_cw] + colsC + [colG]
+        res.jam_possible = _verdict(namesA + ["a_prime_ccw", "a_prime_cw"] + namesC + ["w"],
+                                    np.column_stack(cols), [strictA, len(cols) - 1], margins)
     return res

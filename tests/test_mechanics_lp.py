@@ -101,9 +101,15 @@ class Tally:
         return "\n".join(lines)
 
 
-def _make_part(jawgen, spec: PartSpec):
+#: the jaw drives compared (`[gripper] drive`); each part is compared under one of them, in turn by its seed
+DRIVES = ("any", "symmetric", "left-fixed", "right-fixed")
+#: C's speed (per unit jaw speed, relative to the part's diameter) below which the table's cone edge is ambiguous
+STILL_EXCLUDE = 1e-6
+
+
+def _make_part(jawgen, spec: PartSpec, drive: str = "any"):
     kw = dict(outline=spec.vertices.tolist(), com=spec.com.tolist(), units="mm", thickness=10.0,
-              mu_table=spec.mu_table, mu_tip=spec.mu_tip)
+              mu_table=spec.mu_table, mu_tip=spec.mu_tip, gripper={"drive": drive})
     try:
         return jawgen.Part(target_angle=1.0, **kw), None
     except Exception as exc:  # validation rejected the part: report it, do not compare
@@ -114,7 +120,7 @@ def _near(x, ref, tol):
     return ref is not None and np.isfinite(ref) and abs(x - ref) < tol
 
 
-def _flip_checks(tally, geom, spec, theta, dA, dAp, r, ev, L, phase, sample):
+def _flip_checks(tally, geom, spec, theta, dA, dAp, r, ev, L, phase, sample, drive="any"):
     """The LP verdict flips across the closed form's window bound, where the bound is inside the edge's range."""
     V = r.pose.vertices
     e = r.contact_A.edge - 1
@@ -138,8 +144,8 @@ def _flip_checks(tally, geom, spec, theta, dA, dAp, r, ev, L, phase, sample):
         verdicts = []
         for h in (b + inward * step, b - inward * step):  # inside, outside
             rr = oracle.evaluate_sample(geom.vertices, geom.com, geom.mu_table, geom.mu_tip, theta, h, dAp,
-                                        predicates=pred, margins=False, a_cone=A_CONE)
-            if rr.contact_A is None or rr.edge_A != r.edge_A:
+                                        predicates=pred, margins=False, a_cone=A_CONE, drive=drive)
+            if rr.contact_A is None or rr.edge_A != r.edge_A or rr.table_generators != r.table_generators:
                 verdicts = None
                 break
             verdicts.append(rr.rolls.value if phase == "rolling" else rr.jam_possible.value and not r.holds.value)
@@ -160,12 +166,14 @@ def test_closed_form_toppling_agrees_with_brute_force_lp():
               suppress_health_check=[HealthCheck.filter_too_much, HealthCheck.too_slow])
     @given(spec=convex_parts(), seed=st.integers(0, 2**32 - 1))
     def run(spec, seed):
-        part, err = _make_part(jawgen, spec)
+        drive = DRIVES[seed % len(DRIVES)]
+        part, err = _make_part(jawgen, spec, drive)
         if part is None:  # not a mechanics disagreement: noted, printed, and bounded below
             tally.notes["parts rejected by jawgen.Part"] += 1
             tally.rejected.append({"part": spec.as_dict(), "error": err})
             return
         tally.notes["parts compared"] += 1
+        tally.notes[f"parts compared with drive {drive}"] += 1
         geom = part.geometry
         # the loader's canonical frame should reproduce the strategy's canonical part (the oracle uses geom anyway)
         same = (geom.vertices.shape == spec.vertices.shape and np.allclose(geom.vertices, spec.vertices, atol=1e-9)
@@ -183,7 +191,7 @@ def test_closed_form_toppling_agrees_with_brute_force_lp():
             ev = evaluate(geom, np.array([th]), dA, dAp)
             preds = ("rolls", "holds") if phase == "rolling" else ("holds", "jam_possible")
             r = oracle.evaluate_sample(gspec.vertices, gspec.com, gspec.mu_table, gspec.mu_tip, th, dA, dAp,
-                                       predicates=preds, a_cone=A_CONE)
+                                       predicates=preds, a_cone=A_CONE, drive=drive)
             tally.notes[f"samples {phase}"] += 1
             if (r.g > 0) != (phase == "rolling"):
                 tally.notes["sampler phase mismatch (bug in the sampler)"] += 1
@@ -219,6 +227,10 @@ def test_closed_form_toppling_agrees_with_brute_force_lp():
                 common.append("|x_A'| tiny")
             if abs(r.x_A) < tol:
                 common.append("|x_A| tiny")
+            if abs(r.c_dot) < STILL_EXCLUDE * L:
+                common.append("C nearly still")
+            if "right" in r.table_generators:
+                tally.notes[f"samples with C sliding left ({drive})"] += 1
             sample["x_A"] = r.x_A
             sample["x_A_prime"] = r.x_A_prime
 
@@ -269,7 +281,7 @@ def test_closed_form_toppling_agrees_with_brute_force_lp():
                                  "lp_holds_margin": r.holds.margin, "edge_A": r.edge_A,
                                  "edge_A_prime": r.edge_A_prime, "x_A_prime": r.x_A_prime}, truth=r.jams)
             if not common:
-                _flip_checks(tally, geom, gspec, th, dA, dAp, r, ev, L, phase, sample)
+                _flip_checks(tally, geom, gspec, th, dA, dAp, r, ev, L, phase, sample, drive)
 
     run()
     elapsed = time.perf_counter() - t_start
@@ -278,6 +290,9 @@ def test_closed_form_toppling_agrees_with_brute_force_lp():
 
     assert tally.notes["parts rejected by jawgen.Part"] <= 0.05 * N_PARTS
     assert sum(tally.disagree.values()) == 0, "closed form and LP disagree (samples above)"
+    for drive in DRIVES:                        # every drive compared, and the right table edge exercised
+        assert tally.notes[f"parts compared with drive {drive}"] > 0, drive
+    assert sum(v for k, v in tally.notes.items() if k.startswith("samples with C sliding left")) >= 20
     assert tally.agree["rolls"] >= MIN_ROLLS_AGREE
     assert tally.agree["jams"] >= MIN_JAMS_AGREE
     for name in ("rolls", "jams", "holds (rolling)", "holds (settling)"):  # both verdicts were exercised

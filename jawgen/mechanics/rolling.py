@@ -27,7 +27,36 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["unit", "cross2", "triple", "halfline_intersection", "pair_window", "tip_force_direction",
-           "EdgeWindows", "edge_windows", "driven_window", "holding", "closing_height", "pivot_slip_rate"]
+           "EdgeWindows", "edge_windows", "driven_window", "holding", "closing_height", "pivot_slip_rate",
+           "DRIVE_SPEEDS", "pivot_drift", "table_sign"]
+
+#: jaw speeds (v_L, v_R) per unit speed, left jaw towards +X, right jaw towards −X, for the drives that fix them
+DRIVE_SPEEDS = {"symmetric": (1.0, 1.0), "left-fixed": (0.0, 1.0), "right-fixed": (1.0, 0.0)}
+
+
+def pivot_drift(drive: str, rate_A, rate_P) -> np.ndarray:
+    """ċ·(−ds/dθ)/v: the pivot's velocity along the table times the closing rate −ds/dθ (mm/rad per unit jaw speed),
+    whose sign (where −ds/dθ > 0) is the sign of ċ (docs/mechanics.md §4, "the jaw drive").
+
+    With the left tip's centre at x_C + x'(θ) moving at v_L and the right one's at x_C + x_A(θ) moving at −v_R,
+    θ̇ = (v_L + v_R)/(−ds/dθ) and ċ = v_L + θ̇·K' with K' = −dx'/dθ, so ċ·(−ds/dθ) = v_L·K_A + v_R·K' with
+    K_A = −dx_A/dθ.  rate_A = dx_A/dθ, rate_P = dx'/dθ (`tip_advance_rate`), arrays (...).  Not for drive "any".
+    """
+    v_L, v_R = DRIVE_SPEEDS[drive]
+    return v_L * -np.asarray(rate_A, float) + v_R * -np.asarray(rate_P, float)
+
+
+def table_sign(drive: str, rate_A, rate_P, tol: float) -> np.ndarray:
+    """Which edge of its cone the table force lies on (...): +1 the left edge (C slides right, ċ > 0), −1 the right
+    edge (ċ < 0), 0 anywhere in it (|ċ·(−ds/dθ)| <= tol mm/rad: C sticks).  Drive "any" (every split of the
+    closing speed) keeps the left edge everywhere; its `pivot_slip` criterion rejects the angles where that fails.
+    Where the jaws do not turn the part forward (−ds/dθ <= 0, the `closing` criterion fails) the left edge is kept."""
+    shape = np.broadcast_shapes(np.shape(rate_A), np.shape(rate_P))
+    if drive == "any":
+        return np.ones(shape)
+    drift = pivot_drift(drive, rate_A, rate_P)
+    closing = np.asarray(rate_P, float) - np.asarray(rate_A, float) > 0     # −ds/dθ > 0: else `closing` fails
+    return np.where(~closing | (drift > tol), 1.0, np.where(drift < -tol, -1.0, 0.0))
 
 
 def unit(angle) -> np.ndarray:
@@ -425,13 +454,55 @@ def _nonneg_fast(x, strict_first=False):
     return ok & finite
 
 
-def contact_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_b, stick_tol):
+def contact_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_b, stick_tol, table=None):
     """(rolls, holds, jam_possible) (m,) bools at given A and A' contacts (point, outward normal (m, 2)).
 
     rolls: the driven mode balances with a > 0 (A' on the cone edge its slip picks, anywhere in the cone if it sticks);
     holds: table + A' (anywhere in its cone) alone balance gravity; jam_possible: table + A' cone + A (a > 0) balance.
-    The four 3×3 systems (`solve_balance`) are solved in one batch, each matrix on its own (bit-identical).
+    table (m,): the table force's cone edge per row (`table_sign`: +1 left, the default; −1 right; 0 anywhere in the
+    cone, where the balances may use both edges: by Carathéodory the systems with the table's two edges are added).
+    The 3×3 systems (`solve_balance`) are solved in one batch, each matrix on its own (bit-identical).
     """
+    if table is None or np.all(np.asarray(table) > 0):
+        return _contact_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_b, stick_tol)
+    shape = np.broadcast_shapes(*(np.shape(v)[:-1] for v in (point_A, normal_A, point_P, normal_P, com)))
+    table = np.broadcast_to(table, shape)
+    full = lambda v: np.broadcast_to(np.asarray(v, float), shape + (2,))
+    pA, nA, pP, nP, cm = (full(v) for v in (point_A, normal_A, point_P, normal_P, com))
+    out = [np.zeros(shape, bool) for _ in range(3)]
+    for edge, rows in ((1.0, table > 0), (-1.0, table < 0), (0.0, table == 0)):
+        if not rows.any():
+            continue
+        args = (pA[rows], nA[rows], pP[rows], nP[rows], cm[rows], alpha_t)
+        if edge != 0:
+            res = _contact_statics(*args, edge * alpha_b, stick_tol)
+        else:
+            res = _sticking_statics(*args, alpha_b, stick_tol)
+        for o, r in zip(out, res):
+            o[rows] = r
+    return tuple(out)
+
+
+def _sticking_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_b, stick_tol):
+    """`contact_statics` with the table force anywhere in its cone (C sticks): each balance uses at most three of
+    its generators (Carathéodory), so it is the union of the left-edge and right-edge systems and those that use
+    both table edges: (A, C left, C right) for rolls and jams, (C left, C right, A' ccw / cw) for holds."""
+    left = _contact_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_b, stick_tol)
+    right = _contact_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, -alpha_b, stick_tol)
+    W_A = wrench(point_A, contact_force_direction(point_A, normal_A, alpha_t))
+    inward_P = np.arctan2(-normal_P[..., 1], -normal_P[..., 0])
+    W_l, W_r = wrench(point_P, unit(inward_P + alpha_t)), wrench(point_P, unit(inward_P - alpha_t))
+    C_l = np.broadcast_to(wrench(np.zeros(2), np.array([-np.sin(alpha_b), np.cos(alpha_b)])), W_A.shape)
+    C_r = np.broadcast_to(wrench(np.zeros(2), np.array([np.sin(alpha_b), np.cos(alpha_b)])), W_A.shape)
+    by_A = _nonneg(solve_balance(W_A, C_l, C_r, com), True)
+    by_C = _nonneg(solve_balance(C_l, C_r, W_l, com)) | _nonneg(solve_balance(C_l, C_r, W_r, com))
+    rolls, holds, jams = (l | r for l, r in zip(left, right))
+    return rolls | by_A, holds | by_C, jams | by_A
+
+
+def _contact_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_b, stick_tol):
+    """`contact_statics` with the table force on the edge (−sin α_b, cos α_b) of its cone (α_b < 0: the right
+    edge), α_b scalar or (m,)."""
     pA, nA, pP, nP = (np.asarray(v, dtype=float) for v in (point_A, normal_A, point_P, normal_P))
     shape = np.broadcast_shapes(pA.shape, nA.shape, pP.shape, nP.shape)
     # directions: contact_force_direction at A; the two cone edges at A' (inward normal ± α)
@@ -446,7 +517,7 @@ def contact_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_b,
     W = np.empty((4,) + shape[:-1] + (3,))
     W[0::2, ..., 0], W[0::2, ..., 1], W[0::2, ..., 2] = dx[:2], dz[:2], (px * dz - pz * dx)[:2]     # A, A'ccw
     W[3, ..., 0], W[3, ..., 1], W[3, ..., 2] = dx[2], dz[2], (px[2] * dz[2] - pz[2] * dx[2])         # A'cw
-    W[1] = wrench(np.zeros(2), np.array([-np.sin(alpha_b), np.cos(alpha_b)]))                        # table
+    W[1] = wrench(np.zeros(2), np.stack([-np.sin(alpha_b), np.cos(alpha_b)], axis=-1))               # table
     x = _solve_stacked(W, _STATICS_COLUMNS, np.asarray(com)[..., 0])
     with_l, with_r, cone = _nonneg_fast(x[:3], True)
     holds = _nonneg_fast(x[3])

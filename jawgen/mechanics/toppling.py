@@ -25,7 +25,7 @@ from ..part import Geometry
 from .heights import DiscContact, Pose, _disc_contact, _disc_frame, disc_contact, pose, tip_contact
 from .radius import landing_angles
 from .rolling import (_TipTerms, _driven_stacked, _stacked_hull, _tip_terms, _window_terms, _windows, closing_height,
-                      contact_statics, holding, pivot_slip_rate, tip_advance_rate)
+                      DRIVE_SPEEDS, contact_statics, holding, pivot_slip_rate, table_sign, tip_advance_rate)
 
 __all__ = ["CRITERIA", "theta_grid", "ToppleState", "evaluate", "ToppleGraph", "toppling_graph", "Verdict",
            "verdict", "verdict_ok_many", "candidate_heights", "feasible_intervals", "PoseFrame", "pose_frame",
@@ -89,6 +89,8 @@ class ToppleState:
     normal_A: np.ndarray = None
     normal_A_prime: np.ndarray = None
     edge_A_low: np.ndarray = None
+    drive: str = "any"              # the jaw drive the verdict assumes (Geometry.drive, canonical frame)
+    table: np.ndarray = None        # (m,) the table force's cone edge (`rolling.table_sign`: +1 left, −1 right, 0 cone)
 
     def failures(self) -> dict:
         """criterion → (m,) bool where it fails."""
@@ -99,7 +101,7 @@ class ToppleState:
         return {
             "contact": ~contact,
             "constraint": contact & ~constraint,
-            "pivot_slip": both & (self.slip_rate < 0),
+            "pivot_slip": both & (self.slip_rate < 0) & (self.drive == "any"),
             "rolling": both & driven & ~self.rolls,
             "jamming": both & ~driven & self.jams,
             "closing": both & ~self.closes,
@@ -195,9 +197,11 @@ def evaluate(geometry: Geometry, thetas, d_A: float, d_A_prime: float, *, mu_tab
     pP = np.where(found[:, None], cP.point, np.array([-size, d_A_prime]))
     nP = np.where(found[:, None], cP.normal, -dummy_n)
     stick_tol = 1e-9 * size
-    rolls, holds, jam_possible = contact_statics(pA, nA, pP, nP, p.com, alpha_t, alpha_b, stick_tol)
-    slip = -tip_advance_rate(pP, nP)
-    ds = tip_advance_rate(pA, nA) + slip
+    rate_A, rate_P = tip_advance_rate(pA, nA), tip_advance_rate(pP, nP)
+    table = table_sign(geometry.drive, rate_A, rate_P, stick_tol)
+    rolls, holds, jam_possible = contact_statics(pA, nA, pP, nP, p.com, alpha_t, alpha_b, stick_tol, table)
+    slip = -rate_P
+    ds = rate_A + slip
     # windows on A's edge (contact heights), for margins and reports
     lengths = fr.lengths
     k = np.maximum(cA.edge, 0)
@@ -205,7 +209,8 @@ def evaluate(geometry: Geometry, thetas, d_A: float, d_A_prime: float, *, mu_tab
     phi = p.phi[np.arange(len(k)), k]
     ap_phi = np.arctan2(nP[:, 0], -nP[:, 1])                 # edge direction φ from n = (sin φ, −cos φ)
     tip = _tip_terms(start[:, 0, None], start[:, 1, None], phi[:, None], lengths[k][:, None], alpha_t, 2)
-    lo, hi = _windows(tip, *_window_terms(pP[:, None], ap_phi[:, None], p.com[:, None], alpha_t, alpha_b, alpha_t, 2))
+    table_b = np.where(table < 0, -alpha_b, alpha_b)[:, None]     # the windows on the table edge in use (left at 0)
+    lo, hi = _windows(tip, *_window_terms(pP[:, None], ap_phi[:, None], p.com[:, None], alpha_t, table_b, alpha_t, 2))
     hull = _stacked_hull(lo, hi)                              # (2 sides, m, 1): the jamming window
     lo, hi = _driven_stacked(lo, hi, hull, pP[:, 0][:, None], stick_tol)
     lo, hi = lo[..., 0], hi[..., 0]                           # (2, m)
@@ -225,7 +230,8 @@ def evaluate(geometry: Geometry, thetas, d_A: float, d_A_prime: float, *, mu_tab
         closes=found & (ds < 0), closing_height=h_s, slip_rate=np.where(cP.found, slip, np.nan),
         top=fr.top.copy(), found_A=cA.found, found_A_prime=cP.found, ds_dtheta=np.where(found, ds, np.nan),
         vertex_A=cA.vertex, vertex_A_prime=cP.vertex, centre_A=cA.centre, centre_A_prime=cP.centre,
-        normal_A=cA.normal, normal_A_prime=cP.normal, edge_A_low=start[:, 1] * nan,
+        normal_A=cA.normal, normal_A_prime=cP.normal, edge_A_low=start[:, 1] * nan, drive=geometry.drive,
+        table=table,
     )
 
 
@@ -334,31 +340,38 @@ def _toppling_graph(geometry: Geometry, d_A_prime: float, frame: _GraphFrame) ->
     ap_point = np.where(cP.found[:, None], cP.point, np.array([-size, d_A_prime]))
     ap_phi = np.where(cP.found, cP.phi, 1.5 * np.pi)
     right = frame.right_c
-    lo, hi = _windows(frame.tip, *_window_terms(ap_point[:, None], ap_phi[:, None], p.com[:, None], alpha_t, alpha_b,
-                                                alpha_t, 2))          # (2 sides, 3 pairs, m, r)
-    hull = _stacked_hull(lo, hi)
-    lo, hi = _driven_stacked(lo, hi, hull, ap_point[:, 0][:, None], 1e-9 * size)      # (2, m, r)
+    slip = pivot_slip_rate(ap_point, ap_phi)
+    s = frame.sin2
+    h_s = slip[:, None] * s * s - frame.hs_b + frame.hs_c                      # rolling.closing_height
+    closing = np.where(right, h_s, np.nan)
+    pieces_lo, pieces_hi, curves = [], [], []
+    for table_b, reg_lo, reg_hi in _table_regions(geometry.drive, alpha_b, slip, s, frame):
+        lo, hi = _windows(frame.tip, *_window_terms(ap_point[:, None], ap_phi[:, None], p.com[:, None], alpha_t,
+                                                    table_b, alpha_t, 2))          # (2 sides, 3 pairs, m, r)
+        hull = _stacked_hull(lo, hi)
+        lo, hi = _driven_stacked(lo, hi, hull, ap_point[:, 0][:, None], 1e-9 * size)      # (2, m, r)
+        J = np.where(right, _jam_top(hull), np.nan)
+        holds = holding(ap_point, ap_phi, p.com, alpha_t, table_b)
+        curves.append((lo, hi, J, holds))
+        # Allowed heights at each θ: driven window (rolling, or settling while C and A' could hold the part), else
+        # the edge above the jamming height; always above h_s and within the heights where this table edge applies;
+        # nothing when A' has no contact or (drive "any") C would slide left.
+        driven = ((p.g > 0) | holds)[:, None]
+        jam_floor = np.where(np.isnan(J), -np.inf, J)
+        a_lo = np.stack([np.where(driven, lo[0], np.maximum(frame.z0, jam_floor)), np.where(driven, lo[1], np.inf)])
+        a_hi = np.stack([np.where(driven, hi[0], frame.z1), np.where(driven, hi[1], -np.inf)])
+        pieces_lo.append(np.maximum(np.maximum(a_lo, h_s), reg_lo))
+        pieces_hi.append(np.minimum(a_hi, reg_hi))
+    lo, hi, J, holds = curves[0]                 # the curves drawn: the left table edge's (C sliding right)
     valid = (lo <= hi) & right
     any_valid = valid.any(0)
     H = np.where(any_valid, np.min(np.where(valid, lo, np.inf), 0), np.nan)
     Hhi = np.where(any_valid, np.max(np.where(valid, hi, -np.inf), 0), np.nan)
     H_top = np.where(Hhi < frame.z1 - 1e-12 * size, Hhi, np.nan)
-    J = np.where(right, _jam_top(hull), np.nan)
-    holds = holding(ap_point, ap_phi, p.com, alpha_t, alpha_b)
-    slip = pivot_slip_rate(ap_point, ap_phi)
-    s = frame.sin2
-    h_s = slip[:, None] * s * s - frame.hs_b + frame.hs_c                      # rolling.closing_height
-    closing = np.where(right, h_s, np.nan)
-    # Allowed heights at each θ: driven window (rolling, or settling while C and A' could hold the part), else the
-    # edge above the jamming height; always above h_s; nothing when A' has no contact or C would slide left.
-    driven = ((p.g > 0) | holds)[:, None]
-    jam_floor = np.where(np.isnan(J), -np.inf, J)
-    a_lo = np.stack([np.where(driven, lo[0], np.maximum(frame.z0, jam_floor)), np.where(driven, lo[1], np.inf)])
-    a_hi = np.stack([np.where(driven, hi[0], frame.z1), np.where(driven, hi[1], -np.inf)])
-    a_lo = np.maximum(a_lo, h_s)
-    ok_theta = (cP.found & (slip >= 0))[:, None]
+    a_lo, a_hi = np.concatenate(pieces_lo), np.concatenate(pieces_hi)          # (2 per table edge, m, r)
+    ok_theta = (cP.found & ((slip >= 0) | (geometry.drive != "any")))[:, None]
     keep = right & ok_theta & (a_lo < a_hi)
-    allowed_lo = np.moveaxis(np.where(keep, a_lo, np.inf), 0, -1)               # (m, r, 2)
+    allowed_lo = np.moveaxis(np.where(keep, a_lo, np.inf), 0, -1)               # (m, r, pieces)
     allowed_hi = np.moveaxis(np.where(keep, a_hi, -np.inf), 0, -1)
     # the pieces off the right chain are empty: they change no row's union, so the intersection needs only these
     feas = feasible_intervals(allowed_lo.reshape(m, -1), allowed_hi.reshape(m, -1), min_width=1e-9 * size)
@@ -366,6 +379,25 @@ def _toppling_graph(geometry: Geometry, d_A_prime: float, frame: _GraphFrame) ->
                        _scatter(frame, H_top, np.nan), _scatter(frame, J, np.nan), _scatter(frame, closing, np.nan),
                        holds, cP.edge, slip, _scatter(frame, allowed_lo, np.inf).reshape(m, -1),
                        _scatter(frame, allowed_hi, -np.inf).reshape(m, -1), feas)
+
+
+def _table_regions(drive: str, alpha_b: float, slip: np.ndarray, sin_phi: np.ndarray, frame: _GraphFrame):
+    """[(α_b signed for the table edge, lowest, highest tip height (m, r) where that edge applies)] for point tips on
+    the frame's right-chain edges (`rolling.table_sign` as a height test).
+
+    For tip A on an edge (lower vertex (x_v, z_v), direction φ), K_A = −dx_A/dθ = h/sin²φ + x_v cot φ − z_v cot²φ,
+    so v_L·K_A + v_R·K' > 0 (C slides right, the left edge) iff h > h_t = −(v_R/v_L)·K'·sin²φ − x_v sin φ cos φ
+    + z_v cos²φ (v_L > 0); with the left jaw still (v_L = 0) the sign of K' alone decides.  Drive "any": the left
+    edge everywhere (its `pivot_slip` criterion removes the angles with K' < 0)."""
+    if drive == "any":
+        return [(alpha_b, -np.inf, np.inf)]
+    v_L, v_R = DRIVE_SPEEDS[drive]
+    if v_L > 0:
+        h_t = -(v_R / v_L) * slip[:, None] * sin_phi * sin_phi - frame.hs_b + frame.hs_c
+        return [(alpha_b, h_t, np.inf), (-alpha_b, -np.inf, h_t)]
+    never = np.inf
+    return [(alpha_b, np.where(slip >= 0, -never, never)[:, None], np.inf),
+            (-alpha_b, -np.inf, np.where(slip <= 0, never, -never)[:, None])]
 
 
 def feasible_intervals(lo: np.ndarray, hi: np.ndarray, min_width: float = 0.0) -> list:
@@ -548,11 +580,14 @@ def verdict_ok_many(geometry: Geometry, d_As, d_A_prime: float, theta_d: float, 
         j = rows % m
         pA, nA = cA.point[rows], cA.normal[rows]
         pP, nP = cP.point[j], cP.normal[j]
-        rolls, holds, jam_possible = contact_statics(pA, nA, pP, nP, p.com[j], alpha_t, alpha_b, 1e-9 * size)
-        slip = -tip_advance_rate(pP, nP)
-        ds = tip_advance_rate(pA, nA) + slip
+        rate_A, rate_P = tip_advance_rate(pA, nA), tip_advance_rate(pP, nP)
+        table = table_sign(geometry.drive, rate_A, rate_P, 1e-9 * size)
+        rolls, holds, jam_possible = contact_statics(pA, nA, pP, nP, p.com[j], alpha_t, alpha_b, 1e-9 * size, table)
+        slip = -rate_P
+        ds = rate_A + slip
         driven = (p.g[j] > 0) | holds
-        bad[rows] = (slip < 0) | (driven & ~rolls) | (~driven & jam_possible & ~holds) | ~(ds < 0)
+        slip_bad = (slip < 0) if geometry.drive == "any" else np.zeros(len(rows), bool)
+        bad[rows] = slip_bad | (driven & ~rolls) | (~driven & jam_possible & ~holds) | ~(ds < 0)
     return ~bad.reshape(k, m).any(axis=1)
 
 
