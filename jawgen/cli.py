@@ -56,6 +56,7 @@ def cmd_analyze(args) -> int:
         _log(args, f"  pivots: {piv}")
         _log(args, f"  stable at {', '.join(f'{a:.2f}°' for a in d['stable_angles_deg'])}; "
                    f"θt = {d['theta_t_deg']:.2f}°, θn = {d['theta_n_deg']:.2f}°")
+        _log(args, f"  jaw drive: {d['drive']} (the verdicts assume it; [gripper] drive)")
         for c in d["candidates"]:
             feas = ", ".join(f"[{lo:.4g}, {hi:.4g}]" for lo, hi in c["feasible_d_A"]) or "none"
             tag = " (requested)" if c["requested"] else ""

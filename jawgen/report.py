@@ -335,7 +335,7 @@ def _inputs_section(design, dd) -> str:
     rows.append(("θd used", _fmt(dd.get("target_angle_deg")), "deg"))
     if pi.get("d_A_prime"):
         rows.append(("dA′ asked for", _fmt(pi["d_A_prime"]), u))
-    grip_units = {"grip_force": "N", "angle_tol_deg": "deg"}
+    grip_units = {"grip_force": "N", "angle_tol_deg": "deg", "drive": "jaw drive the verdicts assume"}
     for k, v in pi.get("gripper", {}).items():
         rows.append((f"gripper.{k}", _fmt(v), grip_units.get(k, u)))
     if p.gripper.stroke is None:
@@ -693,6 +693,7 @@ def report_html(design, checks=None, jaws=None, gif: bytes | None = None) -> str
                     f'({_e(dd["direction"])}). Tips (centre heights, {_e(u)}): dA = {t["d_A"]:.4g}, '
                     f'dA′ = {t["d_A_prime"]:.4g}, dB = {t["d_B"]:.4g}, dB′ = {t["d_B_prime"]:.4g}; xAB = '
                     f'{t["x_AB"]:.4g}, xA′B′ = {t["x_A_prime_B_prime"]:.4g}; tip radius {dd["tip_radius"]:.4g}. '
+                    f'Jaw drive: {_e(dd.get("drive", "symmetric"))} (the verdicts assume it). '
                     f'{len(design.alternatives)} alternatives.</div>')
         gaps = jaw_gaps(design, jaws) if jaws else {}
         touching = [st for st, gap in gaps.items() if gap <= p.gripper.clearance]

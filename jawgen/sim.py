@@ -53,6 +53,10 @@ class MujocoNotInstalledError(ImportError):
     """Raised when the simulation is asked for and the ``mujoco`` package is missing."""
 
 
+#: jaw drives the simulation models (`[gripper] drive`; "any" is simulated as "symmetric")
+SIM_DRIVES = ("symmetric", "left-fixed", "right-fixed")
+
+
 def _import_mujoco():
     try:
         import mujoco
@@ -150,6 +154,8 @@ class SimSetup:
     The remaining fields set the gripper motion (close_speed, opening, lift_height, lift_speed) and the verdict
     tolerances (angle_tol, pivot_tol, slip_tol); settle_time, hold_time and max_time (None: derived from the
     stroke) bound the run, jaw_mass is each jaw's moving mass.
+    drive: "symmetric" (both jaws close at close_speed, coupled), "left-fixed" / "right-fixed" (that jaw stays at
+        its open position, the other closes at 2 × close_speed, the same closing rate, pushing the part to it).
     """
 
     outline: np.ndarray
@@ -176,8 +182,11 @@ class SimSetup:
     jaw_mass: float = 0.05
     right_jaw_pieces: tuple | None = None
     left_jaw_pieces: tuple | None = None
+    drive: str = "symmetric"
 
     def __post_init__(self):
+        if self.drive not in SIM_DRIVES:
+            raise ValueError(f"drive must be one of {SIM_DRIVES}, got {self.drive!r}")
         outline = _frozen_array(self.outline, "outline", (2,))
         if len(outline) < 3:
             raise ValueError(f"outline needs at least 3 vertices, got {len(outline)}")
@@ -659,9 +668,9 @@ def _close(model, data, mujoco, setup: SimSetup, tips: str, ids: dict, classify)
     end = "timeout"
     k = 0
     for k in range(n_max):
-        target = max(s.opening - s.close_speed * k * dt, -s.width)  # mm, each jaw from its zero
-        data.ctrl[ids["a_right"]] = target * _MM
-        data.ctrl[ids["a_left"]] = -target * _MM
+        right_q, left_q, ramp_done = _jaw_targets(s, k * dt)
+        data.ctrl[ids["a_right"]] = right_q * _MM
+        data.ctrl[ids["a_left"]] = left_q * _MM
         mujoco.mj_step(model, data)
         th, tl, low, _ = _part_pose(data, ids["part"], ids["verts"])
         jaw_x = np.array([data.qpos[qr], data.qpos[ql]]) / _MM
@@ -679,13 +688,28 @@ def _close(model, data, mujoco, setup: SimSetup, tips: str, ids: dict, classify)
         # rate, not each jaw's speed, decides: a jammed part with both jaws may still creep sideways on the table.
         still = data.qvel[dl] - data.qvel[dr] < slow
         forced = min(abs(data.actuator_force[ids["a_right"]]), abs(data.actuator_force[ids["a_left"]]))
-        quiet = quiet + 1 if still and (forced >= 0.95 * s.grip_force or target <= -s.width) else 0
+        quiet = quiet + 1 if still and (forced >= 0.95 * s.grip_force or ramp_done) else 0
         if quiet >= settle_steps:
             end = "stalled" if forced >= 0.95 * s.grip_force else "closed"
             break
     m = k + 1
     return _Trace(t[:m].copy(), angle[:m].copy(), lift[:m].copy(), sep[:m].copy(), tilt[:m].copy(),
                   touch[:m].copy(), end)
+
+
+def _jaw_targets(s: SimSetup, t: float) -> tuple[float, float, bool]:
+    """(right jaw, left jaw position targets (mm, joint coordinates: each jaw's zero is where its first tip touches
+    the resting part, the right jaw closes towards −, the left towards +), the ramp has ended) at time t (s).
+
+    Coupled jaws ("symmetric") close at close_speed each, from ±opening to past the part's width; with one jaw still
+    the other closes at twice that speed (the same closing rate) until it has crossed the whole gap."""
+    ramp = s.close_speed * t
+    if s.drive == "symmetric":
+        q = max(s.opening - ramp, -s.width)
+        return q, -q, q <= -s.width
+    q = max(s.opening - 2 * ramp, -s.width - s.opening)
+    done = q <= -s.width - s.opening
+    return (q, -s.opening, done) if s.drive == "left-fixed" else (s.opening, -q, done)
 
 
 def _lift(model, data, mujoco, setup: SimSetup, ids: dict) -> tuple[float, float, float]:

@@ -21,7 +21,9 @@ __all__ = ["sim_setup", "verify_design", "verify_file"]
 
 
 def sim_setup(part: Part, tips: dict, *, jaw_pieces=None, **overrides):
-    """A jawgen.sim.SimSetup for design tips (design.json "tips", part units)."""
+    """A jawgen.sim.SimSetup for design tips (design.json "tips", part units), with the jaw drive the design assumes
+    (`[gripper] drive` in the canonical frame; "any" is simulated with coupled jaws).  overrides: SimSetup fields,
+    e.g. drive= to simulate a design with another drive than it was made for."""
     from .sim import SimSetup
 
     g, sc, grip = part.geometry, part.scale, part.gripper
@@ -37,7 +39,7 @@ def sim_setup(part: Part, tips: dict, *, jaw_pieces=None, **overrides):
             "B_prime": (aL + sign * tips["x_A_prime_B_prime"] * sc - X0["left"], tips["d_B_prime"] * sc)}
     kw = dict(outline=g.vertices, com=g.com, thickness=g.thickness, mu_table=g.mu_table, mu_tip=g.mu_tip,
               tip_radius=r, right_tips=right, left_tips=left, target_angle=theta_d, grip_force=grip.grip_force,
-              angle_tol=np.radians(1.0))
+              angle_tol=np.radians(1.0), drive=g.drive if g.drive != "any" else "symmetric")
     if jaw_pieces is not None:
         kw["right_jaw_pieces"] = [p - np.array([X0["right"], 0.0]) for p in jaw_pieces["right"]]
         kw["left_jaw_pieces"] = [p - np.array([X0["left"], 0.0]) for p in jaw_pieces["left"]]

@@ -152,7 +152,7 @@ def test_verdict_ok_many_every_criterion():
     # array-wise verdict agrees with the scalar one at every height, with point and round tips
     lever = jawgen.load_part(__import__("pathlib").Path(__file__).parents[1] / "parts" / "videotape-lever.toml")
     box = jawgen.Part(outline=[[0, 0], [10, 0], [10, 40], [0, 40]], com=[5, 20], mu_table=0.5, mu_tip=0.8,
-                      target_angle=60)
+                      target_angle=60, gripper={"drive": "any"})          # pivot_slip is drive "any"'s criterion
     cases = [(lever, 3.83, 1.266, 0.0), (lever, 30.6, 1.266, 1.358), (lever, 30.6, 1.986, 1.358),
              (lever, 3.83, 0.0, 0.0), (box, 12.2, 1.527, 0.0), (box, 37.2, 0.745, 0.825), (box, 29.4, 1.05, 0.8246),
              (box, 37.2, 1.527, 0.825)]

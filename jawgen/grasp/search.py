@@ -12,12 +12,13 @@ returned; when none exists, `reasons` says which phase fails where, and what wou
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
 
-from ..mechanics import toppling
+from ..mechanics import pushing, toppling
 from ..mechanics.analysis import Analysis, analyze
 from ..mechanics.heights import disc_contact, pose
 from ..part import Part
@@ -79,6 +80,7 @@ class Design:
             "target_angle_deg": float(round(sign * np.degrees(self.analysis.theta_d), 9)),
             "direction": "clockwise" if g.mirrored else "counter-clockwise",
             "tip_radius": round(p.gripper.tip_radius / p.scale, 9),
+            "drive": p.gripper.drive,       # the jaw drive the verdict assumes (`[gripper] drive`, the file's frame)
         }
         if self.best is not None:
             out.update(tips_to_dict(self.best, p))
@@ -220,6 +222,8 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
     traj_fail = []
     low_tips = []
     closure_fail = 0
+    push_fail = []
+    pushes = {}                                        # first-tip height -> pushing.PushSide (fixed drives)
     # every (dA, dA') worth a look, with the point-tip height margin: an upper bound of the score of any design made
     # from it (the score is the smallest normalised margin, the toppling one among them)
     choices = []
@@ -260,6 +264,10 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
                 break
         v = toppling.verdict(g, dA, ap_centre, theta_d, thetas=thetas, tip_radius=r, frame=frame)
         if not v.ok:
+            continue
+        push = _fixed_drive_push(part, dA, ap_centre, pushes)
+        if push is not None and not push.slides:
+            push_fail.append(push.message)
             continue
         any_topple = True
         try:
@@ -310,7 +318,11 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
             reasons.append(f"{v.criterion}: with dA = {d_A:.4g} {part.units} and dA' = {cand.d_A_prime:.4g} "
                            f"{part.units}: {v.message}")
         return Design(part, analysis, None, (), tuple(reasons))
-    reasons = _explain(part, analysis, any_topple, access_fail, closure_fail)
+    reasons = _explain(part, analysis, any_topple and not push_fail, access_fail, closure_fail)
+    if push_fail and not any_topple:
+        reasons.insert(0, f"pushing: with one jaw still ({grip.drive}) the moving jaw's first tip pushes the part "
+                          f"to the still one first, and for every toppling design it does not slide flat: "
+                          f"{push_fail[0]}")
     if low_tips and not any_topple:
         reasons.append(f"contact: some feasible tip heights (e.g. {low_tips[0]:.4g} {part.units}) put a tip's disc "
                        f"below the table gap ({(grip.table_gap + r) / part.scale:.4g} {part.units} for the centre); "
@@ -321,7 +333,40 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
     if not reasons:
         reasons.append("no design satisfies every phase (rolling, accessibility, closure) at once; try another "
                        "target angle or smaller tips")
+    if grip.drive == "any" and d_A is None and d_A_prime is None:
+        reasons += _other_drives(part, max_alternatives, per_side)
     return Design(part, analysis, None, (), tuple(reasons))
+
+
+def _fixed_drive_push(part: Part, d_A: float, ap_centre: float, memo: dict):
+    """With one jaw still (drive "left-fixed" / "right-fixed", canonical frame), the moving jaw's first tip pushes the
+    part along the table until it meets the still jaw's first tip, where the toppling starts: the push
+    (`pushing.pushing_side`, the part on its resting edge) must slide it flat.  None for the other drives.
+    d_A, ap_centre: the first tips' centre heights (mm); memo: {(side, height): PushSide} for one search."""
+    side = {"left-fixed": "A", "right-fixed": "A_prime"}.get(part.geometry.drive)
+    if side is None:
+        return None
+    h = d_A if side == "A" else ap_centre
+    key = (side, round(h, 9))
+    if key not in memo:
+        sc, u = part.scale, part.units
+        memo[key] = pushing.pushing_side(part.geometry, h, side, tip_radius=part.gripper.tip_radius,
+                                         fmt=lambda x: f"{x / sc:.4g} {u}")
+    return memo[key]
+
+
+def _other_drives(part: Part, max_alternatives: int, per_side: int) -> list:
+    """For a part with no design under drive "any" (every split of the closing speed): the drives that would give
+    one, as reasons (the design itself is not returned: it holds only for a gripper with that drive)."""
+    out = []
+    for drive in ("symmetric", "left-fixed", "right-fixed"):
+        other = dataclasses.replace(part, gripper=dataclasses.replace(part.gripper, drive=drive))
+        d = design(other, max_alternatives=max_alternatives, per_side=per_side)
+        if d.feasible:
+            sc, u = part.scale, part.units
+            out.append(f"drive: a gripper with drive = \"{drive}\" would give a design (dA = {d.best.d_A / sc:.4g} "
+                       f"{u}, dA' = {d.best.d_A_prime / sc:.4g} {u}); set [gripper] drive if yours closes that way")
+    return out
 
 
 def _key(t: TipDesign) -> tuple:

@@ -66,6 +66,7 @@ class Analysis:
             "theta_t_deg": deg(self.range.theta_t),
             "theta_n_deg": deg(self.range.theta_n),
             "target_angle_deg": deg(self.theta_d),
+            "drive": self.part.gripper.drive,
             "feasible": self.feasible,
             "candidates": [c.to_dict() for c in self.candidates],
         }
