@@ -5,7 +5,8 @@ edge, the COM above it, µ_table and µ_tip in [0.1, 0.6], point tips, a target 
 analysis (`jawgen.analyze`: every A' candidate, the feasible dA band) runs under drive "any" and under "symmetric".
 For each drive the pick is the middle of the widest feasible dA band; each pick is simulated (jawgen.sim, MuJoCo,
 tips A and A' only) with coupled jaws, the symmetric gripper.  Printed: how many parts each drive accepts, how many
-"symmetric" recovers (feasible there, not under "any") and the sim's verdict for each, and every part "any" accepts
+"symmetric" recovers (feasible there, not under "any") and the sim's verdict for each (and for its full design: the
+search's B and B', the full run with a lift, `jawgen verify`), and every part "any" accepts
 and "symmetric" rejects (there should be none unless the sim confirms the failure: its "any" pick is simulated too).
 
 Run: `python bench/bench_drive.py` (N = 150, seed 17; ~3-4 min on a shared core), `--n 40` for a quick look.
@@ -28,6 +29,7 @@ import jawgen  # noqa: E402
 from jawgen.grasp.trajectory import trajectory  # noqa: E402
 from jawgen.mechanics.radius import toppling_range  # noqa: E402
 from jawgen.sim import SimSetup, simulate  # noqa: E402
+from jawgen.verify import verify_design  # noqa: E402
 from strategies import MIN_REST, _clean, _top_at, _valtr  # noqa: E402
 
 
@@ -138,7 +140,7 @@ def main(argv=None) -> dict:
           f"{sum(r['picks']['symmetric'] is not None for r in rows)}")
     print(f"  recovered by 'symmetric' (infeasible under 'any'): {len(recovered)}; the symmetric-jaw sim reaches "
           f"θd with C on the table in {rec_ok} of them")
-    cross = []
+    cross, full = [], []
     for r in recovered:
         s = sims[(r["i"], "symmetric")]
         print(f"    part {r['i']:3d}: θd {r['target_deg']:.2f}° (θt {r['theta_t_deg']:.2f}°), pick dA, dA' = "
@@ -152,6 +154,13 @@ def main(argv=None) -> dict:
             cross.append((v.ok, sim["success"]))
             print(f"      with {drive}: analysis {'ok' if v.ok else v.criterion + ' at ' + format(v.angle_deg, '.2f')}"
                   f"°, sim {'ok' if sim['success'] else 'fails: ' + sim['why']}")
+        des = jawgen.design(make_part(r["spec"], r["target_deg"], "symmetric"), per_side=60)
+        if des.feasible:                      # the whole design (B, B'), simulated in full: closing, then a lift
+            res = verify_design(des)
+            full.append(res["success"])
+            print(f"      full design: sim {'ok' if res['success'] else 'fails: ' + res['reasons'][0]}")
+        else:
+            print(f"      full design: none ({des.reasons[0][:90]})")
     print(f"  accepted by 'any', rejected by 'symmetric': {len(lost)} (the sim fails {lost_sim_fail} of them)")
     for r in lost:
         s = sims[(r["i"], "any")]
@@ -161,6 +170,7 @@ def main(argv=None) -> dict:
            "feasible_symmetric": sum(r["picks"]["symmetric"] is not None for r in rows),
            "recovered": len(recovered), "recovered_sim_ok": rec_ok, "lost": len(lost),
            "lost_sim_fail": lost_sim_fail, "any_sim_ok": any_sim_ok,
+           "recovered_full_designs": len(full), "recovered_full_sim_ok": sum(full),
            "fixed_drive_runs": len(cross), "fixed_drive_agree": sum(a == b for a, b in cross), "seconds": round(elapsed, 1)}
     print(json.dumps(out))
     return out

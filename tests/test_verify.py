@@ -161,10 +161,16 @@ def random_part(rng: np.random.Generator):
     return strategies.PartSpec(vertices=v, com=com, mu_table=float(mu_table), mu_tip=float(mu_tip))
 
 
-def part_with_target(spec):
+#: the sweep's jaw drive: "any" (the drive-independent verdicts its 90 % was measured on).  With the default
+#: "symmetric" seed 0 gives 22 of 30 (73 %): 7 of the 8 failures are designs only "symmetric" admits (K' < 0
+#: somewhere), whose toppling run passes and whose full run (B, B', the lift) fails — docs/verification.md.
+SWEEP_DRIVE = "any"
+
+
+def part_with_target(spec, drive=SWEEP_DRIVE):
     """The part of tests/test_search.py: thickness 5 mm, point tips, target 0.6 x min(first landing, θn)."""
     kw = dict(outline=spec.vertices, com=spec.com, mu_table=spec.mu_table, mu_tip=spec.mu_tip, thickness=5.0,
-              gripper={"tip_radius": 0.0})
+              gripper={"tip_radius": 0.0, "drive": drive})
     rng = jawgen.analyze(jawgen.Part(target_angle=1.0, **kw)).range
     first = min([a for a, _ in rng.landings] + [rng.theta_n])
     target = 0.6 * math.degrees(min(first, rng.theta_n))

@@ -60,7 +60,7 @@ from .heights import Pose, disc_contact, pose
 from .jamming import jamming_height
 from .radius import resolve_target, rotate
 from .rolling import (EdgeWindows, contact_force_direction, driven_window, edge_windows, solve_balance,
-                      tip_advance_rate, unit, wrench)
+                      table_sign, tip_advance_rate, unit, wrench)
 
 
 __all__ = ["TIP_FRICTION", "ROBUST_CRITERIA", "Sample", "Failure", "RobustVerdict", "RobustClosure", "statics",
@@ -305,6 +305,7 @@ class _Base:
     closing: float | None
     contact: float | None
     size: float
+    table: np.ndarray = None     # (m,) ±1: the table force's cone edge the drive's kinematics pick (1 left)
 
     def take(self, mask) -> "_Base":
         kw = {}
@@ -341,7 +342,8 @@ def _base(geometry: Geometry, thetas, d_A, d_A_prime, tip_radius) -> _Base:
         z_top=p.heights[rows, (k + 1) % geometry.n], ap_phi=np.arctan2(nP[:, 0], -nP[:, 1]),
         on_edge=(st.edge_A >= 0) & found, edge_A=st.edge_A, fixed_fails=fixed,
         closing=float(np.nanmin(c)) if np.isfinite(c).any() else None,
-        contact=float(np.nanmin(st.top - h)) if np.isfinite(h).any() else None, size=size)
+        contact=float(np.nanmin(st.top - h)) if np.isfinite(h).any() else None, size=size,
+        table=np.where(st.table < 0, -1.0, 1.0))
 
 
 def _stack_poses(poses) -> Pose:
@@ -383,8 +385,11 @@ def _bases(outlines, theta_d, d_A, d_A_prime, tip_radius):
         nA = np.where(found[:, None], cA.normal, np.array([1.0, 0.0]))
         pP = np.where(found[:, None], cP.point, np.stack([-size, np.full(len(size), d_A_prime)], -1))
         nP = np.where(found[:, None], cP.normal, np.array([-1.0, 0.0]))
-        slip = -tip_advance_rate(pP, nP)
-        ds = tip_advance_rate(pA, nA) + slip
+        rate_A, rate_P = tip_advance_rate(pA, nA), tip_advance_rate(pP, nP)
+        slip = -rate_P
+        ds = rate_A + slip
+        drive = outlines[ks[0]].drive
+        table = np.where(table_sign(drive, rate_A, rate_P, 1e-9 * size) < 0, -1.0, 1.0)
         slip_rate = np.where(cP.found, slip, np.nan)
         closes = found & (ds < 0)
         edge_A = np.where(cA.found, cA.edge, -1)
@@ -398,7 +403,8 @@ def _bases(outlines, theta_d, d_A, d_A_prime, tip_radius):
             on_edge=(edge_A >= 0) & found, edge_A=edge_A, size=size,
             ds=np.where(found, ds, np.nan), top_gap=P.heights.max(axis=1) - h,
             fixed_fails={"contact": ~cA.found, "constraint": cA.found & ~cP.found,
-                         "pivot_slip": found & (slip_rate < 0), "closing": found & ~closes})
+                         "pivot_slip": found & (slip_rate < 0) & (drive == "any"), "closing": found & ~closes},
+            table=table)
     if len(out) == 1:
         cols = next(iter(out.values()))
     else:                                     # a vertex dropped out of some outline: put the rows back in order
@@ -426,6 +432,8 @@ def _criteria_rows(b: _Base, mu_b, mu_A, mu_P, dg):
     per outline by `_per_outline`)."""
     ab, aA, aP = (np.arctan(np.asarray(x, float))[:, None] for x in (mu_b, mu_A, mu_P))
     g = b.g[None, :] + np.asarray(dg, float)[:, None]                                   # (S, m)
+    if b.table is not None and np.any(b.table < 0):     # C slides left there: the right edge of the table's cone
+        ab = ab * b.table[None, :]
     stick = 1e-9 * np.asarray(b.size, float)                                           # () or (m,)
     s = statics(b.pA, b.nA, b.pP, b.nP, g, ab, aA, aP, stick)
     found = b.found[None, :]
