@@ -2,7 +2,8 @@
 
 Measured, each in a fresh process and interleaved over the repeats (medians):
 * `jawgen design LEVER -o TMP --no-report` and `jawgen design LEVER -o TMP` (with the report);
-* the baseline: `python -c "import numpy, shapely, trimesh, manifold3d"`;
+* the baseline: `python -c "import numpy, scipy.optimize, shapely, trimesh, manifold3d, ezdxf"`, the libraries
+  a run writes its files with;
 * `python -c "import jawgen"` and `python -c "pass"` (jawgen's own import time = the difference), and
   `python -X importtime -c "import jawgen"` once (the slowest top-level imports);
 * which heavy modules `import jawgen` loads (matplotlib, trimesh, mujoco, ezdxf, scipy.optimize, scipy, shapely,
@@ -10,8 +11,9 @@ Measured, each in a fresh process and interleaved over the repeats (medians):
 Wall time is `time.perf_counter` around the child; CPU time (user + system) and peak memory are the child's
 (`resource.getrusage(RUSAGE_CHILDREN)` read in a one-off wrapper process per run, so each figure is that run's own).
 
-Goal: the run without the report within 3x of the import baseline (wall time, the headline). The CPU-time ratio is
-printed too: on a shared machine other jobs inflate wall times, CPU times much less.
+Goal: the run without the report within 2x of the import baseline (wall time, the headline; issue 19 item 4:
+the baseline imports ezdxf and scipy.optimize too; it was 3x of numpy, shapely, trimesh, manifold3d before).
+The CPU-time ratio is printed too: on a shared machine other jobs inflate wall times, CPU times much less.
 Run: `python bench/bench_end_to_end.py [--repeats K]` (default 3, ~1 min). The last printed line is one JSON object.
 """
 from __future__ import annotations
@@ -28,6 +30,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 LEVER = ROOT / "parts" / "videotape-lever.toml"
+BASELINE = "import numpy, scipy.optimize, shapely, trimesh, manifold3d, ezdxf"  # what a run writes with
 HEAVY = ("matplotlib", "trimesh", "mujoco", "ezdxf", "scipy.optimize", "scipy", "shapely", "manifold3d", "PIL")
 
 # runs argv in a child, prints {"wall": s, "cpu": s, "maxrss_kb": KB, "rc": code}; RUSAGE_CHILDREN covers exactly
@@ -88,7 +91,7 @@ def main(argv=None) -> int:
     try:
         for i in range(args.repeats):
             for key, argv_ in (
-                    ("baseline", [sys.executable, "-c", "import numpy, shapely, trimesh, manifold3d"]),
+                    ("baseline", [sys.executable, "-c", BASELINE]),
                     ("no_report", cmd + ["design", args.part, "-o", str(tmp / f"nr{i}"), "--no-report", "-q"]),
                     ("pass", [sys.executable, "-c", "pass"]),
                     ("report", cmd + ["design", args.part, "-o", str(tmp / f"r{i}"), "-q"]),
@@ -121,7 +124,7 @@ def main(argv=None) -> int:
     print(f"\n`jawgen design {Path(args.part).name}` as a process (median of {args.repeats}, wall s / peak MiB)")
     print(f"{'run':<44} {'wall s':>7} {'CPU s':>7} {'peak MiB':>9} {'x baseline':>10} {'CPU x':>6} {'exit':>5}")
     for key, label in (("no_report", "jawgen design --no-report"), ("report", "jawgen design (with report)"),
-                       ("baseline", "python -c 'import numpy, shapely, trimesh, manifold3d'"),
+                       ("baseline", "baseline: python -c 'import numpy, ...'"),
                        ("import_jawgen", "python -c 'import jawgen'"), ("pass", "python -c pass")):
         print(f"{label:<44} {med[key]:>7.2f} {cpu[key]:>7.2f} {rss[key]:>9.0f} {med[key] / med['baseline']:>10.2f} "
               f"{cpu[key] / cpu['baseline']:>6.2f} {rcs[key]:>5}")
@@ -131,8 +134,8 @@ def main(argv=None) -> int:
     print(f"heavy modules after `import jawgen`: {loaded or 'none'}; after touching jawgen.design/jawgen.run: "
           f"{loaded_design or 'none'}")
     print(f"report output files: {len(files)}")
-    print(f"goal (no-report run within 3x of the import baseline): wall ratio {ratio:.2f} -> "
-          f"{'met' if ratio <= 3 else 'MISSED'} (CPU-time ratio {ratio_cpu:.2f}; load average "
+    print(f"goal (no-report run within 2x of the import baseline): wall ratio {ratio:.2f} -> "
+          f"{'met' if ratio <= 2 else 'MISSED'} (CPU-time ratio {ratio_cpu:.2f}; load average "
           f"{os.getloadavg()[0]:.2f})")
     result = {"no_report_s": round(med["no_report"], 3), "report_s": round(med["report"], 3),
               "baseline_import_s": round(med["baseline"], 3), "ratio_no_report": round(ratio, 2),
@@ -142,7 +145,7 @@ def main(argv=None) -> int:
               "peak_mib_report": round(rss["report"]), "peak_mib_baseline": round(rss["baseline"]),
               "import_jawgen_ms": round(1e3 * import_net), "importtime_jawgen_ms": round((jawgen_us or 0) / 1e3),
               "heavy_modules_on_import": loaded, "heavy_modules_with_design_run": loaded_design,
-              "exit_codes": rcs, "goal_3x": ratio <= 3, "repeats": args.repeats,
+              "exit_codes": rcs, "goal_3x": ratio <= 3, "goal_2x": ratio <= 2, "repeats": args.repeats,
               "loadavg": [round(x, 2) for x in os.getloadavg()]}
     print(json.dumps(result))
     return 0

@@ -13,6 +13,7 @@ from pathlib import Path
 
 from . import __version__
 from .part import PartError, load_part
+from .reproducible import source_date
 
 EXIT_OK, EXIT_NO_DESIGN, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -142,6 +143,7 @@ def main(argv=None) -> int:
         parser.print_help(sys.stderr)
         return EXIT_BAD_INPUT
     try:
+        source_date()  # a malformed SOURCE_DATE_EPOCH is bad input, refused before a library trips on it
         return int(args.func(args))
     except PartError as exc:
         print(f"jawgen: error: {exc}", file=sys.stderr)

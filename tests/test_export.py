@@ -2,6 +2,7 @@
 
 import io
 import math
+import os
 import subprocess
 import sys
 import zipfile
@@ -11,9 +12,13 @@ import ezdxf
 import numpy as np
 import pytest
 import trimesh
+from ezdxf.tools.juliandate import juliandate
+from shapely.geometry.polygon import orient
 
 from jawgen.cad import export
-from jawgen.cad.profiles import grasp_pose, swept_profile, synthetic_inputs, tip_distances, tips_profile
+from jawgen.cad.profiles import (grasp_pose, segment_bulges, swept_profile, synthetic_inputs, tip_distances,
+                                 tips_profile)
+from jawgen.part import PartError
 from jawgen.cad.solids import jaw_solid, to_trimesh
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -66,6 +71,26 @@ def test_3mf_deterministic_and_reads_back(jaws, tmp_path):
     assert list(export.read_3mf(both)) == ["a", "b"]
 
 
+# ------------------------------------------------------------------------------------------------ DXF
+def _header(data: bytes) -> dict:
+    """{name: [value texts]} of the HEADER section's variables as the file holds them (ezdxf resets $TDCREATE
+    and the GUIDs when it reads a file, so they are checked in the text)."""
+    lines = data.decode("utf-8").split("\n")
+    out, name = {}, None
+    for code, value in zip(lines[0::2], lines[1::2]):
+        if (code.strip(), value) == ("0", "ENDSEC"):
+            break
+        if code.strip() == "9":
+            name = value
+            out[name] = []
+        elif name is not None:
+            out[name].append(value)
+    return out
+
+
+DATES = ("$TDCREATE", "$TDUCREATE", "$TDUPDATE", "$TDUUPDATE")
+
+
 def test_dxf_reads_back_audits_clean_and_has_exact_tip_arcs(jaws, tmp_path):
     for (side, style), (prof, inputs, _) in jaws.items():
         path = tmp_path / f"jaw_{side}_{style}.dxf"
@@ -73,9 +98,16 @@ def test_dxf_reads_back_audits_clean_and_has_exact_tip_arcs(jaws, tmp_path):
         assert path.read_bytes() == export.dxf_bytes(prof)
         doc = ezdxf.readfile(path)
         auditor = doc.audit()
-        assert len(auditor.errors) == 0
+        assert len(auditor.errors) == 0 and len(auditor.fixes) == 0
         assert doc.units == ezdxf.units.MM and doc.dxfversion == "AC1024"  # R2010
+        assert doc.header["$INSUNITS"] == 4 and doc.header["$MEASUREMENT"] == 1
+        layers = {layer.dxf.name: (layer.dxf.color, layer.description) for layer in doc.layers}
+        assert layers["PROFILE"][0] == 7 and layers["HOLES"][0] == 1 and layers["CBORE"][0] == 3
+        assert all(layers[name][1] for name in ("PROFILE", "HOLES", "CBORE"))
         msp = doc.modelspace()
+        # entities in layer order: the outline and interiors, the holes, the counterbores
+        assert [e.dxf.layer for e in msp] == (["PROFILE"] * (1 + len(prof.polygon.interiors))
+                                              + ["HOLES"] * len(prof.holes) + ["CBORE"] * len(prof.holes))
         outlines = msp.query('LWPOLYLINE[layer=="PROFILE"]')
         assert len(outlines) == 1 + len(prof.polygon.interiors)
         outline = outlines[0]
@@ -107,9 +139,10 @@ def test_dxf_reads_back_audits_clean_and_has_exact_tip_arcs(jaws, tmp_path):
             assert tuple(circle.dxf.center)[:2] == pytest.approx(tuple(hole.centre))
 
 
-def test_dxf_bytes_do_not_depend_on_time(jaws, monkeypatch):
+def test_dxf_bytes_do_not_depend_on_the_clock(jaws, monkeypatch):
+    monkeypatch.delenv("SOURCE_DATE_EPOCH", raising=False)
     prof = jaws[("right", "tips")][0]
-    first = export.dxf_bytes_ezdxf(prof)
+    first = export.dxf_bytes(prof)
     assert export.dxf_bytes(prof) == first
     import datetime as dt
 
@@ -118,14 +151,55 @@ def test_dxf_bytes_do_not_depend_on_time(jaws, monkeypatch):
     class Later(dt.datetime):
         @classmethod
         def now(cls, tz=None):
-            return dt.datetime(2031, 5, 6, 7, 8, 9)
+            return dt.datetime(2031, 5, 6, 7, 8, 9, tzinfo=tz)
 
     monkeypatch.setattr(ezdxf.document, "datetime", Later)
-    assert export.dxf_bytes_ezdxf(prof) == first
+    assert export.dxf_bytes(prof) == first
+    assert b"2031" not in first and export.dxf_bytes(prof).count(b"2031") == 0
     assert ezdxf.options.write_fixed_meta_data_for_testing is False  # the global option is restored
+    header = _header(first)
+    fixed = repr(juliandate(dt.datetime(2000, 1, 1)))  # reproducible.FIXED_EPOCH
+    assert {name: header[name] for name in DATES} == {name: [fixed] for name in DATES}
+    assert header["$FINGERPRINTGUID"] == header["$VERSIONGUID"] == ["{00000000-0000-0000-0000-000000000000}"]
 
 
-# ------------------------------------------------------------------- fast DXF writer against the ezdxf reference
+def test_dxf_dates_follow_source_date_epoch(jaws, monkeypatch):
+    import datetime as dt
+
+    prof = jaws[("left", "swept")][0]
+    doc_bytes = export.dxf_document_bytes(export.dxf_document(prof), {"SOURCE_DATE_EPOCH": "1700000000"})
+    when = dt.datetime(2023, 11, 14, 22, 13, 20)  # 1700000000 s after 1970-01-01 UTC
+    stamp = repr(juliandate(when))
+    header = _header(doc_bytes)
+    assert {name: header[name] for name in DATES} == {name: [stamp] for name in DATES}
+    assert ezdxf.read(io.StringIO(doc_bytes.decode())).header["$TDUUPDATE"] == pytest.approx(float(stamp))
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", "1700000000")
+    assert export.dxf_bytes(prof) == doc_bytes                        # read from the environment by default
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", "")                       # empty: as if unset
+    assert export.dxf_bytes(prof) != doc_bytes
+    monkeypatch.setenv("SOURCE_DATE_EPOCH", "17.5")
+    with pytest.raises(PartError, match="SOURCE_DATE_EPOCH"):
+        export.dxf_bytes(prof)
+
+
+def test_dxf_same_bytes_in_processes_with_other_hash_seeds(tmp_path):
+    """ezdxf orders its CLASSES section by a set: written sorted, two processes give the same file."""
+    code = (
+        "import sys\n"
+        "from jawgen.cad import export\n"
+        "from jawgen.cad.profiles import synthetic_inputs, tips_profile\n"
+        f"inputs = synthetic_inputs({SQUARE!r}, {TD!r}, [('A', 18.0, 1.0, 0.0), ('B', 14.0, 1.0, {TD!r})],"
+        " side='right', n_poses=61)\n"
+        "export.write_dxf(sys.argv[1], tips_profile(inputs))\n"
+    )
+    for seed in ("0", "12345"):
+        env = {**os.environ, "PYTHONHASHSEED": seed}
+        env.pop("SOURCE_DATE_EPOCH", None)
+        subprocess.run([sys.executable, "-c", code, str(tmp_path / f"{seed}.dxf")], env=env, check=True,
+                       cwd=ROOT)
+    assert (tmp_path / "0.dxf").read_bytes() == (tmp_path / "12345.dxf").read_bytes()
+
+
 PARTS = ("videotape-lever", "triangle", "hexagon")
 
 
@@ -185,72 +259,58 @@ def _edge_profiles(jaws):
             **{f"synthetic-{side}-{style}": p for (side, style), (p, _, _) in jaws.items()}}
 
 
-def _same_ezdxf() -> bool:
-    """The installed ezdxf is the one the fast writer's template was made with (byte identity is only promised
-    then; after an upgrade the read-back test still checks the content, and the template wants regenerating)."""
-    from jawgen.cad import dxf_template
-
-    return dxf_template.EZDXF_VERSION == ezdxf.__version__
-
-
-def test_fast_dxf_writer_matches_the_ezdxf_reference_byte_for_byte(jaws, real_profiles):
-    if not _same_ezdxf():
-        pytest.skip(f"template from another ezdxf than {ezdxf.__version__}: regenerate (export.dxf_template_source)")
+def test_dxf_file_reads_back_exactly_the_profile(jaws, real_profiles, tmp_path):
+    """Every vertex, bulge, centre and radius reads back as the same float64 (ezdxf writes shortest reprs)."""
     cases = {**real_profiles, **_edge_profiles(jaws)}
     assert sum(len(p.polygon.interiors) for p in cases.values()) >= 4
     for label, prof in cases.items():
-        fast, reference = export.dxf_bytes(prof), export.dxf_bytes_ezdxf(prof)
-        if fast != reference:  # show the first differing line, not two 200 kB blobs
-            a, b = fast.decode().split("\n"), reference.decode().split("\n")
-            i = next((i for i, (x, y) in enumerate(zip(a, b)) if x != y), min(len(a), len(b)))
-            pytest.fail(f"{label}: line {i + 1}: fast {a[i:i + 3]!r} != ezdxf {b[i:i + 3]!r}")
-
-
-def test_fast_dxf_file_reads_back_audits_clean_with_the_same_entities(jaws, real_profiles, tmp_path):
-    cases = {"lever": real_profiles["videotape-lever-right-swept"], **_edge_profiles(jaws)}
-    for label, prof in cases.items():
-        path = export.write_dxf(tmp_path / f"{label}.dxf", prof)
-        doc = ezdxf.readfile(path)
+        doc = ezdxf.readfile(export.write_dxf(tmp_path / f"{label}.dxf", prof))
         assert not doc.audit().has_errors, label
-        reference = ezdxf.read(io.StringIO(export.dxf_bytes_ezdxf(prof).decode()))
-        got, want = list(doc.modelspace()), list(reference.modelspace())
-        assert len(got) == len(want) == 1 + len(prof.polygon.interiors) + 2 * len(prof.holes)
-        for a, b in zip(got, want):
-            assert (a.dxftype(), a.dxf.layer) == (b.dxftype(), b.dxf.layer), label
-            if _same_ezdxf():
-                assert (a.dxf.handle, a.dxf.owner) == (b.dxf.handle, b.dxf.owner), label
-            if a.dxftype() == "LWPOLYLINE":
-                assert a.closed and list(a.get_points("xyseb")) == list(b.get_points("xyseb"))
-            else:
-                assert (a.dxf.center, a.dxf.radius) == (b.dxf.center, b.dxf.radius)
-        if _same_ezdxf():
-            assert doc.header["$HANDSEED"] == reference.header["$HANDSEED"]
+        polygon = orient(prof.polygon, 1.0)
+        got = list(doc.modelspace())
+        assert len(got) == 1 + len(polygon.interiors) + 2 * len(prof.holes), label
+        rings = [polygon.exterior, *polygon.interiors]
+        bulges = ([segment_bulges(polygon, prof.arcs)]
+                  + [np.zeros(len(ring.coords) - 1) for ring in polygon.interiors])
+        for entity, ring, bulge in zip(got, rings, bulges):
+            assert (entity.dxftype(), entity.dxf.layer) == ("LWPOLYLINE", "PROFILE") and entity.closed, label
+            points = np.array(entity.get_points("xyseb"))
+            np.testing.assert_array_equal(points[:, :2], np.asarray(ring.coords)[:-1], err_msg=label)
+            np.testing.assert_array_equal(points[:, 2:4], 0.0, err_msg=label)
+            np.testing.assert_array_equal(points[:, 4], bulge, err_msg=label)
+        circles = got[len(rings):]
+        want = ([("HOLES", hole.centre, hole.diameter / 2) for hole in prof.holes]
+                + [("CBORE", hole.centre, hole.cbore_diameter / 2) for hole in prof.holes])
+        for circle, (layer, centre, radius) in zip(circles, want):
+            assert (circle.dxftype(), circle.dxf.layer) == ("CIRCLE", layer), label
+            assert tuple(circle.dxf.center) == (float(centre[0]), float(centre[1]), 0.0), label
+            assert circle.dxf.radius == float(radius), label
 
 
-def test_fast_dxf_writer_does_not_import_ezdxf(tmp_path):
-    code = (
-        "import math, sys\n"
-        "from jawgen.cad import export\n"
-        "from jawgen.cad.profiles import synthetic_inputs, tips_profile\n"
-        f"inputs = synthetic_inputs({SQUARE!r}, {TD!r}, [('A', 18.0, 1.0, 0.0), ('B', 14.0, 1.0, {TD!r})],"
-        " side='right', n_poses=61)\n"
-        "prof = tips_profile(inputs)\n"
-        "before = 'ezdxf' in sys.modules\n"
-        "data = export.dxf_bytes(prof)\n"
-        f"export.write_dxf({str(tmp_path / 'x.dxf')!r}, prof)\n"
-        "print(before, any(m == 'ezdxf' or m.startswith('ezdxf.') for m in sys.modules), len(data) > 0)\n"
-    )
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
-    assert result.stdout.split() == ["False", "False", "True"], result.stderr
+def test_dxf_layers_extend_with_a_dxf_layer(jaws, tmp_path):
+    """A new layer is a DxfLayer: its table entry, its entities after the jaw's, and the setup it needs."""
+    prof = jaws[("right", "tips")][0]
+    x0, z0, x1, z1 = prof.bbox
 
+    def draw_width(msp, profile, layer):
+        msp.add_linear_dim(base=(x0, z1 + 5.0), p1=(x0, z1), p2=(x1, z1), dimstyle="EZDXF",
+                           dxfattribs={"layer": layer}).render()
 
-def test_dxf_template_is_what_ezdxf_writes_today():
-    from jawgen.cad import dxf_template
-
-    if not _same_ezdxf():
-        pytest.skip(f"template from ezdxf {dxf_template.EZDXF_VERSION}, installed {ezdxf.__version__}: regenerate it "
-                    f"(export.dxf_template_source)")
-    assert Path(dxf_template.__file__).read_text(encoding="utf-8") == export.dxf_template_source()
+    dims = export.DxfLayer("DIMENSIONS", 5, "overall width", draw_width, needs=("styles", "dimstyles"))
+    path = export.write_dxf(tmp_path / "dims.dxf", prof, layers=export.JAW_LAYERS + (dims,))
+    doc = ezdxf.readfile(path)
+    auditor = doc.audit()
+    assert not auditor.has_errors and len(auditor.fixes) == 0
+    assert [layer.name for layer in export.JAW_LAYERS] == ["PROFILE", "HOLES", "CBORE"]
+    layer = doc.layers.get("DIMENSIONS")
+    assert (layer.dxf.color, layer.description) == (5, "overall width")
+    entities = list(doc.modelspace())
+    assert [e.dxf.layer for e in entities][-1] == "DIMENSIONS" and entities[-1].dxftype() == "DIMENSION"
+    assert entities[-1].get_measurement() == pytest.approx(x1 - x0)
+    plain = ezdxf.readfile(export.write_dxf(tmp_path / "plain.dxf", prof))
+    assert [e.dxf.layer for e in entities[:-1]] == [e.dxf.layer for e in plain.modelspace()]
+    assert "EZDXF" in doc.dimstyles and "EZDXF" not in plain.dimstyles  # set up only where a layer needs it
+    assert path.read_bytes() == export.dxf_bytes(prof, export.JAW_LAYERS + (dims,))
 
 
 def test_assembly_glb_and_stl(jaws, tmp_path):

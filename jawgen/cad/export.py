@@ -2,21 +2,28 @@
 
 Every file is in millimetres and in the jaw's frame (the assembly: in the right jaw's frame at closure). Each
 writer writes exactly the path it is given, and identical input gives identical bytes: STL headers are zero,
-3MF archives use fixed timestamps and object ids, DXF files fixed dates and GUIDs, and the order of entities
-and objects is fixed.
+3MF archives use fixed timestamps and object ids, DXF files fixed GUIDs and the date of source_date
+(SOURCE_DATE_EPOCH or a fixed epoch), and the order of entities and objects is fixed.
 
 3MF is written with the standard library: trimesh's 3MF exporter needs lxml (not a jawgen dependency) and puts
-random UUIDs into the file. DXF is written from a template of ezdxf's output (without importing ezdxf, see the
-DXF section); the ezdxf writer is kept as the reference it is tested against.
+random UUIDs into the file. DXF is built and written with ezdxf, one layer per DxfLayer (see the DXF section).
 """
 
 from __future__ import annotations
 
 import io
 import zipfile
+from collections import OrderedDict
+from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
+from shapely.geometry.polygon import orient
+
+from ..reproducible import source_date
+from .profiles import segment_bulges
 
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 
@@ -143,225 +150,151 @@ def read_3mf(path_or_bytes) -> dict:
 
 
 # ------------------------------------------------------------------------------------------------ DXF
-# Two writers of one file. `dxf_bytes` (the one jawgen runs) writes the ENTITIES section itself and takes every
-# other byte from jawgen/cad/dxf_template.py, the boilerplate ezdxf writes for this document: importing ezdxf
-# (fontTools, pyparsing, ssl, ...) and building its document cost more than all other DXF work together.
-# `dxf_bytes_ezdxf` builds and writes the document with ezdxf; it is the reference the fast writer is tested
-# against byte for byte (tests/test_export.py), and `dxf_template_source` regenerates the template from it.
+# The DXF is built and written by ezdxf, imported only where a DXF is built (~0.3 s; not at `import jawgen`).
+# A jaw's DXF is a sequence of DxfLayer: each names a layer and draws that layer's entities into the model
+# space, so a new kind of content is a new layer (see DxfLayer). ezdxf writes wall-clock dates, random GUIDs
+# and ezdxf markers with the time; dxf_document_bytes fixes all of them (see there), so identical input gives
+# identical bytes.
 
-_DXF_LAYERS = (("PROFILE", 7), ("HOLES", 1), ("CBORE", 3))
+@dataclass(frozen=True)
+class DxfLayer:
+    """One layer of a jaw's DXF: name (the DXF layer name), colour (AutoCAD colour index, 1 red ... 7
+    white/black), description (shown in a CAD program's layer manager), draw(msp, profile, layer), which adds
+    this layer's entities to the ezdxf model space msp, each with dxfattribs={"layer": layer}, in mm in the
+    jaw's XZ frame (DXF X = jaw x, DXF Y = jaw z), and needs: the ezdxf setup topics its entities use
+    ("linetypes", "styles", "dimstyles"; ezdxf.new's `setup`), e.g. ("styles", "dimstyles") for dimensions in
+    ezdxf's metric "EZDXF" dimension style. The document sets up only what its layers need (the full setup
+    doubles a file's cost).
+
+    To add a layer, write its draw function and pass the layers to write_dxf / dxf_bytes / dxf_document:
+    ``write_dxf(path, profile, layers=JAW_LAYERS + (DxfLayer("PINS", 5, "dowel pins", draw_pins),))``. Content
+    that is not in the profile comes in through the draw function (a closure or functools.partial). Entities
+    are written in the order of the layers, each layer's in the order draw adds them.
+    """
+
+    name: str
+    colour: int
+    description: str
+    draw: Callable
+    needs: tuple = ()
 
 
-def _dxf_empty_document():
-    """The ezdxf R2010 document (units mm, layers PROFILE / HOLES / CBORE) before any entity is added."""
+def draw_profile(msp, profile, layer: str) -> None:
+    """The profile's material as closed LWPOLYLINEs (mm): the exterior counter-clockwise, each segment that
+    follows a tooth circle carrying its bulge tan(angle / 4) (profiles.segment_bulges), so tooth arcs are
+    exact; then each interior ring (no arcs)."""
+    polygon = orient(profile.polygon, 1.0)
+    ring = np.asarray(polygon.exterior.coords)[:-1].tolist()
+    bulges = segment_bulges(polygon, profile.arcs).tolist()
+    msp.add_lwpolyline([(x, z, 0.0, 0.0, b) for (x, z), b in zip(ring, bulges)], format="xyseb", close=True,
+                       dxfattribs={"layer": layer})
+    for interior in polygon.interiors:
+        msp.add_lwpolyline(np.asarray(interior.coords)[:-1].tolist(), format="xy", close=True,
+                           dxfattribs={"layer": layer})
+
+
+def draw_holes(msp, profile, layer: str) -> None:
+    """The bolt holes through the jaw as CIRCLEs: centre (x, z) mm, radius = diameter / 2."""
+    for hole in profile.holes:
+        msp.add_circle((float(hole.centre[0]), float(hole.centre[1])), float(hole.diameter) / 2,
+                       dxfattribs={"layer": layer})
+
+
+def draw_counterbores(msp, profile, layer: str) -> None:
+    """The bolt holes' counterbores (machined from the jaw's -Y face) as CIRCLEs: centre (x, z) mm, radius =
+    cbore_diameter / 2."""
+    for hole in profile.holes:
+        msp.add_circle((float(hole.centre[0]), float(hole.centre[1])), float(hole.cbore_diameter) / 2,
+                       dxfattribs={"layer": layer})
+
+
+#: the layers of every jaw DXF jawgen writes, in this order
+JAW_LAYERS = (
+    DxfLayer("PROFILE", 7, "jaw outline, tooth arcs as bulges", draw_profile),
+    DxfLayer("HOLES", 1, "bolt holes through the jaw", draw_holes),
+    DxfLayer("CBORE", 3, "counterbores, machined from the -Y face", draw_counterbores),
+)
+
+
+@contextmanager
+def _fixed_ezdxf_metadata():
+    """ezdxf's fixed-metadata option for the duration (restored after): ezdxf then stamps its markers
+    (CREATED_BY_EZDXF when a document is made, WRITTEN_BY_EZDXF when written) without the time and writes
+    fixed dates and all-zero $FINGERPRINTGUID / $VERSIONGUID instead of the wall clock and random GUIDs."""
     import ezdxf
 
-    doc = ezdxf.new("R2010", setup=True)
-    doc.units = ezdxf.units.MM
-    doc.header["$MEASUREMENT"] = 1
-    for name, colour in _DXF_LAYERS:
-        doc.layers.add(name, color=colour)
+    previous = ezdxf.options.write_fixed_meta_data_for_testing
+    ezdxf.options.write_fixed_meta_data_for_testing = True
+    try:
+        yield
+    finally:
+        ezdxf.options.write_fixed_meta_data_for_testing = previous
+
+
+def new_dxf_document(layers=JAW_LAYERS):
+    """An empty ezdxf R2010 document in millimetres ($INSUNITS 4, $MEASUREMENT 1: metric) with the ezdxf setup
+    topics the layers need (DxfLayer.needs) and one layer table entry per DxfLayer (name, colour,
+    description)."""
+    import ezdxf
+
+    needs = sorted({topic for layer in layers for topic in layer.needs})
+    with _fixed_ezdxf_metadata():
+        doc = ezdxf.new("R2010", setup=needs or False, units=ezdxf.units.MM)
+    for layer in layers:
+        doc.layers.add(layer.name, color=layer.colour).description = layer.description
     return doc
 
 
-def _dxf_rings(profile):
-    """(exterior, bulges, interiors) of the profile's polygon oriented counter-clockwise: exterior (N, 2) and
-    each interior (M, 2) vertex arrays without the closing vertex (mm), bulges (N,) per exterior segment."""
-    from shapely.geometry.polygon import orient
-
-    from jawgen.cad.profiles import segment_bulges
-
-    polygon = orient(profile.polygon, 1.0)
-    ring = np.asarray(polygon.exterior.coords)[:-1]
-    interiors = [np.asarray(interior.coords)[:-1] for interior in polygon.interiors]
-    return ring, segment_bulges(polygon, profile.arcs), interiors
-
-
-def dxf_document(profile):
-    """An ezdxf R2010 document (units mm) of a jaw profile in its XZ frame (DXF X = x, DXF Y = z).
-
-    Layers: PROFILE (closed LWPOLYLINEs; segments that follow a tooth circle carry its bulge, so tooth arcs are
-    exact), HOLES (bolt holes, circles) and CBORE (counterbores, circles, machined from the -Y face).
-    """
-    doc = _dxf_empty_document()
+def dxf_document(profile, layers=JAW_LAYERS):
+    """An ezdxf R2010 document (mm) of a jaw profile in its XZ frame (DXF X = x, DXF Y = z): one layer per
+    DxfLayer, by default JAW_LAYERS: PROFILE (closed LWPOLYLINEs, tooth arcs as bulges), HOLES (bolt holes,
+    CIRCLEs) and CBORE (counterbores, CIRCLEs, machined from the -Y face)."""
+    doc = new_dxf_document(layers)
     msp = doc.modelspace()
-    ring, bulges, interiors = _dxf_rings(profile)
-    points = [(float(x), float(z), 0.0, 0.0, float(b)) for (x, z), b in zip(ring, bulges)]
-    msp.add_lwpolyline(points, format="xyseb", close=True, dxfattribs={"layer": "PROFILE"})
-    for interior in interiors:
-        msp.add_lwpolyline([(float(x), float(z)) for x, z in interior], format="xy",
-                           close=True, dxfattribs={"layer": "PROFILE"})
-    for hole in profile.holes:
-        centre = (float(hole.centre[0]), float(hole.centre[1]))
-        msp.add_circle(centre, hole.diameter / 2, dxfattribs={"layer": "HOLES"})
-        msp.add_circle(centre, hole.cbore_diameter / 2, dxfattribs={"layer": "CBORE"})
+    for layer in layers:
+        layer.draw(msp, profile, layer.name)
     return doc
 
 
-class _FixedDxfMetadata:
-    """Context in which ezdxf writes fixed dates, GUIDs and ezdxf markers (restores the global option after)."""
-
-    def __enter__(self):
-        import ezdxf
-
-        self._previous = ezdxf.options.write_fixed_meta_data_for_testing
-        ezdxf.options.write_fixed_meta_data_for_testing = True
-        return self
-
-    def __exit__(self, *exc):
-        import ezdxf
-
-        ezdxf.options.write_fixed_meta_data_for_testing = self._previous
-        return False
+#: the header variables holding dates (local and universal creation and update time, Julian days)
+_DXF_DATES = ("$TDCREATE", "$TDUCREATE", "$TDUPDATE", "$TDUUPDATE")
 
 
-def _ezdxf_text(make_document) -> str:
-    """DXF text of the document make_document() builds, written by ezdxf with fixed metadata."""
+def dxf_document_bytes(doc, environ=None) -> bytes:
+    """The DXF text (UTF-8 bytes, as ezdxf writes it for R2010+) of an ezdxf document, deterministic: ezdxf's
+    fixed-metadata option (no time in its markers, all-zero GUIDs), the CLASSES section sorted by name (ezdxf
+    orders it by a hash-seed dependent set) and the four date variables set to source_date(environ), local and
+    universal times alike (a file does not depend on the time zone). Handles are ezdxf's, handed out in the
+    order entities are made, so identical documents built in the same order give identical bytes."""
+    from ezdxf.tools.juliandate import juliandate
+
     stream = io.StringIO()
-    with _FixedDxfMetadata():  # creation stamps CREATED_BY_EZDXF, writing $TDUPDATE and WRITTEN_BY_EZDXF
-        doc = make_document()
-        # the CLASSES section's order follows a set's (hash-seed dependent) order: sort it for identical bytes
-        from collections import OrderedDict
-
+    with _fixed_ezdxf_metadata():  # writing stamps WRITTEN_BY_EZDXF and the dates
         doc.classes.add_required_classes(doc.dxfversion)
         doc.classes.classes = OrderedDict(sorted(doc.classes.classes.items()))
         doc.write(stream)
-    assert doc.output_encoding == "utf-8"  # R2010+: what dxf_bytes encodes with
-    return stream.getvalue()
+    text = stream.getvalue()
+    # doc.write sets the date variables itself (to ezdxf's fixed date), so the chosen date goes into its text
+    fixed = repr(doc.header["$TDCREATE"])
+    stamp = repr(float(juliandate(source_date(environ).replace(tzinfo=None))))
+    header, sep, rest = text.partition("  0\nENDSEC\n")
+    for name in _DXF_DATES:
+        old, new = f"  9\n{name}\n 40\n{fixed}\n", f"  9\n{name}\n 40\n{stamp}\n"
+        if header.count(old) != 1:
+            raise RuntimeError(f"DXF: ezdxf {doc.header.get('$ACADVER')} did not write {name} as {old!r}")
+        header = header.replace(old, new)
+    return (header + sep + rest).encode(doc.output_encoding)
 
 
-def dxf_bytes_ezdxf(profile) -> bytes:
-    """The reference DXF (bytes) of a profile, built and written by ezdxf (imported here, slow): fixed dates and
-    GUIDs, so identical input gives identical bytes. dxf_bytes must return exactly these bytes."""
-    return _ezdxf_text(lambda: dxf_document(profile)).encode("utf-8")
+def dxf_bytes(profile, layers=JAW_LAYERS) -> bytes:
+    """DXF text (as bytes, R2010, mm) of a profile, identical for identical input (dxf_document_bytes); see
+    dxf_document for the layers."""
+    return dxf_document_bytes(dxf_document(profile, layers))
 
 
-# The fields of the ezdxf boilerplate that depend on the number of entities: ezdxf hands out handles in order,
-# the entities take the ones from FIRST_HANDLE on, and writing then creates the APPIDs HATCHBACKGROUNDCOLOR and
-# EZDXF and the DICTIONARYVAR WRITTEN_BY_EZDXF (referenced by its dictionary) with the next three; $HANDSEED is
-# the handle after those. dxf_template.CHUNKS is the text between these fields, in this order.
-_DXF_SLOTS = ("handseed", "appid_hatchbackgroundcolor", "appid_ezdxf", "entities", "dictvar_reference",
-              "dictvar_handle")
-
-
-def _dxf_fields(first: int, n_entities: int, entities: str) -> dict:
-    """{slot: text} of the handle-dependent fields for n_entities entities (text entities) from handle first."""
-    after = first + n_entities
-    return {"handseed": f"{after + 3:X}", "appid_hatchbackgroundcolor": f"{after:X}",
-            "appid_ezdxf": f"{after + 1:X}", "entities": entities, "dictvar_reference": f"{after + 2:X}",
-            "dictvar_handle": f"{after + 2:X}"}
-
-
-def dxf_template_source() -> str:
-    """Python source of jawgen/cad/dxf_template.py, cut from the DXF ezdxf writes for a document with no entity
-    (imports ezdxf). Regenerate the module after an ezdxf upgrade changes the reference's bytes:
-
-        from pathlib import Path; from jawgen.cad import dxf_template, export
-        Path(dxf_template.__file__).write_text(export.dxf_template_source(), encoding="utf-8")
-    """
-    import ezdxf
-
-    box = {}
-
-    def make():
-        box["doc"] = doc = _dxf_empty_document()
-        box["first"] = int(str(doc.entitydb.handles), 16)  # the next free handle, taken by the first entity
-        box["owner"] = doc.modelspace().block_record_handle
-        return doc
-
-    text = _ezdxf_text(make)
-    fields = _dxf_fields(box["first"], 0, "")
-    # each field as it appears in the text, with enough context to be unique
-    marks = {"handseed": "  9\n$HANDSEED\n  5\n{}\n",
-             "appid_hatchbackgroundcolor": "  0\nAPPID\n  5\n{}\n",
-             "appid_ezdxf": "  0\nAPPID\n  5\n{}\n",
-             "entities": "  0\nSECTION\n  2\nENTITIES\n{}  0\nENDSEC\n",
-             "dictvar_reference": "  3\nWRITTEN_BY_EZDXF\n350\n{}\n",
-             "dictvar_handle": "  0\nDICTIONARYVAR\n  5\n{}\n"}
-    chunks, rest = [], text
-    for slot in _DXF_SLOTS:
-        before, after = marks[slot].split("{}")
-        mark = before + fields[slot] + after
-        if text.count(mark) != 1:
-            raise RuntimeError(f"DXF template: {slot} ({mark!r}) is not exactly once in ezdxf's output")
-        head, _, rest = rest.partition(mark)
-        chunks.append(head + before)
-        rest = after + rest
-    chunks.append(rest)
-    lines = [
-        '"""The fixed text of the DXF files jawgen writes (generated by jawgen.cad.export.dxf_template_source; do not',
-        'edit): everything ezdxf writes for jawgen\'s R2010 document except the ENTITIES section and the handles that',
-        'depend on the number of entities. dxf_bytes fills those in; tests/test_export.py checks the result against',
-        'ezdxf byte for byte."""',
-        "",
-        "#: the ezdxf version the text was cut from",
-        f"EZDXF_VERSION = {ezdxf.__version__!r}",
-        f"#: handle of the first entity (hex {box['first']:X})",
-        f"FIRST_HANDLE = {box['first']}",
-        "#: owner handle of every entity: the model space's BLOCK_RECORD",
-        f"OWNER = {box['owner']!r}",
-        "#: the text before, between and after the fields (export._DXF_SLOTS):",
-        f"#: {', '.join(_DXF_SLOTS)}",
-        "CHUNKS = (",
-    ]
-    for chunk in chunks:
-        lines.append("    (")
-        lines += [f"        {line!r}" for line in chunk.splitlines(keepends=True)] or ["        ''"]
-        lines.append("    ),")
-    lines.append(")")
-    return "\n".join(lines) + "\n"
-
-
-def _lwpolyline(handle: int, owner: str, points, bulges=None) -> str:
-    """A closed LWPOLYLINE on layer PROFILE as ezdxf writes it: points (N, 2) mm, bulges (N,) or None.
-
-    ezdxf writes every tag as "%3d\\n%s\\n" with the value a Python float, i.e. its shortest repr (1e-05,
-    -0.0, 1e+20); it leaves out zero widths and zero bulges and the default elevation, thickness and extrusion.
-    """
-    out = [f"  0\nLWPOLYLINE\n  5\n{handle:X}\n330\n{owner}\n100\nAcDbEntity\n  8\nPROFILE\n100\nAcDbPolyline\n"
-           f" 90\n{len(points)}\n 70\n1\n"]
-    coords = np.asarray(points, dtype=np.float64).tolist()
-    if bulges is None:
-        out += [f" 10\n{x!r}\n 20\n{y!r}\n" for x, y in coords]
-    else:
-        out += [f" 10\n{x!r}\n 20\n{y!r}\n 42\n{b!r}\n" if b else f" 10\n{x!r}\n 20\n{y!r}\n"
-                for (x, y), b in zip(coords, np.asarray(bulges, dtype=np.float64).tolist())]
-    return "".join(out)
-
-
-def _circle(handle: int, owner: str, layer: str, centre, radius: float) -> str:
-    """A CIRCLE as ezdxf writes it: centre (x, y) mm at z = 0.0, radius mm."""
-    return (f"  0\nCIRCLE\n  5\n{handle:X}\n330\n{owner}\n100\nAcDbEntity\n  8\n{layer}\n100\nAcDbCircle\n"
-            f" 10\n{float(centre[0])!r}\n 20\n{float(centre[1])!r}\n 30\n0.0\n 40\n{float(radius)!r}\n")
-
-
-def dxf_bytes(profile) -> bytes:
-    """DXF text (as bytes, R2010, mm) of a profile: the same bytes as dxf_bytes_ezdxf (fixed dates and GUIDs,
-    so identical input gives identical bytes), written without ezdxf. See dxf_document for the layers."""
-    from jawgen.cad import dxf_template as template
-
-    ring, bulges, interiors = _dxf_rings(profile)
-    handle, owner, entities = template.FIRST_HANDLE, template.OWNER, []
-    # the order dxf_document adds them in: outline, interior rings, then per hole its circle and counterbore
-    entities.append(_lwpolyline(handle, owner, ring, bulges))
-    handle += 1
-    for interior in interiors:
-        entities.append(_lwpolyline(handle, owner, interior))
-        handle += 1
-    for hole in profile.holes:
-        entities.append(_circle(handle, owner, "HOLES", hole.centre, hole.diameter / 2))
-        entities.append(_circle(handle + 1, owner, "CBORE", hole.centre, hole.cbore_diameter / 2))
-        handle += 2
-    fields = _dxf_fields(template.FIRST_HANDLE, handle - template.FIRST_HANDLE, "".join(entities))
-    out = [template.CHUNKS[0]]
-    for slot, chunk in zip(_DXF_SLOTS, template.CHUNKS[1:]):
-        out += [fields[slot], chunk]
-    return "".join(out).encode("utf-8")
-
-
-def write_dxf(path, profile) -> Path:
-    """Write the profile's DXF to exactly path."""
-    return _write(path, dxf_bytes(profile))
+def write_dxf(path, profile, layers=JAW_LAYERS) -> Path:
+    """Write the profile's DXF (dxf_bytes) to exactly path."""
+    return _write(path, dxf_bytes(profile, layers))
 
 
 # ------------------------------------------------------------------------------------------- assembly
