@@ -8,6 +8,7 @@ Measured, each in a fresh process and interleaved over the repeats (medians):
   `python -X importtime -c "import jawgen"` once (the slowest top-level imports);
 * which heavy modules `import jawgen` loads (matplotlib, trimesh, mujoco, ezdxf, scipy.optimize, scipy, shapely,
   manifold3d).
+jawgen's modules are byte-compiled first (as an installed package is), whatever PYTHONDONTWRITEBYTECODE says.
 Wall time is `time.perf_counter` around the child; CPU time (user + system) and peak memory are the child's
 (`resource.getrusage(RUSAGE_CHILDREN)` read in a one-off wrapper process per run, so each figure is that run's own).
 
@@ -19,6 +20,8 @@ Run: `python bench/bench_end_to_end.py [--repeats K]` (default 3, ~1 min). The l
 from __future__ import annotations
 
 import argparse
+import compileall
+import importlib.util
 import json
 import os
 import shutil
@@ -86,6 +89,9 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     tmp = Path(tempfile.mkdtemp(prefix="jawgen-e2e-"))
     cmd = jawgen_cmd()
+    # jawgen as installed, byte-compiled like the libraries of the baseline: with PYTHONDONTWRITEBYTECODE set
+    # and no __pycache__ (a fresh checkout), every run would compile jawgen's modules again (~0.1-0.3 s)
+    compileall.compile_dir(str(Path(importlib.util.find_spec("jawgen").origin).parent), quiet=1)
     runs = {k: [] for k in ("no_report", "report", "baseline", "import_jawgen", "pass")}
     rcs = {}
     try:
