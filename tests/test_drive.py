@@ -159,3 +159,23 @@ def test_cli_names_the_drive_and_rejects_a_bad_one(tmp_path):
     assert r.returncode == 0 and "jaw drive: symmetric" in r.stdout + r.stderr
     r = run_cli("analyze", "--json", PARTS / "videotape-lever.toml")
     assert json.loads(r.stdout)["drive"] == "symmetric"
+
+
+@pytest.mark.slow
+def test_a_design_for_one_jaw_still_fails_with_coupled_jaws_where_the_analysis_says():
+    """The quadrilateral's left-fixed pick (dA 7.49 mm, inside that drive's band, below the symmetric one): with
+    coupled jaws the analysis rejects it (rolling at 0°) and the simulation fails too (the part turns the wrong way
+    and jams); with the left jaw still both pass."""
+    pytest.importorskip("mujoco")
+    from jawgen.sim import simulate
+    from jawgen.verify import sim_setup
+
+    made = jawgen.Part(gripper={"drive": "left-fixed", "tip_radius": 0.0}, **QUAD)
+    tips = {"d_A": 7.49, "d_A_prime": 2.542, "d_B": 7.49, "d_B_prime": 2.542, "x_AB": 0.0, "x_A_prime_B_prime": 0.0}
+    assert jawgen.toppling_verdict(made, 7.49, 2.542).ok
+    coupled = jawgen.Part(gripper={"drive": "symmetric", "tip_radius": 0.0}, **QUAD)
+    v = jawgen.toppling_verdict(coupled, 7.49, 2.542)
+    assert not v.ok and v.criterion == "rolling"
+    r = simulate(sim_setup(made, tips, drive="symmetric"), tips="toppling")
+    assert not r.success and r.final_angle < 0                   # turned clockwise: the wrong way
+    assert simulate(sim_setup(made, tips), tips="toppling").success
