@@ -47,8 +47,8 @@ travel (`opening`, half the stroke) bounds |x0|.
 requires the table magnitude c >= 0 (`rolling.pair_window`, x1 >= 0; `contact_statics` the same), so where the tips
 would need the table to pull (the top of the rolling window, "C would lift") the rolling verdict fails.  What it does
 not cover is settling WITHOUT the driven mode (g < 0 and C, A' cannot hold the part), where only jamming is checked:
-`liftoff_check` evaluates the driven-mode balance (A and A' on the cone edges their slip picks, table force on its left
-edge) at every θ and fails where the tips push (a > 0, a' >= 0) only with a negative normal force at C.
+`liftoff_check` evaluates the driven-mode balance (A and A' on the cone edges their slip picks, table force on the edge
+of its cone the jaw drive's kinematics pick: the left one where C slides right) at every θ and fails where the tips push (a > 0, a' >= 0) only with a negative normal force at C.
 """
 from __future__ import annotations
 
@@ -478,7 +478,9 @@ def liftoff_check(geometry: Geometry, d_A: float, d_A_prime: float, theta_d: flo
     nA = np.where(found[:, None], st.normal_A, np.array([1.0, 0.0]))
     pP = np.where(found[:, None], st.point_A_prime, np.array([-size, d_A_prime]))
     nP = np.where(found[:, None], st.normal_A_prime, np.array([-1.0, 0.0]))
-    s = statics(pA, nA, pP, nP, st.g, np.arctan(mu_b), np.arctan(mu_t), np.arctan(mu_t), 1e-9 * size)
+    # the table force on the cone edge the drive's kinematics pick (st.table: −1 where C slides left)
+    alpha_b = np.arctan(mu_b) * np.where(st.table < 0, -1.0, 1.0)
+    s = statics(pA, nA, pP, nP, st.g, alpha_b, np.arctan(mu_t), np.arctan(mu_t), 1e-9 * size)
     lift = found & s["lift"]
     driven = (st.g > 0) | st.holds
     nc = np.where(found, s["normal_C"], np.nan)
