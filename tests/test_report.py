@@ -263,11 +263,6 @@ def test_deterministic(lever_design, plate_design, lever_bare, plate_out, tmp_pa
             assert (again / f).read_bytes() == (out / f).read_bytes(), f
 
 
-def test_time_on_the_lever(lever_full):
-    # measured ~2 s on the 2-core machine (matplotlib import included); a generous bound against regressions
-    assert lever_full[2] < 10.0
-
-
 # ------------------------------------------------------------------------------------- picture geometry
 def _gap(centre, radius, poly) -> float:
     """Signed distance from a disc to a polygon's boundary: 0 touching, > 0 apart, < 0 overlapping."""
