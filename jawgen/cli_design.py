@@ -44,6 +44,8 @@ def cmd_design(args) -> int:
             cli._log(args, f"{part.name}: design found{rb} — {_fmt_tips(doc['tips'], doc['units'])}")
             m = doc["margins"]
             cli._log(args, "  margins: " + ", ".join(f"{k} {v:.4g}" for k, v in m.items() if v is not None))
+            cli._log(args, f"  tolerance: ±{doc.get('tolerance') or 0.0:.4g} {doc['units']} on dA, dA', dB, dB', xAB, "
+                           f"xA'B' at once (docs/tolerance.md)")
             cli._log(args, f"  contact edges: A {doc['contact_edges']['A']}, A' {doc['contact_edges']['A_prime']}, "
                            f"B e{doc['contact_edges']['B']}, B' e{doc['contact_edges']['B_prime']}; "
                            f"{len(doc['alternatives'])} alternatives")

@@ -359,7 +359,7 @@ def _dim(ax, p0, p1, at: float, text: str, horizontal: bool, ext: tuple = (None,
 
 
 def jaw_drawing_figure(profile, *, scale: float, units: str, xsign: float = 1.0, open_dir: float | None = None,
-                       title: str = "", width_in: float = 7.2, dpi: int = 100):
+                       title: str = "", width_in: float = 7.2, dpi: int = 100, tolerance: float | None = None):
     """A dimensioned drawing of one jaw profile (a `jawgen.cad.profiles.JawProfile`, jaw frame, mm), in part units
     (mm / `scale`), x multiplied by `xsign` (−1 draws a mirrored part as the user sees it).  open_dir: +1 or −1,
     the drawing's x direction from the jaw's body towards the part (the tips' side); default from profile.side.
@@ -368,12 +368,14 @@ def jaw_drawing_figure(profile, *, scale: float, units: str, xsign: float = 1.0,
     centre's height above the table, the x offset from the first tip centre to the second, the overall width and
     height, the bottom face's height (table gap), the mount holes' height, their distances from the back face, and
     the back face's distance from the datum; a note gives the tip radii, the tool radius (smallest inside corner),
-    the clearance, the finger width along Y and the holes."""
+    the clearance, the finger width along Y and the holes.  tolerance (mm, optional): printed as ± after every tip
+    dimension (the tip heights and the offset; `grasp.tolerance`)."""
     from matplotlib.patches import Circle, PathPatch
 
     plt = _plt()
     dec = _decimals(units)
     f = lambda v: f"{v:.{dec}f}" if abs(v) >= 0.5 * 10 ** -dec else f"{0.0:.{dec}f}"
+    pm = "" if tolerance is None else f" ±{tolerance / scale:.{dec + 1}g}"      # the tip dimensions' tolerance
     S = np.array([xsign, 1.0]) / scale
 
     def tr(a):
@@ -435,13 +437,13 @@ def jaw_drawing_figure(profile, *, scale: float, units: str, xsign: float = 1.0,
     for k, t in enumerate(teeth):
         c = tr(t.centre)
         at = x_open + so * (1.0 + 1.1 * k) * gap
-        _dim(ax, (c[0], 0.0), (c[0], c[1]), at, f(c[1]), horizontal=False, ext=(x_open, None),
+        _dim(ax, (c[0], 0.0), (c[0], c[1]), at, f(c[1]) + pm, horizontal=False, ext=(x_open, None),
              color=TIP_COLOURS.get(t.name, "k"))
     # above: the offset from the first tip centre to the second, and the overall width
     names = [t.name for t in profile.teeth]
     if len(names) >= 2:
         a, b = tr(profile.teeth[0].centre), tr(profile.teeth[1].centre)
-        lab = f"x{TIP_LABELS.get(names[0], names[0])}{TIP_LABELS.get(names[1], names[1])} = {f(b[0] - a[0])}"
+        lab = f"x{TIP_LABELS.get(names[0], names[0])}{TIP_LABELS.get(names[1], names[1])} = {f(b[0] - a[0])}{pm}"
         _dim(ax, (a[0], a[1]), (b[0], b[1]), zmax + 1.0 * gap, lab, horizontal=True)
     _dim(ax, (xmin, zmax), (xmax, zmax), zmax + 2.2 * gap, f"overall {f(W)}", horizontal=True)
     # back side: overall height, hole height, bottom face height

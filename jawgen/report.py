@@ -648,6 +648,16 @@ def _jaw_table(profile, xs, scale, units) -> str:
     return _table(heads, rows)
 
 
+def _drawing_tolerance(design) -> float | None:
+    """The ± (mm) the drawings print on the tip dimensions: the design's tolerance (`grasp.tolerance`), or the
+    gripper's clearance when tighter (the jaw body keeps that gap from the part's sweep: a larger move of the
+    machined tips could make the body touch).  None without a design or a computed tolerance."""
+    best = design.best
+    if best is None or best.tolerance is None:
+        return None
+    return min(best.tolerance, design.part.gripper.clearance)
+
+
 def _drawings_section(design, jaws) -> str:
     if not jaws:
         return "<p>No jaw profiles were given (jaws not built): only the tip positions above apply.</p>"
@@ -664,7 +674,8 @@ def _drawings_section(design, jaws) -> str:
         tips = "A, B" if cside == "right" else "A′, B′"
         title = f"{_physical_side(design, cside)} jaw ({tips}), style “{st}”, {u}"
         open_dir = (-1.0 if cside == "right" else 1.0) * _sign(design)
-        fig = plots.jaw_drawing_figure(prof, scale=sc, units=u, xsign=xs, open_dir=open_dir, title=title)
+        fig = plots.jaw_drawing_figure(prof, scale=sc, units=u, xsign=xs, open_dir=open_dir, title=title,
+                                       tolerance=_drawing_tolerance(design))
         out.append(f"<h3>{_e(title)}</h3>")
         out.append(_img(plots.figure_png(fig), f"dimensioned drawing: {title}"))
         out.append(_jaw_table(prof, xs, sc, u))

@@ -24,6 +24,7 @@ from ..mechanics.heights import disc_contact, pose
 from ..part import Part
 from .accessibility import ACCESS_MIN_GAP, fixturing_candidates
 from .closure import closure_margin, contact_wrenches
+from .tolerance import tolerance, tolerance_context
 from .trajectory import Trajectory, trajectory
 
 __all__ = ["TipDesign", "Design", "design", "tips_to_dict", "JAW_GAP"]
@@ -55,6 +56,7 @@ class TipDesign:
     margins: dict            # mm except form_closure (dimensionless)
     score: float
     traj: Trajectory = field(repr=False)
+    tolerance: float | None = None   # mm: the box ±t of the six numbers every criterion survives (grasp.tolerance)
 
 
 @dataclass(frozen=True, eq=False)
@@ -86,6 +88,7 @@ class Design:
             out.update(tips_to_dict(self.best, p))
         else:
             out.update({"tips": None, "contacts": {}, "contact_edges": {}, "margins": {}})
+            out["tolerance"] = 0.0                 # no design: nothing survives a move
         out["alternatives"] = [tips_to_dict(t, p) for t in self.alternatives]
         out["reasons"] = list(self.reasons)
         out["part_input"] = part_input(p)
@@ -142,6 +145,7 @@ def tips_to_dict(t: TipDesign, part: Part) -> dict:
                           "B": contacts["B"]["edge"], "B_prime": contacts["B_prime"]["edge"]},
         "margins": margins,
         "score": float(round(t.score, 9)),
+        "tolerance": _r(t.tolerance, sc),
     }
 
 
@@ -306,6 +310,7 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
                 alts.append(d)
             if len(alts) >= max_alternatives:
                 break
+        best, alts = _with_tolerances(part, theta_d, thetas, frame, opening, best, alts)
         return Design(part, analysis, best, tuple(alts), ())
     if d_A is not None and not any_topple:
         dap = d_A_prime if d_A_prime is not None else None
@@ -336,6 +341,24 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
     if grip.drive == "any" and d_A is None and d_A_prime is None:
         reasons += _other_drives(part, max_alternatives, per_side)
     return Design(part, analysis, None, (), tuple(reasons))
+
+
+def _with_tolerances(part, theta_d, thetas, frame, opening, best, alts):
+    """The best design and the alternatives tied with its score, with their tolerances (`grasp.tolerance`, mm), the
+    one with the largest tolerance first (equal margins: the one a machinist can hold best wins); the other
+    alternatives keep tolerance None (not computed: the bisection costs about a tenth of a second per design)."""
+    grip, g = part.gripper, part.geometry
+    ctx = tolerance_context(g, theta_d, angle_tol=grip.angle_tol, tip_radius=grip.tip_radius, opening=opening,
+                            min_gap=max(ACCESS_MIN_GAP, 5e-4 * g.size), min_closure=MIN_CLOSURE, thetas=thetas,
+                            frame=frame)
+    ranked = [best] + list(alts)
+    tied = [i for i, d in enumerate(ranked) if round(d.score, 9) == round(best.score, 9)]
+    for i in tied:
+        ranked[i] = dataclasses.replace(ranked[i], tolerance=tolerance(ctx, ranked[i]))
+    # a stable sort of the tied head by tolerance (round to 1e-9 mm so that float noise keeps the old order)
+    head = sorted((ranked[i] for i in tied), key=lambda d: -round(d.tolerance, 9))
+    ranked = head + [d for i, d in enumerate(ranked) if i not in set(tied)]
+    return ranked[0], ranked[1:]
 
 
 def _fixed_drive_push(part: Part, d_A: float, ap_centre: float, memo: dict):
