@@ -36,6 +36,9 @@ JAW_GAP = 1.0
 #: smallest closure margin a design may have (the ε-quality, dimensionless): below it a simulated grasp slips out
 MIN_CLOSURE = 0.005
 
+#: the designs tied with the best score whose tolerance is computed (the best among them), to bound its cost
+MAX_TOLERANCES = 5
+
 
 @dataclass(frozen=True, eq=False)
 class TipDesign:
@@ -345,14 +348,15 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
 
 def _with_tolerances(part, theta_d, thetas, frame, opening, best, alts):
     """The best design and the alternatives tied with its score, with their tolerances (`grasp.tolerance`, mm), the
-    one with the largest tolerance first (equal margins: the one a machinist can hold best wins); the other
-    alternatives keep tolerance None (not computed: the bisection costs about a tenth of a second per design)."""
+    one with the largest tolerance first (equal margins: the one a machinist can hold best wins); at most
+    MAX_TOLERANCES of them, the other alternatives keep tolerance None (not computed: the bisection costs about a
+    fifth of a second per design, bench/bench_tolerance.py)."""
     grip, g = part.gripper, part.geometry
     ctx = tolerance_context(g, theta_d, angle_tol=grip.angle_tol, tip_radius=grip.tip_radius, opening=opening,
                             min_gap=max(ACCESS_MIN_GAP, 5e-4 * g.size), min_closure=MIN_CLOSURE, thetas=thetas,
                             frame=frame)
     ranked = [best] + list(alts)
-    tied = [i for i, d in enumerate(ranked) if round(d.score, 9) == round(best.score, 9)]
+    tied = [i for i, d in enumerate(ranked) if round(d.score, 9) == round(best.score, 9)][:MAX_TOLERANCES]
     for i in tied:
         ranked[i] = dataclasses.replace(ranked[i], tolerance=tolerance(ctx, ranked[i]))
     # a stable sort of the tied head by tolerance (round to 1e-9 mm so that float noise keeps the old order)

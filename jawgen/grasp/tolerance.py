@@ -46,6 +46,8 @@ NUMBERS = ("d_A", "d_A_prime", "d_B", "d_B_prime", "x_AB", "x_ApBp")
 COARSE_STEP = np.radians(0.2)
 FINE_STEP = np.radians(0.01)
 FINE_SPAN = np.radians(1.0)
+#: samples of a re-sampled early interval (two coarse steps): 0.01° apart
+REFINE = 41
 
 #: each jaw: (side, column of its first tip's height, of its fixturing tip's height, of the fixturing tip's x offset)
 SIDES = (("right", 0, 2, 4), ("left", 1, 3, 5))
@@ -105,15 +107,15 @@ def _contact(ctx: ToleranceContext, side: str, height: float):
     return ctx.memo[key]
 
 
-def _slack(ctx: ToleranceContext, frame_verts: np.ndarray) -> np.ndarray:
-    """(M,) half the largest vertex move (mm) between each sample and its neighbours, in the jaw frame: the gap to a
-    fixed point changes by at most that much between samples (a rigid motion's largest point speed is at a vertex of
-    the convex part)."""
-    step = np.linalg.norm(np.diff(frame_verts, axis=0), axis=-1).max(axis=-1)          # (M−1,)
-    s = np.zeros(len(frame_verts))
-    s[:-1] = step
-    s[1:] = np.maximum(s[1:], step)
-    return 0.5 * 1.25 * s                                          # 25 % over the chord for the path's curvature
+def _slack(frame_verts: np.ndarray) -> np.ndarray:
+    """(..., M) half the largest vertex move (mm) between each of M successive samples (..., M, n, 2) and its
+    neighbours, in the jaw frame: the gap to a fixed point changes by at most about that much between samples (a
+    rigid motion's largest point speed is at a vertex of the convex part; 25 % over the chord for the curvature)."""
+    step = np.linalg.norm(np.diff(frame_verts, axis=-3), axis=-1).max(axis=-1)          # (..., M−1)
+    s = np.zeros(frame_verts.shape[:-2])
+    s[..., :-1] = step
+    s[..., 1:] = np.maximum(s[..., 1:], step)
+    return 0.5 * 1.25 * s
 
 
 def _signed_distance(points: np.ndarray, verts: np.ndarray):
@@ -153,16 +155,44 @@ def _gap(points: np.ndarray, verts: np.ndarray) -> np.ndarray:
     return np.where(side <= 0, side, dist)
 
 
+def _jaw_verts(poses, contact) -> np.ndarray:
+    """(M, n, 2) the part in the jaw frame shifted so that the first tip's centre is at x = 0 (the centre's jaw x
+    cancels: the fixturing tip is placed relative to it)."""
+    return poses.vertices - np.stack([contact.centre[:, 0], np.zeros(len(contact.centre))], -1)[:, None, :]
+
+
+def _early_ok(ctx: ToleranceContext, side: str, h_first: float, centres, gap, verts) -> np.ndarray:
+    """(k,) the tips (centres (k, 2)) keep more than min_gap from every pose before θd − angle_tol, given their gaps
+    (k, E) at the E early samples with the poses verts (E, n, 2): a sample passes when its gap less the slack to its
+    neighbours (`_slack`) exceeds min_gap, fails when the gap itself does not; the undecided ones are re-sampled
+    REFINE times finer between their neighbours (undecided there: failed)."""
+    margin = gap - ctx.min_gap
+    sure = margin - _slack(verts)[None] > 0
+    ok = (margin > 0).all(axis=1)
+    undecided = ~sure & (margin > 0)
+    cols = np.flatnonzero(undecided[ok].any(axis=0)) if ok.any() else np.zeros(0, int)
+    if cols.size == 0:
+        return ok
+    th = ctx.samples[:gap.shape[1]]
+    lo, hi = th[np.maximum(cols - 1, 0)], th[np.minimum(cols + 1, len(th) - 1)]
+    fine = np.linspace(lo, hi, REFINE, axis=1)                                  # (c, REFINE)
+    cf = disc_contact(pose(ctx.geometry, fine.ravel()), h_first, ctx.tip_radius, side)
+    vf = _jaw_verts(pose(ctx.geometry, fine.ravel()), cf)
+    gf = (_gap(centres, vf) - ctx.tip_radius).reshape(len(centres), len(cols), REFINE)
+    sf = _slack(vf.reshape(len(cols), REFINE, *vf.shape[1:]))
+    resolved = (gf - sf[None] > ctx.min_gap).all(axis=-1) & bool(cf.found.all())
+    return ok & (resolved | ~undecided[:, cols]).all(axis=1)
+
+
 def _touch(ctx: ToleranceContext, side: str, h_first: float, centres: np.ndarray):
     """For fixturing-tip centres (k, 2) relative to the side's first tip centre (x offset, height) on a jaw whose
     first tip is at h_first (mm): (early_ok (k,), landing sample index (k,), −1 if it does not touch by θd + tol)."""
     g, r, L = ctx.geometry, ctx.tip_radius, ctx.geometry.size
     c = _contact(ctx, side, h_first)
-    # the part in the jaw frame shifted so that the first tip's centre is at x = 0 (its x there cancels)
-    verts = ctx.poses.vertices - np.stack([c.centre[:, 0], np.zeros(len(c.centre))], -1)[:, None, :]
+    verts = _jaw_verts(ctx.poses, c)
     gap = _gap(centres, verts) - r                                                             # (k, M)
     early = ctx.samples <= ctx.theta_d - ctx.angle_tol
-    ok = (gap[:, early] - _slack(ctx, verts)[None, early] > ctx.min_gap).all(axis=1) & bool(c.found[early].all())
+    ok = _early_ok(ctx, side, h_first, centres, gap[:, early], verts[early]) & bool(c.found[early].all())
     # the approach corridor: the θ = 0 pose slid away from the jaw by the opening (`accessibility.early_region`)
     if ctx.opening > 0:
         sgn = -1.0 if side == "right" else 1.0
