@@ -54,6 +54,8 @@ def cmd_design(args) -> int:
         for m in res.messages:
             print(f"jawgen: {m}", file=sys.stderr)
         cli._log(args, f"  wrote {out}/ ({len(res.files)} files, {res.timings.get('total', 0):.2f} s)")
+    for note in res.notes:  # on stderr with --json
+        cli._log(args, f"  note: {note}")
     return res.exit_code
 
 

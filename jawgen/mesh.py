@@ -35,6 +35,8 @@ import numpy as np
 import trimesh
 from scipy.spatial import ConvexHull, QhullError
 
+from . import step_mesh
+
 __all__ = [
     "MassProperties",
     "Pose",
@@ -156,7 +158,8 @@ class PlanarProblem:
 
 
 def load_mesh(path: str | os.PathLike, scale: float = 1.0, use_hull: bool = False) -> trimesh.Trimesh:
-    """Load a closed triangle mesh (STL, OBJ, PLY, 3MF, GLB, ... through trimesh) and scale it to millimetres.
+    """Load a closed triangle mesh (STL, OBJ, PLY, 3MF, GLB, ... through trimesh; STEP through OCP,
+    `jawgen.step_mesh`) and scale it to millimetres.
 
     path: the mesh file. A file holding a scene (3MF, GLB, multi-object files) is concatenated into one mesh
         with the scene's transforms applied.
@@ -180,7 +183,9 @@ def load_mesh(path: str | os.PathLike, scale: float = 1.0, use_hull: bool = Fals
 
         with warnings.catch_warnings(), np.errstate(all="ignore"):   # garbage files: the error below says it
             warnings.simplefilter("ignore")
-            loaded = trimesh.load(str(path))
+            # a STEP file is tessellated by OCP (jawgen.step_mesh, the [cad] extra), anything else by trimesh
+            loaded = (step_mesh.load_step(path, scale) if path.suffix.lower() in step_mesh.STEP_SUFFIXES
+                      else trimesh.load(str(path)))
     except ModuleNotFoundError as exc:
         raise ValueError(
             f"mesh: reading {path.name!r} needs " + (f"the Python package '{exc.name}'" if exc.name else str(exc))

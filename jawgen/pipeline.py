@@ -135,6 +135,7 @@ class RunResult:
     timings: dict = field(default_factory=dict)
     out_dir: Path | None = None
     messages: list = field(default_factory=list)
+    notes: list = field(default_factory=list)      # said once, no failure (e.g. STEP skipped without OCP)
 
 
 def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify: bool = False,
@@ -183,6 +184,7 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
             result.checks = built.checks
             result.jaws = built.profiles
             result.files += built.files
+            result.notes += built.notes
             doc["checks_ok"] = bool(built.checks.ok)
             doc["files"] = sorted(built.files)
             if not built.checks.ok:

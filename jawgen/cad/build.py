@@ -78,6 +78,8 @@ class Built:
     profiles: dict = field(default_factory=dict)
     inputs: dict = field(default_factory=dict)
     solids: dict = field(default_factory=dict)
+    bands: dict = field(default_factory=dict)   # {(side, style): [(y0, y1, material)]} of jaws cut from a 3D sweep
+    notes: list = field(default_factory=list)   # things a user should know that are no failure (STEP skipped)
 
 
 def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d", fail_fast: bool = False) -> Built:
@@ -87,7 +89,7 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d",
     fail_fast, a profile that cannot be built or a failed jaw gap ends the build there (checks.json then holds the
     checks made so far): the pipeline tries its ranked alternatives that way and rebuilds in full for its report."""
     from .. import checks as chk
-    from . import export, profiles, solids
+    from . import export, profiles, solids, step
 
     folder = Path(folder)
     inputs = jaw_inputs(design)
@@ -131,7 +133,8 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d",
 
                     mesh, op = sweep3d.planar_mesh(design.part), _opening(design)
                     sw = sweep3d.sweep3d(mesh, traj, side, SWEEP_TOL, opening=op)
-                    solid = sweep3d.swept3d_jaw(prof, sw, inputs[side], "swept")
+                    bands = built.bands[(side, style)] = []
+                    solid = sweep3d.swept3d_jaw(prof, sw, inputs[side], "swept", bands_out=bands)
                     extra = [sweep3d.check_clearance_3d(
                         solid, mesh, traj, side, np.linspace(0, traj.theta_d, 61), inputs[side].spec.clearance,
                         teeth=prof.teeth, spec=inputs[side].spec, opening=op, label=f"{side} jaw (swept, 3d)")]
@@ -151,17 +154,27 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d",
         built.failures = [f"{c.name}: {c.message}" for c in built.checks.checks if not c.ok]
         return built
     mirrored = design.part.geometry.mirrored
+    with_step = step.available()
+    if not with_step:
+        built.notes.append(step.SKIPPED)
     for (side, style), prof in sorted(built.profiles.items()):
         out_side = {"right": "left", "left": "right"}[side] if mirrored else side
         solid = built.solids[(side, style)]
+        bands = built.bands.get((side, style))
         if mirrored:
             solid = solids.mirror_x(solid)
             prof = profiles.mirror_profile(prof)
+            if bands is not None:
+                bands = [(y0, y1, profiles.mirror_x(m)) for y0, y1, m in bands]
         base = f"jaw_{out_side}_{style}"
         export.write_stl(folder / f"{base}.stl", solid)
         export.write_3mf(folder / f"{base}.3mf", {base: solid})
         export.write_dxf(folder / f"{base}.dxf", prof)
         built.files += [f"{base}.stl", f"{base}.3mf", f"{base}.dxf"]
+        if with_step:  # exact geometry from the same profile (and bands) as the DXF and the STL
+            step.write_step(folder / f"{base}.step", step.jaw_features(prof, bands),
+                            fit_tol=inputs[side].certified_error)
+            built.files.append(f"{base}.step")
     style = styles[-1]
     if not mirrored:  # (a mirrored part's assembly would need mirrored inputs too; the jaw files suffice there)
         export.write_assembly(folder / "assembly.glb", (built.solids[("right", style)], inputs["right"]),

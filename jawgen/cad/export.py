@@ -12,13 +12,26 @@ DXF section); the ezdxf writer is kept as the reference it is tested against.
 
 from __future__ import annotations
 
+import datetime
 import io
+import os
 import zipfile
 from pathlib import Path
 
 import numpy as np
 
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
+
+
+def source_date() -> datetime.datetime:
+    """The date written into files (UTC): SOURCE_DATE_EPOCH (seconds since 1970, the reproducible-builds
+    convention) when set, else 1970-01-01 00:00:00 — never the clock, so identical input gives identical bytes."""
+    raw = os.environ.get("SOURCE_DATE_EPOCH", "").strip()
+    try:
+        seconds = int(raw) if raw else 0
+    except ValueError:
+        raise ValueError(f"SOURCE_DATE_EPOCH must be whole seconds since 1970-01-01 UTC, got {raw!r}") from None
+    return datetime.datetime.fromtimestamp(seconds, tz=datetime.timezone.utc)
 
 
 def _mesh(solid):

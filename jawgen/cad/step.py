@@ -1,0 +1,392 @@
+"""STEP export of the jaws with exact geometry (jawgen issue 18, item 1). Needs OCP: the `[cad]` extra.
+
+A jaw is described by construction primitives (`JawFeatures`), taken from the same `JawProfile` data the DXF and
+the STL are made from (no second copy of the jaw construction):
+
+* `Slab`: a region of the XZ plane (shapely polygon, mm, with its exact tooth arcs) extruded along Y over
+  [y0, y1]. The 2D jaw is one slab (plus the thickened mount strip when there is one); a jaw cut from the 3D sweep
+  is a stack of slabs, one per band along Y (`sweep3d.swept3d_jaw(..., bands_out=...)`).
+* `Bore`: a cylinder along Y removed from the slabs (bolt holes, counterbores).
+
+New jaw features plug in as further slabs (material added) or bores (removed). `step_shape` turns the primitives
+into one OCP solid: each ring of a slab's polygon becomes a wire of edges, the segments that follow a tooth circle
+(the DXF's bulges, `profiles.segment_bulges`) as exact circular arcs, runs of short, gently turning segments (the
+sampled sweep envelope) as B-spline curves through their vertices within `fit_tol` (the sweep's certified error),
+all other segments as lines; slabs are prisms fused into one solid, bores exact cylinders cut from it, and coplanar
+faces merged. `step_bytes` writes it as AP214 in millimetres; the header's time stamp comes from SOURCE_DATE_EPOCH
+(`export.source_date`), so identical input gives identical bytes.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from shapely.geometry import Polygon, box
+from shapely.geometry.polygon import orient
+
+from .. import step_mesh
+from .export import source_date
+from .profiles import JawProfile, segment_bulges, tip_arcs
+
+__all__ = ["Slab", "Bore", "JawFeatures", "jaw_features", "step_shape", "step_bytes", "write_step", "available",
+           "STEP_SCHEMA", "FIT_TOL", "SAMPLED_MAX", "SMOOTH_TURN"]
+
+#: the application protocol written: AP214 (automotive design; every CAM package reads it), unit millimetre
+STEP_SCHEMA = "AP214IS"
+#: mm, default largest distance of a profile vertex from the B-spline fitted through its run: build.SWEEP_TOL,
+#: the sweep's certified error (the pipeline passes the sweep's own certified error)
+FIT_TOL = 1e-3
+#: mm, segments at most this long may be a sampled curve; longer ones stay lines
+SAMPLED_MAX = 1.0
+#: rad, largest turn between consecutive segments inside a sampled run (a sharper vertex is a corner)
+SMOOTH_TURN = math.radians(12.0)
+#: fewest segments a run needs to become a B-spline (shorter runs stay lines)
+MIN_RUN = 4
+#: mm, a segment shorter than this is dropped with its first vertex (as solids.MERGE_TOL drops it from the STL)
+MIN_EDGE = 1e-5
+
+
+@dataclass(frozen=True, eq=False)
+class Slab:
+    """Material: polygon (XZ, mm; exterior and interior rings) extruded along Y over y0 < y1 (mm). arcs: the
+    profiles.TipArc runs of the exterior that follow a tooth circle exactly (written as circular arcs)."""
+
+    polygon: Polygon
+    arcs: tuple
+    y0: float
+    y1: float
+
+
+@dataclass(frozen=True, eq=False)
+class Bore:
+    """A cylinder along Y removed from the material: centre (x, z) mm, radius mm, over y0 < y1 (mm)."""
+
+    centre: tuple
+    radius: float
+    y0: float
+    y1: float
+
+
+@dataclass(frozen=True, eq=False)
+class JawFeatures:
+    """A jaw as primitives: the union of `slabs` minus the union of `bores` (jaw frame, mm)."""
+
+    slabs: tuple
+    bores: tuple
+
+
+def jaw_features(profile: JawProfile, bands=None) -> JawFeatures:
+    """The primitives of the jaw `solids.jaw_solid(profile)` (bands None) or `sweep3d.swept3d_jaw` (bands: its
+    `bands_out`, (y0, y1, shapely material) per band) builds, in the profile's frame (mm).
+
+    The profile (or each band's material) over its Y range; the mount strip over base_width where that is wider
+    than the finger; per mount hole the bolt cylinder through everything and the counterbore from the -Y face to
+    cbore_depth (the faces of `solids.jaw_solid`)."""
+    if not isinstance(profile, JawProfile):
+        raise ValueError(f"profile must be a JawProfile, got {type(profile).__name__}")
+    half = profile.width / 2
+    if bands is None:
+        slabs = [Slab(profile.polygon, profile.arcs, -half, half)]
+    else:
+        slabs = [Slab(poly, tip_arcs(poly, profile.teeth), float(y0), float(y1))
+                 for y0, y1, material in bands for poly in getattr(material, "geoms", [material])
+                 if isinstance(poly, Polygon) and not poly.is_empty]
+    face = max(profile.width, profile.base_width) / 2  # the -Y face the counterbores are machined from
+    if profile.base_width > profile.width:
+        slabs.append(Slab(box(*profile.mount), (), -face, face))
+    bores = []
+    for hole in profile.holes:
+        centre = (float(hole.centre[0]), float(hole.centre[1]))
+        bores.append(Bore(centre, hole.diameter / 2, -face - 1.0, face + 1.0))
+        bores.append(Bore(centre, hole.cbore_diameter / 2, -face - 1.0, -face + hole.cbore_depth))
+    return JawFeatures(tuple(slabs), tuple(bores))
+
+
+# ------------------------------------------------------------------------------------------- ring edges
+def _arc_circles(ring: np.ndarray, bulges: np.ndarray) -> tuple:
+    """(centres (n, 2), radii (n,)) of the circle each segment k (ring[k] -> ring[k+1]) follows by its DXF bulge
+    b = tan(angle / 4) (counter-clockwise for b > 0); NaN where b = 0. The centre lies left of the chord at
+    c (1 - b²) / (4 b) from its midpoint, the radius is c (1 + b²) / (4 b) (c the chord length)."""
+    nxt = np.roll(ring, -1, axis=0)
+    chord = nxt - ring
+    length = np.hypot(*chord.T)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        left = np.column_stack([-chord[:, 1], chord[:, 0]]) / length[:, None]
+        offset = length * (1 - bulges**2) / (4 * bulges)
+        radii = length * (1 + bulges**2) / (4 * np.abs(bulges))
+        centres = (ring + nxt) / 2 + left * offset[:, None]
+    none = bulges == 0
+    centres[none], radii[none] = np.nan, np.nan
+    return centres, radii
+
+
+def _turns(ring: np.ndarray) -> np.ndarray:
+    """Turning angle (rad, >= 0) at each vertex of a closed ring (n, 2)."""
+    into = ring - np.roll(ring, 1, axis=0)
+    out = np.roll(ring, -1, axis=0) - ring
+    cross = into[:, 0] * out[:, 1] - into[:, 1] * out[:, 0]
+    dot = (into * out).sum(axis=1)
+    return np.abs(np.arctan2(cross, dot))
+
+
+def without_tiny_edges(ring: np.ndarray, bulges: np.ndarray) -> tuple:
+    """(ring, bulges) without the segments shorter than MIN_EDGE (mm) and their first vertices: the segment before
+    keeps its bulge and ends at the next vertex kept (moved by < MIN_EDGE)."""
+    length = np.hypot(*(np.roll(ring, -1, axis=0) - ring).T)
+    keep = length >= MIN_EDGE
+    return ring[keep], bulges[keep]
+
+
+def ring_pieces(ring: np.ndarray, bulges: np.ndarray) -> list:
+    """The edges of a closed ring (n, 2) (mm; bulges (n,) per segment) as pieces, in order:
+    ("arc", i, j, centre, radius) for a run of segments i..j-1 on one circle (counter-clockwise for b > 0),
+    ("spline", i, j) for a sampled run (>= MIN_RUN segments <= SAMPLED_MAX long turning <= SMOOTH_TURN at each
+    inner vertex), ("line", i, i + 1) otherwise; indices mod n, vertex j of one piece the first of the next."""
+    n = len(ring)
+    centres, radii = _arc_circles(ring, bulges)
+    length = np.hypot(*(np.roll(ring, -1, axis=0) - ring).T)
+    turns = _turns(ring)
+    kind = np.where(bulges != 0, 0, np.where(length <= SAMPLED_MAX, 1, 2))  # 0 arc, 1 short line, 2 long line
+
+    def joins(k: int) -> bool:
+        """Whether segment k continues the run of segment k - 1 (same circle, or both sampled and smooth)."""
+        a, b = (k - 1) % n, k
+        if kind[a] != kind[b] or kind[b] == 2:
+            return False
+        if kind[b] == 0:
+            return bool(np.hypot(*(centres[a] - centres[b])) <= 1e-6 * max(1.0, radii[b])
+                        and abs(radii[a] - radii[b]) <= 1e-6 * max(1.0, radii[b])
+                        and np.sign(bulges[a]) == np.sign(bulges[b]))
+        return bool(turns[b] <= SMOOTH_TURN)
+
+    starts = [k for k in range(n) if not joins(k)]
+    if not starts:  # one closed run: split it in two
+        starts = [0, n // 2]
+    pieces = []
+    for s, e in zip(starts, starts[1:] + [starts[0] + n]):
+        count = e - s
+        if kind[s] == 0:
+            # a run of arcs longer than a half turn is split, so that each arc is defined by three points
+            parts = max(1, math.ceil(float(np.sum(4 * np.arctan(np.abs(bulges[[(s + m) % n for m in
+                                                                               range(count)]])))) / 3.0))
+            bounds = [s + round(count * p / parts) for p in range(parts + 1)]
+            pieces += [("arc", a, b, centres[s % n], float(radii[s % n])) for a, b in zip(bounds, bounds[1:])
+                       if b > a]
+        elif kind[s] == 1 and count >= MIN_RUN:
+            pieces.append(("spline", s, e))
+        else:
+            pieces += [("line", k, k + 1) for k in range(s, e)]
+    return pieces
+
+
+# ------------------------------------------------------------------------------------------- OCP solid
+def available() -> bool:
+    """Whether OCP (the `[cad]` extra) is installed, without importing it."""
+    import importlib.util
+
+    return importlib.util.find_spec("OCP") is not None
+
+
+#: what `jawgen design` says once when OCP is missing
+SKIPPED = "STEP files skipped: they need OCP (pip install -e '.[cad]')"
+
+
+def _ocp():
+    step_mesh.require_ocp("writing STEP files")
+
+
+def _fitted_spline(points: np.ndarray, fit_tol: float):
+    """A Geom_BSplineCurve through points (k, 3) (mm) from first to last, every point within fit_tol of it, or
+    None when the approximation misses that or fit_tol is None (the caller then writes lines)."""
+    if fit_tol is None:
+        return None
+    from OCP.GeomAbs import GeomAbs_C2
+    from OCP.GeomAPI import GeomAPI_PointsToBSpline, GeomAPI_ProjectPointOnCurve
+    from OCP.collections import Array1_gp_Pnt
+    from OCP.gp import gp_Pnt
+
+    array = Array1_gp_Pnt(1, len(points))
+    for i, p in enumerate(points.tolist(), start=1):
+        array.SetValue(i, gp_Pnt(*p))
+    try:
+        fit = GeomAPI_PointsToBSpline(array, 3, 8, GeomAbs_C2, fit_tol / 4)
+    except Exception:  # noqa: BLE001 - OCCT raises Standard_Failure subclasses when it cannot approximate
+        return None
+    if not fit.IsDone():
+        return None
+    curve = fit.Curve()
+    ends = (curve.Value(curve.FirstParameter()), curve.Value(curve.LastParameter()))
+    if any(e.Distance(gp_Pnt(*points[k])) > 1e-9 for e, k in zip(ends, (0, -1))):
+        return None
+    for p in points[1:-1].tolist():
+        projection = GeomAPI_ProjectPointOnCurve(gp_Pnt(*p), curve)
+        if projection.NbPoints() == 0 or projection.LowerDistance() > fit_tol:
+            return None
+    return curve
+
+
+def _wire(ring: np.ndarray, bulges: np.ndarray, y: float, fit_tol: float):
+    """The OCP wire of a closed XZ ring (n, 2) at height y (mm), edges as `ring_pieces` gives them."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeEdge, BRepBuilderAPI_MakeVertex, BRepBuilderAPI_MakeWire
+    from OCP.GC import GC_MakeArcOfCircle
+    from OCP.gp import gp_Pnt
+
+    ring, bulges = without_tiny_edges(ring, bulges)
+    n = len(ring)
+    xyz = np.column_stack([ring[:, 0], np.full(n, y), ring[:, 1]])
+    vertices = {}
+
+    def vertex(k: int):
+        k %= n
+        if k not in vertices:
+            vertices[k] = BRepBuilderAPI_MakeVertex(gp_Pnt(*xyz[k])).Vertex()
+        return vertices[k]
+
+    wire = BRepBuilderAPI_MakeWire()
+    for piece in ring_pieces(ring, bulges):
+        kind, i, j = piece[:3]
+        if kind == "arc":
+            centre, radius = piece[3], piece[4]
+            a0 = math.atan2(ring[i % n, 1] - centre[1], ring[i % n, 0] - centre[0])
+            sweep = float(np.sum(4 * np.arctan(bulges[[k % n for k in range(i, j)]])))
+            mid = (centre[0] + radius * math.cos(a0 + sweep / 2), y, centre[1] + radius * math.sin(a0 + sweep / 2))
+            curve = GC_MakeArcOfCircle(gp_Pnt(*xyz[i % n]), gp_Pnt(*mid), gp_Pnt(*xyz[j % n])).Value()
+            wire.Add(BRepBuilderAPI_MakeEdge(curve, vertex(i), vertex(j)).Edge())
+            continue
+        if kind == "spline":
+            curve = _fitted_spline(xyz[[k % n for k in range(i, j + 1)]], fit_tol)
+            if curve is not None:
+                wire.Add(BRepBuilderAPI_MakeEdge(curve, vertex(i), vertex(j)).Edge())
+                continue
+        for k in range(i, j):  # lines (and a run the B-spline could not follow within fit_tol)
+            wire.Add(BRepBuilderAPI_MakeEdge(vertex(k), vertex(k + 1)).Edge())
+    if not wire.IsDone():
+        raise RuntimeError("STEP: a profile ring did not close into a wire (please report this jaw)")
+    return wire.Wire()
+
+
+def _slab_solid(slab: Slab, fit_tol: float):
+    """The prism of one slab: its polygon's face at y0 swept by y1 - y0 along +Y."""
+    from OCP.BRepBuilderAPI import BRepBuilderAPI_MakeFace
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakePrism
+    from OCP.gp import gp_Vec
+
+    polygon = orient(slab.polygon, 1.0)  # exterior counter-clockwise in (x, z), interiors clockwise
+    exterior = np.asarray(polygon.exterior.coords)[:-1]
+    maker = BRepBuilderAPI_MakeFace(_wire(exterior, segment_bulges(polygon, slab.arcs), slab.y0, fit_tol), True)
+    for interior in polygon.interiors:
+        ring = np.asarray(interior.coords)[:-1]
+        maker.Add(_wire(ring, np.zeros(len(ring)), slab.y0, fit_tol))
+    face = maker.Face()
+    return BRepPrimAPI_MakePrism(face, gp_Vec(0.0, slab.y1 - slab.y0, 0.0)).Shape()
+
+
+def _bore_solid(bore: Bore):
+    from OCP.BRepPrimAPI import BRepPrimAPI_MakeCylinder
+    from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt
+
+    axis = gp_Ax2(gp_Pnt(bore.centre[0], bore.y0, bore.centre[1]), gp_Dir(0.0, 1.0, 0.0))
+    return BRepPrimAPI_MakeCylinder(axis, bore.radius, bore.y1 - bore.y0).Shape()
+
+
+def _boolean(kind, arguments: list, tools: list):
+    """The fuse or cut (kind: BRepAlgoAPI_Fuse or _Cut) of the argument shapes with the tool shapes."""
+    from OCP.collections import List_TopoDS_Shape
+
+    args, tls = List_TopoDS_Shape(), List_TopoDS_Shape()
+    for s in arguments:
+        args.Append(s)
+    for s in tools:
+        tls.Append(s)
+    op = kind()
+    op.SetArguments(args)
+    op.SetTools(tls)
+    op.Build()
+    if not op.IsDone():
+        raise RuntimeError("STEP: a boolean of the jaw's features failed (please report this jaw)")
+    return op.Shape()
+
+
+def _solid(features: JawFeatures, fit_tol):
+    """(solid or None, number of solids, valid) of the features, B-splines fitted within fit_tol (None: lines)."""
+    from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut, BRepAlgoAPI_Fuse
+    from OCP.BRepCheck import BRepCheck_Analyzer
+    from OCP.ShapeUpgrade import ShapeUpgrade_UnifySameDomain
+    from OCP.TopAbs import TopAbs_SOLID
+    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopoDS import TopoDS
+
+    prisms = [_slab_solid(s, fit_tol) for s in features.slabs]
+    shape = prisms[0] if len(prisms) == 1 else _boolean(BRepAlgoAPI_Fuse, prisms[:1], prisms[1:])
+    if features.bores:
+        shape = _boolean(BRepAlgoAPI_Cut, [shape], [_bore_solid(b) for b in features.bores])
+    unify = ShapeUpgrade_UnifySameDomain(shape, True, True, False)
+    unify.Build()
+    solids = []
+    explorer = TopExp_Explorer(unify.Shape(), TopAbs_SOLID)
+    while explorer.More():
+        solids.append(TopoDS.Solid(explorer.Current()))
+        explorer.Next()
+    valid = len(solids) == 1 and BRepCheck_Analyzer(solids[0]).IsValid()
+    return (solids[0] if valid else None), len(solids), valid
+
+
+def step_shape(features: JawFeatures, fit_tol: float | None = FIT_TOL):
+    """One OCP solid (TopoDS_Solid, mm) of the features: the fused slab prisms minus the bore cylinders, coplanar
+    and co-cylindrical faces merged. Sampled runs are B-splines within fit_tol (mm); should that solid not pass
+    BRepCheck, or fit_tol be None, they are written as the profile's lines (still exactly the DXF's geometry).
+    Raises RuntimeError when the result is not one valid solid."""
+    _ocp()
+    if not features.slabs:
+        raise ValueError("STEP: the jaw has no material (no slab)")
+    for tol in ((fit_tol, None) if fit_tol is not None else (None,)):
+        solid, count, valid = _solid(features, tol)
+        if valid:
+            return solid
+    raise RuntimeError(f"STEP: the jaw's features give {count} solid(s), valid: {valid} (please report this jaw)")
+
+
+def _fixed_header(text: str, name: str) -> str:
+    """The STEP text with FILE_NAME's name and time stamp fixed: name, and source_date() (SOURCE_DATE_EPOCH or
+    1970-01-01T00:00:00, never the clock); and the PRODUCT named name (OCCT appends a counter of the process's
+    writes)."""
+    stamp = source_date().strftime("%Y-%m-%dT%H:%M:%S")
+    text, found = re.subn(r"FILE_NAME\('(?:[^']|'')*','[^']*'", f"FILE_NAME('{name}','{stamp}'", text, count=1)
+    text, named = re.subn(r"PRODUCT\('[^']*','[^']*'", f"PRODUCT('{name}','{name}'", text, count=1)
+    if not (found and named):
+        raise RuntimeError("STEP: the writer's output has no FILE_NAME or PRODUCT (an OCP change?)")
+    return text
+
+
+def step_bytes(shape, name: str = "jaw") -> bytes:
+    """AP214 STEP text (bytes, millimetres) of an OCP shape; product and file name `name`; deterministic."""
+    _ocp()
+    from OCP.IFSelect import IFSelect_RetDone
+    from OCP.Interface import Interface_Static
+    from OCP.STEPControl import STEPControl_AsIs, STEPControl_Writer
+
+    writer = STEPControl_Writer()
+    Interface_Static.SetCVal_s("write.step.schema", STEP_SCHEMA)
+    Interface_Static.SetCVal_s("write.step.unit", "MM")
+    Interface_Static.SetCVal_s("write.step.product.name", name)
+    if writer.Transfer(shape, STEPControl_AsIs) != IFSelect_RetDone:
+        raise RuntimeError("STEP: OCP could not transfer the jaw solid")
+    with tempfile.TemporaryDirectory(prefix="jawgen-step-") as tmp:
+        path = Path(tmp) / "jaw.step"
+        if writer.Write(str(path)) != IFSelect_RetDone:
+            raise RuntimeError("STEP: OCP could not write the file")
+        text = path.read_text(encoding="utf-8")
+    return _fixed_header(text, name).encode("utf-8")
+
+
+def write_step(path, features: JawFeatures, *, fit_tol: float = FIT_TOL) -> Path:
+    """Write the STEP file of a jaw's features to exactly path (the product named after the file)."""
+    path = Path(path)
+    path.write_bytes(step_bytes(step_shape(features, fit_tol), path.stem))
+    return path
+
