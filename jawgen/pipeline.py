@@ -16,6 +16,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .drawing import design_id
 from .part import Part
 
 __all__ = ["RunResult", "run", "write_json", "atomic_output"]
@@ -197,6 +198,16 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
             robustness.pop("_for", None)
             doc["robust"] = bool(robustness["robust"])
             doc["robustness"] = robustness
+        if d.feasible:
+            doc["design_id"] = design_id(doc)
+        drawings = []
+        if d.feasible and result.checks is not None and result.checks.ok and getattr(result, "jaws", None):
+            from .drawing import write_drawings
+            t = time.perf_counter()
+            drawings = write_drawings(d, tmp, result.jaws, doc)   # the shop's PDFs, listed with the jaw files
+            result.files += drawings
+            doc["files"] = sorted(doc["files"] + drawings)
+            timings["drawings"] = time.perf_counter() - t
         write_json(tmp / "design.json", doc)
         result.files.append("design.json")
         if verify and d.feasible:
@@ -211,7 +222,8 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
         if report:
             from .report import write_report
             t = time.perf_counter()
-            result.files += write_report(d, tmp, checks=result.checks, jaws=getattr(result, "jaws", None))
+            result.files += write_report(d, tmp, checks=result.checks, jaws=getattr(result, "jaws", None),
+                                         drawings=drawings)
             timings["report"] = time.perf_counter() - t
     ok = d.feasible and (result.checks is None or result.checks.ok) and not result.messages
     result.exit_code = 0 if ok else 1

@@ -28,7 +28,8 @@ import numpy as np
 from .mechanics.heights import disc_contact, pose
 
 __all__ = ["REPORT_FILES", "write_report", "report_html", "chosen_candidate", "key_angles", "grasp_scene",
-           "animation_scenes", "target_scenes", "profile_xsign", "jaw_gaps", "STRIP_STYLES"]
+           "animation_scenes", "target_scenes", "profile_xsign", "jaw_gaps", "jaw_view", "jaw_table_rows",
+           "STRIP_STYLES"]
 
 #: the files write_report writes, relative to out_dir
 REPORT_FILES = ("report.html", "grasp.gif")
@@ -614,6 +615,12 @@ def _alternatives_section(design, dd) -> str:
 
 
 def _jaw_table(profile, xs, scale, units) -> str:
+    return _table(*jaw_table_rows(profile, xs, scale, units))
+
+
+def jaw_table_rows(profile, xs: float, scale: float, units: str) -> tuple:
+    """(headers, rows) of a jaw's feature table: tip centres and radii, holes, extent, size, tool radius and
+    clearance as coordinates from the datum (part units, x times xs; also mm when the unit is not mm)."""
     dec = {"mm": 2, "cm": 3, "in": 4, "m": 5}.get(units, 3)
     f = lambda v: f"{v / scale:.{dec}f}"
     mm = units != "mm"
@@ -645,10 +652,23 @@ def _jaw_table(profile, xs, scale, units) -> str:
     rows.append(["clearance", "", "", f"{f(profile.clearance)}: jaw to part away from the tips"]
                 + (["", ""] if mm else []))
     heads = ["feature", f"x ({units})", f"z ({units})", "note"] + (["x (mm)", "z (mm)"] if mm else [])
-    return _table(heads, rows)
+    return heads, rows
 
 
-def _drawings_section(design, jaws) -> str:
+def jaw_view(design, profile, style: str) -> dict:
+    """How a jaw profile is drawn for the user: {"side": the jaw as the user names it ("right"/"left", the jaw
+    files' side), "tips": "A, B" or "A′, B′", "title", "xsign" (profile x → display x), "open_dir" (display x from
+    the body towards the part), "drawing": its PDF's name, drawing_<side>_<style>.pdf}."""
+    cside = _profile_side(profile, design)
+    side = _physical_side(design, cside)
+    tips = "A, B" if cside == "right" else "A′, B′"
+    return {"side": side, "tips": tips, "title": f"{side} jaw ({tips}), style “{style}”, {design.part.units}",
+            "xsign": profile_xsign(profile, design) * _sign(design),
+            "open_dir": (-1.0 if cside == "right" else 1.0) * _sign(design),
+            "drawing": f"drawing_{side}_{style}.pdf"}
+
+
+def _drawings_section(design, jaws, drawings=()) -> str:
     if not jaws:
         return "<p>No jaw profiles were given (jaws not built): only the tip positions above apply.</p>"
     from . import plots
@@ -658,14 +678,13 @@ def _drawings_section(design, jaws) -> str:
     order = {s: i for i, s in enumerate(STRIP_STYLES)}
     for (side, st), prof in sorted(jaws.items(), key=lambda kv: (order.get(kv[0][1], 9), kv[0][0] != "right",
                                                                  kv[0])):
-        xs_prof = profile_xsign(prof, design)           # profile → canonical
-        cside = _profile_side(prof, design)
-        xs = xs_prof * _sign(design)                     # profile → display
-        tips = "A, B" if cside == "right" else "A′, B′"
-        title = f"{_physical_side(design, cside)} jaw ({tips}), style “{st}”, {u}"
-        open_dir = (-1.0 if cside == "right" else 1.0) * _sign(design)
-        fig = plots.jaw_drawing_figure(prof, scale=sc, units=u, xsign=xs, open_dir=open_dir, title=title)
+        view = jaw_view(design, prof, st)
+        xs, title = view["xsign"], view["title"]
+        fig = plots.jaw_drawing_figure(prof, scale=sc, units=u, xsign=xs, open_dir=view["open_dir"], title=title)
         out.append(f"<h3>{_e(title)}</h3>")
+        if view["drawing"] in drawings:
+            out.append(f'<p><a href="{_e(view["drawing"])}">{_e(view["drawing"])}</a>: the drawing for the shop '
+                       "(A4, title block, tip table)</p>")
         out.append(_img(plots.figure_png(fig), f"dimensioned drawing: {title}"))
         out.append(_jaw_table(prof, xs, sc, u))
     out.append('<p class="caption">Profiles in the XZ plane, extruded along Y. Datum x = 0: where the jaw\'s first tip '
@@ -675,8 +694,9 @@ def _drawings_section(design, jaws) -> str:
 
 
 # ------------------------------------------------------------------------------------------------ report
-def report_html(design, checks=None, jaws=None, gif: bytes | None = None) -> str:
-    """The report as one self-contained HTML string (see the module docstring); `gif` embeds the animation."""
+def report_html(design, checks=None, jaws=None, gif: bytes | None = None, drawings=()) -> str:
+    """The report as one self-contained HTML string (see the module docstring); `gif` embeds the animation;
+    drawings: names of the shop drawings (PDF) beside it, linked from the jaw drawings."""
     dd = design.to_dict()
     p = design.part
     u = p.units
@@ -720,7 +740,7 @@ def report_html(design, checks=None, jaws=None, gif: bytes | None = None) -> str
                         '<p class="caption">The same motion as grasp.gif: the jaws close in (a symmetric parallel '
                         "gripper, the part at rest), the part turns from θ = 0 to θd, and is held.</p>")
         secs.append('<h2 id="design">Design numbers and margins</h2>' + _numbers_section(design, dd))
-        secs.append('<h2 id="jaws">Jaw drawings</h2>' + _drawings_section(design, jaws))
+        secs.append('<h2 id="jaws">Jaw drawings</h2>' + _drawings_section(design, jaws, drawings))
         secs.append('<h2 id="checks">Checks</h2>' + _checks_section(design, checks))
         secs.append('<h2 id="alternatives">Ranked alternatives</h2>' + _alternatives_section(design, dd))
     elif gif is not None:
@@ -740,11 +760,12 @@ def _version() -> str:
     return __version__
 
 
-def write_report(design, out_dir, checks=None, jaws=None) -> list:
+def write_report(design, out_dir, checks=None, jaws=None, drawings=()) -> list:
     """Write report.html and grasp.gif into out_dir; returns the names written (relative to out_dir).
 
     design: jawgen.grasp.search.Design; checks: jawgen.checks.CheckReport or None; jaws: {(side, style): JawProfile}
-    or None.  For an infeasible design the animation shows the motion asked for (the part rolling to θd, no tips)."""
+    or None; drawings: names of the shop drawings written beside it (`jawgen.drawing`), which the report links.
+    For an infeasible design the animation shows the motion asked for (the part rolling to θd, no tips)."""
     from . import plots
 
     out = Path(out_dir)
@@ -756,6 +777,6 @@ def write_report(design, out_dir, checks=None, jaws=None) -> list:
         scenes, dur = target_scenes(design)
     bounds = plots.scene_bounds(scenes, margin=0.04, with_jaws=True)
     gif = plots.gif_bytes(scenes, bounds, durations=dur)
-    (out / "report.html").write_text(report_html(design, checks, jaws, gif), encoding="utf-8")
+    (out / "report.html").write_text(report_html(design, checks, jaws, gif, drawings), encoding="utf-8")
     (out / "grasp.gif").write_bytes(gif)
     return list(REPORT_FILES)

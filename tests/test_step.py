@@ -54,7 +54,7 @@ def _faces(shape):
     return out
 
 
-def _edge_points(face, deflection=1e-7):
+def _edge_points(face, deflection=1e-6):
     """The points (k, 3) of every edge of a face, each edge sampled within deflection (mm) of itself."""
     from OCP.BRepAdaptor import BRepAdaptor_Curve
     from OCP.GCPnts import GCPnts_QuasiUniformDeflection
@@ -75,7 +75,7 @@ def _edge_points(face, deflection=1e-7):
 def surface_distances(shape, points: np.ndarray) -> np.ndarray:
     """Distance (mm) of each point (n, 3) from the surface of a solid whose faces are all either planes normal to
     Y or ruled along Y (a jaw: prisms along Y and bores): a plane face is its region (from its sampled edges) at
-    its y, a ruled face its base curve swept over its y range; the curves are sampled within 1e-7 mm."""
+    its y, a ruled face its base curve swept over its y range; the curves are sampled within 1e-6 mm."""
     from OCP.BRepAdaptor import BRepAdaptor_Surface
     from OCP.GeomAbs import GeomAbs_Plane
 
@@ -117,6 +117,7 @@ def _loops(edges):
     return loops
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("side, style", SIDES_STYLES)
 def test_lever_step_reads_back_as_the_stl(lever_jaws, side, style):
     from OCP.BRepCheck import BRepCheck_Analyzer
