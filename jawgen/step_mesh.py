@@ -29,7 +29,8 @@ _INSTALL = "pip install -e '.[cad]'"
 
 
 def require_ocp(what: str):
-    """Import OCP (its messages on stdout limited to failures), or raise ModuleNotFoundError whose name says how to install it (what: what needs it)."""
+    """Import OCP (its messages on stdout limited to failures), or raise ModuleNotFoundError whose name says how
+    to install it (what: what needs it)."""
     try:
         from OCP.Message import Message, Message_Gravity
     except ModuleNotFoundError as exc:

@@ -1,5 +1,6 @@
 """Every public command through the CLI, as a user runs it (subprocesses): analyze, plot-graph, design, check,
 verify, poses; exit codes and output contracts (DESIGN.md)."""
+import importlib.util
 import json
 
 import pytest
@@ -54,6 +55,12 @@ def test_design_writes_contract_files(lever_out):
                 assert f"jaw_{side}_{style}.{ext}" in names
     assert {"design.json", "checks.json", "assembly.glb"} <= names
     d = json.loads((out / "design.json").read_text())
+    # the shop's files: a drawing per jaw (also with --no-report), STEP with the [cad] extra
+    for side in ("right", "left"):
+        for style in ("tips", "swept"):
+            assert f"drawing_{side}_{style}.pdf" in names and f"drawing_{side}_{style}.pdf" in d["files"]
+            if importlib.util.find_spec("OCP") is not None:
+                assert f"jaw_{side}_{style}.step" in names
     assert d["feasible"] is True and d["units"] == "cm"
     assert set(d["tips"]) == {"d_A", "d_A_prime", "d_B", "d_B_prime", "x_AB", "x_A_prime_B_prime"}
     for key in ("contacts", "contact_edges", "margins", "alternatives", "reasons"):

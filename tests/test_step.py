@@ -225,3 +225,7 @@ def test_step_part_gives_the_stls_stable_poses(tmp_path):
     part_cad, part_stl = jawgen.load_part(tmp_path / "boss-lever.toml"), jawgen.load_part(PARTS / "boss-lever.toml")
     assert np.allclose(part_cad.geometry.vertices, part_stl.geometry.vertices, atol=0.05)
     assert abs(part_cad.geometry.thickness - part_stl.geometry.thickness) < 0.05
+    # and on the command line: `jawgen poses` lists the STEP part's poses
+    from jawgen import cli
+
+    assert cli.main(["poses", str(tmp_path / "boss-lever.toml"), "--json"]) == 0
