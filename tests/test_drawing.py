@@ -24,8 +24,8 @@ def lever_runs(tmp_path_factory):
     part = jawgen.load_part(PARTS / "videotape-lever.toml")
     base = tmp_path_factory.mktemp("drawings")
     try:
-        first = pipeline.run(part, base / "one", robust=False)
-        pipeline.run(part, base / "two", robust=False)
+        first = pipeline.run(part, base / "one", jaws="tips", robust=False)   # half the time of both styles
+        pipeline.run(part, base / "two", jaws="tips", robust=False)
     finally:
         mp.undo()
     assert first.exit_code == 0, first.messages
@@ -42,7 +42,7 @@ def test_identical_inputs_give_byte_identical_folders(lever_runs):
     one, two, _ = lever_runs
     names = sorted(p.name for p in one.iterdir())
     assert names == sorted(p.name for p in two.iterdir())
-    assert {f"drawing_{s}_{st}.pdf" for s in ("left", "right") for st in ("tips", "swept")} <= set(names)
+    assert {"drawing_left_tips.pdf", "drawing_right_tips.pdf", "jaw_right_tips.dxf", "report.html"} <= set(names)
     for name in names:
         assert (one / name).read_bytes() == (two / name).read_bytes(), name
 

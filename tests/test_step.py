@@ -95,8 +95,10 @@ def surface_distances(shape, points: np.ndarray) -> np.ndarray:
         else:  # ruled along Y: its curves at constant y are its profile
             assert normal is None or abs(normal.Y()) < 1e-12, "a face neither normal nor parallel to Y"
             y0, y1 = ys.min(), ys.max()
-            flat = [e for e in edges if np.ptp(e[:, 1]) < 1e-9]
-            curve = shapely.MultiLineString([e[:, [0, 2]] for e in flat if len(e) > 1])
+            flat = [e[:, [0, 2]] for e in edges if np.ptp(e[:, 1]) < 1e-9 and len(e) > 1]
+            if not flat:
+                continue
+            curve = shapely.MultiLineString(flat)
             off = np.clip(points[:, 1], y0, y1) - points[:, 1]
             best = np.minimum(best, np.hypot(shapely.distance(xz, curve), off))
     return best
@@ -144,6 +146,22 @@ def test_lever_step_reads_back_as_the_stl(lever_jaws, side, style):
     text = (folder / f"{base}.step").read_text()
     assert "CIRCLE(" in text and "CYLINDRICAL_SURFACE(" in text and "B_SPLINE_CURVE" in text
     assert "AUTOMOTIVE_DESIGN" in text and "SI_UNIT(.MILLI.,.METRE.)" in text
+
+
+@pytest.mark.slow
+def test_step_of_a_jaw_cut_from_the_3d_sweep(tmp_path):
+    # the boss-lever's swept jaws follow its boss (--sweep 3d): a stack of bands along Y, one slab each
+    design = jawgen.design(jawgen.load_part(PARTS / "boss-lever.toml"))
+    built = build.build_and_check(design, tmp_path, styles=("swept",), sweep="3d")
+    assert built.checks.ok, built.failures
+    assert any(len(bands) > 1 for bands in built.bands.values())
+    for side in ("right", "left"):
+        base = f"jaw_{side}_swept"
+        shape = step_mesh.read_step_shape(tmp_path / f"{base}.step")
+        stl = trimesh.load(tmp_path / f"{base}.stl")
+        assert abs(_gk_volume(shape) / stl.volume - 1) < 1e-3
+        distances = surface_distances(shape, np.asarray(stl.vertices, dtype=np.float64))
+        assert distances.max() <= built.inputs[side].certified_error + 1e-5
 
 
 def test_step_header_time_comes_from_source_date_epoch(lever_jaws, monkeypatch):
