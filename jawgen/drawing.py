@@ -18,7 +18,7 @@ import os
 from pathlib import Path
 
 from . import report
-from .cad.export import source_date
+from .reproducible import source_date
 
 __all__ = ["A4_LANDSCAPE_IN", "design_id", "drawing_pdf", "write_drawings"]
 

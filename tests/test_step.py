@@ -167,7 +167,7 @@ def test_step_of_a_jaw_cut_from_the_3d_sweep(tmp_path):
 def test_step_header_time_comes_from_source_date_epoch(lever_jaws, monkeypatch):
     folder, built = lever_jaws
     text = (folder / "jaw_right_tips.step").read_text()
-    assert "FILE_NAME('jaw_right_tips','1970-01-01T00:00:00'" in text
+    assert "FILE_NAME('jaw_right_tips','2000-01-01T00:00:00'" in text  # reproducible.FIXED_EPOCH
     profile = built.profiles[("right", "tips")]
     shape = step.step_shape(step.jaw_features(profile))
     monkeypatch.setenv("SOURCE_DATE_EPOCH", "1766361600")

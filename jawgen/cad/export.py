@@ -11,9 +11,7 @@ random UUIDs into the file. DXF is built and written with ezdxf, one layer per D
 
 from __future__ import annotations
 
-import datetime
 import io
-import os
 import zipfile
 from collections import OrderedDict
 from contextlib import contextmanager
@@ -28,17 +26,6 @@ from ..reproducible import source_date
 from .profiles import segment_bulges
 
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
-
-
-def source_date() -> datetime.datetime:
-    """The date written into files (UTC): SOURCE_DATE_EPOCH (seconds since 1970, the reproducible-builds
-    convention) when set, else 1970-01-01 00:00:00 — never the clock, so identical input gives identical bytes."""
-    raw = os.environ.get("SOURCE_DATE_EPOCH", "").strip()
-    try:
-        seconds = int(raw) if raw else 0
-    except ValueError:
-        raise ValueError(f"SOURCE_DATE_EPOCH must be whole seconds since 1970-01-01 UTC, got {raw!r}") from None
-    return datetime.datetime.fromtimestamp(seconds, tz=datetime.timezone.utc)
 
 
 def _mesh(solid):

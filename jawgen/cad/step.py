@@ -14,7 +14,7 @@ into one OCP solid: each ring of a slab's polygon becomes a wire of edges, the s
 sampled sweep envelope) as B-spline curves through their vertices within `fit_tol` (the sweep's certified error),
 all other segments as lines; slabs are prisms fused into one solid, bores exact cylinders cut from it, and coplanar
 faces merged. `step_bytes` writes it as AP214 in millimetres; the header's time stamp comes from SOURCE_DATE_EPOCH
-(`export.source_date`), so identical input gives identical bytes.
+(`jawgen.reproducible.source_date`), so identical input gives identical bytes.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ from shapely.geometry import Polygon, box
 from shapely.geometry.polygon import orient
 
 from .. import step_mesh
-from .export import source_date
+from ..reproducible import source_date
 from .profiles import JawProfile, segment_bulges, tip_arcs
 
 __all__ = ["Slab", "Bore", "JawFeatures", "jaw_features", "step_shape", "step_bytes", "write_step", "available",
@@ -353,7 +353,7 @@ def step_shape(features: JawFeatures, fit_tol: float | None = FIT_TOL):
 
 def _fixed_header(text: str, name: str) -> str:
     """The STEP text with FILE_NAME's name and time stamp fixed: name, and source_date() (SOURCE_DATE_EPOCH or
-    1970-01-01T00:00:00, never the clock); and the PRODUCT named name (OCCT appends a counter of the process's
+    reproducible.FIXED_EPOCH, never the clock); and the PRODUCT named name (OCCT appends a counter of the process's
     writes)."""
     stamp = source_date().strftime("%Y-%m-%dT%H:%M:%S")
     text, found = re.subn(r"FILE_NAME\('(?:[^']|'')*','[^']*'", f"FILE_NAME('{name}','{stamp}'", text, count=1)
