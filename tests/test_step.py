@@ -247,3 +247,10 @@ def test_step_part_gives_the_stls_stable_poses(tmp_path):
     from jawgen import cli
 
     assert cli.main(["poses", str(tmp_path / "boss-lever.toml"), "--json"]) == 0
+
+
+def test_step_part_without_ocp_names_the_extra(tmp_path, monkeypatch):
+    (tmp_path / "part.step").write_text("ISO-10303-21;\n")
+    monkeypatch.setitem(__import__("sys").modules, "OCP.Message", None)  # as if OCP were not installed
+    with pytest.raises(ValueError, match=r"pip install -e '\.\[cad\]'"):
+        meshmod.load_mesh(tmp_path / "part.step")
