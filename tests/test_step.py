@@ -137,7 +137,9 @@ def test_lever_step_reads_back_as_the_stl(lever_jaws, side, style):
     assert solids == 1
     assert BRepCheck_Analyzer(shape).IsValid()
     stl = trimesh.load(folder / f"{base}.stl")
-    assert abs(_gk_volume(shape) / stl.volume - 1) < 1e-3
+    # the Done criterion is 0.1 %; measured <= 3e-5 (cylinders against 64-gons, arcs against chords): 1e-4 also
+    # catches B-splines that bulge between the profile's vertices
+    assert abs(_gk_volume(shape) / stl.volume - 1) < 1e-4
     # every STL vertex on the exact surface: within the B-spline fit (the sweep's certified error) and float32
     tol = built.inputs[side].certified_error + 1e-5
     distances = surface_distances(shape, np.asarray(stl.vertices, dtype=np.float64))

@@ -201,10 +201,14 @@ def _ocp():
 
 
 def _fitted_spline(points: np.ndarray, fit_tol: float):
-    """A Geom_BSplineCurve through points (k, 3) (mm) from first to last, every point within fit_tol of it, or
-    None when the approximation misses that or fit_tol is None (the caller then writes lines)."""
+    """A Geom_BSplineCurve through points (k, 3) (mm, in a plane y = const) from first to last, within fit_tol of
+    the polyline both ways: every point within fit_tol of the curve, and the curve (sampled 4 times a segment)
+    within fit_tol of the polyline, so the solid stays within fit_tol of the profile the checks measured. None
+    when the approximation misses that or fit_tol is None (the caller then splits the run or writes lines)."""
     if fit_tol is None:
         return None
+    import shapely
+
     from OCP.GeomAbs import GeomAbs_C2
     from OCP.GeomAPI import GeomAPI_PointsToBSpline, GeomAPI_ProjectPointOnCurve
     from OCP.collections import Array1_gp_Pnt
@@ -220,14 +224,32 @@ def _fitted_spline(points: np.ndarray, fit_tol: float):
     if not fit.IsDone():
         return None
     curve = fit.Curve()
-    ends = (curve.Value(curve.FirstParameter()), curve.Value(curve.LastParameter()))
-    if any(e.Distance(gp_Pnt(*points[k])) > 1e-9 for e, k in zip(ends, (0, -1))):
+    t0, t1 = curve.FirstParameter(), curve.LastParameter()
+    if any(curve.Value(t).Distance(gp_Pnt(*points[k])) > 1e-9 for t, k in ((t0, 0), (t1, -1))):
         return None
     for p in points[1:-1].tolist():
         projection = GeomAPI_ProjectPointOnCurve(gp_Pnt(*p), curve)
         if projection.NbPoints() == 0 or projection.LowerDistance() > fit_tol:
             return None
-    return curve
+    samples = [curve.Value(t) for t in np.linspace(t0, t1, 4 * (len(points) - 1) + 1).tolist()]
+    off = shapely.distance(shapely.points([(q.X(), q.Z()) for q in samples]),
+                           shapely.LineString(points[:, [0, 2]]))
+    return curve if float(off.max()) <= fit_tol else None
+
+
+def _spline_runs(points: np.ndarray, fit_tol: float, first: int) -> list:
+    """[(i, j, curve or None)] covering the run of points (k, 3) with ring indices first..first + k - 1: one
+    B-spline where `_fitted_spline` succeeds, else the run halved (while each half keeps MIN_RUN segments), else
+    lines (curve None)."""
+    curve = _fitted_spline(points, fit_tol)
+    last = first + len(points) - 1
+    if curve is not None:
+        return [(first, last, curve)]
+    if fit_tol is None or len(points) - 1 < 2 * MIN_RUN:
+        return [(first, last, None)]
+    mid = (len(points) - 1) // 2
+    return (_spline_runs(points[:mid + 1], fit_tol, first)
+            + _spline_runs(points[mid:], fit_tol, first + mid))
 
 
 def _wire(ring: np.ndarray, bulges: np.ndarray, y: float, fit_tol: float):
@@ -258,13 +280,14 @@ def _wire(ring: np.ndarray, bulges: np.ndarray, y: float, fit_tol: float):
             curve = GC_MakeArcOfCircle(gp_Pnt(*xyz[i % n]), gp_Pnt(*mid), gp_Pnt(*xyz[j % n])).Value()
             wire.Add(BRepBuilderAPI_MakeEdge(curve, vertex(i), vertex(j)).Edge())
             continue
-        if kind == "spline":
-            curve = _fitted_spline(xyz[[k % n for k in range(i, j + 1)]], fit_tol)
+        runs = (_spline_runs(xyz[[k % n for k in range(i, j + 1)]], fit_tol, i) if kind == "spline"
+                else [(i, j, None)])
+        for a, b, curve in runs:
             if curve is not None:
-                wire.Add(BRepBuilderAPI_MakeEdge(curve, vertex(i), vertex(j)).Edge())
+                wire.Add(BRepBuilderAPI_MakeEdge(curve, vertex(a), vertex(b)).Edge())
                 continue
-        for k in range(i, j):  # lines (and a run the B-spline could not follow within fit_tol)
-            wire.Add(BRepBuilderAPI_MakeEdge(vertex(k), vertex(k + 1)).Edge())
+            for k in range(a, b):  # lines (and runs no B-spline follows within fit_tol)
+                wire.Add(BRepBuilderAPI_MakeEdge(vertex(k), vertex(k + 1)).Edge())
     if not wire.IsDone():
         raise RuntimeError("STEP: a profile ring did not close into a wire (please report this jaw)")
     return wire.Wire()
