@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import importlib.util
 import math
+import os
 
 import numpy as np
 import pytest
@@ -18,6 +19,8 @@ from jawgen import step_mesh
 from jawgen.cad import build, step
 from tests.conftest import PARTS, ROOT
 
+if importlib.util.find_spec("OCP") is None and os.environ.get("CI") == "true":
+    pytest.fail("the STEP tests must run in CI: install OCP with pip install -e '.[test,cad]'", pytrace=False)
 OCP = pytest.importorskip("OCP", reason="STEP tests need OCP: pip install -e '.[cad]'")
 
 SIDES_STYLES = [(side, style) for style in ("tips", "swept") for side in ("right", "left")]
