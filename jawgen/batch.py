@@ -147,7 +147,7 @@ def _load_all(paths: list[Path]) -> tuple[list, list[BatchRow]]:
     for path in paths:
         t0 = time.perf_counter()
         try:
-            part = load_part(path)
+            part = load_part(path, confine_mesh=True)  # a folder of part files may come from anyone
         except (ValueError, OSError) as exc:  # PartError is a ValueError (so is a mesh the loader rejects)
             bad.append(_bad_input_row(path, path.stem, str(exc), t0))
             continue

@@ -27,6 +27,7 @@ Conventions (see docs/meshes.md for the full statement):
 
 from __future__ import annotations
 
+import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,6 +35,8 @@ from pathlib import Path
 import numpy as np
 import trimesh
 from scipy.spatial import ConvexHull, QhullError
+
+from .part import UNITS_MM, PartError
 
 __all__ = [
     "MassProperties",
@@ -46,6 +49,12 @@ __all__ = [
     "planar_problem",
     "posed_mesh",
     "hull_tolerance",
+    "Repair",
+    "repair_mesh",
+    "load_mesh_repaired",
+    "MeshInput",
+    "mesh_input",
+    "pose_groups",
 ]
 
 # Relative tolerance (times the bounding-box diagonal) for coplanarity, collinearity and strict insideness.
@@ -167,6 +176,16 @@ def load_mesh(path: str | os.PathLike, scale: float = 1.0, use_hull: bool = Fals
     Raises ValueError (naming the part file's `mesh` field) when the file is missing, unreadable, empty,
     not watertight (unless use_hull) or encloses no volume.
     """
+    return load_mesh_repaired(path, scale=scale, use_hull=use_hull, repair=False)[0]
+
+
+def load_mesh_repaired(path: str | os.PathLike, scale: float = 1.0, use_hull: bool = False,
+                       repair: bool = False, max_change: float = 0.05) -> tuple[trimesh.Trimesh, Repair | None]:
+    """`load_mesh`, and with `repair` a mesh that is not watertight is repaired (`repair_mesh`) instead of refused.
+
+    Returns (mesh, the Repair made or None); the other arguments and errors are `load_mesh`'s (a repair that
+    fails or changes the mesh by more than `max_change` is a ValueError naming `mesh`, with the numbers).
+    """
     scale = _positive_finite(scale, "scale", "give the mesh's units as millimetres per unit, e.g. 25.4 for inches")
     path = Path(path)
     try:
@@ -202,15 +221,19 @@ def load_mesh(path: str | os.PathLike, scale: float = 1.0, use_hull: bool = Fals
 
     mesh = trimesh.Trimesh(vertices=np.asarray(loaded.vertices, dtype=np.float64) * scale,
                            faces=np.asarray(loaded.faces), process=True)
+    made = None
     if use_hull:
         try:
             mesh = _hull_mesh(mesh.vertices)
         except ValueError as exc:
             raise ValueError(f"mesh: {path.name!r}: {exc}") from exc
+    elif not mesh.is_watertight and repair:
+        mesh, made = repair_mesh(mesh, max_change=max_change, name=path.name)
     elif not mesh.is_watertight:
         raise ValueError(
-            f"mesh: {path.name!r} is not watertight (it has holes or open edges); repair it, or set "
-            "`use_hull = true` to use its convex hull"
+            f"mesh: {path.name!r} is not watertight ({_open_edges(mesh)} open edges); set `repair = true` "
+            "(`--repair` on the command line: pymeshfix closes the holes and reports what it changed), repair "
+            "it in CAD, or set `use_hull = true` to use its convex hull"
         )
     if not mesh.is_winding_consistent:
         # a flipped triangle makes the volume and the COM wrong without any other sign: repair, or refuse
@@ -225,7 +248,76 @@ def load_mesh(path: str | os.PathLike, scale: float = 1.0, use_hull: bool = Fals
         raise ValueError(
             f"mesh: {path.name!r} encloses no volume ({mesh.volume:.3g} mm^3); give a closed solid, not a sheet"
         )
-    return mesh
+    return mesh, made
+
+
+@dataclass(frozen=True)
+class Repair:
+    """What `repair_mesh` changed. Volumes in mm^3 (an open mesh's volume is the divergence-theorem sum over
+    its triangles, exact when the holes are small); bodies are edge-connected components."""
+
+    open_edges_before: int
+    open_edges_after: int
+    bodies_before: int
+    bodies_dropped: int
+    triangles_before: int
+    triangles_after: int
+    volume_before: float
+    volume_after: float
+
+    def describe(self) -> str:
+        return (f"closed {self.open_edges_before - self.open_edges_after} of {self.open_edges_before} open edges, "
+                f"dropped {self.bodies_dropped} of {self.bodies_before} bodies, kept {self.triangles_after} of "
+                f"{self.triangles_before} triangles (as re-triangulated), volume {self.volume_before:.6g} -> "
+                f"{self.volume_after:.6g} mm^3")
+
+
+def _open_edges(mesh: trimesh.Trimesh) -> int:
+    """Edges used by exactly one triangle (a hole's rim)."""
+    return int(np.count_nonzero(np.bincount(mesh.edges_unique_inverse) == 1))
+
+
+def repair_mesh(mesh: trimesh.Trimesh, max_change: float = 0.05, name: str = "the mesh"
+                ) -> tuple[trimesh.Trimesh, Repair]:
+    """Close the holes of a mesh that is not watertight, body by body, with pymeshfix (MeshFix, Attene 2010).
+
+    Each edge-connected body that is not watertight is repaired on its own (MeshFix keeps one component, so
+    repairing the whole at once would drop every other body); a body that does not come back watertight is
+    dropped. Refused (ValueError naming `mesh`, with the numbers) when the repair drops a body, or changes the
+    volume or the triangle count by more than `max_change` (a fraction): a repair that large is guessing the
+    part. Returns (the repaired mesh, mm; the Repair). Needs pymeshfix: pip install -e '.[mesh]'.
+    """
+    try:
+        import pymeshfix
+    except ImportError:
+        raise ValueError(f"mesh: repairing {name!r} needs pymeshfix: pip install -e '.[mesh]' (in a source tree) "
+                         "or pip install 'jawgen[mesh]'; or set `use_hull = true`") from None
+    bodies = mesh.split(only_watertight=False)
+    kept, dropped = [], 0
+    for body in bodies:
+        if body.is_watertight:
+            kept.append(body)
+            continue
+        fix = pymeshfix.MeshFix(np.asarray(body.vertices, float), np.asarray(body.faces, np.int32))
+        fix.repair()
+        fixed = trimesh.Trimesh(vertices=np.asarray(fix.points), faces=np.asarray(fix.faces), process=True)
+        if len(fixed.faces) and fixed.is_watertight:
+            kept.append(fixed)
+        else:
+            dropped += 1
+    repaired = trimesh.util.concatenate(kept) if kept else trimesh.Trimesh()
+    made = Repair(
+        open_edges_before=_open_edges(mesh), open_edges_after=_open_edges(repaired) if kept else 0,
+        bodies_before=len(bodies), bodies_dropped=dropped, triangles_before=len(mesh.faces),
+        triangles_after=len(repaired.faces), volume_before=abs(float(mesh.volume)),
+        volume_after=abs(float(repaired.volume)) if kept else 0.0)
+    volume_change = abs(made.volume_after - made.volume_before) / max(made.volume_before, 1e-300)
+    triangle_change = abs(made.triangles_after - made.triangles_before) / made.triangles_before
+    if dropped or not kept or volume_change > max_change or triangle_change > max_change:
+        raise ValueError(f"mesh: the repair of {name!r} changes it too much to trust ({made.describe()}; "
+                         f"allowed: no body dropped, volume and triangles within {max_change:.0%}); repair it in "
+                         "CAD, or set `use_hull = true` to use its convex hull")
+    return repaired, made
 
 
 def _hull_mesh(vertices: np.ndarray) -> trimesh.Trimesh:
@@ -336,83 +428,68 @@ def _merged_facets(vertices: np.ndarray) -> _Facets:
     normals = weighted / np.linalg.norm(weighted, axis=1, keepdims=True)
     offsets = (points @ normals.T).max(axis=0)
 
-    counts = np.bincount(triangle_facet, minlength=n_facets)
-    by_facet = np.argsort(triangle_facet, kind="stable")
-    first = np.concatenate([[0], np.cumsum(counts)[:-1]])
     # qhull leaves triangles unoriented: wind each counter-clockwise about its outward normal
     winding = np.einsum("ij,ij->i", np.cross(tri_pts[:, 1] - tri_pts[:, 0], tri_pts[:, 2] - tri_pts[:, 0]),
                         tri_normals)
     oriented = np.where((winding < 0)[:, None], triangles[:, ::-1], triangles)
-    polygons = []
-    for f in range(n_facets):
-        if counts[f] == 1:
-            corners = oriented[by_facet[first[f]]]
-        else:
-            ids = np.unique(triangles[by_facet[first[f]:first[f] + counts[f]]])
-            u, v = _plane_basis(normals[f])
-            uv = np.column_stack([points[ids] @ u, points[ids] @ v])
-            corners = ids[_convex_hull_2d(uv, tol)]
-        # deterministic start: the lexicographically smallest corner (rounded to a tenth of the tolerance)
-        key = np.round(points[corners] / (0.1 * tol))
-        start = np.lexsort(key.T[::-1])[0]
-        polygons.append(np.roll(corners, -start))
-
-    neighbours = _facet_neighbours(polygons, triangles, triangle_facet)
+    polygons, neighbours = _facet_polygons(oriented, triangle_facet, n_facets, points, tol)
     return _Facets(points=points, tol=tol, normals=normals, offsets=offsets, polygons=polygons,
                    neighbours=neighbours, triangles=triangles, triangle_facet=triangle_facet)
 
 
-def _facet_neighbours(polygons, triangles, triangle_facet) -> list:
-    """For each facet edge (polygon[j] -> polygon[j+1]) the other facet that contains both endpoints.
+def _facet_polygons(oriented: np.ndarray, triangle_facet: np.ndarray, n_facets: int, points: np.ndarray,
+                    tol: float) -> tuple[list, list]:
+    """Each facet's polygon and the facet across each of its edges, from the topology of the hull triangles.
 
-    Usually the edge is a hull-triangle edge and a lookup finds the facet of the triangle across it; an edge split
-    by collinear points (dropped corners) falls back to the facets holding both end points."""
-    facets_of_edge: dict[tuple, set] = {}
-    for (p, q, r), f in zip(triangles.tolist(), triangle_facet.tolist()):
-        for a, b in ((p, q), (q, r), (r, p)):
-            facets_of_edge.setdefault((min(a, b), max(a, b)), set()).add(f)
-    facets_of_point: dict[int, set] | None = None
-    neighbours = []
-    for f, polygon in enumerate(polygons):
-        across = []
-        corners = polygon.tolist()
-        for a, b in zip(corners, corners[1:] + corners[:1]):
-            shared = facets_of_edge.get((min(a, b), max(a, b)), set()) - {f}
-            if len(shared) != 1:
-                if facets_of_point is None:
-                    facets_of_point = {}
-                    for tri, g in zip(triangles.tolist(), triangle_facet.tolist()):
-                        for p in tri:
-                            facets_of_point.setdefault(p, set()).add(g)
-                shared = (facets_of_point[a] & facets_of_point[b]) - {f}
-            if len(shared) > 1:
-                # a sliver facet also holding both points: keep the facet for which a-b is a polygon edge
-                shared = {g for g in shared if _is_polygon_edge(polygons[g], a, b)} or shared
-            if len(shared) != 1:
-                raise ValueError(
-                    "mesh: its convex hull is too degenerate to pair facets across an edge (slivers near the "
-                    "tolerance); simplify or repair the mesh"
-                )
-            across.append(shared.pop())
-        neighbours.append(np.array(across, dtype=np.int64))
-    return neighbours
+    oriented: (t, 3) hull triangles wound counter-clockwise about their outward normal; triangle_facet: (t,).
+    A facet's boundary is the loop of its triangles' edges whose other side belongs to another facet, walked in
+    the triangles' winding (counter-clockwise about the normal). Its corners are the loop vertices where the
+    facet across changes: on a convex polytope two faces share one straight edge, so a vertex between two
+    boundary edges with the same neighbour lies on that edge (a collinear point, not a corner). Being
+    topological, this pairs every edge with exactly one neighbour however close to collinear a fine
+    tessellation's corners are (a 2D hull with a distance tolerance dropped such corners and lost the pairing).
+    Returns (polygons, neighbours): lists of (k,) int arrays, polygon[j] -> polygon[j + 1] bordering
+    neighbours[j]; each polygon starts at its lexicographically smallest corner (rounded to tol / 10).
+    """
+    facet_of_edge = {}
+    for (p, q, r), f in zip(oriented.tolist(), triangle_facet.tolist()):
+        facet_of_edge[(p, q)] = f
+        facet_of_edge[(q, r)] = f
+        facet_of_edge[(r, p)] = f
+    loops: list[dict] = [{} for _ in range(n_facets)]  # per facet: boundary vertex -> (next vertex, facet across)
+    for (a, b), f in facet_of_edge.items():
+        across = facet_of_edge[(b, a)]
+        if across != f:
+            loops[f][a] = (b, across)
+    polygons, neighbours = [], []
+    for f, loop in enumerate(loops):
+        start = min(loop)
+        walk, across = [start], [loop[start][1]]
+        while True:
+            nxt, g = loop[walk[-1]]
+            if nxt == start:
+                break
+            if len(walk) > len(loop):
+                raise ValueError("mesh: its convex hull has a facet whose boundary is not one loop; repair or "
+                                 "simplify the mesh")
+            walk.append(nxt)
+            across.append(loop[nxt][1])
+        corner = [j for j in range(len(walk)) if across[j] != across[j - 1]]
+        if len(corner) < 3:
+            raise ValueError("mesh: its convex hull has a facet with fewer than 3 neighbours (degenerate slivers "
+                             "near the tolerance); repair or simplify the mesh")
+        corners = np.array([walk[j] for j in corner], dtype=np.int64)
+        sides = np.array([across[j] for j in corner], dtype=np.int64)
+        key = np.round(points[corners] / (0.1 * tol))
+        first = int(np.lexsort(key.T[::-1])[0])
+        polygons.append(np.roll(corners, -first))
+        neighbours.append(np.roll(sides, -first))
+    return polygons, neighbours
 
 
-def _is_polygon_edge(polygon: np.ndarray, a: int, b: int) -> bool:
-    nxt = np.roll(polygon, -1)
-    return bool(np.any(((polygon == a) & (nxt == b)) | ((polygon == b) & (nxt == a))))
-
-
-def _plane_basis(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Orthonormal (u, v) spanning the plane perpendicular to `normal`, with u x v = normal."""
-    helper = np.eye(3)[np.argmin(np.abs(normal))]
-    u = np.cross(helper, normal)
-    u /= np.linalg.norm(u)
-    return u, np.cross(normal, u)
-
-
-def _convex_hull_2d(points: np.ndarray, tol: float) -> np.ndarray:
-    """Indices of the convex hull of (n, 2) points, counter-clockwise.
+def _convex_hull_2d(points: np.ndarray, tol: float, keep: int | None = None) -> np.ndarray:
+    """Indices of the convex hull of (n, 2) points, counter-clockwise (`keep`, a point id on the hull, is never
+    dropped).
 
     Qhull gives the hull (robust to near-duplicate points); corners then within `tol` of a neighbour or of the
     line through their two neighbours are dropped, so collinear points along an edge and float noise never
@@ -421,21 +498,31 @@ def _convex_hull_2d(points: np.ndarray, tol: float) -> np.ndarray:
     points = np.asarray(points, dtype=np.float64)
     try:
         hull = list(ConvexHull(points).vertices)  # counter-clockwise in 2D
+        if keep is not None and keep not in hull:
+            raise RuntimeError("_convex_hull_2d: the point to keep is not on the hull (please report this mesh)")
     except (QhullError, ValueError) as exc:
         raise ValueError("mesh: a hull facet is degenerate (its points are collinear); repair the mesh") from exc
+    xy = dict(zip(hull, points[hull].tolist()))
     changed = True
     while changed and len(hull) > 3:
         changed = False
-        for j in range(len(hull)):
-            o, a, i = points[hull[j - 1]], points[hull[j]], points[hull[(j + 1) % len(hull)]]
-            edge = i - o
-            length = np.hypot(*edge)
+        j = 0
+        # the first failing corner is dropped; only its neighbours' tests change, so the scan resumes one back
+        # (linear in the corners of a finely tessellated curve, where restarting from 0 was quadratic)
+        while j < len(hull) and len(hull) > 3:
+            if hull[j] == keep:
+                j += 1
+                continue
+            (ox, oz), (ax, az), (ix, iz) = xy[hull[j - 1]], xy[hull[j]], xy[hull[(j + 1) % len(hull)]]
+            length = math.hypot(ix - ox, iz - oz)
             # (a - o) x (i - o) / |i - o|: how far the corner a stands out of the chord o -> i
-            bulge = (a[0] - o[0]) * edge[1] - (a[1] - o[1]) * edge[0]
-            if min(np.hypot(*(a - o)), np.hypot(*(i - a))) <= tol or bulge <= tol * length:
+            bulge = (ax - ox) * (iz - oz) - (az - oz) * (ix - ox)
+            if min(math.hypot(ax - ox, az - oz), math.hypot(ix - ax, iz - az)) <= tol or bulge <= tol * length:
                 del hull[j]
                 changed = True
-                break
+                j = max(j - 1, 0)
+            else:
+                j += 1
     return np.array(hull, dtype=np.int64)
 
 
@@ -554,6 +641,34 @@ def stable_poses(mesh: trimesh.Trimesh, com: np.ndarray) -> list[Pose]:
     return poses
 
 
+def pose_groups(poses: list[Pose], angle_deg: float = 2.0) -> list[dict]:
+    """The stable poses grouped into those a user cannot tell apart: normals within `angle_deg` of the group's
+    first (most probable) member. On a finely tessellated curved part neighbouring facets are stable poses a
+    fraction of a degree apart; the part rests the same way on each.
+
+    poses: `stable_poses`'s list (stable first, by decreasing probability). Returns dicts, most probable group
+    first: index (the group's most probable pose, the one to name in a part file), members (pose indices, that
+    one first), probability (summed), spread_deg (largest angle of a member's normal from the first's).
+    """
+    cos_limit = math.cos(math.radians(angle_deg))
+    groups: list[dict] = []
+    for pose in poses:
+        if not pose.stable:
+            continue
+        for group in groups:
+            cos = float(np.clip(group["normal"] @ pose.normal, -1.0, 1.0))
+            if cos >= cos_limit:
+                group["members"].append(pose.index)
+                group["probability"] += pose.probability
+                group["spread_deg"] = max(group["spread_deg"], math.degrees(math.acos(cos)))
+                break
+        else:
+            groups.append({"index": pose.index, "members": [pose.index], "probability": pose.probability,
+                           "spread_deg": 0.0, "normal": pose.normal})
+    groups.sort(key=lambda g: (-round(g["probability"], 12), g["index"]))
+    return [{k: v for k, v in g.items() if k != "normal"} for g in groups]
+
+
 def _edge_clearance(start: np.ndarray, end: np.ndarray, normal: np.ndarray, point: np.ndarray) -> np.ndarray:
     """Signed distance (mm, > 0 inside) of `point`, projected along `normal`, from the lines of polygon edges.
 
@@ -599,7 +714,7 @@ def adjacent_poses(mesh: trimesh.Trimesh, com: np.ndarray, poses: list[Pose] | N
 
 
 def planar_problem(mesh: trimesh.Trimesh, com: np.ndarray, initial_pose: int, target_pose: int | None = None,
-                   toppling_edge: int | None = None) -> PlanarProblem:
+                   toppling_edge: int | None = None, poses: list[Pose] | None = None) -> PlanarProblem:
     """Reduce toppling a mesh part from one stable pose over one facet edge to the paper's planar problem.
 
     initial_pose: index of a stable pose (from `stable_poses(mesh, com)`).
@@ -607,6 +722,8 @@ def planar_problem(mesh: trimesh.Trimesh, com: np.ndarray, initial_pose: int, ta
         `target_angle` is the rotation that lands it.
     toppling_edge: instead of target_pose, the edge's index in the initial facet's vertex order (counter-
         clockwise about its outward normal); target_angle is then None (choose one below `landing_angle`).
+    poses: `stable_poses(mesh, com)`, when the caller has it (computed here when None: the hull of a mesh of
+        thousands of triangles takes a second, and a table of its transitions calls this hundreds of times).
 
     Frame (module docstring): the resting facet on z = 0, the pivot edge on the Y axis and the facet towards +X,
     y = 0 the mid-plane; the part tips counter-clockwise in XZ (towards -X). The outline is the 2D convex hull of
@@ -614,7 +731,8 @@ def planar_problem(mesh: trimesh.Trimesh, com: np.ndarray, initial_pose: int, ta
     tolerance of z = 0 or of the pivot are snapped onto them, so e1 lies exactly on z = 0 and C at the origin.
     """
     mesh = _check_mesh(mesh)
-    poses = stable_poses(mesh, com)
+    if poses is None:
+        poses = stable_poses(mesh, com)
     com = np.asarray(com, dtype=np.float64)
     initial = _pose_index(initial_pose, len(poses), "initial_pose")
     pose = poses[initial]
@@ -648,7 +766,8 @@ def planar_problem(mesh: trimesh.Trimesh, com: np.ndarray, initial_pose: int, ta
     x_axis = np.cross(y_axis, z_axis)
     rotation = np.array([x_axis, y_axis, z_axis])
 
-    rotated = mesh.vertices @ rotation.T
+    # only hull vertices matter for the outline and the extents (trimesh caches the hull on the mesh)
+    rotated = np.asarray(mesh.convex_hull.vertices, dtype=np.float64) @ rotation.T
     y_min, y_max = rotated[:, 1].min(), rotated[:, 1].max()
     offset = -np.array([a @ x_axis, 0.5 * (y_min + y_max), rotated[:, 2].min()])
     transform = np.eye(4)
@@ -657,15 +776,7 @@ def planar_problem(mesh: trimesh.Trimesh, com: np.ndarray, initial_pose: int, ta
     planar = rotated + offset
 
     tol = hull_tolerance(mesh.vertices)
-    xz = planar[:, [0, 2]].copy()
-    on_table = np.abs(xz[:, 1]) <= tol
-    xz[on_table, 1] = 0.0
-    xz[on_table & (np.abs(xz[:, 0]) <= tol), 0] = 0.0
-    outline = xz[_convex_hull_2d(xz, tol)]
-    pivot = np.flatnonzero((outline[:, 1] == 0.0) & (outline[:, 0] == 0.0))
-    if len(pivot) != 1:
-        raise RuntimeError("planar_problem: the pivot is not a single outline vertex (please report this mesh)")
-    outline = np.roll(outline, -int(pivot[0]), axis=0)
+    outline = _outline_from_pivot(planar[:, [0, 2]], tol)
 
     com_planar = rotation @ com + offset
     angle = float(np.arccos(np.clip(pose.normal @ poses[landing].normal, -1.0, 1.0)))
@@ -676,6 +787,27 @@ def planar_problem(mesh: trimesh.Trimesh, com: np.ndarray, initial_pose: int, ta
         toppling_edge=edge, landing_pose=int(landing), landing_angle=angle, com_3d=_frozen_array(com_planar),
         pivot_edge=_frozen_array([a, b]),
     )
+
+
+def _outline_from_pivot(xz: np.ndarray, tol: float) -> np.ndarray:
+    """The convex outline (k, 2) of points projected onto XZ (mm), counter-clockwise from the pivot C = (0, 0).
+
+    xz: (n, 2), every z >= 0 up to tol, the pivot edge at the origin. Points of x > 0 within tol of z = 0 are
+    snapped onto it and those within tol of C merged into it. C is a corner of the outline however flat the turn there: on a
+    finely tessellated curved part the facet across the pivot edge meets the resting facet at a fraction of a
+    degree, and the collinear-corner test of the 2D hull would otherwise drop C (it is kept, its too-near or
+    collinear neighbours are dropped instead).
+    """
+    xz = xz.copy()
+    near_pivot = np.hypot(xz[:, 0], xz[:, 1]) <= tol
+    # only the resting facet's side is snapped: a point beyond the pivot (x < 0) on a facet rising at a fraction
+    # of a degree keeps its small z > 0, which keeps C a convex corner
+    xz[(np.abs(xz[:, 1]) <= tol) & (xz[:, 0] > 0), 1] = 0.0
+    points = np.vstack([xz[~near_pivot], [[0.0, 0.0]]])
+    pivot = len(points) - 1
+    hull = _convex_hull_2d(points, tol, keep=pivot)
+    at = int(np.flatnonzero(hull == pivot)[0])
+    return points[np.roll(hull, -at)]
 
 
 def posed_mesh(mesh: trimesh.Trimesh, transform: np.ndarray) -> trimesh.Trimesh:
@@ -742,32 +874,91 @@ def _check_com(mesh: trimesh.Trimesh, com, facets: _Facets | None = None) -> np.
 # ----------------------------------------------------------------------------------------------------------------
 # part files with `mesh = ...` (called by jawgen.part.part_from_dict)
 
-def part_fields(data: dict, base) -> dict:
+def part_fields(data: dict, base, *, confine: bool = True) -> dict:
     """Reduce a mesh part-file table to its planar problem, in the part's units.
 
-    Fields: `mesh` (path relative to the part file, inside its folder), `units`, `density` (g/cm³) or `com`
-    ([x, y, z] in units), optional `use_hull`, `initial_pose` (default: the most probable stable pose),
-    `target_pose` or `toppling_edge`.  Returns {"outline", "com", "thickness"} (part units) plus "problem"
-    (PlanarProblem, mm), "mesh" (the loaded mesh, mm), "poses", "path".  Errors name the field (PartError).
+    Fields: `mesh` (path relative to the part file; inside its folder when `confine`), `units`, `density`
+    (g/cm³) or `com` ([x, y, z] in units), optional `use_hull`, `repair`, `initial_pose` (default: the most
+    probable stable pose), `target_pose` or `toppling_edge`, `target_angle` (with `target_pose` it must be the
+    landing angle, or be omitted).  Returns {"outline", "com", "thickness"} (part units) plus "problem"
+    (PlanarProblem, mm), "mesh" (the loaded mesh, mm), "poses", "path", "mass", "repair".  Errors name the field
+    (PartError).
+    """
+    if "density" not in data and "com" not in data:
+        raise PartError("density", "a mesh part needs `density` (g/cm^3) or `com` ([x, y, z] in the part's units)")
+    source = mesh_input(data, base, confine=confine)
+    initial = data.get("initial_pose")
+    if initial is None:
+        initial = next(p.index for p in source.poses if p.stable)
+    target_pose, edge = data.get("target_pose"), data.get("toppling_edge")
+    if target_pose is None and edge is None:
+        raise PartError("toppling_edge", "a mesh part needs `target_pose` (a pose from `jawgen poses`) or "
+                                         "`toppling_edge` (an edge of the initial pose's facet)")
+    try:
+        pp = planar_problem(source.mesh, source.mass.com, initial, target_pose=target_pose, toppling_edge=edge,
+                            poses=source.poses)
+    except ValueError as exc:
+        raise _field_error(exc) from None
+    angle = data.get("target_angle")
+    if pp.target_angle is not None and isinstance(angle, (int, float)) and not isinstance(angle, bool) \
+            and abs(abs(angle) - math.degrees(pp.target_angle)) > _ANGLE_AGREEMENT_DEG:
+        raise PartError("target_angle", f"{angle}° contradicts target_pose = {pp.target_pose}, which lands at "
+                                        f"{math.degrees(pp.target_angle):.3f}° from pose {pp.initial_pose}; omit "
+                                        f"target_angle, or tip part-way with toppling_edge = {pp.toppling_edge} "
+                                        f"and target_angle = {angle}")
+    scale = source.scale
+    return {"outline": (pp.outline / scale).tolist(), "com": (pp.com / scale).tolist(),
+            "thickness": float(pp.thickness / scale), "problem": pp, "mesh": source.mesh, "poses": source.poses,
+            "path": str(source.path), "mass": source.mass, "repair": source.repair}
+
+
+# A target_angle next to a target_pose must be its landing angle (a part file rounds it to a few decimals).
+_ANGLE_AGREEMENT_DEG = 0.01
+
+
+@dataclass(frozen=True, eq=False)
+class MeshInput:
+    """A mesh part before any target is chosen: what `jawgen poses` needs (hull and poses computed once).
+
+    mesh: the loaded (possibly repaired) mesh, mm; mass: its MassProperties; poses: `stable_poses(mesh, com)`;
+    path: the mesh file; units: the part's unit name; scale: mm per unit; repair: the Repair made, or None.
+    """
+
+    mesh: trimesh.Trimesh
+    mass: MassProperties
+    poses: list
+    path: Path
+    units: str
+    scale: float
+    repair: "Repair | None" = None
+
+
+def mesh_input(data: dict, base, *, confine: bool = True) -> MeshInput:
+    """Load the mesh of a part-file table (`mesh`, `units`, `density` or `com`, `use_hull`, `repair`) and its
+    stable poses, once.
+
+    base: the part file's folder (relative `mesh` paths start there; the current folder when None).
+    confine: refuse a mesh outside `base` (input that is not the user's own: a batch, a web form); the command
+    line passes False, since a user's paths are theirs. No density and no com means uniform density (the mass
+    is then unknown). Raises PartError naming the field.
     """
     import warnings
 
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         # a malformed mesh makes numpy warn on the way to the error we raise: the error is the message
         warnings.simplefilter("ignore")
-        return _part_fields(data, base)
+        return _mesh_input(data, base, confine)
 
 
-def _part_fields(data: dict, base) -> dict:
-    from .part import UNITS_MM, PartError
+def _field_error(exc: ValueError) -> PartError:
+    """A ValueError "field: text" from this module as the PartError of that field (else of `mesh`)."""
+    msg = str(exc)
+    field = msg.split(":", 1)[0] if ":" in msg and " " not in msg.split(":", 1)[0] else "mesh"
+    text = msg.split(":", 1)[1].strip() if field != "mesh" or msg.startswith("mesh:") else msg
+    return PartError(field, text)
 
-    def fail(exc):
-        msg = str(exc)
-        field = msg.split(":", 1)[0] if ":" in msg and " " not in msg.split(":", 1)[0] else "mesh"
-        text = msg.split(":", 1)[1].strip() if field != "mesh" or msg.startswith("mesh:") else msg
-        return PartError(field, text)
 
-    raw = data["mesh"]
+def _mesh_path(raw, base, confine: bool) -> Path:
     if not isinstance(raw, str) or not raw.strip():
         raise PartError("mesh", f"must be a file path (a string), got {raw!r}")
     base = Path(base) if base is not None else Path.cwd()
@@ -779,22 +970,30 @@ def _part_fields(data: dict, base) -> dict:
     except (OSError, ValueError) as exc:
         raise PartError("mesh", f"{raw!r} is not a usable path ({exc}); give the mesh file's path relative to the "
                                 f"part file")
+    if confine:
+        try:
+            path.relative_to(base.resolve())
+        except ValueError:
+            raise PartError("mesh", f"{raw!r} points outside the part file's folder {base} (this input is "
+                                    f"confined to it); keep meshes beside the part file (e.g. meshes/part.stl)")
+    return path
+
+
+def _mesh_input(data: dict, base, confine: bool) -> MeshInput:
+    path = _mesh_path(data.get("mesh"), base, confine)
+    units = data.get("units", "mm")
+    if not isinstance(units, str) or units not in UNITS_MM:
+        raise PartError("units", f"unknown unit {units!r}; use one of {', '.join(UNITS_MM)}")
+    scale = UNITS_MM[units]
+    use_hull, repair = data.get("use_hull", False), data.get("repair", False)
+    for key, value in (("use_hull", use_hull), ("repair", repair)):
+        if not isinstance(value, bool):
+            raise PartError(key, f"must be true or false, got {value!r}")
     try:
-        path.relative_to(base.resolve())
-    except ValueError:
-        raise PartError("mesh", f"{raw!r} points outside the part file's folder {base}; keep meshes beside the "
-                                f"part file (e.g. meshes/part.stl)")
-    scale = UNITS_MM[data["units"]]
-    use_hull = data.get("use_hull", False)
-    if not isinstance(use_hull, bool):
-        raise PartError("use_hull", f"must be true or false, got {use_hull!r}")
-    if "density" not in data and "com" not in data:
-        raise PartError("density", "a mesh part needs `density` (g/cm^3) or `com` ([x, y, z] in the part's units)")
-    try:
-        mesh = load_mesh(path, scale=scale, use_hull=use_hull)
+        mesh, made = load_mesh_repaired(path, scale=scale, use_hull=use_hull, repair=repair)
         com = data.get("com")
         if com is not None:
-            if not isinstance(com, list) or len(com) != 3 or any(
+            if not isinstance(com, (list, tuple)) or len(com) != 3 or any(
                     isinstance(c, bool) or not isinstance(c, (int, float)) for c in com):
                 raise PartError("com", f"a mesh part's com must be [x, y, z] numbers, got {com!r}")
             com = np.asarray(com, float) * scale
@@ -803,18 +1002,8 @@ def _part_fields(data: dict, base) -> dict:
             density = _positive_finite(density, "density", "give the material density in g/cm^3")
         mp = mass_properties(mesh, density=density, com=com)
         poses = stable_poses(mesh, mp.com)
-        initial = data.get("initial_pose")
-        if initial is None:
-            initial = next(p.index for p in poses if p.stable)
-        target_pose, edge = data.get("target_pose"), data.get("toppling_edge")
-        if target_pose is None and edge is None:
-            raise PartError("toppling_edge", "a mesh part needs `target_pose` (a pose from `jawgen poses`) or "
-                                             "`toppling_edge` (an edge of the initial pose's facet)")
-        pp = planar_problem(mesh, mp.com, initial, target_pose=target_pose, toppling_edge=edge)
     except PartError:
         raise
     except ValueError as exc:
-        raise fail(exc) from None
-    return {"outline": (pp.outline / scale).tolist(), "com": (pp.com / scale).tolist(),
-            "thickness": float(pp.thickness / scale), "problem": pp, "mesh": mesh, "poses": poses, "path": str(path),
-            "mass": mp}
+        raise _field_error(exc) from None
+    return MeshInput(mesh=mesh, mass=mp, poses=poses, path=path, units=units, scale=scale, repair=made)

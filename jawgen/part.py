@@ -401,11 +401,13 @@ def canonical_geometry(part: Part) -> Geometry:
 _REQUIRED = ("units", "mu_table", "mu_tip")
 _KNOWN = {"name", "units", "thickness", "outline", "com", "mu_table", "mu_tip", "epsilon", "target_angle",
           "target_edge", "com_uncertainty", "gripper", "d_A_prime", "mesh", "density", "use_hull", "initial_pose",
-          "target_pose", "toppling_edge", "sweep", "description", "source"}
+          "target_pose", "toppling_edge", "sweep", "description", "source", "repair"}
 
 
-def part_from_dict(data: dict, *, name: str = "part", base: Path | None = None, source: str | None = None) -> Part:
-    """Build a Part from a part-file table (see DESIGN.md).  Unknown fields are kept in `Part.extra`."""
+def part_from_dict(data: dict, *, name: str = "part", base: Path | None = None, source: str | None = None,
+                   confine_mesh: bool = True) -> Part:
+    """Build a Part from a part-file table (see DESIGN.md).  Unknown fields are kept in `Part.extra`.
+    confine_mesh: a `mesh` path must lie inside `base` (input that is not the user's own: a batch, a web form)."""
     if not isinstance(data, dict):
         raise PartError("file", "a part file must be a TOML table of fields")
     for key in _REQUIRED:
@@ -418,7 +420,7 @@ def part_from_dict(data: dict, *, name: str = "part", base: Path | None = None, 
     if not isinstance(units, str) or units not in UNITS_MM:
         raise PartError("units", f"unknown unit {units!r}; use one of {', '.join(UNITS_MM)}")
     if "mesh" in data:
-        from_mesh = _mesh_fields(data, base)
+        from_mesh = _mesh_fields(data, base, confine_mesh)
         outline, com, thickness = from_mesh["outline"], from_mesh["com"], from_mesh["thickness"]
         extra = {"mesh": from_mesh}
     else:
@@ -437,17 +439,19 @@ def part_from_dict(data: dict, *, name: str = "part", base: Path | None = None, 
     )
 
 
-def _mesh_fields(data: dict, base: Path | None) -> dict:
+def _mesh_fields(data: dict, base: Path | None, confine: bool = True) -> dict:
     """Reduce a mesh part to its planar problem (outline, com, thickness in the part's units)."""
     try:
         from . import mesh as meshmod
     except ImportError as exc:  # pragma: no cover - the module ships with jawgen
         raise PartError("mesh", f"mesh support is unavailable: {exc}")
-    return meshmod.part_fields(data, base)
+    return meshmod.part_fields(data, base, confine=confine)
 
 
-def load_part(path) -> Part:
-    """Read and validate a part file (TOML).  Raises PartError naming the field on bad input."""
+def load_part(path, *, confine_mesh: bool = False) -> Part:
+    """Read and validate a part file (TOML).  Raises PartError naming the field on bad input.
+    confine_mesh: refuse a `mesh` outside the part file's folder (off for the user's own files on the command
+    line; a batch turns it on)."""
     try:
         import tomllib
     except ImportError:  # Python < 3.11
@@ -462,4 +466,4 @@ def load_part(path) -> Part:
         raise PartError("file", f"{path} is not UTF-8 text; save the part file as UTF-8")
     except tomllib.TOMLDecodeError as exc:
         raise PartError("file", f"{path} is not valid TOML: {exc}")
-    return part_from_dict(data, name=path.stem, base=path.parent, source=str(path))
+    return part_from_dict(data, name=path.stem, base=path.parent, source=str(path), confine_mesh=confine_mesh)
