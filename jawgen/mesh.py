@@ -277,6 +277,14 @@ def _open_edges(mesh: trimesh.Trimesh) -> int:
     return int(np.count_nonzero(np.bincount(mesh.edges_unique_inverse) == 1))
 
 
+def _open_volume(body: trimesh.Trimesh) -> float:
+    """|volume| (mm^3) of a body by the divergence theorem about its own centroid (for an open body the sum
+    depends on that point; the centroid keeps a small hole's missing cone small)."""
+    moved = body.copy()
+    moved.apply_translation(-moved.vertices.mean(axis=0))
+    return abs(float(moved.volume))
+
+
 def repair_mesh(mesh: trimesh.Trimesh, max_change: float = 0.05, name: str = "the mesh"
                 ) -> tuple[trimesh.Trimesh, Repair]:
     """Close the holes of a mesh that is not watertight, body by body, with pymeshfix (MeshFix, Attene 2010).
@@ -309,10 +317,10 @@ def repair_mesh(mesh: trimesh.Trimesh, max_change: float = 0.05, name: str = "th
     made = Repair(
         open_edges_before=_open_edges(mesh), open_edges_after=_open_edges(repaired) if kept else 0,
         bodies_before=len(bodies), bodies_dropped=dropped, triangles_before=len(mesh.faces),
-        triangles_after=len(repaired.faces), volume_before=abs(float(mesh.volume)),
+        triangles_after=len(repaired.faces), volume_before=sum(_open_volume(body) for body in bodies),
         volume_after=abs(float(repaired.volume)) if kept else 0.0)
     volume_change = abs(made.volume_after - made.volume_before) / max(made.volume_before, 1e-300)
-    triangle_change = abs(made.triangles_after - made.triangles_before) / made.triangles_before
+    triangle_change = max(made.triangles_before - made.triangles_after, 0) / made.triangles_before  # holes add
     if dropped or not kept or volume_change > max_change or triangle_change > max_change:
         raise ValueError(f"mesh: the repair of {name!r} changes it too much to trust ({made.describe()}; "
                          f"allowed: no body dropped, volume and triangles within {max_change:.0%}); repair it in "
