@@ -338,7 +338,8 @@ def part_for_design(args) -> Part | None:
     data, base, name, notes = read_input(args.part, args)
     missing = _missing_frictions(data)
     if missing:
-        raise PartError(missing[0], f"a design needs the frictions: give {' and '.join('--' + m.replace('_', '-') for m in missing)}")
+        flags = " and ".join("--" + m.replace("_", "-") for m in missing)
+        raise PartError(missing[0], f"a design needs the frictions: give {flags}")
     for key in ("target_pose", "toppling_edge", "target_angle", "target_edge"):
         data.pop(key, None)
     data["initial_pose"] = args.from_pose

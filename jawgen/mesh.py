@@ -801,10 +801,10 @@ def _outline_from_pivot(xz: np.ndarray, tol: float) -> np.ndarray:
     """The convex outline (k, 2) of points projected onto XZ (mm), counter-clockwise from the pivot C = (0, 0).
 
     xz: (n, 2), every z >= 0 up to tol, the pivot edge at the origin. Points of x > 0 within tol of z = 0 are
-    snapped onto it and those within tol of C merged into it. C is a corner of the outline however flat the turn there: on a
-    finely tessellated curved part the facet across the pivot edge meets the resting facet at a fraction of a
-    degree, and the collinear-corner test of the 2D hull would otherwise drop C (it is kept, its too-near or
-    collinear neighbours are dropped instead).
+    snapped onto it and those within tol of C merged into it. C is a corner of the outline however flat the turn
+    there: on a finely tessellated curved part the facet across the pivot edge meets the resting facet at a
+    fraction of a degree, and the collinear-corner test of the 2D hull would otherwise drop C (it is kept, its
+    too-near or collinear neighbours are dropped instead).
     """
     xz = xz.copy()
     near_pivot = np.hypot(xz[:, 0], xz[:, 1]) <= tol
