@@ -27,7 +27,7 @@ PART_FIELDS = ("mu_table", "mu_tip", "epsilon", "com_uncertainty", "gripper", "d
 
 def read_input(file, args) -> tuple[dict, Path, str, list[str]]:
     """The part-file table for FILE (a TOML part file, or a bare mesh file), with the command line's --units,
-    --density, --com, --mu-table, --mu-tip, --repair, --use-hull applied. Returns (table, base folder, name, notes
+    --density, --com, --mu-table, --mu-tip, --flatness, --repair, --use-hull applied. Returns (table, base folder, name, notes
     for the output: the unit when it is the default)."""
     path = Path(file)
     if not path.is_file():
@@ -49,7 +49,7 @@ def read_input(file, args) -> tuple[dict, Path, str, list[str]]:
             notes.append("units: mm (the default for a bare mesh; --units to change)")
     else:
         raise PartError("file", f"{path.name}: not a part file (.toml) or a mesh ({', '.join(sorted(MESH_SUFFIXES))})")
-    for key in ("units", "density", "com", "mu_table", "mu_tip"):
+    for key in ("units", "density", "com", "mu_table", "mu_tip", "flatness"):
         value = getattr(args, key, None)
         if value is not None:
             data[key] = list(value) if key == "com" else value
@@ -217,6 +217,8 @@ def cmd_poses(args) -> int:
     if not args.json:
         cli._log(args, f"{name}: {len(rows)} hull facets, {len(stable)} stable poses in {len(groups)} groups "
                        f"(normals within {CLUSTER_DEG:g}°), units {source.units}", 0)
+        if any(len(g["members"]) > 1 for g in groups) and not data.get("flatness"):
+            notes.append("some stable poses are nearly the same face: --flatness 0.25 merges faces within 0.25°")
         for n in notes + ([f"repair: {source.repair.describe()}"] if source.repair else []):
             cli._log(args, f"  note: {n}", 0)
         cli._log(args, f"  {'pose':>4}  {'prob':>7}  {'height':>8}  normal                     same as", 0)
@@ -315,6 +317,10 @@ def add_mesh_flags(p) -> None:
     p.add_argument("--repair", action="store_true", help="repair a mesh that is not watertight (pymeshfix; "
                                                          "pip install -e '.[mesh]')")
     p.add_argument("--use-hull", dest="use_hull", action="store_true", help="use the mesh's convex hull")
+    p.add_argument("--flatness", type=float, metavar="DEG",
+                   help="merge hull faces whose normals lie within DEG degrees (e.g. 0.25 for a CAD export "
+                        "tessellated flat only to its chordal error; default 0: coplanar faces only). Pose "
+                        "indices depend on it: put `flatness = DEG` in the part file that names them")
 
 
 def add_design_flags(d) -> None:

@@ -108,6 +108,8 @@ class Pose:
     neighbours: (k,) index of the facet across edge j (facet_vertices[j] -> facet_vertices[j+1]).
     rolls_onto: the facet this one rolls onto when unstable (across its exit edge); its own index when stable.
     exit_edge: index of the edge it rolls over when unstable, else None.
+    depth: mm, the largest distance of the facet's points below its support plane (0 up to rounding; up to the
+        tessellation's chordal error for a facet merged by `flatness_deg`).
     """
 
     index: int
@@ -123,6 +125,7 @@ class Pose:
     neighbours: np.ndarray
     rolls_onto: int
     exit_edge: int | None
+    depth: float = 0.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -390,9 +393,12 @@ class _Facets:
     triangle_facet: np.ndarray  # (t,) facet of each hull triangle
 
 
-def _merged_facets(vertices: np.ndarray) -> _Facets:
-    """Convex hull of `vertices` with coplanar triangles merged into polygon facets."""
+def _merged_facets(vertices: np.ndarray, flatness_deg: float = 0.0) -> _Facets:
+    """Convex hull of `vertices` with coplanar triangles merged into polygon facets; with flatness_deg > 0 also
+    the hull triangles whose normals lie within flatness_deg of the seed triangle's (a face of a CAD export whose
+    tessellation is flat to its chordal error, not to 1e-6 of the part's size)."""
     vertices = np.asarray(vertices, dtype=np.float64)
+    cos_flat = math.cos(math.radians(flatness_deg)) if flatness_deg > 0 else 2.0   # 2: never by angle alone
     tol = hull_tolerance(vertices)
     try:
         hull = ConvexHull(vertices)
@@ -425,7 +431,8 @@ def _merged_facets(vertices: np.ndarray) -> _Facets:
             for other in across_edge[stack.pop()]:
                 if triangle_facet[other] >= 0 or tri_normals[other] @ tri_normals[seed] <= 0.0:
                     continue
-                if all(abs(nx * x + ny * y + nz * z - d) <= tol for x, y, z in tri_list[other]):
+                if tri_normals[other] @ tri_normals[seed] >= cos_flat or all(
+                        abs(nx * x + ny * y + nz * z - d) <= tol for x, y, z in tri_list[other]):
                     triangle_facet[other] = n_facets
                     stack.append(other)
         n_facets += 1
@@ -571,10 +578,13 @@ def _rotations_to_minus_z(normals: np.ndarray) -> np.ndarray:
 # stable poses
 
 
-def stable_poses(mesh: trimesh.Trimesh, com: np.ndarray) -> list[Pose]:
+def stable_poses(mesh: trimesh.Trimesh, com: np.ndarray, flatness_deg: float = 0.0) -> list[Pose]:
     """Every coplanar-merged facet of the convex hull as a resting pose, exactly (no sampling).
 
     mesh: closed mesh in mm; com: (3,) centre of mass in mm, strictly inside the hull.
+    flatness_deg: also merge hull triangles whose normals lie within this angle of their facet's seed (largest)
+        triangle, degrees (0: coplanar to the tolerance only, the default, which part files' indices refer to).
+        A merged facet's points lie up to `Pose.depth` below its support plane.
 
     Stability: the COM projected along the facet's outward normal lies at least `hull_tolerance` inside every
     edge of the facet polygon. Probability (the quasi-static model, docs/meshes.md): a facet catches the share
@@ -588,7 +598,8 @@ def stable_poses(mesh: trimesh.Trimesh, com: np.ndarray) -> list[Pose]:
     (symmetric parts) by the normal, rounded. Deterministic for a given mesh and COM.
     """
     mesh = _check_mesh(mesh)
-    facets = _merged_facets(mesh.vertices)
+    flatness_deg = _flatness(flatness_deg)
+    facets = _merged_facets(mesh.vertices, flatness_deg)
     com = _check_com(mesh, com, facets)
     points, tol, normals = facets.points, facets.tol, facets.normals
     n_facets = len(normals)
@@ -623,6 +634,11 @@ def stable_poses(mesh: trimesh.Trimesh, com: np.ndarray) -> list[Pose]:
         raise RuntimeError("stable_poses: a rolling chain did not end on a stable facet (please report this mesh)")
     probability = np.where(stable, np.bincount(final, weights=share, minlength=n_facets), 0.0)
 
+    # how far a facet's points lie below its support plane (0 up to rounding unless merged by flatness)
+    depth = np.zeros(n_facets)
+    np.maximum.at(depth, facets.triangle_facet, (facets.offsets[facets.triangle_facet][:, None]
+                                                 - np.einsum("tkj,tj->tk", tri_pts, normals[facets.triangle_facet])
+                                                 ).max(axis=1))
     rounded_normals = np.round(normals, 6)
     order = np.lexsort((-rounded_normals[:, 2], -rounded_normals[:, 1], -rounded_normals[:, 0],
                         -np.round(share, 9), -np.round(probability, 9), ~stable))
@@ -645,6 +661,7 @@ def stable_poses(mesh: trimesh.Trimesh, com: np.ndarray) -> list[Pose]:
             area=float(area[f]), solid_angle=float(omega[f]),
             neighbours=_frozen_array(index_of[facets.neighbours[f]], dtype=np.int64),
             rolls_onto=int(index_of[rolls_onto[f]]), exit_edge=None if stable[f] else int(exit_edge[f]),
+            depth=float(depth[f]),
         ))
     return poses
 
@@ -783,7 +800,8 @@ def planar_problem(mesh: trimesh.Trimesh, com: np.ndarray, initial_pose: int, ta
     transform[:3, 3] = offset
     planar = rotated + offset
 
-    tol = hull_tolerance(mesh.vertices)
+    # a facet merged within a flatness rests on its lowest points: snap within its depth, not only the tolerance
+    tol = max(hull_tolerance(mesh.vertices), 1.01 * pose.depth)
     outline = _outline_from_pivot(planar[:, [0, 2]], tol)
 
     com_planar = rotation @ com + offset
@@ -846,6 +864,14 @@ def _positive_finite(value, name: str, fix: str) -> float:
     if not np.isfinite(value) or value <= 0:
         raise ValueError(f"{name}: must be a positive finite number, got {value!r}; {fix}")
     return value
+
+
+def _flatness(value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) or not (
+            np.isfinite(value) and 0 <= value < 10):
+        raise ValueError(f"flatness: must be an angle in degrees, 0 <= flatness < 10, got {value!r}; a fraction "
+                         "of a degree merges the faces a CAD export tessellated flat to its chordal error")
+    return float(value)
 
 
 def _pose_index(value, count: int, name: str) -> int:
@@ -942,8 +968,8 @@ class MeshInput:
 
 
 def mesh_input(data: dict, base, *, confine: bool = True) -> MeshInput:
-    """Load the mesh of a part-file table (`mesh`, `units`, `density` or `com`, `use_hull`, `repair`) and its
-    stable poses, once.
+    """Load the mesh of a part-file table (`mesh`, `units`, `density` or `com`, `use_hull`, `repair`,
+    `flatness` in degrees) and its stable poses, once.
 
     base: the part file's folder (relative `mesh` paths start there; the current folder when None).
     confine: refuse a mesh outside `base` (input that is not the user's own: a batch, a web form); the command
@@ -1009,7 +1035,7 @@ def _mesh_input(data: dict, base, confine: bool) -> MeshInput:
         if density is not None:
             density = _positive_finite(density, "density", "give the material density in g/cm^3")
         mp = mass_properties(mesh, density=density, com=com)
-        poses = stable_poses(mesh, mp.com)
+        poses = stable_poses(mesh, mp.com, flatness_deg=data.get("flatness", 0.0))
     except PartError:
         raise
     except ValueError as exc:

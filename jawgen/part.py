@@ -401,7 +401,7 @@ def canonical_geometry(part: Part) -> Geometry:
 _REQUIRED = ("units", "mu_table", "mu_tip")
 _KNOWN = {"name", "units", "thickness", "outline", "com", "mu_table", "mu_tip", "epsilon", "target_angle",
           "target_edge", "com_uncertainty", "gripper", "d_A_prime", "mesh", "density", "use_hull", "initial_pose",
-          "target_pose", "toppling_edge", "sweep", "description", "source", "repair"}
+          "target_pose", "toppling_edge", "sweep", "description", "source", "repair", "flatness"}
 
 
 def part_from_dict(data: dict, *, name: str = "part", base: Path | None = None, source: str | None = None,

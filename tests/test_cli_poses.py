@@ -196,3 +196,26 @@ def test_design_from_pose_to_pose_on_a_bare_mesh(tmp_path):
     doc = json.loads((tmp_path / "o" / "design.json").read_text())
     assert doc["feasible"] and doc["target_angle_deg"] == pytest.approx(20.0)
     assert not list(tmp_path.glob("*.toml"))   # no part file written
+
+
+def test_flatness_merges_a_face_tessellated_flat_only_to_its_chordal_error(tmp_path):
+    box = trimesh.creation.box((30, 20, 10)).subdivide().subdivide()
+    rng = np.random.default_rng(3)
+    bottom = np.isclose(box.vertices[:, 2], -5)
+    box.vertices[bottom, 2] += rng.uniform(0, 2e-3, bottom.sum())
+    com = mass_properties(box).com
+    exact, merged = stable_poses(box, com), stable_poses(box, com, flatness_deg=0.25)
+    down = [p for p in merged if p.normal[2] < -0.999]
+    assert len([p for p in exact if p.normal[2] < -0.999]) > 1 and len(down) == 1
+    assert down[0].stable and 0 < down[0].depth <= 2e-3 and len(down[0].facet_vertices) == 4
+    assert len(merged) == 6 and all(p.stable for p in merged)
+    pp = planar_problem(box, com, down[0].index, target_pose=int(down[0].neighbours[0]), poses=merged)
+    assert np.array_equal(pp.outline[0], [0, 0]) and pp.outline[1][1] == 0 and pp.outline[1][0] > 0
+    assert pp.target_angle == pytest.approx(np.pi / 2, abs=1e-3)
+    path = tmp_path / "noisy.stl"
+    box.export(path)
+    r = run_cli("poses", path, "--no-grasps", "--flatness", "0.25", "--json")
+    assert r.returncode == 0, r.stderr
+    assert len(json.loads(r.stdout)) == 6
+    with pytest.raises(PartError, match="flatness"):
+        mesh_input({"mesh": str(path), "units": "mm", "flatness": -1}, tmp_path, confine=False)
