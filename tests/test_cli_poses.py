@@ -13,7 +13,7 @@ import pytest
 import shapely
 import trimesh
 
-from jawgen.cli_poses import grasp_for_transition, partial_angles, transition_task, transitions
+from jawgen.poses import grasp_for_transition, partial_angles, transition_task, transitions
 from jawgen.mesh import (_outline_from_pivot, load_mesh, load_mesh_repaired, mass_properties, mesh_input,
                          planar_problem, pose_groups, repair_mesh, stable_poses)
 from jawgen.part import PartError, load_part, part_from_dict
