@@ -1,86 +1,202 @@
-"""`jawgen poses PART`: the stable poses of a mesh part and which re-orientations a compensatory grasp can make."""
+"""`jawgen poses FILE`: the stable poses of a mesh (or a mesh part file) and which re-orientations a compensatory
+grasp can make; `jawgen design FILE --from-pose I --to-pose J` (the design flags are registered here)."""
 from __future__ import annotations
 
-import dataclasses
+import math
+import os
+import sys
+from pathlib import Path
 
 import numpy as np
 
-from .part import Part, PartError, load_part
+from .part import Part, PartError, part_from_dict
+
+MESH_SUFFIXES = {".stl", ".obj", ".ply", ".3mf", ".glb", ".gltf", ".off"}
 
 
-def pose_table(part: Part, *, design_grasps: bool = True) -> list:
-    """Every coplanar-merged hull facet of a mesh part: normal (unit, outward, mesh frame), stable, probability,
-    height (part units), and for a stable pose each neighbour across a hull edge with the rotation angle and whether
-    a compensatory grasp exists for that rotation (toppling analysis, then the full design search)."""
-    from .grasp.search import design
-    from .mechanics.analysis import analyze
-    from .mesh import planar_problem
+# ---------------------------------------------------------------------------------------------------------------
+# input: a bare mesh or a part file, with command-line overrides
 
-    info = part.extra.get("mesh")
-    if not info:
-        raise PartError("mesh", "`jawgen poses` needs a mesh part (a part file with `mesh = ...`)")
-    mesh, poses, sc = info["mesh"], info["poses"], part.scale
-    com = info["mass"].com
-    out = []
-    for p in poses:
-        row = {"index": p.index, "normal": [round(float(x), 12) + 0.0 for x in p.normal], "stable": bool(p.stable),
-               "probability": round(float(p.probability), 12), "height": round(float(p.height / sc), 9),
-               "area": round(float(p.area / sc / sc), 9), "rolls_onto": int(p.rolls_onto), "transitions": []}
-        if p.stable:
-            for other in sorted(set(int(o) for o in p.neighbours)):
-                t = {"to": other, "stable": bool(poses[other].stable)}
-                try:
-                    pp = planar_problem(mesh, com, p.index, target_pose=other)
-                    t["angle_deg"] = round(float(np.degrees(pp.target_angle)), 6)
-                    sub = dataclasses.replace(part, outline=pp.outline / sc, com=pp.com / sc,
-                                              thickness=pp.thickness / sc, target_angle=t["angle_deg"],
-                                              target_edge=None, name=f"{part.name}-{p.index}-to-{other}")
-                    a = analyze(sub)
-                    t["toppling_feasible"] = bool(a.feasible)
-                    if a.feasible and design_grasps:
-                        d = design(sub, max_alternatives=0)
-                        t["grasp"] = bool(d.feasible)
-                        if d.feasible:
-                            t["tips"] = d.to_dict()["tips"]
-                        else:
-                            t["reason"] = d.reasons[0]
-                    else:
-                        t["grasp"] = False if a.feasible is False else None
-                except (PartError, ValueError) as exc:
-                    t["grasp"] = False
-                    t["reason"] = str(exc)
-                row["transitions"].append(t)
-        out.append(row)
-    return out
+def read_input(file, args) -> tuple[dict, Path, str, list[str]]:
+    """The part-file table for FILE (a TOML part file, or a bare mesh file), with the command line's --units,
+    --density, --com, --mu-table, --mu-tip, --flatness, --repair, --use-hull applied. Returns (table, base folder, name, notes
+    for the output: the unit when it is the default)."""
+    path = Path(file)
+    if not path.is_file():
+        raise PartError("file", f"no file at {path}; give a mesh (STL, OBJ, PLY, 3MF, GLB) or a part file (.toml)")
+    notes = []
+    if path.suffix.lower() == ".toml":
+        import tomllib
 
+        try:
+            data = tomllib.loads(path.read_bytes().decode("utf-8-sig"))
+        except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+            raise PartError("file", f"{path} is not a valid UTF-8 TOML part file: {exc}")
+        if "mesh" not in data:
+            raise PartError("mesh", f"{path} has no `mesh` field: `jawgen poses` needs a mesh or a mesh part file")
+        name = str(data.get("name", path.stem))
+    elif path.suffix.lower() in MESH_SUFFIXES:
+        data, name = {"mesh": str(path.resolve()), "units": "mm"}, path.stem
+        if getattr(args, "units", None) is None:
+            notes.append("units: mm (the default for a bare mesh; --units to change)")
+    else:
+        raise PartError("file", f"{path.name}: not a part file (.toml) or a mesh ({', '.join(sorted(MESH_SUFFIXES))})")
+    for key in ("units", "density", "com", "mu_table", "mu_tip", "flatness"):
+        value = getattr(args, key, None)
+        if value is not None:
+            data[key] = list(value) if key == "com" else value
+    for key in ("repair", "use_hull"):
+        if getattr(args, key, False):
+            data[key] = True
+    if "density" not in data and "com" not in data:
+        notes.append("density: uniform (the COM is the mesh's centroid; --density or --com to change)")
+    return data, path.resolve().parent, name, notes
+
+
+def _missing_frictions(data: dict) -> list[str]:
+    return [k for k in ("mu_table", "mu_tip") if k not in data]
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# the command
 
 def cmd_poses(args) -> int:
-    from . import cli
+    # imported here, not at the top: trimesh and the design search cost seconds, and every jawgen command builds
+    # this module's parser
+    from . import cli, poses
+    from .mesh import mesh_input, pose_groups
 
-    part = load_part(args.part)
-    rows = pose_table(part, design_grasps=not args.no_design)
+    data, base, name, notes = read_input(args.part, args)
+    source = mesh_input(data, base, confine=False)
+    rows = poses.pose_rows(source)
+    stable = [r for r in rows if r["stable"]]
+    groups = pose_groups(source.poses, poses.CLUSTER_DEG)
+    if not args.json:
+        cli._log(args, f"{name}: {len(rows)} hull facets, {len(stable)} stable poses in {len(groups)} groups "
+                       f"(normals within {poses.CLUSTER_DEG:g}°), units {source.units}", 0)
+        if any(len(g["members"]) > 1 for g in groups) and not data.get("flatness"):
+            notes.append("some stable poses are nearly the same face: --flatness 0.25 merges faces within 0.25°")
+        for n in notes + ([f"repair: {source.repair.describe()}"] if source.repair else []):
+            cli._log(args, f"  note: {n}", 0)
+        cli._log(args, f"  {'pose':>4}  {'prob':>7}  {'height':>8}  normal                     same as", 0)
+        for g in groups:
+            r = rows[g["index"]]
+            n = ", ".join(f"{x:+.3f}" for x in r["normal"])
+            same = ", ".join(map(str, g["members"][1:6])) + (" …" if len(g["members"]) > 6 else "")
+            cli._log(args, f"  {r['index']:>4}  {g['probability']:7.4f}  {r['height']:8.3f}  [{n}]  {same}", 0)
+        sys.stdout.flush()
+    if args.pictures:
+        poses.draw_poses(source, groups, Path(args.pictures), name)
+        cli._log(args, f"  wrote {len(groups)} pictures into {args.pictures}/", 0)
+
+    todo = poses.transitions(source)
+    missing = _missing_frictions(data)
+    if args.no_grasps or missing:
+        flags = " and ".join("--" + m.replace("_", "-") for m in missing)
+        why = "--no-grasps" if args.no_grasps else f"needs {flags}"
+        results = [{"grasp": None, "reason": why} for _ in todo]
+    else:
+        tasks = [poses.transition_task(source, data, name, t, args.budget) for t in todo]
+        jobs = args.jobs or min(os.cpu_count() or 1, 8)
+        results = poses.fill_grasps(tasks, jobs, poses.ProgressBar(not args.quiet))
+    for t, result in zip(todo, results):
+        normals = source.poses[t["from"]].normal @ source.poses[t["to"]].normal   # the landing angle's cosine
+        rows[t["from"]]["transitions"].append({"to": t["to"], "stable": t["stable"], "also": t["members"][1:],
+                                               "angle_deg": round(math.degrees(math.acos(np.clip(normals, -1, 1))),
+                                                                  6), **result})
     if args.json:
         cli._emit_json(rows)
         return 0
-    cli._log(args, f"{part.name}: {len(rows)} hull facets, {sum(r['stable'] for r in rows)} stable", 0)
-    cli._log(args, f"  {'pose':>4}  {'stable':6}  {'prob':>7}  {'height':>8}  normal", 0)
-    for r in rows:
-        n = ", ".join(f"{x:+.3f}" for x in r["normal"])
-        cli._log(args, f"  {r['index']:>4}  {str(r['stable']):6}  {r['probability']:7.4f}  {r['height']:8.3f}  [{n}]", 0)
+    cut = sum(1 for r in results if r.get("cut_short"))
+    cli._log(args, f"  transitions (one roll across a hull edge; neighbours within {poses.CLUSTER_DEG:g}° listed "
+                   f"once)" + (f"; {cut} cut short by the {args.budget:g} s budget" if cut else ""), 0)
+    for r in stable:
         for t in r["transitions"]:
-            g = {True: "grasp: yes", False: "grasp: no", None: "grasp: —"}[t.get("grasp")]
-            cli._log(args, f"        → pose {t['to']:>3} by {t.get('angle_deg', float('nan')):7.2f}°  {g}"
-                           + (f"  ({t['reason'][:90]})" if t.get("reason") and args.verbose else ""), 0)
+            also = f" (+{len(t['also'])} within {poses.CLUSTER_DEG:g}°)" if t["also"] else ""
+            cli._log(args, f"    {r['index']:>4} → {t['to']:>4}{also} by {t['angle_deg']:7.2f}°  "
+                           f"{poses.grasp_text(t, source.units)}", 0)
     return 0
 
 
+# ---------------------------------------------------------------------------------------------------------------
+# `jawgen design FILE --from-pose I --to-pose J`
+
+def add_mesh_flags(p) -> None:
+    """The flags a bare mesh needs (it carries no units or frictions): shared by poses and design."""
+    p.add_argument("--units", choices=("mm", "cm", "in", "m"), help="the mesh file's unit (default mm)")
+    p.add_argument("--density", type=float, help="density in g/cm^3 (default: uniform; the mass is then unknown)")
+    p.add_argument("--com", type=float, nargs=3, metavar=("X", "Y", "Z"), help="centre of mass, file units")
+    p.add_argument("--mu-table", dest="mu_table", type=float, help="table friction (needed for grasps)")
+    p.add_argument("--mu-tip", dest="mu_tip", type=float, help="tip friction (needed for grasps)")
+    p.add_argument("--repair", action="store_true", help="repair a mesh that is not watertight (pymeshfix; "
+                                                         "pip install -e '.[mesh]')")
+    p.add_argument("--use-hull", dest="use_hull", action="store_true", help="use the mesh's convex hull")
+    p.add_argument("--flatness", type=float, metavar="DEG",
+                   help="merge hull faces whose normals lie within DEG degrees (e.g. 0.25 for a CAD export "
+                        "tessellated flat only to its chordal error; default 0: coplanar faces only). Pose "
+                        "indices depend on it: put `flatness = DEG` in the part file that names them")
+
+
+def add_design_flags(d) -> None:
+    """`jawgen design FILE --from-pose I --to-pose J [--target-angle A]` on a mesh or a part file."""
+    g = d.add_argument_group("a mesh without a part file (or a part file's mesh, re-targeted)")
+    g.add_argument("--from-pose", dest="from_pose", type=int, help="initial pose (from `jawgen poses`)")
+    g.add_argument("--to-pose", dest="to_pose", type=int, help="the neighbouring pose to tip towards")
+    g.add_argument("--target-angle", dest="to_angle", type=float,
+                   help="tip part-way, to this angle in degrees (default: onto --to-pose)")
+    add_mesh_flags(g)
+
+
+def part_for_design(args) -> Part | None:
+    """The Part `jawgen design` runs when --from-pose/--to-pose (or a bare mesh) is given, else None (the part
+    file as it is). Nothing is written: the table is built here."""
+    is_mesh = Path(args.part).suffix.lower() in MESH_SUFFIXES
+    if args.from_pose is None and args.to_pose is None and not is_mesh:
+        return None
+    if args.from_pose is None or args.to_pose is None:
+        raise PartError("from_pose", "give both --from-pose I and --to-pose J (pose indices from `jawgen poses`)")
+    from .mesh import mesh_input   # here: trimesh costs seconds at start-up (see cmd_poses)
+
+    data, base, name, notes = read_input(args.part, args)
+    missing = _missing_frictions(data)
+    if missing:
+        flags = " and ".join("--" + m.replace("_", "-") for m in missing)
+        raise PartError(missing[0], f"a design needs the frictions: give {flags}")
+    for key in ("target_pose", "toppling_edge", "target_angle", "target_edge"):
+        data.pop(key, None)
+    data["initial_pose"] = args.from_pose
+    if "density" not in data and "com" not in data:
+        data["density"] = 1.0                           # uniform: only the (unused) mass depends on the value
+    if args.to_angle is None:
+        data["target_pose"] = args.to_pose
+    else:
+        source = mesh_input(data, base, confine=False)
+        neighbours = source.poses[args.from_pose].neighbours.tolist() if 0 <= args.from_pose < len(
+            source.poses) else []
+        if args.to_pose not in neighbours:
+            raise PartError("to_pose", f"pose {args.to_pose} shares no edge with pose {args.from_pose}; its "
+                                       f"neighbours are {sorted(set(neighbours))}")
+        data["toppling_edge"], data["target_angle"] = neighbours.index(args.to_pose), args.to_angle
+    for n in notes:
+        print(f"jawgen: note: {n}", file=sys.stderr)
+    return part_from_dict(data, name=name, base=base, source=str(args.part), confine_mesh=False)
+
+
 def register(sub, common):
-    p = sub.add_parser("poses", parents=[common], help="stable poses of a mesh part and feasible re-orientations",
-                       description="Every facet of the mesh's convex hull (coplanar triangles merged) with its "
-                                   "outward normal, stability and quasi-static landing probability; for each stable "
-                                   "pose, the neighbouring poses one hull edge away and whether a compensatory grasp "
-                                   "makes that rotation.")
-    p.add_argument("part", help="mesh part file (.toml with mesh = ...)")
+    p = sub.add_parser("poses", parents=[common], help="stable poses of a mesh and feasible re-orientations",
+                       description="Every stable pose of the mesh's convex hull (coplanar triangles merged; poses "
+                                   "whose normals lie within 2° grouped, probabilities summed, most probable first), "
+                                   "printed at once; then, for each neighbouring pose one roll away, whether a "
+                                   "compensatory grasp makes that rotation (onto it, or part-way), computed in "
+                                   "parallel. FILE is a mesh (STL, OBJ, PLY, 3MF, GLB) or a part file, with or "
+                                   "without a target.")
+    p.add_argument("part", metavar="FILE", help="mesh file, or mesh part file (.toml with mesh = ...)")
     p.add_argument("--json", action="store_true", help="print the pose list as JSON only")
-    p.add_argument("--no-design", action="store_true", help="only the toppling analysis for each rotation (faster)")
+    p.add_argument("--no-grasps", "--no-design", dest="no_grasps", action="store_true",
+                   help="skip the grasp column (the pose list only)")
+    p.add_argument("-j", "--jobs", type=int, default=0, help="processes for the grasp column (default: the cores)")
+    p.add_argument("--budget", type=float, default=30.0,
+                   help="seconds per transition before its partial targets are cut short (default 30)")
+    p.add_argument("--pictures", metavar="DIR", help="draw each pose group resting on the table into DIR")
+    add_mesh_flags(p)
     p.set_defaults(func=cmd_poses)
