@@ -135,6 +135,16 @@ def _add_later_commands(sub, common):
     cli_design.register(sub, common)
 
 
+def _quiet_stdout():
+    """Point stdout at /dev/null so that the interpreter's final flush into a closed pipe raises nothing."""
+    import os
+
+    try:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    except (OSError, ValueError):  # stdout is not a real file (a test's capture): nothing will be flushed
+        pass
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -142,7 +152,12 @@ def main(argv=None) -> int:
         parser.print_help(sys.stderr)
         return EXIT_BAD_INPUT
     try:
-        return int(args.func(args))
+        code = int(args.func(args))
+        sys.stdout.flush()                       # a closed pipe shows here, not in the interpreter's exit
+        return code
+    except BrokenPipeError:  # the reader closed the pipe (`| head -1`): end quietly, as other Unix tools do
+        _quiet_stdout()
+        return EXIT_OK
     except PartError as exc:
         print(f"jawgen: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -1,63 +1,281 @@
-"""`jawgen check out/<part>/`: re-run every check on a written design folder.
+"""`jawgen check out/<part>/`: check a written design folder, file by file.
 
-The jaws are rebuilt from design.json (its `part_input` and `tips`; the build is deterministic) and checked again
-(clearance over the trajectory, B/B' first touch, table gap, wall, tool radius, mesh); the STL files on disk are read
-back and checked as meshes (watertight, winding, volume, one body) and compared with the rebuilt solids (volume).
+design.json lists every other file the design wrote with its SHA-256 (`sha256`); each file is compared with it and a
+file that is missing or differs is named with how it differs (missing, unreadable, not watertight, or its geometry:
+the largest distance between the surface rebuilt from design.json and the surface found).  The jaw files as found are
+checked again (watertight, one consistent winding, 3D clearance to the part over the trajectory, the tips' contact
+points on the surface), and so are the jaws rebuilt from design.json (clearance, B/B' first touch, table gap, wall,
+tool radius, mesh).  A folder without hashes (written before jawgen recorded them) fails, named as such:
+`--rebuild` checks it the older way (rebuild from design.json, compare volumes).
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import sys
 from pathlib import Path
 
+import numpy as np
 
-def check_folder(folder) -> dict:
-    """{"ok": bool, "checks": [...]} for a design folder (see module docstring)."""
-    import trimesh
+#: geometry that moved less than this (mm) between the rebuilt and the found surface counts as the same
+SAME_GEOMETRY_MM = 1e-4
+#: tolerance (mm) of the contact check: a tip's contact point as far from the found surface as from the rebuilt one
+CONTACT_TOL_MM = 1e-3
 
+
+def surface_distance(points, vertices, faces) -> np.ndarray:
+    """Distance (mm) from each of the (N, 3) `points` to the triangle surface (`vertices` (V, 3), `faces` (F, 3)).
+
+    Exact point-to-triangle distances (trimesh's closest point on a triangle), evaluated only for the triangles that
+    can be nearest: those whose bounding sphere (about the centroid) comes within the nearest vertex's distance."""
+    from scipy.spatial import cKDTree
+    from trimesh.triangles import closest_point
+
+    points, tri = np.asarray(points, float), np.asarray(vertices, float)[np.asarray(faces)]
+    centroids = tri.mean(axis=1)
+    radius = np.max(np.linalg.norm(tri - centroids[:, None, :], axis=2), axis=1)
+    bound, _ = cKDTree(np.asarray(vertices, float)).query(points)
+    out = np.full(len(points), np.inf)
+    for lo in range(0, len(points), 128):                 # blocks keep the (points x triangles) tables small
+        blk = np.arange(lo, min(lo + 128, len(points)))
+        gap = np.linalg.norm(points[blk, None, :] - centroids[None, :, :], axis=2) - radius[None, :]
+        pi, ti = np.nonzero(gap <= bound[blk, None] + 1e-9)
+        pi = blk[pi]
+        d = np.linalg.norm(closest_point(tri[ti], points[pi]) - points[pi], axis=1)
+        np.minimum.at(out, pi, d)
+    return out
+
+
+def hausdorff_mm(a, b) -> float:
+    """Largest distance (mm) between two triangle surfaces a = (vertices, faces) and b, measured both ways at the
+    vertices and face centroids of each."""
+    def samples(v, f):
+        v = np.asarray(v, float)
+        return np.vstack([v, v[np.asarray(f)].mean(axis=1)])
+    return float(max(surface_distance(samples(*a), *b).max(), surface_distance(samples(*b), *a).max()))
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _rebuilt(doc, stems) -> dict:
+    """What design.json rebuilds: {"part", "mirrored", "traj", "jaws": {file stem: jaw}} with, for each jaw file
+    stem (jaw_<side>_<style>) in `stems`, the canonical side, profile, solid and inputs and the file-frame solid and profile."""
     from .cad import profiles, solids
     from .cad.build import jaw_inputs
-    from . import checks as chk
     from .grasp.search import design_from_tips
     from .part import part_from_dict
+
+    part = part_from_dict(doc["part_input"], name=doc["part"])
+    design = design_from_tips(part, doc["tips"])
+    inputs = jaw_inputs(design)
+    mirrored = bool(part.geometry.mirrored)
+    jaws = {}
+    for style in ("tips", "swept"):
+        make = profiles.tips_profile if style == "tips" else profiles.swept_profile
+        for side in ("right", "left"):
+            out_side = {"right": "left", "left": "right"}[side] if mirrored else side
+            if f"jaw_{out_side}_{style}" not in stems:
+                continue
+            prof = make(inputs[side])
+            solid = solids.jaw_solid(prof, inputs[side])
+            jaws[f"jaw_{out_side}_{style}"] = {
+                "side": side, "style": style, "profile": prof, "solid": solid, "inputs": inputs[side],
+                "file_solid": solids.mirror_x(solid) if mirrored else solid,
+                "file_profile": profiles.mirror_profile(prof) if mirrored else prof}
+    return {"part": part, "design": design, "mirrored": mirrored, "traj": design.best.traj, "jaws": jaws}
+
+
+def _mesh_of(solid):
+    from .cad import solids
+
+    m = solids.to_trimesh(solid)
+    return np.asarray(m.vertices, float), np.asarray(m.faces, np.int64)
+
+
+def _read_mesh(path: Path):
+    """(vertices, faces) of one jaw file (STL, or the first object of a 3MF); raises ValueError when unreadable."""
+    import trimesh
+
+    from .cad.export import read_3mf
+
+    try:
+        if path.suffix == ".3mf":
+            objs = read_3mf(path)
+            v, f = next(iter(objs.values()))
+            mesh = trimesh.Trimesh(v, f, process=False)
+        else:
+            mesh = trimesh.load(path, force="mesh")
+    except Exception as exc:  # noqa: BLE001 - any reader failure means the same to the user: unreadable
+        raise ValueError(f"unreadable ({type(exc).__name__}: {exc})") from exc
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+        raise ValueError("unreadable (no triangles in it)")
+    mesh.merge_vertices()
+    return mesh
+
+
+def _read_dxf_ring(path: Path) -> np.ndarray:
+    """(N, 2) vertices of the outer PROFILE polyline of a jaw DXF (x, z mm); raises ValueError when unreadable."""
+    import ezdxf
+
+    try:
+        doc = ezdxf.readfile(path)
+        rings = [np.asarray([(p[0], p[1]) for p in e.get_points("xy")], float)
+                 for e in doc.modelspace().query('LWPOLYLINE[layer=="PROFILE"]')]
+    except Exception as exc:  # noqa: BLE001 - any reader failure means the same to the user: unreadable
+        raise ValueError(f"unreadable ({type(exc).__name__}: {exc})") from exc
+    if not rings or len(rings[0]) < 3:
+        raise ValueError("unreadable (no closed PROFILE polyline in it)")
+    return rings[0]
+
+
+def _differs(path: Path, rebuilt) -> str:
+    """How a jaw file that does not match its recorded hash differs (a phrase), or "its bytes differ"."""
+    import shapely
+
+    stem = path.stem
+    jaw = rebuilt["jaws"].get(stem)
+    if path.suffix in (".stl", ".3mf"):
+        mesh = _read_mesh(path)
+        if not mesh.is_watertight:
+            return "not watertight (the file was cut or edited)"
+        if jaw is None:
+            return "its bytes differ"
+        d = hausdorff_mm((mesh.vertices, mesh.faces), _mesh_of(jaw["file_solid"]))
+    elif path.suffix == ".dxf" and jaw is not None:
+        ring = _read_dxf_ring(path)
+        d = float(shapely.Polygon(ring).hausdorff_distance(jaw["file_profile"].polygon.exterior))
+        d = max(d, float(shapely.LinearRing(ring).hausdorff_distance(jaw["file_profile"].polygon.exterior)))
+    else:
+        return "its bytes differ from what jawgen wrote"
+    if d <= SAME_GEOMETRY_MM:
+        return f"its bytes differ, its geometry does not (largest distance {d:.2g} mm to the rebuilt surface)"
+    return f"moved/changed geometry: largest distance {d:.4g} mm between the rebuilt and the found surface"
+
+
+def _file_checks(folder: Path, name: str, rebuilt) -> list:
+    """Checks of one jaw mesh as found: watertight and consistently wound, 3D clearance to the part over the
+    trajectory, and each tip's contact point as near the found surface as the rebuilt one."""
+    import manifold3d
+
+    from . import checks as chk
+    from .cad import sweep3d
+
+    jaw = rebuilt["jaws"][Path(name).stem]
+    label = f"{name} (as found)"
+    mesh = _read_mesh(folder / name)
+    out = [chk.Check("file_mesh", bool(mesh.is_watertight and mesh.is_winding_consistent), None, None,
+                     {"label": label, "file": name},
+                     f"{name}: watertight {mesh.is_watertight}, winding consistent {mesh.is_winding_consistent}")]
+    if not mesh.is_watertight:
+        return out
+    V, F = np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64)
+    if rebuilt["mirrored"]:                       # the file is the mirror image of the jaw that was solved
+        V, F = V * np.array([-1.0, 1.0, 1.0]), F[:, ::-1]
+    solid = manifold3d.Manifold(manifold3d.Mesh(vert_properties=V.astype(np.float32),
+                                                tri_verts=F.astype(np.uint32)))
+    inputs, traj = jaw["inputs"], rebuilt["traj"]
+    clear = sweep3d.check_clearance_3d(
+        solid, sweep3d.planar_mesh(rebuilt["part"]), traj, jaw["side"], np.linspace(0.0, traj.theta_d, 31),
+        inputs.spec.clearance, teeth=jaw["profile"].teeth, spec=inputs.spec, label=label)
+    out.append(clear)
+    ref = _mesh_of(jaw["solid"])
+    for tip in inputs.tips:
+        p = np.array([[tip.contact[0], 0.0, tip.contact[1]]])
+        found, want = float(surface_distance(p, V, F)[0]), float(surface_distance(p, *ref)[0])
+        ok = abs(found - want) <= CONTACT_TOL_MM
+        out.append(chk.Check("file_contact", ok, found, want, {"label": label, "tip": tip.name},
+                             f"{name}: tip {tip.name}'s contact point is {found:.4g} mm from the found surface "
+                             f"(rebuilt: {want:.4g} mm)" + ("" if ok else ": the tip is not where the design "
+                                                                          "puts it")))
+    return out
+
+
+def _hash_checks(folder: Path, doc, rebuilt) -> list:
+    """One check per recorded file: present, and its SHA-256 as recorded (else how it differs)."""
+    from . import checks as chk
+
+    out = []
+    for name, digest in sorted(doc["sha256"].items()):
+        path = folder / name
+        if not path.is_file():
+            ok, msg = False, f"{name}: missing"
+        elif _sha256(path) == digest:
+            ok, msg = True, f"{name}: as written (SHA-256 matches)"
+        else:
+            try:
+                how = _differs(path, rebuilt)
+            except ValueError as exc:            # unreadable
+                how = str(exc)
+            ok, msg = False, f"{name}: {how}"
+        out.append(chk.Check("file_hash", ok, None, None, {"file": name}, msg))
+    return out
+
+
+def _volume_checks(folder: Path, rebuilt, written) -> list:
+    """The older comparison (`--rebuild`): each STL's mesh checks and its volume against the rebuilt solid's."""
+    import trimesh
+
+    from . import checks as chk
+    from .cad import solids
     from . import __version__
+
+    out = []
+    for stem, jaw in rebuilt["jaws"].items():
+        stl = folder / f"{stem}.stl"
+        if not stl.is_file():
+            continue
+        label = f"{jaw['side'] if not rebuilt['mirrored'] else stem.split('_')[1]} jaw ({jaw['style']})"
+        mesh = trimesh.load(stl, force="mesh")
+        mesh.merge_vertices()
+        vol_file, vol_built = float(mesh.volume), float(solids.to_trimesh(jaw["solid"]).volume)
+        same = abs(vol_file - vol_built) <= 1e-6 * max(vol_built, 1.0)
+        msg = (f"{stl.name}: watertight {mesh.is_watertight}, winding {mesh.is_winding_consistent}, volume "
+               f"{vol_file:.3f} mm³ (rebuilt from design.json: {vol_built:.3f} mm³)")
+        if not same and written != __version__:
+            msg += (f"; the folder was written by {'jawgen ' + written if written else 'an older jawgen'} and "
+                    f"rebuilt by jawgen {__version__}, whose jaws may differ: re-run `jawgen design` to "
+                    f"compare like with like")
+        out.append(chk.Check("file_matches_design", bool(same and mesh.is_watertight and mesh.is_winding_consistent),
+                             vol_file, vol_built, {"label": label, "file": stl.name}, msg))
+    if not out:
+        raise ValueError(f"no jaw files (jaw_*_*.stl) in {folder}")
+    return out
+
+
+def check_folder(folder, *, rebuild: bool = False) -> dict:
+    """{"ok": bool, "checks": [...]} for a design folder (see the module docstring).  rebuild: the older check
+    (rebuild from design.json, compare the STL volumes), for folders written without file hashes."""
+    from . import checks as chk
 
     folder = Path(folder)
     doc = json.loads((folder / "design.json").read_text())
     if not doc.get("feasible"):
         raise ValueError(f"{folder}/design.json holds no feasible design (reasons: {doc.get('reasons')})")
-    part = part_from_dict(doc["part_input"], name=doc["part"])
     written = doc.get("jawgen_version")                   # absent before jawgen recorded it
-    design = design_from_tips(part, doc["tips"])
-    inputs = jaw_inputs(design)
-    mirrored = part.geometry.mirrored
-    reports = []
-    for style in ("tips", "swept"):
-        for side in ("right", "left"):
-            out_side = {"right": "left", "left": "right"}[side] if mirrored else side
-            stl = folder / f"jaw_{out_side}_{style}.stl"
-            if not stl.is_file():
-                continue
-            make = profiles.tips_profile if style == "tips" else profiles.swept_profile
-            prof = make(inputs[side])
-            solid = solids.jaw_solid(prof, inputs[side])
-            label = f"{out_side} jaw ({style})"
-            reports.append(chk.run_checks(prof, solid, inputs[side], label=label))
-            mesh = trimesh.load(stl, force="mesh")
-            mesh.merge_vertices()
-            vol_file, vol_built = float(mesh.volume), float(solids.to_trimesh(solid).volume)
-            same = abs(vol_file - vol_built) <= 1e-6 * max(vol_built, 1.0)
-            msg = (f"{stl.name}: watertight {mesh.is_watertight}, winding {mesh.is_winding_consistent}, volume "
-                   f"{vol_file:.3f} mm³ (rebuilt from design.json: {vol_built:.3f} mm³)")
-            if not same and written != __version__:
-                msg += (f"; the folder was written by {'jawgen ' + written if written else 'an older jawgen'} and "
-                        f"rebuilt by jawgen {__version__}, whose jaws may differ: re-run `jawgen design` to "
-                        f"compare like with like")
-            reports.append(chk.CheckReport.of([chk.Check(
-                "file_matches_design", bool(same and mesh.is_watertight and mesh.is_winding_consistent),
-                vol_file, vol_built, {"label": label, "file": stl.name}, msg)]))
-    if not reports:
-        raise ValueError(f"no jaw files (jaw_*_*.stl) in {folder}")
+    if "sha256" not in doc and not rebuild:
+        by = f"jawgen {written}" if written else "an older jawgen"
+        return chk.CheckReport.of([chk.Check(
+            "file_hashes", False, None, None, {"file": "design.json"},
+            f"design.json: written by {by}, which recorded no file hashes, so the files cannot be compared with "
+            f"what it wrote: run `jawgen check --rebuild {folder}` (rebuild and compare volumes) or re-run "
+            f"`jawgen design`")]).to_dict()
+    names = set(doc["sha256"]) if "sha256" in doc else {p.name for p in folder.glob("jaw_*_*.stl")}
+    rebuilt = _rebuilt(doc, {Path(n).stem for n in names if n.startswith("jaw_")})
+    reports = [chk.run_checks(j["profile"], j["solid"], j["inputs"],
+                              label=f"{stem.split('_')[1]} jaw ({j['style']})")
+               for stem, j in rebuilt["jaws"].items()]
+    if rebuild:
+        reports.append(chk.CheckReport.of(_volume_checks(folder, rebuilt, written)))
+    else:
+        reports.append(chk.CheckReport.of(_hash_checks(folder, doc, rebuilt)))
+        for name in sorted(doc["sha256"]):
+            if name.endswith(".stl") and Path(name).stem in rebuilt["jaws"] and (folder / name).is_file():
+                try:
+                    reports.append(chk.CheckReport.of(_file_checks(folder, name, rebuilt)))
+                except ValueError:               # unreadable: named by its hash check already
+                    continue
     return chk.merge_reports(reports).to_dict()
 
 
@@ -70,7 +288,7 @@ def cmd_check(args) -> int:
               file=sys.stderr)
         return cli.EXIT_BAD_INPUT
     try:
-        res = check_folder(folder)
+        res = check_folder(folder, rebuild=args.rebuild)
     except ValueError as exc:
         print(f"jawgen: error: folder: {exc}", file=sys.stderr)
         return cli.EXIT_BAD_INPUT
@@ -85,8 +303,11 @@ def cmd_check(args) -> int:
 
 
 def register(sub, common):
-    c = sub.add_parser("check", parents=[common], help="re-run all checks on a design folder",
+    c = sub.add_parser("check", parents=[common], help="check a design folder: its files, then every check",
                        description=__doc__.split("\n\n")[1] if __doc__ else None)
     c.add_argument("folder", help="a folder written by `jawgen design` (holds design.json and the jaw files)")
+    c.add_argument("--rebuild", action="store_true",
+                   help="a folder without file hashes (older jawgen): rebuild the jaws from design.json and "
+                        "compare the STL volumes")
     c.add_argument("--json", action="store_true", help="print the check report as JSON only")
     c.set_defaults(func=cmd_check)

@@ -7,6 +7,7 @@ Files are deterministic for identical input (sorted keys, fixed float rounding, 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import os
 import re
@@ -18,12 +19,17 @@ from pathlib import Path
 
 from .part import Part
 
-__all__ = ["RunResult", "run", "write_json", "atomic_output"]
+__all__ = ["RunResult", "run", "write_json", "atomic_output", "file_hashes"]
 
 
 def write_json(path: Path, obj) -> None:
     """Deterministic JSON (2-space indent, no NaN) with a trailing newline."""
     Path(path).write_text(json.dumps(obj, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+
+
+def file_hashes(folder, names) -> dict:
+    """{name: SHA-256 hex digest} of the named files in `folder` (the record design.json keeps of its folder)."""
+    return {name: hashlib.sha256((Path(folder) / name).read_bytes()).hexdigest() for name in sorted(set(names))}
 
 
 def _exchange(a: Path, b: Path) -> bool:
@@ -195,23 +201,32 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
             robustness.pop("_for", None)
             doc["robust"] = bool(robustness["robust"])
             doc["robustness"] = robustness
-        write_json(tmp / "design.json", doc)
-        result.files.append("design.json")
+        missing_sim = None
         if verify and d.feasible:
+            from .sim import MujocoNotInstalledError
             from .verify import verify_design
             t = time.perf_counter()
-            ver = verify_design(d, simulate_with=simulate_with, jaw_dir=tmp)
-            write_json(tmp / "verify.json", ver)
-            result.files.append("verify.json")
+            try:
+                ver = verify_design(d, simulate_with=simulate_with, jaw_dir=tmp)
+            except MujocoNotInstalledError as exc:  # the design is written all the same; the CLI exits 2
+                missing_sim = str(exc)
+                result.messages.append(f"not verified: {exc}")
+            else:
+                write_json(tmp / "verify.json", ver)
+                result.files.append("verify.json")
+                if not ver.get("success"):
+                    result.messages.append("physics verification failed: " + "; ".join(ver.get("reasons", [])))
             timings["verify"] = time.perf_counter() - t
-            if not ver.get("success"):
-                result.messages.append("physics verification failed: " + "; ".join(ver.get("reasons", [])))
         if report:
             from .report import write_report
             t = time.perf_counter()
             result.files += write_report(d, tmp, checks=result.checks, jaws=getattr(result, "jaws", None))
             timings["report"] = time.perf_counter() - t
+        # design.json is written last: it records every other file with its SHA-256 (`jawgen check` compares them)
+        doc["sha256"] = file_hashes(tmp, [f for f in result.files if f != "design.json"])
+        write_json(tmp / "design.json", doc)
+        result.files.append("design.json")
     ok = d.feasible and (result.checks is None or result.checks.ok) and not result.messages
-    result.exit_code = 0 if ok else 1
+    result.exit_code = 2 if missing_sim else 0 if ok else 1
     timings["total"] = time.perf_counter() - t0
     return result

@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Mapping
 
 import numpy as np
@@ -53,12 +54,19 @@ class MujocoNotInstalledError(ImportError):
     """Raised when the simulation is asked for and the ``mujoco`` package is missing."""
 
 
+def install_command(extra: str = "sim") -> str:
+    """The pip command that installs jawgen's optional `extra` here: editable in a source tree (a pyproject.toml
+    beside the package), from the package index otherwise."""
+    source_tree = (Path(__file__).resolve().parent.parent / "pyproject.toml").is_file()
+    return f"pip install -e '.[{extra}]'" if source_tree else f"pip install 'jawgen[{extra}]'"
+
+
 def _import_mujoco():
     try:
         import mujoco
     except ImportError as exc:  # the optional extra is missing
         raise MujocoNotInstalledError(
-            "jawgen.sim needs the MuJoCo physics engine: install jawgen[sim] (pip install 'jawgen[sim]')"
+            f"jawgen.sim needs the MuJoCo physics engine: install it with {install_command()}"
         ) from exc
     return mujoco
 

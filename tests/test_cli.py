@@ -1,6 +1,9 @@
 """Every public command through the CLI, as a user runs it (subprocesses): analyze, plot-graph, design, check,
 verify, poses; exit codes and output contracts (DESIGN.md)."""
 import json
+import re
+
+import numpy as np
 
 import pytest
 
@@ -73,45 +76,108 @@ def test_design_json_only_stdout(tmp_path):
 
 def test_check_command(lever_out):
     out, _ = lever_out
+    doc = json.loads((out / "design.json").read_text())
+    assert set(doc["sha256"]) == {p.name for p in out.iterdir()} - {"design.json"}   # every other file
     r = run_cli("check", out, "--json")
     assert r.returncode == 0, r.stderr
     res = json.loads(r.stdout)
-    assert res["ok"] and any(c["name"] == "file_matches_design" for c in res["checks"])
+    names = {c["name"] for c in res["checks"]}
+    assert res["ok"] and {"file_hash", "file_mesh", "body_clearance_3d", "file_contact"} <= names
+    r = run_cli("check", out, "--rebuild", "--json")
+    assert r.returncode == 0 and any(c["name"] == "file_matches_design" for c in json.loads(r.stdout)["checks"])
 
 
-def test_check_command_catches_a_tampered_file(lever_out, tmp_path):
+def _tampered(out, tmp_path, change):
     import shutil
 
-    out, _ = lever_out
     bad = tmp_path / "bad"
     shutil.copytree(out, bad)
+    change(bad)
+    return run_cli("check", bad)
+
+
+def test_check_names_a_moved_stl_with_the_distance(lever_out, tmp_path):
+    """Issue 16.1: a jaw STL moved 0.2 mm along x passed `jawgen check` (only volumes were compared)."""
     import trimesh
 
-    m = trimesh.load(bad / "jaw_right_tips.stl", force="mesh")
-    m.apply_scale(1.01)
-    m.export(bad / "jaw_right_tips.stl")
-    r = run_cli("check", bad)
-    assert r.returncode == 1 and "file_matches_design" in r.stdout
+    def move(bad):
+        m = trimesh.load(bad / "jaw_right_tips.stl", force="mesh")
+        m.apply_translation([0.2, 0.0, 0.0])
+        m.export(bad / "jaw_right_tips.stl")
+    r = _tampered(lever_out[0], tmp_path, move)
+    assert r.returncode == 1
+    line = next(ln for ln in r.stdout.splitlines() if "jaw_right_tips.stl: moved/changed geometry" in ln)
+    assert re.search(r"largest distance 0\.2(000)? mm", line), line
+    assert "file_contact" in r.stdout                          # the tips are no longer where the design puts them
+
+
+def test_check_names_a_deleted_dxf_and_a_truncated_3mf(lever_out, tmp_path):
+    """Issue 16.1: a deleted DXF and a 3MF cut to half its bytes passed `jawgen check`."""
+    def damage(bad):
+        (bad / "jaw_left_tips.dxf").unlink()
+        data = (bad / "jaw_left_swept.3mf").read_bytes()
+        (bad / "jaw_left_swept.3mf").write_bytes(data[:len(data) // 2])
+    r = _tampered(lever_out[0], tmp_path, damage)
+    assert r.returncode == 1
+    assert "jaw_left_tips.dxf: missing" in r.stdout
+    assert "jaw_left_swept.3mf: unreadable" in r.stdout
+    assert r.stdout.count("FAILED") == 2                      # nothing else is blamed
+
+
+def test_check_names_an_edited_dxf_and_an_open_stl(lever_out, tmp_path):
+    import ezdxf
+    import trimesh
+
+    def edit(bad):
+        doc = ezdxf.readfile(bad / "jaw_right_swept.dxf")
+        for e in doc.modelspace().query("LWPOLYLINE"):
+            e.translate(0.0, 0.5, 0.0)                          # 0.5 mm along the jaw's z
+        doc.saveas(bad / "jaw_right_swept.dxf")
+        m = trimesh.load(bad / "jaw_left_tips.stl", force="mesh")
+        m.update_faces(np.arange(len(m.faces)) != 0)            # one triangle gone: an open edge
+        m.export(bad / "jaw_left_tips.stl")
+    r = _tampered(lever_out[0], tmp_path, edit)
+    assert r.returncode == 1
+    assert re.search(r"jaw_right_swept\.dxf: moved/changed geometry: largest distance 0\.5\d* mm", r.stdout)
+    assert "jaw_left_tips.stl: not watertight" in r.stdout
+
+
+def test_check_catches_a_scaled_stl(lever_out, tmp_path):
+    import trimesh
+
+    def scale(bad):
+        m = trimesh.load(bad / "jaw_right_tips.stl", force="mesh")
+        m.apply_scale(1.01)
+        m.export(bad / "jaw_right_tips.stl")
+    r = _tampered(lever_out[0], tmp_path, scale)
+    assert r.returncode == 1 and "jaw_right_tips.stl: moved/changed geometry" in r.stdout
     assert "written by" not in r.stdout                        # same version: no hint
 
 
-def test_check_names_the_version_that_wrote_an_old_folder(lever_out, tmp_path):
-    """design.json records the jawgen version; a folder from another version whose jaws differ gets a hint."""
-    import shutil
-
+def test_check_names_a_folder_without_hashes(lever_out, tmp_path):
+    """A folder written before the hashes were recorded fails, named as such; --rebuild checks it the old way,
+    and names the version that wrote it when the rebuilt jaws differ."""
     import trimesh
 
     out, _ = lever_out
     assert json.loads((out / "design.json").read_text())["jawgen_version"] == jawgen.__version__
-    old = tmp_path / "old"
-    shutil.copytree(out, old)
-    doc = json.loads((old / "design.json").read_text())
-    del doc["jawgen_version"]                                  # as folders written before it was recorded
-    (old / "design.json").write_text(json.dumps(doc))
-    m = trimesh.load(old / "jaw_right_swept.stl", force="mesh")
-    m.apply_scale(1.01)                                        # a jaw of another shape
-    m.export(old / "jaw_right_swept.stl")
-    r = run_cli("check", old)
+
+    def make_old(old):
+        doc = json.loads((old / "design.json").read_text())
+        del doc["jawgen_version"], doc["sha256"]                # as folders written before they were recorded
+        (old / "design.json").write_text(json.dumps(doc))
+    r = _tampered(out, tmp_path / "a", make_old)
+    assert r.returncode == 1 and "recorded no file hashes" in r.stdout and "check --rebuild" in r.stdout
+    r = run_cli("check", tmp_path / "a" / "bad", "--rebuild")
+    assert r.returncode == 0, r.stdout
+
+    def make_old_changed(old):
+        make_old(old)
+        m = trimesh.load(old / "jaw_right_swept.stl", force="mesh")
+        m.apply_scale(1.01)                                    # a jaw of another shape
+        m.export(old / "jaw_right_swept.stl")
+    _tampered(out, tmp_path / "b", make_old_changed)
+    r = run_cli("check", tmp_path / "b" / "bad", "--rebuild")
     assert r.returncode == 1
     assert "written by an older jawgen" in r.stdout and "re-run `jawgen design`" in r.stdout
 
