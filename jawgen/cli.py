@@ -25,8 +25,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _log(args, msg: str, level: int = 1):
-    """Progress and summaries on stderr (when --json) or stdout; -q silences level 1, -v shows level 2."""
-    verbosity = 1 + args.verbose - (2 if args.quiet else 0)
+    """Progress and summaries on stderr (when --json) or stdout; -q keeps level 0 (the result), -v adds 2."""
+    verbosity = 1 + args.verbose - (1 if args.quiet else 0)
     if level <= verbosity:
         print(msg, file=sys.stderr if getattr(args, "json", False) else sys.stdout)
 

@@ -61,7 +61,8 @@ def _sha256(path: Path) -> str:
 
 def _rebuilt(doc, stems) -> dict:
     """What design.json rebuilds: {"part", "mirrored", "traj", "jaws": {file stem: jaw}} with, for each jaw file
-    stem (jaw_<side>_<style>) in `stems`, the canonical side, profile, solid and inputs and the file-frame solid and profile."""
+    stem (jaw_<side>_<style>) in `stems`, the canonical side, profile, solid and inputs and the file-frame solid
+    and profile."""
     from .cad import profiles, solids
     from .cad.build import jaw_inputs
     from .grasp.search import design_from_tips

@@ -41,7 +41,7 @@ def cmd_design(args) -> int:
     else:
         if doc["feasible"]:
             rb = {True: " (robust)", False: " (NOT robust: see design.json robustness)", None: ""}[doc.get("robust")]
-            cli._log(args, f"{part.name}: design found{rb} — {_fmt_tips(doc['tips'], doc['units'])}")
+            cli._log(args, f"{part.name}: design found{rb} — {_fmt_tips(doc['tips'], doc['units'])}", 0)
             m = doc["margins"]
             cli._log(args, "  margins: " + ", ".join(f"{k} {v:.4g}" for k, v in m.items() if v is not None))
             cli._log(args, f"  contact edges: A {doc['contact_edges']['A']}, A' {doc['contact_edges']['A_prime']}, "
@@ -51,9 +51,9 @@ def cmd_design(args) -> int:
             cli._log(args, f"{part.name}: no compensatory grasp to {doc['target_angle_deg']:.2f}°", 0)
             for r in doc["reasons"]:
                 cli._log(args, f"  - {r}", 0)
-        for m in res.messages:
-            print(f"jawgen: {m}", file=sys.stderr)
         cli._log(args, f"  wrote {out}/ ({len(res.files)} files, {res.timings.get('total', 0):.2f} s)")
+    for m in res.messages:
+        print(f"jawgen: {m}", file=sys.stderr)
     return res.exit_code
 
 

@@ -54,10 +54,11 @@ class MujocoNotInstalledError(ImportError):
     """Raised when the simulation is asked for and the ``mujoco`` package is missing."""
 
 
-def install_command(extra: str = "sim") -> str:
+def install_command(extra: str = "sim", package_dir=None) -> str:
     """The pip command that installs jawgen's optional `extra` here: editable in a source tree (a pyproject.toml
-    beside the package), from the package index otherwise."""
-    source_tree = (Path(__file__).resolve().parent.parent / "pyproject.toml").is_file()
+    beside the package folder `package_dir`, default this jawgen's), from the package index otherwise."""
+    package_dir = Path(package_dir) if package_dir is not None else Path(__file__).resolve().parent
+    source_tree = (package_dir.parent / "pyproject.toml").is_file()
     return f"pip install -e '.[{extra}]'" if source_tree else f"pip install 'jawgen[{extra}]'"
 
 

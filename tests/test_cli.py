@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import jawgen
-from conftest import run_cli
+from conftest import PARTS as ROOT_PARTS, run_cli
 
 
 def test_version_and_help():
@@ -222,3 +222,85 @@ def test_mesh_part_end_to_end_with_3d_sweep(tmp_path):
     assert checks["ok"]
     c3 = [c for c in checks["checks"] if c["name"] == "body_clearance_3d"]
     assert len(c3) == 2 and all(c["ok"] for c in c3)
+
+
+def test_quiet_prints_the_one_line_result_and_a_mirrored_part_gets_its_assembly(tmp_path):
+    """Issue 16.4: `-q` printed nothing; a clockwise target (solved mirrored) got no assembly.glb; the assembly held
+    one jaw style only."""
+    import trimesh
+
+    out = tmp_path / "w"
+    r = run_cli("design", "parts/wedge-rightward.toml", "-o", out, "--no-report", "--no-robustness", "-q")
+    assert r.returncode == 0, r.stderr
+    assert len(r.stdout.splitlines()) == 1 and r.stdout.startswith("wedge-rightward: design found — dA = ")
+    scene = trimesh.load(out / "assembly.glb")
+    assert set(scene.graph.nodes_geometry) == {f"jaw_{side}_{style}" for side in ("right", "left")
+                                               for style in ("tips", "swept")} | {"part_theta0", "part_thetad"}
+    # the mirrored assembly holds the file's jaws: each node has the volume of the jaw file of its name
+    for name in ("jaw_left_tips", "jaw_right_swept"):
+        stl = trimesh.load(out / f"{name}.stl", force="mesh")
+        assert scene.geometry[name].volume == pytest.approx(stl.volume, rel=1e-6)
+        assert scene.geometry[name].is_watertight
+    assert "assembly.glb" in json.loads((out / "design.json").read_text())["sha256"]
+
+
+def test_stroke_failures_name_their_jaw_and_style(tmp_path):
+    """Issue 16.4: a stroke too short gave four identical failure lines."""
+    part = tmp_path / "short-stroke.toml"
+    part.write_text((ROOT_PARTS / "triangle.toml").read_text() + "\n[gripper]\nstroke = 5\n")
+    r = run_cli("design", part, "-o", tmp_path / "o", "--no-report", "--no-robustness")
+    assert r.returncode == 1
+    lines = [ln for ln in r.stderr.splitlines() if "stroke" in ln]
+    assert len(lines) == 4 and len(set(lines)) == 4, lines
+    for side in ("right", "left"):
+        for style in ("tips", "swept"):
+            assert any(f"({side} jaw ({style}))" in ln for ln in lines), lines
+
+
+@pytest.mark.parametrize("argv", [("analyze", "parts/triangle.toml", "--json"),
+                                  ("poses", "parts/boss-lever.toml", "--json"),
+                                  ("design", "parts/triangle.toml", "--json", "--no-report", "--jaws", "none",
+                                   "--no-robustness", "-o", "{tmp}/o")])
+def test_a_closed_pipe_ends_quietly(argv, tmp_path):
+    """Issue 16.4: `... --json | head -1` ended in "internal error: BrokenPipeError"; now exit 0, nothing said."""
+    import os
+    import subprocess
+    import sys
+
+    read_end, write_end = os.pipe()
+    os.close(read_end)                                         # the reader is gone before the first byte
+    try:
+        p = subprocess.run([sys.executable, "-m", "jawgen", *[a.format(tmp=tmp_path) for a in argv]],
+                           stdout=write_end, stderr=subprocess.PIPE, text=True, cwd=ROOT_PARTS.parent, timeout=300)
+    finally:
+        os.close(write_end)
+    assert p.returncode in (0, 141), p.stderr
+    assert "Error" not in p.stderr and "internal error" not in p.stderr, p.stderr
+
+
+def test_verify_without_mujoco_writes_the_design_and_exits_2(tmp_path):
+    """Issue 16.4: `design --verify` without MuJoCo exited 3 ("internal error") and wrote nothing."""
+    import os
+    import subprocess
+    import sys
+
+    fake = tmp_path / "no_mujoco" / "mujoco"
+    fake.mkdir(parents=True)
+    (fake / "__init__.py").write_text("raise ImportError('No module named mujoco (test stand-in)')\n")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(fake.parent), str(ROOT_PARTS.parent)])}
+    out = tmp_path / "o"
+    p = subprocess.run([sys.executable, "-m", "jawgen", "design", "parts/triangle.toml", "-o", str(out), "--verify",
+                        "--no-report", "--jaws", "none", "--no-robustness"], capture_output=True, text=True,
+                       cwd=ROOT_PARTS.parent, env=env, timeout=300)
+    assert p.returncode == 2, p.stdout + p.stderr
+    assert "pip install -e '.[sim]'" in p.stderr and "internal error" not in p.stderr
+    assert json.loads((out / "design.json").read_text())["feasible"] is True
+    assert not (out / "verify.json").exists()
+
+
+def test_install_command_outside_a_source_tree(tmp_path):
+    from jawgen.sim import install_command
+
+    assert install_command() == "pip install -e '.[sim]'"              # this checkout is a source tree
+    (tmp_path / "site-packages" / "jawgen").mkdir(parents=True)
+    assert install_command(package_dir=tmp_path / "site-packages" / "jawgen") == "pip install 'jawgen[sim]'"

@@ -148,7 +148,9 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d",
     (folder / "checks.json").write_text(chk.report_json(built.checks), encoding="utf-8")
     built.files.append("checks.json")
     if not built.checks.ok:
-        built.failures = [f"{c.name}: {c.message}" for c in built.checks.checks if not c.ok]
+        # each line names its jaw and style: the two styles' stroke (or wall) checks read alike otherwise
+        built.failures = [f"{c.name} ({(c.where or {}).get('label', 'both jaws')}): {c.message}"
+                          for c in built.checks.checks if not c.ok]
         return built
     mirrored = design.part.geometry.mirrored
     for (side, style), prof in sorted(built.profiles.items()):
@@ -162,11 +164,10 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d",
         export.write_3mf(folder / f"{base}.3mf", {base: solid})
         export.write_dxf(folder / f"{base}.dxf", prof)
         built.files += [f"{base}.stl", f"{base}.3mf", f"{base}.dxf"]
-    style = styles[-1]
-    if not mirrored:  # (a mirrored part's assembly would need mirrored inputs too; the jaw files suffice there)
-        export.write_assembly(folder / "assembly.glb", (built.solids[("right", style)], inputs["right"]),
-                              (built.solids[("left", style)], inputs["left"]))
-        built.files.append("assembly.glb")
+    export.write_assembly_styles(folder / "assembly.glb", {
+        style: ((built.solids[("right", style)], inputs["right"]), (built.solids[("left", style)], inputs["left"]))
+        for style in styles}, mirrored=mirrored)
+    built.files.append("assembly.glb")
     return built
 
 

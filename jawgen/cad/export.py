@@ -427,3 +427,34 @@ def write_assembly(path, right, left, *, part=None) -> Path:
     else:
         data = stl_bytes(trimesh.util.concatenate(list(meshes.values())))
     return _write(path, data)
+
+
+def write_assembly_styles(path, pairs: dict, *, mirrored: bool = False) -> Path:
+    """Write one GLB holding the closed grasp of every jaw style: nodes jaw_<side>_<style> (as the jaw files are
+    named) and part_theta0, part_thetad (see assembly_meshes), in the frame of the jaw carrying A.
+
+    pairs: {style: (right, left)} of (solid, JawInputs) pairs in the solved (canonical) frame.  mirrored: the part
+    was solved mirrored (a clockwise target); every mesh is mirrored in x and the jaws take their files' sides."""
+    import trimesh
+
+    colours = {"right": [70, 110, 200, 255], "left": [200, 110, 70, 255], "part_theta0": [150, 150, 150, 120],
+               "part_thetad": [40, 170, 80, 255]}
+    flip = np.diag([-1.0, 1.0, 1.0, 1.0])
+    scene = trimesh.Scene()
+    for k, (style, (right, left)) in enumerate(pairs.items()):
+        meshes = assembly_meshes(right, left)
+        named = {}
+        for side in ("right", "left"):
+            file_side = {"right": "left", "left": "right"}[side] if mirrored else side
+            named[f"jaw_{file_side}_{style}"] = (meshes[f"jaw_{side}"], colours[file_side])
+        if k == 0:                                       # the part's poses are the same for every style
+            named.update({n: (meshes[n], colours[n]) for n in ("part_theta0", "part_thetad")})
+        for name, (mesh, colour) in named.items():
+            mesh = mesh.copy()
+            if mirrored:
+                mesh.apply_transform(flip)
+                if np.linalg.det(flip[:3, :3]) < 0 and mesh.volume < 0:   # keep the faces wound outwards
+                    mesh.invert()
+            mesh.visual = trimesh.visual.ColorVisuals(mesh, face_colors=colour)
+            scene.add_geometry(mesh, node_name=name, geom_name=name)
+    return _write(Path(path), trimesh.exchange.gltf.export_glb(scene))
