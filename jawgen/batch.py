@@ -33,7 +33,7 @@ EXIT_OK, EXIT_NO_DESIGN, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 
 #: The columns of summary.csv, in this order (a contract: add columns at the end, rename none).
 SUMMARY_COLUMNS = ("file", "part", "feasible", "d_A", "d_A_prime", "d_B", "d_B_prime", "units", "checks_ok",
-                   "time_s", "exit_code", "status", "message")
+                   "time_s", "exit_code", "status", "message", "x_AB", "x_A_prime_B_prime", "robust", "tolerance")
 
 _DASK_MISSING = "the Dask mode needs dask.distributed, an optional extra: pip install 'jawgen[dask]'"
 _TIPS = ("d_A", "d_A_prime", "d_B", "d_B_prime")
@@ -54,7 +54,9 @@ class BatchRow:
     `status` is one of "ok", "no design", "check failed", "failed" (e.g. physics verification), "bad input",
     "error" (an internal error or a worker that died); `exit_code` is what `jawgen design` would have returned for
     that file (0, 1, 2 or 3). Tip heights are in the part's `units` (None when there is no design); `checks_ok` is
-    None when no jaws were built. `time_s` is the wall time spent on this part (loading + pipeline)."""
+    None when no jaws were built. `time_s` is the wall time spent on this part (loading + pipeline). x_AB,
+    x_A_prime_B_prime: design.json's tip offsets (part units); robust: design.json's `robust` (None without the
+    uncertainty analysis); tolerance: design.json's `tolerance` where the design records one (part units)."""
 
     file: str
     part: str
@@ -69,6 +71,10 @@ class BatchRow:
     exit_code: int = EXIT_INTERNAL
     status: str = "error"
     message: str = ""
+    x_AB: float | None = None
+    x_A_prime_B_prime: float | None = None
+    robust: bool | None = None
+    tolerance: float | None = None
 
     def to_dict(self) -> dict:
         """The row as plain JSON-able values, keys in SUMMARY_COLUMNS order."""
@@ -188,6 +194,11 @@ def _tip(tips: dict | None, key: str):
     return float(tips[key])
 
 
+def _number(value):
+    """A float from design.json, None when the key is absent (an older design or another branch's field)."""
+    return None if value is None or isinstance(value, bool) else float(value)
+
+
 def run_one(path, part, out_root, run_kwargs: dict | None = None, load_s: float = 0.0) -> BatchRow:
     """Run the pipeline for one loaded part into `out_root/<part.name>/` and describe the outcome as a row.
 
@@ -220,7 +231,9 @@ def run_one(path, part, out_root, run_kwargs: dict | None = None, load_s: float 
     tips = doc.get("tips")
     return BatchRow(**base, feasible=feasible, **{k: _tip(tips, k) for k in _TIPS},
                     checks_ok=None if checks_ok is None else bool(checks_ok),
-                    time_s=load_s + time.perf_counter() - t0, exit_code=code, status=status, message=message)
+                    time_s=load_s + time.perf_counter() - t0, exit_code=code, status=status, message=message,
+                    x_AB=_tip(tips, "x_AB"), x_A_prime_B_prime=_tip(tips, "x_A_prime_B_prime"),
+                    robust=doc.get("robust"), tolerance=_number(doc.get("tolerance")))
 
 
 # ---- executors -------------------------------------------------------------------------------------------------

@@ -254,7 +254,7 @@ def test_row_of_a_feasible_design(tmp_path, monkeypatch, checks_ok, code, messag
         Path(out_dir).mkdir(parents=True)
         pipeline.write_json(Path(out_dir) / "design.json",
                             {"part": part.name, "feasible": True, "tips": tips, "checks_ok": checks_ok,
-                             "reasons": []})
+                             "reasons": [], "robust": checks_ok, **({"tolerance": 0.05} if checks_ok else {})})
         return pipeline.RunResult(code, None, messages=list(messages))
 
     monkeypatch.setattr(pipeline, "run", fake_run)
@@ -266,6 +266,8 @@ def test_row_of_a_feasible_design(tmp_path, monkeypatch, checks_ok, code, messag
     assert row.message == "; ".join(messages) and row.time_s >= 0.5
     line = batch.summary_csv_text([row]).splitlines()[1]
     assert line.startswith(f"plate.toml,plate,true,1.25,0.5,2.75,3.0,mm,{'true' if checks_ok else 'false'},")
+    # issue 16.4: x_AB, x_A'B', robust and (when design.json records it) tolerance, at the end
+    assert line.endswith(f",0.1,0.0,{'true' if checks_ok else 'false'},{'0.05' if checks_ok else ''}"), line
 
 
 def test_internal_error_and_late_bad_input_rows(tmp_path, monkeypatch):
