@@ -25,6 +25,10 @@ def cmd_design(args) -> int:
 
     cli = _cli()
     part = load_part(args.part)
+    for name, value in (("d_A", args.d_A), ("d_A_prime", args.d_A_prime)):
+        if value is not None and not (value > 0 and value < float("inf")):
+            raise PartError(name, f"--{name.replace('_', '-')} {value}: a tip height above the table, > 0 "
+                                  f"({part.units})")
     out = Path(args.output) if args.output else Path("out") / part.name
     try:
         if out.exists() and (not out.is_dir() or (any(out.iterdir()) and not (out / "design.json").is_file())):
@@ -32,7 +36,8 @@ def cmd_design(args) -> int:
             raise PartError("output", f"{out} exists and is not a jawgen output folder (no design.json in it); "
                                       f"choose a new or empty folder with -o")
         res = run(part, out, jaws=args.jaws, report=not args.no_report, verify=args.verify, sweep=args.sweep,
-                  simulate_with=args.simulate_with, robust=not args.no_robustness)
+                  simulate_with=args.simulate_with, robust=not args.no_robustness, d_A=args.d_A,
+                  d_A_prime=args.d_A_prime, alternative=args.alternative)
     except OSError as exc:
         raise PartError("output", f"cannot write {out}: {exc.strerror or exc}; choose another folder with -o")
     doc = json.loads((out / "design.json").read_text())
@@ -74,6 +79,11 @@ def register(sub, common):
     d.add_argument("--no-robustness", action="store_true",
                    help="skip the uncertainty analysis (friction ranges, ε, COM disc); design.json then has no "
                         "`robust` flag")
+    d.add_argument("--d-A", dest="d_A", type=float, help="pin the toppling-tip height dA (part units)")
+    d.add_argument("--d-A-prime", dest="d_A_prime", type=float,
+                   help="pin the constraining-tip height dA' (part units)")
+    d.add_argument("--alternative", type=int, metavar="K",
+                   help="build the K-th of the ranked designs (0 the best; design.json lists the alternatives)")
     d.add_argument("--json", action="store_true", help="print design.json only")
     d.set_defaults(func=cmd_design)
     _register_more(sub, common)

@@ -17,7 +17,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .part import Part
+from .part import Part, PartError
 
 __all__ = ["RunResult", "run", "write_json", "atomic_output", "file_hashes"]
 
@@ -145,15 +145,27 @@ class RunResult:
 
 def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify: bool = False,
         sweep: str = "2d", simulate_with: str = "capsules", max_tries: int = 6, robust: bool = True,
-        robust_tries: int = 3) -> RunResult:
-    """Design `part` and write everything into `out_dir` (design.json, jaws, checks.json, report)."""
+        robust_tries: int = 3, d_A: float | None = None, d_A_prime: float | None = None,
+        alternative: int | None = None) -> RunResult:
+    """Design `part` and write everything into `out_dir` (design.json, jaws, checks.json, report).
+
+    d_A, d_A_prime (part units): pin the toppling / constraining tip heights (`grasp.search.design`).  alternative:
+    take the K-th of the ranked designs (0 the best) as it is, instead of the best whose jaws pass (and, with
+    robust, the first robust one); a K beyond the list is bad input (PartError "alternative")."""
     from .grasp.search import design as search
 
     t0 = time.perf_counter()
     timings = {}
-    d = search(part)
+    d = search(part, d_A=d_A, d_A_prime=d_A_prime)
     timings["design"] = time.perf_counter() - t0
     robustness = None
+    if alternative is not None and d.feasible:
+        ranked = (d.best,) + tuple(d.alternatives)
+        if not 0 <= alternative < len(ranked):
+            raise PartError("alternative", f"{alternative} is not one of the {len(ranked)} ranked designs; choose "
+                                           f"0 (the best) to {len(ranked) - 1}")
+        d = _with_best(d, ranked[alternative])
+        max_tries, robust_tries = 1, 1                  # the user's choice is built and reported as it is
     if robust and d.feasible:
         t = time.perf_counter()
         d, robustness = prefer_robust(part, d, robust_tries)

@@ -304,3 +304,31 @@ def test_install_command_outside_a_source_tree(tmp_path):
     assert install_command() == "pip install -e '.[sim]'"              # this checkout is a source tree
     (tmp_path / "site-packages" / "jawgen").mkdir(parents=True)
     assert install_command(package_dir=tmp_path / "site-packages" / "jawgen") == "pip install 'jawgen[sim]'"
+
+
+def test_design_pins_heights_and_picks_an_alternative(tmp_path):
+    """Issue 16.3: reasons say "raise A", so the CLI sets heights: --d-A, --d-A-prime, --alternative K."""
+    base = ("design", "parts/triangle.toml", "--no-report", "--jaws", "none", "--no-robustness", "--json")
+    best = json.loads(run_cli(*base, "-o", tmp_path / "a").stdout)
+    alt = best["alternatives"][1]
+    r = run_cli(*base, "-o", tmp_path / "b", "--alternative", "2")
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["tips"] == alt["tips"]
+    r = run_cli(*base, "-o", tmp_path / "c", "--d-A", "5", "--d-A-prime", "1.5")
+    doc = json.loads(r.stdout)
+    assert r.returncode == 1 and not doc["feasible"]
+    assert any("with dA = 5 mm and dA' = 1.5 mm" in x and "raise A" in x for x in doc["reasons"]), doc["reasons"]
+    r = run_cli(*base, "-o", tmp_path / "d", "--d-A", "39.5")
+    assert r.returncode == 0 and json.loads(r.stdout)["tips"]["d_A"] == 39.5
+    r = run_cli(*base, "-o", tmp_path / "e", "--alternative", "99")
+    assert r.returncode == 2 and "alternative: 99 is not one of the" in r.stderr
+
+
+def test_target_edge_beyond_theta_n_names_the_edges_that_land(tmp_path):
+    """Issue 16.3: `target_edge = 2` said only that it lands beyond θn; now which edges land on the way, and where."""
+    text = (ROOT_PARTS / "videotape-lever.toml").read_text()
+    part = tmp_path / "lever-e2.toml"
+    part.write_text(re.sub(r"(?m)^target_angle = .*$", "target_edge = 2", text))
+    r = run_cli("analyze", part)
+    assert r.returncode == 2
+    assert "the edges that land on the way are e6 at 37.05°, e5 at 126.87°" in r.stderr, r.stderr

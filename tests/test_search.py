@@ -1,6 +1,7 @@
 """Tip design (issue 3): complete designs are accessible and in form closure by checks written independently here."""
 import dataclasses
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -174,3 +175,35 @@ def test_random_part_designs_are_accessible_and_closed(spec):
         check_complete_design(part, d, n_theta=300)
     else:
         assert d.reasons
+
+
+# ---- issue 16.3: no self-contradiction in the reasons ----------------------------------------------------------
+
+_TRI = {"units": "mm", "thickness": 5, "outline": [[0, 0], [30, 0], [18, 40]], "com": [16, 13.333],
+        "mu_table": 0.3, "mu_tip": 0.1, "epsilon": 0.5, "target_angle": 45}
+
+
+def _reasons(**over):
+    from jawgen.part import part_from_dict
+
+    d = design(part_from_dict({**_TRI, **over}, name="t"))
+    assert not d.feasible
+    return d.reasons
+
+
+def test_point_tips_get_no_tip_radius_advice():
+    """With tip_radius = 0: no "not tips of radius 0 mm; try a smaller tip_radius"."""
+    text = " ".join(_reasons(gripper={"tip_radius": 0, "table_gap": 45}))
+    assert "radius 0 mm" not in text and "tip_radius" not in text and "table_gap" in text
+
+
+def test_reasons_cite_only_changes_that_help():
+    """epsilon = 0: no "a lower A' (epsilon)"; a jamming height that does not depend on mu_tip: no friction advice;
+    the furthest-reaching height is said to be that (and what the next one up does), near-duplicate dA' once."""
+    reasons = _reasons(epsilon=0, mu_tip=0.6, target_angle=82)
+    text = " ".join(reasons)
+    assert "epsilon" not in text and "mu_tip" not in text
+    assert "gets furthest (to 50.2°)" in text and "the next height tried" in text
+    assert reasons[-1].endswith("try a target angle below 50.2°")
+    heights = [float(re.search(r"dA' = ([\d.]+)", r).group(1)) for r in reasons if r.startswith("jamming")]
+    assert all(abs(a - b) > 0.005 * 40 for i, a in enumerate(heights) for b in heights[i + 1:])

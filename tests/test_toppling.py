@@ -1,5 +1,6 @@
 """Golden cases from the paper's lever (Sections 4 and 6, MECHANICS.md) and properties of the toppling graph."""
 import math
+import re
 
 import numpy as np
 import pytest
@@ -8,6 +9,7 @@ from hypothesis import given, settings, strategies as st
 import jawgen
 from jawgen.mechanics import radius, toppling
 from jawgen.mechanics.heights import disc_contact, pose, tip_contact
+from jawgen.part import part_from_dict
 
 
 def test_lever_pivots_and_kink_at_e6_landing(lever):
@@ -204,3 +206,78 @@ def test_height_margins_equal_the_scalar_margin_and_frames_change_nothing(lever)
             assert (v.ok, v.criterion, v.angle_deg, v.margins) == (plain.ok, plain.criterion, plain.angle_deg,
                                                                     plain.margins)
     assert not hasattr(toppling, "_POSE_FRAMES"), "a module-level frame cache is back: frames belong to the caller"
+
+
+# ---- issue 16.3: a suggestion in a failure message changes the criterion it names ------------------------------
+
+_CHANGES = ("raise A", "lower A", "lower A'", "reduce mu_tip")
+
+
+def _cited_gap(st, crit, i):
+    """What the failure message cites, as a gap that must shrink (mm; ds/dθ for closing): read off the state."""
+    h = st.point_A[i, 1]
+    if crit == "jamming":
+        return st.jam_top[i] - h
+    if crit == "rolling":
+        return max(st.rolling_lo[i] - h, h - st.rolling_hi[i])
+    return st.ds_dtheta[i]
+
+
+def _scan_failures(part_dict):
+    part = part_from_dict(part_dict, name="scan")
+    an = jawgen.analyze(part)
+    g = part.geometry
+    for cand in an.candidates:
+        top0 = float(np.nanmax(cand.graph.V[0]))
+        for h in np.linspace(0.03, 0.97, 12) * top0:
+            v = toppling.verdict(g, float(h), cand.d_A_prime * part.scale, an.theta_d)
+            if not v.ok and v.criterion in ("rolling", "jamming", "closing"):
+                yield g, float(h), cand.d_A_prime * part.scale, v
+
+
+TRIANGLE = {"units": "mm", "thickness": 5, "outline": [[0, 0], [30, 0], [18, 40]], "com": [16, 13.333],
+            "mu_table": 0.3, "mu_tip": 0.1, "epsilon": 0.5}
+
+
+@pytest.mark.parametrize("target", [45.0, 82.2])
+def test_every_suggestion_moves_its_criterion_the_right_way(target):
+    """Each change a failure message suggests, applied at the failing angle, shrinks the gap the message cites (J_i
+    minus A's height, A's distance from the rolling window, ds/dθ); each change it does not suggest does not."""
+    n = 0
+    for g, h, hp, v in _scan_failures({**TRIANGLE, "target_angle": target}):
+        tail = v.message.rsplit("; ", 1)[-1]
+        said = {c for c in _CHANGES if re.search(rf"(^|, | or ){re.escape(c)}(,| or |$)", tail)}
+        st = toppling.evaluate(g, [math.radians(v.angle_deg)], h, hp)
+        before = _cited_gap(st, v.criterion, 0)
+        step = toppling.SUGGESTION_STEP * g.size
+        trials = {"raise A": (h + step, hp, g.mu_tip), "lower A": (h - step, hp, g.mu_tip),
+                  "lower A'": (h, hp - step, g.mu_tip), "reduce mu_tip": (h, hp, g.mu_tip / 2)}
+        for change in said:
+            a, ap, mu = trials[change]
+            after = toppling.evaluate(g, [math.radians(v.angle_deg)], a, ap, mu_tip=mu)
+            still = after.failures()[v.criterion][0]
+            assert not still or _cited_gap(after, v.criterion, 0) < before, (v.message, change)
+            n += 1
+        offered = {"rolling": _CHANGES, "jamming": ("raise A", "reduce mu_tip"), "closing": ("raise A", "lower A")}
+        for change in set(offered[v.criterion]) - said:
+            if change in ("raise A", "lower A") and said & {"raise A", "lower A"}:
+                continue                               # only the better of two opposite changes is said
+            a, ap, mu = trials[change]
+            if min(a, ap) <= 0:
+                continue
+            after = toppling.evaluate(g, [math.radians(v.angle_deg)], a, ap, mu_tip=mu)
+            assert after.failures()[v.criterion][0] and not _cited_gap(after, v.criterion, 0) < before - 1e-9, \
+                (v.message, change)
+    assert n > 0
+
+
+def test_jamming_advice_leaves_out_a_friction_it_does_not_depend_on():
+    """Issue 16.3: "J_2 = 39.42 mm; raise A or reduce mu_tip", but J_2 does not move when mu_tip is halved."""
+    jams = [(g, h, hp, v) for g, h, hp, v in _scan_failures({**TRIANGLE, "target_angle": 82.2})
+            if v.criterion == "jamming"]
+    assert jams
+    g, h, hp, v = jams[0]
+    th = [math.radians(v.angle_deg)]
+    J = toppling.evaluate(g, th, h, hp).jam_top[0]
+    assert toppling.evaluate(g, th, h, hp, mu_tip=g.mu_tip / 4).jam_top[0] == pytest.approx(J, abs=1e-6)
+    assert v.message.endswith("; raise A")

@@ -314,7 +314,7 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
     if low_tips and not any_topple:
         reasons.append(f"contact: some feasible tip heights (e.g. {low_tips[0]:.4g} {part.units}) put a tip's disc "
                        f"below the table gap ({(grip.table_gap + r) / part.scale:.4g} {part.units} for the centre); "
-                       f"use a smaller tip_radius or table_gap")
+                       f"use a smaller {'tip_radius or ' if r > 0 else ''}table_gap")
     if traj_fail:
         reasons.append(f"contact: {traj_fail[0]} (between the analysis samples); the band of toppling heights is too "
                        f"narrow there: try a smaller target angle")
@@ -496,31 +496,71 @@ def _designs(fx: _Fixturing, traj, st, topple_margin, verdict, L) -> list:
     return out
 
 
+#: candidates whose dA' differ by less than this fraction of the part's size, failing alike, are reported once
+DUPLICATE_HEIGHT = 0.005
+
+
+def _furthest_height(part, analysis, cand, n: int = 13):
+    """(h, verdict, higher): of n toppling-tip heights (mm) between 3 % and 97 % of the resting part's top, the one
+    whose verdict (point tips, constrained toppling of Section 4.3) fails at the largest angle (or the first that
+    holds), and (h, verdict) of the next height tried above it (None when there is none or h holds)."""
+    sc, u, g = part.scale, part.units, part.geometry
+    top0 = float(np.nanmax(cand.graph.V[0]))
+    hs = np.linspace(0.03, 0.97, n) * top0
+    thetas = toppling.theta_grid(g, analysis.theta_d)
+    frame = toppling.pose_frame(g, thetas)
+    # how many samples each height survives (the state alone: cheaper than a verdict with its advice)
+    reach = [int(np.argmin(ok)) if not ok.all() else len(thetas) for ok in
+             (toppling.evaluate(g, thetas, float(h), cand.d_A_prime * sc, frame=frame).ok for h in hs)]
+    k = int(np.argmax(reach))
+
+    def verdict_at(h):
+        return float(h), toppling.verdict(g, float(h), cand.d_A_prime * sc, analysis.theta_d, thetas=thetas,
+                                          frame=frame, fmt=lambda x: f"{x / sc:.4g} {u}")
+    best = verdict_at(hs[k])
+    if best[1].ok:
+        return best + (None,)
+    return best + (verdict_at(hs[k + 1]) if k + 1 < len(hs) else None,)
+
+
 def _explain(part, analysis, any_topple, access_fail, closure_fail) -> list:
     """Reasons a user can act on, for a part with no design."""
     sc, u = part.scale, part.units
     g = part.geometry
     out = []
     if not any(c.feasible_d_A for c in analysis.candidates) or not any_topple:
+        r = part.gripper.tip_radius
+        said = []                                       # (dA', criterion) of the lines so far
+        some_topple, reach, advice = False, 0.0, ""
         for cand in analysis.candidates:
-            # the most telling failure: the height that gets the part furthest before a criterion fails
-            G = cand.graph
-            top0 = float(np.nanmax(G.V[0]))
-            # the height whose allowed run over θ is longest, read off the graph; one verdict for its message
-            hs = np.linspace(0.03, 0.97, 25) * top0
-            ok = ((G.allowed_lo[None] <= hs[:, None, None]) & (hs[:, None, None] <= G.allowed_hi[None])).any(-1)
-            reach = np.where(ok.all(1), len(G.thetas), ok.argmin(1))
-            h = float(hs[int(np.argmax(reach))])
-            v = toppling.verdict(g, h, cand.d_A_prime * sc, analysis.theta_d, fmt=lambda x: f"{x / sc:.4g} {u}")
-            if v.ok:  # feasible for point tips but not with the round tips
-                out.append(f"with dA' = {cand.d_A_prime:.4g} {u}: point tips would topple the part, but not tips of "
-                           f"radius {part.gripper.tip_radius / sc:.4g} {u}; try a smaller tip_radius")
+            h, v, higher = _furthest_height(part, analysis, cand)
+            if any(c == v.criterion and abs(d - cand.d_A_prime) <= DUPLICATE_HEIGHT * g.size / sc for d, c in said):
+                continue                                # a near-duplicate candidate: the line above says it
+            said.append((cand.d_A_prime, v.criterion))
+            if v.ok:                                    # point tips at h topple the part
+                some_topple = True
+                if r > 0:
+                    out.append(f"with dA' = {cand.d_A_prime:.4g} {u}: point tips would topple the part, but not "
+                               f"tips of radius {r / sc:.4g} {u}; try a smaller tip_radius")
             else:
+                how = (f"every one of the heights tried fails at the start, e.g. dA = {h / sc:.4g} {u}"
+                       if v.angle_deg < 0.05 else f"of the heights tried, dA = {h / sc:.4g} {u} gets furthest (to "
+                                                  f"{v.angle_deg:.1f}°) and fails")
+                up = ("" if higher is None or "raise A" not in v.message else
+                      f" (the next height tried, dA = {higher[0] / sc:.4g} {u}, fails by {higher[1].criterion} at "
+                      f"{higher[1].angle_deg:.1f}°)")
+                reach = max(reach, v.angle_deg)
+                advice += v.message
                 out.append(f"{v.criterion}: with dA' = {cand.d_A_prime:.4g} {u} (on e{cand.edge}) no toppling "
-                           f"height works; the best, dA = {h / sc:.4g} {u}, gets to {v.angle_deg:.1f}° and fails: "
-                           f"{v.message}")
-        out.append("no toppling-tip height rolls the part to the target for any constraining-tip height: try a "
-                   "smaller target angle, a lower A' (epsilon), or lower tip friction (mu_tip)")
+                           f"height works; {how}: {v.message}{up}")
+        if not some_topple:
+            # only the changes the failures above were tested to help (toppling.helpful_changes)
+            hints = ([f"a target angle below {reach:.1f}°"] if reach > 0.05 else []) + \
+                    (["a lower A' (epsilon)"] if g.epsilon > 0 and "lower A'" in advice else []) + \
+                    (["lower tip friction (mu_tip)"] if "reduce mu_tip" in advice else [])
+            head = "no toppling-tip height rolls the part to the target for any constraining-tip height"
+            out.append(f"{head}: try " + (", ".join(hints[:-1]) + " or " + hints[-1] if len(hints) > 1 else hints[0])
+                       if hints else f"{head}, nor off its resting edge (see `jawgen plot-graph PART -o graph.png`)")
         return out
     if access_fail:
         dA, dAp = access_fail[0]

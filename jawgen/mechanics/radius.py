@@ -157,9 +157,13 @@ def resolve_target(geometry: Geometry, rng: ToppleRange | None = None) -> float:
         k = geometry.target_edge - 1
         theta = float(np.mod(-edge_directions(geometry.vertices)[k], TWO_PI))
         if not (0 < theta <= rng.theta_n + 1e-12):
+            lands = np.mod(-edge_directions(geometry.vertices), TWO_PI)
+            on_way = [(float(a), j + 1) for j, a in enumerate(lands) if 0 < a <= rng.theta_n + 1e-12]
+            nxt = ", ".join(f"e{j} at {np.degrees(a):.2f}°" for a, j in sorted(on_way))
             raise PartError("target_edge", f"edge {k + 1} lands at {np.degrees(theta):.2f}°, beyond the next stable "
-                                           f"orientation θn = {np.degrees(rng.theta_n):.2f}°; choose an edge that "
-                                           f"lands at or before θn")
+                                           f"orientation θn = {np.degrees(rng.theta_n):.2f}°; the edges that land "
+                                           f"on the way are {nxt} (the last is where the part comes to rest): "
+                                           f"choose one of them")
         return theta
     theta = geometry.target_angle
     if not (0 < theta <= rng.theta_n + 1e-12):

@@ -29,7 +29,7 @@ from .rolling import (_TipTerms, _driven_stacked, _stacked_hull, _tip_terms, _wi
 
 __all__ = ["CRITERIA", "theta_grid", "ToppleState", "evaluate", "ToppleGraph", "toppling_graph", "Verdict",
            "verdict", "verdict_ok_many", "candidate_heights", "feasible_intervals", "PoseFrame", "pose_frame",
-           "height_margin", "height_margins"]
+           "height_margin", "height_margins", "shortfall", "helpful_changes"]
 
 #: criterion names used in verdicts, design.json reasons and reports
 CRITERIA = ("rolling", "jamming", "contact", "constraint", "closing", "pivot_slip")
@@ -445,6 +445,64 @@ class Verdict:
     margins: dict = field(default_factory=dict)
 
 
+#: how far a suggested change is tried before it is suggested: heights by this fraction of the part's size, mu_tip
+#: by this factor (a suggestion is made only when the change moves the failing criterion's margin the right way)
+SUGGESTION_STEP, SUGGESTION_MU_FACTOR = 0.02, 0.5
+LOWER_A_PRIME = ("lower A'",)
+
+
+def shortfall(st: ToppleState, crit: str, i: int) -> float:
+    """How far criterion `crit` misses at sample i of `st` (> 0 failing, <= 0 met; inf where no window exists):
+    the quantity its failure message cites.  mm, except closing (ds/dθ, mm/rad).
+
+    rolling: the distance of A's contact height from the rolling window [H_i, top] (Section 4.3, eqs. 10-14);
+    jamming: J_i − A's contact height (Section 4.2); closing: ds/dθ (must be < 0); contact: A's contact height above
+    the part's top; constraint: −1 while A' finds a left-chain edge, else 1; pivot_slip: −dx_A'/dθ negated."""
+    failing = bool(st.failures()[crit][i])
+    h = float(st.point_A[i, 1]) if st.found_A is None or st.found_A[i] else np.nan
+    if crit == "rolling":
+        lo, hi = st.rolling_lo[i], st.rolling_hi[i]
+        value = np.inf if np.isnan(lo) or np.isnan(h) else max(lo - h, h - hi)
+    elif crit == "jamming":
+        value = -np.inf if np.isnan(st.jam_top[i]) else st.jam_top[i] - h
+    elif crit == "closing":
+        value = st.ds_dtheta[i]
+    elif crit == "pivot_slip":
+        value = -st.slip_rate[i]
+    else:                                              # contact / constraint: found or not
+        value = 1.0 if failing else -1.0
+    value = float(value) if not np.isnan(value) else np.inf
+    return value if failing or value <= 0 else 0.0     # a met criterion counts as met, whatever its window says
+
+
+def helpful_changes(tips: tuple, st: ToppleState, crit: str, i: int, changes) -> str:
+    """"; " + the changes (of "raise A", "lower A", "lower A'", "reduce mu_tip") that, tried at the failing sample
+    i, reduce the shortfall of `crit` there (or end the failure), joined with "or"; a plain statement when none
+    does.  tips: (geometry, d_A, d_A_prime, mu_table, mu_tip, tip_radius) as given to `verdict` (mm)."""
+    geometry, d_A, d_A_prime, mu_table, mu_tip, r = tips
+    step = SUGGESTION_STEP * geometry.size
+    mu_t = geometry.mu_tip if mu_tip is None else mu_tip
+    trials = {"raise A": (d_A + step, d_A_prime, mu_t), "lower A": (d_A - step, d_A_prime, mu_t),
+              "lower A'": (d_A, d_A_prime - step, mu_t), "reduce mu_tip": (d_A, d_A_prime, mu_t * SUGGESTION_MU_FACTOR)}
+    before = shortfall(st, crit, i)
+    kept = []
+    for name in changes:
+        a, ap, mu = trials[name]
+        if min(a, ap) <= r or (name == "reduce mu_tip" and mu_t <= 0):
+            continue                                   # no such change: a tip into the table, friction already 0
+        trial = evaluate(geometry, st.thetas[i:i + 1], a, ap, mu_table=mu_table, mu_tip=mu, tip_radius=r)
+        after = shortfall(trial, crit, 0)
+        if after <= 0 or after < before - 1e-9 * max(1.0, abs(before)):
+            kept.append((name, max(after, 0.0)))
+    if {"raise A", "lower A"} <= {k for k, _ in kept}:     # both ways help (the contact changes edge): the better
+        worse = max((k for k in kept if k[0] in ("raise A", "lower A")), key=lambda k: k[1])
+        kept.remove(worse)
+    kept = [k for k, _ in kept]
+    if not kept:
+        return "; no small change of A, A' or mu_tip helps there"
+    return "; " + (", ".join(kept[:-1]) + " or " + kept[-1] if len(kept) > 1 else kept[0])
+
+
 def verdict(geometry: Geometry, d_A: float, d_A_prime: float, theta_d: float, *, thetas=None, fmt=None,
             mu_table=None, mu_tip=None, tip_radius: float = 0.0, frame: PoseFrame | None = None) -> Verdict:
     """Check the criteria at every sampled θ in [0, θd) for tips at d_A, d_A_prime (mm).
@@ -466,13 +524,14 @@ def verdict(geometry: Geometry, d_A: float, d_A_prime: float, theta_d: float, *,
     ang = float(np.degrees(st.thetas[i]))
     edge_A = int(st.edge_A[i]) + 1 if st.edge_A[i] >= 0 else None
     edge_P = int(st.edge_A_prime[i]) + 1 if st.edge_A_prime[i] >= 0 else None
+    tips = (geometry, d_A, d_A_prime, mu_table, mu_tip, tip_radius)
     if crit == "contact":
-        msg = (f"tip A at {fmt(d_A)} passes over the part at {ang:.2f}° (the part's top is {fmt(st.top[i])}); "
-               f"lower A")
+        msg = (f"tip A at {fmt(d_A)} passes over the part at {ang:.2f}° (the part's top is {fmt(st.top[i])})"
+               f"{helpful_changes(tips, st, crit, i, ('lower A',))}")
         edge = None
     elif crit == "constraint":
-        msg = (f"tip A' at {fmt(d_A_prime)} loses the part at {ang:.2f}° (no left-side edge at that height); "
-               f"lower A'")
+        msg = (f"tip A' at {fmt(d_A_prime)} loses the part at {ang:.2f}° (no left-side edge at that height)"
+               f"{helpful_changes(tips, st, crit, i, LOWER_A_PRIME)}")
         edge = None
     elif crit == "pivot_slip":
         msg = (f"at {ang:.2f}° with A' on e{edge_P}, the pivot would slide left relative to the left jaw "
@@ -487,15 +546,16 @@ def verdict(geometry: Geometry, d_A: float, d_A_prime: float, theta_d: float, *,
         else:
             why = f"A is above the top of the rolling window on e{edge_A}, {fmt(hi)}"
         tail = " (C would lift or the part slide back)" if st.g[i] > 0 else ""
-        msg = f"rolling fails on e{edge_A} at {ang:.2f}°: {why}{tail}; raise A, lower A' or reduce mu_tip"
+        msg = (f"rolling fails on e{edge_A} at {ang:.2f}°: {why}{tail}"
+               f"{helpful_changes(tips, st, crit, i, ('raise A', 'lower A') + LOWER_A_PRIME + ('reduce mu_tip',))}")
         edge = edge_A
     elif crit == "jamming":
         msg = (f"the part may jam while settling on e{edge_A} at {ang:.2f}°: A is below the jamming height "
-               f"J_{edge_A} = {fmt(st.jam_top[i])}; raise A or reduce mu_tip")
+               f"J_{edge_A} = {fmt(st.jam_top[i])}{helpful_changes(tips, st, crit, i, ('raise A', 'reduce mu_tip'))}")
         edge = edge_A
     else:  # closing
         msg = (f"at {ang:.2f}° on e{edge_A}, closing the jaws would turn the part backwards "
-               f"(ds/dθ = {fmt(st.ds_dtheta[i])}/rad >= 0); raise A")
+               f"(ds/dθ = {fmt(st.ds_dtheta[i])}/rad >= 0){helpful_changes(tips, st, crit, i, ('raise A', 'lower A'))}")
         edge = edge_A
     return Verdict(False, crit, edge, ang, msg, margins)
 
