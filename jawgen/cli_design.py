@@ -56,6 +56,9 @@ def cmd_design(args) -> int:
             cli._log(args, f"{part.name}: no compensatory grasp to {doc['target_angle_deg']:.2f}°", 0)
             for r in doc["reasons"]:
                 cli._log(args, f"  - {r}", 0)
+        if doc.get("dropped_points"):
+            cli._log(args, f"  note: {doc['dropped_points']} outline point(s) inside the convex hull or collinear "
+                           f"were dropped (the design is for the hull)")
         cli._log(args, f"  wrote {out}/ ({len(res.files)} files, {res.timings.get('total', 0):.2f} s)")
     for m in res.messages:
         print(f"jawgen: {m}", file=sys.stderr)

@@ -707,6 +707,10 @@ def report_html(design, checks=None, jaws=None, gif: bytes | None = None) -> str
     else:
         head.append('<div class="box bad" id="reasons"><b>No design: this part cannot be re-oriented with the given '
                     "inputs.</b><ul>" + "".join(f"<li>{_e(r)}</li>" for r in design.reasons) + "</ul></div>")
+    dropped = int(getattr(design.part.geometry, "dropped_points", 0))
+    if dropped:
+        head.append(f'<div class="box" id="dropped"><b>Note:</b> {dropped} outline point(s) inside the convex hull '
+                    f"or collinear were dropped: the tips touch only the hull, and the design is for it.</div>")
     secs.append("\n".join(head))
     secs.append('<h2 id="inputs">The part and its inputs</h2>' + _img(_part_png(design), "the part") +
                 '<p class="caption">Vertices v1…vn and edges e1…en as the paper numbers them: v1 is the pivot C of '

@@ -332,3 +332,17 @@ def test_target_edge_beyond_theta_n_names_the_edges_that_land(tmp_path):
     r = run_cli("analyze", part)
     assert r.returncode == 2
     assert "the edges that land on the way are e6 at 37.05°, e5 at 126.87°" in r.stderr, r.stderr
+
+
+def test_design_reports_dropped_outline_points(tmp_path):
+    """Issue 16.4: points the hull drops were reported by `analyze` only; now by design, design.json, report.html."""
+    text = (ROOT_PARTS / "triangle.toml").read_text()
+    part = tmp_path / "notched.toml"
+    part.write_text(text.replace("outline = [[0, 0], [30, 0], [18, 40]]",
+                                 "outline = [[0, 0], [15, 0], [30, 0], [18, 40], [16, 20]]"))
+    out = tmp_path / "o"
+    r = run_cli("design", part, "-o", out, "--jaws", "none", "--no-robustness")
+    assert r.returncode == 0, r.stderr
+    assert "note: 2 outline point(s) inside the convex hull or collinear were dropped" in r.stdout
+    assert json.loads((out / "design.json").read_text())["dropped_points"] == 2
+    assert 'id="dropped"' in (out / "report.html").read_text() and "2 outline point(s)" in (out / "report.html").read_text()

@@ -86,6 +86,8 @@ class Design:
             out.update({"tips": None, "contacts": {}, "contact_edges": {}, "margins": {}})
         out["alternatives"] = [tips_to_dict(t, p) for t in self.alternatives]
         out["reasons"] = list(self.reasons)
+        # outline points the convex hull left out (inside it, or collinear): the design is for the hull
+        out["dropped_points"] = int(getattr(g, "dropped_points", 0))
         out["part_input"] = part_input(p)
         from .. import __version__  # here, not at import: the package imports this module
 
