@@ -117,7 +117,56 @@ def toppling_graph_figure(analysis, candidate=None, d_A=None, title=None, figsiz
     ax.grid(alpha=0.25)
     ax.legend(fontsize=7, loc="upper left", ncol=2, framealpha=0.85)
     fig.tight_layout()
+    place_labels(fig)
     return fig
+
+
+# ------------------------------------------------------------------------------------------------ labels
+def label_boxes(fig) -> list:
+    """[(axes index, Text, Bbox)] for every visible, non-empty text label (annotations included) in the axes of
+    `fig`; boxes in display pixels, as drawn."""
+    renderer = fig.canvas.get_renderer()
+    return [(k, t, t.get_window_extent(renderer)) for k, ax in enumerate(fig.axes) for t in ax.texts
+            if t.get_visible() and t.get_text().strip()]
+
+
+def _intersect(a, b) -> bool:
+    return a.x0 < b.x1 and b.x0 < a.x1 and a.y0 < b.y1 and b.y0 < a.y1
+
+
+def _shift_text(text, dx: float, dy: float) -> None:
+    """Move a Text or Annotation by (dx, dy) display pixels, in whatever coordinates its position is given (the
+    transform of the last draw maps them to pixels)."""
+    T = text.get_transform()
+    xy = text.xyann if hasattr(text, "xyann") else text.get_position()
+    new = T.inverted().transform(T.transform(xy) + np.array([dx, dy]))
+    if hasattr(text, "xyann"):
+        text.xyann = tuple(new)
+    else:
+        text.set_position(tuple(new))
+
+
+def place_labels(fig, *, pad: float = 1.0, rings: int = 10) -> None:
+    """Move text labels so that no two label boxes of one axes intersect (collision-aware placement).
+
+    Labels are taken in drawing order; one that overlaps a label already placed moves to the nearest free spot on
+    rings of 8 offsets around its place (steps of its own height, pixels), or stays where it is when none is free
+    within `rings` rings.  pad: pixels kept between boxes."""
+    renderer = fig.canvas.get_renderer()
+    for ax in fig.axes:
+        placed = []
+        for t in [t for t in ax.texts if t.get_visible() and t.get_text().strip()]:
+            box = t.get_window_extent(renderer).padded(pad)
+            if any(_intersect(box, p) for p in placed):
+                step = max(box.height, 4.0)
+                spots = [(i * step * c, i * step * s) for i in range(1, rings + 1)
+                         for c, s in ((0, 1), (0, -1), (1, 0), (-1, 0), (1, 1), (-1, 1), (1, -1), (-1, -1))]
+                free = next(((dx, dy) for dx, dy in spots
+                             if not any(_intersect(box.translated(dx, dy), p) for p in placed)), None)
+                if free is not None:
+                    _shift_text(t, *free)
+                    box = t.get_window_extent(renderer).padded(pad)
+            placed.append(box)
 
 
 # ------------------------------------------------------------------------------------------------ output
@@ -268,6 +317,7 @@ def grasp_strip_figure(scenes, units: str, *, ncols: int = 4, bounds=None, title
         ax.set_ylabel(f"z ({units})", fontsize=7, labelpad=1)
     if title:
         fig.suptitle(title, fontsize=10)
+    place_labels(fig)
     return fig
 
 
@@ -323,6 +373,7 @@ def part_figure(vertices, com, units: str, *, tips=(), title=None, figsize=(5.6,
     ax.grid(alpha=0.25)
     ax.set_title(title or "The part (part-file frame)", fontsize=10)
     fig.tight_layout()
+    place_labels(fig)
     return fig
 
 
@@ -476,6 +527,7 @@ def jaw_drawing_figure(profile, *, scale: float, units: str, xsign: float = 1.0,
         notes.append(f"{len(holes)} holes ⌀{f(h.diameter / scale)} through along Y, counterbore "
                      f"⌀{f(h.cbore_diameter / scale)} × {f(h.cbore_depth / scale)} deep on the −Y face (dashed).")
     fig.text(0.02, 0.08 / fig_h, "\n".join(notes), fontsize=7, va="bottom", ha="left")
+    place_labels(fig)
     return fig
 
 

@@ -388,3 +388,42 @@ def test_importing_the_report_does_not_load_matplotlib():
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert res.returncode == 0, res.stderr
     assert res.stdout.split() == ["False", "False"]
+
+
+# ---- issue 16.4: labels in the report's plots do not overlap ---------------------------------------------------
+
+def _intersecting_labels(fig) -> list:
+    from jawgen import plots
+
+    boxes = plots.label_boxes(fig)
+    return [(a[1].get_text(), b[1].get_text()) for i, a in enumerate(boxes) for b in boxes[i + 1:]
+            if a[0] == b[0] and a[2].x0 < b[2].x1 and b[2].x0 < a[2].x1 and a[2].y0 < b[2].y1 and b[2].y0 < a[2].y1]
+
+
+def test_no_two_labels_intersect_in_any_report_figure(lever_design, lever_jaws, tmp_path, monkeypatch):
+    from jawgen import plots
+
+    seen, bad = [], []
+    png = plots.figure_png
+
+    def checked(fig):
+        seen.append(fig)
+        bad.extend(_intersecting_labels(fig))
+        return png(fig)
+    monkeypatch.setattr(plots, "figure_png", checked)
+    jaws, checks = lever_jaws
+    report.write_report(lever_design, tmp_path, checks=checks, jaws=jaws)
+    assert len(seen) >= 4 and not bad, bad
+
+
+def test_place_labels_separates_labels_that_collide(lever_design, monkeypatch):
+    """The lever's graph drew V3 over V4 (issue 16.4); without the placement it still would."""
+    from jawgen import plots
+
+    cand = lever_design.analysis.candidates[0]
+    monkeypatch.setattr(plots, "place_labels", lambda fig, **kw: None)
+    assert _intersecting_labels(plots.toppling_graph_figure(lever_design.analysis, cand))
+    monkeypatch.undo()
+    fig = plots.toppling_graph_figure(lever_design.analysis, cand)
+    assert not _intersecting_labels(fig)
+    assert {t.get_text() for _, t, _ in plots.label_boxes(fig)} >= {"V3", "V4"}     # moved, not removed
