@@ -129,6 +129,7 @@ def test_closure_margin_sign_matches_lp():
     assert agree > 350
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("dA, dAp, r", [(12.0, 9.3, 1.0), (20.0, 9.0, 0.0), (16.0, 10.3, 1.0)])
 def test_early_region_contains_dense_poses_and_is_tight(lever, dA, dAp, r):
     """The certified region the fixturing tips are tested against holds every earlier pose (θ every 0.005°, and

@@ -79,6 +79,7 @@ def cli_batch(parts_dir, tmp_path_factory):
     return proc, out
 
 
+@pytest.mark.slow
 def test_cli_batch_matches_single_runs(cli_batch, reference, parts_dir):
     proc, out = cli_batch
     rows = _read_csv(out / "summary.csv")
@@ -127,6 +128,7 @@ def test_cli_batch_matches_single_runs(cli_batch, reference, parts_dir):
         assert r["part"] in proc.stdout
 
 
+@pytest.mark.slow
 def test_dask_local_cluster_same_summary(cli_batch, parts_dir, tmp_path):
     """The same batch through a Dask LocalCluster (in-process, one worker): the same summary and files."""
     distributed = pytest.importorskip("dask.distributed")
@@ -154,6 +156,7 @@ def test_only_infeasible_part_exits_1(tmp_path):
     assert json.loads((tmp_path / "out" / "no-grasp-plate" / "design.json").read_text())["feasible"] is False
 
 
+@pytest.mark.slow
 def test_cli_dask_local_json(tmp_path):
     """`--dask local` starts its own LocalCluster (one worker process); --json prints the result only."""
     pytest.importorskip("dask.distributed")

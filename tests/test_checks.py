@@ -342,6 +342,7 @@ def plain_max(coords, lines):
     return i, float(d[i])
 
 
+@pytest.mark.slow
 def test_max_line_distance_equals_full(distance_calls):
     ring = Point(0.0, 0.0).buffer(10.0, quad_segs=64)
     holed = ring.difference(box(-3, -3, 3, 3))
@@ -357,6 +358,7 @@ def test_max_line_distance_equals_full(distance_calls):
     assert distance_calls[0] < 20  # only a few of the 600 points were measured exactly
 
 
+@pytest.mark.slow
 def test_tool_radius_residue_depth_equals_full(right_swept):
     from jawgen.cad.profiles import QUAD_SEGS, opening
 

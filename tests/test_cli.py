@@ -124,6 +124,7 @@ def test_check_names_a_deleted_dxf_and_a_truncated_3mf(lever_out, tmp_path):
     assert r.stdout.count("FAILED") == 2                      # nothing else is blamed
 
 
+@pytest.mark.slow
 def test_check_names_an_edited_dxf_and_an_open_stl(lever_out, tmp_path):
     import ezdxf
     import trimesh
@@ -142,6 +143,7 @@ def test_check_names_an_edited_dxf_and_an_open_stl(lever_out, tmp_path):
     assert "jaw_left_tips.stl: not watertight" in r.stdout
 
 
+@pytest.mark.slow
 def test_check_catches_a_scaled_stl(lever_out, tmp_path):
     import trimesh
 
@@ -154,6 +156,7 @@ def test_check_catches_a_scaled_stl(lever_out, tmp_path):
     assert "written by" not in r.stdout                        # same version: no hint
 
 
+@pytest.mark.slow
 def test_check_names_a_folder_without_hashes(lever_out, tmp_path):
     """A folder written before the hashes were recorded fails, named as such; --rebuild checks it the old way,
     and names the version that wrote it when the rebuilt jaws differ."""
@@ -182,6 +185,7 @@ def test_check_names_a_folder_without_hashes(lever_out, tmp_path):
     assert "written by an older jawgen" in r.stdout and "re-run `jawgen design`" in r.stdout
 
 
+@pytest.mark.slow
 def test_verify_command(lever_out):
     pytest.importorskip("mujoco")
     out, _ = lever_out
@@ -214,6 +218,7 @@ def test_usage_error_exit_2():
     assert r.returncode == 2 and "error" in r.stderr
 
 
+@pytest.mark.slow
 def test_mesh_part_end_to_end_with_3d_sweep(tmp_path):
     out = tmp_path / "boss"
     r = run_cli("design", "parts/boss-lever.toml", "-o", out, "--no-report", "--sweep", "3d", "--no-robustness")
@@ -224,6 +229,7 @@ def test_mesh_part_end_to_end_with_3d_sweep(tmp_path):
     assert len(c3) == 2 and all(c["ok"] for c in c3)
 
 
+@pytest.mark.slow
 def test_quiet_prints_the_one_line_result_and_a_mirrored_part_gets_its_assembly(tmp_path):
     """Issue 16.4: `-q` printed nothing; a clockwise target (solved mirrored) got no assembly.glb; the assembly held
     one jaw style only."""
@@ -244,6 +250,7 @@ def test_quiet_prints_the_one_line_result_and_a_mirrored_part_gets_its_assembly(
     assert "assembly.glb" in json.loads((out / "design.json").read_text())["sha256"]
 
 
+@pytest.mark.slow
 def test_stroke_failures_name_their_jaw_and_style(tmp_path):
     """Issue 16.4: a stroke too short gave four identical failure lines."""
     part = tmp_path / "short-stroke.toml"

@@ -193,6 +193,7 @@ def _same_ezdxf() -> bool:
     return dxf_template.EZDXF_VERSION == ezdxf.__version__
 
 
+@pytest.mark.slow
 def test_fast_dxf_writer_matches_the_ezdxf_reference_byte_for_byte(jaws, real_profiles):
     if not _same_ezdxf():
         pytest.skip(f"template from another ezdxf than {ezdxf.__version__}: regenerate (export.dxf_template_source)")

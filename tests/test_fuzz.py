@@ -169,6 +169,7 @@ def test_hand_picked_hostile_file(case):
 # ----------------------------------------------------------------------------------------------------------------
 # the fuzz runs
 
+@pytest.mark.slow
 @settings(max_examples=200, **FUZZ)
 @given(case=F.cases())
 def test_fuzz_quick(case):

@@ -28,6 +28,7 @@ import time
 from collections import Counter, defaultdict
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
@@ -149,6 +150,7 @@ def _flip_checks(tally, geom, spec, theta, dA, dAp, r, ev, L, phase, sample):
         tally.check(f"window {name}", ok, {**sample, "bound": b, "lp_inside_outside": verdicts})
 
 
+@pytest.mark.slow
 def test_closed_form_toppling_agrees_with_brute_force_lp():
     import jawgen
     from jawgen.mechanics.toppling import evaluate

@@ -247,6 +247,7 @@ def _direct(part, r):
     return rolls, holds, jam, close
 
 
+@pytest.mark.slow
 def test_lp_verdicts_match_direct_linear_algebra():
     """On random parts and samples with a single A' cone edge, rolls / holds / jam_possible from the LP equal the
     sign tests of the directly solved 3x3 systems; samples whose decisive quantity is within 1e-7 of zero are

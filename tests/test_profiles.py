@@ -386,6 +386,7 @@ def convex_parts(draw):
     return ring, theta, frac
 
 
+@pytest.mark.slow
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
 @given(convex_parts())
 def test_property_random_convex_parts_keep_clearance(case):

@@ -12,6 +12,7 @@ the all-stick balance without gravity.
 import math
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linprog
@@ -238,6 +239,7 @@ def _stable(vertices, com, mu_b, mu_t, side, h, L):
     return outs[1]
 
 
+@pytest.mark.slow
 def test_push_modes_match_brute_force_lp():
     """Random convex parts (tests/strategies.py), a random first-tip height on a random side: jawgen's mode
     decisions equal the oracle's, away from decision boundaries (samples whose oracle decision flips within ±1e-6·L are
@@ -274,6 +276,7 @@ def test_push_modes_match_brute_force_lp():
     assert counts["slide"] > 0 and counts["tip_leading"] > 0
 
 
+@pytest.mark.slow
 def test_push_modes_random_boxes_cover_every_mode():
     """Seeded random boxes (aspect, friction, push height, COM off centre) compared with the oracle; every mode of
     jawgen's is seen at least once, so the comparison is not vacuous."""
@@ -427,6 +430,7 @@ def _offset_sides_one_outline_at_a_time(g, d_A, d_A_prime, tip_radius, n_grid=5,
     return out
 
 
+@pytest.mark.slow
 def test_robust_offset_range_matches_one_outline_at_a_time(lever):
     """robust_offset_range decides every (side, outline, grid sample) case in ONE push_modes call; its verdicts, first
     failing samples and counts are those of the plain loop over the outlines, on cases that slide, tip, jam and miss."""

@@ -255,6 +255,7 @@ def test_gif_is_an_animation(which, request):
         assert im.n_frames == report.N_APPROACH + report.N_TURN + 1
 
 
+@pytest.mark.slow
 def test_deterministic(lever_design, plate_design, lever_bare, plate_out, tmp_path):
     for d, (out, _) in ((lever_design, lever_bare), (plate_design, plate_out)):
         again = tmp_path / d.part.name
@@ -400,6 +401,7 @@ def _intersecting_labels(fig) -> list:
             if a[0] == b[0] and a[2].x0 < b[2].x1 and b[2].x0 < a[2].x1 and a[2].y0 < b[2].y1 and b[2].y0 < a[2].y1]
 
 
+@pytest.mark.slow
 def test_no_two_labels_intersect_in_any_report_figure(lever_design, lever_jaws, tmp_path, monkeypatch):
     from jawgen import plots
 

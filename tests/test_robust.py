@@ -74,6 +74,7 @@ def _runs(flags):
 
 # ---- the corner theorem's lemma, by LP ------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_feasible_friction_and_com_sets_are_intervals():
     """On random parts in the rolling phase, sweep each of µ_table, µ_A, µ_A' (0 … 1.2) and the COM offset g (±0.3 L)
     with the others fixed: the LP-feasible values form ONE interval every time (the ratio argument of
@@ -221,6 +222,7 @@ def test_robust_verdict_corners_cover_the_box_on_the_lever(lever):
     assert seen[True] > 0 and seen[False] > 0 and decided >= 60
 
 
+@pytest.mark.slow
 def test_robust_verdict_corners_cover_the_box_on_random_parts():
     """The same on random parts with a target inside the rolling phase (0.6 θt) and a feasible (dA, dA') from the
     toppling graph."""
@@ -308,6 +310,7 @@ def _lever20():
     return part_from_dict(data, name="videotape-lever-20")
 
 
+@pytest.mark.slow
 def test_lever_with_20_percent_friction_ranges():
     """µ ±20 % and ε = 0.1 cm.  A' ε above v6 (tip centre dA' = 0.93 cm, the paper's placement; the search's best
     ties with it on score and may pick either): robust to the friction ranges alone, but a vertex moved by ε (v6
@@ -411,6 +414,7 @@ def _oracle_ok(g, com, mb, mt, th, dA, dAp):
     return not res.jam_possible.value
 
 
+@pytest.mark.slow
 def test_settling_target_is_sampled_and_agrees_with_the_oracle():
     """A 20 mm square turned to 60° (θt = 45°), µ ranges and a 0.3 mm COM disc: near and past θt the verdict is not
     convex in µ and g, so robust_verdict samples a grid there (certified = False).  Every rolling/jamming failure it
@@ -506,6 +510,7 @@ def test_batched_outlines_match_one_outline_at_a_time(lever, which):
     assert robust._closures(outl, th, heights, r) == [robust._closure_at(G, th, heights, r) for G in outl]
 
 
+@pytest.mark.slow
 def test_first_failure_agrees_with_the_full_report(lever):
     """robustness_report(first_failure=True) ranks candidates: on a robust design (the lever with A' 2ε above v6) it
     is the full report exactly; on a non-robust one (A' ε above v6, docs/robustness.md §8) it says not robust, in the
@@ -535,6 +540,7 @@ def test_first_failure_agrees_with_the_full_report(lever):
             assert fast["robust"] == full["robust"] and (fast == full if full["robust"] else fast["failures"])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["hexagon", "wedge", "trapezoid"])
 def test_memo_gives_the_same_reports(name):
     """A memo shared by the reports of ranked candidates (pipeline.prefer_robust) reuses the outlines, liftoff and

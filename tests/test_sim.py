@@ -233,6 +233,7 @@ def test_simulate_rejects_bad_tips_argument_and_missing_b():
 # ------------------------------------------------------------------------------------------------ toppling runs
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("tip_radius", [1.0, 0.0])
 def test_box_topples_counter_clockwise_with_a_high_and_jams_with_a_low(tip_radius):
     high = simulate(box_setup(0.8 * BOX_H, 2.0, tip_radius=tip_radius), tips="toppling")
@@ -250,6 +251,7 @@ def test_box_topples_counter_clockwise_with_a_high_and_jams_with_a_low(tip_radiu
     assert low.success != high.success and low.reasons and not high.reasons
 
 
+@pytest.mark.slow
 def test_lever_c_lifts_with_a_below_a_prime():
     # A 3 mm up on the lever's right chain, A' at 9 mm: the part turns about A' and C leaves the table.
     d_a, d_ap = 3.0, 9.0
@@ -262,6 +264,7 @@ def test_lever_c_lifts_with_a_below_a_prime():
     assert any("C lifted" in r for r in res.reasons)
 
 
+@pytest.mark.slow
 def test_box_topples_the_wrong_way_when_a_prime_pushes_above_a():
     res = simulate(box_setup(2.0, 20.0), tips="toppling")
     assert not res.success and res.wrong_way and res.final_angle < -math.radians(5)
@@ -271,6 +274,7 @@ def test_box_topples_the_wrong_way_when_a_prime_pushes_above_a():
 # ---------------------------------------------------------------------------------------------------- full runs
 
 
+@pytest.mark.slow
 def test_lever_full_run_succeeds_with_b_placed_at_the_final_pose():
     res = simulate(lever_setup(), tips="all")
     tol = math.radians(1.0)
@@ -282,6 +286,7 @@ def test_lever_full_run_succeeds_with_b_placed_at_the_final_pose():
     assert res.held_after_lift and res.lift_slip_mm < 0.5 and abs(res.lift_rotation) < tol
 
 
+@pytest.mark.slow
 def test_lever_full_run_fails_when_b_touches_early():
     res = simulate(lever_setup(shift_b=-3.0), tips="all")  # B 3 mm further in: it meets the part almost at once
     assert not res.success
@@ -289,6 +294,7 @@ def test_lever_full_run_fails_when_b_touches_early():
     assert any("tip B first touched" in r for r in res.reasons)
 
 
+@pytest.mark.slow
 def test_lever_full_run_with_jaw_pieces_assigns_contacts_to_the_nearest_tip():
     res = simulate(lever_setup(pieces=True), tips="all")
     assert res.success, res.reasons
@@ -298,6 +304,7 @@ def test_lever_full_run_with_jaw_pieces_assigns_contacts_to_the_nearest_tip():
     assert not early.success and early.first_touch["B"] < LEVER_TARGET - math.radians(10)
 
 
+@pytest.mark.slow
 def test_determinism_and_verify_contract():
     s = lever_setup()
     one = sim.verify(s)
@@ -315,6 +322,7 @@ def test_determinism_and_verify_contract():
     json.dumps(series)
 
 
+@pytest.mark.slow
 def test_a_two_second_grasp_costs_well_under_a_second():
     res = simulate(box_setup(32.0, 2.0), tips="toppling")
     assert res.sim_time_s > 1.0
@@ -322,6 +330,7 @@ def test_a_two_second_grasp_costs_well_under_a_second():
     assert res.wall_time_s < 0.5 * res.sim_time_s
 
 
+@pytest.mark.slow
 def test_values_are_read_only_and_pickle():
     import pickle
 

@@ -143,6 +143,7 @@ def test_prism_cover_contains_a_tapered_piece_and_keeps_its_budget(boss):
 
 
 # ------------------------------------------------------------------------------------------ prism = 2D
+@pytest.mark.slow
 @pytest.mark.parametrize("side", SIDES)
 def test_prism_sweep_agrees_with_the_2d_sweep(boss, prism, side):
     (V, F), (y0, y1) = prism
@@ -156,6 +157,7 @@ def test_prism_sweep_agrees_with_the_2d_sweep(boss, prism, side):
     assert slice_xz(sw.solid, y1 + 1e-3).is_empty
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("side", SIDES)
 def test_prism_hull_sweep_contains_the_2d_sweep_and_overshoots_by_at_most_a_step(boss, prism, side):
     """The general construction (3D hulls of consecutive poses of the whole piece, grown by the step bound)
@@ -189,6 +191,7 @@ def test_prism_hull_sweep_contains_the_2d_sweep_and_overshoots_by_at_most_a_step
     assert overshoot <= step / 2 + 2 * build.SWEEP_TOL
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("side", SIDES)
 def test_prism_jaw_agrees_with_the_2d_jaw(boss, prism, side):
     (V, F), _ = prism
@@ -215,6 +218,7 @@ def test_prism_jaw_agrees_with_the_2d_jaw(boss, prism, side):
 
 
 # ------------------------------------------------------------------------------------------ the boss lever
+@pytest.mark.slow
 @pytest.mark.parametrize("side", SIDES)
 def test_boss_lever_3d_jaw_is_watertight_and_clears_the_mesh(boss, boss3d, side):
     jaw = boss3d["jaw"][side]
@@ -231,6 +235,7 @@ def test_boss_lever_3d_jaw_is_watertight_and_clears_the_mesh(boss, boss3d, side)
     assert not tighter.ok and tighter.value == pytest.approx(spec.clearance, abs=0.02)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("side", SIDES)
 def test_boss_lever_3d_jaw_follows_the_thin_plate(boss, boss3d, side):
     """Beside the plate (where only the boss passes) the 3D jaw keeps material that the 2D jaw cuts away; at
@@ -250,6 +255,7 @@ def test_boss_lever_3d_jaw_follows_the_thin_plate(boss, boss3d, side):
     assert probe(jaw3, (point.x, 3.0, point.y)) > 0 and probe(jaw2, (point.x, 3.0, point.y)) == 0
 
 
+@pytest.mark.slow
 def test_boss_lever_tips_style_from_the_3d_sweep(boss, boss3d):
     side = "right"
     inputs = boss["inputs"][side]
@@ -267,6 +273,7 @@ def test_boss_lever_tips_style_from_the_3d_sweep(boss, boss3d):
         s3.swept3d_jaw(prof, boss3d["sweep"][side], inputs, "swept")
 
 
+@pytest.mark.slow
 def test_boss_lever_timing_3d_against_2d(boss, boss3d):
     t2 = boss["t_inputs"] + sum(boss["t2d"].values())
     t3 = boss["t_inputs"] + sum(boss["t2d"][s] + boss3d["t_sweep"][s] + boss3d["t_jaw"][s] for s in SIDES)
@@ -279,6 +286,7 @@ def test_boss_lever_timing_3d_against_2d(boss, boss3d):
 
 
 # ------------------------------------------------------------------------------------------ general pieces
+@pytest.mark.slow
 def test_taper_hull_sweep_contains_mid_step_poses_and_its_jaw_clears(boss):
     V, F, _ = _taper(boss, 0.9)
     traj, side, tol = boss["traj"], "right", 0.05  # a coarse grid: chord errors of ~tol between poses
@@ -361,6 +369,7 @@ def test_canonical_mesh_follows_a_mirrored_part_and_rejects_another_part():
         s3.canonical_mesh(s3.planar_mesh(other), part.geometry)
 
 
+@pytest.mark.slow
 def test_build_3d_swept_jaws_glue(boss, boss3d):
     details = {}
     jaws = s3.build_3d_swept_jaws(boss["design"], boss["inputs"], profiles_2d=boss["profiles"], details=details)
