@@ -67,7 +67,8 @@ def _import_mujoco():
         import mujoco
     except ImportError as exc:  # the optional extra is missing
         raise MujocoNotInstalledError(
-            f"jawgen.sim needs the MuJoCo physics engine: install it with {install_command()}"
+            f"jawgen.sim needs the MuJoCo physics engine (the jawgen[sim] extra): install it with "
+            f"{install_command()}"
         ) from exc
     return mujoco
 

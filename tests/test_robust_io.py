@@ -128,6 +128,7 @@ KILL_POINTS = {"minimal": [0.05, "30%", "60%", temp_folder_exists, temp_design_w
 SLOW_FULL = pytest.param("full", marks=pytest.mark.slow)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("variant", ["minimal", SLOW_FULL])
 def test_killed_run_keeps_earlier_output(variant, baseline, tmp_path):
     """SIGKILL `jawgen design` at several points: DIR always holds a complete output identical to the earlier one
@@ -263,6 +264,7 @@ def test_failing_run_keeps_earlier_output(tmp_path, monkeypatch):
 # ----------------------------------------------------------------------------------------------------------------
 # concurrency and determinism
 
+@pytest.mark.slow
 def test_concurrent_runs_into_one_root(tmp_path):
     """Three parts (an outline part, a mesh part, one from another folder) designed at the same time into one
     output root: each folder holds exactly what that run writes alone."""

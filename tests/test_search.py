@@ -133,6 +133,7 @@ def test_infeasible_part_gives_reasons(cli, tmp_path):
 PARTS = Path(__file__).resolve().parents[1] / "parts"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["videotape-lever", "triangle", "hexagon", "wedge-rightward"])
 def test_branch_and_bound_gives_the_exhaustive_result(name):
     """The search skips (dA, dA') choices whose score bound cannot reach the returned list: the same designs,
@@ -141,6 +142,7 @@ def test_branch_and_bound_gives_the_exhaustive_result(name):
     assert design(part).to_dict() == design(part, exhaustive=True).to_dict()
 
 
+@pytest.mark.slow
 @settings(max_examples=8, deadline=None, suppress_health_check=list(HealthCheck))
 @given(strategies.convex_parts(3, 8))
 def test_branch_and_bound_on_random_parts(spec):
@@ -155,6 +157,7 @@ def test_branch_and_bound_on_random_parts(spec):
     assert fast.to_dict() == full.to_dict()
 
 
+@pytest.mark.slow
 @settings(max_examples=12, deadline=None, suppress_health_check=list(HealthCheck))
 @given(strategies.convex_parts(3, 8))
 def test_random_part_designs_are_accessible_and_closed(spec):

@@ -148,6 +148,7 @@ def test_pose_points_shapes_and_values():
 
 
 # --- the region -------------------------------------------------------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.parametrize("tol", [1e-3, 1e-2])
 def test_lever_contact_region_contains_dense_reference_and_is_tight(tol):
     segment, tip, _ = contact_motion()
@@ -457,6 +458,7 @@ def test_simplify_outward_spends_the_budget_against_the_input():
     assert len(_simplify_outward(ring, 1e-2, "nnnnnnnnnnnn")) < 20  # a budget beyond the sagitta: nearly a square
 
 
+@pytest.mark.slow
 @settings(max_examples=40, deadline=None)
 @given(st.integers(0, 10_000), st.integers(8, 120), st.floats(1e-4, 5e-2), st.sampled_from(["n", "e", "nen", "nenenene"]))
 def test_simplify_outward_property_only_grows_within_budget(seed, n, budget, moves):

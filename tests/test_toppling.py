@@ -134,6 +134,7 @@ def _ok_many_agrees(g, hs, dAp, td, thetas, r, **mu):
     return [v.criterion for v in vs]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("r", [0.0, 1.0])
 def test_verdict_ok_many_matches_verdict_on_lever(lever, r):
     g = lever.geometry
@@ -149,6 +150,7 @@ def test_verdict_ok_many_matches_verdict_on_lever(lever, r):
     assert toppling.verdict_ok_many(g, [], 8.7, td).shape == (0,)
 
 
+@pytest.mark.slow
 def test_verdict_ok_many_every_criterion():
     # single-θ grids on the lever and a tall box: every criterion is the one that fails for some height, and the
     # array-wise verdict agrees with the scalar one at every height, with point and round tips
@@ -166,6 +168,7 @@ def test_verdict_ok_many_every_criterion():
     assert seen >= set(toppling.CRITERIA) | {None}, seen
 
 
+@pytest.mark.slow
 @settings(max_examples=12, deadline=None, derandomize=True, database=None)
 @given(spec=convex_parts(), frac=st.floats(0.1, 0.9), radius_frac=st.sampled_from([0.0, 0.01, 0.03]))
 def test_verdict_ok_many_matches_verdict_on_random_parts(spec, frac, radius_frac):
