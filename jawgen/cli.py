@@ -48,7 +48,7 @@ def cmd_analyze(args) -> int:
     else:
         u = part.units
         _log(args, f"{part.name}: {len(part.geometry.vertices)} hull vertices ({u}), toppling "
-                   f"{d['direction']} to {d['target_angle_deg']:.2f}°")
+                   f"{d['direction']} to {d['target_angle_deg']:.2f}°", 0)
         if d["dropped_points"]:
             _log(args, f"  note: {d['dropped_points']} outline point(s) inside the convex hull or collinear were "
                        f"dropped")

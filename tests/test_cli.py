@@ -353,3 +353,13 @@ def test_design_reports_dropped_outline_points(tmp_path):
     assert "note: 2 outline point(s) inside the convex hull or collinear were dropped" in r.stdout
     assert json.loads((out / "design.json").read_text())["dropped_points"] == 2
     assert 'id="dropped"' in (out / "report.html").read_text() and "2 outline point(s)" in (out / "report.html").read_text()
+
+
+@pytest.mark.parametrize("argv", [("analyze", "parts/triangle.toml"), ("-q", "analyze", "parts/triangle.toml"),
+                                  ("design", "parts/triangle.toml", "--jaws", "none", "--no-report",
+                                   "--no-robustness", "-o", "{tmp}/o")])
+def test_quiet_prints_one_line(argv, tmp_path):
+    """Issue 16.4: `-q` printed nothing at all; its help says "print only errors and the result"."""
+    r = run_cli(*[a.format(tmp=tmp_path) for a in argv], *(() if "-q" in argv else ("-q",)))
+    assert r.returncode == 0, r.stderr
+    assert len(r.stdout.splitlines()) == 1 and r.stdout.startswith("triangle: "), r.stdout
