@@ -13,6 +13,7 @@ from pathlib import Path
 
 from . import __version__
 from .part import PartError, load_part
+from .reproducible import source_date
 
 EXIT_OK, EXIT_NO_DESIGN, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -56,6 +57,7 @@ def cmd_analyze(args) -> int:
         _log(args, f"  pivots: {piv}")
         _log(args, f"  stable at {', '.join(f'{a:.2f}°' for a in d['stable_angles_deg'])}; "
                    f"θt = {d['theta_t_deg']:.2f}°, θn = {d['theta_n_deg']:.2f}°")
+        _log(args, f"  jaw drive: {d['drive']} (the verdicts assume it; [gripper] drive)")
         for c in d["candidates"]:
             feas = ", ".join(f"[{lo:.4g}, {hi:.4g}]" for lo, hi in c["feasible_d_A"]) or "none"
             tag = " (requested)" if c["requested"] else ""
@@ -152,6 +154,7 @@ def main(argv=None) -> int:
         parser.print_help(sys.stderr)
         return EXIT_BAD_INPUT
     try:
+        source_date()  # a malformed SOURCE_DATE_EPOCH is bad input, refused before a library trips on it
         code = int(args.func(args))
         sys.stdout.flush()                       # a closed pipe shows here, not in the interpreter's exit
         return code
