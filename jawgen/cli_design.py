@@ -26,6 +26,10 @@ def cmd_design(args) -> int:
 
     cli = _cli()
     part = cli_poses.part_for_design(args) or load_part(args.part)
+    for name, value in (("d_A", args.d_A), ("d_A_prime", args.d_A_prime)):
+        if value is not None and not (value > 0 and value < float("inf")):
+            raise PartError(name, f"--{name.replace('_', '-')} {value}: a tip height above the table, > 0 "
+                                  f"({part.units})")
     out = Path(args.output) if args.output else Path("out") / part.name
     try:
         if out.exists() and (not out.is_dir() or (any(out.iterdir()) and not (out / "design.json").is_file())):
@@ -33,7 +37,8 @@ def cmd_design(args) -> int:
             raise PartError("output", f"{out} exists and is not a jawgen output folder (no design.json in it); "
                                       f"choose a new or empty folder with -o")
         res = run(part, out, jaws=args.jaws, report=not args.no_report, verify=args.verify, sweep=args.sweep,
-                  simulate_with=args.simulate_with, robust=not args.no_robustness)
+                  simulate_with=args.simulate_with, robust=not args.no_robustness, d_A=args.d_A,
+                  d_A_prime=args.d_A_prime, alternative=args.alternative)
     except OSError as exc:
         raise PartError("output", f"cannot write {out}: {exc.strerror or exc}; choose another folder with -o")
     doc = json.loads((out / "design.json").read_text())
@@ -42,7 +47,7 @@ def cmd_design(args) -> int:
     else:
         if doc["feasible"]:
             rb = {True: " (robust)", False: " (NOT robust: see design.json robustness)", None: ""}[doc.get("robust")]
-            cli._log(args, f"{part.name}: design found{rb} — {_fmt_tips(doc['tips'], doc['units'])}")
+            cli._log(args, f"{part.name}: design found{rb} — {_fmt_tips(doc['tips'], doc['units'])}", 0)
             m = doc["margins"]
             cli._log(args, "  margins: " + ", ".join(f"{k} {v:.4g}" for k, v in m.items() if v is not None))
             cli._log(args, f"  contact edges: A {doc['contact_edges']['A']}, A' {doc['contact_edges']['A_prime']}, "
@@ -52,11 +57,14 @@ def cmd_design(args) -> int:
             cli._log(args, f"{part.name}: no compensatory grasp to {doc['target_angle_deg']:.2f}°", 0)
             for r in doc["reasons"]:
                 cli._log(args, f"  - {r}", 0)
-        for m in res.messages:
-            print(f"jawgen: {m}", file=sys.stderr)
+        if doc.get("dropped_points"):
+            cli._log(args, f"  note: {doc['dropped_points']} outline point(s) inside the convex hull or collinear "
+                           f"were dropped (the design is for the hull)")
         cli._log(args, f"  wrote {out}/ ({len(res.files)} files, {res.timings.get('total', 0):.2f} s)")
     for note in res.notes:  # on stderr with --json
         cli._log(args, f"  note: {note}")
+    for m in res.messages:
+        print(f"jawgen: {m}", file=sys.stderr)
     return res.exit_code
 
 
@@ -77,6 +85,11 @@ def register(sub, common):
     d.add_argument("--no-robustness", action="store_true",
                    help="skip the uncertainty analysis (friction ranges, ε, COM disc); design.json then has no "
                         "`robust` flag")
+    d.add_argument("--d-A", dest="d_A", type=float, help="pin the toppling-tip height dA (part units)")
+    d.add_argument("--d-A-prime", dest="d_A_prime", type=float,
+                   help="pin the constraining-tip height dA' (part units)")
+    d.add_argument("--alternative", type=int, metavar="K",
+                   help="build the K-th of the ranked designs (0 the best; design.json lists the alternatives)")
     d.add_argument("--json", action="store_true", help="print design.json only")
     cli_poses.add_design_flags(d)
     d.set_defaults(func=cmd_design)

@@ -7,6 +7,7 @@ Files are deterministic for identical input (sorted keys, fixed float rounding, 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import os
 import re
@@ -17,14 +18,19 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .drawing import design_id
-from .part import Part
+from .part import Part, PartError
 
-__all__ = ["RunResult", "run", "write_json", "atomic_output"]
+__all__ = ["RunResult", "run", "write_json", "atomic_output", "file_hashes"]
 
 
 def write_json(path: Path, obj) -> None:
     """Deterministic JSON (2-space indent, no NaN) with a trailing newline."""
     Path(path).write_text(json.dumps(obj, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+
+
+def file_hashes(folder, names) -> dict:
+    """{name: SHA-256 hex digest} of the named files in `folder` (the record design.json keeps of its folder)."""
+    return {name: hashlib.sha256((Path(folder) / name).read_bytes()).hexdigest() for name in sorted(set(names))}
 
 
 def _exchange(a: Path, b: Path) -> bool:
@@ -141,15 +147,27 @@ class RunResult:
 
 def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify: bool = False,
         sweep: str = "2d", simulate_with: str = "capsules", max_tries: int = 6, robust: bool = True,
-        robust_tries: int = 3) -> RunResult:
-    """Design `part` and write everything into `out_dir` (design.json, jaws, checks.json, report)."""
+        robust_tries: int = 3, d_A: float | None = None, d_A_prime: float | None = None,
+        alternative: int | None = None) -> RunResult:
+    """Design `part` and write everything into `out_dir` (design.json, jaws, checks.json, report).
+
+    d_A, d_A_prime (part units): pin the toppling / constraining tip heights (`grasp.search.design`).  alternative:
+    take the K-th of the ranked designs (0 the best) as it is, instead of the best whose jaws pass (and, with
+    robust, the first robust one); a K beyond the list is bad input (PartError "alternative")."""
     from .grasp.search import design as search
 
     t0 = time.perf_counter()
     timings = {}
-    d = search(part)
+    d = search(part, d_A=d_A, d_A_prime=d_A_prime)
     timings["design"] = time.perf_counter() - t0
     robustness = None
+    if alternative is not None and d.feasible:
+        ranked = (d.best,) + tuple(d.alternatives)
+        if not 0 <= alternative < len(ranked):
+            raise PartError("alternative", f"{alternative} is not one of the {len(ranked)} ranked designs; choose "
+                                           f"0 (the best) to {len(ranked) - 1}")
+        d = _with_best(d, ranked[alternative])
+        max_tries, robust_tries = 1, 1                  # the user's choice is built and reported as it is
     if robust and d.feasible:
         t = time.perf_counter()
         d, robustness = prefer_robust(part, d, robust_tries)
@@ -208,24 +226,33 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
             result.files += drawings
             doc["files"] = sorted(doc["files"] + drawings)
             timings["drawings"] = time.perf_counter() - t
-        write_json(tmp / "design.json", doc)
-        result.files.append("design.json")
+        missing_sim = None
         if verify and d.feasible:
+            from .sim import MujocoNotInstalledError
             from .verify import verify_design
             t = time.perf_counter()
-            ver = verify_design(d, simulate_with=simulate_with, jaw_dir=tmp)
-            write_json(tmp / "verify.json", ver)
-            result.files.append("verify.json")
+            try:
+                ver = verify_design(d, simulate_with=simulate_with, jaw_dir=tmp)
+            except MujocoNotInstalledError as exc:  # the design is written all the same; the CLI exits 2
+                missing_sim = str(exc)
+                result.messages.append(f"not verified: {exc}")
+            else:
+                write_json(tmp / "verify.json", ver)
+                result.files.append("verify.json")
+                if not ver.get("success"):
+                    result.messages.append("physics verification failed: " + "; ".join(ver.get("reasons", [])))
             timings["verify"] = time.perf_counter() - t
-            if not ver.get("success"):
-                result.messages.append("physics verification failed: " + "; ".join(ver.get("reasons", [])))
         if report:
             from .report import write_report
             t = time.perf_counter()
             result.files += write_report(d, tmp, checks=result.checks, jaws=getattr(result, "jaws", None),
                                          drawings=drawings)
             timings["report"] = time.perf_counter() - t
+        # design.json is written last: it records every other file with its SHA-256 (`jawgen check` compares them)
+        doc["sha256"] = file_hashes(tmp, [f for f in result.files if f != "design.json"])
+        write_json(tmp / "design.json", doc)
+        result.files.append("design.json")
     ok = d.feasible and (result.checks is None or result.checks.ok) and not result.messages
-    result.exit_code = 0 if ok else 1
+    result.exit_code = 2 if missing_sim else 0 if ok else 1
     timings["total"] = time.perf_counter() - t0
     return result
