@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import json
 import sys
+import time
 from pathlib import Path
 
 from .part import PartError, load_part
@@ -20,6 +21,34 @@ def _fmt_tips(tips: dict, units: str) -> str:
             f"({units})")
 
 
+def progress_bar(stream=None, delay: float = 3.0, width: int = 24):
+    """A `progress(done, total, label)` callback for the slow steps of a run (the 3D-sweep jaws): nothing for the
+    first `delay` seconds, then a text bar on `stream` (stderr), redrawn in place on a terminal and printed every
+    10 % (as a line) otherwise (logs, CI). Ends its line when done == total."""
+    stream = stream or sys.stderr
+    tty = hasattr(stream, "isatty") and stream.isatty()
+    t0 = time.perf_counter()
+    state = {"len": 0, "tenth": -1}
+
+    def update(done: int, total: int, label: str) -> None:
+        elapsed = time.perf_counter() - t0
+        if elapsed < delay and not state["len"]:
+            return
+        filled = width * done // max(total, 1)
+        line = f"[{'#' * filled}{'.' * (width - filled)}] {done}/{total}  {elapsed:.1f} s  {label}"
+        tenth = 10 * done // max(total, 1)
+        if tty:
+            stream.write("\r" + line.ljust(state["len"]) + ("\n" if done >= total else ""))
+        elif tenth != state["tenth"] or done >= total:
+            stream.write(line + "\n")
+        else:
+            return
+        state["len"], state["tenth"] = (0 if done >= total else max(len(line), 1)), tenth
+        stream.flush()
+
+    return update
+
+
 def cmd_design(args) -> int:
     from .pipeline import run
 
@@ -31,8 +60,10 @@ def cmd_design(args) -> int:
             # never replace something that is not jawgen output (a file, or a folder of the user's)
             raise PartError("output", f"{out} exists and is not a jawgen output folder (no design.json in it); "
                                       f"choose a new or empty folder with -o")
+        show = args.sweep == "3d" and not args.quiet and not args.json  # the 3D-sweep jaws take a while
         res = run(part, out, jaws=args.jaws, report=not args.no_report, verify=args.verify, sweep=args.sweep,
-                  simulate_with=args.simulate_with, robust=not args.no_robustness)
+                  simulate_with=args.simulate_with, robust=not args.no_robustness,
+                  progress=progress_bar(sys.stderr) if show else None)
     except OSError as exc:
         raise PartError("output", f"cannot write {out}: {exc.strerror or exc}; choose another folder with -o")
     doc = json.loads((out / "design.json").read_text())

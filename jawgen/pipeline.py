@@ -137,10 +137,19 @@ class RunResult:
     messages: list = field(default_factory=list)
 
 
+def _labelled(progress, prefix: str):
+    """The progress callback with `prefix` before its labels (None stays None)."""
+    if progress is None:
+        return None
+    return lambda done, total, label: progress(done, total, f"{prefix}: {label}")
+
+
 def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify: bool = False,
         sweep: str = "2d", simulate_with: str = "capsules", max_tries: int = 6, robust: bool = True,
-        robust_tries: int = 3) -> RunResult:
-    """Design `part` and write everything into `out_dir` (design.json, jaws, checks.json, report)."""
+        robust_tries: int = 3, progress=None) -> RunResult:
+    """Design `part` and write everything into `out_dir` (design.json, jaws, checks.json, report).
+    progress: optional `progress(done, total, label)` callback for the slow 3D-sweep jaws (sweep="3d"), called by
+    `build_and_check` for each design tried."""
     from .grasp.search import design as search
 
     t0 = time.perf_counter()
@@ -161,11 +170,12 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
             styles = ("tips", "swept") if jaws == "both" else (jaws,)
             # the best design whose jaws pass every check: the ranked alternatives are tried in order
             tried = []
-            for cand in (d.best,) + tuple(d.alternatives)[:max_tries - 1]:
+            for k, cand in enumerate((d.best,) + tuple(d.alternatives)[:max_tries - 1]):
                 trial = _with_best(d, cand)
                 _clear(tmp)
                 # fail fast: a jaw gap or profile failure rejects a candidate before its solids are made
-                built = build_and_check(trial, tmp, styles=styles, sweep=sweep, fail_fast=True)
+                built = build_and_check(trial, tmp, styles=styles, sweep=sweep, fail_fast=True,
+                                        progress=_labelled(progress, f"design {k + 1}"))
                 tried.append(built)
                 if built.checks.ok:
                     break
@@ -173,7 +183,8 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
                 d = result.design = trial
             else:  # none passes: report every check of the best-scored design
                 _clear(tmp)
-                built = build_and_check(d, tmp, styles=styles, sweep=sweep)
+                built = build_and_check(d, tmp, styles=styles, sweep=sweep,
+                                        progress=_labelled(progress, "best design, every check"))
             doc = d.to_dict()
             if len(tried) > 1:
                 doc["design_choice"] = (f"alternative {len(tried) - 1} of the ranked list: the better-scored "

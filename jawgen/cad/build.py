@@ -80,12 +80,15 @@ class Built:
     solids: dict = field(default_factory=dict)
 
 
-def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d", fail_fast: bool = False) -> Built:
+def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d", fail_fast: bool = False,
+                    progress=None) -> Built:
     """Build the jaws of `design` in each style, check them, and write them into `folder` if every check passes.
 
     The profiles come first, then the jaw-to-jaw gap (2D only), then the solids and every jaw's checks.  With
     fail_fast, a profile that cannot be built or a failed jaw gap ends the build there (checks.json then holds the
-    checks made so far): the pipeline tries its ranked alternatives that way and rebuilds in full for its report."""
+    checks made so far): the pipeline tries its ranked alternatives that way and rebuilds in full for its report.
+    progress: optional `progress(done, total, label)`, called as the 3D-sweep jaws (sweep="3d") are built and
+    checked (units: a sweep, a jaw, a pose of the 3D clearance check)."""
     from .. import checks as chk
     from . import export, profiles, solids
 
@@ -119,6 +122,10 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d",
             f"the two {style} jaws are {gap:.4g} mm apart at θd (need >= {need:.3g} mm)"
             + ("" if gap >= need else ": they would collide; choose other tips or a smaller part clearance"))]))
     early_fail = any(not r.ok for rs in reports.values() for r in rs) or any(not r.ok for r in gaps)
+    n3d = sum(sweep == "3d" and style == "swept" and (side, style) in built.profiles
+              for style in styles for side in ("right", "left"))
+    step3d = _Steps(progress, n3d * (2 + _POSES_3D + 2 * _CORRIDOR_3D))
+    prisms3d = None                                       # the prism cover of the mesh: one for both 3D jaws
     if not (fail_fast and early_fail):
         for style in styles:
             for side in ("right", "left"):
@@ -130,11 +137,17 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d",
                     from . import sweep3d
 
                     mesh, op = sweep3d.planar_mesh(design.part), _opening(design)
-                    sw = sweep3d.sweep3d(mesh, traj, side, SWEEP_TOL, opening=op)
+                    if prisms3d is None:
+                        prisms3d = sweep3d.mesh_prisms(*sweep3d.canonical_mesh(mesh, traj.geometry))
+                    sw = sweep3d.sweep3d(mesh, traj, side, SWEEP_TOL, opening=op, pieces=prisms3d)
+                    step3d(f"{side} jaw: 3D sweep")
                     solid = sweep3d.swept3d_jaw(prof, sw, inputs[side], "swept")
+                    step3d(f"{side} jaw: cut from the 3D sweep")
                     extra = [sweep3d.check_clearance_3d(
-                        solid, mesh, traj, side, np.linspace(0, traj.theta_d, 61), inputs[side].spec.clearance,
-                        teeth=prof.teeth, spec=inputs[side].spec, opening=op, label=f"{side} jaw (swept, 3d)")]
+                        solid, mesh, traj, side, np.linspace(0, traj.theta_d, _POSES_3D),
+                        inputs[side].spec.clearance, teeth=prof.teeth, spec=inputs[side].spec, opening=op,
+                        corridor_samples=_CORRIDOR_3D, label=f"{side} jaw (swept, 3d)",
+                        progress=lambda: step3d(f"{side} jaw: 3D clearance"))]
                 else:
                     solid, extra = solids.jaw_solid(prof, inputs[side]), []
                 built.solids[(side, style)] = solid
@@ -168,6 +181,22 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d",
                               (built.solids[("left", style)], inputs["left"]))
         built.files.append("assembly.glb")
     return built
+
+
+#: poses of the 3D clearance check over [0, θd], and along each of the approach and release corridors
+_POSES_3D, _CORRIDOR_3D = 61, 4
+
+
+class _Steps:
+    """Counts the units of work of the 3D jaws for a `progress(done, total, label)` callback (or none)."""
+
+    def __init__(self, progress, total: int):
+        self.progress, self.total, self.done = progress, total, 0
+
+    def __call__(self, label: str) -> None:
+        self.done += 1
+        if self.progress is not None:
+            self.progress(min(self.done, self.total), self.total, label)
 
 
 def convex_pieces(folder: Path, *, keep: dict | None = None, mirrored: bool = False, simplify: float = 3e-3,

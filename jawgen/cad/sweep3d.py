@@ -50,7 +50,7 @@ from ..grasp.sweep import MotionSegment, Translation, sweep_angles, swept_region
 from ..mechanics.radius import pivot_index
 
 __all__ = ["Piece", "Sweep3D", "canonical_mesh", "planar_mesh", "prism_mesh", "convex_pieces", "jaw_motion",
-           "pose_matrix", "sweep3d", "swept3d_jaw", "build_3d_swept_jaws", "check_clearance_3d"]
+           "pose_matrix", "mesh_prisms", "sweep3d", "swept3d_jaw", "build_3d_swept_jaws", "check_clearance_3d"]
 
 #: Overlap (mm) added at both ends of every extruded prism piece so that neighbouring slabs overlap instead of
 #: touching on a shared plane (a conservative growth along Y).
@@ -59,6 +59,8 @@ Y_OVERLAP = 1e-5
 _ALLOWANCE = 1e-7
 #: Bands along Y thinner than this (mm) are merged with their neighbour (the union of both airs is cut there).
 _MIN_BAND = 1e-6
+#: How far beyond the clearance (mm) `check_clearance_3d` searches for the nearest point of the jaw body.
+GAP_SEARCH = 0.05
 #: Largest number of convex pieces; beyond it the cheapest neighbours (least hull volume added) are merged.
 MAX_PIECES = 16
 #: Slab sections (and neighbouring prisms) this close (Hausdorff, mm) are one prism with the hull of both.
@@ -188,7 +190,12 @@ def _hull2d(xz: np.ndarray, tol: float) -> np.ndarray | None:
 
     if len(xz) < 3:
         return None
-    hull = convex_hull_ccw(np.asarray(xz, dtype=np.float64), tol)
+    xz = np.asarray(xz, dtype=np.float64)
+    if len(xz) > 64:  # the hull's own corners first (GEOS, in C): the chain below is Python
+        corners = shapely.get_coordinates(shapely.convex_hull(shapely.multipoints(xz)))
+        if len(corners) >= 3:
+            xz = corners
+    hull = convex_hull_ccw(xz, tol)
     if len(hull) < 3 or Polygon(hull).area <= tol * tol:
         return None
     return hull
@@ -340,6 +347,222 @@ def prism_cover(pieces, *, cover_tol: float = COVER_TOL, max_prisms: int = MAX_P
     return tuple(out)
 
 
+#: Most cells (slabs between chosen vertex levels) `mesh_prisms` measures the part in; a part with more vertex
+#: levels has them grouped (every feature level, where several vertices share a y, is kept as a cut).
+MAX_CELLS = 512
+#: Directions of the sampled support functions that choose the bands (the reported error is computed exactly).
+_DIRECTIONS = 128
+#: Corners kept of a cell's hull when the reported cover error is measured (an inscribed polygon, an upper bound).
+_ERROR_CORNERS = 48
+#: ...when measuring against the cells' own hulls would take more than this many corner-edge distances
+_ERROR_WORK = 2_000_000
+
+
+def _cell_cuts(V: np.ndarray, tol: float, max_cells: int) -> np.ndarray:
+    """Sorted cut levels (mm) of the cells of `mesh_prisms`: every vertex level (levels clustered within tol) when
+    there are at most max_cells + 1 of them, else the levels holding the most vertices (the planes of flat faces
+    lying across Y, up to half the budget) and, for the rest of the budget, the level nearest to each point of an
+    even grid in y."""
+    ys = np.sort(V[:, 1])
+    starts = np.concatenate([[0], np.flatnonzero(np.diff(ys) > tol) + 1])
+    levels = ys[starts]
+    if len(levels) <= max_cells + 1:
+        return levels
+    counts = np.diff(np.concatenate([starts, [len(ys)]]))
+    feature = np.flatnonzero(counts >= 3)
+    feature = feature[np.argsort(-counts[feature], kind="stable")][: max_cells // 2]
+    grid = np.linspace(levels[0], levels[-1], max_cells - len(feature) + 1)
+    nearest = np.clip(np.searchsorted(levels, grid), 0, len(levels) - 1)
+    keep = np.unique(np.concatenate([[0, len(levels) - 1], feature, nearest]))
+    return levels[keep]
+
+
+def _cell_hulls(V: np.ndarray, edges: np.ndarray, cuts: np.ndarray, tol: float):
+    """The XZ convex hull of the part inside each cell (cuts[c], cuts[c + 1]): of the parts of the mesh's edges
+    that enter the open cell, that is, the ends of an edge that lie in the cell or on its planes (an edge lying in
+    a plane, within tol, enters neither neighbour) and the points where edges cross the cell's two planes. A face
+    lying in a cut plane (the plate's face at the foot of a boss) is so kept out of the cell it only touches, whose
+    hull it would swell. Returns (hulls: (C,) shapely geometries, possibly degenerate; coords (N, 2) of the hulls'
+    corners, grouped by cell; cell (N,) the cell of each corner, non-decreasing; taper (C,) mm: the largest XZ
+    run of an edge across the cell, the cell's height times the largest |d(x, z)/dy| of the edges entering it).
+    For a cell between consecutive vertex levels every corner of its hull is a point p_e(y0) or p_e(y1) of an
+    edge e spanning the cell, and p_e(y) lies in the section at y, so the hull is within `taper` of the hull of
+    the part's section at every y of the cell."""
+    y = V[:, 1]
+    n_cells = len(cuts) - 1
+    a, b = edges[:, 0], edges[:, 1]
+    swap = y[a] > y[b]
+    a, b = np.where(swap, b, a), np.where(swap, a, b)
+    keep = y[b] - y[a] > tol
+    a, b = a[keep], b[keep]
+    first = np.searchsorted(cuts, y[a] + tol, side="right")  # the first cut above the low end
+    last = np.searchsorted(cuts, y[b] - tol, side="left")    # the first cut at or above the high end
+    slope = np.hypot(*(V[b][:, [0, 2]] - V[a][:, [0, 2]]).T) / (y[b] - y[a])  # XZ mm per mm of y
+    xs = [V[a][:, [0, 2]], V[b][:, [0, 2]]]
+    cells = [np.clip(first - 1, 0, n_cells - 1), np.clip(last - 1, 0, n_cells - 1)]
+    slopes = [slope, slope]
+    # crossings of every cut strictly inside an edge's y-span: one point per (edge, cut), in both cells beside it
+    n = np.maximum(last - first, 0)
+    if n.sum():
+        e = np.repeat(np.arange(len(a)), n)
+        k = np.repeat(first - np.cumsum(n) + n, n) + np.arange(n.sum())
+        pa, pb = V[a[e]], V[b[e]]
+        t = (cuts[k] - pa[:, 1]) / (pb[:, 1] - pa[:, 1])
+        p = pa[:, [0, 2]] + t[:, None] * (pb[:, [0, 2]] - pa[:, [0, 2]])
+        xs += [p, p]
+        cells += [k - 1, k]
+        slopes += [slope[e], slope[e]]
+    xs, cells, slopes = np.vstack(xs), np.concatenate(cells), np.concatenate(slopes)
+    order = np.argsort(cells, kind="stable")
+    xs, cells, slopes = xs[order], cells[order], slopes[order]
+    if len(np.unique(cells)) < n_cells:  # a cell no edge enters: a gap along Y (not in a closed mesh)
+        raise ValueError("the mesh has no volume between some of its Y levels; give a closed solid")
+    hulls = shapely.convex_hull(shapely.multipoints(xs, indices=cells))
+    coords, index = shapely.get_coordinates(hulls, return_index=True)
+    # the taper only needs the hull's corners, each through the flattest edge that has it (GEOS keeps the input
+    # coordinates exactly): a prism's side quad has a steep diagonal, but its corner also has the side's edge
+    group = np.concatenate([cells, index])
+    px, pz = np.concatenate([xs[:, 0], coords[:, 0]]), np.concatenate([xs[:, 1], coords[:, 1]])
+    order = np.lexsort((pz, px, group))
+    new = np.ones(len(order), dtype=bool)
+    new[1:] = ((np.diff(group[order]) != 0) | (np.diff(px[order]) != 0) | (np.diff(pz[order]) != 0))
+    key = np.empty(len(order), dtype=np.int64)
+    key[order] = np.cumsum(new) - 1  # one id per distinct (cell, x, z)
+    flattest = np.full(key.max() + 1, np.inf)
+    np.minimum.at(flattest, key[:len(xs)], slopes)
+    taper = np.zeros(n_cells)
+    np.maximum.at(taper, index, flattest[key[len(xs):]])
+    taper *= np.diff(cuts)
+    return hulls, coords, index, taper
+
+
+def _inscribed(hulls: np.ndarray, max_corners: int = _ERROR_CORNERS) -> np.ndarray:
+    """Each convex hull, or, when it has more than max_corners corners, the polygon of every k-th of them, which
+    lies inside it: a distance to it bounds the distance to the hull from above, at a bounded cost."""
+    out = hulls.copy()
+    for k, hull in enumerate(hulls):
+        if isinstance(hull, Polygon) and len(hull.exterior.coords) - 1 > max_corners:
+            ring = np.asarray(hull.exterior.coords)[:-1]
+            out[k] = Polygon(ring[:: math.ceil(len(ring) / max_corners)])
+    return out
+
+
+def _greedy_bands(support: np.ndarray, taper: np.ndarray, tau: float) -> list[tuple[int, int]]:
+    """Fewest runs [i, j) of consecutive cells with a sampled cover error (the largest, over the directions, of
+    the run's largest support minus its smallest, plus the run's largest cell taper) of at most tau, or single
+    cells: greedy from the bottom (optimal, because the error of a run only grows as it grows)."""
+    runs, start = [], 0
+    top, low, worst = support[0].copy(), support[0].copy(), taper[0]
+    for c in range(1, len(support)):
+        new_top, new_low = np.maximum(top, support[c]), np.minimum(low, support[c])
+        new_worst = max(worst, taper[c])
+        if float(np.max(new_top - new_low)) + new_worst <= tau:
+            top, low, worst = new_top, new_low, new_worst
+            continue
+        runs.append((start, c))
+        start, top, low, worst = c, support[c].copy(), support[c].copy(), taper[c]
+    runs.append((start, len(support)))
+    return runs
+
+
+def _split_tapers(cuts: np.ndarray, taper: np.ndarray, cover_tol: float, max_cells: int) -> np.ndarray:
+    """The cuts with every cell whose taper exceeds cover_tol split into n = ceil(taper / cover_tol) equal cells
+    (sections between vertex levels move linearly, so each part tapers by taper / n), n shrunk in proportion when
+    the cells would exceed 2 max_cells."""
+    want = np.maximum(1, np.ceil(taper / cover_tol)).astype(np.int64)
+    room = max(2 * int(max_cells) - len(taper), 0)
+    extra = want - 1
+    if extra.sum() > room:
+        extra = np.floor(extra * (room / extra.sum())).astype(np.int64)
+    if not extra.any():
+        return cuts
+    parts = [np.linspace(cuts[c], cuts[c + 1], n + 2)[:-1] for c, n in enumerate(extra)]
+    return np.concatenate(parts + [cuts[-1:]])
+
+
+def mesh_prisms(vertices, faces, *, cover_tol: float = COVER_TOL, max_prisms: int = MAX_PRISMS,
+                merge_tol: float = MERGE_TOL, max_cells: int = MAX_CELLS, tol: float | None = None) -> tuple:
+    """Prisms covering a closed mesh (canonical frame, mm), at most `max_prisms` of them, ordered along +Y:
+    what `sweep3d(method="auto")` sweeps. Linear in the mesh size (docs/sweep3d.md, "Prism bands").
+
+    The mesh is measured in cells: slabs between consecutive vertex levels (clustered within tol, default
+    1e-6 x the bounding-box diagonal), or, beyond `max_cells`, between chosen levels (`_cell_cuts`). Cell c's
+    polygon Q_c is the XZ hull of the vertices in it and of the points where the edges cross its two planes:
+    exactly the XZ hull of the part inside the cell. Consecutive cells are grouped into bands; a band's prism
+    is the hull of its cells' polygons over its y-range, so it contains the part there (for any grouping).
+    Its `cover_error` (mm) is the largest Hausdorff distance between its polygon and its cells' polygons,
+    computed exactly: how far it may overcut the part beyond the cells' own hulls. The grouping: the fewest
+    bands whose (sampled) error is at most `merge_tol` if that is at most max_prisms, else at most `cover_tol`
+    if that fits, else the smallest error that fits max_prisms bands (bisection); within the chosen count, the
+    smallest error. A band of no area (a vertex or an edge) is merged into its neighbour."""
+    V = np.asarray(vertices, dtype=np.float64)
+    F = np.asarray(faces, dtype=np.int64)
+    if tol is None:
+        tol = 1e-6 * max(float(np.linalg.norm(np.ptp(V, axis=0))), 1e-9)
+    edges = np.unique(np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1), axis=0)
+    cuts = _cell_cuts(V, tol, int(max_cells))
+    if len(cuts) < 2:
+        raise ValueError("the mesh has no extent along Y; give a closed solid")
+    hulls, coords, index, taper = _cell_hulls(V, edges, cuts, tol)
+    finer = _split_tapers(cuts, taper, cover_tol, int(max_cells))
+    if len(finer) > len(cuts):
+        cuts = finer
+        hulls, coords, index, taper = _cell_hulls(V, edges, cuts, tol)
+    angles = np.linspace(0.0, 2 * np.pi, _DIRECTIONS, endpoint=False)
+    dots = coords @ np.vstack([np.cos(angles), np.sin(angles)])
+    starts = np.concatenate([[0], np.flatnonzero(np.diff(index)) + 1])
+    support = np.maximum.reduceat(dots, starts, axis=0)  # (cells, directions)
+    budget = max(1, int(max_prisms))
+    runs = _greedy_bands(support, taper, merge_tol)
+    if len(runs) > budget:
+        runs = _greedy_bands(support, taper, cover_tol)
+    if len(runs) > budget:  # the smallest error that fits the budget
+        lo_tau = cover_tol
+        hi_tau = float(np.max(support.max(axis=0) - support.min(axis=0)) + taper.max()) + 1e-9
+        for _ in range(40):
+            mid = 0.5 * (lo_tau + hi_tau)
+            lo_tau, hi_tau = (lo_tau, mid) if len(_greedy_bands(support, taper, mid)) <= budget else (mid, hi_tau)
+            if hi_tau - lo_tau <= 1e-3 * hi_tau:
+                break
+        runs = _greedy_bands(support, taper, hi_tau)
+    # the smallest error with that many bands (fewer bands only with a larger error)
+    count = len(runs)
+    lo_tau, hi_tau = 0.0, max(float(np.max(support[i:j].max(axis=0) - support[i:j].min(axis=0)) + taper[i:j].max())
+                              for i, j in runs)
+    for _ in range(30):
+        if hi_tau - lo_tau <= max(1e-3 * hi_tau, 1e-9):
+            break
+        mid = 0.5 * (lo_tau + hi_tau)
+        lo_tau, hi_tau = (lo_tau, mid) if len(_greedy_bands(support, taper, mid)) <= count else (mid, hi_tau)
+    runs = _greedy_bands(support, taper, hi_tau) if hi_tau > 0 else runs
+    ends = np.concatenate([starts, [len(coords)]])  # cell c's hull corners: coords[ends[c]:ends[c + 1]]
+    bands = [[float(cuts[i]), float(cuts[j]), coords[ends[i]:ends[j]]] for i, j in runs]
+    while len(bands) > 1:  # a band of no area (a tip, an edge) joins its neighbour
+        flat = [k for k, (_, _, pts) in enumerate(bands) if _hull2d(pts, tol) is None]
+        if not flat:
+            break
+        k = flat[0]
+        other = k - 1 if k > 0 else k + 1
+        lo, hi = min(k, other), max(k, other)
+        bands[lo:hi + 1] = [[bands[lo][0], bands[hi][1], np.vstack([bands[lo][2], bands[hi][2]])]]
+    out = []
+    for y0, y1, pts in bands:
+        poly = _hull2d(pts, tol)
+        if poly is None:
+            raise ValueError("the mesh encloses no area across Y; give a closed solid")
+        inside = (cuts[:-1] >= y0 - tol) & (cuts[1:] <= y1 + tol)
+        cells = hulls[inside]
+        if len(cells) == 1:
+            gaps = np.zeros(1)  # the band's prism is its cell's hull
+        else:
+            corners = shapely.points(poly)
+            work = len(poly) * int(np.sum(shapely.get_num_coordinates(cells)))
+            cells = cells if work <= _ERROR_WORK else _inscribed(cells)
+            gaps = np.max(shapely.distance(corners[:, None], cells[None, :]), axis=0)
+        out.append(_prism(poly, y0, y1, float(np.max(gaps + taper[inside]))))
+    return tuple(out)
+
+
 # ---------------------------------------------------------------------------------------------- motion
 def jaw_motion(traj, side: str, opening: float) -> tuple[list, list]:
     """(MotionSegments, Translations) of the part relative to one jaw, exactly as `build.jaw_inputs` builds them:
@@ -458,7 +681,7 @@ def _polygons(geom) -> list:
 
 def sweep3d(mesh_planar, traj, side: str, tol: float = 1e-3, *, opening: float | None = None,
             method: str = "auto", max_pieces: int = MAX_PIECES, cover_tol: float = COVER_TOL,
-            max_prisms: int = MAX_PRISMS) -> Sweep3D:
+            max_prisms: int = MAX_PRISMS, pieces: tuple | None = None) -> Sweep3D:
     """Certified region swept by the mesh relative to one jaw over approach, motion and release.
 
     mesh_planar: the part in its planar frame (mm; trimesh.Trimesh, manifold3d.Manifold or (V, F)), e.g.
@@ -468,7 +691,9 @@ def sweep3d(mesh_planar, traj, side: str, tol: float = 1e-3, *, opening: float |
     method: "auto" (every piece a prism, the pieces that are not covered by prisms, `prism_cover`; each prism
         swept exactly through its 2D sweep: what `swept3d_jaw` needs) or "hulls" (the exact convex pieces swept
         as 3D hulls of consecutive poses on the certified grid, grown by the bound; a general construction used
-        to cross-check the prisms). max_pieces: see `convex_pieces`; cover_tol, max_prisms: see `prism_cover`.
+        to cross-check the prisms). max_pieces: see `convex_pieces`; cover_tol, max_prisms: see `mesh_prisms`.
+    pieces: the prisms of `mesh_prisms` of this mesh (canonical frame) when already made (both jaws share them);
+        with method "auto" only.
     Returns Sweep3D (jaw frame, mm). Raises ValueError for a mesh that is not this trajectory's part.
     """
     start = time.perf_counter()
@@ -482,9 +707,14 @@ def sweep3d(mesh_planar, traj, side: str, tol: float = 1e-3, *, opening: float |
     if opening is None:
         opening = float(np.ptp(g.vertices[:, 0]))
     segs, trans = jaw_motion(traj, side, float(opening))
-    pieces = convex_pieces(V, F, max_pieces=max_pieces)
-    if method == "auto":
-        pieces = prism_cover(pieces, cover_tol=cover_tol, max_prisms=max_prisms)
+    if pieces is not None:
+        if method != "auto" or any(p.kind != "prism" for p in pieces):
+            raise ValueError("pieces must be the prisms of mesh_prisms, with method 'auto'")
+        pieces = tuple(pieces)
+    elif method == "auto":
+        pieces = mesh_prisms(V, F, cover_tol=cover_tol, max_prisms=max_prisms)
+    else:
+        pieces = convex_pieces(V, F, max_pieces=max_pieces)
     solids, regions, clouds, bounds, n_poses = [], [], [], [], 0
     for piece in pieces:
         if method == "auto":
@@ -899,7 +1129,7 @@ def build_3d_swept_jaws(design, inputs, *, tol: float | None = None, profiles_2d
 
 def check_clearance_3d(solid, mesh_planar, traj, side: str, thetas, clearance: float, *, teeth=(), spec=None,
                        tol: float = 1e-3, opening: float | None = None, corridor_samples: int = 4,
-                       label: str = ""):
+                       label: str = "", progress=None):
     """Minimum distance (mm) between the jaw solid with its teeth removed and the posed mesh at sampled poses.
 
     solid: the jaw (jaw frame). mesh_planar, traj, side: as for `sweep3d`. thetas: angles (rad) in [0, θd].
@@ -907,7 +1137,9 @@ def check_clearance_3d(solid, mesh_planar, traj, side: str, thetas, clearance: f
     `profiles.tooth_zone_radius` about them (through the whole jaw along Y) are removed before measuring, as in
     `checks.check_body_clearance`. spec: GripperSpec for the zone radius (default inputs' defaults). opening: mm;
     when given, `corridor_samples` poses along each of the approach and release corridors are measured too.
-    Uses manifold3d `min_gap` with a search length of clearance + 1 mm (a farther pose reports that length).
+    Uses manifold3d `min_gap` with a search length of clearance + `GAP_SEARCH` (a farther pose reports that
+    length; the pass/fail outcome is that of an unlimited search, and min_gap's cost grows fast with the length).
+    progress: optional callable, called with no argument after each pose is measured.
     Returns a `jawgen.checks.Check` named "body_clearance_3d" (ok when the minimum >= clearance - tol).
     """
     from ..checks import Check
@@ -929,8 +1161,13 @@ def check_clearance_3d(solid, mesh_planar, traj, side: str, thetas, clearance: f
             for f in np.linspace(0.0, 1.0, int(corridor_samples)):
                 X = corridor.x_from + f * (corridor.x_to - corridor.x_from)
                 poses.append((corridor.theta, _rot_matrix(corridor.theta, corridor.pivot, X)))
-    search = float(clearance) + 1.0
-    gaps = np.array([body.min_gap(part.transform(T), search) for _, T in poses])
+    search = float(clearance) + GAP_SEARCH
+    gaps = []
+    for _, T in poses:
+        gaps.append(body.min_gap(part.transform(T), search))
+        if progress is not None:
+            progress()
+    gaps = np.array(gaps)
     k = int(np.argmin(gaps))
     limit = float(clearance) - tol
     ok = bool(gaps[k] >= limit)
