@@ -156,3 +156,39 @@ def test_mesh_part_end_to_end_with_3d_sweep(tmp_path):
     assert checks["ok"]
     c3 = [c for c in checks["checks"] if c["name"] == "body_clearance_3d"]
     assert len(c3) == 2 and all(c["ok"] for c in c3)
+
+
+class _Stream:
+    def __init__(self, tty):
+        self.tty, self.text = tty, ""
+
+    def isatty(self):
+        return self.tty
+
+    def write(self, s):
+        self.text += s
+
+    def flush(self):
+        pass
+
+
+def test_design_progress_bar_waits_then_draws_in_place_on_a_terminal_and_by_tenths_in_a_log():
+    from jawgen.cli_design import progress_bar
+
+    quiet = _Stream(tty=True)
+    bar = progress_bar(quiet, delay=60.0)
+    for k in range(1, 11):
+        bar(k, 10, "right jaw: 3D clearance")
+    assert quiet.text == ""  # a run shorter than the delay draws nothing
+    tty = _Stream(tty=True)
+    bar = progress_bar(tty, delay=0.0)
+    for k in range(1, 101):
+        bar(k, 100, "left jaw: 3D clearance")
+    assert tty.text.count("\r") == 100 and tty.text.endswith("\n") and tty.text.count("\n") == 1
+    assert "[########################] 100/100" in tty.text and "left jaw: 3D clearance" in tty.text
+    log = _Stream(tty=False)
+    bar = progress_bar(log, delay=0.0)
+    for k in range(1, 101):
+        bar(k, 100, "right jaw: 3D sweep")
+    lines = log.text.splitlines()
+    assert "\r" not in log.text and 10 <= len(lines) <= 12 and lines[-1].startswith("[" + "#" * 24 + "] 100/100")

@@ -4,6 +4,7 @@ One design (the shipped mesh part boss-lever) serves every test: its trajectory 
 outline extruded over its thickness), for which the 3D path must agree with the 2D one.
 """
 
+import json
 import math
 import time
 from pathlib import Path
@@ -368,3 +369,113 @@ def test_build_3d_swept_jaws_glue(boss, boss3d):
     for side in SIDES:
         assert jaws[side].volume() == pytest.approx(boss3d["jaw"][side].volume(), rel=1e-9)
         assert details[side]["sweep"].side == side
+
+
+# ------------------------------------------------------------------------------------------ curved mesh parts
+@pytest.fixture(scope="module")
+def curved(tmp_path_factory):
+    """A mesh part with curved faces (tests/curved_parts.py): 1,154 triangles on 363 vertex y-levels."""
+    from curved_parts import write_curved_part
+
+    toml = write_curved_part(tmp_path_factory.mktemp("curved"), 48)
+    part = jawgen.load_part(toml)
+    design = jawgen.design(part)
+    V, F = s3.canonical_mesh(s3.planar_mesh(part), design.best.traj.geometry)
+    return {"toml": toml, "part": part, "design": design, "V": V, "F": F}
+
+
+def _assert_covered(prisms, pts):
+    """Every point lies in a prism whose closed y-range holds it (a point on a cut may be in either one)."""
+    covered = np.zeros(len(pts), dtype=bool)
+    for p in prisms:
+        sel = (pts[:, 1] >= p.y0 - 1e-9) & (pts[:, 1] <= p.y1 + 1e-9)
+        covered[sel] |= shapely.contains_xy(Polygon(p.polygon).buffer(1e-7), pts[sel, 0], pts[sel, 2])
+    assert covered.all(), pts[~covered][:5]
+
+
+def _surface_points(V, F, n, seed=3):
+    """n random points on the mesh's triangles (mm), and its vertices."""
+    rng = np.random.default_rng(seed)
+    tri = V[F[rng.integers(0, len(F), n)]]
+    w = rng.dirichlet(np.ones(3), size=n)
+    return np.vstack([np.einsum("ij,ijk->ik", w, tri), V])
+
+
+def test_mesh_prisms_of_a_curved_part_contain_it_and_bound_their_overcut(curved):
+    V, F = curved["V"], curved["F"]
+    assert len(np.unique(np.round(V[:, 1], 6))) > 300  # the trait: hundreds of vertex y-levels
+    prisms = s3.mesh_prisms(V, F)
+    assert 2 <= len(prisms) <= s3.MAX_PRISMS and all(p.kind == "prism" for p in prisms)
+    assert prisms[0].y0 == pytest.approx(V[:, 1].min()) and prisms[-1].y1 == pytest.approx(V[:, 1].max())
+    assert all(a.y1 == b.y0 for a, b in zip(prisms[:-1], prisms[1:]))
+    # containment: every surface point lies in the prism over its y (the jaws' clearance rests on this)
+    _assert_covered(prisms, _surface_points(V, F, 20000))
+    # the overcut bound: at any y of a band, the prism is within cover_error of the hull of the section there
+    solid = s3._manifold(V, F)
+    worst = 0.0
+    for p in prisms:
+        for y in np.linspace(p.y0, p.y1, 9)[1:-1]:
+            section = slice_xz(solid, float(y)).convex_hull
+            gap = float(np.max(shapely.distance(shapely.points(p.polygon), section)))
+            assert gap <= p.cover_error + 1e-6, (p.y0, p.y1, y, gap, p.cover_error)
+            worst = max(worst, gap)
+    assert worst > 0.1  # a sphere in 12 prisms does overcut: the check is not vacuous
+
+
+def test_mesh_prisms_split_a_taper_to_the_cover_tolerance(boss):
+    V, F, solid = _taper(boss, 0.7)
+    prisms = s3.mesh_prisms(V, F, cover_tol=0.5, max_prisms=40)
+    assert prisms[0].cover_error == 0.0 and (prisms[0].y0, prisms[0].y1) == pytest.approx((-6.0, 0.0))
+    steps = prisms[1:]
+    assert 2 <= len(steps) and max(p.cover_error for p in steps) <= 0.5 + 1e-9
+    for p in steps:
+        for y in (p.y0 + 1e-6, 0.5 * (p.y0 + p.y1), p.y1 - 1e-6):
+            gap = float(np.max(shapely.distance(shapely.points(p.polygon), slice_xz(solid, y))))
+            assert gap <= p.cover_error + 1e-6
+    # a budget of 3 prisms: the least error that fits, still a true bound, and larger
+    tight = s3.mesh_prisms(V, F, cover_tol=0.5, max_prisms=3)
+    assert len(tight) == 3 and max(p.cover_error for p in tight) > 0.5
+    for p in tight[1:]:
+        gap = float(np.max(shapely.distance(shapely.points(p.polygon), slice_xz(solid, p.y1 - 1e-6))))
+        assert gap <= p.cover_error + 1e-6
+
+
+def test_mesh_prisms_thin_many_levels_into_cells_and_still_contain_the_part(curved):
+    V, F = curved["V"], curved["F"]
+    prisms = s3.mesh_prisms(V, F, max_cells=64)  # 363 levels grouped into 64 cells
+    assert len(prisms) <= s3.MAX_PRISMS
+    _assert_covered(prisms, _surface_points(V, F, 20000, seed=5))
+
+
+@pytest.mark.slow
+def test_curved_part_3d_jaws_end_to_end(curved, tmp_path):
+    """`jawgen design --sweep 3d` on a curved mesh part: the jaws pass every check, among them the 3D clearance;
+    -q keeps standard error free of the progress bar."""
+    from conftest import run_cli
+
+    out = tmp_path / "curved"
+    r = run_cli("design", curved["toml"], "-o", out, "--no-report", "--sweep", "3d", "--no-robustness", "-q")
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "[" not in r.stderr
+    doc = json.loads((out / "checks.json").read_text())
+    assert doc["ok"]
+    c3 = [c for c in doc["checks"] if c["name"] == "body_clearance_3d"]
+    assert len(c3) == 2 and all(c["ok"] and c["value"] >= 0.3 - 1e-3 for c in c3)
+
+
+@pytest.mark.slow
+def test_curved_part_with_thousands_of_levels_gets_checked_3d_jaws(tmp_path):
+    """6,200 triangles on ~2,500 vertex y-levels (the traits of the user's STL of issue 15): both 3D jaws are
+    built and pass the 3D clearance check, with the progress callback reaching its total."""
+    from curved_parts import write_curved_part
+
+    part = jawgen.load_part(write_curved_part(tmp_path, 128))
+    design = jawgen.design(part)
+    calls = []
+    built = build.build_and_check(design, tmp_path, styles=("swept",), sweep="3d",
+                                  progress=lambda done, total, label: calls.append((done, total, label)))
+    assert built.checks.ok, built.failures
+    assert calls and calls[-1][0] == calls[-1][1] and "left jaw" in calls[-1][2]
+    assert [d for d, _, _ in calls] == sorted(d for d, _, _ in calls)
+    c3 = [c for c in built.checks.checks if c.name == "body_clearance_3d"]
+    assert len(c3) == 2 and all(c.ok for c in c3)

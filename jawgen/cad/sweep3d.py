@@ -201,6 +201,15 @@ def _hull2d(xz: np.ndarray, tol: float) -> np.ndarray | None:
     return hull
 
 
+def _outer_hull2d(xz: np.ndarray, tol: float) -> np.ndarray | None:
+    """Counter-clockwise convex hull (m, 2) of XZ points with the input's own corners (GEOS; no corner moved or
+    dropped beyond exact collinearity, so that it contains every point); None when flat (area <= tol²)."""
+    hull = shapely.convex_hull(shapely.multipoints(np.asarray(xz, dtype=np.float64)))
+    if not isinstance(hull, Polygon) or hull.area <= tol * tol:
+        return None
+    return np.asarray(orient(hull, 1.0).exterior.coords)[:-1]
+
+
 def _slab_points(V, edges, ya, yb, tol):
     """Points of the mesh's edges at y = ya and y = yb for an open slab (ya, yb) holding no vertex: each edge with
     one end at or below ya and the other at or above yb, interpolated at both planes. (Pa (k, 3), Pb (k, 3))."""
@@ -430,10 +439,30 @@ def _cell_hulls(V: np.ndarray, edges: np.ndarray, cuts: np.ndarray, tol: float):
     key[order] = np.cumsum(new) - 1  # one id per distinct (cell, x, z)
     flattest = np.full(key.max() + 1, np.inf)
     np.minimum.at(flattest, key[:len(xs)], slopes)
+    run = flattest[key[len(xs):]] * np.diff(cuts)[index]  # each corner's move across its cell
     taper = np.zeros(n_cells)
-    np.maximum.at(taper, index, flattest[key[len(xs):]])
-    taper *= np.diff(cuts)
+    starts = np.concatenate([[0], np.flatnonzero(np.diff(index)) + 1, [len(index)]])
+    for c, (i, j) in enumerate(zip(starts[:-1], starts[1:])):
+        taper[c] = _ring_taper(coords[i:j], run[i:j])
     return hulls, coords, index, taper
+
+
+def _ring_taper(ring: np.ndarray, run: np.ndarray) -> float:
+    """The largest distance (mm) a corner of a convex ring (k, 2), closed or not, may lie from the section of
+    the part at any y of its cell, given each corner's own bound `run` (k,): for a corner that lies within d of
+    the segment joining its two neighbours (a crossing of a side face's diagonal, almost collinear), the smaller
+    of its own bound and d plus the larger of theirs."""
+    if len(ring) > 3 and np.array_equal(ring[0], ring[-1]):
+        ring, run = ring[:-1], run[:-1]
+    if len(ring) < 3:
+        return float(np.max(run))
+    prev, nxt = np.roll(ring, 1, axis=0), np.roll(ring, -1, axis=0)
+    chord = nxt - prev
+    lam = np.clip(np.einsum("ij,ij->i", ring - prev, chord) / np.maximum(np.einsum("ij,ij->i", chord, chord),
+                                                                         1e-300), 0.0, 1.0)
+    d = np.hypot(*(ring - prev - lam[:, None] * chord).T)  # distance to the segment prev -> next
+    via = d + np.maximum(np.roll(run, 1), np.roll(run, -1))
+    return float(np.max(np.minimum(run, via)))
 
 
 def _inscribed(hulls: np.ndarray, max_corners: int = _ERROR_CORNERS) -> np.ndarray:
@@ -538,7 +567,7 @@ def mesh_prisms(vertices, faces, *, cover_tol: float = COVER_TOL, max_prisms: in
     ends = np.concatenate([starts, [len(coords)]])  # cell c's hull corners: coords[ends[c]:ends[c + 1]]
     bands = [[float(cuts[i]), float(cuts[j]), coords[ends[i]:ends[j]]] for i, j in runs]
     while len(bands) > 1:  # a band of no area (a tip, an edge) joins its neighbour
-        flat = [k for k, (_, _, pts) in enumerate(bands) if _hull2d(pts, tol) is None]
+        flat = [k for k, (_, _, pts) in enumerate(bands) if _outer_hull2d(pts, tol) is None]
         if not flat:
             break
         k = flat[0]
@@ -547,7 +576,7 @@ def mesh_prisms(vertices, faces, *, cover_tol: float = COVER_TOL, max_prisms: in
         bands[lo:hi + 1] = [[bands[lo][0], bands[hi][1], np.vstack([bands[lo][2], bands[hi][2]])]]
     out = []
     for y0, y1, pts in bands:
-        poly = _hull2d(pts, tol)
+        poly = _outer_hull2d(pts, tol)
         if poly is None:
             raise ValueError("the mesh encloses no area across Y; give a closed solid")
         inside = (cuts[:-1] >= y0 - tol) & (cuts[1:] <= y1 + tol)
