@@ -7,8 +7,9 @@
 Each part is made by tests/curved_parts.py (the boss lever's plate with a finely tessellated sphere boss turned
 by a generic rotation and a tilted bore: curved faces, nearly one vertex y-level per vertex) and written with its
 part file into a temporary folder. Both routes run as a user runs them, in a subprocess:
-`jawgen design PART --no-report --no-robustness -q -o DIR` with and without `--sweep 3d`. A run longer than
-`--cap` seconds is stopped and reported as "> cap". Times: wall clock and CPU time of the subprocess (the
+`jawgen design PART --no-report --no-robustness -q -o DIR` with and without `--sweep 3d`. A run that uses more
+than `--cap` CPU seconds (or 20 x that in wall time) is stopped and reported as "> cap". Times: wall clock and
+CPU time of the subprocess (the
 headline is CPU: the machine is shared, and other jobs inflate wall time). Prints a table and, last, one JSON
 line with the 3D / 2D ratios.
 """
@@ -16,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import resource
 import subprocess
@@ -33,15 +35,20 @@ SEGMENTS = (48, 128, 200, 290)
 
 
 def _run(args, src: Path, cap: float) -> dict:
-    """Run `python -m jawgen ARGS` with jawgen from `src`; wall and CPU seconds, exit code (None if capped)."""
+    """Run `python -m jawgen ARGS` with jawgen from `src`; wall and CPU seconds, exit code (None if capped: more
+    than `cap` CPU seconds, or 20 x cap wall seconds)."""
     env = dict(os.environ, PYTHONPATH=str(src))
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
+
+    def limit():  # a CPU-time cap: the machine is shared, and a wall cap would measure the other jobs
+        resource.setrlimit(resource.RLIMIT_CPU, (int(math.ceil(cap)), int(math.ceil(cap)) + 5))
+
     proc = subprocess.Popen([sys.executable, "-m", "jawgen", *map(str, args)], env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True, preexec_fn=limit)
     try:
-        out, err = proc.communicate(timeout=cap)
-        code = proc.returncode
+        out, err = proc.communicate(timeout=20 * cap)
+        code = proc.returncode if proc.returncode >= 0 else None  # killed by SIGXCPU: capped
     except subprocess.TimeoutExpired:
         proc.kill()
         out, err = proc.communicate()
@@ -55,7 +62,7 @@ def _run(args, src: Path, cap: float) -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="only the two smaller parts")
-    ap.add_argument("--cap", type=float, default=600.0, help="seconds before a run is stopped (default 600)")
+    ap.add_argument("--cap", type=float, default=600.0, help="CPU seconds before a run is stopped (default 600)")
     ap.add_argument("--src", type=Path, default=ROOT, help="the checkout whose jawgen runs (default this one)")
     ap.add_argument("--segments", type=int, nargs="*", help="sphere segments of the parts (default 48 128 200 290)")
     args = ap.parse_args(argv)
