@@ -27,7 +27,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tests"))
+sys.path[:0] = [str(ROOT), str(ROOT / "tests")]
 
 from curved_parts import curved_lever_mesh, write_curved_part  # noqa: E402
 
@@ -45,7 +45,8 @@ def _run(args, src: Path, cap: float) -> dict:
         resource.setrlimit(resource.RLIMIT_CPU, (int(math.ceil(cap)), int(math.ceil(cap)) + 5))
 
     proc = subprocess.Popen([sys.executable, "-m", "jawgen", *map(str, args)], env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, preexec_fn=limit)
+                            stderr=subprocess.PIPE, text=True, preexec_fn=limit,
+                            cwd=src)  # `python -m` puts the working folder first on sys.path
     try:
         out, err = proc.communicate(timeout=20 * cap)
         code = proc.returncode if proc.returncode >= 0 else None  # killed by SIGXCPU: capped
