@@ -91,7 +91,7 @@ def test_drawing_prints_the_tolerance_on_the_tip_dimensions(lever_design):
     from jawgen.cad.build import jaw_inputs
 
     prof = profiles.tips_profile(jaw_inputs(lever_design)["right"])
-    tol = report._drawing_tolerance(lever_design)
+    tol = report.drawing_tolerance(lever_design)
     assert tol == pytest.approx(min(lever_design.best.tolerance, lever_design.part.gripper.clearance))
     sc = lever_design.part.scale
     fig = plots.jaw_drawing_figure(prof, scale=sc, units="cm", tolerance=tol)
