@@ -6,15 +6,22 @@ centres of boxes between t and 1.5 t.  A design that fails a criterion itself, a
 """
 import dataclasses
 import json
+import math
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings, strategies as st
 
 import jawgen
 from conftest import PARTS, run_cli
 from jawgen.grasp import tolerance as T
 from jawgen.grasp.accessibility import ACCESS_MIN_GAP
 from jawgen.grasp.search import MIN_CLOSURE
+
+try:  # tests/ may or may not be a package
+    from . import strategies
+except ImportError:  # pragma: no cover
+    import strategies
 
 
 @pytest.fixture(scope="module")
@@ -100,3 +107,33 @@ def test_drawing_prints_the_tolerance_on_the_tip_dimensions(lever_design):
     assert sum(mark in s for s in texts) == len(prof.teeth) + 1          # every tip height and the offset
     plain = plots.jaw_drawing_figure(prof, scale=sc, units="cm")
     assert not any("±" in t.get_text() for t in plain.axes[0].texts)
+
+
+@pytest.mark.slow
+@settings(max_examples=25, deadline=None, suppress_health_check=list(HealthCheck))
+@given(strategies.convex_parts(3, 8), st.sampled_from([0.0, 0.5]))
+def test_random_parts_tolerance_box_holds(spec, tip_radius):
+    """On random convex parts (point and round tips; about 1 in 12 draws has a design): t >= 0 and at most the cap;
+    with t > 0 every criterion holds at the box's corners and at random points inside it, and below the cap some
+    fails within ±1.5 t; no design gives t = 0."""
+    p0 = jawgen.Part(outline=spec.vertices, com=spec.com, mu_table=spec.mu_table, mu_tip=spec.mu_tip,
+                     target_angle=1.0, thickness=5.0, gripper={"tip_radius": tip_radius})
+    rng = jawgen.analyze(p0).range
+    target = 0.6 * math.degrees(min([a for a, _ in rng.landings] + [rng.theta_n]))
+    if target < 2:
+        return
+    d = jawgen.design(dataclasses.replace(p0, target_angle=target), per_side=60)
+    doc = d.to_dict()
+    if not d.feasible:
+        assert doc["tolerance"] == 0.0
+        return
+    t = d.best.tolerance
+    assert 0.0 <= t <= 0.05 * p0.geometry.size and doc["tolerance"] == pytest.approx(t)
+    ctx = _ctx(d)
+    nums = T.numbers(d.best)
+    if t > 0:
+        pts = np.concatenate([T.box_grid(t, 2), np.random.default_rng(3).uniform(-t, t, (60, 6))])
+        assert T.criteria_ok(ctx, nums, pts).all()
+    if 0 < t < 0.05 * p0.geometry.size:                   # found below the cap: a move within ±1.5 t fails
+        wider = np.concatenate([T.box_grid(s * t, 3) for s in (1.1, 1.2, 1.35, 1.5)])
+        assert not T.criteria_ok(ctx, nums, wider).all()
