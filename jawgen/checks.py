@@ -35,12 +35,26 @@ from jawgen.cad.profiles import (
     grasp_pose,
     opening,
     tip_distances,
+    tooth_disc,
     tooth_zone_radius,
 )
 
 TOL = 1e-3
 TOOL_DEPTH_TOL = 5e-3
 TOOL_AREA_TOL = 1e-4
+#: a measured value equal to its limit within this relative amount passes: no check fails on its own rounding
+REL_TOL = 1e-9
+
+
+def at_most(value: float, limit: float) -> bool:
+    """value <= limit, where a value equal to the limit within REL_TOL (relative to the larger magnitude, at least
+    1 mm) counts as equal."""
+    return bool(value <= limit + REL_TOL * max(1.0, abs(limit), abs(value)))
+
+
+def at_least(value: float, limit: float) -> bool:
+    """value >= limit, a value equal to it within REL_TOL (relative, as in `at_most`) counting as equal."""
+    return at_most(-value, -limit)
 
 
 @dataclass(frozen=True)
@@ -220,7 +234,7 @@ def check_body_clearance(profile: JawProfile, inputs: JawInputs, *, tol: float =
     limit = spec.clearance - tol
     where = {**_label(profile, inputs), "theta_deg": math.degrees(thetas[k]), "pose_index": k,
              "point": _pt(jaw_pt), "part_point": _pt(part_pt)}
-    ok = bool(value >= limit)
+    ok = at_least(value, limit)
     msg = (f"{inputs.side} jaw ({profile.style}): minimum clearance {value:.4f} mm at theta = "
            f"{math.degrees(thetas[k]):.2f} deg, jaw point ({jaw_pt.x:.3f}, {jaw_pt.y:.3f})")
     if not ok:
@@ -252,7 +266,7 @@ def check_material_penetration(profile: JawProfile, inputs: JawInputs, *, tol: f
     if depth[k] > 0:
         inter = shapely.intersection(rest, polys[k])
         where["point"] = _pt(inter.representative_point())
-    ok = bool(depth[k] <= tol)
+    ok = at_most(depth[k], tol)
     msg = (f"{inputs.side} jaw ({profile.style}): deepest non-tooth material inside the part {depth[k]:.4f} mm"
            + ("" if ok else f" at theta = {math.degrees(thetas[k]):.2f} deg, point {where.get('point')}: the jaw "
               "collides with the part"))
@@ -290,7 +304,7 @@ def check_tips(inputs: JawInputs, *, tol: float = TOL, profile: JawProfile | Non
     value, tip, k = worst_pen
     where = {**label, "tip": tip.name, "theta_deg": math.degrees(thetas[k]), "pose_index": k,
              "point": [float(v) for v in tip.centre]}
-    ok = value >= -tol
+    ok = at_least(value, -tol)
     checks.append(Check("tip_penetration", ok, value, -tol, where,
                         f"{inputs.side} jaw: smallest tip-to-part distance {value:.4f} mm (tip {tip.name}, theta = "
                         f"{math.degrees(thetas[k]):.2f} deg)"
@@ -300,7 +314,7 @@ def check_tips(inputs: JawInputs, *, tol: float = TOL, profile: JawProfile | Non
         checks.append(Check("tip_access", True, None, tol, label,
                             f"{inputs.side} jaw: no tip with touches_from > 0, nothing to check"))
     else:
-        ok = value > tol
+        ok = at_least(value, tol)
         where = {**label, "tip": tip.name, "theta_deg": math.degrees(thetas[k]), "pose_index": k,
                  "point": _pt(_ends(shapely.shortest_line(Point(*tip.centre), polys[k]))[1]),
                  "first_touch_deg": None if first is None else math.degrees(first)}
@@ -312,7 +326,7 @@ def check_tips(inputs: JawInputs, *, tol: float = TOL, profile: JawProfile | Non
     k, theta_d, final = grasp_pose(inputs)
     dists = {t.name: float(tip_distances(t.centre, t.radius, [final])[0]) for t in inputs.tips}
     name = max(dists, key=lambda n: abs(dists[n]))
-    ok = abs(dists[name]) <= tol
+    ok = at_most(abs(dists[name]), tol)
     checks.append(Check(
         "tip_touch", ok, dists[name], tol, {**label, "tip": name, "theta_deg": math.degrees(theta_d),
                                             "pose_index": k, "distances": dists},
@@ -328,13 +342,13 @@ def check_teeth_reach(profile: JawProfile, inputs: JawInputs, *, tol: float = TO
     worst = (0.0, None)
     for tooth in profile.teeth:
         gap = float(profile.polygon.distance(Point(*tooth.contact)))
-        missing = disc(tooth.centre, tooth.radius).difference(profile.polygon).area
+        missing = tooth_disc(tooth).difference(profile.polygon).area
         # a missing sliver of area ~ chord x depth counts by its depth: area over the tooth's diameter
         gap = max(gap, missing / (2 * tooth.radius))
         if gap >= worst[0]:
             worst = (gap, tooth)
     gap, tooth = worst
-    ok = gap <= tol
+    ok = at_most(gap, tol)
     where = {**_label(profile, inputs), "tip": tooth.name, "point": [float(v) for v in tooth.contact]}
     return Check("teeth_reach", ok, gap, tol, where,
                  f"{inputs.side} jaw ({profile.style}): the teeth reach their contacts within {gap:.2e} mm"
@@ -359,7 +373,7 @@ def check_nose(profile: JawProfile, inputs: JawInputs, *, tol: float = TOL) -> C
                 worst = (depth, nose, int(k))
     depth, nose, k = worst
     limit = inputs.spec.clearance
-    ok = depth <= limit
+    ok = at_most(depth, limit)
     return Check("nose_deviation", ok, depth, limit,
                  {**_label(profile, inputs), "tip": nose.name, "theta_deg": math.degrees(thetas[k])},
                  f"{inputs.side} jaw: point tip {nose.name} is machined as a {nose.radius} mm nose, which overlaps "
@@ -374,7 +388,7 @@ def check_table_gap(profile: JawProfile, inputs: JawInputs) -> Check:
     zmin = float(profile.polygon.bounds[1])
     ring = shapely.get_coordinates(profile.polygon)
     low = ring[int(np.argmin(ring[:, 1]))]
-    ok = zmin >= gap - 1e-9
+    ok = at_least(zmin, gap)
     return Check("table_gap", ok, zmin, gap, {**_label(profile, inputs), "point": [float(v) for v in low]},
                  f"{inputs.side} jaw ({profile.style}): lowest material at z = {zmin:.4f} mm"
                  + ("" if ok else f", below table_gap {gap} mm: the jaw would rub the table"))
@@ -400,7 +414,7 @@ def check_wall(profile: JawProfile, inputs: JawInputs) -> Check:
                      f"pieces: a wall is thinner than {w} mm near {where.get('point')}")
     reach = {t.name: float(core.distance(Point(*t.centre))) - (t.radius + w / 2) for t in profile.teeth}
     name = max(reach, key=reach.get)
-    ok = reach[name] <= 1e-9
+    ok = at_most(reach[name], 0.0)
     where.update(tip=name)
     return Check("wall_min", ok, reach[name], 0.0, where,
                  f"{inputs.side} jaw ({profile.style}): walls are at least {w} mm and the teeth stay attached"
@@ -489,7 +503,7 @@ def check_tool_radius(profile: JawProfile, inputs: JawInputs) -> Check:
     # buffer chords (sagitta s = R (1 - cos(pi / 4 QUAD_SEGS))) leave slivers of about 2 s per unit length
     sagitta = tool * (1.0 - math.cos(math.pi / (4 * QUAD_SEGS)))
     area_limit = (TOOL_AREA_TOL + 2 * sagitta) * profile.polygon.exterior.length
-    ok = depth <= TOOL_DEPTH_TOL and area <= area_limit
+    ok = at_most(depth, TOOL_DEPTH_TOL) and at_most(area, area_limit)
     where = {**_label(profile, inputs), "point": where_pt, "area": area, "area_limit": area_limit}
     return Check("tool_radius", ok, depth, TOOL_DEPTH_TOL, where,
                  f"{inputs.side} jaw ({profile.style}): a {tool} mm tool leaves {depth:.2e} mm ({area:.2e} mm^2)"
@@ -499,7 +513,7 @@ def check_tool_radius(profile: JawProfile, inputs: JawInputs) -> Check:
 def check_stroke(inputs: JawInputs) -> Check:
     """The jaw travel from open to closed fits the gripper stroke (always ok without a stroke limit)."""
     stroke = inputs.spec.stroke
-    ok = stroke is None or inputs.travel <= stroke
+    ok = stroke is None or at_most(inputs.travel, stroke)
     return Check("stroke", ok, inputs.travel, stroke, {"jaw": inputs.side},
                  f"{inputs.side} jaw travels {inputs.travel:.3f} mm"
                  + (", no stroke limit" if stroke is None else f" of a {stroke} mm stroke")

@@ -108,6 +108,37 @@ def _top_at(v: np.ndarray, x: float) -> float:
     return max(zs)
 
 
+def build_convex_part(xs, ys, x_chain, y_chain, perm, aspect: float, size: float, rest: int, u: float, w: float,
+                      mu_table: float, mu_tip: float) -> PartSpec | None:
+    """The part of the module doc from its random draws (n = len(xs) coordinates in [0, 1] for Valtr, chains of
+    n - 2 booleans, a permutation of range(n), aspect, size (mm), the resting edge's index (mod the cleaned vertex
+    count), u, w in (0, 1) placing the COM, frictions); None when the draws give no valid part (degenerate, fewer
+    than 3 clear corners, a resting edge shorter than MIN_REST)."""
+    v = _valtr(xs, ys, x_chain, y_chain, perm) * np.array([aspect, 1.0])
+    if not (np.ptp(v[:, 0]) > 0 and np.ptp(v[:, 1]) > 0):
+        return None
+    v = _clean(v)
+    if len(v) < 3:
+        return None
+    v = v * (size / oracle.part_size(v))
+
+    # resting edge: a random edge, rotated to +X with its left end at the origin
+    v = np.roll(v, -(rest % len(v)), axis=0)
+    d = v[1] - v[0]
+    if np.linalg.norm(d) < MIN_REST * size:
+        return None
+    ang = math.atan2(d[1], d[0])
+    c, s = math.cos(-ang), math.sin(-ang)
+    v = (v - v[0]) @ np.array([[c, -s], [s, c]]).T
+    v[0] = 0.0
+    v[1, 1] = 0.0
+
+    x = u * v[1, 0]
+    com = np.array([x, w * _top_at(v, x)])
+    oracle.check_canonical(v, com)
+    return PartSpec(vertices=v, com=com, mu_table=mu_table, mu_tip=mu_tip)
+
+
 @st.composite
 def convex_parts(draw, min_vertices: int = 3, max_vertices: int = 12) -> PartSpec:
     """A random convex part (see the module doc) with a stable resting pose on e1."""
@@ -120,33 +151,24 @@ def convex_parts(draw, min_vertices: int = 3, max_vertices: int = 12) -> PartSpe
     perm = draw(st.permutations(range(n)))
     aspect = draw(st.floats(0.3, 3.0))
     size = draw(st.floats(1.0, 200.0))
-
-    v = _valtr(xs, ys, x_chain, y_chain, perm) * np.array([aspect, 1.0])
-    assume(np.ptp(v[:, 0]) > 0 and np.ptp(v[:, 1]) > 0)
-    v = _clean(v)
-    assume(len(v) >= 3)
-    v = v * (size / oracle.part_size(v))
-
-    # resting edge: a random edge, rotated to +X with its left end at the origin
-    n = len(v)
     rest = draw(st.integers(0, n - 1))
-    v = np.roll(v, -rest, axis=0)
-    d = v[1] - v[0]
-    assume(np.linalg.norm(d) >= MIN_REST * size)
-    ang = math.atan2(d[1], d[0])
-    c, s = math.cos(-ang), math.sin(-ang)
-    v = (v - v[0]) @ np.array([[c, -s], [s, c]]).T
-    v[0] = 0.0
-    v[1, 1] = 0.0
-
     u = draw(st.floats(0.05, 0.95))
     w = draw(st.floats(0.05, 0.95))
-    x = u * v[1, 0]
-    com = np.array([x, w * _top_at(v, x)])
     mu_table = draw(st.floats(0.05, 0.8))
     mu_tip = draw(st.floats(0.05, 0.8))
-    oracle.check_canonical(v, com)
-    return PartSpec(vertices=v, com=com, mu_table=mu_table, mu_tip=mu_tip)
+    spec = build_convex_part(xs, ys, x_chain, y_chain, perm, aspect, size, rest, u, w, mu_table, mu_tip)
+    assume(spec is not None)
+    return spec
+
+
+def seeded_convex_part(rng: np.random.Generator, n: int, size: float, mu_table: float, mu_tip: float
+                       ) -> PartSpec | None:
+    """`build_convex_part` with its draws from a numpy Generator (for seeded benchmarks): n Valtr points, aspect
+    0.5-2, COM at 20-80 % of the resting edge and of the height there; None as build_convex_part."""
+    xs, ys = rng.random(n), rng.random(n)
+    return build_convex_part(xs, ys, rng.random(n - 2) < 0.5, rng.random(n - 2) < 0.5, rng.permutation(n),
+                             float(rng.uniform(0.5, 2.0)), size, int(rng.integers(n)), float(rng.uniform(0.2, 0.8)),
+                             float(rng.uniform(0.2, 0.8)), mu_table, mu_tip)
 
 
 def _away_from_landings(theta: float, landings, gap: float = LANDING_GAP) -> bool:

@@ -113,11 +113,21 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d",
 
         gap = float(right.polygon.distance(aff.translate(left.polygon, xoff=shift)))
         need = min(profiles.JAW_GAP / 2, design.part.gripper.clearance)
+        if not chk.at_least(gap, need):
+            # jaws that would meet at θd are trimmed clear of each other (both from the untrimmed pair), teeth kept
+            try:
+                right, left = (profiles.trim_clear_of(right, aff.translate(left.polygon, xoff=shift), need),
+                               profiles.trim_clear_of(left, aff.translate(right.polygon, xoff=-shift), need))
+                built.profiles[("right", style)], built.profiles[("left", style)] = right, left
+                gap = float(right.polygon.distance(aff.translate(left.polygon, xoff=shift)))
+            except ValueError as exc:
+                reports[("right", style)].append(chk.CheckReport.of([chk.Check(
+                    "profile", False, None, None, {"label": f"both jaws ({style})"}, str(exc))]))
         gaps.append(chk.CheckReport.of([chk.Check(
-            "jaw_gap", gap >= need, gap, need, {"label": f"both jaws ({style})", "angle_deg": float(
+            "jaw_gap", chk.at_least(gap, need), gap, need, {"label": f"both jaws ({style})", "angle_deg": float(
                 np.degrees(traj.theta_d))},
             f"the two {style} jaws are {gap:.4g} mm apart at θd (need >= {need:.3g} mm)"
-            + ("" if gap >= need else ": they would collide; choose other tips or a smaller part clearance"))]))
+            + ("" if chk.at_least(gap, need) else ": they would collide; choose other tips or a smaller part clearance"))]))
     early_fail = any(not r.ok for rs in reports.values() for r in rs) or any(not r.ok for r in gaps)
     if not (fail_fast and early_fail):
         for style in styles:

@@ -24,6 +24,7 @@ so that a buffered polygon contains the exact dilation (the clearance is never u
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field, fields
 from functools import cached_property
@@ -246,6 +247,19 @@ def circumscribed(radius: float) -> float:
 def disc(centre, radius: float) -> Polygon:
     """Polygon inscribed in the circle (centre (2,), radius mm), 4 QUAD_SEGS segments."""
     return Point(float(centre[0]), float(centre[1])).buffer(radius, quad_segs=QUAD_SEGS)
+
+
+def tooth_disc(tooth) -> Polygon:
+    """The polygon of a tooth (a Tip: centre (2,), radius, contact (2,); mm) as the profile carries it: the circle's
+    inscribed 4 QUAD_SEGS-gon turned so that one vertex lies exactly on the circle in the direction of the designed
+    contact.  A tooth then reaches its contact whatever its radius (an unturned polygon falls short by up to the
+    chord sagitta r (1 - cos(pi/64)), 1.2 µm per mm of radius, where the contact falls between two vertices); the
+    other vertices stay on the circle, so the arcs are still exact for the DXF."""
+    centre = np.asarray(tooth.centre, dtype=np.float64)
+    d = np.asarray(tooth.contact, dtype=np.float64) - centre
+    start = math.atan2(d[1], d[0]) if np.hypot(*d) > 0 else 0.0
+    angles = start + np.arange(4 * QUAD_SEGS) * (2 * math.pi / (4 * QUAD_SEGS))
+    return Polygon(centre + tooth.radius * np.column_stack([np.cos(angles), np.sin(angles)]))
 
 
 def mirror_x(geom):
@@ -506,7 +520,7 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
     grown = [body]
     for tooth, r in zip(teeth, radii):
         h = max(r, 0.55 * wall)  # neck half-width: at least the minimum wall
-        tip_disc = disc(tooth.centre, r)
+        tip_disc = tooth_disc(tooth)
         best = None
         # straight back first; where the sweep wraps round the tip (a corner of the part passes just above or below
         # it), slanted necks and one straight up to the mount reach the body through the free air instead
@@ -548,6 +562,38 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
         bbox=tuple(polygon.bounds), teeth=teeth, block=block, mount=mount, width=width, base_width=base_width,
         clearance=c, tool_radius=tool, table_gap=spec.table_gap, wall_min=wall, dimensions=dims,
     )
+
+
+def trim_clear_of(profile: JawProfile, other, gap: float) -> JawProfile:
+    """``profile`` with its material within ``gap`` (mm) of ``other`` (the other jaw's material at θd, shapely
+    geometry in this jaw's frame) cut away, its teeth kept: the jaws that would meet at θd are trimmed by
+    construction (issue 15, item 2).
+
+    The cut is other dilated by max(gap, tool radius) (a union of tool discs, so every concave corner it makes
+    keeps the tool radius); the rest is opened by wall_min / 2 (no wall thinner than the minimum), the tooth discs
+    are put back, concave corners closed by the tool radius, and the piece carrying the mount is kept.  Only
+    material facing the other jaw is removed: the part never comes there at θd (the other jaw holds that space), so
+    the guiding surfaces the part touches elsewhere stay; a tooth the cut detaches is a ValueError naming it, as
+    for a neck the sweep cuts."""
+    reach = circumscribed(max(gap, profile.tool_radius)) + 1e-6
+    cut = other.buffer(reach, quad_segs=QUAD_SEGS)
+    material = opening(profile.polygon.difference(cut), profile.wall_min / 2)
+    material = shapely.union_all([material] + [tooth_disc(t) for t in profile.teeth])
+    material = closing(material, profile.tool_radius)
+    material = material.intersection(box(-1e9, profile.table_gap, 1e9, 1e9))
+    tab = box(*profile.mount)
+    pieces = [p for p in _polygons(material) if p.intersects(tab)]
+    if not pieces:
+        raise ValueError(f"{profile.side} jaw ({profile.style}): trimming it clear of the other jaw cuts its mount")
+    main = max(pieces, key=lambda p: p.area)
+    loose = [t.name for t in profile.teeth if not main.contains(Point(*t.centre))]
+    if loose:
+        raise ValueError(f"{profile.side} jaw ({profile.style}): tooth {', '.join(loose)} is detached from the "
+                         "body when the jaw is trimmed clear of the other jaw at θd; choose other tips")
+    polygon = orient(_snap_to_circles(Polygon(main.exterior), profile.teeth, profile.tool_radius), 1.0)
+    dims = {**profile.dimensions, "trimmed_for_jaw_gap": float(gap)}
+    return dataclasses.replace(profile, polygon=polygon, arcs=tip_arcs(polygon, profile.teeth),
+                               bbox=tuple(polygon.bounds), dimensions=dims)
 
 
 def _snap_to_circles(polygon: Polygon, teeth, tool_radius: float) -> Polygon:
