@@ -227,7 +227,7 @@ def check_body_clearance(profile: JawProfile, inputs: JawInputs, *, tol: float =
     sampled pose must be at least clearance - tol. Reports the minimum, its angle and the jaw point."""
     spec = inputs.spec
     zones = shapely.union_all([disc(t.centre, tooth_zone_radius(t, spec)) for t in profile.teeth])
-    body = profile.polygon.difference(zones)
+    body = profile.material.difference(zones)
     thetas, polys = _poses(inputs)
     k, value = _min_pose_distance(body, polys)
     jaw_pt, part_pt = _ends(shapely.shortest_line(body, polys[k]))
@@ -254,7 +254,7 @@ def check_material_penetration(profile: JawProfile, inputs: JawInputs, *, tol: f
     """No jaw material except the tooth discs themselves may enter any pose deeper than tol (necks, fillets)."""
     design = {t.name: t for t in inputs.tips}
     discs = shapely.union_all([disc(t.centre, _excluded_radius(t, design[t.name], inputs)) for t in profile.teeth])
-    rest = profile.polygon.difference(discs)
+    rest = profile.material.difference(discs)
     thetas, polys = _poses(inputs)
     shapely.prepare(rest)                                  # one geometry against hundreds of poses
     hits = np.flatnonzero(shapely.intersects(rest, polys))
@@ -341,8 +341,8 @@ def check_teeth_reach(profile: JawProfile, inputs: JawInputs, *, tol: float = TO
     point <= tol and it contains the tooth disc (up to the polygon's chords)."""
     worst = (0.0, None)
     for tooth in profile.teeth:
-        gap = float(profile.polygon.distance(Point(*tooth.contact)))
-        missing = tooth_disc(tooth).difference(profile.polygon).area
+        gap = float(profile.material.distance(Point(*tooth.contact)))
+        missing = tooth_disc(tooth).difference(profile.material).area
         # a missing sliver of area ~ chord x depth counts by its depth: area over the tooth's diameter
         gap = max(gap, missing / (2 * tooth.radius))
         if gap >= worst[0]:
@@ -366,7 +366,7 @@ def check_nose(profile: JawProfile, inputs: JawInputs, *, tol: float = TOL) -> C
     thetas, polys = _poses(inputs)
     worst = (0.0, noses[0], 0)
     for nose in noses:
-        zone = profile.polygon.intersection(disc(nose.centre, _excluded_radius(nose, design[nose.name], inputs)))
+        zone = profile.material.intersection(disc(nose.centre, _excluded_radius(nose, design[nose.name], inputs)))
         for k in np.flatnonzero(shapely.intersects(zone, polys)):
             depth = material_depth(zone, polys[k])
             if depth > worst[0]:
@@ -385,8 +385,8 @@ def check_nose(profile: JawProfile, inputs: JawInputs, *, tol: float = TOL) -> C
 def check_table_gap(profile: JawProfile, inputs: JawInputs) -> Check:
     """No material below z = table_gap (lowest vertex of the profile)."""
     gap = inputs.spec.table_gap
-    zmin = float(profile.polygon.bounds[1])
-    ring = shapely.get_coordinates(profile.polygon)
+    zmin = float(profile.material.bounds[1])
+    ring = shapely.get_coordinates(profile.material)
     low = ring[int(np.argmin(ring[:, 1]))]
     ok = at_least(zmin, gap)
     return Check("table_gap", ok, zmin, gap, {**_label(profile, inputs), "point": [float(v) for v in low]},
@@ -395,23 +395,28 @@ def check_table_gap(profile: JawProfile, inputs: JawInputs) -> Check:
 
 
 def check_wall(profile: JawProfile, inputs: JawInputs) -> Check:
-    """Minimum wall: the profile minus the counterbores, eroded by wall_min / 2, stays one piece, and the
-    eroded core reaches within (tooth radius + wall_min / 2) of every tooth centre (the teeth stay attached)."""
+    """Minimum wall: the profile minus the counterbores, eroded by wall_min / 2, stays one piece (and so does each
+    carried tooth's island, which its web holds), and the eroded cores reach within (tooth radius + wall_min / 2) of
+    every tooth centre (the teeth stay attached)."""
     w = inputs.spec.wall_min
     solid = profile.polygon
     for hole in profile.holes:
         solid = solid.difference(disc(hole.centre, hole.cbore_diameter / 2))
-    core = solid.buffer(-w / 2, quad_segs=QUAD_SEGS)
-    # pieces of (numerically) zero area are erosion remnants of features exactly wall_min thick, not islands
-    pieces = [] if core.is_empty else [p for p in getattr(core, "geoms", [core]) if p.area > 1e-6 * w * w]
     where = _label(profile, inputs)
-    if len(pieces) != 1:
-        if pieces:
-            small = min(pieces, key=lambda p: p.area)
-            where["point"] = _pt(small.representative_point())
-        return Check("wall_min", False, float(len(pieces)), 1.0, where,
-                     f"{inputs.side} jaw ({profile.style}): eroding by wall_min/2 = {w / 2} mm leaves {len(pieces)} "
-                     f"pieces: a wall is thinner than {w} mm near {where.get('point')}")
+    cores = []
+    for piece_of_jaw in (solid, *profile.carried):
+        core = piece_of_jaw.buffer(-w / 2, quad_segs=QUAD_SEGS)
+        # pieces of (numerically) zero area are erosion remnants of features exactly wall_min thick, not islands
+        pieces = [] if core.is_empty else [p for p in getattr(core, "geoms", [core]) if p.area > 1e-6 * w * w]
+        if len(pieces) != 1:
+            if pieces:
+                small = min(pieces, key=lambda p: p.area)
+                where["point"] = _pt(small.representative_point())
+            return Check("wall_min", False, float(len(pieces)), 1.0, where,
+                         f"{inputs.side} jaw ({profile.style}): eroding by wall_min/2 = {w / 2} mm leaves "
+                         f"{len(pieces)} pieces: a wall is thinner than {w} mm near {where.get('point')}")
+        cores.append(pieces[0])
+    core = shapely.union_all(cores)
     reach = {t.name: float(core.distance(Point(*t.centre))) - (t.radius + w / 2) for t in profile.teeth}
     name = max(reach, key=reach.get)
     ok = at_most(reach[name], 0.0)
@@ -481,12 +486,13 @@ def check_tool_radius(profile: JawProfile, inputs: JawInputs) -> Check:
     its opening by the tool radius. Fails when the uncut residue is deeper than TOOL_DEPTH_TOL or larger than
     TOOL_AREA_TOL x the air boundary length; reports the worst residue's location."""
     tool = inputs.spec.tool_radius
-    x0, z0, x1, z1 = profile.polygon.bounds
+    material = profile.material
+    x0, z0, x1, z1 = material.bounds
     margin = 4 * tool + 1.0
     frame = box(x0 - margin, z0 - margin, x1 + margin, z1 + margin)
-    air = frame.difference(profile.polygon)
+    air = frame.difference(material)
     cut = opening(air, tool)
-    residue = air.difference(cut).intersection(profile.polygon.buffer(tool, quad_segs=QUAD_SEGS))
+    residue = air.difference(cut).intersection(material.buffer(tool, quad_segs=QUAD_SEGS))
     parts = shapely.get_parts(residue)
     areas = shapely.area(parts)
     keep = ~shapely.is_empty(parts) & (areas > 0)
@@ -502,7 +508,7 @@ def check_tool_radius(profile: JawProfile, inputs: JawInputs) -> Check:
             depth, where_pt = d, [float(v) for v in coords[i]]
     # buffer chords (sagitta s = R (1 - cos(pi / 4 QUAD_SEGS))) leave slivers of about 2 s per unit length
     sagitta = tool * (1.0 - math.cos(math.pi / (4 * QUAD_SEGS)))
-    area_limit = (TOOL_AREA_TOL + 2 * sagitta) * profile.polygon.exterior.length
+    area_limit = (TOOL_AREA_TOL + 2 * sagitta) * float(shapely.length(shapely.boundary(material)))
     ok = at_most(depth, TOOL_DEPTH_TOL) and at_most(area, area_limit)
     where = {**_label(profile, inputs), "point": where_pt, "area": area, "area_limit": area_limit}
     return Check("tool_radius", ok, depth, TOOL_DEPTH_TOL, where,

@@ -16,7 +16,7 @@ def check_folder(folder) -> dict:
     import trimesh
 
     from .cad import profiles, solids
-    from .cad.build import jaw_inputs
+    from .cad.build import jaw_inputs, trimmed_pair
     from . import checks as chk
     from .grasp.search import design_from_tips
     from .part import part_from_dict
@@ -33,13 +33,17 @@ def check_folder(folder) -> dict:
     mirrored = part.geometry.mirrored
     reports = []
     for style in ("tips", "swept"):
+        make = profiles.tips_profile if style == "tips" else profiles.swept_profile
+        made = {}
         for side in ("right", "left"):
             out_side = {"right": "left", "left": "right"}[side] if mirrored else side
+            if (folder / f"jaw_{out_side}_{style}.stl").is_file():
+                made[side] = make(inputs[side])
+        if len(made) == 2:  # jaws that would meet at θd were trimmed clear of each other when they were written
+            made["right"], made["left"], _, _ = trimmed_pair(design, made["right"], made["left"])
+        for side, prof in made.items():
+            out_side = {"right": "left", "left": "right"}[side] if mirrored else side
             stl = folder / f"jaw_{out_side}_{style}.stl"
-            if not stl.is_file():
-                continue
-            make = profiles.tips_profile if style == "tips" else profiles.swept_profile
-            prof = make(inputs[side])
             solid = solids.jaw_solid(prof, inputs[side])
             label = f"{out_side} jaw ({style})"
             reports.append(chk.run_checks(prof, solid, inputs[side], label=label))

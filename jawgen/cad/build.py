@@ -15,8 +15,11 @@ from pathlib import Path
 import numpy as np
 import shapely
 
+import shapely.affinity
+
 from ..grasp.sweep import Translation, swept_region
 from ..mechanics.radius import pivot_index
+from . import profiles as _profiles_mod
 
 __all__ = ["jaw_inputs", "Built", "build_and_check", "convex_pieces", "SWEEP_TOL"]
 
@@ -80,6 +83,28 @@ class Built:
     solids: dict = field(default_factory=dict)
 
 
+def jaw_gap_need(design) -> float:
+    """The smallest gap (mm) the two jaws keep at θd: half the search's JAW_GAP, at most the part clearance."""
+    return min(_profiles_mod.JAW_GAP / 2, design.part.gripper.clearance)
+
+
+def trimmed_pair(design, right, left) -> tuple:
+    """(right, left, gap, need): the two JawProfiles of one style, each trimmed clear of the other by
+    `profiles.trim_clear_of` (both from the untrimmed pair, teeth kept) when they come closer than need =
+    `jaw_gap_need` at θd (issue 15, item 2), and their gap (mm) at θd after that.  ValueError when a trim cuts a
+    jaw's mount off."""
+    aff, trim = shapely.affinity, _profiles_mod.trim_clear_of
+    traj = design.best.traj
+    shift = float(traj.left_in_right([traj.theta_d * (1 - 1e-12)])[0])
+    need = jaw_gap_need(design)
+    gap = float(right.material.distance(aff.translate(left.material, xoff=shift)))
+    if gap < need:
+        right, left = (trim(right, aff.translate(left.material, xoff=shift), need),
+                       trim(left, aff.translate(right.material, xoff=-shift), need))
+        gap = float(right.material.distance(aff.translate(left.material, xoff=shift)))
+    return right, left, gap, need
+
+
 def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d", fail_fast: bool = False) -> Built:
     """Build the jaws of `design` in each style, check them, and write them into `folder` if every check passes.
 
@@ -103,26 +128,18 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d",
                 reports[(side, style)] = [chk.CheckReport.of([chk.Check(
                     "profile", False, None, None, {"label": f"{side} jaw ({style})"}, str(exc))])]
     traj = design.best.traj
-    shift = float(traj.left_in_right([traj.theta_d * (1 - 1e-12)])[0])
     gaps = []
     for style in styles:
         right, left = built.profiles.get(("right", style)), built.profiles.get(("left", style))
         if right is None or left is None:
             continue
-        import shapely.affinity as aff
-
-        gap = float(right.polygon.distance(aff.translate(left.polygon, xoff=shift)))
-        need = min(profiles.JAW_GAP / 2, design.part.gripper.clearance)
-        if not chk.at_least(gap, need):
-            # jaws that would meet at θd are trimmed clear of each other (both from the untrimmed pair), teeth kept
-            try:
-                right, left = (profiles.trim_clear_of(right, aff.translate(left.polygon, xoff=shift), need),
-                               profiles.trim_clear_of(left, aff.translate(right.polygon, xoff=-shift), need))
-                built.profiles[("right", style)], built.profiles[("left", style)] = right, left
-                gap = float(right.polygon.distance(aff.translate(left.polygon, xoff=shift)))
-            except ValueError as exc:
-                reports[("right", style)].append(chk.CheckReport.of([chk.Check(
-                    "profile", False, None, None, {"label": f"both jaws ({style})"}, str(exc))]))
+        try:
+            right, left, gap, need = trimmed_pair(design, right, left)
+            built.profiles[("right", style)], built.profiles[("left", style)] = right, left
+        except ValueError as exc:
+            reports[("right", style)].append(chk.CheckReport.of([chk.Check(
+                "profile", False, None, None, {"label": f"both jaws ({style})"}, str(exc))]))
+            gap, need = 0.0, jaw_gap_need(design)
         gaps.append(chk.CheckReport.of([chk.Check(
             "jaw_gap", chk.at_least(gap, need), gap, need, {"label": f"both jaws ({style})", "angle_deg": float(
                 np.degrees(traj.theta_d))},

@@ -228,6 +228,18 @@ class JawProfile:
     table_gap: float
     wall_min: float
     dimensions: dict = field(default_factory=dict)
+    #: teeth the part's sweep cuts off the body in the XZ plane (issue 15, item 1): each an island of material (a
+    #: Polygon) in the finger slab, carried by the web, a plate beside the slab (y beyond the finger width on the
+    #: right jaw's -Y face, the left jaw's +Y face) whose XZ outline is ``web`` and whose thickness is
+    #: ``web_thickness`` (mm); the part stays in |y| <= thickness / 2 in every pose, so it never meets the web
+    carried: tuple = ()
+    web: object = None
+    web_thickness: float = 0.0
+
+    @property
+    def material(self):
+        """Everything of the jaw in the finger slab (XZ, mm): the profile and the carried teeth's islands."""
+        return shapely.union_all([self.polygon, *self.carried]) if self.carried else self.polygon
 
 
 # --------------------------------------------------------------------------------------------- geometry
@@ -453,6 +465,9 @@ def mirror_profile(profile: JawProfile) -> JawProfile:
         base_width=profile.base_width, clearance=profile.clearance, tool_radius=profile.tool_radius,
         table_gap=profile.table_gap, wall_min=profile.wall_min,
         dimensions=_mirror_dimensions(profile.dimensions, teeth),
+        carried=tuple(orient(mirror_x(p), 1.0) for p in profile.carried),
+        web=None if profile.web is None else shapely.orient_polygons(mirror_x(profile.web), exterior_cw=False),
+        web_thickness=profile.web_thickness,
     )
 
 
@@ -544,12 +559,13 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
     material = closing(material, tool)  # tool-radius fillets in every concave corner
     material = material.intersection(box(-1e9, z0, 1e9, 1e9))
     parts = _polygons(material)
-    if len(parts) != 1:
-        main = max(parts, key=lambda p: p.area)
-        loose = [t.name for t in teeth if not main.intersects(Point(*t.centre))]
-        raise ValueError(f"{side} jaw ({style}): tooth {', '.join(loose) or '?'} is detached from the body: the "
-                         "sweep cuts its neck; raise tip_radius, lower clearance or move the tip")
-    polygon = orient(_snap_to_circles(parts[0], teeth, tool), 1.0)
+    main = max(parts, key=lambda p: p.area)
+    islands = [p for p in parts if p is not main and any(p.contains(Point(*t.centre)) for t in teeth)]
+    carried, web = (), None
+    if islands:  # the sweep cuts these teeth off in XZ: a web beside the slab carries them (issue 15, item 1)
+        web = carrying_web(main, islands, (z0, mount[1]), wall)
+        carried = tuple(orient(_snap_to_circles(p, teeth, tool), 1.0) for p in islands)
+    polygon = orient(_snap_to_circles(main, teeth, tool), 1.0)
     width = inputs.thickness + 2 * spec.finger_margin
     base_width = max(width, spec.mount_base_thickness, spec.mount_cbore_depth + wall)
     dims = {
@@ -561,7 +577,30 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
         polygon=polygon, style=style, side="right", arcs=tip_arcs(polygon, teeth), holes=holes,
         bbox=tuple(polygon.bounds), teeth=teeth, block=block, mount=mount, width=width, base_width=base_width,
         clearance=c, tool_radius=tool, table_gap=spec.table_gap, wall_min=wall, dimensions=dims,
+        carried=carried, web=web, web_thickness=web_thickness(inputs.thickness, spec) if web is not None else 0.0,
     )
+
+
+def web_thickness(thickness: float, spec: GripperSpec) -> float:
+    """Thickness (mm) along Y of the web that carries teeth cut off in XZ: two minimum walls, at least 2 mm and
+    half the part's thickness (the tooth's cantilever over the finger width then stays short against its
+    support)."""
+    return max(2.0 * spec.wall_min, 2.0, thickness / 2)
+
+
+def carrying_web(body: Polygon, islands, z_range, wall_min: float):
+    """XZ outline (mm) of the web that joins teeth islands to the body beside the slab: for each island the convex
+    hull of it and of the body within 2 wall_min + the island's size of the nearest body point, all unioned and
+    kept between the table gap and the mount strip (z_range = (z0, z1)); convex pieces, so every corner of the web
+    is convex and any end mill cuts its outline.  A Polygon or MultiPolygon, counter-clockwise."""
+    pieces = []
+    for island in islands:
+        near_body, _ = nearest_points(body, island)
+        span = 2 * wall_min + math.sqrt(island.area)
+        anchor = body.intersection(near_body.buffer(span, quad_segs=QUAD_SEGS))
+        pieces.append(shapely.convex_hull(shapely.union(island, anchor)))
+    web = shapely.union_all(pieces).intersection(box(-1e9, z_range[0], 1e9, z_range[1]))
+    return shapely.orient_polygons(web, exterior_cw=False)
 
 
 def trim_clear_of(profile: JawProfile, other, gap: float) -> JawProfile:
@@ -573,11 +612,11 @@ def trim_clear_of(profile: JawProfile, other, gap: float) -> JawProfile:
     keeps the tool radius); the rest is opened by wall_min / 2 (no wall thinner than the minimum), the tooth discs
     are put back, concave corners closed by the tool radius, and the piece carrying the mount is kept.  Only
     material facing the other jaw is removed: the part never comes there at θd (the other jaw holds that space), so
-    the guiding surfaces the part touches elsewhere stay; a tooth the cut detaches is a ValueError naming it, as
-    for a neck the sweep cuts."""
+    the guiding surfaces the part touches elsewhere stay; a tooth the cut detaches from the body is carried by a web
+    beside the slab (`carrying_web`), as a tooth the sweep cuts off."""
     reach = circumscribed(max(gap, profile.tool_radius)) + 1e-6
     cut = other.buffer(reach, quad_segs=QUAD_SEGS)
-    material = opening(profile.polygon.difference(cut), profile.wall_min / 2)
+    material = opening(profile.material.difference(cut), profile.wall_min / 2)
     material = shapely.union_all([material] + [tooth_disc(t) for t in profile.teeth])
     material = closing(material, profile.tool_radius)
     material = material.intersection(box(-1e9, profile.table_gap, 1e9, 1e9))
@@ -586,14 +625,17 @@ def trim_clear_of(profile: JawProfile, other, gap: float) -> JawProfile:
     if not pieces:
         raise ValueError(f"{profile.side} jaw ({profile.style}): trimming it clear of the other jaw cuts its mount")
     main = max(pieces, key=lambda p: p.area)
-    loose = [t.name for t in profile.teeth if not main.contains(Point(*t.centre))]
-    if loose:
-        raise ValueError(f"{profile.side} jaw ({profile.style}): tooth {', '.join(loose)} is detached from the "
-                         "body when the jaw is trimmed clear of the other jaw at θd; choose other tips")
-    polygon = orient(_snap_to_circles(Polygon(main.exterior), profile.teeth, profile.tool_radius), 1.0)
+    islands = [p for p in _polygons(material)
+               if p is not main and any(p.contains(Point(*t.centre)) for t in profile.teeth)]
+    web = carrying_web(main, islands, (profile.table_gap, profile.mount[1]), profile.wall_min) if islands else None
+    def snap(piece):
+        return orient(_snap_to_circles(Polygon(piece.exterior), profile.teeth, profile.tool_radius), 1.0)
+
+    polygon = snap(main)
     dims = {**profile.dimensions, "trimmed_for_jaw_gap": float(gap)}
     return dataclasses.replace(profile, polygon=polygon, arcs=tip_arcs(polygon, profile.teeth),
-                               bbox=tuple(polygon.bounds), dimensions=dims)
+                               bbox=tuple(polygon.bounds), dimensions=dims, carried=tuple(snap(p) for p in islands),
+                               web=web, web_thickness=profile.web_thickness if islands else 0.0)
 
 
 def _snap_to_circles(polygon: Polygon, teeth, tool_radius: float) -> Polygon:

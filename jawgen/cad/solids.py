@@ -294,11 +294,37 @@ def jaw_solid(profile: JawProfile, inputs: JawInputs):
     when that mesh cannot be built, with booleans (`_boolean_solid`, simplified by SIMPLIFY_TOL)."""
     if not isinstance(profile, JawProfile):
         raise ValueError(f"profile must be a JawProfile, got {type(profile).__name__}")
-    if profile.base_width <= profile.width:
-        solid = _stepped_mesh(profile)
-        if solid is not None:
-            return solid
-    return _boolean_solid(profile)
+    solid = _stepped_mesh(profile) if profile.base_width <= profile.width else None
+    if solid is None:
+        solid = _boolean_solid(profile, simplify=not profile.carried)
+    if profile.carried:
+        solid = _with_web(solid, profile)
+    return solid
+
+
+#: mm, how far the web reaches into the finger slab so that their union is one body
+WEB_OVERLAP = 1e-2
+
+
+def web_y_range(profile: JawProfile) -> tuple:
+    """(y0, y1), mm: where the web of a profile with carried teeth lies along Y: on the right jaw's -Y face, the
+    left jaw's +Y face (so the two jaws' webs never meet), from the finger's face outwards by web_thickness."""
+    face, p = profile.width / 2, profile.web_thickness
+    return (-face - p, -face) if profile.side == "right" else (face, face + p)
+
+
+def _with_web(solid, profile: JawProfile):
+    """The jaw solid plus its carried teeth's islands (extruded over the finger width) and the web beside the slab
+    that joins them to the body (issue 15, item 1), by manifold3d booleans, simplified by SIMPLIFY_TOL."""
+    for island in profile.carried:
+        solid = solid + extrude_xz(island, profile.width)
+    y0, y1 = web_y_range(profile)
+    y0, y1 = (y0, y1 + WEB_OVERLAP) if profile.side == "right" else (y0 - WEB_OVERLAP, y1)
+    for piece in getattr(profile.web, "geoms", [profile.web]):
+        solid = solid + extrude_xz(piece, y1 - y0).translate([0.0, (y0 + y1) / 2, 0.0])
+    solid = solid.simplify(SIMPLIFY_TOL)
+    solid.num_tri()
+    return solid
 
 
 def mirror_x(solid):
