@@ -1,0 +1,74 @@
+"""A small sample of bench/bench_jaws.py (issue 15): random convex parts whose tip designs must become jaws of both
+styles that pass every check, and the pieces of the construction that make them (teeth at their contacts, checks
+that do not fail on their own rounding, teeth carried by a web, jaws trimmed clear of each other)."""
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import jawgen
+from conftest import run_cli
+from jawgen import checks
+from jawgen.cad import profiles
+from jawgen.cad.build import build_and_check
+from jawgen.cli_check import check_folder
+from jawgen.grasp.search import design as search
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "bench"))
+import bench_jaws  # noqa: E402
+
+
+def test_tooth_disc_has_a_vertex_at_its_contact():
+    for radius in (0.5, 1.0, 2.5, 5.0):
+        for angle in np.linspace(0.0, 2 * math.pi, 7):
+            contact = np.array([3.0, 4.0]) + radius * np.array([math.cos(angle), math.sin(angle)])
+            tooth = profiles.Tip("A", [3.0, 4.0], radius, contact)
+            ring = np.asarray(profiles.tooth_disc(tooth).exterior.coords)
+            assert np.min(np.hypot(*(ring - contact).T)) < 1e-12 * max(1.0, radius)
+            assert np.allclose(np.hypot(*(ring - [3.0, 4.0]).T), radius)        # every vertex on the circle
+            assert len(ring) - 1 == 4 * profiles.QUAD_SEGS
+
+
+def test_limits_pass_values_equal_to_them_within_rel_tol():
+    assert checks.at_most(1e-3 * (1 + 1e-12), 1e-3) and checks.at_least(0.3 * (1 - 1e-12), 0.3)
+    assert not checks.at_most(1.001e-3, 1e-3) and not checks.at_least(0.2999, 0.3)
+    assert checks.at_most(100.0 + 5e-8, 100.0) and not checks.at_most(100.0 + 2e-7, 100.0)  # relative to 100
+
+
+def _part(tmp_path, i, radius):
+    fields = bench_jaws.candidate_part(i)
+    path = tmp_path / f"rand-{i:03d}.toml"
+    path.write_text(bench_jaws.part_toml(f"rand-{i:03d}", fields, radius), encoding="utf-8")
+    return path
+
+
+@pytest.mark.slow
+def test_cut_off_teeth_are_carried_by_a_web_and_jawgen_check_passes(tmp_path):
+    """Bench part rand-015: its A' tooth is cut off its body by the sweep in XZ (before issue 15 every ranked
+    design failed `profile`); the web carries it, and both styles pass every check, also in `jawgen check`."""
+    design = search(jawgen.load_part(_part(tmp_path, 15, None)))
+    built = build_and_check(design, tmp_path / "out")
+    assert built.checks.ok, built.failures
+    carried = [p for p in built.profiles.values() if p.carried]
+    assert carried and all(p.web is not None and p.web_thickness > 0 for p in carried)
+    for prof in carried:              # the web joins each carried island to the body
+        assert prof.web.intersects(prof.polygon) and all(prof.web.intersects(c) for c in prof.carried)
+    assert check_folder(tmp_path / "out")["ok"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("i, radius", [(0, 2.5), (8, 5.0)])
+def test_bench_sample_passes_through_the_cli(tmp_path, i, radius):
+    """Two bench parts whose teeth were 2.4 and 5.4 µm short of their contacts before issue 15 (teeth_reach): now
+    `jawgen design` writes both styles and `jawgen check` passes on the folder."""
+    out = tmp_path / "out"
+    res = run_cli("design", _part(tmp_path, i, radius), "-o", out, "--no-report", "-q")
+    assert res.returncode == 0, res.stderr
+    doc = json.loads((out / "checks.json").read_text())
+    assert doc["ok"] and {f"jaw_{s}_{t}.stl" for s in ("right", "left") for t in ("tips", "swept")} <= {
+        p.name for p in out.iterdir()}
+    assert run_cli("check", out).returncode == 0
