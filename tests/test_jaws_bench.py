@@ -12,11 +12,9 @@ import pytest
 
 import jawgen
 from conftest import run_cli
-from jawgen import checks
+from jawgen import checks, pipeline
 from jawgen.cad import profiles
-from jawgen.cad.build import build_and_check
 from jawgen.cli_check import check_folder
-from jawgen.grasp.search import design as search
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "bench"))
 import bench_jaws  # noqa: E402
@@ -50,10 +48,9 @@ def _part(tmp_path, i, radius):
 def test_cut_off_teeth_are_carried_by_a_web_and_jawgen_check_passes(tmp_path):
     """Bench part rand-015: its A' tooth is cut off its body by the sweep in XZ (before issue 15 every ranked
     design failed `profile`); the web carries it, and both styles pass every check, also in `jawgen check`."""
-    design = search(jawgen.load_part(_part(tmp_path, 15, None)))
-    built = build_and_check(design, tmp_path / "out")
-    assert built.checks.ok, built.failures
-    carried = [p for p in built.profiles.values() if p.carried]
+    res = pipeline.run(jawgen.load_part(_part(tmp_path, 15, None)), tmp_path / "out", report=False)
+    assert res.exit_code == 0 and res.checks.ok, res.messages
+    carried = [p for p in res.jaws.values() if p.carried]
     assert carried and all(p.web is not None and p.web_thickness > 0 for p in carried)
     for prof in carried:              # the web joins each carried island to the body
         assert prof.web.intersects(prof.polygon) and all(prof.web.intersects(c) for c in prof.carried)
