@@ -66,7 +66,7 @@ class Tip:
 
     name: "A", "B" (right jaw) or "A_prime", "B_prime" (left jaw).
     centre: (2,) disc centre (x, z), mm.  radius: mm; 0 is the paper's point tip (the profile then uses a
-    machinable nose of the tool radius, see ``effective_teeth``).  contact: (2,) contact point on the part at the
+    machinable nose, see ``effective_teeth``).  contact: (2,) contact point on the part at the
     final angle, mm.  touches_from: angle (rad) from which the tip may touch (0 for A/A', theta_d for B/B').
     """
 
@@ -206,7 +206,7 @@ class JawProfile:
 
     polygon: material, counter-clockwise exterior, no mount holes (they are ``holes``).  style: "tips"/"swept".
     side: "right"/"left".  arcs: tooth-circle runs of the exterior.  holes: mount holes.  bbox: (xmin, zmin,
-    xmax, zmax) of polygon.  teeth: the tips as machined (a point tip becomes a nose of the tool radius).
+    xmax, zmax) of polygon.  teeth: the tips as machined (a point tip becomes a machinable nose).
     block: (x0, z0, x1, z1) stock block the profile was cut from.  mount: (x0, z0, x1, z1) strip holding the
     bolt holes (above the sweep).  width: finger width along Y; base_width: width of the mount strip along Y.
     clearance, tool_radius, table_gap, wall_min: the values the profile was built for (mm).
@@ -243,7 +243,7 @@ class JawProfile:
 
 
 # --------------------------------------------------------------------------------------------- geometry
-from ..grasp.search import JAW_GAP  # noqa: E402  (shared with the search)
+from ..grasp.search import JAW_GAP, nose_radius  # noqa: E402  (shared with the search)
 
 
 #: mm, the margin (beyond the buffer chords) by which `machinable_air` may exceed the clearance along the sweep's
@@ -380,8 +380,9 @@ def grasp_pose(inputs: JawInputs) -> tuple:
 
 
 def effective_teeth(inputs: JawInputs, spec: GripperSpec | None = None) -> tuple:
-    """The tips as machined: a point tip (radius 0) becomes a nose of the tool radius tangent to the part at
-    theta_d, centred at contact + tool_radius * n (n the part's outward normal at the contact). Others unchanged.
+    """The tips as machined: a point tip (radius 0) becomes a nose (`grasp.search.nose_radius`: the tool radius, at
+    least 0.55 wall_min) tangent to the part at
+    theta_d, centred at contact + nose radius * n (n the part's outward normal at the contact). Others unchanged.
     """
     spec = spec or inputs.spec
     _, _, final = grasp_pose(inputs)
@@ -391,7 +392,7 @@ def effective_teeth(inputs: JawInputs, spec: GripperSpec | None = None) -> tuple
             teeth.append(tip)
             continue
         normal = outward_normal(final, tip.contact)
-        nose = spec.tool_radius
+        nose = nose_radius(spec)
         teeth.append(Tip(tip.name, tip.contact + nose * normal, nose, tip.contact, tip.touches_from))
     return tuple(teeth)
 
@@ -495,6 +496,11 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
             raise ValueError(
                 f"tip {tooth.name}: contact at z = {tooth.contact[1]:.3f} mm is below gripper.table_gap = "
                 f"{spec.table_gap} mm; raise the tip or lower table_gap")
+        if tooth.centre[1] - tooth.radius < spec.table_gap * (1 - 1e-9) - 1e-9:
+            raise ValueError(
+                f"tip {tooth.name}: its tooth (radius {tooth.radius:.3g} mm, the nose of a point tip) reaches down to "
+                f"z = {tooth.centre[1] - tooth.radius:.3f} mm, below gripper.table_gap = {spec.table_gap} mm; "
+                "raise the tip, lower table_gap or use disc tips (tip_radius > 0)")
     air = inputs.air
 
     _, _, final = grasp_pose(inputs)
@@ -558,14 +564,15 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
     material = shapely.union_all(grown)
     material = closing(material, tool)  # tool-radius fillets in every concave corner
     material = material.intersection(box(-1e9, z0, 1e9, 1e9))
+    material = _drop_thin_lobes(material, teeth, wall, tool)
     parts = _polygons(material)
     main = max(parts, key=lambda p: p.area)
     islands = [p for p in parts if p is not main and any(p.contains(Point(*t.centre)) for t in teeth)]
     carried, web = (), None
     if islands:  # the sweep cuts these teeth off in XZ: a web beside the slab carries them (issue 15, item 1)
         web = carrying_web(main, islands, (z0, mount[1]), wall)
-        carried = tuple(orient(_snap_to_circles(p, teeth, tool), 1.0) for p in islands)
-    polygon = orient(_snap_to_circles(main, teeth, tool), 1.0)
+        carried = tuple(orient(_snap_to_circles(p, teeth, tool, z0), 1.0) for p in islands)
+    polygon = orient(_snap_to_circles(main, teeth, tool, z0), 1.0)
     width = inputs.thickness + 2 * spec.finger_margin
     base_width = max(width, spec.mount_base_thickness, spec.mount_cbore_depth + wall)
     dims = {
@@ -579,6 +586,25 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
         clearance=c, tool_radius=tool, table_gap=spec.table_gap, wall_min=wall, dimensions=dims,
         carried=carried, web=web, web_thickness=web_thickness(inputs.thickness, spec) if web is not None else 0.0,
     )
+
+
+def _drop_thin_lobes(material, teeth, wall: float, tool: float):
+    """material without the lobes joined to it by a neck thinner than wall (mm): the closing by the tool radius
+    (and the table-gap cut after it) can bridge two parts of the body by such a neck.  A lobe is a piece of the
+    material eroded by wall / 2 that holds no tooth (no tooth centre within its radius + wall / 2) and is not the
+    largest; the material within wall / 2 (+ 1 µm) of it goes, a union of discs of at least the tool radius when
+    wall / 2 >= tool radius, so the corners left keep it."""
+    core = material.buffer(-wall / 2, quad_segs=QUAD_SEGS)
+    pieces = _polygons(core)
+    if len(pieces) <= 1:
+        return material
+    main = max(pieces, key=lambda p: p.area)
+    lobes = [p for p in pieces if p is not main
+             and all(p.distance(Point(*t.centre)) > t.radius + wall / 2 for t in teeth)]
+    if not lobes:
+        return material
+    cut = shapely.union_all(lobes).buffer(circumscribed(max(wall / 2, tool)) + 1e-3, quad_segs=QUAD_SEGS)
+    return material.difference(cut)
 
 
 def web_thickness(thickness: float, spec: GripperSpec) -> float:
@@ -629,7 +655,8 @@ def trim_clear_of(profile: JawProfile, other, gap: float) -> JawProfile:
                if p is not main and any(p.contains(Point(*t.centre)) for t in profile.teeth)]
     web = carrying_web(main, islands, (profile.table_gap, profile.mount[1]), profile.wall_min) if islands else None
     def snap(piece):
-        return orient(_snap_to_circles(Polygon(piece.exterior), profile.teeth, profile.tool_radius), 1.0)
+        return orient(_snap_to_circles(Polygon(piece.exterior), profile.teeth, profile.tool_radius,
+                                      profile.table_gap), 1.0)
 
     polygon = snap(main)
     dims = {**profile.dimensions, "trimmed_for_jaw_gap": float(gap)}
@@ -638,11 +665,12 @@ def trim_clear_of(profile: JawProfile, other, gap: float) -> JawProfile:
                                web=web, web_thickness=profile.web_thickness if islands else 0.0)
 
 
-def _snap_to_circles(polygon: Polygon, teeth, tool_radius: float) -> Polygon:
+def _snap_to_circles(polygon: Polygon, teeth, tool_radius: float, z_min: float = -math.inf) -> Polygon:
     """Project vertices that closing regenerated next to a tooth circle back onto it (exact arcs for DXF).
 
     Closing by the tool radius R moves a disc's vertices radially by at most R (1/cos(h) - 1), h half a buffer
-    step (1.5e-4 mm for R = 0.5); only vertices that close are moved, so fillet vertices stay where they are.
+    step (1.5e-4 mm for R = 0.5); only vertices that close are moved, so fillet vertices stay where they are, and
+    none is moved below z_min (mm, the table-gap cut).
     """
     tol = 1.25 * tool_radius * (1.0 / math.cos(_HALF_STEP) - 1.0) + 1e-12
 
@@ -652,7 +680,10 @@ def _snap_to_circles(polygon: Polygon, teeth, tool_radius: float) -> Polygon:
             d = xy - tooth.centre
             rho = np.hypot(d[:, 0], d[:, 1])
             near = (np.abs(rho - tooth.radius) <= tol) & (rho > 0)
-            xy[near] = tooth.centre + d[near] * (tooth.radius / rho[near])[:, None]
+            snapped = tooth.centre + d[near] * (tooth.radius / rho[near])[:, None]
+            low = snapped[:, 1] < z_min               # never below the table-gap cut (a vertex of that cut stays)
+            near[np.flatnonzero(near)[low]] = False
+            xy[near] = snapped[~low]
         return xy
 
     snapped = Polygon(snap(polygon.exterior.coords), [snap(r.coords) for r in polygon.interiors])

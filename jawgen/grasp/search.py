@@ -31,6 +31,16 @@ __all__ = ["TipDesign", "Design", "design", "tips_to_dict", "JAW_GAP"]
 #: (cad.profiles); teeth that reach across are caught by the jaw_gap check and the pipeline tries the alternatives
 JAW_GAP = 1.0
 
+
+def nose_radius(grip) -> float:
+    """Radius (mm) of the tooth a jaw carries for a tip: the tip radius, or for a point tip (radius 0, the paper's
+    ideal contact, which the mechanics keep) the nose a tool can cut: max(tool_radius, 0.55 wall_min), so that the
+    nose keeps a core under the minimum-wall erosion (a disc of radius wall_min / 2 erodes to nothing).  grip: any
+    object with tip_radius, tool_radius and wall_min (mm)."""
+    if grip.tip_radius > 0:
+        return float(grip.tip_radius)
+    return max(float(grip.tool_radius), 0.55 * float(grip.wall_min))
+
 #: smallest closure margin a design may have (the ε-quality, dimensionless): below it a simulated grasp slips out
 MIN_CLOSURE = 0.005
 
@@ -229,7 +239,7 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
         if not cand.feasible_d_A and d_A is None:
             continue
         ap_centre = _centre(part, cand)
-        low = grip.table_gap + r                       # a tip's disc must stay above the table gap
+        low = grip.table_gap + nose_radius(grip)      # a tip's disc (a point tip's nose) stays above the table gap
         if ap_centre < low:
             low_tips.append(cand.d_A_prime)
             continue
@@ -407,7 +417,7 @@ def _fixturing(part, traj, opening, tol, per_side, L, cache=None, min_score=None
     th_d = traj.theta_d * (1 - 1e-12)
     pd = pose(g, [th_d])
     top = float(pd.heights.max())
-    z0 = grip.table_gap + max(r, 1e-6 * L)
+    z0 = grip.table_gap + max(r, nose_radius(grip) if r == 0 else r, 1e-6 * L)  # (a point tip's nose too)
     heights = np.linspace(z0, top + r, per_side + 2)[1:-1]
     gap = max(ACCESS_MIN_GAP, 5e-4 * L)       # a first touch the physics can resolve, not a numerical one
     # the earlier poses' region certified to an eighth of that gap: it overshoots the poses by < 1/4 of the gap
