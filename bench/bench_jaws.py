@@ -153,6 +153,7 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory(prefix="jawgen-bench-jaws-") as tmp:
         folder = Path(tmp)
         t = time.perf_counter()
+        run_one(ROOT / "parts" / "videotape-lever.toml", folder / "out" / "warm-up")  # imports, caches
         lever_res = run_one(ROOT / "parts" / "videotape-lever.toml", folder / "out" / "lever")
         lever_s = lever_res["time_s"]
         results = run_bench(parts, radii, folder, verbose=not args.quiet)

@@ -101,14 +101,32 @@ class Gripper:
     mount_base_thickness: float = 8.0
     angle_tol: float = math.radians(0.5)
     close_speed: float = 5.0
+    #: the jaws' material (MATERIALS names one; "custom" takes youngs_modulus and yield_strength), for the teeth's
+    #: strength checks; youngs_modulus in GPa and yield_strength in MPa override the named material's
+    material: str = "steel"
+    youngs_modulus: float | None = None
+    yield_strength: float | None = None
+
+    #: named jaw materials: (Young's modulus GPa, yield strength MPa)
+    MATERIALS = {"steel": (210.0, 355.0), "aluminium-6061-t6": (69.0, 276.0)}
+
+    @property
+    def elastic(self) -> tuple:
+        """(E, yield), both in MPa (N/mm²), of the jaws' material: the named material's, overridden by
+        youngs_modulus (GPa) and yield_strength (MPa) when given."""
+        e, y = self.MATERIALS.get(self.material, (None, None))
+        e = self.youngs_modulus if self.youngs_modulus is not None else e
+        y = self.yield_strength if self.yield_strength is not None else y
+        return 1000.0 * float(e), float(y)
 
     def __post_init__(self):
         # every field a finite number (stroke may be None); tool, wall, mount sizes and stroke strictly positive
         positive = ("tool_radius", "wall_min", "mount_bolt", "mount_cbore_dia", "mount_spacing",
                     "mount_base_thickness", "mount_cbore_depth", "stroke", "close_speed")
+        self._check_material()
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name == "stroke" and value is None:
+            if f.name == "material" or (f.name in ("stroke", "youngs_modulus", "yield_strength") and value is None):
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
                 raise PartError(f"gripper.{f.name}", f"must be a number, got {value!r}")
@@ -121,6 +139,25 @@ class Gripper:
         if self.mount_cbore_dia <= self.mount_bolt:
             raise PartError("gripper.mount_cbore_dia", "must exceed gripper.mount_bolt (the counterbore seats the "
                                                        "screw head)")
+
+    def _check_material(self):
+        names = ", ".join(f'"{m}"' for m in (*self.MATERIALS, "custom"))
+        if not isinstance(self.material, str) or self.material not in (*self.MATERIALS, "custom"):
+            raise PartError("gripper.material", f"unknown jaw material {self.material!r}; use one of {names} "
+                                                "(custom: give gripper.youngs_modulus in GPa and gripper."
+                                                "yield_strength in MPa)")
+        if self.material == "custom":
+            for key in ("youngs_modulus", "yield_strength"):
+                if getattr(self, key) is None:
+                    raise PartError(f"gripper.{key}", f'material = "custom" needs gripper.{key} '
+                                                      f'({"GPa" if key == "youngs_modulus" else "MPa"})')
+        for key in ("youngs_modulus", "yield_strength"):
+            value = getattr(self, key)
+            if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float, np.floating,
+                                                                                     np.integer))
+                                      or not math.isfinite(float(value)) or float(value) <= 0):
+                raise PartError(f"gripper.{key}", f"must be a finite number > 0 "
+                                                  f"({'GPa' if key == 'youngs_modulus' else 'MPa'}), got {value!r}")
 
     #: fields that are lengths (converted from the part's units); the rest keep their own units.
     LENGTHS = ("tip_radius", "clearance", "tool_radius", "table_gap", "stroke", "wall_min", "finger_margin",
@@ -142,6 +179,9 @@ class Gripper:
                 continue
             if key not in known or key == "angle_tol":
                 continue  # unknown keys are allowed (other tools add fields); they are ignored
+            if key == "material":
+                values[key] = raw if not isinstance(raw, str) else raw.strip().lower().replace("aluminum", "aluminium")
+                continue
             if key == "stroke":
                 v = _number(raw, name, positive=True, allow_none=True)
             elif key in ("tip_radius", "clearance", "table_gap"):

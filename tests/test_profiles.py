@@ -206,7 +206,8 @@ def test_effective_teeth_nose_for_point_tips():
     teeth = effective_teeth(inputs)
     _, _, final = grasp_pose(inputs)
     for tip, tooth in zip(inputs.tips, teeth):
-        assert tooth.radius == inputs.spec.tool_radius
+        # the nose a tool can cut, with a core under the minimum-wall erosion (issue 15, item 3)
+        assert tooth.radius == max(inputs.spec.tool_radius, 0.55 * inputs.spec.wall_min) > inputs.spec.wall_min / 2
         # tangent to the final pose at the design contact point
         assert abs(tip_distances(tooth.centre, tooth.radius, [final])[0]) < 1e-9
         assert np.linalg.norm(tooth.centre - tip.contact) == pytest.approx(tooth.radius)
@@ -415,12 +416,18 @@ def test_property_random_convex_parts_keep_clearance(case):
         assert prof.polygon.distance(Point(*inputs.tips[0].contact)) < TOL
 
 
-def test_detached_tooth_is_an_error_naming_the_tooth():
-    # B sits in a pocket of the sweep: its neck must cross the sweep, so the tooth cannot reach the body
+def test_tooth_the_sweep_cuts_off_is_carried_by_a_web():
+    # B sits in a pocket of the sweep: its neck must cross the sweep, so no 2D neck reaches the body; the tooth is
+    # an island of the slab and a web beside the slab (beyond the part's thickness) joins it to the body
     sweep = box(-30, 0, 12, 25).difference(Point(8, 15).buffer(1.0, quad_segs=64))
     tips = (Tip("A", [13, 10], 1.0, [12, 10]), Tip("B", [8, 15], 1.0, [9, 15], touches_from=0.5))
     inputs = JawInputs("right", tips, sweep, ((0.0, sweep), (0.5, sweep)), 0.5, 6.0, 20.0)
-    with pytest.raises(ValueError, match="tooth B is detached"):
-        tips_profile(inputs)
-    with pytest.raises(ValueError, match="left jaw .*tooth B is detached"):
-        tips_profile(mirror_inputs(inputs))
+    for inp in (inputs, mirror_inputs(inputs)):
+        prof = tips_profile(inp)
+        assert len(prof.carried) == 1 and prof.carried[0].contains(Point(*prof.teeth[1].centre))
+        assert not prof.polygon.intersects(prof.carried[0])
+        assert prof.web.intersects(prof.polygon) and prof.web.intersects(prof.carried[0])
+        assert prof.web_thickness >= 2 * inp.spec.wall_min
+        assert prof.material.area == pytest.approx(prof.polygon.area + prof.carried[0].area)
+
+

@@ -33,13 +33,17 @@ JAW_GAP = 1.0
 
 
 def nose_radius(grip) -> float:
-    """Radius (mm) of the tooth a jaw carries for a tip: the tip radius, or for a point tip (radius 0, the paper's
-    ideal contact, which the mechanics keep) the nose a tool can cut: max(tool_radius, 0.55 wall_min), so that the
-    nose keeps a core under the minimum-wall erosion (a disc of radius wall_min / 2 erodes to nothing).  grip: any
-    object with tip_radius, tool_radius and wall_min (mm)."""
-    if grip.tip_radius > 0:
-        return float(grip.tip_radius)
+    """Radius (mm) of the nose a jaw carries for a point tip (radius 0, the paper's ideal contact, which the
+    mechanics keep): the smallest a tool can cut with a core under the minimum-wall erosion (a disc of radius
+    wall_min / 2 erodes to nothing), max(tool_radius, 0.55 wall_min).  grip: any object with tool_radius and
+    wall_min (mm)."""
     return max(float(grip.tool_radius), 0.55 * float(grip.wall_min))
+
+
+def machined_radius(grip) -> float:
+    """Radius (mm) of the teeth a jaw carries: the tip radius, or a point tip's `nose_radius`."""
+    return float(grip.tip_radius) if grip.tip_radius > 0 else nose_radius(grip)
+
 
 #: smallest closure margin a design may have (the ε-quality, dimensionless): below it a simulated grasp slips out
 MIN_CLOSURE = 0.005
@@ -112,6 +116,9 @@ def part_input(p: Part) -> dict:
                       "finger_margin")}
     grip = {k: float(round(v, 12)) for k, v in grip.items() if v is not None}
     grip["angle_tol_deg"] = float(round(np.degrees(p.gripper.angle_tol), 12))
+    grip["material"] = p.gripper.material                  # the teeth's strength checks (issue 15, item 5)
+    grip.update({k: float(getattr(p.gripper, k)) for k in ("youngs_modulus", "yield_strength")
+                 if getattr(p.gripper, k) is not None})
     d = {"name": p.name, "units": p.units, "outline": p.outline.tolist(), "com": p.com.tolist(),
          "thickness": p.thickness, "mu_table": list(p.mu_table), "mu_tip": list(p.mu_tip), "epsilon": p.epsilon,
          "com_uncertainty": p.com_uncertainty, "gripper": grip}
@@ -239,7 +246,7 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
         if not cand.feasible_d_A and d_A is None:
             continue
         ap_centre = _centre(part, cand)
-        low = grip.table_gap + nose_radius(grip)      # a tip's disc (a point tip's nose) stays above the table gap
+        low = grip.table_gap + machined_radius(grip)  # a tip's disc (a point tip's nose) stays above the table gap
         if ap_centre < low:
             low_tips.append(cand.d_A_prime)
             continue
@@ -417,7 +424,7 @@ def _fixturing(part, traj, opening, tol, per_side, L, cache=None, min_score=None
     th_d = traj.theta_d * (1 - 1e-12)
     pd = pose(g, [th_d])
     top = float(pd.heights.max())
-    z0 = grip.table_gap + max(r, nose_radius(grip) if r == 0 else r, 1e-6 * L)  # (a point tip's nose too)
+    z0 = grip.table_gap + max(r if r > 0 else nose_radius(grip), 1e-6 * L)  # a point tip: its nose
     heights = np.linspace(z0, top + r, per_side + 2)[1:-1]
     gap = max(ACCESS_MIN_GAP, 5e-4 * L)       # a first touch the physics can resolve, not a numerical one
     # the earlier poses' region certified to an eighth of that gap: it overshoots the poses by < 1/4 of the gap
