@@ -28,6 +28,7 @@ import shapely
 from shapely.geometry import Point, Polygon, box
 
 from jawgen.cad.profiles import (
+    DEFLECTION_FRACTION,
     JawInputs,
     JawProfile,
     QUAD_SEGS,
@@ -516,6 +517,129 @@ def check_tool_radius(profile: JawProfile, inputs: JawInputs) -> Check:
                  + ("" if ok else f" uncut at {where_pt}: a concave corner is sharper than the tool radius"))
 
 
+# ------------------------------------------------------------------------------------------- strength
+#: sections sampled along a tooth's neck, from the tooth centre to its root in the body
+_NECK_SECTIONS = 12
+
+
+def _second_moment(polygon: Polygon, direction) -> tuple:
+    """(I, c): second moment of area (mm⁴) of a polygon about its centroidal axis perpendicular to the unit
+    direction (2,) — I = ∫ ((p − centroid)·direction)² dA, by Green's theorem on the exterior (holes subtracted)
+    — and the largest |(p − centroid)·direction| of its vertices (mm)."""
+    cx, cz = polygon.centroid.x, polygon.centroid.y
+    u = np.asarray(direction, dtype=np.float64)
+
+    def ring_moment(coords):
+        p = np.asarray(coords, dtype=np.float64) - [cx, cz]
+        s = p @ u                                           # coordinate along the direction
+        t = p @ np.array([-u[1], u[0]])                     # and across it
+        s0, s1, t0, t1 = s[:-1], s[1:], t[:-1], t[1:]
+        cross = s0 * t1 - s1 * t0
+        return float(np.sum(cross * (s0 * s0 + s0 * s1 + s1 * s1)) / 12.0)
+
+    ext = shapely.geometry.polygon.orient(polygon, 1.0)
+    inertia = abs(ring_moment(ext.exterior.coords)) - sum(abs(ring_moment(r.coords)) for r in ext.interiors)
+    verts = np.asarray(ext.exterior.coords) - [cx, cz]
+    return inertia, float(np.max(np.abs(verts @ u)))
+
+
+def _chord_width(material, point, axis) -> float:
+    """Width (mm) of the material's chord through point (2,) perpendicular to the unit axis (2,): the length of
+    the piece of that line inside the material that holds the point (0 when the point is outside)."""
+    normal = np.array([-axis[1], axis[0]])
+    far = 1e4
+    line = shapely.LineString([point - far * normal, point + far * normal])
+    pieces = shapely.get_parts(shapely.intersection(material, line))
+    here = Point(*point)
+    widths = [float(g.length) for g in pieces if g.distance(here) < 1e-9]
+    return max(widths, default=0.0)
+
+
+def tooth_beams(profile: JawProfile, inputs: JawInputs) -> list:
+    """Beam model of each tooth under the grip force F (N, `[gripper] grip_force`, all of it on the one tooth,
+    along its contact normal into the jaw): [{tip, kind, deflection (mm), stress (MPa), length (mm), section}].
+
+    * a tooth in the slab ("neck"): a cantilever of the finger width W from its root — the nearest point of the
+      body that stays after eroding the material by the neck's half-width max(r, 0.55 wall_min) — to the contact.
+      At sections s along that axis (from the root, `_NECK_SECTIONS` of them) the actual chord width h(s) of the
+      material gives I = W h³ / 12 and A = W h; the force's component across the axis F_t bends it (moment
+      F_t (a − s), a the contact's distance along the axis), along it F_a compresses it:
+      stress = max_s 6 F_t (a − s) / (W h²) + F_a / (W h); deflection = ∫ F_t (a − s)² / (E I(s)) ds + ∫ F_a / (E A) ds
+      (Euler–Bernoulli, trapezoidal in s; shear deflection neglected).
+    * a tooth carried by the web ("web"): its island is a cantilever along Y from the web face to the load's
+      resultant at y = 0 (a = W / 2), of the island's own XZ section: I about the centroidal axis across the
+      force, c the farthest fibre: deflection F a³ / (3 E I), stress F a c / I.
+    E and the yield are the `[gripper] material`'s (`Gripper.elastic`)."""
+    spec = inputs.spec
+    force = float(spec.grip_force)
+    modulus, _ = spec.elastic
+    width = profile.width
+    beams = []
+    for tooth in profile.teeth:
+        into = np.asarray(tooth.centre) - np.asarray(tooth.contact)  # the part pushes the tooth this way
+        n_into = float(np.hypot(*into))
+        f_dir = into / n_into if n_into > 0 else np.array([1.0, 0.0])
+        island = next((p for p in profile.carried if p.contains(Point(*tooth.centre))), None)
+        if island is not None:
+            inertia, fibre = _second_moment(island, f_dir)
+            arm = width / 2
+            beams.append({"tip": tooth.name, "kind": "web", "length": arm, "inertia_mm4": inertia,
+                          "deflection": force * arm ** 3 / (3 * modulus * inertia),
+                          "stress": force * arm * fibre / inertia})
+            continue
+        half = max(tooth.radius, 0.55 * spec.wall_min)
+        body = profile.polygon.buffer(-1.01 * half, quad_segs=QUAD_SEGS)
+        root = (np.array(shapely.get_coordinates(shapely.shortest_line(body, Point(*tooth.centre)))[0])
+                if not body.is_empty else np.asarray(tooth.centre))
+        axis = np.asarray(tooth.contact) - root
+        a = float(np.hypot(*axis))
+        if a <= 1e-9:
+            beams.append({"tip": tooth.name, "kind": "neck", "length": 0.0, "deflection": 0.0, "stress": 0.0})
+            continue
+        axis = axis / a
+        f_t = force * abs(float(f_dir[0] * axis[1] - f_dir[1] * axis[0]))
+        f_a = force * abs(float(f_dir @ axis))
+        reach = min(a, float(np.hypot(*(np.asarray(tooth.centre) - root))))  # sections up to the tooth centre
+        s = np.linspace(0.0, reach, _NECK_SECTIONS)
+        h = np.array([_chord_width(profile.polygon, root + si * axis, axis) for si in s])
+        h = np.maximum(h, 1e-6)
+        inertia = width * h ** 3 / 12
+        stress = float(np.max(6 * f_t * (a - s) / (width * h ** 2) + f_a / (width * h)))
+        bend = np.trapezoid(f_t * (a - s) ** 2 / (modulus * inertia), s) if reach > 0 else 0.0
+        axial = np.trapezoid(f_a / (modulus * width * h), s) if reach > 0 else 0.0
+        beams.append({"tip": tooth.name, "kind": "neck", "length": a, "min_section_mm": float(h.min()),
+                      "deflection": float(bend + axial), "stress": stress})
+    return beams
+
+
+def check_tooth_strength(profile: JawProfile, inputs: JawInputs) -> tuple:
+    """tooth_deflection: every tooth's deflection at its contact under the grip force (`tooth_beams`) is at most
+    DEFLECTION_FRACTION of the clearance; tooth_stress: its largest bending + axial stress stays below the yield
+    of `[gripper] material`.  Both report the worst tooth."""
+    spec = inputs.spec
+    beams = tooth_beams(profile, inputs)
+    _, yield_mpa = spec.elastic
+    label = _label(profile, inputs)
+    worst_d = max(beams, key=lambda b: b["deflection"])
+    worst_s = max(beams, key=lambda b: b["stress"])
+    limit_d = DEFLECTION_FRACTION * spec.clearance
+    ok_d, ok_s = at_most(worst_d["deflection"], limit_d), at_most(worst_s["stress"], yield_mpa)
+    where = lambda b: {**label, "tip": b["tip"], "kind": b["kind"], "length": b["length"],  # noqa: E731
+                       "grip_force_n": spec.grip_force, "material": spec.material}
+    return (
+        Check("tooth_deflection", ok_d, worst_d["deflection"], limit_d, where(worst_d),
+              f"{inputs.side} jaw ({profile.style}): tooth {worst_d['tip']} ({worst_d['kind']}) deflects "
+              f"{worst_d['deflection']:.2e} mm at its contact under {spec.grip_force:g} N"
+              + ("" if ok_d else f", more than {DEFLECTION_FRACTION:g} x the clearance ({limit_d:.3g} mm): "
+                 "raise tip_radius or wall_min, or lower grip_force")),
+        Check("tooth_stress", ok_s, worst_s["stress"], yield_mpa, where(worst_s),
+              f"{inputs.side} jaw ({profile.style}): tooth {worst_s['tip']} ({worst_s['kind']}) is stressed to "
+              f"{worst_s['stress']:.3g} MPa under {spec.grip_force:g} N ({spec.material}: yield {yield_mpa:g} MPa)"
+              + ("" if ok_s else ": it would yield; raise tip_radius or wall_min, a stronger material, or lower "
+                 "grip_force")),
+    )
+
+
 def check_stroke(inputs: JawInputs) -> Check:
     """The jaw travel from open to closed fits the gripper stroke (always ok without a stroke limit)."""
     stroke = inputs.spec.stroke
@@ -619,6 +743,7 @@ def check_profile(profile: JawProfile, inputs: JawInputs, *, tol: float = TOL) -
         check_wall(profile, inputs),
         check_tool_radius(profile, inputs),
         check_stroke(inputs),
+        *check_tooth_strength(profile, inputs),
     ]
     nose = check_nose(profile, inputs, tol=tol)
     if nose is not None:

@@ -246,6 +246,9 @@ class JawProfile:
 from ..grasp.search import JAW_GAP, nose_radius  # noqa: E402  (shared with the search)
 
 
+#: a tooth's deflection at its contact under the grip force may be at most this fraction of the clearance (the
+#: tooth_deflection check's limit, issue 15 item 5; necks are made stiff enough for it, `neck_half_width`)
+DEFLECTION_FRACTION = 0.1
 #: mm, the margin (beyond the buffer chords) by which `machinable_air` may exceed the clearance along the sweep's
 #: flat and gently curved stretches, so that their vertices get no tool-radius bumps
 AIR_EPS = 1e-4
@@ -540,16 +543,17 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
 
     grown = [body]
     for tooth, r in zip(teeth, radii):
-        h = max(r, 0.55 * wall)  # neck half-width: at least the minimum wall
         tip_disc = tooth_disc(tooth)
         best = None
         # straight back first; where the sweep wraps round the tip (a corner of the part passes just above or below
         # it), slanted necks and one straight up to the mount reach the body through the free air instead
         for angle in (0.0, 20.0, -20.0, 40.0, -40.0, 60.0, -60.0, 90.0):
             a = math.radians(angle)
+            h = max(r, 0.55 * wall)  # neck half-width: at least the minimum wall ...
             reach = max(x0 - tooth.centre[0], 0.0) / max(math.cos(a), 0.3) + r + c + 2 * h
             if angle == 90.0:
                 reach = max(z1 - tooth.centre[1], 0.0) + h
+            h = max(h, neck_half_width(reach, inputs.thickness + 2 * spec.finger_margin, spec))  # ... and stiff
             back = disc(tooth.centre + reach * np.array([math.cos(a), math.sin(a)]), h)
             neck = shapely.convex_hull(shapely.union(tip_disc, back)).difference(air)
             neck = neck.intersection(box(-1e9, z0, x1, z1))  # the neck ends inside the block, never behind it
@@ -586,6 +590,21 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
         clearance=c, tool_radius=tool, table_gap=spec.table_gap, wall_min=wall, dimensions=dims,
         carried=carried, web=web, web_thickness=web_thickness(inputs.thickness, spec) if web is not None else 0.0,
     )
+
+
+def neck_half_width(length: float, width: float, spec: GripperSpec) -> float:
+    """Half-width (mm) at the root of a tooth's neck of this length (mm) and finger width (mm, along Y) for which
+    a uniform cantilever of twice it deflects by DEFLECTION_FRACTION x clearance under the grip force (the
+    tooth_deflection check's limit): h³ = 4 F L³ / (E W δ), halved, with 25 % more for the neck's taper (it
+    narrows to the tooth's diameter)."""
+    if length <= 0:
+        return 0.0
+    modulus, _ = spec.elastic
+    allowed = DEFLECTION_FRACTION * spec.clearance
+    if allowed <= 0:
+        return 0.0
+    full = (4.0 * float(spec.grip_force) * length ** 3 / (modulus * width * allowed)) ** (1.0 / 3.0)
+    return 1.25 * full / 2
 
 
 def _drop_thin_lobes(material, teeth, wall: float, tool: float):
