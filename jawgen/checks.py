@@ -751,6 +751,14 @@ def check_profile(profile: JawProfile, inputs: JawInputs, *, tol: float = TOL) -
     return tuple(checks)
 
 
+def quick_checks(profile: JawProfile, inputs: JawInputs, *, tol: float = TOL) -> CheckReport:
+    """The cheap 2D checks of one jaw (teeth reach, table gap, wall, tooth strength; tens of ms), which a
+    candidate's jaws must pass before their solids and the slow checks are made (issue 15, item 6: failing
+    candidates fail fast).  Each is also part of `check_profile`."""
+    return CheckReport.of([check_teeth_reach(profile, inputs, tol=tol), check_table_gap(profile, inputs),
+                           check_wall(profile, inputs), *check_tooth_strength(profile, inputs)])
+
+
 def check_jaw(profile: JawProfile, inputs: JawInputs, solid=None, *, tol: float = TOL,
               label: str | None = None) -> CheckReport:
     """Every check of one jaw: the profile's, and the mesh checks when its solid is given. Each check's

@@ -262,7 +262,18 @@ def test_direct_mesh_equals_the_booleans_on_random_parts(seed):
     for label, prof, inputs in random_jaws(seed, 2):
         assert prof.base_width <= prof.width  # parts >= 6.5 mm thick: no thickened base
         solid = assert_same_as_booleans(prof, label)
-        assert jaw_solid(prof, inputs).num_tri() == solid.num_tri()
+        if not prof.carried:
+            assert jaw_solid(prof, inputs).num_tri() == solid.num_tri()
+            continue
+        # a tooth the sweep cuts off: its island and the web that carries it are added to the slab (one body)
+        full = jaw_solid(prof, inputs)
+        mesh = to_trimesh(full)
+        assert mesh.is_watertight and mesh.body_count == 1 and stl_watertight(full), label
+        extra = sum(p.area for p in prof.carried) * prof.width + prof.web.area * prof.web_thickness
+        assert full.volume() == pytest.approx(solid.volume() + extra, rel=1e-3), label
+        y0, y1 = _solids.web_y_range(prof)
+        box_ = full.bounding_box()
+        assert box_[1] == pytest.approx(min(y0, -prof.width / 2)) and box_[4] == pytest.approx(max(y1, prof.width / 2))
 
 
 def test_thickened_base_takes_the_booleans(part_jaws):

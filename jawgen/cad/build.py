@@ -9,6 +9,7 @@ assembly file is in the right jaw's frame.
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -109,8 +110,9 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d",
     """Build the jaws of `design` in each style, check them, and write them into `folder` if every check passes.
 
     The profiles come first, then the jaw-to-jaw gap (2D only), then the solids and every jaw's checks.  With
-    fail_fast, a profile that cannot be built or a failed jaw gap ends the build there (checks.json then holds the
-    checks made so far): the pipeline tries its ranked alternatives that way and rebuilds in full for its report."""
+    fail_fast, a profile that cannot be built, a failed jaw gap or a failed cheap 2D check (`checks.quick_checks`)
+    ends the build there (checks.json then holds the checks made so far): the pipeline tries its ranked
+    alternatives that way and rebuilds in full for its report."""
     from .. import checks as chk
     from . import export, profiles, solids
 
@@ -146,6 +148,15 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d",
             f"the two {style} jaws are {gap:.4g} mm apart at θd (need >= {need:.3g} mm)"
             + ("" if chk.at_least(gap, need) else ": they would collide; choose other tips or a smaller part clearance"))]))
     early_fail = any(not r.ok for rs in reports.values() for r in rs) or any(not r.ok for r in gaps)
+    if fail_fast and not early_fail:
+        # the cheap 2D checks next: a candidate failing one is rejected before its meshes and slow checks
+        for (side, style), prof in built.profiles.items():
+            quick = chk.quick_checks(prof, inputs[side])
+            if not quick.ok:
+                reports[(side, style)].append(chk.CheckReport.of(
+                    dataclasses.replace(c, where={**(c.where or {}), "label": f"{side} jaw ({style})"})
+                    for c in quick.failed()))
+                early_fail = True
     if not (fail_fast and early_fail):
         for style in styles:
             for side in ("right", "left"):
