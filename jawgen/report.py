@@ -531,7 +531,8 @@ def _numbers_section(design, dd) -> str:
 
 #: checks whose value and limit are lengths (mm in checks.json); any other check is shown as it is
 _LENGTH_CHECKS = {"body_clearance", "material_penetration", "tip_penetration", "tip_access", "tip_touch",
-                  "teeth_reach", "nose_deviation", "table_gap", "wall_min", "tool_radius", "stroke"}
+                  "teeth_reach", "nose_deviation", "table_gap", "wall_min", "tool_radius", "stroke",
+                  "tooth_deflection"}
 
 
 def _check_unit(c) -> str:
@@ -542,7 +543,7 @@ def _check_unit(c) -> str:
         return "pieces"                                   # wall_min reports a piece count when it fails that way
     if name in _LENGTH_CHECKS:
         return "mm"
-    return {"volume": "mm³", "one_body": "bodies", "stl_roundtrip": "faces"}.get(name, "")
+    return {"volume": "mm³", "one_body": "bodies", "stl_roundtrip": "faces", "tooth_stress": "MPa"}.get(name, "")
 
 
 #: `where` keys of checks.json left out of the report (they repeat the jaw column or are internal)
@@ -613,7 +614,7 @@ def _alternatives_section(design, dd) -> str:
             "score (the smallest normalised margin), distinct in their four heights.</p>")
 
 
-def _jaw_table(profile, xs, scale, units) -> str:
+def _jaw_table(profile, xs, scale, units, strength=()) -> str:
     dec = {"mm": 2, "cm": 3, "in": 4, "m": 5}.get(units, 3)
     f = lambda v: f"{v / scale:.{dec}f}"
     mm = units != "mm"
@@ -644,11 +645,27 @@ def _jaw_table(profile, xs, scale, units) -> str:
                 + (["", ""] if mm else []))
     rows.append(["clearance", "", "", f"{f(profile.clearance)}: jaw to part away from the tips"]
                 + (["", ""] if mm else []))
+    if getattr(profile, "carried", ()):                   # teeth the sweep cuts off, carried by a web (issue 15)
+        face = "−Y" if profile.side == "right" else "+Y"
+        wx0, wz0, wx1, wz1 = profile.web.bounds
+        wa, wb = sorted((xs * wx0, xs * wx1))
+        rows.append([f"web on the {face} face", f"{f(wa)} … {f(wb)}", f"{f(wz0)} … {f(wz1)}",
+                     f"thickness {f(profile.web_thickness)} beyond the finger face (y = {face[0]}"
+                     f"{f(profile.width / 2)}); carries the teeth the part's sweep cuts off (DXF layer WEB)"]
+                    + ([f"{wa:.3f} … {wb:.3f}", f"{wz0:.3f} … {wz1:.3f}"] if mm else []))
+    for c in strength or ():
+        unit = "MPa" if c["name"] == "tooth_stress" else units
+        value, limit = (c["value"], c["limit"]) if unit == "MPa" else (c["value"] / scale, c["limit"] / scale)
+        where = c.get("where") or {}
+        rows.append([c["name"].replace("_", " "), "", "",
+                     f"tip {_NAME.get(where.get('tip'), where.get('tip'))} ({where.get('kind')}): {_fmt(value)} "
+                     f"{unit} (limit {_fmt(limit)}) under {_fmt(where.get('grip_force_n'))} N, "
+                     f"{where.get('material')}"] + (["", ""] if mm else []))
     heads = ["feature", f"x ({units})", f"z ({units})", "note"] + (["x (mm)", "z (mm)"] if mm else [])
     return _table(heads, rows)
 
 
-def _drawings_section(design, jaws) -> str:
+def _drawings_section(design, jaws, checks=None) -> str:
     if not jaws:
         return "<p>No jaw profiles were given (jaws not built): only the tip positions above apply.</p>"
     from . import plots
@@ -667,7 +684,11 @@ def _drawings_section(design, jaws) -> str:
         fig = plots.jaw_drawing_figure(prof, scale=sc, units=u, xsign=xs, open_dir=open_dir, title=title)
         out.append(f"<h3>{_e(title)}</h3>")
         out.append(_img(plots.figure_png(fig), f"dimensioned drawing: {title}"))
-        out.append(_jaw_table(prof, xs, sc, u))
+        label = f"{side} jaw ({st})"                    # the teeth's strength figures from checks.json
+        strength = [c for c in (checks.to_dict() if hasattr(checks, "to_dict") else checks or {}).get("checks", [])
+                    if c.get("name") in ("tooth_deflection", "tooth_stress")
+                    and (c.get("where") or {}).get("label") == label]
+        out.append(_jaw_table(prof, xs, sc, u, strength))
     out.append('<p class="caption">Profiles in the XZ plane, extruded along Y. Datum x = 0: where the jaw\'s first tip '
                "(A or A′) touches the part at θ = 0; z = 0: the table. Tip heights are the disc centres' heights above "
                "the table; the table also lists the mm values when the part's unit is not mm.</p>")
@@ -720,7 +741,7 @@ def report_html(design, checks=None, jaws=None, gif: bytes | None = None) -> str
                         '<p class="caption">The same motion as grasp.gif: the jaws close in (a symmetric parallel '
                         "gripper, the part at rest), the part turns from θ = 0 to θd, and is held.</p>")
         secs.append('<h2 id="design">Design numbers and margins</h2>' + _numbers_section(design, dd))
-        secs.append('<h2 id="jaws">Jaw drawings</h2>' + _drawings_section(design, jaws))
+        secs.append('<h2 id="jaws">Jaw drawings</h2>' + _drawings_section(design, jaws, checks))
         secs.append('<h2 id="checks">Checks</h2>' + _checks_section(design, checks))
         secs.append('<h2 id="alternatives">Ranked alternatives</h2>' + _alternatives_section(design, dd))
     elif gif is not None:
