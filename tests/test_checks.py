@@ -421,3 +421,54 @@ def test_mesh_stl_roundtrip_falls_back_on_other_bytes():
     data = stl_bytes(other)
     assert checks._mesh_stl_roundtrip(good, data) == checks.check_stl_roundtrip(data)
     assert not checks._mesh_stl_roundtrip(good, data).ok
+
+
+# ------------------------------------------------------------------------------------ tooth strength (issue 15)
+def _pocket_jaw():
+    """A jaw whose tooth B the sweep cuts off (it sits in a pocket): B is carried by the web."""
+    from shapely.geometry import Point as P, box as bx
+
+    from jawgen.cad.profiles import JawInputs, Tip, tips_profile
+
+    sweep = bx(-30, 0, 12, 25).difference(P(8, 15).buffer(1.0, quad_segs=64))
+    tips = (Tip("A", [13, 10], 1.0, [12, 10]), Tip("B", [8, 15], 1.0, [9, 15], touches_from=0.5))
+    inputs = JawInputs("right", tips, sweep, ((0.0, sweep), (0.5, sweep)), 0.5, 6.0, 20.0)
+    return tips_profile(inputs), inputs
+
+
+def test_web_tooth_is_a_cantilever_of_its_island_section():
+    import dataclasses as dc
+
+    from jawgen.cad.profiles import tooth_disc
+
+    prof, inputs = _pocket_jaw()
+    b = prof.teeth[1]
+    island = tooth_disc(b)                                   # only the disc, a regular 64-gon of circumradius 1
+    prof = dc.replace(prof, carried=(island,))
+    beam = {x["tip"]: x for x in checks.tooth_beams(prof, inputs)}["B"]
+    e, _ = inputs.spec.elastic
+    n = 64
+    inertia = n * math.sin(2 * math.pi / n) * (2 + math.cos(2 * math.pi / n)) / 24  # its I (π / 4 as n → ∞)
+    arm, force = prof.width / 2, inputs.spec.grip_force
+    assert beam["kind"] == "web"
+    assert beam["deflection"] == pytest.approx(force * arm ** 3 / (3 * e * inertia), rel=1e-9)
+    assert beam["stress"] == pytest.approx(force * arm * 1.0 / inertia, rel=1e-9)   # a vertex on the force line
+    # aluminium is three times as soft: the deflection triples, the stress stays
+    alu = dc.replace(inputs, gripper=dc.replace(inputs.spec, material="aluminium-6061-t6"))
+    beam_al = {x["tip"]: x for x in checks.tooth_beams(prof, alu)}["B"]
+    assert beam_al["deflection"] == pytest.approx(beam["deflection"] * 210 / 69, rel=1e-9)
+    assert beam_al["stress"] == pytest.approx(beam["stress"], rel=1e-9)
+
+
+def test_strength_checks_fail_for_a_weak_material_and_name_it():
+    import dataclasses as dc
+
+    prof, inputs = _pocket_jaw()
+    ok = {c.name: c for c in checks.check_tooth_strength(prof, inputs)}
+    assert ok["tooth_deflection"].limit == pytest.approx(0.1 * inputs.spec.clearance)
+    soft = dc.replace(inputs, gripper=dc.replace(inputs.spec, material="custom", youngs_modulus=0.5,
+                                                 yield_strength=0.1))
+    bad = {c.name: c for c in checks.check_tooth_strength(prof, soft)}
+    assert not bad["tooth_deflection"].ok and not bad["tooth_stress"].ok
+    assert "custom" in bad["tooth_stress"].message and bad["tooth_stress"].limit == 0.1
+    assert bad["tooth_deflection"].value > ok["tooth_deflection"].value

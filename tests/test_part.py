@@ -133,3 +133,26 @@ def test_cli_bad_input_exit_2_names_field(tmp_path, cli, name):
 def test_cli_missing_file(cli, tmp_path):
     r = cli("analyze", tmp_path / "nope.toml")
     assert r.returncode == 2 and "no part file" in r.stderr
+
+
+# ------------------------------------------------------------------------------- [gripper] material (issue 15)
+def test_gripper_material_names_and_custom_values():
+    from jawgen.part import Gripper
+
+    assert Gripper().elastic == (210e3, 355.0)                              # steel, MPa
+    assert Gripper.from_dict({"material": "Aluminum-6061-T6"}, 1.0).elastic == (69e3, 276.0)
+    own = Gripper.from_dict({"material": "custom", "youngs_modulus": 110, "yield_strength": 800}, 1.0)
+    assert own.elastic == (110e3, 800.0)
+    assert Gripper.from_dict({"yield_strength": 500}, 1.0).elastic == (210e3, 500.0)  # overrides steel's yield
+
+
+@pytest.mark.parametrize("table, field", [
+    ({"material": "wood"}, "gripper.material"), ({"material": 3}, "gripper.material"),
+    ({"material": "custom", "youngs_modulus": 100}, "gripper.yield_strength"),
+    ({"youngs_modulus": -1}, "gripper.youngs_modulus"), ({"yield_strength": "hard"}, "gripper.yield_strength")])
+def test_gripper_material_errors_name_the_field(table, field):
+    from jawgen.part import Gripper
+
+    with pytest.raises(PartError) as err:
+        Gripper.from_dict(table, 1.0)
+    assert err.value.field == field
