@@ -55,6 +55,17 @@ def test_cut_off_teeth_are_carried_by_a_web_and_jawgen_check_passes(tmp_path):
     for prof in carried:              # the web joins each carried island to the body
         assert prof.web.intersects(prof.polygon) and all(prof.web.intersects(c) for c in prof.carried)
     assert check_folder(tmp_path / "out")["ok"]
+    # the DXF: the islands are cut from the same plate (PROFILE), the web is its own layer, dimensioned
+    import ezdxf
+
+    webbed = 0
+    for path in sorted((tmp_path / "out").glob("jaw_*.dxf")):
+        msp = ezdxf.readfile(path).modelspace()
+        kinds = [(e.dxftype(), e.dxf.layer) for e in msp]
+        if ("LWPOLYLINE", "WEB") in kinds:
+            webbed += 1
+            assert kinds.count(("DIMENSION", "WEB")) == 2 and kinds.count(("LWPOLYLINE", "PROFILE")) >= 2
+    assert webbed == len(carried)
 
 
 @pytest.mark.slow

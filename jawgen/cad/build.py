@@ -198,7 +198,7 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d",
         base = f"jaw_{out_side}_{style}"
         export.write_stl(folder / f"{base}.stl", solid)
         export.write_3mf(folder / f"{base}.3mf", {base: solid})
-        export.write_dxf(folder / f"{base}.dxf", prof)
+        export.write_dxf(folder / f"{base}.dxf", prof, layers=export.jaw_layers(prof))  # WEB when it has one
         built.files += [f"{base}.stl", f"{base}.3mf", f"{base}.dxf"]
     style = styles[-1]
     if not mirrored:  # (a mirrored part's assembly would need mirrored inputs too; the jaw files suffice there)
@@ -234,9 +234,13 @@ def convex_pieces(folder: Path, *, keep: dict | None = None, mirrored: bool = Fa
         rings = [r for r in rings if len(r) >= 3]
         if not rings:
             raise ValueError(f"{path.name} has no PROFILE polyline")
-        # the outer boundary is the largest ring, the others are holes in it
+        # the outer boundary is the largest ring, the rings inside it are its holes, the others separate pieces
+        # (teeth the sweep cuts off, carried by the web beside the slab)
         rings.sort(key=lambda r: -shapely.Polygon(r).area)
-        body = shapely.Polygon(rings[0], rings[1:]).buffer(0)
+        outer = shapely.Polygon(rings[0])
+        inside = [r for r in rings[1:] if outer.contains(shapely.Point(r[0]))]
+        apart = [shapely.Polygon(r) for r in rings[1:] if not outer.contains(shapely.Point(r[0]))]
+        body = shapely.union_all([shapely.Polygon(rings[0], inside).buffer(0), *(p.buffer(0) for p in apart)])
         if mirrored:
             body = shapely.transform(body, lambda xy: xy * np.array([-1.0, 1.0]))
         if keep is not None:

@@ -23,7 +23,7 @@ import numpy as np
 from shapely.geometry.polygon import orient
 
 from ..reproducible import source_date
-from .profiles import segment_bulges
+from .profiles import segment_bulges, tip_arcs
 
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 
@@ -191,6 +191,44 @@ def draw_profile(msp, profile, layer: str) -> None:
     for interior in polygon.interiors:
         msp.add_lwpolyline(np.asarray(interior.coords)[:-1].tolist(), format="xy", close=True,
                            dxfattribs={"layer": layer})
+    for island in getattr(profile, "carried", ()):  # teeth the sweep cuts off: cut from the same plate
+        island = orient(island, 1.0)
+        ring = np.asarray(island.exterior.coords)[:-1].tolist()
+        bulges = segment_bulges(island, tip_arcs(island, profile.teeth)).tolist()
+        msp.add_lwpolyline([(x, z, 0.0, 0.0, b) for (x, z), b in zip(ring, bulges)], format="xyseb", close=True,
+                           dxfattribs={"layer": layer})
+
+
+def draw_web(msp, profile, layer: str) -> None:
+    """The web that carries the teeth the part's sweep cuts off (issue 15; `JawProfile.web`), as closed
+    LWPOLYLINEs (its outline, a plate beside the finger), with its extents dimensioned (DXF linear dimensions,
+    mm) and a note of its thickness and face."""
+    web = getattr(profile, "web", None)
+    if web is None:
+        return
+    for piece in getattr(web, "geoms", [web]):
+        msp.add_lwpolyline(np.asarray(orient(piece, 1.0).exterior.coords)[:-1].tolist(), format="xy", close=True,
+                           dxfattribs={"layer": layer})
+    x0, z0, x1, z1 = (float(v) for v in web.bounds)
+    gap = 2.0 + 0.05 * max(x1 - x0, z1 - z0)
+    msp.add_linear_dim(base=(x0, z0 - gap), p1=(x0, z0), p2=(x1, z0), dimstyle="EZDXF",
+                       dxfattribs={"layer": layer}).render()
+    msp.add_linear_dim(base=(x1 + gap, z0), p1=(x1, z0), p2=(x1, z1), angle=90, dimstyle="EZDXF",
+                       dxfattribs={"layer": layer}).render()
+    face = "-Y" if profile.side == "right" else "+Y"
+    msp.add_text(f"WEB {profile.web_thickness:.3f} mm thick on the {face} face (from y = {face[0]}"
+                 f"{profile.width / 2:.3f} mm), carries the teeth inside its outline",
+                 height=max(0.5, 0.03 * (x1 - x0)), dxfattribs={"layer": layer}).set_placement((x0, z1 + gap))
+
+
+#: the layer of a jaw whose teeth the sweep cuts off (JawProfile.web): `jaw_layers` adds it to JAW_LAYERS
+WEB_LAYER = DxfLayer("WEB", 4, "web beside the finger that carries cut-off teeth (3D feature)", draw_web,
+                     needs=("styles", "dimstyles"))
+
+
+def jaw_layers(profile) -> tuple:
+    """The DXF layers of a jaw: JAW_LAYERS, and WEB_LAYER when its profile has a web."""
+    return JAW_LAYERS + (WEB_LAYER,) if getattr(profile, "web", None) is not None else JAW_LAYERS
 
 
 def draw_holes(msp, profile, layer: str) -> None:
