@@ -155,7 +155,8 @@ def test_dxf_bytes_do_not_depend_on_the_clock(jaws, monkeypatch):
 
     monkeypatch.setattr(ezdxf.document, "datetime", Later)
     assert export.dxf_bytes(prof) == first
-    assert b"2031" not in first and export.dxf_bytes(prof).count(b"2031") == 0
+    # the mocked clock's date, as ezdxf would write it (b"2031" alone also matches coordinates such as 11.2031...)
+    assert b"2031-05" not in first and export.dxf_bytes(prof).count(b"2031-05") == 0
     assert ezdxf.options.write_fixed_meta_data_for_testing is False  # the global option is restored
     header = _header(first)
     fixed = repr(juliandate(dt.datetime(2000, 1, 1)))  # reproducible.FIXED_EPOCH
