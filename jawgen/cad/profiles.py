@@ -384,7 +384,7 @@ def grasp_pose(inputs: JawInputs) -> tuple:
 
 def effective_teeth(inputs: JawInputs, spec: GripperSpec | None = None) -> tuple:
     """The tips as machined: a point tip (radius 0) becomes a nose (`grasp.search.nose_radius`: the tool radius, at
-    least 0.55 wall_min) tangent to the part at
+    least 0.75 wall_min) tangent to the part at
     theta_d, centred at contact + nose radius * n (n the part's outward normal at the contact). Others unchanged.
     """
     spec = spec or inputs.spec

@@ -34,10 +34,12 @@ JAW_GAP = 1.0
 
 def nose_radius(grip) -> float:
     """Radius (mm) of the nose a jaw carries for a point tip (radius 0, the paper's ideal contact, which the
-    mechanics keep): the smallest a tool can cut with a core under the minimum-wall erosion (a disc of radius
-    wall_min / 2 erodes to nothing), max(tool_radius, 0.55 wall_min).  grip: any object with tool_radius and
-    wall_min (mm)."""
-    return max(float(grip.tool_radius), 0.55 * float(grip.wall_min))
+    mechanics keep): max(tool_radius, 0.75 wall_min), a tooth a tool cuts whose neck (1.5 wall_min wide) keeps the
+    minimum wall up to it where the air cuts its sides (a nose of radius wall_min / 2 erodes to nothing under the
+    wall check; one of 0.55 wall_min still hung on necks thinner than the wall on 5 of 50 bench parts), and that
+    strays from the point-tip path less than the clearance (the lever's 1 mm nose overlapped its point-tip poses
+    by 0.31 mm, its 0.75 mm nose by less).  grip: any object with tool_radius and wall_min (mm)."""
+    return max(float(grip.tool_radius), 0.75 * float(grip.wall_min))
 
 
 def machined_radius(grip) -> float:
