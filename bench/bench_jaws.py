@@ -1,20 +1,22 @@
 """Benchmark (jawgen issue 15): do tip designs become jaws that pass every check, over random convex parts?
 
-A seeded generator of random convex parts (`random_parts`: tests/strategies.py's random convex polygons (Valtr),
-4-10 vertices, 10-100 mm, a random resting edge and COM, thickness 3-15 mm, mu_table 0.1-0.5, mu_tip 0.05-0.3, ε 0.5-3 % of the size, target 5-55° and below 0.8 of the first landing
-or θn); the first N that have a tip design with the default radius are kept,
-each run with four tip radii: the default (1 mm), 2.5 mm, 5 mm and 0 (the paper's point tips).  Each (part, radius)
-is written as a part file, loaded with `jawgen.load_part` (a load-time refusal is counted as such), then run as
-`jawgen design FILE --no-report` does (`pipeline.run`: search, robustness, jaws of both styles, every check).
+A seeded generator of random convex parts (`random_parts`): tests/strategies.py's random convex polygons
+(Valtr), 4-10 vertices, 10-100 mm, a random resting edge and COM, thickness 3-15 mm, mu_table 0.1-0.5,
+mu_tip 0.05-0.3, ε 0.5-3 % of the size, target 5-55° and below 0.8 of the first landing or θn; the first N
+candidates that have a tip design with the default radius are kept (about a third do). Each part runs with
+four tip radii: the default (1 mm), 2.5 mm, 5 mm and 0 (the paper's point tips). Each (part, radius) is
+written as a part file, loaded with `jawgen.load_part` (a load-time refusal counts as such), then run as
+`jawgen design FILE --no-report` does (`pipeline.run`: search, robustness, jaws of both styles, every
+check).
 
-Prints, per tip radius: parts refused at load, parts without a feasible tip design, parts whose jaws pass every
-check, and the table of failures by check (a part counts once per failed check name, on the checks.json of the run);
-then the pass rate over parts with a feasible tip design (goal: >= 95 % for 1, 2.5 and 5 mm; for radius 0 every part
-passes or every part is refused at load), and the time of a part with a design against the paper's lever's time in
-the same run (median; goal <= 2, issue 15 item 6).
+Prints, per tip radius: parts refused at load, parts without a feasible tip design, parts whose jaws pass
+every check, and the failures by check (a part counts once per failed check name, on the checks.json of its
+run); the pass rate over parts with a feasible tip design (goal: >= 95 % for 1, 2.5 and 5 mm; for radius 0
+every part passes or every part is refused at load); and the median time of a part with a design against the
+paper's lever's time in the same run (after a warm-up run; goal <= 2, issue 15 item 6).
 
-Run: `python bench/bench_jaws.py` (50 parts x 4 radii, ~15-30 min on a shared machine), `--parts 8 --radii 1` for a
-quick look.  The last printed line is one JSON object.
+Run: `python bench/bench_jaws.py` (50 parts x 4 radii, ~30-40 min on the shared 2-core machine), `--parts 8
+--radii default` for a quick look. The last printed line is one JSON object.
 """
 from __future__ import annotations
 

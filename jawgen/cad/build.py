@@ -146,7 +146,8 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d",
             "jaw_gap", chk.at_least(gap, need), gap, need, {"label": f"both jaws ({style})", "angle_deg": float(
                 np.degrees(traj.theta_d))},
             f"the two {style} jaws are {gap:.4g} mm apart at θd (need >= {need:.3g} mm)"
-            + ("" if chk.at_least(gap, need) else ": they would collide; choose other tips or a smaller part clearance"))]))
+            + ("" if chk.at_least(gap, need) else
+               ": they would collide; choose other tips or a smaller part clearance"))]))
     early_fail = any(not r.ok for rs in reports.values() for r in rs) or any(not r.ok for r in gaps)
     if fail_fast and not early_fail:
         # the cheap 2D checks next: a candidate failing one is rejected before its meshes and slow checks
