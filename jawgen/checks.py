@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
+import shapely.ops
 from shapely.geometry import Point, Polygon, box
 
 from jawgen.cad.profiles import (
@@ -555,6 +556,16 @@ def _chord_width(material, point, axis) -> float:
     return max(widths, default=0.0)
 
 
+def _neck_width(material, point, axis) -> float:
+    """`_chord_width` at point, or where the straight axis leaves a bent neck (the point in the air), at the
+    material's point nearest to it."""
+    width = _chord_width(material, point, axis)
+    if width > 0:
+        return width
+    near, _ = shapely.ops.nearest_points(material, Point(*point))
+    return _chord_width(material, np.array([near.x, near.y]), axis)
+
+
 def tooth_beams(profile: JawProfile, inputs: JawInputs) -> list:
     """Beam model of each tooth under the grip force F (N, `[gripper] grip_force`, all of it on the one tooth,
     along its contact normal into the jaw): [{tip, kind, deflection (mm), stress (MPa), length (mm), section}].
@@ -601,7 +612,7 @@ def tooth_beams(profile: JawProfile, inputs: JawInputs) -> list:
         f_a = force * abs(float(f_dir @ axis))
         reach = min(a, float(np.hypot(*(np.asarray(tooth.centre) - root))))  # sections up to the tooth centre
         s = np.linspace(0.0, reach, _NECK_SECTIONS)
-        h = np.array([_chord_width(profile.polygon, root + si * axis, axis) for si in s])
+        h = np.array([_neck_width(profile.polygon, root + si * axis, axis) for si in s])
         h = np.maximum(h, 1e-6)
         inertia = width * h ** 3 / 12
         stress = float(np.max(6 * f_t * (a - s) / (width * h ** 2) + f_a / (width * h)))
