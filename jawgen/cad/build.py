@@ -171,6 +171,8 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d",
                     mesh, op = sweep3d.planar_mesh(design.part), _opening(design)
                     sw = sweep3d.sweep3d(mesh, traj, side, SWEEP_TOL, opening=op)
                     solid = sweep3d.swept3d_jaw(prof, sw, inputs[side], "swept")
+                    if prof.carried:  # teeth the sweep cuts off: their islands and the web, as in 2D
+                        solid = solids.with_web(solid, prof)
                     extra = [sweep3d.check_clearance_3d(
                         solid, mesh, traj, side, np.linspace(0, traj.theta_d, 61), inputs[side].spec.clearance,
                         teeth=prof.teeth, spec=inputs[side].spec, opening=op, label=f"{side} jaw (swept, 3d)")]

@@ -298,7 +298,7 @@ def jaw_solid(profile: JawProfile, inputs: JawInputs):
     if solid is None:
         solid = _boolean_solid(profile, simplify=not profile.carried)
     if profile.carried:
-        solid = _with_web(solid, profile)
+        solid = with_web(solid, profile)
     return solid
 
 
@@ -313,7 +313,7 @@ def web_y_range(profile: JawProfile) -> tuple:
     return (-face - p, -face) if profile.side == "right" else (face, face + p)
 
 
-def _with_web(solid, profile: JawProfile):
+def with_web(solid, profile: JawProfile):
     """The jaw solid plus its carried teeth's islands (extruded over the finger width) and the web beside the slab
     that joins them to the body (issue 15, item 1), by manifold3d booleans, simplified by SIMPLIFY_TOL."""
     for island in profile.carried:
