@@ -240,6 +240,7 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
     access_fail = []
     traj_fail = []
     low_tips = []
+    low_noses = 0                  # point-tip designs whose contacts sit too low for the jaws' noses
     closure_fail = 0
     push_fail = []
     pushes = {}                                        # first-tip height -> pushing.PushSide (fixed drives)
@@ -307,7 +308,10 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
         topple_margin = margin_pt if r == 0 else min(margin_pt, _disc_margin(g, thetas, dA, ap_centre, r, theta_d,
                                                                                frame=frame))
         st = toppling.evaluate(g, thetas, dA, ap_centre, tip_radius=r, frame=frame)
-        found = _designs(fx, traj, st, topple_margin, v, L)
+        found = _designs(fx, traj, st, topple_margin, v, L,
+                         min_contact_z=grip.table_gap + 2 * nose_radius(grip) if r == 0 else None)
+        if r == 0 and not found and fx.pairs:
+            low_noses += 1
         designs.extend(found)
         for t in found:
             found_scores[_key(t)] = max(t.score, found_scores.get(_key(t), -np.inf))
@@ -346,6 +350,11 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
         reasons.append(f"contact: some feasible tip heights (e.g. {low_tips[0]:.4g} {part.units}) put a tip's disc "
                        f"below the table gap ({(grip.table_gap + r) / part.scale:.4g} {part.units} for the centre); "
                        f"use a smaller tip_radius or table_gap")
+    if low_noses and not designs:
+        reasons.append(f"contact: point tips (tip_radius = 0) are machined as noses of radius "
+                       f"{nose_radius(grip) / part.scale:.4g} {part.units}, and every design found touches the part "
+                       f"lower than {(grip.table_gap + 2 * nose_radius(grip)) / part.scale:.4g} {part.units}, where a "
+                       f"nose would dip below the table gap; use disc tips (tip_radius > 0) or a smaller table_gap")
     if traj_fail:
         reasons.append(f"contact: {traj_fail[0]} (between the analysis samples); the band of toppling heights is too "
                        f"narrow there: try a smaller target angle")
@@ -519,8 +528,10 @@ def _fixturing(part, traj, opening, tol, per_side, L, cache=None, min_score=None
     return _Fixturing(cA, cAp, cB, cBp, iB, iBp, q, accB, accBp, L)
 
 
-def _designs(fx: _Fixturing, traj, st, topple_margin, verdict, L) -> list:
-    """The up to 5 best-scored designs of one (dA, dA') (score: the module docstring)."""
+def _designs(fx: _Fixturing, traj, st, topple_margin, verdict, L, min_contact_z=None) -> list:
+    """The up to 5 best-scored designs of one (dA, dA') (score: the module docstring).  min_contact_z (mm): for
+    point tips, designs with a contact lower than this are skipped (table_gap + 2 nose radii: the nose tangent at
+    the contact then stays above the table gap whatever the contact normal)."""
     r = traj.tip_radius
     cA, cAp, cB, cBp, iB, iBp, q = fx.cA, fx.cAp, fx.cB, fx.cBp, fx.iB, fx.iBp, fx.q
     A_centre = np.array([traj.a_x["right"], traj.d_A])
@@ -547,6 +558,8 @@ def _designs(fx: _Fixturing, traj, st, topple_margin, verdict, L) -> list:
             "B_prime": {"point": cBp.contact_rel[bp], "normal": cBp.normal[bp], "edge": int(cBp.edge[bp]),
                         "vertex": int(cBp.vertex[bp])},
         }
+        if min_contact_z is not None and min(float(c["point"][1]) for c in contacts.values()) < min_contact_z:
+            continue
         margins = {"toppling": topple_margin, "rolling": vm.get("rolling"), "jamming": vm.get("jamming"),
                    "closing": vm.get("closing"), "accessibility": float(min(fx.accB[i, 0], fx.accBp[0, j])),
                    "early_touch_clearance": float(min(clrB[i, 0], clrBp[0, j])),
