@@ -1,11 +1,15 @@
 """Every public command through the CLI, as a user runs it (subprocesses): analyze, plot-graph, design, check,
 verify, poses; exit codes and output contracts (DESIGN.md)."""
+import importlib.util
 import json
+import re
+
+import numpy as np
 
 import pytest
 
 import jawgen
-from conftest import run_cli
+from conftest import PARTS as ROOT_PARTS, run_cli
 
 
 def test_version_and_help():
@@ -54,6 +58,12 @@ def test_design_writes_contract_files(lever_out):
                 assert f"jaw_{side}_{style}.{ext}" in names
     assert {"design.json", "checks.json", "assembly.glb"} <= names
     d = json.loads((out / "design.json").read_text())
+    # the shop's files: a drawing per jaw (also with --no-report), STEP with the [cad] extra
+    for side in ("right", "left"):
+        for style in ("tips", "swept"):
+            assert f"drawing_{side}_{style}.pdf" in names and f"drawing_{side}_{style}.pdf" in d["files"]
+            if importlib.util.find_spec("OCP") is not None:
+                assert f"jaw_{side}_{style}.step" in names
     assert d["feasible"] is True and d["units"] == "cm"
     assert set(d["tips"]) == {"d_A", "d_A_prime", "d_B", "d_B_prime", "x_AB", "x_A_prime_B_prime"}
     for key in ("contacts", "contact_edges", "margins", "alternatives", "reasons"):
@@ -73,49 +83,116 @@ def test_design_json_only_stdout(tmp_path):
 
 def test_check_command(lever_out):
     out, _ = lever_out
+    doc = json.loads((out / "design.json").read_text())
+    assert set(doc["sha256"]) == {p.name for p in out.iterdir()} - {"design.json"}   # every other file
     r = run_cli("check", out, "--json")
     assert r.returncode == 0, r.stderr
     res = json.loads(r.stdout)
-    assert res["ok"] and any(c["name"] == "file_matches_design" for c in res["checks"])
+    names = {c["name"] for c in res["checks"]}
+    assert res["ok"] and {"file_hash", "file_mesh", "body_clearance_3d", "file_contact"} <= names
+    r = run_cli("check", out, "--rebuild", "--json")
+    assert r.returncode == 0 and any(c["name"] == "file_matches_design" for c in json.loads(r.stdout)["checks"])
 
 
-def test_check_command_catches_a_tampered_file(lever_out, tmp_path):
+def _tampered(out, tmp_path, change):
     import shutil
 
-    out, _ = lever_out
     bad = tmp_path / "bad"
     shutil.copytree(out, bad)
+    change(bad)
+    return run_cli("check", bad)
+
+
+def test_check_names_a_moved_stl_with_the_distance(lever_out, tmp_path):
+    """Issue 16.1: a jaw STL moved 0.2 mm along x passed `jawgen check` (only volumes were compared)."""
     import trimesh
 
-    m = trimesh.load(bad / "jaw_right_tips.stl", force="mesh")
-    m.apply_scale(1.01)
-    m.export(bad / "jaw_right_tips.stl")
-    r = run_cli("check", bad)
-    assert r.returncode == 1 and "file_matches_design" in r.stdout
+    def move(bad):
+        m = trimesh.load(bad / "jaw_right_tips.stl", force="mesh")
+        m.apply_translation([0.2, 0.0, 0.0])
+        m.export(bad / "jaw_right_tips.stl")
+    r = _tampered(lever_out[0], tmp_path, move)
+    assert r.returncode == 1
+    line = next(ln for ln in r.stdout.splitlines() if "jaw_right_tips.stl: moved/changed geometry" in ln)
+    assert re.search(r"largest distance 0\.2(000)? mm", line), line
+    assert "file_contact" in r.stdout                          # the tips are no longer where the design puts them
+
+
+def test_check_names_a_deleted_dxf_and_a_truncated_3mf(lever_out, tmp_path):
+    """Issue 16.1: a deleted DXF and a 3MF cut to half its bytes passed `jawgen check`."""
+    def damage(bad):
+        (bad / "jaw_left_tips.dxf").unlink()
+        data = (bad / "jaw_left_swept.3mf").read_bytes()
+        (bad / "jaw_left_swept.3mf").write_bytes(data[:len(data) // 2])
+    r = _tampered(lever_out[0], tmp_path, damage)
+    assert r.returncode == 1
+    assert "jaw_left_tips.dxf: missing" in r.stdout
+    assert "jaw_left_swept.3mf: unreadable" in r.stdout
+    assert r.stdout.count("FAILED") == 2                      # nothing else is blamed
+
+
+@pytest.mark.slow
+def test_check_names_an_edited_dxf_and_an_open_stl(lever_out, tmp_path):
+    import ezdxf
+    import trimesh
+
+    def edit(bad):
+        doc = ezdxf.readfile(bad / "jaw_right_swept.dxf")
+        for e in doc.modelspace().query("LWPOLYLINE"):
+            e.translate(0.0, 0.5, 0.0)                          # 0.5 mm along the jaw's z
+        doc.saveas(bad / "jaw_right_swept.dxf")
+        m = trimesh.load(bad / "jaw_left_tips.stl", force="mesh")
+        m.update_faces(np.arange(len(m.faces)) != 0)            # one triangle gone: an open edge
+        m.export(bad / "jaw_left_tips.stl")
+    r = _tampered(lever_out[0], tmp_path, edit)
+    assert r.returncode == 1
+    assert re.search(r"jaw_right_swept\.dxf: moved/changed geometry: largest distance 0\.5\d* mm", r.stdout)
+    assert "jaw_left_tips.stl: not watertight" in r.stdout
+
+
+@pytest.mark.slow
+def test_check_catches_a_scaled_stl(lever_out, tmp_path):
+    import trimesh
+
+    def scale(bad):
+        m = trimesh.load(bad / "jaw_right_tips.stl", force="mesh")
+        m.apply_scale(1.01)
+        m.export(bad / "jaw_right_tips.stl")
+    r = _tampered(lever_out[0], tmp_path, scale)
+    assert r.returncode == 1 and "jaw_right_tips.stl: moved/changed geometry" in r.stdout
     assert "written by" not in r.stdout                        # same version: no hint
 
 
-def test_check_names_the_version_that_wrote_an_old_folder(lever_out, tmp_path):
-    """design.json records the jawgen version; a folder from another version whose jaws differ gets a hint."""
-    import shutil
-
+@pytest.mark.slow
+def test_check_names_a_folder_without_hashes(lever_out, tmp_path):
+    """A folder written before the hashes were recorded fails, named as such; --rebuild checks it the old way,
+    and names the version that wrote it when the rebuilt jaws differ."""
     import trimesh
 
     out, _ = lever_out
     assert json.loads((out / "design.json").read_text())["jawgen_version"] == jawgen.__version__
-    old = tmp_path / "old"
-    shutil.copytree(out, old)
-    doc = json.loads((old / "design.json").read_text())
-    del doc["jawgen_version"]                                  # as folders written before it was recorded
-    (old / "design.json").write_text(json.dumps(doc))
-    m = trimesh.load(old / "jaw_right_swept.stl", force="mesh")
-    m.apply_scale(1.01)                                        # a jaw of another shape
-    m.export(old / "jaw_right_swept.stl")
-    r = run_cli("check", old)
+
+    def make_old(old):
+        doc = json.loads((old / "design.json").read_text())
+        del doc["jawgen_version"], doc["sha256"]                # as folders written before they were recorded
+        (old / "design.json").write_text(json.dumps(doc))
+    r = _tampered(out, tmp_path / "a", make_old)
+    assert r.returncode == 1 and "recorded no file hashes" in r.stdout and "check --rebuild" in r.stdout
+    r = run_cli("check", tmp_path / "a" / "bad", "--rebuild")
+    assert r.returncode == 0, r.stdout
+
+    def make_old_changed(old):
+        make_old(old)
+        m = trimesh.load(old / "jaw_right_swept.stl", force="mesh")
+        m.apply_scale(1.01)                                    # a jaw of another shape
+        m.export(old / "jaw_right_swept.stl")
+    _tampered(out, tmp_path / "b", make_old_changed)
+    r = run_cli("check", tmp_path / "b" / "bad", "--rebuild")
     assert r.returncode == 1
     assert "written by an older jawgen" in r.stdout and "re-run `jawgen design`" in r.stdout
 
 
+@pytest.mark.slow
 def test_verify_command(lever_out):
     pytest.importorskip("mujoco")
     out, _ = lever_out
@@ -148,6 +225,7 @@ def test_usage_error_exit_2():
     assert r.returncode == 2 and "error" in r.stderr
 
 
+@pytest.mark.slow
 def test_mesh_part_end_to_end_with_3d_sweep(tmp_path):
     out = tmp_path / "boss"
     r = run_cli("design", "parts/boss-lever.toml", "-o", out, "--no-report", "--sweep", "3d", "--no-robustness")
@@ -156,3 +234,175 @@ def test_mesh_part_end_to_end_with_3d_sweep(tmp_path):
     assert checks["ok"]
     c3 = [c for c in checks["checks"] if c["name"] == "body_clearance_3d"]
     assert len(c3) == 2 and all(c["ok"] for c in c3)
+
+
+@pytest.mark.slow
+def test_quiet_prints_the_one_line_result_and_a_mirrored_part_gets_its_assembly(tmp_path):
+    """Issue 16.4: `-q` printed nothing; a clockwise target (solved mirrored) got no assembly.glb; the assembly held
+    one jaw style only."""
+    import trimesh
+
+    out = tmp_path / "w"
+    r = run_cli("design", "parts/wedge-rightward.toml", "-o", out, "--no-report", "--no-robustness", "-q")
+    assert r.returncode == 0, r.stderr
+    assert len(r.stdout.splitlines()) == 1 and r.stdout.startswith("wedge-rightward: design found — dA = ")
+    scene = trimesh.load(out / "assembly.glb")
+    assert set(scene.graph.nodes_geometry) == {f"jaw_{side}_{style}" for side in ("right", "left")
+                                               for style in ("tips", "swept")} | {"part_theta0", "part_thetad"}
+    # the mirrored assembly holds the file's jaws: each node has the volume of the jaw file of its name
+    for name in ("jaw_left_tips", "jaw_right_swept"):
+        stl = trimesh.load(out / f"{name}.stl", force="mesh")
+        assert scene.geometry[name].volume == pytest.approx(stl.volume, rel=1e-6)
+        assert scene.geometry[name].is_watertight
+    assert "assembly.glb" in json.loads((out / "design.json").read_text())["sha256"]
+
+
+@pytest.mark.slow
+def test_stroke_failures_name_their_jaw_and_style(tmp_path):
+    """Issue 16.4: a stroke too short gave four identical failure lines."""
+    part = tmp_path / "short-stroke.toml"
+    part.write_text((ROOT_PARTS / "triangle.toml").read_text() + "\n[gripper]\nstroke = 5\n")
+    r = run_cli("design", part, "-o", tmp_path / "o", "--no-report", "--no-robustness")
+    assert r.returncode == 1
+    lines = [ln for ln in r.stderr.splitlines() if "stroke" in ln]
+    assert len(lines) == 4 and len(set(lines)) == 4, lines
+    for side in ("right", "left"):
+        for style in ("tips", "swept"):
+            assert any(f"({side} jaw ({style}))" in ln for ln in lines), lines
+
+
+@pytest.mark.parametrize("argv", [("analyze", "parts/triangle.toml", "--json"),
+                                  ("poses", "parts/boss-lever.toml", "--json"),
+                                  ("design", "parts/triangle.toml", "--json", "--no-report", "--jaws", "none",
+                                   "--no-robustness", "-o", "{tmp}/o")])
+def test_a_closed_pipe_ends_quietly(argv, tmp_path):
+    """Issue 16.4: `... --json | head -1` ended in "internal error: BrokenPipeError"; now exit 0, nothing said."""
+    import os
+    import subprocess
+    import sys
+
+    read_end, write_end = os.pipe()
+    os.close(read_end)                                         # the reader is gone before the first byte
+    try:
+        p = subprocess.run([sys.executable, "-m", "jawgen", *[a.format(tmp=tmp_path) for a in argv]],
+                           stdout=write_end, stderr=subprocess.PIPE, text=True, cwd=ROOT_PARTS.parent, timeout=300)
+    finally:
+        os.close(write_end)
+    assert p.returncode in (0, 141), p.stderr
+    assert "Error" not in p.stderr and "internal error" not in p.stderr, p.stderr
+
+
+def test_verify_without_mujoco_writes_the_design_and_exits_2(tmp_path):
+    """Issue 16.4: `design --verify` without MuJoCo exited 3 ("internal error") and wrote nothing."""
+    import os
+    import subprocess
+    import sys
+
+    fake = tmp_path / "no_mujoco" / "mujoco"
+    fake.mkdir(parents=True)
+    (fake / "__init__.py").write_text("raise ImportError('No module named mujoco (test stand-in)')\n")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(fake.parent), str(ROOT_PARTS.parent)])}
+    out = tmp_path / "o"
+    p = subprocess.run([sys.executable, "-m", "jawgen", "design", "parts/triangle.toml", "-o", str(out), "--verify",
+                        "--no-report", "--jaws", "none", "--no-robustness"], capture_output=True, text=True,
+                       cwd=ROOT_PARTS.parent, env=env, timeout=300)
+    assert p.returncode == 2, p.stdout + p.stderr
+    assert "pip install -e '.[sim]'" in p.stderr and "internal error" not in p.stderr
+    assert json.loads((out / "design.json").read_text())["feasible"] is True
+    assert not (out / "verify.json").exists()
+
+
+def test_install_command_outside_a_source_tree(tmp_path):
+    from jawgen.sim import install_command
+
+    assert install_command() == "pip install -e '.[sim]'"              # this checkout is a source tree
+    (tmp_path / "site-packages" / "jawgen").mkdir(parents=True)
+    assert install_command(package_dir=tmp_path / "site-packages" / "jawgen") == "pip install 'jawgen[sim]'"
+
+
+def test_design_pins_heights_and_picks_an_alternative(tmp_path):
+    """Issue 16.3: reasons say "raise A", so the CLI sets heights: --d-A, --d-A-prime, --alternative K."""
+    base = ("design", "parts/triangle.toml", "--no-report", "--jaws", "none", "--no-robustness", "--json")
+    best = json.loads(run_cli(*base, "-o", tmp_path / "a").stdout)
+    alt = best["alternatives"][1]
+    r = run_cli(*base, "-o", tmp_path / "b", "--alternative", "2")
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["tips"] == alt["tips"]
+    r = run_cli(*base, "-o", tmp_path / "c", "--d-A", "5", "--d-A-prime", "1.5")
+    doc = json.loads(r.stdout)
+    assert r.returncode == 1 and not doc["feasible"]
+    assert any("with dA = 5 mm and dA' = 1.5 mm" in x and "raise A" in x for x in doc["reasons"]), doc["reasons"]
+    r = run_cli(*base, "-o", tmp_path / "d", "--d-A", "39.5")
+    assert r.returncode == 0 and json.loads(r.stdout)["tips"]["d_A"] == 39.5
+    r = run_cli(*base, "-o", tmp_path / "e", "--alternative", "99")
+    assert r.returncode == 2 and "alternative: 99 is not one of the" in r.stderr
+
+
+def test_target_edge_beyond_theta_n_names_the_edges_that_land(tmp_path):
+    """Issue 16.3: `target_edge = 2` said only that it lands beyond θn; now which edges land on the way, and where."""
+    text = (ROOT_PARTS / "videotape-lever.toml").read_text()
+    part = tmp_path / "lever-e2.toml"
+    part.write_text(re.sub(r"(?m)^target_angle = .*$", "target_edge = 2", text))
+    r = run_cli("analyze", part)
+    assert r.returncode == 2
+    assert "the edges that land on the way are e6 at 37.05°, e5 at 126.87°" in r.stderr, r.stderr
+
+
+def test_design_reports_dropped_outline_points(tmp_path):
+    """Issue 16.4: points the hull drops were reported by `analyze` only; now by design, design.json, report.html."""
+    text = (ROOT_PARTS / "triangle.toml").read_text()
+    part = tmp_path / "notched.toml"
+    part.write_text(text.replace("outline = [[0, 0], [30, 0], [18, 40]]",
+                                 "outline = [[0, 0], [15, 0], [30, 0], [18, 40], [16, 20]]"))
+    out = tmp_path / "o"
+    r = run_cli("design", part, "-o", out, "--jaws", "none", "--no-robustness")
+    assert r.returncode == 0, r.stderr
+    assert "note: 2 outline point(s) inside the convex hull or collinear were dropped" in r.stdout
+    assert json.loads((out / "design.json").read_text())["dropped_points"] == 2
+    assert 'id="dropped"' in (out / "report.html").read_text() and "2 outline point(s)" in (out / "report.html").read_text()
+
+
+@pytest.mark.parametrize("argv", [("analyze", "parts/triangle.toml"), ("-q", "analyze", "parts/triangle.toml"),
+                                  ("design", "parts/triangle.toml", "--jaws", "none", "--no-report",
+                                   "--no-robustness", "-o", "{tmp}/o")])
+def test_quiet_prints_one_line(argv, tmp_path):
+    """Issue 16.4: `-q` printed nothing at all; its help says "print only errors and the result"."""
+    r = run_cli(*[a.format(tmp=tmp_path) for a in argv], *(() if "-q" in argv else ("-q",)))
+    assert r.returncode == 0, r.stderr
+    assert len(r.stdout.splitlines()) == 1 and r.stdout.startswith("triangle: "), r.stdout
+
+
+class _Stream:
+    def __init__(self, tty):
+        self.tty, self.text = tty, ""
+
+    def isatty(self):
+        return self.tty
+
+    def write(self, s):
+        self.text += s
+
+    def flush(self):
+        pass
+
+
+def test_design_progress_bar_waits_then_draws_in_place_on_a_terminal_and_by_tenths_in_a_log():
+    from jawgen.cli_design import progress_bar
+
+    quiet = _Stream(tty=True)
+    bar = progress_bar(quiet, delay=60.0)
+    for k in range(1, 11):
+        bar(k, 10, "right jaw: 3D clearance")
+    assert quiet.text == ""  # a run shorter than the delay draws nothing
+    tty = _Stream(tty=True)
+    bar = progress_bar(tty, delay=0.0)
+    for k in range(1, 101):
+        bar(k, 100, "left jaw: 3D clearance")
+    assert tty.text.count("\r") == 100 and tty.text.endswith("\n") and tty.text.count("\n") == 1
+    assert "[########################] 100/100" in tty.text and "left jaw: 3D clearance" in tty.text
+    log = _Stream(tty=False)
+    bar = progress_bar(log, delay=0.0)
+    for k in range(1, 101):
+        bar(k, 100, "right jaw: 3D sweep")
+    lines = log.text.splitlines()
+    assert "\r" not in log.text and 10 <= len(lines) <= 12 and lines[-1].startswith("[" + "#" * 24 + "] 100/100")
