@@ -11,10 +11,21 @@ import json
 import sys
 from pathlib import Path
 
-from . import __version__
+from .environment import version_report
 from .part import PartError, load_part
 
 EXIT_OK, EXIT_NO_DESIGN, EXIT_BAD_INPUT = 0, 1, 2
+
+
+class _VersionAction(argparse.Action):
+    """--version: jawgen's and its libraries' versions, Python and the platform (for bug reports)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, help=None):
+        super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(version_report())
+        parser.exit()
 
 
 class _Parser(argparse.ArgumentParser):
@@ -101,7 +112,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="jawgen", description="Design gripper jaws that re-orient a part while they grasp it.",
                 parents=[top],
                 epilog="Exit codes: 0 ok, 1 no design / failed check (reasons printed), 2 bad input.")
-    p.add_argument("--version", action="version", version=f"jawgen {__version__}")
+    p.add_argument("--version", action=_VersionAction,
+                   help="print the versions of jawgen, its libraries, Python and the platform")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
     a = sub.add_parser("analyze", parents=[common], help="constrained toppling analysis of a part",
@@ -153,7 +165,7 @@ def main(argv=None) -> int:
         if args.verbose >= 2:
             raise
         print(f"jawgen: internal error: {type(exc).__name__}: {exc} (run with -vv for the traceback; please "
-              f"report it)", file=sys.stderr)
+              f"report it with the output of `jawgen --version`)", file=sys.stderr)
         return 3
 
 

@@ -81,7 +81,7 @@ def register(sub, common):
 
 def _register_more(sub, common):
     """Further commands; each registers only if its module is present."""
-    for name in ("check", "verify", "poses", "batch"):
+    for name in ("check", "verify", "poses", "batch", "parts"):
         try:
             mod = __import__(f"jawgen.cli_{name}", fromlist=["register"])
         except ImportError:

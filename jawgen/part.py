@@ -13,6 +13,7 @@ Errors are `PartError`, a `ValueError` that names the offending field and says h
 """
 from __future__ import annotations
 
+import difflib
 import math
 from dataclasses import dataclass, field, fields
 from functools import cached_property
@@ -20,7 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["PartError", "Gripper", "Part", "Geometry", "load_part", "part_from_dict", "UNITS_MM"]
+__all__ = ["PartError", "Gripper", "Part", "Geometry", "load_part", "part_from_dict", "UNITS_MM", "shipped_parts",
+           "part_file"]
 
 #: millimetres per unit of each accepted unit name.
 UNITS_MM = {"mm": 1.0, "cm": 10.0, "in": 25.4, "m": 1000.0}
@@ -452,9 +454,7 @@ def load_part(path) -> Part:
         import tomllib
     except ImportError:  # Python < 3.11
         import tomli as tomllib
-    path = Path(path)
-    if not path.is_file():
-        raise PartError("file", f"no part file at {path}; check the path")
+    path = part_file(path)
     try:
         raw = path.read_bytes()
         data = tomllib.loads(raw.decode("utf-8-sig"))          # a BOM (Windows editors) is fine
@@ -463,3 +463,29 @@ def load_part(path) -> Part:
     except tomllib.TOMLDecodeError as exc:
         raise PartError("file", f"{path} is not valid TOML: {exc}")
     return part_from_dict(data, name=path.stem, base=path.parent, source=str(path))
+
+
+def shipped_parts() -> dict[str, Path]:
+    """{name: part file} of the parts shipped with jawgen, by name: jawgen/shipped_parts/ in an installed wheel
+    (pyproject maps it to parts/), the top-level parts/ folder in a checkout."""
+    here = Path(__file__).resolve().parent
+    for folder in (here / "shipped_parts", here.parent / "parts"):
+        files = sorted(folder.glob("*.toml"), key=lambda f: f.stem)
+        if files:
+            return {f.stem: f for f in files}
+    return {}
+
+
+def part_file(path) -> Path:
+    """The part file `path` names: the file itself if it exists, else the shipped part of that name
+    (`videotape-lever` or `videotape-lever.toml`).  Raises PartError naming the closest shipped parts."""
+    path = Path(path)
+    if path.is_file():
+        return path
+    shipped = shipped_parts()
+    name = path.name[:-5] if path.name.endswith(".toml") else path.name
+    if path.parent == Path(".") and name in shipped:
+        return shipped[name]
+    close = difflib.get_close_matches(name, shipped, n=3, cutoff=0.0)
+    hint = f"; closest shipped parts: {', '.join(close)} (`jawgen parts` lists them)" if close else ""
+    raise PartError("file", f"no part file at {path}, and no shipped part of that name; check the path{hint}")
