@@ -32,6 +32,13 @@ def _import_every_jawgen_module() -> None:
 _import_every_jawgen_module()
 
 
+def pytest_report_header(config):
+    """The libraries' versions at the top of every run (CI runs the suite under the newest and the lowest)."""
+    from jawgen.environment import library_versions
+
+    return "jawgen on " + ", ".join(f"{k} {v or '-'}" for k, v in library_versions().items())
+
+
 @pytest.fixture(scope="session")
 def lever():
     import jawgen

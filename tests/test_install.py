@@ -97,3 +97,36 @@ def test_the_wheel_holds_every_module_and_every_shipped_part(tmp_path):
     shipped = {"jawgen/shipped_parts/" + p.relative_to(PARTS).as_posix()
                for p in PARTS.rglob("*") if p.is_file() and p.suffix in (".toml", ".stl")}
     assert len(shipped) >= 12 and shipped - names == set()
+
+
+def _requirements():
+    """{name: (lower, upper)} of every bounded requirement in pyproject.toml (runtime and extras)."""
+    import re
+    import tomllib
+
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    reqs = project["dependencies"] + [r for extra in project["optional-dependencies"].values() for r in extra]
+    bounds = {}
+    for req in reqs:
+        m = re.fullmatch(r"([A-Za-z0-9_.-]+)(?:\[[^]]*\])?>=([0-9.]+),<([0-9.]+)", req.split(";")[0].strip())
+        if m:
+            bounds[m.group(1).lower()] = (m.group(2), m.group(3))
+        else:
+            assert "python_version" in req, f"{req}: every dependency needs a lower and an upper bound"
+    return bounds
+
+
+def _release(version: str) -> tuple:
+    """"1.24" -> (1, 24, 0)."""
+    parts = [int(x) for x in version.split(".")]
+    return tuple(parts + [0] * (3 - len(parts)))
+
+
+def test_every_lower_bound_is_what_ci_installs_as_lowest():
+    """The dependency policy (README): each lower bound is pinned in ci/constraints-lowest.txt, which CI tests."""
+    pins = dict(ln.split("==") for ln in (ROOT / "ci/constraints-lowest.txt").read_text().split() if "==" in ln)
+    pins = {k.lower(): v for k, v in pins.items()}
+    for name, (lower, upper) in _requirements().items():
+        assert name in pins, f"{name} has no pin in ci/constraints-lowest.txt"
+        assert _release(pins[name]) == _release(lower), f"{name}: pyproject says >={lower}, CI tests {pins[name]}"
+        assert _release(lower) < _release(upper)
