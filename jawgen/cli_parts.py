@@ -17,7 +17,7 @@ except ImportError:  # Python < 3.11
 
 
 def _summary(path: Path) -> tuple[str, str, str]:
-    """(units, kind "outline" or "mesh", the file's first comment line) of a part file, without building it."""
+    """(units, kind "outline" or "mesh", the file's first comment line) of a part file, not built."""
     text = path.read_text(encoding="utf-8")
     data = tomllib.loads(text)
     first = next((ln.lstrip("# ").strip() for ln in text.splitlines() if ln.startswith("#")), "")
@@ -43,8 +43,8 @@ def cmd_parts_list(args) -> int:
     for name, path in parts.items():
         units, kind, about = _summary(path)
         print(f"{name:<{width}}  {units:<2}  {kind:<7}  {about if len(about) <= 80 else about[:79] + '…'}")
-    print(f"\n{len(parts)} shipped parts in {next(iter(parts.values())).parent}; `jawgen design NAME` designs one, "
-          f"`jawgen parts copy NAME [DIR]` copies one out to edit", file=sys.stderr)
+    print(f"\n{len(parts)} shipped parts in {next(iter(parts.values())).parent}; `jawgen design NAME` designs "
+          f"one, `jawgen parts copy NAME [DIR]` copies one out to edit", file=sys.stderr)
     return 0
 
 
@@ -53,13 +53,14 @@ def cmd_parts_copy(args) -> int:
     name = args.name[:-5] if args.name.endswith(".toml") else args.name
     if name not in shipped:
         part_file(name)  # raises PartError naming the closest shipped parts
-        raise PartError("name", f"{args.name} is a file, not a shipped part; `jawgen parts` lists the shipped ones")
+        raise PartError("name", f"{args.name} is a file, not a shipped part; `jawgen parts` lists those")
     src = shipped[name]
     dest = Path(args.dir)
     files = [Path(src.name)] + _companions(src)
     clash = [str(dest / f) for f in files if (dest / f).exists()]
     if clash:
-        raise PartError("output", f"{', '.join(clash)} already exist(s); choose another folder or remove them first")
+        raise PartError("output", f"{', '.join(clash)} already exist(s); choose another folder or remove "
+                                  f"them first")
     if dest.exists() and not dest.is_dir():
         raise PartError("output", f"{dest} is not a folder; choose a folder to copy the part into")
     try:
@@ -68,19 +69,21 @@ def cmd_parts_copy(args) -> int:
             shutil.copyfile(src.parent / f, dest / f)
     except OSError as exc:
         raise PartError("output", f"cannot write into {dest}: {exc.strerror or exc}; choose another folder")
-    print(f"copied {', '.join(str(dest / f) for f in files)}; edit it, then `jawgen design {dest / src.name}`")
+    copied = ", ".join(str(dest / f) for f in files)
+    print(f"copied {copied}; edit it, then `jawgen design {dest / src.name}`")
     return 0
 
 
 def register(sub, common):
     p = sub.add_parser("parts", parents=[common], help="list the shipped parts, or copy one out to edit",
-                       description="The parts shipped with jawgen. Any command that takes a part file also takes "
-                                   "a shipped part's name (e.g. `jawgen design videotape-lever`).")
+                       description="The parts shipped with jawgen. Any command that takes a part file also "
+                                   "takes a shipped part's name (e.g. `jawgen design videotape-lever`).")
     p.set_defaults(func=cmd_parts_list)
     ps = p.add_subparsers(dest="parts_command", metavar="ACTION")
     ps.add_parser("list", parents=[common], help="list the shipped parts (the default)").set_defaults(
         func=cmd_parts_list)
-    c = ps.add_parser("copy", parents=[common], help="copy a shipped part (and its mesh) into a folder to edit")
+    c = ps.add_parser("copy", parents=[common],
+                      help="copy a shipped part (and its mesh) into a folder to edit")
     c.add_argument("name", help="shipped part name, e.g. videotape-lever")
     c.add_argument("dir", nargs="?", default=".", help="folder to copy into (default: the current folder)")
     c.set_defaults(func=cmd_parts_copy)

@@ -1,5 +1,5 @@
-"""What jawgen runs on: its version, the libraries' versions, Python and the platform (`jawgen --version`), so that a
-bug report carries them."""
+"""What jawgen runs on: its version, the libraries' versions, Python and the platform (`jawgen --version`),
+so that a bug report carries them."""
 from __future__ import annotations
 
 import platform
@@ -10,8 +10,8 @@ from . import __version__
 from .part import shipped_parts
 
 #: the distributions jawgen imports (pyproject.toml), the optional ones last.
-LIBRARIES = ("numpy", "scipy", "shapely", "trimesh", "manifold3d", "ezdxf", "matplotlib", "networkx", "mujoco",
-             "dask")
+LIBRARIES = ("numpy", "scipy", "shapely", "trimesh", "manifold3d", "ezdxf", "matplotlib", "networkx",
+             "mujoco", "dask")
 
 
 def library_versions() -> dict[str, str | None]:

@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["PartError", "Gripper", "Part", "Geometry", "load_part", "part_from_dict", "UNITS_MM", "shipped_parts",
-           "part_file"]
+__all__ = ["PartError", "Gripper", "Part", "Geometry", "load_part", "part_from_dict", "UNITS_MM",
+           "shipped_parts", "part_file"]
 
 #: millimetres per unit of each accepted unit name.
 UNITS_MM = {"mm": 1.0, "cm": 10.0, "in": 25.4, "m": 1000.0}
@@ -449,7 +449,8 @@ def _mesh_fields(data: dict, base: Path | None) -> dict:
 
 
 def load_part(path) -> Part:
-    """Read and validate a part file (TOML).  Raises PartError naming the field on bad input."""
+    """Read and validate a part file (TOML), or a shipped part by name (`part_file`).  Raises PartError naming
+    the field on bad input."""
     try:
         import tomllib
     except ImportError:  # Python < 3.11
@@ -466,8 +467,8 @@ def load_part(path) -> Part:
 
 
 def shipped_parts() -> dict[str, Path]:
-    """{name: part file} of the parts shipped with jawgen, by name: jawgen/shipped_parts/ in an installed wheel
-    (pyproject maps it to parts/), the top-level parts/ folder in a checkout."""
+    """{name: part file} of the parts shipped with jawgen, by name: jawgen/shipped_parts/ in an installed
+    wheel (pyproject maps it to parts/), the top-level parts/ folder in a checkout."""
     here = Path(__file__).resolve().parent
     for folder in (here / "shipped_parts", here.parent / "parts"):
         files = sorted(folder.glob("*.toml"), key=lambda f: f.stem)

@@ -1,6 +1,6 @@
 """The shipped parts against their golden dump (tests/golden.py): the same designs, check verdicts and jaw
-volumes under every library version CI installs (manifold3d 3.5 and 4.x among them).  Regenerate the dump after
-an intended change with `python -m tests.golden --update`."""
+volumes under every library version CI installs (manifold3d 3.5 and 4.x among them).  Regenerate the dump
+after an intended change with `python -m tests.golden --update`."""
 import copy
 
 import pytest
@@ -11,7 +11,7 @@ GOLDEN = golden.load_golden()
 
 
 def test_every_shipped_part_has_a_golden_record():
-    assert sorted(GOLDEN) == golden.shipped_names(), "run `python -m tests.golden --update` and review the diff"
+    assert sorted(GOLDEN) == golden.shipped_names(), "run `python -m tests.golden --update`, review the diff"
 
 
 @pytest.mark.parametrize("name", golden.shipped_names())

@@ -1,5 +1,6 @@
-"""What an installed jawgen carries (issue 14): the shipped parts by name (`jawgen parts`, `jawgen design NAME`),
-`jawgen --version` with the libraries' versions, and a wheel that holds every module and every shipped part."""
+"""What an installed jawgen carries (issue 14): the shipped parts by name (`jawgen parts`, `jawgen design
+NAME`), `jawgen --version` with the libraries' versions, a wheel that holds every module and shipped part, and
+the dependency policy (pyproject's lower bounds are what CI installs as lowest)."""
 import subprocess
 import sys
 import zipfile
@@ -56,7 +57,7 @@ def test_a_shipped_part_by_name_from_any_folder(tmp_path):
 
 
 def test_a_file_wins_over_a_shipped_name(tmp_path):
-    (tmp_path / "triangle").write_text("units = 'mm'\n")              # a file of that name: it is what is read
+    (tmp_path / "triangle").write_text("units = 'mm'\n")      # a file of that name: it is what is read
     r = run_cli("analyze", "triangle", cwd=tmp_path)
     assert r.returncode == 2 and "missing required field" in r.stderr
 
@@ -64,7 +65,8 @@ def test_a_file_wins_over_a_shipped_name(tmp_path):
 def test_an_unknown_name_exits_2_naming_the_closest_parts(tmp_path):
     r = run_cli("design", "videotap-levr", cwd=tmp_path)
     assert r.returncode == 2
-    assert "no part file at videotap-levr" in r.stderr and "closest shipped parts: videotape-lever" in r.stderr
+    assert "no part file at videotap-levr" in r.stderr
+    assert "closest shipped parts: videotape-lever" in r.stderr
     with pytest.raises(Exception, match="closest shipped parts: triangle"):
         part_file(tmp_path / "triangel.toml")
 
@@ -73,7 +75,8 @@ def test_parts_copy_writes_the_part_and_its_mesh_then_refuses_to_overwrite(tmp_p
     r = run_cli("parts", "copy", "boss-lever", tmp_path / "mine")
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "mine" / "boss-lever.toml").read_bytes() == (PARTS / "boss-lever.toml").read_bytes()
-    assert (tmp_path / "mine/meshes/boss-lever.stl").read_bytes() == (PARTS / "meshes/boss-lever.stl").read_bytes()
+    mesh = "meshes/boss-lever.stl"
+    assert (tmp_path / "mine" / mesh).read_bytes() == (PARTS / mesh).read_bytes()
     again = run_cli("parts", "copy", "boss-lever", tmp_path / "mine")
     assert again.returncode == 2 and "already exist" in again.stderr
     r = run_cli("parts", "copy", "videotape-lever", cwd=tmp_path)                # default: the current folder
@@ -87,8 +90,8 @@ def test_parts_copy_writes_the_part_and_its_mesh_then_refuses_to_overwrite(tmp_p
 @pytest.mark.slow
 def test_the_wheel_holds_every_module_and_every_shipped_part(tmp_path):
     """`pip wheel .` (what a user installs) carries jawgen's modules and parts/ as jawgen/shipped_parts/."""
-    r = subprocess.run([sys.executable, "-m", "pip", "wheel", str(ROOT), "--no-deps", "-q", "-w", str(tmp_path)],
-                       capture_output=True, text=True, timeout=300)
+    pip = [sys.executable, "-m", "pip", "wheel", str(ROOT), "--no-deps", "-q", "-w", str(tmp_path)]
+    r = subprocess.run(pip, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     (wheel,) = tmp_path.glob("jawgen-*.whl")
     names = set(zipfile.ZipFile(wheel).namelist())
@@ -123,10 +126,11 @@ def _release(version: str) -> tuple:
 
 
 def test_every_lower_bound_is_what_ci_installs_as_lowest():
-    """The dependency policy (README): each lower bound is pinned in ci/constraints-lowest.txt, which CI tests."""
-    pins = dict(ln.split("==") for ln in (ROOT / "ci/constraints-lowest.txt").read_text().split() if "==" in ln)
+    """The dependency policy (README): each lower bound is pinned in ci/constraints-lowest.txt (CI's lowest)."""
+    text = (ROOT / "ci/constraints-lowest.txt").read_text()
+    pins = dict(ln.split("==") for ln in text.splitlines() if "==" in ln and not ln.startswith("#"))
     pins = {k.lower(): v for k, v in pins.items()}
     for name, (lower, upper) in _requirements().items():
         assert name in pins, f"{name} has no pin in ci/constraints-lowest.txt"
-        assert _release(pins[name]) == _release(lower), f"{name}: pyproject says >={lower}, CI tests {pins[name]}"
+        assert _release(pins[name]) == _release(lower), f"{name}: pyproject >={lower}, CI tests {pins[name]}"
         assert _release(lower) < _release(upper)
