@@ -13,6 +13,7 @@ from pathlib import Path
 
 from .environment import version_report
 from .part import PartError, load_part
+from .reproducible import source_date
 
 EXIT_OK, EXIT_NO_DESIGN, EXIT_BAD_INPUT = 0, 1, 2
 
@@ -36,8 +37,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _log(args, msg: str, level: int = 1):
-    """Progress and summaries on stderr (when --json) or stdout; -q silences level 1, -v shows level 2."""
-    verbosity = 1 + args.verbose - (2 if args.quiet else 0)
+    """Progress and summaries on stderr (when --json) or stdout; -q keeps level 0 (the result), -v adds 2."""
+    verbosity = 1 + args.verbose - (1 if args.quiet else 0)
     if level <= verbosity:
         print(msg, file=sys.stderr if getattr(args, "json", False) else sys.stdout)
 
@@ -59,7 +60,7 @@ def cmd_analyze(args) -> int:
     else:
         u = part.units
         _log(args, f"{part.name}: {len(part.geometry.vertices)} hull vertices ({u}), toppling "
-                   f"{d['direction']} to {d['target_angle_deg']:.2f}°")
+                   f"{d['direction']} to {d['target_angle_deg']:.2f}°", 0)
         if d["dropped_points"]:
             _log(args, f"  note: {d['dropped_points']} outline point(s) inside the convex hull or collinear were "
                        f"dropped")
@@ -67,6 +68,7 @@ def cmd_analyze(args) -> int:
         _log(args, f"  pivots: {piv}")
         _log(args, f"  stable at {', '.join(f'{a:.2f}°' for a in d['stable_angles_deg'])}; "
                    f"θt = {d['theta_t_deg']:.2f}°, θn = {d['theta_n_deg']:.2f}°")
+        _log(args, f"  jaw drive: {d['drive']} (the verdicts assume it; [gripper] drive)")
         for c in d["candidates"]:
             feas = ", ".join(f"[{lo:.4g}, {hi:.4g}]" for lo, hi in c["feasible_d_A"]) or "none"
             tag = " (requested)" if c["requested"] else ""
@@ -147,6 +149,16 @@ def _add_later_commands(sub, common):
     cli_design.register(sub, common)
 
 
+def _quiet_stdout():
+    """Point stdout at /dev/null so that the interpreter's final flush into a closed pipe raises nothing."""
+    import os
+
+    try:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    except (OSError, ValueError):  # stdout is not a real file (a test's capture): nothing will be flushed
+        pass
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -154,7 +166,13 @@ def main(argv=None) -> int:
         parser.print_help(sys.stderr)
         return EXIT_BAD_INPUT
     try:
-        return int(args.func(args))
+        source_date()  # a malformed SOURCE_DATE_EPOCH is bad input, refused before a library trips on it
+        code = int(args.func(args))
+        sys.stdout.flush()                       # a closed pipe shows here, not in the interpreter's exit
+        return code
+    except BrokenPipeError:  # the reader closed the pipe (`| head -1`): end quietly, as other Unix tools do
+        _quiet_stdout()
+        return EXIT_OK
     except PartError as exc:
         print(f"jawgen: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -80,6 +80,18 @@ def _points(value, name: str, dim: int = 2) -> np.ndarray:
     return np.asarray(rows, dtype=float).reshape(-1, dim)
 
 
+#: `[gripper] drive`: both jaws at one speed (most parallel grippers), the left or the right jaw still (a vise, a
+#: one-sided gripper), or any split of the closing speed (a gripper nobody knows); docs/mechanics.md §4
+DRIVES = ("symmetric", "left-fixed", "right-fixed", "any")
+
+
+def canonical_drive(drive: str, mirrored: bool) -> str:
+    """The drive in the canonical frame: a clockwise target is solved on the part mirrored in X, where the part
+    file's left jaw is the right one."""
+    swap = {"left-fixed": "right-fixed", "right-fixed": "left-fixed"}
+    return swap.get(drive, drive) if mirrored else drive
+
+
 @dataclass(frozen=True)
 class Gripper:
     """Gripper and machining parameters, in millimetres (angles in radians, force in newtons).
@@ -103,14 +115,17 @@ class Gripper:
     mount_base_thickness: float = 8.0
     angle_tol: float = math.radians(0.5)
     close_speed: float = 5.0
+    drive: str = "symmetric"
 
     def __post_init__(self):
+        if self.drive not in DRIVES:
+            raise PartError("gripper.drive", f"must be one of {', '.join(map(repr, DRIVES))}, got {self.drive!r}")
         # every field a finite number (stroke may be None); tool, wall, mount sizes and stroke strictly positive
         positive = ("tool_radius", "wall_min", "mount_bolt", "mount_cbore_dia", "mount_spacing",
                     "mount_base_thickness", "mount_cbore_depth", "stroke", "close_speed")
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name == "stroke" and value is None:
+            if (f.name == "stroke" and value is None) or f.name == "drive":
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
                 raise PartError(f"gripper.{f.name}", f"must be a number, got {value!r}")
@@ -144,6 +159,9 @@ class Gripper:
                 continue
             if key not in known or key == "angle_tol":
                 continue  # unknown keys are allowed (other tools add fields); they are ignored
+            if key == "drive":
+                values[key] = raw       # checked against DRIVES in __post_init__
+                continue
             if key == "stroke":
                 v = _number(raw, name, positive=True, allow_none=True)
             elif key in ("tip_radius", "clearance", "table_gap"):
@@ -180,6 +198,7 @@ class Geometry:
     mirrored: bool
     origin: np.ndarray
     scale: float
+    drive: str = "symmetric"        # `[gripper] drive` in this (canonical) frame: `canonical_drive`
 
     @property
     def n(self) -> int:
@@ -392,6 +411,7 @@ def canonical_geometry(part: Part) -> Geometry:
         epsilon=part.epsilon * scale, com_uncertainty=part.com_uncertainty * scale,
         target_angle=target, target_edge=None if target_edge is None else int(target_edge),
         mirrored=mirrored, origin=origin, scale=scale,
+        drive=canonical_drive(part.gripper.drive if isinstance(part.gripper, Gripper) else "symmetric", mirrored),
     )
     object.__setattr__(g, "dropped_points", int(dropped))
     return g
@@ -403,11 +423,13 @@ def canonical_geometry(part: Part) -> Geometry:
 _REQUIRED = ("units", "mu_table", "mu_tip")
 _KNOWN = {"name", "units", "thickness", "outline", "com", "mu_table", "mu_tip", "epsilon", "target_angle",
           "target_edge", "com_uncertainty", "gripper", "d_A_prime", "mesh", "density", "use_hull", "initial_pose",
-          "target_pose", "toppling_edge", "sweep", "description", "source"}
+          "target_pose", "toppling_edge", "sweep", "description", "source", "repair", "flatness"}
 
 
-def part_from_dict(data: dict, *, name: str = "part", base: Path | None = None, source: str | None = None) -> Part:
-    """Build a Part from a part-file table (see DESIGN.md).  Unknown fields are kept in `Part.extra`."""
+def part_from_dict(data: dict, *, name: str = "part", base: Path | None = None, source: str | None = None,
+                   confine_mesh: bool = True) -> Part:
+    """Build a Part from a part-file table (see DESIGN.md).  Unknown fields are kept in `Part.extra`.
+    confine_mesh: a `mesh` path must lie inside `base` (input that is not the user's own: a batch, a web form)."""
     if not isinstance(data, dict):
         raise PartError("file", "a part file must be a TOML table of fields")
     for key in _REQUIRED:
@@ -420,7 +442,7 @@ def part_from_dict(data: dict, *, name: str = "part", base: Path | None = None, 
     if not isinstance(units, str) or units not in UNITS_MM:
         raise PartError("units", f"unknown unit {units!r}; use one of {', '.join(UNITS_MM)}")
     if "mesh" in data:
-        from_mesh = _mesh_fields(data, base)
+        from_mesh = _mesh_fields(data, base, confine_mesh)
         outline, com, thickness = from_mesh["outline"], from_mesh["com"], from_mesh["thickness"]
         extra = {"mesh": from_mesh}
     else:
@@ -439,18 +461,20 @@ def part_from_dict(data: dict, *, name: str = "part", base: Path | None = None, 
     )
 
 
-def _mesh_fields(data: dict, base: Path | None) -> dict:
+def _mesh_fields(data: dict, base: Path | None, confine: bool = True) -> dict:
     """Reduce a mesh part to its planar problem (outline, com, thickness in the part's units)."""
     try:
         from . import mesh as meshmod
     except ImportError as exc:  # pragma: no cover - the module ships with jawgen
         raise PartError("mesh", f"mesh support is unavailable: {exc}")
-    return meshmod.part_fields(data, base)
+    return meshmod.part_fields(data, base, confine=confine)
 
 
-def load_part(path) -> Part:
+def load_part(path, *, confine_mesh: bool = False) -> Part:
     """Read and validate a part file (TOML), or a shipped part by name (`part_file`).  Raises PartError naming
-    the field on bad input."""
+    the field on bad input.
+    confine_mesh: refuse a `mesh` outside the part file's folder (off for the user's own files on the command
+    line; a batch turns it on)."""
     try:
         import tomllib
     except ImportError:  # Python < 3.11
@@ -463,7 +487,7 @@ def load_part(path) -> Part:
         raise PartError("file", f"{path} is not UTF-8 text; save the part file as UTF-8")
     except tomllib.TOMLDecodeError as exc:
         raise PartError("file", f"{path} is not valid TOML: {exc}")
-    return part_from_dict(data, name=path.stem, base=path.parent, source=str(path))
+    return part_from_dict(data, name=path.stem, base=path.parent, source=str(path), confine_mesh=confine_mesh)
 
 
 def shipped_parts() -> dict[str, Path]:

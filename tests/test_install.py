@@ -120,9 +120,11 @@ def _requirements():
 
 
 def _release(version: str) -> tuple:
-    """"1.24" -> (1, 24, 0)."""
+    """"1.24.0" -> (1, 24): the release numbers without trailing zeros."""
     parts = [int(x) for x in version.split(".")]
-    return tuple(parts + [0] * (3 - len(parts)))
+    while parts and parts[-1] == 0:
+        parts.pop()
+    return tuple(parts)
 
 
 def test_every_lower_bound_is_what_ci_installs_as_lowest():
