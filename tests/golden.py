@@ -5,6 +5,8 @@ For each part the dump holds
   * every check's ok flag, keyed by its index, name and label in checks.json;
   * the volume of every jaw file written (mm³, from the binary STL: float32 vertices summed in float64).
 Strings (messages, file names, the version) and file bytes are left out: other libraries' versions move those.
+STEP export is switched off for the dump: it is optional (OCP), tests/test_step.py covers it, and the dump must
+not depend on whether OCP is installed.
 
 The same dump under manifold3d 3.5 and 4.x (and under the lowest and the newest libraries CI installs)
 is the evidence that they give the same designs; tests/test_golden.py compares the current code against
@@ -28,6 +30,7 @@ import json
 import math
 import sys
 import tempfile
+from unittest import mock
 from pathlib import Path
 
 import numpy as np
@@ -74,7 +77,8 @@ def dump_part(name: str) -> dict:
     import jawgen
 
     part = jawgen.load_part(PARTS / f"{name}.toml")
-    with tempfile.TemporaryDirectory(prefix="jawgen-golden-") as tmp:
+    with tempfile.TemporaryDirectory(prefix="jawgen-golden-") as tmp, \
+            mock.patch("jawgen.cad.step.available", return_value=False):
         out = Path(tmp) / name
         res = jawgen.run(part, out, report=False)
         design = json.loads((out / "design.json").read_text(encoding="utf-8"))
