@@ -135,6 +135,8 @@ def _add_later_commands(sub, common):
     except ImportError:  # pragma: no cover
         return
     cli_design.register(sub, common)
+    from . import cli_serve
+    cli_serve.register(sub, common)
 
 
 def main(argv=None) -> int:
