@@ -117,16 +117,22 @@ class Jobs:
 # ---------------------------------------------------------------------------------------------------- helpers
 
 async def body(request: Request, limit: int) -> bytes:
-    """The request body, refused with 413 past `limit` bytes (checked while reading, not only the header)."""
+    """The request body, refused with 413 past `limit` bytes (counted while reading, not only from the header).
+    A body up to 4 x limit is read to its end and dropped first, so that the client, still sending, gets the 413
+    rather than a reset connection; a larger one is cut off."""
+    too_large = BadRequest(f"upload too large: the limit is {limit / MB:g} MB (--max-upload-mb)", 413)
     declared = request.headers.get("content-length")
-    if declared is not None and (not declared.isdigit() or int(declared) > limit):
-        raise BadRequest(f"upload too large: the limit is {limit / MB:g} MB (--max-upload-mb)", 413)
+    if declared is not None and (not declared.isdigit() or int(declared) > 4 * limit):
+        raise too_large
     chunks, size = [], 0
     async for chunk in request.stream():
         size += len(chunk)
-        if size > limit:
-            raise BadRequest(f"upload too large: the limit is {limit / MB:g} MB (--max-upload-mb)", 413)
-        chunks.append(chunk)
+        if size > 4 * limit:
+            break
+        if size <= limit:
+            chunks.append(chunk)
+    if size > limit:
+        raise too_large
     return b"".join(chunks)
 
 
@@ -141,11 +147,13 @@ async def json_body(request: Request, limit: int) -> dict:
 
 
 def spec_from(doc: dict, jobs: Jobs) -> J.JobSpec:
-    """The JobSpec of a request {"table", "mesh"?, "jaws"?, "report"?}; the table's own `mesh` is never used."""
+    """The JobSpec of a request {"table", "mesh"?, "jaws"?, "report"?}; a table naming a mesh path is refused."""
     table = doc.get("table")
     if not isinstance(table, dict) or not J.finite_json(table):
         raise BadRequest("`table` must be a part table (a JSON object of part-file fields)", field="file")
-    table = {k: v for k, v in table.items() if k != "mesh"}
+    if "mesh" in table:
+        raise BadRequest("mesh: a path from the page is never opened; upload the mesh file instead (POST /api/mesh) "
+                         "and pass the id it returns as `mesh`", field="mesh")
     mesh = doc.get("mesh") or ""
     suffix = ""
     if mesh:

@@ -114,7 +114,8 @@ def check_table(spec: JobSpec, input_dir: Path) -> dict:
 def mesh_poses(mesh_file: str, pictures_dir: str, units: str) -> dict:
     """Worker-process entry for an uploaded mesh: its stable pose groups (most probable first, as `jawgen poses`
     lists them), each with its neighbours one roll away, and one picture per group (`poses.draw_poses`).
-    Returns {"poses": [...]} or {"error": {"field", "message"}}."""
+    `neighbours` is the pose's own list (a target angle names the edge as its position there, as
+    `jawgen design --from-pose --to-pose --target-angle` does). Returns {"poses": [...]} or {"error": {"field", "message"}}."""
     from ..mesh import mesh_input, pose_groups
     from ..poses import CLUSTER_DEG, draw_poses, transitions
 
@@ -131,6 +132,7 @@ def mesh_poses(mesh_file: str, pictures_dir: str, units: str) -> dict:
     shown = {g["index"] for g in groups}
     return {"poses": [{"index": int(g["index"]), "probability": round(float(g["probability"]), 6),
                        "picture": f"pose_{g['index']}.png",
+                       "neighbours": [int(n) for n in source.poses[g["index"]].neighbours],
                        "targets": [int(t) for t in nbrs.get(g["index"], []) if t in shown] or
                        [int(t) for t in nbrs.get(g["index"], [])]} for g in groups]}
 

@@ -35,7 +35,6 @@ function setTable(table, note) {
     const v = table[k];
     $(`#f-${k}`).value = v === undefined ? "" : Array.isArray(v) ? v.join("-") : String(v);
   }
-  $("#f-target_angle").disabled = isMesh;
   const g = table.gripper || {};
   for (const k of GRIPPER) $(`[id="f-gripper.${k}"]`).value = g[k] === undefined ? "" : String(g[k]);
   $("#part-name").textContent = note || `part: ${table.name || "part"}`;
@@ -65,7 +64,13 @@ function buildTable() {
     if (v.trim() === "") delete t[k];
     else t[k] = k.startsWith("mu") ? friction(v) : number(v);
   }
-  if (S.mesh) { delete t.target_angle; t.initial_pose = S.rest; t.target_pose = S.target; }
+  if (S.mesh) {   // as `jawgen design MESH --from-pose I --to-pose J [--target-angle A]` builds the table
+    for (const k of ["target_pose", "toppling_edge", "target_edge"]) delete t[k];
+    t.initial_pose = S.rest;
+    const rest = S.poses.find((p) => p.index === S.rest);
+    if (t.target_angle === undefined) t.target_pose = S.target;
+    else t.toppling_edge = rest ? rest.neighbours.indexOf(S.target) : -1;
+  }
   const g = Object.assign({}, t.gripper || {});
   for (const k of GRIPPER) {
     const v = $(`[id="f-gripper.${k}"]`).value;
