@@ -238,7 +238,7 @@ def browser():
 @pytest.fixture
 def page(browser, server):
     base = server[0]
-    ctx = browser.new_context(accept_downloads=True, viewport={"width": 1200, "height": 900})
+    ctx = browser.new_context(accept_downloads=True, viewport={"width": 1400, "height": 1000})
     pg = ctx.new_page()
     pg.set_default_timeout(120_000)
     outside = []
@@ -247,6 +247,23 @@ def page(browser, server):
     yield pg
     ctx.close()
     assert not outside, f"the page requested outside the server: {outside}"
+
+
+def expect(locator):
+    from playwright.sync_api import expect as pw_expect
+
+    return pw_expect(locator)
+
+
+def wait_images(page, selector: str, timeout: float = 60) -> None:
+    """Wait until every image matching selector has loaded (the page's CSP forbids Playwright's eval waits)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        widths = page.eval_on_selector_all(selector, "els => els.map(e => e.naturalWidth)")
+        if widths and all(w > 0 for w in widths):
+            return
+        time.sleep(0.2)
+    pytest.fail(f"images {selector} did not load in {timeout} s")
 
 
 def _zip_design(download) -> dict:
@@ -264,7 +281,7 @@ def test_page_lever_design_3d_and_zip(server, page, tmp_path):
         page.goto(base + "/")
         page.select_option("#shipped", "videotape-lever")
         page.click("#load-shipped")
-        page.wait_for_function("document.querySelector('#f-mu_table').value === '0.176'")
+        expect(page.locator("#f-mu_table")).to_have_value("0.176")
         page.click("#run")
         page.wait_for_selector("#dA", timeout=240_000)
         assert page.inner_text("#dA") == "1.212"
@@ -274,7 +291,7 @@ def test_page_lever_design_3d_and_zip(server, page, tmp_path):
         page.wait_for_selector("#view[data-loaded='1'][data-style='swept']")
         meshes = page.get_attribute("#view", "data-meshes")
         assert meshes == "jaw_left,jaw_right,part_theta0,part_thetad"
-        page.wait_for_function("document.querySelector('#fig-graph').naturalWidth > 0")
+        wait_images(page, "#fig-graph")
         assert page.locator("#checks tr").count() > 3 and page.locator("#alternatives tr[data-alt]").count() > 1
         shot = os.environ.get("JAWGEN_SERVE_SCREENSHOT")            # docs/img/serve.png is taken this way
         if shot:
@@ -303,9 +320,8 @@ def test_page_drawn_triangle_com_outside(server, page):
     page.click("#draw-use")
     page.click("#run")
     msg = page.locator(".err[data-field=com]")
-    msg.wait_for()
-    page.wait_for_function("document.querySelector('.err[data-field=com]').textContent.length > 0")
-    assert "outside" in msg.inner_text() and msg.inner_text().startswith("com:")
+    expect(msg).to_contain_text("outside", timeout=60_000)
+    assert msg.inner_text().startswith("com:")
 
 
 @pytest.mark.slow
@@ -321,7 +337,7 @@ def test_page_mesh_poses_to_design(server, page, tmp_path):
         page.select_option("#f-units", "mm")
         page.set_input_files("#meshfile", str(stl))
         page.wait_for_selector(".pose[data-pose='4'] img")
-        page.wait_for_function("[...document.querySelectorAll('.pose img')].every(i => i.naturalWidth > 0)")
+        wait_images(page, ".pose img")
         assert "p = 0.017" in page.inner_text(".pose[data-pose='4']")
         page.click(".pose[data-pose='4']")
         page.click(".pose[data-pose='7']")
