@@ -342,6 +342,10 @@ def create_app(settings: Settings) -> Starlette:
             doc["field"] = exc.field
         return JSONResponse(doc, status_code=status)
 
+    async def internal_error(request, exc):   # a bug of ours: said plainly, no traceback to the client
+        print(f"jawgen serve: internal error on {request.url.path}: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return JSONResponse({"error": f"internal error: {type(exc).__name__} (please report it)"}, status_code=500)
+
     async def part_error(request, exc):
         return JSONResponse({"error": str(exc), "field": exc.field}, status_code=400)
 
@@ -366,7 +370,8 @@ def create_app(settings: Settings) -> Starlette:
         yield
         jobs.pool.shutdown(wait=False, cancel_futures=True)
 
-    app = Starlette(routes=routes, exception_handlers={HTTPException: http_error, PartError: part_error},
+    app = Starlette(routes=routes, exception_handlers={HTTPException: http_error, PartError: part_error,
+                                                         Exception: internal_error},
                     lifespan=lifespan)
     app.state.jobs = jobs
     return app

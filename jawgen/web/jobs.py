@@ -71,13 +71,19 @@ def load_job_part(spec: JobSpec, input_dir: Path):
 
 
 def prepare_input(spec: JobSpec, input_dir: Path, uploads: Path) -> None:
-    """Write the job's input folder: part.json (the table as the loader reads it) and a copy of the mesh."""
+    """Write the job's input folder once: a copy of the mesh, then part.json (the spec) by a rename, last, so a
+    folder with part.json is complete and a second request for the job never rewrites a file a worker reads."""
+    if (input_dir / "part.json").is_file():
+        return
     input_dir.mkdir(parents=True, exist_ok=True)
     if spec.mesh_hash:
-        shutil.copyfile(uploads / (spec.mesh_hash + spec.mesh_suffix), input_dir / ("mesh" + spec.mesh_suffix))
-    write_json(input_dir / "part.json", {"spec": {"table": spec.table, "mesh_hash": spec.mesh_hash,
-                                                  "mesh_suffix": spec.mesh_suffix, "jaws": spec.jaws,
-                                                  "report": spec.report}})
+        mesh = input_dir / ("mesh" + spec.mesh_suffix)
+        shutil.copyfile(uploads / (spec.mesh_hash + spec.mesh_suffix), mesh.with_suffix(".tmp"))
+        mesh.with_suffix(".tmp").replace(mesh)
+    tmp = input_dir / "part.json.tmp"
+    write_json(tmp, {"spec": {"table": spec.table, "mesh_hash": spec.mesh_hash, "mesh_suffix": spec.mesh_suffix,
+                              "jaws": spec.jaws, "report": spec.report}})
+    tmp.replace(input_dir / "part.json")
 
 
 def read_spec(input_dir: Path) -> JobSpec:

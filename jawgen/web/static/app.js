@@ -260,8 +260,8 @@ function showResults(doc) {
     TIPS.map(([, l]) => `<th>${l}</th>`).join("") + "<th>score</th></tr>" + alts.map((a, i) =>
       `<tr data-alt="${i}" class="${i === 0 ? "picked" : ""}"><td>${i === 0 ? "chosen" : i}</td>` +
       TIPS.map(([k]) => `<td class="num">${fmt(a.tips[k])}</td>`).join("") + `<td>${fmt(a.score)}</td></tr>`)
-      .join("") + '</table><p class="hint">click a row to see its numbers; its jaws are built by ' +
-      "<code>jawgen.design(part, d_A=…, d_A_prime=…)</code> pinned to its heights</p>" : "none";
+      .join("") + '</table><p class="hint">click a row to see its tip numbers above (the jaws and the ' +
+      "files are the chosen design's)</p>" : "none";
   $$("#alternatives tr[data-alt]").forEach((tr) => { tr.onclick = () => {
     $$("#alternatives tr").forEach((r) => r.classList.remove("picked")); tr.classList.add("picked");
     const a = alts[Number(tr.dataset.alt)];
