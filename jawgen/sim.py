@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Mapping
 
 import numpy as np
@@ -57,12 +58,21 @@ class MujocoNotInstalledError(ImportError):
 SIM_DRIVES = ("symmetric", "left-fixed", "right-fixed")
 
 
+def install_command(extra: str = "sim", package_dir=None) -> str:
+    """The pip command that installs jawgen's optional `extra` here: editable in a source tree (a pyproject.toml
+    beside the package folder `package_dir`, default this jawgen's), from the package index otherwise."""
+    package_dir = Path(package_dir) if package_dir is not None else Path(__file__).resolve().parent
+    source_tree = (package_dir.parent / "pyproject.toml").is_file()
+    return f"pip install -e '.[{extra}]'" if source_tree else f"pip install 'jawgen[{extra}]'"
+
+
 def _import_mujoco():
     try:
         import mujoco
     except ImportError as exc:  # the optional extra is missing
         raise MujocoNotInstalledError(
-            "jawgen.sim needs the MuJoCo physics engine: install jawgen[sim] (pip install 'jawgen[sim]')"
+            f"jawgen.sim needs the MuJoCo physics engine (the jawgen[sim] extra): install it with "
+            f"{install_command()}"
         ) from exc
     return mujoco
 

@@ -78,16 +78,21 @@ class Built:
     profiles: dict = field(default_factory=dict)
     inputs: dict = field(default_factory=dict)
     solids: dict = field(default_factory=dict)
+    bands: dict = field(default_factory=dict)   # {(side, style): [(y0, y1, material)]} of jaws cut from a 3D sweep
+    notes: list = field(default_factory=list)   # things a user should know that are no failure (STEP skipped)
 
 
-def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d", fail_fast: bool = False) -> Built:
+def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d", fail_fast: bool = False,
+                    progress=None) -> Built:
     """Build the jaws of `design` in each style, check them, and write them into `folder` if every check passes.
 
     The profiles come first, then the jaw-to-jaw gap (2D only), then the solids and every jaw's checks.  With
     fail_fast, a profile that cannot be built or a failed jaw gap ends the build there (checks.json then holds the
-    checks made so far): the pipeline tries its ranked alternatives that way and rebuilds in full for its report."""
+    checks made so far): the pipeline tries its ranked alternatives that way and rebuilds in full for its report.
+    progress: optional `progress(done, total, label)`, called as the 3D-sweep jaws (sweep="3d") are built and
+    checked (units: a sweep, a jaw, a pose of the 3D clearance check)."""
     from .. import checks as chk
-    from . import export, profiles, solids
+    from . import export, profiles, solids, step
 
     folder = Path(folder)
     inputs = jaw_inputs(design)
@@ -119,6 +124,10 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d",
             f"the two {style} jaws are {gap:.4g} mm apart at θd (need >= {need:.3g} mm)"
             + ("" if gap >= need else ": they would collide; choose other tips or a smaller part clearance"))]))
     early_fail = any(not r.ok for rs in reports.values() for r in rs) or any(not r.ok for r in gaps)
+    n3d = sum(sweep == "3d" and style == "swept" and (side, style) in built.profiles
+              for style in styles for side in ("right", "left"))
+    step3d = _Steps(progress, n3d * (2 + _POSES_3D + 2 * _CORRIDOR_3D))
+    prisms3d = None                                       # the prism cover of the mesh: one for both 3D jaws
     if not (fail_fast and early_fail):
         for style in styles:
             for side in ("right", "left"):
@@ -130,11 +139,18 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d",
                     from . import sweep3d
 
                     mesh, op = sweep3d.planar_mesh(design.part), _opening(design)
-                    sw = sweep3d.sweep3d(mesh, traj, side, SWEEP_TOL, opening=op)
-                    solid = sweep3d.swept3d_jaw(prof, sw, inputs[side], "swept")
+                    if prisms3d is None:
+                        prisms3d = sweep3d.mesh_prisms(*sweep3d.canonical_mesh(mesh, traj.geometry))
+                    sw = sweep3d.sweep3d(mesh, traj, side, SWEEP_TOL, opening=op, pieces=prisms3d)
+                    step3d(f"{side} jaw: 3D sweep")
+                    bands = built.bands[(side, style)] = []
+                    solid = sweep3d.swept3d_jaw(prof, sw, inputs[side], "swept", bands_out=bands)
+                    step3d(f"{side} jaw: cut from the 3D sweep")
                     extra = [sweep3d.check_clearance_3d(
-                        solid, mesh, traj, side, np.linspace(0, traj.theta_d, 61), inputs[side].spec.clearance,
-                        teeth=prof.teeth, spec=inputs[side].spec, opening=op, label=f"{side} jaw (swept, 3d)")]
+                        solid, mesh, traj, side, np.linspace(0, traj.theta_d, _POSES_3D),
+                        inputs[side].spec.clearance, teeth=prof.teeth, spec=inputs[side].spec, opening=op,
+                        corridor_samples=_CORRIDOR_3D, label=f"{side} jaw (swept, 3d)",
+                        progress=lambda: step3d(f"{side} jaw: 3D clearance"))]
                 else:
                     solid, extra = solids.jaw_solid(prof, inputs[side]), []
                 built.solids[(side, style)] = solid
@@ -148,26 +164,53 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d",
     (folder / "checks.json").write_text(chk.report_json(built.checks), encoding="utf-8")
     built.files.append("checks.json")
     if not built.checks.ok:
-        built.failures = [f"{c.name}: {c.message}" for c in built.checks.checks if not c.ok]
+        # each line names its jaw and style: the two styles' stroke (or wall) checks read alike otherwise
+        built.failures = [f"{c.name} ({(c.where or {}).get('label', 'both jaws')}): {c.message}"
+                          for c in built.checks.checks if not c.ok]
         return built
     mirrored = design.part.geometry.mirrored
+    with_step = step.available()
+    if not with_step:
+        built.notes.append(step.SKIPPED)
     for (side, style), prof in sorted(built.profiles.items()):
         out_side = {"right": "left", "left": "right"}[side] if mirrored else side
         solid = built.solids[(side, style)]
+        bands = built.bands.get((side, style))
         if mirrored:
             solid = solids.mirror_x(solid)
             prof = profiles.mirror_profile(prof)
+            if bands is not None:
+                bands = [(y0, y1, profiles.mirror_x(m)) for y0, y1, m in bands]
         base = f"jaw_{out_side}_{style}"
         export.write_stl(folder / f"{base}.stl", solid)
         export.write_3mf(folder / f"{base}.3mf", {base: solid})
         export.write_dxf(folder / f"{base}.dxf", prof)
         built.files += [f"{base}.stl", f"{base}.3mf", f"{base}.dxf"]
-    style = styles[-1]
-    if not mirrored:  # (a mirrored part's assembly would need mirrored inputs too; the jaw files suffice there)
-        export.write_assembly(folder / "assembly.glb", (built.solids[("right", style)], inputs["right"]),
-                              (built.solids[("left", style)], inputs["left"]))
-        built.files.append("assembly.glb")
+        if with_step:  # exact geometry from the same profile (and bands) as the DXF and the STL
+            step.write_step(folder / f"{base}.step", step.jaw_features(prof, bands),
+                            fit_tol=inputs[side].certified_error)
+            built.files.append(f"{base}.step")
+    export.write_assembly_styles(folder / "assembly.glb", {
+        style: ((built.solids[("right", style)], inputs["right"]), (built.solids[("left", style)], inputs["left"]))
+        for style in styles}, mirrored=mirrored)
+    built.files.append("assembly.glb")
     return built
+
+
+#: poses of the 3D clearance check over [0, θd], and along each of the approach and release corridors
+_POSES_3D, _CORRIDOR_3D = 61, 4
+
+
+class _Steps:
+    """Counts the units of work of the 3D jaws for a `progress(done, total, label)` callback (or none)."""
+
+    def __init__(self, progress, total: int):
+        self.progress, self.total, self.done = progress, total, 0
+
+    def __call__(self, label: str) -> None:
+        self.done += 1
+        if self.progress is not None:
+            self.progress(min(self.done, self.total), self.total, label)
 
 
 def convex_pieces(folder: Path, *, keep: dict | None = None, mirrored: bool = False, simplify: float = 3e-3,
