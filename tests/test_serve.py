@@ -272,12 +272,13 @@ def _zip_design(download) -> dict:
         return json.loads(zf.read(name))
 
 
+@pytest.mark.slow   # two full pipelines of the lever (jaws, STEP, drawings, report): the page's and the CLI's
 def test_page_lever_design_3d_and_zip(server, page, tmp_path):
     """Load the lever, design it, see dA, switch the 3D view to the swept jaws, download the zip: its design.json
     is the CLI's."""
     base = server[0]
     with concurrent.futures.ThreadPoolExecutor(1) as pool:
-        cli = pool.submit(cli_design, [PARTS / "videotape-lever.toml", "--no-report"], tmp_path / "cli")
+        cli = pool.submit(cli_design, [PARTS / "videotape-lever.toml"], tmp_path / "cli")   # with its report
         page.goto(base + "/")
         page.select_option("#shipped", "videotape-lever")
         page.click("#load-shipped")
@@ -326,11 +327,11 @@ def test_page_drawn_triangle_com_outside(server, page):
 
 @pytest.mark.slow
 def test_page_mesh_poses_to_design(server, page, tmp_path):
-    """Upload boss-lever.stl, pick pose 4 resting and pose 7 as the target from the pictures, tip it 20°: the zip's
-    design.json is `jawgen design boss-lever.stl --from-pose 4 --to-pose 7 --target-angle 20`'s."""
+    """Upload boss-lever.stl, pick pose 4 resting and pose 7 as the target from the pictures, tip it 30°: the zip's
+    design.json is `jawgen design boss-lever.stl --from-pose 4 --to-pose 7 --target-angle 30`'s."""
     stl = PARTS / "meshes" / "boss-lever.stl"
     with concurrent.futures.ThreadPoolExecutor(1) as pool:
-        cli = pool.submit(cli_design, [stl, "--from-pose", 4, "--to-pose", 7, "--target-angle", 20,
+        cli = pool.submit(cli_design, [stl, "--from-pose", 4, "--to-pose", 7, "--target-angle", 30,
                                        "--mu-table", 0.2, "--mu-tip", 0.1, "--no-report"], tmp_path / "cli")
         page.goto(server[0] + "/")
         page.click("button[data-tab=mesh]")
@@ -343,7 +344,7 @@ def test_page_mesh_poses_to_design(server, page, tmp_path):
         page.click(".pose[data-pose='7']")
         page.fill("#f-mu_table", "0.2")
         page.fill("#f-mu_tip", "0.1")
-        page.fill("#f-target_angle", "20")
+        page.fill("#f-target_angle", "30")
         page.uncheck("#opt-report")
         page.click("#run")
         page.wait_for_selector("#dA", timeout=240_000)
