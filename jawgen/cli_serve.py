@@ -23,9 +23,9 @@ def cmd_serve(args) -> int:
 
 def register(sub, common):
     s = sub.add_parser("serve", parents=[common], help="the design tool in a browser (needs jawgen[web])",
-                       description="A local web app: pick, upload or draw a part (or upload a mesh and pick its "
-                                   "poses), run the design, see the report's figures, the jaws in 3D, download the "
-                                   "output folder as a zip. Binds 127.0.0.1 unless --host.")
+                       description="A local web app: pick, upload or draw a part (or upload a mesh and pick "
+                                   "its poses), run the design, see the report's figures, the jaws in 3D, "
+                                   "download the output folder as a zip. Binds 127.0.0.1 unless --host.")
     s.add_argument("--port", type=int, default=8765, help="port (default 8765)")
     s.add_argument("--host", default="127.0.0.1", help="address to bind (default 127.0.0.1; others warn)")
     s.add_argument("--open", action="store_true", help="open the page in a browser")

@@ -1,8 +1,8 @@
 """`jawgen serve` (jawgen/web): the job model and its security over HTTP, and the page in headless Chromium.
 
-The server runs as `jawgen serve` in a subprocess on 127.0.0.1 and a free port, its jobs in a temporary folder;
-every wait is bounded. The browser tests need Debian's `chromium` and Playwright for Python (no `playwright
-install`): without them they skip, except under CI (CI=true), where they fail."""
+The server runs as `jawgen serve` in a subprocess on 127.0.0.1 and a free port, its jobs in a temporary
+folder; every wait is bounded. The browser tests need Debian's `chromium` and Playwright for Python (no
+`playwright install`): without them they skip, except under CI (CI=true), where they fail."""
 from __future__ import annotations
 
 import concurrent.futures
@@ -38,7 +38,7 @@ def _free_port() -> int:
 
 @pytest.fixture(scope="module")
 def server(tmp_path_factory):
-    """(base URL, state folder, work folder) of a `jawgen serve` subprocess; stopped by its pid at the end."""
+    """(URL, state folder, work folder) of a `jawgen serve` subprocess; stopped by its pid at the end."""
     work = tmp_path_factory.mktemp("serve")
     state = work / "state"
     port = _free_port()
@@ -70,8 +70,8 @@ def server(tmp_path_factory):
 def request(base, path, body=None, method=None, ctype="application/json", timeout=60):
     """(status, decoded JSON or bytes) of one request; never raises on an HTTP status."""
     data = json.dumps(body).encode() if isinstance(body, (dict, list)) else body
-    req = urllib.request.Request(base + path, data=data, method=method or ("POST" if data is not None else "GET"),
-                                 headers={"Content-Type": ctype})
+    method = method or ("POST" if data is not None else "GET")
+    req = urllib.request.Request(base + path, data=data, method=method, headers={"Content-Type": ctype})
     try:
         with urllib.request.urlopen(req, timeout=timeout) as r:
             status, raw, kind = r.status, r.read(), r.headers.get("Content-Type", "")
@@ -110,21 +110,22 @@ def files_under(folder: Path) -> set:
     return {p for p in folder.rglob("*")}
 
 
-# ------------------------------------------------------------------------------------- job model and security
+# -------------------------------------------------------------------------------- job model and security
 
 def malformed_requests(base, table) -> list:
     """50 hostile or malformed requests: (method, path, body, content type)."""
     big = b"solid x\n" + b"\0" * (LIMIT_MB * (1 << 20) + 10)
     not_mesh = [b"\x00\x01garbage" * 50, b"solid nothing\nendsolid nothing\n", b"PK\x03\x04 not a zip",
                 b"v 0 0 0\nv 1 0 0\nf 1 2 9\n", b"\xff" * 84]
-    bad_toml = [b"units = ", b"outline = [[0, 0], [1, 0]", b"\xff\xfe not utf-8", b"units = 'mm'\nunits = 'cm'",
-                b"[gripper\n", b"when = 1979-05-27T07:32:00Z\nunits='mm'"]
-    names = ["../../evil.stl", "..%2F..%2Fevil.stl", "/etc/passwd.stl", "a/b.stl", "..\\evil.stl", "evil.exe",
-             "x.stl/../../y.stl", ".hidden.stl"]
+    bad_toml = [b"units = ", b"outline = [[0, 0], [1, 0]", b"\xff\xfe not utf-8",
+                b"units = 'mm'\nunits = 'cm'", b"[gripper\n", b"when = 1979-05-27T07:32:00Z\nunits='mm'"]
+    names = ["../../evil.stl", "..%2F..%2Fevil.stl", "/etc/passwd.stl", "a/b.stl", "..\\evil.stl",
+             "evil.exe", "x.stl/../../y.stl", ".hidden.stl"]
     out = [("POST", "/api/mesh?filename=big.stl", big, "application/octet-stream"),
            ("POST", "/api/partfile", big, "application/toml"),
            ("POST", "/api/jobs", b"{" + b" " * (LIMIT_MB << 20) + b"}", "application/json")]
-    out += [("POST", f"/api/mesh?filename={n}", b"solid x\nendsolid x\n", "application/octet-stream") for n in names]
+    out += [("POST", f"/api/mesh?filename={n}", b"solid x\nendsolid x\n", "application/octet-stream")
+            for n in names]
     out += [("POST", f"/api/mesh?filename=bad{k}{s}", b, "application/octet-stream")
             for k, (b, s) in enumerate(zip(not_mesh, [".stl", ".stl", ".3mf", ".obj", ".stl"]))]
     out += [("POST", "/api/partfile", t, "application/toml") for t in bad_toml]
@@ -145,15 +146,15 @@ def malformed_requests(base, table) -> list:
     out += [("GET", p, None, "") for p in
             ["/api/jobs/0123456789abcdef", "/api/jobs/..%2F..%2Fetc", "/api/jobs/0123456789abcdef/zip",
              "/api/jobs/0123456789abcdef/files/..%2F..%2Fpart.json", "/api/parts/..%2F..%2Fpyproject",
-             "/api/mesh/0123456789abcdef/..%2F..%2Fx.png", "/api/jobs/ZZZ/scene/tips", "/static/..%2F..%2Fapp.py",
-             "/api/parts/nonexistent"]]
+             "/api/mesh/0123456789abcdef/..%2F..%2Fx.png", "/api/jobs/ZZZ/scene/tips",
+             "/static/..%2F..%2Fapp.py", "/api/parts/nonexistent"]]
     return out
 
 
 def test_concurrent_designs_and_hostile_requests(server, tmp_path):
-    """20 concurrent design requests (two distinct inputs: one job each, the rest reuse it) and 50 malformed ones:
-    the good jobs finish with the CLI's design.json, every bad request is a 4xx with a message, the server stays
-    up and writes only inside its job and upload folders."""
+    """20 concurrent design requests (two distinct inputs: one job each, the rest reuse it) and 50 malformed
+    ones: the good jobs finish with the CLI's design.json, every bad request is a 4xx with a message, the
+    server stays up and writes only inside its job and upload folders."""
     base, state, work = server
     lever, triangle = shipped_table(base, "videotape-lever"), shipped_table(base, "triangle")
     before = files_under(work)
@@ -180,14 +181,15 @@ def test_concurrent_designs_and_hostile_requests(server, tmp_path):
         assert done["design"] == expected[done["design"]["part"]]
     assert request(base, "/api/parts")[0] == 200                   # still up
     new = files_under(work) - before
-    outside = [p for p in new if not (p.is_relative_to(state / "jobs") or p.is_relative_to(state / "uploads"))]
+    inside = (state / "jobs", state / "uploads")
+    outside = [p for p in new if not any(p.is_relative_to(folder) for folder in inside)]
     assert not outside, outside
     assert not any(p.name.startswith("evil") or p.name == "escape" for p in files_under(work.parent))
 
 
 def test_job_reuse_files_zip_and_errors_name_fields(server):
-    """A finished job's id answers again (the page reopens it); its zip holds what the CLI writes; a bad field is
-    a 400 naming the field with the loader's message."""
+    """A finished job's id answers again (the page reopens it); its zip holds what the CLI writes; a bad
+    field is a 400 naming the field with the loader's message."""
     base, state, _ = server
     tri = shipped_table(base, "triangle")
     status, doc = request(base, "/api/jobs", {"table": tri, "jaws": "none", "report": False})
@@ -211,7 +213,7 @@ def test_serve_refuses_bad_flags():
     assert res.returncode == 2 and "--port" in res.stderr
 
 
-# ------------------------------------------------------------------------------------------- the page (browser)
+# -------------------------------------------------------------------------------------- the page (browser)
 
 @pytest.fixture(scope="module")
 def browser():
@@ -242,8 +244,8 @@ def page(browser, server):
     pg = ctx.new_page()
     pg.set_default_timeout(120_000)
     outside = []
-    pg.on("request", lambda r: outside.append(r.url) if not (r.url.startswith(base) or r.url.startswith("data:")
-                                                               or r.url.startswith("blob:")) else None)
+    own = (base, "data:", "blob:")
+    pg.on("request", lambda r: None if r.url.startswith(own) else outside.append(r.url))
     yield pg
     ctx.close()
     assert not outside, f"the page requested outside the server: {outside}"
@@ -256,7 +258,8 @@ def expect(locator):
 
 
 def wait_images(page, selector: str, timeout: float = 60) -> None:
-    """Wait until every image matching selector has loaded (the page's CSP forbids Playwright's eval waits)."""
+    """Wait until every image matching selector has loaded (the page's CSP forbids Playwright's eval
+    waits)."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         widths = page.eval_on_selector_all(selector, "els => els.map(e => e.naturalWidth)")
@@ -272,10 +275,10 @@ def _zip_design(download) -> dict:
         return json.loads(zf.read(name))
 
 
-@pytest.mark.slow   # two full pipelines of the lever (jaws, STEP, drawings, report): the page's and the CLI's
+@pytest.mark.slow   # two full pipelines of the lever (jaws, STEP, drawings, report): the page's, the CLI's
 def test_page_lever_design_3d_and_zip(server, page, tmp_path):
-    """Load the lever, design it, see dA, switch the 3D view to the swept jaws, download the zip: its design.json
-    is the CLI's."""
+    """Load the lever, design it, see dA, switch the 3D view to the swept jaws, download the zip: its
+    design.json is the CLI's."""
     base = server[0]
     with concurrent.futures.ThreadPoolExecutor(1) as pool:
         cli = pool.submit(cli_design, [PARTS / "videotape-lever.toml"], tmp_path / "cli")   # with its report
@@ -293,7 +296,8 @@ def test_page_lever_design_3d_and_zip(server, page, tmp_path):
         meshes = page.get_attribute("#view", "data-meshes")
         assert meshes == "jaw_left,jaw_right,part_theta0,part_thetad"
         wait_images(page, "#fig-graph")
-        assert page.locator("#checks tr").count() > 3 and page.locator("#alternatives tr[data-alt]").count() > 1
+        assert page.locator("#checks tr").count() > 3
+        assert page.locator("#alternatives tr[data-alt]").count() > 1
         shot = os.environ.get("JAWGEN_SERVE_SCREENSHOT")            # docs/img/serve.png is taken this way
         if shot:
             page.screenshot(path=shot, full_page=False)
@@ -306,7 +310,7 @@ def test_page_lever_design_3d_and_zip(server, page, tmp_path):
 
 
 def test_page_drawn_triangle_com_outside(server, page):
-    """A triangle drawn on the grid with its COM dragged outside: the loader's message beside the COM field."""
+    """A triangle drawn on the grid, its COM dragged outside: the loader's message beside the COM field."""
     page.goto(server[0] + "/")
     page.click("button[data-tab=draw]")
     box = page.locator("#grid").bounding_box()
@@ -327,8 +331,8 @@ def test_page_drawn_triangle_com_outside(server, page):
 
 @pytest.mark.slow
 def test_page_mesh_poses_to_design(server, page, tmp_path):
-    """Upload boss-lever.stl, pick pose 4 resting and pose 7 as the target from the pictures, tip it 30°: the zip's
-    design.json is `jawgen design boss-lever.stl --from-pose 4 --to-pose 7 --target-angle 30`'s."""
+    """Upload boss-lever.stl, pick pose 4 resting and pose 7 as the target from the pictures, tip it 30°: the
+    zip's design.json is `jawgen design boss-lever.stl --from-pose 4 --to-pose 7 --target-angle 30`'s."""
     stl = PARTS / "meshes" / "boss-lever.stl"
     with concurrent.futures.ThreadPoolExecutor(1) as pool:
         cli = pool.submit(cli_design, [stl, "--from-pose", 4, "--to-pose", 7, "--target-angle", 30,

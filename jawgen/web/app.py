@@ -4,12 +4,13 @@ Routes (JSON unless noted; every error is a 4xx JSON {"error", "field"?}, never 
   GET  /                          the page (static/index.html, app.js, app.css: no request leaves the server)
   GET  /api/parts                 the shipped parts;  GET /api/parts/{name}: one part's table
   POST /api/partfile              body: a part file (TOML) -> its table (parsed, not yet validated)
-  POST /api/mesh?units=U          body: a mesh (STL/OBJ/3MF/PLY, ?filename= for the suffix) -> its stable poses
+  POST /api/mesh?units=U          body: a mesh (STL/OBJ/3MF/PLY; ?filename= gives the suffix) -> its poses
   GET  /api/mesh/{hash}/{picture} a pose picture (PNG)
   POST /api/validate              {"table", "mesh"?} -> the loader's verdict (PartError: field and message)
-  POST /api/jobs                  {"table", "mesh"?, "jaws"?, "report"?} -> {"id", "state"} (same inputs, same id)
+  POST /api/jobs                  {"table", "mesh"?, "jaws"?, "report"?} -> {"id", "state"} (same inputs,
+                                  same id)
   GET  /api/jobs/{id}             state (queued/running/done/failed), design.json, checks.json, files
-  GET  /api/jobs/{id}/files/{f}   a file of the job's output;  .../figure/{graph|grasp|inputs}: a report figure
+  GET  /api/jobs/{id}/files/{f}   a file of the job's output; .../figure/{graph|grasp|inputs}: a figure
   GET  /api/jobs/{id}/scene/{style}  the 3D view's triangles;  GET /api/jobs/{id}/zip: the output folder
 """
 from __future__ import annotations
@@ -44,8 +45,8 @@ MB = 1 << 20
 
 @dataclass(frozen=True)
 class Settings:
-    """Server settings: the state folder (job and upload folders live only there), the upload limit (bytes), the
-    worker processes, the folder of shipped parts."""
+    """Server settings: the state folder (job and upload folders live only there), the upload limit (bytes),
+    the worker processes, the folder of shipped parts."""
 
     root: Path
     max_upload: int = 20 * MB
@@ -83,7 +84,8 @@ class Jobs:
         return await asyncio.wrap_future(self.pool.submit(fn, *args))
 
     def submit(self, spec: J.JobSpec) -> str:
-        """Start the job for spec unless it ran or runs already (no await here: check and insert are atomic)."""
+        """Start the job for spec unless it ran or runs already (no await in here: the check and the insert
+        are atomic on the event loop)."""
         job_id = spec.job_id()
         folder = self.folder(job_id)
         if (folder / "out" / "design.json").is_file() or job_id in self.futures:
@@ -114,12 +116,12 @@ class Jobs:
         return {"state": "running" if fut.running() else "queued", "elapsed_s": round(elapsed, 1)}
 
 
-# ---------------------------------------------------------------------------------------------------- helpers
+# -------------------------------------------------------------------------------------------- helpers
 
 async def body(request: Request, limit: int) -> bytes:
-    """The request body, refused with 413 past `limit` bytes (counted while reading, not only from the header).
-    A body up to 4 x limit is read to its end and dropped first, so that the client, still sending, gets the 413
-    rather than a reset connection; a larger one is cut off."""
+    """The request body, refused with 413 past `limit` bytes (counted while reading, not only from the
+    header). A body up to 4 x limit is read to its end and dropped first, so that the client, still sending,
+    gets the 413 rather than a reset connection; a larger one is cut off."""
     too_large = BadRequest(f"upload too large: the limit is {limit / MB:g} MB (--max-upload-mb)", 413)
     declared = request.headers.get("content-length")
     if declared is not None and (not declared.isdigit() or int(declared) > 4 * limit):
@@ -147,13 +149,14 @@ async def json_body(request: Request, limit: int) -> dict:
 
 
 def spec_from(doc: dict, jobs: Jobs) -> J.JobSpec:
-    """The JobSpec of a request {"table", "mesh"?, "jaws"?, "report"?}; a table naming a mesh path is refused."""
+    """The JobSpec of a request {"table", "mesh"?, "jaws"?, "report"?}; a table naming a mesh path is
+    refused."""
     table = doc.get("table")
     if not isinstance(table, dict) or not J.finite_json(table):
         raise BadRequest("`table` must be a part table (a JSON object of part-file fields)", field="file")
     if "mesh" in table:
-        raise BadRequest("mesh: a path from the page is never opened; upload the mesh file instead (POST /api/mesh) "
-                         "and pass the id it returns as `mesh`", field="mesh")
+        raise BadRequest("mesh: a path from the page is never opened; upload the mesh file instead (POST "
+                         "/api/mesh) and pass the id it returns as `mesh`", field="mesh")
     mesh = doc.get("mesh") or ""
     suffix = ""
     if mesh:
@@ -195,7 +198,7 @@ def parse_toml(data: bytes) -> dict:
     return table
 
 
-# ----------------------------------------------------------------------------------------------------- routes
+# --------------------------------------------------------------------------------------------- routes
 
 def create_app(settings: Settings) -> Starlette:
     """The application; its jobs live in settings.root (created)."""
@@ -237,7 +240,8 @@ def create_app(settings: Settings) -> Starlette:
                              field="mesh")
         suffix = Path(name).suffix.lower()
         if suffix not in J.MESH_SUFFIXES:
-            raise BadRequest(f"mesh: {suffix or 'no suffix'}: upload an STL, OBJ, 3MF or PLY file", field="mesh")
+            raise BadRequest(f"mesh: {suffix or 'no suffix'}: upload an STL, OBJ, 3MF or PLY file",
+                             field="mesh")
         units = request.query_params.get("units", "mm")
         data = await body(request, limit)
         if not data:
@@ -311,7 +315,8 @@ def create_app(settings: Settings) -> Starlette:
         out = done_folder(request.path_params["id"])
         if not (out / "report.html").is_file():
             raise BadRequest("this job has no report (run it with the report)", 404)
-        fig = J.report_figure((out / "report.html").read_text(encoding="utf-8"), request.path_params["section"])
+        html = (out / "report.html").read_text(encoding="utf-8")
+        fig = J.report_figure(html, request.path_params["section"])
         if fig is None:
             raise BadRequest("the report has no such figure", 404)
         return Response(fig[1], media_type=fig[0])
@@ -343,8 +348,10 @@ def create_app(settings: Settings) -> Starlette:
         return JSONResponse(doc, status_code=status)
 
     async def internal_error(request, exc):   # a bug of ours: said plainly, no traceback to the client
-        print(f"jawgen serve: internal error on {request.url.path}: {type(exc).__name__}: {exc}", file=sys.stderr)
-        return JSONResponse({"error": f"internal error: {type(exc).__name__} (please report it)"}, status_code=500)
+        print(f"jawgen serve: internal error on {request.url.path}: {type(exc).__name__}: {exc}",
+              file=sys.stderr)
+        return JSONResponse({"error": f"internal error: {type(exc).__name__} (please report it)"},
+                            status_code=500)
 
     async def part_error(request, exc):
         return JSONResponse({"error": str(exc), "field": exc.field}, status_code=400)
@@ -387,8 +394,9 @@ def serve(settings: Settings, host: str = "127.0.0.1", port: int = 8765, open_br
     import uvicorn
 
     if host not in ("127.0.0.1", "localhost", "::1"):
-        print(f"jawgen: warning: serving on {host}: anyone who can reach this address can run designs and read "
-              f"their results (there is no login); use the default 127.0.0.1 for a local tool", file=sys.stderr)
+        print(f"jawgen: warning: serving on {host}: anyone who can reach this address can run designs and "
+              f"read their results (there is no login); use the default 127.0.0.1 for a local tool",
+              file=sys.stderr)
     url = f"http://{'127.0.0.1' if host in ('0.0.0.0', '::') else host}:{port}/"
     print(f"jawgen serve: {url} (jobs in {Path(settings.root).resolve()}; Ctrl-C stops)", flush=True)
     if open_browser:

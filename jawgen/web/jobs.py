@@ -1,10 +1,11 @@
 """Jobs of `jawgen serve`: one design per job, run in a worker process by `jawgen.pipeline.run`.
 
-A job's id is a hash of its inputs (the part table, the uploaded mesh's content, the run options and the jawgen
-version), so a second request for the same inputs finds the same folder and reuses its result. Every path the
-server touches is named here from hashes: `<root>/jobs/<id>/input/` (part.json, the mesh), `<root>/jobs/<id>/out/`
-(exactly what `jawgen design` writes, moved into place when complete), `<root>/uploads/<hash><suffix>` and
-`<root>/uploads/<hash>-poses/` (pose pictures). Nothing a client sends becomes a path.
+A job's id is a hash of its inputs (the part table, the uploaded mesh's content, the run options and the
+jawgen version), so a second request for the same inputs finds the same folder and reuses its result. Every
+path the server touches is named here from hashes: `<root>/jobs/<id>/input/` (part.json, the mesh),
+`<root>/jobs/<id>/out/` (exactly what `jawgen design` writes, moved into place when complete),
+`<root>/uploads/<hash><suffix>` and `<root>/uploads/<hash>-poses/` (pose pictures). Nothing a client sends
+becomes a path.
 """
 from __future__ import annotations
 
@@ -31,8 +32,8 @@ MAX_POSE_PICTURES = 12
 
 @dataclass(frozen=True)
 class JobSpec:
-    """What a job runs: the part table (part-file fields, JSON values), the uploaded mesh's hash and suffix (or
-    empty), and the pipeline options of `jawgen design` (jaws, report)."""
+    """What a job runs: the part table (part-file fields, JSON values), the uploaded mesh's hash and suffix
+    (or empty), and the pipeline options of `jawgen design` (jaws, report)."""
 
     table: dict
     mesh_hash: str = ""
@@ -54,7 +55,8 @@ def content_hash(data: bytes) -> str:
 
 
 def job_table(spec: JobSpec) -> dict:
-    """The table the loader reads in the job's input folder: a mesh part's `mesh` is the server's own file name."""
+    """The table the loader reads in the job's input folder: a mesh part's `mesh` is the server's own file
+    name."""
     table = dict(spec.table)
     if spec.mesh_hash:
         table["mesh"] = "mesh" + spec.mesh_suffix
@@ -62,8 +64,8 @@ def job_table(spec: JobSpec) -> dict:
 
 
 def load_job_part(spec: JobSpec, input_dir: Path):
-    """The Part of a job, read by the part loader with the mesh confined to the job's input folder.
-    Raises PartError (naming the field) on bad input."""
+    """The Part of a job, read by the part loader with the mesh confined to the job's input folder. Raises
+    PartError (naming the field) on bad input."""
     name = spec.table.get("name", "part")
     if not isinstance(name, str) or not FILE_NAME.match(name):
         raise PartError("name", f"{name!r}: a part name is letters, digits, '-', '_' or '.' (at most 100)")
@@ -71,8 +73,9 @@ def load_job_part(spec: JobSpec, input_dir: Path):
 
 
 def prepare_input(spec: JobSpec, input_dir: Path, uploads: Path) -> None:
-    """Write the job's input folder once: a copy of the mesh, then part.json (the spec) by a rename, last, so a
-    folder with part.json is complete and a second request for the job never rewrites a file a worker reads."""
+    """Write the job's input folder once: a copy of the mesh, then part.json (the spec) by a rename, last, so
+    a folder with part.json is complete and a second request for the job never rewrites a file a worker
+    reads."""
     if (input_dir / "part.json").is_file():
         return
     input_dir.mkdir(parents=True, exist_ok=True)
@@ -81,8 +84,8 @@ def prepare_input(spec: JobSpec, input_dir: Path, uploads: Path) -> None:
         shutil.copyfile(uploads / (spec.mesh_hash + spec.mesh_suffix), mesh.with_suffix(".tmp"))
         mesh.with_suffix(".tmp").replace(mesh)
     tmp = input_dir / "part.json.tmp"
-    write_json(tmp, {"spec": {"table": spec.table, "mesh_hash": spec.mesh_hash, "mesh_suffix": spec.mesh_suffix,
-                              "jaws": spec.jaws, "report": spec.report}})
+    write_json(tmp, {"spec": {"table": spec.table, "mesh_hash": spec.mesh_hash,
+                              "mesh_suffix": spec.mesh_suffix, "jaws": spec.jaws, "report": spec.report}})
     tmp.replace(input_dir / "part.json")
 
 
@@ -92,9 +95,9 @@ def read_spec(input_dir: Path) -> JobSpec:
 
 
 def run_job(spec: JobSpec, job_dir: str) -> dict:
-    """Worker-process entry: load the part and run the pipeline of `jawgen design` into job_dir/out.
-    Returns {"exit_code", "messages"} or {"error": {"field", "message"}} for bad input (a PartError does not
-    survive pickling with its field, so it travels as a dict)."""
+    """Worker-process entry: load the part and run the pipeline of `jawgen design` into job_dir/out. Returns
+    {"exit_code", "messages"} or {"error": {"field", "message"}} for bad input (a PartError does not survive
+    pickling with its field, so it travels as a dict)."""
     job = Path(job_dir)
     try:
         part = load_job_part(spec, job / "input")
@@ -118,10 +121,11 @@ def check_table(spec: JobSpec, input_dir: Path) -> dict:
 
 
 def mesh_poses(mesh_file: str, pictures_dir: str, units: str) -> dict:
-    """Worker-process entry for an uploaded mesh: its stable pose groups (most probable first, as `jawgen poses`
-    lists them), each with its neighbours one roll away, and one picture per group (`poses.draw_poses`).
-    `neighbours` is the pose's own list (a target angle names the edge as its position there, as
-    `jawgen design --from-pose --to-pose --target-angle` does). Returns {"poses": [...]} or {"error": {"field", "message"}}."""
+    """Worker-process entry for an uploaded mesh: its stable pose groups (most probable first, as `jawgen
+    poses` lists them), each with its neighbours one roll away, and one picture per group
+    (`poses.draw_poses`). `neighbours` is the pose's own list (a target angle names the edge as its position
+    there, as `jawgen design --from-pose --to-pose --target-angle` does). Returns {"poses": [...]} or
+    {"error": {"field", "message"}}."""
     from ..mesh import mesh_input, pose_groups
     from ..poses import CLUSTER_DEG, draw_poses, transitions
 
@@ -129,9 +133,12 @@ def mesh_poses(mesh_file: str, pictures_dir: str, units: str) -> dict:
     try:
         source = mesh_input({"mesh": path.name, "units": units}, path.parent, confine=True)
     except PartError as exc:
-        return {"error": {"field": "mesh" if exc.field in ("file", "mesh") else exc.field, "message": str(exc)}}
+        field = "mesh" if exc.field in ("file", "mesh") else exc.field
+        return {"error": {"field": field, "message": str(exc)}}
     groups = pose_groups(source.poses, CLUSTER_DEG)[:MAX_POSE_PICTURES]
-    draw_poses(source, groups, Path(pictures_dir), path.stem)
+    folder = Path(pictures_dir)
+    if not all((folder / f"pose_{g['index']}.png").is_file() for g in groups):   # same upload: drawn once
+        draw_poses(source, groups, folder, path.stem)
     nbrs = {}
     for t in transitions(source):
         nbrs.setdefault(t["from"], []).append(t["to"])
@@ -177,11 +184,11 @@ def report_figure(report_html: str, section: str) -> tuple[str, bytes] | None:
 
 
 def scene_meshes(out_dir: Path, style: str) -> dict:
-    """{name: float32 triangle soup (n, 3, 3) in mm} for the 3D view of one jaw style: both jaws at closure and
-    the part at θ = 0 and θd, from the files the CLI wrote. assembly.glb holds the grasp for one style (the last
-    built) with the left jaw shifted beside the right; the jaws' files share each side's frame in both styles, so
-    the other style's left jaw takes the same shift. Without assembly.glb (a part solved mirrored) the jaws are
-    shown in their own frames."""
+    """{name: float32 triangle soup (n, 3, 3) in mm} for the 3D view of one jaw style: both jaws at closure
+    and the part at θ = 0 and θd, from the files the CLI wrote. assembly.glb holds the grasp for one style
+    (the last built) with the left jaw shifted beside the right; the jaws' files share each side's frame in
+    both styles, so the other style's left jaw takes the same shift. Without assembly.glb (a part solved
+    mirrored) the jaws are shown in their own frames."""
     import numpy as np
     import trimesh
 
@@ -232,4 +239,6 @@ def finite_json(value, depth: int = 0) -> bool:
                                         for k, v in value.items())
     if isinstance(value, list):
         return len(value) <= 10000 and all(finite_json(v, depth + 1) for v in value)
-    return value is None or isinstance(value, (bool, int, str)) and (not isinstance(value, str) or len(value) < 4096)
+    if isinstance(value, str):
+        return len(value) < 4096
+    return value is None or isinstance(value, (bool, int))
