@@ -2,7 +2,9 @@
 "use strict";
 const $ = (s) => document.querySelector(s);
 const $$ = (s) => Array.from(document.querySelectorAll(s));
-const S = { table: null, mesh: null, poses: null, rest: null, target: null, job: null, drawn: [], com: [4, 2] };
+const S = {   // the page's state: the part table, the uploaded mesh and its poses, the job, the drawing
+  table: null, mesh: null, poses: null, rest: null, target: null, job: null, drawn: [], com: [4, 2],
+};
 const GRIPPER = ["tip_radius", "clearance", "tool_radius", "drive"];
 
 async function api(method, url, body, type) {
@@ -83,13 +85,16 @@ function buildTable() {
 async function loadShipped() {
   clearErrors(); S.mesh = null;
   const name = $("#shipped").value;
-  try { setTable((await api("GET", `/api/parts/${encodeURIComponent(name)}`)).table); } catch (e) { showError(e); }
+  try {
+    setTable((await api("GET", `/api/parts/${encodeURIComponent(name)}`)).table);
+  } catch (e) { showError(e); }
 }
 
 async function uploadPartFile(file) {
   clearErrors(); S.mesh = null;
   try {
-    const doc = await api("POST", `/api/partfile?filename=${encodeURIComponent(file.name)}`, file, "application/toml");
+    const url = `/api/partfile?filename=${encodeURIComponent(file.name)}`;
+    const doc = await api("POST", url, file, "application/toml");
     setTable(doc.table);
   } catch (e) { showError(e); }
 }
@@ -126,10 +131,15 @@ function drawPoses() {
     d.innerHTML = `<img src="/api/mesh/${S.mesh}/${p.picture}" alt="pose ${p.index}"><br>pose ${p.index}, ` +
       `p = ${p.probability.toFixed(3)}`;
     d.onclick = () => {
-      if (S.rest === null || p.index === S.rest) { S.rest = S.rest === p.index ? null : p.index; S.target = null; }
+      if (S.rest === null || p.index === S.rest) {
+        S.rest = S.rest === p.index ? null : p.index;
+        S.target = null;
+      }
       else if (rest.targets.includes(p.index)) S.target = p.index;
       drawPoses();
-      if (S.rest !== null && S.target !== null) setTable(S.table, `mesh ${S.table.name}: pose ${S.rest} → ${S.target}`);
+      if (S.rest !== null && S.target !== null) {
+        setTable(S.table, `mesh ${S.table.name}: pose ${S.rest} → ${S.target}`);
+      }
     };
     box.appendChild(d);
   }
@@ -142,7 +152,9 @@ function drawGrid() {
   const svg = $("#grid");
   let s = "";
   for (let x = 0; x <= 14; x++) s += `<line x1="${x * PX}" y1="0" x2="${x * PX}" y2="${H}" stroke="#eee"/>`;
-  for (let z = 0; z <= 10; z++) s += `<line x1="0" y1="${H - z * PX}" x2="420" y2="${H - z * PX}" stroke="#eee"/>`;
+  for (let z = 0; z <= 10; z++) {
+    s += `<line x1="0" y1="${H - z * PX}" x2="420" y2="${H - z * PX}" stroke="#eee"/>`;
+  }
   s += `<line x1="0" y1="${H - 1}" x2="420" y2="${H - 1}" stroke="#888" stroke-width="2"/>`;
   if (S.drawn.length) {
     const pts = S.drawn.map(([x, z]) => `${x * PX},${H - z * PX}`).join(" ");
@@ -160,7 +172,9 @@ function gridPoint(ev) {
 function setupDrawing() {
   const svg = $("#grid");
   let dragging = false, moved = false;
-  svg.addEventListener("mousedown", (ev) => { if (ev.target.id === "com-dot") { dragging = true; moved = false; } });
+  svg.addEventListener("mousedown", (ev) => {
+    if (ev.target.id === "com-dot") { dragging = true; moved = false; }
+  });
   svg.addEventListener("mousemove", (ev) => {
     if (!dragging) return;
     S.com = gridPoint(ev); moved = true; drawGrid();
@@ -208,7 +222,8 @@ async function follow(id) {
     if (doc.state === "done") { $("#progress").textContent = "done"; showResults(doc); return; }
     if (doc.state === "failed") {
       $("#progress").textContent = "";
-      showError({ field: doc.error && doc.error.field, message: (doc.error && doc.error.message) || doc.error });
+      const err = doc.error || {};
+      showError({ field: err.field, message: err.message || doc.error });
       return;
     }
     $("#progress").innerHTML = `<progress></progress> ${doc.state}… ${doc.elapsed_s || 0} s ` +
@@ -217,12 +232,14 @@ async function follow(id) {
   }
 }
 
-const fmt = (v) => (v === null || v === undefined ? "—" : typeof v === "number" ? Number(v.toPrecision(4)) : v);
+const fmt = (v) => (v === null || v === undefined ? "—"
+  : typeof v === "number" ? Number(v.toPrecision(4)) : v);
 const TIPS = [["d_A", "dA"], ["d_A_prime", "dA'"], ["d_B", "dB"], ["d_B_prime", "dB'"], ["x_AB", "xAB"],
   ["x_A_prime_B_prime", "xA'B'"]];
 
 function tipsTable(tips, units) {
-  return '<table class="grid"><tr>' + TIPS.map(([, l]) => `<th>${l} (${units})</th>`).join("") + "</tr><tr>" +
+  return '<table class="grid"><tr>' + TIPS.map(([, l]) => `<th>${l} (${units})</th>`).join("") +
+    "</tr><tr>" +
     TIPS.map(([k]) => `<td class="num" id="tip-${k}">${fmt(tips[k])}</td>`).join("") + "</tr></table>";
 }
 
@@ -232,8 +249,10 @@ function showResults(doc) {
   if (doc.table && !S.table) { S.mesh = doc.mesh || null; setTable(doc.table); }
   let s = "";
   if (d.feasible) {
-    const rb = d.robust === true ? " (robust)" : d.robust === false ? " (not robust: see design.json robustness)" : "";
-    s += `<p id="verdict"><b>Design found${rb}</b> for ${d.part}: dA = <span id="dA">${fmt(d.tips.d_A)}</span> ${u}, ` +
+    const rb = d.robust === true ? " (robust)"
+      : d.robust === false ? " (not robust: see design.json robustness)" : "";
+    s += `<p id="verdict"><b>Design found${rb}</b> for ${d.part}: ` +
+      `dA = <span id="dA">${fmt(d.tips.d_A)}</span> ${u}, ` +
       `target ${fmt(d.target_angle_deg)}°, drive ${d.drive}</p>` + tipsTable(d.tips, u);
     s += "<p>margins: " + Object.entries(d.margins).filter(([, v]) => v !== null)
       .map(([k, v]) => `${k} ${fmt(v)}`).join(", ") + "</p>";
@@ -269,7 +288,8 @@ function showResults(doc) {
   }; });
   const c = doc.checks;
   $("#checks").innerHTML = c ? '<table class="grid"><tr><th>check</th><th>ok</th><th>message</th></tr>' +
-    c.checks.map((k) => `<tr class="${k.ok ? "" : "bad"}"><td>${escapeHtml(k.name)}</td><td>${k.ok ? "✓" : "✗"}` +
+    c.checks.map((k) => `<tr class="${k.ok ? "" : "bad"}"><td>${escapeHtml(k.name)}</td>` +
+      `<td>${k.ok ? "✓" : "✗"}` +
       `</td><td>${escapeHtml(k.message || "")}</td></tr>`).join("") + "</table>" : "no jaws built";
   const styles = ["tips", "swept"].filter((st) => doc.files.includes(`jaw_right_${st}.stl`));
   $(".view3d").style.display = styles.length ? "" : "none";
@@ -280,19 +300,21 @@ function showResults(doc) {
   }
 }
 function styleChoice() { return $("input[name=style]:checked").value; }
-function escapeHtml(s) { return String(s).replace(/[&<>"]/g, (c) => ({ "&": "&amp;", "<": "&lt;", ">": "&gt;",
-  '"': "&quot;" }[c])); }
+const ENTITIES = { "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;" };
+function escapeHtml(s) { return String(s).replace(/[&<>"]/g, (c) => ENTITIES[c]); }
 
-// ------------------------------------------------------------------ the 3D view: WebGL, flat-shaded triangles
-const COLORS = { jaw_right: [0.25, 0.45, 0.75, 1], jaw_left: [0.2, 0.6, 0.55, 1], part_theta0: [0.6, 0.6, 0.6, 0.35],
-  part_thetad: [0.9, 0.5, 0.15, 1] };
+// ------------------------------------------------------------- the 3D view: WebGL, flat-shaded triangles
+const COLORS = {   // RGBA; the part at θ = 0 translucent
+  jaw_right: [0.25, 0.45, 0.75, 1], jaw_left: [0.2, 0.6, 0.55, 1], part_theta0: [0.6, 0.6, 0.6, 0.35],
+  part_thetad: [0.9, 0.5, 0.15, 1],
+};
 const VIEW = {
   gl: null, prog: null, meshes: {}, yaw: -0.6, pitch: 0.35, dist: 1, center: [0, 0, 0], radius: 1,
   init() {
     const cv = $("#view");
     try { this.gl = cv.getContext("webgl", { antialias: true }); } catch (e) { this.gl = null; }
-    if (!this.gl) { $("#view-note").textContent = "WebGL is unavailable in this browser: the jaws are in the zip."; }
-    else this.program();
+    if (this.gl) this.program();
+    else $("#view-note").textContent = "WebGL is unavailable in this browser: the jaws are in the zip.";
     let drag = null;
     cv.addEventListener("mousedown", (e) => { drag = [e.clientX, e.clientY]; });
     window.addEventListener("mouseup", () => { drag = null; });
@@ -302,16 +324,20 @@ const VIEW = {
       this.pitch = Math.max(-1.5, Math.min(1.5, this.pitch + (e.clientY - drag[1]) * 0.01));
       drag = [e.clientX, e.clientY]; this.draw();
     });
-    cv.addEventListener("wheel", (e) => { e.preventDefault(); this.dist *= e.deltaY > 0 ? 1.1 : 0.9; this.draw(); },
-      { passive: false });
+    cv.addEventListener("wheel", (e) => {
+      e.preventDefault(); this.dist *= e.deltaY > 0 ? 1.1 : 0.9; this.draw();
+    }, { passive: false });
   },
   program() {
     const gl = this.gl;
     const vs = `attribute vec3 p; attribute vec3 n; uniform mat4 m; varying float l;
-      void main() { gl_Position = m * vec4(p, 1.0); l = 0.35 + 0.65 * abs(dot(normalize(n), normalize(vec3(0.4, -0.6, 0.7)))); }`;
+      void main() { gl_Position = m * vec4(p, 1.0);
+        l = 0.35 + 0.65 * abs(dot(normalize(n), normalize(vec3(0.4, -0.6, 0.7)))); }`;
     const fs = `precision mediump float; uniform vec4 c; varying float l;
       void main() { gl_FragColor = vec4(c.rgb * l, c.a); }`;
-    const sh = (t, src) => { const s = gl.createShader(t); gl.shaderSource(s, src); gl.compileShader(s); return s; };
+    const sh = (t, src) => {
+      const s = gl.createShader(t); gl.shaderSource(s, src); gl.compileShader(s); return s;
+    };
     const pr = gl.createProgram();
     gl.attachShader(pr, sh(gl.VERTEX_SHADER, vs)); gl.attachShader(pr, sh(gl.FRAGMENT_SHADER, fs));
     gl.linkProgram(pr); this.prog = pr;
@@ -332,7 +358,9 @@ const VIEW = {
         const n = [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
         for (let k = 0; k < 3; k++) nrm.set(n, i + 3 * k);
       }
-      for (let i = 0; i < pos.length; i++) { lo[i % 3] = Math.min(lo[i % 3], pos[i]); hi[i % 3] = Math.max(hi[i % 3], pos[i]); }
+      for (let i = 0; i < pos.length; i++) {
+        lo[i % 3] = Math.min(lo[i % 3], pos[i]); hi[i % 3] = Math.max(hi[i % 3], pos[i]);
+      }
       count += pos.length / 9;
       this.meshes[name] = { pos, nrm, n: pos.length / 3 };
       if (this.gl) {
@@ -351,13 +379,17 @@ const VIEW = {
     this.draw();
   },
   matrix() {
-    const cy = Math.cos(this.yaw), sy = Math.sin(this.yaw), cp = Math.cos(this.pitch), sp = Math.sin(this.pitch);
-    const eye = [this.center[0] + this.dist * cp * sy, this.center[1] - this.dist * cp * cy, this.center[2] + this.dist * sp];
+    // the eye orbits the scene's centre: yaw about Z (up), pitch above the table's plane
+    const cy = Math.cos(this.yaw), sy = Math.sin(this.yaw);
+    const cp = Math.cos(this.pitch), sp = Math.sin(this.pitch);
+    const c = this.center, d = this.dist;
+    const eye = [c[0] + d * cp * sy, c[1] - d * cp * cy, c[2] + d * sp];
     const f = norm(sub(this.center, eye)), r = norm(cross(f, [0, 0, 1])), u = cross(r, f);
     const view = [r[0], u[0], -f[0], 0, r[1], u[1], -f[1], 0, r[2], u[2], -f[2], 0,
       -dot(r, eye), -dot(u, eye), dot(f, eye), 1];
-    const cv = $("#view"), a = cv.width / cv.height, t = 1 / Math.tan(0.4), nr = this.dist / 50, fr = this.dist * 4;
-    const proj = [t / a, 0, 0, 0, 0, t, 0, 0, 0, 0, (fr + nr) / (nr - fr), -1, 0, 0, 2 * fr * nr / (nr - fr), 0];
+    const cv = $("#view"), a = cv.width / cv.height, t = 1 / Math.tan(0.4), nr = d / 50, fr = d * 4;
+    const proj = [t / a, 0, 0, 0, 0, t, 0, 0, 0, 0, (fr + nr) / (nr - fr), -1,
+      0, 0, 2 * fr * nr / (nr - fr), 0];
     return mul(proj, view);
   },
   draw() {
@@ -391,7 +423,9 @@ const cross = (a, b) => [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a
 const norm = (a) => { const l = Math.hypot(...a) || 1; return a.map((v) => v / l); };
 function mul(a, b) {   // column-major 4x4: a * b
   const o = new Array(16).fill(0);
-  for (let c = 0; c < 4; c++) for (let r = 0; r < 4; r++) for (let k = 0; k < 4; k++) o[c * 4 + r] += a[k * 4 + r] * b[c * 4 + k];
+  for (let c = 0; c < 4; c++) {
+    for (let r = 0; r < 4; r++) for (let k = 0; k < 4; k++) o[c * 4 + r] += a[k * 4 + r] * b[c * 4 + k];
+  }
   return o;
 }
 
