@@ -9,14 +9,18 @@ assembly file is in the right jaw's frame.
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import shapely
 
+import shapely.affinity
+
 from ..grasp.sweep import Translation, swept_region
 from ..mechanics.radius import pivot_index
+from . import profiles as _profiles_mod
 
 __all__ = ["jaw_inputs", "Built", "build_and_check", "convex_pieces", "SWEEP_TOL"]
 
@@ -82,13 +86,36 @@ class Built:
     notes: list = field(default_factory=list)   # things a user should know that are no failure (STEP skipped)
 
 
+def jaw_gap_need(design) -> float:
+    """The smallest gap (mm) the two jaws keep at θd: half the search's JAW_GAP, at most the part clearance."""
+    return min(_profiles_mod.JAW_GAP / 2, design.part.gripper.clearance)
+
+
+def trimmed_pair(design, right, left) -> tuple:
+    """(right, left, gap, need): the two JawProfiles of one style, each trimmed clear of the other by
+    `profiles.trim_clear_of` (both from the untrimmed pair, teeth kept) when they come closer than need =
+    `jaw_gap_need` at θd (issue 15, item 2), and their gap (mm) at θd after that.  ValueError when a trim cuts a
+    jaw's mount off."""
+    aff, trim = shapely.affinity, _profiles_mod.trim_clear_of
+    traj = design.best.traj
+    shift = float(traj.left_in_right([traj.theta_d * (1 - 1e-12)])[0])
+    need = jaw_gap_need(design)
+    gap = float(right.material.distance(aff.translate(left.material, xoff=shift)))
+    if gap < need:
+        right, left = (trim(right, aff.translate(left.material, xoff=shift), need),
+                       trim(left, aff.translate(right.material, xoff=-shift), need))
+        gap = float(right.material.distance(aff.translate(left.material, xoff=shift)))
+    return right, left, gap, need
+
+
 def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d", fail_fast: bool = False,
                     progress=None) -> Built:
     """Build the jaws of `design` in each style, check them, and write them into `folder` if every check passes.
 
     The profiles come first, then the jaw-to-jaw gap (2D only), then the solids and every jaw's checks.  With
-    fail_fast, a profile that cannot be built or a failed jaw gap ends the build there (checks.json then holds the
-    checks made so far): the pipeline tries its ranked alternatives that way and rebuilds in full for its report.
+    fail_fast, a profile that cannot be built, a failed jaw gap or a failed cheap 2D check (`checks.quick_checks`)
+    ends the build there (checks.json then holds the checks made so far): the pipeline tries its ranked
+    alternatives that way and rebuilds in full for its report.
     progress: optional `progress(done, total, label)`, called as the 3D-sweep jaws (sweep="3d") are built and
     checked (units: a sweep, a jaw, a pose of the 3D clearance check)."""
     from .. import checks as chk
@@ -108,22 +135,34 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d",
                 reports[(side, style)] = [chk.CheckReport.of([chk.Check(
                     "profile", False, None, None, {"label": f"{side} jaw ({style})"}, str(exc))])]
     traj = design.best.traj
-    shift = float(traj.left_in_right([traj.theta_d * (1 - 1e-12)])[0])
     gaps = []
     for style in styles:
         right, left = built.profiles.get(("right", style)), built.profiles.get(("left", style))
         if right is None or left is None:
             continue
-        import shapely.affinity as aff
-
-        gap = float(right.polygon.distance(aff.translate(left.polygon, xoff=shift)))
-        need = min(profiles.JAW_GAP / 2, design.part.gripper.clearance)
+        try:
+            right, left, gap, need = trimmed_pair(design, right, left)
+            built.profiles[("right", style)], built.profiles[("left", style)] = right, left
+        except ValueError as exc:
+            reports[("right", style)].append(chk.CheckReport.of([chk.Check(
+                "profile", False, None, None, {"label": f"both jaws ({style})"}, str(exc))]))
+            gap, need = 0.0, jaw_gap_need(design)
         gaps.append(chk.CheckReport.of([chk.Check(
-            "jaw_gap", gap >= need, gap, need, {"label": f"both jaws ({style})", "angle_deg": float(
+            "jaw_gap", chk.at_least(gap, need), gap, need, {"label": f"both jaws ({style})", "angle_deg": float(
                 np.degrees(traj.theta_d))},
             f"the two {style} jaws are {gap:.4g} mm apart at θd (need >= {need:.3g} mm)"
-            + ("" if gap >= need else ": they would collide; choose other tips or a smaller part clearance"))]))
+            + ("" if chk.at_least(gap, need) else
+               ": they would collide; choose other tips or a smaller part clearance"))]))
     early_fail = any(not r.ok for rs in reports.values() for r in rs) or any(not r.ok for r in gaps)
+    if fail_fast and not early_fail:
+        # the cheap 2D checks next: a candidate failing one is rejected before its meshes and slow checks
+        for (side, style), prof in built.profiles.items():
+            quick = chk.quick_checks(prof, inputs[side])
+            if not quick.ok:
+                reports[(side, style)].append(chk.CheckReport.of(
+                    dataclasses.replace(c, where={**(c.where or {}), "label": f"{side} jaw ({style})"})
+                    for c in quick.failed()))
+                early_fail = True
     n3d = sum(sweep == "3d" and style == "swept" and (side, style) in built.profiles
               for style in styles for side in ("right", "left"))
     step3d = _Steps(progress, n3d * (2 + _POSES_3D + 2 * _CORRIDOR_3D))
@@ -146,6 +185,8 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d",
                     bands = built.bands[(side, style)] = []
                     solid = sweep3d.swept3d_jaw(prof, sw, inputs[side], "swept", bands_out=bands)
                     step3d(f"{side} jaw: cut from the 3D sweep")
+                    if prof.carried:  # teeth the sweep cuts off: their islands and the web, as in 2D
+                        solid = solids.with_web(solid, prof)
                     extra = [sweep3d.check_clearance_3d(
                         solid, mesh, traj, side, np.linspace(0, traj.theta_d, _POSES_3D),
                         inputs[side].spec.clearance, teeth=prof.teeth, spec=inputs[side].spec, opening=op,
@@ -184,12 +225,19 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d",
         base = f"jaw_{out_side}_{style}"
         export.write_stl(folder / f"{base}.stl", solid)
         export.write_3mf(folder / f"{base}.3mf", {base: solid})
-        export.write_dxf(folder / f"{base}.dxf", prof)
+        export.write_dxf(folder / f"{base}.dxf", prof, layers=export.jaw_layers(prof))  # WEB when it has one
         built.files += [f"{base}.stl", f"{base}.3mf", f"{base}.dxf"]
-        if with_step:  # exact geometry from the same profile (and bands) as the DXF and the STL
-            step.write_step(folder / f"{base}.step", step.jaw_features(prof, bands),
-                            fit_tol=inputs[side].certified_error)
-            built.files.append(f"{base}.step")
+        if with_step and prof.carried:  # the STEP writer does not know the web yet: say so, write the rest
+            built.notes.append(f"{base}.step not written: its teeth are carried by a web beside the slab, which the "
+                               "STEP export does not model yet (the STL, 3MF and DXF have it)")
+        elif with_step:  # exact geometry from the same profile (and bands) as the DXF and the STL
+            try:
+                step.write_step(folder / f"{base}.step", step.jaw_features(prof, bands),
+                                fit_tol=inputs[side].certified_error)
+                built.files.append(f"{base}.step")
+            except RuntimeError as exc:  # the STEP kernel's own failure (an invalid solid): the other files stand
+                (folder / f"{base}.step").unlink(missing_ok=True)
+                built.notes.append(f"{base}.step not written: {exc}")
     export.write_assembly_styles(folder / "assembly.glb", {
         style: ((built.solids[("right", style)], inputs["right"]), (built.solids[("left", style)], inputs["left"]))
         for style in styles}, mirrored=mirrored)
@@ -239,9 +287,13 @@ def convex_pieces(folder: Path, *, keep: dict | None = None, mirrored: bool = Fa
         rings = [r for r in rings if len(r) >= 3]
         if not rings:
             raise ValueError(f"{path.name} has no PROFILE polyline")
-        # the outer boundary is the largest ring, the others are holes in it
+        # the outer boundary is the largest ring, the rings inside it are its holes, the others separate pieces
+        # (teeth the sweep cuts off, carried by the web beside the slab)
         rings.sort(key=lambda r: -shapely.Polygon(r).area)
-        body = shapely.Polygon(rings[0], rings[1:]).buffer(0)
+        outer = shapely.Polygon(rings[0])
+        inside = [r for r in rings[1:] if outer.contains(shapely.Point(r[0]))]
+        apart = [shapely.Polygon(r) for r in rings[1:] if not outer.contains(shapely.Point(r[0]))]
+        body = shapely.union_all([shapely.Polygon(rings[0], inside).buffer(0), *(p.buffer(0) for p in apart)])
         if mirrored:
             body = shapely.transform(body, lambda xy: xy * np.array([-1.0, 1.0]))
         if keep is not None:

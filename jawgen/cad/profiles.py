@@ -24,6 +24,7 @@ so that a buffered polygon contains the exact dilation (the clearance is never u
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field, fields
 from functools import cached_property
@@ -65,7 +66,7 @@ class Tip:
 
     name: "A", "B" (right jaw) or "A_prime", "B_prime" (left jaw).
     centre: (2,) disc centre (x, z), mm.  radius: mm; 0 is the paper's point tip (the profile then uses a
-    machinable nose of the tool radius, see ``effective_teeth``).  contact: (2,) contact point on the part at the
+    machinable nose, see ``effective_teeth``).  contact: (2,) contact point on the part at the
     final angle, mm.  touches_from: angle (rad) from which the tip may touch (0 for A/A', theta_d for B/B').
     """
 
@@ -205,7 +206,7 @@ class JawProfile:
 
     polygon: material, counter-clockwise exterior, no mount holes (they are ``holes``).  style: "tips"/"swept".
     side: "right"/"left".  arcs: tooth-circle runs of the exterior.  holes: mount holes.  bbox: (xmin, zmin,
-    xmax, zmax) of polygon.  teeth: the tips as machined (a point tip becomes a nose of the tool radius).
+    xmax, zmax) of polygon.  teeth: the tips as machined (a point tip becomes a machinable nose).
     block: (x0, z0, x1, z1) stock block the profile was cut from.  mount: (x0, z0, x1, z1) strip holding the
     bolt holes (above the sweep).  width: finger width along Y; base_width: width of the mount strip along Y.
     clearance, tool_radius, table_gap, wall_min: the values the profile was built for (mm).
@@ -227,12 +228,27 @@ class JawProfile:
     table_gap: float
     wall_min: float
     dimensions: dict = field(default_factory=dict)
+    #: teeth the part's sweep cuts off the body in the XZ plane (issue 15, item 1): each an island of material (a
+    #: Polygon) in the finger slab, carried by the web, a plate beside the slab (y beyond the finger width on the
+    #: right jaw's -Y face, the left jaw's +Y face) whose XZ outline is ``web`` and whose thickness is
+    #: ``web_thickness`` (mm); the part stays in |y| <= thickness / 2 in every pose, so it never meets the web
+    carried: tuple = ()
+    web: object = None
+    web_thickness: float = 0.0
+
+    @property
+    def material(self):
+        """Everything of the jaw in the finger slab (XZ, mm): the profile and the carried teeth's islands."""
+        return shapely.union_all([self.polygon, *self.carried]) if self.carried else self.polygon
 
 
 # --------------------------------------------------------------------------------------------- geometry
-from ..grasp.search import JAW_GAP  # noqa: E402  (shared with the search)
+from ..grasp.search import JAW_GAP, nose_radius  # noqa: E402  (shared with the search)
 
 
+#: a tooth's deflection at its contact under the grip force may be at most this fraction of the clearance (the
+#: tooth_deflection check's limit, issue 15 item 5; necks are made stiff enough for it, `neck_half_width`)
+DEFLECTION_FRACTION = 0.1
 #: mm, the margin (beyond the buffer chords) by which `machinable_air` may exceed the clearance along the sweep's
 #: flat and gently curved stretches, so that their vertices get no tool-radius bumps
 AIR_EPS = 1e-4
@@ -246,6 +262,19 @@ def circumscribed(radius: float) -> float:
 def disc(centre, radius: float) -> Polygon:
     """Polygon inscribed in the circle (centre (2,), radius mm), 4 QUAD_SEGS segments."""
     return Point(float(centre[0]), float(centre[1])).buffer(radius, quad_segs=QUAD_SEGS)
+
+
+def tooth_disc(tooth) -> Polygon:
+    """The polygon of a tooth (a Tip: centre (2,), radius, contact (2,); mm) as the profile carries it: the circle's
+    inscribed 4 QUAD_SEGS-gon turned so that one vertex lies exactly on the circle in the direction of the designed
+    contact.  A tooth then reaches its contact whatever its radius (an unturned polygon falls short by up to the
+    chord sagitta r (1 - cos(pi/64)), 1.2 µm per mm of radius, where the contact falls between two vertices); the
+    other vertices stay on the circle, so the arcs are still exact for the DXF."""
+    centre = np.asarray(tooth.centre, dtype=np.float64)
+    d = np.asarray(tooth.contact, dtype=np.float64) - centre
+    start = math.atan2(d[1], d[0]) if np.hypot(*d) > 0 else 0.0
+    angles = start + np.arange(4 * QUAD_SEGS) * (2 * math.pi / (4 * QUAD_SEGS))
+    return Polygon(centre + tooth.radius * np.column_stack([np.cos(angles), np.sin(angles)]))
 
 
 def mirror_x(geom):
@@ -354,8 +383,9 @@ def grasp_pose(inputs: JawInputs) -> tuple:
 
 
 def effective_teeth(inputs: JawInputs, spec: GripperSpec | None = None) -> tuple:
-    """The tips as machined: a point tip (radius 0) becomes a nose of the tool radius tangent to the part at
-    theta_d, centred at contact + tool_radius * n (n the part's outward normal at the contact). Others unchanged.
+    """The tips as machined: a point tip (radius 0) becomes a nose (`grasp.search.nose_radius`: the tool radius, at
+    least 0.75 wall_min) tangent to the part at
+    theta_d, centred at contact + nose radius * n (n the part's outward normal at the contact). Others unchanged.
     """
     spec = spec or inputs.spec
     _, _, final = grasp_pose(inputs)
@@ -365,7 +395,7 @@ def effective_teeth(inputs: JawInputs, spec: GripperSpec | None = None) -> tuple
             teeth.append(tip)
             continue
         normal = outward_normal(final, tip.contact)
-        nose = spec.tool_radius
+        nose = nose_radius(spec)
         teeth.append(Tip(tip.name, tip.contact + nose * normal, nose, tip.contact, tip.touches_from))
     return tuple(teeth)
 
@@ -439,6 +469,9 @@ def mirror_profile(profile: JawProfile) -> JawProfile:
         base_width=profile.base_width, clearance=profile.clearance, tool_radius=profile.tool_radius,
         table_gap=profile.table_gap, wall_min=profile.wall_min,
         dimensions=_mirror_dimensions(profile.dimensions, teeth),
+        carried=tuple(orient(mirror_x(p), 1.0) for p in profile.carried),
+        web=None if profile.web is None else shapely.orient_polygons(mirror_x(profile.web), exterior_cw=False),
+        web_thickness=profile.web_thickness,
     )
 
 
@@ -466,6 +499,11 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
             raise ValueError(
                 f"tip {tooth.name}: contact at z = {tooth.contact[1]:.3f} mm is below gripper.table_gap = "
                 f"{spec.table_gap} mm; raise the tip or lower table_gap")
+        if tooth.centre[1] - tooth.radius < spec.table_gap * (1 - 1e-9) - 1e-9:
+            raise ValueError(
+                f"tip {tooth.name}: its tooth (radius {tooth.radius:.3g} mm, the nose of a point tip) reaches down to "
+                f"z = {tooth.centre[1] - tooth.radius:.3f} mm, below gripper.table_gap = {spec.table_gap} mm; "
+                "raise the tip, lower table_gap or use disc tips (tip_radius > 0)")
     air = inputs.air
 
     _, _, final = grasp_pose(inputs)
@@ -505,16 +543,17 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
 
     grown = [body]
     for tooth, r in zip(teeth, radii):
-        h = max(r, 0.55 * wall)  # neck half-width: at least the minimum wall
-        tip_disc = disc(tooth.centre, r)
+        tip_disc = tooth_disc(tooth)
         best = None
         # straight back first; where the sweep wraps round the tip (a corner of the part passes just above or below
         # it), slanted necks and one straight up to the mount reach the body through the free air instead
         for angle in (0.0, 20.0, -20.0, 40.0, -40.0, 60.0, -60.0, 90.0):
             a = math.radians(angle)
+            h = max(r, 0.55 * wall)  # neck half-width: at least the minimum wall ...
             reach = max(x0 - tooth.centre[0], 0.0) / max(math.cos(a), 0.3) + r + c + 2 * h
             if angle == 90.0:
                 reach = max(z1 - tooth.centre[1], 0.0) + h
+            h = max(h, neck_half_width(reach, inputs.thickness + 2 * spec.finger_margin, spec))  # ... and stiff
             back = disc(tooth.centre + reach * np.array([math.cos(a), math.sin(a)]), h)
             neck = shapely.convex_hull(shapely.union(tip_disc, back)).difference(air)
             neck = neck.intersection(box(-1e9, z0, x1, z1))  # the neck ends inside the block, never behind it
@@ -529,13 +568,15 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
     material = shapely.union_all(grown)
     material = closing(material, tool)  # tool-radius fillets in every concave corner
     material = material.intersection(box(-1e9, z0, 1e9, 1e9))
+    material = _drop_thin_lobes(material, teeth, wall, tool)
     parts = _polygons(material)
-    if len(parts) != 1:
-        main = max(parts, key=lambda p: p.area)
-        loose = [t.name for t in teeth if not main.intersects(Point(*t.centre))]
-        raise ValueError(f"{side} jaw ({style}): tooth {', '.join(loose) or '?'} is detached from the body: the "
-                         "sweep cuts its neck; raise tip_radius, lower clearance or move the tip")
-    polygon = orient(_snap_to_circles(parts[0], teeth, tool), 1.0)
+    main = max(parts, key=lambda p: p.area)
+    islands = [p for p in parts if p is not main and any(p.contains(Point(*t.centre)) for t in teeth)]
+    carried, web = (), None
+    if islands:  # the sweep cuts these teeth off in XZ: a web beside the slab carries them (issue 15, item 1)
+        web = carrying_web(main, islands, (z0, mount[1]), wall)
+        carried = tuple(orient(_snap_to_circles(p, teeth, tool, z0), 1.0) for p in islands)
+    polygon = orient(_snap_to_circles(main, teeth, tool, z0), 1.0)
     width = inputs.thickness + 2 * spec.finger_margin
     base_width = max(width, spec.mount_base_thickness, spec.mount_cbore_depth + wall)
     dims = {
@@ -547,14 +588,108 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
         polygon=polygon, style=style, side="right", arcs=tip_arcs(polygon, teeth), holes=holes,
         bbox=tuple(polygon.bounds), teeth=teeth, block=block, mount=mount, width=width, base_width=base_width,
         clearance=c, tool_radius=tool, table_gap=spec.table_gap, wall_min=wall, dimensions=dims,
+        carried=carried, web=web, web_thickness=web_thickness(inputs.thickness, spec) if web is not None else 0.0,
     )
 
 
-def _snap_to_circles(polygon: Polygon, teeth, tool_radius: float) -> Polygon:
+def neck_half_width(length: float, width: float, spec: GripperSpec) -> float:
+    """Half-width (mm) at the root of a tooth's neck of this length (mm) and finger width (mm, along Y) for which
+    a uniform cantilever of twice it deflects by DEFLECTION_FRACTION x clearance under the grip force (the
+    tooth_deflection check's limit): h³ = 4 F L³ / (E W δ), halved, with 25 % more for the neck's taper (it
+    narrows to the tooth's diameter)."""
+    if length <= 0:
+        return 0.0
+    modulus, _ = spec.elastic
+    allowed = DEFLECTION_FRACTION * spec.clearance
+    if allowed <= 0:
+        return 0.0
+    full = (4.0 * float(spec.grip_force) * length ** 3 / (modulus * width * allowed)) ** (1.0 / 3.0)
+    return 1.25 * full / 2
+
+
+def _drop_thin_lobes(material, teeth, wall: float, tool: float):
+    """material without the lobes joined to it by a neck thinner than wall (mm): the closing by the tool radius
+    (and the table-gap cut after it) can bridge two parts of the body by such a neck.  A lobe is a piece of the
+    material eroded by wall / 2 that holds no tooth (no tooth centre within its radius + wall / 2) and is not the
+    largest; the material within wall / 2 (+ 1 µm) of it goes, a union of discs of at least the tool radius when
+    wall / 2 >= tool radius, so the corners left keep it."""
+    core = material.buffer(-wall / 2, quad_segs=QUAD_SEGS)
+    pieces = _polygons(core)
+    if len(pieces) <= 1:
+        return material
+    main = max(pieces, key=lambda p: p.area)
+    lobes = [p for p in pieces if p is not main
+             and all(p.distance(Point(*t.centre)) > t.radius + wall / 2 for t in teeth)]
+    if not lobes:
+        return material
+    cut = shapely.union_all(lobes).buffer(circumscribed(max(wall / 2, tool)) + 1e-3, quad_segs=QUAD_SEGS)
+    return material.difference(cut)
+
+
+def web_thickness(thickness: float, spec: GripperSpec) -> float:
+    """Thickness (mm) along Y of the web that carries teeth cut off in XZ: two minimum walls, at least 2 mm and
+    half the part's thickness (the tooth's cantilever over the finger width then stays short against its
+    support)."""
+    return max(2.0 * spec.wall_min, 2.0, thickness / 2)
+
+
+def carrying_web(body: Polygon, islands, z_range, wall_min: float):
+    """XZ outline (mm) of the web that joins teeth islands to the body beside the slab: for each island the convex
+    hull of it and of the body within 2 wall_min + the island's size of the nearest body point, all unioned and
+    kept between the table gap and the mount strip (z_range = (z0, z1)); convex pieces, so every corner of the web
+    is convex and any end mill cuts its outline.  A Polygon or MultiPolygon, counter-clockwise."""
+    pieces = []
+    for island in islands:
+        near_body, _ = nearest_points(body, island)
+        span = 2 * wall_min + math.sqrt(island.area)
+        anchor = body.intersection(near_body.buffer(span, quad_segs=QUAD_SEGS))
+        pieces.append(shapely.convex_hull(shapely.union(island, anchor)))
+    web = shapely.union_all(pieces).intersection(box(-1e9, z_range[0], 1e9, z_range[1]))
+    return shapely.orient_polygons(web, exterior_cw=False)
+
+
+def trim_clear_of(profile: JawProfile, other, gap: float) -> JawProfile:
+    """``profile`` with its material within ``gap`` (mm) of ``other`` (the other jaw's material at θd, shapely
+    geometry in this jaw's frame) cut away, its teeth kept: the jaws that would meet at θd are trimmed by
+    construction (issue 15, item 2).
+
+    The cut is other dilated by max(gap, tool radius) (a union of tool discs, so every concave corner it makes
+    keeps the tool radius); the rest is opened by wall_min / 2 (no wall thinner than the minimum), the tooth discs
+    are put back, concave corners closed by the tool radius, and the piece carrying the mount is kept.  Only
+    material facing the other jaw is removed: the part never comes there at θd (the other jaw holds that space), so
+    the guiding surfaces the part touches elsewhere stay; a tooth the cut detaches from the body is carried by a web
+    beside the slab (`carrying_web`), as a tooth the sweep cuts off."""
+    reach = circumscribed(max(gap, profile.tool_radius)) + 1e-6
+    cut = other.buffer(reach, quad_segs=QUAD_SEGS)
+    material = opening(profile.material.difference(cut), profile.wall_min / 2)
+    material = shapely.union_all([material] + [tooth_disc(t) for t in profile.teeth])
+    material = closing(material, profile.tool_radius)
+    material = material.intersection(box(-1e9, profile.table_gap, 1e9, 1e9))
+    tab = box(*profile.mount)
+    pieces = [p for p in _polygons(material) if p.intersects(tab)]
+    if not pieces:
+        raise ValueError(f"{profile.side} jaw ({profile.style}): trimming it clear of the other jaw cuts its mount")
+    main = max(pieces, key=lambda p: p.area)
+    islands = [p for p in _polygons(material)
+               if p is not main and any(p.contains(Point(*t.centre)) for t in profile.teeth)]
+    web = carrying_web(main, islands, (profile.table_gap, profile.mount[1]), profile.wall_min) if islands else None
+    def snap(piece):
+        return orient(_snap_to_circles(Polygon(piece.exterior), profile.teeth, profile.tool_radius,
+                                      profile.table_gap), 1.0)
+
+    polygon = snap(main)
+    dims = {**profile.dimensions, "trimmed_for_jaw_gap": float(gap)}
+    return dataclasses.replace(profile, polygon=polygon, arcs=tip_arcs(polygon, profile.teeth),
+                               bbox=tuple(polygon.bounds), dimensions=dims, carried=tuple(snap(p) for p in islands),
+                               web=web, web_thickness=profile.web_thickness if islands else 0.0)
+
+
+def _snap_to_circles(polygon: Polygon, teeth, tool_radius: float, z_min: float = -math.inf) -> Polygon:
     """Project vertices that closing regenerated next to a tooth circle back onto it (exact arcs for DXF).
 
     Closing by the tool radius R moves a disc's vertices radially by at most R (1/cos(h) - 1), h half a buffer
-    step (1.5e-4 mm for R = 0.5); only vertices that close are moved, so fillet vertices stay where they are.
+    step (1.5e-4 mm for R = 0.5); only vertices that close are moved, so fillet vertices stay where they are, and
+    none is moved below z_min (mm, the table-gap cut).
     """
     tol = 1.25 * tool_radius * (1.0 / math.cos(_HALF_STEP) - 1.0) + 1e-12
 
@@ -564,7 +699,10 @@ def _snap_to_circles(polygon: Polygon, teeth, tool_radius: float) -> Polygon:
             d = xy - tooth.centre
             rho = np.hypot(d[:, 0], d[:, 1])
             near = (np.abs(rho - tooth.radius) <= tol) & (rho > 0)
-            xy[near] = tooth.centre + d[near] * (tooth.radius / rho[near])[:, None]
+            snapped = tooth.centre + d[near] * (tooth.radius / rho[near])[:, None]
+            low = snapped[:, 1] < z_min               # never below the table-gap cut (a vertex of that cut stays)
+            near[np.flatnonzero(near)[low]] = False
+            xy[near] = snapped[~low]
         return xy
 
     snapped = Polygon(snap(polygon.exterior.coords), [snap(r.coords) for r in polygon.interiors])

@@ -24,6 +24,7 @@ from ..mechanics.heights import disc_contact, pose
 from ..part import Part
 from .accessibility import ACCESS_MIN_GAP, fixturing_candidates
 from .closure import closure_margin, contact_wrenches
+from .tolerance import tolerance, tolerance_context
 from .trajectory import Trajectory, trajectory
 
 __all__ = ["TipDesign", "Design", "design", "tips_to_dict", "JAW_GAP"]
@@ -32,8 +33,27 @@ __all__ = ["TipDesign", "Design", "design", "tips_to_dict", "JAW_GAP"]
 #: (cad.profiles); teeth that reach across are caught by the jaw_gap check and the pipeline tries the alternatives
 JAW_GAP = 1.0
 
+
+def nose_radius(grip) -> float:
+    """Radius (mm) of the nose a jaw carries for a point tip (radius 0, the paper's ideal contact, which the
+    mechanics keep): max(tool_radius, 0.75 wall_min), a tooth a tool cuts whose neck (1.5 wall_min wide) keeps the
+    minimum wall up to it where the air cuts its sides (a nose of radius wall_min / 2 erodes to nothing under the
+    wall check; one of 0.55 wall_min still hung on necks thinner than the wall on 5 of 50 bench parts), and that
+    strays from the point-tip path less than the clearance (the lever's 1 mm nose overlapped its point-tip poses
+    by 0.31 mm, its 0.75 mm nose by less).  grip: any object with tool_radius and wall_min (mm)."""
+    return max(float(grip.tool_radius), 0.75 * float(grip.wall_min))
+
+
+def machined_radius(grip) -> float:
+    """Radius (mm) of the teeth a jaw carries: the tip radius, or a point tip's `nose_radius`."""
+    return float(grip.tip_radius) if grip.tip_radius > 0 else nose_radius(grip)
+
+
 #: smallest closure margin a design may have (the ε-quality, dimensionless): below it a simulated grasp slips out
 MIN_CLOSURE = 0.005
+
+#: the designs tied with the best score whose tolerance is computed (the best among them), to bound its cost
+MAX_TOLERANCES = 5
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,6 +75,7 @@ class TipDesign:
     margins: dict            # mm except form_closure (dimensionless)
     score: float
     traj: Trajectory = field(repr=False)
+    tolerance: float | None = None   # mm: the box ±t of the six numbers every criterion survives (grasp.tolerance)
 
 
 @dataclass(frozen=True, eq=False)
@@ -86,6 +107,7 @@ class Design:
             out.update(tips_to_dict(self.best, p))
         else:
             out.update({"tips": None, "contacts": {}, "contact_edges": {}, "margins": {}})
+            out["tolerance"] = 0.0                 # no design: nothing survives a move
         out["alternatives"] = [tips_to_dict(t, p) for t in self.alternatives]
         out["reasons"] = list(self.reasons)
         # outline points the convex hull left out (inside it, or collinear): the design is for the hull
@@ -106,6 +128,9 @@ def part_input(p: Part) -> dict:
                       "finger_margin")}
     grip = {k: float(round(v, 12)) for k, v in grip.items() if v is not None}
     grip["angle_tol_deg"] = float(round(np.degrees(p.gripper.angle_tol), 12))
+    grip["material"] = p.gripper.material                  # the teeth's strength checks (issue 15, item 5)
+    grip.update({k: float(getattr(p.gripper, k)) for k in ("youngs_modulus", "yield_strength")
+                 if getattr(p.gripper, k) is not None})
     d = {"name": p.name, "units": p.units, "outline": p.outline.tolist(), "com": p.com.tolist(),
          "thickness": p.thickness, "mu_table": list(p.mu_table), "mu_tip": list(p.mu_tip), "epsilon": p.epsilon,
          "com_uncertainty": p.com_uncertainty, "gripper": grip}
@@ -144,6 +169,7 @@ def tips_to_dict(t: TipDesign, part: Part) -> dict:
                           "B": contacts["B"]["edge"], "B_prime": contacts["B_prime"]["edge"]},
         "margins": margins,
         "score": float(round(t.score, 9)),
+        "tolerance": _r(t.tolerance, sc),
     }
 
 
@@ -223,6 +249,7 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
     access_fail = []
     traj_fail = []
     low_tips = []
+    low_noses = 0                  # point-tip designs whose contacts sit too low for the jaws' noses
     closure_fail = 0
     push_fail = []
     pushes = {}                                        # first-tip height -> pushing.PushSide (fixed drives)
@@ -235,7 +262,7 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
         if not cand.feasible_d_A and d_A is None:
             continue
         ap_centre = _centre(part, cand)
-        low = grip.table_gap + r                       # a tip's disc must stay above the table gap
+        low = grip.table_gap + machined_radius(grip)  # a tip's disc (a point tip's nose) stays above the table gap
         if ap_centre < low:
             low_tips.append(cand.d_A_prime)
             continue
@@ -290,7 +317,10 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
         topple_margin = margin_pt if r == 0 else min(margin_pt, _disc_margin(g, thetas, dA, ap_centre, r, theta_d,
                                                                                frame=frame))
         st = toppling.evaluate(g, thetas, dA, ap_centre, tip_radius=r, frame=frame)
-        found = _designs(fx, traj, st, topple_margin, v, L)
+        found = _designs(fx, traj, st, topple_margin, v, L,
+                         min_contact_z=grip.table_gap + 2 * nose_radius(grip) if r == 0 else None)
+        if r == 0 and not found and fx.pairs:
+            low_noses += 1
         designs.extend(found)
         for t in found:
             found_scores[_key(t)] = max(t.score, found_scores.get(_key(t), -np.inf))
@@ -308,6 +338,7 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
                 alts.append(d)
             if len(alts) >= max_alternatives:
                 break
+        best, alts = _with_tolerances(part, theta_d, thetas, frame, opening, best, alts)
         return Design(part, analysis, best, tuple(alts), ())
     if d_A is not None and not any_topple:
         dap = d_A_prime if d_A_prime is not None else None
@@ -329,6 +360,11 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
         reasons.append(f"contact: some feasible tip heights (e.g. {low_tips[0]:.4g} {part.units}) put a tip's disc "
                        f"below the table gap ({(grip.table_gap + r) / part.scale:.4g} {part.units} for the centre); "
                        f"use a smaller {'tip_radius or ' if r > 0 else ''}table_gap")
+    if low_noses and not designs:
+        reasons.append(f"contact: point tips (tip_radius = 0) are machined as noses of radius "
+                       f"{nose_radius(grip) / part.scale:.4g} {part.units}, and every design found touches the part "
+                       f"lower than {(grip.table_gap + 2 * nose_radius(grip)) / part.scale:.4g} {part.units}, where a "
+                       f"nose would dip below the table gap; use disc tips (tip_radius > 0) or a smaller table_gap")
     if traj_fail:
         reasons.append(f"contact: {traj_fail[0]} (between the analysis samples); the band of toppling heights is too "
                        f"narrow there: try a smaller target angle")
@@ -338,6 +374,25 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
     if grip.drive == "any" and d_A is None and d_A_prime is None:
         reasons += _other_drives(part, max_alternatives, per_side)
     return Design(part, analysis, None, (), tuple(reasons))
+
+
+def _with_tolerances(part, theta_d, thetas, frame, opening, best, alts):
+    """The best design and the alternatives tied with its score, with their tolerances (`grasp.tolerance`, mm), the
+    one with the largest tolerance first (equal margins: the one a machinist can hold best wins); at most
+    MAX_TOLERANCES of them, the other alternatives keep tolerance None (not computed: the bisection costs about a
+    fifth of a second per design, bench/bench_tolerance.py)."""
+    grip, g = part.gripper, part.geometry
+    ctx = tolerance_context(g, theta_d, angle_tol=grip.angle_tol, tip_radius=grip.tip_radius, opening=opening,
+                            min_gap=max(ACCESS_MIN_GAP, 5e-4 * g.size), min_closure=MIN_CLOSURE, thetas=thetas,
+                            frame=frame)
+    ranked = [best] + list(alts)
+    tied = [i for i, d in enumerate(ranked) if round(d.score, 9) == round(best.score, 9)][:MAX_TOLERANCES]
+    for i in tied:
+        ranked[i] = dataclasses.replace(ranked[i], tolerance=tolerance(ctx, ranked[i]))
+    # a stable sort of the tied head by tolerance (round to 1e-9 mm so that float noise keeps the old order)
+    head = sorted((ranked[i] for i in tied), key=lambda d: -round(d.tolerance, 9))
+    ranked = head + [d for i, d in enumerate(ranked) if i not in set(tied)]
+    return ranked[0], ranked[1:]
 
 
 def _fixed_drive_push(part: Part, d_A: float, ap_centre: float, memo: dict):
@@ -454,7 +509,7 @@ def _fixturing(part, traj, opening, tol, per_side, L, cache=None, min_score=None
     th_d = traj.theta_d * (1 - 1e-12)
     pd = pose(g, [th_d])
     top = float(pd.heights.max())
-    z0 = grip.table_gap + max(r, 1e-6 * L)
+    z0 = grip.table_gap + max(r if r > 0 else nose_radius(grip), 1e-6 * L)  # a point tip: its nose
     heights = np.linspace(z0, top + r, per_side + 2)[1:-1]
     gap = max(ACCESS_MIN_GAP, 5e-4 * L)       # a first touch the physics can resolve, not a numerical one
     # the earlier poses' region certified to an eighth of that gap: it overshoots the poses by < 1/4 of the gap
@@ -502,8 +557,10 @@ def _fixturing(part, traj, opening, tol, per_side, L, cache=None, min_score=None
     return _Fixturing(cA, cAp, cB, cBp, iB, iBp, q, accB, accBp, L)
 
 
-def _designs(fx: _Fixturing, traj, st, topple_margin, verdict, L) -> list:
-    """The up to 5 best-scored designs of one (dA, dA') (score: the module docstring)."""
+def _designs(fx: _Fixturing, traj, st, topple_margin, verdict, L, min_contact_z=None) -> list:
+    """The up to 5 best-scored designs of one (dA, dA') (score: the module docstring).  min_contact_z (mm): for
+    point tips, designs with a contact lower than this are skipped (table_gap + 2 nose radii: the nose tangent at
+    the contact then stays above the table gap whatever the contact normal)."""
     r = traj.tip_radius
     cA, cAp, cB, cBp, iB, iBp, q = fx.cA, fx.cAp, fx.cB, fx.cBp, fx.iB, fx.iBp, fx.q
     A_centre = np.array([traj.a_x["right"], traj.d_A])
@@ -530,6 +587,8 @@ def _designs(fx: _Fixturing, traj, st, topple_margin, verdict, L) -> list:
             "B_prime": {"point": cBp.contact_rel[bp], "normal": cBp.normal[bp], "edge": int(cBp.edge[bp]),
                         "vertex": int(cBp.vertex[bp])},
         }
+        if min_contact_z is not None and min(float(c["point"][1]) for c in contacts.values()) < min_contact_z:
+            continue
         margins = {"toppling": topple_margin, "rolling": vm.get("rolling"), "jamming": vm.get("jamming"),
                    "closing": vm.get("closing"), "accessibility": float(min(fx.accB[i, 0], fx.accBp[0, j])),
                    "early_touch_clearance": float(min(clrB[i, 0], clrBp[0, j])),
