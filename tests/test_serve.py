@@ -213,6 +213,20 @@ def test_serve_refuses_bad_flags():
     assert res.returncode == 2 and "--port" in res.stderr
 
 
+def test_serve_warns_off_localhost(tmp_path):
+    """Another --host than 127.0.0.1 (here the loopback 127.0.0.2) prints the warning before serving."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.Popen([sys.executable, "-m", "jawgen", "serve", "--host", "127.0.0.2", "--port",
+                             str(_free_port()), "--jobs-dir", str(tmp_path / "state")], env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        line = proc.stderr.readline()
+    finally:
+        proc.terminate()
+        proc.wait(timeout=20)
+    assert line.startswith("jawgen: warning: serving on 127.0.0.2") and "no login" in line
+
+
 # -------------------------------------------------------------------------------------- the page (browser)
 
 @pytest.fixture(scope="module")
