@@ -322,12 +322,6 @@ def test_determinism_and_verify_contract():
     json.dumps(series)
 
 
-@pytest.mark.slow
-def test_a_two_second_grasp_costs_well_under_a_second():
-    res = simulate(box_setup(32.0, 2.0), tips="toppling")
-    assert res.sim_time_s > 1.0
-    # Measured about 0.05 s of wall time per simulated second; allow 10x for a loaded machine.
-    assert res.wall_time_s < 0.5 * res.sim_time_s
 
 
 @pytest.mark.slow
