@@ -33,7 +33,7 @@ EXIT_OK, EXIT_NO_DESIGN, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 
 #: The columns of summary.csv, in this order (a contract: add columns at the end, rename none).
 SUMMARY_COLUMNS = ("file", "part", "feasible", "d_A", "d_A_prime", "d_B", "d_B_prime", "units", "checks_ok",
-                   "time_s", "exit_code", "status", "message")
+                   "time_s", "exit_code", "status", "message", "warnings")
 
 _DASK_MISSING = "the Dask mode needs dask.distributed, an optional extra: pip install 'jawgen[dask]'"
 _TIPS = ("d_A", "d_A_prime", "d_B", "d_B_prime")
@@ -54,7 +54,8 @@ class BatchRow:
     `status` is one of "ok", "no design", "check failed", "failed" (e.g. physics verification), "bad input",
     "error" (an internal error or a worker that died); `exit_code` is what `jawgen design` would have returned for
     that file (0, 1, 2 or 3). Tip heights are in the part's `units` (None when there is no design); `checks_ok` is
-    None when no jaws were built. `time_s` is the wall time spent on this part (loading + pipeline)."""
+    None when no jaws were built. `time_s` is the wall time spent on this part (loading + pipeline). `warnings`: the
+    part file's PartWarnings (unknown keys), joined with "; "."""
 
     file: str
     part: str
@@ -69,6 +70,7 @@ class BatchRow:
     exit_code: int = EXIT_INTERNAL
     status: str = "error"
     message: str = ""
+    warnings: str = ""
 
     def to_dict(self) -> dict:
         """The row as plain JSON-able values, keys in SUMMARY_COLUMNS order."""
@@ -138,9 +140,14 @@ def _error_row(path: Path, part: str, exc: BaseException, time_s: float = 0.0) -
                     message=f"internal error: {type(exc).__name__}: {exc}")
 
 
-def _load_all(paths: list[Path]) -> tuple[list, list[BatchRow]]:
+def _warnings_text(part) -> str:
+    return "; ".join(str(w) for w in part.warnings)
+
+
+def _load_all(paths: list[Path], strict: bool = False) -> tuple[list, list[BatchRow]]:
     """Load every part file here: (tasks [(path, part, load_s)], bad-input rows).  A later file (in sorted order)
-    whose part name another file already uses is bad input: both would write the same output folder."""
+    whose part name another file already uses is bad input: both would write the same output folder; with
+    `strict`, so is a part file with warnings (unknown keys)."""
     from .part import load_part
 
     tasks, bad, owner = [], [], {}
@@ -155,7 +162,12 @@ def _load_all(paths: list[Path]) -> tuple[list, list[BatchRow]]:
             bad.append(_error_row(path, path.stem, exc, time.perf_counter() - t0))
             continue
         key = part.name.casefold()
-        if key == "summary.csv":
+        if strict and part.warnings:
+            bad.append(BatchRow(file=path.name, part=part.name, units=part.units, time_s=time.perf_counter() - t0,
+                                exit_code=EXIT_BAD_INPUT, status="bad input",
+                                message=f"--strict refuses unknown part-file keys: {_warnings_text(part)}",
+                                warnings=_warnings_text(part)))
+        elif key == "summary.csv":
             bad.append(_bad_input_row(path, part.name, "name: 'summary.csv' is the batch summary's file name; "
                                                        "give the part another name", t0))
         elif key in owner:
@@ -197,7 +209,7 @@ def run_one(path, part, out_root, run_kwargs: dict | None = None, load_s: float 
 
     path, t0 = Path(path), time.perf_counter()
     out = Path(out_root) / part.name
-    base = {"file": path.name, "part": part.name, "units": part.units}
+    base = {"file": path.name, "part": part.name, "units": part.units, "warnings": _warnings_text(part)}
     try:
         res = run(part, out, **(run_kwargs or {}))
         doc = json.loads((out / "design.json").read_text(encoding="utf-8"))
@@ -347,14 +359,15 @@ def summary_csv_text(rows) -> str:
 
 
 def run_batch(paths, out_root, jobs: int = 1, dask=None, *, summary: bool = True, progress=None,
-              _task=None, **run_kwargs) -> BatchResult:
+              strict: bool = False, _task=None, **run_kwargs) -> BatchResult:
     """Run every part file of `paths` (files, or folders whose `*.toml` files are taken) into `out_root/<name>/`.
 
     `jobs` worker processes (0 = all cores; with `dask="local"` the LocalCluster's worker count). `dask`: None for a
     local process pool, "local" for a new `dask.distributed.LocalCluster`, a scheduler address ("tcp://host:8786"),
     or a `dask.distributed.Client`. `run_kwargs` go to `jawgen.pipeline.run` (jaws, report, verify, sweep, …).
     `progress(done, total, row)` is called once with row None before the first part and after each part.
-    Writes `out_root/summary.csv` unless `summary=False`. Raises BatchError when there is nothing to run (or a
+    Writes `out_root/summary.csv` unless `summary=False`. Each row records its part file's warnings (unknown keys);
+    with `strict=True` a part file with warnings is a bad-input row and is not designed. Raises BatchError when there is nothing to run (or a
     Dask scheduler is unreachable) and DaskNotInstalledError when Dask is asked for but missing."""
     t0 = time.perf_counter()
     workers = resolve_jobs(jobs)
@@ -386,7 +399,7 @@ def run_batch(paths, out_root, jobs: int = 1, dask=None, *, summary: bool = True
 
     if progress is not None:
         progress(0, total, None)
-    loaded, bad = _load_all(files)
+    loaded, bad = _load_all(files, strict)
     for row in bad:
         done(row)
     tasks = [(path, part, out_root, load_s) for path, part, load_s in loaded]

@@ -12,7 +12,8 @@ import sys
 from pathlib import Path
 
 from . import __version__
-from .part import PartError, load_part
+from .cli_part import add_strict, load_part_checked
+from .part import PartError
 from .reproducible import source_date
 
 EXIT_OK, EXIT_NO_DESIGN, EXIT_BAD_INPUT = 0, 1, 2
@@ -41,7 +42,7 @@ def _emit_json(obj):
 def cmd_analyze(args) -> int:
     from .mechanics.analysis import analyze
 
-    part = load_part(args.part)
+    part = load_part_checked(args.part, args.strict)
     res = analyze(part, d_A_prime=args.d_A_prime)
     d = res.to_dict()
     if args.json:
@@ -71,7 +72,7 @@ def cmd_plot_graph(args) -> int:
     from .mechanics.analysis import analyze
     from .plots import toppling_graph_figure
 
-    part = load_part(args.part)
+    part = load_part_checked(args.part, args.strict)
     res = analyze(part, d_A_prime=args.d_A_prime)
     cand = None
     if args.d_A_prime:
@@ -112,6 +113,7 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--json", action="store_true", help="print JSON only")
     a.add_argument("--d-A-prime", dest="d_A_prime", type=float, action="append",
                    help="also analyse this constraining-tip height (part units); repeatable")
+    add_strict(a)
     a.set_defaults(func=cmd_analyze)
 
     g = sub.add_parser("plot-graph", parents=[common], help="draw the constrained toppling graph",
@@ -121,6 +123,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--d-A-prime", dest="d_A_prime", type=float, action="append",
                    help="constraining-tip height to draw (default: the candidate with the widest feasible band)")
     g.add_argument("--d-A", dest="d_A", type=float, help="draw this toppling-tip height")
+    add_strict(g)
     g.set_defaults(func=cmd_plot_graph)
 
     _add_later_commands(sub, common)

@@ -74,11 +74,14 @@ def cmd_batch(args) -> int:
         show = not args.quiet
         res = run_batch(files, args.output, jobs=args.jobs, dask=args.dask,
                         progress=progress_bar(sys.stderr) if show else None,
-                        jaws=args.jaws, report=not args.no_report, robust=not args.no_robustness)
+                        jaws=args.jaws, report=not args.no_report, robust=not args.no_robustness,
+                        strict=args.strict)
     except (BatchError, ImportError) as exc:
         print(f"jawgen: error: {exc}", file=sys.stderr)
         return cli.EXIT_BAD_INPUT
     for r in res.rows:
+        if r.warnings and r.status != "bad input":
+            print(f"jawgen: {r.file}: warning: {r.warnings}", file=sys.stderr)
         if r.exit_code >= cli.EXIT_BAD_INPUT:
             print(f"jawgen: {r.file}: {r.status}: {r.message}", file=sys.stderr)
     if args.json:
@@ -111,4 +114,6 @@ def register(sub, common):
     b.add_argument("--no-report", action="store_true", help="skip report.html and grasp.gif")
     b.add_argument("--no-robustness", action="store_true", help="skip the uncertainty analysis of each design")
     b.add_argument("--json", action="store_true", help="print the batch result as JSON only")
+    b.add_argument("--strict", action="store_true",
+                   help="a part file with an unknown key (a likely typo) is a bad-input row, not designed")
     b.set_defaults(func=cmd_batch)

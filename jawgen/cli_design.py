@@ -5,7 +5,8 @@ import json
 import sys
 from pathlib import Path
 
-from .part import PartError, load_part
+from .cli_part import add_strict, load_part_checked
+from .part import PartError
 
 
 def _cli():
@@ -24,7 +25,7 @@ def cmd_design(args) -> int:
     from .pipeline import run
 
     cli = _cli()
-    part = load_part(args.part)
+    part = load_part_checked(args.part, args.strict)
     out = Path(args.output) if args.output else Path("out") / part.name
     try:
         if out.exists() and (not out.is_dir() or (any(out.iterdir()) and not (out / "design.json").is_file())):
@@ -75,6 +76,7 @@ def register(sub, common):
                    help="skip the uncertainty analysis (friction ranges, ε, COM disc); design.json then has no "
                         "`robust` flag")
     d.add_argument("--json", action="store_true", help="print design.json only")
+    add_strict(d)
     d.set_defaults(func=cmd_design)
     _register_more(sub, common)
 

@@ -5,7 +5,8 @@ import dataclasses
 
 import numpy as np
 
-from .part import Part, PartError, load_part
+from .cli_part import add_strict, load_part_checked
+from .part import Part, PartError
 
 
 def pose_table(part: Part, *, design_grasps: bool = True) -> list:
@@ -57,7 +58,7 @@ def pose_table(part: Part, *, design_grasps: bool = True) -> list:
 def cmd_poses(args) -> int:
     from . import cli
 
-    part = load_part(args.part)
+    part = load_part_checked(args.part, args.strict)
     rows = pose_table(part, design_grasps=not args.no_design)
     if args.json:
         cli._emit_json(rows)
@@ -83,4 +84,5 @@ def register(sub, common):
     p.add_argument("part", help="mesh part file (.toml with mesh = ...)")
     p.add_argument("--json", action="store_true", help="print the pose list as JSON only")
     p.add_argument("--no-design", action="store_true", help="only the toppling analysis for each rotation (faster)")
+    add_strict(p)
     p.set_defaults(func=cmd_poses)

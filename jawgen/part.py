@@ -13,6 +13,7 @@ Errors are `PartError`, a `ValueError` that names the offending field and says h
 """
 from __future__ import annotations
 
+import difflib
 import math
 from dataclasses import dataclass, field, fields
 from functools import cached_property
@@ -20,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["PartError", "Gripper", "Part", "Geometry", "load_part", "part_from_dict", "UNITS_MM"]
+__all__ = ["PartError", "PartWarning", "Gripper", "Part", "Geometry", "load_part", "part_from_dict", "UNITS_MM"]
 
 #: millimetres per unit of each accepted unit name.
 UNITS_MM = {"mm": 1.0, "cm": 10.0, "in": 25.4, "m": 1000.0}
@@ -32,6 +33,39 @@ class PartError(ValueError):
     def __init__(self, field: str, message: str):
         self.field = field
         super().__init__(f"{field}: {message}")
+
+
+@dataclass(frozen=True)
+class PartWarning:
+    """A part-file key jawgen does not know (a likely typo): `field` names it ("gripper.tip_radus"), `message` says
+    what is done with it and the closest known key.  Returned by the loader (`Part.warnings`), never printed by it."""
+
+    field: str
+    message: str
+    suggestion: str | None = None
+
+    def __str__(self) -> str:
+        return f"{self.field}: {self.message}"
+
+
+#: Keys that are never warned about: an `[extra]` table and `x_`-prefixed keys are other tools' (passed through).
+EXTRA_TABLE, EXTRA_PREFIX = "extra", "x_"
+
+
+def unknown_key_warnings(table: dict, known, prefix: str = "") -> tuple:
+    """A PartWarning for every key of `table` that is not in `known` (nor `extra`, nor `x_...`), naming the closest
+    known key (difflib's ratio >= 0.6) when one is close; `prefix` ("gripper.") qualifies the field names."""
+    known = sorted(known)
+    out = []
+    for key in table:
+        if key in known or key == EXTRA_TABLE or str(key).startswith(EXTRA_PREFIX):
+            continue
+        close = difflib.get_close_matches(str(key), known, n=1, cutoff=0.6)
+        hint = f"did you mean {close[0]}?" if close else "no known key is close."
+        out.append(PartWarning(f"{prefix}{key}", f"unknown key, ignored: {hint} (fields for other tools go in an "
+                                                 f"[extra] table or get an x_ prefix)",
+                               f"{prefix}{close[0]}" if close else None))
+    return tuple(out)
 
 
 def _number(value, name: str, *, positive=False, nonneg=False, allow_none=False) -> float | None:
@@ -127,6 +161,11 @@ class Gripper:
                "mount_bolt", "mount_cbore_dia", "mount_cbore_depth", "mount_spacing", "mount_base_thickness")
 
     @classmethod
+    def file_keys(cls) -> frozenset:
+        """The keys a part file's `[gripper]` table may hold (angle_tol is given as angle_tol_deg)."""
+        return frozenset(f.name for f in fields(cls) if f.name != "angle_tol") | {"angle_tol_deg"}
+
+    @classmethod
     def from_dict(cls, table: dict | None, scale: float) -> "Gripper":
         """Build from a part file's `[gripper]` table (lengths in part units, `scale` mm per unit)."""
         table = dict(table or {})
@@ -204,7 +243,7 @@ class Part:
     `Part(...)` validates its fields; `part.geometry` is the canonical planar problem in millimetres.
     `target_angle` is in degrees (> 0 counter-clockwise, < 0 clockwise: solved mirrored); alternatively
     `target_edge` names the edge (numbered 1..n counter-clockwise from the pivot, e1 on the table) that should end
-    on the table.
+    on the table.  `warnings`: PartWarning for each unknown part-file key (`part_from_dict` fills it).
     """
 
     outline: object
@@ -223,6 +262,7 @@ class Part:
     source: str | None = None
     notes: tuple = field(default=(), compare=False)
     extra: dict = field(default_factory=dict, compare=False)
+    warnings: tuple = field(default=(), compare=False)
 
     def __post_init__(self):
         if not isinstance(self.units, str) or self.units not in UNITS_MM:
@@ -404,15 +444,33 @@ _KNOWN = {"name", "units", "thickness", "outline", "com", "mu_table", "mu_tip", 
           "target_pose", "toppling_edge", "sweep", "description", "source"}
 
 
+def part_file_warnings(data: dict) -> tuple:
+    """PartWarning for each unknown key of a part-file table: top level and `[gripper]` (see unknown_key_warnings)."""
+    found = unknown_key_warnings(data, _KNOWN)
+    grip = data.get("gripper")
+    if isinstance(grip, dict):
+        found += unknown_key_warnings(grip, Gripper.file_keys(), "gripper.")
+    return found
+
+
 def part_from_dict(data: dict, *, name: str = "part", base: Path | None = None, source: str | None = None) -> Part:
-    """Build a Part from a part-file table (see DESIGN.md).  Unknown fields are kept in `Part.extra`."""
+    """Build a Part from a part-file table (see DESIGN.md).  Unknown fields are kept in `Part.extra` (the `[extra]`
+    table under "extra"); each unknown key that is not `extra` or `x_...` is also a PartWarning in `Part.warnings`."""
     if not isinstance(data, dict):
         raise PartError("file", "a part file must be a TOML table of fields")
+    warnings = part_file_warnings(data)
+
+    def typo(key: str) -> str:
+        """' (the file has X: a typo?)' when an unknown key of the file is closest to the missing `key`."""
+        near = [w.field for w in warnings if w.suggestion == key]
+        return f" (the file has {', '.join(near)}: a typo of {key}?)" if near else ""
+
     for key in _REQUIRED:
         if key not in data:
-            raise PartError(key, f"missing required field {key!r} (see README: part-file format)")
+            raise PartError(key, f"missing required field {key!r} (see README: part-file format){typo(key)}")
     if "target_angle" not in data and "target_edge" not in data and "target_pose" not in data:
-        raise PartError("target_angle", "missing: give target_angle in degrees (or target_edge)")
+        raise PartError("target_angle", f"missing: give target_angle in degrees (or target_edge)"
+                                        f"{typo('target_angle') or typo('target_edge')}")
     nm = data.get("name", name)
     units = data["units"]
     if not isinstance(units, str) or units not in UNITS_MM:
@@ -424,7 +482,8 @@ def part_from_dict(data: dict, *, name: str = "part", base: Path | None = None, 
     else:
         for key in ("outline", "com", "thickness"):
             if key not in data:
-                raise PartError(key, f"missing required field {key!r} (or give `mesh` instead of an outline)")
+                raise PartError(key, f"missing required field {key!r} (or give `mesh` instead of an outline)"
+                                     f"{typo(key)}")
         outline, com, thickness = data["outline"], data["com"], data["thickness"]
         extra = {}
     extra.update({k: v for k, v in data.items() if k not in _KNOWN})
@@ -433,7 +492,7 @@ def part_from_dict(data: dict, *, name: str = "part", base: Path | None = None, 
         target_angle=data.get("target_angle"), units=units, thickness=thickness, name=nm,
         epsilon=data.get("epsilon", 0.0), com_uncertainty=data.get("com_uncertainty", 0.0),
         target_edge=data.get("target_edge"), gripper=data.get("gripper"), d_A_prime=data.get("d_A_prime", ()),
-        source=source, extra=extra,
+        source=source, extra=extra, warnings=warnings,
     )
 
 

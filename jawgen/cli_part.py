@@ -1,0 +1,29 @@
+"""Loading a part file on the command line: its warnings (unknown keys) on stderr, and `--strict`, which makes
+them bad input (exit 2).  The library returns the warnings (`Part.warnings`); only the CLI prints them."""
+from __future__ import annotations
+
+import sys
+
+from .part import Part, PartError, load_part
+
+
+def add_strict(parser) -> None:
+    """The `--strict` flag of a command that loads a part file."""
+    parser.add_argument("--strict", action="store_true",
+                        help="an unknown part-file key (a likely typo) is an error, exit 2, not a warning")
+
+
+def strict_error(part: Part) -> PartError:
+    """The bad-input error `--strict` raises for a part with warnings: the first unknown key's field, all listed."""
+    listed = "; ".join(str(w) for w in part.warnings)
+    return PartError(part.warnings[0].field, f"--strict refuses unknown part-file keys: {listed}")
+
+
+def load_part_checked(path, strict: bool) -> Part:
+    """load_part, printing each PartWarning to stderr; with `strict`, a part with warnings raises PartError."""
+    part = load_part(path)
+    if strict and part.warnings:
+        raise strict_error(part)
+    for w in part.warnings:
+        print(f"jawgen: warning: {w}", file=sys.stderr)
+    return part
