@@ -112,6 +112,212 @@ def _points(value, name: str, dim: int = 2) -> np.ndarray:
     return np.asarray(rows, dtype=float).reshape(-1, dim)
 
 
+# ---- the finger interface of a real gripper (issue 21) ----------------------------------------------------------
+
+#: ISO metric coarse threads jawgen machines: (clearance hole, ISO 273 medium; counterbore diameter and depth for an
+#: ISO 4762 socket-head cap screw, DIN 974-1 series 1, depth = head height + 0.3..0.6; tap drill, ISO 2306), mm.
+THREADS = {"M3": (3.4, 6.5, 3.3, 2.5), "M4": (4.5, 8.0, 4.4, 3.3), "M5": (5.5, 10.0, 5.4, 4.2),
+           "M6": (6.6, 11.0, 6.5, 5.0), "M8": (9.0, 15.0, 8.6, 6.8)}
+#: How a screw holds the finger: from the finger side through a counterbored clearance hole, or from the gripper side
+#: into a thread tapped in the finger.
+SCREW_KINDS = ("counterbored", "tapped")
+#: Steel, g/cm³: the finger's density until the part file names a material (`jaw_density`).
+STEEL_DENSITY = 7.85
+
+
+@dataclass(frozen=True)
+class InterfaceHole:
+    """One hole of a finger interface, in millimetres in the mounting-face frame (see `Interface`).
+
+    kind: "counterbored" or "tapped" (a screw, `thread` M3..M8) or "pin" (a dowel/centring pin hole, `fit` e.g.
+    "H7").  diameter: the hole as machined (clearance hole, tap drill or pin diameter); cbore_diameter and
+    cbore_depth: the counterbore of a counterbored screw (0 otherwise); depth: a blind hole's depth from the
+    mounting face (None: through the finger).  name: "screw 2", "pin 1" (what messages and the drawing call it)."""
+
+    name: str
+    kind: str
+    u: float
+    v: float
+    diameter: float
+    thread: str = ""
+    fit: str = ""
+    depth: float | None = None
+    cbore_diameter: float = 0.0
+    cbore_depth: float = 0.0
+
+    @property
+    def outer_radius(self) -> float:
+        """The largest radius the hole cuts (counterbore, else thread major diameter, else the hole), mm."""
+        major = float(self.thread[1:]) if self.thread else 0.0
+        return max(self.diameter, self.cbore_diameter, major) / 2
+
+    def label(self, scale: float = 1.0, units: str = "mm") -> str:
+        """A drawing's callout: "screw 1: M5 counterbored Ø10 x 5.4", "pin 1: Ø4 H7 x 6" (lengths / scale)."""
+        f = lambda v: f"{v / scale:.4g}"  # noqa: E731
+        deep = "thru" if self.depth is None else f"x {f(self.depth)} deep"
+        if self.kind == "pin":
+            return f"{self.name}: Ø{f(self.diameter)} {self.fit} {deep}".replace("  ", " ")
+        if self.kind == "tapped":
+            return f"{self.name}: {self.thread} tapped {deep} (drill Ø{f(self.diameter)})"
+        return (f"{self.name}: {self.thread} counterbored, Ø{f(self.diameter)} thru, cbore Ø{f(self.cbore_diameter)}"
+                f" x {f(self.cbore_depth)}")
+
+
+@dataclass(frozen=True)
+class Interface:
+    """A gripper's finger interface, millimetres (part files give it in the part's units).
+
+    The mounting face is the finger's +Y face, where it lies against the gripper's jaw; the face's frame has its
+    origin at the face's top back corner (the corner farthest from the part, at the top), u along the face towards
+    the part (the closing direction) and v downwards; the face is `length` along u and `height` along v.  Every
+    hole lies inside the face with `wall_min` around it (checked by `Gripper`).  `top`: the face's top edge above
+    the table (the jaw's height on the gripper, from the datasheet or the set-up) or None (the face sits just above
+    everything the part sweeps).  source: the interface file it came from (None: inline)."""
+
+    length: float
+    height: float
+    holes: tuple = ()
+    top: float | None = None
+    source: str | None = None
+
+    @property
+    def screws(self) -> tuple:
+        return tuple(h for h in self.holes if h.kind != "pin")
+
+    @property
+    def pins(self) -> tuple:
+        return tuple(h for h in self.holes if h.kind == "pin")
+
+
+_INTERFACE_KEYS = frozenset({"length", "height", "screws", "pins", "top", "units", "description", "source",
+                             "file"})
+_SCREW_KEYS = frozenset({"at", "thread", "kind", "depth"})
+_PIN_KEYS = frozenset({"at", "diameter", "fit", "depth"})
+
+
+def _interface_holes(table: dict, name: str, scale: float) -> tuple:
+    """The screw and pin holes of an interface table as InterfaceHoles (mm), each field named on error."""
+    holes = []
+    for group, keys in (("screws", _SCREW_KEYS), ("pins", _PIN_KEYS)):
+        rows = table.get(group, [])
+        if not isinstance(rows, list) or not all(isinstance(r, dict) for r in rows):
+            raise PartError(f"{name}.{group}", f"must be an array of tables ([[{name}.{group}]] with at = [u, v])")
+        for i, row in enumerate(rows, 1):
+            where = f"{name}.{group}[{i}]"
+            extra = sorted(set(row) - keys)
+            if extra:
+                raise PartError(f"{where}.{extra[0]}", f"unknown key; a {group[:-1]} has {', '.join(sorted(keys))}")
+            if "at" not in row:
+                raise PartError(f"{where}.at", "missing: the hole's position [u, v] on the mounting face")
+            u, v = (float(c) * scale for c in _points([row["at"]], f"{where}.at")[0])
+            depth = _number(row.get("depth"), f"{where}.depth", positive=True, allow_none=True)
+            depth = None if depth is None else depth * scale
+            if group == "pins":
+                if "diameter" not in row:
+                    raise PartError(f"{where}.diameter", "missing: the pin's diameter")
+                dia = _number(row["diameter"], f"{where}.diameter", positive=True) * scale
+                fit = row.get("fit", "H7")
+                if not isinstance(fit, str) or not fit.strip() or len(fit) > 8:
+                    raise PartError(f"{where}.fit", f"must be an ISO fit such as \"H7\", got {fit!r}")
+                holes.append(InterfaceHole(f"pin {i}", "pin", u, v, dia, fit=fit.strip(), depth=depth))
+                continue
+            thread = row.get("thread")
+            if thread not in THREADS:
+                raise PartError(f"{where}.thread", f"must be one of {', '.join(THREADS)}, got {thread!r}")
+            kind = row.get("kind", "counterbored")
+            if kind not in SCREW_KINDS:
+                raise PartError(f"{where}.kind", f"must be one of {', '.join(SCREW_KINDS)}, got {kind!r}")
+            clear, cb_dia, cb_depth, drill = THREADS[thread]
+            if kind == "tapped":
+                if depth is None:
+                    raise PartError(f"{where}.depth", "missing: a tapped hole needs its thread depth (e.g. 1.5 x "
+                                                      "the screw diameter)")
+                holes.append(InterfaceHole(f"screw {i}", kind, u, v, drill, thread=thread, depth=depth))
+            else:
+                cbd = cb_depth if depth is None else depth
+                holes.append(InterfaceHole(f"screw {i}", kind, u, v, clear, thread=thread, cbore_diameter=cb_dia,
+                                           cbore_depth=cbd))
+    return tuple(holes)
+
+
+def interface_from_table(table, scale: float, *, name: str = "gripper.interface",
+                         source: str | None = None) -> Interface:
+    """An Interface from a part file's `[gripper.interface]` table (lengths in part units, `scale` mm per unit).
+    Raises PartError naming the field; the holes' fit on the face is checked by `validate_interface`."""
+    if not isinstance(table, dict):
+        raise PartError(name, "must be a table ([gripper.interface]) or the path of an interface file")
+    extra = sorted(k for k in set(table) - _INTERFACE_KEYS if not str(k).startswith(EXTRA_PREFIX))
+    if extra:
+        close = difflib.get_close_matches(extra[0], sorted(_INTERFACE_KEYS), n=1, cutoff=0.6)
+        raise PartError(f"{name}.{extra[0]}", "unknown key" + (f"; did you mean {close[0]}?" if close else
+                                                              f"; an interface has {', '.join(sorted(_INTERFACE_KEYS))}"))
+    if "units" in table:  # an interface file may give its own units (one file serves parts in any units)
+        if table["units"] not in UNITS_MM:
+            raise PartError(f"{name}.units", f"unknown unit {table['units']!r}; use one of {', '.join(UNITS_MM)}")
+        scale = UNITS_MM[table["units"]]
+    if isinstance(table.get("file"), str):
+        name, source = f"{name} ({table['file']})", table["file"]
+    for key in ("length", "height"):
+        if key not in table:
+            raise PartError(f"{name}.{key}", f"missing: the mounting face's {key} (along "
+                                             f"{'u, towards the part' if key == 'length' else 'v, downwards'})")
+    top = _number(table.get("top"), f"{name}.top", positive=True, allow_none=True)
+    return Interface(
+        length=_number(table["length"], f"{name}.length", positive=True) * scale,
+        height=_number(table["height"], f"{name}.height", positive=True) * scale,
+        holes=_interface_holes(table, name, scale), top=None if top is None else top * scale, source=source)
+
+
+def validate_interface(face: Interface, wall: float, name: str = "gripper.interface") -> None:
+    """Every hole inside the mounting face with `wall` (mm) of material around it, no two holes closer than `wall`,
+    no hole wider than the face.  PartError names the hole's field."""
+    for i, h in enumerate(face.holes):
+        group, k = ("pins", i - len(face.screws) + 1) if h.kind == "pin" else ("screws", i + 1)
+        where = f"{name}.{group}[{k}]"
+        r = h.outer_radius
+        if 2 * r + 2 * wall > min(face.length, face.height):
+            raise PartError(f"{where}.diameter" if h.kind == "pin" else f"{where}.thread",
+                            f"{h.name} (Ø{2 * r:.4g} mm with {wall:.4g} mm wall) is larger than the mounting face "
+                            f"({face.length:.4g} x {face.height:.4g} mm); check the size or the face")
+        if not (r + wall <= h.u <= face.length - r - wall and r + wall <= h.v <= face.height - r - wall):
+            raise PartError(f"{where}.at", f"{h.name} at [u, v] = [{h.u:.4g}, {h.v:.4g}] mm with radius {r:.4g} mm "
+                                           f"leaves less than the {wall:.4g} mm wall inside the mounting face "
+                                           f"[0, {face.length:.4g}] x [0, {face.height:.4g}] mm; move it inside")
+        for other in face.holes[:i]:
+            gap = math.hypot(h.u - other.u, h.v - other.v) - r - other.outer_radius
+            if gap < wall:
+                raise PartError(f"{where}.at", f"{h.name} overlaps {other.name} (they are {gap:.4g} mm apart, "
+                                               f"the wall minimum is {wall:.4g} mm); move one of them")
+
+
+def read_interface_file(path, base: Path | None) -> dict:
+    """The table of an interface file (TOML: the keys of [gripper.interface], lengths in its own `units` or else
+    the part's) that a part file names with `interface = "FILE"`, path relative to the part file; "file" records
+    the path as written."""
+    try:
+        import tomllib
+    except ImportError:  # Python < 3.11
+        import tomli as tomllib
+    name = "gripper.interface"
+    if not isinstance(path, str) or not path.strip() or "\0" in path:
+        raise PartError(name, f"must be a table or an interface file's path, got {path!r}")
+    file = Path(path) if Path(path).is_absolute() or base is None else Path(base) / path
+    try:
+        data = tomllib.loads(file.read_text(encoding="utf-8-sig"))
+    except OSError as exc:
+        raise PartError(name, f"cannot read the interface file {file} ({exc.strerror or exc}); check the path "
+                              f"(relative to the part file)")
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise PartError(name, f"{file} is not a valid TOML interface file: {exc}")
+    data["file"] = path
+    return data
+
+
+def jaw_density(gripper: "Gripper") -> float:
+    """The finger material's density, g/cm³ (steel until the part file can name a material)."""
+    return STEEL_DENSITY
+
+
 @dataclass(frozen=True)
 class Gripper:
     """Gripper and machining parameters, in millimetres (angles in radians, force in newtons).
@@ -135,14 +341,30 @@ class Gripper:
     mount_base_thickness: float = 8.0
     angle_tol: float = math.radians(0.5)
     close_speed: float = 5.0
+    interface: Interface | None = None
+    max_finger_length: float | None = None
+    max_finger_mass: float | None = None
+    guide_offset: float | None = None
+    max_moment: float | None = None
+
+    #: datasheet limits that are absent (None) unless the part file gives them; max_finger_mass in kg, max_moment
+    #: in N·m, the others lengths
+    LIMITS = ("stroke", "max_finger_length", "max_finger_mass", "guide_offset", "max_moment")
 
     def __post_init__(self):
-        # every field a finite number (stroke may be None); tool, wall, mount sizes and stroke strictly positive
+        # every field a finite number (the limits may be None); tool, wall, mount sizes and limits strictly positive
         positive = ("tool_radius", "wall_min", "mount_bolt", "mount_cbore_dia", "mount_spacing",
-                    "mount_base_thickness", "mount_cbore_depth", "stroke", "close_speed")
+                    "mount_base_thickness", "mount_cbore_depth", "close_speed") + self.LIMITS[:2] + self.LIMITS[3:]
+        positive += ("max_finger_mass",)
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name == "stroke" and value is None:
+            if f.name == "interface":
+                if value is not None and not isinstance(value, Interface):
+                    raise PartError("gripper.interface", "must be a table ([gripper.interface]) or a file path")
+                if value is not None:
+                    validate_interface(value, self.wall_min)
+                continue
+            if f.name in self.LIMITS and value is None:
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
                 raise PartError(f"gripper.{f.name}", f"must be a number, got {value!r}")
@@ -158,7 +380,13 @@ class Gripper:
 
     #: fields that are lengths (converted from the part's units); the rest keep their own units.
     LENGTHS = ("tip_radius", "clearance", "tool_radius", "table_gap", "stroke", "wall_min", "finger_margin",
-               "mount_bolt", "mount_cbore_dia", "mount_cbore_depth", "mount_spacing", "mount_base_thickness")
+               "mount_bolt", "mount_cbore_dia", "mount_cbore_depth", "mount_spacing", "mount_base_thickness",
+               "max_finger_length", "guide_offset")
+
+    def stroke_per_jaw(self) -> float | None:
+        """How far one jaw can travel (mm): the symmetric drive gives each jaw half the total opening `stroke`;
+        None without a stroke.  (A fixed drive, where one jaw travels all of it, is `[gripper] drive`'s.)"""
+        return None if self.stroke is None else self.stroke / 2
 
     @classmethod
     def file_keys(cls) -> frozenset:
@@ -180,8 +408,11 @@ class Gripper:
                 values["angle_tol"] = math.radians(tol)
                 continue
             if key not in known or key == "angle_tol":
-                continue  # unknown keys are allowed (other tools add fields); they are ignored
-            if key == "stroke":
+                continue  # unknown keys are allowed (other tools add fields); they are ignored (with a warning)
+            if key == "interface":
+                values[key] = interface_from_table(raw, scale)
+                continue
+            if key in cls.LIMITS:
                 v = _number(raw, name, positive=True, allow_none=True)
             elif key in ("tip_radius", "clearance", "table_gap"):
                 v = _number(raw, name, nonneg=True)
@@ -473,6 +704,9 @@ def part_from_dict(data: dict, *, name: str = "part", base: Path | None = None, 
                                         f"{typo('target_angle') or typo('target_edge')}")
     nm = data.get("name", name)
     units = data["units"]
+    grip = data.get("gripper")
+    if isinstance(grip, dict) and isinstance(grip.get("interface"), str):  # one interface file serves many parts
+        data = {**data, "gripper": {**grip, "interface": read_interface_file(grip["interface"], base)}}
     if not isinstance(units, str) or units not in UNITS_MM:
         raise PartError("units", f"unknown unit {units!r}; use one of {', '.join(UNITS_MM)}")
     if "mesh" in data:

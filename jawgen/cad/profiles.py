@@ -24,6 +24,7 @@ so that a buffered polygon contains the exact dilation (the clearance is never u
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field, fields
 from functools import cached_property
@@ -191,12 +192,18 @@ class TipArc:
 
 @dataclass(frozen=True, eq=False)
 class MountHole:
-    """A counterbored bolt hole through the jaw along Y; centre (2,) (x, z) mm; the counterbore is on the -Y face."""
+    """A hole through the jaw along Y; centre (2,) (x, z) mm; a counterbore (cbore_diameter > 0) is on the -Y face.
+    An interface hole (`jawgen.part.InterfaceHole`, named in `name`) may be blind: `depth` mm from the +Y
+    mounting face (None: through); `label` is its drawing callout."""
 
     centre: np.ndarray
     diameter: float
     cbore_diameter: float
     cbore_depth: float
+    name: str = ""
+    kind: str = "counterbored"
+    depth: float | None = None
+    label: str = ""
 
 
 @dataclass(frozen=True, eq=False)
@@ -431,7 +438,7 @@ def mirror_profile(profile: JawProfile) -> JawProfile:
     flip = np.array([-1.0, 1.0])
     polygon = orient(mirror_x(profile.polygon), 1.0)
     teeth = tuple(_mirror_tip(t) for t in profile.teeth)
-    holes = tuple(MountHole(h.centre * flip, h.diameter, h.cbore_diameter, h.cbore_depth) for h in profile.holes)
+    holes = tuple(dataclasses.replace(h, centre=h.centre * flip) for h in profile.holes)
     return JawProfile(
         polygon=polygon, style=profile.style, side="left" if profile.side == "right" else "right",
         arcs=tip_arcs(polygon, teeth), holes=holes, bbox=tuple(polygon.bounds), teeth=teeth,
@@ -477,7 +484,7 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
     x_split = x_split + JAW_GAP / 2
     # the swept block never crosses the split (it would meet the other jaw's block); teeth beyond it reach back
     x0 = float(centres[:, 0].max()) if style == "tips" else x_split
-    tab_len = spec.mount_spacing + spec.mount_cbore_dia + 2 * wall
+    tab_len, tab_h = mount_size(spec)
     # the block reaches past everything the part sweeps (and past the teeth) by a wall, so the body behind every
     # tooth is whole material and the necks have something to join
     x1 = max(x0 + tab_len, float((centres[:, 0] + radii).max()) + 2 * wall, float(air.bounds[2]) + 2 * wall)
@@ -485,14 +492,11 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
     over = shapely.intersection(air, box(x0, -1e9, x1, 1e9))  # the air over the block
     part_top = over.bounds[3] if not over.is_empty else -math.inf
     z_tab = max(part_top, float((centres[:, 1] + radii).max()), z0) + wall
-    tab_h = spec.mount_cbore_dia + 2 * wall
-    z1 = z_tab + tab_h
+    z_tab, z1 = mount_heights(spec, z_tab)
     block = (x0, z0, x1, z1)
     mount = (x1 - tab_len, z_tab, x1, z1)
-    z_hole = z_tab + tab_h / 2
-    x_hole = x1 - wall - spec.mount_cbore_dia / 2
-    holes = tuple(MountHole(np.array([x, z_hole]), spec.mount_bolt, spec.mount_cbore_dia, spec.mount_cbore_depth)
-                  for x in (x_hole - spec.mount_spacing, x_hole))
+    holes = mount_holes(spec, mount)
+    z_hole = float(np.mean([h.centre[1] for h in holes]))
 
     body = box(*block).difference(air)
     body = opening(body, wall / 2)  # no material thinner than the minimum wall
@@ -536,6 +540,7 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
         raise ValueError(f"{side} jaw ({style}): tooth {', '.join(loose) or '?'} is detached from the body: the "
                          "sweep cuts its neck; raise tip_radius, lower clearance or move the tip")
     polygon = orient(_snap_to_circles(parts[0], teeth, tool), 1.0)
+    check_holes_in_material(holes, polygon, air, teeth, wall, f"{side} jaw ({style})")
     width = inputs.thickness + 2 * spec.finger_margin
     base_width = max(width, spec.mount_base_thickness, spec.mount_cbore_depth + wall)
     dims = {
@@ -548,6 +553,57 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
         bbox=tuple(polygon.bounds), teeth=teeth, block=block, mount=mount, width=width, base_width=base_width,
         clearance=c, tool_radius=tool, table_gap=spec.table_gap, wall_min=wall, dimensions=dims,
     )
+
+
+# ---- the mount: the shorthand `mount_*` keys or the gripper's `[gripper.interface]` (jawgen.part.Interface) ----
+
+def mount_size(spec: GripperSpec) -> tuple:
+    """(length along x, height along z) of the mount strip, mm: the interface's mounting face, or the shorthand's
+    two counterbored bolts `mount_spacing` apart with `wall_min` round their counterbores."""
+    if spec.interface is not None:
+        return spec.interface.length, spec.interface.height
+    return spec.mount_spacing + spec.mount_cbore_dia + 2 * spec.wall_min, spec.mount_cbore_dia + 2 * spec.wall_min
+
+
+def mount_heights(spec: GripperSpec, z_free: float) -> tuple:
+    """(bottom, top) of the mount strip, mm above the table: the interface's fixed `top` when it gives one,
+    otherwise the strip stands on `z_free` (a wall above everything the part sweeps and every tooth)."""
+    _, height = mount_size(spec)
+    top = spec.interface.top if spec.interface is not None else None
+    return (top - height, top) if top is not None else (z_free, z_free + height)
+
+
+def mount_holes(spec: GripperSpec, mount) -> tuple:
+    """The MountHoles of a right jaw's mount strip (x0, z0, x1, z1), mm.  An interface hole at (u, v) on the
+    mounting face (origin at its top back corner, u towards the part, v down) sits at x = x1 - u, z = z1 - v."""
+    x0, z0, x1, z1 = mount
+    if spec.interface is None:
+        z_hole = (z0 + z1) / 2
+        x_hole = x1 - spec.wall_min - spec.mount_cbore_dia / 2
+        return tuple(MountHole(np.array([x, z_hole]), spec.mount_bolt, spec.mount_cbore_dia, spec.mount_cbore_depth)
+                     for x in (x_hole - spec.mount_spacing, x_hole))
+    return tuple(MountHole(np.array([x1 - h.u, z1 - h.v]), h.diameter, h.cbore_diameter, h.cbore_depth, name=h.name,
+                           kind=h.kind, depth=h.depth, label=h.label()) for h in spec.interface.holes)
+
+
+def check_holes_in_material(holes, polygon: Polygon, air, teeth, wall: float, label: str) -> None:
+    """Raise ValueError naming the first interface hole that has less than `wall` (mm) of jaw material round it:
+    one the part's sweep (`air`) or a tooth (its disc) comes within the wall of, or one off the jaw.  The interface
+    is the gripper's and does not move, so such a design cannot be mounted."""
+    for h in holes:
+        if not h.name:
+            continue
+        radius = max(h.diameter, h.cbore_diameter) / 2
+        ring = disc(h.centre, radius + wall)
+        where = f"{label}: interface {h.name} at x = {h.centre[0]:.4g}, z = {h.centre[1]:.4g} mm"
+        if ring.intersects(air):
+            raise ValueError(f"{where} cuts the part's sweep (the part passes within {wall:.4g} mm wall of it); the "
+                             f"interface is the gripper's: raise its `top` or choose other tips")
+        for t in teeth:
+            if ring.intersects(disc(t.centre, t.radius + wall)):
+                raise ValueError(f"{where} cuts the support of tooth {t.name}; raise the interface's `top`")
+        if not polygon.buffer(1e-9).contains(ring):
+            raise ValueError(f"{where} has less than the {wall:.4g} mm wall of jaw material round it")
 
 
 def _snap_to_circles(polygon: Polygon, teeth, tool_radius: float) -> Polygon:

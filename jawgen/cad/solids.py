@@ -266,22 +266,37 @@ def _boolean_solid(profile: JawProfile, *, simplify: bool = True):
     wb = profile.base_width
     # the bolt holes run along Y through the whole finger: cut them from the profile before extruding (two 3D
     # booleans fewer a jaw); only a base strip wider than the finger needs them cut in 3D as well
-    bolts = [_circle(hole.centre, hole.diameter / 2) for hole in profile.holes]
+    through = [hole for hole in profile.holes if hole.depth is None]
+    bolts = [_circle(hole.centre, hole.diameter / 2) for hole in through]
     section = profile.polygon.difference(shapely.union_all(bolts)) if bolts else profile.polygon
     solid = extrude_xz(section, profile.width)
     if wb > profile.width:
         x0, z0, x1, z1 = profile.mount
         base = manifold3d.Manifold.cube([x1 - x0, wb, z1 - z0]).translate([x0, -wb / 2, z0])
         solid = solid + base
-        for hole in profile.holes:
+        for hole in through:
             solid = solid - _y_cylinder(hole.centre, hole.diameter / 2, -wb / 2 - 1.0, wb / 2 + 1.0)
     for hole in profile.holes:
-        solid = solid - _y_cylinder(hole.centre, hole.cbore_diameter / 2, -wb / 2 - 1.0, -wb / 2 + hole.cbore_depth)
+        if hole.cbore_diameter > 0:
+            solid = solid - _y_cylinder(hole.centre, hole.cbore_diameter / 2, -wb / 2 - 1.0,
+                                        -wb / 2 + hole.cbore_depth)
+    solid = _cut_blind_holes(solid, profile)
     # collapse sub-0.1 µm slivers the booleans leave (hole/extrusion intersections): an STL stores float32, which
     # would merge their vertices and break watertightness; surfaces move by < SIMPLIFY_TOL, far below every check
     if simplify:
         solid = solid.simplify(SIMPLIFY_TOL)
     solid.num_tri()  # booleans are lazy: evaluate here so that errors and timings belong to this call
+    return solid
+
+
+def _cut_blind_holes(solid, profile: JawProfile):
+    """The solid minus each blind interface hole (a tapped hole's drill, a pin hole): a cylinder `depth` mm deep
+    from the +Y mounting face (y = base_width / 2), along Y."""
+    top = profile.base_width / 2
+    for hole in profile.holes:
+        if hole.depth is not None:
+            depth = min(hole.depth, profile.base_width)
+            solid = solid - _y_cylinder(hole.centre, hole.diameter / 2, top - depth, top + 1.0)
     return solid
 
 
