@@ -27,6 +27,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Point, Polygon, box
 
+from jawgen.part import jaw_density
 from jawgen.cad.profiles import (
     JawInputs,
     JawProfile,
@@ -497,13 +498,87 @@ def check_tool_radius(profile: JawProfile, inputs: JawInputs) -> Check:
 
 
 def check_stroke(inputs: JawInputs) -> Check:
-    """The jaw travel from open to closed fits the gripper stroke (always ok without a stroke limit)."""
-    stroke = inputs.spec.stroke
-    ok = stroke is None or inputs.travel <= stroke
-    return Check("stroke", ok, inputs.travel, stroke, {"jaw": inputs.side},
-                 f"{inputs.side} jaw travels {inputs.travel:.3f} mm"
-                 + (", no stroke limit" if stroke is None else f" of a {stroke} mm stroke")
-                 + ("" if ok else ": choose a gripper with a longer stroke"))
+    """One jaw's travel fits its share of the gripper stroke (always ok without a stroke limit).
+
+    `stroke` is the total opening; the symmetric drive gives each jaw half of it (`Gripper.stroke_per_jaw`).  The
+    jaws are built for an approach from `stroke_per_jaw` away (build._opening), so `inputs.travel` less that is
+    what the grasp itself closes; the jaw needs that plus the clearance to start clear of the part."""
+    spec = inputs.spec
+    share = spec.stroke_per_jaw()
+    if share is None:
+        return Check("stroke", True, inputs.travel, None, {"jaw": inputs.side},
+                     f"{inputs.side} jaw travels {inputs.travel:.3f} mm, no stroke limit")
+    need = inputs.travel - share + spec.clearance
+    ok = need <= share
+    return Check("stroke", ok, need, share, {"jaw": inputs.side, "by": max(need - share, 0.0)},
+                 f"{inputs.side} jaw needs {need:.3f} mm of travel (the grasp's closing plus the clearance) of the "
+                 f"{share:.4g} mm its share of gripper.stroke = {spec.stroke:.4g} mm gives"
+                 + ("" if ok else f": short by {need - share:.3f} mm; choose a gripper with a longer stroke"))
+
+
+# ---- the gripper's datasheet limits (issue 21): finger length, finger mass, moment at the jaw guide ----------
+
+def finger_length(profile: JawProfile) -> float:
+    """The finger's length (mm): from the mounting face's top edge down to the jaw's lowest point."""
+    return float(profile.mount[3] - profile.bbox[1])
+
+
+def check_finger_length(profile: JawProfile, inputs: JawInputs) -> Check | None:
+    """The finger is no longer than the datasheet's `max_finger_length` (None when no limit is given)."""
+    limit = inputs.spec.max_finger_length
+    if limit is None:
+        return None
+    length = finger_length(profile)
+    ok = length <= limit
+    return Check("finger_length", ok, length, limit, {**_label(profile, inputs), "by": max(length - limit, 0.0)},
+                 f"{inputs.side} jaw ({profile.style}) is {length:.3f} mm long from its mounting face's top edge "
+                 f"(gripper.max_finger_length {limit:.4g} mm)"
+                 + ("" if ok else f": {length - limit:.3f} mm too long; raise the interface's `top`, lower the tips "
+                                  f"or choose a gripper that takes longer fingers"))
+
+
+def check_finger_mass(profile: JawProfile, inputs: JawInputs, solid) -> Check | None:
+    """The finger's mass (kg: the solid's volume times `jaw_density`) is within `max_finger_mass`."""
+    limit = inputs.spec.max_finger_mass
+    if limit is None or solid is None:
+        return None
+    density = jaw_density(inputs.spec)
+    mass = float(solid.volume()) * density * 1e-6        # mm³ · g/cm³ = 1e-3 g = 1e-6 kg
+    ok = mass <= limit
+    return Check("finger_mass", ok, mass, limit, {**_label(profile, inputs), "by": max(mass - limit, 0.0),
+                                                   "density_g_cm3": density},
+                 f"{inputs.side} jaw ({profile.style}) weighs {mass * 1000:.4g} g at {density} g/cm³ "
+                 f"(gripper.max_finger_mass {limit * 1000:.4g} g)"
+                 + ("" if ok else f": {(mass - limit) * 1000:.4g} g too heavy; a lighter material or a shorter jaw"))
+
+
+def guide_moment(profile: JawProfile, inputs: JawInputs) -> float:
+    """The static moment (N·m) at the jaw guide under the gripping force: grip_force times the lever from the
+    guide (`guide_offset` mm above the mounting face's top edge, 0 when not given) down to the lowest tip contact."""
+    spec = inputs.spec
+    guide_z = profile.mount[3] + (spec.guide_offset or 0.0)
+    lowest = min(float(t.contact[1]) for t in profile.teeth)
+    return spec.grip_force * (guide_z - lowest) * 1e-3
+
+
+def check_guide_moment(profile: JawProfile, inputs: JawInputs) -> Check | None:
+    """The moment at the jaw guide is within the datasheet's `max_moment` (None when no limit is given)."""
+    limit = inputs.spec.max_moment
+    if limit is None:
+        return None
+    moment = guide_moment(profile, inputs)
+    ok = moment <= limit
+    return Check("guide_moment", ok, moment, limit, {**_label(profile, inputs), "by": max(moment - limit, 0.0)},
+                 f"{inputs.side} jaw ({profile.style}): {inputs.spec.grip_force:.4g} N at the lowest tip makes "
+                 f"{moment:.4g} N·m at the jaw guide (gripper.max_moment {limit:.4g} N·m)"
+                 + ("" if ok else f": {moment - limit:.4g} N·m too much; a shorter finger or a lower grip_force"))
+
+
+def limit_checks(profile: JawProfile, inputs: JawInputs, solid=None) -> tuple:
+    """The datasheet-limit checks that apply (those whose limit the part file gives)."""
+    found = (check_finger_length(profile, inputs), check_guide_moment(profile, inputs),
+             check_finger_mass(profile, inputs, solid))
+    return tuple(c for c in found if c is not None)
 
 
 # ----------------------------------------------------------------------------------------------- mesh
@@ -611,7 +686,7 @@ def check_jaw(profile: JawProfile, inputs: JawInputs, solid=None, *, tol: float 
     """Every check of one jaw: the profile's, and the mesh checks when its solid is given. Each check's
     where["label"] is label (default "<side> jaw (<style>)"), so merged reports stay readable."""
     label = label or f"{inputs.side} jaw ({profile.style})"
-    checks = list(check_profile(profile, inputs, tol=tol))
+    checks = list(check_profile(profile, inputs, tol=tol)) + list(limit_checks(profile, inputs, solid))
     if solid is not None:
         checks += check_mesh(solid, jaw=f"{inputs.side}/{profile.style}")
     return CheckReport.of(dataclasses.replace(c, where={**(c.where or {}), "label": label}) for c in checks)

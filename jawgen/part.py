@@ -268,6 +268,27 @@ def interface_from_table(table, scale: float, *, name: str = "gripper.interface"
         holes=_interface_holes(table, name, scale), top=None if top is None else top * scale, source=source)
 
 
+def interface_to_table(face: Interface, scale: float) -> dict:
+    """The `[gripper.interface]` table of an Interface, lengths in units of `scale` mm (what design.json keeps)."""
+    r = lambda v: float(round(v / scale, 12))  # noqa: E731
+    table = {"length": r(face.length), "height": r(face.height), "screws": [], "pins": []}
+    if face.top is not None:
+        table["top"] = r(face.top)
+    for h in face.holes:
+        row = {"at": [r(h.u), r(h.v)]}
+        if h.kind == "pin":
+            row.update(diameter=r(h.diameter), fit=h.fit)
+        else:
+            row.update(thread=h.thread, kind=h.kind)
+        depth = h.cbore_depth if h.kind == "counterbored" else h.depth
+        if depth is not None:
+            row["depth"] = r(depth)
+        table["pins" if h.kind == "pin" else "screws"].append(row)
+    if face.source:
+        table["source"] = face.source
+    return table
+
+
 def validate_interface(face: Interface, wall: float, name: str = "gripper.interface") -> None:
     """Every hole inside the mounting face with `wall` (mm) of material around it, no two holes closer than `wall`,
     no hole wider than the face.  PartError names the hole's field."""

@@ -203,7 +203,9 @@ def test_stroke_limit(square):
     assert checks.check_stroke(inputs).ok
     short = dataclasses.replace(inputs, gripper=GripperSpec(stroke=inputs.travel - 1.0))
     result = checks.check_stroke(short)
-    assert not result.ok and result.limit == pytest.approx(inputs.travel - 1.0)
+    # the stroke is the total opening: with the symmetric drive one jaw has half of it
+    assert not result.ok and result.limit == pytest.approx((inputs.travel - 1.0) / 2)
+    assert "gripper.stroke" in result.message and "short by" in result.message and result.where["by"] > 0
 
 
 def test_mesh_faults():

@@ -27,7 +27,8 @@ SWEEP_TOL = 1e-3
 def _opening(design) -> float:
     """How far each jaw opens (mm) for the approach and the release: half the stroke, or the part's width."""
     g, grip = design.part.geometry, design.part.gripper
-    return grip.stroke / 2 if grip.stroke else float(np.ptp(g.vertices[:, 0]))
+    share = grip.stroke_per_jaw()  # one jaw's share of the stroke
+    return share if share else float(np.ptp(g.vertices[:, 0]))
 
 
 def jaw_inputs(design, *, tol: float = SWEEP_TOL, pose_step: float = np.radians(0.1)) -> dict:
@@ -160,7 +161,7 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d",
         base = f"jaw_{out_side}_{style}"
         export.write_stl(folder / f"{base}.stl", solid)
         export.write_3mf(folder / f"{base}.3mf", {base: solid})
-        export.write_dxf(folder / f"{base}.dxf", prof)
+        export.write_dxf(folder / f"{base}.dxf", prof, layers=export.dxf_layers(prof))
         built.files += [f"{base}.stl", f"{base}.3mf", f"{base}.dxf"]
     style = styles[-1]
     if not mirrored:  # (a mirrored part's assembly would need mirrored inputs too; the jaw files suffice there)

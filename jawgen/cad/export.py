@@ -194,16 +194,21 @@ def draw_profile(msp, profile, layer: str) -> None:
 
 
 def draw_holes(msp, profile, layer: str) -> None:
-    """The bolt holes through the jaw as CIRCLEs: centre (x, z) mm, radius = diameter / 2."""
+    """The bolt holes through the jaw as CIRCLEs: centre (x, z) mm, radius = diameter / 2 (the shorthand mount's;
+    an interface's holes have layers of their own, INTERFACE_LAYERS)."""
     for hole in profile.holes:
+        if hole.name:
+            continue
         msp.add_circle((float(hole.centre[0]), float(hole.centre[1])), float(hole.diameter) / 2,
                        dxfattribs={"layer": layer})
 
 
 def draw_counterbores(msp, profile, layer: str) -> None:
     """The bolt holes' counterbores (machined from the jaw's -Y face) as CIRCLEs: centre (x, z) mm, radius =
-    cbore_diameter / 2."""
+    cbore_diameter / 2 (the shorthand mount's)."""
     for hole in profile.holes:
+        if hole.name:
+            continue
         msp.add_circle((float(hole.centre[0]), float(hole.centre[1])), float(hole.cbore_diameter) / 2,
                        dxfattribs={"layer": layer})
 
@@ -214,6 +219,48 @@ JAW_LAYERS = (
     DxfLayer("HOLES", 1, "bolt holes through the jaw", draw_holes),
     DxfLayer("CBORE", 3, "counterbores, machined from the -Y face", draw_counterbores),
 )
+
+
+def _draw_interface(msp, profile, layer: str, kinds: tuple, cbore: bool = False) -> None:
+    """The interface holes of the given kinds as CIRCLEs, centre (x, z) mm: the hole as machined (radius =
+    diameter / 2: clearance hole, tap drill or pin hole), or with cbore their counterbores."""
+    for hole in profile.holes:
+        if not hole.name or hole.kind not in kinds:
+            continue
+        centre = (float(hole.centre[0]), float(hole.centre[1]))
+        if cbore:
+            if hole.cbore_diameter > 0:
+                msp.add_circle(centre, float(hole.cbore_diameter) / 2, dxfattribs={"layer": layer})
+            continue
+        msp.add_circle(centre, float(hole.diameter) / 2, dxfattribs={"layer": layer})
+
+
+def draw_interface_screws(msp, profile, layer: str) -> None:
+    """The interface's screw holes (counterbored clearance holes and tap drills) as CIRCLEs."""
+    _draw_interface(msp, profile, layer, ("counterbored", "tapped"))
+
+
+def draw_interface_cbores(msp, profile, layer: str) -> None:
+    """The counterbores of the interface's counterbored screws, machined from the -Y face, as CIRCLEs."""
+    _draw_interface(msp, profile, layer, ("counterbored",), cbore=True)
+
+
+def draw_interface_pins(msp, profile, layer: str) -> None:
+    """The interface's pin holes (reamed to their fit, blind from the +Y mounting face) as CIRCLEs."""
+    _draw_interface(msp, profile, layer, ("pin",))
+
+
+#: the layers a jaw with a `[gripper.interface]` adds after JAW_LAYERS
+INTERFACE_LAYERS = (
+    DxfLayer("IFACE_SCREWS", 1, "gripper interface: screw holes (clearance or tap drill)", draw_interface_screws),
+    DxfLayer("IFACE_CBORE", 3, "gripper interface: counterbores, from the -Y face", draw_interface_cbores),
+    DxfLayer("IFACE_PINS", 5, "gripper interface: pin holes, reamed to their fit", draw_interface_pins),
+)
+
+
+def dxf_layers(profile) -> tuple:
+    """The layers of a jaw's DXF: JAW_LAYERS, plus INTERFACE_LAYERS when its holes are a gripper interface's."""
+    return JAW_LAYERS + (INTERFACE_LAYERS if any(h.name for h in profile.holes) else ())
 
 
 @contextmanager

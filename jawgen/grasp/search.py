@@ -20,7 +20,7 @@ import numpy as np
 from ..mechanics import toppling
 from ..mechanics.analysis import Analysis, analyze
 from ..mechanics.heights import disc_contact, pose
-from ..part import Part
+from ..part import Gripper, Part, interface_to_table
 from .accessibility import ACCESS_MIN_GAP, fixturing_candidates
 from .closure import closure_margin, contact_wrenches
 from .trajectory import Trajectory, trajectory
@@ -102,6 +102,7 @@ def part_input(p: Part) -> dict:
                       "finger_margin")}
     grip = {k: float(round(v, 12)) for k, v in grip.items() if v is not None}
     grip["angle_tol_deg"] = float(round(np.degrees(p.gripper.angle_tol), 12))
+    grip.update(gripper_interface_input(p))
     d = {"name": p.name, "units": p.units, "outline": p.outline.tolist(), "com": p.com.tolist(),
          "thickness": p.thickness, "mu_table": list(p.mu_table), "mu_tip": list(p.mu_tip), "epsilon": p.epsilon,
          "com_uncertainty": p.com_uncertainty, "gripper": grip}
@@ -112,6 +113,19 @@ def part_input(p: Part) -> dict:
     if p.d_A_prime:
         d["d_A_prime"] = list(p.d_A_prime)
     return d
+
+
+def gripper_interface_input(p: Part) -> dict:
+    """The part's interface and datasheet limits as `[gripper]` keys in its units (only those it sets)."""
+    g, out, default = p.gripper, {}, Gripper()
+    mount = ("mount_bolt", "mount_cbore_dia", "mount_cbore_depth", "mount_spacing", "mount_base_thickness")
+    for k in ("max_finger_length", "max_finger_mass", "guide_offset", "max_moment") + mount:
+        v = getattr(g, k)
+        if v is not None and v != getattr(default, k):   # the shorthand's mount keys only when not the defaults
+            out[k] = float(round(v / p.scale if k in g.LENGTHS else v, 12))
+    if g.interface is not None:
+        out["interface"] = interface_to_table(g.interface, p.scale)
+    return out
 
 
 def _r(v, scale):
