@@ -18,16 +18,20 @@ run part after part, so the per-part cost is the design itself, not a Python sta
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
 import json
 import os
+import shutil
+import tempfile
 import time
 import uuid
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 __all__ = ["BatchRow", "BatchResult", "BatchError", "DaskNotInstalledError", "SUMMARY_COLUMNS", "part_files",
-           "run_one", "run_batch", "summary_csv_text", "resolve_jobs"]
+           "run_one", "run_one_returning", "land_folder", "folder_problem", "run_batch", "summary_csv_text",
+           "resolve_jobs"]
 
 EXIT_OK, EXIT_NO_DESIGN, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 
@@ -235,6 +239,89 @@ def run_one(path, part, out_root, run_kwargs: dict | None = None, load_s: float 
                     time_s=load_s + time.perf_counter() - t0, exit_code=code, status=status, message=message)
 
 
+# ---- part folders as data (Dask without a shared disk) --------------------------------------------------------
+
+def run_one_returning(fn, path, part, out_root, run_kwargs: dict | None = None, load_s: float = 0.0) -> tuple:
+    """On a worker that does not see the client's disk: `fn` (run_one) into a private temporary folder, and return
+    (row, files), files the part's output folder as {relative path: bytes} (None when nothing was written).  The
+    client lands them with `land_folder`; `out_root` (the client's) is not touched here."""
+    with tempfile.TemporaryDirectory(prefix="jawgen-task-") as tmp:
+        row = fn(path, part, tmp, run_kwargs, load_s)
+        folder = Path(tmp) / part.name
+        if not folder.is_dir():
+            return row, None
+        files = {p.relative_to(folder).as_posix(): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+    return row, files
+
+
+def land_folder(files: dict, dest) -> None:
+    """Write a part folder received as {relative path: bytes} into `dest` atomically, as the pipeline writes its
+    own (a temporary folder beside it, then moved into place): a reader never sees half a folder."""
+    from .pipeline import atomic_output
+
+    with atomic_output(dest) as tmp:
+        for rel, data in files.items():
+            parts = Path(rel).parts
+            if Path(rel).is_absolute() or not parts or ".." in parts:
+                raise ValueError(f"refusing the file name {rel!r} sent by a worker")
+            target = tmp.joinpath(*parts)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            target.write_bytes(data)
+
+
+def _listed_files(doc: dict) -> dict:
+    """{file name: SHA-256 hex or None} of the files a design.json lists: `files` as a list of names, of
+    {"name"/"file", "sha256"} objects, or a {name: sha256} table; a separate `sha256` table adds hashes."""
+    listed = doc.get("files") or []
+    out = {}
+    if isinstance(listed, dict):
+        for name, value in listed.items():
+            out[name] = value.get("sha256") if isinstance(value, dict) else value
+    else:
+        for item in listed:
+            if isinstance(item, str):
+                out[item] = None
+            elif isinstance(item, dict) and (item.get("name") or item.get("file")):
+                out[item.get("name") or item.get("file")] = item.get("sha256")
+    for name, digest in (doc.get("sha256") or {}).items() if isinstance(doc.get("sha256"), dict) else ():
+        out[name] = digest
+    return out
+
+
+def folder_problem(folder) -> str | None:
+    """Why a part's output folder is not whole (None when it is): no readable design.json, or a file it lists
+    missing, or (when design.json gives SHA-256s) a file whose bytes differ."""
+    folder = Path(folder)
+    try:
+        doc = json.loads((folder / "design.json").read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        return f"{folder}/design.json did not arrive"
+    except (OSError, ValueError) as exc:
+        return f"{folder}/design.json is unreadable ({exc})"
+    if not isinstance(doc, dict):
+        return f"{folder}/design.json is not a JSON object"
+    for name, digest in sorted(_listed_files(doc).items()):
+        file = folder / name
+        if not file.is_file():
+            return f"{file} (listed in design.json) did not arrive"
+        if isinstance(digest, str) and hashlib.sha256(file.read_bytes()).hexdigest() != digest.lower():
+            return f"{file} differs from the SHA-256 design.json gives"
+    return None
+
+
+def _arrived(row: BatchRow, out_root) -> BatchRow:
+    """The row, or an `error` row when the part ran (exit 0 or 1) but its folder is not whole in `out_root`: a part
+    whose output did not reach OUTDIR is never reported ok."""
+    if row.exit_code >= EXIT_BAD_INPUT:
+        return row
+    problem = folder_problem(Path(out_root) / row.part)
+    if problem is None:
+        return row
+    return BatchRow(file=row.file, part=row.part, units=row.units, time_s=row.time_s, exit_code=EXIT_INTERNAL,
+                    status="error", message=f"the part's output folder did not reach the output folder whole: "
+                                            f"{problem}", warnings=row.warnings)
+
+
 # ---- executors -------------------------------------------------------------------------------------------------
 
 def _remove_leftovers(out_root, name: str) -> None:
@@ -310,8 +397,10 @@ def _dask_client(dask, workers: int):
     return client, [client]
 
 
-def _run_dask(tasks, dask, workers: int, done, fn, run_kwargs: dict) -> None:
-    """The same tasks on a Dask cluster (one task per part; the workers must see `out_root` on a shared disk)."""
+def _run_dask(tasks, dask, workers: int, done, fn, run_kwargs: dict, shared_fs: bool = False) -> None:
+    """The same tasks on a Dask cluster, one task per part.  By default each task designs its part into a folder
+    of its worker's own (`run_one_returning`) and sends the folder back, which is landed in `out_root` here; with
+    `shared_fs` the workers write `out_root` themselves (it must be on a disk they all see)."""
     from dask.distributed import as_completed
 
     client, owned = _dask_client(dask, workers)
@@ -319,14 +408,26 @@ def _run_dask(tasks, dask, workers: int, done, fn, run_kwargs: dict) -> None:
         tag = uuid.uuid4().hex[:8]
         futures = {}
         for path, part, out_root, load_s in tasks:
-            fut = client.submit(fn, path, part, out_root, run_kwargs, load_s, pure=False,
-                                key=f"jawgen-batch-{tag}-{Path(path).name}")
-            futures[fut.key] = (fut, path, part, load_s)
+            key = f"jawgen-batch-{tag}-{Path(path).name}"
+            if shared_fs:
+                fut = client.submit(fn, path, part, out_root, run_kwargs, load_s, pure=False, key=key)
+            else:
+                fut = client.submit(run_one_returning, fn, path, part, out_root, run_kwargs, load_s, pure=False,
+                                    key=key)
+            futures[fut.key] = (fut, path, part, out_root, load_s)
         for fut in as_completed([f for f, *_ in futures.values()]):
-            _, path, part, load_s = futures[fut.key]
+            _, path, part, out_root, load_s = futures[fut.key]
             try:
-                done(fut.result())
-            except Exception as exc:  # KilledWorker, a lost connection, …
+                result = fut.result()
+                if shared_fs:
+                    done(result)
+                    continue
+                row, files = result
+                fut.release()                                   # the folder's bytes: not kept on the cluster
+                if files is not None:
+                    land_folder(files, Path(out_root) / part.name)
+                done(row)
+            except Exception as exc:  # KilledWorker, a lost connection, a folder that cannot be written, …
                 done(_error_row(path, part.name, exc, load_s))
     finally:
         for thing in owned:
@@ -359,12 +460,15 @@ def summary_csv_text(rows) -> str:
 
 
 def run_batch(paths, out_root, jobs: int = 1, dask=None, *, summary: bool = True, progress=None,
-              strict: bool = False, _task=None, **run_kwargs) -> BatchResult:
+              strict: bool = False, shared_fs: bool = False, _task=None, **run_kwargs) -> BatchResult:
     """Run every part file of `paths` (files, or folders whose `*.toml` files are taken) into `out_root/<name>/`.
 
     `jobs` worker processes (0 = all cores; with `dask="local"` the LocalCluster's worker count). `dask`: None for a
     local process pool, "local" for a new `dask.distributed.LocalCluster`, a scheduler address ("tcp://host:8786"),
-    or a `dask.distributed.Client`. `run_kwargs` go to `jawgen.pipeline.run` (jaws, report, verify, sweep, …).
+    or a `dask.distributed.Client`; each Dask task returns its part's folder to be written here, unless `shared_fs`
+    (the workers write `out_root` themselves). Every part that ran is checked to have its folder whole in
+    `out_root` (design.json and the files it lists, their SHA-256s when it gives them) before its row is taken;
+    one that is not becomes an `error` row. `run_kwargs` go to `jawgen.pipeline.run` (jaws, report, verify, sweep, …).
     `progress(done, total, row)` is called once with row None before the first part and after each part.
     Writes `out_root/summary.csv` unless `summary=False`. Each row records its part file's warnings (unknown keys);
     with `strict=True` a part file with warnings is a bad-input row and is not designed. Raises BatchError when there is nothing to run (or a
@@ -393,6 +497,8 @@ def run_batch(paths, out_root, jobs: int = 1, dask=None, *, summary: bool = True
     total = len(files)
 
     def done(row: BatchRow):
+        if _task is None:  # a stand-in task (tests) writes no folder
+            row = _arrived(row, out_root)
         rows.append(row)
         if progress is not None:
             progress(len(rows), total, row)
@@ -408,7 +514,7 @@ def run_batch(paths, out_root, jobs: int = 1, dask=None, *, summary: bool = True
         if dask is None:
             _run_pool(tasks, workers, done, fn, run_kwargs)
         else:
-            _run_dask(tasks, dask, workers, done, fn, run_kwargs)
+            _run_dask(tasks, dask, workers, done, fn, run_kwargs, shared_fs)
     rows.sort(key=lambda r: (r.file, r.part))
     code = max((r.exit_code for r in rows), default=EXIT_OK)
     csv_path = None

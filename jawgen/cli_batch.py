@@ -75,7 +75,7 @@ def cmd_batch(args) -> int:
         res = run_batch(files, args.output, jobs=args.jobs, dask=args.dask,
                         progress=progress_bar(sys.stderr) if show else None,
                         jaws=args.jaws, report=not args.no_report, robust=not args.no_robustness,
-                        strict=args.strict)
+                        strict=args.strict, shared_fs=args.shared_fs)
     except (BatchError, ImportError) as exc:
         print(f"jawgen: error: {exc}", file=sys.stderr)
         return cli.EXIT_BAD_INPUT
@@ -108,7 +108,11 @@ def register(sub, common):
                    help="worker processes (default 1; 0 = all cores; with --dask local the worker count)")
     b.add_argument("--dask", metavar="ADDRESS",
                    help="run on a Dask cluster at ADDRESS (tcp://host:8786), or 'local' for a new LocalCluster "
-                        "(pip install 'jawgen[dask]'); the workers must see OUTDIR")
+                        "(pip install 'jawgen[dask]'); each part's folder comes back to this process, which "
+                        "writes OUTDIR")
+    b.add_argument("--shared-fs", action="store_true",
+                   help="with --dask: the workers write OUTDIR themselves (it must be on a disk every worker sees "
+                        "under the same path)")
     b.add_argument("--jaws", choices=("tips", "swept", "both", "none"), default="both",
                    help="jaw styles to build (default both)")
     b.add_argument("--no-report", action="store_true", help="skip report.html and grasp.gif")
