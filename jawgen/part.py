@@ -151,8 +151,9 @@ class InterfaceHole:
         major = float(self.thread[1:]) if self.thread else 0.0
         return max(self.diameter, self.cbore_diameter, major) / 2
 
-    def label(self, scale: float = 1.0, units: str = "mm") -> str:
-        """A drawing's callout: "screw 1: M5 counterbored Ø10 x 5.4", "pin 1: Ø4 H7 x 6" (lengths / scale)."""
+    def label(self, scale: float = 1.0) -> str:
+        """A drawing's callout: "screw 1: M5 counterbored Ø10 x 5.4", "pin 1: Ø4 H7 x 6" (lengths in units of
+        `scale` mm)."""
         f = lambda v: f"{v / scale:.4g}"  # noqa: E731
         deep = "thru" if self.depth is None else f"x {f(self.depth)} deep"
         if self.kind == "pin":

@@ -399,7 +399,8 @@ def jaw_drawing_figure(profile, *, scale: float, units: str, xsign: float = 1.0,
     xlim = (min(xmin, 0.0) - (1.6 + 1.1 * len(teeth)) * gap if so < 0 else min(xmin, 0.0) - 4.2 * gap,
             max(xmax, 0.0) + (1.6 + 1.1 * len(teeth)) * gap if so > 0 else max(xmax, 0.0) + 4.2 * gap)
     ylim = (min(zmin, 0.0) - (1.0 + 1.1 * n_below) * gap, zmax + 3.2 * gap)
-    notes_h, title_h = 0.72, 0.35
+    named = sum(1 for h in profile.holes if h.name)           # interface holes: a note line each, plus two
+    notes_h, title_h = 0.72 + (0.12 * (named + 1) if named else 0.0), 0.35
     ax_w = width_in
     ax_h = ax_w * (ylim[1] - ylim[0]) / (xlim[1] - xlim[0])
     if ax_h > 8.5:                                      # a tall jaw: keep the page height reasonable
@@ -471,12 +472,39 @@ def jaw_drawing_figure(profile, *, scale: float, units: str, xsign: float = 1.0,
                  f"{f(profile.tool_radius / scale)} (tool radius);  clearance to the part {f(profile.clearance / scale)}.")
     notes.append(f"Finger width along Y {f(profile.width / scale)} (mount strip {f(profile.base_width / scale)}), "
                  f"centred on the part's mid-plane.")
-    if holes:
+    if holes and any(h.name for h in holes):
+        notes += interface_notes(ax, profile, tr, f, scale)
+    elif holes:
         h = holes[0]
         notes.append(f"{len(holes)} holes ⌀{f(h.diameter / scale)} through along Y, counterbore "
                      f"⌀{f(h.cbore_diameter / scale)} × {f(h.cbore_depth / scale)} deep on the −Y face (dashed).")
     fig.text(0.02, 0.08 / fig_h, "\n".join(notes), fontsize=7, va="bottom", ha="left")
     return fig
+
+
+def interface_notes(ax, profile, tr, f, scale: float) -> list:
+    """Mark each gripper-interface hole of a jaw drawing (its short name beside it, the mounting face's origin)
+    and return the notes that dimension them: each hole's position (u, v) on the mounting face, from the face's
+    top back corner (u towards the part, v down, `jawgen.part.Interface`), its thread or fit and depth."""
+    x0, _, x1, z1 = profile.mount
+    x_corner = x1 if profile.side == "right" else x0       # the face's back edge: away from the part
+    corner = tr((x_corner, z1))
+    ax.plot(*corner, "s", color="tab:purple", ms=4, zorder=6)
+    ax.annotate("face origin (u, v) = (0, 0)", corner, xytext=(0, 6), textcoords="offset points", fontsize=6.5,
+                color="tab:purple", ha="center", va="bottom")
+    notes = ["Gripper interface on the +Y mounting face, (u, v) from its top back corner (■), u towards the part, v "
+             "down;", "counterbores (dashed) on the −Y face, tapped and pin holes blind from the +Y face:"]
+    rows = []
+    for h in profile.holes:
+        if not h.name:
+            continue
+        short = ("S" if h.kind != "pin" else "P") + h.name.split(" ")[-1]
+        ax.annotate(short, tr(h.centre), xytext=(5, 5), textcoords="offset points", fontsize=6.5,
+                    color="tab:purple", zorder=6)
+        u, v = abs(h.centre[0] - x_corner), z1 - h.centre[1]
+        rows.append(f"{short} (u, v) = ({f(u / scale)}, {f(v / scale)}) "
+                    f"{h.interface.label(scale).split(': ', 1)[-1]}")
+    return notes + ["   " + row for row in rows]
 
 
 # --------------------------------------------------------------------------------------------------- GIF

@@ -194,7 +194,7 @@ class TipArc:
 class MountHole:
     """A hole through the jaw along Y; centre (2,) (x, z) mm; a counterbore (cbore_diameter > 0) is on the -Y face.
     An interface hole (`jawgen.part.InterfaceHole`, named in `name`) may be blind: `depth` mm from the +Y
-    mounting face (None: through); `label` is its drawing callout."""
+    mounting face (None: through); `interface` is that InterfaceHole (thread, fit, its callout)."""
 
     centre: np.ndarray
     diameter: float
@@ -203,7 +203,7 @@ class MountHole:
     name: str = ""
     kind: str = "counterbored"
     depth: float | None = None
-    label: str = ""
+    interface: object = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -583,7 +583,7 @@ def mount_holes(spec: GripperSpec, mount) -> tuple:
         return tuple(MountHole(np.array([x, z_hole]), spec.mount_bolt, spec.mount_cbore_dia, spec.mount_cbore_depth)
                      for x in (x_hole - spec.mount_spacing, x_hole))
     return tuple(MountHole(np.array([x1 - h.u, z1 - h.v]), h.diameter, h.cbore_diameter, h.cbore_depth, name=h.name,
-                           kind=h.kind, depth=h.depth, label=h.label()) for h in spec.interface.holes)
+                           kind=h.kind, depth=h.depth, interface=h) for h in spec.interface.holes)
 
 
 def check_holes_in_material(holes, polygon: Polygon, air, teeth, wall: float, label: str) -> None:
