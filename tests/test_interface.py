@@ -179,3 +179,12 @@ def test_finger_length_and_stroke_limits_fail_naming_the_limit(tmp_path):
     assert "gripper.max_moment 0.5 N·m" in moment["message"] and moment["where"]["by"] > 0
     mass = bad["finger_mass"]
     assert mass["where"]["density_g_cm3"] == 7.85 and "gripper.max_finger_mass 10 g" in mass["message"]
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in (PARTS / "grippers").glob("*.toml")))
+def test_example_interface_files_load_and_say_they_are_examples(name):
+    path = PARTS / "grippers" / name
+    assert path.read_text(encoding="utf-8").startswith("# EXAMPLE interface file")
+    data = tomllib.loads(TRIANGLE + f'[gripper]\ninterface = "grippers/{name}"\n')
+    face = part_from_dict(data, base=PARTS).gripper.interface
+    assert face.screws and face.source == f"grippers/{name}"
