@@ -471,8 +471,8 @@ def run_batch(paths, out_root, jobs: int = 1, dask=None, *, summary: bool = True
     one that is not becomes an `error` row. `run_kwargs` go to `jawgen.pipeline.run` (jaws, report, verify, sweep, …).
     `progress(done, total, row)` is called once with row None before the first part and after each part.
     Writes `out_root/summary.csv` unless `summary=False`. Each row records its part file's warnings (unknown keys);
-    with `strict=True` a part file with warnings is a bad-input row and is not designed. Raises BatchError when there is nothing to run (or a
-    Dask scheduler is unreachable) and DaskNotInstalledError when Dask is asked for but missing."""
+    with `strict=True` a part file with warnings is a bad-input row and is not designed. Raises BatchError when
+    there is nothing to run (or a Dask scheduler is unreachable) and DaskNotInstalledError when Dask is asked for but missing."""
     t0 = time.perf_counter()
     workers = resolve_jobs(jobs)
     if "log" in run_kwargs:

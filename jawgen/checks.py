@@ -533,8 +533,8 @@ def check_finger_length(profile: JawProfile, inputs: JawInputs) -> Check | None:
     return Check("finger_length", ok, length, limit, {**_label(profile, inputs), "by": max(length - limit, 0.0)},
                  f"{inputs.side} jaw ({profile.style}) is {length:.3f} mm long from its mounting face's top edge "
                  f"(gripper.max_finger_length {limit:.4g} mm)"
-                 + ("" if ok else f": {length - limit:.3f} mm too long; mount the gripper lower (the interface's `top`) "
-                                  f"or choose a gripper that takes longer fingers"))
+                 + ("" if ok else f": {length - limit:.3f} mm too long; mount the gripper lower (the interface's "
+                                  f"`top`) or choose a gripper that takes longer fingers"))
 
 
 def check_finger_mass(profile: JawProfile, inputs: JawInputs, solid) -> Check | None:

@@ -223,10 +223,10 @@ def _interface_holes(table: dict, name: str, scale: float) -> tuple:
                 holes.append(InterfaceHole(f"pin {i}", "pin", u, v, dia, fit=fit.strip(), depth=depth))
                 continue
             thread = row.get("thread")
-            if thread not in THREADS:
+            if not isinstance(thread, str) or thread not in THREADS:
                 raise PartError(f"{where}.thread", f"must be one of {', '.join(THREADS)}, got {thread!r}")
             kind = row.get("kind", "counterbored")
-            if kind not in SCREW_KINDS:
+            if not isinstance(kind, str) or kind not in SCREW_KINDS:
                 raise PartError(f"{where}.kind", f"must be one of {', '.join(SCREW_KINDS)}, got {kind!r}")
             clear, cb_dia, cb_depth, drill = THREADS[thread]
             if kind == "tapped":
@@ -250,10 +250,11 @@ def interface_from_table(table, scale: float, *, name: str = "gripper.interface"
     extra = sorted(k for k in set(table) - _INTERFACE_KEYS if not str(k).startswith(EXTRA_PREFIX))
     if extra:
         close = difflib.get_close_matches(extra[0], sorted(_INTERFACE_KEYS), n=1, cutoff=0.6)
+        known = ", ".join(sorted(_INTERFACE_KEYS))
         raise PartError(f"{name}.{extra[0]}", "unknown key" + (f"; did you mean {close[0]}?" if close else
-                                                              f"; an interface has {', '.join(sorted(_INTERFACE_KEYS))}"))
+                                                              f"; an interface has {known}"))
     if "units" in table:  # an interface file may give its own units (one file serves parts in any units)
-        if table["units"] not in UNITS_MM:
+        if not isinstance(table["units"], str) or table["units"] not in UNITS_MM:
             raise PartError(f"{name}.units", f"unknown unit {table['units']!r}; use one of {', '.join(UNITS_MM)}")
         scale = UNITS_MM[table["units"]]
     if isinstance(table.get("file"), str):
