@@ -498,21 +498,25 @@ def check_tool_radius(profile: JawProfile, inputs: JawInputs) -> Check:
 
 
 def check_stroke(inputs: JawInputs) -> Check:
-    """One jaw's travel fits its share of the gripper stroke (always ok without a stroke limit).
+    """The jaw travel the grasp needs fits the gripper stroke (always ok without a stroke limit).
 
-    `stroke` is the total opening; the symmetric drive gives each jaw half of it (`Gripper.stroke_per_jaw`).  The
-    jaws are built for an approach from `stroke_per_jaw` away (build._opening), so `inputs.travel` less that is
-    what the grasp itself closes; the jaw needs that plus the clearance to start clear of the part."""
+    `stroke` is the total opening.  The jaws are built for an approach from stroke / 2 away (build._opening), so
+    2 (`inputs.travel` - stroke / 2) is what the grasp itself closes between the jaws, plus the clearance to start
+    clear of the part.  With the symmetric drive each jaw closes half of that within half the stroke; with a fixed
+    drive the moving jaw closes all of it within the whole stroke (`Gripper.stroke_per_jaw`)."""
     spec = inputs.spec
     share = spec.stroke_per_jaw()
     if share is None:
         return Check("stroke", True, inputs.travel, None, {"jaw": inputs.side},
                      f"{inputs.side} jaw travels {inputs.travel:.3f} mm, no stroke limit")
-    need = inputs.travel - share + spec.clearance
+    closing = 2 * (inputs.travel - spec.stroke / 2)             # between the jaws, while the part turns
+    fixed = share == spec.stroke
+    need = (closing if fixed else closing / 2) + spec.clearance
     ok = need <= share
+    who = f"the moving jaw ({spec.drive})" if fixed else f"{inputs.side} jaw"
     return Check("stroke", ok, need, share, {"jaw": inputs.side, "by": max(need - share, 0.0)},
-                 f"{inputs.side} jaw needs {need:.3f} mm of travel (the grasp's closing plus the clearance) of the "
-                 f"{share:.4g} mm its share of gripper.stroke = {spec.stroke:.4g} mm gives"
+                 f"{who} needs {need:.3f} mm of travel (the grasp's closing plus the clearance) of the {share:.4g} mm "
+                 f"{'the whole' if fixed else 'its half of the'} gripper.stroke = {spec.stroke:.4g} mm gives"
                  + ("" if ok else f": short by {need - share:.3f} mm; choose a gripper with a longer stroke"))
 
 

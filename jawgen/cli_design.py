@@ -5,6 +5,7 @@ import json
 import sys
 from pathlib import Path
 
+from . import cli_poses
 from .cli_part import add_strict, load_part_checked
 from .part import PartError
 
@@ -25,7 +26,7 @@ def cmd_design(args) -> int:
     from .pipeline import run
 
     cli = _cli()
-    part = load_part_checked(args.part, args.strict)
+    part = cli_poses.part_for_design(args) or load_part_checked(args.part, args.strict)
     out = Path(args.output) if args.output else Path("out") / part.name
     try:
         if out.exists() and (not out.is_dir() or (any(out.iterdir()) and not (out / "design.json").is_file())):
@@ -77,6 +78,7 @@ def register(sub, common):
                         "`robust` flag")
     d.add_argument("--json", action="store_true", help="print design.json only")
     add_strict(d)
+    cli_poses.add_design_flags(d)
     d.set_defaults(func=cmd_design)
     _register_more(sub, common)
 

@@ -341,6 +341,18 @@ def jaw_density(gripper: "Gripper") -> float:
     return STEEL_DENSITY
 
 
+#: `[gripper] drive`: both jaws at one speed (most parallel grippers), the left or the right jaw still (a vise, a
+#: one-sided gripper), or any split of the closing speed (a gripper nobody knows); docs/mechanics.md §4
+DRIVES = ("symmetric", "left-fixed", "right-fixed", "any")
+
+
+def canonical_drive(drive: str, mirrored: bool) -> str:
+    """The drive in the canonical frame: a clockwise target is solved on the part mirrored in X, where the part
+    file's left jaw is the right one."""
+    swap = {"left-fixed": "right-fixed", "right-fixed": "left-fixed"}
+    return swap.get(drive, drive) if mirrored else drive
+
+
 @dataclass(frozen=True)
 class Gripper:
     """Gripper and machining parameters, in millimetres (angles in radians, force in newtons).
@@ -369,12 +381,15 @@ class Gripper:
     max_finger_mass: float | None = None
     guide_offset: float | None = None
     max_moment: float | None = None
+    drive: str = "symmetric"
 
     #: datasheet limits that are absent (None) unless the part file gives them; max_finger_mass in kg, max_moment
     #: in N·m, the others lengths
     LIMITS = ("stroke", "max_finger_length", "max_finger_mass", "guide_offset", "max_moment")
 
     def __post_init__(self):
+        if self.drive not in DRIVES:
+            raise PartError("gripper.drive", f"must be one of {', '.join(map(repr, DRIVES))}, got {self.drive!r}")
         # every field a finite number (the limits may be None); tool, wall, mount sizes and limits strictly positive
         positive = ("tool_radius", "wall_min", "mount_bolt", "mount_cbore_dia", "mount_spacing",
                     "mount_base_thickness", "mount_cbore_depth", "close_speed") + self.LIMITS[:2] + self.LIMITS[3:]
@@ -387,7 +402,7 @@ class Gripper:
                 if value is not None:
                     validate_interface(value, self.wall_min)
                 continue
-            if f.name in self.LIMITS and value is None:
+            if (f.name in self.LIMITS and value is None) or f.name == "drive":
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
                 raise PartError(f"gripper.{f.name}", f"must be a number, got {value!r}")
@@ -407,9 +422,12 @@ class Gripper:
                "max_finger_length", "guide_offset")
 
     def stroke_per_jaw(self) -> float | None:
-        """How far one jaw can travel (mm): the symmetric drive gives each jaw half the total opening `stroke`;
-        None without a stroke.  (A fixed drive, where one jaw travels all of it, is `[gripper] drive`'s.)"""
-        return None if self.stroke is None else self.stroke / 2
+        """How far the jaw that closes can travel (mm): with the symmetric drive (or `"any"`, taken as symmetric)
+        each jaw has half the total opening `stroke`; with a fixed drive the moving jaw has all of it.  None
+        without a stroke."""
+        if self.stroke is None:
+            return None
+        return self.stroke if self.drive in ("left-fixed", "right-fixed") else self.stroke / 2
 
     @classmethod
     def file_keys(cls) -> frozenset:
@@ -432,6 +450,9 @@ class Gripper:
                 continue
             if key not in known or key == "angle_tol":
                 continue  # unknown keys are allowed (other tools add fields); they are ignored (with a warning)
+            if key == "drive":
+                values[key] = raw       # checked against DRIVES in __post_init__
+                continue
             if key == "interface":
                 values[key] = interface_from_table(raw, scale)
                 continue
@@ -471,6 +492,7 @@ class Geometry:
     mirrored: bool
     origin: np.ndarray
     scale: float
+    drive: str = "symmetric"        # `[gripper] drive` in this (canonical) frame: `canonical_drive`
 
     @property
     def n(self) -> int:
@@ -684,6 +706,7 @@ def canonical_geometry(part: Part) -> Geometry:
         epsilon=part.epsilon * scale, com_uncertainty=part.com_uncertainty * scale,
         target_angle=target, target_edge=None if target_edge is None else int(target_edge),
         mirrored=mirrored, origin=origin, scale=scale,
+        drive=canonical_drive(part.gripper.drive if isinstance(part.gripper, Gripper) else "symmetric", mirrored),
     )
     object.__setattr__(g, "dropped_points", int(dropped))
     return g
@@ -695,7 +718,7 @@ def canonical_geometry(part: Part) -> Geometry:
 _REQUIRED = ("units", "mu_table", "mu_tip")
 _KNOWN = {"name", "units", "thickness", "outline", "com", "mu_table", "mu_tip", "epsilon", "target_angle",
           "target_edge", "com_uncertainty", "gripper", "d_A_prime", "mesh", "density", "use_hull", "initial_pose",
-          "target_pose", "toppling_edge", "sweep", "description", "source"}
+          "target_pose", "toppling_edge", "sweep", "description", "source", "repair", "flatness"}
 
 
 def part_file_warnings(data: dict) -> tuple:
@@ -707,9 +730,11 @@ def part_file_warnings(data: dict) -> tuple:
     return found
 
 
-def part_from_dict(data: dict, *, name: str = "part", base: Path | None = None, source: str | None = None) -> Part:
+def part_from_dict(data: dict, *, name: str = "part", base: Path | None = None, source: str | None = None,
+                   confine_mesh: bool = True) -> Part:
     """Build a Part from a part-file table (see DESIGN.md).  Unknown fields are kept in `Part.extra` (the `[extra]`
-    table under "extra"); each unknown key that is not `extra` or `x_...` is also a PartWarning in `Part.warnings`."""
+    table under "extra"); each unknown key that is not `extra` or `x_...` is also a PartWarning in `Part.warnings`.
+    confine_mesh: a `mesh` path must lie inside `base` (input that is not the user's own: a batch, a web form)."""
     if not isinstance(data, dict):
         raise PartError("file", "a part file must be a TOML table of fields")
     warnings = part_file_warnings(data)
@@ -733,7 +758,7 @@ def part_from_dict(data: dict, *, name: str = "part", base: Path | None = None, 
     if not isinstance(units, str) or units not in UNITS_MM:
         raise PartError("units", f"unknown unit {units!r}; use one of {', '.join(UNITS_MM)}")
     if "mesh" in data:
-        from_mesh = _mesh_fields(data, base)
+        from_mesh = _mesh_fields(data, base, confine_mesh)
         outline, com, thickness = from_mesh["outline"], from_mesh["com"], from_mesh["thickness"]
         extra = {"mesh": from_mesh}
     else:
@@ -753,17 +778,19 @@ def part_from_dict(data: dict, *, name: str = "part", base: Path | None = None, 
     )
 
 
-def _mesh_fields(data: dict, base: Path | None) -> dict:
+def _mesh_fields(data: dict, base: Path | None, confine: bool = True) -> dict:
     """Reduce a mesh part to its planar problem (outline, com, thickness in the part's units)."""
     try:
         from . import mesh as meshmod
     except ImportError as exc:  # pragma: no cover - the module ships with jawgen
         raise PartError("mesh", f"mesh support is unavailable: {exc}")
-    return meshmod.part_fields(data, base)
+    return meshmod.part_fields(data, base, confine=confine)
 
 
-def load_part(path) -> Part:
-    """Read and validate a part file (TOML).  Raises PartError naming the field on bad input."""
+def load_part(path, *, confine_mesh: bool = False) -> Part:
+    """Read and validate a part file (TOML).  Raises PartError naming the field on bad input.
+    confine_mesh: refuse a `mesh` outside the part file's folder (off for the user's own files on the command
+    line; a batch turns it on)."""
     try:
         import tomllib
     except ImportError:  # Python < 3.11
@@ -778,4 +805,4 @@ def load_part(path) -> Part:
         raise PartError("file", f"{path} is not UTF-8 text; save the part file as UTF-8")
     except tomllib.TOMLDecodeError as exc:
         raise PartError("file", f"{path} is not valid TOML: {exc}")
-    return part_from_dict(data, name=path.stem, base=path.parent, source=str(path))
+    return part_from_dict(data, name=path.stem, base=path.parent, source=str(path), confine_mesh=confine_mesh)

@@ -27,8 +27,7 @@ SWEEP_TOL = 1e-3
 def _opening(design) -> float:
     """How far each jaw opens (mm) for the approach and the release: half the stroke, or the part's width."""
     g, grip = design.part.geometry, design.part.gripper
-    share = grip.stroke_per_jaw()  # one jaw's share of the stroke
-    return share if share else float(np.ptp(g.vertices[:, 0]))
+    return grip.stroke / 2 if grip.stroke else float(np.ptp(g.vertices[:, 0]))
 
 
 def jaw_inputs(design, *, tol: float = SWEEP_TOL, pose_step: float = np.radians(0.1)) -> dict:
