@@ -335,8 +335,14 @@ def _inputs_section(design, dd) -> str:
     rows.append(("θd used", _fmt(dd.get("target_angle_deg")), "deg"))
     if pi.get("d_A_prime"):
         rows.append(("dA′ asked for", _fmt(pi["d_A_prime"]), u))
-    grip_units = {"grip_force": "N", "angle_tol_deg": "deg", "drive": "jaw drive the verdicts assume"}
+    grip_units = {"grip_force": "N", "angle_tol_deg": "deg", "drive": "jaw drive the verdicts assume",
+                  "max_finger_mass": "kg", "max_moment": "N·m"}
     for k, v in pi.get("gripper", {}).items():
+        if k == "interface":  # the holes themselves are on the drawings
+            face = (f"{len(v.get('screws', []))} screws, {len(v.get('pins', []))} pins on a {_fmt(v.get('length'))}"
+                    f" × {_fmt(v.get('height'))} mounting face" + (f", top {_fmt(v['top'])}" if "top" in v else ""))
+            rows.append(("gripper.interface", face, f"{u}; {v.get('source') or 'inline'}, see the drawings"))
+            continue
         rows.append((f"gripper.{k}", _fmt(v), grip_units.get(k, u)))
     if p.gripper.stroke is None:
         rows.append(("gripper.stroke", "none", "no stroke limit"))
