@@ -173,13 +173,18 @@ class Interface:
     the part (the closing direction) and v downwards; the face is `length` along u and `height` along v.  Every
     hole lies inside the face with `wall_min` around it (checked by `Gripper`).  `top`: the face's top edge above
     the table (the jaw's height on the gripper, from the datasheet or the set-up) or None (the face sits just above
-    everything the part sweeps).  source: the interface file it came from (None: inline)."""
+    everything the part sweeps).  key_width, key_depth, key_v: an optional centring-key groove in the mounting face,
+    along u across the whole face, `key_width` wide and `key_depth` deep into the finger, centred at v = key_v (0
+    width: none).  source: the interface file it came from (None: inline)."""
 
     length: float
     height: float
     holes: tuple = ()
     top: float | None = None
     source: str | None = None
+    key_width: float = 0.0
+    key_depth: float = 0.0
+    key_v: float = 0.0
 
     @property
     def screws(self) -> tuple:
@@ -190,7 +195,8 @@ class Interface:
         return tuple(h for h in self.holes if h.kind == "pin")
 
 
-_INTERFACE_KEYS = frozenset({"length", "height", "screws", "pins", "top", "units", "description", "source",
+_INTERFACE_KEYS = frozenset({"length", "height", "screws", "pins", "top", "key_width", "key_depth", "key_v",
+                             "units", "description", "source",
                              "file"})
 _SCREW_KEYS = frozenset({"at", "thread", "kind", "depth"})
 _PIN_KEYS = frozenset({"at", "diameter", "fit", "depth"})
@@ -267,7 +273,9 @@ def interface_from_table(table, scale: float, *, name: str = "gripper.interface"
     return Interface(
         length=_number(table["length"], f"{name}.length", positive=True) * scale,
         height=_number(table["height"], f"{name}.height", positive=True) * scale,
-        holes=_interface_holes(table, name, scale), top=None if top is None else top * scale, source=source)
+        holes=_interface_holes(table, name, scale), top=None if top is None else top * scale, source=source,
+        **{k: _number(table.get(k, 0.0), f"{name}.{k}", nonneg=True) * scale
+           for k in ("key_width", "key_depth", "key_v")})
 
 
 def interface_to_table(face: Interface, scale: float) -> dict:
@@ -276,6 +284,8 @@ def interface_to_table(face: Interface, scale: float) -> dict:
     table = {"length": r(face.length), "height": r(face.height), "screws": [], "pins": []}
     if face.top is not None:
         table["top"] = r(face.top)
+    if face.key_width > 0:
+        table.update(key_width=r(face.key_width), key_depth=r(face.key_depth), key_v=r(face.key_v))
     for h in face.holes:
         row = {"at": [r(h.u), r(h.v)]}
         if h.kind == "pin":
@@ -293,7 +303,13 @@ def interface_to_table(face: Interface, scale: float) -> dict:
 
 def validate_interface(face: Interface, wall: float, name: str = "gripper.interface") -> None:
     """Every hole inside the mounting face with `wall` (mm) of material around it, no two holes closer than `wall`,
-    no hole wider than the face.  PartError names the hole's field."""
+    no hole wider than the face; a key groove inside the face, with a depth.  PartError names the field."""
+    if face.key_width > 0:
+        if not (face.key_width / 2 <= face.key_v <= face.height - face.key_width / 2):
+            raise PartError(f"{name}.key_v", f"the key groove ({face.key_width:.4g} mm wide at v = {face.key_v:.4g} "
+                                             f"mm) leaves the mounting face (height {face.height:.4g} mm)")
+        if face.key_depth <= 0:
+            raise PartError(f"{name}.key_depth", "a key groove needs its depth (> 0) into the finger")
     for i, h in enumerate(face.holes):
         group, k = ("pins", i - len(face.screws) + 1) if h.kind == "pin" else ("screws", i + 1)
         where = f"{name}.{group}[{k}]"

@@ -3,6 +3,7 @@ the interface puts them (measured in the STL and the DXF), validated as bad inpu
 datasheet limits (stroke per jaw, max_finger_length, a hole in the sweep) failing with a message naming them."""
 from __future__ import annotations
 
+import dataclasses
 import json
 import tomllib
 
@@ -188,3 +189,28 @@ def test_example_interface_files_load_and_say_they_are_examples(name):
     data = tomllib.loads(TRIANGLE + f'[gripper]\ninterface = "grippers/{name}"\n')
     face = part_from_dict(data, base=PARTS).gripper.interface
     assert face.screws and face.source == f"grippers/{name}"
+
+
+def test_key_groove_is_cut_into_the_mounting_face(tmp_path):
+    """A 2 mm wide, 1.5 mm deep key groove 18 mm down the face: the jaw loses exactly the groove's volume (it
+    meets no hole), and the DXF draws it on IFACE_KEY."""
+    from jawgen.cad import export, profiles, solids
+    from jawgen.cad.build import jaw_inputs
+    from jawgen.grasp.search import design
+
+    base = part_from_dict(tomllib.loads(TRIANGLE + interface_toml()))
+    keyed = part_from_dict(tomllib.loads(TRIANGLE + interface_toml().replace(
+        "height = 20\n", "height = 20\nkey_width = 2\nkey_depth = 1.5\nkey_v = 18\n")))
+    inputs = jaw_inputs(design(base))
+    for side in ("right", "left"):
+        plain_in = inputs[side]
+        keyed_in = dataclasses.replace(plain_in, gripper=keyed.gripper)   # the same jaw, the keyed interface
+        prof = profiles.tips_profile(plain_in)
+        v0 = solids.jaw_solid(prof, plain_in).volume()
+        v1 = solids.jaw_solid(profiles.tips_profile(keyed_in), keyed_in).volume()
+        assert v0 - v1 == pytest.approx(40 * 2 * 1.5, rel=1e-6), side
+        layers = [layer.name for layer in export.dxf_layers(prof, keyed.gripper.interface)]
+        assert layers[-1] == "IFACE_KEY"
+    with pytest.raises(PartError, match="key_v"):
+        part_from_dict(tomllib.loads(TRIANGLE + interface_toml().replace(
+            "height = 20\n", "height = 20\nkey_width = 4\nkey_depth = 1\nkey_v = 19\n")))

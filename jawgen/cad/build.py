@@ -160,7 +160,8 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d",
         base = f"jaw_{out_side}_{style}"
         export.write_stl(folder / f"{base}.stl", solid)
         export.write_3mf(folder / f"{base}.3mf", {base: solid})
-        export.write_dxf(folder / f"{base}.dxf", prof, layers=export.dxf_layers(prof))
+        layers = export.dxf_layers(prof, design.part.gripper.interface)
+        export.write_dxf(folder / f"{base}.dxf", prof, layers=layers)
         built.files += [f"{base}.stl", f"{base}.3mf", f"{base}.dxf"]
     style = styles[-1]
     if not mirrored:  # (a mirrored part's assembly would need mirrored inputs too; the jaw files suffice there)

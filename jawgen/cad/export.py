@@ -16,6 +16,7 @@ import zipfile
 from collections import OrderedDict
 from contextlib import contextmanager
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Callable
 
@@ -24,6 +25,7 @@ from shapely.geometry.polygon import orient
 
 from ..reproducible import source_date
 from .profiles import segment_bulges
+from .solids import key_groove_box
 
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 
@@ -258,9 +260,22 @@ INTERFACE_LAYERS = (
 )
 
 
-def dxf_layers(profile) -> tuple:
-    """The layers of a jaw's DXF: JAW_LAYERS, plus INTERFACE_LAYERS when its holes are a gripper interface's."""
-    return JAW_LAYERS + (INTERFACE_LAYERS if any(h.name for h in profile.holes) else ())
+def draw_key_groove(msp, profile, layer: str, box: tuple) -> None:
+    """The interface's key groove (x0, z0, x1, z1, mm, milled into the +Y face) as a closed LWPOLYLINE."""
+    x0, z0, x1, z1 = (float(v) for v in box)
+    msp.add_lwpolyline([(x0, z0), (x1, z0), (x1, z1), (x0, z1)], format="xy", close=True,
+                       dxfattribs={"layer": layer})
+
+
+def dxf_layers(profile, interface=None) -> tuple:
+    """The layers of a jaw's DXF: JAW_LAYERS, plus INTERFACE_LAYERS when its holes are a gripper interface's, plus
+    IFACE_KEY when that interface (`jawgen.part.Interface`) has a key groove."""
+    layers = JAW_LAYERS + (INTERFACE_LAYERS if any(h.name for h in profile.holes) else ())
+    box = key_groove_box(profile, interface)
+    if box is not None:
+        layers += (DxfLayer("IFACE_KEY", 6, f"gripper interface: key groove, {interface.key_depth:.4g} mm deep into "
+                                            f"the +Y face", partial(draw_key_groove, box=box)),)
+    return layers
 
 
 @contextmanager

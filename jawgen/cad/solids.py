@@ -280,7 +280,7 @@ def _boolean_solid(profile: JawProfile, *, simplify: bool = True):
         if hole.cbore_diameter > 0:
             solid = solid - _y_cylinder(hole.centre, hole.cbore_diameter / 2, -wb / 2 - 1.0,
                                         -wb / 2 + hole.cbore_depth)
-    solid = _cut_blind_holes(solid, profile)
+    solid = cut_blind_holes(solid, profile)
     # collapse sub-0.1 µm slivers the booleans leave (hole/extrusion intersections): an STL stores float32, which
     # would merge their vertices and break watertightness; surfaces move by < SIMPLIFY_TOL, far below every check
     if simplify:
@@ -289,7 +289,7 @@ def _boolean_solid(profile: JawProfile, *, simplify: bool = True):
     return solid
 
 
-def _cut_blind_holes(solid, profile: JawProfile):
+def cut_blind_holes(solid, profile: JawProfile):
     """The solid minus each blind interface hole (a tapped hole's drill, a pin hole): a cylinder `depth` mm deep
     from the +Y mounting face (y = base_width / 2), along Y."""
     top = profile.base_width / 2
@@ -309,11 +309,42 @@ def jaw_solid(profile: JawProfile, inputs: JawInputs):
     when that mesh cannot be built, with booleans (`_boolean_solid`, simplified by SIMPLIFY_TOL)."""
     if not isinstance(profile, JawProfile):
         raise ValueError(f"profile must be a JawProfile, got {type(profile).__name__}")
-    if profile.base_width <= profile.width:
-        solid = _stepped_mesh(profile)
-        if solid is not None:
-            return solid
-    return _boolean_solid(profile)
+    solid = _stepped_mesh(profile) if profile.base_width <= profile.width else None
+    if solid is None:
+        solid = _boolean_solid(profile)
+    return cut_key_groove(solid, profile, inputs.spec.interface)
+
+
+def key_groove_box(profile: JawProfile, interface) -> tuple | None:
+    """(x0, z0, x1, z1) of an interface's key groove in the jaw's XZ frame, mm (across the mounting face along u,
+    centred key_v below its top edge), or None without one."""
+    if interface is None or interface.key_width <= 0:
+        return None
+    x0, _, x1, z1 = profile.mount
+    zc = z1 - interface.key_v
+    return (x0, zc - interface.key_width / 2, x1, zc + interface.key_width / 2)
+
+
+def cut_key_groove(solid, profile: JawProfile, interface):
+    """The solid minus the interface's key groove: key_depth deep into the +Y mounting face (y = base_width / 2),
+    along the face's whole length, open at the jaw's back edge (cut 1 mm past it, so no skin is left)."""
+    import manifold3d
+
+    box_xz = key_groove_box(profile, interface)
+    if box_xz is None:
+        return solid
+    x0, z0, x1, z1 = box_xz
+    top = profile.base_width / 2
+    if interface.key_depth >= profile.base_width - profile.wall_min:
+        raise ValueError(f"the key groove ({interface.key_depth:.4g} mm deep) leaves less than wall_min of the "
+                         f"{profile.base_width:.4g} mm thick mount; make it shallower")
+    if profile.side == "right":  # the back edge (away from the part) is at +x on a right jaw, at -x on a left one
+        x1 += 1.0
+    else:
+        x0 -= 1.0
+    cut = manifold3d.Manifold.cube([x1 - x0, interface.key_depth + 1.0, z1 - z0]).translate(
+        [x0, top - interface.key_depth, z0])
+    return solid - cut
 
 
 def mirror_x(solid):

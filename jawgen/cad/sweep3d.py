@@ -48,6 +48,7 @@ from shapely.geometry.polygon import orient
 
 from ..grasp.sweep import MotionSegment, Translation, sweep_angles, swept_region
 from ..mechanics.radius import pivot_index
+from .solids import cut_key_groove
 
 __all__ = ["Piece", "Sweep3D", "canonical_mesh", "planar_mesh", "prism_mesh", "convex_pieces", "jaw_motion",
            "pose_matrix", "sweep3d", "swept3d_jaw", "build_3d_swept_jaws", "check_clearance_3d"]
@@ -764,16 +765,19 @@ def _stack_mesh(stack, columns):
 def _mount(solid, profile):
     """The mounting features of `solids.jaw_solid`: the mount strip thickened to base_width, two bolt holes along Y
     with counterbores on -Y. (Same code as jaw_solid; see the report for the refactor that would share it.)"""
-    from .solids import _y_cylinder
+    from .solids import _y_cylinder, cut_blind_holes
 
     wb = profile.base_width
     if wb > profile.width:
         x0, z0, x1, z1 = profile.mount
         solid = solid + manifold3d.Manifold.cube([x1 - x0, wb, z1 - z0]).translate([x0, -wb / 2, z0])
     for hole in profile.holes:
-        solid = solid - _y_cylinder(hole.centre, hole.diameter / 2, -wb / 2 - 1.0, wb / 2 + 1.0)
-        solid = solid - _y_cylinder(hole.centre, hole.cbore_diameter / 2, -wb / 2 - 1.0, -wb / 2 + hole.cbore_depth)
-    return solid
+        if hole.depth is None:  # an interface's tapped and pin holes are blind (cut_blind_holes)
+            solid = solid - _y_cylinder(hole.centre, hole.diameter / 2, -wb / 2 - 1.0, wb / 2 + 1.0)
+        if hole.cbore_diameter > 0:
+            solid = solid - _y_cylinder(hole.centre, hole.cbore_diameter / 2, -wb / 2 - 1.0,
+                                        -wb / 2 + hole.cbore_depth)
+    return cut_blind_holes(solid, profile)
 
 
 def tooth_zones(teeth, spec):
@@ -858,7 +862,7 @@ def swept3d_jaw(profile2d_block, sweep: Sweep3D, inputs, style: str = "swept", *
     if not abs(body.volume() - expected) <= 1e-6 * expected + 1e-6:
         raise RuntimeError(f"{inputs.side} jaw (3D sweep): the stacked bands have {body.volume():.6f} mm^3, their "
                            f"profiles {expected:.6f} mm^3 (a failed union; please report this part)")
-    solid = _mount(body, prof)
+    solid = cut_key_groove(_mount(body, prof), prof, inputs.spec.interface)
     parts = solid.decompose()
     if len(parts) > 1:  # islands that no band connects to the body (the 2D profile drops them too)
         solid = max(parts, key=lambda m: m.volume())
