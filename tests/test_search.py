@@ -1,6 +1,7 @@
 """Tip design (issue 3): complete designs are accessible and in form closure by checks written independently here."""
 import dataclasses
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -132,6 +133,7 @@ def test_infeasible_part_gives_reasons(cli, tmp_path):
 PARTS = Path(__file__).resolve().parents[1] / "parts"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["videotape-lever", "triangle", "hexagon", "wedge-rightward"])
 def test_branch_and_bound_gives_the_exhaustive_result(name):
     """The search skips (dA, dA') choices whose score bound cannot reach the returned list: the same designs,
@@ -140,6 +142,7 @@ def test_branch_and_bound_gives_the_exhaustive_result(name):
     assert design(part).to_dict() == design(part, exhaustive=True).to_dict()
 
 
+@pytest.mark.slow
 @settings(max_examples=8, deadline=None, suppress_health_check=list(HealthCheck))
 @given(strategies.convex_parts(3, 8))
 def test_branch_and_bound_on_random_parts(spec):
@@ -154,6 +157,7 @@ def test_branch_and_bound_on_random_parts(spec):
     assert fast.to_dict() == full.to_dict()
 
 
+@pytest.mark.slow
 @settings(max_examples=12, deadline=None, suppress_health_check=list(HealthCheck))
 @given(strategies.convex_parts(3, 8))
 def test_random_part_designs_are_accessible_and_closed(spec):
@@ -174,3 +178,35 @@ def test_random_part_designs_are_accessible_and_closed(spec):
         check_complete_design(part, d, n_theta=300)
     else:
         assert d.reasons
+
+
+# ---- issue 16.3: no self-contradiction in the reasons ----------------------------------------------------------
+
+_TRI = {"units": "mm", "thickness": 5, "outline": [[0, 0], [30, 0], [18, 40]], "com": [16, 13.333],
+        "mu_table": 0.3, "mu_tip": 0.1, "epsilon": 0.5, "target_angle": 45}
+
+
+def _reasons(**over):
+    from jawgen.part import part_from_dict
+
+    d = design(part_from_dict({**_TRI, **over}, name="t"))
+    assert not d.feasible
+    return d.reasons
+
+
+def test_point_tips_get_no_tip_radius_advice():
+    """With tip_radius = 0: no "not tips of radius 0 mm; try a smaller tip_radius"."""
+    text = " ".join(_reasons(gripper={"tip_radius": 0, "table_gap": 45}))
+    assert "radius 0 mm" not in text and "tip_radius" not in text and "table_gap" in text
+
+
+def test_reasons_cite_only_changes_that_help():
+    """epsilon = 0: no "a lower A' (epsilon)"; a jamming height that does not depend on mu_tip: no friction advice;
+    the furthest-reaching height is said to be that (and what the next one up does), near-duplicate dA' once."""
+    reasons = _reasons(epsilon=0, mu_tip=0.6, target_angle=82)
+    text = " ".join(reasons)
+    assert "epsilon" not in text and "mu_tip" not in text
+    assert "gets furthest (to 50.2°)" in text and "the next height tried" in text
+    assert reasons[-1].endswith("try a target angle below 50.2°")
+    heights = [float(re.search(r"dA' = ([\d.]+)", r).group(1)) for r in reasons if r.startswith("jamming")]
+    assert all(abs(a - b) > 0.005 * 40 for i, a in enumerate(heights) for b in heights[i + 1:])
