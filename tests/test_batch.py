@@ -270,7 +270,8 @@ def test_row_of_a_feasible_design(tmp_path, monkeypatch, checks_ok, code, messag
     line = batch.summary_csv_text([row]).splitlines()[1]
     assert line.startswith(f"plate.toml,plate,true,1.25,0.5,2.75,3.0,mm,{'true' if checks_ok else 'false'},")
     # issue 16.4: x_AB, x_A'B', robust and (when design.json records it) tolerance, at the end
-    assert line.endswith(f",0.1,0.0,{'true' if checks_ok else 'false'},{'0.05' if checks_ok else ''}"), line
+    # then the part file's warnings (none here: an empty last column)
+    assert line.endswith(f",0.1,0.0,{'true' if checks_ok else 'false'},{'0.05' if checks_ok else ''},"), line
 
 
 def test_internal_error_and_late_bad_input_rows(tmp_path, monkeypatch):
