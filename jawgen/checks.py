@@ -25,10 +25,12 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
+import shapely.ops
 from shapely.geometry import Point, Polygon, box
 
 from jawgen.part import jaw_density
 from jawgen.cad.profiles import (
+    DEFLECTION_FRACTION,
     JawInputs,
     JawProfile,
     QUAD_SEGS,
@@ -36,12 +38,26 @@ from jawgen.cad.profiles import (
     grasp_pose,
     opening,
     tip_distances,
+    tooth_disc,
     tooth_zone_radius,
 )
 
 TOL = 1e-3
 TOOL_DEPTH_TOL = 5e-3
 TOOL_AREA_TOL = 1e-4
+#: a measured value equal to its limit within this relative amount passes: no check fails on its own rounding
+REL_TOL = 1e-9
+
+
+def at_most(value: float, limit: float) -> bool:
+    """value <= limit, where a value equal to the limit within REL_TOL (relative to the larger magnitude, at least
+    1 mm) counts as equal."""
+    return bool(value <= limit + REL_TOL * max(1.0, abs(limit), abs(value)))
+
+
+def at_least(value: float, limit: float) -> bool:
+    """value >= limit, a value equal to it within REL_TOL (relative, as in `at_most`) counting as equal."""
+    return at_most(-value, -limit)
 
 
 @dataclass(frozen=True)
@@ -214,14 +230,14 @@ def check_body_clearance(profile: JawProfile, inputs: JawInputs, *, tol: float =
     sampled pose must be at least clearance - tol. Reports the minimum, its angle and the jaw point."""
     spec = inputs.spec
     zones = shapely.union_all([disc(t.centre, tooth_zone_radius(t, spec)) for t in profile.teeth])
-    body = profile.polygon.difference(zones)
+    body = profile.material.difference(zones)
     thetas, polys = _poses(inputs)
     k, value = _min_pose_distance(body, polys)
     jaw_pt, part_pt = _ends(shapely.shortest_line(body, polys[k]))
     limit = spec.clearance - tol
     where = {**_label(profile, inputs), "theta_deg": math.degrees(thetas[k]), "pose_index": k,
              "point": _pt(jaw_pt), "part_point": _pt(part_pt)}
-    ok = bool(value >= limit)
+    ok = at_least(value, limit)
     msg = (f"{inputs.side} jaw ({profile.style}): minimum clearance {value:.4f} mm at theta = "
            f"{math.degrees(thetas[k]):.2f} deg, jaw point ({jaw_pt.x:.3f}, {jaw_pt.y:.3f})")
     if not ok:
@@ -241,7 +257,7 @@ def check_material_penetration(profile: JawProfile, inputs: JawInputs, *, tol: f
     """No jaw material except the tooth discs themselves may enter any pose deeper than tol (necks, fillets)."""
     design = {t.name: t for t in inputs.tips}
     discs = shapely.union_all([disc(t.centre, _excluded_radius(t, design[t.name], inputs)) for t in profile.teeth])
-    rest = profile.polygon.difference(discs)
+    rest = profile.material.difference(discs)
     thetas, polys = _poses(inputs)
     shapely.prepare(rest)                                  # one geometry against hundreds of poses
     hits = np.flatnonzero(shapely.intersects(rest, polys))
@@ -253,7 +269,7 @@ def check_material_penetration(profile: JawProfile, inputs: JawInputs, *, tol: f
     if depth[k] > 0:
         inter = shapely.intersection(rest, polys[k])
         where["point"] = _pt(inter.representative_point())
-    ok = bool(depth[k] <= tol)
+    ok = at_most(depth[k], tol)
     msg = (f"{inputs.side} jaw ({profile.style}): deepest non-tooth material inside the part {depth[k]:.4f} mm"
            + ("" if ok else f" at theta = {math.degrees(thetas[k]):.2f} deg, point {where.get('point')}: the jaw "
               "collides with the part"))
@@ -291,7 +307,7 @@ def check_tips(inputs: JawInputs, *, tol: float = TOL, profile: JawProfile | Non
     value, tip, k = worst_pen
     where = {**label, "tip": tip.name, "theta_deg": math.degrees(thetas[k]), "pose_index": k,
              "point": [float(v) for v in tip.centre]}
-    ok = value >= -tol
+    ok = at_least(value, -tol)
     checks.append(Check("tip_penetration", ok, value, -tol, where,
                         f"{inputs.side} jaw: smallest tip-to-part distance {value:.4f} mm (tip {tip.name}, theta = "
                         f"{math.degrees(thetas[k]):.2f} deg)"
@@ -301,7 +317,7 @@ def check_tips(inputs: JawInputs, *, tol: float = TOL, profile: JawProfile | Non
         checks.append(Check("tip_access", True, None, tol, label,
                             f"{inputs.side} jaw: no tip with touches_from > 0, nothing to check"))
     else:
-        ok = value > tol
+        ok = at_least(value, tol)
         where = {**label, "tip": tip.name, "theta_deg": math.degrees(thetas[k]), "pose_index": k,
                  "point": _pt(_ends(shapely.shortest_line(Point(*tip.centre), polys[k]))[1]),
                  "first_touch_deg": None if first is None else math.degrees(first)}
@@ -313,7 +329,7 @@ def check_tips(inputs: JawInputs, *, tol: float = TOL, profile: JawProfile | Non
     k, theta_d, final = grasp_pose(inputs)
     dists = {t.name: float(tip_distances(t.centre, t.radius, [final])[0]) for t in inputs.tips}
     name = max(dists, key=lambda n: abs(dists[n]))
-    ok = abs(dists[name]) <= tol
+    ok = at_most(abs(dists[name]), tol)
     checks.append(Check(
         "tip_touch", ok, dists[name], tol, {**label, "tip": name, "theta_deg": math.degrees(theta_d),
                                             "pose_index": k, "distances": dists},
@@ -328,14 +344,14 @@ def check_teeth_reach(profile: JawProfile, inputs: JawInputs, *, tol: float = TO
     point <= tol and it contains the tooth disc (up to the polygon's chords)."""
     worst = (0.0, None)
     for tooth in profile.teeth:
-        gap = float(profile.polygon.distance(Point(*tooth.contact)))
-        missing = disc(tooth.centre, tooth.radius).difference(profile.polygon).area
+        gap = float(profile.material.distance(Point(*tooth.contact)))
+        missing = tooth_disc(tooth).difference(profile.material).area
         # a missing sliver of area ~ chord x depth counts by its depth: area over the tooth's diameter
         gap = max(gap, missing / (2 * tooth.radius))
         if gap >= worst[0]:
             worst = (gap, tooth)
     gap, tooth = worst
-    ok = gap <= tol
+    ok = at_most(gap, tol)
     where = {**_label(profile, inputs), "tip": tooth.name, "point": [float(v) for v in tooth.contact]}
     return Check("teeth_reach", ok, gap, tol, where,
                  f"{inputs.side} jaw ({profile.style}): the teeth reach their contacts within {gap:.2e} mm"
@@ -353,14 +369,14 @@ def check_nose(profile: JawProfile, inputs: JawInputs, *, tol: float = TOL) -> C
     thetas, polys = _poses(inputs)
     worst = (0.0, noses[0], 0)
     for nose in noses:
-        zone = profile.polygon.intersection(disc(nose.centre, _excluded_radius(nose, design[nose.name], inputs)))
+        zone = profile.material.intersection(disc(nose.centre, _excluded_radius(nose, design[nose.name], inputs)))
         for k in np.flatnonzero(shapely.intersects(zone, polys)):
             depth = material_depth(zone, polys[k])
             if depth > worst[0]:
                 worst = (depth, nose, int(k))
     depth, nose, k = worst
     limit = inputs.spec.clearance
-    ok = depth <= limit
+    ok = at_most(depth, limit)
     return Check("nose_deviation", ok, depth, limit,
                  {**_label(profile, inputs), "tip": nose.name, "theta_deg": math.degrees(thetas[k])},
                  f"{inputs.side} jaw: point tip {nose.name} is machined as a {nose.radius} mm nose, which overlaps "
@@ -372,36 +388,41 @@ def check_nose(profile: JawProfile, inputs: JawInputs, *, tol: float = TOL) -> C
 def check_table_gap(profile: JawProfile, inputs: JawInputs) -> Check:
     """No material below z = table_gap (lowest vertex of the profile)."""
     gap = inputs.spec.table_gap
-    zmin = float(profile.polygon.bounds[1])
-    ring = shapely.get_coordinates(profile.polygon)
+    zmin = float(profile.material.bounds[1])
+    ring = shapely.get_coordinates(profile.material)
     low = ring[int(np.argmin(ring[:, 1]))]
-    ok = zmin >= gap - 1e-9
+    ok = at_least(zmin, gap)
     return Check("table_gap", ok, zmin, gap, {**_label(profile, inputs), "point": [float(v) for v in low]},
                  f"{inputs.side} jaw ({profile.style}): lowest material at z = {zmin:.4f} mm"
                  + ("" if ok else f", below table_gap {gap} mm: the jaw would rub the table"))
 
 
 def check_wall(profile: JawProfile, inputs: JawInputs) -> Check:
-    """Minimum wall: the profile minus the counterbores, eroded by wall_min / 2, stays one piece, and the
-    eroded core reaches within (tooth radius + wall_min / 2) of every tooth centre (the teeth stay attached)."""
+    """Minimum wall: the profile minus the counterbores, eroded by wall_min / 2, stays one piece (and so does each
+    carried tooth's island, which its web holds), and the eroded cores reach within (tooth radius + wall_min / 2) of
+    every tooth centre (the teeth stay attached)."""
     w = inputs.spec.wall_min
     solid = profile.polygon
     for hole in profile.holes:
         solid = solid.difference(disc(hole.centre, hole.cbore_diameter / 2))
-    core = solid.buffer(-w / 2, quad_segs=QUAD_SEGS)
-    # pieces of (numerically) zero area are erosion remnants of features exactly wall_min thick, not islands
-    pieces = [] if core.is_empty else [p for p in getattr(core, "geoms", [core]) if p.area > 1e-6 * w * w]
     where = _label(profile, inputs)
-    if len(pieces) != 1:
-        if pieces:
-            small = min(pieces, key=lambda p: p.area)
-            where["point"] = _pt(small.representative_point())
-        return Check("wall_min", False, float(len(pieces)), 1.0, where,
-                     f"{inputs.side} jaw ({profile.style}): eroding by wall_min/2 = {w / 2} mm leaves {len(pieces)} "
-                     f"pieces: a wall is thinner than {w} mm near {where.get('point')}")
+    cores = []
+    for piece_of_jaw in (solid, *profile.carried):
+        core = piece_of_jaw.buffer(-w / 2, quad_segs=QUAD_SEGS)
+        # pieces of (numerically) zero area are erosion remnants of features exactly wall_min thick, not islands
+        pieces = [] if core.is_empty else [p for p in getattr(core, "geoms", [core]) if p.area > 1e-6 * w * w]
+        if len(pieces) != 1:
+            if pieces:
+                small = min(pieces, key=lambda p: p.area)
+                where["point"] = _pt(small.representative_point())
+            return Check("wall_min", False, float(len(pieces)), 1.0, where,
+                         f"{inputs.side} jaw ({profile.style}): eroding by wall_min/2 = {w / 2} mm leaves "
+                         f"{len(pieces)} pieces: a wall is thinner than {w} mm near {where.get('point')}")
+        cores.append(pieces[0])
+    core = shapely.union_all(cores)
     reach = {t.name: float(core.distance(Point(*t.centre))) - (t.radius + w / 2) for t in profile.teeth}
     name = max(reach, key=reach.get)
-    ok = reach[name] <= 1e-9
+    ok = at_most(reach[name], 0.0)
     where.update(tip=name)
     return Check("wall_min", ok, reach[name], 0.0, where,
                  f"{inputs.side} jaw ({profile.style}): walls are at least {w} mm and the teeth stay attached"
@@ -468,12 +489,13 @@ def check_tool_radius(profile: JawProfile, inputs: JawInputs) -> Check:
     its opening by the tool radius. Fails when the uncut residue is deeper than TOOL_DEPTH_TOL or larger than
     TOOL_AREA_TOL x the air boundary length; reports the worst residue's location."""
     tool = inputs.spec.tool_radius
-    x0, z0, x1, z1 = profile.polygon.bounds
+    material = profile.material
+    x0, z0, x1, z1 = material.bounds
     margin = 4 * tool + 1.0
     frame = box(x0 - margin, z0 - margin, x1 + margin, z1 + margin)
-    air = frame.difference(profile.polygon)
+    air = frame.difference(material)
     cut = opening(air, tool)
-    residue = air.difference(cut).intersection(profile.polygon.buffer(tool, quad_segs=QUAD_SEGS))
+    residue = air.difference(cut).intersection(material.buffer(tool, quad_segs=QUAD_SEGS))
     parts = shapely.get_parts(residue)
     areas = shapely.area(parts)
     keep = ~shapely.is_empty(parts) & (areas > 0)
@@ -489,12 +511,145 @@ def check_tool_radius(profile: JawProfile, inputs: JawInputs) -> Check:
             depth, where_pt = d, [float(v) for v in coords[i]]
     # buffer chords (sagitta s = R (1 - cos(pi / 4 QUAD_SEGS))) leave slivers of about 2 s per unit length
     sagitta = tool * (1.0 - math.cos(math.pi / (4 * QUAD_SEGS)))
-    area_limit = (TOOL_AREA_TOL + 2 * sagitta) * profile.polygon.exterior.length
-    ok = depth <= TOOL_DEPTH_TOL and area <= area_limit
+    area_limit = (TOOL_AREA_TOL + 2 * sagitta) * float(shapely.length(shapely.boundary(material)))
+    ok = at_most(depth, TOOL_DEPTH_TOL) and at_most(area, area_limit)
     where = {**_label(profile, inputs), "point": where_pt, "area": area, "area_limit": area_limit}
     return Check("tool_radius", ok, depth, TOOL_DEPTH_TOL, where,
                  f"{inputs.side} jaw ({profile.style}): a {tool} mm tool leaves {depth:.2e} mm ({area:.2e} mm^2)"
                  + ("" if ok else f" uncut at {where_pt}: a concave corner is sharper than the tool radius"))
+
+
+# ------------------------------------------------------------------------------------------- strength
+#: sections sampled along a tooth's neck, from the tooth centre to its root in the body
+_NECK_SECTIONS = 12
+
+
+def _second_moment(polygon: Polygon, direction) -> tuple:
+    """(I, c): second moment of area (mm⁴) of a polygon about its centroidal axis perpendicular to the unit
+    direction (2,) — I = ∫ ((p − centroid)·direction)² dA, by Green's theorem on the exterior (holes subtracted)
+    — and the largest |(p − centroid)·direction| of its vertices (mm)."""
+    cx, cz = polygon.centroid.x, polygon.centroid.y
+    u = np.asarray(direction, dtype=np.float64)
+
+    def ring_moment(coords):
+        p = np.asarray(coords, dtype=np.float64) - [cx, cz]
+        s = p @ u                                           # coordinate along the direction
+        t = p @ np.array([-u[1], u[0]])                     # and across it
+        s0, s1, t0, t1 = s[:-1], s[1:], t[:-1], t[1:]
+        cross = s0 * t1 - s1 * t0
+        return float(np.sum(cross * (s0 * s0 + s0 * s1 + s1 * s1)) / 12.0)
+
+    ext = shapely.geometry.polygon.orient(polygon, 1.0)
+    inertia = abs(ring_moment(ext.exterior.coords)) - sum(abs(ring_moment(r.coords)) for r in ext.interiors)
+    verts = np.asarray(ext.exterior.coords) - [cx, cz]
+    return inertia, float(np.max(np.abs(verts @ u)))
+
+
+def _chord_width(material, point, axis) -> float:
+    """Width (mm) of the material's chord through point (2,) perpendicular to the unit axis (2,): the length of
+    the piece of that line inside the material that holds the point (0 when the point is outside)."""
+    normal = np.array([-axis[1], axis[0]])
+    far = 1e4
+    line = shapely.LineString([point - far * normal, point + far * normal])
+    pieces = shapely.get_parts(shapely.intersection(material, line))
+    here = Point(*point)
+    widths = [float(g.length) for g in pieces if g.distance(here) < 1e-9]
+    return max(widths, default=0.0)
+
+
+def _neck_width(material, point, axis) -> float:
+    """`_chord_width` at point, or where the straight axis leaves a bent neck (the point in the air), at the
+    material's point nearest to it."""
+    width = _chord_width(material, point, axis)
+    if width > 0:
+        return width
+    near, _ = shapely.ops.nearest_points(material, Point(*point))
+    return _chord_width(material, np.array([near.x, near.y]), axis)
+
+
+def tooth_beams(profile: JawProfile, inputs: JawInputs) -> list:
+    """Beam model of each tooth under the grip force F (N, `[gripper] grip_force`, all of it on the one tooth,
+    along its contact normal into the jaw): [{tip, kind, deflection (mm), stress (MPa), length (mm), section}].
+
+    * a tooth in the slab ("neck"): a cantilever of the finger width W from its root — the nearest point of the
+      body that stays after eroding the material by the neck's half-width max(r, 0.55 wall_min) — to the contact.
+      At sections s along that axis (from the root, `_NECK_SECTIONS` of them) the actual chord width h(s) of the
+      material gives I = W h³ / 12 and A = W h; the force's component across the axis F_t bends it (moment
+      F_t (a − s), a the contact's distance along the axis), along it F_a compresses it:
+      stress = max_s 6 F_t (a − s) / (W h²) + F_a / (W h); deflection = ∫ F_t (a − s)² / (E I(s)) ds + ∫ F_a / (E A) ds
+      (Euler–Bernoulli, trapezoidal in s; shear deflection neglected).
+    * a tooth carried by the web ("web"): its island is a cantilever along Y from the web face to the load's
+      resultant at y = 0 (a = W / 2), of the island's own XZ section: I about the centroidal axis across the
+      force, c the farthest fibre: deflection F a³ / (3 E I), stress F a c / I.
+    E and the yield are the `[gripper] material`'s (`Gripper.elastic`)."""
+    spec = inputs.spec
+    force = float(spec.grip_force)
+    modulus, _ = spec.elastic
+    width = profile.width
+    beams = []
+    for tooth in profile.teeth:
+        into = np.asarray(tooth.centre) - np.asarray(tooth.contact)  # the part pushes the tooth this way
+        n_into = float(np.hypot(*into))
+        f_dir = into / n_into if n_into > 0 else np.array([1.0, 0.0])
+        island = next((p for p in profile.carried if p.contains(Point(*tooth.centre))), None)
+        if island is not None:
+            inertia, fibre = _second_moment(island, f_dir)
+            arm = width / 2
+            beams.append({"tip": tooth.name, "kind": "web", "length": arm, "inertia_mm4": inertia,
+                          "deflection": force * arm ** 3 / (3 * modulus * inertia),
+                          "stress": force * arm * fibre / inertia})
+            continue
+        half = max(tooth.radius, 0.55 * spec.wall_min)
+        body = profile.polygon.buffer(-1.01 * half, quad_segs=QUAD_SEGS)
+        root = (np.array(shapely.get_coordinates(shapely.shortest_line(body, Point(*tooth.centre)))[0])
+                if not body.is_empty else np.asarray(tooth.centre))
+        axis = np.asarray(tooth.contact) - root
+        a = float(np.hypot(*axis))
+        if a <= 1e-9:
+            beams.append({"tip": tooth.name, "kind": "neck", "length": 0.0, "deflection": 0.0, "stress": 0.0})
+            continue
+        axis = axis / a
+        f_t = force * abs(float(f_dir[0] * axis[1] - f_dir[1] * axis[0]))
+        f_a = force * abs(float(f_dir @ axis))
+        reach = min(a, float(np.hypot(*(np.asarray(tooth.centre) - root))))  # sections up to the tooth centre
+        s = np.linspace(0.0, reach, _NECK_SECTIONS)
+        h = np.array([_neck_width(profile.polygon, root + si * axis, axis) for si in s])
+        h = np.maximum(h, 1e-6)
+        inertia = width * h ** 3 / 12
+        stress = float(np.max(6 * f_t * (a - s) / (width * h ** 2) + f_a / (width * h)))
+        bend = np.trapezoid(f_t * (a - s) ** 2 / (modulus * inertia), s) if reach > 0 else 0.0
+        axial = np.trapezoid(f_a / (modulus * width * h), s) if reach > 0 else 0.0
+        beams.append({"tip": tooth.name, "kind": "neck", "length": a, "min_section_mm": float(h.min()),
+                      "deflection": float(bend + axial), "stress": stress})
+    return beams
+
+
+def check_tooth_strength(profile: JawProfile, inputs: JawInputs) -> tuple:
+    """tooth_deflection: every tooth's deflection at its contact under the grip force (`tooth_beams`) is at most
+    DEFLECTION_FRACTION of the clearance; tooth_stress: its largest bending + axial stress stays below the yield
+    of `[gripper] material`.  Both report the worst tooth."""
+    spec = inputs.spec
+    beams = tooth_beams(profile, inputs)
+    _, yield_mpa = spec.elastic
+    label = _label(profile, inputs)
+    worst_d = max(beams, key=lambda b: b["deflection"])
+    worst_s = max(beams, key=lambda b: b["stress"])
+    limit_d = DEFLECTION_FRACTION * spec.clearance
+    ok_d, ok_s = at_most(worst_d["deflection"], limit_d), at_most(worst_s["stress"], yield_mpa)
+    where = lambda b: {**label, "tip": b["tip"], "kind": b["kind"], "length": b["length"],  # noqa: E731
+                       "grip_force_n": spec.grip_force, "material": spec.material}
+    return (
+        Check("tooth_deflection", ok_d, worst_d["deflection"], limit_d, where(worst_d),
+              f"{inputs.side} jaw ({profile.style}): tooth {worst_d['tip']} ({worst_d['kind']}) deflects "
+              f"{worst_d['deflection']:.2e} mm at its contact under {spec.grip_force:g} N"
+              + ("" if ok_d else f", more than {DEFLECTION_FRACTION:g} x the clearance ({limit_d:.3g} mm): "
+                 "raise tip_radius or wall_min, or lower grip_force")),
+        Check("tooth_stress", ok_s, worst_s["stress"], yield_mpa, where(worst_s),
+              f"{inputs.side} jaw ({profile.style}): tooth {worst_s['tip']} ({worst_s['kind']}) is stressed to "
+              f"{worst_s['stress']:.3g} MPa under {spec.grip_force:g} N ({spec.material}: yield {yield_mpa:g} MPa)"
+              + ("" if ok_s else ": it would yield; raise tip_radius or wall_min, a stronger material, or lower "
+                 "grip_force")),
+    )
 
 
 def check_stroke(inputs: JawInputs) -> Check:
@@ -512,7 +667,7 @@ def check_stroke(inputs: JawInputs) -> Check:
     closing = 2 * (inputs.travel - spec.stroke / 2)             # between the jaws, while the part turns
     fixed = share == spec.stroke
     need = (closing if fixed else closing / 2) + spec.clearance
-    ok = need <= share
+    ok = at_most(need, share)
     who = f"the moving jaw ({spec.drive})" if fixed else f"{inputs.side} jaw"
     return Check("stroke", ok, need, share, {"jaw": inputs.side, "by": max(need - share, 0.0)},
                  f"{who} needs {need:.3f} mm of travel (the grasp's closing plus the clearance) of the {share:.4g} mm "
@@ -678,11 +833,20 @@ def check_profile(profile: JawProfile, inputs: JawInputs, *, tol: float = TOL) -
         check_wall(profile, inputs),
         check_tool_radius(profile, inputs),
         check_stroke(inputs),
+        *check_tooth_strength(profile, inputs),
     ]
     nose = check_nose(profile, inputs, tol=tol)
     if nose is not None:
         checks.append(nose)
     return tuple(checks)
+
+
+def quick_checks(profile: JawProfile, inputs: JawInputs, *, tol: float = TOL) -> CheckReport:
+    """The cheap 2D checks of one jaw (teeth reach, table gap, wall, tooth strength; tens of ms), which a
+    candidate's jaws must pass before their solids and the slow checks are made (issue 15, item 6: failing
+    candidates fail fast).  Each is also part of `check_profile`."""
+    return CheckReport.of([check_teeth_reach(profile, inputs, tol=tol), check_table_gap(profile, inputs),
+                           check_wall(profile, inputs), *check_tooth_strength(profile, inputs)])
 
 
 def check_jaw(profile: JawProfile, inputs: JawInputs, solid=None, *, tol: float = TOL,

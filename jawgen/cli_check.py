@@ -64,7 +64,7 @@ def _rebuilt(doc, stems) -> dict:
     stem (jaw_<side>_<style>) in `stems`, the canonical side, profile, solid and inputs and the file-frame solid
     and profile."""
     from .cad import profiles, solids
-    from .cad.build import jaw_inputs
+    from .cad.build import jaw_inputs, trimmed_pair
     from .grasp.search import design_from_tips
     from .part import part_from_dict
 
@@ -75,11 +75,15 @@ def _rebuilt(doc, stems) -> dict:
     jaws = {}
     for style in ("tips", "swept"):
         make = profiles.tips_profile if style == "tips" else profiles.swept_profile
+        made = {}
         for side in ("right", "left"):
             out_side = {"right": "left", "left": "right"}[side] if mirrored else side
-            if f"jaw_{out_side}_{style}" not in stems:
-                continue
-            prof = make(inputs[side])
+            if f"jaw_{out_side}_{style}" in stems:
+                made[side] = make(inputs[side])
+        if len(made) == 2:  # jaws that would meet at θd were trimmed clear of each other when they were written
+            made["right"], made["left"], _, _ = trimmed_pair(design, made["right"], made["left"])
+        for side, prof in made.items():
+            out_side = {"right": "left", "left": "right"}[side] if mirrored else side
             solid = solids.jaw_solid(prof, inputs[side])
             jaws[f"jaw_{out_side}_{style}"] = {
                 "side": side, "style": style, "profile": prof, "solid": solid, "inputs": inputs[side],

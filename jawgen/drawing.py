@@ -91,7 +91,8 @@ def drawing_pdf(design, doc: dict, profile, style: str) -> bytes:
     # Type 3 fonts (matplotlib's default) keep the text extractable; TrueType (42) subsetting costs 2.5x the time
     with matplotlib.rc_context({"pdf.fonttype": 3}):
         fig = plots.jaw_drawing_figure(profile, scale=part.scale, units=part.units, xsign=view["xsign"],
-                                       open_dir=view["open_dir"], title=f"{part.name}: {view['title']}")
+                                       open_dir=view["open_dir"], title=f"{part.name}: {view['title']}",
+                                       tolerance=report.drawing_tolerance(design))
         fig.set_size_inches(*A4_LANDSCAPE_IN)
         fig.axes[0].set_position((0.02, 0.16, 0.50, 0.76))      # the view: left, equal aspect kept
         for text in fig.texts:                                   # the view's notes: under it
