@@ -74,11 +74,14 @@ def cmd_batch(args) -> int:
         show = not args.quiet
         res = run_batch(files, args.output, jobs=args.jobs, dask=args.dask,
                         progress=progress_bar(sys.stderr) if show else None,
-                        jaws=args.jaws, report=not args.no_report, robust=not args.no_robustness)
+                        jaws=args.jaws, report=not args.no_report, robust=not args.no_robustness,
+                        strict=args.strict, shared_fs=args.shared_fs)
     except (BatchError, ImportError) as exc:
         print(f"jawgen: error: {exc}", file=sys.stderr)
         return cli.EXIT_BAD_INPUT
     for r in res.rows:
+        if r.warnings and r.status != "bad input":
+            print(f"jawgen: {r.file}: warning: {r.warnings}", file=sys.stderr)
         if r.exit_code >= cli.EXIT_BAD_INPUT:
             print(f"jawgen: {r.file}: {r.status}: {r.message}", file=sys.stderr)
     if args.json:
@@ -105,10 +108,16 @@ def register(sub, common):
                    help="worker processes (default 1; 0 = all cores; with --dask local the worker count)")
     b.add_argument("--dask", metavar="ADDRESS",
                    help="run on a Dask cluster at ADDRESS (tcp://host:8786), or 'local' for a new LocalCluster "
-                        "(pip install 'jawgen[dask]'); the workers must see OUTDIR")
+                        "(pip install 'jawgen[dask]'); each part's folder comes back to this process, which "
+                        "writes OUTDIR")
+    b.add_argument("--shared-fs", action="store_true",
+                   help="with --dask: the workers write OUTDIR themselves (it must be on a disk every worker sees "
+                        "under the same path)")
     b.add_argument("--jaws", choices=("tips", "swept", "both", "none"), default="both",
                    help="jaw styles to build (default both)")
     b.add_argument("--no-report", action="store_true", help="skip report.html and grasp.gif")
     b.add_argument("--no-robustness", action="store_true", help="skip the uncertainty analysis of each design")
     b.add_argument("--json", action="store_true", help="print the batch result as JSON only")
+    b.add_argument("--strict", action="store_true",
+                   help="a part file with an unknown key (a likely typo) is a bad-input row, not designed")
     b.set_defaults(func=cmd_batch)

@@ -7,7 +7,8 @@ import time
 from pathlib import Path
 
 from . import cli_poses
-from .part import PartError, load_part
+from .cli_part import add_strict, load_part_checked
+from .part import PartError
 
 
 def _cli():
@@ -54,7 +55,7 @@ def cmd_design(args) -> int:
     from .pipeline import run
 
     cli = _cli()
-    part = cli_poses.part_for_design(args) or load_part(args.part)
+    part = cli_poses.part_for_design(args) or load_part_checked(args.part, args.strict)
     for name, value in (("d_A", args.d_A), ("d_A_prime", args.d_A_prime)):
         if value is not None and not (value > 0 and value < float("inf")):
             raise PartError(name, f"--{name.replace('_', '-')} {value}: a tip height above the table, > 0 "
@@ -124,6 +125,7 @@ def register(sub, common):
     d.add_argument("--alternative", type=int, metavar="K",
                    help="build the K-th of the ranked designs (0 the best; design.json lists the alternatives)")
     d.add_argument("--json", action="store_true", help="print design.json only")
+    add_strict(d)
     cli_poses.add_design_flags(d)
     d.set_defaults(func=cmd_design)
     _register_more(sub, common)

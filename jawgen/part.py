@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["PartError", "Gripper", "Part", "Geometry", "load_part", "part_from_dict", "UNITS_MM",
+__all__ = ["PartError", "PartWarning", "Gripper", "Part", "Geometry", "load_part", "part_from_dict", "UNITS_MM",
            "shipped_parts", "part_file"]
 
 #: millimetres per unit of each accepted unit name.
@@ -34,6 +34,39 @@ class PartError(ValueError):
     def __init__(self, field: str, message: str):
         self.field = field
         super().__init__(f"{field}: {message}")
+
+
+@dataclass(frozen=True)
+class PartWarning:
+    """A part-file key jawgen does not know (a likely typo): `field` names it ("gripper.tip_radus"), `message` says
+    what is done with it and the closest known key.  Returned by the loader (`Part.warnings`), never printed by it."""
+
+    field: str
+    message: str
+    suggestion: str | None = None
+
+    def __str__(self) -> str:
+        return f"{self.field}: {self.message}"
+
+
+#: Keys that are never warned about: an `[extra]` table and `x_`-prefixed keys are other tools' (passed through).
+EXTRA_TABLE, EXTRA_PREFIX = "extra", "x_"
+
+
+def unknown_key_warnings(table: dict, known, prefix: str = "") -> tuple:
+    """A PartWarning for every key of `table` that is not in `known` (nor `extra`, nor `x_...`), naming the closest
+    known key (difflib's ratio >= 0.6) when one is close; `prefix` ("gripper.") qualifies the field names."""
+    known = sorted(known)
+    out = []
+    for key in table:
+        if key in known or key == EXTRA_TABLE or str(key).startswith(EXTRA_PREFIX):
+            continue
+        close = difflib.get_close_matches(str(key), known, n=1, cutoff=0.6)
+        hint = f"did you mean {close[0]}?" if close else "no known key is close."
+        out.append(PartWarning(f"{prefix}{key}", f"unknown key, ignored: {hint} (fields for other tools go in an "
+                                                 f"[extra] table or get an x_ prefix)",
+                               f"{prefix}{close[0]}" if close else None))
+    return tuple(out)
 
 
 def _number(value, name: str, *, positive=False, nonneg=False, allow_none=False) -> float | None:
@@ -80,6 +113,251 @@ def _points(value, name: str, dim: int = 2) -> np.ndarray:
     return np.asarray(rows, dtype=float).reshape(-1, dim)
 
 
+# ---- the finger interface of a real gripper (issue 21) ----------------------------------------------------------
+
+#: ISO metric coarse threads jawgen machines: (clearance hole, ISO 273 medium; counterbore diameter and depth for an
+#: ISO 4762 socket-head cap screw, DIN 974-1 series 1, depth = head height + 0.3..0.6; tap drill, ISO 2306), mm.
+THREADS = {"M3": (3.4, 6.5, 3.3, 2.5), "M4": (4.5, 8.0, 4.4, 3.3), "M5": (5.5, 10.0, 5.4, 4.2),
+           "M6": (6.6, 11.0, 6.5, 5.0), "M8": (9.0, 15.0, 8.6, 6.8)}
+#: How a screw holds the finger: from the finger side through a counterbored clearance hole, or from the gripper side
+#: into a thread tapped in the finger.
+SCREW_KINDS = ("counterbored", "tapped")
+#: Steel, g/cm³: the finger's density until the part file names a material (`jaw_density`).
+STEEL_DENSITY = 7.85
+
+
+@dataclass(frozen=True)
+class InterfaceHole:
+    """One hole of a finger interface, in millimetres in the mounting-face frame (see `Interface`).
+
+    kind: "counterbored" or "tapped" (a screw, `thread` M3..M8) or "pin" (a dowel/centring pin hole, `fit` e.g.
+    "H7").  diameter: the hole as machined (clearance hole, tap drill or pin diameter); cbore_diameter and
+    cbore_depth: the counterbore of a counterbored screw (0 otherwise); depth: a blind hole's depth from the
+    mounting face (None: through the finger).  name: "screw 2", "pin 1" (what messages and the drawing call it)."""
+
+    name: str
+    kind: str
+    u: float
+    v: float
+    diameter: float
+    thread: str = ""
+    fit: str = ""
+    depth: float | None = None
+    cbore_diameter: float = 0.0
+    cbore_depth: float = 0.0
+
+    @property
+    def outer_radius(self) -> float:
+        """The largest radius the hole cuts (counterbore, else thread major diameter, else the hole), mm."""
+        major = float(self.thread[1:]) if self.thread else 0.0
+        return max(self.diameter, self.cbore_diameter, major) / 2
+
+    def label(self, scale: float = 1.0) -> str:
+        """A drawing's callout: "screw 1: M5 counterbored Ø10 x 5.4", "pin 1: Ø4 H7 x 6" (lengths in units of
+        `scale` mm)."""
+        f = lambda v: f"{v / scale:.4g}"  # noqa: E731
+        deep = "thru" if self.depth is None else f"x {f(self.depth)} deep"
+        if self.kind == "pin":
+            return f"{self.name}: Ø{f(self.diameter)} {self.fit} {deep}".replace("  ", " ")
+        if self.kind == "tapped":
+            return f"{self.name}: {self.thread} tapped {deep} (drill Ø{f(self.diameter)})"
+        return (f"{self.name}: {self.thread} counterbored, Ø{f(self.diameter)} thru, cbore Ø{f(self.cbore_diameter)}"
+                f" x {f(self.cbore_depth)}")
+
+
+@dataclass(frozen=True)
+class Interface:
+    """A gripper's finger interface, millimetres (part files give it in the part's units).
+
+    The mounting face is the finger's +Y face, where it lies against the gripper's jaw; the face's frame has its
+    origin at the face's top back corner (the corner farthest from the part, at the top), u along the face towards
+    the part (the closing direction) and v downwards; the face is `length` along u and `height` along v.  Every
+    hole lies inside the face with `wall_min` around it (checked by `Gripper`).  `top`: the face's top edge above
+    the table (the jaw's height on the gripper, from the datasheet or the set-up) or None (the face sits just above
+    everything the part sweeps).  key_width, key_depth, key_v: an optional centring-key groove in the mounting face,
+    along u across the whole face, `key_width` wide and `key_depth` deep into the finger, centred at v = key_v (0
+    width: none).  source: the interface file it came from (None: inline)."""
+
+    length: float
+    height: float
+    holes: tuple = ()
+    top: float | None = None
+    source: str | None = None
+    key_width: float = 0.0
+    key_depth: float = 0.0
+    key_v: float = 0.0
+
+    @property
+    def screws(self) -> tuple:
+        return tuple(h for h in self.holes if h.kind != "pin")
+
+    @property
+    def pins(self) -> tuple:
+        return tuple(h for h in self.holes if h.kind == "pin")
+
+
+_INTERFACE_KEYS = frozenset({"length", "height", "screws", "pins", "top", "key_width", "key_depth", "key_v",
+                             "units", "description", "source",
+                             "file"})
+_SCREW_KEYS = frozenset({"at", "thread", "kind", "depth"})
+_PIN_KEYS = frozenset({"at", "diameter", "fit", "depth"})
+
+
+def _interface_holes(table: dict, name: str, scale: float) -> tuple:
+    """The screw and pin holes of an interface table as InterfaceHoles (mm), each field named on error."""
+    holes = []
+    for group, keys in (("screws", _SCREW_KEYS), ("pins", _PIN_KEYS)):
+        rows = table.get(group, [])
+        if not isinstance(rows, list) or not all(isinstance(r, dict) for r in rows):
+            raise PartError(f"{name}.{group}", f"must be an array of tables ([[{name}.{group}]] with at = [u, v])")
+        for i, row in enumerate(rows, 1):
+            where = f"{name}.{group}[{i}]"
+            extra = sorted(set(row) - keys)
+            if extra:
+                raise PartError(f"{where}.{extra[0]}", f"unknown key; a {group[:-1]} has {', '.join(sorted(keys))}")
+            if "at" not in row:
+                raise PartError(f"{where}.at", "missing: the hole's position [u, v] on the mounting face")
+            u, v = (float(c) * scale for c in _points([row["at"]], f"{where}.at")[0])
+            depth = _number(row.get("depth"), f"{where}.depth", positive=True, allow_none=True)
+            depth = None if depth is None else depth * scale
+            if group == "pins":
+                if "diameter" not in row:
+                    raise PartError(f"{where}.diameter", "missing: the pin's diameter")
+                dia = _number(row["diameter"], f"{where}.diameter", positive=True) * scale
+                fit = row.get("fit", "H7")
+                if not isinstance(fit, str) or not fit.strip() or len(fit) > 8:
+                    raise PartError(f"{where}.fit", f"must be an ISO fit such as \"H7\", got {fit!r}")
+                holes.append(InterfaceHole(f"pin {i}", "pin", u, v, dia, fit=fit.strip(), depth=depth))
+                continue
+            thread = row.get("thread")
+            if not isinstance(thread, str) or thread not in THREADS:
+                raise PartError(f"{where}.thread", f"must be one of {', '.join(THREADS)}, got {thread!r}")
+            kind = row.get("kind", "counterbored")
+            if not isinstance(kind, str) or kind not in SCREW_KINDS:
+                raise PartError(f"{where}.kind", f"must be one of {', '.join(SCREW_KINDS)}, got {kind!r}")
+            clear, cb_dia, cb_depth, drill = THREADS[thread]
+            if kind == "tapped":
+                if depth is None:
+                    raise PartError(f"{where}.depth", "missing: a tapped hole needs its thread depth (e.g. 1.5 x "
+                                                      "the screw diameter)")
+                holes.append(InterfaceHole(f"screw {i}", kind, u, v, drill, thread=thread, depth=depth))
+            else:
+                cbd = cb_depth if depth is None else depth
+                holes.append(InterfaceHole(f"screw {i}", kind, u, v, clear, thread=thread, cbore_diameter=cb_dia,
+                                           cbore_depth=cbd))
+    return tuple(holes)
+
+
+def interface_from_table(table, scale: float, *, name: str = "gripper.interface",
+                         source: str | None = None) -> Interface:
+    """An Interface from a part file's `[gripper.interface]` table (lengths in part units, `scale` mm per unit).
+    Raises PartError naming the field; the holes' fit on the face is checked by `validate_interface`."""
+    if not isinstance(table, dict):
+        raise PartError(name, "must be a table ([gripper.interface]) or the path of an interface file")
+    extra = sorted(k for k in set(table) - _INTERFACE_KEYS if not str(k).startswith(EXTRA_PREFIX))
+    if extra:
+        close = difflib.get_close_matches(extra[0], sorted(_INTERFACE_KEYS), n=1, cutoff=0.6)
+        known = ", ".join(sorted(_INTERFACE_KEYS))
+        raise PartError(f"{name}.{extra[0]}", "unknown key" + (f"; did you mean {close[0]}?" if close else
+                                                              f"; an interface has {known}"))
+    if "units" in table:  # an interface file may give its own units (one file serves parts in any units)
+        if not isinstance(table["units"], str) or table["units"] not in UNITS_MM:
+            raise PartError(f"{name}.units", f"unknown unit {table['units']!r}; use one of {', '.join(UNITS_MM)}")
+        scale = UNITS_MM[table["units"]]
+    if isinstance(table.get("file"), str):
+        name, source = f"{name} ({table['file']})", table["file"]
+    for key in ("length", "height"):
+        if key not in table:
+            raise PartError(f"{name}.{key}", f"missing: the mounting face's {key} (along "
+                                             f"{'u, towards the part' if key == 'length' else 'v, downwards'})")
+    top = _number(table.get("top"), f"{name}.top", positive=True, allow_none=True)
+    return Interface(
+        length=_number(table["length"], f"{name}.length", positive=True) * scale,
+        height=_number(table["height"], f"{name}.height", positive=True) * scale,
+        holes=_interface_holes(table, name, scale), top=None if top is None else top * scale, source=source,
+        **{k: _number(table.get(k, 0.0), f"{name}.{k}", nonneg=True) * scale
+           for k in ("key_width", "key_depth", "key_v")})
+
+
+def interface_to_table(face: Interface, scale: float) -> dict:
+    """The `[gripper.interface]` table of an Interface, lengths in units of `scale` mm (what design.json keeps)."""
+    r = lambda v: float(round(v / scale, 12))  # noqa: E731
+    table = {"length": r(face.length), "height": r(face.height), "screws": [], "pins": []}
+    if face.top is not None:
+        table["top"] = r(face.top)
+    if face.key_width > 0:
+        table.update(key_width=r(face.key_width), key_depth=r(face.key_depth), key_v=r(face.key_v))
+    for h in face.holes:
+        row = {"at": [r(h.u), r(h.v)]}
+        if h.kind == "pin":
+            row.update(diameter=r(h.diameter), fit=h.fit)
+        else:
+            row.update(thread=h.thread, kind=h.kind)
+        depth = h.cbore_depth if h.kind == "counterbored" else h.depth
+        if depth is not None:
+            row["depth"] = r(depth)
+        table["pins" if h.kind == "pin" else "screws"].append(row)
+    if face.source:
+        table["source"] = face.source
+    return table
+
+
+def validate_interface(face: Interface, wall: float, name: str = "gripper.interface") -> None:
+    """Every hole inside the mounting face with `wall` (mm) of material around it, no two holes closer than `wall`,
+    no hole wider than the face; a key groove inside the face, with a depth.  PartError names the field."""
+    if face.key_width > 0:
+        if not (face.key_width / 2 <= face.key_v <= face.height - face.key_width / 2):
+            raise PartError(f"{name}.key_v", f"the key groove ({face.key_width:.4g} mm wide at v = {face.key_v:.4g} "
+                                             f"mm) leaves the mounting face (height {face.height:.4g} mm)")
+        if face.key_depth <= 0:
+            raise PartError(f"{name}.key_depth", "a key groove needs its depth (> 0) into the finger")
+    for i, h in enumerate(face.holes):
+        group, k = ("pins", i - len(face.screws) + 1) if h.kind == "pin" else ("screws", i + 1)
+        where = f"{name}.{group}[{k}]"
+        r = h.outer_radius
+        if 2 * r + 2 * wall > min(face.length, face.height):
+            raise PartError(f"{where}.diameter" if h.kind == "pin" else f"{where}.thread",
+                            f"{h.name} (Ø{2 * r:.4g} mm with {wall:.4g} mm wall) is larger than the mounting face "
+                            f"({face.length:.4g} x {face.height:.4g} mm); check the size or the face")
+        if not (r + wall <= h.u <= face.length - r - wall and r + wall <= h.v <= face.height - r - wall):
+            raise PartError(f"{where}.at", f"{h.name} at [u, v] = [{h.u:.4g}, {h.v:.4g}] mm with radius {r:.4g} mm "
+                                           f"leaves less than the {wall:.4g} mm wall inside the mounting face "
+                                           f"[0, {face.length:.4g}] x [0, {face.height:.4g}] mm; move it inside")
+        for other in face.holes[:i]:
+            gap = math.hypot(h.u - other.u, h.v - other.v) - r - other.outer_radius
+            if gap < wall:
+                raise PartError(f"{where}.at", f"{h.name} overlaps {other.name} (they are {gap:.4g} mm apart, "
+                                               f"the wall minimum is {wall:.4g} mm); move one of them")
+
+
+def read_interface_file(path, base: Path | None) -> dict:
+    """The table of an interface file (TOML: the keys of [gripper.interface], lengths in its own `units` or else
+    the part's) that a part file names with `interface = "FILE"`, path relative to the part file; "file" records
+    the path as written."""
+    try:
+        import tomllib
+    except ImportError:  # Python < 3.11
+        import tomli as tomllib
+    name = "gripper.interface"
+    if not isinstance(path, str) or not path.strip() or "\0" in path:
+        raise PartError(name, f"must be a table or an interface file's path, got {path!r}")
+    file = Path(path) if Path(path).is_absolute() or base is None else Path(base) / path
+    try:
+        data = tomllib.loads(file.read_text(encoding="utf-8-sig"))
+    except OSError as exc:
+        raise PartError(name, f"cannot read the interface file {file} ({exc.strerror or exc}); check the path "
+                              f"(relative to the part file)")
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise PartError(name, f"{file} is not a valid TOML interface file: {exc}")
+    data["file"] = path
+    return data
+
+
+def jaw_density(gripper: "Gripper") -> float:
+    """The finger material's density, g/cm³ (steel until the part file can name a material)."""
+    return STEEL_DENSITY
+
+
 #: `[gripper] drive`: both jaws at one speed (most parallel grippers), the left or the right jaw still (a vise, a
 #: one-sided gripper), or any split of the closing speed (a gripper nobody knows); docs/mechanics.md §4
 DRIVES = ("symmetric", "left-fixed", "right-fixed", "any")
@@ -115,6 +393,11 @@ class Gripper:
     mount_base_thickness: float = 8.0
     angle_tol: float = math.radians(0.5)
     close_speed: float = 5.0
+    interface: Interface | None = None
+    max_finger_length: float | None = None
+    max_finger_mass: float | None = None
+    guide_offset: float | None = None
+    max_moment: float | None = None
     drive: str = "symmetric"
     #: the jaws' material (MATERIALS names one; "custom" takes youngs_modulus and yield_strength), for the teeth's
     #: strength checks; youngs_modulus in GPa and yield_strength in MPa override the named material's
@@ -134,16 +417,27 @@ class Gripper:
         y = self.yield_strength if self.yield_strength is not None else y
         return 1000.0 * float(e), float(y)
 
+    #: datasheet limits that are absent (None) unless the part file gives them; max_finger_mass in kg, max_moment
+    #: in N·m, the others lengths
+    LIMITS = ("stroke", "max_finger_length", "max_finger_mass", "guide_offset", "max_moment")
+
     def __post_init__(self):
         if self.drive not in DRIVES:
             raise PartError("gripper.drive", f"must be one of {', '.join(map(repr, DRIVES))}, got {self.drive!r}")
-        # every field a finite number (stroke may be None); tool, wall, mount sizes and stroke strictly positive
+        # every field a finite number (the limits may be None); tool, wall, mount sizes and limits strictly positive
         positive = ("tool_radius", "wall_min", "mount_bolt", "mount_cbore_dia", "mount_spacing",
-                    "mount_base_thickness", "mount_cbore_depth", "stroke", "close_speed")
+                    "mount_base_thickness", "mount_cbore_depth", "close_speed") + self.LIMITS[:2] + self.LIMITS[3:]
+        positive += ("max_finger_mass",)
         self._check_material()
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name in ("material", "drive") or (f.name in ("stroke", "youngs_modulus", "yield_strength")
+            if f.name == "interface":
+                if value is not None and not isinstance(value, Interface):
+                    raise PartError("gripper.interface", "must be a table ([gripper.interface]) or a file path")
+                if value is not None:
+                    validate_interface(value, self.wall_min)
+                continue
+            if f.name in ("material", "drive") or (f.name in self.LIMITS + ("youngs_modulus", "yield_strength")
                                                    and value is None):
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
@@ -179,7 +473,21 @@ class Gripper:
 
     #: fields that are lengths (converted from the part's units); the rest keep their own units.
     LENGTHS = ("tip_radius", "clearance", "tool_radius", "table_gap", "stroke", "wall_min", "finger_margin",
-               "mount_bolt", "mount_cbore_dia", "mount_cbore_depth", "mount_spacing", "mount_base_thickness")
+               "mount_bolt", "mount_cbore_dia", "mount_cbore_depth", "mount_spacing", "mount_base_thickness",
+               "max_finger_length", "guide_offset")
+
+    def stroke_per_jaw(self) -> float | None:
+        """How far the jaw that closes can travel (mm): with the symmetric drive (or `"any"`, taken as symmetric)
+        each jaw has half the total opening `stroke`; with a fixed drive the moving jaw has all of it.  None
+        without a stroke."""
+        if self.stroke is None:
+            return None
+        return self.stroke if self.drive in ("left-fixed", "right-fixed") else self.stroke / 2
+
+    @classmethod
+    def file_keys(cls) -> frozenset:
+        """The keys a part file's `[gripper]` table may hold (angle_tol is given as angle_tol_deg)."""
+        return frozenset(f.name for f in fields(cls) if f.name != "angle_tol") | {"angle_tol_deg"}
 
     @classmethod
     def from_dict(cls, table: dict | None, scale: float) -> "Gripper":
@@ -196,14 +504,17 @@ class Gripper:
                 values["angle_tol"] = math.radians(tol)
                 continue
             if key not in known or key == "angle_tol":
-                continue  # unknown keys are allowed (other tools add fields); they are ignored
+                continue  # unknown keys are allowed (other tools add fields); they are ignored (with a warning)
             if key == "material":
                 values[key] = raw if not isinstance(raw, str) else raw.strip().lower().replace("aluminum", "aluminium")
                 continue
             if key == "drive":
                 values[key] = raw       # checked against DRIVES in __post_init__
                 continue
-            if key == "stroke":
+            if key == "interface":
+                values[key] = interface_from_table(raw, scale)
+                continue
+            if key in cls.LIMITS:
                 v = _number(raw, name, positive=True, allow_none=True)
             elif key in ("tip_radius", "clearance", "table_gap"):
                 v = _number(raw, name, nonneg=True)
@@ -266,7 +577,7 @@ class Part:
     `Part(...)` validates its fields; `part.geometry` is the canonical planar problem in millimetres.
     `target_angle` is in degrees (> 0 counter-clockwise, < 0 clockwise: solved mirrored); alternatively
     `target_edge` names the edge (numbered 1..n counter-clockwise from the pivot, e1 on the table) that should end
-    on the table.
+    on the table.  `warnings`: PartWarning for each unknown part-file key (`part_from_dict` fills it).
     """
 
     outline: object
@@ -285,6 +596,7 @@ class Part:
     source: str | None = None
     notes: tuple = field(default=(), compare=False)
     extra: dict = field(default_factory=dict, compare=False)
+    warnings: tuple = field(default=(), compare=False)
 
     def __post_init__(self):
         if not isinstance(self.units, str) or self.units not in UNITS_MM:
@@ -467,19 +779,40 @@ _KNOWN = {"name", "units", "thickness", "outline", "com", "mu_table", "mu_tip", 
           "target_pose", "toppling_edge", "sweep", "description", "source", "repair", "flatness"}
 
 
+def part_file_warnings(data: dict) -> tuple:
+    """PartWarning for each unknown key of a part-file table: top level and `[gripper]` (see unknown_key_warnings)."""
+    found = unknown_key_warnings(data, _KNOWN)
+    grip = data.get("gripper")
+    if isinstance(grip, dict):
+        found += unknown_key_warnings(grip, Gripper.file_keys(), "gripper.")
+    return found
+
+
 def part_from_dict(data: dict, *, name: str = "part", base: Path | None = None, source: str | None = None,
                    confine_mesh: bool = True) -> Part:
-    """Build a Part from a part-file table (see DESIGN.md).  Unknown fields are kept in `Part.extra`.
+    """Build a Part from a part-file table (see DESIGN.md).  Unknown fields are kept in `Part.extra` (the `[extra]`
+    table under "extra"); each unknown key that is not `extra` or `x_...` is also a PartWarning in `Part.warnings`.
     confine_mesh: a `mesh` path must lie inside `base` (input that is not the user's own: a batch, a web form)."""
     if not isinstance(data, dict):
         raise PartError("file", "a part file must be a TOML table of fields")
+    warnings = part_file_warnings(data)
+
+    def typo(key: str) -> str:
+        """' (the file has X: a typo?)' when an unknown key of the file is closest to the missing `key`."""
+        near = [w.field for w in warnings if w.suggestion == key]
+        return f" (the file has {', '.join(near)}: a typo of {key}?)" if near else ""
+
     for key in _REQUIRED:
         if key not in data:
-            raise PartError(key, f"missing required field {key!r} (see README: part-file format)")
+            raise PartError(key, f"missing required field {key!r} (see README: part-file format){typo(key)}")
     if "target_angle" not in data and "target_edge" not in data and "target_pose" not in data:
-        raise PartError("target_angle", "missing: give target_angle in degrees (or target_edge)")
+        raise PartError("target_angle", f"missing: give target_angle in degrees (or target_edge)"
+                                        f"{typo('target_angle') or typo('target_edge')}")
     nm = data.get("name", name)
     units = data["units"]
+    grip = data.get("gripper")
+    if isinstance(grip, dict) and isinstance(grip.get("interface"), str):  # one interface file serves many parts
+        data = {**data, "gripper": {**grip, "interface": read_interface_file(grip["interface"], base)}}
     if not isinstance(units, str) or units not in UNITS_MM:
         raise PartError("units", f"unknown unit {units!r}; use one of {', '.join(UNITS_MM)}")
     if "mesh" in data:
@@ -489,7 +822,8 @@ def part_from_dict(data: dict, *, name: str = "part", base: Path | None = None, 
     else:
         for key in ("outline", "com", "thickness"):
             if key not in data:
-                raise PartError(key, f"missing required field {key!r} (or give `mesh` instead of an outline)")
+                raise PartError(key, f"missing required field {key!r} (or give `mesh` instead of an outline)"
+                                     f"{typo(key)}")
         outline, com, thickness = data["outline"], data["com"], data["thickness"]
         extra = {}
     extra.update({k: v for k, v in data.items() if k not in _KNOWN})
@@ -498,7 +832,7 @@ def part_from_dict(data: dict, *, name: str = "part", base: Path | None = None, 
         target_angle=data.get("target_angle"), units=units, thickness=thickness, name=nm,
         epsilon=data.get("epsilon", 0.0), com_uncertainty=data.get("com_uncertainty", 0.0),
         target_edge=data.get("target_edge"), gripper=data.get("gripper"), d_A_prime=data.get("d_A_prime", ()),
-        source=source, extra=extra,
+        source=source, extra=extra, warnings=warnings,
     )
 
 

@@ -225,7 +225,8 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d",
         base = f"jaw_{out_side}_{style}"
         export.write_stl(folder / f"{base}.stl", solid)
         export.write_3mf(folder / f"{base}.3mf", {base: solid})
-        export.write_dxf(folder / f"{base}.dxf", prof, layers=export.jaw_layers(prof))  # WEB when it has one
+        layers = export.dxf_layers(prof, design.part.gripper.interface)
+        export.write_dxf(folder / f"{base}.dxf", prof, layers=layers)
         built.files += [f"{base}.stl", f"{base}.3mf", f"{base}.dxf"]
         if with_step and prof.carried:  # the STEP writer does not know the web yet: say so, write the rest
             built.notes.append(f"{base}.step not written: its teeth are carried by a web beside the slab, which the "

@@ -266,22 +266,37 @@ def _boolean_solid(profile: JawProfile, *, simplify: bool = True):
     wb = profile.base_width
     # the bolt holes run along Y through the whole finger: cut them from the profile before extruding (two 3D
     # booleans fewer a jaw); only a base strip wider than the finger needs them cut in 3D as well
-    bolts = [_circle(hole.centre, hole.diameter / 2) for hole in profile.holes]
+    through = [hole for hole in profile.holes if hole.depth is None]
+    bolts = [_circle(hole.centre, hole.diameter / 2) for hole in through]
     section = profile.polygon.difference(shapely.union_all(bolts)) if bolts else profile.polygon
     solid = extrude_xz(section, profile.width)
     if wb > profile.width:
         x0, z0, x1, z1 = profile.mount
         base = manifold3d.Manifold.cube([x1 - x0, wb, z1 - z0]).translate([x0, -wb / 2, z0])
         solid = solid + base
-        for hole in profile.holes:
+        for hole in through:
             solid = solid - _y_cylinder(hole.centre, hole.diameter / 2, -wb / 2 - 1.0, wb / 2 + 1.0)
     for hole in profile.holes:
-        solid = solid - _y_cylinder(hole.centre, hole.cbore_diameter / 2, -wb / 2 - 1.0, -wb / 2 + hole.cbore_depth)
+        if hole.cbore_diameter > 0:
+            solid = solid - _y_cylinder(hole.centre, hole.cbore_diameter / 2, -wb / 2 - 1.0,
+                                        -wb / 2 + hole.cbore_depth)
+    solid = cut_blind_holes(solid, profile)
     # collapse sub-0.1 µm slivers the booleans leave (hole/extrusion intersections): an STL stores float32, which
     # would merge their vertices and break watertightness; surfaces move by < SIMPLIFY_TOL, far below every check
     if simplify:
         solid = solid.simplify(SIMPLIFY_TOL)
     solid.num_tri()  # booleans are lazy: evaluate here so that errors and timings belong to this call
+    return solid
+
+
+def cut_blind_holes(solid, profile: JawProfile):
+    """The solid minus each blind interface hole (a tapped hole's drill, a pin hole): a cylinder `depth` mm deep
+    from the +Y mounting face (y = base_width / 2), along Y."""
+    top = profile.base_width / 2
+    for hole in profile.holes:
+        if hole.depth is not None:
+            depth = min(hole.depth, profile.base_width)
+            solid = solid - _y_cylinder(hole.centre, hole.diameter / 2, top - depth, top + 1.0)
     return solid
 
 
@@ -299,7 +314,7 @@ def jaw_solid(profile: JawProfile, inputs: JawInputs):
         solid = _boolean_solid(profile, simplify=not profile.carried)
     if profile.carried:
         solid = with_web(solid, profile)
-    return solid
+    return cut_key_groove(solid, profile, inputs.spec.interface)
 
 
 #: mm, how far the web reaches into the finger slab so that their union is one body
@@ -325,6 +340,38 @@ def with_web(solid, profile: JawProfile):
     solid = solid.simplify(SIMPLIFY_TOL)
     solid.num_tri()
     return solid
+
+
+def key_groove_box(profile: JawProfile, interface) -> tuple | None:
+    """(x0, z0, x1, z1) of an interface's key groove in the jaw's XZ frame, mm (across the mounting face along u,
+    centred key_v below its top edge), or None without one."""
+    if interface is None or interface.key_width <= 0:
+        return None
+    x0, _, x1, z1 = profile.mount
+    zc = z1 - interface.key_v
+    return (x0, zc - interface.key_width / 2, x1, zc + interface.key_width / 2)
+
+
+def cut_key_groove(solid, profile: JawProfile, interface):
+    """The solid minus the interface's key groove: key_depth deep into the +Y mounting face (y = base_width / 2),
+    along the face's whole length, open at the jaw's back edge (cut 1 mm past it, so no skin is left)."""
+    import manifold3d
+
+    box_xz = key_groove_box(profile, interface)
+    if box_xz is None:
+        return solid
+    x0, z0, x1, z1 = box_xz
+    top = profile.base_width / 2
+    if interface.key_depth >= profile.base_width - profile.wall_min:
+        raise ValueError(f"the key groove ({interface.key_depth:.4g} mm deep) leaves less than wall_min of the "
+                         f"{profile.base_width:.4g} mm thick mount; make it shallower")
+    if profile.side == "right":  # the back edge (away from the part) is at +x on a right jaw, at -x on a left one
+        x1 += 1.0
+    else:
+        x0 -= 1.0
+    cut = manifold3d.Manifold.cube([x1 - x0, interface.key_depth + 1.0, z1 - z0]).translate(
+        [x0, top - interface.key_depth, z0])
+    return solid - cut
 
 
 def mirror_x(solid):
