@@ -15,7 +15,9 @@ of number measured on the 2D sweep's swept region: `early_touch_clearance` and t
 (in manifold3d) rounds the region's vertices to its own grid (about 1e-8 mm; 3.5 and 4.0 round differently),
 and the certified simplification (tolerance 1 µm, docs/sweep.md) can then keep other vertices.  Measured
 between 3.5.5 and 4.0.0: up to 8e-5 mm in that clearance and 2.7e-5 relative in a jaw's volume, every
-other number identical.  Those two are compared to 2 µm (twice the sweep's tolerance) and 1e-4 relative.
+other number identical.  Those two are compared to 2 µm (twice the sweep's tolerance) and 1e-4 relative.  The tip
+`tolerance` (docs/tolerance.md) is bisected to a relative step of 1.1 starting from that clearance, so it is
+compared to 10 % (measured: up to 5.8e-4 relative apart between 3.5.5 and 4.0.0).
 
 After a change that is meant to move the results, regenerate the dump (from the repository root) and
 review its diff:
@@ -44,6 +46,7 @@ GOLDEN = Path(__file__).resolve().parent / "golden" / "shipped.json"
 REL_TOL, ABS_TOL = 1e-9, 1e-12           # numbers: relative, and absolute for values that should be zero
 SWEPT_CLEARANCE_MM = 2 * ACCESS_SWEEP_TOL  # margins measured on the certified swept region (see above)
 VOLUME_REL_TOL = 1e-4
+TOLERANCE_REL_TOL = 0.1   # the bisection's relative step in grasp/tolerance.py
 
 
 def shipped_names() -> list[str]:
@@ -105,6 +108,10 @@ def _tolerance(where: str, units: str) -> tuple[float, float]:
     """(relative, absolute) tolerance of the number at `where` (module doc); absolute in part units."""
     if where.endswith("early_touch_clearance"):
         return REL_TOL, SWEPT_CLEARANCE_MM / UNITS_MM.get(units, 1.0)
+    if where.endswith("tolerance"):
+        # the tip tolerance is bisected, starting from the early-touch clearance, to a relative step of 1.1
+        # (grasp/tolerance.py): a start moved by the clearance's rounding can end one step apart
+        return TOLERANCE_REL_TOL, ABS_TOL
     if "/jaw_volumes_mm3/" in where:
         return VOLUME_REL_TOL, ABS_TOL
     return REL_TOL, ABS_TOL
