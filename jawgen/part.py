@@ -122,8 +122,8 @@ THREADS = {"M3": (3.4, 6.5, 3.3, 2.5), "M4": (4.5, 8.0, 4.4, 3.3), "M5": (5.5, 1
 #: How a screw holds the finger: from the finger side through a counterbored clearance hole, or from the gripper side
 #: into a thread tapped in the finger.
 SCREW_KINDS = ("counterbored", "tapped")
-#: Steel, g/cm³: the finger's density until the part file names a material (`jaw_density`).
-STEEL_DENSITY = 7.85
+#: g/cm³, the named jaw materials' densities (`jaw_density`; `[gripper] material_density` overrides them)
+MATERIAL_DENSITY = {"steel": 7.85, "aluminium-6061-t6": 2.70}
 
 
 @dataclass(frozen=True)
@@ -354,8 +354,11 @@ def read_interface_file(path, base: Path | None) -> dict:
 
 
 def jaw_density(gripper: "Gripper") -> float:
-    """The finger material's density, g/cm³ (steel until the part file can name a material)."""
-    return STEEL_DENSITY
+    """The finger material's density, g/cm³: `gripper.material_density` when given, else the named material's
+    (MATERIAL_DENSITY; a "custom" material with a mass limit must give material_density, `Gripper`)."""
+    if gripper.material_density is not None:
+        return float(gripper.material_density)
+    return MATERIAL_DENSITY[gripper.material]
 
 
 #: `[gripper] drive`: both jaws at one speed (most parallel grippers), the left or the right jaw still (a vise, a
@@ -404,6 +407,8 @@ class Gripper:
     material: str = "steel"
     youngs_modulus: float | None = None
     yield_strength: float | None = None
+    #: g/cm³, overrides the named material's density (MATERIAL_DENSITY) for the finger-mass limit
+    material_density: float | None = None
 
     #: named jaw materials: (Young's modulus GPa, yield strength MPa)
     MATERIALS = {"steel": (210.0, 355.0), "aluminium-6061-t6": (69.0, 276.0)}
@@ -427,7 +432,7 @@ class Gripper:
         # every field a finite number (the limits may be None); tool, wall, mount sizes and limits strictly positive
         positive = ("tool_radius", "wall_min", "mount_bolt", "mount_cbore_dia", "mount_spacing",
                     "mount_base_thickness", "mount_cbore_depth", "close_speed") + self.LIMITS[:2] + self.LIMITS[3:]
-        positive += ("max_finger_mass",)
+        positive += ("max_finger_mass", "material_density")
         self._check_material()
         for f in fields(self):
             value = getattr(self, f.name)
@@ -437,7 +442,8 @@ class Gripper:
                 if value is not None:
                     validate_interface(value, self.wall_min)
                 continue
-            if f.name in ("material", "drive") or (f.name in self.LIMITS + ("youngs_modulus", "yield_strength")
+            if f.name in ("material", "drive") or (f.name in self.LIMITS + ("youngs_modulus", "yield_strength",
+                                                                            "material_density")
                                                    and value is None):
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
@@ -458,6 +464,9 @@ class Gripper:
             raise PartError("gripper.material", f"unknown jaw material {self.material!r}; use one of {names} "
                                                 "(custom: give gripper.youngs_modulus in GPa and gripper."
                                                 "yield_strength in MPa)")
+        if self.material == "custom" and self.max_finger_mass is not None and self.material_density is None:
+            raise PartError("gripper.material_density", 'material = "custom" with a max_finger_mass needs '
+                                                        "gripper.material_density (g/cm³)")
         if self.material == "custom":
             for key in ("youngs_modulus", "yield_strength"):
                 if getattr(self, key) is None:

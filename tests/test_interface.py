@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from jawgen.part import PartError, part_from_dict
+from jawgen.part import Gripper, PartError, jaw_density, part_from_dict
 
 try:
     from .conftest import PARTS, run_cli
@@ -214,3 +214,17 @@ def test_key_groove_is_cut_into_the_mounting_face(tmp_path):
     with pytest.raises(PartError, match="key_v"):
         part_from_dict(tomllib.loads(TRIANGLE + interface_toml().replace(
             "height = 20\n", "height = 20\nkey_width = 4\nkey_depth = 1\nkey_v = 19\n")))
+
+
+def test_finger_mass_follows_the_material():
+    """The mass limit weighs the finger in `[gripper] material` (or `material_density`), not always in steel."""
+    steel = Gripper.from_dict({}, 1.0)
+    alu = Gripper.from_dict({"material": "aluminium-6061-t6"}, 1.0)
+    own = Gripper.from_dict({"material": "custom", "youngs_modulus": 110, "yield_strength": 800,
+                             "material_density": 4.43, "max_finger_mass": 0.1}, 1.0)
+    assert (jaw_density(steel), jaw_density(alu), jaw_density(own)) == (7.85, 2.70, 4.43)
+    with pytest.raises(PartError, match="gripper.material_density"):
+        Gripper.from_dict({"material": "custom", "youngs_modulus": 110, "yield_strength": 800,
+                           "max_finger_mass": 0.1}, 1.0)
+    with pytest.raises(PartError, match="gripper.material_density"):
+        Gripper.from_dict({"material_density": -1.0}, 1.0)
