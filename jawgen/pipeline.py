@@ -103,6 +103,15 @@ def _clear(folder: Path) -> None:
             f.unlink()
 
 
+def _record_ranks(doc: dict, design, ranked: tuple) -> None:
+    """Give design.json's design and each of its alternatives its `rank`: its index in the search's ranked list
+    (0 the best-scored), the K that `run(..., alternative=K)` and `jawgen design --alternative K` build."""
+    rank_of = {id(t): k for k, t in enumerate(ranked)}
+    doc["rank"] = rank_of.get(id(design.best))
+    for entry, tip in zip(doc.get("alternatives", []), design.alternatives):
+        entry["rank"] = rank_of.get(id(tip))
+
+
 def _with_best(design, cand):
     """The design with `cand` as its best and the others, in rank order, as its alternatives."""
     return dataclasses.replace(design, best=cand, alternatives=tuple(
@@ -168,6 +177,7 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
     t0 = time.perf_counter()
     timings = {}
     d = search(part, d_A=d_A, d_A_prime=d_A_prime)
+    ranked = (d.best,) + tuple(d.alternatives) if d.feasible else ()  # the search's order: `alternative` indexes it
     timings["design"] = time.perf_counter() - t0
     robustness = None
     if alternative is not None and d.feasible:
@@ -228,6 +238,7 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
             doc["robust"] = bool(robustness["robust"])
             doc["robustness"] = robustness
         if d.feasible:
+            _record_ranks(doc, d, ranked)
             doc["design_id"] = design_id(doc)
         drawings = []
         if d.feasible and result.checks is not None and result.checks.ok and getattr(result, "jaws", None):

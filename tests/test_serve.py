@@ -369,3 +369,26 @@ def test_page_mesh_poses_to_design(server, page, tmp_path):
         with page.expect_download() as dl:
             page.click("#zip")
         assert _zip_design(dl.value) == cli.result()
+
+
+def test_a_ranked_alternative_is_built_as_the_cli_builds_it(server, tmp_path):
+    """Picking a ranked alternative in the page builds that design (design.json `rank`), as `jawgen design
+    --alternative K` does; a rank that is no integer is a 400 naming the field, one beyond the list a failed job
+    naming it."""
+    base, _, _ = server
+    tri = shipped_table(base, "triangle")
+    status, doc = request(base, "/api/jobs", {"table": tri, "jaws": "none", "report": False, "alternative": 2})
+    assert status == 200, doc
+    done = wait_done(base, doc["id"])
+    assert done["state"] == "done", done
+    status, built = request(base, f"/api/jobs/{doc['id']}/files/design.json")
+    built = json.loads(built) if isinstance(built, bytes) else built
+    cli = cli_design([PARTS / "triangle.toml", "--jaws", "none", "--no-report", "--alternative", "2"],
+                     tmp_path / "cli")
+    assert built["rank"] == cli["rank"] == 2 and built["tips"] == cli["tips"]
+    assert 2 not in [a["rank"] for a in built["alternatives"]]
+    status, err = request(base, "/api/jobs", {"table": tri, "jaws": "none", "report": False, "alternative": "2"})
+    assert status == 400 and err["field"] == "alternative"
+    status, doc = request(base, "/api/jobs", {"table": tri, "jaws": "none", "report": False, "alternative": 999})
+    failed = wait_done(base, doc["id"])
+    assert failed["state"] == "failed" and failed["error"]["field"] == "alternative", failed

@@ -172,7 +172,12 @@ def spec_from(doc: dict, jobs: Jobs) -> J.JobSpec:
     report = doc.get("report", True)
     if not isinstance(report, bool):
         raise BadRequest("`report` must be true or false", field="report")
-    return J.JobSpec(table=table, mesh_hash=mesh, mesh_suffix=suffix, jaws=jaws, report=report)
+    alternative = doc.get("alternative")
+    if alternative is not None and (isinstance(alternative, bool) or not isinstance(alternative, int)
+                                    or not 0 <= alternative < 1000):
+        raise BadRequest("`alternative` must be the rank of a ranked design (an integer >= 0)", field="alternative")
+    return J.JobSpec(table=table, mesh_hash=mesh, mesh_suffix=suffix, jaws=jaws, report=report,
+                     alternative=alternative)
 
 
 def shipped_parts(settings: Settings) -> dict:

@@ -33,18 +33,20 @@ MAX_POSE_PICTURES = 12
 @dataclass(frozen=True)
 class JobSpec:
     """What a job runs: the part table (part-file fields, JSON values), the uploaded mesh's hash and suffix
-    (or empty), and the pipeline options of `jawgen design` (jaws, report)."""
+    (or empty), and the pipeline options of `jawgen design` (jaws, report, and `alternative`: the rank of the
+    ranked design to build, as design.json's `rank` gives it; None builds the best whose jaws pass)."""
 
     table: dict
     mesh_hash: str = ""
     mesh_suffix: str = ""
     jaws: str = "both"
     report: bool = True
+    alternative: int | None = None
 
     def job_id(self) -> str:
         """16 hex digits of the SHA-256 of the canonical JSON of every input (and the jawgen version)."""
         doc = {"table": self.table, "mesh": [self.mesh_hash, self.mesh_suffix], "jaws": self.jaws,
-               "report": self.report, "jawgen": __version__}
+               "report": self.report, "alternative": self.alternative, "jawgen": __version__}
         text = json.dumps(doc, sort_keys=True, separators=(",", ":"), allow_nan=False)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -85,7 +87,8 @@ def prepare_input(spec: JobSpec, input_dir: Path, uploads: Path) -> None:
         mesh.with_suffix(".tmp").replace(mesh)
     tmp = input_dir / "part.json.tmp"
     write_json(tmp, {"spec": {"table": spec.table, "mesh_hash": spec.mesh_hash,
-                              "mesh_suffix": spec.mesh_suffix, "jaws": spec.jaws, "report": spec.report}})
+                              "mesh_suffix": spec.mesh_suffix, "jaws": spec.jaws, "report": spec.report,
+                              "alternative": spec.alternative}})
     tmp.replace(input_dir / "part.json")
 
 
@@ -103,7 +106,10 @@ def run_job(spec: JobSpec, job_dir: str) -> dict:
         part = load_job_part(spec, job / "input")
     except PartError as exc:
         return {"error": {"field": exc.field, "message": str(exc)}}
-    res = run(part, job / "out", jaws=spec.jaws, report=spec.report)
+    try:
+        res = run(part, job / "out", jaws=spec.jaws, report=spec.report, alternative=spec.alternative)
+    except PartError as exc:   # an alternative beyond the ranked list
+        return {"error": {"field": exc.field, "message": str(exc)}}
     summary = {"exit_code": res.exit_code, "messages": list(res.messages)}
     write_json(job / "result.json", summary)
     return summary

@@ -199,7 +199,7 @@ function setupDrawing() {
 }
 
 // ------------------------------------------------------------------ design jobs
-async function runDesign() {
+async function runDesign(alternative) {  // alternative: a design.json rank to build, or undefined
   clearErrors();
   const table = buildTable();
   if (S.table && S.table.name === "drawn") { table.outline = S.drawn.map((p) => p.slice());
@@ -207,7 +207,9 @@ async function runDesign() {
   $("#run").disabled = true;
   $("#progress").innerHTML = '<progress></progress> checking the inputs…';
   try {
-    const doc = await api("POST", "/api/jobs", { table, mesh: S.mesh, report: $("#opt-report").checked });
+    const request = { table, mesh: S.mesh, report: $("#opt-report").checked };
+    if (Number.isInteger(alternative)) request.alternative = alternative;
+    const doc = await api("POST", "/api/jobs", request);
     location.hash = `job=${doc.id}`;
     await follow(doc.id);
   } catch (e) { $("#progress").textContent = ""; showError(e); }
@@ -274,17 +276,23 @@ function showResults(doc) {
     if (d.feasible) $("#fig-grasp").src = `/api/jobs/${id}/figure/grasp`;
     $("#fig-gif").src = `/api/jobs/${id}/files/grasp.gif`;
   }
-  const alts = [{ tips: d.tips, margins: d.margins, score: d.score }].concat(d.alternatives || []);
+  const alts = [{ tips: d.tips, margins: d.margins, score: d.score, rank: d.rank }].concat(d.alternatives || []);
   $("#alternatives").innerHTML = d.feasible ? '<table class="grid"><tr><th>rank</th>' +
-    TIPS.map(([, l]) => `<th>${l}</th>`).join("") + "<th>score</th></tr>" + alts.map((a, i) =>
-      `<tr data-alt="${i}" class="${i === 0 ? "picked" : ""}"><td>${i === 0 ? "chosen" : i}</td>` +
-      TIPS.map(([k]) => `<td class="num">${fmt(a.tips[k])}</td>`).join("") + `<td>${fmt(a.score)}</td></tr>`)
-      .join("") + '</table><p class="hint">click a row to see its tip numbers above (the jaws and the ' +
-      "files are the chosen design's)</p>" : "none";
+    TIPS.map(([, l]) => `<th>${l}</th>`).join("") + "<th>score</th><th></th></tr>" + alts.map((a, i) =>
+      `<tr data-alt="${i}" class="${i === 0 ? "picked" : ""}"><td>${fmt(a.rank)}${i === 0 ? " (built)" : ""}</td>` +
+      TIPS.map(([k]) => `<td class="num">${fmt(a.tips[k])}</td>`).join("") + `<td>${fmt(a.score)}</td><td>` +
+      (i > 0 && Number.isInteger(a.rank) ? `<button class="build-alt" data-rank="${a.rank}">build this ` +
+       "design</button>" : "") + "</td></tr>").join("") +
+      '</table><p class="hint">click a row to see its tip numbers above; "build this design" makes its jaws, ' +
+      "checks and files (a job of its own)</p>" : "none";
   $$("#alternatives tr[data-alt]").forEach((tr) => { tr.onclick = () => {
     $$("#alternatives tr").forEach((r) => r.classList.remove("picked")); tr.classList.add("picked");
     const a = alts[Number(tr.dataset.alt)];
     for (const [k] of TIPS) $(`#tip-${k}`).textContent = fmt(a.tips[k]);
+  }; });
+  $$("#alternatives button.build-alt").forEach((b) => { b.onclick = (ev) => {
+    ev.stopPropagation();
+    runDesign(Number(b.dataset.rank));
   }; });
   const c = doc.checks;
   $("#checks").innerHTML = c ? '<table class="grid"><tr><th>check</th><th>ok</th><th>message</th></tr>' +
