@@ -5,7 +5,8 @@ file that is missing or differs is named with how it differs (missing, unreadabl
 the largest distance between the surface rebuilt from design.json and the surface found).  The jaw files as found are
 checked again (watertight, one consistent winding, 3D clearance to the part over the trajectory, the tips' contact
 points on the surface), and so are the jaws rebuilt from design.json (clearance, B/B' first touch, table gap, wall,
-tool radius, mesh).  A folder without hashes (written before jawgen recorded them) fails, named as such:
+tool radius, mesh).  A `--sweep 3d` folder (design.json `sweep` "3d") rebuilds its swept jaws from the 3D sweep of
+the mesh design.json records (`part_mesh`), and measures the files' 3D clearance against that mesh.  A folder without hashes (written before jawgen recorded them) fails, named as such:
 `--rebuild` checks it the older way (rebuild from design.json, compare volumes).
 """
 from __future__ import annotations
@@ -64,7 +65,8 @@ def _rebuilt(doc, stems) -> dict:
     stem (jaw_<side>_<style>) in `stems`, the canonical side, profile, solid and inputs and the file-frame solid
     and profile."""
     from .cad import profiles, solids
-    from .cad.build import jaw_inputs, trimmed_pair
+    from .cad import sweep3d
+    from .cad.build import jaw_inputs, swept_jaw_3d, trimmed_pair
     from .grasp.search import design_from_tips
     from .part import part_from_dict
 
@@ -72,6 +74,13 @@ def _rebuilt(doc, stems) -> dict:
     design = design_from_tips(part, doc["tips"])
     inputs = jaw_inputs(design)
     mirrored = bool(part.geometry.mirrored)
+    cut_3d = doc.get("sweep") == "3d" and "part_mesh" in doc   # the swept jaws were cut from the mesh's 3D sweep
+    if cut_3d:
+        rec = doc["part_mesh"]
+        mesh = (np.asarray(rec["vertices"], np.float64).reshape(-1, 3), np.asarray(rec["faces"], np.int64))
+    else:
+        mesh = sweep3d.planar_mesh(part)
+    prisms = None                                 # the mesh's prism cover: one for both 3D jaws
     jaws = {}
     for style in ("tips", "swept"):
         make = profiles.tips_profile if style == "tips" else profiles.swept_profile
@@ -84,12 +93,16 @@ def _rebuilt(doc, stems) -> dict:
             made["right"], made["left"], _, _ = trimmed_pair(design, made["right"], made["left"])
         for side, prof in made.items():
             out_side = {"right": "left", "left": "right"}[side] if mirrored else side
-            solid = solids.jaw_solid(prof, inputs[side])
+            if cut_3d and style == "swept":
+                solid, _, prisms = swept_jaw_3d(design, side, prof, inputs[side], mesh, prisms)
+            else:
+                solid = solids.jaw_solid(prof, inputs[side])
             jaws[f"jaw_{out_side}_{style}"] = {
                 "side": side, "style": style, "profile": prof, "solid": solid, "inputs": inputs[side],
                 "file_solid": solids.mirror_x(solid) if mirrored else solid,
                 "file_profile": profiles.mirror_profile(prof) if mirrored else prof}
-    return {"part": part, "design": design, "mirrored": mirrored, "traj": design.best.traj, "jaws": jaws}
+    return {"part": part, "design": design, "mirrored": mirrored, "traj": design.best.traj, "jaws": jaws,
+            "mesh_planar": mesh}
 
 
 def _mesh_of(solid):
@@ -182,7 +195,7 @@ def _file_checks(folder: Path, name: str, rebuilt) -> list:
                                                 tri_verts=F.astype(np.uint32)))
     inputs, traj = jaw["inputs"], rebuilt["traj"]
     clear = sweep3d.check_clearance_3d(
-        solid, sweep3d.planar_mesh(rebuilt["part"]), traj, jaw["side"], np.linspace(0.0, traj.theta_d, 31),
+        solid, rebuilt["mesh_planar"], traj, jaw["side"], np.linspace(0.0, traj.theta_d, 31),
         inputs.spec.clearance, teeth=jaw["profile"].teeth, spec=inputs.spec, label=label)
     out.append(clear)
     ref = _mesh_of(jaw["solid"])

@@ -152,6 +152,13 @@ def _labelled(progress, prefix: str):
     return lambda done, total, label: progress(done, total, f"{prefix}: {label}")
 
 
+def part_mesh_record(vertices, faces) -> dict:
+    """design.json's `part_mesh`: the part's mesh in its planar frame (vertices (n, 3) mm as float64 reprs, faces
+    (m, 3) vertex indices), the mesh a `--sweep 3d` design cut its swept jaws from (`jawgen check` rebuilds them)."""
+    return {"frame": "planar", "units": "mm", "vertices": [[float(c) for c in v] for v in vertices],
+            "faces": [[int(i) for i in f] for f in faces]}
+
+
 def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify: bool = False,
         sweep: str = "2d", simulate_with: str = "capsules", max_tries: int = 6, robust: bool = True,
         robust_tries: int = 3, d_A: float | None = None, d_A_prime: float | None = None,
@@ -216,6 +223,10 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
             result.files += built.files
             result.notes += built.notes
             doc["checks_ok"] = bool(built.checks.ok)
+            if built.mesh_planar is not None:
+                # the swept jaws were cut from the mesh's 3D sweep: `jawgen check` rebuilds them from this mesh
+                doc["sweep"] = "3d"
+                doc["part_mesh"] = part_mesh_record(*built.mesh_planar)
             doc["files"] = sorted(built.files)
             if not built.checks.ok:
                 doc["reasons"] = doc.get("reasons", []) + [f"check failed: {m}" for m in built.failures]

@@ -234,6 +234,25 @@ def test_mesh_part_end_to_end_with_3d_sweep(tmp_path):
     assert checks["ok"]
     c3 = [c for c in checks["checks"] if c["name"] == "body_clearance_3d"]
     assert len(c3) == 2 and all(c["ok"] for c in c3)
+    # `jawgen check` rebuilds the swept jaws from the 3D sweep of the mesh design.json records (it compared the
+    # 3D-cut STL with a 2D rebuild and failed every --sweep 3d folder before)
+    doc = json.loads((out / "design.json").read_text())
+    assert doc["sweep"] == "3d" and len(doc["part_mesh"]["faces"]) > 100
+    r = run_cli("check", out, "--json")
+    assert r.returncode == 0, r.stdout + r.stderr
+    res = json.loads(r.stdout)
+    assert res["ok"] and sum(c["name"] == "body_clearance_3d" for c in res["checks"]) == 4  # files, as found
+
+    def move(bad):
+        import trimesh
+
+        m = trimesh.load(bad / "jaw_left_swept.stl", force="mesh")
+        m.apply_translation([0.0, 0.0, 0.2])
+        m.export(bad / "jaw_left_swept.stl")
+    r = _tampered(out, tmp_path, move)
+    assert r.returncode == 1
+    line = next(ln for ln in r.stdout.splitlines() if "jaw_left_swept.stl: moved/changed geometry" in ln)
+    assert re.search(r"largest distance 0\.2(000)? mm", line), line
 
 
 @pytest.mark.slow

@@ -84,6 +84,7 @@ class Built:
     solids: dict = field(default_factory=dict)
     bands: dict = field(default_factory=dict)   # {(side, style): [(y0, y1, material)]} of jaws cut from a 3D sweep
     notes: list = field(default_factory=list)   # things a user should know that are no failure (STEP skipped)
+    mesh_planar: tuple | None = None            # (V, F) the 3D jaws were cut for (sweep="3d"; design.json keeps it)
 
 
 def jaw_gap_need(design) -> float:
@@ -106,6 +107,24 @@ def trimmed_pair(design, right, left) -> tuple:
                        trim(left, aff.translate(right.material, xoff=-shift), need))
         gap = float(right.material.distance(aff.translate(left.material, xoff=shift)))
     return right, left, gap, need
+
+
+def swept_jaw_3d(design, side: str, prof, inputs_side, mesh_planar, prisms=None, bands_out=None) -> tuple:
+    """(solid, sweep, prisms): the swept jaw of `side` cut from the 3D sweep of `mesh_planar` ((V (n, 3) mm, F),
+    the part in its planar frame: `sweep3d.planar_mesh`), with the web of `prof`'s carried teeth (issue 15).
+    prof: that jaw's swept JawProfile; prisms: `sweep3d.mesh_prisms` of the mesh (made here when None, returned
+    for the other jaw); bands_out: a list that receives the jaw's (y0, y1, material) bands.  The one route of
+    `build_and_check` and `jawgen check`'s rebuild (docs/sweep3d.md)."""
+    from . import solids, sweep3d
+
+    traj = design.best.traj
+    if prisms is None:
+        prisms = sweep3d.mesh_prisms(*sweep3d.canonical_mesh(mesh_planar, traj.geometry))
+    sw = sweep3d.sweep3d(mesh_planar, traj, side, SWEEP_TOL, opening=_opening(design), pieces=prisms)
+    solid = sweep3d.swept3d_jaw(prof, sw, inputs_side, "swept", bands_out=bands_out)
+    if prof.carried:  # teeth the sweep cuts off: their islands and the web, as in 2D
+        solid = solids.with_web(solid, prof)
+    return solid, sw, prisms
 
 
 def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d", fail_fast: bool = False,
@@ -178,15 +197,11 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d",
                     from . import sweep3d
 
                     mesh, op = sweep3d.planar_mesh(design.part), _opening(design)
-                    if prisms3d is None:
-                        prisms3d = sweep3d.mesh_prisms(*sweep3d.canonical_mesh(mesh, traj.geometry))
-                    sw = sweep3d.sweep3d(mesh, traj, side, SWEEP_TOL, opening=op, pieces=prisms3d)
-                    step3d(f"{side} jaw: 3D sweep")
+                    built.mesh_planar = mesh
                     bands = built.bands[(side, style)] = []
-                    solid = sweep3d.swept3d_jaw(prof, sw, inputs[side], "swept", bands_out=bands)
+                    solid, _, prisms3d = swept_jaw_3d(design, side, prof, inputs[side], mesh, prisms3d, bands)
+                    step3d(f"{side} jaw: 3D sweep")
                     step3d(f"{side} jaw: cut from the 3D sweep")
-                    if prof.carried:  # teeth the sweep cuts off: their islands and the web, as in 2D
-                        solid = solids.with_web(solid, prof)
                     extra = [sweep3d.check_clearance_3d(
                         solid, mesh, traj, side, np.linspace(0, traj.theta_d, _POSES_3D),
                         inputs[side].spec.clearance, teeth=prof.teeth, spec=inputs[side].spec, opening=op,
