@@ -66,6 +66,10 @@ def test_cut_off_teeth_are_carried_by_a_web_and_jawgen_check_passes(tmp_path):
             webbed += 1
             assert kinds.count(("DIMENSION", "WEB")) == 2 and kinds.count(("LWPOLYLINE", "PROFILE")) >= 2
     assert webbed == len(carried)
+    from jawgen.cad import step
+
+    if step.available():  # the STEP models the web too (a slab beside the finger): every jaw gets one
+        assert len(list((tmp_path / "out").glob("jaw_*.step"))) == 4, res.notes
 
 
 @pytest.mark.slow

@@ -169,6 +169,36 @@ def test_step_of_a_jaw_cut_from_the_3d_sweep(tmp_path):
         assert distances.max() <= built.inputs[side].certified_error + 1e-5
 
 
+def test_step_of_a_jaw_whose_tooth_a_web_carries(tmp_path):
+    """A tooth the sweep cuts off (B in a pocket of the sweep): its island and the web beside the slab are slabs of
+    the STEP, which reads back as one valid solid with the STL's volume and every STL vertex on its surface (the
+    STEP was skipped for such jaws before)."""
+    from OCP.BRepCheck import BRepCheck_Analyzer
+    from shapely.geometry import Point, box
+
+    from jawgen.cad import export, profiles, solids
+
+    sweep = box(-30, 0, 12, 25).difference(Point(8, 15).buffer(1.0, quad_segs=64))
+    tips = (profiles.Tip("A", [13, 10], 1.0, [12, 10]), profiles.Tip("B", [8, 15], 1.0, [9, 15], touches_from=0.5))
+    inputs = profiles.JawInputs("right", tips, sweep, ((0.0, sweep), (0.5, sweep)), 0.5, 6.0, 20.0)
+    for inp in (inputs, profiles.mirror_inputs(inputs)):
+        prof = profiles.tips_profile(inp)
+        assert prof.carried and prof.web is not None
+        features = step.jaw_features(prof)
+        y0, y1 = solids.web_y_range(prof)
+        assert any(s.y0 <= y0 + solids.WEB_OVERLAP and s.y1 >= y1 - solids.WEB_OVERLAP and s.y1 - s.y0 <
+                   prof.width for s in features.slabs)                         # the web: beside the finger
+        base = tmp_path / f"jaw_{prof.side}"
+        export.write_stl(base.with_suffix(".stl"), solids.jaw_solid(prof, inp))
+        step.write_step(base.with_suffix(".step"), features, fit_tol=1e-3)
+        shape = step_mesh.read_step_shape(base.with_suffix(".step"))
+        assert BRepCheck_Analyzer(shape).IsValid()
+        stl = trimesh.load(base.with_suffix(".stl"))
+        assert abs(_gk_volume(shape) / stl.volume - 1) < 1e-4      # measured 3.4e-5 (64-gon teeth against arcs)
+        distances = surface_distances(shape, np.asarray(stl.vertices, dtype=np.float64))
+        assert distances.max() <= 1e-3 + 1e-5, distances.max()
+
+
 def test_step_header_time_comes_from_source_date_epoch(lever_jaws, monkeypatch):
     folder, built = lever_jaws
     text = (folder / "jaw_right_tips.step").read_text()

@@ -242,10 +242,7 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d",
         export.write_3mf(folder / f"{base}.3mf", {base: solid})
         export.write_dxf(folder / f"{base}.dxf", prof, layers=export.jaw_layers(prof))  # WEB when it has one
         built.files += [f"{base}.stl", f"{base}.3mf", f"{base}.dxf"]
-        if with_step and prof.carried:  # the STEP writer does not know the web yet: say so, write the rest
-            built.notes.append(f"{base}.step not written: its teeth are carried by a web beside the slab, which the "
-                               "STEP export does not model yet (the STL, 3MF and DXF have it)")
-        elif with_step:  # exact geometry from the same profile (and bands) as the DXF and the STL
+        if with_step:  # exact geometry from the same profile (and bands, and web) as the DXF and the STL
             try:
                 step.write_step(folder / f"{base}.step", step.jaw_features(prof, bands),
                                 fit_tol=inputs[side].certified_error)

@@ -32,6 +32,7 @@ from shapely.geometry.polygon import orient
 from .. import step_mesh
 from ..reproducible import source_date
 from .profiles import JawProfile, segment_bulges, tip_arcs
+from .solids import WEB_OVERLAP, web_y_range
 
 __all__ = ["Slab", "Bore", "JawFeatures", "jaw_features", "step_shape", "step_bytes", "write_step", "available",
            "STEP_SCHEMA", "FIT_TOL", "SAMPLED_MAX", "SMOOTH_TURN"]
@@ -84,8 +85,9 @@ def jaw_features(profile: JawProfile, bands=None) -> JawFeatures:
     """The primitives of the jaw `solids.jaw_solid(profile)` (bands None) or `sweep3d.swept3d_jaw` (bands: its
     `bands_out`, (y0, y1, shapely material) per band) builds, in the profile's frame (mm).
 
-    The profile (or each band's material) over its Y range; the mount strip over base_width where that is wider
-    than the finger; per mount hole the bolt cylinder through everything and the counterbore from the -Y face to
+    The profile (or each band's material) over its Y range; the teeth the sweep cuts off (`profile.carried`)
+    over the finger width and the web that carries them (`_web_slabs`); the mount strip over base_width where
+    that is wider than the finger; per mount hole the bolt cylinder through everything and the counterbore from the -Y face to
     cbore_depth (the faces of `solids.jaw_solid`)."""
     if not isinstance(profile, JawProfile):
         raise ValueError(f"profile must be a JawProfile, got {type(profile).__name__}")
@@ -96,6 +98,7 @@ def jaw_features(profile: JawProfile, bands=None) -> JawFeatures:
         slabs = [Slab(poly, tip_arcs(poly, profile.teeth), float(y0), float(y1))
                  for y0, y1, material in bands for poly in getattr(material, "geoms", [material])
                  if isinstance(poly, Polygon) and not poly.is_empty]
+    slabs += _web_slabs(profile)
     face = max(profile.width, profile.base_width) / 2  # the -Y face the counterbores are machined from
     if profile.base_width > profile.width:
         slabs.append(Slab(box(*profile.mount), (), -face, face))
@@ -105,6 +108,21 @@ def jaw_features(profile: JawProfile, bands=None) -> JawFeatures:
         bores.append(Bore(centre, hole.diameter / 2, -face - 1.0, face + 1.0))
         bores.append(Bore(centre, hole.cbore_diameter / 2, -face - 1.0, -face + hole.cbore_depth))
     return JawFeatures(tuple(slabs), tuple(bores))
+
+
+def _web_slabs(profile: JawProfile) -> list:
+    """Slabs of the teeth a profile carries by a web (issue 15, docs/jaws.md): each island over the finger width
+    (its tooth arcs found again), and the web's outline over `solids.web_y_range`, reaching WEB_OVERLAP into the
+    finger as `solids.with_web` does, so that the STEP holds the STL's material exactly."""
+    if not profile.carried:
+        return []
+    half = profile.width / 2
+    out = [Slab(island, tip_arcs(island, profile.teeth), -half, half) for island in profile.carried]
+    y0, y1 = web_y_range(profile)
+    y0, y1 = (y0, y1 + WEB_OVERLAP) if profile.side == "right" else (y0 - WEB_OVERLAP, y1)
+    out += [Slab(piece, (), float(y0), float(y1)) for piece in getattr(profile.web, "geoms", [profile.web])
+            if isinstance(piece, Polygon) and not piece.is_empty]
+    return out
 
 
 # ------------------------------------------------------------------------------------------- ring edges
