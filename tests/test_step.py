@@ -7,6 +7,7 @@ from __future__ import annotations
 import importlib.util
 import math
 import os
+import sys
 
 import numpy as np
 import pytest
@@ -14,6 +15,7 @@ import shapely
 import trimesh
 
 import jawgen
+import jawgen.pipeline
 from jawgen import mesh as meshmod
 from jawgen import step_mesh
 from jawgen.cad import build, step
@@ -197,6 +199,37 @@ def test_step_of_a_jaw_whose_tooth_a_web_carries(tmp_path):
         assert abs(_gk_volume(shape) / stl.volume - 1) < 1e-4      # measured 3.4e-5 (64-gon teeth against arcs)
         distances = surface_distances(shape, np.asarray(stl.vertices, dtype=np.float64))
         assert distances.max() <= 1e-3 + 1e-5, distances.max()
+
+
+def test_a_short_segment_doubling_back_loses_its_tip():
+    # the tip of a spike of no area goes: after the short segment (its end), or before it (its start)
+    ring = np.asarray([(0, 0), (10, 0), (10, 5.0), (10.000001, 4.99997), (10, 10), (0, 10)], dtype=float)
+    kept, bulges = step.without_tiny_edges(ring, np.zeros(len(ring)))
+    assert len(kept) == 5 and not np.any(np.all(kept == ring[3], axis=1))
+    ring = np.asarray([(0, 0), (10, 0), (10, 5.00003), (10.000001, 5.0), (10, 10), (0, 10)], dtype=float)
+    bulges = np.array([0, 0, 0, 0.1, 0, 0])            # segment 3 an arc: vertex 3 (its start) stays
+    kept, kb = step.without_tiny_edges(ring, bulges)
+    assert len(kept) == 5 and not np.any(np.all(kept == ring[2], axis=1)) and kb[2] == 0.1
+    # a short segment that goes on (no turn back) stays: it is geometry
+    ring = np.asarray([(0, 0), (10, 0), (10, 5.0), (10, 5.00003), (10, 10), (0, 10)], dtype=float)
+    assert len(step.without_tiny_edges(ring, np.zeros(6))[0]) == 6
+
+
+@pytest.mark.slow
+def test_point_tip_jaws_of_rand_008_get_valid_steps(tmp_path):
+    """Bench part rand-008 with point tips: a nose vertex projected onto its arc just past its neighbour left a
+    1e-5 mm segment doubling back (a spike of no area); OCCT called the face self-intersecting and three of the
+    four jaws got no STEP (a note). Now each reads back with the STL's volume."""
+    sys.path.insert(0, str(ROOT / "bench"))
+    import bench_jaws
+
+    path = tmp_path / "rand-008.toml"
+    path.write_text(bench_jaws.part_toml("rand-008", bench_jaws.candidate_part(8), 0.0), encoding="utf-8")
+    res = jawgen.pipeline.run(jawgen.load_part(path), tmp_path / "out", report=False, robust=False)
+    assert res.exit_code == 0 and not [n for n in res.notes if "step not written" in n], res.notes
+    for stl in sorted((tmp_path / "out").glob("jaw_*.stl")):
+        shape = step_mesh.read_step_shape(stl.with_suffix(".step"))
+        assert abs(_gk_volume(shape) / trimesh.load(stl).volume - 1) < 1e-4, stl.name
 
 
 def test_step_header_time_comes_from_source_date_epoch(lever_jaws, monkeypatch):

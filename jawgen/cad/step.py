@@ -50,6 +50,8 @@ SMOOTH_TURN = math.radians(12.0)
 MIN_RUN = 4
 #: mm, a segment shorter than this is dropped with its first vertex (as solids.MERGE_TOL drops it from the STL)
 MIN_EDGE = 1e-5
+#: mm, a line segment shorter than this that doubles back (a spike of no area) loses the vertex at its tip
+SPIKE_EDGE = 1e-4
 
 
 @dataclass(frozen=True, eq=False)
@@ -154,10 +156,34 @@ def _turns(ring: np.ndarray) -> np.ndarray:
 
 def without_tiny_edges(ring: np.ndarray, bulges: np.ndarray) -> tuple:
     """(ring, bulges) without the segments shorter than MIN_EDGE (mm) and their first vertices: the segment before
-    keeps its bulge and ends at the next vertex kept (moved by < MIN_EDGE)."""
+    keeps its bulge and ends at the next vertex kept (moved by < MIN_EDGE); then without spikes (`_without_spikes`)."""
     length = np.hypot(*(np.roll(ring, -1, axis=0) - ring).T)
     keep = length >= MIN_EDGE
-    return ring[keep], bulges[keep]
+    ring, bulges = ring[keep], bulges[keep]
+    return _without_spikes(ring, bulges)
+
+
+def _without_spikes(ring: np.ndarray, bulges: np.ndarray) -> tuple:
+    """(ring, bulges) without the tips of spikes: a line segment k shorter than SPIKE_EDGE followed by a line that
+    turns back along it (their directions' dot product < 0) loses vertex k + 1 (segment k then ends where k + 1
+    ended); one that turns back along the line before it loses vertex k. Such a spike has no area (the profile is a valid polygon), but OCCT's wire check sees the two lines
+    overlap and calls the face self-intersecting: a tooth vertex projected onto its arc just past its neighbour made
+    three of bench part rand-008's point-tip jaws invalid solids."""
+    while len(ring) > 3:
+        seg = np.roll(ring, -1, axis=0) - ring
+        length = np.hypot(*seg.T)
+        nxt, prev = np.roll(np.arange(len(ring)), -1), np.roll(np.arange(len(ring)), 1)
+        short = (length < SPIKE_EDGE) & (bulges == 0)
+        ahead = short & (np.einsum("ij,ij->i", seg, seg[nxt]) < 0) & (bulges[nxt] == 0)    # tip: vertex k + 1
+        behind = short & (np.einsum("ij,ij->i", seg, seg[prev]) < 0) & (bulges[prev] == 0)  # tip: vertex k
+        if ahead.any():
+            drop = (int(np.argmax(ahead)) + 1) % len(ring)
+        elif behind.any():   # segment k - 1 (a line) then ends where segment k ended
+            drop = int(np.argmax(behind))
+        else:
+            break
+        ring, bulges = np.delete(ring, drop, axis=0), np.delete(bulges, drop)
+    return ring, bulges
 
 
 def ring_pieces(ring: np.ndarray, bulges: np.ndarray) -> list:
