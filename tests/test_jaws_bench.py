@@ -73,6 +73,20 @@ def test_cut_off_teeth_are_carried_by_a_web_and_jawgen_check_passes(tmp_path):
 
 
 @pytest.mark.slow
+def test_3d_cut_jaw_with_a_web_reads_back_watertight_and_its_folder_checks(tmp_path):
+    """Bench part rand-015 with --sweep 3d: the web added to the 3D-cut left swept jaw left two vertices 1e-8 mm
+    apart that float32 merged (`stl_roundtrip` failed, no files). Now the design passes and `jawgen check` on the
+    folder (the swept jaws rebuilt from the recorded mesh's 3D sweep) passes too."""
+    out = tmp_path / "out"
+    res = run_cli("design", _part(tmp_path, 15, None), "-o", out, "--no-report", "--sweep", "3d", "-q")
+    assert res.returncode == 0, res.stdout + res.stderr
+    checks_doc = json.loads((out / "checks.json").read_text())
+    assert checks_doc["ok"] and any(c["name"] == "body_clearance_3d" for c in checks_doc["checks"])
+    res = run_cli("check", out)
+    assert res.returncode == 0, res.stdout + res.stderr
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("i, radius", [(0, 2.5), (8, 5.0)])
 def test_bench_sample_passes_through_the_cli(tmp_path, i, radius):
     """Two bench parts whose teeth were 2.4 and 5.4 µm short of their contacts before issue 15 (teeth_reach): now

@@ -313,6 +313,20 @@ def web_y_range(profile: JawProfile) -> tuple:
     return (-face - p, -face) if profile.side == "right" else (face, face + p)
 
 
+#: mm, the web's outline is inset by this (mitred corners) in the solid and the STEP: its corners lie on the
+#: body's boundary, and where the body is a 3D-cut band (a polygon ~1e-9 mm off the profile) the union left two
+#: vertices 1e-8 mm apart that float32 merges (bench part rand-015, --sweep 3d: the STL did not read back
+#: watertight); inset, the web's edges cross the body cleanly. Far below machining tolerance.
+WEB_INSET = 1e-4
+
+
+def web_pieces(profile: JawProfile) -> list:
+    """The XZ polygons (mm) of the web of a profile with carried teeth, as the solid and the STEP extrude them:
+    `JawProfile.web` inset by WEB_INSET."""
+    web = profile.web.buffer(-WEB_INSET, join_style="mitre")
+    return [p for p in getattr(web, "geoms", [web]) if p.geom_type == "Polygon" and not p.is_empty]
+
+
 def with_web(solid, profile: JawProfile):
     """The jaw solid plus its carried teeth's islands (extruded over the finger width) and the web beside the slab
     that joins them to the body (issue 15, item 1), by manifold3d booleans, simplified by SIMPLIFY_TOL."""
@@ -320,7 +334,7 @@ def with_web(solid, profile: JawProfile):
         solid = solid + extrude_xz(island, profile.width)
     y0, y1 = web_y_range(profile)
     y0, y1 = (y0, y1 + WEB_OVERLAP) if profile.side == "right" else (y0 - WEB_OVERLAP, y1)
-    for piece in getattr(profile.web, "geoms", [profile.web]):
+    for piece in web_pieces(profile):
         solid = solid + extrude_xz(piece, y1 - y0).translate([0.0, (y0 + y1) / 2, 0.0])
     solid = solid.simplify(SIMPLIFY_TOL)
     solid.num_tri()

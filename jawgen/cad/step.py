@@ -32,7 +32,7 @@ from shapely.geometry.polygon import orient
 from .. import step_mesh
 from ..reproducible import source_date
 from .profiles import JawProfile, segment_bulges, tip_arcs
-from .solids import WEB_OVERLAP, web_y_range
+from .solids import WEB_OVERLAP, web_pieces, web_y_range
 
 __all__ = ["Slab", "Bore", "JawFeatures", "jaw_features", "step_shape", "step_bytes", "write_step", "available",
            "STEP_SCHEMA", "FIT_TOL", "SAMPLED_MAX", "SMOOTH_TURN"]
@@ -114,16 +114,15 @@ def jaw_features(profile: JawProfile, bands=None) -> JawFeatures:
 
 def _web_slabs(profile: JawProfile) -> list:
     """Slabs of the teeth a profile carries by a web (issue 15, docs/jaws.md): each island over the finger width
-    (its tooth arcs found again), and the web's outline over `solids.web_y_range`, reaching WEB_OVERLAP into the
-    finger as `solids.with_web` does, so that the STEP holds the STL's material exactly."""
+    (its tooth arcs found again), and the web's outline (`solids.web_pieces`) over `solids.web_y_range`, reaching
+    WEB_OVERLAP into the finger as `solids.with_web` does, so that the STEP holds the STL's material exactly."""
     if not profile.carried:
         return []
     half = profile.width / 2
     out = [Slab(island, tip_arcs(island, profile.teeth), -half, half) for island in profile.carried]
     y0, y1 = web_y_range(profile)
     y0, y1 = (y0, y1 + WEB_OVERLAP) if profile.side == "right" else (y0 - WEB_OVERLAP, y1)
-    out += [Slab(piece, (), float(y0), float(y1)) for piece in getattr(profile.web, "geoms", [profile.web])
-            if isinstance(piece, Polygon) and not piece.is_empty]
+    out += [Slab(piece, (), float(y0), float(y1)) for piece in web_pieces(profile)]
     return out
 
 
