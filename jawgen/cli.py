@@ -11,11 +11,23 @@ import json
 import sys
 from pathlib import Path
 
-from . import __version__
-from .part import PartError, load_part
+from .cli_part import add_strict, load_part_checked
+from .environment import version_report
+from .part import PartError
 from .reproducible import source_date
 
 EXIT_OK, EXIT_NO_DESIGN, EXIT_BAD_INPUT = 0, 1, 2
+
+
+class _VersionAction(argparse.Action):
+    """--version: jawgen's and its libraries' versions, Python and the platform (for bug reports)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, help=None):
+        super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(version_report())
+        parser.exit()
 
 
 class _Parser(argparse.ArgumentParser):
@@ -41,7 +53,7 @@ def _emit_json(obj):
 def cmd_analyze(args) -> int:
     from .mechanics.analysis import analyze
 
-    part = load_part(args.part)
+    part = load_part_checked(args.part, args.strict)
     res = analyze(part, d_A_prime=args.d_A_prime)
     d = res.to_dict()
     if args.json:
@@ -72,7 +84,7 @@ def cmd_plot_graph(args) -> int:
     from .mechanics.analysis import analyze
     from .plots import toppling_graph_figure
 
-    part = load_part(args.part)
+    part = load_part_checked(args.part, args.strict)
     res = analyze(part, d_A_prime=args.d_A_prime)
     cand = None
     if args.d_A_prime:
@@ -103,7 +115,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="jawgen", description="Design gripper jaws that re-orient a part while they grasp it.",
                 parents=[top],
                 epilog="Exit codes: 0 ok, 1 no design / failed check (reasons printed), 2 bad input.")
-    p.add_argument("--version", action="version", version=f"jawgen {__version__}")
+    p.add_argument("--version", action=_VersionAction,
+                   help="print the versions of jawgen, its libraries, Python and the platform")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
 
     a = sub.add_parser("analyze", parents=[common], help="constrained toppling analysis of a part",
@@ -113,6 +126,7 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument("--json", action="store_true", help="print JSON only")
     a.add_argument("--d-A-prime", dest="d_A_prime", type=float, action="append",
                    help="also analyse this constraining-tip height (part units); repeatable")
+    add_strict(a)
     a.set_defaults(func=cmd_analyze)
 
     g = sub.add_parser("plot-graph", parents=[common], help="draw the constrained toppling graph",
@@ -122,6 +136,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--d-A-prime", dest="d_A_prime", type=float, action="append",
                    help="constraining-tip height to draw (default: the candidate with the widest feasible band)")
     g.add_argument("--d-A", dest="d_A", type=float, help="draw this toppling-tip height")
+    add_strict(g)
     g.set_defaults(func=cmd_plot_graph)
 
     _add_later_commands(sub, common)
@@ -135,6 +150,8 @@ def _add_later_commands(sub, common):
     except ImportError:  # pragma: no cover
         return
     cli_design.register(sub, common)
+    from . import cli_serve
+    cli_serve.register(sub, common)
 
 
 def _quiet_stdout():
@@ -171,7 +188,7 @@ def main(argv=None) -> int:
         if args.verbose >= 2:
             raise
         print(f"jawgen: internal error: {type(exc).__name__}: {exc} (run with -vv for the traceback; please "
-              f"report it)", file=sys.stderr)
+              f"report it with the output of `jawgen --version`)", file=sys.stderr)
         return 3
 
 

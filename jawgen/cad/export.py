@@ -16,6 +16,7 @@ import zipfile
 from collections import OrderedDict
 from contextlib import contextmanager
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Callable
 
@@ -24,6 +25,7 @@ from shapely.geometry.polygon import orient
 
 from ..reproducible import source_date
 from .profiles import segment_bulges, tip_arcs
+from .solids import key_groove_box
 
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 
@@ -232,16 +234,21 @@ def jaw_layers(profile) -> tuple:
 
 
 def draw_holes(msp, profile, layer: str) -> None:
-    """The bolt holes through the jaw as CIRCLEs: centre (x, z) mm, radius = diameter / 2."""
+    """The bolt holes through the jaw as CIRCLEs: centre (x, z) mm, radius = diameter / 2 (the shorthand mount's;
+    an interface's holes have layers of their own, INTERFACE_LAYERS)."""
     for hole in profile.holes:
+        if hole.name:
+            continue
         msp.add_circle((float(hole.centre[0]), float(hole.centre[1])), float(hole.diameter) / 2,
                        dxfattribs={"layer": layer})
 
 
 def draw_counterbores(msp, profile, layer: str) -> None:
     """The bolt holes' counterbores (machined from the jaw's -Y face) as CIRCLEs: centre (x, z) mm, radius =
-    cbore_diameter / 2."""
+    cbore_diameter / 2 (the shorthand mount's)."""
     for hole in profile.holes:
+        if hole.name:
+            continue
         msp.add_circle((float(hole.centre[0]), float(hole.centre[1])), float(hole.cbore_diameter) / 2,
                        dxfattribs={"layer": layer})
 
@@ -252,6 +259,61 @@ JAW_LAYERS = (
     DxfLayer("HOLES", 1, "bolt holes through the jaw", draw_holes),
     DxfLayer("CBORE", 3, "counterbores, machined from the -Y face", draw_counterbores),
 )
+
+
+def _draw_interface(msp, profile, layer: str, kinds: tuple, cbore: bool = False) -> None:
+    """The interface holes of the given kinds as CIRCLEs, centre (x, z) mm: the hole as machined (radius =
+    diameter / 2: clearance hole, tap drill or pin hole), or with cbore their counterbores."""
+    for hole in profile.holes:
+        if not hole.name or hole.kind not in kinds:
+            continue
+        centre = (float(hole.centre[0]), float(hole.centre[1]))
+        if cbore:
+            if hole.cbore_diameter > 0:
+                msp.add_circle(centre, float(hole.cbore_diameter) / 2, dxfattribs={"layer": layer})
+            continue
+        msp.add_circle(centre, float(hole.diameter) / 2, dxfattribs={"layer": layer})
+
+
+def draw_interface_screws(msp, profile, layer: str) -> None:
+    """The interface's screw holes (counterbored clearance holes and tap drills) as CIRCLEs."""
+    _draw_interface(msp, profile, layer, ("counterbored", "tapped"))
+
+
+def draw_interface_cbores(msp, profile, layer: str) -> None:
+    """The counterbores of the interface's counterbored screws, machined from the -Y face, as CIRCLEs."""
+    _draw_interface(msp, profile, layer, ("counterbored",), cbore=True)
+
+
+def draw_interface_pins(msp, profile, layer: str) -> None:
+    """The interface's pin holes (reamed to their fit, blind from the +Y mounting face) as CIRCLEs."""
+    _draw_interface(msp, profile, layer, ("pin",))
+
+
+#: the layers a jaw with a `[gripper.interface]` adds after JAW_LAYERS
+INTERFACE_LAYERS = (
+    DxfLayer("IFACE_SCREWS", 1, "gripper interface: screw holes (clearance or tap drill)", draw_interface_screws),
+    DxfLayer("IFACE_CBORE", 3, "gripper interface: counterbores, from the -Y face", draw_interface_cbores),
+    DxfLayer("IFACE_PINS", 5, "gripper interface: pin holes, reamed to their fit", draw_interface_pins),
+)
+
+
+def draw_key_groove(msp, profile, layer: str, box: tuple) -> None:
+    """The interface's key groove (x0, z0, x1, z1, mm, milled into the +Y face) as a closed LWPOLYLINE."""
+    x0, z0, x1, z1 = (float(v) for v in box)
+    msp.add_lwpolyline([(x0, z0), (x1, z0), (x1, z1), (x0, z1)], format="xy", close=True,
+                       dxfattribs={"layer": layer})
+
+
+def dxf_layers(profile, interface=None) -> tuple:
+    """The layers of a jaw's DXF: jaw_layers (JAW_LAYERS, WEB), plus INTERFACE_LAYERS when its holes are a gripper
+    interface's, plus IFACE_KEY when that interface (`jawgen.part.Interface`) has a key groove."""
+    layers = jaw_layers(profile) + (INTERFACE_LAYERS if any(h.name for h in profile.holes) else ())
+    box = key_groove_box(profile, interface)
+    if box is not None:
+        layers += (DxfLayer("IFACE_KEY", 6, f"gripper interface: key groove, {interface.key_depth:.4g} mm deep into "
+                                            f"the +Y face", partial(draw_key_groove, box=box)),)
+    return layers
 
 
 @contextmanager
