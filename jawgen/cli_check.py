@@ -6,8 +6,8 @@ the largest distance between the surface rebuilt from design.json and the surfac
 checked again (watertight, one consistent winding, 3D clearance to the part over the trajectory, the tips' contact
 points on the surface), and so are the jaws rebuilt from design.json (clearance, B/B' first touch, table gap, wall,
 tool radius, mesh).  A `--sweep 3d` folder (design.json `sweep` "3d") rebuilds its swept jaws from the 3D sweep of
-the mesh design.json records (`part_mesh`), and measures the files' 3D clearance against that mesh.  A folder without hashes (written before jawgen recorded them) fails, named as such:
-`--rebuild` checks it the older way (rebuild from design.json, compare volumes).
+the mesh design.json records (`part_mesh`), and measures the files' 3D clearance against that mesh.  A folder without hashes (written before jawgen recorded them) fails,
+named as such: `--rebuild` checks it the older way (rebuild from design.json, compare volumes).
 """
 from __future__ import annotations
 

@@ -89,8 +89,8 @@ def jaw_features(profile: JawProfile, bands=None) -> JawFeatures:
 
     The profile (or each band's material) over its Y range; the teeth the sweep cuts off (`profile.carried`)
     over the finger width and the web that carries them (`_web_slabs`); the mount strip over base_width where
-    that is wider than the finger; per mount hole the bolt cylinder through everything and the counterbore from the -Y face to
-    cbore_depth (the faces of `solids.jaw_solid`)."""
+    that is wider than the finger; per mount hole the bolt cylinder through everything and the counterbore from
+    the -Y face to cbore_depth (the faces of `solids.jaw_solid`)."""
     if not isinstance(profile, JawProfile):
         raise ValueError(f"profile must be a JawProfile, got {type(profile).__name__}")
     half = profile.width / 2
@@ -155,7 +155,8 @@ def _turns(ring: np.ndarray) -> np.ndarray:
 
 def without_tiny_edges(ring: np.ndarray, bulges: np.ndarray) -> tuple:
     """(ring, bulges) without the segments shorter than MIN_EDGE (mm) and their first vertices: the segment before
-    keeps its bulge and ends at the next vertex kept (moved by < MIN_EDGE); then without spikes (`_without_spikes`)."""
+    keeps its bulge and ends at the next vertex kept (moved by < MIN_EDGE); then without spikes
+    (`_without_spikes`)."""
     length = np.hypot(*(np.roll(ring, -1, axis=0) - ring).T)
     keep = length >= MIN_EDGE
     ring, bulges = ring[keep], bulges[keep]
@@ -165,9 +166,10 @@ def without_tiny_edges(ring: np.ndarray, bulges: np.ndarray) -> tuple:
 def _without_spikes(ring: np.ndarray, bulges: np.ndarray) -> tuple:
     """(ring, bulges) without the tips of spikes: a line segment k shorter than SPIKE_EDGE followed by a line that
     turns back along it (their directions' dot product < 0) loses vertex k + 1 (segment k then ends where k + 1
-    ended); one that turns back along the line before it loses vertex k. Such a spike has no area (the profile is a valid polygon), but OCCT's wire check sees the two lines
-    overlap and calls the face self-intersecting: a tooth vertex projected onto its arc just past its neighbour made
-    three of bench part rand-008's point-tip jaws invalid solids."""
+    ended); one that turns back along the line before it loses vertex k. Such a spike has no area (the profile is
+    a valid polygon), but OCCT's wire check sees the two lines overlap and calls the face self-intersecting: a
+    tooth vertex projected onto its arc just past its neighbour made three of bench part rand-008's point-tip
+    jaws invalid solids."""
     while len(ring) > 3:
         seg = np.roll(ring, -1, axis=0) - ring
         length = np.hypot(*seg.T)
