@@ -66,6 +66,24 @@ def test_cut_off_teeth_are_carried_by_a_web_and_jawgen_check_passes(tmp_path):
             webbed += 1
             assert kinds.count(("DIMENSION", "WEB")) == 2 and kinds.count(("LWPOLYLINE", "PROFILE")) >= 2
     assert webbed == len(carried)
+    from jawgen.cad import step
+
+    if step.available():  # the STEP models the web too (a slab beside the finger): every jaw gets one
+        assert len(list((tmp_path / "out").glob("jaw_*.step"))) == 4, res.notes
+
+
+@pytest.mark.slow
+def test_3d_cut_jaw_with_a_web_reads_back_watertight_and_its_folder_checks(tmp_path):
+    """Bench part rand-015 with --sweep 3d: the web added to the 3D-cut left swept jaw left two vertices 1e-8 mm
+    apart that float32 merged (`stl_roundtrip` failed, no files). Now the design passes and `jawgen check` on the
+    folder (the swept jaws rebuilt from the recorded mesh's 3D sweep) passes too."""
+    out = tmp_path / "out"
+    res = run_cli("design", _part(tmp_path, 15, None), "-o", out, "--no-report", "--sweep", "3d", "-q")
+    assert res.returncode == 0, res.stdout + res.stderr
+    checks_doc = json.loads((out / "checks.json").read_text())
+    assert checks_doc["ok"] and any(c["name"] == "body_clearance_3d" for c in checks_doc["checks"])
+    res = run_cli("check", out)
+    assert res.returncode == 0, res.stdout + res.stderr
 
 
 @pytest.mark.slow

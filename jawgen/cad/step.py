@@ -32,6 +32,7 @@ from shapely.geometry.polygon import orient
 from .. import step_mesh
 from ..reproducible import source_date
 from .profiles import JawProfile, segment_bulges, tip_arcs
+from .solids import WEB_OVERLAP, web_pieces, web_y_range
 
 __all__ = ["Slab", "Bore", "JawFeatures", "jaw_features", "step_shape", "step_bytes", "write_step", "available",
            "STEP_SCHEMA", "FIT_TOL", "SAMPLED_MAX", "SMOOTH_TURN"]
@@ -49,6 +50,8 @@ SMOOTH_TURN = math.radians(12.0)
 MIN_RUN = 4
 #: mm, a segment shorter than this is dropped with its first vertex (as solids.MERGE_TOL drops it from the STL)
 MIN_EDGE = 1e-5
+#: mm, a line segment shorter than this that doubles back (a spike of no area) loses the vertex at its tip
+SPIKE_EDGE = 1e-4
 
 
 @dataclass(frozen=True, eq=False)
@@ -84,9 +87,10 @@ def jaw_features(profile: JawProfile, bands=None) -> JawFeatures:
     """The primitives of the jaw `solids.jaw_solid(profile)` (bands None) or `sweep3d.swept3d_jaw` (bands: its
     `bands_out`, (y0, y1, shapely material) per band) builds, in the profile's frame (mm).
 
-    The profile (or each band's material) over its Y range; the mount strip over base_width where that is wider
-    than the finger; per mount hole the bolt cylinder through everything and the counterbore from the -Y face to
-    cbore_depth (the faces of `solids.jaw_solid`)."""
+    The profile (or each band's material) over its Y range; the teeth the sweep cuts off (`profile.carried`)
+    over the finger width and the web that carries them (`_web_slabs`); the mount strip over base_width where
+    that is wider than the finger; per mount hole the bolt cylinder through everything and the counterbore from
+    the -Y face to cbore_depth (the faces of `solids.jaw_solid`)."""
     if not isinstance(profile, JawProfile):
         raise ValueError(f"profile must be a JawProfile, got {type(profile).__name__}")
     half = profile.width / 2
@@ -96,6 +100,7 @@ def jaw_features(profile: JawProfile, bands=None) -> JawFeatures:
         slabs = [Slab(poly, tip_arcs(poly, profile.teeth), float(y0), float(y1))
                  for y0, y1, material in bands for poly in getattr(material, "geoms", [material])
                  if isinstance(poly, Polygon) and not poly.is_empty]
+    slabs += _web_slabs(profile)
     face = max(profile.width, profile.base_width) / 2  # the -Y face the counterbores are machined from
     if profile.base_width > profile.width:
         slabs.append(Slab(box(*profile.mount), (), -face, face))
@@ -105,6 +110,20 @@ def jaw_features(profile: JawProfile, bands=None) -> JawFeatures:
         bores.append(Bore(centre, hole.diameter / 2, -face - 1.0, face + 1.0))
         bores.append(Bore(centre, hole.cbore_diameter / 2, -face - 1.0, -face + hole.cbore_depth))
     return JawFeatures(tuple(slabs), tuple(bores))
+
+
+def _web_slabs(profile: JawProfile) -> list:
+    """Slabs of the teeth a profile carries by a web (issue 15, docs/jaws.md): each island over the finger width
+    (its tooth arcs found again), and the web's outline (`solids.web_pieces`) over `solids.web_y_range`, reaching
+    WEB_OVERLAP into the finger as `solids.with_web` does, so that the STEP holds the STL's material exactly."""
+    if not profile.carried:
+        return []
+    half = profile.width / 2
+    out = [Slab(island, tip_arcs(island, profile.teeth), -half, half) for island in profile.carried]
+    y0, y1 = web_y_range(profile)
+    y0, y1 = (y0, y1 + WEB_OVERLAP) if profile.side == "right" else (y0 - WEB_OVERLAP, y1)
+    out += [Slab(piece, (), float(y0), float(y1)) for piece in web_pieces(profile)]
+    return out
 
 
 # ------------------------------------------------------------------------------------------- ring edges
@@ -136,10 +155,36 @@ def _turns(ring: np.ndarray) -> np.ndarray:
 
 def without_tiny_edges(ring: np.ndarray, bulges: np.ndarray) -> tuple:
     """(ring, bulges) without the segments shorter than MIN_EDGE (mm) and their first vertices: the segment before
-    keeps its bulge and ends at the next vertex kept (moved by < MIN_EDGE)."""
+    keeps its bulge and ends at the next vertex kept (moved by < MIN_EDGE); then without spikes
+    (`_without_spikes`)."""
     length = np.hypot(*(np.roll(ring, -1, axis=0) - ring).T)
     keep = length >= MIN_EDGE
-    return ring[keep], bulges[keep]
+    ring, bulges = ring[keep], bulges[keep]
+    return _without_spikes(ring, bulges)
+
+
+def _without_spikes(ring: np.ndarray, bulges: np.ndarray) -> tuple:
+    """(ring, bulges) without the tips of spikes: a line segment k shorter than SPIKE_EDGE followed by a line that
+    turns back along it (their directions' dot product < 0) loses vertex k + 1 (segment k then ends where k + 1
+    ended); one that turns back along the line before it loses vertex k. Such a spike has no area (the profile is
+    a valid polygon), but OCCT's wire check sees the two lines overlap and calls the face self-intersecting: a
+    tooth vertex projected onto its arc just past its neighbour made three of bench part rand-008's point-tip
+    jaws invalid solids."""
+    while len(ring) > 3:
+        seg = np.roll(ring, -1, axis=0) - ring
+        length = np.hypot(*seg.T)
+        nxt, prev = np.roll(np.arange(len(ring)), -1), np.roll(np.arange(len(ring)), 1)
+        short = (length < SPIKE_EDGE) & (bulges == 0)
+        ahead = short & (np.einsum("ij,ij->i", seg, seg[nxt]) < 0) & (bulges[nxt] == 0)    # tip: vertex k + 1
+        behind = short & (np.einsum("ij,ij->i", seg, seg[prev]) < 0) & (bulges[prev] == 0)  # tip: vertex k
+        if ahead.any():
+            drop = (int(np.argmax(ahead)) + 1) % len(ring)
+        elif behind.any():   # segment k - 1 (a line) then ends where segment k ended
+            drop = int(np.argmax(behind))
+        else:
+            break
+        ring, bulges = np.delete(ring, drop, axis=0), np.delete(bulges, drop)
+    return ring, bulges
 
 
 def ring_pieces(ring: np.ndarray, bulges: np.ndarray) -> list:
