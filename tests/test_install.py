@@ -24,10 +24,10 @@ def test_version_names_every_library_python_and_platform():
 
 
 def test_internal_error_points_to_version(monkeypatch, capsys):
-    def broken(path):
+    def broken(path, strict):
         raise RuntimeError("boom")
 
-    monkeypatch.setattr(cli, "load_part", broken)
+    monkeypatch.setattr(cli, "load_part_checked", broken)   # what `jawgen analyze` loads its part with
     assert cli.main(["analyze", "videotape-lever"]) == 3
     err = capsys.readouterr().err
     assert "internal error: RuntimeError: boom" in err and "jawgen --version" in err
