@@ -294,6 +294,7 @@ def test_stroke_failures_name_their_jaw_and_style(tmp_path):
                                   ("poses", "parts/boss-lever.toml", "--json"),
                                   ("design", "parts/triangle.toml", "--json", "--no-report", "--jaws", "none",
                                    "--no-robustness", "-o", "{tmp}/o")])
+@pytest.mark.slow   # a whole design (or pose table) through the CLI: quick selection stays quick
 def test_a_closed_pipe_ends_quietly(argv, tmp_path):
     """Issue 16.4: `... --json | head -1` ended in "internal error: BrokenPipeError"; now exit 0, nothing said."""
     import os
@@ -339,6 +340,7 @@ def test_install_command_outside_a_source_tree(tmp_path):
     assert install_command(package_dir=tmp_path / "site-packages" / "jawgen") == "pip install 'jawgen[sim]'"
 
 
+@pytest.mark.slow   # a whole design (or pose table) through the CLI: quick selection stays quick
 def test_design_pins_heights_and_picks_an_alternative(tmp_path):
     """Issue 16.3: reasons say "raise A", so the CLI sets heights: --d-A, --d-A-prime, --alternative K."""
     base = ("design", "parts/triangle.toml", "--no-report", "--jaws", "none", "--no-robustness", "--json")

@@ -167,6 +167,7 @@ def test_poses_json_of_a_part_file_without_target_and_a_mesh_outside_its_folder(
                         "toppling_edge": 0, "target_angle": 20}, base=tmp_path)
 
 
+@pytest.mark.slow   # a whole design (or pose table) through the CLI: quick selection stays quick
 def test_poses_pictures_draw_each_pose_group(tmp_path):
     pytest.importorskip("matplotlib")
     r = run_cli("poses", "parts/l-bracket.toml", "--no-grasps", "--pictures", tmp_path / "pics")
@@ -186,6 +187,7 @@ def test_target_angle_contradicting_target_pose_is_an_error(tmp_path):
     assert load_part(part).target_angle == 45
 
 
+@pytest.mark.slow   # a whole design (or pose table) through the CLI: quick selection stays quick
 def test_design_from_pose_to_pose_on_a_bare_mesh(tmp_path):
     r = run_cli("design", LEVER_STL, "--from-pose", "4", "--to-pose", "7", "-o", tmp_path / "o")
     assert r.returncode == 2 and "--mu-table and --mu-tip" in r.stderr

@@ -163,6 +163,7 @@ def test_a_hole_in_the_sweep_fails_naming_the_hole(tmp_path):
     assert "interface screw" in r.stderr and "cuts the part's sweep" in r.stderr, r.stderr
 
 
+@pytest.mark.slow   # a whole design (or pose table) through the CLI: quick selection stays quick
 def test_finger_length_and_stroke_limits_fail_naming_the_limit(tmp_path):
     limits = "max_finger_length = 30\nstroke = 20\nmax_finger_mass = 0.01\nguide_offset = 10\nmax_moment = 0.5\n"
     path = _write(tmp_path, TRIANGLE + interface_toml(extra=limits))

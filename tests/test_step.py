@@ -294,6 +294,7 @@ def _stable(mesh):
     return sorted((p for p in poses if p.stable), key=lambda p: -p.probability)
 
 
+@pytest.mark.slow   # a whole design (or pose table) through the CLI: quick selection stays quick
 def test_step_part_gives_the_stls_stable_poses(tmp_path):
     _boss_lever_step(tmp_path / "boss-lever.step")
     stl = meshmod.load_mesh(PARTS / "meshes" / "boss-lever.stl")
