@@ -339,8 +339,6 @@ def _arrived(row: BatchRow, out_root) -> BatchRow:
 
 def _remove_leftovers(out_root, name: str) -> None:
     """The temporary folders a killed worker left behind for part `name` (pipeline.atomic_output's)."""
-    import shutil
-
     for tmp in Path(out_root).glob(f".{name}.tmp-*"):
         shutil.rmtree(tmp, ignore_errors=True)
 
