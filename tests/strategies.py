@@ -108,6 +108,21 @@ def _top_at(v: np.ndarray, x: float) -> float:
     return max(zs)
 
 
+def rest_on_edge(v: np.ndarray, rest: int, size: float) -> np.ndarray | None:
+    """The polygon v (n, 2), counter-clockwise, mm, turned to rest on its edge `rest` (mod n): that edge rotated
+    onto +X with its left end at the origin. None when the edge is shorter than MIN_REST × size."""
+    v = np.roll(v, -(rest % len(v)), axis=0)
+    d = v[1] - v[0]
+    if np.linalg.norm(d) < MIN_REST * size:
+        return None
+    ang = math.atan2(d[1], d[0])
+    c, s = math.cos(-ang), math.sin(-ang)
+    v = (v - v[0]) @ np.array([[c, -s], [s, c]]).T
+    v[0] = 0.0
+    v[1, 1] = 0.0
+    return v
+
+
 def build_convex_part(xs, ys, x_chain, y_chain, perm, aspect: float, size: float, rest: int, u: float, w: float,
                       mu_table: float, mu_tip: float) -> PartSpec | None:
     """The part of the module doc from its random draws (n = len(xs) coordinates in [0, 1] for Valtr, chains of
@@ -122,17 +137,9 @@ def build_convex_part(xs, ys, x_chain, y_chain, perm, aspect: float, size: float
         return None
     v = v * (size / oracle.part_size(v))
 
-    # resting edge: a random edge, rotated to +X with its left end at the origin
-    v = np.roll(v, -(rest % len(v)), axis=0)
-    d = v[1] - v[0]
-    if np.linalg.norm(d) < MIN_REST * size:
+    v = rest_on_edge(v, rest, size)
+    if v is None:
         return None
-    ang = math.atan2(d[1], d[0])
-    c, s = math.cos(-ang), math.sin(-ang)
-    v = (v - v[0]) @ np.array([[c, -s], [s, c]]).T
-    v[0] = 0.0
-    v[1, 1] = 0.0
-
     x = u * v[1, 0]
     com = np.array([x, w * _top_at(v, x)])
     oracle.check_canonical(v, com)

@@ -144,15 +144,9 @@ def random_part(rng: np.random.Generator):
     if len(v) < 3:
         return None
     v = v * (size / oracle.part_size(v))
-    v = np.roll(v, -int(rng.integers(0, len(v))), axis=0)     # a random resting edge, rotated onto +X
-    d = v[1] - v[0]
-    if np.linalg.norm(d) < strategies.MIN_REST * size:
+    v = strategies.rest_on_edge(v, int(rng.integers(0, len(v))), size)     # a random resting edge, onto +X
+    if v is None:
         return None
-    ang = math.atan2(d[1], d[0])
-    c, s = math.cos(-ang), math.sin(-ang)
-    v = (v - v[0]) @ np.array([[c, -s], [s, c]]).T
-    v[0] = 0.0
-    v[1, 1] = 0.0
     u, w = rng.uniform(0.05, 0.95, 2)
     x = u * v[1, 0]
     com = np.array([x, w * strategies._top_at(v, x)])
