@@ -15,15 +15,25 @@ def add_strict(parser) -> None:
 
 def strict_error(part: Part) -> PartError:
     """The bad-input error `--strict` raises for a part with warnings: the first unknown key's field, all listed."""
-    listed = "; ".join(str(w) for w in part.warnings)
-    return PartError(part.warnings[0].field, f"--strict refuses unknown part-file keys: {listed}")
+    return warnings_error(part.warnings)
+
+
+def warnings_error(warnings) -> PartError:
+    """The bad-input error `--strict` raises for a sequence of PartWarning: the first one's field, all listed."""
+    listed = "; ".join(str(w) for w in warnings)
+    return PartError(warnings[0].field, f"--strict refuses unknown part-file keys: {listed}")
+
+
+def report_warnings(warnings, strict: bool) -> None:
+    """Print each PartWarning to stderr; with `strict`, any warning raises PartError instead (exit 2)."""
+    if strict and warnings:
+        raise warnings_error(warnings)
+    for w in warnings:
+        print(f"jawgen: warning: {w}", file=sys.stderr)
 
 
 def load_part_checked(path, strict: bool) -> Part:
     """load_part, printing each PartWarning to stderr; with `strict`, a part with warnings raises PartError."""
     part = load_part(path)
-    if strict and part.warnings:
-        raise strict_error(part)
-    for w in part.warnings:
-        print(f"jawgen: warning: {w}", file=sys.stderr)
+    report_warnings(part.warnings, strict)
     return part

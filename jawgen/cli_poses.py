@@ -9,7 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .part import Part, PartError, part_from_dict
+from .cli_part import add_strict, report_warnings
+from .part import Part, PartError, part_file_warnings, part_from_dict
 
 MESH_SUFFIXES = {".stl", ".obj", ".ply", ".3mf", ".glb", ".gltf", ".off"}
 
@@ -67,6 +68,7 @@ def cmd_poses(args) -> int:
     from .mesh import mesh_input, pose_groups
 
     data, base, name, notes = read_input(args.part, args)
+    report_warnings(part_file_warnings(data), args.strict)      # a mistyped key: a warning, or exit 2 (--strict)
     source = mesh_input(data, base, confine=False)
     rows = poses.pose_rows(source)
     stable = [r for r in rows if r["stable"]]
@@ -158,6 +160,7 @@ def part_for_design(args) -> Part | None:
     from .mesh import mesh_input   # here: trimesh costs seconds at start-up (see cmd_poses)
 
     data, base, name, notes = read_input(args.part, args)
+    report_warnings(part_file_warnings(data), getattr(args, "strict", False))
     missing = _missing_frictions(data)
     if missing:
         flags = " and ".join("--" + m.replace("_", "-") for m in missing)
@@ -199,4 +202,5 @@ def register(sub, common):
                    help="seconds per transition before its partial targets are cut short (default 30)")
     p.add_argument("--pictures", metavar="DIR", help="draw each pose group resting on the table into DIR")
     add_mesh_flags(p)
+    add_strict(p)
     p.set_defaults(func=cmd_poses)

@@ -167,6 +167,22 @@ def test_poses_json_of_a_part_file_without_target_and_a_mesh_outside_its_folder(
                         "toppling_edge": 0, "target_angle": 20}, base=tmp_path)
 
 
+def test_poses_warns_of_a_mistyped_key_and_strict_makes_it_bad_input(tmp_path):
+    """As `jawgen design`: an unknown part-file key is a warning naming the closest known key; --strict: exit 2."""
+    part = tmp_path / "lever.toml"
+    part.write_text(f'units = "mm"\nmesh = "{LEVER_STL}"\ndensty = 2.7\nx_note = "mine"\n'
+                    f'[gripper]\ntip_radus = 3\n')
+    r = run_cli("poses", part, "--json", "--no-grasps")
+    assert r.returncode == 0, r.stderr
+    assert "did you mean density?" in r.stderr and "did you mean tip_radius?" in r.stderr
+    assert "x_note" not in r.stderr                          # other tools' keys pass through silently
+    r = run_cli("poses", part, "--json", "--no-grasps", "--strict")
+    assert r.returncode == 2 and "--strict refuses" in r.stderr and "densty" in r.stderr, r.stderr
+    assert r.stdout == ""
+    part.write_text(f'units = "mm"\nmesh = "{LEVER_STL}"\ndensity = 2.7\n')
+    assert run_cli("poses", part, "--json", "--no-grasps", "--strict").returncode == 0
+
+
 @pytest.mark.slow   # a whole design (or pose table) through the CLI: quick selection stays quick
 def test_poses_pictures_draw_each_pose_group(tmp_path):
     pytest.importorskip("matplotlib")
