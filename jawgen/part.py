@@ -560,6 +560,7 @@ class Geometry:
     origin: np.ndarray
     scale: float
     drive: str = "symmetric"        # `[gripper] drive` in this (canonical) frame: `canonical_drive`
+    angle_tol: float = 0.0          # `[gripper] angle_tol_deg` (rad): B and B' may touch from θd − angle_tol on
 
     @property
     def n(self) -> int:
@@ -774,6 +775,7 @@ def canonical_geometry(part: Part) -> Geometry:
         target_angle=target, target_edge=None if target_edge is None else int(target_edge),
         mirrored=mirrored, origin=origin, scale=scale,
         drive=canonical_drive(part.gripper.drive if isinstance(part.gripper, Gripper) else "symmetric", mirrored),
+        angle_tol=float(part.gripper.angle_tol) if isinstance(part.gripper, Gripper) else 0.0,
     )
     object.__setattr__(g, "dropped_points", int(dropped))
     return g

@@ -18,7 +18,9 @@ from the physics of the brief:
   speed): always the left edge of its cone, u_C = (-sin alpha_b, cos alpha_b).  A known drive (jaw speeds v_L of the
   left jaw towards +X, v_R of the right jaw towards -X: "symmetric" 1, 1; "left-fixed" 0, 1; "right-fixed" 1, 0)
   fixes C's velocity by the kinematics (`pivot_velocity`): the left edge where C slides right, the right edge
-  (sin alpha_b, cos alpha_b) where it slides left, anywhere in the cone where it stands still.
+  (sin alpha_b, cos alpha_b) where it slides left, anywhere in the cone where it stands still.  With the left jaw
+  still ("left-fixed") and C sliding left, a second motion is possible: C sticks and the part pivots about it,
+  pushed by A alone, while A' lifts off (its contact recedes from the still jaw); `rolls` holds if either does.
 * alpha_b = atan(mu_table), alpha_t = atan(mu_tip).  Moments are taken about the origin (the pivot),
   M = r_x F_z - r_z F_x.
 
@@ -252,14 +254,16 @@ def _contact_x(vertices, com, theta, height, side, pivot):
     return None if c is None or p.pivot != pivot else float(c.point[0])
 
 
-def pivot_velocity(vertices, com, theta: float, d_A: float, d_A_prime: float, drive: str) -> tuple:
+def pivot_velocity(vertices, com, theta: float, d_A: float, d_A_prime: float, drive: str,
+                   return_rates: bool = False) -> tuple:
     """(C's velocity along the table, the turn rate theta_dot) per unit jaw speed, point tips at heights d_A (right
     jaw) and d_A_prime (left jaw) kept in contact, C on the table.
 
     The tips translate horizontally: x_left = x_C + x'(theta) moves at +v_L, x_right = x_C + x_A(theta) at -v_R.
     Differentiating both, v_L = c_dot + theta_dot dx'/dtheta and -v_R = c_dot + theta_dot dx_A/dtheta, two linear
     equations in (c_dot, theta_dot), solved here; dx/dtheta by central (or, at a landing, one-sided) differences of
-    the brute-force contacts.  (nan, nan) where the rates cannot be formed (a tip leaves the part)."""
+    the brute-force contacts.  (nan, nan) where the rates cannot be formed (a tip leaves the part).
+    return_rates: return (dx_A/dtheta, dx'/dtheta) instead."""
     v_L, v_R = JAW_SPEEDS[drive]
     p0 = pose(vertices, com, theta)
     rates = []
@@ -279,6 +283,8 @@ def pivot_velocity(vertices, com, theta: float, d_A: float, d_A_prime: float, dr
         else:
             return math.nan, math.nan
     rate_A, rate_P = rates
+    if return_rates:
+        return rate_A, rate_P
     # [1, rate_P; 1, rate_A] (c_dot, theta_dot) = (v_L, -v_R)
     det = rate_A - rate_P
     if abs(det) < 1e-15:
@@ -471,6 +477,18 @@ def evaluate_sample(vertices, com, mu_table: float, mu_tip: float, theta: float,
         cols = colsA + [col_ccw if gname == "ccw" else col_cw for gname in gens] + colsC + [colG]
         names = namesA + [f"a_prime_{gname}" for gname in gens] + namesC + ["w"]
         res.rolls = _verdict(names, np.column_stack(cols), [strictA, len(cols) - 1], margins)
+        if drive == "left-fixed" and t_gens == ("right",) and not res.rolls.value:
+            # The left jaw still and C would slide left: the part may instead pivot about a sticking C, A' lifting
+            # off (its contact recedes from the still jaw), pushed by A alone, if the right jaw turns it forward
+            # that way (dx_A/dtheta < 0).  Rolls if that balance exists: A, the whole table cone, gravity.
+            rate_A, _ = pivot_velocity(vertices, com, theta, d_A, d_A_prime, drive, return_rates=True)
+            if rate_A < 0:
+                cols = colsA + [colC_left, colC_right, colG]
+                alone = _verdict(namesA + ["c_left", "c_right", "w"], np.column_stack(cols),
+                                 [strictA, len(cols) - 1], margins)
+                if alone.value:
+                    res.rolls = alone
+                    res.a_prime_generators = ()
     if "holds" in predicates:
         cols = [col_ccw, col_cw] + colsC + [colG]
         res.holds = _verdict(["a_prime_ccw", "a_prime_cw"] + namesC + ["w"], np.column_stack(cols),

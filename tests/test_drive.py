@@ -99,8 +99,8 @@ QUAD = dict(outline=[[0.0, 0.0], [7.8127, 0.0], [-3.2285, 23.008], [-12.43, 2.51
 def test_symmetric_recovers_a_pivot_slip_rejection():
     """Drive "any" rejects the quadrilateral by pivot_slip (K' < 0: for some split of the speeds C would slide left);
     with coupled jaws C slides right anyway (ċ = v·(1 + 2K'/(−ds/dθ)) > 0) and a band of heights works; with the
-    left jaw still C slides left (ċ ∝ K' < 0), the table force is on its right edge and only a narrower band rolls
-    the part without lifting C."""
+    left jaw still the contacts-kept motion slides C left (ċ ∝ K' < 0) and would lift it, but C may stick instead:
+    the part pivots about it pushed by A alone while A' lifts off, so a wider band rolls it (the LP oracle agrees)."""
     parts = {d: jawgen.Part(gripper={"drive": d, "tip_radius": 0.0}, **QUAD) for d in ("any",) + FIXED}
     bands = {d: [c.feasible_d_A for c in jawgen.analyze(p).candidates if c.feasible_d_A] for d, p in parts.items()}
     assert bands["any"] == []
@@ -110,11 +110,64 @@ def test_symmetric_recovers_a_pivot_slip_rejection():
     (lo, hi), = bands["symmetric"][0]
     assert lo < 16.669 < hi
     (llo, lhi), = bands["left-fixed"][0]
-    assert lhi < lo                                      # one jaw still: another, lower band
-    v = jawgen.toppling_verdict(parts["left-fixed"], 16.669, 2.542)
-    assert not v.ok and v.criterion == "rolling" and "C would lift" in v.message
-    st_ = toppling.evaluate(parts["left-fixed"].geometry, np.array([0.0]), 16.669, 2.542)
-    assert st_.table[0] == -1                            # C slides left: the right edge of the table's cone
+    assert llo < 7.49 < lo and lhi == pytest.approx(hi)  # one jaw still: a wider band, down to 7.26 mm
+    assert jawgen.toppling_verdict(parts["left-fixed"], 16.669, 2.542).ok
+    g = parts["left-fixed"].geometry
+    st_ = toppling.evaluate(g, np.array([0.0]), 16.669, 2.542)
+    assert st_.table[0] == -1                            # C slides left: the right edge of the table's cone ...
+    com = toppling.pose(g, np.array([0.0])).com
+    kept = rolling.contact_statics(st_.point_A, st_.normal_A, st_.point_A_prime, st_.normal_A_prime, com,
+                                   np.arctan(g.mu_tip), np.arctan(g.mu_table), 1e-9 * g.size, st_.table)[0]
+    assert not kept[0] and st_.rolls[0]                  # ... where it would lift: C sticks and A' lifts off instead
+    r = oracle.evaluate_sample(g.vertices, g.com, g.mu_table, g.mu_tip, 0.0, 16.669, 2.542, predicates=("rolls",),
+                               a_cone="slip", drive="left-fixed")
+    assert r.table_generators == ("right",) and r.rolls.value and r.a_prime_generators == ()
+
+
+def _oracle_aprime_off(g, thetas, d_A_prime):
+    """Where A' is off the part with the left jaw still, from the oracle's brute-force poses: the pivot only moves
+    right when A' pushes it, so in the world the A' contact sits at y = x' + the pivot's jumps at the landings (x of
+    the new pivot relative to the old one), touching where y is at its running minimum.  Returns (off, y − min)."""
+    ys, last, shift = [], None, 0.0
+    for th in thetas:
+        p = oracle.pose(g.vertices, g.com, th)
+        c = oracle.boundary_contact(p, d_A_prime, "left")
+        if last is not None and p.pivot != last:
+            shift -= p.vertices[last - 1, 0]
+        last = p.pivot
+        ys.append(np.nan if c is None else c.point[0] + shift)
+    y = np.array(ys)
+    above = y - np.fmin.accumulate(np.where(np.isfinite(y), y, np.inf))
+    return above > 1e-9 * g.size, above
+
+
+@settings(max_examples=8, deadline=None, derandomize=True, database=None)
+@given(spec=convex_parts(), u=st.floats(0.1, 0.95))
+def test_aprime_lifts_off_where_the_still_left_jaw_lets_it(spec, u):
+    """toppling.aprime_off (A' off the part, left jaw still) against the oracle's poses, on random parts."""
+    try:
+        g = _part(spec, "left-fixed").geometry
+    except PartError:
+        return
+    td = u * radius.toppling_range(g).theta_n
+    th = toppling.theta_grid(g, td)
+    for dAp, _ in toppling.candidate_heights(g)[:3]:
+        off = toppling.evaluate(g, th, 0.5 * float(np.ptp(g.vertices[:, 1])), dAp).aprime_off
+        ref, above = _oracle_aprime_off(g, th, dAp)
+        clear = ~(np.abs(above - 1e-9 * g.size) < 1e-7 * g.size)
+        assert np.array_equal(off[clear], ref[clear]), (dAp, np.degrees(th[off != ref]))
+
+
+def test_the_quadrilateral_pivots_away_from_the_still_left_jaw():
+    """K' < 0 from θ = 0 on: with the left jaw still A' lifts off at once and stays off up to θd − angle_tol, and the
+    part rolls on A alone (C and A' neither hold nor jam it there)."""
+    part = jawgen.Part(gripper={"drive": "left-fixed", "tip_radius": 0.0}, **QUAD)
+    g = part.geometry
+    th = toppling.theta_grid(g, np.radians(QUAD["target_angle"]))
+    st_ = toppling.evaluate(g, th, 16.669, 2.542)
+    assert not st_.aprime_off[0] and st_.aprime_off[1:].all()
+    assert np.array_equal(st_.aprime_off, _oracle_aprime_off(g, th, 2.542)[0])
+    assert st_.ok.all() and not st_.holds[1:].any() and not st_.jams[1:].any()
 
 
 @pytest.mark.slow

@@ -149,6 +149,12 @@ def _flip_checks(tally, geom, spec, theta, dA, dAp, r, ev, L, phase, sample, dri
             if rr.contact_A is None or rr.edge_A != r.edge_A or rr.table_generators != r.table_generators:
                 verdicts = None
                 break
+            if phase == "rolling" and rr.a_prime_generators == ():
+                # left jaw still: A alone rolls the part about a sticking C (A' lifts off), a motion outside the
+                # contacts-kept window whose bound is probed here; the per-sample `rolls` check covers it
+                tally.notes["window checks skipped: A' lifts off (left-fixed)"] += 1
+                verdicts = None
+                break
             verdicts.append(rr.rolls.value if phase == "rolling" else rr.jam_possible.value and not r.holds.value)
         if verdicts is None:
             continue

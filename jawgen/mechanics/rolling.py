@@ -28,7 +28,7 @@ import numpy as np
 
 __all__ = ["unit", "cross2", "triple", "halfline_intersection", "pair_window", "tip_force_direction",
            "EdgeWindows", "edge_windows", "driven_window", "holding", "closing_height", "pivot_slip_rate",
-           "DRIVE_SPEEDS", "pivot_drift", "table_sign"]
+           "DRIVE_SPEEDS", "pivot_drift", "table_sign", "pivot_rolls", "pivot_window_terms"]
 
 #: jaw speeds (v_L, v_R) per unit speed, left jaw towards +X, right jaw towards −X, for the drives that fix them
 DRIVE_SPEEDS = {"symmetric": (1.0, 1.0), "left-fixed": (0.0, 1.0), "right-fixed": (1.0, 0.0)}
@@ -57,6 +57,28 @@ def table_sign(drive: str, rate_A, rate_P, tol: float) -> np.ndarray:
     drift = pivot_drift(drive, rate_A, rate_P)
     closing = np.asarray(rate_P, float) - np.asarray(rate_A, float) > 0     # −ds/dθ > 0: else `closing` fails
     return np.where(~closing | (drift > tol), 1.0, np.where(drift < -tol, -1.0, 0.0))
+
+
+def pivot_rolls(point_A, normal_A, com, alpha_t, alpha_b) -> np.ndarray:
+    """(m,) bool: tip A alone turns the part about a sticking pivot C (A' off the part): A's force on the cone edge
+    its slip picks (`contact_force_direction`), the table force anywhere in its cone, gravity (weight 1 at com (m, 2))
+    balance with a > 0 and C pressed on the table.  By Carathéodory the table force is a non-negative mix of its two
+    cone edges, so this is one 3×3 system [W_A, W_C left, W_C right]·x = −G with x >= 0, x_A > 0 (docs/mechanics.md
+    §4, "one jaw still")."""
+    W_A = wrench(point_A, contact_force_direction(point_A, normal_A, alpha_t))
+    C_l = np.broadcast_to(wrench(np.zeros(2), np.array([-np.sin(alpha_b), np.cos(alpha_b)])), W_A.shape)
+    C_r = np.broadcast_to(wrench(np.zeros(2), np.array([np.sin(alpha_b), np.cos(alpha_b)])), W_A.shape)
+    return _nonneg(solve_balance(W_A, C_l, C_r, com), True)
+
+
+def pivot_window_terms(com, alpha_b, nd: int):
+    """The `_windows` terms (A, B, degenerate) of `pivot_rolls` for tip A on an edge: the generator pair is the
+    table cone's two edges (both at C), com (..., 2); the windows (lo, hi) are the A heights of `pivot_rolls`."""
+    tx, tz = np.sin(alpha_b), np.cos(alpha_b)
+    zero = 0.0 * tz
+    W1 = [np.asarray(v, float)[None] for v in (-tx, tz, zero)]
+    W2 = [np.asarray(v, float)[None] for v in (tx, tz, zero)]
+    return _pair_terms(W1, W2, com[..., 0], nd)
 
 
 def unit(angle) -> np.ndarray:

@@ -25,11 +25,12 @@ from ..part import Geometry
 from .heights import DiscContact, Pose, _disc_contact, _disc_frame, disc_contact, pose, tip_contact
 from .radius import landing_angles
 from .rolling import (_TipTerms, _driven_stacked, _stacked_hull, _tip_terms, _window_terms, _windows, closing_height,
-                      DRIVE_SPEEDS, contact_statics, holding, pivot_slip_rate, table_sign, tip_advance_rate)
+                      DRIVE_SPEEDS, contact_statics, holding, pivot_rolls, pivot_slip_rate, pivot_window_terms,
+                      table_sign, tip_advance_rate)
 
 __all__ = ["CRITERIA", "theta_grid", "ToppleState", "evaluate", "ToppleGraph", "toppling_graph", "Verdict",
            "verdict", "verdict_ok_many", "candidate_heights", "feasible_intervals", "PoseFrame", "pose_frame",
-           "height_margin", "height_margins", "shortfall", "helpful_changes"]
+           "height_margin", "height_margins", "shortfall", "helpful_changes", "aprime_off"]
 
 #: criterion names used in verdicts, design.json reasons and reports
 CRITERIA = ("rolling", "jamming", "contact", "constraint", "closing", "pivot_slip")
@@ -38,20 +39,45 @@ DEFAULT_STEP = np.radians(0.1)
 
 
 def theta_grid(geometry: Geometry, theta_d: float, step: float = DEFAULT_STEP) -> np.ndarray:
-    """Sample angles in [0, θd): a uniform grid plus points just either side of every landing in range."""
-    n = max(int(np.ceil(theta_d / step)), 2)
-    base = np.linspace(0.0, theta_d, n + 1)[:-1]
+    """Sample angles (rad) in [0, θd − angle_tol]: a uniform grid plus points just either side of every landing in
+    range.  The toppling criteria stop short of θd by the gripper's angle tolerance (`Geometry.angle_tol`), the
+    angle from which the early-touch test lets B and B' touch the part and take over (docs/mechanics.md §7); with
+    angle_tol = 0 the grid covers [0, θd)."""
+    stop = max(theta_d - geometry.angle_tol, 0.0)
+    n = max(int(np.ceil(stop / step)), 2)
+    base = np.linspace(0.0, stop, n + 1)[:-1]
     angles, _ = landing_angles(geometry.vertices)
-    near = [a + d for a in angles[1:] if 0 < a < theta_d for d in (-1e-7, 1e-7)]
-    last = [theta_d * (1 - 1e-9)]
+    near = [a + d for a in angles[1:] if 0 < a < stop for d in (-1e-7, 1e-7)]
+    last = [stop if geometry.angle_tol > 0 else theta_d * (1 - 1e-9)]
     g = np.unique(np.concatenate([base, near, last]))
-    return g[(g >= 0) & (g < theta_d)]
+    return g[(g >= 0) & (g <= last[0])]
 
 
 def _alphas(geometry, mu_table, mu_tip):
     mu_b = geometry.mu_table if mu_table is None else mu_table
     mu_t = geometry.mu_tip if mu_tip is None else mu_tip
     return float(np.arctan(mu_t)), float(np.arctan(mu_b))
+
+
+def aprime_off(drive: str, p: Pose, centre_x, tol: float) -> np.ndarray:
+    """(m,) bool: where tip A' is off the part because the left jaw stands still (drive "left-fixed"), for the θ grid
+    of `p` (ascending) and A's centre offset centre_x (m,) from C (mm; NaN where A' has no contact).
+
+    With the left jaw still, the pivot only slides right, pushed through A' (the table holds it otherwise: C sticks
+    and the part pivots about it, A' lifting off where K' = −dx'/dθ < 0, docs/mechanics.md §4 "one jaw still").  With
+    y(θ) = x'(θ) + the shifts of the pivot at the landings passed (x' made continuous across a change of C), A'
+    touches where y is at its running minimum and is off where y exceeds it by more than tol (mm).  Every other
+    drive keeps A' on the part (False)."""
+    m = len(p.thetas)
+    if drive != "left-fixed" or m == 0:
+        return np.zeros(m, bool)
+    piv = np.asarray(p.pivot)
+    changed = np.flatnonzero(piv[1:] != piv[:-1]) + 1
+    step = np.zeros(m)
+    step[changed] = -p.vertices[changed, piv[changed - 1], 0]      # x of the new pivot relative to the old one
+    y = np.asarray(centre_x, float) + np.cumsum(step)
+    run = np.fmin.accumulate(np.where(np.isfinite(y), y, np.inf))
+    return np.isfinite(y) & (y > run + tol)
 
 
 def _edge_lengths(geometry):
@@ -91,6 +117,7 @@ class ToppleState:
     edge_A_low: np.ndarray = None
     drive: str = "any"              # the jaw drive the verdict assumes (Geometry.drive, canonical frame)
     table: np.ndarray = None        # (m,) the table force's cone edge (`rolling.table_sign`: +1 left, −1 right, 0 cone)
+    aprime_off: np.ndarray = None   # (m,) A' lifted off the part (left jaw still, `aprime_off`): A alone drives
 
     def failures(self) -> dict:
         """criterion → (m,) bool where it fails."""
@@ -202,6 +229,9 @@ def evaluate(geometry: Geometry, thetas, d_A: float, d_A_prime: float, *, mu_tab
     rolls, holds, jam_possible = contact_statics(pA, nA, pP, nP, p.com, alpha_t, alpha_b, stick_tol, table)
     slip = -rate_P
     ds = rate_A + slip
+    off = aprime_off(geometry.drive, p, np.where(cP.found, cP.centre[:, 0], np.nan), stick_tol)
+    rolls, holds, jam_possible, closes = _one_jaw_still(geometry.drive, off, table, rolls, holds, jam_possible, ds < 0,
+                                                        pA, nA, p.com, alpha_t, alpha_b, rate_A)
     # windows on A's edge (contact heights), for margins and reports
     lengths = fr.lengths
     k = np.maximum(cA.edge, 0)
@@ -227,12 +257,26 @@ def evaluate(geometry: Geometry, thetas, d_A: float, d_A_prime: float, *, mu_tab
         edge_A_prime=np.where(cP.found, cP.edge, -1), point_A=cA.point, point_A_prime=cP.point,
         rolls=found & rolls, rolling_lo=rolling_lo, rolling_hi=rolling_hi,
         holds=found & holds, jams=found & jam_possible & ~holds, jam_top=jam_top,
-        closes=found & (ds < 0), closing_height=h_s, slip_rate=np.where(cP.found, slip, np.nan),
+        closes=found & closes, closing_height=h_s, slip_rate=np.where(cP.found, slip, np.nan),
         top=fr.top.copy(), found_A=cA.found, found_A_prime=cP.found, ds_dtheta=np.where(found, ds, np.nan),
         vertex_A=cA.vertex, vertex_A_prime=cP.vertex, centre_A=cA.centre, centre_A_prime=cP.centre,
         normal_A=cA.normal, normal_A_prime=cP.normal, edge_A_low=start[:, 1] * nan, drive=geometry.drive,
-        table=table,
+        table=table, aprime_off=off,
     )
+
+
+def _one_jaw_still(drive, off, table, rolls, holds, jam_possible, closes, pA, nA, com, alpha_t, alpha_b, rate_A):
+    """(rolls, holds, jam_possible, closes) (m,) with the left jaw still (drive "left-fixed", docs/mechanics.md §4):
+    where A' is off the part (`off`) only A drives — it rolls iff `rolling.pivot_rolls` (C sticks) and turns the part
+    forward iff K_A = −dx_A/dθ > 0; C and A' can neither hold nor jam it, so while it settles it falls towards the
+    still jaw until A' touches again, as a settling part falls ahead of A; where the contacts-kept mode would slide C
+    left (table < 0) the part may instead pivot about a sticking C with A' lifting off, so it rolls if either mode
+    does.  Other drives: unchanged."""
+    if drive != "left-fixed":
+        return rolls, holds, jam_possible, closes
+    alone = pivot_rolls(pA, nA, com, alpha_t, alpha_b) & (rate_A < 0)
+    rolls = np.where(off, alone, rolls | ((table < 0) & alone))
+    return rolls, holds & ~off, jam_possible & ~off, np.where(off, rate_A < 0, closes)
 
 
 @dataclass(frozen=True, eq=False)
@@ -362,6 +406,8 @@ def _toppling_graph(geometry: Geometry, d_A_prime: float, frame: _GraphFrame) ->
         a_hi = np.stack([np.where(driven, hi[0], frame.z1), np.where(driven, hi[1], -np.inf)])
         pieces_lo.append(np.maximum(np.maximum(a_lo, h_s), reg_lo))
         pieces_hi.append(np.minimum(a_hi, reg_hi))
+    if geometry.drive == "left-fixed":
+        _pivot_pieces(p, frame, cP, slip, curves[1][3], pieces_lo, pieces_hi)
     lo, hi, J, holds = curves[0]                 # the curves drawn: the left table edge's (C sliding right)
     valid = (lo <= hi) & right
     any_valid = valid.any(0)
@@ -379,6 +425,30 @@ def _toppling_graph(geometry: Geometry, d_A_prime: float, frame: _GraphFrame) ->
                        _scatter(frame, H_top, np.nan), _scatter(frame, J, np.nan), _scatter(frame, closing, np.nan),
                        holds, cP.edge, slip, _scatter(frame, allowed_lo, np.inf).reshape(m, -1),
                        _scatter(frame, allowed_hi, -np.inf).reshape(m, -1), feas)
+
+
+def _pivot_pieces(p: Pose, frame: _GraphFrame, cP, slip, holds_right, pieces_lo: list, pieces_hi: list) -> None:
+    """The left jaw still (drive "left-fixed", `_one_jaw_still`): cut the contacts-kept pieces (appended to pieces_lo,
+    pieces_hi, each (2 sides, m, r)) where A' is off the part, and append the pieces where A alone turns the part
+    about a sticking C (`rolling.pivot_rolls`, above the height where K_A = −dx_A/dθ > 0): where A' is off while
+    rolling, and where the kept mode would slide C left (K' < 0) while it is driven (g > 0 or C, A' could hold the
+    part with the table force on its right edge, `holds_right`)."""
+    size = frame.size
+    off = aprime_off("left-fixed", p, np.where(cP.found, cP.point[:, 0], np.nan), 1e-9 * size)
+    for k in range(len(pieces_lo)):
+        pieces_lo[k] = np.where(off[:, None], np.inf, pieces_lo[k])
+    lo, hi = _windows(frame.tip, *pivot_window_terms(p.com[:, None], frame.alpha_b, 2))     # (2, 1, m, r)
+    lo, hi = lo[:, 0], hi[:, 0]
+    driven = (off & (p.g > 0)) | (~off & (slip < 0) & ((p.g > 0) | holds_right))
+    k_a_positive = -frame.hs_b + frame.hs_c                             # `rolling.closing_height` with K' = 0
+    pieces_lo.append(np.where(driven[:, None], np.maximum(lo, k_a_positive), np.inf))
+    pieces_hi.append(np.where(driven[:, None], hi, -np.inf))
+    # A' off while the part settles: it falls towards the still jaw; every height on the edge with K_A > 0 (each side
+    # of C as the windows split it)
+    tip = frame.tip
+    falls = (off & (p.g <= 0))[:, None]
+    pieces_lo.append(np.where(falls, np.maximum(tip.sz + tip.side_lo[:, 0] * tip.tz, k_a_positive), np.inf))
+    pieces_hi.append(np.where(falls, tip.sz + tip.side_hi[:, 0] * tip.tz, -np.inf))
 
 
 def _table_regions(drive: str, alpha_b: float, slip: np.ndarray, sin_phi: np.ndarray, frame: _GraphFrame):
@@ -617,6 +687,7 @@ def verdict_ok_many(geometry: Geometry, d_As, d_A_prime: float, theta_d: float, 
     m = len(p.thetas)
     size = geometry.size
     cP = fr.contact(d_A_prime, tip_radius, "left")                              # the same A' contact for every h
+    off_theta = aprime_off(geometry.drive, p, np.where(cP.found, cP.centre[:, 0], np.nan), 1e-9 * size)
     h_rows = np.repeat(d_As, m)                                                 # row i·m + j: height i, θ_j
     tiled = Pose(np.tile(p.thetas, k), np.tile(p.pivot, k), np.tile(p.vertices, (k, 1, 1)), np.tile(p.com, (k, 1)),
                  np.tile(p.phi, (k, 1)))
@@ -645,9 +716,12 @@ def verdict_ok_many(geometry: Geometry, d_As, d_A_prime: float, theta_d: float, 
         rolls, holds, jam_possible = contact_statics(pA, nA, pP, nP, p.com[j], alpha_t, alpha_b, 1e-9 * size, table)
         slip = -rate_P
         ds = rate_A + slip
+        off = off_theta[j]
+        rolls, holds, jam_possible, closes = _one_jaw_still(geometry.drive, off, table, rolls, holds, jam_possible,
+                                                            ds < 0, pA, nA, p.com[j], alpha_t, alpha_b, rate_A)
         driven = (p.g[j] > 0) | holds
         slip_bad = (slip < 0) if geometry.drive == "any" else np.zeros(len(rows), bool)
-        bad[rows] = slip_bad | (driven & ~rolls) | (~driven & jam_possible & ~holds) | ~(ds < 0)
+        bad[rows] = slip_bad | (driven & ~rolls) | (~driven & jam_possible & ~holds) | ~closes
     return ~bad.reshape(k, m).any(axis=1)
 
 
