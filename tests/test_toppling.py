@@ -284,3 +284,26 @@ def test_jamming_advice_leaves_out_a_friction_it_does_not_depend_on():
     J = toppling.evaluate(g, th, h, hp).jam_top[0]
     assert toppling.evaluate(g, th, h, hp, mu_tip=g.mu_tip / 4).jam_top[0] == pytest.approx(J, abs=1e-6)
     assert v.message.endswith("; raise A")
+
+
+#: a random pentagon (bench/bench_drive.py's generator, seed 17) whose rolling window closes over A just before θd
+STOP_SHORT = dict(outline=[[0.0, 0.0], [5.94221641508195, 0.0], [12.143173261839735, 2.311997352731698],
+                           [2.440375616433586, 26.181556286330835], [-10.36212958136798, 12.134530872684621]],
+                  com=[3.0667708283854713, 12.66159563602833], mu_table=0.28979285139326927,
+                  mu_tip=0.23484116701465887, target_angle=8.162590029892103, units="mm", thickness=10.0)
+
+
+def test_toppling_criteria_stop_short_of_the_target_by_the_angle_tolerance():
+    """From θd − angle_tol on, the early-touch test lets B and B' touch and take over, so the toppling criteria are
+    judged on [0, θd − angle_tol]: a height whose rolling fails only at 7.86° (θd 8.16°) passes with the default
+    0.5° and fails when the tolerance is (nearly) zero, as it did when the grid ran to θd."""
+    def part(tol):
+        return jawgen.Part(gripper={"drive": "any", "tip_radius": 0.0, "angle_tol_deg": tol}, **STOP_SHORT)
+    g = part(0.5).geometry
+    th = toppling.theta_grid(g, math.radians(STOP_SHORT["target_angle"]))
+    assert th[-1] == pytest.approx(math.radians(STOP_SHORT["target_angle"] - 0.5), abs=1e-12)
+    assert jawgen.toppling_verdict(part(0.5), 9.3943, 0.052829).ok
+    v = jawgen.toppling_verdict(part(1e-6), 9.3943, 0.052829)
+    assert not v.ok and v.criterion == "rolling" and STOP_SHORT["target_angle"] - 0.5 < v.angle_deg
+    wide = jawgen.toppling_verdict(part(1.0), 9.3943, 0.052829)       # a larger tolerance stops earlier still
+    assert wide.ok
