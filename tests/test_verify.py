@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import statistics
 import time
 
@@ -158,7 +159,7 @@ def random_part(rng: np.random.Generator):
 #: the sweep's jaw drive: "any" (the drive-independent verdicts its 90 % was measured on).  With the default
 #: "symmetric" seed 0 gives 22 of 30 (73 %): 7 of the 8 failures are designs only "symmetric" admits (K' < 0
 #: somewhere), whose toppling run passes and whose full run (B, B', the lift) fails — docs/verification.md.
-SWEEP_DRIVE = "any"
+SWEEP_DRIVE = os.environ.get("JAWGEN_SWEEP_DRIVE", "any")     # JAWGEN_SWEEP_DRIVE=symmetric: re-measure that drive
 
 
 def part_with_target(spec, drive=SWEEP_DRIVE):
