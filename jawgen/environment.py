@@ -6,7 +6,7 @@ import platform
 import sys
 from importlib import metadata
 
-from . import __version__
+from ._version import __version__
 from .part import shipped_parts
 
 #: the distributions jawgen imports (pyproject.toml), the optional ones last.

@@ -37,7 +37,8 @@ import trimesh
 from scipy.spatial import ConvexHull, QhullError
 
 from . import step_mesh
-from .part import UNITS_MM, PartError
+from .constants import tol
+from .errors import UNITS_MM, MeshError, PartError
 
 __all__ = [
     "MassProperties",
@@ -58,9 +59,9 @@ __all__ = [
     "pose_groups",
 ]
 
-# Relative tolerance (times the bounding-box diagonal) for coplanarity, collinearity and strict insideness.
-# Float32 STL coordinates carry ~1e-7 relative noise; real features of a part are far above 1e-6.
-_REL_TOL = 1e-6
+# Relative tolerance (times the bounding-box diagonal) for coplanarity, collinearity and strict insideness
+# (jawgen.constants, where its value is explained).
+_REL_TOL = tol.mesh_hull_rel
 
 
 # ---------------------------------------------------------------------------------------------------------------
@@ -198,7 +199,7 @@ def load_mesh_repaired(path: str | os.PathLike, scale: float = 1.0, use_hull: bo
     except (OSError, ValueError):
         exists = False
     if not exists:
-        raise ValueError(f"mesh: file not found: {str(path)!r}; fix the `mesh` path (relative to the part file)")
+        raise MeshError("mesh", f"file not found: {str(path)!r}; fix the `mesh` path (relative to the part file)")
     try:
         import warnings
 
@@ -208,23 +209,23 @@ def load_mesh_repaired(path: str | os.PathLike, scale: float = 1.0, use_hull: bo
             loaded = (step_mesh.load_step(path, scale) if path.suffix.lower() in step_mesh.STEP_SUFFIXES
                       else trimesh.load(str(path)))
     except ModuleNotFoundError as exc:
-        raise ValueError(
-            f"mesh: reading {path.name!r} needs " + (f"the Python package '{exc.name}'" if exc.name else str(exc))
+        raise MeshError("mesh",
+            f"reading {path.name!r} needs " + (f"the Python package '{exc.name}'" if exc.name else str(exc))
             + "; install it or convert the mesh to STL"
         ) from exc
     except Exception as exc:  # trimesh raises many types for malformed files
-        raise ValueError(
-            f"mesh: could not read {str(path)!r} ({type(exc).__name__}: {exc}); give an STL, OBJ, PLY or 3MF file"
+        raise MeshError("mesh",
+            f"could not read {str(path)!r} ({type(exc).__name__}: {exc}); give an STL, OBJ, PLY or 3MF file"
         ) from exc
 
     if isinstance(loaded, trimesh.Scene):
         loaded = loaded.to_mesh() if len(loaded.geometry) else trimesh.Trimesh()
     if not isinstance(loaded, trimesh.Trimesh):
-        raise ValueError(
-            f"mesh: {path.name!r} holds no triangle mesh (got {type(loaded).__name__}); give a closed surface mesh"
+        raise MeshError("mesh",
+            f"{path.name!r} holds no triangle mesh (got {type(loaded).__name__}); give a closed surface mesh"
         )
     if len(loaded.faces) == 0 or len(loaded.vertices) < 4:
-        raise ValueError(f"mesh: {path.name!r} is empty or unreadable (no triangles); give a closed surface mesh")
+        raise MeshError("mesh", f"{path.name!r} is empty or unreadable (no triangles); give a closed surface mesh")
 
     mesh = trimesh.Trimesh(vertices=np.asarray(loaded.vertices, dtype=np.float64) * scale,
                            faces=np.asarray(loaded.faces), process=True)
@@ -233,12 +234,12 @@ def load_mesh_repaired(path: str | os.PathLike, scale: float = 1.0, use_hull: bo
         try:
             mesh = _hull_mesh(mesh.vertices)
         except ValueError as exc:
-            raise ValueError(f"mesh: {path.name!r}: {exc}") from exc
+            raise MeshError("mesh", f"{path.name!r}: {exc}") from exc
     elif not mesh.is_watertight and repair:
         mesh, made = repair_mesh(mesh, max_change=max_change, name=path.name)
     elif not mesh.is_watertight:
-        raise ValueError(
-            f"mesh: {path.name!r} is not watertight ({_open_edges(mesh)} open edges); set `repair = true` "
+        raise MeshError("mesh",
+            f"{path.name!r} is not watertight ({_open_edges(mesh)} open edges); set `repair = true` "
             "(`--repair` on the command line: pymeshfix closes the holes and reports what it changed), repair "
             "it in CAD, or set `use_hull = true` to use its convex hull"
         )
@@ -246,14 +247,14 @@ def load_mesh_repaired(path: str | os.PathLike, scale: float = 1.0, use_hull: bo
         # a flipped triangle makes the volume and the COM wrong without any other sign: repair, or refuse
         trimesh.repair.fix_winding(mesh)
         if not mesh.is_winding_consistent:
-            raise ValueError(f"mesh: {path.name!r} has inconsistently oriented triangles that cannot be repaired; "
+            raise MeshError("mesh", f"{path.name!r} has inconsistently oriented triangles that cannot be repaired; "
                              "fix the mesh or set `use_hull = true`")
     if mesh.volume < 0:
         mesh.invert()  # inside-out winding: the solid is still well defined
     diagonal = float(np.linalg.norm(np.ptp(mesh.vertices, axis=0)))
     if not np.isfinite(mesh.volume) or not mesh.volume > 1e-9 * diagonal**3:
-        raise ValueError(
-            f"mesh: {path.name!r} encloses no volume ({mesh.volume:.3g} mm^3); give a closed solid, not a sheet"
+        raise MeshError("mesh",
+            f"{path.name!r} encloses no volume ({mesh.volume:.3g} mm^3); give a closed solid, not a sheet"
         )
     return mesh, made
 
@@ -305,7 +306,7 @@ def repair_mesh(mesh: trimesh.Trimesh, max_change: float = 0.05, name: str = "th
     try:
         import pymeshfix
     except ImportError:
-        raise ValueError(f"mesh: repairing {name!r} needs pymeshfix: pip install -e '.[mesh]' (in a source tree) "
+        raise MeshError("mesh", f"repairing {name!r} needs pymeshfix: pip install -e '.[mesh]' (in a source tree) "
                          "or pip install 'jawgen[mesh]'; or set `use_hull = true`") from None
     bodies = mesh.split(only_watertight=False)
     kept, dropped = [], 0
@@ -329,7 +330,7 @@ def repair_mesh(mesh: trimesh.Trimesh, max_change: float = 0.05, name: str = "th
     volume_change = abs(made.volume_after - made.volume_before) / max(made.volume_before, 1e-300)
     triangle_change = max(made.triangles_before - made.triangles_after, 0) / made.triangles_before  # holes add
     if dropped or not kept or volume_change > max_change or triangle_change > max_change:
-        raise ValueError(f"mesh: the repair of {name!r} changes it too much to trust ({made.describe()}; "
+        raise MeshError("mesh", f"the repair of {name!r} changes it too much to trust ({made.describe()}; "
                          f"allowed: no body dropped, volume and triangles within {max_change:.0%}); repair it in "
                          "CAD, or set `use_hull = true` to use its convex hull")
     return repaired, made
@@ -407,7 +408,7 @@ def _merged_facets(vertices: np.ndarray, flatness_deg: float = 0.0) -> _Facets:
     try:
         hull = ConvexHull(vertices)
     except (QhullError, ValueError) as exc:
-        raise ValueError("mesh: its vertices are flat or degenerate (no 3D convex hull); give a solid") from exc
+        raise MeshError("mesh", "its vertices are flat or degenerate (no 3D convex hull); give a solid") from exc
     point_ids = hull.vertices
     points = vertices[point_ids]
     remap = np.full(len(vertices), -1)
@@ -489,13 +490,13 @@ def _facet_polygons(oriented: np.ndarray, triangle_facet: np.ndarray, n_facets: 
             if nxt == start:
                 break
             if len(walk) > len(loop):
-                raise ValueError("mesh: its convex hull has a facet whose boundary is not one loop; repair or "
+                raise MeshError("mesh", "its convex hull has a facet whose boundary is not one loop; repair or "
                                  "simplify the mesh")
             walk.append(nxt)
             across.append(loop[nxt][1])
         corner = [j for j in range(len(walk)) if across[j] != across[j - 1]]
         if len(corner) < 3:
-            raise ValueError("mesh: its convex hull has a facet with fewer than 3 neighbours (degenerate slivers "
+            raise MeshError("mesh", "its convex hull has a facet with fewer than 3 neighbours (degenerate slivers "
                              "near the tolerance); repair or simplify the mesh")
         corners = np.array([walk[j] for j in corner], dtype=np.int64)
         sides = np.array([across[j] for j in corner], dtype=np.int64)
@@ -520,7 +521,7 @@ def _convex_hull_2d(points: np.ndarray, tol: float, keep: int | None = None) -> 
         if keep is not None and keep not in hull:
             raise RuntimeError("_convex_hull_2d: the point to keep is not on the hull (please report this mesh)")
     except (QhullError, ValueError) as exc:
-        raise ValueError("mesh: a hull facet is degenerate (its points are collinear); repair the mesh") from exc
+        raise MeshError("mesh", "a hull facet is degenerate (its points are collinear); repair the mesh") from exc
     xy = dict(zip(hull, points[hull].tolist()))
     changed = True
     while changed and len(hull) > 3:
@@ -767,16 +768,16 @@ def planar_problem(mesh: trimesh.Trimesh, com: np.ndarray, initial_pose: int, ta
     pose = poses[initial]
     if not pose.stable:
         stable_ids = [p.index for p in poses if p.stable]
-        raise ValueError(f"initial_pose: pose {initial} is not stable (the part cannot rest on it); "
+        raise MeshError("initial_pose", f"pose {initial} is not stable (the part cannot rest on it); "
                          f"choose one of the stable poses {stable_ids}")
     if (target_pose is None) == (toppling_edge is None):
-        raise ValueError("target_pose/toppling_edge: give exactly one of them (the pose to tip onto, or the "
+        raise MeshError("target_pose/toppling_edge", "give exactly one of them (the pose to tip onto, or the "
                          "edge of the initial facet to tip over)")
     neighbours = pose.neighbours.tolist()
     if target_pose is not None:
         target = _pose_index(target_pose, len(poses), "target_pose")
         if target not in neighbours:
-            raise ValueError(f"target_pose: pose {target} shares no edge with initial pose {initial}; "
+            raise MeshError("target_pose", f"pose {target} shares no edge with initial pose {initial}; "
                              f"its neighbours are {sorted(set(neighbours))}")
         edge = neighbours.index(target)
     else:
@@ -849,10 +850,10 @@ def posed_mesh(mesh: trimesh.Trimesh, transform: np.ndarray) -> trimesh.Trimesh:
     mesh = _check_mesh(mesh)
     matrix = np.asarray(transform, dtype=np.float64)
     if matrix.shape != (4, 4) or not np.all(np.isfinite(matrix)):
-        raise ValueError(f"transform: expected a finite (4, 4) matrix, got shape {matrix.shape}")
+        raise MeshError("transform", f"expected a finite (4, 4) matrix, got shape {matrix.shape}")
     linear = matrix[:3, :3]
     if not np.allclose(matrix[3], [0, 0, 0, 1]) or not np.allclose(linear.T @ linear, np.eye(3), atol=1e-9):
-        raise ValueError("transform: not rigid (its 3x3 block must be orthogonal and its last row [0, 0, 0, 1]); "
+        raise MeshError("transform", "not rigid (its 3x3 block must be orthogonal and its last row [0, 0, 0, 1]); "
                          "pass PlanarProblem.transform or Pose.transform")
     return mesh.copy().apply_transform(matrix)
 
@@ -863,32 +864,32 @@ def posed_mesh(mesh: trimesh.Trimesh, transform: np.ndarray) -> trimesh.Trimesh:
 
 def _positive_finite(value, name: str, fix: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{name}: expected a number, got {value!r}; {fix}")
+        raise MeshError(name, f"expected a number, got {value!r}; {fix}")
     value = float(value)
     if not np.isfinite(value) or value <= 0:
-        raise ValueError(f"{name}: must be a positive finite number, got {value!r}; {fix}")
+        raise MeshError(name, f"must be a positive finite number, got {value!r}; {fix}")
     return value
 
 
 def _flatness(value) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) or not (
             np.isfinite(value) and 0 <= value < 10):
-        raise ValueError(f"flatness: must be an angle in degrees, 0 <= flatness < 10, got {value!r}; a fraction "
+        raise MeshError("flatness", f"must be an angle in degrees, 0 <= flatness < 10, got {value!r}; a fraction "
                          "of a degree merges the faces a CAD export tessellated flat to its chordal error")
     return float(value)
 
 
 def _pose_index(value, count: int, name: str) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise ValueError(f"{name}: expected an integer index, got {value!r}")
+        raise MeshError(name, f"expected an integer index, got {value!r}")
     if not 0 <= value < count:
-        raise ValueError(f"{name}: {value} is out of range; valid indices are 0 to {count - 1}")
+        raise MeshError(name, f"{value} is out of range; valid indices are 0 to {count - 1}")
     return int(value)
 
 
 def _check_mesh(mesh) -> trimesh.Trimesh:
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-        raise ValueError("mesh: expected a non-empty trimesh.Trimesh; load it with jawgen.mesh.load_mesh")
+        raise MeshError("mesh", "expected a non-empty trimesh.Trimesh; load it with jawgen.mesh.load_mesh")
     return mesh
 
 
@@ -896,13 +897,13 @@ def _check_com(mesh: trimesh.Trimesh, com, facets: _Facets | None = None) -> np.
     """The COM as a (3,) float array, checked to lie strictly inside the convex hull (by more than the tolerance)."""
     com = np.asarray(com, dtype=np.float64)
     if com.shape != (3,) or not np.all(np.isfinite(com)):
-        raise ValueError(f"com: expected 3 finite coordinates [x, y, z] in mm, got {np.asarray(com).tolist()}")
+        raise MeshError("com", f"expected 3 finite coordinates [x, y, z] in mm, got {np.asarray(com).tolist()}")
     if facets is None:
         facets = _merged_facets(mesh.vertices)
     beyond = float((facets.normals @ com - facets.offsets).max())
     if beyond > -facets.tol:
-        raise ValueError(
-            f"com: {com.tolist()} lies outside the part's convex hull or on it ({beyond:+.3g} mm from its "
+        raise MeshError("com", 
+            f"{com.tolist()} lies outside the part's convex hull or on it ({beyond:+.3g} mm from its "
             "surface); give the centre of mass in the mesh file's frame and units, or omit `com` to use the "
             "mesh centroid"
         )
@@ -989,11 +990,11 @@ def mesh_input(data: dict, base, *, confine: bool = True) -> MeshInput:
 
 
 def _field_error(exc: ValueError) -> PartError:
-    """A ValueError "field: text" from this module as the PartError of that field (else of `mesh`)."""
-    msg = str(exc)
-    field = msg.split(":", 1)[0] if ":" in msg and " " not in msg.split(":", 1)[0] else "mesh"
-    text = msg.split(":", 1)[1].strip() if field != "mesh" or msg.startswith("mesh:") else msg
-    return PartError(field, text)
+    """The PartError of the field a MeshError names (of `mesh` for any other ValueError on the way: a library's
+    message about the mesh file)."""
+    if isinstance(exc, MeshError):
+        return PartError(exc.field, exc.message)
+    return PartError("mesh", str(exc))
 
 
 def _mesh_path(raw, base, confine: bool) -> Path:

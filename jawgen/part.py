@@ -9,7 +9,8 @@ work in millimetres and radians on `Part.geometry`, the canonical frame of the p
 * the part topples counter-clockwise (to the left).  A part whose target is clockwise (`target_angle < 0`) is mirrored
   in X first, solved, and its results are mirrored back (`Geometry.to_file_frame`).
 
-Errors are `PartError`, a `ValueError` that names the offending field and says how to fix it.
+Errors are `PartError` (jawgen.errors, importable from here too), a `ValueError` that names the offending field
+and says how to fix it.
 """
 from __future__ import annotations
 
@@ -21,20 +22,11 @@ from pathlib import Path
 
 import numpy as np
 
+from .constants import tol as TOL
+from .errors import UNITS_MM, PartError
+
 __all__ = ["PartError", "PartWarning", "Gripper", "Part", "Geometry", "load_part", "part_from_dict", "UNITS_MM",
            "shipped_parts", "part_file"]
-
-#: millimetres per unit of each accepted unit name.
-UNITS_MM = {"mm": 1.0, "cm": 10.0, "in": 25.4, "m": 1000.0}
-
-
-class PartError(ValueError):
-    """Bad part input.  `field` names the part-file field, the message says what is wrong and how to fix it."""
-
-    def __init__(self, field: str, message: str):
-        self.field = field
-        super().__init__(f"{field}: {message}")
-
 
 @dataclass(frozen=True)
 class PartWarning:
@@ -543,6 +535,7 @@ class Geometry:
     target_angle : θd in radians (> 0 after mirroring).
     mirrored : True if the file's part was mirrored in X (a clockwise target).
     origin   : (2,) where v1 sits in the file's frame (mm, after mirroring), to map results back.
+    dropped_points : how many outline points the convex hull left out (the design is for the hull).
     """
 
     vertices: np.ndarray
@@ -560,6 +553,7 @@ class Geometry:
     origin: np.ndarray
     scale: float
     drive: str = "symmetric"        # `[gripper] drive` in this (canonical) frame: `canonical_drive`
+    dropped_points: int = 0         # outline points the convex hull left out (inside it, or collinear)
 
     @property
     def n(self) -> int:
@@ -720,14 +714,14 @@ def canonical_geometry(part: Part) -> Geometry:
         raise PartError("outline", f"needs at least 3 points, got {len(pts)}")
     if not np.all(np.isfinite(pts)) or np.max(np.abs(pts)) > 1e9:
         raise PartError("outline", "coordinates beyond 1e9 mm (1000 km); check the values and `units`")
-    if np.max(np.ptp(pts, axis=0)) < 1e-6:
+    if np.max(np.ptp(pts, axis=0)) < TOL.outline_min_extent:
         raise PartError("outline", "the outline is smaller than 1e-6 mm; check the values and `units`")
     if not np.all(np.isfinite(com)) or np.max(np.abs(com)) > 1e9:
         raise PartError("com", "coordinates beyond 1e9 mm (1000 km); check the values and `units`")
     span = float(np.max(np.ptp(pts, axis=0))) if len(pts) else 0.0
     if span <= 0:
         raise PartError("outline", "all points coincide; give at least 3 distinct points")
-    tol = 1e-9 * span
+    tol = TOL.part_snap_rel * span
     distinct = np.unique(np.round(pts / tol), axis=0)
     if len(distinct) < 3:
         raise PartError("outline", f"needs at least 3 distinct points, got {len(distinct)}")
@@ -735,11 +729,11 @@ def canonical_geometry(part: Part) -> Geometry:
     if len(hull) < 3:
         raise PartError("outline", "the points are collinear: the outline has no area; give a 2D outline")
     area = 0.5 * np.sum(hull[:, 0] * np.roll(hull[:, 1], -1) - np.roll(hull[:, 0], -1) * hull[:, 1])
-    if area <= 1e-12 * span * span:
+    if area <= TOL.part_area_rel * span * span:
         raise PartError("outline", "the points are (nearly) collinear: the outline has no area")
     # The resting edge: the lowest vertices must form a horizontal edge.
     zmin = hull[:, 1].min()
-    low = np.flatnonzero(hull[:, 1] <= zmin + 1e-9 * span)
+    low = np.flatnonzero(hull[:, 1] <= zmin + TOL.part_snap_rel * span)
     if len(low) < 2:
         raise PartError("outline", "the part must rest on an edge: the lowest point is a single vertex. Give the "
                                    "outline in its resting pose, with the resting edge horizontal at the bottom")
@@ -747,13 +741,13 @@ def canonical_geometry(part: Part) -> Geometry:
     hull = np.roll(hull, -left, axis=0)
     origin = hull[0].copy()
     vertices = hull - origin
-    vertices[np.abs(vertices[:, 1]) <= 1e-9 * span, 1] = 0.0
+    vertices[np.abs(vertices[:, 1]) <= TOL.part_snap_rel * span, 1] = 0.0
     com_c = com - origin
     # COM strictly inside the hull
     edges = np.roll(vertices, -1, axis=0) - vertices
     rel = com_c - vertices
     side = edges[:, 0] * rel[:, 1] - edges[:, 1] * rel[:, 0]
-    if np.any(side <= 1e-12 * span * span):
+    if np.any(side <= TOL.part_area_rel * span * span):
         raise PartError("com", f"the centre of mass {part.com.tolist()} lies outside (or on the boundary of) the "
                                "outline's convex hull; check its coordinates (same frame and units as outline)")
     length1 = vertices[1, 0]
@@ -773,9 +767,10 @@ def canonical_geometry(part: Part) -> Geometry:
         epsilon=part.epsilon * scale, com_uncertainty=part.com_uncertainty * scale,
         target_angle=target, target_edge=None if target_edge is None else int(target_edge),
         mirrored=mirrored, origin=origin, scale=scale,
-        drive=canonical_drive(part.gripper.drive if isinstance(part.gripper, Gripper) else "symmetric", mirrored),
+        drive=canonical_drive(part.gripper.drive if isinstance(part.gripper, Gripper) else "symmetric",
+                              mirrored),
+        dropped_points=int(dropped),
     )
-    object.__setattr__(g, "dropped_points", int(dropped))
     return g
 
 

@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .constants import tol
 from .mechanics.heights import disc_contact, pose
 
 __all__ = ["REPORT_FILES", "write_report", "report_html", "chosen_candidate", "key_angles", "grasp_scene",
@@ -181,7 +182,7 @@ def _profile_side(profile, design) -> str:
 
 
 #: outlines drawn in the grasp pictures are simplified to this fraction of the part's size (well below a pixel)
-DRAW_SIMPLIFY = 2e-4
+DRAW_SIMPLIFY = tol.draw_simplify_rel
 
 
 def _jaw_rings(profile, xs: float, tol: float = 0.0):

@@ -24,6 +24,8 @@ from typing import Mapping
 
 import numpy as np
 
+from . import errors
+
 __all__ = [
     "DEFAULT_DENSITY",
     "POINT_TIP_RADIUS",
@@ -50,8 +52,8 @@ LEFT_TIP_NAMES = ("A_prime", "B_prime")
 _MM = 1e-3  # metres per millimetre: the MJCF model is in SI units
 
 
-class MujocoNotInstalledError(ImportError):
-    """Raised when the simulation is asked for and the ``mujoco`` package is missing."""
+class MujocoNotInstalledError(errors.MissingExtra):
+    """Raised when the simulation is asked for and the ``mujoco`` package is missing (a MissingExtra)."""
 
 
 #: jaw drives the simulation models (`[gripper] drive`; "any" is simulated as "symmetric")
@@ -59,21 +61,16 @@ SIM_DRIVES = ("symmetric", "left-fixed", "right-fixed")
 
 
 def install_command(extra: str = "sim", package_dir=None) -> str:
-    """The pip command that installs jawgen's optional `extra` here: editable in a source tree (a pyproject.toml
-    beside the package folder `package_dir`, default this jawgen's), from the package index otherwise."""
-    package_dir = Path(package_dir) if package_dir is not None else Path(__file__).resolve().parent
-    source_tree = (package_dir.parent / "pyproject.toml").is_file()
-    return f"pip install -e '.[{extra}]'" if source_tree else f"pip install 'jawgen[{extra}]'"
+    """The pip command that installs jawgen's optional `extra` (default the simulation's) here
+    (jawgen.errors.install_command)."""
+    return errors.install_command(extra, package_dir)
 
 
 def _import_mujoco():
     try:
         import mujoco
-    except ImportError as exc:  # the optional extra is missing
-        raise MujocoNotInstalledError(
-            f"jawgen.sim needs the MuJoCo physics engine (the jawgen[sim] extra): install it with "
-            f"{install_command()}"
-        ) from exc
+    except ImportError as exc:  # the optional extra is missing (or broken)
+        raise MujocoNotInstalledError("jawgen.sim", "sim", "mujoco", "the MuJoCo physics engine") from exc
     return mujoco
 
 

@@ -14,6 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .constants import tol
+from .errors import MissingExtra
+
 __all__ = ["STEP_SUFFIXES", "STEP_CHORDAL_TOL", "STEP_ANGULAR_TOL", "require_ocp", "read_step_shape",
            "shape_mesh", "load_step"]
 
@@ -21,20 +24,18 @@ __all__ = ["STEP_SUFFIXES", "STEP_CHORDAL_TOL", "STEP_ANGULAR_TOL", "require_ocp
 STEP_SUFFIXES = (".step", ".stp")
 #: mm, largest distance of a tessellation's chord (and facet) from the exact surface: 10 µm, below the
 #: tolerance of a machined part; a 16 mm boss gets 63 segments, the shipped STL's 64
-STEP_CHORDAL_TOL = 1e-2
+STEP_CHORDAL_TOL = tol.step_chordal
 #: rad, largest angle between the normals of neighbouring facets (a loose bound: the chordal one governs)
-STEP_ANGULAR_TOL = 0.5
-
-_INSTALL = "pip install -e '.[cad]'"
+STEP_ANGULAR_TOL = tol.step_angular
 
 
 def require_ocp(what: str):
-    """Import OCP (its messages on stdout limited to failures), or raise ModuleNotFoundError whose name says how
-    to install it (what: what needs it)."""
+    """Import OCP (its messages on stdout limited to failures), or raise MissingExtra (a ModuleNotFoundError)
+    whose name and message say how to install it (what: what needs it)."""
     try:
         from OCP.Message import Message, Message_Gravity
     except ModuleNotFoundError as exc:
-        raise ModuleNotFoundError(f"{what} needs OCP: {_INSTALL}", name=f"OCP ({_INSTALL})") from exc
+        raise MissingExtra(what, "cad", "OCP") from exc
     for printer in Message.DefaultMessenger_s().Printers():  # OCCT's progress chatter on stdout: failures only
         printer.SetTraceLevel(Message_Gravity.Message_Fail)
 
@@ -93,8 +94,8 @@ def shape_mesh(shape, chordal_tol: float = STEP_CHORDAL_TOL, angular_tol: float 
     if not verts:
         raise ValueError("mesh: the STEP shape has no faces to tessellate")
     vertices, faces = np.vstack(verts), np.vstack(tris)
-    # faces meet in shared edges whose nodes BRepMesh places identically: merge them (rounded keys, 1e-9 mm)
-    keys = np.round(vertices / 1e-9).astype(np.int64)
+    # faces meet in shared edges whose nodes BRepMesh places identically: merge them (rounded keys, tol.step_node_merge)
+    keys = np.round(vertices / tol.step_node_merge).astype(np.int64)
     _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
     return vertices[first], inverse.reshape(-1)[faces]
 

@@ -35,6 +35,7 @@ from shapely.geometry import MultiPolygon, Point, Polygon, box
 from shapely.geometry.polygon import orient
 from shapely.ops import nearest_points
 
+from ..constants import tol
 from ..part import Gripper
 
 #: Segments per quarter circle for every buffer: chord sagitta r (1 - cos(pi/64)) = 1.2e-3 r (1.2 µm on the default
@@ -46,7 +47,7 @@ _HALF_STEP = math.pi / (4 * QUAD_SEGS)
 #: A vertex this close (relative to max(1, r)) to a tooth circle lies on it (buffers keep disc vertices exact).
 ON_CIRCLE_TOL = 1e-7
 #: Conservative simplification of the input sweep: dilate by 2 SIMPLIFY_TOL, simplify by SIMPLIFY_TOL (mm).
-SIMPLIFY_TOL = 1e-4
+SIMPLIFY_TOL = tol.profile_sweep_simplify
 STYLES = ("tips", "swept")
 SIDES = ("right", "left")
 

@@ -26,6 +26,8 @@ from shapely.geometry.polygon import orient
 
 from jawgen.cad.profiles import JawInputs, JawProfile
 
+from ..constants import tol
+
 #: Largest chord sagitta (mm) of a mount hole circle.
 CHORD_TOL = 1e-3
 
@@ -81,10 +83,10 @@ def _y_cylinder(centre, radius: float, y0: float, y1: float):
 
 
 #: mm, manifold3d simplification tolerance applied to a jaw solid built with booleans (`_boolean_solid`)
-SIMPLIFY_TOL = 1e-4
+SIMPLIFY_TOL = tol.solid_simplify
 #: mm, consecutive profile vertices closer than this (or than 4 float32 steps of the largest coordinate) are merged
 #: before the direct mesh is built: a binary STL stores float32, which would merge them and break watertightness
-MERGE_TOL = 1e-5
+MERGE_TOL = tol.profile_vertex_merge
 #: Vertices of the polygon around each hole that splits the cap triangulation (`_stepped_mesh`).
 _SPLIT_SEGMENTS = 16
 

@@ -46,6 +46,7 @@ import shapely
 from shapely.geometry import MultiLineString, Polygon, box
 from shapely.geometry.polygon import orient
 
+from ..constants import tol
 from ..grasp.sweep import MotionSegment, Translation, sweep_angles, swept_region
 from ..mechanics.radius import pivot_index
 from .solids import cut_key_groove
@@ -65,7 +66,7 @@ GAP_SEARCH = 0.05
 #: Largest number of convex pieces; beyond it the cheapest neighbours (least hull volume added) are merged.
 MAX_PIECES = 16
 #: Slab sections (and neighbouring prisms) this close (Hausdorff, mm) are one prism with the hull of both.
-MERGE_TOL = 1e-3
+MERGE_TOL = tol.slab_section_merge
 #: A non-prism piece is covered by prisms (a staircase along Y) whose sections step by at most this (mm)...
 COVER_TOL = 0.1
 #: ...using at most this many prisms for the whole part (the budget is shared in proportion to the taper).

@@ -18,6 +18,7 @@ from functools import cached_property
 
 import numpy as np
 
+from .._version import __version__
 from ..mechanics import pushing, toppling
 from ..mechanics.analysis import Analysis, analyze
 from ..mechanics.heights import disc_contact, pose
@@ -113,8 +114,6 @@ class Design:
         # outline points the convex hull left out (inside it, or collinear): the design is for the hull
         out["dropped_points"] = int(getattr(g, "dropped_points", 0))
         out["part_input"] = part_input(p)
-        from .. import __version__  # here, not at import: the package imports this module
-
         # the jaws are rebuilt from this file by `jawgen check`: their geometry may change between versions
         out["jawgen_version"] = __version__
         return out
