@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import csv
 import hashlib
+import importlib
 import io
 import json
 import os
@@ -28,6 +29,9 @@ import time
 import uuid
 from dataclasses import asdict, dataclass
 from pathlib import Path
+
+from . import pipeline
+from .part import PartError, load_part
 
 __all__ = ["BatchRow", "BatchResult", "BatchError", "DaskNotInstalledError", "SUMMARY_COLUMNS", "part_files",
            "run_one", "run_one_returning", "land_folder", "folder_problem", "run_batch", "summary_csv_text",
@@ -158,8 +162,6 @@ def _load_all(paths: list[Path], strict: bool = False) -> tuple[list, list[Batch
     """Load every part file here: (tasks [(path, part, load_s)], bad-input rows).  A later file (in sorted order)
     whose part name another file already uses is bad input: both would write the same output folder; with
     `strict`, so is a part file with warnings (unknown keys)."""
-    from .part import load_part
-
     tasks, bad, owner = [], [], {}
     for path in paths:
         t0 = time.perf_counter()
@@ -193,15 +195,9 @@ def _load_all(paths: list[Path], strict: bool = False) -> tuple[list, list[Batch
 # ---- one part (runs in a worker) -------------------------------------------------------------------------------
 
 def _init_worker() -> None:
-    """Worker start-up: a non-interactive plotting backend and the pipeline's modules imported once, up front."""
-    import importlib
-
+    """Worker start-up: a non-interactive plotting backend (the pipeline's modules are imported once, up front,
+    with this module)."""
     os.environ.setdefault("MPLBACKEND", "Agg")
-    for name in ("jawgen.pipeline", "jawgen.grasp.search", "jawgen.cad.build", "jawgen.checks", "jawgen.report"):
-        try:
-            importlib.import_module(name)
-        except ImportError:
-            pass
 
 
 def _tip(tips: dict | None, key: str):
@@ -219,14 +215,11 @@ def run_one(path, part, out_root, run_kwargs: dict | None = None, load_s: float 
     """Run the pipeline for one loaded part into `out_root/<part.name>/` and describe the outcome as a row.
 
     Never raises for a part's failure: bad input, no design, failed checks and internal errors all become rows."""
-    from .part import PartError
-    from .pipeline import run
-
     path, t0 = Path(path), time.perf_counter()
     out = Path(out_root) / part.name
     base = {"file": path.name, "part": part.name, "units": part.units, "warnings": _warnings_text(part)}
     try:
-        res = run(part, out, **(run_kwargs or {}))
+        res = pipeline.run(part, out, **(run_kwargs or {}))   # looked up here: tests replace it
         doc = json.loads((out / "design.json").read_text(encoding="utf-8"))
     except PartError as exc:
         return BatchRow(**base, time_s=load_s + time.perf_counter() - t0, exit_code=EXIT_BAD_INPUT,
@@ -270,9 +263,7 @@ def run_one_returning(fn, path, part, out_root, run_kwargs: dict | None = None, 
 def land_folder(files: dict, dest) -> None:
     """Write a part folder received as {relative path: bytes} into `dest` atomically, as the pipeline writes its
     own (a temporary folder beside it, then moved into place): a reader never sees half a folder."""
-    from .pipeline import atomic_output
-
-    with atomic_output(dest) as tmp:
+    with pipeline.atomic_output(dest) as tmp:
         for rel, data in files.items():
             parts = Path(rel).parts
             if Path(rel).is_absolute() or not parts or ".." in parts:
@@ -496,8 +487,6 @@ def run_batch(paths, out_root, jobs: int = 1, dask=None, *, summary: bool = True
     if out_root.exists() and not out_root.is_dir():
         raise BatchError(f"output {out_root} exists and is not a folder; choose another -o")
     if dask is not None and isinstance(dask, str):  # a missing extra fails before any work is done
-        import importlib
-
         try:
             importlib.import_module("dask.distributed")
         except ImportError as exc:

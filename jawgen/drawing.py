@@ -17,7 +17,8 @@ import json
 import os
 from pathlib import Path
 
-from . import report
+from . import plots, report
+from ._version import __version__
 from .reproducible import source_date
 
 __all__ = ["A4_LANDSCAPE_IN", "design_id", "drawing_pdf", "write_drawings"]
@@ -43,8 +44,6 @@ def _date() -> str:
 
 def _pdf_metadata(title: str) -> dict:
     """PDF Info: title, creator; CreationDate and ModDate only from SOURCE_DATE_EPOCH (None leaves them out)."""
-    from . import __version__
-
     stamp = source_date() if os.environ.get("SOURCE_DATE_EPOCH", "").strip() else None
     return {"Title": title, "Creator": f"jawgen {__version__}", "Producer": f"jawgen {__version__}",
             "CreationDate": stamp, "ModDate": stamp}
@@ -56,8 +55,6 @@ def _text(value) -> str:
 
 def title_block(design, doc: dict, view: dict, style: str) -> list:
     """[(field, value)] of a jaw's title block (see the module docstring)."""
-    from . import __version__
-
     tolerance = doc.get("tolerance")
     if isinstance(tolerance, (int, float)) and not isinstance(tolerance, bool):
         tolerance = f"± {tolerance:g} {design.part.units}"
@@ -83,8 +80,6 @@ def drawing_pdf(design, doc: dict, profile, style: str) -> bytes:
     """The PDF (bytes) of one jaw's shop drawing: design a jawgen Design, doc its design.json dict (with
     design_id), profile the JawProfile as the report gets it (canonical frame, mm), style "tips"/"swept"."""
     import matplotlib
-
-    from . import plots
 
     part = design.part
     view = report.jaw_view(design, profile, style)

@@ -29,16 +29,19 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
-from scipy.spatial import ConvexHull, QhullError
 
 from . import step_mesh
 from .constants import tol
 from .errors import UNITS_MM, MeshError, PartError
+
+if TYPE_CHECKING:  # trimesh and scipy.spatial cost seconds to import: the functions that use them do
+    import trimesh
 
 __all__ = [
     "MassProperties",
@@ -200,9 +203,9 @@ def load_mesh_repaired(path: str | os.PathLike, scale: float = 1.0, use_hull: bo
         exists = False
     if not exists:
         raise MeshError("mesh", f"file not found: {str(path)!r}; fix the `mesh` path (relative to the part file)")
-    try:
-        import warnings
+    import trimesh
 
+    try:
         with warnings.catch_warnings(), np.errstate(all="ignore"):   # garbage files: the error below says it
             warnings.simplefilter("ignore")
             # a STEP file is tessellated by OCP (jawgen.step_mesh, the [cad] extra), anything else by trimesh
@@ -303,6 +306,8 @@ def repair_mesh(mesh: trimesh.Trimesh, max_change: float = 0.05, name: str = "th
     volume or the triangle count by more than `max_change` (a fraction): a repair that large is guessing the
     part. Returns (the repaired mesh, mm; the Repair). Needs pymeshfix: pip install -e '.[mesh]'.
     """
+    import trimesh
+
     try:
         import pymeshfix
     except ImportError:
@@ -338,6 +343,9 @@ def repair_mesh(mesh: trimesh.Trimesh, max_change: float = 0.05, name: str = "th
 
 def _hull_mesh(vertices: np.ndarray) -> trimesh.Trimesh:
     """Convex hull of points as a watertight, outward-wound trimesh (raises ValueError when it is flat)."""
+    import trimesh
+    from scipy.spatial import ConvexHull, QhullError
+
     try:
         hull = ConvexHull(vertices)
     except (QhullError, ValueError) as exc:
@@ -402,6 +410,8 @@ def _merged_facets(vertices: np.ndarray, flatness_deg: float = 0.0) -> _Facets:
     """Convex hull of `vertices` with coplanar triangles merged into polygon facets; with flatness_deg > 0 also
     the hull triangles whose normals lie within flatness_deg of the seed triangle's (a face of a CAD export whose
     tessellation is flat to its chordal error, not to 1e-6 of the part's size)."""
+    from scipy.spatial import ConvexHull, QhullError
+
     vertices = np.asarray(vertices, dtype=np.float64)
     cos_flat = math.cos(math.radians(flatness_deg)) if flatness_deg > 0 else 2.0   # 2: never by angle alone
     tol = hull_tolerance(vertices)
@@ -515,6 +525,8 @@ def _convex_hull_2d(points: np.ndarray, tol: float, keep: int | None = None) -> 
     line through their two neighbours are dropped, so collinear points along an edge and float noise never
     become corners.
     """
+    from scipy.spatial import ConvexHull, QhullError
+
     points = np.asarray(points, dtype=np.float64)
     try:
         hull = list(ConvexHull(points).vertices)  # counter-clockwise in 2D
@@ -888,6 +900,8 @@ def _pose_index(value, count: int, name: str) -> int:
 
 
 def _check_mesh(mesh) -> trimesh.Trimesh:
+    import trimesh
+
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
         raise MeshError("mesh", "expected a non-empty trimesh.Trimesh; load it with jawgen.mesh.load_mesh")
     return mesh
@@ -981,8 +995,6 @@ def mesh_input(data: dict, base, *, confine: bool = True) -> MeshInput:
     line passes False, since a user's paths are theirs. No density and no com means uniform density (the mass
     is then unknown). Raises PartError naming the field.
     """
-    import warnings
-
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         # a malformed mesh makes numpy warn on the way to the error we raise: the error is the message
         warnings.simplefilter("ignore")

@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import mesh
 from .constants import tol as TOL
 from .errors import UNITS_MM, PartError
 
@@ -842,11 +843,7 @@ def part_from_dict(data: dict, *, name: str = "part", base: Path | None = None, 
 
 def _mesh_fields(data: dict, base: Path | None, confine: bool = True) -> dict:
     """Reduce a mesh part to its planar problem (outline, com, thickness in the part's units)."""
-    try:
-        from . import mesh as meshmod
-    except ImportError as exc:  # pragma: no cover - the module ships with jawgen
-        raise PartError("mesh", f"mesh support is unavailable: {exc}")
-    return meshmod.part_fields(data, base, confine=confine)
+    return mesh.part_fields(data, base, confine=confine)
 
 
 def load_part(path, *, confine_mesh: bool = False) -> Part:

@@ -6,6 +6,7 @@ Files are deterministic for identical input (sorted keys, fixed float rounding, 
 """
 from __future__ import annotations
 
+import ctypes
 import dataclasses
 import hashlib
 import json
@@ -17,8 +18,14 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .drawing import design_id
+from .cad.build import build_and_check
+from .drawing import design_id, write_drawings
+from .grasp.search import design as search
+from .mechanics.robust import robustness_report
 from .part import Part, PartError
+from .report import write_report
+from .sim import MujocoNotInstalledError
+from .verify import verify_design
 
 __all__ = ["RunResult", "run", "write_json", "atomic_output", "file_hashes"]
 
@@ -36,8 +43,6 @@ def file_hashes(folder, names) -> dict:
 def _exchange(a: Path, b: Path) -> bool:
     """Atomically swap two paths (Linux renameat2 RENAME_EXCHANGE); False where the system cannot."""
     try:
-        import ctypes
-
         libc = ctypes.CDLL(None, use_errno=True)
         fn = libc.renameat2
     except (OSError, AttributeError):
@@ -125,8 +130,6 @@ def prefer_robust(part: Part, design, tries: int = 3):
 
     Candidates are screened with `first_failure=True` (a failing design is dropped at its first failure); for a
     robust design that screen is the full report."""
-    from .mechanics.robust import robustness_report
-
     memo = {}            # candidates often share dA, dA' (only B, B' differ): their verdict is computed once
     for cand in ((design.best,) + tuple(design.alternatives))[:tries]:
         trial = _with_best(design, cand)
@@ -152,6 +155,7 @@ class RunResult:
     out_dir: Path | None = None
     messages: list = field(default_factory=list)
     notes: list = field(default_factory=list)      # said once, no failure (e.g. STEP skipped without OCP)
+    jaws: dict | None = None                       # {(side, style): JawProfile} of the jaws built, if any
 
 
 def _labelled(progress, prefix: str):
@@ -174,13 +178,11 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
         alternative: int | None = None, progress=None) -> RunResult:
     """Design `part` and write everything into `out_dir` (design.json, jaws, checks.json, report).
 
-    d_A, d_A_prime (part units): pin the toppling / constraining tip heights (`grasp.search.design`).  alternative:
-    take the K-th of the ranked designs (0 the best) as it is, instead of the best whose jaws pass (and, with
-    robust, the first robust one); a K beyond the list is bad input (PartError "alternative").
-    progress: optional `progress(done, total, label)` callback for the slow 3D-sweep jaws (sweep="3d"), called by
-    `build_and_check` for each design tried."""
-    from .grasp.search import design as search
-
+    d_A, d_A_prime (part units): pin the toppling / constraining tip heights (`grasp.search.design`).
+    alternative: take the K-th of the ranked designs (0 the best) as it is, instead of the best whose jaws pass
+    (and, with robust, the first robust one); a K beyond the list is bad input (PartError "alternative").
+    progress: optional `progress(done, total, label)` callback for the slow 3D-sweep jaws (sweep="3d"), called
+    by `build_and_check` for each design tried."""
     t0 = time.perf_counter()
     timings = {}
     d = search(part, d_A=d_A, d_A_prime=d_A_prime)
@@ -188,11 +190,7 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
     timings["design"] = time.perf_counter() - t0
     robustness = None
     if alternative is not None and d.feasible:
-        ranked = (d.best,) + tuple(d.alternatives)
-        if not 0 <= alternative < len(ranked):
-            raise PartError("alternative", f"{alternative} is not one of the {len(ranked)} ranked designs; choose "
-                                           f"0 (the best) to {len(ranked) - 1}")
-        d = _with_best(d, ranked[alternative])
+        d = _with_best(d, _chosen_alternative(ranked, alternative))
         max_tries, robust_tries = 1, 1                  # the user's choice is built and reported as it is
     if robust and d.feasible:
         t = time.perf_counter()
@@ -202,58 +200,17 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
     with atomic_output(out_dir) as tmp:
         doc = d.to_dict()
         if d.feasible and jaws != "none":
-            from .cad.build import build_and_check
             t = time.perf_counter()
             styles = ("tips", "swept") if jaws == "both" else (jaws,)
-            # the best design whose jaws pass every check: the ranked alternatives are tried in order
-            tried = []
-            for k, cand in enumerate((d.best,) + tuple(d.alternatives)[:max_tries - 1]):
-                trial = _with_best(d, cand)
-                _clear(tmp)
-                # fail fast: a jaw gap or profile failure rejects a candidate before its solids are made
-                built = build_and_check(trial, tmp, styles=styles, sweep=sweep, fail_fast=True,
-                                        progress=_labelled(progress, f"design {k + 1}"))
-                tried.append(built)
-                if built.checks.ok:
-                    break
-            if built.checks.ok:
-                d = result.design = trial
-            else:  # none passes: report every check of the best-scored design
-                _clear(tmp)
-                built = build_and_check(d, tmp, styles=styles, sweep=sweep,
-                                        progress=_labelled(progress, "best design, every check"))
-            doc = d.to_dict()
-            if len(tried) > 1:
-                doc["design_choice"] = (f"alternative {len(tried) - 1} of the ranked list: the better-scored "
-                                        f"designs failed their jaw checks" if built.checks.ok else
-                                        f"all {len(tried)} designs tried failed their jaw checks")
+            d, doc = _build_jaws(d, tmp, result, styles, sweep, max_tries, progress)
             timings["jaws"] = time.perf_counter() - t
-            result.checks = built.checks
-            result.jaws = built.profiles
-            result.files += built.files
-            result.notes += built.notes
-            doc["checks_ok"] = bool(built.checks.ok)
-            if built.mesh_planar is not None:
-                # the swept jaws were cut from the mesh's 3D sweep: `jawgen check` rebuilds them from this mesh
-                doc["sweep"] = "3d"
-                doc["part_mesh"] = part_mesh_record(*built.mesh_planar)
-            doc["files"] = sorted(built.files)
-            if not built.checks.ok:
-                doc["reasons"] = doc.get("reasons", []) + [f"check failed: {m}" for m in built.failures]
-                result.messages += built.failures
         if robustness is not None:
-            if robustness.get("_for") is not d.best:           # the jaw checks chose another design
-                from .mechanics.robust import robustness_report
-                robustness = robustness_report(part, d)
-            robustness.pop("_for", None)
-            doc["robust"] = bool(robustness["robust"])
-            doc["robustness"] = robustness
+            _record_robustness(doc, part, d, robustness)
         if d.feasible:
             _record_ranks(doc, d, ranked)
             doc["design_id"] = design_id(doc)
         drawings = []
-        if d.feasible and result.checks is not None and result.checks.ok and getattr(result, "jaws", None):
-            from .drawing import write_drawings
+        if d.feasible and result.checks is not None and result.checks.ok and result.jaws:
             t = time.perf_counter()
             drawings = write_drawings(d, tmp, result.jaws, doc)   # the shop's PDFs, listed with the jaw files
             result.files += drawings
@@ -261,25 +218,12 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
             timings["drawings"] = time.perf_counter() - t
         missing_sim = None
         if verify and d.feasible:
-            from .sim import MujocoNotInstalledError
-            from .verify import verify_design
             t = time.perf_counter()
-            try:
-                ver = verify_design(d, simulate_with=simulate_with, jaw_dir=tmp)
-            except MujocoNotInstalledError as exc:  # the design is written all the same; the CLI exits 2
-                missing_sim = str(exc)
-                result.messages.append(f"not verified: {exc}")
-            else:
-                write_json(tmp / "verify.json", ver)
-                result.files.append("verify.json")
-                if not ver.get("success"):
-                    result.messages.append("physics verification failed: " + "; ".join(ver.get("reasons", [])))
+            missing_sim = _verify_into(d, tmp, result, simulate_with)
             timings["verify"] = time.perf_counter() - t
         if report:
-            from .report import write_report
             t = time.perf_counter()
-            result.files += write_report(d, tmp, checks=result.checks, jaws=getattr(result, "jaws", None),
-                                         drawings=drawings)
+            result.files += write_report(d, tmp, checks=result.checks, jaws=result.jaws, drawings=drawings)
             timings["report"] = time.perf_counter() - t
         # design.json is written last: it records every other file with its SHA-256 (`jawgen check` compares them)
         doc["sha256"] = file_hashes(tmp, [f for f in result.files if f != "design.json"])
@@ -289,3 +233,79 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
     result.exit_code = 2 if missing_sim else 0 if ok else 1
     timings["total"] = time.perf_counter() - t0
     return result
+
+
+def _chosen_alternative(ranked: tuple, alternative: int):
+    """The `alternative`-th of the ranked TipDesigns (0 the best), or a PartError naming the choices."""
+    if not 0 <= alternative < len(ranked):
+        raise PartError("alternative", f"{alternative} is not one of the {len(ranked)} ranked designs; choose "
+                                       f"0 (the best) to {len(ranked) - 1}")
+    return ranked[alternative]
+
+
+def _build_jaws(d, tmp: Path, result: RunResult, styles: tuple, sweep: str, max_tries: int, progress):
+    """Build and check the jaws of the best design whose jaws pass every check, trying the ranked alternatives
+    in order (at most max_tries), into `tmp`; when none passes, every check of the best-scored design is
+    reported.  Records the checks, jaws, files and failures in `result`.  Returns (the design chosen, its
+    design.json dict with the jaw entries)."""
+    tried = []
+    for k, cand in enumerate((d.best,) + tuple(d.alternatives)[:max_tries - 1]):
+        trial = _with_best(d, cand)
+        _clear(tmp)
+        # fail fast: a jaw gap or profile failure rejects a candidate before its solids are made
+        built = build_and_check(trial, tmp, styles=styles, sweep=sweep, fail_fast=True,
+                                progress=_labelled(progress, f"design {k + 1}"))
+        tried.append(built)
+        if built.checks.ok:
+            break
+    if built.checks.ok:
+        d = result.design = trial
+    else:  # none passes: report every check of the best-scored design
+        _clear(tmp)
+        built = build_and_check(d, tmp, styles=styles, sweep=sweep,
+                                progress=_labelled(progress, "best design, every check"))
+    doc = d.to_dict()
+    if len(tried) > 1:
+        doc["design_choice"] = (f"alternative {len(tried) - 1} of the ranked list: the better-scored "
+                                f"designs failed their jaw checks" if built.checks.ok else
+                                f"all {len(tried)} designs tried failed their jaw checks")
+    result.checks = built.checks
+    result.jaws = built.profiles
+    result.files += built.files
+    result.notes += built.notes
+    doc["checks_ok"] = bool(built.checks.ok)
+    if built.mesh_planar is not None:
+        # the swept jaws were cut from the mesh's 3D sweep: `jawgen check` rebuilds them from this mesh
+        doc["sweep"] = "3d"
+        doc["part_mesh"] = part_mesh_record(*built.mesh_planar)
+    doc["files"] = sorted(built.files)
+    if not built.checks.ok:
+        doc["reasons"] = doc.get("reasons", []) + [f"check failed: {m}" for m in built.failures]
+        result.messages += built.failures
+    return d, doc
+
+
+def _record_robustness(doc: dict, part: Part, d, robustness: dict) -> None:
+    """design.json's `robust` and `robustness` for the design `d` finally chosen (recomputed when the jaw
+    checks chose another design than the one the report describes)."""
+    if robustness.get("_for") is not d.best:           # the jaw checks chose another design
+        robustness = robustness_report(part, d)
+    robustness.pop("_for", None)
+    doc["robust"] = bool(robustness["robust"])
+    doc["robustness"] = robustness
+
+
+def _verify_into(d, tmp: Path, result: RunResult, simulate_with: str) -> str | None:
+    """Simulate the design (jawgen.verify) and write verify.json into `tmp`, noting a failed verification in
+    `result`.  Returns the message when MuJoCo is missing (the design is written all the same; the CLI exits 2),
+    else None."""
+    try:
+        ver = verify_design(d, simulate_with=simulate_with, jaw_dir=tmp)
+    except MujocoNotInstalledError as exc:
+        result.messages.append(f"not verified: {exc}")
+        return str(exc)
+    write_json(tmp / "verify.json", ver)
+    result.files.append("verify.json")
+    if not ver.get("success"):
+        result.messages.append("physics verification failed: " + "; ".join(ver.get("reasons", [])))
+    return None

@@ -411,129 +411,204 @@ def _dim(ax, p0, p1, at: float, text: str, horizontal: bool, ext: tuple = (None,
 
 def jaw_drawing_figure(profile, *, scale: float, units: str, xsign: float = 1.0, open_dir: float | None = None,
                        title: str = "", width_in: float = 7.2, dpi: int = 100, tolerance: float | None = None):
-    """A dimensioned drawing of one jaw profile (a `jawgen.cad.profiles.JawProfile`, jaw frame, mm), in part units
-    (mm / `scale`), x multiplied by `xsign` (−1 draws a mirrored part as the user sees it).  open_dir: +1 or −1,
-    the drawing's x direction from the jaw's body towards the part (the tips' side); default from profile.side.
+    """A dimensioned drawing of one jaw profile (a `jawgen.cad.profiles.JawProfile`, jaw frame, mm), in part
+    units (mm / `scale`), x multiplied by `xsign` (−1 draws a mirrored part as the user sees it).  open_dir: +1
+    or −1, the drawing's x direction from the jaw's body towards the part (the tips' side); default from
+    profile.side.
 
     Datum: x = 0 where the jaw's first tip touches the part at θ = 0, z = 0 the table.  Dimensioned: every tip
     centre's height above the table, the x offset from the first tip centre to the second, the overall width and
-    height, the bottom face's height (table gap), the mount holes' height, their distances from the back face, and
-    the back face's distance from the datum; a note gives the tip radii, the tool radius (smallest inside corner),
-    the clearance, the finger width along Y and the holes.  tolerance (mm, optional): printed as ± after every tip
-    dimension (the tip heights and the offset; `grasp.tolerance`)."""
-    from matplotlib.patches import Circle, PathPatch
+    height, the bottom face's height (table gap), the mount holes' height, their distances from the back face,
+    and the back face's distance from the datum; a note gives the tip radii, the tool radius (smallest inside
+    corner), the clearance, the finger width along Y and the holes.  tolerance (mm, optional): printed as ±
+    after every tip dimension (the tip heights and the offset; `grasp.tolerance`)."""
+    view = _jaw_view(profile, scale, units, xsign, open_dir, tolerance)
+    fig, ax, fig_h = _drawing_axes(view, profile, width_in, dpi)
+    _draw_outline_and_datum(ax, view)
+    _draw_tips_and_holes(ax, view, scale)
+    _dimension_jaw(ax, view, profile)
+    ax.set_xlim(*view.xlim)
+    ax.set_ylim(*view.ylim)
+    ax.set_aspect("equal")
+    ax.axis("off")
+    fig.suptitle(title, fontsize=10, y=1 - 0.1 / fig_h, va="top")
+    notes = _drawing_notes(ax, view, profile, units, scale)
+    fig.text(0.02, 0.08 / fig_h, "\n".join(notes), fontsize=7, va="bottom", ha="left")
+    place_labels(fig)
+    return fig
 
-    plt = _plt()
+
+@dataclass(frozen=True)
+class _JawView:
+    """A jaw profile as its drawing shows it (part units, x times xsign): the rings, their extents, the side
+    towards the part `towards_part` (+1/−1) with the x of the open and back faces, the dimension spacing `gap`,
+    the holes (nearest the back face first) and teeth (lowest first), the axes' limits, and the number format
+    (`decimals` for the units; `plus_minus` the tip dimensions' tolerance text)."""
+
+    to_drawing: np.ndarray                # (2,) multiplies jaw-frame mm into drawing coordinates
+    rings: list
+    xmin: float
+    zmin: float
+    xmax: float
+    zmax: float
+    towards_part: float
+    x_open: float
+    x_back: float
+    gap: float
+    holes: list
+    teeth: list
+    xlim: tuple
+    ylim: tuple
+    decimals: int
+    plus_minus: str
+
+    def tr(self, points) -> np.ndarray:
+        """Jaw-frame points (..., 2) mm in drawing coordinates."""
+        return np.asarray(points, float) * self.to_drawing
+
+    def fmt(self, value: float) -> str:
+        """A length in the drawing's units, to its decimals (a value that rounds to zero prints as 0)."""
+        dec = self.decimals
+        return f"{value:.{dec}f}" if abs(value) >= 0.5 * 10 ** -dec else f"{0.0:.{dec}f}"
+
+
+def _jaw_view(profile, scale, units, xsign, open_dir, tolerance) -> _JawView:
+    """The _JawView of a profile (arguments as jaw_drawing_figure's)."""
     dec = _decimals(units)
-    f = lambda v: f"{v:.{dec}f}" if abs(v) >= 0.5 * 10 ** -dec else f"{0.0:.{dec}f}"
-    pm = "" if tolerance is None else f" ±{tolerance / scale:.{dec + 1}g}"      # the tip dimensions' tolerance
-    S = np.array([xsign, 1.0]) / scale
-
-    def tr(a):
-        return np.asarray(a, float) * S
-
-    poly = profile.polygon
-    polys = list(getattr(poly, "geoms", [poly]))
+    to_drawing = np.array([xsign, 1.0]) / scale
     rings = []
-    for p in polys:
-        rings += [tr(np.asarray(p.exterior.coords)[:-1])] + [tr(np.asarray(r.coords)[:-1]) for r in p.interiors]
-    P = np.concatenate(rings)
-    xmin, zmin = P.min(axis=0)
-    xmax, zmax = P.max(axis=0)
-    W, H = xmax - xmin, zmax - zmin
+    for p in list(getattr(profile.polygon, "geoms", [profile.polygon])):
+        rings += [np.asarray(p.exterior.coords)[:-1] * to_drawing]
+        rings += [np.asarray(r.coords)[:-1] * to_drawing for r in p.interiors]
+    points = np.concatenate(rings)
+    xmin, zmin = points.min(axis=0)
+    xmax, zmax = points.max(axis=0)
     if open_dir is None:
         open_dir = (-1.0 if profile.side == "right" else 1.0) * xsign
-    so = 1.0 if open_dir > 0 else -1.0                  # towards the part (the tips' side)
-    x_open, x_back = (xmax, xmin) if so > 0 else (xmin, xmax)
-    gap = 0.07 * max(W, H)
-    holes = sorted(profile.holes, key=lambda h: abs(tr(h.centre)[0] - x_back))
+    towards = 1.0 if open_dir > 0 else -1.0                  # towards the part (the tips' side)
+    x_open, x_back = (xmax, xmin) if towards > 0 else (xmin, xmax)
+    gap = 0.07 * max(xmax - xmin, zmax - zmin)
+    holes = sorted(profile.holes, key=lambda h: abs((np.asarray(h.centre, float) * to_drawing)[0] - x_back))
     teeth = sorted(profile.teeth, key=lambda t: t.centre[1])
     n_below = len(holes) + 1
-    xlim = (min(xmin, 0.0) - (1.6 + 1.1 * len(teeth)) * gap if so < 0 else min(xmin, 0.0) - 4.2 * gap,
-            max(xmax, 0.0) + (1.6 + 1.1 * len(teeth)) * gap if so > 0 else max(xmax, 0.0) + 4.2 * gap)
+    xlim = (min(xmin, 0.0) - (1.6 + 1.1 * len(teeth)) * gap if towards < 0 else min(xmin, 0.0) - 4.2 * gap,
+            max(xmax, 0.0) + (1.6 + 1.1 * len(teeth)) * gap if towards > 0 else max(xmax, 0.0) + 4.2 * gap)
     ylim = (min(zmin, 0.0) - (1.0 + 1.1 * n_below) * gap, zmax + 3.2 * gap)
+    plus_minus = "" if tolerance is None else f" ±{tolerance / scale:.{dec + 1}g}"
+    return _JawView(to_drawing=to_drawing, rings=rings, xmin=xmin, zmin=zmin, xmax=xmax, zmax=zmax,
+                    towards_part=towards, x_open=x_open, x_back=x_back, gap=gap, holes=holes, teeth=teeth,
+                    xlim=xlim, ylim=ylim, decimals=dec, plus_minus=plus_minus)
+
+
+def _drawing_axes(view: _JawView, profile, width_in: float, dpi: int):
+    """(figure, axes, figure height in inches): the view's axes at equal aspect, at most 8.5 in tall, with room
+    below for the notes (a line per interface hole) and above for the title."""
+    plt = _plt()
     named = sum(1 for h in profile.holes if h.name)           # interface holes: a note line each, plus two
     notes_h, title_h = 0.72 + (0.12 * (named + 1) if named else 0.0), 0.35
     ax_w = width_in
-    ax_h = ax_w * (ylim[1] - ylim[0]) / (xlim[1] - xlim[0])
+    ax_h = ax_w * (view.ylim[1] - view.ylim[0]) / (view.xlim[1] - view.xlim[0])
     if ax_h > 8.5:                                      # a tall jaw: keep the page height reasonable
         ax_w *= 8.5 / ax_h
         ax_h = 8.5
     fig_h = ax_h + notes_h + title_h
     fig = plt.figure(figsize=(width_in, fig_h), dpi=dpi)
     ax = fig.add_axes(((1 - ax_w / width_in) / 2, notes_h / fig_h, ax_w / width_in, ax_h / fig_h))
-    ax.add_artist(PathPatch(_ring_path(rings), facecolor="#e6e6e6", edgecolor="k", lw=1.0, zorder=2))
+    return fig, ax, fig_h
+
+
+def _draw_outline_and_datum(ax, view: _JawView) -> None:
+    """The jaw's section (grey), the table line and the datum's cross at (0, 0)."""
+    from matplotlib.patches import Circle, PathPatch
+
+    gap, towards = view.gap, view.towards_part
+    ax.add_artist(PathPatch(_ring_path(view.rings), facecolor="#e6e6e6", edgecolor="k", lw=1.0, zorder=2))
     ax.axhline(0.0, color="0.4", lw=0.8, ls=(0, (6, 3)), zorder=1)
-    ax.annotate("table z = 0", (xlim[0] if so < 0 else xlim[1], 0.0), xytext=(4 if so < 0 else -4, 3),
-                textcoords="offset points", fontsize=7, color="0.35", ha="left" if so < 0 else "right")
-    # datum
+    ax.annotate("table z = 0", (view.xlim[0] if towards < 0 else view.xlim[1], 0.0),
+                xytext=(4 if towards < 0 else -4, 3), textcoords="offset points", fontsize=7, color="0.35",
+                ha="left" if towards < 0 else "right")
     ax.plot([0, 0], [-0.5 * gap, 0.5 * gap], color="tab:blue", lw=0.8, zorder=5)
     ax.plot([-0.5 * gap, 0.5 * gap], [0, 0], color="tab:blue", lw=0.8, zorder=5)
     ax.add_patch(Circle((0, 0), 0.22 * gap, fill=False, ec="tab:blue", lw=0.8, zorder=5))
     ax.annotate("datum", (0, 0), xytext=(0, -0.5 * gap), textcoords="data", fontsize=7, color="tab:blue",
                 ha="center", va="top")
-    for t in teeth:
-        c, r = tr(t.centre), t.radius / scale
+
+
+def _draw_tips_and_holes(ax, view: _JawView, scale: float) -> None:
+    """Each tip's disc with its centre and label (name, radius), each mount hole with its counterbore."""
+    from matplotlib.patches import Circle
+
+    towards = view.towards_part
+    for t in view.teeth:
+        c, r = view.tr(t.centre), t.radius / scale
         col = TIP_COLOURS.get(t.name, "k")
         ax.add_patch(Circle(c, max(r, 1e-9), fill=False, ec=col, lw=1.1, zorder=3))
         ax.plot(*c, "+", color=col, ms=6, zorder=4)
-        ax.annotate(f"{TIP_LABELS.get(t.name, t.name)} R{f(r)}", c, xytext=(8 * so, 6), textcoords="offset points",
-                    fontsize=7.5, color=col, fontweight="bold", ha="left" if so > 0 else "right", va="bottom",
+        ax.annotate(f"{TIP_LABELS.get(t.name, t.name)} R{view.fmt(r)}", c, xytext=(8 * towards, 6),
+                    textcoords="offset points", fontsize=7.5, color=col, fontweight="bold",
+                    ha="left" if towards > 0 else "right", va="bottom",
                     bbox=dict(boxstyle="square,pad=0.1", fc="white", ec="none", alpha=0.85), zorder=6)
-    for h in holes:
-        c = tr(h.centre)
+    for h in view.holes:
+        c = view.tr(h.centre)
         ax.add_patch(Circle(c, h.diameter / 2 / scale, fill=False, ec="k", lw=0.8, zorder=3))
         ax.add_patch(Circle(c, h.cbore_diameter / 2 / scale, fill=False, ec="k", lw=0.5, ls="--", zorder=3))
         ax.plot(*c, "+", color="k", ms=6, zorder=4)
-    # tip heights: vertical dims on the open side, one level per tip
-    for k, t in enumerate(teeth):
-        c = tr(t.centre)
+
+
+def _dimension_jaw(ax, view: _JawView, profile) -> None:
+    """The dimensions: tip heights on the open side, the tip offset and the overall width above, the overall
+    height, the holes' and the bottom face's heights on the back side, the holes and the back face from the
+    datum below."""
+    f, pm, gap, so = view.fmt, view.plus_minus, view.gap, view.towards_part
+    x_open, x_back, xmin, xmax, zmin, zmax = view.x_open, view.x_back, view.xmin, view.xmax, view.zmin, view.zmax
+    for k, t in enumerate(view.teeth):                 # one level per tip
+        c = view.tr(t.centre)
         at = x_open + so * (1.0 + 1.1 * k) * gap
         _dim(ax, (c[0], 0.0), (c[0], c[1]), at, f(c[1]) + pm, horizontal=False, ext=(x_open, None),
              color=TIP_COLOURS.get(t.name, "k"))
-    # above: the offset from the first tip centre to the second, and the overall width
     names = [t.name for t in profile.teeth]
     if len(names) >= 2:
-        a, b = tr(profile.teeth[0].centre), tr(profile.teeth[1].centre)
-        lab = f"x{TIP_LABELS.get(names[0], names[0])}{TIP_LABELS.get(names[1], names[1])} = {f(b[0] - a[0])}{pm}"
-        _dim(ax, (a[0], a[1]), (b[0], b[1]), zmax + 1.0 * gap, lab, horizontal=True)
-    _dim(ax, (xmin, zmax), (xmax, zmax), zmax + 2.2 * gap, f"overall {f(W)}", horizontal=True)
-    # back side: overall height, hole height, bottom face height
-    _dim(ax, (x_back, zmin), (x_back, zmax), x_back - so * 2.2 * gap, f"overall {f(H)}", horizontal=False)
-    if holes:
-        c0 = tr(holes[0].centre)
+        a, b = view.tr(profile.teeth[0].centre), view.tr(profile.teeth[1].centre)
+        offset = f"x{TIP_LABELS.get(names[0], names[0])}{TIP_LABELS.get(names[1], names[1])}"
+        _dim(ax, (a[0], a[1]), (b[0], b[1]), zmax + 1.0 * gap, f"{offset} = {f(b[0] - a[0])}{pm}",
+             horizontal=True)
+    _dim(ax, (xmin, zmax), (xmax, zmax), zmax + 2.2 * gap, f"overall {f(xmax - xmin)}", horizontal=True)
+    _dim(ax, (x_back, zmin), (x_back, zmax), x_back - so * 2.2 * gap, f"overall {f(zmax - zmin)}",
+         horizontal=False)
+    if view.holes:
+        c0 = view.tr(view.holes[0].centre)
         _dim(ax, (x_back, 0.0), (c0[0], c0[1]), x_back - so * 1.1 * gap, f(c0[1]), horizontal=False,
              ext=(x_back, None))
     if zmin > 0:
         _dim(ax, (x_back, 0.0), (x_back, zmin), x_back - so * 3.3 * gap, f(zmin), horizontal=False)
-    # below: each hole from the back face, the back face from the datum
     z_low = min(zmin, 0.0)
-    for k, h in enumerate(holes):
-        c = tr(h.centre)
+    for k, h in enumerate(view.holes):
+        c = view.tr(h.centre)
         _dim(ax, (x_back, zmin), (c[0], c[1]), z_low - (1.0 + 1.1 * k) * gap, f(abs(x_back - c[0])),
              horizontal=True)
-    _dim(ax, (0.0, 0.0), (x_back, zmin), z_low - (1.0 + 1.1 * len(holes)) * gap,
+    _dim(ax, (0.0, 0.0), (x_back, zmin), z_low - (1.0 + 1.1 * len(view.holes)) * gap,
          f"back face {f(abs(x_back))} from datum", horizontal=True)
-    ax.set_xlim(*xlim)
-    ax.set_ylim(*ylim)
-    ax.set_aspect("equal")
-    ax.axis("off")
-    fig.suptitle(title, fontsize=10, y=1 - 0.1 / fig_h, va="top")
-    notes = [f"Lengths in {units}.  Datum x = 0: the first tip's contact with the part at θ = 0;  z = 0: the table."]
+
+
+def _drawing_notes(ax, view: _JawView, profile, units: str, scale: float) -> list:
+    """The drawing's notes (lines): units and datum, tip radii, tool radius and clearance, the finger's width,
+    and the holes (an interface's are marked on the view too, `interface_notes`)."""
+    f, holes = view.fmt, view.holes
+    notes = [f"Lengths in {units}.  Datum x = 0: the first tip's contact with the part at θ = 0;  z = 0: the "
+             f"table."]
     radii = sorted({round(t.radius / scale, 9) for t in profile.teeth})
     notes.append("Tip discs R " + ", ".join(f(r) for r in radii) + f";  every inside corner ≥ R"
-                 f"{f(profile.tool_radius / scale)} (tool radius);  clearance to the part {f(profile.clearance / scale)}.")
+                 f"{f(profile.tool_radius / scale)} (tool radius);  clearance to the part "
+                 f"{f(profile.clearance / scale)}.")
     notes.append(f"Finger width along Y {f(profile.width / scale)} (mount strip {f(profile.base_width / scale)}), "
                  f"centred on the part's mid-plane.")
     if holes and any(h.name for h in holes):
-        notes += interface_notes(ax, profile, tr, f, scale)
+        notes += interface_notes(ax, profile, view.tr, f, scale)
     elif holes:
         h = holes[0]
         notes.append(f"{len(holes)} holes ⌀{f(h.diameter / scale)} through along Y, counterbore "
                      f"⌀{f(h.cbore_diameter / scale)} × {f(h.cbore_depth / scale)} deep on the −Y face (dashed).")
-    fig.text(0.02, 0.08 / fig_h, "\n".join(notes), fontsize=7, va="bottom", ha="left")
-    place_labels(fig)
-    return fig
+    return notes
 
 
 def interface_notes(ax, profile, tr, f, scale: float) -> list:

@@ -24,9 +24,15 @@ import html
 from pathlib import Path
 
 import numpy as np
+import shapely
 
+from . import plots
+from ._version import __version__
 from .constants import tol
+from .grasp.search import a_prime_centre
 from .mechanics.heights import disc_contact, pose
+from .mechanics.radius import landing_angles, rotate
+from .plots import Scene
 
 __all__ = ["REPORT_FILES", "write_report", "report_html", "chosen_candidate", "key_angles", "grasp_scene",
            "animation_scenes", "target_scenes", "profile_xsign", "jaw_gaps", "jaw_view", "jaw_table_rows",
@@ -113,10 +119,8 @@ def chosen_candidate(design):
     normal, so candidates are matched by their centre heights."""
     if design.best is None:
         return None
-    from .grasp.search import _centre
-
     cands = design.analysis.candidates
-    return min(cands, key=lambda c: abs(_centre(design.part, c) - design.best.d_A_prime))
+    return min(cands, key=lambda c: abs(a_prime_centre(design.part, c) - design.best.d_A_prime))
 
 
 def _contact_id(g, theta, height, radius, side) -> str:
@@ -191,8 +195,6 @@ def _jaw_rings(profile, xs: float, tol: float = 0.0):
     S = np.array([xs, 1.0])
     poly = profile.polygon
     if tol > 0:
-        import shapely
-
         poly = shapely.simplify(poly, tol, preserve_topology=True)
     polys = list(getattr(poly, "geoms", [poly]))
     out = []
@@ -210,8 +212,6 @@ def grasp_scene(design, theta: float, *, jaws=None, style: str | None = None, fr
     frame "right": the right jaw's frame is the world (x = 0 where A touches at θ = 0); "gripper": both jaws close
     symmetrically about a fixed centre.  approach (mm): each jaw is that much further open (the part stays put).
     jaws, style: JawProfiles {(side, style): profile} and the style to draw (None: tips only)."""
-    from .plots import Scene
-
     b = design.best
     t = b.traj
     g = t.geometry
@@ -275,9 +275,6 @@ def animation_scenes(design, jaws=None, style: str | None = None, n_approach: in
 def target_scenes(design, n_turn: int = N_TURN):
     """(scenes, durations ms) of the motion asked for, without tips (an infeasible part): the part rolls on the
     table from θ = 0 to θd about its pivot sequence, each new pivot where its vertex lands."""
-    from .mechanics.radius import landing_angles, rotate
-    from .plots import Scene
-
     g = design.part.geometry
     td = design.analysis.theta_d
     angles, pivots = landing_angles(g.vertices)
@@ -356,8 +353,6 @@ def _inputs_section(design, dd) -> str:
 
 
 def _part_png(design) -> bytes:
-    from . import plots
-
     p, g = design.part, design.part.geometry
     V = g.to_file_frame(g.vertices)
     com = g.to_file_frame(g.com)
@@ -372,10 +367,8 @@ def _part_png(design) -> bytes:
                 tips.append((name, g.to_file_frame(c.centre[0]), r / p.scale))
         title = "The part (part-file frame) with A and A′ at θ = 0"
     else:
-        from .grasp.search import _centre
-
         for cand in design.analysis.candidates:
-            c = disc_contact(p0, _centre(p, cand), r, "left")
+            c = disc_contact(p0, a_prime_centre(p, cand), r, "left")
             if c.found[0]:
                 tips.append(("A_prime", g.to_file_frame(c.centre[0]), r / p.scale))
         title = "The part (part-file frame) with every A′ candidate at θ = 0"
@@ -384,8 +377,6 @@ def _part_png(design) -> bytes:
 
 
 def _graph_section(design) -> str:
-    from . import plots
-
     a = design.analysis
     u = design.part.units
     out = []
@@ -430,8 +421,6 @@ def _jaw_styles(jaws) -> list:
 def jaw_gaps(design, jaws) -> dict:
     """{style: smallest distance (mm) between the two jaws' profiles at θd} (the jaws are closest at θd: they only
     close), 0 when they touch or overlap; styles with both sides only."""
-    import shapely
-
     t = design.best.traj
     L = float(t.left_in_right([t.theta_d])[0])
     out = {}
@@ -450,8 +439,6 @@ def jaw_gaps(design, jaws) -> dict:
 
 
 def _strip_section(design, jaws) -> str:
-    from . import plots
-
     angles = key_angles(design)
     u = design.part.units
     styles = _jaw_styles(jaws) or [None]
@@ -706,8 +693,6 @@ def jaw_view(design, profile, style: str) -> dict:
 def _drawings_section(design, jaws, drawings=(), checks=None) -> str:
     if not jaws:
         return "<p>No jaw profiles were given (jaws not built): only the tip positions above apply.</p>"
-    from . import plots
-
     sc, u = design.part.scale, design.part.units
     out = []
     order = {s: i for i, s in enumerate(STRIP_STYLES)}
@@ -796,13 +781,7 @@ def report_html(design, checks=None, jaws=None, gif: bytes | None = None, drawin
     body = "\n".join(secs)
     return (f'<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n<title>jawgen report: {_e(p.name)}'
             f"</title>\n<style>{_CSS}</style>\n</head>\n<body>\n{body}\n<footer><p class=\"caption\">jawgen "
-            f"{_e(_version())}. Lengths in {_e(u)}, angles in degrees.</p></footer>\n</body>\n</html>\n")
-
-
-def _version() -> str:
-    from . import __version__
-
-    return __version__
+            f"{_e(__version__)}. Lengths in {_e(u)}, angles in degrees.</p></footer>\n</body>\n</html>\n")
 
 
 def write_report(design, out_dir, checks=None, jaws=None, drawings=()) -> list:
@@ -811,8 +790,6 @@ def write_report(design, out_dir, checks=None, jaws=None, drawings=()) -> list:
     design: jawgen.grasp.search.Design; checks: jawgen.checks.CheckReport or None; jaws: {(side, style): JawProfile}
     or None; drawings: names of the shop drawings written beside it (`jawgen.drawing`), which the report links.
     For an infeasible design the animation shows the motion asked for (the part rolling to θd, no tips)."""
-    from . import plots
-
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     if design.feasible:

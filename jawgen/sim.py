@@ -19,7 +19,6 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Mapping
 
 import numpy as np
@@ -759,6 +758,44 @@ def simulate(setup: SimSetup, tips: str = "all") -> SimResult:
         angle_tol of θd, and the part held after the lift (slip <= slip_tol, turn <= angle_tol).
     """
     mujoco = _import_mujoco()
+    _check_run(setup, tips)
+    wall0 = time.perf_counter()
+    model = mujoco.MjModel.from_xml_string(build_mjcf(setup, tips))
+    data = mujoco.MjData(model)
+    ids = _model_ids(model, mujoco, setup)
+    _open_jaws(model, data, mujoco, setup, ids)
+    classify = _tip_classifier(model, mujoco, setup, tips)
+    trace = _close(model, data, mujoco, setup, tips, ids, classify)
+    closing = _closing_outcome(trace, classify[0], setup, tips)
+    held = slip = turn = None
+    if tips == "toppling":
+        success = closing.reached
+        reasons = [] if success else _toppling_reasons(trace, closing, setup)
+        notes = []
+    else:
+        slip, turn, low_end = _lift(model, data, mujoco, setup, ids)
+        held = (slip <= setup.slip_tol and abs(turn) <= setup.angle_tol
+                and (setup.lift_height == 0 or low_end > 0.5 * setup.lift_height))
+        reasons = _full_run_reasons(closing, setup, held, slip, turn, low_end)
+        success = not reasons
+        notes = _full_run_notes(closing)
+    notes += _closing_notes(trace)
+    return SimResult(
+        run="toppling" if tips == "toppling" else "full",
+        success=bool(success), final_angle=closing.final, max_angle=closing.max_angle,
+        target_angle=setup.target_angle, first_touch=_FrozenDict(closing.first_touch),
+        touching_at_end=_FrozenDict(closing.touching_at_end), reached_target=bool(closing.reached),
+        c_lifted=bool(closing.c_lifted), max_pivot_lift_mm=closing.max_lift, stalled=bool(closing.stalled),
+        slid_back=bool(closing.slid_back), wrong_way=bool(closing.wrong_way), held_after_lift=held,
+        lift_slip_mm=slip, lift_rotation=turn, max_tilt=float(trace.tilt.max()), sim_time_s=float(data.time),
+        wall_time_s=time.perf_counter() - wall0, steps=int(round(data.time / model.opt.timestep)),
+        reasons=tuple(reasons), notes=tuple(notes),
+        t=trace.t, angle=trace.angle, pivot_lift=trace.lift, separation=trace.sep,
+    )
+
+
+def _check_run(setup: SimSetup, tips: str) -> None:
+    """ValueError unless `tips` names a run ("all", "toppling") whose tips the setup has."""
     if tips not in ("all", "toppling"):
         raise ValueError(f"tips must be 'all' or 'toppling', got {tips!r}")
     if tips == "all" and not _use_pieces(setup, tips):
@@ -767,114 +804,144 @@ def simulate(setup: SimSetup, tips: str = "all") -> SimResult:
         if missing:
             raise ValueError(f"the full run needs tips {missing}; add them to right_tips/left_tips "
                              f"or run simulate(setup, tips='toppling')")
-    wall0 = time.perf_counter()
-    model = mujoco.MjModel.from_xml_string(build_mjcf(setup, tips))
-    data = mujoco.MjData(model)
 
-    def jid(name):
+
+def _model_ids(model, mujoco, setup: SimSetup) -> dict:
+    """The model's ids the run reads: the part body, the jaws' and the lift's joint (qpos, dof) addresses and
+    actuators, and the part's prism vertices "verts" (m, part frame)."""
+    def joint(name):
         return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
 
-    def aid(name):
+    def actuator(name):
         return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
 
-    ids = {
+    return {
         "part": mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "part"),
-        "q_right": model.jnt_qposadr[jid("right")], "q_left": model.jnt_qposadr[jid("left")],
-        "q_lift": model.jnt_qposadr[jid("lift")],
-        "v_right": model.jnt_dofadr[jid("right")], "v_left": model.jnt_dofadr[jid("left")],
-        "a_right": aid("right"), "a_left": aid("left"), "a_lift": aid("lift"),
+        "q_right": model.jnt_qposadr[joint("right")], "q_left": model.jnt_qposadr[joint("left")],
+        "q_lift": model.jnt_qposadr[joint("lift")],
+        "v_right": model.jnt_dofadr[joint("right")], "v_left": model.jnt_dofadr[joint("left")],
+        "a_right": actuator("right"), "a_left": actuator("left"), "a_lift": actuator("lift"),
         "verts": _extrude(setup.outline, 0.5 * setup.thickness) * _MM,
     }
+
+
+def _open_jaws(model, data, mujoco, setup: SimSetup, ids: dict) -> None:
+    """Start with each jaw (and its position target) at the setup's opening (mm) from its touching position."""
     data.qpos[ids["q_right"]] = setup.opening * _MM
     data.qpos[ids["q_left"]] = -setup.opening * _MM
     data.ctrl[ids["a_right"]] = setup.opening * _MM
     data.ctrl[ids["a_left"]] = -setup.opening * _MM
     mujoco.mj_forward(model, data)
-    classify = _tip_classifier(model, mujoco, setup, tips)
-    trace = _close(model, data, mujoco, setup, tips, ids, classify)
-    names = classify[0]
 
-    s = setup
-    th_d, tol = s.target_angle, s.angle_tol
-    first_idx = [np.flatnonzero(trace.touch[:, k]) for k in range(len(names))]
-    first_touch = {n: (float(trace.angle[i[0]]) if len(i) else None) for n, i in zip(names, first_idx)}
+
+@dataclass(frozen=True)
+class _Closing:
+    """What the closing phase did (angles rad, lengths mm): each tip's first-touch angle (None: never) and
+    whether it touched at the end; θ at the end and its maximum; the largest lift of the lowest vertex (over the
+    whole run, or up to reaching the target in the toppling run) and whether it passed pivot_tol; whether θd was
+    reached with C on the table, the jaws stalled short of it, the part slid back or turned the wrong way."""
+
+    first_touch: dict
+    touching_at_end: dict
+    final: float
+    max_angle: float
+    max_lift: float
+    c_lifted: bool
+    reached: bool
+    stalled: bool
+    slid_back: bool
+    wrong_way: bool
+
+
+def _closing_outcome(trace: _Trace, names, setup: SimSetup, tips: str) -> _Closing:
+    """The closing phase's _Closing from its trace (`names`: the tips of the trace's touch columns)."""
+    th_d, tol = setup.target_angle, setup.angle_tol
+    touched_at = [np.flatnonzero(trace.touch[:, k]) for k in range(len(names))]
+    first_touch = {n: (float(trace.angle[i[0]]) if len(i) else None)
+                   for n, i in zip(names, touched_at, strict=True)}
     # Over the last 10 ms: a light contact (the toppling run) flickers from step to step.
     touching_at_end = {n: bool(trace.touch[-10:, k].any()) for k, n in enumerate(names)}
     near = np.flatnonzero(trace.angle >= th_d - tol)
     reach_idx = int(near[0]) if len(near) else None
     upto = len(trace.t) if (tips == "all" or reach_idx is None) else reach_idx + 1
     max_lift = float(trace.lift[:upto].max())
-    c_lifted = max_lift > s.pivot_tol
-    lifted_before_reach = reach_idx is not None and float(trace.lift[: reach_idx + 1].max()) > s.pivot_tol
+    lifted_before_reach = reach_idx is not None and float(trace.lift[: reach_idx + 1].max()) > setup.pivot_tol
     reached = reach_idx is not None and not lifted_before_reach
     final = float(trace.angle[-1])
     max_angle = float(trace.angle.max())
-    stalled = trace.end == "stalled" and not reached
-    slid_back = not reached and max_angle > tol and final < max_angle - tol
-    wrong_way = float(trace.angle.min()) < -tol
-    reasons, notes = [], []
+    return _Closing(first_touch=first_touch, touching_at_end=touching_at_end, final=final, max_angle=max_angle,
+                    max_lift=max_lift, c_lifted=max_lift > setup.pivot_tol, reached=reached,
+                    stalled=trace.end == "stalled" and not reached,
+                    slid_back=not reached and max_angle > tol and final < max_angle - tol,
+                    wrong_way=float(trace.angle.min()) < -tol)
 
-    held = slip = turn = None
-    if tips == "toppling":
-        success = reached
-        if not success:
-            if c_lifted:
-                i = int(np.flatnonzero(trace.lift > s.pivot_tol)[0])
-                reasons.append(f"C lifted off the table: the lowest vertex rose {max_lift:.2f} mm (limit "
-                               f"{s.pivot_tol} mm), first beyond the limit at θ = {_deg(trace.angle[i])}")
-            if stalled:
-                reasons.append(f"the part jammed at θ = {_deg(final)} (target {_deg(th_d)}): both jaws stopped "
-                               f"at the {s.grip_force:g} N force limit")
-            if slid_back:
-                reasons.append(f"the part slid back from θ = {_deg(max_angle)} to {_deg(final)}")
-            if wrong_way:
-                reasons.append(f"the part toppled the wrong way (clockwise, about its right-hand vertex) to "
-                               f"θ = {_deg(trace.angle.min())}: A' pushes above A")
-            if not reasons:
-                reasons.append(f"θ reached only {_deg(max_angle)} of the target {_deg(th_d)} "
-                               f"(closing ended: {trace.end})")
-    else:
-        slip, turn, low_end = _lift(model, data, mujoco, s, ids)
-        held = slip <= s.slip_tol and abs(turn) <= tol and (s.lift_height == 0 or low_end > 0.5 * s.lift_height)
-        if abs(final - th_d) > tol:
-            reasons.append(f"final angle {_deg(final)} is {_deg(abs(final - th_d))} from the target {_deg(th_d)} "
-                           f"(tolerance {_deg(tol)})")
-        for n in ("B", "B_prime"):
-            ft = first_touch.get(n)
-            if ft is None:
-                reasons.append(f"tip {n} never touched the part")
-            elif ft < th_d - tol:
-                reasons.append(f"tip {n} first touched at θ = {_deg(ft)}, {_deg(th_d - ft)} before the target "
-                               f"{_deg(th_d)} (tolerance {_deg(tol)}): it blocks the toppling early")
-            elif ft > th_d + tol:
-                reasons.append(f"tip {n} first touched at θ = {_deg(ft)}, {_deg(ft - th_d)} after the target "
-                               f"{_deg(th_d)} (tolerance {_deg(tol)})")
-        if not held:
-            reasons.append(f"not held after the {s.lift_height:g} mm lift: the part moved {slip:.2f} mm and turned "
-                           f"{_deg(abs(turn))} relative to the jaws (limits {s.slip_tol:g} mm, {_deg(tol)}); "
-                           f"lowest vertex at {low_end:.1f} mm")
-        success = not reasons
-        off = [n for n, v in touching_at_end.items() if not v]
-        if off:
-            notes.append(f"tips not touching at the end of closing: {', '.join(off)}")
-        if c_lifted:
-            notes.append(f"the lowest vertex rose {max_lift:.2f} mm above the table while closing")
+
+def _toppling_reasons(trace: _Trace, closing: _Closing, setup: SimSetup) -> list:
+    """Why a toppling run did not reach θd, in words (at least one reason)."""
+    th_d, reasons = setup.target_angle, []
+    if closing.c_lifted:
+        i = int(np.flatnonzero(trace.lift > setup.pivot_tol)[0])
+        reasons.append(f"C lifted off the table: the lowest vertex rose {closing.max_lift:.2f} mm (limit "
+                       f"{setup.pivot_tol} mm), first beyond the limit at θ = {_deg(trace.angle[i])}")
+    if closing.stalled:
+        reasons.append(f"the part jammed at θ = {_deg(closing.final)} (target {_deg(th_d)}): both jaws stopped "
+                       f"at the {setup.grip_force:g} N force limit")
+    if closing.slid_back:
+        reasons.append(f"the part slid back from θ = {_deg(closing.max_angle)} to {_deg(closing.final)}")
+    if closing.wrong_way:
+        reasons.append(f"the part toppled the wrong way (clockwise, about its right-hand vertex) to "
+                       f"θ = {_deg(trace.angle.min())}: A' pushes above A")
+    if not reasons:
+        reasons.append(f"θ reached only {_deg(closing.max_angle)} of the target {_deg(th_d)} "
+                       f"(closing ended: {trace.end})")
+    return reasons
+
+
+def _full_run_reasons(closing: _Closing, setup: SimSetup, held: bool, slip: float, turn: float,
+                      low_end: float) -> list:
+    """Why a full run failed, in words (empty: it succeeded): the final angle, B's and B''s first touch, the
+    hold after the lift (slip mm, turn rad, the lowest vertex's final height low_end mm)."""
+    th_d, tol, final, reasons = setup.target_angle, setup.angle_tol, closing.final, []
+    if abs(final - th_d) > tol:
+        reasons.append(f"final angle {_deg(final)} is {_deg(abs(final - th_d))} from the target {_deg(th_d)} "
+                       f"(tolerance {_deg(tol)})")
+    for n in ("B", "B_prime"):
+        ft = closing.first_touch.get(n)
+        if ft is None:
+            reasons.append(f"tip {n} never touched the part")
+        elif ft < th_d - tol:
+            reasons.append(f"tip {n} first touched at θ = {_deg(ft)}, {_deg(th_d - ft)} before the target "
+                           f"{_deg(th_d)} (tolerance {_deg(tol)}): it blocks the toppling early")
+        elif ft > th_d + tol:
+            reasons.append(f"tip {n} first touched at θ = {_deg(ft)}, {_deg(ft - th_d)} after the target "
+                           f"{_deg(th_d)} (tolerance {_deg(tol)})")
+    if not held:
+        reasons.append(f"not held after the {setup.lift_height:g} mm lift: the part moved {slip:.2f} mm and "
+                       f"turned {_deg(abs(turn))} relative to the jaws (limits {setup.slip_tol:g} mm, "
+                       f"{_deg(tol)}); lowest vertex at {low_end:.1f} mm")
+    return reasons
+
+
+def _full_run_notes(closing: _Closing) -> list:
+    """What a full run's closing did that is no failure: tips off the part at the end, C lifted."""
+    notes = []
+    off = [n for n, v in closing.touching_at_end.items() if not v]
+    if off:
+        notes.append(f"tips not touching at the end of closing: {', '.join(off)}")
+    if closing.c_lifted:
+        notes.append(f"the lowest vertex rose {closing.max_lift:.2f} mm above the table while closing")
+    return notes
+
+
+def _closing_notes(trace: _Trace) -> list:
+    """Notes of either run: closing cut at the time limit, the part tilted out of the XZ plane (> 1°)."""
+    notes = []
     if trace.end == "timeout":
         notes.append(f"closing stopped at the time limit ({trace.t[-1]:.2f} s)")
     max_tilt = float(trace.tilt.max())
     if max_tilt > math.radians(1.0):
         notes.append(f"the part tilted {_deg(max_tilt)} out of the XZ plane")
-    return SimResult(
-        run="toppling" if tips == "toppling" else "full",
-        success=bool(success), final_angle=final, max_angle=max_angle, target_angle=th_d,
-        first_touch=_FrozenDict(first_touch), touching_at_end=_FrozenDict(touching_at_end),
-        reached_target=bool(reached), c_lifted=bool(c_lifted), max_pivot_lift_mm=max_lift,
-        stalled=bool(stalled), slid_back=bool(slid_back), wrong_way=bool(wrong_way), held_after_lift=held,
-        lift_slip_mm=slip, lift_rotation=turn, max_tilt=max_tilt, sim_time_s=float(data.time),
-        wall_time_s=time.perf_counter() - wall0, steps=int(round(data.time / model.opt.timestep)),
-        reasons=tuple(reasons), notes=tuple(notes),
-        t=trace.t, angle=trace.angle, pivot_lift=trace.lift, separation=trace.sep,
-    )
+    return notes
 
 
 def verify(setup: SimSetup) -> dict:

@@ -12,7 +12,10 @@ import json
 from pathlib import Path
 
 import numpy as np
+import shapely
 
+from . import sim
+from .cad.build import convex_pieces
 from .grasp.trajectory import trajectory
 from .mechanics.analysis import analyze
 from .part import Part, part_from_dict
@@ -24,8 +27,6 @@ def sim_setup(part: Part, tips: dict, *, jaw_pieces=None, **overrides):
     """A jawgen.sim.SimSetup for design tips (design.json "tips", part units), with the jaw drive the design assumes
     (`[gripper] drive` in the canonical frame; "any" is simulated with coupled jaws).  overrides: SimSetup fields,
     e.g. drive= to simulate a design with another drive than it was made for."""
-    from .sim import SimSetup
-
     g, sc, grip = part.geometry, part.scale, part.gripper
     theta_d = analyze(part).theta_d
     sign = -1.0 if g.mirrored else 1.0
@@ -44,13 +45,11 @@ def sim_setup(part: Part, tips: dict, *, jaw_pieces=None, **overrides):
         kw["right_jaw_pieces"] = [p - np.array([X0["right"], 0.0]) for p in jaw_pieces["right"]]
         kw["left_jaw_pieces"] = [p - np.array([X0["left"], 0.0]) for p in jaw_pieces["left"]]
     kw.update(overrides)
-    return SimSetup(**kw)
+    return sim.SimSetup(**kw)
 
 
 def _verdict(part, tips, jaw_pieces=None) -> dict:
-    from .sim import verify
-
-    res = verify(sim_setup(part, tips, jaw_pieces=jaw_pieces))
+    res = sim.verify(sim_setup(part, tips, jaw_pieces=jaw_pieces))
     reasons = []
     for run in ("toppling", "full"):
         reasons += [f"{run}: {r}" for r in res[run].get("reasons", [])]
@@ -71,10 +70,6 @@ def verify_design(design, *, simulate_with: str = "capsules", jaw_dir=None) -> d
 def _jaw_pieces(part, tips, jaw_dir, margin: float = 2.0):
     """Convex pieces of the swept jaws' profiles (canonical jaw frames, mm) from the DXF files of a design folder,
     kept only within `margin` mm of where the part goes relative to each jaw (approach and rotation)."""
-    import shapely
-
-    from .cad.build import convex_pieces
-
     g, sc, grip = part.geometry, part.scale, part.gripper
     theta_d = analyze(part).theta_d
     tr = trajectory(g, theta_d, tips["d_A"] * sc, tips["d_A_prime"] * sc, grip.tip_radius)

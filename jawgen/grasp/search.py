@@ -28,7 +28,7 @@ from .closure import closure_margin, contact_wrenches
 from .tolerance import tolerance, tolerance_context
 from .trajectory import Trajectory, trajectory
 
-__all__ = ["TipDesign", "Design", "design", "tips_to_dict", "JAW_GAP"]
+__all__ = ["TipDesign", "Design", "design", "tips_to_dict", "JAW_GAP", "a_prime_centre"]
 
 #: mm, the gap kept between the two swept jaws' blocks at θd: each starts half of it past the final pose's centroid
 #: (cad.profiles); teeth that reach across are caught by the jaw_gap check and the pipeline tries the alternatives
@@ -274,7 +274,7 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
             continue
         if not cand.feasible_d_A and d_A is None:
             continue
-        ap_centre = _centre(part, cand)
+        ap_centre = a_prime_centre(part, cand)
         low = grip.table_gap + machined_radius(grip)  # a tip's disc (a point tip's nose) stays above the table gap
         if ap_centre < low:
             low_tips.append(cand.d_A_prime)
@@ -359,8 +359,8 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
         for cand in analysis.candidates:
             if dap is not None and not (cand.requested and abs(cand.d_A_prime - dap) < 1e-9):
                 continue
-            v = toppling.verdict(g, d_A * part.scale, _centre(part, cand), theta_d, thetas=thetas, tip_radius=r,
-                                 fmt=lambda x: f"{x / part.scale:.4g} {part.units}")
+            v = toppling.verdict(g, d_A * part.scale, a_prime_centre(part, cand), theta_d, thetas=thetas,
+                                 tip_radius=r, fmt=lambda x: f"{x / part.scale:.4g} {part.units}")
             reasons.append(f"{v.criterion}: with dA = {d_A:.4g} {part.units} and dA' = {cand.d_A_prime:.4g} "
                            f"{part.units}: {v.message}")
         return Design(part, analysis, None, (), tuple(reasons))
@@ -444,8 +444,10 @@ def _key(t: TipDesign) -> tuple:
     return (round(t.d_A, 6), round(t.d_A_prime, 6), round(t.d_B, 6), round(t.d_B_prime, 6))
 
 
-def _centre(part, cand) -> float:
-    """Tip-centre height (mm) of an A' candidate (`_centre_height`)."""
+def a_prime_centre(part, cand) -> float:
+    """Tip-centre height above the table (mm) of an A' candidate `cand` (an Analysis candidate: its d_A_prime in
+    part units, `requested` when the user gave it): the paper's ε placement is for the contact, so a round
+    tip's centre is lifted by r n_z of the A' edge at θ = 0 (`_centre_height`)."""
     return _centre_height(part, cand.d_A_prime * part.scale, cand.requested)
 
 

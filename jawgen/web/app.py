@@ -26,6 +26,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..errors import MissingExtra, PartError
+
 try:
     from starlette.applications import Starlette
     from starlette.exceptions import HTTPException
@@ -34,9 +36,8 @@ try:
     from starlette.routing import Mount, Route
     from starlette.staticfiles import StaticFiles
 except ImportError as exc:  # pragma: no cover - the extra is missing
-    raise ImportError("`jawgen serve` needs the web extra: pip install -e '.[web]'") from exc
+    raise MissingExtra("`jawgen serve`", "web", "starlette") from exc
 
-from ..part import PartError
 from . import jobs as J
 
 STATIC = Path(__file__).parent / "static"

@@ -9,6 +9,7 @@ becomes a path.
 """
 from __future__ import annotations
 
+import base64
 import hashlib
 import io
 import json
@@ -19,9 +20,13 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from .._version import __version__
+from ..mesh import mesh_input, pose_groups
 from ..part import PartError, part_from_dict
 from ..pipeline import run, write_json
+from ..poses import CLUSTER_DEG, draw_poses, transitions
 
 MESH_SUFFIXES = (".stl", ".obj", ".3mf", ".ply")
 JOB_ID = re.compile(r"^[0-9a-f]{16}$")
@@ -132,9 +137,6 @@ def mesh_poses(mesh_file: str, pictures_dir: str, units: str) -> dict:
     (`poses.draw_poses`). `neighbours` is the pose's own list (a target angle names the edge as its position
     there, as `jawgen design --from-pose --to-pose --target-angle` does). Returns {"poses": [...]} or
     {"error": {"field", "message"}}."""
-    from ..mesh import mesh_input, pose_groups
-    from ..poses import CLUSTER_DEG, draw_poses, transitions
-
     path = Path(mesh_file)
     try:
         source = mesh_input({"mesh": path.name, "units": units}, path.parent, confine=True)
@@ -181,8 +183,6 @@ _FIGURE = re.compile(r'<h2 id="(?P<id>[a-z]+)">.*?<img[^>]*src="data:(?P<mime>im
 def report_figure(report_html: str, section: str) -> tuple[str, bytes] | None:
     """(mime, bytes) of the first picture in the report's section `section` (graph, grasp, inputs), as
     report.py drew it, or None."""
-    import base64
-
     for m in _FIGURE.finditer(report_html):
         if m.group("id") == section:
             return m.group("mime"), base64.b64decode(m.group("data"))
@@ -195,8 +195,7 @@ def scene_meshes(out_dir: Path, style: str) -> dict:
     (the last built) with the left jaw shifted beside the right; the jaws' files share each side's frame in
     both styles, so the other style's left jaw takes the same shift. Without assembly.glb (a part solved
     mirrored) the jaws are shown in their own frames."""
-    import numpy as np
-    import trimesh
+    import trimesh  # costs seconds: only the 3D view needs it
 
     def soup(mesh):
         return np.asarray(mesh.triangles, dtype=np.float32)
