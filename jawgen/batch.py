@@ -1,19 +1,21 @@
-"""Batch runs: many part files through `jawgen.pipeline.run`, in parallel worker processes or on a Dask cluster.
+"""Batch runs: many part files through `jawgen.pipeline.run`, in parallel worker processes or on a Dask
+cluster.
 
     from jawgen.batch import run_batch
     res = run_batch("parts/", "out/batch", jobs=2, report=False)     # or a list of part files
     res.exit_code, res.rows[0].status, res.summary_csv
 
-Each part is designed into `out_root/<part name>/` exactly as `jawgen design PART -o out_root/<part name>` would,
-and one row per part file is collected into a `BatchResult` and `out_root/summary.csv`. One part's failure (a bad
-part file, no design, a failed check, an internal error, even a worker process that dies) is recorded in its row and
-does not stop the others. The batch's exit code is the worst row's: 0 ok, 1 no design / failed check, 2 bad input,
-3 internal error.
+Each part is designed into `out_root/<part name>/` exactly as `jawgen design PART -o out_root/<part name>`
+would, and one row per part file is collected into a `BatchResult` and `out_root/summary.csv`. One part's
+failure (a bad part file, no design, a failed check, an internal error, even a worker process that dies) is
+recorded in its row and does not stop the others. The batch's exit code is the worst row's: 0 ok, 1 no design
+/ failed check, 2 bad input, 3 internal error.
 
-The part files are loaded (and validated) in the calling process first: bad input never reaches a worker, and two
-files that name the same part (one output folder) are caught before anything is written. Workers receive the loaded
-`Part` and are long-lived: a `ProcessPoolExecutor`'s processes (or a Dask cluster's workers) import jawgen once and
-run part after part, so the per-part cost is the design itself, not a Python start-up and imports.
+The part files are loaded (and validated) in the calling process first: bad input never reaches a worker, and
+two files that name the same part (one output folder) are caught before anything is written. Workers receive
+the loaded
+`Part` and are long-lived: a `ProcessPoolExecutor`'s processes (or a Dask cluster's workers) import jawgen
+once and run part after part, so the per-part cost is the design itself, not a Python start-up and imports.
 """
 from __future__ import annotations
 
@@ -61,11 +63,13 @@ class BatchRow:
     """One part file's outcome (a row of summary.csv).
 
     `status` is one of "ok", "no design", "check failed", "failed" (e.g. physics verification), "bad input",
-    "error" (an internal error or a worker that died); `exit_code` is what `jawgen design` would have returned for
-    that file (0, 1, 2 or 3). Tip heights are in the part's `units` (None when there is no design); `checks_ok` is
-    None when no jaws were built. `time_s` is the wall time spent on this part (loading + pipeline). x_AB,
-    x_A_prime_B_prime: design.json's tip offsets (part units); robust: design.json's `robust` (None without the
-    uncertainty analysis); tolerance: design.json's `tolerance` where the design records one (part units). `warnings`: the part file's PartWarnings (unknown keys), joined with "; "."""
+    "error" (an internal error or a worker that died); `exit_code` is what `jawgen design` would have returned
+    for that file (0, 1, 2 or 3). Tip heights are in the part's `units` (None when there is no design);
+    `checks_ok` is None when no jaws were built. `time_s` is the wall time spent on this part (loading +
+    pipeline). x_AB,
+    x_A_prime_B_prime: design.json's tip offsets (part units); robust: design.json's `robust` (None without
+    the uncertainty analysis); tolerance: design.json's `tolerance` where the design records one (part units).
+    `warnings`: the part file's PartWarnings (unknown keys), joined with "; "."""
 
     file: str
     part: str
@@ -93,8 +97,8 @@ class BatchRow:
 
 @dataclass(frozen=True)
 class BatchResult:
-    """A batch's rows (sorted by file name), its exit code (the worst row's), wall time (s), output folder and the
-    summary.csv written (None when `summary=False`)."""
+    """A batch's rows (sorted by file name), its exit code (the worst row's), wall time (s), output folder and
+    the summary.csv written (None when `summary=False`)."""
 
     rows: tuple
     exit_code: int
@@ -109,7 +113,7 @@ class BatchResult:
                 "rows": [r.to_dict() for r in self.rows]}
 
 
-# ---- inputs ----------------------------------------------------------------------------------------------------
+# ---- inputs ------------------------------------------------------------------------------------------------
 
 def _sort_key(path: Path):
     return (path.name, str(path))
@@ -159,8 +163,9 @@ def _warnings_text(part) -> str:
 
 
 def _load_all(paths: list[Path], strict: bool = False) -> tuple[list, list[BatchRow]]:
-    """Load every part file here: (tasks [(path, part, load_s)], bad-input rows).  A later file (in sorted order)
-    whose part name another file already uses is bad input: both would write the same output folder; with
+    """Load every part file here: (tasks [(path, part, load_s)], bad-input rows).  A later file (in sorted
+    order) whose part name another file already uses is bad input: both would write the same output folder;
+    with
     `strict`, so is a part file with warnings (unknown keys)."""
     tasks, bad, owner = [], [], {}
     for path in paths:
@@ -192,11 +197,11 @@ def _load_all(paths: list[Path], strict: bool = False) -> tuple[list, list[Batch
     return tasks, bad
 
 
-# ---- one part (runs in a worker) -------------------------------------------------------------------------------
+# ---- one part (runs in a worker) ---------------------------------------------------------------------------
 
 def _init_worker() -> None:
-    """Worker start-up: a non-interactive plotting backend (the pipeline's modules are imported once, up front,
-    with this module)."""
+    """Worker start-up: a non-interactive plotting backend (the pipeline's modules are imported once, up
+    front, with this module)."""
     os.environ.setdefault("MPLBACKEND", "Agg")
 
 
@@ -214,7 +219,8 @@ def _number(value):
 def run_one(path, part, out_root, run_kwargs: dict | None = None, load_s: float = 0.0) -> BatchRow:
     """Run the pipeline for one loaded part into `out_root/<part.name>/` and describe the outcome as a row.
 
-    Never raises for a part's failure: bad input, no design, failed checks and internal errors all become rows."""
+    Never raises for a part's failure: bad input, no design, failed checks and internal errors all become
+    rows."""
     path, t0 = Path(path), time.perf_counter()
     out = Path(out_root) / part.name
     base = {"file": path.name, "part": part.name, "units": part.units, "warnings": _warnings_text(part)}
@@ -245,12 +251,12 @@ def run_one(path, part, out_root, run_kwargs: dict | None = None, load_s: float 
                     robust=doc.get("robust"), tolerance=_number(doc.get("tolerance")))
 
 
-# ---- part folders as data (Dask without a shared disk) --------------------------------------------------------
+# ---- part folders as data (Dask without a shared disk) -----------------------------------------------------
 
 def run_one_returning(fn, path, part, out_root, run_kwargs: dict | None = None, load_s: float = 0.0) -> tuple:
-    """On a worker that does not see the client's disk: `fn` (run_one) into a private temporary folder, and return
-    (row, files), files the part's output folder as {relative path: bytes} (None when nothing was written).  The
-    client lands them with `land_folder`; `out_root` (the client's) is not touched here."""
+    """On a worker that does not see the client's disk: `fn` (run_one) into a private temporary folder, and
+    return (row, files), files the part's output folder as {relative path: bytes} (None when nothing was
+    written).  The client lands them with `land_folder`; `out_root` (the client's) is not touched here."""
     with tempfile.TemporaryDirectory(prefix="jawgen-task-") as tmp:
         row = fn(path, part, tmp, run_kwargs, load_s)
         folder = Path(tmp) / part.name
@@ -261,8 +267,8 @@ def run_one_returning(fn, path, part, out_root, run_kwargs: dict | None = None, 
 
 
 def land_folder(files: dict, dest) -> None:
-    """Write a part folder received as {relative path: bytes} into `dest` atomically, as the pipeline writes its
-    own (a temporary folder beside it, then moved into place): a reader never sees half a folder."""
+    """Write a part folder received as {relative path: bytes} into `dest` atomically, as the pipeline writes
+    its own (a temporary folder beside it, then moved into place): a reader never sees half a folder."""
     with pipeline.atomic_output(dest) as tmp:
         for rel, data in files.items():
             parts = Path(rel).parts
@@ -314,8 +320,8 @@ def folder_problem(folder) -> str | None:
 
 
 def _arrived(row: BatchRow, out_root) -> BatchRow:
-    """The row, or an `error` row when the part ran (exit 0 or 1) but its folder is not whole in `out_root`: a part
-    whose output did not reach OUTDIR is never reported ok."""
+    """The row, or an `error` row when the part ran (exit 0 or 1) but its folder is not whole in `out_root`: a
+    part whose output did not reach OUTDIR is never reported ok."""
     if row.exit_code >= EXIT_BAD_INPUT:
         return row
     problem = folder_problem(Path(out_root) / row.part)
@@ -326,7 +332,7 @@ def _arrived(row: BatchRow, out_root) -> BatchRow:
                                             f"{problem}", warnings=row.warnings)
 
 
-# ---- executors -------------------------------------------------------------------------------------------------
+# ---- executors ---------------------------------------------------------------------------------------------
 
 def _remove_leftovers(out_root, name: str) -> None:
     """The temporary folders a killed worker left behind for part `name` (pipeline.atomic_output's)."""
@@ -337,9 +343,9 @@ def _remove_leftovers(out_root, name: str) -> None:
 def _run_pool(tasks, workers: int, done, fn, run_kwargs: dict) -> None:
     """Run `fn(path, part, out_root...)` for every task in a process pool; `done(row)` as each finishes.
 
-    A worker process that dies (a crash in native code, the OOM killer) breaks the whole pool: the tasks it took
-    with it are then rerun one at a time in a fresh single-worker pool, so the part that kills its worker again is
-    reported as an error and every other part still gets its result."""
+    A worker process that dies (a crash in native code, the OOM killer) breaks the whole pool: the tasks it
+    took with it are then rerun one at a time in a fresh single-worker pool, so the part that kills its worker
+    again is reported as an error and every other part still gets its result."""
     from concurrent.futures import ProcessPoolExecutor, as_completed
     from concurrent.futures.process import BrokenProcessPool
 
@@ -400,8 +406,9 @@ def _dask_client(dask, workers: int):
 
 
 def _run_dask(tasks, dask, workers: int, done, fn, run_kwargs: dict, shared_fs: bool = False) -> None:
-    """The same tasks on a Dask cluster, one task per part.  By default each task designs its part into a folder
-    of its worker's own (`run_one_returning`) and sends the folder back, which is landed in `out_root` here; with
+    """The same tasks on a Dask cluster, one task per part.  By default each task designs its part into a
+    folder of its worker's own (`run_one_returning`) and sends the folder back, which is landed in `out_root`
+    here; with
     `shared_fs` the workers write `out_root` themselves (it must be on a disk they all see)."""
     from dask.distributed import as_completed
 
@@ -436,7 +443,7 @@ def _run_dask(tasks, dask, workers: int, done, fn, run_kwargs: dict, shared_fs: 
             thing.close()
 
 
-# ---- the batch -------------------------------------------------------------------------------------------------
+# ---- the batch ---------------------------------------------------------------------------------------------
 
 def _csv_value(value) -> str:
     if value is None:
@@ -449,8 +456,8 @@ def _csv_value(value) -> str:
 
 
 def summary_csv_text(rows) -> str:
-    """summary.csv: a header of SUMMARY_COLUMNS, then one line per row in the given order (booleans true/false,
-    missing values empty, numbers as in design.json, time_s to the millisecond)."""
+    """summary.csv: a header of SUMMARY_COLUMNS, then one line per row in the given order (booleans
+    true/false, missing values empty, numbers as in design.json, time_s to the millisecond)."""
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(SUMMARY_COLUMNS)
@@ -463,18 +470,22 @@ def summary_csv_text(rows) -> str:
 
 def run_batch(paths, out_root, jobs: int = 1, dask=None, *, summary: bool = True, progress=None,
               strict: bool = False, shared_fs: bool = False, _task=None, **run_kwargs) -> BatchResult:
-    """Run every part file of `paths` (files, or folders whose `*.toml` files are taken) into `out_root/<name>/`.
+    """Run every part file of `paths` (files, or folders whose `*.toml` files are taken) into
+    `out_root/<name>/`.
 
-    `jobs` worker processes (0 = all cores; with `dask="local"` the LocalCluster's worker count). `dask`: None for a
-    local process pool, "local" for a new `dask.distributed.LocalCluster`, a scheduler address ("tcp://host:8786"),
-    or a `dask.distributed.Client`; each Dask task returns its part's folder to be written here, unless `shared_fs`
-    (the workers write `out_root` themselves). Every part that ran is checked to have its folder whole in
-    `out_root` (design.json and the files it lists, their SHA-256s when it gives them) before its row is taken;
-    one that is not becomes an `error` row. `run_kwargs` go to `jawgen.pipeline.run` (jaws, report, verify, sweep, …).
+    `jobs` worker processes (0 = all cores; with `dask="local"` the LocalCluster's worker count). `dask`: None
+    for a local process pool, "local" for a new `dask.distributed.LocalCluster`, a scheduler address
+    ("tcp://host:8786"), or a `dask.distributed.Client`; each Dask task returns its part's folder to be
+    written here, unless `shared_fs` (the workers write `out_root` themselves). Every part that ran is checked
+    to have its folder whole in
+    `out_root` (design.json and the files it lists, their SHA-256s when it gives them) before its row is
+    taken; one that is not becomes an `error` row. `run_kwargs` go to `jawgen.pipeline.run` (jaws, report,
+    verify, sweep, …).
     `progress(done, total, row)` is called once with row None before the first part and after each part.
-    Writes `out_root/summary.csv` unless `summary=False`. Each row records its part file's warnings (unknown keys);
-    with `strict=True` a part file with warnings is a bad-input row and is not designed. Raises BatchError when
-    there is nothing to run (or a Dask scheduler is unreachable) and DaskNotInstalledError when Dask is asked for but missing."""
+    Writes `out_root/summary.csv` unless `summary=False`. Each row records its part file's warnings (unknown
+    keys); with `strict=True` a part file with warnings is a bad-input row and is not designed. Raises
+    BatchError when there is nothing to run (or a Dask scheduler is unreachable) and DaskNotInstalledError
+    when Dask is asked for but missing."""
     t0 = time.perf_counter()
     workers = resolve_jobs(jobs)
     if "log" in run_kwargs:

@@ -1,13 +1,13 @@
 """Shop drawings: one PDF per jaw, `drawing_<side>_<style>.pdf` (jawgen issue 18, item 3).
 
-Each page is A4 landscape (297 x 210 mm), drawn with matplotlib's PDF backend (vector; the text can be searched
-and extracted): the dimensioned view of the report (`plots.jaw_drawing_figure`, the same
-figure) on the left, the jaw's feature table (tip centres and radii, holes, sizes: `report.jaw_table_rows`) on the
-right, and a title block below it: part, jaw, style, material and tolerance (from design.json when it has them,
-else "—"), units, date, jawgen version and the design's id (`design_id`, also in design.json).
+Each page is A4 landscape (297 x 210 mm), drawn with matplotlib's PDF backend (vector; the text can be
+searched and extracted): the dimensioned view of the report (`plots.jaw_drawing_figure`, the same
+figure) on the left, the jaw's feature table (tip centres and radii, holes, sizes: `report.jaw_table_rows`) on
+the right, and a title block below it: part, jaw, style, material and tolerance (from design.json when it has
+them, else "—"), units, date, jawgen version and the design's id (`design_id`, also in design.json).
 
-Deterministic: the date (title block, PDF CreationDate and ModDate) comes from SOURCE_DATE_EPOCH when it is set
-and is left out otherwise (never the clock), so identical inputs give identical bytes.
+Deterministic: the date (title block, PDF CreationDate and ModDate) comes from SOURCE_DATE_EPOCH when it is
+set and is left out otherwise (never the clock), so identical inputs give identical bytes.
 """
 from __future__ import annotations
 
@@ -83,7 +83,8 @@ def drawing_pdf(design, doc: dict, profile, style: str) -> bytes:
 
     part = design.part
     view = report.jaw_view(design, profile, style)
-    # Type 3 fonts (matplotlib's default) keep the text extractable; TrueType (42) subsetting costs 2.5x the time
+    # Type 3 fonts (matplotlib's default) keep the text extractable; TrueType (42) subsetting costs 2.5x the
+    # time
     with matplotlib.rc_context({"pdf.fonttype": 3}):
         fig = plots.jaw_drawing_figure(profile, scale=part.scale, units=part.units, xsign=view["xsign"],
                                        open_dir=view["open_dir"], title=f"{part.name}: {view['title']}",
@@ -109,8 +110,9 @@ def drawing_pdf(design, doc: dict, profile, style: str) -> bytes:
 
 
 def write_drawings(design, out_dir, jaws, doc: dict) -> list:
-    """Write drawing_<side>_<style>.pdf of every jaw {(side, style): JawProfile} into out_dir; the names written,
-    in the order of the jaws' keys. doc: the design's design.json dict (design_id, tolerance, material)."""
+    """Write drawing_<side>_<style>.pdf of every jaw {(side, style): JawProfile} into out_dir; the names
+    written, in the order of the jaws' keys. doc: the design's design.json dict (design_id, tolerance,
+    material)."""
     out = Path(out_dir)
     names = []
     for (_, style), profile in sorted(jaws.items()):

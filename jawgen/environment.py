@@ -9,6 +9,8 @@ from importlib import metadata
 from ._version import __version__
 from .part import shipped_parts
 
+__all__ = ["LIBRARIES", "library_versions", "version_report"]
+
 #: the distributions jawgen imports (pyproject.toml), the optional ones last.
 LIBRARIES = ("numpy", "scipy", "shapely", "trimesh", "manifold3d", "ezdxf", "matplotlib", "networkx",
              "mujoco", "dask")

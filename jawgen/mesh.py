@@ -1,28 +1,31 @@
 """3D mesh parts: loading, mass properties, exact stable poses and the planar toppling problem.
 
-A part given as a triangle mesh enters the planar pipeline through its convex hull: the part rests on a facet of
-the hull, tips over an edge of that facet, and while it turns about that edge the only thing the table and the
-jaws see is the hull projected along the edge (the support function of a solid in any direction perpendicular to
-the edge depends only on its projection). So the 3D problem reduces exactly to the 2D one of the paper
-(compensatory-grasping, Sections 3-4, Figures 2-3): an outline in the XZ plane, a COM and a thickness.
+A part given as a triangle mesh enters the planar pipeline through its convex hull: the part rests on a facet
+of the hull, tips over an edge of that facet, and while it turns about that edge the only thing the table and
+the jaws see is the hull projected along the edge (the support function of a solid in any direction
+perpendicular to the edge depends only on its projection). So the 3D problem reduces exactly to the 2D one of
+the paper (compensatory-grasping, Sections 3-4, Figures 2-3): an outline in the XZ plane, a COM and a
+thickness.
 
 Conventions (see docs/meshes.md for the full statement):
 
 - Lengths are millimetres after `scale` (mm per file unit) is applied; angles are radians except where a name
   ends in ``_deg``. Arrays are float64.
-- Facets are the coplanar-merged facets of the convex hull: every hull triangle whose three vertices lie within
+- Facets are the coplanar-merged facets of the convex hull: every hull triangle whose three vertices lie
+within
   `tol` of one supporting plane belongs to that one facet (a polygon). `tol` is 1e-6 times the diagonal of the
   mesh's bounding box.
 - A facet's vertices are listed counter-clockwise about its outward normal (seen from outside the part, the
   winding of the mesh's own triangles); edge k runs from vertex k to vertex k+1 (mod k).
 - A pose is stable when the COM, projected along the facet normal onto the facet's plane, lies strictly inside
   the facet polygon: at least `tol` inside every edge. A COM on an edge is marginal and counted unstable.
-- Planar frame (`planar_problem`): Z up (the resting facet lies on z = 0, the part above it), the pivot edge is
-  the Y axis (x = 0, z = 0), the resting facet extends towards +X from it, y = 0 is the mid-plane of the part's
-  extent along Y. X = Y x Z (right-handed, det = +1). The part tips counter-clockwise as seen with X right and
-  Z up, i.e. the viewer stands on -Y looking towards +Y; as a 3D rotation by theta that is the right-handed
-  rotation about -Y, (x, z) -> (x cos theta - z sin theta, x sin theta + z cos theta): the right side rises
-  and the part falls towards -X, the paper's case.
+- Planar frame (`planar_problem`): Z up (the resting facet lies on z = 0, the part above it), the pivot edge
+is
+  the Y axis (x = 0, z = 0), the resting facet extends towards +X from it, y = 0 is the mid-plane of the
+  part's extent along Y. X = Y x Z (right-handed, det = +1). The part tips counter-clockwise as seen with X
+  right and Z up, i.e. the viewer stands on -Y looking towards +Y; as a 3D rotation by theta that is the
+  right-handed rotation about -Y, (x, z) -> (x cos theta - z sin theta, x sin theta + z cos theta): the right
+  side rises and the part falls towards -X, the paper's case.
 """
 
 from __future__ import annotations
@@ -67,7 +70,7 @@ __all__ = [
 _REL_TOL = tol.mesh_hull_rel
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # values
 
 
@@ -105,7 +108,8 @@ class Pose:
     probability: quasi-static landing probability (0 for unstable facets; the stable ones sum to 1).
     facet_vertices: (k, 3) polygon corners in mm, mesh frame, counter-clockwise about `normal`.
     height: COM height above the table in this pose, mm.
-    rotation: (3, 3) rotation (det +1) taking the mesh frame into a table frame in which this facet is horizontal
+    rotation: (3, 3) rotation (det +1) taking the mesh frame into a table frame in which this facet is
+    horizontal
         with outward normal -Z (the minimal rotation taking `normal` to -Z).
     transform: (4, 4) `rotation` plus a translation: the facet on z = 0, the COM above the origin.
     area: facet area, mm^2.
@@ -135,9 +139,11 @@ class Pose:
 
 @dataclass(frozen=True, eq=False)
 class PlanarProblem:
-    """The planar toppling problem of a mesh part (the paper's 2D model), in the planar frame (module docstring).
+    """The planar toppling problem of a mesh part (the paper's 2D model), in the planar frame (module
+    docstring).
 
-    outline: (n, 2) convex outline in the XZ plane, mm, counter-clockwise, starting at the pivot C = v1 = (0, 0)
+    outline: (n, 2) convex outline in the XZ plane, mm, counter-clockwise, starting at the pivot C = v1 = (0,
+    0)
         followed by v2 = (w, 0): edge e1 = v1 -> v2 is the resting facet seen edge-on.
     com: (2,) COM projected onto XZ, mm.
     thickness: extent of the part along Y, mm.
@@ -168,7 +174,7 @@ class PlanarProblem:
     pivot_edge: np.ndarray
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # loading and mass properties
 
 
@@ -190,7 +196,8 @@ def load_mesh(path: str | os.PathLike, scale: float = 1.0, use_hull: bool = Fals
 
 def load_mesh_repaired(path: str | os.PathLike, scale: float = 1.0, use_hull: bool = False,
                        repair: bool = False, max_change: float = 0.05) -> tuple[trimesh.Trimesh, Repair | None]:
-    """`load_mesh`, and with `repair` a mesh that is not watertight is repaired (`repair_mesh`) instead of refused.
+    """`load_mesh`, and with `repair` a mesh that is not watertight is repaired (`repair_mesh`) instead of
+    refused.
 
     Returns (mesh, the Repair made or None); the other arguments and errors are `load_mesh`'s (a repair that
     fails or changes the mesh by more than `max_change` is a ValueError naming `mesh`, with the numbers).
@@ -333,7 +340,8 @@ def repair_mesh(mesh: trimesh.Trimesh, max_change: float = 0.05, name: str = "th
         triangles_after=len(repaired.faces), volume_before=sum(_open_volume(body) for body in bodies),
         volume_after=abs(float(repaired.volume)) if kept else 0.0)
     volume_change = abs(made.volume_after - made.volume_before) / max(made.volume_before, 1e-300)
-    triangle_change = max(made.triangles_before - made.triangles_after, 0) / made.triangles_before  # holes add
+    # holes add
+    triangle_change = max(made.triangles_before - made.triangles_after, 0) / made.triangles_before
     if dropped or not kept or volume_change > max_change or triangle_change > max_change:
         raise MeshError("mesh", f"the repair of {name!r} changes it too much to trust ({made.describe()}; "
                          f"allowed: no body dropped, volume and triangles within {max_change:.0%}); repair it in "
@@ -382,7 +390,7 @@ def mass_properties(mesh: trimesh.Trimesh, density: float | None = None,
                           density=density, com_given=given)
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # the convex hull and its merged facets
 
 
@@ -407,9 +415,9 @@ class _Facets:
 
 
 def _merged_facets(vertices: np.ndarray, flatness_deg: float = 0.0) -> _Facets:
-    """Convex hull of `vertices` with coplanar triangles merged into polygon facets; with flatness_deg > 0 also
-    the hull triangles whose normals lie within flatness_deg of the seed triangle's (a face of a CAD export whose
-    tessellation is flat to its chordal error, not to 1e-6 of the part's size)."""
+    """Convex hull of `vertices` with coplanar triangles merged into polygon facets; with flatness_deg > 0
+    also the hull triangles whose normals lie within flatness_deg of the seed triangle's (a face of a CAD
+    export whose tessellation is flat to its chordal error, not to 1e-6 of the part's size)."""
     from scipy.spatial import ConvexHull, QhullError
 
     vertices = np.asarray(vertices, dtype=np.float64)
@@ -428,9 +436,10 @@ def _merged_facets(vertices: np.ndarray, flatness_deg: float = 0.0) -> _Facets:
     tri_pts = points[triangles]
     tri_area = 0.5 * np.linalg.norm(np.cross(tri_pts[:, 1] - tri_pts[:, 0], tri_pts[:, 2] - tri_pts[:, 0]), axis=1)
 
-    # Region growing, largest triangles first: a hull triangle joins its neighbour's facet when its three vertices
-    # lie within tol of the seed triangle's plane. A face of a convex polytope is one supporting plane's contact,
-    # and qhull triangulates it into an edge-connected patch, so growing across shared edges finds all of it.
+    # Region growing, largest triangles first: a hull triangle joins its neighbour's facet when its three
+    # vertices lie within tol of the seed triangle's plane. A face of a convex polytope is one supporting
+    # plane's contact, and qhull triangulates it into an edge-connected patch, so growing across shared edges
+    # finds all of it.
     triangle_facet = np.full(len(triangles), -1)
     across_edge = hull.neighbors.tolist()
     tri_list = tri_pts.tolist()
@@ -472,13 +481,13 @@ def _facet_polygons(oriented: np.ndarray, triangle_facet: np.ndarray, n_facets: 
     """Each facet's polygon and the facet across each of its edges, from the topology of the hull triangles.
 
     oriented: (t, 3) hull triangles wound counter-clockwise about their outward normal; triangle_facet: (t,).
-    A facet's boundary is the loop of its triangles' edges whose other side belongs to another facet, walked in
-    the triangles' winding (counter-clockwise about the normal). Its corners are the loop vertices where the
-    facet across changes: on a convex polytope two faces share one straight edge, so a vertex between two
+    A facet's boundary is the loop of its triangles' edges whose other side belongs to another facet, walked
+    in the triangles' winding (counter-clockwise about the normal). Its corners are the loop vertices where
+    the facet across changes: on a convex polytope two faces share one straight edge, so a vertex between two
     boundary edges with the same neighbour lies on that edge (a collinear point, not a corner). Being
     topological, this pairs every edge with exactly one neighbour however close to collinear a fine
-    tessellation's corners are (a 2D hull with a distance tolerance dropped such corners and lost the pairing).
-    Returns (polygons, neighbours): lists of (k,) int arrays, polygon[j] -> polygon[j + 1] bordering
+    tessellation's corners are (a 2D hull with a distance tolerance dropped such corners and lost the
+    pairing). Returns (polygons, neighbours): lists of (k,) int arrays, polygon[j] -> polygon[j + 1] bordering
     neighbours[j]; each polygon starts at its lexicographically smallest corner (rounded to tol / 10).
     """
     facet_of_edge = {}
@@ -486,7 +495,8 @@ def _facet_polygons(oriented: np.ndarray, triangle_facet: np.ndarray, n_facets: 
         facet_of_edge[(p, q)] = f
         facet_of_edge[(q, r)] = f
         facet_of_edge[(r, p)] = f
-    loops: list[dict] = [{} for _ in range(n_facets)]  # per facet: boundary vertex -> (next vertex, facet across)
+    # per facet: boundary vertex -> (next vertex, facet across)
+    loops: list[dict] = [{} for _ in range(n_facets)]
     for (a, b), f in facet_of_edge.items():
         across = facet_of_edge[(b, a)]
         if across != f:
@@ -518,8 +528,8 @@ def _facet_polygons(oriented: np.ndarray, triangle_facet: np.ndarray, n_facets: 
 
 
 def _convex_hull_2d(points: np.ndarray, tol: float, keep: int | None = None) -> np.ndarray:
-    """Indices of the convex hull of (n, 2) points, counter-clockwise (`keep`, a point id on the hull, is never
-    dropped).
+    """Indices of the convex hull of (n, 2) points, counter-clockwise (`keep`, a point id on the hull, is
+    never dropped).
 
     Qhull gives the hull (robust to near-duplicate points); corners then within `tol` of a neighbour or of the
     line through their two neighbours are dropped, so collinear points along an edge and float noise never
@@ -591,7 +601,7 @@ def _rotations_to_minus_z(normals: np.ndarray) -> np.ndarray:
             + (1.0 - np.cos(angle))[:, None, None] * (k @ k))
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # stable poses
 
 
@@ -599,17 +609,18 @@ def stable_poses(mesh: trimesh.Trimesh, com: np.ndarray, flatness_deg: float = 0
     """Every coplanar-merged facet of the convex hull as a resting pose, exactly (no sampling).
 
     mesh: closed mesh in mm; com: (3,) centre of mass in mm, strictly inside the hull.
-    flatness_deg: also merge hull triangles whose normals lie within this angle of their facet's seed (largest)
-        triangle, degrees (0: coplanar to the tolerance only, the default, which part files' indices refer to).
-        A merged facet's points lie up to `Pose.depth` below its support plane.
+    flatness_deg: also merge hull triangles whose normals lie within this angle of their facet's seed
+    (largest)
+        triangle, degrees (0: coplanar to the tolerance only, the default, which part files' indices refer
+        to). A merged facet's points lie up to `Pose.depth` below its support plane.
 
     Stability: the COM projected along the facet's outward normal lies at least `hull_tolerance` inside every
     edge of the facet polygon. Probability (the quasi-static model, docs/meshes.md): a facet catches the share
-    Omega/(4 pi) of random drop orientations, Omega the solid angle it subtends from the COM. An unstable facet
-    passes its share to the facet across its exit edge, the edge whose line its COM projection lies farthest
-    beyond (the edge about which gravity's moment is largest; the nearest edge whenever the nearest point of the
-    polygon is inside an edge), recursively; rolling over an edge lowers the COM, so the chains end on stable
-    facets and the stable probabilities sum to 1.
+    Omega/(4 pi) of random drop orientations, Omega the solid angle it subtends from the COM. An unstable
+    facet passes its share to the facet across its exit edge, the edge whose line its COM projection lies
+    farthest beyond (the edge about which gravity's moment is largest; the nearest edge whenever the nearest
+    point of the polygon is inside an edge), recursively; rolling over an edge lowers the COM, so the chains
+    end on stable facets and the stable probabilities sum to 1.
 
     Order: stable poses first by decreasing probability, then unstable ones by decreasing solid angle; ties
     (symmetric parts) by the normal, rounded. Deterministic for a given mesh and COM.
@@ -666,7 +677,8 @@ def stable_poses(mesh: trimesh.Trimesh, com: np.ndarray, flatness_deg: float = 0
     transforms = np.tile(np.eye(4), (n_facets, 1, 1))
     transforms[:, :3, :3] = rotations
     transforms[:, :3, 3] = -(rotations @ com)
-    transforms[:, 2, 3] = facets.offsets  # the rotated z of a point p is -normal.p: the support plane goes to z = 0
+    # the rotated z of a point p is -normal.p: the support plane goes to z = 0
+    transforms[:, 2, 3] = facets.offsets
 
     poses = []
     for new, f in enumerate(order.tolist()):
@@ -751,7 +763,7 @@ def adjacent_poses(mesh: trimesh.Trimesh, com: np.ndarray, poses: list[Pose] | N
     return sorted(pairs, key=lambda p: (p["pose_a"], p["pose_b"]))
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # the planar problem
 
 
@@ -767,10 +779,11 @@ def planar_problem(mesh: trimesh.Trimesh, com: np.ndarray, initial_pose: int, ta
     poses: `stable_poses(mesh, com)`, when the caller has it (computed here when None: the hull of a mesh of
         thousands of triangles takes a second, and a table of its transitions calls this hundreds of times).
 
-    Frame (module docstring): the resting facet on z = 0, the pivot edge on the Y axis and the facet towards +X,
-    y = 0 the mid-plane; the part tips counter-clockwise in XZ (towards -X). The outline is the 2D convex hull of
-    all mesh vertices projected along Y, counter-clockwise from the pivot (0, 0). Points within the hull
-    tolerance of z = 0 or of the pivot are snapped onto them, so e1 lies exactly on z = 0 and C at the origin.
+    Frame (module docstring): the resting facet on z = 0, the pivot edge on the Y axis and the facet towards
+    +X, y = 0 the mid-plane; the part tips counter-clockwise in XZ (towards -X). The outline is the 2D convex
+    hull of all mesh vertices projected along Y, counter-clockwise from the pivot (0, 0). Points within the
+    hull tolerance of z = 0 or of the pivot are snapped onto them, so e1 lies exactly on z = 0 and C at the
+    origin.
     """
     mesh = _check_mesh(mesh)
     if poses is None:
@@ -817,7 +830,8 @@ def planar_problem(mesh: trimesh.Trimesh, com: np.ndarray, initial_pose: int, ta
     transform[:3, 3] = offset
     planar = rotated + offset
 
-    # a facet merged within a flatness rests on its lowest points: snap within its depth, not only the tolerance
+    # a facet merged within a flatness rests on its lowest points: snap within its depth, not only the
+    # tolerance
     tol = max(hull_tolerance(mesh.vertices), 1.01 * pose.depth)
     outline = _outline_from_pivot(planar[:, [0, 2]], tol)
 
@@ -833,18 +847,20 @@ def planar_problem(mesh: trimesh.Trimesh, com: np.ndarray, initial_pose: int, ta
 
 
 def _outline_from_pivot(xz: np.ndarray, tol: float) -> np.ndarray:
-    """The convex outline (k, 2) of points projected onto XZ (mm), counter-clockwise from the pivot C = (0, 0).
+    """The convex outline (k, 2) of points projected onto XZ (mm), counter-clockwise from the pivot C = (0,
+    0).
 
     xz: (n, 2), every z >= 0 up to tol, the pivot edge at the origin. Points of x > 0 within tol of z = 0 are
-    snapped onto it and those within tol of C merged into it. C is a corner of the outline however flat the turn
+    snapped onto it and those within tol of C merged into it. C is a corner of the outline however flat the
+    turn
     there: on a finely tessellated curved part the facet across the pivot edge meets the resting facet at a
     fraction of a degree, and the collinear-corner test of the 2D hull would otherwise drop C (it is kept, its
     too-near or collinear neighbours are dropped instead).
     """
     xz = xz.copy()
     near_pivot = np.hypot(xz[:, 0], xz[:, 1]) <= tol
-    # only the resting facet's side is snapped: a point beyond the pivot (x < 0) on a facet rising at a fraction
-    # of a degree keeps its small z > 0, which keeps C a convex corner
+    # only the resting facet's side is snapped: a point beyond the pivot (x < 0) on a facet rising at a
+    # fraction of a degree keeps its small z > 0, which keeps C a convex corner
     xz[(np.abs(xz[:, 1]) <= tol) & (xz[:, 0] > 0), 1] = 0.0
     points = np.vstack([xz[~near_pivot], [[0.0, 0.0]]])
     pivot = len(points) - 1
@@ -854,7 +870,8 @@ def _outline_from_pivot(xz: np.ndarray, tol: float) -> np.ndarray:
 
 
 def posed_mesh(mesh: trimesh.Trimesh, transform: np.ndarray) -> trimesh.Trimesh:
-    """A copy of `mesh` moved by the (4, 4) rigid transform (a rotation, or a mirror: winding is kept outward).
+    """A copy of `mesh` moved by the (4, 4) rigid transform (a rotation, or a mirror: winding is kept
+    outward).
 
     Use it with PlanarProblem.transform (or Pose.transform) to place the part in the planar (or table) frame.
     Raises ValueError when `transform` is not a finite (4, 4) orthogonal transform.
@@ -870,7 +887,7 @@ def posed_mesh(mesh: trimesh.Trimesh, transform: np.ndarray) -> trimesh.Trimesh:
     return mesh.copy().apply_transform(matrix)
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # argument checks
 
 
@@ -924,7 +941,7 @@ def _check_com(mesh: trimesh.Trimesh, com, facets: _Facets | None = None) -> np.
     return com
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # part files with `mesh = ...` (called by jawgen.part.part_from_dict)
 
 def part_fields(data: dict, base, *, confine: bool = True) -> dict:
@@ -934,8 +951,8 @@ def part_fields(data: dict, base, *, confine: bool = True) -> dict:
     (g/cm³) or `com` ([x, y, z] in units), optional `use_hull`, `repair`, `initial_pose` (default: the most
     probable stable pose), `target_pose` or `toppling_edge`, `target_angle` (with `target_pose` it must be the
     landing angle, or be omitted).  Returns {"outline", "com", "thickness"} (part units) plus "problem"
-    (PlanarProblem, mm), "mesh" (the loaded mesh, mm), "poses", "path", "mass", "repair".  Errors name the field
-    (PartError).
+    (PlanarProblem, mm), "mesh" (the loaded mesh, mm), "poses", "path", "mass", "repair".  Errors name the
+    field (PartError).
     """
     if "density" not in data and "com" not in data:
         raise PartError("density", "a mesh part needs `density` (g/cm^3) or `com` ([x, y, z] in the part's units)")
@@ -1002,8 +1019,8 @@ def mesh_input(data: dict, base, *, confine: bool = True) -> MeshInput:
 
 
 def _field_error(exc: ValueError) -> PartError:
-    """The PartError of the field a MeshError names (of `mesh` for any other ValueError on the way: a library's
-    message about the mesh file)."""
+    """The PartError of the field a MeshError names (of `mesh` for any other ValueError on the way: a
+    library's message about the mesh file)."""
     if isinstance(exc, MeshError):
         return PartError(exc.field, exc.message)
     return PartError("mesh", str(exc))

@@ -1,16 +1,19 @@
 """The part model: part files, units, validation and the canonical planar geometry.
 
-A part is a convex prism seen along its extrusion axis Y: an outline in the XZ plane, a centre of mass, a thickness,
-friction coefficients and the target rotation.  Everything a user writes is in the part's own `units`; the mechanics
-work in millimetres and radians on `Part.geometry`, the canonical frame of the paper (Section 3, Figure 3):
+A part is a convex prism seen along its extrusion axis Y: an outline in the XZ plane, a centre of mass, a
+thickness, friction coefficients and the target rotation.  Everything a user writes is in the part's own
+`units`; the mechanics work in millimetres and radians on `Part.geometry`, the canonical frame of the paper
+(Section 3, Figure 3):
 
-* vertices counter-clockwise, v1 = (0, 0) the pivot C (left end of the resting edge), v2 on +X so e1 = v1→v2 lies on
+* vertices counter-clockwise, v1 = (0, 0) the pivot C (left end of the resting edge), v2 on +X so e1 = v1→v2
+lies on
   the table; edge k runs from vertex k to vertex k+1;
-* the part topples counter-clockwise (to the left).  A part whose target is clockwise (`target_angle < 0`) is mirrored
+* the part topples counter-clockwise (to the left).  A part whose target is clockwise (`target_angle < 0`) is
+mirrored
   in X first, solved, and its results are mirrored back (`Geometry.to_file_frame`).
 
-Errors are `PartError` (jawgen.errors, importable from here too), a `ValueError` that names the offending field
-and says how to fix it.
+Errors are `PartError` (jawgen.errors, importable from here too), a `ValueError` that names the offending
+field and says how to fix it.
 """
 from __future__ import annotations
 
@@ -31,8 +34,9 @@ __all__ = ["PartError", "PartWarning", "Gripper", "Part", "Geometry", "load_part
 
 @dataclass(frozen=True)
 class PartWarning:
-    """A part-file key jawgen does not know (a likely typo): `field` names it ("gripper.tip_radus"), `message` says
-    what is done with it and the closest known key.  Returned by the loader (`Part.warnings`), never printed by it."""
+    """A part-file key jawgen does not know (a likely typo): `field` names it ("gripper.tip_radus"), `message`
+    says what is done with it and the closest known key.  Returned by the loader (`Part.warnings`), never
+    printed by it."""
 
     field: str
     message: str
@@ -42,13 +46,15 @@ class PartWarning:
         return f"{self.field}: {self.message}"
 
 
-#: Keys that are never warned about: an `[extra]` table and `x_`-prefixed keys are other tools' (passed through).
+#: Keys that are never warned about: an `[extra]` table and `x_`-prefixed keys are other tools' (passed
+#: through).
 EXTRA_TABLE, EXTRA_PREFIX = "extra", "x_"
 
 
 def unknown_key_warnings(table: dict, known, prefix: str = "") -> tuple:
-    """A PartWarning for every key of `table` that is not in `known` (nor `extra`, nor `x_...`), naming the closest
-    known key (difflib's ratio >= 0.6) when one is close; `prefix` ("gripper.") qualifies the field names."""
+    """A PartWarning for every key of `table` that is not in `known` (nor `extra`, nor `x_...`), naming the
+    closest known key (difflib's ratio >= 0.6) when one is close; `prefix` ("gripper.") qualifies the field
+    names."""
     known = sorted(known)
     out = []
     for key in table:
@@ -106,14 +112,15 @@ def _points(value, name: str, dim: int = 2) -> np.ndarray:
     return np.asarray(rows, dtype=float).reshape(-1, dim)
 
 
-# ---- the finger interface of a real gripper (issue 21) ----------------------------------------------------------
+# ---- the finger interface of a real gripper (issue 21) -----------------------------------------------------
 
-#: ISO metric coarse threads jawgen machines: (clearance hole, ISO 273 medium; counterbore diameter and depth for an
-#: ISO 4762 socket-head cap screw, DIN 974-1 series 1, depth = head height + 0.3..0.6; tap drill, ISO 2306), mm.
+#: ISO metric coarse threads jawgen machines: (clearance hole, ISO 273 medium; counterbore diameter and depth
+#: for an ISO 4762 socket-head cap screw, DIN 974-1 series 1, depth = head height + 0.3..0.6; tap drill, ISO
+#: 2306), mm.
 THREADS = {"M3": (3.4, 6.5, 3.3, 2.5), "M4": (4.5, 8.0, 4.4, 3.3), "M5": (5.5, 10.0, 5.4, 4.2),
            "M6": (6.6, 11.0, 6.5, 5.0), "M8": (9.0, 15.0, 8.6, 6.8)}
-#: How a screw holds the finger: from the finger side through a counterbored clearance hole, or from the gripper side
-#: into a thread tapped in the finger.
+#: How a screw holds the finger: from the finger side through a counterbored clearance hole, or from the
+#: gripper side into a thread tapped in the finger.
 SCREW_KINDS = ("counterbored", "tapped")
 #: g/cm³, the named jaw materials' densities (`jaw_density`; `[gripper] material_density` overrides them)
 MATERIAL_DENSITY = {"steel": 7.85, "aluminium-6061-t6": 2.70}
@@ -123,10 +130,12 @@ MATERIAL_DENSITY = {"steel": 7.85, "aluminium-6061-t6": 2.70}
 class InterfaceHole:
     """One hole of a finger interface, in millimetres in the mounting-face frame (see `Interface`).
 
-    kind: "counterbored" or "tapped" (a screw, `thread` M3..M8) or "pin" (a dowel/centring pin hole, `fit` e.g.
-    "H7").  diameter: the hole as machined (clearance hole, tap drill or pin diameter); cbore_diameter and
+    kind: "counterbored" or "tapped" (a screw, `thread` M3..M8) or "pin" (a dowel/centring pin hole, `fit`
+    e.g. "H7").  diameter: the hole as machined (clearance hole, tap drill or pin diameter); cbore_diameter
+    and
     cbore_depth: the counterbore of a counterbored screw (0 otherwise); depth: a blind hole's depth from the
-    mounting face (None: through the finger).  name: "screw 2", "pin 1" (what messages and the drawing call it)."""
+    mounting face (None: through the finger).  name: "screw 2", "pin 1" (what messages and the drawing call
+    it)."""
 
     name: str
     kind: str
@@ -162,13 +171,14 @@ class InterfaceHole:
 class Interface:
     """A gripper's finger interface, millimetres (part files give it in the part's units).
 
-    The mounting face is the finger's +Y face, where it lies against the gripper's jaw; the face's frame has its
-    origin at the face's top back corner (the corner farthest from the part, at the top), u along the face towards
-    the part (the closing direction) and v downwards; the face is `length` along u and `height` along v.  Every
-    hole lies inside the face with `wall_min` around it (checked by `Gripper`).  `top`: the face's top edge above
-    the table (the jaw's height on the gripper, from the datasheet or the set-up) or None (the face sits just above
-    everything the part sweeps).  key_width, key_depth, key_v: an optional centring-key groove in the mounting face,
-    along u across the whole face, `key_width` wide and `key_depth` deep into the finger, centred at v = key_v (0
+    The mounting face is the finger's +Y face, where it lies against the gripper's jaw; the face's frame has
+    its origin at the face's top back corner (the corner farthest from the part, at the top), u along the face
+    towards the part (the closing direction) and v downwards; the face is `length` along u and `height` along
+    v.  Every hole lies inside the face with `wall_min` around it (checked by `Gripper`).  `top`: the face's
+    top edge above the table (the jaw's height on the gripper, from the datasheet or the set-up) or None (the
+    face sits just above everything the part sweeps).  key_width, key_depth, key_v: an optional centring-key
+    groove in the mounting face, along u across the whole face, `key_width` wide and `key_depth` deep into the
+    finger, centred at v = key_v (0
     width: none).  source: the interface file it came from (None: inline)."""
 
     length: float
@@ -243,8 +253,9 @@ def _interface_holes(table: dict, name: str, scale: float) -> tuple:
 
 def interface_from_table(table, scale: float, *, name: str = "gripper.interface",
                          source: str | None = None) -> Interface:
-    """An Interface from a part file's `[gripper.interface]` table (lengths in part units, `scale` mm per unit).
-    Raises PartError naming the field; the holes' fit on the face is checked by `validate_interface`."""
+    """An Interface from a part file's `[gripper.interface]` table (lengths in part units, `scale` mm per
+    unit). Raises PartError naming the field; the holes' fit on the face is checked by
+    `validate_interface`."""
     if not isinstance(table, dict):
         raise PartError(name, "must be a table ([gripper.interface]) or the path of an interface file")
     extra = sorted(k for k in set(table) - _INTERFACE_KEYS if not str(k).startswith(EXTRA_PREFIX))
@@ -296,8 +307,9 @@ def interface_to_table(face: Interface, scale: float) -> dict:
 
 
 def validate_interface(face: Interface, wall: float, name: str = "gripper.interface") -> None:
-    """Every hole inside the mounting face with `wall` (mm) of material around it, no two holes closer than `wall`,
-    no hole wider than the face; a key groove inside the face, with a depth.  PartError names the field."""
+    """Every hole inside the mounting face with `wall` (mm) of material around it, no two holes closer than
+    `wall`, no hole wider than the face; a key groove inside the face, with a depth.  PartError names the
+    field."""
     if face.key_width > 0:
         if not (face.key_width / 2 <= face.key_v <= face.height - face.key_width / 2):
             raise PartError(f"{name}.key_v", f"the key groove ({face.key_width:.4g} mm wide at v = {face.key_v:.4g} "
@@ -324,9 +336,9 @@ def validate_interface(face: Interface, wall: float, name: str = "gripper.interf
 
 
 def read_interface_file(path, base: Path | None) -> dict:
-    """The table of an interface file (TOML: the keys of [gripper.interface], lengths in its own `units` or else
-    the part's) that a part file names with `interface = "FILE"`, path relative to the part file; "file" records
-    the path as written."""
+    """The table of an interface file (TOML: the keys of [gripper.interface], lengths in its own `units` or
+    else the part's) that a part file names with `interface = "FILE"`, path relative to the part file; "file"
+    records the path as written."""
     try:
         import tomllib
     except ImportError:  # Python < 3.11
@@ -354,14 +366,15 @@ def jaw_density(gripper: "Gripper") -> float:
     return MATERIAL_DENSITY[gripper.material]
 
 
-#: `[gripper] drive`: both jaws at one speed (most parallel grippers), the left or the right jaw still (a vise, a
-#: one-sided gripper), or any split of the closing speed (a gripper nobody knows); docs/mechanics.md §4
+#: `[gripper] drive`: both jaws at one speed (most parallel grippers), the left or the right jaw still (a
+#: vise, a one-sided gripper), or any split of the closing speed (a gripper nobody knows); docs/mechanics.md
+#: §4
 DRIVES = ("symmetric", "left-fixed", "right-fixed", "any")
 
 
 def canonical_drive(drive: str, mirrored: bool) -> str:
-    """The drive in the canonical frame: a clockwise target is solved on the part mirrored in X, where the part
-    file's left jaw is the right one."""
+    """The drive in the canonical frame: a clockwise target is solved on the part mirrored in X, where the
+    part file's left jaw is the right one."""
     swap = {"left-fixed": "right-fixed", "right-fixed": "left-fixed"}
     return swap.get(drive, drive) if mirrored else drive
 
@@ -370,8 +383,8 @@ def canonical_drive(drive: str, mirrored: bool) -> str:
 class Gripper:
     """Gripper and machining parameters, in millimetres (angles in radians, force in newtons).
 
-    Part files give the lengths in the part's units; `Gripper.from_dict` converts.  Defaults suit a small pneumatic
-    parallel gripper (M3 finger mounting) and a 1 mm end mill.
+    Part files give the lengths in the part's units; `Gripper.from_dict` converts.  Defaults suit a small
+    pneumatic parallel gripper (M3 finger mounting) and a 1 mm end mill.
     """
 
     tip_radius: float = 1.0
@@ -395,8 +408,8 @@ class Gripper:
     guide_offset: float | None = None
     max_moment: float | None = None
     drive: str = "symmetric"
-    #: the jaws' material (MATERIALS names one; "custom" takes youngs_modulus and yield_strength), for the teeth's
-    #: strength checks; youngs_modulus in GPa and yield_strength in MPa override the named material's
+    #: the jaws' material (MATERIALS names one; "custom" takes youngs_modulus and yield_strength), for the
+    #: teeth's strength checks; youngs_modulus in GPa and yield_strength in MPa override the named material's
     material: str = "steel"
     youngs_modulus: float | None = None
     yield_strength: float | None = None
@@ -415,14 +428,15 @@ class Gripper:
         y = self.yield_strength if self.yield_strength is not None else y
         return 1000.0 * float(e), float(y)
 
-    #: datasheet limits that are absent (None) unless the part file gives them; max_finger_mass in kg, max_moment
-    #: in N·m, the others lengths
+    #: datasheet limits that are absent (None) unless the part file gives them; max_finger_mass in kg,
+    #: max_moment in N·m, the others lengths
     LIMITS = ("stroke", "max_finger_length", "max_finger_mass", "guide_offset", "max_moment")
 
     def __post_init__(self):
         if self.drive not in DRIVES:
             raise PartError("gripper.drive", f"must be one of {', '.join(map(repr, DRIVES))}, got {self.drive!r}")
-        # every field a finite number (the limits may be None); tool, wall, mount sizes and limits strictly positive
+        # every field a finite number (the limits may be None); tool, wall, mount sizes and limits strictly
+        # positive
         positive = ("tool_radius", "wall_min", "mount_bolt", "mount_cbore_dia", "mount_spacing",
                     "mount_base_thickness", "mount_cbore_depth", "close_speed") + self.LIMITS[:2] + self.LIMITS[3:]
         positive += ("max_finger_mass", "material_density")
@@ -479,9 +493,9 @@ class Gripper:
                "max_finger_length", "guide_offset")
 
     def stroke_per_jaw(self) -> float | None:
-        """How far the jaw that closes can travel (mm): with the symmetric drive (or `"any"`, taken as symmetric)
-        each jaw has half the total opening `stroke`; with a fixed drive the moving jaw has all of it.  None
-        without a stroke."""
+        """How far the jaw that closes can travel (mm): with the symmetric drive (or `"any"`, taken as
+        symmetric) each jaw has half the total opening `stroke`; with a fixed drive the moving jaw has all of
+        it.  None without a stroke."""
         if self.stroke is None:
             return None
         return self.stroke if self.drive in ("left-fixed", "right-fixed") else self.stroke / 2
@@ -506,7 +520,8 @@ class Gripper:
                 values["angle_tol"] = math.radians(tol)
                 continue
             if key not in known or key == "angle_tol":
-                continue  # unknown keys are allowed (other tools add fields); they are ignored (with a warning)
+                # unknown keys are allowed (other tools add fields); they are ignored (with a warning)
+                continue
             if key == "material":
                 values[key] = raw if not isinstance(raw, str) else raw.strip().lower().replace("aluminum", "aluminium")
                 continue
@@ -580,8 +595,8 @@ class Part:
 
     `Part(...)` validates its fields; `part.geometry` is the canonical planar problem in millimetres.
     `target_angle` is in degrees (> 0 counter-clockwise, < 0 clockwise: solved mirrored); alternatively
-    `target_edge` names the edge (numbered 1..n counter-clockwise from the pivot, e1 on the table) that should end
-    on the table.  `warnings`: PartWarning for each unknown part-file key (`part_from_dict` fills it).
+    `target_edge` names the edge (numbered 1..n counter-clockwise from the pivot, e1 on the table) that should
+    end on the table.  `warnings`: PartWarning for each unknown part-file key (`part_from_dict` fills it).
     """
 
     outline: object
@@ -669,10 +684,12 @@ class Part:
 
 
 def convex_hull_ccw(points: np.ndarray, tol: float) -> np.ndarray:
-    """Counter-clockwise convex hull (k, 2) of points (n, 2), collinear points dropped (Andrew's monotone chain).
+    """Counter-clockwise convex hull (k, 2) of points (n, 2), collinear points dropped (Andrew's monotone
+    chain).
 
-    The chain runs on the points snapped to a grid of `tol` (so float noise such as x = ±1e-15 on a vertical side
-    cannot reorder the points or leave a spurious corner); the hull's vertices keep their original coordinates.
+    The chain runs on the points snapped to a grid of `tol` (so float noise such as x = ±1e-15 on a vertical
+    side cannot reorder the points or leave a spurious corner); the hull's vertices keep their original
+    coordinates.
     """
     keys = np.round(points / tol) if tol > 0 else points.copy()
     _, first = np.unique(keys, axis=0, return_index=True)
@@ -688,8 +705,8 @@ def convex_hull_ccw(points: np.ndarray, tol: float) -> np.ndarray:
         out = []
         for i in idx:
             # drop a corner within one grid step (tol) of the line through its neighbours: cross(o, a, b) is
-            # |b − o| times a's distance from the line o → b (|a − o| here kept a's neighbour-to-be and dropped a
-            # real corner: a 40 × 1 mm sliver lost its top vertex)
+            # |b − o| times a's distance from the line o → b (|a − o| here kept a's neighbour-to-be and
+            # dropped a real corner: a 40 × 1 mm sliver lost its top vertex)
             while len(out) >= 2 and cross(snapped[out[-2]], snapped[out[-1]], snapped[i]) <= np.linalg.norm(
                     snapped[i] - snapped[out[-2]]):
                 out.pop()
@@ -775,7 +792,7 @@ def canonical_geometry(part: Part) -> Geometry:
     return g
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # part files
 
 _REQUIRED = ("units", "mu_table", "mu_tip")
@@ -795,9 +812,11 @@ def part_file_warnings(data: dict) -> tuple:
 
 def part_from_dict(data: dict, *, name: str = "part", base: Path | None = None, source: str | None = None,
                    confine_mesh: bool = True) -> Part:
-    """Build a Part from a part-file table (see DESIGN.md).  Unknown fields are kept in `Part.extra` (the `[extra]`
-    table under "extra"); each unknown key that is not `extra` or `x_...` is also a PartWarning in `Part.warnings`.
-    confine_mesh: a `mesh` path must lie inside `base` (input that is not the user's own: a batch, a web form)."""
+    """Build a Part from a part-file table (see DESIGN.md).  Unknown fields are kept in `Part.extra` (the
+    `[extra]` table under "extra"); each unknown key that is not `extra` or `x_...` is also a PartWarning in
+    `Part.warnings`.
+    confine_mesh: a `mesh` path must lie inside `base` (input that is not the user's own: a batch, a web
+    form)."""
     if not isinstance(data, dict):
         raise PartError("file", "a part file must be a TOML table of fields")
     warnings = part_file_warnings(data)
@@ -816,7 +835,8 @@ def part_from_dict(data: dict, *, name: str = "part", base: Path | None = None, 
     nm = data.get("name", name)
     units = data["units"]
     grip = data.get("gripper")
-    if isinstance(grip, dict) and isinstance(grip.get("interface"), str):  # one interface file serves many parts
+    # one interface file serves many parts
+    if isinstance(grip, dict) and isinstance(grip.get("interface"), str):
         data = {**data, "gripper": {**grip, "interface": read_interface_file(grip["interface"], base)}}
     if not isinstance(units, str) or units not in UNITS_MM:
         raise PartError("units", f"unknown unit {units!r}; use one of {', '.join(UNITS_MM)}")

@@ -1,8 +1,9 @@
-"""One design run: part → design → jaws → checks → report → out/<part>/ (what `jawgen design` and `jawgen batch` call).
+"""One design run: part → design → jaws → checks → report → out/<part>/ (what `jawgen design` and `jawgen
+batch` call).
 
-Output is written into a temporary folder beside the destination and moved into place only when complete, so an
-interrupted run leaves the earlier output intact (the previous folder is swapped out in one rename and then removed).
-Files are deterministic for identical input (sorted keys, fixed float rounding, no timestamps).
+Output is written into a temporary folder beside the destination and moved into place only when complete, so
+an interrupted run leaves the earlier output intact (the previous folder is swapped out in one rename and then
+removed). Files are deterministic for identical input (sorted keys, fixed float rounding, no timestamps).
 """
 from __future__ import annotations
 
@@ -64,8 +65,9 @@ def _alive(pid: int) -> bool:
 class atomic_output:
     """Context manager: yields a temporary folder next to `dest`; on success it replaces `dest` atomically.
 
-    The temporary folder's name carries the writer's pid, so leftovers of killed runs are removed by the next run.
-    Where the system supports it the old and new folders are exchanged in one step (no moment without `dest`).
+    The temporary folder's name carries the writer's pid, so leftovers of killed runs are removed by the next
+    run. Where the system supports it the old and new folders are exchanged in one step (no moment without
+    `dest`).
     """
 
     def __init__(self, dest):
@@ -109,8 +111,9 @@ def _clear(folder: Path) -> None:
 
 
 def _record_ranks(doc: dict, design, ranked: tuple) -> None:
-    """Give design.json's design and each of its alternatives its `rank`: its index in the search's ranked list
-    (0 the best-scored), the K that `run(..., alternative=K)` and `jawgen design --alternative K` build."""
+    """Give design.json's design and each of its alternatives its `rank`: its index in the search's ranked
+    list (0 the best-scored), the K that `run(..., alternative=K)` and `jawgen design --alternative K`
+    build."""
     rank_of = {id(t): k for k, t in enumerate(ranked)}
     doc["rank"] = rank_of.get(id(design.best))
     for entry, tip in zip(doc.get("alternatives", []), design.alternatives):
@@ -125,11 +128,12 @@ def _with_best(design, cand):
 
 def prefer_robust(part: Part, design, tries: int = 3):
     """(design, robustness report): the best-scored of the first `tries` designs that holds over the whole
-    uncertainty set (friction ranges, vertices within ε, the COM disc; mechanics.robust), else the best one with its
-    report (robust = false, failures listed).  The report's "_for" entry holds the TipDesign it describes.
+    uncertainty set (friction ranges, vertices within ε, the COM disc; mechanics.robust), else the best one
+    with its report (robust = false, failures listed).  The report's "_for" entry holds the TipDesign it
+    describes.
 
-    Candidates are screened with `first_failure=True` (a failing design is dropped at its first failure); for a
-    robust design that screen is the full report."""
+    Candidates are screened with `first_failure=True` (a failing design is dropped at its first failure); for
+    a robust design that screen is the full report."""
     memo = {}            # candidates often share dA, dA' (only B, B' differ): their verdict is computed once
     for cand in ((design.best,) + tuple(design.alternatives))[:tries]:
         trial = _with_best(design, cand)
@@ -144,8 +148,8 @@ def prefer_robust(part: Part, design, tries: int = 3):
 
 @dataclass
 class RunResult:
-    """What a run produced: exit code (0 design + jaws ok, 1 no design or a failed check), the design, the check
-    report (or None), the files written (names inside the output folder), timings (s)."""
+    """What a run produced: exit code (0 design + jaws ok, 1 no design or a failed check), the design, the
+    check report (or None), the files written (names inside the output folder), timings (s)."""
 
     exit_code: int
     design: object
@@ -166,8 +170,9 @@ def _labelled(progress, prefix: str):
 
 
 def part_mesh_record(vertices, faces) -> dict:
-    """design.json's `part_mesh`: the part's mesh in its planar frame (vertices (n, 3) mm as float64 reprs, faces
-    (m, 3) vertex indices), the mesh a `--sweep 3d` design cut its swept jaws from (`jawgen check` rebuilds them)."""
+    """design.json's `part_mesh`: the part's mesh in its planar frame (vertices (n, 3) mm as float64 reprs,
+    faces (m, 3) vertex indices), the mesh a `--sweep 3d` design cut its swept jaws from (`jawgen check`
+    rebuilds them)."""
     return {"frame": "planar", "units": "mm", "vertices": [[float(c) for c in v] for v in vertices],
             "faces": [[int(i) for i in f] for f in faces]}
 
@@ -179,14 +184,15 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
     """Design `part` and write everything into `out_dir` (design.json, jaws, checks.json, report).
 
     d_A, d_A_prime (part units): pin the toppling / constraining tip heights (`grasp.search.design`).
-    alternative: take the K-th of the ranked designs (0 the best) as it is, instead of the best whose jaws pass
-    (and, with robust, the first robust one); a K beyond the list is bad input (PartError "alternative").
+    alternative: take the K-th of the ranked designs (0 the best) as it is, instead of the best whose jaws
+    pass (and, with robust, the first robust one); a K beyond the list is bad input (PartError "alternative").
     progress: optional `progress(done, total, label)` callback for the slow 3D-sweep jaws (sweep="3d"), called
     by `build_and_check` for each design tried."""
     t0 = time.perf_counter()
     timings = {}
     d = search(part, d_A=d_A, d_A_prime=d_A_prime)
-    ranked = (d.best,) + tuple(d.alternatives) if d.feasible else ()  # the search's order: `alternative` indexes it
+    # the search's order: `alternative` indexes it
+    ranked = (d.best,) + tuple(d.alternatives) if d.feasible else ()
     timings["design"] = time.perf_counter() - t0
     robustness = None
     if alternative is not None and d.feasible:
@@ -225,7 +231,8 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
             t = time.perf_counter()
             result.files += write_report(d, tmp, checks=result.checks, jaws=result.jaws, drawings=drawings)
             timings["report"] = time.perf_counter() - t
-        # design.json is written last: it records every other file with its SHA-256 (`jawgen check` compares them)
+        # design.json is written last: it records every other file with its SHA-256 (`jawgen check` compares
+        # them)
         doc["sha256"] = file_hashes(tmp, [f for f in result.files if f != "design.json"])
         write_json(tmp / "design.json", doc)
         result.files.append("design.json")
@@ -297,8 +304,8 @@ def _record_robustness(doc: dict, part: Part, d, robustness: dict) -> None:
 
 def _verify_into(d, tmp: Path, result: RunResult, simulate_with: str) -> str | None:
     """Simulate the design (jawgen.verify) and write verify.json into `tmp`, noting a failed verification in
-    `result`.  Returns the message when MuJoCo is missing (the design is written all the same; the CLI exits 2),
-    else None."""
+    `result`.  Returns the message when MuJoCo is missing (the design is written all the same; the CLI exits
+    2), else None."""
     try:
         ver = verify_design(d, simulate_with=simulate_with, jaw_dir=tmp)
     except MujocoNotInstalledError as exc:

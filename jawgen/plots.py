@@ -1,9 +1,10 @@
-"""Plots (matplotlib, imported only inside these functions so the analysis stays fast): the constrained toppling graph
-(the paper's Figures 5 and 7), the part, pictures of the grasp, dimensioned jaw drawings and the grasp animation.
+"""Plots (matplotlib, imported only inside these functions so the analysis stays fast): the constrained
+toppling graph (the paper's Figures 5 and 7), the part, pictures of the grasp, dimensioned jaw drawings and
+the grasp animation.
 
-The `*_figure` functions take part-unit values (display frame: x to the right as the user sees the part, z up, the
-table at z = 0) and return a matplotlib Figure; `figure_png` turns one into deterministic PNG bytes.  `gif_bytes`
-draws `Scene`s with Pillow (no matplotlib: fast, fixed frames).
+The `*_figure` functions take part-unit values (display frame: x to the right as the user sees the part, z up,
+the table at z = 0) and return a matplotlib Figure; `figure_png` turns one into deterministic PNG bytes.
+`gif_bytes` draws `Scene`s with Pillow (no matplotlib: fast, fixed frames).
 """
 from __future__ import annotations
 
@@ -11,6 +12,10 @@ import io
 from dataclasses import dataclass
 
 import numpy as np
+
+__all__ = ["TIP_COLOURS", "TIP_LABELS", "Scene", "toppling_graph_figure", "label_boxes", "place_labels",
+           "figure_png", "jaw_links", "scene_bounds", "draw_scene", "grasp_strip_figure", "part_figure",
+           "jaw_drawing_figure", "interface_notes", "gif_bytes"]
 
 #: colours of the four tips (A and A' match the graph's dA and dA' lines)
 TIP_COLOURS = {"A": "#d62728", "B": "#ff7f0e", "A_prime": "#9467bd", "B_prime": "#2ca02c"}
@@ -29,9 +34,10 @@ def _plt():
 
 
 def toppling_graph_figure(analysis, candidate=None, d_A=None, title=None, figsize=(8.5, 5.2), dpi=110):
-    """The constrained toppling graph of one A' candidate: R(θ), the right-chain vertex heights V_ir(θ), the rolling
-    heights H_i(θ) (solid, per edge), the jamming heights J_i(θ) (dashed), the height h_s below which closing turns the
-    part back (dotted), the feasible dA band shaded, A' and (optionally) the chosen dA drawn as lines."""
+    """The constrained toppling graph of one A' candidate: R(θ), the right-chain vertex heights V_ir(θ), the
+    rolling heights H_i(θ) (solid, per edge), the jamming heights J_i(θ) (dashed), the height h_s below which
+    closing turns the part back (dotted), the feasible dA band shaded, A' and (optionally) the chosen dA drawn
+    as lines."""
     plt = _plt()
     part = analysis.part
     sc = part.scale
@@ -54,7 +60,8 @@ def toppling_graph_figure(analysis, candidate=None, d_A=None, title=None, figsiz
             ax.annotate(f"V{i + 1}", (th[j], v[j]), fontsize=7, color="0.4", xytext=(2, 0), textcoords="offset points")
     for i in range(n):
         h = G.H[:, i] / sc
-        h = np.where(h > G.V[:, i] / sc + 1e-9, h, np.nan)   # H_i = V_i (every contact rolls) adds nothing to V_i
+        # H_i = V_i (every contact rolls) adds nothing to V_i
+        h = np.where(h > G.V[:, i] / sc + 1e-9, h, np.nan)
         if np.isfinite(h).any():
             ax.plot(th, h, color=colors[i], lw=1.8, label=f"H{i + 1} (rolling, e{i + 1})", zorder=3)
         j = G.J[:, i] / sc
@@ -123,7 +130,8 @@ def toppling_graph_figure(analysis, candidate=None, d_A=None, title=None, figsiz
 
 # ------------------------------------------------------------------------------------------------ labels
 def label_boxes(fig) -> list:
-    """[(axes index, Text, Bbox)] for every visible, non-empty text label (annotations included) in the axes of
+    """[(axes index, Text, Bbox)] for every visible, non-empty text label (annotations included) in the axes
+    of
     `fig`; boxes in display pixels, as drawn."""
     renderer = fig.canvas.get_renderer()
     return [(k, t, t.get_window_extent(renderer)) for k, ax in enumerate(fig.axes) for t in ax.texts
@@ -135,8 +143,8 @@ def _intersect(a, b) -> bool:
 
 
 def _shift_text(text, dx: float, dy: float) -> None:
-    """Move a Text or Annotation by (dx, dy) display pixels, in whatever coordinates its position is given (the
-    transform of the last draw maps them to pixels)."""
+    """Move a Text or Annotation by (dx, dy) display pixels, in whatever coordinates its position is given
+    (the transform of the last draw maps them to pixels)."""
     T = text.get_transform()
     xy = text.xyann if hasattr(text, "xyann") else text.get_position()
     new = T.inverted().transform(T.transform(xy) + np.array([dx, dy]))
@@ -149,9 +157,9 @@ def _shift_text(text, dx: float, dy: float) -> None:
 def place_labels(fig, *, pad: float = 1.0, rings: int = 10) -> None:
     """Move text labels so that no two label boxes of one axes intersect (collision-aware placement).
 
-    Labels are taken in drawing order; one that overlaps a label already placed moves to the nearest free spot on
-    rings of 8 offsets around its place (steps of its own height, pixels), or stays where it is when none is free
-    within `rings` rings.  pad: pixels kept between boxes."""
+    Labels are taken in drawing order; one that overlaps a label already placed moves to the nearest free spot
+    on rings of 8 offsets around its place (steps of its own height, pixels), or stays where it is when none
+    is free within `rings` rings.  pad: pixels kept between boxes."""
     renderer = fig.canvas.get_renderer()
     for ax in fig.axes:
         placed = []
@@ -171,8 +179,8 @@ def place_labels(fig, *, pad: float = 1.0, rings: int = 10) -> None:
 
 # ------------------------------------------------------------------------------------------------ output
 def figure_png(fig) -> bytes:
-    """PNG bytes of a figure (fixed dpi of the figure, no metadata: identical input gives identical bytes); closes
-    the figure."""
+    """PNG bytes of a figure (fixed dpi of the figure, no metadata: identical input gives identical bytes);
+    closes the figure."""
     plt = _plt()
     buf = io.BytesIO()
     fig.savefig(buf, format="png", metadata={"Software": None})
@@ -183,8 +191,8 @@ def figure_png(fig) -> bytes:
 # ------------------------------------------------------------------------------------------------- scenes
 @dataclass(frozen=True, eq=False)
 class Scene:
-    """One picture of the grasp, display frame, part units (x to the right as the user sees the part, z up, the
-    table z = 0).
+    """One picture of the grasp, display frame, part units (x to the right as the user sees the part, z up,
+    the table z = 0).
 
     part: (n, 2) outline; com, pivot: (2,); tips: ((name, centre (2,), radius), ...) with names "A", "B",
     "A_prime", "B_prime"; jaws: ((label, rings, holes), ...) with rings a tuple of (k, 2) arrays (the exterior
@@ -200,9 +208,9 @@ class Scene:
 
 
 def jaw_links(scene: Scene, reach: float) -> list:
-    """Schematic jaws for a scene without profiles: for each jaw, a (4, 2) polyline from its first tip out, away
-    from the part, by `reach` beyond its outer tip, across to the second tip's height and back in to it (it stays
-    on the tips' outer side, so it does not cross the part the way a straight line would)."""
+    """Schematic jaws for a scene without profiles: for each jaw, a (4, 2) polyline from its first tip out,
+    away from the part, by `reach` beyond its outer tip, across to the second tip's height and back in to it
+    (it stays on the tips' outer side, so it does not cross the part the way a straight line would)."""
     tips = {n: np.asarray(c, float) for n, c, _ in scene.tips}
     cx = float(np.mean(scene.part[:, 0]))
     out = []
@@ -215,8 +223,8 @@ def jaw_links(scene: Scene, reach: float) -> list:
 
 
 def scene_bounds(scenes, margin: float = 0.08, with_jaws: bool = False) -> tuple:
-    """(xmin, zmin, xmax, zmax) covering every scene's part and tips (and jaws if with_jaws), grown by `margin`
-    times the larger extent; zmin is below the table so that it shows."""
+    """(xmin, zmin, xmax, zmax) covering every scene's part and tips (and jaws if with_jaws), grown by
+    `margin` times the larger extent; zmin is below the table so that it shows."""
     pts = []
     for s in scenes:
         pts.append(s.part)
@@ -277,7 +285,8 @@ def draw_scene(ax, scene: Scene, bounds=None, *, labels: bool = True, fontsize: 
         col = TIP_COLOURS.get(name, "k")
         rr = r if r > 0 else 0.01 * size
         ax.add_patch(Circle(c, rr, facecolor=col, edgecolor="k", lw=0.4, alpha=0.9, zorder=5))
-        if labels:                                      # above the tip, on its outer side (clear of the links)
+        # above the tip, on its outer side (clear of the links)
+        if labels:
             s = 1.0 if c[0] >= float(np.mean(scene.part[:, 0])) else -1.0
             ax.annotate(TIP_LABELS.get(name, name), c, xytext=(3 * s, 3), textcoords="offset points",
                         fontsize=fontsize, color=col, ha="left" if s > 0 else "right", va="bottom",
@@ -292,8 +301,8 @@ def draw_scene(ax, scene: Scene, bounds=None, *, labels: bool = True, fontsize: 
 
 def grasp_strip_figure(scenes, units: str, *, ncols: int = 4, bounds=None, title=None, panel_in: float = 2.6,
                        dpi: int = 100):
-    """A grid of grasp pictures (Scenes) with shared limits, `ncols` per row, part units.  The layout is fixed in
-    inches (no tight_layout: it costs more than drawing)."""
+    """A grid of grasp pictures (Scenes) with shared limits, `ncols` per row, part units.  The layout is fixed
+    in inches (no tight_layout: it costs more than drawing)."""
     plt = _plt()
     scenes = list(scenes)
     bounds = bounds or scene_bounds(scenes)
@@ -384,8 +393,8 @@ def _decimals(units: str) -> int:
 
 def _dim(ax, p0, p1, at: float, text: str, horizontal: bool, ext: tuple = (None, None), fontsize=7, color="k"):
     """A dimension between p0 and p1 (display coords): a double arrow at `at` (z for horizontal dims, x for
-    vertical ones), extension lines from the measured points (or from ext[i] if given) to the arrow, text at its
-    middle."""
+    vertical ones), extension lines from the measured points (or from ext[i] if given) to the arrow, text at
+    its middle."""
     (x0, z0), (x1, z1) = p0, p1
     kw = dict(color=color, lw=0.5)
     if horizontal:
@@ -412,16 +421,16 @@ def _dim(ax, p0, p1, at: float, text: str, horizontal: bool, ext: tuple = (None,
 def jaw_drawing_figure(profile, *, scale: float, units: str, xsign: float = 1.0, open_dir: float | None = None,
                        title: str = "", width_in: float = 7.2, dpi: int = 100, tolerance: float | None = None):
     """A dimensioned drawing of one jaw profile (a `jawgen.cad.profiles.JawProfile`, jaw frame, mm), in part
-    units (mm / `scale`), x multiplied by `xsign` (−1 draws a mirrored part as the user sees it).  open_dir: +1
-    or −1, the drawing's x direction from the jaw's body towards the part (the tips' side); default from
+    units (mm / `scale`), x multiplied by `xsign` (−1 draws a mirrored part as the user sees it).  open_dir:
+    +1 or −1, the drawing's x direction from the jaw's body towards the part (the tips' side); default from
     profile.side.
 
     Datum: x = 0 where the jaw's first tip touches the part at θ = 0, z = 0 the table.  Dimensioned: every tip
-    centre's height above the table, the x offset from the first tip centre to the second, the overall width and
-    height, the bottom face's height (table gap), the mount holes' height, their distances from the back face,
-    and the back face's distance from the datum; a note gives the tip radii, the tool radius (smallest inside
-    corner), the clearance, the finger width along Y and the holes.  tolerance (mm, optional): printed as ±
-    after every tip dimension (the tip heights and the offset; `grasp.tolerance`)."""
+    centre's height above the table, the x offset from the first tip centre to the second, the overall width
+    and height, the bottom face's height (table gap), the mount holes' height, their distances from the back
+    face, and the back face's distance from the datum; a note gives the tip radii, the tool radius (smallest
+    inside corner), the clearance, the finger width along Y and the holes.  tolerance (mm, optional): printed
+    as ± after every tip dimension (the tip heights and the offset; `grasp.tolerance`)."""
     view = _jaw_view(profile, scale, units, xsign, open_dir, tolerance)
     fig, ax, fig_h = _drawing_axes(view, profile, width_in, dpi)
     _draw_outline_and_datum(ax, view)
@@ -441,9 +450,9 @@ def jaw_drawing_figure(profile, *, scale: float, units: str, xsign: float = 1.0,
 @dataclass(frozen=True)
 class _JawView:
     """A jaw profile as its drawing shows it (part units, x times xsign): the rings, their extents, the side
-    towards the part `towards_part` (+1/−1) with the x of the open and back faces, the dimension spacing `gap`,
-    the holes (nearest the back face first) and teeth (lowest first), the axes' limits, and the number format
-    (`decimals` for the units; `plus_minus` the tip dimensions' tolerance text)."""
+    towards the part `towards_part` (+1/−1) with the x of the open and back faces, the dimension spacing
+    `gap`, the holes (nearest the back face first) and teeth (lowest first), the axes' limits, and the number
+    format (`decimals` for the units; `plus_minus` the tip dimensions' tolerance text)."""
 
     to_drawing: np.ndarray                # (2,) multiplies jaw-frame mm into drawing coordinates
     rings: list
@@ -501,8 +510,8 @@ def _jaw_view(profile, scale, units, xsign, open_dir, tolerance) -> _JawView:
 
 
 def _drawing_axes(view: _JawView, profile, width_in: float, dpi: int):
-    """(figure, axes, figure height in inches): the view's axes at equal aspect, at most 8.5 in tall, with room
-    below for the notes (a line per interface hole) and above for the title."""
+    """(figure, axes, figure height in inches): the view's axes at equal aspect, at most 8.5 in tall, with
+    room below for the notes (a line per interface hole) and above for the title."""
     plt = _plt()
     named = sum(1 for h in profile.holes if h.name)           # interface holes: a note line each, plus two
     notes_h, title_h = 0.72 + (0.12 * (named + 1) if named else 0.0), 0.35
@@ -612,9 +621,10 @@ def _drawing_notes(ax, view: _JawView, profile, units: str, scale: float) -> lis
 
 
 def interface_notes(ax, profile, tr, f, scale: float) -> list:
-    """Mark each gripper-interface hole of a jaw drawing (its short name beside it, the mounting face's origin)
-    and return the notes that dimension them: each hole's position (u, v) on the mounting face, from the face's
-    top back corner (u towards the part, v down, `jawgen.part.Interface`), its thread or fit and depth."""
+    """Mark each gripper-interface hole of a jaw drawing (its short name beside it, the mounting face's
+    origin) and return the notes that dimension them: each hole's position (u, v) on the mounting face, from
+    the face's top back corner (u towards the part, v down, `jawgen.part.Interface`), its thread or fit and
+    depth."""
     x0, _, x1, z1 = profile.mount
     x_corner = x1 if profile.side == "right" else x0       # the face's back edge: away from the part
     corner = tr((x_corner, z1))
@@ -643,8 +653,8 @@ def _rgb(hex_colour: str) -> tuple:
 
 
 def _gif_palette():
-    """A fixed palette (Pillow "P" image): the drawing colours and three blends of every pair (the smoothed edges),
-    so every frame maps to the same colours."""
+    """A fixed palette (Pillow "P" image): the drawing colours and three blends of every pair (the smoothed
+    edges), so every frame maps to the same colours."""
     from PIL import Image
 
     base = [(255, 255, 255), (0, 0, 0), (235, 235, 235), (90, 90, 90), (110, 110, 110), _rgb(JAW_FACE),
@@ -675,9 +685,9 @@ def _gif_font(size: int):
 
 
 def gif_bytes(scenes, bounds, *, width: int = 480, durations=None, supersample: int = 2, font_size: int = 13) -> bytes:
-    """An animated GIF of `scenes` (Pillow), all framed by `bounds` (xmin, zmin, xmax, zmax, part units), `width`
-    pixels wide.  durations: ms per frame (default 60).  Frames are drawn `supersample` times larger, reduced
-    (smooth edges) and mapped to one fixed palette; identical scenes give identical bytes."""
+    """An animated GIF of `scenes` (Pillow), all framed by `bounds` (xmin, zmin, xmax, zmax, part units),
+    `width` pixels wide.  durations: ms per frame (default 60).  Frames are drawn `supersample` times larger,
+    reduced (smooth edges) and mapped to one fixed palette; identical scenes give identical bytes."""
     from PIL import Image, ImageDraw
 
     x0, z0, x1, z1 = bounds
@@ -721,7 +731,8 @@ def gif_bytes(scenes, bounds, *, width: int = 480, durations=None, supersample: 
             d.ellipse([cx - rr, cz - rr, cx + rr, cz + rr], fill=_rgb(TIP_COLOURS.get(name, "#000000")),
                       outline=(0, 0, 0), width=1)
         d.text((6 * ss, H - (bar - 3) * ss), s.label, fill=(0, 0, 0), font=font)
-        small = im.reduce(ss)                            # the box average of ss × ss samples: a tenth of LANCZOS's time
+        # the box average of ss × ss samples: a tenth of LANCZOS's time
+        small = im.reduce(ss)
         frames.append(small.quantize(palette=pal, dither=Image.Dither.NONE))
     durations = list(durations) if durations is not None else [60] * len(frames)
     buf = io.BytesIO()

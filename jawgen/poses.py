@@ -1,5 +1,6 @@
-"""The pose table of a mesh part: stable poses, the transitions one roll away, and whether a compensatory grasp
-makes each (onto the neighbour or part-way), computed in parallel (issue 16; docs/meshes.md, "jawgen poses")."""
+"""The pose table of a mesh part: stable poses, the transitions one roll away, and whether a compensatory
+grasp makes each (onto the neighbour or part-way), computed in parallel (issue 16; docs/meshes.md, "jawgen
+poses")."""
 from __future__ import annotations
 
 import concurrent.futures
@@ -15,6 +16,10 @@ from .mechanics.analysis import analyze
 from .mesh import MeshInput, planar_problem, pose_groups, posed_mesh
 from .part import Part, PartError
 
+__all__ = ["PARTIAL_STEP_DEG", "CLUSTER_DEG", "PART_FIELDS", "transitions", "transition_task",
+           "partial_angles", "grasp_for_transition", "fill_grasps", "ProgressBar", "pose_rows", "grasp_text",
+           "draw_poses"]
+
 PARTIAL_STEP_DEG = 5.0      # partial targets tried below a landing angle: every 5° down to 5°
 CLUSTER_DEG = 2.0           # stable poses (and a pose's neighbours) closer than this are listed as one
 PART_FIELDS = ("mu_table", "mu_tip", "epsilon", "com_uncertainty", "gripper", "d_A_prime")
@@ -22,8 +27,8 @@ PART_FIELDS = ("mu_table", "mu_tip", "epsilon", "com_uncertainty", "gripper", "d
 
 def transitions(source: MeshInput, cluster_deg: float = CLUSTER_DEG) -> list[dict]:
     """For each stable pose, its neighbours across hull edges, those whose normals lie within `cluster_deg` of
-    each other listed as one (the first, lowest index, stands for the rest: on a curved part hundreds of strips
-    border one flat face). Returns dicts: from, to, members (neighbour indices), stable (of `to`)."""
+    each other listed as one (the first, lowest index, stands for the rest: on a curved part hundreds of
+    strips border one flat face). Returns dicts: from, to, members (neighbour indices), stable (of `to`)."""
     poses, out = source.poses, []
     cos_limit = math.cos(math.radians(cluster_deg))
     for pose in poses:
@@ -62,8 +67,8 @@ def partial_angles(landing_deg: float, step: float = PARTIAL_STEP_DEG) -> list[f
 def grasp_for_transition(task: dict) -> dict:
     """Whether a compensatory grasp makes this transition, trying the full landing and then partial targets
     (`partial_angles`) until one designs or the time budget runs out (checked between attempts; one design
-    attempt is not interrupted). Returns grasp (True/False), target_angle_deg, partial, tips (part units) for a
-    yes; reason (the landing's, the most telling) and tried_deg for a no; cut_short and seconds always."""
+    attempt is not interrupted). Returns grasp (True/False), target_angle_deg, partial, tips (part units) for
+    a yes; reason (the landing's, the most telling) and tried_deg for a no; cut_short and seconds always."""
     start = time.monotonic()
     landing, tried, reason = task["landing_deg"], [], None
     for angle in partial_angles(landing):
@@ -74,7 +79,8 @@ def grasp_for_transition(task: dict) -> dict:
         try:
             part = Part(target_angle=angle, **task["fields"])
             if angle != tried[0] and not analyze(part).feasible:
-                continue                                   # no toppling-tip height: the full search cannot succeed
+                # no toppling-tip height: the full search cannot succeed
+                continue
             found = design(part, max_alternatives=0)
         except PartError as exc:
             reason = reason or str(exc)

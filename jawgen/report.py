@@ -1,21 +1,21 @@
 """The design report: a self-contained `report.html` and an animation `grasp.gif` (jawgen issue 5, item 1).
 
-`write_report(design, out_dir, checks=None, jaws=None)` writes both into `out_dir` and returns their names.  The HTML
-embeds every picture as a base64 data: URI (PNG, and the GIF), has no external resources and opens offline.  Its
-sections (docs/report.md says how to read them): summary (and, for an infeasible part, the reasons), the part and its
-inputs, the constrained toppling graph, the grasp pictures, the animation, the design numbers and margins, the jaw
-drawings, the checks, the ranked alternatives.
+`write_report(design, out_dir, checks=None, jaws=None)` writes both into `out_dir` and returns their names.
+The HTML embeds every picture as a base64 data: URI (PNG, and the GIF), has no external resources and opens
+offline.  Its sections (docs/report.md says how to read them): summary (and, for an infeasible part, the
+reasons), the part and its inputs, the constrained toppling graph, the grasp pictures, the animation, the
+design numbers and margins, the jaw drawings, the checks, the ranked alternatives.
 
-Frames.  Everything is computed in the canonical frame (mm, the part toppling counter-clockwise) and drawn in the
-display frame: part units, x mirrored back when the part was solved mirrored, so the user sees the part as the part
-file gives it.  The grasp pictures use the right jaw's frame (the jaw carrying A) as the world frame: a left-jaw point
-q sits at q + (left_in_right(θ), 0).  The animation uses a symmetric gripper instead (both jaws close about a fixed
-centre, the part at rest during the approach), which is how a parallel gripper looks from outside; the mechanics does
-not depend on this choice.  Jaw profiles are taken in their jaw frames (mm); whether they are canonical or already
-mirrored back is read from their tooth centres.
+Frames.  Everything is computed in the canonical frame (mm, the part toppling counter-clockwise) and drawn in
+the display frame: part units, x mirrored back when the part was solved mirrored, so the user sees the part as
+the part file gives it.  The grasp pictures use the right jaw's frame (the jaw carrying A) as the world frame:
+a left-jaw point q sits at q + (left_in_right(θ), 0).  The animation uses a symmetric gripper instead (both
+jaws close about a fixed centre, the part at rest during the approach), which is how a parallel gripper looks
+from outside; the mechanics does not depend on this choice.  Jaw profiles are taken in their jaw frames (mm);
+whether they are canonical or already mirrored back is read from their tooth centres.
 
-Deterministic: no timestamps, fixed dpi and frame counts, PNGs without metadata.  matplotlib and Pillow are imported
-only inside the functions that draw.
+Deterministic: no timestamps, fixed dpi and frame counts, PNGs without metadata.  matplotlib and Pillow are
+imported only inside the functions that draw.
 """
 from __future__ import annotations
 
@@ -113,10 +113,11 @@ def _img(png: bytes, alt: str, mime: str = "image/png", cls: str = "fig") -> str
 
 # --------------------------------------------------------------------------------------- what to draw
 def chosen_candidate(design):
-    """The A' candidate (jawgen.mechanics.analysis.Candidate) of the best design, or None for an infeasible part.
+    """The A' candidate (jawgen.mechanics.analysis.Candidate) of the best design, or None for an infeasible
+    part.
 
-    The design's dA' is a tip-centre height; an ε candidate's centre is lifted by the tip radius along the A' edge's
-    normal, so candidates are matched by their centre heights."""
+    The design's dA' is a tip-centre height; an ε candidate's centre is lifted by the tip radius along the A'
+    edge's normal, so candidates are matched by their centre heights."""
     if design.best is None:
         return None
     cands = design.analysis.candidates
@@ -133,8 +134,9 @@ def _contact_id(g, theta, height, radius, side) -> str:
 
 
 def key_angles(design) -> list:
-    """[(θ rad canonical, label), ...] of the grasp pictures: θ = 0, every trajectory break in (0, θd) (a landing or
-    a change of the edge or vertex A or A' touches, with what changes), θt if reached before θd, and θd."""
+    """[(θ rad canonical, label), ...] of the grasp pictures: θ = 0, every trajectory break in (0, θd) (a
+    landing or a change of the edge or vertex A or A' touches, with what changes), θt if reached before θd,
+    and θd."""
     t = design.best.traj
     g = t.geometry
     td = t.theta_d
@@ -163,8 +165,9 @@ def key_angles(design) -> list:
 
 
 def profile_xsign(profile, design) -> float:
-    """+1 if a JawProfile's tooth centres are in the canonical jaw frame of `design.best`, −1 if they are mirrored
-    back (x negated), judged by the nearer fit of the tooth centres that have a design tip of the same name."""
+    """+1 if a JawProfile's tooth centres are in the canonical jaw frame of `design.best`, −1 if they are
+    mirrored back (x negated), judged by the nearer fit of the tooth centres that have a design tip of the
+    same name."""
     centres = design.best.centres
     err = {1.0: 0.0, -1.0: 0.0}
     for t in getattr(profile, "teeth", ()):
@@ -185,7 +188,8 @@ def _profile_side(profile, design) -> str:
     return profile.side if not design.part.geometry.mirrored else _physical_side(design, profile.side)
 
 
-#: outlines drawn in the grasp pictures are simplified to this fraction of the part's size (well below a pixel)
+#: outlines drawn in the grasp pictures are simplified to this fraction of the part's size (well below a
+#: pixel)
 DRAW_SIMPLIFY = tol.draw_simplify_rel
 
 
@@ -209,9 +213,9 @@ def grasp_scene(design, theta: float, *, jaws=None, style: str | None = None, fr
                 approach: float = 0.0, label: str = ""):
     """A `plots.Scene` of the grasp at canonical angle θ (rad) in display coordinates (part units).
 
-    frame "right": the right jaw's frame is the world (x = 0 where A touches at θ = 0); "gripper": both jaws close
-    symmetrically about a fixed centre.  approach (mm): each jaw is that much further open (the part stays put).
-    jaws, style: JawProfiles {(side, style): profile} and the style to draw (None: tips only)."""
+    frame "right": the right jaw's frame is the world (x = 0 where A touches at θ = 0); "gripper": both jaws
+    close symmetrically about a fixed centre.  approach (mm): each jaw is that much further open (the part
+    stays put). jaws, style: JawProfiles {(side, style): profile} and the style to draw (None: tips only)."""
     b = design.best
     t = b.traj
     g = t.geometry
@@ -253,8 +257,8 @@ def grasp_scene(design, theta: float, *, jaws=None, style: str | None = None, fr
 def animation_scenes(design, jaws=None, style: str | None = None, n_approach: int = N_APPROACH,
                      n_turn: int = N_TURN):
     """(scenes, durations ms) of the grasp animation in the symmetric gripper frame: the jaws close from open
-    (APPROACH_FRACTION of the part's size each) to first touch, then θ runs from 0 to θd at a uniform rate, then the
-    hold frame stays HOLD_MS."""
+    (APPROACH_FRACTION of the part's size each) to first touch, then θ runs from 0 to θd at a uniform rate,
+    then the hold frame stays HOLD_MS."""
     td = design.best.traj.theta_d
     opening = APPROACH_FRACTION * design.part.geometry.size
     u = design.part.units
@@ -273,8 +277,8 @@ def animation_scenes(design, jaws=None, style: str | None = None, n_approach: in
 
 
 def target_scenes(design, n_turn: int = N_TURN):
-    """(scenes, durations ms) of the motion asked for, without tips (an infeasible part): the part rolls on the
-    table from θ = 0 to θd about its pivot sequence, each new pivot where its vertex lands."""
+    """(scenes, durations ms) of the motion asked for, without tips (an infeasible part): the part rolls on
+    the table from θ = 0 to θd about its pivot sequence, each new pivot where its vertex lands."""
     g = design.part.geometry
     td = design.analysis.theta_d
     angles, pivots = landing_angles(g.vertices)
@@ -298,10 +302,10 @@ def target_scenes(design, n_turn: int = N_TURN):
 
 # --------------------------------------------------------------------------------------------- sections
 _CSS = """
-body{font-family:-apple-system,"Segoe UI",Helvetica,Arial,sans-serif;margin:1.5em auto;max-width:1150px;color:#222;
-line-height:1.4;padding:0 1em}
-h1{font-size:1.6em;margin-bottom:.2em}h2{border-bottom:2px solid #1f4e89;padding-bottom:.15em;margin-top:1.8em}
-h3{margin-bottom:.3em}
+body{font-family:-apple-system,"Segoe UI",Helvetica,Arial,sans-serif;margin:1.5em
+auto;max-width:1150px;color:#222; line-height:1.4;padding:0 1em}
+h1{font-size:1.6em;margin-bottom:.2em}h2{border-bottom:2px solid
+#1f4e89;padding-bottom:.15em;margin-top:1.8em} h3{margin-bottom:.3em}
 table{border-collapse:collapse;margin:.5em 0 1em 0;font-size:.9em}
 th,td{border:1px solid #bbb;padding:.2em .55em;text-align:left;vertical-align:top}
 th{background:#eef2f7}td.num{text-align:right;font-variant-numeric:tabular-nums}
@@ -310,7 +314,8 @@ td.pass{color:#176b1b;font-weight:bold}td.fail{color:#b00020;font-weight:bold;ba
 .bad{background:#fde7ea;border:2px solid #b00020}.good{background:#e8f5e9;border:1px solid #2e7d32}
 .warn{background:#fff4e5;border:1px solid #e65100}
 .bad li{margin:.3em 0}img.fig{max-width:100%;height:auto;border:1px solid #ddd;margin:.3em 0}
-.caption{font-size:.88em;color:#444;max-width:900px}nav a{margin-right:.8em}code{background:#f3f3f3;padding:0 .2em}
+.caption{font-size:.88em;color:#444;max-width:900px}nav a{margin-right:.8em}code{background:#f3f3f3;padding:0
+.2em}
 """
 
 
@@ -419,8 +424,8 @@ def _jaw_styles(jaws) -> list:
 
 
 def jaw_gaps(design, jaws) -> dict:
-    """{style: smallest distance (mm) between the two jaws' profiles at θd} (the jaws are closest at θd: they only
-    close), 0 when they touch or overlap; styles with both sides only."""
+    """{style: smallest distance (mm) between the two jaws' profiles at θd} (the jaws are closest at θd: they
+    only close), 0 when they touch or overlap; styles with both sides only."""
     t = design.best.traj
     L = float(t.left_in_right([t.theta_d])[0])
     out = {}
@@ -535,7 +540,8 @@ def _check_unit(c) -> str:
         return c["unit"]
     name = c.get("name", "")
     if name == "wall_min" and not c.get("ok") and c.get("limit") == 1.0:
-        return "pieces"                                   # wall_min reports a piece count when it fails that way
+        # wall_min reports a piece count when it fails that way
+        return "pieces"
     if name in _LENGTH_CHECKS:
         return "mm"
     return {"volume": "mm³", "one_body": "bodies", "stl_roundtrip": "faces", "tooth_stress": "MPa"}.get(name, "")
@@ -546,8 +552,8 @@ _WHERE_SKIP = {"jaw", "style", "label", "pose_index"}
 
 
 def _where_item(key, value, scale, units) -> str:
-    """One entry of a check's `where` (checks.json: points, distances in mm, areas in mm², angles in degrees) in the
-    report's units."""
+    """One entry of a check's `where` (checks.json: points, distances in mm, areas in mm², angles in degrees)
+    in the report's units."""
     num = lambda v: isinstance(v, (int, float)) and not isinstance(v, bool)
     if key in ("point", "part_point") and isinstance(value, (list, tuple)) and len(value) == 2 and all(
             num(v) for v in value):
@@ -647,7 +653,8 @@ def jaw_table_rows(profile, xs: float, scale: float, units: str, strength=()) ->
                 + (["", ""] if mm else []))
     rows.append(["clearance", "", "", f"{f(profile.clearance)}: jaw to part away from the tips"]
                 + (["", ""] if mm else []))
-    if getattr(profile, "carried", ()):                   # teeth the sweep cuts off, carried by a web (issue 15)
+    # teeth the sweep cuts off, carried by a web (issue 15)
+    if getattr(profile, "carried", ()):
         face = "−Y" if profile.side == "right" else "+Y"
         wx0, wz0, wx1, wz1 = profile.web.bounds
         wa, wb = sorted((xs * wx0, xs * wx1))
@@ -679,8 +686,8 @@ def drawing_tolerance(design) -> float | None:
 
 def jaw_view(design, profile, style: str) -> dict:
     """How a jaw profile is drawn for the user: {"side": the jaw as the user names it ("right"/"left", the jaw
-    files' side), "tips": "A, B" or "A′, B′", "title", "xsign" (profile x → display x), "open_dir" (display x from
-    the body towards the part), "drawing": its PDF's name, drawing_<side>_<style>.pdf}."""
+    files' side), "tips": "A, B" or "A′, B′", "title", "xsign" (profile x → display x), "open_dir" (display x
+    from the body towards the part), "drawing": its PDF's name, drawing_<side>_<style>.pdf}."""
     cside = _profile_side(profile, design)
     side = _physical_side(design, cside)
     tips = "A, B" if cside == "right" else "A′, B′"
@@ -787,9 +794,10 @@ def report_html(design, checks=None, jaws=None, gif: bytes | None = None, drawin
 def write_report(design, out_dir, checks=None, jaws=None, drawings=()) -> list:
     """Write report.html and grasp.gif into out_dir; returns the names written (relative to out_dir).
 
-    design: jawgen.grasp.search.Design; checks: jawgen.checks.CheckReport or None; jaws: {(side, style): JawProfile}
-    or None; drawings: names of the shop drawings written beside it (`jawgen.drawing`), which the report links.
-    For an infeasible design the animation shows the motion asked for (the part rolling to θd, no tips)."""
+    design: jawgen.grasp.search.Design; checks: jawgen.checks.CheckReport or None; jaws: {(side, style):
+    JawProfile} or None; drawings: names of the shop drawings written beside it (`jawgen.drawing`), which the
+    report links. For an infeasible design the animation shows the motion asked for (the part rolling to θd,
+    no tips)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     if design.feasible:

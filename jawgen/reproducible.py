@@ -12,7 +12,9 @@ from __future__ import annotations
 import os
 from datetime import datetime, timezone
 
-from .part import PartError
+from .errors import PartError
+
+__all__ = ["FIXED_EPOCH", "source_date"]
 
 #: the date a file carries when SOURCE_DATE_EPOCH is not set: 2000-01-01 00:00 UTC, in seconds since
 #: 1970-01-01 UTC (the date ezdxf writes with its fixed-metadata option)

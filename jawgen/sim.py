@@ -1,9 +1,9 @@
 """Physics verification of a compensatory grasp with MuJoCo (optional extra: ``pip install jawgen[sim]``).
 
 A rigid-body check of what the quasi-static design promises: the toppling tips A and A' topple the part from
-its resting pose to the target angle θd with the pivot C kept on the table (paper, Section 4, Figures 3-7), the
-fixturing tips B and B' first touch at θd (accessibility, Section 5.1), and the four tips hold the part once it
-is lifted off the table (form closure, Section 5.2).
+its resting pose to the target angle θd with the pivot C kept on the table (paper, Section 4, Figures 3-7),
+the fixturing tips B and B' first touch at θd (accessibility, Section 5.1), and the four tips hold the part
+once it is lifted off the table (form closure, Section 5.2).
 
 Frames and units follow the rest of jawgen: millimetres, radians, float64 at the interface; X horizontal (the
 closing direction), Z up, the table is z = 0, Y along the part's thickness with y = 0 its mid-plane. θ is the
@@ -11,7 +11,8 @@ part's counter-clockwise rotation in the XZ plane seen with X right and Z up, wh
 about MuJoCo's +Y axis (a right-handed rotation about +Y turns +Z towards +X). The MJCF model is written in SI
 units (metres, kilograms, seconds), the units MuJoCo's default contact parameters are tuned for.
 
-``mujoco`` is imported inside the functions that need it; without it they raise :class:`MujocoNotInstalledError`.
+``mujoco`` is imported inside the functions that need it; without it they raise
+:class:`MujocoNotInstalledError`.
 """
 
 from __future__ import annotations
@@ -73,14 +74,14 @@ def _import_mujoco():
     return mujoco
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # Values
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 
 
 class _FrozenDict(dict):
-    """A dict that refuses changes; unlike a mapping proxy it pickles (batch runs send values across processes)
-    and serialises with json."""
+    """A dict that refuses changes; unlike a mapping proxy it pickles (batch runs send values across
+    processes) and serialises with json."""
 
     def _readonly(self, *args, **kwargs):
         raise TypeError("this mapping is read-only; make a new value (dataclasses.replace) instead")
@@ -148,20 +149,25 @@ def _check_pieces(pieces, name: str) -> tuple[np.ndarray, ...] | None:
 class SimSetup:
     """One grasp to simulate. Lengths in mm, angles in rad, mass in kg, forces in N, world frame (module doc).
 
-    outline: (n, 2) convex outline of the part in the XZ plane at θ = 0, counter-clockwise, pivot C at (0, 0) and
+    outline: (n, 2) convex outline of the part in the XZ plane at θ = 0, counter-clockwise, pivot C at (0, 0)
+    and
         the resting edge C -> next vertex on the table along +X. Stored starting at C (outline[0] = C).
     com: (2,) centre of mass (x, z) at θ = 0.  thickness: extent along Y, centred on y = 0.
-    right_tips / left_tips: name -> (x, z) of the tip capsule axes with that jaw at its zero position ("A", "B" on
+    right_tips / left_tips: name -> (x, z) of the tip capsule axes with that jaw at its zero position ("A",
+    "B" on
         the right jaw, "A_prime", "B_prime" on the left); at zero A and A' just touch the part at θ = 0.
-    right_jaw_pieces / left_jaw_pieces: optional convex polygons (k, 2), same coordinates, extruded along Y over
+    right_jaw_pieces / left_jaw_pieces: optional convex polygons (k, 2), same coordinates, extruded along Y
+    over
         thickness + 2 mm; when given, the full run uses them instead of the tip capsules.
     mass: None gives DEFAULT_DENSITY x area x thickness. The inertia is that of the uniform extruded polygon.
     tip_radius: 0 means point tips, simulated as capsules of radius POINT_TIP_RADIUS.
-    The remaining fields set the gripper motion (close_speed, opening, lift_height, lift_speed) and the verdict
-    tolerances (angle_tol, pivot_tol, slip_tol); settle_time, hold_time and max_time (None: derived from the
-    stroke) bound the run, jaw_mass is each jaw's moving mass.
-    drive: "symmetric" (both jaws close at close_speed, coupled), "left-fixed" / "right-fixed" (that jaw stays at
-        its open position, the other closes at 2 × close_speed, the same closing rate, pushing the part to it).
+    The remaining fields set the gripper motion (close_speed, opening, lift_height, lift_speed) and the
+    verdict tolerances (angle_tol, pivot_tol, slip_tol); settle_time, hold_time and max_time (None: derived
+    from the stroke) bound the run, jaw_mass is each jaw's moving mass.
+    drive: "symmetric" (both jaws close at close_speed, coupled), "left-fixed" / "right-fixed" (that jaw stays
+    at
+        its open position, the other closes at 2 × close_speed, the same closing rate, pushing the part to
+        it).
     """
 
     outline: np.ndarray
@@ -260,7 +266,8 @@ class SimResult:
     """Outcome of one simulated run. Angles rad, lengths mm, times s (``to_dict`` converts angles to degrees).
 
     run: "toppling" (A and A' only) or "full" (all tips, or the jaw pieces).
-    success: the run's verdict (see ``simulate``); reasons: why it failed, in words; notes: other observations.
+    success: the run's verdict (see ``simulate``); reasons: why it failed, in words; notes: other
+    observations.
     final_angle: θ at the end of the closing phase.  max_angle: the largest θ reached while closing.
     first_touch: tip name -> θ at its first contact with the part, None if it never touched.
     touching_at_end: tip name -> in contact at the end of the closing phase.
@@ -270,7 +277,8 @@ class SimResult:
     stalled: closing ended with both jaws stopped at their force limit short of θd (the part jammed).
     slid_back: θ rose by more than angle_tol, then fell back by more than angle_tol, short of θd.
     wrong_way: θ went below -angle_tol: the part toppled clockwise, about its right-hand vertex.
-    held_after_lift: after lifting, the part moved by at most slip_tol and turned by at most angle_tol relative
+    held_after_lift: after lifting, the part moved by at most slip_tol and turned by at most angle_tol
+    relative
         to the jaws (full run only; None for the toppling run).  lift_slip_mm, lift_rotation: those measures.
     max_tilt: the largest out-of-plane tilt of the part (its Y axis away from world Y).
     sim_time_s / wall_time_s: simulated and wall-clock duration; steps: number of 1 ms steps.
@@ -348,9 +356,9 @@ class SimResult:
         return out
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # Geometry
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 
 
 def cross_products(polygon: np.ndarray) -> np.ndarray:
@@ -361,10 +369,12 @@ def cross_products(polygon: np.ndarray) -> np.ndarray:
 
 
 def prism_mass_properties(outline, thickness: float, mass: float) -> tuple[np.ndarray, np.ndarray]:
-    """Centroid and inertia of a uniform prism: the polygon ``outline`` (n, 2) in XZ extruded over ±thickness/2.
+    """Centroid and inertia of a uniform prism: the polygon ``outline`` (n, 2) in XZ extruded over
+    ±thickness/2.
 
-    Returns (centroid (3,) in mm, inertia (3, 3) in kg mm^2 about the centroid, axes X, Y, Z) for the given mass
-    (kg). Uses the polygon's second moments by the shoelace formulas; the Y extent adds m t^2/12 to Ixx and Izz.
+    Returns (centroid (3,) in mm, inertia (3, 3) in kg mm^2 about the centroid, axes X, Y, Z) for the given
+    mass (kg). Uses the polygon's second moments by the shoelace formulas; the Y extent adds m t^2/12 to Ixx
+    and Izz.
     """
     p = np.asarray(outline, dtype=np.float64)
     q = np.roll(p, -1, axis=0)
@@ -395,12 +405,13 @@ def _rotate(points: np.ndarray, theta: float) -> np.ndarray:
 
 
 def tip_touch_x(outline, theta: float, height, side: str, tip_radius: float) -> np.ndarray:
-    """x (mm) of a tip axis at ``height`` (mm, scalar or (m,)) that touches the part turned by θ about C from ``side``.
+    """x (mm) of a tip axis at ``height`` (mm, scalar or (m,)) that touches the part turned by θ about C from
+    ``side``.
 
-    The part is ``outline`` (n, 2) turned counter-clockwise by θ about C = (0, 0); "right" gives the right-most,
-    "left" the left-most point of the part dilated by tip_radius at that height (the Minkowski sum's boundary is
-    the edges offset along their normals plus the vertex circles, so the extreme candidate is exact).
-    Raises ValueError if the height misses the dilated part.
+    The part is ``outline`` (n, 2) turned counter-clockwise by θ about C = (0, 0); "right" gives the
+    right-most, "left" the left-most point of the part dilated by tip_radius at that height (the Minkowski
+    sum's boundary is the edges offset along their normals plus the vertex circles, so the extreme candidate
+    is exact). Raises ValueError if the height misses the dilated part.
     """
     if side not in ("right", "left"):
         raise ValueError(f"side must be 'right' or 'left', got {side!r}")
@@ -436,20 +447,21 @@ def tip_touch_x(outline, theta: float, height, side: str, tip_radius: float) -> 
 def place_tip(outline, theta: float, height, side: str, anchor_height: float, tip_radius: float):
     """x (mm, world, jaw at zero) of a tip at ``height`` that first meets the part when it has turned to θ.
 
-    The jaw on ``side`` is located by its anchor tip (A on the right, A' on the left, at anchor_height) touching
-    the part: at θ = 0 this is the jaw's zero position, at θ the jaw has moved by
+    The jaw on ``side`` is located by its anchor tip (A on the right, A' on the left, at anchor_height)
+    touching the part: at θ = 0 this is the jaw's zero position, at θ the jaw has moved by
     tip_touch_x(θ, anchor) - tip_touch_x(0, anchor) relative to C. The returned x puts the tip on the part's
     dilated boundary at θ in that jaw frame. Valid while C stays the pivot on the table (before the next edge
-    lands) and the anchor tip keeps contact; it does not check that earlier poses miss the tip (accessibility).
+    lands) and the anchor tip keeps contact; it does not check that earlier poses miss the tip
+    (accessibility).
     """
     shift = tip_touch_x(outline, theta, anchor_height, side, tip_radius) - tip_touch_x(
         outline, 0.0, anchor_height, side, tip_radius)
     return tip_touch_x(outline, theta, height, side, tip_radius) - shift
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # Model
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 
 
 def _fmt(values) -> str:
@@ -482,9 +494,9 @@ def _tip_names(setup: SimSetup, tips: str) -> tuple[tuple[str, str, tuple], ...]
 def build_mjcf(setup: SimSetup, tips: str = "all") -> str:
     """MJCF (XML string, SI units) of the grasp: table, free part, two force-limited jaws on a common lift.
 
-    tips="toppling" keeps only the capsules A and A'; tips="all" adds B and B', or uses the jaw pieces when the
-    setup has them. Contacts are explicit <pair>s (all geoms have contype = conaffinity = 0), so each pair gets
-    exactly mu_table or mu_tip instead of MuJoCo's default maximum of the two geoms' friction.
+    tips="toppling" keeps only the capsules A and A'; tips="all" adds B and B', or uses the jaw pieces when
+    the setup has them. Contacts are explicit <pair>s (all geoms have contype = conaffinity = 0), so each pair
+    gets exactly mu_table or mu_tip instead of MuJoCo's default maximum of the two geoms' friction.
     """
     if tips not in ("all", "toppling"):
         raise ValueError(f"tips must be 'all' or 'toppling', got {tips!r}")
@@ -576,9 +588,9 @@ def build_mjcf(setup: SimSetup, tips: str = "all") -> str:
 """
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # Simulation
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True, eq=False)
@@ -600,8 +612,8 @@ def _tip_classifier(model, mujoco, setup: SimSetup, tips: str):
     """Map contacts to tips: (names (k,), per-geom tip index (ngeom,), per-geom jaw 0 right / 1 left (ngeom,),
     jaw of each tip (k,), tip axes (k, 2) mm at jaw zero). Non-tip geoms map to -1.
 
-    Capsule tips map by geom id. Jaw pieces (tip index -2) map each contact to the nearest named tip of that jaw,
-    measured in the jaw's frame, so B and B' are told apart on a one-piece jaw.
+    Capsule tips map by geom id. Jaw pieces (tip index -2) map each contact to the nearest named tip of that
+    jaw, measured in the jaw's frame, so B and B' are told apart on a one-piece jaw.
     """
     named = _tip_names(setup, tips) if not _use_pieces(setup, tips) else _tip_names(setup, "all")
     names = tuple(n for n, _, _ in named)
@@ -690,8 +702,9 @@ def _close(model, data, mujoco, setup: SimSetup, tips: str, ids: dict, classify)
             if low > lift_abort:
                 end = "c_lifted"
                 break
-        # The jaws stopped closing: at the force limit (jammed or clamped) or at the end of the ramp. The closing
-        # rate, not each jaw's speed, decides: a jammed part with both jaws may still creep sideways on the table.
+        # The jaws stopped closing: at the force limit (jammed or clamped) or at the end of the ramp. The
+        # closing rate, not each jaw's speed, decides: a jammed part with both jaws may still creep sideways
+        # on the table.
         still = data.qvel[dl] - data.qvel[dr] < slow
         forced = min(abs(data.actuator_force[ids["a_right"]]), abs(data.actuator_force[ids["a_left"]]))
         quiet = quiet + 1 if still and (forced >= 0.95 * s.grip_force or ramp_done) else 0
@@ -704,11 +717,12 @@ def _close(model, data, mujoco, setup: SimSetup, tips: str, ids: dict, classify)
 
 
 def _jaw_targets(s: SimSetup, t: float) -> tuple[float, float, bool]:
-    """(right jaw, left jaw position targets (mm, joint coordinates: each jaw's zero is where its first tip touches
-    the resting part, the right jaw closes towards −, the left towards +), the ramp has ended) at time t (s).
+    """(right jaw, left jaw position targets (mm, joint coordinates: each jaw's zero is where its first tip
+    touches the resting part, the right jaw closes towards −, the left towards +), the ramp has ended) at time
+    t (s).
 
-    Coupled jaws ("symmetric") close at close_speed each, from ±opening to past the part's width; with one jaw still
-    the other closes at twice that speed (the same closing rate) until it has crossed the whole gap."""
+    Coupled jaws ("symmetric") close at close_speed each, from ±opening to past the part's width; with one jaw
+    still the other closes at twice that speed (the same closing rate) until it has crossed the whole gap."""
     ramp = s.close_speed * t
     if s.drive == "symmetric":
         q = max(s.opening - ramp, -s.width)
@@ -721,8 +735,8 @@ def _jaw_targets(s: SimSetup, t: float) -> tuple[float, float, bool]:
 def _lift(model, data, mujoco, setup: SimSetup, ids: dict) -> tuple[float, float, float]:
     """Raise the jaws by lift_height at lift_speed and hold for hold_time, jaw targets frozen.
 
-    Returns (slip mm, rotation rad, lowest part vertex height mm at the end); slip and rotation are the change of
-    the part's pose relative to the jaws (their mid-point in X, the lift in Z).
+    Returns (slip mm, rotation rad, lowest part vertex height mm at the end); slip and rotation are the change
+    of the part's pose relative to the jaws (their mid-point in X, the lift in Z).
     """
     s = setup
     dt = model.opt.timestep
@@ -752,9 +766,10 @@ def simulate(setup: SimSetup, tips: str = "all") -> SimResult:
     tips="toppling": only A and A'. The jaws close until θ reaches θd, C lifts clearly (> max(5 pivot_tol,
         1 mm)), both jaws stall at the force limit, or time runs out. success = θ came within angle_tol of θd
         while the lowest part vertex stayed within pivot_tol of the table.
-    tips="all": A, B, A', B' capsules, or the jaw pieces if the setup has them (contacts are then assigned to the
-        nearest named tip in the jaw's frame). The jaws close until both stall at the force limit, then lift by
-        lift_height and hold. success = final angle within angle_tol of θd, B and B' first touch within
+    tips="all": A, B, A', B' capsules, or the jaw pieces if the setup has them (contacts are then assigned to
+    the
+        nearest named tip in the jaw's frame). The jaws close until both stall at the force limit, then lift
+        by lift_height and hold. success = final angle within angle_tol of θd, B and B' first touch within
         angle_tol of θd, and the part held after the lift (slip <= slip_tol, turn <= angle_tol).
     """
     mujoco = _import_mujoco()
@@ -837,9 +852,10 @@ def _open_jaws(model, data, mujoco, setup: SimSetup, ids: dict) -> None:
 @dataclass(frozen=True)
 class _Closing:
     """What the closing phase did (angles rad, lengths mm): each tip's first-touch angle (None: never) and
-    whether it touched at the end; θ at the end and its maximum; the largest lift of the lowest vertex (over the
-    whole run, or up to reaching the target in the toppling run) and whether it passed pivot_tol; whether θd was
-    reached with C on the table, the jaws stalled short of it, the part slid back or turned the wrong way."""
+    whether it touched at the end; θ at the end and its maximum; the largest lift of the lowest vertex (over
+    the whole run, or up to reaching the target in the toppling run) and whether it passed pivot_tol; whether
+    θd was reached with C on the table, the jaws stalled short of it, the part slid back or turned the wrong
+    way."""
 
     first_touch: dict
     touching_at_end: dict

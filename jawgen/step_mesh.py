@@ -1,11 +1,13 @@
-"""STEP files read with OCP (OpenCASCADE): the shape, and its tessellation as a triangle mesh (jawgen issue 18).
+"""STEP files read with OCP (OpenCASCADE): the shape, and its tessellation as a triangle mesh (jawgen issue
+18).
 
-A part file may name a STEP file as its mesh (`mesh = "part.step"`); `jawgen.mesh.load_mesh` hands files ending in
-.step/.stp to `load_step`, which tessellates the shape at STEP_CHORDAL_TOL and returns the mesh the mesh parts'
-path (poses, projection, --sweep 3d) takes from there. The jaws' STEP files are read back here too (tests).
+A part file may name a STEP file as its mesh (`mesh = "part.step"`); `jawgen.mesh.load_mesh` hands files
+ending in .step/.stp to `load_step`, which tessellates the shape at STEP_CHORDAL_TOL and returns the mesh the
+mesh parts' path (poses, projection, --sweep 3d) takes from there. The jaws' STEP files are read back here too
+(tests).
 
-OCP is the optional `[cad]` extra (`pip install -e '.[cad]'`, the cadquery-ocp-novtk wheel) and is imported only
-inside these functions.
+OCP is the optional `[cad]` extra (`pip install -e '.[cad]'`, the cadquery-ocp-novtk wheel) and is imported
+only inside these functions.
 """
 
 from __future__ import annotations
@@ -36,7 +38,8 @@ def require_ocp(what: str):
         from OCP.Message import Message, Message_Gravity
     except ModuleNotFoundError as exc:
         raise MissingExtra(what, "cad", "OCP") from exc
-    for printer in Message.DefaultMessenger_s().Printers():  # OCCT's progress chatter on stdout: failures only
+    # OCCT's progress chatter on stdout: failures only
+    for printer in Message.DefaultMessenger_s().Printers():
         printer.SetTraceLevel(Message_Gravity.Message_Fail)
 
 
@@ -94,7 +97,8 @@ def shape_mesh(shape, chordal_tol: float = STEP_CHORDAL_TOL, angular_tol: float 
     if not verts:
         raise ValueError("mesh: the STEP shape has no faces to tessellate")
     vertices, faces = np.vstack(verts), np.vstack(tris)
-    # faces meet in shared edges whose nodes BRepMesh places identically: merge them (rounded keys, tol.step_node_merge)
+    # faces meet in shared edges whose nodes BRepMesh places identically: merge them (rounded keys,
+    # tol.step_node_merge)
     keys = np.round(vertices / tol.step_node_merge).astype(np.int64)
     _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
     return vertices[first], inverse.reshape(-1)[faces]
@@ -102,8 +106,8 @@ def shape_mesh(shape, chordal_tol: float = STEP_CHORDAL_TOL, angular_tol: float 
 
 def load_step(path, scale: float = 1.0, chordal_tol: float = STEP_CHORDAL_TOL):
     """A STEP file's solid as a trimesh.Trimesh tessellated within chordal_tol (mm), in file units of `scale`
-    mm each (vertices in mm / scale): the caller (`jawgen.mesh.load_mesh`) multiplies by scale, so the result is
-    the solid in mm. A STEP file carries its own length unit; OCP reads every file in mm."""
+    mm each (vertices in mm / scale): the caller (`jawgen.mesh.load_mesh`) multiplies by scale, so the result
+    is the solid in mm. A STEP file carries its own length unit; OCP reads every file in mm."""
     import trimesh
 
     vertices, faces = shape_mesh(read_step_shape(path), chordal_tol)

@@ -1,10 +1,12 @@
-"""Physics verification of a design (issue 6): the design's tips placed on simulated jaws (jawgen.sim, MuJoCo).
+"""Physics verification of a design (issue 6): the design's tips placed on simulated jaws (jawgen.sim,
+MuJoCo).
 
-`sim_setup(part, tips)` turns a design's tip heights and offsets into the simulation's input: the world frame of the
-simulation is the canonical one at θ = 0 (pivot C at the origin); each jaw at its zero position has its first tip just
-touching the part, so a tip centre (x, z) in a jaw frame sits at x − X(0) in the world, X(0) being the pivot's x in that
-jaw frame.  `verify_design(design)` runs the toppling run (A and A' only) and the full run (all four tips, then a lift)
-and returns the verify.json contract: {"success", "toppling", "full"} plus the design's tips.
+`sim_setup(part, tips)` turns a design's tip heights and offsets into the simulation's input: the world frame
+of the simulation is the canonical one at θ = 0 (pivot C at the origin); each jaw at its zero position has its
+first tip just touching the part, so a tip centre (x, z) in a jaw frame sits at x − X(0) in the world, X(0)
+being the pivot's x in that jaw frame.  `verify_design(design)` runs the toppling run (A and A' only) and the
+full run (all four tips, then a lift) and returns the verify.json contract: {"success", "toppling", "full"}
+plus the design's tips.
 """
 from __future__ import annotations
 
@@ -24,9 +26,9 @@ __all__ = ["sim_setup", "verify_design", "verify_file"]
 
 
 def sim_setup(part: Part, tips: dict, *, jaw_pieces=None, **overrides):
-    """A jawgen.sim.SimSetup for design tips (design.json "tips", part units), with the jaw drive the design assumes
-    (`[gripper] drive` in the canonical frame; "any" is simulated with coupled jaws).  overrides: SimSetup fields,
-    e.g. drive= to simulate a design with another drive than it was made for."""
+    """A jawgen.sim.SimSetup for design tips (design.json "tips", part units), with the jaw drive the design
+    assumes (`[gripper] drive` in the canonical frame; "any" is simulated with coupled jaws).  overrides:
+    SimSetup fields, e.g. drive= to simulate a design with another drive than it was made for."""
     g, sc, grip = part.geometry, part.scale, part.gripper
     theta_d = analyze(part).theta_d
     sign = -1.0 if g.mirrored else 1.0
@@ -68,8 +70,9 @@ def verify_design(design, *, simulate_with: str = "capsules", jaw_dir=None) -> d
 
 
 def _jaw_pieces(part, tips, jaw_dir, margin: float = 2.0):
-    """Convex pieces of the swept jaws' profiles (canonical jaw frames, mm) from the DXF files of a design folder,
-    kept only within `margin` mm of where the part goes relative to each jaw (approach and rotation)."""
+    """Convex pieces of the swept jaws' profiles (canonical jaw frames, mm) from the DXF files of a design
+    folder, kept only within `margin` mm of where the part goes relative to each jaw (approach and
+    rotation)."""
     g, sc, grip = part.geometry, part.scale, part.gripper
     theta_d = analyze(part).theta_d
     tr = trajectory(g, theta_d, tips["d_A"] * sc, tips["d_A_prime"] * sc, grip.tip_radius)

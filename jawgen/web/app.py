@@ -38,7 +38,10 @@ try:
 except ImportError as exc:  # pragma: no cover - the extra is missing
     raise MissingExtra("`jawgen serve`", "web", "starlette") from exc
 
-from . import jobs as J
+from . import jobs as job_model  # the job model and a worker's work (the name `jobs` is the Jobs pool here)
+
+__all__ = ["Settings", "BadRequest", "Jobs", "spec_from", "shipped_parts", "parse_toml", "create_app",
+           "serve"]
 
 STATIC = Path(__file__).parent / "static"
 MB = 1 << 20
@@ -77,23 +80,23 @@ class Jobs:
         self.started: dict[str, float] = {}
 
     def folder(self, job_id: str) -> Path:
-        if not J.JOB_ID.match(job_id):
+        if not job_model.JOB_ID.match(job_id):
             raise BadRequest("no such job: a job id is 16 hex digits", 404)
         return self.root / "jobs" / job_id
 
     async def call(self, fn, *args):
         return await asyncio.wrap_future(self.pool.submit(fn, *args))
 
-    def submit(self, spec: J.JobSpec) -> str:
+    def submit(self, spec: job_model.JobSpec) -> str:
         """Start the job for spec unless it ran or runs already (no await in here: the check and the insert
         are atomic on the event loop)."""
         job_id = spec.job_id()
         folder = self.folder(job_id)
         if (folder / "out" / "design.json").is_file() or job_id in self.futures:
             return job_id
-        J.prepare_input(spec, folder / "input", self.root / "uploads")
+        job_model.prepare_input(spec, folder / "input", self.root / "uploads")
         self.started[job_id] = time.monotonic()
-        self.futures[job_id] = self.pool.submit(J.run_job, spec, str(folder))
+        self.futures[job_id] = self.pool.submit(job_model.run_job, spec, str(folder))
         return job_id
 
     def state(self, job_id: str) -> dict:
@@ -111,7 +114,7 @@ class Jobs:
         if fut is None:
             if not (folder / "input" / "part.json").is_file():
                 raise BadRequest("no such job (it may belong to another server's folder)", 404)
-            self.submit(J.read_spec(folder / "input"))          # the server restarted: run it again
+            self.submit(job_model.read_spec(folder / "input"))          # the server restarted: run it again
             fut = self.futures[job_id]
         elapsed = time.monotonic() - self.started.get(job_id, time.monotonic())
         return {"state": "running" if fut.running() else "queued", "elapsed_s": round(elapsed, 1)}
@@ -149,11 +152,11 @@ async def json_body(request: Request, limit: int) -> dict:
     return doc
 
 
-def spec_from(doc: dict, jobs: Jobs) -> J.JobSpec:
+def spec_from(doc: dict, jobs: Jobs) -> job_model.JobSpec:
     """The JobSpec of a request {"table", "mesh"?, "jaws"?, "report"?}; a table naming a mesh path is
     refused."""
     table = doc.get("table")
-    if not isinstance(table, dict) or not J.finite_json(table):
+    if not isinstance(table, dict) or not job_model.finite_json(table):
         raise BadRequest("`table` must be a part table (a JSON object of part-file fields)", field="file")
     if "mesh" in table:
         raise BadRequest("mesh: a path from the page is never opened; upload the mesh file instead (POST "
@@ -161,15 +164,15 @@ def spec_from(doc: dict, jobs: Jobs) -> J.JobSpec:
     mesh = doc.get("mesh") or ""
     suffix = ""
     if mesh:
-        if not isinstance(mesh, str) or not J.JOB_ID.match(mesh):
+        if not isinstance(mesh, str) or not job_model.JOB_ID.match(mesh):
             raise BadRequest("`mesh` must be the id the mesh upload returned", field="mesh")
-        found = [s for s in J.MESH_SUFFIXES if (jobs.root / "uploads" / (mesh + s)).is_file()]
+        found = [s for s in job_model.MESH_SUFFIXES if (jobs.root / "uploads" / (mesh + s)).is_file()]
         if not found:
             raise BadRequest("no uploaded mesh with that id: upload it again", 404, field="mesh")
         suffix = found[0]
     jaws = doc.get("jaws", "both")
-    if jaws not in J.JAW_OPTIONS:
-        raise BadRequest(f"`jaws` must be one of {', '.join(J.JAW_OPTIONS)}", field="jaws")
+    if jaws not in job_model.JAW_OPTIONS:
+        raise BadRequest(f"`jaws` must be one of {', '.join(job_model.JAW_OPTIONS)}", field="jaws")
     report = doc.get("report", True)
     if not isinstance(report, bool):
         raise BadRequest("`report` must be true or false", field="report")
@@ -177,7 +180,7 @@ def spec_from(doc: dict, jobs: Jobs) -> J.JobSpec:
     if alternative is not None and (isinstance(alternative, bool) or not isinstance(alternative, int)
                                     or not 0 <= alternative < 1000):
         raise BadRequest("`alternative` must be the rank of a ranked design (an integer >= 0)", field="alternative")
-    return J.JobSpec(table=table, mesh_hash=mesh, mesh_suffix=suffix, jaws=jaws, report=report,
+    return job_model.JobSpec(table=table, mesh_hash=mesh, mesh_suffix=suffix, jaws=jaws, report=report,
                      alternative=alternative)
 
 
@@ -186,7 +189,7 @@ def shipped_parts(settings: Settings) -> dict:
     folder = settings.parts_dir
     if folder is None or not Path(folder).is_dir():
         return {}
-    return {p.stem: p for p in sorted(Path(folder).glob("*.toml")) if J.FILE_NAME.match(p.stem)}
+    return {p.stem: p for p in sorted(Path(folder).glob("*.toml")) if job_model.FILE_NAME.match(p.stem)}
 
 
 def parse_toml(data: bytes) -> dict:
@@ -198,7 +201,7 @@ def parse_toml(data: bytes) -> dict:
         raise BadRequest("the part file is not UTF-8 text; save it as UTF-8", field="file")
     except tomllib.TOMLDecodeError as exc:
         raise BadRequest(f"file: the part file is not valid TOML: {exc}", field="file")
-    if not J.finite_json(table):
+    if not job_model.finite_json(table):
         raise BadRequest("file: the part file holds values a part file cannot (dates, NaN, deep nesting)",
                          field="file")
     return table
@@ -235,28 +238,28 @@ def create_app(settings: Settings) -> Starlette:
             raise BadRequest("mesh: a part file that names a mesh cannot be uploaded alone; upload the mesh "
                              "(STL/OBJ/3MF) instead and pick its poses", field="mesh")
         name = request.query_params.get("filename", "part.toml")
-        stem = Path(name.replace("\\", "/")).stem if J.FILE_NAME.match(name) else "part"
+        stem = Path(name.replace("\\", "/")).stem if job_model.FILE_NAME.match(name) else "part"
         table.setdefault("name", stem)
         return JSONResponse({"table": table})
 
     async def upload_mesh(request):
         name = request.query_params.get("filename", "mesh.stl")
-        if not J.FILE_NAME.match(name) or ".." in name:
+        if not job_model.FILE_NAME.match(name) or ".." in name:
             raise BadRequest("filename: a file name is letters, digits, '-', '_' and '.' (no folders)",
                              field="mesh")
         suffix = Path(name).suffix.lower()
-        if suffix not in J.MESH_SUFFIXES:
+        if suffix not in job_model.MESH_SUFFIXES:
             raise BadRequest(f"mesh: {suffix or 'no suffix'}: upload an STL, OBJ, 3MF or PLY file",
                              field="mesh")
         units = request.query_params.get("units", "mm")
         data = await body(request, limit)
         if not data:
             raise BadRequest("mesh: the upload is empty", field="mesh")
-        digest = J.content_hash(data)
+        digest = job_model.content_hash(data)
         path = jobs.root / "uploads" / (digest + suffix)
         if not path.is_file():
             path.write_bytes(data)
-        res = await jobs.call(J.mesh_poses, str(path), str(jobs.root / "uploads" / f"{digest}-poses"), units)
+        res = await jobs.call(job_model.mesh_poses, str(path), str(jobs.root / "uploads" / f"{digest}-poses"), units)
         if "error" in res:
             path.unlink(missing_ok=True)
             raise BadRequest(res["error"]["message"], field=res["error"]["field"])
@@ -264,7 +267,7 @@ def create_app(settings: Settings) -> Starlette:
 
     async def pose_picture(request):
         digest, pic = request.path_params["hash"], request.path_params["picture"]
-        if not J.JOB_ID.match(digest) or not J.FILE_NAME.match(pic) or not pic.endswith(".png"):
+        if not job_model.JOB_ID.match(digest) or not job_model.FILE_NAME.match(pic) or not pic.endswith(".png"):
             raise BadRequest("no such picture", 404)
         path = jobs.root / "uploads" / f"{digest}-poses" / pic
         if not path.is_file():
@@ -274,8 +277,8 @@ def create_app(settings: Settings) -> Starlette:
     async def validate(request):
         spec = spec_from(await json_body(request, limit), jobs)
         folder = jobs.root / "jobs" / spec.job_id()
-        J.prepare_input(spec, folder / "input", jobs.root / "uploads")
-        res = await jobs.call(J.check_table, spec, str(folder / "input"))
+        job_model.prepare_input(spec, folder / "input", jobs.root / "uploads")
+        res = await jobs.call(job_model.check_table, spec, str(folder / "input"))
         if "error" in res:
             raise BadRequest(res["error"]["message"], field=res["error"]["field"])
         return JSONResponse(res)
@@ -284,8 +287,9 @@ def create_app(settings: Settings) -> Starlette:
         spec = spec_from(await json_body(request, limit), jobs)
         folder = jobs.root / "jobs" / spec.job_id()
         if not (folder / "out" / "design.json").is_file():
-            J.prepare_input(spec, folder / "input", jobs.root / "uploads")
-            res = await jobs.call(J.check_table, spec, str(folder / "input"))  # bad input: a 400 now, no job
+            job_model.prepare_input(spec, folder / "input", jobs.root / "uploads")
+            # bad input: a 400 now, no job
+            res = await jobs.call(job_model.check_table, spec, str(folder / "input"))
             if "error" in res:
                 raise BadRequest(res["error"]["message"], field=res["error"]["field"])
         job_id = jobs.submit(spec)
@@ -299,8 +303,8 @@ def create_app(settings: Settings) -> Starlette:
             state["design"] = json.loads((out / "design.json").read_text())
             if (out / "checks.json").is_file():
                 state["checks"] = json.loads((out / "checks.json").read_text())
-            state["files"] = J.output_files(out)
-            spec = J.read_spec(jobs.folder(job_id) / "input")
+            state["files"] = job_model.output_files(out)
+            spec = job_model.read_spec(jobs.folder(job_id) / "input")
             state["table"], state["mesh"] = spec.table, spec.mesh_hash
         return JSONResponse({"id": job_id, **state})
 
@@ -313,7 +317,7 @@ def create_app(settings: Settings) -> Starlette:
     async def job_file(request):
         out = done_folder(request.path_params["id"])
         name = request.path_params["name"]
-        if name not in J.output_files(out):
+        if name not in job_model.output_files(out):
             raise BadRequest("no such file in the job's output", 404)
         return FileResponse(out / name, headers=_NO_OUTSIDE)
 
@@ -322,7 +326,7 @@ def create_app(settings: Settings) -> Starlette:
         if not (out / "report.html").is_file():
             raise BadRequest("this job has no report (run it with the report)", 404)
         html = (out / "report.html").read_text(encoding="utf-8")
-        fig = J.report_figure(html, request.path_params["section"])
+        fig = job_model.report_figure(html, request.path_params["section"])
         if fig is None:
             raise BadRequest("the report has no such figure", 404)
         return Response(fig[1], media_type=fig[0])
@@ -332,7 +336,7 @@ def create_app(settings: Settings) -> Starlette:
         style = request.path_params["style"]
         if style not in ("tips", "swept"):
             raise BadRequest("style must be tips or swept", 404)
-        meshes = await asyncio.to_thread(J.scene_meshes, out, style)
+        meshes = await asyncio.to_thread(job_model.scene_meshes, out, style)
         if not any(k.startswith("jaw_") for k in meshes):
             raise BadRequest(f"this job has no {style} jaws", 404)
         return JSONResponse({k: base64.b64encode(v.tobytes()).decode() for k, v in meshes.items()})
@@ -341,8 +345,8 @@ def create_app(settings: Settings) -> Starlette:
         job_id = request.path_params["id"]
         out = done_folder(job_id)
         name = json.loads((out / "design.json").read_text()).get("part") or "design"
-        name = name if J.FILE_NAME.match(str(name)) else "design"
-        data = await asyncio.to_thread(J.zip_bytes, out, name)
+        name = name if job_model.FILE_NAME.match(str(name)) else "design"
+        data = await asyncio.to_thread(job_model.zip_bytes, out, name)
         return Response(data, media_type="application/zip",
                         headers={"Content-Disposition": f'attachment; filename="{name}-{job_id}.zip"'})
 

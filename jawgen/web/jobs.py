@@ -28,6 +28,11 @@ from ..part import PartError, part_from_dict
 from ..pipeline import run, write_json
 from ..poses import CLUSTER_DEG, draw_poses, transitions
 
+__all__ = ["MESH_SUFFIXES", "JOB_ID", "FILE_NAME", "JAW_OPTIONS", "MAX_POSE_PICTURES", "JobSpec",
+           "content_hash", "job_table", "load_job_part", "prepare_input", "read_spec", "run_job",
+           "check_table", "mesh_poses", "output_files", "zip_bytes", "report_figure", "scene_meshes",
+           "finite_json"]
+
 MESH_SUFFIXES = (".stl", ".obj", ".3mf", ".ply")
 JOB_ID = re.compile(r"^[0-9a-f]{16}$")
 FILE_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,99}$")
