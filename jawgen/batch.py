@@ -185,12 +185,12 @@ def _load_all(paths: list[Path], strict: bool = False) -> tuple[list, list[Batch
                                 message=f"--strict refuses unknown part-file keys: {_warnings_text(part)}",
                                 warnings=_warnings_text(part)))
         elif key == "summary.csv":
-            bad.append(_bad_input_row(path, part.name, "name: 'summary.csv' is the batch summary's file name; "
-                                                       "give the part another name", t0))
+            bad.append(_bad_input_row(path, part.name, "name: 'summary.csv' is the batch summary's file "
+                                                       "name; give the part another name", t0))
         elif key in owner:
-            bad.append(_bad_input_row(path, part.name, f"name: {part.name!r} is also the name of {owner[key]} and "
-                                                       f"each part in a batch needs its own output folder; give "
-                                                       f"this part a unique name", t0))
+            bad.append(_bad_input_row(path, part.name, f"name: {part.name!r} is also the name of "
+                                                       f"{owner[key]} and each part in a batch needs its own "
+                                                       f"output folder; give this part a unique name", t0))
         else:
             owner[key] = path.name
             tasks.append((path, part, time.perf_counter() - t0))
@@ -328,8 +328,8 @@ def _arrived(row: BatchRow, out_root) -> BatchRow:
     if problem is None:
         return row
     return BatchRow(file=row.file, part=row.part, units=row.units, time_s=row.time_s, exit_code=EXIT_INTERNAL,
-                    status="error", message=f"the part's output folder did not reach the output folder whole: "
-                                            f"{problem}", warnings=row.warnings)
+                    status="error", message="the part's output folder did not reach the output folder "
+                                            f"whole: {problem}", warnings=row.warnings)
 
 
 # ---- executors ---------------------------------------------------------------------------------------------
@@ -376,8 +376,8 @@ def _run_pool(tasks, workers: int, done, fn, run_kwargs: dict) -> None:
                     done(ex.submit(fn, path, part, out_root, run_kwargs, load_s).result())
                 except BrokenProcessPool as exc:
                     _remove_leftovers(out_root, part.name)
-                    done(_error_row(path, part.name, RuntimeError(f"the worker process died while designing this "
-                                                                  f"part ({exc})"), load_s))
+                    done(_error_row(path, part.name, RuntimeError("the worker process died while designing "
+                                                                  f"this part ({exc})"), load_s))
                     break  # this pool is dead; the rest go to a new one
                 except Exception as exc:
                     done(_error_row(path, part.name, exc, load_s))

@@ -202,14 +202,16 @@ def load_mesh_repaired(path: str | os.PathLike, scale: float = 1.0, use_hull: bo
     Returns (mesh, the Repair made or None); the other arguments and errors are `load_mesh`'s (a repair that
     fails or changes the mesh by more than `max_change` is a ValueError naming `mesh`, with the numbers).
     """
-    scale = _positive_finite(scale, "scale", "give the mesh's units as millimetres per unit, e.g. 25.4 for inches")
+    scale = _positive_finite(scale, "scale", "give the mesh's units as millimetres per unit, e.g. 25.4 for "
+                                             "inches")
     path = Path(path)
     try:
         exists = "\0" not in str(path) and path.is_file()
     except (OSError, ValueError):
         exists = False
     if not exists:
-        raise MeshError("mesh", f"file not found: {str(path)!r}; fix the `mesh` path (relative to the part file)")
+        raise MeshError("mesh", f"file not found: {str(path)!r}; fix the `mesh` path (relative to the part "
+                                "file)")
     import trimesh
 
     try:
@@ -235,7 +237,8 @@ def load_mesh_repaired(path: str | os.PathLike, scale: float = 1.0, use_hull: bo
             f"{path.name!r} holds no triangle mesh (got {type(loaded).__name__}); give a closed surface mesh"
         )
     if len(loaded.faces) == 0 or len(loaded.vertices) < 4:
-        raise MeshError("mesh", f"{path.name!r} is empty or unreadable (no triangles); give a closed surface mesh")
+        raise MeshError("mesh", f"{path.name!r} is empty or unreadable (no triangles); give a closed surface "
+                                "mesh")
 
     mesh = trimesh.Trimesh(vertices=np.asarray(loaded.vertices, dtype=np.float64) * scale,
                            faces=np.asarray(loaded.faces), process=True)
@@ -250,14 +253,15 @@ def load_mesh_repaired(path: str | os.PathLike, scale: float = 1.0, use_hull: bo
     elif not mesh.is_watertight:
         raise MeshError("mesh",
             f"{path.name!r} is not watertight ({_open_edges(mesh)} open edges); set `repair = true` "
-            "(`--repair` on the command line: pymeshfix closes the holes and reports what it changed), repair "
-            "it in CAD, or set `use_hull = true` to use its convex hull"
+            "(`--repair` on the command line: pymeshfix closes the holes and reports what it changed), "
+            "repair it in CAD, or set `use_hull = true` to use its convex hull"
         )
     if not mesh.is_winding_consistent:
         # a flipped triangle makes the volume and the COM wrong without any other sign: repair, or refuse
         trimesh.repair.fix_winding(mesh)
         if not mesh.is_winding_consistent:
-            raise MeshError("mesh", f"{path.name!r} has inconsistently oriented triangles that cannot be repaired; "
+            raise MeshError("mesh", f"{path.name!r} has inconsistently oriented triangles that cannot be "
+                                    "repaired; "
                              "fix the mesh or set `use_hull = true`")
     if mesh.volume < 0:
         mesh.invert()  # inside-out winding: the solid is still well defined
@@ -284,10 +288,10 @@ class Repair:
     volume_after: float
 
     def describe(self) -> str:
-        return (f"closed {self.open_edges_before - self.open_edges_after} of {self.open_edges_before} open edges, "
-                f"dropped {self.bodies_dropped} of {self.bodies_before} bodies, kept {self.triangles_after} of "
-                f"{self.triangles_before} triangles (as re-triangulated), volume {self.volume_before:.6g} -> "
-                f"{self.volume_after:.6g} mm^3")
+        return (f"closed {self.open_edges_before - self.open_edges_after} of {self.open_edges_before} open "
+                f"edges, dropped {self.bodies_dropped} of {self.bodies_before} bodies, kept "
+                f"{self.triangles_after} of {self.triangles_before} triangles (as re-triangulated), volume "
+                f"{self.volume_before:.6g} -> {self.volume_after:.6g} mm^3")
 
 
 def _open_edges(mesh: trimesh.Trimesh) -> int:
@@ -318,7 +322,8 @@ def repair_mesh(mesh: trimesh.Trimesh, max_change: float = 0.05, name: str = "th
     try:
         import pymeshfix
     except ImportError:
-        raise MeshError("mesh", f"repairing {name!r} needs pymeshfix: pip install -e '.[mesh]' (in a source tree) "
+        raise MeshError("mesh", f"repairing {name!r} needs pymeshfix: pip install -e '.[mesh]' (in a source "
+                                "tree) "
                          "or pip install 'jawgen[mesh]'; or set `use_hull = true`") from None
     bodies = mesh.split(only_watertight=False)
     kept, dropped = [], 0
@@ -344,8 +349,8 @@ def repair_mesh(mesh: trimesh.Trimesh, max_change: float = 0.05, name: str = "th
     triangle_change = max(made.triangles_before - made.triangles_after, 0) / made.triangles_before
     if dropped or not kept or volume_change > max_change or triangle_change > max_change:
         raise MeshError("mesh", f"the repair of {name!r} changes it too much to trust ({made.describe()}; "
-                         f"allowed: no body dropped, volume and triangles within {max_change:.0%}); repair it in "
-                         "CAD, or set `use_hull = true` to use its convex hull")
+                         f"allowed: no body dropped, volume and triangles within {max_change:.0%}); repair "
+                         "it in CAD, or set `use_hull = true` to use its convex hull")
     return repaired, made
 
 
@@ -510,13 +515,15 @@ def _facet_polygons(oriented: np.ndarray, triangle_facet: np.ndarray, n_facets: 
             if nxt == start:
                 break
             if len(walk) > len(loop):
-                raise MeshError("mesh", "its convex hull has a facet whose boundary is not one loop; repair or "
+                raise MeshError("mesh", "its convex hull has a facet whose boundary is not one loop; repair "
+                                        "or "
                                  "simplify the mesh")
             walk.append(nxt)
             across.append(loop[nxt][1])
         corner = [j for j in range(len(walk)) if across[j] != across[j - 1]]
         if len(corner) < 3:
-            raise MeshError("mesh", "its convex hull has a facet with fewer than 3 neighbours (degenerate slivers "
+            raise MeshError("mesh", "its convex hull has a facet with fewer than 3 neighbours (degenerate "
+                                    "slivers "
                              "near the tolerance); repair or simplify the mesh")
         corners = np.array([walk[j] for j in corner], dtype=np.int64)
         sides = np.array([across[j] for j in corner], dtype=np.int64)
@@ -541,7 +548,8 @@ def _convex_hull_2d(points: np.ndarray, tol: float, keep: int | None = None) -> 
     try:
         hull = list(ConvexHull(points).vertices)  # counter-clockwise in 2D
         if keep is not None and keep not in hull:
-            raise RuntimeError("_convex_hull_2d: the point to keep is not on the hull (please report this mesh)")
+            raise RuntimeError("_convex_hull_2d: the point to keep is not on the hull (please report this "
+                               "mesh)")
     except (QhullError, ValueError) as exc:
         raise MeshError("mesh", "a hull facet is degenerate (its points are collinear); repair the mesh") from exc
     xy = dict(zip(hull, points[hull].tolist()))
@@ -659,7 +667,8 @@ def stable_poses(mesh: trimesh.Trimesh, com: np.ndarray, flatness_deg: float = 0
     for _ in range(n_facets):
         final = rolls_onto[final]
     if not np.all(stable[final]):
-        raise RuntimeError("stable_poses: a rolling chain did not end on a stable facet (please report this mesh)")
+        raise RuntimeError("stable_poses: a rolling chain did not end on a stable facet (please report this "
+                           "mesh)")
     probability = np.where(stable, np.bincount(final, weights=share, minlength=n_facets), 0.0)
 
     # how far a facet's points lie below its support plane (0 up to rounding unless merged by flatness)
@@ -882,7 +891,8 @@ def posed_mesh(mesh: trimesh.Trimesh, transform: np.ndarray) -> trimesh.Trimesh:
         raise MeshError("transform", f"expected a finite (4, 4) matrix, got shape {matrix.shape}")
     linear = matrix[:3, :3]
     if not np.allclose(matrix[3], [0, 0, 0, 1]) or not np.allclose(linear.T @ linear, np.eye(3), atol=1e-9):
-        raise MeshError("transform", "not rigid (its 3x3 block must be orthogonal and its last row [0, 0, 0, 1]); "
+        raise MeshError("transform", "not rigid (its 3x3 block must be orthogonal and its last row [0, 0, 0, "
+                                     "1]); "
                          "pass PlanarProblem.transform or Pose.transform")
     return mesh.copy().apply_transform(matrix)
 
@@ -903,7 +913,8 @@ def _positive_finite(value, name: str, fix: str) -> float:
 def _flatness(value) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) or not (
             np.isfinite(value) and 0 <= value < 10):
-        raise MeshError("flatness", f"must be an angle in degrees, 0 <= flatness < 10, got {value!r}; a fraction "
+        raise MeshError("flatness", f"must be an angle in degrees, 0 <= flatness < 10, got {value!r}; a "
+                                    "fraction "
                          "of a degree merges the faces a CAD export tessellated flat to its chordal error")
     return float(value)
 
@@ -928,7 +939,8 @@ def _check_com(mesh: trimesh.Trimesh, com, facets: _Facets | None = None) -> np.
     """The COM as a (3,) float array, checked to lie strictly inside the convex hull (by more than the tolerance)."""
     com = np.asarray(com, dtype=np.float64)
     if com.shape != (3,) or not np.all(np.isfinite(com)):
-        raise MeshError("com", f"expected 3 finite coordinates [x, y, z] in mm, got {np.asarray(com).tolist()}")
+        raise MeshError("com", "expected 3 finite coordinates [x, y, z] in mm, got "
+                               f"{np.asarray(com).tolist()}")
     if facets is None:
         facets = _merged_facets(mesh.vertices)
     beyond = float((facets.normals @ com - facets.offsets).max())
@@ -955,7 +967,8 @@ def part_fields(data: dict, base, *, confine: bool = True) -> dict:
     field (PartError).
     """
     if "density" not in data and "com" not in data:
-        raise PartError("density", "a mesh part needs `density` (g/cm^3) or `com` ([x, y, z] in the part's units)")
+        raise PartError("density", "a mesh part needs `density` (g/cm^3) or `com` ([x, y, z] in the part's "
+                                   "units)")
     source = mesh_input(data, base, confine=confine)
     initial = data.get("initial_pose")
     if initial is None:
@@ -972,10 +985,10 @@ def part_fields(data: dict, base, *, confine: bool = True) -> dict:
     angle = data.get("target_angle")
     if pp.target_angle is not None and isinstance(angle, (int, float)) and not isinstance(angle, bool) \
             and abs(abs(angle) - math.degrees(pp.target_angle)) > _ANGLE_AGREEMENT_DEG:
-        raise PartError("target_angle", f"{angle}° contradicts target_pose = {pp.target_pose}, which lands at "
-                                        f"{math.degrees(pp.target_angle):.3f}° from pose {pp.initial_pose}; omit "
-                                        f"target_angle, or tip part-way with toppling_edge = {pp.toppling_edge} "
-                                        f"and target_angle = {angle}")
+        raise PartError("target_angle", f"{angle}° contradicts target_pose = {pp.target_pose}, which lands "
+                                        f"at {math.degrees(pp.target_angle):.3f}° from pose "
+                                        f"{pp.initial_pose}; omit target_angle, or tip part-way with "
+                                        f"toppling_edge = {pp.toppling_edge} and target_angle = {angle}")
     scale = source.scale
     return {"outline": (pp.outline / scale).tolist(), "com": (pp.com / scale).tolist(),
             "thickness": float(pp.thickness / scale), "problem": pp, "mesh": source.mesh, "poses": source.poses,
@@ -1031,19 +1044,20 @@ def _mesh_path(raw, base, confine: bool) -> Path:
         raise PartError("mesh", f"must be a file path (a string), got {raw!r}")
     base = Path(base) if base is not None else Path.cwd()
     if "\0" in raw or len(raw.encode("utf-8")) > 1024:
-        raise PartError("mesh", "is not a usable file path (a NUL byte or over 1024 bytes); give the mesh file's "
-                                "path relative to the part file")
+        raise PartError("mesh", "is not a usable file path (a NUL byte or over 1024 bytes); give the mesh "
+                                "file's path relative to the part file")
     try:
         path = (base / raw).resolve() if not Path(raw).is_absolute() else Path(raw).resolve()
     except (OSError, ValueError) as exc:
-        raise PartError("mesh", f"{raw!r} is not a usable path ({exc}); give the mesh file's path relative to the "
-                                f"part file")
+        raise PartError("mesh", f"{raw!r} is not a usable path ({exc}); give the mesh file's path relative "
+                                f"to the part file")
     if confine:
         try:
             path.relative_to(base.resolve())
         except ValueError:
             raise PartError("mesh", f"{raw!r} points outside the part file's folder {base} (this input is "
-                                    f"confined to it); keep meshes beside the part file (e.g. meshes/part.stl)")
+                                    "confined to it); keep meshes beside the part file (e.g. "
+                                    "meshes/part.stl)")
     return path
 
 

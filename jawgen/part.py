@@ -62,8 +62,8 @@ def unknown_key_warnings(table: dict, known, prefix: str = "") -> tuple:
             continue
         close = difflib.get_close_matches(str(key), known, n=1, cutoff=0.6)
         hint = f"did you mean {close[0]}?" if close else "no known key is close."
-        out.append(PartWarning(f"{prefix}{key}", f"unknown key, ignored: {hint} (fields for other tools go in an "
-                                                 f"[extra] table or get an x_ prefix)",
+        out.append(PartWarning(f"{prefix}{key}", f"unknown key, ignored: {hint} (fields for other tools go "
+                                                 f"in an [extra] table or get an x_ prefix)",
                                f"{prefix}{close[0]}" if close else None))
     return tuple(out)
 
@@ -73,7 +73,8 @@ def _number(value, name: str, *, positive=False, nonneg=False, allow_none=False)
     if value is None and allow_none:
         return None
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise PartError(name, f"must be a number, got {type(value).__name__} {value!r}; write it without quotes")
+        raise PartError(name, f"must be a number, got {type(value).__name__} {value!r}; write it without "
+                              "quotes")
     value = float(value)
     if not math.isfinite(value):
         raise PartError(name, f"must be finite, got {value}")
@@ -163,8 +164,8 @@ class InterfaceHole:
             return f"{self.name}: Ø{f(self.diameter)} {self.fit} {deep}".replace("  ", " ")
         if self.kind == "tapped":
             return f"{self.name}: {self.thread} tapped {deep} (drill Ø{f(self.diameter)})"
-        return (f"{self.name}: {self.thread} counterbored, Ø{f(self.diameter)} thru, cbore Ø{f(self.cbore_diameter)}"
-                f" x {f(self.cbore_depth)}")
+        return (f"{self.name}: {self.thread} counterbored, Ø{f(self.diameter)} thru, cbore "
+                f"Ø{f(self.cbore_diameter)} x {f(self.cbore_depth)}")
 
 
 @dataclass(frozen=True)
@@ -212,12 +213,14 @@ def _interface_holes(table: dict, name: str, scale: float) -> tuple:
     for group, keys in (("screws", _SCREW_KEYS), ("pins", _PIN_KEYS)):
         rows = table.get(group, [])
         if not isinstance(rows, list) or not all(isinstance(r, dict) for r in rows):
-            raise PartError(f"{name}.{group}", f"must be an array of tables ([[{name}.{group}]] with at = [u, v])")
+            raise PartError(f"{name}.{group}", f"must be an array of tables ([[{name}.{group}]] with at = "
+                                               "[u, v])")
         for i, row in enumerate(rows, 1):
             where = f"{name}.{group}[{i}]"
             extra = sorted(set(row) - keys)
             if extra:
-                raise PartError(f"{where}.{extra[0]}", f"unknown key; a {group[:-1]} has {', '.join(sorted(keys))}")
+                raise PartError(f"{where}.{extra[0]}", f"unknown key; a {group[:-1]} has "
+                                                       f"{', '.join(sorted(keys))}")
             if "at" not in row:
                 raise PartError(f"{where}.at", "missing: the hole's position [u, v] on the mounting face")
             u, v = (float(c) * scale for c in _points([row["at"]], f"{where}.at")[0])
@@ -241,8 +244,8 @@ def _interface_holes(table: dict, name: str, scale: float) -> tuple:
             clear, cb_dia, cb_depth, drill = THREADS[thread]
             if kind == "tapped":
                 if depth is None:
-                    raise PartError(f"{where}.depth", "missing: a tapped hole needs its thread depth (e.g. 1.5 x "
-                                                      "the screw diameter)")
+                    raise PartError(f"{where}.depth", "missing: a tapped hole needs its thread depth (e.g. "
+                                                      "1.5 x the screw diameter)")
                 holes.append(InterfaceHole(f"screw {i}", kind, u, v, drill, thread=thread, depth=depth))
             else:
                 cbd = cb_depth if depth is None else depth
@@ -266,7 +269,8 @@ def interface_from_table(table, scale: float, *, name: str = "gripper.interface"
                                                               f"; an interface has {known}"))
     if "units" in table:  # an interface file may give its own units (one file serves parts in any units)
         if not isinstance(table["units"], str) or table["units"] not in UNITS_MM:
-            raise PartError(f"{name}.units", f"unknown unit {table['units']!r}; use one of {', '.join(UNITS_MM)}")
+            raise PartError(f"{name}.units", f"unknown unit {table['units']!r}; use one of "
+                                             f"{', '.join(UNITS_MM)}")
         scale = UNITS_MM[table["units"]]
     if isinstance(table.get("file"), str):
         name, source = f"{name} ({table['file']})", table["file"]
@@ -312,8 +316,9 @@ def validate_interface(face: Interface, wall: float, name: str = "gripper.interf
     field."""
     if face.key_width > 0:
         if not (face.key_width / 2 <= face.key_v <= face.height - face.key_width / 2):
-            raise PartError(f"{name}.key_v", f"the key groove ({face.key_width:.4g} mm wide at v = {face.key_v:.4g} "
-                                             f"mm) leaves the mounting face (height {face.height:.4g} mm)")
+            raise PartError(f"{name}.key_v", f"the key groove ({face.key_width:.4g} mm wide at v = "
+                                             f"{face.key_v:.4g} mm) leaves the mounting face (height "
+                                             f"{face.height:.4g} mm)")
         if face.key_depth <= 0:
             raise PartError(f"{name}.key_depth", "a key groove needs its depth (> 0) into the finger")
     for i, h in enumerate(face.holes):
@@ -322,17 +327,18 @@ def validate_interface(face: Interface, wall: float, name: str = "gripper.interf
         r = h.outer_radius
         if 2 * r + 2 * wall > min(face.length, face.height):
             raise PartError(f"{where}.diameter" if h.kind == "pin" else f"{where}.thread",
-                            f"{h.name} (Ø{2 * r:.4g} mm with {wall:.4g} mm wall) is larger than the mounting face "
-                            f"({face.length:.4g} x {face.height:.4g} mm); check the size or the face")
+                            f"{h.name} (Ø{2 * r:.4g} mm with {wall:.4g} mm wall) is larger than the mounting "
+                            f"face ({face.length:.4g} x {face.height:.4g} mm); check the size or the face")
         if not (r + wall <= h.u <= face.length - r - wall and r + wall <= h.v <= face.height - r - wall):
-            raise PartError(f"{where}.at", f"{h.name} at [u, v] = [{h.u:.4g}, {h.v:.4g}] mm with radius {r:.4g} mm "
-                                           f"leaves less than the {wall:.4g} mm wall inside the mounting face "
-                                           f"[0, {face.length:.4g}] x [0, {face.height:.4g}] mm; move it inside")
+            raise PartError(f"{where}.at", f"{h.name} at [u, v] = [{h.u:.4g}, {h.v:.4g}] mm with radius "
+                                           f"{r:.4g} mm leaves less than the {wall:.4g} mm wall inside the "
+                                           f"mounting face [0, {face.length:.4g}] x [0, {face.height:.4g}] "
+                                           "mm; move it inside")
         for other in face.holes[:i]:
             gap = math.hypot(h.u - other.u, h.v - other.v) - r - other.outer_radius
             if gap < wall:
-                raise PartError(f"{where}.at", f"{h.name} overlaps {other.name} (they are {gap:.4g} mm apart, "
-                                               f"the wall minimum is {wall:.4g} mm); move one of them")
+                raise PartError(f"{where}.at", f"{h.name} overlaps {other.name} (they are {gap:.4g} mm "
+                                               f"apart, the wall minimum is {wall:.4g} mm); move one of them")
 
 
 def read_interface_file(path, base: Path | None) -> dict:
@@ -350,8 +356,8 @@ def read_interface_file(path, base: Path | None) -> dict:
     try:
         data = tomllib.loads(file.read_text(encoding="utf-8-sig"))
     except OSError as exc:
-        raise PartError(name, f"cannot read the interface file {file} ({exc.strerror or exc}); check the path "
-                              f"(relative to the part file)")
+        raise PartError(name, f"cannot read the interface file {file} ({exc.strerror or exc}); check the "
+                              f"path (relative to the part file)")
     except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
         raise PartError(name, f"{file} is not a valid TOML interface file: {exc}")
     data["file"] = path
@@ -434,7 +440,8 @@ class Gripper:
 
     def __post_init__(self):
         if self.drive not in DRIVES:
-            raise PartError("gripper.drive", f"must be one of {', '.join(map(repr, DRIVES))}, got {self.drive!r}")
+            raise PartError("gripper.drive", f"must be one of {', '.join(map(repr, DRIVES))}, got "
+                                             f"{self.drive!r}")
         # every field a finite number (the limits may be None); tool, wall, mount sizes and limits strictly
         # positive
         positive = ("tool_radius", "wall_min", "mount_bolt", "mount_cbore_dia", "mount_spacing",
@@ -445,7 +452,8 @@ class Gripper:
             value = getattr(self, f.name)
             if f.name == "interface":
                 if value is not None and not isinstance(value, Interface):
-                    raise PartError("gripper.interface", "must be a table ([gripper.interface]) or a file path")
+                    raise PartError("gripper.interface", "must be a table ([gripper.interface]) or a file "
+                                                         "path")
                 if value is not None:
                     validate_interface(value, self.wall_min)
                 continue
@@ -458,12 +466,12 @@ class Gripper:
             value = float(value)
             strict = f.name in positive
             if not math.isfinite(value) or value < 0 or (strict and value == 0):
-                raise PartError(f"gripper.{f.name}", f"must be a finite number {'> 0' if strict else '>= 0'}, "
-                                                     f"got {value!r}")
+                raise PartError(f"gripper.{f.name}", "must be a finite number "
+                                                     f"{'> 0' if strict else '>= 0'}, got {value!r}")
             object.__setattr__(self, f.name, value)
         if self.mount_cbore_dia <= self.mount_bolt:
-            raise PartError("gripper.mount_cbore_dia", "must exceed gripper.mount_bolt (the counterbore seats the "
-                                                       "screw head)")
+            raise PartError("gripper.mount_cbore_dia", "must exceed gripper.mount_bolt (the counterbore "
+                                                       "seats the screw head)")
 
     def _check_material(self):
         names = ", ".join(f'"{m}"' for m in (*self.MATERIALS, "custom"))
@@ -485,7 +493,8 @@ class Gripper:
                                                                                      np.integer))
                                       or not math.isfinite(float(value)) or float(value) <= 0):
                 raise PartError(f"gripper.{key}", f"must be a finite number > 0 "
-                                                  f"({'GPa' if key == 'youngs_modulus' else 'MPa'}), got {value!r}")
+                                                  f"({'GPa' if key == 'youngs_modulus' else 'MPa'}), got "
+                                                  f"{value!r}")
 
     #: fields that are lengths (converted from the part's units); the rest keep their own units.
     LENGTHS = ("tip_radius", "clearance", "tool_radius", "table_gap", "stroke", "wall_min", "finger_margin",
@@ -516,7 +525,8 @@ class Gripper:
             if key == "angle_tol_deg":
                 tol = _number(raw, name, positive=True)
                 if tol > 10:
-                    raise PartError(name, f"{tol}° is not a tolerance; use a small angle (default 0.5°, at most 10°)")
+                    raise PartError(name, f"{tol}° is not a tolerance; use a small angle (default 0.5°, at "
+                                          "most 10°)")
                 values["angle_tol"] = math.radians(tol)
                 continue
             if key not in known or key == "angle_tol":
@@ -635,13 +645,15 @@ class Part:
         if not isinstance(self.name, str) or not self.name.strip():
             raise PartError("name", "must be a non-empty string")
         if len(self.name.encode("utf-8")) > 200:
-            raise PartError("name", f"is {len(self.name)} characters long; use at most 200 (it names the output "
-                                    f"folder)")
+            raise PartError("name", f"is {len(self.name)} characters long; use at most 200 (it names the "
+                                    f"output folder)")
         if any(c in self.name for c in "/\\\0") or self.name in (".", ".."):
-            raise PartError("name", f"{self.name!r} cannot be used as a folder name; use letters, digits, - and _")
+            raise PartError("name", f"{self.name!r} cannot be used as a folder name; use letters, digits, - "
+                                    "and _")
         if self.target_angle is None and self.target_edge is None:
-            raise PartError("target_angle", "missing: give the target rotation in degrees (e.g. target_angle = 37), "
-                                            "or target_edge = the edge number that should end on the table")
+            raise PartError("target_angle", "missing: give the target rotation in degrees (e.g. target_angle "
+                                            "= 37), or target_edge = the edge number that should end on the "
+                                            "table")
         if self.target_angle is not None:
             t = _number(self.target_angle, "target_angle")
             if t == 0 or abs(t) >= 360:
@@ -649,15 +661,16 @@ class Part:
             object.__setattr__(self, "target_angle", t)
         if self.target_edge is not None:
             if isinstance(self.target_edge, bool) or not isinstance(self.target_edge, (int, np.integer)):
-                raise PartError("target_edge", f"must be an edge number (integer >= 2), got {self.target_edge!r}")
+                raise PartError("target_edge", "must be an edge number (integer >= 2), got "
+                                               f"{self.target_edge!r}")
         if not isinstance(self.gripper, Gripper):
             if self.gripper is not None and not isinstance(self.gripper, dict):
                 raise PartError("gripper", "must be a table of gripper settings")
             object.__setattr__(self, "gripper", Gripper.from_dict(self.gripper, scale))
         for name in ("thickness", "epsilon", "com_uncertainty"):
             if not math.isfinite(getattr(self, name) * scale):
-                raise PartError(name, f"{getattr(self, name)} {self.units} overflows in millimetres; check the value "
-                                      f"and units")
+                raise PartError(name, f"{getattr(self, name)} {self.units} overflows in millimetres; check "
+                                      f"the value and units")
         dap = self.d_A_prime
         if isinstance(dap, (int, float)) and not isinstance(dap, bool):
             dap = (dap,)
@@ -753,8 +766,9 @@ def canonical_geometry(part: Part) -> Geometry:
     zmin = hull[:, 1].min()
     low = np.flatnonzero(hull[:, 1] <= zmin + TOL.part_snap_rel * span)
     if len(low) < 2:
-        raise PartError("outline", "the part must rest on an edge: the lowest point is a single vertex. Give the "
-                                   "outline in its resting pose, with the resting edge horizontal at the bottom")
+        raise PartError("outline", "the part must rest on an edge: the lowest point is a single vertex. Give "
+                                   "the outline in its resting pose, with the resting edge horizontal at the "
+                                   "bottom")
     left = low[np.argmin(hull[low, 0])]
     hull = np.roll(hull, -left, axis=0)
     origin = hull[0].copy()
@@ -766,13 +780,14 @@ def canonical_geometry(part: Part) -> Geometry:
     rel = com_c - vertices
     side = edges[:, 0] * rel[:, 1] - edges[:, 1] * rel[:, 0]
     if np.any(side <= TOL.part_area_rel * span * span):
-        raise PartError("com", f"the centre of mass {part.com.tolist()} lies outside (or on the boundary of) the "
-                               "outline's convex hull; check its coordinates (same frame and units as outline)")
+        raise PartError("com", f"the centre of mass {part.com.tolist()} lies outside (or on the boundary of) "
+                               "the outline's convex hull; check its coordinates (same frame and units as "
+                               "outline)")
     length1 = vertices[1, 0]
     if not (0 < com_c[0] < length1):
-        raise PartError("outline", "the resting edge is not stable: the centre of mass is not above it (COM x "
-                                   "must lie strictly between the ends of the lowest edge); give the outline in a "
-                                   "stable resting pose")
+        raise PartError("outline", "the resting edge is not stable: the centre of mass is not above it (COM "
+                                   "x must lie strictly between the ends of the lowest edge); give the "
+                                   "outline in a stable resting pose")
     dropped = len(distinct) - len(vertices)
     target = math.radians(abs(part.target_angle)) if part.target_angle is not None else None
     target_edge = part.target_edge

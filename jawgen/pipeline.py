@@ -245,8 +245,8 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
 def _chosen_alternative(ranked: tuple, alternative: int):
     """The `alternative`-th of the ranked TipDesigns (0 the best), or a PartError naming the choices."""
     if not 0 <= alternative < len(ranked):
-        raise PartError("alternative", f"{alternative} is not one of the {len(ranked)} ranked designs; choose "
-                                       f"0 (the best) to {len(ranked) - 1}")
+        raise PartError("alternative", f"{alternative} is not one of the {len(ranked)} ranked designs; "
+                                       f"choose 0 (the best) to {len(ranked) - 1}")
     return ranked[alternative]
 
 

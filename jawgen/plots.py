@@ -120,7 +120,8 @@ def toppling_graph_figure(analysis, candidate=None, d_A=None, title=None, figsiz
     lab = "θ (deg, clockwise)" if sign < 0 else "θ (deg)"
     ax.set_xlabel(lab)
     ax.set_ylabel(f"height above the table ({part.units})")
-    ax.set_title(title or f"Constrained toppling graph: {part.name}, dA' = {candidate.d_A_prime:.3g} {part.units}")
+    ax.set_title(title or f"Constrained toppling graph: {part.name}, dA' = {candidate.d_A_prime:.3g} "
+                          f"{part.units}")
     ax.grid(alpha=0.25)
     ax.legend(fontsize=7, loc="upper left", ncol=2, framealpha=0.85)
     fig.tight_layout()
@@ -609,14 +610,15 @@ def _drawing_notes(ax, view: _JawView, profile, units: str, scale: float) -> lis
     notes.append("Tip discs R " + ", ".join(f(r) for r in radii) + f";  every inside corner ≥ R"
                  f"{f(profile.tool_radius / scale)} (tool radius);  clearance to the part "
                  f"{f(profile.clearance / scale)}.")
-    notes.append(f"Finger width along Y {f(profile.width / scale)} (mount strip {f(profile.base_width / scale)}), "
-                 f"centred on the part's mid-plane.")
+    notes.append(f"Finger width along Y {f(profile.width / scale)} (mount strip "
+                 f"{f(profile.base_width / scale)}), centred on the part's mid-plane.")
     if holes and any(h.name for h in holes):
         notes += interface_notes(ax, profile, view.tr, f, scale)
     elif holes:
         h = holes[0]
         notes.append(f"{len(holes)} holes ⌀{f(h.diameter / scale)} through along Y, counterbore "
-                     f"⌀{f(h.cbore_diameter / scale)} × {f(h.cbore_depth / scale)} deep on the −Y face (dashed).")
+                     f"⌀{f(h.cbore_diameter / scale)} × {f(h.cbore_depth / scale)} deep on the −Y face "
+                     "(dashed).")
     return notes
 
 
@@ -631,8 +633,9 @@ def interface_notes(ax, profile, tr, f, scale: float) -> list:
     ax.plot(*corner, "s", color="tab:purple", ms=4, zorder=6)
     ax.annotate("face origin (u, v) = (0, 0)", corner, xytext=(0, 6), textcoords="offset points", fontsize=6.5,
                 color="tab:purple", ha="center", va="bottom")
-    notes = ["Gripper interface on the +Y mounting face, (u, v) from its top back corner (■), u towards the part, v "
-             "down;", "counterbores (dashed) on the −Y face, tapped and pin holes blind from the +Y face:"]
+    notes = ["Gripper interface on the +Y mounting face, (u, v) from its top back corner (■), u towards the "
+             "part, v down;", "counterbores (dashed) on the −Y face, tapped and pin holes blind from the +Y "
+                              "face:"]
     rows = []
     for h in profile.holes:
         if not h.name:

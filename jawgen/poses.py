@@ -152,8 +152,8 @@ def grasp_text(t: dict, units: str) -> str:
         return "grasp: — (" + t.get("reason", "not computed") + ")"
     if g:
         tips = t["tips"]
-        where = (f"part-way, at {t['target_angle_deg']:.0f}° (toppling_edge = {t['toppling_edge']}, target_angle = "
-                 f"{t['target_angle_deg']:g})" if t["partial"] else "onto it")
+        where = (f"part-way, at {t['target_angle_deg']:.0f}° (toppling_edge = {t['toppling_edge']}, "
+                 f"target_angle = {t['target_angle_deg']:g})" if t["partial"] else "onto it")
         return (f"grasp: yes {where}: dA = {tips['d_A']:.4g}, dA' = {tips['d_A_prime']:.4g}, "
                 f"xAB = {tips['x_AB']:.4g} {units}")
     cut = f"; cut short after {t['seconds']:.1f} s (--budget)" if t.get("cut_short") else ""

@@ -333,7 +333,8 @@ def _inputs_section(design, dd) -> str:
             ("epsilon (ε)", _fmt(pi.get("epsilon")), f"{u}, vertex-location uncertainty"),
             ("com_uncertainty", _fmt(pi.get("com_uncertainty")), u)]
     if "target_angle" in pi:
-        rows.append(("target angle θd", _fmt(pi["target_angle"]), f"deg, {dd.get('direction', '')} about the pivot"))
+        rows.append(("target angle θd", _fmt(pi["target_angle"]), f"deg, {dd.get('direction', '')} about the "
+                                                                  "pivot"))
     if "target_edge" in pi:
         rows.append(("target edge", f"e{pi['target_edge']}", "ends on the table"))
     rows.append(("θd used", _fmt(dd.get("target_angle_deg")), "deg"))
@@ -343,8 +344,8 @@ def _inputs_section(design, dd) -> str:
                   "max_finger_mass": "kg", "max_moment": "N·m"}
     for k, v in pi.get("gripper", {}).items():
         if k == "interface":  # the holes themselves are on the drawings
-            face = (f"{len(v.get('screws', []))} screws, {len(v.get('pins', []))} pins on a {_fmt(v.get('length'))}"
-                    f" × {_fmt(v.get('height'))} mounting face" + (f", top {_fmt(v['top'])}" if "top" in v else ""))
+            face = (f"{len(v.get('screws', []))} screws, {len(v.get('pins', []))} pins on a "
+                    f"{_fmt(v.get('length'))} × {_fmt(v.get('height'))} mounting face" + (f", top {_fmt(v['top'])}" if "top" in v else ""))
             rows.append(("gripper.interface", face, f"{u}; {v.get('source') or 'inline'}, see the drawings"))
             continue
         rows.append((f"gripper.{k}", _fmt(v), grip_units.get(k, u)))
@@ -385,14 +386,15 @@ def _graph_section(design) -> str:
     a = design.analysis
     u = design.part.units
     out = []
-    cap = ('<p class="caption">Heights above the table over the rotation θ (the paper\'s Figure 7). Black: R(θ), the '
-           "COM height; grey: the right-chain vertex heights V<sub>i</sub>; solid colours: rolling heights H<sub>i</sub> "
-           "(on edge e<sub>i</sub>, tip A must stay above H<sub>i</sub> while the part rolls); dashed: jamming heights "
-           "J<sub>i</sub> (A must stay below while it settles); dotted: the closing limit (below it, closing the jaws "
-           "turns the part back); purple dash-dot: the constraining tip's height dA′; green band: the feasible "
-           "toppling heights dA; red: the chosen dA; vertical dashed lines: landings (the pivot moves on), orange: "
-           "θt. The curves are for point contacts; with round tips the search re-checks the chosen tip-centre heights "
-           "exactly.</p>")
+    cap = ('<p class="caption">Heights above the table over the rotation θ (the paper\'s Figure 7). Black: '
+           'R(θ), the '
+           "COM height; grey: the right-chain vertex heights V<sub>i</sub>; solid colours: rolling heights "
+           "H<sub>i</sub> (on edge e<sub>i</sub>, tip A must stay above H<sub>i</sub> while the part rolls); "
+           "dashed: jamming heights J<sub>i</sub> (A must stay below while it settles); dotted: the closing "
+           "limit (below it, closing the jaws turns the part back); purple dash-dot: the constraining tip's "
+           "height dA′; green band: the feasible toppling heights dA; red: the chosen dA; vertical dashed "
+           "lines: landings (the pivot moves on), orange: θt. The curves are for point contacts; with round "
+           "tips the search re-checks the chosen tip-centre heights exactly.</p>")
     if design.best is not None:
         cand = chosen_candidate(design)
         fig = plots.toppling_graph_figure(a, cand, d_A=design.best.d_A / design.part.scale,
@@ -402,15 +404,16 @@ def _graph_section(design) -> str:
         out.append(_img(plots.figure_png(fig), "constrained toppling graph of the chosen dA'"))
         band = ", ".join(f"[{lo:.4g}, {hi:.4g}]" for lo, hi in cand.feasible_d_A) or "none"
         out.append(f"<p>Feasible dA for this dA′ (point contacts): {_e(band)} {_e(u)}. The candidate's dA′ "
-                   f"{cand.d_A_prime:.4g} {_e(u)} is the ε placement or the requested height; the tip centre sits at "
-                   f"{design.best.d_A_prime / design.part.scale:.4g} {_e(u)}.</p>")
+                   f"{cand.d_A_prime:.4g} {_e(u)} is the ε placement or the requested height; the tip centre "
+                   f"sits at {design.best.d_A_prime / design.part.scale:.4g} {_e(u)}.</p>")
     else:
-        out.append("<p>No A′ candidate admits a toppling height that works over the whole motion: every candidate's "
-                   "graph is drawn; the reasons above name the criterion, the edge and the angle that fail.</p>")
+        out.append("<p>No A′ candidate admits a toppling height that works over the whole motion: every "
+                   "candidate's graph is drawn; the reasons above name the criterion, the edge and the angle "
+                   "that fail.</p>")
         for cand in a.candidates:
             edge = f"e{cand.edge}" if cand.edge else "no edge"
-            fig = plots.toppling_graph_figure(a, cand, title=f"{design.part.name}: dA′ = {cand.d_A_prime:.4g} {u} "
-                                                             f"(A′ on {edge})")
+            fig = plots.toppling_graph_figure(a, cand, title=f"{design.part.name}: dA′ = "
+                                                             f"{cand.d_A_prime:.4g} {u} (A′ on {edge})")
             out.append(_img(plots.figure_png(fig), f"constrained toppling graph, dA' = {cand.d_A_prime:.4g}"))
     out.append(cap)
     return "\n".join(out)
@@ -461,9 +464,11 @@ def _strip_section(design, jaws) -> str:
              "the frame of the jaw carrying A (the user's left jaw: the part is solved mirrored)")
     return "\n".join([
         _img(plots.figure_png(fig), "grasp pictures at the key angles"),
-        f'<p class="caption">The part (blue; dot: COM, triangle: pivot) and the tips (discs: A red, B orange, A′ '
-        f"purple, B′ green) at θ = 0, at every change of the edge or vertex a first tip touches and every landing, at "
-        f"θt if the motion reaches it, and at θd. Drawn in {where}: x = 0 where A touches at θ = 0, z = 0 the table. "
+        '<p class="caption">The part (blue; dot: COM, triangle: pivot) and the tips (discs: A red, B '
+        'orange, A′ '
+        "purple, B′ green) at θ = 0, at every change of the edge or vertex a first tip touches and every "
+        f"landing, at θt if the motion reaches it, and at θd. Drawn in {where}: x = 0 where A touches at θ = "
+        "0, z = 0 the table. "
         + ("The jaw profiles are drawn in grey, one row per style. " if jaws else
            "No jaw profiles were given: the grey lines join the two tips of one jaw. ")
         + "B and B′ must touch only at θd.</p>",
@@ -482,8 +487,8 @@ def _gap_note(design, jaws) -> str:
     for st, gap in gaps.items():
         ok = gap > c
         rows.append((st, _Raw(f'<td class="num">{gap / sc:.4g}</td>'), _ok_cell(ok),
-                     "the jaws stay apart" if ok else "the two jaws touch or come closer than the clearance: they "
-                                                      "would collide with each other at θd"))
+                     "the jaws stay apart" if ok else "the two jaws touch or come closer than the clearance: "
+                                                      "they would collide with each other at θd"))
     return ("<h3>Jaw to jaw</h3>" + _table(("style", f"smallest gap between the jaws at θd ({u})", "result", "note"),
                                           rows))
 
@@ -611,7 +616,8 @@ def _alternatives_section(design, dd) -> str:
                        f"e{a['contact_edges']['B_prime']}"])
     heads = ("rank", f"dA ({u})", f"dA′ ({u})", f"dB ({u})", f"dB′ ({u})", f"xAB ({u})", f"xA′B′ ({u})",
              f"toppling margin ({u})", f"accessibility ({u})", "form closure", "score", "A on", "B on", "B′ on")
-    return (_table(heads, rows) + '<p class="caption">Rank 1 is the chosen design; the others are the next best by '
+    return (_table(heads, rows) + '<p class="caption">Rank 1 is the chosen design; the others are the next '
+                                  'best by '
             "score (the smallest normalised margin), distinct in their four heights.</p>")
 
 
@@ -667,8 +673,8 @@ def jaw_table_rows(profile, xs: float, scale: float, units: str, strength=()) ->
         value, limit = (c["value"], c["limit"]) if unit == "MPa" else (c["value"] / scale, c["limit"] / scale)
         where = c.get("where") or {}
         rows.append([c["name"].replace("_", " "), "", "",
-                     f"tip {_NAME.get(where.get('tip'), where.get('tip'))} ({where.get('kind')}): {_fmt(value)} "
-                     f"{unit} (limit {_fmt(limit)}) under {_fmt(where.get('grip_force_n'))} N, "
+                     f"tip {_NAME.get(where.get('tip'), where.get('tip'))} ({where.get('kind')}): "
+                     f"{_fmt(value)} {unit} (limit {_fmt(limit)}) under {_fmt(where.get('grip_force_n'))} N, "
                      f"{where.get('material')}"] + (["", ""] if mm else []))
     heads = ["feature", f"x ({units})", f"z ({units})", "note"] + (["x (mm)", "z (mm)"] if mm else [])
     return heads, rows
@@ -711,7 +717,8 @@ def _drawings_section(design, jaws, drawings=(), checks=None) -> str:
                                        tolerance=drawing_tolerance(design))
         out.append(f"<h3>{_e(title)}</h3>")
         if view["drawing"] in drawings:
-            out.append(f'<p><a href="{_e(view["drawing"])}">{_e(view["drawing"])}</a>: the drawing for the shop '
+            out.append(f'<p><a href="{_e(view["drawing"])}">{_e(view["drawing"])}</a>: the drawing for the '
+                       'shop '
                        "(A4, title block, tip table)</p>")
         out.append(_img(plots.figure_png(fig), f"dimensioned drawing: {title}"))
         label = f"{side} jaw ({st})"                    # the teeth's strength figures from checks.json
@@ -719,9 +726,11 @@ def _drawings_section(design, jaws, drawings=(), checks=None) -> str:
                     if c.get("name") in ("tooth_deflection", "tooth_stress")
                     and (c.get("where") or {}).get("label") == label]
         out.append(_jaw_table(prof, xs, sc, u, strength))
-    out.append('<p class="caption">Profiles in the XZ plane, extruded along Y. Datum x = 0: where the jaw\'s first tip '
-               "(A or A′) touches the part at θ = 0; z = 0: the table. Tip heights are the disc centres' heights above "
-               "the table; the table also lists the mm values when the part's unit is not mm.</p>")
+    out.append('<p class="caption">Profiles in the XZ plane, extruded along Y. Datum x = 0: where the jaw\'s '
+               'first tip '
+               "(A or A′) touches the part at θ = 0; z = 0: the table. Tip heights are the disc centres' "
+               "heights above the table; the table also lists the mm values when the part's unit is not "
+               "mm.</p>")
     return "\n".join(out)
 
 
@@ -744,29 +753,34 @@ def report_html(design, checks=None, jaws=None, gif: bytes | None = None, drawin
         head.append(f'<div class="box good"><b>Feasible.</b> Target θd = {dd["target_angle_deg"]:.4g}° '
                     f'({_e(dd["direction"])}). Tips (centre heights, {_e(u)}): dA = {t["d_A"]:.4g}, '
                     f'dA′ = {t["d_A_prime"]:.4g}, dB = {t["d_B"]:.4g}, dB′ = {t["d_B_prime"]:.4g}; xAB = '
-                    f'{t["x_AB"]:.4g}, xA′B′ = {t["x_A_prime_B_prime"]:.4g}; tip radius {dd["tip_radius"]:.4g}. '
-                    f'Jaw drive: {_e(dd.get("drive", "symmetric"))} (the verdicts assume it). '
-                    f'{len(design.alternatives)} alternatives.</div>')
+                    f'{t["x_AB"]:.4g}, xA′B′ = {t["x_A_prime_B_prime"]:.4g}; tip radius '
+                    f'{dd["tip_radius"]:.4g}. Jaw drive: {_e(dd.get("drive", "symmetric"))} (the verdicts '
+                    f'assume it). {len(design.alternatives)} alternatives.</div>')
         gaps = jaw_gaps(design, jaws) if jaws else {}
         touching = [st for st, gap in gaps.items() if gap <= p.gripper.clearance]
         if touching:
             head.append('<div class="box bad"><b>The two jaws collide:</b> in the style(s) ' +
-                        ", ".join(f"“{_e(st)}”" for st in touching) + " the left and right jaws touch or come "
+                        ", ".join(f"“{_e(st)}”" for st in touching) + " the left and right jaws touch or "
+                                                                      "come "
                         "closer than the clearance at θd (see Grasp pictures, Jaw to jaw).</div>")
         if checks is not None and not checks.ok:
             bad = [c for c in checks.to_dict()["checks"] if not c["ok"]]
             head.append('<div class="box bad"><b>Checks failed:</b><ul>' + "".join(
                 f"<li>{_e(c['name'])}: {_e(c['message'])}</li>" for c in bad) + "</ul></div>")
     else:
-        head.append('<div class="box bad" id="reasons"><b>No design: this part cannot be re-oriented with the given '
+        head.append('<div class="box bad" id="reasons"><b>No design: this part cannot be re-oriented with '
+                    'the given '
                     "inputs.</b><ul>" + "".join(f"<li>{_e(r)}</li>" for r in design.reasons) + "</ul></div>")
     dropped = int(getattr(design.part.geometry, "dropped_points", 0))
     if dropped:
-        head.append(f'<div class="box" id="dropped"><b>Note:</b> {dropped} outline point(s) inside the convex hull '
-                    f"or collinear were dropped: the tips touch only the hull, and the design is for it.</div>")
+        head.append(f'<div class="box" id="dropped"><b>Note:</b> {dropped} outline point(s) inside the '
+                    'convex hull '
+                    "or collinear were dropped: the tips touch only the hull, and the design is for "
+                    "it.</div>")
     secs.append("\n".join(head))
     secs.append('<h2 id="inputs">The part and its inputs</h2>' + _img(_part_png(design), "the part") +
-                '<p class="caption">Vertices v1…vn and edges e1…en as the paper numbers them: v1 is the pivot C of '
+                '<p class="caption">Vertices v1…vn and edges e1…en as the paper numbers them: v1 is the '
+                'pivot C of '
                 "the resting pose, e1 the edge on the table, counter-clockwise (for a part solved mirrored, "
                 "clockwise as drawn here). Reasons and tables name edges this way.</p>" + _inputs_section(design, dd))
     secs.append('<h2 id="graph">Constrained toppling graph</h2>' + _graph_section(design))
@@ -774,19 +788,24 @@ def report_html(design, checks=None, jaws=None, gif: bytes | None = None, drawin
         secs.append('<h2 id="grasp">Grasp pictures</h2>' + _strip_section(design, jaws))
         if gif is not None:
             secs.append('<h3>Animation</h3>' + _img(gif, "animation of the grasp", mime="image/gif") +
-                        '<p class="caption">The same motion as grasp.gif: the jaws close in (a symmetric parallel '
+                        '<p class="caption">The same motion as grasp.gif: the jaws close in (a symmetric '
+                        'parallel '
                         "gripper, the part at rest), the part turns from θ = 0 to θd, and is held.</p>")
         secs.append('<h2 id="design">Design numbers and margins</h2>' + _numbers_section(design, dd))
         secs.append('<h2 id="jaws">Jaw drawings</h2>' + _drawings_section(design, jaws, drawings, checks))
         secs.append('<h2 id="checks">Checks</h2>' + _checks_section(design, checks))
         secs.append('<h2 id="alternatives">Ranked alternatives</h2>' + _alternatives_section(design, dd))
     elif gif is not None:
-        secs.append('<h2 id="motion">The motion asked for</h2>' + _img(gif, "animation of the motion asked for",
+        secs.append('<h2 id="motion">The motion asked for</h2>' + _img(gif, "animation of the motion asked "
+                                                                            "for",
                                                                        mime="image/gif") +
-                    '<p class="caption">The part rolling on the table from θ = 0 to the target θd about its pivot '
-                    "sequence (grasp.gif): what a grasp would have to do. No tips are drawn: no design exists.</p>")
+                    '<p class="caption">The part rolling on the table from θ = 0 to the target θd about its '
+                    'pivot '
+                    "sequence (grasp.gif): what a grasp would have to do. No tips are drawn: no design "
+                    "exists.</p>")
     body = "\n".join(secs)
-    return (f'<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n<title>jawgen report: {_e(p.name)}'
+    return ('<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n<title>jawgen report: '
+            f'{_e(p.name)}'
             f"</title>\n<style>{_CSS}</style>\n</head>\n<body>\n{body}\n<footer><p class=\"caption\">jawgen "
             f"{_e(__version__)}. Lengths in {_e(u)}, angles in degrees.</p></footer>\n</body>\n</html>\n")
 

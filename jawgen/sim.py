@@ -207,18 +207,20 @@ class SimSetup:
             outline = np.roll(outline, -int(at_c[0]), axis=0)
             outline.setflags(write=False)
         if np.hypot(*outline[0]) > 1e-9:
-            raise ValueError(f"outline[0] must be the pivot C at (0, 0), got {outline[0].tolist()}; translate it")
+            raise ValueError(f"outline[0] must be the pivot C at (0, 0), got {outline[0].tolist()}; "
+                             "translate it")
         if abs(outline[1, 1]) > 1e-9 or outline[1, 0] <= 0:
             raise ValueError(
-                f"the vertex after C must lie on the table along +X (resting edge v1->v2), got {outline[1].tolist()}; "
-                f"pass the outline counter-clockwise in its resting pose"
+                "the vertex after C must lie on the table along +X (resting edge v1->v2), got "
+                f"{outline[1].tolist()}; pass the outline counter-clockwise in its resting pose"
             )
         if outline[:, 1].min() < -1e-9:
             raise ValueError("outline must lie on or above the table (z >= 0) in its resting pose")
         edges = np.roll(outline, -1, axis=0) - outline
         cross = edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1] - edges[:, 1] * np.roll(edges, -1, axis=0)[:, 0]
         if np.any(cross <= 0):
-            raise ValueError("outline must be strictly convex and counter-clockwise; pass its convex hull, CCW")
+            raise ValueError("outline must be strictly convex and counter-clockwise; pass its convex hull, "
+                             "CCW")
         object.__setattr__(self, "outline", outline)
         com = np.array(self.com, dtype=np.float64)
         if com.shape != (2,) or not np.all(np.isfinite(com)):
@@ -538,8 +540,10 @@ def build_mjcf(setup: SimSetup, tips: str = "all") -> str:
             ft = _fmt([x * _MM, -half_tip * _MM, z * _MM, x * _MM, half_tip * _MM, z * _MM])
             jaw_geoms[side].append(f'<geom name="tip_{name}" type="capsule" fromto="{ft}" size="{r:.10g}"/>')
             contact_geoms.append(f"tip_{name}")
-    pairs = [f'<pair geom1="part" geom2="table" condim="3" friction="{fr_table}" solref="{solref}" solimp="{solimp}"/>']
-    pairs += [f'<pair geom1="part" geom2="{g}" condim="3" friction="{fr_tip}" solref="{solref}" solimp="{solimp}"/>'
+    pairs = [f'<pair geom1="part" geom2="table" condim="3" friction="{fr_table}" solref="{solref}" '
+             f'solimp="{solimp}"/>']
+    pairs += [f'<pair geom1="part" geom2="{g}" condim="3" friction="{fr_tip}" solref="{solref}" '
+              f'solimp="{solimp}"/>'
               for g in contact_geoms]
     com = _fmt([s.com[0] * _MM, 0.0, s.com[1] * _MM])
     jaw_inertia = _fmt([1e-5, 1e-5, 1e-5])
@@ -900,8 +904,8 @@ def _toppling_reasons(trace: _Trace, closing: _Closing, setup: SimSetup) -> list
         reasons.append(f"C lifted off the table: the lowest vertex rose {closing.max_lift:.2f} mm (limit "
                        f"{setup.pivot_tol} mm), first beyond the limit at θ = {_deg(trace.angle[i])}")
     if closing.stalled:
-        reasons.append(f"the part jammed at θ = {_deg(closing.final)} (target {_deg(th_d)}): both jaws stopped "
-                       f"at the {setup.grip_force:g} N force limit")
+        reasons.append(f"the part jammed at θ = {_deg(closing.final)} (target {_deg(th_d)}): both jaws "
+                       f"stopped at the {setup.grip_force:g} N force limit")
     if closing.slid_back:
         reasons.append(f"the part slid back from θ = {_deg(closing.max_angle)} to {_deg(closing.final)}")
     if closing.wrong_way:
