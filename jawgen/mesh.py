@@ -496,7 +496,7 @@ def _facet_polygons(oriented: np.ndarray, triangle_facet: np.ndarray, n_facets: 
     neighbours[j]; each polygon starts at its lexicographically smallest corner (rounded to tol / 10).
     """
     facet_of_edge = {}
-    for (p, q, r), f in zip(oriented.tolist(), triangle_facet.tolist()):
+    for (p, q, r), f in zip(oriented.tolist(), triangle_facet.tolist(), strict=True):
         facet_of_edge[(p, q)] = f
         facet_of_edge[(q, r)] = f
         facet_of_edge[(r, p)] = f
@@ -507,7 +507,7 @@ def _facet_polygons(oriented: np.ndarray, triangle_facet: np.ndarray, n_facets: 
         if across != f:
             loops[f][a] = (b, across)
     polygons, neighbours = [], []
-    for f, loop in enumerate(loops):
+    for loop in loops:
         start = min(loop)
         walk, across = [start], [loop[start][1]]
         while True:
@@ -552,7 +552,7 @@ def _convex_hull_2d(points: np.ndarray, tol: float, keep: int | None = None) -> 
                                "mesh)")
     except (QhullError, ValueError) as exc:
         raise MeshError("mesh", "a hull facet is degenerate (its points are collinear); repair the mesh") from exc
-    xy = dict(zip(hull, points[hull].tolist()))
+    xy = dict(zip(hull, points[hull].tolist(), strict=True))
     changed = True
     while changed and len(hull) > 3:
         changed = False
@@ -1050,14 +1050,14 @@ def _mesh_path(raw, base, confine: bool) -> Path:
         path = (base / raw).resolve() if not Path(raw).is_absolute() else Path(raw).resolve()
     except (OSError, ValueError) as exc:
         raise PartError("mesh", f"{raw!r} is not a usable path ({exc}); give the mesh file's path relative "
-                                f"to the part file")
+                                f"to the part file") from exc
     if confine:
         try:
             path.relative_to(base.resolve())
         except ValueError:
             raise PartError("mesh", f"{raw!r} points outside the part file's folder {base} (this input is "
                                     "confined to it); keep meshes beside the part file (e.g. "
-                                    "meshes/part.stl)")
+                                    "meshes/part.stl)") from None
     return path
 
 

@@ -357,9 +357,9 @@ def read_interface_file(path, base: Path | None) -> dict:
         data = tomllib.loads(file.read_text(encoding="utf-8-sig"))
     except OSError as exc:
         raise PartError(name, f"cannot read the interface file {file} ({exc.strerror or exc}); check the "
-                              f"path (relative to the part file)")
+                              f"path (relative to the part file)") from exc
     except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise PartError(name, f"{file} is not a valid TOML interface file: {exc}")
+        raise PartError(name, f"{file} is not a valid TOML interface file: {exc}") from exc
     data["file"] = path
     return data
 
@@ -680,7 +680,7 @@ class Part:
                            tuple(_number(d, "d_A_prime", positive=True) for d in dap))
         if any(d * scale > 1e9 for d in self.d_A_prime):
             raise PartError("d_A_prime", "a height beyond 1e9 mm; check the value and units")
-        self.geometry  # validate the geometry now, so a bad Part never exists
+        _ = self.geometry  # validate the geometry now, so a bad Part never exists
 
     @property
     def scale(self) -> float:
@@ -895,9 +895,9 @@ def load_part(path, *, confine_mesh: bool = False) -> Part:
         raw = path.read_bytes()
         data = tomllib.loads(raw.decode("utf-8-sig"))          # a BOM (Windows editors) is fine
     except UnicodeDecodeError:
-        raise PartError("file", f"{path} is not UTF-8 text; save the part file as UTF-8")
+        raise PartError("file", f"{path} is not UTF-8 text; save the part file as UTF-8") from None
     except tomllib.TOMLDecodeError as exc:
-        raise PartError("file", f"{path} is not valid TOML: {exc}")
+        raise PartError("file", f"{path} is not valid TOML: {exc}") from exc
     return part_from_dict(data, name=path.stem, base=path.parent, source=str(path), confine_mesh=confine_mesh)
 
 

@@ -116,7 +116,7 @@ def _record_ranks(doc: dict, design, ranked: tuple) -> None:
     build."""
     rank_of = {id(t): k for k, t in enumerate(ranked)}
     doc["rank"] = rank_of.get(id(design.best))
-    for entry, tip in zip(doc.get("alternatives", []), design.alternatives):
+    for entry, tip in zip(doc.get("alternatives", []), design.alternatives, strict=True):
         entry["rank"] = rank_of.get(id(tip))
 
 

@@ -89,7 +89,7 @@ def toppling_graph_figure(analysis, candidate=None, d_A=None, title=None, figsiz
         none = ~ok.any(axis=1)
         if none.any():
             edges = np.flatnonzero(np.diff(np.concatenate([[0], none.astype(int), [0]])))
-            for a, b in zip(edges[::2], edges[1::2]):
+            for a, b in zip(edges[::2], edges[1::2], strict=True):
                 t0 = th[a]
                 t1 = th[b] if b < len(th) else th[-1]
                 ax.axvspan(t0, max(t1, t0 + 0.004 * (th[-1] - th[0] or 1.0)), color="tab:red", alpha=0.12, lw=0,
@@ -261,7 +261,8 @@ def draw_scene(ax, scene: Scene, bounds=None, *, labels: bool = True, fontsize: 
     """Draw a Scene on matplotlib axes: table, jaw profiles (grey, with mount holes), the part (blue, COM and
     pivot marked), the tips as discs; without jaw profiles each jaw's two tips are joined by a line (one rigid
     jaw)."""
-    from matplotlib.patches import Circle, PathPatch, Polygon as MPolygon
+    from matplotlib.patches import Circle, PathPatch
+    from matplotlib.patches import Polygon as MPolygon
 
     if bounds is None:
         bounds = scene_bounds([scene])
@@ -317,7 +318,7 @@ def grasp_strip_figure(scenes, units: str, *, ncols: int = 4, bounds=None, title
     fig, axes = plt.subplots(nrows, ncols, figsize=(fig_w, fig_h), dpi=dpi, squeeze=False)
     fig.subplots_adjust(left=left / fig_w, right=1 - right / fig_w, bottom=bottom / fig_h, top=1 - top / fig_h,
                         wspace=gap_w / panel_in, hspace=gap_h / panel_h)
-    for ax, s in zip(axes.flat, scenes):
+    for ax, s in zip(axes.flat, scenes, strict=False):  # the grid's last row may have empty panels
         draw_scene(ax, s, bounds)
     for ax in list(axes.flat)[len(scenes):]:
         ax.set_visible(False)
@@ -335,7 +336,8 @@ def part_figure(vertices, com, units: str, *, tips=(), title=None, figsize=(5.6,
     """The part as the part file gives it (its frame and units): outline with the vertices v1..vn and edges
     e1..en of the paper's numbering (v1 the pivot, e1 on the table, counter-clockwise in the canonical frame),
     the COM, and optional tip heights `tips` ((name, centre (2,), radius), ...) drawn as discs."""
-    from matplotlib.patches import Circle, Polygon as MPolygon
+    from matplotlib.patches import Circle
+    from matplotlib.patches import Polygon as MPolygon
 
     plt = _plt()
     V = np.asarray(vertices, float)
@@ -666,7 +668,7 @@ def _gif_palette():
     for i in range(len(base)):
         for j in range(i + 1, len(base)):
             for f in (0.25, 0.5, 0.75):
-                cols.append(tuple(int(round((1 - f) * a + f * b)) for a, b in zip(base[i], base[j])))
+                cols.append(tuple(int(round((1 - f) * a + f * b)) for a, b in zip(base[i], base[j], strict=True)))
     flat = [v for c in cols[:256] for v in c]
     flat += [0] * (768 - len(flat))
     pal = Image.new("P", (1, 1))
@@ -679,8 +681,9 @@ def _gif_font(size: int):
     from PIL import ImageFont
 
     try:
-        import matplotlib
         from pathlib import Path
+
+        import matplotlib
 
         return ImageFont.truetype(str(Path(matplotlib.get_data_path()) / "fonts" / "ttf" / "DejaVuSans.ttf"), size)
     except Exception:                                   # pragma: no cover - a matplotlib without its fonts
@@ -713,7 +716,7 @@ def gif_bytes(scenes, bounds, *, width: int = 480, durations=None, supersample: 
         ztab = px([(x0, 0.0)])[0][1]
         d.rectangle([0, ztab, W, H - bar * ss], fill=(235, 235, 235))
         d.line([(0, ztab), (W, ztab)], fill=(90, 90, 90), width=ss)
-        for _, rings, holes in s.jaws:
+        for _, rings, _holes in s.jaws:
             d.polygon(px(rings[0]), fill=_rgb(JAW_FACE))
             for r in rings[1:]:
                 d.polygon(px(r), fill=(255, 255, 255))

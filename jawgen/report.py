@@ -232,7 +232,7 @@ def grasp_scene(design, theta: float, *, jaws=None, style: str | None = None, fr
             for n in ("A", "B", "A_prime", "B_prime")]
     jaw_list = []
     if jaws and style:
-        for (side, st), prof in sorted(jaws.items()):
+        for (_side, st), prof in sorted(jaws.items()):
             if st != style:
                 continue
             cside = _profile_side(prof, design)
@@ -434,7 +434,7 @@ def jaw_gaps(design, jaws) -> dict:
     out = {}
     for st in _jaw_styles(jaws):
         placed = {}
-        for (side, s), prof in jaws.items():
+        for (_side, s), prof in jaws.items():
             if s != st:
                 continue
             cside = _profile_side(prof, design)

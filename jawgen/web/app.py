@@ -146,7 +146,7 @@ async def json_body(request: Request, limit: int) -> dict:
     try:
         doc = json.loads(await body(request, limit))
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise BadRequest(f"the request is not JSON: {exc}")
+        raise BadRequest(f"the request is not JSON: {exc}") from exc
     if not isinstance(doc, dict):
         raise BadRequest("the request must be a JSON object")
     return doc
@@ -198,9 +198,9 @@ def parse_toml(data: bytes) -> dict:
     try:
         table = tomllib.loads(data.decode("utf-8-sig"))
     except UnicodeDecodeError:
-        raise BadRequest("the part file is not UTF-8 text; save it as UTF-8", field="file")
+        raise BadRequest("the part file is not UTF-8 text; save it as UTF-8", field="file") from None
     except tomllib.TOMLDecodeError as exc:
-        raise BadRequest(f"file: the part file is not valid TOML: {exc}", field="file")
+        raise BadRequest(f"file: the part file is not valid TOML: {exc}", field="file") from exc
     if not job_model.finite_json(table):
         raise BadRequest("file: the part file holds values a part file cannot (dates, NaN, deep nesting)",
                          field="file")
