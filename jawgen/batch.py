@@ -43,7 +43,8 @@ EXIT_OK, EXIT_NO_DESIGN, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
 
 #: The columns of summary.csv, in this order (a contract: add columns at the end, rename none).
 SUMMARY_COLUMNS = ("file", "part", "feasible", "d_A", "d_A_prime", "d_B", "d_B_prime", "units", "checks_ok",
-                   "time_s", "exit_code", "status", "message", "x_AB", "x_A_prime_B_prime", "robust", "tolerance",
+                   "time_s", "exit_code", "status", "message", "x_AB", "x_A_prime_B_prime", "robust",
+                   "tolerance",
                    "warnings")
 
 _DASK_MISSING = "the Dask mode needs dask.distributed, an optional extra: pip install 'jawgen[dask]'"
@@ -51,7 +52,8 @@ _TIPS = ("d_A", "d_A_prime", "d_B", "d_B_prime")
 
 
 class BatchError(ValueError):
-    """The batch as a whole cannot run (no part files, a bad option, an unreachable Dask scheduler): bad input."""
+    """The batch as a whole cannot run (no part files, a bad option, an unreachable Dask scheduler): bad
+    input."""
 
 
 class DaskNotInstalledError(ImportError):
@@ -108,7 +110,8 @@ class BatchResult:
 
     def to_dict(self) -> dict:
         """What `jawgen batch --json` prints."""
-        return {"exit_code": self.exit_code, "total_s": round(self.total_s, 3), "out_root": str(self.out_root),
+        return {"exit_code": self.exit_code, "total_s": round(self.total_s, 3),
+                "out_root": str(self.out_root),
                 "summary_csv": None if self.summary_csv is None else str(self.summary_csv),
                 "rows": [r.to_dict() for r in self.rows]}
 
@@ -180,7 +183,8 @@ def _load_all(paths: list[Path], strict: bool = False) -> tuple[list, list[Batch
             continue
         key = part.name.casefold()
         if strict and part.warnings:
-            bad.append(BatchRow(file=path.name, part=part.name, units=part.units, time_s=time.perf_counter() - t0,
+            bad.append(BatchRow(file=path.name, part=part.name, units=part.units,
+                                time_s=time.perf_counter() - t0,
                                 exit_code=EXIT_BAD_INPUT, status="bad input",
                                 message=f"--strict refuses unknown part-file keys: {_warnings_text(part)}",
                                 warnings=_warnings_text(part)))
@@ -262,7 +266,8 @@ def run_one_returning(fn, path, part, out_root, run_kwargs: dict | None = None, 
         folder = Path(tmp) / part.name
         if not folder.is_dir():
             return row, None
-        files = {p.relative_to(folder).as_posix(): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+        files = {p.relative_to(folder).as_posix(): p.read_bytes()
+                 for p in sorted(folder.rglob("*")) if p.is_file()}
     return row, files
 
 
@@ -386,7 +391,8 @@ def _run_pool(tasks, workers: int, done, fn, run_kwargs: dict) -> None:
 
 
 def _dask_client(dask, workers: int):
-    """(client, things to close): an existing Client as is, "local" a new LocalCluster, otherwise an address."""
+    """(client, things to close): an existing Client as is, "local" a new LocalCluster, otherwise an
+    address."""
     try:
         from dask.distributed import Client, LocalCluster
     except ImportError as exc:
@@ -394,7 +400,8 @@ def _dask_client(dask, workers: int):
     if not isinstance(dask, str):
         return dask, []
     if dask == "local":
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None)
         client = Client(cluster)
         return client, [client, cluster]
     try:
@@ -421,7 +428,8 @@ def _run_dask(tasks, dask, workers: int, done, fn, run_kwargs: dict, shared_fs: 
             if shared_fs:
                 fut = client.submit(fn, path, part, out_root, run_kwargs, load_s, pure=False, key=key)
             else:
-                fut = client.submit(run_one_returning, fn, path, part, out_root, run_kwargs, load_s, pure=False,
+                fut = client.submit(run_one_returning, fn, path, part, out_root, run_kwargs, load_s,
+                                    pure=False,
                                     key=key)
             futures[fut.key] = (fut, path, part, out_root, load_s)
         for fut in as_completed([f for f, *_ in futures.values()]):
@@ -492,7 +500,8 @@ def run_batch(paths, out_root, jobs: int = 1, dask=None, *, summary: bool = True
         raise BatchError("a log callback cannot be sent to worker processes; use progress= instead")
     files = _expand(paths)
     if not files:
-        where = paths if isinstance(paths, (str, os.PathLike)) else ", ".join(map(str, paths)) or "an empty list"
+        where = paths if isinstance(paths, (str, os.PathLike)) else ", ".join(map(str,
+                                                                                  paths)) or "an empty list"
         raise BatchError(f"no *.toml part files in {where}")
     out_root = Path(out_root).resolve()
     if out_root.exists() and not out_root.is_dir():

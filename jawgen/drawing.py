@@ -43,7 +43,8 @@ def _date() -> str:
 
 
 def _pdf_metadata(title: str) -> dict:
-    """PDF Info: title, creator; CreationDate and ModDate only from SOURCE_DATE_EPOCH (None leaves them out)."""
+    """PDF Info: title, creator; CreationDate and ModDate only from SOURCE_DATE_EPOCH (None leaves them
+    out)."""
     stamp = source_date() if os.environ.get("SOURCE_DATE_EPOCH", "").strip() else None
     return {"Title": title, "Creator": f"jawgen {__version__}", "Producer": f"jawgen {__version__}",
             "CreationDate": stamp, "ModDate": stamp}

@@ -195,7 +195,8 @@ def load_mesh(path: str | os.PathLike, scale: float = 1.0, use_hull: bool = Fals
 
 
 def load_mesh_repaired(path: str | os.PathLike, scale: float = 1.0, use_hull: bool = False,
-                       repair: bool = False, max_change: float = 0.05) -> tuple[trimesh.Trimesh, Repair | None]:
+                       repair: bool = False, max_change: float = 0.05) -> tuple[trimesh.Trimesh,
+                                                                                Repair | None]:
     """`load_mesh`, and with `repair` a mesh that is not watertight is repaired (`repair_mesh`) instead of
     refused.
 
@@ -400,7 +401,8 @@ def mass_properties(mesh: trimesh.Trimesh, density: float | None = None,
 
 
 def hull_tolerance(vertices: np.ndarray) -> float:
-    """Geometric tolerance (mm) used for coplanarity and strict insideness: 1e-6 x the bounding-box diagonal."""
+    """Geometric tolerance (mm) used for coplanarity and strict insideness: 1e-6 x the bounding-box
+    diagonal."""
     vertices = np.asarray(vertices, dtype=np.float64)
     return _REL_TOL * max(float(np.linalg.norm(np.ptp(vertices, axis=0))), 1e-12)
 
@@ -431,7 +433,8 @@ def _merged_facets(vertices: np.ndarray, flatness_deg: float = 0.0) -> _Facets:
     try:
         hull = ConvexHull(vertices)
     except (QhullError, ValueError) as exc:
-        raise MeshError("mesh", "its vertices are flat or degenerate (no 3D convex hull); give a solid") from exc
+        raise MeshError("mesh",
+                        "its vertices are flat or degenerate (no 3D convex hull); give a solid") from exc
     point_ids = hull.vertices
     points = vertices[point_ids]
     remap = np.full(len(vertices), -1)
@@ -439,7 +442,8 @@ def _merged_facets(vertices: np.ndarray, flatness_deg: float = 0.0) -> _Facets:
     triangles = remap[hull.simplices]
     tri_normals = hull.equations[:, :3]
     tri_pts = points[triangles]
-    tri_area = 0.5 * np.linalg.norm(np.cross(tri_pts[:, 1] - tri_pts[:, 0], tri_pts[:, 2] - tri_pts[:, 0]), axis=1)
+    tri_area = 0.5 * np.linalg.norm(np.cross(tri_pts[:, 1] - tri_pts[:, 0], tri_pts[:, 2] - tri_pts[:, 0]),
+                                    axis=1)
 
     # Region growing, largest triangles first: a hull triangle joins its neighbour's facet when its three
     # vertices lie within tol of the seed triangle's plane. A face of a convex polytope is one supporting
@@ -551,7 +555,8 @@ def _convex_hull_2d(points: np.ndarray, tol: float, keep: int | None = None) -> 
             raise RuntimeError("_convex_hull_2d: the point to keep is not on the hull (please report this "
                                "mesh)")
     except (QhullError, ValueError) as exc:
-        raise MeshError("mesh", "a hull facet is degenerate (its points are collinear); repair the mesh") from exc
+        raise MeshError("mesh",
+                        "a hull facet is degenerate (its points are collinear); repair the mesh") from exc
     xy = dict(zip(hull, points[hull].tolist(), strict=True))
     changed = True
     while changed and len(hull) > 3:
@@ -567,7 +572,8 @@ def _convex_hull_2d(points: np.ndarray, tol: float, keep: int | None = None) -> 
             length = math.hypot(ix - ox, iz - oz)
             # (a - o) x (i - o) / |i - o|: how far the corner a stands out of the chord o -> i
             bulge = (ax - ox) * (iz - oz) - (az - oz) * (ix - ox)
-            if min(math.hypot(ax - ox, az - oz), math.hypot(ix - ax, iz - az)) <= tol or bulge <= tol * length:
+            if min(math.hypot(ax - ox, az - oz), math.hypot(ix - ax,
+                                                            iz - az)) <= tol or bulge <= tol * length:
                 del hull[j]
                 changed = True
                 j = max(j - 1, 0)
@@ -644,7 +650,8 @@ def stable_poses(mesh: trimesh.Trimesh, com: np.ndarray, flatness_deg: float = 0
                         minlength=n_facets)
     share = omega / omega.sum()  # the sum is 4 pi up to rounding; normalise so probabilities sum to 1 exactly
     tri_pts = points[facets.triangles]
-    tri_area = 0.5 * np.linalg.norm(np.cross(tri_pts[:, 1] - tri_pts[:, 0], tri_pts[:, 2] - tri_pts[:, 0]), axis=1)
+    tri_area = 0.5 * np.linalg.norm(np.cross(tri_pts[:, 1] - tri_pts[:, 0], tri_pts[:, 2] - tri_pts[:, 0]),
+                                    axis=1)
     area = np.bincount(facets.triangle_facet, weights=tri_area, minlength=n_facets)
     height = facets.offsets - normals @ com
 
@@ -674,7 +681,8 @@ def stable_poses(mesh: trimesh.Trimesh, com: np.ndarray, flatness_deg: float = 0
     # how far a facet's points lie below its support plane (0 up to rounding unless merged by flatness)
     depth = np.zeros(n_facets)
     np.maximum.at(depth, facets.triangle_facet, (facets.offsets[facets.triangle_facet][:, None]
-                                                 - np.einsum("tkj,tj->tk", tri_pts, normals[facets.triangle_facet])
+                                                 - np.einsum("tkj,tj->tk", tri_pts,
+                                                             normals[facets.triangle_facet])
                                                  ).max(axis=1))
     rounded_normals = np.round(normals, 6)
     order = np.lexsort((-rounded_normals[:, 2], -rounded_normals[:, 1], -rounded_normals[:, 0],
@@ -936,7 +944,8 @@ def _check_mesh(mesh) -> trimesh.Trimesh:
 
 
 def _check_com(mesh: trimesh.Trimesh, com, facets: _Facets | None = None) -> np.ndarray:
-    """The COM as a (3,) float array, checked to lie strictly inside the convex hull (by more than the tolerance)."""
+    """The COM as a (3,) float array, checked to lie strictly inside the convex hull (by more than the
+    tolerance)."""
     com = np.asarray(com, dtype=np.float64)
     if com.shape != (3,) or not np.all(np.isfinite(com)):
         raise MeshError("com", "expected 3 finite coordinates [x, y, z] in mm, got "
@@ -978,7 +987,8 @@ def part_fields(data: dict, base, *, confine: bool = True) -> dict:
         raise PartError("toppling_edge", "a mesh part needs `target_pose` (a pose from `jawgen poses`) or "
                                          "`toppling_edge` (an edge of the initial pose's facet)")
     try:
-        pp = planar_problem(source.mesh, source.mass.com, initial, target_pose=target_pose, toppling_edge=edge,
+        pp = planar_problem(source.mesh, source.mass.com, initial, target_pose=target_pose,
+                            toppling_edge=edge,
                             poses=source.poses)
     except ValueError as exc:
         raise _field_error(exc) from None
@@ -991,7 +1001,8 @@ def part_fields(data: dict, base, *, confine: bool = True) -> dict:
                                         f"toppling_edge = {pp.toppling_edge} and target_angle = {angle}")
     scale = source.scale
     return {"outline": (pp.outline / scale).tolist(), "com": (pp.com / scale).tolist(),
-            "thickness": float(pp.thickness / scale), "problem": pp, "mesh": source.mesh, "poses": source.poses,
+            "thickness": float(pp.thickness / scale), "problem": pp, "mesh": source.mesh,
+            "poses": source.poses,
             "path": str(source.path), "mass": source.mass, "repair": source.repair}
 
 

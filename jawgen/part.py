@@ -29,7 +29,8 @@ from . import mesh
 from .constants import tol as TOL
 from .errors import UNITS_MM, PartError
 
-__all__ = ["PartError", "PartWarning", "Gripper", "Part", "Geometry", "load_part", "part_from_dict", "UNITS_MM",
+__all__ = ["PartError", "PartWarning", "Gripper", "Part", "Geometry", "load_part", "part_from_dict",
+           "UNITS_MM",
            "shipped_parts", "part_file"]
 
 @dataclass(frozen=True)
@@ -249,7 +250,8 @@ def _interface_holes(table: dict, name: str, scale: float) -> tuple:
                 holes.append(InterfaceHole(f"screw {i}", kind, u, v, drill, thread=thread, depth=depth))
             else:
                 cbd = cb_depth if depth is None else depth
-                holes.append(InterfaceHole(f"screw {i}", kind, u, v, clear, thread=thread, cbore_diameter=cb_dia,
+                holes.append(InterfaceHole(f"screw {i}", kind, u, v, clear, thread=thread,
+                                           cbore_diameter=cb_dia,
                                            cbore_depth=cbd))
     return tuple(holes)
 
@@ -276,8 +278,8 @@ def interface_from_table(table, scale: float, *, name: str = "gripper.interface"
         name, source = f"{name} ({table['file']})", table["file"]
     for key in ("length", "height"):
         if key not in table:
-            raise PartError(f"{name}.{key}", f"missing: the mounting face's {key} (along "
-                                             f"{'u, towards the part' if key == 'length' else 'v, downwards'})")
+            along = "u, towards the part" if key == "length" else "v, downwards"
+            raise PartError(f"{name}.{key}", f"missing: the mounting face's {key} (along {along})")
     top = _number(table.get("top"), f"{name}.top", positive=True, allow_none=True)
     return Interface(
         length=_number(table["length"], f"{name}.length", positive=True) * scale,
@@ -288,7 +290,8 @@ def interface_from_table(table, scale: float, *, name: str = "gripper.interface"
 
 
 def interface_to_table(face: Interface, scale: float) -> dict:
-    """The `[gripper.interface]` table of an Interface, lengths in units of `scale` mm (what design.json keeps)."""
+    """The `[gripper.interface]` table of an Interface, lengths in units of `scale` mm (what design.json
+    keeps)."""
     r = lambda v: float(round(v / scale, 12))  # noqa: E731
     table = {"length": r(face.length), "height": r(face.height), "screws": [], "pins": []}
     if face.top is not None:
@@ -445,7 +448,8 @@ class Gripper:
         # every field a finite number (the limits may be None); tool, wall, mount sizes and limits strictly
         # positive
         positive = ("tool_radius", "wall_min", "mount_bolt", "mount_cbore_dia", "mount_spacing",
-                    "mount_base_thickness", "mount_cbore_depth", "close_speed") + self.LIMITS[:2] + self.LIMITS[3:]
+                    "mount_base_thickness", "mount_cbore_depth",
+                    "close_speed") + self.LIMITS[:2] + self.LIMITS[3:]
         positive += ("max_finger_mass", "material_density")
         self._check_material()
         for f in fields(self):
@@ -457,7 +461,8 @@ class Gripper:
                 if value is not None:
                     validate_interface(value, self.wall_min)
                 continue
-            if f.name in ("material", "drive") or (f.name in self.LIMITS + ("youngs_modulus", "yield_strength",
+            if f.name in ("material", "drive") or (f.name in self.LIMITS + ("youngs_modulus",
+                                                                            "yield_strength",
                                                                             "material_density")
                                                    and value is None):
                 continue
@@ -489,7 +494,8 @@ class Gripper:
                                                       f'({"GPa" if key == "youngs_modulus" else "MPa"})')
         for key in ("youngs_modulus", "yield_strength"):
             value = getattr(self, key)
-            if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float, np.floating,
+            if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float,
+                                                                                        np.floating,
                                                                                      np.integer))
                                       or not math.isfinite(float(value)) or float(value) <= 0):
                 raise PartError(f"gripper.{key}", f"must be a finite number > 0 "
@@ -533,7 +539,8 @@ class Gripper:
                 # unknown keys are allowed (other tools add fields); they are ignored (with a warning)
                 continue
             if key == "material":
-                values[key] = raw if not isinstance(raw, str) else raw.strip().lower().replace("aluminum", "aluminium")
+                values[key] = raw if not isinstance(raw, str) else raw.strip().lower().replace("aluminum",
+                                                                                               "aluminium")
                 continue
             if key == "drive":
                 values[key] = raw       # checked against DRIVES in __post_init__
@@ -632,7 +639,8 @@ class Part:
             raise PartError("units", f"unknown unit {self.units!r}; use one of {', '.join(UNITS_MM)}")
         scale = UNITS_MM[self.units]
         outline = _points(self.outline, "outline")
-        com = _points([self.com], "com")[0] if not isinstance(self.com, np.ndarray) else np.asarray(self.com, float)
+        com = _points([self.com], "com")[0] if not isinstance(self.com, np.ndarray) else np.asarray(self.com,
+                                                                                                    float)
         if com.shape != (2,) or not np.all(np.isfinite(com)):
             raise PartError("com", f"must be [x, z], got {self.com!r}")
         object.__setattr__(self, "outline", outline)
@@ -641,7 +649,8 @@ class Part:
         object.__setattr__(self, "mu_tip", _friction(self.mu_tip, "mu_tip"))
         object.__setattr__(self, "thickness", _number(self.thickness, "thickness", positive=True))
         object.__setattr__(self, "epsilon", _number(self.epsilon, "epsilon", nonneg=True))
-        object.__setattr__(self, "com_uncertainty", _number(self.com_uncertainty, "com_uncertainty", nonneg=True))
+        object.__setattr__(self, "com_uncertainty", _number(self.com_uncertainty, "com_uncertainty",
+                                                            nonneg=True))
         if not isinstance(self.name, str) or not self.name.strip():
             raise PartError("name", "must be a non-empty string")
         if len(self.name.encode("utf-8")) > 200:
@@ -812,12 +821,14 @@ def canonical_geometry(part: Part) -> Geometry:
 
 _REQUIRED = ("units", "mu_table", "mu_tip")
 _KNOWN = {"name", "units", "thickness", "outline", "com", "mu_table", "mu_tip", "epsilon", "target_angle",
-          "target_edge", "com_uncertainty", "gripper", "d_A_prime", "mesh", "density", "use_hull", "initial_pose",
+          "target_edge", "com_uncertainty", "gripper", "d_A_prime", "mesh", "density", "use_hull",
+          "initial_pose",
           "target_pose", "toppling_edge", "sweep", "description", "source", "repair", "flatness"}
 
 
 def part_file_warnings(data: dict) -> tuple:
-    """PartWarning for each unknown key of a part-file table: top level and `[gripper]` (see unknown_key_warnings)."""
+    """PartWarning for each unknown key of a part-file table: top level and `[gripper]` (see
+    unknown_key_warnings)."""
     found = unknown_key_warnings(data, _KNOWN)
     grip = data.get("gripper")
     if isinstance(grip, dict):

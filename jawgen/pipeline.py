@@ -37,8 +37,10 @@ def write_json(path: Path, obj) -> None:
 
 
 def file_hashes(folder, names) -> dict:
-    """{name: SHA-256 hex digest} of the named files in `folder` (the record design.json keeps of its folder)."""
-    return {name: hashlib.sha256((Path(folder) / name).read_bytes()).hexdigest() for name in sorted(set(names))}
+    """{name: SHA-256 hex digest} of the named files in `folder` (the record design.json keeps of its
+    folder)."""
+    return {name: hashlib.sha256((Path(folder) / name).read_bytes()).hexdigest()
+            for name in sorted(set(names))}
 
 
 def _exchange(a: Path, b: Path) -> bool:
@@ -79,7 +81,8 @@ class atomic_output:
             m = re.search(r"-p(\d+)-", stale.name)
             if m and not _alive(int(m.group(1))):
                 shutil.rmtree(stale, ignore_errors=True)
-        self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.dest.name}.tmp-p{os.getpid()}-", dir=self.dest.parent))
+        self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.dest.name}.tmp-p{os.getpid()}-",
+                                         dir=self.dest.parent))
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(self.tmp, 0o777 & ~umask)                      # as a plain mkdir would make it
@@ -94,7 +97,8 @@ class atomic_output:
             return False
         old = None
         if self.dest.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{self.dest.name}.old-p{os.getpid()}-", dir=self.dest.parent))
+            old = Path(tempfile.mkdtemp(prefix=f".{self.dest.name}.old-p{os.getpid()}-",
+                                        dir=self.dest.parent))
             os.rmdir(old)
             os.replace(self.dest, old)
         os.replace(self.tmp, self.dest)

@@ -42,8 +42,9 @@ def toppling_graph_figure(analysis, candidate=None, d_A=None, title=None, figsiz
     part = analysis.part
     sc = part.scale
     if candidate is None:
-        candidate = max(analysis.candidates, key=lambda c: sum(hi - lo for lo, hi in c.feasible_d_A) if c.feasible_d_A
-                        else -1)
+        # the candidate with the widest feasible dA band
+        candidate = max(analysis.candidates,
+                        key=lambda c: sum(hi - lo for lo, hi in c.feasible_d_A) if c.feasible_d_A else -1)
     G = candidate.graph
     th = np.degrees(G.thetas)
     sign = -1.0 if part.geometry.mirrored else 1.0
@@ -57,7 +58,8 @@ def toppling_graph_figure(analysis, candidate=None, d_A=None, title=None, figsiz
         if np.isfinite(v).any():
             ax.plot(th, v, color="0.55", lw=0.9, zorder=1)
             j = np.nanargmax(np.where(np.isfinite(v), th, -np.inf))
-            ax.annotate(f"V{i + 1}", (th[j], v[j]), fontsize=7, color="0.4", xytext=(2, 0), textcoords="offset points")
+            ax.annotate(f"V{i + 1}", (th[j], v[j]), fontsize=7, color="0.4", xytext=(2, 0),
+                        textcoords="offset points")
     for i in range(n):
         h = G.H[:, i] / sc
         # H_i = V_i (every contact rolls) adds nothing to V_i
@@ -82,7 +84,8 @@ def toppling_graph_figure(analysis, candidate=None, d_A=None, title=None, figsiz
         for p in range(lo_all.shape[1]):
             if ok[:, p].any():
                 ax.fill_between(th, np.where(ok[:, p], lo_all[:, p], np.nan) / sc,
-                                np.where(ok[:, p], hi_all[:, p], np.nan) / sc, where=ok[:, p], color="tab:olive",
+                                np.where(ok[:, p], hi_all[:, p], np.nan) / sc, where=ok[:, p],
+                                color="tab:olive",
                                 alpha=0.16, lw=0, zorder=0.5)
         if ok.any():
             ax.fill_between([], [], [], color="tab:olive", alpha=0.3, lw=0, label="allowed at this θ")
@@ -92,7 +95,8 @@ def toppling_graph_figure(analysis, candidate=None, d_A=None, title=None, figsiz
             for a, b in zip(edges[::2], edges[1::2], strict=True):
                 t0 = th[a]
                 t1 = th[b] if b < len(th) else th[-1]
-                ax.axvspan(t0, max(t1, t0 + 0.004 * (th[-1] - th[0] or 1.0)), color="tab:red", alpha=0.12, lw=0,
+                ax.axvspan(t0, max(t1, t0 + 0.004 * (th[-1] - th[0] or 1.0)), color="tab:red", alpha=0.12,
+                           lw=0,
                            zorder=0.4)
             ax.plot([], [], color="tab:red", alpha=0.3, lw=8, label="no height allowed")
     for lo, hi in candidate.feasible_d_A:
@@ -100,9 +104,11 @@ def toppling_graph_figure(analysis, candidate=None, d_A=None, title=None, figsiz
     if candidate.feasible_d_A:
         ax.plot([], [], color="tab:green", alpha=0.3, lw=8, label="feasible dA")
     if not candidate.feasible_d_A:
-        ax.annotate("no feasible dA for this dA'", (0.98, 0.97), xycoords="axes fraction", ha="right", va="top",
+        ax.annotate("no feasible dA for this dA'", (0.98, 0.97), xycoords="axes fraction", ha="right",
+                    va="top",
                     fontsize=10, color="tab:red", fontweight="bold")
-    ax.axhline(candidate.d_A_prime, color="tab:purple", lw=1.2, ls="-.", label=f"dA' = {candidate.d_A_prime:.3g}")
+    ax.axhline(candidate.d_A_prime, color="tab:purple", lw=1.2, ls="-.",
+               label=f"dA' = {candidate.d_A_prime:.3g}")
     if d_A is not None:
         ax.axhline(d_A, color="tab:red", lw=1.4, label=f"dA = {d_A:.3g}")
     rng = analysis.range
@@ -276,7 +282,8 @@ def draw_scene(ax, scene: Scene, bounds=None, *, labels: bool = True, fontsize: 
         ax.add_artist(PathPatch(_ring_path(rings), fill=False, edgecolor=JAW_EDGE, lw=0.7, zorder=3.5))
         for c, d in holes:
             ax.add_patch(Circle(c, d / 2, facecolor="white", edgecolor=JAW_EDGE, lw=0.5, zorder=2.5))
-    ax.add_patch(MPolygon(scene.part, closed=True, facecolor=PART_FACE, edgecolor=PART_EDGE, lw=1.1, zorder=3))
+    ax.add_patch(MPolygon(scene.part, closed=True, facecolor=PART_FACE, edgecolor=PART_EDGE, lw=1.1,
+                          zorder=3))
     ax.plot(*scene.com, marker="o", ms=3.5, color=PART_EDGE, zorder=4)
     ax.plot(*scene.pivot, marker="^", ms=4, color="k", zorder=4)
     size = max(x1 - x0, z1 - z0)
@@ -316,7 +323,8 @@ def grasp_strip_figure(scenes, units: str, *, ncols: int = 4, bounds=None, title
     fig_w = left + right + ncols * panel_in + (ncols - 1) * gap_w
     fig_h = bottom + top + nrows * panel_h + (nrows - 1) * gap_h
     fig, axes = plt.subplots(nrows, ncols, figsize=(fig_w, fig_h), dpi=dpi, squeeze=False)
-    fig.subplots_adjust(left=left / fig_w, right=1 - right / fig_w, bottom=bottom / fig_h, top=1 - top / fig_h,
+    fig.subplots_adjust(left=left / fig_w, right=1 - right / fig_w, bottom=bottom / fig_h,
+                        top=1 - top / fig_h,
                         wspace=gap_w / panel_in, hspace=gap_h / panel_h)
     for ax, s in zip(axes.flat, scenes, strict=False):  # the grid's last row may have empty panels
         draw_scene(ax, s, bounds)
@@ -357,7 +365,8 @@ def part_figure(vertices, com, units: str, *, tips=(), title=None, figsize=(5.6,
         out = V[i] - centroid
         out = out / (np.linalg.norm(out) or 1.0)
         ax.plot(*V[i], "o", ms=3, color=PART_EDGE, zorder=3)
-        ax.annotate(f"v{i + 1}", V[i] + 0.06 * size * out, fontsize=8, ha="center", va="center", color=PART_EDGE)
+        ax.annotate(f"v{i + 1}", V[i] + 0.06 * size * out, fontsize=8, ha="center", va="center",
+                    color=PART_EDGE)
         m = 0.5 * (V[i] + V[(i + 1) % n])
         d = V[(i + 1) % n] - V[i]
         nrm = np.array([d[1], -d[0]]) / (np.linalg.norm(d) or 1.0)
@@ -394,7 +403,8 @@ def _decimals(units: str) -> int:
     return {"mm": 2, "cm": 3, "in": 4, "m": 5}.get(units, 3)
 
 
-def _dim(ax, p0, p1, at: float, text: str, horizontal: bool, ext: tuple = (None, None), fontsize=7, color="k"):
+def _dim(ax, p0, p1, at: float, text: str, horizontal: bool, ext: tuple = (None, None), fontsize=7,
+         color="k"):
     """A dimension between p0 and p1 (display coords): a double arrow at `at` (z for horizontal dims, x for
     vertical ones), extension lines from the measured points (or from ext[i] if given) to the arrow, text at
     its middle."""
@@ -414,15 +424,19 @@ def _dim(ax, p0, p1, at: float, text: str, horizontal: bool, ext: tuple = (None,
         a, b = (at, z0), (at, z1)
         mid = (at, 0.5 * (z0 + z1))
         rot, va, ha = 90, "center", "right"
-    ax.annotate("", a, xytext=b, arrowprops=dict(arrowstyle="<|-|>", color=color, lw=0.6, shrinkA=0, shrinkB=0,
+    ax.annotate("", a, xytext=b, arrowprops=dict(arrowstyle="<|-|>", color=color, lw=0.6, shrinkA=0,
+                                                 shrinkB=0,
                                                  mutation_scale=6))
     off = (0, 1.5) if horizontal else (-1.5, 0)
-    ax.annotate(text, mid, xytext=off, textcoords="offset points", rotation=rot, va=va, ha=ha, fontsize=fontsize,
+    ax.annotate(text, mid, xytext=off, textcoords="offset points", rotation=rot, va=va, ha=ha,
+                fontsize=fontsize,
                 color=color, bbox=dict(boxstyle="square,pad=0.1", fc="white", ec="none", alpha=0.8))
 
 
-def jaw_drawing_figure(profile, *, scale: float, units: str, xsign: float = 1.0, open_dir: float | None = None,
-                       title: str = "", width_in: float = 7.2, dpi: int = 100, tolerance: float | None = None):
+def jaw_drawing_figure(profile, *, scale: float, units: str, xsign: float = 1.0,
+                       open_dir: float | None = None,
+                       title: str = "", width_in: float = 7.2, dpi: int = 100,
+                       tolerance: float | None = None):
     """A dimensioned drawing of one jaw profile (a `jawgen.cad.profiles.JawProfile`, jaw frame, mm), in part
     units (mm / `scale`), x multiplied by `xsign` (−1 draws a mirrored part as the user sees it).  open_dir:
     +1 or −1, the drawing's x direction from the jaw's body towards the part (the tips' side); default from
@@ -572,7 +586,8 @@ def _dimension_jaw(ax, view: _JawView, profile) -> None:
     height, the holes' and the bottom face's heights on the back side, the holes and the back face from the
     datum below."""
     f, pm, gap, so = view.fmt, view.plus_minus, view.gap, view.towards_part
-    x_open, x_back, xmin, xmax, zmin, zmax = view.x_open, view.x_back, view.xmin, view.xmax, view.zmin, view.zmax
+    x_open, x_back = view.x_open, view.x_back
+    xmin, xmax, zmin, zmax = view.xmin, view.xmax, view.zmin, view.zmax
     for k, t in enumerate(view.teeth):                 # one level per tip
         c = view.tr(t.centre)
         at = x_open + so * (1.0 + 1.1 * k) * gap
@@ -633,7 +648,8 @@ def interface_notes(ax, profile, tr, f, scale: float) -> list:
     x_corner = x1 if profile.side == "right" else x0       # the face's back edge: away from the part
     corner = tr((x_corner, z1))
     ax.plot(*corner, "s", color="tab:purple", ms=4, zorder=6)
-    ax.annotate("face origin (u, v) = (0, 0)", corner, xytext=(0, 6), textcoords="offset points", fontsize=6.5,
+    ax.annotate("face origin (u, v) = (0, 0)", corner, xytext=(0, 6), textcoords="offset points",
+                fontsize=6.5,
                 color="tab:purple", ha="center", va="bottom")
     notes = ["Gripper interface on the +Y mounting face, (u, v) from its top back corner (■), u towards the "
              "part, v down;", "counterbores (dashed) on the −Y face, tapped and pin holes blind from the +Y "
@@ -668,7 +684,8 @@ def _gif_palette():
     for i in range(len(base)):
         for j in range(i + 1, len(base)):
             for f in (0.25, 0.5, 0.75):
-                cols.append(tuple(int(round((1 - f) * a + f * b)) for a, b in zip(base[i], base[j], strict=True)))
+                cols.append(tuple(int(round((1 - f) * a + f * b)) for a, b in zip(base[i], base[j],
+                                                                                  strict=True)))
     flat = [v for c in cols[:256] for v in c]
     flat += [0] * (768 - len(flat))
     pal = Image.new("P", (1, 1))
@@ -685,12 +702,14 @@ def _gif_font(size: int):
 
         import matplotlib
 
-        return ImageFont.truetype(str(Path(matplotlib.get_data_path()) / "fonts" / "ttf" / "DejaVuSans.ttf"), size)
+        return ImageFont.truetype(str(Path(matplotlib.get_data_path()) / "fonts" / "ttf" / "DejaVuSans.ttf"),
+                                  size)
     except Exception:                                   # pragma: no cover - a matplotlib without its fonts
         return ImageFont.load_default()
 
 
-def gif_bytes(scenes, bounds, *, width: int = 480, durations=None, supersample: int = 2, font_size: int = 13) -> bytes:
+def gif_bytes(scenes, bounds, *, width: int = 480, durations=None, supersample: int = 2,
+              font_size: int = 13) -> bytes:
     """An animated GIF of `scenes` (Pillow), all framed by `bounds` (xmin, zmin, xmax, zmax, part units),
     `width` pixels wide.  durations: ms per frame (default 60).  Frames are drawn `supersample` times larger,
     reduced (smooth edges) and mapped to one fixed palette; identical scenes give identical bytes."""
@@ -726,7 +745,8 @@ def gif_bytes(scenes, bounds, *, width: int = 480, durations=None, supersample: 
                 d.line(px(np.vstack([r, r[:1]])), fill=_rgb(JAW_EDGE), width=ss)
             for c, dia in holes:
                 (cx, cz), rr = px([c])[0], dia / 2 * k
-                d.ellipse([cx - rr, cz - rr, cx + rr, cz + rr], fill=(255, 255, 255), outline=_rgb(JAW_EDGE), width=ss)
+                d.ellipse([cx - rr, cz - rr, cx + rr, cz + rr], fill=(255, 255, 255), outline=_rgb(JAW_EDGE),
+                          width=ss)
         cx, cz = px([s.com])[0]
         d.ellipse([cx - 3 * ss, cz - 3 * ss, cx + 3 * ss, cz + 3 * ss], fill=_rgb(PART_EDGE))
         if not s.jaws:

@@ -42,7 +42,8 @@ def transitions(source: MeshInput, cluster_deg: float = CLUSTER_DEG) -> list[dic
                     break
             else:
                 groups.append([other])
-        out += [{"from": pose.index, "to": g[0], "members": g, "stable": bool(poses[g[0]].stable)} for g in groups]
+        out += [{"from": pose.index, "to": g[0], "members": g,
+                 "stable": bool(poses[g[0]].stable)} for g in groups]
     return out
 
 
@@ -123,7 +124,8 @@ class ProgressBar:
         elapsed = time.monotonic() - self.start
         if self.tty:
             filled = int(30 * done / total)
-            print(f"\r  grasps [{'#' * filled}{'.' * (30 - filled)}] {done}/{total} ({elapsed:.0f} s)", end="",
+            print(f"\r  grasps [{'#' * filled}{'.' * (30 - filled)}] {done}/{total} ({elapsed:.0f} s)",
+                  end="",
                   file=sys.stderr, flush=True)
             if done == total:
                 print(file=sys.stderr)
@@ -146,7 +148,8 @@ def pose_rows(source: MeshInput) -> list[dict]:
 
 
 def grasp_text(t: dict, units: str) -> str:
-    """One transition's grasp column in words: "yes" with where and dA, dA', xAB (part units), or "no: reason"."""
+    """One transition's grasp column in words: "yes" with where and dA, dA', xAB (part units), or "no:
+    reason"."""
     g = t.get("grasp")
     if g is None:
         return "grasp: — (" + t.get("reason", "not computed") + ")"
@@ -187,7 +190,8 @@ def draw_poses(source: MeshInput, groups: list[dict], folder: Path, name: str) -
             grid = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1], [-1, -1]]) * 0.6 * span
             ax.plot(grid[:, 0], grid[:, 1], 0 * grid[:, 0], color="0.4", lw=1)
             ax.set_box_aspect((1, 1, 1))
-            ax.set_xlim(-0.6 * span, 0.6 * span), ax.set_ylim(-0.6 * span, 0.6 * span), ax.set_zlim(0, 1.2 * span)
+            ax.set_xlim(-0.6 * span, 0.6 * span), ax.set_ylim(-0.6 * span,
+                                                              0.6 * span), ax.set_zlim(0, 1.2 * span)
             ax.view_init(elev=elev, azim=azim)
             ax.set_axis_off()
         fig.suptitle(f"{name}: pose {pose.index}, p = {g['probability']:.3f}", fontsize=10)

@@ -108,7 +108,8 @@ def _ok_cell(ok) -> _Raw:
 
 
 def _img(png: bytes, alt: str, mime: str = "image/png", cls: str = "fig") -> str:
-    return f'<img class="{cls}" alt="{_e(alt)}" src="data:{mime};base64,{base64.b64encode(png).decode("ascii")}">'
+    data = base64.b64encode(png).decode("ascii")
+    return f'<img class="{cls}" alt="{_e(alt)}" src="data:{mime};base64,{data}">'
 
 
 # --------------------------------------------------------------------------------------- what to draw
@@ -203,7 +204,8 @@ def _jaw_rings(profile, xs: float, tol: float = 0.0):
     polys = list(getattr(poly, "geoms", [poly]))
     out = []
     for p in polys:
-        rings = [np.asarray(p.exterior.coords)[:-1] * S] + [np.asarray(r.coords)[:-1] * S for r in p.interiors]
+        rings = ([np.asarray(p.exterior.coords)[:-1] * S]
+                 + [np.asarray(r.coords)[:-1] * S for r in p.interiors])
         out.append(rings)
     holes = [(np.asarray(h.centre, float) * S, float(h.diameter)) for h in getattr(profile, "holes", ())]
     return out, holes
@@ -295,17 +297,18 @@ def target_scenes(design, n_turn: int = N_TURN):
         j = int(np.searchsorted(angles, th, side="right") - 1)
         d = np.array([xs[j], 0.0])
         lab = f"asked: θ = {_deg(design, th):.1f}° (no design)"
-        scenes.append(Scene(part=(p.vertices[0] + d) * S, com=(p.com[0] + d) * S, pivot=d * S, tips=(), label=lab))
+        scenes.append(Scene(part=(p.vertices[0] + d) * S, com=(p.com[0] + d) * S, pivot=d * S, tips=(),
+                            label=lab))
         dur.append(HOLD_MS if k == n_turn else FRAME_MS)
     return scenes, dur
 
 
 # --------------------------------------------------------------------------------------------- sections
 _CSS = """
-body{font-family:-apple-system,"Segoe UI",Helvetica,Arial,sans-serif;margin:1.5em
-auto;max-width:1150px;color:#222; line-height:1.4;padding:0 1em}
-h1{font-size:1.6em;margin-bottom:.2em}h2{border-bottom:2px solid
-#1f4e89;padding-bottom:.15em;margin-top:1.8em} h3{margin-bottom:.3em}
+body{font-family:-apple-system,"Segoe UI",Helvetica,Arial,sans-serif;margin:1.5em auto;max-width:1150px;color:#222;
+line-height:1.4;padding:0 1em}
+h1{font-size:1.6em;margin-bottom:.2em}h2{border-bottom:2px solid #1f4e89;padding-bottom:.15em;margin-top:1.8em}
+h3{margin-bottom:.3em}
 table{border-collapse:collapse;margin:.5em 0 1em 0;font-size:.9em}
 th,td{border:1px solid #bbb;padding:.2em .55em;text-align:left;vertical-align:top}
 th{background:#eef2f7}td.num{text-align:right;font-variant-numeric:tabular-nums}
@@ -314,8 +317,7 @@ td.pass{color:#176b1b;font-weight:bold}td.fail{color:#b00020;font-weight:bold;ba
 .bad{background:#fde7ea;border:2px solid #b00020}.good{background:#e8f5e9;border:1px solid #2e7d32}
 .warn{background:#fff4e5;border:1px solid #e65100}
 .bad li{margin:.3em 0}img.fig{max-width:100%;height:auto;border:1px solid #ddd;margin:.3em 0}
-.caption{font-size:.88em;color:#444;max-width:900px}nav a{margin-right:.8em}code{background:#f3f3f3;padding:0
-.2em}
+.caption{font-size:.88em;color:#444;max-width:900px}nav a{margin-right:.8em}code{background:#f3f3f3;padding:0 .2em}
 """
 
 
@@ -345,7 +347,8 @@ def _inputs_section(design, dd) -> str:
     for k, v in pi.get("gripper", {}).items():
         if k == "interface":  # the holes themselves are on the drawings
             face = (f"{len(v.get('screws', []))} screws, {len(v.get('pins', []))} pins on a "
-                    f"{_fmt(v.get('length'))} × {_fmt(v.get('height'))} mounting face" + (f", top {_fmt(v['top'])}" if "top" in v else ""))
+                    f"{_fmt(v.get('length'))} × {_fmt(v.get('height'))} mounting face"
+                    + (f", top {_fmt(v['top'])}" if "top" in v else ""))
             rows.append(("gripper.interface", face, f"{u}; {v.get('source') or 'inline'}, see the drawings"))
             continue
         rows.append((f"gripper.{k}", _fmt(v), grip_units.get(k, u)))
@@ -489,7 +492,8 @@ def _gap_note(design, jaws) -> str:
         rows.append((st, _Raw(f'<td class="num">{gap / sc:.4g}</td>'), _ok_cell(ok),
                      "the jaws stay apart" if ok else "the two jaws touch or come closer than the clearance: "
                                                       "they would collide with each other at θd"))
-    return ("<h3>Jaw to jaw</h3>" + _table(("style", f"smallest gap between the jaws at θd ({u})", "result", "note"),
+    return ("<h3>Jaw to jaw</h3>" + _table(("style", f"smallest gap between the jaws at θd ({u})", "result",
+                                            "note"),
                                           rows))
 
 
@@ -507,7 +511,8 @@ def _numbers_section(design, dd) -> str:
         e_txt = " → ".join(f"e{x}" for x in e) if isinstance(e, list) else (f"e{e}" if e else "–")
         where = f"v{c['vertex']}" if c.get("vertex") else e_txt
         x_jaw = b.centres[n][0] / design.part.scale * _sign(design)
-        rows.append((_NAME[n], _ROLE[n], _physical_side(design, _JAW_OF[n]), _Raw(f'<td class="num">{tips[key[n]]:.4g}'
+        rows.append((_NAME[n], _ROLE[n], _physical_side(design, _JAW_OF[n]),
+                     _Raw(f'<td class="num">{tips[key[n]]:.4g}'
                                                                                    "</td>"),
                      _Raw(f'<td class="num">{x_jaw:.4g}</td>'), _fmt(c.get("point"), 5), where))
     t1 = _table(("tip", "role", "jaw", f"height ({u})", f"x in its jaw frame ({u})",
@@ -519,7 +524,8 @@ def _numbers_section(design, dd) -> str:
     meaning = {
         "toppling": "how far dA may move up or down and the part still topples to θd",
         "rolling": "height margin to the rolling heights H_i over θ",
-        "jamming": "height margin to the jamming heights J_i while settling (– if the motion does not settle)",
+        "jamming": "height margin to the jamming heights J_i while settling (– if the motion does not "
+                   "settle)",
         "closing": "height margin to the closing limit",
         "accessibility": "how far B or B′ may move in height and stay accessible",
         "early_touch_clearance": "smallest gap between B or B′ and the part before θd − angle tolerance",
@@ -549,7 +555,8 @@ def _check_unit(c) -> str:
         return "pieces"
     if name in _LENGTH_CHECKS:
         return "mm"
-    return {"volume": "mm³", "one_body": "bodies", "stl_roundtrip": "faces", "tooth_stress": "MPa"}.get(name, "")
+    return {"volume": "mm³", "one_body": "bodies", "stl_roundtrip": "faces", "tooth_stress": "MPa"}.get(name,
+                                                                                                        "")
 
 
 #: `where` keys of checks.json left out of the report (they repeat the jaw column or are internal)
@@ -562,7 +569,8 @@ def _where_item(key, value, scale, units) -> str:
     num = lambda v: isinstance(v, (int, float)) and not isinstance(v, bool)
     if key in ("point", "part_point") and isinstance(value, (list, tuple)) and len(value) == 2 and all(
             num(v) for v in value):
-        return f"{'at' if key == 'point' else 'part point'} ({_fmt(value[0] / scale)}, {_fmt(value[1] / scale)}) {units}"
+        what = "at" if key == "point" else "part point"
+        return f"{what} ({_fmt(value[0] / scale)}, {_fmt(value[1] / scale)}) {units}"
     if key == "theta_deg" and num(value):
         return f"θ {_fmt(value)}°"
     if key.endswith("_deg"):
@@ -615,7 +623,8 @@ def _alternatives_section(design, dd) -> str:
                        " → ".join(f"e{x}" for x in a["contact_edges"]["A"]), f"e{a['contact_edges']['B']}",
                        f"e{a['contact_edges']['B_prime']}"])
     heads = ("rank", f"dA ({u})", f"dA′ ({u})", f"dB ({u})", f"dB′ ({u})", f"xAB ({u})", f"xA′B′ ({u})",
-             f"toppling margin ({u})", f"accessibility ({u})", "form closure", "score", "A on", "B on", "B′ on")
+             f"toppling margin ({u})", f"accessibility ({u})", "form closure", "score", "A on", "B on",
+             "B′ on")
     return (_table(heads, rows) + '<p class="caption">Rank 1 is the chosen design; the others are the next '
                                   'best by '
             "score (the smallest normalised margin), distinct in their four heights.</p>")
@@ -713,7 +722,8 @@ def _drawings_section(design, jaws, drawings=(), checks=None) -> str:
                                                                  kv[0])):
         view = jaw_view(design, prof, st)
         xs, title = view["xsign"], view["title"]
-        fig = plots.jaw_drawing_figure(prof, scale=sc, units=u, xsign=xs, open_dir=view["open_dir"], title=title,
+        fig = plots.jaw_drawing_figure(prof, scale=sc, units=u, xsign=xs, open_dir=view["open_dir"],
+                                       title=title,
                                        tolerance=drawing_tolerance(design))
         out.append(f"<h3>{_e(title)}</h3>")
         if view["drawing"] in drawings:
@@ -722,7 +732,8 @@ def _drawings_section(design, jaws, drawings=(), checks=None) -> str:
                        "(A4, title block, tip table)</p>")
         out.append(_img(plots.figure_png(fig), f"dimensioned drawing: {title}"))
         label = f"{side} jaw ({st})"                    # the teeth's strength figures from checks.json
-        strength = [c for c in (checks.to_dict() if hasattr(checks, "to_dict") else checks or {}).get("checks", [])
+        strength = [c for c in (checks.to_dict() if hasattr(checks,
+                                                            "to_dict") else checks or {}).get("checks", [])
                     if c.get("name") in ("tooth_deflection", "tooth_stress")
                     and (c.get("where") or {}).get("label") == label]
         out.append(_jaw_table(prof, xs, sc, u, strength))
@@ -782,7 +793,8 @@ def report_html(design, checks=None, jaws=None, gif: bytes | None = None, drawin
                 '<p class="caption">Vertices v1…vn and edges e1…en as the paper numbers them: v1 is the '
                 'pivot C of '
                 "the resting pose, e1 the edge on the table, counter-clockwise (for a part solved mirrored, "
-                "clockwise as drawn here). Reasons and tables name edges this way.</p>" + _inputs_section(design, dd))
+                "clockwise as drawn here). Reasons and tables name edges this way.</p>"
+                + _inputs_section(design, dd))
     secs.append('<h2 id="graph">Constrained toppling graph</h2>' + _graph_section(design))
     if design.feasible:
         secs.append('<h2 id="grasp">Grasp pictures</h2>' + _strip_section(design, jaws))

@@ -217,7 +217,8 @@ class SimSetup:
         if outline[:, 1].min() < -1e-9:
             raise ValueError("outline must lie on or above the table (z >= 0) in its resting pose")
         edges = np.roll(outline, -1, axis=0) - outline
-        cross = edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1] - edges[:, 1] * np.roll(edges, -1, axis=0)[:, 0]
+        cross = edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1] - edges[:, 1] * np.roll(edges, -1,
+                                                                                       axis=0)[:, 0]
         if np.any(cross <= 0):
             raise ValueError("outline must be strictly convex and counter-clockwise; pass its convex hull, "
                              "CCW")
@@ -230,14 +231,16 @@ class SimSetup:
         for name in ("thickness", "grip_force", "close_speed", "lift_speed", "angle_tol", "pivot_tol",
                      "slip_tol", "jaw_mass"):
             object.__setattr__(self, name, _check_number(getattr(self, name), name, low=0.0, strict=True))
-        for name in ("mu_table", "mu_tip", "tip_radius", "opening", "lift_height", "settle_time", "hold_time"):
+        for name in ("mu_table", "mu_tip", "tip_radius", "opening", "lift_height", "settle_time",
+                     "hold_time"):
             object.__setattr__(self, name, _check_number(getattr(self, name), name, low=0.0))
         target = _check_number(self.target_angle, "target_angle", low=0.0, strict=True)
         if target >= math.pi:
             raise ValueError(f"target_angle is in radians and must be below pi, got {target!r}")
         object.__setattr__(self, "target_angle", target)
         if self.max_time is not None:
-            object.__setattr__(self, "max_time", _check_number(self.max_time, "max_time", low=0.0, strict=True))
+            object.__setattr__(self, "max_time", _check_number(self.max_time, "max_time", low=0.0,
+                                                               strict=True))
         if self.mass is None:
             area = 0.5 * float(np.sum(cross_products(outline)))
             object.__setattr__(self, "mass", DEFAULT_DENSITY * area * self.thickness)
@@ -364,7 +367,8 @@ class SimResult:
 
 
 def cross_products(polygon: np.ndarray) -> np.ndarray:
-    """(n,) cross products x_i z_{i+1} - x_{i+1} z_i of a closed polygon (n, 2): twice the signed fan areas."""
+    """(n,) cross products x_i z_{i+1} - x_{i+1} z_i of a closed polygon (n, 2): twice the signed fan
+    areas."""
     p = np.asarray(polygon, dtype=np.float64)
     q = np.roll(p, -1, axis=0)
     return p[:, 0] * q[:, 1] - q[:, 0] * p[:, 1]
@@ -845,7 +849,8 @@ def _model_ids(model, mujoco, setup: SimSetup) -> dict:
 
 
 def _open_jaws(model, data, mujoco, setup: SimSetup, ids: dict) -> None:
-    """Start with each jaw (and its position target) at the setup's opening (mm) from its touching position."""
+    """Start with each jaw (and its position target) at the setup's opening (mm) from its touching
+    position."""
     data.qpos[ids["q_right"]] = setup.opening * _MM
     data.qpos[ids["q_left"]] = -setup.opening * _MM
     data.ctrl[ids["a_right"]] = setup.opening * _MM
@@ -889,7 +894,8 @@ def _closing_outcome(trace: _Trace, names, setup: SimSetup, tips: str) -> _Closi
     reached = reach_idx is not None and not lifted_before_reach
     final = float(trace.angle[-1])
     max_angle = float(trace.angle.max())
-    return _Closing(first_touch=first_touch, touching_at_end=touching_at_end, final=final, max_angle=max_angle,
+    return _Closing(first_touch=first_touch, touching_at_end=touching_at_end, final=final,
+                    max_angle=max_angle,
                     max_lift=max_lift, c_lifted=max_lift > setup.pivot_tol, reached=reached,
                     stalled=trace.end == "stalled" and not reached,
                     slid_back=not reached and max_angle > tol and final < max_angle - tol,

@@ -88,7 +88,8 @@ def shape_mesh(shape, chordal_tol: float = STEP_CHORDAL_TOL, angular_tol: float 
         transform = location.Transformation()
         points = np.array([[p.X(), p.Y(), p.Z()] for p in
                            (mesh.Node(i).Transformed(transform) for i in range(1, mesh.NbNodes() + 1))])
-        faces = np.array([mesh.Triangle(i).Get() for i in range(1, mesh.NbTriangles() + 1)], dtype=np.int64) - 1
+        faces = np.array([mesh.Triangle(i).Get() for i in range(1, mesh.NbTriangles() + 1)],
+                         dtype=np.int64) - 1
         if face.Orientation() == TopAbs_REVERSED:  # the triangulation follows the surface's own normal
             faces = faces[:, ::-1]
         verts.append(points)

@@ -41,7 +41,8 @@ def sim_setup(part: Part, tips: dict, *, jaw_pieces=None, **overrides):
     left = {"A_prime": (aL - X0["left"], tips["d_A_prime"] * sc),
             "B_prime": (aL + sign * tips["x_A_prime_B_prime"] * sc - X0["left"], tips["d_B_prime"] * sc)}
     kw = dict(outline=g.vertices, com=g.com, thickness=g.thickness, mu_table=g.mu_table, mu_tip=g.mu_tip,
-              tip_radius=r, right_tips=right, left_tips=left, target_angle=theta_d, grip_force=grip.grip_force,
+              tip_radius=r, right_tips=right, left_tips=left, target_angle=theta_d,
+              grip_force=grip.grip_force,
               angle_tol=np.radians(1.0), drive=g.drive if g.drive != "any" else "symmetric")
     if jaw_pieces is not None:
         kw["right_jaw_pieces"] = [p - np.array([X0["right"], 0.0]) for p in jaw_pieces["right"]]
@@ -81,13 +82,15 @@ def _jaw_pieces(part, tips, jaw_dir, margin: float = 2.0):
     keep = {}
     for side, sgn in (("right", -1.0), ("left", 1.0)):
         V = tr.part_vertices(side, th)
-        hulls = shapely.convex_hull(shapely.multipoints([np.vstack([v, v + [sgn * opening, 0.0]]) for v in V]))
+        hulls = shapely.convex_hull(shapely.multipoints([np.vstack([v, v + [sgn * opening,
+                                                                            0.0]]) for v in V]))
         keep[side] = shapely.union_all(hulls).buffer(margin)
     return convex_pieces(Path(jaw_dir), keep=keep, mirrored=g.mirrored)
 
 
 def verify_file(design_json, *, simulate_with: str = "capsules") -> dict:
-    """Verify the design in a design.json (written by `jawgen design`): the part is rebuilt from its `part_input`."""
+    """Verify the design in a design.json (written by `jawgen design`): the part is rebuilt from its
+    `part_input`."""
     path = Path(design_json)
     doc = json.loads(path.read_text())
     if not doc.get("feasible"):

@@ -179,7 +179,8 @@ def spec_from(doc: dict, jobs: Jobs) -> job_model.JobSpec:
     alternative = doc.get("alternative")
     if alternative is not None and (isinstance(alternative, bool) or not isinstance(alternative, int)
                                     or not 0 <= alternative < 1000):
-        raise BadRequest("`alternative` must be the rank of a ranked design (an integer >= 0)", field="alternative")
+        raise BadRequest("`alternative` must be the rank of a ranked design (an integer >= 0)",
+                         field="alternative")
     return job_model.JobSpec(table=table, mesh_hash=mesh, mesh_suffix=suffix, jaws=jaws, report=report,
                      alternative=alternative)
 
@@ -259,7 +260,8 @@ def create_app(settings: Settings) -> Starlette:
         path = jobs.root / "uploads" / (digest + suffix)
         if not path.is_file():
             path.write_bytes(data)
-        res = await jobs.call(job_model.mesh_poses, str(path), str(jobs.root / "uploads" / f"{digest}-poses"), units)
+        res = await jobs.call(job_model.mesh_poses, str(path), str(jobs.root / "uploads" / f"{digest}-poses"),
+                              units)
         if "error" in res:
             path.unlink(missing_ok=True)
             raise BadRequest(res["error"]["message"], field=res["error"]["field"])
@@ -267,7 +269,8 @@ def create_app(settings: Settings) -> Starlette:
 
     async def pose_picture(request):
         digest, pic = request.path_params["hash"], request.path_params["picture"]
-        if not job_model.JOB_ID.match(digest) or not job_model.FILE_NAME.match(pic) or not pic.endswith(".png"):
+        if (not job_model.JOB_ID.match(digest) or not job_model.FILE_NAME.match(pic)
+                or not pic.endswith(".png")):
             raise BadRequest("no such picture", 404)
         path = jobs.root / "uploads" / f"{digest}-poses" / pic
         if not path.is_file():
