@@ -1,5 +1,6 @@
-"""jawgen.errors: one hierarchy, old `except` sites still catch, a missing extra names its install command, a mesh
-error carries its field into the part file's PartError.  jawgen.constants: one frozen home of the tolerances."""
+"""jawgen.errors: one hierarchy, old `except` sites still catch, a missing extra names its install command, a
+mesh error carries its field into the part file's PartError.  jawgen.constants: one frozen home of the
+tolerances."""
 import dataclasses
 import sys
 
