@@ -34,97 +34,29 @@ def _plt():
 
 
 def toppling_graph_figure(analysis, candidate=None, d_A=None, title=None, figsize=(8.5, 5.2), dpi=110):
-    """The constrained toppling graph of one A' candidate: R(θ), the right-chain vertex heights V_ir(θ), the
-    rolling heights H_i(θ) (solid, per edge), the jamming heights J_i(θ) (dashed), the height h_s below which
-    closing turns the part back (dotted), the feasible dA band shaded, A' and (optionally) the chosen dA drawn
-    as lines."""
+    """The constrained toppling graph of one A' candidate (the paper's Figure 7): R(θ), the right-chain vertex
+    heights V_ir(θ), the rolling heights H_i(θ) (solid, per edge), the jamming heights J_i(θ) (dashed), the
+    height h_s below which closing turns the part back (dotted), the feasible dA band shaded, A' and
+    (optionally) the chosen dA drawn as lines.  Heights in part units, θ in degrees."""
     plt = _plt()
     part = analysis.part
-    sc = part.scale
+    scale = part.scale
     if candidate is None:
         # the candidate with the widest feasible dA band
         candidate = max(analysis.candidates,
                         key=lambda c: sum(hi - lo for lo, hi in c.feasible_d_A) if c.feasible_d_A else -1)
-    G = candidate.graph
-    th = np.degrees(G.thetas)
-    sign = -1.0 if part.geometry.mirrored else 1.0
+    graph = candidate.graph
+    theta_deg = np.degrees(graph.thetas)
     fig, ax = plt.subplots(figsize=figsize, dpi=dpi)
-    n = G.V.shape[1]
-    colors = plt.cm.tab10(np.arange(n) % 10)
-    for i in range(n):
-        # V_i on the right chain: vertex i is the lower end of right edge i or the upper end of right edge i-1
-        on_right = G.right[:, i] | G.right[:, (i - 1) % n]
-        v = np.where(on_right, G.V[:, i], np.nan) / sc
-        if np.isfinite(v).any():
-            ax.plot(th, v, color="0.55", lw=0.9, zorder=1)
-            j = np.nanargmax(np.where(np.isfinite(v), th, -np.inf))
-            ax.annotate(f"V{i + 1}", (th[j], v[j]), fontsize=7, color="0.4", xytext=(2, 0),
-                        textcoords="offset points")
-    for i in range(n):
-        h = G.H[:, i] / sc
-        # H_i = V_i (every contact rolls) adds nothing to V_i
-        h = np.where(h > G.V[:, i] / sc + 1e-9, h, np.nan)
-        if np.isfinite(h).any():
-            ax.plot(th, h, color=colors[i], lw=1.8, label=f"H{i + 1} (rolling, e{i + 1})", zorder=3)
-        j = G.J[:, i] / sc
-        settling = (G.g < 0) & ~G.holds
-        j = np.where(settling, j, np.nan)
-        if np.isfinite(j).any():
-            ax.plot(th, j, color=colors[i], lw=1.6, ls="--", label=f"J{i + 1} (jamming, e{i + 1})", zorder=3)
-        c = np.where(G.right[:, i], G.closing[:, i], np.nan) / sc
-        lo_e, hi_e = G.V[:, i] / sc, np.roll(G.V, -1, axis=1)[:, i] / sc
-        c = np.where((c > lo_e) & (c < hi_e), c, np.nan)
-        if np.isfinite(c).any():
-            ax.plot(th, c, color=colors[i], lw=1.0, ls=":", zorder=2)
-    ax.plot(th, G.R / sc, color="k", lw=2.0, label="R (COM height)", zorder=4)
-    # the heights allowed at each θ (every criterion holds there), and the angles where no height is allowed
-    lo_all, hi_all = getattr(G, "allowed_lo", None), getattr(G, "allowed_hi", None)
-    if lo_all is not None and hi_all is not None and lo_all.size:
-        ok = lo_all <= hi_all
-        for p in range(lo_all.shape[1]):
-            if ok[:, p].any():
-                ax.fill_between(th, np.where(ok[:, p], lo_all[:, p], np.nan) / sc,
-                                np.where(ok[:, p], hi_all[:, p], np.nan) / sc, where=ok[:, p],
-                                color="tab:olive",
-                                alpha=0.16, lw=0, zorder=0.5)
-        if ok.any():
-            ax.fill_between([], [], [], color="tab:olive", alpha=0.3, lw=0, label="allowed at this θ")
-        none = ~ok.any(axis=1)
-        if none.any():
-            edges = np.flatnonzero(np.diff(np.concatenate([[0], none.astype(int), [0]])))
-            for a, b in zip(edges[::2], edges[1::2], strict=True):
-                t0 = th[a]
-                t1 = th[b] if b < len(th) else th[-1]
-                ax.axvspan(t0, max(t1, t0 + 0.004 * (th[-1] - th[0] or 1.0)), color="tab:red", alpha=0.12,
-                           lw=0,
-                           zorder=0.4)
-            ax.plot([], [], color="tab:red", alpha=0.3, lw=8, label="no height allowed")
-    for lo, hi in candidate.feasible_d_A:
-        ax.axhspan(lo, hi, color="tab:green", alpha=0.13, zorder=0)
-    if candidate.feasible_d_A:
-        ax.plot([], [], color="tab:green", alpha=0.3, lw=8, label="feasible dA")
-    if not candidate.feasible_d_A:
-        ax.annotate("no feasible dA for this dA'", (0.98, 0.97), xycoords="axes fraction", ha="right",
-                    va="top",
-                    fontsize=10, color="tab:red", fontweight="bold")
-    ax.axhline(candidate.d_A_prime, color="tab:purple", lw=1.2, ls="-.",
-               label=f"dA' = {candidate.d_A_prime:.3g}")
-    if d_A is not None:
-        ax.axhline(d_A, color="tab:red", lw=1.4, label=f"dA = {d_A:.3g}")
-    rng = analysis.range
-    for a, piv in rng.landings:
-        if a <= analysis.theta_d + 1e-9:
-            ax.axvline(np.degrees(a), color="0.3", lw=0.8, ls=(0, (4, 3)))
-            ax.annotate(f"pivot → v{piv + 1}", (np.degrees(a), 0), fontsize=7, rotation=90, va="bottom",
-                        xytext=(2, 2), textcoords="offset points")
-    if rng.theta_t < analysis.theta_d:
-        ax.axvline(np.degrees(rng.theta_t), color="tab:orange", lw=1.0)
-        ax.annotate("θt", (np.degrees(rng.theta_t), ax.get_ylim()[1]), color="tab:orange", fontsize=8,
-                    va="top", xytext=(2, -2), textcoords="offset points")
+    _draw_vertex_heights(ax, graph, theta_deg, scale)
+    _draw_edge_heights(ax, graph, theta_deg, scale, plt.cm.tab10(np.arange(graph.V.shape[1]) % 10))
+    ax.plot(theta_deg, graph.R / scale, color="k", lw=2.0, label="R (COM height)", zorder=4)
+    _shade_allowed_heights(ax, graph, theta_deg, scale)
+    _draw_tip_heights(ax, candidate, d_A)
+    _mark_pivot_changes(ax, analysis)
     ax.set_xlim(0, np.degrees(analysis.theta_d))
     ax.set_ylim(bottom=0)
-    lab = "θ (deg, clockwise)" if sign < 0 else "θ (deg)"
-    ax.set_xlabel(lab)
+    ax.set_xlabel("θ (deg, clockwise)" if part.geometry.mirrored else "θ (deg)")
     ax.set_ylabel(f"height above the table ({part.units})")
     ax.set_title(title or f"Constrained toppling graph: {part.name}, dA' = {candidate.d_A_prime:.3g} "
                           f"{part.units}")
@@ -133,6 +65,95 @@ def toppling_graph_figure(analysis, candidate=None, d_A=None, title=None, figsiz
     fig.tight_layout()
     place_labels(fig)
     return fig
+
+
+def _draw_vertex_heights(ax, graph, theta_deg, scale: float) -> None:
+    """V_i(θ) (grey) of the vertices on the right chain, each labelled at its last angle there."""
+    n = graph.V.shape[1]
+    for i in range(n):
+        # V_i on the right chain: vertex i is the lower end of right edge i or the upper end of right edge i-1
+        on_right = graph.right[:, i] | graph.right[:, (i - 1) % n]
+        v = np.where(on_right, graph.V[:, i], np.nan) / scale
+        if np.isfinite(v).any():
+            ax.plot(theta_deg, v, color="0.55", lw=0.9, zorder=1)
+            j = np.nanargmax(np.where(np.isfinite(v), theta_deg, -np.inf))
+            ax.annotate(f"V{i + 1}", (theta_deg[j], v[j]), fontsize=7, color="0.4", xytext=(2, 0),
+                        textcoords="offset points")
+
+
+def _draw_edge_heights(ax, graph, theta_deg, scale: float, colors) -> None:
+    """Per edge i (colour i): the rolling height H_i (solid, where it exceeds V_i), the jamming height J_i
+    while the part settles (dashed), the closing height h_s within the edge's span (dotted)."""
+    for i in range(graph.V.shape[1]):
+        h = graph.H[:, i] / scale
+        # H_i = V_i (every contact rolls) adds nothing to V_i
+        h = np.where(h > graph.V[:, i] / scale + 1e-9, h, np.nan)
+        if np.isfinite(h).any():
+            ax.plot(theta_deg, h, color=colors[i], lw=1.8, label=f"H{i + 1} (rolling, e{i + 1})", zorder=3)
+        settling = (graph.g < 0) & ~graph.holds
+        jam = np.where(settling, graph.J[:, i] / scale, np.nan)
+        if np.isfinite(jam).any():
+            ax.plot(theta_deg, jam, color=colors[i], lw=1.6, ls="--", label=f"J{i + 1} (jamming, e{i + 1})",
+                    zorder=3)
+        closing = np.where(graph.right[:, i], graph.closing[:, i], np.nan) / scale
+        low_end, high_end = graph.V[:, i] / scale, np.roll(graph.V, -1, axis=1)[:, i] / scale
+        closing = np.where((closing > low_end) & (closing < high_end), closing, np.nan)
+        if np.isfinite(closing).any():
+            ax.plot(theta_deg, closing, color=colors[i], lw=1.0, ls=":", zorder=2)
+
+
+def _shade_allowed_heights(ax, graph, theta_deg, scale: float) -> None:
+    """The heights allowed at each θ (every criterion holds there; olive), and the angles where no height is
+    allowed (red)."""
+    lo_all, hi_all = getattr(graph, "allowed_lo", None), getattr(graph, "allowed_hi", None)
+    if lo_all is None or hi_all is None or not lo_all.size:
+        return
+    ok = lo_all <= hi_all
+    for p in range(lo_all.shape[1]):
+        if ok[:, p].any():
+            ax.fill_between(theta_deg, np.where(ok[:, p], lo_all[:, p], np.nan) / scale,
+                            np.where(ok[:, p], hi_all[:, p], np.nan) / scale, where=ok[:, p],
+                            color="tab:olive", alpha=0.16, lw=0, zorder=0.5)
+    if ok.any():
+        ax.fill_between([], [], [], color="tab:olive", alpha=0.3, lw=0, label="allowed at this θ")
+    none = ~ok.any(axis=1)
+    if none.any():
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], none.astype(int), [0]])))
+        for a, b in zip(edges[::2], edges[1::2], strict=True):
+            t0 = theta_deg[a]
+            t1 = theta_deg[b] if b < len(theta_deg) else theta_deg[-1]
+            ax.axvspan(t0, max(t1, t0 + 0.004 * (theta_deg[-1] - theta_deg[0] or 1.0)), color="tab:red",
+                       alpha=0.12, lw=0, zorder=0.4)
+        ax.plot([], [], color="tab:red", alpha=0.3, lw=8, label="no height allowed")
+
+
+def _draw_tip_heights(ax, candidate, d_A) -> None:
+    """The feasible dA band (green; or a note that there is none), A' and the chosen dA as lines."""
+    for lo, hi in candidate.feasible_d_A:
+        ax.axhspan(lo, hi, color="tab:green", alpha=0.13, zorder=0)
+    if candidate.feasible_d_A:
+        ax.plot([], [], color="tab:green", alpha=0.3, lw=8, label="feasible dA")
+    if not candidate.feasible_d_A:
+        ax.annotate("no feasible dA for this dA'", (0.98, 0.97), xycoords="axes fraction", ha="right",
+                    va="top", fontsize=10, color="tab:red", fontweight="bold")
+    ax.axhline(candidate.d_A_prime, color="tab:purple", lw=1.2, ls="-.",
+               label=f"dA' = {candidate.d_A_prime:.3g}")
+    if d_A is not None:
+        ax.axhline(d_A, color="tab:red", lw=1.4, label=f"dA = {d_A:.3g}")
+
+
+def _mark_pivot_changes(ax, analysis) -> None:
+    """Vertical lines where the pivot moves (a landing before θd) and at θt (the COM over the pivot)."""
+    toppling_range = analysis.range
+    for a, piv in toppling_range.landings:
+        if a <= analysis.theta_d + 1e-9:
+            ax.axvline(np.degrees(a), color="0.3", lw=0.8, ls=(0, (4, 3)))
+            ax.annotate(f"pivot → v{piv + 1}", (np.degrees(a), 0), fontsize=7, rotation=90, va="bottom",
+                        xytext=(2, 2), textcoords="offset points")
+    if toppling_range.theta_t < analysis.theta_d:
+        ax.axvline(np.degrees(toppling_range.theta_t), color="tab:orange", lw=1.0)
+        ax.annotate("θt", (np.degrees(toppling_range.theta_t), ax.get_ylim()[1]), color="tab:orange",
+                    fontsize=8, va="top", xytext=(2, -2), textcoords="offset points")
 
 
 # ------------------------------------------------------------------------------------------------ labels
