@@ -168,8 +168,7 @@ def _warnings_text(part) -> str:
 def _load_all(paths: list[Path], strict: bool = False) -> tuple[list, list[BatchRow]]:
     """Load every part file here: (tasks [(path, part, load_s)], bad-input rows).  A later file (in sorted
     order) whose part name another file already uses is bad input: both would write the same output folder;
-    with
-    `strict`, so is a part file with warnings (unknown keys)."""
+    with `strict`, so is a part file with warnings (unknown keys)."""
     tasks, bad, owner = [], [], {}
     for path in paths:
         t0 = time.perf_counter()
@@ -415,8 +414,7 @@ def _dask_client(dask, workers: int):
 def _run_dask(tasks, dask, workers: int, done, fn, run_kwargs: dict, shared_fs: bool = False) -> None:
     """The same tasks on a Dask cluster, one task per part.  By default each task designs its part into a
     folder of its worker's own (`run_one_returning`) and sends the folder back, which is landed in `out_root`
-    here; with
-    `shared_fs` the workers write `out_root` themselves (it must be on a disk they all see)."""
+    here; with `shared_fs` the workers write `out_root` themselves (it must be on a disk they all see)."""
     from dask.distributed import as_completed
 
     client, owned = _dask_client(dask, workers)

@@ -159,8 +159,7 @@ def _mark_pivot_changes(ax, analysis) -> None:
 # ------------------------------------------------------------------------------------------------ labels
 def label_boxes(fig) -> list:
     """[(axes index, Text, Bbox)] for every visible, non-empty text label (annotations included) in the axes
-    of
-    `fig`; boxes in display pixels, as drawn."""
+    of `fig`; boxes in display pixels, as drawn."""
     renderer = fig.canvas.get_renderer()
     return [(k, t, t.get_window_extent(renderer)) for k, ax in enumerate(fig.axes) for t in ax.texts
             if t.get_visible() and t.get_text().strip()]
