@@ -131,6 +131,54 @@ def test_check_names_a_deleted_dxf_and_a_truncated_3mf(lever_out, tmp_path):
     assert r.stdout.count("FAILED") == 2                      # nothing else is blamed
 
 
+def test_check_rereads_the_3mf_and_the_dxf(lever_out, tmp_path):
+    """Issue 19 (16.1 follow-up): plain `jawgen check` re-read only the STLs as found; a 3MF that is not the jaw
+    of its STL, and a DXF without a layer jawgen writes, are named by their own checks (file_3mf, file_dxf)."""
+    import ezdxf
+    import manifold3d
+
+    from jawgen.cad.export import read_3mf, write_3mf
+
+    def damage(bad):
+        v, f = next(iter(read_3mf(bad / "jaw_left_swept.3mf").values()))
+        scaled = manifold3d.Manifold(manifold3d.Mesh(vert_properties=(np.asarray(v) * 1.01).astype(np.float32),
+                                                     tri_verts=np.asarray(f, np.uint32)))
+        write_3mf(bad / "jaw_left_swept.3mf", {"jaw_left_swept": scaled})
+        doc = ezdxf.readfile(bad / "jaw_right_tips.dxf")
+        for e in doc.modelspace().query('*[layer=="HOLES"]'):
+            doc.modelspace().delete_entity(e)
+        doc.layers.remove("HOLES")
+        doc.saveas(bad / "jaw_right_tips.dxf")
+    r = _tampered(lever_out[0], tmp_path, damage)
+    assert r.returncode == 1
+    assert re.search(r"FAILED file_3mf: jaw_left_swept\.3mf: watertight True, volume [\d.]+ mm³ \(its STL: "
+                     r"[\d.]+ mm³\): the 3MF and the STL are not the same jaw", r.stdout), r.stdout
+    assert "FAILED file_dxf: jaw_right_tips.dxf: ezdxf audit clean, layers PROFILE, HOLES, CBORE missing: HOLES" \
+        in r.stdout, r.stdout
+    ok = run_cli("check", lever_out[0], "--json")
+    names = [c["name"] for c in json.loads(ok.stdout)["checks"] if c["ok"]]
+    assert names.count("file_3mf") == 4 and names.count("file_dxf") == 4     # every jaw's, as written: pass
+
+
+def test_check_confines_the_mesh_of_design_json_to_the_folder(lever_out, tmp_path):
+    """Issue 19 (16.5 follow-up): `jawgen check` (and --rebuild) read design.json's part with a `mesh` resolved
+    against the working folder; a design folder may come from anyone, so its mesh must lie inside the folder."""
+    import shutil
+
+    stl = tmp_path / "elsewhere.stl"
+    shutil.copyfile(next((ROOT_PARTS / "meshes").glob("*.stl")), stl)
+
+    def point_outside(bad):
+        doc = json.loads((bad / "design.json").read_text())
+        doc["part_input"]["mesh"] = str(stl)            # inside the working folder, outside the design folder
+        (bad / "design.json").write_text(json.dumps(doc))
+    _tampered(lever_out[0], tmp_path, point_outside)
+    for flags in ((), ("--rebuild",)):
+        r = run_cli("check", tmp_path / "bad", *flags, cwd=tmp_path)
+        assert r.returncode == 2, (flags, r.stdout, r.stderr)
+        assert "mesh:" in r.stderr and "points outside" in r.stderr and r.stderr.count("\n") == 1, r.stderr
+
+
 @pytest.mark.slow
 def test_check_names_an_edited_dxf_and_an_open_stl(lever_out, tmp_path):
     import ezdxf
@@ -408,7 +456,7 @@ class _Stream:
 
 
 def test_design_progress_bar_waits_then_draws_in_place_on_a_terminal_and_by_tenths_in_a_log():
-    from jawgen.cli_design import progress_bar
+    from jawgen.cli.design import progress_bar
 
     quiet = _Stream(tty=True)
     bar = progress_bar(quiet, delay=60.0)

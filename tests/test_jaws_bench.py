@@ -14,7 +14,7 @@ import jawgen
 from conftest import run_cli
 from jawgen import checks, pipeline
 from jawgen.cad import profiles
-from jawgen.cli_check import check_folder
+from jawgen.folder_check import check_folder
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "bench"))
 import bench_jaws  # noqa: E402
@@ -54,7 +54,7 @@ def test_cut_off_teeth_are_carried_by_a_web_and_jawgen_check_passes(tmp_path):
     assert carried and all(p.web is not None and p.web_thickness > 0 for p in carried)
     for prof in carried:              # the web joins each carried island to the body
         assert prof.web.intersects(prof.polygon) and all(prof.web.intersects(c) for c in prof.carried)
-    assert check_folder(tmp_path / "out")["ok"]
+    assert check_folder(tmp_path / "out").ok
     # the DXF: the islands are cut from the same plate (PROFILE), the web is its own layer, dimensioned
     import ezdxf
 

@@ -1,27 +1,58 @@
-"""`jawgen check out/<part>/`: check a written design folder, file by file.
+"""Check a design folder written by `jawgen design` (`jawgen check out/<part>/`), file by file.
 
-design.json lists every other file the design wrote with its SHA-256 (`sha256`); each file is compared with it and a
-file that is missing or differs is named with how it differs (missing, unreadable, not watertight, or its geometry:
-the largest distance between the surface rebuilt from design.json and the surface found).  The jaw files as found are
-checked again (watertight, one consistent winding, 3D clearance to the part over the trajectory, the tips' contact
-points on the surface), and so are the jaws rebuilt from design.json (clearance, B/B' first touch, table gap, wall,
-tool radius, mesh).  A `--sweep 3d` folder (design.json `sweep` "3d") rebuilds its swept jaws from the 3D sweep of
-the mesh design.json records (`part_mesh`), and measures the files' 3D clearance against that mesh.  A folder without hashes (written before jawgen recorded them) fails,
-named as such: `--rebuild` checks it the older way (rebuild from design.json, compare volumes).
+design.json lists every other file the design wrote with its SHA-256 (`sha256`); each file is compared with it
+and a file that is missing or differs is named with how it differs (missing, unreadable, not watertight, or
+its geometry: the largest distance between the surface rebuilt from design.json and the surface found). The
+jaw files as found are checked again (watertight, one consistent winding, 3D clearance to the part over the
+trajectory, the tips' contact points on the surface; each 3MF read back with trimesh: watertight, the volume
+of its STL; each DXF read back with ezdxf: audit clean, the layers jawgen writes present), and so are the jaws
+rebuilt from design.json (clearance, B/B' first touch, table gap, wall, tool radius, mesh). A `--sweep 3d`
+folder (design.json `sweep` "3d") rebuilds its swept jaws from the 3D sweep of the mesh design.json records
+(`part_mesh`), and measures the files' 3D clearance against that mesh. A folder without hashes (written before
+jawgen recorded them) fails, named as such: `--rebuild` checks it the older way (rebuild from design.json,
+compare volumes).
 """
 from __future__ import annotations
 
 import hashlib
 import json
-import sys
 from pathlib import Path
 
+import ezdxf
+import manifold3d
 import numpy as np
+import shapely
+import trimesh
+from scipy.spatial import cKDTree
+from trimesh.triangles import closest_point
+
+from . import __version__
+from . import checks as chk
+from .cad import profiles, solids, sweep3d
+from .cad.build import jaw_inputs, swept_jaw_3d, trimmed_pair
+from .cad.export import dxf_layers, read_3mf
+from .grasp.search import design_from_tips
+from .part import part_from_dict
+
+__all__ = ["CONTACT_TOL_MM", "SAME_GEOMETRY_MM", "SAME_VOLUME_REL", "FolderError", "check_folder",
+           "hausdorff_mm", "surface_distance"]
 
 #: geometry that moved less than this (mm) between the rebuilt and the found surface counts as the same
 SAME_GEOMETRY_MM = 1e-4
 #: tolerance (mm) of the contact check: a tip's contact point as far from the found surface as from the rebuilt one
 CONTACT_TOL_MM = 1e-3
+#: a 3MF's volume and its STL's agree to this fraction: both round the same solid's vertices (the STL to float32,
+#: the 3MF to its decimal text), which moves the volume by ~1e-7 of itself (measured on the lever: 1.1e-7)
+SAME_VOLUME_REL = 1e-5
+
+
+class FolderError(ValueError):
+    """The folder is not one `check_folder` can check (no feasible design in its design.json, no jaw files, a
+    design.json that is not JSON): bad input, exit 2 on the command line.  The message names the fix."""
+
+
+class _Unreadable(ValueError):
+    """A jaw file no reader could read (the message says why); named by its hash check."""
 
 
 def surface_distance(points, vertices, faces) -> np.ndarray:
@@ -29,9 +60,6 @@ def surface_distance(points, vertices, faces) -> np.ndarray:
 
     Exact point-to-triangle distances (trimesh's closest point on a triangle), evaluated only for the triangles that
     can be nearest: those whose bounding sphere (about the centroid) comes within the nearest vertex's distance."""
-    from scipy.spatial import cKDTree
-    from trimesh.triangles import closest_point
-
     points, tri = np.asarray(points, float), np.asarray(vertices, float)[np.asarray(faces)]
     centroids = tri.mean(axis=1)
     radius = np.max(np.linalg.norm(tri - centroids[:, None, :], axis=2), axis=1)
@@ -60,17 +88,12 @@ def _sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def _rebuilt(doc, stems) -> dict:
+def _rebuilt(doc, stems, folder: Path) -> dict:
     """What design.json rebuilds: {"part", "mirrored", "traj", "jaws": {file stem: jaw}} with, for each jaw file
     stem (jaw_<side>_<style>) in `stems`, the canonical side, profile, solid and inputs and the file-frame solid
-    and profile."""
-    from .cad import profiles, solids
-    from .cad import sweep3d
-    from .cad.build import jaw_inputs, swept_jaw_3d, trimmed_pair
-    from .grasp.search import design_from_tips
-    from .part import part_from_dict
-
-    part = part_from_dict(doc["part_input"], name=doc["part"])
+    and profile.  A design folder may come from anyone: a `mesh` its part_input names must lie inside `folder`
+    (as a batch's part files and the web tool's uploads are confined, docs/meshes.md "Mesh paths")."""
+    part = part_from_dict(doc["part_input"], name=doc["part"], base=folder, confine_mesh=True)
     design = design_from_tips(part, doc["tips"])
     inputs = jaw_inputs(design)
     mirrored = bool(part.geometry.mirrored)
@@ -106,18 +129,12 @@ def _rebuilt(doc, stems) -> dict:
 
 
 def _mesh_of(solid):
-    from .cad import solids
-
     m = solids.to_trimesh(solid)
     return np.asarray(m.vertices, float), np.asarray(m.faces, np.int64)
 
 
 def _read_mesh(path: Path):
     """(vertices, faces) of one jaw file (STL, or the first object of a 3MF); raises ValueError when unreadable."""
-    import trimesh
-
-    from .cad.export import read_3mf
-
     try:
         if path.suffix == ".3mf":
             objs = read_3mf(path)
@@ -126,32 +143,28 @@ def _read_mesh(path: Path):
         else:
             mesh = trimesh.load(path, force="mesh")
     except Exception as exc:  # noqa: BLE001 - any reader failure means the same to the user: unreadable
-        raise ValueError(f"unreadable ({type(exc).__name__}: {exc})") from exc
+        raise _Unreadable(f"unreadable ({type(exc).__name__}: {exc})") from exc
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-        raise ValueError("unreadable (no triangles in it)")
+        raise _Unreadable("unreadable (no triangles in it)")
     mesh.merge_vertices()
     return mesh
 
 
 def _read_dxf_ring(path: Path) -> np.ndarray:
     """(N, 2) vertices of the outer PROFILE polyline of a jaw DXF (x, z mm); raises ValueError when unreadable."""
-    import ezdxf
-
     try:
         doc = ezdxf.readfile(path)
         rings = [np.asarray([(p[0], p[1]) for p in e.get_points("xy")], float)
                  for e in doc.modelspace().query('LWPOLYLINE[layer=="PROFILE"]')]
     except Exception as exc:  # noqa: BLE001 - any reader failure means the same to the user: unreadable
-        raise ValueError(f"unreadable ({type(exc).__name__}: {exc})") from exc
+        raise _Unreadable(f"unreadable ({type(exc).__name__}: {exc})") from exc
     if not rings or len(rings[0]) < 3:
-        raise ValueError("unreadable (no closed PROFILE polyline in it)")
+        raise _Unreadable("unreadable (no closed PROFILE polyline in it)")
     return rings[0]
 
 
 def _differs(path: Path, rebuilt) -> str:
     """How a jaw file that does not match its recorded hash differs (a phrase), or "its bytes differ"."""
-    import shapely
-
     stem = path.stem
     jaw = rebuilt["jaws"].get(stem)
     if path.suffix in (".stl", ".3mf"):
@@ -175,11 +188,6 @@ def _differs(path: Path, rebuilt) -> str:
 def _file_checks(folder: Path, name: str, rebuilt) -> list:
     """Checks of one jaw mesh as found: watertight and consistently wound, 3D clearance to the part over the
     trajectory, and each tip's contact point as near the found surface as the rebuilt one."""
-    import manifold3d
-
-    from . import checks as chk
-    from .cad import sweep3d
-
     jaw = rebuilt["jaws"][Path(name).stem]
     label = f"{name} (as found)"
     mesh = _read_mesh(folder / name)
@@ -212,8 +220,6 @@ def _file_checks(folder: Path, name: str, rebuilt) -> list:
 
 def _hash_checks(folder: Path, doc, rebuilt) -> list:
     """One check per recorded file: present, and its SHA-256 as recorded (else how it differs)."""
-    from . import checks as chk
-
     out = []
     for name, digest in sorted(doc["sha256"].items()):
         path = folder / name
@@ -224,7 +230,7 @@ def _hash_checks(folder: Path, doc, rebuilt) -> list:
         else:
             try:
                 how = _differs(path, rebuilt)
-            except ValueError as exc:            # unreadable
+            except _Unreadable as exc:
                 how = str(exc)
             ok, msg = False, f"{name}: {how}"
         out.append(chk.Check("file_hash", ok, None, None, {"file": name}, msg))
@@ -233,12 +239,6 @@ def _hash_checks(folder: Path, doc, rebuilt) -> list:
 
 def _volume_checks(folder: Path, rebuilt, written) -> list:
     """The older comparison (`--rebuild`): each STL's mesh checks and its volume against the rebuilt solid's."""
-    import trimesh
-
-    from . import checks as chk
-    from .cad import solids
-    from . import __version__
-
     out = []
     for stem, jaw in rebuilt["jaws"].items():
         stl = folder / f"{stem}.stl"
@@ -258,19 +258,79 @@ def _volume_checks(folder: Path, rebuilt, written) -> list:
         out.append(chk.Check("file_matches_design", bool(same and mesh.is_watertight and mesh.is_winding_consistent),
                              vol_file, vol_built, {"label": label, "file": stl.name}, msg))
     if not out:
-        raise ValueError(f"no jaw files (jaw_*_*.stl) in {folder}")
+        raise FolderError(f"no jaw files (jaw_*_*.stl) in {folder}")
     return out
 
 
-def check_folder(folder, *, rebuild: bool = False) -> dict:
-    """{"ok": bool, "checks": [...]} for a design folder (see the module docstring).  rebuild: the older check
-    (rebuild from design.json, compare the STL volumes), for folders written without file hashes."""
-    from . import checks as chk
+def _read_design(folder: Path) -> dict:
+    """The folder's design.json as a dict; FolderError when it is missing or not a JSON object."""
+    path = folder / "design.json"
+    if not path.is_file():
+        raise FolderError(f"no design.json in {folder}; run `jawgen design PART -o {folder}`")
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise FolderError(f"{path} is not a JSON file jawgen wrote ({exc}); re-run `jawgen design`") from exc
+    if not isinstance(doc, dict):
+        raise FolderError(f"{path} holds no JSON object; re-run `jawgen design`")
+    return doc
 
+
+def _threemf_checks(folder: Path, name: str) -> list:
+    """A jaw 3MF as found, read back (its first object, cad.export.read_3mf: trimesh's own 3MF reader needs lxml)
+    as a trimesh mesh: watertight, of the volume of its STL (mm³)."""
+    mesh = _read_mesh(folder / name)
+    stl = folder / f"{Path(name).stem}.stl"
+    vol_stl = None
+    if stl.is_file():
+        try:
+            vol_stl = float(_read_mesh(stl).volume)
+        except _Unreadable:                  # the STL's own checks name it
+            vol_stl = None
+    vol = float(mesh.volume)
+    same = vol_stl is None or abs(vol - vol_stl) <= SAME_VOLUME_REL * max(abs(vol_stl), 1.0)
+    msg = (f"{name}: watertight {mesh.is_watertight}, volume {vol:.3f} mm³"
+           + (f" (its STL: {vol_stl:.3f} mm³)" if vol_stl is not None else " (no readable STL beside it)"))
+    if not same:
+        msg += ": the 3MF and the STL are not the same jaw"
+    return [chk.Check("file_3mf", bool(mesh.is_watertight and same), vol, vol_stl,
+                      {"label": f"{name} (as found)", "file": name}, msg)]
+
+
+def _dxf_checks(folder: Path, name: str, rebuilt) -> list:
+    """A jaw DXF as found, read back with ezdxf: `ezdxf audit` finds no error, and every layer jawgen writes for
+    this jaw (cad.export.dxf_layers) is in its layer table."""
+    jaw = rebuilt["jaws"][Path(name).stem]
+    try:
+        doc = ezdxf.readfile(folder / name)
+        auditor = doc.audit()
+    except Exception as exc:  # noqa: BLE001 - any reader failure means the same to the user: unreadable
+        raise _Unreadable(f"unreadable ({type(exc).__name__}: {exc})") from exc
+    errors = [f"{e.message}" for e in auditor.errors]
+    want = [layer.name for layer in dxf_layers(jaw["file_profile"], rebuilt["part"].gripper.interface)]
+    have = {layer.dxf.name.upper() for layer in doc.layers}
+    missing = [n for n in want if n.upper() not in have]
+    ok = not errors and not missing
+    msg = f"{name}: ezdxf audit {'clean' if not errors else f'{len(errors)} error(s): ' + '; '.join(errors[:3])}"
+    msg += f", layers {', '.join(want)} " + ("present" if not missing else f"missing: {', '.join(missing)}")
+    return [chk.Check("file_dxf", ok, float(len(errors) + len(missing)), 0.0,
+                      {"label": f"{name} (as found)", "file": name}, msg)]
+
+
+def check_folder(folder, *, rebuild: bool = False) -> chk.CheckReport:
+    """The checks of a design folder written by `jawgen design` (see the module docstring), as one frozen
+    CheckReport (`ok`, `checks`; `to_dict()` is `jawgen check --json`).
+
+    Plain: each file against its SHA-256 in design.json (else how it differs), the jaw STLs as found (mesh, 3D
+    clearance, tip contacts), each jaw 3MF (watertight, the volume of its STL) and DXF (audit clean, the layers
+    jawgen writes), and the jaws rebuilt from design.json (every check of `checks.run_checks`).  rebuild: the older
+    check (rebuild from design.json, compare the STL volumes), for folders written without file hashes.
+    Raises FolderError (bad input) when the folder holds no feasible design or no jaw files, and PartError when
+    design.json's part is not valid (a `mesh` outside the folder included)."""
     folder = Path(folder)
-    doc = json.loads((folder / "design.json").read_text())
+    doc = _read_design(folder)
     if not doc.get("feasible"):
-        raise ValueError(f"{folder}/design.json holds no feasible design (reasons: {doc.get('reasons')})")
+        raise FolderError(f"{folder}/design.json holds no feasible design (reasons: {doc.get('reasons')})")
     written = doc.get("jawgen_version")                   # absent before jawgen recorded it
     if "sha256" not in doc and not rebuild:
         by = f"jawgen {written}" if written else "an older jawgen"
@@ -278,9 +338,9 @@ def check_folder(folder, *, rebuild: bool = False) -> dict:
             "file_hashes", False, None, None, {"file": "design.json"},
             f"design.json: written by {by}, which recorded no file hashes, so the files cannot be compared with "
             f"what it wrote: run `jawgen check --rebuild {folder}` (rebuild and compare volumes) or re-run "
-            f"`jawgen design`")]).to_dict()
+            f"`jawgen design`")])
     names = set(doc["sha256"]) if "sha256" in doc else {p.name for p in folder.glob("jaw_*_*.stl")}
-    rebuilt = _rebuilt(doc, {Path(n).stem for n in names if n.startswith("jaw_")})
+    rebuilt = _rebuilt(doc, {Path(n).stem for n in names if n.startswith("jaw_")}, folder)
     reports = [chk.run_checks(j["profile"], j["solid"], j["inputs"],
                               label=f"{stem.split('_')[1]} jaw ({j['style']})")
                for stem, j in rebuilt["jaws"].items()]
@@ -292,40 +352,24 @@ def check_folder(folder, *, rebuild: bool = False) -> dict:
             if name.endswith(".stl") and Path(name).stem in rebuilt["jaws"] and (folder / name).is_file():
                 try:
                     reports.append(chk.CheckReport.of(_file_checks(folder, name, rebuilt)))
-                except ValueError:               # unreadable: named by its hash check already
+                except _Unreadable:              # named by its hash check already
                     continue
-    return chk.merge_reports(reports).to_dict()
+        reports.append(chk.CheckReport.of(_exchange_file_checks(folder, sorted(doc["sha256"]), rebuilt)))
+    return chk.merge_reports(reports)
 
 
-def cmd_check(args) -> int:
-    from . import cli
-
-    folder = Path(args.folder)
-    if not (folder / "design.json").is_file():
-        print(f"jawgen: error: folder: no design.json in {folder}; run `jawgen design PART -o {folder}`",
-              file=sys.stderr)
-        return cli.EXIT_BAD_INPUT
-    try:
-        res = check_folder(folder, rebuild=args.rebuild)
-    except ValueError as exc:
-        print(f"jawgen: error: folder: {exc}", file=sys.stderr)
-        return cli.EXIT_BAD_INPUT
-    if args.json:
-        cli._emit_json(res)
-    else:
-        bad = [c for c in res["checks"] if not c["ok"]]
-        cli._log(args, f"{folder}: {len(res['checks'])} checks, {len(bad)} failed", 0)
-        for c in bad:
-            cli._log(args, f"  FAILED {c['name']}: {c['message']}", 0)
-    return 0 if res["ok"] else 1
-
-
-def register(sub, common):
-    c = sub.add_parser("check", parents=[common], help="check a design folder: its files, then every check",
-                       description=__doc__.split("\n\n")[1] if __doc__ else None)
-    c.add_argument("folder", help="a folder written by `jawgen design` (holds design.json and the jaw files)")
-    c.add_argument("--rebuild", action="store_true",
-                   help="a folder without file hashes (older jawgen): rebuild the jaws from design.json and "
-                        "compare the STL volumes")
-    c.add_argument("--json", action="store_true", help="print the check report as JSON only")
-    c.set_defaults(func=cmd_check)
+def _exchange_file_checks(folder: Path, names, rebuilt) -> list:
+    """The 3MF and DXF checks of the jaw files among `names` that are present and readable (one that is not is
+    named by its hash check already)."""
+    out = []
+    for name in names:
+        if Path(name).stem not in rebuilt["jaws"] or not (folder / name).is_file():
+            continue
+        try:
+            if name.endswith(".3mf"):
+                out += _threemf_checks(folder, name)
+            elif name.endswith(".dxf"):
+                out += _dxf_checks(folder, name, rebuilt)
+        except _Unreadable:
+            continue
+    return out

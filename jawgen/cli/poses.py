@@ -9,7 +9,16 @@ from pathlib import Path
 
 import numpy as np
 
-from .part import Part, PartError, part_from_dict
+from ..mesh import mesh_input, pose_groups
+from ..part import Part, PartError, part_from_dict
+from ..poses import (CLUSTER_DEG, ProgressBar, draw_poses, fill_grasps, grasp_text, pose_rows, transition_task,
+                     transitions)
+from ._output import emit_json, log
+
+try:
+    import tomllib
+except ImportError:  # Python < 3.11
+    import tomli as tomllib
 
 MESH_SUFFIXES = {".stl", ".obj", ".ply", ".3mf", ".glb", ".gltf", ".off"}
 
@@ -26,8 +35,6 @@ def read_input(file, args) -> tuple[dict, Path, str, list[str]]:
         raise PartError("file", f"no file at {path}; give a mesh (STL, OBJ, PLY, 3MF, GLB) or a part file (.toml)")
     notes = []
     if path.suffix.lower() == ".toml":
-        import tomllib
-
         try:
             data = tomllib.loads(path.read_bytes().decode("utf-8-sig"))
         except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
@@ -61,60 +68,55 @@ def _missing_frictions(data: dict) -> list[str]:
 # the command
 
 def cmd_poses(args) -> int:
-    # imported here, not at the top: trimesh and the design search cost seconds, and every jawgen command builds
-    # this module's parser
-    from . import cli, poses
-    from .mesh import mesh_input, pose_groups
-
     data, base, name, notes = read_input(args.part, args)
     source = mesh_input(data, base, confine=False)
-    rows = poses.pose_rows(source)
+    rows = pose_rows(source)
     stable = [r for r in rows if r["stable"]]
-    groups = pose_groups(source.poses, poses.CLUSTER_DEG)
+    groups = pose_groups(source.poses, CLUSTER_DEG)
     if not args.json:
-        cli._log(args, f"{name}: {len(rows)} hull facets, {len(stable)} stable poses in {len(groups)} groups "
-                       f"(normals within {poses.CLUSTER_DEG:g}°), units {source.units}", 0)
+        log(args, f"{name}: {len(rows)} hull facets, {len(stable)} stable poses in {len(groups)} groups "
+                  f"(normals within {CLUSTER_DEG:g}°), units {source.units}", 0)
         if any(len(g["members"]) > 1 for g in groups) and not data.get("flatness"):
             notes.append("some stable poses are nearly the same face: --flatness 0.25 merges faces within 0.25°")
         for n in notes + ([f"repair: {source.repair.describe()}"] if source.repair else []):
-            cli._log(args, f"  note: {n}", 0)
-        cli._log(args, f"  {'pose':>4}  {'prob':>7}  {'height':>8}  normal                     same as", 0)
+            log(args, f"  note: {n}", 0)
+        log(args, f"  {'pose':>4}  {'prob':>7}  {'height':>8}  normal                     same as", 0)
         for g in groups:
             r = rows[g["index"]]
             n = ", ".join(f"{x:+.3f}" for x in r["normal"])
             same = ", ".join(map(str, g["members"][1:6])) + (" …" if len(g["members"]) > 6 else "")
-            cli._log(args, f"  {r['index']:>4}  {g['probability']:7.4f}  {r['height']:8.3f}  [{n}]  {same}", 0)
+            log(args, f"  {r['index']:>4}  {g['probability']:7.4f}  {r['height']:8.3f}  [{n}]  {same}", 0)
         sys.stdout.flush()
     if args.pictures:
-        poses.draw_poses(source, groups, Path(args.pictures), name)
-        cli._log(args, f"  wrote {len(groups)} pictures into {args.pictures}/", 0)
+        draw_poses(source, groups, Path(args.pictures), name)
+        log(args, f"  wrote {len(groups)} pictures into {args.pictures}/", 0)
 
-    todo = poses.transitions(source)
+    todo = transitions(source)
     missing = _missing_frictions(data)
     if args.no_grasps or missing:
         flags = " and ".join("--" + m.replace("_", "-") for m in missing)
         why = "--no-grasps" if args.no_grasps else f"needs {flags}"
         results = [{"grasp": None, "reason": why} for _ in todo]
     else:
-        tasks = [poses.transition_task(source, data, name, t, args.budget) for t in todo]
+        tasks = [transition_task(source, data, name, t, args.budget) for t in todo]
         jobs = args.jobs or min(os.cpu_count() or 1, 8)
-        results = poses.fill_grasps(tasks, jobs, poses.ProgressBar(not args.quiet))
+        results = fill_grasps(tasks, jobs, ProgressBar(not args.quiet))
     for t, result in zip(todo, results):
         normals = source.poses[t["from"]].normal @ source.poses[t["to"]].normal   # the landing angle's cosine
         rows[t["from"]]["transitions"].append({"to": t["to"], "stable": t["stable"], "also": t["members"][1:],
                                                "angle_deg": round(math.degrees(math.acos(np.clip(normals, -1, 1))),
                                                                   6), **result})
     if args.json:
-        cli._emit_json(rows)
+        emit_json(rows)
         return 0
     cut = sum(1 for r in results if r.get("cut_short"))
-    cli._log(args, f"  transitions (one roll across a hull edge; neighbours within {poses.CLUSTER_DEG:g}° listed "
-                   f"once)" + (f"; {cut} cut short by the {args.budget:g} s budget" if cut else ""), 0)
+    log(args, f"  transitions (one roll across a hull edge; neighbours within {CLUSTER_DEG:g}° listed "
+              f"once)" + (f"; {cut} cut short by the {args.budget:g} s budget" if cut else ""), 0)
     for r in stable:
         for t in r["transitions"]:
-            also = f" (+{len(t['also'])} within {poses.CLUSTER_DEG:g}°)" if t["also"] else ""
-            cli._log(args, f"    {r['index']:>4} → {t['to']:>4}{also} by {t['angle_deg']:7.2f}°  "
-                           f"{poses.grasp_text(t, source.units)}", 0)
+            also = f" (+{len(t['also'])} within {CLUSTER_DEG:g}°)" if t["also"] else ""
+            log(args, f"    {r['index']:>4} → {t['to']:>4}{also} by {t['angle_deg']:7.2f}°  "
+                      f"{grasp_text(t, source.units)}", 0)
     return 0
 
 
@@ -155,8 +157,6 @@ def part_for_design(args) -> Part | None:
         return None
     if args.from_pose is None or args.to_pose is None:
         raise PartError("from_pose", "give both --from-pose I and --to-pose J (pose indices from `jawgen poses`)")
-    from .mesh import mesh_input   # here: trimesh costs seconds at start-up (see cmd_poses)
-
     data, base, name, notes = read_input(args.part, args)
     missing = _missing_frictions(data)
     if missing:
@@ -182,14 +182,14 @@ def part_for_design(args) -> Part | None:
     return part_from_dict(data, name=name, base=base, source=str(args.part), confine_mesh=False)
 
 
-def register(sub, common):
-    p = sub.add_parser("poses", parents=[common], help="stable poses of a mesh and feasible re-orientations",
-                       description="Every stable pose of the mesh's convex hull (coplanar triangles merged; poses "
-                                   "whose normals lie within 2° grouped, probabilities summed, most probable first), "
-                                   "printed at once; then, for each neighbouring pose one roll away, whether a "
-                                   "compensatory grasp makes that rotation (onto it, or part-way), computed in "
-                                   "parallel. FILE is a mesh (STL, OBJ, PLY, 3MF, GLB) or a part file, with or "
-                                   "without a target.")
+DESCRIPTION = ("Every stable pose of the mesh's convex hull (coplanar triangles merged; poses whose normals lie "
+               "within 2° grouped, probabilities summed, most probable first), printed at once; then, for each "
+               "neighbouring pose one roll away, whether a compensatory grasp makes that rotation (onto it, or "
+               "part-way), computed in parallel. FILE is a mesh (STL, OBJ, PLY, 3MF, GLB) or a part file, with or "
+               "without a target.")
+
+
+def poses_arguments(p) -> None:
     p.add_argument("part", metavar="FILE", help="mesh file, or mesh part file (.toml with mesh = ...)")
     p.add_argument("--json", action="store_true", help="print the pose list as JSON only")
     p.add_argument("--no-grasps", "--no-design", dest="no_grasps", action="store_true",
@@ -199,4 +199,3 @@ def register(sub, common):
                    help="seconds per transition before its partial targets are cut short (default 30)")
     p.add_argument("--pictures", metavar="DIR", help="draw each pose group resting on the table into DIR")
     add_mesh_flags(p)
-    p.set_defaults(func=cmd_poses)

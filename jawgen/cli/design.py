@@ -1,20 +1,22 @@
-"""The pipeline commands of the `jawgen` CLI: design, check, verify, poses, batch (thin wrappers of the library)."""
+"""`jawgen design PART`: the whole pipeline for one part (a thin wrapper of `jawgen.pipeline.run`): design.json,
+the jaws, checks and report in DIR, a summary on stdout."""
 from __future__ import annotations
 
 import json
 import sys
-import time
 from pathlib import Path
 
-from . import cli_poses
-from .cli_part import add_strict, load_part_checked
-from .part import PartError
+from ..part import PartError
+from ..pipeline import run
+from ._output import delayed_progress_bar as progress_bar
+from ._output import emit_json, log
+from ._args import add_strict, load_part_checked
+from .poses import add_design_flags, part_for_design
 
+__all__ = ["DESCRIPTION", "cmd_design", "design_arguments", "progress_bar"]
 
-def _cli():
-    from . import cli
-
-    return cli
+DESCRIPTION = ("Toppling analysis, tip design, jaw solids, checks and report for one part. Writes DIR/design.json "
+               "(and jaws, checks.json, report.html) into a temporary folder and moves it into place.")
 
 
 def _fmt_tips(tips: dict, units: str) -> str:
@@ -23,39 +25,8 @@ def _fmt_tips(tips: dict, units: str) -> str:
             f"({units})")
 
 
-def progress_bar(stream=None, delay: float = 3.0, width: int = 24):
-    """A `progress(done, total, label)` callback for the slow steps of a run (the 3D-sweep jaws): nothing for the
-    first `delay` seconds, then a text bar on `stream` (stderr), redrawn in place on a terminal and printed every
-    10 % (as a line) otherwise (logs, CI). Ends its line when done == total."""
-    stream = stream or sys.stderr
-    tty = hasattr(stream, "isatty") and stream.isatty()
-    t0 = time.perf_counter()
-    state = {"len": 0, "tenth": -1}
-
-    def update(done: int, total: int, label: str) -> None:
-        elapsed = time.perf_counter() - t0
-        if elapsed < delay and not state["len"]:
-            return
-        filled = width * done // max(total, 1)
-        line = f"[{'#' * filled}{'.' * (width - filled)}] {done}/{total}  {elapsed:.1f} s  {label}"
-        tenth = 10 * done // max(total, 1)
-        if tty:
-            stream.write("\r" + line.ljust(state["len"]) + ("\n" if done >= total else ""))
-        elif tenth != state["tenth"] or done >= total:
-            stream.write(line + "\n")
-        else:
-            return
-        state["len"], state["tenth"] = (0 if done >= total else max(len(line), 1)), tenth
-        stream.flush()
-
-    return update
-
-
 def cmd_design(args) -> int:
-    from .pipeline import run
-
-    cli = _cli()
-    part = cli_poses.part_for_design(args) or load_part_checked(args.part, args.strict)
+    part = part_for_design(args) or load_part_checked(args.part, args.strict)
     for name, value in (("d_A", args.d_A), ("d_A_prime", args.d_A_prime)):
         if value is not None and not (value > 0 and value < float("inf")):
             raise PartError(name, f"--{name.replace('_', '-')} {value}: a tip height above the table, > 0 "
@@ -75,38 +46,36 @@ def cmd_design(args) -> int:
         raise PartError("output", f"cannot write {out}: {exc.strerror or exc}; choose another folder with -o")
     doc = json.loads((out / "design.json").read_text())
     if args.json:
-        cli._emit_json(doc)
+        emit_json(doc)
     else:
         if doc["feasible"]:
             rb = {True: " (robust)", False: " (NOT robust: see design.json robustness)", None: ""}[doc.get("robust")]
-            cli._log(args, f"{part.name}: design found{rb} — {_fmt_tips(doc['tips'], doc['units'])}", 0)
+            log(args, f"{part.name}: design found{rb} — {_fmt_tips(doc['tips'], doc['units'])}", 0)
             m = doc["margins"]
-            cli._log(args, "  margins: " + ", ".join(f"{k} {v:.4g}" for k, v in m.items() if v is not None))
-            cli._log(args, f"  tolerance: ±{doc.get('tolerance') or 0.0:.4g} {doc['units']} on dA, dA', dB, dB', xAB, "
-                           f"xA'B' at once (docs/tolerance.md)")
-            cli._log(args, f"  contact edges: A {doc['contact_edges']['A']}, A' {doc['contact_edges']['A_prime']}, "
-                           f"B e{doc['contact_edges']['B']}, B' e{doc['contact_edges']['B_prime']}; "
-                           f"{len(doc['alternatives'])} alternatives")
+            log(args, "  margins: " + ", ".join(f"{k} {v:.4g}" for k, v in m.items() if v is not None))
+            log(args, f"  tolerance: ±{doc.get('tolerance') or 0.0:.4g} {doc['units']} on dA, dA', dB, dB', xAB, "
+                      f"xA'B' at once (docs/tolerance.md)")
+            log(args, f"  contact edges: A {doc['contact_edges']['A']}, A' {doc['contact_edges']['A_prime']}, "
+                      f"B e{doc['contact_edges']['B']}, B' e{doc['contact_edges']['B_prime']}; "
+                      f"{len(doc['alternatives'])} alternatives")
         else:
-            cli._log(args, f"{part.name}: no compensatory grasp to {doc['target_angle_deg']:.2f}°", 0)
+            log(args, f"{part.name}: no compensatory grasp to {doc['target_angle_deg']:.2f}°", 0)
             for r in doc["reasons"]:
-                cli._log(args, f"  - {r}", 0)
+                log(args, f"  - {r}", 0)
         if doc.get("dropped_points"):
-            cli._log(args, f"  note: {doc['dropped_points']} outline point(s) inside the convex hull or collinear "
-                           f"were dropped (the design is for the hull)")
-        cli._log(args, f"  wrote {out}/ ({len(res.files)} files, {res.timings.get('total', 0):.2f} s)")
+            log(args, f"  note: {doc['dropped_points']} outline point(s) inside the convex hull or collinear "
+                      f"were dropped (the design is for the hull)")
+        log(args, f"  wrote {out}/ ({len(res.files)} files, {res.timings.get('total', 0):.2f} s)")
     for note in res.notes:  # on stderr with --json
-        cli._log(args, f"  note: {note}")
+        log(args, f"  note: {note}")
     for m in res.messages:
         print(f"jawgen: {m}", file=sys.stderr)
     return res.exit_code
 
 
-def register(sub, common):
-    d = sub.add_parser("design", parents=[common], help="design the tips and jaws of a part and write out/<part>/",
-                       description="Toppling analysis, tip design, jaw solids, checks and report for one part. "
-                                   "Writes DIR/design.json (and jaws, checks.json, report.html) into a temporary "
-                                   "folder and moves it into place.")
+
+
+def design_arguments(d) -> None:
     d.add_argument("part", help="part file (.toml)")
     d.add_argument("-o", "--output", help="output folder (default out/<part name>/)")
     d.add_argument("--jaws", choices=("tips", "swept", "both", "none"), default="both",
@@ -126,16 +95,4 @@ def register(sub, common):
                    help="build the K-th of the ranked designs (0 the best; design.json lists the alternatives)")
     d.add_argument("--json", action="store_true", help="print design.json only")
     add_strict(d)
-    cli_poses.add_design_flags(d)
-    d.set_defaults(func=cmd_design)
-    _register_more(sub, common)
-
-
-def _register_more(sub, common):
-    """Further commands; each registers only if its module is present."""
-    for name in ("check", "verify", "poses", "batch", "parts"):
-        try:
-            mod = __import__(f"jawgen.cli_{name}", fromlist=["register"])
-        except ImportError:
-            continue
-        mod.register(sub, common)
+    add_design_flags(d)

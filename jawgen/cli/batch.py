@@ -4,9 +4,16 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
 
-_BAR = 24
+from ..batch import BatchError, part_files, run_batch
+from ._output import EXIT_BAD_INPUT, emit_json, log
+from ._output import row_progress_bar as progress_bar
+
+DESCRIPTION = ("Run `jawgen design` for every *.toml part file in FOLDER (sorted, not recursive), each into "
+               "OUTDIR/<part name>/, in N worker processes or on a Dask cluster. One part's failure does not stop "
+               "the others. Prints a summary table and writes OUTDIR/summary.csv.")
+EPILOG = ("Exit code: the worst part's — 0 all ok, 1 a part with no design or a failed check, 2 a bad part file, "
+          "3 an internal error.")
 
 
 def _jobs(text: str) -> int:
@@ -17,28 +24,6 @@ def _jobs(text: str) -> int:
     if n < 0:
         raise argparse.ArgumentTypeError(f"must be a whole number >= 0 (0 = all cores), got {text!r}")
     return n
-
-
-def progress_bar(stream=None, width: int = _BAR):
-    """A `progress(done, total, row)` callback drawing a text bar on `stream` (stderr): redrawn in place on a
-    terminal, one line per finished part otherwise (logs, CI)."""
-    stream = stream or sys.stderr
-    tty = hasattr(stream, "isatty") and stream.isatty()
-    t0 = time.perf_counter()
-    state = {"len": 0}
-
-    def update(done: int, total: int, row) -> None:
-        filled = width * done // max(total, 1)
-        what = "" if row is None else f"  {row.part}: {row.status}"
-        line = f"[{'#' * filled}{'.' * (width - filled)}] {done}/{total}  {time.perf_counter() - t0:.1f} s{what}"
-        if tty:
-            stream.write("\r" + line.ljust(state["len"]) + ("\n" if done == total else ""))
-            state["len"] = len(line)
-        elif row is not None:
-            stream.write(line + "\n")
-        stream.flush()
-
-    return update
 
 
 def _num(v) -> str:
@@ -64,9 +49,6 @@ def summary_table(rows, width: int = 60) -> str:
 
 
 def cmd_batch(args) -> int:
-    from . import cli
-    from .batch import BatchError, part_files, run_batch
-
     try:
         files = part_files(args.folder)
         if not files:
@@ -78,30 +60,23 @@ def cmd_batch(args) -> int:
                         strict=args.strict, shared_fs=args.shared_fs)
     except (BatchError, ImportError) as exc:
         print(f"jawgen: error: {exc}", file=sys.stderr)
-        return cli.EXIT_BAD_INPUT
+        return EXIT_BAD_INPUT
     for r in res.rows:
         if r.warnings and r.status != "bad input":
             print(f"jawgen: {r.file}: warning: {r.warnings}", file=sys.stderr)
-        if r.exit_code >= cli.EXIT_BAD_INPUT:
+        if r.exit_code >= EXIT_BAD_INPUT:
             print(f"jawgen: {r.file}: {r.status}: {r.message}", file=sys.stderr)
     if args.json:
-        cli._emit_json(res.to_dict())
+        emit_json(res.to_dict())
     else:
         n_ok = sum(r.exit_code == 0 for r in res.rows)
         print(summary_table(res.rows))  # the result: printed even with -q
-        cli._log(args, f"{n_ok}/{len(res.rows)} parts ok in {res.total_s:.1f} s; wrote {res.summary_csv} "
-                       f"(exit {res.exit_code})")
+        log(args, f"{n_ok}/{len(res.rows)} parts ok in {res.total_s:.1f} s; wrote {res.summary_csv} "
+                  f"(exit {res.exit_code})")
     return res.exit_code
 
 
-def register(sub, common):
-    b = sub.add_parser("batch", parents=[common], help="design every part file of a folder (in parallel)",
-                       description="Run `jawgen design` for every *.toml part file in FOLDER (sorted, not "
-                                   "recursive), each into OUTDIR/<part name>/, in N worker processes or on a Dask "
-                                   "cluster. One part's failure does not stop the others. Prints a summary table "
-                                   "and writes OUTDIR/summary.csv.",
-                       epilog="Exit code: the worst part's — 0 all ok, 1 a part with no design or a failed check, "
-                              "2 a bad part file, 3 an internal error.")
+def batch_arguments(b) -> None:
     b.add_argument("folder", help="folder holding the part files (*.toml)")
     b.add_argument("-o", "--output", required=True, help="output folder (one sub-folder per part, summary.csv)")
     b.add_argument("-j", "--jobs", type=_jobs, default=1,
@@ -120,4 +95,3 @@ def register(sub, common):
     b.add_argument("--json", action="store_true", help="print the batch result as JSON only")
     b.add_argument("--strict", action="store_true",
                    help="a part file with an unknown key (a likely typo) is a bad-input row, not designed")
-    b.set_defaults(func=cmd_batch)

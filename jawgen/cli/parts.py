@@ -8,7 +8,8 @@ import shutil
 import sys
 from pathlib import Path
 
-from .part import PartError, part_file, shipped_parts
+from ..part import PartError, part_file, shipped_parts
+from ._args import common_options
 
 try:
     import tomllib
@@ -74,11 +75,14 @@ def cmd_parts_copy(args) -> int:
     return 0
 
 
-def register(sub, common):
-    p = sub.add_parser("parts", parents=[common], help="list the shipped parts, or copy one out to edit",
-                       description="The parts shipped with jawgen. Any command that takes a part file also "
-                                   "takes a shipped part's name (e.g. `jawgen design videotape-lever`).")
+DESCRIPTION = ("The parts shipped with jawgen. Any command that takes a part file also takes a shipped part's "
+               "name (e.g. `jawgen design videotape-lever`).")
+
+
+def parts_arguments(p) -> None:
+    """`jawgen parts [list | copy NAME [DIR]]`: the actions are sub-commands of their own."""
     p.set_defaults(func=cmd_parts_list)
+    common = common_options()
     ps = p.add_subparsers(dest="parts_command", metavar="ACTION")
     ps.add_parser("list", parents=[common], help="list the shipped parts (the default)").set_defaults(
         func=cmd_parts_list)
