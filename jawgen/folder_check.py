@@ -26,11 +26,11 @@ import trimesh
 from scipy.spatial import cKDTree
 from trimesh.triangles import closest_point
 
-from . import __version__
 from . import checks as chk
 from .cad import profiles, solids, sweep3d
 from .cad.build import jaw_inputs, swept_jaw_3d, trimmed_pair
 from .cad.export import dxf_layers, read_3mf
+from .environment import __version__
 from .grasp.search import design_from_tips
 from .part import part_from_dict
 

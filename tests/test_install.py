@@ -9,6 +9,7 @@ import pytest
 
 from conftest import PARTS, ROOT, run_cli
 from jawgen import cli
+from jawgen.cli import analyze as cli_analyze
 from jawgen.environment import LIBRARIES
 from jawgen.part import part_file, shipped_parts
 
@@ -27,7 +28,7 @@ def test_internal_error_points_to_version(monkeypatch, capsys):
     def broken(path, strict):
         raise RuntimeError("boom")
 
-    monkeypatch.setattr(cli, "load_part_checked", broken)   # what `jawgen analyze` loads its part with
+    monkeypatch.setattr(cli_analyze, "load_part_checked", broken)   # what `jawgen analyze` loads its part with
     assert cli.main(["analyze", "videotape-lever"]) == 3
     err = capsys.readouterr().err
     assert "internal error: RuntimeError: boom" in err and "jawgen --version" in err
