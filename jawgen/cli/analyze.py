@@ -6,8 +6,8 @@ from pathlib import Path
 
 from ..mechanics.analysis import analyze
 from ..plots import toppling_graph_figure
-from ._output import EXIT_NO_DESIGN, EXIT_OK, emit_json, log
 from ._args import add_strict, load_part_checked
+from ._output import EXIT_NO_DESIGN, EXIT_OK, emit_json, log
 
 ANALYZE_DESCRIPTION = ("Pivots, stable orientations, θt, θn and the feasible toppling-tip heights dA for each "
                        "constraining-tip height dA' (paper Section 4).")

@@ -42,9 +42,9 @@ def summary_table(rows, width: int = 60) -> str:
         msg = r.message if len(r.message) <= width else r.message[: width - 1] + "…"
         body.append((r.part, _yes(r.feasible), _num(r.d_A), _num(r.d_A_prime), _num(r.d_B), _num(r.d_B_prime),
                      r.units or "—", _yes(r.checks_ok), f"{r.time_s:.2f}", r.status, msg))
-    cols = list(zip(head, *body))
+    cols = list(zip(head, *body, strict=True))  # every row has a cell per column
     w = [max(len(c) for c in col) for col in cols]
-    fmt = lambda cells: "  ".join(c.ljust(n) for c, n in zip(cells, w)).rstrip()  # noqa: E731
+    fmt = lambda cells: "  ".join(c.ljust(n) for c, n in zip(cells, w, strict=True)).rstrip()  # noqa: E731
     return "\n".join([fmt(head), fmt(["-" * n for n in w])] + [fmt(b) for b in body])
 
 

@@ -8,9 +8,9 @@ from pathlib import Path
 
 from ..part import PartError
 from ..pipeline import run
+from ._args import add_strict, load_part_checked
 from ._output import delayed_progress_bar as progress_bar
 from ._output import emit_json, log
-from ._args import add_strict, load_part_checked
 from .poses import add_design_flags, part_for_design
 
 __all__ = ["DESCRIPTION", "cmd_design", "design_arguments", "progress_bar"]
@@ -43,7 +43,7 @@ def cmd_design(args) -> int:
                   d_A_prime=args.d_A_prime, alternative=args.alternative,
                   progress=progress_bar(sys.stderr) if show else None)
     except OSError as exc:
-        raise PartError("output", f"cannot write {out}: {exc.strerror or exc}; choose another folder with -o")
+        raise PartError("output", f"cannot write {out}: {exc.strerror or exc}; choose another folder with -o") from exc
     doc = json.loads((out / "design.json").read_text())
     if args.json:
         emit_json(doc)

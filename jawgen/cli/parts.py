@@ -69,7 +69,7 @@ def cmd_parts_copy(args) -> int:
             (dest / f).parent.mkdir(parents=True, exist_ok=True)
             shutil.copyfile(src.parent / f, dest / f)
     except OSError as exc:
-        raise PartError("output", f"cannot write into {dest}: {exc.strerror or exc}; choose another folder")
+        raise PartError("output", f"cannot write into {dest}: {exc.strerror or exc}; choose another folder") from exc
     copied = ", ".join(str(dest / f) for f in files)
     print(f"copied {copied}; edit it, then `jawgen design {dest / src.name}`")
     return 0

@@ -11,8 +11,16 @@ import numpy as np
 
 from ..mesh import mesh_input, pose_groups
 from ..part import Part, PartError, part_from_dict
-from ..poses import (CLUSTER_DEG, ProgressBar, draw_poses, fill_grasps, grasp_text, pose_rows, transition_task,
-                     transitions)
+from ..poses import (
+    CLUSTER_DEG,
+    ProgressBar,
+    draw_poses,
+    fill_grasps,
+    grasp_text,
+    pose_rows,
+    transition_task,
+    transitions,
+)
 from ._output import emit_json, log
 
 try:
@@ -38,7 +46,7 @@ def read_input(file, args) -> tuple[dict, Path, str, list[str]]:
         try:
             data = tomllib.loads(path.read_bytes().decode("utf-8-sig"))
         except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-            raise PartError("file", f"{path} is not a valid UTF-8 TOML part file: {exc}")
+            raise PartError("file", f"{path} is not a valid UTF-8 TOML part file: {exc}") from exc
         if "mesh" not in data:
             raise PartError("mesh", f"{path} has no `mesh` field: `jawgen poses` needs a mesh or a mesh part file")
         name = str(data.get("name", path.stem))
@@ -101,7 +109,7 @@ def cmd_poses(args) -> int:
         tasks = [transition_task(source, data, name, t, args.budget) for t in todo]
         jobs = args.jobs or min(os.cpu_count() or 1, 8)
         results = fill_grasps(tasks, jobs, ProgressBar(not args.quiet))
-    for t, result in zip(todo, results):
+    for t, result in zip(todo, results, strict=True):  # one result per transition
         normals = source.poses[t["from"]].normal @ source.poses[t["to"]].normal   # the landing angle's cosine
         rows[t["from"]]["transitions"].append({"to": t["to"], "stable": t["stable"], "also": t["members"][1:],
                                                "angle_deg": round(math.degrees(math.acos(np.clip(normals, -1, 1))),
