@@ -3,7 +3,7 @@
 
 Reads every module under jawgen/ with `ast` (nothing is imported) and reports, one line each:
 
-  cycle A, B, ...              a cycle among top-level imports (the members of one strongly connected component)
+  cycle A, B, ...              a cycle among top-level imports (one strongly connected component's members)
   function-import A -> B       A imports jawgen module B inside a function (a hidden cycle or a lazy layer)
   dynamic-import A             A calls __import__ / importlib.import_module (an import the graph cannot see)
   upward-import A -> B         A imports B from a higher layer (LAYERS below; top level or in a function)
@@ -11,13 +11,13 @@ Reads every module under jawgen/ with `ast` (nothing is imported) and reports, o
   private-attribute A -> B._x  A uses B._x of a module B it imported
   private-module A -> B        A imports the private module B of another package
 
-A private name is one with a leading underscore that is not a dunder (`__version__` is public). A module may use
-the private modules of its own package (`jawgen.cli._output` from `jawgen.cli.design`): that is where the helpers a
-package shares live (shapely's `_geometry.py`).
+A private name is one with a leading underscore that is not a dunder (`__version__` is public). A module may
+use the private modules of its own package (`jawgen.cli._output` from `jawgen.cli.design`): that is where the
+helpers a package shares live (shapely's `_geometry.py`).
 
-The rules ratchet: ALLOWED lists the violations of 2026-12-22, one per line; a violation not on it fails, and so
-does an entry that no longer occurs (delete it), so the list only shrinks. `--list` prints today's violations in
-ALLOWED's format.  Exit 0 clean, 1 a new or a stale entry.
+The rules ratchet: ALLOWED lists the violations of 2026-12-22, one per line; a violation not on it fails, and
+so does an entry that no longer occurs (delete it), so the list only shrinks. `--list` prints today's
+violations in ALLOWED's format.  Exit 0 clean, 1 a new or a stale entry.
 
     python ci/check_imports.py            # check (tests/test_imports.py runs this)
     python ci/check_imports.py --list     # today's violations, one per line
@@ -34,9 +34,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = "jawgen"
 
-#: The layers, lowest first (shared/DESIGN.md: part <- mechanics <- grasp <- cad <- checks <- report <- pipeline
-#: <- cli). A module may import modules of its own layer or of lower ones, never of a higher one. Each entry is
-#: a module or a package prefix; the longest matching prefix decides. A module on no layer is reported.
+#: The layers, lowest first (shared/DESIGN.md: part <- mechanics <- grasp <- cad <- checks <- report <-
+#: pipeline <- cli). A module may import modules of its own layer or of lower ones, never of a higher one.
+#: Each entry is a module or a package prefix; the longest matching prefix decides. A module on no layer is
+#: reported.
 LAYERS = (
     ("base", ("jawgen.errors", "jawgen.constants", "jawgen.reproducible", "jawgen.environment")),
     ("part", ("jawgen.part", "jawgen.mesh", "jawgen.step_mesh")),
@@ -44,9 +45,9 @@ LAYERS = (
     ("grasp", ("jawgen.grasp",)),
     ("cad", ("jawgen.cad",)),
     ("checks", ("jawgen.checks", "jawgen.jaws")),
-    ("report", ("jawgen.report", "jawgen.plots", "jawgen.drawing", "jawgen.sim", "jawgen.verify", "jawgen.poses",
-                "jawgen.folder_check")),
-    # the package itself (jawgen/__init__.py) is the library's front door: it re-exports the API of every layer
+    ("report", ("jawgen.report", "jawgen.plots", "jawgen.drawing", "jawgen.sim", "jawgen.verify",
+                "jawgen.poses", "jawgen.folder_check")),
+    # the package itself (jawgen/__init__.py) is the library's front door: it re-exports every layer's API
     ("pipeline", ("jawgen.pipeline", "jawgen.batch", "jawgen.web", "jawgen")),
     ("cli", ("jawgen.cli", "jawgen.__main__")),
 )
@@ -155,7 +156,8 @@ class ModuleImports(ast.NodeVisitor):
 
     def __init__(self, module: str, is_package: bool, modules: set[str]):
         self.module, self.is_package, self.modules = module, is_package, modules
-        self.imports: list[tuple[str, str | None, bool]] = []  # (imported module, name from it, in a function)
+        # (imported module, the name imported from it or None, inside a function?)
+        self.imports: list[tuple[str, str | None, bool]] = []
         self.aliases: dict[str, str] = {}                       # local name -> jawgen module it is bound to
         self.dynamic = False
         self.depth = 0
@@ -201,7 +203,7 @@ class ModuleImports(ast.NodeVisitor):
         name = func.attr if isinstance(func, ast.Attribute) else getattr(func, "id", None)
         if name in ("__import__", "import_module") and node.args:
             arg = node.args[0]
-            # a literal names a library (importlib.import_module("dask.distributed")); anything else may be jawgen
+            # a literal names a library (import_module("dask.distributed")); anything else may be jawgen
             if not isinstance(arg, ast.Constant) or str(arg.value).split(".")[0] == PACKAGE:
                 self.dynamic = True
         self.generic_visit(node)
@@ -320,7 +322,8 @@ def ratchet(found: list[str], allowed: list[str]) -> tuple[list[str], list[str]]
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--list", action="store_true", help="print today's violations, one per line, and exit 0")
+    parser.add_argument("--list", action="store_true",
+                        help="print today's violations, one per line, and exit 0")
     parser.add_argument("--graph", action="store_true", help="print the top-level import edges and exit 0")
     args = parser.parse_args(argv)
     graph, found = scan()

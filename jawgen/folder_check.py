@@ -56,10 +56,12 @@ class _Unreadable(ValueError):
 
 
 def surface_distance(points, vertices, faces) -> np.ndarray:
-    """Distance (mm) from each of the (N, 3) `points` to the triangle surface (`vertices` (V, 3), `faces` (F, 3)).
+    """Distance (mm) from each of the (N, 3) `points` to the triangle surface (`vertices` (V, 3), `faces`
+    (F, 3)).
 
-    Exact point-to-triangle distances (trimesh's closest point on a triangle), evaluated only for the triangles that
-    can be nearest: those whose bounding sphere (about the centroid) comes within the nearest vertex's distance."""
+    Exact point-to-triangle distances (trimesh's closest point on a triangle), evaluated only for the
+    triangles that can be nearest: those whose bounding sphere (about the centroid) comes within the nearest
+    vertex's distance."""
     points, tri = np.asarray(points, float), np.asarray(vertices, float)[np.asarray(faces)]
     centroids = tri.mean(axis=1)
     radius = np.max(np.linalg.norm(tri - centroids[:, None, :], axis=2), axis=1)
@@ -76,8 +78,8 @@ def surface_distance(points, vertices, faces) -> np.ndarray:
 
 
 def hausdorff_mm(a, b) -> float:
-    """Largest distance (mm) between two triangle surfaces a = (vertices, faces) and b, measured both ways at the
-    vertices and face centroids of each."""
+    """Largest distance (mm) between two triangle surfaces a = (vertices, faces) and b, measured both ways at
+    the vertices and face centroids of each."""
     def samples(v, f):
         v = np.asarray(v, float)
         return np.vstack([v, v[np.asarray(f)].mean(axis=1)])
@@ -89,10 +91,11 @@ def _sha256(path: Path) -> str:
 
 
 def _rebuilt(doc, stems, folder: Path) -> dict:
-    """What design.json rebuilds: {"part", "mirrored", "traj", "jaws": {file stem: jaw}} with, for each jaw file
-    stem (jaw_<side>_<style>) in `stems`, the canonical side, profile, solid and inputs and the file-frame solid
-    and profile.  A design folder may come from anyone: a `mesh` its part_input names must lie inside `folder`
-    (as a batch's part files and the web tool's uploads are confined, docs/meshes.md "Mesh paths")."""
+    """What design.json rebuilds: {"part", "mirrored", "traj", "jaws": {file stem: jaw}} with, for each jaw
+    file stem (jaw_<side>_<style>) in `stems`, the canonical side, profile, solid and inputs and the
+    file-frame solid and profile.  A design folder may come from anyone: a `mesh` its part_input names must
+    lie inside `folder` (as a batch's part files and the web tool's uploads are confined, docs/meshes.md "Mesh
+    paths")."""
     part = part_from_dict(doc["part_input"], name=doc["part"], base=folder, confine_mesh=True)
     design = design_from_tips(part, doc["tips"])
     inputs = jaw_inputs(design)
@@ -134,7 +137,8 @@ def _mesh_of(solid):
 
 
 def _read_mesh(path: Path):
-    """(vertices, faces) of one jaw file (STL, or the first object of a 3MF); raises ValueError when unreadable."""
+    """(vertices, faces) of one jaw file (STL, or the first object of a 3MF); raises ValueError when
+    unreadable."""
     try:
         if path.suffix == ".3mf":
             objs = read_3mf(path)
@@ -151,7 +155,8 @@ def _read_mesh(path: Path):
 
 
 def _read_dxf_ring(path: Path) -> np.ndarray:
-    """(N, 2) vertices of the outer PROFILE polyline of a jaw DXF (x, z mm); raises ValueError when unreadable."""
+    """(N, 2) vertices of the outer PROFILE polyline of a jaw DXF (x, z mm); raises ValueError when
+    unreadable."""
     try:
         doc = ezdxf.readfile(path)
         rings = [np.asarray([(p[0], p[1]) for p in e.get_points("xy")], float)
@@ -277,8 +282,8 @@ def _read_design(folder: Path) -> dict:
 
 
 def _threemf_checks(folder: Path, name: str) -> list:
-    """A jaw 3MF as found, read back (its first object, cad.export.read_3mf: trimesh's own 3MF reader needs lxml)
-    as a trimesh mesh: watertight, of the volume of its STL (mm³)."""
+    """A jaw 3MF as found, read back (its first object, cad.export.read_3mf: trimesh's own 3MF reader needs
+    lxml) as a trimesh mesh: watertight, of the volume of its STL (mm³)."""
     mesh = _read_mesh(folder / name)
     stl = folder / f"{Path(name).stem}.stl"
     vol_stl = None
@@ -298,8 +303,8 @@ def _threemf_checks(folder: Path, name: str) -> list:
 
 
 def _dxf_checks(folder: Path, name: str, rebuilt) -> list:
-    """A jaw DXF as found, read back with ezdxf: `ezdxf audit` finds no error, and every layer jawgen writes for
-    this jaw (cad.export.dxf_layers) is in its layer table."""
+    """A jaw DXF as found, read back with ezdxf: `ezdxf audit` finds no error, and every layer jawgen writes
+    for this jaw (cad.export.dxf_layers) is in its layer table."""
     jaw = rebuilt["jaws"][Path(name).stem]
     try:
         doc = ezdxf.readfile(folder / name)
@@ -322,11 +327,11 @@ def check_folder(folder, *, rebuild: bool = False) -> chk.CheckReport:
     CheckReport (`ok`, `checks`; `to_dict()` is `jawgen check --json`).
 
     Plain: each file against its SHA-256 in design.json (else how it differs), the jaw STLs as found (mesh, 3D
-    clearance, tip contacts), each jaw 3MF (watertight, the volume of its STL) and DXF (audit clean, the layers
-    jawgen writes), and the jaws rebuilt from design.json (every check of `checks.run_checks`).  rebuild: the older
-    check (rebuild from design.json, compare the STL volumes), for folders written without file hashes.
-    Raises FolderError (bad input) when the folder holds no feasible design or no jaw files, and PartError when
-    design.json's part is not valid (a `mesh` outside the folder included)."""
+    clearance, tip contacts), each jaw 3MF (watertight, the volume of its STL) and DXF (audit clean, the
+    layers jawgen writes), and the jaws rebuilt from design.json (every check of `checks.run_checks`).
+    rebuild: the older check (rebuild from design.json, compare the STL volumes), for folders written without
+    file hashes. Raises FolderError (bad input) when the folder holds no feasible design or no jaw files, and
+    PartError when design.json's part is not valid (a `mesh` outside the folder included)."""
     folder = Path(folder)
     doc = _read_design(folder)
     if not doc.get("feasible"):

@@ -1,6 +1,6 @@
 """ci/check_imports.py: jawgen's own imports against the layers, cycles and private names (issue 19), with a
-ratchet (today's violations allowed, each line still occurring; nothing new). The detector is tested on a small
-package written here, so that each kind of violation is known to be found."""
+ratchet (today's violations allowed, each line still occurring; nothing new). The detector is tested on a
+small package written here, so that each kind of violation is known to be found."""
 import importlib.util
 import subprocess
 import sys
@@ -42,7 +42,7 @@ def test_each_kind_of_violation_is_found(tmp_path):
         "mechanics/__init__.py": "",
         "mechanics/rolling.py": "def f():\n    from .. import part\n    return part\n",
         "mechanics/toppling.py": "from .rolling import _hidden\nfrom ..cli import _output\n",
-        "cli/__init__.py": "from . import _output\nfrom ._output import log\n",   # its own private module: fine
+        "cli/__init__.py": "from . import _output\nfrom ._output import log\n",   # its own private module
         "cli/_output.py": "def log():\n    pass\n",
         "batch.py": "import importlib\n\ndef warm(name):\n    importlib.import_module(name)\n",
     })
@@ -60,6 +60,7 @@ def test_each_kind_of_violation_is_found(tmp_path):
 
 
 def test_the_ratchet_fails_on_a_new_violation_and_on_a_stale_entry():
-    new, stale = check_imports.ratchet(["function-import a -> b", "cycle c, d"],
-                                       ["function-import a -> b", "private-name e -> f:_g", "# a comment", ""])
+    found = ["function-import a -> b", "cycle c, d"]
+    allowed = ["function-import a -> b", "private-name e -> f:_g", "# a comment", ""]
+    new, stale = check_imports.ratchet(found, allowed)
     assert new == ["cycle c, d"] and stale == ["private-name e -> f:_g"]

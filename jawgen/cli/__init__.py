@@ -1,11 +1,11 @@
 """The `jawgen` command line: a thin layer over the library API.
 
-Exit codes: 0 success; 1 a valid part with no design (or a failed check / verification), with reasons; 2 bad input
-(the message names the field and the fix).  Errors go to standard error; with --json, standard output carries only the
-JSON result.
+Exit codes: 0 success; 1 a valid part with no design (or a failed check / verification), with reasons; 2 bad
+input (the message names the field and the fix).  Errors go to standard error; with --json, standard output
+carries only the JSON result.
 
-The commands are the rows of `COMMANDS` (name, the function that runs it, the function that adds its flags, its
-help); each lives in a module of this package that calls the library.  Output goes through `_output` only.
+The commands are the rows of `COMMANDS` (name, the function that runs it, the function that adds its flags,
+its help); each lives in a module of this package that calls the library.  Output goes through `_output` only.
 """
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """Flags several commands share: -q/-v (`common_options`), and loading a part file on the command line: its
-warnings (unknown keys) on stderr, and `--strict`, which makes them bad input (exit 2).  The library returns the
-warnings (`Part.warnings`); only the CLI prints them.  Private to the `jawgen.cli` package."""
+warnings (unknown keys) on stderr, and `--strict`, which makes them bad input (exit 2).  The library returns
+the warnings (`Part.warnings`); only the CLI prints them.  Private to the `jawgen.cli` package."""
 from __future__ import annotations
 
 import argparse
@@ -27,13 +27,15 @@ def add_strict(parser) -> None:
 
 
 def strict_error(part: Part) -> PartError:
-    """The bad-input error `--strict` raises for a part with warnings: the first unknown key's field, all listed."""
+    """The bad-input error `--strict` raises for a part with warnings: the first unknown key's field, all
+    listed."""
     listed = "; ".join(str(w) for w in part.warnings)
     return PartError(part.warnings[0].field, f"--strict refuses unknown part-file keys: {listed}")
 
 
 def load_part_checked(path, strict: bool) -> Part:
-    """load_part, printing each PartWarning to stderr; with `strict`, a part with warnings raises PartError."""
+    """load_part, printing each PartWarning to stderr; with `strict`, a part with warnings raises
+    PartError."""
     part = load_part(path)
     if strict and part.warnings:
         raise strict_error(part)

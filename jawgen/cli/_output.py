@@ -28,9 +28,9 @@ def error(msg: str) -> None:
 
 
 def delayed_progress_bar(stream=None, delay: float = 3.0, width: int = 24):
-    """A `progress(done, total, label)` callback for the slow steps of a run (the 3D-sweep jaws): nothing for the
-    first `delay` seconds, then a text bar on `stream` (stderr), redrawn in place on a terminal and printed every
-    10 % (as a line) otherwise (logs, CI). Ends its line when done == total."""
+    """A `progress(done, total, label)` callback for the slow steps of a run (the 3D-sweep jaws): nothing for
+    the first `delay` seconds, then a text bar on `stream` (stderr), redrawn in place on a terminal and
+    printed every 10 % (as a line) otherwise (logs, CI). Ends its line when done == total."""
     stream = stream or sys.stderr
     tty = hasattr(stream, "isatty") and stream.isatty()
     t0 = time.perf_counter()
@@ -66,7 +66,8 @@ def row_progress_bar(stream=None, width: int = 24):
     def update(done: int, total: int, row) -> None:
         filled = width * done // max(total, 1)
         what = "" if row is None else f"  {row.part}: {row.status}"
-        line = f"[{'#' * filled}{'.' * (width - filled)}] {done}/{total}  {time.perf_counter() - t0:.1f} s{what}"
+        elapsed = time.perf_counter() - t0
+        line = f"[{'#' * filled}{'.' * (width - filled)}] {done}/{total}  {elapsed:.1f} s{what}"
         if tty:
             stream.write("\r" + line.ljust(state["len"]) + ("\n" if done == total else ""))
             state["len"] = len(line)

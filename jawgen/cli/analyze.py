@@ -1,5 +1,5 @@
-"""`jawgen analyze PART` and `jawgen plot-graph PART -o FILE`: the constrained toppling analysis (paper Section 4)
-as text or JSON, and its graph (the paper's Figure 7)."""
+"""`jawgen analyze PART` and `jawgen plot-graph PART -o FILE`: the constrained toppling analysis (paper
+Section 4) as text or JSON, and its graph (the paper's Figure 7)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -9,8 +9,8 @@ from ..plots import toppling_graph_figure
 from ._args import add_strict, load_part_checked
 from ._output import EXIT_NO_DESIGN, EXIT_OK, emit_json, log
 
-ANALYZE_DESCRIPTION = ("Pivots, stable orientations, θt, θn and the feasible toppling-tip heights dA for each "
-                       "constraining-tip height dA' (paper Section 4).")
+ANALYZE_DESCRIPTION = ("Pivots, stable orientations, θt, θn and the feasible toppling-tip heights dA for "
+                       "each constraining-tip height dA' (paper Section 4).")
 PLOT_GRAPH_DESCRIPTION = "Draw R, V_i, H_i, J_i over θ with the feasible dA band (the paper's Figure 7)."
 
 
@@ -33,8 +33,8 @@ def cmd_analyze(args) -> int:
         log(args, f"{part.name}: {len(part.geometry.vertices)} hull vertices ({u}), toppling "
                   f"{d['direction']} to {d['target_angle_deg']:.2f}°", 0)
         if d["dropped_points"]:
-            log(args, f"  note: {d['dropped_points']} outline point(s) inside the convex hull or collinear were "
-                      f"dropped")
+            log(args, f"  note: {d['dropped_points']} outline point(s) inside the convex hull or collinear "
+                      f"were dropped")
         piv = ", ".join(f"v{p['vertex']} [{p['from_deg']:.1f}°, {p['to_deg']:.1f}°)" for p in d["pivots"])
         log(args, f"  pivots: {piv}")
         log(args, f"  stable at {', '.join(f'{a:.2f}°' for a in d['stable_angles_deg'])}; "
@@ -54,7 +54,8 @@ def plot_graph_arguments(g) -> None:
     g.add_argument("part", help="part file (.toml)")
     g.add_argument("-o", "--output", required=True, help="image file to write (.png, .svg, .pdf)")
     g.add_argument("--d-A-prime", dest="d_A_prime", type=float, action="append",
-                   help="constraining-tip height to draw (default: the candidate with the widest feasible band)")
+                   help="constraining-tip height to draw (default: the candidate with the widest feasible "
+                        "band)")
     g.add_argument("--d-A", dest="d_A", type=float, help="draw this toppling-tip height")
     add_strict(g)
 

@@ -1,5 +1,5 @@
-"""`jawgen batch DIR -o OUTDIR`: every part file of a folder through the pipeline, in parallel (a thin wrapper of
-`jawgen.batch.run_batch`); a progress bar on stderr, a summary table, OUTDIR/summary.csv."""
+"""`jawgen batch DIR -o OUTDIR`: every part file of a folder through the pipeline, in parallel (a thin wrapper
+of `jawgen.batch.run_batch`); a progress bar on stderr, a summary table, OUTDIR/summary.csv."""
 from __future__ import annotations
 
 import argparse
@@ -35,7 +35,8 @@ def _yes(v) -> str:
 
 
 def summary_table(rows, width: int = 60) -> str:
-    """The summary as an aligned text table (messages shortened to `width` characters; summary.csv has them all)."""
+    """The summary as an aligned text table (messages shortened to `width` characters; summary.csv has them
+    all)."""
     head = ("part", "feasible", "dA", "dA'", "dB", "dB'", "units", "checks", "time s", "status", "message")
     body = []
     for r in rows:

@@ -27,7 +27,7 @@ def cmd_check(args) -> int:
         return EXIT_BAD_INPUT
     try:
         report = check_folder(folder, rebuild=args.rebuild)
-    except ValueError as exc:  # FolderError, PartError (design.json's part) or values edited by hand: bad input
+    except ValueError as exc:  # FolderError, PartError (design.json's part), values edited by hand: bad input
         error(f"folder: {exc}")
         return EXIT_BAD_INPUT
     res = report.to_dict()

@@ -1,5 +1,5 @@
-"""`jawgen design PART`: the whole pipeline for one part (a thin wrapper of `jawgen.pipeline.run`): design.json,
-the jaws, checks and report in DIR, a summary on stdout."""
+"""`jawgen design PART`: the whole pipeline for one part (a thin wrapper of `jawgen.pipeline.run`):
+design.json, the jaws, checks and report in DIR, a summary on stdout."""
 from __future__ import annotations
 
 import json

@@ -8,15 +8,17 @@ from ._output import EXIT_BAD_INPUT, EXIT_OK
 
 try:
     from ..web.app import Settings, serve
-except ImportError as exc:  # only the [web] extra's own libraries may be missing: any other import error raises
-    if not ({"starlette", "uvicorn"} & {getattr(e, "name", None) for e in (exc, exc.__cause__, exc.__context__)}):
+except ImportError as exc:
+    # only the [web] extra's own libraries may be missing: any other import error (a bug) raises here
+    _missing = {getattr(e, "name", None) for e in (exc, exc.__cause__, exc.__context__)}
+    if not {"starlette", "uvicorn"} & _missing:
         raise
     Settings = serve = None
     _WEB_MISSING = str(exc)
 
-DESCRIPTION = ("A local web app: pick, upload or draw a part (or upload a mesh and pick its poses), run the design, "
-               "see the report's figures, the jaws in 3D, download the output folder as a zip. Binds 127.0.0.1 "
-               "unless --host.")
+DESCRIPTION = ("A local web app: pick, upload or draw a part (or upload a mesh and pick its poses), run the "
+               "design, see the report's figures, the jaws in 3D, download the output folder as a zip. Binds "
+               "127.0.0.1 unless --host.")
 
 
 def cmd_serve(args) -> int:

@@ -1,4 +1,5 @@
-"""`jawgen verify DESIGN.json`: simulate a written design (needs the [sim] extra) and write verify.json beside it."""
+"""`jawgen verify DESIGN.json`: simulate a written design (needs the [sim] extra) and write verify.json beside
+it."""
 from __future__ import annotations
 
 import sys
