@@ -20,6 +20,38 @@ def test_version_and_help():
         assert h.returncode == 0 and "usage" in h.stdout.lower(), cmd
 
 
+_BLOCKER = """
+import sys
+class Block:
+    def find_spec(self, name, path=None, target=None):
+        if name == {name!r} or name.startswith({name!r} + "."):
+            raise ModuleNotFoundError(f"No module named {{name!r}}", name=name)
+sys.meta_path.insert(0, Block())
+from jawgen.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def _without(module, *args):
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-c", _BLOCKER.format(name=module), *args], capture_output=True,
+                          text=True, cwd=ROOT_PARTS.parent, timeout=120)
+
+
+def test_a_missing_extra_names_itself_when_used_and_a_broken_import_is_not_hidden():
+    """Issue 19: the CLI swallowed ImportError, so a broken import silently removed a command. Without the [web]
+    extra every command stays and `jawgen serve` says how to install it (exit 2); a jawgen module that fails to
+    import stops the CLI, naming it."""
+    r = _without("starlette", "serve")
+    assert r.returncode == 2 and "pip install -e '.[web]'" in r.stderr, r.stderr
+    assert _without("starlette", "--help").stdout.count("serve") >= 1
+    r = _without("jawgen.web.jobs", "--help")
+    last = r.stderr.strip().splitlines()[-1]
+    assert r.returncode == 1 and "Error" in last and "jobs" in last, r.stderr
+
+
 def test_analyze_json_contract():
     r = run_cli("analyze", "parts/videotape-lever.toml", "--json")
     assert r.returncode == 0, r.stderr

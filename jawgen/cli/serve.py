@@ -10,7 +10,7 @@ try:
     from ..web.app import Settings, serve
 except ImportError as exc:
     # only the [web] extra's own libraries may be missing: any other import error (a bug) raises here
-    _missing = {getattr(e, "name", None) for e in (exc, exc.__cause__, exc.__context__)}
+    _missing = {(getattr(e, "name", None) or "").split(".")[0] for e in (exc, exc.__cause__, exc.__context__)}
     if not {"starlette", "uvicorn"} & _missing:
         raise
     Settings = serve = None
