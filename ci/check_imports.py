@@ -39,7 +39,8 @@ PACKAGE = "jawgen"
 #: Each entry is a module or a package prefix; the longest matching prefix decides. A module on no layer is
 #: reported.
 LAYERS = (
-    ("base", ("jawgen.errors", "jawgen.constants", "jawgen.reproducible", "jawgen.environment")),
+    ("base", ("jawgen.errors", "jawgen.constants", "jawgen._version", "jawgen.reproducible",
+              "jawgen.environment")),
     ("part", ("jawgen.part", "jawgen.mesh", "jawgen.step_mesh")),
     ("mechanics", ("jawgen.mechanics",)),
     ("grasp", ("jawgen.grasp",)),
@@ -54,11 +55,8 @@ LAYERS = (
 
 #: Violations of 2026-12-22 that the restructuring of issue 19 removes; each line must still occur.
 ALLOWED = """
-dynamic-import jawgen.batch
 function-import jawgen -> jawgen.grasp.search
 function-import jawgen -> jawgen.pipeline
-function-import jawgen.batch -> jawgen.part
-function-import jawgen.batch -> jawgen.pipeline
 function-import jawgen.cad.build -> jawgen.cad.export
 function-import jawgen.cad.build -> jawgen.cad.profiles
 function-import jawgen.cad.build -> jawgen.cad.solids
@@ -75,27 +73,8 @@ function-import jawgen.cad.sweep3d -> jawgen.grasp.sweep
 function-import jawgen.cad.sweep3d -> jawgen.part
 function-import jawgen.checks -> jawgen.cad.export
 function-import jawgen.checks -> jawgen.cad.solids
-function-import jawgen.drawing -> jawgen
-function-import jawgen.drawing -> jawgen.plots
-function-import jawgen.grasp.search -> jawgen
 function-import jawgen.mechanics.robust -> jawgen.grasp.closure
 function-import jawgen.mechanics.robust -> jawgen.mechanics.pushing
-function-import jawgen.part -> jawgen.mesh
-function-import jawgen.pipeline -> jawgen.cad.build
-function-import jawgen.pipeline -> jawgen.drawing
-function-import jawgen.pipeline -> jawgen.grasp.search
-function-import jawgen.pipeline -> jawgen.mechanics.robust
-function-import jawgen.pipeline -> jawgen.report
-function-import jawgen.pipeline -> jawgen.sim
-function-import jawgen.pipeline -> jawgen.verify
-function-import jawgen.report -> jawgen
-function-import jawgen.report -> jawgen.grasp.search
-function-import jawgen.report -> jawgen.mechanics.radius
-function-import jawgen.report -> jawgen.plots
-function-import jawgen.verify -> jawgen.cad.build
-function-import jawgen.verify -> jawgen.sim
-function-import jawgen.web.jobs -> jawgen.mesh
-function-import jawgen.web.jobs -> jawgen.poses
 private-attribute jawgen.cad.sweep3d -> jawgen.cad.build._opening
 private-attribute jawgen.mechanics.analysis -> jawgen.mechanics.toppling._alphas
 private-attribute jawgen.mechanics.analysis -> jawgen.mechanics.toppling._graph_frame
@@ -116,16 +95,10 @@ private-name jawgen.mechanics.toppling -> jawgen.mechanics.rolling:_stacked_hull
 private-name jawgen.mechanics.toppling -> jawgen.mechanics.rolling:_tip_terms
 private-name jawgen.mechanics.toppling -> jawgen.mechanics.rolling:_window_terms
 private-name jawgen.mechanics.toppling -> jawgen.mechanics.rolling:_windows
-private-name jawgen.report -> jawgen.grasp.search:_centre
 upward-import jawgen.cad.build -> jawgen.checks
 upward-import jawgen.cad.sweep3d -> jawgen.checks
-upward-import jawgen.drawing -> jawgen
-upward-import jawgen.environment -> jawgen
 upward-import jawgen.environment -> jawgen.part
-upward-import jawgen.grasp.search -> jawgen
 upward-import jawgen.mechanics.robust -> jawgen.grasp.closure
-upward-import jawgen.report -> jawgen
-upward-import jawgen.reproducible -> jawgen.part
 """.split("\n")
 
 

@@ -12,8 +12,6 @@ The library API (lengths in the part's units, angles in degrees):
 Errors form one hierarchy (jawgen.errors): JawgenError, PartError (bad input, naming the field),
 InfeasibleGeometry, MissingExtra (an optional dependency, naming the extra that installs it).
 """
-import importlib
-
 from ._version import __version__
 from .errors import InfeasibleGeometry, JawgenError, MissingExtra, PartError
 from .mechanics.analysis import analyze, toppling_verdict
@@ -22,12 +20,14 @@ from .part import Gripper, Part, load_part
 __all__ = ["Part", "Gripper", "PartError", "load_part", "analyze", "toppling_verdict", "design", "run",
            "JawgenError", "InfeasibleGeometry", "MissingExtra", "__version__"]
 
-#: attributes loaded on first use (PEP 562), so that `import jawgen` and the analysis stay fast: the search
-#: loads shapely and manifold3d, the pipeline the CAD layer.  The one deferred import of the package.
-_LAZY = {"design": "jawgen.grasp.search", "run": "jawgen.pipeline"}
-
 
 def __getattr__(name):
-    if name in _LAZY:
-        return getattr(importlib.import_module(_LAZY[name]), name)
+    # design and run load on first use (PEP 562), so that `import jawgen` and the analysis stay fast: the
+    # search loads shapely and manifold3d, the pipeline the CAD layer (the package's one deferred import)
+    if name == "design":
+        from .grasp.search import design
+        return design
+    if name == "run":
+        from .pipeline import run
+        return run
     raise AttributeError(f"module 'jawgen' has no attribute {name!r}")

@@ -15,11 +15,10 @@ that raise "cannot be built" as a bare ValueError today move to raising and catc
 """
 from __future__ import annotations
 
-import importlib
 from pathlib import Path
 
 __all__ = ["JawgenError", "PartError", "MeshError", "InfeasibleGeometry", "MissingExtra", "install_command",
-           "require", "UNITS_MM"]
+           "UNITS_MM"]
 
 #: millimetres per unit of each accepted unit name (a part file's `units`).
 UNITS_MM = {"mm": 1.0, "cm": 10.0, "in": 25.4, "m": 1000.0}
@@ -78,13 +77,3 @@ def install_command(extra: str, package_dir=None) -> str:
     package_dir = Path(package_dir) if package_dir is not None else Path(__file__).resolve().parent
     source_tree = (package_dir.parent / "pyproject.toml").is_file()
     return f"pip install -e '.[{extra}]'" if source_tree else f"pip install 'jawgen[{extra}]'"
-
-
-def require(module: str, extra: str, what: str, library: str | None = None):
-    """Import the optional `module` (a dotted name) and return it, or raise MissingExtra saying that `what`
-    needs it (`library`: its name for people, default `module`) and the `extra` that installs it.  Call it
-    where the library is used, not at import time."""
-    try:
-        return importlib.import_module(module)
-    except ModuleNotFoundError as exc:
-        raise MissingExtra(what, extra, module.split(".")[0], library) from exc

@@ -2,7 +2,6 @@
 mesh error carries its field into the part file's PartError.  jawgen.constants: one frozen home of the
 tolerances."""
 import dataclasses
-import sys
 
 import pytest
 
@@ -32,13 +31,6 @@ def test_missing_extra_names_the_feature_the_library_and_the_install_command():
     assert "`jawgen serve` needs starlette (the optional extra jawgen[web])" in str(exc)
     assert "pip install -e '.[web]'" in str(exc)                 # this checkout is a source tree
     assert exc.name.startswith("starlette (pip install")
-
-
-def test_require_raises_missing_extra_for_a_missing_module(monkeypatch):
-    monkeypatch.setitem(sys.modules, "mujoco", None)             # makes `import mujoco` fail
-    with pytest.raises(MissingExtra, match=r"the simulation needs mujoco .*jawgen\[sim\]"):
-        errors.require("mujoco", "sim", "the simulation")
-    assert errors.require("json", "none", "a test").dumps([1]) == "[1]"
 
 
 def test_a_mesh_error_names_its_field_in_the_part_files_error(tmp_path):
