@@ -59,15 +59,15 @@ class MissingExtra(JawgenError, ModuleNotFoundError):
     """An optional dependency is missing.  Raised when a feature that needs it is used (never on importing
     jawgen): "`what` needs `library` (the optional extra jawgen[extra]): install it with pip install -e
     '.[extra]'".
-    `name` (ModuleNotFoundError's) is "module (the install command)", so a message built from it says the
-    fix."""
+    `name` (ModuleNotFoundError's) is the missing module's top-level name, `extra` the extra that installs
+    it."""
 
     def __init__(self, what: str, extra: str, module: str, library: str | None = None):
         self.extra = extra
         command = install_command(extra)
         super().__init__(f"{what} needs {library or module} (the optional extra jawgen[{extra}]): install it "
                          f"with {command}",
-                         name=f"{module} ({command})")
+                         name=module)
 
 
 def install_command(extra: str, package_dir=None) -> str:

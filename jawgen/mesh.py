@@ -41,7 +41,7 @@ import numpy as np
 
 from . import step_mesh
 from .constants import tol
-from .errors import UNITS_MM, MeshError, PartError
+from .errors import UNITS_MM, MeshError, MissingExtra, PartError
 
 if TYPE_CHECKING:  # trimesh and scipy.spatial cost seconds to import: the functions that use them do
     import trimesh
@@ -221,6 +221,8 @@ def load_mesh_repaired(path: str | os.PathLike, scale: float = 1.0, use_hull: bo
             # a STEP file is tessellated by OCP (jawgen.step_mesh, the [cad] extra), anything else by trimesh
             loaded = (step_mesh.load_step(path, scale) if path.suffix.lower() in step_mesh.STEP_SUFFIXES
                       else trimesh.load(str(path)))
+    except MissingExtra as exc:  # a STEP file without OCP: the message names the extra that installs it
+        raise MeshError("mesh", f"reading {path.name!r}: {exc}; or convert the mesh to STL") from exc
     except ModuleNotFoundError as exc:
         raise MeshError("mesh",
             f"reading {path.name!r} needs " + (f"the Python package '{exc.name}'" if exc.name else str(exc))

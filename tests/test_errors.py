@@ -30,7 +30,7 @@ def test_missing_extra_names_the_feature_the_library_and_the_install_command():
     assert isinstance(exc, ModuleNotFoundError) and isinstance(exc, JawgenError)
     assert "`jawgen serve` needs starlette (the optional extra jawgen[web])" in str(exc)
     assert "pip install -e '.[web]'" in str(exc)                 # this checkout is a source tree
-    assert exc.name.startswith("starlette (pip install")
+    assert exc.name == "starlette" and exc.extra == "web"
 
 
 def test_a_mesh_error_names_its_field_in_the_part_files_error(tmp_path):
