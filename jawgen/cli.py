@@ -7,6 +7,7 @@ JSON result.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import sys
 from pathlib import Path
@@ -164,8 +165,15 @@ def _quiet_stdout():
         pass
 
 
+@functools.lru_cache(maxsize=1)
+def _cached_parser() -> argparse.ArgumentParser:
+    """The parser, built once per process: building it costs ~10 ms (argparse formats and translates every help
+    string), which dominated the fuzz tests' in-process runs; parse_args leaves the parser unchanged."""
+    return build_parser()
+
+
 def main(argv=None) -> int:
-    parser = build_parser()
+    parser = _cached_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "command", None):
         parser.print_help(sys.stderr)

@@ -128,16 +128,27 @@ def test_cli_batch_matches_single_runs(cli_batch, reference, parts_dir):
         assert r["part"] in proc.stdout
 
 
+#: the files of the Dask run: one of each row kind (bad input, no design, a mesh part read from meshes/, a design
+#: with jaws). Dask only submits and gathers batch.run_one per file, the same call the process pool makes, so the
+#: other shipped parts (~20 s of CPU, a third of this module) would repeat the CLI batch's work without testing
+#: anything Dask-specific; the CLI batch above still runs every shipped part.
+DASK_FILES = sorted([BROKEN, PLATE, "l-bracket.toml", "videotape-lever.toml"])
+
+
 @pytest.mark.slow
 def test_dask_local_cluster_same_summary(cli_batch, parts_dir, tmp_path):
-    """The same batch through a Dask LocalCluster (in-process, one worker): the same summary and files."""
+    """A batch through a Dask LocalCluster (in-process, one worker): the same rows and files as the CLI batch's
+    for the same part files (DASK_FILES)."""
     distributed = pytest.importorskip("dask.distributed")
     proc, out = cli_batch
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
                                   dashboard_address=None) as cluster, distributed.Client(cluster) as client:
-        res = batch.run_batch(parts_dir, tmp_path / "dask", dask=client, **OPTS)
-    assert res.exit_code == proc.returncode
-    assert _without_time(_read_csv(res.summary_csv)) == _without_time(_read_csv(out / "summary.csv"))
+        res = batch.run_batch([parts_dir / f for f in DASK_FILES], tmp_path / "dask", dask=client, **OPTS)
+    cli_rows = [r for r in _read_csv(out / "summary.csv") if r["file"] in DASK_FILES]
+    assert [r["file"] for r in cli_rows] == DASK_FILES
+    assert res.exit_code == max(int(r["exit_code"]) for r in cli_rows)
+    assert _without_time(_read_csv(res.summary_csv)) == _without_time(cli_rows)
+    assert {r.status for r in res.rows} >= {"bad input", "no design", "ok"}
     for r in res.rows:
         if r.feasible is not None:
             assert (tmp_path / "dask" / r.part / "design.json").read_bytes() == \

@@ -133,6 +133,15 @@ def test_infeasible_part_gives_reasons(cli, tmp_path):
 PARTS = Path(__file__).resolve().parents[1] / "parts"
 
 
+def test_explain_false_drops_only_the_reasons(lever):
+    """design(..., explain=False), for sweeps that keep only designs: no reasons for a part with no design (whose
+    explanation and other drives' searches cost more than the search), the same design for a part with one."""
+    plate = jawgen.load_part(PARTS / "no-grasp-plate.toml")
+    quiet = design(plate, explain=False)
+    assert not quiet.feasible and quiet.reasons == () and design(plate).reasons
+    assert design(lever, explain=False).to_dict() == design(lever).to_dict()
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["videotape-lever", "triangle", "hexagon", "wedge-rightward"])
 def test_branch_and_bound_gives_the_exhaustive_result(name):

@@ -193,7 +193,7 @@ def test_random_designs_verify(capsys):
         part, trange = part_with_target(spec)
         if part is None or not jawgen.analyze(part).feasible:   # no toppling band: no design (skip the search)
             continue
-        d = jawgen.design(part, per_side=60)
+        d = jawgen.design(part, per_side=60, explain=False)  # no reasons for the skipped parts: 2/3 of the time
         if not d.feasible:
             continue
         w0 = time.perf_counter()

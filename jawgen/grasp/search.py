@@ -233,13 +233,15 @@ def access_margin(heights, accessible, low: float | None = None, high: float | N
 
 
 def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = None, max_alternatives: int = 10,
-           per_side: int = 160, exhaustive: bool = False) -> Design:
+           per_side: int = 160, exhaustive: bool = False, explain: bool = True) -> Design:
     """Search complete four-tip designs for a part; the best first.  See the module docstring.
 
     d_A, d_A_prime (part units, optional) pin the toppling / constraining tip heights (tip centres): the search then
     only chooses what is left free.  The (dA, dA') choices are visited best toppling margin first and skipped once
     they cannot enter the returned designs (branch and bound on the score); exhaustive=True visits every one (the
-    same result, slower: for checking the bound).
+    same result, slower: for checking the bound).  explain=False leaves a part with no design without reasons
+    (an empty tuple): the explanations and the other drives' searches can take longer than the search itself, and
+    a caller that keeps only designs (a sweep over random parts) does not read them; a design found is the same.
     """
     g = part.geometry
     grip = part.gripper
@@ -365,6 +367,8 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
             reasons.append(f"{v.criterion}: with dA = {d_A:.4g} {part.units} and dA' = {cand.d_A_prime:.4g} "
                            f"{part.units}: {v.message}")
         return Design(part, analysis, None, (), tuple(reasons))
+    if not explain:
+        return Design(part, analysis, None, (), ())
     reasons = _explain(part, analysis, any_topple and not push_fail, access_fail, closure_fail)
     if push_fail and not any_topple:
         reasons.insert(0, f"pushing: with one jaw still ({grip.drive}) the moving jaw's first tip pushes the part "
