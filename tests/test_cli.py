@@ -48,6 +48,7 @@ def lever_out(tmp_path_factory):
     return out, r
 
 
+@pytest.mark.slow   # the lever's whole design through the CLI (lever_out): quick selection stays quick
 def test_design_writes_contract_files(lever_out):
     out, r = lever_out
     assert r.returncode == 0, r.stdout + r.stderr
@@ -81,6 +82,7 @@ def test_design_json_only_stdout(tmp_path):
     assert json.loads(r.stdout)["feasible"] is True
 
 
+@pytest.mark.slow   # the lever's whole design through the CLI (lever_out): quick selection stays quick
 def test_check_command(lever_out):
     out, _ = lever_out
     doc = json.loads((out / "design.json").read_text())
@@ -103,6 +105,7 @@ def _tampered(out, tmp_path, change):
     return run_cli("check", bad)
 
 
+@pytest.mark.slow   # the lever's whole design through the CLI (lever_out): quick selection stays quick
 def test_check_names_a_moved_stl_with_the_distance(lever_out, tmp_path):
     """Issue 16.1: a jaw STL moved 0.2 mm along x passed `jawgen check` (only volumes were compared)."""
     import trimesh
@@ -118,6 +121,7 @@ def test_check_names_a_moved_stl_with_the_distance(lever_out, tmp_path):
     assert "file_contact" in r.stdout                          # the tips are no longer where the design puts them
 
 
+@pytest.mark.slow   # the lever's whole design through the CLI (lever_out): quick selection stays quick
 def test_check_names_a_deleted_dxf_and_a_truncated_3mf(lever_out, tmp_path):
     """Issue 16.1: a deleted DXF and a 3MF cut to half its bytes passed `jawgen check`."""
     def damage(bad):

@@ -14,7 +14,13 @@ def test_every_shipped_part_has_a_golden_record():
     assert sorted(GOLDEN) == golden.shipped_names(), "run `python -m tests.golden --update`, review the diff"
 
 
-@pytest.mark.parametrize("name", golden.shipped_names())
+#: in the quick selection: the lever (a design, its jaws and checks), l-bracket (a mesh part) and the plate (no
+#: design); each other part takes 4-6 s of CPU and runs with the slow tests (CI runs every one)
+QUICK = ("videotape-lever", "l-bracket", "no-grasp-plate")
+
+
+@pytest.mark.parametrize("name", [n if n in QUICK else pytest.param(n, marks=pytest.mark.slow)
+                                  for n in golden.shipped_names()])
 def test_shipped_part_matches_golden(name):
     got = golden.dump_part(name)
     diffs = golden.part_differences(name, GOLDEN.get(name, {}), got)

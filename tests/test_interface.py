@@ -68,6 +68,7 @@ def _face_corner(dxf_path) -> tuple:
     return float(pts[:, 0].max()), float(pts[:, 1].max())
 
 
+@pytest.mark.slow   # a whole design (or pose table) through the CLI: quick selection stays quick
 def test_holes_in_the_dxf_where_the_interface_puts_them(designed):
     dxf = designed / "jaw_right_tips.dxf"
     x1, z1 = _face_corner(dxf)
@@ -95,6 +96,7 @@ def _has_hole(loops, x, z, r, tol=0.01) -> bool:
     return any(abs(a - x) < tol and abs(b - z) < tol and abs(rr - r) < tol for a, b, rr in loops)
 
 
+@pytest.mark.slow   # a whole design (or pose table) through the CLI: quick selection stays quick
 def test_holes_in_the_stl_where_the_interface_puts_them(designed):
     x1, z1 = _face_corner(designed / "jaw_right_tips.dxf")
     mesh = trimesh.load(designed / "jaw_right_tips.stl", force="mesh")
@@ -114,6 +116,7 @@ def test_holes_in_the_stl_where_the_interface_puts_them(designed):
         assert not any(abs(a - (x1 - u)) < 0.1 and abs(b - (z1 - v)) < 0.1 for a, b, _ in near_back)
 
 
+@pytest.mark.slow   # a whole design (or pose table) through the CLI: quick selection stays quick
 def test_design_json_keeps_the_interface_and_check_rebuilds_it(designed):
     doc = json.loads((designed / "design.json").read_text())
     face = doc["part_input"]["gripper"]["interface"]

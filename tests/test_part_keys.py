@@ -64,6 +64,7 @@ def test_warnings_are_values_naming_the_closest_key(key, hint):
     assert part.warnings[0].suggestion is None                 # nothing close to "colr"
 
 
+@pytest.mark.slow   # two batches through the CLI (~4 s of CPU)
 def test_batch_records_warnings_and_strict_makes_bad_input(tmp_path):
     parts = tmp_path / "parts"
     parts.mkdir()

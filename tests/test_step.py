@@ -171,6 +171,7 @@ def test_step_of_a_jaw_cut_from_the_3d_sweep(tmp_path):
         assert distances.max() <= built.inputs[side].certified_error + 1e-5
 
 
+@pytest.mark.slow   # a STEP build with a web (~4 s of CPU)
 def test_step_of_a_jaw_whose_tooth_a_web_carries(tmp_path):
     """A tooth the sweep cuts off (B in a pocket of the sweep): its island and the web beside the slab are slabs of
     the STEP, which reads back as one valid solid with the STL's volume and every STL vertex on its surface (the
