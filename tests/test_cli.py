@@ -373,6 +373,7 @@ def test_target_edge_beyond_theta_n_names_the_edges_that_land(tmp_path):
     assert "the edges that land on the way are e6 at 37.05°, e5 at 126.87°" in r.stderr, r.stderr
 
 
+@pytest.mark.slow   # a whole design through the CLI or the server (~3 s of CPU): quick selection stays quick
 def test_design_reports_dropped_outline_points(tmp_path):
     """Issue 16.4: points the hull drops were reported by `analyze` only; now by design, design.json, report.html."""
     text = (ROOT_PARTS / "triangle.toml").read_text()

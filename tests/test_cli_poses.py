@@ -39,7 +39,7 @@ def stadium(segments: int, length: float = 40.0, radius: float = 10.0, depth: fl
 # ---------------------------------------------------------------------------------------------------------------
 # curved parts: thousands of triangles, nearly collinear hull vertices
 
-@pytest.mark.parametrize("segments", [375, 875])   # 3,004 and 7,004 triangles
+@pytest.mark.parametrize("segments", [375, pytest.param(875, marks=pytest.mark.slow)])   # 3,004 and 7,004 triangles
 def test_fine_curved_tessellation_gives_poses_and_every_planar_problem(segments):
     mesh = stadium(segments)
     com = mass_properties(mesh).com

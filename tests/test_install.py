@@ -71,6 +71,7 @@ def test_an_unknown_name_exits_2_naming_the_closest_parts(tmp_path):
         part_file(tmp_path / "triangel.toml")
 
 
+@pytest.mark.slow   # a whole design through the CLI or the server (~3 s of CPU): quick selection stays quick
 def test_parts_copy_writes_the_part_and_its_mesh_then_refuses_to_overwrite(tmp_path):
     r = run_cli("parts", "copy", "boss-lever", tmp_path / "mine")
     assert r.returncode == 0, r.stderr

@@ -159,6 +159,7 @@ def test_interface_file_serves_many_parts(tmp_path):
         part_from_dict({**data, "gripper": {"interface": "grippers/none.toml"}}, base=tmp_path)
 
 
+@pytest.mark.slow   # a whole design through the CLI or the server (~3 s of CPU): quick selection stays quick
 def test_a_hole_in_the_sweep_fails_naming_the_hole(tmp_path):
     path = _write(tmp_path, TRIANGLE + interface_toml(top=50))
     r = run_cli("design", path, "-o", tmp_path / "out", "--no-report", "--no-robustness", "--jaws", "swept")

@@ -467,7 +467,7 @@ def _lever7():
                 epsilon=0.1, gripper={"tip_radius": 0.1})
 
 
-@pytest.mark.parametrize("which", ["lever", "lever7"])
+@pytest.mark.parametrize("which", ["lever", pytest.param("lever7", marks=pytest.mark.slow)])  # ~3 s of CPU each
 def test_batched_outlines_match_one_outline_at_a_time(lever, which):
     """robust_verdict and robust_closure evaluate all perturbed outlines in one stacked pass; each outline's rows,
     margins, first failures and closure margins must be exactly what the one-outline functions give (_base from

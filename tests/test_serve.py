@@ -151,6 +151,7 @@ def malformed_requests(base, table) -> list:
     return out
 
 
+@pytest.mark.slow   # a whole design through the CLI or the server (~3 s of CPU): quick selection stays quick
 def test_concurrent_designs_and_hostile_requests(server, tmp_path):
     """20 concurrent design requests (two distinct inputs: one job each, the rest reuse it) and 50 malformed
     ones: the good jobs finish with the CLI's design.json, every bad request is a 4xx with a message, the
@@ -371,6 +372,7 @@ def test_page_mesh_poses_to_design(server, page, tmp_path):
         assert _zip_design(dl.value) == cli.result()
 
 
+@pytest.mark.slow   # a whole design through the CLI or the server (~3 s of CPU): quick selection stays quick
 def test_a_ranked_alternative_is_built_as_the_cli_builds_it(server, tmp_path):
     """Picking a ranked alternative in the page builds that design (design.json `rank`), as `jawgen design
     --alternative K` does; a rank that is no integer is a 400 naming the field, one beyond the list a failed job

@@ -258,6 +258,7 @@ def test_ring_pieces_arcs_lines_and_splines():
     assert np.allclose(arc_piece[3], (10, 8)) and math.isclose(arc_piece[4], 2.0)
 
 
+@pytest.mark.slow   # a whole design through the CLI or the server (~3 s of CPU): quick selection stays quick
 def test_design_without_ocp_says_once_that_step_was_skipped(tmp_path, monkeypatch, capsys):
     from jawgen import cli
 
