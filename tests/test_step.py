@@ -171,6 +171,7 @@ def test_step_of_a_jaw_cut_from_the_3d_sweep(tmp_path):
         assert distances.max() <= built.inputs[side].certified_error + 1e-5
 
 
+@pytest.mark.slow   # a STEP build with a web (~4 s of CPU)
 def test_step_of_a_jaw_whose_tooth_a_web_carries(tmp_path):
     """A tooth the sweep cuts off (B in a pocket of the sweep): its island and the web beside the slab are slabs of
     the STEP, which reads back as one valid solid with the STL's volume and every STL vertex on its surface (the
@@ -257,6 +258,7 @@ def test_ring_pieces_arcs_lines_and_splines():
     assert np.allclose(arc_piece[3], (10, 8)) and math.isclose(arc_piece[4], 2.0)
 
 
+@pytest.mark.slow   # a whole design through the CLI or the server (~3 s of CPU): quick selection stays quick
 def test_design_without_ocp_says_once_that_step_was_skipped(tmp_path, monkeypatch, capsys):
     from jawgen import cli
 

@@ -10,6 +10,7 @@ its help); each lives in a module of this package that calls the library.  Outpu
 from __future__ import annotations
 
 import argparse
+import functools
 import os
 import sys
 from dataclasses import dataclass
@@ -107,9 +108,16 @@ def _quiet_stdout():
         pass
 
 
+@functools.lru_cache(maxsize=1)
+def _parser() -> argparse.ArgumentParser:
+    """The parser, built once per process: building it costs ~10 ms (argparse formats every help string), which
+    dominated the tests' in-process runs; parse_args leaves the parser unchanged."""
+    return build_parser()
+
+
 def main(argv=None) -> int:
     """Run `jawgen ARGV...` and return its exit code (see the module docstring)."""
-    parser = build_parser()
+    parser = _parser()
     args = parser.parse_args(argv)
     if not getattr(args, "command", None):
         parser.print_help(sys.stderr)
