@@ -4,16 +4,19 @@ that do not fail on their own rounding, teeth carried by a web, jaws trimmed cle
 
 import json
 import math
+import re
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+import shapely
 
 import jawgen
 from conftest import run_cli
 from jawgen import checks, pipeline
 from jawgen.cad import profiles
+from jawgen.grasp import search
 from jawgen.cli_check import check_folder
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "bench"))
@@ -98,3 +101,34 @@ def test_bench_sample_passes_through_the_cli(tmp_path, i, radius):
     assert doc["ok"] and {f"jaw_{s}_{t}.stl" for s in ("right", "left") for t in ("tips", "swept")} <= {
         p.name for p in out.iterdir()}
     assert run_cli("check", out).returncode == 0
+
+
+def test_point_tip_designs_whose_noses_fail_are_dropped_by_the_search_with_a_reason(tmp_path):
+    """Bench parts rand-044 and rand-104 with point tips: every ranked design built jaws that failed, the 0.75 mm
+    nose straying 0.37 mm into the point-tip poses (nose_deviation) and tip B entering the part by 0.047 mm
+    before θd (tip_penetration). The search's jaw screen now drops those designs before any jaw is built: no
+    design, exit 1, and the reason names the tip and the amount (through the CLI for rand-044)."""
+    res = run_cli("design", _part(tmp_path, 44, 0.0), "-o", tmp_path / "out44", "--no-report", "-q")
+    doc = json.loads((tmp_path / "out44" / "design.json").read_text())
+    assert res.returncode == 1 and not doc["feasible"]
+    assert "point tip A is machined as a nose of radius 0.75 mm" in doc["reasons"][0], doc["reasons"]
+    d = search.design(jawgen.load_part(_part(tmp_path, 104, 0.0)))
+    assert not d.feasible and re.search(r"tip B would enter the part by 0\.0\d+ mm", d.reasons[0]), d.reasons
+
+
+def test_jaw_screen_passes_the_lever_and_finds_a_nose_the_sweep_cuts_off():
+    """The screen keeps the lever's best design (whose jaws pass every check), and its cut-off estimate (the
+    necks `cad.profiles` tries) tells a nose wrapped by poses above, below and behind it from a free one."""
+    lever = jawgen.load_part(Path(__file__).resolve().parent.parent / "parts" / "videotape-lever.toml")
+    best = search.design(lever).best
+    assert search.jaw_screen(lever, best) is None
+    grip = lever.gripper
+    part = shapely.box(-10.0, 0.5, -1.0, 9.5)                          # the part in front of the nose (x < 0)
+    free = np.array([part], dtype=object)
+    # poses below, behind and above the nose too: it sits in a pocket of the sweep that no neck leaves
+    wrapped = np.array([part, shapely.box(-0.5, 0.5, 4.0, 3.8), shapely.box(2.2, 3.8, 4.0, 6.2),
+                        shapely.box(-3.0, 6.2, 8.0, 30.0)], dtype=object)
+    centre = np.array([-0.25, 5.0])
+    for polys, cut in ((free, False), (wrapped, True)):
+        air, body = search.jaw_body(np.repeat(polys, 5), "right", float(centre[0]), grip)
+        assert search.nose_cut_off(centre, 0.75, "right", float(centre[0]), air, body, grip) is cut

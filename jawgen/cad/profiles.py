@@ -249,12 +249,9 @@ class JawProfile:
 
 
 # --------------------------------------------------------------------------------------------- geometry
-from ..grasp.search import JAW_GAP, nose_radius  # noqa: E402  (shared with the search)
+from ..grasp.search import DEFLECTION_FRACTION, JAW_GAP, nose_radius  # noqa: E402  (shared with the search)
 
 
-#: a tooth's deflection at its contact under the grip force may be at most this fraction of the clearance (the
-#: tooth_deflection check's limit, issue 15 item 5; necks are made stiff enough for it, `neck_half_width`)
-DEFLECTION_FRACTION = 0.1
 #: mm, the margin (beyond the buffer chords) by which `machinable_air` may exceed the clearance along the sweep's
 #: flat and gently curved stretches, so that their vertices get no tool-radius bumps
 AIR_EPS = 1e-4

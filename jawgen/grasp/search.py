@@ -17,6 +17,8 @@ from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
+import shapely
+import shapely.affinity
 
 from ..mechanics import pushing, toppling
 from ..mechanics.analysis import Analysis, analyze
@@ -27,7 +29,7 @@ from .closure import closure_margin, contact_wrenches
 from .tolerance import tolerance, tolerance_context
 from .trajectory import Trajectory, trajectory
 
-__all__ = ["TipDesign", "Design", "design", "tips_to_dict", "JAW_GAP"]
+__all__ = ["TipDesign", "Design", "design", "tips_to_dict", "JAW_GAP", "jaw_screen"]
 
 #: mm, the gap kept between the two swept jaws' blocks at θd: each starts half of it past the final pose's centroid
 #: (cad.profiles); teeth that reach across are caught by the jaw_gap check and the pipeline tries the alternatives
@@ -42,6 +44,20 @@ def nose_radius(grip) -> float:
     strays from the point-tip path less than the clearance (the lever's 1 mm nose overlapped its point-tip poses
     by 0.31 mm, its 0.75 mm nose by less).  grip: any object with tool_radius and wall_min (mm)."""
     return max(float(grip.tool_radius), 0.75 * float(grip.wall_min))
+
+
+#: a tooth's deflection at its contact under the grip force may be at most this fraction of the clearance (the
+#: tooth_deflection check's limit, issue 15 item 5; `cad.profiles.neck_half_width` makes necks stiff enough)
+DEFLECTION_FRACTION = 0.1
+
+#: mm, how far a design tip may enter a sampled pose (the jaw checks' TOL, `tip_penetration`)
+PENETRATION_TOL = 1e-3
+
+#: rad, the pose step of the jaw screen (`jaw_screen`): the jaw checks' poses (`cad.build.jaw_inputs`)
+SCREEN_POSE_STEP = np.radians(0.1)
+
+#: the neck directions (degrees from the body's side, up positive) a tips-style tooth tries (`cad.profiles`)
+NECK_ANGLES = (0.0, 20.0, -20.0, 40.0, -40.0, 60.0, -60.0, 90.0)
 
 
 def machined_radius(grip) -> float:
@@ -264,6 +280,8 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
     traj_fail = []
     low_tips = []
     low_noses = 0                  # point-tip designs whose contacts sit too low for the jaws' noses
+    jaw_fail = []                  # why designs were dropped by `jaw_screen` (their jaws would fail a check)
+    screens = {}                   # id(trajectory) -> `jaw_screen` cache
     closure_fail = 0
     push_fail = []
     pushes = {}                                        # first-tip height -> pushing.PushSide (fixed drives)
@@ -335,6 +353,11 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
                          min_contact_z=grip.table_gap + 2 * nose_radius(grip) if r == 0 else None)
         if r == 0 and not found and fx.pairs:
             low_noses += 1
+        # designs whose jaws would fail their checks are dropped here, before any jaw is built (issue 15, item 6)
+        screen = screens.setdefault(id(traj), {})
+        why = [jaw_screen(part, t, screen) for t in found]
+        jaw_fail += [w for w in why if w is not None]
+        found = [t for t, w in zip(found, why) if w is None]
         designs.extend(found)
         for t in found:
             found_scores[_key(t)] = max(t.score, found_scores.get(_key(t), -np.inf))
@@ -379,6 +402,8 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
                        f"{nose_radius(grip) / part.scale:.4g} {part.units}, and every design found touches the part "
                        f"lower than {(grip.table_gap + 2 * nose_radius(grip)) / part.scale:.4g} {part.units}, where a "
                        f"nose would dip below the table gap; use disc tips (tip_radius > 0) or a smaller table_gap")
+    if jaw_fail:  # every design found was dropped for its jaws: that is the reason to act on
+        reasons.insert(0, f"{jaw_fail[0]} ({len(jaw_fail)} designs dropped before their jaws were built)")
     if traj_fail:
         reasons.append(f"contact: {traj_fail[0]} (between the analysis samples); the band of toppling heights is too "
                        f"narrow there: try a smaller target angle")
@@ -388,6 +413,162 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
     if grip.drive == "any" and d_A is None and d_A_prime is None:
         reasons += _other_drives(part, max_alternatives, per_side)
     return Design(part, analysis, None, (), tuple(reasons))
+
+
+def _signed_distances(point, polys) -> np.ndarray:
+    """(m,) signed distance (mm) from a point (2,) to each polygon of polys (m,): negative inside (the depth)."""
+    centre = shapely.points(np.asarray(point, dtype=np.float64))
+    dist = shapely.distance(centre, polys)
+    inside = shapely.contains_xy(polys, float(point[0]), float(point[1]))
+    if np.any(inside):
+        dist[inside] = -shapely.distance(centre, shapely.get_exterior_ring(polys[inside]))
+    return dist
+
+
+def _screen_poses(traj: Trajectory, side: str) -> np.ndarray:
+    """(m,) the part's poses (shapely Polygons) in the side's jaw frame at the jaw checks' angles: θ from 0 to θd
+    in SCREEN_POSE_STEP steps, as `cad.build.jaw_inputs` samples them."""
+    td = traj.theta_d
+    th = np.linspace(0.0, td, max(int(np.ceil(td / SCREEN_POSE_STEP)), 2) + 1)
+    return shapely.polygons(traj.part_vertices(side, th))
+
+
+def jaw_body(polys, side, deepest_x, grip) -> tuple:
+    """(air, body): a cheap image of a tips-style jaw's construction (`cad.profiles`), mm: the air is the union of
+    every fifth pose (0.5° apart) dilated by the clearance; the body is the block from the front face at deepest_x
+    (the deepest nose centre) back past the air by two walls and from the table gap to two walls above the part,
+    minus the air, opened by wall_min / 2, its pieces that reach the top wall (where the mount is) kept."""
+    c, wall = grip.clearance, grip.wall_min
+    air = shapely.union_all(polys[::5]).buffer(c)
+    x0, z0, x1, z1 = air.bounds
+    back = x1 + 2 * wall if side == "right" else x0 - 2 * wall
+    top = z1 + 2 * wall
+    lo, hi = min(deepest_x, back), max(deepest_x, back)
+    body = shapely.box(lo, grip.table_gap, hi, top).difference(air)
+    body = body.buffer(-wall / 2).buffer(wall / 2)
+    mount = shapely.box(lo, top - wall, hi, top)
+    pieces = [g for g in shapely.get_parts(body) if g.intersects(mount)]
+    return air, shapely.union_all(pieces) if pieces else None
+
+
+def nose_cut_off(centre, radius, side, deepest_x, air, body, grip) -> bool:
+    """Whether the sweep would cut a nose (centre (2,), radius mm) off its jaw's body in XZ (then a web carries
+    it): none of the necks `cad.profiles` tries (NECK_ANGLES, towards the body: +x for the right jaw, −x for the
+    left; the hull of the nose and a disc of half-width max(r, 0.55 wall_min) at the front face at deepest_x plus
+    r + clearance + 2 half-widths, or straight up past the part) joins the nose to `jaw_body`'s body through the
+    air."""
+    if body is None:
+        return False                     # the build reports a block the sweep cuts through
+    c, h = grip.clearance, max(radius, 0.55 * grip.wall_min)
+    sgn = 1.0 if side == "right" else -1.0
+    nose = shapely.Point(*centre).buffer(radius)
+    top = body.bounds[3]
+    for angle in NECK_ANGLES:
+        a = np.radians(angle)
+        d = np.array([sgn * np.cos(a), np.sin(a)])
+        if angle == 90.0:
+            reach = max(top - centre[1], 0.0) + h
+        else:
+            reach = max(sgn * (deepest_x - centre[0]), 0.0) / max(np.cos(a), 0.3) + radius + c + 2 * h
+        back = shapely.Point(*(centre + reach * d)).buffer(h)
+        neck = shapely.convex_hull(shapely.union(nose, back)).difference(air)
+        joined = shapely.union_all([nose, neck, body])
+        if len(shapely.get_parts(joined)) == 1:
+            return False
+    return True
+
+
+def jaw_screen(part: Part, t: TipDesign, cache: dict | None = None) -> str | None:
+    """Why the jaws of design t would fail their checks, estimated before they are built (issue 15, item 6), or
+    None.  In each jaw's frame, over the jaw checks' poses (`_screen_poses`):
+
+    * tip penetration (every tip radius): a design tip's signed distance to a pose below −PENETRATION_TOL (the
+      `tip_penetration` check itself: the same poses and distances);
+    * for point tips (radius 0), the machined nose of radius `nose_radius` centred at contact + radius · n at θd
+      (n the part's outward normal there, `cad.profiles.effective_teeth`):
+      - nose deviation: the nose disc enters a pose by radius − distance of its centre at least the clearance
+        (the `nose_deviation` check measures the nose with its fillets, never less);
+      - a nose the sweep cuts off (`nose_cut_off`) is carried by the web as the bare nose disc at least: a
+        cantilever along Y of length a = W/2 (W = thickness + 2 finger_margin) with I = π r⁴ / 4, deflecting
+        F a³ / (3 E I) and stressed to F a r / I under the grip force F (`checks.tooth_beams`' web model): above
+        DEFLECTION_FRACTION × clearance or the yield fails.
+    The analysis stays the ideal point contact; only the machined nose is re-checked (issue 15, item 3).
+    cache: a dict shared by the designs of one trajectory (their A and A' noses and poses are the same)."""
+    cache = {} if cache is None else cache
+    grip, traj, u = part.gripper, t.traj, part.units
+    fmt = lambda x: f"{x / part.scale:.3g} {u}"  # noqa: E731
+    td = traj.theta_d
+    sides = (("right", ("A", "B")), ("left", ("A_prime", "B_prime")))
+    for side, names in sides:
+        if side not in cache:
+            cache[side] = _screen_poses(traj, side)
+        polys = cache[side]
+        for name in names:
+            dist = _signed_distances(t.centres[name], polys) - t.tip_radius
+            k = int(np.argmin(dist))
+            if dist[k] < -PENETRATION_TOL * (1 + 1e-9):
+                return (f"jaws: tip {name} would enter the part by {fmt(-dist[k])} at θ = "
+                        f"{np.degrees(k * td / (len(polys) - 1)):.2f}° (more than {fmt(PENETRATION_TOL)})")
+    if t.tip_radius > 0:
+        return None
+    r = nose_radius(grip)
+    noses, fronts = {}, {}
+    for side, names in sides:
+        xd = float(traj.offset(side, [td])[0])
+        noses[side] = {n: np.asarray(t.contacts[n]["point"]) + [xd, 0.0] + r * np.asarray(t.contacts[n]["normal"])
+                       for n in names}
+        fronts[side] = (max if side == "right" else min)(float(c[0]) for c in noses[side].values())
+    for side, _ in sides:
+        for name, centre in noses[side].items():
+            key = (side, name, tuple(np.round(centre, 9)), fronts["right"], fronts["left"])
+            if key not in cache:
+                cache[key] = _nose_reason(part, traj, name, centre, r, side, fronts, cache)
+            if cache[key] is not None:
+                return cache[key]
+    return None
+
+
+def _nose_reason(part: Part, traj, name, centre, r, side, fronts, cache) -> str | None:
+    """`jaw_screen`'s nose deviation and web strength estimates for one nose (mm) of `side`, or None.  fronts:
+    {side: x of its front face (the deepest nose centre)}; cache: `jaw_screen`'s (it keeps the `jaw_body`s)."""
+    grip, u = part.gripper, part.units
+    fmt = lambda x: f"{x / part.scale:.3g} {u}"  # noqa: E731
+    polys = cache[side]
+    deviation = float(r - np.min(_signed_distances(centre, polys)))
+    if deviation >= grip.clearance * (1 - 1e-9):
+        return (f"jaws: point tip {name} is machined as a nose of radius {fmt(r)}, which would enter the part's "
+                f"point-tip poses by {fmt(deviation)}, at least the clearance {fmt(grip.clearance)}")
+    modulus, yield_mpa = grip.elastic
+    arm = (part.geometry.thickness + 2 * grip.finger_margin) / 2
+    inertia = np.pi * r ** 4 / 4
+    deflection = grip.grip_force * arm ** 3 / (3 * modulus * inertia)
+    stress = grip.grip_force * arm * r / inertia
+    limit = DEFLECTION_FRACTION * grip.clearance
+    if deflection <= limit * (1 + 1e-9) and stress <= yield_mpa * (1 + 1e-9):
+        return None                      # even a web would carry it: no need to know whether the sweep cuts it
+    for s in ("right", "left"):
+        if ("body", s, fronts[s]) not in cache:
+            cache[("body", s, fronts[s])] = jaw_body(cache[s], s, fronts[s], grip)
+    air, body = cache[("body", side, fronts[side])]
+    other = "left" if side == "right" else "right"
+    other_body = cache[("body", other, fronts[other])][1]
+    if body is not None and other_body is not None:
+        # the jaws of a style are trimmed clear of each other at θd (`cad.build.trimmed_pair`): the other jaw's
+        # body, in this jaw's frame, is air too
+        shift = float(traj.left_in_right([traj.theta_d * (1 - 1e-12)])[0])
+        other_body = shapely.affinity.translate(other_body, xoff=shift if side == "right" else -shift)
+        trim = other_body.buffer(max(min(JAW_GAP / 2, grip.clearance), grip.tool_radius))
+        air = shapely.union(air, trim)
+        body = body.difference(trim)
+        mount = shapely.box(body.bounds[0], body.bounds[3] - grip.wall_min, body.bounds[2], body.bounds[3])
+        pieces = [g for g in shapely.get_parts(body) if g.intersects(mount)]
+        body = shapely.union_all(pieces) if pieces else None
+    if not nose_cut_off(centre, r, side, fronts[side], air, body, grip):
+        return None
+    return (f"jaws: the sweep cuts point tip {name}'s nose (radius {fmt(r)}) off its jaw, and the web that "
+            f"carries it across the finger would deflect {fmt(deflection)} (limit {fmt(limit)}) and be stressed "
+            f"to {stress:.3g} MPa (yield {yield_mpa:g} MPa) under {grip.grip_force:g} N; use disc tips "
+            f"(tip_radius > 0), a thinner part or a lower grip_force")
 
 
 def _with_tolerances(part, theta_d, thetas, frame, opening, best, alts):

@@ -95,7 +95,8 @@ class Trajectory:
             t1 = min(t1, stop)
             if t1 - t0 <= 1e-12:
                 continue
-            out.append(MotionSegment(t0, t1, piv, lambda x: self.offset(side, x),
+            a, b = _inside(t0, t1)
+            out.append(MotionSegment(t0, t1, piv, lambda x, a=a, b=b: self.offset(side, np.clip(x, a, b)),
                                      lambda lo, hi: self.offset_accel_bound(side, lo, hi)))
         return out
 
@@ -133,12 +134,25 @@ class Trajectory:
             rows = []
             for t0, t1, _ in self.segments(side):
                 n = max(64, int(np.ceil((t1 - t0) / np.radians(0.02))))
-                th = np.linspace(t0, t1, n + 1)
+                th = np.linspace(*_inside(t0, t1), n + 1)
                 h = th[1] - th[0]
                 X = self.offset(side, th)
                 rows.append((t0, t1, th, np.abs(np.diff(X, 2)) / (h * h)))
             self._accel_table[side] = rows
         return rows
+
+
+#: rad, how far inside a smooth piece's ends its offset X(θ) is evaluated (`_inside`)
+PIECE_EPS = 1e-12
+
+
+def _inside(t0: float, t1: float) -> tuple:
+    """(a, b): the piece [t0, t1] (rad) shrunk by PIECE_EPS at each end, where the pose keeps the piece's own
+    pivot. At a break both pivots touch the table and `pose` takes the next one, so X(θ), the x of the pose's
+    pivot, jumps there by the distance between them (bench part rand-015: 17 mm; the sweep placed the piece's
+    last pose that far off, the accel bound of its grid was 3e8 mm/rad², and the jaw lost the material between)."""
+    eps = PIECE_EPS * max(1.0, abs(t0), abs(t1))
+    return (t0 + eps, t1 - eps) if t1 - t0 > 4 * eps else (t0, t1)
 
 
 def _ids(c) -> np.ndarray:
