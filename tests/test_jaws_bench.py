@@ -17,6 +17,7 @@ from conftest import run_cli
 from jawgen import checks, pipeline
 from jawgen.cad import profiles
 from jawgen.grasp import search
+from jawgen.grasp.sweep import swept_region
 from jawgen.cli_check import check_folder
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "bench"))
@@ -132,3 +133,25 @@ def test_jaw_screen_passes_the_lever_and_finds_a_nose_the_sweep_cuts_off():
     for polys, cut in ((free, False), (wrapped, True)):
         air, body = search.jaw_body(np.repeat(polys, 5), "right", float(centre[0]), grip)
         assert search.nose_cut_off(centre, 0.75, "right", float(centre[0]), air, body, grip) is cut
+
+
+def test_sweep_at_a_pivot_change_stays_with_the_poses(tmp_path):
+    """Bench part rand-015 lands on a second vertex at 2.2° while it turns: the certified sweep of the rotation
+    placed the first piece's last pose at the next pivot's offset, 17 mm off (the left jaw lost the material
+    between, and with point tips its A' nose). Now every piece's offset is continuous up to its ends and the sweep
+    hugs the sampled poses."""
+    d = search.design(jawgen.load_part(_part(tmp_path, 15, None)))
+    traj = d.best.traj
+    assert len(traj.segments("left")) >= 2                                  # the pivot change is there
+    for side in ("right", "left"):
+        segs = traj.motion_segments(side)
+        for seg in segs:
+            inner = np.linspace(seg.theta0, seg.theta1, 9)[1:-1]
+            ends = seg.offset(np.array([seg.theta0, seg.theta1]))
+            near = seg.offset(np.array([seg.theta0 + 1e-7, seg.theta1 - 1e-7]))
+            assert np.allclose(ends, near, atol=1e-4) and np.all(np.isfinite(seg.offset(inner)))
+            assert seg.offset_accel_bound(seg.theta0, seg.theta1) < 1e4            # mm/rad²: was 3e8
+        region = swept_region(traj.geometry.vertices, segs, [], tol=1e-3)
+        th = np.linspace(0.0, traj.theta_d, 200)
+        poses = shapely.union_all(shapely.polygons(traj.part_vertices(side, th)))
+        assert np.allclose(region.polygon.bounds, poses.bounds, atol=0.05)
