@@ -49,38 +49,41 @@ def _part(tmp_path, i, radius):
 
 
 @pytest.mark.slow
-def test_cut_off_teeth_are_carried_by_a_web_and_jawgen_check_passes(tmp_path):
-    """Bench part rand-015: its A' tooth is cut off its body by the sweep in XZ (before issue 15 every ranked
-    design failed `profile`); the web carries it, and both styles pass every check, also in `jawgen check`."""
+def test_rand015_keeps_its_teeth_on_the_body_and_jawgen_check_passes(tmp_path):
+    """Bench part rand-015: its A' tooth was cut off its body in XZ (every ranked design failed `profile` before
+    issue 15; then a web carried it). The cut came from the sweep at its pivot change, placed 17 mm off (the
+    trajectory fix): now no tooth needs a web, and both styles pass every check, also in `jawgen check`."""
     res = pipeline.run(jawgen.load_part(_part(tmp_path, 15, None)), tmp_path / "out", report=False)
     assert res.exit_code == 0 and res.checks.ok, res.messages
-    carried = [p for p in res.jaws.values() if p.carried]
-    assert carried and all(p.web is not None and p.web_thickness > 0 for p in carried)
-    for prof in carried:              # the web joins each carried island to the body
-        assert prof.web.intersects(prof.polygon) and all(prof.web.intersects(c) for c in prof.carried)
+    assert not any(p.carried for p in res.jaws.values())
     assert check_folder(tmp_path / "out")["ok"]
-    # the DXF: the islands are cut from the same plate (PROFILE), the web is its own layer, dimensioned
+
+
+def test_dxf_of_a_jaw_whose_tooth_a_web_carries(tmp_path):
+    """A tooth the sweep cuts off (B in a pocket of the sweep): the DXF cuts its island from the same plate
+    (PROFILE) and draws the web on its own layer WEB, its extents dimensioned."""
     import ezdxf
+    from shapely.geometry import Point, box
 
-    webbed = 0
-    for path in sorted((tmp_path / "out").glob("jaw_*.dxf")):
-        msp = ezdxf.readfile(path).modelspace()
-        kinds = [(e.dxftype(), e.dxf.layer) for e in msp]
-        if ("LWPOLYLINE", "WEB") in kinds:
-            webbed += 1
-            assert kinds.count(("DIMENSION", "WEB")) == 2 and kinds.count(("LWPOLYLINE", "PROFILE")) >= 2
-    assert webbed == len(carried)
-    from jawgen.cad import step
+    from jawgen.cad import export
 
-    if step.available():  # the STEP models the web too (a slab beside the finger): every jaw gets one
-        assert len(list((tmp_path / "out").glob("jaw_*.step"))) == 4, res.notes
+    sweep = box(-30, 0, 12, 25).difference(Point(8, 15).buffer(1.0, quad_segs=64))
+    tips = (profiles.Tip("A", [13, 10], 1.0, [12, 10]), profiles.Tip("B", [8, 15], 1.0, [9, 15], touches_from=0.5))
+    prof = profiles.tips_profile(profiles.JawInputs("right", tips, sweep, ((0.0, sweep), (0.5, sweep)), 0.5, 6.0,
+                                                    20.0))
+    assert prof.carried and prof.web is not None
+    path = export.write_dxf(tmp_path / "jaw.dxf", prof, export.jaw_layers(prof))
+    kinds = [(e.dxftype(), e.dxf.layer) for e in ezdxf.readfile(path).modelspace()]
+    assert ("LWPOLYLINE", "WEB") in kinds and kinds.count(("DIMENSION", "WEB")) == 2
+    assert kinds.count(("LWPOLYLINE", "PROFILE")) == 1 + len(prof.carried)
 
 
 @pytest.mark.slow
 def test_3d_cut_jaw_with_a_web_reads_back_watertight_and_its_folder_checks(tmp_path):
     """Bench part rand-015 with --sweep 3d: the web added to the 3D-cut left swept jaw left two vertices 1e-8 mm
-    apart that float32 merged (`stl_roundtrip` failed, no files). Now the design passes and `jawgen check` on the
-    folder (the swept jaws rebuilt from the recorded mesh's 3D sweep) passes too."""
+    apart that float32 merged (`stl_roundtrip` failed, no files; `solids.WEB_INSET` fixed it, and since the
+    trajectory fix that jaw needs no web). The design passes and `jawgen check` on the folder (the swept jaws
+    rebuilt from the recorded mesh's 3D sweep) passes too."""
     out = tmp_path / "out"
     res = run_cli("design", _part(tmp_path, 15, None), "-o", out, "--no-report", "--sweep", "3d", "-q")
     assert res.returncode == 0, res.stdout + res.stderr
@@ -104,6 +107,7 @@ def test_bench_sample_passes_through_the_cli(tmp_path, i, radius):
     assert run_cli("check", out).returncode == 0
 
 
+@pytest.mark.slow
 def test_point_tip_designs_whose_noses_fail_are_dropped_by_the_search_with_a_reason(tmp_path):
     """Bench parts rand-044 and rand-104 with point tips: every ranked design built jaws that failed, the 0.75 mm
     nose straying 0.37 mm into the point-tip poses (nose_deviation) and tip B entering the part by 0.047 mm
@@ -135,6 +139,7 @@ def test_jaw_screen_passes_the_lever_and_finds_a_nose_the_sweep_cuts_off():
         assert search.nose_cut_off(centre, 0.75, "right", float(centre[0]), air, body, grip) is cut
 
 
+@pytest.mark.slow
 def test_sweep_at_a_pivot_change_stays_with_the_poses(tmp_path):
     """Bench part rand-015 lands on a second vertex at 2.2° while it turns: the certified sweep of the rotation
     placed the first piece's last pose at the next pivot's offset, 17 mm off (the left jaw lost the material
