@@ -38,7 +38,6 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from functools import partial
 
 import manifold3d
 import numpy as np
@@ -46,7 +45,7 @@ import shapely
 from shapely.geometry import MultiLineString, Polygon, box
 from shapely.geometry.polygon import orient
 
-from ..grasp.sweep import MotionSegment, Translation, sweep_angles, swept_region
+from ..grasp.sweep import Translation, sweep_angles, swept_region
 from ..mechanics.radius import pivot_index
 from .solids import cut_key_groove
 
@@ -603,8 +602,7 @@ def jaw_motion(traj, side: str, opening: float) -> tuple[list, list]:
     g = traj.geometry
     td = traj.theta_d
     sgn = -1.0 if side == "right" else 1.0
-    segs = [MotionSegment(a, b, piv, partial(traj.offset, side), partial(traj.offset_accel_bound, side))
-            for a, b, piv in traj.segments(side)]
+    segs = traj.motion_segments(side)  # each piece's offset evaluated inside it (a pivot break jumps X)
     X0 = float(traj.offset(side, [0.0])[0])
     Xd = float(traj.offset(side, [td])[0])
     piv0 = g.vertices[pivot_index(g.vertices, [0.0])[0]]
