@@ -282,7 +282,7 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
     low_tips = []
     low_noses = 0                  # point-tip designs whose contacts sit too low for the jaws' noses
     jaw_fail = []                  # why designs were dropped by `jaw_screen` (their jaws would fail a check)
-    screens = {}                   # id(trajectory) -> `jaw_screen` cache
+    screens = {}                   # id(trajectory) -> (trajectory, its `jaw_screen` cache)
     closure_fail = 0
     push_fail = []
     pushes = {}                                        # first-tip height -> pushing.PushSide (fixed drives)
@@ -355,7 +355,8 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
         if r == 0 and not found and fx.pairs:
             low_noses += 1
         # designs whose jaws would fail their checks are dropped here, before any jaw is built (issue 15, item 6)
-        screen = screens.setdefault(id(traj), {})
+        # the trajectory is kept with its cache: a freed one's id could be reused by the next (stale poses)
+        screen = screens.setdefault(id(traj), (traj, {}))[1]
         why = [jaw_screen(part, t, screen) for t in found]
         jaw_fail += [w for w in why if w is not None]
         found = [t for t, w in zip(found, why) if w is None]
