@@ -1,13 +1,13 @@
 """Shop drawings: one PDF per jaw, `drawing_<side>_<style>.pdf` (jawgen issue 18, item 3).
 
-Each page is A4 landscape (297 x 210 mm), drawn with matplotlib's PDF backend (vector; the text can be searched
-and extracted): the dimensioned view of the report (`plots.jaw_drawing_figure`, the same
-figure) on the left, the jaw's feature table (tip centres and radii, holes, sizes: `report.jaw_table_rows`) on the
-right, and a title block below it: part, jaw, style, material and tolerance (from design.json when it has them,
-else "—"), units, date, jawgen version and the design's id (`design_id`, also in design.json).
+Each page is A4 landscape (297 x 210 mm), drawn with matplotlib's PDF backend (vector; the text can be
+searched and extracted): the dimensioned view of the report (`plots.jaw_drawing_figure`, the same
+figure) on the left, the jaw's feature table (tip centres and radii, holes, sizes: `report.jaw_table_rows`) on
+the right, and a title block below it: part, jaw, style, material and tolerance (from design.json when it has
+them, else "—"), units, date, jawgen version and the design's id (`design_id`, also in design.json).
 
-Deterministic: the date (title block, PDF CreationDate and ModDate) comes from SOURCE_DATE_EPOCH when it is set
-and is left out otherwise (never the clock), so identical inputs give identical bytes.
+Deterministic: the date (title block, PDF CreationDate and ModDate) comes from SOURCE_DATE_EPOCH when it is
+set and is left out otherwise (never the clock), so identical inputs give identical bytes.
 """
 from __future__ import annotations
 
@@ -17,7 +17,8 @@ import json
 import os
 from pathlib import Path
 
-from . import report
+from . import plots, report
+from ._version import __version__
 from .reproducible import source_date
 
 __all__ = ["A4_LANDSCAPE_IN", "design_id", "drawing_pdf", "write_drawings"]
@@ -42,9 +43,8 @@ def _date() -> str:
 
 
 def _pdf_metadata(title: str) -> dict:
-    """PDF Info: title, creator; CreationDate and ModDate only from SOURCE_DATE_EPOCH (None leaves them out)."""
-    from . import __version__
-
+    """PDF Info: title, creator; CreationDate and ModDate only from SOURCE_DATE_EPOCH (None leaves them
+    out)."""
     stamp = source_date() if os.environ.get("SOURCE_DATE_EPOCH", "").strip() else None
     return {"Title": title, "Creator": f"jawgen {__version__}", "Producer": f"jawgen {__version__}",
             "CreationDate": stamp, "ModDate": stamp}
@@ -56,8 +56,6 @@ def _text(value) -> str:
 
 def title_block(design, doc: dict, view: dict, style: str) -> list:
     """[(field, value)] of a jaw's title block (see the module docstring)."""
-    from . import __version__
-
     tolerance = doc.get("tolerance")
     if isinstance(tolerance, (int, float)) and not isinstance(tolerance, bool):
         tolerance = f"± {tolerance:g} {design.part.units}"
@@ -84,11 +82,10 @@ def drawing_pdf(design, doc: dict, profile, style: str) -> bytes:
     design_id), profile the JawProfile as the report gets it (canonical frame, mm), style "tips"/"swept"."""
     import matplotlib
 
-    from . import plots
-
     part = design.part
     view = report.jaw_view(design, profile, style)
-    # Type 3 fonts (matplotlib's default) keep the text extractable; TrueType (42) subsetting costs 2.5x the time
+    # Type 3 fonts (matplotlib's default) keep the text extractable; TrueType (42) subsetting costs 2.5x the
+    # time
     with matplotlib.rc_context({"pdf.fonttype": 3}):
         fig = plots.jaw_drawing_figure(profile, scale=part.scale, units=part.units, xsign=view["xsign"],
                                        open_dir=view["open_dir"], title=f"{part.name}: {view['title']}",
@@ -114,8 +111,9 @@ def drawing_pdf(design, doc: dict, profile, style: str) -> bytes:
 
 
 def write_drawings(design, out_dir, jaws, doc: dict) -> list:
-    """Write drawing_<side>_<style>.pdf of every jaw {(side, style): JawProfile} into out_dir; the names written,
-    in the order of the jaws' keys. doc: the design's design.json dict (design_id, tolerance, material)."""
+    """Write drawing_<side>_<style>.pdf of every jaw {(side, style): JawProfile} into out_dir; the names
+    written, in the order of the jaws' keys. doc: the design's design.json dict (design_id, tolerance,
+    material)."""
     out = Path(out_dir)
     names = []
     for (_, style), profile in sorted(jaws.items()):

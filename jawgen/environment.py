@@ -6,8 +6,10 @@ import platform
 import sys
 from importlib import metadata
 
-from . import __version__
+from ._version import __version__
 from .part import shipped_parts
+
+__all__ = ["LIBRARIES", "library_versions", "version_report"]
 
 #: the distributions jawgen imports (pyproject.toml), the optional ones last.
 LIBRARIES = ("numpy", "scipy", "shapely", "trimesh", "manifold3d", "ezdxf", "matplotlib", "networkx",

@@ -1,43 +1,50 @@
 """3D mesh parts: loading, mass properties, exact stable poses and the planar toppling problem.
 
-A part given as a triangle mesh enters the planar pipeline through its convex hull: the part rests on a facet of
-the hull, tips over an edge of that facet, and while it turns about that edge the only thing the table and the
-jaws see is the hull projected along the edge (the support function of a solid in any direction perpendicular to
-the edge depends only on its projection). So the 3D problem reduces exactly to the 2D one of the paper
-(compensatory-grasping, Sections 3-4, Figures 2-3): an outline in the XZ plane, a COM and a thickness.
+A part given as a triangle mesh enters the planar pipeline through its convex hull: the part rests on a facet
+of the hull, tips over an edge of that facet, and while it turns about that edge the only thing the table and
+the jaws see is the hull projected along the edge (the support function of a solid in any direction
+perpendicular to the edge depends only on its projection). So the 3D problem reduces exactly to the 2D one of
+the paper (compensatory-grasping, Sections 3-4, Figures 2-3): an outline in the XZ plane, a COM and a
+thickness.
 
 Conventions (see docs/meshes.md for the full statement):
 
 - Lengths are millimetres after `scale` (mm per file unit) is applied; angles are radians except where a name
   ends in ``_deg``. Arrays are float64.
-- Facets are the coplanar-merged facets of the convex hull: every hull triangle whose three vertices lie within
+- Facets are the coplanar-merged facets of the convex hull: every hull triangle whose three vertices lie
+within
   `tol` of one supporting plane belongs to that one facet (a polygon). `tol` is 1e-6 times the diagonal of the
   mesh's bounding box.
 - A facet's vertices are listed counter-clockwise about its outward normal (seen from outside the part, the
   winding of the mesh's own triangles); edge k runs from vertex k to vertex k+1 (mod k).
 - A pose is stable when the COM, projected along the facet normal onto the facet's plane, lies strictly inside
   the facet polygon: at least `tol` inside every edge. A COM on an edge is marginal and counted unstable.
-- Planar frame (`planar_problem`): Z up (the resting facet lies on z = 0, the part above it), the pivot edge is
-  the Y axis (x = 0, z = 0), the resting facet extends towards +X from it, y = 0 is the mid-plane of the part's
-  extent along Y. X = Y x Z (right-handed, det = +1). The part tips counter-clockwise as seen with X right and
-  Z up, i.e. the viewer stands on -Y looking towards +Y; as a 3D rotation by theta that is the right-handed
-  rotation about -Y, (x, z) -> (x cos theta - z sin theta, x sin theta + z cos theta): the right side rises
-  and the part falls towards -X, the paper's case.
+- Planar frame (`planar_problem`): Z up (the resting facet lies on z = 0, the part above it), the pivot edge
+is
+  the Y axis (x = 0, z = 0), the resting facet extends towards +X from it, y = 0 is the mid-plane of the
+  part's extent along Y. X = Y x Z (right-handed, det = +1). The part tips counter-clockwise as seen with X
+  right and Z up, i.e. the viewer stands on -Y looking towards +Y; as a 3D rotation by theta that is the
+  right-handed rotation about -Y, (x, z) -> (x cos theta - z sin theta, x sin theta + z cos theta): the right
+  side rises and the part falls towards -X, the paper's case.
 """
 
 from __future__ import annotations
 
 import math
 import os
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
-from scipy.spatial import ConvexHull, QhullError
 
 from . import step_mesh
-from .part import UNITS_MM, PartError
+from .constants import tol
+from .errors import UNITS_MM, MeshError, MissingExtra, PartError
+
+if TYPE_CHECKING:  # trimesh and scipy.spatial cost seconds to import: the functions that use them do
+    import trimesh
 
 __all__ = [
     "MassProperties",
@@ -58,12 +65,12 @@ __all__ = [
     "pose_groups",
 ]
 
-# Relative tolerance (times the bounding-box diagonal) for coplanarity, collinearity and strict insideness.
-# Float32 STL coordinates carry ~1e-7 relative noise; real features of a part are far above 1e-6.
-_REL_TOL = 1e-6
+# Relative tolerance (times the bounding-box diagonal) for coplanarity, collinearity and strict insideness
+# (jawgen.constants, where its value is explained).
+_REL_TOL = tol.mesh_hull_rel
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # values
 
 
@@ -101,7 +108,8 @@ class Pose:
     probability: quasi-static landing probability (0 for unstable facets; the stable ones sum to 1).
     facet_vertices: (k, 3) polygon corners in mm, mesh frame, counter-clockwise about `normal`.
     height: COM height above the table in this pose, mm.
-    rotation: (3, 3) rotation (det +1) taking the mesh frame into a table frame in which this facet is horizontal
+    rotation: (3, 3) rotation (det +1) taking the mesh frame into a table frame in which this facet is
+    horizontal
         with outward normal -Z (the minimal rotation taking `normal` to -Z).
     transform: (4, 4) `rotation` plus a translation: the facet on z = 0, the COM above the origin.
     area: facet area, mm^2.
@@ -131,9 +139,11 @@ class Pose:
 
 @dataclass(frozen=True, eq=False)
 class PlanarProblem:
-    """The planar toppling problem of a mesh part (the paper's 2D model), in the planar frame (module docstring).
+    """The planar toppling problem of a mesh part (the paper's 2D model), in the planar frame (module
+    docstring).
 
-    outline: (n, 2) convex outline in the XZ plane, mm, counter-clockwise, starting at the pivot C = v1 = (0, 0)
+    outline: (n, 2) convex outline in the XZ plane, mm, counter-clockwise, starting at the pivot C = v1 = (0,
+    0)
         followed by v2 = (w, 0): edge e1 = v1 -> v2 is the resting facet seen edge-on.
     com: (2,) COM projected onto XZ, mm.
     thickness: extent of the part along Y, mm.
@@ -164,7 +174,7 @@ class PlanarProblem:
     pivot_edge: np.ndarray
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # loading and mass properties
 
 
@@ -185,46 +195,53 @@ def load_mesh(path: str | os.PathLike, scale: float = 1.0, use_hull: bool = Fals
 
 
 def load_mesh_repaired(path: str | os.PathLike, scale: float = 1.0, use_hull: bool = False,
-                       repair: bool = False, max_change: float = 0.05) -> tuple[trimesh.Trimesh, Repair | None]:
-    """`load_mesh`, and with `repair` a mesh that is not watertight is repaired (`repair_mesh`) instead of refused.
+                       repair: bool = False, max_change: float = 0.05) -> tuple[trimesh.Trimesh,
+                                                                                Repair | None]:
+    """`load_mesh`, and with `repair` a mesh that is not watertight is repaired (`repair_mesh`) instead of
+    refused.
 
     Returns (mesh, the Repair made or None); the other arguments and errors are `load_mesh`'s (a repair that
     fails or changes the mesh by more than `max_change` is a ValueError naming `mesh`, with the numbers).
     """
-    scale = _positive_finite(scale, "scale", "give the mesh's units as millimetres per unit, e.g. 25.4 for inches")
+    scale = _positive_finite(scale, "scale", "give the mesh's units as millimetres per unit, e.g. 25.4 for "
+                                             "inches")
     path = Path(path)
     try:
         exists = "\0" not in str(path) and path.is_file()
     except (OSError, ValueError):
         exists = False
     if not exists:
-        raise ValueError(f"mesh: file not found: {str(path)!r}; fix the `mesh` path (relative to the part file)")
-    try:
-        import warnings
+        raise MeshError("mesh", f"file not found: {str(path)!r}; fix the `mesh` path (relative to the part "
+                                "file)")
+    import trimesh
 
+    try:
         with warnings.catch_warnings(), np.errstate(all="ignore"):   # garbage files: the error below says it
             warnings.simplefilter("ignore")
             # a STEP file is tessellated by OCP (jawgen.step_mesh, the [cad] extra), anything else by trimesh
             loaded = (step_mesh.load_step(path, scale) if path.suffix.lower() in step_mesh.STEP_SUFFIXES
                       else trimesh.load(str(path)))
+    except MissingExtra as exc:  # a STEP file without OCP: the message names the extra that installs it
+        raise MeshError("mesh", f"reading {path.name!r}: {exc}; or convert the mesh to STL") from exc
     except ModuleNotFoundError as exc:
-        raise ValueError(
-            f"mesh: reading {path.name!r} needs " + (f"the Python package '{exc.name}'" if exc.name else str(exc))
+        raise MeshError("mesh",
+            f"reading {path.name!r} needs " + (f"the Python package '{exc.name}'" if exc.name else str(exc))
             + "; install it or convert the mesh to STL"
         ) from exc
     except Exception as exc:  # trimesh raises many types for malformed files
-        raise ValueError(
-            f"mesh: could not read {str(path)!r} ({type(exc).__name__}: {exc}); give an STL, OBJ, PLY or 3MF file"
+        raise MeshError("mesh",
+            f"could not read {str(path)!r} ({type(exc).__name__}: {exc}); give an STL, OBJ, PLY or 3MF file"
         ) from exc
 
     if isinstance(loaded, trimesh.Scene):
         loaded = loaded.to_mesh() if len(loaded.geometry) else trimesh.Trimesh()
     if not isinstance(loaded, trimesh.Trimesh):
-        raise ValueError(
-            f"mesh: {path.name!r} holds no triangle mesh (got {type(loaded).__name__}); give a closed surface mesh"
+        raise MeshError("mesh",
+            f"{path.name!r} holds no triangle mesh (got {type(loaded).__name__}); give a closed surface mesh"
         )
     if len(loaded.faces) == 0 or len(loaded.vertices) < 4:
-        raise ValueError(f"mesh: {path.name!r} is empty or unreadable (no triangles); give a closed surface mesh")
+        raise MeshError("mesh", f"{path.name!r} is empty or unreadable (no triangles); give a closed surface "
+                                "mesh")
 
     mesh = trimesh.Trimesh(vertices=np.asarray(loaded.vertices, dtype=np.float64) * scale,
                            faces=np.asarray(loaded.faces), process=True)
@@ -233,27 +250,28 @@ def load_mesh_repaired(path: str | os.PathLike, scale: float = 1.0, use_hull: bo
         try:
             mesh = _hull_mesh(mesh.vertices)
         except ValueError as exc:
-            raise ValueError(f"mesh: {path.name!r}: {exc}") from exc
+            raise MeshError("mesh", f"{path.name!r}: {exc}") from exc
     elif not mesh.is_watertight and repair:
         mesh, made = repair_mesh(mesh, max_change=max_change, name=path.name)
     elif not mesh.is_watertight:
-        raise ValueError(
-            f"mesh: {path.name!r} is not watertight ({_open_edges(mesh)} open edges); set `repair = true` "
-            "(`--repair` on the command line: pymeshfix closes the holes and reports what it changed), repair "
-            "it in CAD, or set `use_hull = true` to use its convex hull"
+        raise MeshError("mesh",
+            f"{path.name!r} is not watertight ({_open_edges(mesh)} open edges); set `repair = true` "
+            "(`--repair` on the command line: pymeshfix closes the holes and reports what it changed), "
+            "repair it in CAD, or set `use_hull = true` to use its convex hull"
         )
     if not mesh.is_winding_consistent:
         # a flipped triangle makes the volume and the COM wrong without any other sign: repair, or refuse
         trimesh.repair.fix_winding(mesh)
         if not mesh.is_winding_consistent:
-            raise ValueError(f"mesh: {path.name!r} has inconsistently oriented triangles that cannot be repaired; "
+            raise MeshError("mesh", f"{path.name!r} has inconsistently oriented triangles that cannot be "
+                                    "repaired; "
                              "fix the mesh or set `use_hull = true`")
     if mesh.volume < 0:
         mesh.invert()  # inside-out winding: the solid is still well defined
     diagonal = float(np.linalg.norm(np.ptp(mesh.vertices, axis=0)))
     if not np.isfinite(mesh.volume) or not mesh.volume > 1e-9 * diagonal**3:
-        raise ValueError(
-            f"mesh: {path.name!r} encloses no volume ({mesh.volume:.3g} mm^3); give a closed solid, not a sheet"
+        raise MeshError("mesh",
+            f"{path.name!r} encloses no volume ({mesh.volume:.3g} mm^3); give a closed solid, not a sheet"
         )
     return mesh, made
 
@@ -273,10 +291,10 @@ class Repair:
     volume_after: float
 
     def describe(self) -> str:
-        return (f"closed {self.open_edges_before - self.open_edges_after} of {self.open_edges_before} open edges, "
-                f"dropped {self.bodies_dropped} of {self.bodies_before} bodies, kept {self.triangles_after} of "
-                f"{self.triangles_before} triangles (as re-triangulated), volume {self.volume_before:.6g} -> "
-                f"{self.volume_after:.6g} mm^3")
+        return (f"closed {self.open_edges_before - self.open_edges_after} of {self.open_edges_before} open "
+                f"edges, dropped {self.bodies_dropped} of {self.bodies_before} bodies, kept "
+                f"{self.triangles_after} of {self.triangles_before} triangles (as re-triangulated), volume "
+                f"{self.volume_before:.6g} -> {self.volume_after:.6g} mm^3")
 
 
 def _open_edges(mesh: trimesh.Trimesh) -> int:
@@ -302,10 +320,13 @@ def repair_mesh(mesh: trimesh.Trimesh, max_change: float = 0.05, name: str = "th
     volume or the triangle count by more than `max_change` (a fraction): a repair that large is guessing the
     part. Returns (the repaired mesh, mm; the Repair). Needs pymeshfix: pip install -e '.[mesh]'.
     """
+    import trimesh
+
     try:
         import pymeshfix
     except ImportError:
-        raise ValueError(f"mesh: repairing {name!r} needs pymeshfix: pip install -e '.[mesh]' (in a source tree) "
+        raise MeshError("mesh", f"repairing {name!r} needs pymeshfix: pip install -e '.[mesh]' (in a source "
+                                "tree) "
                          "or pip install 'jawgen[mesh]'; or set `use_hull = true`") from None
     bodies = mesh.split(only_watertight=False)
     kept, dropped = [], 0
@@ -327,16 +348,20 @@ def repair_mesh(mesh: trimesh.Trimesh, max_change: float = 0.05, name: str = "th
         triangles_after=len(repaired.faces), volume_before=sum(_open_volume(body) for body in bodies),
         volume_after=abs(float(repaired.volume)) if kept else 0.0)
     volume_change = abs(made.volume_after - made.volume_before) / max(made.volume_before, 1e-300)
-    triangle_change = max(made.triangles_before - made.triangles_after, 0) / made.triangles_before  # holes add
+    # holes add
+    triangle_change = max(made.triangles_before - made.triangles_after, 0) / made.triangles_before
     if dropped or not kept or volume_change > max_change or triangle_change > max_change:
-        raise ValueError(f"mesh: the repair of {name!r} changes it too much to trust ({made.describe()}; "
-                         f"allowed: no body dropped, volume and triangles within {max_change:.0%}); repair it in "
-                         "CAD, or set `use_hull = true` to use its convex hull")
+        raise MeshError("mesh", f"the repair of {name!r} changes it too much to trust ({made.describe()}; "
+                         f"allowed: no body dropped, volume and triangles within {max_change:.0%}); repair "
+                         "it in CAD, or set `use_hull = true` to use its convex hull")
     return repaired, made
 
 
 def _hull_mesh(vertices: np.ndarray) -> trimesh.Trimesh:
     """Convex hull of points as a watertight, outward-wound trimesh (raises ValueError when it is flat)."""
+    import trimesh
+    from scipy.spatial import ConvexHull, QhullError
+
     try:
         hull = ConvexHull(vertices)
     except (QhullError, ValueError) as exc:
@@ -373,12 +398,13 @@ def mass_properties(mesh: trimesh.Trimesh, density: float | None = None,
                           density=density, com_given=given)
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # the convex hull and its merged facets
 
 
 def hull_tolerance(vertices: np.ndarray) -> float:
-    """Geometric tolerance (mm) used for coplanarity and strict insideness: 1e-6 x the bounding-box diagonal."""
+    """Geometric tolerance (mm) used for coplanarity and strict insideness: 1e-6 x the bounding-box
+    diagonal."""
     vertices = np.asarray(vertices, dtype=np.float64)
     return _REL_TOL * max(float(np.linalg.norm(np.ptp(vertices, axis=0))), 1e-12)
 
@@ -398,16 +424,19 @@ class _Facets:
 
 
 def _merged_facets(vertices: np.ndarray, flatness_deg: float = 0.0) -> _Facets:
-    """Convex hull of `vertices` with coplanar triangles merged into polygon facets; with flatness_deg > 0 also
-    the hull triangles whose normals lie within flatness_deg of the seed triangle's (a face of a CAD export whose
-    tessellation is flat to its chordal error, not to 1e-6 of the part's size)."""
+    """Convex hull of `vertices` with coplanar triangles merged into polygon facets; with flatness_deg > 0
+    also the hull triangles whose normals lie within flatness_deg of the seed triangle's (a face of a CAD
+    export whose tessellation is flat to its chordal error, not to 1e-6 of the part's size)."""
+    from scipy.spatial import ConvexHull, QhullError
+
     vertices = np.asarray(vertices, dtype=np.float64)
     cos_flat = math.cos(math.radians(flatness_deg)) if flatness_deg > 0 else 2.0   # 2: never by angle alone
     tol = hull_tolerance(vertices)
     try:
         hull = ConvexHull(vertices)
     except (QhullError, ValueError) as exc:
-        raise ValueError("mesh: its vertices are flat or degenerate (no 3D convex hull); give a solid") from exc
+        raise MeshError("mesh",
+                        "its vertices are flat or degenerate (no 3D convex hull); give a solid") from exc
     point_ids = hull.vertices
     points = vertices[point_ids]
     remap = np.full(len(vertices), -1)
@@ -415,11 +444,13 @@ def _merged_facets(vertices: np.ndarray, flatness_deg: float = 0.0) -> _Facets:
     triangles = remap[hull.simplices]
     tri_normals = hull.equations[:, :3]
     tri_pts = points[triangles]
-    tri_area = 0.5 * np.linalg.norm(np.cross(tri_pts[:, 1] - tri_pts[:, 0], tri_pts[:, 2] - tri_pts[:, 0]), axis=1)
+    tri_area = 0.5 * np.linalg.norm(np.cross(tri_pts[:, 1] - tri_pts[:, 0], tri_pts[:, 2] - tri_pts[:, 0]),
+                                    axis=1)
 
-    # Region growing, largest triangles first: a hull triangle joins its neighbour's facet when its three vertices
-    # lie within tol of the seed triangle's plane. A face of a convex polytope is one supporting plane's contact,
-    # and qhull triangulates it into an edge-connected patch, so growing across shared edges finds all of it.
+    # Region growing, largest triangles first: a hull triangle joins its neighbour's facet when its three
+    # vertices lie within tol of the seed triangle's plane. A face of a convex polytope is one supporting
+    # plane's contact, and qhull triangulates it into an edge-connected patch, so growing across shared edges
+    # finds all of it.
     triangle_facet = np.full(len(triangles), -1)
     across_edge = hull.neighbors.tolist()
     tri_list = tri_pts.tolist()
@@ -461,27 +492,28 @@ def _facet_polygons(oriented: np.ndarray, triangle_facet: np.ndarray, n_facets: 
     """Each facet's polygon and the facet across each of its edges, from the topology of the hull triangles.
 
     oriented: (t, 3) hull triangles wound counter-clockwise about their outward normal; triangle_facet: (t,).
-    A facet's boundary is the loop of its triangles' edges whose other side belongs to another facet, walked in
-    the triangles' winding (counter-clockwise about the normal). Its corners are the loop vertices where the
-    facet across changes: on a convex polytope two faces share one straight edge, so a vertex between two
+    A facet's boundary is the loop of its triangles' edges whose other side belongs to another facet, walked
+    in the triangles' winding (counter-clockwise about the normal). Its corners are the loop vertices where
+    the facet across changes: on a convex polytope two faces share one straight edge, so a vertex between two
     boundary edges with the same neighbour lies on that edge (a collinear point, not a corner). Being
     topological, this pairs every edge with exactly one neighbour however close to collinear a fine
-    tessellation's corners are (a 2D hull with a distance tolerance dropped such corners and lost the pairing).
-    Returns (polygons, neighbours): lists of (k,) int arrays, polygon[j] -> polygon[j + 1] bordering
+    tessellation's corners are (a 2D hull with a distance tolerance dropped such corners and lost the
+    pairing). Returns (polygons, neighbours): lists of (k,) int arrays, polygon[j] -> polygon[j + 1] bordering
     neighbours[j]; each polygon starts at its lexicographically smallest corner (rounded to tol / 10).
     """
     facet_of_edge = {}
-    for (p, q, r), f in zip(oriented.tolist(), triangle_facet.tolist()):
+    for (p, q, r), f in zip(oriented.tolist(), triangle_facet.tolist(), strict=True):
         facet_of_edge[(p, q)] = f
         facet_of_edge[(q, r)] = f
         facet_of_edge[(r, p)] = f
-    loops: list[dict] = [{} for _ in range(n_facets)]  # per facet: boundary vertex -> (next vertex, facet across)
+    # per facet: boundary vertex -> (next vertex, facet across)
+    loops: list[dict] = [{} for _ in range(n_facets)]
     for (a, b), f in facet_of_edge.items():
         across = facet_of_edge[(b, a)]
         if across != f:
             loops[f][a] = (b, across)
     polygons, neighbours = [], []
-    for f, loop in enumerate(loops):
+    for loop in loops:
         start = min(loop)
         walk, across = [start], [loop[start][1]]
         while True:
@@ -489,13 +521,15 @@ def _facet_polygons(oriented: np.ndarray, triangle_facet: np.ndarray, n_facets: 
             if nxt == start:
                 break
             if len(walk) > len(loop):
-                raise ValueError("mesh: its convex hull has a facet whose boundary is not one loop; repair or "
+                raise MeshError("mesh", "its convex hull has a facet whose boundary is not one loop; repair "
+                                        "or "
                                  "simplify the mesh")
             walk.append(nxt)
             across.append(loop[nxt][1])
         corner = [j for j in range(len(walk)) if across[j] != across[j - 1]]
         if len(corner) < 3:
-            raise ValueError("mesh: its convex hull has a facet with fewer than 3 neighbours (degenerate slivers "
+            raise MeshError("mesh", "its convex hull has a facet with fewer than 3 neighbours (degenerate "
+                                    "slivers "
                              "near the tolerance); repair or simplify the mesh")
         corners = np.array([walk[j] for j in corner], dtype=np.int64)
         sides = np.array([across[j] for j in corner], dtype=np.int64)
@@ -507,21 +541,25 @@ def _facet_polygons(oriented: np.ndarray, triangle_facet: np.ndarray, n_facets: 
 
 
 def _convex_hull_2d(points: np.ndarray, tol: float, keep: int | None = None) -> np.ndarray:
-    """Indices of the convex hull of (n, 2) points, counter-clockwise (`keep`, a point id on the hull, is never
-    dropped).
+    """Indices of the convex hull of (n, 2) points, counter-clockwise (`keep`, a point id on the hull, is
+    never dropped).
 
     Qhull gives the hull (robust to near-duplicate points); corners then within `tol` of a neighbour or of the
     line through their two neighbours are dropped, so collinear points along an edge and float noise never
     become corners.
     """
+    from scipy.spatial import ConvexHull, QhullError
+
     points = np.asarray(points, dtype=np.float64)
     try:
         hull = list(ConvexHull(points).vertices)  # counter-clockwise in 2D
         if keep is not None and keep not in hull:
-            raise RuntimeError("_convex_hull_2d: the point to keep is not on the hull (please report this mesh)")
+            raise RuntimeError("_convex_hull_2d: the point to keep is not on the hull (please report this "
+                               "mesh)")
     except (QhullError, ValueError) as exc:
-        raise ValueError("mesh: a hull facet is degenerate (its points are collinear); repair the mesh") from exc
-    xy = dict(zip(hull, points[hull].tolist()))
+        raise MeshError("mesh",
+                        "a hull facet is degenerate (its points are collinear); repair the mesh") from exc
+    xy = dict(zip(hull, points[hull].tolist(), strict=True))
     changed = True
     while changed and len(hull) > 3:
         changed = False
@@ -536,7 +574,8 @@ def _convex_hull_2d(points: np.ndarray, tol: float, keep: int | None = None) -> 
             length = math.hypot(ix - ox, iz - oz)
             # (a - o) x (i - o) / |i - o|: how far the corner a stands out of the chord o -> i
             bulge = (ax - ox) * (iz - oz) - (az - oz) * (ix - ox)
-            if min(math.hypot(ax - ox, az - oz), math.hypot(ix - ax, iz - az)) <= tol or bulge <= tol * length:
+            if min(math.hypot(ax - ox, az - oz), math.hypot(ix - ax,
+                                                            iz - az)) <= tol or bulge <= tol * length:
                 del hull[j]
                 changed = True
                 j = max(j - 1, 0)
@@ -578,7 +617,7 @@ def _rotations_to_minus_z(normals: np.ndarray) -> np.ndarray:
             + (1.0 - np.cos(angle))[:, None, None] * (k @ k))
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # stable poses
 
 
@@ -586,17 +625,18 @@ def stable_poses(mesh: trimesh.Trimesh, com: np.ndarray, flatness_deg: float = 0
     """Every coplanar-merged facet of the convex hull as a resting pose, exactly (no sampling).
 
     mesh: closed mesh in mm; com: (3,) centre of mass in mm, strictly inside the hull.
-    flatness_deg: also merge hull triangles whose normals lie within this angle of their facet's seed (largest)
-        triangle, degrees (0: coplanar to the tolerance only, the default, which part files' indices refer to).
-        A merged facet's points lie up to `Pose.depth` below its support plane.
+    flatness_deg: also merge hull triangles whose normals lie within this angle of their facet's seed
+    (largest)
+        triangle, degrees (0: coplanar to the tolerance only, the default, which part files' indices refer
+        to). A merged facet's points lie up to `Pose.depth` below its support plane.
 
     Stability: the COM projected along the facet's outward normal lies at least `hull_tolerance` inside every
     edge of the facet polygon. Probability (the quasi-static model, docs/meshes.md): a facet catches the share
-    Omega/(4 pi) of random drop orientations, Omega the solid angle it subtends from the COM. An unstable facet
-    passes its share to the facet across its exit edge, the edge whose line its COM projection lies farthest
-    beyond (the edge about which gravity's moment is largest; the nearest edge whenever the nearest point of the
-    polygon is inside an edge), recursively; rolling over an edge lowers the COM, so the chains end on stable
-    facets and the stable probabilities sum to 1.
+    Omega/(4 pi) of random drop orientations, Omega the solid angle it subtends from the COM. An unstable
+    facet passes its share to the facet across its exit edge, the edge whose line its COM projection lies
+    farthest beyond (the edge about which gravity's moment is largest; the nearest edge whenever the nearest
+    point of the polygon is inside an edge), recursively; rolling over an edge lowers the COM, so the chains
+    end on stable facets and the stable probabilities sum to 1.
 
     Order: stable poses first by decreasing probability, then unstable ones by decreasing solid angle; ties
     (symmetric parts) by the normal, rounded. Deterministic for a given mesh and COM.
@@ -612,7 +652,8 @@ def stable_poses(mesh: trimesh.Trimesh, com: np.ndarray, flatness_deg: float = 0
                         minlength=n_facets)
     share = omega / omega.sum()  # the sum is 4 pi up to rounding; normalise so probabilities sum to 1 exactly
     tri_pts = points[facets.triangles]
-    tri_area = 0.5 * np.linalg.norm(np.cross(tri_pts[:, 1] - tri_pts[:, 0], tri_pts[:, 2] - tri_pts[:, 0]), axis=1)
+    tri_area = 0.5 * np.linalg.norm(np.cross(tri_pts[:, 1] - tri_pts[:, 0], tri_pts[:, 2] - tri_pts[:, 0]),
+                                    axis=1)
     area = np.bincount(facets.triangle_facet, weights=tri_area, minlength=n_facets)
     height = facets.offsets - normals @ com
 
@@ -635,13 +676,15 @@ def stable_poses(mesh: trimesh.Trimesh, com: np.ndarray, flatness_deg: float = 0
     for _ in range(n_facets):
         final = rolls_onto[final]
     if not np.all(stable[final]):
-        raise RuntimeError("stable_poses: a rolling chain did not end on a stable facet (please report this mesh)")
+        raise RuntimeError("stable_poses: a rolling chain did not end on a stable facet (please report this "
+                           "mesh)")
     probability = np.where(stable, np.bincount(final, weights=share, minlength=n_facets), 0.0)
 
     # how far a facet's points lie below its support plane (0 up to rounding unless merged by flatness)
     depth = np.zeros(n_facets)
     np.maximum.at(depth, facets.triangle_facet, (facets.offsets[facets.triangle_facet][:, None]
-                                                 - np.einsum("tkj,tj->tk", tri_pts, normals[facets.triangle_facet])
+                                                 - np.einsum("tkj,tj->tk", tri_pts,
+                                                             normals[facets.triangle_facet])
                                                  ).max(axis=1))
     rounded_normals = np.round(normals, 6)
     order = np.lexsort((-rounded_normals[:, 2], -rounded_normals[:, 1], -rounded_normals[:, 0],
@@ -653,7 +696,8 @@ def stable_poses(mesh: trimesh.Trimesh, com: np.ndarray, flatness_deg: float = 0
     transforms = np.tile(np.eye(4), (n_facets, 1, 1))
     transforms[:, :3, :3] = rotations
     transforms[:, :3, 3] = -(rotations @ com)
-    transforms[:, 2, 3] = facets.offsets  # the rotated z of a point p is -normal.p: the support plane goes to z = 0
+    # the rotated z of a point p is -normal.p: the support plane goes to z = 0
+    transforms[:, 2, 3] = facets.offsets
 
     poses = []
     for new, f in enumerate(order.tolist()):
@@ -738,7 +782,7 @@ def adjacent_poses(mesh: trimesh.Trimesh, com: np.ndarray, poses: list[Pose] | N
     return sorted(pairs, key=lambda p: (p["pose_a"], p["pose_b"]))
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # the planar problem
 
 
@@ -754,10 +798,11 @@ def planar_problem(mesh: trimesh.Trimesh, com: np.ndarray, initial_pose: int, ta
     poses: `stable_poses(mesh, com)`, when the caller has it (computed here when None: the hull of a mesh of
         thousands of triangles takes a second, and a table of its transitions calls this hundreds of times).
 
-    Frame (module docstring): the resting facet on z = 0, the pivot edge on the Y axis and the facet towards +X,
-    y = 0 the mid-plane; the part tips counter-clockwise in XZ (towards -X). The outline is the 2D convex hull of
-    all mesh vertices projected along Y, counter-clockwise from the pivot (0, 0). Points within the hull
-    tolerance of z = 0 or of the pivot are snapped onto them, so e1 lies exactly on z = 0 and C at the origin.
+    Frame (module docstring): the resting facet on z = 0, the pivot edge on the Y axis and the facet towards
+    +X, y = 0 the mid-plane; the part tips counter-clockwise in XZ (towards -X). The outline is the 2D convex
+    hull of all mesh vertices projected along Y, counter-clockwise from the pivot (0, 0). Points within the
+    hull tolerance of z = 0 or of the pivot are snapped onto them, so e1 lies exactly on z = 0 and C at the
+    origin.
     """
     mesh = _check_mesh(mesh)
     if poses is None:
@@ -767,16 +812,16 @@ def planar_problem(mesh: trimesh.Trimesh, com: np.ndarray, initial_pose: int, ta
     pose = poses[initial]
     if not pose.stable:
         stable_ids = [p.index for p in poses if p.stable]
-        raise ValueError(f"initial_pose: pose {initial} is not stable (the part cannot rest on it); "
+        raise MeshError("initial_pose", f"pose {initial} is not stable (the part cannot rest on it); "
                          f"choose one of the stable poses {stable_ids}")
     if (target_pose is None) == (toppling_edge is None):
-        raise ValueError("target_pose/toppling_edge: give exactly one of them (the pose to tip onto, or the "
+        raise MeshError("target_pose/toppling_edge", "give exactly one of them (the pose to tip onto, or the "
                          "edge of the initial facet to tip over)")
     neighbours = pose.neighbours.tolist()
     if target_pose is not None:
         target = _pose_index(target_pose, len(poses), "target_pose")
         if target not in neighbours:
-            raise ValueError(f"target_pose: pose {target} shares no edge with initial pose {initial}; "
+            raise MeshError("target_pose", f"pose {target} shares no edge with initial pose {initial}; "
                              f"its neighbours are {sorted(set(neighbours))}")
         edge = neighbours.index(target)
     else:
@@ -804,7 +849,8 @@ def planar_problem(mesh: trimesh.Trimesh, com: np.ndarray, initial_pose: int, ta
     transform[:3, 3] = offset
     planar = rotated + offset
 
-    # a facet merged within a flatness rests on its lowest points: snap within its depth, not only the tolerance
+    # a facet merged within a flatness rests on its lowest points: snap within its depth, not only the
+    # tolerance
     tol = max(hull_tolerance(mesh.vertices), 1.01 * pose.depth)
     outline = _outline_from_pivot(planar[:, [0, 2]], tol)
 
@@ -820,18 +866,20 @@ def planar_problem(mesh: trimesh.Trimesh, com: np.ndarray, initial_pose: int, ta
 
 
 def _outline_from_pivot(xz: np.ndarray, tol: float) -> np.ndarray:
-    """The convex outline (k, 2) of points projected onto XZ (mm), counter-clockwise from the pivot C = (0, 0).
+    """The convex outline (k, 2) of points projected onto XZ (mm), counter-clockwise from the pivot C = (0,
+    0).
 
     xz: (n, 2), every z >= 0 up to tol, the pivot edge at the origin. Points of x > 0 within tol of z = 0 are
-    snapped onto it and those within tol of C merged into it. C is a corner of the outline however flat the turn
+    snapped onto it and those within tol of C merged into it. C is a corner of the outline however flat the
+    turn
     there: on a finely tessellated curved part the facet across the pivot edge meets the resting facet at a
     fraction of a degree, and the collinear-corner test of the 2D hull would otherwise drop C (it is kept, its
     too-near or collinear neighbours are dropped instead).
     """
     xz = xz.copy()
     near_pivot = np.hypot(xz[:, 0], xz[:, 1]) <= tol
-    # only the resting facet's side is snapped: a point beyond the pivot (x < 0) on a facet rising at a fraction
-    # of a degree keeps its small z > 0, which keeps C a convex corner
+    # only the resting facet's side is snapped: a point beyond the pivot (x < 0) on a facet rising at a
+    # fraction of a degree keeps its small z > 0, which keeps C a convex corner
     xz[(np.abs(xz[:, 1]) <= tol) & (xz[:, 0] > 0), 1] = 0.0
     points = np.vstack([xz[~near_pivot], [[0.0, 0.0]]])
     pivot = len(points) - 1
@@ -841,7 +889,8 @@ def _outline_from_pivot(xz: np.ndarray, tol: float) -> np.ndarray:
 
 
 def posed_mesh(mesh: trimesh.Trimesh, transform: np.ndarray) -> trimesh.Trimesh:
-    """A copy of `mesh` moved by the (4, 4) rigid transform (a rotation, or a mirror: winding is kept outward).
+    """A copy of `mesh` moved by the (4, 4) rigid transform (a rotation, or a mirror: winding is kept
+    outward).
 
     Use it with PlanarProblem.transform (or Pose.transform) to place the part in the planar (or table) frame.
     Raises ValueError when `transform` is not a finite (4, 4) orthogonal transform.
@@ -849,67 +898,73 @@ def posed_mesh(mesh: trimesh.Trimesh, transform: np.ndarray) -> trimesh.Trimesh:
     mesh = _check_mesh(mesh)
     matrix = np.asarray(transform, dtype=np.float64)
     if matrix.shape != (4, 4) or not np.all(np.isfinite(matrix)):
-        raise ValueError(f"transform: expected a finite (4, 4) matrix, got shape {matrix.shape}")
+        raise MeshError("transform", f"expected a finite (4, 4) matrix, got shape {matrix.shape}")
     linear = matrix[:3, :3]
     if not np.allclose(matrix[3], [0, 0, 0, 1]) or not np.allclose(linear.T @ linear, np.eye(3), atol=1e-9):
-        raise ValueError("transform: not rigid (its 3x3 block must be orthogonal and its last row [0, 0, 0, 1]); "
+        raise MeshError("transform", "not rigid (its 3x3 block must be orthogonal and its last row [0, 0, 0, "
+                                     "1]); "
                          "pass PlanarProblem.transform or Pose.transform")
     return mesh.copy().apply_transform(matrix)
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # argument checks
 
 
 def _positive_finite(value, name: str, fix: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{name}: expected a number, got {value!r}; {fix}")
+        raise MeshError(name, f"expected a number, got {value!r}; {fix}")
     value = float(value)
     if not np.isfinite(value) or value <= 0:
-        raise ValueError(f"{name}: must be a positive finite number, got {value!r}; {fix}")
+        raise MeshError(name, f"must be a positive finite number, got {value!r}; {fix}")
     return value
 
 
 def _flatness(value) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)) or not (
             np.isfinite(value) and 0 <= value < 10):
-        raise ValueError(f"flatness: must be an angle in degrees, 0 <= flatness < 10, got {value!r}; a fraction "
+        raise MeshError("flatness", f"must be an angle in degrees, 0 <= flatness < 10, got {value!r}; a "
+                                    "fraction "
                          "of a degree merges the faces a CAD export tessellated flat to its chordal error")
     return float(value)
 
 
 def _pose_index(value, count: int, name: str) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise ValueError(f"{name}: expected an integer index, got {value!r}")
+        raise MeshError(name, f"expected an integer index, got {value!r}")
     if not 0 <= value < count:
-        raise ValueError(f"{name}: {value} is out of range; valid indices are 0 to {count - 1}")
+        raise MeshError(name, f"{value} is out of range; valid indices are 0 to {count - 1}")
     return int(value)
 
 
 def _check_mesh(mesh) -> trimesh.Trimesh:
+    import trimesh
+
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-        raise ValueError("mesh: expected a non-empty trimesh.Trimesh; load it with jawgen.mesh.load_mesh")
+        raise MeshError("mesh", "expected a non-empty trimesh.Trimesh; load it with jawgen.mesh.load_mesh")
     return mesh
 
 
 def _check_com(mesh: trimesh.Trimesh, com, facets: _Facets | None = None) -> np.ndarray:
-    """The COM as a (3,) float array, checked to lie strictly inside the convex hull (by more than the tolerance)."""
+    """The COM as a (3,) float array, checked to lie strictly inside the convex hull (by more than the
+    tolerance)."""
     com = np.asarray(com, dtype=np.float64)
     if com.shape != (3,) or not np.all(np.isfinite(com)):
-        raise ValueError(f"com: expected 3 finite coordinates [x, y, z] in mm, got {np.asarray(com).tolist()}")
+        raise MeshError("com", "expected 3 finite coordinates [x, y, z] in mm, got "
+                               f"{np.asarray(com).tolist()}")
     if facets is None:
         facets = _merged_facets(mesh.vertices)
     beyond = float((facets.normals @ com - facets.offsets).max())
     if beyond > -facets.tol:
-        raise ValueError(
-            f"com: {com.tolist()} lies outside the part's convex hull or on it ({beyond:+.3g} mm from its "
+        raise MeshError("com", 
+            f"{com.tolist()} lies outside the part's convex hull or on it ({beyond:+.3g} mm from its "
             "surface); give the centre of mass in the mesh file's frame and units, or omit `com` to use the "
             "mesh centroid"
         )
     return com
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # part files with `mesh = ...` (called by jawgen.part.part_from_dict)
 
 def part_fields(data: dict, base, *, confine: bool = True) -> dict:
@@ -919,11 +974,12 @@ def part_fields(data: dict, base, *, confine: bool = True) -> dict:
     (g/cm³) or `com` ([x, y, z] in units), optional `use_hull`, `repair`, `initial_pose` (default: the most
     probable stable pose), `target_pose` or `toppling_edge`, `target_angle` (with `target_pose` it must be the
     landing angle, or be omitted).  Returns {"outline", "com", "thickness"} (part units) plus "problem"
-    (PlanarProblem, mm), "mesh" (the loaded mesh, mm), "poses", "path", "mass", "repair".  Errors name the field
-    (PartError).
+    (PlanarProblem, mm), "mesh" (the loaded mesh, mm), "poses", "path", "mass", "repair".  Errors name the
+    field (PartError).
     """
     if "density" not in data and "com" not in data:
-        raise PartError("density", "a mesh part needs `density` (g/cm^3) or `com` ([x, y, z] in the part's units)")
+        raise PartError("density", "a mesh part needs `density` (g/cm^3) or `com` ([x, y, z] in the part's "
+                                   "units)")
     source = mesh_input(data, base, confine=confine)
     initial = data.get("initial_pose")
     if initial is None:
@@ -933,20 +989,22 @@ def part_fields(data: dict, base, *, confine: bool = True) -> dict:
         raise PartError("toppling_edge", "a mesh part needs `target_pose` (a pose from `jawgen poses`) or "
                                          "`toppling_edge` (an edge of the initial pose's facet)")
     try:
-        pp = planar_problem(source.mesh, source.mass.com, initial, target_pose=target_pose, toppling_edge=edge,
+        pp = planar_problem(source.mesh, source.mass.com, initial, target_pose=target_pose,
+                            toppling_edge=edge,
                             poses=source.poses)
     except ValueError as exc:
         raise _field_error(exc) from None
     angle = data.get("target_angle")
     if pp.target_angle is not None and isinstance(angle, (int, float)) and not isinstance(angle, bool) \
             and abs(abs(angle) - math.degrees(pp.target_angle)) > _ANGLE_AGREEMENT_DEG:
-        raise PartError("target_angle", f"{angle}° contradicts target_pose = {pp.target_pose}, which lands at "
-                                        f"{math.degrees(pp.target_angle):.3f}° from pose {pp.initial_pose}; omit "
-                                        f"target_angle, or tip part-way with toppling_edge = {pp.toppling_edge} "
-                                        f"and target_angle = {angle}")
+        raise PartError("target_angle", f"{angle}° contradicts target_pose = {pp.target_pose}, which lands "
+                                        f"at {math.degrees(pp.target_angle):.3f}° from pose "
+                                        f"{pp.initial_pose}; omit target_angle, or tip part-way with "
+                                        f"toppling_edge = {pp.toppling_edge} and target_angle = {angle}")
     scale = source.scale
     return {"outline": (pp.outline / scale).tolist(), "com": (pp.com / scale).tolist(),
-            "thickness": float(pp.thickness / scale), "problem": pp, "mesh": source.mesh, "poses": source.poses,
+            "thickness": float(pp.thickness / scale), "problem": pp, "mesh": source.mesh,
+            "poses": source.poses,
             "path": str(source.path), "mass": source.mass, "repair": source.repair}
 
 
@@ -980,8 +1038,6 @@ def mesh_input(data: dict, base, *, confine: bool = True) -> MeshInput:
     line passes False, since a user's paths are theirs. No density and no com means uniform density (the mass
     is then unknown). Raises PartError naming the field.
     """
-    import warnings
-
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         # a malformed mesh makes numpy warn on the way to the error we raise: the error is the message
         warnings.simplefilter("ignore")
@@ -989,11 +1045,11 @@ def mesh_input(data: dict, base, *, confine: bool = True) -> MeshInput:
 
 
 def _field_error(exc: ValueError) -> PartError:
-    """A ValueError "field: text" from this module as the PartError of that field (else of `mesh`)."""
-    msg = str(exc)
-    field = msg.split(":", 1)[0] if ":" in msg and " " not in msg.split(":", 1)[0] else "mesh"
-    text = msg.split(":", 1)[1].strip() if field != "mesh" or msg.startswith("mesh:") else msg
-    return PartError(field, text)
+    """The PartError of the field a MeshError names (of `mesh` for any other ValueError on the way: a
+    library's message about the mesh file)."""
+    if isinstance(exc, MeshError):
+        return PartError(exc.field, exc.message)
+    return PartError("mesh", str(exc))
 
 
 def _mesh_path(raw, base, confine: bool) -> Path:
@@ -1001,19 +1057,20 @@ def _mesh_path(raw, base, confine: bool) -> Path:
         raise PartError("mesh", f"must be a file path (a string), got {raw!r}")
     base = Path(base) if base is not None else Path.cwd()
     if "\0" in raw or len(raw.encode("utf-8")) > 1024:
-        raise PartError("mesh", "is not a usable file path (a NUL byte or over 1024 bytes); give the mesh file's "
-                                "path relative to the part file")
+        raise PartError("mesh", "is not a usable file path (a NUL byte or over 1024 bytes); give the mesh "
+                                "file's path relative to the part file")
     try:
         path = (base / raw).resolve() if not Path(raw).is_absolute() else Path(raw).resolve()
     except (OSError, ValueError) as exc:
-        raise PartError("mesh", f"{raw!r} is not a usable path ({exc}); give the mesh file's path relative to the "
-                                f"part file")
+        raise PartError("mesh", f"{raw!r} is not a usable path ({exc}); give the mesh file's path relative "
+                                f"to the part file") from exc
     if confine:
         try:
             path.relative_to(base.resolve())
         except ValueError:
             raise PartError("mesh", f"{raw!r} points outside the part file's folder {base} (this input is "
-                                    f"confined to it); keep meshes beside the part file (e.g. meshes/part.stl)")
+                                    "confined to it); keep meshes beside the part file (e.g. "
+                                    "meshes/part.stl)") from None
     return path
 
 

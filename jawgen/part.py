@@ -1,15 +1,19 @@
 """The part model: part files, units, validation and the canonical planar geometry.
 
-A part is a convex prism seen along its extrusion axis Y: an outline in the XZ plane, a centre of mass, a thickness,
-friction coefficients and the target rotation.  Everything a user writes is in the part's own `units`; the mechanics
-work in millimetres and radians on `Part.geometry`, the canonical frame of the paper (Section 3, Figure 3):
+A part is a convex prism seen along its extrusion axis Y: an outline in the XZ plane, a centre of mass, a
+thickness, friction coefficients and the target rotation.  Everything a user writes is in the part's own
+`units`; the mechanics work in millimetres and radians on `Part.geometry`, the canonical frame of the paper
+(Section 3, Figure 3):
 
-* vertices counter-clockwise, v1 = (0, 0) the pivot C (left end of the resting edge), v2 on +X so e1 = v1→v2 lies on
+* vertices counter-clockwise, v1 = (0, 0) the pivot C (left end of the resting edge), v2 on +X so e1 = v1→v2
+lies on
   the table; edge k runs from vertex k to vertex k+1;
-* the part topples counter-clockwise (to the left).  A part whose target is clockwise (`target_angle < 0`) is mirrored
+* the part topples counter-clockwise (to the left).  A part whose target is clockwise (`target_angle < 0`) is
+mirrored
   in X first, solved, and its results are mirrored back (`Geometry.to_file_frame`).
 
-Errors are `PartError`, a `ValueError` that names the offending field and says how to fix it.
+Errors are `PartError` (jawgen.errors, importable from here too), a `ValueError` that names the offending
+field and says how to fix it.
 """
 from __future__ import annotations
 
@@ -21,25 +25,19 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["PartError", "PartWarning", "Gripper", "Part", "Geometry", "load_part", "part_from_dict", "UNITS_MM",
+from . import mesh
+from .constants import tol as TOL
+from .errors import UNITS_MM, PartError
+
+__all__ = ["PartError", "PartWarning", "Gripper", "Part", "Geometry", "load_part", "part_from_dict",
+           "UNITS_MM",
            "shipped_parts", "part_file"]
-
-#: millimetres per unit of each accepted unit name.
-UNITS_MM = {"mm": 1.0, "cm": 10.0, "in": 25.4, "m": 1000.0}
-
-
-class PartError(ValueError):
-    """Bad part input.  `field` names the part-file field, the message says what is wrong and how to fix it."""
-
-    def __init__(self, field: str, message: str):
-        self.field = field
-        super().__init__(f"{field}: {message}")
-
 
 @dataclass(frozen=True)
 class PartWarning:
-    """A part-file key jawgen does not know (a likely typo): `field` names it ("gripper.tip_radus"), `message` says
-    what is done with it and the closest known key.  Returned by the loader (`Part.warnings`), never printed by it."""
+    """A part-file key jawgen does not know (a likely typo): `field` names it ("gripper.tip_radus"), `message`
+    says what is done with it and the closest known key.  Returned by the loader (`Part.warnings`), never
+    printed by it."""
 
     field: str
     message: str
@@ -49,13 +47,15 @@ class PartWarning:
         return f"{self.field}: {self.message}"
 
 
-#: Keys that are never warned about: an `[extra]` table and `x_`-prefixed keys are other tools' (passed through).
+#: Keys that are never warned about: an `[extra]` table and `x_`-prefixed keys are other tools' (passed
+#: through).
 EXTRA_TABLE, EXTRA_PREFIX = "extra", "x_"
 
 
 def unknown_key_warnings(table: dict, known, prefix: str = "") -> tuple:
-    """A PartWarning for every key of `table` that is not in `known` (nor `extra`, nor `x_...`), naming the closest
-    known key (difflib's ratio >= 0.6) when one is close; `prefix` ("gripper.") qualifies the field names."""
+    """A PartWarning for every key of `table` that is not in `known` (nor `extra`, nor `x_...`), naming the
+    closest known key (difflib's ratio >= 0.6) when one is close; `prefix` ("gripper.") qualifies the field
+    names."""
     known = sorted(known)
     out = []
     for key in table:
@@ -63,8 +63,8 @@ def unknown_key_warnings(table: dict, known, prefix: str = "") -> tuple:
             continue
         close = difflib.get_close_matches(str(key), known, n=1, cutoff=0.6)
         hint = f"did you mean {close[0]}?" if close else "no known key is close."
-        out.append(PartWarning(f"{prefix}{key}", f"unknown key, ignored: {hint} (fields for other tools go in an "
-                                                 f"[extra] table or get an x_ prefix)",
+        out.append(PartWarning(f"{prefix}{key}", f"unknown key, ignored: {hint} (fields for other tools go "
+                                                 f"in an [extra] table or get an x_ prefix)",
                                f"{prefix}{close[0]}" if close else None))
     return tuple(out)
 
@@ -74,7 +74,8 @@ def _number(value, name: str, *, positive=False, nonneg=False, allow_none=False)
     if value is None and allow_none:
         return None
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise PartError(name, f"must be a number, got {type(value).__name__} {value!r}; write it without quotes")
+        raise PartError(name, f"must be a number, got {type(value).__name__} {value!r}; write it without "
+                              "quotes")
     value = float(value)
     if not math.isfinite(value):
         raise PartError(name, f"must be finite, got {value}")
@@ -113,14 +114,15 @@ def _points(value, name: str, dim: int = 2) -> np.ndarray:
     return np.asarray(rows, dtype=float).reshape(-1, dim)
 
 
-# ---- the finger interface of a real gripper (issue 21) ----------------------------------------------------------
+# ---- the finger interface of a real gripper (issue 21) -----------------------------------------------------
 
-#: ISO metric coarse threads jawgen machines: (clearance hole, ISO 273 medium; counterbore diameter and depth for an
-#: ISO 4762 socket-head cap screw, DIN 974-1 series 1, depth = head height + 0.3..0.6; tap drill, ISO 2306), mm.
+#: ISO metric coarse threads jawgen machines: (clearance hole, ISO 273 medium; counterbore diameter and depth
+#: for an ISO 4762 socket-head cap screw, DIN 974-1 series 1, depth = head height + 0.3..0.6; tap drill, ISO
+#: 2306), mm.
 THREADS = {"M3": (3.4, 6.5, 3.3, 2.5), "M4": (4.5, 8.0, 4.4, 3.3), "M5": (5.5, 10.0, 5.4, 4.2),
            "M6": (6.6, 11.0, 6.5, 5.0), "M8": (9.0, 15.0, 8.6, 6.8)}
-#: How a screw holds the finger: from the finger side through a counterbored clearance hole, or from the gripper side
-#: into a thread tapped in the finger.
+#: How a screw holds the finger: from the finger side through a counterbored clearance hole, or from the
+#: gripper side into a thread tapped in the finger.
 SCREW_KINDS = ("counterbored", "tapped")
 #: g/cm³, the named jaw materials' densities (`jaw_density`; `[gripper] material_density` overrides them)
 MATERIAL_DENSITY = {"steel": 7.85, "aluminium-6061-t6": 2.70}
@@ -130,10 +132,12 @@ MATERIAL_DENSITY = {"steel": 7.85, "aluminium-6061-t6": 2.70}
 class InterfaceHole:
     """One hole of a finger interface, in millimetres in the mounting-face frame (see `Interface`).
 
-    kind: "counterbored" or "tapped" (a screw, `thread` M3..M8) or "pin" (a dowel/centring pin hole, `fit` e.g.
-    "H7").  diameter: the hole as machined (clearance hole, tap drill or pin diameter); cbore_diameter and
+    kind: "counterbored" or "tapped" (a screw, `thread` M3..M8) or "pin" (a dowel/centring pin hole, `fit`
+    e.g. "H7").  diameter: the hole as machined (clearance hole, tap drill or pin diameter); cbore_diameter
+    and
     cbore_depth: the counterbore of a counterbored screw (0 otherwise); depth: a blind hole's depth from the
-    mounting face (None: through the finger).  name: "screw 2", "pin 1" (what messages and the drawing call it)."""
+    mounting face (None: through the finger).  name: "screw 2", "pin 1" (what messages and the drawing call
+    it)."""
 
     name: str
     kind: str
@@ -161,21 +165,22 @@ class InterfaceHole:
             return f"{self.name}: Ø{f(self.diameter)} {self.fit} {deep}".replace("  ", " ")
         if self.kind == "tapped":
             return f"{self.name}: {self.thread} tapped {deep} (drill Ø{f(self.diameter)})"
-        return (f"{self.name}: {self.thread} counterbored, Ø{f(self.diameter)} thru, cbore Ø{f(self.cbore_diameter)}"
-                f" x {f(self.cbore_depth)}")
+        return (f"{self.name}: {self.thread} counterbored, Ø{f(self.diameter)} thru, cbore "
+                f"Ø{f(self.cbore_diameter)} x {f(self.cbore_depth)}")
 
 
 @dataclass(frozen=True)
 class Interface:
     """A gripper's finger interface, millimetres (part files give it in the part's units).
 
-    The mounting face is the finger's +Y face, where it lies against the gripper's jaw; the face's frame has its
-    origin at the face's top back corner (the corner farthest from the part, at the top), u along the face towards
-    the part (the closing direction) and v downwards; the face is `length` along u and `height` along v.  Every
-    hole lies inside the face with `wall_min` around it (checked by `Gripper`).  `top`: the face's top edge above
-    the table (the jaw's height on the gripper, from the datasheet or the set-up) or None (the face sits just above
-    everything the part sweeps).  key_width, key_depth, key_v: an optional centring-key groove in the mounting face,
-    along u across the whole face, `key_width` wide and `key_depth` deep into the finger, centred at v = key_v (0
+    The mounting face is the finger's +Y face, where it lies against the gripper's jaw; the face's frame has
+    its origin at the face's top back corner (the corner farthest from the part, at the top), u along the face
+    towards the part (the closing direction) and v downwards; the face is `length` along u and `height` along
+    v.  Every hole lies inside the face with `wall_min` around it (checked by `Gripper`).  `top`: the face's
+    top edge above the table (the jaw's height on the gripper, from the datasheet or the set-up) or None (the
+    face sits just above everything the part sweeps).  key_width, key_depth, key_v: an optional centring-key
+    groove in the mounting face, along u across the whole face, `key_width` wide and `key_depth` deep into the
+    finger, centred at v = key_v (0
     width: none).  source: the interface file it came from (None: inline)."""
 
     length: float
@@ -209,12 +214,14 @@ def _interface_holes(table: dict, name: str, scale: float) -> tuple:
     for group, keys in (("screws", _SCREW_KEYS), ("pins", _PIN_KEYS)):
         rows = table.get(group, [])
         if not isinstance(rows, list) or not all(isinstance(r, dict) for r in rows):
-            raise PartError(f"{name}.{group}", f"must be an array of tables ([[{name}.{group}]] with at = [u, v])")
+            raise PartError(f"{name}.{group}", f"must be an array of tables ([[{name}.{group}]] with at = "
+                                               "[u, v])")
         for i, row in enumerate(rows, 1):
             where = f"{name}.{group}[{i}]"
             extra = sorted(set(row) - keys)
             if extra:
-                raise PartError(f"{where}.{extra[0]}", f"unknown key; a {group[:-1]} has {', '.join(sorted(keys))}")
+                raise PartError(f"{where}.{extra[0]}", f"unknown key; a {group[:-1]} has "
+                                                       f"{', '.join(sorted(keys))}")
             if "at" not in row:
                 raise PartError(f"{where}.at", "missing: the hole's position [u, v] on the mounting face")
             u, v = (float(c) * scale for c in _points([row["at"]], f"{where}.at")[0])
@@ -238,20 +245,22 @@ def _interface_holes(table: dict, name: str, scale: float) -> tuple:
             clear, cb_dia, cb_depth, drill = THREADS[thread]
             if kind == "tapped":
                 if depth is None:
-                    raise PartError(f"{where}.depth", "missing: a tapped hole needs its thread depth (e.g. 1.5 x "
-                                                      "the screw diameter)")
+                    raise PartError(f"{where}.depth", "missing: a tapped hole needs its thread depth (e.g. "
+                                                      "1.5 x the screw diameter)")
                 holes.append(InterfaceHole(f"screw {i}", kind, u, v, drill, thread=thread, depth=depth))
             else:
                 cbd = cb_depth if depth is None else depth
-                holes.append(InterfaceHole(f"screw {i}", kind, u, v, clear, thread=thread, cbore_diameter=cb_dia,
+                holes.append(InterfaceHole(f"screw {i}", kind, u, v, clear, thread=thread,
+                                           cbore_diameter=cb_dia,
                                            cbore_depth=cbd))
     return tuple(holes)
 
 
 def interface_from_table(table, scale: float, *, name: str = "gripper.interface",
                          source: str | None = None) -> Interface:
-    """An Interface from a part file's `[gripper.interface]` table (lengths in part units, `scale` mm per unit).
-    Raises PartError naming the field; the holes' fit on the face is checked by `validate_interface`."""
+    """An Interface from a part file's `[gripper.interface]` table (lengths in part units, `scale` mm per
+    unit). Raises PartError naming the field; the holes' fit on the face is checked by
+    `validate_interface`."""
     if not isinstance(table, dict):
         raise PartError(name, "must be a table ([gripper.interface]) or the path of an interface file")
     extra = sorted(k for k in set(table) - _INTERFACE_KEYS if not str(k).startswith(EXTRA_PREFIX))
@@ -262,14 +271,15 @@ def interface_from_table(table, scale: float, *, name: str = "gripper.interface"
                                                               f"; an interface has {known}"))
     if "units" in table:  # an interface file may give its own units (one file serves parts in any units)
         if not isinstance(table["units"], str) or table["units"] not in UNITS_MM:
-            raise PartError(f"{name}.units", f"unknown unit {table['units']!r}; use one of {', '.join(UNITS_MM)}")
+            raise PartError(f"{name}.units", f"unknown unit {table['units']!r}; use one of "
+                                             f"{', '.join(UNITS_MM)}")
         scale = UNITS_MM[table["units"]]
     if isinstance(table.get("file"), str):
         name, source = f"{name} ({table['file']})", table["file"]
     for key in ("length", "height"):
         if key not in table:
-            raise PartError(f"{name}.{key}", f"missing: the mounting face's {key} (along "
-                                             f"{'u, towards the part' if key == 'length' else 'v, downwards'})")
+            along = "u, towards the part" if key == "length" else "v, downwards"
+            raise PartError(f"{name}.{key}", f"missing: the mounting face's {key} (along {along})")
     top = _number(table.get("top"), f"{name}.top", positive=True, allow_none=True)
     return Interface(
         length=_number(table["length"], f"{name}.length", positive=True) * scale,
@@ -280,7 +290,8 @@ def interface_from_table(table, scale: float, *, name: str = "gripper.interface"
 
 
 def interface_to_table(face: Interface, scale: float) -> dict:
-    """The `[gripper.interface]` table of an Interface, lengths in units of `scale` mm (what design.json keeps)."""
+    """The `[gripper.interface]` table of an Interface, lengths in units of `scale` mm (what design.json
+    keeps)."""
     r = lambda v: float(round(v / scale, 12))  # noqa: E731
     table = {"length": r(face.length), "height": r(face.height), "screws": [], "pins": []}
     if face.top is not None:
@@ -303,12 +314,14 @@ def interface_to_table(face: Interface, scale: float) -> dict:
 
 
 def validate_interface(face: Interface, wall: float, name: str = "gripper.interface") -> None:
-    """Every hole inside the mounting face with `wall` (mm) of material around it, no two holes closer than `wall`,
-    no hole wider than the face; a key groove inside the face, with a depth.  PartError names the field."""
+    """Every hole inside the mounting face with `wall` (mm) of material around it, no two holes closer than
+    `wall`, no hole wider than the face; a key groove inside the face, with a depth.  PartError names the
+    field."""
     if face.key_width > 0:
         if not (face.key_width / 2 <= face.key_v <= face.height - face.key_width / 2):
-            raise PartError(f"{name}.key_v", f"the key groove ({face.key_width:.4g} mm wide at v = {face.key_v:.4g} "
-                                             f"mm) leaves the mounting face (height {face.height:.4g} mm)")
+            raise PartError(f"{name}.key_v", f"the key groove ({face.key_width:.4g} mm wide at v = "
+                                             f"{face.key_v:.4g} mm) leaves the mounting face (height "
+                                             f"{face.height:.4g} mm)")
         if face.key_depth <= 0:
             raise PartError(f"{name}.key_depth", "a key groove needs its depth (> 0) into the finger")
     for i, h in enumerate(face.holes):
@@ -317,23 +330,24 @@ def validate_interface(face: Interface, wall: float, name: str = "gripper.interf
         r = h.outer_radius
         if 2 * r + 2 * wall > min(face.length, face.height):
             raise PartError(f"{where}.diameter" if h.kind == "pin" else f"{where}.thread",
-                            f"{h.name} (Ø{2 * r:.4g} mm with {wall:.4g} mm wall) is larger than the mounting face "
-                            f"({face.length:.4g} x {face.height:.4g} mm); check the size or the face")
+                            f"{h.name} (Ø{2 * r:.4g} mm with {wall:.4g} mm wall) is larger than the mounting "
+                            f"face ({face.length:.4g} x {face.height:.4g} mm); check the size or the face")
         if not (r + wall <= h.u <= face.length - r - wall and r + wall <= h.v <= face.height - r - wall):
-            raise PartError(f"{where}.at", f"{h.name} at [u, v] = [{h.u:.4g}, {h.v:.4g}] mm with radius {r:.4g} mm "
-                                           f"leaves less than the {wall:.4g} mm wall inside the mounting face "
-                                           f"[0, {face.length:.4g}] x [0, {face.height:.4g}] mm; move it inside")
+            raise PartError(f"{where}.at", f"{h.name} at [u, v] = [{h.u:.4g}, {h.v:.4g}] mm with radius "
+                                           f"{r:.4g} mm leaves less than the {wall:.4g} mm wall inside the "
+                                           f"mounting face [0, {face.length:.4g}] x [0, {face.height:.4g}] "
+                                           "mm; move it inside")
         for other in face.holes[:i]:
             gap = math.hypot(h.u - other.u, h.v - other.v) - r - other.outer_radius
             if gap < wall:
-                raise PartError(f"{where}.at", f"{h.name} overlaps {other.name} (they are {gap:.4g} mm apart, "
-                                               f"the wall minimum is {wall:.4g} mm); move one of them")
+                raise PartError(f"{where}.at", f"{h.name} overlaps {other.name} (they are {gap:.4g} mm "
+                                               f"apart, the wall minimum is {wall:.4g} mm); move one of them")
 
 
 def read_interface_file(path, base: Path | None) -> dict:
-    """The table of an interface file (TOML: the keys of [gripper.interface], lengths in its own `units` or else
-    the part's) that a part file names with `interface = "FILE"`, path relative to the part file; "file" records
-    the path as written."""
+    """The table of an interface file (TOML: the keys of [gripper.interface], lengths in its own `units` or
+    else the part's) that a part file names with `interface = "FILE"`, path relative to the part file; "file"
+    records the path as written."""
     try:
         import tomllib
     except ImportError:  # Python < 3.11
@@ -345,10 +359,10 @@ def read_interface_file(path, base: Path | None) -> dict:
     try:
         data = tomllib.loads(file.read_text(encoding="utf-8-sig"))
     except OSError as exc:
-        raise PartError(name, f"cannot read the interface file {file} ({exc.strerror or exc}); check the path "
-                              f"(relative to the part file)")
+        raise PartError(name, f"cannot read the interface file {file} ({exc.strerror or exc}); check the "
+                              f"path (relative to the part file)") from exc
     except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
-        raise PartError(name, f"{file} is not a valid TOML interface file: {exc}")
+        raise PartError(name, f"{file} is not a valid TOML interface file: {exc}") from exc
     data["file"] = path
     return data
 
@@ -361,14 +375,15 @@ def jaw_density(gripper: "Gripper") -> float:
     return MATERIAL_DENSITY[gripper.material]
 
 
-#: `[gripper] drive`: both jaws at one speed (most parallel grippers), the left or the right jaw still (a vise, a
-#: one-sided gripper), or any split of the closing speed (a gripper nobody knows); docs/mechanics.md §4
+#: `[gripper] drive`: both jaws at one speed (most parallel grippers), the left or the right jaw still (a
+#: vise, a one-sided gripper), or any split of the closing speed (a gripper nobody knows); docs/mechanics.md
+#: §4
 DRIVES = ("symmetric", "left-fixed", "right-fixed", "any")
 
 
 def canonical_drive(drive: str, mirrored: bool) -> str:
-    """The drive in the canonical frame: a clockwise target is solved on the part mirrored in X, where the part
-    file's left jaw is the right one."""
+    """The drive in the canonical frame: a clockwise target is solved on the part mirrored in X, where the
+    part file's left jaw is the right one."""
     swap = {"left-fixed": "right-fixed", "right-fixed": "left-fixed"}
     return swap.get(drive, drive) if mirrored else drive
 
@@ -377,8 +392,8 @@ def canonical_drive(drive: str, mirrored: bool) -> str:
 class Gripper:
     """Gripper and machining parameters, in millimetres (angles in radians, force in newtons).
 
-    Part files give the lengths in the part's units; `Gripper.from_dict` converts.  Defaults suit a small pneumatic
-    parallel gripper (M3 finger mounting) and a 1 mm end mill.
+    Part files give the lengths in the part's units; `Gripper.from_dict` converts.  Defaults suit a small
+    pneumatic parallel gripper (M3 finger mounting) and a 1 mm end mill.
     """
 
     tip_radius: float = 1.0
@@ -402,8 +417,8 @@ class Gripper:
     guide_offset: float | None = None
     max_moment: float | None = None
     drive: str = "symmetric"
-    #: the jaws' material (MATERIALS names one; "custom" takes youngs_modulus and yield_strength), for the teeth's
-    #: strength checks; youngs_modulus in GPa and yield_strength in MPa override the named material's
+    #: the jaws' material (MATERIALS names one; "custom" takes youngs_modulus and yield_strength), for the
+    #: teeth's strength checks; youngs_modulus in GPa and yield_strength in MPa override the named material's
     material: str = "steel"
     youngs_modulus: float | None = None
     yield_strength: float | None = None
@@ -422,27 +437,32 @@ class Gripper:
         y = self.yield_strength if self.yield_strength is not None else y
         return 1000.0 * float(e), float(y)
 
-    #: datasheet limits that are absent (None) unless the part file gives them; max_finger_mass in kg, max_moment
-    #: in N·m, the others lengths
+    #: datasheet limits that are absent (None) unless the part file gives them; max_finger_mass in kg,
+    #: max_moment in N·m, the others lengths
     LIMITS = ("stroke", "max_finger_length", "max_finger_mass", "guide_offset", "max_moment")
 
     def __post_init__(self):
         if self.drive not in DRIVES:
-            raise PartError("gripper.drive", f"must be one of {', '.join(map(repr, DRIVES))}, got {self.drive!r}")
-        # every field a finite number (the limits may be None); tool, wall, mount sizes and limits strictly positive
+            raise PartError("gripper.drive", f"must be one of {', '.join(map(repr, DRIVES))}, got "
+                                             f"{self.drive!r}")
+        # every field a finite number (the limits may be None); tool, wall, mount sizes and limits strictly
+        # positive
         positive = ("tool_radius", "wall_min", "mount_bolt", "mount_cbore_dia", "mount_spacing",
-                    "mount_base_thickness", "mount_cbore_depth", "close_speed") + self.LIMITS[:2] + self.LIMITS[3:]
+                    "mount_base_thickness", "mount_cbore_depth",
+                    "close_speed") + self.LIMITS[:2] + self.LIMITS[3:]
         positive += ("max_finger_mass", "material_density")
         self._check_material()
         for f in fields(self):
             value = getattr(self, f.name)
             if f.name == "interface":
                 if value is not None and not isinstance(value, Interface):
-                    raise PartError("gripper.interface", "must be a table ([gripper.interface]) or a file path")
+                    raise PartError("gripper.interface", "must be a table ([gripper.interface]) or a file "
+                                                         "path")
                 if value is not None:
                     validate_interface(value, self.wall_min)
                 continue
-            if f.name in ("material", "drive") or (f.name in self.LIMITS + ("youngs_modulus", "yield_strength",
+            if f.name in ("material", "drive") or (f.name in self.LIMITS + ("youngs_modulus",
+                                                                            "yield_strength",
                                                                             "material_density")
                                                    and value is None):
                 continue
@@ -451,12 +471,12 @@ class Gripper:
             value = float(value)
             strict = f.name in positive
             if not math.isfinite(value) or value < 0 or (strict and value == 0):
-                raise PartError(f"gripper.{f.name}", f"must be a finite number {'> 0' if strict else '>= 0'}, "
-                                                     f"got {value!r}")
+                raise PartError(f"gripper.{f.name}", "must be a finite number "
+                                                     f"{'> 0' if strict else '>= 0'}, got {value!r}")
             object.__setattr__(self, f.name, value)
         if self.mount_cbore_dia <= self.mount_bolt:
-            raise PartError("gripper.mount_cbore_dia", "must exceed gripper.mount_bolt (the counterbore seats the "
-                                                       "screw head)")
+            raise PartError("gripper.mount_cbore_dia", "must exceed gripper.mount_bolt (the counterbore "
+                                                       "seats the screw head)")
 
     def _check_material(self):
         names = ", ".join(f'"{m}"' for m in (*self.MATERIALS, "custom"))
@@ -474,11 +494,13 @@ class Gripper:
                                                       f'({"GPa" if key == "youngs_modulus" else "MPa"})')
         for key in ("youngs_modulus", "yield_strength"):
             value = getattr(self, key)
-            if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float, np.floating,
+            if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float,
+                                                                                        np.floating,
                                                                                      np.integer))
                                       or not math.isfinite(float(value)) or float(value) <= 0):
                 raise PartError(f"gripper.{key}", f"must be a finite number > 0 "
-                                                  f"({'GPa' if key == 'youngs_modulus' else 'MPa'}), got {value!r}")
+                                                  f"({'GPa' if key == 'youngs_modulus' else 'MPa'}), got "
+                                                  f"{value!r}")
 
     #: fields that are lengths (converted from the part's units); the rest keep their own units.
     LENGTHS = ("tip_radius", "clearance", "tool_radius", "table_gap", "stroke", "wall_min", "finger_margin",
@@ -486,9 +508,9 @@ class Gripper:
                "max_finger_length", "guide_offset")
 
     def stroke_per_jaw(self) -> float | None:
-        """How far the jaw that closes can travel (mm): with the symmetric drive (or `"any"`, taken as symmetric)
-        each jaw has half the total opening `stroke`; with a fixed drive the moving jaw has all of it.  None
-        without a stroke."""
+        """How far the jaw that closes can travel (mm): with the symmetric drive (or `"any"`, taken as
+        symmetric) each jaw has half the total opening `stroke`; with a fixed drive the moving jaw has all of
+        it.  None without a stroke."""
         if self.stroke is None:
             return None
         return self.stroke if self.drive in ("left-fixed", "right-fixed") else self.stroke / 2
@@ -509,13 +531,16 @@ class Gripper:
             if key == "angle_tol_deg":
                 tol = _number(raw, name, positive=True)
                 if tol > 10:
-                    raise PartError(name, f"{tol}° is not a tolerance; use a small angle (default 0.5°, at most 10°)")
+                    raise PartError(name, f"{tol}° is not a tolerance; use a small angle (default 0.5°, at "
+                                          "most 10°)")
                 values["angle_tol"] = math.radians(tol)
                 continue
             if key not in known or key == "angle_tol":
-                continue  # unknown keys are allowed (other tools add fields); they are ignored (with a warning)
+                # unknown keys are allowed (other tools add fields); they are ignored (with a warning)
+                continue
             if key == "material":
-                values[key] = raw if not isinstance(raw, str) else raw.strip().lower().replace("aluminum", "aluminium")
+                values[key] = raw if not isinstance(raw, str) else raw.strip().lower().replace("aluminum",
+                                                                                               "aluminium")
                 continue
             if key == "drive":
                 values[key] = raw       # checked against DRIVES in __post_init__
@@ -543,6 +568,7 @@ class Geometry:
     target_angle : θd in radians (> 0 after mirroring).
     mirrored : True if the file's part was mirrored in X (a clockwise target).
     origin   : (2,) where v1 sits in the file's frame (mm, after mirroring), to map results back.
+    dropped_points : how many outline points the convex hull left out (the design is for the hull).
     """
 
     vertices: np.ndarray
@@ -561,6 +587,7 @@ class Geometry:
     scale: float
     drive: str = "symmetric"        # `[gripper] drive` in this (canonical) frame: `canonical_drive`
     angle_tol: float = 0.0          # `[gripper] angle_tol_deg` (rad): B and B' may touch from θd − angle_tol on
+    dropped_points: int = 0         # outline points the convex hull left out (inside it, or collinear)
 
     @property
     def n(self) -> int:
@@ -586,8 +613,8 @@ class Part:
 
     `Part(...)` validates its fields; `part.geometry` is the canonical planar problem in millimetres.
     `target_angle` is in degrees (> 0 counter-clockwise, < 0 clockwise: solved mirrored); alternatively
-    `target_edge` names the edge (numbered 1..n counter-clockwise from the pivot, e1 on the table) that should end
-    on the table.  `warnings`: PartWarning for each unknown part-file key (`part_from_dict` fills it).
+    `target_edge` names the edge (numbered 1..n counter-clockwise from the pivot, e1 on the table) that should
+    end on the table.  `warnings`: PartWarning for each unknown part-file key (`part_from_dict` fills it).
     """
 
     outline: object
@@ -613,7 +640,8 @@ class Part:
             raise PartError("units", f"unknown unit {self.units!r}; use one of {', '.join(UNITS_MM)}")
         scale = UNITS_MM[self.units]
         outline = _points(self.outline, "outline")
-        com = _points([self.com], "com")[0] if not isinstance(self.com, np.ndarray) else np.asarray(self.com, float)
+        com = _points([self.com], "com")[0] if not isinstance(self.com, np.ndarray) else np.asarray(self.com,
+                                                                                                    float)
         if com.shape != (2,) or not np.all(np.isfinite(com)):
             raise PartError("com", f"must be [x, z], got {self.com!r}")
         object.__setattr__(self, "outline", outline)
@@ -622,17 +650,20 @@ class Part:
         object.__setattr__(self, "mu_tip", _friction(self.mu_tip, "mu_tip"))
         object.__setattr__(self, "thickness", _number(self.thickness, "thickness", positive=True))
         object.__setattr__(self, "epsilon", _number(self.epsilon, "epsilon", nonneg=True))
-        object.__setattr__(self, "com_uncertainty", _number(self.com_uncertainty, "com_uncertainty", nonneg=True))
+        object.__setattr__(self, "com_uncertainty", _number(self.com_uncertainty, "com_uncertainty",
+                                                            nonneg=True))
         if not isinstance(self.name, str) or not self.name.strip():
             raise PartError("name", "must be a non-empty string")
         if len(self.name.encode("utf-8")) > 200:
-            raise PartError("name", f"is {len(self.name)} characters long; use at most 200 (it names the output "
-                                    f"folder)")
+            raise PartError("name", f"is {len(self.name)} characters long; use at most 200 (it names the "
+                                    f"output folder)")
         if any(c in self.name for c in "/\\\0") or self.name in (".", ".."):
-            raise PartError("name", f"{self.name!r} cannot be used as a folder name; use letters, digits, - and _")
+            raise PartError("name", f"{self.name!r} cannot be used as a folder name; use letters, digits, - "
+                                    "and _")
         if self.target_angle is None and self.target_edge is None:
-            raise PartError("target_angle", "missing: give the target rotation in degrees (e.g. target_angle = 37), "
-                                            "or target_edge = the edge number that should end on the table")
+            raise PartError("target_angle", "missing: give the target rotation in degrees (e.g. target_angle "
+                                            "= 37), or target_edge = the edge number that should end on the "
+                                            "table")
         if self.target_angle is not None:
             t = _number(self.target_angle, "target_angle")
             if t == 0 or abs(t) >= 360:
@@ -640,15 +671,16 @@ class Part:
             object.__setattr__(self, "target_angle", t)
         if self.target_edge is not None:
             if isinstance(self.target_edge, bool) or not isinstance(self.target_edge, (int, np.integer)):
-                raise PartError("target_edge", f"must be an edge number (integer >= 2), got {self.target_edge!r}")
+                raise PartError("target_edge", "must be an edge number (integer >= 2), got "
+                                               f"{self.target_edge!r}")
         if not isinstance(self.gripper, Gripper):
             if self.gripper is not None and not isinstance(self.gripper, dict):
                 raise PartError("gripper", "must be a table of gripper settings")
             object.__setattr__(self, "gripper", Gripper.from_dict(self.gripper, scale))
         for name in ("thickness", "epsilon", "com_uncertainty"):
             if not math.isfinite(getattr(self, name) * scale):
-                raise PartError(name, f"{getattr(self, name)} {self.units} overflows in millimetres; check the value "
-                                      f"and units")
+                raise PartError(name, f"{getattr(self, name)} {self.units} overflows in millimetres; check "
+                                      f"the value and units")
         dap = self.d_A_prime
         if isinstance(dap, (int, float)) and not isinstance(dap, bool):
             dap = (dap,)
@@ -658,7 +690,7 @@ class Part:
                            tuple(_number(d, "d_A_prime", positive=True) for d in dap))
         if any(d * scale > 1e9 for d in self.d_A_prime):
             raise PartError("d_A_prime", "a height beyond 1e9 mm; check the value and units")
-        self.geometry  # validate the geometry now, so a bad Part never exists
+        _ = self.geometry  # validate the geometry now, so a bad Part never exists
 
     @property
     def scale(self) -> float:
@@ -675,10 +707,12 @@ class Part:
 
 
 def convex_hull_ccw(points: np.ndarray, tol: float) -> np.ndarray:
-    """Counter-clockwise convex hull (k, 2) of points (n, 2), collinear points dropped (Andrew's monotone chain).
+    """Counter-clockwise convex hull (k, 2) of points (n, 2), collinear points dropped (Andrew's monotone
+    chain).
 
-    The chain runs on the points snapped to a grid of `tol` (so float noise such as x = ±1e-15 on a vertical side
-    cannot reorder the points or leave a spurious corner); the hull's vertices keep their original coordinates.
+    The chain runs on the points snapped to a grid of `tol` (so float noise such as x = ±1e-15 on a vertical
+    side cannot reorder the points or leave a spurious corner); the hull's vertices keep their original
+    coordinates.
     """
     keys = np.round(points / tol) if tol > 0 else points.copy()
     _, first = np.unique(keys, axis=0, return_index=True)
@@ -694,8 +728,8 @@ def convex_hull_ccw(points: np.ndarray, tol: float) -> np.ndarray:
         out = []
         for i in idx:
             # drop a corner within one grid step (tol) of the line through its neighbours: cross(o, a, b) is
-            # |b − o| times a's distance from the line o → b (|a − o| here kept a's neighbour-to-be and dropped a
-            # real corner: a 40 × 1 mm sliver lost its top vertex)
+            # |b − o| times a's distance from the line o → b (|a − o| here kept a's neighbour-to-be and
+            # dropped a real corner: a 40 × 1 mm sliver lost its top vertex)
             while len(out) >= 2 and cross(snapped[out[-2]], snapped[out[-1]], snapped[i]) <= np.linalg.norm(
                     snapped[i] - snapped[out[-2]]):
                 out.pop()
@@ -721,14 +755,14 @@ def canonical_geometry(part: Part) -> Geometry:
         raise PartError("outline", f"needs at least 3 points, got {len(pts)}")
     if not np.all(np.isfinite(pts)) or np.max(np.abs(pts)) > 1e9:
         raise PartError("outline", "coordinates beyond 1e9 mm (1000 km); check the values and `units`")
-    if np.max(np.ptp(pts, axis=0)) < 1e-6:
+    if np.max(np.ptp(pts, axis=0)) < TOL.outline_min_extent:
         raise PartError("outline", "the outline is smaller than 1e-6 mm; check the values and `units`")
     if not np.all(np.isfinite(com)) or np.max(np.abs(com)) > 1e9:
         raise PartError("com", "coordinates beyond 1e9 mm (1000 km); check the values and `units`")
     span = float(np.max(np.ptp(pts, axis=0))) if len(pts) else 0.0
     if span <= 0:
         raise PartError("outline", "all points coincide; give at least 3 distinct points")
-    tol = 1e-9 * span
+    tol = TOL.part_snap_rel * span
     distinct = np.unique(np.round(pts / tol), axis=0)
     if len(distinct) < 3:
         raise PartError("outline", f"needs at least 3 distinct points, got {len(distinct)}")
@@ -736,32 +770,34 @@ def canonical_geometry(part: Part) -> Geometry:
     if len(hull) < 3:
         raise PartError("outline", "the points are collinear: the outline has no area; give a 2D outline")
     area = 0.5 * np.sum(hull[:, 0] * np.roll(hull[:, 1], -1) - np.roll(hull[:, 0], -1) * hull[:, 1])
-    if area <= 1e-12 * span * span:
+    if area <= TOL.part_area_rel * span * span:
         raise PartError("outline", "the points are (nearly) collinear: the outline has no area")
     # The resting edge: the lowest vertices must form a horizontal edge.
     zmin = hull[:, 1].min()
-    low = np.flatnonzero(hull[:, 1] <= zmin + 1e-9 * span)
+    low = np.flatnonzero(hull[:, 1] <= zmin + TOL.part_snap_rel * span)
     if len(low) < 2:
-        raise PartError("outline", "the part must rest on an edge: the lowest point is a single vertex. Give the "
-                                   "outline in its resting pose, with the resting edge horizontal at the bottom")
+        raise PartError("outline", "the part must rest on an edge: the lowest point is a single vertex. Give "
+                                   "the outline in its resting pose, with the resting edge horizontal at the "
+                                   "bottom")
     left = low[np.argmin(hull[low, 0])]
     hull = np.roll(hull, -left, axis=0)
     origin = hull[0].copy()
     vertices = hull - origin
-    vertices[np.abs(vertices[:, 1]) <= 1e-9 * span, 1] = 0.0
+    vertices[np.abs(vertices[:, 1]) <= TOL.part_snap_rel * span, 1] = 0.0
     com_c = com - origin
     # COM strictly inside the hull
     edges = np.roll(vertices, -1, axis=0) - vertices
     rel = com_c - vertices
     side = edges[:, 0] * rel[:, 1] - edges[:, 1] * rel[:, 0]
-    if np.any(side <= 1e-12 * span * span):
-        raise PartError("com", f"the centre of mass {part.com.tolist()} lies outside (or on the boundary of) the "
-                               "outline's convex hull; check its coordinates (same frame and units as outline)")
+    if np.any(side <= TOL.part_area_rel * span * span):
+        raise PartError("com", f"the centre of mass {part.com.tolist()} lies outside (or on the boundary of) "
+                               "the outline's convex hull; check its coordinates (same frame and units as "
+                               "outline)")
     length1 = vertices[1, 0]
     if not (0 < com_c[0] < length1):
-        raise PartError("outline", "the resting edge is not stable: the centre of mass is not above it (COM x "
-                                   "must lie strictly between the ends of the lowest edge); give the outline in a "
-                                   "stable resting pose")
+        raise PartError("outline", "the resting edge is not stable: the centre of mass is not above it (COM "
+                                   "x must lie strictly between the ends of the lowest edge); give the "
+                                   "outline in a stable resting pose")
     dropped = len(distinct) - len(vertices)
     target = math.radians(abs(part.target_angle)) if part.target_angle is not None else None
     target_edge = part.target_edge
@@ -774,24 +810,27 @@ def canonical_geometry(part: Part) -> Geometry:
         epsilon=part.epsilon * scale, com_uncertainty=part.com_uncertainty * scale,
         target_angle=target, target_edge=None if target_edge is None else int(target_edge),
         mirrored=mirrored, origin=origin, scale=scale,
-        drive=canonical_drive(part.gripper.drive if isinstance(part.gripper, Gripper) else "symmetric", mirrored),
+        drive=canonical_drive(part.gripper.drive if isinstance(part.gripper, Gripper) else "symmetric",
+                              mirrored),
         angle_tol=float(part.gripper.angle_tol) if isinstance(part.gripper, Gripper) else 0.0,
+        dropped_points=int(dropped),
     )
-    object.__setattr__(g, "dropped_points", int(dropped))
     return g
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # part files
 
 _REQUIRED = ("units", "mu_table", "mu_tip")
 _KNOWN = {"name", "units", "thickness", "outline", "com", "mu_table", "mu_tip", "epsilon", "target_angle",
-          "target_edge", "com_uncertainty", "gripper", "d_A_prime", "mesh", "density", "use_hull", "initial_pose",
+          "target_edge", "com_uncertainty", "gripper", "d_A_prime", "mesh", "density", "use_hull",
+          "initial_pose",
           "target_pose", "toppling_edge", "sweep", "description", "source", "repair", "flatness"}
 
 
 def part_file_warnings(data: dict) -> tuple:
-    """PartWarning for each unknown key of a part-file table: top level and `[gripper]` (see unknown_key_warnings)."""
+    """PartWarning for each unknown key of a part-file table: top level and `[gripper]` (see
+    unknown_key_warnings)."""
     found = unknown_key_warnings(data, _KNOWN)
     grip = data.get("gripper")
     if isinstance(grip, dict):
@@ -801,9 +840,11 @@ def part_file_warnings(data: dict) -> tuple:
 
 def part_from_dict(data: dict, *, name: str = "part", base: Path | None = None, source: str | None = None,
                    confine_mesh: bool = True) -> Part:
-    """Build a Part from a part-file table (see DESIGN.md).  Unknown fields are kept in `Part.extra` (the `[extra]`
-    table under "extra"); each unknown key that is not `extra` or `x_...` is also a PartWarning in `Part.warnings`.
-    confine_mesh: a `mesh` path must lie inside `base` (input that is not the user's own: a batch, a web form)."""
+    """Build a Part from a part-file table (see DESIGN.md).  Unknown fields are kept in `Part.extra` (the
+    `[extra]` table under "extra"); each unknown key that is not `extra` or `x_...` is also a PartWarning in
+    `Part.warnings`.
+    confine_mesh: a `mesh` path must lie inside `base` (input that is not the user's own: a batch, a web
+    form)."""
     if not isinstance(data, dict):
         raise PartError("file", "a part file must be a TOML table of fields")
     warnings = part_file_warnings(data)
@@ -822,7 +863,8 @@ def part_from_dict(data: dict, *, name: str = "part", base: Path | None = None, 
     nm = data.get("name", name)
     units = data["units"]
     grip = data.get("gripper")
-    if isinstance(grip, dict) and isinstance(grip.get("interface"), str):  # one interface file serves many parts
+    # one interface file serves many parts
+    if isinstance(grip, dict) and isinstance(grip.get("interface"), str):
         data = {**data, "gripper": {**grip, "interface": read_interface_file(grip["interface"], base)}}
     if not isinstance(units, str) or units not in UNITS_MM:
         raise PartError("units", f"unknown unit {units!r}; use one of {', '.join(UNITS_MM)}")
@@ -849,11 +891,7 @@ def part_from_dict(data: dict, *, name: str = "part", base: Path | None = None, 
 
 def _mesh_fields(data: dict, base: Path | None, confine: bool = True) -> dict:
     """Reduce a mesh part to its planar problem (outline, com, thickness in the part's units)."""
-    try:
-        from . import mesh as meshmod
-    except ImportError as exc:  # pragma: no cover - the module ships with jawgen
-        raise PartError("mesh", f"mesh support is unavailable: {exc}")
-    return meshmod.part_fields(data, base, confine=confine)
+    return mesh.part_fields(data, base, confine=confine)
 
 
 def load_part(path, *, confine_mesh: bool = False) -> Part:
@@ -870,9 +908,9 @@ def load_part(path, *, confine_mesh: bool = False) -> Part:
         raw = path.read_bytes()
         data = tomllib.loads(raw.decode("utf-8-sig"))          # a BOM (Windows editors) is fine
     except UnicodeDecodeError:
-        raise PartError("file", f"{path} is not UTF-8 text; save the part file as UTF-8")
+        raise PartError("file", f"{path} is not UTF-8 text; save the part file as UTF-8") from None
     except tomllib.TOMLDecodeError as exc:
-        raise PartError("file", f"{path} is not valid TOML: {exc}")
+        raise PartError("file", f"{path} is not valid TOML: {exc}") from exc
     return part_from_dict(data, name=path.stem, base=path.parent, source=str(path), confine_mesh=confine_mesh)
 
 

@@ -1,5 +1,6 @@
-"""The pose table of a mesh part: stable poses, the transitions one roll away, and whether a compensatory grasp
-makes each (onto the neighbour or part-way), computed in parallel (issue 16; docs/meshes.md, "jawgen poses")."""
+"""The pose table of a mesh part: stable poses, the transitions one roll away, and whether a compensatory
+grasp makes each (onto the neighbour or part-way), computed in parallel (issue 16; docs/meshes.md, "jawgen
+poses")."""
 from __future__ import annotations
 
 import concurrent.futures
@@ -15,6 +16,10 @@ from .mechanics.analysis import analyze
 from .mesh import MeshInput, planar_problem, pose_groups, posed_mesh
 from .part import Part, PartError
 
+__all__ = ["PARTIAL_STEP_DEG", "CLUSTER_DEG", "PART_FIELDS", "transitions", "transition_task",
+           "partial_angles", "grasp_for_transition", "fill_grasps", "ProgressBar", "pose_rows", "grasp_text",
+           "draw_poses"]
+
 PARTIAL_STEP_DEG = 5.0      # partial targets tried below a landing angle: every 5° down to 5°
 CLUSTER_DEG = 2.0           # stable poses (and a pose's neighbours) closer than this are listed as one
 PART_FIELDS = ("mu_table", "mu_tip", "epsilon", "com_uncertainty", "gripper", "d_A_prime")
@@ -22,8 +27,8 @@ PART_FIELDS = ("mu_table", "mu_tip", "epsilon", "com_uncertainty", "gripper", "d
 
 def transitions(source: MeshInput, cluster_deg: float = CLUSTER_DEG) -> list[dict]:
     """For each stable pose, its neighbours across hull edges, those whose normals lie within `cluster_deg` of
-    each other listed as one (the first, lowest index, stands for the rest: on a curved part hundreds of strips
-    border one flat face). Returns dicts: from, to, members (neighbour indices), stable (of `to`)."""
+    each other listed as one (the first, lowest index, stands for the rest: on a curved part hundreds of
+    strips border one flat face). Returns dicts: from, to, members (neighbour indices), stable (of `to`)."""
     poses, out = source.poses, []
     cos_limit = math.cos(math.radians(cluster_deg))
     for pose in poses:
@@ -37,7 +42,8 @@ def transitions(source: MeshInput, cluster_deg: float = CLUSTER_DEG) -> list[dic
                     break
             else:
                 groups.append([other])
-        out += [{"from": pose.index, "to": g[0], "members": g, "stable": bool(poses[g[0]].stable)} for g in groups]
+        out += [{"from": pose.index, "to": g[0], "members": g,
+                 "stable": bool(poses[g[0]].stable)} for g in groups]
     return out
 
 
@@ -62,8 +68,8 @@ def partial_angles(landing_deg: float, step: float = PARTIAL_STEP_DEG) -> list[f
 def grasp_for_transition(task: dict) -> dict:
     """Whether a compensatory grasp makes this transition, trying the full landing and then partial targets
     (`partial_angles`) until one designs or the time budget runs out (checked between attempts; one design
-    attempt is not interrupted). Returns grasp (True/False), target_angle_deg, partial, tips (part units) for a
-    yes; reason (the landing's, the most telling) and tried_deg for a no; cut_short and seconds always."""
+    attempt is not interrupted). Returns grasp (True/False), target_angle_deg, partial, tips (part units) for
+    a yes; reason (the landing's, the most telling) and tried_deg for a no; cut_short and seconds always."""
     start = time.monotonic()
     landing, tried, reason = task["landing_deg"], [], None
     for angle in partial_angles(landing):
@@ -74,7 +80,8 @@ def grasp_for_transition(task: dict) -> dict:
         try:
             part = Part(target_angle=angle, **task["fields"])
             if angle != tried[0] and not analyze(part).feasible:
-                continue                                   # no toppling-tip height: the full search cannot succeed
+                # no toppling-tip height: the full search cannot succeed
+                continue
             found = design(part, max_alternatives=0)
         except PartError as exc:
             reason = reason or str(exc)
@@ -117,7 +124,8 @@ class ProgressBar:
         elapsed = time.monotonic() - self.start
         if self.tty:
             filled = int(30 * done / total)
-            print(f"\r  grasps [{'#' * filled}{'.' * (30 - filled)}] {done}/{total} ({elapsed:.0f} s)", end="",
+            print(f"\r  grasps [{'#' * filled}{'.' * (30 - filled)}] {done}/{total} ({elapsed:.0f} s)",
+                  end="",
                   file=sys.stderr, flush=True)
             if done == total:
                 print(file=sys.stderr)
@@ -140,14 +148,15 @@ def pose_rows(source: MeshInput) -> list[dict]:
 
 
 def grasp_text(t: dict, units: str) -> str:
-    """One transition's grasp column in words: "yes" with where and dA, dA', xAB (part units), or "no: reason"."""
+    """One transition's grasp column in words: "yes" with where and dA, dA', xAB (part units), or "no:
+    reason"."""
     g = t.get("grasp")
     if g is None:
         return "grasp: — (" + t.get("reason", "not computed") + ")"
     if g:
         tips = t["tips"]
-        where = (f"part-way, at {t['target_angle_deg']:.0f}° (toppling_edge = {t['toppling_edge']}, target_angle = "
-                 f"{t['target_angle_deg']:g})" if t["partial"] else "onto it")
+        where = (f"part-way, at {t['target_angle_deg']:.0f}° (toppling_edge = {t['toppling_edge']}, "
+                 f"target_angle = {t['target_angle_deg']:g})" if t["partial"] else "onto it")
         return (f"grasp: yes {where}: dA = {tips['d_A']:.4g}, dA' = {tips['d_A_prime']:.4g}, "
                 f"xAB = {tips['x_AB']:.4g} {units}")
     cut = f"; cut short after {t['seconds']:.1f} s (--budget)" if t.get("cut_short") else ""
@@ -181,7 +190,8 @@ def draw_poses(source: MeshInput, groups: list[dict], folder: Path, name: str) -
             grid = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1], [-1, -1]]) * 0.6 * span
             ax.plot(grid[:, 0], grid[:, 1], 0 * grid[:, 0], color="0.4", lw=1)
             ax.set_box_aspect((1, 1, 1))
-            ax.set_xlim(-0.6 * span, 0.6 * span), ax.set_ylim(-0.6 * span, 0.6 * span), ax.set_zlim(0, 1.2 * span)
+            ax.set_xlim(-0.6 * span, 0.6 * span), ax.set_ylim(-0.6 * span,
+                                                              0.6 * span), ax.set_zlim(0, 1.2 * span)
             ax.view_init(elev=elev, azim=azim)
             ax.set_axis_off()
         fig.suptitle(f"{name}: pose {pose.index}, p = {g['probability']:.3f}", fontsize=10)

@@ -1,21 +1,21 @@
 """The design report: a self-contained `report.html` and an animation `grasp.gif` (jawgen issue 5, item 1).
 
-`write_report(design, out_dir, checks=None, jaws=None)` writes both into `out_dir` and returns their names.  The HTML
-embeds every picture as a base64 data: URI (PNG, and the GIF), has no external resources and opens offline.  Its
-sections (docs/report.md says how to read them): summary (and, for an infeasible part, the reasons), the part and its
-inputs, the constrained toppling graph, the grasp pictures, the animation, the design numbers and margins, the jaw
-drawings, the checks, the ranked alternatives.
+`write_report(design, out_dir, checks=None, jaws=None)` writes both into `out_dir` and returns their names.
+The HTML embeds every picture as a base64 data: URI (PNG, and the GIF), has no external resources and opens
+offline.  Its sections (docs/report.md says how to read them): summary (and, for an infeasible part, the
+reasons), the part and its inputs, the constrained toppling graph, the grasp pictures, the animation, the
+design numbers and margins, the jaw drawings, the checks, the ranked alternatives.
 
-Frames.  Everything is computed in the canonical frame (mm, the part toppling counter-clockwise) and drawn in the
-display frame: part units, x mirrored back when the part was solved mirrored, so the user sees the part as the part
-file gives it.  The grasp pictures use the right jaw's frame (the jaw carrying A) as the world frame: a left-jaw point
-q sits at q + (left_in_right(θ), 0).  The animation uses a symmetric gripper instead (both jaws close about a fixed
-centre, the part at rest during the approach), which is how a parallel gripper looks from outside; the mechanics does
-not depend on this choice.  Jaw profiles are taken in their jaw frames (mm); whether they are canonical or already
-mirrored back is read from their tooth centres.
+Frames.  Everything is computed in the canonical frame (mm, the part toppling counter-clockwise) and drawn in
+the display frame: part units, x mirrored back when the part was solved mirrored, so the user sees the part as
+the part file gives it.  The grasp pictures use the right jaw's frame (the jaw carrying A) as the world frame:
+a left-jaw point q sits at q + (left_in_right(θ), 0).  The animation uses a symmetric gripper instead (both
+jaws close about a fixed centre, the part at rest during the approach), which is how a parallel gripper looks
+from outside; the mechanics does not depend on this choice.  Jaw profiles are taken in their jaw frames (mm);
+whether they are canonical or already mirrored back is read from their tooth centres.
 
-Deterministic: no timestamps, fixed dpi and frame counts, PNGs without metadata.  matplotlib and Pillow are imported
-only inside the functions that draw.
+Deterministic: no timestamps, fixed dpi and frame counts, PNGs without metadata.  matplotlib and Pillow are
+imported only inside the functions that draw.
 """
 from __future__ import annotations
 
@@ -24,8 +24,15 @@ import html
 from pathlib import Path
 
 import numpy as np
+import shapely
 
+from . import plots
+from ._version import __version__
+from .constants import tol
+from .grasp.search import a_prime_centre
 from .mechanics.heights import disc_contact, pose
+from .mechanics.radius import landing_angles, rotate
+from .plots import Scene
 
 __all__ = ["REPORT_FILES", "write_report", "report_html", "chosen_candidate", "key_angles", "grasp_scene",
            "animation_scenes", "target_scenes", "profile_xsign", "jaw_gaps", "jaw_view", "jaw_table_rows",
@@ -101,21 +108,21 @@ def _ok_cell(ok) -> _Raw:
 
 
 def _img(png: bytes, alt: str, mime: str = "image/png", cls: str = "fig") -> str:
-    return f'<img class="{cls}" alt="{_e(alt)}" src="data:{mime};base64,{base64.b64encode(png).decode("ascii")}">'
+    data = base64.b64encode(png).decode("ascii")
+    return f'<img class="{cls}" alt="{_e(alt)}" src="data:{mime};base64,{data}">'
 
 
 # --------------------------------------------------------------------------------------- what to draw
 def chosen_candidate(design):
-    """The A' candidate (jawgen.mechanics.analysis.Candidate) of the best design, or None for an infeasible part.
+    """The A' candidate (jawgen.mechanics.analysis.Candidate) of the best design, or None for an infeasible
+    part.
 
-    The design's dA' is a tip-centre height; an ε candidate's centre is lifted by the tip radius along the A' edge's
-    normal, so candidates are matched by their centre heights."""
+    The design's dA' is a tip-centre height; an ε candidate's centre is lifted by the tip radius along the A'
+    edge's normal, so candidates are matched by their centre heights."""
     if design.best is None:
         return None
-    from .grasp.search import _centre
-
     cands = design.analysis.candidates
-    return min(cands, key=lambda c: abs(_centre(design.part, c) - design.best.d_A_prime))
+    return min(cands, key=lambda c: abs(a_prime_centre(design.part, c) - design.best.d_A_prime))
 
 
 def _contact_id(g, theta, height, radius, side) -> str:
@@ -128,8 +135,9 @@ def _contact_id(g, theta, height, radius, side) -> str:
 
 
 def key_angles(design) -> list:
-    """[(θ rad canonical, label), ...] of the grasp pictures: θ = 0, every trajectory break in (0, θd) (a landing or
-    a change of the edge or vertex A or A' touches, with what changes), θt if reached before θd, and θd."""
+    """[(θ rad canonical, label), ...] of the grasp pictures: θ = 0, every trajectory break in (0, θd) (a
+    landing or a change of the edge or vertex A or A' touches, with what changes), θt if reached before θd,
+    and θd."""
     t = design.best.traj
     g = t.geometry
     td = t.theta_d
@@ -158,8 +166,9 @@ def key_angles(design) -> list:
 
 
 def profile_xsign(profile, design) -> float:
-    """+1 if a JawProfile's tooth centres are in the canonical jaw frame of `design.best`, −1 if they are mirrored
-    back (x negated), judged by the nearer fit of the tooth centres that have a design tip of the same name."""
+    """+1 if a JawProfile's tooth centres are in the canonical jaw frame of `design.best`, −1 if they are
+    mirrored back (x negated), judged by the nearer fit of the tooth centres that have a design tip of the
+    same name."""
     centres = design.best.centres
     err = {1.0: 0.0, -1.0: 0.0}
     for t in getattr(profile, "teeth", ()):
@@ -180,8 +189,9 @@ def _profile_side(profile, design) -> str:
     return profile.side if not design.part.geometry.mirrored else _physical_side(design, profile.side)
 
 
-#: outlines drawn in the grasp pictures are simplified to this fraction of the part's size (well below a pixel)
-DRAW_SIMPLIFY = 2e-4
+#: outlines drawn in the grasp pictures are simplified to this fraction of the part's size (well below a
+#: pixel)
+DRAW_SIMPLIFY = tol.draw_simplify_rel
 
 
 def _jaw_rings(profile, xs: float, tol: float = 0.0):
@@ -190,13 +200,12 @@ def _jaw_rings(profile, xs: float, tol: float = 0.0):
     S = np.array([xs, 1.0])
     poly = profile.polygon
     if tol > 0:
-        import shapely
-
         poly = shapely.simplify(poly, tol, preserve_topology=True)
     polys = list(getattr(poly, "geoms", [poly]))
     out = []
     for p in polys:
-        rings = [np.asarray(p.exterior.coords)[:-1] * S] + [np.asarray(r.coords)[:-1] * S for r in p.interiors]
+        rings = ([np.asarray(p.exterior.coords)[:-1] * S]
+                 + [np.asarray(r.coords)[:-1] * S for r in p.interiors])
         out.append(rings)
     holes = [(np.asarray(h.centre, float) * S, float(h.diameter)) for h in getattr(profile, "holes", ())]
     return out, holes
@@ -206,11 +215,9 @@ def grasp_scene(design, theta: float, *, jaws=None, style: str | None = None, fr
                 approach: float = 0.0, label: str = ""):
     """A `plots.Scene` of the grasp at canonical angle θ (rad) in display coordinates (part units).
 
-    frame "right": the right jaw's frame is the world (x = 0 where A touches at θ = 0); "gripper": both jaws close
-    symmetrically about a fixed centre.  approach (mm): each jaw is that much further open (the part stays put).
-    jaws, style: JawProfiles {(side, style): profile} and the style to draw (None: tips only)."""
-    from .plots import Scene
-
+    frame "right": the right jaw's frame is the world (x = 0 where A touches at θ = 0); "gripper": both jaws
+    close symmetrically about a fixed centre.  approach (mm): each jaw is that much further open (the part
+    stays put). jaws, style: JawProfiles {(side, style): profile} and the style to draw (None: tips only)."""
     b = design.best
     t = b.traj
     g = t.geometry
@@ -227,7 +234,7 @@ def grasp_scene(design, theta: float, *, jaws=None, style: str | None = None, fr
             for n in ("A", "B", "A_prime", "B_prime")]
     jaw_list = []
     if jaws and style:
-        for (side, st), prof in sorted(jaws.items()):
+        for (_side, st), prof in sorted(jaws.items()):
             if st != style:
                 continue
             cside = _profile_side(prof, design)
@@ -252,8 +259,8 @@ def grasp_scene(design, theta: float, *, jaws=None, style: str | None = None, fr
 def animation_scenes(design, jaws=None, style: str | None = None, n_approach: int = N_APPROACH,
                      n_turn: int = N_TURN):
     """(scenes, durations ms) of the grasp animation in the symmetric gripper frame: the jaws close from open
-    (APPROACH_FRACTION of the part's size each) to first touch, then θ runs from 0 to θd at a uniform rate, then the
-    hold frame stays HOLD_MS."""
+    (APPROACH_FRACTION of the part's size each) to first touch, then θ runs from 0 to θd at a uniform rate,
+    then the hold frame stays HOLD_MS."""
     td = design.best.traj.theta_d
     opening = APPROACH_FRACTION * design.part.geometry.size
     u = design.part.units
@@ -272,11 +279,8 @@ def animation_scenes(design, jaws=None, style: str | None = None, n_approach: in
 
 
 def target_scenes(design, n_turn: int = N_TURN):
-    """(scenes, durations ms) of the motion asked for, without tips (an infeasible part): the part rolls on the
-    table from θ = 0 to θd about its pivot sequence, each new pivot where its vertex lands."""
-    from .mechanics.radius import landing_angles, rotate
-    from .plots import Scene
-
+    """(scenes, durations ms) of the motion asked for, without tips (an infeasible part): the part rolls on
+    the table from θ = 0 to θd about its pivot sequence, each new pivot where its vertex lands."""
     g = design.part.geometry
     td = design.analysis.theta_d
     angles, pivots = landing_angles(g.vertices)
@@ -293,7 +297,8 @@ def target_scenes(design, n_turn: int = N_TURN):
         j = int(np.searchsorted(angles, th, side="right") - 1)
         d = np.array([xs[j], 0.0])
         lab = f"asked: θ = {_deg(design, th):.1f}° (no design)"
-        scenes.append(Scene(part=(p.vertices[0] + d) * S, com=(p.com[0] + d) * S, pivot=d * S, tips=(), label=lab))
+        scenes.append(Scene(part=(p.vertices[0] + d) * S, com=(p.com[0] + d) * S, pivot=d * S, tips=(),
+                            label=lab))
         dur.append(HOLD_MS if k == n_turn else FRAME_MS)
     return scenes, dur
 
@@ -330,7 +335,8 @@ def _inputs_section(design, dd) -> str:
             ("epsilon (ε)", _fmt(pi.get("epsilon")), f"{u}, vertex-location uncertainty"),
             ("com_uncertainty", _fmt(pi.get("com_uncertainty")), u)]
     if "target_angle" in pi:
-        rows.append(("target angle θd", _fmt(pi["target_angle"]), f"deg, {dd.get('direction', '')} about the pivot"))
+        rows.append(("target angle θd", _fmt(pi["target_angle"]), f"deg, {dd.get('direction', '')} about the "
+                                                                  "pivot"))
     if "target_edge" in pi:
         rows.append(("target edge", f"e{pi['target_edge']}", "ends on the table"))
     rows.append(("θd used", _fmt(dd.get("target_angle_deg")), "deg"))
@@ -340,8 +346,9 @@ def _inputs_section(design, dd) -> str:
                   "max_finger_mass": "kg", "max_moment": "N·m"}
     for k, v in pi.get("gripper", {}).items():
         if k == "interface":  # the holes themselves are on the drawings
-            face = (f"{len(v.get('screws', []))} screws, {len(v.get('pins', []))} pins on a {_fmt(v.get('length'))}"
-                    f" × {_fmt(v.get('height'))} mounting face" + (f", top {_fmt(v['top'])}" if "top" in v else ""))
+            face = (f"{len(v.get('screws', []))} screws, {len(v.get('pins', []))} pins on a "
+                    f"{_fmt(v.get('length'))} × {_fmt(v.get('height'))} mounting face"
+                    + (f", top {_fmt(v['top'])}" if "top" in v else ""))
             rows.append(("gripper.interface", face, f"{u}; {v.get('source') or 'inline'}, see the drawings"))
             continue
         rows.append((f"gripper.{k}", _fmt(v), grip_units.get(k, u)))
@@ -355,8 +362,6 @@ def _inputs_section(design, dd) -> str:
 
 
 def _part_png(design) -> bytes:
-    from . import plots
-
     p, g = design.part, design.part.geometry
     V = g.to_file_frame(g.vertices)
     com = g.to_file_frame(g.com)
@@ -371,10 +376,8 @@ def _part_png(design) -> bytes:
                 tips.append((name, g.to_file_frame(c.centre[0]), r / p.scale))
         title = "The part (part-file frame) with A and A′ at θ = 0"
     else:
-        from .grasp.search import _centre
-
         for cand in design.analysis.candidates:
-            c = disc_contact(p0, _centre(p, cand), r, "left")
+            c = disc_contact(p0, a_prime_centre(p, cand), r, "left")
             if c.found[0]:
                 tips.append(("A_prime", g.to_file_frame(c.centre[0]), r / p.scale))
         title = "The part (part-file frame) with every A′ candidate at θ = 0"
@@ -383,19 +386,18 @@ def _part_png(design) -> bytes:
 
 
 def _graph_section(design) -> str:
-    from . import plots
-
     a = design.analysis
     u = design.part.units
     out = []
-    cap = ('<p class="caption">Heights above the table over the rotation θ (the paper\'s Figure 7). Black: R(θ), the '
-           "COM height; grey: the right-chain vertex heights V<sub>i</sub>; solid colours: rolling heights H<sub>i</sub> "
-           "(on edge e<sub>i</sub>, tip A must stay above H<sub>i</sub> while the part rolls); dashed: jamming heights "
-           "J<sub>i</sub> (A must stay below while it settles); dotted: the closing limit (below it, closing the jaws "
-           "turns the part back); purple dash-dot: the constraining tip's height dA′; green band: the feasible "
-           "toppling heights dA; red: the chosen dA; vertical dashed lines: landings (the pivot moves on), orange: "
-           "θt. The curves are for point contacts; with round tips the search re-checks the chosen tip-centre heights "
-           "exactly.</p>")
+    cap = ('<p class="caption">Heights above the table over the rotation θ (the paper\'s Figure 7). Black: '
+           'R(θ), the '
+           "COM height; grey: the right-chain vertex heights V<sub>i</sub>; solid colours: rolling heights "
+           "H<sub>i</sub> (on edge e<sub>i</sub>, tip A must stay above H<sub>i</sub> while the part rolls); "
+           "dashed: jamming heights J<sub>i</sub> (A must stay below while it settles); dotted: the closing "
+           "limit (below it, closing the jaws turns the part back); purple dash-dot: the constraining tip's "
+           "height dA′; green band: the feasible toppling heights dA; red: the chosen dA; vertical dashed "
+           "lines: landings (the pivot moves on), orange: θt. The curves are for point contacts; with round "
+           "tips the search re-checks the chosen tip-centre heights exactly.</p>")
     if design.best is not None:
         cand = chosen_candidate(design)
         fig = plots.toppling_graph_figure(a, cand, d_A=design.best.d_A / design.part.scale,
@@ -405,15 +407,16 @@ def _graph_section(design) -> str:
         out.append(_img(plots.figure_png(fig), "constrained toppling graph of the chosen dA'"))
         band = ", ".join(f"[{lo:.4g}, {hi:.4g}]" for lo, hi in cand.feasible_d_A) or "none"
         out.append(f"<p>Feasible dA for this dA′ (point contacts): {_e(band)} {_e(u)}. The candidate's dA′ "
-                   f"{cand.d_A_prime:.4g} {_e(u)} is the ε placement or the requested height; the tip centre sits at "
-                   f"{design.best.d_A_prime / design.part.scale:.4g} {_e(u)}.</p>")
+                   f"{cand.d_A_prime:.4g} {_e(u)} is the ε placement or the requested height; the tip centre "
+                   f"sits at {design.best.d_A_prime / design.part.scale:.4g} {_e(u)}.</p>")
     else:
-        out.append("<p>No A′ candidate admits a toppling height that works over the whole motion: every candidate's "
-                   "graph is drawn; the reasons above name the criterion, the edge and the angle that fail.</p>")
+        out.append("<p>No A′ candidate admits a toppling height that works over the whole motion: every "
+                   "candidate's graph is drawn; the reasons above name the criterion, the edge and the angle "
+                   "that fail.</p>")
         for cand in a.candidates:
             edge = f"e{cand.edge}" if cand.edge else "no edge"
-            fig = plots.toppling_graph_figure(a, cand, title=f"{design.part.name}: dA′ = {cand.d_A_prime:.4g} {u} "
-                                                             f"(A′ on {edge})")
+            fig = plots.toppling_graph_figure(a, cand, title=f"{design.part.name}: dA′ = "
+                                                             f"{cand.d_A_prime:.4g} {u} (A′ on {edge})")
             out.append(_img(plots.figure_png(fig), f"constrained toppling graph, dA' = {cand.d_A_prime:.4g}"))
     out.append(cap)
     return "\n".join(out)
@@ -427,16 +430,14 @@ def _jaw_styles(jaws) -> list:
 
 
 def jaw_gaps(design, jaws) -> dict:
-    """{style: smallest distance (mm) between the two jaws' profiles at θd} (the jaws are closest at θd: they only
-    close), 0 when they touch or overlap; styles with both sides only."""
-    import shapely
-
+    """{style: smallest distance (mm) between the two jaws' profiles at θd} (the jaws are closest at θd: they
+    only close), 0 when they touch or overlap; styles with both sides only."""
     t = design.best.traj
     L = float(t.left_in_right([t.theta_d])[0])
     out = {}
     for st in _jaw_styles(jaws):
         placed = {}
-        for (side, s), prof in jaws.items():
+        for (_side, s), prof in jaws.items():
             if s != st:
                 continue
             cside = _profile_side(prof, design)
@@ -449,8 +450,6 @@ def jaw_gaps(design, jaws) -> dict:
 
 
 def _strip_section(design, jaws) -> str:
-    from . import plots
-
     angles = key_angles(design)
     u = design.part.units
     styles = _jaw_styles(jaws) or [None]
@@ -468,9 +467,11 @@ def _strip_section(design, jaws) -> str:
              "the frame of the jaw carrying A (the user's left jaw: the part is solved mirrored)")
     return "\n".join([
         _img(plots.figure_png(fig), "grasp pictures at the key angles"),
-        f'<p class="caption">The part (blue; dot: COM, triangle: pivot) and the tips (discs: A red, B orange, A′ '
-        f"purple, B′ green) at θ = 0, at every change of the edge or vertex a first tip touches and every landing, at "
-        f"θt if the motion reaches it, and at θd. Drawn in {where}: x = 0 where A touches at θ = 0, z = 0 the table. "
+        '<p class="caption">The part (blue; dot: COM, triangle: pivot) and the tips (discs: A red, B '
+        'orange, A′ '
+        "purple, B′ green) at θ = 0, at every change of the edge or vertex a first tip touches and every "
+        f"landing, at θt if the motion reaches it, and at θd. Drawn in {where}: x = 0 where A touches at θ = "
+        "0, z = 0 the table. "
         + ("The jaw profiles are drawn in grey, one row per style. " if jaws else
            "No jaw profiles were given: the grey lines join the two tips of one jaw. ")
         + "B and B′ must touch only at θd.</p>",
@@ -489,9 +490,10 @@ def _gap_note(design, jaws) -> str:
     for st, gap in gaps.items():
         ok = gap > c
         rows.append((st, _Raw(f'<td class="num">{gap / sc:.4g}</td>'), _ok_cell(ok),
-                     "the jaws stay apart" if ok else "the two jaws touch or come closer than the clearance: they "
-                                                      "would collide with each other at θd"))
-    return ("<h3>Jaw to jaw</h3>" + _table(("style", f"smallest gap between the jaws at θd ({u})", "result", "note"),
+                     "the jaws stay apart" if ok else "the two jaws touch or come closer than the clearance: "
+                                                      "they would collide with each other at θd"))
+    return ("<h3>Jaw to jaw</h3>" + _table(("style", f"smallest gap between the jaws at θd ({u})", "result",
+                                            "note"),
                                           rows))
 
 
@@ -509,7 +511,8 @@ def _numbers_section(design, dd) -> str:
         e_txt = " → ".join(f"e{x}" for x in e) if isinstance(e, list) else (f"e{e}" if e else "–")
         where = f"v{c['vertex']}" if c.get("vertex") else e_txt
         x_jaw = b.centres[n][0] / design.part.scale * _sign(design)
-        rows.append((_NAME[n], _ROLE[n], _physical_side(design, _JAW_OF[n]), _Raw(f'<td class="num">{tips[key[n]]:.4g}'
+        rows.append((_NAME[n], _ROLE[n], _physical_side(design, _JAW_OF[n]),
+                     _Raw(f'<td class="num">{tips[key[n]]:.4g}'
                                                                                    "</td>"),
                      _Raw(f'<td class="num">{x_jaw:.4g}</td>'), _fmt(c.get("point"), 5), where))
     t1 = _table(("tip", "role", "jaw", f"height ({u})", f"x in its jaw frame ({u})",
@@ -521,7 +524,8 @@ def _numbers_section(design, dd) -> str:
     meaning = {
         "toppling": "how far dA may move up or down and the part still topples to θd",
         "rolling": "height margin to the rolling heights H_i over θ",
-        "jamming": "height margin to the jamming heights J_i while settling (– if the motion does not settle)",
+        "jamming": "height margin to the jamming heights J_i while settling (– if the motion does not "
+                   "settle)",
         "closing": "height margin to the closing limit",
         "accessibility": "how far B or B′ may move in height and stay accessible",
         "early_touch_clearance": "smallest gap between B or B′ and the part before θd − angle tolerance",
@@ -547,10 +551,12 @@ def _check_unit(c) -> str:
         return c["unit"]
     name = c.get("name", "")
     if name == "wall_min" and not c.get("ok") and c.get("limit") == 1.0:
-        return "pieces"                                   # wall_min reports a piece count when it fails that way
+        # wall_min reports a piece count when it fails that way
+        return "pieces"
     if name in _LENGTH_CHECKS:
         return "mm"
-    return {"volume": "mm³", "one_body": "bodies", "stl_roundtrip": "faces", "tooth_stress": "MPa"}.get(name, "")
+    return {"volume": "mm³", "one_body": "bodies", "stl_roundtrip": "faces", "tooth_stress": "MPa"}.get(name,
+                                                                                                        "")
 
 
 #: `where` keys of checks.json left out of the report (they repeat the jaw column or are internal)
@@ -558,12 +564,13 @@ _WHERE_SKIP = {"jaw", "style", "label", "pose_index"}
 
 
 def _where_item(key, value, scale, units) -> str:
-    """One entry of a check's `where` (checks.json: points, distances in mm, areas in mm², angles in degrees) in the
-    report's units."""
+    """One entry of a check's `where` (checks.json: points, distances in mm, areas in mm², angles in degrees)
+    in the report's units."""
     num = lambda v: isinstance(v, (int, float)) and not isinstance(v, bool)
     if key in ("point", "part_point") and isinstance(value, (list, tuple)) and len(value) == 2 and all(
             num(v) for v in value):
-        return f"{'at' if key == 'point' else 'part point'} ({_fmt(value[0] / scale)}, {_fmt(value[1] / scale)}) {units}"
+        what = "at" if key == "point" else "part point"
+        return f"{what} ({_fmt(value[0] / scale)}, {_fmt(value[1] / scale)}) {units}"
     if key == "theta_deg" and num(value):
         return f"θ {_fmt(value)}°"
     if key.endswith("_deg"):
@@ -616,8 +623,10 @@ def _alternatives_section(design, dd) -> str:
                        " → ".join(f"e{x}" for x in a["contact_edges"]["A"]), f"e{a['contact_edges']['B']}",
                        f"e{a['contact_edges']['B_prime']}"])
     heads = ("rank", f"dA ({u})", f"dA′ ({u})", f"dB ({u})", f"dB′ ({u})", f"xAB ({u})", f"xA′B′ ({u})",
-             f"toppling margin ({u})", f"accessibility ({u})", "form closure", "score", "A on", "B on", "B′ on")
-    return (_table(heads, rows) + '<p class="caption">Rank 1 is the chosen design; the others are the next best by '
+             f"toppling margin ({u})", f"accessibility ({u})", "form closure", "score", "A on", "B on",
+             "B′ on")
+    return (_table(heads, rows) + '<p class="caption">Rank 1 is the chosen design; the others are the next '
+                                  'best by '
             "score (the smallest normalised margin), distinct in their four heights.</p>")
 
 
@@ -659,7 +668,8 @@ def jaw_table_rows(profile, xs: float, scale: float, units: str, strength=()) ->
                 + (["", ""] if mm else []))
     rows.append(["clearance", "", "", f"{f(profile.clearance)}: jaw to part away from the tips"]
                 + (["", ""] if mm else []))
-    if getattr(profile, "carried", ()):                   # teeth the sweep cuts off, carried by a web (issue 15)
+    # teeth the sweep cuts off, carried by a web (issue 15)
+    if getattr(profile, "carried", ()):
         face = "−Y" if profile.side == "right" else "+Y"
         wx0, wz0, wx1, wz1 = profile.web.bounds
         wa, wb = sorted((xs * wx0, xs * wx1))
@@ -672,8 +682,8 @@ def jaw_table_rows(profile, xs: float, scale: float, units: str, strength=()) ->
         value, limit = (c["value"], c["limit"]) if unit == "MPa" else (c["value"] / scale, c["limit"] / scale)
         where = c.get("where") or {}
         rows.append([c["name"].replace("_", " "), "", "",
-                     f"tip {_NAME.get(where.get('tip'), where.get('tip'))} ({where.get('kind')}): {_fmt(value)} "
-                     f"{unit} (limit {_fmt(limit)}) under {_fmt(where.get('grip_force_n'))} N, "
+                     f"tip {_NAME.get(where.get('tip'), where.get('tip'))} ({where.get('kind')}): "
+                     f"{_fmt(value)} {unit} (limit {_fmt(limit)}) under {_fmt(where.get('grip_force_n'))} N, "
                      f"{where.get('material')}"] + (["", ""] if mm else []))
     heads = ["feature", f"x ({units})", f"z ({units})", "note"] + (["x (mm)", "z (mm)"] if mm else [])
     return heads, rows
@@ -691,8 +701,8 @@ def drawing_tolerance(design) -> float | None:
 
 def jaw_view(design, profile, style: str) -> dict:
     """How a jaw profile is drawn for the user: {"side": the jaw as the user names it ("right"/"left", the jaw
-    files' side), "tips": "A, B" or "A′, B′", "title", "xsign" (profile x → display x), "open_dir" (display x from
-    the body towards the part), "drawing": its PDF's name, drawing_<side>_<style>.pdf}."""
+    files' side), "tips": "A, B" or "A′, B′", "title", "xsign" (profile x → display x), "open_dir" (display x
+    from the body towards the part), "drawing": its PDF's name, drawing_<side>_<style>.pdf}."""
     cside = _profile_side(profile, design)
     side = _physical_side(design, cside)
     tips = "A, B" if cside == "right" else "A′, B′"
@@ -705,8 +715,6 @@ def jaw_view(design, profile, style: str) -> dict:
 def _drawings_section(design, jaws, drawings=(), checks=None) -> str:
     if not jaws:
         return "<p>No jaw profiles were given (jaws not built): only the tip positions above apply.</p>"
-    from . import plots
-
     sc, u = design.part.scale, design.part.units
     out = []
     order = {s: i for i, s in enumerate(STRIP_STYLES)}
@@ -714,21 +722,26 @@ def _drawings_section(design, jaws, drawings=(), checks=None) -> str:
                                                                  kv[0])):
         view = jaw_view(design, prof, st)
         xs, title = view["xsign"], view["title"]
-        fig = plots.jaw_drawing_figure(prof, scale=sc, units=u, xsign=xs, open_dir=view["open_dir"], title=title,
+        fig = plots.jaw_drawing_figure(prof, scale=sc, units=u, xsign=xs, open_dir=view["open_dir"],
+                                       title=title,
                                        tolerance=drawing_tolerance(design))
         out.append(f"<h3>{_e(title)}</h3>")
         if view["drawing"] in drawings:
-            out.append(f'<p><a href="{_e(view["drawing"])}">{_e(view["drawing"])}</a>: the drawing for the shop '
+            out.append(f'<p><a href="{_e(view["drawing"])}">{_e(view["drawing"])}</a>: the drawing for the '
+                       'shop '
                        "(A4, title block, tip table)</p>")
         out.append(_img(plots.figure_png(fig), f"dimensioned drawing: {title}"))
         label = f"{side} jaw ({st})"                    # the teeth's strength figures from checks.json
-        strength = [c for c in (checks.to_dict() if hasattr(checks, "to_dict") else checks or {}).get("checks", [])
+        strength = [c for c in (checks.to_dict() if hasattr(checks,
+                                                            "to_dict") else checks or {}).get("checks", [])
                     if c.get("name") in ("tooth_deflection", "tooth_stress")
                     and (c.get("where") or {}).get("label") == label]
         out.append(_jaw_table(prof, xs, sc, u, strength))
-    out.append('<p class="caption">Profiles in the XZ plane, extruded along Y. Datum x = 0: where the jaw\'s first tip '
-               "(A or A′) touches the part at θ = 0; z = 0: the table. Tip heights are the disc centres' heights above "
-               "the table; the table also lists the mm values when the part's unit is not mm.</p>")
+    out.append('<p class="caption">Profiles in the XZ plane, extruded along Y. Datum x = 0: where the jaw\'s '
+               'first tip '
+               "(A or A′) touches the part at θ = 0; z = 0: the table. Tip heights are the disc centres' "
+               "heights above the table; the table also lists the mm values when the part's unit is not "
+               "mm.</p>")
     return "\n".join(out)
 
 
@@ -751,67 +764,71 @@ def report_html(design, checks=None, jaws=None, gif: bytes | None = None, drawin
         head.append(f'<div class="box good"><b>Feasible.</b> Target θd = {dd["target_angle_deg"]:.4g}° '
                     f'({_e(dd["direction"])}). Tips (centre heights, {_e(u)}): dA = {t["d_A"]:.4g}, '
                     f'dA′ = {t["d_A_prime"]:.4g}, dB = {t["d_B"]:.4g}, dB′ = {t["d_B_prime"]:.4g}; xAB = '
-                    f'{t["x_AB"]:.4g}, xA′B′ = {t["x_A_prime_B_prime"]:.4g}; tip radius {dd["tip_radius"]:.4g}. '
-                    f'Jaw drive: {_e(dd.get("drive", "symmetric"))} (the verdicts assume it). '
-                    f'{len(design.alternatives)} alternatives.</div>')
+                    f'{t["x_AB"]:.4g}, xA′B′ = {t["x_A_prime_B_prime"]:.4g}; tip radius '
+                    f'{dd["tip_radius"]:.4g}. Jaw drive: {_e(dd.get("drive", "symmetric"))} (the verdicts '
+                    f'assume it). {len(design.alternatives)} alternatives.</div>')
         gaps = jaw_gaps(design, jaws) if jaws else {}
         touching = [st for st, gap in gaps.items() if gap <= p.gripper.clearance]
         if touching:
             head.append('<div class="box bad"><b>The two jaws collide:</b> in the style(s) ' +
-                        ", ".join(f"“{_e(st)}”" for st in touching) + " the left and right jaws touch or come "
+                        ", ".join(f"“{_e(st)}”" for st in touching) + " the left and right jaws touch or "
+                                                                      "come "
                         "closer than the clearance at θd (see Grasp pictures, Jaw to jaw).</div>")
         if checks is not None and not checks.ok:
             bad = [c for c in checks.to_dict()["checks"] if not c["ok"]]
             head.append('<div class="box bad"><b>Checks failed:</b><ul>' + "".join(
                 f"<li>{_e(c['name'])}: {_e(c['message'])}</li>" for c in bad) + "</ul></div>")
     else:
-        head.append('<div class="box bad" id="reasons"><b>No design: this part cannot be re-oriented with the given '
+        head.append('<div class="box bad" id="reasons"><b>No design: this part cannot be re-oriented with '
+                    'the given '
                     "inputs.</b><ul>" + "".join(f"<li>{_e(r)}</li>" for r in design.reasons) + "</ul></div>")
     dropped = int(getattr(design.part.geometry, "dropped_points", 0))
     if dropped:
-        head.append(f'<div class="box" id="dropped"><b>Note:</b> {dropped} outline point(s) inside the convex hull '
-                    f"or collinear were dropped: the tips touch only the hull, and the design is for it.</div>")
+        head.append(f'<div class="box" id="dropped"><b>Note:</b> {dropped} outline point(s) inside the '
+                    'convex hull '
+                    "or collinear were dropped: the tips touch only the hull, and the design is for "
+                    "it.</div>")
     secs.append("\n".join(head))
     secs.append('<h2 id="inputs">The part and its inputs</h2>' + _img(_part_png(design), "the part") +
-                '<p class="caption">Vertices v1…vn and edges e1…en as the paper numbers them: v1 is the pivot C of '
+                '<p class="caption">Vertices v1…vn and edges e1…en as the paper numbers them: v1 is the '
+                'pivot C of '
                 "the resting pose, e1 the edge on the table, counter-clockwise (for a part solved mirrored, "
-                "clockwise as drawn here). Reasons and tables name edges this way.</p>" + _inputs_section(design, dd))
+                "clockwise as drawn here). Reasons and tables name edges this way.</p>"
+                + _inputs_section(design, dd))
     secs.append('<h2 id="graph">Constrained toppling graph</h2>' + _graph_section(design))
     if design.feasible:
         secs.append('<h2 id="grasp">Grasp pictures</h2>' + _strip_section(design, jaws))
         if gif is not None:
             secs.append('<h3>Animation</h3>' + _img(gif, "animation of the grasp", mime="image/gif") +
-                        '<p class="caption">The same motion as grasp.gif: the jaws close in (a symmetric parallel '
+                        '<p class="caption">The same motion as grasp.gif: the jaws close in (a symmetric '
+                        'parallel '
                         "gripper, the part at rest), the part turns from θ = 0 to θd, and is held.</p>")
         secs.append('<h2 id="design">Design numbers and margins</h2>' + _numbers_section(design, dd))
         secs.append('<h2 id="jaws">Jaw drawings</h2>' + _drawings_section(design, jaws, drawings, checks))
         secs.append('<h2 id="checks">Checks</h2>' + _checks_section(design, checks))
         secs.append('<h2 id="alternatives">Ranked alternatives</h2>' + _alternatives_section(design, dd))
     elif gif is not None:
-        secs.append('<h2 id="motion">The motion asked for</h2>' + _img(gif, "animation of the motion asked for",
+        secs.append('<h2 id="motion">The motion asked for</h2>' + _img(gif, "animation of the motion asked "
+                                                                            "for",
                                                                        mime="image/gif") +
-                    '<p class="caption">The part rolling on the table from θ = 0 to the target θd about its pivot '
-                    "sequence (grasp.gif): what a grasp would have to do. No tips are drawn: no design exists.</p>")
+                    '<p class="caption">The part rolling on the table from θ = 0 to the target θd about its '
+                    'pivot '
+                    "sequence (grasp.gif): what a grasp would have to do. No tips are drawn: no design "
+                    "exists.</p>")
     body = "\n".join(secs)
-    return (f'<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n<title>jawgen report: {_e(p.name)}'
+    return ('<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n<title>jawgen report: '
+            f'{_e(p.name)}'
             f"</title>\n<style>{_CSS}</style>\n</head>\n<body>\n{body}\n<footer><p class=\"caption\">jawgen "
-            f"{_e(_version())}. Lengths in {_e(u)}, angles in degrees.</p></footer>\n</body>\n</html>\n")
-
-
-def _version() -> str:
-    from . import __version__
-
-    return __version__
+            f"{_e(__version__)}. Lengths in {_e(u)}, angles in degrees.</p></footer>\n</body>\n</html>\n")
 
 
 def write_report(design, out_dir, checks=None, jaws=None, drawings=()) -> list:
     """Write report.html and grasp.gif into out_dir; returns the names written (relative to out_dir).
 
-    design: jawgen.grasp.search.Design; checks: jawgen.checks.CheckReport or None; jaws: {(side, style): JawProfile}
-    or None; drawings: names of the shop drawings written beside it (`jawgen.drawing`), which the report links.
-    For an infeasible design the animation shows the motion asked for (the part rolling to θd, no tips)."""
-    from . import plots
-
+    design: jawgen.grasp.search.Design; checks: jawgen.checks.CheckReport or None; jaws: {(side, style):
+    JawProfile} or None; drawings: names of the shop drawings written beside it (`jawgen.drawing`), which the
+    report links. For an infeasible design the animation shows the motion asked for (the part rolling to θd,
+    no tips)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     if design.feasible:

@@ -1,9 +1,9 @@
 """Physics verification of a compensatory grasp with MuJoCo (optional extra: ``pip install jawgen[sim]``).
 
 A rigid-body check of what the quasi-static design promises: the toppling tips A and A' topple the part from
-its resting pose to the target angle θd with the pivot C kept on the table (paper, Section 4, Figures 3-7), the
-fixturing tips B and B' first touch at θd (accessibility, Section 5.1), and the four tips hold the part once it
-is lifted off the table (form closure, Section 5.2).
+its resting pose to the target angle θd with the pivot C kept on the table (paper, Section 4, Figures 3-7),
+the fixturing tips B and B' first touch at θd (accessibility, Section 5.1), and the four tips hold the part
+once it is lifted off the table (form closure, Section 5.2).
 
 Frames and units follow the rest of jawgen: millimetres, radians, float64 at the interface; X horizontal (the
 closing direction), Z up, the table is z = 0, Y along the part's thickness with y = 0 its mid-plane. θ is the
@@ -11,7 +11,8 @@ part's counter-clockwise rotation in the XZ plane seen with X right and Z up, wh
 about MuJoCo's +Y axis (a right-handed rotation about +Y turns +Z towards +X). The MJCF model is written in SI
 units (metres, kilograms, seconds), the units MuJoCo's default contact parameters are tuned for.
 
-``mujoco`` is imported inside the functions that need it; without it they raise :class:`MujocoNotInstalledError`.
+``mujoco`` is imported inside the functions that need it; without it they raise
+:class:`MujocoNotInstalledError`.
 """
 
 from __future__ import annotations
@@ -19,10 +20,11 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Mapping
 
 import numpy as np
+
+from . import errors
 
 __all__ = [
     "DEFAULT_DENSITY",
@@ -50,8 +52,8 @@ LEFT_TIP_NAMES = ("A_prime", "B_prime")
 _MM = 1e-3  # metres per millimetre: the MJCF model is in SI units
 
 
-class MujocoNotInstalledError(ImportError):
-    """Raised when the simulation is asked for and the ``mujoco`` package is missing."""
+class MujocoNotInstalledError(errors.MissingExtra):
+    """Raised when the simulation is asked for and the ``mujoco`` package is missing (a MissingExtra)."""
 
 
 #: jaw drives the simulation models (`[gripper] drive`; "any" is simulated as "symmetric")
@@ -59,32 +61,27 @@ SIM_DRIVES = ("symmetric", "left-fixed", "right-fixed")
 
 
 def install_command(extra: str = "sim", package_dir=None) -> str:
-    """The pip command that installs jawgen's optional `extra` here: editable in a source tree (a pyproject.toml
-    beside the package folder `package_dir`, default this jawgen's), from the package index otherwise."""
-    package_dir = Path(package_dir) if package_dir is not None else Path(__file__).resolve().parent
-    source_tree = (package_dir.parent / "pyproject.toml").is_file()
-    return f"pip install -e '.[{extra}]'" if source_tree else f"pip install 'jawgen[{extra}]'"
+    """The pip command that installs jawgen's optional `extra` (default the simulation's) here
+    (jawgen.errors.install_command)."""
+    return errors.install_command(extra, package_dir)
 
 
 def _import_mujoco():
     try:
         import mujoco
-    except ImportError as exc:  # the optional extra is missing
-        raise MujocoNotInstalledError(
-            f"jawgen.sim needs the MuJoCo physics engine (the jawgen[sim] extra): install it with "
-            f"{install_command()}"
-        ) from exc
+    except ImportError as exc:  # the optional extra is missing (or broken)
+        raise MujocoNotInstalledError("jawgen.sim", "sim", "mujoco", "the MuJoCo physics engine") from exc
     return mujoco
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # Values
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 
 
 class _FrozenDict(dict):
-    """A dict that refuses changes; unlike a mapping proxy it pickles (batch runs send values across processes)
-    and serialises with json."""
+    """A dict that refuses changes; unlike a mapping proxy it pickles (batch runs send values across
+    processes) and serialises with json."""
 
     def _readonly(self, *args, **kwargs):
         raise TypeError("this mapping is read-only; make a new value (dataclasses.replace) instead")
@@ -152,20 +149,25 @@ def _check_pieces(pieces, name: str) -> tuple[np.ndarray, ...] | None:
 class SimSetup:
     """One grasp to simulate. Lengths in mm, angles in rad, mass in kg, forces in N, world frame (module doc).
 
-    outline: (n, 2) convex outline of the part in the XZ plane at θ = 0, counter-clockwise, pivot C at (0, 0) and
+    outline: (n, 2) convex outline of the part in the XZ plane at θ = 0, counter-clockwise, pivot C at (0, 0)
+    and
         the resting edge C -> next vertex on the table along +X. Stored starting at C (outline[0] = C).
     com: (2,) centre of mass (x, z) at θ = 0.  thickness: extent along Y, centred on y = 0.
-    right_tips / left_tips: name -> (x, z) of the tip capsule axes with that jaw at its zero position ("A", "B" on
+    right_tips / left_tips: name -> (x, z) of the tip capsule axes with that jaw at its zero position ("A",
+    "B" on
         the right jaw, "A_prime", "B_prime" on the left); at zero A and A' just touch the part at θ = 0.
-    right_jaw_pieces / left_jaw_pieces: optional convex polygons (k, 2), same coordinates, extruded along Y over
+    right_jaw_pieces / left_jaw_pieces: optional convex polygons (k, 2), same coordinates, extruded along Y
+    over
         thickness + 2 mm; when given, the full run uses them instead of the tip capsules.
     mass: None gives DEFAULT_DENSITY x area x thickness. The inertia is that of the uniform extruded polygon.
     tip_radius: 0 means point tips, simulated as capsules of radius POINT_TIP_RADIUS.
-    The remaining fields set the gripper motion (close_speed, opening, lift_height, lift_speed) and the verdict
-    tolerances (angle_tol, pivot_tol, slip_tol); settle_time, hold_time and max_time (None: derived from the
-    stroke) bound the run, jaw_mass is each jaw's moving mass.
-    drive: "symmetric" (both jaws close at close_speed, coupled), "left-fixed" / "right-fixed" (that jaw stays at
-        its open position, the other closes at 2 × close_speed, the same closing rate, pushing the part to it).
+    The remaining fields set the gripper motion (close_speed, opening, lift_height, lift_speed) and the
+    verdict tolerances (angle_tol, pivot_tol, slip_tol); settle_time, hold_time and max_time (None: derived
+    from the stroke) bound the run, jaw_mass is each jaw's moving mass.
+    drive: "symmetric" (both jaws close at close_speed, coupled), "left-fixed" / "right-fixed" (that jaw stays
+    at
+        its open position, the other closes at 2 × close_speed, the same closing rate, pushing the part to
+        it).
     """
 
     outline: np.ndarray
@@ -205,18 +207,21 @@ class SimSetup:
             outline = np.roll(outline, -int(at_c[0]), axis=0)
             outline.setflags(write=False)
         if np.hypot(*outline[0]) > 1e-9:
-            raise ValueError(f"outline[0] must be the pivot C at (0, 0), got {outline[0].tolist()}; translate it")
+            raise ValueError(f"outline[0] must be the pivot C at (0, 0), got {outline[0].tolist()}; "
+                             "translate it")
         if abs(outline[1, 1]) > 1e-9 or outline[1, 0] <= 0:
             raise ValueError(
-                f"the vertex after C must lie on the table along +X (resting edge v1->v2), got {outline[1].tolist()}; "
-                f"pass the outline counter-clockwise in its resting pose"
+                "the vertex after C must lie on the table along +X (resting edge v1->v2), got "
+                f"{outline[1].tolist()}; pass the outline counter-clockwise in its resting pose"
             )
         if outline[:, 1].min() < -1e-9:
             raise ValueError("outline must lie on or above the table (z >= 0) in its resting pose")
         edges = np.roll(outline, -1, axis=0) - outline
-        cross = edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1] - edges[:, 1] * np.roll(edges, -1, axis=0)[:, 0]
+        cross = edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1] - edges[:, 1] * np.roll(edges, -1,
+                                                                                       axis=0)[:, 0]
         if np.any(cross <= 0):
-            raise ValueError("outline must be strictly convex and counter-clockwise; pass its convex hull, CCW")
+            raise ValueError("outline must be strictly convex and counter-clockwise; pass its convex hull, "
+                             "CCW")
         object.__setattr__(self, "outline", outline)
         com = np.array(self.com, dtype=np.float64)
         if com.shape != (2,) or not np.all(np.isfinite(com)):
@@ -226,14 +231,16 @@ class SimSetup:
         for name in ("thickness", "grip_force", "close_speed", "lift_speed", "angle_tol", "pivot_tol",
                      "slip_tol", "jaw_mass"):
             object.__setattr__(self, name, _check_number(getattr(self, name), name, low=0.0, strict=True))
-        for name in ("mu_table", "mu_tip", "tip_radius", "opening", "lift_height", "settle_time", "hold_time"):
+        for name in ("mu_table", "mu_tip", "tip_radius", "opening", "lift_height", "settle_time",
+                     "hold_time"):
             object.__setattr__(self, name, _check_number(getattr(self, name), name, low=0.0))
         target = _check_number(self.target_angle, "target_angle", low=0.0, strict=True)
         if target >= math.pi:
             raise ValueError(f"target_angle is in radians and must be below pi, got {target!r}")
         object.__setattr__(self, "target_angle", target)
         if self.max_time is not None:
-            object.__setattr__(self, "max_time", _check_number(self.max_time, "max_time", low=0.0, strict=True))
+            object.__setattr__(self, "max_time", _check_number(self.max_time, "max_time", low=0.0,
+                                                               strict=True))
         if self.mass is None:
             area = 0.5 * float(np.sum(cross_products(outline)))
             object.__setattr__(self, "mass", DEFAULT_DENSITY * area * self.thickness)
@@ -264,7 +271,8 @@ class SimResult:
     """Outcome of one simulated run. Angles rad, lengths mm, times s (``to_dict`` converts angles to degrees).
 
     run: "toppling" (A and A' only) or "full" (all tips, or the jaw pieces).
-    success: the run's verdict (see ``simulate``); reasons: why it failed, in words; notes: other observations.
+    success: the run's verdict (see ``simulate``); reasons: why it failed, in words; notes: other
+    observations.
     final_angle: θ at the end of the closing phase.  max_angle: the largest θ reached while closing.
     first_touch: tip name -> θ at its first contact with the part, None if it never touched.
     touching_at_end: tip name -> in contact at the end of the closing phase.
@@ -274,7 +282,8 @@ class SimResult:
     stalled: closing ended with both jaws stopped at their force limit short of θd (the part jammed).
     slid_back: θ rose by more than angle_tol, then fell back by more than angle_tol, short of θd.
     wrong_way: θ went below -angle_tol: the part toppled clockwise, about its right-hand vertex.
-    held_after_lift: after lifting, the part moved by at most slip_tol and turned by at most angle_tol relative
+    held_after_lift: after lifting, the part moved by at most slip_tol and turned by at most angle_tol
+    relative
         to the jaws (full run only; None for the toppling run).  lift_slip_mm, lift_rotation: those measures.
     max_tilt: the largest out-of-plane tilt of the part (its Y axis away from world Y).
     sim_time_s / wall_time_s: simulated and wall-clock duration; steps: number of 1 ms steps.
@@ -352,23 +361,26 @@ class SimResult:
         return out
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # Geometry
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 
 
 def cross_products(polygon: np.ndarray) -> np.ndarray:
-    """(n,) cross products x_i z_{i+1} - x_{i+1} z_i of a closed polygon (n, 2): twice the signed fan areas."""
+    """(n,) cross products x_i z_{i+1} - x_{i+1} z_i of a closed polygon (n, 2): twice the signed fan
+    areas."""
     p = np.asarray(polygon, dtype=np.float64)
     q = np.roll(p, -1, axis=0)
     return p[:, 0] * q[:, 1] - q[:, 0] * p[:, 1]
 
 
 def prism_mass_properties(outline, thickness: float, mass: float) -> tuple[np.ndarray, np.ndarray]:
-    """Centroid and inertia of a uniform prism: the polygon ``outline`` (n, 2) in XZ extruded over ±thickness/2.
+    """Centroid and inertia of a uniform prism: the polygon ``outline`` (n, 2) in XZ extruded over
+    ±thickness/2.
 
-    Returns (centroid (3,) in mm, inertia (3, 3) in kg mm^2 about the centroid, axes X, Y, Z) for the given mass
-    (kg). Uses the polygon's second moments by the shoelace formulas; the Y extent adds m t^2/12 to Ixx and Izz.
+    Returns (centroid (3,) in mm, inertia (3, 3) in kg mm^2 about the centroid, axes X, Y, Z) for the given
+    mass (kg). Uses the polygon's second moments by the shoelace formulas; the Y extent adds m t^2/12 to Ixx
+    and Izz.
     """
     p = np.asarray(outline, dtype=np.float64)
     q = np.roll(p, -1, axis=0)
@@ -399,12 +411,13 @@ def _rotate(points: np.ndarray, theta: float) -> np.ndarray:
 
 
 def tip_touch_x(outline, theta: float, height, side: str, tip_radius: float) -> np.ndarray:
-    """x (mm) of a tip axis at ``height`` (mm, scalar or (m,)) that touches the part turned by θ about C from ``side``.
+    """x (mm) of a tip axis at ``height`` (mm, scalar or (m,)) that touches the part turned by θ about C from
+    ``side``.
 
-    The part is ``outline`` (n, 2) turned counter-clockwise by θ about C = (0, 0); "right" gives the right-most,
-    "left" the left-most point of the part dilated by tip_radius at that height (the Minkowski sum's boundary is
-    the edges offset along their normals plus the vertex circles, so the extreme candidate is exact).
-    Raises ValueError if the height misses the dilated part.
+    The part is ``outline`` (n, 2) turned counter-clockwise by θ about C = (0, 0); "right" gives the
+    right-most, "left" the left-most point of the part dilated by tip_radius at that height (the Minkowski
+    sum's boundary is the edges offset along their normals plus the vertex circles, so the extreme candidate
+    is exact). Raises ValueError if the height misses the dilated part.
     """
     if side not in ("right", "left"):
         raise ValueError(f"side must be 'right' or 'left', got {side!r}")
@@ -440,20 +453,21 @@ def tip_touch_x(outline, theta: float, height, side: str, tip_radius: float) -> 
 def place_tip(outline, theta: float, height, side: str, anchor_height: float, tip_radius: float):
     """x (mm, world, jaw at zero) of a tip at ``height`` that first meets the part when it has turned to θ.
 
-    The jaw on ``side`` is located by its anchor tip (A on the right, A' on the left, at anchor_height) touching
-    the part: at θ = 0 this is the jaw's zero position, at θ the jaw has moved by
+    The jaw on ``side`` is located by its anchor tip (A on the right, A' on the left, at anchor_height)
+    touching the part: at θ = 0 this is the jaw's zero position, at θ the jaw has moved by
     tip_touch_x(θ, anchor) - tip_touch_x(0, anchor) relative to C. The returned x puts the tip on the part's
     dilated boundary at θ in that jaw frame. Valid while C stays the pivot on the table (before the next edge
-    lands) and the anchor tip keeps contact; it does not check that earlier poses miss the tip (accessibility).
+    lands) and the anchor tip keeps contact; it does not check that earlier poses miss the tip
+    (accessibility).
     """
     shift = tip_touch_x(outline, theta, anchor_height, side, tip_radius) - tip_touch_x(
         outline, 0.0, anchor_height, side, tip_radius)
     return tip_touch_x(outline, theta, height, side, tip_radius) - shift
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # Model
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 
 
 def _fmt(values) -> str:
@@ -486,9 +500,9 @@ def _tip_names(setup: SimSetup, tips: str) -> tuple[tuple[str, str, tuple], ...]
 def build_mjcf(setup: SimSetup, tips: str = "all") -> str:
     """MJCF (XML string, SI units) of the grasp: table, free part, two force-limited jaws on a common lift.
 
-    tips="toppling" keeps only the capsules A and A'; tips="all" adds B and B', or uses the jaw pieces when the
-    setup has them. Contacts are explicit <pair>s (all geoms have contype = conaffinity = 0), so each pair gets
-    exactly mu_table or mu_tip instead of MuJoCo's default maximum of the two geoms' friction.
+    tips="toppling" keeps only the capsules A and A'; tips="all" adds B and B', or uses the jaw pieces when
+    the setup has them. Contacts are explicit <pair>s (all geoms have contype = conaffinity = 0), so each pair
+    gets exactly mu_table or mu_tip instead of MuJoCo's default maximum of the two geoms' friction.
     """
     if tips not in ("all", "toppling"):
         raise ValueError(f"tips must be 'all' or 'toppling', got {tips!r}")
@@ -530,8 +544,10 @@ def build_mjcf(setup: SimSetup, tips: str = "all") -> str:
             ft = _fmt([x * _MM, -half_tip * _MM, z * _MM, x * _MM, half_tip * _MM, z * _MM])
             jaw_geoms[side].append(f'<geom name="tip_{name}" type="capsule" fromto="{ft}" size="{r:.10g}"/>')
             contact_geoms.append(f"tip_{name}")
-    pairs = [f'<pair geom1="part" geom2="table" condim="3" friction="{fr_table}" solref="{solref}" solimp="{solimp}"/>']
-    pairs += [f'<pair geom1="part" geom2="{g}" condim="3" friction="{fr_tip}" solref="{solref}" solimp="{solimp}"/>'
+    pairs = [f'<pair geom1="part" geom2="table" condim="3" friction="{fr_table}" solref="{solref}" '
+             f'solimp="{solimp}"/>']
+    pairs += [f'<pair geom1="part" geom2="{g}" condim="3" friction="{fr_tip}" solref="{solref}" '
+              f'solimp="{solimp}"/>'
               for g in contact_geoms]
     com = _fmt([s.com[0] * _MM, 0.0, s.com[1] * _MM])
     jaw_inertia = _fmt([1e-5, 1e-5, 1e-5])
@@ -580,9 +596,9 @@ def build_mjcf(setup: SimSetup, tips: str = "all") -> str:
 """
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # Simulation
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True, eq=False)
@@ -604,8 +620,8 @@ def _tip_classifier(model, mujoco, setup: SimSetup, tips: str):
     """Map contacts to tips: (names (k,), per-geom tip index (ngeom,), per-geom jaw 0 right / 1 left (ngeom,),
     jaw of each tip (k,), tip axes (k, 2) mm at jaw zero). Non-tip geoms map to -1.
 
-    Capsule tips map by geom id. Jaw pieces (tip index -2) map each contact to the nearest named tip of that jaw,
-    measured in the jaw's frame, so B and B' are told apart on a one-piece jaw.
+    Capsule tips map by geom id. Jaw pieces (tip index -2) map each contact to the nearest named tip of that
+    jaw, measured in the jaw's frame, so B and B' are told apart on a one-piece jaw.
     """
     named = _tip_names(setup, tips) if not _use_pieces(setup, tips) else _tip_names(setup, "all")
     names = tuple(n for n, _, _ in named)
@@ -694,8 +710,9 @@ def _close(model, data, mujoco, setup: SimSetup, tips: str, ids: dict, classify)
             if low > lift_abort:
                 end = "c_lifted"
                 break
-        # The jaws stopped closing: at the force limit (jammed or clamped) or at the end of the ramp. The closing
-        # rate, not each jaw's speed, decides: a jammed part with both jaws may still creep sideways on the table.
+        # The jaws stopped closing: at the force limit (jammed or clamped) or at the end of the ramp. The
+        # closing rate, not each jaw's speed, decides: a jammed part with both jaws may still creep sideways
+        # on the table.
         still = data.qvel[dl] - data.qvel[dr] < slow
         forced = min(abs(data.actuator_force[ids["a_right"]]), abs(data.actuator_force[ids["a_left"]]))
         quiet = quiet + 1 if still and (forced >= 0.95 * s.grip_force or ramp_done) else 0
@@ -708,11 +725,12 @@ def _close(model, data, mujoco, setup: SimSetup, tips: str, ids: dict, classify)
 
 
 def _jaw_targets(s: SimSetup, t: float) -> tuple[float, float, bool]:
-    """(right jaw, left jaw position targets (mm, joint coordinates: each jaw's zero is where its first tip touches
-    the resting part, the right jaw closes towards −, the left towards +), the ramp has ended) at time t (s).
+    """(right jaw, left jaw position targets (mm, joint coordinates: each jaw's zero is where its first tip
+    touches the resting part, the right jaw closes towards −, the left towards +), the ramp has ended) at time
+    t (s).
 
-    Coupled jaws ("symmetric") close at close_speed each, from ±opening to past the part's width; with one jaw still
-    the other closes at twice that speed (the same closing rate) until it has crossed the whole gap."""
+    Coupled jaws ("symmetric") close at close_speed each, from ±opening to past the part's width; with one jaw
+    still the other closes at twice that speed (the same closing rate) until it has crossed the whole gap."""
     ramp = s.close_speed * t
     if s.drive == "symmetric":
         q = max(s.opening - ramp, -s.width)
@@ -725,8 +743,8 @@ def _jaw_targets(s: SimSetup, t: float) -> tuple[float, float, bool]:
 def _lift(model, data, mujoco, setup: SimSetup, ids: dict) -> tuple[float, float, float]:
     """Raise the jaws by lift_height at lift_speed and hold for hold_time, jaw targets frozen.
 
-    Returns (slip mm, rotation rad, lowest part vertex height mm at the end); slip and rotation are the change of
-    the part's pose relative to the jaws (their mid-point in X, the lift in Z).
+    Returns (slip mm, rotation rad, lowest part vertex height mm at the end); slip and rotation are the change
+    of the part's pose relative to the jaws (their mid-point in X, the lift in Z).
     """
     s = setup
     dt = model.opt.timestep
@@ -756,12 +774,51 @@ def simulate(setup: SimSetup, tips: str = "all") -> SimResult:
     tips="toppling": only A and A'. The jaws close until θ reaches θd, C lifts clearly (> max(5 pivot_tol,
         1 mm)), both jaws stall at the force limit, or time runs out. success = θ came within angle_tol of θd
         while the lowest part vertex stayed within pivot_tol of the table.
-    tips="all": A, B, A', B' capsules, or the jaw pieces if the setup has them (contacts are then assigned to the
-        nearest named tip in the jaw's frame). The jaws close until both stall at the force limit, then lift by
-        lift_height and hold. success = final angle within angle_tol of θd, B and B' first touch within
+    tips="all": A, B, A', B' capsules, or the jaw pieces if the setup has them (contacts are then assigned to
+    the
+        nearest named tip in the jaw's frame). The jaws close until both stall at the force limit, then lift
+        by lift_height and hold. success = final angle within angle_tol of θd, B and B' first touch within
         angle_tol of θd, and the part held after the lift (slip <= slip_tol, turn <= angle_tol).
     """
     mujoco = _import_mujoco()
+    _check_run(setup, tips)
+    wall0 = time.perf_counter()
+    model = mujoco.MjModel.from_xml_string(build_mjcf(setup, tips))
+    data = mujoco.MjData(model)
+    ids = _model_ids(model, mujoco, setup)
+    _open_jaws(model, data, mujoco, setup, ids)
+    classify = _tip_classifier(model, mujoco, setup, tips)
+    trace = _close(model, data, mujoco, setup, tips, ids, classify)
+    closing = _closing_outcome(trace, classify[0], setup, tips)
+    held = slip = turn = None
+    if tips == "toppling":
+        success = closing.reached
+        reasons = [] if success else _toppling_reasons(trace, closing, setup)
+        notes = []
+    else:
+        slip, turn, low_end = _lift(model, data, mujoco, setup, ids)
+        held = (slip <= setup.slip_tol and abs(turn) <= setup.angle_tol
+                and (setup.lift_height == 0 or low_end > 0.5 * setup.lift_height))
+        reasons = _full_run_reasons(closing, setup, held, slip, turn, low_end)
+        success = not reasons
+        notes = _full_run_notes(closing)
+    notes += _closing_notes(trace)
+    return SimResult(
+        run="toppling" if tips == "toppling" else "full",
+        success=bool(success), final_angle=closing.final, max_angle=closing.max_angle,
+        target_angle=setup.target_angle, first_touch=_FrozenDict(closing.first_touch),
+        touching_at_end=_FrozenDict(closing.touching_at_end), reached_target=bool(closing.reached),
+        c_lifted=bool(closing.c_lifted), max_pivot_lift_mm=closing.max_lift, stalled=bool(closing.stalled),
+        slid_back=bool(closing.slid_back), wrong_way=bool(closing.wrong_way), held_after_lift=held,
+        lift_slip_mm=slip, lift_rotation=turn, max_tilt=float(trace.tilt.max()), sim_time_s=float(data.time),
+        wall_time_s=time.perf_counter() - wall0, steps=int(round(data.time / model.opt.timestep)),
+        reasons=tuple(reasons), notes=tuple(notes),
+        t=trace.t, angle=trace.angle, pivot_lift=trace.lift, separation=trace.sep,
+    )
+
+
+def _check_run(setup: SimSetup, tips: str) -> None:
+    """ValueError unless `tips` names a run ("all", "toppling") whose tips the setup has."""
     if tips not in ("all", "toppling"):
         raise ValueError(f"tips must be 'all' or 'toppling', got {tips!r}")
     if tips == "all" and not _use_pieces(setup, tips):
@@ -770,114 +827,147 @@ def simulate(setup: SimSetup, tips: str = "all") -> SimResult:
         if missing:
             raise ValueError(f"the full run needs tips {missing}; add them to right_tips/left_tips "
                              f"or run simulate(setup, tips='toppling')")
-    wall0 = time.perf_counter()
-    model = mujoco.MjModel.from_xml_string(build_mjcf(setup, tips))
-    data = mujoco.MjData(model)
 
-    def jid(name):
+
+def _model_ids(model, mujoco, setup: SimSetup) -> dict:
+    """The model's ids the run reads: the part body, the jaws' and the lift's joint (qpos, dof) addresses and
+    actuators, and the part's prism vertices "verts" (m, part frame)."""
+    def joint(name):
         return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
 
-    def aid(name):
+    def actuator(name):
         return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
 
-    ids = {
+    return {
         "part": mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "part"),
-        "q_right": model.jnt_qposadr[jid("right")], "q_left": model.jnt_qposadr[jid("left")],
-        "q_lift": model.jnt_qposadr[jid("lift")],
-        "v_right": model.jnt_dofadr[jid("right")], "v_left": model.jnt_dofadr[jid("left")],
-        "a_right": aid("right"), "a_left": aid("left"), "a_lift": aid("lift"),
+        "q_right": model.jnt_qposadr[joint("right")], "q_left": model.jnt_qposadr[joint("left")],
+        "q_lift": model.jnt_qposadr[joint("lift")],
+        "v_right": model.jnt_dofadr[joint("right")], "v_left": model.jnt_dofadr[joint("left")],
+        "a_right": actuator("right"), "a_left": actuator("left"), "a_lift": actuator("lift"),
         "verts": _extrude(setup.outline, 0.5 * setup.thickness) * _MM,
     }
+
+
+def _open_jaws(model, data, mujoco, setup: SimSetup, ids: dict) -> None:
+    """Start with each jaw (and its position target) at the setup's opening (mm) from its touching
+    position."""
     data.qpos[ids["q_right"]] = setup.opening * _MM
     data.qpos[ids["q_left"]] = -setup.opening * _MM
     data.ctrl[ids["a_right"]] = setup.opening * _MM
     data.ctrl[ids["a_left"]] = -setup.opening * _MM
     mujoco.mj_forward(model, data)
-    classify = _tip_classifier(model, mujoco, setup, tips)
-    trace = _close(model, data, mujoco, setup, tips, ids, classify)
-    names = classify[0]
 
-    s = setup
-    th_d, tol = s.target_angle, s.angle_tol
-    first_idx = [np.flatnonzero(trace.touch[:, k]) for k in range(len(names))]
-    first_touch = {n: (float(trace.angle[i[0]]) if len(i) else None) for n, i in zip(names, first_idx)}
+
+@dataclass(frozen=True)
+class _Closing:
+    """What the closing phase did (angles rad, lengths mm): each tip's first-touch angle (None: never) and
+    whether it touched at the end; θ at the end and its maximum; the largest lift of the lowest vertex (over
+    the whole run, or up to reaching the target in the toppling run) and whether it passed pivot_tol; whether
+    θd was reached with C on the table, the jaws stalled short of it, the part slid back or turned the wrong
+    way."""
+
+    first_touch: dict
+    touching_at_end: dict
+    final: float
+    max_angle: float
+    max_lift: float
+    c_lifted: bool
+    reached: bool
+    stalled: bool
+    slid_back: bool
+    wrong_way: bool
+
+
+def _closing_outcome(trace: _Trace, names, setup: SimSetup, tips: str) -> _Closing:
+    """The closing phase's _Closing from its trace (`names`: the tips of the trace's touch columns)."""
+    th_d, tol = setup.target_angle, setup.angle_tol
+    touched_at = [np.flatnonzero(trace.touch[:, k]) for k in range(len(names))]
+    first_touch = {n: (float(trace.angle[i[0]]) if len(i) else None)
+                   for n, i in zip(names, touched_at, strict=True)}
     # Over the last 10 ms: a light contact (the toppling run) flickers from step to step.
     touching_at_end = {n: bool(trace.touch[-10:, k].any()) for k, n in enumerate(names)}
     near = np.flatnonzero(trace.angle >= th_d - tol)
     reach_idx = int(near[0]) if len(near) else None
     upto = len(trace.t) if (tips == "all" or reach_idx is None) else reach_idx + 1
     max_lift = float(trace.lift[:upto].max())
-    c_lifted = max_lift > s.pivot_tol
-    lifted_before_reach = reach_idx is not None and float(trace.lift[: reach_idx + 1].max()) > s.pivot_tol
+    lifted_before_reach = reach_idx is not None and float(trace.lift[: reach_idx + 1].max()) > setup.pivot_tol
     reached = reach_idx is not None and not lifted_before_reach
     final = float(trace.angle[-1])
     max_angle = float(trace.angle.max())
-    stalled = trace.end == "stalled" and not reached
-    slid_back = not reached and max_angle > tol and final < max_angle - tol
-    wrong_way = float(trace.angle.min()) < -tol
-    reasons, notes = [], []
+    return _Closing(first_touch=first_touch, touching_at_end=touching_at_end, final=final,
+                    max_angle=max_angle,
+                    max_lift=max_lift, c_lifted=max_lift > setup.pivot_tol, reached=reached,
+                    stalled=trace.end == "stalled" and not reached,
+                    slid_back=not reached and max_angle > tol and final < max_angle - tol,
+                    wrong_way=float(trace.angle.min()) < -tol)
 
-    held = slip = turn = None
-    if tips == "toppling":
-        success = reached
-        if not success:
-            if c_lifted:
-                i = int(np.flatnonzero(trace.lift > s.pivot_tol)[0])
-                reasons.append(f"C lifted off the table: the lowest vertex rose {max_lift:.2f} mm (limit "
-                               f"{s.pivot_tol} mm), first beyond the limit at θ = {_deg(trace.angle[i])}")
-            if stalled:
-                reasons.append(f"the part jammed at θ = {_deg(final)} (target {_deg(th_d)}): both jaws stopped "
-                               f"at the {s.grip_force:g} N force limit")
-            if slid_back:
-                reasons.append(f"the part slid back from θ = {_deg(max_angle)} to {_deg(final)}")
-            if wrong_way:
-                reasons.append(f"the part toppled the wrong way (clockwise, about its right-hand vertex) to "
-                               f"θ = {_deg(trace.angle.min())}: A' pushes above A")
-            if not reasons:
-                reasons.append(f"θ reached only {_deg(max_angle)} of the target {_deg(th_d)} "
-                               f"(closing ended: {trace.end})")
-    else:
-        slip, turn, low_end = _lift(model, data, mujoco, s, ids)
-        held = slip <= s.slip_tol and abs(turn) <= tol and (s.lift_height == 0 or low_end > 0.5 * s.lift_height)
-        if abs(final - th_d) > tol:
-            reasons.append(f"final angle {_deg(final)} is {_deg(abs(final - th_d))} from the target {_deg(th_d)} "
-                           f"(tolerance {_deg(tol)})")
-        for n in ("B", "B_prime"):
-            ft = first_touch.get(n)
-            if ft is None:
-                reasons.append(f"tip {n} never touched the part")
-            elif ft < th_d - tol:
-                reasons.append(f"tip {n} first touched at θ = {_deg(ft)}, {_deg(th_d - ft)} before the target "
-                               f"{_deg(th_d)} (tolerance {_deg(tol)}): it blocks the toppling early")
-            elif ft > th_d + tol:
-                reasons.append(f"tip {n} first touched at θ = {_deg(ft)}, {_deg(ft - th_d)} after the target "
-                               f"{_deg(th_d)} (tolerance {_deg(tol)})")
-        if not held:
-            reasons.append(f"not held after the {s.lift_height:g} mm lift: the part moved {slip:.2f} mm and turned "
-                           f"{_deg(abs(turn))} relative to the jaws (limits {s.slip_tol:g} mm, {_deg(tol)}); "
-                           f"lowest vertex at {low_end:.1f} mm")
-        success = not reasons
-        off = [n for n, v in touching_at_end.items() if not v]
-        if off:
-            notes.append(f"tips not touching at the end of closing: {', '.join(off)}")
-        if c_lifted:
-            notes.append(f"the lowest vertex rose {max_lift:.2f} mm above the table while closing")
+
+def _toppling_reasons(trace: _Trace, closing: _Closing, setup: SimSetup) -> list:
+    """Why a toppling run did not reach θd, in words (at least one reason)."""
+    th_d, reasons = setup.target_angle, []
+    if closing.c_lifted:
+        i = int(np.flatnonzero(trace.lift > setup.pivot_tol)[0])
+        reasons.append(f"C lifted off the table: the lowest vertex rose {closing.max_lift:.2f} mm (limit "
+                       f"{setup.pivot_tol} mm), first beyond the limit at θ = {_deg(trace.angle[i])}")
+    if closing.stalled:
+        reasons.append(f"the part jammed at θ = {_deg(closing.final)} (target {_deg(th_d)}): both jaws "
+                       f"stopped at the {setup.grip_force:g} N force limit")
+    if closing.slid_back:
+        reasons.append(f"the part slid back from θ = {_deg(closing.max_angle)} to {_deg(closing.final)}")
+    if closing.wrong_way:
+        reasons.append(f"the part toppled the wrong way (clockwise, about its right-hand vertex) to "
+                       f"θ = {_deg(trace.angle.min())}: A' pushes above A")
+    if not reasons:
+        reasons.append(f"θ reached only {_deg(closing.max_angle)} of the target {_deg(th_d)} "
+                       f"(closing ended: {trace.end})")
+    return reasons
+
+
+def _full_run_reasons(closing: _Closing, setup: SimSetup, held: bool, slip: float, turn: float,
+                      low_end: float) -> list:
+    """Why a full run failed, in words (empty: it succeeded): the final angle, B's and B''s first touch, the
+    hold after the lift (slip mm, turn rad, the lowest vertex's final height low_end mm)."""
+    th_d, tol, final, reasons = setup.target_angle, setup.angle_tol, closing.final, []
+    if abs(final - th_d) > tol:
+        reasons.append(f"final angle {_deg(final)} is {_deg(abs(final - th_d))} from the target {_deg(th_d)} "
+                       f"(tolerance {_deg(tol)})")
+    for n in ("B", "B_prime"):
+        ft = closing.first_touch.get(n)
+        if ft is None:
+            reasons.append(f"tip {n} never touched the part")
+        elif ft < th_d - tol:
+            reasons.append(f"tip {n} first touched at θ = {_deg(ft)}, {_deg(th_d - ft)} before the target "
+                           f"{_deg(th_d)} (tolerance {_deg(tol)}): it blocks the toppling early")
+        elif ft > th_d + tol:
+            reasons.append(f"tip {n} first touched at θ = {_deg(ft)}, {_deg(ft - th_d)} after the target "
+                           f"{_deg(th_d)} (tolerance {_deg(tol)})")
+    if not held:
+        reasons.append(f"not held after the {setup.lift_height:g} mm lift: the part moved {slip:.2f} mm and "
+                       f"turned {_deg(abs(turn))} relative to the jaws (limits {setup.slip_tol:g} mm, "
+                       f"{_deg(tol)}); lowest vertex at {low_end:.1f} mm")
+    return reasons
+
+
+def _full_run_notes(closing: _Closing) -> list:
+    """What a full run's closing did that is no failure: tips off the part at the end, C lifted."""
+    notes = []
+    off = [n for n, v in closing.touching_at_end.items() if not v]
+    if off:
+        notes.append(f"tips not touching at the end of closing: {', '.join(off)}")
+    if closing.c_lifted:
+        notes.append(f"the lowest vertex rose {closing.max_lift:.2f} mm above the table while closing")
+    return notes
+
+
+def _closing_notes(trace: _Trace) -> list:
+    """Notes of either run: closing cut at the time limit, the part tilted out of the XZ plane (> 1°)."""
+    notes = []
     if trace.end == "timeout":
         notes.append(f"closing stopped at the time limit ({trace.t[-1]:.2f} s)")
     max_tilt = float(trace.tilt.max())
     if max_tilt > math.radians(1.0):
         notes.append(f"the part tilted {_deg(max_tilt)} out of the XZ plane")
-    return SimResult(
-        run="toppling" if tips == "toppling" else "full",
-        success=bool(success), final_angle=final, max_angle=max_angle, target_angle=th_d,
-        first_touch=_FrozenDict(first_touch), touching_at_end=_FrozenDict(touching_at_end),
-        reached_target=bool(reached), c_lifted=bool(c_lifted), max_pivot_lift_mm=max_lift,
-        stalled=bool(stalled), slid_back=bool(slid_back), wrong_way=bool(wrong_way), held_after_lift=held,
-        lift_slip_mm=slip, lift_rotation=turn, max_tilt=max_tilt, sim_time_s=float(data.time),
-        wall_time_s=time.perf_counter() - wall0, steps=int(round(data.time / model.opt.timestep)),
-        reasons=tuple(reasons), notes=tuple(notes),
-        t=trace.t, angle=trace.angle, pivot_lift=trace.lift, separation=trace.sep,
-    )
+    return notes
 
 
 def verify(setup: SimSetup) -> dict:

@@ -1,11 +1,13 @@
-"""STEP files read with OCP (OpenCASCADE): the shape, and its tessellation as a triangle mesh (jawgen issue 18).
+"""STEP files read with OCP (OpenCASCADE): the shape, and its tessellation as a triangle mesh (jawgen issue
+18).
 
-A part file may name a STEP file as its mesh (`mesh = "part.step"`); `jawgen.mesh.load_mesh` hands files ending in
-.step/.stp to `load_step`, which tessellates the shape at STEP_CHORDAL_TOL and returns the mesh the mesh parts'
-path (poses, projection, --sweep 3d) takes from there. The jaws' STEP files are read back here too (tests).
+A part file may name a STEP file as its mesh (`mesh = "part.step"`); `jawgen.mesh.load_mesh` hands files
+ending in .step/.stp to `load_step`, which tessellates the shape at STEP_CHORDAL_TOL and returns the mesh the
+mesh parts' path (poses, projection, --sweep 3d) takes from there. The jaws' STEP files are read back here too
+(tests).
 
-OCP is the optional `[cad]` extra (`pip install -e '.[cad]'`, the cadquery-ocp-novtk wheel) and is imported only
-inside these functions.
+OCP is the optional `[cad]` extra (`pip install -e '.[cad]'`, the cadquery-ocp-novtk wheel) and is imported
+only inside these functions.
 """
 
 from __future__ import annotations
@@ -14,6 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .constants import tol
+from .errors import MissingExtra
+
 __all__ = ["STEP_SUFFIXES", "STEP_CHORDAL_TOL", "STEP_ANGULAR_TOL", "require_ocp", "read_step_shape",
            "shape_mesh", "load_step"]
 
@@ -21,21 +26,20 @@ __all__ = ["STEP_SUFFIXES", "STEP_CHORDAL_TOL", "STEP_ANGULAR_TOL", "require_ocp
 STEP_SUFFIXES = (".step", ".stp")
 #: mm, largest distance of a tessellation's chord (and facet) from the exact surface: 10 µm, below the
 #: tolerance of a machined part; a 16 mm boss gets 63 segments, the shipped STL's 64
-STEP_CHORDAL_TOL = 1e-2
+STEP_CHORDAL_TOL = tol.step_chordal
 #: rad, largest angle between the normals of neighbouring facets (a loose bound: the chordal one governs)
-STEP_ANGULAR_TOL = 0.5
-
-_INSTALL = "pip install -e '.[cad]'"
+STEP_ANGULAR_TOL = tol.step_angular
 
 
 def require_ocp(what: str):
-    """Import OCP (its messages on stdout limited to failures), or raise ModuleNotFoundError whose name says how
-    to install it (what: what needs it)."""
+    """Import OCP (its messages on stdout limited to failures), or raise MissingExtra (a ModuleNotFoundError)
+    whose name and message say how to install it (what: what needs it)."""
     try:
         from OCP.Message import Message, Message_Gravity
     except ModuleNotFoundError as exc:
-        raise ModuleNotFoundError(f"{what} needs OCP: {_INSTALL}", name=f"OCP ({_INSTALL})") from exc
-    for printer in Message.DefaultMessenger_s().Printers():  # OCCT's progress chatter on stdout: failures only
+        raise MissingExtra(what, "cad", "OCP") from exc
+    # OCCT's progress chatter on stdout: failures only
+    for printer in Message.DefaultMessenger_s().Printers():
         printer.SetTraceLevel(Message_Gravity.Message_Fail)
 
 
@@ -84,7 +88,8 @@ def shape_mesh(shape, chordal_tol: float = STEP_CHORDAL_TOL, angular_tol: float 
         transform = location.Transformation()
         points = np.array([[p.X(), p.Y(), p.Z()] for p in
                            (mesh.Node(i).Transformed(transform) for i in range(1, mesh.NbNodes() + 1))])
-        faces = np.array([mesh.Triangle(i).Get() for i in range(1, mesh.NbTriangles() + 1)], dtype=np.int64) - 1
+        faces = np.array([mesh.Triangle(i).Get() for i in range(1, mesh.NbTriangles() + 1)],
+                         dtype=np.int64) - 1
         if face.Orientation() == TopAbs_REVERSED:  # the triangulation follows the surface's own normal
             faces = faces[:, ::-1]
         verts.append(points)
@@ -93,16 +98,17 @@ def shape_mesh(shape, chordal_tol: float = STEP_CHORDAL_TOL, angular_tol: float 
     if not verts:
         raise ValueError("mesh: the STEP shape has no faces to tessellate")
     vertices, faces = np.vstack(verts), np.vstack(tris)
-    # faces meet in shared edges whose nodes BRepMesh places identically: merge them (rounded keys, 1e-9 mm)
-    keys = np.round(vertices / 1e-9).astype(np.int64)
+    # faces meet in shared edges whose nodes BRepMesh places identically: merge them (rounded keys,
+    # tol.step_node_merge)
+    keys = np.round(vertices / tol.step_node_merge).astype(np.int64)
     _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
     return vertices[first], inverse.reshape(-1)[faces]
 
 
 def load_step(path, scale: float = 1.0, chordal_tol: float = STEP_CHORDAL_TOL):
     """A STEP file's solid as a trimesh.Trimesh tessellated within chordal_tol (mm), in file units of `scale`
-    mm each (vertices in mm / scale): the caller (`jawgen.mesh.load_mesh`) multiplies by scale, so the result is
-    the solid in mm. A STEP file carries its own length unit; OCP reads every file in mm."""
+    mm each (vertices in mm / scale): the caller (`jawgen.mesh.load_mesh`) multiplies by scale, so the result
+    is the solid in mm. A STEP file carries its own length unit; OCP reads every file in mm."""
     import trimesh
 
     vertices, faces = shape_mesh(read_step_shape(path), chordal_tol)

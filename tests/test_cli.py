@@ -20,6 +20,38 @@ def test_version_and_help():
         assert h.returncode == 0 and "usage" in h.stdout.lower(), cmd
 
 
+_BLOCKER = """
+import sys
+class Block:
+    def find_spec(self, name, path=None, target=None):
+        if name == {name!r} or name.startswith({name!r} + "."):
+            raise ModuleNotFoundError(f"No module named {{name!r}}", name=name)
+sys.meta_path.insert(0, Block())
+from jawgen.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def _without(module, *args):
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-c", _BLOCKER.format(name=module), *args], capture_output=True,
+                          text=True, cwd=ROOT_PARTS.parent, timeout=120)
+
+
+def test_a_missing_extra_names_itself_when_used_and_a_broken_import_is_not_hidden():
+    """Issue 19: the CLI swallowed ImportError, so a broken import silently removed a command. Without the [web]
+    extra every command stays and `jawgen serve` says how to install it (exit 2); a jawgen module that fails to
+    import stops the CLI, naming it."""
+    r = _without("starlette", "serve")
+    assert r.returncode == 2 and "pip install -e '.[web]'" in r.stderr, r.stderr
+    assert _without("starlette", "--help").stdout.count("serve") >= 1
+    r = _without("jawgen.web.jobs", "--help")
+    last = r.stderr.strip().splitlines()[-1]
+    assert r.returncode == 1 and "Error" in last and "jobs" in last, r.stderr
+
+
 def test_analyze_json_contract():
     r = run_cli("analyze", "parts/videotape-lever.toml", "--json")
     assert r.returncode == 0, r.stderr
@@ -48,6 +80,7 @@ def lever_out(tmp_path_factory):
     return out, r
 
 
+@pytest.mark.slow   # the lever's whole design through the CLI (lever_out): quick selection stays quick
 def test_design_writes_contract_files(lever_out):
     out, r = lever_out
     assert r.returncode == 0, r.stdout + r.stderr
@@ -81,6 +114,7 @@ def test_design_json_only_stdout(tmp_path):
     assert json.loads(r.stdout)["feasible"] is True
 
 
+@pytest.mark.slow   # the lever's whole design through the CLI (lever_out): quick selection stays quick
 def test_check_command(lever_out):
     out, _ = lever_out
     doc = json.loads((out / "design.json").read_text())
@@ -103,6 +137,7 @@ def _tampered(out, tmp_path, change):
     return run_cli("check", bad)
 
 
+@pytest.mark.slow   # the lever's whole design through the CLI (lever_out): quick selection stays quick
 def test_check_names_a_moved_stl_with_the_distance(lever_out, tmp_path):
     """Issue 16.1: a jaw STL moved 0.2 mm along x passed `jawgen check` (only volumes were compared)."""
     import trimesh
@@ -118,6 +153,7 @@ def test_check_names_a_moved_stl_with_the_distance(lever_out, tmp_path):
     assert "file_contact" in r.stdout                          # the tips are no longer where the design puts them
 
 
+@pytest.mark.slow   # the lever's whole design through the CLI (lever_out): quick selection stays quick
 def test_check_names_a_deleted_dxf_and_a_truncated_3mf(lever_out, tmp_path):
     """Issue 16.1: a deleted DXF and a 3MF cut to half its bytes passed `jawgen check`."""
     def damage(bad):
@@ -129,6 +165,54 @@ def test_check_names_a_deleted_dxf_and_a_truncated_3mf(lever_out, tmp_path):
     assert "jaw_left_tips.dxf: missing" in r.stdout
     assert "jaw_left_swept.3mf: unreadable" in r.stdout
     assert r.stdout.count("FAILED") == 2                      # nothing else is blamed
+
+
+def test_check_rereads_the_3mf_and_the_dxf(lever_out, tmp_path):
+    """Issue 19 (16.1 follow-up): plain `jawgen check` re-read only the STLs as found; a 3MF that is not the jaw
+    of its STL, and a DXF without a layer jawgen writes, are named by their own checks (file_3mf, file_dxf)."""
+    import ezdxf
+    import manifold3d
+
+    from jawgen.cad.export import read_3mf, write_3mf
+
+    def damage(bad):
+        v, f = next(iter(read_3mf(bad / "jaw_left_swept.3mf").values()))
+        scaled = manifold3d.Manifold(manifold3d.Mesh(vert_properties=(np.asarray(v) * 1.01).astype(np.float32),
+                                                     tri_verts=np.asarray(f, np.uint32)))
+        write_3mf(bad / "jaw_left_swept.3mf", {"jaw_left_swept": scaled})
+        doc = ezdxf.readfile(bad / "jaw_right_tips.dxf")
+        for e in doc.modelspace().query('*[layer=="HOLES"]'):
+            doc.modelspace().delete_entity(e)
+        doc.layers.remove("HOLES")
+        doc.saveas(bad / "jaw_right_tips.dxf")
+    r = _tampered(lever_out[0], tmp_path, damage)
+    assert r.returncode == 1
+    assert re.search(r"FAILED file_3mf: jaw_left_swept\.3mf: watertight True, volume [\d.]+ mm³ \(its STL: "
+                     r"[\d.]+ mm³\): the 3MF and the STL are not the same jaw", r.stdout), r.stdout
+    assert "FAILED file_dxf: jaw_right_tips.dxf: ezdxf audit clean, layers PROFILE, HOLES, CBORE missing: HOLES" \
+        in r.stdout, r.stdout
+    ok = run_cli("check", lever_out[0], "--json")
+    names = [c["name"] for c in json.loads(ok.stdout)["checks"] if c["ok"]]
+    assert names.count("file_3mf") == 4 and names.count("file_dxf") == 4     # every jaw's, as written: pass
+
+
+def test_check_confines_the_mesh_of_design_json_to_the_folder(lever_out, tmp_path):
+    """Issue 19 (16.5 follow-up): `jawgen check` (and --rebuild) read design.json's part with a `mesh` resolved
+    against the working folder; a design folder may come from anyone, so its mesh must lie inside the folder."""
+    import shutil
+
+    stl = tmp_path / "elsewhere.stl"
+    shutil.copyfile(next((ROOT_PARTS / "meshes").glob("*.stl")), stl)
+
+    def point_outside(bad):
+        doc = json.loads((bad / "design.json").read_text())
+        doc["part_input"]["mesh"] = str(stl)            # inside the working folder, outside the design folder
+        (bad / "design.json").write_text(json.dumps(doc))
+    _tampered(lever_out[0], tmp_path, point_outside)
+    for flags in ((), ("--rebuild",)):
+        r = run_cli("check", tmp_path / "bad", *flags, cwd=tmp_path)
+        assert r.returncode == 2, (flags, r.stdout, r.stderr)
+        assert "mesh:" in r.stderr and "points outside" in r.stderr and r.stderr.count("\n") == 1, r.stderr
 
 
 @pytest.mark.slow
@@ -369,6 +453,7 @@ def test_target_edge_beyond_theta_n_names_the_edges_that_land(tmp_path):
     assert "the edges that land on the way are e6 at 37.05°, e5 at 126.87°" in r.stderr, r.stderr
 
 
+@pytest.mark.slow   # a whole design through the CLI or the server (~3 s of CPU): quick selection stays quick
 def test_design_reports_dropped_outline_points(tmp_path):
     """Issue 16.4: points the hull drops were reported by `analyze` only; now by design, design.json, report.html."""
     text = (ROOT_PARTS / "triangle.toml").read_text()
@@ -408,7 +493,7 @@ class _Stream:
 
 
 def test_design_progress_bar_waits_then_draws_in_place_on_a_terminal_and_by_tenths_in_a_log():
-    from jawgen.cli_design import progress_bar
+    from jawgen.cli.design import progress_bar
 
     quiet = _Stream(tty=True)
     bar = progress_bar(quiet, delay=60.0)

@@ -35,6 +35,7 @@ from shapely.geometry import MultiPolygon, Point, Polygon, box
 from shapely.geometry.polygon import orient
 from shapely.ops import nearest_points
 
+from ..constants import tol
 from ..part import Gripper
 
 #: Segments per quarter circle for every buffer: chord sagitta r (1 - cos(pi/64)) = 1.2e-3 r (1.2 µm on the default
@@ -46,7 +47,7 @@ _HALF_STEP = math.pi / (4 * QUAD_SEGS)
 #: A vertex this close (relative to max(1, r)) to a tooth circle lies on it (buffers keep disc vertices exact).
 ON_CIRCLE_TOL = 1e-7
 #: Conservative simplification of the input sweep: dilate by 2 SIMPLIFY_TOL, simplify by SIMPLIFY_TOL (mm).
-SIMPLIFY_TOL = 1e-4
+SIMPLIFY_TOL = tol.profile_sweep_simplify
 STYLES = ("tips", "swept")
 SIDES = ("right", "left")
 
@@ -249,12 +250,9 @@ class JawProfile:
 
 
 # --------------------------------------------------------------------------------------------- geometry
-from ..grasp.search import JAW_GAP, nose_radius  # noqa: E402  (shared with the search)
+from ..grasp.search import DEFLECTION_FRACTION, JAW_GAP, nose_radius  # noqa: E402  (shared with the search)
 
 
-#: a tooth's deflection at its contact under the grip force may be at most this fraction of the clearance (the
-#: tooth_deflection check's limit, issue 15 item 5; necks are made stiff enough for it, `neck_half_width`)
-DEFLECTION_FRACTION = 0.1
 #: mm, the margin (beyond the buffer chords) by which `machinable_air` may exceed the clearance along the sweep's
 #: flat and gently curved stretches, so that their vertices get no tool-radius bumps
 AIR_EPS = 1e-4

@@ -38,7 +38,6 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from functools import partial
 
 import manifold3d
 import numpy as np
@@ -46,7 +45,8 @@ import shapely
 from shapely.geometry import MultiLineString, Polygon, box
 from shapely.geometry.polygon import orient
 
-from ..grasp.sweep import MotionSegment, Translation, sweep_angles, swept_region
+from ..constants import tol
+from ..grasp.sweep import Translation, sweep_angles, swept_region
 from ..mechanics.radius import pivot_index
 from .solids import cut_key_groove
 
@@ -65,7 +65,7 @@ GAP_SEARCH = 0.05
 #: Largest number of convex pieces; beyond it the cheapest neighbours (least hull volume added) are merged.
 MAX_PIECES = 16
 #: Slab sections (and neighbouring prisms) this close (Hausdorff, mm) are one prism with the hull of both.
-MERGE_TOL = 1e-3
+MERGE_TOL = tol.slab_section_merge
 #: A non-prism piece is covered by prisms (a staircase along Y) whose sections step by at most this (mm)...
 COVER_TOL = 0.1
 #: ...using at most this many prisms for the whole part (the budget is shared in proportion to the taper).
@@ -603,8 +603,7 @@ def jaw_motion(traj, side: str, opening: float) -> tuple[list, list]:
     g = traj.geometry
     td = traj.theta_d
     sgn = -1.0 if side == "right" else 1.0
-    segs = [MotionSegment(a, b, piv, partial(traj.offset, side), partial(traj.offset_accel_bound, side))
-            for a, b, piv in traj.segments(side)]
+    segs = traj.motion_segments(side)  # each piece's offset evaluated inside it (a pivot break jumps X)
     X0 = float(traj.offset(side, [0.0])[0])
     Xd = float(traj.offset(side, [td])[0])
     piv0 = g.vertices[pivot_index(g.vertices, [0.0])[0]]

@@ -8,7 +8,8 @@ import shutil
 import sys
 from pathlib import Path
 
-from .part import PartError, part_file, shipped_parts
+from ..part import PartError, part_file, shipped_parts
+from ._args import common_options
 
 try:
     import tomllib
@@ -68,17 +69,20 @@ def cmd_parts_copy(args) -> int:
             (dest / f).parent.mkdir(parents=True, exist_ok=True)
             shutil.copyfile(src.parent / f, dest / f)
     except OSError as exc:
-        raise PartError("output", f"cannot write into {dest}: {exc.strerror or exc}; choose another folder")
+        raise PartError("output", f"cannot write into {dest}: {exc.strerror or exc}; choose another folder") from exc
     copied = ", ".join(str(dest / f) for f in files)
     print(f"copied {copied}; edit it, then `jawgen design {dest / src.name}`")
     return 0
 
 
-def register(sub, common):
-    p = sub.add_parser("parts", parents=[common], help="list the shipped parts, or copy one out to edit",
-                       description="The parts shipped with jawgen. Any command that takes a part file also "
-                                   "takes a shipped part's name (e.g. `jawgen design videotape-lever`).")
+DESCRIPTION = ("The parts shipped with jawgen. Any command that takes a part file also takes a shipped part's "
+               "name (e.g. `jawgen design videotape-lever`).")
+
+
+def parts_arguments(p) -> None:
+    """`jawgen parts [list | copy NAME [DIR]]`: the actions are sub-commands of their own."""
     p.set_defaults(func=cmd_parts_list)
+    common = common_options()
     ps = p.add_subparsers(dest="parts_command", metavar="ACTION")
     ps.add_parser("list", parents=[common], help="list the shipped parts (the default)").set_defaults(
         func=cmd_parts_list)
