@@ -29,6 +29,7 @@ import shapely.ops
 from scipy.integrate import trapezoid  # numpy 1.x has no np.trapezoid, and 2.x deprecates trapz
 from shapely.geometry import Point, Polygon, box
 
+from jawgen.constants import tol
 from jawgen.part import jaw_density
 from jawgen.cad.profiles import (
     DEFLECTION_FRACTION,
@@ -47,7 +48,7 @@ TOL = 1e-3
 TOOL_DEPTH_TOL = 5e-3
 TOOL_AREA_TOL = 1e-4
 #: a measured value equal to its limit within this relative amount passes: no check fails on its own rounding
-REL_TOL = 1e-9
+REL_TOL = tol.check_limit_rel
 
 
 def at_most(value: float, limit: float) -> bool:
@@ -689,7 +690,7 @@ def check_finger_length(profile: JawProfile, inputs: JawInputs) -> Check | None:
     if limit is None:
         return None
     length = finger_length(profile)
-    ok = length <= limit
+    ok = at_most(length, limit)
     return Check("finger_length", ok, length, limit, {**_label(profile, inputs), "by": max(length - limit, 0.0)},
                  f"{inputs.side} jaw ({profile.style}) is {length:.3f} mm long from its mounting face's top edge "
                  f"(gripper.max_finger_length {limit:.4g} mm)"
@@ -704,7 +705,7 @@ def check_finger_mass(profile: JawProfile, inputs: JawInputs, solid) -> Check | 
         return None
     density = jaw_density(inputs.spec)
     mass = float(solid.volume()) * density * 1e-6        # mm³ · g/cm³ = 1e-3 g = 1e-6 kg
-    ok = mass <= limit
+    ok = at_most(mass, limit)
     return Check("finger_mass", ok, mass, limit, {**_label(profile, inputs), "by": max(mass - limit, 0.0),
                                                    "density_g_cm3": density},
                  f"{inputs.side} jaw ({profile.style}) weighs {mass * 1000:.4g} g at {density} g/cm³ "
@@ -727,7 +728,7 @@ def check_guide_moment(profile: JawProfile, inputs: JawInputs) -> Check | None:
     if limit is None:
         return None
     moment = guide_moment(profile, inputs)
-    ok = moment <= limit
+    ok = at_most(moment, limit)
     return Check("guide_moment", ok, moment, limit, {**_label(profile, inputs), "by": max(moment - limit, 0.0)},
                  f"{inputs.side} jaw ({profile.style}): {inputs.spec.grip_force:.4g} N at the lowest tip makes "
                  f"{moment:.4g} N·m at the jaw guide (gripper.max_moment {limit:.4g} N·m)"

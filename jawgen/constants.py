@@ -64,6 +64,11 @@ class Tolerances:
     #: conservative cover
     slab_section_merge: float = 1e-3
 
+    # ---- checks (checks.py, cad/sweep3d.py's body_clearance_3d) -------------------------------------------
+    #: relative to the larger of 1 and the magnitudes compared: a measured value equal to its limit within
+    #: this passes, so no check fails on its own rounding (`checks.at_most` / `at_least`)
+    check_limit_rel: float = 1e-9
+
     # ---- the report (report.py) ----------------------------------------------------------------------------
     #: relative to the part's diameter: outlines in the grasp pictures are simplified by this (below a pixel)
     draw_simplify_rel: float = 2e-4

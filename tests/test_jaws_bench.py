@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 import shapely
+from conftest import run_cli
 
 import jawgen
-from conftest import run_cli
 from jawgen import checks, pipeline
 from jawgen.cad import profiles
 from jawgen.folder_check import check_folder
@@ -39,6 +39,42 @@ def test_limits_pass_values_equal_to_them_within_rel_tol():
     assert checks.at_most(1e-3 * (1 + 1e-12), 1e-3) and checks.at_least(0.3 * (1 - 1e-12), 0.3)
     assert not checks.at_most(1.001e-3, 1e-3) and not checks.at_least(0.2999, 0.3)
     assert checks.at_most(100.0 + 5e-8, 100.0) and not checks.at_most(100.0 + 2e-7, 100.0)  # relative to 100
+
+
+
+class _Solid:
+    """A stand-in for a jaw solid: `check_finger_mass` reads only its volume (mm³)."""
+
+    def __init__(self, volume):
+        self._volume = volume
+
+    def volume(self):
+        return self._volume
+
+
+def test_datasheet_limits_pass_a_value_equal_to_them_within_rel_tol():
+    """finger_length, guide_moment and finger_mass (issue 21's limits) compare as every other check does
+    (`checks.at_most`): a limit equal to the measured value but for 1e-12 relative rounding passes, one 1e-6
+    below it fails. They compared with a plain <= before."""
+    from jawgen.part import Gripper, jaw_density
+
+    sweep = shapely.box(-30, 0, 12, 25)
+    tips = (profiles.Tip("A", [13, 10], 1.0, [12, 10]),)
+    inputs = profiles.JawInputs("right", tips, sweep, ((0.0, sweep),), 0.5, 6.0, 20.0)
+    prof = profiles.tips_profile(inputs)
+    solid = _Solid(1234.5)
+    length = checks.finger_length(prof)
+    offset = profiles.JawInputs("right", tips, sweep, ((0.0, sweep),), 0.5, 6.0, 20.0, Gripper(guide_offset=7.0))
+    moment = checks.guide_moment(prof, offset)
+    mass = solid.volume() * jaw_density(inputs.spec) * 1e-6
+    for rel, ok in ((1 - 1e-12, True), (1 - 1e-6, False)):
+        grip = Gripper(max_finger_length=length * rel, guide_offset=7.0, max_moment=moment * rel,
+                       max_finger_mass=mass * rel)
+        at = profiles.JawInputs("right", tips, sweep, ((0.0, sweep),), 0.5, 6.0, 20.0, grip)
+        found = {c.name: c for c in checks.limit_checks(prof, at, solid)}
+        assert set(found) == {"finger_length", "guide_moment", "finger_mass"}
+        assert all(c.ok is ok for c in found.values()), (rel, found)
+        assert found["finger_length"].value == pytest.approx(length, rel=1e-15)
 
 
 def _part(tmp_path, i, radius):

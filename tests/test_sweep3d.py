@@ -234,6 +234,12 @@ def test_boss_lever_3d_jaw_is_watertight_and_clears_the_mesh(boss, boss3d, side)
     # the check measures something: asking for more clearance than was cut fails, at the clearance cut
     tighter = s3.check_clearance_3d(jaw, boss["mesh"], traj, side, thetas, spec.clearance + 0.2, **kwargs)
     assert not tighter.ok and tighter.value == pytest.approx(spec.clearance, abs=0.02)
+    # a gap equal to the limit but for 1e-12 relative rounding passes (issue 15 item 4), 1e-6 mm below fails
+    at = s3.check_clearance_3d(jaw, boss["mesh"], traj, side, thetas, check.value * (1 + 1e-12) + checks.TOL,
+                               **kwargs)
+    below = s3.check_clearance_3d(jaw, boss["mesh"], traj, side, thetas, check.value + 1e-6 + checks.TOL,
+                                  **kwargs)
+    assert at.ok and at.value == check.value and not below.ok, (at.message, below.message)
 
 
 @pytest.mark.slow

@@ -45,6 +45,7 @@ import shapely
 from shapely.geometry import MultiLineString, Polygon, box
 from shapely.geometry.polygon import orient
 
+from .. import constants
 from ..constants import tol
 from ..grasp.sweep import Translation, sweep_angles, swept_region
 from ..mechanics.radius import pivot_index
@@ -1202,7 +1203,8 @@ def check_clearance_3d(solid, mesh_planar, traj, side: str, thetas, clearance: f
     gaps = np.array(gaps)
     k = int(np.argmin(gaps))
     limit = float(clearance) - tol
-    ok = bool(gaps[k] >= limit)
+    rel = constants.tol.check_limit_rel           # (`tol` is this function's argument here)
+    ok = bool(gaps[k] >= limit - rel * max(1.0, abs(limit), abs(float(gaps[k]))))
     theta_deg = math.degrees(poses[k][0])
     where = {"jaw": side, "theta_deg": theta_deg, "pose_index": k, "n_poses": len(poses)}
     if label:
