@@ -196,3 +196,28 @@ def test_sweep_at_a_pivot_change_stays_with_the_poses(tmp_path):
         th = np.linspace(0.0, traj.theta_d, 200)
         poses = shapely.union_all(shapely.polygons(traj.part_vertices(side, th)))
         assert np.allclose(region.polygon.bounds, poses.bounds, atol=0.05)
+
+
+@pytest.mark.parametrize("make", [profiles.tips_profile, profiles.swept_profile])
+def test_a_jaw_trimmed_clear_of_the_other_keeps_its_teeth_and_guiding_surfaces(make):
+    """Item 2: a jaw whose material would meet the other jaw at θd (`other`, here a block under its tooth) is
+    trimmed by construction (`profiles.trim_clear_of`, what `build.trimmed_pair` applies): at least the gap from
+    the other jaw, the tooth and the material along the sweep away from the other jaw kept, every 2D check still
+    passing; a trim that would take the mount raises (a `profile` failure naming it, not a collision)."""
+    sweep = shapely.box(-30, 0, 12, 25)
+    tips = (profiles.Tip("A", [13, 10], 1.0, [12, 10]),)
+    inputs = profiles.JawInputs("right", tips, sweep, ((0.0, sweep), (0.5, sweep)), 0.5, 6.0, 20.0)
+    prof = make(inputs)
+    other, gap = shapely.box(11.0, 0.0, 16.0, 6.0), 0.15
+    assert prof.material.distance(other) < gap                         # the two jaws would meet
+    trimmed = profiles.trim_clear_of(prof, other, gap)
+    assert checks.at_least(trimmed.material.distance(other), gap)
+    assert trimmed.dimensions["trimmed_for_jaw_gap"] == gap
+    tooth = profiles.tooth_disc(prof.teeth[0])          # kept (re-polygonised: µm² off, teeth_reach allows mm²)
+    assert tooth.difference(trimmed.material).area < 1e-4 and checks.check_teeth_reach(trimmed, inputs).ok
+    away = prof.material.difference(other.buffer(3.0))                  # beyond cut + wall_min + tool radius
+    assert away.difference(trimmed.material).area < 1e-4 * away.length           # kept, but for 16-gon fillets
+    assert all(c.ok for c in checks.check_profile(trimmed, inputs)), [
+        c.message for c in checks.check_profile(trimmed, inputs) if not c.ok]
+    with pytest.raises(ValueError, match="cuts its mount"):
+        profiles.trim_clear_of(prof, prof.material.envelope, gap)
