@@ -77,9 +77,11 @@ def _table_axes(fig, rect, rows, col_widths, fontsize, header=None):
     return ax
 
 
-def drawing_pdf(design, doc: dict, profile, style: str) -> bytes:
+def drawing_pdf(design, doc: dict, profile, style: str, strength=()) -> bytes:
     """The PDF (bytes) of one jaw's shop drawing: design a jawgen Design, doc its design.json dict (with
-    design_id), profile the JawProfile as the report gets it (canonical frame, mm), style "tips"/"swept"."""
+    design_id), profile the JawProfile as the report gets it (canonical frame, mm), style "tips"/"swept";
+    strength: that jaw's tooth_deflection / tooth_stress checks (checks.json dicts, `report.strength_checks`),
+    printed in its feature table (issue 15, item 5)."""
     import matplotlib
 
     part = design.part
@@ -95,7 +97,7 @@ def drawing_pdf(design, doc: dict, profile, style: str) -> bytes:
         for text in fig.texts:                                   # the view's notes: under it
             text.set_position((0.02, 0.02))
         fig.suptitle(f"{part.name}: {view['title']}", fontsize=12, y=0.975, va="top")
-        heads, rows = report.jaw_table_rows(profile, view["xsign"], part.scale, part.units)
+        heads, rows = report.jaw_table_rows(profile, view["xsign"], part.scale, part.units, strength)
         widths = [0.27, 0.1, 0.1, 0.53] if len(heads) == 4 else [0.21, 0.08, 0.08, 0.47, 0.08, 0.08]
         _table_axes(fig, (0.54, 0.40, 0.45, 0.52), [[str(c) for c in r] for r in rows], widths, 6.5, heads)
         fig.text(0.54, 0.935, "Tip positions and features (from the datum)", fontsize=9, fontweight="bold")
@@ -110,14 +112,16 @@ def drawing_pdf(design, doc: dict, profile, style: str) -> bytes:
     return buffer.getvalue()
 
 
-def write_drawings(design, out_dir, jaws, doc: dict) -> list:
+def write_drawings(design, out_dir, jaws, doc: dict, checks=None) -> list:
     """Write drawing_<side>_<style>.pdf of every jaw {(side, style): JawProfile} into out_dir; the names
     written, in the order of the jaws' keys. doc: the design's design.json dict (design_id, tolerance,
-    material)."""
+    material); checks: the jaws' CheckReport (or checks.json dict), whose tooth strength figures each
+    drawing's table prints."""
     out = Path(out_dir)
     names = []
-    for (_, style), profile in sorted(jaws.items()):
+    for (side, style), profile in sorted(jaws.items()):
         name = report.jaw_view(design, profile, style)["drawing"]
-        (out / name).write_bytes(drawing_pdf(design, doc, profile, style))
+        strength = report.strength_checks(checks, side, style)
+        (out / name).write_bytes(drawing_pdf(design, doc, profile, style, strength))
         names.append(name)
     return names

@@ -222,7 +222,7 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
         drawings = []
         if d.feasible and result.checks is not None and result.checks.ok and result.jaws:
             t = time.perf_counter()
-            drawings = write_drawings(d, tmp, result.jaws, doc)   # the shop's PDFs, listed with the jaw files
+            drawings = write_drawings(d, tmp, result.jaws, doc, result.checks)   # the shop's PDFs, listed too
             result.files += drawings
             doc["files"] = sorted(doc["files"] + drawings)
             timings["drawings"] = time.perf_counter() - t

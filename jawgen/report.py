@@ -36,7 +36,7 @@ from .plots import Scene
 
 __all__ = ["REPORT_FILES", "write_report", "report_html", "chosen_candidate", "key_angles", "grasp_scene",
            "animation_scenes", "target_scenes", "profile_xsign", "jaw_gaps", "jaw_view", "jaw_table_rows",
-           "STRIP_STYLES"]
+           "strength_checks", "STRIP_STYLES"]
 
 #: the files write_report writes, relative to out_dir
 REPORT_FILES = ("report.html", "grasp.gif")
@@ -689,6 +689,15 @@ def jaw_table_rows(profile, xs: float, scale: float, units: str, strength=()) ->
     return heads, rows
 
 
+def strength_checks(checks, side: str, style: str) -> list:
+    """The tooth_deflection and tooth_stress checks (checks.json dicts) of one jaw, for its feature table
+    (`jaw_table_rows`): checks a CheckReport, a checks.json dict or None (then [])."""
+    doc = checks.to_dict() if hasattr(checks, "to_dict") else checks or {}
+    label = f"{side} jaw ({style})"
+    return [c for c in doc.get("checks", []) if c.get("name") in ("tooth_deflection", "tooth_stress")
+            and (c.get("where") or {}).get("label") == label]
+
+
 def drawing_tolerance(design) -> float | None:
     """The ± (mm) the drawings print on the tip dimensions: the design's tolerance (`grasp.tolerance`), or the
     gripper's clearance when tighter (the jaw body keeps that gap from the part's sweep: a larger move of the
@@ -731,12 +740,7 @@ def _drawings_section(design, jaws, drawings=(), checks=None) -> str:
                        'shop '
                        "(A4, title block, tip table)</p>")
         out.append(_img(plots.figure_png(fig), f"dimensioned drawing: {title}"))
-        label = f"{side} jaw ({st})"                    # the teeth's strength figures from checks.json
-        strength = [c for c in (checks.to_dict() if hasattr(checks,
-                                                            "to_dict") else checks or {}).get("checks", [])
-                    if c.get("name") in ("tooth_deflection", "tooth_stress")
-                    and (c.get("where") or {}).get("label") == label]
-        out.append(_jaw_table(prof, xs, sc, u, strength))
+        out.append(_jaw_table(prof, xs, sc, u, strength_checks(checks, side, st)))
     out.append('<p class="caption">Profiles in the XZ plane, extruded along Y. Datum x = 0: where the jaw\'s '
                'first tip '
                "(A or A′) touches the part at θ = 0; z = 0: the table. Tip heights are the disc centres' "

@@ -73,6 +73,8 @@ def test_drawings_carry_every_tip_dimension_and_the_title_block(lever_runs):
         for field in ("part", "videotape-lever", "style", style, "material", "tolerance", "units", "cm",
                       "2025-12-22", jawgen.__version__, doc["design_id"]):
             assert field in text, (name, field)
+        for check in ("tooth deflection", "tooth stress", "MPa (limit 355)"):   # item 5: strength figures
+            assert check in text, (name, check)
 
 
 def test_design_id_follows_the_part_and_the_tips():
@@ -103,3 +105,21 @@ def lever_design_small(lever):
 
     design = jawgen.design(lever)
     return design, profiles.tips_profile(build.jaw_inputs(design)["right"])
+
+
+def test_drawing_prints_the_teeth_strength_figures(lever_design_small):
+    """Issue 15 item 5: the shop drawing's table carries each tooth's deflection and stress from checks.json
+    (`report.strength_checks` picks that jaw's), as the report's jaw table does."""
+    from jawgen import checks
+    from jawgen.cad import build
+
+    design, profile = lever_design_small
+    inputs = build.jaw_inputs(design)["right"]
+    report_doc = checks.run_checks(profile, None, inputs, label="right jaw (tips)").to_dict()
+    strength = report.strength_checks(report_doc, "right", "tips")
+    assert [c["name"] for c in strength] == ["tooth_deflection", "tooth_stress"]
+    assert report.strength_checks(report_doc, "left", "tips") == [] == report.strength_checks(None, "right", "tips")
+    pdf = drawing.drawing_pdf(design, {"design_id": "0123456789abcdef"}, profile, "tips", strength)
+    text = pypdf.PdfReader(__import__("io").BytesIO(pdf)).pages[0].extract_text()
+    assert "tooth deflection" in text and "tooth stress" in text and "MPa (limit 355)" in text, text
+    assert "under 20 N, steel" in text, text
