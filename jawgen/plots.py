@@ -471,6 +471,7 @@ def jaw_drawing_figure(profile, *, scale: float, units: str, xsign: float = 1.0,
     view = _jaw_view(profile, scale, units, xsign, open_dir, tolerance)
     fig, ax, fig_h = _drawing_axes(view, profile, width_in, dpi)
     _draw_outline_and_datum(ax, view)
+    _draw_carried_and_web(ax, view, profile)
     _draw_tips_and_holes(ax, view, scale)
     _dimension_jaw(ax, view, profile)
     ax.set_xlim(*view.xlim)
@@ -552,6 +553,8 @@ def _drawing_axes(view: _JawView, profile, width_in: float, dpi: int):
     plt = _plt()
     named = sum(1 for h in profile.holes if h.name)           # interface holes: a note line each, plus two
     notes_h, title_h = 0.72 + (0.12 * (named + 1) if named else 0.0), 0.35
+    if getattr(profile, "carried", ()) and getattr(profile, "web", None) is not None:
+        notes_h += 0.24                                 # the web's note (two lines at most)
     ax_w = width_in
     ax_h = ax_w * (view.ylim[1] - view.ylim[0]) / (view.xlim[1] - view.xlim[0])
     if ax_h > 8.5:                                      # a tall jaw: keep the page height reasonable
@@ -578,6 +581,25 @@ def _draw_outline_and_datum(ax, view: _JawView) -> None:
     ax.add_patch(Circle((0, 0), 0.22 * gap, fill=False, ec="tab:blue", lw=0.8, zorder=5))
     ax.annotate("datum", (0, 0), xytext=(0, -0.5 * gap), textcoords="data", fontsize=7, color="tab:blue",
                 ha="center", va="top")
+
+
+def _draw_carried_and_web(ax, view: _JawView, profile) -> None:
+    """The islands of teeth the sweep cuts off (`JawProfile.carried`, cut from the same plate: grey like the
+    section) and the web that carries them (`JawProfile.web`, on one face beside the slab: dash-dotted, a
+    hidden outline in this view); issue 15, item 1.  Nothing without carried teeth."""
+    from matplotlib.patches import PathPatch
+
+    islands = getattr(profile, "carried", ()) or ()
+    for island in islands:
+        rings = [view.tr(np.asarray(island.exterior.coords)[:-1])]
+        rings += [view.tr(np.asarray(r.coords)[:-1]) for r in island.interiors]
+        ax.add_artist(PathPatch(_ring_path(rings), facecolor="#e6e6e6", edgecolor="k", lw=1.0, zorder=2))
+    web = getattr(profile, "web", None)
+    if islands and web is not None and not web.is_empty:
+        for k, poly in enumerate(getattr(web, "geoms", [web])):
+            ring = view.tr(np.asarray(poly.exterior.coords))
+            ax.plot(ring[:, 0], ring[:, 1], color="tab:green", lw=1.0, ls="-.", zorder=4,
+                    label="web" if k == 0 else None)
 
 
 def _draw_tips_and_holes(ax, view: _JawView, scale: float) -> None:
@@ -649,6 +671,14 @@ def _drawing_notes(ax, view: _JawView, profile, units: str, scale: float) -> lis
                  f"{f(profile.clearance / scale)}.")
     notes.append(f"Finger width along Y {f(profile.width / scale)} (mount strip "
                  f"{f(profile.base_width / scale)}), centred on the part's mid-plane.")
+    web = getattr(profile, "web", None)
+    if getattr(profile, "carried", ()) and web is not None:
+        face = "−Y" if profile.side == "right" else "+Y"
+        wx0, wz0, wx1, wz1 = web.bounds
+        xa, xb = sorted(float(v) for v in view.tr(np.array([[wx0, wz0], [wx1, wz1]]))[:, 0])
+        notes.append(f"Web (dash-dotted) on the {face} face: {f(xb - xa)} × {f((wz1 - wz0) / scale)}, "
+                     f"{f(profile.web_thickness / scale)} thick beyond the finger face; it carries the "
+                     f"{len(profile.carried)} tooth island(s) the part's sweep cuts off (DXF layer WEB).")
     if holes and any(h.name for h in holes):
         notes += interface_notes(ax, profile, view.tr, f, scale)
     elif holes:

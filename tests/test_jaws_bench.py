@@ -246,3 +246,27 @@ def test_a_candidate_failing_a_cheap_check_is_rejected_before_its_solids(tmp_pat
     assert set(full.solids) == {("right", "tips"), ("left", "tips")}
     assert {"watertight", "body_clearance", "tooth_stress"} <= {c.name for c in full.checks.checks}
     assert "tooth_stress" in {c.name for c in full.checks.failed()}
+
+
+def test_drawing_figure_draws_the_web_and_its_carried_island():
+    """Item 1: the drawing (report and shop PDF) follows the construction: the island of a tooth the sweep
+    cuts off is drawn with the section, the web dash-dotted, and a note gives its size, thickness and face."""
+    from jawgen import plots
+
+    sweep = shapely.box(-30, 0, 12, 25).difference(shapely.Point(8, 15).buffer(1.0, quad_segs=64))
+    tips = (profiles.Tip("A", [13, 10], 1.0, [12, 10]), profiles.Tip("B", [8, 15], 1.0, [9, 15], touches_from=0.5))
+    prof = profiles.tips_profile(profiles.JawInputs("right", tips, sweep, ((0.0, sweep), (0.5, sweep)), 0.5, 6.0,
+                                                    20.0))
+    assert prof.carried and prof.web is not None
+    fig = plots.jaw_drawing_figure(prof, scale=1.0, units="mm")
+    ax = fig.axes[0]
+    webs = [ln for ln in ax.get_lines() if ln.get_label() == "web"]
+    assert len(webs) == 1 and webs[0].get_linestyle() == "-."
+    assert np.allclose(np.asarray(webs[0].get_xydata()).min(axis=0), prof.web.bounds[:2], atol=1e-9)
+    notes = "\n".join(t.get_text() for t in fig.texts)
+    assert f"{prof.web_thickness:.2f} thick" in notes and "−Y face" in notes and "1 tooth island" in notes
+    grey = [p for p in ax.artists + ax.patches if p.get_facecolor()[:3] == pytest.approx((0.902,) * 3, abs=1e-3)]
+    assert len(grey) == 1 + len(prof.carried)                          # the section and each island
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
