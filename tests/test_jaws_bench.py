@@ -264,7 +264,7 @@ def test_drawing_figure_draws_the_web_and_its_carried_island():
     assert len(webs) == 1 and webs[0].get_linestyle() == "-."
     assert np.allclose(np.asarray(webs[0].get_xydata()).min(axis=0), prof.web.bounds[:2], atol=1e-9)
     notes = "\n".join(t.get_text() for t in fig.texts)
-    assert f"{prof.web_thickness:.2f} thick" in notes and "−Y face" in notes and "1 tooth island" in notes
+    assert f"{prof.web_thickness:.2f} thick" in notes and "−Y face" in notes and "1 cut-off tooth island" in notes
     grey = [p for p in ax.artists + ax.patches if p.get_facecolor()[:3] == pytest.approx((0.902,) * 3, abs=1e-3)]
     assert len(grey) == 1 + len(prof.carried)                          # the section and each island
     import matplotlib.pyplot as plt
