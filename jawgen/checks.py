@@ -26,7 +26,6 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 import shapely.ops
-from scipy.integrate import trapezoid  # numpy 1.x has no np.trapezoid, and 2.x deprecates trapz
 from shapely.geometry import Point, Polygon, box
 
 from jawgen.part import jaw_density
@@ -618,8 +617,8 @@ def tooth_beams(profile: JawProfile, inputs: JawInputs) -> list:
         h = np.maximum(h, 1e-6)
         inertia = width * h ** 3 / 12
         stress = float(np.max(6 * f_t * (a - s) / (width * h ** 2) + f_a / (width * h)))
-        bend = trapezoid(f_t * (a - s) ** 2 / (modulus * inertia), s) if reach > 0 else 0.0
-        axial = trapezoid(f_a / (modulus * width * h), s) if reach > 0 else 0.0
+        bend = np.trapezoid(f_t * (a - s) ** 2 / (modulus * inertia), s) if reach > 0 else 0.0
+        axial = np.trapezoid(f_a / (modulus * width * h), s) if reach > 0 else 0.0
         beams.append({"tip": tooth.name, "kind": "neck", "length": a, "min_section_mm": float(h.min()),
                       "deflection": float(bend + axial), "stress": stress})
     return beams

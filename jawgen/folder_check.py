@@ -18,13 +18,9 @@ import hashlib
 import json
 from pathlib import Path
 
-import ezdxf
 import manifold3d
 import numpy as np
 import shapely
-import trimesh
-from scipy.spatial import cKDTree
-from trimesh.triangles import closest_point
 
 from . import checks as chk
 from .cad import profiles, solids, sweep3d
@@ -62,6 +58,10 @@ def surface_distance(points, vertices, faces) -> np.ndarray:
     Exact point-to-triangle distances (trimesh's closest point on a triangle), evaluated only for the
     triangles that can be nearest: those whose bounding sphere (about the centroid) comes within the nearest
     vertex's distance."""
+    # scipy.spatial and trimesh cost seconds at CLI start-up
+    from scipy.spatial import cKDTree
+    from trimesh.triangles import closest_point
+
     points, tri = np.asarray(points, float), np.asarray(vertices, float)[np.asarray(faces)]
     centroids = tri.mean(axis=1)
     radius = np.max(np.linalg.norm(tri - centroids[:, None, :], axis=2), axis=1)
@@ -139,6 +139,9 @@ def _mesh_of(solid):
 def _read_mesh(path: Path):
     """(vertices, faces) of one jaw file (STL, or the first object of a 3MF); raises ValueError when
     unreadable."""
+    # here: trimesh costs seconds at CLI start-up
+    import trimesh
+
     try:
         if path.suffix == ".3mf":
             objs = read_3mf(path)
@@ -157,6 +160,9 @@ def _read_mesh(path: Path):
 def _read_dxf_ring(path: Path) -> np.ndarray:
     """(N, 2) vertices of the outer PROFILE polyline of a jaw DXF (x, z mm); raises ValueError when
     unreadable."""
+    # here: ezdxf costs half a second at CLI start-up
+    import ezdxf
+
     try:
         doc = ezdxf.readfile(path)
         rings = [np.asarray([(p[0], p[1]) for p in e.get_points("xy")], float)
@@ -244,6 +250,9 @@ def _hash_checks(folder: Path, doc, rebuilt) -> list:
 
 def _volume_checks(folder: Path, rebuilt, written) -> list:
     """The older comparison (`--rebuild`): each STL's mesh checks and its volume against the rebuilt solid's."""
+    # here: trimesh costs seconds at CLI start-up
+    import trimesh
+
     out = []
     for stem, jaw in rebuilt["jaws"].items():
         stl = folder / f"{stem}.stl"
@@ -305,6 +314,9 @@ def _threemf_checks(folder: Path, name: str) -> list:
 def _dxf_checks(folder: Path, name: str, rebuilt) -> list:
     """A jaw DXF as found, read back with ezdxf: `ezdxf audit` finds no error, and every layer jawgen writes
     for this jaw (cad.export.dxf_layers) is in its layer table."""
+    # here: ezdxf costs half a second at CLI start-up
+    import ezdxf
+
     jaw = rebuilt["jaws"][Path(name).stem]
     try:
         doc = ezdxf.readfile(folder / name)

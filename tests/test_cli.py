@@ -20,6 +20,19 @@ def test_version_and_help():
         assert h.returncode == 0 and "usage" in h.stdout.lower(), cmd
 
 
+def test_cli_start_up_loads_no_heavy_library():
+    """`jawgen --help` and a bad part file answer at once: importing the CLI loads none of trimesh, scipy, ezdxf,
+    matplotlib, mujoco (seconds between them; `jawgen check` had pulled trimesh and scipy in at start-up, and
+    with them numpy's f2py, which fails on a malformed SOURCE_DATE_EPOCH before jawgen can name it)."""
+    import subprocess
+    import sys
+
+    heavy = ("trimesh", "scipy", "ezdxf", "matplotlib", "mujoco", "dask", "OCP")
+    code = f"import sys, jawgen.cli; print([m for m in {heavy!r} if m in sys.modules])"
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and r.stdout.strip() == "[]", r.stdout + r.stderr
+
+
 _BLOCKER = """
 import sys
 class Block:
