@@ -270,3 +270,24 @@ def test_drawing_figure_draws_the_web_and_its_carried_island():
     import matplotlib.pyplot as plt
 
     plt.close(fig)
+
+
+@pytest.mark.slow
+def test_tips_closer_than_the_tool_diameter_are_screened_when_the_cusp_fill_would_enter_the_part(
+        tmp_path, monkeypatch):
+    """Bench part rand-073 with 5 mm tips: the best design put tips A and B 0.27 mm apart, the part's corner
+    between them; the tool-radius closing fills that cusp and the fill entered the part by 0.016 mm at θd
+    (material_penetration failed on every ranked design). The jaw screen now drops such designs with that
+    reason, and the next design's jaws pass every check."""
+    part = jawgen.load_part(_part(tmp_path, 73, 5.0))
+    with monkeypatch.context() as m:
+        m.setattr(search, "_cusp_reason", lambda *args: None)          # the screen as it was
+        old = search.design(part).best
+    why = search.jaw_screen(part, old)
+    assert why is not None and re.search(r"tips A and B are 0\.2\d+ mm apart, less than the tool's diameter 1 mm",
+                                         why), why
+    assert re.search(r"would enter the part by 0\.01\d+ mm", why), why
+    new = search.design(part)
+    assert new.feasible and search.jaw_screen(part, new.best) is None
+    res = pipeline.run(part, tmp_path / "out", report=False, robust=False)
+    assert res.exit_code == 0 and res.checks.ok, res.messages

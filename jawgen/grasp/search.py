@@ -514,7 +514,7 @@ def jaw_screen(part: Part, t: TipDesign, cache: dict | None = None) -> str | Non
                 return (f"jaws: tip {name} would enter the part by {fmt(-dist[k])} at θ = "
                         f"{np.degrees(k * td / (len(polys) - 1)):.2f}° (more than {fmt(PENETRATION_TOL)})")
     if t.tip_radius > 0:
-        return None
+        return _cusp_reason(part, t, sides, cache)
     r = nose_radius(grip)
     noses, fronts = {}, {}
     for side, names in sides:
@@ -529,6 +529,56 @@ def jaw_screen(part: Part, t: TipDesign, cache: dict | None = None) -> str | Non
                 cache[key] = _nose_reason(part, traj, name, centre, r, side, fronts, cache)
             if cache[key] is not None:
                 return cache[key]
+    return None
+
+
+#: quarter-circle segments of the buffers in `_cusp_reason`: those of the jaw's construction (`cad.profiles`
+#: QUAD_SEGS), whose closing fills a little less than an exact one
+CUSP_QUAD_SEGS = 16
+
+
+def _cusp_reason(part: Part, t: TipDesign, sides, cache) -> str | None:
+    """`jaw_screen`'s estimate for two round teeth of one jaw closer than the tool's diameter (mm), or None.
+
+    A tool of radius R cannot cut between two discs of radius r whose gap |c1 − c2| − 2r is below 2R: the jaw's
+    construction closes its material by R (`cad.profiles`), which fills the cusp between them with
+    closing(disc1 ∪ disc2, R) − (disc1 ∪ disc2) at least (closing is monotone: the body only adds to it).  Where
+    that fill enters a pose deeper than PENETRATION_TOL (the depth `checks.material_depth` measures: twice the
+    largest inscribed circle of the overlap), the jaw's material_penetration check would fail: the part's corner
+    between the two tips sits in the cusp (bench part rand-073 with 5 mm tips: tips A and B 0.27 mm apart, the fill
+    0.016 mm deep in the part at θd).  The buffers have the construction's segments; the fill within the discs'
+    sagitta + PENETRATION_TOL of them is left out (their polygons' rounding)."""
+    grip, traj, u = part.gripper, t.traj, part.units
+    r, tool = float(t.tip_radius), float(grip.tool_radius)
+    fmt = lambda x: f"{x / part.scale:.3g} {u}"  # noqa: E731
+    for side, (n1, n2) in sides:
+        c1, c2 = np.asarray(t.centres[n1], float), np.asarray(t.centres[n2], float)
+        gap = float(np.hypot(*(c1 - c2))) - 2 * r
+        if gap >= 2 * tool:
+            continue
+        discs = shapely.union(shapely.Point(*c1).buffer(r, quad_segs=CUSP_QUAD_SEGS),
+                              shapely.Point(*c2).buffer(r, quad_segs=CUSP_QUAD_SEGS))
+        closed = discs.buffer(tool, quad_segs=CUSP_QUAD_SEGS).buffer(-tool, quad_segs=CUSP_QUAD_SEGS)
+        sagitta = r * (1 - np.cos(np.pi / (4 * CUSP_QUAD_SEGS)))        # the discs' polygons' rounding
+        fill = closed.difference(discs.buffer(sagitta + PENETRATION_TOL, quad_segs=CUSP_QUAD_SEGS))
+        if fill.is_empty:
+            continue
+        polys = cache[side]
+        shapely.prepare(fill)
+        depth, at = 0.0, 0
+        for k in np.flatnonzero(shapely.intersects(fill, polys)):
+            inter = shapely.intersection(fill, polys[k])
+            pieces = [g for g in getattr(inter, "geoms", [inter]) if g.geom_type == "Polygon" and g.area > 0]
+            if pieces:
+                d = 2.0 * float(np.max(shapely.length(shapely.maximum_inscribed_circle(
+                    np.array(pieces, dtype=object), 1e-4))))
+                if d > depth:
+                    depth, at = d, int(k)
+        if depth > PENETRATION_TOL:
+            return (f"jaws: tips {n1} and {n2} are {fmt(max(gap, 0.0))} apart, less than the tool's diameter "
+                    f"{fmt(2 * tool)}: the material a tool of radius {fmt(tool)} leaves between them would enter "
+                    f"the part by {fmt(depth)} at θ = {np.degrees(at * traj.theta_d / (len(polys) - 1)):.2f}° "
+                    f"(more than {fmt(PENETRATION_TOL)}); smaller tips or a smaller tool_radius")
     return None
 
 
