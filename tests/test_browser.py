@@ -16,6 +16,9 @@ import jawgen
 from jawgen.report import write_report
 from tests.conftest import PARTS, ROOT
 
+#: a headless chromium and the lever's report: ~20 s of CPU before the first test (CI runs them)
+pytestmark = pytest.mark.slow
+
 ARTIFACTS = ROOT / "out" / "test-artifacts"
 CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
                   "--disable-component-update", "--no-first-run"]

@@ -12,12 +12,15 @@ import jawgen
 from conftest import PARTS as ROOT_PARTS, run_cli
 
 
-def test_version_and_help():
+def test_version_and_help(capsys):
     r = run_cli("--version")
     assert r.returncode == 0 and "jawgen" in r.stdout
-    for cmd in ("analyze", "plot-graph", "design", "check", "verify", "poses", "batch"):
-        h = run_cli(cmd, "--help")
-        assert h.returncode == 0 and "usage" in h.stdout.lower(), cmd
+    from jawgen.cli import main
+
+    for cmd in ("analyze", "plot-graph", "design", "check", "verify", "poses", "batch"):  # in-process: ~1 s each
+        with pytest.raises(SystemExit) as exited:
+            main([cmd, "--help"])
+        assert exited.value.code == 0 and "usage" in capsys.readouterr().out.lower(), cmd
 
 
 def test_cli_start_up_loads_no_heavy_library():
@@ -180,6 +183,7 @@ def test_check_names_a_deleted_dxf_and_a_truncated_3mf(lever_out, tmp_path):
     assert r.stdout.count("FAILED") == 2                      # nothing else is blamed
 
 
+@pytest.mark.slow   # the lever's whole CLI design (lever_out) and its rebuilds: ~45 s of CPU
 def test_check_rereads_the_3mf_and_the_dxf(lever_out, tmp_path):
     """Issue 19 (16.1 follow-up): plain `jawgen check` re-read only the STLs as found; a 3MF that is not the jaw
     of its STL, and a DXF without a layer jawgen writes, are named by their own checks (file_3mf, file_dxf)."""
@@ -209,6 +213,7 @@ def test_check_rereads_the_3mf_and_the_dxf(lever_out, tmp_path):
     assert names.count("file_3mf") == 4 and names.count("file_dxf") == 4     # every jaw's, as written: pass
 
 
+@pytest.mark.slow   # the lever's whole CLI design (lever_out) and its rebuilds: ~45 s of CPU
 def test_check_confines_the_mesh_of_design_json_to_the_folder(lever_out, tmp_path):
     """Issue 19 (16.5 follow-up): `jawgen check` (and --rebuild) read design.json's part with a `mesh` resolved
     against the working folder; a design folder may come from anyone, so its mesh must lie inside the folder."""
