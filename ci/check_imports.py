@@ -39,9 +39,9 @@ PACKAGE = "jawgen"
 #: Each entry is a module or a package prefix; the longest matching prefix decides. A module on no layer is
 #: reported.
 LAYERS = (
-    ("base", ("jawgen.errors", "jawgen.constants", "jawgen._version", "jawgen.reproducible",
-              "jawgen.environment")),
-    ("part", ("jawgen.part", "jawgen.mesh", "jawgen.step_mesh")),
+    ("base", ("jawgen.errors", "jawgen.constants", "jawgen._version", "jawgen.reproducible")),
+    # environment (`jawgen --version`) reports where the shipped parts are: it stands on part.shipped_parts
+    ("part", ("jawgen.part", "jawgen.mesh", "jawgen.step_mesh", "jawgen.environment")),
     ("mechanics", ("jawgen.mechanics",)),
     ("grasp", ("jawgen.grasp",)),
     ("cad", ("jawgen.cad",)),
@@ -55,8 +55,6 @@ LAYERS = (
 
 #: Violations of 2026-12-22 that the restructuring of issue 19 removes; each line must still occur.
 ALLOWED = """
-function-import jawgen -> jawgen.grasp.search
-function-import jawgen -> jawgen.pipeline
 function-import jawgen.cad.build -> jawgen.cad.export
 function-import jawgen.cad.build -> jawgen.cad.profiles
 function-import jawgen.cad.build -> jawgen.cad.solids
@@ -97,7 +95,6 @@ private-name jawgen.mechanics.toppling -> jawgen.mechanics.rolling:_window_terms
 private-name jawgen.mechanics.toppling -> jawgen.mechanics.rolling:_windows
 upward-import jawgen.cad.build -> jawgen.checks
 upward-import jawgen.cad.sweep3d -> jawgen.checks
-upward-import jawgen.environment -> jawgen.part
 upward-import jawgen.mechanics.robust -> jawgen.grasp.closure
 """.split("\n")
 
