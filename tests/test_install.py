@@ -106,6 +106,23 @@ def test_the_wheel_holds_every_module_and_every_shipped_part(tmp_path):
     assert static and static - names == set(), "the web page's files are package data (pyproject.toml)"
 
 
+def test_every_folder_of_the_package_is_listed_in_packages():
+    """Each folder the wheel takes files from (modules or data: web/static, the parts' meshes and grippers) is
+    in pyproject's `packages` (setuptools warns at install about a folder Python could import that is not)."""
+    import tomllib
+
+    setuptools = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    source = {name: ROOT / folder for name, folder in setuptools["package-dir"].items()}
+    source.setdefault("jawgen", ROOT / "jawgen")
+    folders = set()
+    for name, top in source.items():
+        for f in top.rglob("*"):
+            if f.is_file() and "__pycache__" not in f.parts and not f.name.startswith("."):
+                rel = f.parent.relative_to(top).parts
+                folders.add(".".join((name, *rel)))
+    assert folders - set(setuptools["packages"]) == set(), "add these folders to pyproject's packages"
+
+
 def _requirements():
     """{name: (lower, upper)} of every bounded requirement in pyproject.toml (runtime and extras)."""
     import re
