@@ -119,14 +119,14 @@ def main(argv=None) -> int:
         ta, td0, tdr = [], [], []
         feas = {}
         for _ in range(reps):  # interleaved
-            t, an = timed(lambda: jawgen.analyze(part0))
+            t, an = timed(lambda part0=part0: jawgen.analyze(part0))
             ta.append(t)
             feas["analysis"] = an.feasible
             if n <= design_max:
-                t, d = timed(lambda: jawgen.design(part0))
+                t, d = timed(lambda part0=part0: jawgen.design(part0))
                 td0.append(t)
                 feas["design_r0"] = d.feasible
-                t, d = timed(lambda: jawgen.design(part_r))
+                t, d = timed(lambda part_r=part_r: jawgen.design(part_r))
                 tdr.append(t)
                 feas["design_default"] = d.feasible
         m = len(toppling.theta_grid(part0.geometry, math.radians(part0.target_angle)))
@@ -161,7 +161,7 @@ def main(argv=None) -> int:
     srows = []
     for step in STEPS_DEG:
         grid = toppling.theta_grid(g, theta_d, math.radians(step))
-        ts = [timed(lambda: toppling.toppling_graph(g, d_ap, theta_d, thetas=grid))[0] for _ in range(args.repeats)]
+        ts = [timed(lambda grid=grid: toppling.toppling_graph(g, d_ap, theta_d, thetas=grid))[0] for _ in range(args.repeats)]
         srows.append({"step_deg": step, "samples": len(grid), "graph_s": statistics.median(ts)})
     print(f"\ntoppling_graph (CPU s) of the n=50 part (one A' candidate, dA' = {d_ap:.3g} mm) against the θ samples")
     print(f"{'step°':>6} {'samples':>8} {'graph s':>9} {'µs/sample':>10}")

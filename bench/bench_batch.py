@@ -33,10 +33,10 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+import numpy as np  # noqa: E402
 from bench_analysis import random_part  # noqa: E402
 
 import jawgen  # noqa: E402
-import numpy as np  # noqa: E402
 
 SEED = 9
 
@@ -129,7 +129,7 @@ def main(argv=None) -> int:
         rows1 = None
         statuses = {}
         sep = {name: [] for name in args.compare.split(",")}
-        for rep in range(args.repeats):
+        for _rep in range(args.repeats):
             for jobs in (1, 2):
                 wall, cpu, rows, rc = run_batch(folder, tmp / f"out-j{jobs}", jobs)
                 walls[jobs].append(wall)

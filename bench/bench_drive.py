@@ -25,12 +25,13 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
+from strategies import MIN_REST, _clean, _top_at, _valtr  # noqa: E402
+
 import jawgen  # noqa: E402
 from jawgen.grasp.trajectory import trajectory  # noqa: E402
 from jawgen.mechanics.radius import toppling_range  # noqa: E402
 from jawgen.sim import SimSetup, simulate  # noqa: E402
 from jawgen.verify import verify_design  # noqa: E402
-from strategies import MIN_REST, _clean, _top_at, _valtr  # noqa: E402
 
 
 def random_spec(rng: np.random.Generator):

@@ -24,7 +24,6 @@ import time
 
 import manifold3d
 import numpy as np
-
 import shapely
 
 from jawgen.grasp.sweep import MotionSegment, distance_to_sweep, pose_points, sweep_angles, swept_region
@@ -175,7 +174,7 @@ def jaw_block(outline, segment) -> manifold3d.Manifold:
     5 mm above it, as thick as the part (Y ∈ [−t/2, t/2])."""
     angles = np.linspace(segment.theta0, segment.theta1, 200)
     poses = pose_points(outline, segment.pivot, angles, segment.offset(angles)).reshape(-1, 2)
-    (x_lo, z_lo), (x_hi, z_hi) = poses.min(axis=0), poses.max(axis=0)
+    (x_lo, _), (x_hi, z_hi) = poses.min(axis=0), poses.max(axis=0)
     x0 = 0.5 * (x_lo + x_hi)
     return manifold3d.Manifold.cube([x_hi + 5.0 - x0, THICKNESS, z_hi + 5.0 - 0.5]).translate(
         [x0, -THICKNESS / 2, 0.5])
@@ -280,7 +279,7 @@ def run_case(case, tol, repeats_2d, repeats_3d, max_3d_steps):
     cpu3, wall3, jaws3 = {}, {}, {}
     for method in ("batch", "tree"):
         cpu3[method], wall3[method], (jaws3[method], bound3d, _) = best_time(
-            lambda: cut_3d(outline, segment, tol, block, method, subset), repeats_3d)
+            lambda method=method: cut_3d(outline, segment, tol, block, method, subset), repeats_3d)
     method = min(cpu3, key=cpu3.get)
     jaw3d = jaws3[method]
     return {

@@ -35,7 +35,7 @@ import posixpath
 import re
 import shutil
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
@@ -131,7 +131,7 @@ def same_value(a, b) -> bool:
     if type(a) is not type(b):
         return False
     if isinstance(a, list):
-        return len(a) == len(b) and all(same_value(x, y) for x, y in zip(a, b))
+        return len(a) == len(b) and all(same_value(x, y) for x, y in zip(a, b, strict=True))
     if isinstance(a, dict):
         return a.keys() == b.keys() and all(same_value(a[k], b[k]) for k in a)
     return a == b
@@ -488,7 +488,7 @@ def mutated(draw, base: Base):
     if kind == "duplicates":
         pts = data["outline"]
         reps = draw(st.lists(st.integers(1, 4), min_size=len(pts), max_size=len(pts)))
-        out = [p for p, r in zip(pts, reps) for _ in range(r)]
+        out = [p for p, r in zip(pts, reps, strict=True) for _ in range(r)]
         perm = draw(st.permutations(range(len(out))))
         data["outline"] = [out[k] for k in perm]
         return c(data, note="outline points duplicated and shuffled", expect="valid", same_as=base.name)
@@ -829,11 +829,11 @@ def check_case(case: Case, folder: Path, *, design: bool = True, design_sample: 
     note = case.note
 
     # (a) the loader, in-process
-    loaded, error = None, None
+    error = None
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            loaded = jawgen.load_part(part_file)
+            jawgen.load_part(part_file)
         except jawgen.PartError as exc:
             error = exc
         except Exception as exc:  # noqa: BLE001 - the point of the test

@@ -32,8 +32,8 @@ import json
 import math
 import sys
 import tempfile
-from unittest import mock
 from pathlib import Path
+from unittest import mock
 
 import numpy as np
 

@@ -348,7 +348,7 @@ def _verdict(names, columns, strict, want_margin: bool) -> LPVerdict:
     forces = {}
     if value:
         w = lam[-1]
-        forces = {nm: float(x / w) for nm, x in zip(names, lam)}
+        forces = {nm: float(x / w) for nm, x in zip(names, lam, strict=True)}
     margin = math.nan
     if want_margin:
         margin, _ = max_min_share(columns, range(columns.shape[1]), signed=True)

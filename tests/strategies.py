@@ -59,7 +59,7 @@ def _valtr(xs, ys, x_chain, y_chain, perm) -> np.ndarray:
         vals = sorted(vals)
         lo, hi = vals[0], vals[-1]
         out, last1, last2 = [], lo, lo
-        for v, side in zip(vals[1:-1], chain):
+        for v, side in zip(vals[1:-1], chain, strict=True):
             if side:
                 out.append(v - last1)
                 last1 = v
@@ -73,7 +73,7 @@ def _valtr(xs, ys, x_chain, y_chain, perm) -> np.ndarray:
     dx = increments(xs, x_chain)
     dy = increments(ys, y_chain)
     dy = [dy[i] for i in perm]
-    vec = sorted(zip(dx, dy), key=lambda p: math.atan2(p[1], p[0]))
+    vec = sorted(zip(dx, dy, strict=True), key=lambda p: math.atan2(p[1], p[0]))
     pts = np.cumsum(np.array(vec), axis=0)
     return pts
 

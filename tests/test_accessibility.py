@@ -1,6 +1,5 @@
 """Accessibility (paper Section 5.1) cross-checked against the paper's critical height h_c (eq. 32, MECHANICS.md),
 the trajectory's frame contract, and the closure margin against an LP."""
-import math
 import re
 
 import numpy as np
@@ -27,7 +26,6 @@ def test_trajectory_frame_contract(lever):
     assert np.min(V0[:, 1]) == pytest.approx(0.0, abs=1e-12)            # z = 0 is the table
     # the tip stays on the part's boundary at every θ (contact maintained)
     for th in np.radians([5, 17, 29.5, 36]):
-        V = tr.part_vertices("right", [th])[0]
         ct = tip_contact(pose(g, [th]), 20.0, "right")
         assert ct.point[0, 0] + tr.offset("right", [th])[0] == pytest.approx(0.0, abs=1e-9)
 
@@ -84,7 +82,7 @@ def test_sweep_accessibility_implies_critical_height(lever, dA):
     pd = pose(g, [td * (1 - 1e-12)])
     cA = tip_contact(pd, dA, "right")
     checked = 0
-    for h, ok, e in zip(hs, c.accessible, c.edge):
+    for h, ok, e in zip(hs, c.accessible, c.edge, strict=True):
         if not ok or e < 0:
             continue
         cB = tip_contact(pd, h, "right")
@@ -173,7 +171,7 @@ def test_fixturing_clearance_is_conservative(lever):
         th = np.linspace(0.0, td - tol, 4000)
         polys = shapely.polygons(tr.part_vertices(side, th))
         ok = c.found & np.isfinite(c.clearance)
-        for centre, clr in zip(c.centre[ok], c.clearance[ok]):
+        for centre, clr in zip(c.centre[ok], c.clearance[ok], strict=True):
             p = shapely.Point(centre)
             inside = shapely.contains(polys, p).any()
             d = shapely.distance(polys, p).min() if not inside else -1.0
@@ -195,9 +193,7 @@ def test_trajectory_accel_bound_covers_the_offset_curvature(lever):
     for dA, dAp, r in ((12.0, 9.3, 1.0), (20.0, 9.0, 0.0)):
         tr = trajectory(g, td, dA, dAp, r)
         for side in ("right", "left"):
-            h = tr.tip_height(side)
             for t0, t1, _ in tr.segments(side):
-                ids = _contact_id(g, [t0 + 1e-11, t1 - 1e-11], h, r, side)
                 for _ in range(6):
                     a, b = np.sort(rng.uniform(t0, t1, 2))
                     x = np.linspace(a, b, 201)

@@ -229,7 +229,7 @@ def test_dead_worker_is_one_error_row(tmp_path):
 
 
 def test_workers_are_reused_and_names_must_be_unique(tmp_path):
-    files = _plate_files(tmp_path / "in", ["p1", "p2", "p3"])
+    _plate_files(tmp_path / "in", ["p1", "p2", "p3"])
     (tmp_path / "in" / "p4.toml").write_text((tmp_path / "in" / "p2.toml").read_text())  # part name p2 again
     res = batch.run_batch(tmp_path / "in", tmp_path / "out", jobs=1, _task=_fake_run)
     rows = {r.file: r for r in res.rows}

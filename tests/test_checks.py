@@ -332,7 +332,7 @@ def test_min_pose_distance_non_rigid_non_convex():
     star = np.c_[np.cos(angles), np.sin(angles)] * np.where(np.arange(10) % 2, 4.0, 9.0)[:, None]
     steps = np.cumsum(rng.normal(0.0, 0.15, size=(200, 10, 2)), axis=0)
     shift = np.c_[np.linspace(-20.0, 20.0, 200), np.zeros(200)][:, None, :]
-    polys = [shapely.Polygon(star + s + t) for s, t in zip(steps, shift)]
+    polys = [shapely.Polygon(star + s + t) for s, t in zip(steps, shift, strict=True)]
     obstacle = Point(0.0, 11.0).buffer(1.5)
     for geom in (obstacle, obstacle.buffer(2.0), box(-30, 12, 30, 14), box(-30, 6, 30, 14)):
         assert checks._min_pose_distance(geom, polys) == plain_min(geom, polys)
@@ -430,7 +430,8 @@ def test_mesh_stl_roundtrip_falls_back_on_other_bytes():
 # ------------------------------------------------------------------------------------ tooth strength (issue 15)
 def _pocket_jaw():
     """A jaw whose tooth B the sweep cuts off (it sits in a pocket): B is carried by the web."""
-    from shapely.geometry import Point as P, box as bx
+    from shapely.geometry import Point as P
+    from shapely.geometry import box as bx
 
     from jawgen.cad.profiles import JawInputs, Tip, tips_profile
 

@@ -5,11 +5,11 @@ import json
 import re
 
 import numpy as np
-
 import pytest
+from conftest import PARTS as ROOT_PARTS
+from conftest import run_cli
 
 import jawgen
-from conftest import PARTS as ROOT_PARTS, run_cli
 
 
 def test_version_and_help():

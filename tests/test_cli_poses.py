@@ -13,10 +13,19 @@ import pytest
 import shapely
 import trimesh
 
-from jawgen.poses import grasp_for_transition, partial_angles, transition_task, transitions
-from jawgen.mesh import (_outline_from_pivot, load_mesh, load_mesh_repaired, mass_properties, mesh_input,
-                         planar_problem, pose_groups, repair_mesh, stable_poses)
+from jawgen.mesh import (
+    _outline_from_pivot,
+    load_mesh,
+    load_mesh_repaired,
+    mass_properties,
+    mesh_input,
+    planar_problem,
+    pose_groups,
+    repair_mesh,
+    stable_poses,
+)
 from jawgen.part import PartError, load_part, part_from_dict
+from jawgen.poses import grasp_for_transition, partial_angles, transition_task, transitions
 
 ROOT = Path(__file__).resolve().parents[1]
 LEVER_STL = ROOT / "parts" / "meshes" / "boss-lever.stl"

@@ -5,14 +5,14 @@ here: the kinematics against finite differences of the oracle's own contacts, th
 the verdicts, the implication "any" ok ⇒ every drive ok, the part-file field and its mirror, and the CLI.
 """
 import json
-import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from conftest import PARTS, run_cli
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import jawgen
-from conftest import PARTS, run_cli
 from jawgen.mechanics import radius, rolling, toppling
 from jawgen.part import PartError, canonical_drive
 
@@ -84,7 +84,7 @@ def test_any_ok_implies_every_drive_ok_and_graph_matches_verdicts(spec, u):
             ok = toppling.verdict_ok_many(g, hs, dAp, td, thetas=th)
             assert np.all(ok[ok_any]), (d, dAp)
             G = toppling.toppling_graph(g, dAp, td, thetas=th)
-            for h, v in zip(hs, ok):
+            for h, v in zip(hs, ok, strict=True):
                 inside = any(lo + 1e-6 * top < h < hi - 1e-6 * top for lo, hi in G.feasible)
                 near = any(min(abs(h - lo), abs(h - hi)) <= 1e-6 * top for lo, hi in G.feasible)
                 if not near:

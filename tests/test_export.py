@@ -16,10 +16,16 @@ from ezdxf.tools.juliandate import juliandate
 from shapely.geometry.polygon import orient
 
 from jawgen.cad import export
-from jawgen.cad.profiles import (grasp_pose, segment_bulges, swept_profile, synthetic_inputs, tip_distances,
-                                 tips_profile)
-from jawgen.part import PartError
+from jawgen.cad.profiles import (
+    grasp_pose,
+    segment_bulges,
+    swept_profile,
+    synthetic_inputs,
+    tip_distances,
+    tips_profile,
+)
 from jawgen.cad.solids import jaw_solid, to_trimesh
+from jawgen.part import PartError
 
 ROOT = Path(__file__).resolve().parent.parent
 SQUARE = [[0, 0], [20, 0], [20, 20], [0, 20]]
@@ -77,7 +83,7 @@ def _header(data: bytes) -> dict:
     and the GUIDs when it reads a file, so they are checked in the text)."""
     lines = data.decode("utf-8").split("\n")
     out, name = {}, None
-    for code, value in zip(lines[0::2], lines[1::2]):
+    for code, value in zip(lines[0::2], lines[1::2], strict=False):
         if (code.strip(), value) == ("0", "ENDSEC"):
             break
         if code.strip() == "9":
@@ -92,7 +98,7 @@ DATES = ("$TDCREATE", "$TDUCREATE", "$TDUPDATE", "$TDUUPDATE")
 
 
 def test_dxf_reads_back_audits_clean_and_has_exact_tip_arcs(jaws, tmp_path):
-    for (side, style), (prof, inputs, _) in jaws.items():
+    for (side, style), (prof, _, _) in jaws.items():
         path = tmp_path / f"jaw_{side}_{style}.dxf"
         export.write_dxf(path, prof)
         assert path.read_bytes() == export.dxf_bytes(prof)
@@ -135,7 +141,7 @@ def test_dxf_reads_back_audits_clean_and_has_exact_tip_arcs(jaws, tmp_path):
         cbores = msp.query('CIRCLE[layer=="CBORE"]')
         assert len(holes) == len(cbores) == len(prof.holes)
         assert {round(c.dxf.radius, 9) for c in holes} == {round(prof.holes[0].diameter / 2, 9)}
-        for circle, hole in zip(holes, prof.holes):
+        for circle, hole in zip(holes, prof.holes, strict=True):
             assert tuple(circle.dxf.center)[:2] == pytest.approx(tuple(hole.centre))
 
 
@@ -273,7 +279,7 @@ def test_dxf_file_reads_back_exactly_the_profile(jaws, real_profiles, tmp_path):
         rings = [polygon.exterior, *polygon.interiors]
         bulges = ([segment_bulges(polygon, prof.arcs)]
                   + [np.zeros(len(ring.coords) - 1) for ring in polygon.interiors])
-        for entity, ring, bulge in zip(got, rings, bulges):
+        for entity, ring, bulge in zip(got, rings, bulges, strict=False):
             assert (entity.dxftype(), entity.dxf.layer) == ("LWPOLYLINE", "PROFILE") and entity.closed, label
             points = np.array(entity.get_points("xyseb"))
             np.testing.assert_array_equal(points[:, :2], np.asarray(ring.coords)[:-1], err_msg=label)
@@ -282,7 +288,7 @@ def test_dxf_file_reads_back_exactly_the_profile(jaws, real_profiles, tmp_path):
         circles = got[len(rings):]
         want = ([("HOLES", hole.centre, hole.diameter / 2) for hole in prof.holes]
                 + [("CBORE", hole.centre, hole.cbore_diameter / 2) for hole in prof.holes])
-        for circle, (layer, centre, radius) in zip(circles, want):
+        for circle, (layer, centre, radius) in zip(circles, want, strict=True):
             assert (circle.dxftype(), circle.dxf.layer) == ("CIRCLE", layer), label
             assert tuple(circle.dxf.center) == (float(centre[0]), float(centre[1]), 0.0), label
             assert circle.dxf.radius == float(radius), label

@@ -19,13 +19,13 @@ import json
 import math
 import shutil
 import tempfile
-import tomllib
 import warnings
 import zlib
 from pathlib import Path
 
 import numpy as np
 import pytest
+import tomllib
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -363,14 +363,14 @@ def assert_same_analysis(got, want, *, scale=1.0, angle_tol=1e-6, abs_tol=1e-9, 
     for key in ("theta_t_deg", "theta_n_deg", "target_angle_deg"):
         assert got[key] == pytest.approx(sign * want[key], abs=angle_tol), key
     assert len(got["stable_angles_deg"]) == len(want["stable_angles_deg"])
-    for a, b in zip(got["stable_angles_deg"], want["stable_angles_deg"]):
+    for a, b in zip(got["stable_angles_deg"], want["stable_angles_deg"], strict=True):
         assert a == pytest.approx(sign * b, abs=angle_tol)
     assert got["feasible"] == want["feasible"]
     w = _by_height(want)
     g = _match(_by_height(got, scale), w)
     for h in w:
         assert len(g[h]) == len(w[h]), (h, g[h], w[h])
-        for (lo, hi), (wlo, whi) in zip(g[h], w[h]):
+        for (lo, hi), (wlo, whi) in zip(g[h], w[h], strict=True):
             tol = abs_tol + rel_tol * scale * max(abs(wlo), abs(whi))
             assert lo == pytest.approx(scale * wlo, abs=tol) and hi == pytest.approx(scale * whi, abs=tol), \
                 (h, (lo, hi), (scale * wlo, scale * whi))

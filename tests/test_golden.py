@@ -3,9 +3,8 @@ volumes under every library version CI installs (manifold3d 3.5 and 4.x among th
 after an intended change with `python -m tests.golden --update`."""
 import copy
 
-import pytest
-
 import golden
+import pytest
 
 GOLDEN = golden.load_golden()
 

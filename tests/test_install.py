@@ -6,8 +6,8 @@ import sys
 import zipfile
 
 import pytest
-
 from conftest import PARTS, ROOT, run_cli
+
 from jawgen import cli
 from jawgen.cli import analyze as cli_analyze
 from jawgen.environment import LIBRARIES
@@ -126,6 +126,7 @@ def test_every_folder_of_the_package_is_listed_in_packages():
 def _requirements():
     """{name: (lower, upper)} of every bounded requirement in pyproject.toml (runtime and extras)."""
     import re
+
     import tomllib
 
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]

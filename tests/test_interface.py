@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import tomllib
 
 import numpy as np
 import pytest
+import tomllib
 import trimesh
 
 from jawgen.part import Gripper, PartError, jaw_density, part_from_dict

@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 import shapely
+from conftest import run_cli
 
 import jawgen
-from conftest import run_cli
 from jawgen import checks, pipeline
 from jawgen.cad import profiles
 from jawgen.folder_check import check_folder

@@ -5,21 +5,28 @@ from __future__ import annotations
 
 import importlib.util
 import os
-import tomllib
 from pathlib import Path
 
 import manifold3d
 import numpy as np
 import pytest
 import shapely
+import tomllib
 import trimesh
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from scipy.spatial import ConvexHull
 from scipy.spatial.transform import Rotation
 
-from jawgen.mesh import (adjacent_poses, hull_tolerance, load_mesh, mass_properties, planar_problem, posed_mesh,
-                         stable_poses)
+from jawgen.mesh import (
+    adjacent_poses,
+    hull_tolerance,
+    load_mesh,
+    mass_properties,
+    planar_problem,
+    posed_mesh,
+    stable_poses,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 PARTS = ROOT / "parts"
@@ -144,7 +151,7 @@ def test_triangular_prism_poses_angles_and_trimesh_cross_check():
     # trimesh's (sampling) poses, with no COM noise, agree where every facet is stable
     transforms, probabilities = trimesh.poses.compute_stable_poses(mesh, center_mass=mesh.center_mass,
                                                                   n_samples=1, threshold=0.0)
-    for transform, probability in zip(transforms, probabilities):
+    for transform, probability in zip(transforms, probabilities, strict=True):
         normal = np.linalg.inv(transform)[:3, :3] @ [0.0, 0.0, -1.0]
         assert poses[match(poses, normal)].probability == pytest.approx(probability, abs=1e-9)
 
@@ -478,7 +485,7 @@ def test_generator_is_deterministic_and_the_shipped_files_are_current(tmp_path):
     generator = _generator()
     first = generator.write_parts(tmp_path / "a")
     second = generator.write_parts(tmp_path / "b")
-    for a, b in zip(first, second):
+    for a, b in zip(first, second, strict=True):
         assert a.read_bytes() == b.read_bytes(), a.name
         shipped = PARTS / a.relative_to(tmp_path / "a")
         if a.suffix != ".stl":

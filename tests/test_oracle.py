@@ -234,7 +234,7 @@ def _direct(part, r):
     # jam: a >= 0 free parameter, (ccw, cw, c)(a) = y - a * z must stay >= 0 for some a > 0
     z = np.linalg.solve(np.column_stack([G["ccw"], G["cw"], G["C"]]), G["A"])
     lo, hi = 0.0, math.inf
-    for yi, zi in zip(y, z):
+    for yi, zi in zip(y, z, strict=True):
         if zi > 0:
             hi = min(hi, yi / zi)
         elif zi < 0:

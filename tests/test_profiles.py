@@ -134,7 +134,7 @@ def test_synthetic_first_tip_rides_the_part(square):
         first = inputs.tips[0]
         thetas = np.array([t for t, _ in inputs.poses])
         polys = [p for _, p in inputs.poses]
-        topple = [(t, p) for t, p in zip(thetas, polys)][3:-3]  # without approach and release
+        topple = [(t, p) for t, p in zip(thetas, polys, strict=True)][3:-3]  # without approach and release
         dist = tip_distances(first.centre, first.radius, [p for _, p in topple])
         assert np.all(np.abs(dist) < 1e-9)
         # x = 0 is where the first tip touches the part at theta = 0
@@ -205,7 +205,7 @@ def test_effective_teeth_nose_for_point_tips():
     inputs = lever_inputs("right", radius=0.0)
     teeth = effective_teeth(inputs)
     _, _, final = grasp_pose(inputs)
-    for tip, tooth in zip(inputs.tips, teeth):
+    for tip, tooth in zip(inputs.tips, teeth, strict=True):
         # the nose a tool can cut, with a core under the minimum-wall erosion (issue 15, item 3)
         assert tooth.radius == max(inputs.spec.tool_radius, 0.75 * inputs.spec.wall_min) > inputs.spec.wall_min / 2
         # tangent to the final pose at the design contact point
@@ -281,8 +281,8 @@ def test_swept_profile_contains_no_point_of_sweep_and_touches_at_contacts(square
 
 
 @pytest.mark.parametrize("side", ["right", "left"])
-def test_tips_profile_teeth_are_discs_with_necks(square, square_profiles, side):
-    inputs, prof = square[side], square_profiles[(side, "tips_profile")]
+def test_tips_profile_teeth_are_discs_with_necks(square_profiles, side):
+    prof = square_profiles[(side, "tips_profile")]
     for tooth in prof.teeth:
         # the whole tooth disc is material (up to chords of 3e-4 r)
         assert disc(tooth.centre, tooth.radius).difference(prof.polygon).area < 1e-3 * tooth.radius**2

@@ -64,7 +64,11 @@ def _decode(uri: str):
 
 
 # ------------------------------------------------------------------------------------------------- fixtures
-def _simple_inputs(design, step=np.radians(0.1)):
+#: the θ step (rad) of _simple_inputs' poses
+SIMPLE_STEP = np.radians(0.1)
+
+
+def _simple_inputs(design, step=SIMPLE_STEP):
     """JawInputs from the trajectory (union of hulls of consecutive poses, approach and release corridors), for when
     jawgen.cad.build cannot make them."""
     from jawgen.cad.profiles import JawInputs, Tip
@@ -77,14 +81,14 @@ def _simple_inputs(design, step=np.radians(0.1)):
     for side, names in (("right", ("A", "B")), ("left", ("A_prime", "B_prime"))):
         sgn = -1.0 if side == "right" else 1.0
         V = traj.part_vertices(side, th)
-        hulls = [shapely.convex_hull(shapely.multipoints(np.concatenate([a, b]))) for a, b in zip(V[:-1], V[1:])]
+        hulls = [shapely.convex_hull(shapely.multipoints(np.concatenate([a, b]))) for a, b in zip(V[:-1], V[1:], strict=True)]
         hulls += [shapely.convex_hull(shapely.multipoints(np.concatenate([v, v + [sgn * opening, 0]])))
                   for v in (V[0], V[-1])]
         Xd = float(traj.offset(side, [td])[0])
         tips = tuple(Tip(n, t.centres[n], t.tip_radius, np.asarray(t.contacts[n]["point"]) + [Xd, 0.0],
                          0.0 if n in ("A", "A_prime") else td) for n in names)
         out[side] = JawInputs(side, tips, shapely.union_all(hulls).buffer(1e-3),
-                              tuple((float(a), shapely.Polygon(v)) for a, v in zip(th, V)), td, g.thickness,
+                              tuple((float(a), shapely.Polygon(v)) for a, v in zip(th, V, strict=True)), td, g.thickness,
                               opening, design.part.gripper)
     return out
 

@@ -88,7 +88,7 @@ def test_feasible_friction_and_com_sets_are_intervals():
     @given(part=convex_parts(max_vertices=9), seed=st.integers(0, 2**31 - 1))
     def check(part, seed):
         rng = np.random.default_rng(seed)
-        for phase, th, dA, dAp in sample_poses(part, rng, 2, 0):
+        for _phase, th, dA, dAp in sample_poses(part, rng, 2, 0):
             base = dict(mu_b=part.mu_table, mu_A=part.mu_tip, mu_P=part.mu_tip)
             if lp_rolls(part.vertices, part.com, part.mu_table, part.mu_tip, part.mu_tip, th, dA, dAp) is None:
                 continue
@@ -322,7 +322,6 @@ def test_lever_with_20_percent_friction_ranges():
     des = jawgen.design(part, d_A_prime=0.93)
     best = des.best
     sc = part.scale
-    td = des.analysis.theta_d
     friction_only = robust.robust_verdict(part, best.d_A / sc, best.d_A_prime / sc, tip_radius=best.tip_radius / sc,
                                           epsilon=0.0)
     assert friction_only.robust and friction_only.certified
@@ -391,7 +390,7 @@ def test_robust_closure_agrees_with_an_independent_lp(lever):
         for lab, d in robust.vertex_perturbations(g0, eps, 12, 2):
             G = robust.perturbed_geometry(g0, d)
             p = oracle.pose(G.vertices, G.com, td * (1 - 1e-12))
-            cs = [oracle.boundary_contact(p, h, s) for h, s in zip(heights, ("right", "left", "right", "left"))]
+            cs = [oracle.boundary_contact(p, h, s) for h, s in zip(heights, ("right", "left", "right", "left"), strict=True)]
             if any(c is None or c.vertex_gap < 1e-6 for c in cs):
                 continue
             pts = np.array([c.point for c in cs])

@@ -66,8 +66,6 @@ def check_complete_design(part, d, n_theta=2000):
     V = g.vertices
     for first, second, side in (("d_A", "d_B", "right"), ("d_A_prime", "d_B_prime", "left")):
         dA, dB = tips[first] * sc, tips[second] * sc
-        P0 = _pose_polygon(V, 0.0)
-        x_contact0 = _tip_centre_x(P0, dA, 0.0 if r == 0 else r, side)
         # jaw frame: the first tip's contact at θ = 0 is at x = 0; its centre at ±r·n_x (recover from the design)
         key = "A" if side == "right" else "A_prime"
         xA_centre = d.best.centres[key][0]

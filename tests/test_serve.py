@@ -127,7 +127,7 @@ def malformed_requests(base, table) -> list:
     out += [("POST", f"/api/mesh?filename={n}", b"solid x\nendsolid x\n", "application/octet-stream")
             for n in names]
     out += [("POST", f"/api/mesh?filename=bad{k}{s}", b, "application/octet-stream")
-            for k, (b, s) in enumerate(zip(not_mesh, [".stl", ".stl", ".3mf", ".obj", ".stl"]))]
+            for k, (b, s) in enumerate(zip(not_mesh, [".stl", ".stl", ".3mf", ".obj", ".stl"], strict=True))]
     out += [("POST", "/api/partfile", t, "application/toml") for t in bad_toml]
     bad_tables = [{**table, "com": [99, 99]}, {**table, "units": "furlong"}, {**table, "mu_tip": "lots"},
                   {**table, "outline": [[0, 0]]}, {**table, "gripper": {"tip_radius": -1}},
@@ -170,7 +170,7 @@ def test_concurrent_designs_and_hostile_requests(server, tmp_path):
         good_r = [f.result() for f in good_f]
         bad_r = [f.result() for f in bad_f]
         expected = {name: f.result() for name, f in cli.items()}
-    for (status, doc), (m, p, b, c) in zip(bad_r, bad):
+    for (status, doc), (_m, p, _b, _c) in zip(bad_r, bad, strict=True):
         assert 400 <= status < 500, (p, status, doc)
         assert isinstance(doc, dict) and doc.get("error"), (p, doc)
     assert all(status == 200 for status, _ in good_r), good_r

@@ -135,7 +135,7 @@ def test_jaw_solid_rejects_non_profiles(jaws):
 
 
 def test_to_trimesh_float64_watertight(jaws):
-    for prof, inputs, solid in jaws.values():
+    for _prof, _inputs, solid in jaws.values():
         mesh = to_trimesh(solid)
         assert mesh.vertices.dtype == np.float64
         assert len(mesh.faces) == solid.num_tri()
@@ -306,7 +306,7 @@ def test_counterbore_crossing_the_profile_falls_back_to_booleans(jaws):
     # profile) over their depth
     bolts = [_solids._circle(h.centre, h.diameter / 2) for h in bad.holes]
     expected = bad.polygon.difference(shapely.union_all(bolts)).area * bad.width
-    for h, bolt in zip(bad.holes, bolts):
+    for h, bolt in zip(bad.holes, bolts, strict=True):
         expected -= bad.polygon.intersection(_solids._circle(h.centre, h.cbore_diameter / 2)).difference(bolt).area \
             * h.cbore_depth
     assert solid.volume() == pytest.approx(expected, abs=solid.surface_area() * _solids.SIMPLIFY_TOL)

@@ -305,7 +305,7 @@ def test_step_part_gives_the_stls_stable_poses(tmp_path):
     assert abs(cad.volume / stl.volume - 1) < 2e-3  # the STL's 64-gons against the exact cylinders
     poses_stl, poses_cad = _stable(stl), _stable(cad)
     assert len(poses_stl) == len(poses_cad)
-    for a, b in zip(poses_stl, poses_cad):
+    for a, b in zip(poses_stl, poses_cad, strict=True):
         assert np.degrees(np.arccos(np.clip(np.dot(a.normal, b.normal), -1, 1))) < 0.5
         assert abs(a.probability - b.probability) < 0.005 and abs(a.height - b.height) < 0.05
     # the part file takes the mesh path with the STEP file: the same planar problem as the STL part

@@ -125,7 +125,7 @@ def test_prism_cover_contains_a_tapered_piece_and_keeps_its_budget(boss):
     assert len(cover) <= 8 and all(p.kind == "prism" for p in cover)
     steps = cover[1:]
     assert steps[0].y0 == pytest.approx(0.0) and steps[-1].y1 == pytest.approx(6.0)
-    assert all(a.y1 == pytest.approx(b.y0) for a, b in zip(steps[:-1], steps[1:]))
+    assert all(a.y1 == pytest.approx(b.y0) for a, b in zip(steps[:-1], steps[1:], strict=True))
     # sampled points of the piece lie in the prism covering their height, and the staircase is tight to
     # within its recorded cover_error
     sections = [slice_xz(solid, y) for y in (1e-9, 6 - 1e-9)]
@@ -298,7 +298,7 @@ def test_taper_hull_sweep_contains_mid_step_poses_and_its_jaw_clears(boss):
     worst_chord = 0.0
     segs, _ = s3.jaw_motion(traj, side, boss["opening"])
     angles, _ = sweep_angles(Vc[:, [0, 2]], segs[0], tol)
-    for a, b in zip(angles[:-1], angles[1:]):
+    for a, b in zip(angles[:-1], angles[1:], strict=True):
         mid = 0.5 * (a + b)
         posed = part.transform(s3.pose_matrix(traj, side, mid))
         assert (posed - sw.solid).volume() < 1e-9
@@ -416,7 +416,7 @@ def test_mesh_prisms_of_a_curved_part_contain_it_and_bound_their_overcut(curved)
     prisms = s3.mesh_prisms(V, F)
     assert 2 <= len(prisms) <= s3.MAX_PRISMS and all(p.kind == "prism" for p in prisms)
     assert prisms[0].y0 == pytest.approx(V[:, 1].min()) and prisms[-1].y1 == pytest.approx(V[:, 1].max())
-    assert all(a.y1 == b.y0 for a, b in zip(prisms[:-1], prisms[1:]))
+    assert all(a.y1 == b.y0 for a, b in zip(prisms[:-1], prisms[1:], strict=True))
     # containment: every surface point lies in the prism over its y (the jaws' clearance rests on this)
     _assert_covered(prisms, _surface_points(V, F, 20000))
     # the overcut bound: at any y of a band, the prism is within cover_error of the hull of the section there

@@ -10,10 +10,11 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
+from conftest import PARTS, run_cli
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import jawgen
-from conftest import PARTS, run_cli
 from jawgen.grasp import tolerance as T
 from jawgen.grasp.accessibility import ACCESS_MIN_GAP
 from jawgen.grasp.search import MIN_CLOSURE

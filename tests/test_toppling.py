@@ -4,7 +4,8 @@ import re
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import jawgen
 from jawgen.mechanics import radius, toppling
@@ -197,7 +198,7 @@ def test_height_margins_equal_the_scalar_margin_and_frames_change_nothing(lever)
     cand = next(c for c in a.candidates if c.feasible_d_A)
     hs = np.linspace(0.5, 40.0, 23)
     many = toppling.height_margins(cand.graph, hs)
-    for h, row in zip(hs, many):
+    for h, row in zip(hs, many, strict=True):
         assert np.array_equal(row, toppling.height_margin(cand.graph, h))
     thetas = toppling.theta_grid(g, a.theta_d)
     frame = toppling.pose_frame(g, thetas)

@@ -25,11 +25,11 @@ import pytest
 
 mujoco = pytest.importorskip("mujoco")
 
+from conftest import PARTS, run_cli  # noqa: E402
+
 import jawgen  # noqa: E402
 from jawgen import verify  # noqa: E402
 from jawgen.sim import simulate  # noqa: E402
-
-from conftest import PARTS, run_cli  # noqa: E402
 
 try:
     from . import oracle, strategies
