@@ -1,17 +1,18 @@
 """Benchmark (jawgen issue 9, goal 2): the toppling analysis and the design search against the part's size.
 
-* `jawgen.analyze(part)` and `jawgen.design(part)` (tip_radius 0 and the default tip radius) on seeded random convex
-  parts with n = 6, 12, 25, 50, 100, 200 vertices; the target is 0.6 of the first landing (or of θn if that comes
-  first), as in tests/test_search.py.
-* `toppling.toppling_graph(geometry, d_A', θd, thetas=grid)` for one part (n = 50) against the number of θ samples
-  (`toppling.theta_grid(geometry, θd, step)` with step 0.4° ... 0.025°).
+* `jawgen.analyze(part)` and `jawgen.design(part)` (tip_radius 0 and the default tip radius) on seeded random
+  convex parts with n = 6, 12, 25, 50, 100, 200 vertices; the target is 0.6 of the first landing (or of θn if
+  that comes first), as in tests/test_search.py.
+* `toppling.toppling_graph(geometry, d_A', θd, thetas=grid)` for one part (n = 50) against the number of θ
+  samples (`toppling.theta_grid(geometry, θd, step)` with step 0.4° ... 0.025°).
 * Exponents: least squares of log(time) on log(n) (or log(samples)).
-* Goal: no worse than n^2; a 50-vertex part's full analysis in less time than a bare `import trimesh` in a fresh
-  process (`python -c "import trimesh"` minus `python -c "pass"`), measured in the same run.
+* Goal: no worse than n^2; a 50-vertex part's full analysis in less time than a bare `import trimesh` in a
+  fresh process (`python -c "import trimesh"` minus `python -c "pass"`), measured in the same run.
 
 Run: `python bench/bench_analysis.py` (~2 min on 2 shared cores: design timed up to n = 50),
-`--full` (design timed at every n, ~5 min more), `--repeats K`. Timings are medians of interleaved repeats: CPU time
-(`time.process_time`) for the n and θ sweeps and the exponents, wall clock for the comparison with the import. The last printed line is one JSON object.
+`--full` (design timed at every n, ~5 min more), `--repeats K`. Timings are medians of interleaved repeats:
+CPU time (`time.process_time`) for the n and θ sweeps and the exponents, wall clock for the comparison with
+the import. The last printed line is one JSON object.
 
 `random_part(n, seed)` is also used by bench_batch.py.
 """
@@ -39,10 +40,10 @@ STEPS_DEG = (0.4, 0.2, 0.1, 0.05, 0.025)
 def random_part(n: int, seed: int = SEED):
     """A seeded random convex n-gon (mm) in its resting pose, and its centroid as the COM.
 
-    The upper boundary is n - 2 points at jittered angles on an ellipse arc (semi-axes a ∈ [20, 30], b ∈ [15, 35]
-    mm) whose chord is the resting edge, cut at angle t0 ∈ [0.45, 0.75] rad so that the side edges slope (like the
-    lever's), then sheared by s ∈ [-0.5, 0.2] (convexity and the horizontal base are kept). Every vertex is a clear
-    corner (no collinear points: they lie on a strictly convex arc)."""
+    The upper boundary is n - 2 points at jittered angles on an ellipse arc (semi-axes a ∈ [20, 30], b ∈ [15,
+    35] mm) whose chord is the resting edge, cut at angle t0 ∈ [0.45, 0.75] rad so that the side edges slope
+    (like the lever's), then sheared by s ∈ [-0.5, 0.2] (convexity and the horizontal base are kept). Every
+    vertex is a clear corner (no collinear points: they lie on a strictly convex arc)."""
     rng = np.random.default_rng([seed, n])
     a, b = rng.uniform(20, 30), rng.uniform(15, 35)
     t0, shear = rng.uniform(0.45, 0.75), rng.uniform(-0.5, 0.2)
@@ -74,8 +75,8 @@ def targeted_part(n: int, seed: int = SEED, tip_radius: float | None = 0.0, mu_t
 
 
 def timed(fn, clock=time.process_time):
-    """(seconds, result). CPU time by default: the machine is shared, and CPU time of this single-threaded code is
-    far less inflated by other processes than wall time."""
+    """(seconds, result). CPU time by default: the machine is shared, and CPU time of this single-threaded
+    code is far less inflated by other processes than wall time."""
     t = clock()
     out = fn()
     return clock() - t, out
@@ -110,7 +111,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     design_max = max(N_LIST) if args.full else args.design_max_n
 
-    # ---- vs n -------------------------------------------------------------------------------------------------
+    # ---- vs n ----------------------------------------------------------------------------------------------
     rows = []
     for n in N_LIST:
         part0 = targeted_part(n, tip_radius=0.0)
@@ -152,7 +153,7 @@ def main(argv=None) -> int:
     # per θ sample: the grid length changes with the target; normalise to compare the n-dependence alone
     exp_an_per_sample = fit_exponent(ns, [r["analyze_s"] / r["theta_samples"] for r in rows])
 
-    # ---- vs θ samples ---------------------------------------------------------------------------------------
+    # ---- vs θ samples --------------------------------------------------------------------------------------
     part50 = targeted_part(50, tip_radius=0.0)
     g = part50.geometry
     an50 = jawgen.analyze(part50)
@@ -169,7 +170,7 @@ def main(argv=None) -> int:
         print(f"{r['step_deg']:>6} {r['samples']:>8} {r['graph_s']:>9.4f} {1e6 * r['graph_s'] / r['samples']:>10.1f}")
     exp_theta = fit_exponent([r["samples"] for r in srows], [r["graph_s"] for r in srows])
 
-    # ---- 50-vertex analysis against `import trimesh` (interleaved, same run) -----------------------------------
+    # ---- 50-vertex analysis against `import trimesh` (interleaved, same run) -------------------------------
     imp, bare, an_t, an_cpu = [], [], [], []
     for _ in range(max(args.repeats, 5)):
         imp.append(process_time("import trimesh"))

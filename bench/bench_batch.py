@@ -1,19 +1,22 @@
-"""Benchmark (jawgen issue 9, goal 4): `jawgen batch DIR -o OUT --no-report` throughput, -j 1 against -j 2, and
-the per-part cost inside a batch against a separate `jawgen design` process.
+"""Benchmark (jawgen issue 9, goal 4): `jawgen batch DIR -o OUT --no-report` throughput, -j 1 against -j 2,
+and the per-part cost inside a batch against a separate `jawgen design` process.
 
 The folder: a copy of the shipped parts (parts/*.toml with parts/meshes/) plus N seeded random convex parts
-(a quarter: jittered copies of the lever, which have designs; the rest: `bench_analysis.random_part` 6-14-gons, 30-60 mm,
-target 0.6 of the first landing, which mostly have none; the default gripper).
+(a quarter: jittered copies of the lever, which have designs; the rest: `bench_analysis.random_part`
+6-14-gons, 30-60 mm, target 0.6 of the first landing, which mostly have none; the default gripper).
 * throughput: parts per wall second of the whole `jawgen batch` process, -j 1 and -j 2 interleaved over the
   repeats (medians);
 * per-part cost: for a few parts, `time_s` of that part in the -j 1 batch's summary.csv (load + pipeline, in a
-  warm worker) against the wall time of a separate `jawgen design PART -o DIR --no-report` process (median over the
-  repeats).
-Goals: -j 2 at least 1.7x the throughput of -j 1; the per-part cost in a batch at most half a separate process's.
-Note: the machine has 2 cores shared with other jobs, so -j 2 competes with them (the load average is printed).
+  warm worker) against the wall time of a separate `jawgen design PART -o DIR --no-report` process (median
+  over the repeats).
+Goals: -j 2 at least 1.7x the throughput of -j 1; the per-part cost in a batch at most half a separate
+  process's.
+Note: the machine has 2 cores shared with other jobs, so -j 2 competes with them (the load average is
+  printed).
 
-Run: `python bench/bench_batch.py` (N = 20, 1 repeat, ~1-2 min), `--random 100 --repeats 3` for the full goal (~4 min
-on a quiet machine: one part's time in one batch is a single sample, so take the median of a few). The last printed line is one JSON object.
+Run: `python bench/bench_batch.py` (N = 20, 1 repeat, ~1-2 min), `--random 100 --repeats 3` for the full goal
+(~4 min on a quiet machine: one part's time in one batch is a single sample, so take the median of a few). The
+last printed line is one JSON object.
 """
 from __future__ import annotations
 
@@ -42,8 +45,9 @@ SEED = 9
 
 
 def jawgen_cmd() -> list:
-    """The `jawgen` console script of this interpreter (the one the baseline runs), not the first on PATH: a pyenv
-    shim there is a bash script that adds ~0.1 s to every start; `python -m jawgen` where there is no script."""
+    """The `jawgen` console script of this interpreter (the one the baseline runs), not the first on PATH: a
+    pyenv shim there is a bash script that adds ~0.1 s to every start; `python -m jawgen` where there is no
+    script."""
     exe = Path(sys.executable).parent / "jawgen"
     return [str(exe)] if exe.is_file() else [sys.executable, "-m", "jawgen"]
 
@@ -60,10 +64,10 @@ def _toml(path: Path, name: str, pts, com, mu_table, mu_tip, target, extra="") -
 
 
 def write_random_parts(folder: Path, count: int) -> list:
-    """i % 4 == 0: the lever (mm) with every vertex and the COM jittered by up to 1.2 / 1 mm, target 30-37°, the
-    lever's friction (these have designs: the whole pipeline runs, jaws and checks). Otherwise: a random convex
-    6-14-gon from `random_part`, 30-60 mm, target 0.6 of the first landing (these mostly have no design: analysis
-    and search only)."""
+    """i % 4 == 0: the lever (mm) with every vertex and the COM jittered by up to 1.2 / 1 mm, target 30-37°,
+    the lever's friction (these have designs: the whole pipeline runs, jaws and checks). Otherwise: a random
+    convex 6-14-gon from `random_part`, 30-60 mm, target 0.6 of the first landing (these mostly have no
+    design: analysis and search only)."""
     paths = []
     for i in range(count):
         name = f"random-{i:03d}"

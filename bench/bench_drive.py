@@ -1,13 +1,15 @@
-"""What `[gripper] drive = "symmetric"` recovers over the drive-independent analysis ("any"), checked by simulation.
+"""What `[gripper] drive = "symmetric"` recovers over the drive-independent analysis ("any"), checked by
+simulation.
 
-On N seeded random convex parts (Valtr polygons as in tests/strategies.py, 4-10 vertices, 20-80 mm, a random resting
-edge, the COM above it, µ_table and µ_tip in [0.1, 0.6], point tips, a target drawn in (0.15, 0.95)·θn) the toppling
-analysis (`jawgen.analyze`: every A' candidate, the feasible dA band) runs under drive "any" and under "symmetric".
-For each drive the pick is the middle of the widest feasible dA band; each pick is simulated (jawgen.sim, MuJoCo,
-tips A and A' only) with coupled jaws, the symmetric gripper.  Printed: how many parts each drive accepts, how many
-"symmetric" recovers (feasible there, not under "any") and the sim's verdict for each (and for its full design: the
-search's B and B', the full run with a lift, `jawgen verify`), and every part "any" accepts
-and "symmetric" rejects (there should be none unless the sim confirms the failure: its "any" pick is simulated too).
+On N seeded random convex parts (Valtr polygons as in tests/strategies.py, 4-10 vertices, 20-80 mm, a random
+resting edge, the COM above it, µ_table and µ_tip in [0.1, 0.6], point tips, a target drawn in (0.15,
+0.95)·θn) the toppling analysis (`jawgen.analyze`: every A' candidate, the feasible dA band) runs under drive
+"any" and under "symmetric". For each drive the pick is the middle of the widest feasible dA band; each pick
+is simulated (jawgen.sim, MuJoCo, tips A and A' only) with coupled jaws, the symmetric gripper.  Printed: how
+many parts each drive accepts, how many "symmetric" recovers (feasible there, not under "any") and the sim's
+verdict for each (and for its full design: the search's B and B', the full run with a lift, `jawgen verify`),
+and every part "any" accepts and "symmetric" rejects (there should be none unless the sim confirms the
+failure: its "any" pick is simulated too).
 
 Run: `python bench/bench_drive.py` (N = 150, seed 17; ~3-4 min on a shared core), `--n 40` for a quick look.
 The last line is a JSON object.
@@ -156,7 +158,8 @@ def main(argv=None) -> dict:
             print(f"      with {drive}: analysis {'ok' if v.ok else v.criterion + ' at ' + format(v.angle_deg, '.2f')}"
                   f"°, sim {'ok' if sim['success'] else 'fails: ' + sim['why']}")
         des = jawgen.design(make_part(r["spec"], r["target_deg"], "symmetric"), per_side=60)
-        if des.feasible:                      # the whole design (B, B'), simulated in full: closing, then a lift
+        # the whole design (B, B'), simulated in full: closing, then a lift
+        if des.feasible:
             res = verify_design(des)
             full.append(res["success"])
             print(f"      full design: sim {'ok' if res['success'] else 'fails: ' + res['reasons'][0]}")

@@ -6,16 +6,18 @@ Measured, each in a fresh process and interleaved over the repeats (medians):
   a run writes its files with;
 * `python -c "import jawgen"` and `python -c "pass"` (jawgen's own import time = the difference), and
   `python -X importtime -c "import jawgen"` once (the slowest top-level imports);
-* which heavy modules `import jawgen` loads (matplotlib, trimesh, mujoco, ezdxf, scipy.optimize, scipy, shapely,
-  manifold3d).
+* which heavy modules `import jawgen` loads (matplotlib, trimesh, mujoco, ezdxf, scipy.optimize, scipy,
+  shapely, manifold3d).
 jawgen's modules are byte-compiled first (as an installed package is), whatever PYTHONDONTWRITEBYTECODE says.
 Wall time is `time.perf_counter` around the child; CPU time (user + system) and peak memory are the child's
-(`resource.getrusage(RUSAGE_CHILDREN)` read in a one-off wrapper process per run, so each figure is that run's own).
+(`resource.getrusage(RUSAGE_CHILDREN)` read in a one-off wrapper process per run, so each figure is that run's
+own).
 
 Goal: the run without the report within 2x of the import baseline (wall time, the headline; issue 19 item 4:
 the baseline imports ezdxf and scipy.optimize too; it was 3x of numpy, shapely, trimesh, manifold3d before).
 The CPU-time ratio is printed too: on a shared machine other jobs inflate wall times, CPU times much less.
-Run: `python bench/bench_end_to_end.py [--repeats K]` (default 3, ~1 min). The last printed line is one JSON object.
+Run: `python bench/bench_end_to_end.py [--repeats K]` (default 3, ~1 min). The last printed line is one JSON
+  object.
 """
 from __future__ import annotations
 
@@ -36,8 +38,8 @@ LEVER = ROOT / "parts" / "videotape-lever.toml"
 BASELINE = "import numpy, scipy.optimize, shapely, trimesh, manifold3d, ezdxf"  # what a run writes with
 HEAVY = ("matplotlib", "trimesh", "mujoco", "ezdxf", "scipy.optimize", "scipy", "shapely", "manifold3d", "PIL")
 
-# runs argv in a child, prints {"wall": s, "cpu": s, "maxrss_kb": KB, "rc": code}; RUSAGE_CHILDREN covers exactly
-# the one child this wrapper waited for (its CPU = user + system, all its threads)
+# runs argv in a child, prints {"wall": s, "cpu": s, "maxrss_kb": KB, "rc": code}; RUSAGE_CHILDREN covers
+# exactly the one child this wrapper waited for (its CPU = user + system, all its threads)
 _WRAPPER = r"""
 import json, resource, subprocess, sys, time
 t = time.perf_counter()
@@ -54,8 +56,9 @@ def measure(argv) -> dict:
 
 
 def jawgen_cmd() -> list:
-    """The `jawgen` console script of this interpreter (the one the baseline runs), not the first on PATH: a pyenv
-    shim there is a bash script that adds ~0.1 s to every start; `python -m jawgen` where there is no script."""
+    """The `jawgen` console script of this interpreter (the one the baseline runs), not the first on PATH: a
+    pyenv shim there is a bash script that adds ~0.1 s to every start; `python -m jawgen` where there is no
+    script."""
     exe = Path(sys.executable).parent / "jawgen"
     return [str(exe)] if exe.is_file() else [sys.executable, "-m", "jawgen"]
 

@@ -73,8 +73,8 @@ def candidate_part(i: int, seed: int = SEED) -> dict:
 
 
 def random_parts(count: int, seed: int = SEED, folder: Path | None = None) -> tuple:
-    """([(name, fields)], candidates drawn): the first `count` random candidates that have a feasible tip design
-    with the default tip radius (`grasp.search.design`; about a third of the candidates do)."""
+    """([(name, fields)], candidates drawn): the first `count` random candidates that have a feasible tip
+    design with the default tip radius (`grasp.search.design`; about a third of the candidates do)."""
     out, i = [], 0
     with tempfile.TemporaryDirectory(prefix="jawgen-bench-parts-") as tmp:
         while len(out) < count:

@@ -5,8 +5,8 @@ problems of a transition table with the poses computed once against recomputing 
     python bench/bench_poses.py --quick    # the 3k mesh only
 
 The meshes are slots (two half circles of n segments extruded 12 mm): 3,004 and 7,004 triangles, hundreds of
-hull strips meeting the flat faces at a fraction of a degree, the traits of a real CAD export of a curved part.
-Last line: a JSON object.
+hull strips meeting the flat faces at a fraction of a degree, the traits of a real CAD export of a curved
+part. Last line: a JSON object.
 """
 from __future__ import annotations
 

@@ -2,13 +2,13 @@
 
 2D (jawgen): `swept_region` (union of hulls of the leading boundary chains, dilated by the certified error),
 extruded along Y and subtracted from a jaw block with manifold3d.
-3D (baseline): manifold3d union of the convex hulls of consecutive posed prisms (the part extruded along Y), then
-the same block difference. Both use the SAME poses (the 2D adaptive grid), so both have the same step bound; the 3D
-union is not dilated (it may undercut by up to that bound; the 2D region cannot).
+3D (baseline): manifold3d union of the convex hulls of consecutive posed prisms (the part extruded along Y),
+then the same block difference. Both use the SAME poses (the 2D adaptive grid), so both have the same step
+bound; the 3D union is not dilated (it may undercut by up to that bound; the 2D region cannot).
 
-Cases: (a) the paper's lever (DESIGN.md outline, cm → mm, thickness 6 mm) turning 0 → 37° about v1, with the pivot
-offset from tip A's contact kinematics at h = 20 mm on edge v2→v3; (b) a random 40-vertex convex part, same
-kinematics on its right-side edge at 40 % of its height. Run: `python bench/bench_sweep.py [--quick]`.
+Cases: (a) the paper's lever (DESIGN.md outline, cm → mm, thickness 6 mm) turning 0 → 37° about v1, with the
+pivot offset from tip A's contact kinematics at h = 20 mm on edge v2→v3; (b) a random 40-vertex convex part,
+same kinematics on its right-side edge at 40 % of its height. Run: `python bench/bench_sweep.py [--quick]`.
 The last printed line is one JSON object.
 """
 
@@ -33,9 +33,9 @@ THICKNESS = 6.0  # mm, along Y
 TARGET = math.radians(37.0)
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # Tip-contact kinematics and a rigorous |X''| bound (interval arithmetic)
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def _cos_range(lo: float, hi: float) -> tuple[float, float]:
     """Exact range of cos on [lo, hi] (rad)."""
     values = [math.cos(lo), math.cos(hi)]
@@ -67,8 +67,8 @@ def _isquare(a):
 
 
 class ContactOffset:
-    """X(θ) = x_A(0) − x_A(θ): the pivot's offset in the jaw frame when tip A, fixed on the jaw at height h, stays
-    on the line of edge v→w of the part (v its lower vertex) while the part turns by θ about `pivot`.
+    """X(θ) = x_A(0) − x_A(θ): the pivot's offset in the jaw frame when tip A, fixed on the jaw at height h,
+    stays on the line of edge v→w of the part (v its lower vertex) while the part turns by θ about `pivot`.
 
     x_A(θ) = Xv + (h − Zv)·cot φ, with (Xv, Zv) = Rot(θ)(v − pivot), φ = ψ + θ, ψ the edge direction at θ = 0.
     Differentiating twice (Xv' = −Zv, Zv' = Xv, cot' = −csc², csc² = 1 + cot²) gives, with C = cot φ,
@@ -149,9 +149,9 @@ def right_side_edge(outline: np.ndarray, height: float) -> tuple[int, int]:
     raise ValueError(f"no right-chain edge spans height {height}")
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # Cases, jaw block, the two approaches
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def lever_case():
     outline = np.asarray(LEVER_CM, dtype=np.float64) * 10.0
     offset = ContactOffset(outline, outline[0], 1, 2, 20.0)  # tip A at h = 20 mm on e2 = v2→v3
@@ -170,8 +170,8 @@ MARGIN_Y = 1.0  # mm: the part is extruded this much beyond the block on each si
 
 
 def jaw_block(outline, segment) -> manifold3d.Manifold:
-    """Right-jaw stand-in: a block over the right half of the swept set's X range, from z = 0.5 mm (table gap) to
-    5 mm above it, as thick as the part (Y ∈ [−t/2, t/2])."""
+    """Right-jaw stand-in: a block over the right half of the swept set's X range, from z = 0.5 mm (table gap)
+    to 5 mm above it, as thick as the part (Y ∈ [−t/2, t/2])."""
     angles = np.linspace(segment.theta0, segment.theta1, 200)
     poses = pose_points(outline, segment.pivot, angles, segment.offset(angles)).reshape(-1, 2)
     (x_lo, _), (x_hi, z_hi) = poses.min(axis=0), poses.max(axis=0)
@@ -199,8 +199,9 @@ def cut_2d(outline, segment, tol, block):
 
 
 def cut_2d_profile(outline, segment, tol, block_section):
-    """jawgen, profile route (headline): subtract in 2D (block profile − sweep) and extrude once. Same solid as
-    `cut_2d` because the block is a prism along Y that the extruded sweep spans; no 3D boolean is needed."""
+    """jawgen, profile route (headline): subtract in 2D (block profile − sweep) and extrude once. Same solid
+    as `cut_2d` because the block is a prism along Y that the extruded sweep spans; no 3D boolean is
+    needed."""
     region = swept_region(outline, [segment], tol=tol)
     jaw = extrude_y(block_section - region_section(region), THICKNESS / 2)
     jaw.num_tri()
@@ -252,7 +253,8 @@ def best_time(fn, repeats):
 
 
 def pair_hull_overshoot(outline, segment, tol):
-    """Largest distance (mm) from the pose-pair-hull union (the 3D baseline's XZ section) to the exact sweep."""
+    """Largest distance (mm) from the pose-pair-hull union (the 3D baseline's XZ section) to the exact
+    sweep."""
     angles, _ = sweep_angles(outline, segment, tol)
     poses = pose_points(outline, segment.pivot, angles, segment.offset(angles))
     union = shapely.union_all(shapely.convex_hull(shapely.multipoints(np.concatenate([poses[:-1], poses[1:]], 1))))

@@ -4,9 +4,9 @@
     python bench/bench_sweep3d.py --quick          # the two smaller parts
     python bench/bench_sweep3d.py --cap 120 --src /path/to/other/checkout   # time another version, capped
 
-Each part is made by tests/curved_parts.py (the boss lever's plate with a finely tessellated sphere boss turned
-by a generic rotation and a tilted bore: curved faces, nearly one vertex y-level per vertex) and written with its
-part file into a temporary folder. Both routes run as a user runs them, in a subprocess:
+Each part is made by tests/curved_parts.py (the boss lever's plate with a finely tessellated sphere boss
+turned by a generic rotation and a tilted bore: curved faces, nearly one vertex y-level per vertex) and
+written with its part file into a temporary folder. Both routes run as a user runs them, in a subprocess:
 `jawgen design PART --no-report --no-robustness -q -o DIR` with and without `--sweep 3d`. A run that uses more
 than `--cap` CPU seconds (or 20 x that in wall time) is stopped and reported as "> cap". Times: wall clock and
 CPU time of the subprocess (the
@@ -35,8 +35,8 @@ SEGMENTS = (48, 128, 200, 290)
 
 
 def _run(args, src: Path, cap: float) -> dict:
-    """Run `python -m jawgen ARGS` with jawgen from `src`; wall and CPU seconds, exit code (None if capped: more
-    than `cap` CPU seconds, or 20 x cap wall seconds)."""
+    """Run `python -m jawgen ARGS` with jawgen from `src`; wall and CPU seconds, exit code (None if capped:
+    more than `cap` CPU seconds, or 20 x cap wall seconds)."""
     env = dict(os.environ, PYTHONPATH=str(src))
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()

@@ -1,11 +1,11 @@
 """The cost of the design tolerance (grasp.tolerance, issue 17 §2) against the search it follows.
 
-For each shipped part with a design (parts/*.toml with an outline), the search (`jawgen.design`) is timed, then the
-tolerance bisections it ran (the best design and the alternatives tied with its score) are re-run and timed alone;
-printed per part: the search's time, the tolerances' time, their ratio, and t.  The goal (issue 17): the lever's
-design no more than ~20 % slower — the search's share of `jawgen design --no-report` is about a quarter, so the
-ratio here may reach about 0.8 before the whole command slows by 20 %; the command itself is measured by
-`bench/bench_end_to_end.py`.
+For each shipped part with a design (parts/*.toml with an outline), the search (`jawgen.design`) is timed,
+then the tolerance bisections it ran (the best design and the alternatives tied with its score) are re-run and
+timed alone; printed per part: the search's time, the tolerances' time, their ratio, and t.  The goal (issue
+17): the lever's design no more than ~20 % slower — the search's share of `jawgen design --no-report` is about
+a quarter, so the ratio here may reach about 0.8 before the whole command slows by 20 %; the command itself is
+measured by `bench/bench_end_to_end.py`.
 
 Run: `python bench/bench_tolerance.py` (~1 min).  The last line is a JSON object.
 """
@@ -34,7 +34,8 @@ def main() -> dict:
             continue
         if part.mesh is not None if hasattr(part, "mesh") else False:
             continue
-        jawgen.design(part)                                       # warm the caches (imports, numba-free numpy)
+        # warm the caches (imports, numba-free numpy)
+        jawgen.design(part)
         t0 = time.perf_counter()
         d = jawgen.design(part)
         t_search = time.perf_counter() - t0

@@ -39,10 +39,12 @@ __all__ = ["CONTACT_TOL_MM", "SAME_GEOMETRY_MM", "SAME_VOLUME_REL", "FolderError
 
 #: geometry that moved less than this (mm) between the rebuilt and the found surface counts as the same
 SAME_GEOMETRY_MM = 1e-4
-#: tolerance (mm) of the contact check: a tip's contact point as far from the found surface as from the rebuilt one
+#: tolerance (mm) of the contact check: a tip's contact point as far from the found surface as from the
+#: rebuilt one
 CONTACT_TOL_MM = 1e-3
-#: a 3MF's volume and its STL's agree to this fraction: both round the same solid's vertices (the STL to float32,
-#: the 3MF to its decimal text), which moves the volume by ~1e-7 of itself (measured on the lever: 1.1e-7)
+#: a 3MF's volume and its STL's agree to this fraction: both round the same solid's vertices (the STL to
+#: float32, the 3MF to its decimal text), which moves the volume by ~1e-7 of itself (measured on the lever:
+#: 1.1e-7)
 SAME_VOLUME_REL = 1e-5
 
 
@@ -100,7 +102,8 @@ def _rebuilt(doc, stems, folder: Path) -> dict:
     design = design_from_tips(part, doc["tips"])
     inputs = jaw_inputs(design)
     mirrored = bool(part.geometry.mirrored)
-    cut_3d = doc.get("sweep") == "3d" and "part_mesh" in doc   # the swept jaws were cut from the mesh's 3D sweep
+    # the swept jaws were cut from the mesh's 3D sweep
+    cut_3d = doc.get("sweep") == "3d" and "part_mesh" in doc
     if cut_3d:
         rec = doc["part_mesh"]
         mesh = (np.asarray(rec["vertices"], np.float64).reshape(-1, 3), np.asarray(rec["faces"], np.int64))
@@ -115,7 +118,8 @@ def _rebuilt(doc, stems, folder: Path) -> dict:
             out_side = {"right": "left", "left": "right"}[side] if mirrored else side
             if f"jaw_{out_side}_{style}" in stems:
                 made[side] = make(inputs[side])
-        if len(made) == 2:  # jaws that would meet at θd were trimmed clear of each other when they were written
+        # jaws that would meet at θd were trimmed clear of each other when they were written
+        if len(made) == 2:
             made["right"], made["left"], _, _ = trimmed_pair(design, made["right"], made["left"])
         for side, prof in made.items():
             out_side = {"right": "left", "left": "right"}[side] if mirrored else side
@@ -243,7 +247,8 @@ def _hash_checks(folder: Path, doc, rebuilt) -> list:
 
 
 def _volume_checks(folder: Path, rebuilt, written) -> list:
-    """The older comparison (`--rebuild`): each STL's mesh checks and its volume against the rebuilt solid's."""
+    """The older comparison (`--rebuild`): each STL's mesh checks and its volume against the rebuilt
+    solid's."""
     out = []
     for stem, jaw in rebuilt["jaws"].items():
         stl = folder / f"{stem}.stl"

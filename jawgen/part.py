@@ -586,7 +586,8 @@ class Geometry:
     origin: np.ndarray
     scale: float
     drive: str = "symmetric"        # `[gripper] drive` in this (canonical) frame: `canonical_drive`
-    angle_tol: float = 0.0          # `[gripper] angle_tol_deg` (rad): B and B' may touch from θd − angle_tol on
+    # `[gripper] angle_tol_deg` (rad): B and B' may touch from θd − angle_tol on
+    angle_tol: float = 0.0
     dropped_points: int = 0         # outline points the convex hull left out (inside it, or collinear)
 
     @property

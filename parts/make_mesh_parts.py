@@ -8,11 +8,12 @@ will see it (the STL stores float32 coordinates).
 
 Parts (millimetres, mesh frame: Z up, the part resting on z = 0):
 - l-bracket: a 40 x 30 x 20 mm angle bracket, 5 mm flanges, an 8 mm hole through the horizontal flange. It
-  rests on its horizontal flange and is tipped over the flange's free end (the vertical flange rises) to 60 deg,
-  short of standing on the flange end at 90 deg.
-- boss-lever: a 6 mm lever plate (a convex hexagon in XZ) with a 16 mm boss standing 6 mm proud on one face and a
-  7 mm bore, so its extent along Y varies (6 mm over most of the plate, 12 mm at the boss). It stands on its
-  30 mm bottom edge and is tipped over the left end onto its slanted 16 mm edge, a neighbouring stable facet.
+  rests on its horizontal flange and is tipped over the flange's free end (the vertical flange rises) to 60
+  deg, short of standing on the flange end at 90 deg.
+- boss-lever: a 6 mm lever plate (a convex hexagon in XZ) with a 16 mm boss standing 6 mm proud on one face
+  and a 7 mm bore, so its extent along Y varies (6 mm over most of the plate, 12 mm at the boss). It stands on
+  its 30 mm bottom edge and is tipped over the left end onto its slanted 16 mm edge, a neighbouring stable
+  facet.
 """
 
 from __future__ import annotations
@@ -53,7 +54,8 @@ def _extrude_xz(outline, y0: float, y1: float) -> m3.Manifold:
 
 def _cylinder_y(centre_xz, radius: float, y0: float, y1: float) -> m3.Manifold:
     """Cylinder of `radius` with its axis along Y through (x, z) = centre_xz, from y0 to y1."""
-    cylinder = m3.Manifold.cylinder(y1 - y0, radius, radius, SEGMENTS)  # positional: 3.x and 4.x name it differently
+    # positional: 3.x and 4.x name it differently
+    cylinder = m3.Manifold.cylinder(y1 - y0, radius, radius, SEGMENTS)
     return cylinder.rotate([-90.0, 0.0, 0.0]).translate([centre_xz[0], y0, centre_xz[1]])
 
 
@@ -159,12 +161,14 @@ def build_parts() -> dict[str, tuple[bytes, Callable[[Path], str]]]:
         com = mass_properties(mesh, density=2.7).com
         poses = stable_poses(mesh, com)
         initial = next(p for p in poses if p.normal[2] < -0.999)  # standing on its bottom edge e1
-        e6_normal = np.array([-np.sqrt(0.5), 0.0, -np.sqrt(0.5)])  # outward normal of e6 (v6 -> v1 at 135 deg)
+        # outward normal of e6 (v6 -> v1 at 135 deg)
+        e6_normal = np.array([-np.sqrt(0.5), 0.0, -np.sqrt(0.5)])
         target = next(p for p in poses if p.normal @ e6_normal > 0.999)
         problem = planar_problem(mesh, com, initial.index, target_pose=target.index)
         landing = float(np.degrees(problem.target_angle))
-        # The full 45 deg turn onto the slanted edge passes θt (about 30 deg) and no toppling height rolls it there
-        # with these frictions; 20 deg, in the rolling phase, has a compensatory grasp (jawgen design finds one).
+        # The full 45 deg turn onto the slanted edge passes θt (about 30 deg) and no toppling height rolls it
+        # there with these frictions; 20 deg, in the rolling phase, has a compensatory grasp (jawgen design
+        # finds one).
         fields = _common_fields("boss-lever") | {"initial_pose": initial.index,
                                                   "toppling_edge": int(problem.toppling_edge),
                                                   "target_angle": LEVER_TARGET_DEG}

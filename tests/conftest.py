@@ -12,9 +12,9 @@ PARTS = ROOT / "parts"
 
 
 def _import_every_jawgen_module() -> None:
-    """Hypothesis (6.13x+) also draws constants found in the project's loaded modules, so which examples even a
-    derandomized test sees depends on what earlier tests imported. Importing every jawgen module up front makes the
-    examples the same in any test order, in one process or spread over xdist workers."""
+    """Hypothesis (6.13x+) also draws constants found in the project's loaded modules, so which examples even
+    a derandomized test sees depends on what earlier tests imported. Importing every jawgen module up front
+    makes the examples the same in any test order, in one process or spread over xdist workers."""
     import importlib
     import pkgutil
 
@@ -32,12 +32,13 @@ def _import_every_jawgen_module() -> None:
 _import_every_jawgen_module()
 
 
-#: modules collected first, heaviest first (measured with `--durations`): with two xdist workers a long test near the
-#: end of the run is a tail that only one core works on, while short tests at the end fill both cores
+#: modules collected first, heaviest first (measured with `--durations`): with two xdist workers a long test
+#: near the end of the run is a tail that only one core works on, while short tests at the end fill both cores
 HEAVY_FIRST = ("test_fuzz.py", "test_verify.py", "test_batch.py", "test_sim.py", "test_sweep3d.py", "test_cli.py",
                "test_robust.py", "test_robust_io.py", "test_step.py", "test_report.py")
-#: modules whose tests share an expensive module-scoped fixture (a design run, a server, a browser): each runs on
-#: one xdist worker (`--dist loadgroup` in pyproject.toml), so the fixture is built once, not once per worker
+#: modules whose tests share an expensive module-scoped fixture (a design run, a server, a browser): each runs
+#: on one xdist worker (`--dist loadgroup` in pyproject.toml), so the fixture is built once, not once per
+#: worker
 SHARED_FIXTURES = ("test_batch.py", "test_batch_dask_nofs.py", "test_browser.py", "test_checks.py", "test_cli.py",
                    "test_drawing.py", "test_export.py", "test_interface.py", "test_profiles.py", "test_report.py",
                    "test_robust_io.py", "test_serve.py", "test_solids.py", "test_step.py", "test_sweep3d.py")
@@ -45,8 +46,9 @@ SHARED_FIXTURES = ("test_batch.py", "test_batch_dask_nofs.py", "test_browser.py"
 
 @pytest.hookimpl(tryfirst=True)  # before xdist reads the groups (pytest-xdist < 3.6 does it in this hook)
 def pytest_collection_modifyitems(config, items):
-    """Order the modules (HEAVY_FIRST, then collection order; each module's tests keep theirs and stay together,
-    so module fixtures are built once) and group the SHARED_FIXTURES modules' tests onto one worker each."""
+    """Order the modules (HEAVY_FIRST, then collection order; each module's tests keep theirs and stay
+    together, so module fixtures are built once) and group the SHARED_FIXTURES modules' tests onto one worker
+    each."""
     rank = {name: i for i, name in enumerate(HEAVY_FIRST)}
     items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # a stable sort
     for item in items:

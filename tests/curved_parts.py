@@ -1,13 +1,14 @@
 """Generated mesh parts with curved faces for the 3D-sweep tests and bench (no STL committed).
 
-A real part's STL (issue 15, item 7) is a fine tessellation of curved faces in no special orientation, so nearly
-every vertex has its own y-level in the planar frame. `curved_lever(segments)` makes such a part: the boss lever's
-6 mm hexagonal plate (parts/make_mesh_parts.py) with, in place of its cylindrical boss, a sphere of radius 8 mm
-centred on the plate's face (it stands 8 mm proud of it and 2 mm out of the other face), tessellated with
-`segments` segments round and turned by a generic rotation, so that its vertices fall on ~segments²/4 distinct
-y-levels; optionally a cylindrical bore, tilted off Y, through the plate. About segments²/2 triangles: 64 -> ~2 k,
-128 -> ~8 k, 240 -> ~29 k. `write_curved_part(folder, segments)` writes meshes/<name>.stl (binary) and <name>.toml
-(standing on its 30 mm bottom edge, tipped 20 degrees over its left end, as the boss lever).
+A real part's STL (issue 15, item 7) is a fine tessellation of curved faces in no special orientation, so
+nearly every vertex has its own y-level in the planar frame. `curved_lever(segments)` makes such a part: the
+boss lever's 6 mm hexagonal plate (parts/make_mesh_parts.py) with, in place of its cylindrical boss, a sphere
+of radius 8 mm centred on the plate's face (it stands 8 mm proud of it and 2 mm out of the other face),
+tessellated with `segments` segments round and turned by a generic rotation, so that its vertices fall on
+~segments²/4 distinct y-levels; optionally a cylindrical bore, tilted off Y, through the plate. About
+segments²/2 triangles: 64 -> ~2 k, 128 -> ~8 k, 240 -> ~29 k. `write_curved_part(folder, segments)` writes
+meshes/<name>.stl (binary) and <name>.toml (standing on its 30 mm bottom edge, tipped 20 degrees over its left
+end, as the boss lever).
 """
 from __future__ import annotations
 
@@ -48,7 +49,8 @@ def curved_lever_mesh(segments: int, bore: bool = True) -> trimesh.Trimesh:
 
 
 def write_curved_part(folder, segments: int, *, bore: bool = True, target_deg: float = 20.0) -> Path:
-    """Write meshes/curved-lever-<segments>.stl and curved-lever-<segments>.toml into `folder`; the toml path."""
+    """Write meshes/curved-lever-<segments>.stl and curved-lever-<segments>.toml into `folder`; the toml
+    path."""
     folder = Path(folder)
     name = f"curved-lever-{int(segments)}"
     (folder / "meshes").mkdir(parents=True, exist_ok=True)

@@ -1,27 +1,30 @@
-"""Hostile part files for tests/test_fuzz.py (jawgen issue 8, item 3), and the checks every one of them must pass.
+"""Hostile part files for tests/test_fuzz.py (jawgen issue 8, item 3), and the checks every one of them must
+pass.
 
 What is here
 ------------
 * `toml_document(data)`: a TOML writer that can say anything a user (or a broken tool) might write: NaN, ±inf,
-  1e308, 5e-324, booleans, strings where numbers belong, nested arrays and inline tables, any Unicode in keys and
-  strings.  (tomllib cannot write; tomli_w refuses NaN keys of some kinds, and we need exact control.)
-* `BASES`: small valid parts (outline parts in mm, cm and in, a clockwise one, an infeasible one, the paper's lever,
-  and mesh parts from a generated 30 x 20 x 10 mm box in STL and OBJ).
-* `cases()`: a hypothesis strategy of `Case`s: a base part mutated one way (a wrong type, a hostile number, a missing
-  or extra field, duplicate / 5,000 extra points, non-UTF-8 bytes, a bad mesh path or mesh file, ...), a random valid
-  part, or whole-document garbage.  Each case says what the loader must do with it (`expect`, `field`).
-* `check_case(case, folder)`: writes the case into a folder and checks the contract on it: (a) `jawgen.load_part`
-  raises only `jawgen.PartError`, whose message names a field; (b) `jawgen analyze FILE --json` and
-  `jawgen design FILE -o DIR --no-report --jaws none`, run in-process through `jawgen.cli.main`, never raise, never
-  return 3 (internal error), return 2 with exactly one stderr line naming the field for bad input, and 0/1 with
-  strict JSON for a valid part.
+  1e308, 5e-324, booleans, strings where numbers belong, nested arrays and inline tables, any Unicode in keys
+  and strings.  (tomllib cannot write; tomli_w refuses NaN keys of some kinds, and we need exact control.)
+* `BASES`: small valid parts (outline parts in mm, cm and in, a clockwise one, an infeasible one, the paper's
+  lever, and mesh parts from a generated 30 x 20 x 10 mm box in STL and OBJ).
+* `cases()`: a hypothesis strategy of `Case`s: a base part mutated one way (a wrong type, a hostile number, a
+  missing or extra field, duplicate / 5,000 extra points, non-UTF-8 bytes, a bad mesh path or mesh file, ...),
+  a random valid part, or whole-document garbage.  Each case says what the loader must do with it (`expect`,
+  `field`).
+* `check_case(case, folder)`: writes the case into a folder and checks the contract on it: (a)
+  `jawgen.load_part` raises only `jawgen.PartError`, whose message names a field; (b) `jawgen analyze FILE
+  --json` and `jawgen design FILE -o DIR --no-report --jaws none`, run in-process through `jawgen.cli.main`,
+  never raise, never return 3 (internal error), return 2 with exactly one stderr line naming the field for bad
+  input, and 0/1 with strict JSON for a valid part.
 
 Known bugs
 ----------
-`OPEN_BUGS` lists the bugs found by this fuzzing that are not fixed yet (docs/errors.md, "Known problems").  While a
-bug is open, the strategies do not generate the inputs that trigger it (so the fuzz run stays green and keeps
-finding *new* problems), and its regression test in test_fuzz.py / test_robust_io.py is a strict xfail.  When a fix
-lands, remove its id here: the regression test then runs normally, and the fuzz starts generating those inputs.
+`OPEN_BUGS` lists the bugs found by this fuzzing that are not fixed yet (docs/errors.md, "Known problems").
+While a bug is open, the strategies do not generate the inputs that trigger it (so the fuzz run stays green
+and keeps finding *new* problems), and its regression test in test_fuzz.py / test_robust_io.py is a strict
+xfail.  When a fix lands, remove its id here: the regression test then runs normally, and the fuzz starts
+generating those inputs.
 """
 from __future__ import annotations
 
@@ -49,7 +52,8 @@ OPEN_BUGS = frozenset()   # every bug this fuzzing found is fixed; add an id her
 NAN, INF = float("nan"), float("inf")
 UNITS = ("mm", "cm", "in", "m")
 
-#: Every field name a PartError may name (outline[3], com[1], gripper.tip_radius, target_pose/toppling_edge, ...).
+#: Every field name a PartError may name (outline[3], com[1], gripper.tip_radius, target_pose/toppling_edge,
+#: ...).
 FIELD_RE = re.compile(
     r"^(file|units|name|thickness|outline(\[\d+\])?|com(\[\d+\])?|mu_table|mu_tip|epsilon|com_uncertainty"
     r"|target_angle|target_edge|target_pose|gripper(\.[A-Za-z_][A-Za-z0-9_]*)?|d_A_prime|d_A|mesh|density"
@@ -61,7 +65,7 @@ def names_field(got: str, want: str) -> bool:
     return got == want or got.startswith(want + "[") or got.startswith(want + ".") or want in got.split("/")
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # a TOML writer that can write anything
 
 _BARE = re.compile(r"[A-Za-z0-9_-]+")  # used with fullmatch: "$" would accept a trailing newline
@@ -137,7 +141,7 @@ def same_value(a, b) -> bool:
     return a == b
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # base parts
 
 def _stl_bytes(mesh) -> bytes:
@@ -210,7 +214,7 @@ REQUIRED_MESH = {"units": "units", "mu_table": "mu_table", "mu_tip": "mu_tip", "
 OPTIONAL = ("name", "epsilon", "com_uncertainty", "gripper", "d_A_prime")
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # values
 
 HOSTILE_FLOATS = (NAN, INF, -INF, 1e308, -1e308, 1.7976931348623157e308, 1e-300, -1e-300, 5e-324, 0.0, -0.0,
@@ -251,7 +255,7 @@ bad_text = st.one_of(numbers, st.booleans(), st.lists(garbage, max_size=3), st.d
 bad_table = st.one_of(scalars, st.lists(garbage, max_size=3))
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # cases
 
 @dataclass
@@ -602,7 +606,8 @@ def mutated(draw, base: Base):
         if how == "random":
             blob = draw(st.binary(max_size=2000))
         elif how == "truncated":
-            # cut into the last record, not just its trailing newline (a text mesh without its final "\n" is valid)
+            # cut into the last record, not just its trailing newline (a text mesh without its final "\n" is
+            # valid)
             blob = good[:draw(st.integers(0, max(0, len(good.rstrip()) - 2)))]
         elif how == "empty":
             blob = b""
@@ -705,11 +710,13 @@ def random_outline_part(draw):
     w = draw(st.floats(0.5, 100))
     h = draw(st.floats(0.5, 100))
     n = draw(st.integers(1, 5))
-    # points at least 1 % of the width above the resting edge: slivers thinner than that are a documented limit
-    # (a 10,000-case run found a 9.5 x 0.009 sliver whose interior COM was rejected; see the closing note)
+    # points at least 1 % of the width above the resting edge: slivers thinner than that are a documented
+    # limit (a 10,000-case run found a 9.5 x 0.009 sliver whose interior COM was rejected; see the closing
+    # note)
     pts = [[0.0, 0.0], [w, 0.0]] + [[draw(st.floats(0, w)), draw(st.floats(max(0.01 * h, 0.01 * w), max(h, 0.01 * w)))]
                                     for _ in range(n)]
-    if "hull-vertical-noise" in OPEN_BUGS:  # no sub-tolerance offsets from a vertical side while that bug is open
+    # no sub-tolerance offsets from a vertical side while that bug is open
+    if "hull-vertical-noise" in OPEN_BUGS:
         q = 1e-6 * max(w, h)
         pts = [[round(x / q) * q, round(z / q) * q] for x, z in pts]
     arr = np.asarray(pts)
@@ -750,7 +757,7 @@ def cases():
     return st.one_of(*mutations, random_outline_part(), whole_garbage())
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # writing a case and checking the contract on it
 
 def write_case(case: Case, folder: Path) -> Path:
@@ -820,9 +827,9 @@ def check_case(case: Case, folder: Path, *, design: bool = True, design_sample: 
                stats: dict | None = None) -> str:
     """Write `case` into `folder` and check the contract on it (see the module docstring).
 
-    `design_sample` False skips the `jawgen design` run (the fuzz runs design on a sample: a design search takes
-    ~0.2-2 s, everything else ~20 ms).  Returns the outcome ("invalid", "valid:0", "valid:1", "valid:2"); raises
-    AssertionError with the case's note."""
+    `design_sample` False skips the `jawgen design` run (the fuzz runs design on a sample: a design search
+    takes ~0.2-2 s, everything else ~20 ms).  Returns the outcome ("invalid", "valid:0", "valid:1",
+    "valid:2"); raises AssertionError with the case's note."""
     import jawgen
 
     part_file = write_case(case, folder)

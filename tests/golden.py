@@ -5,8 +5,8 @@ For each part the dump holds
   * every check's ok flag, keyed by its index, name and label in checks.json;
   * the volume of every jaw file written (mm³, from the binary STL: float32 vertices summed in float64).
 Strings (messages, file names, the version) and file bytes are left out: other libraries' versions move those.
-STEP export is switched off for the dump: it is optional (OCP), tests/test_step.py covers it, and the dump must
-not depend on whether OCP is installed.
+STEP export is switched off for the dump: it is optional (OCP), tests/test_step.py covers it, and the dump
+must not depend on whether OCP is installed.
 
 The same dump under manifold3d 3.5 and 4.x (and under the lowest and the newest libraries CI installs)
 is the evidence that they give the same designs; tests/test_golden.py compares the current code against
@@ -15,9 +15,9 @@ of number measured on the 2D sweep's swept region: `early_touch_clearance` and t
 (in manifold3d) rounds the region's vertices to its own grid (about 1e-8 mm; 3.5 and 4.0 round differently),
 and the certified simplification (tolerance 1 µm, docs/sweep.md) can then keep other vertices.  Measured
 between 3.5.5 and 4.0.0: up to 8e-5 mm in that clearance and 2.7e-5 relative in a jaw's volume, every
-other number identical.  Those two are compared to 2 µm (twice the sweep's tolerance) and 1e-4 relative.  The tip
-`tolerance` (docs/tolerance.md) is bisected to a relative step of 1.1 starting from that clearance, so it is
-compared to 10 % (measured: up to 5.8e-4 relative apart between 3.5.5 and 4.0.0).
+other number identical.  Those two are compared to 2 µm (twice the sweep's tolerance) and 1e-4 relative.  The
+tip `tolerance` (docs/tolerance.md) is bisected to a relative step of 1.1 starting from that clearance, so it
+is compared to 10 % (measured: up to 5.8e-4 relative apart between 3.5.5 and 4.0.0).
 
 After a change that is meant to move the results, regenerate the dump (from the repository root) and
 review its diff:

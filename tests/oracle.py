@@ -1,50 +1,54 @@
 """Brute-force linear-programming oracle for the planar toppling mechanics (jawgen issue 2).
 
-This module is an *independent* check of ``jawgen.mechanics``: it imports nothing from jawgen and decides every
-predicate by a linear program over the contact-force magnitudes (``scipy.optimize.linprog``, HiGHS), straight
-from the physics of the brief:
+This module is an *independent* check of ``jawgen.mechanics``: it imports nothing from jawgen and decides
+every predicate by a linear program over the contact-force magnitudes (``scipy.optimize.linprog``, HiGHS),
+straight from the physics of the brief:
 
 * Planar, quasi-static, rigid part, Coulomb friction, weight normalised to 1 (gravity (0, -1) at the COM).
-* The part is a convex polygon given in the canonical frame at theta = 0 (vertices counter-clockwise, v1 = (0, 0)
-  the pivot C, v2 on +X, COM above the resting edge e1).  Edge k runs from vertex k to vertex k+1 (cyclic).
-* At angle theta >= 0 the part is rotated counter-clockwise by theta as a rigid body; the pivot is the LOWEST vertex
-  of the rotated polygon (the LEFT-MOST one on a tie) and the pose is translated so that the pivot is at the origin.
+* The part is a convex polygon given in the canonical frame at theta = 0 (vertices counter-clockwise, v1 = (0,
+  0) the pivot C, v2 on +X, COM above the resting edge e1).  Edge k runs from vertex k to vertex k+1 (cyclic).
+* At angle theta >= 0 the part is rotated counter-clockwise by theta as a rigid body; the pivot is the LOWEST
+  vertex of the rotated polygon (the LEFT-MOST one on a tie) and the pose is translated so that the pivot is
+  at the origin.
 * Contact A (right jaw, pushes towards -X) at height dA lies on the right boundary (edge direction phi with
-  sin(phi) > 0); its force lies on the counter-clockwise edge of the friction cone, u_A = angle(phi + pi/2 + alpha_t).
-* Contact A' (left jaw, pushes towards +X) at height dA' lies on the left boundary (sin(phi') < 0); inward normal
-  n' = angle(phi' + pi/2).  Driven mode: counter-clockwise cone edge (n' + alpha_t) if the contact is left of C
-  (x' < 0), clockwise edge (n' - alpha_t) if right of C, anywhere in the cone if |x'| is tiny (the tip sticks).
+  sin(phi) > 0); its force lies on the counter-clockwise edge of the friction cone, u_A = angle(phi + pi/2 +
+  alpha_t).
+* Contact A' (left jaw, pushes towards +X) at height dA' lies on the left boundary (sin(phi') < 0); inward
+  normal n' = angle(phi' + pi/2).  Driven mode: counter-clockwise cone edge (n' + alpha_t) if the contact is
+  left of C (x' < 0), clockwise edge (n' - alpha_t) if right of C, anywhere in the cone if |x'| is tiny (the
+  tip sticks).
 * Table at C: the friction force opposes C's slide along the table.  drive="any" (every split of the closing
-  speed): always the left edge of its cone, u_C = (-sin alpha_b, cos alpha_b).  A known drive (jaw speeds v_L of the
-  left jaw towards +X, v_R of the right jaw towards -X: "symmetric" 1, 1; "left-fixed" 0, 1; "right-fixed" 1, 0)
-  fixes C's velocity by the kinematics (`pivot_velocity`): the left edge where C slides right, the right edge
-  (sin alpha_b, cos alpha_b) where it slides left, anywhere in the cone where it stands still.  With the left jaw
-  still ("left-fixed") and C sliding left, a second motion is possible: C sticks and the part pivots about it,
-  pushed by A alone, while A' lifts off (its contact recedes from the still jaw); `rolls` holds if either does.
+  speed): always the left edge of its cone, u_C = (-sin alpha_b, cos alpha_b).  A known drive (jaw speeds v_L
+  of the left jaw towards +X, v_R of the right jaw towards -X: "symmetric" 1, 1; "left-fixed" 0, 1;
+  "right-fixed" 1, 0) fixes C's velocity by the kinematics (`pivot_velocity`): the left edge where C slides
+  right, the right edge (sin alpha_b, cos alpha_b) where it slides left, anywhere in the cone where it stands
+  still.  With the left jaw still ("left-fixed") and C sliding left, a second motion is possible: C sticks and
+  the part pivots about it, pushed by A alone, while A' lifts off (its contact recedes from the still jaw);
+  `rolls` holds if either does.
 * alpha_b = atan(mu_table), alpha_t = atan(mu_tip).  Moments are taken about the origin (the pivot),
   M = r_x F_z - r_z F_x.
 
-LP formulation (homogeneous, scale free).  Every force is a non-negative multiple of a unit generator u_j applied at
-a point r_j; the weight is w * (0, -1) at the COM with w >= 0 an unknown as well.  A balance of the real system
-(weight exactly 1) exists with magnitudes m_j iff the homogeneous system sum_j lambda_j [u_j; r_j x u_j] = 0
-(gravity included as one more generator with magnitude w) has a solution with w > 0 (divide by w).  We add the
-normalisation sum(lambda) + w = 1 (all magnitudes are force magnitudes, so this is "total force = 1") and maximise
-t subject to t <= a and t <= w (the magnitudes that must be strictly positive).  The optimum
+LP formulation (homogeneous, scale free).  Every force is a non-negative multiple of a unit generator u_j
+applied at a point r_j; the weight is w * (0, -1) at the COM with w >= 0 an unknown as well.  A balance of the
+real system (weight exactly 1) exists with magnitudes m_j iff the homogeneous system sum_j lambda_j [u_j; r_j
+x u_j] = 0 (gravity included as one more generator with magnitude w) has a solution with w > 0 (divide by w).
+We add the normalisation sum(lambda) + w = 1 (all magnitudes are force magnitudes, so this is "total force =
+1") and maximise t subject to t <= a and t <= w (the magnitudes that must be strictly positive).  The optimum
 
     t* = max min(a, w) / (total force)       (dimensionless, in [0, 1/2])
 
 is positive iff a balance with a > 0 and weight 1 exists (a = t*-share of the total force).  This avoids the
 arbitrary cap "a <= 1e6": near the window boundary where the A force line passes through the corner of the
-force triangle, a -> infinity in the weight-1 system, while in the normalised system it is w that goes to 0, so
-the verdict stays well conditioned on both sides.  The predicate is decided as t* > STRICT_TOL (1e-9), with
+force triangle, a -> infinity in the weight-1 system, while in the normalised system it is w that goes to 0,
+so the verdict stays well conditioned on both sides.  The predicate is decided as t* > STRICT_TOL (1e-9), with
 HiGHS feasibility tolerances tightened to 1e-10, and with lengths divided by the part size so that moment rows
 are O(1).  An infeasible LP gives t* = -inf (predicate False).
 
-Besides each predicate the oracle computes a *signed margin*: the same LP with every magnitude free in sign and
-t <= every magnitude (and w).  It is the smallest normalised force magnitude of the best balance; it is positive
-inside the region where all forces are strictly positive, zero on its boundary and negative outside, and it is
-continuous in the sample, so |margin| tells how close a sample is to a verdict boundary.  The comparison tests
-use it only to exclude ambiguous samples (|margin| < 1e-9) and report how many they excluded.
+Besides each predicate the oracle computes a *signed margin*: the same LP with every magnitude free in sign
+and t <= every magnitude (and w).  It is the smallest normalised force magnitude of the best balance; it is
+positive inside the region where all forces are strictly positive, zero on its boundary and negative outside,
+and it is continuous in the sample, so |margin| tells how close a sample is to a verdict boundary.  The
+comparison tests use it only to exclude ambiguous samples (|margin| < 1e-9) and report how many they excluded.
 
 Units: lengths in the units of the input vertices (mm in jawgen), angles in radians, forces in units of the
 part's weight.  Edge and vertex numbers in the results are 1-based (the paper's numbering).
@@ -68,9 +72,9 @@ TIE_TOL = 1e-12
 _HIGHS_OPTIONS = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10}
 
 
-# --------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # geometry
-# --------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def _rot(theta: float) -> np.ndarray:
     c, s = math.cos(theta), math.sin(theta)
     return np.array([[c, -s], [s, c]])
@@ -88,7 +92,8 @@ def part_size(vertices) -> float:
 
 
 def check_canonical(vertices, com, tol: float = 1e-9) -> None:
-    """Raise ValueError unless (vertices, com) is a part in the canonical frame described in the module doc."""
+    """Raise ValueError unless (vertices, com) is a part in the canonical frame described in the module
+    doc."""
     v = np.asarray(vertices, dtype=float)
     c = np.asarray(com, dtype=float)
     n = len(v)
@@ -132,8 +137,8 @@ class Pose:
 
 
 def pose(vertices, com, theta: float) -> Pose:
-    """Rotate the canonical part counter-clockwise by theta (rad) and put its lowest (left-most on a tie) vertex
-    at the origin.  Brute force over the vertices; no pivot bookkeeping."""
+    """Rotate the canonical part counter-clockwise by theta (rad) and put its lowest (left-most on a tie)
+    vertex at the origin.  Brute force over the vertices; no pivot bookkeeping."""
     v = np.asarray(vertices, dtype=float)
     c = np.asarray(com, dtype=float)
     L = part_size(v)
@@ -155,7 +160,8 @@ class Contact:
     edge: int               #: 1-based edge number (edge k: vertex k -> vertex k+1)
     point: np.ndarray       #: (2,) contact point, current pose (pivot at the origin)
     phi: float              #: current direction of the edge, rad
-    vertex_gap: float       #: distance in height from the contact to the nearer end of the edge (length units)
+    #: distance in height from the contact to the nearer end of the edge (length units)
+    vertex_gap: float
 
     @property
     def normal(self) -> np.ndarray:
@@ -164,8 +170,8 @@ class Contact:
 
 
 def boundary_contact(p: Pose, height: float, side: str) -> Contact | None:
-    """The point of the part's right (side="right": edges with sin(phi) > 0) or left (side="left": sin(phi) < 0)
-    boundary at the given height, or None if the height is outside [0, top]."""
+    """The point of the part's right (side="right": edges with sin(phi) > 0) or left (side="left": sin(phi) <
+    0) boundary at the given height, or None if the height is outside [0, top]."""
     V = p.vertices
     n = len(V)
     if height < 0 or height > p.top:
@@ -195,8 +201,8 @@ def boundary_contact(p: Pose, height: float, side: str) -> Contact | None:
 def pivot_schedule(vertices) -> list[tuple[int, float, float]]:
     """The pivot sequence for theta in [0, 2*pi): a list of (1-based pivot vertex, theta_start, theta_end).
 
-    With pivot v_k, the edge e_{k-1} = v_{k-1} -> v_k (canonical direction psi_{k-1}) turns towards the table and
-    lands when psi_{k-1} + theta = 2*pi; then v_{k-1}, its left end, becomes the pivot."""
+    With pivot v_k, the edge e_{k-1} = v_{k-1} -> v_k (canonical direction psi_{k-1}) turns towards the table
+    and lands when psi_{k-1} + theta = 2*pi; then v_{k-1}, its left end, becomes the pivot."""
     v = np.asarray(vertices, dtype=float)
     n = len(v)
     psi = [math.atan2(*(v[(k + 1) % n] - v[k])[::-1]) % (2 * math.pi) for k in range(n)]
@@ -228,7 +234,8 @@ def toppling_angles(vertices, com) -> dict:
             if t0 <= cand < t1:
                 theta_t = cand
         if theta_t is not None and t1 > theta_t:
-            # settling about this pivot until e_{piv-1} lands; stable if the COM is then right of the new pivot
+            # settling about this pivot until e_{piv-1} lands; stable if the COM is then right of the new
+            # pivot
             nxt = v[(piv - 2) % len(v)]
             R = _rot(t1)
             if (R @ (c - nxt))[0] > 0:
@@ -237,9 +244,9 @@ def toppling_angles(vertices, com) -> dict:
     raise RuntimeError("no stable landing found")  # impossible for a COM inside the part
 
 
-# --------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # kinematics of the drive
-# --------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 #: jaw speeds (v_L towards +X, v_R towards -X) of the drives that fix them
 JAW_SPEEDS = {"symmetric": (1.0, 1.0), "left-fixed": (0.0, 1.0), "right-fixed": (1.0, 0.0)}
 #: C's speed below this (relative to the part size per unit jaw speed) counts as "C stands still"
@@ -248,7 +255,8 @@ _FD_STEP = 1e-6
 
 
 def _contact_x(vertices, com, theta, height, side, pivot):
-    """x of the tip contact at `height` in the pose at theta, relative to the pivot, if that pose keeps `pivot`."""
+    """x of the tip contact at `height` in the pose at theta, relative to the pivot, if that pose keeps
+    `pivot`."""
     p = pose(vertices, com, theta)
     c = boundary_contact(p, height, side)
     return None if c is None or p.pivot != pivot else float(c.point[0])
@@ -256,13 +264,14 @@ def _contact_x(vertices, com, theta, height, side, pivot):
 
 def pivot_velocity(vertices, com, theta: float, d_A: float, d_A_prime: float, drive: str,
                    return_rates: bool = False) -> tuple:
-    """(C's velocity along the table, the turn rate theta_dot) per unit jaw speed, point tips at heights d_A (right
-    jaw) and d_A_prime (left jaw) kept in contact, C on the table.
+    """(C's velocity along the table, the turn rate theta_dot) per unit jaw speed, point tips at heights d_A
+    (right jaw) and d_A_prime (left jaw) kept in contact, C on the table.
 
-    The tips translate horizontally: x_left = x_C + x'(theta) moves at +v_L, x_right = x_C + x_A(theta) at -v_R.
-    Differentiating both, v_L = c_dot + theta_dot dx'/dtheta and -v_R = c_dot + theta_dot dx_A/dtheta, two linear
-    equations in (c_dot, theta_dot), solved here; dx/dtheta by central (or, at a landing, one-sided) differences of
-    the brute-force contacts.  (nan, nan) where the rates cannot be formed (a tip leaves the part).
+    The tips translate horizontally: x_left = x_C + x'(theta) moves at +v_L, x_right = x_C + x_A(theta) at
+    -v_R. Differentiating both, v_L = c_dot + theta_dot dx'/dtheta and -v_R = c_dot + theta_dot dx_A/dtheta,
+    two linear equations in (c_dot, theta_dot), solved here; dx/dtheta by central (or, at a landing,
+    one-sided) differences of the brute-force contacts.  (nan, nan) where the rates cannot be formed (a tip
+    leaves the part).
     return_rates: return (dx_A/dtheta, dx'/dtheta) instead."""
     v_L, v_R = JAW_SPEEDS[drive]
     p0 = pose(vertices, com, theta)
@@ -293,11 +302,12 @@ def pivot_velocity(vertices, com, theta: float, d_A: float, d_A_prime: float, dr
     return v_L - theta_dot * rate_P, theta_dot
 
 
-# --------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # statics
-# --------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def _column(direction: np.ndarray, point: np.ndarray, L: float) -> np.ndarray:
-    """Force row [F_x, F_z, M/L] of a unit force along `direction` applied at `point` (moment about the origin)."""
+    """Force row [F_x, F_z, M/L] of a unit force along `direction` applied at `point` (moment about the
+    origin)."""
     return np.array([direction[0], direction[1], (point[0] * direction[1] - point[1] * direction[0]) / L])
 
 
@@ -306,8 +316,8 @@ def max_min_share(columns: np.ndarray, strict, signed: bool = False):
     lam >= 0 (or free in sign when signed=True; then `strict` should list every index).  An entry of `strict`
     may be a tuple of indices: then t <= the sum of those magnitudes (one force split over two cone edges).
 
-    Returns (t*, lam) with t* = -inf and lam = None when infeasible.  `columns` is (3, k): each column is one force
-    generator [F_x, F_z, M/L] (gravity included as a generator with its own magnitude)."""
+    Returns (t*, lam) with t* = -inf and lam = None when infeasible.  `columns` is (3, k): each column is one
+    force generator [F_x, F_z, M/L] (gravity included as a generator with its own magnitude)."""
     k = columns.shape[1]
     c = np.zeros(k + 1)
     c[-1] = -1.0
@@ -333,8 +343,8 @@ def max_min_share(columns: np.ndarray, strict, signed: bool = False):
 
 @dataclass
 class LPVerdict:
-    """One predicate: the LP optimum t*, the verdict t* > STRICT_TOL, the signed margin, and (when it holds) the
-    balancing force magnitudes per unit weight, keyed by force name."""
+    """One predicate: the LP optimum t*, the verdict t* > STRICT_TOL, the signed margin, and (when it holds)
+    the balancing force magnitudes per unit weight, keyed by force name."""
 
     share: float
     value: bool
@@ -368,8 +378,10 @@ class OracleResult:
     contact_A_prime: Contact | None
     a_prime_generators: tuple = ()     #: A' cone edge(s) used for `rolls`: "ccw", "cw" or both
     a_generators: tuple = ()           #: A cone edge(s): ("ccw",) under the brief's rule
-    table_generators: tuple = ("left",)  #: table cone edge(s): the left one where C slides right (drive "any")
-    c_dot: float = math.nan            #: C's velocity along the table per unit jaw speed (nan for drive "any")
+    #: table cone edge(s): the left one where C slides right (drive "any")
+    table_generators: tuple = ("left",)
+    #: C's velocity along the table per unit jaw speed (nan for drive "any")
+    c_dot: float = math.nan
     rolls: LPVerdict | None = None
     holds: LPVerdict | None = None
     jam_possible: LPVerdict | None = None
@@ -411,16 +423,16 @@ def evaluate_sample(vertices, com, mu_table: float, mu_tip: float, theta: float,
                     a_cone: str = "ccw", drive: str = "any") -> OracleResult:
     """Brute-force evaluation at one sample: pose, contacts, and the LP verdicts named in `predicates`.
 
-    vertices, com: canonical frame (see module doc); theta in rad; d_A, d_A_prime heights above the table in the
-    vertices' length unit; mu_table, mu_tip the Coulomb coefficients.
+    vertices, com: canonical frame (see module doc); theta in rad; d_A, d_A_prime heights above the table in
+    the vertices' length unit; mu_table, mu_tip the Coulomb coefficients.
 
     a_cone picks the cone edge of the A force: "ccw" (default, the rule of the brief: always n rotated by
-    +alpha_t) or "slip" (a diagnostic alternative: the same sign rule as for A' -- ccw edge where the contact is
-    right of C, x_A > 0, cw edge where x_A < 0, both where |x_A| is tiny -- i.e. friction opposing the slip
+    +alpha_t) or "slip" (a diagnostic alternative: the same sign rule as for A' -- ccw edge where the contact
+    is right of C, x_A > 0, cw edge where x_A < 0, both where |x_A| is tiny -- i.e. friction opposing the slip
     theta_dot * x_A / sin(phi) along the edge).
 
-    drive: "any" (the table force on its left cone edge) or one of JAW_SPEEDS, whose kinematics (`pivot_velocity`)
-    pick the table's cone edge."""
+    drive: "any" (the table force on its left cone edge) or one of JAW_SPEEDS, whose kinematics
+    (`pivot_velocity`) pick the table's cone edge."""
     p = pose(vertices, com, theta)
     L = p.size
     cA = boundary_contact(p, d_A, "right")
@@ -454,7 +466,8 @@ def evaluate_sample(vertices, com, mu_table: float, mu_tip: float, theta: float,
     else:
         c_dot, theta_dot = pivot_velocity(vertices, com, theta, d_A, d_A_prime, drive)
         res.c_dot = c_dot
-        if not (theta_dot > 0) or c_dot > STILL_TOL * L:   # jaws that do not turn the part: no drive to speak of
+        # jaws that do not turn the part: no drive to speak of
+        if not (theta_dot > 0) or c_dot > STILL_TOL * L:
             t_gens = ("left",)
         elif c_dot < -STILL_TOL * L:
             t_gens = ("right",)
@@ -478,9 +491,10 @@ def evaluate_sample(vertices, com, mu_table: float, mu_tip: float, theta: float,
         names = namesA + [f"a_prime_{gname}" for gname in gens] + namesC + ["w"]
         res.rolls = _verdict(names, np.column_stack(cols), [strictA, len(cols) - 1], margins)
         if drive == "left-fixed" and t_gens == ("right",) and not res.rolls.value:
-            # The left jaw still and C would slide left: the part may instead pivot about a sticking C, A' lifting
-            # off (its contact recedes from the still jaw), pushed by A alone, if the right jaw turns it forward
-            # that way (dx_A/dtheta < 0).  Rolls if that balance exists: A, the whole table cone, gravity.
+            # The left jaw still and C would slide left: the part may instead pivot about a sticking C, A'
+            # lifting off (its contact recedes from the still jaw), pushed by A alone, if the right jaw turns
+            # it forward that way (dx_A/dtheta < 0).  Rolls if that balance exists: A, the whole table cone,
+            # gravity.
             rate_A, _ = pivot_velocity(vertices, com, theta, d_A, d_A_prime, drive, return_rates=True)
             if rate_A < 0:
                 cols = colsA + [colC_left, colC_right, colG]

@@ -2,15 +2,16 @@
 (theta, dA, dA') samples over their toppling range.
 
 A part is drawn as follows (all lengths in mm):
-1. a random convex polygon with 3-12 vertices (Valtr's algorithm: random x and y increments split into two chains,
-   paired at random and sorted by angle), stretched by a random aspect ratio and scaled to a random size
-   (diameter 1-200 mm);
+1. a random convex polygon with 3-12 vertices (Valtr's algorithm: random x and y increments split into two
+   chains, paired at random and sorted by angle), stretched by a random aspect ratio and scaled to a random
+   size (diameter 1-200 mm);
 2. near-degenerate vertices are merged away (turning angle below MIN_TURN rad, or an edge shorter than
-   MIN_EDGE times the diameter) so that every vertex is a clear corner; parts left with < 3 vertices are rejected;
-3. a random edge becomes the resting edge e1: the polygon is rotated so that it points along +X, and translated so
-   that its left end v1 is at the origin (the polygon then lies above it);
-4. the COM is drawn strictly inside the part, above the interior of e1 (x in 5-95 % of |e1|, z in 5-95 % of the
-   part's height at that x), so the resting pose is stable;
+   MIN_EDGE times the diameter) so that every vertex is a clear corner; parts left with < 3 vertices are
+   rejected;
+3. a random edge becomes the resting edge e1: the polygon is rotated so that it points along +X, and
+   translated so that its left end v1 is at the origin (the polygon then lies above it);
+4. the COM is drawn strictly inside the part, above the interior of e1 (x in 5-95 % of |e1|, z in 5-95 % of
+   the part's height at that x), so the resting pose is stable;
 5. mu_table and mu_tip are drawn from [0.05, 0.8].
 """
 
@@ -79,7 +80,8 @@ def _valtr(xs, ys, x_chain, y_chain, perm) -> np.ndarray:
 
 
 def _clean(v: np.ndarray) -> np.ndarray:
-    """Drop vertices with a turning angle below MIN_TURN or edges shorter than MIN_EDGE * diameter, repeatedly."""
+    """Drop vertices with a turning angle below MIN_TURN or edges shorter than MIN_EDGE * diameter,
+    repeatedly."""
     v = np.asarray(v, dtype=float)
     changed = True
     while changed and len(v) >= 3:
@@ -109,8 +111,8 @@ def _top_at(v: np.ndarray, x: float) -> float:
 
 
 def rest_on_edge(v: np.ndarray, rest: int, size: float) -> np.ndarray | None:
-    """The polygon v (n, 2), counter-clockwise, mm, turned to rest on its edge `rest` (mod n): that edge rotated
-    onto +X with its left end at the origin. None when the edge is shorter than MIN_REST × size."""
+    """The polygon v (n, 2), counter-clockwise, mm, turned to rest on its edge `rest` (mod n): that edge
+    rotated onto +X with its left end at the origin. None when the edge is shorter than MIN_REST × size."""
     v = np.roll(v, -(rest % len(v)), axis=0)
     d = v[1] - v[0]
     if np.linalg.norm(d) < MIN_REST * size:
@@ -125,10 +127,10 @@ def rest_on_edge(v: np.ndarray, rest: int, size: float) -> np.ndarray | None:
 
 def build_convex_part(xs, ys, x_chain, y_chain, perm, aspect: float, size: float, rest: int, u: float, w: float,
                       mu_table: float, mu_tip: float) -> PartSpec | None:
-    """The part of the module doc from its random draws (n = len(xs) coordinates in [0, 1] for Valtr, chains of
-    n - 2 booleans, a permutation of range(n), aspect, size (mm), the resting edge's index (mod the cleaned vertex
-    count), u, w in (0, 1) placing the COM, frictions); None when the draws give no valid part (degenerate, fewer
-    than 3 clear corners, a resting edge shorter than MIN_REST)."""
+    """The part of the module doc from its random draws (n = len(xs) coordinates in [0, 1] for Valtr, chains
+    of n - 2 booleans, a permutation of range(n), aspect, size (mm), the resting edge's index (mod the cleaned
+    vertex count), u, w in (0, 1) placing the COM, frictions); None when the draws give no valid part
+    (degenerate, fewer than 3 clear corners, a resting edge shorter than MIN_REST)."""
     v = _valtr(xs, ys, x_chain, y_chain, perm) * np.array([aspect, 1.0])
     if not (np.ptp(v[:, 0]) > 0 and np.ptp(v[:, 1]) > 0):
         return None
@@ -170,7 +172,8 @@ def convex_parts(draw, min_vertices: int = 3, max_vertices: int = 12) -> PartSpe
 
 def seeded_convex_part(rng: np.random.Generator, n: int, size: float, mu_table: float, mu_tip: float
                        ) -> PartSpec | None:
-    """`build_convex_part` with its draws from a numpy Generator (for seeded benchmarks): n Valtr points, aspect
+    """`build_convex_part` with its draws from a numpy Generator (for seeded benchmarks): n Valtr points,
+    aspect
     0.5-2, COM at 20-80 % of the resting edge and of the height there; None as build_convex_part."""
     xs, ys = rng.random(n), rng.random(n)
     return build_convex_part(xs, ys, rng.random(n - 2) < 0.5, rng.random(n - 2) < 0.5, rng.permutation(n),

@@ -1,5 +1,5 @@
-"""Accessibility (paper Section 5.1) cross-checked against the paper's critical height h_c (eq. 32, MECHANICS.md),
-the trajectory's frame contract, and the closure margin against an LP."""
+"""Accessibility (paper Section 5.1) cross-checked against the paper's critical height h_c (eq. 32,
+MECHANICS.md), the trajectory's frame contract, and the closure margin against an LP."""
 import re
 
 import numpy as np
@@ -32,8 +32,8 @@ def test_trajectory_frame_contract(lever):
 
 @pytest.mark.parametrize("r", [0.0, 1.5])
 def test_trajectory_memo_gives_the_same_motion(lever, r):
-    """A memo shared by the calls of one search reuses each jaw's own motion (a_x, contact-change breaks) and the
-    grid pose: every trajectory equals the one built without it, in any order, and errors are the same."""
+    """A memo shared by the calls of one search reuses each jaw's own motion (a_x, contact-change breaks) and
+    the grid pose: every trajectory equals the one built without it, in any order, and errors are the same."""
     g = lever.geometry
     td = radius.resolve_target(g)
     memo = {}
@@ -52,17 +52,20 @@ def test_trajectory_memo_gives_the_same_motion(lever, r):
 
 
 def test_trajectory_finds_a_loss_of_contact_between_its_samples():
-    """A 95 m part (found by the fuzz test): turning 0.02° moves its top by ~30 mm, so a 1 mm tip near the top passes
-    over it for 0.009° between two trajectory samples.  The trajectory must say the tip loses the part (the sweep
-    would otherwise get no offset there), and the search turn that into a reason, not an internal error."""
+    """A 95 m part (found by the fuzz test): turning 0.02° moves its top by ~30 mm, so a 1 mm tip near the top
+    passes over it for 0.009° between two trajectory samples.  The trajectory must say the tip loses the part
+    (the sweep would otherwise get no offset there), and the search turn that into a reason, not an internal
+    error."""
     part = jawgen.Part(outline=[[0.0, 0.0], [44.5, 0.0], [0.125, 83.9794337155869], [0.0, 83.75]],
                        com=[11.15625, 41.93235842889672], mu_table=0.0, mu_tip=2.8e-187,
                        target_angle=83.9794337155869, units="m", thickness=15.86)
     g = part.geometry
     h, r = 39348.543639, 1.0
     td = g.target_angle
-    th = np.linspace(0.0, td * (1 - 1e-12), int(np.ceil(td / np.radians(0.02))) + 1)   # the trajectory's samples
-    assert disc_contact(pose(g, th), h, r, "right").found.all()          # every sample touches: the loss is between
+    # the trajectory's samples
+    th = np.linspace(0.0, td * (1 - 1e-12), int(np.ceil(td / np.radians(0.02))) + 1)
+    # every sample touches: the loss is between
+    assert disc_contact(pose(g, th), h, r, "right").found.all()
     with pytest.raises(ValueError, match=r"right jaw's first tip at 39348.543639 mm loses the part at 62\.14"):
         trajectory(g, td, h, 94.98, r)
     d = jawgen.design(part)
@@ -76,8 +79,10 @@ def test_sweep_accessibility_implies_critical_height(lever, dA):
     td = radius.resolve_target(g)
     tr = trajectory(g, td, dA, 8.7, 0.0)
     hs = np.linspace(1.0, 50.0, 300)
-    tol = 0.002                                                  # rad: close to the local (instantaneous) test
-    # at so small a tolerance the clearances near h_c are a few µm: certify the earlier poses' region to 0.25 µm
+    # rad: close to the local (instantaneous) test
+    tol = 0.002
+    # at so small a tolerance the clearances near h_c are a few µm: certify the earlier poses' region to 0.25
+    # µm
     c = fixturing_candidates(tr, "right", hs, angle_tol=tol, opening=0.0, tol=2.5e-4)
     pd = pose(g, [td * (1 - 1e-12)])
     cA = tip_contact(pd, dA, "right")
@@ -87,8 +92,8 @@ def test_sweep_accessibility_implies_critical_height(lever, dA):
             continue
         cB = tip_contact(pd, h, "right")
         hc = critical_height(cA.start, cA.phi, dA, cB.start, cB.phi)[0]
-        # a point above h_c recedes; near h_c its rate → 0, so with a finite tolerance and the 2 µm minimum gap
-        # points within a few tenths of a mm of h_c may still pass: allow that slack, no more
+        # a point above h_c recedes; near h_c its rate → 0, so with a finite tolerance and the 2 µm minimum
+        # gap points within a few tenths of a mm of h_c may still pass: allow that slack, no more
         assert h <= hc + 0.3, (h, hc)
         checked += 1
     assert checked >= 5
@@ -130,8 +135,8 @@ def test_closure_margin_sign_matches_lp():
 @pytest.mark.slow
 @pytest.mark.parametrize("dA, dAp, r", [(12.0, 9.3, 1.0), (20.0, 9.0, 0.0), (16.0, 10.3, 1.0)])
 def test_early_region_contains_dense_poses_and_is_tight(lever, dA, dAp, r):
-    """The certified region the fixturing tips are tested against holds every earlier pose (θ every 0.005°, and
-    the approach corridor's end) and exceeds them by no more than a few times its tolerance."""
+    """The certified region the fixturing tips are tested against holds every earlier pose (θ every 0.005°,
+    and the approach corridor's end) and exceeds them by no more than a few times its tolerance."""
     import shapely
 
     from jawgen.grasp.accessibility import early_region
@@ -183,8 +188,8 @@ def test_fixturing_clearance_is_conservative(lever):
 
 
 def test_trajectory_accel_bound_covers_the_offset_curvature(lever):
-    """offset_accel_bound(side, a, b) ≥ |X''| on [a, b] (fine central differences), for random sub-intervals of
-    each smooth piece; the contact-change breaks separate different contacts to 1e-12 rad."""
+    """offset_accel_bound(side, a, b) ≥ |X''| on [a, b] (fine central differences), for random sub-intervals
+    of each smooth piece; the contact-change breaks separate different contacts to 1e-12 rad."""
     from jawgen.grasp.trajectory import _contact_id
 
     g = lever.geometry

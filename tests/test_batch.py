@@ -1,9 +1,9 @@
 """Batch runs (issue 5, item 3): `jawgen batch` and `jawgen.batch.run_batch` against separate single runs.
 
-Which shipped parts currently design and pass their checks is not hard-coded: every row of a batch is compared with
-the same part run on its own through `jawgen.pipeline.run` (exit code, feasibility, tips, checks and the design.json
-bytes). Hard-coded are only the planted broken file (bad input, exit 2) and parts/no-grasp-plate.toml (infeasible
-by design, exit 1).
+Which shipped parts currently design and pass their checks is not hard-coded: every row of a batch is compared
+with the same part run on its own through `jawgen.pipeline.run` (exit code, feasibility, tips, checks and the
+design.json bytes). Hard-coded are only the planted broken file (bad input, exit 2) and
+parts/no-grasp-plate.toml (infeasible by design, exit 1).
 """
 from __future__ import annotations
 
@@ -30,8 +30,9 @@ PLATE = "no-grasp-plate.toml"
 # valid TOML, but a number written as a string: bad input naming the field
 BROKEN_TEXT = ('name = "broken"\nunits = "mm"\nthickness = 5\noutline = [[0, 0], [20, 0], [20, 10], [0, 10]]\n'
                'com = [10, 5]\nmu_table = 0.2\nmu_tip = 0.1\ntarget_angle = "37"\n')
-#: the run options of every batch here (and of the reference runs): one jaw style and no robustness analysis keep
-#: the three full batches of the shipped parts affordable; the batch machinery is the same for every option
+#: the run options of every batch here (and of the reference runs): one jaw style and no robustness analysis
+#: keep the three full batches of the shipped parts affordable; the batch machinery is the same for every
+#: option
 OPTS = {"report": False, "jaws": "tips", "robust": False}
 CLI_OPTS = ("--no-report", "--jaws", "tips", "--no-robustness")
 
@@ -56,8 +57,8 @@ def parts_dir(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="module")
 def reference(parts_dir, tmp_path_factory) -> dict:
-    """Each shipped part on its own through pipeline.run (same options): {file: (exit code, design.json text)};
-    an internal error is (3, None)."""
+    """Each shipped part on its own through pipeline.run (same options): {file: (exit code, design.json
+    text)}; an internal error is (3, None)."""
     out = tmp_path_factory.mktemp("batch-ref")
     ref = {}
     for name in SHIPPED:
@@ -120,7 +121,8 @@ def test_cli_batch_matches_single_runs(cli_batch, reference, parts_dir):
 
     # the worst row decides: bad input (2) unless some part raised an internal error (3)
     assert proc.returncode == max([2] + [c for c, _ in reference.values()]), proc.stderr
-    # progress bar on stderr (not a terminal: one line per part), the broken file reported, the table on stdout
+    # progress bar on stderr (not a terminal: one line per part), the broken file reported, the table on
+    # stdout
     total = len(SHIPPED) + 1
     assert f"] {total}/{total}" in proc.stderr and "[" + "#" * 24 + "]" in proc.stderr
     assert f"{BROKEN}: bad input: target_angle" in proc.stderr
@@ -128,17 +130,17 @@ def test_cli_batch_matches_single_runs(cli_batch, reference, parts_dir):
         assert r["part"] in proc.stdout
 
 
-#: the files of the Dask run: one of each row kind (bad input, no design, a mesh part read from meshes/, a design
-#: with jaws). Dask only submits and gathers batch.run_one per file, the same call the process pool makes, so the
-#: other shipped parts (~20 s of CPU, a third of this module) would repeat the CLI batch's work without testing
-#: anything Dask-specific; the CLI batch above still runs every shipped part.
+#: the files of the Dask run: one of each row kind (bad input, no design, a mesh part read from meshes/, a
+#: design with jaws). Dask only submits and gathers batch.run_one per file, the same call the process pool
+#: makes, so the other shipped parts (~20 s of CPU, a third of this module) would repeat the CLI batch's work
+#: without testing anything Dask-specific; the CLI batch above still runs every shipped part.
 DASK_FILES = sorted([BROKEN, PLATE, "l-bracket.toml", "videotape-lever.toml"])
 
 
 @pytest.mark.slow
 def test_dask_local_cluster_same_summary(cli_batch, parts_dir, tmp_path):
-    """A batch through a Dask LocalCluster (in-process, one worker): the same rows and files as the CLI batch's
-    for the same part files (DASK_FILES)."""
+    """A batch through a Dask LocalCluster (in-process, one worker): the same rows and files as the CLI
+    batch's for the same part files (DASK_FILES)."""
     distributed = pytest.importorskip("dask.distributed")
     proc, out = cli_batch
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
@@ -193,7 +195,7 @@ def test_missing_dask_extra_is_named(tmp_path, monkeypatch, capsys):
     assert "pip install 'jawgen[dask]'" in capsys.readouterr().err
 
 
-# ---- the executor, with a stand-in for the pipeline (no design work) -------------------------------------------
+# ---- the executor, with a stand-in for the pipeline (no design work) ---------------------------------------
 
 def _plate_files(folder: Path, names) -> list[Path]:
     folder.mkdir(parents=True, exist_ok=True)

@@ -1,11 +1,11 @@
 """`jawgen batch --dask` on a cluster that shares no disk (issue 21, item 2).
 
-A scheduler (a LocalCluster with no workers of its own) and two `dask worker` processes, each started in a mount
-namespace of its own (`unshare -m`) where OUTDIR's parent is a private tmpfs: a worker has its own working
-directory and temp folder there and cannot write the client's OUTDIR at all (as root, permissions would deny
-nothing; the namespace does). The default mode sends each part's folder back to the client and gives the same
-folders and summary.csv as the local run, byte for byte; `--shared-fs` (the workers write OUTDIR themselves) then
-loses every folder, and no such part is reported ok."""
+A scheduler (a LocalCluster with no workers of its own) and two `dask worker` processes, each started in a
+mount namespace of its own (`unshare -m`) where OUTDIR's parent is a private tmpfs: a worker has its own
+working directory and temp folder there and cannot write the client's OUTDIR at all (as root, permissions
+would deny nothing; the namespace does). The default mode sends each part's folder back to the client and
+gives the same folders and summary.csv as the local run, byte for byte; `--shared-fs` (the workers write
+OUTDIR themselves) then loses every folder, and no such part is reported ok."""
 from __future__ import annotations
 
 import hashlib
@@ -107,7 +107,8 @@ def test_folders_come_back_to_the_client(no_fs_cluster, part_dir, tmp_path):
     for row in local.rows:
         want, got = _tree(tmp_path / "local" / row.part), _tree(out / row.part)
         assert sorted(got) == sorted(want) and got == want, row.part          # byte for byte
-    assert not list(out.glob(".*tmp*"))                          # landed atomically: no temporary folders left
+    # landed atomically: no temporary folders left
+    assert not list(out.glob(".*tmp*"))
 
 
 @pytest.mark.slow

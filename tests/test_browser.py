@@ -1,7 +1,7 @@
-"""The report in a real browser: headless Chromium (Debian's `chromium` package) driven by Playwright for Python
-opens report.html of the lever (with its jaws and drawings) and of the no-grasp plate (no design): no request
-leaves the file, no console error, every image decodes with a non-zero size; a screenshot of the first screen is
-kept under out/test-artifacts/ (ignored by git).
+"""The report in a real browser: headless Chromium (Debian's `chromium` package) driven by Playwright for
+Python opens report.html of the lever (with its jaws and drawings) and of the no-grasp plate (no design): no
+request leaves the file, no console error, every image decodes with a non-zero size; a screenshot of the first
+screen is kept under out/test-artifacts/ (ignored by git).
 
 Without chromium (or Playwright) the tests skip naming the package; under CI (CI=true) they fail instead."""
 from __future__ import annotations

@@ -245,7 +245,8 @@ def test_material_depth():
     assert shapely.is_valid(a)
 
 
-# ------------------------------------------------------------------------------ fast paths = plain computation
+# ------------------------------------------------------------------------------ fast paths = plain
+# computation
 def plain_min(geom, polys):
     dist = shapely.distance(geom, np.asarray(polys, dtype=object))
     k = int(np.argmin(dist))
@@ -288,8 +289,8 @@ def test_min_pose_distance_equals_full_on_jaws(square, right_swept):
         lever = synthetic_inputs(LEVER, LEVER_TD, [("A", 20.0, radius, 0.0), ("B", 27.0, radius, LEVER_TD)],
                                  side="right", n_poses=61)
         cases.append((body_of(swept_profile(lever), lever), pose_array(lever)))
-    # failing bodies: a bump into the clearance, and the jaw pushed into the part (distance 0 at many poses: the
-    # first of the tied poses must win)
+    # failing bodies: a bump into the clearance, and the jaw pushed into the part (distance 0 at many poses:
+    # the first of the tied poses must win)
     good = checks.check_body_clearance(prof, inputs)
     jaw_pt, part_pt = np.array(good.where["point"]), np.array(good.where["part_point"])
     toward = (part_pt - jaw_pt) / np.linalg.norm(part_pt - jaw_pt)
@@ -308,7 +309,8 @@ def test_min_pose_distance_equals_full_on_jaws(square, right_swept):
 
 def test_min_pose_distance_sharp_minimum_ties_and_fallback(distance_calls):
     # squares sliding past a small obstacle: a sharp minimum between the sampled poses, then a tie with an
-    # identical later pose (the first must win), then poses that overlap it (distance 0, the first of them wins)
+    # identical later pose (the first must win), then poses that overlap it (distance 0, the first of them
+    # wins)
     obstacle = shapely.Polygon([(50.37, 2.5), (51.0, 4.0), (49.7, 4.0)])   # a tip pointing down
     xs = np.r_[np.linspace(0.0, 100.0, 137), [50.37]]
     squares = [shapely.Polygon([(x, 0.0), (x + 1.0, 1.0), (x, 2.0), (x - 1.0, 1.0)]) for x in xs]  # diamonds
@@ -427,7 +429,8 @@ def test_mesh_stl_roundtrip_falls_back_on_other_bytes():
     assert not checks._mesh_stl_roundtrip(good, data).ok
 
 
-# ------------------------------------------------------------------------------------ tooth strength (issue 15)
+# ------------------------------------------------------------------------------------ tooth strength (issue
+# 15)
 def _pocket_jaw():
     """A jaw whose tooth B the sweep cuts off (it sits in a pocket): B is carried by the web."""
     from shapely.geometry import Point as P
@@ -448,7 +451,8 @@ def test_web_tooth_is_a_cantilever_of_its_island_section():
 
     prof, inputs = _pocket_jaw()
     b = prof.teeth[1]
-    island = tooth_disc(b)                                   # only the disc, a regular 64-gon of circumradius 1
+    # only the disc, a regular 64-gon of circumradius 1
+    island = tooth_disc(b)
     prof = dc.replace(prof, carried=(island,))
     beam = {x["tip"]: x for x in checks.tooth_beams(prof, inputs)}["B"]
     e, _ = inputs.spec.elastic
@@ -457,7 +461,8 @@ def test_web_tooth_is_a_cantilever_of_its_island_section():
     arm, force = prof.width / 2, inputs.spec.grip_force
     assert beam["kind"] == "web"
     assert beam["deflection"] == pytest.approx(force * arm ** 3 / (3 * e * inertia), rel=1e-9)
-    assert beam["stress"] == pytest.approx(force * arm * 1.0 / inertia, rel=1e-9)   # a vertex on the force line
+    # a vertex on the force line
+    assert beam["stress"] == pytest.approx(force * arm * 1.0 / inertia, rel=1e-9)
     # aluminium is three times as soft: the deflection triples, the stress stays
     alu = dc.replace(inputs, gripper=dc.replace(inputs.spec, material="aluminium-6061-t6"))
     beam_al = {x["tip"]: x for x in checks.tooth_beams(prof, alu)}["B"]

@@ -41,9 +41,9 @@ def _without(module, *args):
 
 
 def test_a_missing_extra_names_itself_when_used_and_a_broken_import_is_not_hidden():
-    """Issue 19: the CLI swallowed ImportError, so a broken import silently removed a command. Without the [web]
-    extra every command stays and `jawgen serve` says how to install it (exit 2); a jawgen module that fails to
-    import stops the CLI, naming it."""
+    """Issue 19: the CLI swallowed ImportError, so a broken import silently removed a command. Without the
+    [web] extra every command stays and `jawgen serve` says how to install it (exit 2); a jawgen module that
+    fails to import stops the CLI, naming it."""
     r = _without("starlette", "serve")
     assert r.returncode == 2 and "pip install -e '.[web]'" in r.stderr, r.stderr
     assert _without("starlette", "--help").stdout.count("serve") >= 1
@@ -150,7 +150,8 @@ def test_check_names_a_moved_stl_with_the_distance(lever_out, tmp_path):
     assert r.returncode == 1
     line = next(ln for ln in r.stdout.splitlines() if "jaw_right_tips.stl: moved/changed geometry" in ln)
     assert re.search(r"largest distance 0\.2(000)? mm", line), line
-    assert "file_contact" in r.stdout                          # the tips are no longer where the design puts them
+    # the tips are no longer where the design puts them
+    assert "file_contact" in r.stdout
 
 
 @pytest.mark.slow   # the lever's whole design through the CLI (lever_out): quick selection stays quick
@@ -168,8 +169,9 @@ def test_check_names_a_deleted_dxf_and_a_truncated_3mf(lever_out, tmp_path):
 
 
 def test_check_rereads_the_3mf_and_the_dxf(lever_out, tmp_path):
-    """Issue 19 (16.1 follow-up): plain `jawgen check` re-read only the STLs as found; a 3MF that is not the jaw
-    of its STL, and a DXF without a layer jawgen writes, are named by their own checks (file_3mf, file_dxf)."""
+    """Issue 19 (16.1 follow-up): plain `jawgen check` re-read only the STLs as found; a 3MF that is not the
+    jaw of its STL, and a DXF without a layer jawgen writes, are named by their own checks (file_3mf,
+    file_dxf)."""
     import ezdxf
     import manifold3d
 
@@ -197,8 +199,9 @@ def test_check_rereads_the_3mf_and_the_dxf(lever_out, tmp_path):
 
 
 def test_check_confines_the_mesh_of_design_json_to_the_folder(lever_out, tmp_path):
-    """Issue 19 (16.5 follow-up): `jawgen check` (and --rebuild) read design.json's part with a `mesh` resolved
-    against the working folder; a design folder may come from anyone, so its mesh must lie inside the folder."""
+    """Issue 19 (16.5 follow-up): `jawgen check` (and --rebuild) read design.json's part with a `mesh`
+    resolved against the working folder; a design folder may come from anyone, so its mesh must lie inside the
+    folder."""
     import shutil
 
     stl = tmp_path / "elsewhere.stl"
@@ -318,8 +321,8 @@ def test_mesh_part_end_to_end_with_3d_sweep(tmp_path):
     assert checks["ok"]
     c3 = [c for c in checks["checks"] if c["name"] == "body_clearance_3d"]
     assert len(c3) == 2 and all(c["ok"] for c in c3)
-    # `jawgen check` rebuilds the swept jaws from the 3D sweep of the mesh design.json records (it compared the
-    # 3D-cut STL with a 2D rebuild and failed every --sweep 3d folder before)
+    # `jawgen check` rebuilds the swept jaws from the 3D sweep of the mesh design.json records (it compared
+    # the 3D-cut STL with a 2D rebuild and failed every --sweep 3d folder before)
     doc = json.loads((out / "design.json").read_text())
     assert doc["sweep"] == "3d" and len(doc["part_mesh"]["faces"]) > 100
     r = run_cli("check", out, "--json")
@@ -341,8 +344,8 @@ def test_mesh_part_end_to_end_with_3d_sweep(tmp_path):
 
 @pytest.mark.slow
 def test_quiet_prints_the_one_line_result_and_a_mirrored_part_gets_its_assembly(tmp_path):
-    """Issue 16.4: `-q` printed nothing; a clockwise target (solved mirrored) got no assembly.glb; the assembly held
-    one jaw style only."""
+    """Issue 16.4: `-q` printed nothing; a clockwise target (solved mirrored) got no assembly.glb; the
+    assembly held one jaw style only."""
     import trimesh
 
     out = tmp_path / "w"
@@ -380,7 +383,8 @@ def test_stroke_failures_name_their_jaw_and_style(tmp_path):
                                    "--no-robustness", "-o", "{tmp}/o")])
 @pytest.mark.slow   # a whole design (or pose table) through the CLI: quick selection stays quick
 def test_a_closed_pipe_ends_quietly(argv, tmp_path):
-    """Issue 16.4: `... --json | head -1` ended in "internal error: BrokenPipeError"; now exit 0, nothing said."""
+    """Issue 16.4: `... --json | head -1` ended in "internal error: BrokenPipeError"; now exit 0, nothing
+    said."""
     import os
     import subprocess
     import sys
@@ -444,7 +448,8 @@ def test_design_pins_heights_and_picks_an_alternative(tmp_path):
 
 
 def test_target_edge_beyond_theta_n_names_the_edges_that_land(tmp_path):
-    """Issue 16.3: `target_edge = 2` said only that it lands beyond θn; now which edges land on the way, and where."""
+    """Issue 16.3: `target_edge = 2` said only that it lands beyond θn; now which edges land on the way, and
+    where."""
     text = (ROOT_PARTS / "videotape-lever.toml").read_text()
     part = tmp_path / "lever-e2.toml"
     part.write_text(re.sub(r"(?m)^target_angle = .*$", "target_edge = 2", text))
@@ -455,7 +460,8 @@ def test_target_edge_beyond_theta_n_names_the_edges_that_land(tmp_path):
 
 @pytest.mark.slow   # a whole design through the CLI or the server (~3 s of CPU): quick selection stays quick
 def test_design_reports_dropped_outline_points(tmp_path):
-    """Issue 16.4: points the hull drops were reported by `analyze` only; now by design, design.json, report.html."""
+    """Issue 16.4: points the hull drops were reported by `analyze` only; now by design, design.json,
+    report.html."""
     text = (ROOT_PARTS / "triangle.toml").read_text()
     part = tmp_path / "notched.toml"
     part.write_text(text.replace("outline = [[0, 0], [30, 0], [18, 40]]",

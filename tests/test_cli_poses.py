@@ -1,6 +1,6 @@
-"""`jawgen poses` and `jawgen design --from-pose/--to-pose` on bare meshes and mesh part files, and the traits of
-real CAD exports (issue 16, items 2 and 5), reproduced with generated meshes: fine tessellations of curved faces,
-thousands of triangles, a pivot on a nearly flat turn, open edges, several bodies."""
+"""`jawgen poses` and `jawgen design --from-pose/--to-pose` on bare meshes and mesh part files, and the traits
+of real CAD exports (issue 16, items 2 and 5), reproduced with generated meshes: fine tessellations of curved
+faces, thousands of triangles, a pivot on a nearly flat turn, open edges, several bodies."""
 from __future__ import annotations
 
 import json
@@ -45,10 +45,11 @@ def stadium(segments: int, length: float = 40.0, radius: float = 10.0, depth: fl
     return trimesh.creation.extrude_polygon(shapely.Polygon(np.vstack([right, left])), depth)
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # curved parts: thousands of triangles, nearly collinear hull vertices
 
-@pytest.mark.parametrize("segments", [375, pytest.param(875, marks=pytest.mark.slow)])   # 3,004 and 7,004 triangles
+# 3,004 and 7,004 triangles
+@pytest.mark.parametrize("segments", [375, pytest.param(875, marks=pytest.mark.slow)])
 def test_fine_curved_tessellation_gives_poses_and_every_planar_problem(segments):
     mesh = stadium(segments)
     com = mass_properties(mesh).com
@@ -85,7 +86,7 @@ def test_nearly_coplanar_resting_faces_are_grouped_with_probabilities_summed():
     assert sum(g["probability"] for g in groups) == pytest.approx(1.0)
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # open meshes and several bodies: repair with pymeshfix
 
 def _open_two_bodies():
@@ -119,7 +120,7 @@ def test_a_large_repair_is_refused_with_its_numbers():
         repair_mesh(mesh)
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # the grasp column: partial targets, the time budget
 
 def test_partial_angles_try_the_landing_then_every_5_degrees_down():
@@ -148,7 +149,7 @@ def test_a_spent_budget_cuts_a_transition_short_and_says_so():
     assert result["grasp"] is False and result["cut_short"] and result["tried_deg"] == [45.0] and result["reason"]
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # the command line
 
 def test_poses_on_a_bare_mesh_lists_poses_without_frictions(tmp_path):
@@ -177,7 +178,8 @@ def test_poses_json_of_a_part_file_without_target_and_a_mesh_outside_its_folder(
 
 
 def test_poses_warns_of_a_mistyped_key_and_strict_makes_it_bad_input(tmp_path):
-    """As `jawgen design`: an unknown part-file key is a warning naming the closest known key; --strict: exit 2."""
+    """As `jawgen design`: an unknown part-file key is a warning naming the closest known key; --strict: exit
+    2."""
     part = tmp_path / "lever.toml"
     part.write_text(f'units = "mm"\nmesh = "{LEVER_STL}"\ndensty = 2.7\nx_note = "mine"\n'
                     f'[gripper]\ntip_radus = 3\n')

@@ -1,6 +1,6 @@
-"""Tests for jawgen.drawing (the shop drawings) and the deterministic output folder: the PDFs open with pypdf, are
-A4, carry every tip dimension, the title block and the design id; dates only from SOURCE_DATE_EPOCH; identical
-inputs give byte-identical folders (the STEP files included)."""
+"""Tests for jawgen.drawing (the shop drawings) and the deterministic output folder: the PDFs open with pypdf,
+are A4, carry every tip dimension, the title block and the design id; dates only from SOURCE_DATE_EPOCH;
+identical inputs give byte-identical folders (the STEP files included)."""
 from __future__ import annotations
 
 import json

@@ -1,8 +1,11 @@
-"""`[gripper] drive`: the table force's cone edge from the jaw kinematics (docs/mechanics.md §4, "The jaw drive").
+"""`[gripper] drive`: the table force's cone edge from the jaw kinematics (docs/mechanics.md §4, "The jaw
+drive").
 
-The per-sample statics of every drive are compared with the independent LP oracle in tests/test_mechanics_lp.py;
-here: the kinematics against finite differences of the oracle's own contacts, the graph's height threshold against
-the verdicts, the implication "any" ok ⇒ every drive ok, the part-file field and its mirror, and the CLI.
+The per-sample statics of every drive are compared with the independent LP oracle in
+tests/test_mechanics_lp.py;
+here: the kinematics against finite differences of the oracle's own contacts, the graph's height threshold
+against the verdicts, the implication "any" ok ⇒ every drive ok, the part-file field and its mirror, and the
+CLI.
 """
 import json
 
@@ -35,8 +38,8 @@ def _part(spec, drive, target=None):
 @settings(max_examples=10, deadline=None, derandomize=True, database=None)
 @given(spec=convex_parts(), u=st.floats(0.05, 0.9), fa=st.floats(0.1, 0.9), fp=st.floats(0.1, 0.9))
 def test_pivot_drift_is_the_oracles_kinematics(spec, u, fa, fp):
-    """ċ·(−ds/dθ) from the contact rates (rolling.pivot_drift) has the sign of the oracle's ċ, solved from the two
-    jaw equations with finite-difference rates, wherever the jaws turn the part forward."""
+    """ċ·(−ds/dθ) from the contact rates (rolling.pivot_drift) has the sign of the oracle's ċ, solved from the
+    two jaw equations with finite-difference rates, wherever the jaws turn the part forward."""
     try:
         g = _part(spec, "any").geometry
     except PartError:
@@ -64,9 +67,9 @@ def test_pivot_drift_is_the_oracles_kinematics(spec, u, fa, fp):
 @settings(max_examples=6, deadline=None, derandomize=True, database=None)
 @given(spec=convex_parts(), u=st.floats(0.1, 0.95))
 def test_any_ok_implies_every_drive_ok_and_graph_matches_verdicts(spec, u):
-    """Under "any" C slides right for every split of the speeds, so a height "any" accepts is accepted by every
-    drive, with the same forces.  The graph's feasible intervals (the height threshold h_t of each table edge) agree
-    with the verdicts away from their ends, for every drive."""
+    """Under "any" C slides right for every split of the speeds, so a height "any" accepts is accepted by
+    every drive, with the same forces.  The graph's feasible intervals (the height threshold h_t of each table
+    edge) agree with the verdicts away from their ends, for every drive."""
     try:
         parts = {d: _part(spec, d) for d in ("any",) + FIXED}
     except PartError:
@@ -97,10 +100,11 @@ QUAD = dict(outline=[[0.0, 0.0], [7.8127, 0.0], [-3.2285, 23.008], [-12.43, 2.51
 
 
 def test_symmetric_recovers_a_pivot_slip_rejection():
-    """Drive "any" rejects the quadrilateral by pivot_slip (K' < 0: for some split of the speeds C would slide left);
-    with coupled jaws C slides right anyway (ċ = v·(1 + 2K'/(−ds/dθ)) > 0) and a band of heights works; with the
-    left jaw still the contacts-kept motion slides C left (ċ ∝ K' < 0) and would lift it, but C may stick instead:
-    the part pivots about it pushed by A alone while A' lifts off, so a wider band rolls it (the LP oracle agrees)."""
+    """Drive "any" rejects the quadrilateral by pivot_slip (K' < 0: for some split of the speeds C would slide
+    left); with coupled jaws C slides right anyway (ċ = v·(1 + 2K'/(−ds/dθ)) > 0) and a band of heights works;
+    with the left jaw still the contacts-kept motion slides C left (ċ ∝ K' < 0) and would lift it, but C may
+    stick instead: the part pivots about it pushed by A alone while A' lifts off, so a wider band rolls it
+    (the LP oracle agrees)."""
     parts = {d: jawgen.Part(gripper={"drive": d, "tip_radius": 0.0}, **QUAD) for d in ("any",) + FIXED}
     bands = {d: [c.feasible_d_A for c in jawgen.analyze(p).candidates if c.feasible_d_A] for d, p in parts.items()}
     assert bands["any"] == []
@@ -114,20 +118,23 @@ def test_symmetric_recovers_a_pivot_slip_rejection():
     assert jawgen.toppling_verdict(parts["left-fixed"], 16.669, 2.542).ok
     g = parts["left-fixed"].geometry
     st_ = toppling.evaluate(g, np.array([0.0]), 16.669, 2.542)
-    assert st_.table[0] == -1                            # C slides left: the right edge of the table's cone ...
+    # C slides left: the right edge of the table's cone ...
+    assert st_.table[0] == -1
     com = toppling.pose(g, np.array([0.0])).com
     kept = rolling.contact_statics(st_.point_A, st_.normal_A, st_.point_A_prime, st_.normal_A_prime, com,
                                    np.arctan(g.mu_tip), np.arctan(g.mu_table), 1e-9 * g.size, st_.table)[0]
-    assert not kept[0] and st_.rolls[0]                  # ... where it would lift: C sticks and A' lifts off instead
+    # ... where it would lift: C sticks and A' lifts off instead
+    assert not kept[0] and st_.rolls[0]
     r = oracle.evaluate_sample(g.vertices, g.com, g.mu_table, g.mu_tip, 0.0, 16.669, 2.542, predicates=("rolls",),
                                a_cone="slip", drive="left-fixed")
     assert r.table_generators == ("right",) and r.rolls.value and r.a_prime_generators == ()
 
 
 def _oracle_aprime_off(g, thetas, d_A_prime):
-    """Where A' is off the part with the left jaw still, from the oracle's brute-force poses: the pivot only moves
-    right when A' pushes it, so in the world the A' contact sits at y = x' + the pivot's jumps at the landings (x of
-    the new pivot relative to the old one), touching where y is at its running minimum.  Returns (off, y − min)."""
+    """Where A' is off the part with the left jaw still, from the oracle's brute-force poses: the pivot only
+    moves right when A' pushes it, so in the world the A' contact sits at y = x' + the pivot's jumps at the
+    landings (x of the new pivot relative to the old one), touching where y is at its running minimum.
+    Returns (off, y − min)."""
     ys, last, shift = [], None, 0.0
     for th in thetas:
         p = oracle.pose(g.vertices, g.com, th)
@@ -159,8 +166,8 @@ def test_aprime_lifts_off_where_the_still_left_jaw_lets_it(spec, u):
 
 
 def test_the_quadrilateral_pivots_away_from_the_still_left_jaw():
-    """K' < 0 from θ = 0 on: with the left jaw still A' lifts off at once and stays off up to θd − angle_tol, and the
-    part rolls on A alone (C and A' neither hold nor jam it there)."""
+    """K' < 0 from θ = 0 on: with the left jaw still A' lifts off at once and stays off up to θd − angle_tol,
+    and the part rolls on A alone (C and A' neither hold nor jam it there)."""
     part = jawgen.Part(gripper={"drive": "left-fixed", "tip_radius": 0.0}, **QUAD)
     g = part.geometry
     th = toppling.theta_grid(g, np.radians(QUAD["target_angle"]))
@@ -173,8 +180,8 @@ def test_the_quadrilateral_pivots_away_from_the_still_left_jaw():
 @pytest.mark.slow
 @pytest.mark.parametrize("drive, d_A", [("symmetric", 16.669), ("left-fixed", 7.49)])
 def test_sim_with_the_drive_the_design_assumes(drive, d_A):
-    """jawgen.sim closes coupled jaws (symmetric) or only the right jaw (left-fixed): each pick of the analysis for
-    its drive reaches θd with C on the table."""
+    """jawgen.sim closes coupled jaws (symmetric) or only the right jaw (left-fixed): each pick of the
+    analysis for its drive reaches θd with C on the table."""
     pytest.importorskip("mujoco")
     from jawgen.sim import simulate
     from jawgen.verify import sim_setup
@@ -195,7 +202,8 @@ def test_drive_field_and_its_mirror():
         cw = jawgen.Part(target_angle=-30, gripper={"drive": d}, **kw)
         assert ccw.gripper.drive == cw.gripper.drive == d
         assert ccw.geometry.drive == d
-        assert cw.geometry.drive == canonical_drive(d, True)      # the file's left jaw is the canonical right one
+        # the file's left jaw is the canonical right one
+        assert cw.geometry.drive == canonical_drive(d, True)
     assert canonical_drive("left-fixed", True) == "right-fixed"
     with pytest.raises(PartError, match="gripper.drive"):
         jawgen.Part(target_angle=30, gripper={"drive": "both"}, **kw)
@@ -216,9 +224,9 @@ def test_cli_names_the_drive_and_rejects_a_bad_one(tmp_path):
 
 @pytest.mark.slow
 def test_a_design_for_one_jaw_still_fails_with_coupled_jaws_where_the_analysis_says():
-    """The quadrilateral's left-fixed pick (dA 7.49 mm, inside that drive's band, below the symmetric one): with
-    coupled jaws the analysis rejects it (rolling at 0°) and the simulation fails too (the part turns the wrong way
-    and jams); with the left jaw still both pass."""
+    """The quadrilateral's left-fixed pick (dA 7.49 mm, inside that drive's band, below the symmetric one):
+    with coupled jaws the analysis rejects it (rolling at 0°) and the simulation fails too (the part turns the
+    wrong way and jams); with the left jaw still both pass."""
     pytest.importorskip("mujoco")
     from jawgen.sim import simulate
     from jawgen.verify import sim_setup

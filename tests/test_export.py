@@ -161,7 +161,8 @@ def test_dxf_bytes_do_not_depend_on_the_clock(jaws, monkeypatch):
 
     monkeypatch.setattr(ezdxf.document, "datetime", Later)
     assert export.dxf_bytes(prof) == first
-    # the mocked clock's date, as ezdxf would write it (b"2031" alone also matches coordinates such as 11.2031...)
+    # the mocked clock's date, as ezdxf would write it (b"2031" alone also matches coordinates such as
+    # 11.2031...)
     assert b"2031-05" not in first and export.dxf_bytes(prof).count(b"2031-05") == 0
     assert ezdxf.options.write_fixed_meta_data_for_testing is False  # the global option is restored
     header = _header(first)
@@ -212,7 +213,8 @@ PARTS = ("videotape-lever", "triangle", "hexagon")
 
 @pytest.fixture(scope="module")
 def real_profiles():
-    """{label: JawProfile} of real parts: both styles and sides, and each mirrored (as a mirrored part's files)."""
+    """{label: JawProfile} of real parts: both styles and sides, and each mirrored (as a mirrored part's
+    files)."""
     import jawgen
     from jawgen.cad import profiles
     from jawgen.cad.build import jaw_inputs

@@ -1,13 +1,15 @@
-"""Hostile input (jawgen issue 8, item 3): fuzzed part files through the loader and the CLI, the bugs the fuzzing
-found (one regression test each), and numerical edge cases of the mechanics.
+"""Hostile input (jawgen issue 8, item 3): fuzzed part files through the loader and the CLI, the bugs the
+fuzzing found (one regression test each), and numerical edge cases of the mechanics.
 
 The contract checked on every fuzz case (tests/fuzz_cases.py, `check_case`):
   * `jawgen.load_part` lets only `jawgen.PartError` escape, and its message starts with a part-file field name
-    ("outline[3]: ...", "gripper.tip_radius: ..."); when the case broke one field, the message names that field;
+    ("outline[3]: ...", "gripper.tip_radius: ..."); when the case broke one field, the message names that
+    field;
   * `jawgen analyze FILE --json` and `jawgen design FILE -o DIR --no-report --jaws none` (in-process through
-    `jawgen.cli.main`) never raise and never return 3 (internal error); bad input gives exit 2 and exactly one stderr
-    line, the loader's message, and writes nothing; a valid part gives 0 or 1 (or 2 with one line naming a field,
-    e.g. a target beyond θn) and strict JSON (no NaN) whose `feasible` agrees with the exit code;
+    `jawgen.cli.main`) never raise and never return 3 (internal error); bad input gives exit 2 and exactly one
+    stderr line, the loader's message, and writes nothing; a valid part gives 0 or 1 (or 2 with one line
+    naming a field, e.g. a target beyond θn) and strict JSON (no NaN) whose `feasible` agrees with the exit
+    code;
   * a change that keeps the geometry (duplicate points, 5,000 interior points, extra fields) keeps the analysis.
 
 Run the big one with `pytest -m slow tests/test_fuzz.py` (10,000 cases, a few minutes); `--hypothesis-seed=N`
@@ -46,8 +48,8 @@ def known_bug(bug_id: str):
 
 
 def _run_case(case, design_one_in: int = 1):
-    """check_case in a fresh folder; `jawgen design` runs on one case in `design_one_in`, chosen by a hash of the
-    part file (a hypothesis-drawn integer would be 0 far more often than 1 in N)."""
+    """check_case in a fresh folder; `jawgen design` runs on one case in `design_one_in`, chosen by a hash of
+    the part file (a hypothesis-drawn integer would be 0 far more often than 1 in N)."""
     folder = Path(tempfile.mkdtemp(prefix="jawgen-fuzz-"))
     sample = zlib.crc32(case.files["part.toml"]) % design_one_in == 0
     try:
@@ -56,13 +58,14 @@ def _run_case(case, design_one_in: int = 1):
         shutil.rmtree(folder, ignore_errors=True)
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # the helpers themselves
 
 @settings(max_examples=200, **FUZZ)
 @given(st.dictionaries(F.keys, F.garbage, max_size=6))
 def test_toml_writer_round_trips(data):
-    """The fuzz writes what it means to write: tomllib reads back the same table (NaN, -0.0, nesting and all)."""
+    """The fuzz writes what it means to write: tomllib reads back the same table (NaN, -0.0, nesting and
+    all)."""
     text = F.toml_document(data)
     back = tomllib.loads(text)
     assert F.same_value(back, data), text
@@ -90,7 +93,7 @@ def test_checker_catches_a_wrong_field(tmp_path):
         F.check_case(case, tmp_path / "b", design=False)
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # hand-picked hostile files: every kind the issue lists, always run
 
 def _mut(base_name, note, expect="any", field=None, same=False, files=None, **changes):
@@ -166,7 +169,7 @@ def test_hand_picked_hostile_file(case):
     _run_case(case)
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # the fuzz runs
 
 @pytest.mark.slow
@@ -181,12 +184,12 @@ def test_fuzz_quick(case):
 @settings(max_examples=10_000, **FUZZ)
 @given(case=F.cases())
 def test_fuzz_10000(case):
-    """10,000 random and mutated part files: loader and `analyze` on all, `design` on one in fifty (~200 runs).
-    About 5 min of CPU (design ~2 min of it); on 2 shared cores under load it takes longer."""
+    """10,000 random and mutated part files: loader and `analyze` on all, `design` on one in fifty (~200
+    runs). About 5 min of CPU (design ~2 min of it); on 2 shared cores under load it takes longer."""
     _run_case(case, design_one_in=50)
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # the bugs the fuzzing found: one regression test each (strict xfail while open; see fuzz_cases.OPEN_BUGS)
 
 def _mesh_case(tmp_path, mesh_value, files=None, **extra):
@@ -216,7 +219,8 @@ def test_huge_angle_tolerance(tmp_path):
 
 @known_bug("length-overflow")
 def test_length_finite_in_its_units_but_not_in_mm(tmp_path):
-    # d_A_prime = 1e308 in is finite, 2.5e309 mm is not: `analyze --json` writes inf (exit 3); check the mm value
+    # d_A_prime = 1e308 in is finite, 2.5e309 mm is not: `analyze --json` writes inf (exit 3); check the mm
+    # value
     data = dict(F.bases()["tri-in"].data, d_A_prime=1e308)
     F.check_case(F.Case({"part.toml": F._doc(data)}, "any", None, "d_A_prime = 1e308 in"), tmp_path)
 
@@ -224,8 +228,8 @@ def test_length_finite_in_its_units_but_not_in_mm(tmp_path):
 @known_bug("huge-coordinates")
 @pytest.mark.parametrize("s", [1e308, 1e-300], ids=["1e308", "1e-300"])
 def test_extreme_coordinates_give_a_true_reason(s):
-    """A square at 1e308 (or 1e-300) is not "collinear": the message must say the size is out of range, and the
-    loader must not spray RuntimeWarnings (overflow, divide by zero) on the terminal."""
+    """A square at 1e308 (or 1e-300) is not "collinear": the message must say the size is out of range, and
+    the loader must not spray RuntimeWarnings (overflow, divide by zero) on the terminal."""
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         with pytest.raises(PartError) as info:
@@ -249,7 +253,8 @@ def test_long_name_without_output_folder(tmp_path, monkeypatch):
 
 @known_bug("mesh-missing-module-message")
 def test_missing_reader_module_message(tmp_path):
-    # trimesh raises ModuleNotFoundError("No module named 'lxml'") with .name None: "needs the Python package 'None'"
+    # trimesh raises ModuleNotFoundError("No module named 'lxml'") with .name None: "needs the Python package
+    # 'None'"
     case = _mesh_case(tmp_path, "part.3mf", files={"part.3mf": b"PK\x03\x04" + bytes(60)})
     F.write_case(case, tmp_path)
     with pytest.raises(PartError) as info:
@@ -260,8 +265,9 @@ def test_missing_reader_module_message(tmp_path):
 
 @known_bug("mesh-inconsistent-winding")
 def test_mesh_with_a_flipped_triangle(tmp_path):
-    """A closed box with one triangle wound the wrong way is still the box: either repair the winding (same COM and
-    planar problem as the good box) or reject it naming `mesh`.  Today it loads with half the volume and the COM
+    """A closed box with one triangle wound the wrong way is still the box: either repair the winding (same
+    COM and planar problem as the good box) or reject it naming `mesh`.  Today it loads with half the volume
+    and the COM
     7.5 mm off centre, silently."""
     import trimesh
 
@@ -295,9 +301,9 @@ def test_cli_d_A_prime_must_be_a_positive_finite_height(value):
 
 @known_bug("utf8-bom")
 def test_hull_keeps_the_top_of_a_mirrored_sliver(tmp_path):
-    """Found on CI's Hypothesis 6.173: a 40 × 1 mm sliver with a clockwise target (solved mirrored) lost its top
-    vertex in the loader's hull, whose near-collinear test measured the wrong point's distance; its centroid then
-    fell outside the "hull" and the valid part was rejected."""
+    """Found on CI's Hypothesis 6.173: a 40 × 1 mm sliver with a clockwise target (solved mirrored) lost its
+    top vertex in the loader's hull, whose near-collinear test measured the wrong point's distance; its
+    centroid then fell outside the "hull" and the valid part was rejected."""
     outline = [[0.0, 0.0], [40.0, 0.0], [4e-08, 0.4375], [5.960464477539063e-08, 1.0]]
     for target in (1.0, -1.0):
         part = Part(outline=outline, com=[13.333333353201548, 0.3333333333333333], mu_table=0.0, mu_tip=0.0,
@@ -309,13 +315,14 @@ def test_hull_keeps_the_top_of_a_mirrored_sliver(tmp_path):
 
 
 def test_part_file_with_utf8_bom(tmp_path):
-    # Windows editors save "UTF-8 with BOM"; tomllib rejects the BOM: "Invalid statement (at line 1, column 1)"
+    # Windows editors save "UTF-8 with BOM"; tomllib rejects the BOM: "Invalid statement (at line 1, column
+    # 1)"
     base = F.bases()["box"]
     (tmp_path / "part.toml").write_bytes(b"\xef\xbb\xbf" + F._doc(base.data))
     assert jawgen.load_part(tmp_path / "part.toml").name == "box"
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # numerical edge cases
 
 LEVER = F.LEVER
@@ -429,10 +436,10 @@ VERTICAL = [[0, 0], [4.1, 0], [5.61, 2.24], [3.6, 3.75], [0, 3.49]]
 @known_bug("hull-vertical-noise")
 @pytest.mark.parametrize("noise", [1e-15, 1e-12, 1e-10], ids=["1e-15", "1e-12", "1e-10"])
 def test_vertical_side_with_float_noise(noise):
-    """A square whose left side carries float noise (as CAD exports write it: x = ±1e-15 instead of 0) is the square:
-    4 vertices, in both toppling directions.  Today the monotone-chain hull (part.convex_hull_ccw) sorts the
-    near-vertical points by their noise, not along the side, and drops the top corner: "the part must rest on an
-    edge" or a spurious fifth vertex."""
+    """A square whose left side carries float noise (as CAD exports write it: x = ±1e-15 instead of 0) is the
+    square: 4 vertices, in both toppling directions.  Today the monotone-chain hull (part.convex_hull_ccw)
+    sorts the near-vertical points by their noise, not along the side, and drops the top corner: "the part
+    must rest on an edge" or a spurious fifth vertex."""
     import itertools
 
     for signs in itertools.product([-1, 0, 1], repeat=3):
@@ -443,8 +450,8 @@ def test_vertical_side_with_float_noise(noise):
 
 
 def test_vertical_left_side():
-    """A' edge at exactly 90° (a vertical left side): it lands at θn = 90° exactly, and A' on it works the same as
-    on a side tilted by ±1e-9 cm."""
+    """A' edge at exactly 90° (a vertical left side): it lands at θn = 90° exactly, and A' on it works the
+    same as on a side tilted by ±1e-9 cm."""
     doc = analysis(lever(outline=VERTICAL))
     assert doc["theta_n_deg"] == 90.0
     assert doc["feasible"]
@@ -454,8 +461,8 @@ def test_vertical_left_side():
 
 
 def test_target_exactly_at_a_landing_angle():
-    """The lever's e6 lands at atan2(0.77, 1.02) = 37.0492...°: a target exactly there (the pivot changes at the
-    target) gives what targets 1e-9° either side give."""
+    """The lever's e6 lands at atan2(0.77, 1.02) = 37.0492...°: a target exactly there (the pivot changes at
+    the target) gives what targets 1e-9° either side give."""
     land = math.degrees(math.atan2(0.77, 1.02))
     at = analysis(lever(target_angle=land))
     assert at["pivots"][0]["to_deg"] == pytest.approx(land, abs=1e-6)
@@ -467,7 +474,8 @@ def test_target_exactly_at_a_landing_angle():
 @pytest.mark.parametrize("outline,com", [([[0, 0], [40, 0], [40, 20], [0, 20]], [20, 10]), (VERTICAL, [1.53, 1.58])],
                          ids=["box", "vertical-side"])
 def test_target_exactly_at_the_next_stable_pose(outline, com):
-    """A box (or the vertical-sided lever) with target 90° = θn: accepted and designed (or refused with reasons);
+    """A box (or the vertical-sided lever) with target 90° = θn: accepted and designed (or refused with
+    reasons);
     90.001° is beyond θn: a PartError naming target_angle."""
     p = Part(outline=outline, com=com, mu_table=0.3, mu_tip=0.2, target_angle=90, epsilon=0.5)
     doc = analysis(p)
@@ -544,11 +552,12 @@ def test_design_mirror():
 @pytest.mark.slow
 @known_bug("design-tie-break")
 def test_design_scale_invariance():
-    """The whole design, gripper scaled too, at 3.7, 20, 147 (1e4 mm) and 1000 times the lever's 68 mm: the same tips
-    up to scale.  Today several candidates have exactly equal scores (the toppling margin bounds them all) and are
-    ordered by float noise (np.argsort / list.sort of tied floats), so another tie wins at another scale (seen: a
-    different d_B at 20 x, a different d_A at 3.7 x).  (Small parts are not compared: accessibility keeps an absolute 2 µm gap,
-    grasp/accessibility.py ACCESS_MIN_GAP, so a 1 mm lever designs differently and a 0.1 mm one not at all.)"""
+    """The whole design, gripper scaled too, at 3.7, 20, 147 (1e4 mm) and 1000 times the lever's 68 mm: the
+    same tips up to scale.  Today several candidates have exactly equal scores (the toppling margin bounds
+    them all) and are ordered by float noise (np.argsort / list.sort of tied floats), so another tie wins at
+    another scale (seen: a different d_B at 20 x, a different d_A at 3.7 x).  (Small parts are not compared:
+    accessibility keeps an absolute 2 µm gap, grasp/accessibility.py ACCESS_MIN_GAP, so a 1 mm lever designs
+    differently and a 0.1 mm one not at all.)"""
     base = _tips(lever(units="mm", s=10.0))
     for factor in (3.7, 20.0, 1e4 / LEVER_SIZE_MM, 1000.0):
         doc = _tips(lever(units="mm", s=10.0 * factor))

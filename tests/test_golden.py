@@ -13,8 +13,8 @@ def test_every_shipped_part_has_a_golden_record():
     assert sorted(GOLDEN) == golden.shipped_names(), "run `python -m tests.golden --update`, review the diff"
 
 
-#: in the quick selection: the lever (a design, its jaws and checks), l-bracket (a mesh part) and the plate (no
-#: design); each other part takes 4-6 s of CPU and runs with the slow tests (CI runs every one)
+#: in the quick selection: the lever (a design, its jaws and checks), l-bracket (a mesh part) and the plate
+#: (no design); each other part takes 4-6 s of CPU and runs with the slow tests (CI runs every one)
 QUICK = ("videotape-lever", "l-bracket", "no-grasp-plate")
 
 

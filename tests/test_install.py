@@ -28,7 +28,8 @@ def test_internal_error_points_to_version(monkeypatch, capsys):
     def broken(path, strict):
         raise RuntimeError("boom")
 
-    monkeypatch.setattr(cli_analyze, "load_part_checked", broken)   # what `jawgen analyze` loads its part with
+    # what `jawgen analyze` loads its part with
+    monkeypatch.setattr(cli_analyze, "load_part_checked", broken)
     assert cli.main(["analyze", "videotape-lever"]) == 3
     err = capsys.readouterr().err
     assert "internal error: RuntimeError: boom" in err and "jawgen --version" in err
@@ -150,7 +151,8 @@ def _release(version: str) -> tuple:
 
 
 def test_every_lower_bound_is_what_ci_installs_as_lowest():
-    """The dependency policy (README): each lower bound is pinned in ci/constraints-lowest.txt (CI's lowest)."""
+    """The dependency policy (README): each lower bound is pinned in ci/constraints-lowest.txt (CI's
+    lowest)."""
     text = (ROOT / "ci/constraints-lowest.txt").read_text()
     pins = dict(ln.split("==") for ln in text.splitlines() if "==" in ln and not ln.startswith("#"))
     pins = {k.lower(): v for k, v in pins.items()}

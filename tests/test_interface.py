@@ -1,6 +1,7 @@
-"""The finger interface of a real gripper (issue 21, item 1): `[gripper.interface]` screws and pins machined where
-the interface puts them (measured in the STL and the DXF), validated as bad input naming the field, and the
-datasheet limits (stroke per jaw, max_finger_length, a hole in the sweep) failing with a message naming them."""
+"""The finger interface of a real gripper (issue 21, item 1): `[gripper.interface]` screws and pins machined
+where the interface puts them (measured in the STL and the DXF), validated as bad input naming the field, and
+the datasheet limits (stroke per jaw, max_finger_length, a hole in the sweep) failing with a message naming
+them."""
 from __future__ import annotations
 
 import dataclasses
@@ -19,7 +20,8 @@ except ImportError:  # pragma: no cover
     from conftest import PARTS, run_cli
 
 TRIANGLE = (PARTS / "triangle.toml").read_text(encoding="utf-8").replace('name = "triangle"', 'name = "tri"')
-#: 4 screws (2 counterbored M4, 2 tapped M3) and 2 H7 pins on a 40 x 20 mm face, (u, v) mm from its top back corner
+#: 4 screws (2 counterbored M4, 2 tapped M3) and 2 H7 pins on a 40 x 20 mm face, (u, v) mm from its top back
+#: corner
 SCREWS = [([6, 6], "M4", "counterbored", None), ([34, 6], "M4", "counterbored", None),
           ([6, 14], "M3", "tapped", 6), ([34, 14], "M3", "tapped", 6)]
 PINS = [([14, 10], 3.0, 5), ([26, 10], 3.0, 5)]
@@ -131,7 +133,8 @@ def test_design_json_keeps_the_interface_and_check_rebuilds_it(designed):
 @pytest.mark.parametrize("change, field", [
     (("[34, 6]", "[38, 6]"), "gripper.interface.screws[2].at"),                # outside the face
     (("[14, 10]", "[9, 9]"), "gripper.interface.pins[1].at"),                  # overlaps screw 1
-    (("diameter = 3.0, fit", "diameter = 30, fit"), "gripper.interface.pins[1].diameter"),  # larger than the face
+    # larger than the face
+    (("diameter = 3.0, fit", "diameter = 30, fit"), "gripper.interface.pins[1].diameter"),
     (('thread = "M3"', 'thread = "M2"'), "gripper.interface.screws[3].thread"),
 ])
 def test_bad_interface_is_bad_input_naming_the_field(tmp_path, change, field):
@@ -178,7 +181,8 @@ def test_finger_length_and_stroke_limits_fail_naming_the_limit(tmp_path):
     checks = json.loads((tmp_path / "out" / "checks.json").read_text())["checks"]
     bad = {c["name"]: c for c in checks if not c["ok"]}
     assert bad["finger_length"]["where"]["by"] == pytest.approx(bad["finger_length"]["value"] - 30)
-    assert bad["stroke"]["limit"] == 10                           # the symmetric drive: half the opening per jaw
+    # the symmetric drive: half the opening per jaw
+    assert bad["stroke"]["limit"] == 10
     # 20 N at the lowest tip, lever from 10 mm above the face's top edge: N·m; the mass from steel, in kg
     moment = bad["guide_moment"]
     assert moment["value"] == pytest.approx(20 * (bad["finger_length"]["value"] + 10 - 1.5 + 1.0) / 1000, rel=0.2)
@@ -222,7 +226,8 @@ def test_key_groove_is_cut_into_the_mounting_face(tmp_path):
 
 
 def test_finger_mass_follows_the_material():
-    """The mass limit weighs the finger in `[gripper] material` (or `material_density`), not always in steel."""
+    """The mass limit weighs the finger in `[gripper] material` (or `material_density`), not always in
+    steel."""
     steel = Gripper.from_dict({}, 1.0)
     alu = Gripper.from_dict({"material": "aluminium-6061-t6"}, 1.0)
     own = Gripper.from_dict({"material": "custom", "youngs_modulus": 110, "yield_strength": 800,

@@ -1,6 +1,6 @@
-"""A small sample of bench/bench_jaws.py (issue 15): random convex parts whose tip designs must become jaws of both
-styles that pass every check, and the pieces of the construction that make them (teeth at their contacts, checks
-that do not fail on their own rounding, teeth carried by a web, jaws trimmed clear of each other)."""
+"""A small sample of bench/bench_jaws.py (issue 15): random convex parts whose tip designs must become jaws of
+both styles that pass every check, and the pieces of the construction that make them (teeth at their contacts,
+checks that do not fail on their own rounding, teeth carried by a web, jaws trimmed clear of each other)."""
 
 import json
 import math
@@ -50,9 +50,10 @@ def _part(tmp_path, i, radius):
 
 @pytest.mark.slow
 def test_rand015_keeps_its_teeth_on_the_body_and_jawgen_check_passes(tmp_path):
-    """Bench part rand-015: its A' tooth was cut off its body in XZ (every ranked design failed `profile` before
-    issue 15; then a web carried it). The cut came from the sweep at its pivot change, placed 17 mm off (the
-    trajectory fix): now no tooth needs a web, and both styles pass every check, also in `jawgen check`."""
+    """Bench part rand-015: its A' tooth was cut off its body in XZ (every ranked design failed `profile`
+    before issue 15; then a web carried it). The cut came from the sweep at its pivot change, placed 17 mm off
+    (the trajectory fix): now no tooth needs a web, and both styles pass every check, also in `jawgen
+    check`."""
     res = pipeline.run(jawgen.load_part(_part(tmp_path, 15, None)), tmp_path / "out", report=False)
     assert res.exit_code == 0 and res.checks.ok, res.messages
     assert not any(p.carried for p in res.jaws.values())
@@ -80,8 +81,8 @@ def test_dxf_of_a_jaw_whose_tooth_a_web_carries(tmp_path):
 
 @pytest.mark.slow
 def test_3d_cut_jaw_with_a_web_reads_back_watertight_and_its_folder_checks(tmp_path):
-    """Bench part rand-015 with --sweep 3d: the web added to the 3D-cut left swept jaw left two vertices 1e-8 mm
-    apart that float32 merged (`stl_roundtrip` failed, no files; `solids.WEB_INSET` fixed it, and since the
+    """Bench part rand-015 with --sweep 3d: the web added to the 3D-cut left swept jaw left two vertices 1e-8
+    mm apart that float32 merged (`stl_roundtrip` failed, no files; `solids.WEB_INSET` fixed it, and since the
     trajectory fix that jaw needs no web). The design passes and `jawgen check` on the folder (the swept jaws
     rebuilt from the recorded mesh's 3D sweep) passes too."""
     out = tmp_path / "out"
@@ -96,8 +97,8 @@ def test_3d_cut_jaw_with_a_web_reads_back_watertight_and_its_folder_checks(tmp_p
 @pytest.mark.slow
 @pytest.mark.parametrize("i, radius", [(0, 2.5), (8, 5.0)])
 def test_bench_sample_passes_through_the_cli(tmp_path, i, radius):
-    """Two bench parts whose teeth were 2.4 and 5.4 µm short of their contacts before issue 15 (teeth_reach): now
-    `jawgen design` writes both styles and `jawgen check` passes on the folder."""
+    """Two bench parts whose teeth were 2.4 and 5.4 µm short of their contacts before issue 15 (teeth_reach):
+    now `jawgen design` writes both styles and `jawgen check` passes on the folder."""
     out = tmp_path / "out"
     res = run_cli("design", _part(tmp_path, i, radius), "-o", out, "--no-report", "-q")
     assert res.returncode == 0, res.stderr
@@ -109,8 +110,8 @@ def test_bench_sample_passes_through_the_cli(tmp_path, i, radius):
 
 @pytest.mark.slow
 def test_point_tip_designs_whose_noses_fail_are_dropped_by_the_search_with_a_reason(tmp_path):
-    """Bench parts rand-044 and rand-104 with point tips: every ranked design built jaws that failed, the 0.75 mm
-    nose straying 0.37 mm into the point-tip poses (nose_deviation) and tip B entering the part by 0.047 mm
+    """Bench parts rand-044 and rand-104 with point tips: every ranked design built jaws that failed, the 0.75
+    mm nose straying 0.37 mm into the point-tip poses (nose_deviation) and tip B entering the part by 0.047 mm
     before θd (tip_penetration). The search's jaw screen now drops those designs before any jaw is built: no
     design, exit 1, and the reason names the tip and the amount (through the CLI for rand-044)."""
     res = run_cli("design", _part(tmp_path, 44, 0.0), "-o", tmp_path / "out44", "--no-report", "-q")
@@ -141,10 +142,10 @@ def test_jaw_screen_passes_the_lever_and_finds_a_nose_the_sweep_cuts_off():
 
 @pytest.mark.slow
 def test_sweep_at_a_pivot_change_stays_with_the_poses(tmp_path):
-    """Bench part rand-015 lands on a second vertex at 2.2° while it turns: the certified sweep of the rotation
-    placed the first piece's last pose at the next pivot's offset, 17 mm off (the left jaw lost the material
-    between, and with point tips its A' nose). Now every piece's offset is continuous up to its ends and the sweep
-    hugs the sampled poses."""
+    """Bench part rand-015 lands on a second vertex at 2.2° while it turns: the certified sweep of the
+    rotation placed the first piece's last pose at the next pivot's offset, 17 mm off (the left jaw lost the
+    material between, and with point tips its A' nose). Now every piece's offset is continuous up to its ends
+    and the sweep hugs the sampled poses."""
     d = search.design(jawgen.load_part(_part(tmp_path, 15, None)))
     traj = d.best.traj
     assert len(traj.segments("left")) >= 2                                  # the pivot change is there

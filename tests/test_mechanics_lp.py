@@ -1,25 +1,27 @@
-"""The closed-form toppling mechanics (jawgen.mechanics.toppling.evaluate) against the independent brute-force LP
-oracle (tests/oracle.py) on random convex parts (jawgen issue 2, "Tests that must exist").
+"""The closed-form toppling mechanics (jawgen.mechanics.toppling.evaluate) against the independent brute-force
+LP oracle (tests/oracle.py) on random convex parts (jawgen issue 2, "Tests that must exist").
 
-One test run draws N_PARTS random parts (tests/strategies.py; hypothesis, derandomized so the run is reproducible)
-and, for each, N_ROLLING angles in the rolling phase (g > 0) and N_SETTLING in the settling phase (g < 0), each with
-random tip heights dA, dA' (mm) within the part (a few above its top).  At each sample it compares
+One test run draws N_PARTS random parts (tests/strategies.py; hypothesis, derandomized so the run is
+reproducible) and, for each, N_ROLLING angles in the rolling phase (g > 0) and N_SETTLING in the settling
+phase (g < 0), each with random tip heights dA, dA' (mm) within the part (a few above its top).  At each
+sample it compares
 
 * the pose: pivot vertex and g = x_COM - x_C;
 * the contacts: which edge A and A' touch (or none above the part's top) and the contact points;
 * rolling phase: `rolls` (the intended driven mode is force-consistent);
 * settling phase: `jams` (= a braking A force is possible and C with A' alone cannot hold the part);
 * every phase: `holds` (C and A' alone hold the part);
-* the window bounds: just inside / just outside rolling_lo, rolling_hi (rolling phase) and jam_top (settling) the
-  LP verdict must flip, wherever the bound lies strictly inside the contact edge's height range.
+* the window bounds: just inside / just outside rolling_lo, rolling_hi (rolling phase) and jam_top (settling)
+  the LP verdict must flip, wherever the bound lies strictly inside the contact edge's height range.
 
-Samples within BOUNDARY (1e-9, relative to the part's diameter) of a verdict boundary are excluded and counted:
-|dA - rolling_lo|, |dA - rolling_hi|, |dA - jam_top|, a contact within BOUNDARY of a vertex, |x_A'| or |x_A| below
-BOUNDARY (the A' cone edge, and under the "slip" diagnostic the A cone edge, switch there), or an
-oracle signed margin (smallest normalised force of the best balance) below BOUNDARY in magnitude for the predicate
-being compared (the closed form gives no window for `holds`, nor for the lower end of the jamming window).
-The printed table quotes agreements, disagreements and exclusions per check; disagreements are printed with the
-full sample (part, theta, heights) so they can be reproduced with oracle.evaluate_sample.
+Samples within BOUNDARY (1e-9, relative to the part's diameter) of a verdict boundary are excluded and
+counted:
+|dA - rolling_lo|, |dA - rolling_hi|, |dA - jam_top|, a contact within BOUNDARY of a vertex, |x_A'| or |x_A|
+below BOUNDARY (the A' cone edge, and under the "slip" diagnostic the A cone edge, switch there), or an
+oracle signed margin (smallest normalised force of the best balance) below BOUNDARY in magnitude for the
+predicate being compared (the closed form gives no window for `holds`, nor for the lower end of the jamming
+window). The printed table quotes agreements, disagreements and exclusions per check; disagreements are
+printed with the full sample (part, theta, heights) so they can be reproduced with oracle.evaluate_sample.
 """
 
 import math
@@ -48,10 +50,10 @@ FLIP_STEP = 1e-6    #: window-bound check: probe the LP this far (relative) insi
 MIN_ROLLS_AGREE = 2000
 MIN_JAMS_AGREE = 1000
 #: Cone edge of the A force in the oracle.  "slip" (the physics, docs/mechanics.md): the part slips past A at
-#: θ̇·x_A/sin φ, so A's friction lies on the counter-clockwise cone edge where A is right of C and on the clockwise
-#: edge where A is left of C (this happens on random parts, e.g. a contact on an edge leaning over C).  "ccw" (always
-#: n + α_t, the paper's fl, valid only for x_A > 0) can be selected with JAWGEN_ORACLE_A_CONE=ccw for diagnosis: it
-#: disagrees exactly on the samples with x_A < 0.
+#: θ̇·x_A/sin φ, so A's friction lies on the counter-clockwise cone edge where A is right of C and on the
+#: clockwise edge where A is left of C (this happens on random parts, e.g. a contact on an edge leaning over
+#: C).  "ccw" (always n + α_t, the paper's fl, valid only for x_A > 0) can be selected with
+#: JAWGEN_ORACLE_A_CONE=ccw for diagnosis: it disagrees exactly on the samples with x_A < 0.
 A_CONE = os.environ.get("JAWGEN_ORACLE_A_CONE", "slip")
 
 
@@ -104,7 +106,8 @@ class Tally:
 
 #: the jaw drives compared (`[gripper] drive`); each part is compared under one of them, in turn by its seed
 DRIVES = ("any", "symmetric", "left-fixed", "right-fixed")
-#: C's speed (per unit jaw speed, relative to the part's diameter) below which the table's cone edge is ambiguous
+#: C's speed (per unit jaw speed, relative to the part's diameter) below which the table's cone edge is
+#: ambiguous
 STILL_EXCLUDE = 1e-6
 
 
@@ -122,7 +125,8 @@ def _near(x, ref, tol):
 
 
 def _flip_checks(tally, geom, spec, theta, dA, dAp, r, ev, L, phase, sample, drive="any"):
-    """The LP verdict flips across the closed form's window bound, where the bound is inside the edge's range."""
+    """The LP verdict flips across the closed form's window bound, where the bound is inside the edge's
+    range."""
     V = r.pose.vertices
     e = r.contact_A.edge - 1
     z0, z1 = V[e, 1], V[(e + 1) % len(V), 1]
@@ -150,8 +154,8 @@ def _flip_checks(tally, geom, spec, theta, dA, dAp, r, ev, L, phase, sample, dri
                 verdicts = None
                 break
             if phase == "rolling" and rr.a_prime_generators == ():
-                # left jaw still: A alone rolls the part about a sticking C (A' lifts off), a motion outside the
-                # contacts-kept window whose bound is probed here; the per-sample `rolls` check covers it
+                # left jaw still: A alone rolls the part about a sticking C (A' lifts off), a motion outside
+                # the contacts-kept window whose bound is probed here; the per-sample `rolls` check covers it
                 tally.notes["window checks skipped: A' lifts off (left-fixed)"] += 1
                 verdicts = None
                 break
@@ -183,7 +187,8 @@ def test_closed_form_toppling_agrees_with_brute_force_lp():
         tally.notes["parts compared"] += 1
         tally.notes[f"parts compared with drive {drive}"] += 1
         geom = part.geometry
-        # the loader's canonical frame should reproduce the strategy's canonical part (the oracle uses geom anyway)
+        # the loader's canonical frame should reproduce the strategy's canonical part (the oracle uses geom
+        # anyway)
         same = (geom.vertices.shape == spec.vertices.shape and np.allclose(geom.vertices, spec.vertices, atol=1e-9)
                 and np.allclose(geom.com, spec.com, atol=1e-9))
         if not same:

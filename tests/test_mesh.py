@@ -1,5 +1,5 @@
-"""Tests for jawgen.mesh: loading, mass properties, exact stable poses, landing probabilities, the planar problem,
-and the shipped mesh parts (parts/make_mesh_parts.py)."""
+"""Tests for jawgen.mesh: loading, mass properties, exact stable poses, landing probabilities, the planar
+problem, and the shipped mesh parts (parts/make_mesh_parts.py)."""
 
 from __future__ import annotations
 
@@ -35,7 +35,7 @@ HYPOTHESIS = settings(deadline=None, max_examples=int(os.environ.get("JAWGEN_HYP
                       suppress_health_check=[HealthCheck.too_slow])
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # fixtures and independent reference implementations
 
 
@@ -49,7 +49,8 @@ def triangular_prism(length: float = 20.0) -> trimesh.Trimesh:
 
 
 def brute_force_facets(vertices: np.ndarray, com: np.ndarray, tol: float):
-    """Independent reference: each hull plane's vertex set, its polygon (shapely), and the COM-projection test.
+    """Independent reference: each hull plane's vertex set, its polygon (shapely), and the COM-projection
+    test.
 
     Returns dicts with the outward normal, polygon area, `stable` (shapely strict containment of the projected
     COM) and `margin` (distance of the projected COM from the polygon boundary)."""
@@ -112,7 +113,7 @@ def random_convex_mesh(seed: int, count: int) -> trimesh.Trimesh:
     return trimesh.convex.convex_hull(points)
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # stable poses
 
 
@@ -147,7 +148,8 @@ def test_triangular_prism_poses_angles_and_trimesh_cross_check():
     assert len(poses) == 5 and all(p.stable for p in poses)
     assert sorted(len(p.facet_vertices) for p in poses) == [3, 3, 4, 4, 4]
     angles = sorted(round(pair["angle_deg"], 9) for pair in adjacent_poses(mesh, mesh.center_mass, poses))
-    assert angles == [90.0] * 6 + [120.0] * 3  # rolling a triangular prism across a long edge turns it 120 deg
+    # rolling a triangular prism across a long edge turns it 120 deg
+    assert angles == [90.0] * 6 + [120.0] * 3
     # trimesh's (sampling) poses, with no COM noise, agree where every facet is stable
     transforms, probabilities = trimesh.poses.compute_stable_poses(mesh, center_mass=mesh.center_mass,
                                                                   n_samples=1, threshold=0.0)
@@ -170,7 +172,8 @@ def test_random_polyhedron_poses_match_brute_force(seed, count, blend):
     assert sum(p.probability for p in stable) == pytest.approx(1.0, abs=1e-12)
     assert all(p.probability == 0.0 for p in poses if not p.stable)
     for pose in poses:
-        # heights: support value minus COM offset; rolling always goes to a lower COM and ends on a stable facet
+        # heights: support value minus COM offset; rolling always goes to a lower COM and ends on a stable
+        # facet
         assert pose.height == pytest.approx((mesh.vertices @ pose.normal).max() - pose.normal @ com)
         if not pose.stable:
             assert pose.rolls_onto == pose.neighbours[pose.exit_edge]
@@ -179,7 +182,8 @@ def test_random_polyhedron_poses_match_brute_force(seed, count, blend):
         placed = posed_mesh(mesh, pose.transform)
         assert placed.bounds[0, 2] == pytest.approx(0.0, abs=1e-9)
         corners = pose.facet_vertices @ pose.rotation.T + pose.transform[:3, 3]
-        np.testing.assert_allclose(corners[:, 2], 0.0, atol=10 * hull_tolerance(mesh.vertices))  # coplanar to the merge tolerance
+        # coplanar to the merge tolerance
+        np.testing.assert_allclose(corners[:, 2], 0.0, atol=10 * hull_tolerance(mesh.vertices))
         np.testing.assert_allclose(pose.transform[:3, :3] @ com + pose.transform[:3, 3],
                                    [0.0, 0.0, pose.height], atol=1e-9)
 
@@ -220,7 +224,8 @@ def test_solid_angles_match_monte_carlo_ray_casting():
 
 
 def test_unstable_facet_passes_its_share_to_the_facet_it_rolls_onto():
-    # obtuse triangle A B C: the centroid (13.3, 1) lies beyond B, so face AB is unstable and rolls over B onto BC
+    # obtuse triangle A B C: the centroid (13.3, 1) lies beyond B, so face AB is unstable and rolls over B
+    # onto BC
     mesh = prism([(0, 0), (10, 0), (30, 3)], 40.0)
     com = mesh.center_mass
     poses = stable_poses(mesh, com)
@@ -257,7 +262,7 @@ def test_com_outside_or_on_the_hull_is_rejected():
         stable_poses(box, [0.0, 0.0])
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # mass properties and loading
 
 
@@ -323,7 +328,7 @@ def test_load_mesh_errors(tmp_path):
         load_mesh(tmp_path / "flat.stl", use_hull=True)
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # the planar problem
 
 
@@ -411,8 +416,8 @@ def test_outline_of_an_extruded_polygon_is_the_polygon(seed, count, length, conv
             _check_planar_frame(mesh, problem, poses)
             assert problem.target_angle is None
             assert problem.thickness == pytest.approx(length, rel=1e-9)
-            # the outline is the polygon's hull up to a 2D rigid motion (same area and side lengths), and it is the
-            # projection of the mesh carried by the problem's transform
+            # the outline is the polygon's hull up to a 2D rigid motion (same area and side lengths), and it
+            # is the projection of the mesh carried by the problem's transform
             outline = shapely.Polygon(problem.outline)
             assert outline.area == pytest.approx(polygon.convex_hull.area, rel=1e-9)
             assert outline.length == pytest.approx(polygon.convex_hull.length, rel=1e-9)
@@ -470,7 +475,7 @@ def test_posed_mesh_keeps_a_mirrored_solid_outward():
     assert box.vertices[0, 0] == -mirrored.vertices[0, 0]  # a copy: the input is not moved
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # the shipped mesh parts
 
 
@@ -491,8 +496,8 @@ def test_generator_is_deterministic_and_the_shipped_files_are_current(tmp_path):
         if a.suffix != ".stl":
             assert shipped.read_bytes() == a.read_bytes(), f"{shipped} is stale: rerun parts/make_mesh_parts.py"
             continue
-        # manifold3d 3.x and 4.x triangulate the same solid differently: the shipped mesh must be the same surface
-        # (volume, bounds and every vertex on the regenerated surface), not the same bytes
+        # manifold3d 3.x and 4.x triangulate the same solid differently: the shipped mesh must be the same
+        # surface (volume, bounds and every vertex on the regenerated surface), not the same bytes
         made, ship = trimesh.load(a, force="mesh"), trimesh.load(shipped, force="mesh")
         assert ship.is_watertight, f"{shipped} is not watertight"
         assert ship.volume == pytest.approx(made.volume, rel=1e-6), f"{shipped} is stale: rerun make_mesh_parts.py"
@@ -542,7 +547,8 @@ def test_boss_lever_thickness_varies_along_y():
     # away from the boss the part spans only the plate's 6 mm
     plate_only = placed.vertices[placed.vertices[:, 2] < 20.0]
     assert np.ptp(plate_only[:, 1]) == pytest.approx(6.0)
-    # the COM lies off the mid-plane, in the plate's half, but shifted from the plate's centre towards the boss
+    # the COM lies off the mid-plane, in the plate's half, but shifted from the plate's centre towards the
+    # boss
     plate_centre = 0.5 * (plate_only[:, 1].min() + plate_only[:, 1].max())
     assert abs(plate_centre) == pytest.approx(3.0)
     assert 0.1 < problem.com_3d[1] / plate_centre < 0.95

@@ -19,9 +19,9 @@ SQUARE = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]])
 SQUARE_COM = np.array([1.0, 1.0])
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # geometry
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def test_square_pivots_and_toppling_angles():
     # each side lands after a quarter turn; v4, v3, v2 take over as pivot (left end of the landed edge)
     sched = oracle.pivot_schedule(SQUARE)
@@ -39,10 +39,10 @@ def test_square_pivots_and_toppling_angles():
 
 
 def test_obtuse_triangle_rolls_over_a_landing_before_theta_t():
-    # v1 = (0,0), v2 = (4,0), v3 = (-3,1), COM (0.3, 0.3).  e3 = v3 -> v1 lands at atan(1/3) = 18.43 deg (v3 becomes
-    # the pivot, still rolling: g about v1 would vanish only at 45 deg).  About v3 the COM offset is (3.3, -0.7), so
-    # g = 0 at 90 deg + atan(0.7/3.3).  e2 = v2 -> v3 (direction 180 - atan(1/7)) lands at 180 + atan(1/7); then the
-    # COM is 7.07 - 3.37 cos(...) right of v2: stable, theta_n.
+    # v1 = (0,0), v2 = (4,0), v3 = (-3,1), COM (0.3, 0.3).  e3 = v3 -> v1 lands at atan(1/3) = 18.43 deg (v3
+    # becomes the pivot, still rolling: g about v1 would vanish only at 45 deg).  About v3 the COM offset is
+    # (3.3, -0.7), so g = 0 at 90 deg + atan(0.7/3.3).  e2 = v2 -> v3 (direction 180 - atan(1/7)) lands at 180
+    # + atan(1/7); then the COM is 7.07 - 3.37 cos(...) right of v2: stable, theta_n.
     tri = np.array([[0.0, 0.0], [4.0, 0.0], [-3.0, 1.0]])
     com = np.array([0.3, 0.3])
     ang = oracle.toppling_angles(tri, com)
@@ -73,13 +73,14 @@ def test_square_contacts_at_60_degrees():
     assert r.edge_A is None and r.rolls is None and r.holds is None and r.jams is None
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # statics, frictionless square (solved on paper)
-# ---------------------------------------------------------------------------------------------------------------
-# Square of side 2, COM at its centre, mu = 0, rotated by theta < 90 deg about v1.  A on e2 at height dA pushes along
+# ------------------------------------------------------------------------------------------------------------
+# Square of side 2, COM at its centre, mu = 0, rotated by theta < 90 deg about v1.  A on e2 at height dA
+# pushes along
 # -(cos th, sin th); A' on e4 at height dA' pushes along (cos th, sin th); the table pushes straight up.
-# Fx: a = a'.  Fz: c = 1.  Moments about C: the A force at distance s = (dA - 2 sin th)/cos th along e2 from v2 has
-# moment a*s; the A' force at distance q = dA'/cos th along e4 from C has moment -a'*q; gravity -g with
+# Fx: a = a'.  Fz: c = 1.  Moments about C: the A force at distance s = (dA - 2 sin th)/cos th along e2 from
+# v2 has moment a*s; the A' force at distance q = dA'/cos th along e4 from C has moment -a'*q; gravity -g with
 # g = cos th - sin th.  So a = g cos th / (dA - dA' - 2 sin th).
 def _square_a(theta, dA, dAp):
     return math.cos(theta) * (math.cos(theta) - math.sin(theta)) / (dA - dAp - 2 * math.sin(theta))
@@ -110,7 +111,8 @@ def test_frictionless_square_rolling(theta_deg, dA, dAp, expect):
 
 @pytest.mark.parametrize("dA,expect", [(2.0, True), (2.2, True), (2.3, False), (2.6, False)])
 def test_frictionless_square_jamming(dA, expect):
-    # settling at 60 deg (g = 0.5 - 0.866 < 0), A' on e4 at 0.5; the A force brakes iff dA < dA' + 2 sin 60 = 2.232
+    # settling at 60 deg (g = 0.5 - 0.866 < 0), A' on e4 at 0.5; the A force brakes iff dA < dA' + 2 sin 60 =
+    # 2.232
     th = math.radians(60)
     r = oracle.evaluate_sample(SQUARE, SQUARE_COM, 0.0, 0.0, th, dA, 0.5)
     assert r.g < 0 and r.edge_A == 2 and r.edge_A_prime == 4
@@ -120,12 +122,12 @@ def test_frictionless_square_jamming(dA, expect):
         assert r.jam_possible.forces["a"] == pytest.approx(_square_a(th, dA, 0.5), rel=1e-7)
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # statics with friction: holding the settling square (solved on paper)
-# ---------------------------------------------------------------------------------------------------------------
-# A' on e4 at height h, distance q = h / cos th from C along e4, with normal force N along n' = (cos th, sin th) and
-# tangential force T along t' = (-sin th, cos th).  Both the table force (at C) and T (along a line through C) have no
-# moment about C, so moments give N q = -g.  Forces: N cos th - T sin th - c sin ab = 0 and
+# ------------------------------------------------------------------------------------------------------------
+# A' on e4 at height h, distance q = h / cos th from C along e4, with normal force N along n' = (cos th, sin
+# th) and tangential force T along t' = (-sin th, cos th).  Both the table force (at C) and T (along a line
+# through C) have no moment about C, so moments give N q = -g.  Forces: N cos th - T sin th - c sin ab = 0 and
 # N sin th + T cos th + c cos ab = 1, two linear equations in (T, c).  Held iff c >= 0 and |T| <= mu_tip N.
 def _square_hold(theta, h, mu_table, mu_tip):
     g = math.cos(theta) - math.sin(theta)
@@ -169,9 +171,9 @@ def test_hold_cases_cover_both_verdicts():
     assert verdicts == {True, False}
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # the A' cone edge follows the sign of x'
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def test_constraining_tip_cone_edge_follows_sign_of_x():
     tri = np.array([[0.0, 0.0], [4.0, 0.0], [1.0, 3.0]])
     com = np.array([1.5, 1.0])
@@ -202,9 +204,9 @@ def test_toppling_tip_cone_edge_rule():
     assert (r0.rolls.value, r0.jam_possible.value) == (s0.rolls.value, s0.jam_possible.value)
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # the LP encoding against direct linear algebra on random parts
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 def _generators(part, r):
     """Unit force generators [F_x, F_z, M] (moment about C) of the sample, recomputed from the brief."""
     at, ab = math.atan(part.mu_tip), math.atan(part.mu_table)
@@ -249,9 +251,9 @@ def _direct(part, r):
 
 @pytest.mark.slow
 def test_lp_verdicts_match_direct_linear_algebra():
-    """On random parts and samples with a single A' cone edge, rolls / holds / jam_possible from the LP equal the
-    sign tests of the directly solved 3x3 systems; samples whose decisive quantity is within 1e-7 of zero are
-    skipped (and counted)."""
+    """On random parts and samples with a single A' cone edge, rolls / holds / jam_possible from the LP equal
+    the sign tests of the directly solved 3x3 systems; samples whose decisive quantity is within 1e-7 of zero
+    are skipped (and counted)."""
     stats = {"compared": 0, "near_boundary": 0, "rolls": 0, "holds": 0, "jam": 0}
 
     @settings(max_examples=60, deadline=None, derandomize=True, database=None,

@@ -1,4 +1,5 @@
-"""Part model and part files: units, hull, canonical frame, mirroring, and every validation error (API and CLI)."""
+"""Part model and part files: units, hull, canonical frame, mirroring, and every validation error (API and
+CLI)."""
 import math
 
 import numpy as np
@@ -135,7 +136,8 @@ def test_cli_missing_file(cli, tmp_path):
     assert r.returncode == 2 and "no part file" in r.stderr
 
 
-# ------------------------------------------------------------------------------- [gripper] material (issue 15)
+# ------------------------------------------------------------------------------- [gripper] material (issue
+# 15)
 def test_gripper_material_names_and_custom_values():
     from jawgen.part import Gripper
 
@@ -143,7 +145,8 @@ def test_gripper_material_names_and_custom_values():
     assert Gripper.from_dict({"material": "Aluminum-6061-T6"}, 1.0).elastic == (69e3, 276.0)
     own = Gripper.from_dict({"material": "custom", "youngs_modulus": 110, "yield_strength": 800}, 1.0)
     assert own.elastic == (110e3, 800.0)
-    assert Gripper.from_dict({"yield_strength": 500}, 1.0).elastic == (210e3, 500.0)  # overrides steel's yield
+    # overrides steel's yield
+    assert Gripper.from_dict({"yield_strength": 500}, 1.0).elastic == (210e3, 500.0)
 
 
 @pytest.mark.parametrize("table, field", [

@@ -1,5 +1,6 @@
-"""Mistyped part-file keys (issue 17, item 3): unknown keys warn with the closest known key, `--strict` makes them
-exit 2, an `[extra]` table and `x_` keys pass through silently; the batch records the warnings per part."""
+"""Mistyped part-file keys (issue 17, item 3): unknown keys warn with the closest known key, `--strict` makes
+them exit 2, an `[extra]` table and `x_` keys pass through silently; the batch records the warnings per
+part."""
 from __future__ import annotations
 
 import csv

@@ -1,5 +1,5 @@
-"""Every shipped part file designs, or the README says why it is there (issue 16.4): the README's table of shipped
-parts is read and compared with what `jawgen.design` gives for each file in parts/."""
+"""Every shipped part file designs, or the README says why it is there (issue 16.4): the README's table of
+shipped parts is read and compared with what `jawgen.design` gives for each file in parts/."""
 import re
 from pathlib import Path
 

@@ -187,8 +187,9 @@ def test_machinable_air_covers_and_is_union_of_tool_discs():
 
 
 def test_machinable_air_follows_a_finely_sampled_curve():
-    # a 256-gon: every vertex is a convex corner of 1.4°; none is sharp enough to need a tool-radius bump, so the
-    # air keeps the clearance all round (before AIR_EPS, each vertex kept a sliver and the air stood up to r off)
+    # a 256-gon: every vertex is a convex corner of 1.4°; none is sharp enough to need a tool-radius bump, so
+    # the air keeps the clearance all round (before AIR_EPS, each vertex kept a sliver and the air stood up to
+    # r off)
     sweep = Point(0, 0).buffer(5.0, quad_segs=64)
     c, r = 0.3, 1.0
     air = machinable_air(sweep, c, r)
@@ -259,7 +260,8 @@ def test_profile_clear_of_part_except_teeth(square, side, make):
 def test_swept_profile_contains_no_point_of_sweep_and_touches_at_contacts(square, square_profiles, side):
     inputs, prof = square[side], square_profiles[(side, "swept_profile")]
     # The tooth discs touch the true envelope of the poses, which a hull-of-consecutive-poses sweep exceeds by
-    # up to ~ edge length x step / 4 where the part slides past a tip, so the discs are left to the pose checks.
+    # up to ~ edge length x step / 4 where the part slides past a tip, so the discs are left to the pose
+    # checks.
     inner = inputs.sweep.buffer(-TOL)
     pts = sample_points(inner, 20000, seed=1)
     body = prof.polygon.difference(shapely.union_all([disc(t.centre, t.radius + 1e-6) for t in prof.teeth]))
@@ -418,8 +420,9 @@ def test_property_random_convex_parts_keep_clearance(case):
 
 
 def test_tooth_the_sweep_cuts_off_is_carried_by_a_web():
-    # B sits in a pocket of the sweep: its neck must cross the sweep, so no 2D neck reaches the body; the tooth is
-    # an island of the slab and a web beside the slab (beyond the part's thickness) joins it to the body
+    # B sits in a pocket of the sweep: its neck must cross the sweep, so no 2D neck reaches the body; the
+    # tooth is an island of the slab and a web beside the slab (beyond the part's thickness) joins it to the
+    # body
     sweep = box(-30, 0, 12, 25).difference(Point(8, 15).buffer(1.0, quad_segs=64))
     tips = (Tip("A", [13, 10], 1.0, [12, 10]), Tip("B", [8, 15], 1.0, [9, 15], touches_from=0.5))
     inputs = JawInputs("right", tips, sweep, ((0.0, sweep), (0.5, sweep)), 0.5, 6.0, 20.0)

@@ -1,13 +1,13 @@
-"""The pushing phase and liftoff (jawgen issue 8.2) against an independent brute-force LP over twists and contact
-forces (scipy.optimize.linprog), on boxes, random convex parts and the paper's lever.
+"""The pushing phase and liftoff (jawgen issue 8.2) against an independent brute-force LP over twists and
+contact forces (scipy.optimize.linprog), on boxes, random convex parts and the paper's lever.
 
-The oracle here imports nothing from jawgen: it enumerates every contact state of the two table contacts (the ends of
-the resting edge: separate / stick / slide −X / slide +X) and of the pushing tip (stick / slip ±t), decides whether a
-twist of the part realises that state with the pusher moving at unit speed (LP over the twist), and for each
-kinematically possible state whether a force balance exists with the friction forces opposing the slips (LP over the
-contact-force magnitudes, weight included as an unknown magnitude so the problem is homogeneous).  The states are then
-grouped into jawgen's modes: slide (both ends on the table), tip over the leading end, tip over the trailing end; jam is
-the all-stick balance without gravity.
+The oracle here imports nothing from jawgen: it enumerates every contact state of the two table contacts (the
+ends of the resting edge: separate / stick / slide −X / slide +X) and of the pushing tip (stick / slip ±t),
+decides whether a twist of the part realises that state with the pusher moving at unit speed (LP over the
+twist), and for each kinematically possible state whether a force balance exists with the friction forces
+opposing the slips (LP over the contact-force magnitudes, weight included as an unknown magnitude so the
+problem is homogeneous).  The states are then grouped into jawgen's modes: slide (both ends on the table), tip
+over the leading end, tip over the trailing end; jam is the all-stick balance without gravity.
 """
 import math
 
@@ -32,11 +32,12 @@ OPT = {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-1
 STRICT = 1e-9
 
 
-# ---- the brute-force oracle ----------------------------------------------------------------------------------------
+# ---- the brute-force oracle --------------------------------------------------------------------------------
 
 def _kinematic(state_L, state_T, tip, xL, xT, p, n, V):
-    """Is there a twist (vx, vz, ω) with corners at (xL, 0), (xT, 0) in the given states and the tip contact at p
-    (outward normal n) maintained with the given slip, while the pusher moves at V?  LP: max s, strict rows >= s."""
+    """Is there a twist (vx, vz, ω) with corners at (xL, 0), (xT, 0) in the given states and the tip contact
+    at p (outward normal n) maintained with the given slip, while the pusher moves at V?  LP: max s, strict
+    rows >= s."""
     t = np.array([-n[1], n[0]])
     A_eq, b_eq, A_ub, b_ub = [], [], [], []
 
@@ -84,8 +85,8 @@ def _col(point, direction, L):
 
 
 def _share(cols, strict_groups, gravity=True):
-    """max t with Σ λ_j cols_j = 0, Σ λ = 1, λ >= 0, t <= Σ λ over each strict group (the gravity column last when
-    gravity=True is one of the groups)."""
+    """max t with Σ λ_j cols_j = 0, Σ λ = 1, λ >= 0, t <= Σ λ over each strict group (the gravity column last
+    when gravity=True is one of the groups)."""
     A = np.column_stack(cols)
     k = A.shape[1]
     A_eq = np.zeros((4, k + 1)); A_eq[:3, :k] = A; A_eq[3, :k] = 1.0
@@ -99,9 +100,10 @@ def _share(cols, strict_groups, gravity=True):
 
 
 def oracle_modes(vertices, com, mu_b, mu_t, side, height, kin_cache=None):
-    """{slide, tip_leading, tip_trailing, jam, both_lift} by brute force, point tip at `height` ("A" pushes −X from the
-    right, "A_prime" +X from the left); None when the tip misses the part.  kin_cache (a dict) reuses the kinematic
-    decisions of a first call (the stability probes move the contact by 1e-6·L, which changes no kinematic sign)."""
+    """{slide, tip_leading, tip_trailing, jam, both_lift} by brute force, point tip at `height` ("A" pushes −X
+    from the right, "A_prime" +X from the left); None when the tip misses the part.  kin_cache (a dict) reuses
+    the kinematic decisions of a first call (the stability probes move the contact by 1e-6·L, which changes no
+    kinematic sign)."""
     p0 = oracle.pose(vertices, com, 0.0)
     c = oracle.boundary_contact(p0, height, "right" if side == "A" else "left")
     if c is None:
@@ -163,7 +165,7 @@ def _box(w, h, mu_b, mu_t, com=None, **kw):
                 target_angle=kw.pop("target_angle", 30), units="mm", **kw)
 
 
-# ---- golden cases ---------------------------------------------------------------------------------------------------
+# ---- golden cases ------------------------------------------------------------------------------------------
 
 def test_box_frictionless_push_topples_above_lynch_height():
     """A frictionless push on a box's side slides it below h = (w/2)/µ_b and tips it over the far corner above
@@ -180,8 +182,9 @@ def test_box_frictionless_push_topples_above_lynch_height():
 
 
 def test_tall_narrow_box_pushed_high_is_caught_and_offsets_restricted():
-    """A tall narrow box (10 × 60 mm) whose toppling tip A is high (50 mm) and A' low (5 mm): a part sitting far right
-    of the gripper centre is pushed by A first and topples early over v1 (caught); offset_range keeps x0 <= 0."""
+    """A tall narrow box (10 × 60 mm) whose toppling tip A is high (50 mm) and A' low (5 mm): a part sitting
+    far right of the gripper centre is pushed by A first and topples early over v1 (caught); offset_range
+    keeps x0 <= 0."""
     part = _box(10, 60, 0.3, 0.2, target_angle=20)
     g = part.geometry
     v = pushing.pushing_verdict(g, 50.0, 5.0, tip_radius=1.0)
@@ -191,13 +194,14 @@ def test_tall_narrow_box_pushed_high_is_caught_and_offsets_restricted():
     rng = pushing.offset_range(g, 50.0, 5.0, tip_radius=1.0, opening=20.0)
     assert rng.lo == -20.0 and rng.hi == 0.0
     assert "x0 <= 0" in rng.message
-    o = oracle_modes(g.vertices, g.com, 0.3, 0.2, "A", 50.0)   # a vertical face: the round tip touches at 50 mm
+    # a vertical face: the round tip touches at 50 mm
+    o = oracle_modes(g.vertices, g.com, 0.3, 0.2, "A", 50.0)
     assert o["tip_leading"] and not o["slide"]
 
 
 def test_lever_pushing_and_offset_range(lever):
-    """The paper's lever with the search's design: both first tips slide it (A on e2 pushes up-left, A' on e5), so
-    every offset works; the oracle agrees for point tips at the contact heights."""
+    """The paper's lever with the search's design: both first tips slide it (A on e2 pushes up-left, A' on
+    e5), so every offset works; the oracle agrees for point tips at the contact heights."""
     g = lever.geometry
     d = jawgen.design(lever).best
     v = pushing.pushing_verdict(g, d.d_A, d.d_A_prime, tip_radius=d.tip_radius)
@@ -216,8 +220,8 @@ def test_lever_pushing_and_offset_range(lever):
 
 
 def test_wedge_push_jams():
-    """Pushing down on a shallow wedge face: the tip force points into the table within its friction cone, so the
-    push wedges the part (jam) — jawgen and the LP agree."""
+    """Pushing down on a shallow wedge face: the tip force points into the table within its friction cone, so
+    the push wedges the part (jam) — jawgen and the LP agree."""
     part = Part(outline=[[0, 0], [40, 0], [0, 6]], com=[12, 2], mu_table=0.5, mu_tip=0.3, target_angle=10,
                 units="mm")
     g = part.geometry
@@ -227,7 +231,7 @@ def test_wedge_push_jams():
     assert not s.slides and s.outcome in ("jam", "ambiguous")
 
 
-# ---- random parts against the oracle --------------------------------------------------------------------------------
+# ---- random parts against the oracle -----------------------------------------------------------------------
 
 def _stable(vertices, com, mu_b, mu_t, side, h, L):
     """Oracle modes at h, or None if any decision flips within ±1e-6·L (a boundary sample)."""
@@ -242,8 +246,8 @@ def _stable(vertices, com, mu_b, mu_t, side, h, L):
 @pytest.mark.slow
 def test_push_modes_match_brute_force_lp():
     """Random convex parts (tests/strategies.py), a random first-tip height on a random side: jawgen's mode
-    decisions equal the oracle's, away from decision boundaries (samples whose oracle decision flips within ±1e-6·L are
-    skipped and counted)."""
+    decisions equal the oracle's, away from decision boundaries (samples whose oracle decision flips within
+    ±1e-6·L are skipped and counted)."""
     counts = {"compared": 0, "boundary": 0, **{m: 0 for m in pushing.MODES}}
 
     @settings(max_examples=40, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
@@ -278,8 +282,8 @@ def test_push_modes_match_brute_force_lp():
 
 @pytest.mark.slow
 def test_push_modes_random_boxes_cover_every_mode():
-    """Seeded random boxes (aspect, friction, push height, COM off centre) compared with the oracle; every mode of
-    jawgen's is seen at least once, so the comparison is not vacuous."""
+    """Seeded random boxes (aspect, friction, push height, COM off centre) compared with the oracle; every
+    mode of jawgen's is seen at least once, so the comparison is not vacuous."""
     rng = np.random.default_rng(7)
     seen = {m: 0 for m in pushing.MODES}
     compared = 0
@@ -300,16 +304,17 @@ def test_push_modes_random_boxes_cover_every_mode():
         compared += 1
         for m in pushing.MODES:
             seen[m] += bool(got.modes[m])
-    # a vertical face cannot tip over the trailing corner (k_T > 0); jam needs a face pushing down — see the wedge
+    # a vertical face cannot tip over the trailing corner (k_T > 0); jam needs a face pushing down — see the
+    # wedge
     print(seen)
     assert seen["slide"] > 0 and seen["tip_leading"] > 0
 
 
-# ---- liftoff --------------------------------------------------------------------------------------------------------
+# ---- liftoff -----------------------------------------------------------------------------------------------
 
 def _driven_lp(vertices, com, mu_b, mu_t, theta, dA, dAp, c_sign):
-    """The driven-mode balance by LP with the table force's magnitude constrained to sign c_sign (+1: C pushes up,
-    −1: C would have to pull) — A and A' forces on the cone edges opposing their slips (MECHANICS.md)."""
+    """The driven-mode balance by LP with the table force's magnitude constrained to sign c_sign (+1: C pushes
+    up, −1: C would have to pull) — A and A' forces on the cone edges opposing their slips (MECHANICS.md)."""
     p = oracle.pose(vertices, com, theta)
     cA, cP = oracle.boundary_contact(p, dA, "right"), oracle.boundary_contact(p, dAp, "left")
     if cA is None or cP is None:
@@ -325,14 +330,15 @@ def _driven_lp(vertices, com, mu_b, mu_t, theta, dA, dAp, c_sign):
 
 
 def test_rolling_criterion_already_excludes_liftoff_in_the_driven_mode(lever):
-    """Where the tips can push the lever only with the table pulling at C (LP with c <= 0 feasible, c >= 0 not: A low
-    on e2, then e1, whose inward normal points up), the toppling verdict's rolling test fails (c >= 0 is part of it)
-    and liftoff_check names a rolling-phase θ, covered by the rolling criterion."""
+    """Where the tips can push the lever only with the table pulling at C (LP with c <= 0 feasible, c >= 0
+    not: A low on e2, then e1, whose inward normal points up), the toppling verdict's rolling test fails (c >=
+    0 is part of it) and liftoff_check names a rolling-phase θ, covered by the rolling criterion."""
     g = lever.geometry
     td = radius.resolve_target(g)
     thetas = np.radians(np.arange(0.5, 37, 1.0))
     lifted = 0
-    for dA in (2.0, 4.0, 20.0):                   # A low on e2/e1 pushes up-left: C would lift (rolling fails)
+    # A low on e2/e1 pushes up-left: C would lift (rolling fails)
+    for dA in (2.0, 4.0, 20.0):
         st_ = toppling.evaluate(g, thetas, dA, 8.7)
         for i, th in enumerate(thetas):
             up = _driven_lp(g.vertices, g.com, g.mu_table, g.mu_tip, th, dA, 8.7, +1)
@@ -352,9 +358,9 @@ def test_rolling_criterion_already_excludes_liftoff_in_the_driven_mode(lever):
 
 
 def test_liftoff_check_matches_lp_while_settling():
-    """In settling samples of random parts, liftoff_check's per-θ decision (the tips push only with c < 0) equals the
-    LP's (the balance with c <= 0 exists and the one with c >= 0 does not); samples whose LP decision flips within
-    ±1e-7 rad are skipped.  Both decisions must occur."""
+    """In settling samples of random parts, liftoff_check's per-θ decision (the tips push only with c < 0)
+    equals the LP's (the balance with c <= 0 exists and the one with c >= 0 does not); samples whose LP
+    decision flips within ±1e-7 rad are skipped.  Both decisions must occur."""
     counts = {"compared": 0, "lift": 0, "boundary": 0}
 
     @settings(max_examples=60, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
@@ -390,10 +396,11 @@ def test_liftoff_check_matches_lp_while_settling():
     assert counts["compared"] >= 30 and 0 < counts["lift"] < counts["compared"]
 
 
-# ---- the batched robust offset range ----------------------------------------------------------------------------
+# ---- the batched robust offset range -----------------------------------------------------------------------
 
 def _offset_sides_one_outline_at_a_time(g, d_A, d_A_prime, tip_radius, n_grid=5, n_com=5):
-    """robust_offset_range's side verdicts computed the plain way: a loop over the outlines, push_modes per outline."""
+    """robust_offset_range's side verdicts computed the plain way: a loop over the outlines, push_modes per
+    outline."""
     from jawgen.mechanics import robust
 
     fmt = lambda v: f"{v:.3f} mm"
@@ -432,8 +439,9 @@ def _offset_sides_one_outline_at_a_time(g, d_A, d_A_prime, tip_radius, n_grid=5,
 
 @pytest.mark.slow
 def test_robust_offset_range_matches_one_outline_at_a_time(lever):
-    """robust_offset_range decides every (side, outline, grid sample) case in ONE push_modes call; its verdicts, first
-    failing samples and counts are those of the plain loop over the outlines, on cases that slide, tip, jam and miss."""
+    """robust_offset_range decides every (side, outline, grid sample) case in ONE push_modes call; its
+    verdicts, first failing samples and counts are those of the plain loop over the outlines, on cases that
+    slide, tip, jam and miss."""
     import dataclasses
 
     g = lever.geometry
@@ -444,7 +452,8 @@ def test_robust_offset_range_matches_one_outline_at_a_time(lever):
     cases = [(g, 12.1, 10.3, 1.0),
              (dataclasses.replace(g, mu_table_range=(0.3, 0.6)), 11.9, 9.3, 1.0),
              (dataclasses.replace(g, mu_table_range=(1.0, 1.3), com_uncertainty=1.0), 10.6, 11.0, 1.0),
-             (dataclasses.replace(g, mu_table_range=(0.3, 0.47), epsilon=2.0), 11.9, 9.3, 0.0),   # fails on v1 ccw
+             # fails on v1 ccw
+             (dataclasses.replace(g, mu_table_range=(0.3, 0.47), epsilon=2.0), 11.9, 9.3, 0.0),
              (dataclasses.replace(box, epsilon=0.5, mu_table_range=(0.2, 0.4)), 16.0, 17.0, 0.0),
              (dataclasses.replace(wedge, epsilon=3.0), 3.0, 5.5, 0.5)]
     seen = set()

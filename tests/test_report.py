@@ -1,6 +1,6 @@
-"""Tests for jawgen.report: report.html (self-contained, parses, carries the design) and grasp.gif (animated), on the
-videotape lever (feasible) and the no-grasp plate (infeasible); the geometry of the pictures (tips touch the part,
-jaws clear of it, mirrored parts drawn as the user sees them); determinism and time."""
+"""Tests for jawgen.report: report.html (self-contained, parses, carries the design) and grasp.gif (animated),
+on the videotape lever (feasible) and the no-grasp plate (infeasible); the geometry of the pictures (tips
+touch the part, jaws clear of it, mirrored parts drawn as the user sees them); determinism and time."""
 from __future__ import annotations
 
 import base64
@@ -22,7 +22,8 @@ VOID = {"area", "base", "br", "col", "embed", "hr", "img", "input", "link", "met
 
 
 class Doc(HTMLParser):
-    """Collects the tags, attributes and text of an HTML page and checks that non-void elements nest properly."""
+    """Collects the tags, attributes and text of an HTML page and checks that non-void elements nest
+    properly."""
 
     def __init__(self, text: str):
         super().__init__(convert_charrefs=True)
@@ -69,8 +70,8 @@ SIMPLE_STEP = np.radians(0.1)
 
 
 def _simple_inputs(design, step=SIMPLE_STEP):
-    """JawInputs from the trajectory (union of hulls of consecutive poses, approach and release corridors), for when
-    jawgen.cad.build cannot make them."""
+    """JawInputs from the trajectory (union of hulls of consecutive poses, approach and release corridors),
+    for when jawgen.cad.build cannot make them."""
     from jawgen.cad.profiles import JawInputs, Tip
 
     t, g = design.best, design.part.geometry
@@ -167,7 +168,8 @@ def test_html_parses_and_is_self_contained(which, request):
         kind, data = _decode(src)
         im = Image.open(io.BytesIO(data))
         assert im.format.lower() == kind and min(im.size) > 100
-    for tag, a in doc.attrs:                           # nothing to fetch: no scripts, stylesheets, remote links
+    # nothing to fetch: no scripts, stylesheets, remote links
+    for tag, a in doc.attrs:
         assert tag not in ("script", "link", "iframe", "object", "embed"), tag
         for key in ("src", "href"):
             if key in a:
@@ -390,7 +392,7 @@ def test_importing_the_report_does_not_load_matplotlib():
     assert res.stdout.split() == ["False", "False"]
 
 
-# ---- issue 16.4: labels in the report's plots do not overlap ---------------------------------------------------
+# ---- issue 16.4: labels in the report's plots do not overlap -----------------------------------------------
 
 def _intersecting_labels(fig) -> list:
     from jawgen import plots

@@ -1,16 +1,19 @@
-"""Designs under uncertainty (jawgen issue 8.1): the robust toppling verdict, robust form closure and the design.json
-report, checked against an independent brute-force LP over contact-force magnitudes (scipy.optimize.linprog through
-tests/oracle.py's `max_min_share`, with a friction coefficient per contact) — never against jawgen itself.
+"""Designs under uncertainty (jawgen issue 8.1): the robust toppling verdict, robust form closure and the
+design.json report, checked against an independent brute-force LP over contact-force magnitudes
+(scipy.optimize.linprog through tests/oracle.py's `max_min_share`, with a friction coefficient per contact) —
+never against jawgen itself.
 
 What is checked:
-* the lemma behind the corner theorem: at a fixed θ the LP-feasible set of each of µ_table, µ_A, µ_A' and the COM
-  offset g is ONE interval (no holes), on random parts; and it is not monotone: either end of a range can fail;
-* end to end: where robust_verdict says "robust, certified", the LP rolls the part at random INTERIOR friction values,
-  random COMs in the disc and random θ; where it names a failing corner, the LP fails there too;
-* the lever near the edge of its feasible band: robust at the nominal µ, reported not robust once the µ_tip range is
-  widened, at the range's end the LP confirms; the same for the COM disc;
+* the lemma behind the corner theorem: at a fixed θ the LP-feasible set of each of µ_table, µ_A, µ_A' and the
+  COM offset g is ONE interval (no holes), on random parts; and it is not monotone: either end of a range can
+  fail;
+* end to end: where robust_verdict says "robust, certified", the LP rolls the part at random INTERIOR friction
+  values, random COMs in the disc and random θ; where it names a failing corner, the LP fails there too;
+* the lever near the edge of its feasible band: robust at the nominal µ, reported not robust once the µ_tip
+  range is widened, at the range's end the LP confirms; the same for the COM disc;
 * the lever with ±20 % friction ranges and the paper's ε = 0.1 cm: the search's design and a robust one;
-* perturbed outlines are congruent to the moved vertices; robust_closure agrees with an independent closure LP;
+* perturbed outlines are congruent to the moved vertices; robust_closure agrees with an independent closure
+  LP;
 * settling targets use the sampled grid (not certified) and agree with the LP oracle at its samples.
 """
 import dataclasses
@@ -37,11 +40,12 @@ except ImportError:  # pragma: no cover
     from strategies import convex_parts, sample_poses
 
 
-# ---- the LP: the driven mode with a friction coefficient per contact ----------------------------------------------
+# ---- the LP: the driven mode with a friction coefficient per contact ---------------------------------------
 
 def lp_rolls(vertices, com, mu_b, mu_A, mu_P, theta, dA, dAp):
-    """Driven-mode force consistency by LP (point tips at heights dA, dA'), friction per contact; None if a tip
-    misses the part or a contact is too close to a vertex / to C's vertical for the slip rule to be decided."""
+    """Driven-mode force consistency by LP (point tips at heights dA, dA'), friction per contact; None if a
+    tip misses the part or a contact is too close to a vertex / to C's vertical for the slip rule to be
+    decided."""
     p = oracle.pose(vertices, com, theta)
     L = p.size
     cA, cP = oracle.boundary_contact(p, dA, "right"), oracle.boundary_contact(p, dAp, "left")
@@ -50,7 +54,8 @@ def lp_rolls(vertices, com, mu_b, mu_A, mu_P, theta, dA, dAp):
     if abs(cA.point[0]) < 1e-6 * L or abs(cP.point[0]) < 1e-6 * L:
         return None
     aA, aP, ab = math.atan(mu_A), math.atan(mu_P), math.atan(mu_b)
-    sa = 1.0 if cA.point[0] > 0 else -1.0          # A's friction: ccw edge right of C, cw left of C (slip rule)
+    # A's friction: ccw edge right of C, cw left of C (slip rule)
+    sa = 1.0 if cA.point[0] > 0 else -1.0
     sp = 1.0 if cP.point[0] < 0 else -1.0          # A': ccw edge left of C, cw right of C
     ang = lambda a: np.array([math.cos(a), math.sin(a)])
     cols = [oracle._column(ang(cA.phi + math.pi / 2 + sa * aA), cA.point, L),
@@ -62,7 +67,8 @@ def lp_rolls(vertices, com, mu_b, mu_A, mu_P, theta, dA, dAp):
 
 
 def g_shift(theta, s):
-    """Body-frame COM offset that moves g = x_COM − x_C by s at angle θ (the current pose is the body turned by θ)."""
+    """Body-frame COM offset that moves g = x_COM − x_C by s at angle θ (the current pose is the body turned
+    by θ)."""
     return s * np.array([math.cos(theta), -math.sin(theta)])
 
 
@@ -72,18 +78,20 @@ def _runs(flags):
     return int(np.sum(f[1:] & ~f[:-1]) + f[0]) if f.size else 0
 
 
-# ---- the corner theorem's lemma, by LP ------------------------------------------------------------------------
+# ---- the corner theorem's lemma, by LP ---------------------------------------------------------------------
 
 @pytest.mark.slow
 def test_feasible_friction_and_com_sets_are_intervals():
-    """On random parts in the rolling phase, sweep each of µ_table, µ_A, µ_A' (0 … 1.2) and the COM offset g (±0.3 L)
-    with the others fixed: the LP-feasible values form ONE interval every time (the ratio argument of
-    docs/robustness.md, the lemma of the corner theorem).  The sweeps must cut some intervals (non-trivial samples)."""
+    """On random parts in the rolling phase, sweep each of µ_table, µ_A, µ_A' (0 … 1.2) and the COM offset g
+    (±0.3 L) with the others fixed: the LP-feasible values form ONE interval every time (the ratio argument of
+    docs/robustness.md, the lemma of the corner theorem).  The sweeps must cut some intervals (non-trivial
+    samples)."""
     stats = {"samples": 0, "nontrivial": 0, "cut_low": {}, "cut_high": {}}
     axes = ("mu_b", "mu_A", "mu_P", "g")
 
-    # 30 examples: derandomized Hypothesis still draws on constants from the modules loaded so far, so the examples
-    # depend on which tests ran before; 15 gave 10-24 non-trivial samples, 30 keeps the threshold met in any order
+    # 30 examples: derandomized Hypothesis still draws on constants from the modules loaded so far, so the
+    # examples depend on which tests ran before; 15 gave 10-24 non-trivial samples, 30 keeps the threshold met
+    # in any order
     @settings(max_examples=30, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
     @given(part=convex_parts(max_vertices=9), seed=st.integers(0, 2**31 - 1))
     def check(part, seed):
@@ -118,8 +126,8 @@ def test_feasible_friction_and_com_sets_are_intervals():
     assert len(stats["cut_high"]) >= 3
 
 
-#: LP witnesses found by seeded searches (docs/robustness.md): rolling feasible only at the HIGH end of the friction
-#: range, so the low end is the one that fails — the opposite of the usual case.
+#: LP witnesses found by seeded searches (docs/robustness.md): rolling feasible only at the HIGH end of the
+#: friction range, so the low end is the one that fails — the opposite of the usual case.
 WITNESSES = {
     # an obtuse triangle leaning left; A low on e2, A' on the long left edge: needs µ_table >= ~1.2
     "mu_table": dict(vertices=[[0.0, 0.0], [58.0232, 0.0], [-29.9591, 17.7634]], mu=0.0846, theta=0.8216049432072693,
@@ -133,9 +141,10 @@ WITNESSES = {
 
 @pytest.mark.parametrize("axis", sorted(WITNESSES))
 def test_rolling_is_not_monotone_in_friction(axis):
-    """Usually more friction makes rolling harder (the LP sweeps cut the feasible interval at its high end), but not
-    always: at these samples the LOW end of the range fails and the high end passes.  So neither end may be skipped;
-    jawgen's driven-mode test (toppling.evaluate) agrees with the LP at both ends."""
+    """Usually more friction makes rolling harder (the LP sweeps cut the feasible interval at its high end),
+    but not
+    always: at these samples the LOW end of the range fails and the high end passes.  So neither end may be
+    skipped; jawgen's driven-mode test (toppling.evaluate) agrees with the LP at both ends."""
     w = WITNESSES[axis]
     V = np.array(w["vertices"])
     com = np.array(w.get("com", V.sum(0) / 3))
@@ -148,7 +157,7 @@ def test_rolling_is_not_monotone_in_friction(axis):
         assert bool(st_.rolls[0]) is want
 
 
-# ---- statics: the generalisation reduces to the toppling verdict's -------------------------------------------------
+# ---- statics: the generalisation reduces to the toppling verdict's -----------------------------------------
 
 def test_statics_reduce_to_contact_statics(lever):
     g = lever.geometry
@@ -166,16 +175,17 @@ def test_statics_reduce_to_contact_statics(lever):
         assert np.array_equal(s["rolls"], st_.rolls[ok])
 
 
-# ---- end to end: corners decide the whole box (LP at interior points) ----------------------------------------------
+# ---- end to end: corners decide the whole box (LP at interior points) --------------------------------------
 
 def _check_box_by_lp(geom, dA, dAp, td, rv, rng, n=40):
-    """robust (certified) ⟹ the LP rolls at random interior points of the box × COM disc × θ; a failing corner ⟹ the
-    LP fails at that corner, θ and COM.  Returns the number of LP points that were decided."""
+    """robust (certified) ⟹ the LP rolls at random interior points of the box × COM disc × θ; a failing corner
+    ⟹ the LP fails at that corner, θ and COM.  Returns the number of LP points that were decided."""
     (b0, b1), (t0, t1), rc = geom.mu_table_range, geom.mu_tip_range, geom.com_uncertainty
     thetas = toppling.theta_grid(geom, td)
     decided = 0
     if rv.robust:
-        # where some COM of the disc is not in the rolling phase the verdict samples (not certified): skip those θ
+        # where some COM of the disc is not in the rolling phase the verdict samples (not certified): skip
+        # those θ
         exact = thetas[radius.com_offset(geom, thetas) - rc > 0]
         assert rv.certified or len(exact) < len(thetas)
         for _ in range(n if len(exact) else 0):
@@ -203,7 +213,8 @@ def _check_box_by_lp(geom, dA, dAp, td, rv, rng, n=40):
 
 def test_robust_verdict_corners_cover_the_box_on_the_lever(lever):
     """Independent tip friction (the 8-corner box), µ ranges ±30 %, COM disc 1.5 mm, point tips, dA across the
-    band for dA' = 8.7 mm: both robust and non-robust heights occur, and every verdict is confirmed by the LP."""
+    band for dA' = 8.7 mm: both robust and non-robust heights occur, and every verdict is confirmed by the
+    LP."""
     base = lever.geometry
     td = radius.resolve_target(base)
     g = dataclasses.replace(base, mu_table_range=(0.176 * 0.7, 0.176 * 1.3), mu_tip_range=(0.087 * 0.7, 0.087 * 1.3),
@@ -224,12 +235,12 @@ def test_robust_verdict_corners_cover_the_box_on_the_lever(lever):
 
 @pytest.mark.slow
 def test_robust_verdict_corners_cover_the_box_on_random_parts():
-    """The same on random parts with a target inside the rolling phase (0.6 θt) and a feasible (dA, dA') from the
-    toppling graph."""
+    """The same on random parts with a target inside the rolling phase (0.6 θt) and a feasible (dA, dA') from
+    the toppling graph."""
     counts = {"designs": 0, "decided": 0}
 
-    # 80 examples: how many random parts have a usable band varies with the Hypothesis version (25 examples gave 13
-    # designs on 6.155, 4 on 6.173)
+    # 80 examples: how many random parts have a usable band varies with the Hypothesis version (25 examples
+    # gave 13 designs on 6.155, 4 on 6.173)
     @settings(max_examples=80, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
     @given(part=convex_parts(max_vertices=8), spread=st.floats(0.05, 0.4), seed=st.integers(0, 2**31 - 1))
     def check(part, spread, seed):
@@ -256,12 +267,13 @@ def test_robust_verdict_corners_cover_the_box_on_random_parts():
     assert 0 < counts["robust"] < counts["designs"]
 
 
-# ---- the lever at the edge of its band ------------------------------------------------------------------------------
+# ---- the lever at the edge of its band ---------------------------------------------------------------------
 
 def test_lever_near_band_edge_fails_at_the_end_of_a_widened_range(lever):
-    """dA 0.3 mm above the lower end of the lever's feasible band (dA' = 8.7 mm, point tips) holds at the nominal µ;
-    with µ_tip in [0.5, 1.5] × nominal it is reported not robust, failing at the HIGH end (rolling, late on e1), and
-    the LP confirms: at that corner and θ the driven mode is infeasible, at the nominal µ feasible."""
+    """dA 0.3 mm above the lower end of the lever's feasible band (dA' = 8.7 mm, point tips) holds at the
+    nominal µ; with µ_tip in [0.5, 1.5] × nominal it is reported not robust, failing at the HIGH end (rolling,
+    late on e1), and the LP confirms: at that corner and θ the driven mode is infeasible, at the nominal µ
+    feasible."""
     g0 = lever.geometry
     td = radius.resolve_target(g0)
     lo, hi = toppling.toppling_graph(g0, 8.7, td).feasible[0]
@@ -282,8 +294,8 @@ def test_lever_near_band_edge_fails_at_the_end_of_a_widened_range(lever):
 
 
 def test_lever_com_disc_is_checked_exactly_per_theta(lever):
-    """The same height with a 2 mm COM disc: the failure is a COM shifted along +X at the failing θ; moving the body
-    COM by 2 mm in the direction that shifts g by +2 mm at that θ makes the LP fail there."""
+    """The same height with a 2 mm COM disc: the failure is a COM shifted along +X at the failing θ; moving
+    the body COM by 2 mm in the direction that shifts g by +2 mm at that θ makes the LP fail there."""
     g0 = lever.geometry
     td = radius.resolve_target(g0)
     lo, _ = toppling.toppling_graph(g0, 8.7, td).feasible[0]
@@ -299,7 +311,7 @@ def test_lever_com_disc_is_checked_exactly_per_theta(lever):
     assert robust.robust_verdict(dataclasses.replace(g, com_uncertainty=0.2), dA, 8.7, td, 0.0).robust
 
 
-# ---- the lever with ±20 % friction and the paper's ε ----------------------------------------------------------------
+# ---- the lever with ±20 % friction and the paper's ε -------------------------------------------------------
 
 def _lever20():
     import tomllib
@@ -312,10 +324,10 @@ def _lever20():
 
 @pytest.mark.slow
 def test_lever_with_20_percent_friction_ranges():
-    """µ ±20 % and ε = 0.1 cm.  A' ε above v6 (tip centre dA' = 0.93 cm, the paper's placement; the search's best
-    ties with it on score and may pick either): robust to the friction ranges alone, but a vertex moved by ε (v6
-    up / e5 tilted) makes the pivot slip or rolling fail at 0° — the report says so.  Pinning dA' = 1.1 cm (2ε above
-    v6) gives a design that is robust to all of it."""
+    """µ ±20 % and ε = 0.1 cm.  A' ε above v6 (tip centre dA' = 0.93 cm, the paper's placement; the search's
+    best ties with it on score and may pick either): robust to the friction ranges alone, but a vertex moved
+    by ε (v6 up / e5 tilted) makes the pivot slip or rolling fail at 0° — the report says so.  Pinning dA' =
+    1.1 cm (2ε above v6) gives a design that is robust to all of it."""
     import json
 
     part = _lever20()
@@ -343,7 +355,7 @@ def test_lever_with_20_percent_friction_ranges():
     print(des2.best.d_A / sc, des2.best.d_A_prime / sc, rep2["worst_margins"], rep2["pushing"]["offset_range"])
 
 
-# ---- perturbed outlines and robust closure --------------------------------------------------------------------------
+# ---- perturbed outlines and robust closure -----------------------------------------------------------------
 
 def test_perturbed_geometry_is_the_moved_outline_resting_on_e1(lever):
     g = lever.geometry
@@ -376,10 +388,10 @@ def _closure_lp(points, normals):
 
 
 def test_robust_closure_agrees_with_an_independent_lp(lever):
-    """Point tips on the lever at θd = 37° (A 14, A' 11, B 26, B' 46 mm: in closure, margin 0.045): on every perturbed
-    outline (ε = 0.5 mm, then 2 mm) the closure decision equals the LP's on contacts found by the oracle's geometry;
-    the larger ε breaks closure on some outlines (B' near the top vertex moves to the next edge) and the verdict
-    says which."""
+    """Point tips on the lever at θd = 37° (A 14, A' 11, B 26, B' 46 mm: in closure, margin 0.045): on every
+    perturbed outline (ε = 0.5 mm, then 2 mm) the closure decision equals the LP's on contacts found by the
+    oracle's geometry; the larger ε breaks closure on some outlines (B' near the top vertex moves to the next
+    edge) and the verdict says which."""
     g0 = lever.geometry
     td = radius.resolve_target(g0)
     heights = (14.0, 11.0, 26.0, 46.0)
@@ -400,11 +412,11 @@ def test_robust_closure_agrees_with_an_independent_lp(lever):
         assert rc.nominal_margin > 0
 
 
-# ---- settling: sampled, not certified ------------------------------------------------------------------------------
+# ---- settling: sampled, not certified ----------------------------------------------------------------------
 
 def _oracle_ok(g, com, mb, mt, th, dA, dAp):
-    """The toppling verdict's force criteria at one sample by the LP oracle (shared µ_tip): driven (g > 0 or C and A'
-    hold) → rolls; otherwise no jam.  None when a tip misses the part."""
+    """The toppling verdict's force criteria at one sample by the LP oracle (shared µ_tip): driven (g > 0 or C
+    and A' hold) → rolls; otherwise no jam.  None when a tip misses the part."""
     res = oracle.evaluate_sample(g.vertices, com, mb, mt, th, dA, dAp, a_cone="slip")
     if res.rolls is None:
         return None
@@ -415,10 +427,10 @@ def _oracle_ok(g, com, mb, mt, th, dA, dAp):
 
 @pytest.mark.slow
 def test_settling_target_is_sampled_and_agrees_with_the_oracle():
-    """A 20 mm square turned to 60° (θt = 45°), µ ranges and a 0.3 mm COM disc: near and past θt the verdict is not
-    convex in µ and g, so robust_verdict samples a grid there (certified = False).  Every rolling/jamming failure it
-    reports is a failure for the LP oracle at that sample and θ; at grid samples it reports as passing, the oracle
-    passes at every tenth θ of the sampled range."""
+    """A 20 mm square turned to 60° (θt = 45°), µ ranges and a 0.3 mm COM disc: near and past θt the verdict
+    is not convex in µ and g, so robust_verdict samples a grid there (certified = False).  Every
+    rolling/jamming failure it reports is a failure for the LP oracle at that sample and θ; at grid samples it
+    reports as passing, the oracle passes at every tenth θ of the sampled range."""
     part = Part(outline=[[0, 0], [20, 0], [20, 20], [0, 20]], com=[10, 10], mu_table=[0.25, 0.35],
                 mu_tip=[0.04, 0.06], target_angle=60, units="mm", com_uncertainty=0.3)
     g = part.geometry
@@ -429,7 +441,8 @@ def test_settling_target_is_sampled_and_agrees_with_the_oracle():
     assert toppling.verdict(g, dA, dAp, td).ok
     rv = robust.robust_verdict(g, dA, dAp, td, 0.0, n_grid=3, n_com=3, max_failures=10_000)
     assert not rv.certified and rv.checked["mu_corners"] > 8 and rv.checked["com_samples"] == 3
-    assert not rv.robust                         # a COM 0.3 mm left: settling starts before 45°, the part may jam
+    # a COM 0.3 mm left: settling starts before 45°, the part may jam
+    assert not rv.robust
     checked = 0
     for f in rv.failures:
         if f.criterion in ("rolling", "jamming"):
@@ -456,21 +469,23 @@ def test_settling_target_is_sampled_and_agrees_with_the_oracle():
     assert passing > 0 and checked > 30
 
 
-# ---- the batched evaluation and the first_failure mode ----------------------------------------------------------
+# ---- the batched evaluation and the first_failure mode -----------------------------------------------------
 
 def _lever7():
-    """The lever with a seventh vertex just outside the middle of e4, so that moving it inward by ε drops it from the
+    """The lever with a seventh vertex just outside the middle of e4, so that moving it inward by ε drops it
+    from the
     hull: the perturbed outlines have 6 and 7 vertices (the batched passes group them by vertex count)."""
     return Part(outline=[[0, 0], [4.1, 0], [5.61, 2.24], [3.6, 3.75], [2.31, 3.63], [1.02, 3.49], [-1.02, 0.77]],
                 com=[1.53, 1.58], mu_table=[0.15, 0.2], mu_tip=[0.07, 0.1], target_angle=37, units="cm",
                 epsilon=0.1, gripper={"tip_radius": 0.1})
 
 
-@pytest.mark.parametrize("which", ["lever", pytest.param("lever7", marks=pytest.mark.slow)])  # ~3 s of CPU each
+# ~3 s of CPU each
+@pytest.mark.parametrize("which", ["lever", pytest.param("lever7", marks=pytest.mark.slow)])
 def test_batched_outlines_match_one_outline_at_a_time(lever, which):
-    """robust_verdict and robust_closure evaluate all perturbed outlines in one stacked pass; each outline's rows,
-    margins, first failures and closure margins must be exactly what the one-outline functions give (_base from
-    toppling.evaluate, _criteria, _first, _closure_at)."""
+    """robust_verdict and robust_closure evaluate all perturbed outlines in one stacked pass; each outline's
+    rows, margins, first failures and closure margins must be exactly what the one-outline functions give
+    (_base from toppling.evaluate, _criteria, _first, _closure_at)."""
     import dataclasses as dc
 
     part = lever if which == "lever" else _lever7()
@@ -511,9 +526,9 @@ def test_batched_outlines_match_one_outline_at_a_time(lever, which):
 
 @pytest.mark.slow
 def test_first_failure_agrees_with_the_full_report(lever):
-    """robustness_report(first_failure=True) ranks candidates: on a robust design (the lever with A' 2ε above v6) it
-    is the full report exactly; on a non-robust one (A' ε above v6, docs/robustness.md §8) it says not robust, in the
-    same format, with the failures it found among the full report's."""
+    """robustness_report(first_failure=True) ranks candidates: on a robust design (the lever with A' 2ε above
+    v6) it is the full report exactly; on a non-robust one (A' ε above v6, docs/robustness.md §8) it says not
+    robust, in the same format, with the failures it found among the full report's."""
     import json
 
     robust_des = jawgen.design(lever, d_A_prime=1.1)
@@ -542,9 +557,9 @@ def test_first_failure_agrees_with_the_full_report(lever):
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["hexagon", "wedge", "trapezoid"])
 def test_memo_gives_the_same_reports(name):
-    """A memo shared by the reports of ranked candidates (pipeline.prefer_robust) reuses the outlines, liftoff and
-    verdict of each (dA, dA'): every report, screened or full, is the one computed without it, and the memo is
-    really shared (the hexagon's and the wedge's first candidates differ in B, B' only)."""
+    """A memo shared by the reports of ranked candidates (pipeline.prefer_robust) reuses the outlines, liftoff
+    and verdict of each (dA, dA'): every report, screened or full, is the one computed without it, and the
+    memo is really shared (the hexagon's and the wedge's first candidates differ in B, B' only)."""
     from jawgen.pipeline import prefer_robust
 
     part = jawgen.load_part(PARTS / f"{name}.toml")

@@ -8,9 +8,9 @@
   * identical input gives byte-identical files (design.json always; STL, DXF, 3MF, checks.json, ... whenever both
     runs wrote them), also across processes with different hash seeds.
 
-The subprocess runs are `python -m jawgen design PART -o DIR` as a user would type it.  The full pipeline (jaws and
-report) is tried first; while it cannot finish (exit 3: the jaw code is being completed) those variants skip, and
-the same checks run on `--jaws none --no-report`, which always works.
+The subprocess runs are `python -m jawgen design PART -o DIR` as a user would type it.  The full pipeline
+(jaws and report) is tried first; while it cannot finish (exit 3: the jaw code is being completed) those
+variants skip, and the same checks run on `--jaws none --no-report`, which always works.
 """
 from __future__ import annotations
 
@@ -60,8 +60,8 @@ def snapshot(folder: Path) -> dict:
 
 @pytest.fixture(scope="module")
 def baseline(tmp_path_factory):
-    """baseline(variant) -> (folder, snapshot, seconds the run took): a complete earlier output of the lever, made
-    once per variant; skips the test when that variant cannot finish yet."""
+    """baseline(variant) -> (folder, snapshot, seconds the run took): a complete earlier output of the lever,
+    made once per variant; skips the test when that variant cannot finish yet."""
     root = tmp_path_factory.mktemp("baseline")
     cache = {}
 
@@ -90,12 +90,12 @@ def _leftovers(root: Path, name: str) -> list:
                   p.name.startswith(f".{name}.old-"))
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # killed runs
 
 def _kill_when(proc, root: Path, name: str, when, timeout=120.0) -> bool:
-    """Wait until `when` (seconds, or a predicate on the output root) then SIGKILL the process; True if it was still
-    running when killed (the kill hit it mid-run)."""
+    """Wait until `when` (seconds, or a predicate on the output root) then SIGKILL the process; True if it was
+    still running when killed (the kill hit it mid-run)."""
     t0 = time.monotonic()
     while proc.poll() is None and time.monotonic() - t0 < timeout:
         if (when(root, name) if callable(when) else time.monotonic() - t0 >= when):
@@ -120,9 +120,9 @@ def temp_jaws_written(root, name):
     return any(len(list(p.glob("*.stl"))) >= 2 for p in root.iterdir() if p.name.startswith(f".{name}.tmp-"))
 
 
-#: seconds after the start (0.05: importing), a share of the run's own duration ("40%": searching, building — the
-#: run is timed once, so the kills stay mid-run however fast it gets), or a moment seen in the output root (the
-#: temporary folder exists; it holds jaws; it holds design.json, i.e. just before the swap)
+#: seconds after the start (0.05: importing), a share of the run's own duration ("40%": searching, building —
+#: the run is timed once, so the kills stay mid-run however fast it gets), or a moment seen in the output root
+#: (the temporary folder exists; it holds jaws; it holds design.json, i.e. just before the swap)
 KILL_POINTS = {"minimal": [0.05, "30%", "60%", temp_folder_exists, temp_design_written],
                "full": [0.05, "50%", temp_folder_exists, temp_jaws_written, temp_design_written]}
 SLOW_FULL = pytest.param("full", marks=pytest.mark.slow)
@@ -131,8 +131,8 @@ SLOW_FULL = pytest.param("full", marks=pytest.mark.slow)
 @pytest.mark.slow
 @pytest.mark.parametrize("variant", ["minimal", SLOW_FULL])
 def test_killed_run_keeps_earlier_output(variant, baseline, tmp_path):
-    """SIGKILL `jawgen design` at several points: DIR always holds a complete output identical to the earlier one
-    (the old one survived, or the new one — same input, same bytes — was moved in whole)."""
+    """SIGKILL `jawgen design` at several points: DIR always holds a complete output identical to the earlier
+    one (the old one survived, or the new one — same input, same bytes — was moved in whole)."""
     src, want, took = baseline(variant)
     root = tmp_path / "root"
     root.mkdir()
@@ -149,8 +149,8 @@ def test_killed_run_keeps_earlier_output(variant, baseline, tmp_path):
         mid_run += alive
         label = when if not callable(when) else when.__name__
         if not dest.exists():
-            # killed between the two renames of atomic_output (DIR -> .DIR.old-*, then tmp -> DIR): the earlier
-            # output must at least be whole in the .old folder
+            # killed between the two renames of atomic_output (DIR -> .DIR.old-*, then tmp -> DIR): the
+            # earlier output must at least be whole in the .old folder
             old = [root / n for n in set(_leftovers(root, "lever")) - before if ".old-" in n]
             assert old, f"killed at {label}: {dest} is gone and no .old folder holds the earlier output"
             got = snapshot(old[0])
@@ -173,8 +173,9 @@ def test_killed_run_keeps_earlier_output(variant, baseline, tmp_path):
 
 
 def test_death_between_the_renames_keeps_dir(tmp_path, monkeypatch):
-    """The swap window: atomic_output exchanges the old and new DIR in one step (renameat2), so a process dying
-    where the two-rename fallback would have moved DIR aside cannot leave no DIR.  os.replace is made to kill the
+    """The swap window: atomic_output exchanges the old and new DIR in one step (renameat2), so a process
+    dying where the two-rename fallback would have moved DIR aside cannot leave no DIR.  os.replace is made to
+    kill the
     process: the exchange must not need it."""
     if not pipeline._exchange(tmp_path / "nope-a", tmp_path / "nope-b") and not hasattr(os, "uname"):
         pytest.skip("no atomic exchange on this system")
@@ -202,8 +203,8 @@ def test_death_between_the_renames_keeps_dir(tmp_path, monkeypatch):
 
 
 def test_next_run_clears_what_a_killed_run_left(tmp_path):
-    """A SIGKILLed run leaves its hidden .DIR.tmp-p<pid>-* folder beside DIR; the next run into DIR removes the
-    leftovers of dead processes (and only those)."""
+    """A SIGKILLed run leaves its hidden .DIR.tmp-p<pid>-* folder beside DIR; the next run into DIR removes
+    the leftovers of dead processes (and only those)."""
     root = tmp_path / "root"
     root.mkdir()
     dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True,
@@ -219,7 +220,7 @@ def test_next_run_clears_what_a_killed_run_left(tmp_path):
     assert not stale.exists() and alive.exists()
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # failed runs (in-process)
 
 def test_atomic_output_unit(tmp_path):
@@ -261,7 +262,7 @@ def test_failing_run_keeps_earlier_output(tmp_path, monkeypatch):
     assert _leftovers(tmp_path, "plate") == []
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # concurrency and determinism
 
 @pytest.mark.slow
@@ -312,7 +313,7 @@ def test_identical_input_identical_bytes_in_process(tmp_path):
     assert snapshot(tmp_path / "a") == snapshot(tmp_path / "b")
 
 
-# ----------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # where the output goes: nothing of the user's may be lost
 
 def _cli(*argv):
@@ -335,8 +336,8 @@ def test_output_folder_with_other_files_is_not_wiped(tmp_path):
 
 @known_bug("output-replaces-foreign-dir")
 def test_output_path_that_is_a_file_is_not_replaced(tmp_path):
-    """-o naming an existing file: exit 2 naming the option, and the file stays (today it becomes a folder and the
-    file is left as a hidden .NAME.old-* beside it)."""
+    """-o naming an existing file: exit 2 naming the option, and the file stays (today it becomes a folder and
+    the file is left as a hidden .NAME.old-* beside it)."""
     target = tmp_path / "notes.txt"
     target.write_text("precious\n")
     rc, out, err, _ = _cli("design", ROOT / "parts" / "no-grasp-plate.toml", "-o", target, "--no-report",
@@ -348,7 +349,8 @@ def test_output_path_that_is_a_file_is_not_replaced(tmp_path):
 @known_bug("output-path-oserror")
 @pytest.mark.parametrize("where", ["under-a-file", "too-long"])
 def test_unwritable_output_path_is_bad_input(tmp_path, where):
-    """-o that cannot be created is the user's input: exit 2 with one line, not 3 ("internal error, report it")."""
+    """-o that cannot be created is the user's input: exit 2 with one line, not 3 ("internal error, report
+    it")."""
     (tmp_path / "afile").write_text("x")
     out = tmp_path / "afile" / "x" if where == "under-a-file" else tmp_path / ("x" * 300)
     rc, _, err, _ = _cli("design", ROOT / "parts" / "no-grasp-plate.toml", "-o", out, "--no-report", "--jaws",
@@ -359,8 +361,8 @@ def test_unwritable_output_path_is_bad_input(tmp_path, where):
 
 @known_bug("output-folder-mode")
 def test_output_folder_permissions_follow_umask(tmp_path):
-    """The output folder is created by tempfile.mkdtemp (mode 0700) and renamed: other users cannot read it. It
-    should get the mode a plain mkdir gives (0777 & ~umask)."""
+    """The output folder is created by tempfile.mkdtemp (mode 0700) and renamed: other users cannot read it.
+    It should get the mode a plain mkdir gives (0777 & ~umask)."""
     umask = os.umask(0)
     os.umask(umask)
     jawgen.run(jawgen.load_part(ROOT / "parts" / "no-grasp-plate.toml"), tmp_path / "o", jaws="none", report=False)

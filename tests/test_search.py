@@ -1,4 +1,5 @@
-"""Tip design (issue 3): complete designs are accessible and in form closure by checks written independently here."""
+"""Tip design (issue 3): complete designs are accessible and in form closure by checks written independently
+here."""
 import dataclasses
 import math
 import re
@@ -19,7 +20,7 @@ except ImportError:  # pragma: no cover
     import strategies
 
 
-# ---- independent geometry: poses and jaw offsets from shapely, not from jawgen's contact code ----------------------
+# ---- independent geometry: poses and jaw offsets from shapely, not from jawgen's contact code --------------
 
 def _pose_polygon(vertices, theta):
     """The part rotated by θ with its lowest (left-most on a tie) vertex at the origin."""
@@ -32,7 +33,8 @@ def _pose_polygon(vertices, theta):
 
 
 def _tip_centre_x(P, height, r, side):
-    """x of a disc tip centre at `height` pushing on polygon P from `side` (shapely buffer ∩ horizontal line)."""
+    """x of a disc tip centre at `height` pushing on polygon P from `side` (shapely buffer ∩ horizontal
+    line)."""
     grown = shapely.Polygon(P).buffer(r, quad_segs=256) if r > 0 else shapely.Polygon(P)
     line = shapely.LineString([(-1e4, height), (1e4, height)])
     xs = np.asarray(grown.intersection(line).coords)[:, 0] if r >= 0 else None
@@ -56,7 +58,8 @@ def _closure_lp(points, normals):
 
 
 def check_complete_design(part, d, n_theta=2000):
-    """B and B' outside every earlier pose (dense θ, independent geometry); on the final outline; LP closure."""
+    """B and B' outside every earlier pose (dense θ, independent geometry); on the final outline; LP
+    closure."""
     g = part.geometry
     r = part.gripper.tip_radius
     sc = part.scale
@@ -66,7 +69,8 @@ def check_complete_design(part, d, n_theta=2000):
     V = g.vertices
     for first, second, side in (("d_A", "d_B", "right"), ("d_A_prime", "d_B_prime", "left")):
         dA, dB = tips[first] * sc, tips[second] * sc
-        # jaw frame: the first tip's contact at θ = 0 is at x = 0; its centre at ±r·n_x (recover from the design)
+        # jaw frame: the first tip's contact at θ = 0 is at x = 0; its centre at ±r·n_x (recover from the
+        # design)
         key = "A" if side == "right" else "A_prime"
         xA_centre = d.best.centres[key][0]
         xB = xA_centre + (tips["x_AB"] if side == "right" else tips["x_A_prime_B_prime"]) * sc * (
@@ -99,7 +103,8 @@ def test_lever_design_complete_and_checked(lever):
 
 
 def test_lever_design_at_paper_heights(lever):
-    # dA' = 0.9 cm, dA = 2.0 cm (MECHANICS.md reading): B on the right chain's upper edge e2, B' on the left edge e5
+    # dA' = 0.9 cm, dA = 2.0 cm (MECHANICS.md reading): B on the right chain's upper edge e2, B' on the left
+    # edge e5
     d = design(lever, d_A=2.0, d_A_prime=0.9)
     assert d.feasible
     doc = d.to_dict()
@@ -132,8 +137,9 @@ PARTS = Path(__file__).resolve().parents[1] / "parts"
 
 
 def test_explain_false_drops_only_the_reasons(lever):
-    """design(..., explain=False), for sweeps that keep only designs: no reasons for a part with no design (whose
-    explanation and other drives' searches cost more than the search), the same design for a part with one."""
+    """design(..., explain=False), for sweeps that keep only designs: no reasons for a part with no design
+    (whose explanation and other drives' searches cost more than the search), the same design for a part with
+    one."""
     plate = jawgen.load_part(PARTS / "no-grasp-plate.toml")
     quiet = design(plate, explain=False)
     assert not quiet.feasible and quiet.reasons == () and design(plate).reasons
@@ -187,7 +193,7 @@ def test_random_part_designs_are_accessible_and_closed(spec):
         assert d.reasons
 
 
-# ---- issue 16.3: no self-contradiction in the reasons ----------------------------------------------------------
+# ---- issue 16.3: no self-contradiction in the reasons ------------------------------------------------------
 
 _TRI = {"units": "mm", "thickness": 5, "outline": [[0, 0], [30, 0], [18, 40]], "com": [16, 13.333],
         "mu_table": 0.3, "mu_tip": 0.1, "epsilon": 0.5, "target_angle": 45}
@@ -208,8 +214,9 @@ def test_point_tips_get_no_tip_radius_advice():
 
 
 def test_reasons_cite_only_changes_that_help():
-    """epsilon = 0: no "a lower A' (epsilon)"; a jamming height that does not depend on mu_tip: no friction advice;
-    the furthest-reaching height is said to be that (and what the next one up does), near-duplicate dA' once."""
+    """epsilon = 0: no "a lower A' (epsilon)"; a jamming height that does not depend on mu_tip: no friction
+    advice; the furthest-reaching height is said to be that (and what the next one up does), near-duplicate
+    dA' once."""
     reasons = _reasons(epsilon=0, mu_tip=0.6, target_angle=82)
     text = " ".join(reasons)
     assert "epsilon" not in text and "mu_tip" not in text

@@ -375,8 +375,8 @@ def test_page_mesh_poses_to_design(server, page, tmp_path):
 @pytest.mark.slow   # a whole design through the CLI or the server (~3 s of CPU): quick selection stays quick
 def test_a_ranked_alternative_is_built_as_the_cli_builds_it(server, tmp_path):
     """Picking a ranked alternative in the page builds that design (design.json `rank`), as `jawgen design
-    --alternative K` does; a rank that is no integer is a 400 naming the field, one beyond the list a failed job
-    naming it."""
+    --alternative K` does; a rank that is no integer is a 400 naming the field, one beyond the list a failed
+    job naming it."""
     base, _, _ = server
     tri = shipped_table(base, "triangle")
     status, doc = request(base, "/api/jobs", {"table": tri, "jaws": "none", "report": False, "alternative": 2})

@@ -35,7 +35,8 @@ def box_setup(d_a, d_a_prime, mu_tip=0.087, tip_radius=1.0, target_deg=20.0, **k
 
 
 def lever_setup(shift_b=0.0, shift_b_prime=0.0, tip_radius=1.0, pieces=False, **kw):
-    """The lever with B and B' placed (by place_tip) where they first meet the part at 37 deg, plus shifts in x."""
+    """The lever with B and B' placed (by place_tip) where they first meet the part at 37 deg, plus shifts in
+    x."""
     r = tip_radius if tip_radius > 0 else sim.POINT_TIP_RADIUS
     d_a, d_ap, d_b, d_bp = 20.0, 9.0, 27.0, 30.0
     right = {"A": (float(tip_touch_x(LEVER, 0.0, d_a, "right", r)), d_a),
@@ -51,7 +52,8 @@ def lever_setup(shift_b=0.0, shift_b_prime=0.0, tip_radius=1.0, pieces=False, **
                     tip_radius=tip_radius, right_tips=right, left_tips=left, target_angle=LEVER_TARGET, **kw)
 
 
-# ---------------------------------------------------------------------------------------------------- geometry
+# ----------------------------------------------------------------------------------------------------
+# geometry
 
 
 def test_prism_mass_properties_box_matches_closed_form():
@@ -78,7 +80,8 @@ def convex_polygons(draw):
 @given(convex_polygons(), st.floats(1.0, 20.0))
 def test_prism_mass_properties_match_trimesh(poly, thickness):
     trimesh = pytest.importorskip("trimesh")
-    # Extrude in trimesh's frame (polygon in its XY, extrusion along +Z), then map (x, y, z) -> (x, z - t/2, y).
+    # Extrude in trimesh's frame (polygon in its XY, extrusion along +Z), then map (x, y, z) -> (x, z - t/2,
+    # y).
     mesh = trimesh.creation.extrude_polygon(shapely.Polygon(poly), thickness)
     mesh.apply_translation([0, 0, -thickness / 2])
     mesh.apply_transform(np.array([[1, 0, 0, 0], [0, 0, 1, 0], [0, 1, 0, 0], [0, 0, 0, 1]], dtype=float))
@@ -137,7 +140,8 @@ def test_place_tip_meets_the_part_at_theta_in_the_jaw_frame():
     assert x_b > BOX_W + r
 
 
-# ------------------------------------------------------------------------------------------------- setup, model
+# ------------------------------------------------------------------------------------------------- setup,
+# model
 
 
 def test_setup_defaults_mass_from_density_and_freezes_arrays():
@@ -201,7 +205,8 @@ def test_model_frames_friction_and_inertia():
 
 @pytest.mark.parametrize("theta", [-0.4, 0.1, 0.7, 1.4])
 def test_angle_is_counter_clockwise_in_xz(theta):
-    # A counter-clockwise turn seen with X right, Z up is a turn about -Y: the body x axis goes to (cos, 0, sin).
+    # A counter-clockwise turn seen with X right, Z up is a turn about -Y: the body x axis goes to (cos, 0,
+    # sin).
     s = box_setup(32.0, 2.0)
     model = mujoco.MjModel.from_xml_string(sim.build_mjcf(s, "toppling"))
     data = mujoco.MjData(model)
@@ -230,7 +235,8 @@ def test_simulate_rejects_bad_tips_argument_and_missing_b():
         simulate(box_setup(32.0, 2.0), tips="all")
 
 
-# ------------------------------------------------------------------------------------------------ toppling runs
+# ------------------------------------------------------------------------------------------------ toppling
+# runs
 
 
 @pytest.mark.slow
@@ -271,7 +277,8 @@ def test_box_topples_the_wrong_way_when_a_prime_pushes_above_a():
     assert any("wrong way" in r for r in res.reasons)
 
 
-# ---------------------------------------------------------------------------------------------------- full runs
+# ---------------------------------------------------------------------------------------------------- full
+# runs
 
 
 @pytest.mark.slow
@@ -288,7 +295,8 @@ def test_lever_full_run_succeeds_with_b_placed_at_the_final_pose():
 
 @pytest.mark.slow
 def test_lever_full_run_fails_when_b_touches_early():
-    res = simulate(lever_setup(shift_b=-3.0), tips="all")  # B 3 mm further in: it meets the part almost at once
+    # B 3 mm further in: it meets the part almost at once
+    res = simulate(lever_setup(shift_b=-3.0), tips="all")
     assert not res.success
     assert res.first_touch["B"] is not None and res.first_touch["B"] < LEVER_TARGET - math.radians(10)
     assert any("tip B first touched" in r for r in res.reasons)

@@ -1,5 +1,5 @@
-"""Tests for jawgen.cad.solids: extrusion along Y, the mounting base and holes, conversion to trimesh, and the direct
-(stepped) jaw mesh against the boolean construction."""
+"""Tests for jawgen.cad.solids: extrusion along Y, the mounting base and holes, conversion to trimesh, and the
+direct (stepped) jaw mesh against the boolean construction."""
 
 import dataclasses
 import math
@@ -227,7 +227,8 @@ def stl_watertight(solid):
 
 
 def assert_same_as_booleans(prof, label=""):
-    """The direct mesh exists, is a clean solid and is the boolean construction (unsimplified) up to triangulation."""
+    """The direct mesh exists, is a clean solid and is the boolean construction (unsimplified) up to
+    triangulation."""
     direct = _solids._stepped_mesh(prof)
     assert direct is not None, f"{label}: the direct mesh was not built"
     assert direct.status() == manifold3d.Error.NoError

@@ -1,7 +1,7 @@
 """Tests for STEP out (jawgen.cad.step) and STEP in (jawgen.step_mesh): the lever's four jaws read back as one
 valid solid each with the STL's volume and every STL vertex on the exact surface; the pieces of a ring; the
-header's time stamp; a STEP part (the boss-lever written with OCP) gives the STL's stable poses; without OCP the
-design says once that STEP was skipped."""
+header's time stamp; a STEP part (the boss-lever written with OCP) gives the STL's stable poses; without OCP
+the design says once that STEP was skipped."""
 from __future__ import annotations
 
 import importlib.util
@@ -38,7 +38,8 @@ def lever_jaws(tmp_path_factory, lever):
 
 
 def _gk_volume(shape) -> float:
-    """Volume (mm³) by Gauss-Kronrod integration (BRepGProp's default rule is off by 0.1 % on B-spline prisms)."""
+    """Volume (mm³) by Gauss-Kronrod integration (BRepGProp's default rule is off by 0.1 % on B-spline
+    prisms)."""
     from OCP.BRepGProp import BRepGProp
     from OCP.GProp import GProp_GProps
 
@@ -78,9 +79,10 @@ def _edge_points(face, deflection=1e-6):
 
 
 def surface_distances(shape, points: np.ndarray) -> np.ndarray:
-    """Distance (mm) of each point (n, 3) from the surface of a solid whose faces are all either planes normal to
-    Y or ruled along Y (a jaw: prisms along Y and bores): a plane face is its region (from its sampled edges) at
-    its y, a ruled face its base curve swept over its y range; the curves are sampled within 1e-6 mm."""
+    """Distance (mm) of each point (n, 3) from the surface of a solid whose faces are all either planes normal
+    to Y or ruled along Y (a jaw: prisms along Y and bores): a plane face is its region (from its sampled
+    edges) at its y, a ruled face its base curve swept over its y range; the curves are sampled within 1e-6
+    mm."""
     from OCP.BRepAdaptor import BRepAdaptor_Surface
     from OCP.GeomAbs import GeomAbs_Plane
 
@@ -142,8 +144,8 @@ def test_lever_step_reads_back_as_the_stl(lever_jaws, side, style):
     assert solids == 1
     assert BRepCheck_Analyzer(shape).IsValid()
     stl = trimesh.load(folder / f"{base}.stl")
-    # the Done criterion is 0.1 %; measured <= 3e-5 (cylinders against 64-gons, arcs against chords): 1e-4 also
-    # catches B-splines that bulge between the profile's vertices
+    # the Done criterion is 0.1 %; measured <= 3e-5 (cylinders against 64-gons, arcs against chords): 1e-4
+    # also catches B-splines that bulge between the profile's vertices
     assert abs(_gk_volume(shape) / stl.volume - 1) < 1e-4
     # every STL vertex on the exact surface: within the B-spline fit (the sweep's certified error) and float32
     tol = built.inputs[side].certified_error + 1e-5
@@ -173,9 +175,9 @@ def test_step_of_a_jaw_cut_from_the_3d_sweep(tmp_path):
 
 @pytest.mark.slow   # a STEP build with a web (~4 s of CPU)
 def test_step_of_a_jaw_whose_tooth_a_web_carries(tmp_path):
-    """A tooth the sweep cuts off (B in a pocket of the sweep): its island and the web beside the slab are slabs of
-    the STEP, which reads back as one valid solid with the STL's volume and every STL vertex on its surface (the
-    STEP was skipped for such jaws before)."""
+    """A tooth the sweep cuts off (B in a pocket of the sweep): its island and the web beside the slab are
+    slabs of the STEP, which reads back as one valid solid with the STL's volume and every STL vertex on its
+    surface (the STEP was skipped for such jaws before)."""
     from OCP.BRepCheck import BRepCheck_Analyzer
     from shapely.geometry import Point, box
 
@@ -197,7 +199,8 @@ def test_step_of_a_jaw_whose_tooth_a_web_carries(tmp_path):
         shape = step_mesh.read_step_shape(base.with_suffix(".step"))
         assert BRepCheck_Analyzer(shape).IsValid()
         stl = trimesh.load(base.with_suffix(".stl"))
-        assert abs(_gk_volume(shape) / stl.volume - 1) < 1e-4      # measured 3.4e-5 (64-gon teeth against arcs)
+        # measured 3.4e-5 (64-gon teeth against arcs)
+        assert abs(_gk_volume(shape) / stl.volume - 1) < 1e-4
         distances = surface_distances(shape, np.asarray(stl.vertices, dtype=np.float64))
         assert distances.max() <= 1e-3 + 1e-5, distances.max()
 
@@ -218,9 +221,9 @@ def test_a_short_segment_doubling_back_loses_its_tip():
 
 @pytest.mark.slow
 def test_point_tip_jaws_of_rand_008_get_valid_steps(tmp_path):
-    """Bench part rand-008 with point tips: a nose vertex projected onto its arc just past its neighbour left a
-    1e-5 mm segment doubling back (a spike of no area); OCCT called the face self-intersecting and three of the
-    four jaws got no STEP (a note). Now each reads back with the STL's volume."""
+    """Bench part rand-008 with point tips: a nose vertex projected onto its arc just past its neighbour left
+    a 1e-5 mm segment doubling back (a spike of no area); OCCT called the face self-intersecting and three of
+    the four jaws got no STEP (a note). Now each reads back with the STL's volume."""
     sys.path.insert(0, str(ROOT / "bench"))
     import bench_jaws
 
@@ -272,8 +275,8 @@ def test_design_without_ocp_says_once_that_step_was_skipped(tmp_path, monkeypatc
 
 
 def _boss_lever_step(path):
-    """The boss-lever of parts/make_mesh_parts.py (plate 0 <= y <= 6, boss to y = 12, a bore through both) as an
-    exact OCP solid: the plate a prism, the boss and the bore true cylinders; written to path as STEP."""
+    """The boss-lever of parts/make_mesh_parts.py (plate 0 <= y <= 6, boss to y = 12, a bore through both) as
+    an exact OCP solid: the plate a prism, the boss and the bore true cylinders; written to path as STEP."""
     from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut, BRepAlgoAPI_Fuse
     from OCP.BRepPrimAPI import BRepPrimAPI_MakeCylinder
     from OCP.gp import gp_Ax2, gp_Dir, gp_Pnt

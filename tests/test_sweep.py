@@ -23,12 +23,12 @@ LEVER = np.array([[0, 0], [4.1, 0], [5.61, 2.24], [3.6, 3.75], [1.02, 3.49], [-1
 THETA_D = math.radians(37.0)
 
 
-# --- motions with a known |X''| bound -------------------------------------------------------------------------
+# --- motions with a known |X''| bound -----------------------------------------------------------------------
 def contact_motion(outline=LEVER, v=1, w=2, height=20.0, theta1=THETA_D):
     """Tip A fixed on the jaw at `height`, sliding on the line of edge v→w: X(θ) = x_A(0) − x_A(θ), with
-    x_A(θ) = Xv + (h − Zv) cot(ψ + θ) (the bench's kinematics). The accel bound is the dense-sampled maximum of
-    the closed-form X'' times 1.1 (sampling error is < 1e-3 of it at this density) on the whole segment, which
-    bounds every sub-interval."""
+    x_A(θ) = Xv + (h − Zv) cot(ψ + θ) (the bench's kinematics). The accel bound is the dense-sampled maximum
+    of the closed-form X'' times 1.1 (sampling error is < 1e-3 of it at this density) on the whole segment,
+    which bounds every sub-interval."""
     pivot = outline[0]
     rel = outline[v] - pivot
     d = outline[w] - outline[v]
@@ -73,8 +73,8 @@ def dense_reference_points(outline, segment, factor=20, spacing=0.5, tol=None):
 
 
 def overshoot(region, outline, segment, spacing=0.25, samples=1500):
-    """Largest distance (mm) from the region's boundary to the exact swept set (the Hausdorff distance, since the
-    region contains the sweep)."""
+    """Largest distance (mm) from the region's boundary to the exact swept set (the Hausdorff distance, since
+    the region contains the sweep)."""
     pts = shapely.get_coordinates(shapely.segmentize(region.polygon.exterior, spacing))
     return float(distance_to_sweep(pts, outline, segment, samples=samples).max())
 
@@ -88,7 +88,7 @@ def random_convex(rng, n):
     return np.asarray(hull.exterior.coords)[:-1]
 
 
-# --- step_bound -------------------------------------------------------------------------------------------------
+# --- step_bound ---------------------------------------------------------------------------------------------
 def test_step_bound_formula_and_vectorisation():
     assert step_bound(60.0, 100.0, 0.01) == pytest.approx(60 * (1 - math.cos(0.005)) + 100 * 1e-4 / 8, rel=1e-12)
     assert isinstance(step_bound(1.0, 0.0, 0.1), float)
@@ -107,7 +107,8 @@ def test_step_bound_rejects_bad_input(kwargs):
 
 
 def test_rotation_chord_inequality_up_to_pi():
-    """|R(ψ)e − chord(λ linear in angle)| ≤ 1 − cos δ on |ψ| ≤ δ (docs/sweep.md), checked on a grid to δ = π/2."""
+    """|R(ψ)e − chord(λ linear in angle)| ≤ 1 − cos δ on |ψ| ≤ δ (docs/sweep.md), checked on a grid to δ =
+    π/2."""
     worst = -np.inf
     for delta in np.linspace(1e-3, math.pi / 2, 200):
         psi = np.linspace(-delta, delta, 401)
@@ -132,7 +133,7 @@ def test_step_bound_holds_for_each_material_point(rho, angle, theta_a, dtheta, f
     assert distance <= step_bound(rho, abs(c) * k * k, dtheta) * (1 + 1e-9) + 1e-9
 
 
-# --- pose_points ------------------------------------------------------------------------------------------------
+# --- pose_points --------------------------------------------------------------------------------------------
 def test_pose_points_shapes_and_values():
     square = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], float)
     poses = pose_points(square, [0, 0], [0.0, math.pi / 2], [0.0, 2.0])
@@ -140,14 +141,15 @@ def test_pose_points_shapes_and_values():
     np.testing.assert_allclose(poses[0], square)
     np.testing.assert_allclose(poses[1], [[2, 0], [2, 1], [1, 1], [1, 0]], atol=1e-12)
     assert pose_points(square, [1, 0], 0.3, 5.0).shape == (1, 4, 2)
-    np.testing.assert_allclose(pose_points(square, [1, 0], 0.3, 5.0)[0, 1], [5.0, 0.0])  # pivot lands at (X, 0)
+    # pivot lands at (X, 0)
+    np.testing.assert_allclose(pose_points(square, [1, 0], 0.3, 5.0)[0, 1], [5.0, 0.0])
     with pytest.raises(ValueError):
         pose_points(square[:, :1], [0, 0], 0.0, 0.0)
     with pytest.raises(ValueError):
         pose_points(square, [0, 0, 0], 0.0, 0.0)
 
 
-# --- the region -------------------------------------------------------------------------------------------------
+# --- the region ---------------------------------------------------------------------------------------------
 @pytest.mark.slow
 @pytest.mark.parametrize("tol", [1e-3, 1e-2])
 def test_lever_contact_region_contains_dense_reference_and_is_tight(tol):
@@ -166,8 +168,8 @@ def test_lever_contact_region_contains_dense_reference_and_is_tight(tol):
 
 
 def test_region_does_not_cut_into_the_tip():
-    """Tip A is a reflex corner of the sweep (every pose's edge passes through it). Whole-pose hulls bridge it to
-    first order in the step; the region must stay within a few tol of the tip."""
+    """Tip A is a reflex corner of the sweep (every pose's edge passes through it). Whole-pose hulls bridge it
+    to first order in the step; the region must stay within a few tol of the tip."""
     tol = 1e-3
     segment, tip, _ = contact_motion()
     region = swept_region(LEVER, [segment], tol=tol)
@@ -181,7 +183,8 @@ def test_region_does_not_cut_into_the_tip():
 
 
 def test_hausdorff_to_dense_reference_union():
-    """The brief's check: Hausdorff distance to the union of hulls of consecutive reference poses (20× denser)."""
+    """The brief's check: Hausdorff distance to the union of hulls of consecutive reference poses (20×
+    denser)."""
     tol = 1e-2
     segment, _, _ = contact_motion()
     region = swept_region(LEVER, [segment], tol=tol)
@@ -218,7 +221,8 @@ def test_translation_corridor_is_the_hull_of_its_end_poses():
 
 
 def test_segments_and_corridors_combine():
-    """Approach corridor, 0→37° about v1, then 37→50° about v6 (pose continuous), then release: all contained."""
+    """Approach corridor, 0→37° about v1, then 37→50° about v6 (pose continuous), then release: all
+    contained."""
     segment, _, _ = contact_motion()
     x_end = float(segment.offset(np.array([THETA_D]))[0])
     # continue about v6: v6 lands at 37°, its table position is v1's + Rot(θd)(v6 − v1)
@@ -257,7 +261,8 @@ def test_steps_per_piece_keeps_containment(steps_per_piece):
 
 
 def test_sweep_angles_adapt_and_certify():
-    """Steps are finer where |X''| is large: X'' = 400 on [0, 0.5) and 1 after (X is C¹), and the bound says so."""
+    """Steps are finer where |X''| is large: X'' = 400 on [0, 0.5) and 1 after (X is C¹), and the bound says
+    so."""
     pivot = np.zeros(2)
     square = np.array([[0, 0], [5, 0], [5, 5], [0, 5]], float)
 
@@ -308,10 +313,11 @@ def test_distance_to_sweep_reference():
     assert distance_to_sweep(p, square, turning)[0] == pytest.approx(2 - math.sqrt(2), abs=1e-9)
 
 
-# --- dropped pieces and filled notches (internals the certificate relies on) ------------------------------------
+# --- dropped pieces and filled notches (internals the certificate relies on) --------------------------------
 @pytest.mark.parametrize("seed", range(6))
 def test_inside_pose_matches_shapely(seed):
-    """The wedge point-in-pose test agrees with shapely off the boundary and counts boundary points as inside."""
+    """The wedge point-in-pose test agrees with shapely off the boundary and counts boundary points as
+    inside."""
     from jawgen.grasp.sweep import _inside_pose, _wedges
 
     rng = np.random.default_rng(seed)
@@ -354,8 +360,8 @@ def test_dropping_pieces_inside_the_end_poses_keeps_the_union(case, monkeypatch)
 
 
 def _growth(before, after, rng, samples=4000):
-    """Largest distance (mm) from points of `after` (its densified boundary and random points of after − before)
-    to the polygon `before`: a sampled one-sided Hausdorff distance."""
+    """Largest distance (mm) from points of `after` (its densified boundary and random points of after −
+    before) to the polygon `before`: a sampled one-sided Hausdorff distance."""
     extra = after.difference(before)
     points = [shapely.get_coordinates(shapely.segmentize(after.exterior, after.length / 20000))]
     if not extra.is_empty:
@@ -392,8 +398,8 @@ def test_simplify_outward_fills_shallow_notches_within_budget():
 
 
 def test_simplify_outward_restores_a_chamfered_corner():
-    """A short chamfer edge is replaced by the extensions of its neighbours (restoring the corner); outward only,
-    within the budget; long edges are kept."""
+    """A short chamfer edge is replaced by the extensions of its neighbours (restoring the corner); outward
+    only, within the budget; long edges are kept."""
     from jawgen.grasp.sweep import _simplify_outward
 
     rng = np.random.default_rng(1)
@@ -416,8 +422,8 @@ def test_simplify_outward_restores_a_chamfered_corner():
 
 def test_simplify_outward_removes_clipper_double_vertices():
     """A grid-size double vertex (a convex and a reflex vertex 1e-8 mm apart, ±90° turns, as Clipper's mitre
-    offset leaves next to reflex corners) loses its reflex vertex: the triangle it adds is within 1e-8 mm of the
-    old boundary although the vertex's foot is off its neighbours' chord."""
+    offset leaves next to reflex corners) loses its reflex vertex: the triangle it adds is within 1e-8 mm of
+    the old boundary although the vertex's foot is off its neighbours' chord."""
     from jawgen.grasp.sweep import _simplify_outward
 
     angles = np.linspace(0, 2 * np.pi, 40, endpoint=False)
@@ -433,14 +439,16 @@ def test_simplify_outward_removes_clipper_double_vertices():
 
 
 def test_simplify_outward_spends_the_budget_against_the_input():
-    """On a concave stretch every vertex is a shallow notch; successive notch steps may not add up their depths
-    beyond the budget: the result stays within the budget of the INPUT ring (err is tracked per edge)."""
+    """On a concave stretch every vertex is a shallow notch; successive notch steps may not add up their
+    depths beyond the budget: the result stays within the budget of the INPUT ring (err is tracked per
+    edge)."""
     from jawgen.grasp.sweep import _simplify_outward
 
     rng = np.random.default_rng(2)
     # a square with a shallow concave arc (sagitta 2e-3 mm over 100 vertices) along its top side
     t = np.linspace(0, 1, 101)[1:-1]
-    arc = np.stack([10 - 10 * t, 10 - 8e-3 * t * (1 - t)], axis=-1)  # from (10, 10) to (0, 10), bending inward
+    # from (10, 10) to (0, 10), bending inward
+    arc = np.stack([10 - 10 * t, 10 - 8e-3 * t * (1 - t)], axis=-1)
     ring = np.concatenate([[[0, 0], [10, 0], [10, 10]], arc, [[0, 10]]])
     before = shapely.Polygon(ring)
     assert before.is_valid and before.exterior.is_ccw
@@ -455,15 +463,16 @@ def test_simplify_outward_spends_the_budget_against_the_input():
                 assert len(out) == len(ring)
             else:
                 assert len(out) < len(ring)
-    assert len(_simplify_outward(ring, 1e-2, "nnnnnnnnnnnn")) < 20  # a budget beyond the sagitta: nearly a square
+    # a budget beyond the sagitta: nearly a square
+    assert len(_simplify_outward(ring, 1e-2, "nnnnnnnnnnnn")) < 20
 
 
 @pytest.mark.slow
 @settings(max_examples=40, deadline=None)
 @given(st.integers(0, 10_000), st.integers(8, 120), st.floats(1e-4, 5e-2), st.sampled_from(["n", "e", "nen", "nenenene"]))
 def test_simplify_outward_property_only_grows_within_budget(seed, n, budget, moves):
-    """Random star-shaped rings with radial noise: the result (when simple) covers the input and lies within the
-    budget of it."""
+    """Random star-shaped rings with radial noise: the result (when simple) covers the input and lies within
+    the budget of it."""
     from jawgen.grasp.sweep import _simplify_outward
 
     rng = np.random.default_rng(seed)
@@ -483,7 +492,7 @@ def test_simplify_outward_property_only_grows_within_budget(seed, n, budget, mov
         assert _growth(before, after, rng, samples=1000) <= budget * (1 + 1e-9) + 1e-9
 
 
-# --- input errors -----------------------------------------------------------------------------------------------
+# --- input errors -------------------------------------------------------------------------------------------
 def test_bad_inputs_raise_value_error():
     segment, _, _ = contact_motion()
     with pytest.raises(ValueError, match="counter-clockwise"):

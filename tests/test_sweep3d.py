@@ -1,7 +1,7 @@
 """Tests for jawgen.cad.sweep3d: convex pieces, the 3D sweep, jaws cut from it and the 3D clearance check.
 
-One design (the shipped mesh part boss-lever) serves every test: its trajectory also drives a prism (the part's
-outline extruded over its thickness), for which the 3D path must agree with the 2D one.
+One design (the shipped mesh part boss-lever) serves every test: its trajectory also drives a prism (the
+part's outline extruded over its thickness), for which the 3D path must agree with the 2D one.
 """
 
 import json
@@ -104,8 +104,8 @@ def test_convex_pieces_of_the_boss_lever_are_plate_and_boss(boss):
 
 
 def _taper(boss, shrink):
-    """A convex part whose XZ hull is the lever outline: the outline at y = -6 and 0, shrunk about its centroid
-    by `shrink` at y = 6 (a hull piece on [0, 6])."""
+    """A convex part whose XZ hull is the lever outline: the outline at y = -6 and 0, shrunk about its
+    centroid by `shrink` at y = 6 (a hull piece on [0, 6])."""
     hexa = np.asarray(boss["traj"].geometry.vertices)
     small = hexa.mean(axis=0) + shrink * (hexa - hexa.mean(axis=0))
 
@@ -202,9 +202,9 @@ def test_prism_jaw_agrees_with_the_2d_jaw(boss, prism, side):
     assert jaw3.volume() == pytest.approx(jaw2.volume(), rel=1e-4)
     # The bands rebuild the 2D profile's material with the same operations but not bit for bit (the profile
     # snaps vertices within ~2e-4 mm of a tooth circle onto it, its outer faces sit up to ~1e-4 mm inside the
-    # block, closings are applied once more): they agree to within the checks' tolerance or two chord sagittas of
-    # the largest arc (tool or tip radius; each construction's arcs are chords of the true ones), and where the 3D
-    # jaw has material the 2D one lacks, it keeps the clearance from the sweep.
+    # block, closings are applied once more): they agree to within the checks' tolerance or two chord sagittas
+    # of the largest arc (tool or tip radius; each construction's arcs are chords of the true ones), and where
+    # the 3D jaw has material the 2D one lacks, it keeps the clearance from the sweep.
     assert jaw3.bounding_box() == pytest.approx(jaw2.bounding_box(), abs=5e-4)
     spec = boss["inputs"][side].spec
     zones = s3.tooth_zones(boss["profiles"][side].teeth, spec)
@@ -323,7 +323,8 @@ def test_taper_hull_sweep_contains_mid_step_poses_and_its_jaw_clears(boss):
 def test_snap_ranges_removes_thin_fins_only_where_they_would_be():
     airs = [box(0, 0, 10, 10), box(0, 0, 10, 10), box(20, 0, 30, 10), box(-1, -1, 11, 11)]
     contains = s3._containment(airs)
-    # a 0.5 mm gap between two cuts over the same columns: closed; a range 0.6 mm from a face: through the face
+    # a 0.5 mm gap between two cuts over the same columns: closed; a range 0.6 mm from a face: through the
+    # face
     out = s3._snap_ranges([(-3.0, -1.0), (-0.5, 2.0)], airs[:2], 7.0, 1.0, s3._containment(airs[:2]))
     assert out == [(-3.0, -0.5), (-0.5, 2.0)]
     out = s3._snap_ranges([(0.0, 6.4)], airs[:1], 7.0, 1.0, s3._containment(airs[:1]))
@@ -458,7 +459,8 @@ def test_mesh_prisms_thin_many_levels_into_cells_and_still_contain_the_part(curv
 
 @pytest.mark.slow
 def test_curved_part_3d_jaws_end_to_end(curved, tmp_path):
-    """`jawgen design --sweep 3d` on a curved mesh part: the jaws pass every check, among them the 3D clearance;
+    """`jawgen design --sweep 3d` on a curved mesh part: the jaws pass every check, among them the 3D
+    clearance;
     -q keeps standard error free of the progress bar."""
     from conftest import run_cli
 

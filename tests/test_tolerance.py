@@ -1,8 +1,10 @@
-"""grasp.tolerance: the box ±t of the six design numbers every criterion survives (issue 17 §2, docs/tolerance.md).
+"""grasp.tolerance: the box ±t of the six design numbers every criterion survives (issue 17 §2,
+docs/tolerance.md).
 
-The bisection samples the box on a grid; here the criteria are re-checked at the box's 64 corners and at random
-points inside it (all must hold), and a move within ±1.5 t that fails is searched on the corners, edges and face
-centres of boxes between t and 1.5 t.  A design that fails a criterion itself, and a part with no design, give 0.
+The bisection samples the box on a grid; here the criteria are re-checked at the box's 64 corners and at
+random points inside it (all must hold), and a move within ±1.5 t that fails is searched on the corners, edges
+and face centres of boxes between t and 1.5 t.  A design that fails a criterion itself, and a part with no
+design, give 0.
 """
 import dataclasses
 import json
@@ -114,9 +116,9 @@ def test_drawing_prints_the_tolerance_on_the_tip_dimensions(lever_design):
 @settings(max_examples=25, deadline=None, suppress_health_check=list(HealthCheck))
 @given(strategies.convex_parts(3, 8), st.sampled_from([0.0, 0.5]))
 def test_random_parts_tolerance_box_holds(spec, tip_radius):
-    """On random convex parts (point and round tips; about 1 in 12 draws has a design): t >= 0 and at most the cap;
-    with t > 0 every criterion holds at the box's corners and at random points inside it, and below the cap some
-    fails within ±1.5 t; no design gives t = 0."""
+    """On random convex parts (point and round tips; about 1 in 12 draws has a design): t >= 0 and at most the
+    cap; with t > 0 every criterion holds at the box's corners and at random points inside it, and below the
+    cap some fails within ±1.5 t; no design gives t = 0."""
     p0 = jawgen.Part(outline=spec.vertices, com=spec.com, mu_table=spec.mu_table, mu_tip=spec.mu_tip,
                      target_angle=1.0, thickness=5.0, gripper={"tip_radius": tip_radius})
     rng = jawgen.analyze(p0).range

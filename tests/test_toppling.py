@@ -1,4 +1,5 @@
-"""Golden cases from the paper's lever (Sections 4 and 6, MECHANICS.md) and properties of the toppling graph."""
+"""Golden cases from the paper's lever (Sections 4 and 6, MECHANICS.md) and properties of the toppling
+graph."""
 import math
 import re
 
@@ -107,8 +108,8 @@ def test_jamming_blocks_low_tip_while_settling():
 @settings(max_examples=40, deadline=None)
 @given(st.floats(0.2, 0.95), st.floats(0.05, 0.8), st.floats(0.05, 0.8))
 def test_box_rolling_window_monotone(frac, mu_b, mu_t):
-    # a 20x30 box toppled at a fraction of its height: if a tip rolls it at the start, any higher tip on the same
-    # edge does too (the window on the vertical edge is [H, top])
+    # a 20x30 box toppled at a fraction of its height: if a tip rolls it at the start, any higher tip on the
+    # same edge does too (the window on the vertical edge is [H, top])
     p = jawgen.Part(outline=[[0, 0], [20, 0], [20, 30], [0, 30]], com=[10, 15], mu_table=mu_b, mu_tip=mu_t,
                     target_angle=20)
     g = p.geometry
@@ -118,7 +119,7 @@ def test_box_rolling_window_monotone(frac, mu_b, mu_t):
         assert higher.rolls[0]
 
 
-# ---- verdict_ok_many: the array-wise verdict over heights ----------------------------------------------------------
+# ---- verdict_ok_many: the array-wise verdict over heights --------------------------------------------------
 
 try:  # tests/ may or may not be a package
     from .strategies import convex_parts
@@ -147,17 +148,19 @@ def test_verdict_ok_many_matches_verdict_on_lever(lever, r):
         seen |= set(_ok_many_agrees(g, hs, dAp, td, th, r))
     seen |= set(_ok_many_agrees(g, hs, 10.3, td, th, r, mu_table=0.0, mu_tip=0.0))
     seen |= set(_ok_many_agrees(g, hs, 10.3, td, None, r, mu_table=0.6, mu_tip=0.4))   # default θ grid
-    assert None in seen and len(seen - {None}) >= 2                 # some heights work, some fail in different ways
+    # some heights work, some fail in different ways
+    assert None in seen and len(seen - {None}) >= 2
     assert toppling.verdict_ok_many(g, [], 8.7, td).shape == (0,)
 
 
 @pytest.mark.slow
 def test_verdict_ok_many_every_criterion():
-    # single-θ grids on the lever and a tall box: every criterion is the one that fails for some height, and the
-    # array-wise verdict agrees with the scalar one at every height, with point and round tips
+    # single-θ grids on the lever and a tall box: every criterion is the one that fails for some height, and
+    # the array-wise verdict agrees with the scalar one at every height, with point and round tips
     lever = jawgen.load_part(__import__("pathlib").Path(__file__).parents[1] / "parts" / "videotape-lever.toml")
     box = jawgen.Part(outline=[[0, 0], [10, 0], [10, 40], [0, 40]], com=[5, 20], mu_table=0.5, mu_tip=0.8,
-                      target_angle=60, gripper={"drive": "any"})          # pivot_slip is drive "any"'s criterion
+                      # pivot_slip is drive "any"'s criterion
+                      target_angle=60, gripper={"drive": "any"})
     cases = [(lever, 3.83, 1.266, 0.0), (lever, 30.6, 1.266, 1.358), (lever, 30.6, 1.986, 1.358),
              (lever, 3.83, 0.0, 0.0), (box, 12.2, 1.527, 0.0), (box, 37.2, 0.745, 0.825), (box, 29.4, 1.05, 0.8246),
              (box, 37.2, 1.527, 0.825)]
@@ -189,8 +192,8 @@ def test_verdict_ok_many_matches_verdict_on_random_parts(spec, frac, radius_frac
 
 
 def test_height_margins_equal_the_scalar_margin_and_frames_change_nothing(lever):
-    """height_margins (k heights at once) equals height_margin per height; evaluate and verdict give the same with a
-    shared pose frame, a frame for another grid is ignored, and no frame outlives its caller."""
+    """height_margins (k heights at once) equals height_margin per height; evaluate and verdict give the same
+    with a shared pose frame, a frame for another grid is ignored, and no frame outlives its caller."""
     from jawgen.mechanics import analysis
 
     a = analysis.analyze(lever)
@@ -212,13 +215,14 @@ def test_height_margins_equal_the_scalar_margin_and_frames_change_nothing(lever)
     assert not hasattr(toppling, "_POSE_FRAMES"), "a module-level frame cache is back: frames belong to the caller"
 
 
-# ---- issue 16.3: a suggestion in a failure message changes the criterion it names ------------------------------
+# ---- issue 16.3: a suggestion in a failure message changes the criterion it names --------------------------
 
 _CHANGES = ("raise A", "lower A", "lower A'", "reduce mu_tip")
 
 
 def _cited_gap(st, crit, i):
-    """What the failure message cites, as a gap that must shrink (mm; ds/dθ for closing): read off the state."""
+    """What the failure message cites, as a gap that must shrink (mm; ds/dθ for closing): read off the
+    state."""
     h = st.point_A[i, 1]
     if crit == "jamming":
         return st.jam_top[i] - h
@@ -245,8 +249,9 @@ TRIANGLE = {"units": "mm", "thickness": 5, "outline": [[0, 0], [30, 0], [18, 40]
 
 @pytest.mark.parametrize("target", [45.0, 82.2])
 def test_every_suggestion_moves_its_criterion_the_right_way(target):
-    """Each change a failure message suggests, applied at the failing angle, shrinks the gap the message cites (J_i
-    minus A's height, A's distance from the rolling window, ds/dθ); each change it does not suggest does not."""
+    """Each change a failure message suggests, applied at the failing angle, shrinks the gap the message cites
+    (J_i minus A's height, A's distance from the rolling window, ds/dθ); each change it does not suggest does
+    not."""
     n = 0
     for g, h, hp, v in _scan_failures({**TRIANGLE, "target_angle": target}):
         tail = v.message.rsplit("; ", 1)[-1]
@@ -287,7 +292,8 @@ def test_jamming_advice_leaves_out_a_friction_it_does_not_depend_on():
     assert v.message.endswith("; raise A")
 
 
-#: a random pentagon (bench/bench_drive.py's generator, seed 17) whose rolling window closes over A just before θd
+#: a random pentagon (bench/bench_drive.py's generator, seed 17) whose rolling window closes over A just
+#: before θd
 STOP_SHORT = dict(outline=[[0.0, 0.0], [5.94221641508195, 0.0], [12.143173261839735, 2.311997352731698],
                            [2.440375616433586, 26.181556286330835], [-10.36212958136798, 12.134530872684621]],
                   com=[3.0667708283854713, 12.66159563602833], mu_table=0.28979285139326927,
@@ -295,8 +301,9 @@ STOP_SHORT = dict(outline=[[0.0, 0.0], [5.94221641508195, 0.0], [12.143173261839
 
 
 def test_toppling_criteria_stop_short_of_the_target_by_the_angle_tolerance():
-    """From θd − angle_tol on, the early-touch test lets B and B' touch and take over, so the toppling criteria are
-    judged on [0, θd − angle_tol]: a height whose rolling fails only at 7.86° (θd 8.16°) passes with the default
+    """From θd − angle_tol on, the early-touch test lets B and B' touch and take over, so the toppling
+    criteria are judged on [0, θd − angle_tol]: a height whose rolling fails only at 7.86° (θd 8.16°) passes
+    with the default
     0.5° and fails when the tolerance is (nearly) zero, as it did when the grid ran to θd."""
     def part(tol):
         return jawgen.Part(gripper={"drive": "any", "tip_radius": 0.0, "angle_tol_deg": tol}, **STOP_SHORT)

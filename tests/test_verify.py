@@ -1,14 +1,15 @@
 """Physics verification of real designs (issue 6): `jawgen.verify` on searched designs.
 
 What the tests check (docs/verification.md):
-1. the lever's searched design and its design pinned at the paper's heights (dA = 2.0 cm, dA' = 0.9 cm) pass both
-   simulated runs (toppling with A and A' only; full with four tips and a lift);
-2. the simulation rejects broken designs: a toppling tip below the feasible band fails the toppling run (C lifts, the
-   part slides back or jams), and a fixturing tip B moved inwards is caught by the full run's first-touch angle;
-3. a sweep over 30 random parts with a design (the same construction as `strategies.convex_parts(3, 8)`, seeded;
-   targets as in tests/test_search.py): the success rate must be at least 90 %;
-4. `jawgen verify DESIGN --simulate-with jaws` runs on the swept jaws' convex pieces and gives a verdict, also for a
-   part that topples clockwise (solved mirrored, its jaw files mirrored back).
+1. the lever's searched design and its design pinned at the paper's heights (dA = 2.0 cm, dA' = 0.9 cm) pass
+   both simulated runs (toppling with A and A' only; full with four tips and a lift);
+2. the simulation rejects broken designs: a toppling tip below the feasible band fails the toppling run (C
+   lifts, the part slides back or jams), and a fixturing tip B moved inwards is caught by the full run's
+   first-touch angle;
+3. a sweep over 30 random parts with a design (the same construction as `strategies.convex_parts(3, 8)`,
+   seeded; targets as in tests/test_search.py): the success rate must be at least 90 %;
+4. `jawgen verify DESIGN --simulate-with jaws` runs on the swept jaws' convex pieces and gives a verdict, also
+   for a part that topples clockwise (solved mirrored, its jaw files mirrored back).
 
 All of it runs MuJoCo for seconds to minutes: every test is marked slow.
 """
@@ -69,7 +70,8 @@ def _check_success(res: dict, target_deg: float):
     assert res["reasons"] == []
 
 
-# ------------------------------------------------------------------------------------------------ 1. the lever
+# ------------------------------------------------------------------------------------------------ 1. the
+# lever
 
 
 def test_lever_design_passes_both_runs(lever_design):
@@ -90,7 +92,8 @@ def test_lever_design_at_the_papers_heights_passes(lever):
     _check_success(verify.verify_design(d), 37.0)
 
 
-# -------------------------------------------------------------------------------------- 2. broken designs fail
+# -------------------------------------------------------------------------------------- 2. broken designs
+# fail
 
 
 def test_toppling_tip_below_the_feasible_band_fails_the_toppling_run(lever, lever_design):
@@ -116,7 +119,8 @@ def test_fixturing_tip_moved_inwards_touches_early(lever, lever_design):
     tips = lever_design.to_dict()["tips"]
     theta_d = 37.0
     first = {}
-    for shift in (0.1, 0.3):                                  # cm towards the part (the right jaw closes to -x)
+    # cm towards the part (the right jaw closes to -x)
+    for shift in (0.1, 0.3):
         res = simulate(verify.sim_setup(lever, dict(tips, x_AB=tips["x_AB"] - shift)), tips="all")
         first[shift] = math.degrees(res.first_touch["B"])
         print(f"\nB moved {shift} cm inwards: first touch {first[shift]:.2f}°; {res.reasons}")
@@ -130,9 +134,9 @@ def test_fixturing_tip_moved_inwards_touches_early(lever, lever_design):
 
 
 def random_part(rng: np.random.Generator):
-    """One part drawn like `strategies.convex_parts(3, 8)`, from a seeded numpy Generator (None: the strategy would
-    reject the draw).  Hypothesis' `assume` inside the composite strategy makes a multi-part draw in one example
-    fragile, so the construction is repeated here on the strategy's own helpers."""
+    """One part drawn like `strategies.convex_parts(3, 8)`, from a seeded numpy Generator (None: the strategy
+    would reject the draw).  Hypothesis' `assume` inside the composite strategy makes a multi-part draw in one
+    example fragile, so the construction is repeated here on the strategy's own helpers."""
     n = int(rng.integers(3, 9))
     xs, ys = list(rng.random(n)), list(rng.random(n))
     x_chain, y_chain = list(rng.random(n - 2) < 0.5), list(rng.random(n - 2) < 0.5)
@@ -159,7 +163,8 @@ def random_part(rng: np.random.Generator):
 #: the sweep's jaw drive: "any" (the drive-independent verdicts its 90 % was measured on).  With the default
 #: "symmetric" seed 0 gives 22 of 30 (73 %): 7 of the 8 failures are designs only "symmetric" admits (K' < 0
 #: somewhere), whose toppling run passes and whose full run (B, B', the lift) fails — docs/verification.md.
-SWEEP_DRIVE = os.environ.get("JAWGEN_SWEEP_DRIVE", "any")     # JAWGEN_SWEEP_DRIVE=symmetric: re-measure that drive
+# JAWGEN_SWEEP_DRIVE=symmetric: re-measure that drive
+SWEEP_DRIVE = os.environ.get("JAWGEN_SWEEP_DRIVE", "any")
 
 
 def part_with_target(spec, drive=SWEEP_DRIVE):
@@ -177,7 +182,8 @@ def part_with_target(spec, drive=SWEEP_DRIVE):
 SWEEP_SEED = 0
 SWEEP_DESIGNS = 30
 #: a regression guard below the measured rate: 25 of 30 (83 %) on 2026-12-22 after the round's changes (the
-#: tolerance-preferring choice among tied designs, the new jaws); docs/verification.md lists the failure classes
+#: tolerance-preferring choice among tied designs, the new jaws); docs/verification.md lists the failure
+#: classes
 SWEEP_MIN_RATE = 0.80
 
 
@@ -192,9 +198,11 @@ def test_random_designs_verify(capsys):
         if spec is None:
             continue
         part, trange = part_with_target(spec)
-        if part is None or not jawgen.analyze(part).feasible:   # no toppling band: no design (skip the search)
+        # no toppling band: no design (skip the search)
+        if part is None or not jawgen.analyze(part).feasible:
             continue
-        d = jawgen.design(part, per_side=60, explain=False)  # no reasons for the skipped parts: 2/3 of the time
+        # no reasons for the skipped parts: 2/3 of the time
+        d = jawgen.design(part, per_side=60, explain=False)
         if not d.feasible:
             continue
         w0 = time.perf_counter()
@@ -245,7 +253,8 @@ def test_simulate_with_jaws_gives_a_verdict_on_the_lever(tmp_path):
 
 
 def test_simulate_with_jaws_on_a_mirrored_part(tmp_path):
-    # the lever drawn mirrored, toppling clockwise: solved mirrored, its jaw files are mirrored back and swap sides
+    # the lever drawn mirrored, toppling clockwise: solved mirrored, its jaw files are mirrored back and swap
+    # sides
     src = (PARTS / "videotape-lever.toml").read_text()
     import tomllib
 

@@ -110,8 +110,8 @@ def _quiet_stdout():
 
 @functools.lru_cache(maxsize=1)
 def _parser() -> argparse.ArgumentParser:
-    """The parser, built once per process: building it costs ~10 ms (argparse formats every help string), which
-    dominated the tests' in-process runs; parse_args leaves the parser unchanged."""
+    """The parser, built once per process: building it costs ~10 ms (argparse formats every help string),
+    which dominated the tests' in-process runs; parse_args leaves the parser unchanged."""
     return build_parser()
 
 

@@ -33,7 +33,8 @@ def strict_error(part: Part) -> PartError:
 
 
 def warnings_error(warnings) -> PartError:
-    """The bad-input error `--strict` raises for a sequence of PartWarning: the first one's field, all listed."""
+    """The bad-input error `--strict` raises for a sequence of PartWarning: the first one's field, all
+    listed."""
     listed = "; ".join(str(w) for w in warnings)
     return PartError(warnings[0].field, f"--strict refuses unknown part-file keys: {listed}")
 

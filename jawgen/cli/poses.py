@@ -1,5 +1,6 @@
-"""`jawgen poses FILE`: the stable poses of a mesh (or a mesh part file) and which re-orientations a compensatory
-grasp can make; `jawgen design FILE --from-pose I --to-pose J` (the design flags are registered here)."""
+"""`jawgen poses FILE`: the stable poses of a mesh (or a mesh part file) and which re-orientations a
+compensatory grasp can make; `jawgen design FILE --from-pose I --to-pose J` (the design flags are registered
+here)."""
 from __future__ import annotations
 
 import math
@@ -32,13 +33,13 @@ except ImportError:  # Python < 3.11
 MESH_SUFFIXES = {".stl", ".obj", ".ply", ".3mf", ".glb", ".gltf", ".off"}
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # input: a bare mesh or a part file, with command-line overrides
 
 def read_input(file, args) -> tuple[dict, Path, str, list[str]]:
     """The part-file table for FILE (a TOML part file, or a bare mesh file), with the command line's --units,
-    --density, --com, --mu-table, --mu-tip, --flatness, --repair, --use-hull applied. Returns (table, base folder, name, notes
-    for the output: the unit when it is the default)."""
+    --density, --com, --mu-table, --mu-tip, --flatness, --repair, --use-hull applied. Returns (table, base
+    folder, name, notes for the output: the unit when it is the default)."""
     path = Path(file)
     if not path.is_file():
         raise PartError("file", f"no file at {path}; give a mesh (STL, OBJ, PLY, 3MF, GLB) or a part file (.toml)")
@@ -73,12 +74,13 @@ def _missing_frictions(data: dict) -> list[str]:
     return [k for k in ("mu_table", "mu_tip") if k not in data]
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # the command
 
 def cmd_poses(args) -> int:
     data, base, name, notes = read_input(args.part, args)
-    report_warnings(part_file_warnings(data), args.strict)      # a mistyped key: a warning, or exit 2 (--strict)
+    # a mistyped key: a warning, or exit 2 (--strict)
+    report_warnings(part_file_warnings(data), args.strict)
     source = mesh_input(data, base, confine=False)
     rows = pose_rows(source)
     stable = [r for r in rows if r["stable"]]
@@ -130,7 +132,7 @@ def cmd_poses(args) -> int:
     return 0
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # `jawgen design FILE --from-pose I --to-pose J`
 
 def add_mesh_flags(p) -> None:
