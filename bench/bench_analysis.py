@@ -105,7 +105,9 @@ def trimesh_import(repeats: int) -> dict:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--full", action="store_true", help="time the design search at every n (default: n <= 50)")
+    ap.add_argument(
+        "--full", action="store_true", help="time the design search at every n (default: n <= 50)"
+    )
     ap.add_argument("--repeats", type=int, default=3, help="repeats for n <= 25 and the θ sweep (default 3)")
     ap.add_argument("--design-max-n", type=int, default=50)
     args = ap.parse_args(argv)
@@ -162,12 +164,19 @@ def main(argv=None) -> int:
     srows = []
     for step in STEPS_DEG:
         grid = toppling.theta_grid(g, theta_d, math.radians(step))
-        ts = [timed(lambda grid=grid: toppling.toppling_graph(g, d_ap, theta_d, thetas=grid))[0] for _ in range(args.repeats)]
+        ts = [
+            timed(lambda grid=grid: toppling.toppling_graph(g, d_ap, theta_d, thetas=grid))[0]
+            for _ in range(args.repeats)
+        ]
         srows.append({"step_deg": step, "samples": len(grid), "graph_s": statistics.median(ts)})
-    print(f"\ntoppling_graph (CPU s) of the n=50 part (one A' candidate, dA' = {d_ap:.3g} mm) against the θ samples")
+    print(
+        f"\ntoppling_graph (CPU s) of the n=50 part (one A' candidate, dA' = {d_ap:.3g} mm) against the θ samples"
+    )
     print(f"{'step°':>6} {'samples':>8} {'graph s':>9} {'µs/sample':>10}")
     for r in srows:
-        print(f"{r['step_deg']:>6} {r['samples']:>8} {r['graph_s']:>9.4f} {1e6 * r['graph_s'] / r['samples']:>10.1f}")
+        print(
+            f"{r['step_deg']:>6} {r['samples']:>8} {r['graph_s']:>9.4f} {1e6 * r['graph_s'] / r['samples']:>10.1f}"
+        )
     exp_theta = fit_exponent([r["samples"] for r in srows], [r["graph_s"] for r in srows])
 
     # ---- 50-vertex analysis against `import trimesh` (interleaved, same run) -------------------------------
@@ -182,23 +191,36 @@ def main(argv=None) -> int:
     ratio = an50_s / trimesh_net
 
     print("\nexponents (log-log least squares; goal <= 2):")
-    print(f"  analyze vs n: {exp_an:.2f} (per θ sample: {exp_an_per_sample:.2f}); design r=0 vs n: {exp_d0:.2f}; "
-          f"design default r vs n: {exp_dr:.2f} (n <= {dn[-1]['n']}); toppling_graph vs θ samples: {exp_theta:.2f}")
-    print(f"50-vertex analyze {an50_s:.3f} s vs bare `import trimesh` {trimesh_net:.3f} s "
-          f"(import {statistics.median(imp):.3f} − pass {statistics.median(bare):.3f}), all wall: ratio {ratio:.2f} "
-          f"(analyze CPU {statistics.median(an_cpu):.3f} s) "
-          f"(goal < 1: {'met' if ratio < 1 else 'MISSED'})")
+    print(
+        f"  analyze vs n: {exp_an:.2f} (per θ sample: {exp_an_per_sample:.2f}); design r=0 vs n: {exp_d0:.2f}; "
+        f"design default r vs n: {exp_dr:.2f} (n <= {dn[-1]['n']}); toppling_graph vs θ samples: {exp_theta:.2f}"
+    )
+    print(
+        f"50-vertex analyze {an50_s:.3f} s vs bare `import trimesh` {trimesh_net:.3f} s "
+        f"(import {statistics.median(imp):.3f} − pass {statistics.median(bare):.3f}), all wall: ratio {ratio:.2f} "
+        f"(analyze CPU {statistics.median(an_cpu):.3f} s) "
+        f"(goal < 1: {'met' if ratio < 1 else 'MISSED'})"
+    )
     load = os.getloadavg()
     result = {
-        "exp_analyze_n": round(exp_an, 3), "exp_analyze_n_per_sample": round(exp_an_per_sample, 3),
-        "exp_design_r0_n": round(exp_d0, 3), "exp_design_default_n": round(exp_dr, 3),
-        "design_max_n": dn[-1]["n"], "exp_graph_theta": round(exp_theta, 3),
+        "exp_analyze_n": round(exp_an, 3),
+        "exp_analyze_n_per_sample": round(exp_an_per_sample, 3),
+        "exp_design_r0_n": round(exp_d0, 3),
+        "exp_design_default_n": round(exp_dr, 3),
+        "design_max_n": dn[-1]["n"],
+        "exp_graph_theta": round(exp_theta, 3),
         "analyze_s": {r["n"]: round(r["analyze_s"], 4) for r in rows},
         "design_r0_s": {r["n"]: round(r["design_r0_s"], 4) for r in dn},
         "design_default_s": {r["n"]: round(r["design_default_s"], 4) for r in dn},
-        "analyze50_s": round(an50_s, 4), "analyze50_cpu_s": round(statistics.median(an_cpu), 4), "timing": "cpu (sweeps), wall (trimesh ratio)", "trimesh_import_s": round(trimesh_net, 4),
-        "analyze50_over_trimesh": round(ratio, 3), "goal_n2": max(exp_an, exp_d0, exp_dr, exp_theta) <= 2.0,
-        "goal_trimesh": ratio < 1, "loadavg": [round(x, 2) for x in load], "seed": SEED,
+        "analyze50_s": round(an50_s, 4),
+        "analyze50_cpu_s": round(statistics.median(an_cpu), 4),
+        "timing": "cpu (sweeps), wall (trimesh ratio)",
+        "trimesh_import_s": round(trimesh_net, 4),
+        "analyze50_over_trimesh": round(ratio, 3),
+        "goal_n2": max(exp_an, exp_d0, exp_dr, exp_theta) <= 2.0,
+        "goal_trimesh": ratio < 1,
+        "loadavg": [round(x, 2) for x in load],
+        "seed": SEED,
     }
     print(json.dumps(result))
     return 0

@@ -97,8 +97,12 @@ def run_batch(folder: Path, out: Path, jobs: int) -> tuple:
     shutil.rmtree(out, ignore_errors=True)
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t = time.perf_counter()
-    proc = subprocess.run(jawgen_cmd() + ["batch", str(folder), "-o", str(out), "--no-report", "-j", str(jobs),
-                                          "-q"], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.run(
+        jawgen_cmd() + ["batch", str(folder), "-o", str(out), "--no-report", "-j", str(jobs), "-q"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     wall = time.perf_counter() - t
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)  # the batch and its workers
@@ -117,7 +121,9 @@ def run_design(path: Path, out: Path) -> float:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--random", type=int, default=20, help="random parts added to the shipped ones (default 20)")
+    ap.add_argument(
+        "--random", type=int, default=20, help="random parts added to the shipped ones (default 20)"
+    )
     ap.add_argument("--repeats", type=int, default=1)
     ap.add_argument("--compare", default="videotape-lever,hexagon,random-001",
                     help="parts timed as separate `jawgen design` processes (comma-separated names)")
@@ -141,8 +147,11 @@ def main(argv=None) -> int:
                 if jobs == 1:
                     rows1 = rows
                 statuses[jobs] = {s: sum(r["status"] == s for r in rows) for s in {r["status"] for r in rows}}
-                print(f"  batch -j {jobs}: {wall:.1f} s ({cpu:.1f} s CPU) for {len(rows)} parts (exit {rc})", file=sys.stderr,
-                      flush=True)
+                print(
+                    f"  batch -j {jobs}: {wall:.1f} s ({cpu:.1f} s CPU) for {len(rows)} parts (exit {rc})",
+                    file=sys.stderr,
+                    flush=True,
+                )
             for name in sep:
                 sep[name].append(run_design(folder / f"{name}.toml", tmp / "single" / name))
         load = os.getloadavg()
@@ -155,16 +164,24 @@ def main(argv=None) -> int:
     speedup = thr2 / thr1
     in_batch = {r["part"]: float(r["time_s"]) for r in rows1}
     sum_in_batch = sum(in_batch.values())
-    print(f"\n`jawgen batch` of {total} parts ({total - args.random} shipped + {args.random} random), --no-report, "
-          f"median of {args.repeats}")
+    print(
+        f"\n`jawgen batch` of {total} parts ({total - args.random} shipped + {args.random} random), --no-report, "
+        f"median of {args.repeats}"
+    )
     print(f"{'jobs':>4} {'wall s':>8} {'parts/s':>8} {'x -j 1':>7} {'CPU s':>7} {'CPU/wall':>8}  statuses")
     print(f"{1:>4} {w1:>8.1f} {thr1:>8.3f} {1.0:>7.2f} {c1:>7.1f} {c1 / w1:>8.2f}  {statuses[1]}")
     print(f"{2:>4} {w2:>8.1f} {thr2:>8.3f} {speedup:>7.2f} {c2:>7.1f} {c2 / w2:>8.2f}  {statuses[2]}")
-    print("(CPU = the batch process and its workers; CPU/wall = the cores it actually got: < 2 at -j 2 means the "
-          "other jobs on the machine took the rest)")
-    print(f"-j 1: sum of per-part time_s {sum_in_batch:.1f} s of {w1:.1f} s wall (the rest: start-up, imports, "
-          f"loading the folder, summary)")
-    print("\nper-part cost: in the -j 1 batch (summary.csv time_s) against a separate `jawgen design --no-report`")
+    print(
+        "(CPU = the batch process and its workers; CPU/wall = the cores it actually got: < 2 at -j 2 means the "
+        "other jobs on the machine took the rest)"
+    )
+    print(
+        f"-j 1: sum of per-part time_s {sum_in_batch:.1f} s of {w1:.1f} s wall (the rest: start-up, imports, "
+        f"loading the folder, summary)"
+    )
+    print(
+        "\nper-part cost: in the -j 1 batch (summary.csv time_s) against a separate `jawgen design --no-report`"
+    )
     print(f"{'part':<20} {'in batch s':>10} {'separate s':>10} {'ratio':>6}")
     ratios = {}
     for name, ts in sep.items():
@@ -172,16 +189,31 @@ def main(argv=None) -> int:
         ratios[name] = in_batch[name] / s
         print(f"{name:<20} {in_batch[name]:>10.2f} {s:>10.2f} {ratios[name]:>6.2f}")
     worst = max(ratios.values())
-    print(f"\ngoals: -j 2 throughput {speedup:.2f}x of -j 1 (goal >= 1.7: {'met' if speedup >= 1.7 else 'MISSED'}); "
-          f"per-part in-batch / separate, worst {worst:.2f} (goal <= 0.5: {'met' if worst <= 0.5 else 'MISSED'}); "
-          f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
-    result = {"parts": total, "random": args.random, "wall_j1_s": round(w1, 2), "wall_j2_s": round(w2, 2),
-              "throughput_j1": round(thr1, 4), "throughput_j2": round(thr2, 4),
-              "cpu_j1_s": round(c1, 2), "cpu_j2_s": round(c2, 2), "cores_used_j2": round(c2 / w2, 2), "speedup_j2": round(speedup, 3),
-              "per_part_ratio": {k: round(v, 3) for k, v in ratios.items()}, "per_part_ratio_worst": round(worst, 3),
-              "sum_time_s_j1": round(sum_in_batch, 2), "statuses_j1": statuses[1],
-              "goal_speedup": speedup >= 1.7, "goal_per_part": worst <= 0.5, "repeats": args.repeats,
-              "loadavg": [round(x, 2) for x in load]}
+    print(
+        f"\ngoals: -j 2 throughput {speedup:.2f}x of -j 1 (goal >= 1.7: {'met' if speedup >= 1.7 else 'MISSED'}); "
+        f"per-part in-batch / separate, worst {worst:.2f} (goal <= 0.5: {'met' if worst <= 0.5 else 'MISSED'}); "
+        f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}"
+    )
+    result = {
+        "parts": total,
+        "random": args.random,
+        "wall_j1_s": round(w1, 2),
+        "wall_j2_s": round(w2, 2),
+        "throughput_j1": round(thr1, 4),
+        "throughput_j2": round(thr2, 4),
+        "cpu_j1_s": round(c1, 2),
+        "cpu_j2_s": round(c2, 2),
+        "cores_used_j2": round(c2 / w2, 2),
+        "speedup_j2": round(speedup, 3),
+        "per_part_ratio": {k: round(v, 3) for k, v in ratios.items()},
+        "per_part_ratio_worst": round(worst, 3),
+        "sum_time_s_j1": round(sum_in_batch, 2),
+        "statuses_j1": statuses[1],
+        "goal_speedup": speedup >= 1.7,
+        "goal_per_part": worst <= 0.5,
+        "repeats": args.repeats,
+        "loadavg": [round(x, 2) for x in load],
+    }
     print(json.dumps(result))
     return 0
 

@@ -82,10 +82,19 @@ def simulate_pick(part, theta_d, d_A, d_A_prime, drive="symmetric") -> dict:
     g = part.geometry
     tr = trajectory(g, theta_d, d_A, d_A_prime, 0.0)
     X0 = {side: float(tr.offset(side, [0.0])[0]) for side in ("right", "left")}
-    setup = SimSetup(outline=g.vertices, com=g.com, thickness=g.thickness, mu_table=g.mu_table, mu_tip=g.mu_tip,
-                     tip_radius=0.0, right_tips={"A": (tr.a_x["right"] - X0["right"], d_A)},
-                     left_tips={"A_prime": (tr.a_x["left"] - X0["left"], d_A_prime)}, target_angle=theta_d,
-                     angle_tol=math.radians(1.0), drive=drive)
+    setup = SimSetup(
+        outline=g.vertices,
+        com=g.com,
+        thickness=g.thickness,
+        mu_table=g.mu_table,
+        mu_tip=g.mu_tip,
+        tip_radius=0.0,
+        right_tips={"A": (tr.a_x["right"] - X0["right"], d_A)},
+        left_tips={"A_prime": (tr.a_x["left"] - X0["left"], d_A_prime)},
+        target_angle=theta_d,
+        angle_tol=math.radians(1.0),
+        drive=drive,
+    )
     r = simulate(setup, tips="toppling")
     d = r.to_dict()
     return {"success": bool(r.success), "final_angle_deg": round(math.degrees(r.final_angle), 2),
@@ -138,11 +147,15 @@ def main(argv=None) -> dict:
     rec_ok = sum(sims[(r["i"], "symmetric")]["success"] for r in recovered)
     any_sim_ok = sum(sims[(r["i"], "any")]["success"] for r in any_ok)
     lost_sim_fail = sum(not sims[(r["i"], "any")]["success"] for r in lost)
-    print(f"{args.n} random parts (seed {args.seed}); analysis {t_an:.1f} s, with simulations {elapsed:.1f} s")
+    print(
+        f"{args.n} random parts (seed {args.seed}); analysis {t_an:.1f} s, with simulations {elapsed:.1f} s"
+    )
     print(f"  feasible under 'any': {len(any_ok)}; under 'symmetric': "
           f"{sum(r['picks']['symmetric'] is not None for r in rows)}")
-    print(f"  recovered by 'symmetric' (infeasible under 'any'): {len(recovered)}; the symmetric-jaw sim reaches "
-          f"θd with C on the table in {rec_ok} of them")
+    print(
+        f"  recovered by 'symmetric' (infeasible under 'any'): {len(recovered)}; the symmetric-jaw sim reaches "
+        f"θd with C on the table in {rec_ok} of them"
+    )
     cross, full = [], []
     for r in recovered:
         s = sims[(r["i"], "symmetric")]
@@ -155,8 +168,10 @@ def main(argv=None) -> dict:
             v = jawgen.toppling_verdict(other, dA, dAp)
             sim = simulate_pick(other, jawgen.analyze(other).theta_d, dA, dAp, drive)
             cross.append((v.ok, sim["success"]))
-            print(f"      with {drive}: analysis {'ok' if v.ok else v.criterion + ' at ' + format(v.angle_deg, '.2f')}"
-                  f"°, sim {'ok' if sim['success'] else 'fails: ' + sim['why']}")
+            print(
+                f"      with {drive}: analysis {'ok' if v.ok else v.criterion + ' at ' + format(v.angle_deg, '.2f')}"
+                f"°, sim {'ok' if sim['success'] else 'fails: ' + sim['why']}"
+            )
         des = jawgen.design(make_part(r["spec"], r["target_deg"], "symmetric"), per_side=60)
         # the whole design (B, B'), simulated in full: closing, then a lift
         if des.feasible:
@@ -165,17 +180,29 @@ def main(argv=None) -> dict:
             print(f"      full design: sim {'ok' if res['success'] else 'fails: ' + res['reasons'][0]}")
         else:
             print(f"      full design: none ({des.reasons[0][:90]})")
-    print(f"  accepted by 'any', rejected by 'symmetric': {len(lost)} (the sim fails {lost_sim_fail} of them)")
+    print(
+        f"  accepted by 'any', rejected by 'symmetric': {len(lost)} (the sim fails {lost_sim_fail} of them)"
+    )
     for r in lost:
         s = sims[(r["i"], "any")]
         print(f"    part {r['i']:3d}: sim of the 'any' pick {'ok' if s['success'] else 'fails: ' + s['why']}")
     print(f"  (the 'any' picks: the symmetric-jaw sim succeeds in {any_sim_ok} of {len(any_ok)})")
-    out = {"parts": args.n, "seed": args.seed, "feasible_any": len(any_ok),
-           "feasible_symmetric": sum(r["picks"]["symmetric"] is not None for r in rows),
-           "recovered": len(recovered), "recovered_sim_ok": rec_ok, "lost": len(lost),
-           "lost_sim_fail": lost_sim_fail, "any_sim_ok": any_sim_ok,
-           "recovered_full_designs": len(full), "recovered_full_sim_ok": sum(full),
-           "fixed_drive_runs": len(cross), "fixed_drive_agree": sum(a == b for a, b in cross), "seconds": round(elapsed, 1)}
+    out = {
+        "parts": args.n,
+        "seed": args.seed,
+        "feasible_any": len(any_ok),
+        "feasible_symmetric": sum(r["picks"]["symmetric"] is not None for r in rows),
+        "recovered": len(recovered),
+        "recovered_sim_ok": rec_ok,
+        "lost": len(lost),
+        "lost_sim_fail": lost_sim_fail,
+        "any_sim_ok": any_sim_ok,
+        "recovered_full_designs": len(full),
+        "recovered_full_sim_ok": sum(full),
+        "fixed_drive_runs": len(cross),
+        "fixed_drive_agree": sum(a == b for a, b in cross),
+        "seconds": round(elapsed, 1),
+    }
     print(json.dumps(out))
     return out
 

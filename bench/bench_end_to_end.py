@@ -36,7 +36,17 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 LEVER = ROOT / "parts" / "videotape-lever.toml"
 BASELINE = "import numpy, scipy.optimize, shapely, trimesh, manifold3d, ezdxf"  # what a run writes with
-HEAVY = ("matplotlib", "trimesh", "mujoco", "ezdxf", "scipy.optimize", "scipy", "shapely", "manifold3d", "PIL")
+HEAVY = (
+    "matplotlib",
+    "trimesh",
+    "mujoco",
+    "ezdxf",
+    "scipy.optimize",
+    "scipy",
+    "shapely",
+    "manifold3d",
+    "PIL",
+)
 
 # runs argv in a child, prints {"wall": s, "cpu": s, "maxrss_kb": KB, "rc": code}; RUSAGE_CHILDREN covers
 # exactly the one child this wrapper waited for (its CPU = user + system, all its threads)
@@ -65,7 +75,9 @@ def jawgen_cmd() -> list:
 
 def importtime_top(limit: int = 8):
     """(jawgen's cumulative import µs, the slowest top-level packages under it) from -X importtime."""
-    out = subprocess.run([sys.executable, "-X", "importtime", "-c", "import jawgen"], capture_output=True, text=True)
+    out = subprocess.run(
+        [sys.executable, "-X", "importtime", "-c", "import jawgen"], capture_output=True, text=True
+    )
     rows = []
     for line in out.stderr.splitlines():
         if not line.startswith("import time:") or "cumulative" in line:
@@ -100,16 +112,20 @@ def main(argv=None) -> int:
     try:
         for i in range(args.repeats):
             for key, argv_ in (
-                    ("baseline", [sys.executable, "-c", BASELINE]),
-                    ("no_report", cmd + ["design", args.part, "-o", str(tmp / f"nr{i}"), "--no-report", "-q"]),
-                    ("pass", [sys.executable, "-c", "pass"]),
-                    ("report", cmd + ["design", args.part, "-o", str(tmp / f"r{i}"), "-q"]),
-                    ("import_jawgen", [sys.executable, "-c", "import jawgen"])):
+                ("baseline", [sys.executable, "-c", BASELINE]),
+                ("no_report", cmd + ["design", args.part, "-o", str(tmp / f"nr{i}"), "--no-report", "-q"]),
+                ("pass", [sys.executable, "-c", "pass"]),
+                ("report", cmd + ["design", args.part, "-o", str(tmp / f"r{i}"), "-q"]),
+                ("import_jawgen", [sys.executable, "-c", "import jawgen"]),
+            ):
                 m = measure(argv_)
                 runs[key].append(m)
                 rcs[key] = m["rc"]
-                print(f"  run {i + 1} {key}: {m['wall']:.2f} s, {m['maxrss_kb'] / 1024:.0f} MiB", file=sys.stderr,
-                      flush=True)
+                print(
+                    f"  run {i + 1} {key}: {m['wall']:.2f} s, {m['maxrss_kb'] / 1024:.0f} MiB",
+                    file=sys.stderr,
+                    flush=True,
+                )
         files = sorted(p.name for p in (tmp / "r0").iterdir()) if (tmp / "r0").exists() else []
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -117,9 +133,19 @@ def main(argv=None) -> int:
     med = {k: statistics.median(m["wall"] for m in v) for k, v in runs.items()}
     cpu = {k: statistics.median(m["cpu"] for m in v) for k, v in runs.items()}
     rss = {k: statistics.median(m["maxrss_kb"] for m in v) / 1024 for k, v in runs.items()}
-    loaded = json.loads(subprocess.run(
-        [sys.executable, "-c", f"import jawgen, sys, json; print(json.dumps([m for m in {list(HEAVY)!r} "
-                                 f"if m in sys.modules]))"], capture_output=True, text=True, check=True).stdout)
+    loaded = json.loads(
+        subprocess.run(
+            [
+                sys.executable,
+                "-c",
+                f"import jawgen, sys, json; print(json.dumps([m for m in {list(HEAVY)!r} "
+                f"if m in sys.modules]))",
+            ],
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout
+    )
     loaded_design = json.loads(subprocess.run(
         [sys.executable, "-c", "import jawgen, sys, json; jawgen.design; jawgen.run; "
                                f"print(json.dumps([m for m in {list(HEAVY)!r} if m in sys.modules]))"],
@@ -130,32 +156,52 @@ def main(argv=None) -> int:
     ratio_r = med["report"] / med["baseline"]
     ratio_cpu = cpu["no_report"] / cpu["baseline"]
     import_net = med["import_jawgen"] - med["pass"]
-    print(f"\n`jawgen design {Path(args.part).name}` as a process (median of {args.repeats}, wall s / peak MiB)")
-    print(f"{'run':<44} {'wall s':>7} {'CPU s':>7} {'peak MiB':>9} {'x baseline':>10} {'CPU x':>6} {'exit':>5}")
+    print(
+        f"\n`jawgen design {Path(args.part).name}` as a process (median of {args.repeats}, wall s / peak MiB)"
+    )
+    print(
+        f"{'run':<44} {'wall s':>7} {'CPU s':>7} {'peak MiB':>9} {'x baseline':>10} {'CPU x':>6} {'exit':>5}"
+    )
     for key, label in (("no_report", "jawgen design --no-report"), ("report", "jawgen design (with report)"),
                        ("baseline", "baseline: python -c 'import numpy, ...'"),
                        ("import_jawgen", "python -c 'import jawgen'"), ("pass", "python -c pass")):
-        print(f"{label:<44} {med[key]:>7.2f} {cpu[key]:>7.2f} {rss[key]:>9.0f} {med[key] / med['baseline']:>10.2f} "
-              f"{cpu[key] / cpu['baseline']:>6.2f} {rcs[key]:>5}")
+        print(
+            f"{label:<44} {med[key]:>7.2f} {cpu[key]:>7.2f} {rss[key]:>9.0f} {med[key] / med['baseline']:>10.2f} "
+            f"{cpu[key] / cpu['baseline']:>6.2f} {rcs[key]:>5}"
+        )
     print(f"\njawgen's own import: {1e3 * import_net:.0f} ms (timed, minus `pass`); -X importtime cumulative "
           f"{(jawgen_us or 0) / 1e3:.0f} ms; slowest: " + ", ".join(f"{t['module']} {t['cumulative_ms']} ms"
                                                                     for t in top[:5]))
-    print(f"heavy modules after `import jawgen`: {loaded or 'none'}; after touching jawgen.design/jawgen.run: "
-          f"{loaded_design or 'none'}")
+    print(
+        f"heavy modules after `import jawgen`: {loaded or 'none'}; after touching jawgen.design/jawgen.run: "
+        f"{loaded_design or 'none'}"
+    )
     print(f"report output files: {len(files)}")
     print(f"goal (no-report run within 2x of the import baseline): wall ratio {ratio:.2f} -> "
           f"{'met' if ratio <= 2 else 'MISSED'} (CPU-time ratio {ratio_cpu:.2f}; load average "
           f"{os.getloadavg()[0]:.2f})")
-    result = {"no_report_s": round(med["no_report"], 3), "report_s": round(med["report"], 3),
-              "baseline_import_s": round(med["baseline"], 3), "ratio_no_report": round(ratio, 2),
-              "ratio_report": round(ratio_r, 2), "ratio_cpu_no_report": round(ratio_cpu, 2),
-              "cpu_no_report_s": round(cpu["no_report"], 3), "cpu_baseline_s": round(cpu["baseline"], 3),
-              "peak_mib_no_report": round(rss["no_report"]),
-              "peak_mib_report": round(rss["report"]), "peak_mib_baseline": round(rss["baseline"]),
-              "import_jawgen_ms": round(1e3 * import_net), "importtime_jawgen_ms": round((jawgen_us or 0) / 1e3),
-              "heavy_modules_on_import": loaded, "heavy_modules_with_design_run": loaded_design,
-              "exit_codes": rcs, "goal_3x": ratio <= 3, "goal_2x": ratio <= 2, "repeats": args.repeats,
-              "loadavg": [round(x, 2) for x in os.getloadavg()]}
+    result = {
+        "no_report_s": round(med["no_report"], 3),
+        "report_s": round(med["report"], 3),
+        "baseline_import_s": round(med["baseline"], 3),
+        "ratio_no_report": round(ratio, 2),
+        "ratio_report": round(ratio_r, 2),
+        "ratio_cpu_no_report": round(ratio_cpu, 2),
+        "cpu_no_report_s": round(cpu["no_report"], 3),
+        "cpu_baseline_s": round(cpu["baseline"], 3),
+        "peak_mib_no_report": round(rss["no_report"]),
+        "peak_mib_report": round(rss["report"]),
+        "peak_mib_baseline": round(rss["baseline"]),
+        "import_jawgen_ms": round(1e3 * import_net),
+        "importtime_jawgen_ms": round((jawgen_us or 0) / 1e3),
+        "heavy_modules_on_import": loaded,
+        "heavy_modules_with_design_run": loaded_design,
+        "exit_codes": rcs,
+        "goal_3x": ratio <= 3,
+        "goal_2x": ratio <= 2,
+        "repeats": args.repeats,
+        "loadavg": [round(x, 2) for x in os.getloadavg()],
+    }
     print(json.dumps(result))
     return 0
 

@@ -111,7 +111,12 @@ def run_one(path: Path, out: Path) -> dict:
         return {"status": "no-design", "failed": [], "time_s": dt, "message": ""}
     failed = sorted({c.name for c in res.checks.checks if not c.ok}) if res.checks is not None else []
     msgs = [c.message for c in res.checks.checks if not c.ok][:3] if res.checks is not None else []
-    return {"status": "pass" if not failed else "fail", "failed": failed, "time_s": dt, "message": "; ".join(msgs)}
+    return {
+        "status": "pass" if not failed else "fail",
+        "failed": failed,
+        "time_s": dt,
+        "message": "; ".join(msgs),
+    }
 
 
 def run_bench(parts, radii, folder: Path, verbose: bool = True) -> dict:
@@ -146,7 +151,9 @@ def summarise(results: dict) -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--parts", type=int, default=50, help="random parts (default 50)")
-    ap.add_argument("--radii", default="default,2.5,5,0", help="tip radii, comma-separated ('default' = 1 mm)")
+    ap.add_argument(
+        "--radii", default="default,2.5,5,0", help="tip radii, comma-separated ('default' = 1 mm)"
+    )
     ap.add_argument("--seed", type=int, default=SEED)
     ap.add_argument("-q", "--quiet", action="store_true")
     args = ap.parse_args(argv)
@@ -162,15 +169,19 @@ def main(argv=None) -> int:
         wall = time.perf_counter() - t
     summary = summarise(results)
     checks = sorted({c for s in summary.values() for c in s["failures_by_check"]})
-    print(f"\n{args.parts} random convex parts with a default-radius design (of {drawn} drawn, seed {args.seed}), "
-          f"`jawgen design --no-report` in-process, {wall:.0f} s")
+    print(
+        f"\n{args.parts} random convex parts with a default-radius design (of {drawn} drawn, seed {args.seed}), "
+        f"`jawgen design --no-report` in-process, {wall:.0f} s"
+    )
     head = f"{'tip radius':<11}{'refused':>8}{'no design':>10}{'designed':>9}{'pass':>6}{'rate':>8}"
     print(head + "".join(f"{c:>{max(len(c), 4) + 2}}" for c in checks))
     for r, s in summary.items():
         rate = "-" if s["pass_rate"] is None else f"{100 * s['pass_rate']:.0f}%"
         print(f"{r:<11}{s['refused']:>8}{s['no_design']:>10}{s['designed']:>9}{s['pass']:>6}{rate:>8}"
               + "".join(f"{s['failures_by_check'].get(c, 0):>{max(len(c), 4) + 2}}" for c in checks))
-    times = [res["time_s"] for rows in results.values() for _, res in rows if res["status"] in ("pass", "fail")]
+    times = [
+        res["time_s"] for rows in results.values() for _, res in rows if res["status"] in ("pass", "fail")
+    ]
     ratio = statistics.median(times) / lever_s if times and lever_s > 0 else None
     print(f"lever: {lever_s:.2f} s ({lever_res['status']}); parts with a design: median "
           f"{statistics.median(times) if times else float('nan'):.2f} s, "
@@ -182,11 +193,22 @@ def main(argv=None) -> int:
         else:
             goal[r] = s["pass_rate"] is not None and s["pass_rate"] >= 0.95
     print("goals: " + ", ".join(f"r={r} {'met' if ok else 'MISSED'}" for r, ok in goal.items()))
-    print(json.dumps({"parts": args.parts, "drawn": drawn, "seed": args.seed, "summary": summary, "lever_s": round(lever_s, 3),
-                      "lever_status": lever_res["status"],
-                      "median_designed_s": None if not times else round(statistics.median(times), 3),
-                      "time_ratio": None if ratio is None else round(ratio, 3), "goals": goal,
-                      "wall_s": round(wall, 1)}))
+    print(
+        json.dumps(
+            {
+                "parts": args.parts,
+                "drawn": drawn,
+                "seed": args.seed,
+                "summary": summary,
+                "lever_s": round(lever_s, 3),
+                "lever_status": lever_res["status"],
+                "median_designed_s": None if not times else round(statistics.median(times), 3),
+                "time_ratio": None if ratio is None else round(ratio, 3),
+                "goals": goal,
+                "wall_s": round(wall, 1),
+            }
+        )
+    )
     return 0
 
 

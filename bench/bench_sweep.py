@@ -257,7 +257,9 @@ def pair_hull_overshoot(outline, segment, tol):
     sweep."""
     angles, _ = sweep_angles(outline, segment, tol)
     poses = pose_points(outline, segment.pivot, angles, segment.offset(angles))
-    union = shapely.union_all(shapely.convex_hull(shapely.multipoints(np.concatenate([poses[:-1], poses[1:]], 1))))
+    union = shapely.union_all(
+        shapely.convex_hull(shapely.multipoints(np.concatenate([poses[:-1], poses[1:]], 1)))
+    )
     boundary = shapely.get_coordinates(shapely.segmentize(union.exterior, 0.25))
     return float(distance_to_sweep(boundary, outline, segment, samples=800).max())
 
@@ -276,7 +278,9 @@ def run_case(case, tol, repeats_2d, repeats_3d, max_3d_steps):
     subset = None if n_steps <= max_3d_steps else max_3d_steps
     scale = n_steps / subset if subset else 1.0
     c2d, w2d, (jaw2d, region) = best_time(lambda: cut_2d(outline, segment, tol, block), repeats_2d)
-    c2p, w2p, jaw2d_profile = best_time(lambda: cut_2d_profile(outline, segment, tol, block_section), repeats_2d)
+    c2p, w2p, jaw2d_profile = best_time(
+        lambda: cut_2d_profile(outline, segment, tol, block_section), repeats_2d
+    )
     csw, wsw, _ = best_time(lambda: swept_region(outline, [segment], tol=tol), repeats_2d)
     cpu3, wall3, jaws3 = {}, {}, {}
     for method in ("batch", "tree"):
@@ -285,18 +289,29 @@ def run_case(case, tol, repeats_2d, repeats_3d, max_3d_steps):
     method = min(cpu3, key=cpu3.get)
     jaw3d = jaws3[method]
     return {
-        "case": name, "tol_um": tol * 1e3, "poses": n_steps + 1,
-        "cpu_2d_ms": c2d * 1e3, "wall_2d_ms": w2d * 1e3, "cpu_2d_profile_ms": c2p * 1e3,
-        "cpu_sweep_ms": csw * 1e3, "cpu_3d_ms": cpu3[method] * scale * 1e3, "wall_3d_ms": wall3[method] * scale * 1e3,
-        "method_3d": method, "extrapolated_from_steps": subset,
-        "tri_2d": jaw2d.num_tri(), "tri_2d_profile": jaw2d_profile.num_tri(),
+        "case": name,
+        "tol_um": tol * 1e3,
+        "poses": n_steps + 1,
+        "cpu_2d_ms": c2d * 1e3,
+        "wall_2d_ms": w2d * 1e3,
+        "cpu_2d_profile_ms": c2p * 1e3,
+        "cpu_sweep_ms": csw * 1e3,
+        "cpu_3d_ms": cpu3[method] * scale * 1e3,
+        "wall_3d_ms": wall3[method] * scale * 1e3,
+        "method_3d": method,
+        "extrapolated_from_steps": subset,
+        "tri_2d": jaw2d.num_tri(),
+        "tri_2d_profile": jaw2d_profile.num_tri(),
         "volume_2d_profile": jaw2d_profile.volume(),
         "tri_3d": None if subset else jaw3d.num_tri(),
-        "volume_2d": jaw2d.volume(), "volume_3d": None if subset else jaw3d.volume(),
-        "cert_2d_um": region.certified_error * 1e3, "undercut_3d_um": bound3d * 1e3,
+        "volume_2d": jaw2d.volume(),
+        "volume_3d": None if subset else jaw3d.volume(),
+        "cert_2d_um": region.certified_error * 1e3,
+        "undercut_3d_um": bound3d * 1e3,
         "overshoot_2d_um": region_overshoot(outline, segment, region) * 1e3,
         "overshoot_3d_um": pair_hull_overshoot(outline, segment, tol) * 1e3,
-        "speedup": cpu3[method] * scale / c2d, "speedup_profile": cpu3[method] * scale / c2p,
+        "speedup": cpu3[method] * scale / c2d,
+        "speedup_profile": cpu3[method] * scale / c2p,
         "speedup_wall": wall3[method] * scale / w2p,
         "region_vertices": len(region.polygon.exterior.coords) - 1,
     }
@@ -311,9 +326,11 @@ def machine() -> str:
         pass
     from importlib.metadata import version
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    return (f"{cpu}, {os.cpu_count()} logical cores (load {load:.1f}), {platform.system()}, Python "
-            f"{platform.python_version()}, manifold3d {version('manifold3d')}, shapely {shapely.__version__}, "
-            f"numpy {np.__version__}")
+    return (
+        f"{cpu}, {os.cpu_count()} logical cores (load {load:.1f}), {platform.system()}, Python "
+        f"{platform.python_version()}, manifold3d {version('manifold3d')}, shapely {shapely.__version__}, "
+        f"numpy {np.__version__}"
+    )
 
 
 def main(argv=None):
@@ -326,24 +343,34 @@ def main(argv=None):
     rows = [run_case(case, tol, repeats_2d, repeats_3d, args.max_3d_steps)
             for case in (lever_case(), random_case()) for tol in (1e-3, 1e-2)]
     print(f"# bench_sweep  {time.strftime('%Y-%m-%d %H:%M')}  {machine()}")
-    print(f"# best CPU time (ms) of {repeats_2d} (2D) / {repeats_3d} (3D) runs. 2D = swept_region, then the jaw: "
-          "'profile' = (block profile − sweep) in 2D, extruded along Y (DESIGN.md: 2D profiles → extrusion); "
-          "'3D-bool' = block − (sweep extruded along Y), a manifold3d 3D difference. Both give the same solid.")
+    print(
+        f"# best CPU time (ms) of {repeats_2d} (2D) / {repeats_3d} (3D) runs. 2D = swept_region, then the jaw: "
+        "'profile' = (block profile − sweep) in 2D, extruded along Y (DESIGN.md: 2D profiles → extrusion); "
+        "'3D-bool' = block − (sweep extruded along Y), a manifold3d 3D difference. Both give the same solid."
+    )
     header = ("case", "tol µm", "poses", "sweep", "2D profile", "2D 3D-bool", "3D baseline", "speedup",
               "speedup 3D-bool", "tri 2D", "tri 3D", "cert 2D µm", "undercut 3D ≤ µm", "overshoot 2D µm",
               "overshoot 3D µm")
     print(" | ".join(header))
     for r in rows:
         tri3 = r["tri_3d"] if r["tri_3d"] is not None else "n/a"
-        note = f"  [3D extrapolated from {r['extrapolated_from_steps']} steps]" if r["extrapolated_from_steps"] else ""
-        print(f"{r['case']} | {r['tol_um']:.0f} | {r['poses']} | {r['cpu_sweep_ms']:.2f} | "
-              f"{r['cpu_2d_profile_ms']:.2f} | {r['cpu_2d_ms']:.2f} | {r['cpu_3d_ms']:.1f} ({r['method_3d']}) | "
-              f"{r['speedup_profile']:.1f} | {r['speedup']:.1f} | {r['tri_2d_profile']} | {tri3} | "
-              f"{r['cert_2d_um']:.3f} | {r['undercut_3d_um']:.3f} | {r['overshoot_2d_um']:.2f} | "
-              f"{r['overshoot_3d_um']:.1f}{note}")
-    print("# cert 2D: the 2D region contains the whole sweep (it is dilated by this bound); the 3D union is not "
-          "dilated and may miss swept points by up to the same step bound. overshoot: largest distance of the "
-          "result's XZ boundary from the exact sweep (3D: pose-pair hulls bridge the reflex corner at tip A).")
+        note = (
+            f"  [3D extrapolated from {r['extrapolated_from_steps']} steps]"
+            if r["extrapolated_from_steps"]
+            else ""
+        )
+        print(
+            f"{r['case']} | {r['tol_um']:.0f} | {r['poses']} | {r['cpu_sweep_ms']:.2f} | "
+            f"{r['cpu_2d_profile_ms']:.2f} | {r['cpu_2d_ms']:.2f} | {r['cpu_3d_ms']:.1f} ({r['method_3d']}) | "
+            f"{r['speedup_profile']:.1f} | {r['speedup']:.1f} | {r['tri_2d_profile']} | {tri3} | "
+            f"{r['cert_2d_um']:.3f} | {r['undercut_3d_um']:.3f} | {r['overshoot_2d_um']:.2f} | "
+            f"{r['overshoot_3d_um']:.1f}{note}"
+        )
+    print(
+        "# cert 2D: the 2D region contains the whole sweep (it is dilated by this bound); the 3D union is not "
+        "dilated and may miss swept points by up to the same step bound. overshoot: largest distance of the "
+        "result's XZ boundary from the exact sweep (3D: pose-pair hulls bridge the reflex corner at tip A)."
+    )
     print("# same solid: " + ", ".join(
         f"{r['case']}@{r['tol_um']:.0f}µm |ΔV| = {abs(r['volume_2d'] - r['volume_2d_profile']):.1e} mm³"
         for r in rows))
@@ -353,16 +380,24 @@ def main(argv=None):
     ten = next(r for r in rows if r["case"] == "lever" and r["tol_um"] == 10.0)
     rnd = next(r for r in rows if r["case"] == "random40" and r["tol_um"] == 1.0)
     summary = {
-        "speedup": round(head["speedup_profile"], 1), "certified_error_um": round(head["cert_2d_um"], 4),
+        "speedup": round(head["speedup_profile"], 1),
+        "certified_error_um": round(head["cert_2d_um"], 4),
         "certified_error_3d_um": round(head["undercut_3d_um"], 4),
-        "speedup_10um": round(ten["speedup_profile"], 1), "speedup_3d_boolean_cut": round(head["speedup"], 1),
+        "speedup_10um": round(ten["speedup_profile"], 1),
+        "speedup_3d_boolean_cut": round(head["speedup"], 1),
         "speedup_random40": round(rnd["speedup_profile"], 1),
-        "triangles_2d_random40": rnd["tri_2d_profile"], "triangles_3d_random40": rnd["tri_3d"],
-        "triangles_2d": head["tri_2d_profile"], "triangles_3d": head["tri_3d"],
-        "time_2d_ms": round(head["cpu_2d_profile_ms"], 3), "time_2d_3d_boolean_ms": round(head["cpu_2d_ms"], 3),
-        "time_3d_ms": round(head["cpu_3d_ms"], 2), "poses": head["poses"],
-        "overshoot_2d_um": round(head["overshoot_2d_um"], 3), "overshoot_3d_um": round(head["overshoot_3d_um"], 2),
-        "timing": "cpu", "extrapolated_3d": head["extrapolated_from_steps"] is not None,
+        "triangles_2d_random40": rnd["tri_2d_profile"],
+        "triangles_3d_random40": rnd["tri_3d"],
+        "triangles_2d": head["tri_2d_profile"],
+        "triangles_3d": head["tri_3d"],
+        "time_2d_ms": round(head["cpu_2d_profile_ms"], 3),
+        "time_2d_3d_boolean_ms": round(head["cpu_2d_ms"], 3),
+        "time_3d_ms": round(head["cpu_3d_ms"], 2),
+        "poses": head["poses"],
+        "overshoot_2d_um": round(head["overshoot_2d_um"], 3),
+        "overshoot_3d_um": round(head["overshoot_3d_um"], 2),
+        "timing": "cpu",
+        "extrapolated_3d": head["extrapolated_from_steps"] is not None,
     }
     print(json.dumps(summary))
 

@@ -44,9 +44,15 @@ def _run(args, src: Path, cap: float) -> dict:
     def limit():  # a CPU-time cap: the machine is shared, and a wall cap would measure the other jobs
         resource.setrlimit(resource.RLIMIT_CPU, (int(math.ceil(cap)), int(math.ceil(cap)) + 5))
 
-    proc = subprocess.Popen([sys.executable, "-m", "jawgen", *map(str, args)], env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, preexec_fn=limit,
-                            cwd=src)  # `python -m` puts the working folder first on sys.path
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "jawgen", *map(str, args)],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=limit,
+        cwd=src,
+    )  # `python -m` puts the working folder first on sys.path
     try:
         out, err = proc.communicate(timeout=20 * cap)
         code = proc.returncode if proc.returncode >= 0 else None  # killed by SIGXCPU: capped
@@ -63,9 +69,15 @@ def _run(args, src: Path, cap: float) -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="only the two smaller parts")
-    ap.add_argument("--cap", type=float, default=600.0, help="CPU seconds before a run is stopped (default 600)")
-    ap.add_argument("--src", type=Path, default=ROOT, help="the checkout whose jawgen runs (default this one)")
-    ap.add_argument("--segments", type=int, nargs="*", help="sphere segments of the parts (default 48 128 200 290)")
+    ap.add_argument(
+        "--cap", type=float, default=600.0, help="CPU seconds before a run is stopped (default 600)"
+    )
+    ap.add_argument(
+        "--src", type=Path, default=ROOT, help="the checkout whose jawgen runs (default this one)"
+    )
+    ap.add_argument(
+        "--segments", type=int, nargs="*", help="sphere segments of the parts (default 48 128 200 290)"
+    )
     args = ap.parse_args(argv)
     segments = args.segments or (SEGMENTS[:2] if args.quick else SEGMENTS)
     rows = []
@@ -84,11 +96,14 @@ def main(argv=None) -> int:
             row["ratio_wall"] = round(row["3d"]["wall_s"] / row["2d"]["wall_s"], 2)
             row["capped"] = capped
             rows.append(row)
-            print(f"{row['part']:18s} {row['triangles']:6d} tri {row['y_levels']:6d} y-levels | 2D "
-                  f"{row['2d']['cpu_s']:7.2f} s cpu {row['2d']['wall_s']:7.2f} s wall (exit {row['2d']['exit']}) | "
-                  f"3D {'>' if capped else ' '}{row['3d']['cpu_s']:7.2f} s cpu {row['3d']['wall_s']:7.2f} s wall "
-                  f"(exit {row['3d']['exit']}) | ratio {'>' if capped else ''}{row['ratio_cpu']:.1f} cpu, "
-                  f"{row['ratio_wall']:.1f} wall", flush=True)
+            print(
+                f"{row['part']:18s} {row['triangles']:6d} tri {row['y_levels']:6d} y-levels | 2D "
+                f"{row['2d']['cpu_s']:7.2f} s cpu {row['2d']['wall_s']:7.2f} s wall (exit {row['2d']['exit']}) | "
+                f"3D {'>' if capped else ' '}{row['3d']['cpu_s']:7.2f} s cpu {row['3d']['wall_s']:7.2f} s wall "
+                f"(exit {row['3d']['exit']}) | ratio {'>' if capped else ''}{row['ratio_cpu']:.1f} cpu, "
+                f"{row['ratio_wall']:.1f} wall",
+                flush=True,
+            )
             for route in ("2d", "3d"):
                 if row[route]["exit"] not in (0, None):
                     print(f"  {route} stderr: {row[route]['stderr']}", flush=True)

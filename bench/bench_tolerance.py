@@ -50,8 +50,14 @@ def main() -> dict:
                                   min_closure=MIN_CLOSURE)
         ts = [T.tolerance(ctx, x) for x in tied]
         t_tol = time.perf_counter() - t0
-        out[part.name] = {"search_s": round(t_search, 3), "tolerance_s": round(t_tol, 3), "designs": len(tied),
-                          "ratio": round(t_tol / t_search, 3), "t": round(ts[0] / part.scale, 6), "units": part.units}
+        out[part.name] = {
+            "search_s": round(t_search, 3),
+            "tolerance_s": round(t_tol, 3),
+            "designs": len(tied),
+            "ratio": round(t_tol / t_search, 3),
+            "t": round(ts[0] / part.scale, 6),
+            "units": part.units,
+        }
         print(f"{part.name:20s} search {t_search:6.2f} s  tolerances ({len(tied)}) {t_tol:5.2f} s  "
               f"ratio {t_tol / t_search:5.2f}  t = ±{ts[0] / part.scale:.4g} {part.units}", flush=True)
     return out

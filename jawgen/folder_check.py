@@ -200,9 +200,16 @@ def _file_checks(folder: Path, name: str, rebuilt) -> list:
     jaw = rebuilt["jaws"][Path(name).stem]
     label = f"{name} (as found)"
     mesh = _read_mesh(folder / name)
-    out = [chk.Check("file_mesh", bool(mesh.is_watertight and mesh.is_winding_consistent), None, None,
-                     {"label": label, "file": name},
-                     f"{name}: watertight {mesh.is_watertight}, winding consistent {mesh.is_winding_consistent}")]
+    out = [
+        chk.Check(
+            "file_mesh",
+            bool(mesh.is_watertight and mesh.is_winding_consistent),
+            None,
+            None,
+            {"label": label, "file": name},
+            f"{name}: watertight {mesh.is_watertight}, winding consistent {mesh.is_winding_consistent}",
+        )
+    ]
     if not mesh.is_watertight:
         return out
     V, F = np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64)
@@ -220,10 +227,17 @@ def _file_checks(folder: Path, name: str, rebuilt) -> list:
         p = np.array([[tip.contact[0], 0.0, tip.contact[1]]])
         found, want = float(surface_distance(p, V, F)[0]), float(surface_distance(p, *ref)[0])
         ok = abs(found - want) <= CONTACT_TOL_MM
-        out.append(chk.Check("file_contact", ok, found, want, {"label": label, "tip": tip.name},
-                             f"{name}: tip {tip.name}'s contact point is {found:.4g} mm from the found surface "
-                             f"(rebuilt: {want:.4g} mm)" + ("" if ok else ": the tip is not where the design "
-                                                                          "puts it")))
+        out.append(
+            chk.Check(
+                "file_contact",
+                ok,
+                found,
+                want,
+                {"label": label, "tip": tip.name},
+                f"{name}: tip {tip.name}'s contact point is {found:.4g} mm from the found surface "
+                f"(rebuilt: {want:.4g} mm)" + ("" if ok else ": the tip is not where the design puts it"),
+            )
+        )
     return out
 
 
@@ -262,11 +276,21 @@ def _volume_checks(folder: Path, rebuilt, written) -> list:
         msg = (f"{stl.name}: watertight {mesh.is_watertight}, winding {mesh.is_winding_consistent}, volume "
                f"{vol_file:.3f} mm³ (rebuilt from design.json: {vol_built:.3f} mm³)")
         if not same and written != __version__:
-            msg += (f"; the folder was written by {'jawgen ' + written if written else 'an older jawgen'} and "
-                    f"rebuilt by jawgen {__version__}, whose jaws may differ: re-run `jawgen design` to "
-                    f"compare like with like")
-        out.append(chk.Check("file_matches_design", bool(same and mesh.is_watertight and mesh.is_winding_consistent),
-                             vol_file, vol_built, {"label": label, "file": stl.name}, msg))
+            msg += (
+                f"; the folder was written by {'jawgen ' + written if written else 'an older jawgen'} and "
+                f"rebuilt by jawgen {__version__}, whose jaws may differ: re-run `jawgen design` to "
+                f"compare like with like"
+            )
+        out.append(
+            chk.Check(
+                "file_matches_design",
+                bool(same and mesh.is_watertight and mesh.is_winding_consistent),
+                vol_file,
+                vol_built,
+                {"label": label, "file": stl.name},
+                msg,
+            )
+        )
     if not out:
         raise FolderError(f"no jaw files (jaw_*_*.stl) in {folder}")
     return out
@@ -344,11 +368,20 @@ def check_folder(folder, *, rebuild: bool = False) -> chk.CheckReport:
     written = doc.get("jawgen_version")                   # absent before jawgen recorded it
     if "sha256" not in doc and not rebuild:
         by = f"jawgen {written}" if written else "an older jawgen"
-        return chk.CheckReport.of([chk.Check(
-            "file_hashes", False, None, None, {"file": "design.json"},
-            f"design.json: written by {by}, which recorded no file hashes, so the files cannot be compared with "
-            f"what it wrote: run `jawgen check --rebuild {folder}` (rebuild and compare volumes) or re-run "
-            f"`jawgen design`")])
+        return chk.CheckReport.of(
+            [
+                chk.Check(
+                    "file_hashes",
+                    False,
+                    None,
+                    None,
+                    {"file": "design.json"},
+                    f"design.json: written by {by}, which recorded no file hashes, so the files cannot be compared with "
+                    f"what it wrote: run `jawgen check --rebuild {folder}` (rebuild and compare volumes) or re-run "
+                    f"`jawgen design`",
+                )
+            ]
+        )
     names = set(doc["sha256"]) if "sha256" in doc else {p.name for p in folder.glob("jaw_*_*.stl")}
     rebuilt = _rebuilt(doc, {Path(n).stem for n in names if n.startswith("jaw_")}, folder)
     reports = [chk.run_checks(j["profile"], j["solid"], j["inputs"],

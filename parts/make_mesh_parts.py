@@ -100,10 +100,14 @@ def _pose_table(poses) -> list[str]:
     for p in poses:
         if p.stable or len(unstable) <= 4:
             normal = ", ".join(f"{c:+.3f}" for c in p.normal)
-            lines.append(f"  {p.index:5d}  {str(p.stable):6s}  {p.probability:11.4f}  {p.height:9.3f}  [{normal}]")
+            lines.append(
+                f"  {p.index:5d}  {str(p.stable):6s}  {p.probability:11.4f}  {p.height:9.3f}  [{normal}]"
+            )
     if len(unstable) > 4:
-        lines.append(f"  ... and {len(unstable)} unstable facets, indices {unstable[0].index} to {unstable[-1].index} "
-                     "(`jawgen poses` lists them)")
+        lines.append(
+            f"  ... and {len(unstable)} unstable facets, indices {unstable[0].index} to {unstable[-1].index} "
+            "(`jawgen poses` lists them)"
+        )
     return lines
 
 
@@ -149,10 +153,12 @@ def build_parts() -> dict[str, tuple[bytes, Callable[[Path], str]]]:
         problem = planar_problem(mesh, com, initial.index, toppling_edge=edge)
         fields = _common_fields("l-bracket") | {"initial_pose": initial.index, "toppling_edge": edge,
                                                  "target_angle": BRACKET_TARGET_DEG}
-        note = (f"Chosen: initial_pose {initial.index} (flat on the horizontal flange, p = "
-                f"{initial.probability:.3f}), tipped over edge {edge} of that facet (the flange's free end); it would "
-                f"land on pose {problem.landing_pose} after {np.degrees(problem.landing_angle):.1f} deg; "
-                f"the target is {BRACKET_TARGET_DEG:.0f} deg, before that.")
+        note = (
+            f"Chosen: initial_pose {initial.index} (flat on the horizontal flange, p = "
+            f"{initial.probability:.3f}), tipped over edge {edge} of that facet (the flange's free end); it would "
+            f"land on pose {problem.landing_pose} after {np.degrees(problem.landing_angle):.1f} deg; "
+            f"the target is {BRACKET_TARGET_DEG:.0f} deg, before that."
+        )
         return _toml_text("l-bracket", "An L-bracket 40 x 30 x 20 mm, 5 mm flanges, an 8 mm hole in the "
                           "horizontal flange.", fields, poses, note)
 
@@ -172,12 +178,19 @@ def build_parts() -> dict[str, tuple[bytes, Callable[[Path], str]]]:
         fields = _common_fields("boss-lever") | {"initial_pose": initial.index,
                                                   "toppling_edge": int(problem.toppling_edge),
                                                   "target_angle": LEVER_TARGET_DEG}
-        note = (f"Chosen: initial_pose {initial.index} (standing on its 30 mm bottom edge, p = "
-                f"{initial.probability:.4f}), tipped over edge {problem.toppling_edge} of the initial facet, "
-                f"towards pose {target.index} (its slanted 16 mm edge, stable: {target.stable}, reached after "
-                f"{landing:.3f} deg); the target is {LEVER_TARGET_DEG:.0f} deg, before θt.")
-        return _toml_text("boss-lever", "A 6 mm lever plate with a 16 mm boss 6 mm proud on one face and a 7 mm "
-                          "bore.", fields, poses, note)
+        note = (
+            f"Chosen: initial_pose {initial.index} (standing on its 30 mm bottom edge, p = "
+            f"{initial.probability:.4f}), tipped over edge {problem.toppling_edge} of the initial facet, "
+            f"towards pose {target.index} (its slanted 16 mm edge, stable: {target.stable}, reached after "
+            f"{landing:.3f} deg); the target is {LEVER_TARGET_DEG:.0f} deg, before θt."
+        )
+        return _toml_text(
+            "boss-lever",
+            "A 6 mm lever plate with a 16 mm boss 6 mm proud on one face and a 7 mm bore.",
+            fields,
+            poses,
+            note,
+        )
 
     return {"l-bracket": (stl_bytes(to_trimesh(bracket_manifold())), bracket_toml),
             "boss-lever": (stl_bytes(to_trimesh(lever_manifold())), lever_toml)}
@@ -199,7 +212,9 @@ def write_parts(out_dir: Path) -> list[Path]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=HERE, help="folder for <name>.toml and meshes/ (default: parts/)")
+    parser.add_argument(
+        "--out", type=Path, default=HERE, help="folder for <name>.toml and meshes/ (default: parts/)"
+    )
     args = parser.parse_args(argv)
     for path in write_parts(args.out):
         print(f"{path}  {path.stat().st_size} bytes")

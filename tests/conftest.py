@@ -34,14 +34,38 @@ _import_every_jawgen_module()
 
 #: modules collected first, heaviest first (measured with `--durations`): with two xdist workers a long test
 #: near the end of the run is a tail that only one core works on, while short tests at the end fill both cores
-HEAVY_FIRST = ("test_fuzz.py", "test_verify.py", "test_batch.py", "test_sim.py", "test_sweep3d.py", "test_cli.py",
-               "test_robust.py", "test_robust_io.py", "test_step.py", "test_report.py")
+HEAVY_FIRST = (
+    "test_fuzz.py",
+    "test_verify.py",
+    "test_batch.py",
+    "test_sim.py",
+    "test_sweep3d.py",
+    "test_cli.py",
+    "test_robust.py",
+    "test_robust_io.py",
+    "test_step.py",
+    "test_report.py",
+)
 #: modules whose tests share an expensive module-scoped fixture (a design run, a server, a browser): each runs
 #: on one xdist worker (`--dist loadgroup` in pyproject.toml), so the fixture is built once, not once per
 #: worker
-SHARED_FIXTURES = ("test_batch.py", "test_batch_dask_nofs.py", "test_browser.py", "test_checks.py", "test_cli.py",
-                   "test_drawing.py", "test_export.py", "test_interface.py", "test_profiles.py", "test_report.py",
-                   "test_robust_io.py", "test_serve.py", "test_solids.py", "test_step.py", "test_sweep3d.py")
+SHARED_FIXTURES = (
+    "test_batch.py",
+    "test_batch_dask_nofs.py",
+    "test_browser.py",
+    "test_checks.py",
+    "test_cli.py",
+    "test_drawing.py",
+    "test_export.py",
+    "test_interface.py",
+    "test_profiles.py",
+    "test_report.py",
+    "test_robust_io.py",
+    "test_serve.py",
+    "test_solids.py",
+    "test_step.py",
+    "test_sweep3d.py",
+)
 
 
 @pytest.hookimpl(tryfirst=True)  # before xdist reads the groups (pytest-xdist < 3.6 does it in this hook)

@@ -178,25 +178,93 @@ LEVER = {
 def bases() -> dict:
     m = _box_meshes()
     out = [
-        Base("box", {"name": "box", "units": "mm", "thickness": 10, "outline": [[0, 0], [40, 0], [40, 20], [0, 20]],
-                     "com": [20, 10], "mu_table": 0.3, "mu_tip": 0.2, "epsilon": 0.5, "target_angle": 45}),
-        Base("tri-in", {"units": "in", "thickness": 0.25, "outline": [[0, 0], [2, 0], [0.5, 1.5]],
-                        "com": [0.8, 0.5], "mu_table": [0.1, 0.2], "mu_tip": [0.05, 0.1], "target_angle": -30,
-                        "com_uncertainty": 0.01, "gripper": {"tip_radius": 0.02, "stroke": 3.0}}),
-        Base("plate", {"name": "no-grasp-plate", "units": "mm", "thickness": 20,
-                       "outline": [[0, 0], [60, 0], [60, 8], [0, 8]], "com": [30, 4], "mu_table": 0.05,
-                       "mu_tip": 0.8, "epsilon": 0.2, "target_angle": 60}),
-        Base("hexagon-edge", {"units": "mm", "thickness": 5,
-                              "outline": [[0, 0], [10, 0], [15, 8.66], [10, 17.32], [0, 17.32], [-5, 8.66]],
-                              "com": [5, 8.66], "mu_table": 0.2, "mu_tip": 0.1, "target_edge": 6,
-                              "gripper": {"clearance": 0.2, "angle_tol_deg": 1.0}}),
+        Base(
+            "box",
+            {
+                "name": "box",
+                "units": "mm",
+                "thickness": 10,
+                "outline": [[0, 0], [40, 0], [40, 20], [0, 20]],
+                "com": [20, 10],
+                "mu_table": 0.3,
+                "mu_tip": 0.2,
+                "epsilon": 0.5,
+                "target_angle": 45,
+            },
+        ),
+        Base(
+            "tri-in",
+            {
+                "units": "in",
+                "thickness": 0.25,
+                "outline": [[0, 0], [2, 0], [0.5, 1.5]],
+                "com": [0.8, 0.5],
+                "mu_table": [0.1, 0.2],
+                "mu_tip": [0.05, 0.1],
+                "target_angle": -30,
+                "com_uncertainty": 0.01,
+                "gripper": {"tip_radius": 0.02, "stroke": 3.0},
+            },
+        ),
+        Base(
+            "plate",
+            {
+                "name": "no-grasp-plate",
+                "units": "mm",
+                "thickness": 20,
+                "outline": [[0, 0], [60, 0], [60, 8], [0, 8]],
+                "com": [30, 4],
+                "mu_table": 0.05,
+                "mu_tip": 0.8,
+                "epsilon": 0.2,
+                "target_angle": 60,
+            },
+        ),
+        Base(
+            "hexagon-edge",
+            {
+                "units": "mm",
+                "thickness": 5,
+                "outline": [[0, 0], [10, 0], [15, 8.66], [10, 17.32], [0, 17.32], [-5, 8.66]],
+                "com": [5, 8.66],
+                "mu_table": 0.2,
+                "mu_tip": 0.1,
+                "target_edge": 6,
+                "gripper": {"clearance": 0.2, "angle_tol_deg": 1.0},
+            },
+        ),
         Base("lever", copy.deepcopy(LEVER), slow_design=True),
-        Base("mesh-box", {"name": "mesh-box", "units": "mm", "mesh": "box.stl", "density": 2.7, "mu_table": 0.3,
-                          "mu_tip": 0.2, "epsilon": 0.5, "target_angle": 30, "toppling_edge": 0},
-             files=(("box.stl", m["stl"]),), mesh=True),
-        Base("mesh-obj", {"units": "mm", "mesh": "meshes/box.obj", "com": [1.0, 1.0, 1.0], "mu_table": 0.3,
-                          "mu_tip": 0.2, "target_angle": 30, "initial_pose": 0, "toppling_edge": 1},
-             files=(("meshes/box.obj", m["obj"]),), mesh=True),
+        Base(
+            "mesh-box",
+            {
+                "name": "mesh-box",
+                "units": "mm",
+                "mesh": "box.stl",
+                "density": 2.7,
+                "mu_table": 0.3,
+                "mu_tip": 0.2,
+                "epsilon": 0.5,
+                "target_angle": 30,
+                "toppling_edge": 0,
+            },
+            files=(("box.stl", m["stl"]),),
+            mesh=True,
+        ),
+        Base(
+            "mesh-obj",
+            {
+                "units": "mm",
+                "mesh": "meshes/box.obj",
+                "com": [1.0, 1.0, 1.0],
+                "mu_table": 0.3,
+                "mu_tip": 0.2,
+                "target_angle": 30,
+                "initial_pose": 0,
+                "toppling_edge": 1,
+            },
+            files=(("meshes/box.obj", m["obj"]),),
+            mesh=True,
+        ),
     ]
     return {b.name: b for b in out}
 
@@ -229,8 +297,9 @@ numbers = st.one_of(st.sampled_from(HOSTILE_FLOATS), st.sampled_from(HOSTILE_INT
 texts = st.one_of(st.sampled_from(TRAP_STRINGS), st.text(max_size=12))
 keys = st.text(max_size=8)
 scalars = st.one_of(numbers, st.booleans(), texts)
-garbage = st.recursive(scalars, lambda c: st.one_of(st.lists(c, max_size=4), st.dictionaries(keys, c, max_size=3)),
-                       max_leaves=12)
+garbage = st.recursive(
+    scalars, lambda c: st.one_of(st.lists(c, max_size=4), st.dictionaries(keys, c, max_size=3)), max_leaves=12
+)
 #: values that are not numbers by the contract (NaN and infinities count as not numbers), and not lists
 bad_number_scalar = st.one_of(st.booleans(), texts, st.sampled_from([NAN, INF, -INF]),
                               st.dictionaries(keys, garbage, max_size=3))
@@ -248,10 +317,20 @@ bad_number = st.one_of(bad_number_scalar, st.lists(garbage, max_size=4))       #
 bad_friction = st.one_of(bad_number_scalar, list_with_a_bad_element(length=2),
                          st.lists(finite_floats, min_size=0, max_size=1),
                          st.lists(finite_floats, min_size=3, max_size=5))
-bad_heights = st.one_of(bad_number_scalar.filter(lambda v: not isinstance(v, float)), list_with_a_bad_element())
-bad_integer = st.one_of(st.booleans(), texts, st.sampled_from([NAN, INF, 2.0, 0.0, -1.5, 1e308]),
-                        st.floats(), st.lists(garbage, max_size=3), st.dictionaries(keys, garbage, max_size=2))
-bad_text = st.one_of(numbers, st.booleans(), st.lists(garbage, max_size=3), st.dictionaries(keys, garbage, max_size=2))
+bad_heights = st.one_of(
+    bad_number_scalar.filter(lambda v: not isinstance(v, float)), list_with_a_bad_element()
+)
+bad_integer = st.one_of(
+    st.booleans(),
+    texts,
+    st.sampled_from([NAN, INF, 2.0, 0.0, -1.5, 1e308]),
+    st.floats(),
+    st.lists(garbage, max_size=3),
+    st.dictionaries(keys, garbage, max_size=2),
+)
+bad_text = st.one_of(
+    numbers, st.booleans(), st.lists(garbage, max_size=3), st.dictionaries(keys, garbage, max_size=2)
+)
 bad_table = st.one_of(scalars, st.lists(garbage, max_size=3))
 
 
@@ -272,8 +351,10 @@ class Case:
     def __repr__(self):  # what hypothesis prints for a failing example
         text = self.files["part.toml"]
         shown = text[:1500] + (b"..." if len(text) > 1500 else b"")
-        return (f"Case({self.note!r}, expect={self.expect!r}, field={self.field!r}, same_as={self.same_as!r}, "
-                f"files={sorted(self.files)}, part.toml=\n{shown.decode('utf-8', 'backslashreplace')})")
+        return (
+            f"Case({self.note!r}, expect={self.expect!r}, field={self.field!r}, same_as={self.same_as!r}, "
+            f"files={sorted(self.files)}, part.toml=\n{shown.decode('utf-8', 'backslashreplace')})"
+        )
 
 
 def _doc(data) -> bytes:
@@ -309,7 +390,9 @@ def _case(base: Base, data, *, note, expect="any", field=None, same_as=None, fil
         assume(not overflows_in_mm(data))
     out = dict(base.files) if files is None else files
     out["part.toml"] = data if isinstance(data, bytes) else _doc(data)
-    return Case(out, expect, field, f"{base.name}: {note}", same_as, design=design_sample or not base.slow_design)
+    return Case(
+        out, expect, field, f"{base.name}: {note}", same_as, design=design_sample or not base.slow_design
+    )
 
 
 def _hull_points(outline) -> np.ndarray:
@@ -326,8 +409,16 @@ def mutated(draw, base: Base):
     if base.mesh:
         kinds += ["mesh_path", "mesh_file", "mesh_geometry", "mesh_field", "mesh_com"]
     else:
-        kinds += ["outline_point", "com_value", "duplicates", "interior_points", "random_points", "few_points",
-                  "scale", "target"]
+        kinds += [
+            "outline_point",
+            "com_value",
+            "duplicates",
+            "interior_points",
+            "random_points",
+            "few_points",
+            "scale",
+            "target",
+        ]
     kind = draw(st.sampled_from(kinds))
     c = lambda d, **kw: _case(base, d, design_sample=sample, **kw)
 
@@ -426,8 +517,21 @@ def mutated(draw, base: Base):
     if kind.startswith("bytes_"):
         raw = bytearray(_doc(data))
         if kind == "bytes_bad_utf8":
-            bad = draw(st.sampled_from([b"\xff", b"\xfe", b"\xc3\x28", b"\x80", b"\xed\xa0\x80", b"\xf8\x88\x80\x80",
-                                        b"\xc0\xaf", b"\xe2\x82", b"\xf4\x90\x80\x80"]))
+            bad = draw(
+                st.sampled_from(
+                    [
+                        b"\xff",
+                        b"\xfe",
+                        b"\xc3\x28",
+                        b"\x80",
+                        b"\xed\xa0\x80",
+                        b"\xf8\x88\x80\x80",
+                        b"\xc0\xaf",
+                        b"\xe2\x82",
+                        b"\xf4\x90\x80\x80",
+                    ]
+                )
+            )
             at = draw(st.integers(0, len(raw)))
             raw[at:at] = bad
             return c(bytes(raw), note=f"non-UTF-8 bytes {bad!r} at byte {at}", expect="invalid", field="file")
@@ -462,8 +566,14 @@ def mutated(draw, base: Base):
             pts[i][j] = v = draw(bad_number_scalar)
             note = f"outline[{i}][{j}] = {v!r}"
         else:
-            pts[i] = v = draw(st.one_of(scalars, st.lists(finite_floats, min_size=0, max_size=1),
-                                        st.lists(finite_floats, min_size=3, max_size=4), list_with_a_bad_element(2)))
+            pts[i] = v = draw(
+                st.one_of(
+                    scalars,
+                    st.lists(finite_floats, min_size=0, max_size=1),
+                    st.lists(finite_floats, min_size=3, max_size=4),
+                    list_with_a_bad_element(2),
+                )
+            )
             note = f"outline[{i}] = {v!r}"
         data["outline"] = pts
         return c(data, note=note, expect="invalid", field="outline")
@@ -484,7 +594,10 @@ def mutated(draw, base: Base):
             return c(data, note=f"com on a vertex {v}", expect="invalid", field="com")
         if how == "outside":
             lo, hi = pts.min(0), pts.max(0)
-            v = [float(hi[0] + (hi[0] - lo[0]) * draw(st.floats(0.01, 10))), float(draw(st.floats(lo[1], hi[1])))]
+            v = [
+                float(hi[0] + (hi[0] - lo[0]) * draw(st.floats(0.01, 10))),
+                float(draw(st.floats(lo[1], hi[1]))),
+            ]
             data["com"] = v
             return c(data, note=f"com outside the outline {v}", expect="invalid", field="com")
         data["com"] = v = [draw(numbers), draw(numbers)]
@@ -522,19 +635,34 @@ def mutated(draw, base: Base):
         # thousands of hull vertices make the design search slow (see docs/errors.md): analyze only
         if "length-overflow" in OPEN_BUGS:
             assume(not overflows_in_mm(data))
-        return Case({**dict(base.files), "part.toml": _doc(data)}, "any", None,
-                    f"{base.name}: {n} random points around the outline (seed {seed})", design=n <= 10 and sample)
+        return Case(
+            {**dict(base.files), "part.toml": _doc(data)},
+            "any",
+            None,
+            f"{base.name}: {n} random points around the outline (seed {seed})",
+            design=n <= 10 and sample,
+        )
     if kind == "few_points":
         pts = data["outline"]
         how = draw(st.sampled_from(["empty", "one", "two", "same", "collinear"]))
-        new = {"empty": [], "one": pts[:1], "two": pts[:2], "same": [pts[1]] * draw(st.integers(3, 50)),
-               "collinear": [[x, 0.0] for x in draw(st.lists(st.floats(-100, 100), min_size=3, max_size=8))]}[how]
+        new = {
+            "empty": [],
+            "one": pts[:1],
+            "two": pts[:2],
+            "same": [pts[1]] * draw(st.integers(3, 50)),
+            "collinear": [[x, 0.0] for x in draw(st.lists(st.floats(-100, 100), min_size=3, max_size=8))],
+        }[how]
         data["outline"] = new
         return c(data, note=f"outline {how}: {new!r}", expect="invalid", field="outline")
     if kind == "scale":
-        s = draw(st.one_of(st.sampled_from([1e-300, 1e-100, 1e-30, 1e-12, 1e-6, 1e-3, 1e3, 1e6, 1e12, 1e30, 1e100,
-                                            1e300, 1e308]),
-                           st.floats(1e-9, 1e9)))
+        s = draw(
+            st.one_of(
+                st.sampled_from(
+                    [1e-300, 1e-100, 1e-30, 1e-12, 1e-6, 1e-3, 1e3, 1e6, 1e12, 1e30, 1e100, 1e300, 1e308]
+                ),
+                st.floats(1e-9, 1e9),
+            )
+        )
         if "huge-coordinates" in OPEN_BUGS:
             assume(1e-30 <= s <= 1e30)
         data["outline"] = (np.asarray(data["outline"], float) * s).tolist()
@@ -561,7 +689,9 @@ def mutated(draw, base: Base):
             return c(data, note=f"target_edge = {v!r}", expect="invalid", field="target_edge")
         data["target_angle"] = draw(st.floats(-120, 120))
         data["target_edge"] = draw(st.integers(-2, 8))
-        return c(data, note=f"target_angle = {data['target_angle']!r} and target_edge = {data['target_edge']!r}")
+        return c(
+            data, note=f"target_angle = {data['target_angle']!r} and target_edge = {data['target_edge']!r}"
+        )
 
     # ---- mesh parts
     files = dict(base.files)
@@ -575,7 +705,9 @@ def mutated(draw, base: Base):
             v = draw(st.sampled_from(["../../etc/passwd", "../box.stl", "meshes/../../box.stl",
                                       "../" * 20 + "etc/shadow", "..", "./../part.toml"]))
         elif how == "absolute":
-            v = draw(st.sampled_from(["/etc/passwd", "/dev/zero", "/dev/urandom", "/proc/self/mem", "/", "/tmp"]))
+            v = draw(
+                st.sampled_from(["/etc/passwd", "/dev/zero", "/dev/urandom", "/proc/self/mem", "/", "/tmp"])
+            )
         elif how == "folder":
             v = draw(st.sampled_from([".", "./", "meshes", "meshes/"]))
             files["meshes/keep.txt"] = b"a folder, not a mesh\n"
@@ -612,22 +744,46 @@ def mutated(draw, base: Base):
         elif how == "empty":
             blob = b""
         elif how == "header":
-            blob = draw(st.sampled_from([
-                b"\0" * 80 + (2**32 - 1).to_bytes(4, "little") + b"\0" * 50,
-                b"ply\nformat ascii 1.0\nelement vertex 4000000000\nproperty float x\nproperty float y\n"
-                b"property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n",
-                b"ply\nformat binary_little_endian 1.0\nelement vertex 2000000000\nproperty float x\nend_header\n",
-                b"OFF\n999999999 999999999 0\n0 0 0\n",
-                b"solid x\nfacet normal 0 0 0\nouter loop\nvertex 0 0 0\nvertex 1 nan 0\nvertex 1e400 1 0\n"
-                b"endloop\nendfacet\nendsolid\n",
-                b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 99999999\n",
-                b"glTF\x02\x00\x00\x00\x00\xca\x9a\x3b" + b"\x00" * 40,
-                b"PK\x03\x04" + b"\x00" * 60,
-            ]))
+            blob = draw(
+                st.sampled_from(
+                    [
+                        b"\0" * 80 + (2**32 - 1).to_bytes(4, "little") + b"\0" * 50,
+                        b"ply\nformat ascii 1.0\nelement vertex 4000000000\nproperty float x\nproperty float y\n"
+                        b"property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n",
+                        b"ply\nformat binary_little_endian 1.0\nelement vertex 2000000000\nproperty float x\nend_header\n",
+                        b"OFF\n999999999 999999999 0\n0 0 0\n",
+                        b"solid x\nfacet normal 0 0 0\nouter loop\nvertex 0 0 0\nvertex 1 nan 0\nvertex 1e400 1 0\n"
+                        b"endloop\nendfacet\nendsolid\n",
+                        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 99999999\n",
+                        b"glTF\x02\x00\x00\x00\x00\xca\x9a\x3b" + b"\x00" * 40,
+                        b"PK\x03\x04" + b"\x00" * 60,
+                    ]
+                )
+            )
         elif how == "renamed":
             blob = draw(st.binary(max_size=500))
-            ext = draw(st.sampled_from(["obj", "ply", "off", "glb", "gltf", "3mf", "dae", "xyz", "step", "zip",
-                                        "gz", "json", "svg", "dxf", "txt", ""]))
+            ext = draw(
+                st.sampled_from(
+                    [
+                        "obj",
+                        "ply",
+                        "off",
+                        "glb",
+                        "gltf",
+                        "3mf",
+                        "dae",
+                        "xyz",
+                        "step",
+                        "zip",
+                        "gz",
+                        "json",
+                        "svg",
+                        "dxf",
+                        "txt",
+                        "",
+                    ]
+                )
+            )
             del files[mesh_name]
             mesh_name = data["mesh"] = "garbage" + (f".{ext}" if ext else "")
         else:
@@ -713,8 +869,9 @@ def random_outline_part(draw):
     # points at least 1 % of the width above the resting edge: slivers thinner than that are a documented
     # limit (a 10,000-case run found a 9.5 x 0.009 sliver whose interior COM was rejected; see the closing
     # note)
-    pts = [[0.0, 0.0], [w, 0.0]] + [[draw(st.floats(0, w)), draw(st.floats(max(0.01 * h, 0.01 * w), max(h, 0.01 * w)))]
-                                    for _ in range(n)]
+    pts = [[0.0, 0.0], [w, 0.0]] + [
+        [draw(st.floats(0, w)), draw(st.floats(max(0.01 * h, 0.01 * w), max(h, 0.01 * w)))] for _ in range(n)
+    ]
     # no sub-tolerance offsets from a vertical side while that bug is open
     if "hull-vertical-noise" in OPEN_BUGS:
         q = 1e-6 * max(w, h)
@@ -740,8 +897,11 @@ def whole_garbage(draw):
     if draw(st.booleans()):
         blob = draw(st.binary(max_size=300))
         return Case({"part.toml": blob}, "any", None, "random bytes")
-    data = draw(st.dictionaries(st.one_of(keys, st.sampled_from(sorted(LEVER) + ["mesh", "density"])), garbage,
-                                max_size=8))
+    data = draw(
+        st.dictionaries(
+            st.one_of(keys, st.sampled_from(sorted(LEVER) + ["mesh", "density"])), garbage, max_size=8
+        )
+    )
     if "length-overflow" in OPEN_BUGS:
         assume(not overflows_in_mm(data))
     if "mesh" in data and "mesh-path-nul" in OPEN_BUGS:
@@ -848,24 +1008,34 @@ def check_case(case: Case, folder: Path, *, design: bool = True, design_sample: 
                                  f"escape)") from exc
     if error is not None:
         msg = str(error)
-        assert FIELD_RE.match(error.field), f"{note}: PartError names {error.field!r}, not a part-file field: {msg}"
-        assert msg.startswith(error.field + ": ") and len(msg) > len(error.field) + 3, f"{note}: bad message {msg!r}"
+        assert FIELD_RE.match(error.field), (
+            f"{note}: PartError names {error.field!r}, not a part-file field: {msg}"
+        )
+        assert msg.startswith(error.field + ": ") and len(msg) > len(error.field) + 3, (
+            f"{note}: bad message {msg!r}"
+        )
         assert "\n" not in msg, f"{note}: the message spans several lines: {msg!r}"
         assert case.expect != "valid", f"{note}: a valid part was rejected: {msg}"
         if case.field is not None:
             assert names_field(error.field, case.field), \
                 f"{note}: the error names {error.field!r}, but the bad field is {case.field!r}: {msg}"
         if "huge-coordinates" not in OPEN_BUGS:
-            assert not caught, f"{note}: bad input gave warnings besides the error: {[str(w.message) for w in caught]}"
+            assert not caught, (
+                f"{note}: bad input gave warnings besides the error: {[str(w.message) for w in caught]}"
+            )
     else:
-        assert case.expect != "invalid", f"{note}: bad input was accepted (expected an error naming {case.field!r})"
+        assert case.expect != "invalid", (
+            f"{note}: bad input was accepted (expected an error naming {case.field!r})"
+        )
 
     # (b) the CLI, in-process: analyze
     rc, out, err, warns = run_cli(["analyze", part_file, "--json"])
     assert rc in (0, 1, 2), f"{note}: `jawgen analyze` exit code {rc!r}:\n{err}"
     if error is not None:
         assert rc == 2, f"{note}: the loader rejects the part, but analyze returned {rc}"
-        assert err.strip() == f"jawgen: error: {error}", f"{note}: analyze stderr is not the loader's message:\n{err}"
+        assert err.strip() == f"jawgen: error: {error}", (
+            f"{note}: analyze stderr is not the loader's message:\n{err}"
+        )
         assert out == "", f"{note}: analyze printed to stdout on bad input: {out[:300]!r}"
     elif rc == 2:
         _check_error_line(err, f"{note}: analyze")
@@ -881,7 +1051,9 @@ def check_case(case: Case, folder: Path, *, design: bool = True, design_sample: 
     # (b) the CLI, in-process: design
     if design and design_sample and (error is not None or case.design):
         dest = folder / "out"
-        rc2, out2, err2, warns2 = run_cli(["design", part_file, "-o", dest, "--no-report", "--jaws", "none", "-q"])
+        rc2, out2, err2, warns2 = run_cli(
+            ["design", part_file, "-o", dest, "--no-report", "--jaws", "none", "-q"]
+        )
         assert rc2 in (0, 1, 2), f"{note}: `jawgen design` exit code {rc2!r}:\n{err2}"
         assert "Traceback" not in err2, f"{note}: traceback:\n{err2}"
         if error is not None:
@@ -893,7 +1065,9 @@ def check_case(case: Case, folder: Path, *, design: bool = True, design_sample: 
             assert not dest.exists(), f"{note}: design wrote {dest} although it rejected the part"
         else:
             doc = _strict_json((dest / "design.json").read_text(encoding="utf-8"))
-            assert doc["feasible"] is (rc2 == 0), f"{note}: design exit {rc2} but feasible = {doc['feasible']}"
+            assert doc["feasible"] is (rc2 == 0), (
+                f"{note}: design exit {rc2} but feasible = {doc['feasible']}"
+            )
             if rc2 == 1:
                 assert doc["reasons"] and all(isinstance(r, str) and r for r in doc["reasons"]), \
                     f"{note}: an infeasible design without reasons: {doc['reasons']!r}"

@@ -108,7 +108,9 @@ def check_canonical(vertices, com, tol: float = 1e-9) -> None:
         p, q, r = v[k], v[(k + 1) % n], v[(k + 2) % n]
         cross = (q[0] - p[0]) * (r[1] - q[1]) - (q[1] - p[1]) * (r[0] - q[0])
         if cross <= 0:
-            raise ValueError(f"polygon is not strictly convex and counter-clockwise at vertex {(k + 1) % n + 1}")
+            raise ValueError(
+                f"polygon is not strictly convex and counter-clockwise at vertex {(k + 1) % n + 1}"
+            )
     if v[:, 1].min() < -tol * L:
         raise ValueError("part must lie above the resting edge")
     if not (0.0 < c[0] < v[1, 0] and c[1] > 0):

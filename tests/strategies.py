@@ -125,8 +125,20 @@ def rest_on_edge(v: np.ndarray, rest: int, size: float) -> np.ndarray | None:
     return v
 
 
-def build_convex_part(xs, ys, x_chain, y_chain, perm, aspect: float, size: float, rest: int, u: float, w: float,
-                      mu_table: float, mu_tip: float) -> PartSpec | None:
+def build_convex_part(
+    xs,
+    ys,
+    x_chain,
+    y_chain,
+    perm,
+    aspect: float,
+    size: float,
+    rest: int,
+    u: float,
+    w: float,
+    mu_table: float,
+    mu_tip: float,
+) -> PartSpec | None:
     """The part of the module doc from its random draws (n = len(xs) coordinates in [0, 1] for Valtr, chains
     of n - 2 booleans, a permutation of range(n), aspect, size (mm), the resting edge's index (mod the cleaned
     vertex count), u, w in (0, 1) placing the COM, frictions); None when the draws give no valid part
@@ -176,9 +188,20 @@ def seeded_convex_part(rng: np.random.Generator, n: int, size: float, mu_table: 
     aspect
     0.5-2, COM at 20-80 % of the resting edge and of the height there; None as build_convex_part."""
     xs, ys = rng.random(n), rng.random(n)
-    return build_convex_part(xs, ys, rng.random(n - 2) < 0.5, rng.random(n - 2) < 0.5, rng.permutation(n),
-                             float(rng.uniform(0.5, 2.0)), size, int(rng.integers(n)), float(rng.uniform(0.2, 0.8)),
-                             float(rng.uniform(0.2, 0.8)), mu_table, mu_tip)
+    return build_convex_part(
+        xs,
+        ys,
+        rng.random(n - 2) < 0.5,
+        rng.random(n - 2) < 0.5,
+        rng.permutation(n),
+        float(rng.uniform(0.5, 2.0)),
+        size,
+        int(rng.integers(n)),
+        float(rng.uniform(0.2, 0.8)),
+        float(rng.uniform(0.2, 0.8)),
+        mu_table,
+        mu_tip,
+    )
 
 
 def _away_from_landings(theta: float, landings, gap: float = LANDING_GAP) -> bool:

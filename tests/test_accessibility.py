@@ -66,7 +66,9 @@ def test_trajectory_finds_a_loss_of_contact_between_its_samples():
     th = np.linspace(0.0, td * (1 - 1e-12), int(np.ceil(td / np.radians(0.02))) + 1)
     # every sample touches: the loss is between
     assert disc_contact(pose(g, th), h, r, "right").found.all()
-    with pytest.raises(ValueError, match=r"right jaw's first tip at 39348.543639 mm loses the part at 62\.14"):
+    with pytest.raises(
+        ValueError, match=r"right jaw's first tip at 39348.543639 mm loses the part at 62\.14"
+    ):
         trajectory(g, td, h, 94.98, r)
     d = jawgen.design(part)
     assert not d.feasible and any("loses the part" in s for s in d.reasons)
@@ -206,7 +208,9 @@ def test_trajectory_accel_bound_covers_the_offset_curvature(lever):
                     x = x[(x - step > t0) & (x + step < t1)]
                     if x.size == 0:
                         continue
-                    d2 = np.abs(tr.offset(side, x + step) - 2 * tr.offset(side, x) + tr.offset(side, x - step))
+                    d2 = np.abs(
+                        tr.offset(side, x + step) - 2 * tr.offset(side, x) + tr.offset(side, x - step)
+                    )
                     assert tr.offset_accel_bound(side, a, b) >= d2.max() / step ** 2 - 1e-6
         # every break is a landing or a place where a first tip's contact changes, located to 1e-10 rad
         landings = [a for a in radius.landing_angles(g.vertices)[0][1:] if 0 < a < td]

@@ -28,8 +28,10 @@ SHIPPED = sorted(p.name for p in PARTS.glob("*.toml"))
 BROKEN = "zz-broken.toml"
 PLATE = "no-grasp-plate.toml"
 # valid TOML, but a number written as a string: bad input naming the field
-BROKEN_TEXT = ('name = "broken"\nunits = "mm"\nthickness = 5\noutline = [[0, 0], [20, 0], [20, 10], [0, 10]]\n'
-               'com = [10, 5]\nmu_table = 0.2\nmu_tip = 0.1\ntarget_angle = "37"\n')
+BROKEN_TEXT = (
+    'name = "broken"\nunits = "mm"\nthickness = 5\noutline = [[0, 0], [20, 0], [20, 10], [0, 10]]\n'
+    'com = [10, 5]\nmu_table = 0.2\nmu_tip = 0.1\ntarget_angle = "37"\n'
+)
 #: the run options of every batch here (and of the reference runs): one jaw style and no robustness analysis
 #: keep the three full batches of the shipped parts affordable; the batch machinery is the same for every
 #: option
@@ -175,8 +177,18 @@ def test_cli_dask_local_json(tmp_path):
     pytest.importorskip("dask.distributed")
     (tmp_path / "in").mkdir()
     shutil.copy(PARTS / PLATE, tmp_path / "in" / PLATE)
-    proc = run_cli("batch", tmp_path / "in", "-o", tmp_path / "out", "--no-report", "--dask", "local", "-j", "1",
-                   "--json")
+    proc = run_cli(
+        "batch",
+        tmp_path / "in",
+        "-o",
+        tmp_path / "out",
+        "--no-report",
+        "--dask",
+        "local",
+        "-j",
+        "1",
+        "--json",
+    )
     assert proc.returncode == 1, proc.stderr
     doc = json.loads(proc.stdout)
     assert doc["exit_code"] == 1 and [r["status"] for r in doc["rows"]] == ["no design"]
@@ -221,7 +233,9 @@ def _fake_run(path, part, out_root, run_kwargs, load_s):
 def test_dead_worker_is_one_error_row(tmp_path):
     files = _plate_files(tmp_path / "in", ["a", "b", "crash", "d", "e"])
     seen = []
-    res = batch.run_batch(files, tmp_path / "out", jobs=2, _task=_fake_run, progress=lambda *a: seen.append(a))
+    res = batch.run_batch(
+        files, tmp_path / "out", jobs=2, _task=_fake_run, progress=lambda *a: seen.append(a)
+    )
     assert [r.part for r in res.rows] == ["a", "b", "crash", "d", "e"]
     status = {r.part: r.status for r in res.rows}
     assert status == {"a": "ok", "b": "ok", "crash": "error", "d": "ok", "e": "ok"}
@@ -240,7 +254,9 @@ def test_workers_are_reused_and_names_must_be_unique(tmp_path):
     assert len(pids) == 1 and pids != {str(os.getpid())}  # one worker process ran them all, not this one
     assert res.exit_code == 2
     text = res.summary_csv.read_text()
-    assert text == batch.summary_csv_text(res.rows) and text.splitlines()[0] == ",".join(batch.SUMMARY_COLUMNS)
+    assert text == batch.summary_csv_text(res.rows) and text.splitlines()[0] == ",".join(
+        batch.SUMMARY_COLUMNS
+    )
 
 
 def test_options_and_inputs(tmp_path, monkeypatch):
@@ -263,20 +279,37 @@ def test_options_and_inputs(tmp_path, monkeypatch):
 ])
 def test_row_of_a_feasible_design(tmp_path, monkeypatch, checks_ok, code, messages, status):
     """run_one's row from what the pipeline wrote (a stand-in pipeline: the jaw code need not be finished)."""
-    tips = {"d_A": 1.25, "d_A_prime": 0.5, "d_B": 2.75, "d_B_prime": 3.0, "x_AB": 0.1, "x_A_prime_B_prime": 0.0}
+    tips = {
+        "d_A": 1.25,
+        "d_A_prime": 0.5,
+        "d_B": 2.75,
+        "d_B_prime": 3.0,
+        "x_AB": 0.1,
+        "x_A_prime_B_prime": 0.0,
+    }
 
     def fake_run(part, out_dir, **kw):
         assert kw == {"jaws": "tips", "report": False}
         Path(out_dir).mkdir(parents=True)
-        pipeline.write_json(Path(out_dir) / "design.json",
-                            {"part": part.name, "feasible": True, "tips": tips, "checks_ok": checks_ok,
-                             "reasons": [], "robust": checks_ok, **({"tolerance": 0.05} if checks_ok else {})})
+        pipeline.write_json(
+            Path(out_dir) / "design.json",
+            {
+                "part": part.name,
+                "feasible": True,
+                "tips": tips,
+                "checks_ok": checks_ok,
+                "reasons": [],
+                "robust": checks_ok,
+                **({"tolerance": 0.05} if checks_ok else {}),
+            },
+        )
         return pipeline.RunResult(code, None, messages=list(messages))
 
     monkeypatch.setattr(pipeline, "run", fake_run)
     part = load_part(_plate_files(tmp_path / "in", ["plate"])[0])
-    row = batch.run_one(tmp_path / "in" / "plate.toml", part, tmp_path / "out", {"jaws": "tips", "report": False},
-                        load_s=0.5)
+    row = batch.run_one(
+        tmp_path / "in" / "plate.toml", part, tmp_path / "out", {"jaws": "tips", "report": False}, load_s=0.5
+    )
     assert (row.status, row.exit_code, row.feasible, row.checks_ok) == (status, code, True, checks_ok)
     assert (row.d_A, row.d_A_prime, row.d_B, row.d_B_prime, row.units) == (1.25, 0.5, 2.75, 3.0, "mm")
     assert row.message == "; ".join(messages) and row.time_s >= 0.5

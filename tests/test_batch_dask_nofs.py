@@ -27,16 +27,19 @@ OPTS = {"report": False, "jaws": "tips", "robust": False}
 #: an outline part that designs, one without a design, a mesh part (its mesh travels inside the loaded Part)
 NAMES = ("triangle.toml", "no-grasp-plate.toml", "l-bracket.toml")
 
-WORKER = ('mount -t tmpfs tmpfs "$1" && mkdir -p "$2/tmp" && cd "$2" && TMPDIR="$2/tmp" exec "$3" -m '
-          'distributed.cli.dask_worker "$4" --nthreads 1 --nworkers 1 --no-dashboard --local-directory "$2/tmp"')
+WORKER = (
+    'mount -t tmpfs tmpfs "$1" && mkdir -p "$2/tmp" && cd "$2" && TMPDIR="$2/tmp" exec "$3" -m '
+    'distributed.cli.dask_worker "$4" --nthreads 1 --nworkers 1 --no-dashboard --local-directory "$2/tmp"'
+)
 
 
 def _can_unshare(tmp_path) -> bool:
     probe = tmp_path / "probe"
     probe.mkdir()
     try:
-        r = subprocess.run(["unshare", "-m", "sh", "-c", f'mount -t tmpfs tmpfs "{probe}"'], capture_output=True,
-                           timeout=20)
+        r = subprocess.run(
+            ["unshare", "-m", "sh", "-c", f'mount -t tmpfs tmpfs "{probe}"'], capture_output=True, timeout=20
+        )
     except (OSError, subprocess.TimeoutExpired):
         return False
     return r.returncode == 0
@@ -56,9 +59,26 @@ def no_fs_cluster(tmp_path_factory):
                                                                        os.environ.get("PYTHONPATH", "").split(
                                                                            os.pathsep) if p]),
            "MPLBACKEND": "Agg", "OMP_NUM_THREADS": "1"}
-    workers = [subprocess.Popen(["unshare", "-m", "sh", "-c", WORKER, "sh", str(hidden), str(hidden / f"w{k}"),
-                                 sys.executable, cluster.scheduler_address], env=env,
-                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL) for k in range(2)]
+    workers = [
+        subprocess.Popen(
+            [
+                "unshare",
+                "-m",
+                "sh",
+                "-c",
+                WORKER,
+                "sh",
+                str(hidden),
+                str(hidden / f"w{k}"),
+                sys.executable,
+                cluster.scheduler_address,
+            ],
+            env=env,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        for k in range(2)
+    ]
     client = distributed.Client(cluster.scheduler_address)
     try:
         client.wait_for_workers(2, timeout=120)
@@ -85,7 +105,9 @@ def part_dir(tmp_path_factory):
 
 
 def _tree(folder) -> dict:
-    return {p.relative_to(folder).as_posix(): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+    return {
+        p.relative_to(folder).as_posix(): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()
+    }
 
 
 def _csv_without_time(path) -> list:

@@ -58,8 +58,11 @@ def reports(tmp_path_factory):
     base = tmp_path_factory.mktemp("browser")
     lever = jawgen.design(jawgen.load_part(PARTS / "videotape-lever.toml"))
     inputs = build.jaw_inputs(lever)
-    jaws = {(side, style): (profiles.tips_profile if style == "tips" else profiles.swept_profile)(inputs[side])
-            for side in ("right", "left") for style in ("tips", "swept")}
+    jaws = {
+        (side, style): (profiles.tips_profile if style == "tips" else profiles.swept_profile)(inputs[side])
+        for side in ("right", "left")
+        for style in ("tips", "swept")
+    }
     write_report(lever, base / "lever", jaws=jaws)
     write_report(jawgen.design(jawgen.load_part(PARTS / "no-grasp-plate.toml")), base / "no-grasp-plate")
     return {"lever": base / "lever", "no-grasp-plate": base / "no-grasp-plate"}

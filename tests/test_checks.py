@@ -127,7 +127,9 @@ def test_bump_into_the_sweep_fails_clearance_and_is_located(right_swept):
 
 def test_b_tip_that_touches_before_theta_d_fails_access():
     # B above A on the square's right side: the leaning edge was further out earlier, so B is hit early
-    inputs = synthetic_inputs(SQUARE, TD, [("A", 14.0, 1.0, 0.0), ("B", 18.0, 1.0, TD)], side="right", n_poses=61)
+    inputs = synthetic_inputs(
+        SQUARE, TD, [("A", 14.0, 1.0, 0.0), ("B", 18.0, 1.0, TD)], side="right", n_poses=61
+    )
     result = by_name(checks.check_tips(inputs))
     access = result["tip_access"]
     assert not access.ok and access.where["tip"] == "B"
@@ -396,7 +398,9 @@ def _merging_meshes():
         "holey": trimesh.Trimesh(good.vertices, good.faces[1:], process=False),
         "split": trimesh.Trimesh(split_v, faces, process=False),
         "split_far": trimesh.Trimesh(far_v, faces, process=False),
-        "unreferenced": trimesh.Trimesh(np.vstack([good.vertices, [[9.0, 9.0, 9.0]]]), good.faces, process=False),
+        "unreferenced": trimesh.Trimesh(
+            np.vstack([good.vertices, [[9.0, 9.0, 9.0]]]), good.faces, process=False
+        ),
         "tiny": trimesh.Trimesh(good.vertices * 1e-9, good.faces, process=False),  # trimesh merges it all
     }
 

@@ -125,7 +125,9 @@ def test_check_command(lever_out):
     names = {c["name"] for c in res["checks"]}
     assert res["ok"] and {"file_hash", "file_mesh", "body_clearance_3d", "file_contact"} <= names
     r = run_cli("check", out, "--rebuild", "--json")
-    assert r.returncode == 0 and any(c["name"] == "file_matches_design" for c in json.loads(r.stdout)["checks"])
+    assert r.returncode == 0 and any(
+        c["name"] == "file_matches_design" for c in json.loads(r.stdout)["checks"]
+    )
 
 
 def _tampered(out, tmp_path, change):
@@ -179,8 +181,11 @@ def test_check_rereads_the_3mf_and_the_dxf(lever_out, tmp_path):
 
     def damage(bad):
         v, f = next(iter(read_3mf(bad / "jaw_left_swept.3mf").values()))
-        scaled = manifold3d.Manifold(manifold3d.Mesh(vert_properties=(np.asarray(v) * 1.01).astype(np.float32),
-                                                     tri_verts=np.asarray(f, np.uint32)))
+        scaled = manifold3d.Manifold(
+            manifold3d.Mesh(
+                vert_properties=(np.asarray(v) * 1.01).astype(np.float32), tri_verts=np.asarray(f, np.uint32)
+            )
+        )
         write_3mf(bad / "jaw_left_swept.3mf", {"jaw_left_swept": scaled})
         doc = ezdxf.readfile(bad / "jaw_right_tips.dxf")
         for e in doc.modelspace().query('*[layer=="HOLES"]'):
@@ -191,8 +196,10 @@ def test_check_rereads_the_3mf_and_the_dxf(lever_out, tmp_path):
     assert r.returncode == 1
     assert re.search(r"FAILED file_3mf: jaw_left_swept\.3mf: watertight True, volume [\d.]+ mm³ \(its STL: "
                      r"[\d.]+ mm³\): the 3MF and the STL are not the same jaw", r.stdout), r.stdout
-    assert "FAILED file_dxf: jaw_right_tips.dxf: ezdxf audit clean, layers PROFILE, HOLES, CBORE missing: HOLES" \
-        in r.stdout, r.stdout
+    assert (
+        "FAILED file_dxf: jaw_right_tips.dxf: ezdxf audit clean, layers PROFILE, HOLES, CBORE missing: HOLES"
+        in r.stdout
+    ), r.stdout
     ok = run_cli("check", lever_out[0], "--json")
     names = [c["name"] for c in json.loads(ok.stdout)["checks"] if c["ok"]]
     assert names.count("file_3mf") == 4 and names.count("file_dxf") == 4     # every jaw's, as written: pass
@@ -315,7 +322,9 @@ def test_usage_error_exit_2():
 @pytest.mark.slow
 def test_mesh_part_end_to_end_with_3d_sweep(tmp_path):
     out = tmp_path / "boss"
-    r = run_cli("design", "parts/boss-lever.toml", "-o", out, "--no-report", "--sweep", "3d", "--no-robustness")
+    r = run_cli(
+        "design", "parts/boss-lever.toml", "-o", out, "--no-report", "--sweep", "3d", "--no-robustness"
+    )
     assert r.returncode == 0, r.stdout + r.stderr
     checks = json.loads((out / "checks.json").read_text())
     assert checks["ok"]
@@ -353,8 +362,9 @@ def test_quiet_prints_the_one_line_result_and_a_mirrored_part_gets_its_assembly(
     assert r.returncode == 0, r.stderr
     assert len(r.stdout.splitlines()) == 1 and r.stdout.startswith("wedge-rightward: design found — dA = ")
     scene = trimesh.load(out / "assembly.glb")
-    assert set(scene.graph.nodes_geometry) == {f"jaw_{side}_{style}" for side in ("right", "left")
-                                               for style in ("tips", "swept")} | {"part_theta0", "part_thetad"}
+    assert set(scene.graph.nodes_geometry) == {
+        f"jaw_{side}_{style}" for side in ("right", "left") for style in ("tips", "swept")
+    } | {"part_theta0", "part_thetad"}
     # the mirrored assembly holds the file's jaws: each node has the volume of the jaw file of its name
     for name in ("jaw_left_tips", "jaw_right_swept"):
         stl = trimesh.load(out / f"{name}.stl", force="mesh")
@@ -392,8 +402,14 @@ def test_a_closed_pipe_ends_quietly(argv, tmp_path):
     read_end, write_end = os.pipe()
     os.close(read_end)                                         # the reader is gone before the first byte
     try:
-        p = subprocess.run([sys.executable, "-m", "jawgen", *[a.format(tmp=tmp_path) for a in argv]],
-                           stdout=write_end, stderr=subprocess.PIPE, text=True, cwd=ROOT_PARTS.parent, timeout=300)
+        p = subprocess.run(
+            [sys.executable, "-m", "jawgen", *[a.format(tmp=tmp_path) for a in argv]],
+            stdout=write_end,
+            stderr=subprocess.PIPE,
+            text=True,
+            cwd=ROOT_PARTS.parent,
+            timeout=300,
+        )
     finally:
         os.close(write_end)
     assert p.returncode in (0, 141), p.stderr
@@ -411,9 +427,27 @@ def test_verify_without_mujoco_writes_the_design_and_exits_2(tmp_path):
     (fake / "__init__.py").write_text("raise ImportError('No module named mujoco (test stand-in)')\n")
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(fake.parent), str(ROOT_PARTS.parent)])}
     out = tmp_path / "o"
-    p = subprocess.run([sys.executable, "-m", "jawgen", "design", "parts/triangle.toml", "-o", str(out), "--verify",
-                        "--no-report", "--jaws", "none", "--no-robustness"], capture_output=True, text=True,
-                       cwd=ROOT_PARTS.parent, env=env, timeout=300)
+    p = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "jawgen",
+            "design",
+            "parts/triangle.toml",
+            "-o",
+            str(out),
+            "--verify",
+            "--no-report",
+            "--jaws",
+            "none",
+            "--no-robustness",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT_PARTS.parent,
+        env=env,
+        timeout=300,
+    )
     assert p.returncode == 2, p.stdout + p.stderr
     assert "pip install -e '.[sim]'" in p.stderr and "internal error" not in p.stderr
     assert json.loads((out / "design.json").read_text())["feasible"] is True
@@ -440,7 +474,9 @@ def test_design_pins_heights_and_picks_an_alternative(tmp_path):
     r = run_cli(*base, "-o", tmp_path / "c", "--d-A", "5", "--d-A-prime", "1.5")
     doc = json.loads(r.stdout)
     assert r.returncode == 1 and not doc["feasible"]
-    assert any("with dA = 5 mm and dA' = 1.5 mm" in x and "raise A" in x for x in doc["reasons"]), doc["reasons"]
+    assert any("with dA = 5 mm and dA' = 1.5 mm" in x and "raise A" in x for x in doc["reasons"]), doc[
+        "reasons"
+    ]
     r = run_cli(*base, "-o", tmp_path / "d", "--d-A", "39.5")
     assert r.returncode == 0 and json.loads(r.stdout)["tips"]["d_A"] == 39.5
     r = run_cli(*base, "-o", tmp_path / "e", "--alternative", "99")
@@ -471,12 +507,29 @@ def test_design_reports_dropped_outline_points(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "note: 2 outline point(s) inside the convex hull or collinear were dropped" in r.stdout
     assert json.loads((out / "design.json").read_text())["dropped_points"] == 2
-    assert 'id="dropped"' in (out / "report.html").read_text() and "2 outline point(s)" in (out / "report.html").read_text()
+    assert (
+        'id="dropped"' in (out / "report.html").read_text()
+        and "2 outline point(s)" in (out / "report.html").read_text()
+    )
 
 
-@pytest.mark.parametrize("argv", [("analyze", "parts/triangle.toml"), ("-q", "analyze", "parts/triangle.toml"),
-                                  ("design", "parts/triangle.toml", "--jaws", "none", "--no-report",
-                                   "--no-robustness", "-o", "{tmp}/o")])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ("analyze", "parts/triangle.toml"),
+        ("-q", "analyze", "parts/triangle.toml"),
+        (
+            "design",
+            "parts/triangle.toml",
+            "--jaws",
+            "none",
+            "--no-report",
+            "--no-robustness",
+            "-o",
+            "{tmp}/o",
+        ),
+    ],
+)
 def test_quiet_prints_one_line(argv, tmp_path):
     """Issue 16.4: `-q` printed nothing at all; its help says "print only errors and the result"."""
     r = run_cli(*[a.format(tmp=tmp_path) for a in argv], *(() if "-q" in argv else ("-q",)))
@@ -517,4 +570,6 @@ def test_design_progress_bar_waits_then_draws_in_place_on_a_terminal_and_by_tent
     for k in range(1, 101):
         bar(k, 100, "right jaw: 3D sweep")
     lines = log.text.splitlines()
-    assert "\r" not in log.text and 10 <= len(lines) <= 12 and lines[-1].startswith("[" + "#" * 24 + "] 100/100")
+    assert (
+        "\r" not in log.text and 10 <= len(lines) <= 12 and lines[-1].startswith("[" + "#" * 24 + "] 100/100")
+    )

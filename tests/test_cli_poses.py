@@ -36,7 +36,9 @@ def run_cli(*args, cwd=ROOT):
                           cwd=cwd, timeout=300)
 
 
-def stadium(segments: int, length: float = 40.0, radius: float = 10.0, depth: float = 12.0) -> trimesh.Trimesh:
+def stadium(
+    segments: int, length: float = 40.0, radius: float = 10.0, depth: float = 12.0
+) -> trimesh.Trimesh:
     """A slot profile (two half circles of `segments` each) extruded by `depth`: 8 * segments + 4 triangles,
     a finely tessellated curved face whose strips meet the flat faces at 180/segments degrees."""
     a = np.linspace(-np.pi / 2, np.pi / 2, segments + 1)
@@ -60,7 +62,9 @@ def test_fine_curved_tessellation_gives_poses_and_every_planar_problem(segments)
         for other in sorted(set(pose.neighbours.tolist()))[:: max(1, segments // 40)]:
             pp = planar_problem(mesh, com, pose.index, target_pose=other, poses=poses)
             assert np.array_equal(pp.outline[0], [0.0, 0.0]) and pp.outline[1][1] == 0.0 < pp.outline[1][0]
-            assert pp.target_angle == pytest.approx(np.arccos(np.clip(pose.normal @ poses[other].normal, -1, 1)))
+            assert pp.target_angle == pytest.approx(
+                np.arccos(np.clip(pose.normal @ poses[other].normal, -1, 1))
+            )
 
 
 def test_the_pivot_stays_a_corner_however_flat_the_turn():
@@ -103,7 +107,9 @@ def test_repair_closes_open_edges_body_by_body_and_reports_it(tmp_path):
     fixed, made = repair_mesh(mesh)
     assert fixed.is_watertight and made.open_edges_before == 3 and made.open_edges_after == 0
     assert made.bodies_before == 2 and made.bodies_dropped == 0
-    assert made.volume_after == pytest.approx(2000.0) and made.volume_before == pytest.approx(2000.0, rel=0.05)
+    assert made.volume_after == pytest.approx(2000.0) and made.volume_before == pytest.approx(
+        2000.0, rel=0.05
+    )
     path = tmp_path / "open.stl"
     mesh.export(path)
     with pytest.raises(ValueError, match="not watertight.*3 open edges.*repair"):
@@ -130,7 +136,14 @@ def test_partial_angles_try_the_landing_then_every_5_degrees_down():
 
 
 def _lever_task(to: int, budget: float):
-    data = {"mesh": str(LEVER_STL), "units": "mm", "density": 2.7, "mu_table": 0.2, "mu_tip": 0.1, "epsilon": 0.2}
+    data = {
+        "mesh": str(LEVER_STL),
+        "units": "mm",
+        "density": 2.7,
+        "mu_table": 0.2,
+        "mu_tip": 0.1,
+        "epsilon": 0.2,
+    }
     source = mesh_input(data, ROOT, confine=False)
     todo = [t for t in transitions(source) if t["from"] == 4 and t["to"] == to]
     return transition_task(source, data, "lever", todo[0], budget)
@@ -146,7 +159,12 @@ def test_boss_lever_pose_4_to_7_has_a_partial_grasp():
 
 def test_a_spent_budget_cuts_a_transition_short_and_says_so():
     result = grasp_for_transition(_lever_task(7, budget=0.0))
-    assert result["grasp"] is False and result["cut_short"] and result["tried_deg"] == [45.0] and result["reason"]
+    assert (
+        result["grasp"] is False
+        and result["cut_short"]
+        and result["tried_deg"] == [45.0]
+        and result["reason"]
+    )
 
 
 # ------------------------------------------------------------------------------------------------------------

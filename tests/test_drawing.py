@@ -11,7 +11,9 @@ import jawgen
 from jawgen import drawing, pipeline, report
 from tests.conftest import PARTS
 
-pypdf = pytest.importorskip("pypdf", reason="the drawing tests read the PDFs with pypdf: pip install -e '.[test]'")
+pypdf = pytest.importorskip(
+    "pypdf", reason="the drawing tests read the PDFs with pypdf: pip install -e '.[test]'"
+)
 
 EPOCH = "1766361600"  # 2025-12-22 00:00:00 UTC
 
@@ -42,7 +44,9 @@ def test_identical_inputs_give_byte_identical_folders(lever_runs):
     one, two, _ = lever_runs
     names = sorted(p.name for p in one.iterdir())
     assert names == sorted(p.name for p in two.iterdir())
-    assert {"drawing_left_tips.pdf", "drawing_right_tips.pdf", "jaw_right_tips.dxf", "report.html"} <= set(names)
+    assert {"drawing_left_tips.pdf", "drawing_right_tips.pdf", "jaw_right_tips.dxf", "report.html"} <= set(
+        names
+    )
     for name in names:
         assert (one / name).read_bytes() == (two / name).read_bytes(), name
 

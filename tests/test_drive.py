@@ -106,7 +106,9 @@ def test_symmetric_recovers_a_pivot_slip_rejection():
     stick instead: the part pivots about it pushed by A alone while A' lifts off, so a wider band rolls it
     (the LP oracle agrees)."""
     parts = {d: jawgen.Part(gripper={"drive": d, "tip_radius": 0.0}, **QUAD) for d in ("any",) + FIXED}
-    bands = {d: [c.feasible_d_A for c in jawgen.analyze(p).candidates if c.feasible_d_A] for d, p in parts.items()}
+    bands = {
+        d: [c.feasible_d_A for c in jawgen.analyze(p).candidates if c.feasible_d_A] for d, p in parts.items()
+    }
     assert bands["any"] == []
     v = jawgen.toppling_verdict(parts["any"], 16.669, 2.542)
     assert v.criterion == "pivot_slip"
@@ -125,8 +127,18 @@ def test_symmetric_recovers_a_pivot_slip_rejection():
                                    np.arctan(g.mu_tip), np.arctan(g.mu_table), 1e-9 * g.size, st_.table)[0]
     # ... where it would lift: C sticks and A' lifts off instead
     assert not kept[0] and st_.rolls[0]
-    r = oracle.evaluate_sample(g.vertices, g.com, g.mu_table, g.mu_tip, 0.0, 16.669, 2.542, predicates=("rolls",),
-                               a_cone="slip", drive="left-fixed")
+    r = oracle.evaluate_sample(
+        g.vertices,
+        g.com,
+        g.mu_table,
+        g.mu_tip,
+        0.0,
+        16.669,
+        2.542,
+        predicates=("rolls",),
+        a_cone="slip",
+        drive="left-fixed",
+    )
     assert r.table_generators == ("right",) and r.rolls.value and r.a_prime_generators == ()
 
 
@@ -232,7 +244,14 @@ def test_a_design_for_one_jaw_still_fails_with_coupled_jaws_where_the_analysis_s
     from jawgen.verify import sim_setup
 
     made = jawgen.Part(gripper={"drive": "left-fixed", "tip_radius": 0.0}, **QUAD)
-    tips = {"d_A": 7.49, "d_A_prime": 2.542, "d_B": 7.49, "d_B_prime": 2.542, "x_AB": 0.0, "x_A_prime_B_prime": 0.0}
+    tips = {
+        "d_A": 7.49,
+        "d_A_prime": 2.542,
+        "d_B": 7.49,
+        "d_B_prime": 2.542,
+        "x_AB": 0.0,
+        "x_A_prime_B_prime": 0.0,
+    }
     assert jawgen.toppling_verdict(made, 7.49, 2.542).ok
     coupled = jawgen.Part(gripper={"drive": "symmetric", "tip_radius": 0.0}, **QUAD)
     v = jawgen.toppling_verdict(coupled, 7.49, 2.542)

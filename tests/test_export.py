@@ -240,7 +240,9 @@ def _with_interiors(prof, n):
     x0, z0, x1, z1 = prof.mount
     polygon = prof.polygon
     for i in range(n):
-        polygon = polygon.difference(Point(x0 + (x1 - x0) * (i + 1) / (n + 1), (z0 + z1) / 2 - 2.0).buffer(0.4))
+        polygon = polygon.difference(
+            Point(x0 + (x1 - x0) * (i + 1) / (n + 1), (z0 + z1) / 2 - 2.0).buffer(0.4)
+        )
     assert len(polygon.interiors) == n
     return replace(prof, polygon=polygon)
 

@@ -107,7 +107,9 @@ def _mut(base_name, note, expect="any", field=None, same=False, files=None, **ch
 
 def _rng_points(n, seed=1):
     rng = np.random.default_rng(seed)
-    return np.vstack([[[0, 0], [40, 0], [40, 20], [0, 20]], rng.uniform([0, 0], [40, 20], size=(n, 2))]).tolist()
+    return np.vstack(
+        [[[0, 0], [40, 0], [40, 20], [0, 20]], rng.uniform([0, 0], [40, 20], size=(n, 2))]
+    ).tolist()
 
 
 HAND_PICKED = [
@@ -115,13 +117,20 @@ HAND_PICKED = [
     _mut("box", "inf target", "invalid", "target_angle", target_angle=math.inf),
     _mut("box", "-inf epsilon", "invalid", "epsilon", epsilon=-math.inf),
     _mut("box", "NaN in the COM", "invalid", "com", com=[math.nan, 10]),
-    _mut("box", "inf in the outline", "invalid", "outline", outline=[[0, 0], [40, 0], [40, math.inf], [0, 20]]),
+    _mut(
+        "box", "inf in the outline", "invalid", "outline", outline=[[0, 0], [40, 0], [40, math.inf], [0, 20]]
+    ),
     _mut("box", "huge thickness", "valid", thickness=1e308),
     _mut("box", "tiny thickness", "valid", thickness=1e-300),
     _mut("box", "huge epsilon", epsilon=1e308),
     _mut("box", "subnormal epsilon", "valid", epsilon=5e-324),
-    _mut("box", "duplicate points", "valid", same=True, outline=[[0, 0], [0, 0], [40, 0], [40, 20], [40, 20], [0, 20],
-                                                                     [0, 0], [0, 20]]),
+    _mut(
+        "box",
+        "duplicate points",
+        "valid",
+        same=True,
+        outline=[[0, 0], [0, 0], [40, 0], [40, 20], [40, 20], [0, 20], [0, 0], [0, 20]],
+    ),
     _mut("box", "5,000 points inside", "valid", same=True, outline=_rng_points(5000)),
     _mut("box", "a boolean for a number", "invalid", "mu_table", mu_table=True),
     _mut("box", "a string for a number", "invalid", "target_angle", target_angle="37"),
@@ -132,7 +141,9 @@ HAND_PICKED = [
     _mut("box", "missing units", "invalid", "units", units=None),
     _mut("box", "missing target", "invalid", "target_angle", target_angle=None),
     _mut("box", "extra fields", "valid", same=True, colour="red", x_nested={"a": [1, [2, {"b": math.nan}]]}),
-    _mut("lever", "unknown gripper key", "valid", same=True, gripper={"tip_radius": 0.1, "x_brand": "Schunk"}),
+    _mut(
+        "lever", "unknown gripper key", "valid", same=True, gripper={"tip_radius": 0.1, "x_brand": "Schunk"}
+    ),
     _mut("lever", "gripper as a string", "invalid", "gripper", gripper="parallel"),
     _mut("lever", "gripper value NaN", "invalid", "gripper.clearance", gripper={"clearance": math.nan}),
     _mut("tri-in", "friction range reversed", "invalid", "mu_tip", mu_tip=[0.2, 0.1]),
@@ -157,7 +168,9 @@ HAND_PICKED = [
     _mut("mesh-obj", "mesh com of two numbers", "invalid", "com", com=[1.0, 1.0]),
 ]
 HAND_PICKED += [
-    F.Case({"part.toml": b'units = "mm\xff"\n' + F._doc(F.bases()["box"].data)}, "invalid", "file", "non-UTF-8"),
+    F.Case(
+        {"part.toml": b'units = "mm\xff"\n' + F._doc(F.bases()["box"].data)}, "invalid", "file", "non-UTF-8"
+    ),
     F.Case({"part.toml": b"\x00\x01\x02garbage"}, "invalid", "file", "binary garbage"),
     F.Case({"part.toml": b""}, "invalid", "units", "an empty file"),
     F.Case({"part.toml": b"units = [\n"}, "invalid", "file", "broken TOML"),
@@ -276,7 +289,9 @@ def test_mesh_with_a_flipped_triangle(tmp_path):
     faces[0] = faces[0][::-1]
     flipped = trimesh.Trimesh(box.vertices, faces, process=False).export(file_type="stl")
     data = dict(F.bases()["mesh-box"].data)
-    good = F.write_case(F.Case({**dict(F.bases()["mesh-box"].files), "part.toml": F._doc(data)}), tmp_path / "a")
+    good = F.write_case(
+        F.Case({**dict(F.bases()["mesh-box"].files), "part.toml": F._doc(data)}), tmp_path / "a"
+    )
     bad = F.write_case(F.Case({"box.stl": flipped, "part.toml": F._doc(data)}), tmp_path / "b")
     want = jawgen.load_part(good)
     try:
@@ -290,8 +305,16 @@ def test_mesh_with_a_flipped_triangle(tmp_path):
     np.testing.assert_allclose(got.geometry.vertices, want.geometry.vertices, atol=1e-9)
 
 
-@pytest.mark.parametrize("value", [pytest.param("inf", marks=known_bug("cli-d-A-prime-inf")),
-                                   pytest.param("1e309", marks=known_bug("cli-d-A-prime-inf")), "nan", "-1", "0"])
+@pytest.mark.parametrize(
+    "value",
+    [
+        pytest.param("inf", marks=known_bug("cli-d-A-prime-inf")),
+        pytest.param("1e309", marks=known_bug("cli-d-A-prime-inf")),
+        "nan",
+        "-1",
+        "0",
+    ],
+)
 def test_cli_d_A_prime_must_be_a_positive_finite_height(value):
     rc, out, err, _ = F.run_cli(["analyze", Path(__file__).parents[1] / "parts" / "no-grasp-plate.toml",
                                  "--d-A-prime", value, "--json"])
@@ -309,8 +332,15 @@ def test_hull_keeps_the_top_of_a_mirrored_sliver(tmp_path):
         part = Part(outline=outline, com=[13.333333353201548, 0.3333333333333333], mu_table=0.0, mu_tip=0.0,
                     target_angle=target)
         assert len(part.geometry.vertices) == 3 and part.geometry.vertices[2, 1] == 1.0
-    data = {"units": "mm", "thickness": 1.0, "outline": outline, "com": [13.333333353201548, 0.3333333333333333],
-            "mu_table": 0.0, "mu_tip": 0.0, "target_angle": -1.0}
+    data = {
+        "units": "mm",
+        "thickness": 1.0,
+        "outline": outline,
+        "com": [13.333333353201548, 0.3333333333333333],
+        "mu_table": 0.0,
+        "mu_tip": 0.0,
+        "target_angle": -1.0,
+    }
     F.check_case(F.Case({"part.toml": F._doc(data)}, "valid", None, "mirrored sliver"), tmp_path)
 
 
@@ -443,7 +473,14 @@ def test_vertical_side_with_float_noise(noise):
     import itertools
 
     for signs in itertools.product([-1, 0, 1], repeat=3):
-        o = [[0, 0], [80, 0], [80, 80], [signs[0] * noise, 80], [signs[1] * noise, 40], [signs[2] * noise, 20]]
+        o = [
+            [0, 0],
+            [80, 0],
+            [80, 80],
+            [signs[0] * noise, 80],
+            [signs[1] * noise, 40],
+            [signs[2] * noise, 20],
+        ]
         for target in (30, -30):
             p = Part(outline=o, com=[40, 40], mu_table=0.1, mu_tip=0.1, target_angle=target)
             assert len(p.geometry.vertices) == 4, (o, target, p.geometry.vertices)
@@ -471,8 +508,11 @@ def test_target_exactly_at_a_landing_angle():
         assert_same_analysis(analysis(lever(target_angle=t)), at, abs_tol=1e-8, angle_tol=1e-6)
 
 
-@pytest.mark.parametrize("outline,com", [([[0, 0], [40, 0], [40, 20], [0, 20]], [20, 10]), (VERTICAL, [1.53, 1.58])],
-                         ids=["box", "vertical-side"])
+@pytest.mark.parametrize(
+    "outline,com",
+    [([[0, 0], [40, 0], [40, 20], [0, 20]], [20, 10]), (VERTICAL, [1.53, 1.58])],
+    ids=["box", "vertical-side"],
+)
 def test_target_exactly_at_the_next_stable_pose(outline, com):
     """A box (or the vertical-sided lever) with target 90° = θn: accepted and designed (or refused with
     reasons);
@@ -488,8 +528,11 @@ def test_target_exactly_at_the_next_stable_pose(outline, com):
     assert info.value.field == "target_angle"
 
 
-@pytest.mark.parametrize("mu_table,mu_tip", [(0, LEVER["mu_tip"]), (LEVER["mu_table"], 0), (0, 0), ([0, 0.1], 0)],
-                         ids=["table", "tips", "both", "range-from-0"])
+@pytest.mark.parametrize(
+    "mu_table,mu_tip",
+    [(0, LEVER["mu_tip"]), (LEVER["mu_table"], 0), (0, 0), ([0, 0.1], 0)],
+    ids=["table", "tips", "both", "range-from-0"],
+)
 def test_zero_friction(mu_table, mu_tip):
     """µ = 0 (table and/or tips) is the limit of µ -> 0: same feasible heights as µ = 1e-12, finite output."""
     zero = analysis(lever(mu_table=mu_table, mu_tip=mu_tip))

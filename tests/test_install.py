@@ -103,7 +103,9 @@ def test_the_wheel_holds_every_module_and_every_shipped_part(tmp_path):
     shipped = {"jawgen/shipped_parts/" + p.relative_to(PARTS).as_posix()
                for p in PARTS.rglob("*") if p.is_file() and p.suffix in (".toml", ".stl")}
     assert len(shipped) >= 12 and shipped - names == set()
-    static = {p.relative_to(ROOT).as_posix() for p in (ROOT / "jawgen" / "web" / "static").rglob("*") if p.is_file()}
+    static = {
+        p.relative_to(ROOT).as_posix() for p in (ROOT / "jawgen" / "web" / "static").rglob("*") if p.is_file()
+    }
     assert static and static - names == set(), "the web page's files are package data (pyproject.toml)"
 
 

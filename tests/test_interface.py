@@ -30,10 +30,15 @@ PINS = [([14, 10], 3.0, 5), ([26, 10], 3.0, 5)]
 def interface_toml(top=None, extra="") -> str:
     rows = []
     for at, thread, kind, depth in SCREWS:
-        rows.append(f'{{at = {at}, thread = "{thread}", kind = "{kind}"' + (f", depth = {depth}}}" if depth else "}"))
+        rows.append(
+            f'{{at = {at}, thread = "{thread}", kind = "{kind}"' + (f", depth = {depth}}}" if depth else "}")
+        )
     pins = [f'{{at = {at}, diameter = {d}, fit = "H7", depth = {depth}}}' for at, d, depth in PINS]
-    return (f"[gripper]\n{extra}[gripper.interface]\nlength = 40\nheight = 20\n" + (f"top = {top}\n" if top else "")
-            + f"screws = [{', '.join(rows)}]\npins = [{', '.join(pins)}]\n")
+    return (
+        f"[gripper]\n{extra}[gripper.interface]\nlength = 40\nheight = 20\n"
+        + (f"top = {top}\n" if top else "")
+        + f"screws = [{', '.join(rows)}]\npins = [{', '.join(pins)}]\n"
+    )
 
 
 def _write(tmp_path, text, name="tri.toml"):
@@ -79,7 +84,11 @@ def test_holes_in_the_dxf_where_the_interface_puts_them(designed):
     want_screws = sorted((x1 - at[0], z1 - at[1], {"M4": 4.5, "M3": 2.5}[th] / 2) for at, th, *_ in SCREWS)
     want_pins = sorted((x1 - at[0], z1 - at[1], d / 2) for at, d, _ in PINS)
     want_cbore = sorted((x1 - at[0], z1 - at[1], 4.0) for at, _, kind, _ in SCREWS if kind == "counterbored")
-    for layer, want in (("IFACE_SCREWS", want_screws), ("IFACE_PINS", want_pins), ("IFACE_CBORE", want_cbore)):
+    for layer, want in (
+        ("IFACE_SCREWS", want_screws),
+        ("IFACE_PINS", want_pins),
+        ("IFACE_CBORE", want_cbore),
+    ):
         assert np.allclose(sorted(circles[layer]), want, atol=1e-9), layer
 
 
@@ -172,7 +181,9 @@ def test_a_hole_in_the_sweep_fails_naming_the_hole(tmp_path):
 
 @pytest.mark.slow   # a whole design (or pose table) through the CLI: quick selection stays quick
 def test_finger_length_and_stroke_limits_fail_naming_the_limit(tmp_path):
-    limits = "max_finger_length = 30\nstroke = 20\nmax_finger_mass = 0.01\nguide_offset = 10\nmax_moment = 0.5\n"
+    limits = (
+        "max_finger_length = 30\nstroke = 20\nmax_finger_mass = 0.01\nguide_offset = 10\nmax_moment = 0.5\n"
+    )
     path = _write(tmp_path, TRIANGLE + interface_toml(extra=limits))
     r = run_cli("design", path, "-o", tmp_path / "out", "--no-report", "--no-robustness", "--jaws", "tips")
     assert r.returncode == 1
@@ -185,7 +196,9 @@ def test_finger_length_and_stroke_limits_fail_naming_the_limit(tmp_path):
     assert bad["stroke"]["limit"] == 10
     # 20 N at the lowest tip, lever from 10 mm above the face's top edge: N·m; the mass from steel, in kg
     moment = bad["guide_moment"]
-    assert moment["value"] == pytest.approx(20 * (bad["finger_length"]["value"] + 10 - 1.5 + 1.0) / 1000, rel=0.2)
+    assert moment["value"] == pytest.approx(
+        20 * (bad["finger_length"]["value"] + 10 - 1.5 + 1.0) / 1000, rel=0.2
+    )
     assert "gripper.max_moment 0.5 N·m" in moment["message"] and moment["where"]["by"] > 0
     mass = bad["finger_mass"]
     assert mass["where"]["density_g_cm3"] == 7.85 and "gripper.max_finger_mass 10 g" in mass["message"]

@@ -69,9 +69,13 @@ def test_dxf_of_a_jaw_whose_tooth_a_web_carries(tmp_path):
     from jawgen.cad import export
 
     sweep = box(-30, 0, 12, 25).difference(Point(8, 15).buffer(1.0, quad_segs=64))
-    tips = (profiles.Tip("A", [13, 10], 1.0, [12, 10]), profiles.Tip("B", [8, 15], 1.0, [9, 15], touches_from=0.5))
-    prof = profiles.tips_profile(profiles.JawInputs("right", tips, sweep, ((0.0, sweep), (0.5, sweep)), 0.5, 6.0,
-                                                    20.0))
+    tips = (
+        profiles.Tip("A", [13, 10], 1.0, [12, 10]),
+        profiles.Tip("B", [8, 15], 1.0, [9, 15], touches_from=0.5),
+    )
+    prof = profiles.tips_profile(
+        profiles.JawInputs("right", tips, sweep, ((0.0, sweep), (0.5, sweep)), 0.5, 6.0, 20.0)
+    )
     assert prof.carried and prof.web is not None
     path = export.write_dxf(tmp_path / "jaw.dxf", prof, export.jaw_layers(prof))
     kinds = [(e.dxftype(), e.dxf.layer) for e in ezdxf.readfile(path).modelspace()]

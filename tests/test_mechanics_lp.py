@@ -86,14 +86,18 @@ class Tally:
 
     def report(self) -> str:
         names = sorted(set(self.agree) | set(self.disagree) | set(self.excluded))
-        lines = [f"{'check':<22}{'agree':>8}{'disagree':>10}{'excluded':>10}   true/false   exclusion reasons"]
+        lines = [
+            f"{'check':<22}{'agree':>8}{'disagree':>10}{'excluded':>10}   true/false   exclusion reasons"
+        ]
         for nm in names:
             ex = self.excluded.get(nm, Counter())
             reasons = ", ".join(f"{k}: {v}" for k, v in sorted(ex.items()) if k != "(samples)")
             tf = self.truths.get(nm)
             tfs = f"{tf[True]}/{tf[False]}" if tf else ""
-            lines.append(f"{nm:<22}{self.agree[nm]:>8}{self.disagree[nm]:>10}{ex['(samples)']:>10}   {tfs:<12} "
-                         f"{reasons}")
+            lines.append(
+                f"{nm:<22}{self.agree[nm]:>8}{self.disagree[nm]:>10}{ex['(samples)']:>10}   {tfs:<12} "
+                f"{reasons}"
+            )
         for k, v in sorted(self.notes.items()):
             lines.append(f"  {k}: {v}")
         for smp in self.rejected[:5]:
@@ -159,7 +163,9 @@ def _flip_checks(tally, geom, spec, theta, dA, dAp, r, ev, L, phase, sample, dri
                 tally.notes["window checks skipped: A' lifts off (left-fixed)"] += 1
                 verdicts = None
                 break
-            verdicts.append(rr.rolls.value if phase == "rolling" else rr.jam_possible.value and not r.holds.value)
+            verdicts.append(
+                rr.rolls.value if phase == "rolling" else rr.jam_possible.value and not r.holds.value
+            )
         if verdicts is None:
             continue
         ok = verdicts == [True, False]
@@ -189,8 +195,11 @@ def test_closed_form_toppling_agrees_with_brute_force_lp():
         geom = part.geometry
         # the loader's canonical frame should reproduce the strategy's canonical part (the oracle uses geom
         # anyway)
-        same = (geom.vertices.shape == spec.vertices.shape and np.allclose(geom.vertices, spec.vertices, atol=1e-9)
-                and np.allclose(geom.com, spec.com, atol=1e-9))
+        same = (
+            geom.vertices.shape == spec.vertices.shape
+            and np.allclose(geom.vertices, spec.vertices, atol=1e-9)
+            and np.allclose(geom.com, spec.com, atol=1e-9)
+        )
         if not same:
             tally.notes["parts whose canonical geometry differs from the strategy's"] += 1
         gspec = PartSpec(vertices=np.asarray(geom.vertices, float), com=np.asarray(geom.com, float),
@@ -216,8 +225,10 @@ def test_closed_form_toppling_agrees_with_brute_force_lp():
             tally.check("g", abs(float(ev.g[0]) - r.g) <= GEOM_TOL * L, {**sample, "cf": float(ev.g[0]),
                                                                           "lp": r.g})
             # contacts
-            for label, c, e_cf, p_cf in (("A", r.contact_A, int(ev.edge_A[0]), ev.point_A[0]),
-                                         ("A'", r.contact_A_prime, int(ev.edge_A_prime[0]), ev.point_A_prime[0])):
+            for label, c, e_cf, p_cf in (
+                ("A", r.contact_A, int(ev.edge_A[0]), ev.point_A[0]),
+                ("A'", r.contact_A_prime, int(ev.edge_A_prime[0]), ev.point_A_prime[0]),
+            ):
                 name = f"edge {label}"
                 if c is not None and c.vertex_gap < tol:
                     tally.exclude(name, ["contact at a vertex"])
@@ -269,12 +280,23 @@ def test_closed_form_toppling_agrees_with_brute_force_lp():
                 else:
                     if bool(ev.rolls[0]) != r.rolls.value:
                         tally.notes[f"rolls disagreements with x_A {'<' if r.x_A < 0 else '>'} 0"] += 1
-                    tally.check("rolls", bool(ev.rolls[0]) == r.rolls.value,
-                                {**sample, "cf": bool(ev.rolls[0]), "lp": r.rolls.value,
-                                 "cf_window": [float(ev.rolling_lo[0]), float(ev.rolling_hi[0])],
-                                 "lp_share": r.rolls.share, "lp_margin": r.rolls.margin,
-                                 "lp_forces": r.rolls.forces, "edge_A": r.edge_A, "edge_A_prime": r.edge_A_prime,
-                                 "x_A_prime": r.x_A_prime}, truth=r.rolls.value)
+                    tally.check(
+                        "rolls",
+                        bool(ev.rolls[0]) == r.rolls.value,
+                        {
+                            **sample,
+                            "cf": bool(ev.rolls[0]),
+                            "lp": r.rolls.value,
+                            "cf_window": [float(ev.rolling_lo[0]), float(ev.rolling_hi[0])],
+                            "lp_share": r.rolls.share,
+                            "lp_margin": r.rolls.margin,
+                            "lp_forces": r.rolls.forces,
+                            "edge_A": r.edge_A,
+                            "edge_A_prime": r.edge_A_prime,
+                            "x_A_prime": r.x_A_prime,
+                        },
+                        truth=r.rolls.value,
+                    )
             else:
                 why = list(common)
                 if _near(dA, float(ev.jam_top[0]), tol):
@@ -298,7 +320,9 @@ def test_closed_form_toppling_agrees_with_brute_force_lp():
 
     run()
     elapsed = time.perf_counter() - t_start
-    print(f"\nclosed form vs brute-force LP (A cone edge: {A_CONE}): {N_PARTS} hypothesis parts, {elapsed:.1f} s")
+    print(
+        f"\nclosed form vs brute-force LP (A cone edge: {A_CONE}): {N_PARTS} hypothesis parts, {elapsed:.1f} s"
+    )
     print(tally.report())
 
     assert tally.notes["parts rejected by jawgen.Part"] <= 0.05 * N_PARTS

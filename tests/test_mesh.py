@@ -494,19 +494,27 @@ def test_generator_is_deterministic_and_the_shipped_files_are_current(tmp_path):
         assert a.read_bytes() == b.read_bytes(), a.name
         shipped = PARTS / a.relative_to(tmp_path / "a")
         if a.suffix != ".stl":
-            assert shipped.read_bytes() == a.read_bytes(), f"{shipped} is stale: rerun parts/make_mesh_parts.py"
+            assert shipped.read_bytes() == a.read_bytes(), (
+                f"{shipped} is stale: rerun parts/make_mesh_parts.py"
+            )
             continue
         # manifold3d 3.x and 4.x triangulate the same solid differently: the shipped mesh must be the same
         # surface (volume, bounds and every vertex on the regenerated surface), not the same bytes
         made, ship = trimesh.load(a, force="mesh"), trimesh.load(shipped, force="mesh")
         assert ship.is_watertight, f"{shipped} is not watertight"
-        assert ship.volume == pytest.approx(made.volume, rel=1e-6), f"{shipped} is stale: rerun make_mesh_parts.py"
-        assert np.allclose(ship.bounds, made.bounds, atol=1e-4), f"{shipped} is stale: rerun make_mesh_parts.py"
+        assert ship.volume == pytest.approx(made.volume, rel=1e-6), (
+            f"{shipped} is stale: rerun make_mesh_parts.py"
+        )
+        assert np.allclose(ship.bounds, made.bounds, atol=1e-4), (
+            f"{shipped} is stale: rerun make_mesh_parts.py"
+        )
         solid_made, solid_ship = (manifold3d.Manifold(manifold3d.Mesh(
             vert_properties=np.asarray(m.vertices, np.float32), tri_verts=np.asarray(m.faces, np.uint32)))
             for m in (made, ship))
         apart = (solid_made - solid_ship).volume() + (solid_ship - solid_made).volume()
-        assert apart < 1e-6 * made.volume, f"{shipped} is stale: {apart:.3g} mm³ differ; rerun make_mesh_parts.py"
+        assert apart < 1e-6 * made.volume, (
+            f"{shipped} is stale: {apart:.3g} mm³ differ; rerun make_mesh_parts.py"
+        )
 
 
 @pytest.mark.parametrize("name", ["l-bracket", "boss-lever"])

@@ -8,7 +8,9 @@ import pytest
 import jawgen
 from jawgen.part import PartError
 
-BASE = dict(outline=[[0, 0], [4, 0], [4, 3], [0, 3]], com=[2, 1.5], mu_table=0.3, mu_tip=0.2, target_angle=30.0)
+BASE = dict(
+    outline=[[0, 0], [4, 0], [4, 3], [0, 3]], com=[2, 1.5], mu_table=0.3, mu_tip=0.2, target_angle=30.0
+)
 
 
 def make(**kw):
@@ -149,10 +151,16 @@ def test_gripper_material_names_and_custom_values():
     assert Gripper.from_dict({"yield_strength": 500}, 1.0).elastic == (210e3, 500.0)
 
 
-@pytest.mark.parametrize("table, field", [
-    ({"material": "wood"}, "gripper.material"), ({"material": 3}, "gripper.material"),
-    ({"material": "custom", "youngs_modulus": 100}, "gripper.yield_strength"),
-    ({"youngs_modulus": -1}, "gripper.youngs_modulus"), ({"yield_strength": "hard"}, "gripper.yield_strength")])
+@pytest.mark.parametrize(
+    "table, field",
+    [
+        ({"material": "wood"}, "gripper.material"),
+        ({"material": 3}, "gripper.material"),
+        ({"material": "custom", "youngs_modulus": 100}, "gripper.yield_strength"),
+        ({"youngs_modulus": -1}, "gripper.youngs_modulus"),
+        ({"yield_strength": "hard"}, "gripper.yield_strength"),
+    ],
+)
 def test_gripper_material_errors_name_the_field(table, field):
     from jawgen.part import Gripper
 

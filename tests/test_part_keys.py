@@ -42,7 +42,10 @@ def test_mistyped_target_angle_is_named_in_the_error(tmp_path):
 
 
 def test_extra_table_and_x_keys_are_silent(tmp_path):
-    text = TRIANGLE.replace("epsilon", 'x_colour = "red"\nepsilon') + "[gripper]\nx_cost = 3\n[extra]\nowner = 1\n"
+    text = (
+        TRIANGLE.replace("epsilon", 'x_colour = "red"\nepsilon')
+        + "[gripper]\nx_cost = 3\n[extra]\nowner = 1\n"
+    )
     path = _write(tmp_path, "tri.toml", text)
     for args in ((), ("--strict",)):
         r = run_cli("analyze", path, *args)
@@ -61,7 +64,10 @@ def test_warnings_are_values_naming_the_closest_key(key, hint):
     part = part_from_dict(data)
     fields = [w.field for w in part.warnings]
     assert fields == ["colr", f"gripper.{key}"]
-    assert part.warnings[1].suggestion == f"gripper.{hint}" and f"did you mean {hint}?" in part.warnings[1].message
+    assert (
+        part.warnings[1].suggestion == f"gripper.{hint}"
+        and f"did you mean {hint}?" in part.warnings[1].message
+    )
     assert part.warnings[0].suggestion is None                 # nothing close to "colr"
 
 
@@ -69,16 +75,23 @@ def test_warnings_are_values_naming_the_closest_key(key, hint):
 def test_batch_records_warnings_and_strict_makes_bad_input(tmp_path):
     parts = tmp_path / "parts"
     parts.mkdir()
-    _write(parts, "a.toml", TRIANGLE.replace('name = "triangle"', 'name = "a"') + "[gripper]\ntip_radus = 3\n")
+    _write(
+        parts, "a.toml", TRIANGLE.replace('name = "triangle"', 'name = "a"') + "[gripper]\ntip_radus = 3\n"
+    )
     _write(parts, "b.toml", TRIANGLE.replace('name = "triangle"', 'name = "b"'))
     opts = ("--jaws", "none", "--no-report", "--no-robustness")
     r = run_cli("batch", parts, "-o", tmp_path / "out", *opts)
     assert r.returncode == 0, r.stderr
-    rows = {row["file"]: row for row in csv.DictReader(open(tmp_path / "out" / "summary.csv", encoding="utf-8"))}
+    rows = {
+        row["file"]: row for row in csv.DictReader(open(tmp_path / "out" / "summary.csv", encoding="utf-8"))
+    }
     assert "did you mean tip_radius?" in rows["a.toml"]["warnings"] and rows["a.toml"]["status"] == "ok"
     assert rows["b.toml"]["warnings"] == ""
     s = run_cli("batch", parts, "-o", tmp_path / "strict", *opts, "--strict")
     assert s.returncode == 2
-    rows = {row["file"]: row for row in csv.DictReader(open(tmp_path / "strict" / "summary.csv", encoding="utf-8"))}
+    rows = {
+        row["file"]: row
+        for row in csv.DictReader(open(tmp_path / "strict" / "summary.csv", encoding="utf-8"))
+    }
     assert rows["a.toml"]["status"] == "bad input" and "gripper.tip_radus" in rows["a.toml"]["message"]
     assert rows["b.toml"]["status"] == "ok" and not (tmp_path / "strict" / "a").exists()

@@ -33,7 +33,9 @@ def test_the_readme_lists_every_shipped_part_and_no_other():
 def test_each_shipped_part_does_what_the_readme_says(name):
     designs, why = readme_parts()[name]
     d = design(jawgen.load_part(ROOT / "parts" / name))
-    assert d.feasible is designs, f"README says {name} {'designs' if designs else 'has no design'}: {d.reasons}"
+    assert d.feasible is designs, (
+        f"README says {name} {'designs' if designs else 'has no design'}: {d.reasons}"
+    )
     assert why
     if not designs:                                   # the reasons a user reads say where it fails
         assert d.reasons and all(r.strip() for r in d.reasons)

@@ -208,7 +208,11 @@ def test_effective_teeth_nose_for_point_tips():
     _, _, final = grasp_pose(inputs)
     for tip, tooth in zip(inputs.tips, teeth, strict=True):
         # the nose a tool can cut, with a core under the minimum-wall erosion (issue 15, item 3)
-        assert tooth.radius == max(inputs.spec.tool_radius, 0.75 * inputs.spec.wall_min) > inputs.spec.wall_min / 2
+        assert (
+            tooth.radius
+            == max(inputs.spec.tool_radius, 0.75 * inputs.spec.wall_min)
+            > inputs.spec.wall_min / 2
+        )
         # tangent to the final pose at the design contact point
         assert abs(tip_distances(tooth.centre, tooth.radius, [final])[0]) < 1e-9
         assert np.linalg.norm(tooth.centre - tip.contact) == pytest.approx(tooth.radius)
@@ -390,7 +394,9 @@ def convex_parts(draw):
 
 
 @pytest.mark.slow
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@settings(
+    max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much]
+)
 @given(convex_parts())
 def test_property_random_convex_parts_keep_clearance(case):
     ring, theta, frac = case

@@ -150,8 +150,15 @@ def oracle_modes(vertices, com, mu_b, mu_t, side, height, kin_cache=None):
                 cols.append(grav)
                 groups.append((len(cols) - 1,))
                 if _share(cols, groups) > STRICT:
-                    key = ("slide" if sL != "sep" and sT != "sep" else "tip_leading" if sT == "sep" and sL != "sep"
-                           else "tip_trailing" if sL == "sep" and sT != "sep" else "both_lift")
+                    key = (
+                        "slide"
+                        if sL != "sep" and sT != "sep"
+                        else "tip_leading"
+                        if sT == "sep" and sL != "sep"
+                        else "tip_trailing"
+                        if sL == "sep" and sT != "sep"
+                        else "both_lift"
+                    )
                     out[key] = True
     cols = [_col(p, tip_gen["plus"], L), _col(p, tip_gen["minus"], L)]
     for x in (lead, trail):
@@ -161,8 +168,15 @@ def oracle_modes(vertices, com, mu_b, mu_t, side, height, kin_cache=None):
 
 
 def _box(w, h, mu_b, mu_t, com=None, **kw):
-    return Part(outline=[[0, 0], [w, 0], [w, h], [0, h]], com=com or [w / 2, h / 2], mu_table=mu_b, mu_tip=mu_t,
-                target_angle=kw.pop("target_angle", 30), units="mm", **kw)
+    return Part(
+        outline=[[0, 0], [w, 0], [w, h], [0, h]],
+        com=com or [w / 2, h / 2],
+        mu_table=mu_b,
+        mu_tip=mu_t,
+        target_angle=kw.pop("target_angle", 30),
+        units="mm",
+        **kw,
+    )
 
 
 # ---- golden cases ------------------------------------------------------------------------------------------
@@ -206,8 +220,12 @@ def test_lever_pushing_and_offset_range(lever):
     d = jawgen.design(lever).best
     v = pushing.pushing_verdict(g, d.d_A, d.d_A_prime, tip_radius=d.tip_radius)
     assert v.ok, v.message
-    assert {m: v.A.modes[m] for m in pushing.MODES} == {"slide": True, "tip_leading": False, "tip_trailing": False,
-                                                        "jam": False}
+    assert {m: v.A.modes[m] for m in pushing.MODES} == {
+        "slide": True,
+        "tip_leading": False,
+        "tip_trailing": False,
+        "jam": False,
+    }
     rng = pushing.offset_range(g, d.d_A, d.d_A_prime, tip_radius=d.tip_radius)
     assert rng.lo == -np.inf and rng.hi == np.inf and "every part offset" in rng.message
     for side, c in (("A", v.A), ("A_prime", v.A_prime)):
@@ -299,8 +317,15 @@ def test_push_modes_random_boxes_cover_every_mode():
         if want is None:
             continue
         got = pushing.pushing_side(g, h, side)
-        assert {m: got.modes[m] for m in pushing.MODES} == {m: want[m] for m in pushing.MODES}, (w, hgt, com, mu_b,
-                                                                                                mu_t, side, h)
+        assert {m: got.modes[m] for m in pushing.MODES} == {m: want[m] for m in pushing.MODES}, (
+            w,
+            hgt,
+            com,
+            mu_b,
+            mu_t,
+            side,
+            h,
+        )
         compared += 1
         for m in pushing.MODES:
             seen[m] += bool(got.modes[m])
@@ -323,8 +348,12 @@ def _driven_lp(vertices, com, mu_b, mu_t, theta, dA, dAp, c_sign):
     at, ab = math.atan(mu_t), math.atan(mu_b)
     sa = 1.0 if cA.point[0] > 0 else -1.0
     sp = 1.0 if cP.point[0] < 0 else -1.0
-    colA = _col(cA.point, (math.cos(cA.phi + math.pi / 2 + sa * at), math.sin(cA.phi + math.pi / 2 + sa * at)), L)
-    colP = _col(cP.point, (math.cos(cP.phi + math.pi / 2 + sp * at), math.sin(cP.phi + math.pi / 2 + sp * at)), L)
+    colA = _col(
+        cA.point, (math.cos(cA.phi + math.pi / 2 + sa * at), math.sin(cA.phi + math.pi / 2 + sa * at)), L
+    )
+    colP = _col(
+        cP.point, (math.cos(cP.phi + math.pi / 2 + sp * at), math.sin(cP.phi + math.pi / 2 + sp * at)), L
+    )
     colC = c_sign * _col((0.0, 0.0), (-math.sin(ab), math.cos(ab)), L)
     return _share([colA, colP, colC, _col(p.com, (0.0, -1.0), L)], [(0,), (3,)]) > STRICT
 
@@ -445,8 +474,14 @@ def test_robust_offset_range_matches_one_outline_at_a_time(lever):
     import dataclasses
 
     g = lever.geometry
-    box = Part(outline=[[0, 0], [10, 0], [10, 60], [0, 60]], com=[5, 30], mu_table=0.3, mu_tip=0.2, target_angle=20,
-               units="mm").geometry
+    box = Part(
+        outline=[[0, 0], [10, 0], [10, 60], [0, 60]],
+        com=[5, 30],
+        mu_table=0.3,
+        mu_tip=0.2,
+        target_angle=20,
+        units="mm",
+    ).geometry
     wedge = Part(outline=[[0, 0], [40, 0], [0, 6]], com=[12, 2], mu_table=0.5, mu_tip=0.3, target_angle=10,
                  units="mm").geometry
     cases = [(g, 12.1, 10.3, 1.0),

@@ -82,15 +82,25 @@ def _simple_inputs(design, step=SIMPLE_STEP):
     for side, names in (("right", ("A", "B")), ("left", ("A_prime", "B_prime"))):
         sgn = -1.0 if side == "right" else 1.0
         V = traj.part_vertices(side, th)
-        hulls = [shapely.convex_hull(shapely.multipoints(np.concatenate([a, b]))) for a, b in zip(V[:-1], V[1:], strict=True)]
+        hulls = [
+            shapely.convex_hull(shapely.multipoints(np.concatenate([a, b])))
+            for a, b in zip(V[:-1], V[1:], strict=True)
+        ]
         hulls += [shapely.convex_hull(shapely.multipoints(np.concatenate([v, v + [sgn * opening, 0]])))
                   for v in (V[0], V[-1])]
         Xd = float(traj.offset(side, [td])[0])
         tips = tuple(Tip(n, t.centres[n], t.tip_radius, np.asarray(t.contacts[n]["point"]) + [Xd, 0.0],
                          0.0 if n in ("A", "A_prime") else td) for n in names)
-        out[side] = JawInputs(side, tips, shapely.union_all(hulls).buffer(1e-3),
-                              tuple((float(a), shapely.Polygon(v)) for a, v in zip(th, V, strict=True)), td, g.thickness,
-                              opening, design.part.gripper)
+        out[side] = JawInputs(
+            side,
+            tips,
+            shapely.union_all(hulls).buffer(1e-3),
+            tuple((float(a), shapely.Polygon(v)) for a, v in zip(th, V, strict=True)),
+            td,
+            g.thickness,
+            opening,
+            design.part.gripper,
+        )
     return out
 
 
@@ -121,8 +131,10 @@ def lever_jaws(lever_design):
         jaws = {(side, style): make(inputs[side]) for style, make in (("tips", profiles.tips_profile),
                                                                       ("swept", profiles.swept_profile))
                 for side in ("right", "left")}
-        checks = chk.CheckReport.of(c for (side, _), p in jaws.items() for c in chk.check_jaw(p, inputs[side]).checks)
-    except Exception as exc:                                          # pragma: no cover - cad broken right now
+        checks = chk.CheckReport.of(
+            c for (side, _), p in jaws.items() for c in chk.check_jaw(p, inputs[side]).checks
+        )
+    except Exception as exc:  # pragma: no cover - cad broken right now
         pytest.skip(f"jawgen.cad cannot build the lever's jaws: {exc}")
     return jaws, checks
 
@@ -174,7 +186,10 @@ def test_html_parses_and_is_self_contained(which, request):
         for key in ("src", "href"):
             if key in a:
                 assert a[key].startswith("data:image/" if key == "src" else "#"), (tag, a[key][:40])
-    assert "http://" not in (out / "report.html").read_text() and "https://" not in (out / "report.html").read_text()
+    assert (
+        "http://" not in (out / "report.html").read_text()
+        and "https://" not in (out / "report.html").read_text()
+    )
 
 
 def test_lever_report_has_the_sections_and_numbers(lever_full, lever_design, lever_jaws):
@@ -193,8 +208,16 @@ def test_lever_report_has_the_sections_and_numbers(lever_full, lever_design, lev
     for tag, a in doc.attrs:
         if tag == "h2":
             assert a.get("id") in {"inputs", "graph", "grasp", "design", "jaws", "checks", "alternatives"}
-    for word in ("Constrained toppling graph", "Grasp pictures", "Jaw drawings", "Checks", "Ranked alternatives",
-                 "tool radius", "mu_tip", "ε"):
+    for word in (
+        "Constrained toppling graph",
+        "Grasp pictures",
+        "Jaw drawings",
+        "Checks",
+        "Ranked alternatives",
+        "tool radius",
+        "mu_tip",
+        "ε",
+    ):
         assert word in text, word
     # every check gets a row, and the alternatives table has the chosen design plus each alternative
     html_text = (out / "report.html").read_text()
@@ -222,7 +245,9 @@ def test_infeasible_report_shows_the_reasons_and_every_graph(plate_out, plate_de
         assert " ".join(r.split()) in text
     # the reasons come first: before the part section
     assert text.index(" ".join(plate_design.reasons[0].split())) < text.index("The part and its inputs")
-    graphs = [a for t, a in doc.attrs if t == "img" and a.get("alt", "").startswith("constrained toppling graph")]
+    graphs = [
+        a for t, a in doc.attrs if t == "img" and a.get("alt", "").startswith("constrained toppling graph")
+    ]
     assert len(graphs) == len(plate_design.analysis.candidates)
     assert "Design numbers" not in text and "Ranked alternatives" not in text
 
@@ -325,9 +350,18 @@ def test_mirrored_part_is_drawn_as_the_user_sees_it(tmp_path):
 
     base = jawgen.load_part(PARTS / "videotape-lever.toml")
     outline = np.asarray(base.outline) * [-1.0, 1.0]
-    part = jawgen.Part(outline=outline.tolist(), com=[-1.53, 1.58], mu_table=0.176, mu_tip=0.087, target_angle=-37,
-                       units="cm", thickness=0.6, name="lever-mirrored", epsilon=0.1,
-                       gripper={"tip_radius": 0.1, "clearance": 0.05, "tool_radius": 0.1, "table_gap": 0.1})
+    part = jawgen.Part(
+        outline=outline.tolist(),
+        com=[-1.53, 1.58],
+        mu_table=0.176,
+        mu_tip=0.087,
+        target_angle=-37,
+        units="cm",
+        thickness=0.6,
+        name="lever-mirrored",
+        epsilon=0.1,
+        gripper={"tip_radius": 0.1, "clearance": 0.05, "tool_radius": 0.1, "table_gap": 0.1},
+    )
     d = jawgen.design(part)
     assert d.feasible and part.geometry.mirrored
     s = report.grasp_scene(d, 0.0)
@@ -373,10 +407,13 @@ def test_jaw_gap_matches_the_pictures(lever_design, lever_jaws, lever_full):
     assert set(gaps) == {"tips", "swept"}
     for style, gap in gaps.items():
         s = report.grasp_scene(d, d.best.traj.theta_d, jaws=jaws, style=style)
-        right, left = (shapely.Polygon(rings[0], rings[1:]) for _, rings, _ in sorted(s.jaws, key=lambda j: j[0])[::-1])
+        right, left = (
+            shapely.Polygon(rings[0], rings[1:]) for _, rings, _ in sorted(s.jaws, key=lambda j: j[0])[::-1]
+        )
         # drawn outlines are simplified by DRAW_SIMPLIFY of the part's size
-        assert right.distance(left) == pytest.approx(gap / d.part.scale,
-                                                     abs=2 * report.DRAW_SIMPLIFY * d.part.geometry.size / d.part.scale)
+        assert right.distance(left) == pytest.approx(
+            gap / d.part.scale, abs=2 * report.DRAW_SIMPLIFY * d.part.geometry.size / d.part.scale
+        )
     text = _doc(lever_full[0]).plain
     collide = [st for st, gap in gaps.items() if gap <= d.part.gripper.clearance]
     assert ("The two jaws collide" in text) == bool(collide)
@@ -398,8 +435,16 @@ def _intersecting_labels(fig) -> list:
     from jawgen import plots
 
     boxes = plots.label_boxes(fig)
-    return [(a[1].get_text(), b[1].get_text()) for i, a in enumerate(boxes) for b in boxes[i + 1:]
-            if a[0] == b[0] and a[2].x0 < b[2].x1 and b[2].x0 < a[2].x1 and a[2].y0 < b[2].y1 and b[2].y0 < a[2].y1]
+    return [
+        (a[1].get_text(), b[1].get_text())
+        for i, a in enumerate(boxes)
+        for b in boxes[i + 1 :]
+        if a[0] == b[0]
+        and a[2].x0 < b[2].x1
+        and b[2].x0 < a[2].x1
+        and a[2].y0 < b[2].y1
+        and b[2].y0 < a[2].y1
+    ]
 
 
 @pytest.mark.slow

@@ -98,7 +98,10 @@ def test_feasible_friction_and_com_sets_are_intervals():
         rng = np.random.default_rng(seed)
         for _phase, th, dA, dAp in sample_poses(part, rng, 2, 0):
             base = dict(mu_b=part.mu_table, mu_A=part.mu_tip, mu_P=part.mu_tip)
-            if lp_rolls(part.vertices, part.com, part.mu_table, part.mu_tip, part.mu_tip, th, dA, dAp) is None:
+            if (
+                lp_rolls(part.vertices, part.com, part.mu_table, part.mu_tip, part.mu_tip, th, dA, dAp)
+                is None
+            ):
                 continue
             stats["samples"] += 1
             for ax in axes:
@@ -130,12 +133,26 @@ def test_feasible_friction_and_com_sets_are_intervals():
 #: friction range, so the low end is the one that fails — the opposite of the usual case.
 WITNESSES = {
     # an obtuse triangle leaning left; A low on e2, A' on the long left edge: needs µ_table >= ~1.2
-    "mu_table": dict(vertices=[[0.0, 0.0], [58.0232, 0.0], [-29.9591, 17.7634]], mu=0.0846, theta=0.8216049432072693,
-                     dA=5.129913826851114, dAp=6.905848816977371, low=0.3, high=1.5),
+    "mu_table": dict(
+        vertices=[[0.0, 0.0], [58.0232, 0.0], [-29.9591, 17.7634]],
+        mu=0.0846,
+        theta=0.8216049432072693,
+        dA=5.129913826851114,
+        dAp=6.905848816977371,
+        low=0.3,
+        high=1.5,
+    ),
     # a long obtuse triangle: with one µ for both tips, rolling needs µ_tip >= ~0.2
-    "mu_tip": dict(vertices=[[0.0, 0.0], [153.888144, 0.0], [-16.240075, 50.8922]], com=[54.821885, 14.722452],
-                   mu=0.5281184469242043, theta=0.6717916371110625, dA=69.08177605890816, dAp=36.60670985986313,
-                   low=0.1, high=0.6),
+    "mu_tip": dict(
+        vertices=[[0.0, 0.0], [153.888144, 0.0], [-16.240075, 50.8922]],
+        com=[54.821885, 14.722452],
+        mu=0.5281184469242043,
+        theta=0.6717916371110625,
+        dA=69.08177605890816,
+        dAp=36.60670985986313,
+        low=0.1,
+        high=0.6,
+    ),
 }
 
 
@@ -168,7 +185,9 @@ def test_statics_reduce_to_contact_statics(lever):
         ok = st_.found_A & st_.found_A_prime
         args = (st_.point_A[ok], st_.normal_A[ok], st_.point_A_prime[ok], st_.normal_A_prime[ok])
         a_t, a_b = math.atan(g.mu_tip), math.atan(g.mu_table)
-        rolls, holds, jam = contact_statics(*args, np.stack([st_.g[ok], 0 * st_.g[ok]], -1), a_t, a_b, 1e-9 * g.size)
+        rolls, holds, jam = contact_statics(
+            *args, np.stack([st_.g[ok], 0 * st_.g[ok]], -1), a_t, a_b, 1e-9 * g.size
+        )
         s = robust.statics(*args, st_.g[ok], a_b, a_t, a_t, 1e-9 * g.size)
         assert np.array_equal(s["rolls"], rolls) and np.array_equal(s["holds"], holds)
         assert np.array_equal(s["jam_possible"], jam)
@@ -192,8 +211,9 @@ def _check_box_by_lp(geom, dA, dAp, td, rv, rng, n=40):
             th = float(rng.choice(exact))
             rho, beta = rc * math.sqrt(rng.uniform()), rng.uniform(0, 2 * math.pi)
             com = geom.com + rho * np.array([math.cos(beta), math.sin(beta)])
-            r = lp_rolls(geom.vertices, com, rng.uniform(b0, b1), rng.uniform(t0, t1), rng.uniform(t0, t1), th,
-                         dA, dAp)
+            r = lp_rolls(
+                geom.vertices, com, rng.uniform(b0, b1), rng.uniform(t0, t1), rng.uniform(t0, t1), th, dA, dAp
+            )
             if r is not None:
                 decided += 1
                 assert r, (th, com)
@@ -217,8 +237,13 @@ def test_robust_verdict_corners_cover_the_box_on_the_lever(lever):
     LP."""
     base = lever.geometry
     td = radius.resolve_target(base)
-    g = dataclasses.replace(base, mu_table_range=(0.176 * 0.7, 0.176 * 1.3), mu_tip_range=(0.087 * 0.7, 0.087 * 1.3),
-                            com_uncertainty=1.5, epsilon=0.0)
+    g = dataclasses.replace(
+        base,
+        mu_table_range=(0.176 * 0.7, 0.176 * 1.3),
+        mu_tip_range=(0.087 * 0.7, 0.087 * 1.3),
+        com_uncertainty=1.5,
+        epsilon=0.0,
+    )
     rng = np.random.default_rng(1)
     seen = {True: 0, False: 0}
     decided = 0
@@ -258,7 +283,9 @@ def test_robust_verdict_corners_cover_the_box_on_random_parts():
                 rv = robust.robust_verdict(geom, dA, dAp, td, 0.0, tip_friction="independent")
                 counts["designs"] += 1
                 counts["robust"] = counts.get("robust", 0) + rv.robust
-                counts["decided"] += _check_box_by_lp(geom, dA, dAp, td, rv, np.random.default_rng(seed), n=15)
+                counts["decided"] += _check_box_by_lp(
+                    geom, dA, dAp, td, rv, np.random.default_rng(seed), n=15
+                )
                 return
 
     check()
@@ -306,7 +333,9 @@ def test_lever_com_disc_is_checked_exactly_per_theta(lever):
     f = rv.first_failure
     assert f.criterion == "rolling" and f.sample.com_shift == pytest.approx(2.0)
     th = math.radians(f.angle_deg)
-    assert lp_rolls(g.vertices, g.com + g_shift(th, 2.0), g.mu_table, g.mu_tip, g.mu_tip, th, dA, 8.7) is False
+    assert (
+        lp_rolls(g.vertices, g.com + g_shift(th, 2.0), g.mu_table, g.mu_tip, g.mu_tip, th, dA, 8.7) is False
+    )
     assert lp_rolls(g.vertices, g.com, g.mu_table, g.mu_tip, g.mu_tip, th, dA, 8.7) is True
     assert robust.robust_verdict(dataclasses.replace(g, com_uncertainty=0.2), dA, 8.7, td, 0.0).robust
 
@@ -334,15 +363,18 @@ def test_lever_with_20_percent_friction_ranges():
     des = jawgen.design(part, d_A_prime=0.93)
     best = des.best
     sc = part.scale
-    friction_only = robust.robust_verdict(part, best.d_A / sc, best.d_A_prime / sc, tip_radius=best.tip_radius / sc,
-                                          epsilon=0.0)
+    friction_only = robust.robust_verdict(
+        part, best.d_A / sc, best.d_A_prime / sc, tip_radius=best.tip_radius / sc, epsilon=0.0
+    )
     assert friction_only.robust and friction_only.certified
     rep = robust.robustness_report(part, des)
     json.dumps(rep, allow_nan=False)
     assert rep["checked"]["mu_corners"] == 8 and rep["checked"]["vertex_samples"] == 4 * 6 + 2 + 24
     assert not rep["robust"] and rep["failures"]
     crits = {f["criterion"] for f in rep["failures"]}
-    assert crits <= {"pivot_slip", "rolling"} and all(f["sample"]["vertices"] != "nominal" for f in rep["failures"])
+    assert crits <= {"pivot_slip", "rolling"} and all(
+        f["sample"]["vertices"] != "nominal" for f in rep["failures"]
+    )
     assert "not robust" in rep["message"] and "vertices" in rep["failures"][0]["message"]
     assert rep["pushing"]["all_offsets"] and rep["liftoff"]["ok"] and rep["closure"]["robust"]
 
@@ -351,8 +383,10 @@ def test_lever_with_20_percent_friction_ranges():
     assert rep2["robust"] and rep2["certified"], rep2["message"]
     assert rep2["worst_margins"]["rolling"] > 0 and rep2["worst_margins"]["form_closure"] > 0
     assert rep2["worst_samples"]["rolling"]["mu_table"] == pytest.approx(0.176 * 0.8)   # low µ_table …
-    assert rep2["worst_samples"]["rolling"]["mu_A"] == pytest.approx(0.087 * 1.2)       # … and high µ_tip
-    print(des2.best.d_A / sc, des2.best.d_A_prime / sc, rep2["worst_margins"], rep2["pushing"]["offset_range"])
+    assert rep2["worst_samples"]["rolling"]["mu_A"] == pytest.approx(0.087 * 1.2)  # … and high µ_tip
+    print(
+        des2.best.d_A / sc, des2.best.d_A_prime / sc, rep2["worst_margins"], rep2["pushing"]["offset_range"]
+    )
 
 
 # ---- perturbed outlines and robust closure -----------------------------------------------------------------
@@ -369,7 +403,9 @@ def test_perturbed_geometry_is_the_moved_outline_resting_on_e1(lever):
         dist = lambda P: np.linalg.norm(P[:, None] - P[None], axis=-1)
         assert np.allclose(dist(G.vertices), dist(moved), atol=1e-9)
         assert np.allclose(np.linalg.norm(G.vertices - G.com, axis=1), np.linalg.norm(moved - g.com, axis=1))
-        assert G.vertices[0].tolist() == [0.0, 0.0] and G.vertices[1, 1] == 0.0 and G.vertices[:, 1].min() >= 0
+        assert (
+            G.vertices[0].tolist() == [0.0, 0.0] and G.vertices[1, 1] == 0.0 and G.vertices[:, 1].min() >= 0
+        )
     bad = np.zeros_like(g.vertices)
     bad[1] = [-30.0, 0.0]                      # v2 pulled left of the COM: not stable on e1
     with pytest.raises(ValueError):
@@ -402,7 +438,10 @@ def test_robust_closure_agrees_with_an_independent_lp(lever):
         for lab, d in robust.vertex_perturbations(g0, eps, 12, 2):
             G = robust.perturbed_geometry(g0, d)
             p = oracle.pose(G.vertices, G.com, td * (1 - 1e-12))
-            cs = [oracle.boundary_contact(p, h, s) for h, s in zip(heights, ("right", "left", "right", "left"), strict=True)]
+            cs = [
+                oracle.boundary_contact(p, h, s)
+                for h, s in zip(heights, ("right", "left", "right", "left"), strict=True)
+            ]
             if any(c is None or c.vertex_gap < 1e-6 for c in cs):
                 continue
             pts = np.array([c.point for c in cs])
@@ -475,9 +514,16 @@ def _lever7():
     """The lever with a seventh vertex just outside the middle of e4, so that moving it inward by ε drops it
     from the
     hull: the perturbed outlines have 6 and 7 vertices (the batched passes group them by vertex count)."""
-    return Part(outline=[[0, 0], [4.1, 0], [5.61, 2.24], [3.6, 3.75], [2.31, 3.63], [1.02, 3.49], [-1.02, 0.77]],
-                com=[1.53, 1.58], mu_table=[0.15, 0.2], mu_tip=[0.07, 0.1], target_angle=37, units="cm",
-                epsilon=0.1, gripper={"tip_radius": 0.1})
+    return Part(
+        outline=[[0, 0], [4.1, 0], [5.61, 2.24], [3.6, 3.75], [2.31, 3.63], [1.02, 3.49], [-1.02, 0.77]],
+        com=[1.53, 1.58],
+        mu_table=[0.15, 0.2],
+        mu_tip=[0.07, 0.1],
+        target_angle=37,
+        units="cm",
+        epsilon=0.1,
+        gripper={"tip_radius": 0.1},
+    )
 
 
 # ~3 s of CPU each

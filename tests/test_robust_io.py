@@ -145,7 +145,9 @@ def test_killed_run_keeps_earlier_output(variant, baseline, tmp_path):
         before = set(_leftovers(root, "lever"))
         proc = subprocess.Popen(design_cmd(LEVER, dest, variant), cwd=ROOT, stdout=subprocess.DEVNULL,
                                 stderr=subprocess.DEVNULL)
-        alive = _kill_when(proc, root, "lever", float(when[:-1]) / 100 * took if isinstance(when, str) else when)
+        alive = _kill_when(
+            proc, root, "lever", float(when[:-1]) / 100 * took if isinstance(when, str) else when
+        )
         mid_run += alive
         label = when if not callable(when) else when.__name__
         if not dest.exists():
@@ -161,7 +163,9 @@ def test_killed_run_keeps_earlier_output(variant, baseline, tmp_path):
         assert dest.is_dir(), f"killed at {label}: {dest} is not a folder"
         got = snapshot(dest)
         survived = got.pop("earlier-run.marker", None) is not None
-        assert got == want, f"killed at {label} (old output survived: {survived}): DIR differs from a complete run"
+        assert got == want, (
+            f"killed at {label} (old output survived: {survived}): DIR differs from a complete run"
+        )
         if not alive:
             assert not survived, f"the run finished before the kill at {label}, but DIR was not replaced"
     assert mid_run >= 3, f"only {mid_run} of {len(KILL_POINTS[variant])} kills hit a running process: vacuous"
@@ -288,7 +292,9 @@ def test_concurrent_runs_into_one_root(tmp_path):
         assert proc.returncode in (0, 1), f"{name}: exit {proc.returncode}: {err}"
     for name in procs:
         assert snapshot(root / name) == solo[name], name
-    assert sorted(p.name for p in root.iterdir()) == sorted(procs), "temporary folders left in the shared root"
+    assert sorted(p.name for p in root.iterdir()) == sorted(procs), (
+        "temporary folders left in the shared root"
+    )
 
 
 @pytest.mark.parametrize("variant", ["minimal", pytest.param("full", marks=[pytest.mark.slow,
@@ -365,5 +371,7 @@ def test_output_folder_permissions_follow_umask(tmp_path):
     It should get the mode a plain mkdir gives (0777 & ~umask)."""
     umask = os.umask(0)
     os.umask(umask)
-    jawgen.run(jawgen.load_part(ROOT / "parts" / "no-grasp-plate.toml"), tmp_path / "o", jaws="none", report=False)
+    jawgen.run(
+        jawgen.load_part(ROOT / "parts" / "no-grasp-plate.toml"), tmp_path / "o", jaws="none", report=False
+    )
     assert (tmp_path / "o").stat().st_mode & 0o777 == 0o777 & ~umask

@@ -379,7 +379,9 @@ def test_a_ranked_alternative_is_built_as_the_cli_builds_it(server, tmp_path):
     job naming it."""
     base, _, _ = server
     tri = shipped_table(base, "triangle")
-    status, doc = request(base, "/api/jobs", {"table": tri, "jaws": "none", "report": False, "alternative": 2})
+    status, doc = request(
+        base, "/api/jobs", {"table": tri, "jaws": "none", "report": False, "alternative": 2}
+    )
     assert status == 200, doc
     done = wait_done(base, doc["id"])
     assert done["state"] == "done", done
@@ -389,8 +391,12 @@ def test_a_ranked_alternative_is_built_as_the_cli_builds_it(server, tmp_path):
                      tmp_path / "cli")
     assert built["rank"] == cli["rank"] == 2 and built["tips"] == cli["tips"]
     assert 2 not in [a["rank"] for a in built["alternatives"]]
-    status, err = request(base, "/api/jobs", {"table": tri, "jaws": "none", "report": False, "alternative": "2"})
+    status, err = request(
+        base, "/api/jobs", {"table": tri, "jaws": "none", "report": False, "alternative": "2"}
+    )
     assert status == 400 and err["field"] == "alternative"
-    status, doc = request(base, "/api/jobs", {"table": tri, "jaws": "none", "report": False, "alternative": 999})
+    status, doc = request(
+        base, "/api/jobs", {"table": tri, "jaws": "none", "report": False, "alternative": 999}
+    )
     failed = wait_done(base, doc["id"])
     assert failed["state"] == "failed" and failed["error"]["field"] == "alternative", failed

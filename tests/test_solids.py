@@ -96,7 +96,9 @@ def test_jaw_solid_is_a_clean_solid_of_the_expected_volume(jaws, key):
     # y extent: centred on the part's mid-plane
     bb = solid.bounding_box()
     assert bb[1] == pytest.approx(-max(width, wb) / 2) and bb[4] == pytest.approx(max(width, wb) / 2)
-    assert bb[0] == pytest.approx(prof.bbox[0], abs=SIMPLIFY_TOL) and bb[3] == pytest.approx(prof.bbox[2], abs=SIMPLIFY_TOL)
+    assert bb[0] == pytest.approx(prof.bbox[0], abs=SIMPLIFY_TOL) and bb[3] == pytest.approx(
+        prof.bbox[2], abs=SIMPLIFY_TOL
+    )
 
 
 def test_holes_and_counterbores_are_where_the_profile_says(jaws):
@@ -207,7 +209,9 @@ def random_jaws(seed, count):
         tips = ([("A", 0.7 * h, 1.0, 0.0), ("B", 0.4 * h, 1.0, td)] if side == "right"
                 else [("A_prime", 0.2 * h, 1.0, 0.0), ("B_prime", 0.6 * h, 1.0, td)])
         try:
-            inputs = synthetic_inputs(c, td, tips, side=side, n_poses=41, thickness=float(rng.uniform(6.5, 12.0)))
+            inputs = synthetic_inputs(
+                c, td, tips, side=side, n_poses=41, thickness=float(rng.uniform(6.5, 12.0))
+            )
             made = [(f"seed {seed} #{len(out) // 2} {side} {make.__name__}", make(inputs), inputs)
                     for make in (tips_profile, swept_profile)]
         except ValueError:  # no tip contact or a detached tooth: not a jaw
@@ -238,7 +242,9 @@ def assert_same_as_booleans(prof, label=""):
     assert direct.genus() == ref.genus() == len(prof.holes) + len(prof.polygon.interiors), label
     # and the jaw_solid of before (booleans, simplified): within its simplification
     simplified = _solids._boolean_solid(prof)
-    assert direct.volume() == pytest.approx(simplified.volume(), abs=direct.surface_area() * _solids.SIMPLIFY_TOL)
+    assert direct.volume() == pytest.approx(
+        simplified.volume(), abs=direct.surface_area() * _solids.SIMPLIFY_TOL
+    )
     mesh = to_trimesh(direct)
     assert mesh.is_watertight and mesh.is_winding_consistent and mesh.body_count == 1, label
     assert mesh.volume == pytest.approx(direct.volume(), rel=1e-9)  # positive: the faces point outward
@@ -274,7 +280,9 @@ def test_direct_mesh_equals_the_booleans_on_random_parts(seed):
         assert full.volume() == pytest.approx(solid.volume() + extra, rel=1e-3), label
         y0, y1 = _solids.web_y_range(prof)
         box_ = full.bounding_box()
-        assert box_[1] == pytest.approx(min(y0, -prof.width / 2)) and box_[4] == pytest.approx(max(y1, prof.width / 2))
+        assert box_[1] == pytest.approx(min(y0, -prof.width / 2)) and box_[4] == pytest.approx(
+            max(y1, prof.width / 2)
+        )
 
 
 def test_thickened_base_takes_the_booleans(part_jaws):
@@ -308,12 +316,18 @@ def test_counterbore_crossing_the_profile_falls_back_to_booleans(jaws):
     bolts = [_solids._circle(h.centre, h.diameter / 2) for h in bad.holes]
     expected = bad.polygon.difference(shapely.union_all(bolts)).area * bad.width
     for h, bolt in zip(bad.holes, bolts, strict=True):
-        expected -= bad.polygon.intersection(_solids._circle(h.centre, h.cbore_diameter / 2)).difference(bolt).area \
+        expected -= (
+            bad.polygon.intersection(_solids._circle(h.centre, h.cbore_diameter / 2)).difference(bolt).area
             * h.cbore_depth
+        )
     assert solid.volume() == pytest.approx(expected, abs=solid.surface_area() * _solids.SIMPLIFY_TOL)
     # two counterbores overlapping: no direct mesh either
-    twin = MountHole(prof.holes[1].centre + [hole.cbore_diameter / 2, 0.0], hole.diameter, hole.cbore_diameter,
-                     hole.cbore_depth)
+    twin = MountHole(
+        prof.holes[1].centre + [hole.cbore_diameter / 2, 0.0],
+        hole.diameter,
+        hole.cbore_diameter,
+        hole.cbore_depth,
+    )
     assert _solids._stepped_mesh(dataclasses.replace(prof, holes=(prof.holes[1], twin))) is None
 
 
@@ -339,7 +353,9 @@ def test_profile_with_an_interior_ring(jaws):
     holed = dataclasses.replace(prof, polygon=prof.polygon.difference(window))
     solid = assert_same_as_booleans(holed, "window")
     assert solid.genus() == 3
-    assert solid.volume() == pytest.approx(jaw_solid(prof, inputs).volume() - window.area * prof.width, rel=1e-9)
+    assert solid.volume() == pytest.approx(
+        jaw_solid(prof, inputs).volume() - window.area * prof.width, rel=1e-9
+    )
 
 
 def test_profile_without_holes_is_an_extrusion(jaws):

@@ -184,7 +184,10 @@ def test_step_of_a_jaw_whose_tooth_a_web_carries(tmp_path):
     from jawgen.cad import export, profiles, solids
 
     sweep = box(-30, 0, 12, 25).difference(Point(8, 15).buffer(1.0, quad_segs=64))
-    tips = (profiles.Tip("A", [13, 10], 1.0, [12, 10]), profiles.Tip("B", [8, 15], 1.0, [9, 15], touches_from=0.5))
+    tips = (
+        profiles.Tip("A", [13, 10], 1.0, [12, 10]),
+        profiles.Tip("B", [8, 15], 1.0, [9, 15], touches_from=0.5),
+    )
     inputs = profiles.JawInputs("right", tips, sweep, ((0.0, sweep), (0.5, sweep)), 0.5, 6.0, 20.0)
     for inp in (inputs, profiles.mirror_inputs(inputs)):
         prof = profiles.tips_profile(inp)
@@ -266,8 +269,18 @@ def test_design_without_ocp_says_once_that_step_was_skipped(tmp_path, monkeypatc
     from jawgen import cli
 
     monkeypatch.setattr(step, "available", lambda: False)
-    code = cli.main(["design", str(PARTS / "videotape-lever.toml"), "-o", str(tmp_path / "out"), "--jaws", "tips",
-                     "--no-report", "--no-robustness"])
+    code = cli.main(
+        [
+            "design",
+            str(PARTS / "videotape-lever.toml"),
+            "-o",
+            str(tmp_path / "out"),
+            "--jaws",
+            "tips",
+            "--no-report",
+            "--no-robustness",
+        ]
+    )
     out = capsys.readouterr().out
     assert code == 0
     assert out.count("STEP files skipped") == 1 and "pip install -e '.[cad]'" in out
@@ -284,7 +297,9 @@ def _boss_lever_step(path):
     spec = importlib.util.spec_from_file_location("make_mesh_parts", PARTS / "make_mesh_parts.py")
     parts = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(parts)
-    plate = step._slab_solid(step.Slab(shapely.Polygon(parts.LEVER_OUTLINE), (), 0.0, parts.LEVER_PLATE), None)
+    plate = step._slab_solid(
+        step.Slab(shapely.Polygon(parts.LEVER_OUTLINE), (), 0.0, parts.LEVER_PLATE), None
+    )
     boss = parts.LEVER_BOSS
     (cx, cz), r, rb = boss["centre_xz"], boss["radius"], boss["bore_radius"]
     top = parts.LEVER_PLATE + boss["height"]
@@ -314,7 +329,10 @@ def test_step_part_gives_the_stls_stable_poses(tmp_path):
     # the part file takes the mesh path with the STEP file: the same planar problem as the STL part
     text = (PARTS / "boss-lever.toml").read_text().replace('"meshes/boss-lever.stl"', '"boss-lever.step"')
     (tmp_path / "boss-lever.toml").write_text(text)
-    part_cad, part_stl = jawgen.load_part(tmp_path / "boss-lever.toml"), jawgen.load_part(PARTS / "boss-lever.toml")
+    part_cad, part_stl = (
+        jawgen.load_part(tmp_path / "boss-lever.toml"),
+        jawgen.load_part(PARTS / "boss-lever.toml"),
+    )
     assert np.allclose(part_cad.geometry.vertices, part_stl.geometry.vertices, atol=0.05)
     assert abs(part_cad.geometry.thickness - part_stl.geometry.thickness) < 0.05
     # and on the command line: `jawgen poses` lists the STEP part's poses

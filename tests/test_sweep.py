@@ -59,8 +59,9 @@ def wavy_motion(pivot, theta0, theta1, a, b, c, k, phase=0.0):
     def accel(lo, hi):
         return abs(c) * k * k
 
-    return MotionSegment(theta0, theta1, pivot, lambda t: a + b * np.asarray(t) + c * np.sin(k * np.asarray(t)
-                                                                                               + phase), accel)
+    return MotionSegment(
+        theta0, theta1, pivot, lambda t: a + b * np.asarray(t) + c * np.sin(k * np.asarray(t) + phase), accel
+    )
 
 
 def dense_reference_points(outline, segment, factor=20, spacing=0.5, tol=None):
@@ -90,7 +91,9 @@ def random_convex(rng, n):
 
 # --- step_bound ---------------------------------------------------------------------------------------------
 def test_step_bound_formula_and_vectorisation():
-    assert step_bound(60.0, 100.0, 0.01) == pytest.approx(60 * (1 - math.cos(0.005)) + 100 * 1e-4 / 8, rel=1e-12)
+    assert step_bound(60.0, 100.0, 0.01) == pytest.approx(
+        60 * (1 - math.cos(0.005)) + 100 * 1e-4 / 8, rel=1e-12
+    )
     assert isinstance(step_bound(1.0, 0.0, 0.1), float)
     out = step_bound(np.array([1.0, 2.0]), 0.0, np.array([0.2, 0.2]))
     assert out.shape == (2,) and out[1] == pytest.approx(2 * out[0])
@@ -191,8 +194,9 @@ def test_hausdorff_to_dense_reference_union():
     angles, _ = sweep_angles(LEVER, segment, tol)
     theta = np.linspace(0, THETA_D, 20 * (len(angles) - 1) + 1)
     poses = pose_points(LEVER, LEVER[0], theta, segment.offset(theta))
-    reference = shapely.union_all(shapely.convex_hull(shapely.multipoints(np.concatenate([poses[:-1], poses[1:]],
-                                                                                         axis=1))))
+    reference = shapely.union_all(
+        shapely.convex_hull(shapely.multipoints(np.concatenate([poses[:-1], poses[1:]], axis=1)))
+    )
     assert shapely.hausdorff_distance(region.polygon, reference, densify=0.05) <= 3 * tol
 
 
@@ -229,11 +233,15 @@ def test_segments_and_corridors_combine():
     v6_x = x_end + (np.cos(THETA_D) * LEVER[5, 0] - np.sin(THETA_D) * LEVER[5, 1])
     second = wavy_motion(LEVER[5], THETA_D, math.radians(50), v6_x - 0.4 * THETA_D, 0.4, 0.0, 1.0)
     approach = Translation(0.0, LEVER[0], -15.0, 0.0)
-    release = Translation(math.radians(50), LEVER[5], float(second.offset(np.array([math.radians(50)]))[0]), 30.0)
+    release = Translation(
+        math.radians(50), LEVER[5], float(second.offset(np.array([math.radians(50)]))[0]), 30.0
+    )
     region = swept_region(LEVER, [segment, second], [approach, release], tol=2e-3)
     refs = [dense_reference_points(LEVER, seg, factor=10, tol=2e-3) for seg in (segment, second)]
     for corridor in (approach, release):
-        poses = pose_points(LEVER, corridor.pivot, corridor.theta, np.linspace(corridor.x_from, corridor.x_to, 50))
+        poses = pose_points(
+            LEVER, corridor.pivot, corridor.theta, np.linspace(corridor.x_from, corridor.x_to, 50)
+        )
         refs.append(poses.reshape(-1, 2))
     ref = np.concatenate(refs)
     assert shapely.contains_xy(region.polygon, ref[:, 0], ref[:, 1]).all()
@@ -279,8 +287,16 @@ def test_sweep_angles_adapt_and_certify():
 
 
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(seed=st.integers(0, 10_000), n=st.integers(3, 14), span=st.floats(0.05, 1.2), theta0=st.floats(-0.5, 0.5),
-       b=st.floats(-40, 40), c=st.floats(-15, 15), k=st.floats(0.5, 5), tol=st.sampled_from([2e-3, 1e-2]))
+@given(
+    seed=st.integers(0, 10_000),
+    n=st.integers(3, 14),
+    span=st.floats(0.05, 1.2),
+    theta0=st.floats(-0.5, 0.5),
+    b=st.floats(-40, 40),
+    c=st.floats(-15, 15),
+    k=st.floats(0.5, 5),
+    tol=st.sampled_from([2e-3, 1e-2]),
+)
 def test_random_convex_parts_are_contained(seed, n, span, theta0, b, c, k, tol):
     rng = np.random.default_rng(seed)
     outline = random_convex(rng, n)
@@ -352,7 +368,9 @@ def test_dropping_pieces_inside_the_end_poses_keeps_the_union(case, monkeypatch)
         outline = random_convex(np.random.default_rng(11), 30)
         segment = wavy_motion(outline[0], 0.0, 0.7, 0.0, 20.0, 5.0, 3.0)
     dropped = swept_region(outline, [segment], tol=1e-3)
-    monkeypatch.setattr(sweep, "_pieces_inside", lambda points, starts, counts, test, *args: np.zeros_like(test))
+    monkeypatch.setattr(
+        sweep, "_pieces_inside", lambda points, starts, counts, test, *args: np.zeros_like(test)
+    )
     full = swept_region(outline, [segment], tol=1e-3)
     assert full.raw.symmetric_difference(dropped.raw).area <= 1e-8
     assert shapely.hausdorff_distance(full.raw, dropped.raw) <= 1e-7
@@ -469,7 +487,12 @@ def test_simplify_outward_spends_the_budget_against_the_input():
 
 @pytest.mark.slow
 @settings(max_examples=40, deadline=None)
-@given(st.integers(0, 10_000), st.integers(8, 120), st.floats(1e-4, 5e-2), st.sampled_from(["n", "e", "nen", "nenenene"]))
+@given(
+    st.integers(0, 10_000),
+    st.integers(8, 120),
+    st.floats(1e-4, 5e-2),
+    st.sampled_from(["n", "e", "nen", "nenenene"]),
+)
 def test_simplify_outward_property_only_grows_within_budget(seed, n, budget, moves):
     """Random star-shaped rings with radial noise: the result (when simple) covers the input and lies within
     the budget of it."""

@@ -55,8 +55,18 @@ def boss():
     t0 = time.perf_counter()
     inputs = build.jaw_inputs(design)
     t_inputs = time.perf_counter() - t0
-    out = {"part": part, "design": design, "traj": design.best.traj, "inputs": inputs, "mesh": s3.planar_mesh(part),
-           "opening": build._opening(design), "profiles": {}, "jaws2d": {}, "t2d": {}, "t_inputs": t_inputs}
+    out = {
+        "part": part,
+        "design": design,
+        "traj": design.best.traj,
+        "inputs": inputs,
+        "mesh": s3.planar_mesh(part),
+        "opening": build._opening(design),
+        "profiles": {},
+        "jaws2d": {},
+        "t2d": {},
+        "t_inputs": t_inputs,
+    }
     for side in SIDES:
         t0 = time.perf_counter()
         prof = profiles.swept_profile(inputs[side])
@@ -267,8 +277,17 @@ def test_boss_lever_tips_style_from_the_3d_sweep(boss, boss3d):
     assert jaw3.volume() >= jaw2.volume() * (1 - 1e-4)  # the necks cross free space: all of them are kept
     for tooth in prof.teeth:
         assert probe(jaw3, (tooth.centre[0], 0.0, tooth.centre[1])) > 0
-    check = s3.check_clearance_3d(jaw3, boss["mesh"], boss["traj"], side, np.linspace(0, boss["traj"].theta_d, 11),
-                                  inputs.spec.clearance, teeth=prof.teeth, spec=inputs.spec, opening=boss["opening"])
+    check = s3.check_clearance_3d(
+        jaw3,
+        boss["mesh"],
+        boss["traj"],
+        side,
+        np.linspace(0, boss["traj"].theta_d, 11),
+        inputs.spec.clearance,
+        teeth=prof.teeth,
+        spec=inputs.spec,
+        opening=boss["opening"],
+    )
     assert check.ok, check.message
     with pytest.raises(ValueError, match="style"):
         s3.swept3d_jaw(prof, boss3d["sweep"][side], inputs, "swept")
@@ -374,7 +393,9 @@ def test_canonical_mesh_follows_a_mirrored_part_and_rejects_another_part():
 @pytest.mark.slow
 def test_build_3d_swept_jaws_glue(boss, boss3d):
     details = {}
-    jaws = s3.build_3d_swept_jaws(boss["design"], boss["inputs"], profiles_2d=boss["profiles"], details=details)
+    jaws = s3.build_3d_swept_jaws(
+        boss["design"], boss["inputs"], profiles_2d=boss["profiles"], details=details
+    )
     assert set(jaws) == set(SIDES) == set(details)
     for side in SIDES:
         assert jaws[side].volume() == pytest.approx(boss3d["jaw"][side].volume(), rel=1e-9)

@@ -36,8 +36,15 @@ def _ctx(design):
     part, g = design.part, design.part.geometry
     grip = part.gripper
     opening = grip.stroke / 2 if grip.stroke else float(np.ptp(g.vertices[:, 0]))
-    return T.tolerance_context(g, design.analysis.theta_d, angle_tol=grip.angle_tol, tip_radius=grip.tip_radius,
-                               opening=opening, min_gap=max(ACCESS_MIN_GAP, 5e-4 * g.size), min_closure=MIN_CLOSURE)
+    return T.tolerance_context(
+        g,
+        design.analysis.theta_d,
+        angle_tol=grip.angle_tol,
+        tip_radius=grip.tip_radius,
+        opening=opening,
+        min_gap=max(ACCESS_MIN_GAP, 5e-4 * g.size),
+        min_closure=MIN_CLOSURE,
+    )
 
 
 def test_moves_within_t_keep_every_criterion_and_some_within_1_5t_break_one(lever_design):
@@ -79,15 +86,31 @@ def test_ties_prefer_the_larger_tolerance(lever_design):
 
 def test_design_json_and_cli_report_the_tolerance(tmp_path):
     out = tmp_path / "lever"
-    proc = run_cli("design", PARTS / "videotape-lever.toml", "--jaws", "none", "--no-report", "--no-robustness",
-                   "-o", out)
+    proc = run_cli(
+        "design",
+        PARTS / "videotape-lever.toml",
+        "--jaws",
+        "none",
+        "--no-report",
+        "--no-robustness",
+        "-o",
+        out,
+    )
     assert proc.returncode == 0, proc.stderr
     doc = json.loads((out / "design.json").read_text())
     assert doc["tolerance"] > 0 and doc["tolerance"] == doc["tolerance"] + 0.0
     assert f"tolerance: ±{doc['tolerance']:.4g} cm" in proc.stdout
     plate = tmp_path / "plate"
-    proc = run_cli("design", PARTS / "no-grasp-plate.toml", "--jaws", "none", "--no-report", "--no-robustness",
-                   "-o", plate)
+    proc = run_cli(
+        "design",
+        PARTS / "no-grasp-plate.toml",
+        "--jaws",
+        "none",
+        "--no-report",
+        "--no-robustness",
+        "-o",
+        plate,
+    )
     assert proc.returncode == 1
     assert json.loads((plate / "design.json").read_text())["tolerance"] == 0.0
 

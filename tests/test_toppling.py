@@ -157,13 +157,22 @@ def test_verdict_ok_many_matches_verdict_on_lever(lever, r):
 def test_verdict_ok_many_every_criterion():
     # single-θ grids on the lever and a tall box: every criterion is the one that fails for some height, and
     # the array-wise verdict agrees with the scalar one at every height, with point and round tips
-    lever = jawgen.load_part(__import__("pathlib").Path(__file__).parents[1] / "parts" / "videotape-lever.toml")
+    lever = jawgen.load_part(
+        __import__("pathlib").Path(__file__).parents[1] / "parts" / "videotape-lever.toml"
+    )
     box = jawgen.Part(outline=[[0, 0], [10, 0], [10, 40], [0, 40]], com=[5, 20], mu_table=0.5, mu_tip=0.8,
                       # pivot_slip is drive "any"'s criterion
                       target_angle=60, gripper={"drive": "any"})
-    cases = [(lever, 3.83, 1.266, 0.0), (lever, 30.6, 1.266, 1.358), (lever, 30.6, 1.986, 1.358),
-             (lever, 3.83, 0.0, 0.0), (box, 12.2, 1.527, 0.0), (box, 37.2, 0.745, 0.825), (box, 29.4, 1.05, 0.8246),
-             (box, 37.2, 1.527, 0.825)]
+    cases = [
+        (lever, 3.83, 1.266, 0.0),
+        (lever, 30.6, 1.266, 1.358),
+        (lever, 30.6, 1.986, 1.358),
+        (lever, 3.83, 0.0, 0.0),
+        (box, 12.2, 1.527, 0.0),
+        (box, 37.2, 0.745, 0.825),
+        (box, 29.4, 1.05, 0.8246),
+        (box, 37.2, 1.527, 0.825),
+    ]
     seen = set()
     for part, dAp, theta, r in cases:
         g = part.geometry
@@ -212,7 +221,9 @@ def test_height_margins_equal_the_scalar_margin_and_frames_change_nothing(lever)
             v = toppling.verdict(g, dA, 9.3, a.theta_d, thetas=thetas, tip_radius=1.0, frame=fr)
             assert (v.ok, v.criterion, v.angle_deg, v.margins) == (plain.ok, plain.criterion, plain.angle_deg,
                                                                     plain.margins)
-    assert not hasattr(toppling, "_POSE_FRAMES"), "a module-level frame cache is back: frames belong to the caller"
+    assert not hasattr(toppling, "_POSE_FRAMES"), (
+        "a module-level frame cache is back: frames belong to the caller"
+    )
 
 
 # ---- issue 16.3: a suggestion in a failure message changes the criterion it names --------------------------
@@ -267,7 +278,11 @@ def test_every_suggestion_moves_its_criterion_the_right_way(target):
             still = after.failures()[v.criterion][0]
             assert not still or _cited_gap(after, v.criterion, 0) < before, (v.message, change)
             n += 1
-        offered = {"rolling": _CHANGES, "jamming": ("raise A", "reduce mu_tip"), "closing": ("raise A", "lower A")}
+        offered = {
+            "rolling": _CHANGES,
+            "jamming": ("raise A", "reduce mu_tip"),
+            "closing": ("raise A", "lower A"),
+        }
         for change in set(offered[v.criterion]) - said:
             if change in ("raise A", "lower A") and said & {"raise A", "lower A"}:
                 continue                               # only the better of two opposite changes is said
@@ -275,8 +290,9 @@ def test_every_suggestion_moves_its_criterion_the_right_way(target):
             if min(a, ap) <= 0:
                 continue
             after = toppling.evaluate(g, [math.radians(v.angle_deg)], a, ap, mu_tip=mu)
-            assert after.failures()[v.criterion][0] and not _cited_gap(after, v.criterion, 0) < before - 1e-9, \
-                (v.message, change)
+            assert (
+                after.failures()[v.criterion][0] and not _cited_gap(after, v.criterion, 0) < before - 1e-9
+            ), (v.message, change)
     assert n > 0
 
 

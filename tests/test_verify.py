@@ -126,7 +126,9 @@ def test_fixturing_tip_moved_inwards_touches_early(lever, lever_design):
         print(f"\nB moved {shift} cm inwards: first touch {first[shift]:.2f}°; {res.reasons}")
         assert not res.success
         assert first[shift] < theta_d - 3 * TOL_DEG
-        assert any("B first touched" in r and "blocks the toppling early" in r for r in res.reasons), res.reasons
+        assert any("B first touched" in r and "blocks the toppling early" in r for r in res.reasons), (
+            res.reasons
+        )
     assert first[0.3] < first[0.1]                           # the further in, the earlier it touches
 
 
@@ -220,11 +222,14 @@ def test_random_designs_verify(capsys):
               f"{rate:.0%}, mean wall time per verification {mean_wall:.2f} s "
               f"(sweep {time.perf_counter() - t0:.0f} s)")
         for r in failures:
-            print(f"  FAILED size {r['size_mm']:.1f} mm, target {r['target_deg']:.2f}° (θt {r['theta_t_deg']:.1f}°):"
-                  f" {r['reasons'][:2]}\n    part {json.dumps(r['spec'])}\n    tips {r['tips_mm']}")
+            print(
+                f"  FAILED size {r['size_mm']:.1f} mm, target {r['target_deg']:.2f}° (θt {r['theta_t_deg']:.1f}°):"
+                f" {r['reasons'][:2]}\n    part {json.dumps(r['spec'])}\n    tips {r['tips_mm']}"
+            )
     assert rate >= SWEEP_MIN_RATE, (
         f"{len(failures)} of {len(rows)} random designs fail the simulation ({rate:.0%} < {SWEEP_MIN_RATE:.0%}); "
-        f"see docs/verification.md for the classes of failure. First: {json.dumps(failures[:3], default=float)}")
+        f"see docs/verification.md for the classes of failure. First: {json.dumps(failures[:3], default=float)}"
+    )
 
 
 # ------------------------------------------------------------------------------ 4. --simulate-with jaws (CLI)

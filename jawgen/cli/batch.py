@@ -9,11 +9,15 @@ from ..batch import BatchError, part_files, run_batch
 from ._output import EXIT_BAD_INPUT, emit_json, log
 from ._output import row_progress_bar as progress_bar
 
-DESCRIPTION = ("Run `jawgen design` for every *.toml part file in FOLDER (sorted, not recursive), each into "
-               "OUTDIR/<part name>/, in N worker processes or on a Dask cluster. One part's failure does not stop "
-               "the others. Prints a summary table and writes OUTDIR/summary.csv.")
-EPILOG = ("Exit code: the worst part's — 0 all ok, 1 a part with no design or a failed check, 2 a bad part file, "
-          "3 an internal error.")
+DESCRIPTION = (
+    "Run `jawgen design` for every *.toml part file in FOLDER (sorted, not recursive), each into "
+    "OUTDIR/<part name>/, in N worker processes or on a Dask cluster. One part's failure does not stop "
+    "the others. Prints a summary table and writes OUTDIR/summary.csv."
+)
+EPILOG = (
+    "Exit code: the worst part's — 0 all ok, 1 a part with no design or a failed check, 2 a bad part file, "
+    "3 an internal error."
+)
 
 
 def _jobs(text: str) -> int:
@@ -79,20 +83,30 @@ def cmd_batch(args) -> int:
 
 def batch_arguments(b) -> None:
     b.add_argument("folder", help="folder holding the part files (*.toml)")
-    b.add_argument("-o", "--output", required=True, help="output folder (one sub-folder per part, summary.csv)")
+    b.add_argument(
+        "-o", "--output", required=True, help="output folder (one sub-folder per part, summary.csv)"
+    )
     b.add_argument("-j", "--jobs", type=_jobs, default=1,
                    help="worker processes (default 1; 0 = all cores; with --dask local the worker count)")
-    b.add_argument("--dask", metavar="ADDRESS",
-                   help="run on a Dask cluster at ADDRESS (tcp://host:8786), or 'local' for a new LocalCluster "
-                        "(pip install 'jawgen[dask]'); each part's folder comes back to this process, which "
-                        "writes OUTDIR")
-    b.add_argument("--shared-fs", action="store_true",
-                   help="with --dask: the workers write OUTDIR themselves (it must be on a disk every worker sees "
-                        "under the same path)")
+    b.add_argument(
+        "--dask",
+        metavar="ADDRESS",
+        help="run on a Dask cluster at ADDRESS (tcp://host:8786), or 'local' for a new LocalCluster "
+        "(pip install 'jawgen[dask]'); each part's folder comes back to this process, which "
+        "writes OUTDIR",
+    )
+    b.add_argument(
+        "--shared-fs",
+        action="store_true",
+        help="with --dask: the workers write OUTDIR themselves (it must be on a disk every worker sees "
+        "under the same path)",
+    )
     b.add_argument("--jaws", choices=("tips", "swept", "both", "none"), default="both",
                    help="jaw styles to build (default both)")
     b.add_argument("--no-report", action="store_true", help="skip report.html and grasp.gif")
-    b.add_argument("--no-robustness", action="store_true", help="skip the uncertainty analysis of each design")
+    b.add_argument(
+        "--no-robustness", action="store_true", help="skip the uncertainty analysis of each design"
+    )
     b.add_argument("--json", action="store_true", help="print the batch result as JSON only")
     b.add_argument("--strict", action="store_true",
                    help="a part file with an unknown key (a likely typo) is a bad-input row, not designed")

@@ -44,8 +44,11 @@ def cmd_parts_list(args) -> int:
     for name, path in parts.items():
         units, kind, about = _summary(path)
         print(f"{name:<{width}}  {units:<2}  {kind:<7}  {about if len(about) <= 80 else about[:79] + '…'}")
-    print(f"\n{len(parts)} shipped parts in {next(iter(parts.values())).parent}; `jawgen design NAME` designs "
-          f"one, `jawgen parts copy NAME [DIR]` copies one out to edit", file=sys.stderr)
+    print(
+        f"\n{len(parts)} shipped parts in {next(iter(parts.values())).parent}; `jawgen design NAME` designs "
+        f"one, `jawgen parts copy NAME [DIR]` copies one out to edit",
+        file=sys.stderr,
+    )
     return 0
 
 
@@ -69,14 +72,18 @@ def cmd_parts_copy(args) -> int:
             (dest / f).parent.mkdir(parents=True, exist_ok=True)
             shutil.copyfile(src.parent / f, dest / f)
     except OSError as exc:
-        raise PartError("output", f"cannot write into {dest}: {exc.strerror or exc}; choose another folder") from exc
+        raise PartError(
+            "output", f"cannot write into {dest}: {exc.strerror or exc}; choose another folder"
+        ) from exc
     copied = ", ".join(str(dest / f) for f in files)
     print(f"copied {copied}; edit it, then `jawgen design {dest / src.name}`")
     return 0
 
 
-DESCRIPTION = ("The parts shipped with jawgen. Any command that takes a part file also takes a shipped part's "
-               "name (e.g. `jawgen design videotape-lever`).")
+DESCRIPTION = (
+    "The parts shipped with jawgen. Any command that takes a part file also takes a shipped part's "
+    "name (e.g. `jawgen design videotape-lever`)."
+)
 
 
 def parts_arguments(p) -> None:

@@ -42,7 +42,9 @@ def read_input(file, args) -> tuple[dict, Path, str, list[str]]:
     folder, name, notes for the output: the unit when it is the default)."""
     path = Path(file)
     if not path.is_file():
-        raise PartError("file", f"no file at {path}; give a mesh (STL, OBJ, PLY, 3MF, GLB) or a part file (.toml)")
+        raise PartError(
+            "file", f"no file at {path}; give a mesh (STL, OBJ, PLY, 3MF, GLB) or a part file (.toml)"
+        )
     notes = []
     if path.suffix.lower() == ".toml":
         try:
@@ -50,14 +52,18 @@ def read_input(file, args) -> tuple[dict, Path, str, list[str]]:
         except (UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
             raise PartError("file", f"{path} is not a valid UTF-8 TOML part file: {exc}") from exc
         if "mesh" not in data:
-            raise PartError("mesh", f"{path} has no `mesh` field: `jawgen poses` needs a mesh or a mesh part file")
+            raise PartError(
+                "mesh", f"{path} has no `mesh` field: `jawgen poses` needs a mesh or a mesh part file"
+            )
         name = str(data.get("name", path.stem))
     elif path.suffix.lower() in MESH_SUFFIXES:
         data, name = {"mesh": str(path.resolve()), "units": "mm"}, path.stem
         if getattr(args, "units", None) is None:
             notes.append("units: mm (the default for a bare mesh; --units to change)")
     else:
-        raise PartError("file", f"{path.name}: not a part file (.toml) or a mesh ({', '.join(sorted(MESH_SUFFIXES))})")
+        raise PartError(
+            "file", f"{path.name}: not a part file (.toml) or a mesh ({', '.join(sorted(MESH_SUFFIXES))})"
+        )
     for key in ("units", "density", "com", "mu_table", "mu_tip", "flatness"):
         value = getattr(args, key, None)
         if value is not None:
@@ -89,7 +95,9 @@ def cmd_poses(args) -> int:
         log(args, f"{name}: {len(rows)} hull facets, {len(stable)} stable poses in {len(groups)} groups "
                   f"(normals within {CLUSTER_DEG:g}°), units {source.units}", 0)
         if any(len(g["members"]) > 1 for g in groups) and not data.get("flatness"):
-            notes.append("some stable poses are nearly the same face: --flatness 0.25 merges faces within 0.25°")
+            notes.append(
+                "some stable poses are nearly the same face: --flatness 0.25 merges faces within 0.25°"
+            )
         for n in notes + ([f"repair: {source.repair.describe()}"] if source.repair else []):
             log(args, f"  note: {n}", 0)
         log(args, f"  {'pose':>4}  {'prob':>7}  {'height':>8}  normal                     same as", 0)
@@ -115,9 +123,15 @@ def cmd_poses(args) -> int:
         results = fill_grasps(tasks, jobs, ProgressBar(not args.quiet))
     for t, result in zip(todo, results, strict=True):  # one result per transition
         normals = source.poses[t["from"]].normal @ source.poses[t["to"]].normal   # the landing angle's cosine
-        rows[t["from"]]["transitions"].append({"to": t["to"], "stable": t["stable"], "also": t["members"][1:],
-                                               "angle_deg": round(math.degrees(math.acos(np.clip(normals, -1, 1))),
-                                                                  6), **result})
+        rows[t["from"]]["transitions"].append(
+            {
+                "to": t["to"],
+                "stable": t["stable"],
+                "also": t["members"][1:],
+                "angle_deg": round(math.degrees(math.acos(np.clip(normals, -1, 1))), 6),
+                **result,
+            }
+        )
     if args.json:
         emit_json(rows)
         return 0
@@ -138,7 +152,9 @@ def cmd_poses(args) -> int:
 def add_mesh_flags(p) -> None:
     """The flags a bare mesh needs (it carries no units or frictions): shared by poses and design."""
     p.add_argument("--units", choices=("mm", "cm", "in", "m"), help="the mesh file's unit (default mm)")
-    p.add_argument("--density", type=float, help="density in g/cm^3 (default: uniform; the mass is then unknown)")
+    p.add_argument(
+        "--density", type=float, help="density in g/cm^3 (default: uniform; the mass is then unknown)"
+    )
     p.add_argument("--com", type=float, nargs=3, metavar=("X", "Y", "Z"), help="centre of mass, file units")
     p.add_argument("--mu-table", dest="mu_table", type=float, help="table friction (needed for grasps)")
     p.add_argument("--mu-tip", dest="mu_tip", type=float, help="tip friction (needed for grasps)")
@@ -168,7 +184,9 @@ def part_for_design(args) -> Part | None:
     if args.from_pose is None and args.to_pose is None and not is_mesh:
         return None
     if args.from_pose is None or args.to_pose is None:
-        raise PartError("from_pose", "give both --from-pose I and --to-pose J (pose indices from `jawgen poses`)")
+        raise PartError(
+            "from_pose", "give both --from-pose I and --to-pose J (pose indices from `jawgen poses`)"
+        )
     data, base, name, notes = read_input(args.part, args)
     report_warnings(part_file_warnings(data), getattr(args, "strict", False))
     missing = _missing_frictions(data)
@@ -195,11 +213,13 @@ def part_for_design(args) -> Part | None:
     return part_from_dict(data, name=name, base=base, source=str(args.part), confine_mesh=False)
 
 
-DESCRIPTION = ("Every stable pose of the mesh's convex hull (coplanar triangles merged; poses whose normals lie "
-               "within 2° grouped, probabilities summed, most probable first), printed at once; then, for each "
-               "neighbouring pose one roll away, whether a compensatory grasp makes that rotation (onto it, or "
-               "part-way), computed in parallel. FILE is a mesh (STL, OBJ, PLY, 3MF, GLB) or a part file, with or "
-               "without a target.")
+DESCRIPTION = (
+    "Every stable pose of the mesh's convex hull (coplanar triangles merged; poses whose normals lie "
+    "within 2° grouped, probabilities summed, most probable first), printed at once; then, for each "
+    "neighbouring pose one roll away, whether a compensatory grasp makes that rotation (onto it, or "
+    "part-way), computed in parallel. FILE is a mesh (STL, OBJ, PLY, 3MF, GLB) or a part file, with or "
+    "without a target."
+)
 
 
 def poses_arguments(p) -> None:
@@ -207,7 +227,9 @@ def poses_arguments(p) -> None:
     p.add_argument("--json", action="store_true", help="print the pose list as JSON only")
     p.add_argument("--no-grasps", "--no-design", dest="no_grasps", action="store_true",
                    help="skip the grasp column (the pose list only)")
-    p.add_argument("-j", "--jobs", type=int, default=0, help="processes for the grasp column (default: the cores)")
+    p.add_argument(
+        "-j", "--jobs", type=int, default=0, help="processes for the grasp column (default: the cores)"
+    )
     p.add_argument("--budget", type=float, default=30.0,
                    help="seconds per transition before its partial targets are cut short (default 30)")
     p.add_argument("--pictures", metavar="DIR", help="draw each pose group resting on the table into DIR")

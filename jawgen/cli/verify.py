@@ -9,8 +9,10 @@ from ..pipeline import write_json
 from ..verify import verify_file
 from ._output import EXIT_BAD_INPUT, emit_json, log
 
-DESCRIPTION = ("Rigid-body simulation of the grasp in design.json: a toppling run (A and A') and a full run (all "
-               "four tips, then a 2 cm lift). Writes verify.json beside it.")
+DESCRIPTION = (
+    "Rigid-body simulation of the grasp in design.json: a toppling run (A and A') and a full run (all "
+    "four tips, then a 2 cm lift). Writes verify.json beside it."
+)
 
 
 def cmd_verify(args) -> int:
@@ -18,7 +20,10 @@ def cmd_verify(args) -> int:
     if path.is_dir():
         path = path / "design.json"
     if not path.is_file():
-        print(f"jawgen: error: design: no design.json at {path}; run `jawgen design PART` first", file=sys.stderr)
+        print(
+            f"jawgen: error: design: no design.json at {path}; run `jawgen design PART` first",
+            file=sys.stderr,
+        )
         return EXIT_BAD_INPUT
     try:
         res = verify_file(path, simulate_with=args.simulate_with)
