@@ -170,12 +170,14 @@ def main(argv=None) -> int:
         ]
         srows.append({"step_deg": step, "samples": len(grid), "graph_s": statistics.median(ts)})
     print(
-        f"\ntoppling_graph (CPU s) of the n=50 part (one A' candidate, dA' = {d_ap:.3g} mm) against the θ samples"
+        f"\ntoppling_graph (CPU s) of the n=50 part (one A' candidate, dA' = {d_ap:.3g} mm) against the θ "
+        "samples"
     )
     print(f"{'step°':>6} {'samples':>8} {'graph s':>9} {'µs/sample':>10}")
     for r in srows:
         print(
-            f"{r['step_deg']:>6} {r['samples']:>8} {r['graph_s']:>9.4f} {1e6 * r['graph_s'] / r['samples']:>10.1f}"
+            f"{r['step_deg']:>6} {r['samples']:>8} {r['graph_s']:>9.4f} "
+            f"{1e6 * r['graph_s'] / r['samples']:>10.1f}"
         )
     exp_theta = fit_exponent([r["samples"] for r in srows], [r["graph_s"] for r in srows])
 
@@ -192,13 +194,15 @@ def main(argv=None) -> int:
 
     print("\nexponents (log-log least squares; goal <= 2):")
     print(
-        f"  analyze vs n: {exp_an:.2f} (per θ sample: {exp_an_per_sample:.2f}); design r=0 vs n: {exp_d0:.2f}; "
-        f"design default r vs n: {exp_dr:.2f} (n <= {dn[-1]['n']}); toppling_graph vs θ samples: {exp_theta:.2f}"
+        f"  analyze vs n: {exp_an:.2f} (per θ sample: {exp_an_per_sample:.2f}); design r=0 vs n: "
+        f"{exp_d0:.2f}; "
+        f"design default r vs n: {exp_dr:.2f} (n <= {dn[-1]['n']}); toppling_graph vs θ samples: "
+        f"{exp_theta:.2f}"
     )
     print(
         f"50-vertex analyze {an50_s:.3f} s vs bare `import trimesh` {trimesh_net:.3f} s "
-        f"(import {statistics.median(imp):.3f} − pass {statistics.median(bare):.3f}), all wall: ratio {ratio:.2f} "
-        f"(analyze CPU {statistics.median(an_cpu):.3f} s) "
+        f"(import {statistics.median(imp):.3f} − pass {statistics.median(bare):.3f}), all wall: ratio "
+        f"{ratio:.2f} (analyze CPU {statistics.median(an_cpu):.3f} s) "
         f"(goal < 1: {'met' if ratio < 1 else 'MISSED'})"
     )
     load = os.getloadavg()

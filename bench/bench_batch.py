@@ -165,22 +165,23 @@ def main(argv=None) -> int:
     in_batch = {r["part"]: float(r["time_s"]) for r in rows1}
     sum_in_batch = sum(in_batch.values())
     print(
-        f"\n`jawgen batch` of {total} parts ({total - args.random} shipped + {args.random} random), --no-report, "
-        f"median of {args.repeats}"
+        f"\n`jawgen batch` of {total} parts ({total - args.random} shipped + {args.random} random), "
+        f"--no-report, median of {args.repeats}"
     )
     print(f"{'jobs':>4} {'wall s':>8} {'parts/s':>8} {'x -j 1':>7} {'CPU s':>7} {'CPU/wall':>8}  statuses")
     print(f"{1:>4} {w1:>8.1f} {thr1:>8.3f} {1.0:>7.2f} {c1:>7.1f} {c1 / w1:>8.2f}  {statuses[1]}")
     print(f"{2:>4} {w2:>8.1f} {thr2:>8.3f} {speedup:>7.2f} {c2:>7.1f} {c2 / w2:>8.2f}  {statuses[2]}")
     print(
-        "(CPU = the batch process and its workers; CPU/wall = the cores it actually got: < 2 at -j 2 means the "
-        "other jobs on the machine took the rest)"
+        "(CPU = the batch process and its workers; CPU/wall = the cores it actually got: < 2 at -j 2 means "
+        "the other jobs on the machine took the rest)"
     )
     print(
         f"-j 1: sum of per-part time_s {sum_in_batch:.1f} s of {w1:.1f} s wall (the rest: start-up, imports, "
         f"loading the folder, summary)"
     )
     print(
-        "\nper-part cost: in the -j 1 batch (summary.csv time_s) against a separate `jawgen design --no-report`"
+        "\nper-part cost: in the -j 1 batch (summary.csv time_s) against a separate `jawgen design "
+        "--no-report`"
     )
     print(f"{'part':<20} {'in batch s':>10} {'separate s':>10} {'ratio':>6}")
     ratios = {}
@@ -190,8 +191,10 @@ def main(argv=None) -> int:
         print(f"{name:<20} {in_batch[name]:>10.2f} {s:>10.2f} {ratios[name]:>6.2f}")
     worst = max(ratios.values())
     print(
-        f"\ngoals: -j 2 throughput {speedup:.2f}x of -j 1 (goal >= 1.7: {'met' if speedup >= 1.7 else 'MISSED'}); "
-        f"per-part in-batch / separate, worst {worst:.2f} (goal <= 0.5: {'met' if worst <= 0.5 else 'MISSED'}); "
+        f"\ngoals: -j 2 throughput {speedup:.2f}x of -j 1 (goal >= 1.7: "
+        f"{'met' if speedup >= 1.7 else 'MISSED'}); "
+        f"per-part in-batch / separate, worst {worst:.2f} (goal <= 0.5: "
+        f"{'met' if worst <= 0.5 else 'MISSED'}); "
         f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}"
     )
     result = {

@@ -153,8 +153,8 @@ def main(argv=None) -> dict:
     print(f"  feasible under 'any': {len(any_ok)}; under 'symmetric': "
           f"{sum(r['picks']['symmetric'] is not None for r in rows)}")
     print(
-        f"  recovered by 'symmetric' (infeasible under 'any'): {len(recovered)}; the symmetric-jaw sim reaches "
-        f"θd with C on the table in {rec_ok} of them"
+        f"  recovered by 'symmetric' (infeasible under 'any'): {len(recovered)}; the symmetric-jaw sim "
+        f"reaches θd with C on the table in {rec_ok} of them"
     )
     cross, full = [], []
     for r in recovered:
@@ -169,7 +169,8 @@ def main(argv=None) -> dict:
             sim = simulate_pick(other, jawgen.analyze(other).theta_d, dA, dAp, drive)
             cross.append((v.ok, sim["success"]))
             print(
-                f"      with {drive}: analysis {'ok' if v.ok else v.criterion + ' at ' + format(v.angle_deg, '.2f')}"
+                f"      with {drive}: analysis "
+                f"{'ok' if v.ok else v.criterion + ' at ' + format(v.angle_deg, '.2f')}"
                 f"°, sim {'ok' if sim['success'] else 'fails: ' + sim['why']}"
             )
         des = jawgen.design(make_part(r["spec"], r["target_deg"], "symmetric"), per_side=60)

@@ -166,7 +166,8 @@ def main(argv=None) -> int:
                        ("baseline", "baseline: python -c 'import numpy, ...'"),
                        ("import_jawgen", "python -c 'import jawgen'"), ("pass", "python -c pass")):
         print(
-            f"{label:<44} {med[key]:>7.2f} {cpu[key]:>7.2f} {rss[key]:>9.0f} {med[key] / med['baseline']:>10.2f} "
+            f"{label:<44} {med[key]:>7.2f} {cpu[key]:>7.2f} {rss[key]:>9.0f} "
+            f"{med[key] / med['baseline']:>10.2f} "
             f"{cpu[key] / cpu['baseline']:>6.2f} {rcs[key]:>5}"
         )
     print(f"\njawgen's own import: {1e3 * import_net:.0f} ms (timed, minus `pass`); -X importtime cumulative "

@@ -170,8 +170,8 @@ def main(argv=None) -> int:
     summary = summarise(results)
     checks = sorted({c for s in summary.values() for c in s["failures_by_check"]})
     print(
-        f"\n{args.parts} random convex parts with a default-radius design (of {drawn} drawn, seed {args.seed}), "
-        f"`jawgen design --no-report` in-process, {wall:.0f} s"
+        f"\n{args.parts} random convex parts with a default-radius design (of {drawn} drawn, seed "
+        f"{args.seed}), `jawgen design --no-report` in-process, {wall:.0f} s"
     )
     head = f"{'tip radius':<11}{'refused':>8}{'no design':>10}{'designed':>9}{'pass':>6}{'rate':>8}"
     print(head + "".join(f"{c:>{max(len(c), 4) + 2}}" for c in checks))

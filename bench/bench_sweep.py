@@ -344,7 +344,8 @@ def main(argv=None):
             for case in (lever_case(), random_case()) for tol in (1e-3, 1e-2)]
     print(f"# bench_sweep  {time.strftime('%Y-%m-%d %H:%M')}  {machine()}")
     print(
-        f"# best CPU time (ms) of {repeats_2d} (2D) / {repeats_3d} (3D) runs. 2D = swept_region, then the jaw: "
+        f"# best CPU time (ms) of {repeats_2d} (2D) / {repeats_3d} (3D) runs. 2D = swept_region, then the "
+        "jaw: "
         "'profile' = (block profile − sweep) in 2D, extruded along Y (DESIGN.md: 2D profiles → extrusion); "
         "'3D-bool' = block − (sweep extruded along Y), a manifold3d 3D difference. Both give the same solid."
     )
@@ -361,13 +362,14 @@ def main(argv=None):
         )
         print(
             f"{r['case']} | {r['tol_um']:.0f} | {r['poses']} | {r['cpu_sweep_ms']:.2f} | "
-            f"{r['cpu_2d_profile_ms']:.2f} | {r['cpu_2d_ms']:.2f} | {r['cpu_3d_ms']:.1f} ({r['method_3d']}) | "
-            f"{r['speedup_profile']:.1f} | {r['speedup']:.1f} | {r['tri_2d_profile']} | {tri3} | "
+            f"{r['cpu_2d_profile_ms']:.2f} | {r['cpu_2d_ms']:.2f} | {r['cpu_3d_ms']:.1f} ({r['method_3d']}) "
+            f"| {r['speedup_profile']:.1f} | {r['speedup']:.1f} | {r['tri_2d_profile']} | {tri3} | "
             f"{r['cert_2d_um']:.3f} | {r['undercut_3d_um']:.3f} | {r['overshoot_2d_um']:.2f} | "
             f"{r['overshoot_3d_um']:.1f}{note}"
         )
     print(
-        "# cert 2D: the 2D region contains the whole sweep (it is dilated by this bound); the 3D union is not "
+        "# cert 2D: the 2D region contains the whole sweep (it is dilated by this bound); the 3D union is "
+        "not "
         "dilated and may miss swept points by up to the same step bound. overshoot: largest distance of the "
         "result's XZ boundary from the exact sweep (3D: pose-pair hulls bridge the reflex corner at tip A)."
     )

@@ -98,9 +98,10 @@ def main(argv=None) -> int:
             rows.append(row)
             print(
                 f"{row['part']:18s} {row['triangles']:6d} tri {row['y_levels']:6d} y-levels | 2D "
-                f"{row['2d']['cpu_s']:7.2f} s cpu {row['2d']['wall_s']:7.2f} s wall (exit {row['2d']['exit']}) | "
-                f"3D {'>' if capped else ' '}{row['3d']['cpu_s']:7.2f} s cpu {row['3d']['wall_s']:7.2f} s wall "
-                f"(exit {row['3d']['exit']}) | ratio {'>' if capped else ''}{row['ratio_cpu']:.1f} cpu, "
+                f"{row['2d']['cpu_s']:7.2f} s cpu {row['2d']['wall_s']:7.2f} s wall (exit "
+                f"{row['2d']['exit']}) | "
+                f"3D {'>' if capped else ' '}{row['3d']['cpu_s']:7.2f} s cpu {row['3d']['wall_s']:7.2f} s "
+                f"wall (exit {row['3d']['exit']}) | ratio {'>' if capped else ''}{row['ratio_cpu']:.1f} cpu, "
                 f"{row['ratio_wall']:.1f} wall",
                 flush=True,
             )

@@ -345,7 +345,8 @@ def _dxf_checks(folder: Path, name: str, rebuilt) -> list:
     have = {layer.dxf.name.upper() for layer in doc.layers}
     missing = [n for n in want if n.upper() not in have]
     ok = not errors and not missing
-    msg = f"{name}: ezdxf audit {'clean' if not errors else f'{len(errors)} error(s): ' + '; '.join(errors[:3])}"
+    msg = (f"{name}: ezdxf audit "
+           f"{'clean' if not errors else f'{len(errors)} error(s): ' + '; '.join(errors[:3])}")
     msg += f", layers {', '.join(want)} " + ("present" if not missing else f"missing: {', '.join(missing)}")
     return [chk.Check("file_dxf", ok, float(len(errors) + len(missing)), 0.0,
                       {"label": f"{name} (as found)", "file": name}, msg)]
@@ -376,9 +377,9 @@ def check_folder(folder, *, rebuild: bool = False) -> chk.CheckReport:
                     None,
                     None,
                     {"file": "design.json"},
-                    f"design.json: written by {by}, which recorded no file hashes, so the files cannot be compared with "
-                    f"what it wrote: run `jawgen check --rebuild {folder}` (rebuild and compare volumes) or re-run "
-                    f"`jawgen design`",
+                    f"design.json: written by {by}, which recorded no file hashes, so the files cannot be "
+                    f"compared with what it wrote: run `jawgen check --rebuild {folder}` (rebuild and "
+                    "compare volumes) or re-run `jawgen design`",
                 )
             ]
         )

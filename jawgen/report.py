@@ -305,9 +305,11 @@ def target_scenes(design, n_turn: int = N_TURN):
 
 # --------------------------------------------------------------------------------------------- sections
 _CSS = """
-body{font-family:-apple-system,"Segoe UI",Helvetica,Arial,sans-serif;margin:1.5em auto;max-width:1150px;color:#222;
+body{font-family:-apple-system,"Segoe UI",Helvetica,Arial,sans-serif;margin:1.5em auto;max-width:1150px;\
+color:#222;
 line-height:1.4;padding:0 1em}
-h1{font-size:1.6em;margin-bottom:.2em}h2{border-bottom:2px solid #1f4e89;padding-bottom:.15em;margin-top:1.8em}
+h1{font-size:1.6em;margin-bottom:.2em}\
+h2{border-bottom:2px solid #1f4e89;padding-bottom:.15em;margin-top:1.8em}
 h3{margin-bottom:.3em}
 table{border-collapse:collapse;margin:.5em 0 1em 0;font-size:.9em}
 th,td{border:1px solid #bbb;padding:.2em .55em;text-align:left;vertical-align:top}
@@ -317,7 +319,8 @@ td.pass{color:#176b1b;font-weight:bold}td.fail{color:#b00020;font-weight:bold;ba
 .bad{background:#fde7ea;border:2px solid #b00020}.good{background:#e8f5e9;border:1px solid #2e7d32}
 .warn{background:#fff4e5;border:1px solid #e65100}
 .bad li{margin:.3em 0}img.fig{max-width:100%;height:auto;border:1px solid #ddd;margin:.3em 0}
-.caption{font-size:.88em;color:#444;max-width:900px}nav a{margin-right:.8em}code{background:#f3f3f3;padding:0 .2em}
+.caption{font-size:.88em;color:#444;max-width:900px}\
+nav a{margin-right:.8em}code{background:#f3f3f3;padding:0 .2em}
 """
 
 

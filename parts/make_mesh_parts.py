@@ -155,8 +155,8 @@ def build_parts() -> dict[str, tuple[bytes, Callable[[Path], str]]]:
                                                  "target_angle": BRACKET_TARGET_DEG}
         note = (
             f"Chosen: initial_pose {initial.index} (flat on the horizontal flange, p = "
-            f"{initial.probability:.3f}), tipped over edge {edge} of that facet (the flange's free end); it would "
-            f"land on pose {problem.landing_pose} after {np.degrees(problem.landing_angle):.1f} deg; "
+            f"{initial.probability:.3f}), tipped over edge {edge} of that facet (the flange's free end); it "
+            f"would land on pose {problem.landing_pose} after {np.degrees(problem.landing_angle):.1f} deg; "
             f"the target is {BRACKET_TARGET_DEG:.0f} deg, before that."
         )
         return _toml_text("l-bracket", "An L-bracket 40 x 30 x 20 mm, 5 mm flanges, an 8 mm hole in the "

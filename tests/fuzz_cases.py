@@ -748,12 +748,14 @@ def mutated(draw, base: Base):
                 st.sampled_from(
                     [
                         b"\0" * 80 + (2**32 - 1).to_bytes(4, "little") + b"\0" * 50,
-                        b"ply\nformat ascii 1.0\nelement vertex 4000000000\nproperty float x\nproperty float y\n"
-                        b"property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n",
-                        b"ply\nformat binary_little_endian 1.0\nelement vertex 2000000000\nproperty float x\nend_header\n",
+                        b"ply\nformat ascii 1.0\nelement vertex 4000000000\nproperty float x\nproperty float "
+                        b"y\nproperty float z\nelement face 1\nproperty list uchar int "
+                        b"vertex_indices\nend_header\n0 0 0\n",
+                        b"ply\nformat binary_little_endian 1.0\nelement vertex 2000000000\nproperty float "
+                        b"x\nend_header\n",
                         b"OFF\n999999999 999999999 0\n0 0 0\n",
-                        b"solid x\nfacet normal 0 0 0\nouter loop\nvertex 0 0 0\nvertex 1 nan 0\nvertex 1e400 1 0\n"
-                        b"endloop\nendfacet\nendsolid\n",
+                        b"solid x\nfacet normal 0 0 0\nouter loop\nvertex 0 0 0\nvertex 1 nan 0\nvertex "
+                        b"1e400 1 0\nendloop\nendfacet\nendsolid\n",
                         b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 99999999\n",
                         b"glTF\x02\x00\x00\x00\x00\xca\x9a\x3b" + b"\x00" * 40,
                         b"PK\x03\x04" + b"\x00" * 60,

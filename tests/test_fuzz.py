@@ -10,7 +10,8 @@ The contract checked on every fuzz case (tests/fuzz_cases.py, `check_case`):
     stderr line, the loader's message, and writes nothing; a valid part gives 0 or 1 (or 2 with one line
     naming a field, e.g. a target beyond θn) and strict JSON (no NaN) whose `feasible` agrees with the exit
     code;
-  * a change that keeps the geometry (duplicate points, 5,000 interior points, extra fields) keeps the analysis.
+  * a change that keeps the geometry (duplicate points, 5,000 interior points, extra fields) keeps the
+    analysis.
 
 Run the big one with `pytest -m slow tests/test_fuzz.py` (10,000 cases, a few minutes); `--hypothesis-seed=N`
 reproduces a run.

@@ -321,7 +321,8 @@ def test_closed_form_toppling_agrees_with_brute_force_lp():
     run()
     elapsed = time.perf_counter() - t_start
     print(
-        f"\nclosed form vs brute-force LP (A cone edge: {A_CONE}): {N_PARTS} hypothesis parts, {elapsed:.1f} s"
+        f"\nclosed form vs brute-force LP (A cone edge: {A_CONE}): {N_PARTS} hypothesis parts, "
+        f"{elapsed:.1f} s"
     )
     print(tally.report())
 

@@ -44,6 +44,6 @@ def test_cli_refuses_a_malformed_source_date_epoch_with_exit_2(tmp_path):
                        env=env, cwd=tmp_path)
     assert r.returncode == 2, r.stderr
     assert r.stderr.strip().splitlines() == [
-        "jawgen: error: SOURCE_DATE_EPOCH: must be a whole number of seconds since 1970-01-01 UTC, got 'tomorrow': "
-        "fix it or unset it"
+        "jawgen: error: SOURCE_DATE_EPOCH: must be a whole number of seconds since 1970-01-01 UTC, got "
+        "'tomorrow': fix it or unset it"
     ]

@@ -1,12 +1,13 @@
 """Nothing lost (jawgen issue 8, item 4): output is written into a temporary folder and moved into place
 (jawgen/pipeline.py `atomic_output`), so
 
-  * a `jawgen design` killed with SIGKILL at any point leaves the earlier complete output in DIR intact (the same
-    files, byte for byte) and never a half-written DIR;
-  * a run that fails part-way (an exception while writing) leaves DIR as it was and no temporary folder behind;
+  * a `jawgen design` killed with SIGKILL at any point leaves the earlier complete output in DIR intact (the
+    same files, byte for byte) and never a half-written DIR;
+  * a run that fails part-way (an exception while writing) leaves DIR as it was and no temporary folder
+    behind;
   * runs on different parts into the same output root, at the same time, do not interfere;
-  * identical input gives byte-identical files (design.json always; STL, DXF, 3MF, checks.json, ... whenever both
-    runs wrote them), also across processes with different hash seeds.
+  * identical input gives byte-identical files (design.json always; STL, DXF, 3MF, checks.json, ... whenever
+    both runs wrote them), also across processes with different hash seeds.
 
 The subprocess runs are `python -m jawgen design PART -o DIR` as a user would type it.  The full pipeline
 (jaws and report) is tried first; while it cannot finish (exit 3: the jaw code is being completed) those

@@ -223,12 +223,14 @@ def test_random_designs_verify(capsys):
               f"(sweep {time.perf_counter() - t0:.0f} s)")
         for r in failures:
             print(
-                f"  FAILED size {r['size_mm']:.1f} mm, target {r['target_deg']:.2f}° (θt {r['theta_t_deg']:.1f}°):"
+                f"  FAILED size {r['size_mm']:.1f} mm, target {r['target_deg']:.2f}° (θt "
+                f"{r['theta_t_deg']:.1f}°):"
                 f" {r['reasons'][:2]}\n    part {json.dumps(r['spec'])}\n    tips {r['tips_mm']}"
             )
     assert rate >= SWEEP_MIN_RATE, (
-        f"{len(failures)} of {len(rows)} random designs fail the simulation ({rate:.0%} < {SWEEP_MIN_RATE:.0%}); "
-        f"see docs/verification.md for the classes of failure. First: {json.dumps(failures[:3], default=float)}"
+        f"{len(failures)} of {len(rows)} random designs fail the simulation ({rate:.0%} < "
+        f"{SWEEP_MIN_RATE:.0%}); see docs/verification.md for the classes of failure. First: "
+        f"{json.dumps(failures[:3], default=float)}"
     )
 
 
