@@ -497,6 +497,61 @@ def _tip_names(setup: SimSetup, tips: str) -> tuple[tuple[str, str, tuple], ...]
     return tuple(out)
 
 
+#: MuJoCo's contact softness for every pair: time constant 2 dt, critically damped (LIBRARY-NOTES: 0.02 blew
+#: up)
+_SOLREF = "0.002 1"
+#: harder impedance than the default 0.9 0.95: at the 20 N clamp it cut tip penetration from 0.32 mm to
+#: 0.03 mm and the overshoot past the B/B' touch from 0.3° to 0.03° (docs/simulation.md)
+_SOLIMP = "0.99 0.999 0.001"
+
+
+def _full_inertia(setup: SimSetup) -> str:
+    """The part's fullinertia attribute (kg m², about the given COM): the uniform prism's inertia, in MJCF's
+    order Ixx Iyy Izz Ixy Ixz Iyz."""
+    centroid, inertia = prism_mass_properties(setup.outline, setup.thickness, setup.mass)
+    del centroid  # the given COM is used: a non-uniform part keeps the uniform prism's spread about it
+    inertia_si = inertia * _MM**2
+    return _fmt([inertia_si[0, 0], inertia_si[1, 1], inertia_si[2, 2], inertia_si[0, 1], inertia_si[0, 2],
+                 inertia_si[1, 2]])
+
+
+def _jaw_geoms(setup: SimSetup, tips: str, half_part: float, half_tip: float):
+    """(assets, jaw_geoms, contact_geoms) of the MJCF: the part's mesh and the jaw pieces' meshes (<mesh>
+    lines), {side: the jaw's <geom> lines} (pieces, or capsule tips of radius capsule_radius) and the names
+    of the geoms that touch the part. half_part, half_tip: half widths (mm) along y."""
+    s = setup
+    assets = [f'<mesh name="part" vertex="{_fmt(_extrude(s.outline, half_part) * _MM)}"/>']
+    jaw_geoms = {"right": [], "left": []}
+    contact_geoms = []
+    if _use_pieces(s, tips):
+        for side, pieces in (("right", s.right_jaw_pieces), ("left", s.left_jaw_pieces)):
+            for k, piece in enumerate(pieces):
+                name = f"{side}_piece{k}"
+                assets.append(f'<mesh name="{name}" vertex="{_fmt(_extrude(piece, half_tip) * _MM)}"/>')
+                jaw_geoms[side].append(f'<geom name="{name}" type="mesh" mesh="{name}" rgba=".6 .6 .7 1"/>')
+                contact_geoms.append(name)
+    else:
+        r = s.capsule_radius * _MM
+        for name, side, (x, z) in _tip_names(s, tips):
+            ft = _fmt([x * _MM, -half_tip * _MM, z * _MM, x * _MM, half_tip * _MM, z * _MM])
+            jaw_geoms[side].append(f'<geom name="tip_{name}" type="capsule" fromto="{ft}" size="{r:.10g}"/>')
+            contact_geoms.append(f"tip_{name}")
+    return assets, jaw_geoms, contact_geoms
+
+
+def _contact_pairs(setup: SimSetup, contact_geoms) -> list[str]:
+    """The explicit <pair> lines: part-table with mu_table, part-each jaw geom with mu_tip (torsional 0.005,
+    rolling 1e-4)."""
+    fr_tip = _fmt([setup.mu_tip, setup.mu_tip, 0.005, 1e-4, 1e-4])
+    fr_table = _fmt([setup.mu_table, setup.mu_table, 0.005, 1e-4, 1e-4])
+    pairs = [f'<pair geom1="part" geom2="table" condim="3" friction="{fr_table}" solref="{_SOLREF}" '
+             f'solimp="{_SOLIMP}"/>']
+    pairs += [f'<pair geom1="part" geom2="{g}" condim="3" friction="{fr_tip}" solref="{_SOLREF}" '
+              f'solimp="{_SOLIMP}"/>'
+              for g in contact_geoms]
+    return pairs
+
+
 def build_mjcf(setup: SimSetup, tips: str = "all") -> str:
     """MJCF (XML string, SI units) of the grasp: table, free part, two force-limited jaws on a common lift.
 
@@ -509,18 +564,8 @@ def build_mjcf(setup: SimSetup, tips: str = "all") -> str:
     s = setup
     half_part = 0.5 * s.thickness
     half_tip = half_part + 1.0  # tips and jaw pieces overhang the part by 1 mm on each side
-    centroid, inertia = prism_mass_properties(s.outline, s.thickness, s.mass)
-    del centroid  # the given COM is used: a non-uniform part keeps the uniform prism's spread about it
-    inertia_si = inertia * _MM**2
-    full = _fmt([inertia_si[0, 0], inertia_si[1, 1], inertia_si[2, 2], inertia_si[0, 1], inertia_si[0, 2],
-                 inertia_si[1, 2]])
-    r = s.capsule_radius * _MM
-    solref = "0.002 1"  # time constant 2 dt, critically damped (LIBRARY-NOTES: 0.02 blew up)
-    # Harder impedance than the default 0.9 0.95: at the 20 N clamp it cut tip penetration from 0.32 mm to
-    # 0.03 mm and the overshoot past the B/B' touch from 0.3° to 0.03° (docs/simulation.md).
-    solimp = "0.99 0.999 0.001"
-    fr_tip = _fmt([s.mu_tip, s.mu_tip, 0.005, 1e-4, 1e-4])
-    fr_table = _fmt([s.mu_table, s.mu_table, 0.005, 1e-4, 1e-4])
+    full = _full_inertia(s)
+    solref, solimp = _SOLREF, _SOLIMP
     kp = s.grip_force / (0.5 * _MM)  # the force limit is reached 0.5 mm behind the target
     kv = 2.0 * math.sqrt(kp * s.jaw_mass)  # critically damped servo
     lift_mass = 0.1
@@ -529,26 +574,8 @@ def build_mjcf(setup: SimSetup, tips: str = "all") -> str:
     kv_lift = 2.0 * math.sqrt(kp_lift * jaws_mass)
     lift_force = 50.0 + 100.0 * s.mass * 9.81
 
-    assets = [f'<mesh name="part" vertex="{_fmt(_extrude(s.outline, half_part) * _MM)}"/>']
-    jaw_geoms = {"right": [], "left": []}
-    contact_geoms = []
-    if _use_pieces(s, tips):
-        for side, pieces in (("right", s.right_jaw_pieces), ("left", s.left_jaw_pieces)):
-            for k, piece in enumerate(pieces):
-                name = f"{side}_piece{k}"
-                assets.append(f'<mesh name="{name}" vertex="{_fmt(_extrude(piece, half_tip) * _MM)}"/>')
-                jaw_geoms[side].append(f'<geom name="{name}" type="mesh" mesh="{name}" rgba=".6 .6 .7 1"/>')
-                contact_geoms.append(name)
-    else:
-        for name, side, (x, z) in _tip_names(s, tips):
-            ft = _fmt([x * _MM, -half_tip * _MM, z * _MM, x * _MM, half_tip * _MM, z * _MM])
-            jaw_geoms[side].append(f'<geom name="tip_{name}" type="capsule" fromto="{ft}" size="{r:.10g}"/>')
-            contact_geoms.append(f"tip_{name}")
-    pairs = [f'<pair geom1="part" geom2="table" condim="3" friction="{fr_table}" solref="{solref}" '
-             f'solimp="{solimp}"/>']
-    pairs += [f'<pair geom1="part" geom2="{g}" condim="3" friction="{fr_tip}" solref="{solref}" '
-              f'solimp="{solimp}"/>'
-              for g in contact_geoms]
+    assets, jaw_geoms, contact_geoms = _jaw_geoms(s, tips, half_part, half_tip)
+    pairs = _contact_pairs(s, contact_geoms)
     com = _fmt([s.com[0] * _MM, 0.0, s.com[1] * _MM])
     jaw_inertia = _fmt([1e-5, 1e-5, 1e-5])
     return f"""<mujoco model="jawgen-grasp">
