@@ -621,14 +621,74 @@ def _rotations_to_minus_z(normals: np.ndarray) -> np.ndarray:
 # stable poses
 
 
+def _exit_edges(facets, com: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(stable, exit_edge, rolls_onto), each (f,) over the merged facets: a facet is stable when the COM (3,)
+    projected along its normal lies more than `facets.tol` inside every edge; exit_edge is the local index of
+    the edge it lies least inside of (farthest beyond), rolls_onto the facet across that edge (itself when
+    stable). Edge j of facet f runs from polygons[f][j] to polygons[f][j + 1]; all edges are checked at
+    once."""
+    points, normals = facets.points, facets.normals
+    n_facets = len(normals)
+    sizes = np.array([len(p) for p in facets.polygons])
+    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    edge_facet = np.repeat(np.arange(n_facets), sizes)
+    corner = np.concatenate(facets.polygons)
+    local = np.arange(len(corner)) - starts[edge_facet]
+    following = corner[starts[edge_facet] + (local + 1) % sizes[edge_facet]]
+    clearance = _edge_clearance(points[corner], points[following], normals[edge_facet], com)
+    least = np.minimum.reduceat(clearance, starts)
+    stable = least > facets.tol
+    exit_edge = np.minimum.reduceat(np.where(clearance == least[edge_facet], local, sizes.max()), starts)
+    across = np.concatenate(facets.neighbours)[starts + exit_edge]
+    rolls_onto = np.where(stable, np.arange(n_facets), across)
+    return stable, exit_edge, rolls_onto
+
+
+def _stable_probability(stable: np.ndarray, rolls_onto: np.ndarray, share: np.ndarray) -> np.ndarray:
+    """(f,) resting probability of each facet: a stable facet collects its own share (f,) and that of every
+    facet whose roll chain ends on it, an unstable one gets 0 (docs/meshes.md). Heights fall strictly along a
+    chain, so a chain that does not end on a stable facet is a bug."""
+    n_facets = len(stable)
+    final = rolls_onto.copy()
+    for _ in range(n_facets):
+        final = rolls_onto[final]
+    if not np.all(stable[final]):
+        raise RuntimeError("stable_poses: a rolling chain did not end on a stable facet (please report this "
+                           "mesh)")
+    return np.where(stable, np.bincount(final, weights=share, minlength=n_facets), 0.0)
+
+
+def _facet_depths(facets, tri_pts: np.ndarray) -> np.ndarray:
+    """(f,) how far (mm) each facet's points lie below its support plane, from its triangles' points
+    tri_pts (t, 3, 3): 0 up to rounding unless merged by flatness."""
+    normals = facets.normals
+    depth = np.zeros(len(normals))
+    np.maximum.at(depth, facets.triangle_facet, (facets.offsets[facets.triangle_facet][:, None]
+                                                 - np.einsum("tkj,tj->tk", tri_pts,
+                                                             normals[facets.triangle_facet])
+                                                 ).max(axis=1))
+    return depth
+
+
+def _pose_transforms(normals: np.ndarray, offsets: np.ndarray, com: np.ndarray):
+    """(rotations (f, 3, 3), transforms (f, 4, 4)): each facet's minimal rotation of its normal to -Z, and
+    the rigid transform that also moves the COM onto the z axis and the support plane to z = 0 (the rotated
+    z of a point p is -normal.p, so the plane's offset is the translation)."""
+    rotations = _rotations_to_minus_z(normals)
+    transforms = np.tile(np.eye(4), (len(normals), 1, 1))
+    transforms[:, :3, :3] = rotations
+    transforms[:, :3, 3] = -(rotations @ com)
+    transforms[:, 2, 3] = offsets
+    return rotations, transforms
+
+
 def stable_poses(mesh: trimesh.Trimesh, com: np.ndarray, flatness_deg: float = 0.0) -> list[Pose]:
     """Every coplanar-merged facet of the convex hull as a resting pose, exactly (no sampling).
 
     mesh: closed mesh in mm; com: (3,) centre of mass in mm, strictly inside the hull.
     flatness_deg: also merge hull triangles whose normals lie within this angle of their facet's seed
-    (largest)
-        triangle, degrees (0: coplanar to the tolerance only, the default, which part files' indices refer
-        to). A merged facet's points lie up to `Pose.depth` below its support plane.
+    (largest) triangle, degrees (0: coplanar to the tolerance only, the default, which part files' indices
+    refer to). A merged facet's points lie up to `Pose.depth` below its support plane.
 
     Stability: the COM projected along the facet's outward normal lies at least `hull_tolerance` inside every
     edge of the facet polygon. Probability (the quasi-static model, docs/meshes.md): a facet catches the share
@@ -645,7 +705,7 @@ def stable_poses(mesh: trimesh.Trimesh, com: np.ndarray, flatness_deg: float = 0
     flatness_deg = _flatness(flatness_deg)
     facets = _merged_facets(mesh.vertices, flatness_deg)
     com = _check_com(mesh, com, facets)
-    points, tol, normals = facets.points, facets.tol, facets.normals
+    points, normals = facets.points, facets.normals
     n_facets = len(normals)
 
     omega = np.bincount(facets.triangle_facet, weights=_solid_angles(points[facets.triangles], com),
@@ -657,48 +717,16 @@ def stable_poses(mesh: trimesh.Trimesh, com: np.ndarray, flatness_deg: float = 0
     area = np.bincount(facets.triangle_facet, weights=tri_area, minlength=n_facets)
     height = facets.offsets - normals @ com
 
-    # every facet edge at once: edge j of facet f runs from polygons[f][j] to polygons[f][j + 1]
-    sizes = np.array([len(p) for p in facets.polygons])
-    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
-    edge_facet = np.repeat(np.arange(n_facets), sizes)
-    corner = np.concatenate(facets.polygons)
-    local = np.arange(len(corner)) - starts[edge_facet]
-    following = corner[starts[edge_facet] + (local + 1) % sizes[edge_facet]]
-    clearance = _edge_clearance(points[corner], points[following], normals[edge_facet], com)
-    least = np.minimum.reduceat(clearance, starts)
-    stable = least > tol
-    exit_edge = np.minimum.reduceat(np.where(clearance == least[edge_facet], local, sizes.max()), starts)
-    across = np.concatenate(facets.neighbours)[starts + exit_edge]
-    rolls_onto = np.where(stable, np.arange(n_facets), across)
-
-    # follow each roll chain to its stable end; heights fall strictly along a chain, so a cycle is a bug
-    final = rolls_onto.copy()
-    for _ in range(n_facets):
-        final = rolls_onto[final]
-    if not np.all(stable[final]):
-        raise RuntimeError("stable_poses: a rolling chain did not end on a stable facet (please report this "
-                           "mesh)")
-    probability = np.where(stable, np.bincount(final, weights=share, minlength=n_facets), 0.0)
-
-    # how far a facet's points lie below its support plane (0 up to rounding unless merged by flatness)
-    depth = np.zeros(n_facets)
-    np.maximum.at(depth, facets.triangle_facet, (facets.offsets[facets.triangle_facet][:, None]
-                                                 - np.einsum("tkj,tj->tk", tri_pts,
-                                                             normals[facets.triangle_facet])
-                                                 ).max(axis=1))
+    stable, exit_edge, rolls_onto = _exit_edges(facets, com)
+    probability = _stable_probability(stable, rolls_onto, share)
+    depth = _facet_depths(facets, tri_pts)
     rounded_normals = np.round(normals, 6)
     order = np.lexsort((-rounded_normals[:, 2], -rounded_normals[:, 1], -rounded_normals[:, 0],
                         -np.round(share, 9), -np.round(probability, 9), ~stable))
     index_of = np.empty(n_facets, dtype=np.int64)
     index_of[order] = np.arange(n_facets)
 
-    rotations = _rotations_to_minus_z(normals)
-    transforms = np.tile(np.eye(4), (n_facets, 1, 1))
-    transforms[:, :3, :3] = rotations
-    transforms[:, :3, 3] = -(rotations @ com)
-    # the rotated z of a point p is -normal.p: the support plane goes to z = 0
-    transforms[:, 2, 3] = facets.offsets
-
+    rotations, transforms = _pose_transforms(normals, facets.offsets, com)
     poses = []
     for new, f in enumerate(order.tolist()):
         rotation, transform = rotations[f], transforms[f]
