@@ -210,10 +210,8 @@ def parse_toml(data: bytes) -> dict:
 
 # --------------------------------------------------------------------------------------------- routes
 
-def create_app(settings: Settings) -> Starlette:
-    """The application; its jobs live in settings.root (created)."""
-    jobs = Jobs(settings)
-    limit = settings.max_upload
+def _part_routes(settings: Settings, limit: int) -> list:
+    """The page and the part routes: GET /, GET /api/parts, GET /api/parts/NAME, POST /api/partfile."""
 
     async def index(request):
         return FileResponse(STATIC / "index.html", headers=_NO_OUTSIDE)
@@ -242,6 +240,18 @@ def create_app(settings: Settings) -> Starlette:
         stem = Path(name.replace("\\", "/")).stem if job_model.FILE_NAME.match(name) else "part"
         table.setdefault("name", stem)
         return JSONResponse({"table": table})
+
+    return [
+        Route("/", index),
+        Route("/api/parts", parts),
+        Route("/api/parts/{name}", part),
+        Route("/api/partfile", partfile, methods=["POST"]),
+    ]
+
+
+def _mesh_routes(jobs: Jobs, limit: int) -> list:
+    """The mesh routes: POST /api/mesh (an upload, answered with its stable poses), GET
+    /api/mesh/HASH/PICTURE (a pose's picture)."""
 
     async def upload_mesh(request):
         name = request.query_params.get("filename", "mesh.stl")
@@ -277,6 +287,16 @@ def create_app(settings: Settings) -> Starlette:
             raise BadRequest("no such picture", 404)
         return FileResponse(path)
 
+    return [
+        Route("/api/mesh", upload_mesh, methods=["POST"]),
+        Route("/api/mesh/{hash}/{picture}", pose_picture),
+    ]
+
+
+def _job_routes(jobs: Jobs, limit: int) -> list:
+    """The job routes: POST /api/validate (check a part without a job), POST /api/jobs (start one), GET
+    /api/jobs/ID (its state; with its design, checks and files once done)."""
+
     async def validate(request):
         spec = spec_from(await json_body(request, limit), jobs)
         folder = jobs.root / "jobs" / spec.job_id()
@@ -310,6 +330,17 @@ def create_app(settings: Settings) -> Starlette:
             spec = job_model.read_spec(jobs.folder(job_id) / "input")
             state["table"], state["mesh"] = spec.table, spec.mesh_hash
         return JSONResponse({"id": job_id, **state})
+
+    return [
+        Route("/api/validate", validate, methods=["POST"]),
+        Route("/api/jobs", create_job, methods=["POST"]),
+        Route("/api/jobs/{id}", job),
+    ]
+
+
+def _output_routes(jobs: Jobs) -> list:
+    """The routes of a finished job's output: GET /api/jobs/ID/files/NAME, .../figure/SECTION (a report
+    figure), .../scene/STYLE (the 3D scene's meshes) and .../zip; 409 while the job runs."""
 
     def done_folder(job_id: str) -> Path:
         out = jobs.folder(job_id) / "out"
@@ -353,45 +384,50 @@ def create_app(settings: Settings) -> Starlette:
         return Response(data, media_type="application/zip",
                         headers={"Content-Disposition": f'attachment; filename="{name}-{job_id}.zip"'})
 
-    async def http_error(request, exc):
-        status = exc.status_code if 400 <= exc.status_code < 500 else 400
-        doc = {"error": exc.detail}
-        if getattr(exc, "field", None):
-            doc["field"] = exc.field
-        return JSONResponse(doc, status_code=status)
-
-    async def internal_error(request, exc):   # a bug of ours: said plainly, no traceback to the client
-        print(f"jawgen serve: internal error on {request.url.path}: {type(exc).__name__}: {exc}",
-              file=sys.stderr)
-        return JSONResponse({"error": f"internal error: {type(exc).__name__} (please report it)"},
-                            status_code=500)
-
-    async def part_error(request, exc):
-        return JSONResponse({"error": str(exc), "field": exc.field}, status_code=400)
-
-    routes = [
-        Route("/", index),
-        Route("/api/parts", parts),
-        Route("/api/parts/{name}", part),
-        Route("/api/partfile", partfile, methods=["POST"]),
-        Route("/api/mesh", upload_mesh, methods=["POST"]),
-        Route("/api/mesh/{hash}/{picture}", pose_picture),
-        Route("/api/validate", validate, methods=["POST"]),
-        Route("/api/jobs", create_job, methods=["POST"]),
-        Route("/api/jobs/{id}", job),
+    return [
         Route("/api/jobs/{id}/files/{name}", job_file),
         Route("/api/jobs/{id}/figure/{section}", figure),
         Route("/api/jobs/{id}/scene/{style}", scene),
         Route("/api/jobs/{id}/zip", zip_download),
+    ]
+
+
+async def _http_error(request, exc):
+    status = exc.status_code if 400 <= exc.status_code < 500 else 400
+    doc = {"error": exc.detail}
+    if getattr(exc, "field", None):
+        doc["field"] = exc.field
+    return JSONResponse(doc, status_code=status)
+
+async def _internal_error(request, exc):   # a bug of ours: said plainly, no traceback to the client
+    print(f"jawgen serve: internal error on {request.url.path}: {type(exc).__name__}: {exc}",
+          file=sys.stderr)
+    return JSONResponse({"error": f"internal error: {type(exc).__name__} (please report it)"},
+                        status_code=500)
+
+async def _part_error(request, exc):
+    return JSONResponse({"error": str(exc), "field": exc.field}, status_code=400)
+
+
+def create_app(settings: Settings) -> Starlette:
+    """The application; its jobs live in settings.root (created)."""
+    jobs = Jobs(settings)
+    limit = settings.max_upload
+    routes = [
+        *_part_routes(settings, limit),
+        *_mesh_routes(jobs, limit),
+        *_job_routes(jobs, limit),
+        *_output_routes(jobs),
         Mount("/static", StaticFiles(directory=STATIC), name="static"),
     ]
+
     @contextlib.asynccontextmanager
     async def lifespan(app):
         yield
         jobs.pool.shutdown(wait=False, cancel_futures=True)
 
-    app = Starlette(routes=routes, exception_handlers={HTTPException: http_error, PartError: part_error,
-                                                         Exception: internal_error},
+    app = Starlette(routes=routes, exception_handlers={HTTPException: _http_error, PartError: _part_error,
+                                                         Exception: _internal_error},
                     lifespan=lifespan)
     app.state.jobs = jobs
     return app
