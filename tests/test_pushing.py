@@ -402,7 +402,7 @@ def _offset_sides_one_outline_at_a_time(g, d_A, d_A_prime, tip_radius, n_grid=5,
     gt = np.linspace(rt[0], rt[1], n_grid) if rt[1] > rt[0] else np.array([rt[0]])
     dgc = np.linspace(-rc, rc, n_com) if rc > 0 else np.array([0.0])
     B, T, D = (a.ravel() for a in np.meshgrid(gb, gt, dgc, indexing="ij"))
-    geoms = [("nominal", g)] + [(lab, G) for lab, G, _ in robust._outlines(g, g.epsilon, 24, 0)]
+    geoms = [("nominal", g)] + [(lab, G) for lab, G, _ in robust.perturbed_outlines(g, g.epsilon, 24, 0)]
     out = {}
     for side, h in (("A", d_A), ("A_prime", d_A_prime)):
         fail, count = None, 0

@@ -479,7 +479,7 @@ def test_batched_outlines_match_one_outline_at_a_time(lever, which):
     des = jawgen.design(part)
     best = des.best
     td, r = best.traj.theta_d, best.tip_radius
-    outl = [g] + [G for _, G, _ in robust._outlines(g, 2 * g.epsilon, 24, 0) if G is not None]
+    outl = [g] + [G for _, G, _ in robust.perturbed_outlines(g, 2 * g.epsilon, 24, 0) if G is not None]
     assert len({G.n for G in outl}) == (1 if which == "lever" else 2)
     big, starts, closing, contact = robust._bases(outl, td, best.d_A, best.d_A_prime, r)
     mus = np.array([(0.15, 0.07, 0.1), (0.2, 0.1, 0.1), (0.176, 0.087, 0.087)])

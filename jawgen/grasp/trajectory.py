@@ -15,7 +15,7 @@ from functools import cached_property
 
 import numpy as np
 
-from ..mechanics.heights import _disc_contact, _disc_frame, disc_contact, pose
+from ..mechanics.heights import disc_contact, disc_contact_from_frame, disc_frame, pose
 from ..mechanics.radius import landing_angles, pivot_index, rotate
 from ..part import Geometry
 from .sweep import MotionSegment
@@ -191,10 +191,10 @@ def _first_touch_x(geometry, height, radius, side) -> float:
 
 def _own_breaks(geometry, height, radius, side, th, grid_pose, grown=None) -> tuple:
     """The angles (rad) where a first tip's contact at `height` (mm) changes edge or vertex, found on the
-    trajectory grid `th` (its pose `grid_pose`; `grown`: its `heights._DiscFrame` for a round tip, optional) and
+    trajectory grid `th` (its pose `grid_pose`; `grown`: its `heights.DiscFrame` for a round tip, optional) and
     refined to 1e-12 rad."""
     ids = _ids(disc_contact(grid_pose, height, radius, side) if grown is None else
-               _disc_contact(grid_pose, grown, height))
+               disc_contact_from_frame(grid_pose, grown, height))
     if np.any(ids == -1):                                        # −2 − (−1): neither an edge nor a vertex
         lost = float(np.degrees(th[np.argmax(ids == -1)]))
         raise ValueError(f"the {side} jaw's first tip at {height} mm loses the part at {lost:.3f}°")
@@ -266,7 +266,7 @@ def trajectory(geometry: Geometry, theta_d: float, d_A: float, d_A_prime: float,
     for side, h in tips:
         # the part grown by a round tip on the grid is the same for every height of that side
         grown = None if memo is None or tip_radius <= 0 else _memo(
-            memo, ("grown", side, grid_key, float(tip_radius)), lambda s=side: _disc_frame(grid_pose, tip_radius, s))
+            memo, ("grown", side, grid_key, float(tip_radius)), lambda s=side: disc_frame(grid_pose, tip_radius, s))
         own = _memo(memo, ("breaks", side, grid_key, float(h), float(tip_radius)),
                     lambda s=side, h=h, f=grown: _own_breaks(geometry, h, tip_radius, s, th, grid_pose, f))
         side_breaks[side] = tuple(sorted(set(shared + list(own))))

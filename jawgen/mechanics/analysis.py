@@ -95,12 +95,12 @@ def analyze(part: Part, d_A_prime=None, *, mu_table=None, mu_tip=None) -> Analys
     cands, seen = [], set()
     thetas = toppling.theta_grid(g, theta_d)
     # what toppling_graph computes before it knows dA' (pose, tip A's terms on the right chain), once per θ grid
-    alpha_t, alpha_b = toppling._alphas(g, mu_table, mu_tip)
+    alpha_t, alpha_b = toppling.friction_angles(g, mu_table, mu_tip)
     frames = {}
 
     def frame(step):
         if step not in frames:
-            frames[step] = toppling._graph_frame(g, thetas[::step], alpha_t, alpha_b)
+            frames[step] = toppling.graph_frame(g, thetas[::step], alpha_t, alpha_b)
         return frames[step]
 
     for h_mm, k, requested in heights:
@@ -110,9 +110,9 @@ def analyze(part: Part, d_A_prime=None, *, mu_table=None, mu_tip=None) -> Analys
         seen.add(key)
         # exact pruning: the feasible set is an intersection over θ rows, so if a quarter of the rows already leave
         # nothing, all of them do; only the candidates that survive get the full graph
-        graph = toppling._toppling_graph(g, h_mm, frame(4))
+        graph = toppling.toppling_graph_on(g, h_mm, frame(4))
         if graph.feasible:
-            graph = toppling._toppling_graph(g, h_mm, frame(1))
+            graph = toppling.toppling_graph_on(g, h_mm, frame(1))
         edge0 = int(graph.edge_A_prime[0]) + 1 if graph.edge_A_prime[0] >= 0 else None
         cands.append(Candidate(round(h_mm / part.scale, 9), edge0 if k is None else k + 1,
                                _to_units(part, graph.feasible), graph, requested))

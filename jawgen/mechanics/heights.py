@@ -14,9 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..part import Geometry
-from .radius import _landing_angles, _pivot_index, edge_directions
+from .radius import edge_directions, landings_from_directions, pivot_from_landings
 
-__all__ = ["Pose", "pose", "vertex_heights", "Contact", "tip_contact"]
+__all__ = ["Pose", "pose", "vertex_heights", "Contact", "tip_contact", "DiscContact", "disc_contact", "DiscFrame",
+           "disc_frame", "disc_contact_from_frame"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,7 +45,7 @@ def pose(geometry: Geometry, thetas) -> Pose:
     thetas = np.atleast_1d(np.asarray(thetas, dtype=float))
     v = geometry.vertices
     psi = edge_directions(v)                                                # once for the pivots and φ
-    piv = _pivot_index(_landing_angles(psi), thetas)
+    piv = pivot_from_landings(landings_from_directions(psi), thetas)
     base = v[piv]                                                           # (m, 2)
     c, s = np.cos(thetas), np.sin(thetas)                                   # `rotate`, sharing cos and sin
     rel = v[None, :, :] - base[:, None, :]
@@ -141,27 +142,32 @@ def disc_contact(p: Pose, centre_height, radius: float, side: str) -> DiscContac
         nrm = np.stack([np.sin(c.phi), -np.cos(c.phi)], axis=-1)
         nrm[~c.found] = np.nan
         return DiscContact(c.edge, np.full(len(c.edge), -1), c.point, nrm, c.point.copy())
-    return _disc_contact(p, _disc_frame(p, radius, side), centre_height)
+    return disc_contact_from_frame(p, disc_frame(p, radius, side), centre_height)
 
 
 @dataclass(frozen=True, eq=False)
-class _DiscFrame:
-    """The height-independent part of `disc_contact` for one pose, radius (mm) and side: the part grown by the radius,
-    edge by edge (arrays (m, n)): each grown edge a → b, its height range and whether it faces the tip."""
+class DiscFrame:
+    """The height-independent part of `disc_contact` for one pose, radius (mm) and side: the part grown by the radius
+    (P ⊕ disc), edge by edge (arrays (m, n) over θ and edges, mm): each grown edge a → b (the edge moved out by r along
+    its normal), its height range and whether it faces the tip.  Make it with `disc_frame`; a caller that asks for
+    the contacts at many centre heights on one pose (a trajectory, a height search) makes it once and calls
+    `disc_contact_from_frame`."""
 
     radius: float
     sgn: float              # +1 right, −1 left
     nrm: np.ndarray         # (m, n, 2) outward edge normals
-    ax: np.ndarray
-    az: np.ndarray
-    dx: np.ndarray          # b − a
-    dz: np.ndarray
-    zlo: np.ndarray
-    zhi: np.ndarray
-    facing: np.ndarray
+    ax: np.ndarray          # (m, n) x of the grown edge's first point a
+    az: np.ndarray          # (m, n) z of a
+    dx: np.ndarray          # (m, n) b − a, x
+    dz: np.ndarray          # (m, n) b − a, z
+    zlo: np.ndarray         # (m, n) lowest height of the grown edge
+    zhi: np.ndarray         # (m, n) highest height of the grown edge
+    facing: np.ndarray      # (m, n) bool: the grown edge faces the tip's side (its normal points at the tip)
 
 
-def _disc_frame(p: Pose, radius: float, side: str) -> _DiscFrame:
+def disc_frame(p: Pose, radius: float, side: str) -> DiscFrame:
+    """The `DiscFrame` of pose `p` (m θ, n vertices) grown by a disc tip of `radius` (mm, > 0) pushing from `side`
+    ("right": tip A or B, "left": A' or B')."""
     sgn = 1.0 if side == "right" else -1.0
     v0 = p.vertices
     v1 = np.concatenate([v0[:, 1:], v0[:, :1]], axis=1)                      # np.roll(v0, -1, axis=1)
@@ -169,12 +175,13 @@ def _disc_frame(p: Pose, radius: float, side: str) -> _DiscFrame:
     a = v0 + radius * nrm
     b = v1 + radius * nrm
     zlo, zhi = np.minimum(a[..., 1], b[..., 1]), np.maximum(a[..., 1], b[..., 1])
-    return _DiscFrame(float(radius), sgn, nrm, a[..., 0], a[..., 1], b[..., 0] - a[..., 0], b[..., 1] - a[..., 1],
+    return DiscFrame(float(radius), sgn, nrm, a[..., 0], a[..., 1], b[..., 0] - a[..., 0], b[..., 1] - a[..., 1],
                       zlo, zhi, sgn * nrm[..., 0] > 0)
 
 
-def _disc_contact(p: Pose, f: _DiscFrame, centre_height) -> DiscContact:
-    """`disc_contact` (radius > 0) from its height-independent part `f`; centre_height scalar or (m,)."""
+def disc_contact_from_frame(p: Pose, f: DiscFrame, centre_height) -> DiscContact:
+    """`disc_contact` (radius > 0) from its height-independent part `f` (`disc_frame` of the same pose, radius and
+    side): the contact of a disc tip whose centre is at `centre_height` (mm, scalar or (m,)), arrays (m,)."""
     m, n = p.phi.shape
     radius, sgn = f.radius, f.sgn
     zc = np.broadcast_to(np.asarray(centre_height, dtype=float), (m,))[:, None]

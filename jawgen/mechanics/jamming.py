@@ -13,14 +13,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from .rolling import EdgeWindows, _hull
+from .rolling import EdgeWindows, window_hull
 
 __all__ = ["jam_window", "jamming_height"]
 
 
 def jam_window(win: EdgeWindows):
     """(lo, hi) heights (m, k, 2) where tip A can jam the part (A' anywhere in its cone); empty where lo > hi."""
-    return _hull(win.with_ccw, win.with_cw, win.cone_only)
+    return window_hull(win.with_ccw, win.with_cw, win.cone_only)
 
 
 def jamming_height(win: EdgeWindows) -> np.ndarray:

@@ -59,8 +59,8 @@ import numpy as np
 
 from ..part import Geometry
 from . import toppling
+from ._uncertainty import perturbed_outlines, stack_poses, statics
 from .heights import disc_contact, pose
-from .robust import _outlines, _stack_poses, statics
 from .rolling import unit, wrench
 
 __all__ = ["MODES", "push_modes", "PushSide", "PushingVerdict", "pushing_side", "pushing_verdict", "OffsetRange",
@@ -352,7 +352,7 @@ def _push_frames(geoms, height, tip_radius, side):
         if G is not None:
             groups.setdefault(G.n, []).append(i)
     for idx in groups.values():
-        stacked = _stack_poses([pose(geoms[i], [0.0]) for i in idx])
+        stacked = stack_poses([pose(geoms[i], [0.0]) for i in idx])
         c = disc_contact(stacked, height, tip_radius, "right" if side == "A" else "left")
         for row, i in enumerate(idx):
             if not c.found[row]:
@@ -370,13 +370,13 @@ def _push_frames(geoms, height, tip_radius, side):
 
 def robust_offset_range(geometry: Geometry, d_A: float, d_A_prime: float, *, tip_radius: float = 0.0, opening=None,
                         n_grid: int = 5, n_com: int = 5, n_random: int = 24, seed: int = 0, fmt=None,
-                        _perturbed=None) -> OffsetRange:
+                        outlines=None) -> OffsetRange:
     """`offset_range` over the uncertainty set: a side counts as sliding only if it slides for every µ_table × µ_tip
     on an n_grid × n_grid grid of the ranges (corners included), every COM x offset in linspace(−r, r, n_com)
     (r = com_uncertainty; gravity enters only through x_COM) and every vertex perturbation of
     `robust.vertex_perturbations`.  The modes' decisions are not convex in the parameters, hence the grid.  The sides'
     dicts add `failing`: the first failing sample, if any, and `checked`: the number of samples.
-    (`_perturbed`: robust._outlines(geometry, ε, n_random, seed), if the caller has them.)"""
+    (`outlines`: robust.perturbed_outlines(geometry, ε, n_random, seed), if the caller has them.)"""
     fmt = fmt or (lambda v: f"{v:.3f} mm")
     rb, rt = geometry.mu_table_range, geometry.mu_tip_range
     gb = np.linspace(rb[0], rb[1], n_grid) if rb[1] > rb[0] else np.array([rb[0]])
@@ -385,13 +385,13 @@ def robust_offset_range(geometry: Geometry, d_A: float, d_A_prime: float, *, tip
     dgc = np.linspace(-rc, rc, n_com) if rc > 0 else np.array([0.0])
     B, T, D = np.meshgrid(gb, gt, dgc, indexing="ij")
     B, T, D = B.ravel(), T.ravel(), D.ravel()
-    if _perturbed is None:
-        _perturbed = _outlines(geometry, geometry.epsilon, n_random, seed)
-    geoms = [("nominal", geometry)] + [(label, G) for label, G, _ in _perturbed]
-    outlines = [G for _, G in geoms]
+    if outlines is None:
+        outlines = perturbed_outlines(geometry, geometry.epsilon, n_random, seed)
+    geoms = [("nominal", geometry)] + [(label, G) for label, G, _ in outlines]
+    geometries = [G for _, G in geoms]
     # Every (side, outline) case with a contact, decided in ONE push_modes call over (case, grid sample): the
     # decisions are per element, so this is exactly the per-outline loop, without its per-call overhead.
-    frames = {side: _push_frames(outlines, h, tip_radius, side) for side, h in (("A", d_A), ("A_prime", d_A_prime))}
+    frames = {side: _push_frames(geometries, h, tip_radius, side) for side, h in (("A", d_A), ("A_prime", d_A_prime))}
     cases = [(side, i) for side in frames for i, fr in enumerate(frames[side]) if fr is not None]
     ok_at, nominal_modes = {}, {}
     if cases:
@@ -400,7 +400,7 @@ def robust_offset_range(geometry: Geometry, d_A: float, d_A_prime: float, *, tip
         N = np.array([f[1] for f in fr])
         CX, XL, XT = (np.array([f[k] for f in fr]) for k in (2, 3, 4))
         SG = np.array([1.0 if s == "A" else -1.0 for s, _ in cases])
-        size = np.array([outlines[i].size for _, i in cases])
+        size = np.array([geometries[i].size for _, i in cases])
         # one more sample column: the nominal µ and COM (pushing_side on the nominal part; cx ± 0.0 is cx exactly)
         BB, TT, DD = (np.append(a, v) for a, v in ((B, geometry.mu_table), (T, geometry.mu_tip), (D, 0.0)))
         modes = push_modes(P[:, None], N[:, None], CX[:, None] + SG[:, None] * DD[None, :], XL[:, None], XT[:, None],

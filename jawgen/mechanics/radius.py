@@ -20,8 +20,9 @@ from ..part import Geometry, PartError
 
 TWO_PI = 2.0 * np.pi
 
-__all__ = ["rotate", "edge_directions", "landing_angles", "pivot_index", "pivot_segments", "com_offset",
-           "radius_function", "ToppleRange", "toppling_range", "resolve_target"]
+__all__ = ["rotate", "edge_directions", "landing_angles", "landings_from_directions", "pivot_index",
+           "pivot_from_landings", "pivot_segments", "com_offset", "radius_function", "ToppleRange", "toppling_range",
+           "resolve_target"]
 
 
 def rotate(points, theta):
@@ -44,11 +45,13 @@ def landing_angles(vertices) -> tuple[np.ndarray, np.ndarray]:
     angles[j] is the rotation at which the j-th pivot takes over (angles[0] = 0), pivots[j] the vertex index: the
     part pivots about vertex pivots[j] for θ in [angles[j], angles[j+1]).  Edge k lands at θ = (−ψ_k) mod 2π.
     """
-    return _landing_angles(edge_directions(vertices))
+    return landings_from_directions(edge_directions(vertices))
 
 
-def _landing_angles(psi) -> tuple[np.ndarray, np.ndarray]:
-    """`landing_angles` from the edge directions ψ (n,)."""
+def landings_from_directions(psi) -> tuple[np.ndarray, np.ndarray]:
+    """`landing_angles` (angles (n,) rad, pivots (n,) vertex indices) from the edge directions ψ (n,) rad of
+    `edge_directions`, for callers that already have ψ (heights.pose computes it once for the pivots and φ).
+    Edge k lands at θ = (−ψ_k) mod 2π (paper Section 4, the pivots of R(θ))."""
     n = len(psi)
     order = np.mod(-np.arange(n), n)            # edges e1, en, e(n-1), ...: the order they land in
     angles = np.mod(-psi[order], TWO_PI)
@@ -58,11 +61,12 @@ def _landing_angles(psi) -> tuple[np.ndarray, np.ndarray]:
 
 def pivot_index(vertices, thetas) -> np.ndarray:
     """Pivot vertex (m,) at each θ: the lowest vertex, the left-most on a tie (paper: C stays on the table)."""
-    return _pivot_index(landing_angles(vertices), thetas)
+    return pivot_from_landings(landing_angles(vertices), thetas)
 
 
-def _pivot_index(landing, thetas) -> np.ndarray:
-    """`pivot_index` from `landing_angles`' (angles, pivots)."""
+def pivot_from_landings(landing, thetas) -> np.ndarray:
+    """`pivot_index` (m,) vertex indices at each θ (m,) rad from `landing_angles`' (angles (n,), pivots (n,)):
+    the pivot whose landing angle is the last one <= θ mod 2π."""
     angles, pivots = landing
     thetas = np.asarray(thetas, dtype=float)
     j = np.searchsorted(angles, np.mod(thetas, TWO_PI), side="right") - 1
@@ -73,7 +77,7 @@ def pivot_segments(vertices, theta_max: float):
     """[(theta0, theta1, pivot), ...] covering [0, theta_max], split where an edge lands."""
     angles, pivots = landing_angles(vertices)
     out = []
-    for j, (a, p) in enumerate(zip(angles, pivots)):
+    for j, (a, p) in enumerate(zip(angles, pivots, strict=True)):
         b = angles[j + 1] if j + 1 < len(angles) else TWO_PI
         if a >= theta_max:
             break
@@ -142,7 +146,7 @@ def toppling_range(geometry: Geometry) -> ToppleRange:
     theta_t = unstable[0] if unstable else TWO_PI
     later = [s for s in stable if s > theta_t]
     theta_n = later[0] if later else TWO_PI
-    landings = tuple((float(a), int(p)) for a, p in zip(angles, pivots) if 0 < a <= theta_n)
+    landings = tuple((float(a), int(p)) for a, p in zip(angles, pivots, strict=True) if 0 < a <= theta_n)
     return ToppleRange(tuple(stable), tuple(unstable), float(theta_t), float(theta_n), landings)
 
 

@@ -54,17 +54,18 @@ from itertools import product
 
 import numpy as np
 
-from ..part import Geometry, Part, convex_hull_ccw
-from . import toppling
-from .heights import Pose, disc_contact, pose
+from ..part import Geometry, Part
+from . import pushing, toppling
+from ._uncertainty import perturbed_geometry, perturbed_outlines, stack_poses, statics, vertex_perturbations
+from .closure import closure_margin, contact_wrenches
+from .heights import disc_contact, pose
 from .jamming import jamming_height
-from .radius import resolve_target, rotate
-from .rolling import (EdgeWindows, contact_force_direction, driven_window, edge_windows, solve_balance,
-                      table_sign, tip_advance_rate, unit, wrench)
-
+from .radius import resolve_target
+from .rolling import EdgeWindows, driven_window, edge_windows, table_sign, tip_advance_rate
 
 __all__ = ["TIP_FRICTION", "ROBUST_CRITERIA", "Sample", "Failure", "RobustVerdict", "RobustClosure", "statics",
-           "perturbed_geometry", "vertex_perturbations", "robust_verdict", "robust_closure", "robustness_report"]
+           "perturbed_geometry", "vertex_perturbations", "perturbed_outlines", "robust_verdict", "robust_closure",
+           "robustness_report"]
 
 #: how the tip friction range applies: one coefficient for both tips, or each tip on its own
 TIP_FRICTION = ("shared", "independent")
@@ -74,142 +75,9 @@ TIP_FRICTION = ("shared", "independent")
 ROBUST_CRITERIA = toppling.CRITERIA + ("liftoff", "outline")
 
 
-# ------------------------------------------------------------------------------------------------------------------
-# statics with a friction coefficient per contact and a COM offset, vectorised over any leading axes
-
-def _nonneg(x, strict_first=False):
-    tol = 1e-12 * np.nanmax(np.abs(x), axis=-1, initial=1.0)
-    ok = np.all(x >= -tol[..., None], axis=-1) & np.all(np.isfinite(x), axis=-1)
-    if strict_first:
-        ok &= x[..., 0] > tol
-    return ok
-
-
-def statics(point_A, normal_A, point_P, normal_P, g, alpha_b, alpha_A, alpha_P, stick_tol) -> dict:
-    """The force predicates at given A and A' contacts (points relative to C, outward normals, (..., 2)) with the COM
-    at horizontal offset g (...) from C and friction half-angles alpha_b (table), alpha_A, alpha_P (tips A, A'), all
-    broadcast together.  Weight 1.  Returns bool arrays
-
-    rolls  — the driven mode balances: a > 0, c >= 0, a' >= 0 with A and A' on the cone edges their slip picks
-             (A' anywhere in its cone where it sticks, |x'| <= stick_tol) and the table force on its left edge;
-    holds  — C (left edge) and A' (anywhere in its cone) balance gravity alone;
-    jam_possible — C, A' (cone) and a braking A (a > 0, its sliding edge) balance gravity;
-    lift   — the tips push (a > 0, a' >= 0 in the driven mode) but only with a NEGATIVE normal force at C: the tips
-             would lift the part off the table (see pushing.liftoff_check);
-    and `normal_C` (float, NaN where the tips do not push): the largest normal force at C, per unit weight, over the
-    driven-mode balances with a > 0, a' >= 0.
-    With alpha_A = alpha_P and g = x_COM this is rolling.contact_statics.
-    """
-    alpha_b = np.asarray(alpha_b, float)
-    W_A = wrench(point_A, contact_force_direction(point_A, normal_A, alpha_A))
-    inward = np.arctan2(-normal_P[..., 1], -normal_P[..., 0])
-    W_l = wrench(point_P, unit(inward + alpha_P))
-    W_r = wrench(point_P, unit(inward - alpha_P))
-    W_C = wrench(np.zeros(2), np.stack([-np.sin(alpha_b), np.cos(alpha_b)], axis=-1))
-    g = np.asarray(g, float)
-    shape = np.broadcast_shapes(W_A.shape, W_l.shape, W_C.shape, g.shape + (3,))
-    W_A, W_l, W_r, W_C = (np.broadcast_to(w, shape) for w in (W_A, W_l, W_r, W_C))
-    com = np.zeros(shape[:-1] + (2,))
-    com[..., 0] = np.broadcast_to(g, shape[:-1])
-    x_l = solve_balance(W_A, W_C, W_l, com)
-    x_r = solve_balance(W_A, W_C, W_r, com)
-    x_cone = solve_balance(W_A, W_l, W_r, com)
-    x_hold = solve_balance(W_C, W_l, W_r, com)
-    with_l, with_r, cone = _nonneg(x_l, True), _nonneg(x_r, True), _nonneg(x_cone, True)
-    holds = _nonneg(x_hold)
-    xp = np.broadcast_to(point_P[..., 0], shape[:-1])
-    left, right = xp < -stick_tol, xp > stick_tol
-    rolls = np.where(left, with_l, np.where(right, with_r, with_l | with_r | cone))
-
-    def pushing(x):          # a > 0 and a' >= 0 (c free): the tips push in the driven mode
-        tol = 1e-12 * np.nanmax(np.abs(x), axis=-1, initial=1.0)
-        return np.isfinite(x).all(-1) & (x[..., 0] > tol) & (x[..., 2] >= -tol)
-
-    cb = np.cos(alpha_b)
-    c_l = np.where(pushing(x_l), x_l[..., 1] * cb, -np.inf)
-    c_r = np.where(pushing(x_r), x_r[..., 1] * cb, -np.inf)
-    c_cone = np.where(cone, 0.0, -np.inf)                     # A' cone only: c = 0
-    c_best = np.where(left, c_l, np.where(right, c_r, np.maximum.reduce([c_l, c_r, c_cone])))
-    push = np.isfinite(c_best)
-    scale = 1e-12 * np.maximum(1.0, np.abs(np.where(push, c_best, 0.0)))
-    lift = push & (c_best < -scale)
-    return {"rolls": rolls, "holds": holds, "jam_possible": with_l | with_r | cone, "lift": lift,
-            "normal_C": np.where(push, c_best, np.nan)}
-
-
 def _edge_windows(start, phi, length, ap_point, ap_phi, com, alpha_A, alpha_P, alpha_b) -> EdgeWindows:
     """rolling.edge_windows with a friction half-angle per contact (A, A', table), all broadcast."""
     return edge_windows(start, phi, length, ap_point, ap_phi, com, alpha_A, alpha_b, alpha_prime=alpha_P)
-
-
-# ------------------------------------------------------------------------------------------------------------------
-# perturbed parts
-
-def perturbed_geometry(geometry: Geometry, delta=None, com_offset=None) -> Geometry:
-    """The part with its vertices moved by `delta` (n, 2) and its COM by `com_offset` (2,) (mm, body frame), resting on
-    its perturbed edge e1 = v1→v2 and re-expressed in the canonical frame (v1 at the origin, v2 on +X).
-
-    A vertex moved inside the hull of the others drops out (the part's outline is its convex hull).  Raises ValueError
-    when the perturbed part cannot rest on e1 (e1 is no longer a hull edge, or the COM is not above it).
-    """
-    v = np.asarray(geometry.vertices, float) + (0.0 if delta is None else np.asarray(delta, float))
-    com = np.asarray(geometry.com, float) + (0.0 if com_offset is None else np.asarray(com_offset, float))
-    d = v[1] - v[0]
-    ang = float(np.arctan2(d[1], d[0]))
-    v = rotate(v - v[0], -ang)
-    com = rotate(com - (geometry.vertices[0] + (0.0 if delta is None else np.asarray(delta, float)[0])), -ang)
-    span = float(np.max(np.ptp(v, axis=0)))
-    v[0] = 0.0
-    v[1, 1] = 0.0
-    nxt, prv = np.roll(v, -1, axis=0), np.roll(v, 1, axis=0)
-    turn = (v[:, 0] - prv[:, 0]) * (nxt[:, 1] - v[:, 1]) - (v[:, 1] - prv[:, 1]) * (nxt[:, 0] - v[:, 0])
-    if np.any(turn <= 1e-12 * span * span):
-        hull = convex_hull_ccw(v, 1e-9 * span)
-        i0 = np.flatnonzero(np.all(np.abs(hull) <= 1e-9 * span, axis=1))
-        if i0.size == 0:
-            raise ValueError("the perturbed outline has no vertex v1 (it moved inside the hull)")
-        hull = np.roll(hull, -int(i0[0]), axis=0)
-        if abs(hull[1, 1]) > 1e-9 * span or hull[1, 0] <= 0:
-            raise ValueError("the perturbed outline does not rest on e1 (v2 moved inside the hull)")
-        hull[0] = 0.0
-        hull[1, 1] = 0.0
-        v = hull
-    if np.min(v[:, 1]) < -1e-9 * span:
-        raise ValueError("the perturbed outline does not rest on e1")
-    if not (0.0 < com[0] < v[1, 0]):
-        raise ValueError("the perturbed part is not stable on e1 (the COM is not above it)")
-    return dataclasses.replace(geometry, vertices=v, com=com)
-
-
-def vertex_perturbations(geometry: Geometry, epsilon: float, n_random: int = 24, seed: int = 0) -> list:
-    """The sampled vertex moves [(label, delta (n, 2) mm), ...], each vertex within ε of its nominal position:
-    each vertex alone by ε along its outward bisector ("out"), inward ("in"), and along the tangent either way
-    ("ccw", "cw"); all vertices out, all in; `n_random` moves of every vertex to a uniform random point of its
-    ε-circle (numpy default_rng(seed)).  Empty when ε = 0."""
-    if epsilon <= 0:
-        return []
-    v = np.asarray(geometry.vertices, float)
-    n = len(v)
-    e_in = v - np.roll(v, 1, axis=0)
-    e_out = np.roll(v, -1, axis=0) - v
-    out_in = np.stack([e_in[:, 1], -e_in[:, 0]], axis=-1) / np.linalg.norm(e_in, axis=1)[:, None]
-    out_out = np.stack([e_out[:, 1], -e_out[:, 0]], axis=-1) / np.linalg.norm(e_out, axis=1)[:, None]
-    b = out_in + out_out
-    b /= np.linalg.norm(b, axis=1)[:, None]
-    t = np.stack([-b[:, 1], b[:, 0]], axis=-1)                   # counter-clockwise along the outline
-    moves = []
-    for k in range(n):
-        for name, d in (("out", b[k]), ("in", -b[k]), ("ccw", t[k]), ("cw", -t[k])):
-            delta = np.zeros((n, 2))
-            delta[k] = epsilon * d
-            moves.append((f"v{k + 1} {name}", delta))
-    moves.append(("all out", epsilon * b))
-    moves.append(("all in", -epsilon * b))
-    rng = np.random.default_rng(seed)
-    for j in range(n_random):
-        a = rng.uniform(0.0, 2 * np.pi, n)
-        moves.append((f"random {j + 1}", epsilon * np.stack([np.cos(a), np.sin(a)], axis=-1)))
-    return moves
 
 
 # ------------------------------------------------------------------------------------------------------------------
@@ -346,12 +214,6 @@ def _base(geometry: Geometry, thetas, d_A, d_A_prime, tip_radius) -> _Base:
         table=np.where(st.table < 0, -1.0, 1.0))
 
 
-def _stack_poses(poses) -> Pose:
-    """One Pose whose rows are the rows of `poses` (all with the same vertex count), in order."""
-    fields = ("thetas", "pivot", "vertices", "com", "phi")
-    return Pose(*(np.concatenate([getattr(q, f) for q in poses]) for f in fields))
-
-
 def _bases(outlines, theta_d, d_A, d_A_prime, tip_radius):
     """`_base` of many outlines at once: (ONE _Base whose M rows are every outline's θ grid one after the other, the
     first row of each outline starts (K,), closing [K], contact [K]).  In that _Base `size` is per row (M,), and
@@ -374,7 +236,7 @@ def _bases(outlines, theta_d, d_A, d_A_prime, tip_radius):
         groups.setdefault(p.phi.shape[1], []).append(k)
     out = {}
     for n, ks in groups.items():
-        P = _stack_poses([rows[k][0] for k in ks])
+        P = stack_poses([rows[k][0] for k in ks])
         size = np.concatenate([np.full(counts[k], rows[k][1]) for k in ks])
         lengths = np.concatenate([np.broadcast_to(rows[k][2], (counts[k], n)) for k in ks])
         cA = disc_contact(P, d_A, tip_radius, "right")
@@ -419,7 +281,7 @@ def _bases(outlines, theta_d, d_A, d_A_prime, tip_radius):
     big = _Base(**cols, closing=None, contact=None)
     # closing = the smallest −ds/dθ, contact = the smallest (top − h), per outline (None where all NaN)
     closing, contact = [], []
-    for s, c in zip(starts, counts):
+    for s, c in zip(starts, counts, strict=True):
         cl, ct = -ds[s:s + c], top_gap[s:s + c]
         closing.append(float(np.nanmin(cl)) if np.isfinite(cl).any() else None)
         contact.append(float(np.nanmin(ct)) if np.isfinite(ct).any() else None)
@@ -544,166 +406,269 @@ def _resolve(part_or_geometry, d_A, d_A_prime, theta_d, tip_radius):
     return g, float(d_A), float(d_A_prime), td, 0.0 if tip_radius is None else float(tip_radius), 1.0, None, 1.0
 
 
-def _outlines(geometry: Geometry, epsilon: float, n_random: int, seed: int) -> list:
-    """[(label, perturbed Geometry or None, why not or None)] for every `vertex_perturbations` move."""
-    out = []
-    for label, delta in vertex_perturbations(geometry, epsilon, n_random, seed):
-        try:
-            out.append((label, perturbed_geometry(geometry, delta), None))
-        except ValueError as exc:
-            out.append((label, None, str(exc)))
-    return out
+@dataclass(frozen=True)
+class _SamplePass:
+    """The samples of one pass over the rows: a friction point (µ_table, µ_A, µ_A') and a COM shift (mm) each, in
+    the order their failures are listed (friction-major)."""
+
+    frictions: list         # [(µ_table, µ_A, µ_A')] (S,)
+    com_shifts: list        # [mm] (S,)
+
+
+def _crossed(frictions, com_shifts) -> _SamplePass:
+    """Every friction point with every COM shift, friction-major."""
+    return _SamplePass([f for f in frictions for _ in com_shifts], [d for _ in frictions for d in com_shifts])
+
+
+def _range_grid(value_range, n: int) -> np.ndarray:
+    """n evenly spaced values of value_range (lo, hi), or [lo] where the range is one value."""
+    lo, hi = value_range
+    return np.linspace(lo, hi, n) if hi > lo else np.array([lo])
+
+
+@dataclass(frozen=True)
+class _SamplePlan:
+    """The samples of `robust_verdict` (module docstring): the friction corners with the COM extremes (exact in the
+    rolling phase by the corner theorem), the shared µ_tip sampled densely (when only an off-diagonal corner
+    fails) and the settling grid (friction grid × COM offsets, where some COM of the disc settles)."""
+
+    com_radius: float           # mm: the COM anywhere within this of its nominal position
+    corners: list               # the friction corners (µ_table, µ_A, µ_A'): both ends of every range
+    com_extremes: list          # COM shifts (mm) at the corners: [−r, r], or [0] without COM uncertainty
+    corner_pass: _SamplePass
+    on_diagonal: np.ndarray     # (S,) bool: the corner samples with µ_A = µ_A' (the shared µ_tip's)
+    shared_tip: list            # (µ_table end, µ_tip, µ_tip): the shared µ_tip sampled densely
+    shared_pass: _SamplePass
+    settling_points: list       # the settling grid's friction points
+    settling_shifts: list       # the settling grid's COM shifts (mm)
+    settling_pass: _SamplePass
+
+
+def _sample_plan(table_range, tip_range, com_radius, tip_friction, n_mu_tip, n_grid, n_com) -> _SamplePlan:
+    """The `_SamplePlan` for µ_table in table_range, µ_tip in tip_range, the COM within com_radius (mm) of its
+    nominal position; n_mu_tip shared µ_tip values, an n_grid grid per friction axis and n_com COM offsets for the
+    settling grid."""
+    ends = lambda value_range: sorted(set(map(float, value_range)))
+    corners = list(product(ends(table_range), ends(tip_range), ends(tip_range)))          # (µ_b, µ_A, µ_A')
+    com_extremes = [0.0] if com_radius <= 0 else [-com_radius, com_radius]
+    corner_pass = _crossed(corners, com_extremes)
+    on_diagonal = np.array([c[1] == c[2] for c in corner_pass.frictions])
+    shared_tip = [(mu_b, float(mu_t), float(mu_t)) for mu_b in ends(table_range)
+                  for mu_t in _range_grid(tip_range, n_mu_tip)]
+    table_grid, tip_grid = _range_grid(table_range, n_grid), _range_grid(tip_range, n_grid)
+    if tip_friction == "shared":
+        settling = [(float(mu_b), float(mu_t), float(mu_t)) for mu_b in table_grid for mu_t in tip_grid]
+    else:
+        settling = [(float(mu_b), float(mu_t), float(mu_p)) for mu_b in table_grid for mu_t in tip_grid
+                    for mu_p in tip_grid]
+    shifts = [float(d) for d in (np.linspace(-com_radius, com_radius, n_com) if com_radius > 0 else [0.0])]
+    return _SamplePlan(com_radius, corners, com_extremes, corner_pass, on_diagonal, shared_tip,
+                       _crossed(shared_tip, com_extremes), settling, shifts, _crossed(settling, shifts))
+
+
+@dataclass(frozen=True, eq=False)
+class _PassResult:
+    """One pass of samples over the stacked rows of some outlines: `rows` (a `_Base`), `segment_of` (outline index in
+    the verdict's list → its segment among the pass's outlines), `starts` (K,) the segments' first rows, and per
+    sample and segment the margins {criterion: (S, K)}, `first` (S, K) the first failing criterion (index into
+    _FIRST_ORDER, −1 none) and `at` (S, K) its row relative to the segment's start (`_per_outline`)."""
+
+    rows: _Base
+    segment_of: dict
+    starts: np.ndarray
+    margins: dict
+    first: np.ndarray
+    at: np.ndarray
+
+
+def _run_pass(rows: _Base, segment_of: dict, starts, samples: _SamplePass) -> _PassResult:
+    fails, terms = _criteria_rows(rows, *np.array(samples.frictions).T, samples.com_shifts)
+    return _PassResult(rows, segment_of, starts, *_per_outline(fails, terms, starts))
+
+
+def _row_subset(big: _Base, row_segment, keep_rows, good) -> tuple:
+    """The rows `keep_rows` (M,) of the stacked `big` as a pass's (rows, segment_of, starts): the outlines good[s]
+    with a kept row, their segments in order."""
+    kept_per_segment = np.bincount(row_segment[keep_rows], minlength=len(good))
+    has = kept_per_segment > 0
+    segment_of = {good[s]: t for t, s in enumerate(np.flatnonzero(has))}
+    starts = np.concatenate([[0], np.cumsum(kept_per_segment[has])[:-1]]).astype(int)
+    return big.take(keep_rows), segment_of, starts
+
+
+@dataclass(frozen=True, eq=False)
+class _Passes:
+    """The passes of a verdict ({"corners", "extra", "settling"} → `_PassResult`, those that ran), the µ-free margins
+    per outline segment (closing, contact: float or None), the segment of each outline, whether the corner theorem
+    decided everything (`certified`) and the friction points and COM shifts checked."""
+
+    results: dict
+    closing: list
+    contact: list
+    segment_of: dict
+    certified: bool
+    friction_points: set
+    com_points: set
+
+
+def _run_passes(plan: _SamplePlan, geoms, good, theta_d, d_A, d_A_prime, tip_radius, tip_friction,
+                first_failure) -> _Passes:
+    """Every outline geoms[k] (k in good) stacked into one set of rows (`_bases`), and each pass over the samples
+    done for all of them at once: the friction corners; the shared µ_tip where only off-diagonal corners fail
+    (tip_friction "shared"); the settling grid at the θ where some COM of the disc is not in the rolling phase (the
+    corner theorem does not apply there).  With first_failure the later passes are skipped once a corner fails."""
+    big, starts, closing, contact = _bases([geoms[k][1] for k in good], theta_d, d_A, d_A_prime, tip_radius)
+    segment_of = {k: s for s, k in enumerate(good)}
+    results = {"corners": _run_pass(big, segment_of, starts, plan.corner_pass)}
+    certified, friction_points, com_points = True, set(plan.corners), set(plan.com_extremes)
+    shared = tip_friction == "shared"
+    failing = results["corners"].first >= 0                                               # (S, K)
+    on_diagonal = plan.on_diagonal
+    if not (first_failure and (failing[on_diagonal] if shared else failing).any()):
+        counts = np.diff(np.append(starts, len(big.thetas)))
+        row_segment = np.repeat(np.arange(len(good)), counts)
+        if shared:                            # only off-diagonal corners fail: sample the shared µ_tip
+            need = (failing & ~on_diagonal[:, None]).any(0) & ~(failing & on_diagonal[:, None]).any(0)
+            if need.any():
+                certified = False
+                friction_points.update(plan.shared_tip)
+                results["extra"] = _run_pass(*_row_subset(big, row_segment, need[row_segment], good),
+                                             plan.shared_pass)
+        settling = big.g - plan.com_radius <= 0
+        if settling.any():
+            certified = False
+            friction_points.update(plan.settling_points)
+            com_points.update(plan.settling_shifts)
+            results["settling"] = _run_pass(*_row_subset(big, row_segment, settling, good), plan.settling_pass)
+    return _Passes(results, closing, contact, segment_of, certified, friction_points, com_points)
+
+
+class _Tally:
+    """The smallest margin per criterion with the sample that gave it (the first of equals), and the failures,
+    folded in outline by outline."""
+
+    def __init__(self, sign: float, fmt_mm, ranges):
+        self.worst, self.worst_at, self.failures = {}, {}, []
+        self.sign, self.fmt_mm, self.ranges = sign, fmt_mm, ranges
+
+    def offer(self, criterion: str, margin: float, sample: Sample) -> None:
+        if criterion not in self.worst or margin < self.worst[criterion]:
+            self.worst[criterion], self.worst_at[criterion] = margin, sample
+
+    def record(self, result: _PassResult, k: int, label: str, samples: _SamplePass, keep=None) -> None:
+        """Fold outline k's samples of one pass into the worst margins and the failures (only those with keep
+        True)."""
+        s = result.segment_of[k]
+        for i in range(len(samples.frictions)):
+            if keep is not None and not keep[i]:
+                continue
+            sample = Sample(*samples.frictions[i], samples.com_shifts[i], label)
+            for criterion, margins in result.margins.items():
+                margin = margins[i, s]
+                if np.isfinite(margin):
+                    self.offer(criterion, float(margin), sample)
+            if result.first[i, s] < 0:
+                continue
+            crit, row = _FIRST_ORDER[result.first[i, s]], result.starts[s] + result.at[i, s]
+            edge = int(result.rows.edge_A[row]) + 1 if result.rows.edge_A[row] >= 0 else None
+            angle = self.sign * float(np.degrees(result.rows.thetas[row]))
+            self.failures.append(Failure(crit, angle, edge, sample, f"{crit} fails at {angle:.2f}°"
+                                         + (f" (A on e{edge})" if edge else "")
+                                         + f": {_WHY[crit]}; with {sample.describe(self.fmt_mm, self.ranges)}"))
+
+
+def _fold(tally: _Tally, passes: _Passes | None, geoms, plan: _SamplePlan, geometry: Geometry, tip_friction) -> None:
+    """Fold the passes into `tally` in the order of the per-outline loop (nominal first, then the perturbed
+    outlines in their order), so the worst samples and the failure list come out as that loop gives them."""
+    nominal_mu = (geometry.mu_table, geometry.mu_tip, geometry.mu_tip)
+    for k, (label, outline, why_not) in enumerate(geoms):
+        if outline is None:
+            tally.failures.append(Failure("outline", None, None, Sample(*nominal_mu, 0.0, label),
+                                          f"vertices {label}: {why_not}"))
+            continue
+        if passes is None:
+            continue
+        s = passes.segment_of[k]
+        for criterion, margin in (("closing", passes.closing[s]), ("contact", passes.contact[s])):
+            if margin is not None:
+                tally.offer(criterion, margin, Sample(*nominal_mu, 0.0, label))
+        tally.record(passes.results["corners"], k, label, plan.corner_pass,
+                     keep=plan.on_diagonal if tip_friction == "shared" else None)
+        for name, samples in (("extra", plan.shared_pass), ("settling", plan.settling_pass)):
+            if name in passes.results and k in passes.results[name].segment_of:
+                tally.record(passes.results[name], k, label, samples)
+
+
+def _verdict_message(tally: _Tally, checked: dict, certified: bool) -> str:
+    if tally.failures:
+        return f"not robust: {len(tally.failures)} sample(s) fail; the first: {tally.failures[0].message}"
+    plural = lambda n, w: f"{n} {w}{'' if n == 1 else 's'}"
+    msg = (f"robust: the toppling verdict holds at {plural(checked['mu_corners'], 'friction point')}, "
+           f"{plural(checked['vertex_samples'], 'vertex perturbation')} and "
+           f"{plural(checked['com_samples'], 'COM offset')}"
+           + (" (friction and COM exact by the corner theorem; vertices sampled)" if certified else
+              " (friction/COM partly sampled: settling, or a shared µ_tip off the corners)"))
+    tight = [(k, tally.worst[k]) for k in ("rolling", "rolling_top", "jamming") if k in tally.worst]
+    if tight:
+        k, v = min(tight, key=lambda kv: kv[1])
+        msg += (f"; the tightest margin is {k} {tally.fmt_mm(v)}, with "
+                f"{tally.worst_at[k].describe(tally.fmt_mm, tally.ranges)}")
+    return msg
 
 
 def robust_verdict(part_or_geometry, d_A, d_A_prime, theta_d=None, tip_radius=None, *, tip_friction="shared",
                    mu_table_range=None, mu_tip_range=None, epsilon=None, com_uncertainty=None, n_random=24,
                    seed=0, n_mu_tip=9, n_grid=5, n_com=7, max_failures=50, first_failure=False,
-                   _perturbed=None) -> RobustVerdict:
-    """The toppling verdict over the uncertainty set (module docstring): every µ_table and µ_tip in their ranges, every
-    vertex within ε, the COM anywhere in its disc.
+                   outlines=None) -> RobustVerdict:
+    """The toppling verdict over the uncertainty set (module docstring): every µ_table and µ_tip in their ranges,
+    every vertex within ε, the COM anywhere in its disc.
 
-    With a Part: d_A, d_A_prime, tip_radius in the part's units (tip-centre heights; tip_radius defaults to the part's
-    gripper), theta_d in degrees (default: the part's target); margins in the part's units.  With a Geometry: mm and
-    radians (tip_radius default 0, the paper's point tips).  The ranges, ε and com_uncertainty default to the part's
-    (same units as the other lengths); tip_friction "shared" (one µ_tip for both tips) or "independent".
+    With a Part: d_A, d_A_prime, tip_radius in the part's units (tip-centre heights; tip_radius defaults to the
+    part's gripper), theta_d in degrees (default: the part's target); margins in the part's units.  With a Geometry:
+    mm and radians (tip_radius default 0, the paper's point tips).  The ranges, ε and com_uncertainty default to the
+    part's (same units as the other lengths); tip_friction "shared" (one µ_tip for both tips) or "independent".
 
     first_failure: stop as soon as the verdict is known to be "not robust" (after the nominal verdict, the outlines
     that cannot rest on e1, or the friction corners of all outlines): `failures`, `worst_margins` and `checked` then
-    cover only what was checked.  A robust verdict is the same either way.  (`_perturbed`: `_outlines(...)` for the
-    same ε, n_random and seed, if the caller has them.)
+    cover only what was checked.  A robust verdict is the same either way.  (`outlines`: `perturbed_outlines(...)`
+    for the same ε, n_random and seed, if the caller has them.)
     """
     if tip_friction not in TIP_FRICTION:
         raise ValueError(f"tip_friction must be one of {TIP_FRICTION}, got {tip_friction!r}")
-    g, dA, dAp, td, r, sc, fmt, sign = _resolve(part_or_geometry, d_A, d_A_prime, theta_d, tip_radius)
+    geometry, dA, dAp, td, radius, scale, fmt, sign = _resolve(part_or_geometry, d_A, d_A_prime, theta_d, tip_radius)
     fmt_mm = fmt or (lambda v: f"{v:.3f} mm")
-    rb = tuple(g.mu_table_range if mu_table_range is None else mu_table_range)
-    rt = tuple(g.mu_tip_range if mu_tip_range is None else mu_tip_range)
-    eps = g.epsilon if epsilon is None else epsilon * sc
-    rc = g.com_uncertainty if com_uncertainty is None else com_uncertainty * sc
-    nominal = toppling.verdict(g, dA, dAp, td, tip_radius=r, fmt=fmt)
-    ends = lambda rng: sorted(set(map(float, rng)))
-    corners = list(product(ends(rb), ends(rt), ends(rt)))                # (µ_b, µ_A, µ_A')
-    dgs = [0.0] if rc <= 0 else [-rc, rc]
-    geoms = [("nominal", g, None)] + list(_outlines(g, eps, n_random, seed) if _perturbed is None else _perturbed)
-    failures, worst, worst_at = [], {}, {}
-    certified = True
-    mu_points, com_points = set(corners), set(dgs)
-    mus = [c for c in corners for _ in dgs]
-    dgv = [d for _ in corners for d in dgs]
-    diag = np.array([c[1] == c[2] for c in mus])
-    mt = np.linspace(rt[0], rt[1], n_mu_tip) if rt[1] > rt[0] else np.array([rt[0]])
-    extra = [(b_, float(t_), float(t_)) for b_ in ends(rb) for t_ in mt]     # the shared µ_tip, sampled
-    mus2 = [m for m in extra for _ in dgs]
-    dg2 = [d for _ in extra for d in dgs]
-    gb = np.linspace(rb[0], rb[1], n_grid) if rb[1] > rb[0] else np.array([rb[0]])
-    gt = np.linspace(rt[0], rt[1], n_grid) if rt[1] > rt[0] else np.array([rt[0]])
-    pts = ([(float(b_), float(t_), float(t_)) for b_ in gb for t_ in gt] if tip_friction == "shared" else
-           [(float(b_), float(t_), float(v_)) for b_ in gb for t_ in gt for v_ in gt])       # the settling grid
-    dgc = [float(d) for d in (np.linspace(-rc, rc, n_com) if rc > 0 else [0.0])]
-    mus3 = [m for m in pts for _ in dgc]
-    dg3 = [d for _ in pts for d in dgc]
-
-    # Every outline's θ grid stacked into one set of rows (`_bases`), and each pass over the samples done for all
-    # outlines at once: every term is per row, the minima and first failures are taken per outline (`_per_outline`),
-    # and the results are then folded in in the order of the per-outline loop, so worst samples (first of equals)
-    # and the failure list come out as that loop gives them.
-    good = [k for k, (_, G, _) in enumerate(geoms) if G is not None]
+    table_range = tuple(geometry.mu_table_range if mu_table_range is None else mu_table_range)
+    tip_range = tuple(geometry.mu_tip_range if mu_tip_range is None else mu_tip_range)
+    eps = geometry.epsilon if epsilon is None else epsilon * scale
+    com_radius = geometry.com_uncertainty if com_uncertainty is None else com_uncertainty * scale
+    nominal = toppling.verdict(geometry, dA, dAp, td, tip_radius=radius, fmt=fmt)
+    plan = _sample_plan(table_range, tip_range, com_radius, tip_friction, n_mu_tip, n_grid, n_com)
+    if outlines is None:
+        outlines = perturbed_outlines(geometry, eps, n_random, seed)
+    geoms = [("nominal", geometry, None)] + list(outlines)
+    good = [k for k, (_, outline, _) in enumerate(geoms) if outline is not None]
     stop = first_failure and (not nominal.ok or len(good) < len(geoms))
-    passes = {}                                   # name -> (rows' _Base, outline -> segment, margins, first, at)
-
-    def run(name, b, seg_of, starts, mus_, dg_):
-        if len(starts):
-            fl, terms = _criteria_rows(b, *np.array(mus_).T, dg_)
-            passes[name] = (b, seg_of, starts) + _per_outline(fl, terms, starts)
-
+    passes = None
     if good and not stop:
-        big, starts, closing, contact = _bases([geoms[k][1] for k in good], td, dA, dAp, r)
-        seg = {k: s for s, k in enumerate(good)}
-        run("corners", big, seg, starts, mus, dgv)
-        failing = passes["corners"][4] >= 0                                                  # (S, K)
-        fails_now = (failing[diag] if tip_friction == "shared" else failing).any()
-        if not (first_failure and fails_now):
-            counts = np.diff(np.append(starts, len(big.thetas)))
-            row_seg = np.repeat(np.arange(len(good)), counts)
-            if tip_friction == "shared":          # only off-diagonal corners fail: sample the shared µ_tip
-                need = (failing & ~diag[:, None]).any(0) & ~(failing & diag[:, None]).any(0)
-                if need.any():
-                    certified = False
-                    mu_points.update(extra)
-                    keep = need[row_seg]
-                    n_k = np.bincount(row_seg[keep], minlength=len(good))
-                    run("extra", big.take(keep), {good[s]: t for t, s in enumerate(np.flatnonzero(need))},
-                        np.concatenate([[0], np.cumsum(n_k[need])[:-1]]).astype(int), mus2, dg2)
-            # θ where some COM of the disc is not in the rolling phase: the corner theorem does not apply there; a grid
-            unsure = big.g - rc <= 0
-            if unsure.any():
-                certified = False
-                mu_points.update(pts)
-                com_points.update(dgc)
-                n_k = np.bincount(row_seg[unsure], minlength=len(good))
-                has = n_k > 0
-                run("settling", big.take(unsure), {good[s]: t for t, s in enumerate(np.flatnonzero(has))},
-                    np.concatenate([[0], np.cumsum(n_k[has])[:-1]]).astype(int), mus3, dg3)
-
-    def record(name, k, label, mus_, dgv_, keep=None):
-        """Fold outline k's samples of pass `name` into the worst margins and the failure list (only those with keep
-        True)."""
-        b, seg_of, starts, margins, first, at = passes[name]
-        s = seg_of[k]
-        for i in range(len(mus_)):
-            if keep is not None and not keep[i]:
-                continue
-            smp = Sample(*mus_[i], dgv_[i], label)
-            for key, val in margins.items():
-                v = val[i, s]
-                if np.isfinite(v) and (key not in worst or v < worst[key]):
-                    worst[key], worst_at[key] = float(v), smp
-            if first[i, s] < 0:
-                continue
-            crit, j = _FIRST_ORDER[first[i, s]], starts[s] + at[i, s]
-            e = int(b.edge_A[j]) + 1 if b.edge_A[j] >= 0 else None
-            ang = sign * float(np.degrees(b.thetas[j]))
-            failures.append(Failure(crit, ang, e, smp, f"{crit} fails at {ang:.2f}°" + (f" (A on e{e})" if e else "")
-                                    + f": {_WHY[crit]}; with {smp.describe(fmt_mm, (rb, rt))}"))
-
-    for k, (label, G, err) in enumerate(geoms):
-        if G is None:
-            failures.append(Failure("outline", None, None, Sample(g.mu_table, g.mu_tip, g.mu_tip, 0.0, label),
-                                    f"vertices {label}: {err}"))
-            continue
-        if "corners" not in passes:
-            continue
-        for key, v in (("closing", closing[seg[k]]), ("contact", contact[seg[k]])):
-            if v is not None and (key not in worst or v < worst[key]):
-                worst[key], worst_at[key] = v, Sample(g.mu_table, g.mu_tip, g.mu_tip, 0.0, label)
-        record("corners", k, label, mus, dgv, keep=diag if tip_friction == "shared" else None)
-        for name, mus_, dg_ in (("extra", mus2, dg2), ("settling", mus3, dg3)):
-            if name in passes and k in passes[name][1]:
-                record(name, k, label, mus_, dg_)
+        passes = _run_passes(plan, geoms, good, td, dA, dAp, radius, tip_friction, first_failure)
+    tally = _Tally(sign, fmt_mm, (table_range, tip_range))
+    _fold(tally, passes, geoms, plan, geometry, tip_friction)
+    failures, worst = tally.failures, tally.worst
     if not nominal.ok:
         failures.insert(0, Failure(nominal.criterion, None if nominal.angle_deg is None else sign * nominal.angle_deg,
-                                   nominal.edge, Sample(g.mu_table, g.mu_tip, g.mu_tip),
+                                   nominal.edge, Sample(geometry.mu_table, geometry.mu_tip, geometry.mu_tip),
                                    "nominal part: " + nominal.message))
     failures.sort(key=lambda f: np.inf if f.angle_deg is None else abs(f.angle_deg))
-    checked = {"mu_corners": len(mu_points), "vertex_samples": len(geoms) - 1, "com_samples": len(com_points),
+    certified = passes is None or passes.certified
+    friction_points = set(plan.corners) if passes is None else passes.friction_points
+    com_points = set(plan.com_extremes) if passes is None else passes.com_points
+    checked = {"mu_corners": len(friction_points), "vertex_samples": len(geoms) - 1, "com_samples": len(com_points),
                "failing_samples": len(failures)}
     # lengths (and closing, mm/rad) to the caller's units; liftoff is a force per unit weight
-    worst_u = {k: (v if k == "liftoff" else v / sc) for k, v in worst.items()}
-    robust = not failures
-    if robust:
-        pl = lambda n, w: f"{n} {w}{'' if n == 1 else 's'}"
-        msg = (f"robust: the toppling verdict holds at {pl(checked['mu_corners'], 'friction point')}, "
-               f"{pl(checked['vertex_samples'], 'vertex perturbation')} and {pl(checked['com_samples'], 'COM offset')}"
-               + (" (friction and COM exact by the corner theorem; vertices sampled)" if certified else
-                  " (friction/COM partly sampled: settling, or a shared µ_tip off the corners)"))
-        tight = [(k, worst[k]) for k in ("rolling", "rolling_top", "jamming") if k in worst]
-        if tight:
-            k, v = min(tight, key=lambda kv: kv[1])
-            msg += f"; the tightest margin is {k} {fmt_mm(v)}, with {worst_at[k].describe(fmt_mm, (rb, rt))}"
-    else:
-        msg = f"not robust: {len(failures)} sample(s) fail; the first: {failures[0].message}"
-    return RobustVerdict(robust, certified, worst_u, {k: worst_at[k] for k in worst_u},
-                         failures[0] if failures else None, tuple(failures[:max_failures]), checked, nominal, msg)
+    worst_in_units = {k: (v if k == "liftoff" else v / scale) for k, v in worst.items()}
+    return RobustVerdict(not failures, certified, worst_in_units, {k: tally.worst_at[k] for k in worst_in_units},
+                         failures[0] if failures else None, tuple(failures[:max_failures]), checked, nominal,
+                         _verdict_message(tally, checked, certified))
 
 
 # ------------------------------------------------------------------------------------------------------------------
@@ -728,11 +693,9 @@ class RobustClosure:
 
 
 def _closure_at(G, theta, heights, r):
-    from ..grasp.closure import closure_margin, contact_wrenches   # the grasp layer's closure measure (one-way use)
-
     p = pose(G, [theta])
     pts, nrm, ids = [], [], []
-    for h, side in zip(heights, ("right", "left", "right", "left")):
+    for h, side in zip(heights, ("right", "left", "right", "left"), strict=True):
         c = disc_contact(p, h, r, side)
         if not c.found[0]:
             return None, None
@@ -747,22 +710,20 @@ def _closures(outlines, theta, heights, r):
     """`_closure_at` for many outlines (Geometry or None) at once: [(q, ids) or (None, None)] in their order.  The
     poses at θ of outlines with the same vertex count are stacked, so each tip's contacts are one disc_contact call
     and the margins one closure_margin call (both work row by row: each row is what the call on its own gives)."""
-    from ..grasp.closure import closure_margin, contact_wrenches   # the grasp layer's closure measure (one-way use)
-
     out = [(None, None)] * len(outlines)
     groups = {}
     for i, G in enumerate(outlines):
         if G is not None:
             groups.setdefault(G.n, []).append(i)
     for idx in groups.values():
-        P = _stack_poses([pose(outlines[i], [theta]) for i in idx])
-        cs = [disc_contact(P, h, r, side) for h, side in zip(heights, ("right", "left", "right", "left"))]
+        P = stack_poses([pose(outlines[i], [theta]) for i in idx])
+        cs = [disc_contact(P, h, r, side) for h, side in zip(heights, ("right", "left", "right", "left"), strict=True)]
         ok = np.all([c.found for c in cs], axis=0)
         if not ok.any():
             continue
         pts = np.stack([c.point[ok] for c in cs], axis=1)                                # (N, 4, 2)
         nrm = np.stack([c.normal[ok] for c in cs], axis=1)
-        size = np.array([outlines[i].size for i, k in zip(idx, ok) if k])
+        size = np.array([outlines[i].size for i, k in zip(idx, ok, strict=True) if k])
         q = closure_margin(contact_wrenches(pts, nrm, size[:, None]))
         ids = np.stack([np.where(c.edge >= 0, c.edge, -2 - c.vertex) for c in cs], axis=1)
         for row, i in enumerate(np.asarray(idx)[ok]):
@@ -771,16 +732,16 @@ def _closures(outlines, theta, heights, r):
 
 
 def robust_closure(part_or_geometry, d_A, d_A_prime, d_B, d_B_prime, theta_d=None, tip_radius=None, *, epsilon=None,
-                   n_random=24, seed=0, _perturbed=None) -> RobustClosure:
+                   n_random=24, seed=0, outlines=None) -> RobustClosure:
     """Form closure (frictionless, the paper's Section 5.2) of the four tips at θd on the nominal outline and on every
     sampled vertex perturbation (`vertex_perturbations`): the tips stay at their heights (tip centres), the contacts
-    are where each tip's disc meets the perturbed outline at θd.  Units as `robust_verdict`.  (`_perturbed`:
-    `_outlines(...)` for the same ε, n_random and seed, if the caller has them.)"""
+    are where each tip's disc meets the perturbed outline at θd.  Units as `robust_verdict`.  (`outlines`:
+    `perturbed_outlines(...)` for the same ε, n_random and seed, if the caller has them.)"""
     g, dA, dAp, td, r, sc, fmt, _ = _resolve(part_or_geometry, d_A, d_A_prime, theta_d, tip_radius)
     heights = (dA, dAp, d_B * sc, d_B_prime * sc) if isinstance(part_or_geometry, Part) else (dA, dAp, d_B, d_B_prime)
     eps = g.epsilon if epsilon is None else epsilon * sc
     th = td * (1 - 1e-12)
-    outl = _outlines(g, eps, n_random, seed) if _perturbed is None else _perturbed
+    outl = perturbed_outlines(g, eps, n_random, seed) if outlines is None else outlines
     qs = _closures([g] + [G for _, G, _ in outl], th, heights, r)
     q0, ids0 = qs[0]
     if q0 is None:
@@ -789,7 +750,7 @@ def robust_closure(part_or_geometry, d_A, d_A_prime, d_B, d_B_prime, theta_d=Non
     worst, worst_lab, failures, changes, n = q0, "nominal", [], [], 0
     if q0 <= 0:
         failures.append(("nominal", f"the nominal grasp is not in form closure (margin {q0:.3g})"))
-    for (label, G, err), (q, ids) in zip(outl, qs[1:]):
+    for (label, G, err), (q, ids) in zip(outl, qs[1:], strict=True):
         n += 1
         if G is None:
             failures.append((label, err))
@@ -833,8 +794,6 @@ def robustness_report(part: Part, design, *, tip_friction: str = "shared", n_ran
     candidates): the perturbed outlines, and the liftoff check and robust toppling verdict of each (dA, dA') (they do
     not depend on B, B', which often are all that differs between candidates), are then computed once.  The
     reports are the same as without it."""
-    from . import pushing
-
     sc, u = part.scale, part.units
     g = part.geometry
     model = {"tip_friction": tip_friction, "mu_table": list(g.mu_table_range), "mu_tip": list(g.mu_tip_range),
@@ -862,23 +821,23 @@ def robustness_report(part: Part, design, *, tip_friction: str = "shared", n_ran
 
     tips = (best.d_A, best.d_A_prime, theta_d, r)
     # the perturbed outlines, shared by all the checks
-    outl = cached(("outlines", g.epsilon, n_random, seed), lambda: _outlines(g, g.epsilon, n_random, seed))
+    outl = cached(("outlines", g.epsilon, n_random, seed), lambda: perturbed_outlines(g, g.epsilon, n_random, seed))
     rv = rc = rp = None
     lift = cached(("liftoff",) + tips, lambda: pushing.liftoff_check(g, best.d_A, best.d_A_prime, theta_d, r, fmt=fmt))
     if not (first_failure and not lift.ok):
         rc = cached(("closure",) + tips + (best.d_B, best.d_B_prime, n_random, seed), lambda: robust_closure(
             part, best.d_A / sc, best.d_A_prime / sc, best.d_B / sc, best.d_B_prime / sc, sign * np.degrees(theta_d),
-            r / sc, n_random=n_random, seed=seed, _perturbed=outl))
+            r / sc, n_random=n_random, seed=seed, outlines=outl))
     if not (first_failure and not (lift.ok and rc.robust)):
         rv = cached(("verdict",) + tips + (tip_friction, n_random, seed, max_failures, first_failure),
                     lambda: robust_verdict(part, best.d_A / sc, best.d_A_prime / sc, sign * np.degrees(theta_d), r / sc,
                                            tip_friction=tip_friction, n_random=n_random, seed=seed,
-                                           max_failures=max_failures, first_failure=first_failure, _perturbed=outl))
+                                           max_failures=max_failures, first_failure=first_failure, outlines=outl))
     robust = bool(rv is not None and rv.robust and rc.robust and lift.ok)
     if robust or not first_failure:
         opening = part.gripper.stroke / 2 if part.gripper.stroke else None
         rp = pushing.robust_offset_range(g, best.d_A, best.d_A_prime, tip_radius=r, opening=opening,
-                                         n_random=n_random, seed=seed, fmt=fmt, _perturbed=outl)
+                                         n_random=n_random, seed=seed, fmt=fmt, outlines=outl)
 
     def rnd(v):
         return None if v is None or not np.isfinite(v) else float(round(v, 9)) + 0.0

@@ -28,7 +28,8 @@ import numpy as np
 
 __all__ = ["unit", "cross2", "triple", "halfline_intersection", "pair_window", "tip_force_direction",
            "EdgeWindows", "edge_windows", "driven_window", "holding", "closing_height", "pivot_slip_rate",
-           "DRIVE_SPEEDS", "pivot_drift", "table_sign", "pivot_rolls", "pivot_window_terms"]
+           "DRIVE_SPEEDS", "pivot_drift", "table_sign", "pivot_rolls", "pivot_window_terms", "TipTerms", "tip_terms",
+           "window_terms", "height_windows", "window_hull", "stacked_hull", "stacked_driven_window"]
 
 #: jaw speeds (v_L, v_R) per unit speed, left jaw towards +X, right jaw towards −X, for the drives that fix them
 DRIVE_SPEEDS = {"symmetric": (1.0, 1.0), "left-fixed": (0.0, 1.0), "right-fixed": (1.0, 0.0)}
@@ -72,7 +73,7 @@ def pivot_rolls(point_A, normal_A, com, alpha_t, alpha_b) -> np.ndarray:
 
 
 def pivot_window_terms(com, alpha_b, nd: int):
-    """The `_windows` terms (A, B, degenerate) of `pivot_rolls` for tip A on an edge: the generator pair is the
+    """The `height_windows` terms (A, B, degenerate) of `pivot_rolls` for tip A on an edge: the generator pair is the
     table cone's two edges (both at C), com (..., 2); the windows (lo, hi) are the A heights of `pivot_rolls`."""
     tx, tz = np.sin(alpha_b), np.cos(alpha_b)
     zero = 0.0 * tz
@@ -198,10 +199,13 @@ def _pair_terms(W1, W2, com_x, nd: int):
 
 
 @dataclass(frozen=True, eq=False)
-class _TipTerms:
+class TipTerms:
     """What `pair_window` needs of tip A's edges for both cone edges of A, independent of A' (arrays (2, 1, ...) over
     side (right of C: ccw cone edge; left of C: cw edge) × pair × element; sz, tz (...)): u_A = (ux, uz), k = t × u_A,
-    wm = start × u_A, and the edge's w range on each side, side_lo/side_hi."""
+    wm = start × u_A, and the edge's w range on each side, side_lo/side_hi (mm along the edge; sz the first vertex's
+    height, tz = sin φ, so a w is the height sz + w·tz).  zero_slope: some k is (nearly) 0; k_positive: every k > 0.
+    Made by `tip_terms` once per θ grid and edge set (toppling's graph frame) and combined with the A'-dependent
+    `window_terms` by `height_windows`: the windows of Section 4.1 (docs/mechanics.md) without recomputing A's part."""
 
     ux: np.ndarray
     uz: np.ndarray
@@ -215,9 +219,9 @@ class _TipTerms:
     k_positive: bool
 
 
-def _tip_terms(sx, sz, phi, length, alpha_t, nd: int | None = None) -> _TipTerms:
-    """`_TipTerms` of edges with first vertex (sx, sz) relative to C, direction phi and length (...), friction
-    half-angle alpha_t at A (rad), broadcast to `nd` dimensions (default: theirs)."""
+def tip_terms(sx, sz, phi, length, alpha_t, nd: int | None = None) -> TipTerms:
+    """`TipTerms` of edges with first vertex (sx, sz) (mm) relative to C, direction phi (rad) and length (mm),
+    arrays (...), friction half-angle alpha_t at A (rad), broadcast to `nd` dimensions (default: theirs)."""
     if nd is None:
         nd = max(np.ndim(sx), np.ndim(sz), np.ndim(phi), np.ndim(length), np.ndim(alpha_t))
     sx, sz, phi, length, alpha_t = (_lead(v, nd) for v in (sx, sz, phi, length, alpha_t))
@@ -240,13 +244,14 @@ def _tip_terms(sx, sz, phi, length, alpha_t, nd: int | None = None) -> _TipTerms
     side_lo = np.maximum(side_lo, 0.0)[:, None]
     side_hi = np.minimum(side_hi, length)[:, None]
     zero_slope = bool(np.any(np.abs(k) < 1e-20))   # else k·B_j = 0 only where B_j = 0 (no underflow: |B_j| >= 1e-280)
-    return _TipTerms(ux, uz, k, wm, sz, tz, side_lo, side_hi, zero_slope, bool(np.all(k > 0)))
+    return TipTerms(ux, uz, k, wm, sz, tz, side_lo, side_hi, zero_slope, bool(np.all(k > 0)))
 
 
-def _windows(tip: _TipTerms, A, B, degenerate):
-    """Height windows (lo, hi), arrays (2, P, ...): side (right of C, left of C) × generator pair × element.
+def height_windows(tip: TipTerms, A, B, degenerate):
+    """Height windows (lo, hi) (mm, contact heights), arrays (2, P, ...): side (right of C, left of C) × generator
+    pair × element; empty where lo > hi.
 
-    tip from `_tip_terms`, A, B, degenerate from `_pair_terms`.  This is `pair_window` for both cone edges of A, cut to
+    tip from `tip_terms`, A, B, degenerate from `_pair_terms` (`window_terms`, `pivot_window_terms`).  This is `pair_window` for both cone edges of A, cut to
     the edge and the side of C and expressed as heights — the arithmetic of `edge_windows`, once for all pairs.  The
     half-line w >= root (β_j > 0) or w <= root (β_j < 0) is taken where it applies (`where=`); with k = t × u_A > 0
     (|k| = cos α) the sign of β_j = k·B_j is that of B_j, so the masks are those of the small B_j arrays.
@@ -293,8 +298,13 @@ def _windows(tip: _TipTerms, A, B, degenerate):
     return lo, hi
 
 
-def _window_terms(aprime_point, aprime_phi, com, alpha_t, alpha_b, alpha_prime, nd):
-    """`_pair_terms` for the three pairs of `edge_windows`: (table, A' ccw), (table, A' cw), (A' ccw, A' cw)."""
+def window_terms(aprime_point, aprime_phi, com, alpha_t, alpha_b, alpha_prime, nd):
+    """The A'-dependent terms (A, B, degenerate) of `edge_windows`' three generator pairs — (table, A' ccw), (table,
+    A' cw), (A' ccw, A' cw) — as `_pair_terms` gives them, arrays (3 pairs, ...) broadcast to `nd` dimensions: A'
+    contact point (..., 2) mm relative to C and its edge direction aprime_phi (...) rad, the COM (..., 2) mm,
+    friction half-angles (rad) at A (alpha_t, unused: A's side is in `TipTerms`), the table (alpha_b, signed: < 0
+    the right cone edge) and A' (alpha_prime).  `height_windows(tip_terms(...), *window_terms(...))` is
+    `edge_windows` (paper Section 4.1, the driven-mode balance)."""
     n_ap = aprime_phi + np.pi / 2
     ang = np.stack(np.broadcast_arrays(*(_lead(v, nd) for v in (n_ap + alpha_prime, n_ap - alpha_prime))))
     dx, dz = np.cos(ang), np.sin(ang)                                 # unit(n_ap ± α'), (2, ...)
@@ -322,18 +332,23 @@ def _edge_windows_stacked(start, phi, length, aprime_point, aprime_phi, com, alp
     start = np.asarray(start, dtype=float)
     nd = max(start.ndim - 1, np.ndim(phi), np.ndim(length), np.ndim(aprime_phi), np.ndim(com) - 1,
              np.ndim(aprime_point) - 1, np.ndim(alpha_t), np.ndim(alpha_b), np.ndim(alpha_prime))
-    A, B, degenerate = _window_terms(aprime_point, aprime_phi, com, alpha_t, alpha_b, alpha_prime, nd)
-    return _windows(_tip_terms(start[..., 0], start[..., 1], phi, length, alpha_t, nd), A, B, degenerate)
+    A, B, degenerate = window_terms(aprime_point, aprime_phi, com, alpha_t, alpha_b, alpha_prime, nd)
+    return height_windows(tip_terms(start[..., 0], start[..., 1], phi, length, alpha_t, nd), A, B, degenerate)
 
 
-def _hull(*windows):
+def window_hull(*windows):
+    """The hull (lo, hi) of height windows, each (lo, hi) of one shape: the lowest lo and highest hi of the
+    non-empty ones (±inf, i.e. lo > hi, where all are empty).  The feasible contact heights of a balance that may
+    use any of the windows' generator pairs form an interval (Carathéodory), so it is their hull (jamming.jam_window,
+    the sticking A' of `driven_window`)."""
     lo = np.minimum.reduce([np.where(w[0] <= w[1], w[0], np.inf) for w in windows])
     hi = np.maximum.reduce([np.where(w[0] <= w[1], w[1], -np.inf) for w in windows])
     return lo, hi
 
 
-def _stacked_hull(lo, hi):
-    """Hull over the pair axis (axis 1) of stacked windows (2, 3, ...) → (2, ...); empty where lo > hi."""
+def stacked_hull(lo, hi):
+    """`window_hull` over the pair axis (axis 1) of stacked windows (lo, hi) (2 sides, 3 pairs, ...) of
+    `height_windows` → (lo, hi) (2, ...), mm; empty where lo > hi: the jamming window of Section 4.2 per side."""
     valid = lo <= hi
     return np.min(np.where(valid, lo, np.inf), axis=1), np.max(np.where(valid, hi, -np.inf), axis=1)
 
@@ -342,14 +357,16 @@ def driven_window(win: EdgeWindows, aprime_x, stick_tol):
     """The rolling (driven-mode) window (lo, hi) heights (m, k, 2): A' on the cone edge its slip picks — ccw where the
     A' contact is left of C (x' < 0), cw where right of it — and anywhere in its cone where it sticks (|x'| <= tol)."""
     x = aprime_x[..., None]
-    stick = _hull(win.with_ccw, win.with_cw, win.cone_only)
+    stick = window_hull(win.with_ccw, win.with_cw, win.cone_only)
     lo = np.where(x < -stick_tol, win.with_ccw[0], np.where(x > stick_tol, win.with_cw[0], stick[0]))
     hi = np.where(x < -stick_tol, win.with_ccw[1], np.where(x > stick_tol, win.with_cw[1], stick[1]))
     return lo, hi
 
 
-def _driven_stacked(lo, hi, hull, aprime_x, stick_tol):
-    """`driven_window` on stacked windows (2, 3, ...) with their hull (2, ...): (lo, hi) (2, ...)."""
+def stacked_driven_window(lo, hi, hull, aprime_x, stick_tol):
+    """`driven_window` on stacked windows (lo, hi) (2 sides, 3 pairs, ...) of `height_windows` with their
+    `stacked_hull` (2, ...): (lo, hi) (2, ...) mm, the rolling window of Section 4.1 for the A' contact at
+    horizontal offset aprime_x (...) mm from C (|x'| <= stick_tol mm: A' sticks, anywhere in its cone)."""
     left, right = aprime_x < -stick_tol, aprime_x > stick_tol
     d_lo = np.where(left, lo[:, 0], np.where(right, lo[:, 1], hull[0]))
     d_hi = np.where(left, hi[:, 0], np.where(right, hi[:, 1], hull[1]))
@@ -500,7 +517,7 @@ def contact_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_b,
             res = _contact_statics(*args, edge * alpha_b, stick_tol)
         else:
             res = _sticking_statics(*args, alpha_b, stick_tol)
-        for o, r in zip(out, res):
+        for o, r in zip(out, res, strict=True):
             o[rows] = r
     return tuple(out)
 
@@ -518,7 +535,7 @@ def _sticking_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_
     C_r = np.broadcast_to(wrench(np.zeros(2), np.array([np.sin(alpha_b), np.cos(alpha_b)])), W_A.shape)
     by_A = _nonneg(solve_balance(W_A, C_l, C_r, com), True)
     by_C = _nonneg(solve_balance(C_l, C_r, W_l, com)) | _nonneg(solve_balance(C_l, C_r, W_r, com))
-    rolls, holds, jams = (l | r for l, r in zip(left, right))
+    rolls, holds, jams = (l | r for l, r in zip(left, right, strict=True))
     return rolls | by_A, holds | by_C, jams | by_A
 
 

@@ -22,15 +22,30 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..part import Geometry
-from .heights import DiscContact, Pose, _disc_contact, _disc_frame, disc_contact, pose, tip_contact
+from .heights import DiscContact, Pose, disc_contact, disc_contact_from_frame, disc_frame, pose, tip_contact
 from .radius import landing_angles
-from .rolling import (_TipTerms, _driven_stacked, _stacked_hull, _tip_terms, _window_terms, _windows, closing_height,
-                      DRIVE_SPEEDS, contact_statics, holding, pivot_rolls, pivot_slip_rate, pivot_window_terms,
-                      table_sign, tip_advance_rate)
+from .rolling import (
+    DRIVE_SPEEDS,
+    TipTerms,
+    closing_height,
+    contact_statics,
+    height_windows,
+    holding,
+    pivot_rolls,
+    pivot_slip_rate,
+    pivot_window_terms,
+    stacked_driven_window,
+    stacked_hull,
+    table_sign,
+    tip_advance_rate,
+    tip_terms,
+    window_terms,
+)
 
 __all__ = ["CRITERIA", "theta_grid", "ToppleState", "evaluate", "ToppleGraph", "toppling_graph", "Verdict",
            "verdict", "verdict_ok_many", "candidate_heights", "feasible_intervals", "PoseFrame", "pose_frame",
-           "height_margin", "height_margins", "shortfall", "helpful_changes", "aprime_off"]
+           "height_margin", "height_margins", "shortfall", "helpful_changes", "aprime_off", "friction_angles",
+           "GraphFrame", "graph_frame", "toppling_graph_on"]
 
 #: criterion names used in verdicts, design.json reasons and reports
 CRITERIA = ("rolling", "jamming", "contact", "constraint", "closing", "pivot_slip")
@@ -53,7 +68,9 @@ def theta_grid(geometry: Geometry, theta_d: float, step: float = DEFAULT_STEP) -
     return g[(g >= 0) & (g <= last[0])]
 
 
-def _alphas(geometry, mu_table, mu_tip):
+def friction_angles(geometry, mu_table, mu_tip):
+    """(α_t, α_b) rad: the friction half-angles arctan µ at the tips and at the table, from mu_tip and mu_table
+    (None: the part's µ_tip, µ_table)."""
     mu_b = geometry.mu_table if mu_table is None else mu_table
     mu_t = geometry.mu_tip if mu_tip is None else mu_tip
     return float(np.arctan(mu_t)), float(np.arctan(mu_b))
@@ -144,7 +161,7 @@ class ToppleState:
 
 class PoseFrame:
     """What evaluate / verdict / verdict_ok_many would recompute for every pair of heights on the same part and θ
-    grid: the pose, the edge lengths, the part's top, the grown part per tip radius and side (`heights._DiscFrame`)
+    grid: the pose, the edge lengths, the part's top, the grown part per tip radius and side (`heights.DiscFrame`)
     and the tip contacts per height (memoised as they are asked for).  Make one with `pose_frame(geometry, thetas)`
     and pass it as `frame=` to the calls of one search; a frame made for another part or grid is not used (it is
     checked against copies of the vertices, COM and θ).  No state outlives the caller's frame."""
@@ -176,8 +193,8 @@ class PoseFrame:
             else:
                 f = self.discs.get((side, float(radius)))
                 if f is None:
-                    f = self.discs[(side, float(radius))] = _disc_frame(self.pose, radius, side)
-                c = _disc_contact(self.pose, f, height)
+                    f = self.discs[(side, float(radius))] = disc_frame(self.pose, radius, side)
+                c = disc_contact_from_frame(self.pose, f, height)
             if len(self.contacts) >= 256:
                 self.contacts.clear()
             self.contacts[key] = c
@@ -211,7 +228,7 @@ def evaluate(geometry: Geometry, thetas, d_A: float, d_A_prime: float, *, mu_tab
     contacts; the windows (rolling_lo/hi, jam_top, on the contact's edge, contact heights) from `rolling.edge_windows`.
     frame: a `pose_frame(geometry, thetas)` shared by many calls on the same part and grid (the same result, sooner).
     """
-    alpha_t, alpha_b = _alphas(geometry, mu_table, mu_tip)
+    alpha_t, alpha_b = friction_angles(geometry, mu_table, mu_tip)
     fr = _pose_frame(geometry, thetas, frame)
     p = fr.pose
     cA = _copy_contact(fr.contact(d_A, tip_radius, "right"))
@@ -238,11 +255,11 @@ def evaluate(geometry: Geometry, thetas, d_A: float, d_A_prime: float, *, mu_tab
     start = p.vertices[np.arange(len(k)), k]
     phi = p.phi[np.arange(len(k)), k]
     ap_phi = np.arctan2(nP[:, 0], -nP[:, 1])                 # edge direction φ from n = (sin φ, −cos φ)
-    tip = _tip_terms(start[:, 0, None], start[:, 1, None], phi[:, None], lengths[k][:, None], alpha_t, 2)
+    tip = tip_terms(start[:, 0, None], start[:, 1, None], phi[:, None], lengths[k][:, None], alpha_t, 2)
     table_b = np.where(table < 0, -alpha_b, alpha_b)[:, None]     # the windows on the table edge in use (left at 0)
-    lo, hi = _windows(tip, *_window_terms(pP[:, None], ap_phi[:, None], p.com[:, None], alpha_t, table_b, alpha_t, 2))
-    hull = _stacked_hull(lo, hi)                              # (2 sides, m, 1): the jamming window
-    lo, hi = _driven_stacked(lo, hi, hull, pP[:, 0][:, None], stick_tol)
+    lo, hi = height_windows(tip, *window_terms(pP[:, None], ap_phi[:, None], p.com[:, None], alpha_t, table_b, alpha_t, 2))
+    hull = stacked_hull(lo, hi)                              # (2 sides, m, 1): the jamming window
+    lo, hi = stacked_driven_window(lo, hi, hull, pP[:, 0][:, None], stick_tol)
     lo, hi = lo[..., 0], hi[..., 0]                           # (2, m)
     valid = lo <= hi
     on_edge = (cA.edge >= 0) & found
@@ -315,7 +332,7 @@ def _jam_top(hull) -> np.ndarray:
 
 
 @dataclass(frozen=True, eq=False)
-class _GraphFrame:
+class GraphFrame:
     """What `toppling_graph` computes before it knows dA': the pose on one θ grid and tip A's terms on the right chain.
 
     Only right-chain edges (sin φ > 0) can carry tip A, so the per-(θ, edge) work is done on them alone: cols (m, r)
@@ -334,12 +351,14 @@ class _GraphFrame:
     hs_b: np.ndarray        # (m, r) the θ-only terms of h_s (`rolling.closing_height`): x_v sin φ cos φ, z_v cos² φ
     hs_c: np.ndarray
     sin2: np.ndarray        # (m, r) sin φ
-    tip: _TipTerms          # on (m, r)
+    tip: TipTerms          # on (m, r)
     size: float             # geometry.size (mm)
 
 
-def _graph_frame(geometry: Geometry, thetas, alpha_t: float, alpha_b: float) -> _GraphFrame:
-    """The dA'-independent part of `toppling_graph` on the θ grid `thetas` (m,)."""
+def graph_frame(geometry: Geometry, thetas, alpha_t: float, alpha_b: float) -> GraphFrame:
+    """The dA'-independent part of `toppling_graph` on the θ grid `thetas` (m,) rad with friction half-angles
+    alpha_t, alpha_b (rad, `friction_angles`): a `GraphFrame` to pass to `toppling_graph_on` for every dA' of a
+    part (jawgen.mechanics.analysis makes one per grid)."""
     p = pose(geometry, thetas)
     m, n = p.phi.shape
     s = np.sin(p.phi)
@@ -351,13 +370,13 @@ def _graph_frame(geometry: Geometry, thetas, alpha_t: float, alpha_b: float) -> 
     z1 = np.roll(z0, -1, axis=1)
     sx, sz, phi = take(p.vertices[..., 0]), take(z0), take(p.phi)
     lengths = np.broadcast_to(_edge_lengths(geometry), (m, n))
-    tip = _tip_terms(sx, sz, phi, take(lengths), alpha_t, 2)
+    tip = tip_terms(sx, sz, phi, take(lengths), alpha_t, 2)
     sc, cc = tip.tz, np.cos(phi)
-    return _GraphFrame(p, alpha_t, alpha_b, right, cols, take(right), sz, take(z1), sx * sc * cc, sz * cc * cc, sc, tip,
+    return GraphFrame(p, alpha_t, alpha_b, right, cols, take(right), sz, take(z1), sx * sc * cc, sz * cc * cc, sc, tip,
                        geometry.size)
 
 
-def _scatter(frame: _GraphFrame, values, fill) -> np.ndarray:
+def _scatter(frame: GraphFrame, values, fill) -> np.ndarray:
     """(m, r, ...) values on the frame's columns → (m, n, ...) with `fill` elsewhere."""
     m, n = frame.right.shape
     out = np.full((m, n) + values.shape[2:], fill)
@@ -370,13 +389,14 @@ def toppling_graph(geometry: Geometry, d_A_prime: float, theta_d: float, *, thet
                    mu_tip=None) -> ToppleGraph:
     """All curves of the constrained toppling graph for tip A' at d_A_prime (mm), θ in [0, θd), vectorised over
     (θ, edge); and the feasible dA intervals."""
-    alpha_t, alpha_b = _alphas(geometry, mu_table, mu_tip)
+    alpha_t, alpha_b = friction_angles(geometry, mu_table, mu_tip)
     thetas = theta_grid(geometry, theta_d) if thetas is None else np.asarray(thetas, float)
-    return _toppling_graph(geometry, d_A_prime, _graph_frame(geometry, thetas, alpha_t, alpha_b))
+    return toppling_graph_on(geometry, d_A_prime, graph_frame(geometry, thetas, alpha_t, alpha_b))
 
 
-def _toppling_graph(geometry: Geometry, d_A_prime: float, frame: _GraphFrame) -> ToppleGraph:
-    """`toppling_graph` on a precomputed frame (the same θ grid and friction for every dA' of a part)."""
+def toppling_graph_on(geometry: Geometry, d_A_prime: float, frame: GraphFrame) -> ToppleGraph:
+    """`toppling_graph` for tip A' at d_A_prime (mm) on a precomputed `graph_frame` (the same θ grid and friction
+    for every dA' of a part): the curves of Figure 7 and the feasible dA intervals (paper Section 4.3)."""
     p, alpha_t, alpha_b = frame.pose, frame.alpha_t, frame.alpha_b
     m, n = p.phi.shape
     cP = tip_contact(p, d_A_prime, "left")
@@ -390,10 +410,10 @@ def _toppling_graph(geometry: Geometry, d_A_prime: float, frame: _GraphFrame) ->
     closing = np.where(right, h_s, np.nan)
     pieces_lo, pieces_hi, curves = [], [], []
     for table_b, reg_lo, reg_hi in _table_regions(geometry.drive, alpha_b, slip, s, frame):
-        lo, hi = _windows(frame.tip, *_window_terms(ap_point[:, None], ap_phi[:, None], p.com[:, None], alpha_t,
+        lo, hi = height_windows(frame.tip, *window_terms(ap_point[:, None], ap_phi[:, None], p.com[:, None], alpha_t,
                                                     table_b, alpha_t, 2))          # (2 sides, 3 pairs, m, r)
-        hull = _stacked_hull(lo, hi)
-        lo, hi = _driven_stacked(lo, hi, hull, ap_point[:, 0][:, None], 1e-9 * size)      # (2, m, r)
+        hull = stacked_hull(lo, hi)
+        lo, hi = stacked_driven_window(lo, hi, hull, ap_point[:, 0][:, None], 1e-9 * size)      # (2, m, r)
         J = np.where(right, _jam_top(hull), np.nan)
         holds = holding(ap_point, ap_phi, p.com, alpha_t, table_b)
         curves.append((lo, hi, J, holds))
@@ -427,7 +447,7 @@ def _toppling_graph(geometry: Geometry, d_A_prime: float, frame: _GraphFrame) ->
                        _scatter(frame, allowed_hi, -np.inf).reshape(m, -1), feas)
 
 
-def _pivot_pieces(p: Pose, frame: _GraphFrame, cP, slip, holds_right, pieces_lo: list, pieces_hi: list) -> None:
+def _pivot_pieces(p: Pose, frame: GraphFrame, cP, slip, holds_right, pieces_lo: list, pieces_hi: list) -> None:
     """The left jaw still (drive "left-fixed", `_one_jaw_still`): cut the contacts-kept pieces (appended to pieces_lo,
     pieces_hi, each (2 sides, m, r)) where A' is off the part, and append the pieces where A alone turns the part
     about a sticking C (`rolling.pivot_rolls`, above the height where K_A = −dx_A/dθ > 0): where A' is off while
@@ -437,7 +457,7 @@ def _pivot_pieces(p: Pose, frame: _GraphFrame, cP, slip, holds_right, pieces_lo:
     off = aprime_off("left-fixed", p, np.where(cP.found, cP.point[:, 0], np.nan), 1e-9 * size)
     for k in range(len(pieces_lo)):
         pieces_lo[k] = np.where(off[:, None], np.inf, pieces_lo[k])
-    lo, hi = _windows(frame.tip, *pivot_window_terms(p.com[:, None], frame.alpha_b, 2))     # (2, 1, m, r)
+    lo, hi = height_windows(frame.tip, *pivot_window_terms(p.com[:, None], frame.alpha_b, 2))     # (2, 1, m, r)
     lo, hi = lo[:, 0], hi[:, 0]
     driven = (off & (p.g > 0)) | (~off & (slip < 0) & ((p.g > 0) | holds_right))
     k_a_positive = -frame.hs_b + frame.hs_c                             # `rolling.closing_height` with K' = 0
@@ -451,7 +471,7 @@ def _pivot_pieces(p: Pose, frame: _GraphFrame, cP, slip, holds_right, pieces_lo:
     pieces_hi.append(np.where(falls, tip.sz + tip.side_hi[:, 0] * tip.tz, -np.inf))
 
 
-def _table_regions(drive: str, alpha_b: float, slip: np.ndarray, sin_phi: np.ndarray, frame: _GraphFrame):
+def _table_regions(drive: str, alpha_b: float, slip: np.ndarray, sin_phi: np.ndarray, frame: GraphFrame):
     """[(α_b signed for the table edge, lowest, highest tip height (m, r) where that edge applies)] for point tips on
     the frame's right-chain edges (`rolling.table_sign` as a height test).
 
@@ -494,7 +514,7 @@ def feasible_intervals(lo: np.ndarray, hi: np.ndarray, min_width: float = 0.0) -
     # allowed = complement of the union of gaps: between the running end of the gaps so far and the next gap's start
     cur, nxt = g_end[:-1], g_start[1:]
     keep = nxt - cur > min_width
-    out = list(zip(cur[keep].tolist(), nxt[keep].tolist()))
+    out = list(zip(cur[keep].tolist(), nxt[keep].tolist(), strict=True))
     if np.isfinite(g_end[-1]):
         out.append((float(g_end[-1]), np.inf))
     return [(max(a, 0.0), b) for a, b in out if b > max(a, 0.0)]
@@ -503,7 +523,7 @@ def feasible_intervals(lo: np.ndarray, hi: np.ndarray, min_width: float = 0.0) -
 def merged_pieces(lo_row: np.ndarray, hi_row: np.ndarray) -> list:
     """Union of the pieces [lo, hi] of one row as sorted disjoint intervals."""
     keep = lo_row <= hi_row
-    pieces = sorted(zip(lo_row[keep].tolist(), hi_row[keep].tolist()))
+    pieces = sorted(zip(lo_row[keep].tolist(), hi_row[keep].tolist(), strict=True))
     out = []
     for a, b in pieces:
         if out and a <= out[-1][1] + 1e-12 * max(1.0, abs(a)):
@@ -524,7 +544,7 @@ def height_margins(graph: "ToppleGraph", d_As) -> np.ndarray:
     (`merged_pieces`, made once for all heights) give max over pieces of min(d − a, b − d); −inf where nothing is
     allowed."""
     d = np.asarray(d_As, dtype=float).reshape(-1)
-    rows = [merged_pieces(lo, hi) for lo, hi in zip(graph.allowed_lo, graph.allowed_hi)]
+    rows = [merged_pieces(lo, hi) for lo, hi in zip(graph.allowed_lo, graph.allowed_hi, strict=True)]
     width = max([len(r) for r in rows] + [1])
     a = np.full((len(rows), width), np.nan)
     b = np.full((len(rows), width), np.nan)
@@ -680,7 +700,7 @@ def verdict_ok_many(geometry: Geometry, d_As, d_A_prime: float, theta_d: float, 
     k = len(d_As)
     if k == 0:
         return np.zeros(0, bool)
-    alpha_t, alpha_b = _alphas(geometry, mu_table, mu_tip)
+    alpha_t, alpha_b = friction_angles(geometry, mu_table, mu_tip)
     thetas = theta_grid(geometry, theta_d) if thetas is None else thetas
     fr = _pose_frame(geometry, thetas, frame)
     p = fr.pose
@@ -696,11 +716,11 @@ def verdict_ok_many(geometry: Geometry, d_As, d_A_prime: float, theta_d: float, 
     else:
         f = fr.discs.get(("right", float(tip_radius)))
         if f is None:
-            f = fr.discs[("right", float(tip_radius))] = _disc_frame(p, tip_radius, "right")
+            f = fr.discs[("right", float(tip_radius))] = disc_frame(p, tip_radius, "right")
         tile = lambda a: np.tile(a, (k,) + (1,) * (a.ndim - 1))
         f = type(f)(f.radius, f.sgn, tile(f.nrm), tile(f.ax), tile(f.az), tile(f.dx), tile(f.dz), tile(f.zlo),
                     tile(f.zhi), tile(f.facing))
-        cA = _disc_contact(tiled, f, h_rows)
+        cA = disc_contact_from_frame(tiled, f, h_rows)
     found_A = cA.found
     found_P = np.tile(cP.found, k)
     found = found_A & found_P
