@@ -20,23 +20,24 @@ import dataclasses
 
 import numpy as np
 
+from ..constants import tol
 from ..errors import InfeasibleGeometry
 from ..part import Geometry, convex_hull_ccw
 from .heights import Pose
 from .radius import rotate
 from .rolling import contact_force_direction, solve_balance, unit, wrench
 
-__all__ = ["statics", "perturbed_geometry", "vertex_perturbations", "perturbed_outlines", "stack_poses"]
+__all__ = ["statics", "perturbed_geometry", "vertex_perturbations", "perturbed_outlines", "stack_poses", "range_grid"]
 
 
 # ------------------------------------------------------------------------------------------------------------------
 # statics with a friction coefficient per contact and a COM offset, vectorised over any leading axes
 
 def _nonneg(x, strict_first=False):
-    tol = 1e-12 * np.nanmax(np.abs(x), axis=-1, initial=1.0)
-    ok = np.all(x >= -tol[..., None], axis=-1) & np.all(np.isfinite(x), axis=-1)
+    floor = tol.force_sign_rel * np.nanmax(np.abs(x), axis=-1, initial=1.0)
+    ok = np.all(x >= -floor[..., None], axis=-1) & np.all(np.isfinite(x), axis=-1)
     if strict_first:
-        ok &= x[..., 0] > tol
+        ok &= x[..., 0] > floor
     return ok
 
 
@@ -77,8 +78,8 @@ def statics(point_A, normal_A, point_P, normal_P, g, alpha_b, alpha_A, alpha_P, 
     rolls = np.where(left, with_l, np.where(right, with_r, with_l | with_r | cone))
 
     def pushing(x):          # a > 0 and a' >= 0 (c free): the tips push in the driven mode
-        tol = 1e-12 * np.nanmax(np.abs(x), axis=-1, initial=1.0)
-        return np.isfinite(x).all(-1) & (x[..., 0] > tol) & (x[..., 2] >= -tol)
+        floor = tol.force_sign_rel * np.nanmax(np.abs(x), axis=-1, initial=1.0)
+        return np.isfinite(x).all(-1) & (x[..., 0] > floor) & (x[..., 2] >= -floor)
 
     cb = np.cos(alpha_b)
     c_l = np.where(pushing(x_l), x_l[..., 1] * cb, -np.inf)
@@ -86,7 +87,7 @@ def statics(point_A, normal_A, point_P, normal_P, g, alpha_b, alpha_A, alpha_P, 
     c_cone = np.where(cone, 0.0, -np.inf)                     # A' cone only: c = 0
     c_best = np.where(left, c_l, np.where(right, c_r, np.maximum.reduce([c_l, c_r, c_cone])))
     push = np.isfinite(c_best)
-    scale = 1e-12 * np.maximum(1.0, np.abs(np.where(push, c_best, 0.0)))
+    scale = tol.force_sign_rel * np.maximum(1.0, np.abs(np.where(push, c_best, 0.0)))
     lift = push & (c_best < -scale)
     return {"rolls": rolls, "holds": holds, "jam_possible": with_l | with_r | cone, "lift": lift,
             "normal_C": np.where(push, c_best, np.nan)}
@@ -113,18 +114,18 @@ def perturbed_geometry(geometry: Geometry, delta=None, com_offset=None) -> Geome
     v[1, 1] = 0.0
     nxt, prv = np.roll(v, -1, axis=0), np.roll(v, 1, axis=0)
     turn = (v[:, 0] - prv[:, 0]) * (nxt[:, 1] - v[:, 1]) - (v[:, 1] - prv[:, 1]) * (nxt[:, 0] - v[:, 0])
-    if np.any(turn <= 1e-12 * span * span):
-        hull = convex_hull_ccw(v, 1e-9 * span)
-        i0 = np.flatnonzero(np.all(np.abs(hull) <= 1e-9 * span, axis=1))
+    if np.any(turn <= tol.part_area_rel * span * span):
+        hull = convex_hull_ccw(v, tol.part_snap_rel * span)
+        i0 = np.flatnonzero(np.all(np.abs(hull) <= tol.part_snap_rel * span, axis=1))
         if i0.size == 0:
             raise InfeasibleGeometry("the perturbed outline has no vertex v1 (it moved inside the hull)")
         hull = np.roll(hull, -int(i0[0]), axis=0)
-        if abs(hull[1, 1]) > 1e-9 * span or hull[1, 0] <= 0:
+        if abs(hull[1, 1]) > tol.part_snap_rel * span or hull[1, 0] <= 0:
             raise InfeasibleGeometry("the perturbed outline does not rest on e1 (v2 moved inside the hull)")
         hull[0] = 0.0
         hull[1, 1] = 0.0
         v = hull
-    if np.min(v[:, 1]) < -1e-9 * span:
+    if np.min(v[:, 1]) < -tol.part_snap_rel * span:
         raise InfeasibleGeometry("the perturbed outline does not rest on e1")
     if not (0.0 < com[0] < v[1, 0]):
         raise InfeasibleGeometry("the perturbed part is not stable on e1 (the COM is not above it)")
@@ -182,3 +183,10 @@ def perturbed_outlines(geometry: Geometry, epsilon: float, n_random: int = 24, s
         except InfeasibleGeometry as exc:
             out.append((label, None, str(exc)))
     return out
+
+
+def range_grid(value_range, n: int) -> np.ndarray:
+    """n evenly spaced values (n,) of value_range (lo, hi) — a friction coefficient's range — or [lo] (1,) where the
+    range is one value: the grids of the sampled checks (robust's settling grid, pushing's offset range)."""
+    lo, hi = value_range
+    return np.linspace(lo, hi, n) if hi > lo else np.array([lo])

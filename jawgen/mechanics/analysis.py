@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..constants import tol
 from ..part import Part, PartError
 from . import toppling
 from .radius import ToppleRange, pivot_segments, resolve_target, toppling_range
@@ -136,7 +137,7 @@ def toppling_verdict(part: Part, d_A: float, d_A_prime: float, target_angle_deg:
         theta_d = resolve_target(g, rng)
     else:
         theta_d = abs(np.radians(float(target_angle_deg)))
-        if not (0 < theta_d <= rng.theta_n + 1e-12):
+        if not (0 < theta_d <= rng.theta_n + tol.target_slack):
             raise PartError("target_angle", f"{target_angle_deg}° is beyond the next stable orientation "
                                             f"θn = {np.degrees(rng.theta_n):.3f}°")
     sc = part.scale

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..constants import tol
+
 __all__ = ["contact_wrenches", "closure_margin"]
 
 _FACES = ((1, 2, 3), (0, 2, 3), (0, 1, 3), (0, 1, 2))
@@ -34,7 +36,7 @@ def closure_margin(wrenches) -> np.ndarray:
     e = W[..., 1:, :] - W[..., :1, :]
     volume = np.abs(np.linalg.det(e))
     scale = np.max(np.linalg.norm(e, axis=-1), axis=-1) ** 3
-    flat = volume <= 1e-9 * np.maximum(scale, 1e-300)
+    flat = volume <= tol.closure_flat_rel * np.maximum(scale, 1e-300)
     for opp, face in zip(range(4), _FACES, strict=True):
         a, b, c = (W[..., i, :] for i in face)
         nrm = np.cross(b - a, c - a)

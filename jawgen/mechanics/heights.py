@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..constants import tol
 from ..part import Geometry
 from .radius import edge_directions, landings_from_directions, pivot_from_landings
 
@@ -200,7 +201,7 @@ def disc_contact_from_frame(p: Pose, f: DiscFrame, centre_height) -> DiscContact
     rows = np.arange(m)
     xe, xv = x_edge[rows, ie], x_vert[rows, iv]
     fe, fv = np.isfinite(xe), np.isfinite(xv)
-    use_edge = fe & (~fv | (sgn * xe >= sgn * xv - 1e-12 * radius))
+    use_edge = fe & (~fv | (sgn * xe >= sgn * xv - tol.disc_tie_rel * radius))
     found = fe | fv
     centre = np.stack([np.where(use_edge, xe, xv), zc[:, 0]], axis=-1)
     with np.errstate(invalid="ignore"):             # rows without contact (inf) are masked below

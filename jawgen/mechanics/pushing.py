@@ -57,9 +57,10 @@ from itertools import combinations
 
 import numpy as np
 
+from ..constants import tol
 from ..part import Geometry
 from . import toppling
-from ._uncertainty import perturbed_outlines, stack_poses, statics
+from ._uncertainty import perturbed_outlines, range_grid, stack_poses, statics
 from .heights import disc_contact, pose
 from .rolling import unit, wrench
 
@@ -73,7 +74,7 @@ MODES = ("slide", "tip_leading", "tip_trailing", "jam")
 # ------------------------------------------------------------------------------------------------------------------
 # exact conic feasibility of small systems (vectorised)
 
-def _conic_feasible(W, rhs, strict, tol=1e-10):
+def _conic_feasible(W, rhs, strict, rel_tol=1e-10):
     """(...) bool: ∃ x >= 0 with Σ_i x_i W_i = rhs and Σ_{i strict} x_i > 0, for generators W (..., k, 3).
 
     Carathéodory: if such x exists, one exists whose support is linearly independent (a vertex of the feasible
@@ -94,27 +95,27 @@ def _conic_feasible(W, rhs, strict, tol=1e-10):
             if size == 3:
                 det = np.linalg.det(A)
                 colsc = np.prod(np.linalg.norm(A, axis=-2), axis=-1)
-                ok = np.abs(det) > 1e-12 * np.maximum(colsc, 1e-300)
+                ok = np.abs(det) > tol.singular_rel * np.maximum(colsc, 1e-300)
                 x = np.full(shape + (3,), np.nan)
                 if ok.any():
                     x[ok] = np.linalg.solve(A[ok], rhs[ok][..., None])[..., 0]
             else:
                 AtA = np.swapaxes(A, -1, -2) @ A
                 det = np.linalg.det(AtA)
-                ok = np.abs(det) > 1e-12 * np.maximum(np.prod(np.diagonal(AtA, axis1=-2, axis2=-1), -1), 1e-300)
+                ok = np.abs(det) > tol.singular_rel * np.maximum(np.prod(np.diagonal(AtA, axis1=-2, axis2=-1), -1), 1e-300)
                 x = np.full(shape + (size,), np.nan)
                 if ok.any():
                     x[ok] = np.linalg.solve(AtA[ok], (np.swapaxes(A[ok], -1, -2) @ rhs[ok][..., None]))[..., 0]
                 res = np.linalg.norm((A @ np.where(np.isfinite(x), x, 0.0)[..., None])[..., 0] - rhs, axis=-1)
                 ok &= res <= 1e-9 * np.maximum(scale_b, 1.0)
             mx = np.nanmax(np.abs(np.where(np.isfinite(x), x, 0.0)), axis=-1, initial=1.0)
-            good = ok & np.all(x >= -tol * mx[..., None], axis=-1) & \
-                (np.sum(np.where(strict[list(sub)], x, 0.0), axis=-1) > tol * mx)
+            good = ok & np.all(x >= -rel_tol * mx[..., None], axis=-1) & \
+                (np.sum(np.where(strict[list(sub)], x, 0.0), axis=-1) > rel_tol * mx)
             out |= good
     return out
 
 
-def _positive_dependence(W, strict, tol=1e-10):
+def _positive_dependence(W, strict, rel_tol=1e-10):
     """(...) bool: ∃ x >= 0, x ≠ 0 with Σ x_i W_i = 0 and Σ_{i strict} x_i > 0 (generators W (..., k, 3)).
 
     A minimal positive dependence is a circuit: a set of at most 4 generators (in R³) whose null space is one line;
@@ -133,7 +134,7 @@ def _positive_dependence(W, strict, tol=1e-10):
             rank_ok = s[..., size - 2] > 1e-9 * top                        # null space is exactly one line
             null_ok = np.ones_like(rank_ok) if size == 4 else s[..., size - 1] <= 1e-12 * top
             null = null * np.where(np.sum(null, axis=-1, keepdims=True) < 0, -1.0, 1.0)
-            pos = np.all(null >= -tol, axis=-1) & (np.sum(np.where(strict[list(sub)], null, 0.0), -1) > tol)
+            pos = np.all(null >= -rel_tol, axis=-1) & (np.sum(np.where(strict[list(sub)], null, 0.0), -1) > rel_tol)
             out |= rank_ok & null_ok & pos
     return out
 
@@ -172,14 +173,14 @@ def push_modes(point, normal, com_x, x_lead, x_trail, alpha_t, alpha_b, length=1
     out = {}
     out["slide"] = _conic_feasible(np.stack([tip_ccw, tip_cw, corner["lead"][0], corner["trail"][0]], -2),
                                    minus_G, [True, True, False, False])
-    tol = 1e-12
+    slip_tol = 1e-12
     for key, sigma in (("lead", 1.0), ("trail", -1.0)):
         xk = xs[key]
         k = p[..., 1] - (p[..., 0] - xk) * n[..., 1] / n[..., 0]
         slip = sigma * (p[..., 0] - xk)                                # sign of the tip slip along t
-        t1 = np.where((slip >= -tol)[..., None], tip_ccw, tip_cw)
-        t2 = np.where((np.abs(slip) <= tol)[..., None], tip_cw, t1)   # both edges where the tip sticks
-        kin = sigma * k > tol                                          # corner may stick / slide forwards
+        t1 = np.where((slip >= -slip_tol)[..., None], tip_ccw, tip_cw)
+        t2 = np.where((np.abs(slip) <= slip_tol)[..., None], tip_cw, t1)   # both edges where the tip sticks
+        kin = sigma * k > slip_tol                                          # corner may stick / slide forwards
         plus, minus = corner[key]
         stick = kin & _conic_feasible(np.stack([t1, t2, plus, minus], -2), minus_G, [True, True, False, False])
         back = _conic_feasible(np.stack([t1, t2, plus], -2), minus_G, [True, True, False])
@@ -378,13 +379,12 @@ def robust_offset_range(geometry: Geometry, d_A: float, d_A_prime: float, *, tip
     dicts add `failing`: the first failing sample, if any, and `checked`: the number of samples.
     (`outlines`: robust.perturbed_outlines(geometry, ε, n_random, seed), if the caller has them.)"""
     fmt = fmt or (lambda v: f"{v:.3f} mm")
-    rb, rt = geometry.mu_table_range, geometry.mu_tip_range
-    gb = np.linspace(rb[0], rb[1], n_grid) if rb[1] > rb[0] else np.array([rb[0]])
-    gt = np.linspace(rt[0], rt[1], n_grid) if rt[1] > rt[0] else np.array([rt[0]])
-    rc = geometry.com_uncertainty
-    dgc = np.linspace(-rc, rc, n_com) if rc > 0 else np.array([0.0])
-    B, T, D = np.meshgrid(gb, gt, dgc, indexing="ij")
-    B, T, D = B.ravel(), T.ravel(), D.ravel()
+    table_range, tip_range = geometry.mu_table_range, geometry.mu_tip_range
+    table_grid, tip_grid = range_grid(table_range, n_grid), range_grid(tip_range, n_grid)
+    com_radius = geometry.com_uncertainty
+    com_shifts = np.linspace(-com_radius, com_radius, n_com) if com_radius > 0 else np.array([0.0])
+    sample_mu_table, sample_mu_tip, sample_shift = np.meshgrid(table_grid, tip_grid, com_shifts, indexing="ij")
+    sample_mu_table, sample_mu_tip, sample_shift = sample_mu_table.ravel(), sample_mu_tip.ravel(), sample_shift.ravel()
     if outlines is None:
         outlines = perturbed_outlines(geometry, geometry.epsilon, n_random, seed)
     geoms = [("nominal", geometry)] + [(label, G) for label, G, _ in outlines]
@@ -392,19 +392,19 @@ def robust_offset_range(geometry: Geometry, d_A: float, d_A_prime: float, *, tip
     # Every (side, outline) case with a contact, decided in ONE push_modes call over (case, grid sample): the
     # decisions are per element, so this is exactly the per-outline loop, without its per-call overhead.
     frames = {side: _push_frames(geometries, h, tip_radius, side) for side, h in (("A", d_A), ("A_prime", d_A_prime))}
-    cases = [(side, i) for side in frames for i, fr in enumerate(frames[side]) if fr is not None]
+    cases = [(side, i) for side in frames for i, frame in enumerate(frames[side]) if frame is not None]
     ok_at, nominal_modes = {}, {}
     if cases:
-        fr = [frames[s][i] for s, i in cases]
-        P = np.array([f[0] for f in fr])
-        N = np.array([f[1] for f in fr])
-        CX, XL, XT = (np.array([f[k] for f in fr]) for k in (2, 3, 4))
-        SG = np.array([1.0 if s == "A" else -1.0 for s, _ in cases])
+        case_frames = [frames[s][i] for s, i in cases]
+        points = np.array([f[0] for f in case_frames])
+        normals = np.array([f[1] for f in case_frames])
+        com_x, x_lead, x_trail = (np.array([f[k] for f in case_frames]) for k in (2, 3, 4))
+        mirror = np.array([1.0 if s == "A" else -1.0 for s, _ in cases])
         size = np.array([geometries[i].size for _, i in cases])
         # one more sample column: the nominal µ and COM (pushing_side on the nominal part; cx ± 0.0 is cx exactly)
-        BB, TT, DD = (np.append(a, v) for a, v in ((B, geometry.mu_table), (T, geometry.mu_tip), (D, 0.0)))
-        modes = push_modes(P[:, None], N[:, None], CX[:, None] + SG[:, None] * DD[None, :], XL[:, None], XT[:, None],
-                           np.arctan(TT)[None, :], np.arctan(BB)[None, :], size[:, None])
+        column_mu_table, column_mu_tip, column_shift = (np.append(a, v) for a, v in ((sample_mu_table, geometry.mu_table), (sample_mu_tip, geometry.mu_tip), (sample_shift, 0.0)))
+        modes = push_modes(points[:, None], normals[:, None], com_x[:, None] + mirror[:, None] * column_shift[None, :], x_lead[:, None], x_trail[:, None],
+                           np.arctan(column_mu_tip)[None, :], np.arctan(column_mu_table)[None, :], size[:, None])
         on = np.stack([modes[m][:, :-1] for m in MODES])                                 # (4, cases, samples)
         ok = on[0] & ~on[1:].any(0)
         ok_at = {c: (ok[k], {m: modes[m][k, :-1] for m in MODES}) for k, c in enumerate(cases)}
@@ -422,7 +422,7 @@ def robust_offset_range(geometry: Geometry, d_A: float, d_A_prime: float, *, tip
             if G is None:
                 fail = fail or (label, "the perturbed outline cannot rest on e1")
                 continue
-            count += len(B)
+            count += len(sample_mu_table)
             if (side, i) not in ok_at:
                 fail = fail or (label, "the tip does not touch the perturbed part")
                 continue
@@ -430,8 +430,8 @@ def robust_offset_range(geometry: Geometry, d_A: float, d_A_prime: float, *, tip
             if not ok.all() and fail is None:
                 j = int(np.argmin(ok))
                 out = _outcome({m: bool(modes[m][j]) for m in MODES})
-                fail = (label, f"µ_table {B[j]:.4g}, µ_tip {T[j]:.4g}, COM {fmt(abs(D[j]))} "
-                               f"{'right' if D[j] >= 0 else 'left'}, vertices {label}: "
+                fail = (label, f"µ_table {sample_mu_table[j]:.4g}, µ_tip {sample_mu_tip[j]:.4g}, COM {fmt(abs(sample_shift[j]))} "
+                               f"{'right' if sample_shift[j] >= 0 else 'left'}, vertices {label}: "
                                + _describe(side, out, {m: bool(modes[m][j]) for m in MODES}, fmt, h))
         d = nominal.to_dict()
         d["slides_nominal"] = d["slides"]
@@ -480,7 +480,7 @@ def liftoff_check(geometry: Geometry, d_A: float, d_A_prime: float, theta_d: flo
     nP = np.where(found[:, None], st.normal_A_prime, np.array([-1.0, 0.0]))
     # the table force on the cone edge the drive's kinematics pick (st.table: −1 where C slides left)
     alpha_b = np.arctan(mu_b) * np.where(st.table < 0, -1.0, 1.0)
-    s = statics(pA, nA, pP, nP, st.g, alpha_b, np.arctan(mu_t), np.arctan(mu_t), 1e-9 * size)
+    s = statics(pA, nA, pP, nP, st.g, alpha_b, np.arctan(mu_t), np.arctan(mu_t), tol.contact_length_rel * size)
     lift = found & s["lift"]
     driven = (st.g > 0) | st.holds
     nc = np.where(found, s["normal_C"], np.nan)

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..constants import tol
 from ..part import Geometry, PartError
 
 TWO_PI = 2.0 * np.pi
@@ -160,9 +161,9 @@ def resolve_target(geometry: Geometry, rng: ToppleRange | None = None) -> float:
     if geometry.target_edge is not None:
         k = geometry.target_edge - 1
         theta = float(np.mod(-edge_directions(geometry.vertices)[k], TWO_PI))
-        if not (0 < theta <= rng.theta_n + 1e-12):
+        if not (0 < theta <= rng.theta_n + tol.target_slack):
             lands = np.mod(-edge_directions(geometry.vertices), TWO_PI)
-            on_way = [(float(a), j + 1) for j, a in enumerate(lands) if 0 < a <= rng.theta_n + 1e-12]
+            on_way = [(float(a), j + 1) for j, a in enumerate(lands) if 0 < a <= rng.theta_n + tol.target_slack]
             nxt = ", ".join(f"e{j} at {np.degrees(a):.2f}°" for a, j in sorted(on_way))
             raise PartError("target_edge", f"edge {k + 1} lands at {np.degrees(theta):.2f}°, beyond the next stable "
                                            f"orientation θn = {np.degrees(rng.theta_n):.2f}°; the edges that land "
@@ -170,7 +171,7 @@ def resolve_target(geometry: Geometry, rng: ToppleRange | None = None) -> float:
                                            f"choose one of them")
         return theta
     theta = geometry.target_angle
-    if not (0 < theta <= rng.theta_n + 1e-12):
+    if not (0 < theta <= rng.theta_n + tol.target_slack):
         sign = "-" if geometry.mirrored else ""
         raise PartError("target_angle", f"{sign}{np.degrees(theta):.3f}° is beyond the next stable orientation "
                                         f"θn = {sign}{np.degrees(rng.theta_n):.3f}° (the part would come to rest "

@@ -54,9 +54,17 @@ from itertools import product
 
 import numpy as np
 
+from ..constants import just_before, tol
 from ..part import Geometry, Part
 from . import pushing, toppling
-from ._uncertainty import perturbed_geometry, perturbed_outlines, stack_poses, statics, vertex_perturbations
+from ._uncertainty import (
+    perturbed_geometry,
+    perturbed_outlines,
+    range_grid,
+    stack_poses,
+    statics,
+    vertex_perturbations,
+)
 from .closure import closure_margin, contact_wrenches
 from .heights import disc_contact, pose
 from .jamming import jamming_height
@@ -97,18 +105,18 @@ class Sample:
     def describe(self, fmt=None, ranges=None) -> str:
         fmt = fmt or (lambda v: f"{v:.3g} mm")
 
-        def tag(v, rng):
-            if rng is None or rng[0] == rng[1]:
+        def tag(v, value_range):
+            if value_range is None or value_range[0] == value_range[1]:
                 return f"{v:.4g}"
-            return f"{v:.4g} ({'low' if np.isclose(v, rng[0]) else 'high' if np.isclose(v, rng[1]) else 'mid'})"
+            return f"{v:.4g} ({'low' if np.isclose(v, value_range[0]) else 'high' if np.isclose(v, value_range[1]) else 'mid'})"
 
-        rb, rt = (ranges or (None, None))
-        mu = (f"µ_table {tag(self.mu_table, rb)}, µ_tip {tag(self.mu_A, rt)}" if self.mu_A == self.mu_A_prime else
-              f"µ_table {tag(self.mu_table, rb)}, µ at A {tag(self.mu_A, rt)}, µ at A' {tag(self.mu_A_prime, rt)}")
+        table_range, tip_range = (ranges or (None, None))
+        mu = (f"µ_table {tag(self.mu_table, table_range)}, µ_tip {tag(self.mu_A, tip_range)}" if self.mu_A == self.mu_A_prime else
+              f"µ_table {tag(self.mu_table, table_range)}, µ at A {tag(self.mu_A, tip_range)}, µ at A' {tag(self.mu_A_prime, tip_range)}")
         com = "" if self.com_shift == 0 else (f", COM {fmt(abs(self.com_shift))} "
                                               f"{'right' if self.com_shift > 0 else 'left'} of nominal")
-        vx = "" if self.vertices == "nominal" else f", vertices: {self.vertices}"
-        return mu + com + vx
+        vertices = "" if self.vertices == "nominal" else f", vertices: {self.vertices}"
+        return mu + com + vertices
 
     def to_dict(self, scale=1.0) -> dict:
         return {"mu_table": float(self.mu_table), "mu_A": float(self.mu_A), "mu_A_prime": float(self.mu_A_prime),
@@ -251,7 +259,7 @@ def _bases(outlines, theta_d, d_A, d_A_prime, tip_radius):
         slip = -rate_P
         ds = rate_A + slip
         drive = outlines[ks[0]].drive
-        table = np.where(table_sign(drive, rate_A, rate_P, 1e-9 * size) < 0, -1.0, 1.0)
+        table = np.where(table_sign(drive, rate_A, rate_P, tol.contact_length_rel * size) < 0, -1.0, 1.0)
         slip_rate = np.where(cP.found, slip, np.nan)
         closes = found & (ds < 0)
         edge_A = np.where(cA.found, cA.edge, -1)
@@ -296,7 +304,7 @@ def _criteria_rows(b: _Base, mu_b, mu_A, mu_P, dg):
     g = b.g[None, :] + np.asarray(dg, float)[:, None]                                   # (S, m)
     if b.table is not None and np.any(b.table < 0):     # C slides left there: the right edge of the table's cone
         ab = ab * b.table[None, :]
-    stick = 1e-9 * np.asarray(b.size, float)                                           # () or (m,)
+    stick = tol.contact_length_rel * np.asarray(b.size, float)                                           # () or (m,)
     s = statics(b.pA, b.nA, b.pP, b.nP, g, ab, aA, aP, stick)
     found = b.found[None, :]
     driven = (g > 0) | s["holds"]
@@ -316,12 +324,12 @@ def _criteria_rows(b: _Base, mu_b, mu_A, mu_P, dg):
     r_lo = np.where(valid.any(-1), np.min(np.where(valid, lo, np.inf), -1), np.nan) * nan
     r_hi = np.where(valid.any(-1), np.max(np.where(valid, hi, -np.inf), -1), np.nan) * nan
     jam_top = jamming_height(win)[..., 0] * nan
-    tol = 1e-9 * np.asarray(b.size, float)
+    same = tol.contact_length_rel * np.asarray(b.size, float)          # () or (m,): equal heights
     h = b.h[None, :]
     edge_low = b.start[:, 1][None, :]
     terms = {
-        "rolling": np.where(driven & (r_lo > edge_low + tol), h - r_lo, np.nan),
-        "rolling_top": np.where(driven & (r_hi < b.z_top[None, :] - tol), r_hi - h, np.nan),
+        "rolling": np.where(driven & (r_lo > edge_low + same), h - r_lo, np.nan),
+        "rolling_top": np.where(driven & (r_hi < b.z_top[None, :] - same), r_hi - h, np.nan),
         "jamming": np.where(~driven & np.isfinite(jam_top), h - jam_top, np.nan),
         "liftoff": np.where(~driven, s["normal_C"], np.nan),
     }
@@ -420,12 +428,6 @@ def _crossed(frictions, com_shifts) -> _SamplePass:
     return _SamplePass([f for f in frictions for _ in com_shifts], [d for _ in frictions for d in com_shifts])
 
 
-def _range_grid(value_range, n: int) -> np.ndarray:
-    """n evenly spaced values of value_range (lo, hi), or [lo] where the range is one value."""
-    lo, hi = value_range
-    return np.linspace(lo, hi, n) if hi > lo else np.array([lo])
-
-
 @dataclass(frozen=True)
 class _SamplePlan:
     """The samples of `robust_verdict` (module docstring): the friction corners with the COM extremes (exact in the
@@ -454,8 +456,8 @@ def _sample_plan(table_range, tip_range, com_radius, tip_friction, n_mu_tip, n_g
     corner_pass = _crossed(corners, com_extremes)
     on_diagonal = np.array([c[1] == c[2] for c in corner_pass.frictions])
     shared_tip = [(mu_b, float(mu_t), float(mu_t)) for mu_b in ends(table_range)
-                  for mu_t in _range_grid(tip_range, n_mu_tip)]
-    table_grid, tip_grid = _range_grid(table_range, n_grid), _range_grid(tip_range, n_grid)
+                  for mu_t in range_grid(tip_range, n_mu_tip)]
+    table_grid, tip_grid = range_grid(table_range, n_grid), range_grid(tip_range, n_grid)
     if tip_friction == "shared":
         settling = [(float(mu_b), float(mu_t), float(mu_t)) for mu_b in table_grid for mu_t in tip_grid]
     else:
@@ -692,42 +694,42 @@ class RobustClosure:
     message: str
 
 
-def _closure_at(G, theta, heights, r):
-    p = pose(G, [theta])
-    pts, nrm, ids = [], [], []
-    for h, side in zip(heights, ("right", "left", "right", "left"), strict=True):
-        c = disc_contact(p, h, r, side)
-        if not c.found[0]:
+def _closure_at(geometry, theta, heights, radius):
+    poses = pose(geometry, [theta])
+    points, normals, contacts = [], [], []
+    for height, side in zip(heights, ("right", "left", "right", "left"), strict=True):
+        contact = disc_contact(poses, height, radius, side)
+        if not contact.found[0]:
             return None, None
-        pts.append(c.point[0])
-        nrm.append(c.normal[0])
-        ids.append(int(c.edge[0]) if c.edge[0] >= 0 else -2 - int(c.vertex[0]))
-    q = float(closure_margin(contact_wrenches(np.stack(pts), np.stack(nrm), G.size)))
-    return q, tuple(ids)
+        points.append(contact.point[0])
+        normals.append(contact.normal[0])
+        contacts.append(int(contact.edge[0]) if contact.edge[0] >= 0 else -2 - int(contact.vertex[0]))
+    margin = float(closure_margin(contact_wrenches(np.stack(points), np.stack(normals), geometry.size)))
+    return margin, tuple(contacts)
 
 
-def _closures(outlines, theta, heights, r):
-    """`_closure_at` for many outlines (Geometry or None) at once: [(q, ids) or (None, None)] in their order.  The
+def _closures(outlines, theta, heights, radius):
+    """`_closure_at` for many outlines (Geometry or None) at once: [(margin, contacts) or (None, None)] in their order.  The
     poses at θ of outlines with the same vertex count are stacked, so each tip's contacts are one disc_contact call
     and the margins one closure_margin call (both work row by row: each row is what the call on its own gives)."""
     out = [(None, None)] * len(outlines)
     groups = {}
-    for i, G in enumerate(outlines):
-        if G is not None:
-            groups.setdefault(G.n, []).append(i)
-    for idx in groups.values():
-        P = stack_poses([pose(outlines[i], [theta]) for i in idx])
-        cs = [disc_contact(P, h, r, side) for h, side in zip(heights, ("right", "left", "right", "left"), strict=True)]
-        ok = np.all([c.found for c in cs], axis=0)
-        if not ok.any():
+    for i, outline in enumerate(outlines):
+        if outline is not None:
+            groups.setdefault(outline.n, []).append(i)
+    for indices in groups.values():
+        stacked = stack_poses([pose(outlines[i], [theta]) for i in indices])
+        contacts = [disc_contact(stacked, height, radius, side) for height, side in zip(heights, ("right", "left", "right", "left"), strict=True)]
+        touching = np.all([c.found for c in contacts], axis=0)
+        if not touching.any():
             continue
-        pts = np.stack([c.point[ok] for c in cs], axis=1)                                # (N, 4, 2)
-        nrm = np.stack([c.normal[ok] for c in cs], axis=1)
-        size = np.array([outlines[i].size for i, k in zip(idx, ok, strict=True) if k])
-        q = closure_margin(contact_wrenches(pts, nrm, size[:, None]))
-        ids = np.stack([np.where(c.edge >= 0, c.edge, -2 - c.vertex) for c in cs], axis=1)
-        for row, i in enumerate(np.asarray(idx)[ok]):
-            out[i] = (float(q[row]), tuple(int(x) for x in ids[np.flatnonzero(ok)[row]]))
+        points = np.stack([c.point[touching] for c in contacts], axis=1)                                # (N, 4, 2)
+        normals = np.stack([c.normal[touching] for c in contacts], axis=1)
+        size = np.array([outlines[i].size for i, k in zip(indices, touching, strict=True) if k])
+        margins = closure_margin(contact_wrenches(points, normals, size[:, None]))
+        contact_ids = np.stack([np.where(c.edge >= 0, c.edge, -2 - c.vertex) for c in contacts], axis=1)
+        for row, i in enumerate(np.asarray(indices)[touching]):
+            out[i] = (float(margins[row]), tuple(int(x) for x in contact_ids[np.flatnonzero(touching)[row]]))
     return out
 
 
@@ -737,39 +739,39 @@ def robust_closure(part_or_geometry, d_A, d_A_prime, d_B, d_B_prime, theta_d=Non
     sampled vertex perturbation (`vertex_perturbations`): the tips stay at their heights (tip centres), the contacts
     are where each tip's disc meets the perturbed outline at θd.  Units as `robust_verdict`.  (`outlines`:
     `perturbed_outlines(...)` for the same ε, n_random and seed, if the caller has them.)"""
-    g, dA, dAp, td, r, sc, fmt, _ = _resolve(part_or_geometry, d_A, d_A_prime, theta_d, tip_radius)
-    heights = (dA, dAp, d_B * sc, d_B_prime * sc) if isinstance(part_or_geometry, Part) else (dA, dAp, d_B, d_B_prime)
-    eps = g.epsilon if epsilon is None else epsilon * sc
-    th = td * (1 - 1e-12)
-    outl = perturbed_outlines(g, eps, n_random, seed) if outlines is None else outlines
-    qs = _closures([g] + [G for _, G, _ in outl], th, heights, r)
-    q0, ids0 = qs[0]
-    if q0 is None:
+    geometry, d_A_mm, d_A_prime_mm, target, radius, scale, _fmt, _ = _resolve(part_or_geometry, d_A, d_A_prime, theta_d, tip_radius)
+    heights = (d_A_mm, d_A_prime_mm, d_B * scale, d_B_prime * scale) if isinstance(part_or_geometry, Part) else (d_A_mm, d_A_prime_mm, d_B, d_B_prime)
+    epsilon_mm = geometry.epsilon if epsilon is None else epsilon * scale
+    theta = just_before(target)
+    perturbed = perturbed_outlines(geometry, epsilon_mm, n_random, seed) if outlines is None else outlines
+    margins = _closures([geometry] + [G for _, G, _ in perturbed], theta, heights, radius)
+    nominal_margin, nominal_contacts = margins[0]
+    if nominal_margin is None:
         return RobustClosure(False, -np.inf, "nominal", -np.inf, (("nominal", "a tip does not touch the part"),),
                              (), 0, "not in closure: a tip does not touch the nominal part at θd")
-    worst, worst_lab, failures, changes, n = q0, "nominal", [], [], 0
-    if q0 <= 0:
-        failures.append(("nominal", f"the nominal grasp is not in form closure (margin {q0:.3g})"))
-    for (label, G, err), (q, ids) in zip(outl, qs[1:], strict=True):
-        n += 1
+    worst, worst_lab, failures, changes, checked = nominal_margin, "nominal", [], [], 0
+    if nominal_margin <= 0:
+        failures.append(("nominal", f"the nominal grasp is not in form closure (margin {nominal_margin:.3g})"))
+    for (label, G, err), (margin, ids) in zip(perturbed, margins[1:], strict=True):
+        checked += 1
         if G is None:
             failures.append((label, err))
             continue
-        if q is None:
+        if margin is None:
             failures.append((label, "a tip does not touch the perturbed part at θd"))
             worst, worst_lab = -np.inf, label
             continue
-        if ids != ids0:
+        if ids != nominal_contacts:
             changes.append(label)
-        if q < worst:
-            worst, worst_lab = q, label
-        if q <= 0:
-            failures.append((label, f"vertices {label}: not in form closure (margin {q:.3g})"))
+        if margin < worst:
+            worst, worst_lab = margin, label
+        if margin <= 0:
+            failures.append((label, f"vertices {label}: not in form closure (margin {margin:.3g})"))
     robust = not failures
-    msg = (f"form closure holds on all {n} perturbed outlines; the smallest margin is {worst:.3g} ({worst_lab}), "
-           f"nominal {q0:.3g}" if robust else
-           f"form closure fails on {len(failures)} of {n} perturbed outlines; e.g. {failures[0][1]}")
-    return RobustClosure(robust, float(worst), worst_lab, float(q0), tuple(failures), tuple(changes), n, msg)
+    msg = (f"form closure holds on all {checked} perturbed outlines; the smallest margin is {worst:.3g} ({worst_lab}), "
+           f"nominal {nominal_margin:.3g}" if robust else
+           f"form closure fails on {len(failures)} of {checked} perturbed outlines; e.g. {failures[0][1]}")
+    return RobustClosure(robust, float(worst), worst_lab, float(nominal_margin), tuple(failures), tuple(changes), checked, msg)
 
 
 # ------------------------------------------------------------------------------------------------------------------
@@ -794,10 +796,10 @@ def robustness_report(part: Part, design, *, tip_friction: str = "shared", n_ran
     candidates): the perturbed outlines, and the liftoff check and robust toppling verdict of each (dA, dA') (they do
     not depend on B, B', which often are all that differs between candidates), are then computed once.  The
     reports are the same as without it."""
-    sc, u = part.scale, part.units
-    g = part.geometry
-    model = {"tip_friction": tip_friction, "mu_table": list(g.mu_table_range), "mu_tip": list(g.mu_tip_range),
-             "epsilon": g.epsilon / sc, "com_uncertainty": g.com_uncertainty / sc,
+    scale, units = part.scale, part.units
+    geometry = part.geometry
+    model = {"tip_friction": tip_friction, "mu_table": list(geometry.mu_table_range), "mu_tip": list(geometry.mu_tip_range),
+             "epsilon": geometry.epsilon / scale, "com_uncertainty": geometry.com_uncertainty / scale,
              "vertex_samples": f"each vertex ±bisector/±tangent by epsilon, all out, all in, {n_random} random "
                                f"(seed {seed})"}
     best = getattr(design, "best", None)
@@ -807,9 +809,9 @@ def robustness_report(part: Part, design, *, tip_friction: str = "shared", n_ran
                 "checked": {"mu_corners": 0, "vertex_samples": 0, "com_samples": 0},
                 "closure": None, "pushing": None, "liftoff": None, "message": "no design to check"}
     theta_d = best.traj.theta_d
-    r = best.tip_radius
-    sign = -1.0 if g.mirrored else 1.0
-    fmt = lambda v: f"{v / sc:.4g} {u}"
+    radius = best.tip_radius
+    sign = -1.0 if geometry.mirrored else 1.0
+    fmt = lambda v: f"{v / scale:.4g} {units}"
     memo = {} if memo is None else memo
     memo.setdefault(("part", id(part)), part)             # kept alive with the memo, so its id stays unique
 
@@ -819,70 +821,70 @@ def robustness_report(part: Part, design, *, tip_friction: str = "shared", n_ran
             memo[key] = make()
         return memo[key]
 
-    tips = (best.d_A, best.d_A_prime, theta_d, r)
+    tips = (best.d_A, best.d_A_prime, theta_d, radius)
     # the perturbed outlines, shared by all the checks
-    outl = cached(("outlines", g.epsilon, n_random, seed), lambda: perturbed_outlines(g, g.epsilon, n_random, seed))
-    rv = rc = rp = None
-    lift = cached(("liftoff",) + tips, lambda: pushing.liftoff_check(g, best.d_A, best.d_A_prime, theta_d, r, fmt=fmt))
+    perturbed = cached(("outlines", geometry.epsilon, n_random, seed), lambda: perturbed_outlines(geometry, geometry.epsilon, n_random, seed))
+    verdict = closure = offsets = None
+    lift = cached(("liftoff",) + tips, lambda: pushing.liftoff_check(geometry, best.d_A, best.d_A_prime, theta_d, radius, fmt=fmt))
     if not (first_failure and not lift.ok):
-        rc = cached(("closure",) + tips + (best.d_B, best.d_B_prime, n_random, seed), lambda: robust_closure(
-            part, best.d_A / sc, best.d_A_prime / sc, best.d_B / sc, best.d_B_prime / sc, sign * np.degrees(theta_d),
-            r / sc, n_random=n_random, seed=seed, outlines=outl))
-    if not (first_failure and not (lift.ok and rc.robust)):
-        rv = cached(("verdict",) + tips + (tip_friction, n_random, seed, max_failures, first_failure),
-                    lambda: robust_verdict(part, best.d_A / sc, best.d_A_prime / sc, sign * np.degrees(theta_d), r / sc,
+        closure = cached(("closure",) + tips + (best.d_B, best.d_B_prime, n_random, seed), lambda: robust_closure(
+            part, best.d_A / scale, best.d_A_prime / scale, best.d_B / scale, best.d_B_prime / scale, sign * np.degrees(theta_d),
+            radius / scale, n_random=n_random, seed=seed, outlines=perturbed))
+    if not (first_failure and not (lift.ok and closure.robust)):
+        verdict = cached(("verdict",) + tips + (tip_friction, n_random, seed, max_failures, first_failure),
+                    lambda: robust_verdict(part, best.d_A / scale, best.d_A_prime / scale, sign * np.degrees(theta_d), radius / scale,
                                            tip_friction=tip_friction, n_random=n_random, seed=seed,
-                                           max_failures=max_failures, first_failure=first_failure, outlines=outl))
-    robust = bool(rv is not None and rv.robust and rc.robust and lift.ok)
+                                           max_failures=max_failures, first_failure=first_failure, outlines=perturbed))
+    robust = bool(verdict is not None and verdict.robust and closure.robust and lift.ok)
     if robust or not first_failure:
         opening = part.gripper.stroke / 2 if part.gripper.stroke else None
-        rp = pushing.robust_offset_range(g, best.d_A, best.d_A_prime, tip_radius=r, opening=opening,
-                                         n_random=n_random, seed=seed, fmt=fmt, outlines=outl)
+        offsets = pushing.robust_offset_range(geometry, best.d_A, best.d_A_prime, tip_radius=radius, opening=opening,
+                                         n_random=n_random, seed=seed, fmt=fmt, outlines=perturbed)
 
-    def rnd(v):
+    def rounded(v):
         return None if v is None or not np.isfinite(v) else float(round(v, 9)) + 0.0
 
-    wm = {k: rnd(v) for k, v in rv.worst_margins.items()} if rv else {}   # part units (liftoff: per unit weight)
-    if rc:
-        wm["form_closure"] = rnd(rc.worst_margin)
-    fails = [{"criterion": f.criterion, "angle_deg": rnd(f.angle_deg), "edge": f.edge, "sample": f.sample.to_dict(sc),
-              "message": f.message} for f in (rv.failures[:max_failures] if rv else ())]
-    fails += [{"criterion": "form_closure", "angle_deg": None, "edge": None, "sample": {"vertices": lab},
-               "message": msg} for lab, msg in (rc.failures[:max_failures] if rc else ())]
+    worst_margins = {k: rounded(v) for k, v in verdict.worst_margins.items()} if verdict else {}   # part units (liftoff: per unit weight)
+    if closure:
+        worst_margins["form_closure"] = rounded(closure.worst_margin)
+    failures = [{"criterion": f.criterion, "angle_deg": rounded(f.angle_deg), "edge": f.edge, "sample": f.sample.to_dict(scale),
+              "message": f.message} for f in (verdict.failures[:max_failures] if verdict else ())]
+    failures += [{"criterion": "form_closure", "angle_deg": None, "edge": None, "sample": {"vertices": lab},
+               "message": msg} for lab, msg in (closure.failures[:max_failures] if closure else ())]
     if not lift.ok:
-        fails.append({"criterion": "liftoff", "angle_deg": rnd(sign * lift.angle_deg), "edge": lift.edge,
+        failures.append({"criterion": "liftoff", "angle_deg": rounded(sign * lift.angle_deg), "edge": lift.edge,
                       "sample": {"vertices": "nominal"}, "message": lift.message})
     push = None
-    if rp is not None:
-        lo, hi = rp.lo, rp.hi
-        if g.mirrored:
+    if offsets is not None:
+        lo, hi = offsets.lo, offsets.hi
+        if geometry.mirrored:
             lo, hi = -hi, -lo
         push = {
-            "A": rp.sides["A"], "A_prime": rp.sides["A_prime"],
-            "offset_range": [rnd(lo / sc), rnd(hi / sc)],
-            "all_offsets": bool(rp.sides["A"]["slides"] and rp.sides["A_prime"]["slides"]),
-            "message": rp.message,
+            "A": offsets.sides["A"], "A_prime": offsets.sides["A_prime"],
+            "offset_range": [rounded(lo / scale), rounded(hi / scale)],
+            "all_offsets": bool(offsets.sides["A"]["slides"] and offsets.sides["A_prime"]["slides"]),
+            "message": offsets.message,
         }
-        if g.mirrored:
+        if geometry.mirrored:
             push["A"], push["A_prime"] = dict(push["A"]), dict(push["A_prime"])
             push["sides_note"] = ("A is on the right jaw of the canonical (mirrored) frame, i.e. the left jaw in the "
                                   "file")
-    msgs = [rv.message if rv else None, rc.message if rc else None, lift.message]
-    message = ". ".join(m for m in msgs if m) + (f". Pushing: {rp.message}." if rp else
+    messages = [verdict.message if verdict else None, closure.message if closure else None, lift.message]
+    message = ". ".join(m for m in messages if m) + (f". Pushing: {offsets.message}." if offsets else
                                                  ". (stopped at the first failure)")
     return {
-        "robust": robust, "certified": bool(rv is not None and rv.certified), "model": model, "worst_margins": wm,
-        "worst_samples": {k: s.to_dict(sc) for k, s in rv.worst_samples.items()} if rv else {},
-        "failures": fails,
-        "checked": {"mu_corners": int(rv.checked["mu_corners"]) if rv else 0,
-                    "vertex_samples": int(rv.checked["vertex_samples"]) if rv else 0,
-                    "com_samples": int(rv.checked["com_samples"]) if rv else 0,
-                    "closure_samples": int(rc.checked) if rc else 0,
-                    "pushing_samples": int(rp.sides["A"]["checked"] + rp.sides["A_prime"]["checked"]) if rp else 0},
-        "closure": {"robust": rc.robust, "worst_margin": wm["form_closure"], "worst_sample": rc.worst_sample,
-                    "nominal_margin": rnd(rc.nominal_margin), "edge_changes": list(rc.edge_changes)} if rc else None,
+        "robust": robust, "certified": bool(verdict is not None and verdict.certified), "model": model, "worst_margins": worst_margins,
+        "worst_samples": {k: s.to_dict(scale) for k, s in verdict.worst_samples.items()} if verdict else {},
+        "failures": failures,
+        "checked": {"mu_corners": int(verdict.checked["mu_corners"]) if verdict else 0,
+                    "vertex_samples": int(verdict.checked["vertex_samples"]) if verdict else 0,
+                    "com_samples": int(verdict.checked["com_samples"]) if verdict else 0,
+                    "closure_samples": int(closure.checked) if closure else 0,
+                    "pushing_samples": int(offsets.sides["A"]["checked"] + offsets.sides["A_prime"]["checked"]) if offsets else 0},
+        "closure": {"robust": closure.robust, "worst_margin": worst_margins["form_closure"], "worst_sample": closure.worst_sample,
+                    "nominal_margin": rounded(closure.nominal_margin), "edge_changes": list(closure.edge_changes)} if closure else None,
         "pushing": push,
-        "liftoff": {"ok": lift.ok, "angle_deg": rnd(None if lift.angle_deg is None else sign * lift.angle_deg),
+        "liftoff": {"ok": lift.ok, "angle_deg": rounded(None if lift.angle_deg is None else sign * lift.angle_deg),
                     "phase": lift.phase, "message": lift.message},
         "message": message,
     }

@@ -26,6 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..constants import tol
+
 __all__ = ["unit", "cross2", "triple", "halfline_intersection", "pair_window", "tip_force_direction",
            "EdgeWindows", "edge_windows", "driven_window", "holding", "closing_height", "pivot_slip_rate",
            "DRIVE_SPEEDS", "pivot_drift", "table_sign", "pivot_rolls", "pivot_window_terms", "TipTerms", "tip_terms",
@@ -392,7 +394,7 @@ def holding(aprime_point, aprime_phi, com, alpha_t, alpha_b) -> np.ndarray:
     if np.any(ok):
         x[ok] = np.linalg.solve(M[ok], rhs[ok][..., None])[..., 0]
     scale = np.max(np.abs(x), axis=-1, initial=1.0, keepdims=True)
-    return ok & np.all(x >= -1e-12 * scale, axis=-1)
+    return ok & np.all(x >= -tol.force_sign_rel * scale, axis=-1)
 
 
 def pivot_slip_rate(aprime_point, aprime_phi) -> np.ndarray:
@@ -442,7 +444,7 @@ def solve_balance(W1, W2, W3, com) -> np.ndarray:
     rhs[..., 2] = com[..., 0]
     det = np.linalg.det(M)
     scale = np.prod(np.linalg.norm(M, axis=-2), axis=-1)
-    ok = np.abs(det) > 1e-12 * np.maximum(scale, 1e-300)
+    ok = np.abs(det) > tol.singular_rel * np.maximum(scale, 1e-300)
     x = np.full(rhs.shape, np.nan)
     if np.any(ok):
         x[ok] = np.linalg.solve(M[ok], rhs[ok][..., None])[..., 0]
@@ -450,10 +452,10 @@ def solve_balance(W1, W2, W3, com) -> np.ndarray:
 
 
 def _nonneg(x, strict_first=False):
-    tol = 1e-12 * np.nanmax(np.abs(x), axis=-1, initial=1.0)
-    ok = np.all(x >= -tol[..., None], axis=-1)
+    floor = tol.force_sign_rel * np.nanmax(np.abs(x), axis=-1, initial=1.0)
+    ok = np.all(x >= -floor[..., None], axis=-1)
     if strict_first:
-        ok &= x[..., 0] > tol
+        ok &= x[..., 0] > floor
     return ok & np.all(np.isfinite(x), axis=-1)
 
 
@@ -473,7 +475,7 @@ def _solve_stacked(W, columns, com_x) -> np.ndarray:
     det = np.linalg.det(M)
     norms = np.sqrt(np.add.reduce(W * W, axis=-1))[columns]            # column norms (S, 3, m)
     scale = (norms[:, 0] * norms[:, 1]) * norms[:, 2]
-    ok = np.abs(det) > 1e-12 * np.maximum(scale, 1e-300)
+    ok = np.abs(det) > tol.singular_rel * np.maximum(scale, 1e-300)
     if ok.all():
         return np.linalg.solve(M, rhs[..., None])[..., 0]
     x = np.full(rhs.shape, np.nan)
@@ -486,10 +488,11 @@ def _nonneg_fast(x, strict_first=False):
     """`_nonneg` for x (..., 3); the NaN-aware maximum only where a system was singular."""
     ax = np.abs(x)
     finite = np.isfinite(x).all(axis=-1)
-    tol = 1e-12 * (np.max(ax, axis=-1, initial=1.0) if finite.all() else np.nanmax(ax, axis=-1, initial=1.0))
-    ok = (x >= -tol[..., None]).all(axis=-1)
+    floor = tol.force_sign_rel * (np.max(ax, axis=-1, initial=1.0) if finite.all()
+                                  else np.nanmax(ax, axis=-1, initial=1.0))
+    ok = (x >= -floor[..., None]).all(axis=-1)
     if strict_first:
-        ok &= x[..., 0] > tol
+        ok &= x[..., 0] > floor
     return ok & finite
 
 

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..constants import tol
 from ..part import Geometry
 from .heights import DiscContact, Pose, disc_contact, disc_contact_from_frame, disc_frame, pose, tip_contact
 from .radius import landing_angles
@@ -62,8 +63,8 @@ def theta_grid(geometry: Geometry, theta_d: float, step: float = DEFAULT_STEP) -
     n = max(int(np.ceil(stop / step)), 2)
     base = np.linspace(0.0, stop, n + 1)[:-1]
     angles, _ = landing_angles(geometry.vertices)
-    near = [a + d for a in angles[1:] if 0 < a < stop for d in (-1e-7, 1e-7)]
-    last = [stop if geometry.angle_tol > 0 else theta_d * (1 - 1e-9)]
+    near = [a + d for a in angles[1:] if 0 < a < stop for d in (-tol.landing_side, tol.landing_side)]
+    last = [stop if geometry.angle_tol > 0 else theta_d * (1 - tol.grid_end_rel)]
     g = np.unique(np.concatenate([base, near, last]))
     return g[(g >= 0) & (g <= last[0])]
 
@@ -240,7 +241,7 @@ def evaluate(geometry: Geometry, thetas, d_A: float, d_A_prime: float, *, mu_tab
     nA = np.where(found[:, None], cA.normal, dummy_n)
     pP = np.where(found[:, None], cP.point, np.array([-size, d_A_prime]))
     nP = np.where(found[:, None], cP.normal, -dummy_n)
-    stick_tol = 1e-9 * size
+    stick_tol = tol.contact_length_rel * size
     rate_A, rate_P = tip_advance_rate(pA, nA), tip_advance_rate(pP, nP)
     table = table_sign(geometry.drive, rate_A, rate_P, stick_tol)
     rolls, holds, jam_possible = contact_statics(pA, nA, pP, nP, p.com, alpha_t, alpha_b, stick_tol, table)
@@ -413,7 +414,7 @@ def toppling_graph_on(geometry: Geometry, d_A_prime: float, frame: GraphFrame) -
         lo, hi = height_windows(frame.tip, *window_terms(ap_point[:, None], ap_phi[:, None], p.com[:, None], alpha_t,
                                                     table_b, alpha_t, 2))          # (2 sides, 3 pairs, m, r)
         hull = stacked_hull(lo, hi)
-        lo, hi = stacked_driven_window(lo, hi, hull, ap_point[:, 0][:, None], 1e-9 * size)      # (2, m, r)
+        lo, hi = stacked_driven_window(lo, hi, hull, ap_point[:, 0][:, None], tol.contact_length_rel * size)      # (2, m, r)
         J = np.where(right, _jam_top(hull), np.nan)
         holds = holding(ap_point, ap_phi, p.com, alpha_t, table_b)
         curves.append((lo, hi, J, holds))
@@ -440,7 +441,7 @@ def toppling_graph_on(geometry: Geometry, d_A_prime: float, frame: GraphFrame) -
     allowed_lo = np.moveaxis(np.where(keep, a_lo, np.inf), 0, -1)               # (m, r, pieces)
     allowed_hi = np.moveaxis(np.where(keep, a_hi, -np.inf), 0, -1)
     # the pieces off the right chain are empty: they change no row's union, so the intersection needs only these
-    feas = feasible_intervals(allowed_lo.reshape(m, -1), allowed_hi.reshape(m, -1), min_width=1e-9 * size)
+    feas = feasible_intervals(allowed_lo.reshape(m, -1), allowed_hi.reshape(m, -1), min_width=tol.contact_length_rel * size)
     return ToppleGraph(d_A_prime, p.thetas, p.com[:, 1], p.g, p.heights, frame.right, _scatter(frame, H, np.nan),
                        _scatter(frame, H_top, np.nan), _scatter(frame, J, np.nan), _scatter(frame, closing, np.nan),
                        holds, cP.edge, slip, _scatter(frame, allowed_lo, np.inf).reshape(m, -1),
@@ -454,7 +455,7 @@ def _pivot_pieces(p: Pose, frame: GraphFrame, cP, slip, holds_right, pieces_lo: 
     rolling, and where the kept mode would slide C left (K' < 0) while it is driven (g > 0 or C, A' could hold the
     part with the table force on its right edge, `holds_right`)."""
     size = frame.size
-    off = aprime_off("left-fixed", p, np.where(cP.found, cP.point[:, 0], np.nan), 1e-9 * size)
+    off = aprime_off("left-fixed", p, np.where(cP.found, cP.point[:, 0], np.nan), tol.contact_length_rel * size)
     for k in range(len(pieces_lo)):
         pieces_lo[k] = np.where(off[:, None], np.inf, pieces_lo[k])
     lo, hi = height_windows(frame.tip, *pivot_window_terms(p.com[:, None], frame.alpha_b, 2))     # (2, 1, m, r)
@@ -707,7 +708,7 @@ def verdict_ok_many(geometry: Geometry, d_As, d_A_prime: float, theta_d: float, 
     m = len(p.thetas)
     size = geometry.size
     cP = fr.contact(d_A_prime, tip_radius, "left")                              # the same A' contact for every h
-    off_theta = aprime_off(geometry.drive, p, np.where(cP.found, cP.centre[:, 0], np.nan), 1e-9 * size)
+    off_theta = aprime_off(geometry.drive, p, np.where(cP.found, cP.centre[:, 0], np.nan), tol.contact_length_rel * size)
     h_rows = np.repeat(d_As, m)                                                 # row i·m + j: height i, θ_j
     tiled = Pose(np.tile(p.thetas, k), np.tile(p.pivot, k), np.tile(p.vertices, (k, 1, 1)), np.tile(p.com, (k, 1)),
                  np.tile(p.phi, (k, 1)))
@@ -732,8 +733,8 @@ def verdict_ok_many(geometry: Geometry, d_As, d_A_prime: float, theta_d: float, 
         pA, nA = cA.point[rows], cA.normal[rows]
         pP, nP = cP.point[j], cP.normal[j]
         rate_A, rate_P = tip_advance_rate(pA, nA), tip_advance_rate(pP, nP)
-        table = table_sign(geometry.drive, rate_A, rate_P, 1e-9 * size)
-        rolls, holds, jam_possible = contact_statics(pA, nA, pP, nP, p.com[j], alpha_t, alpha_b, 1e-9 * size, table)
+        table = table_sign(geometry.drive, rate_A, rate_P, tol.contact_length_rel * size)
+        rolls, holds, jam_possible = contact_statics(pA, nA, pP, nP, p.com[j], alpha_t, alpha_b, tol.contact_length_rel * size, table)
         slip = -rate_P
         ds = rate_A + slip
         off = off_theta[j]
@@ -753,7 +754,7 @@ def _margins(st: ToppleState, d_A: float) -> dict:
     out = {}
     h = st.point_A[:, 1]                          # the contact height (= d_A for point tips)
     # only where H_i is a real bound (above the edge's lower vertex); H_i = V_i means every contact on e_i rolls
-    real = st.rolling_lo > st.edge_A_low + 1e-9 * np.nanmax(st.top)
+    real = st.rolling_lo > st.edge_A_low + tol.contact_length_rel * np.nanmax(st.top)
     r = np.where(driven & real, h - st.rolling_lo, np.nan)
     out["rolling"] = float(np.nanmin(r)) if np.isfinite(r).any() else None
     j = np.where(~driven & np.isfinite(st.jam_top), h - st.jam_top, np.nan)
