@@ -6,8 +6,8 @@ uncertainty, and liftoff) both evaluate a design on the part the part file admit
 perturbed outlines into one Pose per vertex count.  What they share lives here, below both (robust imports
 pushing), so neither imports the other's private names:
 
-* `vertex_perturbations`, `perturbed_geometry`, `perturbed_outlines`: the sampled vertex moves and the parts they
-  give, resting on e1 in the canonical frame (derivations in docs/robustness.md);
+* `vertex_perturbations`, `perturbed_geometry`, `perturbed_outlines`: the sampled vertex moves and the parts
+  they give, resting on e1 in the canonical frame (derivations in docs/robustness.md);
 * `stack_poses`: many outlines' poses as one Pose (rows one after the other);
 * `statics`: the force predicates at given contacts with a friction coefficient per contact and a COM offset
   (rolling.contact_statics generalised; docs/robustness.md, "the corner theorem").
@@ -27,10 +27,11 @@ from .heights import Pose
 from .radius import rotate
 from .rolling import contact_force_direction, solve_balance, unit, wrench
 
-__all__ = ["statics", "perturbed_geometry", "vertex_perturbations", "perturbed_outlines", "stack_poses", "range_grid"]
+__all__ = ["statics", "perturbed_geometry", "vertex_perturbations", "perturbed_outlines",
+           "stack_poses", "range_grid"]
 
 
-# ------------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # statics with a friction coefficient per contact and a COM offset, vectorised over any leading axes
 
 def _nonneg(x, strict_first=False):
@@ -42,18 +43,20 @@ def _nonneg(x, strict_first=False):
 
 
 def statics(point_A, normal_A, point_P, normal_P, g, alpha_b, alpha_A, alpha_P, stick_tol) -> dict:
-    """The force predicates at given A and A' contacts (points relative to C, outward normals, (..., 2)) with the COM
-    at horizontal offset g (...) from C and friction half-angles alpha_b (table), alpha_A, alpha_P (tips A, A'), all
-    broadcast together.  Weight 1.  Returns bool arrays
+    """The force predicates at given A and A' contacts (points relative to C, outward normals, (..., 2)) with
+    the COM at horizontal offset g (...) from C and friction half-angles alpha_b (table), alpha_A, alpha_P
+    (tips A, A'), all broadcast together.  Weight 1.  Returns bool arrays
 
     rolls  — the driven mode balances: a > 0, c >= 0, a' >= 0 with A and A' on the cone edges their slip picks
-             (A' anywhere in its cone where it sticks, |x'| <= stick_tol) and the table force on its left edge;
+             (A' anywhere in its cone where it sticks, |x'| <= stick_tol) and the table
+             force on its left edge;
     holds  — C (left edge) and A' (anywhere in its cone) balance gravity alone;
     jam_possible — C, A' (cone) and a braking A (a > 0, its sliding edge) balance gravity;
-    lift   — the tips push (a > 0, a' >= 0 in the driven mode) but only with a NEGATIVE normal force at C: the tips
+    lift   — the tips push (a > 0, a' >= 0 in the driven mode) but only with a NEGATIVE
+    normal force at C: the tips
              would lift the part off the table (see pushing.liftoff_check);
-    and `normal_C` (float, NaN where the tips do not push): the largest normal force at C, per unit weight, over the
-    driven-mode balances with a > 0, a' >= 0.
+    and `normal_C` (float, NaN where the tips do not push): the largest normal force at C, per unit weight,
+    over the driven-mode balances with a > 0, a' >= 0.
     With alpha_A = alpha_P and g = x_COM this is rolling.contact_statics.
     """
     alpha_b = np.asarray(alpha_b, float)
@@ -93,15 +96,17 @@ def statics(point_A, normal_A, point_P, normal_P, g, alpha_b, alpha_A, alpha_P, 
             "normal_C": np.where(push, c_best, np.nan)}
 
 
-# ------------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # perturbed parts
 
 def perturbed_geometry(geometry: Geometry, delta=None, com_offset=None) -> Geometry:
-    """The part with its vertices moved by `delta` (n, 2) and its COM by `com_offset` (2,) (mm, body frame), resting on
-    its perturbed edge e1 = v1→v2 and re-expressed in the canonical frame (v1 at the origin, v2 on +X).
+    """The part with its vertices moved by `delta` (n, 2) and its COM by `com_offset` (2,) (mm, body frame),
+    resting on its perturbed edge e1 = v1→v2 and re-expressed in the canonical frame (v1
+    at the origin, v2 on +X).
 
-    A vertex moved inside the hull of the others drops out (the part's outline is its convex hull).  Raises InfeasibleGeometry
-    when the perturbed part cannot rest on e1 (e1 is no longer a hull edge, or the COM is not above it).
+    A vertex moved inside the hull of the others drops out (the part's outline is its convex hull).  Raises
+    InfeasibleGeometry when the perturbed part cannot rest on e1 (e1 is no longer a hull edge, or
+    the COM is not above it).
     """
     v = np.asarray(geometry.vertices, float) + (0.0 if delta is None else np.asarray(delta, float))
     com = np.asarray(geometry.com, float) + (0.0 if com_offset is None else np.asarray(com_offset, float))
@@ -164,18 +169,18 @@ def vertex_perturbations(geometry: Geometry, epsilon: float, n_random: int = 24,
 
 
 def stack_poses(poses) -> Pose:
-    """One Pose whose rows are the rows of `poses` (all with the same vertex count n), in order: arrays (Σm, ...)
-    from poses of m_i rows each.  The contact functions (heights.disc_contact) work row by row, so one call on the
-    stacked Pose gives every row what a call on its own pose gives."""
+    """One Pose whose rows are the rows of `poses` (all with the same vertex count n), in order: arrays (Σm,
+    ...) from poses of m_i rows each.  The contact functions (heights.disc_contact) work row by row, so one
+    call on the stacked Pose gives every row what a call on its own pose gives."""
     fields = ("thetas", "pivot", "vertices", "com", "phi")
     return Pose(*(np.concatenate([getattr(q, f) for q in poses]) for f in fields))
 
 
 def perturbed_outlines(geometry: Geometry, epsilon: float, n_random: int = 24, seed: int = 0) -> list:
-    """[(label, perturbed Geometry or None, why not or None)] for every `vertex_perturbations` move (ε = epsilon mm,
-    n_random random moves from default_rng(seed)): the part the move gives (`perturbed_geometry`), or None and the
-    reason when that part cannot rest on e1.  Built once per report and shared by the robust verdict, form closure
-    and pushing checks (their `outlines=` argument)."""
+    """[(label, perturbed Geometry or None, why not or None)] for every `vertex_perturbations` move
+    (ε = epsilon mm, n_random random moves from default_rng(seed)): the part the move gives
+    (`perturbed_geometry`), or None and the reason when that part cannot rest on e1.  Built once per report
+    and shared by the robust verdict, form closure and pushing checks (their `outlines=` argument)."""
     out = []
     for label, delta in vertex_perturbations(geometry, epsilon, n_random, seed):
         try:
@@ -186,7 +191,8 @@ def perturbed_outlines(geometry: Geometry, epsilon: float, n_random: int = 24, s
 
 
 def range_grid(value_range, n: int) -> np.ndarray:
-    """n evenly spaced values (n,) of value_range (lo, hi) — a friction coefficient's range — or [lo] (1,) where the
-    range is one value: the grids of the sampled checks (robust's settling grid, pushing's offset range)."""
+    """n evenly spaced values (n,) of value_range (lo, hi) — a friction coefficient's range — or [lo] (1,)
+    where the range is one value: the grids of the sampled checks (robust's settling grid,
+    pushing's offset range)."""
     lo, hi = value_range
     return np.linspace(lo, hi, n) if hi > lo else np.array([lo])

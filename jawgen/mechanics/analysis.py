@@ -1,9 +1,9 @@
 """The toppling analysis of a part, in the part's own units: what `jawgen analyze` prints and notebooks call.
 
-`analyze(part)` runs the constrained toppling graph for every A' candidate (the paper's ε-above-a-vertex heights plus
-any the part file or caller asks for) and returns the feasible dA intervals; `toppling_verdict(part, d_A, d_A_prime)`
-checks one pair of heights.  Lengths in and out are in `part.units`, angles in degrees; the mechanics underneath work in
-millimetres and radians on `part.geometry`.
+`analyze(part)` runs the constrained toppling graph for every A' candidate (the paper's ε-above-a-vertex
+heights plus any the part file or caller asks for) and returns the feasible dA intervals;
+`toppling_verdict(part, d_A, d_A_prime)` checks one pair of heights.  Lengths in and out are in `part.units`,
+angles in degrees; the mechanics underneath work in millimetres and radians on `part.geometry`.
 """
 from __future__ import annotations
 
@@ -36,7 +36,8 @@ class Candidate:
 
 @dataclass(frozen=True, eq=False)
 class Analysis:
-    """The toppling analysis of a part: range, target, candidates.  Lengths in part units, angles in degrees."""
+    """The toppling analysis of a part: range, target, candidates.  Lengths in part units, angles in
+    degrees."""
 
     part: Part
     range: ToppleRange
@@ -80,7 +81,8 @@ def _to_units(part: Part, intervals) -> list:
 def analyze(part: Part, d_A_prime=None, *, mu_table=None, mu_tip=None) -> Analysis:
     """The constrained toppling graph and feasible toppling-tip heights for every A' candidate.
 
-    d_A_prime: extra constraining-tip heights (part units) to analyse besides the ε candidates and the part file's.
+    d_A_prime: extra constraining-tip heights (part units) to analyse besides the ε
+    candidates and the part file's.
     """
     g = part.geometry
     rng = toppling_range(g)
@@ -95,7 +97,8 @@ def analyze(part: Part, d_A_prime=None, *, mu_table=None, mu_tip=None) -> Analys
         heights.append((h * part.scale, None, True))
     cands, seen = [], set()
     thetas = toppling.theta_grid(g, theta_d)
-    # what toppling_graph computes before it knows dA' (pose, tip A's terms on the right chain), once per θ grid
+    # what toppling_graph computes before it knows dA' (pose, tip A's terms on the right
+    # chain), once per θ grid
     alpha_t, alpha_b = toppling.friction_angles(g, mu_table, mu_tip)
     frames = {}
 
@@ -109,8 +112,9 @@ def analyze(part: Part, d_A_prime=None, *, mu_table=None, mu_tip=None) -> Analys
         if key in seen:
             continue
         seen.add(key)
-        # exact pruning: the feasible set is an intersection over θ rows, so if a quarter of the rows already leave
-        # nothing, all of them do; only the candidates that survive get the full graph
+        # exact pruning: the feasible set is an intersection over θ rows, so if a quarter
+        # of the rows already leave nothing, all of them do; only the candidates that
+        # survive get the full graph
         graph = toppling.toppling_graph_on(g, h_mm, frame(4))
         if graph.feasible:
             graph = toppling.toppling_graph_on(g, h_mm, frame(1))
@@ -122,13 +126,17 @@ def analyze(part: Part, d_A_prime=None, *, mu_table=None, mu_tip=None) -> Analys
 
 def toppling_verdict(part: Part, d_A: float, d_A_prime: float, target_angle_deg: float | None = None, *,
                      mu_table=None, mu_tip=None) -> toppling.Verdict:
-    """Does a toppling tip at d_A with the constraining tip at d_A_prime (part units) roll the part to the target?
+    """Does a toppling tip at d_A with the constraining tip at d_A_prime (part units) roll
+    the part to the target?
 
-    Returns a Verdict with `ok` and, when not ok, `criterion` (one of toppling.CRITERIA), `edge` (1-based), `angle_deg`
-    and `message`; `margins` in part units.  target_angle_deg overrides the part's target (same sign convention).
+    Returns a Verdict with `ok` and, when not ok, `criterion` (one of toppling.CRITERIA), `edge` (1-based),
+    `angle_deg` and `message`; `margins` in part units.  target_angle_deg overrides the part's target
+    (same sign convention).
     """
     for name, v in (("d_A", d_A), ("d_A_prime", d_A_prime)):
-        if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)) or not np.isfinite(v) \
+        if isinstance(v, bool) or not isinstance(v,
+                                                 (int, float,
+                                                  np.floating, np.integer)) or not np.isfinite(v) \
                 or v <= 0:
             raise PartError(name, f"must be a positive height in {part.units}, got {v!r}")
     g = part.geometry

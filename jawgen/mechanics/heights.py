@@ -1,9 +1,10 @@
 """Vertex height functions V_i(θ) and tip contacts (paper Section 4, "vertex height function").
 
-With the pivot C at the origin, V_i(θ) is the height of vertex i above the table.  The RIGHT boundary of the part (what
-tip A, pushing towards −X, can touch) is made of the edges whose current direction φ = ψ + θ has sin φ > 0 (they go up);
-the LEFT boundary (tip A') of those with sin φ < 0.  V_ir / V_il are the vertex heights restricted to the vertices of the
-right / left chain; a tip at height h touches the edge of its chain whose height range contains h.
+With the pivot C at the origin, V_i(θ) is the height of vertex i above the table.  The RIGHT boundary of the
+part (what tip A, pushing towards −X, can touch) is made of the edges whose current direction φ = ψ + θ has
+sin φ > 0 (they go up); the LEFT boundary (tip A') of those with sin φ < 0.  V_ir / V_il are the vertex
+heights restricted to the vertices of the right / left chain; a tip at height h touches the edge of its chain
+whose height range contains h.
 
 Shapes: thetas (m,), vertices (n, 2); per-θ-per-edge arrays are (m, n).  Indices are 0-based.
 """
@@ -17,8 +18,8 @@ from ..constants import tol
 from ..part import Geometry
 from .radius import edge_directions, landings_from_directions, pivot_from_landings
 
-__all__ = ["Pose", "pose", "vertex_heights", "Contact", "tip_contact", "DiscContact", "disc_contact", "DiscFrame",
-           "disc_frame", "disc_contact_from_frame"]
+__all__ = ["Pose", "pose", "vertex_heights", "Contact", "tip_contact", "DiscContact",
+           "disc_contact", "DiscFrame", "disc_frame", "disc_contact_from_frame"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -83,8 +84,8 @@ class Contact:
 def tip_contact(p: Pose, height, side: str) -> Contact:
     """Where a tip at `height` (scalar or (m,)) touches the part: side "right" (tip A) or "left" (tip A').
 
-    A right-chain edge i goes up (sin φ_i > 0) and is touched if V_i <= h < V_(i+1); a left-chain edge goes down and is
-    touched if V_(i+1) <= h < V_i.  (A tip exactly at a vertex touches the edge above it.)
+    A right-chain edge i goes up (sin φ_i > 0) and is touched if V_i <= h < V_(i+1); a left-chain edge goes
+    down and is touched if V_(i+1) <= h < V_i.  (A tip exactly at a vertex touches the edge above it.)
     """
     m, n = p.phi.shape
     h = np.broadcast_to(np.asarray(height, dtype=float), (m,))
@@ -117,10 +118,10 @@ def tip_contact(p: Pose, height, side: str) -> Contact:
 class DiscContact:
     """Where a round tip (disc of radius r, centre at a fixed height) touches the part, per θ (arrays (m,)).
 
-    The centre lies on the boundary of the part grown by r (P ⊕ disc): on an edge grown outwards by r (contact on
-    that edge, `edge` >= 0) or on the arc round a vertex (contact at that vertex, `vertex` >= 0).  With r = 0 this is
-    `tip_contact`.  `normal` is the part's outward unit normal at the contact (pointing at the centre); the centre is
-    `point + r·normal`.
+    The centre lies on the boundary of the part grown by r (P ⊕ disc): on an edge grown outwards by r (contact
+    on that edge, `edge` >= 0) or on the arc round a vertex (contact at that vertex, `vertex` >= 0).  With
+    r = 0 this is `tip_contact`.  `normal` is the part's outward unit normal at the contact (pointing at the
+    centre); the centre is `point + r·normal`.
     """
 
     edge: np.ndarray       # (m,) edge index or −1
@@ -135,9 +136,9 @@ class DiscContact:
 
 
 def disc_contact(p: Pose, centre_height, radius: float, side: str) -> DiscContact:
-    """The contact of a disc tip of `radius` whose centre is at `centre_height` (scalar or (m,)) pushing from the
-    right (side "right", tip A or B) or the left (side "left", A' or B').  The extreme point of P ⊕ disc at that
-    height on that side is the centre; vectorised over θ and edges."""
+    """The contact of a disc tip of `radius` whose centre is at `centre_height` (scalar or (m,)) pushing from
+    the right (side "right", tip A or B) or the left (side "left", A' or B').  The extreme point of P ⊕ disc
+    at that height on that side is the centre; vectorised over θ and edges."""
     if radius <= 0:
         c = tip_contact(p, centre_height, side)
         nrm = np.stack([np.sin(c.phi), -np.cos(c.phi)], axis=-1)
@@ -148,11 +149,11 @@ def disc_contact(p: Pose, centre_height, radius: float, side: str) -> DiscContac
 
 @dataclass(frozen=True, eq=False)
 class DiscFrame:
-    """The height-independent part of `disc_contact` for one pose, radius (mm) and side: the part grown by the radius
-    (P ⊕ disc), edge by edge (arrays (m, n) over θ and edges, mm): each grown edge a → b (the edge moved out by r along
-    its normal), its height range and whether it faces the tip.  Make it with `disc_frame`; a caller that asks for
-    the contacts at many centre heights on one pose (a trajectory, a height search) makes it once and calls
-    `disc_contact_from_frame`."""
+    """The height-independent part of `disc_contact` for one pose, radius (mm) and side: the part grown by the
+    radius (P ⊕ disc), edge by edge (arrays (m, n) over θ and edges, mm): each grown edge a → b (the edge
+    moved out by r along its normal), its height range and whether it faces the tip.  Make it with
+    `disc_frame`; a caller that asks for the contacts at many centre heights on one pose (a trajectory, a
+    height search) makes it once and calls `disc_contact_from_frame`."""
 
     radius: float
     sgn: float              # +1 right, −1 left
@@ -167,8 +168,8 @@ class DiscFrame:
 
 
 def disc_frame(p: Pose, radius: float, side: str) -> DiscFrame:
-    """The `DiscFrame` of pose `p` (m θ, n vertices) grown by a disc tip of `radius` (mm, > 0) pushing from `side`
-    ("right": tip A or B, "left": A' or B')."""
+    """The `DiscFrame` of pose `p` (m θ, n vertices) grown by a disc tip of `radius` (mm, > 0) pushing from
+    `side` ("right": tip A or B, "left": A' or B')."""
     sgn = 1.0 if side == "right" else -1.0
     v0 = p.vertices
     v1 = np.concatenate([v0[:, 1:], v0[:, :1]], axis=1)                      # np.roll(v0, -1, axis=1)
@@ -176,13 +177,15 @@ def disc_frame(p: Pose, radius: float, side: str) -> DiscFrame:
     a = v0 + radius * nrm
     b = v1 + radius * nrm
     zlo, zhi = np.minimum(a[..., 1], b[..., 1]), np.maximum(a[..., 1], b[..., 1])
-    return DiscFrame(float(radius), sgn, nrm, a[..., 0], a[..., 1], b[..., 0] - a[..., 0], b[..., 1] - a[..., 1],
+    return DiscFrame(float(radius), sgn, nrm, a[..., 0], a[..., 1], b[..., 0] - a[..., 0],
+                     b[..., 1] - a[..., 1],
                       zlo, zhi, sgn * nrm[..., 0] > 0)
 
 
 def disc_contact_from_frame(p: Pose, f: DiscFrame, centre_height) -> DiscContact:
-    """`disc_contact` (radius > 0) from its height-independent part `f` (`disc_frame` of the same pose, radius and
-    side): the contact of a disc tip whose centre is at `centre_height` (mm, scalar or (m,)), arrays (m,)."""
+    """`disc_contact` (radius > 0) from its height-independent part `f` (`disc_frame` of the same pose, radius
+    and side): the contact of a disc tip whose centre is at `centre_height` (mm, scalar
+    or (m,)), arrays (m,)."""
     m, n = p.phi.shape
     radius, sgn = f.radius, f.sgn
     zc = np.broadcast_to(np.asarray(centre_height, dtype=float), (m,))[:, None]
@@ -193,7 +196,8 @@ def disc_contact_from_frame(p: Pose, f: DiscFrame, centre_height) -> DiscContact
     v0 = p.vertices
     dz = zc - v0[..., 1]
     inside = np.abs(dz) <= radius
-    x_vert = np.where(inside, v0[..., 0] + sgn * np.sqrt(np.maximum(radius * radius - dz * dz, 0.0)), -np.inf * sgn)
+    x_vert = np.where(inside,
+                      v0[..., 0] + sgn * np.sqrt(np.maximum(radius * radius - dz * dz, 0.0)), -np.inf * sgn)
     if sgn > 0:
         ie, iv = np.argmax(x_edge, axis=1), np.argmax(x_vert, axis=1)
     else:

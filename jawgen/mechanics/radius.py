@@ -1,14 +1,17 @@
 """Pivots and the radius function R(θ) (paper Section 4, the first curve of the constrained toppling graph).
 
-The part turns counter-clockwise by θ ≥ 0.  Edge k (vertex k → vertex k+1, direction ψ_k at θ = 0) lies flat on the
-table when ψ_k + θ ≡ 0 (mod 2π); the part then pivots about that edge's LEFT end until the next edge lands.  So the
-pivots follow v1, vn, v(n-1), … and the landing angles are the cumulative exterior angles at those vertices.
+The part turns counter-clockwise by θ ≥ 0.  Edge k (vertex k → vertex k+1, direction ψ_k at θ = 0) lies flat
+on the table when ψ_k + θ ≡ 0 (mod 2π); the part then pivots about that edge's LEFT end until the next edge
+lands.  So the pivots follow v1, vn, v(n-1), … and the landing angles are the cumulative exterior
+angles at those vertices.
 
-R(θ) is the height of the COM above the table; its local minima are the stable orientations (an edge on the table with
-the COM above it), its local maxima the unstable ones (the COM straight above the pivot).  g(θ) = x_COM − x_C is the
-COM's horizontal offset from the pivot: g > 0 is the rolling phase (gravity resists the turn), g < 0 settling.
+R(θ) is the height of the COM above the table; its local minima are the stable orientations (an edge on the
+table with the COM above it), its local maxima the unstable ones (the COM straight above the pivot).
+g(θ) = x_COM − x_C is the COM's horizontal offset from the pivot: g > 0 is the rolling phase (gravity resists
+the turn), g < 0 settling.
 
-All angles in radians, lengths in millimetres; vertex and edge indices are 0-based here (1-based in files/reports).
+All angles in radians, lengths in millimetres; vertex and edge indices are 0-based here
+(1-based in files/reports).
 """
 from __future__ import annotations
 
@@ -22,8 +25,8 @@ from ..part import Geometry, PartError
 TWO_PI = 2.0 * np.pi
 
 __all__ = ["rotate", "edge_directions", "landing_angles", "landings_from_directions", "pivot_index",
-           "pivot_from_landings", "pivot_segments", "com_offset", "radius_function", "ToppleRange", "toppling_range",
-           "resolve_target"]
+           "pivot_from_landings", "pivot_segments", "com_offset", "radius_function", "ToppleRange",
+           "toppling_range", "resolve_target"]
 
 
 def rotate(points, theta):
@@ -43,8 +46,9 @@ def edge_directions(vertices) -> np.ndarray:
 def landing_angles(vertices) -> tuple[np.ndarray, np.ndarray]:
     """The pivot sequence: (angles (n,), pivots (n,)).
 
-    angles[j] is the rotation at which the j-th pivot takes over (angles[0] = 0), pivots[j] the vertex index: the
-    part pivots about vertex pivots[j] for θ in [angles[j], angles[j+1]).  Edge k lands at θ = (−ψ_k) mod 2π.
+    angles[j] is the rotation at which the j-th pivot takes over (angles[0] = 0), pivots[j] the vertex index:
+    the part pivots about vertex pivots[j] for θ in [angles[j], angles[j+1]).  Edge k
+    lands at θ = (−ψ_k) mod 2π.
     """
     return landings_from_directions(edge_directions(vertices))
 
@@ -61,7 +65,8 @@ def landings_from_directions(psi) -> tuple[np.ndarray, np.ndarray]:
 
 
 def pivot_index(vertices, thetas) -> np.ndarray:
-    """Pivot vertex (m,) at each θ: the lowest vertex, the left-most on a tie (paper: C stays on the table)."""
+    """Pivot vertex (m,) at each θ: the lowest vertex, the left-most on a tie (paper: C stays on the
+    table)."""
     return pivot_from_landings(landing_angles(vertices), thetas)
 
 
@@ -87,7 +92,8 @@ def pivot_segments(vertices, theta_max: float):
 
 
 def com_offset(geometry: Geometry, thetas) -> np.ndarray:
-    """g(θ) (m,): horizontal offset of the COM from the current pivot (mm); > 0 means gravity resists the turn."""
+    """g(θ) (m,): horizontal offset of the COM from the current pivot (mm); > 0 means gravity resists the
+    turn."""
     thetas = np.asarray(thetas, dtype=float)
     piv = geometry.vertices[pivot_index(geometry.vertices, thetas)]
     return rotate(geometry.com - piv, thetas)[..., 0]
@@ -128,8 +134,9 @@ def toppling_range(geometry: Geometry) -> ToppleRange:
         a = angles[j]
         b = angles[j + 1] if j + 1 < n else TWO_PI
         rel = com - v[pivots[j]]
-        # g(θ) = |rel| cos(arg(rel) + θ) on this segment: it is > 0 at the start of the segment iff the COM is right of
-        # the new pivot; the landing is a local minimum of R if the COM was left of the previous pivot (g_prev < 0).
+        # g(θ) = |rel| cos(arg(rel) + θ) on this segment: it is > 0 at the start of the segment
+        # iff the COM is right of the new pivot; the landing is a local minimum of R if the COM was left of
+        # the previous pivot (g_prev < 0).
         g_start = rotate(rel, a)[0]
         if j == 0:
             prev_rel = com - v[pivots[-1]]
@@ -154,8 +161,8 @@ def toppling_range(geometry: Geometry) -> ToppleRange:
 def resolve_target(geometry: Geometry, rng: ToppleRange | None = None) -> float:
     """θd in radians: the target angle, or the landing angle of `target_edge`; checked against (0, θn].
 
-    Raises PartError("target_angle" / "target_edge") naming the reachable range when the target cannot be reached by
-    toppling from the resting pose (the paper considers one stable orientation to the next).
+    Raises PartError("target_angle" / "target_edge") naming the reachable range when the target cannot be
+    reached by toppling from the resting pose (the paper considers one stable orientation to the next).
     """
     rng = rng or toppling_range(geometry)
     if geometry.target_edge is not None:
@@ -163,17 +170,19 @@ def resolve_target(geometry: Geometry, rng: ToppleRange | None = None) -> float:
         theta = float(np.mod(-edge_directions(geometry.vertices)[k], TWO_PI))
         if not (0 < theta <= rng.theta_n + tol.target_slack):
             lands = np.mod(-edge_directions(geometry.vertices), TWO_PI)
-            on_way = [(float(a), j + 1) for j, a in enumerate(lands) if 0 < a <= rng.theta_n + tol.target_slack]
+            reachable = rng.theta_n + tol.target_slack
+            on_way = [(float(a), j + 1) for j, a in enumerate(lands) if 0 < a <= reachable]
             nxt = ", ".join(f"e{j} at {np.degrees(a):.2f}°" for a, j in sorted(on_way))
-            raise PartError("target_edge", f"edge {k + 1} lands at {np.degrees(theta):.2f}°, beyond the next stable "
-                                           f"orientation θn = {np.degrees(rng.theta_n):.2f}°; the edges that land "
-                                           f"on the way are {nxt} (the last is where the part comes to rest): "
-                                           f"choose one of them")
+            message = (f"edge {k + 1} lands at {np.degrees(theta):.2f}°, beyond the next stable orientation "
+                       f"θn = {np.degrees(rng.theta_n):.2f}°; the edges that land on the way are {nxt} "
+                       f"(the last is where the part comes to rest): choose one of them")
+            raise PartError("target_edge", message)
         return theta
     theta = geometry.target_angle
     if not (0 < theta <= rng.theta_n + tol.target_slack):
         sign = "-" if geometry.mirrored else ""
-        raise PartError("target_angle", f"{sign}{np.degrees(theta):.3f}° is beyond the next stable orientation "
-                                        f"θn = {sign}{np.degrees(rng.theta_n):.3f}° (the part would come to rest "
-                                        f"there first); choose 0 < |target_angle| <= {np.degrees(rng.theta_n):.3f}")
+        message = (f"{sign}{np.degrees(theta):.3f}° is beyond the next stable orientation "
+                   f"θn = {sign}{np.degrees(rng.theta_n):.3f}° (the part would come to rest there first); "
+                   f"choose 0 < |target_angle| <= {np.degrees(rng.theta_n):.3f}")
+        raise PartError("target_angle", message)
     return float(theta)

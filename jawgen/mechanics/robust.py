@@ -1,50 +1,57 @@
-"""Designs that survive the real world: the toppling verdict and form closure under uncertainty (jawgen issue 8.1).
+"""Designs that survive the real world: the toppling verdict and form closure under
+uncertainty (jawgen issue 8.1).
 
 A design (tip heights dA, dA', dB, dB') is checked on the nominal part AND on every part the part file admits:
 
 * friction: µ_table anywhere in `mu_table_range`, and µ at tip A and at tip A' anywhere in `mu_tip_range`;
-* vertices: each vertex anywhere in the disc of radius ε about its nominal position (the paper's ε, Section 3);
+* vertices: each vertex anywhere in the disc of radius ε about its nominal position
+  (the paper's ε, Section 3);
 * centre of mass: anywhere in the disc of radius `com_uncertainty` about its nominal position.
 
 What is exact and what is sampled (derivations in docs/robustness.md):
 
 **Friction — the corner theorem.**  At one θ the rolling mode is force-consistent iff
     a·(N_A + µ_A·S_A) + c·(N_C + µ_b·S_C) + a'·(N_A' + µ_A'·S_A') + w·G = 0,   a > 0, w > 0, c, a' >= 0,
-with N the normal and S the friction wrench of each contact (friction sense fixed by the kinematics, not by µ).  Put
-q_A = µ_A·a: the solutions (a, q_A, c, a', w) form a convex cone and µ_A = q_A / a, so for fixed other parameters the
-feasible µ_A form an INTERVAL (the same for µ_b with q = µ_b·c, and for µ_A' with q = µ_A'·a'; where A' sticks its force
-is anywhere in the cone and the feasible µ_A' form a half-line [µ_min, ∞)).  A set that is an interval along every
-axis-parallel line of a box and contains the box's 2^k corners contains the whole box (edges, then faces, then the
-interior).  So in the rolling phase (g > 0: the verdict there is "rolls", plus µ-free geometry) the 8 corners of
-(µ_b, µ_A, µ_A') decide the verdict for the whole friction box EXACTLY.  It is not monotone: higher µ_b raises the
-corner T1 = (g, −g/µ_b) of the paper's triangle (harder) but moves T0 along the A' line (easier for the usual signs),
-so either end of a range can be the one that fails — both ends are checked.
+with N the normal and S the friction wrench of each contact (friction sense fixed by the kinematics, not by
+µ).  Put q_A = µ_A·a: the solutions (a, q_A, c, a', w) form a convex cone and µ_A = q_A / a, so for fixed
+other parameters the feasible µ_A form an INTERVAL (the same for µ_b with q = µ_b·c, and for µ_A' with
+q = µ_A'·a'; where A' sticks its force is anywhere in the cone and the feasible µ_A' form a half-line [µ_min,
+∞)).  A set that is an interval along every axis-parallel line of a box and contains the box's 2^k corners
+contains the whole box (edges, then faces, then the interior).  So in the rolling phase (g > 0: the verdict
+there is "rolls", plus µ-free geometry) the 8 corners of (µ_b, µ_A, µ_A') decide the verdict for the whole
+friction box EXACTLY.  It is not monotone: higher µ_b raises the corner T1 = (g, −g/µ_b) of the paper's
+triangle (harder) but moves T0 along the A' line (easier for the usual signs), so either end of a range can be
+the one that fails — both ends are checked.
 
-With ONE tip coefficient for both tips ("shared", the part file's reading) the diagonal µ_A = µ_A' is a subset of the
-box: if the 8 independent corners pass, it is certified; if only an off-diagonal corner (µ_A ≠ µ_A') fails, the shared
-µ_tip is sampled densely (`n_mu_tip` values × both µ_b ends), because µ_tip = q_A/a = q_A'/a' is not a convex condition.
+With ONE tip coefficient for both tips ("shared", the part file's reading) the diagonal µ_A = µ_A' is a subset
+of the box: if the 8 independent corners pass, it is certified; if only an off-diagonal corner (µ_A ≠ µ_A')
+fails, the shared µ_tip is sampled densely (`n_mu_tip` values × both µ_b ends), because
+µ_tip = q_A/a = q_A'/a' is not a convex condition.
 
-**COM — exact per θ.**  Gravity is vertical, so the COM enters only through g(θ) = x_COM − x_C in the current pose; as
-the COM ranges over a disc of radius r, g(θ) ranges over [g0 − r, g0 + r] at every θ, and the rolling condition is
-again an interval in g (q = w·g).  ∀COM ∀θ = ∀θ ∀g, so checking g0 ± r at every θ is exact in the rolling phase.
+**COM — exact per θ.**  Gravity is vertical, so the COM enters only through g(θ) = x_COM − x_C in the current
+pose; as the COM ranges over a disc of radius r, g(θ) ranges over [g0 − r, g0 + r] at every θ, and the rolling
+condition is again an interval in g (q = w·g).  ∀COM ∀θ = ∀θ ∀g, so checking g0 ± r at every θ is
+exact in the rolling phase.
 
-**Settling (g <= 0 for some COM in the disc).**  There the verdict mixes "C and A' hold" (a half-line in µ_A'), "rolls"
-and "may jam" with negations, which is not convex: those θ are checked on a grid (`n_grid` per friction axis × `n_com`
-COM offsets), and the result is marked not certified.
+**Settling (g <= 0 for some COM in the disc).**  There the verdict mixes "C and A' hold" (a half-line in
+µ_A'), "rolls" and "may jam" with negations, which is not convex: those θ are checked on a grid (`n_grid` per
+friction axis × `n_com` COM offsets), and the result is marked not certified.
 
-**Vertices — sampled.**  The outline enters non-linearly (contacts, edges, landings): `vertex_perturbations` moves each
-vertex by ε along ±(outward bisector) and ±(tangent), all vertices out, all in, and `n_random` seeded random moves of
-every vertex to a random point of its ε-circle.  A perturbed part rests on its (perturbed) edge e1 and is re-expressed
-in the canonical frame (`perturbed_geometry`); each is checked at all friction corners and COM extremes.
+**Vertices — sampled.**  The outline enters non-linearly (contacts, edges, landings): `vertex_perturbations`
+moves each vertex by ε along ±(outward bisector) and ±(tangent), all vertices out, all in, and `n_random`
+seeded random moves of every vertex to a random point of its ε-circle.  A perturbed part rests on its
+(perturbed) edge e1 and is re-expressed in the canonical frame (`perturbed_geometry`); each is checked at all
+friction corners and COM extremes.
 
-**Evaluation.**  The samples are checked in a few array passes, not one outline at a time: the θ grids of all perturbed
-outlines are stacked into one set of rows (`_bases`: one disc_contact call per tip for all of them), each pass over
-friction/COM samples (corners; the shared-µ_tip samples; the settling grid) runs on all those rows at once, and the
-minima and first failures are then taken per outline (`_per_outline`).  Every term is per row, so the results are
-those of the one-outline functions (`_base`, `_criteria`, `_first`; a test checks it).  The perturbed outlines are
-built once per report and shared by the verdict, closure and pushing checks.
+**Evaluation.**  The samples are checked in a few array passes, not one outline at a time: the θ grids of all
+perturbed outlines are stacked into one set of rows (`_bases`: one disc_contact call per tip for all of them),
+each pass over friction/COM samples (corners; the shared-µ_tip samples; the settling grid) runs on all those
+rows at once, and the minima and first failures are then taken per outline (`_per_outline`).  Every term is
+per row, so the results are those of the one-outline functions (`_base`, `_criteria`, `_first`; a test checks
+it).  The perturbed outlines are built once per report and shared by the verdict, closure and pushing checks.
 
-Lengths in mm and angles in radians on a Geometry; with a Part the API takes and returns the part's units and degrees.
+Lengths in mm and angles in radians on a Geometry; with a Part the API takes and returns the
+part's units and degrees.
 """
 from __future__ import annotations
 
@@ -71,15 +78,16 @@ from .jamming import jamming_height
 from .radius import resolve_target
 from .rolling import EdgeWindows, driven_window, edge_windows, table_sign, tip_advance_rate
 
-__all__ = ["TIP_FRICTION", "ROBUST_CRITERIA", "Sample", "Failure", "RobustVerdict", "RobustClosure", "statics",
-           "perturbed_geometry", "vertex_perturbations", "perturbed_outlines", "robust_verdict", "robust_closure",
-           "robustness_report"]
+__all__ = ["TIP_FRICTION", "ROBUST_CRITERIA", "Sample", "Failure", "RobustVerdict",
+           "RobustClosure", "statics",
+           "perturbed_geometry", "vertex_perturbations", "perturbed_outlines", "robust_verdict",
+           "robust_closure", "robustness_report"]
 
 #: how the tip friction range applies: one coefficient for both tips, or each tip on its own
 TIP_FRICTION = ("shared", "independent")
 
-#: criteria a robust verdict's failures name: the toppling criteria, liftoff while settling (pushing.liftoff_check)
-#: and "outline" (a perturbed outline that cannot rest on e1)
+#: criteria a robust verdict's failures name: the toppling criteria, liftoff while settling
+#: (pushing.liftoff_check) and "outline" (a perturbed outline that cannot rest on e1)
 ROBUST_CRITERIA = toppling.CRITERIA + ("liftoff", "outline")
 
 
@@ -88,13 +96,14 @@ def _edge_windows(start, phi, length, ap_point, ap_phi, com, alpha_A, alpha_P, a
     return edge_windows(start, phi, length, ap_point, ap_phi, com, alpha_A, alpha_b, alpha_prime=alpha_P)
 
 
-# ------------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # the robust toppling verdict
 
 @dataclass(frozen=True)
 class Sample:
-    """One point of the uncertainty set: friction coefficients, the COM offset along g (mm, applied at every θ in the
-    direction that moves the COM horizontally: the per-θ extreme of the COM disc) and the vertex perturbation."""
+    """One point of the uncertainty set: friction coefficients, the COM offset along g (mm, applied at every θ
+    in the direction that moves the COM horizontally: the per-θ extreme of the COM disc) and the
+    vertex perturbation."""
 
     mu_table: float
     mu_A: float
@@ -108,18 +117,23 @@ class Sample:
         def tag(v, value_range):
             if value_range is None or value_range[0] == value_range[1]:
                 return f"{v:.4g}"
-            return f"{v:.4g} ({'low' if np.isclose(v, value_range[0]) else 'high' if np.isclose(v, value_range[1]) else 'mid'})"
+            lo, hi = value_range
+            return f"{v:.4g} ({'low' if np.isclose(v, lo) else 'high' if np.isclose(v, hi) else 'mid'})"
 
         table_range, tip_range = (ranges or (None, None))
-        mu = (f"µ_table {tag(self.mu_table, table_range)}, µ_tip {tag(self.mu_A, tip_range)}" if self.mu_A == self.mu_A_prime else
-              f"µ_table {tag(self.mu_table, table_range)}, µ at A {tag(self.mu_A, tip_range)}, µ at A' {tag(self.mu_A_prime, tip_range)}")
+        table = f"µ_table {tag(self.mu_table, table_range)}"
+        if self.mu_A == self.mu_A_prime:
+            mu = f"{table}, µ_tip {tag(self.mu_A, tip_range)}"
+        else:
+            mu = f"{table}, µ at A {tag(self.mu_A, tip_range)}, µ at A' {tag(self.mu_A_prime, tip_range)}"
         com = "" if self.com_shift == 0 else (f", COM {fmt(abs(self.com_shift))} "
                                               f"{'right' if self.com_shift > 0 else 'left'} of nominal")
         vertices = "" if self.vertices == "nominal" else f", vertices: {self.vertices}"
         return mu + com + vertices
 
     def to_dict(self, scale=1.0) -> dict:
-        return {"mu_table": float(self.mu_table), "mu_A": float(self.mu_A), "mu_A_prime": float(self.mu_A_prime),
+        return {"mu_table": float(self.mu_table), "mu_A": float(self.mu_A),
+                "mu_A_prime": float(self.mu_A_prime),
                 "com_shift": float(self.com_shift / scale), "vertices": self.vertices}
 
 
@@ -139,12 +153,12 @@ class Failure:
 class RobustVerdict:
     """Does the toppling verdict hold over the whole uncertainty set?
 
-    robust: every checked sample passes (and the nominal verdict);  certified: no friction or COM sampling was needed —
-    on every outline the corner theorem decided (rolling phase, independent-tip corners all passing or a diagonal corner
-    failing); the vertex moves are always sampled;  worst_margins: criterion →
-    smallest margin over all samples (lengths in the caller's units; closing per radian), worst_samples: which sample
-    gave it;  first_failure: the failing sample whose failure comes earliest in θ;  failures: one per failing sample
-    (earliest first);  checked: counts;  nominal: the nominal toppling.Verdict.
+    robust: every checked sample passes (and the nominal verdict);  certified: no friction or COM sampling was
+    needed — on every outline the corner theorem decided (rolling phase, independent-tip corners all passing
+    or a diagonal corner failing); the vertex moves are always sampled;  worst_margins: criterion →
+    smallest margin over all samples (lengths in the caller's units; closing per radian), worst_samples: which
+    sample gave it;  first_failure: the failing sample whose failure comes earliest in θ;  failures: one per
+    failing sample (earliest first);  checked: counts;  nominal: the nominal toppling.Verdict.
     """
 
     robust: bool
@@ -160,7 +174,8 @@ class RobustVerdict:
 
 @dataclass(frozen=True, eq=False)
 class _Base:
-    """The µ- and COM-independent part of the verdict for one outline: contacts, windows' geometry, µ-free failures."""
+    """The µ- and COM-independent part of the verdict for one outline: contacts, windows' geometry, µ-free
+    failures."""
 
     thetas: np.ndarray
     g: np.ndarray
@@ -196,7 +211,8 @@ class _Base:
 
 
 def _base(geometry: Geometry, thetas, d_A, d_A_prime, tip_radius) -> _Base:
-    """The _Base of one outline at `thetas`, from toppling.evaluate (the reference for the batched `_bases`)."""
+    """The _Base of one outline at `thetas`, from toppling.evaluate (the reference for the batched
+    `_bases`)."""
     st = toppling.evaluate(geometry, thetas, d_A, d_A_prime, tip_radius=tip_radius)
     p = pose(geometry, st.thetas)
     size = geometry.size
@@ -223,14 +239,16 @@ def _base(geometry: Geometry, thetas, d_A, d_A_prime, tip_radius) -> _Base:
 
 
 def _bases(outlines, theta_d, d_A, d_A_prime, tip_radius):
-    """`_base` of many outlines at once: (ONE _Base whose M rows are every outline's θ grid one after the other, the
-    first row of each outline starts (K,), closing [K], contact [K]).  In that _Base `size` is per row (M,), and
-    closing and contact are None: they are per outline, returned beside it (float or None, as `_base` gives them).
+    """`_base` of many outlines at once: (ONE _Base whose M rows are every outline's θ grid one after the
+    other, the first row of each outline starts (K,), closing [K], contact [K]).  In that _Base `size` is per
+    row (M,), and closing and contact are None: they are per outline, returned beside it (float or None,
+    as `_base` gives them).
 
-    Only the part of toppling.evaluate that _base uses is computed (contacts, µ-free failures, ds/dθ, the part's
-    top), from the same functions and formulas: pose per outline, then the contacts of all rows by one disc_contact
-    call per vertex count (it works row by row, so every row is what evaluate computes for its outline).  What the
-    robust verdict never reads (evaluate's windows and µ-dependent predicates at the nominal µ) is skipped."""
+    Only the part of toppling.evaluate that _base uses is computed (contacts, µ-free failures, ds/dθ, the
+    part's top), from the same functions and formulas: pose per outline, then the contacts of all rows by one
+    disc_contact call per vertex count (it works row by row, so every row is what evaluate computes for its
+    outline).  What the robust verdict never reads (evaluate's windows and µ-dependent predicates at the
+    nominal µ) is skipped."""
     rows = []                                                   # per outline: (pose, size, edge lengths)
     for G in outlines:
         p = pose(G, toppling.theta_grid(G, theta_d))
@@ -273,12 +291,15 @@ def _bases(outlines, theta_d, d_A, d_A_prime, tip_radius):
             on_edge=(edge_A >= 0) & found, edge_A=edge_A, size=size,
             ds=np.where(found, ds, np.nan), top_gap=P.heights.max(axis=1) - h,
             fixed_fails={"contact": ~cA.found, "constraint": cA.found & ~cP.found,
-                         "pivot_slip": found & (slip_rate < 0) & (drive == "any"), "closing": found & ~closes},
+                         "pivot_slip": found & (slip_rate < 0) & (drive == "any"),
+                         "closing": found & ~closes},
             table=table)
     if len(out) == 1:
         cols = next(iter(out.values()))
-    else:                                     # a vertex dropped out of some outline: put the rows back in order
-        order = np.concatenate([np.arange(starts[k], starts[k] + counts[k]) for ks in groups.values() for k in ks])
+    # a vertex dropped out of some outline: put the rows back in order
+    else:
+        order = np.concatenate([np.arange(starts[k],
+                                          starts[k] + counts[k]) for ks in groups.values() for k in ks])
         inv = np.empty(M, int)
         inv[order] = np.arange(M)
         parts = list(out.values())
@@ -297,14 +318,16 @@ def _bases(outlines, theta_d, d_A, d_A_prime, tip_radius):
 
 
 def _criteria_rows(b: _Base, mu_b, mu_A, mu_P, dg):
-    """Failures (S, m) per criterion and the margins' terms (S, m) for samples (S,) of friction and COM offset, at
-    every row of `b` (one outline, or many stacked by `_bases`: every term is per row, the minimum over θ is taken
-    per outline by `_per_outline`)."""
+    """Failures (S, m) per criterion and the margins' terms (S, m) for samples (S,) of friction and COM
+    offset, at every row of `b` (one outline, or many stacked by `_bases`: every term is per row, the minimum
+    over θ is taken per outline by `_per_outline`)."""
     ab, aA, aP = (np.arctan(np.asarray(x, float))[:, None] for x in (mu_b, mu_A, mu_P))
     g = b.g[None, :] + np.asarray(dg, float)[:, None]                                   # (S, m)
-    if b.table is not None and np.any(b.table < 0):     # C slides left there: the right edge of the table's cone
+    # C slides left there: the right edge of the table's cone
+    if b.table is not None and np.any(b.table < 0):
         ab = ab * b.table[None, :]
-    stick = tol.contact_length_rel * np.asarray(b.size, float)                                           # () or (m,)
+    # () or (m,)
+    stick = tol.contact_length_rel * np.asarray(b.size, float)
     s = statics(b.pA, b.nA, b.pP, b.nP, g, ab, aA, aP, stick)
     found = b.found[None, :]
     driven = (g > 0) | s["holds"]
@@ -315,8 +338,8 @@ def _criteria_rows(b: _Base, mu_b, mu_A, mu_P, dg):
     # windows on A's edge (contact heights) for the margins
     com = np.zeros(g.shape + (1, 2))
     com[..., 0, 0] = g
-    win = _edge_windows(b.start[:, None], b.phi[:, None], b.length[:, None], b.pP[:, None], b.ap_phi[:, None], com,
-                        aA[..., None], aP[..., None], ab[..., None])
+    win = _edge_windows(b.start[:, None], b.phi[:, None], b.length[:, None], b.pP[:, None],
+                        b.ap_phi[:, None], com, aA[..., None], aP[..., None], ab[..., None])
     lo, hi = driven_window(win, b.pP[:, 0][:, None], stick[..., None, None])
     lo, hi = lo[..., 0, :], hi[..., 0, :]                                              # (S, m, 2)
     valid = lo <= hi
@@ -343,8 +366,8 @@ def _low(x, starts):
 
 
 def _per_outline(fails, terms, starts):
-    """Per sample and outline: (margins {criterion: (S, K)}, first (S, K) criterion index into _FIRST_ORDER or −1,
-    at (S, K) the index of its first failing row, relative to the outline's first row)."""
+    """Per sample and outline: (margins {criterion: (S, K)}, first (S, K) criterion index into _FIRST_ORDER or
+    −1, at (S, K) the index of its first failing row, relative to the outline's first row)."""
     margins = {k: _low(v, starts) for k, v in terms.items()}
     S, m = next(iter(fails.values())).shape
     big = np.iinfo(np.int64).max
@@ -356,14 +379,16 @@ def _per_outline(fails, terms, starts):
         if f is None:
             continue
         j = np.minimum.reduceat(np.where(f, idx, big), starts, axis=1)
-        better = j < at                        # strictly earlier: an equal θ keeps the earlier criterion (_first)
+        # strictly earlier: an equal θ keeps the earlier criterion (_first)
+        better = j < at
         first = np.where(better, ci, first)
         at = np.where(better, j, at)
     return margins, first, np.where(first >= 0, at - starts[None, :], -1)
 
 
 def _criteria(b: _Base, mu_b, mu_A, mu_P, dg):
-    """Failures (S, m) per criterion and margins (S,) for samples (S,) of friction and COM offset on one outline."""
+    """Failures (S, m) per criterion and margins (S,) for samples (S,) of friction and COM offset on one
+    outline."""
     fails, terms = _criteria_rows(b, mu_b, mu_A, mu_P, dg)
     return fails, {k: v[:, 0] for k, v in _per_outline(fails, terms, np.array([0]))[0].items()}
 
@@ -389,10 +414,11 @@ def _first(fails, thetas):
 
 
 _WHY = {
-    "rolling": "the driven (rolling) mode is not force-consistent: A cannot roll the part (C would lift, or the part "
-               "slide back)",
+    "rolling": "the driven (rolling) mode is not force-consistent: A cannot roll the part (C would lift, or "
+               "the part slide back)",
     "jamming": "the part may jam on tip A while settling",
-    "liftoff": "the tips would lift the part off the table while it settles (the normal force at C would be negative)",
+    "liftoff": "the tips would lift the part off the table while it settles (the normal force at C would be "
+               "negative)",
     "contact": "tip A passes over the part",
     "constraint": "tip A' loses the part",
     "pivot_slip": "the pivot would slide left relative to the left jaw",
@@ -411,13 +437,14 @@ def _resolve(part_or_geometry, d_A, d_A_prime, theta_d, tip_radius):
         return g, d_A * sc, d_A_prime * sc, td, r, sc, fmt, (-1.0 if g.mirrored else 1.0)
     g = part_or_geometry
     td = resolve_target(g) if theta_d is None else float(theta_d)
-    return g, float(d_A), float(d_A_prime), td, 0.0 if tip_radius is None else float(tip_radius), 1.0, None, 1.0
+    radius = 0.0 if tip_radius is None else float(tip_radius)
+    return g, float(d_A), float(d_A_prime), td, radius, 1.0, None, 1.0
 
 
 @dataclass(frozen=True)
 class _SamplePass:
-    """The samples of one pass over the rows: a friction point (µ_table, µ_A, µ_A') and a COM shift (mm) each, in
-    the order their failures are listed (friction-major)."""
+    """The samples of one pass over the rows: a friction point (µ_table, µ_A, µ_A') and a COM shift (mm) each,
+    in the order their failures are listed (friction-major)."""
 
     frictions: list         # [(µ_table, µ_A, µ_A')] (S,)
     com_shifts: list        # [mm] (S,)
@@ -430,9 +457,9 @@ def _crossed(frictions, com_shifts) -> _SamplePass:
 
 @dataclass(frozen=True)
 class _SamplePlan:
-    """The samples of `robust_verdict` (module docstring): the friction corners with the COM extremes (exact in the
-    rolling phase by the corner theorem), the shared µ_tip sampled densely (when only an off-diagonal corner
-    fails) and the settling grid (friction grid × COM offsets, where some COM of the disc settles)."""
+    """The samples of `robust_verdict` (module docstring): the friction corners with the COM extremes (exact
+    in the rolling phase by the corner theorem), the shared µ_tip sampled densely (when only an off-diagonal
+    corner fails) and the settling grid (friction grid × COM offsets, where some COM of the disc settles)."""
 
     com_radius: float           # mm: the COM anywhere within this of its nominal position
     corners: list               # the friction corners (µ_table, µ_A, µ_A'): both ends of every range
@@ -448,8 +475,8 @@ class _SamplePlan:
 
 def _sample_plan(table_range, tip_range, com_radius, tip_friction, n_mu_tip, n_grid, n_com) -> _SamplePlan:
     """The `_SamplePlan` for µ_table in table_range, µ_tip in tip_range, the COM within com_radius (mm) of its
-    nominal position; n_mu_tip shared µ_tip values, an n_grid grid per friction axis and n_com COM offsets for the
-    settling grid."""
+    nominal position; n_mu_tip shared µ_tip values, an n_grid grid per friction axis and n_com COM offsets for
+    the settling grid."""
     ends = lambda value_range: sorted(set(map(float, value_range)))
     corners = list(product(ends(table_range), ends(tip_range), ends(tip_range)))          # (µ_b, µ_A, µ_A')
     com_extremes = [0.0] if com_radius <= 0 else [-com_radius, com_radius]
@@ -470,10 +497,11 @@ def _sample_plan(table_range, tip_range, com_radius, tip_friction, n_mu_tip, n_g
 
 @dataclass(frozen=True, eq=False)
 class _PassResult:
-    """One pass of samples over the stacked rows of some outlines: `rows` (a `_Base`), `segment_of` (outline index in
-    the verdict's list → its segment among the pass's outlines), `starts` (K,) the segments' first rows, and per
-    sample and segment the margins {criterion: (S, K)}, `first` (S, K) the first failing criterion (index into
-    _FIRST_ORDER, −1 none) and `at` (S, K) its row relative to the segment's start (`_per_outline`)."""
+    """One pass of samples over the stacked rows of some outlines: `rows` (a `_Base`), `segment_of` (outline
+    index in the verdict's list → its segment among the pass's outlines), `starts` (K,) the segments' first
+    rows, and per sample and segment the margins {criterion: (S, K)}, `first` (S, K) the first failing
+    criterion (index into _FIRST_ORDER, −1 none) and `at` (S, K) its row relative to the segment's
+    start (`_per_outline`)."""
 
     rows: _Base
     segment_of: dict
@@ -489,8 +517,8 @@ def _run_pass(rows: _Base, segment_of: dict, starts, samples: _SamplePass) -> _P
 
 
 def _row_subset(big: _Base, row_segment, keep_rows, good) -> tuple:
-    """The rows `keep_rows` (M,) of the stacked `big` as a pass's (rows, segment_of, starts): the outlines good[s]
-    with a kept row, their segments in order."""
+    """The rows `keep_rows` (M,) of the stacked `big` as a pass's (rows, segment_of, starts): the outlines
+    good[s] with a kept row, their segments in order."""
     kept_per_segment = np.bincount(row_segment[keep_rows], minlength=len(good))
     has = kept_per_segment > 0
     segment_of = {good[s]: t for t, s in enumerate(np.flatnonzero(has))}
@@ -500,9 +528,9 @@ def _row_subset(big: _Base, row_segment, keep_rows, good) -> tuple:
 
 @dataclass(frozen=True, eq=False)
 class _Passes:
-    """The passes of a verdict ({"corners", "extra", "settling"} → `_PassResult`, those that ran), the µ-free margins
-    per outline segment (closing, contact: float or None), the segment of each outline, whether the corner theorem
-    decided everything (`certified`) and the friction points and COM shifts checked."""
+    """The passes of a verdict ({"corners", "extra", "settling"} → `_PassResult`, those that ran), the µ-free
+    margins per outline segment (closing, contact: float or None), the segment of each outline, whether the
+    corner theorem decided everything (`certified`) and the friction points and COM shifts checked."""
 
     results: dict
     closing: list
@@ -515,10 +543,11 @@ class _Passes:
 
 def _run_passes(plan: _SamplePlan, geoms, good, theta_d, d_A, d_A_prime, tip_radius, tip_friction,
                 first_failure) -> _Passes:
-    """Every outline geoms[k] (k in good) stacked into one set of rows (`_bases`), and each pass over the samples
-    done for all of them at once: the friction corners; the shared µ_tip where only off-diagonal corners fail
-    (tip_friction "shared"); the settling grid at the θ where some COM of the disc is not in the rolling phase (the
-    corner theorem does not apply there).  With first_failure the later passes are skipped once a corner fails."""
+    """Every outline geoms[k] (k in good) stacked into one set of rows (`_bases`), and each pass over the
+    samples done for all of them at once: the friction corners; the shared µ_tip where only off-diagonal
+    corners fail (tip_friction "shared"); the settling grid at the θ where some COM of the disc is not in the
+    rolling phase (the corner theorem does not apply there).  With first_failure the later passes are skipped
+    once a corner fails."""
     big, starts, closing, contact = _bases([geoms[k][1] for k in good], theta_d, d_A, d_A_prime, tip_radius)
     segment_of = {k: s for s, k in enumerate(good)}
     results = {"corners": _run_pass(big, segment_of, starts, plan.corner_pass)}
@@ -541,7 +570,8 @@ def _run_passes(plan: _SamplePlan, geoms, good, theta_d, d_A, d_A_prime, tip_rad
             certified = False
             friction_points.update(plan.settling_points)
             com_points.update(plan.settling_shifts)
-            results["settling"] = _run_pass(*_row_subset(big, row_segment, settling, good), plan.settling_pass)
+            results["settling"] = _run_pass(*_row_subset(big,
+                                                         row_segment, settling, good), plan.settling_pass)
     return _Passes(results, closing, contact, segment_of, certified, friction_points, com_points)
 
 
@@ -576,10 +606,12 @@ class _Tally:
             angle = self.sign * float(np.degrees(result.rows.thetas[row]))
             self.failures.append(Failure(crit, angle, edge, sample, f"{crit} fails at {angle:.2f}°"
                                          + (f" (A on e{edge})" if edge else "")
-                                         + f": {_WHY[crit]}; with {sample.describe(self.fmt_mm, self.ranges)}"))
+                                         + f": {_WHY[crit]}; with "
+                                         + sample.describe(self.fmt_mm, self.ranges)))
 
 
-def _fold(tally: _Tally, passes: _Passes | None, geoms, plan: _SamplePlan, geometry: Geometry, tip_friction) -> None:
+def _fold(tally: _Tally, passes: _Passes | None, geoms, plan: _SamplePlan,
+          geometry: Geometry, tip_friction) -> None:
     """Fold the passes into `tally` in the order of the per-outline loop (nominal first, then the perturbed
     outlines in their order), so the worst samples and the failure list come out as that loop gives them."""
     nominal_mu = (geometry.mu_table, geometry.mu_tip, geometry.mu_tip)
@@ -622,22 +654,24 @@ def robust_verdict(part_or_geometry, d_A, d_A_prime, theta_d=None, tip_radius=No
                    mu_table_range=None, mu_tip_range=None, epsilon=None, com_uncertainty=None, n_random=24,
                    seed=0, n_mu_tip=9, n_grid=5, n_com=7, max_failures=50, first_failure=False,
                    outlines=None) -> RobustVerdict:
-    """The toppling verdict over the uncertainty set (module docstring): every µ_table and µ_tip in their ranges,
-    every vertex within ε, the COM anywhere in its disc.
+    """The toppling verdict over the uncertainty set (module docstring): every µ_table and µ_tip in their
+    ranges, every vertex within ε, the COM anywhere in its disc.
 
-    With a Part: d_A, d_A_prime, tip_radius in the part's units (tip-centre heights; tip_radius defaults to the
-    part's gripper), theta_d in degrees (default: the part's target); margins in the part's units.  With a Geometry:
-    mm and radians (tip_radius default 0, the paper's point tips).  The ranges, ε and com_uncertainty default to the
-    part's (same units as the other lengths); tip_friction "shared" (one µ_tip for both tips) or "independent".
+    With a Part: d_A, d_A_prime, tip_radius in the part's units (tip-centre heights; tip_radius defaults to
+    the part's gripper), theta_d in degrees (default: the part's target); margins in the part's units.  With a
+    Geometry: mm and radians (tip_radius default 0, the paper's point tips).  The ranges, ε and
+    com_uncertainty default to the part's (same units as the other lengths); tip_friction "shared" (one µ_tip
+    for both tips) or "independent".
 
-    first_failure: stop as soon as the verdict is known to be "not robust" (after the nominal verdict, the outlines
-    that cannot rest on e1, or the friction corners of all outlines): `failures`, `worst_margins` and `checked` then
-    cover only what was checked.  A robust verdict is the same either way.  (`outlines`: `perturbed_outlines(...)`
-    for the same ε, n_random and seed, if the caller has them.)
+    first_failure: stop as soon as the verdict is known to be "not robust" (after the nominal verdict, the
+    outlines that cannot rest on e1, or the friction corners of all outlines): `failures`, `worst_margins` and
+    `checked` then cover only what was checked.  A robust verdict is the same either way.  (`outlines`:
+    `perturbed_outlines(...)` for the same ε, n_random and seed, if the caller has them.)
     """
     if tip_friction not in TIP_FRICTION:
         raise ValueError(f"tip_friction must be one of {TIP_FRICTION}, got {tip_friction!r}")
-    geometry, dA, dAp, td, radius, scale, fmt, sign = _resolve(part_or_geometry, d_A, d_A_prime, theta_d, tip_radius)
+    geometry, dA, dAp, td, radius, scale, fmt, sign = _resolve(part_or_geometry, d_A,
+                                                               d_A_prime, theta_d, tip_radius)
     fmt_mm = fmt or (lambda v: f"{v:.3f} mm")
     table_range = tuple(geometry.mu_table_range if mu_table_range is None else mu_table_range)
     tip_range = tuple(geometry.mu_tip_range if mu_tip_range is None else mu_tip_range)
@@ -657,32 +691,36 @@ def robust_verdict(part_or_geometry, d_A, d_A_prime, theta_d=None, tip_radius=No
     _fold(tally, passes, geoms, plan, geometry, tip_friction)
     failures, worst = tally.failures, tally.worst
     if not nominal.ok:
-        failures.insert(0, Failure(nominal.criterion, None if nominal.angle_deg is None else sign * nominal.angle_deg,
+        failures.insert(0,
+                        Failure(nominal.criterion,
+                                None if nominal.angle_deg is None else sign * nominal.angle_deg,
                                    nominal.edge, Sample(geometry.mu_table, geometry.mu_tip, geometry.mu_tip),
                                    "nominal part: " + nominal.message))
     failures.sort(key=lambda f: np.inf if f.angle_deg is None else abs(f.angle_deg))
     certified = passes is None or passes.certified
     friction_points = set(plan.corners) if passes is None else passes.friction_points
     com_points = set(plan.com_extremes) if passes is None else passes.com_points
-    checked = {"mu_corners": len(friction_points), "vertex_samples": len(geoms) - 1, "com_samples": len(com_points),
-               "failing_samples": len(failures)}
+    checked = {"mu_corners": len(friction_points), "vertex_samples": len(geoms) - 1,
+               "com_samples": len(com_points), "failing_samples": len(failures)}
     # lengths (and closing, mm/rad) to the caller's units; liftoff is a force per unit weight
     worst_in_units = {k: (v if k == "liftoff" else v / scale) for k, v in worst.items()}
-    return RobustVerdict(not failures, certified, worst_in_units, {k: tally.worst_at[k] for k in worst_in_units},
+    return RobustVerdict(not failures, certified, worst_in_units,
+                         {k: tally.worst_at[k] for k in worst_in_units},
                          failures[0] if failures else None, tuple(failures[:max_failures]), checked, nominal,
                          _verdict_message(tally, checked, certified))
 
 
-# ------------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # form closure under vertex perturbation
 
 @dataclass(frozen=True)
 class RobustClosure:
-    """Frictionless form closure of A, A', B, B' at θd on every perturbed outline (the contacts move with the edges).
+    """Frictionless form closure of A, A', B, B' at θd on every perturbed outline (the
+    contacts move with the edges).
 
-    robust: every sample in closure;  worst_margin (dimensionless, closure.closure_margin) and worst_sample (label);
-    nominal_margin;  failures: [(label, message)];  edge_changes: samples where a tip lands on another edge or a vertex
-    than nominally;  checked: the number of perturbed outlines."""
+    robust: every sample in closure;  worst_margin (dimensionless, closure.closure_margin) and worst_sample
+    (label); nominal_margin;  failures: [(label, message)];  edge_changes: samples where a tip lands on
+    another edge or a vertex than nominally;  checked: the number of perturbed outlines."""
 
     robust: bool
     worst_margin: float
@@ -694,10 +732,14 @@ class RobustClosure:
     message: str
 
 
+#: the sides the tips A, A', B, B' push from
+_SIDES = ("right", "left", "right", "left")
+
+
 def _closure_at(geometry, theta, heights, radius):
     poses = pose(geometry, [theta])
     points, normals, contacts = [], [], []
-    for height, side in zip(heights, ("right", "left", "right", "left"), strict=True):
+    for height, side in zip(heights, _SIDES, strict=True):
         contact = disc_contact(poses, height, radius, side)
         if not contact.found[0]:
             return None, None
@@ -709,9 +751,10 @@ def _closure_at(geometry, theta, heights, radius):
 
 
 def _closures(outlines, theta, heights, radius):
-    """`_closure_at` for many outlines (Geometry or None) at once: [(margin, contacts) or (None, None)] in their order.  The
-    poses at θ of outlines with the same vertex count are stacked, so each tip's contacts are one disc_contact call
-    and the margins one closure_margin call (both work row by row: each row is what the call on its own gives)."""
+    """`_closure_at` for many outlines (Geometry or None) at once: [(margin, contacts) or (None, None)] in
+    their order.  The poses at θ of outlines with the same vertex count are stacked, so each tip's contacts
+    are one disc_contact call and the margins one closure_margin call (both work row by row: each row is what
+    the call on its own gives)."""
     out = [(None, None)] * len(outlines)
     groups = {}
     for i, outline in enumerate(outlines):
@@ -719,11 +762,13 @@ def _closures(outlines, theta, heights, radius):
             groups.setdefault(outline.n, []).append(i)
     for indices in groups.values():
         stacked = stack_poses([pose(outlines[i], [theta]) for i in indices])
-        contacts = [disc_contact(stacked, height, radius, side) for height, side in zip(heights, ("right", "left", "right", "left"), strict=True)]
+        contacts = [disc_contact(stacked, height, radius, side)
+                    for height, side in zip(heights, _SIDES, strict=True)]
         touching = np.all([c.found for c in contacts], axis=0)
         if not touching.any():
             continue
-        points = np.stack([c.point[touching] for c in contacts], axis=1)                                # (N, 4, 2)
+        # (N, 4, 2)
+        points = np.stack([c.point[touching] for c in contacts], axis=1)
         normals = np.stack([c.normal[touching] for c in contacts], axis=1)
         size = np.array([outlines[i].size for i, k in zip(indices, touching, strict=True) if k])
         margins = closure_margin(contact_wrenches(points, normals, size[:, None]))
@@ -733,25 +778,30 @@ def _closures(outlines, theta, heights, radius):
     return out
 
 
-def robust_closure(part_or_geometry, d_A, d_A_prime, d_B, d_B_prime, theta_d=None, tip_radius=None, *, epsilon=None,
-                   n_random=24, seed=0, outlines=None) -> RobustClosure:
-    """Form closure (frictionless, the paper's Section 5.2) of the four tips at θd on the nominal outline and on every
-    sampled vertex perturbation (`vertex_perturbations`): the tips stay at their heights (tip centres), the contacts
-    are where each tip's disc meets the perturbed outline at θd.  Units as `robust_verdict`.  (`outlines`:
-    `perturbed_outlines(...)` for the same ε, n_random and seed, if the caller has them.)"""
-    geometry, d_A_mm, d_A_prime_mm, target, radius, scale, _fmt, _ = _resolve(part_or_geometry, d_A, d_A_prime, theta_d, tip_radius)
-    heights = (d_A_mm, d_A_prime_mm, d_B * scale, d_B_prime * scale) if isinstance(part_or_geometry, Part) else (d_A_mm, d_A_prime_mm, d_B, d_B_prime)
+def robust_closure(part_or_geometry, d_A, d_A_prime, d_B, d_B_prime, theta_d=None,
+                   tip_radius=None, *, epsilon=None, n_random=24, seed=0, outlines=None) -> RobustClosure:
+    """Form closure (frictionless, the paper's Section 5.2) of the four tips at θd on the nominal outline and
+    on every sampled vertex perturbation (`vertex_perturbations`): the tips stay at their heights (tip
+    centres), the contacts are where each tip's disc meets the perturbed outline at θd.  Units as
+    `robust_verdict`.  (`outlines`: `perturbed_outlines(...)` for the same ε, n_random and seed, if
+    the caller has them.)"""
+    geometry, d_A_mm, d_A_prime_mm, target, radius, scale, _fmt, _ = _resolve(part_or_geometry, d_A,
+                                                                              d_A_prime, theta_d, tip_radius)
+    b_scale = scale if isinstance(part_or_geometry, Part) else 1.0
+    heights = (d_A_mm, d_A_prime_mm, d_B * b_scale, d_B_prime * b_scale)
     epsilon_mm = geometry.epsilon if epsilon is None else epsilon * scale
     theta = just_before(target)
     perturbed = perturbed_outlines(geometry, epsilon_mm, n_random, seed) if outlines is None else outlines
     margins = _closures([geometry] + [G for _, G, _ in perturbed], theta, heights, radius)
     nominal_margin, nominal_contacts = margins[0]
     if nominal_margin is None:
-        return RobustClosure(False, -np.inf, "nominal", -np.inf, (("nominal", "a tip does not touch the part"),),
+        return RobustClosure(False, -np.inf, "nominal", -np.inf,
+                             (("nominal", "a tip does not touch the part"),),
                              (), 0, "not in closure: a tip does not touch the nominal part at θd")
     worst, worst_lab, failures, changes, checked = nominal_margin, "nominal", [], [], 0
     if nominal_margin <= 0:
-        failures.append(("nominal", f"the nominal grasp is not in form closure (margin {nominal_margin:.3g})"))
+        failures.append(("nominal",
+                         f"the nominal grasp is not in form closure (margin {nominal_margin:.3g})"))
     for (label, G, err), (margin, ids) in zip(perturbed, margins[1:], strict=True):
         checked += 1
         if G is None:
@@ -768,40 +818,44 @@ def robust_closure(part_or_geometry, d_A, d_A_prime, d_B, d_B_prime, theta_d=Non
         if margin <= 0:
             failures.append((label, f"vertices {label}: not in form closure (margin {margin:.3g})"))
     robust = not failures
-    msg = (f"form closure holds on all {checked} perturbed outlines; the smallest margin is {worst:.3g} ({worst_lab}), "
-           f"nominal {nominal_margin:.3g}" if robust else
+    msg = (f"form closure holds on all {checked} perturbed outlines; the smallest margin is {worst:.3g} "
+           f"({worst_lab}), nominal {nominal_margin:.3g}" if robust else
            f"form closure fails on {len(failures)} of {checked} perturbed outlines; e.g. {failures[0][1]}")
-    return RobustClosure(robust, float(worst), worst_lab, float(nominal_margin), tuple(failures), tuple(changes), checked, msg)
+    return RobustClosure(robust, float(worst), worst_lab, float(nominal_margin), tuple(failures),
+                         tuple(changes), checked, msg)
 
 
-# ------------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # design.json entry
 
 def robustness_report(part: Part, design, *, tip_friction: str = "shared", n_random: int = 24, seed: int = 0,
                       max_failures: int = 20, first_failure: bool = False, memo: dict | None = None) -> dict:
-    """The `robustness` entry of design.json for the best design of `design` (a grasp.search.Design): lengths in the
-    part's units, angles in degrees (the part file's sign).  Keys: robust, certified, model, worst_margins,
-    worst_samples, failures, checked {mu_corners, vertex_samples, com_samples}, closure, pushing, liftoff, message.
+    """The `robustness` entry of design.json for the best design of `design` (a grasp.search.Design): lengths
+    in the part's units, angles in degrees (the part file's sign).  Keys: robust, certified, model,
+    worst_margins, worst_samples, failures, checked {mu_corners, vertex_samples, com_samples}, closure,
+    pushing, liftoff, message.
 
-    `robust` = the toppling verdict over the uncertainty set, form closure on every perturbed outline, and no liftoff;
-    the pushing phase is reported with the range of part offsets for which it works (`pushing.offset_range`).
+    `robust` = the toppling verdict over the uncertainty set, form closure on every perturbed outline, and no
+    liftoff; the pushing phase is reported with the range of part offsets for which it works
+    (`pushing.offset_range`).
 
-    first_failure: for ranking candidates.  The checks run cheapest first (liftoff, form closure, the robust toppling
-    verdict) and the report returns as soon as one fails, with "robust": False and the failures found so far; the
-    checks not run are None ("closure", "pushing", "liftoff"), and worst_margins, checked cover what ran.  The
-    pushing phase does not decide `robust`, so it runs only for a robust design, whose report is then identical to
-    the full one.
+    first_failure: for ranking candidates.  The checks run cheapest first (liftoff, form closure, the robust
+    toppling verdict) and the report returns as soon as one fails, with "robust": False and the failures found
+    so far; the checks not run are None ("closure", "pushing", "liftoff"), and worst_margins, checked cover
+    what ran.  The pushing phase does not decide `robust`, so it runs only for a robust design, whose report
+    is then identical to the full one.
 
-    memo: an optional dict the caller owns, shared by the reports of several designs of the SAME part (e.g. ranked
-    candidates): the perturbed outlines, and the liftoff check and robust toppling verdict of each (dA, dA') (they do
-    not depend on B, B', which often are all that differs between candidates), are then computed once.  The
-    reports are the same as without it."""
+    memo: an optional dict the caller owns, shared by the reports of several designs of the SAME part (e.g.
+    ranked candidates): the perturbed outlines, and the liftoff check and robust toppling verdict of each (dA,
+    dA') (they do not depend on B, B', which often are all that differs between candidates), are then computed
+    once.  The reports are the same as without it."""
     scale, units = part.scale, part.units
     geometry = part.geometry
-    model = {"tip_friction": tip_friction, "mu_table": list(geometry.mu_table_range), "mu_tip": list(geometry.mu_tip_range),
+    model = {"tip_friction": tip_friction, "mu_table": list(geometry.mu_table_range),
+             "mu_tip": list(geometry.mu_tip_range),
              "epsilon": geometry.epsilon / scale, "com_uncertainty": geometry.com_uncertainty / scale,
-             "vertex_samples": f"each vertex ±bisector/±tangent by epsilon, all out, all in, {n_random} random "
-                               f"(seed {seed})"}
+             "vertex_samples": f"each vertex ±bisector/±tangent by epsilon, all out, all in, {n_random} "
+                               f"random (seed {seed})"}
     best = getattr(design, "best", None)
     if best is None:
         return {"robust": False, "certified": False, "model": model, "worst_margins": {}, "worst_samples": {},
@@ -823,37 +877,46 @@ def robustness_report(part: Part, design, *, tip_friction: str = "shared", n_ran
 
     tips = (best.d_A, best.d_A_prime, theta_d, radius)
     # the perturbed outlines, shared by all the checks
-    perturbed = cached(("outlines", geometry.epsilon, n_random, seed), lambda: perturbed_outlines(geometry, geometry.epsilon, n_random, seed))
+    perturbed = cached(("outlines", geometry.epsilon, n_random, seed),
+                       lambda: perturbed_outlines(geometry, geometry.epsilon, n_random, seed))
+    heights = (best.d_A / scale, best.d_A_prime / scale)
+    theta_d_file = sign * np.degrees(theta_d)
     verdict = closure = offsets = None
-    lift = cached(("liftoff",) + tips, lambda: pushing.liftoff_check(geometry, best.d_A, best.d_A_prime, theta_d, radius, fmt=fmt))
+    lift = cached(("liftoff",) + tips,
+                  lambda: pushing.liftoff_check(geometry, best.d_A, best.d_A_prime, theta_d, radius, fmt=fmt))
     if not (first_failure and not lift.ok):
-        closure = cached(("closure",) + tips + (best.d_B, best.d_B_prime, n_random, seed), lambda: robust_closure(
-            part, best.d_A / scale, best.d_A_prime / scale, best.d_B / scale, best.d_B_prime / scale, sign * np.degrees(theta_d),
-            radius / scale, n_random=n_random, seed=seed, outlines=perturbed))
+        closure = cached(("closure",) + tips + (best.d_B, best.d_B_prime, n_random, seed),
+                         lambda: robust_closure(part, *heights, best.d_B / scale, best.d_B_prime / scale,
+                                                theta_d_file, radius / scale, n_random=n_random, seed=seed,
+                                                outlines=perturbed))
     if not (first_failure and not (lift.ok and closure.robust)):
         verdict = cached(("verdict",) + tips + (tip_friction, n_random, seed, max_failures, first_failure),
-                    lambda: robust_verdict(part, best.d_A / scale, best.d_A_prime / scale, sign * np.degrees(theta_d), radius / scale,
-                                           tip_friction=tip_friction, n_random=n_random, seed=seed,
-                                           max_failures=max_failures, first_failure=first_failure, outlines=perturbed))
+                         lambda: robust_verdict(part, *heights, theta_d_file, radius / scale,
+                                                tip_friction=tip_friction, n_random=n_random, seed=seed,
+                                                max_failures=max_failures, first_failure=first_failure,
+                                                outlines=perturbed))
     robust = bool(verdict is not None and verdict.robust and closure.robust and lift.ok)
     if robust or not first_failure:
         opening = part.gripper.stroke / 2 if part.gripper.stroke else None
-        offsets = pushing.robust_offset_range(geometry, best.d_A, best.d_A_prime, tip_radius=radius, opening=opening,
-                                         n_random=n_random, seed=seed, fmt=fmt, outlines=perturbed)
+        offsets = pushing.robust_offset_range(geometry, best.d_A, best.d_A_prime, tip_radius=radius,
+                                              opening=opening, n_random=n_random, seed=seed, fmt=fmt,
+                                              outlines=perturbed)
 
     def rounded(v):
         return None if v is None or not np.isfinite(v) else float(round(v, 9)) + 0.0
 
-    worst_margins = {k: rounded(v) for k, v in verdict.worst_margins.items()} if verdict else {}   # part units (liftoff: per unit weight)
+    # part units (liftoff: per unit weight)
+    worst_margins = {k: rounded(v) for k, v in verdict.worst_margins.items()} if verdict else {}
     if closure:
         worst_margins["form_closure"] = rounded(closure.worst_margin)
-    failures = [{"criterion": f.criterion, "angle_deg": rounded(f.angle_deg), "edge": f.edge, "sample": f.sample.to_dict(scale),
-              "message": f.message} for f in (verdict.failures[:max_failures] if verdict else ())]
+    failures = [{"criterion": f.criterion, "angle_deg": rounded(f.angle_deg), "edge": f.edge,
+                 "sample": f.sample.to_dict(scale), "message": f.message}
+                for f in (verdict.failures[:max_failures] if verdict else ())]
     failures += [{"criterion": "form_closure", "angle_deg": None, "edge": None, "sample": {"vertices": lab},
-               "message": msg} for lab, msg in (closure.failures[:max_failures] if closure else ())]
+                  "message": msg} for lab, msg in (closure.failures[:max_failures] if closure else ())]
     if not lift.ok:
-        failures.append({"criterion": "liftoff", "angle_deg": rounded(sign * lift.angle_deg), "edge": lift.edge,
-                      "sample": {"vertices": "nominal"}, "message": lift.message})
+        failures.append({"criterion": "liftoff", "angle_deg": rounded(sign * lift.angle_deg),
+                         "edge": lift.edge, "sample": {"vertices": "nominal"}, "message": lift.message})
     push = None
     if offsets is not None:
         lo, hi = offsets.lo, offsets.hi
@@ -867,24 +930,29 @@ def robustness_report(part: Part, design, *, tip_friction: str = "shared", n_ran
         }
         if geometry.mirrored:
             push["A"], push["A_prime"] = dict(push["A"]), dict(push["A_prime"])
-            push["sides_note"] = ("A is on the right jaw of the canonical (mirrored) frame, i.e. the left jaw in the "
-                                  "file")
+            push["sides_note"] = ("A is on the right jaw of the canonical (mirrored) frame, i.e. the left "
+                                  "jaw in the file")
     messages = [verdict.message if verdict else None, closure.message if closure else None, lift.message]
     message = ". ".join(m for m in messages if m) + (f". Pushing: {offsets.message}." if offsets else
-                                                 ". (stopped at the first failure)")
+                                                     ". (stopped at the first failure)")
+    checked = verdict.checked if verdict else {}
     return {
-        "robust": robust, "certified": bool(verdict is not None and verdict.certified), "model": model, "worst_margins": worst_margins,
+        "robust": robust, "certified": bool(verdict is not None and verdict.certified), "model": model,
+        "worst_margins": worst_margins,
         "worst_samples": {k: s.to_dict(scale) for k, s in verdict.worst_samples.items()} if verdict else {},
         "failures": failures,
-        "checked": {"mu_corners": int(verdict.checked["mu_corners"]) if verdict else 0,
-                    "vertex_samples": int(verdict.checked["vertex_samples"]) if verdict else 0,
-                    "com_samples": int(verdict.checked["com_samples"]) if verdict else 0,
+        "checked": {"mu_corners": int(checked.get("mu_corners", 0)),
+                    "vertex_samples": int(checked.get("vertex_samples", 0)),
+                    "com_samples": int(checked.get("com_samples", 0)),
                     "closure_samples": int(closure.checked) if closure else 0,
-                    "pushing_samples": int(offsets.sides["A"]["checked"] + offsets.sides["A_prime"]["checked"]) if offsets else 0},
-        "closure": {"robust": closure.robust, "worst_margin": worst_margins["form_closure"], "worst_sample": closure.worst_sample,
-                    "nominal_margin": rounded(closure.nominal_margin), "edge_changes": list(closure.edge_changes)} if closure else None,
+                    "pushing_samples": (int(offsets.sides["A"]["checked"]
+                                            + offsets.sides["A_prime"]["checked"]) if offsets else 0)},
+        "closure": {"robust": closure.robust, "worst_margin": worst_margins["form_closure"],
+                    "worst_sample": closure.worst_sample, "nominal_margin": rounded(closure.nominal_margin),
+                    "edge_changes": list(closure.edge_changes)} if closure else None,
         "pushing": push,
-        "liftoff": {"ok": lift.ok, "angle_deg": rounded(None if lift.angle_deg is None else sign * lift.angle_deg),
+        "liftoff": {"ok": lift.ok,
+                    "angle_deg": rounded(None if lift.angle_deg is None else sign * lift.angle_deg),
                     "phase": lift.phase, "message": lift.message},
         "message": message,
     }

@@ -1,19 +1,21 @@
 """The constrained toppling graph and its verdict (paper Section 4.3, Figure 7).
 
 For a constraining-tip height dA' the graph combines, over θ from the resting pose to the target θd:
-R(θ) (radius function), V_i(θ) (vertex heights), H_i(θ) (rolling height, lower end of the driven-mode window on edge
-e_i), J_i(θ) (jamming height while settling) and h_s,i(θ) (the height below which closing the jaws would turn the part
-backwards).  A toppling-tip height h is feasible when, at every θ, tip A touches the part on some edge e_i and
+R(θ) (radius function), V_i(θ) (vertex heights), H_i(θ) (rolling height, lower end of the driven-mode window
+on edge e_i), J_i(θ) (jamming height while settling) and h_s,i(θ) (the height below which closing the jaws
+would turn the part backwards).  A toppling-tip height h is feasible when, at every θ, tip A touches the
+part on some edge e_i and
 
-1. rolling: while g > 0 (and while settling if C and A' alone could hold the part) h lies in the driven window;
+1. rolling: while g > 0 (and while settling if C and A' alone could hold the part) h
+   lies in the driven window;
 2. jamming: while settling (g < 0), h is above J_i(θ);
 3. contact: h is below the top of the part (A does not pass over it); A' touches the part (constraint);
 4. closing: the jaws drive the turn forward, ds/dθ < 0 (a requirement the paper leaves implicit);
 5. pivot slip: C slides right relative to the left jaw (the table-friction direction assumed by 1 and 2).
 
-Everything here is in millimetres and radians on a `Geometry`; `jawgen.api` converts from and to the part's units.
-The θ grid (default step 0.1°, plus both sides of every landing) is the resolution of the verdict.  `verdict_ok_many`
-answers `verdict(...).ok` for many dA at once (for grid searches over the height).
+Everything here is in millimetres and radians on a `Geometry`; `jawgen.api` converts from and to the part's
+units. The θ grid (default step 0.1°, plus both sides of every landing) is the resolution of the verdict.
+`verdict_ok_many` answers `verdict(...).ok` for many dA at once (for grid searches over the height).
 """
 from __future__ import annotations
 
@@ -55,10 +57,10 @@ DEFAULT_STEP = np.radians(0.1)
 
 
 def theta_grid(geometry: Geometry, theta_d: float, step: float = DEFAULT_STEP) -> np.ndarray:
-    """Sample angles (rad) in [0, θd − angle_tol]: a uniform grid plus points just either side of every landing in
-    range.  The toppling criteria stop short of θd by the gripper's angle tolerance (`Geometry.angle_tol`), the
-    angle from which the early-touch test lets B and B' touch the part and take over (docs/mechanics.md §7); with
-    angle_tol = 0 the grid covers [0, θd)."""
+    """Sample angles (rad) in [0, θd − angle_tol]: a uniform grid plus points just either side of every
+    landing in range.  The toppling criteria stop short of θd by the gripper's angle tolerance
+    (`Geometry.angle_tol`), the angle from which the early-touch test lets B and B' touch the part and take
+    over (docs/mechanics.md §7); with angle_tol = 0 the grid covers [0, θd)."""
     stop = max(theta_d - geometry.angle_tol, 0.0)
     n = max(int(np.ceil(stop / step)), 2)
     base = np.linspace(0.0, stop, n + 1)[:-1]
@@ -70,29 +72,30 @@ def theta_grid(geometry: Geometry, theta_d: float, step: float = DEFAULT_STEP) -
 
 
 def friction_angles(geometry, mu_table, mu_tip):
-    """(α_t, α_b) rad: the friction half-angles arctan µ at the tips and at the table, from mu_tip and mu_table
-    (None: the part's µ_tip, µ_table)."""
+    """(α_t, α_b) rad: the friction half-angles arctan µ at the tips and at the table, from mu_tip and
+    mu_table (None: the part's µ_tip, µ_table)."""
     mu_b = geometry.mu_table if mu_table is None else mu_table
     mu_t = geometry.mu_tip if mu_tip is None else mu_tip
     return float(np.arctan(mu_t)), float(np.arctan(mu_b))
 
 
 def aprime_off(drive: str, p: Pose, centre_x, tol: float) -> np.ndarray:
-    """(m,) bool: where tip A' is off the part because the left jaw stands still (drive "left-fixed"), for the θ grid
-    of `p` (ascending) and A's centre offset centre_x (m,) from C (mm; NaN where A' has no contact).
+    """(m,) bool: where tip A' is off the part because the left jaw stands still (drive "left-fixed"), for the
+    θ grid of `p` (ascending) and A's centre offset centre_x (m,) from C (mm; NaN where A' has no contact).
 
-    With the left jaw still, the pivot only slides right, pushed through A' (the table holds it otherwise: C sticks
-    and the part pivots about it, A' lifting off where K' = −dx'/dθ < 0, docs/mechanics.md §4 "one jaw still").  With
-    y(θ) = x'(θ) + the shifts of the pivot at the landings passed (x' made continuous across a change of C), A'
-    touches where y is at its running minimum and is off where y exceeds it by more than tol (mm).  Every other
-    drive keeps A' on the part (False)."""
+    With the left jaw still, the pivot only slides right, pushed through A' (the table holds it otherwise: C
+    sticks and the part pivots about it, A' lifting off where K' = −dx'/dθ < 0, docs/mechanics.md §4 "one jaw
+    still").  With y(θ) = x'(θ) + the shifts of the pivot at the landings passed (x' made continuous across a
+    change of C), A' touches where y is at its running minimum and is off where y exceeds it by more than tol
+    (mm).  Every other drive keeps A' on the part (False)."""
     m = len(p.thetas)
     if drive != "left-fixed" or m == 0:
         return np.zeros(m, bool)
     piv = np.asarray(p.pivot)
     changed = np.flatnonzero(piv[1:] != piv[:-1]) + 1
     step = np.zeros(m)
-    step[changed] = -p.vertices[changed, piv[changed - 1], 0]      # x of the new pivot relative to the old one
+    # x of the new pivot relative to the old one
+    step[changed] = -p.vertices[changed, piv[changed - 1], 0]
     y = np.asarray(centre_x, float) + np.cumsum(step)
     run = np.fmin.accumulate(np.where(np.isfinite(y), y, np.inf))
     return np.isfinite(y) & (y > run + tol)
@@ -104,7 +107,8 @@ def _edge_lengths(geometry):
 
 @dataclass(frozen=True, eq=False)
 class ToppleState:
-    """The mechanics at each sampled θ for fixed tip heights (arrays (m,), heights in mm, edges 0-based/−1)."""
+    """The mechanics at each sampled θ for fixed tip heights (arrays (m,), heights in mm, edges
+    0-based/−1)."""
 
     thetas: np.ndarray
     g: np.ndarray
@@ -134,8 +138,10 @@ class ToppleState:
     normal_A_prime: np.ndarray = None
     edge_A_low: np.ndarray = None
     drive: str = "any"              # the jaw drive the verdict assumes (Geometry.drive, canonical frame)
-    table: np.ndarray = None        # (m,) the table force's cone edge (`rolling.table_sign`: +1 left, −1 right, 0 cone)
-    aprime_off: np.ndarray = None   # (m,) A' lifted off the part (left jaw still, `aprime_off`): A alone drives
+    # (m,) the table force's cone edge (`rolling.table_sign`: +1 left, −1 right, 0 cone)
+    table: np.ndarray = None
+    # (m,) A' lifted off the part (left jaw still, `aprime_off`): A alone drives
+    aprime_off: np.ndarray = None
 
     def failures(self) -> dict:
         """criterion → (m,) bool where it fails."""
@@ -161,11 +167,12 @@ class ToppleState:
 
 
 class PoseFrame:
-    """What evaluate / verdict / verdict_ok_many would recompute for every pair of heights on the same part and θ
-    grid: the pose, the edge lengths, the part's top, the grown part per tip radius and side (`heights.DiscFrame`)
-    and the tip contacts per height (memoised as they are asked for).  Make one with `pose_frame(geometry, thetas)`
-    and pass it as `frame=` to the calls of one search; a frame made for another part or grid is not used (it is
-    checked against copies of the vertices, COM and θ).  No state outlives the caller's frame."""
+    """What evaluate / verdict / verdict_ok_many would recompute for every pair of heights on the same part
+    and θ grid: the pose, the edge lengths, the part's top, the grown part per tip radius and side
+    (`heights.DiscFrame`) and the tip contacts per height (memoised as they are asked for).  Make one with
+    `pose_frame(geometry, thetas)` and pass it as `frame=` to the calls of one search; a frame made for
+    another part or grid is not used (it is checked against copies of the vertices, COM and θ).  No state
+    outlives the caller's frame."""
 
     def __init__(self, geometry: Geometry, thetas: np.ndarray):
         self.geometry = geometry
@@ -179,8 +186,9 @@ class PoseFrame:
         self.contacts = {}
 
     def matches(self, geometry: Geometry, thetas: np.ndarray) -> bool:
-        return (self.geometry is geometry and self.thetas.shape == thetas.shape and np.array_equal(self.thetas, thetas)
-                and np.array_equal(self.vertices, geometry.vertices) and np.array_equal(self.com, geometry.com))
+        return (self.geometry is geometry and self.thetas.shape == thetas.shape
+                and np.array_equal(self.thetas, thetas) and np.array_equal(self.vertices, geometry.vertices)
+                and np.array_equal(self.com, geometry.com))
 
     def contact(self, height, radius: float, side: str) -> DiscContact:
         """heights.disc_contact(self.pose, height, radius, side) for a scalar height (memoised)."""
@@ -203,7 +211,8 @@ class PoseFrame:
 
 
 def pose_frame(geometry: Geometry, thetas) -> PoseFrame:
-    """A `PoseFrame` for the part and the θ grid (m,) rad, to pass as `frame=` to evaluate and the verdicts."""
+    """A `PoseFrame` for the part and the θ grid (m,) rad, to pass as `frame=` to evaluate and the
+    verdicts."""
     return PoseFrame(geometry, np.atleast_1d(np.asarray(thetas, dtype=float)))
 
 
@@ -223,11 +232,12 @@ def evaluate(geometry: Geometry, thetas, d_A: float, d_A_prime: float, *, mu_tab
              tip_radius: float = 0.0, frame: PoseFrame | None = None) -> ToppleState:
     """Evaluate every toppling criterion at angles `thetas` (m,) for tips at heights d_A, d_A_prime (mm).
 
-    With tip_radius = 0 the heights are the contact heights (the paper's point tips); with tip_radius > 0 they are the
-    heights of the tip centres and each contact is found on the part grown by the radius (`heights.disc_contact`), so
-    the true contact moves with θ.  The predicates (rolls, holds, jams) come from a direct force balance at the
-    contacts; the windows (rolling_lo/hi, jam_top, on the contact's edge, contact heights) from `rolling.edge_windows`.
-    frame: a `pose_frame(geometry, thetas)` shared by many calls on the same part and grid (the same result, sooner).
+    With tip_radius = 0 the heights are the contact heights (the paper's point tips); with tip_radius > 0 they
+    are the heights of the tip centres and each contact is found on the part grown by the radius
+    (`heights.disc_contact`), so the true contact moves with θ.  The predicates (rolls, holds, jams) come from
+    a direct force balance at the contacts; the windows (rolling_lo/hi, jam_top, on the contact's edge,
+    contact heights) from `rolling.edge_windows`. frame: a `pose_frame(geometry, thetas)` shared by many calls
+    on the same part and grid (the same result, sooner).
     """
     alpha_t, alpha_b = friction_angles(geometry, mu_table, mu_tip)
     fr = _pose_frame(geometry, thetas, frame)
@@ -248,7 +258,8 @@ def evaluate(geometry: Geometry, thetas, d_A: float, d_A_prime: float, *, mu_tab
     slip = -rate_P
     ds = rate_A + slip
     off = aprime_off(geometry.drive, p, np.where(cP.found, cP.centre[:, 0], np.nan), stick_tol)
-    rolls, holds, jam_possible, closes = _one_jaw_still(geometry.drive, off, table, rolls, holds, jam_possible, ds < 0,
+    rolls, holds, jam_possible, closes = _one_jaw_still(geometry.drive, off, table, rolls, holds,
+                                                        jam_possible, ds < 0,
                                                         pA, nA, p.com, alpha_t, alpha_b, rate_A)
     # windows on A's edge (contact heights), for margins and reports
     lengths = fr.lengths
@@ -257,8 +268,11 @@ def evaluate(geometry: Geometry, thetas, d_A: float, d_A_prime: float, *, mu_tab
     phi = p.phi[np.arange(len(k)), k]
     ap_phi = np.arctan2(nP[:, 0], -nP[:, 1])                 # edge direction φ from n = (sin φ, −cos φ)
     tip = tip_terms(start[:, 0, None], start[:, 1, None], phi[:, None], lengths[k][:, None], alpha_t, 2)
-    table_b = np.where(table < 0, -alpha_b, alpha_b)[:, None]     # the windows on the table edge in use (left at 0)
-    lo, hi = height_windows(tip, *window_terms(pP[:, None], ap_phi[:, None], p.com[:, None], alpha_t, table_b, alpha_t, 2))
+    # the windows on the table edge in use (left at 0)
+    table_b = np.where(table < 0, -alpha_b, alpha_b)[:, None]
+    lo, hi = height_windows(tip,
+                            *window_terms(pP[:, None], ap_phi[:, None], p.com[:, None],
+                                          alpha_t, table_b, alpha_t, 2))
     hull = stacked_hull(lo, hi)                              # (2 sides, m, 1): the jamming window
     lo, hi = stacked_driven_window(lo, hi, hull, pP[:, 0][:, None], stick_tol)
     lo, hi = lo[..., 0], hi[..., 0]                           # (2, m)
@@ -283,13 +297,14 @@ def evaluate(geometry: Geometry, thetas, d_A: float, d_A_prime: float, *, mu_tab
     )
 
 
-def _one_jaw_still(drive, off, table, rolls, holds, jam_possible, closes, pA, nA, com, alpha_t, alpha_b, rate_A):
-    """(rolls, holds, jam_possible, closes) (m,) with the left jaw still (drive "left-fixed", docs/mechanics.md §4):
-    where A' is off the part (`off`) only A drives — it rolls iff `rolling.pivot_rolls` (C sticks) and turns the part
-    forward iff K_A = −dx_A/dθ > 0; C and A' can neither hold nor jam it, so while it settles it falls towards the
-    still jaw until A' touches again, as a settling part falls ahead of A; where the contacts-kept mode would slide C
-    left (table < 0) the part may instead pivot about a sticking C with A' lifting off, so it rolls if either mode
-    does.  Other drives: unchanged."""
+def _one_jaw_still(drive, off, table, rolls, holds, jam_possible, closes, pA, nA, com,
+                   alpha_t, alpha_b, rate_A):
+    """(rolls, holds, jam_possible, closes) (m,) with the left jaw still (drive "left-fixed",
+    docs/mechanics.md §4): where A' is off the part (`off`) only A drives — it rolls iff `rolling.pivot_rolls`
+    (C sticks) and turns the part forward iff K_A = −dx_A/dθ > 0; C and A' can neither hold nor jam it, so
+    while it settles it falls towards the still jaw until A' touches again, as a settling part falls ahead of
+    A; where the contacts-kept mode would slide C left (table < 0) the part may instead pivot about a sticking
+    C with A' lifting off, so it rolls if either mode does.  Other drives: unchanged."""
     if drive != "left-fixed":
         return rolls, holds, jam_possible, closes
     alone = pivot_rolls(pA, nA, com, alpha_t, alpha_b) & (rate_A < 0)
@@ -301,10 +316,11 @@ def _one_jaw_still(drive, off, table, rolls, holds, jam_possible, closes, pA, nA
 class ToppleGraph:
     """The constrained toppling graph for one dA' (Figure 7).  Arrays (m,) or (m, n) over θ and edges, mm.
 
-    H[:, i]: rolling height on edge i (lower end of the driven window; NaN where no contact on e_i rolls or e_i is not
-    on the right chain); H_top[:, i] the upper end where it is below the edge's top; J[:, i] the jamming height while
-    settling; closing[:, i] h_s; V the vertex heights; right[:, i] edge i on the right chain; allowed_lo/hi (m, P)
-    the feasible height pieces at each θ (empty where lo > hi); feasible: the dA intervals feasible at every θ.
+    H[:, i]: rolling height on edge i (lower end of the driven window; NaN where no contact on e_i rolls or
+    e_i is not on the right chain); H_top[:, i] the upper end where it is below the edge's top; J[:, i] the
+    jamming height while settling; closing[:, i] h_s; V the vertex heights; right[:, i] edge i on the right
+    chain; allowed_lo/hi (m, P) the feasible height pieces at each θ (empty where lo > hi); feasible: the dA
+    intervals feasible at every θ.
     """
 
     d_A_prime: float
@@ -326,7 +342,8 @@ class ToppleGraph:
 
 
 def _jam_top(hull) -> np.ndarray:
-    """`jamming.jamming_height` from the stacked hull (lo, hi) (2 sides, ...): the top over both sides, NaN if none."""
+    """`jamming.jamming_height` from the stacked hull (lo, hi) (2 sides, ...): the top over both sides, NaN if
+    none."""
     lo, hi = hull
     top = np.max(np.where(lo <= hi, hi, -np.inf), axis=0)
     return np.where(np.isfinite(top), top, np.nan)
@@ -334,11 +351,13 @@ def _jam_top(hull) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class GraphFrame:
-    """What `toppling_graph` computes before it knows dA': the pose on one θ grid and tip A's terms on the right chain.
+    """What `toppling_graph` computes before it knows dA': the pose on one θ grid and tip A's
+    terms on the right chain.
 
-    Only right-chain edges (sin φ > 0) can carry tip A, so the per-(θ, edge) work is done on them alone: cols (m, r)
-    lists each row's right-chain edges first (padded with others, masked by right_c), and the arrays below are (m, r)
-    gathered along it.  alpha_t, alpha_b: friction half-angles (rad) at the tips and the table.
+    Only right-chain edges (sin φ > 0) can carry tip A, so the per-(θ, edge) work is done on them alone: cols
+    (m, r) lists each row's right-chain edges first (padded with others, masked by right_c), and the arrays
+    below are (m, r) gathered along it.  alpha_t, alpha_b: friction half-angles (rad) at
+    the tips and the table.
     """
 
     pose: Pose
@@ -349,7 +368,8 @@ class GraphFrame:
     right_c: np.ndarray     # (m, r)
     z0: np.ndarray          # (m, r) heights of the edges' first and second vertices
     z1: np.ndarray
-    hs_b: np.ndarray        # (m, r) the θ-only terms of h_s (`rolling.closing_height`): x_v sin φ cos φ, z_v cos² φ
+    # (m, r) the θ-only terms of h_s (`rolling.closing_height`): x_v sin φ cos φ, z_v cos² φ
+    hs_b: np.ndarray
     hs_c: np.ndarray
     sin2: np.ndarray        # (m, r) sin φ
     tip: TipTerms          # on (m, r)
@@ -358,8 +378,8 @@ class GraphFrame:
 
 def graph_frame(geometry: Geometry, thetas, alpha_t: float, alpha_b: float) -> GraphFrame:
     """The dA'-independent part of `toppling_graph` on the θ grid `thetas` (m,) rad with friction half-angles
-    alpha_t, alpha_b (rad, `friction_angles`): a `GraphFrame` to pass to `toppling_graph_on` for every dA' of a
-    part (jawgen.mechanics.analysis makes one per grid)."""
+    alpha_t, alpha_b (rad, `friction_angles`): a `GraphFrame` to pass to `toppling_graph_on` for every dA' of
+    a part (jawgen.mechanics.analysis makes one per grid)."""
     p = pose(geometry, thetas)
     m, n = p.phi.shape
     s = np.sin(p.phi)
@@ -373,7 +393,8 @@ def graph_frame(geometry: Geometry, thetas, alpha_t: float, alpha_b: float) -> G
     lengths = np.broadcast_to(_edge_lengths(geometry), (m, n))
     tip = tip_terms(sx, sz, phi, take(lengths), alpha_t, 2)
     sc, cc = tip.tz, np.cos(phi)
-    return GraphFrame(p, alpha_t, alpha_b, right, cols, take(right), sz, take(z1), sx * sc * cc, sz * cc * cc, sc, tip,
+    return GraphFrame(p, alpha_t, alpha_b, right, cols, take(right), sz, take(z1), sx * sc * cc,
+                      sz * cc * cc, sc, tip,
                        geometry.size)
 
 
@@ -388,16 +409,17 @@ def _scatter(frame: GraphFrame, values, fill) -> np.ndarray:
 
 def toppling_graph(geometry: Geometry, d_A_prime: float, theta_d: float, *, thetas=None, mu_table=None,
                    mu_tip=None) -> ToppleGraph:
-    """All curves of the constrained toppling graph for tip A' at d_A_prime (mm), θ in [0, θd), vectorised over
-    (θ, edge); and the feasible dA intervals."""
+    """All curves of the constrained toppling graph for tip A' at d_A_prime (mm), θ in [0, θd), vectorised
+    over (θ, edge); and the feasible dA intervals."""
     alpha_t, alpha_b = friction_angles(geometry, mu_table, mu_tip)
     thetas = theta_grid(geometry, theta_d) if thetas is None else np.asarray(thetas, float)
     return toppling_graph_on(geometry, d_A_prime, graph_frame(geometry, thetas, alpha_t, alpha_b))
 
 
 def toppling_graph_on(geometry: Geometry, d_A_prime: float, frame: GraphFrame) -> ToppleGraph:
-    """`toppling_graph` for tip A' at d_A_prime (mm) on a precomputed `graph_frame` (the same θ grid and friction
-    for every dA' of a part): the curves of Figure 7 and the feasible dA intervals (paper Section 4.3)."""
+    """`toppling_graph` for tip A' at d_A_prime (mm) on a precomputed `graph_frame` (the same θ grid and
+    friction for every dA' of a part): the curves of Figure 7 and the feasible dA intervals
+    (paper Section 4.3)."""
     p, alpha_t, alpha_b = frame.pose, frame.alpha_t, frame.alpha_b
     m, n = p.phi.shape
     cP = tip_contact(p, d_A_prime, "left")
@@ -411,19 +433,23 @@ def toppling_graph_on(geometry: Geometry, d_A_prime: float, frame: GraphFrame) -
     closing = np.where(right, h_s, np.nan)
     pieces_lo, pieces_hi, curves = [], [], []
     for table_b, reg_lo, reg_hi in _table_regions(geometry.drive, alpha_b, slip, s, frame):
-        lo, hi = height_windows(frame.tip, *window_terms(ap_point[:, None], ap_phi[:, None], p.com[:, None], alpha_t,
+        lo, hi = height_windows(frame.tip,
+                                *window_terms(ap_point[:, None], ap_phi[:, None], p.com[:, None], alpha_t,
                                                     table_b, alpha_t, 2))          # (2 sides, 3 pairs, m, r)
         hull = stacked_hull(lo, hi)
-        lo, hi = stacked_driven_window(lo, hi, hull, ap_point[:, 0][:, None], tol.contact_length_rel * size)      # (2, m, r)
+        # (2, m, r)
+        lo, hi = stacked_driven_window(lo, hi, hull, ap_point[:, 0][:, None], tol.contact_length_rel * size)
         J = np.where(right, _jam_top(hull), np.nan)
         holds = holding(ap_point, ap_phi, p.com, alpha_t, table_b)
         curves.append((lo, hi, J, holds))
-        # Allowed heights at each θ: driven window (rolling, or settling while C and A' could hold the part), else
-        # the edge above the jamming height; always above h_s and within the heights where this table edge applies;
-        # nothing when A' has no contact or (drive "any") C would slide left.
+        # Allowed heights at each θ: driven window (rolling, or settling while C and A'
+        # could hold the part), else the edge above the jamming height; always above h_s and within the
+        # heights where this table edge applies; nothing when A' has no contact or (drive
+        # "any") C would slide left.
         driven = ((p.g > 0) | holds)[:, None]
         jam_floor = np.where(np.isnan(J), -np.inf, J)
-        a_lo = np.stack([np.where(driven, lo[0], np.maximum(frame.z0, jam_floor)), np.where(driven, lo[1], np.inf)])
+        a_lo = np.stack([np.where(driven, lo[0], np.maximum(frame.z0, jam_floor)),
+                         np.where(driven, lo[1], np.inf)])
         a_hi = np.stack([np.where(driven, hi[0], frame.z1), np.where(driven, hi[1], -np.inf)])
         pieces_lo.append(np.maximum(np.maximum(a_lo, h_s), reg_lo))
         pieces_hi.append(np.minimum(a_hi, reg_hi))
@@ -440,32 +466,38 @@ def toppling_graph_on(geometry: Geometry, d_A_prime: float, frame: GraphFrame) -
     keep = right & ok_theta & (a_lo < a_hi)
     allowed_lo = np.moveaxis(np.where(keep, a_lo, np.inf), 0, -1)               # (m, r, pieces)
     allowed_hi = np.moveaxis(np.where(keep, a_hi, -np.inf), 0, -1)
-    # the pieces off the right chain are empty: they change no row's union, so the intersection needs only these
-    feas = feasible_intervals(allowed_lo.reshape(m, -1), allowed_hi.reshape(m, -1), min_width=tol.contact_length_rel * size)
-    return ToppleGraph(d_A_prime, p.thetas, p.com[:, 1], p.g, p.heights, frame.right, _scatter(frame, H, np.nan),
-                       _scatter(frame, H_top, np.nan), _scatter(frame, J, np.nan), _scatter(frame, closing, np.nan),
-                       holds, cP.edge, slip, _scatter(frame, allowed_lo, np.inf).reshape(m, -1),
+    # the pieces off the right chain are empty: they change no row's union, so the
+    # intersection needs only these
+    feas = feasible_intervals(allowed_lo.reshape(m, -1), allowed_hi.reshape(m, -1),
+                              min_width=tol.contact_length_rel * size)
+    return ToppleGraph(d_A_prime, p.thetas, p.com[:, 1], p.g, p.heights, frame.right,
+                       _scatter(frame, H, np.nan), _scatter(frame, H_top, np.nan), _scatter(frame, J, np.nan),
+                       _scatter(frame, closing, np.nan), holds, cP.edge, slip,
+                       _scatter(frame, allowed_lo, np.inf).reshape(m, -1),
                        _scatter(frame, allowed_hi, -np.inf).reshape(m, -1), feas)
 
 
-def _pivot_pieces(p: Pose, frame: GraphFrame, cP, slip, holds_right, pieces_lo: list, pieces_hi: list) -> None:
-    """The left jaw still (drive "left-fixed", `_one_jaw_still`): cut the contacts-kept pieces (appended to pieces_lo,
-    pieces_hi, each (2 sides, m, r)) where A' is off the part, and append the pieces where A alone turns the part
-    about a sticking C (`rolling.pivot_rolls`, above the height where K_A = −dx_A/dθ > 0): where A' is off while
-    rolling, and where the kept mode would slide C left (K' < 0) while it is driven (g > 0 or C, A' could hold the
-    part with the table force on its right edge, `holds_right`)."""
+def _pivot_pieces(p: Pose, frame: GraphFrame, cP, slip, holds_right,
+                  pieces_lo: list, pieces_hi: list) -> None:
+    """The left jaw still (drive "left-fixed", `_one_jaw_still`): cut the contacts-kept pieces (appended to
+    pieces_lo, pieces_hi, each (2 sides, m, r)) where A' is off the part, and append the pieces where A alone
+    turns the part about a sticking C (`rolling.pivot_rolls`, above the height where K_A = −dx_A/dθ > 0):
+    where A' is off while rolling, and where the kept mode would slide C left (K' < 0) while it is driven
+    (g > 0 or C, A' could hold the part with the table force on its right edge, `holds_right`)."""
     size = frame.size
-    off = aprime_off("left-fixed", p, np.where(cP.found, cP.point[:, 0], np.nan), tol.contact_length_rel * size)
+    off = aprime_off("left-fixed", p, np.where(cP.found, cP.point[:, 0], np.nan),
+                     tol.contact_length_rel * size)
     for k in range(len(pieces_lo)):
         pieces_lo[k] = np.where(off[:, None], np.inf, pieces_lo[k])
-    lo, hi = height_windows(frame.tip, *pivot_window_terms(p.com[:, None], frame.alpha_b, 2))     # (2, 1, m, r)
+    # (2, 1, m, r)
+    lo, hi = height_windows(frame.tip, *pivot_window_terms(p.com[:, None], frame.alpha_b, 2))
     lo, hi = lo[:, 0], hi[:, 0]
     driven = (off & (p.g > 0)) | (~off & (slip < 0) & ((p.g > 0) | holds_right))
     k_a_positive = -frame.hs_b + frame.hs_c                             # `rolling.closing_height` with K' = 0
     pieces_lo.append(np.where(driven[:, None], np.maximum(lo, k_a_positive), np.inf))
     pieces_hi.append(np.where(driven[:, None], hi, -np.inf))
-    # A' off while the part settles: it falls towards the still jaw; every height on the edge with K_A > 0 (each side
-    # of C as the windows split it)
+    # A' off while the part settles: it falls towards the still jaw; every height on the edge with K_A > 0
+    # (each side of C as the windows split it)
     tip = frame.tip
     falls = (off & (p.g <= 0))[:, None]
     pieces_lo.append(np.where(falls, np.maximum(tip.sz + tip.side_lo[:, 0] * tip.tz, k_a_positive), np.inf))
@@ -473,13 +505,13 @@ def _pivot_pieces(p: Pose, frame: GraphFrame, cP, slip, holds_right, pieces_lo: 
 
 
 def _table_regions(drive: str, alpha_b: float, slip: np.ndarray, sin_phi: np.ndarray, frame: GraphFrame):
-    """[(α_b signed for the table edge, lowest, highest tip height (m, r) where that edge applies)] for point tips on
-    the frame's right-chain edges (`rolling.table_sign` as a height test).
+    """[(α_b signed for the table edge, lowest, highest tip height (m, r) where that edge applies)] for point
+    tips on the frame's right-chain edges (`rolling.table_sign` as a height test).
 
-    For tip A on an edge (lower vertex (x_v, z_v), direction φ), K_A = −dx_A/dθ = h/sin²φ + x_v cot φ − z_v cot²φ,
-    so v_L·K_A + v_R·K' > 0 (C slides right, the left edge) iff h > h_t = −(v_R/v_L)·K'·sin²φ − x_v sin φ cos φ
-    + z_v cos²φ (v_L > 0); with the left jaw still (v_L = 0) the sign of K' alone decides.  Drive "any": the left
-    edge everywhere (its `pivot_slip` criterion removes the angles with K' < 0)."""
+    For tip A on an edge (lower vertex (x_v, z_v), direction φ), K_A = −dx_A/dθ = h/sin²φ + x_v cot φ − z_v
+    cot²φ, so v_L·K_A + v_R·K' > 0 (C slides right, the left edge) iff h > h_t = −(v_R/v_L)·K'·sin²φ − x_v sin
+    φ cos φ + z_v cos²φ (v_L > 0); with the left jaw still (v_L = 0) the sign of K' alone decides.  Drive
+    "any": the left edge everywhere (its `pivot_slip` criterion removes the angles with K' < 0)."""
     if drive == "any":
         return [(alpha_b, -np.inf, np.inf)]
     v_L, v_R = DRIVE_SPEEDS[drive]
@@ -506,13 +538,15 @@ def feasible_intervals(lo: np.ndarray, hi: np.ndarray, min_width: float = 0.0) -
     # gaps per row: (-inf, slo[0]), (shi[j], slo[j+1]), (shi[-1], inf)
     g_start = np.concatenate([np.full((m, 1), -np.inf), shi], axis=1).ravel()
     g_end = np.concatenate([slo, np.full((m, 1), np.inf)], axis=1).ravel()
-    real = g_end - g_start > min_width          # a zero-width gap is two allowed pieces meeting (an edge switch)
+    # a zero-width gap is two allowed pieces meeting (an edge switch)
+    real = g_end - g_start > min_width
     g_start, g_end = g_start[real], g_end[real]
     if g_start.size == 0:
         return [(0.0, np.inf)]
     o = np.argsort(g_start)
     g_start, g_end = g_start[o], np.maximum.accumulate(g_end[o])
-    # allowed = complement of the union of gaps: between the running end of the gaps so far and the next gap's start
+    # allowed = complement of the union of gaps: between the running end of the gaps so far
+    # and the next gap's start
     cur, nxt = g_end[:-1], g_start[1:]
     keep = nxt - cur > min_width
     out = list(zip(cur[keep].tolist(), nxt[keep].tolist(), strict=True))
@@ -535,15 +569,15 @@ def merged_pieces(lo_row: np.ndarray, hi_row: np.ndarray) -> list:
 
 
 def height_margin(graph: "ToppleGraph", d_A: float) -> np.ndarray:
-    """Signed distance (m,) of d_A to the boundary of the allowed heights at each θ: > 0 inside (how far A may move
-    before some criterion fails at that θ), < 0 outside."""
+    """Signed distance (m,) of d_A to the boundary of the allowed heights at each θ: > 0 inside (how far A may
+    move before some criterion fails at that θ), < 0 outside."""
     return height_margins(graph, [d_A])[0]
 
 
 def height_margins(graph: "ToppleGraph", d_As) -> np.ndarray:
-    """`height_margin` for k heights d_As (mm) at once: (k, m).  At each θ the allowed set's merged pieces [a, b]
-    (`merged_pieces`, made once for all heights) give max over pieces of min(d − a, b − d); −inf where nothing is
-    allowed."""
+    """`height_margin` for k heights d_As (mm) at once: (k, m).  At each θ the allowed set's merged pieces [a,
+    b] (`merged_pieces`, made once for all heights) give max over pieces of min(d − a, b − d); −inf where
+    nothing is allowed."""
     d = np.asarray(d_As, dtype=float).reshape(-1)
     rows = [merged_pieces(lo, hi) for lo, hi in zip(graph.allowed_lo, graph.allowed_hi, strict=True)]
     width = max([len(r) for r in rows] + [1])
@@ -558,7 +592,8 @@ def height_margins(graph: "ToppleGraph", d_As) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Verdict:
-    """The toppling verdict for tip heights (dA, dA'): ok, or the first criterion that fails, where and why."""
+    """The toppling verdict for tip heights (dA, dA'): ok, or the first criterion that fails, where and
+    why."""
 
     ok: bool
     criterion: str | None = None
@@ -568,19 +603,21 @@ class Verdict:
     margins: dict = field(default_factory=dict)
 
 
-#: how far a suggested change is tried before it is suggested: heights by this fraction of the part's size, mu_tip
-#: by this factor (a suggestion is made only when the change moves the failing criterion's margin the right way)
+#: how far a suggested change is tried before it is suggested: heights by this fraction of the part's size,
+#: mu_tip by this factor (a suggestion is made only when the change moves the failing criterion's margin the
+#: right way)
 SUGGESTION_STEP, SUGGESTION_MU_FACTOR = 0.02, 0.5
 LOWER_A_PRIME = ("lower A'",)
 
 
 def shortfall(st: ToppleState, crit: str, i: int) -> float:
-    """How far criterion `crit` misses at sample i of `st` (> 0 failing, <= 0 met; inf where no window exists):
-    the quantity its failure message cites.  mm, except closing (ds/dθ, mm/rad).
+    """How far criterion `crit` misses at sample i of `st` (> 0 failing, <= 0 met; inf where no window
+    exists): the quantity its failure message cites.  mm, except closing (ds/dθ, mm/rad).
 
     rolling: the distance of A's contact height from the rolling window [H_i, top] (Section 4.3, eqs. 10-14);
-    jamming: J_i − A's contact height (Section 4.2); closing: ds/dθ (must be < 0); contact: A's contact height above
-    the part's top; constraint: −1 while A' finds a left-chain edge, else 1; pivot_slip: −dx_A'/dθ negated."""
+    jamming: J_i − A's contact height (Section 4.2); closing: ds/dθ (must be < 0); contact: A's contact height
+    above the part's top; constraint: −1 while A' finds a left-chain edge, else 1;
+    pivot_slip: −dx_A'/dθ negated."""
     failing = bool(st.failures()[crit][i])
     h = float(st.point_A[i, 1]) if st.found_A is None or st.found_A[i] else np.nan
     if crit == "rolling":
@@ -595,29 +632,34 @@ def shortfall(st: ToppleState, crit: str, i: int) -> float:
     else:                                              # contact / constraint: found or not
         value = 1.0 if failing else -1.0
     value = float(value) if not np.isnan(value) else np.inf
-    return value if failing or value <= 0 else 0.0     # a met criterion counts as met, whatever its window says
+    # a met criterion counts as met, whatever its window says
+    return value if failing or value <= 0 else 0.0
 
 
 def helpful_changes(tips: tuple, st: ToppleState, crit: str, i: int, changes) -> str:
-    """"; " + the changes (of "raise A", "lower A", "lower A'", "reduce mu_tip") that, tried at the failing sample
-    i, reduce the shortfall of `crit` there (or end the failure), joined with "or"; a plain statement when none
-    does.  tips: (geometry, d_A, d_A_prime, mu_table, mu_tip, tip_radius) as given to `verdict` (mm)."""
+    """"; " + the changes (of "raise A", "lower A", "lower A'", "reduce mu_tip") that, tried at the failing
+    sample i, reduce the shortfall of `crit` there (or end the failure), joined with "or"; a plain statement
+    when none does.  tips: (geometry, d_A, d_A_prime, mu_table, mu_tip, tip_radius) as
+    given to `verdict` (mm)."""
     geometry, d_A, d_A_prime, mu_table, mu_tip, r = tips
     step = SUGGESTION_STEP * geometry.size
     mu_t = geometry.mu_tip if mu_tip is None else mu_tip
     trials = {"raise A": (d_A + step, d_A_prime, mu_t), "lower A": (d_A - step, d_A_prime, mu_t),
-              "lower A'": (d_A, d_A_prime - step, mu_t), "reduce mu_tip": (d_A, d_A_prime, mu_t * SUGGESTION_MU_FACTOR)}
+              "lower A'": (d_A, d_A_prime - step, mu_t), "reduce mu_tip": (d_A, d_A_prime,
+                                                                           mu_t * SUGGESTION_MU_FACTOR)}
     before = shortfall(st, crit, i)
     kept = []
     for name in changes:
         a, ap, mu = trials[name]
         if min(a, ap) <= r or (name == "reduce mu_tip" and mu_t <= 0):
-            continue                                   # no such change: a tip into the table, friction already 0
+            # no such change: a tip into the table, friction already 0
+            continue
         trial = evaluate(geometry, st.thetas[i:i + 1], a, ap, mu_table=mu_table, mu_tip=mu, tip_radius=r)
         after = shortfall(trial, crit, 0)
         if after <= 0 or after < before - 1e-9 * max(1.0, abs(before)):
             kept.append((name, max(after, 0.0)))
-    if {"raise A", "lower A"} <= {k for k, _ in kept}:     # both ways help (the contact changes edge): the better
+    # both ways help (the contact changes edge): the better
+    if {"raise A", "lower A"} <= {k for k, _ in kept}:
         worse = max((k for k in kept if k[0] in ("raise A", "lower A")), key=lambda k: k[1])
         kept.remove(worse)
     kept = [k for k, _ in kept]
@@ -670,32 +712,36 @@ def verdict(geometry: Geometry, d_A: float, d_A_prime: float, theta_d: float, *,
             why = f"A is above the top of the rolling window on e{edge_A}, {fmt(hi)}"
         tail = " (C would lift or the part slide back)" if st.g[i] > 0 else ""
         msg = (f"rolling fails on e{edge_A} at {ang:.2f}°: {why}{tail}"
-               f"{helpful_changes(tips, st, crit, i, ('raise A', 'lower A') + LOWER_A_PRIME + ('reduce mu_tip',))}")
+               + helpful_changes(tips, st, crit, i,
+                                 ('raise A', 'lower A') + LOWER_A_PRIME + ('reduce mu_tip',)))
         edge = edge_A
     elif crit == "jamming":
         msg = (f"the part may jam while settling on e{edge_A} at {ang:.2f}°: A is below the jamming height "
-               f"J_{edge_A} = {fmt(st.jam_top[i])}{helpful_changes(tips, st, crit, i, ('raise A', 'reduce mu_tip'))}")
+               f"J_{edge_A} = {fmt(st.jam_top[i])}"
+               + helpful_changes(tips, st, crit, i, ('raise A', 'reduce mu_tip')))
         edge = edge_A
     else:  # closing
         msg = (f"at {ang:.2f}° on e{edge_A}, closing the jaws would turn the part backwards "
-               f"(ds/dθ = {fmt(st.ds_dtheta[i])}/rad >= 0){helpful_changes(tips, st, crit, i, ('raise A', 'lower A'))}")
+               f"(ds/dθ = {fmt(st.ds_dtheta[i])}/rad >= 0)"
+               + helpful_changes(tips, st, crit, i, ('raise A', 'lower A')))
         edge = edge_A
     return Verdict(False, crit, edge, ang, msg, margins)
 
 
-def verdict_ok_many(geometry: Geometry, d_As, d_A_prime: float, theta_d: float, *, thetas=None, tip_radius: float = 0.0,
+def verdict_ok_many(geometry: Geometry, d_As, d_A_prime: float, theta_d: float, *, thetas=None,
+                    tip_radius: float = 0.0,
                     mu_table=None, mu_tip=None, frame: PoseFrame | None = None) -> np.ndarray:
-    """`verdict(geometry, h, d_A_prime, theta_d, ...).ok` for every toppling-tip height h in d_As (k,) at once: (k,)
-    bool, True where every criterion (rolling, jamming, contact, constraint, closing, pivot slip; paper Section 4.3
-    with the driven-mode balance of Section 4.1, eqs. (10)-(14), and the jamming test of Section 4.2) holds at every
-    sampled θ in [0, θd).
+    """`verdict(geometry, h, d_A_prime, theta_d, ...).ok` for every toppling-tip height h in d_As (k,) at
+    once: (k,) bool, True where every criterion (rolling, jamming, contact, constraint, closing, pivot slip;
+    paper Section 4.3 with the driven-mode balance of Section 4.1, eqs. (10)-(14), and the jamming test of
+    Section 4.2) holds at every sampled θ in [0, θd).
 
     Heights in mm (tip centres when tip_radius > 0, as in `evaluate`), angles in rad; thetas (m,) defaults to
     `theta_grid(geometry, theta_d)`.  One array evaluation over the k × m (height, θ) pairs — the tip contacts
-    (`heights.disc_contact`), the four force balances of `rolling.contact_statics` and ds/dθ — with the same arithmetic
-    row by row as `evaluate`, so the answers are exactly the scalar verdicts'.  The windows and margins that only
-    `verdict`'s messages need are not computed, so a grid search over heights costs a few calls instead of one
-    verdict per height.  frame: as in `evaluate`.
+    (`heights.disc_contact`), the four force balances of `rolling.contact_statics` and ds/dθ — with the same
+    arithmetic row by row as `evaluate`, so the answers are exactly the scalar verdicts'.  The windows and
+    margins that only `verdict`'s messages need are not computed, so a grid search over heights costs a few
+    calls instead of one verdict per height.  frame: as in `evaluate`.
     """
     d_As = np.asarray(d_As, dtype=float).reshape(-1)
     k = len(d_As)
@@ -707,11 +753,13 @@ def verdict_ok_many(geometry: Geometry, d_As, d_A_prime: float, theta_d: float, 
     p = fr.pose
     m = len(p.thetas)
     size = geometry.size
-    cP = fr.contact(d_A_prime, tip_radius, "left")                              # the same A' contact for every h
-    off_theta = aprime_off(geometry.drive, p, np.where(cP.found, cP.centre[:, 0], np.nan), tol.contact_length_rel * size)
+    # the same A' contact for every h
+    cP = fr.contact(d_A_prime, tip_radius, "left")
+    off_theta = aprime_off(geometry.drive, p, np.where(cP.found, cP.centre[:, 0], np.nan),
+                           tol.contact_length_rel * size)
     h_rows = np.repeat(d_As, m)                                                 # row i·m + j: height i, θ_j
-    tiled = Pose(np.tile(p.thetas, k), np.tile(p.pivot, k), np.tile(p.vertices, (k, 1, 1)), np.tile(p.com, (k, 1)),
-                 np.tile(p.phi, (k, 1)))
+    tiled = Pose(np.tile(p.thetas, k), np.tile(p.pivot, k), np.tile(p.vertices, (k, 1, 1)),
+                 np.tile(p.com, (k, 1)), np.tile(p.phi, (k, 1)))
     if tip_radius <= 0:
         cA = disc_contact(tiled, h_rows, tip_radius, "right")
     else:
@@ -725,8 +773,10 @@ def verdict_ok_many(geometry: Geometry, d_As, d_A_prime: float, theta_d: float, 
     found_A = cA.found
     found_P = np.tile(cP.found, k)
     found = found_A & found_P
-    bad = ~found                                         # contact (no A contact) or constraint (A has, A' has not)
-    # the force balances only where both tips touch (elsewhere the verdict already fails); row by row as evaluate
+    # contact (no A contact) or constraint (A has, A' has not)
+    bad = ~found
+    # the force balances only where both tips touch (elsewhere the verdict already
+    # fails); row by row as evaluate
     rows = np.flatnonzero(found)
     if rows.size:
         j = rows % m
@@ -734,12 +784,14 @@ def verdict_ok_many(geometry: Geometry, d_As, d_A_prime: float, theta_d: float, 
         pP, nP = cP.point[j], cP.normal[j]
         rate_A, rate_P = tip_advance_rate(pA, nA), tip_advance_rate(pP, nP)
         table = table_sign(geometry.drive, rate_A, rate_P, tol.contact_length_rel * size)
-        rolls, holds, jam_possible = contact_statics(pA, nA, pP, nP, p.com[j], alpha_t, alpha_b, tol.contact_length_rel * size, table)
+        rolls, holds, jam_possible = contact_statics(pA, nA, pP, nP, p.com[j], alpha_t, alpha_b,
+                                                     tol.contact_length_rel * size, table)
         slip = -rate_P
         ds = rate_A + slip
         off = off_theta[j]
-        rolls, holds, jam_possible, closes = _one_jaw_still(geometry.drive, off, table, rolls, holds, jam_possible,
-                                                            ds < 0, pA, nA, p.com[j], alpha_t, alpha_b, rate_A)
+        rolls, holds, jam_possible, closes = _one_jaw_still(geometry.drive, off, table, rolls, holds,
+                                                            jam_possible, ds < 0, pA, nA, p.com[j], alpha_t,
+                                                            alpha_b, rate_A)
         driven = (p.g[j] > 0) | holds
         slip_bad = (slip < 0) if geometry.drive == "any" else np.zeros(len(rows), bool)
         bad[rows] = slip_bad | (driven & ~rolls) | (~driven & jam_possible & ~holds) | ~closes
@@ -747,13 +799,14 @@ def verdict_ok_many(geometry: Geometry, d_As, d_A_prime: float, theta_d: float, 
 
 
 def _margins(st: ToppleState, d_A: float) -> dict:
-    """Smallest margins over θ: rolling (contact height above H, mm), jamming (above J, mm), closing (−ds/dθ, the
-    rate at which closing turns the part forward, mm/rad), contact (top of the part above A, mm).  Negative where
-    violated."""
+    """Smallest margins over θ: rolling (contact height above H, mm), jamming (above J, mm), closing (−ds/dθ,
+    the rate at which closing turns the part forward, mm/rad), contact (top of the part above A, mm).
+    Negative where violated."""
     driven = (st.g > 0) | st.holds
     out = {}
     h = st.point_A[:, 1]                          # the contact height (= d_A for point tips)
-    # only where H_i is a real bound (above the edge's lower vertex); H_i = V_i means every contact on e_i rolls
+    # only where H_i is a real bound (above the edge's lower vertex); H_i = V_i means every contact on e_i
+    # rolls
     real = st.rolling_lo > st.edge_A_low + tol.contact_length_rel * np.nanmax(st.top)
     r = np.where(driven & real, h - st.rolling_lo, np.nan)
     out["rolling"] = float(np.nanmin(r)) if np.isfinite(r).any() else None
@@ -766,9 +819,9 @@ def _margins(st: ToppleState, d_A: float) -> dict:
 
 
 def candidate_heights(geometry: Geometry) -> list:
-    """The paper's A' candidates: ε above the lower vertex of each left-chain edge at θ = 0 (Section 4.1: a lower A'
-    gives a smaller primary region), and 2ε above it (robust to that vertex moving by ε), as [(d_A_prime mm, edge
-    index 0-based)].  ε = 0 is replaced by 10⁻³ of the part's
+    """The paper's A' candidates: ε above the lower vertex of each left-chain edge at θ = 0 (Section 4.1: a
+    lower A' gives a smaller primary region), and 2ε above it (robust to that vertex moving by ε), as
+    [(d_A_prime mm, edge index 0-based)].  ε = 0 is replaced by 10⁻³ of the part's
     size so the tip does not sit exactly on a vertex."""
     v = geometry.vertices
     eps = geometry.epsilon if geometry.epsilon > 0 else 1e-3 * geometry.size
@@ -777,7 +830,8 @@ def candidate_heights(geometry: Geometry) -> list:
     for k in range(len(v)):
         d = nxt[k] - v[k]
         if d[1] < 0:                                  # going down: a left-chain edge at θ = 0
-            for h in (nxt[k, 1] + eps, nxt[k, 1] + 2 * eps):   # ε, and 2ε so a vertex moved by ε stays below A'
+            # ε, and 2ε so a vertex moved by ε stays below A'
+            for h in (nxt[k, 1] + eps, nxt[k, 1] + 2 * eps):
                 if h < v[k, 1]:
                     out.append((float(h), k))
     return sorted(out)
