@@ -51,13 +51,13 @@ class Tolerances:
     before_target_rel: float = 1e-12
 
     # ---- the mechanics (mechanics/) -----------------------------------------------------------------------
-    #: relative to the part's size: lengths (mm) and rates (mm/rad) of the mechanics this close are equal — a tip
-    #: contact this close to C's vertical sticks, a pivot drift this small lets C stick, a height window or a
-    #: feasible interval this narrow is empty, a window bound this close to an edge's vertex is at it (the
-    #: contact geometry's float64 noise is ~1e-15 of the size; a real feature is far above 1e-9)
+    #: relative to the part's size: lengths (mm) and rates (mm/rad) of the mechanics this close are equal —
+    #: a tip contact this close to C's vertical sticks, a pivot drift this small lets C stick, a height window
+    #: or a feasible interval this narrow is empty, a window bound this close to an edge's vertex is at it
+    #: (the contact geometry's float64 noise is ~1e-15 of the size; a real feature is far above 1e-9)
     contact_length_rel: float = 1e-9
-    #: relative to the largest magnitude in a force balance's solution: a magnitude above −this counts as >= 0,
-    #: and one above this as > 0 where a tip must push (float64 rounding of the 3×3 solves is ~1e-15)
+    #: relative to the largest magnitude in a force balance's solution: a magnitude above −this counts as
+    #: >= 0, and one above this as > 0 where a tip must push (float64 rounding of the 3×3 solves is ~1e-15)
     force_sign_rel: float = 1e-12
     #: relative to the product of a 3×3 system's column norms (or of a normal-equation matrix's diagonal): a
     #: determinant below this makes the force balance singular (no unique magnitudes)
@@ -68,11 +68,11 @@ class Tolerances:
     grid_end_rel: float = 1e-9
     #: rad: a target this far beyond the next stable orientation θn still counts as reachable (θn's rounding)
     target_slack: float = 1e-12
-    #: relative to the tip radius: a disc tip's contact on an edge wins over the arc round the edge's end vertex
-    #: when their centres differ by less than this (the two meet there)
+    #: relative to the tip radius: a disc tip's contact on an edge wins over the arc round the edge's end
+    #: vertex when their centres differ by less than this (the two meet there)
     disc_tie_rel: float = 1e-12
-    #: relative to the cube of the wrench tetrahedron's longest edge: four contact wrenches spanning less volume
-    #: than this lie in one plane (no form closure, margin 0)
+    #: relative to the cube of the wrench tetrahedron's longest edge: four contact wrenches spanning less
+    #: volume than this lie in one plane (no form closure, margin 0)
     closure_flat_rel: float = 1e-9
 
     # ---- jaw solids and profiles (cad) ---------------------------------------------------------------------

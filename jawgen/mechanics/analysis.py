@@ -36,8 +36,8 @@ class Candidate:
 
 @dataclass(frozen=True, eq=False)
 class Analysis:
-    """The toppling analysis of a part: range, target, candidates.  Lengths in part units, angles in
-    degrees."""
+    """The toppling analysis of a part: range, target, candidates.  Lengths
+    in part units, angles in degrees."""
 
     part: Part
     range: ToppleRange

@@ -20,8 +20,8 @@ _FACES = ((1, 2, 3), (0, 2, 3), (0, 1, 3), (0, 1, 2))
 
 
 def contact_wrenches(points, normals, length: float) -> np.ndarray:
-    """(..., k, 3) frictionless wrenches of contacts at points (..., k, 2) with OUTWARD normals (..., k,
-    2)."""
+    """(..., k, 3) frictionless wrenches of contacts at points (..., k, 2)
+    with OUTWARD normals (..., k, 2)."""
     f = -np.asarray(normals, float)
     p = np.asarray(points, float)
     m = (p[..., 0] * f[..., 1] - p[..., 1] * f[..., 0]) / length
@@ -29,8 +29,8 @@ def contact_wrenches(points, normals, length: float) -> np.ndarray:
 
 
 def closure_margin(wrenches) -> np.ndarray:
-    """(...) signed distance from the origin to the boundary of conv(4 wrenches (..., 4, 3)); > 0 iff form
-    closure."""
+    """(...) signed distance from the origin to the boundary of
+    conv(4 wrenches (..., 4, 3)); > 0 iff form closure."""
     W = np.asarray(wrenches, float)
     out = np.full(W.shape[:-2], np.inf)
     # four wrenches in one plane (e.g. two pairs of contacts sharing a normal) cannot

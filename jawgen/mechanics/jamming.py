@@ -21,8 +21,8 @@ __all__ = ["jam_window", "jamming_height"]
 
 
 def jam_window(win: EdgeWindows):
-    """(lo, hi) heights (m, k, 2) where tip A can jam the part (A' anywhere in its cone); empty where
-    lo > hi."""
+    """(lo, hi) heights (m, k, 2) where tip A can jam the part
+    (A' anywhere in its cone); empty where lo > hi."""
     return window_hull(win.with_ccw, win.with_cw, win.cone_only)
 
 

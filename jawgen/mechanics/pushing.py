@@ -268,8 +268,8 @@ def _describe(side, outcome, modes, fmt, h) -> str:
 
 
 def _push_frame(geometry: Geometry, height, tip_radius, side):
-    """Contact, COM and resting-edge ends in the pusher frame (pusher on the right moving −X): mirrored for
-    A'."""
+    """Contact, COM and resting-edge ends in the pusher frame
+    (pusher on the right moving −X): mirrored for A'."""
     c = disc_contact(pose(geometry, [0.0]), height, tip_radius, "right" if side == "A" else "left")
     if not c.found[0]:
         return None
@@ -283,8 +283,8 @@ def _push_frame(geometry: Geometry, height, tip_radius, side):
 
 def pushing_side(geometry: Geometry, height: float, side: str, *, tip_radius: float = 0.0, mu_table=None,
                  mu_tip=None, fmt=None) -> PushSide:
-    """The push by first tip `side` ("A" or "A_prime") with its centre at `height` (mm) on the resting
-    part."""
+    """The push by first tip `side` ("A" or "A_prime") with its centre
+    at `height` (mm) on the resting part."""
     if side not in ("A", "A_prime"):
         raise ValueError(f"side must be 'A' or 'A_prime', got {side!r}")
     fmt = fmt or (lambda v: f"{v:.3f} mm")
@@ -304,8 +304,8 @@ def pushing_side(geometry: Geometry, height: float, side: str, *, tip_radius: fl
 
 @dataclass(frozen=True)
 class PushingVerdict:
-    """The pushing phase for both first-touch sides: A (part right of centre) and A_prime (part left of
-    centre)."""
+    """The pushing phase for both first-touch sides: A (part right of centre)
+    and A_prime (part left of centre)."""
 
     A: PushSide
     A_prime: PushSide
@@ -315,8 +315,8 @@ class PushingVerdict:
 
 def pushing_verdict(geometry: Geometry, d_A: float, d_A_prime: float, *,
                     tip_radius: float = 0.0, mu_table=None, mu_tip=None, fmt=None) -> PushingVerdict:
-    """Does the part slide when A (centre at d_A, mm) or A' (d_A_prime) touches first and pushes it?  ok iff
-    both do."""
+    """Does the part slide when A (centre at d_A, mm) or A' (d_A_prime)
+    touches first and pushes it?  ok iff both do."""
     a = pushing_side(geometry, d_A, "A", tip_radius=tip_radius, mu_table=mu_table, mu_tip=mu_tip, fmt=fmt)
     b = pushing_side(geometry, d_A_prime, "A_prime", tip_radius=tip_radius, mu_table=mu_table, mu_tip=mu_tip,
                      fmt=fmt)

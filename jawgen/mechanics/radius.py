@@ -65,8 +65,8 @@ def landings_from_directions(psi) -> tuple[np.ndarray, np.ndarray]:
 
 
 def pivot_index(vertices, thetas) -> np.ndarray:
-    """Pivot vertex (m,) at each θ: the lowest vertex, the left-most on a tie (paper: C stays on the
-    table)."""
+    """Pivot vertex (m,) at each θ: the lowest vertex, the left-most
+    on a tie (paper: C stays on the table)."""
     return pivot_from_landings(landing_angles(vertices), thetas)
 
 
@@ -92,8 +92,8 @@ def pivot_segments(vertices, theta_max: float):
 
 
 def com_offset(geometry: Geometry, thetas) -> np.ndarray:
-    """g(θ) (m,): horizontal offset of the COM from the current pivot (mm); > 0 means gravity resists the
-    turn."""
+    """g(θ) (m,): horizontal offset of the COM from the current pivot
+    (mm); > 0 means gravity resists the turn."""
     thetas = np.asarray(thetas, dtype=float)
     piv = geometry.vertices[pivot_index(geometry.vertices, thetas)]
     return rotate(geometry.com - piv, thetas)[..., 0]

@@ -174,28 +174,28 @@ class RobustVerdict:
 
 @dataclass(frozen=True, eq=False)
 class _Base:
-    """The µ- and COM-independent part of the verdict for one outline: contacts, windows' geometry, µ-free
-    failures."""
+    """The µ- and COM-independent part of the verdict for one outline (or for many, rows stacked by `_bases`):
+    contacts, windows' geometry, µ-free failures.  Arrays (m,) over the θ rows; mm, rad, C at the origin."""
 
     thetas: np.ndarray
-    g: np.ndarray
-    found: np.ndarray
-    pA: np.ndarray
-    nA: np.ndarray
-    pP: np.ndarray
-    nP: np.ndarray
-    h: np.ndarray
-    start: np.ndarray
-    phi: np.ndarray
-    length: np.ndarray
-    z_top: np.ndarray
-    ap_phi: np.ndarray
-    on_edge: np.ndarray
-    edge_A: np.ndarray
-    fixed_fails: dict
-    closing: float | None
-    contact: float | None
-    size: float
+    g: np.ndarray           # g(θ) = x_COM − x_C of the nominal COM
+    found: np.ndarray       # both A and A' touch the part
+    pA: np.ndarray          # (m, 2) A's contact point (a placeholder where a tip misses)
+    nA: np.ndarray          # (m, 2) the part's outward normal there
+    pP: np.ndarray          # (m, 2) A''s contact point
+    nP: np.ndarray          # (m, 2) its outward normal
+    h: np.ndarray           # A's contact height
+    start: np.ndarray       # (m, 2) first vertex of A's edge
+    phi: np.ndarray         # direction of A's edge
+    length: np.ndarray      # its length
+    z_top: np.ndarray       # height of its second vertex
+    ap_phi: np.ndarray      # direction of A''s edge (from its normal)
+    on_edge: np.ndarray     # A touches an edge (not a vertex) and both tips touch
+    edge_A: np.ndarray      # A's edge, −1 where none
+    fixed_fails: dict       # the µ-free criteria → (m,) bool where they fail
+    closing: float | None   # smallest −ds/dθ (mm/rad) over θ, per outline
+    contact: float | None   # smallest (top − h) (mm) over θ, per outline
+    size: float             # the part's size (mm), (m,) when rows of many outlines are stacked
     table: np.ndarray = None     # (m,) ±1: the table force's cone edge the drive's kinematics pick (1 left)
 
     def take(self, mask) -> "_Base":
@@ -211,31 +211,33 @@ class _Base:
 
 
 def _base(geometry: Geometry, thetas, d_A, d_A_prime, tip_radius) -> _Base:
-    """The _Base of one outline at `thetas`, from toppling.evaluate (the reference for the batched
-    `_bases`)."""
-    st = toppling.evaluate(geometry, thetas, d_A, d_A_prime, tip_radius=tip_radius)
-    p = pose(geometry, st.thetas)
+    """The _Base of one outline at `thetas`, from toppling.evaluate
+    (the reference for the batched `_bases`)."""
+    state = toppling.evaluate(geometry, thetas, d_A, d_A_prime, tip_radius=tip_radius)
+    poses = pose(geometry, state.thetas)
     size = geometry.size
-    found = st.found_A & st.found_A_prime
-    pA = np.where(found[:, None], st.point_A, np.array([size, d_A]))
-    nA = np.where(found[:, None], st.normal_A, np.array([1.0, 0.0]))
-    pP = np.where(found[:, None], st.point_A_prime, np.array([-size, d_A_prime]))
-    nP = np.where(found[:, None], st.normal_A_prime, np.array([-1.0, 0.0]))
-    k = np.maximum(st.edge_A, 0)
-    rows = np.arange(len(k))
+    found = state.found_A & state.found_A_prime
+    pA = np.where(found[:, None], state.point_A, np.array([size, d_A]))
+    nA = np.where(found[:, None], state.normal_A, np.array([1.0, 0.0]))
+    pP = np.where(found[:, None], state.point_A_prime, np.array([-size, d_A_prime]))
+    nP = np.where(found[:, None], state.normal_A_prime, np.array([-1.0, 0.0]))
+    edge = np.maximum(state.edge_A, 0)
+    rows = np.arange(len(edge))
     lengths = np.linalg.norm(np.roll(geometry.vertices, -1, axis=0) - geometry.vertices, axis=1)
-    fails = st.failures()
-    fixed = {c: fails[c] for c in ("contact", "constraint", "pivot_slip", "closing")}
-    c = -st.ds_dtheta
-    h = st.point_A[:, 1]
+    failures = state.failures()
+    fixed = {criterion: failures[criterion] for criterion in ("contact", "constraint", "pivot_slip",
+                                                              "closing")}
+    closing_rate = -state.ds_dtheta
+    contact_height = state.point_A[:, 1]
     return _Base(
-        thetas=st.thetas, g=p.g, found=found, pA=pA, nA=nA, pP=pP, nP=nP, h=h,
-        start=p.vertices[rows, k], phi=p.phi[rows, k], length=lengths[k],
-        z_top=p.heights[rows, (k + 1) % geometry.n], ap_phi=np.arctan2(nP[:, 0], -nP[:, 1]),
-        on_edge=(st.edge_A >= 0) & found, edge_A=st.edge_A, fixed_fails=fixed,
-        closing=float(np.nanmin(c)) if np.isfinite(c).any() else None,
-        contact=float(np.nanmin(st.top - h)) if np.isfinite(h).any() else None, size=size,
-        table=np.where(st.table < 0, -1.0, 1.0))
+        thetas=state.thetas, g=poses.g, found=found, pA=pA, nA=nA, pP=pP, nP=nP, h=contact_height,
+        start=poses.vertices[rows, edge], phi=poses.phi[rows, edge], length=lengths[edge],
+        z_top=poses.heights[rows, (edge + 1) % geometry.n], ap_phi=np.arctan2(nP[:, 0], -nP[:, 1]),
+        on_edge=(state.edge_A >= 0) & found, edge_A=state.edge_A, fixed_fails=fixed,
+        closing=float(np.nanmin(closing_rate)) if np.isfinite(closing_rate).any() else None,
+        contact=float(np.nanmin(state.top - contact_height)) if np.isfinite(contact_height).any() else None,
+        size=size,
+        table=np.where(state.table < 0, -1.0, 1.0))
 
 
 def _bases(outlines, theta_d, d_A, d_A_prime, tip_radius):
@@ -317,44 +319,45 @@ def _bases(outlines, theta_d, d_A, d_A_prime, tip_radius):
     return big, starts, closing, contact
 
 
-def _criteria_rows(b: _Base, mu_b, mu_A, mu_P, dg):
+def _criteria_rows(rows: _Base, mu_b, mu_A, mu_P, com_shift):
     """Failures (S, m) per criterion and the margins' terms (S, m) for samples (S,) of friction and COM
-    offset, at every row of `b` (one outline, or many stacked by `_bases`: every term is per row, the minimum
-    over θ is taken per outline by `_per_outline`)."""
-    ab, aA, aP = (np.arctan(np.asarray(x, float))[:, None] for x in (mu_b, mu_A, mu_P))
-    g = b.g[None, :] + np.asarray(dg, float)[:, None]                                   # (S, m)
+    offset, at every row of `rows` (one outline, or many stacked by `_bases`: every term is per row, the
+    minimum over θ is taken per outline by `_per_outline`)."""
+    alpha_b, alpha_A, alpha_P = (np.arctan(np.asarray(x, float))[:, None] for x in (mu_b, mu_A, mu_P))
+    g = rows.g[None, :] + np.asarray(com_shift, float)[:, None]                     # (S, m)
     # C slides left there: the right edge of the table's cone
-    if b.table is not None and np.any(b.table < 0):
-        ab = ab * b.table[None, :]
+    if rows.table is not None and np.any(rows.table < 0):
+        alpha_b = alpha_b * rows.table[None, :]
     # () or (m,)
-    stick = tol.contact_length_rel * np.asarray(b.size, float)
-    s = statics(b.pA, b.nA, b.pP, b.nP, g, ab, aA, aP, stick)
-    found = b.found[None, :]
-    driven = (g > 0) | s["holds"]
-    fails = {c: np.broadcast_to(f[None, :], g.shape) for c, f in b.fixed_fails.items()}
-    fails["rolling"] = found & driven & ~(found & s["rolls"])
-    fails["jamming"] = found & ~driven & s["jam_possible"] & ~s["holds"]
-    fails["liftoff"] = found & ~driven & s["lift"]
+    stick = tol.contact_length_rel * np.asarray(rows.size, float)
+    forces = statics(rows.pA, rows.nA, rows.pP, rows.nP, g, alpha_b, alpha_A, alpha_P, stick)
+    found = rows.found[None, :]
+    driven = (g > 0) | forces["holds"]
+    fails = {c: np.broadcast_to(f[None, :], g.shape) for c, f in rows.fixed_fails.items()}
+    fails["rolling"] = found & driven & ~(found & forces["rolls"])
+    fails["jamming"] = found & ~driven & forces["jam_possible"] & ~forces["holds"]
+    fails["liftoff"] = found & ~driven & forces["lift"]
     # windows on A's edge (contact heights) for the margins
     com = np.zeros(g.shape + (1, 2))
     com[..., 0, 0] = g
-    win = _edge_windows(b.start[:, None], b.phi[:, None], b.length[:, None], b.pP[:, None],
-                        b.ap_phi[:, None], com, aA[..., None], aP[..., None], ab[..., None])
-    lo, hi = driven_window(win, b.pP[:, 0][:, None], stick[..., None, None])
+    win = _edge_windows(rows.start[:, None], rows.phi[:, None], rows.length[:, None], rows.pP[:, None],
+                        rows.ap_phi[:, None], com, alpha_A[..., None], alpha_P[..., None],
+                        alpha_b[..., None])
+    lo, hi = driven_window(win, rows.pP[:, 0][:, None], stick[..., None, None])
     lo, hi = lo[..., 0, :], hi[..., 0, :]                                              # (S, m, 2)
     valid = lo <= hi
-    nan = np.where(b.on_edge, 1.0, np.nan)
+    nan = np.where(rows.on_edge, 1.0, np.nan)
     r_lo = np.where(valid.any(-1), np.min(np.where(valid, lo, np.inf), -1), np.nan) * nan
     r_hi = np.where(valid.any(-1), np.max(np.where(valid, hi, -np.inf), -1), np.nan) * nan
     jam_top = jamming_height(win)[..., 0] * nan
-    same = tol.contact_length_rel * np.asarray(b.size, float)          # () or (m,): equal heights
-    h = b.h[None, :]
-    edge_low = b.start[:, 1][None, :]
+    same = tol.contact_length_rel * np.asarray(rows.size, float)          # () or (m,): equal heights
+    h = rows.h[None, :]
+    edge_low = rows.start[:, 1][None, :]
     terms = {
         "rolling": np.where(driven & (r_lo > edge_low + same), h - r_lo, np.nan),
-        "rolling_top": np.where(driven & (r_hi < b.z_top[None, :] - same), r_hi - h, np.nan),
+        "rolling_top": np.where(driven & (r_hi < rows.z_top[None, :] - same), r_hi - h, np.nan),
         "jamming": np.where(~driven & np.isfinite(jam_top), h - jam_top, np.nan),
-        "liftoff": np.where(~driven, s["normal_C"], np.nan),
+        "liftoff": np.where(~driven, forces["normal_C"], np.nan),
     }
     return fails, terms
 
@@ -386,10 +389,10 @@ def _per_outline(fails, terms, starts):
     return margins, first, np.where(first >= 0, at - starts[None, :], -1)
 
 
-def _criteria(b: _Base, mu_b, mu_A, mu_P, dg):
-    """Failures (S, m) per criterion and margins (S,) for samples (S,) of friction and COM offset on one
-    outline."""
-    fails, terms = _criteria_rows(b, mu_b, mu_A, mu_P, dg)
+def _criteria(rows: _Base, mu_b, mu_A, mu_P, com_shift):
+    """Failures (S, m) per criterion and margins (S,) for samples (S,) of
+    friction and COM offset on one outline."""
+    fails, terms = _criteria_rows(rows, mu_b, mu_A, mu_P, com_shift)
     return fails, {k: v[:, 0] for k, v in _per_outline(fails, terms, np.array([0]))[0].items()}
 
 
@@ -588,8 +591,8 @@ class _Tally:
             self.worst[criterion], self.worst_at[criterion] = margin, sample
 
     def record(self, result: _PassResult, k: int, label: str, samples: _SamplePass, keep=None) -> None:
-        """Fold outline k's samples of one pass into the worst margins and the failures (only those with keep
-        True)."""
+        """Fold outline k's samples of one pass into the worst margins and
+        the failures (only those with keep True)."""
         s = result.segment_of[k]
         for i in range(len(samples.frictions)):
             if keep is not None and not keep[i]:

@@ -103,8 +103,8 @@ def cross2(a, b) -> np.ndarray:
 
 
 def wrench(point, direction) -> np.ndarray:
-    """Planar wrench (f_x, f_z, moment about C) of a unit force along `direction` applied at `point`, (...,
-    3)."""
+    """Planar wrench (f_x, f_z, moment about C) of a unit force along
+    `direction` applied at `point`, (..., 3)."""
     point, direction = np.broadcast_arrays(point, direction)
     return np.concatenate([direction, cross2(point, direction)[..., None]], axis=-1)
 
@@ -571,8 +571,8 @@ def _sticking_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_
 
 
 def _contact_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_b, stick_tol):
-    """`contact_statics` with the table force on the edge (−sin α_b, cos α_b) of its cone (α_b < 0: the right
-    edge), α_b scalar or (m,)."""
+    """`contact_statics` with the table force on the edge (−sin α_b, cos α_b) of its
+    cone (α_b < 0: the right edge), α_b scalar or (m,)."""
     pA, nA, pP, nP = (np.asarray(v, dtype=float) for v in (point_A, normal_A, point_P, normal_P))
     shape = np.broadcast_shapes(pA.shape, nA.shape, pP.shape, nP.shape)
     # directions: contact_force_direction at A; the two cone edges at A' (inward normal ± α)

@@ -107,8 +107,8 @@ def _edge_lengths(geometry):
 
 @dataclass(frozen=True, eq=False)
 class ToppleState:
-    """The mechanics at each sampled θ for fixed tip heights (arrays (m,), heights in mm, edges
-    0-based/−1)."""
+    """The mechanics at each sampled θ for fixed tip heights
+    (arrays (m,), heights in mm, edges 0-based/−1)."""
 
     thetas: np.ndarray
     g: np.ndarray
@@ -211,8 +211,8 @@ class PoseFrame:
 
 
 def pose_frame(geometry: Geometry, thetas) -> PoseFrame:
-    """A `PoseFrame` for the part and the θ grid (m,) rad, to pass as `frame=` to evaluate and the
-    verdicts."""
+    """A `PoseFrame` for the part and the θ grid (m,) rad, to pass as
+    `frame=` to evaluate and the verdicts."""
     return PoseFrame(geometry, np.atleast_1d(np.asarray(thetas, dtype=float)))
 
 
@@ -342,8 +342,8 @@ class ToppleGraph:
 
 
 def _jam_top(hull) -> np.ndarray:
-    """`jamming.jamming_height` from the stacked hull (lo, hi) (2 sides, ...): the top over both sides, NaN if
-    none."""
+    """`jamming.jamming_height` from the stacked hull (lo, hi) (2 sides, ...):
+    the top over both sides, NaN if none."""
     lo, hi = hull
     top = np.max(np.where(lo <= hi, hi, -np.inf), axis=0)
     return np.where(np.isfinite(top), top, np.nan)
@@ -592,8 +592,8 @@ def height_margins(graph: "ToppleGraph", d_As) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Verdict:
-    """The toppling verdict for tip heights (dA, dA'): ok, or the first criterion that fails, where and
-    why."""
+    """The toppling verdict for tip heights (dA, dA'): ok, or the first
+    criterion that fails, where and why."""
 
     ok: bool
     criterion: str | None = None
