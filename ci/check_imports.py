@@ -57,29 +57,11 @@ LAYERS = (
 ALLOWED = """
 function-import jawgen -> jawgen.grasp.search
 function-import jawgen -> jawgen.pipeline
-function-import jawgen.cad.build -> jawgen.cad.export
-function-import jawgen.cad.build -> jawgen.cad.profiles
-function-import jawgen.cad.build -> jawgen.cad.solids
-function-import jawgen.cad.build -> jawgen.cad.step
-function-import jawgen.cad.build -> jawgen.cad.sweep3d
-function-import jawgen.cad.build -> jawgen.checks
-function-import jawgen.cad.export -> jawgen.cad.profiles
-function-import jawgen.cad.export -> jawgen.cad.solids
-function-import jawgen.cad.sweep3d -> jawgen.cad.build
-function-import jawgen.cad.sweep3d -> jawgen.cad.profiles
-function-import jawgen.cad.sweep3d -> jawgen.cad.solids
-function-import jawgen.cad.sweep3d -> jawgen.checks
-function-import jawgen.cad.sweep3d -> jawgen.grasp.sweep
-function-import jawgen.cad.sweep3d -> jawgen.part
-function-import jawgen.checks -> jawgen.cad.export
-function-import jawgen.checks -> jawgen.cad.solids
 function-import jawgen.mechanics.robust -> jawgen.grasp.closure
 function-import jawgen.mechanics.robust -> jawgen.mechanics.pushing
-private-attribute jawgen.cad.sweep3d -> jawgen.cad.build._opening
 private-attribute jawgen.mechanics.analysis -> jawgen.mechanics.toppling._alphas
 private-attribute jawgen.mechanics.analysis -> jawgen.mechanics.toppling._graph_frame
 private-attribute jawgen.mechanics.analysis -> jawgen.mechanics.toppling._toppling_graph
-private-name jawgen.cad.sweep3d -> jawgen.cad.solids:_y_cylinder
 private-name jawgen.grasp.trajectory -> jawgen.mechanics.heights:_disc_contact
 private-name jawgen.grasp.trajectory -> jawgen.mechanics.heights:_disc_frame
 private-name jawgen.mechanics.heights -> jawgen.mechanics.radius:_landing_angles
@@ -95,8 +77,6 @@ private-name jawgen.mechanics.toppling -> jawgen.mechanics.rolling:_stacked_hull
 private-name jawgen.mechanics.toppling -> jawgen.mechanics.rolling:_tip_terms
 private-name jawgen.mechanics.toppling -> jawgen.mechanics.rolling:_window_terms
 private-name jawgen.mechanics.toppling -> jawgen.mechanics.rolling:_windows
-upward-import jawgen.cad.build -> jawgen.checks
-upward-import jawgen.cad.sweep3d -> jawgen.checks
 upward-import jawgen.environment -> jawgen.part
 upward-import jawgen.mechanics.robust -> jawgen.grasp.closure
 """.split("\n")

@@ -29,7 +29,8 @@ import shapely.ops
 from scipy.integrate import trapezoid  # numpy 1.x has no np.trapezoid, and 2.x deprecates trapz
 from shapely.geometry import Point, Polygon, box
 
-from jawgen.part import jaw_density
+from jawgen.cad import sweep3d
+from jawgen.cad.export import stl_bytes
 from jawgen.cad.profiles import (
     DEFLECTION_FRACTION,
     JawInputs,
@@ -42,6 +43,8 @@ from jawgen.cad.profiles import (
     tooth_disc,
     tooth_zone_radius,
 )
+from jawgen.cad.solids import to_trimesh
+from jawgen.part import jaw_density
 
 TOL = 1e-3
 TOOL_DEPTH_TOL = 5e-3
@@ -745,9 +748,6 @@ def limit_checks(profile: JawProfile, inputs: JawInputs, solid=None) -> tuple:
 def check_mesh(solid, *, jaw: str = "") -> tuple:
     """Mesh checks of a jaw solid (manifold3d.Manifold or trimesh.Trimesh): manifold status clean, watertight,
     consistent winding, positive volume, one connected body, and an STL written and read back still watertight."""
-    from jawgen.cad.export import stl_bytes
-    from jawgen.cad.solids import to_trimesh
-
     label = {"jaw": jaw} if jaw else {}
     checks = []
     if hasattr(solid, "status"):
@@ -818,6 +818,30 @@ def check_stl_file(path, *, jaw: str = "") -> Check:
     """As check_stl_roundtrip, for an STL file on disk."""
     with open(path, "rb") as handle:
         return check_stl_roundtrip(handle.read(), jaw=jaw)
+
+
+# ------------------------------------------------------------------------------------------------- 3D
+def check_clearance_3d(solid, mesh_planar, traj, side: str, thetas, clearance: float, *, teeth=(), spec=None,
+                       tol: float = TOL, opening: float | None = None, corridor_samples: int = 4,
+                       label: str = "", progress=None) -> Check:
+    """The jaw body's clearance to the part's 3D mesh, "body_clearance_3d": the smallest of
+    `sweep3d.clearance_gaps_3d` (mm, the jaw solid with its teeth removed against the posed mesh at thetas (rad)
+    and, with opening (mm), along the approach and release corridors; the arguments are its), ok when it is at
+    least clearance - tol (mm).  where: the jaw, the angle (degrees) and index of the worst pose, and label."""
+    gaps, angles = sweep3d.clearance_gaps_3d(solid, mesh_planar, traj, side, thetas, clearance, teeth=teeth,
+                                             spec=spec, opening=opening, corridor_samples=corridor_samples,
+                                             progress=progress)
+    k = int(np.argmin(gaps))
+    limit = float(clearance) - tol
+    ok = bool(gaps[k] >= limit)
+    theta_deg = math.degrees(angles[k])
+    where = {"jaw": side, "theta_deg": theta_deg, "pose_index": k, "n_poses": len(gaps)}
+    if label:
+        where["label"] = label
+    msg = f"{side} jaw (3D sweep): minimum clearance {gaps[k]:.4f} mm to the mesh at theta = {theta_deg:.2f} deg"
+    if not ok:
+        msg += f" is below the clearance {clearance} mm: the jaw body comes too close to the part"
+    return Check("body_clearance_3d", ok, float(gaps[k]), limit, where, msg)
 
 
 # ----------------------------------------------------------------------------------------------- all

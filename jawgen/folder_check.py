@@ -207,7 +207,7 @@ def _file_checks(folder: Path, name: str, rebuilt) -> list:
     solid = manifold3d.Manifold(manifold3d.Mesh(vert_properties=V.astype(np.float32),
                                                 tri_verts=F.astype(np.uint32)))
     inputs, traj = jaw["inputs"], rebuilt["traj"]
-    clear = sweep3d.check_clearance_3d(
+    clear = chk.check_clearance_3d(
         solid, rebuilt["mesh_planar"], traj, jaw["side"], np.linspace(0.0, traj.theta_d, 31),
         inputs.spec.clearance, teeth=jaw["profile"].teeth, spec=inputs.spec, label=label)
     out.append(clear)

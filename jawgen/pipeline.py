@@ -19,9 +19,9 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .cad.build import build_and_check
 from .drawing import design_id, write_drawings
 from .grasp.search import design as search
+from .jaws import build_and_check
 from .mechanics.robust import robustness_report
 from .part import Part, PartError
 from .report import write_report

@@ -18,7 +18,8 @@ import jawgen
 import jawgen.pipeline
 from jawgen import mesh as meshmod
 from jawgen import step_mesh
-from jawgen.cad import build, step
+from jawgen import jaws
+from jawgen.cad import step
 from tests.conftest import PARTS, ROOT
 
 if importlib.util.find_spec("OCP") is None and os.environ.get("CI") == "true":
@@ -32,7 +33,7 @@ SIDES_STYLES = [(side, style) for style in ("tips", "swept") for side in ("right
 def lever_jaws(tmp_path_factory, lever):
     """The lever's jaws written by build_and_check: (folder, Built)."""
     folder = tmp_path_factory.mktemp("lever-step")
-    built = build.build_and_check(jawgen.design(lever), folder)
+    built = jaws.build_and_check(jawgen.design(lever), folder)
     assert built.checks.ok, built.failures
     return folder, built
 
@@ -159,7 +160,7 @@ def test_lever_step_reads_back_as_the_stl(lever_jaws, side, style):
 def test_step_of_a_jaw_cut_from_the_3d_sweep(tmp_path):
     # the boss-lever's swept jaws follow its boss (--sweep 3d): a stack of bands along Y, one slab each
     design = jawgen.design(jawgen.load_part(PARTS / "boss-lever.toml"))
-    built = build.build_and_check(design, tmp_path, styles=("swept",), sweep="3d")
+    built = jaws.build_and_check(design, tmp_path, styles=("swept",), sweep="3d")
     assert built.checks.ok, built.failures
     assert any(len(bands) > 1 for bands in built.bands.values())
     for side in ("right", "left"):

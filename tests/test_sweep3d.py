@@ -16,9 +16,10 @@ import shapely
 from shapely.geometry import Polygon, box
 
 import jawgen
-from jawgen import checks
+from jawgen import checks, jaws
 from jawgen.cad import build, profiles, solids
 from jawgen.cad import sweep3d as s3
+from jawgen.grasp.motion import jaw_opening
 from jawgen.grasp.sweep import sweep_angles
 
 SIDES = ("right", "left")
@@ -56,7 +57,7 @@ def boss():
     inputs = build.jaw_inputs(design)
     t_inputs = time.perf_counter() - t0
     out = {"part": part, "design": design, "traj": design.best.traj, "inputs": inputs, "mesh": s3.planar_mesh(part),
-           "opening": build._opening(design), "profiles": {}, "jaws2d": {}, "t2d": {}, "t_inputs": t_inputs}
+           "opening": jaw_opening(design.part), "profiles": {}, "jaws2d": {}, "t2d": {}, "t_inputs": t_inputs}
     for side in SIDES:
         t0 = time.perf_counter()
         prof = profiles.swept_profile(inputs[side])
@@ -228,11 +229,11 @@ def test_boss_lever_3d_jaw_is_watertight_and_clears_the_mesh(boss, boss3d, side)
     traj, spec = boss["traj"], boss["inputs"][side].spec
     thetas = np.linspace(0.0, traj.theta_d, 21)
     kwargs = dict(teeth=boss["profiles"][side].teeth, spec=spec, opening=boss["opening"])
-    check = s3.check_clearance_3d(jaw, boss["mesh"], traj, side, thetas, spec.clearance, **kwargs)
+    check = checks.check_clearance_3d(jaw, boss["mesh"], traj, side, thetas, spec.clearance, **kwargs)
     assert check.ok, check.message
     assert check.value >= spec.clearance - checks.TOL
     # the check measures something: asking for more clearance than was cut fails, at the clearance cut
-    tighter = s3.check_clearance_3d(jaw, boss["mesh"], traj, side, thetas, spec.clearance + 0.2, **kwargs)
+    tighter = checks.check_clearance_3d(jaw, boss["mesh"], traj, side, thetas, spec.clearance + 0.2, **kwargs)
     assert not tighter.ok and tighter.value == pytest.approx(spec.clearance, abs=0.02)
 
 
@@ -267,7 +268,7 @@ def test_boss_lever_tips_style_from_the_3d_sweep(boss, boss3d):
     assert jaw3.volume() >= jaw2.volume() * (1 - 1e-4)  # the necks cross free space: all of them are kept
     for tooth in prof.teeth:
         assert probe(jaw3, (tooth.centre[0], 0.0, tooth.centre[1])) > 0
-    check = s3.check_clearance_3d(jaw3, boss["mesh"], boss["traj"], side, np.linspace(0, boss["traj"].theta_d, 11),
+    check = checks.check_clearance_3d(jaw3, boss["mesh"], boss["traj"], side, np.linspace(0, boss["traj"].theta_d, 11),
                                   inputs.spec.clearance, teeth=prof.teeth, spec=inputs.spec, opening=boss["opening"])
     assert check.ok, check.message
     with pytest.raises(ValueError, match="style"):
@@ -312,7 +313,7 @@ def test_taper_hull_sweep_contains_mid_step_poses_and_its_jaw_clears(boss):
     jaw = s3.swept3d_jaw(boss["profiles"][side], auto, boss["inputs"][side], "swept")
     assert all(c.ok for c in checks.check_mesh(jaw, jaw=side))
     spec = boss["inputs"][side].spec
-    check = s3.check_clearance_3d(jaw, (V, F), traj, side, np.linspace(0, traj.theta_d, 11), spec.clearance,
+    check = checks.check_clearance_3d(jaw, (V, F), traj, side, np.linspace(0, traj.theta_d, 11), spec.clearance,
                                   teeth=boss["profiles"][side].teeth, spec=spec, opening=boss["opening"])
     assert check.ok, check.message
     with pytest.raises(ValueError, match="method='auto'"):
@@ -481,7 +482,7 @@ def test_curved_part_with_thousands_of_levels_gets_checked_3d_jaws(tmp_path):
     part = jawgen.load_part(write_curved_part(tmp_path, 128))
     design = jawgen.design(part)
     calls = []
-    built = build.build_and_check(design, tmp_path, styles=("swept",), sweep="3d",
+    built = jaws.build_and_check(design, tmp_path, styles=("swept",), sweep="3d",
                                   progress=lambda done, total, label: calls.append((done, total, label)))
     assert built.checks.ok, built.failures
     assert calls and calls[-1][0] == calls[-1][1] and "left jaw" in calls[-1][2]

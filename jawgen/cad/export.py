@@ -24,8 +24,8 @@ import numpy as np
 from shapely.geometry.polygon import orient
 
 from ..reproducible import source_date
-from .profiles import segment_bulges, tip_arcs
-from .solids import key_groove_box
+from .profiles import grasp_pose, segment_bulges, tip_arcs
+from .solids import key_groove_box, part_solid, to_trimesh
 
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 
@@ -33,8 +33,6 @@ _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 def _mesh(solid):
     """A trimesh.Trimesh from a Manifold or a Trimesh."""
     if hasattr(solid, "to_mesh64"):
-        from jawgen.cad.solids import to_trimesh
-
         return to_trimesh(solid)
     if hasattr(solid, "faces") and hasattr(solid, "vertices"):
         return solid
@@ -418,9 +416,6 @@ def assembly_meshes(right, left, *, part=None) -> dict:
     final frame; by default the final grasp pose and the theta = 0 pose shifted so that its pivot vertex lands
     where it is at theta_d.
     """
-    from jawgen.cad.profiles import grasp_pose
-    from jawgen.cad.solids import part_solid
-
     (solid_r, inputs_r), (solid_l, inputs_l) = right, left
     if inputs_r.side != "right" or inputs_l.side != "left":
         raise ValueError("assembly: pass the right jaw first and the left jaw second, as (solid, inputs) pairs")

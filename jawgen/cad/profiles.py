@@ -36,6 +36,8 @@ from shapely.geometry.polygon import orient
 from shapely.ops import nearest_points
 
 from ..constants import tol
+from ..grasp.motion import JAW_GAP
+from ..grasp.search import DEFLECTION_FRACTION, nose_radius
 from ..part import Gripper
 
 #: Segments per quarter circle for every buffer: chord sagitta r (1 - cos(pi/64)) = 1.2e-3 r (1.2 µm on the default
@@ -118,7 +120,9 @@ class JawInputs:
     one (A or A') defining x = 0.  sweep: a conservative region containing every point the part occupies relative
     to this jaw over approach, motion and release.  poses: ((theta, Polygon), ...) dense sampled part poses in the
     jaw frame.  final_theta: theta_d.  thickness: part thickness along Y.  travel: jaw travel open -> closed.
-    gripper: any object with GripperSpec's attributes (missing ones take the defaults).
+    gripper: any object with GripperSpec's attributes (missing ones take the defaults).  certified_error: mm, how
+    far the sweep may exceed the part's true swept region (`grasp.sweep.SweptRegion.certified_error`; the STEP
+    export fits its splines to it), None when unknown.
     """
 
     side: str
@@ -129,6 +133,7 @@ class JawInputs:
     thickness: float
     travel: float
     gripper: object = None
+    certified_error: float | None = None
 
     def __post_init__(self):
         if self.side not in SIDES:
@@ -250,8 +255,6 @@ class JawProfile:
 
 
 # --------------------------------------------------------------------------------------------- geometry
-from ..grasp.search import DEFLECTION_FRACTION, JAW_GAP, nose_radius  # noqa: E402  (shared with the search)
-
 
 #: mm, the margin (beyond the buffer chords) by which `machinable_air` may exceed the clearance along the sweep's
 #: flat and gently curved stretches, so that their vertices get no tool-radius bumps
@@ -427,6 +430,7 @@ def mirror_inputs(inputs: JawInputs) -> JawInputs:
         thickness=inputs.thickness,
         travel=inputs.travel,
         gripper=inputs.gripper,
+        certified_error=inputs.certified_error,
     )
 
 

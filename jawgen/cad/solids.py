@@ -68,13 +68,14 @@ def _circle_xz(centre, radius: float) -> np.ndarray:
 
 
 def _circle(centre, radius: float):
-    """The XZ section (shapely Polygon, mm) of `_y_cylinder`: the circle's inscribed polygon with
+    """The XZ section (shapely Polygon, mm) of `y_cylinder`: the circle's inscribed polygon with
     `circle_segments(radius)` vertices."""
     return shapely.Polygon(_circle_xz(centre, radius))
 
 
-def _y_cylinder(centre, radius: float, y0: float, y1: float):
-    """Cylinder along Y from y0 to y1 through the XZ point centre (mm)."""
+def y_cylinder(centre, radius: float, y0: float, y1: float):
+    """Cylinder along Y from y0 to y1 through the XZ point centre (mm), a manifold3d.Manifold whose section is
+    `_circle(centre, radius)` (`circle_segments(radius)` sides: its chords' sagitta is at most CHORD_TOL)."""
     import manifold3d
 
     cyl = manifold3d.Manifold.cylinder(y1 - y0, radius, radius, circle_segments(radius), False)
@@ -263,32 +264,42 @@ def _stepped_mesh(profile: JawProfile):
 def _boolean_solid(profile: JawProfile, *, simplify: bool = True):
     """The jaw of any profile built with manifold3d booleans (the thickened mount strip, or the fallback of
     `_stepped_mesh`), simplified by SIMPLIFY_TOL unless simplify is False. A manifold3d.Manifold (mm)."""
-    import manifold3d
-
-    wb = profile.base_width
     # the bolt holes run along Y through the whole finger: cut them from the profile before extruding (two 3D
     # booleans fewer a jaw); only a base strip wider than the finger needs them cut in 3D as well
     through = [hole for hole in profile.holes if hole.depth is None]
     bolts = [_circle(hole.centre, hole.diameter / 2) for hole in through]
     section = profile.polygon.difference(shapely.union_all(bolts)) if bolts else profile.polygon
-    solid = extrude_xz(section, profile.width)
-    if wb > profile.width:
-        x0, z0, x1, z1 = profile.mount
-        base = manifold3d.Manifold.cube([x1 - x0, wb, z1 - z0]).translate([x0, -wb / 2, z0])
-        solid = solid + base
-        for hole in through:
-            solid = solid - _y_cylinder(hole.centre, hole.diameter / 2, -wb / 2 - 1.0, wb / 2 + 1.0)
-    for hole in profile.holes:
-        if hole.cbore_diameter > 0:
-            solid = solid - _y_cylinder(hole.centre, hole.cbore_diameter / 2, -wb / 2 - 1.0,
-                                        -wb / 2 + hole.cbore_depth)
-    solid = cut_blind_holes(solid, profile)
+    solid = mount_features(extrude_xz(section, profile.width), profile, section_holes=True)
     # collapse sub-0.1 µm slivers the booleans leave (hole/extrusion intersections): an STL stores float32, which
     # would merge their vertices and break watertightness; surfaces move by < SIMPLIFY_TOL, far below every check
     if simplify:
         solid = solid.simplify(SIMPLIFY_TOL)
     solid.num_tri()  # booleans are lazy: evaluate here so that errors and timings belong to this call
     return solid
+
+
+def mount_features(solid, profile: JawProfile, *, section_holes: bool = False):
+    """The solid (a manifold3d.Manifold, mm: the finger, extruded over profile.width along Y) with the mounting
+    features of `jaw_solid`: the mount strip thickened to base_width, the through bolt holes along Y (only in
+    the thickened strip when section_holes: the finger's section had them cut already), their counterbores on
+    -Y and the blind interface holes (`cut_blind_holes`).  The one mount of the 2D (`_boolean_solid`) and the
+    3D (`sweep3d.swept3d_jaw`) jaws."""
+    import manifold3d
+
+    wb = profile.base_width
+    through = [hole for hole in profile.holes if hole.depth is None]
+    thickened = wb > profile.width
+    if thickened:
+        x0, z0, x1, z1 = profile.mount
+        solid = solid + manifold3d.Manifold.cube([x1 - x0, wb, z1 - z0]).translate([x0, -wb / 2, z0])
+    if thickened or not section_holes:
+        for hole in through:
+            solid = solid - y_cylinder(hole.centre, hole.diameter / 2, -wb / 2 - 1.0, wb / 2 + 1.0)
+    for hole in profile.holes:
+        if hole.cbore_diameter > 0:
+            solid = solid - y_cylinder(hole.centre, hole.cbore_diameter / 2, -wb / 2 - 1.0,
+                                       -wb / 2 + hole.cbore_depth)
+    return cut_blind_holes(solid, profile)
 
 
 def cut_blind_holes(solid, profile: JawProfile):
@@ -298,7 +309,7 @@ def cut_blind_holes(solid, profile: JawProfile):
     for hole in profile.holes:
         if hole.depth is not None:
             depth = min(hole.depth, profile.base_width)
-            solid = solid - _y_cylinder(hole.centre, hole.diameter / 2, top - depth, top + 1.0)
+            solid = solid - y_cylinder(hole.centre, hole.diameter / 2, top - depth, top + 1.0)
     return solid
 
 

@@ -11,7 +11,7 @@ everywhere. Here the jaw is cut from the region the actual mesh occupies relativ
    general convex *hull* piece. Equal neighbouring prisms are merged. Non-convex cross-sections are hulled (a bore
    is filled), which is conservative and never looser than the 2D outline.
 2. `sweep3d`: the motion of the part relative to one jaw is planar (rotation about Y, translation along X), with
-   the same MotionSegments and approach/release Translations as `build.jaw_inputs`. A prism's exact sweep is its
+   the same MotionSegments and approach/release Translations as `build.jaw_inputs` (`grasp.motion.jaw_motion`). A prism's exact sweep is its
    polygon's 2D sweep times [y0, y1], so prisms use `grasp.sweep.swept_region` (hulls of the leading chains of
    consecutive poses on the certified adaptive grid, dilated by the certified error: no first-order overshoot).
    A hull piece uses the hulls of consecutive poses of the whole piece on the grid of `grasp.sweep.sweep_angles`
@@ -45,13 +45,17 @@ import shapely
 from shapely.geometry import MultiLineString, Polygon, box
 from shapely.geometry.polygon import orient
 
-from ..constants import tol
-from ..grasp.sweep import Translation, sweep_angles, swept_region
+from ..constants import just_before, tol
+from ..grasp.motion import SWEEP_TOL, jaw_motion, jaw_opening
+from ..grasp.sweep import sweep_angles, swept_region, tree_union
 from ..mechanics.radius import pivot_index
-from .solids import cut_key_groove
+from ..part import convex_hull_ccw
+from . import profiles
+from .profiles import SIMPLIFY_TOL, JawProfile, closing, disc, machinable_air, tooth_zone_radius
+from .solids import cut_key_groove, mount_features
 
 __all__ = ["Piece", "Sweep3D", "canonical_mesh", "planar_mesh", "prism_mesh", "convex_pieces", "jaw_motion",
-           "pose_matrix", "mesh_prisms", "sweep3d", "swept3d_jaw", "build_3d_swept_jaws", "check_clearance_3d"]
+           "pose_matrix", "mesh_prisms", "sweep3d", "swept3d_jaw", "build_3d_swept_jaws", "clearance_gaps_3d"]
 
 #: Overlap (mm) added at both ends of every extruded prism piece so that neighbouring slabs overlap instead of
 #: touching on a shared plane (a conservative growth along Y).
@@ -60,7 +64,7 @@ Y_OVERLAP = 1e-5
 _ALLOWANCE = 1e-7
 #: Bands along Y thinner than this (mm) are merged with their neighbour (the union of both airs is cut there).
 _MIN_BAND = 1e-6
-#: How far beyond the clearance (mm) `check_clearance_3d` searches for the nearest point of the jaw body.
+#: How far beyond the clearance (mm) `clearance_gaps_3d` searches for the nearest point of the jaw body.
 GAP_SEARCH = 0.05
 #: Largest number of convex pieces; beyond it the cheapest neighbours (least hull volume added) are merged.
 MAX_PIECES = 16
@@ -187,8 +191,6 @@ class Piece:
 
 def _hull2d(xz: np.ndarray, tol: float) -> np.ndarray | None:
     """Counter-clockwise convex hull (m, 2) of XZ points, near-duplicate corners dropped; None when flat."""
-    from ..part import convex_hull_ccw
-
     if len(xz) < 3:
         return None
     xz = np.asarray(xz, dtype=np.float64)
@@ -594,25 +596,6 @@ def mesh_prisms(vertices, faces, *, cover_tol: float = COVER_TOL, max_prisms: in
 
 
 # ---------------------------------------------------------------------------------------------- motion
-def jaw_motion(traj, side: str, opening: float) -> tuple[list, list]:
-    """(MotionSegments, Translations) of the part relative to one jaw, exactly as `build.jaw_inputs` builds them:
-    the smooth pieces of `traj.segments(side)` and the approach (θ = 0) and release (θd) corridors of `opening` mm.
-    """
-    if side not in ("right", "left"):
-        raise ValueError(f"side must be 'right' or 'left', got {side!r}")
-    g = traj.geometry
-    td = traj.theta_d
-    sgn = -1.0 if side == "right" else 1.0
-    segs = traj.motion_segments(side)  # each piece's offset evaluated inside it (a pivot break jumps X)
-    X0 = float(traj.offset(side, [0.0])[0])
-    Xd = float(traj.offset(side, [td])[0])
-    piv0 = g.vertices[pivot_index(g.vertices, [0.0])[0]]
-    pivd = g.vertices[pivot_index(g.vertices, [td * (1 - 1e-12)])[0]]
-    trans = [Translation(0.0, piv0, X0 + sgn * opening, X0),
-             Translation(td * (1 - 1e-12), pivd, Xd, Xd + sgn * opening)]
-    return segs, trans
-
-
 def _rot_matrix(theta, pivot, X) -> np.ndarray:
     """3x4 matrix of p = Rot(θ)·(q − pivot) + (X, 0, 0), Rot turning (x, z) counter-clockwise about Y."""
     c, s = math.cos(theta), math.sin(theta)
@@ -626,7 +609,7 @@ def pose_matrix(traj, side: str, theta: float, X: float | None = None) -> np.nda
     """3x4 transform taking canonical body points (mm) to the side's jaw frame at angle θ (rad); X overrides the
     pivot's jaw-frame x (for the approach and release corridors)."""
     g = traj.geometry
-    piv = g.vertices[pivot_index(g.vertices, [min(theta, traj.theta_d * (1 - 1e-12))])[0]]
+    piv = g.vertices[pivot_index(g.vertices, [min(theta, just_before(traj.theta_d))])[0]]
     X = float(traj.offset(side, [theta])[0]) if X is None else float(X)
     return _rot_matrix(theta, piv, X)
 
@@ -678,8 +661,6 @@ def _tree_union(solids: list) -> manifold3d.Manifold:
     """Pairwise tree union (LIBRARY-NOTES: batch_boolean grows as N^2)."""
     if not solids:
         return manifold3d.Manifold()
-    from ..grasp.sweep import tree_union
-
     return tree_union(solids)
 
 
@@ -715,8 +696,8 @@ def sweep3d(mesh_planar, traj, side: str, tol: float = 1e-3, *, opening: float |
 
     mesh_planar: the part in its planar frame (mm; trimesh.Trimesh, manifold3d.Manifold or (V, F)), e.g.
         `planar_mesh(part)`. traj: the design's `Trajectory` (`design.best.traj`). side: "right" or "left".
-    tol: mm, certified error budget (`build.SWEEP_TOL` = 1 µm in the pipeline). opening: mm, the approach and
-        release travel (`build._opening(design)`; default the outline's width, i.e. no stroke limit).
+    tol: mm, certified error budget (`grasp.motion.SWEEP_TOL` = 1 µm in the pipeline). opening: mm, the approach
+        and release travel (`grasp.motion.jaw_opening(design.part)`; default the outline's width, i.e. no stroke limit).
     method: "auto" (every piece a prism, the pieces that are not covered by prisms, `prism_cover`; each prism
         swept exactly through its 2D sweep: what `swept3d_jaw` needs) or "hulls" (the exact convex pieces swept
         as 3D hulls of consecutive poses on the certified grid, grown by the bound; a general construction used
@@ -1020,29 +1001,9 @@ def _stack_mesh(stack, columns):
     return solid
 
 
-def _mount(solid, profile):
-    """The mounting features of `solids.jaw_solid`: the mount strip thickened to base_width, two bolt holes along Y
-    with counterbores on -Y. (Same code as jaw_solid; see the report for the refactor that would share it.)"""
-    from .solids import _y_cylinder, cut_blind_holes
-
-    wb = profile.base_width
-    if wb > profile.width:
-        x0, z0, x1, z1 = profile.mount
-        solid = solid + manifold3d.Manifold.cube([x1 - x0, wb, z1 - z0]).translate([x0, -wb / 2, z0])
-    for hole in profile.holes:
-        if hole.depth is None:  # an interface's tapped and pin holes are blind (cut_blind_holes)
-            solid = solid - _y_cylinder(hole.centre, hole.diameter / 2, -wb / 2 - 1.0, wb / 2 + 1.0)
-        if hole.cbore_diameter > 0:
-            solid = solid - _y_cylinder(hole.centre, hole.cbore_diameter / 2, -wb / 2 - 1.0,
-                                        -wb / 2 + hole.cbore_depth)
-    return cut_blind_holes(solid, profile)
-
-
 def tooth_zones(teeth, spec):
     """Union of the discs (XZ) of `profiles.tooth_zone_radius` about each tooth: the material that belongs to the
     teeth (disc, neck root, fillets), excluded from the body clearance checks."""
-    from .profiles import disc, tooth_zone_radius
-
     return shapely.union_all([disc(t.centre, tooth_zone_radius(t, spec)) for t in teeth])
 
 
@@ -1064,8 +1025,6 @@ def swept3d_jaw(profile2d_block, sweep: Sweep3D, inputs, style: str = "swept", *
     features of `solids.jaw_solid` are added, and the largest connected body is kept (a detached tooth raises).
     bands_out: if a list is given, (y0, y1, shapely material) of every band is appended (for tests and DXF).
     """
-    from .profiles import JawProfile, SIMPLIFY_TOL, closing, machinable_air, opening
-
     if not isinstance(profile2d_block, JawProfile):
         raise ValueError(f"profile2d_block must be a JawProfile, got {type(profile2d_block).__name__}")
     if not isinstance(sweep, Sweep3D):
@@ -1107,7 +1066,7 @@ def swept3d_jaw(profile2d_block, sweep: Sweep3D, inputs, style: str = "swept", *
     stack = []  # (y0, y1, material)
     for (ya, yb), active in zip(bands, actives):
         body = block.difference(shapely.union_all([airs[i] for i in active])) if active else block
-        body = opening(body, wall / 2)
+        body = profiles.opening(body, wall / 2)  # `opening` is the corridors' length elsewhere here
         material = shapely.intersection(closing(shapely.union(body, teeth2d), tool), above)
         if stack and _negligible(shapely.symmetric_difference(stack[-1][2], material), _CONTAIN_SLACK):
             stack[-1] = (stack[-1][0], yb, stack[-1][2])  # the same material as the band below: one band
@@ -1120,7 +1079,7 @@ def swept3d_jaw(profile2d_block, sweep: Sweep3D, inputs, style: str = "swept", *
     if not abs(body.volume() - expected) <= 1e-6 * expected + 1e-6:
         raise RuntimeError(f"{inputs.side} jaw (3D sweep): the stacked bands have {body.volume():.6f} mm^3, their "
                            f"profiles {expected:.6f} mm^3 (a failed union; please report this part)")
-    solid = cut_key_groove(_mount(body, prof), prof, inputs.spec.interface)
+    solid = cut_key_groove(mount_features(body, prof), prof, inputs.spec.interface)
     parts = solid.decompose()
     if len(parts) > 1:  # islands that no band connects to the body (the 2D profile drops them too)
         solid = max(parts, key=lambda m: m.volume())
@@ -1143,41 +1102,35 @@ def build_3d_swept_jaws(design, inputs, *, tol: float | None = None, profiles_2d
     error (default build.SWEEP_TOL). details: if a dict is given, it receives {side: {"sweep": Sweep3D,
     "profile": JawProfile, "seconds": float}}.
     """
-    from . import build, profiles
-
-    tol = build.SWEEP_TOL if tol is None else tol
+    tol = SWEEP_TOL if tol is None else tol
     mesh = planar_mesh(design.part)
     traj = design.best.traj
     out = {}
     for side in ("right", "left"):
         start = time.perf_counter()
         prof = (profiles_2d or {}).get(side) or profiles.swept_profile(inputs[side])
-        sw = sweep3d(mesh, traj, side, tol, opening=build._opening(design))
+        sw = sweep3d(mesh, traj, side, tol, opening=jaw_opening(design.part))
         out[side] = swept3d_jaw(prof, sw, inputs[side], "swept")
         if details is not None:
             details[side] = {"sweep": sw, "profile": prof, "seconds": time.perf_counter() - start}
     return out
 
 
-def check_clearance_3d(solid, mesh_planar, traj, side: str, thetas, clearance: float, *, teeth=(), spec=None,
-                       tol: float = 1e-3, opening: float | None = None, corridor_samples: int = 4,
-                       label: str = "", progress=None):
-    """Minimum distance (mm) between the jaw solid with its teeth removed and the posed mesh at sampled poses.
+def clearance_gaps_3d(solid, mesh_planar, traj, side: str, thetas, clearance: float, *, teeth=(), spec=None,
+                      opening: float | None = None, corridor_samples: int = 4, progress=None) -> tuple:
+    """(gaps (m,), angles (m,)): the distance (mm) between the jaw solid with its teeth removed and the posed
+    mesh at each sampled pose, and the pose's angle (rad); what `checks.check_clearance_3d` judges.
 
     solid: the jaw (jaw frame). mesh_planar, traj, side: as for `sweep3d`. thetas: angles (rad) in [0, θd].
     clearance: mm, the gap the jaw body must keep. teeth: the profile's teeth (`JawProfile.teeth`); the discs of
     `profiles.tooth_zone_radius` about them (through the whole jaw along Y) are removed before measuring, as in
     `checks.check_body_clearance`. spec: GripperSpec for the zone radius (default inputs' defaults). opening: mm;
-    when given, `corridor_samples` poses along each of the approach and release corridors are measured too.
+    when given, `corridor_samples` poses along each of the approach and release corridors follow the thetas'.
     Uses manifold3d `min_gap` with a search length of clearance + `GAP_SEARCH` (a farther pose reports that
     length; the pass/fail outcome is that of an unlimited search, and min_gap's cost grows fast with the length).
     progress: optional callable, called with no argument after each pose is measured.
-    Returns a `jawgen.checks.Check` named "body_clearance_3d" (ok when the minimum >= clearance - tol).
     """
-    from ..checks import Check
-    from .profiles import gripper_spec
-
-    spec = gripper_spec(spec)
+    spec = profiles.gripper_spec(spec)
     g = traj.geometry
     V, F = canonical_mesh(mesh_planar, g)
     part = _manifold(V, F)
@@ -1199,15 +1152,4 @@ def check_clearance_3d(solid, mesh_planar, traj, side: str, thetas, clearance: f
         gaps.append(body.min_gap(part.transform(T), search))
         if progress is not None:
             progress()
-    gaps = np.array(gaps)
-    k = int(np.argmin(gaps))
-    limit = float(clearance) - tol
-    ok = bool(gaps[k] >= limit)
-    theta_deg = math.degrees(poses[k][0])
-    where = {"jaw": side, "theta_deg": theta_deg, "pose_index": k, "n_poses": len(poses)}
-    if label:
-        where["label"] = label
-    msg = f"{side} jaw (3D sweep): minimum clearance {gaps[k]:.4f} mm to the mesh at theta = {theta_deg:.2f} deg"
-    if not ok:
-        msg += f" is below the clearance {clearance} mm: the jaw body comes too close to the part"
-    return Check("body_clearance_3d", ok, float(gaps[k]), limit, where, msg)
+    return np.array(gaps), np.array([theta for theta, _ in poses])

@@ -16,8 +16,8 @@ import numpy as np
 import shapely
 
 from ..mechanics.heights import disc_contact, pose
-from ..mechanics.radius import pivot_index
-from .sweep import Translation, swept_region
+from .motion import approach
+from .sweep import swept_region
 from .trajectory import Trajectory
 
 #: certified error (mm) of the swept region the fixturing tips are tested against (`early_region`); the region
@@ -63,11 +63,8 @@ def early_region(traj: Trajectory, side: str, theta_stop: float, opening: float 
     g = traj.geometry
     segs = traj.motion_segments(side, theta_stop)
     trans = []
-    if opening > 0:
-        sgn = -1.0 if side == "right" else 1.0                   # the part is further from an opened jaw
-        X0 = float(traj.offset(side, [0.0])[0])
-        piv0 = g.vertices[pivot_index(g.vertices, [0.0])[0]]
-        trans.append(Translation(0.0, piv0, X0 + sgn * opening, X0))
+    if opening > 0:                                              # the part comes from an opened jaw
+        trans.append(approach(traj, side, opening))
     if not segs and not trans:                                   # nothing turns before theta_stop
         return shapely.Polygon(traj.part_vertices(side, [0.0])[0])
     return swept_region(g.vertices, segs, trans, tol=tol).polygon

@@ -27,14 +27,11 @@ from ..mechanics.heights import disc_contact, pose
 from ..part import Gripper, Part, interface_to_table
 from .accessibility import ACCESS_MIN_GAP, fixturing_candidates
 from .closure import closure_margin, contact_wrenches
+from .motion import JAW_GAP, check_angles, jaw_gap_need, jaw_opening
 from .tolerance import tolerance, tolerance_context
 from .trajectory import Trajectory, trajectory
 
 __all__ = ["TipDesign", "Design", "design", "tips_to_dict", "JAW_GAP", "a_prime_centre", "jaw_screen"]
-
-#: mm, the gap kept between the two swept jaws' blocks at θd: each starts half of it past the final pose's centroid
-#: (cad.profiles); teeth that reach across are caught by the jaw_gap check and the pipeline tries the alternatives
-JAW_GAP = 1.0
 
 
 def nose_radius(grip) -> float:
@@ -272,7 +269,7 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
     L = g.size
     theta_d = analysis.theta_d
     tol = grip.angle_tol
-    opening = grip.stroke / 2 if grip.stroke else float(np.ptp(g.vertices[:, 0]))
+    opening = jaw_opening(part)
     reasons = []
     designs = []
     thetas = toppling.theta_grid(g, theta_d)
@@ -432,9 +429,7 @@ def _signed_distances(point, polys) -> np.ndarray:
 def _screen_poses(traj: Trajectory, side: str) -> np.ndarray:
     """(m,) the part's poses (shapely Polygons) in the side's jaw frame at the jaw checks' angles: θ from 0 to θd
     in SCREEN_POSE_STEP steps, as `cad.build.jaw_inputs` samples them."""
-    td = traj.theta_d
-    th = np.linspace(0.0, td, max(int(np.ceil(td / SCREEN_POSE_STEP)), 2) + 1)
-    return shapely.polygons(traj.part_vertices(side, th))
+    return shapely.polygons(traj.part_vertices(side, check_angles(traj.theta_d, SCREEN_POSE_STEP)))
 
 
 def jaw_body(polys, side, deepest_x, grip) -> tuple:
@@ -561,7 +556,7 @@ def _nose_reason(part: Part, traj, name, centre, r, side, fronts, cache) -> str 
         # body, in this jaw's frame, is air too
         shift = float(traj.left_in_right([traj.theta_d * (1 - 1e-12)])[0])
         other_body = shapely.affinity.translate(other_body, xoff=shift if side == "right" else -shift)
-        trim = other_body.buffer(max(min(JAW_GAP / 2, grip.clearance), grip.tool_radius))
+        trim = other_body.buffer(max(jaw_gap_need(grip), grip.tool_radius))
         air = shapely.union(air, trim)
         body = body.difference(trim)
         mount = shapely.box(body.bounds[0], body.bounds[3] - grip.wall_min, body.bounds[2], body.bounds[3])
@@ -892,7 +887,7 @@ def check_design(part: Part, d_A: float, d_A_prime: float, d_B: float, d_B_prime
     v = toppling.verdict(g, d_A * sc, d_A_prime * sc, theta_d, tip_radius=r, fmt=lambda x: f"{x / sc:.4g} {u}")
     out = {"toppling": {"ok": v.ok, "criterion": v.criterion, "angle_deg": v.angle_deg, "message": v.message}}
     traj = trajectory(g, theta_d, d_A * sc, d_A_prime * sc, r)
-    opening = grip.stroke / 2 if grip.stroke else float(np.ptp(g.vertices[:, 0]))
+    opening = jaw_opening(part)
     contacts = {}
     for name, side, h in (("B", "right", d_B), ("B_prime", "left", d_B_prime)):
         c = fixturing_candidates(traj, side, [h * sc], grip.angle_tol, opening)
