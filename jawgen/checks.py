@@ -33,9 +33,9 @@ from jawgen.cad import sweep3d
 from jawgen.cad.export import stl_bytes
 from jawgen.cad.profiles import (
     DEFLECTION_FRACTION,
+    QUAD_SEGS,
     JawInputs,
     JawProfile,
-    QUAD_SEGS,
     disc,
     grasp_pose,
     opening,

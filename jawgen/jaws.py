@@ -18,6 +18,7 @@ import numpy as np
 from . import checks as chk
 from .cad import export, profiles, solids, step, sweep3d
 from .cad.build import jaw_inputs, swept_jaw_3d, trimmed_pair
+from .errors import InfeasibleGeometry
 from .grasp.motion import jaw_gap_need, jaw_opening
 
 __all__ = ["Built", "build_and_check"]
@@ -93,7 +94,7 @@ def _build_profiles(built: Built, styles) -> dict:
             try:
                 built.profiles[(side, style)] = make(built.inputs[side])
                 reports[(side, style)] = []
-            except ValueError as exc:  # the profile cannot be built (e.g. the sweep cuts a tooth's neck)
+            except InfeasibleGeometry as exc:  # the profile cannot be built (e.g. the sweep cuts a tooth's neck)
                 reports[(side, style)] = [_failed("profile", f"{side} jaw ({style})", str(exc))]
     return reports
 
@@ -112,7 +113,7 @@ def _jaw_gaps(design, built: Built, styles, reports: dict) -> list:
         try:
             right, left, gap, need = trimmed_pair(design, right, left)
             built.profiles[("right", style)], built.profiles[("left", style)] = right, left
-        except ValueError as exc:
+        except InfeasibleGeometry as exc:  # the trim cuts a jaw's mount off
             reports[("right", style)].append(_failed("profile", f"both jaws ({style})", str(exc)))
             gap, need = 0.0, jaw_gap_need(design.part.gripper)
         ok = chk.at_least(gap, need)
@@ -201,7 +202,8 @@ def _export(design, built: Built, folder: Path, styles) -> None:
                 step.write_step(folder / f"{base}.step", step.jaw_features(prof, bands),
                                 fit_tol=inputs[side].certified_error)
                 built.files.append(f"{base}.step")
-            except RuntimeError as exc:  # the STEP kernel's own failure (an invalid solid): the other files stand
+            except (InfeasibleGeometry, step.StepWriteError) as exc:
+                # the STEP kernel cannot make or write this solid: the other files stand
                 (folder / f"{base}.step").unlink(missing_ok=True)
                 built.notes.append(f"{base}.step not written: {exc}")
     export.write_assembly_styles(folder / "assembly.glb", {

@@ -58,8 +58,8 @@ def jaw_inputs(design, *, tol: float = SWEEP_TOL, pose_step: float = np.radians(
 def trimmed_pair(design, right, left) -> tuple:
     """(right, left, gap, need): the two JawProfiles of one style, each trimmed clear of the other by
     `profiles.trim_clear_of` (both from the untrimmed pair, teeth kept) when they come closer than need =
-    `grasp.motion.jaw_gap_need` at θd (issue 15, item 2), and their gap (mm) at θd after that.  ValueError when a trim cuts a
-    jaw's mount off."""
+    `grasp.motion.jaw_gap_need` at θd (issue 15, item 2), and their gap (mm) at θd after that.
+    InfeasibleGeometry when a trim cuts a jaw's mount off."""
     aff, trim = shapely.affinity, trim_clear_of
     traj = design.best.traj
     shift = float(traj.left_in_right([just_before(traj.theta_d)])[0])

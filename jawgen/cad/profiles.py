@@ -36,6 +36,7 @@ from shapely.geometry.polygon import orient
 from shapely.ops import nearest_points
 
 from ..constants import tol
+from ..errors import InfeasibleGeometry
 from ..grasp.motion import JAW_GAP
 from ..grasp.search import DEFLECTION_FRACTION, nose_radius
 from ..part import Gripper
@@ -504,11 +505,11 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
     teeth = effective_teeth(inputs, spec)
     for tooth in teeth:
         if tooth.contact[1] < spec.table_gap:
-            raise ValueError(
+            raise InfeasibleGeometry(
                 f"tip {tooth.name}: contact at z = {tooth.contact[1]:.3f} mm is below gripper.table_gap = "
                 f"{spec.table_gap} mm; raise the tip or lower table_gap")
         if tooth.centre[1] - tooth.radius < spec.table_gap * (1 - 1e-9) - 1e-9:
-            raise ValueError(
+            raise InfeasibleGeometry(
                 f"tip {tooth.name}: its tooth (radius {tooth.radius:.3g} mm, the nose of a point tip) reaches down to "
                 f"z = {tooth.centre[1] - tooth.radius:.3f} mm, below gripper.table_gap = {spec.table_gap} mm; "
                 "raise the tip, lower table_gap or use disc tips (tip_radius > 0)")
@@ -542,8 +543,8 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
     tab = box(*mount)
     pieces = [p for p in _polygons(body) if p.intersects(tab)]
     if not pieces:
-        raise ValueError(f"{side} jaw ({style}): the sweep cuts through the whole block; widen the stroke or "
-                         "move the tips")
+        raise InfeasibleGeometry(f"{side} jaw ({style}): the sweep cuts through the whole block; widen the "
+                                 "stroke or move the tips")
     body = max(pieces, key=lambda p: p.area)
 
     grown = [body]
@@ -630,7 +631,7 @@ def mount_holes(spec: GripperSpec, mount) -> tuple:
 
 
 def check_holes_in_material(holes, polygon: Polygon, air, teeth, wall: float, label: str) -> None:
-    """Raise ValueError naming the first interface hole that has less than `wall` (mm) of jaw material round it:
+    """Raise InfeasibleGeometry naming the first interface hole that has less than `wall` (mm) of jaw material round it:
     one the part's sweep (`air`) or a tooth (its disc) comes within the wall of, or one off the jaw.  The interface
     is the gripper's and does not move, so such a design cannot be mounted."""
     for h in holes:
@@ -640,13 +641,13 @@ def check_holes_in_material(holes, polygon: Polygon, air, teeth, wall: float, la
         ring = disc(h.centre, radius + wall)
         where = f"{label}: interface {h.name} at x = {h.centre[0]:.4g}, z = {h.centre[1]:.4g} mm"
         if ring.intersects(air):
-            raise ValueError(f"{where} cuts the part's sweep (the part passes within {wall:.4g} mm wall of it); the "
-                             f"interface is the gripper's: raise its `top` or choose other tips")
+            raise InfeasibleGeometry(f"{where} cuts the part's sweep (the part passes within {wall:.4g} mm wall "
+                                     f"of it); the interface is the gripper's: raise its `top` or choose other tips")
         for t in teeth:
             if ring.intersects(disc(t.centre, t.radius + wall)):
-                raise ValueError(f"{where} cuts the support of tooth {t.name}; raise the interface's `top`")
+                raise InfeasibleGeometry(f"{where} cuts the support of tooth {t.name}; raise the interface's `top`")
         if not polygon.buffer(1e-9).contains(ring):
-            raise ValueError(f"{where} has less than the {wall:.4g} mm wall of jaw material round it")
+            raise InfeasibleGeometry(f"{where} has less than the {wall:.4g} mm wall of jaw material round it")
 
 
 def neck_half_width(length: float, width: float, spec: GripperSpec) -> float:
@@ -725,7 +726,8 @@ def trim_clear_of(profile: JawProfile, other, gap: float) -> JawProfile:
     tab = box(*profile.mount)
     pieces = [p for p in _polygons(material) if p.intersects(tab)]
     if not pieces:
-        raise ValueError(f"{profile.side} jaw ({profile.style}): trimming it clear of the other jaw cuts its mount")
+        raise InfeasibleGeometry(f"{profile.side} jaw ({profile.style}): trimming it clear of the other jaw cuts "
+                                 "its mount")
     main = max(pieces, key=lambda p: p.area)
     islands = [p for p in _polygons(material)
                if p is not main and any(p.contains(Point(*t.centre)) for t in profile.teeth)]
@@ -849,7 +851,7 @@ def _touch_x(polygon: Polygon, height: float, radius: float, side: float) -> flo
     xs += [a[reach, 0] + half, a[reach, 0] - half]
     xs = np.concatenate(xs)
     if xs.size == 0:
-        raise ValueError(f"a tip of radius {radius} mm at z = {height} mm cannot touch the part: move the tip")
+        raise InfeasibleGeometry(f"a tip of radius {radius} mm at z = {height} mm cannot touch the part: move the tip")
     return float(xs.max() if side > 0 else xs.min())
 
 

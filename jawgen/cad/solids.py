@@ -27,6 +27,7 @@ from shapely.geometry.polygon import orient
 from jawgen.cad.profiles import JawInputs, JawProfile
 
 from ..constants import tol
+from ..errors import InfeasibleGeometry
 
 #: Largest chord sagitta (mm) of a mount hole circle.
 CHORD_TOL = 1e-3
@@ -390,8 +391,8 @@ def cut_key_groove(solid, profile: JawProfile, interface):
     x0, z0, x1, z1 = box_xz
     top = profile.base_width / 2
     if interface.key_depth >= profile.base_width - profile.wall_min:
-        raise ValueError(f"the key groove ({interface.key_depth:.4g} mm deep) leaves less than wall_min of the "
-                         f"{profile.base_width:.4g} mm thick mount; make it shallower")
+        raise InfeasibleGeometry(f"the key groove ({interface.key_depth:.4g} mm deep) leaves less than wall_min "
+                                 f"of the {profile.base_width:.4g} mm thick mount; make it shallower")
     if profile.side == "right":  # the back edge (away from the part) is at +x on a right jaw, at -x on a left one
         x1 += 1.0
     else:

@@ -30,12 +30,13 @@ from shapely.geometry import Polygon, box
 from shapely.geometry.polygon import orient
 
 from .. import step_mesh
+from ..errors import InfeasibleGeometry, JawgenError
 from ..reproducible import source_date
 from .profiles import JawProfile, segment_bulges, tip_arcs
 from .solids import WEB_OVERLAP, web_pieces, web_y_range
 
-__all__ = ["Slab", "Bore", "JawFeatures", "jaw_features", "step_shape", "step_bytes", "write_step", "available",
-           "STEP_SCHEMA", "FIT_TOL", "SAMPLED_MAX", "SMOOTH_TURN"]
+__all__ = ["StepWriteError", "Slab", "Bore", "JawFeatures", "jaw_features", "step_shape", "step_bytes",
+           "write_step", "available", "STEP_SCHEMA", "FIT_TOL", "SAMPLED_MAX", "SMOOTH_TURN"]
 
 #: the application protocol written: AP214 (automotive design; every CAM package reads it), unit millimetre
 STEP_SCHEMA = "AP214IS"
@@ -238,6 +239,10 @@ def available() -> bool:
 
 
 #: what `jawgen design` says once when OCP is missing
+class StepWriteError(JawgenError, RuntimeError):
+    """OCP's STEP writer failed on a solid it was given (transfer, write, or a header jawgen cannot stamp)."""
+
+
 SKIPPED = "STEP files skipped: they need OCP (pip install -e '.[cad]')"
 
 
@@ -253,10 +258,9 @@ def _fitted_spline(points: np.ndarray, fit_tol: float):
     if fit_tol is None:
         return None
     import shapely
-
+    from OCP.collections import Array1_gp_Pnt
     from OCP.GeomAbs import GeomAbs_C2
     from OCP.GeomAPI import GeomAPI_PointsToBSpline, GeomAPI_ProjectPointOnCurve
-    from OCP.collections import Array1_gp_Pnt
     from OCP.gp import gp_Pnt
 
     array = Array1_gp_Pnt(1, len(points))
@@ -334,7 +338,7 @@ def _wire(ring: np.ndarray, bulges: np.ndarray, y: float, fit_tol: float):
             for k in range(a, b):  # lines (and runs no B-spline follows within fit_tol)
                 wire.Add(BRepBuilderAPI_MakeEdge(vertex(k), vertex(k + 1)).Edge())
     if not wire.IsDone():
-        raise RuntimeError("STEP: a profile ring did not close into a wire (please report this jaw)")
+        raise InfeasibleGeometry("STEP: a profile ring did not close into a wire (please report this jaw)")
     return wire.Wire()
 
 
@@ -376,7 +380,7 @@ def _boolean(kind, arguments: list, tools: list):
     op.SetTools(tls)
     op.Build()
     if not op.IsDone():
-        raise RuntimeError("STEP: a boolean of the jaw's features failed (please report this jaw)")
+        raise InfeasibleGeometry("STEP: a boolean of the jaw's features failed (please report this jaw)")
     return op.Shape()
 
 
@@ -408,15 +412,16 @@ def step_shape(features: JawFeatures, fit_tol: float | None = FIT_TOL):
     """One OCP solid (TopoDS_Solid, mm) of the features: the fused slab prisms minus the bore cylinders, coplanar
     and co-cylindrical faces merged. Sampled runs are B-splines within fit_tol (mm); should that solid not pass
     BRepCheck, or fit_tol be None, they are written as the profile's lines (still exactly the DXF's geometry).
-    Raises RuntimeError when the result is not one valid solid."""
+    Raises InfeasibleGeometry when OCCT cannot make one valid solid of them."""
     _ocp()
     if not features.slabs:
-        raise ValueError("STEP: the jaw has no material (no slab)")
+        raise InfeasibleGeometry("STEP: the jaw has no material (no slab)")
     for tol in ((fit_tol, None) if fit_tol is not None else (None,)):
         solid, count, valid = _solid(features, tol)
         if valid:
             return solid
-    raise RuntimeError(f"STEP: the jaw's features give {count} solid(s), valid: {valid} (please report this jaw)")
+    raise InfeasibleGeometry(f"STEP: the jaw's features give {count} solid(s), valid: {valid} (please report "
+                             "this jaw)")
 
 
 def _fixed_header(text: str, name: str) -> str:
@@ -427,7 +432,7 @@ def _fixed_header(text: str, name: str) -> str:
     text, found = re.subn(r"FILE_NAME\('(?:[^']|'')*','[^']*'", f"FILE_NAME('{name}','{stamp}'", text, count=1)
     text, named = re.subn(r"PRODUCT\('[^']*','[^']*'", f"PRODUCT('{name}','{name}'", text, count=1)
     if not (found and named):
-        raise RuntimeError("STEP: the writer's output has no FILE_NAME or PRODUCT (an OCP change?)")
+        raise StepWriteError("STEP: the writer's output has no FILE_NAME or PRODUCT (an OCP change?)")
     return text
 
 
@@ -443,11 +448,11 @@ def step_bytes(shape, name: str = "jaw") -> bytes:
     Interface_Static.SetCVal_s("write.step.unit", "MM")
     Interface_Static.SetCVal_s("write.step.product.name", name)
     if writer.Transfer(shape, STEPControl_AsIs) != IFSelect_RetDone:
-        raise RuntimeError("STEP: OCP could not transfer the jaw solid")
+        raise StepWriteError("STEP: OCP could not transfer the jaw solid")
     with tempfile.TemporaryDirectory(prefix="jawgen-step-") as tmp:
         path = Path(tmp) / "jaw.step"
         if writer.Write(str(path)) != IFSelect_RetDone:
-            raise RuntimeError("STEP: OCP could not write the file")
+            raise StepWriteError("STEP: OCP could not write the file")
         text = path.read_text(encoding="utf-8")
     return _fixed_header(text, name).encode("utf-8")
 

@@ -21,6 +21,7 @@ import shapely
 import shapely.affinity
 
 from .._version import __version__
+from ..errors import InfeasibleGeometry
 from ..mechanics import pushing, toppling
 from ..mechanics.analysis import Analysis, analyze
 from ..mechanics.heights import disc_contact, pose
@@ -331,7 +332,7 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
         any_topple = True
         try:
             traj = trajectory(g, theta_d, dA, ap_centre, r, memo=motions)
-        except ValueError as exc:        # a tip loses the part between the verdict's samples
+        except InfeasibleGeometry as exc:  # a tip loses the part between the verdict's samples
             traj_fail.append(str(exc))
             continue
         fx = _fixturing(part, traj, opening, tol, per_side, L, side_cache, min_score=kth - 1e-9 if bounded else None)
@@ -931,7 +932,8 @@ def design_from_tips(part: Part, tips: dict) -> Design:
                                      ("B_prime", "left", tips["d_B_prime"], "A_prime", tips["x_A_prime_B_prime"])):
         c = disc_contact(pd, h * sc, r, side)
         if not c.found[0]:
-            raise ValueError(f"tip {name} at {h} {part.units} does not touch the part at the target angle")
+            raise InfeasibleGeometry(f"tip {name} at {h} {part.units} does not touch the part at the target "
+                                     "angle")
         x = traj.a_x[side] if base is None else centres[base][0] + sign * off * sc
         centres[name] = np.array([x, h * sc])
         contacts[name] = {"point": c.point[0], "normal": c.normal[0], "edge": int(c.edge[0]),

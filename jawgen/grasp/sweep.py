@@ -99,7 +99,8 @@ def _finite_float(value, name: str) -> float:
 
 
 def _next(a: np.ndarray) -> np.ndarray:
-    """np.roll(a, -1, axis=0) (row i holds a[i + 1], cyclically) at a fraction of its cost on small arrays."""
+    """np.roll(a, -1, axis=0) (row i holds a[i + 1], cyclically; any shape, along the first axis) at a
+    fraction of its cost on small arrays."""
     return np.concatenate((a[1:], a[:1]))
 
 
@@ -522,16 +523,6 @@ def _to_shapely(section) -> Polygon | MultiPolygon:
     return MultiPolygon(polygons)
 
 
-def _roll1(a: np.ndarray) -> np.ndarray:
-    """a[i + 1] at row i, cyclically (1-D)."""
-    return np.concatenate((a[1:], a[:1]))
-
-
-def _rollm1(a: np.ndarray) -> np.ndarray:
-    """a[i − 1] at row i, cyclically (1-D)."""
-    return np.concatenate((a[-1:], a[:-1]))
-
-
 def _independent(candidate: np.ndarray) -> np.ndarray:
     """An independent subset (no two cyclic neighbours) of the `candidate` mask (m,): the candidates at even
     positions (the last one counts as odd when m is odd, it neighbours 0) and those at odd positions whose
@@ -540,19 +531,19 @@ def _independent(candidate: np.ndarray) -> np.ndarray:
     even = (np.arange(m) & 1) == 0
     if m & 1:
         even[-1] = False
-    return candidate & (even | ~(_rollm1(candidate) | _roll1(candidate)))
+    return candidate & (even | ~(_prev(candidate) | _next(candidate)))
 
 
 def _notch_move(x, z, err, budget):
     """One notch step of `_simplify_outward` on a counter-clockwise ring (x, z) with edge bounds err (all (m,))."""
-    bx, bz, ax, az = _rollm1(x), _rollm1(z), _roll1(x), _roll1(z)
+    bx, bz, ax, az = _prev(x), _prev(z), _next(x), _next(z)
     cx, cz, ox, oz = ax - bx, az - bz, x - bx, z - bz
     chord2 = cx * cx + cz * cz
     along = ox * cx + oz * cz
     inward = cx * oz - cz * ox  # ≥ 0: v on the interior side of its chord (reflex or straight)
     depth = np.where((along >= 0) & (along <= chord2), inward / np.sqrt(chord2 + (chord2 == 0)), np.inf)
     cost = np.minimum(np.minimum(np.hypot(ox, oz), np.hypot(ax - x, az - z)), depth)
-    merged = np.maximum(_rollm1(err), err) + cost
+    merged = np.maximum(_prev(err), err) + cost
     take = (inward >= 0) & (chord2 > 0) & (merged <= budget)
     if not take.any():
         return None
@@ -567,10 +558,10 @@ def _notch_move(x, z, err, budget):
 def _extension_move(x, z, err, budget):
     """One extension step of `_simplify_outward` (edge i = v_i -> v_i+1 replaced by the extensions of its
     neighbours to their intersection w) on a counter-clockwise ring; None when nothing is removed."""
-    x1, z1 = _roll1(x), _roll1(z)
-    ix, iz = x - _rollm1(x), z - _rollm1(z)  # v_i − v_i−1
+    x1, z1 = _next(x), _next(z)
+    ix, iz = x - _prev(x), z - _prev(z)  # v_i − v_i−1
     ex, ez = x1 - x, z1 - z  # v_i+1 − v_i
-    kx, kz = x1 - _roll1(x1), z1 - _roll1(z1)  # v_i+1 − v_i+2
+    kx, kz = x1 - _next(x1), z1 - _next(z1)  # v_i+1 − v_i+2
     den = ix * kz - iz * kx
     bad = den == 0
     safe = den + bad
@@ -596,7 +587,7 @@ def _extension_move(x, z, err, budget):
     x, z = x.copy(), z.copy()
     x[index] += wx[index]
     z[index] += wz[index]
-    keep = ~_rollm1(take)
+    keep = ~_prev(take)
     return x[keep], z[keep], line[keep]
 
 

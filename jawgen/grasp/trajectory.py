@@ -15,6 +15,7 @@ from functools import cached_property
 
 import numpy as np
 
+from ..errors import InfeasibleGeometry
 from ..mechanics.heights import _disc_contact, _disc_frame, disc_contact, pose
 from ..mechanics.radius import landing_angles, pivot_index, rotate
 from ..part import Geometry
@@ -185,7 +186,7 @@ def _first_touch_x(geometry, height, radius, side) -> float:
     """a_x: the jaw-frame x of a first tip's centre at `height` (mm) = r·n_x (the contact at θ = 0 is at x = 0)."""
     c = disc_contact(pose(geometry, [0.0]), height, radius, side)
     if not c.found[0]:
-        raise ValueError(f"tip at {height} mm does not touch the part at θ = 0 on the {side}")
+        raise InfeasibleGeometry(f"tip at {height} mm does not touch the part at θ = 0 on the {side}")
     return float(c.centre[0, 0] - c.point[0, 0])
 
 
@@ -197,10 +198,10 @@ def _own_breaks(geometry, height, radius, side, th, grid_pose, grown=None) -> tu
                _disc_contact(grid_pose, grown, height))
     if np.any(ids == -1):                                        # −2 − (−1): neither an edge nor a vertex
         lost = float(np.degrees(th[np.argmax(ids == -1)]))
-        raise ValueError(f"the {side} jaw's first tip at {height} mm loses the part at {lost:.3f}°")
+        raise InfeasibleGeometry(f"the {side} jaw's first tip at {height} mm loses the part at {lost:.3f}°")
     lost = _first_pass_over(geometry, height, radius, th, grid_pose)
     if lost is not None:                                         # between two samples (a vertex passing under it)
-        raise ValueError(f"the {side} jaw's first tip at {height} mm loses the part at {np.degrees(lost):.3f}°")
+        raise InfeasibleGeometry(f"the {side} jaw's first tip at {height} mm loses the part at {np.degrees(lost):.3f}°")
     change = np.flatnonzero(ids[1:] != ids[:-1])
     return tuple(_refine_changes(geometry, th[change], th[change + 1], ids[change], height, radius, side)
                  if change.size else [])
