@@ -255,37 +255,74 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
     same result, slower: for checking the bound).  explain=False leaves a part with no design without reasons
     (an empty tuple): the explanations and the other drives' searches can take longer than the search itself, and
     a caller that keeps only designs (a sweep over random parts) does not read them; a design found is the same.
+
+    The steps: the analysis (with the lowest admissible A' for round tips, `_low_a_prime_heights`), the (dA, dA')
+    choices (`_choices`), the branch and bound over them (`_search`), then the ranked designs with their
+    tolerances (`_ranked`, `_with_tolerances`) or the reasons there is none (`_pinned_reasons`,
+    `_no_design_reasons`).
     """
     g = part.geometry
-    grip = part.gripper
-    r = grip.tip_radius
     asked = [] if d_A_prime is None else [d_A_prime]
-    if d_A_prime is None and r > 0:
-        # the paper's ε candidates can put a round tip's disc into the table; add the lowest admissible height
-        low = grip.table_gap + r
-        heights = [(h, False) for h, _ in toppling.candidate_heights(g)] + \
-                  [(h * part.scale, True) for h in part.d_A_prime]
-        asked = sorted({round(low / part.scale, 9) for h, req in heights if _centre_height(part, h, req) < low})
+    if d_A_prime is None and part.gripper.tip_radius > 0:
+        asked = _low_a_prime_heights(part)
     analysis = analyze(part, d_A_prime=asked or None)
-    L = g.size
     theta_d = analysis.theta_d
-    tol = grip.angle_tol
-    opening = jaw_opening(part)
-    reasons = []
-    designs = []
     thetas = toppling.theta_grid(g, theta_d)
-    any_topple = False
-    access_fail = []
-    traj_fail = []
-    low_tips = []
-    low_noses = 0                  # point-tip designs whose contacts sit too low for the jaws' noses
-    jaw_fail = []                  # why designs were dropped by `jaw_screen` (their jaws would fail a check)
-    screens = {}                   # id(trajectory) -> (trajectory, its `jaw_screen` cache)
-    closure_fail = 0
-    push_fail = []
-    pushes = {}                                        # first-tip height -> pushing.PushSide (fixed drives)
-    # every (dA, dA') worth a look, with the point-tip height margin: an upper bound of the score of any design made
-    # from it (the score is the smallest normalised margin, the toppling one among them)
+    frame = toppling.pose_frame(g, thetas)             # poses and tip contacts shared by every verdict below
+    log = _SearchLog()
+    choices = _choices(part, analysis, d_A, d_A_prime, log)
+    designs = _search(part, analysis, choices, thetas, frame, max_alternatives + 1, per_side, exhaustive, log)
+    if designs:
+        best, alts = _ranked(designs, max_alternatives)
+        best, alts = _with_tolerances(part, theta_d, thetas, frame, jaw_opening(part), best, alts)
+        return Design(part, analysis, best, tuple(alts), ())
+    if d_A is not None and not log.any_topple:
+        return Design(part, analysis, None, (), _pinned_reasons(part, analysis, d_A, d_A_prime, thetas))
+    if not explain:
+        return Design(part, analysis, None, (), ())
+    reasons = _no_design_reasons(part, analysis, log)
+    if part.gripper.drive == "any" and d_A is None and d_A_prime is None:
+        reasons += _other_drives(part, max_alternatives, per_side)
+    return Design(part, analysis, None, (), tuple(reasons))
+
+
+def _low_a_prime_heights(part: Part) -> list:
+    """[h] (part units): the lowest admissible A' centre height, table_gap + r (mm, rounded to 1e-9 part units),
+    when some A' candidate height (the paper's ε candidates of `toppling.candidate_heights` and the part's
+    d_A_prime list) puts a round tip's centre (`_centre_height`) below it (its disc would enter the table gap);
+    else []."""
+    g, grip = part.geometry, part.gripper
+    low = grip.table_gap + grip.tip_radius
+    heights = [(h, False) for h, _ in toppling.candidate_heights(g)] + \
+              [(h * part.scale, True) for h in part.d_A_prime]
+    return sorted({round(low / part.scale, 9) for h, req in heights if _centre_height(part, h, req) < low})
+
+
+@dataclass
+class _SearchLog:
+    """What the search met on its way, for the reasons of a part with no design (`_no_design_reasons`); filled
+    in place by `_choices` and `_search` (a mutable record: one per `design` call).  Heights in mm unless said."""
+
+    any_topple: bool = False       # some choice topples the part (its verdict holds and its push slides)
+    low_tips: list = field(default_factory=list)    # heights (part units) whose tip disc dips below table_gap
+    push_fail: list = field(default_factory=list)   # `pushing.PushSide.message` of pushes that do not slide
+    traj_fail: list = field(default_factory=list)   # messages of trajectories whose tip loses the part
+    access_fail: list = field(default_factory=list)  # (dA, dA') with no accessible B or B'
+    closure_fail: int = 0          # choices with accessible B and B' but no closing pair
+    low_noses: int = 0             # point-tip choices whose contacts sit too low for the jaws' noses
+    jaw_fail: list = field(default_factory=list)    # why designs were dropped by `jaw_screen`
+
+
+def _choices(part: Part, analysis: Analysis, d_A, d_A_prime, log: _SearchLog) -> list:
+    """[(dA, ap_centre, margin)], best first: every (toppling, constraining) tip-centre height pair (mm) worth a
+    look, with its point-tip height margin over θ (mm: an upper bound of the score times L of any design made
+    from it, the score being the smallest normalised margin, the toppling one among them).  The A' candidates
+    are the analysis' (only the requested d_A_prime, part units, when given); dA is pinned to d_A (part units)
+    or spread over the feasible intervals (`_toppling_choices`).  A tip whose disc (a point tip's nose) would
+    dip below the table gap is left out, its height noted in log.low_tips.  Sorted by margin descending, then
+    the heights."""
+    grip = part.gripper
+    low = grip.table_gap + machined_radius(grip)      # a tip's disc (a point tip's nose) stays above the table gap
     choices = []
     for cand in analysis.candidates:
         if d_A_prime is not None and not (cand.requested and abs(cand.d_A_prime - d_A_prime) < 1e-9):
@@ -293,9 +330,8 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
         if not cand.feasible_d_A and d_A is None:
             continue
         ap_centre = a_prime_centre(part, cand)
-        low = grip.table_gap + machined_radius(grip)  # a tip's disc (a point tip's nose) stays above the table gap
         if ap_centre < low:
-            low_tips.append(cand.d_A_prime)
+            log.low_tips.append(cand.d_A_prime)
             continue
         intervals = [(lo * part.scale, hi * part.scale) for lo, hi in cand.feasible_d_A]
         if d_A is not None:
@@ -305,17 +341,31 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
             picks = _toppling_choices(cand.graph, intervals)
         for dA, margin_pt in picks:
             if dA < low:
-                low_tips.append(dA / part.scale)
+                log.low_tips.append(dA / part.scale)
                 continue
             choices.append((dA, ap_centre, margin_pt))
-    # branch and bound: best bound first; once `keep` distinct designs are found, a choice whose bound is below the
-    # keep-th best score cannot enter the returned list (scores are compared rounded to 1e-9, as in the sort below)
     choices.sort(key=lambda c: (-c[2], c[0], c[1]))
-    frame = toppling.pose_frame(g, thetas)             # poses and tip contacts shared by every verdict below
-    keep = max_alternatives + 1
+    return choices
+
+
+def _search(part: Part, analysis: Analysis, choices, thetas, frame, keep: int, per_side: int, exhaustive: bool,
+            log: _SearchLog) -> list:
+    """Every TipDesign found from `choices` (`_choices`: visited in order), each choice through the phases: the
+    toppling verdict, the fixed drive's push, the trajectory, the accessible fixturing pairs and their closure
+    (`_fixturing`), the round tips' own margin, the designs (`_designs`) and the jaw screen (`jaw_screen`).
+
+    Branch and bound: once `keep` distinct designs are found (unless exhaustive), a choice whose bound margin / L
+    is below the keep-th best score cannot enter the returned list, and neither can pairs whose access margin /
+    L is below it (scores compared rounded to 1e-9, as in `_ranked`).  Failures are noted in log."""
+    g, grip = part.geometry, part.gripper
+    r, L, theta_d = grip.tip_radius, g.size, analysis.theta_d
+    opening = jaw_opening(part)
     found_scores = {}                                  # design key -> score
     side_cache = {}                                    # (side, first-tip height) -> FixturingCandidates
     motions = {}                                       # each jaw's own motion, per first-tip height (`trajectory`)
+    pushes = {}                                        # first-tip height -> pushing.PushSide (fixed drives)
+    screens = {}                   # id(trajectory) -> (trajectory, its `jaw_screen` cache)
+    designs = []
     for dA, ap_centre, margin_pt in choices:
         bounded = len(found_scores) >= keep and not exhaustive
         if bounded:
@@ -327,20 +377,21 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
             continue
         push = _fixed_drive_push(part, dA, ap_centre, pushes)
         if push is not None and not push.slides:
-            push_fail.append(push.message)
+            log.push_fail.append(push.message)
             continue
-        any_topple = True
+        log.any_topple = True
         try:
             traj = trajectory(g, theta_d, dA, ap_centre, r, memo=motions)
         except InfeasibleGeometry as exc:  # a tip loses the part between the verdict's samples
-            traj_fail.append(str(exc))
+            log.traj_fail.append(str(exc))
             continue
-        fx = _fixturing(part, traj, opening, tol, per_side, L, side_cache, min_score=kth - 1e-9 if bounded else None)
+        fx = _fixturing(part, traj, opening, grip.angle_tol, per_side, L, side_cache,
+                        min_score=kth - 1e-9 if bounded else None)
         if fx is None:
-            access_fail.append((dA, ap_centre))
+            log.access_fail.append((dA, ap_centre))
             continue
         if not fx.pairs:
-            closure_fail += 1
+            log.closure_fail += 1
             continue
         # the round tips' own margin (bisection on the exact verdict) only where it can change the ranking
         if bounded and fx.best_other < kth - 1e-9:
@@ -351,70 +402,81 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
         found = _designs(fx, traj, st, topple_margin, v, L,
                          min_contact_z=grip.table_gap + 2 * nose_radius(grip) if r == 0 else None)
         if r == 0 and not found and fx.pairs:
-            low_noses += 1
+            log.low_noses += 1
         # designs whose jaws would fail their checks are dropped here, before any jaw is built (issue 15, item 6)
         # the trajectory is kept with its cache: a freed one's id could be reused by the next (stale poses)
         screen = screens.setdefault(id(traj), (traj, {}))[1]
         why = [jaw_screen(part, t, screen) for t in found]
-        jaw_fail += [w for w in why if w is not None]
+        log.jaw_fail += [w for w in why if w is not None]
         found = [t for t, w in zip(found, why) if w is None]
         designs.extend(found)
         for t in found:
             found_scores[_key(t)] = max(t.score, found_scores.get(_key(t), -np.inf))
-    # ties (equal scores to float noise) break on the closure margin, then the heights: scale-invariant order
-    designs.sort(key=lambda d: (-round(d.score, 9), -round(d.margins["form_closure"], 9), round(d.d_A, 6),
-                                round(d.d_A_prime, 6), round(d.d_B, 6), round(d.d_B_prime, 6)))
-    if designs:
-        best = designs[0]
-        alts = []
-        seen = {_key(best)}
-        for d in designs[1:]:
-            key = _key(d)
-            if key not in seen:
-                seen.add(key)
-                alts.append(d)
-            if len(alts) >= max_alternatives:
-                break
-        best, alts = _with_tolerances(part, theta_d, thetas, frame, opening, best, alts)
-        return Design(part, analysis, best, tuple(alts), ())
-    if d_A is not None and not any_topple:
-        dap = d_A_prime if d_A_prime is not None else None
-        reasons = []
-        for cand in analysis.candidates:
-            if dap is not None and not (cand.requested and abs(cand.d_A_prime - dap) < 1e-9):
-                continue
-            v = toppling.verdict(g, d_A * part.scale, a_prime_centre(part, cand), theta_d, thetas=thetas,
-                                 tip_radius=r, fmt=lambda x: f"{x / part.scale:.4g} {part.units}")
-            reasons.append(f"{v.criterion}: with dA = {d_A:.4g} {part.units} and dA' = {cand.d_A_prime:.4g} "
-                           f"{part.units}: {v.message}")
-        return Design(part, analysis, None, (), tuple(reasons))
-    if not explain:
-        return Design(part, analysis, None, (), ())
-    reasons = _explain(part, analysis, any_topple and not push_fail, access_fail, closure_fail)
-    if push_fail and not any_topple:
+    return designs
+
+
+def _ranked(designs: list, max_alternatives: int) -> tuple:
+    """(best, [alternatives]): the designs by score (ties, equal to float noise, break on the closure margin,
+    then the heights: a scale-invariant order), the alternatives up to max_alternatives designs distinct from
+    the best and each other (`_key`)."""
+    designs = sorted(designs, key=lambda d: (-round(d.score, 9), -round(d.margins["form_closure"], 9),
+                                             round(d.d_A, 6), round(d.d_A_prime, 6), round(d.d_B, 6),
+                                             round(d.d_B_prime, 6)))
+    best = designs[0]
+    alts = []
+    seen = {_key(best)}
+    for d in designs[1:]:
+        key = _key(d)
+        if key not in seen:
+            seen.add(key)
+            alts.append(d)
+        if len(alts) >= max_alternatives:
+            break
+    return best, alts
+
+
+def _pinned_reasons(part: Part, analysis: Analysis, d_A: float, d_A_prime, thetas) -> tuple:
+    """Why a pinned toppling height d_A (part units) topples the part with no A' candidate (the requested
+    d_A_prime only, when given): each candidate's verdict, one line each."""
+    g, r = part.geometry, part.gripper.tip_radius
+    reasons = []
+    for cand in analysis.candidates:
+        if d_A_prime is not None and not (cand.requested and abs(cand.d_A_prime - d_A_prime) < 1e-9):
+            continue
+        v = toppling.verdict(g, d_A * part.scale, a_prime_centre(part, cand), analysis.theta_d, thetas=thetas,
+                             tip_radius=r, fmt=lambda x: f"{x / part.scale:.4g} {part.units}")
+        reasons.append(f"{v.criterion}: with dA = {d_A:.4g} {part.units} and dA' = {cand.d_A_prime:.4g} "
+                       f"{part.units}: {v.message}")
+    return tuple(reasons)
+
+
+def _no_design_reasons(part: Part, analysis: Analysis, log: _SearchLog) -> list:
+    """The reasons a user can act on for a part with no design, the most actionable first: `_explain`'s by
+    phase, then the push of a fixed drive, low tips and noses, the jaw screen's drops and lost tips (log)."""
+    grip, r = part.gripper, part.gripper.tip_radius
+    reasons = _explain(part, analysis, log.any_topple and not log.push_fail, log.access_fail, log.closure_fail)
+    if log.push_fail and not log.any_topple:
         reasons.insert(0, f"pushing: with one jaw still ({grip.drive}) the moving jaw's first tip pushes the part "
                           f"to the still one first, and for every toppling design it does not slide flat: "
-                          f"{push_fail[0]}")
-    if low_tips and not any_topple:
-        reasons.append(f"contact: some feasible tip heights (e.g. {low_tips[0]:.4g} {part.units}) put a tip's disc "
-                       f"below the table gap ({(grip.table_gap + r) / part.scale:.4g} {part.units} for the centre); "
-                       f"use a smaller {'tip_radius or ' if r > 0 else ''}table_gap")
-    if low_noses and not designs:
+                          f"{log.push_fail[0]}")
+    if log.low_tips and not log.any_topple:
+        reasons.append(f"contact: some feasible tip heights (e.g. {log.low_tips[0]:.4g} {part.units}) put a tip's "
+                       f"disc below the table gap ({(grip.table_gap + r) / part.scale:.4g} {part.units} for the "
+                       f"centre); use a smaller {'tip_radius or ' if r > 0 else ''}table_gap")
+    if log.low_noses:
         reasons.append(f"contact: point tips (tip_radius = 0) are machined as noses of radius "
                        f"{nose_radius(grip) / part.scale:.4g} {part.units}, and every design found touches the part "
                        f"lower than {(grip.table_gap + 2 * nose_radius(grip)) / part.scale:.4g} {part.units}, where a "
                        f"nose would dip below the table gap; use disc tips (tip_radius > 0) or a smaller table_gap")
-    if jaw_fail:  # every design found was dropped for its jaws: that is the reason to act on
-        reasons.insert(0, f"{jaw_fail[0]} ({len(jaw_fail)} designs dropped before their jaws were built)")
-    if traj_fail:
-        reasons.append(f"contact: {traj_fail[0]} (between the analysis samples); the band of toppling heights is too "
-                       f"narrow there: try a smaller target angle")
+    if log.jaw_fail:  # every design found was dropped for its jaws: that is the reason to act on
+        reasons.insert(0, f"{log.jaw_fail[0]} ({len(log.jaw_fail)} designs dropped before their jaws were built)")
+    if log.traj_fail:
+        reasons.append(f"contact: {log.traj_fail[0]} (between the analysis samples); the band of toppling heights "
+                       f"is too narrow there: try a smaller target angle")
     if not reasons:
         reasons.append("no design satisfies every phase (rolling, accessibility, closure) at once; try another "
                        "target angle or smaller tips")
-    if grip.drive == "any" and d_A is None and d_A_prime is None:
-        reasons += _other_drives(part, max_alternatives, per_side)
-    return Design(part, analysis, None, (), tuple(reasons))
+    return reasons
 
 
 def _signed_distances(point, polys) -> np.ndarray:
