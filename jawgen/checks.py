@@ -29,6 +29,7 @@ import shapely.ops
 from scipy.integrate import trapezoid  # numpy 1.x has no np.trapezoid, and 2.x deprecates trapz
 from shapely.geometry import Point, Polygon, box
 
+from jawgen import constants
 from jawgen.cad import sweep3d
 from jawgen.cad.export import stl_bytes
 from jawgen.cad.profiles import (
@@ -46,11 +47,14 @@ from jawgen.cad.profiles import (
 from jawgen.cad.solids import to_trimesh
 from jawgen.part import jaw_density
 
-TOL = 1e-3
-TOOL_DEPTH_TOL = 5e-3
-TOOL_AREA_TOL = 1e-4
+#: mm, numerical tolerance of contact and clearance (`constants.tol.jaw_check`)
+TOL = constants.tol.jaw_check
+#: mm, material the uncut air may leave (tool-radius check)
+TOOL_DEPTH_TOL = constants.tol.tool_depth
+#: mm, the tool-radius check's area allowance per mm of perimeter
+TOOL_AREA_TOL = constants.tol.tool_area
 #: a measured value equal to its limit within this relative amount passes: no check fails on its own rounding
-REL_TOL = 1e-9
+REL_TOL = constants.tol.limit_rel
 
 
 def at_most(value: float, limit: float) -> bool:
@@ -146,7 +150,7 @@ _DIRECT = 4
 #: ... and when at least this fraction of the unmeasured poses is still open, all of those at once
 _DENSE = 0.5
 #: rounding slack of the distance bounds, relative to the coordinates' magnitude (GEOS and numpy err by ~1e-15)
-_SLACK = 1e-9
+_SLACK = constants.tol.pose_distance_slack_rel
 
 
 def _pose_vertices(polys):

@@ -49,6 +49,34 @@ class Tolerances:
     #: and contacts are those of the approach and not of the landing that may happen exactly at θd (a few
     #: float64 steps above the rounding of θd itself)
     before_target_rel: float = 1e-12
+    #: rad, smooth pieces of a jaw's motion shorter than this are dropped, and a piece's offset X(θ) is
+    #: evaluated this far inside its ends (a pivot break jumps X: `grasp.trajectory.PIECE_EPS`)
+    motion_piece: float = 1e-12
+    #: mm, the certified error of the swept regions the jaws are cut from, 2D and 3D (`grasp.motion.SWEEP_TOL`;
+    #: also the STEP splines' default fit, `cad.step.FIT_TOL`): 1 µm, the jaw checks' tolerance
+    sweep_certified: float = 1e-3
+    #: mm, Clipper2 inside manifold3d rounds coordinates to a 1e-8 grid (measured: <= 3.7e-9 mm per vertex);
+    #: a swept region's dilation adds this so that the rounding never undercuts it (`grasp.sweep`)
+    sweep_grid_allowance: float = 2e-8
+    #: mm, half-width of the diamond that replaces a degenerate (collinear) piece of a sweep, so Clipper keeps it
+    sweep_degenerate_half_width: float = 4e-8
+    #: mm, how far outside a cover pose a piece point may be and still count as inside (rounding of boundary
+    #: points): well below `sweep_grid_allowance`, which therefore still covers Clipper's rounding plus this
+    sweep_cover_slack: float = 1e-9
+
+    # ---- the search (grasp) --------------------------------------------------------------------------------
+    #: mm, the certified error of the region of earlier poses the fixturing tips are tested against
+    #: (`grasp.accessibility.ACCESS_SWEEP_TOL`)
+    access_sweep_certified: float = 1e-3
+    #: mm, the smallest gap between a fixturing tip and any pose before θd − angle_tol for it to count as
+    #: accessible: above the jaw checks' `jaw_check` (`grasp.accessibility.ACCESS_MIN_GAP`)
+    access_min_gap: float = 2e-3
+    #: relative to the part's size: the search's access gap is at least this (a first touch the physics can
+    #: resolve, not a numerical one)
+    access_min_gap_rel: float = 5e-4
+    #: dimensionless: two scores (or a score and the branch and bound's limit) this close are tied; the ranking
+    #: compares scores rounded to 9 decimals
+    score_tie: float = 1e-9
 
     # ---- jaw solids and profiles (cad) ---------------------------------------------------------------------
     #: mm, manifold3d simplification of a jaw solid built with booleans: far below every check's tolerance
@@ -63,6 +91,44 @@ class Tolerances:
     #: hull of both in the 3D sweep: a hundred times the profile's merge, since it only coarsens a
     #: conservative cover
     slab_section_merge: float = 1e-3
+    #: mm, largest chord sagitta of a mount hole's circle (`cad.solids.CHORD_TOL`)
+    hole_chord: float = 1e-3
+    #: relative to max(1 mm, r): a profile vertex this close to a tooth circle lies on it
+    #: (`cad.profiles.ON_CIRCLE_TOL`: buffers keep disc vertices exact)
+    on_circle_rel: float = 1e-7
+    #: mm, how far (beyond the buffer chords) the machinable air may exceed the clearance along the sweep's
+    #: flat and gently curved stretches, so their vertices get no tool-radius bumps (`cad.profiles.AIR_EPS`)
+    air_excess: float = 1e-4
+    #: mm, a STEP profile's line segment shorter than this that doubles back (a spike of no area) loses the
+    #: vertex at its tip (`cad.step.SPIKE_EDGE`)
+    step_spike_edge: float = 1e-4
+    #: mm, overlap added at both ends of every extruded prism of the 3D sweep so neighbouring slabs overlap
+    #: instead of touching on a shared plane (`cad.sweep3d.Y_OVERLAP`)
+    slab_y_overlap: float = 1e-5
+    #: mm, added to every dilation of the 3D sweep for the rounding of the posed points and of the hulls
+    sweep3d_allowance: float = 1e-7
+    #: mm, bands along Y of a 3D jaw thinner than this are merged with their neighbour
+    band_min: float = 1e-6
+    #: mm, slack of the 3D jaw's containment, fin and equal-band tests: leftovers thinner than twice this are
+    #: numerical noise (kept apart, they would make slivers float32 STL coordinates cannot represent)
+    band_contain_slack: float = 1e-5
+
+    # ---- the jaw checks (checks.py) ------------------------------------------------------------------------
+    #: mm, numerical tolerance of contact and clearance (`checks.TOL`; the search's tip penetration screen): the
+    #: profile's circles are polygons with a chord sagitta of 1.2e-3 r, the sweep is simplified by 1e-4 mm
+    jaw_check: float = 1e-3
+    #: mm, material the tool-radius check lets the uncut air leave (`checks.TOOL_DEPTH_TOL`)
+    tool_depth: float = 5e-3
+    #: mm (area per mm of perimeter), the tool-radius check's area allowance beyond twice the buffer chords'
+    #: sagitta (`checks.TOOL_AREA_TOL`)
+    tool_area: float = 1e-4
+    #: relative to the larger magnitude (at least 1 mm): a measured value equal to its limit within this passes
+    #: (`checks.REL_TOL`, `checks.at_most`): no check fails on its own rounding; the search's screens and the
+    #: profiles compare their limits so too
+    limit_rel: float = 1e-9
+    #: relative to the coordinates' magnitude: rounding slack of the pose-distance bounds (GEOS and numpy err by
+    #: ~1e-15; `checks._min_pose_distance`)
+    pose_distance_slack_rel: float = 1e-9
 
     # ---- the report (report.py) ----------------------------------------------------------------------------
     #: relative to the part's diameter: outlines in the grasp pictures are simplified by this (below a pixel)

@@ -48,7 +48,7 @@ QUAD_SEGS = 16
 #: Half the angle subtended by one chord of a buffered circle (rad).
 _HALF_STEP = math.pi / (4 * QUAD_SEGS)
 #: A vertex this close (relative to max(1, r)) to a tooth circle lies on it (buffers keep disc vertices exact).
-ON_CIRCLE_TOL = 1e-7
+ON_CIRCLE_TOL = tol.on_circle_rel
 #: Conservative simplification of the input sweep: dilate by 2 SIMPLIFY_TOL, simplify by SIMPLIFY_TOL (mm).
 SIMPLIFY_TOL = tol.profile_sweep_simplify
 STYLES = ("tips", "swept")
@@ -259,7 +259,7 @@ class JawProfile:
 
 #: mm, the margin (beyond the buffer chords) by which `machinable_air` may exceed the clearance along the sweep's
 #: flat and gently curved stretches, so that their vertices get no tool-radius bumps
-AIR_EPS = 1e-4
+AIR_EPS = tol.air_excess
 
 
 def circumscribed(radius: float) -> float:

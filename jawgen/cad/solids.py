@@ -30,7 +30,7 @@ from ..constants import tol
 from ..errors import InfeasibleGeometry
 
 #: Largest chord sagitta (mm) of a mount hole circle.
-CHORD_TOL = 1e-3
+CHORD_TOL = tol.hole_chord
 
 
 def circle_segments(radius: float, chord_tol: float = CHORD_TOL) -> int:

@@ -29,7 +29,7 @@ import numpy as np
 from shapely.geometry import Polygon, box
 from shapely.geometry.polygon import orient
 
-from .. import step_mesh
+from .. import constants, step_mesh
 from ..errors import InfeasibleGeometry, JawgenError
 from ..reproducible import source_date
 from .profiles import JawProfile, segment_bulges, tip_arcs
@@ -40,9 +40,9 @@ __all__ = ["StepWriteError", "Slab", "Bore", "JawFeatures", "jaw_features", "ste
 
 #: the application protocol written: AP214 (automotive design; every CAM package reads it), unit millimetre
 STEP_SCHEMA = "AP214IS"
-#: mm, default largest distance of a profile vertex from the B-spline fitted through its run: build.SWEEP_TOL,
+#: mm, default largest distance of a profile vertex from the B-spline fitted through its run: SWEEP_TOL,
 #: the sweep's certified error (the pipeline passes the sweep's own certified error)
-FIT_TOL = 1e-3
+FIT_TOL = constants.tol.sweep_certified
 #: mm, segments at most this long may be a sampled curve; longer ones stay lines
 SAMPLED_MAX = 1.0
 #: rad, largest turn between consecutive segments inside a sampled run (a sharper vertex is a corner)
@@ -50,9 +50,9 @@ SMOOTH_TURN = math.radians(12.0)
 #: fewest segments a run needs to become a B-spline (shorter runs stay lines)
 MIN_RUN = 4
 #: mm, a segment shorter than this is dropped with its first vertex (as solids.MERGE_TOL drops it from the STL)
-MIN_EDGE = 1e-5
+MIN_EDGE = constants.tol.profile_vertex_merge
 #: mm, a line segment shorter than this that doubles back (a spike of no area) loses the vertex at its tip
-SPIKE_EDGE = 1e-4
+SPIKE_EDGE = constants.tol.step_spike_edge
 
 
 @dataclass(frozen=True, eq=False)

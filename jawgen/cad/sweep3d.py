@@ -59,11 +59,11 @@ __all__ = ["Piece", "Sweep3D", "canonical_mesh", "planar_mesh", "prism_mesh", "c
 
 #: Overlap (mm) added at both ends of every extruded prism piece so that neighbouring slabs overlap instead of
 #: touching on a shared plane (a conservative growth along Y).
-Y_OVERLAP = 1e-5
+Y_OVERLAP = tol.slab_y_overlap
 #: Allowance (mm) added to every dilation for floating-point rounding of the posed points and of the hulls.
-_ALLOWANCE = 1e-7
+_ALLOWANCE = tol.sweep3d_allowance
 #: Bands along Y thinner than this (mm) are merged with their neighbour (the union of both airs is cut there).
-_MIN_BAND = 1e-6
+_MIN_BAND = tol.band_min
 #: How far beyond the clearance (mm) `clearance_gaps_3d` searches for the nearest point of the jaw body.
 GAP_SEARCH = 0.05
 #: Largest number of convex pieces; beyond it the cheapest neighbours (least hull volume added) are merged.
@@ -689,7 +689,7 @@ def _polygons(geom) -> list:
     return [g for g in getattr(geom, "geoms", []) if isinstance(g, Polygon) and not g.is_empty]
 
 
-def sweep3d(mesh_planar, traj, side: str, tol: float = 1e-3, *, opening: float | None = None,
+def sweep3d(mesh_planar, traj, side: str, tol: float = SWEEP_TOL, *, opening: float | None = None,
             method: str = "auto", max_pieces: int = MAX_PIECES, cover_tol: float = COVER_TOL,
             max_prisms: int = MAX_PRISMS, pieces: tuple | None = None) -> Sweep3D:
     """Certified region swept by the mesh relative to one jaw over approach, motion and release.
@@ -831,7 +831,7 @@ def _essential(indices, airs: list, contains) -> tuple:
 
 #: Slack (mm) of the containment, fin and equal-band tests: leftovers thinner than twice this are numerical noise
 #: (kept apart, they would make slivers that float32 STL coordinates cannot represent).
-_CONTAIN_SLACK = 1e-5
+_CONTAIN_SLACK = tol.band_contain_slack
 
 
 def _negligible(geom, slack: float) -> bool:

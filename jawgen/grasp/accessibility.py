@@ -15,6 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
+from .. import constants
+from ..constants import just_before
 from ..mechanics.heights import disc_contact, pose
 from .motion import approach
 from .sweep import swept_region
@@ -22,11 +24,11 @@ from .trajectory import Trajectory
 
 #: certified error (mm) of the swept region the fixturing tips are tested against (`early_region`); the region
 #: contains every earlier pose, so a tip the search accepts keeps more than ACCESS_MIN_GAP from the true poses
-ACCESS_SWEEP_TOL = 1e-3
+ACCESS_SWEEP_TOL = constants.tol.access_sweep_certified
 
 #: smallest gap (mm) between a fixturing tip and any pose before θd − tol for it to count as accessible: above the
 #: jaw checks' numerical tolerance (1 µm), so a tip the search accepts also passes `checks.tip_access`
-ACCESS_MIN_GAP = 2e-3
+ACCESS_MIN_GAP = constants.tol.access_min_gap
 
 __all__ = ["ACCESS_MIN_GAP", "ACCESS_SWEEP_TOL", "FixturingCandidates", "early_region", "fixturing_candidates",
            "critical_height"]
@@ -76,7 +78,7 @@ def fixturing_candidates(traj: Trajectory, side: str, heights, angle_tol: float,
     (mm, (k,)): its contact with the final pose and its signed clearance to the region swept before
     θd − angle_tol (rad) including the approach corridor (`early_region`, certified to `tol` mm)."""
     heights = np.asarray(heights, float)
-    th_d = traj.theta_d * (1 - 1e-12)
+    th_d = just_before(traj.theta_d)
     pd = pose(traj.geometry, np.full(len(heights), th_d))
     c = disc_contact(pd, heights, traj.tip_radius, side)
     X = traj.offset(side, [th_d])[0]

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..constants import just_before
+from ..constants import just_before, tol
 from ..mechanics.radius import pivot_index
 from .sweep import Translation
 
@@ -20,7 +20,7 @@ __all__ = ["SWEEP_TOL", "JAW_GAP", "jaw_opening", "jaw_gap_need", "approach", "r
            "check_angles"]
 
 #: mm, the certified error of the swept regions the jaws are cut from (2D and 3D): 1 µm
-SWEEP_TOL = 1e-3
+SWEEP_TOL = tol.sweep_certified
 
 #: mm, the gap kept between the two swept jaws' blocks at θd: each starts half of it past the final pose's
 #: centroid (cad.profiles); teeth that reach across are caught by the jaw_gap check and the pipeline tries the

@@ -20,7 +20,9 @@ import numpy as np
 import shapely
 import shapely.affinity
 
+from .. import constants
 from .._version import __version__
+from ..constants import just_before
 from ..errors import InfeasibleGeometry
 from ..mechanics import pushing, toppling
 from ..mechanics.analysis import Analysis, analyze
@@ -50,7 +52,7 @@ def nose_radius(grip) -> float:
 DEFLECTION_FRACTION = 0.1
 
 #: mm, how far a design tip may enter a sampled pose (the jaw checks' TOL, `tip_penetration`)
-PENETRATION_TOL = 1e-3
+PENETRATION_TOL = constants.tol.jaw_check
 
 #: rad, the pose step of the jaw screen (`jaw_screen`): the jaw checks' poses (`cad.build.jaw_inputs`)
 SCREEN_POSE_STEP = np.radians(0.1)
@@ -177,7 +179,7 @@ def _r(v, scale):
 def tips_to_dict(t: TipDesign, part: Part) -> dict:
     g, sc = part.geometry, part.scale
     sign = -1.0 if g.mirrored else 1.0
-    theta = t.traj.theta_d * (1 - 1e-12)
+    theta = just_before(t.traj.theta_d)
     contacts = {}
     for name, c in t.contacts.items():
         body = t.traj.to_body(np.asarray(c["point"])[None], theta)[0]
@@ -370,7 +372,7 @@ def _search(part: Part, analysis: Analysis, choices, thetas, frame, keep: int, p
         bounded = len(found_scores) >= keep and not exhaustive
         if bounded:
             kth = sorted(found_scores.values(), reverse=True)[keep - 1]
-            if margin_pt / L < kth - 1e-9:
+            if margin_pt / L < kth - constants.tol.score_tie:
                 break
         v = toppling.verdict(g, dA, ap_centre, theta_d, thetas=thetas, tip_radius=r, frame=frame)
         if not v.ok:
@@ -386,7 +388,7 @@ def _search(part: Part, analysis: Analysis, choices, thetas, frame, keep: int, p
             log.traj_fail.append(str(exc))
             continue
         fx = _fixturing(part, traj, opening, grip.angle_tol, per_side, L, side_cache,
-                        min_score=kth - 1e-9 if bounded else None)
+                        min_score=kth - constants.tol.score_tie if bounded else None)
         if fx is None:
             log.access_fail.append((dA, ap_centre))
             continue
@@ -394,7 +396,7 @@ def _search(part: Part, analysis: Analysis, choices, thetas, frame, keep: int, p
             log.closure_fail += 1
             continue
         # the round tips' own margin (bisection on the exact verdict) only where it can change the ranking
-        if bounded and fx.best_other < kth - 1e-9:
+        if bounded and fx.best_other < kth - constants.tol.score_tie:
             continue
         topple_margin = margin_pt if r == 0 else min(margin_pt, _disc_margin(g, thetas, dA, ap_centre, r, theta_d,
                                                                                frame=frame))
@@ -568,7 +570,7 @@ def jaw_screen(part: Part, t: TipDesign, cache: dict | None = None) -> str | Non
         for name in names:
             dist = _signed_distances(t.centres[name], polys) - t.tip_radius
             k = int(np.argmin(dist))
-            if dist[k] < -PENETRATION_TOL * (1 + 1e-9):
+            if dist[k] < -PENETRATION_TOL * (1 + constants.tol.limit_rel):
                 return (f"jaws: tip {name} would enter the part by {fmt(-dist[k])} at θ = "
                         f"{np.degrees(k * td / (len(polys) - 1)):.2f}° (more than {fmt(PENETRATION_TOL)})")
     if t.tip_radius > 0:
@@ -597,7 +599,7 @@ def _nose_reason(part: Part, traj, name, centre, r, side, fronts, cache) -> str 
     fmt = lambda x: f"{x / part.scale:.3g} {u}"  # noqa: E731
     polys = cache[side]
     deviation = float(r - np.min(_signed_distances(centre, polys)))
-    if deviation >= grip.clearance * (1 - 1e-9):
+    if deviation >= grip.clearance * (1 - constants.tol.limit_rel):
         return (f"jaws: point tip {name} is machined as a nose of radius {fmt(r)}, which would enter the part's "
                 f"point-tip poses by {fmt(deviation)}, at least the clearance {fmt(grip.clearance)}")
     modulus, yield_mpa = grip.elastic
@@ -606,7 +608,7 @@ def _nose_reason(part: Part, traj, name, centre, r, side, fronts, cache) -> str 
     deflection = grip.grip_force * arm ** 3 / (3 * modulus * inertia)
     stress = grip.grip_force * arm * r / inertia
     limit = DEFLECTION_FRACTION * grip.clearance
-    if deflection <= limit * (1 + 1e-9) and stress <= yield_mpa * (1 + 1e-9):
+    if deflection <= limit * (1 + constants.tol.limit_rel) and stress <= yield_mpa * (1 + constants.tol.limit_rel):
         return None                      # even a web would carry it: no need to know whether the sweep cuts it
     for s in ("right", "left"):
         if ("body", s, fronts[s]) not in cache:
@@ -617,7 +619,7 @@ def _nose_reason(part: Part, traj, name, centre, r, side, fronts, cache) -> str 
     if body is not None and other_body is not None:
         # the jaws of a style are trimmed clear of each other at θd (`cad.build.trimmed_pair`): the other jaw's
         # body, in this jaw's frame, is air too
-        shift = float(traj.left_in_right([traj.theta_d * (1 - 1e-12)])[0])
+        shift = float(traj.left_in_right([just_before(traj.theta_d)])[0])
         other_body = shapely.affinity.translate(other_body, xoff=shift if side == "right" else -shift)
         trim = other_body.buffer(max(jaw_gap_need(grip), grip.tool_radius))
         air = shapely.union(air, trim)
@@ -640,7 +642,7 @@ def _with_tolerances(part, theta_d, thetas, frame, opening, best, alts):
     fifth of a second per design, bench/bench_tolerance.py)."""
     grip, g = part.gripper, part.geometry
     ctx = tolerance_context(g, theta_d, angle_tol=grip.angle_tol, tip_radius=grip.tip_radius, opening=opening,
-                            min_gap=max(ACCESS_MIN_GAP, 5e-4 * g.size), min_closure=MIN_CLOSURE, thetas=thetas,
+                            min_gap=max(ACCESS_MIN_GAP, constants.tol.access_min_gap_rel * g.size), min_closure=MIN_CLOSURE, thetas=thetas,
                             frame=frame)
     ranked = [best] + list(alts)
     tied = [i for i, d in enumerate(ranked) if round(d.score, 9) == round(best.score, 9)][:MAX_TOLERANCES]
@@ -765,12 +767,12 @@ def _fixturing(part, traj, opening, tol, per_side, L, cache=None, min_score=None
     calls of one search.  min_score: only the placements whose access margin / L reaches it are paired (a pair's
     score is at most either margin / L, so the others cannot score that much; the branch and bound's cut)."""
     g, r, grip = part.geometry, traj.tip_radius, part.gripper
-    th_d = traj.theta_d * (1 - 1e-12)
+    th_d = just_before(traj.theta_d)
     pd = pose(g, [th_d])
     top = float(pd.heights.max())
     z0 = grip.table_gap + max(r if r > 0 else nose_radius(grip), 1e-6 * L)  # a point tip: its nose
     heights = np.linspace(z0, top + r, per_side + 2)[1:-1]
-    gap = max(ACCESS_MIN_GAP, 5e-4 * L)       # a first touch the physics can resolve, not a numerical one
+    gap = max(ACCESS_MIN_GAP, constants.tol.access_min_gap_rel * L)       # a first touch the physics can resolve, not a numerical one
     # the earlier poses' region certified to an eighth of that gap: it overshoots the poses by < 1/4 of the gap
     # a jaw's motion, so its fixturing candidates, depend on its own first tip only: B' is the same for every dA
     found = []
@@ -964,7 +966,7 @@ def check_design(part: Part, d_A: float, d_A_prime: float, d_B: float, d_B_prime
                    f"deep before θd − {np.degrees(grip.angle_tol):.2g}°")
         out[name] = {"ok": ok, "clearance": float(c.clearance[0] / sc), "message": msg}
         contacts[name] = (c.contact_rel[0], c.normal[0], c.found[0])
-    pd = pose(g, [theta_d * (1 - 1e-12)])
+    pd = pose(g, [just_before(theta_d)])
     cA = disc_contact(pd, d_A * sc, r, "right")
     cAp = disc_contact(pd, d_A_prime * sc, r, "left")
     if cA.found[0] and cAp.found[0] and contacts["B"][2] and contacts["B_prime"][2]:
@@ -986,7 +988,7 @@ def design_from_tips(part: Part, tips: dict) -> Design:
     theta_d = analysis.theta_d
     sign = -1.0 if g.mirrored else 1.0
     traj = trajectory(g, theta_d, tips["d_A"] * sc, tips["d_A_prime"] * sc, r)
-    pd = pose(g, [theta_d * (1 - 1e-12)])
+    pd = pose(g, [just_before(theta_d)])
     centres, contacts = {}, {}
     for name, side, h, base, off in (("A", "right", tips["d_A"], None, 0.0), ("A_prime", "left", tips["d_A_prime"],
                                                                                 None, 0.0),

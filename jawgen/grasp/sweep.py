@@ -34,6 +34,8 @@ import numpy as np
 import shapely
 from shapely.geometry import MultiPolygon, Polygon
 
+from .. import constants
+
 __all__ = [
     "MotionSegment",
     "Translation",
@@ -47,9 +49,9 @@ __all__ = [
 
 # Clipper2 inside manifold3d rounds coordinates to a 1e-8 grid (measured: ≤ 3.7e-9 mm per vertex, any
 # magnitude). The dilation adds this allowance so that the rounding can never make the region undercut.
-_GRID_ALLOWANCE = 2e-8  # mm
+_GRID_ALLOWANCE = constants.tol.sweep_grid_allowance  # mm
 # Half-width of the diamond that replaces a degenerate (collinear) piece, so that Clipper keeps it.
-_DEGENERATE_HALF_WIDTH = 4e-8  # mm
+_DEGENERATE_HALF_WIDTH = constants.tol.sweep_degenerate_half_width  # mm
 # Mitre joins with a limit ≥ 1 contain the exact (round) Minkowski offset and add at most one vertex a corner.
 _MITRE_LIMIT = 2.0
 # Steps per piece: a piece is the hull of its body points at every angle of `_GROUP` consecutive steps.
@@ -65,7 +67,7 @@ _OUTWARD_BUDGET = 0.375
 _OUTWARD_MOVES = "nen"
 # How far (mm) outside a cover pose a piece point may be and still count as inside (rounding of boundary points);
 # well below the grid allowance, which therefore still covers Clipper's rounding (≤ 3.7e-9 mm) plus this.
-_COVER_SLACK = 1e-9
+_COVER_SLACK = constants.tol.sweep_cover_slack
 # Largest angle step: the rotation-chord inequality in docs/sweep.md holds for dθ ≤ 2π; stay well inside.
 _MAX_STEP = math.pi / 2
 

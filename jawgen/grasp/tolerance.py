@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import shapely
 
+from ..constants import just_before
 from ..mechanics import toppling
 from ..mechanics.heights import disc_contact, pose
 from ..part import Geometry
@@ -82,7 +83,7 @@ def tolerance_context(geometry: Geometry, theta_d: float, *, angle_tol: float, t
     fine0 = max(theta_d - angle_tol - FINE_SPAN, 0.0)
     coarse = np.linspace(0.0, fine0, max(int(np.ceil(fine0 / COARSE_STEP)), 1) + 1)
     fine = np.linspace(fine0, theta_d + angle_tol, max(int(np.ceil((theta_d + angle_tol - fine0) / FINE_STEP)), 2) + 1)
-    samples = np.unique(np.concatenate([coarse, fine, [theta_d - angle_tol, theta_d * (1 - 1e-12)]]))
+    samples = np.unique(np.concatenate([coarse, fine, [theta_d - angle_tol, just_before(theta_d)]]))
     poses = pose(geometry, samples)
     return ToleranceContext(geometry, float(theta_d), float(angle_tol), float(tip_radius), float(opening),
                             float(min_gap), float(min_closure), thetas, frame, samples, poses)
@@ -187,7 +188,7 @@ def _early_ok(ctx: ToleranceContext, side: str, h_first: float, centres, gap, ve
 def _touch(ctx: ToleranceContext, side: str, h_first: float, centres: np.ndarray):
     """For fixturing-tip centres (k, 2) relative to the side's first tip centre (x offset, height) on a jaw whose
     first tip is at h_first (mm): (early_ok (k,), landing sample index (k,), −1 if it does not touch by θd + tol)."""
-    g, r, L = ctx.geometry, ctx.tip_radius, ctx.geometry.size
+    r, L = ctx.tip_radius, ctx.geometry.size
     c = _contact(ctx, side, h_first)
     verts = _jaw_verts(ctx.poses, c)
     gap = _gap(centres, verts) - r                                                             # (k, M)

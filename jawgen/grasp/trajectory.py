@@ -15,6 +15,7 @@ from functools import cached_property
 
 import numpy as np
 
+from ..constants import just_before, tol
 from ..errors import InfeasibleGeometry
 from ..mechanics.heights import _disc_contact, _disc_frame, disc_contact, pose
 from ..mechanics.radius import landing_angles, pivot_index, rotate
@@ -81,7 +82,7 @@ class Trajectory:
         out = []
         b = list(self.breaks if self.side_breaks is None else self.side_breaks[side])
         for t0, t1 in zip(b[:-1], b[1:]):
-            if t1 - t0 <= 1e-12:
+            if t1 - t0 <= PIECE_EPS:
                 continue
             piv = pivot_index(self.geometry.vertices, [0.5 * (t0 + t1)])[0]
             out.append((t0, t1, self.geometry.vertices[piv].copy()))
@@ -94,7 +95,7 @@ class Trajectory:
         out = []
         for t0, t1, piv in self.segments(side):
             t1 = min(t1, stop)
-            if t1 - t0 <= 1e-12:
+            if t1 - t0 <= PIECE_EPS:
                 continue
             a, b = _inside(t0, t1)
             out.append(MotionSegment(t0, t1, piv, lambda x, a=a, b=b: self.offset(side, np.clip(x, a, b)),
@@ -144,7 +145,7 @@ class Trajectory:
 
 
 #: rad, how far inside a smooth piece's ends its offset X(θ) is evaluated (`_inside`)
-PIECE_EPS = 1e-12
+PIECE_EPS = tol.motion_piece
 
 
 def _inside(t0: float, t1: float) -> tuple:
@@ -256,7 +257,7 @@ def trajectory(geometry: Geometry, theta_d: float, d_A: float, d_A_prime: float,
     if memo is not None and grid_key in memo:
         th, grid_pose = memo[grid_key][1:]
     else:
-        th = np.linspace(0.0, theta_d * (1 - 1e-12), max(int(np.ceil(theta_d / step)), 2) + 1)
+        th = np.linspace(0.0, just_before(theta_d), max(int(np.ceil(theta_d / step)), 2) + 1)
         grid_pose = pose(geometry, th)
         if memo is not None:                   # the geometry is kept with it so that its id stays unique
             memo[grid_key] = (geometry, th, grid_pose)
