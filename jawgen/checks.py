@@ -1,15 +1,15 @@
 """Checks on jaw profiles and solids, with structured results for checks.json (jawgen issue 4, item 4).
 
-Every check returns a ``Check(name, ok, value, limit, where, message)``; ``check_jaw`` gathers them into a
-``CheckReport``. Distances are in mm, angles in ``where`` in degrees. A failed check names the jaw, the angle and
-the point where it failed.
+Every check returns a ``Check(name, ok, value, limit, where, message)``; ``check_jaw`` gathers them into
+a ``CheckReport``. Distances are in mm, angles in ``where`` in degrees. A failed check names the jaw,
+the angle and the point where it failed.
 
 Clearance checks measure against the sampled part poses (not the sweep), exactly with shapely's polygon
-distances; a disc tip's distance is the exact centre-to-polygon distance minus its radius. The searches for the
-closest pose (body_clearance) and the deepest uncut point (tool_radius) skip only what a bound proves cannot be the
-extreme, so they give the plain computation's value and first index (``_min_pose_distance``,
-``_max_line_distance``); the STL round trip reads the written bytes back without a second parse when they are the
-mesh's own float32 triangles (``_mesh_stl_roundtrip``). Tolerances:
+distances; a disc tip's distance is the exact centre-to-polygon distance minus its radius. The searches for
+the closest pose (body_clearance) and the deepest uncut point (tool_radius) skip only what a bound proves
+cannot be the extreme, so they give the plain computation's value and first index (``_min_pose_distance``,
+``_max_line_distance``); the STL round trip reads the written bytes back without a second parse when they are
+the mesh's own float32 triangles (``_mesh_stl_roundtrip``). Tolerances:
 
 * ``TOL`` (1e-3 mm): numerical tolerance for contact and clearance (the profile's circles are polygons with a
   chord sagitta of 1.2e-3 r, the sweep is simplified by 1e-4 mm);
@@ -58,8 +58,8 @@ REL_TOL = constants.tol.limit_rel
 
 
 def at_most(value: float, limit: float) -> bool:
-    """value <= limit, where a value equal to the limit within REL_TOL (relative to the larger magnitude, at least
-    1 mm) counts as equal."""
+    """value <= limit, where a value equal to the limit within REL_TOL (relative to the larger
+    magnitude, at least 1 mm) counts as equal."""
     return bool(value <= limit + REL_TOL * max(1.0, abs(limit), abs(value)))
 
 
@@ -82,8 +82,14 @@ class Check:
 
     def to_dict(self) -> dict:
         """JSON-ready dict (floats, lists, None)."""
-        return {"name": self.name, "ok": bool(self.ok), "value": _json(self.value), "limit": _json(self.limit),
-                "where": _json(self.where), "message": self.message}
+        return {
+            "name": self.name,
+            "ok": bool(self.ok),
+            "value": _json(self.value),
+            "limit": _json(self.limit),
+            "where": _json(self.where),
+            "message": self.message,
+        }
 
 
 @dataclass(frozen=True)
@@ -144,18 +150,20 @@ def _poses(inputs: JawInputs):
 
 
 # ------------------------------------------------------------------------------------------- clearance
-#: _min_pose_distance: exact distances on every _STRIDE-th pose first; gaps of at most _DIRECT poses are done whole
+#: _min_pose_distance: exact distances on every _STRIDE-th pose first; gaps of at
+#: most _DIRECT poses are done whole
 _STRIDE = 16
 _DIRECT = 4
 #: ... and when at least this fraction of the unmeasured poses is still open, all of those at once
 _DENSE = 0.5
-#: rounding slack of the distance bounds, relative to the coordinates' magnitude (GEOS and numpy err by ~1e-15)
+#: rounding slack of the distance bounds, relative to the coordinates' magnitude
+#: (GEOS and numpy err by ~1e-15)
 _SLACK = constants.tol.pose_distance_slack_rel
 
 
 def _pose_vertices(polys):
-    """(n, m, 2) coordinates of polygons that all have m coordinates and no holes (vertex j of one corresponds to
-    vertex j of every other), else None."""
+    """(n, m, 2) coordinates of polygons that all have m coordinates and no holes (vertex j of one
+    corresponds to vertex j of every other), else None."""
     counts = shapely.get_num_coordinates(polys)
     if counts.size == 0 or np.any(counts != counts[0]) or np.any(shapely.get_num_interior_rings(polys) != 0):
         return None
@@ -163,21 +171,23 @@ def _pose_vertices(polys):
 
 
 def _min_pose_distance(geom, polys) -> tuple:
-    """(k, d): the first index k of the smallest of ``shapely.distance(geom, polys)`` and that distance d, the same
-    as that full computation, with GEOS distances for only part of the polygons when the minimum stands out.
+    """(k, d): the first index k of the smallest of ``shapely.distance(geom, polys)`` and
+    that distance d, the same as that full computation, with GEOS distances for only part of
+    the polygons when the minimum stands out.
 
     The bound: for two polygons P, Q whose rings correspond vertex by vertex (the poses: one outline moved),
-    |dist(G, P) - dist(G, Q)| <= delta, the largest distance between corresponding vertices. Move each point of
-    P's ring along the straight interpolation of its edge's end points: it moves by at most delta, so every point
-    of one ring is within delta of the other; and a point farther than delta from Q's ring keeps its winding number
-    (so its inside/outside) from P's ring to Q's, which covers GEOS's 0 for overlapping geometries. No convexity or
-    rigidity is needed. So: exact distances on every _STRIDE-th polygon; then, while some polygon's bound from its
-    nearest measured neighbours (distance - delta) can still reach the running minimum (plus a rounding slack),
-    exact distances at the middles of such gaps (short gaps whole; all such polygons when they are most of the
-    rest). The polygons left out are farther than the minimum, so neither it nor its first index can change.
+    |dist(G, P) - dist(G, Q)| <= delta, the largest distance between corresponding vertices. Move each point
+    of P's ring along the straight interpolation of its edge's end points: it moves by at most delta, so every
+    point of one ring is within delta of the other; and a point farther than delta from Q's ring keeps its
+    winding number (so its inside/outside) from P's ring to Q's, which covers GEOS's 0 for overlapping
+    geometries. No convexity or rigidity is needed. So: exact distances on every _STRIDE-th polygon; then,
+    while some polygon's bound from its nearest measured neighbours (distance - delta) can still reach the
+    running minimum (plus a rounding slack), exact distances at the middles of such gaps (short gaps whole;
+    all such polygons when they are most of the rest). The polygons left out are farther than the minimum, so
+    neither it nor its first index can change.
 
-    A jaw that keeps the clearance over a long stretch of the motion (a swept jaw) needs most poses anyway: then
-    this costs about what the full computation does."""
+    A jaw that keeps the clearance over a long stretch of the motion (a swept jaw) needs most poses anyway:
+    then this costs about what the full computation does."""
     polys = np.asarray(polys, dtype=object)
     n = len(polys)
     verts = _pose_vertices(polys) if n > 2 * _STRIDE else None
@@ -262,9 +272,12 @@ def _excluded_radius(tooth, design_tip, inputs) -> float:
 
 
 def check_material_penetration(profile: JawProfile, inputs: JawInputs, *, tol: float = TOL) -> Check:
-    """No jaw material except the tooth discs themselves may enter any pose deeper than tol (necks, fillets)."""
+    """No jaw material except the tooth discs themselves may enter any pose deeper
+    than tol (necks, fillets)."""
     design = {t.name: t for t in inputs.tips}
-    discs = shapely.union_all([disc(t.centre, _excluded_radius(t, design[t.name], inputs)) for t in profile.teeth])
+    discs = shapely.union_all(
+        [disc(t.centre, _excluded_radius(t, design[t.name], inputs)) for t in profile.teeth]
+    )
     rest = profile.material.difference(discs)
     thetas, polys = _poses(inputs)
     shapely.prepare(rest)                                  # one geometry against hundreds of poses
@@ -278,9 +291,15 @@ def check_material_penetration(profile: JawProfile, inputs: JawInputs, *, tol: f
         inter = shapely.intersection(rest, polys[k])
         where["point"] = _pt(inter.representative_point())
     ok = at_most(depth[k], tol)
-    msg = (f"{inputs.side} jaw ({profile.style}): deepest non-tooth material inside the part {depth[k]:.4f} mm"
-           + ("" if ok else f" at theta = {math.degrees(thetas[k]):.2f} deg, point {where.get('point')}: the jaw "
-              "collides with the part"))
+    msg = (
+        f"{inputs.side} jaw ({profile.style}): deepest non-tooth material inside the part {depth[k]:.4f} mm"
+        + (
+            ""
+            if ok
+            else f" at theta = {math.degrees(thetas[k]):.2f} deg, point {where.get('point')}: the jaw "
+            "collides with the part"
+        )
+    )
     return Check("material_penetration", ok, float(-depth[k]), -tol, where, msg)
 
 
@@ -316,10 +335,17 @@ def check_tips(inputs: JawInputs, *, tol: float = TOL, profile: JawProfile | Non
     where = {**label, "tip": tip.name, "theta_deg": math.degrees(thetas[k]), "pose_index": k,
              "point": [float(v) for v in tip.centre]}
     ok = at_least(value, -tol)
-    checks.append(Check("tip_penetration", ok, value, -tol, where,
-                        f"{inputs.side} jaw: smallest tip-to-part distance {value:.4f} mm (tip {tip.name}, theta = "
-                        f"{math.degrees(thetas[k]):.2f} deg)"
-                        + ("" if ok else ": the tip penetrates the part")))
+    checks.append(
+        Check(
+            "tip_penetration",
+            ok,
+            value,
+            -tol,
+            where,
+            f"{inputs.side} jaw: smallest tip-to-part distance {value:.4f} mm (tip {tip.name}, theta = "
+            f"{math.degrees(thetas[k]):.2f} deg)" + ("" if ok else ": the tip penetrates the part"),
+        )
+    )
     value, tip, k, first = worst_access
     if tip is None:
         checks.append(Check("tip_access", True, None, tol, label,
@@ -329,11 +355,24 @@ def check_tips(inputs: JawInputs, *, tol: float = TOL, profile: JawProfile | Non
         where = {**label, "tip": tip.name, "theta_deg": math.degrees(thetas[k]), "pose_index": k,
                  "point": _pt(_ends(shapely.shortest_line(Point(*tip.centre), polys[k]))[1]),
                  "first_touch_deg": None if first is None else math.degrees(first)}
-        checks.append(Check(
-            "tip_access", ok, value, tol, where,
-            f"{inputs.side} jaw: tip {tip.name} keeps {value:.4f} mm from the part before theta_d - angle_tol"
-            + ("" if ok else f"; it first touches at theta = {where['first_touch_deg']:.2f} deg, worst at "
-               f"{math.degrees(thetas[k]):.2f} deg, part point {where['point']}: it is not accessible, move it")))
+        checks.append(
+            Check(
+                "tip_access",
+                ok,
+                value,
+                tol,
+                where,
+                f"{inputs.side} jaw: tip {tip.name} keeps {value:.4f} mm from the part before "
+                "theta_d - angle_tol"
+                + (
+                    ""
+                    if ok
+                    else f"; it first touches at theta = {where['first_touch_deg']:.2f} deg, worst at "
+                    f"{math.degrees(thetas[k]):.2f} deg, part point {where['point']}: it is not accessible, "
+                    "move it"
+                ),
+            )
+        )
     k, theta_d, final = grasp_pose(inputs)
     dists = {t.name: float(tip_distances(t.centre, t.radius, [final])[0]) for t in inputs.tips}
     name = max(dists, key=lambda n: abs(dists[n]))
@@ -368,8 +407,8 @@ def check_teeth_reach(profile: JawProfile, inputs: JawInputs, *, tol: float = TO
 
 def check_nose(profile: JawProfile, inputs: JawInputs, *, tol: float = TOL) -> Check | None:
     """For point tips (radius 0) machined as noses: how deep the nose and its fillets (material within nose
-    radius + 2 tool radii of its centre) reach into the point-tip poses. The part is pushed aside by that much,
-    so it must stay below the clearance. None when no tip is a point."""
+    radius + 2 tool radii of its centre) reach into the point-tip poses. The part is pushed aside by that
+    much, so it must stay below the clearance. None when no tip is a point."""
     design = {t.name: t for t in inputs.tips}
     noses = [t for t in profile.teeth if design[t.name].radius == 0]
     if not noses:
@@ -377,7 +416,9 @@ def check_nose(profile: JawProfile, inputs: JawInputs, *, tol: float = TOL) -> C
     thetas, polys = _poses(inputs)
     worst = (0.0, noses[0], 0)
     for nose in noses:
-        zone = profile.material.intersection(disc(nose.centre, _excluded_radius(nose, design[nose.name], inputs)))
+        zone = profile.material.intersection(
+            disc(nose.centre, _excluded_radius(nose, design[nose.name], inputs))
+        )
         for k in np.flatnonzero(shapely.intersects(zone, polys)):
             depth = material_depth(zone, polys[k])
             if depth > worst[0]:
@@ -385,11 +426,16 @@ def check_nose(profile: JawProfile, inputs: JawInputs, *, tol: float = TOL) -> C
     depth, nose, k = worst
     limit = inputs.spec.clearance
     ok = at_most(depth, limit)
-    return Check("nose_deviation", ok, depth, limit,
-                 {**_label(profile, inputs), "tip": nose.name, "theta_deg": math.degrees(thetas[k])},
-                 f"{inputs.side} jaw: point tip {nose.name} is machined as a {nose.radius} mm nose, which overlaps "
-                 f"the point-tip poses by up to {depth:.4f} mm (theta = {math.degrees(thetas[k]):.2f} deg)"
-                 + ("" if ok else ": more than the clearance, plan the motion for disc tips instead"))
+    return Check(
+        "nose_deviation",
+        ok,
+        depth,
+        limit,
+        {**_label(profile, inputs), "tip": nose.name, "theta_deg": math.degrees(thetas[k])},
+        f"{inputs.side} jaw: point tip {nose.name} is machined as a {nose.radius} mm nose, which overlaps "
+        f"the point-tip poses by up to {depth:.4f} mm (theta = {math.degrees(thetas[k]):.2f} deg)"
+        + ("" if ok else ": more than the clearance, plan the motion for disc tips instead"),
+    )
 
 
 # -------------------------------------------------------------------------------------- machinability
@@ -406,9 +452,9 @@ def check_table_gap(profile: JawProfile, inputs: JawInputs) -> Check:
 
 
 def check_wall(profile: JawProfile, inputs: JawInputs) -> Check:
-    """Minimum wall: the profile minus the counterbores, eroded by wall_min / 2, stays one piece (and so does each
-    carried tooth's island, which its web holds), and the eroded cores reach within (tooth radius + wall_min / 2) of
-    every tooth centre (the teeth stay attached)."""
+    """Minimum wall: the profile minus the counterbores, eroded by wall_min / 2, stays one piece (and so does
+    each carried tooth's island, which its web holds), and the eroded cores reach within (tooth radius +
+    wall_min / 2) of every tooth centre (the teeth stay attached)."""
     w = inputs.spec.wall_min
     solid = profile.polygon
     for hole in profile.holes:
@@ -417,7 +463,8 @@ def check_wall(profile: JawProfile, inputs: JawInputs) -> Check:
     cores = []
     for piece_of_jaw in (solid, *profile.carried):
         core = piece_of_jaw.buffer(-w / 2, quad_segs=QUAD_SEGS)
-        # pieces of (numerically) zero area are erosion remnants of features exactly wall_min thick, not islands
+        # pieces of (numerically) zero area are erosion remnants of features exactly
+        # wall_min thick, not islands
         pieces = [] if core.is_empty else [p for p in getattr(core, "geoms", [core]) if p.area > 1e-6 * w * w]
         if len(pieces) != 1:
             if pieces:
@@ -432,19 +479,26 @@ def check_wall(profile: JawProfile, inputs: JawInputs) -> Check:
     name = max(reach, key=reach.get)
     ok = at_most(reach[name], 0.0)
     where.update(tip=name)
-    return Check("wall_min", ok, reach[name], 0.0, where,
-                 f"{inputs.side} jaw ({profile.style}): walls are at least {w} mm and the teeth stay attached"
-                 if ok else f"{inputs.side} jaw ({profile.style}): tooth {name} hangs on a neck thinner than {w} mm")
+    return Check(
+        "wall_min",
+        ok,
+        reach[name],
+        0.0,
+        where,
+        f"{inputs.side} jaw ({profile.style}): walls are at least {w} mm and the teeth stay attached"
+        if ok
+        else f"{inputs.side} jaw ({profile.style}): tooth {name} hangs on a neck thinner than {w} mm",
+    )
 
 
 def _max_line_distance(coords, lines) -> tuple:
-    """(i, d): the first index i of the largest of ``shapely.distance(shapely.points(coords), lines)`` and that
-    distance d, the same as that full computation, with GEOS distances for only a few points.
+    """(i, d): the first index i of the largest of ``shapely.distance(shapely.points(coords), lines)`` and
+    that distance d, the same as that full computation, with GEOS distances for only a few points.
 
-    Each point's numpy distance to the segments at its two nearest vertices of lines bounds its distance to lines
-    from above (any segment of lines does). The point with the largest bound gets its exact distance d0; only points
-    whose bound (plus a rounding slack) reaches d0 can be the farthest or tie with it, and only those are measured
-    exactly."""
+    Each point's numpy distance to the segments at its two nearest vertices of lines bounds its distance
+    to lines from above (any segment of lines does). The point with the largest bound gets its exact
+    distance d0; only points whose bound (plus a rounding slack) reaches d0 can be the farthest or tie
+    with it, and only those are measured exactly."""
     parts = [g for g in shapely.get_parts(lines) if len(g.coords) >= 2]
     if len(coords) < 64 or not parts or any(g.geom_type not in ("LineString", "LinearRing") for g in parts):
         d = shapely.distance(shapely.points(coords), lines)
@@ -486,16 +540,17 @@ def _max_line_distance(coords, lines) -> tuple:
         d = shapely.distance(shapely.points(coords), lines)
         i = int(np.argmax(d))
         return i, float(d[i])
-    cand = np.flatnonzero(upper + slack >= d0)                  # holds i0; in order, so argmax finds the first
+    # holds i0; in order, so argmax finds the first
+    cand = np.flatnonzero(upper + slack >= d0)
     d = shapely.distance(shapely.points(coords[cand]), lines)
     j = int(np.argmax(d))
     return int(cand[j]), float(d[j])
 
 
 def check_tool_radius(profile: JawProfile, inputs: JawInputs) -> Check:
-    """Every concave corner of the material has at least the tool radius: the air around the profile must equal
-    its opening by the tool radius. Fails when the uncut residue is deeper than TOOL_DEPTH_TOL or larger than
-    TOOL_AREA_TOL x the air boundary length; reports the worst residue's location."""
+    """Every concave corner of the material has at least the tool radius: the air around the profile must
+    equal its opening by the tool radius. Fails when the uncut residue is deeper than TOOL_DEPTH_TOL or
+    larger than TOOL_AREA_TOL x the air boundary length; reports the worst residue's location."""
     tool = inputs.spec.tool_radius
     material = profile.material
     x0, z0, x1, z1 = material.bounds
@@ -511,8 +566,8 @@ def check_tool_radius(profile: JawProfile, inputs: JawInputs) -> Check:
     area = float(sum(areas[keep].tolist()))  # summed in order, as a loop over the pieces would
     depth, where_pt = 0.0, None
     if pieces.size:
-        # the residue vertex farthest from the cut boundary (the first deepest point wins, as a loop over the pieces
-        # in order would find it)
+        # the residue vertex farthest from the cut boundary (the first deepest point wins, as a loop
+        # over the pieces in order would find it)
         coords = shapely.get_coordinates(pieces)
         i, d = _max_line_distance(coords, cut.boundary)
         if d > 0.0:
@@ -522,9 +577,15 @@ def check_tool_radius(profile: JawProfile, inputs: JawInputs) -> Check:
     area_limit = (TOOL_AREA_TOL + 2 * sagitta) * float(shapely.length(shapely.boundary(material)))
     ok = at_most(depth, TOOL_DEPTH_TOL) and at_most(area, area_limit)
     where = {**_label(profile, inputs), "point": where_pt, "area": area, "area_limit": area_limit}
-    return Check("tool_radius", ok, depth, TOOL_DEPTH_TOL, where,
-                 f"{inputs.side} jaw ({profile.style}): a {tool} mm tool leaves {depth:.2e} mm ({area:.2e} mm^2)"
-                 + ("" if ok else f" uncut at {where_pt}: a concave corner is sharper than the tool radius"))
+    return Check(
+        "tool_radius",
+        ok,
+        depth,
+        TOOL_DEPTH_TOL,
+        where,
+        f"{inputs.side} jaw ({profile.style}): a {tool} mm tool leaves {depth:.2e} mm ({area:.2e} mm^2)"
+        + ("" if ok else f" uncut at {where_pt}: a concave corner is sharper than the tool radius"),
+    )
 
 
 # ------------------------------------------------------------------------------------------- strength
@@ -534,8 +595,8 @@ _NECK_SECTIONS = 12
 
 def _second_moment(polygon: Polygon, direction) -> tuple:
     """(I, c): second moment of area (mm⁴) of a polygon about its centroidal axis perpendicular to the unit
-    direction (2,) — I = ∫ ((p − centroid)·direction)² dA, by Green's theorem on the exterior (holes subtracted)
-    — and the largest |(p − centroid)·direction| of its vertices (mm)."""
+    direction (2,) — I = ∫ ((p − centroid)·direction)² dA, by Green's theorem on the exterior (holes
+    subtracted) — and the largest |(p − centroid)·direction| of its vertices (mm)."""
     cx, cz = polygon.centroid.x, polygon.centroid.y
     u = np.asarray(direction, dtype=np.float64)
 
@@ -554,8 +615,8 @@ def _second_moment(polygon: Polygon, direction) -> tuple:
 
 
 def _chord_width(material, point, axis) -> float:
-    """Width (mm) of the material's chord through point (2,) perpendicular to the unit axis (2,): the length of
-    the piece of that line inside the material that holds the point (0 when the point is outside)."""
+    """Width (mm) of the material's chord through point (2,) perpendicular to the unit axis (2,): the length
+    of the piece of that line inside the material that holds the point (0 when the point is outside)."""
     normal = np.array([-axis[1], axis[0]])
     far = 1e4
     line = shapely.LineString([point - far * normal, point + far * normal])
@@ -576,16 +637,17 @@ def _neck_width(material, point, axis) -> float:
 
 
 def tooth_beams(profile: JawProfile, inputs: JawInputs) -> list:
-    """Beam model of each tooth under the grip force F (N, `[gripper] grip_force`, all of it on the one tooth,
-    along its contact normal into the jaw): [{tip, kind, deflection (mm), stress (MPa), length (mm), section}].
+    """Beam model of each tooth under the grip force F (N, `[gripper] grip_force`, all of
+    it on the one tooth, along its contact normal into the jaw): [{tip, kind, deflection
+    (mm), stress (MPa), length (mm), section}].
 
-    * a tooth in the slab ("neck"): a cantilever of the finger width W from its root — the nearest point of the
-      body that stays after eroding the material by the neck's half-width max(r, 0.55 wall_min) — to the contact.
-      At sections s along that axis (from the root, `_NECK_SECTIONS` of them) the actual chord width h(s) of the
-      material gives I = W h³ / 12 and A = W h; the force's component across the axis F_t bends it (moment
-      F_t (a − s), a the contact's distance along the axis), along it F_a compresses it:
-      stress = max_s 6 F_t (a − s) / (W h²) + F_a / (W h); deflection = ∫ F_t (a − s)² / (E I(s)) ds + ∫ F_a / (E A) ds
-      (Euler–Bernoulli, trapezoidal in s; shear deflection neglected).
+    * a tooth in the slab ("neck"): a cantilever of the finger width W from its root — the nearest point of
+      the body that stays after eroding the material by the neck's half-width max(r, 0.55 wall_min) — to the
+      contact. At sections s along that axis (from the root, `_NECK_SECTIONS` of them) the actual chord width
+      h(s) of the material gives I = W h³ / 12 and A = W h; the force's component across the axis F_t bends
+      it (moment F_t (a − s), a the contact's distance along the axis), along it F_a compresses it: stress =
+      max_s 6 F_t (a − s) / (W h²) + F_a / (W h); deflection = ∫ F_t (a − s)² / (E I(s)) ds + ∫ F_a / (E A)
+      ds (Euler–Bernoulli, trapezoidal in s; shear deflection neglected).
     * a tooth carried by the web ("web"): its island is a cantilever along Y from the web face to the load's
       resultant at y = 0 (a = W / 2), of the island's own XZ section: I about the centroidal axis across the
       force, c the farthest fibre: deflection F a³ / (3 E I), stress F a c / I.
@@ -633,9 +695,9 @@ def tooth_beams(profile: JawProfile, inputs: JawInputs) -> list:
 
 
 def check_tooth_strength(profile: JawProfile, inputs: JawInputs) -> tuple:
-    """tooth_deflection: every tooth's deflection at its contact under the grip force (`tooth_beams`) is at most
-    DEFLECTION_FRACTION of the clearance; tooth_stress: its largest bending + axial stress stays below the yield
-    of `[gripper] material`.  Both report the worst tooth."""
+    """tooth_deflection: every tooth's deflection at its contact under the grip force (`tooth_beams`) is at
+    most DEFLECTION_FRACTION of the clearance; tooth_stress: its largest bending + axial stress stays below
+    the yield of `[gripper] material`.  Both report the worst tooth."""
     spec = inputs.spec
     beams = tooth_beams(profile, inputs)
     _, yield_mpa = spec.elastic
@@ -647,26 +709,47 @@ def check_tooth_strength(profile: JawProfile, inputs: JawInputs) -> tuple:
     where = lambda b: {**label, "tip": b["tip"], "kind": b["kind"], "length": b["length"],  # noqa: E731
                        "grip_force_n": spec.grip_force, "material": spec.material}
     return (
-        Check("tooth_deflection", ok_d, worst_d["deflection"], limit_d, where(worst_d),
-              f"{inputs.side} jaw ({profile.style}): tooth {worst_d['tip']} ({worst_d['kind']}) deflects "
-              f"{worst_d['deflection']:.2e} mm at its contact under {spec.grip_force:g} N"
-              + ("" if ok_d else f", more than {DEFLECTION_FRACTION:g} x the clearance ({limit_d:.3g} mm): "
-                 "raise tip_radius or wall_min, or lower grip_force")),
-        Check("tooth_stress", ok_s, worst_s["stress"], yield_mpa, where(worst_s),
-              f"{inputs.side} jaw ({profile.style}): tooth {worst_s['tip']} ({worst_s['kind']}) is stressed to "
-              f"{worst_s['stress']:.3g} MPa under {spec.grip_force:g} N ({spec.material}: yield {yield_mpa:g} MPa)"
-              + ("" if ok_s else ": it would yield; raise tip_radius or wall_min, a stronger material, or lower "
-                 "grip_force")),
+        Check(
+            "tooth_deflection",
+            ok_d,
+            worst_d["deflection"],
+            limit_d,
+            where(worst_d),
+            f"{inputs.side} jaw ({profile.style}): tooth {worst_d['tip']} ({worst_d['kind']}) deflects "
+            f"{worst_d['deflection']:.2e} mm at its contact under {spec.grip_force:g} N"
+            + (
+                ""
+                if ok_d
+                else f", more than {DEFLECTION_FRACTION:g} x the clearance ({limit_d:.3g} mm): "
+                "raise tip_radius or wall_min, or lower grip_force"
+            ),
+        ),
+        Check(
+            "tooth_stress",
+            ok_s,
+            worst_s["stress"],
+            yield_mpa,
+            where(worst_s),
+            f"{inputs.side} jaw ({profile.style}): tooth {worst_s['tip']} ({worst_s['kind']}) is stressed to "
+            f"{worst_s['stress']:.3g} MPa under {spec.grip_force:g} N ({spec.material}: yield "
+            f"{yield_mpa:g} MPa)"
+            + (
+                ""
+                if ok_s
+                else ": it would yield; raise tip_radius or wall_min, a stronger material, or lower "
+                "grip_force"
+            ),
+        ),
     )
 
 
 def check_stroke(inputs: JawInputs) -> Check:
     """The jaw travel the grasp needs fits the gripper stroke (always ok without a stroke limit).
 
-    `stroke` is the total opening.  The jaws are built for an approach from stroke / 2 away (build._opening), so
-    2 (`inputs.travel` - stroke / 2) is what the grasp itself closes between the jaws, plus the clearance to start
-    clear of the part.  With the symmetric drive each jaw closes half of that within half the stroke; with a fixed
-    drive the moving jaw closes all of it within the whole stroke (`Gripper.stroke_per_jaw`)."""
+    `stroke` is the total opening.  The jaws are built for an approach from stroke / 2 away (build._opening),
+    so 2 (`inputs.travel` - stroke / 2) is what the grasp itself closes between the jaws, plus the clearance
+    to start clear of the part.  With the symmetric drive each jaw closes half of that within half the stroke;
+    with a fixed drive the moving jaw closes all of it within the whole stroke (`Gripper.stroke_per_jaw`)."""
     spec = inputs.spec
     share = spec.stroke_per_jaw()
     if share is None:
@@ -677,13 +760,19 @@ def check_stroke(inputs: JawInputs) -> Check:
     need = (closing if fixed else closing / 2) + spec.clearance
     ok = at_most(need, share)
     who = f"the moving jaw ({spec.drive})" if fixed else f"{inputs.side} jaw"
-    return Check("stroke", ok, need, share, {"jaw": inputs.side, "by": max(need - share, 0.0)},
-                 f"{who} needs {need:.3f} mm of travel (the grasp's closing plus the clearance) of the {share:.4g} mm "
-                 f"{'the whole' if fixed else 'its half of the'} gripper.stroke = {spec.stroke:.4g} mm gives"
-                 + ("" if ok else f": short by {need - share:.3f} mm; choose a gripper with a longer stroke"))
+    return Check(
+        "stroke",
+        ok,
+        need,
+        share,
+        {"jaw": inputs.side, "by": max(need - share, 0.0)},
+        f"{who} needs {need:.3f} mm of travel (the grasp's closing plus the clearance) of the {share:.4g} mm "
+        f"{'the whole' if fixed else 'its half of the'} gripper.stroke = {spec.stroke:.4g} mm gives"
+        + ("" if ok else f": short by {need - share:.3f} mm; choose a gripper with a longer stroke"),
+    )
 
 
-# ---- the gripper's datasheet limits (issue 21): finger length, finger mass, moment at the jaw guide ----------
+# ---- the gripper's datasheet limits (issue 21): finger length, finger mass, moment at the jaw guide
 
 def finger_length(profile: JawProfile) -> float:
     """The finger's length (mm): from the mounting face's top edge down to the jaw's lowest point."""
@@ -697,11 +786,21 @@ def check_finger_length(profile: JawProfile, inputs: JawInputs) -> Check | None:
         return None
     length = finger_length(profile)
     ok = length <= limit
-    return Check("finger_length", ok, length, limit, {**_label(profile, inputs), "by": max(length - limit, 0.0)},
-                 f"{inputs.side} jaw ({profile.style}) is {length:.3f} mm long from its mounting face's top edge "
-                 f"(gripper.max_finger_length {limit:.4g} mm)"
-                 + ("" if ok else f": {length - limit:.3f} mm too long; mount the gripper lower (the interface's "
-                                  f"`top`) or choose a gripper that takes longer fingers"))
+    return Check(
+        "finger_length",
+        ok,
+        length,
+        limit,
+        {**_label(profile, inputs), "by": max(length - limit, 0.0)},
+        f"{inputs.side} jaw ({profile.style}) is {length:.3f} mm long from its mounting face's top edge "
+        f"(gripper.max_finger_length {limit:.4g} mm)"
+        + (
+            ""
+            if ok
+            else f": {length - limit:.3f} mm too long; mount the gripper lower (the interface's "
+            f"`top`) or choose a gripper that takes longer fingers"
+        ),
+    )
 
 
 def check_finger_mass(profile: JawProfile, inputs: JawInputs, solid) -> Check | None:
@@ -712,16 +811,22 @@ def check_finger_mass(profile: JawProfile, inputs: JawInputs, solid) -> Check | 
     density = jaw_density(inputs.spec)
     mass = float(solid.volume()) * density * 1e-6        # mm³ · g/cm³ = 1e-3 g = 1e-6 kg
     ok = mass <= limit
-    return Check("finger_mass", ok, mass, limit, {**_label(profile, inputs), "by": max(mass - limit, 0.0),
-                                                   "density_g_cm3": density},
-                 f"{inputs.side} jaw ({profile.style}) weighs {mass * 1000:.4g} g at {density} g/cm³ "
-                 f"(gripper.max_finger_mass {limit * 1000:.4g} g)"
-                 + ("" if ok else f": {(mass - limit) * 1000:.4g} g too heavy; a lighter material or a shorter jaw"))
+    return Check(
+        "finger_mass",
+        ok,
+        mass,
+        limit,
+        {**_label(profile, inputs), "by": max(mass - limit, 0.0), "density_g_cm3": density},
+        f"{inputs.side} jaw ({profile.style}) weighs {mass * 1000:.4g} g at {density} g/cm³ "
+        f"(gripper.max_finger_mass {limit * 1000:.4g} g)"
+        + ("" if ok else f": {(mass - limit) * 1000:.4g} g too heavy; a lighter material or a shorter jaw"),
+    )
 
 
 def guide_moment(profile: JawProfile, inputs: JawInputs) -> float:
-    """The static moment (N·m) at the jaw guide under the gripping force: grip_force times the lever from the
-    guide (`guide_offset` mm above the mounting face's top edge, 0 when not given) down to the lowest tip contact."""
+    """The static moment (N·m) at the jaw guide under the gripping force: grip_force times the
+    lever from the guide (`guide_offset` mm above the mounting face's top edge, 0 when not
+    given) down to the lowest tip contact."""
     spec = inputs.spec
     guide_z = profile.mount[3] + (spec.guide_offset or 0.0)
     lowest = min(float(t.contact[1]) for t in profile.teeth)
@@ -735,10 +840,16 @@ def check_guide_moment(profile: JawProfile, inputs: JawInputs) -> Check | None:
         return None
     moment = guide_moment(profile, inputs)
     ok = moment <= limit
-    return Check("guide_moment", ok, moment, limit, {**_label(profile, inputs), "by": max(moment - limit, 0.0)},
-                 f"{inputs.side} jaw ({profile.style}): {inputs.spec.grip_force:.4g} N at the lowest tip makes "
-                 f"{moment:.4g} N·m at the jaw guide (gripper.max_moment {limit:.4g} N·m)"
-                 + ("" if ok else f": {moment - limit:.4g} N·m too much; a shorter finger or a lower grip_force"))
+    return Check(
+        "guide_moment",
+        ok,
+        moment,
+        limit,
+        {**_label(profile, inputs), "by": max(moment - limit, 0.0)},
+        f"{inputs.side} jaw ({profile.style}): {inputs.spec.grip_force:.4g} N at the lowest tip makes "
+        f"{moment:.4g} N·m at the jaw guide (gripper.max_moment {limit:.4g} N·m)"
+        + ("" if ok else f": {moment - limit:.4g} N·m too much; a shorter finger or a lower grip_force"),
+    )
 
 
 def limit_checks(profile: JawProfile, inputs: JawInputs, solid=None) -> tuple:
@@ -750,8 +861,9 @@ def limit_checks(profile: JawProfile, inputs: JawInputs, solid=None) -> tuple:
 
 # ----------------------------------------------------------------------------------------------- mesh
 def check_mesh(solid, *, jaw: str = "") -> tuple:
-    """Mesh checks of a jaw solid (manifold3d.Manifold or trimesh.Trimesh): manifold status clean, watertight,
-    consistent winding, positive volume, one connected body, and an STL written and read back still watertight."""
+    """Mesh checks of a jaw solid (manifold3d.Manifold or trimesh.Trimesh): manifold status
+    clean, watertight, consistent winding, positive volume, one connected body, and an STL
+    written and read back still watertight."""
     label = {"jaw": jaw} if jaw else {}
     checks = []
     if hasattr(solid, "status"):
@@ -763,8 +875,16 @@ def check_mesh(solid, *, jaw: str = "") -> tuple:
         mesh = solid
     checks.append(Check("watertight", bool(mesh.is_watertight), None, None, label,
                         "mesh is watertight" if mesh.is_watertight else "mesh has open edges"))
-    checks.append(Check("winding", bool(mesh.is_winding_consistent), None, None, label,
-                        "winding is consistent" if mesh.is_winding_consistent else "face winding is inconsistent"))
+    checks.append(
+        Check(
+            "winding",
+            bool(mesh.is_winding_consistent),
+            None,
+            None,
+            label,
+            "winding is consistent" if mesh.is_winding_consistent else "face winding is inconsistent",
+        )
+    )
     volume = float(mesh.volume)
     checks.append(Check("volume", volume > 0, volume, 0.0, label, f"volume {volume:.3f} mm^3"))
     bodies = int(mesh.body_count)
@@ -778,12 +898,12 @@ _STL_RECORD = np.dtype([("normals", "<f4", (3,)), ("vertices", "<f4", (3, 3)), (
 
 
 def _mesh_stl_roundtrip(mesh, data: bytes, *, jaw: str = "") -> Check:
-    """check_stl_roundtrip(data) for data = the binary STL of mesh, without parsing it into a second mesh when
-    data holds exactly mesh's triangles in float32 (and nothing non-finite). trimesh.load would then read back
-    one vertex per triangle corner, with mesh's float32 coordinates, and merge equal ones (by coordinates only):
-    the same identification as trimesh merging mesh's own float32 vertices, so the read-back mesh has the same
-    triangles, vertex labels aside. If that merge joins no two vertices, it is mesh itself. Otherwise (or for any
-    other data) trimesh.load decides."""
+    """check_stl_roundtrip(data) for data = the binary STL of mesh, without parsing it into a second mesh
+    when data holds exactly mesh's triangles in float32 (and nothing non-finite). trimesh.load would then
+    read back one vertex per triangle corner, with mesh's float32 coordinates, and merge equal ones (by
+    coordinates only): the same identification as trimesh merging mesh's own float32 vertices, so the
+    read-back mesh has the same triangles, vertex labels aside. If that merge joins no two vertices, it is
+    mesh itself. Otherwise (or for any other data) trimesh.load decides."""
     import trimesh
 
     faces = np.asarray(mesh.faces, dtype=np.int64)
@@ -829,9 +949,10 @@ def check_clearance_3d(solid, mesh_planar, traj, side: str, thetas, clearance: f
                        tol: float = TOL, opening: float | None = None, corridor_samples: int = 4,
                        label: str = "", progress=None) -> Check:
     """The jaw body's clearance to the part's 3D mesh, "body_clearance_3d": the smallest of
-    `sweep3d.clearance_gaps_3d` (mm, the jaw solid with its teeth removed against the posed mesh at thetas (rad)
-    and, with opening (mm), along the approach and release corridors; the arguments are its), ok when it is at
-    least clearance - tol (mm).  where: the jaw, the angle (degrees) and index of the worst pose, and label."""
+    `sweep3d.clearance_gaps_3d` (mm, the jaw solid with its teeth removed against the posed mesh
+    at thetas (rad) and, with opening (mm), along the approach and release corridors; the
+    arguments are its), ok when it is at least clearance - tol (mm).  where: the jaw, the angle
+    (degrees) and index of the worst pose, and label."""
     gaps, angles = sweep3d.clearance_gaps_3d(solid, mesh_planar, traj, side, thetas, clearance, teeth=teeth,
                                              spec=spec, opening=opening, corridor_samples=corridor_samples,
                                              progress=progress)
@@ -842,7 +963,8 @@ def check_clearance_3d(solid, mesh_planar, traj, side: str, thetas, clearance: f
     where = {"jaw": side, "theta_deg": theta_deg, "pose_index": k, "n_poses": len(gaps)}
     if label:
         where["label"] = label
-    msg = f"{side} jaw (3D sweep): minimum clearance {gaps[k]:.4f} mm to the mesh at theta = {theta_deg:.2f} deg"
+    msg = (f"{side} jaw (3D sweep): minimum clearance {gaps[k]:.4f} mm to the mesh at theta = "
+           f"{theta_deg:.2f} deg")
     if not ok:
         msg += f" is below the clearance {clearance} mm: the jaw body comes too close to the part"
     return Check("body_clearance_3d", ok, float(gaps[k]), limit, where, msg)

@@ -1,11 +1,11 @@
 """From a tip design to checked jaw files: profiles → jaw gap → solids → checks → export (issue 4).
 
 `build_and_check(design, folder, styles)` makes the profiles and solids of each style (`cad.build`,
-`cad.profiles`, `cad.solids`, `cad.sweep3d`), runs every check (`jawgen.checks`), and writes the files only if
-all checks pass (a failed check leaves no jaw files).  It sits above both the CAD and the checks: the CAD builds,
-the checks judge, this module runs them in order.  Every exported file is in millimetres, in its jaw's frame
-(z = 0 the table, y = 0 the part's mid-plane, x = 0 where the jaw's first tip touches the part at θ = 0); the
-assembly file is in the right jaw's frame.
+`cad.profiles`, `cad.solids`, `cad.sweep3d`), runs every check (`jawgen.checks`), and writes the files only
+if all checks pass (a failed check leaves no jaw files).  It sits above both the CAD and the checks: the CAD
+builds, the checks judge, this module runs them in order.  Every exported file is in millimetres, in its
+jaw's frame (z = 0 the table, y = 0 the part's mid-plane, x = 0 where the jaw's first tip touches the part at
+θ = 0); the assembly file is in the right jaw's frame.
 """
 from __future__ import annotations
 
@@ -40,19 +40,22 @@ class Built:
     profiles: dict = field(default_factory=dict)
     inputs: dict = field(default_factory=dict)
     solids: dict = field(default_factory=dict)
-    bands: dict = field(default_factory=dict)   # {(side, style): [(y0, y1, material)]} of jaws cut from a 3D sweep
+    # {(side, style): [(y0, y1, material)]} of jaws cut from a 3D sweep
+    bands: dict = field(default_factory=dict)
     notes: list = field(default_factory=list)   # things a user should know that are no failure (STEP skipped)
-    mesh_planar: tuple | None = None            # (V, F) the 3D jaws were cut for (sweep="3d"; design.json keeps it)
+    # (V, F) the 3D jaws were cut for (sweep="3d"; design.json keeps it)
+    mesh_planar: tuple | None = None
 
 
 def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d", fail_fast: bool = False,
                     progress=None) -> Built:
-    """Build the jaws of `design` in each style, check them, and write them into `folder` if every check passes.
+    """Build the jaws of `design` in each style, check them, and write them into
+    `folder` if every check passes.
 
     The profiles come first, then the jaw-to-jaw gap (2D only), then the solids and every jaw's checks.  With
-    fail_fast, a profile that cannot be built, a failed jaw gap or a failed cheap 2D check (`checks.quick_checks`)
-    ends the build there (checks.json then holds the checks made so far): the pipeline tries its ranked
-    alternatives that way and rebuilds in full for its report.
+    fail_fast, a profile that cannot be built, a failed jaw gap or a failed cheap 2D check
+    (`checks.quick_checks`) ends the build there (checks.json then holds the checks made so far): the
+    pipeline tries its ranked alternatives that way and rebuilds in full for its report.
     progress: optional `progress(done, total, label)`, called as the 3D-sweep jaws (sweep="3d") are built and
     checked (units: a sweep, a jaw, a pose of the 3D clearance check)."""
     folder = Path(folder)
@@ -85,8 +88,8 @@ def _failed(name: str, label: str, message: str):
 
 
 def _build_profiles(built: Built, styles) -> dict:
-    """Each jaw's profile of each style into built.profiles; {(side, style): [CheckReport]}, a failed "profile"
-    check where one cannot be built (e.g. the sweep cuts a tooth's neck)."""
+    """Each jaw's profile of each style into built.profiles; {(side, style): [CheckReport]}, a failed
+    "profile" check where one cannot be built (e.g. the sweep cuts a tooth's neck)."""
     reports = {}
     for style in styles:
         make = profiles.tips_profile if style == "tips" else profiles.swept_profile
@@ -94,7 +97,8 @@ def _build_profiles(built: Built, styles) -> dict:
             try:
                 built.profiles[(side, style)] = make(built.inputs[side])
                 reports[(side, style)] = []
-            except InfeasibleGeometry as exc:  # the profile cannot be built (e.g. the sweep cuts a tooth's neck)
+            # the profile cannot be built (e.g. the sweep cuts a tooth's neck)
+            except InfeasibleGeometry as exc:
                 reports[(side, style)] = [_failed("profile", f"{side} jaw ({style})", str(exc))]
     return reports
 
@@ -139,9 +143,9 @@ def _quick_checks(built: Built, reports: dict) -> bool:
 
 
 def _build_and_check_solids(design, built: Built, styles, sweep: str, reports: dict, progress) -> None:
-    """Each profile's solid into built.solids and its checks (`checks.run_checks`) into reports: extruded in 2D,
-    or for the swept style with sweep="3d" cut from the part's 3D sweep (`cad.build.swept_jaw_3d`) and checked
-    in 3D too (`checks.check_clearance_3d` at POSES_3D angles and CORRIDOR_3D corridor poses)."""
+    """Each profile's solid into built.solids and its checks (`checks.run_checks`) into reports: extruded in
+    2D, or for the swept style with sweep="3d" cut from the part's 3D sweep (`cad.build.swept_jaw_3d`) and
+    checked in 3D too (`checks.check_clearance_3d` at POSES_3D angles and CORRIDOR_3D corridor poses)."""
     inputs, traj = built.inputs, design.best.traj
     n3d = sum(sweep == "3d" and style == "swept" and (side, style) in built.profiles
               for style in styles for side in SIDES)
@@ -175,8 +179,8 @@ def _build_and_check_solids(design, built: Built, styles, sweep: str, reports: d
 
 
 def _export(design, built: Built, folder: Path, styles) -> None:
-    """Write each jaw (STL, 3MF, DXF, and STEP when OCP is installed) and the assembly into folder, mirrored back
-    for a mirrored part (the files' sides swapped); their names into built.files."""
+    """Write each jaw (STL, 3MF, DXF, and STEP when OCP is installed) and the assembly into folder, mirrored
+    back for a mirrored part (the files' sides swapped); their names into built.files."""
     inputs = built.inputs
     mirrored = design.part.geometry.mirrored
     with_step = step.available()
@@ -206,9 +210,17 @@ def _export(design, built: Built, folder: Path, styles) -> None:
                 # the STEP kernel cannot make or write this solid: the other files stand
                 (folder / f"{base}.step").unlink(missing_ok=True)
                 built.notes.append(f"{base}.step not written: {exc}")
-    export.write_assembly_styles(folder / "assembly.glb", {
-        style: ((built.solids[("right", style)], inputs["right"]), (built.solids[("left", style)], inputs["left"]))
-        for style in styles}, mirrored=mirrored)
+    export.write_assembly_styles(
+        folder / "assembly.glb",
+        {
+            style: (
+                (built.solids[("right", style)], inputs["right"]),
+                (built.solids[("left", style)], inputs["left"]),
+            )
+            for style in styles
+        },
+        mirrored=mirrored,
+    )
     built.files.append("assembly.glb")
 
 

@@ -1,6 +1,7 @@
 """From a tip design to the jaws' inputs, profiles and solids (issue 4); `jawgen.jaws` checks and writes them.
 
-`jaw_inputs(design)` builds, for each jaw, the certified swept region of the part relative to that jaw (approach,
+`jaw_inputs(design)` builds, for each jaw, the certified swept region of the part
+relative to that jaw (approach,
 rotation, release: `grasp.motion.jaw_motion`, swept by `grasp.sweep`), dense sampled poses for the checks, and
 the tips in the jaw frame.  `trimmed_pair` keeps the two jaws of a style clear of each other at θd,
 `swept_jaw_3d` cuts a swept jaw from the part's 3D sweep, `convex_pieces` reads the swept jaws back for the
@@ -26,9 +27,10 @@ __all__ = ["jaw_inputs", "trimmed_pair", "swept_jaw_3d", "convex_pieces", "SWEEP
 
 
 def jaw_inputs(design, *, tol: float = SWEEP_TOL, pose_step: float = np.radians(0.1)) -> dict:
-    """{side: JawInputs} for the design's best tips (canonical frame, mm): each jaw's swept region certified to
-    `tol` mm (`grasp.motion.jaw_motion` over `jaw_opening`), the part's poses at `check_angles(θd, pose_step)`
-    (pose_step rad), its two tips (A, B or A', B') with their contacts at θd, and the travel open -> closed."""
+    """{side: JawInputs} for the design's best tips (canonical frame, mm): each jaw's swept region
+    certified to `tol` mm (`grasp.motion.jaw_motion` over `jaw_opening`), the part's poses at
+    `check_angles(θd, pose_step)` (pose_step rad), its two tips (A, B or A', B') with their contacts
+    at θd, and the travel open -> closed."""
     t = design.best
     traj = t.traj
     g = design.part.geometry
@@ -42,7 +44,7 @@ def jaw_inputs(design, *, tol: float = SWEEP_TOL, pose_step: float = np.radians(
         Xd = float(traj.offset(side, [td])[0])
         region = swept_region(g.vertices, segs, trans, tol=tol)
         V = traj.part_vertices(side, th)
-        poses = tuple((float(a), shapely.Polygon(v)) for a, v in zip(th, V))
+        poses = tuple((float(a), shapely.Polygon(v)) for a, v in zip(th, V, strict=True))
         tips = []
         for name in names:
             c = t.contacts[name]
@@ -73,11 +75,12 @@ def trimmed_pair(design, right, left) -> tuple:
 
 
 def swept_jaw_3d(design, side: str, prof, inputs_side, mesh_planar, prisms=None, bands_out=None) -> tuple:
-    """(solid, sweep, prisms): the swept jaw of `side` cut from the 3D sweep of `mesh_planar` ((V (n, 3) mm, F),
-    the part in its planar frame: `sweep3d.planar_mesh`), with the web of `prof`'s carried teeth (issue 15).
-    prof: that jaw's swept JawProfile; prisms: `sweep3d.mesh_prisms` of the mesh (made here when None, returned
-    for the other jaw); bands_out: a list that receives the jaw's (y0, y1, material) bands.  The one route of
-    `jaws.build_and_check` and `jawgen check`'s rebuild (docs/sweep3d.md)."""
+    """(solid, sweep, prisms): the swept jaw of `side` cut from the 3D sweep of
+    `mesh_planar` ((V (n, 3) mm, F), the part in its planar frame: `sweep3d.planar_mesh`),
+    with the web of `prof`'s carried teeth (issue 15).
+    prof: that jaw's swept JawProfile; prisms: `sweep3d.mesh_prisms` of the mesh (made here when None,
+    returned for the other jaw); bands_out: a list that receives the jaw's (y0, y1, material) bands.  The one
+    route of `jaws.build_and_check` and `jawgen check`'s rebuild (docs/sweep3d.md)."""
     traj = design.best.traj
     if prisms is None:
         prisms = sweep3d.mesh_prisms(*sweep3d.canonical_mesh(mesh_planar, traj.geometry))
@@ -93,12 +96,12 @@ def convex_pieces(folder: Path, *, keep: dict | None = None, mirrored: bool = Fa
                   min_area: float = 1e-4) -> dict:
     """Convex pieces of the swept jaws (jaw frames, mm) for `--simulate-with jaws`, from the DXF profiles.
 
-    Returns {"right": [(k, 2) arrays], "left": [...]} for the canonical (solved) jaws: for a mirrored part the files'
-    sides are swapped and x is negated back.  keep: optional {side: shapely geometry} in the canonical jaw frame; only
-    the material inside it is kept (the part can touch nothing else).  The profile is simplified by `simplify` mm (the
-    swept cut is densely sampled; MuJoCo needs few, well-shaped pieces) and decomposed into convex pieces by merging
-    the triangles of a constrained triangulation while their union stays convex; slivers below min_area mm² are
-    dropped (MuJoCo rejects meshes of tiny volume).
+    Returns {"right": [(k, 2) arrays], "left": [...]} for the canonical (solved) jaws: for a mirrored part
+    the files' sides are swapped and x is negated back.  keep: optional {side: shapely geometry} in the
+    canonical jaw frame; only the material inside it is kept (the part can touch nothing else).  The profile
+    is simplified by `simplify` mm (the swept cut is densely sampled; MuJoCo needs few, well-shaped pieces)
+    and decomposed into convex pieces by merging the triangles of a constrained triangulation while their
+    union stays convex; slivers below min_area mm² are dropped (MuJoCo rejects meshes of tiny volume).
     """
     import ezdxf
     from shapely.geometry.polygon import orient
@@ -115,8 +118,8 @@ def convex_pieces(folder: Path, *, keep: dict | None = None, mirrored: bool = Fa
         rings = [r for r in rings if len(r) >= 3]
         if not rings:
             raise ValueError(f"{path.name} has no PROFILE polyline")
-        # the outer boundary is the largest ring, the rings inside it are its holes, the others separate pieces
-        # (teeth the sweep cuts off, carried by the web beside the slab)
+        # the outer boundary is the largest ring, the rings inside it are its holes, the others separate
+        # pieces (teeth the sweep cuts off, carried by the web beside the slab)
         rings.sort(key=lambda r: -shapely.Polygon(r).area)
         outer = shapely.Polygon(rings[0])
         inside = [r for r in rings[1:] if outer.contains(shapely.Point(r[0]))]
@@ -139,7 +142,8 @@ def convex_pieces(folder: Path, *, keep: dict | None = None, mirrored: bool = Fa
 
 
 def _convex_decomposition(poly, rel_tol: float = 1e-6) -> list:
-    """Convex polygons covering `poly`: its constrained triangulation, neighbours merged greedily while convex."""
+    """Convex polygons covering `poly`: its constrained triangulation, neighbours
+    merged greedily while convex."""
     tri = shapely.constrained_delaunay_triangles(poly)
     pieces = [t for t in getattr(tri, "geoms", [tri]) if t.area > 1e-12]
     merged = True

@@ -76,8 +76,8 @@ _RELS = (
 
 
 def _quoteattr(text: str) -> str:
-    """An XML attribute value in double quotes (what xml.sax.saxutils.quoteattr gives for a name without quotes; its
-    import costs ~9 ms of every design)."""
+    """An XML attribute value in double quotes (what xml.sax.saxutils.quoteattr gives for a name without
+    quotes; its import costs ~9 ms of every design)."""
     for raw, ref in (("&", "&amp;"), ("<", "&lt;"), (">", "&gt;"), ('"', "&quot;"), ("\n", "&#10;"),
                      ("\r", "&#13;"), ("\t", "&#9;")):
         text = text.replace(raw, ref)
@@ -142,7 +142,9 @@ def read_3mf(path_or_bytes) -> dict:
     ns = {"m": "http://schemas.microsoft.com/3dmanufacturing/core/2015/02"}
     out = {}
     for obj in root.iterfind("m:resources/m:object", ns):
-        verts = np.array([[float(v.get(k)) for k in "xyz"] for v in obj.iterfind("m:mesh/m:vertices/m:vertex", ns)])
+        verts = np.array(
+            [[float(v.get(k)) for k in "xyz"] for v in obj.iterfind("m:mesh/m:vertices/m:vertex", ns)]
+        )
         faces = np.array([[int(t.get(k)) for k in ("v1", "v2", "v3")]
                           for t in obj.iterfind("m:mesh/m:triangles/m:triangle", ns)], dtype=np.int64)
         out[obj.get("name")] = (verts.reshape(-1, 3), faces.reshape(-1, 3))
@@ -186,8 +188,12 @@ def draw_profile(msp, profile, layer: str) -> None:
     polygon = orient(profile.polygon, 1.0)
     ring = np.asarray(polygon.exterior.coords)[:-1].tolist()
     bulges = segment_bulges(polygon, profile.arcs).tolist()
-    msp.add_lwpolyline([(x, z, 0.0, 0.0, b) for (x, z), b in zip(ring, bulges)], format="xyseb", close=True,
-                       dxfattribs={"layer": layer})
+    msp.add_lwpolyline(
+        [(x, z, 0.0, 0.0, b) for (x, z), b in zip(ring, bulges, strict=True)],
+        format="xyseb",
+        close=True,
+        dxfattribs={"layer": layer},
+    )
     for interior in polygon.interiors:
         msp.add_lwpolyline(np.asarray(interior.coords)[:-1].tolist(), format="xy", close=True,
                            dxfattribs={"layer": layer})
@@ -195,8 +201,12 @@ def draw_profile(msp, profile, layer: str) -> None:
         island = orient(island, 1.0)
         ring = np.asarray(island.exterior.coords)[:-1].tolist()
         bulges = segment_bulges(island, tip_arcs(island, profile.teeth)).tolist()
-        msp.add_lwpolyline([(x, z, 0.0, 0.0, b) for (x, z), b in zip(ring, bulges)], format="xyseb", close=True,
-                           dxfattribs={"layer": layer})
+        msp.add_lwpolyline(
+            [(x, z, 0.0, 0.0, b) for (x, z), b in zip(ring, bulges, strict=True)],
+            format="xyseb",
+            close=True,
+            dxfattribs={"layer": layer},
+        )
 
 
 def draw_web(msp, profile, layer: str) -> None:
@@ -207,8 +217,12 @@ def draw_web(msp, profile, layer: str) -> None:
     if web is None:
         return
     for piece in getattr(web, "geoms", [web]):
-        msp.add_lwpolyline(np.asarray(orient(piece, 1.0).exterior.coords)[:-1].tolist(), format="xy", close=True,
-                           dxfattribs={"layer": layer})
+        msp.add_lwpolyline(
+            np.asarray(orient(piece, 1.0).exterior.coords)[:-1].tolist(),
+            format="xy",
+            close=True,
+            dxfattribs={"layer": layer},
+        )
     x0, z0, x1, z1 = (float(v) for v in web.bounds)
     gap = 2.0 + 0.05 * max(x1 - x0, z1 - z0)
     msp.add_linear_dim(base=(x0, z0 - gap), p1=(x0, z0), p2=(x1, z0), dimstyle="EZDXF",
@@ -232,8 +246,8 @@ def jaw_layers(profile) -> tuple:
 
 
 def draw_holes(msp, profile, layer: str) -> None:
-    """The bolt holes through the jaw as CIRCLEs: centre (x, z) mm, radius = diameter / 2 (the shorthand mount's;
-    an interface's holes have layers of their own, INTERFACE_LAYERS)."""
+    """The bolt holes through the jaw as CIRCLEs: centre (x, z) mm, radius = diameter / 2 (the shorthand
+    mount's; an interface's holes have layers of their own, INTERFACE_LAYERS)."""
     for hole in profile.holes:
         if hole.name:
             continue
@@ -290,7 +304,9 @@ def draw_interface_pins(msp, profile, layer: str) -> None:
 
 #: the layers a jaw with a `[gripper.interface]` adds after JAW_LAYERS
 INTERFACE_LAYERS = (
-    DxfLayer("IFACE_SCREWS", 1, "gripper interface: screw holes (clearance or tap drill)", draw_interface_screws),
+    DxfLayer(
+        "IFACE_SCREWS", 1, "gripper interface: screw holes (clearance or tap drill)", draw_interface_screws
+    ),
     DxfLayer("IFACE_CBORE", 3, "gripper interface: counterbores, from the -Y face", draw_interface_cbores),
     DxfLayer("IFACE_PINS", 5, "gripper interface: pin holes, reamed to their fit", draw_interface_pins),
 )
@@ -304,13 +320,19 @@ def draw_key_groove(msp, profile, layer: str, box: tuple) -> None:
 
 
 def dxf_layers(profile, interface=None) -> tuple:
-    """The layers of a jaw's DXF: jaw_layers (JAW_LAYERS, WEB), plus INTERFACE_LAYERS when its holes are a gripper
-    interface's, plus IFACE_KEY when that interface (`jawgen.part.Interface`) has a key groove."""
+    """The layers of a jaw's DXF: jaw_layers (JAW_LAYERS, WEB), plus INTERFACE_LAYERS when its holes are a
+    gripper interface's, plus IFACE_KEY when that interface (`jawgen.part.Interface`) has a key groove."""
     layers = jaw_layers(profile) + (INTERFACE_LAYERS if any(h.name for h in profile.holes) else ())
     box = key_groove_box(profile, interface)
     if box is not None:
-        layers += (DxfLayer("IFACE_KEY", 6, f"gripper interface: key groove, {interface.key_depth:.4g} mm deep into "
-                                            f"the +Y face", partial(draw_key_groove, box=box)),)
+        layers += (
+            DxfLayer(
+                "IFACE_KEY",
+                6,
+                f"gripper interface: key groove, {interface.key_depth:.4g} mm deep into the +Y face",
+                partial(draw_key_groove, box=box),
+            ),
+        )
     return layers
 
 
@@ -411,21 +433,24 @@ def assembly_meshes(right, left, *, part=None) -> dict:
     """{name: Trimesh} of the closed grasp in the right jaw's frame: both jaw solids at their final positions
     and the part extruded at theta = 0 and at theta_d.
 
-    right, left: (solid, JawInputs) pairs. The left jaw is placed so that both jaws' grasp poses coincide (their
-    centroids differ by an x shift only). part: optional (polygon_theta0, polygon_thetad) in the right jaw's
-    final frame; by default the final grasp pose and the theta = 0 pose shifted so that its pivot vertex lands
-    where it is at theta_d.
+    right, left: (solid, JawInputs) pairs. The left jaw is placed so that both jaws' grasp poses coincide
+    (their centroids differ by an x shift only). part: optional (polygon_theta0, polygon_thetad) in the
+    right jaw's final frame; by default the final grasp pose and the theta = 0 pose shifted so that its
+    pivot vertex lands where it is at theta_d.
     """
     (solid_r, inputs_r), (solid_l, inputs_l) = right, left
     if inputs_r.side != "right" or inputs_l.side != "left":
-        raise ValueError("assembly: pass the right jaw first and the left jaw second, as (solid, inputs) pairs")
+        raise ValueError(
+            "assembly: pass the right jaw first and the left jaw second, as (solid, inputs) pairs"
+        )
     _, _, final_r = grasp_pose(inputs_r)
     _, _, final_l = grasp_pose(inputs_l)
     dx = final_r.centroid.x - final_l.centroid.x
     if part is None:
         from shapely import affinity
 
-        pose0 = min(inputs_r.poses, key=lambda tp: (tp[0], -tp[1].bounds[2]))[1]  # theta = 0, closest approach
+        # theta = 0, closest approach
+        pose0 = min(inputs_r.poses, key=lambda tp: (tp[0], -tp[1].bounds[2]))[1]
         part = (affinity.translate(pose0, _pivot_aligned(pose0, final_r)), final_r)
     thickness = inputs_r.thickness
     return {
@@ -458,11 +483,12 @@ def write_assembly(path, right, left, *, part=None) -> Path:
 
 
 def write_assembly_styles(path, pairs: dict, *, mirrored: bool = False) -> Path:
-    """Write one GLB holding the closed grasp of every jaw style: nodes jaw_<side>_<style> (as the jaw files are
-    named) and part_theta0, part_thetad (see assembly_meshes), in the frame of the jaw carrying A.
+    """Write one GLB holding the closed grasp of every jaw style: nodes jaw_<side>_<style> (as the jaw files
+    are named) and part_theta0, part_thetad (see assembly_meshes), in the frame of the jaw carrying A.
 
-    pairs: {style: (right, left)} of (solid, JawInputs) pairs in the solved (canonical) frame.  mirrored: the part
-    was solved mirrored (a clockwise target); every mesh is mirrored in x and the jaws take their files' sides."""
+    pairs: {style: (right, left)} of (solid, JawInputs) pairs in the solved (canonical) frame.
+    mirrored: the part was solved mirrored (a clockwise target); every mesh is mirrored in x
+    and the jaws take their files' sides."""
     import trimesh
 
     colours = {"right": [70, 110, 200, 255], "left": [200, 110, 70, 255], "part_theta0": [150, 150, 150, 120],

@@ -5,21 +5,21 @@ Each jaw is a plate extruded along Y, so its shape is a planar profile. Two styl
 * ``tips``  -- a finger (a rectangular block) carrying the jaw's two tips as rounded teeth: a disc of the tip
   radius at the tip centre with a neck back to the block. Everything that is not a tooth keeps the clearance
   from the part's sweep.
-* ``swept`` -- the paper's Figure 11: a block reaching over the part minus the sweep dilated by the clearance,
-  with the two teeth left standing so that they reach through the clearance band and touch. The cut follows the
-  part along its whole path, so the jaw guides it.
+* ``swept`` -- the paper's Figure 11: a block reaching over the part minus the sweep dilated by the
+  clearance, with the two teeth left standing so that they reach through the clearance band and touch. The
+  cut follows the part along its whole path, so the jaw guides it.
 
 Jaw frame (a contract): millimetres, z = 0 the table, y = 0 the part's mid-plane, x = 0 where the jaw's first
-tip (A on the right jaw, A' on the left) touches the part at theta = 0. The right jaw's body lies to +x of its
-tips and closes towards -x; the left jaw is its mirror image. A left jaw is built by mirroring its inputs in x,
-building a right jaw and mirroring the result back, so both sides share one code path.
+tip (A on the right jaw, A' on the left) touches the part at theta = 0. The right jaw's body lies to +x of
+its tips and closes towards -x; the left jaw is its mirror image. A left jaw is built by mirroring its inputs
+in x, building a right jaw and mirroring the result back, so both sides share one code path.
 
-Machinability: the removed air is made a union of tool-radius discs (``machinable_air``; every concave corner of
-the material is filleted with at least the tool radius), the block starts at ``table_gap`` above the table, and
-material thinner than ``wall_min`` is opened away before the teeth are added.
+Machinability: the removed air is made a union of tool-radius discs (``machinable_air``; every concave corner
+of the material is filleted with at least the tool radius), the block starts at ``table_gap`` above the
+table, and material thinner than ``wall_min`` is opened away before the teeth are added.
 
-Polygons approximate circles with ``QUAD_SEGS`` segments per quarter turn; dilations use the circumscribed radius
-so that a buffered polygon contains the exact dilation (the clearance is never undercut by chords).
+Polygons approximate circles with ``QUAD_SEGS`` segments per quarter turn; dilations use the circumscribed
+radius so that a buffered polygon contains the exact dilation (the clearance is never undercut by chords).
 """
 
 from __future__ import annotations
@@ -41,13 +41,15 @@ from ..grasp.motion import JAW_GAP
 from ..grasp.search import DEFLECTION_FRACTION, nose_radius
 from ..part import Gripper
 
-#: Segments per quarter circle for every buffer: chord sagitta r (1 - cos(pi/64)) = 1.2e-3 r (1.2 µm on the default
-#: 1 mm tool radius), always on the side of more air (dilations use the circumscribed radius).  32 halved no check's
-#: margin that matters and cost 1.5x the jaw build time (2026-12-14: 0.87 → 0.56 s CPU for the lever's four jaws).
+#: Segments per quarter circle for every buffer: chord sagitta r (1 - cos(pi/64)) = 1.2e-3 r (1.2 µm on
+#: the default 1 mm tool radius), always on the side of more air (dilations use the circumscribed
+#: radius).  32 halved no check's margin that matters and cost 1.5x the jaw build time (2026-12-14: 0.87
+#: → 0.56 s CPU for the lever's four jaws).
 QUAD_SEGS = 16
 #: Half the angle subtended by one chord of a buffered circle (rad).
 _HALF_STEP = math.pi / (4 * QUAD_SEGS)
-#: A vertex this close (relative to max(1, r)) to a tooth circle lies on it (buffers keep disc vertices exact).
+#: A vertex this close (relative to max(1, r)) to a tooth circle lies on it (buffers
+#: keep disc vertices exact).
 ON_CIRCLE_TOL = tol.on_circle_rel
 #: Conservative simplification of the input sweep: dilate by 2 SIMPLIFY_TOL, simplify by SIMPLIFY_TOL (mm).
 SIMPLIFY_TOL = tol.profile_sweep_simplify
@@ -100,7 +102,8 @@ GripperSpec = Gripper
 
 
 def gripper_spec(gripper) -> GripperSpec:
-    """Read the gripper attributes from any object (None: all defaults), falling back to GripperSpec defaults."""
+    """Read the gripper attributes from any object (None: all defaults), falling back
+    to GripperSpec defaults."""
     if isinstance(gripper, GripperSpec):
         return gripper
     if gripper is None:
@@ -117,13 +120,14 @@ def gripper_spec(gripper) -> GripperSpec:
 class JawInputs:
     """Everything one jaw's profile is built from, in that jaw's frame (mm, rad).
 
-    side: "right" (body to +x of its tips, closes towards -x) or "left" (mirror).  tips: the jaw's tips, the first
-    one (A or A') defining x = 0.  sweep: a conservative region containing every point the part occupies relative
-    to this jaw over approach, motion and release.  poses: ((theta, Polygon), ...) dense sampled part poses in the
-    jaw frame.  final_theta: theta_d.  thickness: part thickness along Y.  travel: jaw travel open -> closed.
-    gripper: any object with GripperSpec's attributes (missing ones take the defaults).  certified_error: mm, how
-    far the sweep may exceed the part's true swept region (`grasp.sweep.SweptRegion.certified_error`; the STEP
-    export fits its splines to it), None when unknown.
+    side: "right" (body to +x of its tips, closes towards -x) or "left" (mirror).  tips: the jaw's tips,
+    the first one (A or A') defining x = 0.  sweep: a conservative region containing every point the
+    part occupies relative to this jaw over approach, motion and release.  poses: ((theta, Polygon),
+    ...) dense sampled part poses in the jaw frame.  final_theta: theta_d.  thickness: part thickness
+    along Y.  travel: jaw travel open -> closed.
+    gripper: any object with GripperSpec's attributes (missing ones take the defaults).  certified_error: mm,
+    how far the sweep may exceed the part's true swept region (`grasp.sweep.SweptRegion.certified_error`; the
+    STEP export fits its splines to it), None when unknown.
     """
 
     side: str
@@ -145,8 +149,14 @@ class JawInputs:
         if len({t.name for t in tips}) != len(tips):
             raise ValueError("JawInputs.tips must have distinct names")
         object.__setattr__(self, "tips", tips)
-        if not isinstance(self.sweep, (Polygon, MultiPolygon)) or self.sweep.is_empty or not self.sweep.is_valid:
-            raise ValueError("JawInputs.sweep must be a valid, non-empty shapely Polygon (fix it with make_valid)")
+        if (
+            not isinstance(self.sweep, (Polygon, MultiPolygon))
+            or self.sweep.is_empty
+            or not self.sweep.is_valid
+        ):
+            raise ValueError(
+                "JawInputs.sweep must be a valid, non-empty shapely Polygon (fix it with make_valid)"
+            )
         poses = tuple((float(theta), poly) for theta, poly in self.poses)
         if not poses or not all(isinstance(p, Polygon) and not p.is_empty for _, p in poses):
             raise ValueError("JawInputs.poses must be a non-empty sequence of (theta, shapely Polygon)")
@@ -173,8 +183,8 @@ class JawInputs:
 
     @cached_property
     def air(self):
-        """The machinable air about the sweep (`machinable_air` of the conservatively simplified sweep, with the
-        spec's clearance and tool radius), made once for both jaw styles."""
+        """The machinable air about the sweep (`machinable_air` of the conservatively simplified sweep, with
+        the spec's clearance and tool radius), made once for both jaw styles."""
         spec = self.spec
         # Conservative simplification: the dilated sweep contains the sweep even after Douglas-Peucker.
         sweep = shapely.simplify(self.sweep.buffer(2 * SIMPLIFY_TOL, quad_segs=4), SIMPLIFY_TOL)
@@ -199,9 +209,9 @@ class TipArc:
 
 @dataclass(frozen=True, eq=False)
 class MountHole:
-    """A hole through the jaw along Y; centre (2,) (x, z) mm; a counterbore (cbore_diameter > 0) is on the -Y face.
-    An interface hole (`jawgen.part.InterfaceHole`, named in `name`) may be blind: `depth` mm from the +Y
-    mounting face (None: through); `interface` is that InterfaceHole (thread, fit, its callout)."""
+    """A hole through the jaw along Y; centre (2,) (x, z) mm; a counterbore (cbore_diameter > 0) is on the -Y
+    face. An interface hole (`jawgen.part.InterfaceHole`, named in `name`) may be blind: `depth` mm from the
+    +Y mounting face (None: through); `interface` is that InterfaceHole (thread, fit, its callout)."""
 
     centre: np.ndarray
     diameter: float
@@ -217,7 +227,8 @@ class MountHole:
 class JawProfile:
     """A jaw's material in its XZ frame, ready to extrude, export and check.
 
-    polygon: material, counter-clockwise exterior, no mount holes (they are ``holes``).  style: "tips"/"swept".
+    polygon: material, counter-clockwise exterior, no mount holes (they are
+    ``holes``).  style: "tips"/"swept".
     side: "right"/"left".  arcs: tooth-circle runs of the exterior.  holes: mount holes.  bbox: (xmin, zmin,
     xmax, zmax) of polygon.  teeth: the tips as machined (a point tip becomes a machinable nose).
     block: (x0, z0, x1, z1) stock block the profile was cut from.  mount: (x0, z0, x1, z1) strip holding the
@@ -241,9 +252,9 @@ class JawProfile:
     table_gap: float
     wall_min: float
     dimensions: dict = field(default_factory=dict)
-    #: teeth the part's sweep cuts off the body in the XZ plane (issue 15, item 1): each an island of material (a
-    #: Polygon) in the finger slab, carried by the web, a plate beside the slab (y beyond the finger width on the
-    #: right jaw's -Y face, the left jaw's +Y face) whose XZ outline is ``web`` and whose thickness is
+    #: teeth the part's sweep cuts off the body in the XZ plane (issue 15, item 1): each an island of material
+    #: (a Polygon) in the finger slab, carried by the web, a plate beside the slab (y beyond the finger width
+    #: on the right jaw's -Y face, the left jaw's +Y face) whose XZ outline is ``web`` and whose thickness is
     #: ``web_thickness`` (mm); the part stays in |y| <= thickness / 2 in every pose, so it never meets the web
     carried: tuple = ()
     web: object = None
@@ -257,13 +268,14 @@ class JawProfile:
 
 # --------------------------------------------------------------------------------------------- geometry
 
-#: mm, the margin (beyond the buffer chords) by which `machinable_air` may exceed the clearance along the sweep's
-#: flat and gently curved stretches, so that their vertices get no tool-radius bumps
+#: mm, the margin (beyond the buffer chords) by which `machinable_air` may exceed the clearance along the
+#: sweep's flat and gently curved stretches, so that their vertices get no tool-radius bumps
 AIR_EPS = tol.air_excess
 
 
 def circumscribed(radius: float) -> float:
-    """Buffer distance whose QUAD_SEGS polygon contains the exact disc of ``radius`` (chords touch the circle)."""
+    """Buffer distance whose QUAD_SEGS polygon contains the exact disc of ``radius``
+    (chords touch the circle)."""
     return radius / math.cos(_HALF_STEP)
 
 
@@ -273,11 +285,11 @@ def disc(centre, radius: float) -> Polygon:
 
 
 def tooth_disc(tooth) -> Polygon:
-    """The polygon of a tooth (a Tip: centre (2,), radius, contact (2,); mm) as the profile carries it: the circle's
-    inscribed 4 QUAD_SEGS-gon turned so that one vertex lies exactly on the circle in the direction of the designed
-    contact.  A tooth then reaches its contact whatever its radius (an unturned polygon falls short by up to the
-    chord sagitta r (1 - cos(pi/64)), 1.2 µm per mm of radius, where the contact falls between two vertices); the
-    other vertices stay on the circle, so the arcs are still exact for the DXF."""
+    """The polygon of a tooth (a Tip: centre (2,), radius, contact (2,); mm) as the profile carries it: the
+    circle's inscribed 4 QUAD_SEGS-gon turned so that one vertex lies exactly on the circle in the direction
+    of the designed contact.  A tooth then reaches its contact whatever its radius (an unturned polygon falls
+    short by up to the chord sagitta r (1 - cos(pi/64)), 1.2 µm per mm of radius, where the contact falls
+    between two vertices); the other vertices stay on the circle, so the arcs are still exact for the DXF."""
     centre = np.asarray(tooth.centre, dtype=np.float64)
     d = np.asarray(tooth.contact, dtype=np.float64) - centre
     start = math.atan2(d[1], d[0]) if np.hypot(*d) > 0 else 0.0
@@ -325,17 +337,17 @@ def closing(geom, radius: float):
 def machinable_air(sweep, clearance: float, tool_radius: float):
     """Smallest convenient union of tool discs containing sweep dilated by clearance (mm).
 
-    With tool_radius <= clearance, sweep + clearance already is a union of tool discs.  Otherwise, with
-    d = tool_radius − clearance, core = sweep eroded by d and G = the buffer polygon of the core by a reach
-    ρ = d + e slightly above d, the discs' centres are S = (core + e) ∪ (sweep − G): a sweep point inside G lies within
-    ρ of the core, so its clearance disc is inside core + e + tool_radius, and every other sweep point is a centre
-    itself.  So the air S + tool_radius covers sweep + clearance and is a union of tool discs.  e (twice the buffer
-    chords' error at d plus AIR_EPS, with the circumscribed factor: 1.9 µm at d = 0.5 mm, ~3.8e-3·d) lets the
-    vertices of a finely sampled curve fall inside G, so flat and gently curved stretches keep the clearance + e,
-    and only corners sharper than about 2·acos(d / ρ) (10°) keep a sliver of centres and stand up to tool_radius
-    off the sweep.  (With e = 0 every vertex of a
-    curved sweep kept a sliver and a tool-radius bump: a quarter of the lever's air boundary stood up to
-    tool_radius off the part, and the buffer of ~180 pieces took 30 ms.)
+    With tool_radius <= clearance, sweep + clearance already is a union of tool discs.  Otherwise, with d =
+    tool_radius − clearance, core = sweep eroded by d and G = the buffer polygon of the core by a reach ρ =
+    d + e slightly above d, the discs' centres are S = (core + e) ∪ (sweep − G): a sweep point inside G lies
+    within ρ of the core, so its clearance disc is inside core + e + tool_radius, and every other sweep
+    point is a centre itself.  So the air S + tool_radius covers sweep + clearance and is a union of tool
+    discs.  e (twice the buffer chords' error at d plus AIR_EPS, with the circumscribed factor: 1.9 µm at d
+    = 0.5 mm, ~3.8e-3·d) lets the vertices of a finely sampled curve fall inside G, so flat and gently
+    curved stretches keep the clearance + e, and only corners sharper than about 2·acos(d / ρ) (10°) keep a
+    sliver of centres and stand up to tool_radius off the sweep.  (With e = 0 every vertex of a curved sweep
+    kept a sliver and a tool-radius bump: a quarter of the lever's air boundary stood up to tool_radius off
+    the part, and the buffer of ~180 pieces took 30 ms.)
     """
     if tool_radius <= clearance:
         return sweep.buffer(circumscribed(clearance), quad_segs=QUAD_SEGS)
@@ -360,7 +372,8 @@ def _polygons(geom) -> list:
 
 
 def outward_normal(polygon: Polygon, point) -> np.ndarray:
-    """Unit outward normal (2,) of polygon's exterior at its boundary point nearest to point (vertex: bisector)."""
+    """Unit outward normal (2,) of polygon's exterior at its boundary point nearest
+    to point (vertex: bisector)."""
     ring = np.asarray(orient(polygon, 1.0).exterior.coords)
     a, b = ring[:-1], ring[1:]
     edge = b - a
@@ -377,7 +390,8 @@ def outward_normal(polygon: Polygon, point) -> np.ndarray:
 
 
 def grasp_pose(inputs: JawInputs) -> tuple:
-    """(index, theta, polygon) of the pose at theta_d where the tips touch best (release poses share theta_d)."""
+    """(index, theta, polygon) of the pose at theta_d where the tips touch best
+    (release poses share theta_d)."""
     thetas = np.array([theta for theta, _ in inputs.poses])
     final = np.flatnonzero(np.abs(thetas - inputs.final_theta) <= 1e-9 * max(1.0, abs(inputs.final_theta)))
     if final.size == 0:
@@ -391,9 +405,9 @@ def grasp_pose(inputs: JawInputs) -> tuple:
 
 
 def effective_teeth(inputs: JawInputs, spec: GripperSpec | None = None) -> tuple:
-    """The tips as machined: a point tip (radius 0) becomes a nose (`grasp.search.nose_radius`: the tool radius, at
-    least 0.75 wall_min) tangent to the part at
-    theta_d, centred at contact + nose radius * n (n the part's outward normal at the contact). Others unchanged.
+    """The tips as machined: a point tip (radius 0) becomes a nose (`grasp.search.nose_radius`: the tool
+    radius, at least 0.75 wall_min) tangent to the part at theta_d, centred at contact + nose radius * n (n
+    the part's outward normal at the contact). Others unchanged.
     """
     spec = spec or inputs.spec
     _, _, final = grasp_pose(inputs)
@@ -451,8 +465,9 @@ def tips_profile(inputs: JawInputs) -> JawProfile:
 
 
 def swept_profile(inputs: JawInputs) -> JawProfile:
-    """The "swept" jaw (paper Figure 11): a block from the final pose's centroid outwards, minus the machinable
-    air around the sweep (sweep + clearance, a union of tool discs), with the teeth left standing to touch."""
+    """The "swept" jaw (paper Figure 11): a block from the final pose's centroid outwards,
+    minus the machinable air around the sweep (sweep + clearance, a union of tool discs),
+    with the teeth left standing to touch."""
     return _profile(inputs, "swept")
 
 
@@ -472,14 +487,26 @@ def mirror_profile(profile: JawProfile) -> JawProfile:
     teeth = tuple(_mirror_tip(t) for t in profile.teeth)
     holes = tuple(dataclasses.replace(h, centre=h.centre * flip) for h in profile.holes)
     return JawProfile(
-        polygon=polygon, style=profile.style, side="left" if profile.side == "right" else "right",
-        arcs=tip_arcs(polygon, teeth), holes=holes, bbox=tuple(polygon.bounds), teeth=teeth,
-        block=_mirror_box(profile.block), mount=_mirror_box(profile.mount), width=profile.width,
-        base_width=profile.base_width, clearance=profile.clearance, tool_radius=profile.tool_radius,
-        table_gap=profile.table_gap, wall_min=profile.wall_min,
+        polygon=polygon,
+        style=profile.style,
+        side="left" if profile.side == "right" else "right",
+        arcs=tip_arcs(polygon, teeth),
+        holes=holes,
+        bbox=tuple(polygon.bounds),
+        teeth=teeth,
+        block=_mirror_box(profile.block),
+        mount=_mirror_box(profile.mount),
+        width=profile.width,
+        base_width=profile.base_width,
+        clearance=profile.clearance,
+        tool_radius=profile.tool_radius,
+        table_gap=profile.table_gap,
+        wall_min=profile.wall_min,
         dimensions=_mirror_dimensions(profile.dimensions, teeth),
         carried=tuple(orient(mirror_x(p), 1.0) for p in profile.carried),
-        web=None if profile.web is None else shapely.orient_polygons(mirror_x(profile.web), exterior_cw=False),
+        web=None
+        if profile.web is None
+        else shapely.orient_polygons(mirror_x(profile.web), exterior_cw=False),
         web_thickness=profile.web_thickness,
     )
 
@@ -499,8 +526,8 @@ def _tip_dimensions(teeth) -> dict:
 
 
 def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) -> JawProfile:
-    """Build a right-side profile (body to +x of the tips); side names the jaw in error messages (a left jaw is
-    built mirrored)."""
+    """Build a right-side profile (body to +x of the tips); side names the jaw in error
+    messages (a left jaw is built mirrored)."""
     c, tool, wall = spec.clearance, spec.tool_radius, spec.wall_min
     teeth = effective_teeth(inputs, spec)
     for tooth in teeth:
@@ -510,23 +537,26 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
                 f"{spec.table_gap} mm; raise the tip or lower table_gap")
         if tooth.centre[1] - tooth.radius < spec.table_gap * (1 - 1e-9) - 1e-9:
             raise InfeasibleGeometry(
-                f"tip {tooth.name}: its tooth (radius {tooth.radius:.3g} mm, the nose of a point tip) reaches down to "
-                f"z = {tooth.centre[1] - tooth.radius:.3f} mm, below gripper.table_gap = {spec.table_gap} mm; "
-                "raise the tip, lower table_gap or use disc tips (tip_radius > 0)")
+                f"tip {tooth.name}: its tooth (radius {tooth.radius:.3g} mm, the nose of a point tip) "
+                f"reaches down to z = {tooth.centre[1] - tooth.radius:.3f} mm, below gripper.table_gap = "
+                f"{spec.table_gap} mm; "
+                "raise the tip, lower table_gap or use disc tips (tip_radius > 0)"
+            )
     air = inputs.air
 
     _, _, final = grasp_pose(inputs)
     centres = np.array([t.centre for t in teeth])
     radii = np.array([t.radius for t in teeth])
     x_split = float(final.centroid.x)
-    # a swept block starts half a jaw gap past the final pose's centroid, so the two jaws' blocks, which start from
-    # the same point, keep JAW_GAP between them at θd (the teeth may still reach across)
+    # a swept block starts half a jaw gap past the final pose's centroid, so the two jaws' blocks, which
+    # start from the same point, keep JAW_GAP between them at θd (the teeth may still reach across)
     x_split = x_split + JAW_GAP / 2
-    # the swept block never crosses the split (it would meet the other jaw's block); teeth beyond it reach back
+    # the swept block never crosses the split (it would meet the other jaw's block);
+    # teeth beyond it reach back
     x0 = float(centres[:, 0].max()) if style == "tips" else x_split
     tab_len, tab_h = mount_size(spec)
-    # the block reaches past everything the part sweeps (and past the teeth) by a wall, so the body behind every
-    # tooth is whole material and the necks have something to join
+    # the block reaches past everything the part sweeps (and past the teeth) by a wall, so the body behind
+    # every tooth is whole material and the necks have something to join
     x1 = max(x0 + tab_len, float((centres[:, 0] + radii).max()) + 2 * wall, float(air.bounds[2]) + 2 * wall)
     z0 = spec.table_gap
     over = shapely.intersection(air, box(x0, -1e9, x1, 1e9))  # the air over the block
@@ -548,18 +578,20 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
     body = max(pieces, key=lambda p: p.area)
 
     grown = [body]
-    for tooth, r in zip(teeth, radii):
+    for tooth, r in zip(teeth, radii, strict=True):
         tip_disc = tooth_disc(tooth)
         best = None
-        # straight back first; where the sweep wraps round the tip (a corner of the part passes just above or below
-        # it), slanted necks and one straight up to the mount reach the body through the free air instead
+        # straight back first; where the sweep wraps round the tip (a corner of the part
+        # passes just above or below it), slanted necks and one straight up to the mount
+        # reach the body through the free air instead
         for angle in (0.0, 20.0, -20.0, 40.0, -40.0, 60.0, -60.0, 90.0):
             a = math.radians(angle)
             h = max(r, 0.55 * wall)  # neck half-width: at least the minimum wall ...
             reach = max(x0 - tooth.centre[0], 0.0) / max(math.cos(a), 0.3) + r + c + 2 * h
             if angle == 90.0:
                 reach = max(z1 - tooth.centre[1], 0.0) + h
-            h = max(h, neck_half_width(reach, inputs.thickness + 2 * spec.finger_margin, spec))  # ... and stiff
+            # ... and stiff
+            h = max(h, neck_half_width(reach, inputs.thickness + 2 * spec.finger_margin, spec))
             back = disc(tooth.centre + reach * np.array([math.cos(a), math.sin(a)]), h)
             neck = shapely.convex_hull(shapely.union(tip_disc, back)).difference(air)
             neck = neck.intersection(box(-1e9, z0, x1, z1))  # the neck ends inside the block, never behind it
@@ -592,21 +624,39 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
         "part_top": part_top, "tips": _tip_dimensions(teeth),
     }
     return JawProfile(
-        polygon=polygon, style=style, side="right", arcs=tip_arcs(polygon, teeth), holes=holes,
-        bbox=tuple(polygon.bounds), teeth=teeth, block=block, mount=mount, width=width, base_width=base_width,
-        clearance=c, tool_radius=tool, table_gap=spec.table_gap, wall_min=wall, dimensions=dims,
-        carried=carried, web=web, web_thickness=web_thickness(inputs.thickness, spec) if web is not None else 0.0,
+        polygon=polygon,
+        style=style,
+        side="right",
+        arcs=tip_arcs(polygon, teeth),
+        holes=holes,
+        bbox=tuple(polygon.bounds),
+        teeth=teeth,
+        block=block,
+        mount=mount,
+        width=width,
+        base_width=base_width,
+        clearance=c,
+        tool_radius=tool,
+        table_gap=spec.table_gap,
+        wall_min=wall,
+        dimensions=dims,
+        carried=carried,
+        web=web,
+        web_thickness=web_thickness(inputs.thickness, spec) if web is not None else 0.0,
     )
 
 
-# ---- the mount: the shorthand `mount_*` keys or the gripper's `[gripper.interface]` (jawgen.part.Interface) ----
+# ---- the mount: the shorthand `mount_*` keys or the gripper's `[gripper.interface]` (jawgen.part.Interface)
 
 def mount_size(spec: GripperSpec) -> tuple:
-    """(length along x, height along z) of the mount strip, mm: the interface's mounting face, or the shorthand's
-    two counterbored bolts `mount_spacing` apart with `wall_min` round their counterbores."""
+    """(length along x, height along z) of the mount strip, mm: the interface's mounting face, or the
+    shorthand's two counterbored bolts `mount_spacing` apart with `wall_min` round their counterbores."""
     if spec.interface is not None:
         return spec.interface.length, spec.interface.height
-    return spec.mount_spacing + spec.mount_cbore_dia + 2 * spec.wall_min, spec.mount_cbore_dia + 2 * spec.wall_min
+    return (
+        spec.mount_spacing + spec.mount_cbore_dia + 2 * spec.wall_min,
+        spec.mount_cbore_dia + 2 * spec.wall_min,
+    )
 
 
 def mount_heights(spec: GripperSpec, z_free: float) -> tuple:
@@ -618,22 +668,36 @@ def mount_heights(spec: GripperSpec, z_free: float) -> tuple:
 
 
 def mount_holes(spec: GripperSpec, mount) -> tuple:
-    """The MountHoles of a right jaw's mount strip (x0, z0, x1, z1), mm.  An interface hole at (u, v) on the
-    mounting face (origin at its top back corner, u towards the part, v down) sits at x = x1 - u, z = z1 - v."""
+    """The MountHoles of a right jaw's mount strip (x0, z0, x1, z1), mm.  An interface hole
+    at (u, v) on the mounting face (origin at its top back corner, u towards the part, v
+    down) sits at x = x1 - u, z = z1 - v."""
     x0, z0, x1, z1 = mount
     if spec.interface is None:
         z_hole = (z0 + z1) / 2
         x_hole = x1 - spec.wall_min - spec.mount_cbore_dia / 2
-        return tuple(MountHole(np.array([x, z_hole]), spec.mount_bolt, spec.mount_cbore_dia, spec.mount_cbore_depth)
-                     for x in (x_hole - spec.mount_spacing, x_hole))
-    return tuple(MountHole(np.array([x1 - h.u, z1 - h.v]), h.diameter, h.cbore_diameter, h.cbore_depth, name=h.name,
-                           kind=h.kind, depth=h.depth, interface=h) for h in spec.interface.holes)
+        return tuple(
+            MountHole(np.array([x, z_hole]), spec.mount_bolt, spec.mount_cbore_dia, spec.mount_cbore_depth)
+            for x in (x_hole - spec.mount_spacing, x_hole)
+        )
+    return tuple(
+        MountHole(
+            np.array([x1 - h.u, z1 - h.v]),
+            h.diameter,
+            h.cbore_diameter,
+            h.cbore_depth,
+            name=h.name,
+            kind=h.kind,
+            depth=h.depth,
+            interface=h,
+        )
+        for h in spec.interface.holes
+    )
 
 
 def check_holes_in_material(holes, polygon: Polygon, air, teeth, wall: float, label: str) -> None:
-    """Raise InfeasibleGeometry naming the first interface hole that has less than `wall` (mm) of jaw material round it:
-    one the part's sweep (`air`) or a tooth (its disc) comes within the wall of, or one off the jaw.  The interface
-    is the gripper's and does not move, so such a design cannot be mounted."""
+    """Raise InfeasibleGeometry naming the first interface hole that has less than `wall` (mm) of jaw
+    material round it: one the part's sweep (`air`) or a tooth (its disc) comes within the wall of, or one
+    off the jaw.  The interface is the gripper's and does not move, so such a design cannot be mounted."""
     for h in holes:
         if not h.name:
             continue
@@ -641,20 +705,24 @@ def check_holes_in_material(holes, polygon: Polygon, air, teeth, wall: float, la
         ring = disc(h.centre, radius + wall)
         where = f"{label}: interface {h.name} at x = {h.centre[0]:.4g}, z = {h.centre[1]:.4g} mm"
         if ring.intersects(air):
-            raise InfeasibleGeometry(f"{where} cuts the part's sweep (the part passes within {wall:.4g} mm wall "
-                                     f"of it); the interface is the gripper's: raise its `top` or choose other tips")
+            raise InfeasibleGeometry(
+                f"{where} cuts the part's sweep (the part passes within {wall:.4g} mm wall "
+                f"of it); the interface is the gripper's: raise its `top` or choose other tips"
+            )
         for t in teeth:
             if ring.intersects(disc(t.centre, t.radius + wall)):
-                raise InfeasibleGeometry(f"{where} cuts the support of tooth {t.name}; raise the interface's `top`")
+                raise InfeasibleGeometry(
+                    f"{where} cuts the support of tooth {t.name}; raise the interface's `top`"
+                )
         if not polygon.buffer(1e-9).contains(ring):
             raise InfeasibleGeometry(f"{where} has less than the {wall:.4g} mm wall of jaw material round it")
 
 
 def neck_half_width(length: float, width: float, spec: GripperSpec) -> float:
-    """Half-width (mm) at the root of a tooth's neck of this length (mm) and finger width (mm, along Y) for which
-    a uniform cantilever of twice it deflects by DEFLECTION_FRACTION x clearance under the grip force (the
-    tooth_deflection check's limit): h³ = 4 F L³ / (E W δ), halved, with 25 % more for the neck's taper (it
-    narrows to the tooth's diameter)."""
+    """Half-width (mm) at the root of a tooth's neck of this length (mm) and finger width (mm, along Y) for
+    which a uniform cantilever of twice it deflects by DEFLECTION_FRACTION x clearance under the grip force
+    (the tooth_deflection check's limit): h³ = 4 F L³ / (E W δ), halved, with 25 % more for the neck's taper
+    (it narrows to the tooth's diameter)."""
     if length <= 0:
         return 0.0
     modulus, _ = spec.elastic
@@ -666,11 +734,11 @@ def neck_half_width(length: float, width: float, spec: GripperSpec) -> float:
 
 
 def _drop_thin_lobes(material, teeth, wall: float, tool: float):
-    """material without the lobes joined to it by a neck thinner than wall (mm): the closing by the tool radius
-    (and the table-gap cut after it) can bridge two parts of the body by such a neck.  A lobe is a piece of the
-    material eroded by wall / 2 that holds no tooth (no tooth centre within its radius + wall / 2) and is not the
-    largest; the material within wall / 2 (+ 1 µm) of it goes, a union of discs of at least the tool radius when
-    wall / 2 >= tool radius, so the corners left keep it."""
+    """material without the lobes joined to it by a neck thinner than wall (mm): the closing by the tool
+    radius (and the table-gap cut after it) can bridge two parts of the body by such a neck.  A lobe is a
+    piece of the material eroded by wall / 2 that holds no tooth (no tooth centre within its radius + wall /
+    2) and is not the largest; the material within wall / 2 (+ 1 µm) of it goes, a union of discs of at least
+    the tool radius when wall / 2 >= tool radius, so the corners left keep it."""
     core = material.buffer(-wall / 2, quad_segs=QUAD_SEGS)
     pieces = _polygons(core)
     if len(pieces) <= 1:
@@ -685,17 +753,18 @@ def _drop_thin_lobes(material, teeth, wall: float, tool: float):
 
 
 def web_thickness(thickness: float, spec: GripperSpec) -> float:
-    """Thickness (mm) along Y of the web that carries teeth cut off in XZ: two minimum walls, at least 2 mm and
-    half the part's thickness (the tooth's cantilever over the finger width then stays short against its
-    support)."""
+    """Thickness (mm) along Y of the web that carries teeth cut off in XZ: two minimum walls,
+    at least 2 mm and half the part's thickness (the tooth's cantilever over the finger width
+    then stays short against its support)."""
     return max(2.0 * spec.wall_min, 2.0, thickness / 2)
 
 
 def carrying_web(body: Polygon, islands, z_range, wall_min: float):
-    """XZ outline (mm) of the web that joins teeth islands to the body beside the slab: for each island the convex
-    hull of it and of the body within 2 wall_min + the island's size of the nearest body point, all unioned and
-    kept between the table gap and the mount strip (z_range = (z0, z1)); convex pieces, so every corner of the web
-    is convex and any end mill cuts its outline.  A Polygon or MultiPolygon, counter-clockwise."""
+    """XZ outline (mm) of the web that joins teeth islands to the body beside the slab: for each
+    island the convex hull of it and of the body within 2 wall_min + the island's size of the
+    nearest body point, all unioned and kept between the table gap and the mount strip (z_range =
+    (z0, z1)); convex pieces, so every corner of the web is convex and any end mill cuts its
+    outline.  A Polygon or MultiPolygon, counter-clockwise."""
     pieces = []
     for island in islands:
         near_body, _ = nearest_points(body, island)
@@ -711,12 +780,12 @@ def trim_clear_of(profile: JawProfile, other, gap: float) -> JawProfile:
     geometry in this jaw's frame) cut away, its teeth kept: the jaws that would meet at θd are trimmed by
     construction (issue 15, item 2).
 
-    The cut is other dilated by max(gap, tool radius) (a union of tool discs, so every concave corner it makes
-    keeps the tool radius); the rest is opened by wall_min / 2 (no wall thinner than the minimum), the tooth discs
-    are put back, concave corners closed by the tool radius, and the piece carrying the mount is kept.  Only
-    material facing the other jaw is removed: the part never comes there at θd (the other jaw holds that space), so
-    the guiding surfaces the part touches elsewhere stay; a tooth the cut detaches from the body is carried by a web
-    beside the slab (`carrying_web`), as a tooth the sweep cuts off."""
+    The cut is other dilated by max(gap, tool radius) (a union of tool discs, so every concave corner it
+    makes keeps the tool radius); the rest is opened by wall_min / 2 (no wall thinner than the minimum), the
+    tooth discs are put back, concave corners closed by the tool radius, and the piece carrying the mount is
+    kept.  Only material facing the other jaw is removed: the part never comes there at θd (the other jaw
+    holds that space), so the guiding surfaces the part touches elsewhere stay; a tooth the cut detaches from
+    the body is carried by a web beside the slab (`carrying_web`), as a tooth the sweep cuts off."""
     reach = circumscribed(max(gap, profile.tool_radius)) + 1e-6
     cut = other.buffer(reach, quad_segs=QUAD_SEGS)
     material = opening(profile.material.difference(cut), profile.wall_min / 2)
@@ -726,29 +795,42 @@ def trim_clear_of(profile: JawProfile, other, gap: float) -> JawProfile:
     tab = box(*profile.mount)
     pieces = [p for p in _polygons(material) if p.intersects(tab)]
     if not pieces:
-        raise InfeasibleGeometry(f"{profile.side} jaw ({profile.style}): trimming it clear of the other jaw cuts "
-                                 "its mount")
+        raise InfeasibleGeometry(
+            f"{profile.side} jaw ({profile.style}): trimming it clear of the other jaw cuts its mount"
+        )
     main = max(pieces, key=lambda p: p.area)
     islands = [p for p in _polygons(material)
                if p is not main and any(p.contains(Point(*t.centre)) for t in profile.teeth)]
-    web = carrying_web(main, islands, (profile.table_gap, profile.mount[1]), profile.wall_min) if islands else None
+    web = (
+        carrying_web(main, islands, (profile.table_gap, profile.mount[1]), profile.wall_min)
+        if islands
+        else None
+    )
+
     def snap(piece):
         return orient(_snap_to_circles(Polygon(piece.exterior), profile.teeth, profile.tool_radius,
                                       profile.table_gap), 1.0)
 
     polygon = snap(main)
     dims = {**profile.dimensions, "trimmed_for_jaw_gap": float(gap)}
-    return dataclasses.replace(profile, polygon=polygon, arcs=tip_arcs(polygon, profile.teeth),
-                               bbox=tuple(polygon.bounds), dimensions=dims, carried=tuple(snap(p) for p in islands),
-                               web=web, web_thickness=profile.web_thickness if islands else 0.0)
+    return dataclasses.replace(
+        profile,
+        polygon=polygon,
+        arcs=tip_arcs(polygon, profile.teeth),
+        bbox=tuple(polygon.bounds),
+        dimensions=dims,
+        carried=tuple(snap(p) for p in islands),
+        web=web,
+        web_thickness=profile.web_thickness if islands else 0.0,
+    )
 
 
 def _snap_to_circles(polygon: Polygon, teeth, tool_radius: float, z_min: float = -math.inf) -> Polygon:
     """Project vertices that closing regenerated next to a tooth circle back onto it (exact arcs for DXF).
 
-    Closing by the tool radius R moves a disc's vertices radially by at most R (1/cos(h) - 1), h half a buffer
-    step (1.5e-4 mm for R = 0.5); only vertices that close are moved, so fillet vertices stay where they are, and
-    none is moved below z_min (mm, the table-gap cut).
+    Closing by the tool radius R moves a disc's vertices radially by at most R (1/cos(h) - 1), h half a
+    buffer step (1.5e-4 mm for R = 0.5); only vertices that close are moved, so fillet vertices stay where
+    they are, and none is moved below z_min (mm, the table-gap cut).
     """
     tol = 1.25 * tool_radius * (1.0 / math.cos(_HALF_STEP) - 1.0) + 1e-12
 
@@ -759,7 +841,8 @@ def _snap_to_circles(polygon: Polygon, teeth, tool_radius: float, z_min: float =
             rho = np.hypot(d[:, 0], d[:, 1])
             near = (np.abs(rho - tooth.radius) <= tol) & (rho > 0)
             snapped = tooth.centre + d[near] * (tooth.radius / rho[near])[:, None]
-            low = snapped[:, 1] < z_min               # never below the table-gap cut (a vertex of that cut stays)
+            # never below the table-gap cut (a vertex of that cut stays)
+            low = snapped[:, 1] < z_min
             near[np.flatnonzero(near)[low]] = False
             xy[near] = snapped[~low]
         return xy
@@ -769,7 +852,8 @@ def _snap_to_circles(polygon: Polygon, teeth, tool_radius: float, z_min: float =
 
 
 def tip_arcs(polygon: Polygon, teeth) -> tuple:
-    """Runs of the exterior whose vertices lie on a tooth circle with chord steps of at most one buffer segment.
+    """Runs of the exterior whose vertices lie on a tooth circle with chord steps of
+    at most one buffer segment.
 
     Returns TipArc tuples, each running counter-clockwise (the exterior is counter-clockwise).
     """
@@ -829,8 +913,8 @@ def segment_bulges(polygon: Polygon, arcs) -> np.ndarray:
 def _touch_x(polygon: Polygon, height: float, radius: float, side: float) -> float:
     """x (mm) of a disc centre at ``height`` touching convex ``polygon`` from side +1 (right) or -1 (left).
 
-    Exact: the boundary of polygon + radius is made of the edges offset outwards by radius and the vertex arcs;
-    the extreme point of its cut with the line z = height lies on one of those pieces.
+    Exact: the boundary of polygon + radius is made of the edges offset outwards by radius and the vertex
+    arcs; the extreme point of its cut with the line z = height lies on one of those pieces.
     """
     ring = np.asarray(orient(polygon, 1.0).exterior.coords)
     a, b = ring[:-1], ring[1:]
@@ -851,7 +935,9 @@ def _touch_x(polygon: Polygon, height: float, radius: float, side: float) -> flo
     xs += [a[reach, 0] + half, a[reach, 0] - half]
     xs = np.concatenate(xs)
     if xs.size == 0:
-        raise InfeasibleGeometry(f"a tip of radius {radius} mm at z = {height} mm cannot touch the part: move the tip")
+        raise InfeasibleGeometry(
+            f"a tip of radius {radius} mm at z = {height} mm cannot touch the part: move the tip"
+        )
     return float(xs.max() if side > 0 else xs.min())
 
 
@@ -860,11 +946,11 @@ def synthetic_inputs(outline, final_theta: float, tips, *, side: str = "right", 
     """Exact inputs for tests and examples: a convex part rotating about a fixed pivot at the origin.
 
     outline: (N, 2) part outline in its resting pose, mm, pivot at (0, 0).  final_theta: rad, > 0
-    counter-clockwise.  tips: ((name, centre_height, radius, touches_from), ...), the first one (A or A') rides
-    the part throughout: the jaw translates along x so that it keeps touching; the others are placed to touch the
-    final pose.  opening: approach/release distance (default the part's width).  The sweep is the union of convex
-    hulls of consecutive poses plus the approach and release translations, dilated by twice the largest
-    distance a mid-sample pose leaves it (so it is conservative).
+    counter-clockwise.  tips: ((name, centre_height, radius, touches_from), ...), the first one (A or A')
+    rides the part throughout: the jaw translates along x so that it keeps touching; the others are placed to
+    touch the final pose.  opening: approach/release distance (default the part's width).  The sweep is the
+    union of convex hulls of consecutive poses plus the approach and release translations, dilated by twice
+    the largest distance a mid-sample pose leaves it (so it is conservative).
     """
     from shapely import affinity
 
@@ -876,7 +962,7 @@ def synthetic_inputs(outline, final_theta: float, tips, *, side: str = "right", 
     x_tip = np.array([_touch_x(p, h0, r0, s) for p in world])
     q0 = nearest_points(world[0], Point(x_tip[0], h0))[0] if r0 > 0 else Point(x_tip[0], h0)
     shift = -(x_tip - (x_tip[0] - q0.x))  # jaw frame x = world x + shift(theta)
-    poses = [affinity.translate(p, dx) for p, dx in zip(world, shift)]
+    poses = [affinity.translate(p, dx) for p, dx in zip(world, shift, strict=True)]
     final = poses[-1]
     made = []
     for k, (name, height, radius, touches_from) in enumerate(tips):
@@ -886,19 +972,24 @@ def synthetic_inputs(outline, final_theta: float, tips, *, side: str = "right", 
         made.append(Tip(name, centre, radius, np.array([contact.x, contact.y]), touches_from))
     opening = float(part.bounds[2] - part.bounds[0]) if opening is None else float(opening)
     back = -s * opening  # approach: the part arrives from the open side; release: it leaves the same way
-    hulls = [shapely.convex_hull(shapely.union(a, b)) for a, b in zip(poses[:-1], poses[1:])]
+    hulls = [shapely.convex_hull(shapely.union(a, b)) for a, b in zip(poses[:-1], poses[1:], strict=True)]
     hulls.append(shapely.convex_hull(shapely.union(poses[0], affinity.translate(poses[0], back))))
     hulls.append(shapely.convex_hull(shapely.union(final, affinity.translate(final, back))))
     sweep = shapely.union_all(hulls)
     mids = 0.5 * (thetas[:-1] + thetas[1:])
     mid_world = [affinity.rotate(part, t, origin=(0, 0), use_radians=True) for t in mids]
     mid_shift = -(np.array([_touch_x(p, h0, r0, s) for p in mid_world]) - (x_tip[0] - q0.x))
-    mid_pts = np.vstack([np.asarray(affinity.translate(p, dx).exterior.coords) for p, dx in zip(mid_world, mid_shift)])
+    mid_pts = np.vstack(
+        [
+            np.asarray(affinity.translate(p, dx).exterior.coords)
+            for p, dx in zip(mid_world, mid_shift, strict=True)
+        ]
+    )
     err = float(np.max(shapely.distance(shapely.points(mid_pts), sweep))) if len(mid_pts) else 0.0
     sweep = sweep.buffer(2 * err + 1e-6, quad_segs=QUAD_SEGS)
     steps = [affinity.translate(poses[0], back * f) for f in (1.0, 0.5, 0.1)]
     release = [affinity.translate(final, back * f) for f in (0.1, 0.5, 1.0)]
-    pose_list = ([(0.0, p) for p in steps] + [(float(t), p) for t, p in zip(thetas, poses)]
+    pose_list = ([(0.0, p) for p in steps] + [(float(t), p) for t, p in zip(thetas, poses, strict=True)]
                  + [(float(final_theta), p) for p in release])
     travel = opening + abs(float(shift[-1] - shift[0]))
     return JawInputs(side=side, tips=tuple(made), sweep=sweep, poses=tuple(pose_list),

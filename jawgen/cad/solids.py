@@ -1,19 +1,19 @@
 """Jaw solids: a profile extruded along Y plus a mounting base (jawgen issue 4, item 2).
 
-The profile (XZ, mm) is extruded over the part thickness plus a finger margin each side, centred on y = 0. The
-mount strip at the top of the profile (above every part pose) carries two counterbored bolt holes along Y: the
-jaw is screwed flat against the side face of the gripper's jaw slide (the +Y face of the mount strip), with
-socket-head screws entering from the -Y face, whose heads sit in the counterbores. Where the finger is thinner
-than ``mount_base_thickness`` the strip is thickened to that width (centred on y = 0), so the counterbore always
-leaves at least ``wall_min`` under the screw head.
+The profile (XZ, mm) is extruded over the part thickness plus a finger margin each side, centred on y = 0.
+The mount strip at the top of the profile (above every part pose) carries two counterbored bolt holes along
+Y: the jaw is screwed flat against the side face of the gripper's jaw slide (the +Y face of the mount strip),
+with socket-head screws entering from the -Y face, whose heads sit in the counterbores. Where the finger is
+thinner than ``mount_base_thickness`` the strip is thickened to that width (centred on y = 0), so the
+counterbore always leaves at least ``wall_min`` under the screw head.
 
 manifold3d extrudes along +Z; ``rotate([90, 0, 0])`` maps the section's (u, v) to (x, z) with the extrusion
 along -Y, then a translation centres it. Circles use segments for a chord sagitta of at most ``CHORD_TOL``.
 
-Without a thickened strip the jaw is meshed directly as a stepped extrusion (`_stepped_mesh`: caps, step annuli and
-walls sharing every vertex, no boolean; about a third of the boolean construction's time); with one, or when that
-mesh cannot be built, by booleans (`_boolean_solid`). Both give the same solid up to the triangulation and the
-boolean path's simplification (< SIMPLIFY_TOL).
+Without a thickened strip the jaw is meshed directly as a stepped extrusion (`_stepped_mesh`: caps, step
+annuli and walls sharing every vertex, no boolean; about a third of the boolean construction's time); with
+one, or when that mesh cannot be built, by booleans (`_boolean_solid`). Both give the same solid up to the
+triangulation and the boolean path's simplification (< SIMPLIFY_TOL).
 """
 
 from __future__ import annotations
@@ -34,7 +34,8 @@ CHORD_TOL = tol.hole_chord
 
 
 def circle_segments(radius: float, chord_tol: float = CHORD_TOL) -> int:
-    """Segments for a circle of radius (mm) whose chords stay within chord_tol of it: a multiple of 4, >= 32."""
+    """Segments for a circle of radius (mm) whose chords stay within chord_tol of it:
+    a multiple of 4, >= 32."""
     if radius <= chord_tol:
         return 32
     n = math.ceil(math.pi / math.acos(1.0 - chord_tol / radius))
@@ -86,8 +87,9 @@ def y_cylinder(centre, radius: float, y0: float, y1: float):
 
 #: mm, manifold3d simplification tolerance applied to a jaw solid built with booleans (`_boolean_solid`)
 SIMPLIFY_TOL = tol.solid_simplify
-#: mm, consecutive profile vertices closer than this (or than 4 float32 steps of the largest coordinate) are merged
-#: before the direct mesh is built: a binary STL stores float32, which would merge them and break watertightness
+#: mm, consecutive profile vertices closer than this (or than 4 float32 steps of the largest
+#: coordinate) are merged before the direct mesh is built: a binary STL stores float32, which
+#: would merge them and break watertightness
 MERGE_TOL = tol.profile_vertex_merge
 #: Vertices of the polygon around each hole that splits the cap triangulation (`_stepped_mesh`).
 _SPLIT_SEGMENTS = 16
@@ -99,41 +101,45 @@ def _drop_close(ring: np.ndarray, tol: float) -> np.ndarray:
         close = np.hypot(*(ring - np.roll(ring, 1, axis=0)).T) < tol  # vertex k within tol of vertex k - 1
         if not close.any():
             return ring
-        first = close & ~np.roll(close, 1)  # the first of each run (its predecessor stays); the rest is seen again
+        # the first of each run (its predecessor stays); the rest is seen again
+        first = close & ~np.roll(close, 1)
         if not first.any():
             return ring[:1]  # every vertex within tol of the next: nothing left
         ring = ring[~first]
 
 
 def _float32_distinct(xz: np.ndarray) -> bool:
-    """True when no two points (n, 2) of one plane become equal in float32 (what an STL reader would merge)."""
+    """True when no two points (n, 2) of one plane become equal in float32 (what an
+    STL reader would merge)."""
     key = np.ascontiguousarray(xz, dtype=np.float32) + np.float32(0.0)  # -0.0 -> 0.0
     key = key.view(np.uint64).ravel()
     return len(np.unique(key)) == len(key)
 
 
 def _triangulate(polygons) -> np.ndarray:
-    """manifold3d.triangulate of XZ polygons (counter-clockwise outer, clockwise holes): (k, 3) int64 indices into
-    their points in order, triangles counter-clockwise."""
+    """manifold3d.triangulate of XZ polygons (counter-clockwise outer, clockwise holes): (k, 3) int64 indices
+    into their points in order, triangles counter-clockwise."""
     import manifold3d
 
     return np.asarray(manifold3d.triangulate([np.ascontiguousarray(p) for p in polygons]), dtype=np.int64)
 
 
 def _ring_between(outer: np.ndarray, outer_start: float, inner: np.ndarray, inner_start: float) -> np.ndarray:
-    """Triangles (k, 3) of the region between two concentric regular polygons, both counter-clockwise, vertex j of
-    a ring with n vertices at the angle start + 2 pi j / n (rad, 0 <= start < 2 pi / n) about the common centre;
-    indices into the outer vertices followed by the inner ones, counter-clockwise. The rings are zipped in the order
-    of their edges' mid-angles. For concentric regular polygons, the inner one inside the outer's incircle, every
-    triangle is valid: an outer edge has every inner vertex on its inner side, and the outer vertex joined to an
-    inner edge is within half an outer step of it in angle, hence beyond its line. Should a triangle not be strictly
+    """Triangles (k, 3) of the region between two concentric regular polygons, both counter-clockwise,
+    vertex j of a ring with n vertices at the angle start + 2 pi j / n (rad, 0 <= start < 2 pi / n)
+    about the common centre; indices into the outer vertices followed by the inner ones,
+    counter-clockwise. The rings are zipped in the order of their edges' mid-angles. For concentric
+    regular polygons, the inner one inside the outer's incircle, every triangle is valid: an outer edge
+    has every inner vertex on its inner side, and the outer vertex joined to an inner edge is within
+    half an outer step of it in angle, hence beyond its line. Should a triangle not be strictly
     counter-clockwise (rings not as described), the region is ear-clipped instead."""
     import manifold3d
 
     m, n = len(outer), len(inner)
     mids = np.concatenate([outer_start + 2 * np.pi * (np.arange(m) + 0.5) / m,
                            inner_start + 2 * np.pi * (np.arange(n) + 0.5) / n])
-    step_outer = np.argsort(mids, kind="stable") < m  # per step: advance along the outer ring, else the inner one
+    # per step: advance along the outer ring, else the inner one
+    step_outer = np.argsort(mids, kind="stable") < m
     o = np.cumsum(step_outer) - step_outer
     i = np.cumsum(~step_outer) - ~step_outer
     tri = np.where(step_outer[:, None],
@@ -149,18 +155,18 @@ def _ring_between(outer: np.ndarray, outer_start: float, inner: np.ndarray, inne
 
 
 def _stepped_mesh(profile: JawProfile):
-    """The jaw of a profile with base_width <= width, meshed directly (no boolean); a manifold3d.Manifold, or None
-    when the mesh cannot be built this way (a counterbore not strictly inside the profile, counterbores too close,
-    vertices an STL would merge, ...): the caller then uses `_boolean_solid`.
+    """The jaw of a profile with base_width <= width, meshed directly (no boolean); a manifold3d.Manifold, or
+    None when the mesh cannot be built this way (a counterbore not strictly inside the profile, counterbores
+    too close, vertices an STL would merge, ...): the caller then uses `_boolean_solid`.
 
-    The solid is the profile (XZ, mm) extruded over y in [-w/2, w/2], w = profile.width, minus each bolt circle and,
-    over [-w/2, -w/2 + cbore_depth], minus the counterbore circle: the circles of `_circle`, so the geometry is the
-    boolean construction's up to the triangulation (and profile vertices within MERGE_TOL, or 4 float32 steps, of
-    the previous one dropped). Faces: the cap at y = -w/2 (profile minus counterbores), the cap
-    at +w/2 (profile minus bolts), the step annulus of each hole (counterbore minus bolt, facing -Y), the walls of
-    the profile's rings over the whole width, of each counterbore over its depth and of each bolt hole over the
-    rest; every vertex is shared between the faces that meet there. A counter-clockwise triangle in (x, z) faces -Y
-    (`extrude_xz` maps the section's (u, v) to (x, z)).
+    The solid is the profile (XZ, mm) extruded over y in [-w/2, w/2], w = profile.width, minus each bolt
+    circle and, over [-w/2, -w/2 + cbore_depth], minus the counterbore circle: the circles of `_circle`, so
+    the geometry is the boolean construction's up to the triangulation (and profile vertices within
+    MERGE_TOL, or 4 float32 steps, of the previous one dropped). Faces: the cap at y = -w/2 (profile minus
+    counterbores), the cap at +w/2 (profile minus bolts), the step annulus of each hole (counterbore minus
+    bolt, facing -Y), the walls of the profile's rings over the whole width, of each counterbore over its
+    depth and of each bolt hole over the rest; every vertex is shared between the faces that meet there. A
+    counter-clockwise triangle in (x, z) faces -Y (`extrude_xz` maps the section's (u, v) to (x, z)).
     """
     import manifold3d
 
@@ -169,7 +175,8 @@ def _stepped_mesh(profile: JawProfile):
         return None
     w = float(profile.width)
     y0, y1 = -w / 2, w / 2
-    polygon = orient(polygon, 1.0)  # exterior counter-clockwise, interiors clockwise: material left of every edge
+    # exterior counter-clockwise, interiors clockwise: material left of every edge
+    polygon = orient(polygon, 1.0)
     raw = [np.asarray(polygon.exterior.coords, dtype=np.float64)[:-1]]
     raw += [np.asarray(r.coords, dtype=np.float64)[:-1] for r in polygon.interiors]
     scale = max(float(np.abs(r).max()) for r in raw)
@@ -209,12 +216,12 @@ def _stepped_mesh(profile: JawProfile):
 
     lo = [block(r, y0) for r in rings]
     hi = [block(r, y1) for r in rings]
-    walls = list(zip(lo, hi))
+    walls = list(zip(lo, hi, strict=True))
     tris = []
 
-    # A regular polygon around each hole, between the counterbore and the room left about it, splits each cap:
-    # the profile's long rings are then ear-clipped once for both caps (ear clipping dominates the cost), and the
-    # rest of each cap lies between concentric rings (`_ring_between`).
+    # A regular polygon around each hole, between the counterbore and the room left about it, splits each
+    # cap: the profile's long rings are then ear-clipped once for both caps (ear clipping dominates the
+    # cost), and the rest of each cap lies between concentric rings (`_ring_between`).
     cos = math.cos(math.pi / _SPLIT_SEGMENTS)
     split = all((h[1] + margin) / cos < h[4] - margin for h in holes)
     holes_lo, holes_hi = [], []  # (clockwise hole polygon, its vertex ids) in each cap's triangulation
@@ -247,7 +254,9 @@ def _stepped_mesh(profile: JawProfile):
         tris.append(np.concatenate(lo + [i for _, i in holes_lo])[t])
         tris.append(np.concatenate(hi + [i for _, i in holes_hi])[t][:, ::-1])
     else:
-        tris.append(np.concatenate(lo + [i for _, i in holes_lo])[_triangulate(rings + [p for p, _ in holes_lo])])
+        tris.append(
+            np.concatenate(lo + [i for _, i in holes_lo])[_triangulate(rings + [p for p, _ in holes_lo])]
+        )
         t = _triangulate(rings + [p for p, _ in holes_hi])
         tris.append(np.concatenate(hi + [i for _, i in holes_hi])[t][:, ::-1])
     for a0, a1 in walls:  # the material is left of each edge p -> q (p at a0, q at b0): the wall faces right
@@ -271,8 +280,9 @@ def _boolean_solid(profile: JawProfile, *, simplify: bool = True):
     bolts = [_circle(hole.centre, hole.diameter / 2) for hole in through]
     section = profile.polygon.difference(shapely.union_all(bolts)) if bolts else profile.polygon
     solid = mount_features(extrude_xz(section, profile.width), profile, section_holes=True)
-    # collapse sub-0.1 µm slivers the booleans leave (hole/extrusion intersections): an STL stores float32, which
-    # would merge their vertices and break watertightness; surfaces move by < SIMPLIFY_TOL, far below every check
+    # collapse sub-0.1 µm slivers the booleans leave (hole/extrusion intersections): an STL
+    # stores float32, which would merge their vertices and break watertightness; surfaces move
+    # by < SIMPLIFY_TOL, far below every check
     if simplify:
         solid = solid.simplify(SIMPLIFY_TOL)
     solid.num_tri()  # booleans are lazy: evaluate here so that errors and timings belong to this call
@@ -280,11 +290,11 @@ def _boolean_solid(profile: JawProfile, *, simplify: bool = True):
 
 
 def mount_features(solid, profile: JawProfile, *, section_holes: bool = False):
-    """The solid (a manifold3d.Manifold, mm: the finger, extruded over profile.width along Y) with the mounting
-    features of `jaw_solid`: the mount strip thickened to base_width, the through bolt holes along Y (only in
-    the thickened strip when section_holes: the finger's section had them cut already), their counterbores on
-    -Y and the blind interface holes (`cut_blind_holes`).  The one mount of the 2D (`_boolean_solid`) and the
-    3D (`sweep3d.swept3d_jaw`) jaws."""
+    """The solid (a manifold3d.Manifold, mm: the finger, extruded over profile.width along Y) with the
+    mounting features of `jaw_solid`: the mount strip thickened to base_width, the through bolt holes along Y
+    (only in the thickened strip when section_holes: the finger's section had them cut already), their
+    counterbores on -Y and the blind interface holes (`cut_blind_holes`).  The one mount of the 2D
+    (`_boolean_solid`) and the 3D (`sweep3d.swept3d_jaw`) jaws."""
     import manifold3d
 
     wb = profile.base_width
@@ -304,8 +314,8 @@ def mount_features(solid, profile: JawProfile, *, section_holes: bool = False):
 
 
 def cut_blind_holes(solid, profile: JawProfile):
-    """The solid minus each blind interface hole (a tapped hole's drill, a pin hole): a cylinder `depth` mm deep
-    from the +Y mounting face (y = base_width / 2), along Y."""
+    """The solid minus each blind interface hole (a tapped hole's drill, a pin hole): a cylinder `depth` mm
+    deep from the +Y mounting face (y = base_width / 2), along Y."""
     top = profile.base_width / 2
     for hole in profile.holes:
         if hole.depth is not None:
@@ -318,9 +328,10 @@ def jaw_solid(profile: JawProfile, inputs: JawInputs):
     """The jaw as a manifold3d.Manifold (mm): profile extruded over thickness + 2 finger_margin centred on
     y = 0, the mount strip thickened to base_width, minus two bolt holes along Y with counterbores on -Y.
 
-    Without a thickened strip (base_width <= width) the mesh is built directly (`_stepped_mesh`: no boolean; the
-    vertices are the profile's, near-duplicates within MERGE_TOL dropped, and those of `_circle`); otherwise, or
-    when that mesh cannot be built, with booleans (`_boolean_solid`, simplified by SIMPLIFY_TOL)."""
+    Without a thickened strip (base_width <= width) the mesh is built directly (`_stepped_mesh`:
+    no boolean; the vertices are the profile's, near-duplicates within MERGE_TOL dropped, and
+    those of `_circle`); otherwise, or when that mesh cannot be built, with booleans
+    (`_boolean_solid`, simplified by SIMPLIFY_TOL)."""
     if not isinstance(profile, JawProfile):
         raise ValueError(f"profile must be a JawProfile, got {type(profile).__name__}")
     solid = _stepped_mesh(profile) if profile.base_width <= profile.width else None
@@ -336,29 +347,31 @@ WEB_OVERLAP = 1e-2
 
 
 def web_y_range(profile: JawProfile) -> tuple:
-    """(y0, y1), mm: where the web of a profile with carried teeth lies along Y: on the right jaw's -Y face, the
-    left jaw's +Y face (so the two jaws' webs never meet), from the finger's face outwards by web_thickness."""
+    """(y0, y1), mm: where the web of a profile with carried teeth lies along Y: on the right
+    jaw's -Y face, the left jaw's +Y face (so the two jaws' webs never meet), from the
+    finger's face outwards by web_thickness."""
     face, p = profile.width / 2, profile.web_thickness
     return (-face - p, -face) if profile.side == "right" else (face, face + p)
 
 
 #: mm, the web's outline is inset by this (mitred corners) in the solid and the STEP: its corners lie on the
-#: body's boundary, and where the body is a 3D-cut band (a polygon ~1e-9 mm off the profile) the union left two
-#: vertices 1e-8 mm apart that float32 merges (bench part rand-015, --sweep 3d: the STL did not read back
+#: body's boundary, and where the body is a 3D-cut band (a polygon ~1e-9 mm off the profile) the union left
+#: two vertices 1e-8 mm apart that float32 merges (bench part rand-015, --sweep 3d: the STL did not read back
 #: watertight); inset, the web's edges cross the body cleanly. Far below machining tolerance.
 WEB_INSET = 1e-4
 
 
 def web_pieces(profile: JawProfile) -> list:
-    """The XZ polygons (mm) of the web of a profile with carried teeth, as the solid and the STEP extrude them:
-    `JawProfile.web` inset by WEB_INSET."""
+    """The XZ polygons (mm) of the web of a profile with carried teeth, as the solid and the STEP extrude
+    them: `JawProfile.web` inset by WEB_INSET."""
     web = profile.web.buffer(-WEB_INSET, join_style="mitre")
     return [p for p in getattr(web, "geoms", [web]) if p.geom_type == "Polygon" and not p.is_empty]
 
 
 def with_web(solid, profile: JawProfile):
-    """The jaw solid plus its carried teeth's islands (extruded over the finger width) and the web beside the slab
-    that joins them to the body (issue 15, item 1), by manifold3d booleans, simplified by SIMPLIFY_TOL."""
+    """The jaw solid plus its carried teeth's islands (extruded over the finger width) and the
+    web beside the slab that joins them to the body (issue 15, item 1), by manifold3d
+    booleans, simplified by SIMPLIFY_TOL."""
     for island in profile.carried:
         solid = solid + extrude_xz(island, profile.width)
     y0, y1 = web_y_range(profile)
@@ -371,8 +384,8 @@ def with_web(solid, profile: JawProfile):
 
 
 def key_groove_box(profile: JawProfile, interface) -> tuple | None:
-    """(x0, z0, x1, z1) of an interface's key groove in the jaw's XZ frame, mm (across the mounting face along u,
-    centred key_v below its top edge), or None without one."""
+    """(x0, z0, x1, z1) of an interface's key groove in the jaw's XZ frame, mm (across the mounting face
+    along u, centred key_v below its top edge), or None without one."""
     if interface is None or interface.key_width <= 0:
         return None
     x0, _, x1, z1 = profile.mount
@@ -381,8 +394,8 @@ def key_groove_box(profile: JawProfile, interface) -> tuple | None:
 
 
 def cut_key_groove(solid, profile: JawProfile, interface):
-    """The solid minus the interface's key groove: key_depth deep into the +Y mounting face (y = base_width / 2),
-    along the face's whole length, open at the jaw's back edge (cut 1 mm past it, so no skin is left)."""
+    """The solid minus the interface's key groove: key_depth deep into the +Y mounting face (y = base_width /
+    2), along the face's whole length, open at the jaw's back edge (cut 1 mm past it, so no skin is left)."""
     import manifold3d
 
     box_xz = key_groove_box(profile, interface)
@@ -391,9 +404,12 @@ def cut_key_groove(solid, profile: JawProfile, interface):
     x0, z0, x1, z1 = box_xz
     top = profile.base_width / 2
     if interface.key_depth >= profile.base_width - profile.wall_min:
-        raise InfeasibleGeometry(f"the key groove ({interface.key_depth:.4g} mm deep) leaves less than wall_min "
-                                 f"of the {profile.base_width:.4g} mm thick mount; make it shallower")
-    if profile.side == "right":  # the back edge (away from the part) is at +x on a right jaw, at -x on a left one
+        raise InfeasibleGeometry(
+            f"the key groove ({interface.key_depth:.4g} mm deep) leaves less than wall_min "
+            f"of the {profile.base_width:.4g} mm thick mount; make it shallower"
+        )
+    # the back edge (away from the part) is at +x on a right jaw, at -x on a left one
+    if profile.side == "right":
         x1 += 1.0
     else:
         x0 -= 1.0
@@ -403,7 +419,8 @@ def cut_key_groove(solid, profile: JawProfile, interface):
 
 
 def mirror_x(solid):
-    """A Manifold mirrored in x (x -> -x): still a valid solid with positive volume (a left jaw from a right)."""
+    """A Manifold mirrored in x (x -> -x): still a valid solid with positive volume
+    (a left jaw from a right)."""
     return solid.mirror([1.0, 0.0, 0.0])
 
 

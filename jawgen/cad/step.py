@@ -1,20 +1,21 @@
 """STEP export of the jaws with exact geometry (jawgen issue 18, item 1). Needs OCP: the `[cad]` extra.
 
-A jaw is described by construction primitives (`JawFeatures`), taken from the same `JawProfile` data the DXF and
-the STL are made from (no second copy of the jaw construction):
+A jaw is described by construction primitives (`JawFeatures`), taken from the same `JawProfile` data the DXF
+and the STL are made from (no second copy of the jaw construction):
 
 * `Slab`: a region of the XZ plane (shapely polygon, mm, with its exact tooth arcs) extruded along Y over
-  [y0, y1]. The 2D jaw is one slab (plus the thickened mount strip when there is one); a jaw cut from the 3D sweep
-  is a stack of slabs, one per band along Y (`sweep3d.swept3d_jaw(..., bands_out=...)`).
+  [y0, y1]. The 2D jaw is one slab (plus the thickened mount strip when there is one); a jaw cut from the 3D
+  sweep is a stack of slabs, one per band along Y (`sweep3d.swept3d_jaw(..., bands_out=...)`).
 * `Bore`: a cylinder along Y removed from the slabs (bolt holes, counterbores).
 
-New jaw features plug in as further slabs (material added) or bores (removed). `step_shape` turns the primitives
-into one OCP solid: each ring of a slab's polygon becomes a wire of edges, the segments that follow a tooth circle
-(the DXF's bulges, `profiles.segment_bulges`) as exact circular arcs, runs of short, gently turning segments (the
-sampled sweep envelope) as B-spline curves through their vertices within `fit_tol` (the sweep's certified error),
-all other segments as lines; slabs are prisms fused into one solid, bores exact cylinders cut from it, and coplanar
-faces merged. `step_bytes` writes it as AP214 in millimetres; the header's time stamp comes from SOURCE_DATE_EPOCH
-(`jawgen.reproducible.source_date`), so identical input gives identical bytes.
+New jaw features plug in as further slabs (material added) or bores (removed). `step_shape` turns the
+primitives into one OCP solid: each ring of a slab's polygon becomes a wire of edges, the segments that
+follow a tooth circle (the DXF's bulges, `profiles.segment_bulges`) as exact circular arcs, runs of
+short, gently turning segments (the sampled sweep envelope) as B-spline curves through their vertices
+within `fit_tol` (the sweep's certified error), all other segments as lines; slabs are prisms fused into
+one solid, bores exact cylinders cut from it, and coplanar faces merged. `step_bytes` writes it as AP214
+in millimetres; the header's time stamp comes from SOURCE_DATE_EPOCH (`jawgen.reproducible.source_date`),
+so identical input gives identical bytes.
 """
 
 from __future__ import annotations
@@ -49,7 +50,8 @@ SAMPLED_MAX = 1.0
 SMOOTH_TURN = math.radians(12.0)
 #: fewest segments a run needs to become a B-spline (shorter runs stay lines)
 MIN_RUN = 4
-#: mm, a segment shorter than this is dropped with its first vertex (as solids.MERGE_TOL drops it from the STL)
+#: mm, a segment shorter than this is dropped with its first vertex (as
+#: solids.MERGE_TOL drops it from the STL)
 MIN_EDGE = constants.tol.profile_vertex_merge
 #: mm, a line segment shorter than this that doubles back (a spike of no area) loses the vertex at its tip
 SPIKE_EDGE = constants.tol.step_spike_edge
@@ -90,8 +92,8 @@ def jaw_features(profile: JawProfile, bands=None) -> JawFeatures:
 
     The profile (or each band's material) over its Y range; the teeth the sweep cuts off (`profile.carried`)
     over the finger width and the web that carries them (`_web_slabs`); the mount strip over base_width where
-    that is wider than the finger; per mount hole the bolt cylinder through everything and the counterbore from
-    the -Y face to cbore_depth (the faces of `solids.jaw_solid`)."""
+    that is wider than the finger; per mount hole the bolt cylinder through everything and the counterbore
+    from the -Y face to cbore_depth (the faces of `solids.jaw_solid`)."""
     if not isinstance(profile, JawProfile):
         raise ValueError(f"profile must be a JawProfile, got {type(profile).__name__}")
     half = profile.width / 2
@@ -114,9 +116,10 @@ def jaw_features(profile: JawProfile, bands=None) -> JawFeatures:
 
 
 def _web_slabs(profile: JawProfile) -> list:
-    """Slabs of the teeth a profile carries by a web (issue 15, docs/jaws.md): each island over the finger width
-    (its tooth arcs found again), and the web's outline (`solids.web_pieces`) over `solids.web_y_range`, reaching
-    WEB_OVERLAP into the finger as `solids.with_web` does, so that the STEP holds the STL's material exactly."""
+    """Slabs of the teeth a profile carries by a web (issue 15, docs/jaws.md): each island over the
+    finger width (its tooth arcs found again), and the web's outline (`solids.web_pieces`) over
+    `solids.web_y_range`, reaching WEB_OVERLAP into the finger as `solids.with_web` does, so that the
+    STEP holds the STL's material exactly."""
     if not profile.carried:
         return []
     half = profile.width / 2
@@ -129,9 +132,9 @@ def _web_slabs(profile: JawProfile) -> list:
 
 # ------------------------------------------------------------------------------------------- ring edges
 def _arc_circles(ring: np.ndarray, bulges: np.ndarray) -> tuple:
-    """(centres (n, 2), radii (n,)) of the circle each segment k (ring[k] -> ring[k+1]) follows by its DXF bulge
-    b = tan(angle / 4) (counter-clockwise for b > 0); NaN where b = 0. The centre lies left of the chord at
-    c (1 - b²) / (4 b) from its midpoint, the radius is c (1 + b²) / (4 b) (c the chord length)."""
+    """(centres (n, 2), radii (n,)) of the circle each segment k (ring[k] -> ring[k+1]) follows by its DXF
+    bulge b = tan(angle / 4) (counter-clockwise for b > 0); NaN where b = 0. The centre lies left of the
+    chord at c (1 - b²) / (4 b) from its midpoint, the radius is c (1 + b²) / (4 b) (c the chord length)."""
     nxt = np.roll(ring, -1, axis=0)
     chord = nxt - ring
     length = np.hypot(*chord.T)
@@ -155,9 +158,9 @@ def _turns(ring: np.ndarray) -> np.ndarray:
 
 
 def without_tiny_edges(ring: np.ndarray, bulges: np.ndarray) -> tuple:
-    """(ring, bulges) without the segments shorter than MIN_EDGE (mm) and their first vertices: the segment before
-    keeps its bulge and ends at the next vertex kept (moved by < MIN_EDGE); then without spikes
-    (`_without_spikes`)."""
+    """(ring, bulges) without the segments shorter than MIN_EDGE (mm) and their first vertices:
+    the segment before keeps its bulge and ends at the next vertex kept (moved by < MIN_EDGE);
+    then without spikes (`_without_spikes`)."""
     length = np.hypot(*(np.roll(ring, -1, axis=0) - ring).T)
     keep = length >= MIN_EDGE
     ring, bulges = ring[keep], bulges[keep]
@@ -165,12 +168,12 @@ def without_tiny_edges(ring: np.ndarray, bulges: np.ndarray) -> tuple:
 
 
 def _without_spikes(ring: np.ndarray, bulges: np.ndarray) -> tuple:
-    """(ring, bulges) without the tips of spikes: a line segment k shorter than SPIKE_EDGE followed by a line that
-    turns back along it (their directions' dot product < 0) loses vertex k + 1 (segment k then ends where k + 1
-    ended); one that turns back along the line before it loses vertex k. Such a spike has no area (the profile is
-    a valid polygon), but OCCT's wire check sees the two lines overlap and calls the face self-intersecting: a
-    tooth vertex projected onto its arc just past its neighbour made three of bench part rand-008's point-tip
-    jaws invalid solids."""
+    """(ring, bulges) without the tips of spikes: a line segment k shorter than SPIKE_EDGE followed by a line
+    that turns back along it (their directions' dot product < 0) loses vertex k + 1 (segment k then ends where
+    k + 1 ended); one that turns back along the line before it loses vertex k. Such a spike has no area (the
+    profile is a valid polygon), but OCCT's wire check sees the two lines overlap and calls the face
+    self-intersecting: a tooth vertex projected onto its arc just past its neighbour made three of bench part
+    rand-008's point-tip jaws invalid solids."""
     while len(ring) > 3:
         seg = np.roll(ring, -1, axis=0) - ring
         length = np.hypot(*seg.T)
@@ -189,10 +192,10 @@ def _without_spikes(ring: np.ndarray, bulges: np.ndarray) -> tuple:
 
 
 def ring_pieces(ring: np.ndarray, bulges: np.ndarray) -> list:
-    """The edges of a closed ring (n, 2) (mm; bulges (n,) per segment) as pieces, in order:
-    ("arc", i, j, centre, radius) for a run of segments i..j-1 on one circle (counter-clockwise for b > 0),
-    ("spline", i, j) for a sampled run (>= MIN_RUN segments <= SAMPLED_MAX long turning <= SMOOTH_TURN at each
-    inner vertex), ("line", i, i + 1) otherwise; indices mod n, vertex j of one piece the first of the next."""
+    """The edges of a closed ring (n, 2) (mm; bulges (n,) per segment) as pieces, in order: ("arc", i, j,
+    centre, radius) for a run of segments i..j-1 on one circle (counter-clockwise for b > 0), ("spline", i,
+    j) for a sampled run (>= MIN_RUN segments <= SAMPLED_MAX long turning <= SMOOTH_TURN at each inner
+    vertex), ("line", i, i + 1) otherwise; indices mod n, vertex j of one piece the first of the next."""
     n = len(ring)
     centres, radii = _arc_circles(ring, bulges)
     length = np.hypot(*(np.roll(ring, -1, axis=0) - ring).T)
@@ -214,15 +217,18 @@ def ring_pieces(ring: np.ndarray, bulges: np.ndarray) -> list:
     if not starts:  # one closed run: split it in two
         starts = [0, n // 2]
     pieces = []
-    for s, e in zip(starts, starts[1:] + [starts[0] + n]):
+    for s, e in zip(starts, starts[1:] + [starts[0] + n], strict=True):
         count = e - s
         if kind[s] == 0:
             # a run of arcs longer than a half turn is split, so that each arc is defined by three points
             parts = max(1, math.ceil(float(np.sum(4 * np.arctan(np.abs(bulges[[(s + m) % n for m in
                                                                                range(count)]])))) / 3.0))
             bounds = [s + round(count * p / parts) for p in range(parts + 1)]
-            pieces += [("arc", a, b, centres[s % n], float(radii[s % n])) for a, b in zip(bounds, bounds[1:])
-                       if b > a]
+            pieces += [
+                ("arc", a, b, centres[s % n], float(radii[s % n]))
+                for a, b in zip(bounds, bounds[1:], strict=False)
+                if b > a
+            ]
         elif kind[s] == 1 and count >= MIN_RUN:
             pieces.append(("spline", s, e))
         else:
@@ -251,10 +257,11 @@ def _ocp():
 
 
 def _fitted_spline(points: np.ndarray, fit_tol: float):
-    """A Geom_BSplineCurve through points (k, 3) (mm, in a plane y = const) from first to last, within fit_tol of
-    the polyline both ways: every point within fit_tol of the curve, and the curve (sampled 4 times a segment)
-    within fit_tol of the polyline, so the solid stays within fit_tol of the profile the checks measured. None
-    when the approximation misses that or fit_tol is None (the caller then splits the run or writes lines)."""
+    """A Geom_BSplineCurve through points (k, 3) (mm, in a plane y = const) from first to last, within
+    fit_tol of the polyline both ways: every point within fit_tol of the curve, and the curve (sampled
+    4 times a segment) within fit_tol of the polyline, so the solid stays within fit_tol of the
+    profile the checks measured. None when the approximation misses that or fit_tol is None (the
+    caller then splits the run or writes lines)."""
     if fit_tol is None:
         return None
     import shapely
@@ -287,9 +294,9 @@ def _fitted_spline(points: np.ndarray, fit_tol: float):
 
 
 def _spline_runs(points: np.ndarray, fit_tol: float, first: int) -> list:
-    """[(i, j, curve or None)] covering the run of points (k, 3) with ring indices first..first + k - 1: one
-    B-spline where `_fitted_spline` succeeds, else the run halved (while each half keeps MIN_RUN segments), else
-    lines (curve None)."""
+    """[(i, j, curve or None)] covering the run of points (k, 3) with ring indices first..first + k -
+    1: one B-spline where `_fitted_spline` succeeds, else the run halved (while each half keeps
+    MIN_RUN segments), else lines (curve None)."""
     curve = _fitted_spline(points, fit_tol)
     last = first + len(points) - 1
     if curve is not None:
@@ -325,7 +332,11 @@ def _wire(ring: np.ndarray, bulges: np.ndarray, y: float, fit_tol: float):
             centre, radius = piece[3], piece[4]
             a0 = math.atan2(ring[i % n, 1] - centre[1], ring[i % n, 0] - centre[0])
             sweep = float(np.sum(4 * np.arctan(bulges[[k % n for k in range(i, j)]])))
-            mid = (centre[0] + radius * math.cos(a0 + sweep / 2), y, centre[1] + radius * math.sin(a0 + sweep / 2))
+            mid = (
+                centre[0] + radius * math.cos(a0 + sweep / 2),
+                y,
+                centre[1] + radius * math.sin(a0 + sweep / 2),
+            )
             curve = GC_MakeArcOfCircle(gp_Pnt(*xyz[i % n]), gp_Pnt(*mid), gp_Pnt(*xyz[j % n])).Value()
             wire.Add(BRepBuilderAPI_MakeEdge(curve, vertex(i), vertex(j)).Edge())
             continue
@@ -350,7 +361,9 @@ def _slab_solid(slab: Slab, fit_tol: float):
 
     polygon = orient(slab.polygon, 1.0)  # exterior counter-clockwise in (x, z), interiors clockwise
     exterior = np.asarray(polygon.exterior.coords)[:-1]
-    maker = BRepBuilderAPI_MakeFace(_wire(exterior, segment_bulges(polygon, slab.arcs), slab.y0, fit_tol), True)
+    maker = BRepBuilderAPI_MakeFace(
+        _wire(exterior, segment_bulges(polygon, slab.arcs), slab.y0, fit_tol), True
+    )
     for interior in polygon.interiors:
         ring = np.asarray(interior.coords)[:-1]
         maker.Add(_wire(ring, np.zeros(len(ring)), slab.y0, fit_tol))
@@ -385,7 +398,8 @@ def _boolean(kind, arguments: list, tools: list):
 
 
 def _solid(features: JawFeatures, fit_tol):
-    """(solid or None, number of solids, valid) of the features, B-splines fitted within fit_tol (None: lines)."""
+    """(solid or None, number of solids, valid) of the features, B-splines fitted
+    within fit_tol (None: lines)."""
     from OCP.BRepAlgoAPI import BRepAlgoAPI_Cut, BRepAlgoAPI_Fuse
     from OCP.BRepCheck import BRepCheck_Analyzer
     from OCP.ShapeUpgrade import ShapeUpgrade_UnifySameDomain
@@ -409,10 +423,10 @@ def _solid(features: JawFeatures, fit_tol):
 
 
 def step_shape(features: JawFeatures, fit_tol: float | None = FIT_TOL):
-    """One OCP solid (TopoDS_Solid, mm) of the features: the fused slab prisms minus the bore cylinders, coplanar
-    and co-cylindrical faces merged. Sampled runs are B-splines within fit_tol (mm); should that solid not pass
-    BRepCheck, or fit_tol be None, they are written as the profile's lines (still exactly the DXF's geometry).
-    Raises InfeasibleGeometry when OCCT cannot make one valid solid of them."""
+    """One OCP solid (TopoDS_Solid, mm) of the features: the fused slab prisms minus the bore cylinders,
+    coplanar and co-cylindrical faces merged. Sampled runs are B-splines within fit_tol (mm); should that
+    solid not pass BRepCheck, or fit_tol be None, they are written as the profile's lines (still exactly the
+    DXF's geometry). Raises InfeasibleGeometry when OCCT cannot make one valid solid of them."""
     _ocp()
     if not features.slabs:
         raise InfeasibleGeometry("STEP: the jaw has no material (no slab)")
@@ -425,11 +439,13 @@ def step_shape(features: JawFeatures, fit_tol: float | None = FIT_TOL):
 
 
 def _fixed_header(text: str, name: str) -> str:
-    """The STEP text with FILE_NAME's name and time stamp fixed: name, and source_date() (SOURCE_DATE_EPOCH or
-    reproducible.FIXED_EPOCH, never the clock); and the PRODUCT named name (OCCT appends a counter of the process's
-    writes)."""
+    """The STEP text with FILE_NAME's name and time stamp fixed: name, and source_date()
+    (SOURCE_DATE_EPOCH or reproducible.FIXED_EPOCH, never the clock); and the PRODUCT named name (OCCT
+    appends a counter of the process's writes)."""
     stamp = source_date().strftime("%Y-%m-%dT%H:%M:%S")
-    text, found = re.subn(r"FILE_NAME\('(?:[^']|'')*','[^']*'", f"FILE_NAME('{name}','{stamp}'", text, count=1)
+    text, found = re.subn(
+        r"FILE_NAME\('(?:[^']|'')*','[^']*'", f"FILE_NAME('{name}','{stamp}'", text, count=1
+    )
     text, named = re.subn(r"PRODUCT\('[^']*','[^']*'", f"PRODUCT('{name}','{name}'", text, count=1)
     if not (found and named):
         raise StepWriteError("STEP: the writer's output has no FILE_NAME or PRODUCT (an OCP change?)")

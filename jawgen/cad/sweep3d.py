@@ -1,32 +1,33 @@
 """Jaws cut from the true 3D sweep of a mesh part (jawgen issue 7, item 4). Derivations: docs/sweep3d.md.
 
-The 2D pipeline cuts every jaw from the sweep of the part's convex outline, extruded through the whole jaw width.
-A part that is thinner in places (a plate with a boss) then gets jaws that stay clear of its thickest section
-everywhere. Here the jaw is cut from the region the actual mesh occupies relative to the jaw:
+The 2D pipeline cuts every jaw from the sweep of the part's convex outline, extruded through the whole jaw
+width. A part that is thinner in places (a plate with a boss) then gets jaws that stay clear of its thickest
+section everywhere. Here the jaw is cut from the region the actual mesh occupies relative to the jaw:
 
-1. `convex_pieces`: the mesh is cut into slabs along Y between consecutive vertex levels. Inside a slab no vertex
-   lies strictly between the planes, so the slab's hull is the hull of the points where the mesh's edges cross its
-   two planes (exact, computed from the edges; no plane clipping, which is ambiguous at faces lying in the plane).
-   A slab whose two end sections have the same XZ hull is a *prism* (convex polygon x [y0, y1]); otherwise it is a
-   general convex *hull* piece. Equal neighbouring prisms are merged. Non-convex cross-sections are hulled (a bore
-   is filled), which is conservative and never looser than the 2D outline.
-2. `sweep3d`: the motion of the part relative to one jaw is planar (rotation about Y, translation along X), with
-   the same MotionSegments and approach/release Translations as `build.jaw_inputs` (`grasp.motion.jaw_motion`). A prism's exact sweep is its
-   polygon's 2D sweep times [y0, y1], so prisms use `grasp.sweep.swept_region` (hulls of the leading chains of
-   consecutive poses on the certified adaptive grid, dilated by the certified error: no first-order overshoot).
-   A hull piece uses the hulls of consecutive poses of the whole piece on the grid of `grasp.sweep.sweep_angles`
-   (every step's `step_bound` <= tol), each grown by the bound with a cube (Minkowski sum; a cube contains the
-   ball). The pieces are unioned with a pairwise tree.
-   For the jaw (method "auto") a hull piece is first covered by a staircase of prisms (`prism_cover`), so that
-   every piece is a prism.
-3. `swept3d_jaw`: the jaw is a stack of 2D profiles along Y. The Y axis is cut into bands at the piece ranges
-   grown by the clearance; in each band the material is the 2D profile pipeline (block minus the machinable air of
-   the pieces present there, opening by half the minimum wall, the teeth of the 2D profile added, closing by the
-   tool radius); ranges ending near a jaw face or near each other are snapped so that no fin thinner than the
-   minimum wall is left along Y. The stack is split into disjoint XZ columns and written directly as one closed
-   mesh (caps and walls sharing every vertex), then the mounting features of `solids.jaw_solid` are added.
-   (Unions of stacked prisms were slow and left kissing caps unmerged; subtracting 3D hulls from the stack left
-   float32-fragile slivers where the hulls graze a band's faces: the STL did not read back watertight.)
+1. `convex_pieces`: the mesh is cut into slabs along Y between consecutive vertex levels. Inside a slab no
+   vertex lies strictly between the planes, so the slab's hull is the hull of the points where the mesh's
+   edges cross its two planes (exact, computed from the edges; no plane clipping, which is ambiguous at faces
+   lying in the plane). A slab whose two end sections have the same XZ hull is a *prism* (convex polygon x
+   [y0, y1]); otherwise it is a general convex *hull* piece. Equal neighbouring prisms are merged. Non-convex
+   cross-sections are hulled (a bore is filled), which is conservative and never looser than the 2D outline.
+2. `sweep3d`: the motion of the part relative to one jaw is planar (rotation about Y, translation along X),
+   with the same MotionSegments and approach/release Translations as `build.jaw_inputs`
+   (`grasp.motion.jaw_motion`). A prism's exact sweep is its polygon's 2D sweep times [y0, y1], so prisms use
+   `grasp.sweep.swept_region` (hulls of the leading chains of consecutive poses on the certified adaptive
+   grid, dilated by the certified error: no first-order overshoot). A hull piece uses the hulls of
+   consecutive poses of the whole piece on the grid of `grasp.sweep.sweep_angles` (every step's `step_bound`
+   <= tol), each grown by the bound with a cube (Minkowski sum; a cube contains the ball). The pieces are
+   unioned with a pairwise tree. For the jaw (method "auto") a hull piece is first covered by a staircase of
+   prisms (`prism_cover`), so that every piece is a prism.
+3. `swept3d_jaw`: the jaw is a stack of 2D profiles along Y. The Y axis is cut into bands at the piece
+   ranges grown by the clearance; in each band the material is the 2D profile pipeline (block minus the
+   machinable air of the pieces present there, opening by half the minimum wall, the teeth of the 2D
+   profile added, closing by the tool radius); ranges ending near a jaw face or near each other are snapped
+   so that no fin thinner than the minimum wall is left along Y. The stack is split into disjoint XZ
+   columns and written directly as one closed mesh (caps and walls sharing every vertex), then the mounting
+   features of `solids.jaw_solid` are added. (Unions of stacked prisms were slow and left kissing caps
+   unmerged; subtracting 3D hulls from the stack left float32-fragile slivers where the hulls graze a
+   band's faces: the STL did not read back watertight.)
 
 Frames: the mesh is given in the planar frame of `jawgen.mesh.PlanarProblem` (mm, y = 0 the mid-plane); the
 trajectory works in the canonical body frame of `Part.geometry` (x mirrored for a clockwise target, v1 at the
@@ -78,7 +79,8 @@ MAX_PRISMS = 12
 
 # --------------------------------------------------------------------------------------------- mesh input
 def _mesh_arrays(mesh) -> tuple[np.ndarray, np.ndarray]:
-    """(vertices (n, 3) float64, faces (f, 3) int64) of a trimesh.Trimesh, a manifold3d.Manifold or a (V, F) pair."""
+    """(vertices (n, 3) float64, faces (f, 3) int64) of a trimesh.Trimesh, a
+    manifold3d.Manifold or a (V, F) pair."""
     if isinstance(mesh, manifold3d.Manifold):
         m = mesh.to_mesh64()
         return np.asarray(m.vert_properties, dtype=np.float64)[:, :3], np.asarray(m.tri_verts, dtype=np.int64)
@@ -87,22 +89,26 @@ def _mesh_arrays(mesh) -> tuple[np.ndarray, np.ndarray]:
     else:
         V, F = getattr(mesh, "vertices", None), getattr(mesh, "faces", None)
         if V is None or F is None:
-            raise ValueError("mesh must be a trimesh.Trimesh, a manifold3d.Manifold or a (vertices, faces) pair, "
-                             f"got {type(mesh).__name__}")
+            raise ValueError(
+                "mesh must be a trimesh.Trimesh, a manifold3d.Manifold or a (vertices, faces) pair, "
+                f"got {type(mesh).__name__}"
+            )
     V = np.asarray(V, dtype=np.float64)
     F = np.asarray(F, dtype=np.int64)
     if V.ndim != 2 or V.shape[1] != 3 or len(V) < 4 or F.ndim != 2 or F.shape[1] != 3 or len(F) < 4:
-        raise ValueError(f"mesh needs (n >= 4, 3) vertices and (f >= 4, 3) faces, got {V.shape} and {F.shape}")
+        raise ValueError(
+            f"mesh needs (n >= 4, 3) vertices and (f >= 4, 3) faces, got {V.shape} and {F.shape}"
+        )
     if not np.isfinite(V).all():
         raise ValueError("mesh vertices must be finite (no NaN or infinity)")
     return V, F
 
 
 def canonical_mesh(mesh_planar, geometry) -> tuple[np.ndarray, np.ndarray]:
-    """The mesh (planar frame, mm) in the canonical body frame of `geometry` (= traj.geometry): x mirrored when
-    the part is solved mirrored, then v1 moved to the origin. Returns (vertices (n, 3), faces (f, 3)), faces
-    re-wound after a mirror so that they stay outward. Raises ValueError when the mesh's XZ hull is not the
-    geometry's outline (a mesh in another frame, or of another part)."""
+    """The mesh (planar frame, mm) in the canonical body frame of `geometry` (= traj.geometry): x mirrored
+    when the part is solved mirrored, then v1 moved to the origin. Returns (vertices (n, 3), faces (f, 3)),
+    faces re-wound after a mirror so that they stay outward. Raises ValueError when the mesh's XZ hull is not
+    the geometry's outline (a mesh in another frame, or of another part)."""
     V, F = _mesh_arrays(mesh_planar)
     V = V.copy()
     if geometry.mirrored:
@@ -115,14 +121,17 @@ def canonical_mesh(mesh_planar, geometry) -> tuple[np.ndarray, np.ndarray]:
     size = max(float(geometry.size), 1.0)
     gap = shapely.hausdorff_distance(hull, outline)
     if not gap <= 1e-4 * size:
-        raise ValueError(f"mesh_planar does not match the trajectory's part: its XZ hull is {gap:.3g} mm from the "
-                         "part's outline; pass the mesh in the planar frame (jawgen.mesh.posed_mesh(mesh, "
-                         "problem.transform)) of the same part")
+        raise ValueError(
+            f"mesh_planar does not match the trajectory's part: its XZ hull is {gap:.3g} mm from the "
+            "part's outline; pass the mesh in the planar frame (jawgen.mesh.posed_mesh(mesh, "
+            "problem.transform)) of the same part"
+        )
     return V, F
 
 
 def prism_mesh(outline, y0: float, y1: float) -> tuple[np.ndarray, np.ndarray]:
-    """A convex polygon (k, 2) in XZ (any orientation, mm) extruded over y0 < y1: (vertices (2k, 3), faces)."""
+    """A convex polygon (k, 2) in XZ (any orientation, mm) extruded over y0 < y1:
+    (vertices (2k, 3), faces)."""
     poly = orient(shapely.convex_hull(shapely.multipoints(np.asarray(outline, dtype=np.float64))), 1.0)
     if not isinstance(poly, Polygon) or poly.area <= 0 or not y1 > y0:
         raise ValueError("prism_mesh needs a polygon with area and y0 < y1")
@@ -137,15 +146,17 @@ def prism_mesh(outline, y0: float, y1: float) -> tuple[np.ndarray, np.ndarray]:
         j = (i + 1) % k
         faces += [[i, k + i, j], [j, k + i, k + j]]
     F = np.asarray(faces, dtype=np.int64)
-    m = manifold3d.Manifold(manifold3d.Mesh64(np.ascontiguousarray(V), np.ascontiguousarray(F, dtype=np.uint64)))
+    m = manifold3d.Manifold(
+        manifold3d.Mesh64(np.ascontiguousarray(V), np.ascontiguousarray(F, dtype=np.uint64))
+    )
     if m.status().name != "NoError" or m.volume() <= 0:
         F = F[:, ::-1]
     return V, F
 
 
 def planar_mesh(part) -> tuple[np.ndarray, np.ndarray]:
-    """The part as a mesh in its planar frame (mm): a mesh part's mesh moved by its PlanarProblem's transform, or
-    for an outline part the outline (file frame, mm) extruded over the thickness centred on y = 0."""
+    """The part as a mesh in its planar frame (mm): a mesh part's mesh moved by its PlanarProblem's transform,
+    or for an outline part the outline (file frame, mm) extruded over the thickness centred on y = 0."""
     info = part.extra.get("mesh") if isinstance(getattr(part, "extra", None), dict) else None
     if info and "mesh" in info and "problem" in info:
         mesh, T = info["mesh"], np.asarray(info["problem"].transform, dtype=np.float64)
@@ -177,7 +188,8 @@ class Piece:
     points: (k, 3) the piece's hull points (for a prism: the polygon at both ends).
     polygon: (m, 2) counter-clockwise convex XZ polygon of a prism, None for a hull piece.
     y0, y1: the piece's extent along Y.
-    cover_error: mm; 0 for a piece of the mesh itself, else how far this prism (of `prism_cover`) may overshoot
+    cover_error: mm; 0 for a piece of the mesh itself, else how far this prism (of
+    `prism_cover`) may overshoot
         the part inside it.
     """
 
@@ -205,8 +217,8 @@ def _hull2d(xz: np.ndarray, tol: float) -> np.ndarray | None:
 
 
 def _outer_hull2d(xz: np.ndarray, tol: float) -> np.ndarray | None:
-    """Counter-clockwise convex hull (m, 2) of XZ points with the input's own corners (GEOS; no corner moved or
-    dropped beyond exact collinearity, so that it contains every point); None when flat (area <= tol²)."""
+    """Counter-clockwise convex hull (m, 2) of XZ points with the input's own corners (GEOS; no corner moved
+    or dropped beyond exact collinearity, so that it contains every point); None when flat (area <= tol²)."""
     hull = shapely.convex_hull(shapely.multipoints(np.asarray(xz, dtype=np.float64)))
     if not isinstance(hull, Polygon) or hull.area <= tol * tol:
         return None
@@ -214,8 +226,9 @@ def _outer_hull2d(xz: np.ndarray, tol: float) -> np.ndarray | None:
 
 
 def _slab_points(V, edges, ya, yb, tol):
-    """Points of the mesh's edges at y = ya and y = yb for an open slab (ya, yb) holding no vertex: each edge with
-    one end at or below ya and the other at or above yb, interpolated at both planes. (Pa (k, 3), Pb (k, 3))."""
+    """Points of the mesh's edges at y = ya and y = yb for an open slab (ya, yb) holding no
+    vertex: each edge with one end at or below ya and the other at or above yb, interpolated
+    at both planes. (Pa (k, 3), Pb (k, 3))."""
     y = V[:, 1]
     a, b = edges[:, 0], edges[:, 1]
     lo = np.minimum(y[a], y[b])
@@ -235,13 +248,13 @@ def _slab_points(V, edges, ya, yb, tol):
 
 def convex_pieces(vertices, faces, *, max_pieces: int = MAX_PIECES, tol: float | None = None,
                   merge_tol: float = MERGE_TOL) -> tuple:
-    """Convex pieces covering a closed mesh (canonical frame, mm): slabs along Y between consecutive vertex levels,
-    each the exact convex hull of the mesh inside it. A slab whose end sections' XZ hulls are within `merge_tol`
-    (Hausdorff, mm) is a prism with the hull of both; neighbouring prisms within `merge_tol` of each other are
-    merged (polygon: the hull of both, so the merge only grows the cover); then, while there are more than
-    `max_pieces`, the neighbouring pair whose merged hull adds the least volume is merged into a hull piece.
-    `tol` (mm, default 1e-6 x the bounding-box diagonal) clusters the vertex levels.
-    Returns a tuple of Piece ordered along +Y. See docs/sweep3d.md for why this is exact for the shipped parts."""
+    """Convex pieces covering a closed mesh (canonical frame, mm): slabs along Y between consecutive vertex
+    levels, each the exact convex hull of the mesh inside it. A slab whose end sections' XZ hulls are within
+    `merge_tol` (Hausdorff, mm) is a prism with the hull of both; neighbouring prisms within `merge_tol` of
+    each other are merged (polygon: the hull of both, so the merge only grows the cover); then, while there
+    are more than `max_pieces`, the neighbouring pair whose merged hull adds the least volume is merged into a
+    hull piece. `tol` (mm, default 1e-6 x the bounding-box diagonal) clusters the vertex levels. Returns a
+    tuple of Piece ordered along +Y. See docs/sweep3d.md for why this is exact for the shipped parts."""
     V = np.asarray(vertices, dtype=np.float64)
     F = np.asarray(faces, dtype=np.int64)
     if tol is None:
@@ -257,13 +270,17 @@ def convex_pieces(vertices, faces, *, max_pieces: int = MAX_PIECES, tol: float |
     V = V.copy()
     V[:, 1] = levels[np.clip(np.searchsorted(levels, V[:, 1] - tol), 0, len(levels) - 1)]
     pieces = []
-    for ya, yb in zip(levels[:-1], levels[1:]):
+    for ya, yb in zip(levels[:-1], levels[1:], strict=True):
         Pa, Pb = _slab_points(V, edges, ya, yb, tol)
         if len(Pa) < 3:
             continue  # the mesh has a gap along Y here
         ha, hb = _hull2d(Pa[:, [0, 2]], tol), _hull2d(Pb[:, [0, 2]], tol)
         points = np.vstack([Pa, Pb])
-        if ha is not None and hb is not None and shapely.hausdorff_distance(Polygon(ha), Polygon(hb)) <= merge_tol:
+        if (
+            ha is not None
+            and hb is not None
+            and shapely.hausdorff_distance(Polygon(ha), Polygon(hb)) <= merge_tol
+        ):
             poly = _hull2d(points[:, [0, 2]], tol)
             k = len(poly)
             ends = np.vstack([np.column_stack([poly[:, 0], np.full(k, ya), poly[:, 1]]),
@@ -306,14 +323,16 @@ def _prism(poly: np.ndarray, y0: float, y1: float, cover_error: float = 0.0) -> 
 
 
 def prism_cover(pieces, *, cover_tol: float = COVER_TOL, max_prisms: int = MAX_PRISMS) -> tuple:
-    """The pieces with every hull piece replaced by a staircase of prisms that contains it (canonical frame, mm).
+    """The pieces with every hull piece replaced by a staircase of prisms that
+    contains it (canonical frame, mm).
 
-    A convex hull piece is cut at its vertex levels and, between two of them, into n equal sub-slabs. Inside a
-    sub-slab the piece is the hull of its two end sections (no vertex lies strictly between), so the prism of the
-    XZ hull of both sections over the sub-slab contains it. Between vertex levels the sections are Minkowski
-    interpolations, so the sections of one sub-slab differ by d/n, d the Hausdorff distance of the end sections;
-    n = ceil(d / cover_tol), shrunk in proportion when the part would need more than `max_prisms` prisms.
-    Each prism records its `cover_error` (d/n, mm): how far it may overshoot the piece. Exact prisms pass through.
+    A convex hull piece is cut at its vertex levels and, between two of them, into n equal sub-slabs.
+    Inside a sub-slab the piece is the hull of its two end sections (no vertex lies strictly between), so
+    the prism of the XZ hull of both sections over the sub-slab contains it. Between vertex levels the
+    sections are Minkowski interpolations, so the sections of one sub-slab differ by d/n, d the Hausdorff
+    distance of the end sections; n = ceil(d / cover_tol), shrunk in proportion when the part would need
+    more than `max_prisms` prisms. Each prism records its `cover_error` (d/n, mm): how far it may
+    overshoot the piece. Exact prisms pass through.
     """
     plan = []  # (piece index, [(ya, yb, Pa, Pb, d), ...]) for hull pieces
     for index, piece in enumerate(pieces):
@@ -327,11 +346,15 @@ def prism_cover(pieces, *, cover_tol: float = COVER_TOL, max_prisms: int = MAX_P
         levels = np.unique(np.round(V[:, 1] / tol) * tol)
         V[:, 1] = levels[np.argmin(np.abs(V[:, 1][:, None] - levels[None, :]), axis=1)]
         runs = []
-        for ya, yb in zip(levels[:-1], levels[1:]):
+        for ya, yb in zip(levels[:-1], levels[1:], strict=True):
             Pa, Pb = _slab_points(V, edges, ya, yb, tol)
             ha, hb = _hull2d(Pa[:, [0, 2]], tol), _hull2d(Pb[:, [0, 2]], tol)
-            d = shapely.hausdorff_distance(*(Polygon(h) if h is not None else shapely.multipoints(P[:, [0, 2]])
-                                              for h, P in ((ha, Pa), (hb, Pb))))
+            d = shapely.hausdorff_distance(
+                *(
+                    Polygon(h) if h is not None else shapely.multipoints(P[:, [0, 2]])
+                    for h, P in ((ha, Pa), (hb, Pb))
+                )
+            )
             runs.append((ya, yb, Pa, Pb, float(d)))
         plan.append((index, runs))
     wanted = [max(1, math.ceil(d / cover_tol)) for _, runs in plan for *_, d in runs]
@@ -364,17 +387,18 @@ def prism_cover(pieces, *, cover_tol: float = COVER_TOL, max_prisms: int = MAX_P
 MAX_CELLS = 512
 #: Directions of the sampled support functions that choose the bands (the reported error is computed exactly).
 _DIRECTIONS = 128
-#: Corners kept of a cell's hull when the reported cover error is measured (an inscribed polygon, an upper bound).
+#: Corners kept of a cell's hull when the reported cover error is measured (an
+#: inscribed polygon, an upper bound).
 _ERROR_CORNERS = 48
 #: ...when measuring against the cells' own hulls would take more than this many corner-edge distances
 _ERROR_WORK = 2_000_000
 
 
 def _cell_cuts(V: np.ndarray, tol: float, max_cells: int) -> np.ndarray:
-    """Sorted cut levels (mm) of the cells of `mesh_prisms`: every vertex level (levels clustered within tol) when
-    there are at most max_cells + 1 of them, else the levels holding the most vertices (the planes of flat faces
-    lying across Y, up to half the budget) and, for the rest of the budget, the level nearest to each point of an
-    even grid in y."""
+    """Sorted cut levels (mm) of the cells of `mesh_prisms`: every vertex level (levels clustered within
+    tol) when there are at most max_cells + 1 of them, else the levels holding the most vertices (the
+    planes of flat faces lying across Y, up to half the budget) and, for the rest of the budget, the level
+    nearest to each point of an even grid in y."""
     ys = np.sort(V[:, 1])
     starts = np.concatenate([[0], np.flatnonzero(np.diff(ys) > tol) + 1])
     levels = ys[starts]
@@ -390,16 +414,16 @@ def _cell_cuts(V: np.ndarray, tol: float, max_cells: int) -> np.ndarray:
 
 
 def _cell_hulls(V: np.ndarray, edges: np.ndarray, cuts: np.ndarray, tol: float):
-    """The XZ convex hull of the part inside each cell (cuts[c], cuts[c + 1]): of the parts of the mesh's edges
-    that enter the open cell, that is, the ends of an edge that lie in the cell or on its planes (an edge lying in
-    a plane, within tol, enters neither neighbour) and the points where edges cross the cell's two planes. A face
-    lying in a cut plane (the plate's face at the foot of a boss) is so kept out of the cell it only touches, whose
-    hull it would swell. Returns (hulls: (C,) shapely geometries, possibly degenerate; coords (N, 2) of the hulls'
-    corners, grouped by cell; cell (N,) the cell of each corner, non-decreasing; taper (C,) mm: the largest XZ
-    run of an edge across the cell, the cell's height times the largest |d(x, z)/dy| of the edges entering it).
-    For a cell between consecutive vertex levels every corner of its hull is a point p_e(y0) or p_e(y1) of an
-    edge e spanning the cell, and p_e(y) lies in the section at y, so the hull is within `taper` of the hull of
-    the part's section at every y of the cell."""
+    """The XZ convex hull of the part inside each cell (cuts[c], cuts[c + 1]): of the parts of the mesh's
+    edges that enter the open cell, that is, the ends of an edge that lie in the cell or on its planes (an
+    edge lying in a plane, within tol, enters neither neighbour) and the points where edges cross the cell's
+    two planes. A face lying in a cut plane (the plate's face at the foot of a boss) is so kept out of the
+    cell it only touches, whose hull it would swell. Returns (hulls: (C,) shapely geometries, possibly
+    degenerate; coords (N, 2) of the hulls' corners, grouped by cell; cell (N,) the cell of each corner,
+    non-decreasing; taper (C,) mm: the largest XZ run of an edge across the cell, the cell's height times the
+    largest |d(x, z)/dy| of the edges entering it). For a cell between consecutive vertex levels every corner
+    of its hull is a point p_e(y0) or p_e(y1) of an edge e spanning the cell, and p_e(y) lies in the section
+    at y, so the hull is within `taper` of the hull of the part's section at every y of the cell."""
     y = V[:, 1]
     n_cells = len(cuts) - 1
     a, b = edges[:, 0], edges[:, 1]
@@ -413,7 +437,8 @@ def _cell_hulls(V: np.ndarray, edges: np.ndarray, cuts: np.ndarray, tol: float):
     xs = [V[a][:, [0, 2]], V[b][:, [0, 2]]]
     cells = [np.clip(first - 1, 0, n_cells - 1), np.clip(last - 1, 0, n_cells - 1)]
     slopes = [slope, slope]
-    # crossings of every cut strictly inside an edge's y-span: one point per (edge, cut), in both cells beside it
+    # crossings of every cut strictly inside an edge's y-span: one point per (edge,
+    # cut), in both cells beside it
     n = np.maximum(last - first, 0)
     if n.sum():
         e = np.repeat(np.arange(len(a)), n)
@@ -431,8 +456,9 @@ def _cell_hulls(V: np.ndarray, edges: np.ndarray, cuts: np.ndarray, tol: float):
         raise ValueError("the mesh has no volume between some of its Y levels; give a closed solid")
     hulls = shapely.convex_hull(shapely.multipoints(xs, indices=cells))
     coords, index = shapely.get_coordinates(hulls, return_index=True)
-    # the taper only needs the hull's corners, each through the flattest edge that has it (GEOS keeps the input
-    # coordinates exactly): a prism's side quad has a steep diagonal, but its corner also has the side's edge
+    # the taper only needs the hull's corners, each through the flattest edge that has it
+    # (GEOS keeps the input coordinates exactly): a prism's side quad has a steep diagonal,
+    # but its corner also has the side's edge
     group = np.concatenate([cells, index])
     px, pz = np.concatenate([xs[:, 0], coords[:, 0]]), np.concatenate([xs[:, 1], coords[:, 1]])
     order = np.lexsort((pz, px, group))
@@ -445,16 +471,16 @@ def _cell_hulls(V: np.ndarray, edges: np.ndarray, cuts: np.ndarray, tol: float):
     run = flattest[key[len(xs):]] * np.diff(cuts)[index]  # each corner's move across its cell
     taper = np.zeros(n_cells)
     starts = np.concatenate([[0], np.flatnonzero(np.diff(index)) + 1, [len(index)]])
-    for c, (i, j) in enumerate(zip(starts[:-1], starts[1:])):
+    for c, (i, j) in enumerate(zip(starts[:-1], starts[1:], strict=True)):
         taper[c] = _ring_taper(coords[i:j], run[i:j])
     return hulls, coords, index, taper
 
 
 def _ring_taper(ring: np.ndarray, run: np.ndarray) -> float:
     """The largest distance (mm) a corner of a convex ring (k, 2), closed or not, may lie from the section of
-    the part at any y of its cell, given each corner's own bound `run` (k,): for a corner that lies within d of
-    the segment joining its two neighbours (a crossing of a side face's diagonal, almost collinear), the smaller
-    of its own bound and d plus the larger of theirs."""
+    the part at any y of its cell, given each corner's own bound `run` (k,): for a corner that lies within d
+    of the segment joining its two neighbours (a crossing of a side face's diagonal, almost collinear), the
+    smaller of its own bound and d plus the larger of theirs."""
     if len(ring) > 3 and np.array_equal(ring[0], ring[-1]):
         ring, run = ring[:-1], run[:-1]
     if len(ring) < 3:
@@ -469,8 +495,8 @@ def _ring_taper(ring: np.ndarray, run: np.ndarray) -> float:
 
 
 def _inscribed(hulls: np.ndarray, max_corners: int = _ERROR_CORNERS) -> np.ndarray:
-    """Each convex hull, or, when it has more than max_corners corners, the polygon of every k-th of them, which
-    lies inside it: a distance to it bounds the distance to the hull from above, at a bounded cost."""
+    """Each convex hull, or, when it has more than max_corners corners, the polygon of every k-th of them,
+    which lies inside it: a distance to it bounds the distance to the hull from above, at a bounded cost."""
     out = hulls.copy()
     for k, hull in enumerate(hulls):
         if isinstance(hull, Polygon) and len(hull.exterior.coords) - 1 > max_corners:
@@ -480,8 +506,9 @@ def _inscribed(hulls: np.ndarray, max_corners: int = _ERROR_CORNERS) -> np.ndarr
 
 
 def _greedy_bands(support: np.ndarray, taper: np.ndarray, tau: float) -> list[tuple[int, int]]:
-    """Fewest runs [i, j) of consecutive cells with a sampled cover error (the largest, over the directions, of
-    the run's largest support minus its smallest, plus the run's largest cell taper) of at most tau, or single
+    """Fewest runs [i, j) of consecutive cells with a sampled cover error (the largest,
+    over the directions, of the run's largest support minus its smallest, plus the run's
+    largest cell taper) of at most tau, or single
     cells: greedy from the bottom (optimal, because the error of a run only grows as it grows)."""
     runs, start = [], 0
     top, low, worst = support[0].copy(), support[0].copy(), taper[0]
@@ -498,9 +525,9 @@ def _greedy_bands(support: np.ndarray, taper: np.ndarray, tau: float) -> list[tu
 
 
 def _split_tapers(cuts: np.ndarray, taper: np.ndarray, cover_tol: float, max_cells: int) -> np.ndarray:
-    """The cuts with every cell whose taper exceeds cover_tol split into n = ceil(taper / cover_tol) equal cells
-    (sections between vertex levels move linearly, so each part tapers by taper / n), n shrunk in proportion when
-    the cells would exceed 2 max_cells."""
+    """The cuts with every cell whose taper exceeds cover_tol split into n = ceil(taper / cover_tol) equal
+    cells (sections between vertex levels move linearly, so each part tapers by taper / n), n shrunk in
+    proportion when the cells would exceed 2 max_cells."""
     want = np.maximum(1, np.ceil(taper / cover_tol)).astype(np.int64)
     room = max(2 * int(max_cells) - len(taper), 0)
     extra = want - 1
@@ -553,14 +580,21 @@ def mesh_prisms(vertices, faces, *, cover_tol: float = COVER_TOL, max_prisms: in
         hi_tau = float(np.max(support.max(axis=0) - support.min(axis=0)) + taper.max()) + 1e-9
         for _ in range(40):
             mid = 0.5 * (lo_tau + hi_tau)
-            lo_tau, hi_tau = (lo_tau, mid) if len(_greedy_bands(support, taper, mid)) <= budget else (mid, hi_tau)
+            lo_tau, hi_tau = (
+                (lo_tau, mid) if len(_greedy_bands(support, taper, mid)) <= budget else (mid, hi_tau)
+            )
             if hi_tau - lo_tau <= 1e-3 * hi_tau:
                 break
         runs = _greedy_bands(support, taper, hi_tau)
     # the smallest error with that many bands (fewer bands only with a larger error)
     count = len(runs)
-    lo_tau, hi_tau = 0.0, max(float(np.max(support[i:j].max(axis=0) - support[i:j].min(axis=0)) + taper[i:j].max())
-                              for i, j in runs)
+    lo_tau, hi_tau = (
+        0.0,
+        max(
+            float(np.max(support[i:j].max(axis=0) - support[i:j].min(axis=0)) + taper[i:j].max())
+            for i, j in runs
+        ),
+    )
     for _ in range(30):
         if hi_tau - lo_tau <= max(1e-3 * hi_tau, 1e-9):
             break
@@ -606,8 +640,8 @@ def _rot_matrix(theta, pivot, X) -> np.ndarray:
 
 
 def pose_matrix(traj, side: str, theta: float, X: float | None = None) -> np.ndarray:
-    """3x4 transform taking canonical body points (mm) to the side's jaw frame at angle θ (rad); X overrides the
-    pivot's jaw-frame x (for the approach and release corridors)."""
+    """3x4 transform taking canonical body points (mm) to the side's jaw frame at angle θ (rad); X overrides
+    the pivot's jaw-frame x (for the approach and release corridors)."""
     g = traj.geometry
     piv = g.vertices[pivot_index(g.vertices, [min(theta, just_before(traj.theta_d))])[0]]
     X = float(traj.offset(side, [theta])[0]) if X is None else float(X)
@@ -630,15 +664,17 @@ def _pose3(points: np.ndarray, pivot, thetas, X) -> np.ndarray:
 class Sweep3D:
     """Result of `sweep3d`: the region the mesh occupies relative to one jaw (jaw frame, mm).
 
-    solid: manifold3d.Manifold containing every point of the part over approach, motion and release; it contains
+    solid: manifold3d.Manifold containing every point of the part over approach,
+    motion and release; it contains
         the union of the pieces' step hulls dilated by `certified_error`.
     certified_error: mm, the largest step bound used (<= tol): the union of step hulls may miss a swept point
-        by at most this much. With method "auto" the sweep overshoots the true one by about this much (plus mitre
-        corners, see `grasp.sweep`) plus `cover_error`; with "hulls" to first order in the angle step, at most
-        half the largest displacement of a point within one step (docs/sweep3d.md).
+        by at most this much. With method "auto" the sweep overshoots the true one by about this much (plus
+        mitre corners, see `grasp.sweep`) plus `cover_error`; with "hulls" to first order in the angle step,
+        at most half the largest displacement of a point within one step (docs/sweep3d.md).
     n_poses: poses evaluated (all pieces). pieces: the Piece tuple swept (canonical body frame): with
         method "auto" the exact prisms and the prism covers of the other pieces (`prism_cover`).
-    cover_error: mm, the largest `Piece.cover_error` (how far a staircase cover may overshoot a tapered piece).
+    cover_error: mm, the largest `Piece.cover_error` (how far a staircase cover may
+    overshoot a tapered piece).
     regions: per piece, its 2D `SweptRegion` (jaw-frame XZ) with method "auto", None with method "hulls".
     clouds: per piece, with method "hulls" a tuple of (k, 3) posed point sets, one per step or corridor (jaw
         frame), whose hulls cover the piece's motion up to `bounds[i]`; () with method "auto".
@@ -678,7 +714,11 @@ def _extrude_band(geom, y0: float, y1: float):
         return manifold3d.Manifold()
     section = manifold3d.CrossSection([np.ascontiguousarray(c) for c in contours])
     # extrude along +Z, rotate [90, 0, 0]: (u, v, w) -> (u, -w, v), the solid spans y in [-(y1 - y0), 0]
-    return manifold3d.Manifold.extrude(section, float(y1 - y0)).rotate([90.0, 0.0, 0.0]).translate([0.0, y1, 0.0])
+    return (
+        manifold3d.Manifold.extrude(section, float(y1 - y0))
+        .rotate([90.0, 0.0, 0.0])
+        .translate([0.0, y1, 0.0])
+    )
 
 
 def _polygons(geom) -> list:
@@ -696,13 +736,17 @@ def sweep3d(mesh_planar, traj, side: str, tol: float = SWEEP_TOL, *, opening: fl
 
     mesh_planar: the part in its planar frame (mm; trimesh.Trimesh, manifold3d.Manifold or (V, F)), e.g.
         `planar_mesh(part)`. traj: the design's `Trajectory` (`design.best.traj`). side: "right" or "left".
-    tol: mm, certified error budget (`grasp.motion.SWEEP_TOL` = 1 µm in the pipeline). opening: mm, the approach
-        and release travel (`grasp.motion.jaw_opening(design.part)`; default the outline's width, i.e. no stroke limit).
+    tol: mm, certified error budget (`grasp.motion.SWEEP_TOL` = 1 µm in the
+    pipeline). opening: mm, the approach
+        and release travel (`grasp.motion.jaw_opening(design.part)`; default the
+        outline's width, i.e. no stroke limit).
     method: "auto" (every piece a prism, the pieces that are not covered by prisms, `prism_cover`; each prism
-        swept exactly through its 2D sweep: what `swept3d_jaw` needs) or "hulls" (the exact convex pieces swept
-        as 3D hulls of consecutive poses on the certified grid, grown by the bound; a general construction used
-        to cross-check the prisms). max_pieces: see `convex_pieces`; cover_tol, max_prisms: see `mesh_prisms`.
-    pieces: the prisms of `mesh_prisms` of this mesh (canonical frame) when already made (both jaws share them);
+        swept exactly through its 2D sweep: what `swept3d_jaw` needs) or "hulls" (the exact convex
+        pieces swept as 3D hulls of consecutive poses on the certified grid, grown by the bound; a
+        general construction used to cross-check the prisms). max_pieces: see `convex_pieces`;
+        cover_tol, max_prisms: see `mesh_prisms`.
+    pieces: the prisms of `mesh_prisms` of this mesh (canonical frame) when already
+    made (both jaws share them);
         with method "auto" only.
     Returns Sweep3D (jaw frame, mm). Raises ValueError for a mesh that is not this trajectory's part.
     """
@@ -750,7 +794,9 @@ def sweep3d(mesh_planar, traj, side: str, tol: float = SWEEP_TOL, *, opening: fl
             piece_clouds.append(posed.reshape(-1, 3))
             n_poses += 2
         grow = (bound + _ALLOWANCE) * _CUBE
-        solids += [manifold3d.Manifold.hull_points((c[:, None, :] + grow).reshape(-1, 3)) for c in piece_clouds]
+        solids += [
+            manifold3d.Manifold.hull_points((c[:, None, :] + grow).reshape(-1, 3)) for c in piece_clouds
+        ]
         regions.append(None)
         clouds.append(tuple(piece_clouds))
         bounds.append(bound)
@@ -764,11 +810,11 @@ def sweep3d(mesh_planar, traj, side: str, tol: float = SWEEP_TOL, *, opening: fl
 
 # ----------------------------------------------------------------------------------------------- jaw
 def _snap_ranges(ranges, airs, half_width: float, wall: float, contains) -> list[tuple[float, float]]:
-    """Grown Y ranges of the cut with no fin thinner than `wall` left along Y. A range ending closer than `wall` to
-    a jaw face runs through the face. A run of material between two cuts lies between the end of one range a and
-    the start of another b; when that gap is narrower than `wall`, the columns cut by both a and b that some part
-    of the gap leaves uncut (no range covering that part cuts them) would hold a fin, and a is extended to b.
-    contains(j, i): whether air j contains air i (see `_containment`)."""
+    """Grown Y ranges of the cut with no fin thinner than `wall` left along Y. A range ending closer than
+    `wall` to a jaw face runs through the face. A run of material between two cuts lies between the end of
+    one range a and the start of another b; when that gap is narrower than `wall`, the columns cut by both a
+    and b that some part of the gap leaves uncut (no range covering that part cuts them) would hold a fin,
+    and a is extended to b. contains(j, i): whether air j contains air i (see `_containment`)."""
     out = []
     for lo, hi in ranges:
         if lo < -half_width + wall:
@@ -794,7 +840,7 @@ def _has_fin(i: int, j: int, ranges, airs, contains) -> bool:
     lo, hi = ranges[i][1], ranges[j][0]
     stops = sorted({lo, hi, *(v for r in ranges for v in r if lo < v < hi)})
     both = None
-    for u, v in zip(stops[:-1], stops[1:]):
+    for u, v in zip(stops[:-1], stops[1:], strict=True):
         covering = [k for k, r in enumerate(ranges) if k not in (i, j) and r[0] <= u and r[1] >= v]
         if any(contains(k, i) or contains(k, j) for k in covering):
             continue  # one air covering this part of the gap already cuts every column of i or of j
@@ -816,12 +862,12 @@ def _bands(ranges, half_width: float) -> list[tuple[float, float]]:
         if s - merged[-1] > _MIN_BAND:
             merged.append(s)
     merged[-1] = half_width
-    return list(zip(merged[:-1], merged[1:]))
+    return list(zip(merged[:-1], merged[1:], strict=True))
 
 
 def _essential(indices, airs: list, contains) -> tuple:
-    """The airs of `indices` that no other one of them contains, largest first (a contained air adds nothing to
-    the union and would only perturb its boundary numerically), as a sorted tuple of indices."""
+    """The airs of `indices` that no other one of them contains, largest first (a contained air adds nothing
+    to the union and would only perturb its boundary numerically), as a sorted tuple of indices."""
     keep = []
     for i in sorted(indices, key=lambda k: -airs[k].area):
         if not any(contains(j, i) for j in keep):
@@ -829,14 +875,14 @@ def _essential(indices, airs: list, contains) -> tuple:
     return tuple(sorted(keep))
 
 
-#: Slack (mm) of the containment, fin and equal-band tests: leftovers thinner than twice this are numerical noise
-#: (kept apart, they would make slivers that float32 STL coordinates cannot represent).
+#: Slack (mm) of the containment, fin and equal-band tests: leftovers thinner than twice this are numerical
+#: noise (kept apart, they would make slivers that float32 STL coordinates cannot represent).
 _CONTAIN_SLACK = tol.band_contain_slack
 
 
 def _negligible(geom, slack: float) -> bool:
-    """geom (a leftover of a difference) is thinner than 2 slack mm everywhere: empty, or its largest inscribed
-    circle has a radius <= slack."""
+    """geom (a leftover of a difference) is thinner than 2 slack mm everywhere: empty, or its largest
+    inscribed circle has a radius <= slack."""
     pieces = _polygons(geom)
     if not pieces:
         return True
@@ -870,10 +916,10 @@ def _split_negligible(geom, slack: float):
 
 def _columns(stack, slack: float = _CONTAIN_SLACK) -> list:
     """The stacked bands [(y0, y1, material)] as disjoint XZ regions, each with the sorted band indices that
-    hold material there: [(region, [k, ...]), ...]. Built band by band (each region split into its parts inside
-    and outside the next band's material); a sliver thinner than 2 slack is given to its sibling, so that a
-    band's boundary lying within slack of a region boundary snaps onto it (changing the material by at most
-    slack) instead of leaving a step that float32 STL coordinates cannot hold."""
+    hold material there: [(region, [k, ...]), ...]. Built band by band (each region split into its parts
+    inside and outside the next band's material); a sliver thinner than 2 slack is given to its sibling, so
+    that a band's boundary lying within slack of a region boundary snaps onto it (changing the material by at
+    most slack) instead of leaving a step that float32 STL coordinates cannot hold."""
     regions = []
     for k, (_, _, material) in enumerate(stack):
         new, rest = [], material
@@ -905,7 +951,7 @@ def _stack_solid(stack) -> manifold3d.Manifold:
     solids = []
     for region, bands in columns:
         start = bands[0]
-        for prev, k in zip(bands, bands[1:] + [None]):
+        for prev, k in zip(bands, bands[1:] + [None], strict=True):
             if k is not None and k == prev + 1:
                 continue
             solids.append(_extrude_band(region, stack[start][0], stack[prev][1]))
@@ -916,10 +962,11 @@ def _stack_solid(stack) -> manifold3d.Manifold:
 def _stack_mesh(stack, columns):
     """The stacked bands as a closed triangle mesh, or None when it would not be manifold.
 
-    The columns' boundaries are noded and polygonized into faces, each holding material in a set of bands. Caps
-    (triangulated faces) close every run of bands; walls (quads, one per noded edge and band) stand where the two
-    faces beside an edge differ in that band. Every vertex is shared exactly, so no boolean is needed (a union of
-    prisms sharing walls and caps spends most of its time on their coincident faces). Returns a Manifold."""
+    The columns' boundaries are noded and polygonized into faces, each holding material in a set of
+    bands. Caps (triangulated faces) close every run of bands; walls (quads, one per noded edge and band)
+    stand where the two faces beside an edge differ in that band. Every vertex is shared exactly, so no
+    boolean is needed (a union of prisms sharing walls and caps spends most of its time on their
+    coincident faces). Returns a Manifold."""
     levels = [stack[0][0]] + [yb for _, yb, _ in stack]
     rings = []
     for region, _ in columns:
@@ -953,9 +1000,11 @@ def _stack_mesh(stack, columns):
     tris = []
     left_of: dict = {}
     for i, face in enumerate(faces):
-        contours = [np.asarray(face.exterior.coords)[:-1]] + [np.asarray(r.coords)[:-1] for r in face.interiors]
+        contours = [np.asarray(face.exterior.coords)[:-1]] + [
+            np.asarray(r.coords)[:-1] for r in face.interiors
+        ]
         for c in contours:
-            for p, q in zip(c, np.roll(c, -1, axis=0)):
+            for p, q in zip(c, np.roll(c, -1, axis=0), strict=True):
                 left_of[(p[0], p[1], q[0], q[1])] = i
         row = flags[i]
         if not row.any():
@@ -1002,27 +1051,31 @@ def _stack_mesh(stack, columns):
 
 
 def tooth_zones(teeth, spec):
-    """Union of the discs (XZ) of `profiles.tooth_zone_radius` about each tooth: the material that belongs to the
-    teeth (disc, neck root, fillets), excluded from the body clearance checks."""
+    """Union of the discs (XZ) of `profiles.tooth_zone_radius` about each tooth: the material that belongs to
+    the teeth (disc, neck root, fillets), excluded from the body clearance checks."""
     return shapely.union_all([disc(t.centre, tooth_zone_radius(t, spec)) for t in teeth])
 
 
-def swept3d_jaw(profile2d_block, sweep: Sweep3D, inputs, style: str = "swept", *, bands_out: list | None = None):
+def swept3d_jaw(
+    profile2d_block, sweep: Sweep3D, inputs, style: str = "swept", *, bands_out: list | None = None
+):
     """A jaw solid cut from the 3D sweep (jaw frame, mm; manifold3d.Manifold).
 
-    profile2d_block: the 2D JawProfile of the same jaw and style (`profiles.swept_profile(inputs)`): its `block`,
-        `teeth`, `mount`, `holes`, `width`, `base_width` and the material of its teeth are reused. sweep: the
-        `sweep3d` of the same side. inputs: the side's JawInputs (gripper parameters). style: "swept" or "tips"
-        (must be the profile's).
-    The jaw is the block extruded over the profile's width, minus the sweep grown by the clearance: each prism's
-    machinable 2D air (`profiles.machinable_air`, which contains its sweep ⊕ clearance) over its Y range grown by
-    the clearance (a cylinder contains the ball). Y is cut into bands at those ranges; in each band the material
-    is the 2D profile pipeline: block minus the airs present, opening by wall_min/2, the 2D profile's teeth (its
-    material within `profiles.tooth_zone_radius` of each tooth or outside the block: discs and necks) added,
-    closing by the tool radius, nothing below table_gap. A range ending within wall_min of a jaw face runs
-    through it and gaps narrower than wall_min that would leave a fin are closed (`_snap_ranges`), so no fin
-    thinner than wall_min is left along Y. The stack becomes one closed mesh (`_stack_solid`), the mounting
-    features of `solids.jaw_solid` are added, and the largest connected body is kept (a detached tooth raises).
+    profile2d_block: the 2D JawProfile of the same jaw and style
+    (`profiles.swept_profile(inputs)`): its `block`,
+        `teeth`, `mount`, `holes`, `width`, `base_width` and the material of its teeth are reused.
+        sweep: the `sweep3d` of the same side. inputs: the side's JawInputs (gripper parameters). style:
+        "swept" or "tips" (must be the profile's).
+    The jaw is the block extruded over the profile's width, minus the sweep grown by the clearance: each
+    prism's machinable 2D air (`profiles.machinable_air`, which contains its sweep ⊕ clearance) over its Y
+    range grown by the clearance (a cylinder contains the ball). Y is cut into bands at those ranges; in
+    each band the material is the 2D profile pipeline: block minus the airs present, opening by wall_min/2,
+    the 2D profile's teeth (its material within `profiles.tooth_zone_radius` of each tooth or outside the
+    block: discs and necks) added, closing by the tool radius, nothing below table_gap. A range ending
+    within wall_min of a jaw face runs through it and gaps narrower than wall_min that would leave a fin
+    are closed (`_snap_ranges`), so no fin thinner than wall_min is left along Y. The stack becomes one
+    closed mesh (`_stack_solid`), the mounting features of `solids.jaw_solid` are added, and the largest
+    connected body is kept (a detached tooth raises).
     bands_out: if a list is given, (y0, y1, shapely material) of every band is appended (for tests and DXF).
     """
     if not isinstance(profile2d_block, JawProfile):
@@ -1035,19 +1088,20 @@ def swept3d_jaw(profile2d_block, sweep: Sweep3D, inputs, style: str = "swept", *
     if style != prof.style:
         raise ValueError(f"style {style!r} does not match the profile's style {prof.style!r}")
     if prof.side != inputs.side or sweep.side != inputs.side:
-        raise ValueError(f"profile ({prof.side}), sweep ({sweep.side}) and inputs ({inputs.side}) must be the "
-                         "same jaw")
+        raise ValueError(
+            f"profile ({prof.side}), sweep ({sweep.side}) and inputs ({inputs.side}) must be the same jaw"
+        )
     spec = inputs.spec
     c, tool, wall = spec.clearance, spec.tool_radius, spec.wall_min
     half = prof.width / 2
     x0, z0, x1, z1 = prof.block
     block = box(x0, z0, x1, z1)
-    # the teeth as the 2D profile made them: its material in the tooth zones and outside the block (the necks of
-    # the "tips" style cross free space to the block); the bands rebuild the rest
+    # the teeth as the 2D profile made them: its material in the tooth zones and outside the block (the necks
+    # of the "tips" style cross free space to the block); the bands rebuild the rest
     teeth2d = prof.polygon.difference(block.difference(tooth_zones(prof.teeth, spec)))
 
     airs, ranges = [], []
-    for piece, region in zip(sweep.pieces, sweep.regions):
+    for piece, region in zip(sweep.pieces, sweep.regions, strict=True):
         poly = shapely.simplify(region.polygon.buffer(2 * SIMPLIFY_TOL, quad_segs=4), SIMPLIFY_TOL)
         airs.append(machinable_air(poly, c, tool))
         ranges.append((piece.y0 - Y_OVERLAP - c, piece.y1 + Y_OVERLAP + c))
@@ -1055,8 +1109,9 @@ def swept3d_jaw(profile2d_block, sweep: Sweep3D, inputs, style: str = "swept", *
     ranges = _snap_ranges(ranges, airs, half, wall, contains)
     bands, actives = [], []
     for ya, yb in _bands(ranges, half):
-        active = _essential([i for i, (lo, hi) in enumerate(ranges) if lo < yb - 1e-12 and hi > ya + 1e-12], airs,
-                            contains)
+        active = _essential(
+            [i for i, (lo, hi) in enumerate(ranges) if lo < yb - 1e-12 and hi > ya + 1e-12], airs, contains
+        )
         if bands and actives[-1] == active:
             bands[-1] = (bands[-1][0], yb)  # same air: one band (stacked equal prisms only slow the union)
         else:
@@ -1064,7 +1119,7 @@ def swept3d_jaw(profile2d_block, sweep: Sweep3D, inputs, style: str = "swept", *
             actives.append(active)
     above = box(-1e9, z0, 1e9, 1e9)
     stack = []  # (y0, y1, material)
-    for (ya, yb), active in zip(bands, actives):
+    for (ya, yb), active in zip(bands, actives, strict=True):
         body = block.difference(shapely.union_all([airs[i] for i in active])) if active else block
         body = profiles.opening(body, wall / 2)  # `opening` is the corridors' length elsewhere here
         material = shapely.intersection(closing(shapely.union(body, teeth2d), tool), above)
@@ -1077,16 +1132,22 @@ def swept3d_jaw(profile2d_block, sweep: Sweep3D, inputs, style: str = "swept", *
     body = _stack_solid(stack)
     expected = sum((yb - ya) * m.area for ya, yb, m in stack)
     if not abs(body.volume() - expected) <= 1e-6 * expected + 1e-6:
-        raise RuntimeError(f"{inputs.side} jaw (3D sweep): the stacked bands have {body.volume():.6f} mm^3, their "
-                           f"profiles {expected:.6f} mm^3 (a failed union; please report this part)")
+        raise RuntimeError(
+            f"{inputs.side} jaw (3D sweep): the stacked bands have {body.volume():.6f} mm^3, their "
+            f"profiles {expected:.6f} mm^3 (a failed union; please report this part)"
+        )
     solid = cut_key_groove(mount_features(body, prof), prof, inputs.spec.interface)
     parts = solid.decompose()
     if len(parts) > 1:  # islands that no band connects to the body (the 2D profile drops them too)
         solid = max(parts, key=lambda m: m.volume())
         for tooth in prof.teeth:
-            cube = manifold3d.Manifold.cube([1e-3] * 3, True).translate([tooth.centre[0], 0.0, tooth.centre[1]])
+            cube = manifold3d.Manifold.cube([1e-3] * 3, True).translate(
+                [tooth.centre[0], 0.0, tooth.centre[1]]
+            )
             if (solid ^ cube).volume() <= 0:
-                raise RuntimeError(f"{inputs.side} jaw (3D sweep): tooth {tooth.name} is detached from the body")
+                raise RuntimeError(
+                    f"{inputs.side} jaw (3D sweep): tooth {tooth.name} is detached from the body"
+                )
     solid.num_tri()
     return solid
 
@@ -1094,8 +1155,8 @@ def swept3d_jaw(profile2d_block, sweep: Sweep3D, inputs, style: str = "swept", *
 # ---------------------------------------------------------------------------------------------- glue
 def build_3d_swept_jaws(design, inputs, *, tol: float | None = None, profiles_2d: dict | None = None,
                         details: dict | None = None) -> dict:
-    """{side: Manifold} swept-style jaws cut from the 3D sweep of the design's part (canonical jaw frames, mm, the
-    frames of `Built.solids`; mirror them for a mirrored part as build_and_check does).
+    """{side: Manifold} swept-style jaws cut from the 3D sweep of the design's part (canonical jaw frames,
+    mm, the frames of `Built.solids`; mirror them for a mirrored part as build_and_check does).
 
     design: `jawgen.design(part)` result; inputs: `build.jaw_inputs(design)`. profiles_2d: optional
     {side: swept JawProfile} already built (else `profiles.swept_profile(inputs[side])`). tol: certified sweep
@@ -1122,12 +1183,13 @@ def clearance_gaps_3d(solid, mesh_planar, traj, side: str, thetas, clearance: fl
     mesh at each sampled pose, and the pose's angle (rad); what `checks.check_clearance_3d` judges.
 
     solid: the jaw (jaw frame). mesh_planar, traj, side: as for `sweep3d`. thetas: angles (rad) in [0, θd].
-    clearance: mm, the gap the jaw body must keep. teeth: the profile's teeth (`JawProfile.teeth`); the discs of
-    `profiles.tooth_zone_radius` about them (through the whole jaw along Y) are removed before measuring, as in
-    `checks.check_body_clearance`. spec: GripperSpec for the zone radius (default inputs' defaults). opening: mm;
-    when given, `corridor_samples` poses along each of the approach and release corridors follow the thetas'.
-    Uses manifold3d `min_gap` with a search length of clearance + `GAP_SEARCH` (a farther pose reports that
-    length; the pass/fail outcome is that of an unlimited search, and min_gap's cost grows fast with the length).
+    clearance: mm, the gap the jaw body must keep. teeth: the profile's teeth (`JawProfile.teeth`); the
+    discs of `profiles.tooth_zone_radius` about them (through the whole jaw along Y) are removed before
+    measuring, as in `checks.check_body_clearance`. spec: GripperSpec for the zone radius (default inputs'
+    defaults). opening: mm; when given, `corridor_samples` poses along each of the approach and release
+    corridors follow the thetas'. Uses manifold3d `min_gap` with a search length of clearance +
+    `GAP_SEARCH` (a farther pose reports that length; the pass/fail outcome is that of an unlimited search,
+    and min_gap's cost grows fast with the length).
     progress: optional callable, called with no argument after each pose is measured.
     """
     spec = profiles.gripper_spec(spec)

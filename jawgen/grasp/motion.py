@@ -1,4 +1,5 @@
-"""The jaws' motion relative to the part, shared by the grasp search and the CAD (paper Section 5.1, Figure 11).
+"""The jaws' motion relative to the part, shared by the grasp search and the CAD
+(paper Section 5.1, Figure 11).
 
 Each jaw opens by `jaw_opening` for the approach and the release; relative to one jaw the part then moves
 along three pieces: the approach corridor (the θ = 0 pose slid in along X), the rotation (the trajectory's
@@ -60,8 +61,8 @@ def approach(traj, side: str, opening: float) -> Translation:
 
 
 def release(traj, side: str, opening: float) -> Translation:
-    """The release corridor relative to one jaw: the pose just before θd (`constants.just_before`, the pivot of
-    the approach to the target) slid from Xd to Xd ± opening (Xd = `traj.offset(side, θd)`, mm)."""
+    """The release corridor relative to one jaw: the pose just before θd (`constants.just_before`, the pivot
+    of the approach to the target) slid from Xd to Xd ± opening (Xd = `traj.offset(side, θd)`, mm)."""
     sgn = _check_side(side)
     g, td = traj.geometry, traj.theta_d
     Xd = float(traj.offset(side, [td])[0])

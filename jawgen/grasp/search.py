@@ -1,14 +1,15 @@
-"""The tip design search: from the toppling graph to complete, ranked four-tip designs (paper Sections 3 and 5).
+"""The tip design search: from the toppling graph to complete, ranked four-tip
+designs (paper Sections 3 and 5).
 
-For every A' candidate with feasible toppling heights, the most robust dA values (largest height margin to every
-toppling criterion over θ) are re-checked with the true contact of the round tips; for each such (dA, dA') the
-accessible fixturing placements B (right jaw) and B' (left jaw) are found on the final pose, and every pair is scored
-by frictionless form closure.
+For every A' candidate with feasible toppling heights, the most robust dA values (largest height margin to
+every toppling criterion over θ) are re-checked with the true contact of the round tips; for each such (dA,
+dA') the accessible fixturing placements B (right jaw) and B' (left jaw) are found on the final pose, and
+every pair is scored by frictionless form closure.
 
 Robustness score (documented in docs/mechanics.md): the smallest of the normalised margins
     toppling height margin / L,  B clearance to earlier poses / L,  B' clearance / L,  closure margin,
-with L the part's size; a design is valid only if all are positive.  The best design and up to 10 alternatives are
-returned; when none exists, `reasons` says which phase fails where, and what would help.
+with L the part's size; a design is valid only if all are positive.  The best design and up to 10
+alternatives are returned; when none exists, `reasons` says which phase fails where, and what would help.
 """
 from __future__ import annotations
 
@@ -38,12 +39,13 @@ __all__ = ["TipDesign", "Design", "design", "tips_to_dict", "JAW_GAP", "a_prime_
 
 
 def nose_radius(grip) -> float:
-    """Radius (mm) of the nose a jaw carries for a point tip (radius 0, the paper's ideal contact, which the
-    mechanics keep): max(tool_radius, 0.75 wall_min), a tooth a tool cuts whose neck (1.5 wall_min wide) keeps the
-    minimum wall up to it where the air cuts its sides (a nose of radius wall_min / 2 erodes to nothing under the
-    wall check; one of 0.55 wall_min still hung on necks thinner than the wall on 5 of 50 bench parts), and that
-    strays from the point-tip path less than the clearance (the lever's 1 mm nose overlapped its point-tip poses
-    by 0.31 mm, its 0.75 mm nose by less).  grip: any object with tool_radius and wall_min (mm)."""
+    """Radius (mm) of the nose a jaw carries for a point tip (radius 0, the paper's ideal contact, which
+    the mechanics keep): max(tool_radius, 0.75 wall_min), a tooth a tool cuts whose neck (1.5 wall_min
+    wide) keeps the minimum wall up to it where the air cuts its sides (a nose of radius wall_min / 2
+    erodes to nothing under the wall check; one of 0.55 wall_min still hung on necks thinner than the
+    wall on 5 of 50 bench parts), and that strays from the point-tip path less than the clearance (the
+    lever's 1 mm nose overlapped its point-tip poses by 0.31 mm, its 0.75 mm nose by less).  grip: any
+    object with tool_radius and wall_min (mm)."""
     return max(float(grip.tool_radius), 0.75 * float(grip.wall_min))
 
 
@@ -66,7 +68,8 @@ def machined_radius(grip) -> float:
     return float(grip.tip_radius) if grip.tip_radius > 0 else nose_radius(grip)
 
 
-#: smallest closure margin a design may have (the ε-quality, dimensionless): below it a simulated grasp slips out
+#: smallest closure margin a design may have (the ε-quality, dimensionless): below it
+#: a simulated grasp slips out
 MIN_CLOSURE = 0.005
 
 #: the designs tied with the best score whose tolerance is computed (the best among them), to bound its cost
@@ -75,8 +78,8 @@ MAX_TOLERANCES = 5
 
 @dataclass(frozen=True, eq=False)
 class TipDesign:
-    """One four-tip design, canonical frame, mm.  Heights are tip-centre heights above the table; x_AB = x_B − x_A
-    (right jaw), x_ApBp = x_B' − x_A' (left jaw), world X; contacts at θd relative to the pivot."""
+    """One four-tip design, canonical frame, mm.  Heights are tip-centre heights above the table; x_AB = x_B
+    − x_A (right jaw), x_ApBp = x_B' − x_A' (left jaw), world X; contacts at θd relative to the pivot."""
 
     d_A: float
     d_A_prime: float
@@ -86,13 +89,15 @@ class TipDesign:
     x_ApBp: float
     tip_radius: float
     centres: dict            # name -> (2,) tip centre in its jaw frame
-    contacts: dict           # name -> {"point": (2,) rel. C at θd, "normal": (2,), "edge": int, "vertex": int}
+    # name -> {"point": (2,) rel. C at θd, "normal": (2,), "edge": int, "vertex": int}
+    contacts: dict
     edges_A: tuple           # edges A touches over the motion (0-based), in order
     edges_A_prime: tuple
     margins: dict            # mm except form_closure (dimensionless)
     score: float
     traj: Trajectory = field(repr=False)
-    tolerance: float | None = None   # mm: the box ±t of the six numbers every criterion survives (grasp.tolerance)
+    # mm: the box ±t of the six numbers every criterion survives (grasp.tolerance)
+    tolerance: float | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -118,7 +123,8 @@ class Design:
             "target_angle_deg": float(round(sign * np.degrees(self.analysis.theta_d), 9)),
             "direction": "clockwise" if g.mirrored else "counter-clockwise",
             "tip_radius": round(p.gripper.tip_radius / p.scale, 9),
-            "drive": p.gripper.drive,       # the jaw drive the verdict assumes (`[gripper] drive`, the file's frame)
+            # the jaw drive the verdict assumes (`[gripper] drive`, the file's frame)
+            "drive": p.gripper.drive,
         }
         if self.best is not None:
             out.update(tips_to_dict(self.best, p))
@@ -137,19 +143,41 @@ class Design:
 
 def part_input(p: Part) -> dict:
     """The part as a part-file table (its own units), so design.json is self-contained (`jawgen verify`)."""
-    grip = {k: (getattr(p.gripper, k) / p.scale if k in p.gripper.LENGTHS and getattr(p.gripper, k) is not None
-                else getattr(p.gripper, k))
-            for k in ("tip_radius", "clearance", "tool_radius", "table_gap", "stroke", "grip_force", "wall_min",
-                      "finger_margin")}
+    grip = {
+        k: (
+            getattr(p.gripper, k) / p.scale
+            if k in p.gripper.LENGTHS and getattr(p.gripper, k) is not None
+            else getattr(p.gripper, k)
+        )
+        for k in (
+            "tip_radius",
+            "clearance",
+            "tool_radius",
+            "table_gap",
+            "stroke",
+            "grip_force",
+            "wall_min",
+            "finger_margin",
+        )
+    }
     grip = {k: float(round(v, 12)) for k, v in grip.items() if v is not None}
     grip["angle_tol_deg"] = float(round(np.degrees(p.gripper.angle_tol), 12))
     grip["material"] = p.gripper.material                  # the teeth's strength checks (issue 15, item 5)
     grip.update({k: float(getattr(p.gripper, k)) for k in ("youngs_modulus", "yield_strength")
                  if getattr(p.gripper, k) is not None})
     grip.update(gripper_interface_input(p))
-    d = {"name": p.name, "units": p.units, "outline": p.outline.tolist(), "com": p.com.tolist(),
-         "thickness": p.thickness, "mu_table": list(p.mu_table), "mu_tip": list(p.mu_tip), "epsilon": p.epsilon,
-         "com_uncertainty": p.com_uncertainty, "gripper": grip}
+    d = {
+        "name": p.name,
+        "units": p.units,
+        "outline": p.outline.tolist(),
+        "com": p.com.tolist(),
+        "thickness": p.thickness,
+        "mu_table": list(p.mu_table),
+        "mu_tip": list(p.mu_tip),
+        "epsilon": p.epsilon,
+        "com_uncertainty": p.com_uncertainty,
+        "gripper": grip,
+    }
     if p.target_angle is not None:
         d["target_angle"] = p.target_angle
     if p.target_edge is not None:
@@ -165,7 +193,8 @@ def gripper_interface_input(p: Part) -> dict:
     mount = ("mount_bolt", "mount_cbore_dia", "mount_cbore_depth", "mount_spacing", "mount_base_thickness")
     for k in ("max_finger_length", "max_finger_mass", "guide_offset", "max_moment") + mount:
         v = getattr(g, k)
-        if v is not None and v != getattr(default, k):   # the shorthand's mount keys only when not the defaults
+        # the shorthand's mount keys only when not the defaults
+        if v is not None and v != getattr(default, k):
             out[k] = float(round(v / p.scale if k in g.LENGTHS else v, 12))
     if g.interface is not None:
         out["interface"] = interface_to_table(g.interface, p.scale)
@@ -212,15 +241,18 @@ def _edge_sequence(ids) -> tuple:
 
 
 def _toppling_choices(graph: toppling.ToppleGraph, intervals_mm, per_interval: int = 25, keep: int = 7):
-    """Toppling heights spread over the feasible intervals (mm), with their height margin over θ: the most robust
-    one and others across the band whose margin is at least a quarter of the best (closure and accessibility, not
-    only toppling, decide the final choice)."""
+    """Toppling heights spread over the feasible intervals (mm), with their height margin over θ: the most
+    robust one and others across the band whose margin is at least a quarter of the best (closure and
+    accessibility, not only toppling, decide the final choice)."""
     out = []
     for lo, hi in intervals_mm:
         if not np.isfinite(hi) or hi <= lo:
             continue
         hs = np.linspace(lo, hi, per_interval + 2)[1:-1]
-        out += [(float(m), float(h)) for m, h in zip(toppling.height_margins(graph, hs).min(axis=1), hs)]
+        out += [
+            (float(m), float(h))
+            for m, h in zip(toppling.height_margins(graph, hs).min(axis=1), hs, strict=True)
+        ]
     if not out:
         return []
     best = max(m for m, _ in out)
@@ -230,9 +262,9 @@ def _toppling_choices(graph: toppling.ToppleGraph, intervals_mm, per_interval: i
 
 
 def access_margin(heights, accessible, low: float | None = None, high: float | None = None) -> np.ndarray:
-    """(k,) for each accessible height, how far (mm) the tip may move up or down before it is inaccessible (the
-    distance to the nearest inaccessible sample, or to the ends of the admissible range [low, high], by default the
-    sampled range); 0 where inaccessible.  heights (k,) increasing."""
+    """(k,) for each accessible height, how far (mm) the tip may move up or down before it is inaccessible
+    (the distance to the nearest inaccessible sample, or to the ends of the admissible range [low, high], by
+    default the sampled range); 0 where inaccessible.  heights (k,) increasing."""
     h = np.asarray(heights, float)
     low = h[0] if low is None else low
     high = h[-1] if high is None else high
@@ -247,21 +279,30 @@ def access_margin(heights, accessible, low: float | None = None, high: float | N
     return np.where(ok, np.minimum(d_lo, d_hi), 0.0)
 
 
-def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = None, max_alternatives: int = 10,
-           per_side: int = 160, exhaustive: bool = False, explain: bool = True) -> Design:
+def design(
+    part: Part,
+    *,
+    d_A: float | None = None,
+    d_A_prime: float | None = None,
+    max_alternatives: int = 10,
+    per_side: int = 160,
+    exhaustive: bool = False,
+    explain: bool = True,
+) -> Design:
     """Search complete four-tip designs for a part; the best first.  See the module docstring.
 
-    d_A, d_A_prime (part units, optional) pin the toppling / constraining tip heights (tip centres): the search then
-    only chooses what is left free.  The (dA, dA') choices are visited best toppling margin first and skipped once
-    they cannot enter the returned designs (branch and bound on the score); exhaustive=True visits every one (the
-    same result, slower: for checking the bound).  explain=False leaves a part with no design without reasons
-    (an empty tuple): the explanations and the other drives' searches can take longer than the search itself, and
-    a caller that keeps only designs (a sweep over random parts) does not read them; a design found is the same.
+    d_A, d_A_prime (part units, optional) pin the toppling / constraining tip heights (tip centres): the
+    search then only chooses what is left free.  The (dA, dA') choices are visited best toppling margin
+    first and skipped once they cannot enter the returned designs (branch and bound on the score);
+    exhaustive=True visits every one (the same result, slower: for checking the bound).  explain=False
+    leaves a part with no design without reasons (an empty tuple): the explanations and the other drives'
+    searches can take longer than the search itself, and a caller that keeps only designs (a sweep over
+    random parts) does not read them; a design found is the same.
 
-    The steps: the analysis (with the lowest admissible A' for round tips, `_low_a_prime_heights`), the (dA, dA')
-    choices (`_choices`), the branch and bound over them (`_search`), then the ranked designs with their
-    tolerances (`_ranked`, `_with_tolerances`) or the reasons there is none (`_pinned_reasons`,
-    `_no_design_reasons`).
+    The steps: the analysis (with the lowest admissible A' for round tips, `_low_a_prime_heights`), the
+    (dA, dA') choices (`_choices`), the branch and bound over them (`_search`), then the ranked designs
+    with their tolerances (`_ranked`, `_with_tolerances`) or the reasons there is none
+    (`_pinned_reasons`, `_no_design_reasons`).
     """
     g = part.geometry
     asked = [] if d_A_prime is None else [d_A_prime]
@@ -289,10 +330,10 @@ def design(part: Part, *, d_A: float | None = None, d_A_prime: float | None = No
 
 
 def _low_a_prime_heights(part: Part) -> list:
-    """[h] (part units): the lowest admissible A' centre height, table_gap + r (mm, rounded to 1e-9 part units),
-    when some A' candidate height (the paper's ε candidates of `toppling.candidate_heights` and the part's
-    d_A_prime list) puts a round tip's centre (`_centre_height`) below it (its disc would enter the table gap);
-    else []."""
+    """[h] (part units): the lowest admissible A' centre height, table_gap + r (mm, rounded to 1e-9
+    part units), when some A' candidate height (the paper's ε candidates of
+    `toppling.candidate_heights` and the part's d_A_prime list) puts a round tip's centre
+    (`_centre_height`) below it (its disc would enter the table gap); else []."""
     g, grip = part.geometry, part.gripper
     low = grip.table_gap + grip.tip_radius
     heights = [(h, False) for h, _ in toppling.candidate_heights(g)] + \
@@ -302,8 +343,9 @@ def _low_a_prime_heights(part: Part) -> list:
 
 @dataclass
 class _SearchLog:
-    """What the search met on its way, for the reasons of a part with no design (`_no_design_reasons`); filled
-    in place by `_choices` and `_search` (a mutable record: one per `design` call).  Heights in mm unless said."""
+    """What the search met on its way, for the reasons of a part with no design
+    (`_no_design_reasons`); filled in place by `_choices` and `_search` (a mutable record: one per
+    `design` call).  Heights in mm unless said."""
 
     any_topple: bool = False       # some choice topples the part (its verdict holds and its push slides)
     low_tips: list = field(default_factory=list)    # heights (part units) whose tip disc dips below table_gap
@@ -316,15 +358,16 @@ class _SearchLog:
 
 
 def _choices(part: Part, analysis: Analysis, d_A, d_A_prime, log: _SearchLog) -> list:
-    """[(dA, ap_centre, margin)], best first: every (toppling, constraining) tip-centre height pair (mm) worth a
-    look, with its point-tip height margin over θ (mm: an upper bound of the score times L of any design made
-    from it, the score being the smallest normalised margin, the toppling one among them).  The A' candidates
-    are the analysis' (only the requested d_A_prime, part units, when given); dA is pinned to d_A (part units)
-    or spread over the feasible intervals (`_toppling_choices`).  A tip whose disc (a point tip's nose) would
-    dip below the table gap is left out, its height noted in log.low_tips.  Sorted by margin descending, then
-    the heights."""
+    """[(dA, ap_centre, margin)], best first: every (toppling, constraining) tip-centre height pair (mm)
+    worth a look, with its point-tip height margin over θ (mm: an upper bound of the score times L of any
+    design made from it, the score being the smallest normalised margin, the toppling one among them).  The
+    A' candidates are the analysis' (only the requested d_A_prime, part units, when given); dA is pinned to
+    d_A (part units) or spread over the feasible intervals (`_toppling_choices`).  A tip whose disc (a
+    point tip's nose) would dip below the table gap is left out, its height noted in log.low_tips.  Sorted
+    by margin descending, then the heights."""
     grip = part.gripper
-    low = grip.table_gap + machined_radius(grip)      # a tip's disc (a point tip's nose) stays above the table gap
+    # a tip's disc (a point tip's nose) stays above the table gap
+    low = grip.table_gap + machined_radius(grip)
     choices = []
     for cand in analysis.candidates:
         if d_A_prime is not None and not (cand.requested and abs(cand.d_A_prime - d_A_prime) < 1e-9):
@@ -350,21 +393,32 @@ def _choices(part: Part, analysis: Analysis, d_A, d_A_prime, log: _SearchLog) ->
     return choices
 
 
-def _search(part: Part, analysis: Analysis, choices, thetas, frame, keep: int, per_side: int, exhaustive: bool,
-            log: _SearchLog) -> list:
-    """Every TipDesign found from `choices` (`_choices`: visited in order), each choice through the phases: the
-    toppling verdict, the fixed drive's push, the trajectory, the accessible fixturing pairs and their closure
-    (`_fixturing`), the round tips' own margin, the designs (`_designs`) and the jaw screen (`jaw_screen`).
+def _search(
+    part: Part,
+    analysis: Analysis,
+    choices,
+    thetas,
+    frame,
+    keep: int,
+    per_side: int,
+    exhaustive: bool,
+    log: _SearchLog,
+) -> list:
+    """Every TipDesign found from `choices` (`_choices`: visited in order), each choice through
+    the phases: the toppling verdict, the fixed drive's push, the trajectory, the accessible
+    fixturing pairs and their closure (`_fixturing`), the round tips' own margin, the designs
+    (`_designs`) and the jaw screen (`jaw_screen`).
 
-    Branch and bound: once `keep` distinct designs are found (unless exhaustive), a choice whose bound margin / L
-    is below the keep-th best score cannot enter the returned list, and neither can pairs whose access margin /
-    L is below it (scores compared rounded to 1e-9, as in `_ranked`).  Failures are noted in log."""
+    Branch and bound: once `keep` distinct designs are found (unless exhaustive), a choice whose bound margin
+    / L is below the keep-th best score cannot enter the returned list, and neither can pairs whose access
+    margin / L is below it (scores compared rounded to 1e-9, as in `_ranked`).  Failures are noted in log."""
     g, grip = part.geometry, part.gripper
     r, L, theta_d = grip.tip_radius, g.size, analysis.theta_d
     opening = jaw_opening(part)
     found_scores = {}                                  # design key -> score
     side_cache = {}                                    # (side, first-tip height) -> FixturingCandidates
-    motions = {}                                       # each jaw's own motion, per first-tip height (`trajectory`)
+    # each jaw's own motion, per first-tip height (`trajectory`)
+    motions = {}
     pushes = {}                                        # first-tip height -> pushing.PushSide (fixed drives)
     screens = {}                   # id(trajectory) -> (trajectory, its `jaw_screen` cache)
     designs = []
@@ -398,19 +452,22 @@ def _search(part: Part, analysis: Analysis, choices, thetas, frame, keep: int, p
         # the round tips' own margin (bisection on the exact verdict) only where it can change the ranking
         if bounded and fx.best_other < kth - constants.tol.score_tie:
             continue
-        topple_margin = margin_pt if r == 0 else min(margin_pt, _disc_margin(g, thetas, dA, ap_centre, r, theta_d,
-                                                                               frame=frame))
+        topple_margin = (
+            margin_pt
+            if r == 0
+            else min(margin_pt, _disc_margin(g, thetas, dA, ap_centre, r, theta_d, frame=frame))
+        )
         st = toppling.evaluate(g, thetas, dA, ap_centre, tip_radius=r, frame=frame)
         found = _designs(fx, traj, st, topple_margin, v, L,
                          min_contact_z=grip.table_gap + 2 * nose_radius(grip) if r == 0 else None)
         if r == 0 and not found and fx.pairs:
             log.low_noses += 1
-        # designs whose jaws would fail their checks are dropped here, before any jaw is built (issue 15, item 6)
-        # the trajectory is kept with its cache: a freed one's id could be reused by the next (stale poses)
+        # designs whose jaws would fail their checks are dropped here, before any jaw is built (issue 15, item
+        # 6) the trajectory is kept with its cache: a freed one's id could be reused by the next (stale poses)
         screen = screens.setdefault(id(traj), (traj, {}))[1]
         why = [jaw_screen(part, t, screen) for t in found]
         log.jaw_fail += [w for w in why if w is not None]
-        found = [t for t, w in zip(found, why) if w is None]
+        found = [t for t, w in zip(found, why, strict=True) if w is None]
         designs.extend(found)
         for t in found:
             found_scores[_key(t)] = max(t.score, found_scores.get(_key(t), -np.inf))
@@ -456,33 +513,49 @@ def _no_design_reasons(part: Part, analysis: Analysis, log: _SearchLog) -> list:
     """The reasons a user can act on for a part with no design, the most actionable first: `_explain`'s by
     phase, then the push of a fixed drive, low tips and noses, the jaw screen's drops and lost tips (log)."""
     grip, r = part.gripper, part.gripper.tip_radius
-    reasons = _explain(part, analysis, log.any_topple and not log.push_fail, log.access_fail, log.closure_fail)
+    reasons = _explain(
+        part, analysis, log.any_topple and not log.push_fail, log.access_fail, log.closure_fail
+    )
     if log.push_fail and not log.any_topple:
-        reasons.insert(0, f"pushing: with one jaw still ({grip.drive}) the moving jaw's first tip pushes the part "
-                          f"to the still one first, and for every toppling design it does not slide flat: "
-                          f"{log.push_fail[0]}")
+        reasons.insert(
+            0,
+            f"pushing: with one jaw still ({grip.drive}) the moving jaw's first tip pushes the part "
+            f"to the still one first, and for every toppling design it does not slide flat: "
+            f"{log.push_fail[0]}",
+        )
     if log.low_tips and not log.any_topple:
-        reasons.append(f"contact: some feasible tip heights (e.g. {log.low_tips[0]:.4g} {part.units}) put a tip's "
-                       f"disc below the table gap ({(grip.table_gap + r) / part.scale:.4g} {part.units} for the "
-                       f"centre); use a smaller {'tip_radius or ' if r > 0 else ''}table_gap")
+        reasons.append(
+            f"contact: some feasible tip heights (e.g. {log.low_tips[0]:.4g} {part.units}) put a tip's "
+            f"disc below the table gap ({(grip.table_gap + r) / part.scale:.4g} {part.units} for the "
+            f"centre); use a smaller {'tip_radius or ' if r > 0 else ''}table_gap"
+        )
     if log.low_noses:
-        reasons.append(f"contact: point tips (tip_radius = 0) are machined as noses of radius "
-                       f"{nose_radius(grip) / part.scale:.4g} {part.units}, and every design found touches the part "
-                       f"lower than {(grip.table_gap + 2 * nose_radius(grip)) / part.scale:.4g} {part.units}, where a "
-                       f"nose would dip below the table gap; use disc tips (tip_radius > 0) or a smaller table_gap")
+        reasons.append(
+            f"contact: point tips (tip_radius = 0) are machined as noses of radius "
+            f"{nose_radius(grip) / part.scale:.4g} {part.units}, and every design found touches the part "
+            f"lower than {(grip.table_gap + 2 * nose_radius(grip)) / part.scale:.4g} {part.units}, where a "
+            f"nose would dip below the table gap; use disc tips (tip_radius > 0) or a smaller table_gap"
+        )
     if log.jaw_fail:  # every design found was dropped for its jaws: that is the reason to act on
-        reasons.insert(0, f"{log.jaw_fail[0]} ({len(log.jaw_fail)} designs dropped before their jaws were built)")
+        reasons.insert(
+            0, f"{log.jaw_fail[0]} ({len(log.jaw_fail)} designs dropped before their jaws were built)"
+        )
     if log.traj_fail:
-        reasons.append(f"contact: {log.traj_fail[0]} (between the analysis samples); the band of toppling heights "
-                       f"is too narrow there: try a smaller target angle")
+        reasons.append(
+            f"contact: {log.traj_fail[0]} (between the analysis samples); the band of toppling heights "
+            f"is too narrow there: try a smaller target angle"
+        )
     if not reasons:
-        reasons.append("no design satisfies every phase (rolling, accessibility, closure) at once; try another "
-                       "target angle or smaller tips")
+        reasons.append(
+            "no design satisfies every phase (rolling, accessibility, closure) at once; try another "
+            "target angle or smaller tips"
+        )
     return reasons
 
 
 def _signed_distances(point, polys) -> np.ndarray:
-    """(m,) signed distance (mm) from a point (2,) to each polygon of polys (m,): negative inside (the depth)."""
+    """(m,) signed distance (mm) from a point (2,) to each polygon of polys (m,):
+    negative inside (the depth)."""
     centre = shapely.points(np.asarray(point, dtype=np.float64))
     dist = shapely.distance(centre, polys)
     inside = shapely.contains_xy(polys, float(point[0]), float(point[1]))
@@ -492,16 +565,17 @@ def _signed_distances(point, polys) -> np.ndarray:
 
 
 def _screen_poses(traj: Trajectory, side: str) -> np.ndarray:
-    """(m,) the part's poses (shapely Polygons) in the side's jaw frame at the jaw checks' angles: θ from 0 to θd
-    in SCREEN_POSE_STEP steps, as `cad.build.jaw_inputs` samples them."""
+    """(m,) the part's poses (shapely Polygons) in the side's jaw frame at the jaw checks' angles: θ from 0
+    to θd in SCREEN_POSE_STEP steps, as `cad.build.jaw_inputs` samples them."""
     return shapely.polygons(traj.part_vertices(side, check_angles(traj.theta_d, SCREEN_POSE_STEP)))
 
 
 def jaw_body(polys, side, deepest_x, grip) -> tuple:
-    """(air, body): a cheap image of a tips-style jaw's construction (`cad.profiles`), mm: the air is the union of
-    every fifth pose (0.5° apart) dilated by the clearance; the body is the block from the front face at deepest_x
-    (the deepest nose centre) back past the air by two walls and from the table gap to two walls above the part,
-    minus the air, opened by wall_min / 2, its pieces that reach the top wall (where the mount is) kept."""
+    """(air, body): a cheap image of a tips-style jaw's construction (`cad.profiles`), mm: the air is
+    the union of every fifth pose (0.5° apart) dilated by the clearance; the body is the block from
+    the front face at deepest_x (the deepest nose centre) back past the air by two walls and from the
+    table gap to two walls above the part, minus the air, opened by wall_min / 2, its pieces that
+    reach the top wall (where the mount is) kept."""
     c, wall = grip.clearance, grip.wall_min
     air = shapely.union_all(polys[::5]).buffer(c)
     x0, z0, x1, z1 = air.bounds
@@ -516,11 +590,11 @@ def jaw_body(polys, side, deepest_x, grip) -> tuple:
 
 
 def nose_cut_off(centre, radius, side, deepest_x, air, body, grip) -> bool:
-    """Whether the sweep would cut a nose (centre (2,), radius mm) off its jaw's body in XZ (then a web carries
-    it): none of the necks `cad.profiles` tries (NECK_ANGLES, towards the body: +x for the right jaw, −x for the
-    left; the hull of the nose and a disc of half-width max(r, 0.55 wall_min) at the front face at deepest_x plus
-    r + clearance + 2 half-widths, or straight up past the part) joins the nose to `jaw_body`'s body through the
-    air."""
+    """Whether the sweep would cut a nose (centre (2,), radius mm) off its jaw's body in XZ (then a web
+    carries it): none of the necks `cad.profiles` tries (NECK_ANGLES, towards the body: +x for the right
+    jaw, −x for the left; the hull of the nose and a disc of half-width max(r, 0.55 wall_min) at the
+    front face at deepest_x plus r + clearance + 2 half-widths, or straight up past the part) joins the
+    nose to `jaw_body`'s body through the air."""
     if body is None:
         return False                     # the build reports a block the sweep cuts through
     c, h = grip.clearance, max(radius, 0.55 * grip.wall_min)
@@ -543,19 +617,19 @@ def nose_cut_off(centre, radius, side, deepest_x, air, body, grip) -> bool:
 
 
 def jaw_screen(part: Part, t: TipDesign, cache: dict | None = None) -> str | None:
-    """Why the jaws of design t would fail their checks, estimated before they are built (issue 15, item 6), or
-    None.  In each jaw's frame, over the jaw checks' poses (`_screen_poses`):
+    """Why the jaws of design t would fail their checks, estimated before they are built (issue 15, item 6),
+    or None.  In each jaw's frame, over the jaw checks' poses (`_screen_poses`):
 
     * tip penetration (every tip radius): a design tip's signed distance to a pose below −PENETRATION_TOL (the
       `tip_penetration` check itself: the same poses and distances);
-    * for point tips (radius 0), the machined nose of radius `nose_radius` centred at contact + radius · n at θd
-      (n the part's outward normal there, `cad.profiles.effective_teeth`):
+    * for point tips (radius 0), the machined nose of radius `nose_radius` centred at contact + radius · n at
+      θd (n the part's outward normal there, `cad.profiles.effective_teeth`):
       - nose deviation: the nose disc enters a pose by radius − distance of its centre at least the clearance
         (the `nose_deviation` check measures the nose with its fillets, never less);
       - a nose the sweep cuts off (`nose_cut_off`) is carried by the web as the bare nose disc at least: a
         cantilever along Y of length a = W/2 (W = thickness + 2 finger_margin) with I = π r⁴ / 4, deflecting
-        F a³ / (3 E I) and stressed to F a r / I under the grip force F (`checks.tooth_beams`' web model): above
-        DEFLECTION_FRACTION × clearance or the yield fails.
+        F a³ / (3 E I) and stressed to F a r / I under the grip force F (`checks.tooth_beams`' web model):
+        above DEFLECTION_FRACTION × clearance or the yield fails.
     The analysis stays the ideal point contact; only the machined nose is re-checked (issue 15, item 3).
     cache: a dict shared by the designs of one trajectory (their A and A' noses and poses are the same)."""
     cache = {} if cache is None else cache
@@ -579,8 +653,10 @@ def jaw_screen(part: Part, t: TipDesign, cache: dict | None = None) -> str | Non
     noses, fronts = {}, {}
     for side, names in sides:
         xd = float(traj.offset(side, [td])[0])
-        noses[side] = {n: np.asarray(t.contacts[n]["point"]) + [xd, 0.0] + r * np.asarray(t.contacts[n]["normal"])
-                       for n in names}
+        noses[side] = {
+            n: np.asarray(t.contacts[n]["point"]) + [xd, 0.0] + r * np.asarray(t.contacts[n]["normal"])
+            for n in names
+        }
         fronts[side] = (max if side == "right" else min)(float(c[0]) for c in noses[side].values())
     for side, _ in sides:
         for name, centre in noses[side].items():
@@ -593,23 +669,29 @@ def jaw_screen(part: Part, t: TipDesign, cache: dict | None = None) -> str | Non
 
 
 def _nose_reason(part: Part, traj, name, centre, r, side, fronts, cache) -> str | None:
-    """`jaw_screen`'s nose deviation and web strength estimates for one nose (mm) of `side`, or None.  fronts:
-    {side: x of its front face (the deepest nose centre)}; cache: `jaw_screen`'s (it keeps the `jaw_body`s)."""
+    """`jaw_screen`'s nose deviation and web strength estimates for one nose (mm) of `side`,
+    or None.  fronts: {side: x of its front face (the deepest nose centre)}; cache:
+    `jaw_screen`'s (it keeps the `jaw_body`s)."""
     grip, u = part.gripper, part.units
     fmt = lambda x: f"{x / part.scale:.3g} {u}"  # noqa: E731
     polys = cache[side]
     deviation = float(r - np.min(_signed_distances(centre, polys)))
     if deviation >= grip.clearance * (1 - constants.tol.limit_rel):
-        return (f"jaws: point tip {name} is machined as a nose of radius {fmt(r)}, which would enter the part's "
-                f"point-tip poses by {fmt(deviation)}, at least the clearance {fmt(grip.clearance)}")
+        return (
+            f"jaws: point tip {name} is machined as a nose of radius {fmt(r)}, which would enter the part's "
+            f"point-tip poses by {fmt(deviation)}, at least the clearance {fmt(grip.clearance)}"
+        )
     modulus, yield_mpa = grip.elastic
     arm = (part.geometry.thickness + 2 * grip.finger_margin) / 2
     inertia = np.pi * r ** 4 / 4
     deflection = grip.grip_force * arm ** 3 / (3 * modulus * inertia)
     stress = grip.grip_force * arm * r / inertia
     limit = DEFLECTION_FRACTION * grip.clearance
-    if deflection <= limit * (1 + constants.tol.limit_rel) and stress <= yield_mpa * (1 + constants.tol.limit_rel):
-        return None                      # even a web would carry it: no need to know whether the sweep cuts it
+    if deflection <= limit * (1 + constants.tol.limit_rel) and stress <= yield_mpa * (
+        1 + constants.tol.limit_rel
+    ):
+        # even a web would carry it: no need to know whether the sweep cuts it
+        return None
     for s in ("right", "left"):
         if ("body", s, fronts[s]) not in cache:
             cache[("body", s, fronts[s])] = jaw_body(cache[s], s, fronts[s], grip)
@@ -617,8 +699,8 @@ def _nose_reason(part: Part, traj, name, centre, r, side, fronts, cache) -> str 
     other = "left" if side == "right" else "right"
     other_body = cache[("body", other, fronts[other])][1]
     if body is not None and other_body is not None:
-        # the jaws of a style are trimmed clear of each other at θd (`cad.build.trimmed_pair`): the other jaw's
-        # body, in this jaw's frame, is air too
+        # the jaws of a style are trimmed clear of each other at θd (`cad.build.trimmed_pair`): the other
+        # jaw's body, in this jaw's frame, is air too
         shift = float(traj.left_in_right([just_before(traj.theta_d)])[0])
         other_body = shapely.affinity.translate(other_body, xoff=shift if side == "right" else -shift)
         trim = other_body.buffer(max(jaw_gap_need(grip), grip.tool_radius))
@@ -629,21 +711,31 @@ def _nose_reason(part: Part, traj, name, centre, r, side, fronts, cache) -> str 
         body = shapely.union_all(pieces) if pieces else None
     if not nose_cut_off(centre, r, side, fronts[side], air, body, grip):
         return None
-    return (f"jaws: the sweep cuts point tip {name}'s nose (radius {fmt(r)}) off its jaw, and the web that "
-            f"carries it across the finger would deflect {fmt(deflection)} (limit {fmt(limit)}) and be stressed "
-            f"to {stress:.3g} MPa (yield {yield_mpa:g} MPa) under {grip.grip_force:g} N; use disc tips "
-            f"(tip_radius > 0), a thinner part or a lower grip_force")
+    return (
+        f"jaws: the sweep cuts point tip {name}'s nose (radius {fmt(r)}) off its jaw, and the web that "
+        f"carries it across the finger would deflect {fmt(deflection)} (limit {fmt(limit)}) and be stressed "
+        f"to {stress:.3g} MPa (yield {yield_mpa:g} MPa) under {grip.grip_force:g} N; use disc tips "
+        f"(tip_radius > 0), a thinner part or a lower grip_force"
+    )
 
 
 def _with_tolerances(part, theta_d, thetas, frame, opening, best, alts):
-    """The best design and the alternatives tied with its score, with their tolerances (`grasp.tolerance`, mm), the
-    one with the largest tolerance first (equal margins: the one a machinist can hold best wins); at most
-    MAX_TOLERANCES of them, the other alternatives keep tolerance None (not computed: the bisection costs about a
-    fifth of a second per design, bench/bench_tolerance.py)."""
+    """The best design and the alternatives tied with its score, with their tolerances (`grasp.tolerance`,
+    mm), the one with the largest tolerance first (equal margins: the one a machinist can hold best wins); at
+    most MAX_TOLERANCES of them, the other alternatives keep tolerance None (not computed: the bisection
+    costs about a fifth of a second per design, bench/bench_tolerance.py)."""
     grip, g = part.gripper, part.geometry
-    ctx = tolerance_context(g, theta_d, angle_tol=grip.angle_tol, tip_radius=grip.tip_radius, opening=opening,
-                            min_gap=max(ACCESS_MIN_GAP, constants.tol.access_min_gap_rel * g.size), min_closure=MIN_CLOSURE, thetas=thetas,
-                            frame=frame)
+    ctx = tolerance_context(
+        g,
+        theta_d,
+        angle_tol=grip.angle_tol,
+        tip_radius=grip.tip_radius,
+        opening=opening,
+        min_gap=max(ACCESS_MIN_GAP, constants.tol.access_min_gap_rel * g.size),
+        min_closure=MIN_CLOSURE,
+        thetas=thetas,
+        frame=frame,
+    )
     ranked = [best] + list(alts)
     tied = [i for i, d in enumerate(ranked) if round(d.score, 9) == round(best.score, 9)][:MAX_TOLERANCES]
     for i in tied:
@@ -655,9 +747,10 @@ def _with_tolerances(part, theta_d, thetas, frame, opening, best, alts):
 
 
 def _fixed_drive_push(part: Part, d_A: float, ap_centre: float, memo: dict):
-    """With one jaw still (drive "left-fixed" / "right-fixed", canonical frame), the moving jaw's first tip pushes the
-    part along the table until it meets the still jaw's first tip, where the toppling starts: the push
-    (`pushing.pushing_side`, the part on its resting edge) must slide it flat.  None for the other drives.
+    """With one jaw still (drive "left-fixed" / "right-fixed", canonical frame), the moving
+    jaw's first tip pushes the part along the table until it meets the still jaw's first tip,
+    where the toppling starts: the push (`pushing.pushing_side`, the part on its resting edge)
+    must slide it flat.  None for the other drives.
     d_A, ap_centre: the first tips' centre heights (mm); memo: {(side, height): PushSide} for one search."""
     side = {"left-fixed": "A", "right-fixed": "A_prime"}.get(part.geometry.drive)
     if side is None:
@@ -672,16 +765,18 @@ def _fixed_drive_push(part: Part, d_A: float, ap_centre: float, memo: dict):
 
 
 def _other_drives(part: Part, max_alternatives: int, per_side: int) -> list:
-    """For a part with no design under drive "any" (every split of the closing speed): the drives that would give
-    one, as reasons (the design itself is not returned: it holds only for a gripper with that drive)."""
+    """For a part with no design under drive "any" (every split of the closing speed): the drives that would
+    give one, as reasons (the design itself is not returned: it holds only for a gripper with that drive)."""
     out = []
     for drive in ("symmetric", "left-fixed", "right-fixed"):
         other = dataclasses.replace(part, gripper=dataclasses.replace(part.gripper, drive=drive))
         d = design(other, max_alternatives=max_alternatives, per_side=per_side)
         if d.feasible:
             sc, u = part.scale, part.units
-            out.append(f"drive: a gripper with drive = \"{drive}\" would give a design (dA = {d.best.d_A / sc:.4g} "
-                       f"{u}, dA' = {d.best.d_A_prime / sc:.4g} {u}); set [gripper] drive if yours closes that way")
+            out.append(
+                f'drive: a gripper with drive = "{drive}" would give a design (dA = {d.best.d_A / sc:.4g} '
+                f"{u}, dA' = {d.best.d_A_prime / sc:.4g} {u}); set [gripper] drive if yours closes that way"
+            )
     return out
 
 
@@ -691,15 +786,15 @@ def _key(t: TipDesign) -> tuple:
 
 
 def a_prime_centre(part, cand) -> float:
-    """Tip-centre height above the table (mm) of an A' candidate `cand` (an Analysis candidate: its d_A_prime in
-    part units, `requested` when the user gave it): the paper's ε placement is for the contact, so a round
+    """Tip-centre height above the table (mm) of an A' candidate `cand` (an Analysis candidate: its d_A_prime
+    in part units, `requested` when the user gave it): the paper's ε placement is for the contact, so a round
     tip's centre is lifted by r n_z of the A' edge at θ = 0 (`_centre_height`)."""
     return _centre_height(part, cand.d_A_prime * part.scale, cand.requested)
 
 
 def _centre_height(part, h: float, requested: bool) -> float:
-    """Tip-centre height (mm) of an A' height h (mm): a requested height is the centre; the paper's ε placement is
-    for the contact, so its centre is lifted by r·n_z of the A' edge at θ = 0."""
+    """Tip-centre height (mm) of an A' height h (mm): a requested height is the centre; the paper's ε
+    placement is for the contact, so its centre is lifted by r·n_z of the A' edge at θ = 0."""
     r = part.gripper.tip_radius
     if requested or r == 0:
         return h
@@ -708,9 +803,9 @@ def _centre_height(part, h: float, requested: bool) -> float:
 
 
 def _disc_margin(g, thetas, dA, dAp, r, theta_d, delta_frac=0.02, frame=None):
-    """Toppling height margin (mm) for round tips: how far dA may move up and down with the exact verdict still ok,
-    capped at the probe span 0.1·L; by bisection to 1/256 of the span (0.04 % of the part's size), the two sides
-    stepped together in one `toppling.verdict_ok_many` call per step."""
+    """Toppling height margin (mm) for round tips: how far dA may move up and down with the exact verdict
+    still ok, capped at the probe span 0.1·L; by bisection to 1/256 of the span (0.04 % of the part's size),
+    the two sides stepped together in one `toppling.verdict_ok_many` call per step."""
     L = g.size
     span = delta_frac * L * 5
     sgn = np.array([1.0, -1.0])                                                # up, down
@@ -752,8 +847,9 @@ class _Fixturing:
     @cached_property
     def other_scores(self) -> np.ndarray:
         """(kB, kB') the score of each pair without the toppling margin; −inf where it does not close."""
-        s = np.minimum.reduce([self.accB / self.L * np.ones_like(self.q), self.accBp / self.L * np.ones_like(self.q),
-                               self.q])
+        s = np.minimum.reduce(
+            [self.accB / self.L * np.ones_like(self.q), self.accBp / self.L * np.ones_like(self.q), self.q]
+        )
         return np.where((self.q > MIN_CLOSURE) & (s > 0), s, -np.inf)
 
     @property
@@ -762,19 +858,22 @@ class _Fixturing:
 
 
 def _fixturing(part, traj, opening, tol, per_side, L, cache=None, min_score=None):
-    """Accessible B, B' placements for one (dA, dA') and the closure margin of every pair; None if B or B' has
-    no accessible placement.  cache: an optional dict {(side, first-tip height): FixturingCandidates} shared by the
-    calls of one search.  min_score: only the placements whose access margin / L reaches it are paired (a pair's
-    score is at most either margin / L, so the others cannot score that much; the branch and bound's cut)."""
+    """Accessible B, B' placements for one (dA, dA') and the closure margin of every pair; None if B or
+    B' has no accessible placement.  cache: an optional dict {(side, first-tip height):
+    FixturingCandidates} shared by the calls of one search.  min_score: only the placements whose access
+    margin / L reaches it are paired (a pair's score is at most either margin / L, so the others cannot
+    score that much; the branch and bound's cut)."""
     g, r, grip = part.geometry, traj.tip_radius, part.gripper
     th_d = just_before(traj.theta_d)
     pd = pose(g, [th_d])
     top = float(pd.heights.max())
     z0 = grip.table_gap + max(r if r > 0 else nose_radius(grip), 1e-6 * L)  # a point tip: its nose
     heights = np.linspace(z0, top + r, per_side + 2)[1:-1]
-    gap = max(ACCESS_MIN_GAP, constants.tol.access_min_gap_rel * L)       # a first touch the physics can resolve, not a numerical one
-    # the earlier poses' region certified to an eighth of that gap: it overshoots the poses by < 1/4 of the gap
-    # a jaw's motion, so its fixturing candidates, depend on its own first tip only: B' is the same for every dA
+    # a first touch the physics can resolve, not a numerical one
+    gap = max(ACCESS_MIN_GAP, constants.tol.access_min_gap_rel * L)
+    # the earlier poses' region certified to an eighth of that gap: it overshoots the poses
+    # by < 1/4 of the gap a jaw's motion, so its fixturing candidates, depend on its own
+    # first tip only: B' is the same for every dA
     found = []
     for side in ("right", "left"):
         key = (side, traj.tip_height(side))
@@ -797,7 +896,9 @@ def _fixturing(part, traj, opening, tol, per_side, L, cache=None, min_score=None
     Ap_centre = np.array([traj.a_x["left"], traj.d_A_prime])
     # fixturing tips sit on an edge (a vertex contact has no definite normal), clear of the first tip's disc
     okB = cB.accessible & (cB.edge >= 0) & (np.linalg.norm(cB.centre - A_centre, axis=1) > 2 * r + 1e-9 * L)
-    okBp = cBp.accessible & (cBp.edge >= 0) & (np.linalg.norm(cBp.centre - Ap_centre, axis=1) > 2 * r + 1e-9 * L)
+    okBp = (
+        cBp.accessible & (cBp.edge >= 0) & (np.linalg.norm(cBp.centre - Ap_centre, axis=1) > 2 * r + 1e-9 * L)
+    )
     if not okB.any() or not okBp.any():
         return None
     accB_all = access_margin(cB.heights, okB, z0, top + r)
@@ -819,9 +920,9 @@ def _fixturing(part, traj, opening, tol, per_side, L, cache=None, min_score=None
 
 
 def _designs(fx: _Fixturing, traj, st, topple_margin, verdict, L, min_contact_z=None) -> list:
-    """The up to 5 best-scored designs of one (dA, dA') (score: the module docstring).  min_contact_z (mm): for
-    point tips, designs with a contact lower than this are skipped (table_gap + 2 nose radii: the nose tangent at
-    the contact then stays above the table gap whatever the contact normal)."""
+    """The up to 5 best-scored designs of one (dA, dA') (score: the module docstring).  min_contact_z (mm):
+    for point tips, designs with a contact lower than this are skipped (table_gap + 2 nose radii: the nose
+    tangent at the contact then stays above the table gap whatever the contact normal)."""
     r = traj.tip_radius
     cA, cAp, cB, cBp, iB, iBp, q = fx.cA, fx.cAp, fx.cB, fx.cBp, fx.iB, fx.iBp, fx.q
     A_centre = np.array([traj.a_x["right"], traj.d_A])
@@ -840,13 +941,30 @@ def _designs(fx: _Fixturing, traj, st, topple_margin, verdict, L, min_contact_z=
         b, bp = iB[i], iBp[j]
         centres = {"A": A_centre, "B": cB.centre[b], "A_prime": Ap_centre, "B_prime": cBp.centre[bp]}
         contacts = {
-            "A": {"point": cA.point[0], "normal": cA.normal[0], "edge": int(cA.edge[0]), "vertex": int(cA.vertex[0])},
-            "A_prime": {"point": cAp.point[0], "normal": cAp.normal[0], "edge": int(cAp.edge[0]),
-                        "vertex": int(cAp.vertex[0])},
-            "B": {"point": cB.contact_rel[b], "normal": cB.normal[b], "edge": int(cB.edge[b]),
-                  "vertex": int(cB.vertex[b])},
-            "B_prime": {"point": cBp.contact_rel[bp], "normal": cBp.normal[bp], "edge": int(cBp.edge[bp]),
-                        "vertex": int(cBp.vertex[bp])},
+            "A": {
+                "point": cA.point[0],
+                "normal": cA.normal[0],
+                "edge": int(cA.edge[0]),
+                "vertex": int(cA.vertex[0]),
+            },
+            "A_prime": {
+                "point": cAp.point[0],
+                "normal": cAp.normal[0],
+                "edge": int(cAp.edge[0]),
+                "vertex": int(cAp.vertex[0]),
+            },
+            "B": {
+                "point": cB.contact_rel[b],
+                "normal": cB.normal[b],
+                "edge": int(cB.edge[b]),
+                "vertex": int(cB.vertex[b]),
+            },
+            "B_prime": {
+                "point": cBp.contact_rel[bp],
+                "normal": cBp.normal[bp],
+                "edge": int(cBp.edge[bp]),
+                "vertex": int(cBp.vertex[bp]),
+            },
         }
         if min_contact_z is not None and min(float(c["point"][1]) for c in contacts.values()) < min_contact_z:
             continue
@@ -854,12 +972,24 @@ def _designs(fx: _Fixturing, traj, st, topple_margin, verdict, L, min_contact_z=
                    "closing": vm.get("closing"), "accessibility": float(min(fx.accB[i, 0], fx.accBp[0, j])),
                    "early_touch_clearance": float(min(clrB[i, 0], clrBp[0, j])),
                    "form_closure": float(q[i, j])}
-        out.append(TipDesign(
-            d_A=traj.d_A, d_A_prime=traj.d_A_prime, d_B=float(cB.heights[b]), d_B_prime=float(cBp.heights[bp]),
-            x_AB=float(cB.centre[b, 0] - A_centre[0]), x_ApBp=float(cBp.centre[bp, 0] - Ap_centre[0]),
-            tip_radius=r, centres=centres, contacts=contacts,
-            edges_A=_edge_sequence(st.edge_A), edges_A_prime=_edge_sequence(st.edge_A_prime),
-            margins=margins, score=float(score[i, j]), traj=traj))
+        out.append(
+            TipDesign(
+                d_A=traj.d_A,
+                d_A_prime=traj.d_A_prime,
+                d_B=float(cB.heights[b]),
+                d_B_prime=float(cBp.heights[bp]),
+                x_AB=float(cB.centre[b, 0] - A_centre[0]),
+                x_ApBp=float(cBp.centre[bp, 0] - Ap_centre[0]),
+                tip_radius=r,
+                centres=centres,
+                contacts=contacts,
+                edges_A=_edge_sequence(st.edge_A),
+                edges_A_prime=_edge_sequence(st.edge_A_prime),
+                margins=margins,
+                score=float(score[i, j]),
+                traj=traj,
+            )
+        )
     return out
 
 
@@ -868,9 +998,10 @@ DUPLICATE_HEIGHT = 0.005
 
 
 def _furthest_height(part, analysis, cand, n: int = 13):
-    """(h, verdict, higher): of n toppling-tip heights (mm) between 3 % and 97 % of the resting part's top, the one
-    whose verdict (point tips, constrained toppling of Section 4.3) fails at the largest angle (or the first that
-    holds), and (h, verdict) of the next height tried above it (None when there is none or h holds)."""
+    """(h, verdict, higher): of n toppling-tip heights (mm) between 3 % and 97 % of the resting
+    part's top, the one whose verdict (point tips, constrained toppling of Section 4.3) fails at the
+    largest angle (or the first that holds), and (h, verdict) of the next height tried above it
+    (None when there is none or h holds)."""
     sc, u, g = part.scale, part.units, part.geometry
     top0 = float(np.nanmax(cand.graph.V[0]))
     hs = np.linspace(0.03, 0.97, n) * top0
@@ -901,55 +1032,78 @@ def _explain(part, analysis, any_topple, access_fail, closure_fail) -> list:
         some_topple, reach, advice = False, 0.0, ""
         for cand in analysis.candidates:
             h, v, higher = _furthest_height(part, analysis, cand)
-            if any(c == v.criterion and abs(d - cand.d_A_prime) <= DUPLICATE_HEIGHT * g.size / sc for d, c in said):
+            if any(
+                c == v.criterion and abs(d - cand.d_A_prime) <= DUPLICATE_HEIGHT * g.size / sc
+                for d, c in said
+            ):
                 continue                                # a near-duplicate candidate: the line above says it
             said.append((cand.d_A_prime, v.criterion))
             if v.ok:                                    # point tips at h topple the part
                 some_topple = True
                 if r > 0:
-                    out.append(f"with dA' = {cand.d_A_prime:.4g} {u}: point tips would topple the part, but not "
-                               f"tips of radius {r / sc:.4g} {u}; try a smaller tip_radius")
+                    out.append(
+                        f"with dA' = {cand.d_A_prime:.4g} {u}: point tips would topple the part, but not "
+                        f"tips of radius {r / sc:.4g} {u}; try a smaller tip_radius"
+                    )
             else:
-                how = (f"every one of the heights tried fails at the start, e.g. dA = {h / sc:.4g} {u}"
-                       if v.angle_deg < 0.05 else f"of the heights tried, dA = {h / sc:.4g} {u} gets furthest (to "
-                                                  f"{v.angle_deg:.1f}°) and fails")
-                up = ("" if higher is None or "raise A" not in v.message else
-                      f" (the next height tried, dA = {higher[0] / sc:.4g} {u}, fails by {higher[1].criterion} at "
-                      f"{higher[1].angle_deg:.1f}°)")
+                how = (
+                    f"every one of the heights tried fails at the start, e.g. dA = {h / sc:.4g} {u}"
+                    if v.angle_deg < 0.05
+                    else f"of the heights tried, dA = {h / sc:.4g} {u} gets furthest (to "
+                    f"{v.angle_deg:.1f}°) and fails"
+                )
+                up = (
+                    ""
+                    if higher is None or "raise A" not in v.message
+                    else f" (the next height tried, dA = {higher[0] / sc:.4g} {u}, fails by "
+                    f"{higher[1].criterion} at {higher[1].angle_deg:.1f}°)"
+                )
                 reach = max(reach, v.angle_deg)
                 advice += v.message
-                out.append(f"{v.criterion}: with dA' = {cand.d_A_prime:.4g} {u} (on e{cand.edge}) no toppling "
-                           f"height works; {how}: {v.message}{up}")
+                out.append(
+                    f"{v.criterion}: with dA' = {cand.d_A_prime:.4g} {u} (on e{cand.edge}) no toppling "
+                    f"height works; {how}: {v.message}{up}"
+                )
         if not some_topple:
             # only the changes the failures above were tested to help (toppling.helpful_changes)
             hints = ([f"a target angle below {reach:.1f}°"] if reach > 0.05 else []) + \
                     (["a lower A' (epsilon)"] if g.epsilon > 0 and "lower A'" in advice else []) + \
                     (["lower tip friction (mu_tip)"] if "reduce mu_tip" in advice else [])
             head = "no toppling-tip height rolls the part to the target for any constraining-tip height"
-            out.append(f"{head}: try " + (", ".join(hints[:-1]) + " or " + hints[-1] if len(hints) > 1 else hints[0])
-                       if hints else f"{head}, nor off its resting edge (see `jawgen plot-graph PART -o graph.png`)")
+            out.append(
+                f"{head}: try " + (", ".join(hints[:-1]) + " or " + hints[-1] if len(hints) > 1 else hints[0])
+                if hints
+                else f"{head}, nor off its resting edge (see `jawgen plot-graph PART -o graph.png`)"
+            )
         return out
     if access_fail:
         dA, dAp = access_fail[0]
-        out.append(f"accessibility: for every feasible toppling design (e.g. dA = {dA / sc:.4g} {u}, dA' = "
-                   f"{dAp / sc:.4g} {u}) no fixturing height on one side of the final pose stays clear of the part's "
-                   f"earlier poses (B or B' would touch before the target); try a target closer to a landing, or a "
-                   f"smaller tip_radius / angle tolerance")
+        out.append(
+            f"accessibility: for every feasible toppling design (e.g. dA = {dA / sc:.4g} {u}, dA' = "
+            f"{dAp / sc:.4g} {u}) no fixturing height on one side of the final pose stays clear of the "
+            f"part's earlier poses (B or B' would touch before the target); try a target closer to a "
+            f"landing, or a smaller tip_radius / angle tolerance"
+        )
     if closure_fail:
-        out.append(f"form closure: {closure_fail} feasible toppling design(s) had accessible B and B' but no pair "
-                   f"closes the grasp with A and A' without friction; try another target angle")
+        out.append(
+            f"form closure: {closure_fail} feasible toppling design(s) had accessible B and B' but no pair "
+            f"closes the grasp with A and A' without friction; try another target angle"
+        )
     return out
 
 
 def check_design(part: Part, d_A: float, d_A_prime: float, d_B: float, d_B_prime: float) -> dict:
-    """Check a given four-tip design (tip-centre heights in part units) phase by phase: toppling verdict, whether B
-    and B' are accessible (touch the final pose and no earlier one), and the closure margin.  Returns a dict with
-    `ok`, and `toppling`, `B`, `B_prime`, `closure` entries each with `ok` and a `message`."""
+    """Check a given four-tip design (tip-centre heights in part units) phase by phase:
+    toppling verdict, whether B and B' are accessible (touch the final pose and no earlier
+    one), and the closure margin.  Returns a dict with `ok`, and `toppling`, `B`, `B_prime`,
+    `closure` entries each with `ok` and a `message`."""
     g, sc, u = part.geometry, part.scale, part.units
     grip = part.gripper
     r = grip.tip_radius
     theta_d = analyze(part).theta_d
-    v = toppling.verdict(g, d_A * sc, d_A_prime * sc, theta_d, tip_radius=r, fmt=lambda x: f"{x / sc:.4g} {u}")
+    v = toppling.verdict(
+        g, d_A * sc, d_A_prime * sc, theta_d, tip_radius=r, fmt=lambda x: f"{x / sc:.4g} {u}"
+    )
     out = {"toppling": {"ok": v.ok, "criterion": v.criterion, "angle_deg": v.angle_deg, "message": v.message}}
     traj = trajectory(g, theta_d, d_A * sc, d_A_prime * sc, r)
     opening = jaw_opening(part)
@@ -962,8 +1116,10 @@ def check_design(part: Part, d_A: float, d_A_prime: float, d_B: float, d_B_prime
         elif ok:
             msg = f"{name} at {h:.4g} {u} touches e{int(c.edge[0]) + 1} at the target and no earlier pose"
         else:
-            msg = (f"{name} at {h:.4g} {u} is not accessible: it would touch the part {-c.clearance[0] / sc:.3g} {u} "
-                   f"deep before θd − {np.degrees(grip.angle_tol):.2g}°")
+            msg = (
+                f"{name} at {h:.4g} {u} is not accessible: it would touch the part "
+                f"{-c.clearance[0] / sc:.3g} {u} deep before θd − {np.degrees(grip.angle_tol):.2g}°"
+            )
         out[name] = {"ok": ok, "clearance": float(c.clearance[0] / sc), "message": msg}
         contacts[name] = (c.contact_rel[0], c.normal[0], c.found[0])
     pd = pose(g, [just_before(theta_d)])
@@ -981,7 +1137,8 @@ def check_design(part: Part, d_A: float, d_A_prime: float, d_B: float, d_B_prime
 
 
 def design_from_tips(part: Part, tips: dict) -> Design:
-    """A Design holding exactly the given tips (design.json "tips", part units), for re-checking written output."""
+    """A Design holding exactly the given tips (design.json "tips", part units), for
+    re-checking written output."""
     g, sc = part.geometry, part.scale
     r = part.gripper.tip_radius
     analysis = analyze(part)
@@ -990,10 +1147,12 @@ def design_from_tips(part: Part, tips: dict) -> Design:
     traj = trajectory(g, theta_d, tips["d_A"] * sc, tips["d_A_prime"] * sc, r)
     pd = pose(g, [just_before(theta_d)])
     centres, contacts = {}, {}
-    for name, side, h, base, off in (("A", "right", tips["d_A"], None, 0.0), ("A_prime", "left", tips["d_A_prime"],
-                                                                                None, 0.0),
-                                     ("B", "right", tips["d_B"], "A", tips["x_AB"]),
-                                     ("B_prime", "left", tips["d_B_prime"], "A_prime", tips["x_A_prime_B_prime"])):
+    for name, side, h, base, off in (
+        ("A", "right", tips["d_A"], None, 0.0),
+        ("A_prime", "left", tips["d_A_prime"], None, 0.0),
+        ("B", "right", tips["d_B"], "A", tips["x_AB"]),
+        ("B_prime", "left", tips["d_B_prime"], "A_prime", tips["x_A_prime_B_prime"]),
+    ):
         c = disc_contact(pd, h * sc, r, side)
         if not c.found[0]:
             raise InfeasibleGeometry(f"tip {name} at {h} {part.units} does not touch the part at the target "
@@ -1003,7 +1162,20 @@ def design_from_tips(part: Part, tips: dict) -> Design:
         contacts[name] = {"point": c.point[0], "normal": c.normal[0], "edge": int(c.edge[0]),
                           "vertex": int(c.vertex[0])}
     st = toppling.evaluate(g, toppling.theta_grid(g, theta_d), traj.d_A, traj.d_A_prime, tip_radius=r)
-    t = TipDesign(traj.d_A, traj.d_A_prime, tips["d_B"] * sc, tips["d_B_prime"] * sc, sign * tips["x_AB"] * sc,
-                  sign * tips["x_A_prime_B_prime"] * sc, r, centres, contacts, _edge_sequence(st.edge_A),
-                  _edge_sequence(st.edge_A_prime), {}, 0.0, traj)
+    t = TipDesign(
+        traj.d_A,
+        traj.d_A_prime,
+        tips["d_B"] * sc,
+        tips["d_B_prime"] * sc,
+        sign * tips["x_AB"] * sc,
+        sign * tips["x_A_prime_B_prime"] * sc,
+        r,
+        centres,
+        contacts,
+        _edge_sequence(st.edge_A),
+        _edge_sequence(st.edge_A_prime),
+        {},
+        0.0,
+        traj,
+    )
     return Design(part, analysis, t, (), ())

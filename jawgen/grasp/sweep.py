@@ -6,21 +6,25 @@ the paper's swept jaw, Fig. 11):
 
     p_jaw(θ) = Rot(θ)·(q − pivot) + (X(θ), 0),      Rot(θ) = [[cos θ, −sin θ], [sin θ, cos θ]].
 
-`swept_region` returns a polygon that provably contains every point the part ever occupies and exceeds the exact
-swept set by about `certified_error` (≤ `tol`). How (derivations in docs/sweep.md):
+`swept_region` returns a polygon that provably contains every point the part ever occupies and exceeds the
+exact swept set by about `certified_error` (≤ `tol`). How (derivations in docs/sweep.md):
 
-1. Angle steps are chosen per segment so that `step_bound` ≤ tol: every material point stays within that distance
-   of the straight segment between its two end positions (rotation chord error + interpolation error of X).
-2. A point enters the part only through the part's *leading* boundary (where the boundary moves outward). For a
-   rigid motion with instantaneous centre c, edge j is leading before the foot of c on it and trailing after.
-   So the swept set is the start pose plus the sweep of the leading boundary chains, and each chain's sweep lies
-   (within the step bound) in the convex hull of the chain at the ends of its steps. Hulls of whole poses are also
-   conservative but overshoot to FIRST order in the step wherever the sweep has a reflex corner, e.g. at tip A,
-   which the part slides along (measured for the lever at 1 µm: 47 µm into the tip).
-3. Pieces that lie inside the segment's start or end pose (exact poses, both in the union) are dropped before the
-   union: convexity makes that a point-in-polygon test, and it leaves 30-40 % of the pieces on the bench cases.
-4. The union of the rest (manifold3d's Clipper2) is dilated by the certified error (mitre offset); nearly straight
-   notches and short edges of the result are simplified outward only (≤ 3/8·tol), which only grows it.
+1. Angle steps are chosen per segment so that `step_bound` ≤ tol: every material point stays
+   within that distance of the straight segment between its two end positions (rotation
+   chord error + interpolation error of X).
+2. A point enters the part only through the part's *leading* boundary (where the boundary moves outward). For
+   a rigid motion with instantaneous centre c, edge j is leading before the foot of c on it and trailing
+   after. So the swept set is the start pose plus the sweep of the leading boundary chains, and each chain's
+   sweep lies (within the step bound) in the convex hull of the chain at the ends of its steps. Hulls of whole
+   poses are also conservative but overshoot to FIRST order in the step wherever the sweep has a reflex
+   corner, e.g. at tip A, which the part slides along (measured for the lever at 1 µm: 47 µm into the tip).
+3. Pieces that lie inside the segment's start or end pose (exact poses, both in the
+   union) are dropped before the
+   union: convexity makes that a point-in-polygon test, and it leaves 30-40 % of the
+   pieces on the bench cases.
+4. The union of the rest (manifold3d's Clipper2) is dilated by the certified error
+   (mitre offset); nearly straight notches and short edges of the result are simplified
+   outward only (≤ 3/8·tol), which only grows it.
 """
 
 from __future__ import annotations
@@ -59,14 +63,16 @@ _GROUP = 2
 # Sections per C++ batch union (at every level of the union tree).
 _BATCH = 16
 # Outward-only simplification of the final region, so containment is untouched (`_simplify_outward`): shallow
-# reflex vertices go and short edges are replaced by the extensions of their neighbours while every point of the
-# result stays within _OUTWARD_BUDGET·tol of the dilated union (tracked per edge against the input ring).
+# reflex vertices go and short edges are replaced by the extensions of their neighbours while every point of
+# the result stays within _OUTWARD_BUDGET·tol of the dilated union (tracked per edge against the input ring).
 # Removes Clipper's grid-size double vertices and nearly straight notches (40-gon, 1 µm: 20 of 251 vertices).
 _OUTWARD_BUDGET = 0.375
-# The moves in order (n: notches, e: extensions): measured on the bench cases, further steps remove ≤ 1 vertex.
+# The moves in order (n: notches, e: extensions): measured on the bench cases,
+# further steps remove ≤ 1 vertex.
 _OUTWARD_MOVES = "nen"
-# How far (mm) outside a cover pose a piece point may be and still count as inside (rounding of boundary points);
-# well below the grid allowance, which therefore still covers Clipper's rounding (≤ 3.7e-9 mm) plus this.
+# How far (mm) outside a cover pose a piece point may be and still count as inside
+# (rounding of boundary points); well below the grid allowance, which therefore still
+# covers Clipper's rounding (≤ 3.7e-9 mm) plus this.
 _COVER_SLACK = constants.tol.sweep_cover_slack
 # Largest angle step: the rotation-chord inequality in docs/sweep.md holds for dθ ≤ 2π; stay well inside.
 _MAX_STEP = math.pi / 2
@@ -112,7 +118,8 @@ def _prev(a: np.ndarray) -> np.ndarray:
 
 
 def _area2(ring: np.ndarray) -> float:
-    """Twice the signed area (mm²) of a closed ring (m, 2) without repeated end point; > 0 counter-clockwise."""
+    """Twice the signed area (mm²) of a closed ring (m, 2) without repeated end
+    point; > 0 counter-clockwise."""
     x, z = ring[:, 0], ring[:, 1]
     return float(x @ _next(z) - _next(x) @ z)
 
@@ -122,8 +129,8 @@ class MotionSegment:
     """One smooth piece of the part's motion relative to a jaw.
 
     On θ ∈ [theta0, theta1] (rad) the part turns about `pivot` ((2,) body coordinates, mm), which sits on the
-    table at X = offset(θ) (mm, vectorised over a (m,) array of angles). `offset_accel_bound(a, b)` must return an
-    upper bound of |X''(θ)| on [a, b] in mm/rad²; the certificate is only as good as this bound.
+    table at X = offset(θ) (mm, vectorised over a (m,) array of angles). `offset_accel_bound(a, b)` must
+    return an upper bound of |X''(θ)| on [a, b] in mm/rad²; the certificate is only as good as this bound.
     """
 
     theta0: float
@@ -146,9 +153,9 @@ class MotionSegment:
 
 @dataclass(frozen=True)
 class Translation:
-    """A straight corridor: the part at angle `theta` (rad) with its pivot moving on the table from X = `x_from`
-    to X = `x_to` (mm) relative to the jaw (approach or release). For a convex part the swept set is exactly the
-    convex hull of the two end poses."""
+    """A straight corridor: the part at angle `theta` (rad) with its pivot moving on the table from X =
+    `x_from` to X = `x_to` (mm) relative to the jaw (approach or release). For a convex part the swept set is
+    exactly the convex hull of the two end poses."""
 
     theta: float
     pivot: np.ndarray
@@ -166,13 +173,15 @@ class Translation:
 class SweptRegion:
     """Result of `swept_region`.
 
-    polygon: conservative region (shapely Polygon, valid, hole-free, jaw frame, mm): it contains every point the
+    polygon: conservative region (shapely Polygon, valid, hole-free, jaw frame, mm):
+    it contains every point the
         part occupies during the motion, and contains `raw` dilated by `certified_error`.
-    certified_error: mm; the largest distance by which `raw` may miss a swept point (step bound + simplification
+    certified_error: mm; the largest distance by which `raw` may miss a swept point
+    (step bound + simplification
         tolerance), ≤ tol. The polygon exceeds the exact swept set by about this much plus the (measured, not
-        certified) overshoot of `raw`, which is ≤ 0.75·tol with the default steps_per_piece (docs/sweep.md), plus at
-        most 3/8·tol where the dilated union was simplified (outward only: shallow notches filled, short edges
-        replaced by the extensions of their neighbours).
+        certified) overshoot of `raw`, which is ≤ 0.75·tol with the default steps_per_piece (docs/sweep.md),
+        plus at most 3/8·tol where the dilated union was simplified (outward only: shallow notches filled,
+        short edges replaced by the extensions of their neighbours).
     n_poses: number of distinct poses evaluated (angle grid points of all segments, two per translation).
     raw: union of the pieces before dilation (shapely Polygon or MultiPolygon).
     """
@@ -186,8 +195,8 @@ class SweptRegion:
 def pose_points(outline, pivot, theta, X) -> np.ndarray:
     """Posed vertices p = Rot(θ)·(q − pivot) + (X, 0) in the jaw frame.
 
-    outline: (n, 2) body points, mm. pivot: (2,) body point, mm. theta: (m,) or scalar rad. X: (m,) or scalar mm
-    (broadcast against theta). Returns (m, n, 2) float64, mm (m = 1 for scalars).
+    outline: (n, 2) body points, mm. pivot: (2,) body point, mm. theta: (m,) or scalar rad. X: (m,) or scalar
+    mm (broadcast against theta). Returns (m, n, 2) float64, mm (m = 1 for scalars).
     """
     points = _as_points(outline, "outline", "(n, 2)")
     pivot = _as_vector2(pivot, "pivot")
@@ -199,15 +208,18 @@ def pose_points(outline, pivot, theta, X) -> np.ndarray:
 
 
 def _pose(rel: np.ndarray, theta: np.ndarray, X: np.ndarray) -> np.ndarray:
-    """Rot(theta)·rel + (X, 0); rel (..., 2) relative to the pivot, theta and X broadcast against rel[..., 0]."""
+    """Rot(theta)·rel + (X, 0); rel (..., 2) relative to the pivot, theta and X
+    broadcast against rel[..., 0]."""
     cos, sin = np.cos(theta), np.sin(theta)
-    x, z = np.broadcast_arrays(cos * rel[..., 0] - sin * rel[..., 1] + X, sin * rel[..., 0] + cos * rel[..., 1])
+    x, z = np.broadcast_arrays(
+        cos * rel[..., 0] - sin * rel[..., 1] + X, sin * rel[..., 0] + cos * rel[..., 1]
+    )
     return np.stack([x, z], axis=-1)
 
 
 def step_bound(r_max, accel_bound, dtheta):
-    """Certified bound (mm) on how far any material point, at an angle between the two ends of one step, can be
-    from the straight segment joining its two end positions (hence from the hull of the two end poses):
+    """Certified bound (mm) on how far any material point, at an angle between the two ends of one step, can
+    be from the straight segment joining its two end positions (hence from the hull of the two end poses):
 
         r_max·(1 − cos(dθ/2)) + accel_bound·dθ²/8
 
@@ -237,17 +249,19 @@ def _accel(segment: MotionSegment, a: float, b: float) -> float:
     except (TypeError, ValueError):
         raise ValueError(f"offset_accel_bound({a}, {b}) must return a number, got {value!r}") from None
     if not (math.isfinite(value) and value >= 0):
-        raise ValueError(f"offset_accel_bound({a}, {b}) must return a finite bound >= 0 (mm/rad^2), got {value}")
+        raise ValueError(
+            f"offset_accel_bound({a}, {b}) must return a finite bound >= 0 (mm/rad^2), got {value}"
+        )
     return value
 
 
 def sweep_angles(outline, segment: MotionSegment, tol: float) -> tuple[np.ndarray, np.ndarray]:
     """Adaptive angle grid of one segment such that every step's `step_bound` ≤ tol.
 
-    An interval is bisected while the halves' own accel bounds save steps; each final interval is split into the
-    fewest equal steps h ≤ sqrt(8·tol / (r_max + M)) (which satisfy the bound because 1 − cos x ≤ x²/2), M being
-    the accel bound on that interval (valid on each of its steps).
-    Returns (angles (k+1,) rad increasing from theta0 to theta1, bounds (k,) mm, each ≤ tol).
+    An interval is bisected while the halves' own accel bounds save steps; each final interval is split into
+    the fewest equal steps h ≤ sqrt(8·tol / (r_max + M)) (which satisfy the bound because 1 − cos x ≤ x²/2),
+    M being the accel bound on that interval (valid on each of its steps). Returns (angles (k+1,) rad
+    increasing from theta0 to theta1, bounds (k,) mm, each ≤ tol).
     """
     outline = _as_points(outline, "outline", "(n, 2)")
     tol = _finite_float(tol, "tol")
@@ -260,8 +274,8 @@ def sweep_angles(outline, segment: MotionSegment, tol: float) -> tuple[np.ndarra
 def _adaptive_steps(outline: np.ndarray, segment: MotionSegment, tol: float):
     """(angles (k+1,), accel bound per step (k,), step bound per step (k,)); see `sweep_angles`.
 
-    An interval is split in two only when the halves' own accel bounds save steps (2 bound calls a split), so a
-    nearly constant |X''| costs three calls whatever the number of steps.
+    An interval is split in two only when the halves' own accel bounds save steps (2 bound calls a split), so
+    a nearly constant |X''| costs three calls whatever the number of steps.
     """
     radius = _radius(outline, segment.pivot)
     target = tol * (1.0 - 1e-12)  # keep rounding from pushing a step bound over tol
@@ -279,13 +293,14 @@ def _adaptive_steps(outline: np.ndarray, segment: MotionSegment, tol: float):
             mid = 0.5 * (a + b)
             accel_l, accel_r = _accel(segment, a, mid), _accel(segment, mid, b)
             n_l, n_r = n_steps(a, mid, accel_l), n_steps(mid, b, accel_r)
-            if n_l + n_r < n:  # the halves save steps; split further only if they save enough to pay the calls
+            # the halves save steps; split further only if they save enough to pay the calls
+            if n_l + n_r < n:
                 further = n_l + n_r <= n - max(1, n // 32)
                 stack.append((mid, b, accel_r, n_r, further))  # left half on top: edges stay increasing
                 stack.append((a, mid, accel_l, n_l, further))
                 continue
         final.append((a, b, accel, n))
-    a, b, accel, n = (np.array(column) for column in zip(*final))
+    a, b, accel, n = (np.array(column) for column in zip(*final, strict=True))
     # equal steps on each final interval, built at once: a + (b − a)·j/n for j = 1..n
     interval = np.repeat(np.arange(len(n)), n)
     j = np.arange(1, len(interval) + 1) - np.repeat(np.cumsum(n) - n, n)
@@ -310,9 +325,9 @@ def _leading_pieces(outline, segment, angles, accels, group):
     """Body points of every piece of one segment, posed at every angle of its group of steps.
 
     Steps are taken `group` at a time (the last group may be shorter). Returns (points (N, 2) jaw frame mm,
-    grouped by piece and the pieces sorted by group; points per piece (pieces,); X at `angles` (k + 1,)). Pieces
-    of a group: the leading boundary chains up to the foot of the group's estimated instantaneous centre, and
-    "tails" covering the uncertainty of that foot (from the accel bound); see docs/sweep.md.
+    grouped by piece and the pieces sorted by group; points per piece (pieces,); X at `angles` (k + 1,)).
+    Pieces of a group: the leading boundary chains up to the foot of the group's estimated instantaneous
+    centre, and "tails" covering the uncertainty of that foot (from the accel bound); see docs/sweep.md.
     """
     rel = outline - segment.pivot
     edge = _next(rel) - rel
@@ -327,7 +342,8 @@ def _leading_pieces(outline, segment, angles, accels, group):
     slope = (X[last] - X[first]) / span  # = X'(ξ) for some ξ in the group
     accel = np.maximum.reduceat(accels, first)
     mid = 0.5 * (theta_a + theta_b)
-    # Instantaneous centre in the body frame (relative to the pivot): R(θ)·u = (0, X') ⇒ u = X'·(sin θ, cos θ).
+    # Instantaneous centre in the body frame (relative to the pivot): R(θ)·u = (0,
+    # X') ⇒ u = X'·(sin θ, cos θ).
     centre = slope[:, None] * np.stack([np.sin(mid), np.cos(mid)], axis=-1)
     foot = (centre @ edge.T - (rel * edge).sum(axis=1)) / length2  # (groups, n) parameter along each edge
     # |X'(φ) − slope| ≤ M·span and |u(φ) − u(mid)| ≤ span/2 bound how far the centre moves within the group.
@@ -369,11 +385,13 @@ def _leading_pieces(outline, segment, angles, accels, group):
     body = np.concatenate([chain_points, rel[s_cols], tail_lo_points, tail_hi_points])
     owner = np.concatenate([groups, s_groups, t_groups, t_groups])
     piece = np.concatenate([chain_pieces, start_pieces, tail_pieces, tail_pieces])
-    order = np.argsort(piece, kind="stable")  # sort the body points, before they are posed (g + 1 times fewer)
+    # sort the body points, before they are posed (g + 1 times fewer)
+    order = np.argsort(piece, kind="stable")
     body, owner = body[order], owner[order]
     # cos, sin and X at every angle of each group (the last group repeats its final angle to stay rectangular)
     slots = np.minimum(first[:, None] + np.arange(group + 1), last[:, None])  # (groups, group + 1)
-    table = np.stack([np.cos(angles)[slots], np.sin(angles)[slots], X[slots]], axis=-1)[owner]  # (M, g + 1, 3)
+    # (M, g + 1, 3)
+    table = np.stack([np.cos(angles)[slots], np.sin(angles)[slots], X[slots]], axis=-1)[owner]
     cos, sin = table[..., 0], table[..., 1]
     bx, bz = body[:, 0, None], body[:, 1, None]
     posed = np.stack([cos * bx - sin * bz + table[..., 2], sin * bx + cos * bz], axis=-1)
@@ -389,9 +407,9 @@ def _pseudo_angle(x: np.ndarray, z: np.ndarray) -> np.ndarray:
 
 
 def _wedges(rel: np.ndarray) -> tuple:
-    """Precomputed wedge test of the outline rel (n, 2) (relative to the pivot, CCW, convex) for `_inside_pose`:
-    (centre o (2,), vertices − o rotated to start at the smallest direction (n, 2), their pseudo-angles (n,)
-    increasing, edges (n, 2), limits (n,))."""
+    """Precomputed wedge test of the outline rel (n, 2) (relative to the pivot, CCW, convex) for
+    `_inside_pose`: (centre o (2,), vertices − o rotated to start at the smallest direction (n, 2), their
+    pseudo-angles (n,) increasing, edges (n, 2), limits (n,))."""
     centre = rel.mean(axis=0)  # the vertex centroid: strictly inside a convex polygon of positive area
     v = rel - centre
     alpha = _pseudo_angle(v[:, 0], v[:, 1])
@@ -406,10 +424,10 @@ def _wedges(rel: np.ndarray) -> tuple:
 def _inside_pose(points: np.ndarray, theta: float, X: float, wedges: tuple) -> np.ndarray:
     """Mask (N,) of the points (N, 2) (jaw frame, mm) that lie in the exact pose K(θ) (pivot at (X, 0)).
 
-    wedges: `_wedges` of the outline. Each point is taken to the body frame around the vertex centroid o,
-    b = R(−θ)(p − (X, 0)) − o; the vertices' directions from o increase around the polygon, so a binary search on
-    the direction of b finds the wedge o, v_i, v_i+1 that holds b, and b is in K iff it is on the inner side of
-    edge i: O(N log n) instead of N·n half-plane tests. Points up to _COVER_SLACK outside count as inside
+    wedges: `_wedges` of the outline. Each point is taken to the body frame around the vertex centroid o, b =
+    R(−θ)(p − (X, 0)) − o; the vertices' directions from o increase around the polygon, so a binary search on
+    the direction of b finds the wedge o, v_i, v_i+1 that holds b, and b is in K iff it is on the inner side
+    of edge i: O(N log n) instead of N·n half-plane tests. Points up to _COVER_SLACK outside count as inside
     (rounding of points on the boundary); the grid allowance absorbs that.
     """
     centre, alpha, edge, limit = wedges
@@ -423,8 +441,8 @@ def _inside_pose(points: np.ndarray, theta: float, X: float, wedges: tuple) -> n
 
 def _pieces_inside(points: np.ndarray, starts: np.ndarray, counts: np.ndarray, test: np.ndarray, theta: float,
                    X: float, wedges: tuple) -> np.ndarray:
-    """Mask (pieces,): the pieces selected by `test` whose every point (points[starts[i]:starts[i] + counts[i]])
-    lies in the pose K(θ); K(θ) is convex, so then the piece (their convex hull) lies in it."""
+    """Mask (pieces,): the pieces selected by `test` whose every point (points[starts[i]:starts[i] +
+    counts[i]]) lies in the pose K(θ); K(θ) is convex, so then the piece (their convex hull) lies in it."""
     if test.all():
         return np.logical_and.reduceat(_inside_pose(points, theta, X, wedges), starts)
     inside = test.copy()
@@ -454,10 +472,10 @@ def _segment_sections(outline: np.ndarray, segment: MotionSegment, angles: np.nd
                       group: int) -> list:
     """CrossSections whose union contains the segment's swept set up to the step bound, in motion order.
 
-    The start pose (the seed, docs/sweep.md), the leading-chain pieces and the end pose. A piece that lies inside
-    the start or the end pose (both exact poses of the part, both in the union) is dropped: the union is
-    unchanged, and Clipper gets 40 % (lever) / 30 % (40-gon) of the pieces. K(θ) is convex, so a piece (a convex
-    hull) lies in it iff all its points do.
+    The start pose (the seed, docs/sweep.md), the leading-chain pieces and the end pose. A piece that lies
+    inside the start or the end pose (both exact poses of the part, both in the union) is dropped: the union
+    is unchanged, and Clipper gets 40 % (lever) / 30 % (40-gon) of the pieces. K(θ) is convex, so a piece (a
+    convex hull) lies in it iff all its points do.
     """
     points, counts, X = _leading_pieces(outline, segment, angles, accels, group)
     rel = outline - segment.pivot
@@ -467,16 +485,18 @@ def _segment_sections(outline: np.ndarray, segment: MotionSegment, angles: np.nd
     keep = ~_pieces_inside(points, starts, counts, np.ones(len(counts), bool), angles[0], X[0], wedges)
     keep &= ~_pieces_inside(points, starts, counts, keep, angles[-1], X[-1], wedges)  # the rest: the end pose
     sections = [manifold3d.CrossSection([_pose(rel, angles[0], X[0])])]
-    sections.extend(_hull_sections(points, list(zip(starts[keep].tolist(), ends[keep].tolist()))))
+    sections.extend(
+        _hull_sections(points, list(zip(starts[keep].tolist(), ends[keep].tolist(), strict=True)))
+    )
     sections.append(manifold3d.CrossSection([_pose(rel, angles[-1], X[-1])]))
     return sections
 
 
 def _tree_union(sections: list):
-    """Union of CrossSections: C++ batch unions of `_BATCH` consecutive pieces (neighbours in motion order overlap),
-    then batch unions of `_BATCH` of those, and so on. Measured (lever, 1 µm, 114 sections): 0.34 ms, against
-    0.40 ms with a pairwise tree after the first level, 0.45 ms with batches of 32 and 1.1 ms for one batch of
-    everything (which grows like N², LIBRARY-NOTES)."""
+    """Union of CrossSections: C++ batch unions of `_BATCH` consecutive pieces (neighbours in motion order
+    overlap), then batch unions of `_BATCH` of those, and so on. Measured (lever, 1 µm, 114 sections): 0.34
+    ms, against 0.40 ms with a pairwise tree after the first level, 0.45 ms with batches of 32 and 1.1 ms for
+    one batch of everything (which grows like N², LIBRARY-NOTES)."""
     if not sections:
         return manifold3d.CrossSection()
     while len(sections) > 1:
@@ -486,10 +506,10 @@ def _tree_union(sections: list):
 
 
 def tree_union(items):
-    """Union of a non-empty list of manifold3d solids or cross-sections by a pairwise tree of `+` (LIBRARY-NOTES:
-    one batch boolean of everything grows as N²)."""
+    """Union of a non-empty list of manifold3d solids or cross-sections by a pairwise tree of `+`
+    (LIBRARY-NOTES: one batch boolean of everything grows as N²)."""
     while len(items) > 1:
-        paired = [a + b for a, b in zip(items[0::2], items[1::2])]
+        paired = [a + b for a, b in zip(items[0::2], items[1::2], strict=False)]
         if len(items) % 2:
             paired.append(items[-1])
         items = paired
@@ -497,7 +517,8 @@ def tree_union(items):
 
 
 def _contours(section) -> tuple[list[np.ndarray], list[np.ndarray]]:
-    """(outer contours, holes) of a CrossSection; Clipper2 orients outers counter-clockwise, holes clockwise."""
+    """(outer contours, holes) of a CrossSection; Clipper2 orients outers
+    counter-clockwise, holes clockwise."""
     outers, holes = [], []
     for contour in section.to_polygons():
         contour = np.asarray(contour, dtype=np.float64)
@@ -537,7 +558,8 @@ def _independent(candidate: np.ndarray) -> np.ndarray:
 
 
 def _notch_move(x, z, err, budget):
-    """One notch step of `_simplify_outward` on a counter-clockwise ring (x, z) with edge bounds err (all (m,))."""
+    """One notch step of `_simplify_outward` on a counter-clockwise ring (x, z) with
+    edge bounds err (all (m,))."""
     bx, bz, ax, az = _prev(x), _prev(z), _next(x), _next(z)
     cx, cz, ox, oz = ax - bx, az - bz, x - bx, z - bz
     chord2 = cx * cx + cz * cz
@@ -594,20 +616,23 @@ def _extension_move(x, z, err, budget):
 
 
 def _simplify_outward(ring: np.ndarray, budget: float, moves: str = _OUTWARD_MOVES) -> np.ndarray:
-    """Outward-only simplification of a closed ring (m, 2), mm, without repeated end point: the result contains the
-    ring's region, and every point of the result lies within `budget` (mm) of it (one-sided Hausdorff).
+    """Outward-only simplification of a closed ring (m, 2), mm, without repeated end point:
+    the result contains the ring's region, and every point of the result lies within
+    `budget` (mm) of it (one-sided Hausdorff).
 
-    Two moves, each adding triangles outside the current region, applied in the order `moves` gives ("n" notch,
-    "e" extension), each step on an independent set of the ring (`_independent`):
-    * *notch*: a reflex vertex v between a and b goes; the region gains the triangle a, v, b, each point of which
-      lies within g = min(|v − a|, |v − b|, dist(v, ab) when the foot of v lies on ab) of the old edges av, vb;
-    * *extension*: an edge v_i v_i+1 goes and its neighbours are extended to their intersection w (beyond v_i and
-      beyond v_i+1, on the outer side); the region gains the triangle v_i, w, v_i+1, each point of which lies
-      within g = min(|w − v_i|, |w − v_i+1|, its height when both base angles are acute) of the removed edge.
-    Every edge carries err, a bound on the distance of its points from the INPUT region (0 at the start); a move
-    is allowed only if the largest err of the edges it replaces plus g is ≤ budget, and the new edges carry that
-    value (an extended edge the larger of it and its own). So the budget is spent against the input ring, not per
-    step. Returns `ring` itself when nothing is removed.
+    Two moves, each adding triangles outside the current region, applied in the order `moves` gives ("n"
+    notch, "e" extension), each step on an independent set of the ring (`_independent`):
+    * *notch*: a reflex vertex v between a and b goes; the region gains the triangle a, v,
+      b, each point of which lies within g = min(|v − a|, |v − b|, dist(v, ab) when the foot
+      of v lies on ab) of the old edges av, vb;
+    * *extension*: an edge v_i v_i+1 goes and its neighbours are extended to their intersection w
+      (beyond v_i and beyond v_i+1, on the outer side); the region gains the triangle v_i, w,
+      v_i+1, each point of which lies within g = min(|w − v_i|, |w − v_i+1|, its height when both
+      base angles are acute) of the removed edge.
+    Every edge carries err, a bound on the distance of its points from the INPUT region (0 at the start); a
+    move is allowed only if the largest err of the edges it replaces plus g is ≤ budget, and the new edges
+    carry that value (an extended edge the larger of it and its own). So the budget is spent against the
+    input ring, not per step. Returns `ring` itself when nothing is removed.
     """
     if len(ring) < 6 or budget <= 0:
         return ring
@@ -649,13 +674,14 @@ def swept_region(outline, segments: Sequence[MotionSegment], translations: Seque
                  tol: float = 1e-3, simplify: float = 0.0, *, steps_per_piece: int = _GROUP) -> SweptRegion:
     """Conservative region swept by a convex part over smooth motion segments and translation corridors.
 
-    outline: (n, 2) body vertices, CCW, convex, mm. segments: MotionSegment items (pose continuity between them
-    is not required). translations: Translation corridors (exact). tol: mm, the certified error budget.
-    simplify: mm, optional Douglas-Peucker tolerance s (0 ≤ s < tol); the steps then meet tol − s, the raw union is
-    simplified by s (moving its boundary by at most s) and the dilation is bound + s, so containment still holds
-    and `certified_error` = bound + s ≤ tol.
-    steps_per_piece: each piece is the hull of its boundary chain at the angles of this many consecutive steps.
-    Containment holds for any value; it trades time against overshoot (measured raw overshoot over the exact
+    outline: (n, 2) body vertices, CCW, convex, mm. segments: MotionSegment items (pose continuity between
+    them is not required). translations: Translation corridors (exact). tol: mm, the certified error budget.
+    simplify: mm, optional Douglas-Peucker tolerance s (0 ≤ s < tol); the steps then meet tol − s, the raw
+    union is simplified by s (moving its boundary by at most s) and the dilation is bound + s, so containment
+    still holds and `certified_error` = bound + s ≤ tol.
+    steps_per_piece: each piece is the hull of its boundary chain at the angles of this
+    many consecutive steps. Containment holds for any value; it trades time against
+    overshoot (measured raw overshoot over the exact
     sweep: 1 → ~1e-8 mm, 2 (default) → ≤ 0.75·tol, 3 → up to ~2·tol; time roughly ∝ 1/steps_per_piece).
     Returns SweptRegion (see there). Follows the paper's swept-jaw construction (Fig. 11), made conservative.
     """
@@ -701,7 +727,8 @@ def swept_region(outline, segments: Sequence[MotionSegment], translations: Seque
         outers = list(getattr(dilated, "geoms", [dilated]))
         outers = [np.asarray(g.exterior.coords)[:-1] for g in outers if not g.is_empty]
     else:
-        # Clipper2's mitre offset contains the exact round offset (measured ≤ 7e-9 mm outside, the grid rounding)
+        # Clipper2's mitre offset contains the exact round offset (measured ≤ 7e-9 mm
+        # outside, the grid rounding)
         outers, _ = _contours(union.offset(radius, manifold3d.JoinType.Miter, _MITRE_LIMIT))
     if len(outers) != 1:
         raise ValueError("the segments and translations do not form one connected motion (the swept region "
@@ -710,7 +737,8 @@ def swept_region(outline, segments: Sequence[MotionSegment], translations: Seque
     polygon = Polygon(ring)  # a swept convex part is simply connected: filling holes is conservative
     if ring is not outers[0] and not polygon.is_valid:  # a filled notch crossed the boundary: do without
         polygon = Polygon(outers[0])
-    if not polygon.is_valid:  # e.g. a ring pinched at a point: a tiny extra dilation repairs it conservatively
+    # e.g. a ring pinched at a point: a tiny extra dilation repairs it conservatively
+    if not polygon.is_valid:
         polygon = Polygon(shapely.buffer(polygon, 10 * _GRID_ALLOWANCE, join_style="mitre").exterior)
     return SweptRegion(polygon=polygon, certified_error=certified, n_poses=n_poses, raw=raw)
 
@@ -727,13 +755,14 @@ def _distance_to_convex(points: np.ndarray, polygon: np.ndarray) -> np.ndarray:
 
 def distance_to_sweep(points, outline, segment: MotionSegment, samples: int = 2000, refine: int = 40,
                       chunk: int = 64) -> np.ndarray:
-    """Reference distance (mm) from jaw-frame points (m, 2) to the exact swept set of one segment (no step error).
+    """Reference distance (mm) from jaw-frame points (m, 2) to the exact swept set of
+    one segment (no step error).
 
-    dist(p, sweep) = min over θ of dist(body_θ(p), outline), body_θ(p) = Rot(−θ)(p − (X(θ), 0)) + pivot: the point
-    is followed in the body frame, the minimum taken on `samples` angles and refined by golden-section search
-    (`refine` iterations) around the best one. Every evaluated angle gives a true distance to a pose, so the result
-    is an upper bound of the exact distance (tight once the minimum is bracketed). For verification and benchmarks,
-    not for the design loop: costs m × samples × n work. Returns (m,).
+    dist(p, sweep) = min over θ of dist(body_θ(p), outline), body_θ(p) = Rot(−θ)(p − (X(θ), 0)) + pivot: the
+    point is followed in the body frame, the minimum taken on `samples` angles and refined by golden-section
+    search (`refine` iterations) around the best one. Every evaluated angle gives a true distance to a pose,
+    so the result is an upper bound of the exact distance (tight once the minimum is bracketed). For
+    verification and benchmarks, not for the design loop: costs m × samples × n work. Returns (m,).
     """
     outline = _validate_outline(outline)
     points = _as_points(points, "points", "(m, 2)")
@@ -748,7 +777,9 @@ def distance_to_sweep(points, outline, segment: MotionSegment, samples: int = 20
     best_angle = np.empty(len(points))
     for i in range(0, len(points), chunk):
         block = points[i:i + chunk]
-        d = _distance_to_convex(body(block[:, None, :], np.broadcast_to(grid, (len(block), len(grid)))), outline)
+        d = _distance_to_convex(
+            body(block[:, None, :], np.broadcast_to(grid, (len(block), len(grid)))), outline
+        )
         k = d.argmin(axis=1)
         best_distance[i:i + chunk] = d[np.arange(len(block)), k]
         best_angle[i:i + chunk] = grid[k]

@@ -1,26 +1,27 @@
-"""The shape tolerance a four-tip design survives (issue 17 §2; after Zhang, Cheung & Goldberg, "Shape tolerance
-for robot gripper jaws", IROS 2001).
+"""The shape tolerance a four-tip design survives (issue 17 §2; after Zhang, Cheung & Goldberg, "Shape
+tolerance for robot gripper jaws", IROS 2001).
 
-The tolerance t (mm) of a design is the largest t such that every criterion still holds when the six design numbers
-(dA, dA', dB, dB', xAB, xA'B', canonical frame, tip centres) are moved anywhere within ±t, all at once.  "Holds on the
-whole box" is monotone in t (the boxes nest), so t is found by bisection on exact verdicts, one box per step.  It is
-the smallest of two criteria's own tolerances (a conjunction holds on a box iff each part does):
+The tolerance t (mm) of a design is the largest t such that every criterion still holds when the six
+design numbers (dA, dA', dB, dB', xAB, xA'B', canonical frame, tip centres) are moved anywhere within
+±t, all at once.  "Holds on the whole box" is monotone in t (the boxes nest), so t is found by
+bisection on exact verdicts, one box per step.  It is the smallest of two criteria's own tolerances (a
+conjunction holds on a box iff each part does):
 
-* toppling (rolling, jamming, contact, constraint, closing, pivot slip; `toppling.verdict_ok_many`): depends on dA
-  and dA' only; the box's (dA, dA') square is covered by a 5 × 3 grid of exact verdicts (dA at 5 levels, one
-  vectorised call per dA' level at −t, 0, +t).
-* the fixturing tips (early touch, landing, form closure): each jaw's motion depends on its own first tip only, so B's
-  touch depends on (dA, dB, xAB) and B''s on (dA', dB', xA'B').  Each triple is sampled on its 3 × 3 × 3 grid
-  (corners, edge and face midpoints, centre); every pair of triples, i.e. the whole 3⁶ grid of the box (its 64
-  corners among them), is checked for closure.
-  - early touch: a fixturing tip must keep more than `min_gap` from every pose before θd − angle_tol and from the
-    approach corridor (the same angular tolerance as the design's accessibility, `grasp.accessibility`); poses are
-    sampled in θ and the gap lowered by half the largest vertex move between neighbouring samples, so a sampled pass
-    holds between the samples too.
+* toppling (rolling, jamming, contact, constraint, closing, pivot slip; `toppling.verdict_ok_many`): depends
+  on dA and dA' only; the box's (dA, dA') square is covered by a 5 × 3 grid of exact verdicts (dA at 5
+  levels, one vectorised call per dA' level at −t, 0, +t).
+* the fixturing tips (early touch, landing, form closure): each jaw's motion depends on its own first tip
+  only, so B's touch depends on (dA, dB, xAB) and B''s on (dA', dB', xA'B').  Each triple is sampled on its 3
+  × 3 × 3 grid (corners, edge and face midpoints, centre); every pair of triples, i.e. the whole 3⁶ grid of
+  the box (its 64 corners among them), is checked for closure.
+  - early touch: a fixturing tip must keep more than `min_gap` from every pose before θd − angle_tol and from
+    the approach corridor (the same angular tolerance as the design's accessibility, `grasp.accessibility`);
+    poses are sampled in θ and the gap lowered by half the largest vertex move between neighbouring samples,
+    so a sampled pass holds between the samples too.
   - landing: a tip moved away from the part lands after θd: it must touch by θd + angle_tol.
-  - closure: the part is taken to stop where the later of B and B' touches (θr); the four tips' frictionless form
-    closure (`closure.closure_margin`) at that pose must exceed `min_closure`.  The toppling criteria between θd and
-    θr (within the angular tolerance) are not re-checked.
+  - closure: the part is taken to stop where the later of B and B' touches (θr); the four tips' frictionless
+    form closure (`closure.closure_margin`) at that pose must exceed `min_closure`.  The toppling criteria
+    between θd and θr (within the angular tolerance) are not re-checked.
 
 Lengths in mm, angles in radians.  docs/tolerance.md describes the method and its limits.
 """
@@ -50,15 +51,16 @@ FINE_SPAN = np.radians(1.0)
 #: samples of a re-sampled early interval (two coarse steps): 0.01° apart
 REFINE = 41
 
-#: each jaw: (side, column of its first tip's height, of its fixturing tip's height, of the fixturing tip's x offset)
+#: each jaw: (side, column of its first tip's height, of its fixturing tip's height,
+#: of the fixturing tip's x offset)
 SIDES = (("right", 0, 2, 4), ("left", 1, 3, 5))
 
 
 @dataclass(frozen=True, eq=False)
 class ToleranceContext:
-    """What every tolerance of one part shares: the part's geometry, θd, the settings, the toppling grid and frame,
-    and the θ samples of the touch check with their poses.  memo: tip contacts per (side, height) on those samples
-    (filled as the bisections run; owned by the caller of `tolerance_context`)."""
+    """What every tolerance of one part shares: the part's geometry, θd, the settings, the toppling grid and
+    frame, and the θ samples of the touch check with their poses.  memo: tip contacts per (side, height) on
+    those samples (filled as the bisections run; owned by the caller of `tolerance_context`)."""
 
     geometry: Geometry
     theta_d: float
@@ -74,15 +76,27 @@ class ToleranceContext:
     memo: dict = field(default_factory=dict, repr=False)
 
 
-def tolerance_context(geometry: Geometry, theta_d: float, *, angle_tol: float, tip_radius: float, opening: float,
-                      min_gap: float, min_closure: float, thetas=None, frame=None) -> ToleranceContext:
-    """The shared state of the tolerances of one part (see `ToleranceContext`); thetas/frame: the search's toppling
-    grid and `toppling.pose_frame` (computed when None)."""
+def tolerance_context(
+    geometry: Geometry,
+    theta_d: float,
+    *,
+    angle_tol: float,
+    tip_radius: float,
+    opening: float,
+    min_gap: float,
+    min_closure: float,
+    thetas=None,
+    frame=None,
+) -> ToleranceContext:
+    """The shared state of the tolerances of one part (see `ToleranceContext`); thetas/frame: the search's
+    toppling grid and `toppling.pose_frame` (computed when None)."""
     thetas = toppling.theta_grid(geometry, theta_d) if thetas is None else thetas
     frame = toppling.pose_frame(geometry, thetas) if frame is None else frame
     fine0 = max(theta_d - angle_tol - FINE_SPAN, 0.0)
     coarse = np.linspace(0.0, fine0, max(int(np.ceil(fine0 / COARSE_STEP)), 1) + 1)
-    fine = np.linspace(fine0, theta_d + angle_tol, max(int(np.ceil((theta_d + angle_tol - fine0) / FINE_STEP)), 2) + 1)
+    fine = np.linspace(
+        fine0, theta_d + angle_tol, max(int(np.ceil((theta_d + angle_tol - fine0) / FINE_STEP)), 2) + 1
+    )
     samples = np.unique(np.concatenate([coarse, fine, [theta_d - angle_tol, just_before(theta_d)]]))
     poses = pose(geometry, samples)
     return ToleranceContext(geometry, float(theta_d), float(angle_tol), float(tip_radius), float(opening),
@@ -101,7 +115,8 @@ def box_grid(t: float, levels: int = 3) -> np.ndarray:
 
 
 def _contact(ctx: ToleranceContext, side: str, height: float):
-    """The first tip's disc contact on the touch samples (`heights.disc_contact`), memoised per (side, height)."""
+    """The first tip's disc contact on the touch samples (`heights.disc_contact`),
+    memoised per (side, height)."""
     key = (side, float(height))
     if key not in ctx.memo:
         ctx.memo[key] = disc_contact(ctx.poses, height, ctx.tip_radius, side)
@@ -109,9 +124,10 @@ def _contact(ctx: ToleranceContext, side: str, height: float):
 
 
 def _slack(frame_verts: np.ndarray) -> np.ndarray:
-    """(..., M) half the largest vertex move (mm) between each of M successive samples (..., M, n, 2) and its
-    neighbours, in the jaw frame: the gap to a fixed point changes by at most about that much between samples (a
-    rigid motion's largest point speed is at a vertex of the convex part; 25 % over the chord for the curvature)."""
+    """(..., M) half the largest vertex move (mm) between each of M successive samples (..., M, n,
+    2) and its neighbours, in the jaw frame: the gap to a fixed point changes by at most about that
+    much between samples (a rigid motion's largest point speed is at a vertex of the convex part;
+    25 % over the chord for the curvature)."""
     step = np.linalg.norm(np.diff(frame_verts, axis=-3), axis=-1).max(axis=-1)          # (..., M−1)
     s = np.zeros(frame_verts.shape[:-2])
     s[..., :-1] = step
@@ -120,8 +136,9 @@ def _slack(frame_verts: np.ndarray) -> np.ndarray:
 
 
 def _signed_distance(points: np.ndarray, verts: np.ndarray):
-    """Signed distance (mm) from points (..., 2) to convex CCW polygons (..., n, 2) (broadcast against each other):
-    (...), negative inside; with the nearest boundary point (..., 2) and the outward normal there (..., 2)."""
+    """Signed distance (mm) from points (..., 2) to convex CCW polygons (..., n, 2)
+    (broadcast against each other): (...), negative inside; with the nearest boundary point
+    (..., 2) and the outward normal there (..., 2)."""
     a = verts
     b = np.roll(verts, -1, axis=-2)
     p = points[..., None, :]
@@ -157,16 +174,17 @@ def _gap(points: np.ndarray, verts: np.ndarray) -> np.ndarray:
 
 
 def _jaw_verts(poses, contact) -> np.ndarray:
-    """(M, n, 2) the part in the jaw frame shifted so that the first tip's centre is at x = 0 (the centre's jaw x
+    """(M, n, 2) the part in the jaw frame shifted so that the first tip's centre is
+    at x = 0 (the centre's jaw x
     cancels: the fixturing tip is placed relative to it)."""
     return poses.vertices - np.stack([contact.centre[:, 0], np.zeros(len(contact.centre))], -1)[:, None, :]
 
 
 def _early_ok(ctx: ToleranceContext, side: str, h_first: float, centres, gap, verts) -> np.ndarray:
-    """(k,) the tips (centres (k, 2)) keep more than min_gap from every pose before θd − angle_tol, given their gaps
-    (k, E) at the E early samples with the poses verts (E, n, 2): a sample passes when its gap less the slack to its
-    neighbours (`_slack`) exceeds min_gap, fails when the gap itself does not; the undecided ones are re-sampled
-    REFINE times finer between their neighbours (undecided there: failed)."""
+    """(k,) the tips (centres (k, 2)) keep more than min_gap from every pose before θd − angle_tol, given
+    their gaps (k, E) at the E early samples with the poses verts (E, n, 2): a sample passes when its gap
+    less the slack to its neighbours (`_slack`) exceeds min_gap, fails when the gap itself does not; the
+    undecided ones are re-sampled REFINE times finer between their neighbours (undecided there: failed)."""
     margin = gap - ctx.min_gap
     sure = margin - _slack(verts)[None] > 0
     ok = (margin > 0).all(axis=1)
@@ -186,15 +204,17 @@ def _early_ok(ctx: ToleranceContext, side: str, h_first: float, centres, gap, ve
 
 
 def _touch(ctx: ToleranceContext, side: str, h_first: float, centres: np.ndarray):
-    """For fixturing-tip centres (k, 2) relative to the side's first tip centre (x offset, height) on a jaw whose
-    first tip is at h_first (mm): (early_ok (k,), landing sample index (k,), −1 if it does not touch by θd + tol)."""
+    """For fixturing-tip centres (k, 2) relative to the side's first tip centre (x offset,
+    height) on a jaw whose first tip is at h_first (mm): (early_ok (k,), landing sample index
+    (k,), −1 if it does not touch by θd + tol)."""
     r, L = ctx.tip_radius, ctx.geometry.size
     c = _contact(ctx, side, h_first)
     verts = _jaw_verts(ctx.poses, c)
     gap = _gap(centres, verts) - r                                                             # (k, M)
     early = ctx.samples <= ctx.theta_d - ctx.angle_tol
     ok = _early_ok(ctx, side, h_first, centres, gap[:, early], verts[early]) & bool(c.found[early].all())
-    # the approach corridor: the θ = 0 pose slid away from the jaw by the opening (`accessibility.early_region`)
+    # the approach corridor: the θ = 0 pose slid away from the jaw by the opening
+    # (`accessibility.early_region`)
     if ctx.opening > 0:
         sgn = -1.0 if side == "right" else 1.0
         v0 = verts[0]
@@ -264,8 +284,8 @@ def _fixturing_ok(ctx: ToleranceContext, nums: np.ndarray, offsets: np.ndarray, 
 
 
 def criteria_ok(ctx: ToleranceContext, nums, offsets) -> np.ndarray:
-    """(k,) every criterion (toppling, early touch with the angular tolerance, landing, form closure at the reached
-    pose) holds for the design numbers nums (6,) moved by each row of offsets (k, 6), mm."""
+    """(k,) every criterion (toppling, early touch with the angular tolerance, landing, form closure at the
+    reached pose) holds for the design numbers nums (6,) moved by each row of offsets (k, 6), mm."""
     nums = np.asarray(nums, float)
     offsets = np.atleast_2d(np.asarray(offsets, float))
     return _toppling_ok(ctx, nums, offsets) & _fixturing_ok(ctx, nums, offsets)
@@ -281,8 +301,8 @@ def _fixturing_box_ok(ctx, nums, t) -> bool:
 
 
 def _bisect(ok, start: float, cap: float, ratio: float) -> float:
-    """The largest t in [0, cap] with ok(t), to a relative step `ratio`: 0 when ok fails at start·ratio⁻⁸ ... or at
-    the nominal design (t → 0); geometric bisection between the last pass and the first failure."""
+    """The largest t in [0, cap] with ok(t), to a relative step `ratio`: 0 when ok fails at start·ratio⁻⁸ ...
+    or at the nominal design (t → 0); geometric bisection between the last pass and the first failure."""
     if not ok(0.0):
         return 0.0
     lo, hi = 0.0, None
@@ -309,9 +329,10 @@ def _bisect(ok, start: float, cap: float, ratio: float) -> float:
 
 
 def tolerance(ctx: ToleranceContext, tip, *, ratio: float = 1.1) -> float:
-    """The design's tolerance t (mm): the largest t with every criterion holding on the box ±t of its six numbers
-    (module docstring), found to a relative step `ratio`, at most 0.05 × the part's size; 0 when the design itself
-    fails a criterion.  tip: a `search.TipDesign` (its early-touch clearance starts the search)."""
+    """The design's tolerance t (mm): the largest t with every criterion holding on the box ±t of
+    its six numbers (module docstring), found to a relative step `ratio`, at most 0.05 × the
+    part's size; 0 when the design itself fails a criterion.  tip: a `search.TipDesign` (its
+    early-touch clearance starts the search)."""
     nums = numbers(tip)
     L = ctx.geometry.size
     cap = 0.05 * L

@@ -1,9 +1,10 @@
 """The part's trajectory relative to each jaw (paper Section 5.1, Figures 8 and 11).
 
-The jaws only translate along X.  While A and A' keep contact and C stays on the table, the part's pose relative to a
-jaw is fixed by θ alone: the tip centre is fixed in the jaw, so the pivot sits at X(θ) = a_x − x_centre(θ) in that jaw's
-frame, where x_centre(θ) is the tip centre's offset from C (`heights.disc_contact`) and a_x the centre's jaw-frame x.
-Jaw frame (a contract): z = 0 the table, x = 0 where that jaw's first tip touches the part at θ = 0.
+The jaws only translate along X.  While A and A' keep contact and C stays on the table, the part's pose
+relative to a jaw is fixed by θ alone: the tip centre is fixed in the jaw, so the pivot sits at X(θ) = a_x −
+x_centre(θ) in that jaw's frame, where x_centre(θ) is the tip centre's offset from C
+(`heights.disc_contact`) and a_x the centre's jaw-frame x. Jaw frame (a contract): z = 0 the table, x = 0
+where that jaw's first tip touches the part at θ = 0.
 
 Body points q map into a jaw frame as  p = Rot(θ)·(q − c_k) + (X(θ), 0)  with c_k the current pivot vertex.
 Lengths in mm, angles in radians.
@@ -34,8 +35,8 @@ class Trajectory:
 
     d_A, d_A_prime: tip-centre heights (mm); tip_radius (mm); a_x: jaw-frame x of each first tip's centre
     {"right": .., "left": ..}; breaks: angles where the motion is not smooth (landings, tip contact changes);
-    side_breaks: {side: the breaks of that jaw's motion} — 0, θd, the landings and its own tip's contact changes (a
-    jaw's motion depends on its own tip only, so it is the same for every height of the other tip).
+    side_breaks: {side: the breaks of that jaw's motion} — 0, θd, the landings and its own tip's contact
+    changes (a jaw's motion depends on its own tip only, so it is the same for every height of the other tip).
     """
 
     geometry: Geometry
@@ -81,7 +82,7 @@ class Trajectory:
         """Smooth pieces of the motion for the certified sweep: [(θ0, θ1, pivot body coords (2,)), ...]."""
         out = []
         b = list(self.breaks if self.side_breaks is None else self.side_breaks[side])
-        for t0, t1 in zip(b[:-1], b[1:]):
+        for t0, t1 in zip(b[:-1], b[1:], strict=True):
             if t1 - t0 <= PIECE_EPS:
                 continue
             piv = pivot_index(self.geometry.vertices, [0.5 * (t0 + t1)])[0]
@@ -89,8 +90,8 @@ class Trajectory:
         return out
 
     def motion_segments(self, side: str, theta_stop: float | None = None) -> list:
-        """The side's motion for the certified sweep (`grasp.sweep.MotionSegment` items) over [0, theta_stop] (rad;
-        default θd), one per smooth piece."""
+        """The side's motion for the certified sweep (`grasp.sweep.MotionSegment` items) over [0, theta_stop]
+        (rad; default θd), one per smooth piece."""
         stop = self.theta_d if theta_stop is None else min(float(theta_stop), self.theta_d)
         out = []
         for t0, t1, piv in self.segments(side):
@@ -104,19 +105,19 @@ class Trajectory:
 
     def offset_accel_bound(self, side: str, t0: float, t1: float, safety: float = 2.0) -> float:
         """Bound of |X''| on [t0, t1] (mm/rad²) inside one smooth piece: `safety` times the largest second
-        difference of X on the piece's fine grid (`_accel_table`) whose stencils meet [t0, t1].  X is smooth between
-        breaks; the factor covers the curvature between grid points.  Documented in docs/sweep.md as a numerical,
-        not interval-arithmetic, bound."""
+        difference of X on the piece's fine grid (`_accel_table`) whose stencils meet [t0, t1].  X is smooth
+        between breaks; the factor covers the curvature between grid points.  Documented in docs/sweep.md as
+        a numerical, not interval-arithmetic, bound."""
         mid = 0.5 * (t0 + t1)
-        for a, b, th, d2 in self._accel_rows(side):
-            if a <= mid <= b:
-                break
-        else:
+        row = next((row for row in self._accel_rows(side) if row[0] <= mid <= row[1]), None)
+        if row is None:
             return 0.0
+        th, d2 = row[2], row[3]                           # the piece's fine grid and second differences
         if d2.size == 0:
             return 0.0
         h = th[1] - th[0]
-        nodes = th[1:-1]                                  # increasing: the stencils meeting [t0, t1] are a slice
+        # increasing: the stencils meeting [t0, t1] are a slice
+        nodes = th[1:-1]
         lo, hi = int(np.searchsorted(nodes, t0 - h, "left")), int(np.searchsorted(nodes, t1 + h, "right"))
         if hi <= lo:                                      # [t0, t1] between two nodes: the nearer one
             k = int(np.clip(np.searchsorted(nodes, mid), 1, len(nodes) - 1))
@@ -125,9 +126,10 @@ class Trajectory:
 
     @cached_property
     def _accel_table(self) -> dict:
-        """{side: [(θ0, θ1, grid (k,), |second difference| / h² at the interior nodes (k − 2,)), ...]} per smooth
-        piece, at most 0.02° apart like the trajectory's own samples: one vectorised pose evaluation per side, shared
-        by every bound query; each side's rows are made when first asked for (`_accel_rows`)."""
+        """{side: [(θ0, θ1, grid (k,), |second difference| / h² at the interior nodes (k − 2,)),
+        ...]} per smooth piece, at most 0.02° apart like the trajectory's own samples: one
+        vectorised pose evaluation per side, shared by every bound query; each side's rows are made
+        when first asked for (`_accel_rows`)."""
         return {}
 
     def _accel_rows(self, side: str) -> list:
@@ -149,10 +151,11 @@ PIECE_EPS = tol.motion_piece
 
 
 def _inside(t0: float, t1: float) -> tuple:
-    """(a, b): the piece [t0, t1] (rad) shrunk by PIECE_EPS at each end, where the pose keeps the piece's own
-    pivot. At a break both pivots touch the table and `pose` takes the next one, so X(θ), the x of the pose's
-    pivot, jumps there by the distance between them (bench part rand-015: 17 mm; the sweep placed the piece's
-    last pose that far off, the accel bound of its grid was 3e8 mm/rad², and the jaw lost the material between)."""
+    """(a, b): the piece [t0, t1] (rad) shrunk by PIECE_EPS at each end, where the pose keeps the
+    piece's own pivot. At a break both pivots touch the table and `pose` takes the next one, so X(θ),
+    the x of the pose's pivot, jumps there by the distance between them (bench part rand-015: 17 mm;
+    the sweep placed the piece's last pose that far off, the accel bound of its grid was 3e8 mm/rad²,
+    and the jaw lost the material between)."""
     eps = PIECE_EPS * max(1.0, abs(t0), abs(t1))
     return (t0 + eps, t1 - eps) if t1 - t0 > 4 * eps else (t0, t1)
 
@@ -166,7 +169,9 @@ def _contact_id(geometry, thetas, height, radius, side):
     return _ids(disc_contact(pose(geometry, thetas), height, radius, side))
 
 
-def _refine_changes(geometry, lo, hi, before, height, radius, side, points: int = 129, width: float = 1e-12) -> list:
+def _refine_changes(
+    geometry, lo, hi, before, height, radius, side, points: int = 129, width: float = 1e-12
+) -> list:
     """Angles (rad) where the tip's contact changes from `before` (k,) inside each bracket [lo, hi] (k,): all
     brackets at once, cut into `points` − 1 pieces a round around the first sample with another contact, until
     narrower than `width` (4 rounds from the trajectory's 0.02° samples)."""
@@ -176,7 +181,8 @@ def _refine_changes(geometry, lo, hi, before, height, radius, side, points: int 
         grid = lo[:, None] + (hi - lo)[:, None] * frac[None, :]          # (k, points)
         ids = _contact_id(geometry, grid.ravel(), height, radius, side).reshape(grid.shape)
         other = ids != before[:, None]
-        other[:, -1] = True                                             # hi is on the far side by construction
+        # hi is on the far side by construction
+        other[:, -1] = True
         j = np.maximum(np.argmax(other, axis=1), 1)
         rows = np.arange(len(lo))
         lo, hi = grid[rows, j - 1], grid[rows, j]
@@ -184,7 +190,8 @@ def _refine_changes(geometry, lo, hi, before, height, radius, side, points: int 
 
 
 def _first_touch_x(geometry, height, radius, side) -> float:
-    """a_x: the jaw-frame x of a first tip's centre at `height` (mm) = r·n_x (the contact at θ = 0 is at x = 0)."""
+    """a_x: the jaw-frame x of a first tip's centre at `height` (mm) = r·n_x (the
+    contact at θ = 0 is at x = 0)."""
     c = disc_contact(pose(geometry, [0.0]), height, radius, side)
     if not c.found[0]:
         raise InfeasibleGeometry(f"tip at {height} mm does not touch the part at θ = 0 on the {side}")
@@ -192,30 +199,33 @@ def _first_touch_x(geometry, height, radius, side) -> float:
 
 
 def _own_breaks(geometry, height, radius, side, th, grid_pose, grown=None) -> tuple:
-    """The angles (rad) where a first tip's contact at `height` (mm) changes edge or vertex, found on the
-    trajectory grid `th` (its pose `grid_pose`; `grown`: its `heights._DiscFrame` for a round tip, optional) and
-    refined to 1e-12 rad."""
+    """The angles (rad) where a first tip's contact at `height` (mm) changes edge or vertex, found on
+    the trajectory grid `th` (its pose `grid_pose`; `grown`: its `heights._DiscFrame` for a round
+    tip, optional) and refined to 1e-12 rad."""
     ids = _ids(disc_contact(grid_pose, height, radius, side) if grown is None else
                _disc_contact(grid_pose, grown, height))
     if np.any(ids == -1):                                        # −2 − (−1): neither an edge nor a vertex
         lost = float(np.degrees(th[np.argmax(ids == -1)]))
         raise InfeasibleGeometry(f"the {side} jaw's first tip at {height} mm loses the part at {lost:.3f}°")
     lost = _first_pass_over(geometry, height, radius, th, grid_pose)
-    if lost is not None:                                         # between two samples (a vertex passing under it)
-        raise InfeasibleGeometry(f"the {side} jaw's first tip at {height} mm loses the part at {np.degrees(lost):.3f}°")
+    # between two samples (a vertex passing under it)
+    if lost is not None:
+        raise InfeasibleGeometry(
+            f"the {side} jaw's first tip at {height} mm loses the part at {np.degrees(lost):.3f}°"
+        )
     change = np.flatnonzero(ids[1:] != ids[:-1])
     return tuple(_refine_changes(geometry, th[change], th[change + 1], ids[change], height, radius, side)
                  if change.size else [])
 
 
 def _first_pass_over(geometry, height, radius, th, grid_pose, pieces: int = 128, rounds: int = 3):
-    """The first angle (rad) in [th[0], th[-1]] at which a tip centred at `height` (mm) passes over the part, or
-    None.  A disc tip touches the part's side iff height <= top(θ) + radius (the grown part's side spans every
-    height up to there), and top(θ), the highest vertex, moves at most L·|dθ| (L the part's size), so on a grid
-    step [a, b] the margin top + radius − height stays above its mean at a and b minus L·(b − a)/2.  Steps where that
-    bound is not positive are cut into `pieces` and sampled, `rounds` times; a step still unproven after that (the
-    top within ~L·dθ/10⁷ of the tip) counts as a loss.  Certified, unlike the grid samples alone: a ~95 m part
-    turning 0.02° moves its top by ~30 mm, more than a 1 mm tip."""
+    """The first angle (rad) in [th[0], th[-1]] at which a tip centred at `height` (mm) passes over the part,
+    or None.  A disc tip touches the part's side iff height <= top(θ) + radius (the grown part's side spans
+    every height up to there), and top(θ), the highest vertex, moves at most L·|dθ| (L the part's size), so on
+    a grid step [a, b] the margin top + radius − height stays above its mean at a and b minus L·(b − a)/2.
+    Steps where that bound is not positive are cut into `pieces` and sampled, `rounds` times; a step still
+    unproven after that (the top within ~L·dθ/10⁷ of the tip) counts as a loss.  Certified, unlike the grid
+    samples alone: a ~95 m part turning 0.02° moves its top by ~30 mm, more than a 1 mm tip."""
     L = geometry.size
     lo, hi = th[:-1], th[1:]
     margin = grid_pose.heights.max(axis=1) + radius - height
@@ -248,9 +258,11 @@ def trajectory(geometry: Geometry, theta_d: float, d_A: float, d_A_prime: float,
                step: float = np.radians(0.02), memo: dict | None = None) -> Trajectory:
     """Build the trajectory for tip centres at heights d_A (right jaw), d_A_prime (left jaw), mm.
 
-    memo: an optional dict the caller owns and passes to every call of one search on one part: a jaw's motion
-    depends on its own tip only, so each (side, height) and the grid pose are computed once (the same result)."""
-    # breaks: landings and the angles where a first tip changes edge (the motion has a kink there for point tips)
+    memo: an optional dict the caller owns and passes to every call of one search on one
+    part: a jaw's motion depends on its own tip only, so each (side, height) and the grid
+    pose are computed once (the same result)."""
+    # breaks: landings and the angles where a first tip changes edge (the motion has
+    # a kink there for point tips)
     angles, _ = landing_angles(geometry.vertices)
     shared = [0.0, theta_d] + [float(a) for a in angles[1:] if 0 < a < theta_d]   # both jaws' breaks
     grid_key = ("grid", id(geometry), float(theta_d), float(step))
@@ -267,8 +279,15 @@ def trajectory(geometry: Geometry, theta_d: float, d_A: float, d_A_prime: float,
     side_breaks = {}
     for side, h in tips:
         # the part grown by a round tip on the grid is the same for every height of that side
-        grown = None if memo is None or tip_radius <= 0 else _memo(
-            memo, ("grown", side, grid_key, float(tip_radius)), lambda s=side: _disc_frame(grid_pose, tip_radius, s))
+        grown = (
+            None
+            if memo is None or tip_radius <= 0
+            else _memo(
+                memo,
+                ("grown", side, grid_key, float(tip_radius)),
+                lambda s=side: _disc_frame(grid_pose, tip_radius, s),
+            )
+        )
         own = _memo(memo, ("breaks", side, grid_key, float(h), float(tip_radius)),
                     lambda s=side, h=h, f=grown: _own_breaks(geometry, h, tip_radius, s, th, grid_pose, f))
         side_breaks[side] = tuple(sorted(set(shared + list(own))))
