@@ -746,10 +746,11 @@ def check_tooth_strength(profile: JawProfile, inputs: JawInputs) -> tuple:
 def check_stroke(inputs: JawInputs) -> Check:
     """The jaw travel the grasp needs fits the gripper stroke (always ok without a stroke limit).
 
-    `stroke` is the total opening.  The jaws are built for an approach from stroke / 2 away (grasp.motion.jaw_opening),
-    so 2 (`inputs.travel` - stroke / 2) is what the grasp itself closes between the jaws, plus the clearance
-    to start clear of the part.  With the symmetric drive each jaw closes half of that within half the stroke;
-    with a fixed drive the moving jaw closes all of it within the whole stroke (`Gripper.stroke_per_jaw`)."""
+    `stroke` is the total opening.  The jaws are built for an approach from stroke / 2 away
+    (grasp.motion.jaw_opening), so 2 (`inputs.travel` - stroke / 2) is what the grasp itself closes
+    between the jaws, plus the clearance to start clear of the part.  With the symmetric drive each jaw
+    closes half of that within half the stroke; with a fixed drive the moving jaw closes all of it within
+    the whole stroke (`Gripper.stroke_per_jaw`)."""
     spec = inputs.spec
     share = spec.stroke_per_jaw()
     if share is None:
