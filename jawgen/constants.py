@@ -34,6 +34,9 @@ class Tolerances:
     #: relative to the mesh's bounding-box diagonal: coplanarity, collinearity and strict insideness of the
     #: hull. Float32 STL coordinates carry ~1e-7 relative noise; real features of a part are far above 1e-6.
     mesh_hull_rel: float = 1e-6
+    #: relative to the part's size (at least 1 mm): a mesh whose XZ hull is this far (Hausdorff) from the
+    #: part's outline is not that part's mesh (`cad.sweep3d.canonical_mesh`)
+    mesh_outline_match_rel: float = 1e-4
     #: mm, largest distance of a STEP tessellation's chord (and facet) from the exact surface: 10 µm, below
     #: the tolerance of a machined part; a 16 mm boss gets 63 segments, the shipped STL's 64
     step_chordal: float = 1e-2
@@ -52,13 +55,15 @@ class Tolerances:
     #: rad, smooth pieces of a jaw's motion shorter than this are dropped, and a piece's offset X(θ) is
     #: evaluated this far inside its ends (a pivot break jumps X: `grasp.trajectory.PIECE_EPS`)
     motion_piece: float = 1e-12
-    #: mm, the certified error of the swept regions the jaws are cut from, 2D and 3D (`grasp.motion.SWEEP_TOL`;
-    #: also the STEP splines' default fit, `cad.step.FIT_TOL`): 1 µm, the jaw checks' tolerance
+    #: mm, the certified error of the swept regions the jaws are cut from, 2D and 3D
+    #: (`grasp.motion.SWEEP_TOL`; also the STEP splines' default fit,
+    #: `cad.step.FIT_TOL`): 1 µm, the jaw checks' tolerance
     sweep_certified: float = 1e-3
     #: mm, Clipper2 inside manifold3d rounds coordinates to a 1e-8 grid (measured: <= 3.7e-9 mm per vertex);
     #: a swept region's dilation adds this so that the rounding never undercuts it (`grasp.sweep`)
     sweep_grid_allowance: float = 2e-8
-    #: mm, half-width of the diamond that replaces a degenerate (collinear) piece of a sweep, so Clipper keeps it
+    #: mm, half-width of the diamond that replaces a degenerate (collinear) piece of
+    #: a sweep, so Clipper keeps it
     sweep_degenerate_half_width: float = 4e-8
     #: mm, how far outside a cover pose a piece point may be and still count as inside (rounding of boundary
     #: points): well below `sweep_grid_allowance`, which therefore still covers Clipper's rounding plus this
@@ -74,8 +79,8 @@ class Tolerances:
     #: relative to the part's size: the search's access gap is at least this (a first touch the physics can
     #: resolve, not a numerical one)
     access_min_gap_rel: float = 5e-4
-    #: dimensionless: two scores (or a score and the branch and bound's limit) this close are tied; the ranking
-    #: compares scores rounded to 9 decimals
+    #: dimensionless: two scores (or a score and the branch and bound's limit) this close are tied; the
+    #: ranking compares scores rounded to 9 decimals
     score_tie: float = 1e-9
 
     # ---- jaw solids and profiles (cad) ---------------------------------------------------------------------
@@ -114,20 +119,20 @@ class Tolerances:
     band_contain_slack: float = 1e-5
 
     # ---- the jaw checks (checks.py) ------------------------------------------------------------------------
-    #: mm, numerical tolerance of contact and clearance (`checks.TOL`; the search's tip penetration screen): the
-    #: profile's circles are polygons with a chord sagitta of 1.2e-3 r, the sweep is simplified by 1e-4 mm
+    #: mm, numerical tolerance of contact and clearance (`checks.TOL`; the search's tip penetration screen):
+    #: the profile's circles are polygons with a chord sagitta of 1.2e-3 r, the sweep is simplified by 1e-4 mm
     jaw_check: float = 1e-3
     #: mm, material the tool-radius check lets the uncut air leave (`checks.TOOL_DEPTH_TOL`)
     tool_depth: float = 5e-3
     #: mm (area per mm of perimeter), the tool-radius check's area allowance beyond twice the buffer chords'
     #: sagitta (`checks.TOOL_AREA_TOL`)
     tool_area: float = 1e-4
-    #: relative to the larger magnitude (at least 1 mm): a measured value equal to its limit within this passes
-    #: (`checks.REL_TOL`, `checks.at_most`): no check fails on its own rounding; the search's screens and the
-    #: profiles compare their limits so too
+    #: relative to the larger magnitude (at least 1 mm): a measured value equal to its limit within this
+    #: passes (`checks.REL_TOL`, `checks.at_most`): no check fails on its own rounding; the search's screens
+    #: and the profiles compare their limits so too
     limit_rel: float = 1e-9
-    #: relative to the coordinates' magnitude: rounding slack of the pose-distance bounds (GEOS and numpy err by
-    #: ~1e-15; `checks._min_pose_distance`)
+    #: relative to the coordinates' magnitude: rounding slack of the pose-distance bounds (GEOS and numpy err
+    #: by ~1e-15; `checks._min_pose_distance`)
     pose_distance_slack_rel: float = 1e-9
 
     # ---- the report (report.py) ----------------------------------------------------------------------------

@@ -71,6 +71,12 @@ GAP_SEARCH = 0.05
 MAX_PIECES = 16
 #: Slab sections (and neighbouring prisms) this close (Hausdorff, mm) are one prism with the hull of both.
 MERGE_TOL = tol.slab_section_merge
+#: relative to the mesh's bounding-box diagonal: vertex y-levels this close are one slab boundary (float32
+#: noise, as the mesh's hull tolerance `constants.tol.mesh_hull_rel`)
+_LEVEL_REL = tol.mesh_hull_rel
+#: relative to the mesh's bounding-box diagonal: a hull piece's vertex levels this close are one
+#: (`prism_cover`; the part model's point snap `constants.tol.part_snap_rel`)
+_SNAP_REL = tol.part_snap_rel
 #: A non-prism piece is covered by prisms (a staircase along Y) whose sections step by at most this (mm)...
 COVER_TOL = 0.1
 #: ...using at most this many prisms for the whole part (the budget is shared in proportion to the taper).
@@ -120,7 +126,7 @@ def canonical_mesh(mesh_planar, geometry) -> tuple[np.ndarray, np.ndarray]:
     outline = Polygon(geometry.vertices)
     size = max(float(geometry.size), 1.0)
     gap = shapely.hausdorff_distance(hull, outline)
-    if not gap <= 1e-4 * size:
+    if not gap <= tol.mesh_outline_match_rel * size:
         raise ValueError(
             f"mesh_planar does not match the trajectory's part: its XZ hull is {gap:.3g} mm from the "
             "part's outline; pass the mesh in the planar frame (jawgen.mesh.posed_mesh(mesh, "
@@ -258,7 +264,7 @@ def convex_pieces(vertices, faces, *, max_pieces: int = MAX_PIECES, tol: float |
     V = np.asarray(vertices, dtype=np.float64)
     F = np.asarray(faces, dtype=np.int64)
     if tol is None:
-        tol = 1e-6 * max(float(np.linalg.norm(np.ptp(V, axis=0))), 1e-9)
+        tol = _LEVEL_REL * max(float(np.linalg.norm(np.ptp(V, axis=0))), 1e-9)
     edges = np.unique(np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1), axis=0)
     ys = np.sort(V[:, 1])
     levels = [ys[0]]
@@ -341,7 +347,7 @@ def prism_cover(pieces, *, cover_tol: float = COVER_TOL, max_prisms: int = MAX_P
         hull = manifold3d.Manifold.hull_points(piece.points).to_mesh64()
         V = np.array(hull.vert_properties, dtype=np.float64)[:, :3].copy()
         F = np.asarray(hull.tri_verts, dtype=np.int64)
-        tol = 1e-9 * max(float(np.linalg.norm(np.ptp(V, axis=0))), 1e-9)
+        tol = _SNAP_REL * max(float(np.linalg.norm(np.ptp(V, axis=0))), 1e-9)
         edges = np.unique(np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1), axis=0)
         levels = np.unique(np.round(V[:, 1] / tol) * tol)
         V[:, 1] = levels[np.argmin(np.abs(V[:, 1][:, None] - levels[None, :]), axis=1)]
@@ -557,7 +563,7 @@ def mesh_prisms(vertices, faces, *, cover_tol: float = COVER_TOL, max_prisms: in
     V = np.asarray(vertices, dtype=np.float64)
     F = np.asarray(faces, dtype=np.int64)
     if tol is None:
-        tol = 1e-6 * max(float(np.linalg.norm(np.ptp(V, axis=0))), 1e-9)
+        tol = _LEVEL_REL * max(float(np.linalg.norm(np.ptp(V, axis=0))), 1e-9)
     edges = np.unique(np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1), axis=0)
     cuts = _cell_cuts(V, tol, int(max_cells))
     if len(cuts) < 2:

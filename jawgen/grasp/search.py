@@ -895,10 +895,9 @@ def _fixturing(part, traj, opening, tol, per_side, L, cache=None, min_score=None
     A_centre = np.array([traj.a_x["right"], traj.d_A])
     Ap_centre = np.array([traj.a_x["left"], traj.d_A_prime])
     # fixturing tips sit on an edge (a vertex contact has no definite normal), clear of the first tip's disc
-    okB = cB.accessible & (cB.edge >= 0) & (np.linalg.norm(cB.centre - A_centre, axis=1) > 2 * r + 1e-9 * L)
-    okBp = (
-        cBp.accessible & (cBp.edge >= 0) & (np.linalg.norm(cBp.centre - Ap_centre, axis=1) > 2 * r + 1e-9 * L)
-    )
+    apart = 2 * r + constants.tol.part_snap_rel * L      # the two discs' centres at least this far apart (mm)
+    okB = cB.accessible & (cB.edge >= 0) & (np.linalg.norm(cB.centre - A_centre, axis=1) > apart)
+    okBp = cBp.accessible & (cBp.edge >= 0) & (np.linalg.norm(cBp.centre - Ap_centre, axis=1) > apart)
     if not okB.any() or not okBp.any():
         return None
     accB_all = access_margin(cB.heights, okB, z0, top + r)
