@@ -39,9 +39,9 @@ PACKAGE = "jawgen"
 #: Each entry is a module or a package prefix; the longest matching prefix decides. A module on no layer is
 #: reported.
 LAYERS = (
-    ("base", ("jawgen.errors", "jawgen.constants", "jawgen._version", "jawgen.reproducible",
-              "jawgen.environment")),
-    ("part", ("jawgen.part", "jawgen.mesh", "jawgen.step_mesh")),
+    ("base", ("jawgen.errors", "jawgen.constants", "jawgen._version", "jawgen.reproducible")),
+    # environment (`jawgen --version`) reports where the shipped parts are: it stands on part.shipped_parts
+    ("part", ("jawgen.part", "jawgen.mesh", "jawgen.step_mesh", "jawgen.environment")),
     ("mechanics", ("jawgen.mechanics",)),
     ("grasp", ("jawgen.grasp",)),
     ("cad", ("jawgen.cad",)),
@@ -55,8 +55,6 @@ LAYERS = (
 
 #: Violations of 2026-12-22 that the restructuring of issue 19 removes; each line must still occur.
 ALLOWED = """
-function-import jawgen -> jawgen.grasp.search
-function-import jawgen -> jawgen.pipeline
 function-import jawgen.mechanics.robust -> jawgen.grasp.closure
 function-import jawgen.mechanics.robust -> jawgen.mechanics.pushing
 private-attribute jawgen.mechanics.analysis -> jawgen.mechanics.toppling._alphas
@@ -77,7 +75,6 @@ private-name jawgen.mechanics.toppling -> jawgen.mechanics.rolling:_stacked_hull
 private-name jawgen.mechanics.toppling -> jawgen.mechanics.rolling:_tip_terms
 private-name jawgen.mechanics.toppling -> jawgen.mechanics.rolling:_window_terms
 private-name jawgen.mechanics.toppling -> jawgen.mechanics.rolling:_windows
-upward-import jawgen.environment -> jawgen.part
 upward-import jawgen.mechanics.robust -> jawgen.grasp.closure
 """.split("\n")
 

@@ -1,7 +1,7 @@
-"""The report in a real browser: headless Chromium (Debian's `chromium` package) driven by Playwright for Python
-opens report.html of the lever (with its jaws and drawings) and of the no-grasp plate (no design): no request
-leaves the file, no console error, every image decodes with a non-zero size; a screenshot of the first screen is
-kept under out/test-artifacts/ (ignored by git).
+"""The report in a real browser: headless Chromium (Debian's `chromium` package) driven by Playwright for
+Python opens report.html of the lever (with its jaws and drawings) and of the no-grasp plate (no design): no
+request leaves the file, no console error, every image decodes with a non-zero size; a screenshot of the first
+screen is kept under out/test-artifacts/ (ignored by git).
 
 Without chromium (or Playwright) the tests skip naming the package; under CI (CI=true) they fail instead."""
 from __future__ import annotations
@@ -15,6 +15,9 @@ import pytest
 import jawgen
 from jawgen.report import write_report
 from tests.conftest import PARTS, ROOT
+
+#: a headless chromium and the lever's report: ~20 s of CPU before the first test (CI runs them)
+pytestmark = pytest.mark.slow
 
 ARTIFACTS = ROOT / "out" / "test-artifacts"
 CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
@@ -58,8 +61,11 @@ def reports(tmp_path_factory):
     base = tmp_path_factory.mktemp("browser")
     lever = jawgen.design(jawgen.load_part(PARTS / "videotape-lever.toml"))
     inputs = build.jaw_inputs(lever)
-    jaws = {(side, style): (profiles.tips_profile if style == "tips" else profiles.swept_profile)(inputs[side])
-            for side in ("right", "left") for style in ("tips", "swept")}
+    jaws = {
+        (side, style): (profiles.tips_profile if style == "tips" else profiles.swept_profile)(inputs[side])
+        for side in ("right", "left")
+        for style in ("tips", "swept")
+    }
     write_report(lever, base / "lever", jaws=jaws)
     write_report(jawgen.design(jawgen.load_part(PARTS / "no-grasp-plate.toml")), base / "no-grasp-plate")
     return {"lever": base / "lever", "no-grasp-plate": base / "no-grasp-plate"}

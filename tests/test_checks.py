@@ -127,7 +127,9 @@ def test_bump_into_the_sweep_fails_clearance_and_is_located(right_swept):
 
 def test_b_tip_that_touches_before_theta_d_fails_access():
     # B above A on the square's right side: the leaning edge was further out earlier, so B is hit early
-    inputs = synthetic_inputs(SQUARE, TD, [("A", 14.0, 1.0, 0.0), ("B", 18.0, 1.0, TD)], side="right", n_poses=61)
+    inputs = synthetic_inputs(
+        SQUARE, TD, [("A", 14.0, 1.0, 0.0), ("B", 18.0, 1.0, TD)], side="right", n_poses=61
+    )
     result = by_name(checks.check_tips(inputs))
     access = result["tip_access"]
     assert not access.ok and access.where["tip"] == "B"
@@ -245,7 +247,8 @@ def test_material_depth():
     assert shapely.is_valid(a)
 
 
-# ------------------------------------------------------------------------------ fast paths = plain computation
+# ------------------------------------------------------------------------------ fast paths = plain
+# computation
 def plain_min(geom, polys):
     dist = shapely.distance(geom, np.asarray(polys, dtype=object))
     k = int(np.argmin(dist))
@@ -288,8 +291,8 @@ def test_min_pose_distance_equals_full_on_jaws(square, right_swept):
         lever = synthetic_inputs(LEVER, LEVER_TD, [("A", 20.0, radius, 0.0), ("B", 27.0, radius, LEVER_TD)],
                                  side="right", n_poses=61)
         cases.append((body_of(swept_profile(lever), lever), pose_array(lever)))
-    # failing bodies: a bump into the clearance, and the jaw pushed into the part (distance 0 at many poses: the
-    # first of the tied poses must win)
+    # failing bodies: a bump into the clearance, and the jaw pushed into the part (distance 0 at many poses:
+    # the first of the tied poses must win)
     good = checks.check_body_clearance(prof, inputs)
     jaw_pt, part_pt = np.array(good.where["point"]), np.array(good.where["part_point"])
     toward = (part_pt - jaw_pt) / np.linalg.norm(part_pt - jaw_pt)
@@ -308,7 +311,8 @@ def test_min_pose_distance_equals_full_on_jaws(square, right_swept):
 
 def test_min_pose_distance_sharp_minimum_ties_and_fallback(distance_calls):
     # squares sliding past a small obstacle: a sharp minimum between the sampled poses, then a tie with an
-    # identical later pose (the first must win), then poses that overlap it (distance 0, the first of them wins)
+    # identical later pose (the first must win), then poses that overlap it (distance 0, the first of them
+    # wins)
     obstacle = shapely.Polygon([(50.37, 2.5), (51.0, 4.0), (49.7, 4.0)])   # a tip pointing down
     xs = np.r_[np.linspace(0.0, 100.0, 137), [50.37]]
     squares = [shapely.Polygon([(x, 0.0), (x + 1.0, 1.0), (x, 2.0), (x - 1.0, 1.0)]) for x in xs]  # diamonds
@@ -332,7 +336,7 @@ def test_min_pose_distance_non_rigid_non_convex():
     star = np.c_[np.cos(angles), np.sin(angles)] * np.where(np.arange(10) % 2, 4.0, 9.0)[:, None]
     steps = np.cumsum(rng.normal(0.0, 0.15, size=(200, 10, 2)), axis=0)
     shift = np.c_[np.linspace(-20.0, 20.0, 200), np.zeros(200)][:, None, :]
-    polys = [shapely.Polygon(star + s + t) for s, t in zip(steps, shift)]
+    polys = [shapely.Polygon(star + s + t) for s, t in zip(steps, shift, strict=True)]
     obstacle = Point(0.0, 11.0).buffer(1.5)
     for geom in (obstacle, obstacle.buffer(2.0), box(-30, 12, 30, 14), box(-30, 6, 30, 14)):
         assert checks._min_pose_distance(geom, polys) == plain_min(geom, polys)
@@ -394,7 +398,9 @@ def _merging_meshes():
         "holey": trimesh.Trimesh(good.vertices, good.faces[1:], process=False),
         "split": trimesh.Trimesh(split_v, faces, process=False),
         "split_far": trimesh.Trimesh(far_v, faces, process=False),
-        "unreferenced": trimesh.Trimesh(np.vstack([good.vertices, [[9.0, 9.0, 9.0]]]), good.faces, process=False),
+        "unreferenced": trimesh.Trimesh(
+            np.vstack([good.vertices, [[9.0, 9.0, 9.0]]]), good.faces, process=False
+        ),
         "tiny": trimesh.Trimesh(good.vertices * 1e-9, good.faces, process=False),  # trimesh merges it all
     }
 
@@ -427,10 +433,12 @@ def test_mesh_stl_roundtrip_falls_back_on_other_bytes():
     assert not checks._mesh_stl_roundtrip(good, data).ok
 
 
-# ------------------------------------------------------------------------------------ tooth strength (issue 15)
+# ------------------------------------------------------------------------------------ tooth strength (issue
+# 15)
 def _pocket_jaw():
     """A jaw whose tooth B the sweep cuts off (it sits in a pocket): B is carried by the web."""
-    from shapely.geometry import Point as P, box as bx
+    from shapely.geometry import Point as P
+    from shapely.geometry import box as bx
 
     from jawgen.cad.profiles import JawInputs, Tip, tips_profile
 
@@ -447,7 +455,8 @@ def test_web_tooth_is_a_cantilever_of_its_island_section():
 
     prof, inputs = _pocket_jaw()
     b = prof.teeth[1]
-    island = tooth_disc(b)                                   # only the disc, a regular 64-gon of circumradius 1
+    # only the disc, a regular 64-gon of circumradius 1
+    island = tooth_disc(b)
     prof = dc.replace(prof, carried=(island,))
     beam = {x["tip"]: x for x in checks.tooth_beams(prof, inputs)}["B"]
     e, _ = inputs.spec.elastic
@@ -456,7 +465,8 @@ def test_web_tooth_is_a_cantilever_of_its_island_section():
     arm, force = prof.width / 2, inputs.spec.grip_force
     assert beam["kind"] == "web"
     assert beam["deflection"] == pytest.approx(force * arm ** 3 / (3 * e * inertia), rel=1e-9)
-    assert beam["stress"] == pytest.approx(force * arm * 1.0 / inertia, rel=1e-9)   # a vertex on the force line
+    # a vertex on the force line
+    assert beam["stress"] == pytest.approx(force * arm * 1.0 / inertia, rel=1e-9)
     # aluminium is three times as soft: the deflection triples, the stress stays
     alu = dc.replace(inputs, gripper=dc.replace(inputs.spec, material="aluminium-6061-t6"))
     beam_al = {x["tip"]: x for x in checks.tooth_beams(prof, alu)}["B"]

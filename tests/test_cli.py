@@ -5,25 +5,29 @@ import json
 import re
 
 import numpy as np
-
 import pytest
+from conftest import PARTS as ROOT_PARTS
+from conftest import run_cli
 
 import jawgen
-from conftest import PARTS as ROOT_PARTS, run_cli
 
 
-def test_version_and_help():
+def test_version_and_help(capsys):
     r = run_cli("--version")
     assert r.returncode == 0 and "jawgen" in r.stdout
-    for cmd in ("analyze", "plot-graph", "design", "check", "verify", "poses", "batch"):
-        h = run_cli(cmd, "--help")
-        assert h.returncode == 0 and "usage" in h.stdout.lower(), cmd
+    from jawgen.cli import main
+
+    for cmd in ("analyze", "plot-graph", "design", "check", "verify", "poses", "batch"):  # in-process: ~1 s each
+        with pytest.raises(SystemExit) as exited:
+            main([cmd, "--help"])
+        assert exited.value.code == 0 and "usage" in capsys.readouterr().out.lower(), cmd
 
 
 def test_cli_start_up_loads_no_heavy_library():
-    """`jawgen --help` and a bad part file answer at once: importing the CLI loads none of trimesh, scipy, ezdxf,
-    matplotlib, mujoco (seconds between them; `jawgen check` had pulled trimesh and scipy in at start-up, and
-    with them numpy's f2py, which fails on a malformed SOURCE_DATE_EPOCH before jawgen can name it)."""
+    """`jawgen --help` and a bad part file answer at once: importing the CLI loads none of trimesh, scipy,
+    ezdxf, matplotlib, mujoco (seconds between them; `jawgen check` had pulled trimesh and scipy in at
+    start-up, and with them numpy's f2py, which fails on a malformed SOURCE_DATE_EPOCH before jawgen can name
+    it)."""
     import subprocess
     import sys
 
@@ -54,9 +58,9 @@ def _without(module, *args):
 
 
 def test_a_missing_extra_names_itself_when_used_and_a_broken_import_is_not_hidden():
-    """Issue 19: the CLI swallowed ImportError, so a broken import silently removed a command. Without the [web]
-    extra every command stays and `jawgen serve` says how to install it (exit 2); a jawgen module that fails to
-    import stops the CLI, naming it."""
+    """Issue 19: the CLI swallowed ImportError, so a broken import silently removed a command. Without the
+    [web] extra every command stays and `jawgen serve` says how to install it (exit 2); a jawgen module that
+    fails to import stops the CLI, naming it."""
     r = _without("starlette", "serve")
     assert r.returncode == 2 and "pip install -e '.[web]'" in r.stderr, r.stderr
     assert _without("starlette", "--help").stdout.count("serve") >= 1
@@ -138,7 +142,9 @@ def test_check_command(lever_out):
     names = {c["name"] for c in res["checks"]}
     assert res["ok"] and {"file_hash", "file_mesh", "body_clearance_3d", "file_contact"} <= names
     r = run_cli("check", out, "--rebuild", "--json")
-    assert r.returncode == 0 and any(c["name"] == "file_matches_design" for c in json.loads(r.stdout)["checks"])
+    assert r.returncode == 0 and any(
+        c["name"] == "file_matches_design" for c in json.loads(r.stdout)["checks"]
+    )
 
 
 def _tampered(out, tmp_path, change):
@@ -163,7 +169,8 @@ def test_check_names_a_moved_stl_with_the_distance(lever_out, tmp_path):
     assert r.returncode == 1
     line = next(ln for ln in r.stdout.splitlines() if "jaw_right_tips.stl: moved/changed geometry" in ln)
     assert re.search(r"largest distance 0\.2(000)? mm", line), line
-    assert "file_contact" in r.stdout                          # the tips are no longer where the design puts them
+    # the tips are no longer where the design puts them
+    assert "file_contact" in r.stdout
 
 
 @pytest.mark.slow   # the lever's whole design through the CLI (lever_out): quick selection stays quick
@@ -180,9 +187,11 @@ def test_check_names_a_deleted_dxf_and_a_truncated_3mf(lever_out, tmp_path):
     assert r.stdout.count("FAILED") == 2                      # nothing else is blamed
 
 
+@pytest.mark.slow   # the lever's whole CLI design (lever_out) and its rebuilds: ~45 s of CPU
 def test_check_rereads_the_3mf_and_the_dxf(lever_out, tmp_path):
-    """Issue 19 (16.1 follow-up): plain `jawgen check` re-read only the STLs as found; a 3MF that is not the jaw
-    of its STL, and a DXF without a layer jawgen writes, are named by their own checks (file_3mf, file_dxf)."""
+    """Issue 19 (16.1 follow-up): plain `jawgen check` re-read only the STLs as found; a 3MF that is not the
+    jaw of its STL, and a DXF without a layer jawgen writes, are named by their own checks (file_3mf,
+    file_dxf)."""
     import ezdxf
     import manifold3d
 
@@ -190,8 +199,11 @@ def test_check_rereads_the_3mf_and_the_dxf(lever_out, tmp_path):
 
     def damage(bad):
         v, f = next(iter(read_3mf(bad / "jaw_left_swept.3mf").values()))
-        scaled = manifold3d.Manifold(manifold3d.Mesh(vert_properties=(np.asarray(v) * 1.01).astype(np.float32),
-                                                     tri_verts=np.asarray(f, np.uint32)))
+        scaled = manifold3d.Manifold(
+            manifold3d.Mesh(
+                vert_properties=(np.asarray(v) * 1.01).astype(np.float32), tri_verts=np.asarray(f, np.uint32)
+            )
+        )
         write_3mf(bad / "jaw_left_swept.3mf", {"jaw_left_swept": scaled})
         doc = ezdxf.readfile(bad / "jaw_right_tips.dxf")
         for e in doc.modelspace().query('*[layer=="HOLES"]'):
@@ -202,16 +214,20 @@ def test_check_rereads_the_3mf_and_the_dxf(lever_out, tmp_path):
     assert r.returncode == 1
     assert re.search(r"FAILED file_3mf: jaw_left_swept\.3mf: watertight True, volume [\d.]+ mm³ \(its STL: "
                      r"[\d.]+ mm³\): the 3MF and the STL are not the same jaw", r.stdout), r.stdout
-    assert "FAILED file_dxf: jaw_right_tips.dxf: ezdxf audit clean, layers PROFILE, HOLES, CBORE missing: HOLES" \
-        in r.stdout, r.stdout
+    assert (
+        "FAILED file_dxf: jaw_right_tips.dxf: ezdxf audit clean, layers PROFILE, HOLES, CBORE missing: HOLES"
+        in r.stdout
+    ), r.stdout
     ok = run_cli("check", lever_out[0], "--json")
     names = [c["name"] for c in json.loads(ok.stdout)["checks"] if c["ok"]]
     assert names.count("file_3mf") == 4 and names.count("file_dxf") == 4     # every jaw's, as written: pass
 
 
+@pytest.mark.slow   # the lever's whole CLI design (lever_out) and its rebuilds: ~45 s of CPU
 def test_check_confines_the_mesh_of_design_json_to_the_folder(lever_out, tmp_path):
-    """Issue 19 (16.5 follow-up): `jawgen check` (and --rebuild) read design.json's part with a `mesh` resolved
-    against the working folder; a design folder may come from anyone, so its mesh must lie inside the folder."""
+    """Issue 19 (16.5 follow-up): `jawgen check` (and --rebuild) read design.json's part with a `mesh`
+    resolved against the working folder; a design folder may come from anyone, so its mesh must lie inside the
+    folder."""
     import shutil
 
     stl = tmp_path / "elsewhere.stl"
@@ -325,14 +341,16 @@ def test_usage_error_exit_2():
 @pytest.mark.slow
 def test_mesh_part_end_to_end_with_3d_sweep(tmp_path):
     out = tmp_path / "boss"
-    r = run_cli("design", "parts/boss-lever.toml", "-o", out, "--no-report", "--sweep", "3d", "--no-robustness")
+    r = run_cli(
+        "design", "parts/boss-lever.toml", "-o", out, "--no-report", "--sweep", "3d", "--no-robustness"
+    )
     assert r.returncode == 0, r.stdout + r.stderr
     checks = json.loads((out / "checks.json").read_text())
     assert checks["ok"]
     c3 = [c for c in checks["checks"] if c["name"] == "body_clearance_3d"]
     assert len(c3) == 2 and all(c["ok"] for c in c3)
-    # `jawgen check` rebuilds the swept jaws from the 3D sweep of the mesh design.json records (it compared the
-    # 3D-cut STL with a 2D rebuild and failed every --sweep 3d folder before)
+    # `jawgen check` rebuilds the swept jaws from the 3D sweep of the mesh design.json records (it compared
+    # the 3D-cut STL with a 2D rebuild and failed every --sweep 3d folder before)
     doc = json.loads((out / "design.json").read_text())
     assert doc["sweep"] == "3d" and len(doc["part_mesh"]["faces"]) > 100
     r = run_cli("check", out, "--json")
@@ -354,8 +372,8 @@ def test_mesh_part_end_to_end_with_3d_sweep(tmp_path):
 
 @pytest.mark.slow
 def test_quiet_prints_the_one_line_result_and_a_mirrored_part_gets_its_assembly(tmp_path):
-    """Issue 16.4: `-q` printed nothing; a clockwise target (solved mirrored) got no assembly.glb; the assembly held
-    one jaw style only."""
+    """Issue 16.4: `-q` printed nothing; a clockwise target (solved mirrored) got no assembly.glb; the
+    assembly held one jaw style only."""
     import trimesh
 
     out = tmp_path / "w"
@@ -363,8 +381,9 @@ def test_quiet_prints_the_one_line_result_and_a_mirrored_part_gets_its_assembly(
     assert r.returncode == 0, r.stderr
     assert len(r.stdout.splitlines()) == 1 and r.stdout.startswith("wedge-rightward: design found — dA = ")
     scene = trimesh.load(out / "assembly.glb")
-    assert set(scene.graph.nodes_geometry) == {f"jaw_{side}_{style}" for side in ("right", "left")
-                                               for style in ("tips", "swept")} | {"part_theta0", "part_thetad"}
+    assert set(scene.graph.nodes_geometry) == {
+        f"jaw_{side}_{style}" for side in ("right", "left") for style in ("tips", "swept")
+    } | {"part_theta0", "part_thetad"}
     # the mirrored assembly holds the file's jaws: each node has the volume of the jaw file of its name
     for name in ("jaw_left_tips", "jaw_right_swept"):
         stl = trimesh.load(out / f"{name}.stl", force="mesh")
@@ -393,7 +412,8 @@ def test_stroke_failures_name_their_jaw_and_style(tmp_path):
                                    "--no-robustness", "-o", "{tmp}/o")])
 @pytest.mark.slow   # a whole design (or pose table) through the CLI: quick selection stays quick
 def test_a_closed_pipe_ends_quietly(argv, tmp_path):
-    """Issue 16.4: `... --json | head -1` ended in "internal error: BrokenPipeError"; now exit 0, nothing said."""
+    """Issue 16.4: `... --json | head -1` ended in "internal error: BrokenPipeError"; now exit 0, nothing
+    said."""
     import os
     import subprocess
     import sys
@@ -401,8 +421,14 @@ def test_a_closed_pipe_ends_quietly(argv, tmp_path):
     read_end, write_end = os.pipe()
     os.close(read_end)                                         # the reader is gone before the first byte
     try:
-        p = subprocess.run([sys.executable, "-m", "jawgen", *[a.format(tmp=tmp_path) for a in argv]],
-                           stdout=write_end, stderr=subprocess.PIPE, text=True, cwd=ROOT_PARTS.parent, timeout=300)
+        p = subprocess.run(
+            [sys.executable, "-m", "jawgen", *[a.format(tmp=tmp_path) for a in argv]],
+            stdout=write_end,
+            stderr=subprocess.PIPE,
+            text=True,
+            cwd=ROOT_PARTS.parent,
+            timeout=300,
+        )
     finally:
         os.close(write_end)
     assert p.returncode in (0, 141), p.stderr
@@ -420,9 +446,27 @@ def test_verify_without_mujoco_writes_the_design_and_exits_2(tmp_path):
     (fake / "__init__.py").write_text("raise ImportError('No module named mujoco (test stand-in)')\n")
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(fake.parent), str(ROOT_PARTS.parent)])}
     out = tmp_path / "o"
-    p = subprocess.run([sys.executable, "-m", "jawgen", "design", "parts/triangle.toml", "-o", str(out), "--verify",
-                        "--no-report", "--jaws", "none", "--no-robustness"], capture_output=True, text=True,
-                       cwd=ROOT_PARTS.parent, env=env, timeout=300)
+    p = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "jawgen",
+            "design",
+            "parts/triangle.toml",
+            "-o",
+            str(out),
+            "--verify",
+            "--no-report",
+            "--jaws",
+            "none",
+            "--no-robustness",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT_PARTS.parent,
+        env=env,
+        timeout=300,
+    )
     assert p.returncode == 2, p.stdout + p.stderr
     assert "pip install -e '.[sim]'" in p.stderr and "internal error" not in p.stderr
     assert json.loads((out / "design.json").read_text())["feasible"] is True
@@ -449,7 +493,9 @@ def test_design_pins_heights_and_picks_an_alternative(tmp_path):
     r = run_cli(*base, "-o", tmp_path / "c", "--d-A", "5", "--d-A-prime", "1.5")
     doc = json.loads(r.stdout)
     assert r.returncode == 1 and not doc["feasible"]
-    assert any("with dA = 5 mm and dA' = 1.5 mm" in x and "raise A" in x for x in doc["reasons"]), doc["reasons"]
+    assert any("with dA = 5 mm and dA' = 1.5 mm" in x and "raise A" in x for x in doc["reasons"]), doc[
+        "reasons"
+    ]
     r = run_cli(*base, "-o", tmp_path / "d", "--d-A", "39.5")
     assert r.returncode == 0 and json.loads(r.stdout)["tips"]["d_A"] == 39.5
     r = run_cli(*base, "-o", tmp_path / "e", "--alternative", "99")
@@ -457,7 +503,8 @@ def test_design_pins_heights_and_picks_an_alternative(tmp_path):
 
 
 def test_target_edge_beyond_theta_n_names_the_edges_that_land(tmp_path):
-    """Issue 16.3: `target_edge = 2` said only that it lands beyond θn; now which edges land on the way, and where."""
+    """Issue 16.3: `target_edge = 2` said only that it lands beyond θn; now which edges land on the way, and
+    where."""
     text = (ROOT_PARTS / "videotape-lever.toml").read_text()
     part = tmp_path / "lever-e2.toml"
     part.write_text(re.sub(r"(?m)^target_angle = .*$", "target_edge = 2", text))
@@ -468,7 +515,8 @@ def test_target_edge_beyond_theta_n_names_the_edges_that_land(tmp_path):
 
 @pytest.mark.slow   # a whole design through the CLI or the server (~3 s of CPU): quick selection stays quick
 def test_design_reports_dropped_outline_points(tmp_path):
-    """Issue 16.4: points the hull drops were reported by `analyze` only; now by design, design.json, report.html."""
+    """Issue 16.4: points the hull drops were reported by `analyze` only; now by design, design.json,
+    report.html."""
     text = (ROOT_PARTS / "triangle.toml").read_text()
     part = tmp_path / "notched.toml"
     part.write_text(text.replace("outline = [[0, 0], [30, 0], [18, 40]]",
@@ -478,12 +526,29 @@ def test_design_reports_dropped_outline_points(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "note: 2 outline point(s) inside the convex hull or collinear were dropped" in r.stdout
     assert json.loads((out / "design.json").read_text())["dropped_points"] == 2
-    assert 'id="dropped"' in (out / "report.html").read_text() and "2 outline point(s)" in (out / "report.html").read_text()
+    assert (
+        'id="dropped"' in (out / "report.html").read_text()
+        and "2 outline point(s)" in (out / "report.html").read_text()
+    )
 
 
-@pytest.mark.parametrize("argv", [("analyze", "parts/triangle.toml"), ("-q", "analyze", "parts/triangle.toml"),
-                                  ("design", "parts/triangle.toml", "--jaws", "none", "--no-report",
-                                   "--no-robustness", "-o", "{tmp}/o")])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ("analyze", "parts/triangle.toml"),
+        ("-q", "analyze", "parts/triangle.toml"),
+        (
+            "design",
+            "parts/triangle.toml",
+            "--jaws",
+            "none",
+            "--no-report",
+            "--no-robustness",
+            "-o",
+            "{tmp}/o",
+        ),
+    ],
+)
 def test_quiet_prints_one_line(argv, tmp_path):
     """Issue 16.4: `-q` printed nothing at all; its help says "print only errors and the result"."""
     r = run_cli(*[a.format(tmp=tmp_path) for a in argv], *(() if "-q" in argv else ("-q",)))
@@ -524,4 +589,6 @@ def test_design_progress_bar_waits_then_draws_in_place_on_a_terminal_and_by_tent
     for k in range(1, 101):
         bar(k, 100, "right jaw: 3D sweep")
     lines = log.text.splitlines()
-    assert "\r" not in log.text and 10 <= len(lines) <= 12 and lines[-1].startswith("[" + "#" * 24 + "] 100/100")
+    assert (
+        "\r" not in log.text and 10 <= len(lines) <= 12 and lines[-1].startswith("[" + "#" * 24 + "] 100/100")
+    )

@@ -1,6 +1,6 @@
-"""`jawgen poses` and `jawgen design --from-pose/--to-pose` on bare meshes and mesh part files, and the traits of
-real CAD exports (issue 16, items 2 and 5), reproduced with generated meshes: fine tessellations of curved faces,
-thousands of triangles, a pivot on a nearly flat turn, open edges, several bodies."""
+"""`jawgen poses` and `jawgen design --from-pose/--to-pose` on bare meshes and mesh part files, and the traits
+of real CAD exports (issue 16, items 2 and 5), reproduced with generated meshes: fine tessellations of curved
+faces, thousands of triangles, a pivot on a nearly flat turn, open edges, several bodies."""
 from __future__ import annotations
 
 import json
@@ -13,10 +13,19 @@ import pytest
 import shapely
 import trimesh
 
-from jawgen.poses import grasp_for_transition, partial_angles, transition_task, transitions
-from jawgen.mesh import (_outline_from_pivot, load_mesh, load_mesh_repaired, mass_properties, mesh_input,
-                         planar_problem, pose_groups, repair_mesh, stable_poses)
+from jawgen.mesh import (
+    _outline_from_pivot,
+    load_mesh,
+    load_mesh_repaired,
+    mass_properties,
+    mesh_input,
+    planar_problem,
+    pose_groups,
+    repair_mesh,
+    stable_poses,
+)
 from jawgen.part import PartError, load_part, part_from_dict
+from jawgen.poses import grasp_for_transition, partial_angles, transition_task, transitions
 
 ROOT = Path(__file__).resolve().parents[1]
 LEVER_STL = ROOT / "parts" / "meshes" / "boss-lever.stl"
@@ -27,7 +36,9 @@ def run_cli(*args, cwd=ROOT):
                           cwd=cwd, timeout=300)
 
 
-def stadium(segments: int, length: float = 40.0, radius: float = 10.0, depth: float = 12.0) -> trimesh.Trimesh:
+def stadium(
+    segments: int, length: float = 40.0, radius: float = 10.0, depth: float = 12.0
+) -> trimesh.Trimesh:
     """A slot profile (two half circles of `segments` each) extruded by `depth`: 8 * segments + 4 triangles,
     a finely tessellated curved face whose strips meet the flat faces at 180/segments degrees."""
     a = np.linspace(-np.pi / 2, np.pi / 2, segments + 1)
@@ -36,10 +47,11 @@ def stadium(segments: int, length: float = 40.0, radius: float = 10.0, depth: fl
     return trimesh.creation.extrude_polygon(shapely.Polygon(np.vstack([right, left])), depth)
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # curved parts: thousands of triangles, nearly collinear hull vertices
 
-@pytest.mark.parametrize("segments", [375, pytest.param(875, marks=pytest.mark.slow)])   # 3,004 and 7,004 triangles
+# 3,004 and 7,004 triangles
+@pytest.mark.parametrize("segments", [375, pytest.param(875, marks=pytest.mark.slow)])
 def test_fine_curved_tessellation_gives_poses_and_every_planar_problem(segments):
     mesh = stadium(segments)
     com = mass_properties(mesh).com
@@ -50,7 +62,9 @@ def test_fine_curved_tessellation_gives_poses_and_every_planar_problem(segments)
         for other in sorted(set(pose.neighbours.tolist()))[:: max(1, segments // 40)]:
             pp = planar_problem(mesh, com, pose.index, target_pose=other, poses=poses)
             assert np.array_equal(pp.outline[0], [0.0, 0.0]) and pp.outline[1][1] == 0.0 < pp.outline[1][0]
-            assert pp.target_angle == pytest.approx(np.arccos(np.clip(pose.normal @ poses[other].normal, -1, 1)))
+            assert pp.target_angle == pytest.approx(
+                np.arccos(np.clip(pose.normal @ poses[other].normal, -1, 1))
+            )
 
 
 def test_the_pivot_stays_a_corner_however_flat_the_turn():
@@ -76,7 +90,7 @@ def test_nearly_coplanar_resting_faces_are_grouped_with_probabilities_summed():
     assert sum(g["probability"] for g in groups) == pytest.approx(1.0)
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # open meshes and several bodies: repair with pymeshfix
 
 def _open_two_bodies():
@@ -93,7 +107,9 @@ def test_repair_closes_open_edges_body_by_body_and_reports_it(tmp_path):
     fixed, made = repair_mesh(mesh)
     assert fixed.is_watertight and made.open_edges_before == 3 and made.open_edges_after == 0
     assert made.bodies_before == 2 and made.bodies_dropped == 0
-    assert made.volume_after == pytest.approx(2000.0) and made.volume_before == pytest.approx(2000.0, rel=0.05)
+    assert made.volume_after == pytest.approx(2000.0) and made.volume_before == pytest.approx(
+        2000.0, rel=0.05
+    )
     path = tmp_path / "open.stl"
     mesh.export(path)
     with pytest.raises(ValueError, match="not watertight.*3 open edges.*repair"):
@@ -110,7 +126,7 @@ def test_a_large_repair_is_refused_with_its_numbers():
         repair_mesh(mesh)
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # the grasp column: partial targets, the time budget
 
 def test_partial_angles_try_the_landing_then_every_5_degrees_down():
@@ -120,7 +136,14 @@ def test_partial_angles_try_the_landing_then_every_5_degrees_down():
 
 
 def _lever_task(to: int, budget: float):
-    data = {"mesh": str(LEVER_STL), "units": "mm", "density": 2.7, "mu_table": 0.2, "mu_tip": 0.1, "epsilon": 0.2}
+    data = {
+        "mesh": str(LEVER_STL),
+        "units": "mm",
+        "density": 2.7,
+        "mu_table": 0.2,
+        "mu_tip": 0.1,
+        "epsilon": 0.2,
+    }
     source = mesh_input(data, ROOT, confine=False)
     todo = [t for t in transitions(source) if t["from"] == 4 and t["to"] == to]
     return transition_task(source, data, "lever", todo[0], budget)
@@ -136,10 +159,15 @@ def test_boss_lever_pose_4_to_7_has_a_partial_grasp():
 
 def test_a_spent_budget_cuts_a_transition_short_and_says_so():
     result = grasp_for_transition(_lever_task(7, budget=0.0))
-    assert result["grasp"] is False and result["cut_short"] and result["tried_deg"] == [45.0] and result["reason"]
+    assert (
+        result["grasp"] is False
+        and result["cut_short"]
+        and result["tried_deg"] == [45.0]
+        and result["reason"]
+    )
 
 
-# ---------------------------------------------------------------------------------------------------------------
+# ------------------------------------------------------------------------------------------------------------
 # the command line
 
 def test_poses_on_a_bare_mesh_lists_poses_without_frictions(tmp_path):
@@ -168,7 +196,8 @@ def test_poses_json_of_a_part_file_without_target_and_a_mesh_outside_its_folder(
 
 
 def test_poses_warns_of_a_mistyped_key_and_strict_makes_it_bad_input(tmp_path):
-    """As `jawgen design`: an unknown part-file key is a warning naming the closest known key; --strict: exit 2."""
+    """As `jawgen design`: an unknown part-file key is a warning naming the closest known key; --strict: exit
+    2."""
     part = tmp_path / "lever.toml"
     part.write_text(f'units = "mm"\nmesh = "{LEVER_STL}"\ndensty = 2.7\nx_note = "mine"\n'
                     f'[gripper]\ntip_radus = 3\n')

@@ -134,7 +134,7 @@ def test_synthetic_first_tip_rides_the_part(square):
         first = inputs.tips[0]
         thetas = np.array([t for t, _ in inputs.poses])
         polys = [p for _, p in inputs.poses]
-        topple = [(t, p) for t, p in zip(thetas, polys)][3:-3]  # without approach and release
+        topple = [(t, p) for t, p in zip(thetas, polys, strict=True)][3:-3]  # without approach and release
         dist = tip_distances(first.centre, first.radius, [p for _, p in topple])
         assert np.all(np.abs(dist) < 1e-9)
         # x = 0 is where the first tip touches the part at theta = 0
@@ -187,8 +187,9 @@ def test_machinable_air_covers_and_is_union_of_tool_discs():
 
 
 def test_machinable_air_follows_a_finely_sampled_curve():
-    # a 256-gon: every vertex is a convex corner of 1.4°; none is sharp enough to need a tool-radius bump, so the
-    # air keeps the clearance all round (before AIR_EPS, each vertex kept a sliver and the air stood up to r off)
+    # a 256-gon: every vertex is a convex corner of 1.4°; none is sharp enough to need a tool-radius bump, so
+    # the air keeps the clearance all round (before AIR_EPS, each vertex kept a sliver and the air stood up to
+    # r off)
     sweep = Point(0, 0).buffer(5.0, quad_segs=64)
     c, r = 0.3, 1.0
     air = machinable_air(sweep, c, r)
@@ -205,9 +206,13 @@ def test_effective_teeth_nose_for_point_tips():
     inputs = lever_inputs("right", radius=0.0)
     teeth = effective_teeth(inputs)
     _, _, final = grasp_pose(inputs)
-    for tip, tooth in zip(inputs.tips, teeth):
+    for tip, tooth in zip(inputs.tips, teeth, strict=True):
         # the nose a tool can cut, with a core under the minimum-wall erosion (issue 15, item 3)
-        assert tooth.radius == max(inputs.spec.tool_radius, 0.75 * inputs.spec.wall_min) > inputs.spec.wall_min / 2
+        assert (
+            tooth.radius
+            == max(inputs.spec.tool_radius, 0.75 * inputs.spec.wall_min)
+            > inputs.spec.wall_min / 2
+        )
         # tangent to the final pose at the design contact point
         assert abs(tip_distances(tooth.centre, tooth.radius, [final])[0]) < 1e-9
         assert np.linalg.norm(tooth.centre - tip.contact) == pytest.approx(tooth.radius)
@@ -259,7 +264,8 @@ def test_profile_clear_of_part_except_teeth(square, side, make):
 def test_swept_profile_contains_no_point_of_sweep_and_touches_at_contacts(square, square_profiles, side):
     inputs, prof = square[side], square_profiles[(side, "swept_profile")]
     # The tooth discs touch the true envelope of the poses, which a hull-of-consecutive-poses sweep exceeds by
-    # up to ~ edge length x step / 4 where the part slides past a tip, so the discs are left to the pose checks.
+    # up to ~ edge length x step / 4 where the part slides past a tip, so the discs are left to the pose
+    # checks.
     inner = inputs.sweep.buffer(-TOL)
     pts = sample_points(inner, 20000, seed=1)
     body = prof.polygon.difference(shapely.union_all([disc(t.centre, t.radius + 1e-6) for t in prof.teeth]))
@@ -281,8 +287,8 @@ def test_swept_profile_contains_no_point_of_sweep_and_touches_at_contacts(square
 
 
 @pytest.mark.parametrize("side", ["right", "left"])
-def test_tips_profile_teeth_are_discs_with_necks(square, square_profiles, side):
-    inputs, prof = square[side], square_profiles[(side, "tips_profile")]
+def test_tips_profile_teeth_are_discs_with_necks(square_profiles, side):
+    prof = square_profiles[(side, "tips_profile")]
     for tooth in prof.teeth:
         # the whole tooth disc is material (up to chords of 3e-4 r)
         assert disc(tooth.centre, tooth.radius).difference(prof.polygon).area < 1e-3 * tooth.radius**2
@@ -388,7 +394,9 @@ def convex_parts(draw):
 
 
 @pytest.mark.slow
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@settings(
+    max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much]
+)
 @given(convex_parts())
 def test_property_random_convex_parts_keep_clearance(case):
     ring, theta, frac = case
@@ -418,8 +426,9 @@ def test_property_random_convex_parts_keep_clearance(case):
 
 
 def test_tooth_the_sweep_cuts_off_is_carried_by_a_web():
-    # B sits in a pocket of the sweep: its neck must cross the sweep, so no 2D neck reaches the body; the tooth is
-    # an island of the slab and a web beside the slab (beyond the part's thickness) joins it to the body
+    # B sits in a pocket of the sweep: its neck must cross the sweep, so no 2D neck reaches the body; the
+    # tooth is an island of the slab and a web beside the slab (beyond the part's thickness) joins it to the
+    # body
     sweep = box(-30, 0, 12, 25).difference(Point(8, 15).buffer(1.0, quad_segs=64))
     tips = (Tip("A", [13, 10], 1.0, [12, 10]), Tip("B", [8, 15], 1.0, [9, 15], touches_from=0.5))
     inputs = JawInputs("right", tips, sweep, ((0.0, sweep), (0.5, sweep)), 0.5, 6.0, 20.0)

@@ -1,8 +1,10 @@
-"""grasp.tolerance: the box ±t of the six design numbers every criterion survives (issue 17 §2, docs/tolerance.md).
+"""grasp.tolerance: the box ±t of the six design numbers every criterion survives (issue 17 §2,
+docs/tolerance.md).
 
-The bisection samples the box on a grid; here the criteria are re-checked at the box's 64 corners and at random
-points inside it (all must hold), and a move within ±1.5 t that fails is searched on the corners, edges and face
-centres of boxes between t and 1.5 t.  A design that fails a criterion itself, and a part with no design, give 0.
+The bisection samples the box on a grid; here the criteria are re-checked at the box's 64 corners and at
+random points inside it (all must hold), and a move within ±1.5 t that fails is searched on the corners, edges
+and face centres of boxes between t and 1.5 t.  A design that fails a criterion itself, and a part with no
+design, give 0.
 """
 import dataclasses
 import json
@@ -10,10 +12,11 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings, strategies as st
+from conftest import PARTS, run_cli
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import jawgen
-from conftest import PARTS, run_cli
 from jawgen.grasp import tolerance as T
 from jawgen.grasp.accessibility import ACCESS_MIN_GAP
 from jawgen.grasp.search import MIN_CLOSURE
@@ -33,8 +36,15 @@ def _ctx(design):
     part, g = design.part, design.part.geometry
     grip = part.gripper
     opening = grip.stroke / 2 if grip.stroke else float(np.ptp(g.vertices[:, 0]))
-    return T.tolerance_context(g, design.analysis.theta_d, angle_tol=grip.angle_tol, tip_radius=grip.tip_radius,
-                               opening=opening, min_gap=max(ACCESS_MIN_GAP, 5e-4 * g.size), min_closure=MIN_CLOSURE)
+    return T.tolerance_context(
+        g,
+        design.analysis.theta_d,
+        angle_tol=grip.angle_tol,
+        tip_radius=grip.tip_radius,
+        opening=opening,
+        min_gap=max(ACCESS_MIN_GAP, 5e-4 * g.size),
+        min_closure=MIN_CLOSURE,
+    )
 
 
 def test_moves_within_t_keep_every_criterion_and_some_within_1_5t_break_one(lever_design):
@@ -76,15 +86,31 @@ def test_ties_prefer_the_larger_tolerance(lever_design):
 
 def test_design_json_and_cli_report_the_tolerance(tmp_path):
     out = tmp_path / "lever"
-    proc = run_cli("design", PARTS / "videotape-lever.toml", "--jaws", "none", "--no-report", "--no-robustness",
-                   "-o", out)
+    proc = run_cli(
+        "design",
+        PARTS / "videotape-lever.toml",
+        "--jaws",
+        "none",
+        "--no-report",
+        "--no-robustness",
+        "-o",
+        out,
+    )
     assert proc.returncode == 0, proc.stderr
     doc = json.loads((out / "design.json").read_text())
     assert doc["tolerance"] > 0 and doc["tolerance"] == doc["tolerance"] + 0.0
     assert f"tolerance: ±{doc['tolerance']:.4g} cm" in proc.stdout
     plate = tmp_path / "plate"
-    proc = run_cli("design", PARTS / "no-grasp-plate.toml", "--jaws", "none", "--no-report", "--no-robustness",
-                   "-o", plate)
+    proc = run_cli(
+        "design",
+        PARTS / "no-grasp-plate.toml",
+        "--jaws",
+        "none",
+        "--no-report",
+        "--no-robustness",
+        "-o",
+        plate,
+    )
     assert proc.returncode == 1
     assert json.loads((plate / "design.json").read_text())["tolerance"] == 0.0
 
@@ -113,9 +139,9 @@ def test_drawing_prints_the_tolerance_on_the_tip_dimensions(lever_design):
 @settings(max_examples=25, deadline=None, suppress_health_check=list(HealthCheck))
 @given(strategies.convex_parts(3, 8), st.sampled_from([0.0, 0.5]))
 def test_random_parts_tolerance_box_holds(spec, tip_radius):
-    """On random convex parts (point and round tips; about 1 in 12 draws has a design): t >= 0 and at most the cap;
-    with t > 0 every criterion holds at the box's corners and at random points inside it, and below the cap some
-    fails within ±1.5 t; no design gives t = 0."""
+    """On random convex parts (point and round tips; about 1 in 12 draws has a design): t >= 0 and at most the
+    cap; with t > 0 every criterion holds at the box's corners and at random points inside it, and below the
+    cap some fails within ±1.5 t; no design gives t = 0."""
     p0 = jawgen.Part(outline=spec.vertices, com=spec.com, mu_table=spec.mu_table, mu_tip=spec.mu_tip,
                      target_angle=1.0, thickness=5.0, gripper={"tip_radius": tip_radius})
     rng = jawgen.analyze(p0).range
