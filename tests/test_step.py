@@ -16,9 +16,8 @@ import trimesh
 
 import jawgen
 import jawgen.pipeline
+from jawgen import jaws, step_mesh
 from jawgen import mesh as meshmod
-from jawgen import step_mesh
-from jawgen import jaws
 from jawgen.cad import step
 from tests.conftest import PARTS, ROOT
 

@@ -332,8 +332,9 @@ def test_taper_hull_sweep_contains_mid_step_poses_and_its_jaw_clears(boss):
     jaw = s3.swept3d_jaw(boss["profiles"][side], auto, boss["inputs"][side], "swept")
     assert all(c.ok for c in checks.check_mesh(jaw, jaw=side))
     spec = boss["inputs"][side].spec
-    check = checks.check_clearance_3d(jaw, (V, F), traj, side, np.linspace(0, traj.theta_d, 11), spec.clearance,
-                                  teeth=boss["profiles"][side].teeth, spec=spec, opening=boss["opening"])
+    check = checks.check_clearance_3d(jaw, (V, F), traj, side, np.linspace(0, traj.theta_d, 11),
+                                      spec.clearance, teeth=boss["profiles"][side].teeth, spec=spec,
+                                      opening=boss["opening"])
     assert check.ok, check.message
     with pytest.raises(ValueError, match="method='auto'"):
         s3.swept3d_jaw(boss["profiles"][side], sw, boss["inputs"][side], "swept")
