@@ -17,7 +17,8 @@ def test_version_and_help(capsys):
     assert r.returncode == 0 and "jawgen" in r.stdout
     from jawgen.cli import main
 
-    for cmd in ("analyze", "plot-graph", "design", "check", "verify", "poses", "batch"):  # in-process: ~1 s each
+    # in-process: a subprocess costs ~1 s each
+    for cmd in ("analyze", "plot-graph", "design", "check", "verify", "poses", "batch"):
         with pytest.raises(SystemExit) as exited:
             main([cmd, "--help"])
         assert exited.value.code == 0 and "usage" in capsys.readouterr().out.lower(), cmd
