@@ -53,7 +53,8 @@ LAYERS = (
     ("cli", ("jawgen.cli", "jawgen.__main__")),
 )
 
-#: Violations of 2026-12-22 that the restructuring of issue 19 removes; each line must still occur.
+#: Violations still allowed, one per line in `--list`'s format; each line must still occur (a ratchet). Empty
+#: since issue 19's restructuring (it held 113 on 2026-12-22): a new violation fails the run.
 ALLOWED = """
 """.split("\n")
 
