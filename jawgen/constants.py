@@ -101,6 +101,9 @@ class Tolerances:
     grid_end_rel: float = 1e-9
     #: rad: a target this far beyond the next stable orientation θn still counts as reachable (θn's rounding)
     target_slack: float = 1e-12
+    #: degrees: a target_angle this far beyond θn is θn (a print of θn to 6 decimals, such as `jawgen poses
+    #: --json`'s angle_deg, rounds it up by up to 5e-7°; 90.001° next to θn = 90° stays beyond it)
+    target_snap_deg: float = 1e-6
     #: relative to the tip radius: a disc tip's contact on an edge wins over the arc round the edge's end
     #: vertex when their centres differ by less than this (the two meet there)
     disc_tie_rel: float = 1e-12

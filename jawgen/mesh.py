@@ -1001,9 +1001,11 @@ def part_fields(data: dict, base, *, confine: bool = True) -> dict:
     Fields: `mesh` (path relative to the part file; inside its folder when `confine`), `units`, `density`
     (g/cm³) or `com` ([x, y, z] in units), optional `use_hull`, `repair`, `initial_pose` (default: the most
     probable stable pose), `target_pose` or `toppling_edge`, `target_angle` (with `target_pose` it must be the
-    landing angle, or be omitted).  Returns {"outline", "com", "thickness"} (part units) plus "problem"
-    (PlanarProblem, mm), "mesh" (the loaded mesh, mm), "poses", "path", "mass", "repair".  Errors name the
-    field (PartError).
+    landing angle to _ANGLE_AGREEMENT_DEG, or be omitted).  Returns {"outline", "com", "thickness"} (part
+    units), "target_angle" (degrees: with `target_pose` the exact landing angle, the full roll onto that pose,
+    whether the file gives it rounded or omits it; with `toppling_edge` the file's value or None) plus
+    "problem" (PlanarProblem, mm), "mesh" (the loaded mesh, mm), "poses", "path", "mass", "repair".  Errors
+    name the field (PartError).
     """
     if "density" not in data and "com" not in data:
         raise PartError("density", "a mesh part needs `density` (g/cm^3) or `com` ([x, y, z] in the part's "
@@ -1023,17 +1025,26 @@ def part_fields(data: dict, base, *, confine: bool = True) -> dict:
     except ValueError as exc:
         raise _field_error(exc) from None
     angle = data.get("target_angle")
-    if pp.target_angle is not None and isinstance(angle, (int, float)) and not isinstance(angle, bool) \
+    if pp.target_angle is not None and _is_number(angle) \
             and abs(abs(angle) - math.degrees(pp.target_angle)) > _ANGLE_AGREEMENT_DEG:
         raise PartError("target_angle", f"{angle}° contradicts target_pose = {pp.target_pose}, which lands "
                                         f"at {math.degrees(pp.target_angle):.3f}° from pose "
                                         f"{pp.initial_pose}; omit target_angle, or tip part-way with "
                                         f"toppling_edge = {pp.toppling_edge} and target_angle = {angle}")
+    if pp.target_angle is not None and (angle is None or _is_number(angle)):
+        # the full roll: the landing angle itself, never a file's rounding of it (36.163 is beyond θn =
+        # 36.16295...°, and an omitted target_angle means this angle)
+        angle = math.degrees(pp.target_angle)
     scale = source.scale
     return {"outline": (pp.outline / scale).tolist(), "com": (pp.com / scale).tolist(),
-            "thickness": float(pp.thickness / scale), "problem": pp, "mesh": source.mesh,
-            "poses": source.poses,
+            "thickness": float(pp.thickness / scale), "target_angle": angle, "problem": pp,
+            "mesh": source.mesh, "poses": source.poses,
             "path": str(source.path), "mass": source.mass, "repair": source.repair}
+
+
+def _is_number(value) -> bool:
+    """A part file's number (int or float, not a bool): anything else is left to Part to refuse by name."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
 # A target_angle next to a target_pose must be its landing angle (a part file rounds it to a few decimals).

@@ -872,6 +872,7 @@ def part_from_dict(data: dict, *, name: str = "part", base: Path | None = None, 
     if "mesh" in data:
         from_mesh = _mesh_fields(data, base, confine_mesh)
         outline, com, thickness = from_mesh["outline"], from_mesh["com"], from_mesh["thickness"]
+        target_angle = from_mesh["target_angle"]       # with target_pose: its landing angle (the full roll)
         extra = {"mesh": from_mesh}
     else:
         for key in ("outline", "com", "thickness"):
@@ -879,11 +880,12 @@ def part_from_dict(data: dict, *, name: str = "part", base: Path | None = None, 
                 raise PartError(key, f"missing required field {key!r} (or give `mesh` instead of an outline)"
                                      f"{typo(key)}")
         outline, com, thickness = data["outline"], data["com"], data["thickness"]
+        target_angle = data.get("target_angle")
         extra = {}
     extra.update({k: v for k, v in data.items() if k not in _KNOWN})
     return Part(
         outline=outline, com=com, mu_table=data["mu_table"], mu_tip=data["mu_tip"],
-        target_angle=data.get("target_angle"), units=units, thickness=thickness, name=nm,
+        target_angle=target_angle, units=units, thickness=thickness, name=nm,
         epsilon=data.get("epsilon", 0.0), com_uncertainty=data.get("com_uncertainty", 0.0),
         target_edge=data.get("target_edge"), gripper=data.get("gripper"), d_A_prime=data.get("d_A_prime", ()),
         source=source, extra=extra, warnings=warnings,

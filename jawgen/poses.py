@@ -59,10 +59,11 @@ def transition_task(source: MeshInput, data: dict, name: str, t: dict, budget_s:
 
 
 def partial_angles(landing_deg: float, step: float = PARTIAL_STEP_DEG) -> list[float]:
-    """The targets tried for a transition: the landing itself, then every `step` degrees below it, largest
-    first (a grasp that tips the part most of the way is the more useful one)."""
+    """The targets tried for a transition (degrees): the landing itself, exactly (the full roll, θd = θn: a
+    rounding of it may lie beyond θn and be refused), then every `step` degrees below it, largest first (a
+    grasp that tips the part most of the way is the more useful one)."""
     below = [step * k for k in range(int(math.ceil(landing_deg / step)) - 1, 0, -1)]
-    return [round(landing_deg, 6)] + [a for a in below if a < landing_deg - 1e-6]
+    return [float(landing_deg)] + [a for a in below if a < landing_deg - 1e-6]
 
 
 def grasp_for_transition(task: dict) -> dict:

@@ -4,6 +4,7 @@ faces, thousands of triangles, a pivot on a nearly flat turn, open edges, severa
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -266,3 +267,75 @@ def test_flatness_merges_a_face_tessellated_flat_only_to_its_chordal_error(tmp_p
     assert len(json.loads(r.stdout)) == 6
     with pytest.raises(PartError, match="flatness"):
         mesh_input({"mesh": str(path), "units": "mm", "flatness": -1}, tmp_path, confine=False)
+
+
+# ------------------------------------------------------------------------------------------------------------
+# a full roll (target_pose, no target_angle) and targets at θn (audit of issue 16)
+
+LEVER_3_TO_5 = 36.162957701958966   # boss-lever's landing from pose 3 onto pose 5 (θn); 6 decimals round up
+
+
+def _design_json(r, folder):
+    assert r.returncode in (0, 1), r.stdout + r.stderr   # designed, or "no compensatory grasp" with reasons
+    return json.loads((folder / "design.json").read_text())
+
+
+def test_target_pose_without_target_angle_designs_the_full_roll(tmp_path):
+    # "target_angle: missing" before, though docs/meshes.md and the contradiction error say to omit it
+    part = tmp_path / "lever.toml"
+    part.write_text(f'units = "mm"\nmesh = "{LEVER_STL}"\ndensity = 2.7\nmu_table = 0.2\nmu_tip = 0.1\n'
+                    'initial_pose = 3\ntarget_pose = 5\n')
+    fast = ("--no-report", "--jaws", "none", "--no-robustness")
+    doc = _design_json(run_cli("design", part, "-o", tmp_path / "a", *fast), tmp_path / "a")
+    assert doc["target_angle_deg"] == pytest.approx(LEVER_3_TO_5, abs=1e-9)
+    # the 3-decimal landing the contradiction error prints is the same full roll, not "beyond θn"
+    part.write_text(part.read_text() + "target_angle = 36.163\n")
+    doc = _design_json(run_cli("design", part, "-o", tmp_path / "b", *fast), tmp_path / "b")
+    assert doc["target_angle_deg"] == pytest.approx(LEVER_3_TO_5, abs=1e-9)
+    r = run_cli("design", LEVER_STL, "--from-pose", "4", "--to-pose", "7", "--mu-table", ".2",
+                "--mu-tip", ".1", "-o", tmp_path / "c", *fast)
+    assert "missing" not in r.stderr
+    assert _design_json(r, tmp_path / "c")["target_angle_deg"] == pytest.approx(45.0, abs=1e-9)
+
+
+def test_partial_angles_never_round_past_the_landing():
+    assert partial_angles(LEVER_3_TO_5)[0] == LEVER_3_TO_5          # round(…, 6) gave 36.162958 > θn
+    assert all(a <= LEVER_3_TO_5 for a in partial_angles(LEVER_3_TO_5))
+
+
+BEYOND = r"([\d.]+)° is beyond .* θn = ([\d.]+)°.*<= ([\d.]+)"
+
+
+def test_a_target_a_rounding_beyond_theta_n_is_theta_n_and_a_refusal_prints_different_numbers(tmp_path):
+    base = ("design", "parts/boss-lever.toml", "--from-pose", "3", "--to-pose", "5", "--no-report", "--jaws",
+            "none", "--no-robustness")
+    # 36.162958 (θn to 6 decimals, as `poses --json` prints it): θn, within tol.target_snap_deg = 1e-6°
+    doc = _design_json(run_cli(*base, "--target-angle", "36.162958", "-o", tmp_path / "a"), tmp_path / "a")
+    assert doc["target_angle_deg"] == pytest.approx(LEVER_3_TO_5, abs=1e-9)
+    r = run_cli(*base, "--target-angle", "36.162959", "-o", tmp_path / "b")       # 1.3e-6° beyond θn
+    assert r.returncode == 2 and "beyond the next stable orientation" in r.stderr, r.stderr
+    given, theta_n, bound = re.search(BEYOND, r.stderr).groups()
+    assert given == "36.162959" and theta_n == bound == "36.162958"   # not "36.163° is beyond θn = 36.163°"
+    r = run_cli(*base, "--target-angle", "37", "-o", tmp_path / "c")
+    given, theta_n, bound = re.search(BEYOND, r.stderr).groups()
+    assert given != theta_n and float(bound) <= LEVER_3_TO_5 + 1e-6   # the bound it prints is accepted
+
+
+@pytest.mark.slow   # the grasp column of all 32 transitions (each its landing only: --budget 0)
+def test_the_grasp_column_tries_the_landing_design_runs_for_target_pose(tmp_path):
+    # 9 of boss-lever's 32 landings were refused: "36.163° is beyond ... θn = 36.163°" (2->6, 5->3, 7->8, ...)
+    r = run_cli("poses", LEVER_STL, "--mu-table", ".2", "--mu-tip", ".1", "--json", "--budget", "0",
+                "-j", "1")
+    assert r.returncode == 0, r.stderr
+    rows = json.loads(r.stdout)
+    column = {(p["index"], t["to"]): t for p in rows for t in p["transitions"]}
+    assert len(column) == 32
+    assert not [k for k, t in column.items() if "beyond" in t["reason"]]
+    t = column[(3, 5)]
+    assert t["tried_deg"] == [LEVER_3_TO_5]
+    doc = _design_json(run_cli("design", LEVER_STL, "--from-pose", "3", "--to-pose", "5", "--mu-table", ".2",
+                               "--mu-tip", ".1", "-o", tmp_path / "o", "--no-report", "--jaws", "none",
+                               "--no-robustness"), tmp_path / "o")
+    assert doc["target_angle_deg"] == pytest.approx(t["tried_deg"][0], abs=1e-9)
+    # the same design, the same words
+    assert doc["feasible"] == t["grasp"] and doc["reasons"][0] == t["reason"]

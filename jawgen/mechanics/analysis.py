@@ -11,10 +11,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..constants import tol
 from ..part import Part, PartError
 from . import toppling
-from .radius import ToppleRange, pivot_segments, resolve_target, toppling_range
+from .radius import ToppleRange, check_target_angle, pivot_segments, resolve_target, toppling_range
 
 __all__ = ["Candidate", "Analysis", "analyze", "toppling_verdict"]
 
@@ -144,10 +143,7 @@ def toppling_verdict(part: Part, d_A: float, d_A_prime: float, target_angle_deg:
     if target_angle_deg is None:
         theta_d = resolve_target(g, rng)
     else:
-        theta_d = abs(np.radians(float(target_angle_deg)))
-        if not (0 < theta_d <= rng.theta_n + tol.target_slack):
-            raise PartError("target_angle", f"{target_angle_deg}° is beyond the next stable orientation "
-                                            f"θn = {np.degrees(rng.theta_n):.3f}°")
+        theta_d = check_target_angle(abs(np.radians(float(target_angle_deg))), rng, target_angle_deg < 0)
     sc = part.scale
     fmt = lambda v: f"{v / sc:.4g} {part.units}"
     v = toppling.verdict(g, d_A * sc, d_A_prime * sc, theta_d, fmt=fmt, mu_table=mu_table, mu_tip=mu_tip)

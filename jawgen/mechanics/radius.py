@@ -26,7 +26,7 @@ TWO_PI = 2.0 * np.pi
 
 __all__ = ["rotate", "edge_directions", "landing_angles", "landings_from_directions", "pivot_index",
            "pivot_from_landings", "pivot_segments", "com_offset", "radius_function", "ToppleRange",
-           "toppling_range", "resolve_target"]
+           "toppling_range", "resolve_target", "check_target_angle", "angle_digits"]
 
 
 def rotate(points, theta):
@@ -178,11 +178,38 @@ def resolve_target(geometry: Geometry, rng: ToppleRange | None = None) -> float:
                        f"(the last is where the part comes to rest): choose one of them")
             raise PartError("target_edge", message)
         return theta
-    theta = geometry.target_angle
+    return check_target_angle(geometry.target_angle, rng, geometry.mirrored)
+
+
+def angle_digits(theta_deg: float, theta_n_deg: float) -> int:
+    """Decimals (3 to 12) to print a target θ beyond θn (both in degrees) with: the fewest at which θ and θn
+    print differently and θn's print is itself a target that reaches (at most `tol.target_snap_deg` beyond
+    θn), so that a refusal never reads "36.163° is beyond θn = 36.163°" and its bound can be copied."""
+    for digits in range(3, 13):
+        shown = round(theta_n_deg, digits)
+        if f"{theta_deg:.{digits}f}" != f"{theta_n_deg:.{digits}f}" \
+                and shown <= theta_n_deg + tol.target_snap_deg:
+            return digits
+    return 12
+
+
+def check_target_angle(theta: float, rng: ToppleRange, mirrored: bool = False) -> float:
+    """θd in radians for a target of `theta` rad (> 0, canonical frame): `theta` when 0 < θ <= θn, θn itself
+    when θ lies within `tol.target_snap_deg` beyond θn (a rounded print of θn).
+
+    Raises PartError("target_angle") naming θn and the reachable range (printed with `angle_digits`, signed as
+    the file's angle when `mirrored`) when the part would come to rest at θn first (paper: one stable
+    orientation to the next).
+    """
+    theta = float(theta)
+    if rng.theta_n < theta <= rng.theta_n + np.radians(tol.target_snap_deg):
+        return float(rng.theta_n)
     if not (0 < theta <= rng.theta_n + tol.target_slack):
-        sign = "-" if geometry.mirrored else ""
-        message = (f"{sign}{np.degrees(theta):.3f}° is beyond the next stable orientation "
-                   f"θn = {sign}{np.degrees(rng.theta_n):.3f}° (the part would come to rest there first); "
-                   f"choose 0 < |target_angle| <= {np.degrees(rng.theta_n):.3f}")
+        sign = "-" if mirrored else ""
+        t_deg, n_deg = float(np.degrees(theta)), float(np.degrees(rng.theta_n))
+        d = angle_digits(t_deg, n_deg)
+        message = (f"{sign}{t_deg:.{d}f}° is beyond the next stable orientation "
+                   f"θn = {sign}{n_deg:.{d}f}° (the part would come to rest there first); "
+                   f"choose 0 < |target_angle| <= {n_deg:.{d}f}")
         raise PartError("target_angle", message)
-    return float(theta)
+    return theta
