@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -51,6 +52,7 @@ __all__ = [
     "Pose",
     "PlanarProblem",
     "load_mesh",
+    "missing_module",
     "mass_properties",
     "stable_poses",
     "adjacent_poses",
@@ -194,6 +196,13 @@ def load_mesh(path: str | os.PathLike, scale: float = 1.0, use_hull: bool = Fals
     return load_mesh_repaired(path, scale=scale, use_hull=use_hull, repair=False)[0]
 
 
+def missing_module(exc: ModuleNotFoundError) -> str | None:
+    """The top-level package a ModuleNotFoundError is about: `exc.name`, or the name in its message when the
+    raiser left `name` unset (trimesh re-raises "No module named 'lxml'" for a 3MF that way), else None."""
+    found = exc.name or (re.search(r"No module named '([^']+)'", str(exc)) or [None, None])[1]
+    return found.split(".")[0] if found else None
+
+
 def load_mesh_repaired(path: str | os.PathLike, scale: float = 1.0, use_hull: bool = False,
                        repair: bool = False, max_change: float = 0.05) -> tuple[trimesh.Trimesh,
                                                                                 Repair | None]:
@@ -224,8 +233,9 @@ def load_mesh_repaired(path: str | os.PathLike, scale: float = 1.0, use_hull: bo
     except MissingExtra as exc:  # a STEP file without OCP: the message names the extra that installs it
         raise MeshError("mesh", f"reading {path.name!r}: {exc}; or convert the mesh to STL") from exc
     except ModuleNotFoundError as exc:
+        package = missing_module(exc)
         raise MeshError("mesh",
-            f"reading {path.name!r} needs " + (f"the Python package '{exc.name}'" if exc.name else str(exc))
+            f"reading {path.name!r} needs " + (f"the Python package '{package}'" if package else str(exc))
             + "; install it or convert the mesh to STL"
         ) from exc
     except Exception as exc:  # trimesh raises many types for malformed files

@@ -14,6 +14,7 @@ import pytest
 import shapely
 import trimesh
 
+from jawgen.cad.export import write_3mf
 from jawgen.mesh import (
     _outline_from_pivot,
     load_mesh,
@@ -339,3 +340,47 @@ def test_the_grasp_column_tries_the_landing_design_runs_for_target_pose(tmp_path
     assert doc["target_angle_deg"] == pytest.approx(t["tried_deg"][0], abs=1e-9)
     # the same design, the same words
     assert doc["feasible"] == t["grasp"] and doc["reasons"][0] == t["reason"]
+
+
+# ------------------------------------------------------------------------------------------------------------
+# the pose list's options and inputs: --com, --units, 3MF
+
+def _box_stl(tmp_path) -> Path:
+    path = tmp_path / "box.stl"
+    trimesh.creation.box((30, 20, 10)).export(path)        # centred: z from -5 to 5
+    return path
+
+
+def test_poses_com_and_units_are_the_file_units(tmp_path):
+    path = _box_stl(tmp_path)
+    rows = json.loads(run_cli("poses", path, "--no-grasps", "--json").stdout)
+    down = next(r for r in rows if r["normal"][2] < -0.999)
+    assert down["height"] == pytest.approx(5.0) and down["area"] == pytest.approx(600.0)
+    # a COM 1 unit above the bottom face: that pose is 1 high; the file's units are cm, said in the output
+    r = run_cli("poses", path, "--no-grasps", "--com", "0", "0", "-4", "--units", "cm")
+    assert r.returncode == 0, r.stderr
+    assert "units cm" in r.stdout.splitlines()[0]
+    assert "units: mm" not in r.stdout and "uniform" not in r.stdout
+    rows = json.loads(run_cli("poses", path, "--no-grasps", "--json", "--com", "0", "0", "-4", "--units",
+                              "cm").stdout)
+    down = next(r for r in rows if r["normal"][2] < -0.999)
+    assert down["height"] == pytest.approx(1.0) and down["area"] == pytest.approx(600.0)   # cm and cm²
+    up = next(r for r in rows if r["normal"][2] > 0.999)
+    assert up["height"] == pytest.approx(9.0)
+    assert down["probability"] > up["probability"]    # the heavy side down is the likelier landing
+
+
+def test_poses_reads_a_3mf_or_names_the_package_it_needs(tmp_path):
+    # jawgen's own writer (trimesh cannot write a 3MF without lxml either)
+    path = tmp_path / "box.3mf"
+    write_3mf(path, trimesh.creation.box((30, 20, 10)))
+    r = run_cli("poses", path, "--no-grasps", "--json")
+    try:
+        import lxml  # noqa: F401
+    except ModuleNotFoundError:
+        # as docs/errors.md promises
+        assert r.returncode == 2 and "needs the Python package 'lxml'" in r.stderr, r.stderr
+        assert "No module named" not in r.stderr
+    else:
+        assert r.returncode == 0, r.stderr
+        assert sum(p["stable"] for p in json.loads(r.stdout)) == 6
