@@ -27,7 +27,7 @@ from jawgen.mesh import (
     stable_poses,
 )
 from jawgen.part import PartError, load_part, part_from_dict
-from jawgen.poses import grasp_for_transition, partial_angles, transition_task, transitions
+from jawgen.poses import grasp_for_transition, grasp_text, partial_angles, transition_task, transitions
 
 ROOT = Path(__file__).resolve().parents[1]
 LEVER_STL = ROOT / "parts" / "meshes" / "boss-lever.stl"
@@ -157,6 +157,12 @@ def test_boss_lever_pose_4_to_7_has_a_partial_grasp():
     result = grasp_for_transition(_lever_task(7, budget=120))
     assert result["grasp"] is True and result["partial"] and result["target_angle_deg"] < 45
     assert result["toppling_edge"] == 0 and result["tried_deg"][0] == 45.0
+    # the "yes" in words: where, the part-file fields that design it, and the design's key numbers
+    text, tips = grasp_text(result, "mm"), result["tips"]
+    angle = result["target_angle_deg"]
+    assert text.startswith(f"grasp: yes part-way, at {angle:.0f}° (toppling_edge = 0, "
+                           f"target_angle = {angle:g})")
+    assert f"dA = {tips['d_A']:.4g}, dA' = {tips['d_A_prime']:.4g}, xAB = {tips['x_AB']:.4g} mm" in text
 
 
 def test_a_spent_budget_cuts_a_transition_short_and_says_so():
@@ -167,6 +173,9 @@ def test_a_spent_budget_cuts_a_transition_short_and_says_so():
         and result["tried_deg"] == [45.0]
         and result["reason"]
     )
+    # the "no" in words: its reason, and that the budget cut it short
+    assert grasp_text(result, "mm") == f"grasp: no: {result['reason']}; cut short after " \
+                                      f"{result['seconds']:.1f} s (--budget)"
 
 
 # ------------------------------------------------------------------------------------------------------------
