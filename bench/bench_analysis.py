@@ -1,17 +1,18 @@
 """Benchmark (jawgen issue 9, goal 2): the toppling analysis and the design search against the part's size.
 
-* `jawgen.analyze(part)` and `jawgen.design(part)` (tip_radius 0 and the default tip radius) on seeded random convex
-  parts with n = 6, 12, 25, 50, 100, 200 vertices; the target is 0.6 of the first landing (or of θn if that comes
-  first), as in tests/test_search.py.
-* `toppling.toppling_graph(geometry, d_A', θd, thetas=grid)` for one part (n = 50) against the number of θ samples
-  (`toppling.theta_grid(geometry, θd, step)` with step 0.4° ... 0.025°).
+* `jawgen.analyze(part)` and `jawgen.design(part)` (tip_radius 0 and the default tip radius) on seeded random
+  convex parts with n = 6, 12, 25, 50, 100, 200 vertices; the target is 0.6 of the first landing (or of θn if
+  that comes first), as in tests/test_search.py.
+* `toppling.toppling_graph(geometry, d_A', θd, thetas=grid)` for one part (n = 50) against the number of θ
+  samples (`toppling.theta_grid(geometry, θd, step)` with step 0.4° ... 0.025°).
 * Exponents: least squares of log(time) on log(n) (or log(samples)).
-* Goal: no worse than n^2; a 50-vertex part's full analysis in less time than a bare `import trimesh` in a fresh
-  process (`python -c "import trimesh"` minus `python -c "pass"`), measured in the same run.
+* Goal: no worse than n^2; a 50-vertex part's full analysis in less time than a bare `import trimesh` in a
+  fresh process (`python -c "import trimesh"` minus `python -c "pass"`), measured in the same run.
 
 Run: `python bench/bench_analysis.py` (~2 min on 2 shared cores: design timed up to n = 50),
-`--full` (design timed at every n, ~5 min more), `--repeats K`. Timings are medians of interleaved repeats: CPU time
-(`time.process_time`) for the n and θ sweeps and the exponents, wall clock for the comparison with the import. The last printed line is one JSON object.
+`--full` (design timed at every n, ~5 min more), `--repeats K`. Timings are medians of interleaved repeats:
+CPU time (`time.process_time`) for the n and θ sweeps and the exponents, wall clock for the comparison with
+the import. The last printed line is one JSON object.
 
 `random_part(n, seed)` is also used by bench_batch.py.
 """
@@ -39,10 +40,10 @@ STEPS_DEG = (0.4, 0.2, 0.1, 0.05, 0.025)
 def random_part(n: int, seed: int = SEED):
     """A seeded random convex n-gon (mm) in its resting pose, and its centroid as the COM.
 
-    The upper boundary is n - 2 points at jittered angles on an ellipse arc (semi-axes a ∈ [20, 30], b ∈ [15, 35]
-    mm) whose chord is the resting edge, cut at angle t0 ∈ [0.45, 0.75] rad so that the side edges slope (like the
-    lever's), then sheared by s ∈ [-0.5, 0.2] (convexity and the horizontal base are kept). Every vertex is a clear
-    corner (no collinear points: they lie on a strictly convex arc)."""
+    The upper boundary is n - 2 points at jittered angles on an ellipse arc (semi-axes a ∈ [20, 30], b ∈ [15,
+    35] mm) whose chord is the resting edge, cut at angle t0 ∈ [0.45, 0.75] rad so that the side edges slope
+    (like the lever's), then sheared by s ∈ [-0.5, 0.2] (convexity and the horizontal base are kept). Every
+    vertex is a clear corner (no collinear points: they lie on a strictly convex arc)."""
     rng = np.random.default_rng([seed, n])
     a, b = rng.uniform(20, 30), rng.uniform(15, 35)
     t0, shear = rng.uniform(0.45, 0.75), rng.uniform(-0.5, 0.2)
@@ -74,8 +75,8 @@ def targeted_part(n: int, seed: int = SEED, tip_radius: float | None = 0.0, mu_t
 
 
 def timed(fn, clock=time.process_time):
-    """(seconds, result). CPU time by default: the machine is shared, and CPU time of this single-threaded code is
-    far less inflated by other processes than wall time."""
+    """(seconds, result). CPU time by default: the machine is shared, and CPU time of this single-threaded
+    code is far less inflated by other processes than wall time."""
     t = clock()
     out = fn()
     return clock() - t, out
@@ -104,13 +105,15 @@ def trimesh_import(repeats: int) -> dict:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--full", action="store_true", help="time the design search at every n (default: n <= 50)")
+    ap.add_argument(
+        "--full", action="store_true", help="time the design search at every n (default: n <= 50)"
+    )
     ap.add_argument("--repeats", type=int, default=3, help="repeats for n <= 25 and the θ sweep (default 3)")
     ap.add_argument("--design-max-n", type=int, default=50)
     args = ap.parse_args(argv)
     design_max = max(N_LIST) if args.full else args.design_max_n
 
-    # ---- vs n -------------------------------------------------------------------------------------------------
+    # ---- vs n ----------------------------------------------------------------------------------------------
     rows = []
     for n in N_LIST:
         part0 = targeted_part(n, tip_radius=0.0)
@@ -119,14 +122,14 @@ def main(argv=None) -> int:
         ta, td0, tdr = [], [], []
         feas = {}
         for _ in range(reps):  # interleaved
-            t, an = timed(lambda: jawgen.analyze(part0))
+            t, an = timed(lambda part0=part0: jawgen.analyze(part0))
             ta.append(t)
             feas["analysis"] = an.feasible
             if n <= design_max:
-                t, d = timed(lambda: jawgen.design(part0))
+                t, d = timed(lambda part0=part0: jawgen.design(part0))
                 td0.append(t)
                 feas["design_r0"] = d.feasible
-                t, d = timed(lambda: jawgen.design(part_r))
+                t, d = timed(lambda part_r=part_r: jawgen.design(part_r))
                 tdr.append(t)
                 feas["design_default"] = d.feasible
         m = len(toppling.theta_grid(part0.geometry, math.radians(part0.target_angle)))
@@ -152,7 +155,7 @@ def main(argv=None) -> int:
     # per θ sample: the grid length changes with the target; normalise to compare the n-dependence alone
     exp_an_per_sample = fit_exponent(ns, [r["analyze_s"] / r["theta_samples"] for r in rows])
 
-    # ---- vs θ samples ---------------------------------------------------------------------------------------
+    # ---- vs θ samples --------------------------------------------------------------------------------------
     part50 = targeted_part(50, tip_radius=0.0)
     g = part50.geometry
     an50 = jawgen.analyze(part50)
@@ -161,15 +164,24 @@ def main(argv=None) -> int:
     srows = []
     for step in STEPS_DEG:
         grid = toppling.theta_grid(g, theta_d, math.radians(step))
-        ts = [timed(lambda: toppling.toppling_graph(g, d_ap, theta_d, thetas=grid))[0] for _ in range(args.repeats)]
+        ts = [
+            timed(lambda grid=grid: toppling.toppling_graph(g, d_ap, theta_d, thetas=grid))[0]
+            for _ in range(args.repeats)
+        ]
         srows.append({"step_deg": step, "samples": len(grid), "graph_s": statistics.median(ts)})
-    print(f"\ntoppling_graph (CPU s) of the n=50 part (one A' candidate, dA' = {d_ap:.3g} mm) against the θ samples")
+    print(
+        f"\ntoppling_graph (CPU s) of the n=50 part (one A' candidate, dA' = {d_ap:.3g} mm) against the θ "
+        "samples"
+    )
     print(f"{'step°':>6} {'samples':>8} {'graph s':>9} {'µs/sample':>10}")
     for r in srows:
-        print(f"{r['step_deg']:>6} {r['samples']:>8} {r['graph_s']:>9.4f} {1e6 * r['graph_s'] / r['samples']:>10.1f}")
+        print(
+            f"{r['step_deg']:>6} {r['samples']:>8} {r['graph_s']:>9.4f} "
+            f"{1e6 * r['graph_s'] / r['samples']:>10.1f}"
+        )
     exp_theta = fit_exponent([r["samples"] for r in srows], [r["graph_s"] for r in srows])
 
-    # ---- 50-vertex analysis against `import trimesh` (interleaved, same run) -----------------------------------
+    # ---- 50-vertex analysis against `import trimesh` (interleaved, same run) -------------------------------
     imp, bare, an_t, an_cpu = [], [], [], []
     for _ in range(max(args.repeats, 5)):
         imp.append(process_time("import trimesh"))
@@ -181,23 +193,38 @@ def main(argv=None) -> int:
     ratio = an50_s / trimesh_net
 
     print("\nexponents (log-log least squares; goal <= 2):")
-    print(f"  analyze vs n: {exp_an:.2f} (per θ sample: {exp_an_per_sample:.2f}); design r=0 vs n: {exp_d0:.2f}; "
-          f"design default r vs n: {exp_dr:.2f} (n <= {dn[-1]['n']}); toppling_graph vs θ samples: {exp_theta:.2f}")
-    print(f"50-vertex analyze {an50_s:.3f} s vs bare `import trimesh` {trimesh_net:.3f} s "
-          f"(import {statistics.median(imp):.3f} − pass {statistics.median(bare):.3f}), all wall: ratio {ratio:.2f} "
-          f"(analyze CPU {statistics.median(an_cpu):.3f} s) "
-          f"(goal < 1: {'met' if ratio < 1 else 'MISSED'})")
+    print(
+        f"  analyze vs n: {exp_an:.2f} (per θ sample: {exp_an_per_sample:.2f}); design r=0 vs n: "
+        f"{exp_d0:.2f}; "
+        f"design default r vs n: {exp_dr:.2f} (n <= {dn[-1]['n']}); toppling_graph vs θ samples: "
+        f"{exp_theta:.2f}"
+    )
+    print(
+        f"50-vertex analyze {an50_s:.3f} s vs bare `import trimesh` {trimesh_net:.3f} s "
+        f"(import {statistics.median(imp):.3f} − pass {statistics.median(bare):.3f}), all wall: ratio "
+        f"{ratio:.2f} (analyze CPU {statistics.median(an_cpu):.3f} s) "
+        f"(goal < 1: {'met' if ratio < 1 else 'MISSED'})"
+    )
     load = os.getloadavg()
     result = {
-        "exp_analyze_n": round(exp_an, 3), "exp_analyze_n_per_sample": round(exp_an_per_sample, 3),
-        "exp_design_r0_n": round(exp_d0, 3), "exp_design_default_n": round(exp_dr, 3),
-        "design_max_n": dn[-1]["n"], "exp_graph_theta": round(exp_theta, 3),
+        "exp_analyze_n": round(exp_an, 3),
+        "exp_analyze_n_per_sample": round(exp_an_per_sample, 3),
+        "exp_design_r0_n": round(exp_d0, 3),
+        "exp_design_default_n": round(exp_dr, 3),
+        "design_max_n": dn[-1]["n"],
+        "exp_graph_theta": round(exp_theta, 3),
         "analyze_s": {r["n"]: round(r["analyze_s"], 4) for r in rows},
         "design_r0_s": {r["n"]: round(r["design_r0_s"], 4) for r in dn},
         "design_default_s": {r["n"]: round(r["design_default_s"], 4) for r in dn},
-        "analyze50_s": round(an50_s, 4), "analyze50_cpu_s": round(statistics.median(an_cpu), 4), "timing": "cpu (sweeps), wall (trimesh ratio)", "trimesh_import_s": round(trimesh_net, 4),
-        "analyze50_over_trimesh": round(ratio, 3), "goal_n2": max(exp_an, exp_d0, exp_dr, exp_theta) <= 2.0,
-        "goal_trimesh": ratio < 1, "loadavg": [round(x, 2) for x in load], "seed": SEED,
+        "analyze50_s": round(an50_s, 4),
+        "analyze50_cpu_s": round(statistics.median(an_cpu), 4),
+        "timing": "cpu (sweeps), wall (trimesh ratio)",
+        "trimesh_import_s": round(trimesh_net, 4),
+        "analyze50_over_trimesh": round(ratio, 3),
+        "goal_n2": max(exp_an, exp_d0, exp_dr, exp_theta) <= 2.0,
+        "goal_trimesh": ratio < 1,
+        "loadavg": [round(x, 2) for x in load],
+        "seed": SEED,
     }
     print(json.dumps(result))
     return 0

@@ -39,9 +39,9 @@ PACKAGE = "jawgen"
 #: Each entry is a module or a package prefix; the longest matching prefix decides. A module on no layer is
 #: reported.
 LAYERS = (
-    ("base", ("jawgen.errors", "jawgen.constants", "jawgen._version", "jawgen.reproducible",
-              "jawgen.environment")),
-    ("part", ("jawgen.part", "jawgen.mesh", "jawgen.step_mesh")),
+    ("base", ("jawgen.errors", "jawgen.constants", "jawgen._version", "jawgen.reproducible")),
+    # environment (`jawgen --version`) reports where the shipped parts are: it stands on part.shipped_parts
+    ("part", ("jawgen.part", "jawgen.mesh", "jawgen.step_mesh", "jawgen.environment")),
     ("mechanics", ("jawgen.mechanics",)),
     ("grasp", ("jawgen.grasp",)),
     ("cad", ("jawgen.cad",)),
@@ -53,52 +53,9 @@ LAYERS = (
     ("cli", ("jawgen.cli", "jawgen.__main__")),
 )
 
-#: Violations of 2026-12-22 that the restructuring of issue 19 removes; each line must still occur.
+#: Violations still allowed, one per line in `--list`'s format; each line must still occur (a ratchet). Empty
+#: since issue 19's restructuring (it held 113 on 2026-12-22): a new violation fails the run.
 ALLOWED = """
-function-import jawgen -> jawgen.grasp.search
-function-import jawgen -> jawgen.pipeline
-function-import jawgen.cad.build -> jawgen.cad.export
-function-import jawgen.cad.build -> jawgen.cad.profiles
-function-import jawgen.cad.build -> jawgen.cad.solids
-function-import jawgen.cad.build -> jawgen.cad.step
-function-import jawgen.cad.build -> jawgen.cad.sweep3d
-function-import jawgen.cad.build -> jawgen.checks
-function-import jawgen.cad.export -> jawgen.cad.profiles
-function-import jawgen.cad.export -> jawgen.cad.solids
-function-import jawgen.cad.sweep3d -> jawgen.cad.build
-function-import jawgen.cad.sweep3d -> jawgen.cad.profiles
-function-import jawgen.cad.sweep3d -> jawgen.cad.solids
-function-import jawgen.cad.sweep3d -> jawgen.checks
-function-import jawgen.cad.sweep3d -> jawgen.grasp.sweep
-function-import jawgen.cad.sweep3d -> jawgen.part
-function-import jawgen.checks -> jawgen.cad.export
-function-import jawgen.checks -> jawgen.cad.solids
-function-import jawgen.mechanics.robust -> jawgen.grasp.closure
-function-import jawgen.mechanics.robust -> jawgen.mechanics.pushing
-private-attribute jawgen.cad.sweep3d -> jawgen.cad.build._opening
-private-attribute jawgen.mechanics.analysis -> jawgen.mechanics.toppling._alphas
-private-attribute jawgen.mechanics.analysis -> jawgen.mechanics.toppling._graph_frame
-private-attribute jawgen.mechanics.analysis -> jawgen.mechanics.toppling._toppling_graph
-private-name jawgen.cad.sweep3d -> jawgen.cad.solids:_y_cylinder
-private-name jawgen.grasp.trajectory -> jawgen.mechanics.heights:_disc_contact
-private-name jawgen.grasp.trajectory -> jawgen.mechanics.heights:_disc_frame
-private-name jawgen.mechanics.heights -> jawgen.mechanics.radius:_landing_angles
-private-name jawgen.mechanics.heights -> jawgen.mechanics.radius:_pivot_index
-private-name jawgen.mechanics.jamming -> jawgen.mechanics.rolling:_hull
-private-name jawgen.mechanics.pushing -> jawgen.mechanics.robust:_outlines
-private-name jawgen.mechanics.pushing -> jawgen.mechanics.robust:_stack_poses
-private-name jawgen.mechanics.toppling -> jawgen.mechanics.heights:_disc_contact
-private-name jawgen.mechanics.toppling -> jawgen.mechanics.heights:_disc_frame
-private-name jawgen.mechanics.toppling -> jawgen.mechanics.rolling:_TipTerms
-private-name jawgen.mechanics.toppling -> jawgen.mechanics.rolling:_driven_stacked
-private-name jawgen.mechanics.toppling -> jawgen.mechanics.rolling:_stacked_hull
-private-name jawgen.mechanics.toppling -> jawgen.mechanics.rolling:_tip_terms
-private-name jawgen.mechanics.toppling -> jawgen.mechanics.rolling:_window_terms
-private-name jawgen.mechanics.toppling -> jawgen.mechanics.rolling:_windows
-upward-import jawgen.cad.build -> jawgen.checks
-upward-import jawgen.cad.sweep3d -> jawgen.checks
-upward-import jawgen.environment -> jawgen.part
-upward-import jawgen.mechanics.robust -> jawgen.grasp.closure
 """.split("\n")
 
 

@@ -35,10 +35,12 @@ __all__ = ["CONTACT_TOL_MM", "SAME_GEOMETRY_MM", "SAME_VOLUME_REL", "FolderError
 
 #: geometry that moved less than this (mm) between the rebuilt and the found surface counts as the same
 SAME_GEOMETRY_MM = 1e-4
-#: tolerance (mm) of the contact check: a tip's contact point as far from the found surface as from the rebuilt one
+#: tolerance (mm) of the contact check: a tip's contact point as far from the found surface as from the
+#: rebuilt one
 CONTACT_TOL_MM = 1e-3
-#: a 3MF's volume and its STL's agree to this fraction: both round the same solid's vertices (the STL to float32,
-#: the 3MF to its decimal text), which moves the volume by ~1e-7 of itself (measured on the lever: 1.1e-7)
+#: a 3MF's volume and its STL's agree to this fraction: both round the same solid's vertices (the STL to
+#: float32, the 3MF to its decimal text), which moves the volume by ~1e-7 of itself (measured on the lever:
+#: 1.1e-7)
 SAME_VOLUME_REL = 1e-5
 
 
@@ -100,7 +102,8 @@ def _rebuilt(doc, stems, folder: Path) -> dict:
     design = design_from_tips(part, doc["tips"])
     inputs = jaw_inputs(design)
     mirrored = bool(part.geometry.mirrored)
-    cut_3d = doc.get("sweep") == "3d" and "part_mesh" in doc   # the swept jaws were cut from the mesh's 3D sweep
+    # the swept jaws were cut from the mesh's 3D sweep
+    cut_3d = doc.get("sweep") == "3d" and "part_mesh" in doc
     if cut_3d:
         rec = doc["part_mesh"]
         mesh = (np.asarray(rec["vertices"], np.float64).reshape(-1, 3), np.asarray(rec["faces"], np.int64))
@@ -115,7 +118,8 @@ def _rebuilt(doc, stems, folder: Path) -> dict:
             out_side = {"right": "left", "left": "right"}[side] if mirrored else side
             if f"jaw_{out_side}_{style}" in stems:
                 made[side] = make(inputs[side])
-        if len(made) == 2:  # jaws that would meet at θd were trimmed clear of each other when they were written
+        # jaws that would meet at θd were trimmed clear of each other when they were written
+        if len(made) == 2:
             made["right"], made["left"], _, _ = trimmed_pair(design, made["right"], made["left"])
         for side, prof in made.items():
             out_side = {"right": "left", "left": "right"}[side] if mirrored else side
@@ -202,9 +206,16 @@ def _file_checks(folder: Path, name: str, rebuilt) -> list:
     jaw = rebuilt["jaws"][Path(name).stem]
     label = f"{name} (as found)"
     mesh = _read_mesh(folder / name)
-    out = [chk.Check("file_mesh", bool(mesh.is_watertight and mesh.is_winding_consistent), None, None,
-                     {"label": label, "file": name},
-                     f"{name}: watertight {mesh.is_watertight}, winding consistent {mesh.is_winding_consistent}")]
+    out = [
+        chk.Check(
+            "file_mesh",
+            bool(mesh.is_watertight and mesh.is_winding_consistent),
+            None,
+            None,
+            {"label": label, "file": name},
+            f"{name}: watertight {mesh.is_watertight}, winding consistent {mesh.is_winding_consistent}",
+        )
+    ]
     if not mesh.is_watertight:
         return out
     V, F = np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64)
@@ -213,7 +224,7 @@ def _file_checks(folder: Path, name: str, rebuilt) -> list:
     solid = manifold3d.Manifold(manifold3d.Mesh(vert_properties=V.astype(np.float32),
                                                 tri_verts=F.astype(np.uint32)))
     inputs, traj = jaw["inputs"], rebuilt["traj"]
-    clear = sweep3d.check_clearance_3d(
+    clear = chk.check_clearance_3d(
         solid, rebuilt["mesh_planar"], traj, jaw["side"], np.linspace(0.0, traj.theta_d, 31),
         inputs.spec.clearance, teeth=jaw["profile"].teeth, spec=inputs.spec, label=label)
     out.append(clear)
@@ -222,10 +233,17 @@ def _file_checks(folder: Path, name: str, rebuilt) -> list:
         p = np.array([[tip.contact[0], 0.0, tip.contact[1]]])
         found, want = float(surface_distance(p, V, F)[0]), float(surface_distance(p, *ref)[0])
         ok = abs(found - want) <= CONTACT_TOL_MM
-        out.append(chk.Check("file_contact", ok, found, want, {"label": label, "tip": tip.name},
-                             f"{name}: tip {tip.name}'s contact point is {found:.4g} mm from the found surface "
-                             f"(rebuilt: {want:.4g} mm)" + ("" if ok else ": the tip is not where the design "
-                                                                          "puts it")))
+        out.append(
+            chk.Check(
+                "file_contact",
+                ok,
+                found,
+                want,
+                {"label": label, "tip": tip.name},
+                f"{name}: tip {tip.name}'s contact point is {found:.4g} mm from the found surface "
+                f"(rebuilt: {want:.4g} mm)" + ("" if ok else ": the tip is not where the design puts it"),
+            )
+        )
     return out
 
 
@@ -249,7 +267,8 @@ def _hash_checks(folder: Path, doc, rebuilt) -> list:
 
 
 def _volume_checks(folder: Path, rebuilt, written) -> list:
-    """The older comparison (`--rebuild`): each STL's mesh checks and its volume against the rebuilt solid's."""
+    """The older comparison (`--rebuild`): each STL's mesh checks and its volume against the rebuilt
+    solid's."""
     # here: trimesh costs seconds at CLI start-up
     import trimesh
 
@@ -266,11 +285,21 @@ def _volume_checks(folder: Path, rebuilt, written) -> list:
         msg = (f"{stl.name}: watertight {mesh.is_watertight}, winding {mesh.is_winding_consistent}, volume "
                f"{vol_file:.3f} mm³ (rebuilt from design.json: {vol_built:.3f} mm³)")
         if not same and written != __version__:
-            msg += (f"; the folder was written by {'jawgen ' + written if written else 'an older jawgen'} and "
-                    f"rebuilt by jawgen {__version__}, whose jaws may differ: re-run `jawgen design` to "
-                    f"compare like with like")
-        out.append(chk.Check("file_matches_design", bool(same and mesh.is_watertight and mesh.is_winding_consistent),
-                             vol_file, vol_built, {"label": label, "file": stl.name}, msg))
+            msg += (
+                f"; the folder was written by {'jawgen ' + written if written else 'an older jawgen'} and "
+                f"rebuilt by jawgen {__version__}, whose jaws may differ: re-run `jawgen design` to "
+                f"compare like with like"
+            )
+        out.append(
+            chk.Check(
+                "file_matches_design",
+                bool(same and mesh.is_watertight and mesh.is_winding_consistent),
+                vol_file,
+                vol_built,
+                {"label": label, "file": stl.name},
+                msg,
+            )
+        )
     if not out:
         raise FolderError(f"no jaw files (jaw_*_*.stl) in {folder}")
     return out
@@ -328,7 +357,8 @@ def _dxf_checks(folder: Path, name: str, rebuilt) -> list:
     have = {layer.dxf.name.upper() for layer in doc.layers}
     missing = [n for n in want if n.upper() not in have]
     ok = not errors and not missing
-    msg = f"{name}: ezdxf audit {'clean' if not errors else f'{len(errors)} error(s): ' + '; '.join(errors[:3])}"
+    msg = (f"{name}: ezdxf audit "
+           f"{'clean' if not errors else f'{len(errors)} error(s): ' + '; '.join(errors[:3])}")
     msg += f", layers {', '.join(want)} " + ("present" if not missing else f"missing: {', '.join(missing)}")
     return [chk.Check("file_dxf", ok, float(len(errors) + len(missing)), 0.0,
                       {"label": f"{name} (as found)", "file": name}, msg)]
@@ -351,11 +381,20 @@ def check_folder(folder, *, rebuild: bool = False) -> chk.CheckReport:
     written = doc.get("jawgen_version")                   # absent before jawgen recorded it
     if "sha256" not in doc and not rebuild:
         by = f"jawgen {written}" if written else "an older jawgen"
-        return chk.CheckReport.of([chk.Check(
-            "file_hashes", False, None, None, {"file": "design.json"},
-            f"design.json: written by {by}, which recorded no file hashes, so the files cannot be compared with "
-            f"what it wrote: run `jawgen check --rebuild {folder}` (rebuild and compare volumes) or re-run "
-            f"`jawgen design`")])
+        return chk.CheckReport.of(
+            [
+                chk.Check(
+                    "file_hashes",
+                    False,
+                    None,
+                    None,
+                    {"file": "design.json"},
+                    f"design.json: written by {by}, which recorded no file hashes, so the files cannot be "
+                    f"compared with what it wrote: run `jawgen check --rebuild {folder}` (rebuild and "
+                    "compare volumes) or re-run `jawgen design`",
+                )
+            ]
+        )
     names = set(doc["sha256"]) if "sha256" in doc else {p.name for p in folder.glob("jaw_*_*.stl")}
     rebuilt = _rebuilt(doc, {Path(n).stem for n in names if n.startswith("jaw_")}, folder)
     reports = [chk.run_checks(j["profile"], j["solid"], j["inputs"],

@@ -1,9 +1,9 @@
 """Batch runs (issue 5, item 3): `jawgen batch` and `jawgen.batch.run_batch` against separate single runs.
 
-Which shipped parts currently design and pass their checks is not hard-coded: every row of a batch is compared with
-the same part run on its own through `jawgen.pipeline.run` (exit code, feasibility, tips, checks and the design.json
-bytes). Hard-coded are only the planted broken file (bad input, exit 2) and parts/no-grasp-plate.toml (infeasible
-by design, exit 1).
+Which shipped parts currently design and pass their checks is not hard-coded: every row of a batch is compared
+with the same part run on its own through `jawgen.pipeline.run` (exit code, feasibility, tips, checks and the
+design.json bytes). Hard-coded are only the planted broken file (bad input, exit 2) and
+parts/no-grasp-plate.toml (infeasible by design, exit 1).
 """
 from __future__ import annotations
 
@@ -28,10 +28,13 @@ SHIPPED = sorted(p.name for p in PARTS.glob("*.toml"))
 BROKEN = "zz-broken.toml"
 PLATE = "no-grasp-plate.toml"
 # valid TOML, but a number written as a string: bad input naming the field
-BROKEN_TEXT = ('name = "broken"\nunits = "mm"\nthickness = 5\noutline = [[0, 0], [20, 0], [20, 10], [0, 10]]\n'
-               'com = [10, 5]\nmu_table = 0.2\nmu_tip = 0.1\ntarget_angle = "37"\n')
-#: the run options of every batch here (and of the reference runs): one jaw style and no robustness analysis keep
-#: the three full batches of the shipped parts affordable; the batch machinery is the same for every option
+BROKEN_TEXT = (
+    'name = "broken"\nunits = "mm"\nthickness = 5\noutline = [[0, 0], [20, 0], [20, 10], [0, 10]]\n'
+    'com = [10, 5]\nmu_table = 0.2\nmu_tip = 0.1\ntarget_angle = "37"\n'
+)
+#: the run options of every batch here (and of the reference runs): one jaw style and no robustness analysis
+#: keep the three full batches of the shipped parts affordable; the batch machinery is the same for every
+#: option
 OPTS = {"report": False, "jaws": "tips", "robust": False}
 CLI_OPTS = ("--no-report", "--jaws", "tips", "--no-robustness")
 
@@ -56,8 +59,8 @@ def parts_dir(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="module")
 def reference(parts_dir, tmp_path_factory) -> dict:
-    """Each shipped part on its own through pipeline.run (same options): {file: (exit code, design.json text)};
-    an internal error is (3, None)."""
+    """Each shipped part on its own through pipeline.run (same options): {file: (exit code, design.json
+    text)}; an internal error is (3, None)."""
     out = tmp_path_factory.mktemp("batch-ref")
     ref = {}
     for name in SHIPPED:
@@ -120,7 +123,8 @@ def test_cli_batch_matches_single_runs(cli_batch, reference, parts_dir):
 
     # the worst row decides: bad input (2) unless some part raised an internal error (3)
     assert proc.returncode == max([2] + [c for c, _ in reference.values()]), proc.stderr
-    # progress bar on stderr (not a terminal: one line per part), the broken file reported, the table on stdout
+    # progress bar on stderr (not a terminal: one line per part), the broken file reported, the table on
+    # stdout
     total = len(SHIPPED) + 1
     assert f"] {total}/{total}" in proc.stderr and "[" + "#" * 24 + "]" in proc.stderr
     assert f"{BROKEN}: bad input: target_angle" in proc.stderr
@@ -128,17 +132,17 @@ def test_cli_batch_matches_single_runs(cli_batch, reference, parts_dir):
         assert r["part"] in proc.stdout
 
 
-#: the files of the Dask run: one of each row kind (bad input, no design, a mesh part read from meshes/, a design
-#: with jaws). Dask only submits and gathers batch.run_one per file, the same call the process pool makes, so the
-#: other shipped parts (~20 s of CPU, a third of this module) would repeat the CLI batch's work without testing
-#: anything Dask-specific; the CLI batch above still runs every shipped part.
+#: the files of the Dask run: one of each row kind (bad input, no design, a mesh part read from meshes/, a
+#: design with jaws). Dask only submits and gathers batch.run_one per file, the same call the process pool
+#: makes, so the other shipped parts (~20 s of CPU, a third of this module) would repeat the CLI batch's work
+#: without testing anything Dask-specific; the CLI batch above still runs every shipped part.
 DASK_FILES = sorted([BROKEN, PLATE, "l-bracket.toml", "videotape-lever.toml"])
 
 
 @pytest.mark.slow
 def test_dask_local_cluster_same_summary(cli_batch, parts_dir, tmp_path):
-    """A batch through a Dask LocalCluster (in-process, one worker): the same rows and files as the CLI batch's
-    for the same part files (DASK_FILES)."""
+    """A batch through a Dask LocalCluster (in-process, one worker): the same rows and files as the CLI
+    batch's for the same part files (DASK_FILES)."""
     distributed = pytest.importorskip("dask.distributed")
     proc, out = cli_batch
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
@@ -173,8 +177,18 @@ def test_cli_dask_local_json(tmp_path):
     pytest.importorskip("dask.distributed")
     (tmp_path / "in").mkdir()
     shutil.copy(PARTS / PLATE, tmp_path / "in" / PLATE)
-    proc = run_cli("batch", tmp_path / "in", "-o", tmp_path / "out", "--no-report", "--dask", "local", "-j", "1",
-                   "--json")
+    proc = run_cli(
+        "batch",
+        tmp_path / "in",
+        "-o",
+        tmp_path / "out",
+        "--no-report",
+        "--dask",
+        "local",
+        "-j",
+        "1",
+        "--json",
+    )
     assert proc.returncode == 1, proc.stderr
     doc = json.loads(proc.stdout)
     assert doc["exit_code"] == 1 and [r["status"] for r in doc["rows"]] == ["no design"]
@@ -193,7 +207,7 @@ def test_missing_dask_extra_is_named(tmp_path, monkeypatch, capsys):
     assert "pip install 'jawgen[dask]'" in capsys.readouterr().err
 
 
-# ---- the executor, with a stand-in for the pipeline (no design work) -------------------------------------------
+# ---- the executor, with a stand-in for the pipeline (no design work) ---------------------------------------
 
 def _plate_files(folder: Path, names) -> list[Path]:
     folder.mkdir(parents=True, exist_ok=True)
@@ -219,7 +233,9 @@ def _fake_run(path, part, out_root, run_kwargs, load_s):
 def test_dead_worker_is_one_error_row(tmp_path):
     files = _plate_files(tmp_path / "in", ["a", "b", "crash", "d", "e"])
     seen = []
-    res = batch.run_batch(files, tmp_path / "out", jobs=2, _task=_fake_run, progress=lambda *a: seen.append(a))
+    res = batch.run_batch(
+        files, tmp_path / "out", jobs=2, _task=_fake_run, progress=lambda *a: seen.append(a)
+    )
     assert [r.part for r in res.rows] == ["a", "b", "crash", "d", "e"]
     status = {r.part: r.status for r in res.rows}
     assert status == {"a": "ok", "b": "ok", "crash": "error", "d": "ok", "e": "ok"}
@@ -229,7 +245,7 @@ def test_dead_worker_is_one_error_row(tmp_path):
 
 
 def test_workers_are_reused_and_names_must_be_unique(tmp_path):
-    files = _plate_files(tmp_path / "in", ["p1", "p2", "p3"])
+    _plate_files(tmp_path / "in", ["p1", "p2", "p3"])
     (tmp_path / "in" / "p4.toml").write_text((tmp_path / "in" / "p2.toml").read_text())  # part name p2 again
     res = batch.run_batch(tmp_path / "in", tmp_path / "out", jobs=1, _task=_fake_run)
     rows = {r.file: r for r in res.rows}
@@ -238,7 +254,9 @@ def test_workers_are_reused_and_names_must_be_unique(tmp_path):
     assert len(pids) == 1 and pids != {str(os.getpid())}  # one worker process ran them all, not this one
     assert res.exit_code == 2
     text = res.summary_csv.read_text()
-    assert text == batch.summary_csv_text(res.rows) and text.splitlines()[0] == ",".join(batch.SUMMARY_COLUMNS)
+    assert text == batch.summary_csv_text(res.rows) and text.splitlines()[0] == ",".join(
+        batch.SUMMARY_COLUMNS
+    )
 
 
 def test_options_and_inputs(tmp_path, monkeypatch):
@@ -261,20 +279,37 @@ def test_options_and_inputs(tmp_path, monkeypatch):
 ])
 def test_row_of_a_feasible_design(tmp_path, monkeypatch, checks_ok, code, messages, status):
     """run_one's row from what the pipeline wrote (a stand-in pipeline: the jaw code need not be finished)."""
-    tips = {"d_A": 1.25, "d_A_prime": 0.5, "d_B": 2.75, "d_B_prime": 3.0, "x_AB": 0.1, "x_A_prime_B_prime": 0.0}
+    tips = {
+        "d_A": 1.25,
+        "d_A_prime": 0.5,
+        "d_B": 2.75,
+        "d_B_prime": 3.0,
+        "x_AB": 0.1,
+        "x_A_prime_B_prime": 0.0,
+    }
 
     def fake_run(part, out_dir, **kw):
         assert kw == {"jaws": "tips", "report": False}
         Path(out_dir).mkdir(parents=True)
-        pipeline.write_json(Path(out_dir) / "design.json",
-                            {"part": part.name, "feasible": True, "tips": tips, "checks_ok": checks_ok,
-                             "reasons": [], "robust": checks_ok, **({"tolerance": 0.05} if checks_ok else {})})
+        pipeline.write_json(
+            Path(out_dir) / "design.json",
+            {
+                "part": part.name,
+                "feasible": True,
+                "tips": tips,
+                "checks_ok": checks_ok,
+                "reasons": [],
+                "robust": checks_ok,
+                **({"tolerance": 0.05} if checks_ok else {}),
+            },
+        )
         return pipeline.RunResult(code, None, messages=list(messages))
 
     monkeypatch.setattr(pipeline, "run", fake_run)
     part = load_part(_plate_files(tmp_path / "in", ["plate"])[0])
-    row = batch.run_one(tmp_path / "in" / "plate.toml", part, tmp_path / "out", {"jaws": "tips", "report": False},
-                        load_s=0.5)
+    row = batch.run_one(
+        tmp_path / "in" / "plate.toml", part, tmp_path / "out", {"jaws": "tips", "report": False}, load_s=0.5
+    )
     assert (row.status, row.exit_code, row.feasible, row.checks_ok) == (status, code, True, checks_ok)
     assert (row.d_A, row.d_A_prime, row.d_B, row.d_B_prime, row.units) == (1.25, 0.5, 2.75, 3.0, "mm")
     assert row.message == "; ".join(messages) and row.time_s >= 0.5

@@ -6,8 +6,8 @@ import sys
 import zipfile
 
 import pytest
-
 from conftest import PARTS, ROOT, run_cli
+
 from jawgen import cli
 from jawgen.cli import analyze as cli_analyze
 from jawgen.environment import LIBRARIES
@@ -28,7 +28,8 @@ def test_internal_error_points_to_version(monkeypatch, capsys):
     def broken(path, strict):
         raise RuntimeError("boom")
 
-    monkeypatch.setattr(cli_analyze, "load_part_checked", broken)   # what `jawgen analyze` loads its part with
+    # what `jawgen analyze` loads its part with
+    monkeypatch.setattr(cli_analyze, "load_part_checked", broken)
     assert cli.main(["analyze", "videotape-lever"]) == 3
     err = capsys.readouterr().err
     assert "internal error: RuntimeError: boom" in err and "jawgen --version" in err
@@ -102,13 +103,33 @@ def test_the_wheel_holds_every_module_and_every_shipped_part(tmp_path):
     shipped = {"jawgen/shipped_parts/" + p.relative_to(PARTS).as_posix()
                for p in PARTS.rglob("*") if p.is_file() and p.suffix in (".toml", ".stl")}
     assert len(shipped) >= 12 and shipped - names == set()
-    static = {p.relative_to(ROOT).as_posix() for p in (ROOT / "jawgen" / "web" / "static").rglob("*") if p.is_file()}
+    static = {
+        p.relative_to(ROOT).as_posix() for p in (ROOT / "jawgen" / "web" / "static").rglob("*") if p.is_file()
+    }
     assert static and static - names == set(), "the web page's files are package data (pyproject.toml)"
+
+
+def test_every_folder_of_the_package_is_listed_in_packages():
+    """Each folder the wheel takes files from (modules or data: web/static, the parts' meshes and grippers) is
+    in pyproject's `packages` (setuptools warns at install about a folder Python could import that is not)."""
+    import tomllib
+
+    setuptools = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
+    source = {name: ROOT / folder for name, folder in setuptools["package-dir"].items()}
+    source.setdefault("jawgen", ROOT / "jawgen")
+    folders = set()
+    for name, top in source.items():
+        for f in top.rglob("*"):
+            if f.is_file() and "__pycache__" not in f.parts and not f.name.startswith("."):
+                rel = f.parent.relative_to(top).parts
+                folders.add(".".join((name, *rel)))
+    assert folders - set(setuptools["packages"]) == set(), "add these folders to pyproject's packages"
 
 
 def _requirements():
     """{name: (lower, upper)} of every bounded requirement in pyproject.toml (runtime and extras)."""
     import re
+
     import tomllib
 
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
@@ -132,7 +153,8 @@ def _release(version: str) -> tuple:
 
 
 def test_every_lower_bound_is_what_ci_installs_as_lowest():
-    """The dependency policy (README): each lower bound is pinned in ci/constraints-lowest.txt (CI's lowest)."""
+    """The dependency policy (README): each lower bound is pinned in ci/constraints-lowest.txt (CI's
+    lowest)."""
     text = (ROOT / "ci/constraints-lowest.txt").read_text()
     pins = dict(ln.split("==") for ln in text.splitlines() if "==" in ln and not ln.startswith("#"))
     pins = {k.lower(): v for k, v in pins.items()}

@@ -127,7 +127,7 @@ def malformed_requests(base, table) -> list:
     out += [("POST", f"/api/mesh?filename={n}", b"solid x\nendsolid x\n", "application/octet-stream")
             for n in names]
     out += [("POST", f"/api/mesh?filename=bad{k}{s}", b, "application/octet-stream")
-            for k, (b, s) in enumerate(zip(not_mesh, [".stl", ".stl", ".3mf", ".obj", ".stl"]))]
+            for k, (b, s) in enumerate(zip(not_mesh, [".stl", ".stl", ".3mf", ".obj", ".stl"], strict=True))]
     out += [("POST", "/api/partfile", t, "application/toml") for t in bad_toml]
     bad_tables = [{**table, "com": [99, 99]}, {**table, "units": "furlong"}, {**table, "mu_tip": "lots"},
                   {**table, "outline": [[0, 0]]}, {**table, "gripper": {"tip_radius": -1}},
@@ -170,7 +170,7 @@ def test_concurrent_designs_and_hostile_requests(server, tmp_path):
         good_r = [f.result() for f in good_f]
         bad_r = [f.result() for f in bad_f]
         expected = {name: f.result() for name, f in cli.items()}
-    for (status, doc), (m, p, b, c) in zip(bad_r, bad):
+    for (status, doc), (_m, p, _b, _c) in zip(bad_r, bad, strict=True):
         assert 400 <= status < 500, (p, status, doc)
         assert isinstance(doc, dict) and doc.get("error"), (p, doc)
     assert all(status == 200 for status, _ in good_r), good_r
@@ -375,11 +375,13 @@ def test_page_mesh_poses_to_design(server, page, tmp_path):
 @pytest.mark.slow   # a whole design through the CLI or the server (~3 s of CPU): quick selection stays quick
 def test_a_ranked_alternative_is_built_as_the_cli_builds_it(server, tmp_path):
     """Picking a ranked alternative in the page builds that design (design.json `rank`), as `jawgen design
-    --alternative K` does; a rank that is no integer is a 400 naming the field, one beyond the list a failed job
-    naming it."""
+    --alternative K` does; a rank that is no integer is a 400 naming the field, one beyond the list a failed
+    job naming it."""
     base, _, _ = server
     tri = shipped_table(base, "triangle")
-    status, doc = request(base, "/api/jobs", {"table": tri, "jaws": "none", "report": False, "alternative": 2})
+    status, doc = request(
+        base, "/api/jobs", {"table": tri, "jaws": "none", "report": False, "alternative": 2}
+    )
     assert status == 200, doc
     done = wait_done(base, doc["id"])
     assert done["state"] == "done", done
@@ -389,8 +391,12 @@ def test_a_ranked_alternative_is_built_as_the_cli_builds_it(server, tmp_path):
                      tmp_path / "cli")
     assert built["rank"] == cli["rank"] == 2 and built["tips"] == cli["tips"]
     assert 2 not in [a["rank"] for a in built["alternatives"]]
-    status, err = request(base, "/api/jobs", {"table": tri, "jaws": "none", "report": False, "alternative": "2"})
+    status, err = request(
+        base, "/api/jobs", {"table": tri, "jaws": "none", "report": False, "alternative": "2"}
+    )
     assert status == 400 and err["field"] == "alternative"
-    status, doc = request(base, "/api/jobs", {"table": tri, "jaws": "none", "report": False, "alternative": 999})
+    status, doc = request(
+        base, "/api/jobs", {"table": tri, "jaws": "none", "report": False, "alternative": 999}
+    )
     failed = wait_done(base, doc["id"])
     assert failed["state"] == "failed" and failed["error"]["field"] == "alternative", failed

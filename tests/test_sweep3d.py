@@ -1,7 +1,7 @@
 """Tests for jawgen.cad.sweep3d: convex pieces, the 3D sweep, jaws cut from it and the 3D clearance check.
 
-One design (the shipped mesh part boss-lever) serves every test: its trajectory also drives a prism (the part's
-outline extruded over its thickness), for which the 3D path must agree with the 2D one.
+One design (the shipped mesh part boss-lever) serves every test: its trajectory also drives a prism (the
+part's outline extruded over its thickness), for which the 3D path must agree with the 2D one.
 """
 
 import json
@@ -16,9 +16,10 @@ import shapely
 from shapely.geometry import Polygon, box
 
 import jawgen
-from jawgen import checks
+from jawgen import checks, jaws
 from jawgen.cad import build, profiles, solids
 from jawgen.cad import sweep3d as s3
+from jawgen.grasp.motion import jaw_opening
 from jawgen.grasp.sweep import sweep_angles
 
 SIDES = ("right", "left")
@@ -55,8 +56,18 @@ def boss():
     t0 = time.perf_counter()
     inputs = build.jaw_inputs(design)
     t_inputs = time.perf_counter() - t0
-    out = {"part": part, "design": design, "traj": design.best.traj, "inputs": inputs, "mesh": s3.planar_mesh(part),
-           "opening": build._opening(design), "profiles": {}, "jaws2d": {}, "t2d": {}, "t_inputs": t_inputs}
+    out = {
+        "part": part,
+        "design": design,
+        "traj": design.best.traj,
+        "inputs": inputs,
+        "mesh": s3.planar_mesh(part),
+        "opening": jaw_opening(design.part),
+        "profiles": {},
+        "jaws2d": {},
+        "t2d": {},
+        "t_inputs": t_inputs,
+    }
     for side in SIDES:
         t0 = time.perf_counter()
         prof = profiles.swept_profile(inputs[side])
@@ -104,8 +115,8 @@ def test_convex_pieces_of_the_boss_lever_are_plate_and_boss(boss):
 
 
 def _taper(boss, shrink):
-    """A convex part whose XZ hull is the lever outline: the outline at y = -6 and 0, shrunk about its centroid
-    by `shrink` at y = 6 (a hull piece on [0, 6])."""
+    """A convex part whose XZ hull is the lever outline: the outline at y = -6 and 0, shrunk about its
+    centroid by `shrink` at y = 6 (a hull piece on [0, 6])."""
     hexa = np.asarray(boss["traj"].geometry.vertices)
     small = hexa.mean(axis=0) + shrink * (hexa - hexa.mean(axis=0))
 
@@ -125,7 +136,7 @@ def test_prism_cover_contains_a_tapered_piece_and_keeps_its_budget(boss):
     assert len(cover) <= 8 and all(p.kind == "prism" for p in cover)
     steps = cover[1:]
     assert steps[0].y0 == pytest.approx(0.0) and steps[-1].y1 == pytest.approx(6.0)
-    assert all(a.y1 == pytest.approx(b.y0) for a, b in zip(steps[:-1], steps[1:]))
+    assert all(a.y1 == pytest.approx(b.y0) for a, b in zip(steps[:-1], steps[1:], strict=True))
     # sampled points of the piece lie in the prism covering their height, and the staircase is tight to
     # within its recorded cover_error
     sections = [slice_xz(solid, y) for y in (1e-9, 6 - 1e-9)]
@@ -202,9 +213,9 @@ def test_prism_jaw_agrees_with_the_2d_jaw(boss, prism, side):
     assert jaw3.volume() == pytest.approx(jaw2.volume(), rel=1e-4)
     # The bands rebuild the 2D profile's material with the same operations but not bit for bit (the profile
     # snaps vertices within ~2e-4 mm of a tooth circle onto it, its outer faces sit up to ~1e-4 mm inside the
-    # block, closings are applied once more): they agree to within the checks' tolerance or two chord sagittas of
-    # the largest arc (tool or tip radius; each construction's arcs are chords of the true ones), and where the 3D
-    # jaw has material the 2D one lacks, it keeps the clearance from the sweep.
+    # block, closings are applied once more): they agree to within the checks' tolerance or two chord sagittas
+    # of the largest arc (tool or tip radius; each construction's arcs are chords of the true ones), and where
+    # the 3D jaw has material the 2D one lacks, it keeps the clearance from the sweep.
     assert jaw3.bounding_box() == pytest.approx(jaw2.bounding_box(), abs=5e-4)
     spec = boss["inputs"][side].spec
     zones = s3.tooth_zones(boss["profiles"][side].teeth, spec)
@@ -228,17 +239,17 @@ def test_boss_lever_3d_jaw_is_watertight_and_clears_the_mesh(boss, boss3d, side)
     traj, spec = boss["traj"], boss["inputs"][side].spec
     thetas = np.linspace(0.0, traj.theta_d, 21)
     kwargs = dict(teeth=boss["profiles"][side].teeth, spec=spec, opening=boss["opening"])
-    check = s3.check_clearance_3d(jaw, boss["mesh"], traj, side, thetas, spec.clearance, **kwargs)
+    check = checks.check_clearance_3d(jaw, boss["mesh"], traj, side, thetas, spec.clearance, **kwargs)
     assert check.ok, check.message
     assert check.value >= spec.clearance - checks.TOL
     # the check measures something: asking for more clearance than was cut fails, at the clearance cut
-    tighter = s3.check_clearance_3d(jaw, boss["mesh"], traj, side, thetas, spec.clearance + 0.2, **kwargs)
+    tighter = checks.check_clearance_3d(jaw, boss["mesh"], traj, side, thetas, spec.clearance + 0.2, **kwargs)
     assert not tighter.ok and tighter.value == pytest.approx(spec.clearance, abs=0.02)
     # a gap equal to the limit but for 1e-12 relative rounding passes (issue 15 item 4), 1e-6 mm below fails
-    at = s3.check_clearance_3d(jaw, boss["mesh"], traj, side, thetas, check.value * (1 + 1e-12) + checks.TOL,
-                               **kwargs)
-    below = s3.check_clearance_3d(jaw, boss["mesh"], traj, side, thetas, check.value + 1e-6 + checks.TOL,
-                                  **kwargs)
+    at = checks.check_clearance_3d(jaw, boss["mesh"], traj, side, thetas,
+                                   check.value * (1 + 1e-12) + checks.TOL, **kwargs)
+    below = checks.check_clearance_3d(jaw, boss["mesh"], traj, side, thetas,
+                                      check.value + 1e-6 + checks.TOL, **kwargs)
     assert at.ok and at.value == check.value and not below.ok, (at.message, below.message)
 
 
@@ -273,8 +284,17 @@ def test_boss_lever_tips_style_from_the_3d_sweep(boss, boss3d):
     assert jaw3.volume() >= jaw2.volume() * (1 - 1e-4)  # the necks cross free space: all of them are kept
     for tooth in prof.teeth:
         assert probe(jaw3, (tooth.centre[0], 0.0, tooth.centre[1])) > 0
-    check = s3.check_clearance_3d(jaw3, boss["mesh"], boss["traj"], side, np.linspace(0, boss["traj"].theta_d, 11),
-                                  inputs.spec.clearance, teeth=prof.teeth, spec=inputs.spec, opening=boss["opening"])
+    check = checks.check_clearance_3d(
+        jaw3,
+        boss["mesh"],
+        boss["traj"],
+        side,
+        np.linspace(0, boss["traj"].theta_d, 11),
+        inputs.spec.clearance,
+        teeth=prof.teeth,
+        spec=inputs.spec,
+        opening=boss["opening"],
+    )
     assert check.ok, check.message
     with pytest.raises(ValueError, match="style"):
         s3.swept3d_jaw(prof, boss3d["sweep"][side], inputs, "swept")
@@ -304,7 +324,7 @@ def test_taper_hull_sweep_contains_mid_step_poses_and_its_jaw_clears(boss):
     worst_chord = 0.0
     segs, _ = s3.jaw_motion(traj, side, boss["opening"])
     angles, _ = sweep_angles(Vc[:, [0, 2]], segs[0], tol)
-    for a, b in zip(angles[:-1], angles[1:]):
+    for a, b in zip(angles[:-1], angles[1:], strict=True):
         mid = 0.5 * (a + b)
         posed = part.transform(s3.pose_matrix(traj, side, mid))
         assert (posed - sw.solid).volume() < 1e-9
@@ -318,8 +338,9 @@ def test_taper_hull_sweep_contains_mid_step_poses_and_its_jaw_clears(boss):
     jaw = s3.swept3d_jaw(boss["profiles"][side], auto, boss["inputs"][side], "swept")
     assert all(c.ok for c in checks.check_mesh(jaw, jaw=side))
     spec = boss["inputs"][side].spec
-    check = s3.check_clearance_3d(jaw, (V, F), traj, side, np.linspace(0, traj.theta_d, 11), spec.clearance,
-                                  teeth=boss["profiles"][side].teeth, spec=spec, opening=boss["opening"])
+    check = checks.check_clearance_3d(jaw, (V, F), traj, side, np.linspace(0, traj.theta_d, 11),
+                                      spec.clearance, teeth=boss["profiles"][side].teeth, spec=spec,
+                                      opening=boss["opening"])
     assert check.ok, check.message
     with pytest.raises(ValueError, match="method='auto'"):
         s3.swept3d_jaw(boss["profiles"][side], sw, boss["inputs"][side], "swept")
@@ -329,7 +350,8 @@ def test_taper_hull_sweep_contains_mid_step_poses_and_its_jaw_clears(boss):
 def test_snap_ranges_removes_thin_fins_only_where_they_would_be():
     airs = [box(0, 0, 10, 10), box(0, 0, 10, 10), box(20, 0, 30, 10), box(-1, -1, 11, 11)]
     contains = s3._containment(airs)
-    # a 0.5 mm gap between two cuts over the same columns: closed; a range 0.6 mm from a face: through the face
+    # a 0.5 mm gap between two cuts over the same columns: closed; a range 0.6 mm from a face: through the
+    # face
     out = s3._snap_ranges([(-3.0, -1.0), (-0.5, 2.0)], airs[:2], 7.0, 1.0, s3._containment(airs[:2]))
     assert out == [(-3.0, -0.5), (-0.5, 2.0)]
     out = s3._snap_ranges([(0.0, 6.4)], airs[:1], 7.0, 1.0, s3._containment(airs[:1]))
@@ -379,7 +401,9 @@ def test_canonical_mesh_follows_a_mirrored_part_and_rejects_another_part():
 @pytest.mark.slow
 def test_build_3d_swept_jaws_glue(boss, boss3d):
     details = {}
-    jaws = s3.build_3d_swept_jaws(boss["design"], boss["inputs"], profiles_2d=boss["profiles"], details=details)
+    jaws = s3.build_3d_swept_jaws(
+        boss["design"], boss["inputs"], profiles_2d=boss["profiles"], details=details
+    )
     assert set(jaws) == set(SIDES) == set(details)
     for side in SIDES:
         assert jaws[side].volume() == pytest.approx(boss3d["jaw"][side].volume(), rel=1e-9)
@@ -422,7 +446,7 @@ def test_mesh_prisms_of_a_curved_part_contain_it_and_bound_their_overcut(curved)
     prisms = s3.mesh_prisms(V, F)
     assert 2 <= len(prisms) <= s3.MAX_PRISMS and all(p.kind == "prism" for p in prisms)
     assert prisms[0].y0 == pytest.approx(V[:, 1].min()) and prisms[-1].y1 == pytest.approx(V[:, 1].max())
-    assert all(a.y1 == b.y0 for a, b in zip(prisms[:-1], prisms[1:]))
+    assert all(a.y1 == b.y0 for a, b in zip(prisms[:-1], prisms[1:], strict=True))
     # containment: every surface point lies in the prism over its y (the jaws' clearance rests on this)
     _assert_covered(prisms, _surface_points(V, F, 20000))
     # the overcut bound: at any y of a band, the prism is within cover_error of the hull of the section there
@@ -464,7 +488,8 @@ def test_mesh_prisms_thin_many_levels_into_cells_and_still_contain_the_part(curv
 
 @pytest.mark.slow
 def test_curved_part_3d_jaws_end_to_end(curved, tmp_path):
-    """`jawgen design --sweep 3d` on a curved mesh part: the jaws pass every check, among them the 3D clearance;
+    """`jawgen design --sweep 3d` on a curved mesh part: the jaws pass every check, among them the 3D
+    clearance;
     -q keeps standard error free of the progress bar."""
     from conftest import run_cli
 
@@ -487,7 +512,7 @@ def test_curved_part_with_thousands_of_levels_gets_checked_3d_jaws(tmp_path):
     part = jawgen.load_part(write_curved_part(tmp_path, 128))
     design = jawgen.design(part)
     calls = []
-    built = build.build_and_check(design, tmp_path, styles=("swept",), sweep="3d",
+    built = jaws.build_and_check(design, tmp_path, styles=("swept",), sweep="3d",
                                   progress=lambda done, total, label: calls.append((done, total, label)))
     assert built.checks.ok, built.failures
     assert calls and calls[-1][0] == calls[-1][1] and "left jaw" in calls[-1][2]
