@@ -677,8 +677,8 @@ def _drawing_notes(ax, view: _JawView, profile, units: str, scale: float) -> lis
         wx0, wz0, wx1, wz1 = web.bounds
         xa, xb = sorted(float(v) for v in view.tr(np.array([[wx0, wz0], [wx1, wz1]]))[:, 0])
         notes.append(f"Web (dash-dotted) on the {face} face: {f(xb - xa)} × {f((wz1 - wz0) / scale)}, "
-                     f"{f(profile.web_thickness / scale)} thick; carries {len(profile.carried)} cut-off tooth "
-                     "island(s) (DXF layer WEB).")
+                     f"{f(profile.web_thickness / scale)} thick; carries {len(profile.carried)} "
+                     "cut-off tooth island(s) (DXF layer WEB).")
     if holes and any(h.name for h in holes):
         notes += interface_notes(ax, profile, view.tr, f, scale)
     elif holes:

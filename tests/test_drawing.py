@@ -122,7 +122,8 @@ def test_drawing_prints_the_teeth_strength_figures(lever_design_small):
     report_doc = checks.run_checks(profile, None, inputs, label="right jaw (tips)").to_dict()
     strength = report.strength_checks(report_doc, "right", "tips")
     assert [c["name"] for c in strength] == ["tooth_deflection", "tooth_stress"]
-    assert report.strength_checks(report_doc, "left", "tips") == [] == report.strength_checks(None, "right", "tips")
+    assert report.strength_checks(report_doc, "left", "tips") == []
+    assert report.strength_checks(None, "right", "tips") == []
     pdf = drawing.drawing_pdf(design, {"design_id": "0123456789abcdef"}, profile, "tips", strength)
     text = pypdf.PdfReader(__import__("io").BytesIO(pdf)).pages[0].extract_text()
     assert "tooth deflection" in text and "tooth stress" in text and "MPa (limit 355)" in text, text

@@ -64,7 +64,8 @@ def test_datasheet_limits_pass_a_value_equal_to_them_within_rel_tol():
     prof = profiles.tips_profile(inputs)
     solid = _Solid(1234.5)
     length = checks.finger_length(prof)
-    offset = profiles.JawInputs("right", tips, sweep, ((0.0, sweep),), 0.5, 6.0, 20.0, Gripper(guide_offset=7.0))
+    offset = profiles.JawInputs("right", tips, sweep, ((0.0, sweep),), 0.5, 6.0, 20.0,
+                                Gripper(guide_offset=7.0))
     moment = checks.guide_moment(prof, offset)
     mass = solid.volume() * jaw_density(inputs.spec) * 1e-6
     for rel, ok in ((1 - 1e-12, True), (1 - 1e-6, False)):
@@ -206,9 +207,10 @@ def test_sweep_at_a_pivot_change_stays_with_the_poses(tmp_path):
 @pytest.mark.parametrize("make", [profiles.tips_profile, profiles.swept_profile])
 def test_a_jaw_trimmed_clear_of_the_other_keeps_its_teeth_and_guiding_surfaces(make):
     """Item 2: a jaw whose material would meet the other jaw at θd (`other`, here a block under its tooth) is
-    trimmed by construction (`profiles.trim_clear_of`, what `build.trimmed_pair` applies): at least the gap from
-    the other jaw, the tooth and the material along the sweep away from the other jaw kept, every 2D check still
-    passing; a trim that would take the mount raises (a `profile` failure naming it, not a collision)."""
+    trimmed by construction (`profiles.trim_clear_of`, what `build.trimmed_pair` applies): at least the gap
+    from the other jaw, the tooth and the material along the sweep away from the other jaw kept, every 2D
+    check still passing; a trim that would take the mount raises (a `profile` failure naming it, not a
+    collision)."""
     sweep = shapely.box(-30, 0, 12, 25)
     tips = (profiles.Tip("A", [13, 10], 1.0, [12, 10]),)
     inputs = profiles.JawInputs("right", tips, sweep, ((0.0, sweep), (0.5, sweep)), 0.5, 6.0, 20.0)
@@ -218,10 +220,10 @@ def test_a_jaw_trimmed_clear_of_the_other_keeps_its_teeth_and_guiding_surfaces(m
     trimmed = profiles.trim_clear_of(prof, other, gap)
     assert checks.at_least(trimmed.material.distance(other), gap)
     assert trimmed.dimensions["trimmed_for_jaw_gap"] == gap
-    tooth = profiles.tooth_disc(prof.teeth[0])          # kept (re-polygonised: µm² off, teeth_reach allows mm²)
+    tooth = profiles.tooth_disc(prof.teeth[0])          # kept (re-polygonised: µm² off; teeth_reach: mm²)
     assert tooth.difference(trimmed.material).area < 1e-4 and checks.check_teeth_reach(trimmed, inputs).ok
     away = prof.material.difference(other.buffer(3.0))                  # beyond cut + wall_min + tool radius
-    assert away.difference(trimmed.material).area < 1e-4 * away.length           # kept, but for 16-gon fillets
+    assert away.difference(trimmed.material).area < 1e-4 * away.length     # kept, but for 16-gon fillets
     assert all(c.ok for c in checks.check_profile(trimmed, inputs)), [
         c.message for c in checks.check_profile(trimmed, inputs) if not c.ok]
     with pytest.raises(ValueError, match="cuts its mount"):
@@ -230,9 +232,9 @@ def test_a_jaw_trimmed_clear_of_the_other_keeps_its_teeth_and_guiding_surfaces(m
 
 @pytest.mark.slow
 def test_a_candidate_failing_a_cheap_check_is_rejected_before_its_solids(tmp_path):
-    """Item 6: with fail_fast (how the pipeline tries its ranked candidates) a candidate whose jaws fail a cheap
-    2D check (here tooth_stress: a grip force no tooth stands) gets no solids and no mesh or slow checks;
-    without it every jaw is built and checked in full (the same failure among them)."""
+    """Item 6: with fail_fast (how the pipeline tries its ranked candidates) a candidate whose jaws fail a
+    cheap 2D check (here tooth_stress: a grip force no tooth stands) gets no solids and no mesh or slow
+    checks; without it every jaw is built and checked in full (the same failure among them)."""
     import dataclasses
 
     from jawgen.cad import build
@@ -259,9 +261,10 @@ def test_drawing_figure_draws_the_web_and_its_carried_island():
     from jawgen import plots
 
     sweep = shapely.box(-30, 0, 12, 25).difference(shapely.Point(8, 15).buffer(1.0, quad_segs=64))
-    tips = (profiles.Tip("A", [13, 10], 1.0, [12, 10]), profiles.Tip("B", [8, 15], 1.0, [9, 15], touches_from=0.5))
-    prof = profiles.tips_profile(profiles.JawInputs("right", tips, sweep, ((0.0, sweep), (0.5, sweep)), 0.5, 6.0,
-                                                    20.0))
+    tips = (profiles.Tip("A", [13, 10], 1.0, [12, 10]),
+            profiles.Tip("B", [8, 15], 1.0, [9, 15], touches_from=0.5))
+    inputs = profiles.JawInputs("right", tips, sweep, ((0.0, sweep), (0.5, sweep)), 0.5, 6.0, 20.0)
+    prof = profiles.tips_profile(inputs)
     assert prof.carried and prof.web is not None
     fig = plots.jaw_drawing_figure(prof, scale=1.0, units="mm")
     ax = fig.axes[0]
@@ -269,8 +272,10 @@ def test_drawing_figure_draws_the_web_and_its_carried_island():
     assert len(webs) == 1 and webs[0].get_linestyle() == "-."
     assert np.allclose(np.asarray(webs[0].get_xydata()).min(axis=0), prof.web.bounds[:2], atol=1e-9)
     notes = "\n".join(t.get_text() for t in fig.texts)
-    assert f"{prof.web_thickness:.2f} thick" in notes and "−Y face" in notes and "1 cut-off tooth island" in notes
-    grey = [p for p in ax.artists + ax.patches if p.get_facecolor()[:3] == pytest.approx((0.902,) * 3, abs=1e-3)]
+    assert f"{prof.web_thickness:.2f} thick" in notes and "−Y face" in notes
+    assert "1 cut-off tooth island" in notes
+    grey = [p for p in ax.artists + ax.patches
+            if p.get_facecolor()[:3] == pytest.approx((0.902,) * 3, abs=1e-3)]
     assert len(grey) == 1 + len(prof.carried)                          # the section and each island
     import matplotlib.pyplot as plt
 
@@ -289,8 +294,8 @@ def test_tips_closer_than_the_tool_diameter_are_screened_when_the_cusp_fill_woul
         m.setattr(search, "_cusp_reason", lambda *args: None)          # the screen as it was
         old = search.design(part).best
     why = search.jaw_screen(part, old)
-    assert why is not None and re.search(r"tips A and B are 0\.2\d+ mm apart, less than the tool's diameter 1 mm",
-                                         why), why
+    assert why is not None, old
+    assert re.search(r"tips A and B are 0\.2\d+ mm apart, less than the tool's diameter 1 mm", why), why
     assert re.search(r"would enter the part by 0\.01\d+ mm", why), why
     new = search.design(part)
     assert new.feasible and search.jaw_screen(part, new.best) is None

@@ -676,14 +676,15 @@ CUSP_QUAD_SEGS = 16
 def _cusp_reason(part: Part, t: TipDesign, sides, cache) -> str | None:
     """`jaw_screen`'s estimate for two round teeth of one jaw closer than the tool's diameter (mm), or None.
 
-    A tool of radius R cannot cut between two discs of radius r whose gap |c1 − c2| − 2r is below 2R: the jaw's
-    construction closes its material by R (`cad.profiles`), which fills the cusp between them with
-    closing(disc1 ∪ disc2, R) − (disc1 ∪ disc2) at least (closing is monotone: the body only adds to it).  Where
-    that fill enters a pose deeper than PENETRATION_TOL (the depth `checks.material_depth` measures: twice the
-    largest inscribed circle of the overlap), the jaw's material_penetration check would fail: the part's corner
-    between the two tips sits in the cusp (bench part rand-073 with 5 mm tips: tips A and B 0.27 mm apart, the fill
-    0.016 mm deep in the part at θd).  The buffers have the construction's segments; the fill within the discs'
-    sagitta + PENETRATION_TOL of them is left out (their polygons' rounding)."""
+    A tool of radius R cannot cut between two discs of radius r whose gap |c1 − c2| − 2r is below 2R:
+    the jaw's construction closes its material by R (`cad.profiles`), which fills the cusp between them
+    with closing(disc1 ∪ disc2, R) − (disc1 ∪ disc2) at least (closing is monotone: the body only adds
+    to it).  Where that fill enters a pose deeper than PENETRATION_TOL (the depth
+    `checks.material_depth` measures: twice the largest inscribed circle of the overlap), the jaw's
+    material_penetration check would fail: the part's corner between the two tips sits in the cusp
+    (bench part rand-073 with 5 mm tips: tips A and B 0.27 mm apart, the fill 0.016 mm deep in the part
+    at θd).  The buffers have the construction's segments; the fill within the discs' sagitta +
+    PENETRATION_TOL of them is left out (their polygons' rounding)."""
     grip, traj, u = part.gripper, t.traj, part.units
     r, tool = float(t.tip_radius), float(grip.tool_radius)
     fmt = lambda x: f"{x / part.scale:.3g} {u}"  # noqa: E731
@@ -712,8 +713,9 @@ def _cusp_reason(part: Part, t: TipDesign, sides, cache) -> str | None:
                     depth, at = d, int(k)
         if depth > PENETRATION_TOL:
             return (f"jaws: tips {n1} and {n2} are {fmt(max(gap, 0.0))} apart, less than the tool's diameter "
-                    f"{fmt(2 * tool)}: the material a tool of radius {fmt(tool)} leaves between them would enter "
-                    f"the part by {fmt(depth)} at θ = {np.degrees(at * traj.theta_d / (len(polys) - 1)):.2f}° "
+                    f"{fmt(2 * tool)}: the material a tool of radius {fmt(tool)} leaves between them "
+                    f"would enter the part by {fmt(depth)} at θ = "
+                    f"{np.degrees(at * traj.theta_d / (len(polys) - 1)):.2f}° "
                     f"(more than {fmt(PENETRATION_TOL)}); smaller tips or a smaller tool_radius")
     return None
 
