@@ -237,19 +237,19 @@ def test_a_candidate_failing_a_cheap_check_is_rejected_before_its_solids(tmp_pat
     checks; without it every jaw is built and checked in full (the same failure among them)."""
     import dataclasses
 
-    from jawgen.cad import build
+    from jawgen import jaws
 
     lever = jawgen.load_part(Path(__file__).resolve().parent.parent / "parts" / "videotape-lever.toml")
     lever = dataclasses.replace(lever, gripper=dataclasses.replace(lever.gripper, grip_force=1e6))
     design = search.design(lever)
     (tmp_path / "fast").mkdir()
     (tmp_path / "full").mkdir()
-    fast = build.build_and_check(design, tmp_path / "fast", styles=("tips",), fail_fast=True)
+    fast = jaws.build_and_check(design, tmp_path / "fast", styles=("tips",), fail_fast=True)
     assert not fast.checks.ok and not fast.solids
     names = {c.name for c in fast.checks.checks}
     assert "tooth_stress" in {c.name for c in fast.checks.failed()}
     assert not names & {"watertight", "body_clearance", "tool_radius", "material_penetration"}, names
-    full = build.build_and_check(design, tmp_path / "full", styles=("tips",))
+    full = jaws.build_and_check(design, tmp_path / "full", styles=("tips",))
     assert set(full.solids) == {("right", "tips"), ("left", "tips")}
     assert {"watertight", "body_clearance", "tooth_stress"} <= {c.name for c in full.checks.checks}
     assert "tooth_stress" in {c.name for c in full.checks.failed()}
