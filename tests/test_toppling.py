@@ -274,16 +274,26 @@ def test_every_suggestion_moves_its_criterion_the_right_way(target):
     assert n > 0
 
 
-def test_jamming_advice_leaves_out_a_friction_it_does_not_depend_on():
-    """Issue 16.3: "J_2 = 39.42 mm; raise A or reduce mu_tip", but J_2 does not move when mu_tip is halved."""
-    jams = [(g, h, hp, v) for g, h, hp, v in _scan_failures({**TRIANGLE, "target_angle": 82.2})
+BOX = {"units": "mm", "thickness": 5, "outline": [[0, 0], [10, 0], [10, 40], [0, 40]], "com": [5, 20],
+       "mu_table": 0.5}
+
+
+@pytest.mark.parametrize("mu_tip, target", [(0.5, 60.0), (0.8, 60.0)])
+def test_jamming_advice_names_mu_tip_only_where_the_jamming_height_depends_on_it(mu_tip, target):
+    """Issue 16.3: "J_2 = 39.42 mm; raise A or reduce mu_tip", but J_2 did not move when mu_tip was halved.  The
+    advice names mu_tip iff J_i moves down with it at the failing angle.  (The triangle of issue 16.3 no longer
+    jams at all: its jamming samples were ones the jaws still drive, test_settling_part_that_the_jaws_...)"""
+    jams = [(g, h, hp, v) for g, h, hp, v in _scan_failures({**BOX, "mu_tip": mu_tip, "target_angle": target})
             if v.criterion == "jamming"]
     assert jams
-    g, h, hp, v = jams[0]
-    th = [math.radians(v.angle_deg)]
-    J = toppling.evaluate(g, th, h, hp).jam_top[0]
-    assert toppling.evaluate(g, th, h, hp, mu_tip=g.mu_tip / 4).jam_top[0] == pytest.approx(J, abs=1e-6)
-    assert v.message.endswith("; raise A")
+    for g, h, hp, v in jams:
+        th = [math.radians(v.angle_deg)]
+        J = toppling.evaluate(g, th, h, hp).jam_top[0]
+        J_half = toppling.evaluate(g, th, h, hp, mu_tip=g.mu_tip * toppling.SUGGESTION_MU_FACTOR).jam_top[0]
+        assert ("reduce mu_tip" in v.message) == (J_half < J - 1e-9), (v.message, J, J_half)
+    for mu in (0.1, 0.3):                      # the triangle of issue 16.3: no jamming height is cited any more
+        assert not any(v.criterion == "jamming" for *_, v in _scan_failures({**TRIANGLE, "mu_tip": mu,
+                                                                             "target_angle": 82.2}))
 
 
 #: a random pentagon (bench/bench_drive.py's generator, seed 17) whose rolling window closes over A just before θd
@@ -307,3 +317,95 @@ def test_toppling_criteria_stop_short_of_the_target_by_the_angle_tolerance():
     assert not v.ok and v.criterion == "rolling" and STOP_SHORT["target_angle"] - 0.5 < v.angle_deg
     wide = jawgen.toppling_verdict(part(1.0), 9.3943, 0.052829)       # a larger tolerance stops earlier still
     assert wide.ok
+
+
+#: a random octagon of bench/bench_drive.py's generator (seed 11), toppled past θt = 7.668° to 14.988° (settling)
+SETTLE = dict(outline=[[0.0, 0.0], [16.9949, 0.0], [26.3709, 9.2581], [38.5064, 29.9072], [4.3469, 45.4489],
+                       [-22.983, 23.2856], [-17.8904, 16.7365], [-8.036, 6.5095]], com=[3.5069, 26.0473],
+              mu_table=0.2529, mu_tip=0.2795, target_angle=14.988, units="mm", thickness=10.0)
+
+
+def test_settling_part_that_the_jaws_still_drive_does_not_jam():
+    """Just past θt (g < 0 by 0.012 mm) friction still holds the part back: the driven mode needs A to push
+    (a > 0), so a braking A force exists (`jams`) — the paper's jamming test rejected the height there, though the
+    jaws drive the part on exactly as a moment before (the rolling phase accepts the same balance).  The LP oracle
+    (tests/oracle.py, independent of jawgen) agrees on every predicate at that sample; jamming now fails only where
+    the driven mode does not balance, and the height is accepted (the coupled-jaw simulation reaches θd:
+    test_settling_part_..._sim)."""
+    try:
+        from . import oracle
+    except ImportError:  # pragma: no cover
+        import oracle
+    part = jawgen.Part(gripper={"drive": "any", "tip_radius": 0.0}, **SETTLE)
+    g = part.geometry
+    th = toppling.theta_grid(g, math.radians(SETTLE["target_angle"]))
+    st_ = toppling.evaluate(g, th, 3.598, 0.0618)
+    old = st_.found_A & st_.found_A_prime & (st_.g <= 0) & ~st_.holds & st_.jams     # the rule before 2026-12-22
+    assert old.sum() == 1 and math.degrees(th[old][0]) == pytest.approx(7.694, abs=0.01)
+    i = int(np.flatnonzero(old)[0])
+    assert st_.rolls[i] and not st_.failures()["jamming"].any()
+    lp = oracle.evaluate_sample(g.vertices, g.com, g.mu_table, g.mu_tip, th[i], 3.598, 0.0618, a_cone="slip")
+    assert lp.g < 0 and lp.rolls.value and lp.jam_possible.value and not lp.holds.value
+    assert lp.rolls.forces["a"] > 0                           # A pushes: the jaws drive the part
+    v = jawgen.toppling_verdict(part, 3.598, 0.0618)
+    assert v.ok, v.message
+    assert toppling.verdict_ok_many(g, [3.598], 0.0618, math.radians(SETTLE["target_angle"]))[0]
+    G = toppling.toppling_graph(g, 0.0618, math.radians(SETTLE["target_angle"]))
+    assert any(lo < 3.598 < hi for lo, hi in G.feasible)
+
+
+@pytest.mark.slow
+def test_settling_part_that_the_jaws_still_drive_does_not_jam_sim():
+    """The height the old jamming test rejected: coupled jaws topple the part to θd with C on the table."""
+    pytest.importorskip("mujoco")
+    from jawgen.sim import simulate
+    from jawgen.verify import sim_setup
+
+    part = jawgen.Part(gripper={"drive": "any", "tip_radius": 0.0}, **SETTLE)
+    tips = {"d_A": 3.598, "d_A_prime": 0.0618, "d_B": 3.598, "d_B_prime": 0.0618, "x_AB": 0.0, "x_A_prime_B_prime": 0.0}
+    r = simulate(sim_setup(part, tips), tips="toppling")
+    assert r.success, r.to_dict().get("reasons")
+
+
+#: a random pentagon of bench/bench_drive.py's generator (seed 11), toppled past θt = 8.144° to 66.335° (settling)
+AHEAD = dict(outline=[[0.0, 0.0], [15.2194, 0.0], [51.1829, 7.8], [47.9268, 14.0055], [-1.2122, 57.8969]],
+             com=[5.9673, 41.6969], mu_table=0.5646, mu_tip=0.3033, target_angle=66.335, units="mm", thickness=10.0)
+
+
+def test_settling_part_held_by_c_and_a_prime_that_turns_ahead_of_a_passes():
+    """At 8.19° (just past θt, g = −0.035 mm) C and A' could hold the part, so it was judged as driven, and the
+    driven mode does not balance ("rolling fails … at 8.19°" while settling).  But the kept motion balances with A
+    pulling: gravity turns the part faster than the jaws, so it turns ahead of A — it settles, as the phase expects.
+    The LP oracle agrees on every predicate (holds, not rolls, ahead with a pull > 0); the height is accepted, and the
+    coupled-jaw simulation reaches θd (test_..._ahead_sim)."""
+    try:
+        from . import oracle
+    except ImportError:  # pragma: no cover
+        import oracle
+    part = jawgen.Part(gripper={"drive": "any", "tip_radius": 0.0}, **AHEAD)
+    g = part.geometry
+    td = math.radians(AHEAD["target_angle"])
+    th = toppling.theta_grid(g, td)
+    st_ = toppling.evaluate(g, th, 2.316, 0.0725)
+    old = st_.found_A & st_.found_A_prime & (st_.g <= 0) & st_.holds & ~st_.rolls     # the rule before 2026-12-22
+    assert old.sum() == 1 and math.degrees(th[old][0]) == pytest.approx(8.192, abs=0.01)
+    i = int(np.flatnonzero(old)[0])
+    assert st_.ahead[i] and not st_.failures()["rolling"].any()
+    lp = oracle.evaluate_sample(g.vertices, g.com, g.mu_table, g.mu_tip, th[i], 2.316, 0.0725, a_cone="slip",
+                                predicates=("rolls", "holds", "ahead"))
+    assert lp.g < 0 and lp.holds.value and not lp.rolls.value and lp.ahead.value and lp.ahead.forces["a"] > 0
+    assert jawgen.toppling_verdict(part, 2.316, 0.0725).ok
+    assert toppling.verdict_ok_many(g, [2.316], 0.0725, td)[0]
+    assert any(lo < 2.316 < hi for lo, hi in toppling.toppling_graph(g, 0.0725, td).feasible)
+
+
+@pytest.mark.slow
+def test_settling_part_held_by_c_and_a_prime_that_turns_ahead_of_a_passes_sim():
+    pytest.importorskip("mujoco")
+    from jawgen.sim import simulate
+    from jawgen.verify import sim_setup
+
+    part = jawgen.Part(gripper={"drive": "any", "tip_radius": 0.0}, **AHEAD)
+    tips = {"d_A": 2.316, "d_A_prime": 0.0725, "d_B": 2.316, "d_B_prime": 0.0725, "x_AB": 0.0, "x_A_prime_B_prime": 0.0}
+    r = simulate(sim_setup(part, tips), tips="toppling")
+    assert r.success, r.to_dict().get("reasons")

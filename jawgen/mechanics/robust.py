@@ -96,6 +96,8 @@ def statics(point_A, normal_A, point_P, normal_P, g, alpha_b, alpha_A, alpha_P, 
     jam_possible — C, A' (cone) and a braking A (a > 0, its sliding edge) balance gravity;
     lift   — the tips push (a > 0, a' >= 0 in the driven mode) but only with a NEGATIVE normal force at C: the tips
              would lift the part off the table (see pushing.liftoff_check);
+    ahead  — settling (g <= 0), C and A' hold the part and it does not roll, and the driven mode balances with A's
+             force reversed: the part turns ahead of A (rolling.turns_ahead);
     and `normal_C` (float, NaN where the tips do not push): the largest normal force at C, per unit weight, over the
     driven-mode balances with a > 0, a' >= 0.
     With alpha_A = alpha_P and g = x_COM this is rolling.contact_statics.
@@ -133,8 +135,15 @@ def statics(point_A, normal_A, point_P, normal_P, g, alpha_b, alpha_A, alpha_P, 
     push = np.isfinite(c_best)
     scale = 1e-12 * np.maximum(1.0, np.abs(np.where(push, c_best, 0.0)))
     lift = push & (c_best < -scale)
+    # the kept motion with A pulling (rolling.turns_ahead): where C and A' hold a settling part, it turns ahead of A
+    ahead = np.zeros(shape[:-1], bool)
+    need = (np.broadcast_to(g, shape[:-1]) <= 0) & holds & ~rolls
+    if need.any():
+        y_l, y_r, y_cone = (_nonneg(solve_balance(-W_A, a, b, com), True) for a, b in ((W_C, W_l), (W_C, W_r),
+                                                                                         (W_l, W_r)))
+        ahead = need & np.where(left, y_l, np.where(right, y_r, y_l | y_r | y_cone))
     return {"rolls": rolls, "holds": holds, "jam_possible": with_l | with_r | cone, "lift": lift,
-            "normal_C": np.where(push, c_best, np.nan)}
+            "normal_C": np.where(push, c_best, np.nan), "ahead": ahead}
 
 
 def _edge_windows(start, phi, length, ap_point, ap_phi, com, alpha_A, alpha_P, alpha_b) -> EdgeWindows:
@@ -439,8 +448,8 @@ def _criteria_rows(b: _Base, mu_b, mu_A, mu_P, dg):
     found = b.found[None, :]
     driven = (g > 0) | s["holds"]
     fails = {c: np.broadcast_to(f[None, :], g.shape) for c, f in b.fixed_fails.items()}
-    fails["rolling"] = found & driven & ~(found & s["rolls"])
-    fails["jamming"] = found & ~driven & s["jam_possible"] & ~s["holds"]
+    fails["rolling"] = found & driven & ~(found & s["rolls"]) & ~s["ahead"]
+    fails["jamming"] = found & ~driven & s["jam_possible"] & ~s["holds"] & ~s["rolls"]
     fails["liftoff"] = found & ~driven & s["lift"]
     # windows on A's edge (contact heights) for the margins
     com = np.zeros(g.shape + (1, 2))
@@ -458,9 +467,9 @@ def _criteria_rows(b: _Base, mu_b, mu_A, mu_P, dg):
     h = b.h[None, :]
     edge_low = b.start[:, 1][None, :]
     terms = {
-        "rolling": np.where(driven & (r_lo > edge_low + tol), h - r_lo, np.nan),
-        "rolling_top": np.where(driven & (r_hi < b.z_top[None, :] - tol), r_hi - h, np.nan),
-        "jamming": np.where(~driven & np.isfinite(jam_top), h - jam_top, np.nan),
+        "rolling": np.where(driven & ~s["ahead"] & (r_lo > edge_low + tol), h - r_lo, np.nan),
+        "rolling_top": np.where(driven & ~s["ahead"] & (r_hi < b.z_top[None, :] - tol), r_hi - h, np.nan),
+        "jamming": np.where(~driven & ~s["rolls"] & np.isfinite(jam_top), h - jam_top, np.nan),
         "liftoff": np.where(~driven, s["normal_C"], np.nan),
     }
     return fails, terms

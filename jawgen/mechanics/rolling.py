@@ -28,7 +28,8 @@ import numpy as np
 
 __all__ = ["unit", "cross2", "triple", "halfline_intersection", "pair_window", "tip_force_direction",
            "EdgeWindows", "edge_windows", "driven_window", "holding", "closing_height", "pivot_slip_rate",
-           "DRIVE_SPEEDS", "pivot_drift", "table_sign", "pivot_rolls", "pivot_window_terms"]
+           "DRIVE_SPEEDS", "pivot_drift", "table_sign", "pivot_rolls", "pivot_window_terms", "turns_ahead",
+           "reversed_tip"]
 
 #: jaw speeds (v_L, v_R) per unit speed, left jaw towards +X, right jaw towards −X, for the drives that fix them
 DRIVE_SPEEDS = {"symmetric": (1.0, 1.0), "left-fixed": (0.0, 1.0), "right-fixed": (1.0, 0.0)}
@@ -241,6 +242,13 @@ def _tip_terms(sx, sz, phi, length, alpha_t, nd: int | None = None) -> _TipTerms
     side_hi = np.minimum(side_hi, length)[:, None]
     zero_slope = bool(np.any(np.abs(k) < 1e-20))   # else k·B_j = 0 only where B_j = 0 (no underflow: |B_j| >= 1e-280)
     return _TipTerms(ux, uz, k, wm, sz, tz, side_lo, side_hi, zero_slope, bool(np.all(k > 0)))
+
+
+def reversed_tip(tip: _TipTerms) -> _TipTerms:
+    """`_tip_terms` of the same edges with A's force reversed (A pulling): `_windows` of it are the heights where
+    the balance needs A to pull (`turns_ahead` on an edge; the half-lines with a = N_a/D < 0)."""
+    return _TipTerms(-tip.ux, -tip.uz, -tip.k, -tip.wm, tip.sz, tip.tz, tip.side_lo, tip.side_hi, tip.zero_slope,
+                     False)
 
 
 def _windows(tip: _TipTerms, A, B, degenerate):
@@ -476,17 +484,20 @@ def _nonneg_fast(x, strict_first=False):
     return ok & finite
 
 
-def contact_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_b, stick_tol, table=None):
+def contact_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_b, stick_tol, table=None,
+                    a_sign: float = 1.0):
     """(rolls, holds, jam_possible) (m,) bools at given A and A' contacts (point, outward normal (m, 2)).
 
     rolls: the driven mode balances with a > 0 (A' on the cone edge its slip picks, anywhere in the cone if it sticks);
     holds: table + A' (anywhere in its cone) alone balance gravity; jam_possible: table + A' cone + A (a > 0) balance.
     table (m,): the table force's cone edge per row (`table_sign`: +1 left, the default; −1 right; 0 anywhere in the
     cone, where the balances may use both edges: by Carathéodory the systems with the table's two edges are added).
+    a_sign = −1 reverses A's force (A would pull): its `rolls` is "the contacts-kept motion balances only with A
+    pulling", i.e. the part turns ahead of A (`turns_ahead`).
     The 3×3 systems (`solve_balance`) are solved in one batch, each matrix on its own (bit-identical).
     """
     if table is None or np.all(np.asarray(table) > 0):
-        return _contact_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_b, stick_tol)
+        return _contact_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_b, stick_tol, a_sign)
     shape = np.broadcast_shapes(*(np.shape(v)[:-1] for v in (point_A, normal_A, point_P, normal_P, com)))
     table = np.broadcast_to(table, shape)
     full = lambda v: np.broadcast_to(np.asarray(v, float), shape + (2,))
@@ -497,21 +508,30 @@ def contact_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_b,
             continue
         args = (pA[rows], nA[rows], pP[rows], nP[rows], cm[rows], alpha_t)
         if edge != 0:
-            res = _contact_statics(*args, edge * alpha_b, stick_tol)
+            res = _contact_statics(*args, edge * alpha_b, stick_tol, a_sign)
         else:
-            res = _sticking_statics(*args, alpha_b, stick_tol)
+            res = _sticking_statics(*args, alpha_b, stick_tol, a_sign)
         for o, r in zip(out, res):
             o[rows] = r
     return tuple(out)
 
 
-def _sticking_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_b, stick_tol):
+def turns_ahead(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_b, stick_tol, table=None) -> np.ndarray:
+    """(m,) bool: the contacts-kept motion (C on the table, A and A' on the part, the friction edges its kinematics
+    pick) balances only with A PULLING (a < 0, c >= 0, a' >= 0): gravity turns the part faster than the jaws do, so it
+    turns ahead of A — a settling part held by C and A' (`holding`) that the jaws need not drive
+    (docs/mechanics.md §6).  Arguments as `contact_statics`."""
+    return contact_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_b, stick_tol, table,
+                           a_sign=-1.0)[0]
+
+
+def _sticking_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_b, stick_tol, a_sign=1.0):
     """`contact_statics` with the table force anywhere in its cone (C sticks): each balance uses at most three of
     its generators (Carathéodory), so it is the union of the left-edge and right-edge systems and those that use
     both table edges: (A, C left, C right) for rolls and jams, (C left, C right, A' ccw / cw) for holds."""
-    left = _contact_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_b, stick_tol)
-    right = _contact_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, -alpha_b, stick_tol)
-    W_A = wrench(point_A, contact_force_direction(point_A, normal_A, alpha_t))
+    left = _contact_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_b, stick_tol, a_sign)
+    right = _contact_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, -alpha_b, stick_tol, a_sign)
+    W_A = wrench(point_A, a_sign * contact_force_direction(point_A, normal_A, alpha_t))
     inward_P = np.arctan2(-normal_P[..., 1], -normal_P[..., 0])
     W_l, W_r = wrench(point_P, unit(inward_P + alpha_t)), wrench(point_P, unit(inward_P - alpha_t))
     C_l = np.broadcast_to(wrench(np.zeros(2), np.array([-np.sin(alpha_b), np.cos(alpha_b)])), W_A.shape)
@@ -522,16 +542,17 @@ def _sticking_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_
     return rolls | by_A, holds | by_C, jams | by_A
 
 
-def _contact_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_b, stick_tol):
+def _contact_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_b, stick_tol, a_sign=1.0):
     """`contact_statics` with the table force on the edge (−sin α_b, cos α_b) of its cone (α_b < 0: the right
-    edge), α_b scalar or (m,)."""
+    edge), α_b scalar or (m,); A's force reversed where a_sign < 0."""
     pA, nA, pP, nP = (np.asarray(v, dtype=float) for v in (point_A, normal_A, point_P, normal_P))
     shape = np.broadcast_shapes(pA.shape, nA.shape, pP.shape, nP.shape)
     # directions: contact_force_direction at A; the two cone edges at A' (inward normal ± α)
     slip = pA[..., 0] / nA[..., 0]
     inward_A = np.arctan2(-nA[..., 1], -nA[..., 0])
     inward_P = np.arctan2(-nP[..., 1], -nP[..., 0])
-    ang = np.stack(np.broadcast_arrays(inward_A + np.where(slip >= 0, alpha_t, -alpha_t), inward_P + alpha_t,
+    turn = 0.0 if a_sign > 0 else np.pi                                  # A pulling: its force reversed
+    ang = np.stack(np.broadcast_arrays(inward_A + np.where(slip >= 0, alpha_t, -alpha_t) + turn, inward_P + alpha_t,
                                        inward_P - alpha_t))
     dx, dz = np.cos(ang), np.sin(ang)
     px = np.stack(np.broadcast_arrays(pA[..., 0], pP[..., 0], pP[..., 0]))

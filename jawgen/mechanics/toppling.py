@@ -5,8 +5,9 @@ R(θ) (radius function), V_i(θ) (vertex heights), H_i(θ) (rolling height, lowe
 e_i), J_i(θ) (jamming height while settling) and h_s,i(θ) (the height below which closing the jaws would turn the part
 backwards).  A toppling-tip height h is feasible when, at every θ, tip A touches the part on some edge e_i and
 
-1. rolling: while g > 0 (and while settling if C and A' alone could hold the part) h lies in the driven window;
-2. jamming: while settling (g < 0), h is above J_i(θ);
+1. rolling: while g > 0 (and while settling if C and A' alone could hold the part, unless the part turns ahead of
+   A: the kept motion would need A to pull) h lies in the driven window;
+2. jamming: while settling (g < 0), h is above J_i(θ) or the jaws drive the part on (the driven mode balances);
 3. contact: h is below the top of the part (A does not pass over it); A' touches the part (constraint);
 4. closing: the jaws drive the turn forward, ds/dθ < 0 (a requirement the paper leaves implicit);
 5. pivot slip: C slides right relative to the left jaw (the table-friction direction assumed by 1 and 2).
@@ -26,7 +27,7 @@ from .heights import DiscContact, Pose, _disc_contact, _disc_frame, disc_contact
 from .radius import landing_angles
 from .rolling import (_TipTerms, _driven_stacked, _stacked_hull, _tip_terms, _window_terms, _windows, closing_height,
                       DRIVE_SPEEDS, contact_statics, holding, pivot_rolls, pivot_slip_rate, pivot_window_terms,
-                      table_sign, tip_advance_rate)
+                      reversed_tip, table_sign, tip_advance_rate, turns_ahead)
 
 __all__ = ["CRITERIA", "theta_grid", "ToppleState", "evaluate", "ToppleGraph", "toppling_graph", "Verdict",
            "verdict", "verdict_ok_many", "candidate_heights", "feasible_intervals", "PoseFrame", "pose_frame",
@@ -118,6 +119,7 @@ class ToppleState:
     drive: str = "any"              # the jaw drive the verdict assumes (Geometry.drive, canonical frame)
     table: np.ndarray = None        # (m,) the table force's cone edge (`rolling.table_sign`: +1 left, −1 right, 0 cone)
     aprime_off: np.ndarray = None   # (m,) A' lifted off the part (left jaw still, `aprime_off`): A alone drives
+    ahead: np.ndarray = None        # (m,) settling, C and A' hold it, the kept motion needs A to pull (`turns_ahead`)
 
     def failures(self) -> dict:
         """criterion → (m,) bool where it fails."""
@@ -125,12 +127,13 @@ class ToppleState:
         constraint = self.found_A_prime
         both = contact & constraint
         driven = (self.g > 0) | self.holds
+        ahead = np.zeros(len(self.thetas), bool) if self.ahead is None else self.ahead
         return {
             "contact": ~contact,
             "constraint": contact & ~constraint,
             "pivot_slip": both & (self.slip_rate < 0) & (self.drive == "any"),
-            "rolling": both & driven & ~self.rolls,
-            "jamming": both & ~driven & self.jams,
+            "rolling": both & driven & ~self.rolls & ~ahead,          # settling ahead of A: no drive needed
+            "jamming": both & ~driven & self.jams & ~self.rolls,     # where the jaws drive it on, it does not stall
             "closing": both & ~self.closes,
         }
 
@@ -232,6 +235,7 @@ def evaluate(geometry: Geometry, thetas, d_A: float, d_A_prime: float, *, mu_tab
     off = aprime_off(geometry.drive, p, np.where(cP.found, cP.centre[:, 0], np.nan), stick_tol)
     rolls, holds, jam_possible, closes = _one_jaw_still(geometry.drive, off, table, rolls, holds, jam_possible, ds < 0,
                                                         pA, nA, p.com, alpha_t, alpha_b, rate_A)
+    ahead = _ahead(found & (p.g <= 0) & holds & ~rolls, pA, nA, pP, nP, p.com, alpha_t, alpha_b, stick_tol, table)
     # windows on A's edge (contact heights), for margins and reports
     lengths = fr.lengths
     k = np.maximum(cA.edge, 0)
@@ -261,8 +265,18 @@ def evaluate(geometry: Geometry, thetas, d_A: float, d_A_prime: float, *, mu_tab
         top=fr.top.copy(), found_A=cA.found, found_A_prime=cP.found, ds_dtheta=np.where(found, ds, np.nan),
         vertex_A=cA.vertex, vertex_A_prime=cP.vertex, centre_A=cA.centre, centre_A_prime=cP.centre,
         normal_A=cA.normal, normal_A_prime=cP.normal, edge_A_low=start[:, 1] * nan, drive=geometry.drive,
-        table=table, aprime_off=off,
+        table=table, aprime_off=off, ahead=ahead,
     )
+
+
+def _ahead(need, pA, nA, pP, nP, com, alpha_t, alpha_b, stick_tol, table) -> np.ndarray:
+    """(m,) bool: `rolling.turns_ahead` on the rows `need` (m,) (settling, C and A' hold the part, the jaws do not
+    roll it), False elsewhere: there the part turns ahead of A and settles, so the rolling criterion does not apply."""
+    out = np.zeros(len(need), bool)
+    if need.any():
+        out[need] = turns_ahead(pA[need], nA[need], pP[need], nP[need], com[need], alpha_t, alpha_b, stick_tol,
+                                table[need])
+    return out
 
 
 def _one_jaw_still(drive, off, table, rolls, holds, jam_possible, closes, pA, nA, com, alpha_t, alpha_b, rate_A):
@@ -394,6 +408,9 @@ def _toppling_graph(geometry: Geometry, d_A_prime: float, frame: _GraphFrame) ->
                                                     table_b, alpha_t, 2))          # (2 sides, 3 pairs, m, r)
         hull = _stacked_hull(lo, hi)
         lo, hi = _driven_stacked(lo, hi, hull, ap_point[:, 0][:, None], 1e-9 * size)      # (2, m, r)
+        terms = _window_terms(ap_point[:, None], ap_phi[:, None], p.com[:, None], alpha_t, table_b, alpha_t, 2)
+        r_lo, r_hi = _windows(reversed_tip(frame.tip), *terms)          # the kept motion with A pulling
+        r_lo, r_hi = _driven_stacked(r_lo, r_hi, _stacked_hull(r_lo, r_hi), ap_point[:, 0][:, None], 1e-9 * size)
         J = np.where(right, _jam_top(hull), np.nan)
         holds = holding(ap_point, ap_phi, p.com, alpha_t, table_b)
         curves.append((lo, hi, J, holds))
@@ -406,6 +423,13 @@ def _toppling_graph(geometry: Geometry, d_A_prime: float, frame: _GraphFrame) ->
         a_hi = np.stack([np.where(driven, hi[0], frame.z1), np.where(driven, hi[1], -np.inf)])
         pieces_lo.append(np.maximum(np.maximum(a_lo, h_s), reg_lo))
         pieces_hi.append(np.minimum(a_hi, reg_hi))
+        # settling, and C and A' cannot hold it: the driven window too (the jaws drive the part on, it does not jam)
+        pieces_lo.append(np.maximum(np.maximum(np.where(driven, np.inf, lo), h_s), reg_lo))
+        pieces_hi.append(np.minimum(np.where(driven, -np.inf, hi), reg_hi))
+        # settling while C and A' could hold it: where the kept motion needs A to pull, the part turns ahead of A
+        ahead = ((p.g <= 0) & holds)[:, None]
+        pieces_lo.append(np.maximum(np.maximum(np.where(ahead, r_lo, np.inf), h_s), reg_lo))
+        pieces_hi.append(np.minimum(np.where(ahead, r_hi, -np.inf), reg_hi))
     if geometry.drive == "left-fixed":
         _pivot_pieces(p, frame, cP, slip, curves[1][3], pieces_lo, pieces_hi)
     lo, hi, J, holds = curves[0]                 # the curves drawn: the left table edge's (C sliding right)
@@ -720,8 +744,9 @@ def verdict_ok_many(geometry: Geometry, d_As, d_A_prime: float, theta_d: float, 
         rolls, holds, jam_possible, closes = _one_jaw_still(geometry.drive, off, table, rolls, holds, jam_possible,
                                                             ds < 0, pA, nA, p.com[j], alpha_t, alpha_b, rate_A)
         driven = (p.g[j] > 0) | holds
+        ahead = _ahead((p.g[j] <= 0) & holds & ~rolls, pA, nA, pP, nP, p.com[j], alpha_t, alpha_b, 1e-9 * size, table)
         slip_bad = (slip < 0) if geometry.drive == "any" else np.zeros(len(rows), bool)
-        bad[rows] = slip_bad | (driven & ~rolls) | (~driven & jam_possible & ~holds) | ~closes
+        bad[rows] = slip_bad | (driven & ~rolls & ~ahead) | (~driven & jam_possible & ~holds & ~rolls) | ~closes
     return ~bad.reshape(k, m).any(axis=1)
 
 
@@ -730,13 +755,15 @@ def _margins(st: ToppleState, d_A: float) -> dict:
     rate at which closing turns the part forward, mm/rad), contact (top of the part above A, mm).  Negative where
     violated."""
     driven = (st.g > 0) | st.holds
+    if st.ahead is not None:                     # settling ahead of A: neither the rolling nor the jamming window
+        driven = driven & ~st.ahead
     out = {}
     h = st.point_A[:, 1]                          # the contact height (= d_A for point tips)
     # only where H_i is a real bound (above the edge's lower vertex); H_i = V_i means every contact on e_i rolls
     real = st.rolling_lo > st.edge_A_low + 1e-9 * np.nanmax(st.top)
     r = np.where(driven & real, h - st.rolling_lo, np.nan)
     out["rolling"] = float(np.nanmin(r)) if np.isfinite(r).any() else None
-    j = np.where(~driven & np.isfinite(st.jam_top), h - st.jam_top, np.nan)
+    j = np.where(~driven & ~st.rolls & ~st.holds & np.isfinite(st.jam_top), h - st.jam_top, np.nan)
     out["jamming"] = float(np.nanmin(j)) if np.isfinite(j).any() else None
     c = -st.ds_dtheta
     out["closing"] = float(np.nanmin(c)) if np.isfinite(c).any() else None
