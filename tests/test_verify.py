@@ -156,9 +156,10 @@ def random_part(rng: np.random.Generator):
     return strategies.PartSpec(vertices=v, com=com, mu_table=float(mu_table), mu_tip=float(mu_tip))
 
 
-#: the sweep's jaw drive: "any" (the drive-independent verdicts its 90 % was measured on).  With the default
-#: "symmetric" seed 0 gives 22 of 30 (73 %): 7 of the 8 failures are designs only "symmetric" admits (K' < 0
-#: somewhere), whose toppling run passes and whose full run (B, B', the lift) fails — docs/verification.md.
+#: the sweep's jaw drive: "any" (the drive-independent verdicts its rate was measured on).  Under the default
+#: "symmetric" the first 30 parts with a design are other parts (about half of them have no "any" design), so the
+#: two rates compare different sets; bench/bench_verify_drives.py compares both drives on the same parts
+#: (docs/verification.md: no design "any" accepts is rejected or changed for the worse by "symmetric").
 SWEEP_DRIVE = os.environ.get("JAWGEN_SWEEP_DRIVE", "any")     # JAWGEN_SWEEP_DRIVE=symmetric: re-measure that drive
 
 
