@@ -18,13 +18,9 @@ import hashlib
 import json
 from pathlib import Path
 
-import ezdxf
 import manifold3d
 import numpy as np
 import shapely
-import trimesh
-from scipy.spatial import cKDTree
-from trimesh.triangles import closest_point
 
 from . import checks as chk
 from .cad import profiles, solids, sweep3d
@@ -39,10 +35,12 @@ __all__ = ["CONTACT_TOL_MM", "SAME_GEOMETRY_MM", "SAME_VOLUME_REL", "FolderError
 
 #: geometry that moved less than this (mm) between the rebuilt and the found surface counts as the same
 SAME_GEOMETRY_MM = 1e-4
-#: tolerance (mm) of the contact check: a tip's contact point as far from the found surface as from the rebuilt one
+#: tolerance (mm) of the contact check: a tip's contact point as far from the found surface as from the
+#: rebuilt one
 CONTACT_TOL_MM = 1e-3
-#: a 3MF's volume and its STL's agree to this fraction: both round the same solid's vertices (the STL to float32,
-#: the 3MF to its decimal text), which moves the volume by ~1e-7 of itself (measured on the lever: 1.1e-7)
+#: a 3MF's volume and its STL's agree to this fraction: both round the same solid's vertices (the STL to
+#: float32, the 3MF to its decimal text), which moves the volume by ~1e-7 of itself (measured on the lever:
+#: 1.1e-7)
 SAME_VOLUME_REL = 1e-5
 
 
@@ -62,6 +60,10 @@ def surface_distance(points, vertices, faces) -> np.ndarray:
     Exact point-to-triangle distances (trimesh's closest point on a triangle), evaluated only for the
     triangles that can be nearest: those whose bounding sphere (about the centroid) comes within the nearest
     vertex's distance."""
+    # scipy.spatial and trimesh cost seconds at CLI start-up
+    from scipy.spatial import cKDTree
+    from trimesh.triangles import closest_point
+
     points, tri = np.asarray(points, float), np.asarray(vertices, float)[np.asarray(faces)]
     centroids = tri.mean(axis=1)
     radius = np.max(np.linalg.norm(tri - centroids[:, None, :], axis=2), axis=1)
@@ -100,7 +102,8 @@ def _rebuilt(doc, stems, folder: Path) -> dict:
     design = design_from_tips(part, doc["tips"])
     inputs = jaw_inputs(design)
     mirrored = bool(part.geometry.mirrored)
-    cut_3d = doc.get("sweep") == "3d" and "part_mesh" in doc   # the swept jaws were cut from the mesh's 3D sweep
+    # the swept jaws were cut from the mesh's 3D sweep
+    cut_3d = doc.get("sweep") == "3d" and "part_mesh" in doc
     if cut_3d:
         rec = doc["part_mesh"]
         mesh = (np.asarray(rec["vertices"], np.float64).reshape(-1, 3), np.asarray(rec["faces"], np.int64))
@@ -115,7 +118,8 @@ def _rebuilt(doc, stems, folder: Path) -> dict:
             out_side = {"right": "left", "left": "right"}[side] if mirrored else side
             if f"jaw_{out_side}_{style}" in stems:
                 made[side] = make(inputs[side])
-        if len(made) == 2:  # jaws that would meet at θd were trimmed clear of each other when they were written
+        # jaws that would meet at θd were trimmed clear of each other when they were written
+        if len(made) == 2:
             made["right"], made["left"], _, _ = trimmed_pair(design, made["right"], made["left"])
         for side, prof in made.items():
             out_side = {"right": "left", "left": "right"}[side] if mirrored else side
@@ -139,6 +143,9 @@ def _mesh_of(solid):
 def _read_mesh(path: Path):
     """(vertices, faces) of one jaw file (STL, or the first object of a 3MF); raises ValueError when
     unreadable."""
+    # here: trimesh costs seconds at CLI start-up
+    import trimesh
+
     try:
         if path.suffix == ".3mf":
             objs = read_3mf(path)
@@ -157,6 +164,9 @@ def _read_mesh(path: Path):
 def _read_dxf_ring(path: Path) -> np.ndarray:
     """(N, 2) vertices of the outer PROFILE polyline of a jaw DXF (x, z mm); raises ValueError when
     unreadable."""
+    # here: ezdxf costs half a second at CLI start-up
+    import ezdxf
+
     try:
         doc = ezdxf.readfile(path)
         rings = [np.asarray([(p[0], p[1]) for p in e.get_points("xy")], float)
@@ -196,9 +206,16 @@ def _file_checks(folder: Path, name: str, rebuilt) -> list:
     jaw = rebuilt["jaws"][Path(name).stem]
     label = f"{name} (as found)"
     mesh = _read_mesh(folder / name)
-    out = [chk.Check("file_mesh", bool(mesh.is_watertight and mesh.is_winding_consistent), None, None,
-                     {"label": label, "file": name},
-                     f"{name}: watertight {mesh.is_watertight}, winding consistent {mesh.is_winding_consistent}")]
+    out = [
+        chk.Check(
+            "file_mesh",
+            bool(mesh.is_watertight and mesh.is_winding_consistent),
+            None,
+            None,
+            {"label": label, "file": name},
+            f"{name}: watertight {mesh.is_watertight}, winding consistent {mesh.is_winding_consistent}",
+        )
+    ]
     if not mesh.is_watertight:
         return out
     V, F = np.asarray(mesh.vertices, float), np.asarray(mesh.faces, np.int64)
@@ -216,10 +233,17 @@ def _file_checks(folder: Path, name: str, rebuilt) -> list:
         p = np.array([[tip.contact[0], 0.0, tip.contact[1]]])
         found, want = float(surface_distance(p, V, F)[0]), float(surface_distance(p, *ref)[0])
         ok = abs(found - want) <= CONTACT_TOL_MM
-        out.append(chk.Check("file_contact", ok, found, want, {"label": label, "tip": tip.name},
-                             f"{name}: tip {tip.name}'s contact point is {found:.4g} mm from the found surface "
-                             f"(rebuilt: {want:.4g} mm)" + ("" if ok else ": the tip is not where the design "
-                                                                          "puts it")))
+        out.append(
+            chk.Check(
+                "file_contact",
+                ok,
+                found,
+                want,
+                {"label": label, "tip": tip.name},
+                f"{name}: tip {tip.name}'s contact point is {found:.4g} mm from the found surface "
+                f"(rebuilt: {want:.4g} mm)" + ("" if ok else ": the tip is not where the design puts it"),
+            )
+        )
     return out
 
 
@@ -243,7 +267,11 @@ def _hash_checks(folder: Path, doc, rebuilt) -> list:
 
 
 def _volume_checks(folder: Path, rebuilt, written) -> list:
-    """The older comparison (`--rebuild`): each STL's mesh checks and its volume against the rebuilt solid's."""
+    """The older comparison (`--rebuild`): each STL's mesh checks and its volume against the rebuilt
+    solid's."""
+    # here: trimesh costs seconds at CLI start-up
+    import trimesh
+
     out = []
     for stem, jaw in rebuilt["jaws"].items():
         stl = folder / f"{stem}.stl"
@@ -257,11 +285,21 @@ def _volume_checks(folder: Path, rebuilt, written) -> list:
         msg = (f"{stl.name}: watertight {mesh.is_watertight}, winding {mesh.is_winding_consistent}, volume "
                f"{vol_file:.3f} mm³ (rebuilt from design.json: {vol_built:.3f} mm³)")
         if not same and written != __version__:
-            msg += (f"; the folder was written by {'jawgen ' + written if written else 'an older jawgen'} and "
-                    f"rebuilt by jawgen {__version__}, whose jaws may differ: re-run `jawgen design` to "
-                    f"compare like with like")
-        out.append(chk.Check("file_matches_design", bool(same and mesh.is_watertight and mesh.is_winding_consistent),
-                             vol_file, vol_built, {"label": label, "file": stl.name}, msg))
+            msg += (
+                f"; the folder was written by {'jawgen ' + written if written else 'an older jawgen'} and "
+                f"rebuilt by jawgen {__version__}, whose jaws may differ: re-run `jawgen design` to "
+                f"compare like with like"
+            )
+        out.append(
+            chk.Check(
+                "file_matches_design",
+                bool(same and mesh.is_watertight and mesh.is_winding_consistent),
+                vol_file,
+                vol_built,
+                {"label": label, "file": stl.name},
+                msg,
+            )
+        )
     if not out:
         raise FolderError(f"no jaw files (jaw_*_*.stl) in {folder}")
     return out
@@ -305,6 +343,9 @@ def _threemf_checks(folder: Path, name: str) -> list:
 def _dxf_checks(folder: Path, name: str, rebuilt) -> list:
     """A jaw DXF as found, read back with ezdxf: `ezdxf audit` finds no error, and every layer jawgen writes
     for this jaw (cad.export.dxf_layers) is in its layer table."""
+    # here: ezdxf costs half a second at CLI start-up
+    import ezdxf
+
     jaw = rebuilt["jaws"][Path(name).stem]
     try:
         doc = ezdxf.readfile(folder / name)
@@ -316,7 +357,8 @@ def _dxf_checks(folder: Path, name: str, rebuilt) -> list:
     have = {layer.dxf.name.upper() for layer in doc.layers}
     missing = [n for n in want if n.upper() not in have]
     ok = not errors and not missing
-    msg = f"{name}: ezdxf audit {'clean' if not errors else f'{len(errors)} error(s): ' + '; '.join(errors[:3])}"
+    msg = (f"{name}: ezdxf audit "
+           f"{'clean' if not errors else f'{len(errors)} error(s): ' + '; '.join(errors[:3])}")
     msg += f", layers {', '.join(want)} " + ("present" if not missing else f"missing: {', '.join(missing)}")
     return [chk.Check("file_dxf", ok, float(len(errors) + len(missing)), 0.0,
                       {"label": f"{name} (as found)", "file": name}, msg)]
@@ -339,11 +381,20 @@ def check_folder(folder, *, rebuild: bool = False) -> chk.CheckReport:
     written = doc.get("jawgen_version")                   # absent before jawgen recorded it
     if "sha256" not in doc and not rebuild:
         by = f"jawgen {written}" if written else "an older jawgen"
-        return chk.CheckReport.of([chk.Check(
-            "file_hashes", False, None, None, {"file": "design.json"},
-            f"design.json: written by {by}, which recorded no file hashes, so the files cannot be compared with "
-            f"what it wrote: run `jawgen check --rebuild {folder}` (rebuild and compare volumes) or re-run "
-            f"`jawgen design`")])
+        return chk.CheckReport.of(
+            [
+                chk.Check(
+                    "file_hashes",
+                    False,
+                    None,
+                    None,
+                    {"file": "design.json"},
+                    f"design.json: written by {by}, which recorded no file hashes, so the files cannot be "
+                    f"compared with what it wrote: run `jawgen check --rebuild {folder}` (rebuild and "
+                    "compare volumes) or re-run `jawgen design`",
+                )
+            ]
+        )
     names = set(doc["sha256"]) if "sha256" in doc else {p.name for p in folder.glob("jaw_*_*.stl")}
     rebuilt = _rebuilt(doc, {Path(n).stem for n in names if n.startswith("jaw_")}, folder)
     reports = [chk.run_checks(j["profile"], j["solid"], j["inputs"],

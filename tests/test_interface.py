@@ -1,14 +1,15 @@
-"""The finger interface of a real gripper (issue 21, item 1): `[gripper.interface]` screws and pins machined where
-the interface puts them (measured in the STL and the DXF), validated as bad input naming the field, and the
-datasheet limits (stroke per jaw, max_finger_length, a hole in the sweep) failing with a message naming them."""
+"""The finger interface of a real gripper (issue 21, item 1): `[gripper.interface]` screws and pins machined
+where the interface puts them (measured in the STL and the DXF), validated as bad input naming the field, and
+the datasheet limits (stroke per jaw, max_finger_length, a hole in the sweep) failing with a message naming
+them."""
 from __future__ import annotations
 
 import dataclasses
 import json
-import tomllib
 
 import numpy as np
 import pytest
+import tomllib
 import trimesh
 
 from jawgen.part import Gripper, PartError, jaw_density, part_from_dict
@@ -19,7 +20,8 @@ except ImportError:  # pragma: no cover
     from conftest import PARTS, run_cli
 
 TRIANGLE = (PARTS / "triangle.toml").read_text(encoding="utf-8").replace('name = "triangle"', 'name = "tri"')
-#: 4 screws (2 counterbored M4, 2 tapped M3) and 2 H7 pins on a 40 x 20 mm face, (u, v) mm from its top back corner
+#: 4 screws (2 counterbored M4, 2 tapped M3) and 2 H7 pins on a 40 x 20 mm face, (u, v) mm from its top back
+#: corner
 SCREWS = [([6, 6], "M4", "counterbored", None), ([34, 6], "M4", "counterbored", None),
           ([6, 14], "M3", "tapped", 6), ([34, 14], "M3", "tapped", 6)]
 PINS = [([14, 10], 3.0, 5), ([26, 10], 3.0, 5)]
@@ -28,10 +30,15 @@ PINS = [([14, 10], 3.0, 5), ([26, 10], 3.0, 5)]
 def interface_toml(top=None, extra="") -> str:
     rows = []
     for at, thread, kind, depth in SCREWS:
-        rows.append(f'{{at = {at}, thread = "{thread}", kind = "{kind}"' + (f", depth = {depth}}}" if depth else "}"))
+        rows.append(
+            f'{{at = {at}, thread = "{thread}", kind = "{kind}"' + (f", depth = {depth}}}" if depth else "}")
+        )
     pins = [f'{{at = {at}, diameter = {d}, fit = "H7", depth = {depth}}}' for at, d, depth in PINS]
-    return (f"[gripper]\n{extra}[gripper.interface]\nlength = 40\nheight = 20\n" + (f"top = {top}\n" if top else "")
-            + f"screws = [{', '.join(rows)}]\npins = [{', '.join(pins)}]\n")
+    return (
+        f"[gripper]\n{extra}[gripper.interface]\nlength = 40\nheight = 20\n"
+        + (f"top = {top}\n" if top else "")
+        + f"screws = [{', '.join(rows)}]\npins = [{', '.join(pins)}]\n"
+    )
 
 
 def _write(tmp_path, text, name="tri.toml"):
@@ -77,7 +84,11 @@ def test_holes_in_the_dxf_where_the_interface_puts_them(designed):
     want_screws = sorted((x1 - at[0], z1 - at[1], {"M4": 4.5, "M3": 2.5}[th] / 2) for at, th, *_ in SCREWS)
     want_pins = sorted((x1 - at[0], z1 - at[1], d / 2) for at, d, _ in PINS)
     want_cbore = sorted((x1 - at[0], z1 - at[1], 4.0) for at, _, kind, _ in SCREWS if kind == "counterbored")
-    for layer, want in (("IFACE_SCREWS", want_screws), ("IFACE_PINS", want_pins), ("IFACE_CBORE", want_cbore)):
+    for layer, want in (
+        ("IFACE_SCREWS", want_screws),
+        ("IFACE_PINS", want_pins),
+        ("IFACE_CBORE", want_cbore),
+    ):
         assert np.allclose(sorted(circles[layer]), want, atol=1e-9), layer
 
 
@@ -131,7 +142,8 @@ def test_design_json_keeps_the_interface_and_check_rebuilds_it(designed):
 @pytest.mark.parametrize("change, field", [
     (("[34, 6]", "[38, 6]"), "gripper.interface.screws[2].at"),                # outside the face
     (("[14, 10]", "[9, 9]"), "gripper.interface.pins[1].at"),                  # overlaps screw 1
-    (("diameter = 3.0, fit", "diameter = 30, fit"), "gripper.interface.pins[1].diameter"),  # larger than the face
+    # larger than the face
+    (("diameter = 3.0, fit", "diameter = 30, fit"), "gripper.interface.pins[1].diameter"),
     (('thread = "M3"', 'thread = "M2"'), "gripper.interface.screws[3].thread"),
 ])
 def test_bad_interface_is_bad_input_naming_the_field(tmp_path, change, field):
@@ -169,7 +181,9 @@ def test_a_hole_in_the_sweep_fails_naming_the_hole(tmp_path):
 
 @pytest.mark.slow   # a whole design (or pose table) through the CLI: quick selection stays quick
 def test_finger_length_and_stroke_limits_fail_naming_the_limit(tmp_path):
-    limits = "max_finger_length = 30\nstroke = 20\nmax_finger_mass = 0.01\nguide_offset = 10\nmax_moment = 0.5\n"
+    limits = (
+        "max_finger_length = 30\nstroke = 20\nmax_finger_mass = 0.01\nguide_offset = 10\nmax_moment = 0.5\n"
+    )
     path = _write(tmp_path, TRIANGLE + interface_toml(extra=limits))
     r = run_cli("design", path, "-o", tmp_path / "out", "--no-report", "--no-robustness", "--jaws", "tips")
     assert r.returncode == 1
@@ -178,10 +192,13 @@ def test_finger_length_and_stroke_limits_fail_naming_the_limit(tmp_path):
     checks = json.loads((tmp_path / "out" / "checks.json").read_text())["checks"]
     bad = {c["name"]: c for c in checks if not c["ok"]}
     assert bad["finger_length"]["where"]["by"] == pytest.approx(bad["finger_length"]["value"] - 30)
-    assert bad["stroke"]["limit"] == 10                           # the symmetric drive: half the opening per jaw
+    # the symmetric drive: half the opening per jaw
+    assert bad["stroke"]["limit"] == 10
     # 20 N at the lowest tip, lever from 10 mm above the face's top edge: N·m; the mass from steel, in kg
     moment = bad["guide_moment"]
-    assert moment["value"] == pytest.approx(20 * (bad["finger_length"]["value"] + 10 - 1.5 + 1.0) / 1000, rel=0.2)
+    assert moment["value"] == pytest.approx(
+        20 * (bad["finger_length"]["value"] + 10 - 1.5 + 1.0) / 1000, rel=0.2
+    )
     assert "gripper.max_moment 0.5 N·m" in moment["message"] and moment["where"]["by"] > 0
     mass = bad["finger_mass"]
     assert mass["where"]["density_g_cm3"] == 7.85 and "gripper.max_finger_mass 10 g" in mass["message"]
@@ -222,7 +239,8 @@ def test_key_groove_is_cut_into_the_mounting_face(tmp_path):
 
 
 def test_finger_mass_follows_the_material():
-    """The mass limit weighs the finger in `[gripper] material` (or `material_density`), not always in steel."""
+    """The mass limit weighs the finger in `[gripper] material` (or `material_density`), not always in
+    steel."""
     steel = Gripper.from_dict({}, 1.0)
     alu = Gripper.from_dict({"material": "aluminium-6061-t6"}, 1.0)
     own = Gripper.from_dict({"material": "custom", "youngs_modulus": 110, "yield_strength": 800,
