@@ -12,9 +12,9 @@ sample it compares
 * settling phase: `jams` (= a braking A force is possible and C with A' alone cannot hold the part);
 * every phase: `holds` (C and A' alone hold the part);
 * settling phase: the `rolling` verdict (C and A' hold the part, the driven mode does not balance and the part
-  does not turn ahead of A: the kept motion balances with A pulling, oracle predicate `ahead`), and the `jamming`
-  verdict (the part may jam and the driven mode does not balance: where it does, the jaws drive the part on as in
-  the rolling phase);
+  does not turn ahead of A: the kept motion balances with A pulling, oracle predicate `ahead`), and the
+  `jamming` verdict (the part may jam — also where the driven mode balances too: the motion is not unique
+  there, so the verdict stays conservative, docs/mechanics.md §6; those ambiguous samples are counted);
 * the window bounds: just inside / just outside rolling_lo, rolling_hi (rolling phase) and jam_top (settling)
   the LP verdict must flip, wherever the bound lies strictly inside the contact edge's height range.
 
@@ -319,21 +319,25 @@ def test_closed_form_toppling_agrees_with_brute_force_lp():
                                  "cf_jam_top": float(ev.jam_top[0]), "lp_jam_margin": r.jam_possible.margin,
                                  "lp_holds_margin": r.holds.margin, "edge_A": r.edge_A,
                                  "edge_A_prime": r.edge_A_prime, "x_A_prime": r.x_A_prime}, truth=r.jams)
-                # the settling verdict: jamming fails where the part may jam and the jaws cannot drive it on
+                # the settling verdict: jamming fails wherever the part may jam, also where the driven mode
+                # balances too (two quasi-static motions: the analysis cannot say which happens)
+                if why:
+                    tally.exclude("jamming verdict", why)
+                else:
+                    lp_fails = bool(r.jams)
+                    cf = bool(ev.failures()["jamming"][0])
+                    tally.check("jamming verdict", cf == lp_fails,
+                                {**sample, "cf": cf, "lp": lp_fails, "lp_jams": r.jams,
+                                 "lp_rolls": r.rolls.value}, truth=lp_fails)
+                    if r.jams and r.rolls.value and abs(r.rolls.margin) >= BOUNDARY:
+                        tally.notes["settling samples that may jam or be driven on (ambiguous: jamming "
+                                    "fails)"] += 1
+                # ... and rolling fails where C and A' hold it, the jaws cannot roll it and it does not turn
+                # ahead of A
                 if _near(dA, float(ev.rolling_lo[0]), tol) or _near(dA, float(ev.rolling_hi[0]), tol):
                     why.append("window bound")
                 if abs(r.rolls.margin) < BOUNDARY:
                     why.append("rolls margin")
-                if why:
-                    tally.exclude("jamming verdict", why)
-                else:
-                    lp_fails = bool(r.jams and not r.rolls.value)
-                    tally.check("jamming verdict", bool(ev.failures()["jamming"][0]) == lp_fails,
-                                {**sample, "cf": bool(ev.failures()["jamming"][0]), "lp": lp_fails,
-                                 "lp_jams": r.jams, "lp_rolls": r.rolls.value}, truth=lp_fails)
-                    if r.jams and r.rolls.value:
-                        tally.notes["settling samples that may jam but the jaws drive on (not a failure)"] += 1
-                # ... and rolling fails where C and A' hold it, the jaws cannot roll it and it does not turn ahead
                 if abs(r.ahead.margin) < BOUNDARY:
                     why.append("ahead margin")
                 if why:
@@ -345,7 +349,8 @@ def test_closed_form_toppling_agrees_with_brute_force_lp():
                                 {**sample, "cf": cf, "lp": lp_fails, "lp_holds": r.holds.value,
                                  "lp_rolls": r.rolls.value, "lp_ahead": r.ahead.value}, truth=lp_fails)
                     if r.holds.value and not r.rolls.value and r.ahead.value:
-                        tally.notes["settling samples held by C and A' that turn ahead of A (not a failure)"] += 1
+                        tally.notes["settling samples held by C and A' that turn ahead of A (not a "
+                                    "failure)"] += 1
             if not common:
                 _flip_checks(tally, geom, gspec, th, dA, dAp, r, ev, L, phase, sample, drive)
 
@@ -364,7 +369,8 @@ def test_closed_form_toppling_agrees_with_brute_force_lp():
     assert sum(v for k, v in tally.notes.items() if k.startswith("samples with C sliding left")) >= 20
     assert tally.agree["rolls"] >= MIN_ROLLS_AGREE
     assert tally.agree["jams"] >= MIN_JAMS_AGREE
-    for name in ("rolls", "jams", "holds (rolling)", "holds (settling)", "jamming verdict"):  # both verdicts seen
+    # both verdicts seen
+    for name in ("rolls", "jams", "holds (rolling)", "holds (settling)", "jamming verdict"):
         assert tally.truths[name][True] > 0 and tally.truths[name][False] > 0, name
     # exclusions must stay rare, or the comparison would not be testing anything
     for name in ("rolls", "jams"):

@@ -300,11 +300,21 @@ BOX = {"units": "mm", "thickness": 5, "outline": [[0, 0], [10, 0], [10, 40], [0,
        "mu_table": 0.5}
 
 
+def test_jamming_advice_leaves_out_a_friction_it_does_not_depend_on():
+    """Issue 16.3: "J_2 = 39.42 mm; raise A or reduce mu_tip", but J_2 does not move when mu_tip is halved."""
+    jams = [(g, h, hp, v) for g, h, hp, v in _scan_failures({**TRIANGLE, "target_angle": 82.2})
+            if v.criterion == "jamming"]
+    assert jams
+    g, h, hp, v = jams[0]
+    th = [math.radians(v.angle_deg)]
+    J = toppling.evaluate(g, th, h, hp).jam_top[0]
+    assert toppling.evaluate(g, th, h, hp, mu_tip=g.mu_tip / 4).jam_top[0] == pytest.approx(J, abs=1e-6)
+    assert v.message.endswith("; raise A")
+
+
 @pytest.mark.parametrize("mu_tip, target", [(0.5, 60.0), (0.8, 60.0)])
 def test_jamming_advice_names_mu_tip_only_where_the_jamming_height_depends_on_it(mu_tip, target):
-    """Issue 16.3: "J_2 = 39.42 mm; raise A or reduce mu_tip", but J_2 did not move when mu_tip was halved.  The
-    advice names mu_tip iff J_i moves down with it at the failing angle.  (The triangle of issue 16.3 no longer
-    jams at all: its jamming samples were ones the jaws still drive, test_settling_part_that_the_jaws_...)"""
+    """Issue 16.3 on a box: the advice names mu_tip iff J_i moves down with it at the failing angle."""
     jams = [(g, h, hp, v) for g, h, hp, v in _scan_failures({**BOX, "mu_tip": mu_tip, "target_angle": target})
             if v.criterion == "jamming"]
     assert jams
@@ -313,9 +323,6 @@ def test_jamming_advice_names_mu_tip_only_where_the_jamming_height_depends_on_it
         J = toppling.evaluate(g, th, h, hp).jam_top[0]
         J_half = toppling.evaluate(g, th, h, hp, mu_tip=g.mu_tip * toppling.SUGGESTION_MU_FACTOR).jam_top[0]
         assert ("reduce mu_tip" in v.message) == (J_half < J - 1e-9), (v.message, J, J_half)
-    for mu in (0.1, 0.3):                      # the triangle of issue 16.3: no jamming height is cited any more
-        assert not any(v.criterion == "jamming" for *_, v in _scan_failures({**TRIANGLE, "mu_tip": mu,
-                                                                             "target_angle": 82.2}))
 
 
 #: a random pentagon (bench/bench_drive.py's generator, seed 17) whose rolling window closes over A just
@@ -349,38 +356,44 @@ SETTLE = dict(outline=[[0.0, 0.0], [16.9949, 0.0], [26.3709, 9.2581], [38.5064, 
               mu_table=0.2529, mu_tip=0.2795, target_angle=14.988, units="mm", thickness=10.0)
 
 
-def test_settling_part_that_the_jaws_still_drive_does_not_jam():
+def test_settling_part_that_may_jam_or_be_driven_on_is_rejected_as_ambiguous():
     """Just past θt (g < 0 by 0.012 mm) friction still holds the part back: the driven mode needs A to push
-    (a > 0), so a braking A force exists (`jams`) — the paper's jamming test rejected the height there, though the
-    jaws drive the part on exactly as a moment before (the rolling phase accepts the same balance).  The LP oracle
-    (tests/oracle.py, independent of jawgen) agrees on every predicate at that sample; jamming now fails only where
-    the driven mode does not balance, and the height is accepted (the coupled-jaw simulation reaches θd:
-    test_settling_part_..._sim)."""
+    (a > 0), so the part may jam (C, A' and a braking A balance gravity) AND the jaws may drive it on (the
+    driven mode balances too).  Quasi-static analysis cannot say which motion happens, and in the MuJoCo sweep
+    such designs are fragile (docs/mechanics.md §6: 6 of 14 reached θd), so jamming fails there, with the
+    ambiguity in the message.  The LP oracle (tests/oracle.py, independent of jawgen) finds both balances at
+    that sample: the rejection is the ambiguity, not an error of the closed form."""
     try:
         from . import oracle
     except ImportError:  # pragma: no cover
         import oracle
     part = jawgen.Part(gripper={"drive": "any", "tip_radius": 0.0}, **SETTLE)
     g = part.geometry
-    th = toppling.theta_grid(g, math.radians(SETTLE["target_angle"]))
+    td = math.radians(SETTLE["target_angle"])
+    th = toppling.theta_grid(g, td)
     st_ = toppling.evaluate(g, th, 3.598, 0.0618)
-    old = st_.found_A & st_.found_A_prime & (st_.g <= 0) & ~st_.holds & st_.jams     # the rule before 2026-12-22
-    assert old.sum() == 1 and math.degrees(th[old][0]) == pytest.approx(7.694, abs=0.01)
-    i = int(np.flatnonzero(old)[0])
-    assert st_.rolls[i] and not st_.failures()["jamming"].any()
+    jam = st_.failures()["jamming"]
+    assert jam.sum() == 1 and math.degrees(th[jam][0]) == pytest.approx(7.694, abs=0.01)
+    i = int(np.flatnonzero(jam)[0])
+    assert st_.g[i] < 0 and st_.jams[i] and st_.rolls[i] and not st_.holds[i]
     lp = oracle.evaluate_sample(g.vertices, g.com, g.mu_table, g.mu_tip, th[i], 3.598, 0.0618, a_cone="slip")
-    assert lp.g < 0 and lp.rolls.value and lp.jam_possible.value and not lp.holds.value
-    assert lp.rolls.forces["a"] > 0                           # A pushes: the jaws drive the part
+    assert lp.g < 0 and lp.jams and lp.jam_possible.value and not lp.holds.value     # a jamming balance
+    assert lp.rolls.value and lp.rolls.forces["a"] > 0          # and the driven one: A pushes the part on
     v = jawgen.toppling_verdict(part, 3.598, 0.0618)
-    assert v.ok, v.message
-    assert toppling.verdict_ok_many(g, [3.598], 0.0618, math.radians(SETTLE["target_angle"]))[0]
-    G = toppling.toppling_graph(g, 0.0618, math.radians(SETTLE["target_angle"]))
-    assert any(lo < 3.598 < hi for lo, hi in G.feasible)
+    assert not v.ok and v.criterion == "jamming" and v.angle_deg == pytest.approx(7.694, abs=0.01)
+    assert "ambiguous: the driven mode balances too" in v.message, v.message
+    assert not toppling.verdict_ok_many(g, [3.598], 0.0618, td)[0]
+    assert not any(lo < 3.598 < hi for lo, hi in toppling.toppling_graph(g, 0.0618, td).feasible)
+    # where only the jamming balance exists the message says nothing of the driven mode
+    box = [v for *_, v in _scan_failures({**BOX, "mu_tip": 0.8, "target_angle": 60.0})
+           if v.criterion == "jamming"]
+    assert box and any("ambiguous" not in v.message for v in box)
 
 
 @pytest.mark.slow
-def test_settling_part_that_the_jaws_still_drive_does_not_jam_sim():
-    """The height the old jamming test rejected: coupled jaws topple the part to θd with C on the table."""
+def test_settling_part_that_may_jam_or_be_driven_on_sim():
+    """One of the two motions of the ambiguous sample above: here coupled jaws topple the part to θd with C on
+    the table (in the verify sweep 8 of 14 such designs did not: docs/mechanics.md §6)."""
     pytest.importorskip("mujoco")
     from jawgen.sim import simulate
     from jawgen.verify import sim_setup

@@ -335,7 +335,7 @@ def _criteria_rows(rows: _Base, mu_b, mu_A, mu_P, com_shift):
     driven = (g > 0) | forces["holds"]
     fails = {c: np.broadcast_to(f[None, :], g.shape) for c, f in rows.fixed_fails.items()}
     fails["rolling"] = found & driven & ~(found & forces["rolls"]) & ~forces["ahead"]
-    fails["jamming"] = found & ~driven & forces["jam_possible"] & ~forces["holds"] & ~forces["rolls"]
+    fails["jamming"] = found & ~driven & forces["jam_possible"] & ~forces["holds"]
     fails["liftoff"] = found & ~driven & forces["lift"]
     # windows on A's edge (contact heights) for the margins
     com = np.zeros(g.shape + (1, 2))
@@ -357,7 +357,7 @@ def _criteria_rows(rows: _Base, mu_b, mu_A, mu_P, com_shift):
         "rolling": np.where(driven & ~forces["ahead"] & (r_lo > edge_low + same), h - r_lo, np.nan),
         "rolling_top": np.where(driven & ~forces["ahead"] & (r_hi < rows.z_top[None, :] - same), r_hi - h,
                                 np.nan),
-        "jamming": np.where(~driven & ~forces["rolls"] & np.isfinite(jam_top), h - jam_top, np.nan),
+        "jamming": np.where(~driven & np.isfinite(jam_top), h - jam_top, np.nan),
         "liftoff": np.where(~driven, forces["normal_C"], np.nan),
     }
     return fails, terms

@@ -8,8 +8,9 @@ part on some edge e_i and
 
 1. rolling: while g > 0 (and while settling if C and A' alone could hold the part, unless the part turns
    ahead of A: the kept motion would need A to pull) h lies in the driven window;
-2. jamming: while settling (g < 0), h is above J_i(θ) or the jaws drive the part on (the driven mode
-   balances);
+2. jamming: while settling (g < 0), h is above J_i(θ) — also where the driven mode balances too: then the
+   motion is not unique (quasi-static analysis cannot say whether the part jams or is driven on), so the
+   verdict stays conservative (docs/mechanics.md §6);
 3. contact: h is below the top of the part (A does not pass over it); A' touches the part (constraint);
 4. closing: the jaws drive the turn forward, ds/dθ < 0 (a requirement the paper leaves implicit);
 5. pivot slip: C slides right relative to the left jaw (the table-friction direction assumed by 1 and 2).
@@ -160,7 +161,7 @@ class ToppleState:
             "constraint": contact & ~constraint,
             "pivot_slip": both & (self.slip_rate < 0) & (self.drive == "any"),
             "rolling": both & driven & ~self.rolls & ~ahead,          # settling ahead of A: no drive needed
-            "jamming": both & ~driven & self.jams & ~self.rolls,     # the jaws drive it on: it does not stall
+            "jamming": both & ~driven & self.jams,      # may jam (even where the driven mode balances too)
             "closing": both & ~self.closes,
         }
 
@@ -477,9 +478,6 @@ def toppling_graph_on(geometry: Geometry, d_A_prime: float, frame: GraphFrame) -
         a_hi = np.stack([np.where(driven, hi[0], frame.z1), np.where(driven, hi[1], -np.inf)])
         pieces_lo.append(np.maximum(np.maximum(a_lo, h_s), reg_lo))
         pieces_hi.append(np.minimum(a_hi, reg_hi))
-        # settling, and C and A' cannot hold it: the driven window too (the jaws drive it on, it does not jam)
-        pieces_lo.append(np.maximum(np.maximum(np.where(driven, np.inf, lo), h_s), reg_lo))
-        pieces_hi.append(np.minimum(np.where(driven, -np.inf, hi), reg_hi))
         # settling while C and A' could hold it: where the kept motion needs A to pull, it turns ahead of A
         ahead = ((p.g <= 0) & holds)[:, None]
         pieces_lo.append(np.maximum(np.maximum(np.where(ahead, r_lo, np.inf), h_s), reg_lo))
@@ -747,8 +745,11 @@ def verdict(geometry: Geometry, d_A: float, d_A_prime: float, theta_d: float, *,
                                  ('raise A', 'lower A') + LOWER_A_PRIME + ('reduce mu_tip',)))
         edge = edge_A
     elif crit == "jamming":
+        # the driven mode balances there too: two quasi-static motions, the analysis cannot say which happens
+        both_modes = (" (ambiguous: the driven mode balances too, so the part may jam or be driven on)"
+                      if st.rolls[i] else "")
         msg = (f"the part may jam while settling on e{edge_A} at {ang:.2f}°: A is below the jamming height "
-               f"J_{edge_A} = {fmt(st.jam_top[i])}"
+               f"J_{edge_A} = {fmt(st.jam_top[i])}{both_modes}"
                + helpful_changes(tips, st, crit, i, ('raise A', 'reduce mu_tip')))
         edge = edge_A
     else:  # closing
@@ -827,8 +828,7 @@ def verdict_ok_many(geometry: Geometry, d_As, d_A_prime: float, theta_d: float, 
         ahead = _ahead((p.g[j] <= 0) & holds & ~rolls, pA, nA, pP, nP, p.com[j], alpha_t, alpha_b,
                        tol.contact_length_rel * size, table)
         slip_bad = (slip < 0) if geometry.drive == "any" else np.zeros(len(rows), bool)
-        bad[rows] = (slip_bad | (driven & ~rolls & ~ahead) | (~driven & jam_possible & ~holds & ~rolls)
-                     | ~closes)
+        bad[rows] = slip_bad | (driven & ~rolls & ~ahead) | (~driven & jam_possible & ~holds) | ~closes
     return ~bad.reshape(k, m).any(axis=1)
 
 
@@ -837,7 +837,7 @@ def _margins(st: ToppleState, d_A: float) -> dict:
     the rate at which closing turns the part forward, mm/rad), contact (top of the part above A, mm).
     Negative where violated."""
     driven = (st.g > 0) | st.holds
-    if st.ahead is not None:                     # settling ahead of A: neither the rolling nor the jamming window
+    if st.ahead is not None:           # settling ahead of A: neither the rolling nor the jamming window
         driven = driven & ~st.ahead
     out = {}
     h = st.point_A[:, 1]                          # the contact height (= d_A for point tips)
@@ -846,7 +846,7 @@ def _margins(st: ToppleState, d_A: float) -> dict:
     real = st.rolling_lo > st.edge_A_low + tol.contact_length_rel * np.nanmax(st.top)
     r = np.where(driven & real, h - st.rolling_lo, np.nan)
     out["rolling"] = float(np.nanmin(r)) if np.isfinite(r).any() else None
-    j = np.where(~driven & ~st.rolls & ~st.holds & np.isfinite(st.jam_top), h - st.jam_top, np.nan)
+    j = np.where(~driven & ~st.holds & np.isfinite(st.jam_top), h - st.jam_top, np.nan)
     out["jamming"] = float(np.nanmin(j)) if np.isfinite(j).any() else None
     c = -st.ds_dtheta
     out["closing"] = float(np.nanmin(c)) if np.isfinite(c).any() else None
