@@ -53,28 +53,9 @@ LAYERS = (
     ("cli", ("jawgen.cli", "jawgen.__main__")),
 )
 
-#: Violations of 2026-12-22 that the restructuring of issue 19 removes; each line must still occur.
+#: Violations still allowed, one per line in `--list`'s format; each line must still occur (a ratchet). Empty
+#: since issue 19's restructuring (it held 113 on 2026-12-22): a new violation fails the run.
 ALLOWED = """
-function-import jawgen.cad.build -> jawgen.cad.export
-function-import jawgen.cad.build -> jawgen.cad.profiles
-function-import jawgen.cad.build -> jawgen.cad.solids
-function-import jawgen.cad.build -> jawgen.cad.step
-function-import jawgen.cad.build -> jawgen.cad.sweep3d
-function-import jawgen.cad.build -> jawgen.checks
-function-import jawgen.cad.export -> jawgen.cad.profiles
-function-import jawgen.cad.export -> jawgen.cad.solids
-function-import jawgen.cad.sweep3d -> jawgen.cad.build
-function-import jawgen.cad.sweep3d -> jawgen.cad.profiles
-function-import jawgen.cad.sweep3d -> jawgen.cad.solids
-function-import jawgen.cad.sweep3d -> jawgen.checks
-function-import jawgen.cad.sweep3d -> jawgen.grasp.sweep
-function-import jawgen.cad.sweep3d -> jawgen.part
-function-import jawgen.checks -> jawgen.cad.export
-function-import jawgen.checks -> jawgen.cad.solids
-private-attribute jawgen.cad.sweep3d -> jawgen.cad.build._opening
-private-name jawgen.cad.sweep3d -> jawgen.cad.solids:_y_cylinder
-upward-import jawgen.cad.build -> jawgen.checks
-upward-import jawgen.cad.sweep3d -> jawgen.checks
 """.split("\n")
 
 
