@@ -1,11 +1,11 @@
-"""The verify sweep's parts (tests/test_verify.py: its generator, targets and search) designed under drive "any"
-and under "symmetric" on the SAME parts, until `want` parts have an "any" design: which designs differ, and the
-verdict of `jawgen verify` (coupled jaws, the toppling and the full run) for each.
+"""The verify sweep's parts (tests/test_verify.py: its generator, targets and search) designed under drive
+"any" and under "symmetric" on the SAME parts, until `want` parts have an "any" design: which designs
+differ, and the verdict of `jawgen verify` (coupled jaws, the toppling and the full run) for each.
 
-tests/test_verify.py's sweep takes the first 30 parts with a design under one drive; under "symmetric" these are
-other parts (it designs parts "any" rejects), so its two success rates compare different sets.  This compares
-like with like.  Run: `python bench/bench_verify_drives.py [seed] [want]` (seed 0, 30: ~500 draws, ~15 min on a
-loaded shared core).  Prints one line per part with a design, then a summary and a JSON line.
+tests/test_verify.py's sweep takes the first 30 parts with a design under one drive; under "symmetric" these
+are other parts (it designs parts "any" rejects), so its two success rates compare different sets. This
+compares like with like. Run: `python bench/bench_verify_drives.py [seed] [want]` (seed 0, 30: ~500 draws,
+~15 min on a loaded shared core). Prints one line per part with a design, then a summary and a JSON line.
 """
 import json
 import sys
@@ -58,9 +58,11 @@ while n_any < want and tries < 3000:
     row["same_design"] = (len(tips) == 2 and tips["any"] == tips["symmetric"])
     rows.append(row)
     a, s = row["any"], row["symmetric"]
-    print(f"try {tries:4d} size {row['size']:6.1f}: any {'-' if a is None else ('ok' if a['ok'] else 'FAIL')}, "
+    print(f"try {tries:4d} size {row['size']:6.1f}: "
+          f"any {'-' if a is None else ('ok' if a['ok'] else 'FAIL')}, "
           f"symmetric {'-' if s is None else ('ok' if s['ok'] else 'FAIL')}, same design {row['same_design']}"
-          + ("" if s is None or s['ok'] else f"  [sym: {s['why']}]") + ("" if a is None or a['ok'] else f"  [any: {a['why']}]"),
+          + ("" if s is None or s['ok'] else f"  [sym: {s['why']}]")
+          + ("" if a is None or a['ok'] else f"  [any: {a['why']}]"),
           flush=True)
 def verdict(cell):
     return "none" if cell is None else ("ok" if cell["ok"] else "fail")
@@ -73,7 +75,8 @@ for k, n in sorted(table.items()):
 sym = [r for r in rows if r["symmetric"] is not None]
 summary = {"seed": seed, "draws": tries, "any_designs": n_any,
            "any_ok": sum(verdict(r["any"]) == "ok" for r in rows),
-           "symmetric_first_30_ok": sum(r["symmetric"]["ok"] for r in sym[:30]), "symmetric_first_30": len(sym[:30]),
+           "symmetric_first_30_ok": sum(r["symmetric"]["ok"] for r in sym[:30]),
+           "symmetric_first_30": len(sym[:30]),
            "recovered": sum(r["any"] is None for r in rows),
            "recovered_ok": sum(r["any"] is None and r["symmetric"]["ok"] for r in rows),
            "any_only": sum(r["symmetric"] is None for r in rows),

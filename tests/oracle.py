@@ -387,7 +387,8 @@ class OracleResult:
     rolls: LPVerdict | None = None
     holds: LPVerdict | None = None
     jam_possible: LPVerdict | None = None
-    ahead: LPVerdict | None = None     #: the kept motion balances only with A pulling (the part turns ahead of A)
+    #: the kept motion balances only with A pulling (the part turns ahead of A)
+    ahead: LPVerdict | None = None
 
     @property
     def g(self) -> float:
@@ -507,9 +508,10 @@ def evaluate_sample(vertices, com, mu_table: float, mu_tip: float, theta: float,
                     res.rolls = alone
                     res.a_prime_generators = ()
     if "ahead" in predicates:
-        # the contacts-kept motion balanced with A PULLING (its force reversed): gravity turns the part faster than
-        # the jaws, so a settling part held by C and A' turns ahead of A
-        cols = [-c for c in colsA] + [col_ccw if gname == "ccw" else col_cw for gname in gens] + colsC + [colG]
+        # the contacts-kept motion balanced with A PULLING (its force reversed): gravity turns the part faster
+        # than the jaws, so a settling part held by C and A' turns ahead of A
+        cols = ([-c for c in colsA] + [col_ccw if gname == "ccw" else col_cw for gname in gens] + colsC
+                + [colG])
         names = namesA + [f"a_prime_{gname}" for gname in gens] + namesC + ["w"]
         res.ahead = _verdict(names, np.column_stack(cols), [strictA, len(cols) - 1], margins)
     if "holds" in predicates:

@@ -350,7 +350,8 @@ def test_toppling_criteria_stop_short_of_the_target_by_the_angle_tolerance():
     assert wide.ok
 
 
-#: a random octagon of bench/bench_drive.py's generator (seed 11), toppled past θt = 7.668° to 14.988° (settling)
+#: a random octagon of bench/bench_drive.py's generator (seed 11), toppled past θt = 7.668° to 14.988°
+#: (settling)
 SETTLE = dict(outline=[[0.0, 0.0], [16.9949, 0.0], [26.3709, 9.2581], [38.5064, 29.9072], [4.3469, 45.4489],
                        [-22.983, 23.2856], [-17.8904, 16.7365], [-8.036, 6.5095]], com=[3.5069, 26.0473],
               mu_table=0.2529, mu_tip=0.2795, target_angle=14.988, units="mm", thickness=10.0)
@@ -384,10 +385,22 @@ def test_settling_part_that_may_jam_or_be_driven_on_is_rejected_as_ambiguous():
     assert "ambiguous: the driven mode balances too" in v.message, v.message
     assert not toppling.verdict_ok_many(g, [3.598], 0.0618, td)[0]
     assert not any(lo < 3.598 < hi for lo, hi in toppling.toppling_graph(g, 0.0618, td).feasible)
-    # where only the jamming balance exists the message says nothing of the driven mode
-    box = [v for *_, v in _scan_failures({**BOX, "mu_tip": 0.8, "target_angle": 60.0})
-           if v.criterion == "jamming"]
-    assert box and any("ambiguous" not in v.message for v in box)
+    # the message names the ambiguity iff the driven mode balances at the failing sample: on the box every
+    # first jamming sample is just past θt (ambiguous); from a later sample with no driven balance it is plain
+    plain_seen = False
+    for gb, h, hp, vb in _scan_failures({**BOX, "mu_tip": 0.8, "target_angle": 60.0}):
+        if vb.criterion != "jamming":
+            continue
+        at = toppling.evaluate(gb, [math.radians(vb.angle_deg)], h, hp)
+        assert ("ambiguous" in vb.message) == bool(at.rolls[0]), vb.message
+        thb = toppling.theta_grid(gb, math.radians(60.0))
+        stb = toppling.evaluate(gb, thb, h, hp)
+        plain = np.flatnonzero(stb.failures()["jamming"] & ~stb.rolls)
+        if plain.size and not plain_seen:
+            later = toppling.verdict(gb, h, hp, math.radians(60.0), thetas=thb[plain[0]:])
+            assert later.criterion == "jamming" and "ambiguous" not in later.message, later.message
+            plain_seen = True
+    assert plain_seen
 
 
 @pytest.mark.slow
@@ -399,22 +412,25 @@ def test_settling_part_that_may_jam_or_be_driven_on_sim():
     from jawgen.verify import sim_setup
 
     part = jawgen.Part(gripper={"drive": "any", "tip_radius": 0.0}, **SETTLE)
-    tips = {"d_A": 3.598, "d_A_prime": 0.0618, "d_B": 3.598, "d_B_prime": 0.0618, "x_AB": 0.0, "x_A_prime_B_prime": 0.0}
+    tips = {"d_A": 3.598, "d_A_prime": 0.0618, "d_B": 3.598, "d_B_prime": 0.0618, "x_AB": 0.0,
+            "x_A_prime_B_prime": 0.0}
     r = simulate(sim_setup(part, tips), tips="toppling")
     assert r.success, r.to_dict().get("reasons")
 
 
-#: a random pentagon of bench/bench_drive.py's generator (seed 11), toppled past θt = 8.144° to 66.335° (settling)
+#: a random pentagon of bench/bench_drive.py's generator (seed 11), toppled past θt = 8.144° to 66.335°
+#: (settling)
 AHEAD = dict(outline=[[0.0, 0.0], [15.2194, 0.0], [51.1829, 7.8], [47.9268, 14.0055], [-1.2122, 57.8969]],
-             com=[5.9673, 41.6969], mu_table=0.5646, mu_tip=0.3033, target_angle=66.335, units="mm", thickness=10.0)
+             com=[5.9673, 41.6969], mu_table=0.5646, mu_tip=0.3033, target_angle=66.335, units="mm",
+             thickness=10.0)
 
 
 def test_settling_part_held_by_c_and_a_prime_that_turns_ahead_of_a_passes():
-    """At 8.19° (just past θt, g = −0.035 mm) C and A' could hold the part, so it was judged as driven, and the
-    driven mode does not balance ("rolling fails … at 8.19°" while settling).  But the kept motion balances with A
-    pulling: gravity turns the part faster than the jaws, so it turns ahead of A — it settles, as the phase expects.
-    The LP oracle agrees on every predicate (holds, not rolls, ahead with a pull > 0); the height is accepted, and the
-    coupled-jaw simulation reaches θd (test_..._ahead_sim)."""
+    """At 8.19° (just past θt, g = −0.035 mm) C and A' could hold the part, so it was judged as driven, and
+    the driven mode does not balance ("rolling fails … at 8.19°" while settling).  But the kept motion
+    balances with A pulling: gravity turns the part faster than the jaws, so it turns ahead of A — it
+    settles, as the phase expects.  The LP oracle agrees on every predicate (holds, not rolls, ahead with a
+    pull > 0); the height is accepted, and the coupled-jaw simulation reaches θd (test_..._ahead_sim)."""
     try:
         from . import oracle
     except ImportError:  # pragma: no cover
@@ -424,7 +440,8 @@ def test_settling_part_held_by_c_and_a_prime_that_turns_ahead_of_a_passes():
     td = math.radians(AHEAD["target_angle"])
     th = toppling.theta_grid(g, td)
     st_ = toppling.evaluate(g, th, 2.316, 0.0725)
-    old = st_.found_A & st_.found_A_prime & (st_.g <= 0) & st_.holds & ~st_.rolls     # the rule before 2026-12-22
+    # the rule before 2026-12-22
+    old = st_.found_A & st_.found_A_prime & (st_.g <= 0) & st_.holds & ~st_.rolls
     assert old.sum() == 1 and math.degrees(th[old][0]) == pytest.approx(8.192, abs=0.01)
     i = int(np.flatnonzero(old)[0])
     assert st_.ahead[i] and not st_.failures()["rolling"].any()
@@ -443,6 +460,7 @@ def test_settling_part_held_by_c_and_a_prime_that_turns_ahead_of_a_passes_sim():
     from jawgen.verify import sim_setup
 
     part = jawgen.Part(gripper={"drive": "any", "tip_radius": 0.0}, **AHEAD)
-    tips = {"d_A": 2.316, "d_A_prime": 0.0725, "d_B": 2.316, "d_B_prime": 0.0725, "x_AB": 0.0, "x_A_prime_B_prime": 0.0}
+    tips = {"d_A": 2.316, "d_A_prime": 0.0725, "d_B": 2.316, "d_B_prime": 0.0725, "x_AB": 0.0,
+            "x_A_prime_B_prime": 0.0}
     r = simulate(sim_setup(part, tips), tips="toppling")
     assert r.success, r.to_dict().get("reasons")

@@ -162,10 +162,11 @@ def random_part(rng: np.random.Generator):
     return strategies.PartSpec(vertices=v, com=com, mu_table=float(mu_table), mu_tip=float(mu_tip))
 
 
-#: the sweep's jaw drive: "any" (the drive-independent verdicts its rate was measured on).  Under the default
-#: "symmetric" the first 30 parts with a design are other parts (about half of them have no "any" design), so the
-#: two rates compare different sets; bench/bench_verify_drives.py compares both drives on the same parts
-#: (docs/verification.md: no design "any" accepts is rejected or changed for the worse by "symmetric").
+#: the sweep's jaw drive: "any" (the drive-independent verdicts its rate was measured on).  Under the
+#: default "symmetric" the first 30 parts with a design are other parts (about half of them have no "any"
+#: design), so the two rates compare different sets; bench/bench_verify_drives.py compares both drives on
+#: the same parts (docs/verification.md: no design "any" accepts is rejected or changed for the worse by
+#: "symmetric").
 # JAWGEN_SWEEP_DRIVE=symmetric: re-measure that drive
 SWEEP_DRIVE = os.environ.get("JAWGEN_SWEEP_DRIVE", "any")
 

@@ -264,10 +264,11 @@ def tip_terms(sx, sz, phi, length, alpha_t, nd: int | None = None) -> TipTerms:
 
 
 def reversed_tip(tip: TipTerms) -> TipTerms:
-    """`tip_terms` of the same edges with A's force reversed (A pulling): `height_windows` of it are the heights
-    where the balance needs A to pull (`turns_ahead` on an edge; the half-lines with a = N_a/D < 0)."""
-    return TipTerms(-tip.ux, -tip.uz, -tip.k, -tip.wm, tip.sz, tip.tz, tip.side_lo, tip.side_hi, tip.zero_slope,
-                    False)
+    """`tip_terms` of the same edges with A's force reversed (A pulling): `height_windows` of it are the
+    heights where the balance needs A to pull (`turns_ahead` on an edge; the half-lines with
+    a = N_a/D < 0)."""
+    return TipTerms(-tip.ux, -tip.uz, -tip.k, -tip.wm, tip.sz, tip.tz, tip.side_lo, tip.side_hi,
+                    tip.zero_slope, False)
 
 
 def height_windows(tip: TipTerms, A, B, degenerate):
@@ -542,7 +543,8 @@ def contact_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_b,
     motion balances only with A pulling", i.e. the part turns ahead of A (`turns_ahead`).
     """
     if table is None or np.all(np.asarray(table) > 0):
-        return _contact_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_b, stick_tol, a_sign)
+        return _contact_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_b, stick_tol,
+                                a_sign)
     shape = np.broadcast_shapes(*(np.shape(v)[:-1] for v in (point_A, normal_A, point_P, normal_P, com)))
     table = np.broadcast_to(table, shape)
     full = lambda v: np.broadcast_to(np.asarray(v, float), shape + (2,))
@@ -561,7 +563,8 @@ def contact_statics(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_b,
     return tuple(out)
 
 
-def turns_ahead(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_b, stick_tol, table=None) -> np.ndarray:
+def turns_ahead(point_A, normal_A, point_P, normal_P, com, alpha_t, alpha_b, stick_tol,
+                table=None) -> np.ndarray:
     """(m,) bool: the contacts-kept motion (C on the table, A and A' on the part, the friction edges its
     kinematics pick) balances only with A PULLING (a < 0, c >= 0, a' >= 0): gravity turns the part faster than
     the jaws do, so it turns ahead of A — a settling part held by C and A' (`holding`) that the jaws need not
