@@ -372,6 +372,8 @@ def test_closed_form_toppling_agrees_with_brute_force_lp():
     # both verdicts seen
     for name in ("rolls", "jams", "holds (rolling)", "holds (settling)", "jamming verdict"):
         assert tally.truths[name][True] > 0 and tally.truths[name][False] > 0, name
+    # the conservative jamming verdict was compared where it matters: samples with both balances
+    assert tally.notes["settling samples that may jam or be driven on (ambiguous: jamming fails)"] > 0
     # exclusions must stay rare, or the comparison would not be testing anything
     for name in ("rolls", "jams"):
         assert tally.excluded[name]["(samples)"] <= 0.01 * tally.agree[name], name
