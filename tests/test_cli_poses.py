@@ -4,6 +4,7 @@ faces, thousands of triangles, a pivot on a nearly flat turn, open edges, severa
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -13,6 +14,7 @@ import pytest
 import shapely
 import trimesh
 
+from jawgen.cad.export import write_3mf
 from jawgen.mesh import (
     _outline_from_pivot,
     load_mesh,
@@ -25,7 +27,7 @@ from jawgen.mesh import (
     stable_poses,
 )
 from jawgen.part import PartError, load_part, part_from_dict
-from jawgen.poses import grasp_for_transition, partial_angles, transition_task, transitions
+from jawgen.poses import grasp_for_transition, grasp_text, partial_angles, transition_task, transitions
 
 ROOT = Path(__file__).resolve().parents[1]
 LEVER_STL = ROOT / "parts" / "meshes" / "boss-lever.stl"
@@ -155,6 +157,12 @@ def test_boss_lever_pose_4_to_7_has_a_partial_grasp():
     result = grasp_for_transition(_lever_task(7, budget=120))
     assert result["grasp"] is True and result["partial"] and result["target_angle_deg"] < 45
     assert result["toppling_edge"] == 0 and result["tried_deg"][0] == 45.0
+    # the "yes" in words: where, the part-file fields that design it, and the design's key numbers
+    text, tips = grasp_text(result, "mm"), result["tips"]
+    angle = result["target_angle_deg"]
+    assert text.startswith(f"grasp: yes part-way, at {angle:.0f}° (toppling_edge = 0, "
+                           f"target_angle = {angle:g})")
+    assert f"dA = {tips['d_A']:.4g}, dA' = {tips['d_A_prime']:.4g}, xAB = {tips['x_AB']:.4g} mm" in text
 
 
 def test_a_spent_budget_cuts_a_transition_short_and_says_so():
@@ -165,6 +173,9 @@ def test_a_spent_budget_cuts_a_transition_short_and_says_so():
         and result["tried_deg"] == [45.0]
         and result["reason"]
     )
+    # the "no" in words: its reason, and that the budget cut it short
+    assert grasp_text(result, "mm") == f"grasp: no: {result['reason']}; cut short after " \
+                                      f"{result['seconds']:.1f} s (--budget)"
 
 
 # ------------------------------------------------------------------------------------------------------------
@@ -266,3 +277,119 @@ def test_flatness_merges_a_face_tessellated_flat_only_to_its_chordal_error(tmp_p
     assert len(json.loads(r.stdout)) == 6
     with pytest.raises(PartError, match="flatness"):
         mesh_input({"mesh": str(path), "units": "mm", "flatness": -1}, tmp_path, confine=False)
+
+
+# ------------------------------------------------------------------------------------------------------------
+# a full roll (target_pose, no target_angle) and targets at θn (audit of issue 16)
+
+LEVER_3_TO_5 = 36.162957701958966   # boss-lever's landing from pose 3 onto pose 5 (θn); 6 decimals round up
+
+
+def _design_json(r, folder):
+    assert r.returncode in (0, 1), r.stdout + r.stderr   # designed, or "no compensatory grasp" with reasons
+    return json.loads((folder / "design.json").read_text())
+
+
+def test_target_pose_without_target_angle_designs_the_full_roll(tmp_path):
+    # "target_angle: missing" before, though docs/meshes.md and the contradiction error say to omit it
+    part = tmp_path / "lever.toml"
+    part.write_text(f'units = "mm"\nmesh = "{LEVER_STL}"\ndensity = 2.7\nmu_table = 0.2\nmu_tip = 0.1\n'
+                    'initial_pose = 3\ntarget_pose = 5\n')
+    fast = ("--no-report", "--jaws", "none", "--no-robustness")
+    doc = _design_json(run_cli("design", part, "-o", tmp_path / "a", *fast), tmp_path / "a")
+    assert doc["target_angle_deg"] == pytest.approx(LEVER_3_TO_5, abs=1e-9)
+    # the 3-decimal landing the contradiction error prints is the same full roll, not "beyond θn"
+    part.write_text(part.read_text() + "target_angle = 36.163\n")
+    doc = _design_json(run_cli("design", part, "-o", tmp_path / "b", *fast), tmp_path / "b")
+    assert doc["target_angle_deg"] == pytest.approx(LEVER_3_TO_5, abs=1e-9)
+    r = run_cli("design", LEVER_STL, "--from-pose", "4", "--to-pose", "7", "--mu-table", ".2",
+                "--mu-tip", ".1", "-o", tmp_path / "c", *fast)
+    assert "missing" not in r.stderr
+    assert _design_json(r, tmp_path / "c")["target_angle_deg"] == pytest.approx(45.0, abs=1e-9)
+
+
+def test_partial_angles_never_round_past_the_landing():
+    assert partial_angles(LEVER_3_TO_5)[0] == LEVER_3_TO_5          # round(…, 6) gave 36.162958 > θn
+    assert all(a <= LEVER_3_TO_5 for a in partial_angles(LEVER_3_TO_5))
+
+
+BEYOND = r"([\d.]+)° is beyond .* θn = ([\d.]+)°.*<= ([\d.]+)"
+
+
+def test_a_target_a_rounding_beyond_theta_n_is_theta_n_and_a_refusal_prints_different_numbers(tmp_path):
+    base = ("design", "parts/boss-lever.toml", "--from-pose", "3", "--to-pose", "5", "--no-report", "--jaws",
+            "none", "--no-robustness")
+    # 36.162958 (θn to 6 decimals, as `poses --json` prints it): θn, within tol.target_snap_deg = 1e-6°
+    doc = _design_json(run_cli(*base, "--target-angle", "36.162958", "-o", tmp_path / "a"), tmp_path / "a")
+    assert doc["target_angle_deg"] == pytest.approx(LEVER_3_TO_5, abs=1e-9)
+    r = run_cli(*base, "--target-angle", "36.162959", "-o", tmp_path / "b")       # 1.3e-6° beyond θn
+    assert r.returncode == 2 and "beyond the next stable orientation" in r.stderr, r.stderr
+    given, theta_n, bound = re.search(BEYOND, r.stderr).groups()
+    assert given == "36.162959" and theta_n == bound == "36.162958"   # not "36.163° is beyond θn = 36.163°"
+    r = run_cli(*base, "--target-angle", "37", "-o", tmp_path / "c")
+    given, theta_n, bound = re.search(BEYOND, r.stderr).groups()
+    assert given != theta_n and float(bound) <= LEVER_3_TO_5 + 1e-6   # the bound it prints is accepted
+
+
+@pytest.mark.slow   # the grasp column of all 32 transitions (each its landing only: --budget 0)
+def test_the_grasp_column_tries_the_landing_design_runs_for_target_pose(tmp_path):
+    # 9 of boss-lever's 32 landings were refused: "36.163° is beyond ... θn = 36.163°" (2->6, 5->3, 7->8, ...)
+    r = run_cli("poses", LEVER_STL, "--mu-table", ".2", "--mu-tip", ".1", "--json", "--budget", "0",
+                "-j", "1")
+    assert r.returncode == 0, r.stderr
+    rows = json.loads(r.stdout)
+    column = {(p["index"], t["to"]): t for p in rows for t in p["transitions"]}
+    assert len(column) == 32
+    assert not [k for k, t in column.items() if "beyond" in t["reason"]]
+    t = column[(3, 5)]
+    assert t["tried_deg"] == [LEVER_3_TO_5]
+    doc = _design_json(run_cli("design", LEVER_STL, "--from-pose", "3", "--to-pose", "5", "--mu-table", ".2",
+                               "--mu-tip", ".1", "-o", tmp_path / "o", "--no-report", "--jaws", "none",
+                               "--no-robustness"), tmp_path / "o")
+    assert doc["target_angle_deg"] == pytest.approx(t["tried_deg"][0], abs=1e-9)
+    # the same design, the same words
+    assert doc["feasible"] == t["grasp"] and doc["reasons"][0] == t["reason"]
+
+
+# ------------------------------------------------------------------------------------------------------------
+# the pose list's options and inputs: --com, --units, 3MF
+
+def _box_stl(tmp_path) -> Path:
+    path = tmp_path / "box.stl"
+    trimesh.creation.box((30, 20, 10)).export(path)        # centred: z from -5 to 5
+    return path
+
+
+def test_poses_com_and_units_are_the_file_units(tmp_path):
+    path = _box_stl(tmp_path)
+    rows = json.loads(run_cli("poses", path, "--no-grasps", "--json").stdout)
+    down = next(r for r in rows if r["normal"][2] < -0.999)
+    assert down["height"] == pytest.approx(5.0) and down["area"] == pytest.approx(600.0)
+    # a COM 1 unit above the bottom face: that pose is 1 high; the file's units are cm, said in the output
+    r = run_cli("poses", path, "--no-grasps", "--com", "0", "0", "-4", "--units", "cm")
+    assert r.returncode == 0, r.stderr
+    assert "units cm" in r.stdout.splitlines()[0]
+    assert "units: mm" not in r.stdout and "uniform" not in r.stdout
+    rows = json.loads(run_cli("poses", path, "--no-grasps", "--json", "--com", "0", "0", "-4", "--units",
+                              "cm").stdout)
+    down = next(r for r in rows if r["normal"][2] < -0.999)
+    assert down["height"] == pytest.approx(1.0) and down["area"] == pytest.approx(600.0)   # cm and cm²
+    up = next(r for r in rows if r["normal"][2] > 0.999)
+    assert up["height"] == pytest.approx(9.0)
+    assert down["probability"] > up["probability"]    # the heavy side down is the likelier landing
+
+
+def test_poses_reads_a_3mf_or_names_the_package_it_needs(tmp_path):
+    # jawgen's own writer (trimesh cannot write a 3MF without lxml either)
+    path = tmp_path / "box.3mf"
+    write_3mf(path, trimesh.creation.box((30, 20, 10)))
+    r = run_cli("poses", path, "--no-grasps", "--json")
+    try:
+        import lxml  # noqa: F401
+    except ModuleNotFoundError:
+        # as docs/errors.md promises
+        assert r.returncode == 2 and "needs the Python package 'lxml'" in r.stderr, r.stderr
+        assert "No module named" not in r.stderr
+    else:
+        assert r.returncode == 0, r.stderr
+        assert sum(p["stable"] for p in json.loads(r.stdout)) == 6
