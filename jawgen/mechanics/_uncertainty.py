@@ -55,6 +55,8 @@ def statics(point_A, normal_A, point_P, normal_P, g, alpha_b, alpha_A, alpha_P, 
     lift   — the tips push (a > 0, a' >= 0 in the driven mode) but only with a NEGATIVE
     normal force at C: the tips
              would lift the part off the table (see pushing.liftoff_check);
+    ahead  — settling (g <= 0), C and A' hold the part and it does not roll, and the driven mode balances with
+             A's force reversed: the part turns ahead of A (rolling.turns_ahead);
     and `normal_C` (float, NaN where the tips do not push): the largest normal force at C, per unit weight,
     over the driven-mode balances with a > 0, a' >= 0.
     With alpha_A = alpha_P and g = x_COM this is rolling.contact_statics.
@@ -92,8 +94,16 @@ def statics(point_A, normal_A, point_P, normal_P, g, alpha_b, alpha_A, alpha_P, 
     push = np.isfinite(c_best)
     scale = tol.force_sign_rel * np.maximum(1.0, np.abs(np.where(push, c_best, 0.0)))
     lift = push & (c_best < -scale)
+    # the kept motion with A pulling (rolling.turns_ahead): where C and A' hold a settling part, it turns
+    # ahead of A
+    ahead = np.zeros(shape[:-1], bool)
+    need = (np.broadcast_to(g, shape[:-1]) <= 0) & holds & ~rolls
+    if need.any():
+        y_l, y_r, y_cone = (_nonneg(solve_balance(-W_A, a, b, com), True)
+                            for a, b in ((W_C, W_l), (W_C, W_r), (W_l, W_r)))
+        ahead = need & np.where(left, y_l, np.where(right, y_r, y_l | y_r | y_cone))
     return {"rolls": rolls, "holds": holds, "jam_possible": with_l | with_r | cone, "lift": lift,
-            "normal_C": np.where(push, c_best, np.nan)}
+            "normal_C": np.where(push, c_best, np.nan), "ahead": ahead}
 
 
 # ------------------------------------------------------------------------------------------------------------

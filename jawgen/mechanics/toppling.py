@@ -6,9 +6,11 @@ on edge e_i), J_i(θ) (jamming height while settling) and h_s,i(θ) (the height 
 would turn the part backwards).  A toppling-tip height h is feasible when, at every θ, tip A touches the
 part on some edge e_i and
 
-1. rolling: while g > 0 (and while settling if C and A' alone could hold the part) h
-   lies in the driven window;
-2. jamming: while settling (g < 0), h is above J_i(θ);
+1. rolling: while g > 0 (and while settling if C and A' alone could hold the part, unless the part turns
+   ahead of A: the kept motion would need A to pull) h lies in the driven window;
+2. jamming: while settling (g < 0), h is above J_i(θ) — also where the driven mode balances too: then the
+   motion is not unique (quasi-static analysis cannot say whether the part jams or is driven on), so the
+   verdict stays conservative (docs/mechanics.md §6);
 3. contact: h is below the top of the part (A does not pass over it); A' touches the part (constraint);
 4. closing: the jaws drive the turn forward, ds/dθ < 0 (a requirement the paper leaves implicit);
 5. pivot slip: C slides right relative to the left jaw (the table-friction direction assumed by 1 and 2).
@@ -37,11 +39,13 @@ from .rolling import (
     pivot_rolls,
     pivot_slip_rate,
     pivot_window_terms,
+    reversed_tip,
     stacked_driven_window,
     stacked_hull,
     table_sign,
     tip_advance_rate,
     tip_terms,
+    turns_ahead,
     window_terms,
 )
 
@@ -142,6 +146,8 @@ class ToppleState:
     table: np.ndarray = None
     # (m,) A' lifted off the part (left jaw still, `aprime_off`): A alone drives
     aprime_off: np.ndarray = None
+    # (m,) settling, C and A' hold it, the kept motion needs A to pull (`rolling.turns_ahead`)
+    ahead: np.ndarray = None
 
     def failures(self) -> dict:
         """criterion → (m,) bool where it fails."""
@@ -149,12 +155,13 @@ class ToppleState:
         constraint = self.found_A_prime
         both = contact & constraint
         driven = (self.g > 0) | self.holds
+        ahead = np.zeros(len(self.thetas), bool) if self.ahead is None else self.ahead
         return {
             "contact": ~contact,
             "constraint": contact & ~constraint,
             "pivot_slip": both & (self.slip_rate < 0) & (self.drive == "any"),
-            "rolling": both & driven & ~self.rolls,
-            "jamming": both & ~driven & self.jams,
+            "rolling": both & driven & ~self.rolls & ~ahead,          # settling ahead of A: no drive needed
+            "jamming": both & ~driven & self.jams,      # may jam (even where the driven mode balances too)
             "closing": both & ~self.closes,
         }
 
@@ -261,6 +268,8 @@ def evaluate(geometry: Geometry, thetas, d_A: float, d_A_prime: float, *, mu_tab
     rolls, holds, jam_possible, closes = _one_jaw_still(geometry.drive, off, table, rolls, holds,
                                                         jam_possible, ds < 0,
                                                         pA, nA, p.com, alpha_t, alpha_b, rate_A)
+    ahead = _ahead(found & (p.g <= 0) & holds & ~rolls, pA, nA, pP, nP, p.com, alpha_t, alpha_b, stick_tol,
+                   table)
     # windows on A's edge (contact heights), for margins and reports
     lengths = fr.lengths
     k = np.maximum(cA.edge, 0)
@@ -293,8 +302,19 @@ def evaluate(geometry: Geometry, thetas, d_A: float, d_A_prime: float, *, mu_tab
         top=fr.top.copy(), found_A=cA.found, found_A_prime=cP.found, ds_dtheta=np.where(found, ds, np.nan),
         vertex_A=cA.vertex, vertex_A_prime=cP.vertex, centre_A=cA.centre, centre_A_prime=cP.centre,
         normal_A=cA.normal, normal_A_prime=cP.normal, edge_A_low=start[:, 1] * nan, drive=geometry.drive,
-        table=table, aprime_off=off,
+        table=table, aprime_off=off, ahead=ahead,
     )
+
+
+def _ahead(need, pA, nA, pP, nP, com, alpha_t, alpha_b, stick_tol, table) -> np.ndarray:
+    """(m,) bool: `rolling.turns_ahead` on the rows `need` (m,) (settling, C and A' hold the part, the jaws
+    do not roll it), False elsewhere: there the part turns ahead of A and settles, so the rolling criterion
+    does not apply."""
+    out = np.zeros(len(need), bool)
+    if need.any():
+        out[need] = turns_ahead(pA[need], nA[need], pP[need], nP[need], com[need], alpha_t, alpha_b,
+                                stick_tol, table[need])
+    return out
 
 
 def _one_jaw_still(drive, off, table, rolls, holds, jam_possible, closes, pA, nA, com,
@@ -439,6 +459,11 @@ def toppling_graph_on(geometry: Geometry, d_A_prime: float, frame: GraphFrame) -
         hull = stacked_hull(lo, hi)
         # (2, m, r)
         lo, hi = stacked_driven_window(lo, hi, hull, ap_point[:, 0][:, None], tol.contact_length_rel * size)
+        # the kept motion with A pulling (the part turns ahead of A)
+        terms = window_terms(ap_point[:, None], ap_phi[:, None], p.com[:, None], alpha_t, table_b, alpha_t, 2)
+        r_lo, r_hi = height_windows(reversed_tip(frame.tip), *terms)
+        r_lo, r_hi = stacked_driven_window(r_lo, r_hi, stacked_hull(r_lo, r_hi), ap_point[:, 0][:, None],
+                                           tol.contact_length_rel * size)
         J = np.where(right, _jam_top(hull), np.nan)
         holds = holding(ap_point, ap_phi, p.com, alpha_t, table_b)
         curves.append((lo, hi, J, holds))
@@ -453,6 +478,10 @@ def toppling_graph_on(geometry: Geometry, d_A_prime: float, frame: GraphFrame) -
         a_hi = np.stack([np.where(driven, hi[0], frame.z1), np.where(driven, hi[1], -np.inf)])
         pieces_lo.append(np.maximum(np.maximum(a_lo, h_s), reg_lo))
         pieces_hi.append(np.minimum(a_hi, reg_hi))
+        # settling while C and A' could hold it: where the kept motion needs A to pull, it turns ahead of A
+        ahead = ((p.g <= 0) & holds)[:, None]
+        pieces_lo.append(np.maximum(np.maximum(np.where(ahead, r_lo, np.inf), h_s), reg_lo))
+        pieces_hi.append(np.minimum(np.where(ahead, r_hi, -np.inf), reg_hi))
     if geometry.drive == "left-fixed":
         _pivot_pieces(p, frame, cP, slip, curves[1][3], pieces_lo, pieces_hi)
     lo, hi, J, holds = curves[0]                 # the curves drawn: the left table edge's (C sliding right)
@@ -716,8 +745,11 @@ def verdict(geometry: Geometry, d_A: float, d_A_prime: float, theta_d: float, *,
                                  ('raise A', 'lower A') + LOWER_A_PRIME + ('reduce mu_tip',)))
         edge = edge_A
     elif crit == "jamming":
+        # the driven mode balances there too: two quasi-static motions, the analysis cannot say which happens
+        both_modes = (" (ambiguous: the driven mode balances too, so the part may jam or be driven on)"
+                      if st.rolls[i] else "")
         msg = (f"the part may jam while settling on e{edge_A} at {ang:.2f}°: A is below the jamming height "
-               f"J_{edge_A} = {fmt(st.jam_top[i])}"
+               f"J_{edge_A} = {fmt(st.jam_top[i])}{both_modes}"
                + helpful_changes(tips, st, crit, i, ('raise A', 'reduce mu_tip')))
         edge = edge_A
     else:  # closing
@@ -793,8 +825,10 @@ def verdict_ok_many(geometry: Geometry, d_As, d_A_prime: float, theta_d: float, 
                                                             jam_possible, ds < 0, pA, nA, p.com[j], alpha_t,
                                                             alpha_b, rate_A)
         driven = (p.g[j] > 0) | holds
+        ahead = _ahead((p.g[j] <= 0) & holds & ~rolls, pA, nA, pP, nP, p.com[j], alpha_t, alpha_b,
+                       tol.contact_length_rel * size, table)
         slip_bad = (slip < 0) if geometry.drive == "any" else np.zeros(len(rows), bool)
-        bad[rows] = slip_bad | (driven & ~rolls) | (~driven & jam_possible & ~holds) | ~closes
+        bad[rows] = slip_bad | (driven & ~rolls & ~ahead) | (~driven & jam_possible & ~holds) | ~closes
     return ~bad.reshape(k, m).any(axis=1)
 
 
@@ -803,6 +837,8 @@ def _margins(st: ToppleState, d_A: float) -> dict:
     the rate at which closing turns the part forward, mm/rad), contact (top of the part above A, mm).
     Negative where violated."""
     driven = (st.g > 0) | st.holds
+    if st.ahead is not None:           # settling ahead of A: neither the rolling nor the jamming window
+        driven = driven & ~st.ahead
     out = {}
     h = st.point_A[:, 1]                          # the contact height (= d_A for point tips)
     # only where H_i is a real bound (above the edge's lower vertex); H_i = V_i means every contact on e_i
@@ -810,7 +846,7 @@ def _margins(st: ToppleState, d_A: float) -> dict:
     real = st.rolling_lo > st.edge_A_low + tol.contact_length_rel * np.nanmax(st.top)
     r = np.where(driven & real, h - st.rolling_lo, np.nan)
     out["rolling"] = float(np.nanmin(r)) if np.isfinite(r).any() else None
-    j = np.where(~driven & np.isfinite(st.jam_top), h - st.jam_top, np.nan)
+    j = np.where(~driven & ~st.holds & np.isfinite(st.jam_top), h - st.jam_top, np.nan)
     out["jamming"] = float(np.nanmin(j)) if np.isfinite(j).any() else None
     c = -st.ds_dtheta
     out["closing"] = float(np.nanmin(c)) if np.isfinite(c).any() else None
