@@ -104,6 +104,9 @@ def _simple_inputs(design, step=SIMPLE_STEP):
     return out
 
 
+#: the lever's full report (both styles, every figure, ~10 s of CPU) runs with the slow tests (CI runs them)
+LEVER_FULL = pytest.param("lever_full", marks=pytest.mark.slow)
+
 @pytest.fixture(scope="module")
 def lever_design(lever):
     return jawgen.design(lever)
@@ -165,7 +168,7 @@ def _doc(out) -> Doc:
 
 
 # ---------------------------------------------------------------------------------------------- the HTML
-@pytest.mark.parametrize("which", ["lever_full", "lever_bare", "plate_out"])
+@pytest.mark.parametrize("which", [LEVER_FULL, "lever_bare", "plate_out"])
 def test_html_parses_and_is_self_contained(which, request):
     res = request.getfixturevalue(which)
     out, files = res[0], res[1]
@@ -192,6 +195,7 @@ def test_html_parses_and_is_self_contained(which, request):
     )
 
 
+@pytest.mark.slow   # the lever's full report (lever_full): ~10 s of CPU
 def test_lever_report_has_the_sections_and_numbers(lever_full, lever_design, lever_jaws):
     out, _, _ = lever_full
     doc = _doc(out)
@@ -270,7 +274,7 @@ def test_failed_check_is_prominent_and_in_part_units(lever_design, tmp_path):
 
 
 # ----------------------------------------------------------------------------------------------- the GIF
-@pytest.mark.parametrize("which", ["lever_full", "lever_bare", "plate_out"])
+@pytest.mark.parametrize("which", [LEVER_FULL, "lever_bare", "plate_out"])
 def test_gif_is_an_animation(which, request):
     out = request.getfixturevalue(which)[0]
     path = out / "grasp.gif"
@@ -400,6 +404,7 @@ def test_profile_xsign_reads_the_frame():
     assert report.profile_xsign(mirrored, D()) == -1.0
 
 
+@pytest.mark.slow   # the lever's full report (lever_full): ~10 s of CPU
 def test_jaw_gap_matches_the_pictures(lever_design, lever_jaws, lever_full):
     jaws, _ = lever_jaws
     d = lever_design

@@ -298,7 +298,8 @@ def test_concurrent_runs_into_one_root(tmp_path):
     )
 
 
-@pytest.mark.parametrize("variant", ["minimal", pytest.param("full", marks=[pytest.mark.slow,
+@pytest.mark.parametrize("variant", [pytest.param("minimal", marks=pytest.mark.slow),  # two whole runs: ~5 s
+                                     pytest.param("full", marks=[pytest.mark.slow,
                                                                             known_bug("dxf-hash-seed")])])
 def test_identical_input_identical_bytes(variant, baseline, tmp_path):
     """Two runs (different processes, different hash seeds) write the same files with the same bytes."""

@@ -47,6 +47,7 @@ def _ctx(design):
     )
 
 
+@pytest.mark.slow   # ~10 s of CPU: a few hundred exact verdicts of the lever
 def test_moves_within_t_keep_every_criterion_and_some_within_1_5t_break_one(lever_design):
     best = lever_design.best
     t = best.tolerance

@@ -186,9 +186,9 @@ def part_with_target(spec, drive=SWEEP_DRIVE):
 SWEEP_SEED = 0
 SWEEP_DESIGNS = 30
 #: a regression guard below the measured rate: 25 of 30 (83 %) on 2026-12-22 before, 23 of 30 (77 %) after the
-#: toppling criteria began to stop at θd − angle_tol (issue 17), which gives other parts a design and so draws
-#: another 30 (460-516 draws). At n = 30 the rate's standard error is ~7.5 points: a guard at 80 % fails on which
-#: parts are drawn; 70 % fails on a real drop. docs/verification.md lists the failure classes
+#: toppling criteria began to stop at θd − angle_tol (issue 17), which gives other parts a design and so
+#: draws another 30 (460-516 draws). At n = 30 the rate's standard error is ~7.5 points: a guard at 80 %
+#: fails on which parts are drawn; 70 % fails on a real drop. docs/verification.md lists the failure classes
 SWEEP_MIN_RATE = 0.70
 
 
