@@ -303,7 +303,9 @@ def test_page_lever_design_3d_and_zip(server, page, tmp_path):
         expect(page.locator("#f-mu_table")).to_have_value("0.176")
         page.click("#run")
         page.wait_for_selector("#dA", timeout=240_000)
-        assert page.inner_text("#dA") == "1.212"
+        # the CLI's dA as the page prints it (app.js fmt: 4 significant digits), not a number frozen here
+        dA = repr(float(f"{cli.result()['tips']['d_A']:.4g}"))
+        assert page.inner_text("#dA") == dA
         assert "job=" in page.url
         page.wait_for_selector("#view[data-loaded='1'][data-style='tips']")
         page.check("input[name=style][value=swept]")
@@ -321,7 +323,7 @@ def test_page_lever_design_3d_and_zip(server, page, tmp_path):
         assert _zip_design(dl.value) == cli.result()
     page.reload()                                                  # the job's page survives a reload
     page.wait_for_selector("#dA")
-    assert page.inner_text("#dA") == "1.212"
+    assert page.inner_text("#dA") == dA
 
 
 def test_page_drawn_triangle_com_outside(server, page):

@@ -164,3 +164,17 @@ def test_random_parts_tolerance_box_holds(spec, tip_radius):
     if 0 < t < 0.05 * p0.geometry.size:                   # found below the cap: a move within ±1.5 t fails
         wider = np.concatenate([T.box_grid(s * t, 3) for s in (1.1, 1.2, 1.35, 1.5)])
         assert not T.criteria_ok(ctx, nums, wider).all()
+
+
+@pytest.mark.slow   # a whole design search with its tolerances: ~5 s of CPU
+def test_a_moved_first_tip_that_misses_the_part_fails_its_box_instead_of_crashing():
+    """test_fuzz_10000's case (CI, 2026-12-22): a near-frictionless table (mu_table 9e-14), a sliver
+    vertex. Moving the first tip of the box off the part left the θ = 0 pose without a contact, and the
+    approach corridor of its NaN vertices raised GEOSException: `jawgen design` exited 3 (internal error)."""
+    outline = [[0.0, 0.0], [32.033537885285554, 0.0], [0.0002, 67.75079417277361],
+               [1.6129521848716433, 16.25], [29.22854675120136, 16.875]]
+    part = jawgen.Part(units="in", thickness=8.56116150414204, outline=outline,
+                       com=[15.31557115912173, 21.156448543193402], mu_table=9.353891180546535e-14,
+                       mu_tip=1.0, target_angle=-61.559250866342424)
+    d = jawgen.design(part)
+    assert d.feasible and math.isfinite(d.best.tolerance) and d.best.tolerance >= 0

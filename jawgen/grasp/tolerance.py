@@ -215,7 +215,8 @@ def _touch(ctx: ToleranceContext, side: str, h_first: float, centres: np.ndarray
     ok = _early_ok(ctx, side, h_first, centres, gap[:, early], verts[early]) & bool(c.found[early].all())
     # the approach corridor: the θ = 0 pose slid away from the jaw by the opening
     # (`accessibility.early_region`)
-    if ctx.opening > 0:
+    # (a moved first tip that misses the part at θ = 0 has no pose there: `ok` is already False for it)
+    if ctx.opening > 0 and bool(c.found[0]):
         sgn = -1.0 if side == "right" else 1.0
         v0 = verts[0]
         hull = shapely.convex_hull(shapely.multipoints(np.concatenate([v0, v0 + [sgn * ctx.opening, 0.0]])))
