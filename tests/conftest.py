@@ -1,11 +1,23 @@
 """Shared fixtures: the shipped parts and a helper to run the CLI in-process or as a subprocess."""
 from __future__ import annotations
 
-import subprocess
+import contextlib
+import ctypes
+import io
+import logging
+import os
+import signal
+import subprocess as _subprocess
 import sys
+import tempfile
+import traceback
+import warnings
 from pathlib import Path
 
+import numpy as np
 import pytest
+
+from jawgen.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 PARTS = ROOT / "parts"
@@ -94,10 +106,126 @@ def lever():
     return jawgen.load_part(PARTS / "videotape-lever.toml")
 
 
-def run_cli(*args, cwd=None, timeout=300):
-    """Run `python -m jawgen ARGS` as a user would; returns CompletedProcess (text)."""
-    return subprocess.run([sys.executable, "-m", "jawgen", *map(str, args)], capture_output=True, text=True,
-                          cwd=cwd or ROOT, timeout=timeout)
+def run_cli(*args, cwd=None, timeout=300, subprocess=False, env=None):
+    """`jawgen ARGS` as a user runs it, in folder `cwd` (default: the checkout); a CompletedProcess (text).
+
+    By default in this process: `jawgen.cli.main(ARGS)` with what a fresh `python -m jawgen` would see around
+    it (`in_process_cli`), which saves the interpreter's and the libraries' start-up (~1 s of CPU) each call
+    costs as a subprocess. `subprocess=True` (or an `env`) runs the real
+    `python -m jawgen`: for what only a new process shows (start-up imports, environment variables read at
+    import time, pipes, signals, the interpreter's own exit). `timeout` (s) bounds the subprocess only."""
+    argv = [str(a) for a in args]
+    if subprocess or env is not None:
+        return _subprocess.run([sys.executable, "-m", "jawgen", *argv], capture_output=True, text=True,
+                               cwd=cwd or ROOT, timeout=timeout, env=env)
+    return in_process_cli(argv, cwd or ROOT)
+
+
+#: the warnings filters of a fresh interpreter without -W or PYTHONWARNINGS, first match first (Python 3.11's
+#: `python -c "import warnings; print(warnings.filters)"`)
+_FRESH_WARNING_FILTERS = (
+    ("default", DeprecationWarning, "__main__"),
+    ("ignore", DeprecationWarning, ""),
+    ("ignore", PendingDeprecationWarning, ""),
+    ("ignore", ImportWarning, ""),
+    ("ignore", ResourceWarning, ""),
+)
+
+
+class _LastResort(logging.Handler):
+    """What `logging.lastResort` prints in a fresh process (a WARNING or worse, its message alone, on stderr)
+    for a record that meets no handler on its way to the root: pytest's own handlers on the root logger, which
+    a fresh process does not have, do not count."""
+
+    def __init__(self, stream):
+        super().__init__(logging.WARNING)
+        self.stream = stream
+
+    def emit(self, record):
+        logger = logging.getLogger(record.name)
+        while logger is not None:
+            if any(h is not self and not type(h).__module__.startswith("_pytest") for h in logger.handlers):
+                return                                  # a library's own (Null)Handler: nothing printed
+            logger = logger.parent if logger.propagate else None
+        self.stream.write(record.getMessage() + "\n")
+
+
+def _global_state() -> dict:
+    """What a command must leave as it found it when run in-process (as a notebook calls the library)."""
+    return {"cwd": os.getcwd(), "environ": dict(os.environ), "sys.path": list(sys.path),
+            "root logger handlers": list(logging.getLogger().handlers),
+            "root logger level": logging.getLogger().level,
+            "signal handlers": {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)},
+            "numpy errstate": np.geterr()}
+
+
+_LIBC = ctypes.CDLL(None)
+
+
+def in_process_cli(argv: list[str], cwd) -> _subprocess.CompletedProcess:
+    """`jawgen.cli.main(argv)` run in folder `cwd` with its output captured, as a fresh process would show it:
+    stdout and stderr both at Python level and at file-descriptor level (what a C library prints), Python's
+    warnings with a fresh interpreter's filters printed to stderr, a logging record that meets no handler
+    printed as logging's last resort does, an uncaught exception as a traceback with exit code 1, SystemExit
+    as its code.  Fails (AssertionError) when the command leaves changed global state behind: the working
+    folder (`cwd` at the end), the environment, sys.path, the root logger, signal handlers, numpy's error
+    state (all restored first)."""
+    before = _global_state()
+    out, err = io.StringIO(), io.StringIO()
+    fd_out, fd_err = tempfile.TemporaryFile(), tempfile.TemporaryFile()
+    sys.stdout.flush(), sys.stderr.flush()
+    saved = os.dup(1), os.dup(2)
+    last_resort = _LastResort(err)
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        err.write(warnings.formatwarning(message, category, filename, lineno, line))
+
+    root = logging.getLogger()
+    os.chdir(cwd)
+    start = os.getcwd()
+    try:
+        os.dup2(fd_out.fileno(), 1), os.dup2(fd_err.fileno(), 2)
+        root.addHandler(last_resort)
+        with warnings.catch_warnings(), contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            warnings.resetwarnings()
+            for action, category, module in reversed(_FRESH_WARNING_FILTERS):
+                warnings.filterwarnings(action, category=category, module=module)
+            warnings.showwarning = show
+            try:
+                code = main(argv)
+            except SystemExit as exc:                   # argparse: --help, --version, usage errors
+                code = exc.code
+                if code is not None and not isinstance(code, int):
+                    print(code, file=sys.stderr)
+                    code = 1
+            except Exception:                           # what the interpreter does with an uncaught one
+                traceback.print_exc()
+                code = 1
+    finally:
+        left = os.getcwd()
+        root.removeHandler(last_resort)
+        _LIBC.fflush(None)                              # a C library's buffered output, as a process's exit
+        os.dup2(saved[0], 1), os.dup2(saved[1], 2)
+        os.close(saved[0]), os.close(saved[1])
+        os.chdir(before["cwd"])
+    captured = []
+    for f in (fd_out, fd_err):
+        f.seek(0)
+        captured.append(f.read().decode("utf-8", "replace"))
+        f.close()
+    after = _global_state()
+    changed = ["the working folder"] * (left != start) + [k for k in before if before[k] != after[k]]
+    if changed:
+        os.environ.clear(), os.environ.update(before["environ"])
+        sys.path[:] = before["sys.path"]
+        root.handlers[:] = before["root logger handlers"]
+        root.setLevel(before["root logger level"])
+        for signum, handler in before["signal handlers"].items():
+            signal.signal(signum, handler)
+        np.seterr(**before["numpy errstate"])
+    assert not changed, f"`jawgen {' '.join(argv)}` in-process changed {', '.join(changed)}"
+    return _subprocess.CompletedProcess(["jawgen", *argv], 0 if code is None else code,
+                                        out.getvalue() + captured[0], err.getvalue() + captured[1])
 
 
 @pytest.fixture

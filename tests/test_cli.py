@@ -1,5 +1,7 @@
-"""Every public command through the CLI, as a user runs it (subprocesses): analyze, plot-graph, design, check,
-verify, poses; exit codes and output contracts (DESIGN.md)."""
+"""Every public command through the CLI, as a user runs it: analyze, plot-graph, design, check, verify, poses;
+exit codes and output contracts (DESIGN.md).  `run_cli` runs the command in this process (conftest.py:
+`in_process_cli`, checked against `python -m jawgen` below); what only a new process shows (start-up imports,
+a blocked import, a closed pipe, the environment) runs as a subprocess."""
 import importlib.util
 import json
 import re
@@ -13,8 +15,8 @@ import jawgen
 
 
 def test_version_and_help(capsys):
-    r = run_cli("--version")
-    assert r.returncode == 0 and "jawgen" in r.stdout
+    r = run_cli("--version", subprocess=True)                 # `python -m jawgen` itself (jawgen/__main__.py)
+    assert r.returncode == 0 and r.stdout.startswith("jawgen ") and not r.stderr
     from jawgen.cli import main
 
     # in-process: a subprocess costs ~1 s each
@@ -22,6 +24,68 @@ def test_version_and_help(capsys):
         with pytest.raises(SystemExit) as exited:
             main([cmd, "--help"])
         assert exited.value.code == 0 and "usage" in capsys.readouterr().out.lower(), cmd
+
+
+@pytest.mark.parametrize("argv", [("analyze", "parts/triangle.toml", "--json"),   # the JSON, stdout only
+                                  ("analyze", "parts/videotape-lever.toml", "-v"),
+                                  ("design",),                                      # usage error, exit 2
+                                  ("analyze", "parts/nope.toml")])                  # bad input, exit 2
+def test_in_process_runs_give_what_python_m_jawgen_gives(argv):
+    """Most tests run the CLI in this process (conftest.py: run_cli); it must print what `python -m jawgen`
+    prints, with the same exit code."""
+    mine, real = run_cli(*argv), run_cli(*argv, subprocess=True)
+    assert (mine.returncode, mine.stdout, mine.stderr) == (real.returncode, real.stdout, real.stderr)
+
+
+def test_in_process_runs_show_what_a_process_shows_and_leave_no_state(monkeypatch, tmp_path):
+    """run_cli's in-process run captures what a process would print (file descriptors too), shows Python's
+    warnings as a fresh interpreter does, prints a log record no handler takes, runs in `cwd`, and fails
+    when the command leaves changed global state behind."""
+    import logging
+    import os
+    import sys
+    import warnings
+
+    import conftest
+
+    quiet = logging.getLogger("jawgen.tests.quiet")          # a library's logger with its own NullHandler
+    monkeypatch.setattr(quiet, "handlers", [logging.NullHandler()])
+
+    def noisy(argv):
+        print("py out", os.getcwd())
+        print("py err", file=sys.stderr)
+        os.write(1, b"fd out\n")
+        os.write(2, b"fd err\n")
+        warnings.warn("a user warning", stacklevel=1)
+        warnings.warn("deprecated", DeprecationWarning, stacklevel=1)       # hidden in a fresh interpreter
+        logging.getLogger("jawgen.tests.bare").warning("logged, no handler")
+        quiet.warning("logged to a NullHandler")
+        return int(argv[0])
+
+    monkeypatch.setattr(conftest, "main", noisy)
+    r = run_cli("3", cwd=tmp_path)
+    assert r.returncode == 3 and r.stdout == f"py out {tmp_path}\nfd out\n"
+    assert r.stderr.startswith("py err\n") and r.stderr.endswith("logged, no handler\nfd err\n"), r.stderr
+    assert "UserWarning: a user warning" in r.stderr and "deprecated" not in r.stderr
+    assert "logged to a NullHandler" not in r.stderr
+
+    def crashes(argv):
+        raise RuntimeError("boom")
+
+    monkeypatch.setattr(conftest, "main", crashes)
+    r = run_cli("x")
+    assert r.returncode == 1 and "Traceback" in r.stderr and r.stderr.endswith("RuntimeError: boom\n")
+
+    def leaks(argv):
+        os.environ["JAWGEN_TEST_LEAK"] = "1"
+        os.chdir(tmp_path)
+        return 0
+
+    monkeypatch.setattr(conftest, "main", leaks)
+    here = os.getcwd()
+    with pytest.raises(AssertionError, match="changed the working folder, environ"):
+        run_cli("x")
+    assert "JAWGEN_TEST_LEAK" not in os.environ and os.getcwd() == here
 
 
 def test_cli_start_up_loads_no_heavy_library():

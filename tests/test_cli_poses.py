@@ -5,14 +5,13 @@ from __future__ import annotations
 
 import json
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 import shapely
 import trimesh
+from conftest import run_cli
 
 from jawgen.cad.export import write_3mf
 from jawgen.mesh import (
@@ -31,11 +30,6 @@ from jawgen.poses import grasp_for_transition, grasp_text, partial_angles, trans
 
 ROOT = Path(__file__).resolve().parents[1]
 LEVER_STL = ROOT / "parts" / "meshes" / "boss-lever.stl"
-
-
-def run_cli(*args, cwd=ROOT):
-    return subprocess.run([sys.executable, "-m", "jawgen", *map(str, args)], capture_output=True, text=True,
-                          cwd=cwd, timeout=300)
 
 
 def stadium(
