@@ -14,8 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["TIP_COLOURS", "TIP_LABELS", "Scene", "toppling_graph_figure", "label_boxes", "place_labels",
-           "figure_png", "jaw_links", "scene_bounds", "draw_scene", "grasp_strip_figure", "part_figure",
-           "jaw_drawing_figure", "interface_notes", "gif_bytes"]
+           "close_figure", "figure_png", "jaw_links", "scene_bounds", "draw_scene", "grasp_strip_figure",
+           "part_figure", "jaw_drawing_figure", "interface_notes", "gif_bytes"]
 
 #: colours of the four tips (A and A' match the graph's dA and dA' lines)
 TIP_COLOURS = {"A": "#d62728", "B": "#ff7f0e", "A_prime": "#9467bd", "B_prime": "#2ca02c"}
@@ -205,13 +205,18 @@ def place_labels(fig, *, pad: float = 1.0, rings: int = 10) -> None:
 
 
 # ------------------------------------------------------------------------------------------------ output
+def close_figure(fig) -> None:
+    """Release a figure made here once it is saved: pyplot keeps every figure it made until it is closed (a
+    notebook or a long-lived process would hold each one's memory)."""
+    _plt().close(fig)
+
+
 def figure_png(fig) -> bytes:
     """PNG bytes of a figure (fixed dpi of the figure, no metadata: identical input gives identical bytes);
     closes the figure."""
-    plt = _plt()
     buf = io.BytesIO()
     fig.savefig(buf, format="png", metadata={"Software": None})
-    plt.close(fig)
+    close_figure(fig)
     return buf.getvalue()
 
 

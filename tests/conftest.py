@@ -156,7 +156,15 @@ def _global_state() -> dict:
             "root logger handlers": list(logging.getLogger().handlers),
             "root logger level": logging.getLogger().level,
             "signal handlers": {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)},
-            "numpy errstate": np.geterr()}
+            "numpy errstate": np.geterr(),
+            "open matplotlib figures": _open_figures()}
+
+
+def _open_figures() -> list:
+    """The numbers of pyplot's open figures (none when pyplot is not loaded): a command that leaves one open
+    leaks its memory in a notebook and, past 20, makes pyplot warn."""
+    pyplot = sys.modules.get("matplotlib.pyplot")
+    return [] if pyplot is None else pyplot.get_fignums()
 
 
 _LIBC = ctypes.CDLL(None)
@@ -169,7 +177,7 @@ def in_process_cli(argv: list[str], cwd) -> _subprocess.CompletedProcess:
     printed as logging's last resort does, an uncaught exception as a traceback with exit code 1, SystemExit
     as its code.  Fails (AssertionError) when the command leaves changed global state behind: the working
     folder (`cwd` at the end), the environment, sys.path, the root logger, signal handlers, numpy's error
-    state (all restored first)."""
+    state (all restored first), pyplot's open figures."""
     before = _global_state()
     out, err = io.StringIO(), io.StringIO()
     fd_out, fd_err = tempfile.TemporaryFile(), tempfile.TemporaryFile()
@@ -223,6 +231,8 @@ def in_process_cli(argv: list[str], cwd) -> _subprocess.CompletedProcess:
         for signum, handler in before["signal handlers"].items():
             signal.signal(signum, handler)
         np.seterr(**before["numpy errstate"])
+        for num in set(after["open matplotlib figures"]) - set(before["open matplotlib figures"]):
+            sys.modules["matplotlib.pyplot"].close(num)
     assert not changed, f"`jawgen {' '.join(argv)}` in-process changed {', '.join(changed)}"
     return _subprocess.CompletedProcess(["jawgen", *argv], 0 if code is None else code,
                                         out.getvalue() + captured[0], err.getvalue() + captured[1])
