@@ -389,6 +389,24 @@ def _run_pool(tasks, workers: int, done, fn, run_kwargs: dict) -> None:
             ex.shutdown(wait=False, cancel_futures=True)
 
 
+class _RestoredEnviron:
+    """Closing it puts `os.environ` back as it was when it was made.  A LocalCluster's nannies set variables
+    for their workers (OMP_NUM_THREADS, MKL_NUM_THREADS, OPENBLAS_NUM_THREADS, MALLOC_TRIM_THRESHOLD_,
+    PYTHONHASHSEED, __DASK_PARENT_PID: distributed's `Nanny`, its `pre-spawn-environ`) in this process's
+    environment and leave them there, where every process a notebook or a caller starts afterwards would
+    inherit them; the cluster's own workers need them only while it runs."""
+
+    def __init__(self):
+        self.saved = dict(os.environ)
+
+    def close(self) -> None:
+        for key in set(os.environ) - set(self.saved):
+            del os.environ[key]
+        for key, value in self.saved.items():
+            if os.environ.get(key) != value:
+                os.environ[key] = value
+
+
 def _dask_client(dask, workers: int):
     """(client, things to close): an existing Client as is, "local" a new LocalCluster, otherwise an
     address."""
@@ -399,10 +417,15 @@ def _dask_client(dask, workers: int):
     if not isinstance(dask, str):
         return dask, []
     if dask == "local":
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None)
-        client = Client(cluster)
-        return client, [client, cluster]
+        environ = _RestoredEnviron()
+        try:
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=None)
+            client = Client(cluster)
+        except BaseException:
+            environ.close()
+            raise
+        return client, [client, cluster, environ]
     try:
         client = Client(dask, timeout="20s")
     except (OSError, TimeoutError) as exc:

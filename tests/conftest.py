@@ -223,6 +223,10 @@ def in_process_cli(argv: list[str], cwd) -> _subprocess.CompletedProcess:
         f.close()
     after = _global_state()
     changed = ["the working folder"] * (left != start) + [k for k in before if before[k] != after[k]]
+    if "environ" in changed:
+        keys = sorted(k for k in {*before["environ"], *after["environ"]}
+                      if before["environ"].get(k) != after["environ"].get(k))
+        changed[changed.index("environ")] = f"environ ({', '.join(keys)})"
     if changed:
         os.environ.clear(), os.environ.update(before["environ"])
         sys.path[:] = before["sys.path"]
