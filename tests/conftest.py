@@ -110,10 +110,10 @@ def run_cli(*args, cwd=None, timeout=300, subprocess=False, env=None):
     """`jawgen ARGS` as a user runs it, in folder `cwd` (default: the checkout); a CompletedProcess (text).
 
     By default in this process: `jawgen.cli.main(ARGS)` with what a fresh `python -m jawgen` would see around
-    it (`in_process_cli`), which saves the interpreter's and the libraries' start-up (~1 s of CPU) each call
-    costs as a subprocess. `subprocess=True` (or an `env`) runs the real
-    `python -m jawgen`: for what only a new process shows (start-up imports, environment variables read at
-    import time, pipes, signals, the interpreter's own exit). `timeout` (s) bounds the subprocess only."""
+    it (`in_process_cli`), which saves the interpreter's and the libraries' start-up each call costs as a
+    subprocess (0.4-0.7 s of CPU, measured). `subprocess=True` (or an `env`) runs the real `python -m jawgen`:
+    for what only a new process shows (start-up imports, environment variables read at import time, pipes,
+    signals, the interpreter's own exit). `timeout` (s) bounds the subprocess only."""
     argv = [str(a) for a in args]
     if subprocess or env is not None:
         return _subprocess.run([sys.executable, "-m", "jawgen", *argv], capture_output=True, text=True,
