@@ -238,7 +238,8 @@ def material_depth(material, polygon: Polygon) -> float:
     if not pieces:
         return 0.0
     # GEOS refines the circle to within the tolerance; 1e-4 mm keeps the depth within 2e-4 mm of the truth
-    radii = shapely.length(shapely.maximum_inscribed_circle(np.array(pieces, dtype=object), 1e-4))
+    radii = shapely.length(shapely.maximum_inscribed_circle(np.array(pieces, dtype=object),
+                                                            constants.tol.inscribed_circle))
     return float(2.0 * np.max(radii))
 
 
@@ -266,7 +267,7 @@ def _excluded_radius(tooth, design_tip, inputs) -> float:
     """Material about a tooth that the penetration check leaves to the tip checks: the disc itself, or for a
     point tip machined as a nose the nose and its fillets (nose radius + 2 tool radii; see check_nose)."""
     if design_tip.radius > 0:
-        return tooth.radius + 1e-6
+        return tooth.radius + constants.tol.tooth_disc_margin
     return tooth.radius + 2 * inputs.spec.tool_radius
 
 
@@ -464,7 +465,8 @@ def check_wall(profile: JawProfile, inputs: JawInputs) -> Check:
         core = piece_of_jaw.buffer(-w / 2, quad_segs=QUAD_SEGS)
         # pieces of (numerically) zero area are erosion remnants of features exactly
         # wall_min thick, not islands
-        pieces = [] if core.is_empty else [p for p in getattr(core, "geoms", [core]) if p.area > 1e-6 * w * w]
+        remnant = constants.tol.erosion_remnant_rel * w * w
+        pieces = [] if core.is_empty else [p for p in getattr(core, "geoms", [core]) if p.area > remnant]
         if len(pieces) != 1:
             if pieces:
                 small = min(pieces, key=lambda p: p.area)
@@ -621,7 +623,7 @@ def _chord_width(material, point, axis) -> float:
     line = shapely.LineString([point - far * normal, point + far * normal])
     pieces = shapely.get_parts(shapely.intersection(material, line))
     here = Point(*point)
-    widths = [float(g.length) for g in pieces if g.distance(here) < 1e-9]
+    widths = [float(g.length) for g in pieces if g.distance(here) < constants.tol.coincident]
     return max(widths, default=0.0)
 
 
@@ -674,7 +676,7 @@ def tooth_beams(profile: JawProfile, inputs: JawInputs) -> list:
                 if not body.is_empty else np.asarray(tooth.centre))
         axis = np.asarray(tooth.contact) - root
         a = float(np.hypot(*axis))
-        if a <= 1e-9:
+        if a <= constants.tol.coincident:
             beams.append({"tip": tooth.name, "kind": "neck", "length": 0.0, "deflection": 0.0, "stress": 0.0})
             continue
         axis = axis / a
@@ -683,7 +685,7 @@ def tooth_beams(profile: JawProfile, inputs: JawInputs) -> list:
         reach = min(a, float(np.hypot(*(np.asarray(tooth.centre) - root))))  # sections up to the tooth centre
         s = np.linspace(0.0, reach, _NECK_SECTIONS)
         h = np.array([_neck_width(profile.polygon, root + si * axis, axis) for si in s])
-        h = np.maximum(h, 1e-6)
+        h = np.maximum(h, constants.tol.neck_width_floor)
         inertia = width * h ** 3 / 12
         stress = float(np.max(6 * f_t * (a - s) / (width * h ** 2) + f_a / (width * h)))
         bend = np.trapezoid(f_t * (a - s) ** 2 / (modulus * inertia), s) if reach > 0 else 0.0

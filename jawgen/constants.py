@@ -20,6 +20,24 @@ class Tolerances:
     otherwise; `_rel` fields are fractions of a length scale the code names (the part's span, its
     diameter)."""
 
+    # ---- shared numerical guards (every layer) ------------------------------------------------------------
+    #: the smallest divisor: a norm, a scale or a length a code divides by is taken at least this large, so
+    #: that a zero vector divides to 0 instead of NaN (no length of the pipeline is this small; float64's
+    #: smallest normal number is 2.2e-308)
+    divisor_floor: float = 1e-300
+    #: mm: two points, or two lengths computed by different routes, this close are one (a point on a shapely
+    #: geometry, a ring inside its polygon, a tooth contact at its neck's root, a requested d_A′ among the
+    #: candidates); GEOS and numpy err by ~1e-13 mm on the parts' coordinates (< 1e3 mm)
+    coincident: float = 1e-9
+    #: relative to the magnitude (at least 1 mm or 1 rad): two lengths or angles this close are one (the
+    #: nearest edges of a ring to a point, the final pose among a jaw's poses)
+    tie_rel: float = 1e-9
+    #: rad: two angles this close are one (a profile segment at an arc's end)
+    angle_tie: float = 1e-9
+    #: mm, the smallest length scale a relative tolerance is taken of, so that a degenerate (zero-size) mesh
+    #: still gets a positive one
+    length_scale_floor: float = 1e-9
+
     # ---- the part model (part.py) --------------------------------------------------------------------------
     #: mm, smallest extent an outline may have: 1 nm of part is a units mistake, not a part
     outline_min_extent: float = 1e-6
@@ -69,6 +87,19 @@ class Tolerances:
     #: points): well below `sweep_grid_allowance`, which therefore still covers Clipper's rounding plus this
     sweep_cover_slack: float = 1e-9
 
+    #: relative: a sweep's angle steps are sized for the certified error times (1 − this), so that rounding
+    #: never pushes a step bound over it (`grasp.sweep`)
+    step_bound_margin_rel: float = 1e-12
+    #: relative to the outline's largest coordinate: consecutive vertices of a swept outline this close are
+    #: a repeated vertex (`grasp.sweep.swept_region` rejects it)
+    outline_repeat_rel: float = 1e-12
+    #: dimensionless (the sine of the turn, edges' lengths factored out): a swept outline turning clockwise
+    #: by less than this at a vertex is still convex (collinear vertices of a hull)
+    convex_turn: float = 1e-9
+    #: rad: the angle brackets of a tip contact's change are bisected until narrower than this
+    #: (`grasp.trajectory`; 4 rounds from the trajectory's 0.02° samples)
+    contact_change_width: float = 1e-12
+
     # ---- the search (grasp) --------------------------------------------------------------------------------
     #: mm, the certified error of the region of earlier poses the fixturing tips are tested against
     #: (`grasp.accessibility.ACCESS_SWEEP_TOL`)
@@ -82,6 +113,21 @@ class Tolerances:
     #: dimensionless: two scores (or a score and the branch and bound's limit) this close are tied; the
     #: ranking compares scores rounded to 9 decimals
     score_tie: float = 1e-9
+
+    #: mm: a point this close to a convex outline's boundary takes its edge's normal as its outward normal
+    #: (`grasp.tolerance`; its distance is not a direction)
+    on_boundary: float = 1e-12
+    #: relative to the part's size: a tip whose gap to the part at θd is at most this touches it
+    #: (`grasp.tolerance`, the landing of a moved tip)
+    touch_gap_rel: float = 1e-7
+    #: relative to the part's size: the smallest fixturing-box size the tolerance bisection starts from
+    #: (when the design's early-touch clearance is smaller)
+    box_search_start_rel: float = 1e-4
+    #: relative to the part's size: a point tip with no nose is tried at least this high above the table gap
+    point_tip_lift_rel: float = 1e-6
+    #: mm, GEOS's refinement of a maximum inscribed circle (the tool-radius check's depth, the search's tip
+    #: penetration screen): keeps a depth within 2e-4 mm of the truth
+    inscribed_circle: float = 1e-4
 
     # ---- the mechanics (mechanics/) -----------------------------------------------------------------------
     #: relative to the part's size: lengths (mm) and rates (mm/rad) of the mechanics this close are equal —
@@ -146,6 +192,45 @@ class Tolerances:
     #: numerical noise (kept apart, they would make slivers float32 STL coordinates cannot represent)
     band_contain_slack: float = 1e-5
 
+    #: mm, the web's outline is inset by this (mitred corners) in the solid and the STEP, so its edges cross
+    #: a 3D-cut body cleanly instead of leaving vertices 1e-8 mm apart that float32 merges
+    #: (`cad.solids.WEB_INSET`)
+    web_inset: float = 1e-4
+    #: mm², convex pieces of a swept jaw (`--simulate-with jaws`) smaller than this are dropped: MuJoCo
+    #: rejects meshes of tiny volume (`cad.build.convex_pieces`)
+    sim_piece_min_area: float = 1e-4
+    #: mm², triangles of a constrained triangulation with less area than this are slivers, not pieces
+    triangle_min_area: float = 1e-12
+    #: relative to the union's area: two convex pieces whose union's hull exceeds it by less than this merge
+    #: into one convex piece
+    convex_merge_rel: float = 1e-6
+    #: mm, the cut that removes a lobe detached from a jaw's main piece reaches this far beyond the lobe, so
+    #: no sliver of it survives along the cut
+    lobe_cut_margin: float = 1e-3
+    #: mm, the other jaw's slab cut (`cad.profiles`) reaches this far beyond its dilation
+    slab_cut_margin: float = 1e-6
+    #: mm, added to the closing's radial error bound so a vertex exactly at the bound (float64 rounding) is
+    #: snapped back onto its tooth circle too
+    circle_snap_slack: float = 1e-12
+    #: mm, added to twice the measured error of the approach's translation sweep when it is dilated
+    approach_sweep_allowance: float = 1e-6
+    #: relative to the points' magnitude (at least 1 mm): a slab edge point this close to its XZ hull's
+    #: chord lies on it (`cad.sweep3d.prism_cover`)
+    prism_hull_rel: float = 1e-12
+    #: relative: the bisection for the smallest band error of a 3D sweep stops when its bracket is this
+    #: narrow (the error is then within 0.1 % of the smallest that fits)
+    band_bisection_rel: float = 1e-3
+    #: mm, the band bisection's absolute floor of its bracket, and how far above the largest error its upper
+    #: end starts
+    band_bisection_abs: float = 1e-9
+    #: mm, a prism's Y range overlaps a band only when by more than this (ranges that merely touch do not)
+    band_overlap_min: float = 1e-12
+    #: relative to the stacked bands' volume (plus as many mm³): a 3D jaw's solid whose volume differs from
+    #: its bands' profiles by more is a failed union
+    stack_volume_rel: float = 1e-6
+    #: mm, edge of the cube at a tooth's centre that tests whether the tooth is attached to a 3D jaw's body
+    tooth_probe: float = 1e-3
+
     # ---- the jaw checks (checks.py) ------------------------------------------------------------------------
     #: mm, numerical tolerance of contact and clearance (`checks.TOL`; the search's tip penetration screen):
     #: the profile's circles are polygons with a chord sagitta of 1.2e-3 r, the sweep is simplified by 1e-4 mm
@@ -162,6 +247,16 @@ class Tolerances:
     #: relative to the coordinates' magnitude: rounding slack of the pose-distance bounds (GEOS and numpy err
     #: by ~1e-15; `checks._min_pose_distance`)
     pose_distance_slack_rel: float = 1e-9
+
+    #: mm, the penetration check's excluded disc about a disc tooth reaches this beyond its radius (the
+    #: polygon's vertices lie on the circle)
+    tooth_disc_margin: float = 1e-6
+    #: relative to wall_min²: pieces of an eroded jaw with less area are erosion remnants of features exactly
+    #: wall_min thick, not islands (`checks.check_wall`)
+    erosion_remnant_rel: float = 1e-6
+    #: mm, a tooth neck's section narrower than this is taken as this wide, so the beam's stress stays finite
+    #: (such a neck fails the stress check by far)
+    neck_width_floor: float = 1e-6
 
     # ---- the report (report.py) ----------------------------------------------------------------------------
     #: relative to the part's diameter: outlines in the grasp pictures are simplified by this (below a pixel)

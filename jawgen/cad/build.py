@@ -17,7 +17,7 @@ import numpy as np
 import shapely
 import shapely.affinity
 
-from ..constants import just_before
+from ..constants import just_before, tol
 from ..grasp.motion import SWEEP_TOL, check_angles, jaw_gap_need, jaw_motion, jaw_opening
 from ..grasp.sweep import swept_region
 from . import solids, sweep3d
@@ -93,7 +93,7 @@ def swept_jaw_3d(design, side: str, prof, inputs_side, mesh_planar, prisms=None,
 
 
 def convex_pieces(folder: Path, *, keep: dict | None = None, mirrored: bool = False, simplify: float = 3e-3,
-                  min_area: float = 1e-4) -> dict:
+                  min_area: float = tol.sim_piece_min_area) -> dict:
     """Convex pieces of the swept jaws (jaw frames, mm) for `--simulate-with jaws`, from the DXF profiles.
 
     Returns {"right": [(k, 2) arrays], "left": [...]} for the canonical (solved) jaws: for a mirrored part
@@ -141,11 +141,11 @@ def convex_pieces(folder: Path, *, keep: dict | None = None, mirrored: bool = Fa
     return out
 
 
-def _convex_decomposition(poly, rel_tol: float = 1e-6) -> list:
+def _convex_decomposition(poly, rel_tol: float = tol.convex_merge_rel) -> list:
     """Convex polygons covering `poly`: its constrained triangulation, neighbours
     merged greedily while convex."""
     tri = shapely.constrained_delaunay_triangles(poly)
-    pieces = [t for t in getattr(tri, "geoms", [tri]) if t.area > 1e-12]
+    pieces = [t for t in getattr(tri, "geoms", [tri]) if t.area > tol.triangle_min_area]
     merged = True
     while merged:
         merged = False

@@ -35,6 +35,7 @@ from shapely.geometry import MultiPolygon, Point, Polygon, box
 from shapely.geometry.polygon import orient
 from shapely.ops import nearest_points
 
+from .. import constants
 from ..constants import tol
 from ..errors import InfeasibleGeometry
 from ..grasp.motion import JAW_GAP
@@ -383,7 +384,7 @@ def outward_normal(polygon: Polygon, point) -> np.ndarray:
     p = np.asarray(point, dtype=np.float64)
     t = np.clip(np.einsum("ij,ij->i", p - a, edge) / length**2, 0.0, 1.0)
     dist = np.hypot(*(a + t[:, None] * edge - p).T)
-    near = dist <= dist.min() + 1e-9 * max(1.0, float(length.max()))
+    near = dist <= dist.min() + tol.tie_rel * max(1.0, float(length.max()))
     normals = np.column_stack([edge[:, 1], -edge[:, 0]]) / length[:, None]
     n = normals[near].sum(axis=0)
     return n / np.linalg.norm(n)
@@ -393,7 +394,8 @@ def grasp_pose(inputs: JawInputs) -> tuple:
     """(index, theta, polygon) of the pose at theta_d where the tips touch best
     (release poses share theta_d)."""
     thetas = np.array([theta for theta, _ in inputs.poses])
-    final = np.flatnonzero(np.abs(thetas - inputs.final_theta) <= 1e-9 * max(1.0, abs(inputs.final_theta)))
+    same = tol.tie_rel * max(1.0, abs(inputs.final_theta))
+    final = np.flatnonzero(np.abs(thetas - inputs.final_theta) <= same)
     if final.size == 0:
         final = np.array([int(np.argmin(np.abs(thetas - inputs.final_theta)))])
     polys = np.array([inputs.poses[i][1] for i in final], dtype=object)
@@ -535,7 +537,7 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
             raise InfeasibleGeometry(
                 f"tip {tooth.name}: contact at z = {tooth.contact[1]:.3f} mm is below gripper.table_gap = "
                 f"{spec.table_gap} mm; raise the tip or lower table_gap")
-        if tooth.centre[1] - tooth.radius < spec.table_gap * (1 - 1e-9) - 1e-9:
+        if tooth.centre[1] - tooth.radius < spec.table_gap * (1 - tol.limit_rel) - tol.limit_rel:
             raise InfeasibleGeometry(
                 f"tip {tooth.name}: its tooth (radius {tooth.radius:.3g} mm, the nose of a point tip) "
                 f"reaches down to z = {tooth.centre[1] - tooth.radius:.3f} mm, below gripper.table_gap = "
@@ -714,7 +716,7 @@ def check_holes_in_material(holes, polygon: Polygon, air, teeth, wall: float, la
                 raise InfeasibleGeometry(
                     f"{where} cuts the support of tooth {t.name}; raise the interface's `top`"
                 )
-        if not polygon.buffer(1e-9).contains(ring):
+        if not polygon.buffer(tol.coincident).contains(ring):
             raise InfeasibleGeometry(f"{where} has less than the {wall:.4g} mm wall of jaw material round it")
 
 
@@ -748,7 +750,8 @@ def _drop_thin_lobes(material, teeth, wall: float, tool: float):
              and all(p.distance(Point(*t.centre)) > t.radius + wall / 2 for t in teeth)]
     if not lobes:
         return material
-    cut = shapely.union_all(lobes).buffer(circumscribed(max(wall / 2, tool)) + 1e-3, quad_segs=QUAD_SEGS)
+    reach = circumscribed(max(wall / 2, tool)) + tol.lobe_cut_margin
+    cut = shapely.union_all(lobes).buffer(reach, quad_segs=QUAD_SEGS)
     return material.difference(cut)
 
 
@@ -786,7 +789,7 @@ def trim_clear_of(profile: JawProfile, other, gap: float) -> JawProfile:
     kept.  Only material facing the other jaw is removed: the part never comes there at θd (the other jaw
     holds that space), so the guiding surfaces the part touches elsewhere stay; a tooth the cut detaches from
     the body is carried by a web beside the slab (`carrying_web`), as a tooth the sweep cuts off."""
-    reach = circumscribed(max(gap, profile.tool_radius)) + 1e-6
+    reach = circumscribed(max(gap, profile.tool_radius)) + tol.slab_cut_margin
     cut = other.buffer(reach, quad_segs=QUAD_SEGS)
     material = opening(profile.material.difference(cut), profile.wall_min / 2)
     material = shapely.union_all([material] + [tooth_disc(t) for t in profile.teeth])
@@ -832,7 +835,7 @@ def _snap_to_circles(polygon: Polygon, teeth, tool_radius: float, z_min: float =
     buffer step (1.5e-4 mm for R = 0.5); only vertices that close are moved, so fillet vertices stay where
     they are, and none is moved below z_min (mm, the table-gap cut).
     """
-    tol = 1.25 * tool_radius * (1.0 / math.cos(_HALF_STEP) - 1.0) + 1e-12
+    tol = 1.25 * tool_radius * (1.0 / math.cos(_HALF_STEP) - 1.0) + constants.tol.circle_snap_slack
 
     def snap(coords):
         xy = np.array(coords, dtype=np.float64)
@@ -903,7 +906,7 @@ def segment_bulges(polygon: Polygon, arcs) -> np.ndarray:
         a0 = np.arctan2(d0[:, 1], d0[:, 0])
         step = np.mod(np.arctan2(d1[:, 1], d1[:, 0]) - a0, 2 * np.pi)
         rel = np.mod(a0 - arc.start, 2 * np.pi)
-        inside = rel + step <= (arc.end - arc.start) + 1e-9
+        inside = rel + step <= (arc.end - arc.start) + constants.tol.angle_tie
         hit = on & inside & (step > 0) & (step < np.pi / 2)
         bulges[hit] = np.tan(step[hit] / 4)
     return bulges
@@ -986,7 +989,7 @@ def synthetic_inputs(outline, final_theta: float, tips, *, side: str = "right", 
         ]
     )
     err = float(np.max(shapely.distance(shapely.points(mid_pts), sweep))) if len(mid_pts) else 0.0
-    sweep = sweep.buffer(2 * err + 1e-6, quad_segs=QUAD_SEGS)
+    sweep = sweep.buffer(2 * err + tol.approach_sweep_allowance, quad_segs=QUAD_SEGS)
     steps = [affinity.translate(poses[0], back * f) for f in (1.0, 0.5, 0.1)]
     release = [affinity.translate(final, back * f) for f in (0.1, 0.5, 1.0)]
     pose_list = ([(0.0, p) for p in steps] + [(float(t), p) for t, p in zip(thetas, poses, strict=True)]

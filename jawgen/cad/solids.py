@@ -358,7 +358,7 @@ def web_y_range(profile: JawProfile) -> tuple:
 #: body's boundary, and where the body is a 3D-cut band (a polygon ~1e-9 mm off the profile) the union left
 #: two vertices 1e-8 mm apart that float32 merges (bench part rand-015, --sweep 3d: the STL did not read back
 #: watertight); inset, the web's edges cross the body cleanly. Far below machining tolerance.
-WEB_INSET = 1e-4
+WEB_INSET = tol.web_inset
 
 
 def web_pieces(profile: JawProfile) -> list:

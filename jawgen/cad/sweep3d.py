@@ -46,6 +46,7 @@ import shapely
 from shapely.geometry import MultiLineString, Polygon, box
 from shapely.geometry.polygon import orient
 
+from .. import constants
 from ..constants import just_before, tol
 from ..grasp.motion import SWEEP_TOL, jaw_motion, jaw_opening
 from ..grasp.sweep import sweep_angles, swept_region, tree_union
@@ -264,7 +265,7 @@ def convex_pieces(vertices, faces, *, max_pieces: int = MAX_PIECES, tol: float |
     V = np.asarray(vertices, dtype=np.float64)
     F = np.asarray(faces, dtype=np.int64)
     if tol is None:
-        tol = _LEVEL_REL * max(float(np.linalg.norm(np.ptp(V, axis=0))), 1e-9)
+        tol = _LEVEL_REL * max(float(np.linalg.norm(np.ptp(V, axis=0))), constants.tol.length_scale_floor)
     edges = np.unique(np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1), axis=0)
     ys = np.sort(V[:, 1])
     levels = [ys[0]]
@@ -347,7 +348,7 @@ def prism_cover(pieces, *, cover_tol: float = COVER_TOL, max_prisms: int = MAX_P
         hull = manifold3d.Manifold.hull_points(piece.points).to_mesh64()
         V = np.array(hull.vert_properties, dtype=np.float64)[:, :3].copy()
         F = np.asarray(hull.tri_verts, dtype=np.int64)
-        tol = _SNAP_REL * max(float(np.linalg.norm(np.ptp(V, axis=0))), 1e-9)
+        tol = _SNAP_REL * max(float(np.linalg.norm(np.ptp(V, axis=0))), constants.tol.length_scale_floor)
         edges = np.unique(np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1), axis=0)
         levels = np.unique(np.round(V[:, 1] / tol) * tol)
         V[:, 1] = levels[np.argmin(np.abs(V[:, 1][:, None] - levels[None, :]), axis=1)]
@@ -377,7 +378,8 @@ def prism_cover(pieces, *, cover_tol: float = COVER_TOL, max_prisms: int = MAX_P
             for i in range(n):
                 t0, t1 = i / n, (i + 1) / n
                 ends = np.vstack([Pa + t0 * (Pb - Pa), Pa + t1 * (Pb - Pa)])  # edge points move linearly
-                poly = _hull2d(ends[:, [0, 2]], 1e-12 * max(1.0, float(np.abs(ends).max())))
+                on_chord = constants.tol.prism_hull_rel * max(1.0, float(np.abs(ends).max()))
+                poly = _hull2d(ends[:, [0, 2]], on_chord)
                 if poly is None:
                     continue
                 prisms.append(_prism(poly, ya + t0 * (yb - ya), ya + t1 * (yb - ya), d / n))
@@ -494,7 +496,7 @@ def _ring_taper(ring: np.ndarray, run: np.ndarray) -> float:
     prev, nxt = np.roll(ring, 1, axis=0), np.roll(ring, -1, axis=0)
     chord = nxt - prev
     lam = np.clip(np.einsum("ij,ij->i", ring - prev, chord) / np.maximum(np.einsum("ij,ij->i", chord, chord),
-                                                                         1e-300), 0.0, 1.0)
+                                                                         tol.divisor_floor), 0.0, 1.0)
     d = np.hypot(*(ring - prev - lam[:, None] * chord).T)  # distance to the segment prev -> next
     via = d + np.maximum(np.roll(run, 1), np.roll(run, -1))
     return float(np.max(np.minimum(run, via)))
@@ -563,7 +565,7 @@ def mesh_prisms(vertices, faces, *, cover_tol: float = COVER_TOL, max_prisms: in
     V = np.asarray(vertices, dtype=np.float64)
     F = np.asarray(faces, dtype=np.int64)
     if tol is None:
-        tol = _LEVEL_REL * max(float(np.linalg.norm(np.ptp(V, axis=0))), 1e-9)
+        tol = _LEVEL_REL * max(float(np.linalg.norm(np.ptp(V, axis=0))), constants.tol.length_scale_floor)
     edges = np.unique(np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1), axis=0)
     cuts = _cell_cuts(V, tol, int(max_cells))
     if len(cuts) < 2:
@@ -583,13 +585,14 @@ def mesh_prisms(vertices, faces, *, cover_tol: float = COVER_TOL, max_prisms: in
         runs = _greedy_bands(support, taper, cover_tol)
     if len(runs) > budget:  # the smallest error that fits the budget
         lo_tau = cover_tol
-        hi_tau = float(np.max(support.max(axis=0) - support.min(axis=0)) + taper.max()) + 1e-9
+        hi_tau = (float(np.max(support.max(axis=0) - support.min(axis=0)) + taper.max())
+                  + constants.tol.band_bisection_abs)
         for _ in range(40):
             mid = 0.5 * (lo_tau + hi_tau)
             lo_tau, hi_tau = (
                 (lo_tau, mid) if len(_greedy_bands(support, taper, mid)) <= budget else (mid, hi_tau)
             )
-            if hi_tau - lo_tau <= 1e-3 * hi_tau:
+            if hi_tau - lo_tau <= constants.tol.band_bisection_rel * hi_tau:
                 break
         runs = _greedy_bands(support, taper, hi_tau)
     # the smallest error with that many bands (fewer bands only with a larger error)
@@ -601,8 +604,9 @@ def mesh_prisms(vertices, faces, *, cover_tol: float = COVER_TOL, max_prisms: in
             for i, j in runs
         ),
     )
+    bisection = constants.tol
     for _ in range(30):
-        if hi_tau - lo_tau <= max(1e-3 * hi_tau, 1e-9):
+        if hi_tau - lo_tau <= max(bisection.band_bisection_rel * hi_tau, bisection.band_bisection_abs):
             break
         mid = 0.5 * (lo_tau + hi_tau)
         lo_tau, hi_tau = (lo_tau, mid) if len(_greedy_bands(support, taper, mid)) <= count else (mid, hi_tau)
@@ -1116,7 +1120,9 @@ def swept3d_jaw(
     bands, actives = [], []
     for ya, yb in _bands(ranges, half):
         active = _essential(
-            [i for i, (lo, hi) in enumerate(ranges) if lo < yb - 1e-12 and hi > ya + 1e-12], airs, contains
+            [i for i, (lo, hi) in enumerate(ranges)
+             if lo < yb - tol.band_overlap_min and hi > ya + tol.band_overlap_min],
+            airs, contains
         )
         if bands and actives[-1] == active:
             bands[-1] = (bands[-1][0], yb)  # same air: one band (stacked equal prisms only slow the union)
@@ -1137,7 +1143,7 @@ def swept3d_jaw(
         bands_out.extend(stack)
     body = _stack_solid(stack)
     expected = sum((yb - ya) * m.area for ya, yb, m in stack)
-    if not abs(body.volume() - expected) <= 1e-6 * expected + 1e-6:
+    if not abs(body.volume() - expected) <= tol.stack_volume_rel * expected + tol.stack_volume_rel:
         raise RuntimeError(
             f"{inputs.side} jaw (3D sweep): the stacked bands have {body.volume():.6f} mm^3, their "
             f"profiles {expected:.6f} mm^3 (a failed union; please report this part)"
@@ -1147,7 +1153,7 @@ def swept3d_jaw(
     if len(parts) > 1:  # islands that no band connects to the body (the 2D profile drops them too)
         solid = max(parts, key=lambda m: m.volume())
         for tooth in prof.teeth:
-            cube = manifold3d.Manifold.cube([1e-3] * 3, True).translate(
+            cube = manifold3d.Manifold.cube([tol.tooth_probe] * 3, True).translate(
                 [tooth.centre[0], 0.0, tooth.centre[1]]
             )
             if (solid ^ cube).volume() <= 0:

@@ -370,7 +370,8 @@ def _choices(part: Part, analysis: Analysis, d_A, d_A_prime, log: _SearchLog) ->
     low = grip.table_gap + machined_radius(grip)
     choices = []
     for cand in analysis.candidates:
-        if d_A_prime is not None and not (cand.requested and abs(cand.d_A_prime - d_A_prime) < 1e-9):
+        if d_A_prime is not None and not (cand.requested
+                                          and abs(cand.d_A_prime - d_A_prime) < constants.tol.coincident):
             continue
         if not cand.feasible_d_A and d_A is None:
             continue
@@ -500,7 +501,8 @@ def _pinned_reasons(part: Part, analysis: Analysis, d_A: float, d_A_prime, theta
     g, r = part.geometry, part.gripper.tip_radius
     reasons = []
     for cand in analysis.candidates:
-        if d_A_prime is not None and not (cand.requested and abs(cand.d_A_prime - d_A_prime) < 1e-9):
+        if d_A_prime is not None and not (cand.requested
+                                          and abs(cand.d_A_prime - d_A_prime) < constants.tol.coincident):
             continue
         v = toppling.verdict(g, d_A * part.scale, a_prime_centre(part, cand), analysis.theta_d, thetas=thetas,
                              tip_radius=r, fmt=lambda x: f"{x / part.scale:.4g} {part.units}")
@@ -708,7 +710,7 @@ def _cusp_reason(part: Part, t: TipDesign, sides, cache) -> str | None:
             pieces = [g for g in getattr(inter, "geoms", [inter]) if g.geom_type == "Polygon" and g.area > 0]
             if pieces:
                 d = 2.0 * float(np.max(shapely.length(shapely.maximum_inscribed_circle(
-                    np.array(pieces, dtype=object), 1e-4))))
+                    np.array(pieces, dtype=object), constants.tol.inscribed_circle))))
                 if d > depth:
                     depth, at = d, int(k)
         if depth > PENETRATION_TOL:
@@ -919,7 +921,8 @@ def _fixturing(part, traj, opening, tol, per_side, L, cache=None, min_score=None
     th_d = just_before(traj.theta_d)
     pd = pose(g, [th_d])
     top = float(pd.heights.max())
-    z0 = grip.table_gap + max(r if r > 0 else nose_radius(grip), 1e-6 * L)  # a point tip: its nose
+    # a point tip: its nose
+    z0 = grip.table_gap + max(r if r > 0 else nose_radius(grip), constants.tol.point_tip_lift_rel * L)
     heights = np.linspace(z0, top + r, per_side + 2)[1:-1]
     # a first touch the physics can resolve, not a numerical one
     gap = max(ACCESS_MIN_GAP, constants.tol.access_min_gap_rel * L)

@@ -278,7 +278,7 @@ def _adaptive_steps(outline: np.ndarray, segment: MotionSegment, tol: float):
     a nearly constant |X''| costs three calls whatever the number of steps.
     """
     radius = _radius(outline, segment.pivot)
-    target = tol * (1.0 - 1e-12)  # keep rounding from pushing a step bound over tol
+    target = tol * (1.0 - constants.tol.step_bound_margin_rel)  # rounding never pushes a bound over tol
 
     def n_steps(a: float, b: float, accel: float) -> int:
         h = min(math.sqrt(8.0 * target / (radius + accel)) if radius + accel > 0 else _MAX_STEP, _MAX_STEP)
@@ -402,7 +402,7 @@ def _leading_pieces(outline, segment, angles, accels, group):
 def _pseudo_angle(x: np.ndarray, z: np.ndarray) -> np.ndarray:
     """A strictly increasing function of the polar angle of (x, z) in [0, 2π), valued in [0, 4) (the "diamond
     angle"): orders directions like atan2 at a fraction of its cost. (0, 0) maps to 0."""
-    d = z / np.maximum(np.abs(x) + np.abs(z), 1e-300)
+    d = z / np.maximum(np.abs(x) + np.abs(z), constants.tol.divisor_floor)
     return np.where(x >= 0, np.where(z >= 0, d, 4.0 + d), 2.0 - d)
 
 
@@ -659,19 +659,20 @@ def _validate_outline(outline) -> np.ndarray:
     edge = _next(points) - points
     length = np.linalg.norm(edge, axis=1)
     scale = float(np.abs(points).max()) or 1.0
-    if (length <= 1e-12 * scale).any():
+    if (length <= constants.tol.outline_repeat_rel * scale).any():
         raise ValueError("outline has repeated consecutive vertices; remove them")
     following = _next(edge)
     turn = edge[:, 0] * following[:, 1] - edge[:, 1] * following[:, 0]
     if _area2(points) <= 0:
         raise ValueError("outline must be counter-clockwise with positive area (reverse the vertex order)")
-    if (turn < -1e-9 * length * _next(length)).any():
+    if (turn < -constants.tol.convex_turn * length * _next(length)).any():
         raise ValueError("outline must be convex (pass its convex hull, counter-clockwise)")
     return points
 
 
 def swept_region(outline, segments: Sequence[MotionSegment], translations: Sequence[Translation] = (),
-                 tol: float = 1e-3, simplify: float = 0.0, *, steps_per_piece: int = _GROUP) -> SweptRegion:
+                 tol: float = constants.tol.sweep_certified, simplify: float = 0.0, *,
+                 steps_per_piece: int = _GROUP) -> SweptRegion:
     """Conservative region swept by a convex part over smooth motion segments and translation corridors.
 
     outline: (n, 2) body vertices, CCW, convex, mm. segments: MotionSegment items (pose continuity between

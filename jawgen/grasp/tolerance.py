@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import shapely
 
-from ..constants import just_before
+from ..constants import just_before, tol
 from ..mechanics import toppling
 from ..mechanics.heights import disc_contact, pose
 from ..part import Geometry
@@ -154,8 +154,8 @@ def _signed_distance(points: np.ndarray, verts: np.ndarray):
     sd = np.where(inside, np.take_along_axis(side, j, -1)[..., 0], np.take_along_axis(dist, j, -1)[..., 0])
     near = np.take_along_axis(q, j[..., None], -2)[..., 0, :]
     n_edge = np.take_along_axis(np.broadcast_to(nrm, q.shape), j[..., None], -2)[..., 0, :]
-    away = (points - near) / np.maximum(sd, 1e-300)[..., None]
-    nout = np.where((inside | (sd <= 1e-12))[..., None], n_edge, away)
+    away = (points - near) / np.maximum(sd, tol.divisor_floor)[..., None]
+    nout = np.where((inside | (sd <= tol.on_boundary))[..., None], n_edge, away)
     return sd, near, nout
 
 
@@ -224,7 +224,7 @@ def _touch(ctx: ToleranceContext, side: str, h_first: float, centres: np.ndarray
         inside = shapely.contains_xy(hull, centres[:, 0], centres[:, 1])
         ok &= np.where(inside, -1.0, d) - r > ctx.min_gap
     band = ~early & c.found
-    touched = band[None] & (gap <= 1e-7 * L)
+    touched = band[None] & (gap <= tol.touch_gap_rel * L)
     land = np.where(touched.any(axis=1), np.argmax(touched, axis=1), -1)
     return ok, land
 
@@ -337,7 +337,7 @@ def tolerance(ctx: ToleranceContext, tip, *, ratio: float = 1.1) -> float:
     nums = numbers(tip)
     L = ctx.geometry.size
     cap = 0.05 * L
-    start = max(float(tip.margins.get("early_touch_clearance") or 0.0), 1e-4 * L)
+    start = max(float(tip.margins.get("early_touch_clearance") or 0.0), tol.box_search_start_rel * L)
     t_fix = _bisect(lambda t: _fixturing_box_ok(ctx, nums, t), start, cap, ratio)
     if t_fix == 0.0:
         return 0.0

@@ -170,7 +170,7 @@ def _contact_id(geometry, thetas, height, radius, side):
 
 
 def _refine_changes(
-    geometry, lo, hi, before, height, radius, side, points: int = 129, width: float = 1e-12
+    geometry, lo, hi, before, height, radius, side, points: int = 129, width: float = tol.contact_change_width
 ) -> list:
     """Angles (rad) where the tip's contact changes from `before` (k,) inside each bracket [lo, hi] (k,): all
     brackets at once, cut into `points` − 1 pieces a round around the first sample with another contact, until
