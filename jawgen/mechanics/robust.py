@@ -180,10 +180,10 @@ class _Base:
     thetas: np.ndarray
     g: np.ndarray           # g(θ) = x_COM − x_C of the nominal COM
     found: np.ndarray       # both A and A' touch the part
-    pA: np.ndarray          # (m, 2) A's contact point (a placeholder where a tip misses)
-    nA: np.ndarray          # (m, 2) the part's outward normal there
-    pP: np.ndarray          # (m, 2) A''s contact point
-    nP: np.ndarray          # (m, 2) its outward normal
+    point_A: np.ndarray     # (m, 2) A's contact point (a placeholder where a tip misses)
+    normal_A: np.ndarray    # (m, 2) the part's outward normal there
+    point_P: np.ndarray     # (m, 2) A''s (P for A', as in rolling.statics) contact point
+    normal_P: np.ndarray    # (m, 2) its outward normal
     h: np.ndarray           # A's contact height
     start: np.ndarray       # (m, 2) first vertex of A's edge
     phi: np.ndarray         # direction of A's edge
@@ -199,15 +199,15 @@ class _Base:
     table: np.ndarray = None     # (m,) ±1: the table force's cone edge the drive's kinematics pick (1 left)
 
     def take(self, mask) -> "_Base":
-        kw = {}
-        for f in dataclasses.fields(self):
-            v = getattr(self, f.name)
-            if isinstance(v, np.ndarray) and v.shape[:1] == self.thetas.shape:
-                v = v[mask]
-            elif f.name == "fixed_fails":
-                v = {k: a[mask] for k, a in v.items()}
-            kw[f.name] = v
-        return _Base(**kw)
+        kept = {}
+        for field in dataclasses.fields(self):
+            value = getattr(self, field.name)
+            if isinstance(value, np.ndarray) and value.shape[:1] == self.thetas.shape:
+                value = value[mask]
+            elif field.name == "fixed_fails":
+                value = {k: a[mask] for k, a in value.items()}
+            kept[field.name] = value
+        return _Base(**kept)
 
 
 def _base(geometry: Geometry, thetas, d_A, d_A_prime, tip_radius) -> _Base:
@@ -217,10 +217,10 @@ def _base(geometry: Geometry, thetas, d_A, d_A_prime, tip_radius) -> _Base:
     poses = pose(geometry, state.thetas)
     size = geometry.size
     found = state.found_A & state.found_A_prime
-    pA = np.where(found[:, None], state.point_A, np.array([size, d_A]))
-    nA = np.where(found[:, None], state.normal_A, np.array([1.0, 0.0]))
-    pP = np.where(found[:, None], state.point_A_prime, np.array([-size, d_A_prime]))
-    nP = np.where(found[:, None], state.normal_A_prime, np.array([-1.0, 0.0]))
+    point_A = np.where(found[:, None], state.point_A, np.array([size, d_A]))
+    normal_A = np.where(found[:, None], state.normal_A, np.array([1.0, 0.0]))
+    point_P = np.where(found[:, None], state.point_A_prime, np.array([-size, d_A_prime]))
+    normal_P = np.where(found[:, None], state.normal_A_prime, np.array([-1.0, 0.0]))
     edge = np.maximum(state.edge_A, 0)
     rows = np.arange(len(edge))
     lengths = np.linalg.norm(np.roll(geometry.vertices, -1, axis=0) - geometry.vertices, axis=1)
@@ -230,9 +230,11 @@ def _base(geometry: Geometry, thetas, d_A, d_A_prime, tip_radius) -> _Base:
     closing_rate = -state.ds_dtheta
     contact_height = state.point_A[:, 1]
     return _Base(
-        thetas=state.thetas, g=poses.g, found=found, pA=pA, nA=nA, pP=pP, nP=nP, h=contact_height,
+        thetas=state.thetas, g=poses.g, found=found, point_A=point_A, normal_A=normal_A, point_P=point_P,
+        normal_P=normal_P, h=contact_height,
         start=poses.vertices[rows, edge], phi=poses.phi[rows, edge], length=lengths[edge],
-        z_top=poses.heights[rows, (edge + 1) % geometry.n], ap_phi=np.arctan2(nP[:, 0], -nP[:, 1]),
+        z_top=poses.heights[rows, (edge + 1) % geometry.n],
+        ap_phi=np.arctan2(normal_P[:, 0], -normal_P[:, 1]),
         on_edge=(state.edge_A >= 0) & found, edge_A=state.edge_A, fixed_fails=fixed,
         closing=float(np.nanmin(closing_rate)) if np.isfinite(closing_rate).any() else None,
         contact=float(np.nanmin(state.top - contact_height)) if np.isfinite(contact_height).any() else None,
@@ -252,71 +254,87 @@ def _bases(outlines, theta_d, d_A, d_A_prime, tip_radius):
     outline).  What the robust verdict never reads (evaluate's windows and µ-dependent predicates at the
     nominal µ) is skipped."""
     rows = []                                                   # per outline: (pose, size, edge lengths)
-    for G in outlines:
-        p = pose(G, toppling.theta_grid(G, theta_d))
-        lengths = np.linalg.norm(np.roll(G.vertices, -1, axis=0) - G.vertices, axis=1)
-        rows.append((p, G.size, lengths))
-    counts = np.array([len(p.thetas) for p, _, _ in rows])
+    for outline in outlines:
+        outline_pose = pose(outline, toppling.theta_grid(outline, theta_d))
+        lengths = np.linalg.norm(np.roll(outline.vertices, -1, axis=0) - outline.vertices, axis=1)
+        rows.append((outline_pose, outline.size, lengths))
+    counts = np.array([len(outline_pose.thetas) for outline_pose, _, _ in rows])
     starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(int)
-    M = int(counts.sum())
     groups = {}
-    for k, (p, _, _) in enumerate(rows):
-        groups.setdefault(p.phi.shape[1], []).append(k)
-    out = {}
-    for n, ks in groups.items():
-        P = stack_poses([rows[k][0] for k in ks])
-        size = np.concatenate([np.full(counts[k], rows[k][1]) for k in ks])
-        lengths = np.concatenate([np.broadcast_to(rows[k][2], (counts[k], n)) for k in ks])
-        cA = disc_contact(P, d_A, tip_radius, "right")
-        cP = disc_contact(P, d_A_prime, tip_radius, "left")
-        found = cA.found & cP.found
-        # evaluate's placeholders where a tip misses, and its ds/dθ and pivot slip rate (toppling.evaluate)
-        pA = np.where(found[:, None], cA.point, np.stack([size, np.full(len(size), d_A)], -1))
-        nA = np.where(found[:, None], cA.normal, np.array([1.0, 0.0]))
-        pP = np.where(found[:, None], cP.point, np.stack([-size, np.full(len(size), d_A_prime)], -1))
-        nP = np.where(found[:, None], cP.normal, np.array([-1.0, 0.0]))
-        rate_A, rate_P = tip_advance_rate(pA, nA), tip_advance_rate(pP, nP)
-        slip = -rate_P
-        ds = rate_A + slip
-        drive = outlines[ks[0]].drive
-        table = np.where(table_sign(drive, rate_A, rate_P, tol.contact_length_rel * size) < 0, -1.0, 1.0)
-        slip_rate = np.where(cP.found, slip, np.nan)
-        closes = found & (ds < 0)
-        edge_A = np.where(cA.found, cA.edge, -1)
-        k = np.maximum(edge_A, 0)
-        r = np.arange(len(k))
-        h = cA.point[:, 1]
-        out[n] = dict(
-            thetas=P.thetas, g=P.g, found=found, pA=pA, nA=nA, pP=pP, nP=nP, h=h,
-            start=P.vertices[r, k], phi=P.phi[r, k], length=lengths[r, k],
-            z_top=P.heights[r, (k + 1) % n], ap_phi=np.arctan2(nP[:, 0], -nP[:, 1]),
-            on_edge=(edge_A >= 0) & found, edge_A=edge_A, size=size,
-            ds=np.where(found, ds, np.nan), top_gap=P.heights.max(axis=1) - h,
-            fixed_fails={"contact": ~cA.found, "constraint": cA.found & ~cP.found,
-                         "pivot_slip": found & (slip_rate < 0) & (drive == "any"),
-                         "closing": found & ~closes},
-            table=table)
-    if len(out) == 1:
-        cols = next(iter(out.values()))
-    # a vertex dropped out of some outline: put the rows back in order
-    else:
-        order = np.concatenate([np.arange(starts[k],
-                                          starts[k] + counts[k]) for ks in groups.values() for k in ks])
-        inv = np.empty(M, int)
-        inv[order] = np.arange(M)
-        parts = list(out.values())
-        cols = {key: np.concatenate([o[key] for o in parts])[inv] for key in parts[0] if key != "fixed_fails"}
-        cols["fixed_fails"] = {c: np.concatenate([o["fixed_fails"][c] for o in parts])[inv]
-                               for c in parts[0]["fixed_fails"]}
+    for k, (outline_pose, _, _) in enumerate(rows):
+        groups.setdefault(outline_pose.phi.shape[1], []).append(k)
+    columns = {}
+    for n, members in groups.items():
+        stacked = stack_poses([rows[k][0] for k in members])
+        size = np.concatenate([np.full(counts[k], rows[k][1]) for k in members])
+        lengths = np.concatenate([np.broadcast_to(rows[k][2], (counts[k], n)) for k in members])
+        columns[n] = _group_columns(stacked, size, lengths, outlines[members[0]].drive, d_A, d_A_prime,
+                                    tip_radius)
+    cols = _in_outline_order(columns, groups, starts, counts)
     ds, top_gap = cols.pop("ds"), cols.pop("top_gap")
-    big = _Base(**cols, closing=None, contact=None)
+    base = _Base(**cols, closing=None, contact=None)
     # closing = the smallest −ds/dθ, contact = the smallest (top − h), per outline (None where all NaN)
     closing, contact = [], []
     for s, c in zip(starts, counts, strict=True):
-        cl, ct = -ds[s:s + c], top_gap[s:s + c]
-        closing.append(float(np.nanmin(cl)) if np.isfinite(cl).any() else None)
-        contact.append(float(np.nanmin(ct)) if np.isfinite(ct).any() else None)
-    return big, starts, closing, contact
+        closing_rates, top_gaps = -ds[s:s + c], top_gap[s:s + c]
+        closing.append(float(np.nanmin(closing_rates)) if np.isfinite(closing_rates).any() else None)
+        contact.append(float(np.nanmin(top_gaps)) if np.isfinite(top_gaps).any() else None)
+    return base, starts, closing, contact
+
+
+def _group_columns(stacked, size, lengths, drive, d_A, d_A_prime, tip_radius) -> dict:
+    """The `_Base` columns (and "ds", "top_gap") of the stacked poses of outlines with one vertex count n:
+    `stacked` (M rows, n vertices; `stack_poses`), size (M,) and edge lengths (M, n) mm per row, the part's
+    drive; the contacts by one disc_contact call per tip, with evaluate's placeholders where a tip misses,
+    its ds/dθ and pivot slip rate (toppling.evaluate)."""
+    n = stacked.phi.shape[1]
+    contact_A = disc_contact(stacked, d_A, tip_radius, "right")
+    contact_P = disc_contact(stacked, d_A_prime, tip_radius, "left")
+    found = contact_A.found & contact_P.found
+    point_A = np.where(found[:, None], contact_A.point, np.stack([size, np.full(len(size), d_A)], -1))
+    normal_A = np.where(found[:, None], contact_A.normal, np.array([1.0, 0.0]))
+    point_P = np.where(found[:, None], contact_P.point, np.stack([-size, np.full(len(size), d_A_prime)], -1))
+    normal_P = np.where(found[:, None], contact_P.normal, np.array([-1.0, 0.0]))
+    rate_A, rate_P = tip_advance_rate(point_A, normal_A), tip_advance_rate(point_P, normal_P)
+    slip = -rate_P
+    ds = rate_A + slip
+    table = np.where(table_sign(drive, rate_A, rate_P, tol.contact_length_rel * size) < 0, -1.0, 1.0)
+    slip_rate = np.where(contact_P.found, slip, np.nan)
+    closes = found & (ds < 0)
+    edge_A = np.where(contact_A.found, contact_A.edge, -1)
+    edge = np.maximum(edge_A, 0)
+    row = np.arange(len(edge))
+    height_A = contact_A.point[:, 1]
+    return dict(
+        thetas=stacked.thetas, g=stacked.g, found=found, point_A=point_A, normal_A=normal_A,
+        point_P=point_P, normal_P=normal_P, h=height_A,
+        start=stacked.vertices[row, edge], phi=stacked.phi[row, edge], length=lengths[row, edge],
+        z_top=stacked.heights[row, (edge + 1) % n], ap_phi=np.arctan2(normal_P[:, 0], -normal_P[:, 1]),
+        on_edge=(edge_A >= 0) & found, edge_A=edge_A, size=size,
+        ds=np.where(found, ds, np.nan), top_gap=stacked.heights.max(axis=1) - height_A,
+        fixed_fails={"contact": ~contact_A.found, "constraint": contact_A.found & ~contact_P.found,
+                     "pivot_slip": found & (slip_rate < 0) & (drive == "any"),
+                     "closing": found & ~closes},
+        table=table)
+
+
+def _in_outline_order(columns: dict, groups: dict, starts, counts) -> dict:
+    """One set of columns from the per-vertex-count `columns` {n: columns} of `_group_columns`, with the rows
+    back in the outlines' order (groups {n: [outline index]}, each outline's first row `starts` and row
+    `counts`): a vertex dropped out of some outlines, so their rows were stacked apart."""
+    if len(columns) == 1:
+        return next(iter(columns.values()))
+    total_rows = int(np.sum(counts))
+    order = np.concatenate([np.arange(starts[k], starts[k] + counts[k])
+                            for members in groups.values() for k in members])
+    inverse = np.empty(total_rows, int)
+    inverse[order] = np.arange(total_rows)
+    parts = list(columns.values())
+    cols = {key: np.concatenate([group[key] for group in parts])[inverse]
+            for key in parts[0] if key != "fixed_fails"}
+    cols["fixed_fails"] = {c: np.concatenate([group["fixed_fails"][c] for group in parts])[inverse]
+                           for c in parts[0]["fixed_fails"]}
+    return cols
 
 
 def _criteria_rows(rows: _Base, mu_b, mu_A, mu_P, com_shift):
@@ -330,7 +348,8 @@ def _criteria_rows(rows: _Base, mu_b, mu_A, mu_P, com_shift):
         alpha_b = alpha_b * rows.table[None, :]
     # () or (m,)
     stick = tol.contact_length_rel * np.asarray(rows.size, float)
-    forces = statics(rows.pA, rows.nA, rows.pP, rows.nP, g, alpha_b, alpha_A, alpha_P, stick)
+    forces = statics(rows.point_A, rows.normal_A, rows.point_P, rows.normal_P, g, alpha_b, alpha_A, alpha_P,
+                     stick)
     found = rows.found[None, :]
     driven = (g > 0) | forces["holds"]
     fails = {c: np.broadcast_to(f[None, :], g.shape) for c, f in rows.fixed_fails.items()}
@@ -340,10 +359,10 @@ def _criteria_rows(rows: _Base, mu_b, mu_A, mu_P, com_shift):
     # windows on A's edge (contact heights) for the margins
     com = np.zeros(g.shape + (1, 2))
     com[..., 0, 0] = g
-    win = _edge_windows(rows.start[:, None], rows.phi[:, None], rows.length[:, None], rows.pP[:, None],
+    win = _edge_windows(rows.start[:, None], rows.phi[:, None], rows.length[:, None], rows.point_P[:, None],
                         rows.ap_phi[:, None], com, alpha_A[..., None], alpha_P[..., None],
                         alpha_b[..., None])
-    lo, hi = driven_window(win, rows.pP[:, 0][:, None], stick[..., None, None])
+    lo, hi = driven_window(win, rows.point_P[:, 0][:, None], stick[..., None, None])
     lo, hi = lo[..., 0, :], hi[..., 0, :]                                              # (S, m, 2)
     valid = lo <= hi
     nan = np.where(rows.on_edge, 1.0, np.nan)
@@ -374,15 +393,15 @@ def _per_outline(fails, terms, starts):
     −1, at (S, K) the index of its first failing row, relative to the outline's first row)."""
     margins = {k: _low(v, starts) for k, v in terms.items()}
     S, m = next(iter(fails.values())).shape
-    big = np.iinfo(np.int64).max
+    no_row = np.iinfo(np.int64).max
     idx = np.arange(m)
     first = np.full((S, len(starts)), -1)
-    at = np.full((S, len(starts)), big)
+    at = np.full((S, len(starts)), no_row)
     for ci, c in enumerate(_FIRST_ORDER):
         f = fails.get(c)
         if f is None:
             continue
-        j = np.minimum.reduceat(np.where(f, idx, big), starts, axis=1)
+        j = np.minimum.reduceat(np.where(f, idx, no_row), starts, axis=1)
         # strictly earlier: an equal θ keeps the earlier criterion (_first)
         better = j < at
         first = np.where(better, ci, first)
@@ -434,15 +453,16 @@ def _resolve(part_or_geometry, d_A, d_A_prime, theta_d, tip_radius):
     """(geometry, dA, dA', θd, r (mm, rad), scale, fmt, sign) from the API-edge arguments."""
     if isinstance(part_or_geometry, Part):
         part = part_or_geometry
-        g, sc = part.geometry, part.scale
-        td = resolve_target(g) if theta_d is None else abs(np.radians(float(theta_d)))
-        r = part.gripper.tip_radius if tip_radius is None else tip_radius * sc
-        fmt = lambda v: f"{v / sc:.4g} {part.units}"
-        return g, d_A * sc, d_A_prime * sc, td, r, sc, fmt, (-1.0 if g.mirrored else 1.0)
-    g = part_or_geometry
-    td = resolve_target(g) if theta_d is None else float(theta_d)
+        geometry, scale = part.geometry, part.scale
+        theta = resolve_target(geometry) if theta_d is None else abs(np.radians(float(theta_d)))
+        r = part.gripper.tip_radius if tip_radius is None else tip_radius * scale
+        fmt = lambda v: f"{v / scale:.4g} {part.units}"
+        sign = -1.0 if geometry.mirrored else 1.0
+        return geometry, d_A * scale, d_A_prime * scale, theta, r, scale, fmt, sign
+    geometry = part_or_geometry
+    theta = resolve_target(geometry) if theta_d is None else float(theta_d)
     radius = 0.0 if tip_radius is None else float(tip_radius)
-    return g, float(d_A), float(d_A_prime), td, radius, 1.0, None, 1.0
+    return geometry, float(d_A), float(d_A_prime), theta, radius, 1.0, None, 1.0
 
 
 @dataclass(frozen=True)
@@ -853,24 +873,52 @@ def robustness_report(part: Part, design, *, tip_friction: str = "shared", n_ran
     ranked candidates): the perturbed outlines, and the liftoff check and robust toppling verdict of each (dA,
     dA') (they do not depend on B, B', which often are all that differs between candidates), are then computed
     once.  The reports are the same as without it."""
-    scale, units = part.scale, part.units
-    geometry = part.geometry
-    model = {"tip_friction": tip_friction, "mu_table": list(geometry.mu_table_range),
-             "mu_tip": list(geometry.mu_tip_range),
-             "epsilon": geometry.epsilon / scale, "com_uncertainty": geometry.com_uncertainty / scale,
-             "vertex_samples": f"each vertex ±bisector/±tangent by epsilon, all out, all in, {n_random} "
-                               f"random (seed {seed})"}
-    best = getattr(design, "best", None)
-    if best is None:
+    model = _uncertainty_model(part, tip_friction, n_random, seed)
+    if design.best is None:
         return {"robust": False, "certified": False, "model": model, "worst_margins": {}, "worst_samples": {},
                 "failures": [{"criterion": None, "message": "no design to check"}],
                 "checked": {"mu_corners": 0, "vertex_samples": 0, "com_samples": 0},
                 "closure": None, "pushing": None, "liftoff": None, "message": "no design to check"}
-    theta_d = best.traj.theta_d
-    radius = best.tip_radius
-    sign = -1.0 if geometry.mirrored else 1.0
-    fmt = lambda v: f"{v / scale:.4g} {units}"
-    memo = {} if memo is None else memo
+    checks = _robustness_checks(part, design.best, tip_friction=tip_friction, n_random=n_random, seed=seed,
+                                max_failures=max_failures, first_failure=first_failure,
+                                memo={} if memo is None else memo)
+    return _robustness_entry(part, checks, model, max_failures)
+
+
+@dataclass(frozen=True)
+class _RobustnessChecks:
+    """What `robustness_report` measured for one tip design: the liftoff check (always run), the form closure
+    over the perturbed outlines, the robust toppling verdict and the pushing phase's offset range (each None
+    when first_failure stopped before it), and whether the design is robust."""
+    liftoff: pushing.LiftoffCheck
+    closure: RobustClosure | None
+    verdict: RobustVerdict | None
+    offsets: pushing.OffsetRange | None
+    robust: bool
+
+
+def _uncertainty_model(part: Part, tip_friction: str, n_random: int, seed: int) -> dict:
+    """The report's `model` entry: the uncertainty set the checks cover (friction ranges, ε and the COM's
+    uncertainty in the part's units, how the vertices are sampled)."""
+    geometry, scale = part.geometry, part.scale
+    return {"tip_friction": tip_friction, "mu_table": list(geometry.mu_table_range),
+            "mu_tip": list(geometry.mu_tip_range),
+            "epsilon": geometry.epsilon / scale, "com_uncertainty": geometry.com_uncertainty / scale,
+            "vertex_samples": f"each vertex ±bisector/±tangent by epsilon, all out, all in, {n_random} "
+                              f"random (seed {seed})"}
+
+
+def _robustness_checks(part: Part, best, *, tip_friction: str, n_random: int, seed: int, max_failures: int,
+                       first_failure: bool, memo: dict) -> _RobustnessChecks:
+    """Run the checks of `robustness_report` on the tip design `best` (a grasp.search.TipDesign), cheapest
+    first (liftoff, form closure, the robust toppling verdict; the pushing phase only when it is reported),
+    each computed once per `memo` (see `robustness_report`)."""
+    geometry, scale = part.geometry, part.scale
+    theta_d, radius = best.traj.theta_d, best.tip_radius
+
+    def fmt(length: float) -> str:                        # a length (mm) in the checks' messages
+        return f"{length / scale:.4g} {part.units}"
+
     memo.setdefault(("part", id(part)), part)             # kept alive with the memo, so its id stays unique
 
     def cached(key, make):
@@ -884,7 +932,7 @@ def robustness_report(part: Part, design, *, tip_friction: str = "shared", n_ran
     perturbed = cached(("outlines", geometry.epsilon, n_random, seed),
                        lambda: perturbed_outlines(geometry, geometry.epsilon, n_random, seed))
     heights = (best.d_A / scale, best.d_A_prime / scale)
-    theta_d_file = sign * np.degrees(theta_d)
+    theta_d_file = (-1.0 if geometry.mirrored else 1.0) * np.degrees(theta_d)
     verdict = closure = offsets = None
     lift = cached(("liftoff",) + tips,
                   lambda: pushing.liftoff_check(geometry, best.d_A, best.d_A_prime, theta_d, radius, fmt=fmt))
@@ -905,46 +953,70 @@ def robustness_report(part: Part, design, *, tip_friction: str = "shared", n_ran
         offsets = pushing.robust_offset_range(geometry, best.d_A, best.d_A_prime, tip_radius=radius,
                                               opening=opening, n_random=n_random, seed=seed, fmt=fmt,
                                               outlines=perturbed)
+    return _RobustnessChecks(lift, closure, verdict, offsets, robust)
 
-    def rounded(v):
-        return None if v is None or not np.isfinite(v) else float(round(v, 9)) + 0.0
 
-    # part units (liftoff: per unit weight)
-    worst_margins = {k: rounded(v) for k, v in verdict.worst_margins.items()} if verdict else {}
-    if closure:
-        worst_margins["form_closure"] = rounded(closure.worst_margin)
-    failures = [{"criterion": f.criterion, "angle_deg": rounded(f.angle_deg), "edge": f.edge,
+def _rounded(value):
+    """A margin or angle for design.json: rounded to 9 decimals (-0.0 made 0.0), None when missing or not
+    finite."""
+    return None if value is None or not np.isfinite(value) else float(round(value, 9)) + 0.0
+
+
+def _failures_entry(checks: _RobustnessChecks, scale: float, sign: float, max_failures: int) -> list:
+    """The report's `failures`: the toppling verdict's, then form closure's (at most max_failures each), then
+    the liftoff; angles in degrees with the part file's `sign`, samples in the part's units."""
+    verdict, closure, lift = checks.verdict, checks.closure, checks.liftoff
+    failures = [{"criterion": f.criterion, "angle_deg": _rounded(f.angle_deg), "edge": f.edge,
                  "sample": f.sample.to_dict(scale), "message": f.message}
                 for f in (verdict.failures[:max_failures] if verdict else ())]
-    failures += [{"criterion": "form_closure", "angle_deg": None, "edge": None, "sample": {"vertices": lab},
-                  "message": msg} for lab, msg in (closure.failures[:max_failures] if closure else ())]
+    closure_failures = closure.failures[:max_failures] if closure else ()
+    failures += [{"criterion": "form_closure", "angle_deg": None, "edge": None, "sample": {"vertices": label},
+                  "message": message} for label, message in closure_failures]
     if not lift.ok:
-        failures.append({"criterion": "liftoff", "angle_deg": rounded(sign * lift.angle_deg),
+        failures.append({"criterion": "liftoff", "angle_deg": _rounded(sign * lift.angle_deg),
                          "edge": lift.edge, "sample": {"vertices": "nominal"}, "message": lift.message})
-    push = None
-    if offsets is not None:
-        lo, hi = offsets.lo, offsets.hi
-        if geometry.mirrored:
-            lo, hi = -hi, -lo
-        push = {
-            "A": offsets.sides["A"], "A_prime": offsets.sides["A_prime"],
-            "offset_range": [rounded(lo / scale), rounded(hi / scale)],
-            "all_offsets": bool(offsets.sides["A"]["slides"] and offsets.sides["A_prime"]["slides"]),
-            "message": offsets.message,
-        }
-        if geometry.mirrored:
-            push["A"], push["A_prime"] = dict(push["A"]), dict(push["A_prime"])
-            push["sides_note"] = ("A is on the right jaw of the canonical (mirrored) frame, i.e. the left "
-                                  "jaw in the file")
+    return failures
+
+
+def _pushing_entry(offsets: pushing.OffsetRange | None, scale: float, mirrored: bool) -> dict | None:
+    """The report's `pushing`: each tip's sliding check and the range of part offsets (part units, the file's
+    frame: negated and swapped for a mirrored part) for which the pushing phase works; None when not run."""
+    if offsets is None:
+        return None
+    lo, hi = offsets.lo, offsets.hi
+    if mirrored:
+        lo, hi = -hi, -lo
+    push = {
+        "A": offsets.sides["A"], "A_prime": offsets.sides["A_prime"],
+        "offset_range": [_rounded(lo / scale), _rounded(hi / scale)],
+        "all_offsets": bool(offsets.sides["A"]["slides"] and offsets.sides["A_prime"]["slides"]),
+        "message": offsets.message,
+    }
+    if mirrored:
+        push["A"], push["A_prime"] = dict(push["A"]), dict(push["A_prime"])
+        push["sides_note"] = ("A is on the right jaw of the canonical (mirrored) frame, i.e. the left "
+                              "jaw in the file")
+    return push
+
+
+def _robustness_entry(part: Part, checks: _RobustnessChecks, model: dict, max_failures: int) -> dict:
+    """design.json's `robustness` entry from the checks' results (see `robustness_report` for its keys)."""
+    scale, mirrored = part.scale, part.geometry.mirrored
+    sign = -1.0 if mirrored else 1.0
+    verdict, closure, lift, offsets = checks.verdict, checks.closure, checks.liftoff, checks.offsets
+    # part units (liftoff: per unit weight)
+    worst_margins = {k: _rounded(v) for k, v in verdict.worst_margins.items()} if verdict else {}
+    if closure:
+        worst_margins["form_closure"] = _rounded(closure.worst_margin)
     messages = [verdict.message if verdict else None, closure.message if closure else None, lift.message]
     message = ". ".join(m for m in messages if m) + (f". Pushing: {offsets.message}." if offsets else
                                                      ". (stopped at the first failure)")
     checked = verdict.checked if verdict else {}
     return {
-        "robust": robust, "certified": bool(verdict is not None and verdict.certified), "model": model,
+        "robust": checks.robust, "certified": bool(verdict is not None and verdict.certified), "model": model,
         "worst_margins": worst_margins,
         "worst_samples": {k: s.to_dict(scale) for k, s in verdict.worst_samples.items()} if verdict else {},
-        "failures": failures,
+        "failures": _failures_entry(checks, scale, sign, max_failures),
         "checked": {"mu_corners": int(checked.get("mu_corners", 0)),
                     "vertex_samples": int(checked.get("vertex_samples", 0)),
                     "com_samples": int(checked.get("com_samples", 0)),
@@ -952,11 +1024,11 @@ def robustness_report(part: Part, design, *, tip_friction: str = "shared", n_ran
                     "pushing_samples": (int(offsets.sides["A"]["checked"]
                                             + offsets.sides["A_prime"]["checked"]) if offsets else 0)},
         "closure": {"robust": closure.robust, "worst_margin": worst_margins["form_closure"],
-                    "worst_sample": closure.worst_sample, "nominal_margin": rounded(closure.nominal_margin),
+                    "worst_sample": closure.worst_sample, "nominal_margin": _rounded(closure.nominal_margin),
                     "edge_changes": list(closure.edge_changes)} if closure else None,
-        "pushing": push,
+        "pushing": _pushing_entry(offsets, scale, mirrored),
         "liftoff": {"ok": lift.ok,
-                    "angle_deg": rounded(None if lift.angle_deg is None else sign * lift.angle_deg),
+                    "angle_deg": _rounded(None if lift.angle_deg is None else sign * lift.angle_deg),
                     "phase": lift.phase, "message": lift.message},
         "message": message,
     }
