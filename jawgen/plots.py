@@ -105,8 +105,8 @@ def _draw_edge_heights(ax, graph, theta_deg, scale: float, colors) -> None:
 def _shade_allowed_heights(ax, graph, theta_deg, scale: float) -> None:
     """The heights allowed at each θ (every criterion holds there; olive), and the angles where no height is
     allowed (red)."""
-    lo_all, hi_all = getattr(graph, "allowed_lo", None), getattr(graph, "allowed_hi", None)
-    if lo_all is None or hi_all is None or not lo_all.size:
+    lo_all, hi_all = graph.allowed_lo, graph.allowed_hi
+    if not lo_all.size:
         return
     ok = lo_all <= hi_all
     for p in range(lo_all.shape[1]):
@@ -553,7 +553,7 @@ def _drawing_axes(view: _JawView, profile, width_in: float, dpi: int):
     plt = _plt()
     named = sum(1 for h in profile.holes if h.name)           # interface holes: a note line each, plus two
     notes_h, title_h = 0.72 + (0.12 * (named + 1) if named else 0.0), 0.35
-    if getattr(profile, "carried", ()) and getattr(profile, "web", None) is not None:
+    if profile.carried and profile.web is not None:
         notes_h += 0.24                                 # the web's note (two lines at most)
     ax_w = width_in
     ax_h = ax_w * (view.ylim[1] - view.ylim[0]) / (view.xlim[1] - view.xlim[0])
@@ -589,12 +589,12 @@ def _draw_carried_and_web(ax, view: _JawView, profile) -> None:
     hidden outline in this view); issue 15, item 1.  Nothing without carried teeth."""
     from matplotlib.patches import PathPatch
 
-    islands = getattr(profile, "carried", ()) or ()
+    islands = profile.carried
     for island in islands:
         rings = [view.tr(np.asarray(island.exterior.coords)[:-1])]
         rings += [view.tr(np.asarray(r.coords)[:-1]) for r in island.interiors]
         ax.add_artist(PathPatch(_ring_path(rings), facecolor="#e6e6e6", edgecolor="k", lw=1.0, zorder=2))
-    web = getattr(profile, "web", None)
+    web = profile.web
     if islands and web is not None and not web.is_empty:
         for k, poly in enumerate(getattr(web, "geoms", [web])):
             ring = view.tr(np.asarray(poly.exterior.coords))
@@ -671,8 +671,8 @@ def _drawing_notes(ax, view: _JawView, profile, units: str, scale: float) -> lis
                  f"{f(profile.clearance / scale)}.")
     notes.append(f"Finger width along Y {f(profile.width / scale)} (mount strip "
                  f"{f(profile.base_width / scale)}), centred on the part's mid-plane.")
-    web = getattr(profile, "web", None)
-    if getattr(profile, "carried", ()) and web is not None:
+    web = profile.web
+    if profile.carried and web is not None:
         face = "−Y" if profile.side == "right" else "+Y"
         wx0, wz0, wx1, wz1 = web.bounds
         xa, xb = sorted(float(v) for v in view.tr(np.array([[wx0, wz0], [wx1, wz1]]))[:, 0])

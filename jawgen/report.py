@@ -171,7 +171,7 @@ def profile_xsign(profile, design) -> float:
     same name."""
     centres = design.best.centres
     err = {1.0: 0.0, -1.0: 0.0}
-    for t in getattr(profile, "teeth", ()):
+    for t in profile.teeth:
         if t.name in centres:
             c = np.asarray(centres[t.name], float)
             for s in err:
@@ -181,7 +181,7 @@ def profile_xsign(profile, design) -> float:
 
 def _profile_side(profile, design) -> str:
     """The canonical jaw ("right" carries A and B) a profile belongs to, from its tooth names."""
-    names = {t.name for t in getattr(profile, "teeth", ())}
+    names = {t.name for t in profile.teeth}
     if names & {"A", "B"}:
         return "right"
     if names & {"A_prime", "B_prime"}:
@@ -207,7 +207,7 @@ def _jaw_rings(profile, xs: float, tol: float = 0.0):
         rings = ([np.asarray(p.exterior.coords)[:-1] * S]
                  + [np.asarray(r.coords)[:-1] * S for r in p.interiors])
         out.append(rings)
-    holes = [(np.asarray(h.centre, float) * S, float(h.diameter)) for h in getattr(profile, "holes", ())]
+    holes = [(np.asarray(h.centre, float) * S, float(h.diameter)) for h in profile.holes]
     return out, holes
 
 
@@ -672,7 +672,7 @@ def jaw_table_rows(profile, xs: float, scale: float, units: str, strength=()) ->
     rows.append(["clearance", "", "", f"{f(profile.clearance)}: jaw to part away from the tips"]
                 + (["", ""] if mm else []))
     # teeth the sweep cuts off, carried by a web (issue 15)
-    if getattr(profile, "carried", ()):
+    if profile.carried:
         face = "−Y" if profile.side == "right" else "+Y"
         wx0, wz0, wx1, wz1 = profile.web.bounds
         wa, wb = sorted((xs * wx0, xs * wx1))
@@ -789,7 +789,7 @@ def report_html(design, checks=None, jaws=None, gif: bytes | None = None, drawin
         head.append('<div class="box bad" id="reasons"><b>No design: this part cannot be re-oriented with '
                     'the given '
                     "inputs.</b><ul>" + "".join(f"<li>{_e(r)}</li>" for r in design.reasons) + "</ul></div>")
-    dropped = int(getattr(design.part.geometry, "dropped_points", 0))
+    dropped = int(design.part.geometry.dropped_points)
     if dropped:
         head.append(f'<div class="box" id="dropped"><b>Note:</b> {dropped} outline point(s) inside the '
                     'convex hull '

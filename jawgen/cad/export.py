@@ -197,7 +197,7 @@ def draw_profile(msp, profile, layer: str) -> None:
     for interior in polygon.interiors:
         msp.add_lwpolyline(np.asarray(interior.coords)[:-1].tolist(), format="xy", close=True,
                            dxfattribs={"layer": layer})
-    for island in getattr(profile, "carried", ()):  # teeth the sweep cuts off: cut from the same plate
+    for island in profile.carried:  # teeth the sweep cuts off: cut from the same plate
         island = orient(island, 1.0)
         ring = np.asarray(island.exterior.coords)[:-1].tolist()
         bulges = segment_bulges(island, tip_arcs(island, profile.teeth)).tolist()
@@ -213,7 +213,7 @@ def draw_web(msp, profile, layer: str) -> None:
     """The web that carries the teeth the part's sweep cuts off (issue 15; `JawProfile.web`), as closed
     LWPOLYLINEs (its outline, a plate beside the finger), with its extents dimensioned (DXF linear dimensions,
     mm) and a note of its thickness and face."""
-    web = getattr(profile, "web", None)
+    web = profile.web
     if web is None:
         return
     for piece in getattr(web, "geoms", [web]):
@@ -242,7 +242,7 @@ WEB_LAYER = DxfLayer("WEB", 4, "web beside the finger that carries cut-off teeth
 
 def jaw_layers(profile) -> tuple:
     """The DXF layers of a jaw: JAW_LAYERS, and WEB_LAYER when its profile has a web."""
-    return JAW_LAYERS + (WEB_LAYER,) if getattr(profile, "web", None) is not None else JAW_LAYERS
+    return JAW_LAYERS + (WEB_LAYER,) if profile.web is not None else JAW_LAYERS
 
 
 def draw_holes(msp, profile, layer: str) -> None:

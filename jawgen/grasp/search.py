@@ -134,7 +134,7 @@ class Design:
         out["alternatives"] = [tips_to_dict(t, p) for t in self.alternatives]
         out["reasons"] = list(self.reasons)
         # outline points the convex hull left out (inside it, or collinear): the design is for the hull
-        out["dropped_points"] = int(getattr(g, "dropped_points", 0))
+        out["dropped_points"] = int(g.dropped_points)
         out["part_input"] = part_input(p)
         # the jaws are rebuilt from this file by `jawgen check`: their geometry may change between versions
         out["jawgen_version"] = __version__

@@ -60,7 +60,7 @@ class Analysis:
             "units": self.part.units,
             "direction": "clockwise" if g.mirrored else "counter-clockwise",
             "vertices": np.round(g.to_file_frame(g.vertices), 9).tolist(),
-            "dropped_points": getattr(g, "dropped_points", 0),
+            "dropped_points": g.dropped_points,
             "pivots": [{"vertex": p + 1, "from_deg": deg(a), "to_deg": deg(b)} for a, b, p in segs],
             "stable_angles_deg": [deg(a) for a in self.range.stable],
             "unstable_angles_deg": [deg(a) for a in self.range.unstable],
