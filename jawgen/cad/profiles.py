@@ -532,45 +532,15 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
     messages (a left jaw is built mirrored)."""
     c, tool, wall = spec.clearance, spec.tool_radius, spec.wall_min
     teeth = effective_teeth(inputs, spec)
-    for tooth in teeth:
-        if tooth.contact[1] < spec.table_gap:
-            raise InfeasibleGeometry(
-                f"tip {tooth.name}: contact at z = {tooth.contact[1]:.3f} mm is below gripper.table_gap = "
-                f"{spec.table_gap} mm; raise the tip or lower table_gap")
-        if tooth.centre[1] - tooth.radius < spec.table_gap * (1 - tol.limit_rel) - tol.limit_rel:
-            raise InfeasibleGeometry(
-                f"tip {tooth.name}: its tooth (radius {tooth.radius:.3g} mm, the nose of a point tip) "
-                f"reaches down to z = {tooth.centre[1] - tooth.radius:.3f} mm, below gripper.table_gap = "
-                f"{spec.table_gap} mm; "
-                "raise the tip, lower table_gap or use disc tips (tip_radius > 0)"
-            )
+    _check_teeth_above_table(teeth, spec)
     air = inputs.air
-
-    _, _, final = grasp_pose(inputs)
-    centres = np.array([t.centre for t in teeth])
-    radii = np.array([t.radius for t in teeth])
-    x_split = float(final.centroid.x)
-    # a swept block starts half a jaw gap past the final pose's centroid, so the two jaws' blocks, which
-    # start from the same point, keep JAW_GAP between them at θd (the teeth may still reach across)
-    x_split = x_split + JAW_GAP / 2
-    # the swept block never crosses the split (it would meet the other jaw's block);
-    # teeth beyond it reach back
-    x0 = float(centres[:, 0].max()) if style == "tips" else x_split
-    tab_len, tab_h = mount_size(spec)
-    # the block reaches past everything the part sweeps (and past the teeth) by a wall, so the body behind
-    # every tooth is whole material and the necks have something to join
-    x1 = max(x0 + tab_len, float((centres[:, 0] + radii).max()) + 2 * wall, float(air.bounds[2]) + 2 * wall)
-    z0 = spec.table_gap
-    over = shapely.intersection(air, box(x0, -1e9, x1, 1e9))  # the air over the block
-    part_top = over.bounds[3] if not over.is_empty else -math.inf
-    z_tab = max(part_top, float((centres[:, 1] + radii).max()), z0) + wall
-    z_tab, z1 = mount_heights(spec, z_tab)
-    block = (x0, z0, x1, z1)
-    mount = (x1 - tab_len, z_tab, x1, z1)
+    extent = _block_extent(inputs, style, spec, teeth)
+    x0, z0, x1, z1 = extent.block
+    mount = extent.mount
     holes = mount_holes(spec, mount)
     z_hole = float(np.mean([h.centre[1] for h in holes]))
 
-    body = box(*block).difference(air)
+    body = box(*extent.block).difference(air)
     body = opening(body, wall / 2)  # no material thinner than the minimum wall
     tab = box(*mount)
     pieces = [p for p in _polygons(body) if p.intersects(tab)]
@@ -578,33 +548,7 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
         raise InfeasibleGeometry(f"{side} jaw ({style}): the sweep cuts through the whole block; widen the "
                                  "stroke or move the tips")
     body = max(pieces, key=lambda p: p.area)
-
-    grown = [body]
-    for tooth, r in zip(teeth, radii, strict=True):
-        tip_disc = tooth_disc(tooth)
-        best = None
-        # straight back first; where the sweep wraps round the tip (a corner of the part
-        # passes just above or below it), slanted necks and one straight up to the mount
-        # reach the body through the free air instead
-        for angle in (0.0, 20.0, -20.0, 40.0, -40.0, 60.0, -60.0, 90.0):
-            a = math.radians(angle)
-            h = max(r, 0.55 * wall)  # neck half-width: at least the minimum wall ...
-            reach = max(x0 - tooth.centre[0], 0.0) / max(math.cos(a), 0.3) + r + c + 2 * h
-            if angle == 90.0:
-                reach = max(z1 - tooth.centre[1], 0.0) + h
-            # ... and stiff
-            h = max(h, neck_half_width(reach, inputs.thickness + 2 * spec.finger_margin, spec))
-            back = disc(tooth.centre + reach * np.array([math.cos(a), math.sin(a)]), h)
-            neck = shapely.convex_hull(shapely.union(tip_disc, back)).difference(air)
-            neck = neck.intersection(box(-1e9, z0, x1, z1))  # the neck ends inside the block, never behind it
-            piece = shapely.union(tip_disc, neck)
-            joined = shapely.union(piece, body)
-            if len(_polygons(joined)) == 1:
-                best = piece
-                break
-            if best is None:
-                best = piece
-        grown.append(best)
+    grown = [body] + [_tooth_with_neck(tooth, body, inputs, spec, extent.block) for tooth in teeth]
     material = shapely.union_all(grown)
     material = closing(material, tool)  # tool-radius fillets in every concave corner
     material = material.intersection(box(-1e9, z0, 1e9, 1e9))
@@ -621,9 +565,9 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
     width = inputs.thickness + 2 * spec.finger_margin
     base_width = max(width, spec.mount_base_thickness, spec.mount_cbore_depth + wall)
     dims = {
-        "x_front": x0, "x_back": x1, "x_split": x_split if style == "swept" else None,
+        "x_front": x0, "x_back": x1, "x_split": extent.x_split if style == "swept" else None,
         "z_bottom": z0, "z_top": z1, "mount_z": z_hole, "mount_spacing": spec.mount_spacing,
-        "part_top": part_top, "tips": _tip_dimensions(teeth),
+        "part_top": extent.part_top, "tips": _tip_dimensions(teeth),
     }
     return JawProfile(
         polygon=polygon,
@@ -633,7 +577,7 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
         holes=holes,
         bbox=tuple(polygon.bounds),
         teeth=teeth,
-        block=block,
+        block=extent.block,
         mount=mount,
         width=width,
         base_width=base_width,
@@ -646,6 +590,96 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
         web=web,
         web_thickness=web_thickness(inputs.thickness, spec) if web is not None else 0.0,
     )
+
+
+def _check_teeth_above_table(teeth, spec: GripperSpec) -> None:
+    """Raise InfeasibleGeometry when a tooth's contact, or its disc (a point tip's nose), reaches below the
+    gripper's table gap (mm; equal within `tol.limit_rel` passes)."""
+    for tooth in teeth:
+        if tooth.contact[1] < spec.table_gap:
+            raise InfeasibleGeometry(
+                f"tip {tooth.name}: contact at z = {tooth.contact[1]:.3f} mm is below gripper.table_gap = "
+                f"{spec.table_gap} mm; raise the tip or lower table_gap")
+        if tooth.centre[1] - tooth.radius < spec.table_gap * (1 - tol.limit_rel) - tol.limit_rel:
+            raise InfeasibleGeometry(
+                f"tip {tooth.name}: its tooth (radius {tooth.radius:.3g} mm, the nose of a point tip) "
+                f"reaches down to z = {tooth.centre[1] - tooth.radius:.3f} mm, below gripper.table_gap = "
+                f"{spec.table_gap} mm; "
+                "raise the tip, lower table_gap or use disc tips (tip_radius > 0)"
+            )
+
+
+@dataclass(frozen=True)
+class _BlockExtent:
+    """Where a right jaw's block and mount lie (jaw frame, mm): block (x0, z0, x1, z1) the rectangle the
+    body is cut from, mount (x0, z0, x1, z1) the mounting tab at its back top, x_split the x past which the
+    other jaw's block lies, part_top the top of the air the part sweeps over the block (−inf if none)."""
+    block: tuple
+    mount: tuple
+    x_split: float
+    part_top: float
+
+
+def _block_extent(inputs: JawInputs, style: str, spec: GripperSpec, teeth) -> _BlockExtent:
+    """The block and mount of a right jaw of `style` ("tips": the block starts behind the teeth; "swept": at
+    the split between the jaws) for its effective `teeth`: the block reaches past everything the part sweeps
+    and past the teeth by a wall, and up to the mount's heights (`mount_heights`)."""
+    wall = spec.wall_min
+    _, _, final = grasp_pose(inputs)
+    centres = np.array([t.centre for t in teeth])
+    radii = np.array([t.radius for t in teeth])
+    # a swept block starts half a jaw gap past the final pose's centroid, so the two jaws' blocks, which
+    # start from the same point, keep JAW_GAP between them at θd (the teeth may still reach across)
+    x_split = float(final.centroid.x) + JAW_GAP / 2
+    # the swept block never crosses the split (it would meet the other jaw's block);
+    # teeth beyond it reach back
+    x0 = float(centres[:, 0].max()) if style == "tips" else x_split
+    tab_len, tab_h = mount_size(spec)
+    # the block reaches past everything the part sweeps (and past the teeth) by a wall, so the body behind
+    # every tooth is whole material and the necks have something to join
+    air = inputs.air
+    x1 = max(x0 + tab_len, float((centres[:, 0] + radii).max()) + 2 * wall, float(air.bounds[2]) + 2 * wall)
+    z0 = spec.table_gap
+    over = shapely.intersection(air, box(x0, -1e9, x1, 1e9))  # the air over the block
+    part_top = over.bounds[3] if not over.is_empty else -math.inf
+    z_tab = max(part_top, float((centres[:, 1] + radii).max()), z0) + wall
+    z_tab, z1 = mount_heights(spec, z_tab)
+    return _BlockExtent(block=(x0, z0, x1, z1), mount=(x1 - tab_len, z_tab, x1, z1), x_split=x_split,
+                        part_top=part_top)
+
+
+#: degrees, the neck directions tried from a tooth back to the body, in order: straight back first; where the
+#: sweep wraps round the tip (a corner of the part passes just above or below it), slanted necks and one
+#: straight up to the mount reach the body through the free air instead
+_NECK_ANGLES_DEG = (0.0, 20.0, -20.0, 40.0, -40.0, 60.0, -60.0, 90.0)
+
+
+def _tooth_with_neck(tooth, body: Polygon, inputs: JawInputs, spec: GripperSpec, block: tuple):
+    """A tooth's disc and the neck that joins it to the jaw's `body` (mm): the first of `_NECK_ANGLES_DEG`
+    whose neck (a hull of the disc and a disc `reach` back, clear of the air, inside the block (x0, z0, x1,
+    z1)) joins the body, else the straight one.  The neck's half-width is at least 0.55 wall_min and the
+    tooth radius, and stiff enough (`neck_half_width`)."""
+    x0, z0, x1, z1 = block
+    r, c, wall, air = tooth.radius, spec.clearance, spec.wall_min, inputs.air
+    tip_disc = tooth_disc(tooth)
+    best = None
+    for angle in _NECK_ANGLES_DEG:
+        a = math.radians(angle)
+        half_width = max(r, 0.55 * wall)  # neck half-width: at least the minimum wall ...
+        reach = max(x0 - tooth.centre[0], 0.0) / max(math.cos(a), 0.3) + r + c + 2 * half_width
+        if angle == 90.0:
+            reach = max(z1 - tooth.centre[1], 0.0) + half_width
+        # ... and stiff
+        half_width = max(half_width, neck_half_width(reach, inputs.thickness + 2 * spec.finger_margin, spec))
+        back = disc(tooth.centre + reach * np.array([math.cos(a), math.sin(a)]), half_width)
+        neck = shapely.convex_hull(shapely.union(tip_disc, back)).difference(air)
+        neck = neck.intersection(box(-1e9, z0, x1, z1))  # the neck ends inside the block, never behind it
+        piece = shapely.union(tip_disc, neck)
+        if len(_polygons(shapely.union(piece, body))) == 1:
+            return piece
+        if best is None:
+            best = piece
+    return best
 
 
 # ---- the mount: the shorthand `mount_*` keys or the gripper's `[gripper.interface]` (jawgen.part.Interface)
