@@ -19,6 +19,7 @@ triangulation and the boolean path's simplification (< SIMPLIFY_TOL).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 import shapely
@@ -185,24 +186,9 @@ def _stepped_mesh(profile: JawProfile):
     rings = [_drop_close(r, tol) for r in raw]
     if any(len(r) < 3 for r in rings) or not _float32_distinct(np.vstack(rings)):
         return None
-    boundary = polygon.boundary
-    holes = []  # [centre, cbore radius, bolt radius, step y, room: free radius around the centre]
-    for hole in profile.holes:
-        rb, rc, depth = hole.diameter / 2, hole.cbore_diameter / 2, hole.cbore_depth
-        if not (rb > margin and rc > rb + margin and margin < depth < w - margin):
-            return None
-        centre = shapely.Point(float(hole.centre[0]), float(hole.centre[1]))
-        room = boundary.distance(centre)
-        if not (polygon.contains(centre) and room > rc + margin):
-            return None
-        holes.append([np.asarray(hole.centre, dtype=np.float64), rc, rb, y0 + depth, room])
-    for i, a in enumerate(holes):
-        for b in holes[i + 1:]:
-            gap = float(np.hypot(*(a[0] - b[0])))
-            if not gap > a[1] + b[1] + margin:
-                return None
-            a[4] = min(a[4], gap / 2)
-            b[4] = min(b[4], gap / 2)
+    holes = _stepped_holes(profile, polygon, margin)
+    if holes is None:
+        return None
 
     verts: list = []
     count = 0
@@ -223,22 +209,24 @@ def _stepped_mesh(profile: JawProfile):
     # cap: the profile's long rings are then ear-clipped once for both caps (ear clipping dominates the
     # cost), and the rest of each cap lies between concentric rings (`_ring_between`).
     cos = math.cos(math.pi / _SPLIT_SEGMENTS)
-    split = all((h[1] + margin) / cos < h[4] - margin for h in holes)
+    split = all((h.cbore_radius + margin) / cos < h.room - margin for h in holes)
     holes_lo, holes_hi = [], []  # (clockwise hole polygon, its vertex ids) in each cap's triangulation
 
     def between(outer, outer_start, inner, inner_start, ids, up):
         t = np.concatenate(ids)[_ring_between(outer, outer_start, inner, inner_start)]
         tris.append(t[:, ::-1] if up else t)
 
-    for centre, rc, rb, ys, room in holes:
-        cb, bolt = _circle_xz(centre, rc), _circle_xz(centre, rb)  # counter-clockwise, vertex 0 at angle 0
-        cb_lo, cb_step = block(cb, y0), block(cb, ys)
-        bolt_step, bolt_hi = block(bolt, ys), block(bolt, y1)
+    for hole in holes:
+        centre, room = hole.centre, hole.room
+        # counter-clockwise, vertex 0 at angle 0
+        cb, bolt = _circle_xz(centre, hole.cbore_radius), _circle_xz(centre, hole.bolt_radius)
+        cb_lo, cb_step = block(cb, y0), block(cb, hole.step_y)
+        bolt_step, bolt_hi = block(bolt, hole.step_y), block(bolt, y1)
         # the material is outside the circles: their walls run clockwise
         walls += [(cb_lo[::-1], cb_step[::-1]), (bolt_step[::-1], bolt_hi[::-1])]
         between(cb, 0.0, bolt, 0.0, [cb_step, bolt_step], False)  # the step annulus faces -Y
         if split:
-            radius = ((rc + margin) / cos + room - margin) / 2
+            radius = ((hole.cbore_radius + margin) / cos + room - margin) / 2
             angle = np.pi * (2 * np.arange(_SPLIT_SEGMENTS) + 1) / _SPLIT_SEGMENTS
             ring = np.column_stack([centre[0] + radius * np.cos(angle), centre[1] + radius * np.sin(angle)])
             ring_lo, ring_hi = block(ring, y0), block(ring, y1)
@@ -249,26 +237,83 @@ def _stepped_mesh(profile: JawProfile):
         else:
             holes_lo.append((cb[::-1], cb_lo[::-1]))
             holes_hi.append((bolt[::-1], bolt_hi[::-1]))
-    if split:
-        t = _triangulate(rings + [p for p, _ in holes_lo])
-        tris.append(np.concatenate(lo + [i for _, i in holes_lo])[t])
-        tris.append(np.concatenate(hi + [i for _, i in holes_hi])[t][:, ::-1])
-    else:
-        tris.append(
-            np.concatenate(lo + [i for _, i in holes_lo])[_triangulate(rings + [p for p, _ in holes_lo])]
-        )
-        t = _triangulate(rings + [p for p, _ in holes_hi])
-        tris.append(np.concatenate(hi + [i for _, i in holes_hi])[t][:, ::-1])
-    for a0, a1 in walls:  # the material is left of each edge p -> q (p at a0, q at b0): the wall faces right
-        b0, b1 = np.roll(a0, -1), np.roll(a1, -1)
-        tris.append(np.column_stack([a0, b1, b0]))
-        tris.append(np.column_stack([a0, a1, b1]))
+    tris += _cap_faces(rings, lo, hi, holes_lo, holes_hi, split)
+    tris += _wall_faces(walls)
     mesh = manifold3d.Mesh64(np.ascontiguousarray(np.vstack(verts)),
                              np.ascontiguousarray(np.vstack(tris), dtype=np.uint64))
     solid = manifold3d.Manifold(mesh)
     if solid.status() != manifold3d.Error.NoError or solid.is_empty():
         return None
     return solid
+
+
+@dataclass(frozen=True)
+class _StepHole:
+    """A mount hole of a directly meshed jaw (`_stepped_mesh`): centre (2,) XZ mm, the counterbore's and the
+    bolt's radii (mm), step_y the y (mm) where the counterbore ends, room the free radius (mm) about the
+    centre (to the profile's boundary and half-way to the other holes)."""
+    centre: np.ndarray
+    cbore_radius: float
+    bolt_radius: float
+    step_y: float
+    room: float
+
+
+def _stepped_holes(profile: JawProfile, polygon, margin: float) -> list | None:
+    """The `_StepHole`s of `profile`'s mount holes in its (oriented) `polygon`, or None when one cannot be
+    meshed directly: a circle within `margin` (mm) of another circle, of the profile's boundary or of a cap
+    (depth), or a centre outside the profile."""
+    width = float(profile.width)
+    boundary = polygon.boundary
+    found = []  # (centre, cbore radius, bolt radius, step y, room)
+    for hole in profile.holes:
+        bolt_radius, cbore_radius, depth = hole.diameter / 2, hole.cbore_diameter / 2, hole.cbore_depth
+        if not (bolt_radius > margin and cbore_radius > bolt_radius + margin
+                and margin < depth < width - margin):
+            return None
+        centre = shapely.Point(float(hole.centre[0]), float(hole.centre[1]))
+        room = boundary.distance(centre)
+        if not (polygon.contains(centre) and room > cbore_radius + margin):
+            return None
+        found.append([np.asarray(hole.centre, dtype=np.float64), cbore_radius, bolt_radius,
+                      -width / 2 + depth, room])
+    for i, a in enumerate(found):
+        for b in found[i + 1:]:
+            gap = float(np.hypot(*(a[0] - b[0])))
+            if not gap > a[1] + b[1] + margin:
+                return None
+            a[4] = min(a[4], gap / 2)
+            b[4] = min(b[4], gap / 2)
+    return [_StepHole(*hole) for hole in found]
+
+
+def _cap_faces(rings, lo, hi, holes_lo, holes_hi, split: bool) -> list:
+    """The triangles (vertex ids (t, 3)) of the caps at y = -w/2 (`lo`: the rings' ids there, facing -Y) and
+    +w/2 (`hi`, facing +Y) of `_stepped_mesh`: the profile's rings minus the hole polygons of each cap
+    (holes_lo, holes_hi: (clockwise polygon, its ids)); with `split` both caps share one triangulation."""
+    faces = []
+    if split:
+        t = _triangulate(rings + [p for p, _ in holes_lo])
+        faces.append(np.concatenate(lo + [i for _, i in holes_lo])[t])
+        faces.append(np.concatenate(hi + [i for _, i in holes_hi])[t][:, ::-1])
+    else:
+        faces.append(
+            np.concatenate(lo + [i for _, i in holes_lo])[_triangulate(rings + [p for p, _ in holes_lo])]
+        )
+        t = _triangulate(rings + [p for p, _ in holes_hi])
+        faces.append(np.concatenate(hi + [i for _, i in holes_hi])[t][:, ::-1])
+    return faces
+
+
+def _wall_faces(walls) -> list:
+    """The triangles of the walls between rings of vertex ids (a0 at one y, a1 at another): the material is
+    left of each edge p -> q (p at a0, q at b0), so the wall faces right."""
+    faces = []
+    for a0, a1 in walls:
+        b0, b1 = np.roll(a0, -1), np.roll(a1, -1)
+        faces.append(np.column_stack([a0, b1, b0]))
+        faces.append(np.column_stack([a0, a1, b1]))
+    return faces
 
 
 def _boolean_solid(profile: JawProfile, *, simplify: bool = True):
