@@ -579,48 +579,10 @@ def mesh_prisms(vertices, faces, *, cover_tol: float = COVER_TOL, max_prisms: in
     dots = coords @ np.vstack([np.cos(angles), np.sin(angles)])
     starts = np.concatenate([[0], np.flatnonzero(np.diff(index)) + 1])
     support = np.maximum.reduceat(dots, starts, axis=0)  # (cells, directions)
-    budget = max(1, int(max_prisms))
-    runs = _greedy_bands(support, taper, merge_tol)
-    if len(runs) > budget:
-        runs = _greedy_bands(support, taper, cover_tol)
-    if len(runs) > budget:  # the smallest error that fits the budget
-        lo_tau = cover_tol
-        hi_tau = (float(np.max(support.max(axis=0) - support.min(axis=0)) + taper.max())
-                  + constants.tol.band_bisection_abs)
-        for _ in range(40):
-            mid = 0.5 * (lo_tau + hi_tau)
-            lo_tau, hi_tau = (
-                (lo_tau, mid) if len(_greedy_bands(support, taper, mid)) <= budget else (mid, hi_tau)
-            )
-            if hi_tau - lo_tau <= constants.tol.band_bisection_rel * hi_tau:
-                break
-        runs = _greedy_bands(support, taper, hi_tau)
-    # the smallest error with that many bands (fewer bands only with a larger error)
-    count = len(runs)
-    lo_tau, hi_tau = (
-        0.0,
-        max(
-            float(np.max(support[i:j].max(axis=0) - support[i:j].min(axis=0)) + taper[i:j].max())
-            for i, j in runs
-        ),
-    )
-    bisection = constants.tol
-    for _ in range(30):
-        if hi_tau - lo_tau <= max(bisection.band_bisection_rel * hi_tau, bisection.band_bisection_abs):
-            break
-        mid = 0.5 * (lo_tau + hi_tau)
-        lo_tau, hi_tau = (lo_tau, mid) if len(_greedy_bands(support, taper, mid)) <= count else (mid, hi_tau)
-    runs = _greedy_bands(support, taper, hi_tau) if hi_tau > 0 else runs
+    runs = _band_runs(support, taper, merge_tol, cover_tol, max(1, int(max_prisms)))
     ends = np.concatenate([starts, [len(coords)]])  # cell c's hull corners: coords[ends[c]:ends[c + 1]]
     bands = [[float(cuts[i]), float(cuts[j]), coords[ends[i]:ends[j]]] for i, j in runs]
-    while len(bands) > 1:  # a band of no area (a tip, an edge) joins its neighbour
-        flat = [k for k, (_, _, pts) in enumerate(bands) if _outer_hull2d(pts, tol) is None]
-        if not flat:
-            break
-        k = flat[0]
-        other = k - 1 if k > 0 else k + 1
-        lo, hi = min(k, other), max(k, other)
-        bands[lo:hi + 1] = [[bands[lo][0], bands[hi][1], np.vstack([bands[lo][2], bands[hi][2]])]]
+    bands = _without_flat_bands(bands, tol)
     out = []
     for y0, y1, pts in bands:
         poly = _outer_hull2d(pts, tol)
@@ -637,6 +599,58 @@ def mesh_prisms(vertices, faces, *, cover_tol: float = COVER_TOL, max_prisms: in
             gaps = np.max(shapely.distance(corners[:, None], cells[None, :]), axis=0)
         out.append(_prism(poly, y0, y1, float(np.max(gaps + taper[inside]))))
     return tuple(out)
+
+
+def _band_runs(support, taper, merge_tol: float, cover_tol: float, budget: int) -> list:
+    """The cell runs [(i, j)] of `mesh_prisms`' bands (cells i..j-1): the fewest whose (sampled) error
+    (`_greedy_bands`; support (cells, directions) and taper (cells,) mm) is at most merge_tol if that is at
+    most `budget` bands, else at most cover_tol if that fits, else the smallest error that fits (bisection);
+    then, within that count, the smallest error (bisection to `tol.band_bisection_rel`)."""
+    runs = _greedy_bands(support, taper, merge_tol)
+    if len(runs) > budget:
+        runs = _greedy_bands(support, taper, cover_tol)
+    if len(runs) > budget:  # the smallest error that fits the budget
+        lo_tau = cover_tol
+        hi_tau = (float(np.max(support.max(axis=0) - support.min(axis=0)) + taper.max())
+                  + tol.band_bisection_abs)
+        for _ in range(40):
+            mid = 0.5 * (lo_tau + hi_tau)
+            lo_tau, hi_tau = (
+                (lo_tau, mid) if len(_greedy_bands(support, taper, mid)) <= budget else (mid, hi_tau)
+            )
+            if hi_tau - lo_tau <= tol.band_bisection_rel * hi_tau:
+                break
+        runs = _greedy_bands(support, taper, hi_tau)
+    # the smallest error with that many bands (fewer bands only with a larger error)
+    count = len(runs)
+    lo_tau, hi_tau = (
+        0.0,
+        max(
+            float(np.max(support[i:j].max(axis=0) - support[i:j].min(axis=0)) + taper[i:j].max())
+            for i, j in runs
+        ),
+    )
+    for _ in range(30):
+        if hi_tau - lo_tau <= max(tol.band_bisection_rel * hi_tau, tol.band_bisection_abs):
+            break
+        mid = 0.5 * (lo_tau + hi_tau)
+        lo_tau, hi_tau = (lo_tau, mid) if len(_greedy_bands(support, taper, mid)) <= count else (mid, hi_tau)
+    runs = _greedy_bands(support, taper, hi_tau) if hi_tau > 0 else runs
+    return runs
+
+
+def _without_flat_bands(bands: list, tol: float) -> list:
+    """`bands` [[y0, y1, points]] with every band of no area (a tip, an edge: no XZ hull beyond `tol` mm)
+    joined to its neighbour (the one below, or above for the first)."""
+    while len(bands) > 1:  # a band of no area (a tip, an edge) joins its neighbour
+        flat = [k for k, (_, _, pts) in enumerate(bands) if _outer_hull2d(pts, tol) is None]
+        if not flat:
+            break
+        k = flat[0]
+        other = k - 1 if k > 0 else k + 1
+        lo, hi = min(k, other), max(k, other)
+        bands[lo:hi + 1] = [[bands[lo][0], bands[hi][1], np.vstack([bands[lo][2], bands[hi][2]])]]
+    return bands
 
 
 # ---------------------------------------------------------------------------------------------- motion
@@ -1088,28 +1102,54 @@ def swept3d_jaw(
     connected body is kept (a detached tooth raises).
     bands_out: if a list is given, (y0, y1, shapely material) of every band is appended (for tests and DXF).
     """
-    if not isinstance(profile2d_block, JawProfile):
-        raise ValueError(f"profile2d_block must be a JawProfile, got {type(profile2d_block).__name__}")
+    _check_swept3d_arguments(profile2d_block, sweep, inputs, style)
+    prof = profile2d_block
+    spec = inputs.spec
+    x0, z0, x1, z1 = prof.block
+    block = box(x0, z0, x1, z1)
+    # the teeth as the 2D profile made them: its material in the tooth zones and outside the block (the necks
+    # of the "tips" style cross free space to the block); the bands rebuild the rest
+    teeth2d = prof.polygon.difference(block.difference(tooth_zones(prof.teeth, spec)))
+    airs, bands, actives = _band_airs(sweep, prof.width / 2, spec)
+    stack = _band_materials(bands, actives, airs, block, teeth2d, spec)
+    if bands_out is not None:
+        bands_out.extend(stack)
+    body = _stack_solid(stack)
+    expected = sum((yb - ya) * m.area for ya, yb, m in stack)
+    if not abs(body.volume() - expected) <= tol.stack_volume_rel * expected + tol.stack_volume_rel:
+        raise RuntimeError(
+            f"{inputs.side} jaw (3D sweep): the stacked bands have {body.volume():.6f} mm^3, their "
+            f"profiles {expected:.6f} mm^3 (a failed union; please report this part)"
+        )
+    solid = _main_body(cut_key_groove(mount_features(body, prof), prof, inputs.spec.interface), prof,
+                       inputs.side)
+    solid.num_tri()
+    return solid
+
+
+def _check_swept3d_arguments(prof, sweep, inputs, style: str) -> None:
+    """Raise ValueError unless `swept3d_jaw`'s profile, sweep (of prisms) and inputs are of one jaw and
+    style (a caller's mistake, not the part's)."""
+    if not isinstance(prof, JawProfile):
+        raise ValueError(f"profile2d_block must be a JawProfile, got {type(prof).__name__}")
     if not isinstance(sweep, Sweep3D):
         raise ValueError(f"sweep must be a Sweep3D, got {type(sweep).__name__}")
     if any(region is None for region in sweep.regions):
         raise ValueError("swept3d_jaw needs a sweep of prisms: build it with sweep3d(..., method='auto')")
-    prof = profile2d_block
     if style != prof.style:
         raise ValueError(f"style {style!r} does not match the profile's style {prof.style!r}")
     if prof.side != inputs.side or sweep.side != inputs.side:
         raise ValueError(
             f"profile ({prof.side}), sweep ({sweep.side}) and inputs ({inputs.side}) must be the same jaw"
         )
-    spec = inputs.spec
-    c, tool, wall = spec.clearance, spec.tool_radius, spec.wall_min
-    half = prof.width / 2
-    x0, z0, x1, z1 = prof.block
-    block = box(x0, z0, x1, z1)
-    # the teeth as the 2D profile made them: its material in the tooth zones and outside the block (the necks
-    # of the "tips" style cross free space to the block); the bands rebuild the rest
-    teeth2d = prof.polygon.difference(block.difference(tooth_zones(prof.teeth, spec)))
 
+
+def _band_airs(sweep: Sweep3D, half: float, spec) -> tuple:
+    """(airs, bands, actives) of a 3D jaw of half-width `half` (mm): each prism's machinable 2D air (its
+    sweep ⊕ clearance, `profiles.machinable_air`), the Y bands (y0, y1) the prisms' ranges (grown by the
+    clearance, snapped by `_snap_ranges`) cut [−half, half] into, and per band the indices of the airs
+    present there (only the essential ones; neighbouring bands with the same airs merged)."""
+    c, tool, wall = spec.clearance, spec.tool_radius, spec.wall_min
     airs, ranges = [], []
     for piece, region in zip(sweep.pieces, sweep.regions, strict=True):
         poly = shapely.simplify(region.polygon.buffer(2 * SIMPLIFY_TOL, quad_segs=4), SIMPLIFY_TOL)
@@ -1129,7 +1169,16 @@ def swept3d_jaw(
         else:
             bands.append((ya, yb))
             actives.append(active)
-    above = box(-1e9, z0, 1e9, 1e9)
+    return airs, bands, actives
+
+
+def _band_materials(bands, actives, airs, block, teeth2d, spec) -> list:
+    """[(y0, y1, material)] of a 3D jaw: in each band the 2D profile pipeline (the block minus the band's
+    airs, opened by wall_min/2, the 2D profile's teeth `teeth2d` added, closed by the tool radius, nothing
+    below table_gap, the block's bottom); neighbouring bands of the same material (within
+    `_CONTAIN_SLACK`) merged."""
+    wall, tool = spec.wall_min, spec.tool_radius
+    above = box(-1e9, block.bounds[1], 1e9, 1e9)
     stack = []  # (y0, y1, material)
     for (ya, yb), active in zip(bands, actives, strict=True):
         body = block.difference(shapely.union_all([airs[i] for i in active])) if active else block
@@ -1139,28 +1188,22 @@ def swept3d_jaw(
             stack[-1] = (stack[-1][0], yb, stack[-1][2])  # the same material as the band below: one band
         else:
             stack.append((ya, yb, material))
-    if bands_out is not None:
-        bands_out.extend(stack)
-    body = _stack_solid(stack)
-    expected = sum((yb - ya) * m.area for ya, yb, m in stack)
-    if not abs(body.volume() - expected) <= tol.stack_volume_rel * expected + tol.stack_volume_rel:
-        raise RuntimeError(
-            f"{inputs.side} jaw (3D sweep): the stacked bands have {body.volume():.6f} mm^3, their "
-            f"profiles {expected:.6f} mm^3 (a failed union; please report this part)"
-        )
-    solid = cut_key_groove(mount_features(body, prof), prof, inputs.spec.interface)
+    return stack
+
+
+def _main_body(solid, prof, side: str):
+    """The largest connected body of a 3D jaw `solid` (islands no band connects to the body: the 2D profile
+    drops them too); raise RuntimeError when a tooth of `prof` is not in it."""
     parts = solid.decompose()
-    if len(parts) > 1:  # islands that no band connects to the body (the 2D profile drops them too)
-        solid = max(parts, key=lambda m: m.volume())
-        for tooth in prof.teeth:
-            cube = manifold3d.Manifold.cube([tol.tooth_probe] * 3, True).translate(
-                [tooth.centre[0], 0.0, tooth.centre[1]]
-            )
-            if (solid ^ cube).volume() <= 0:
-                raise RuntimeError(
-                    f"{inputs.side} jaw (3D sweep): tooth {tooth.name} is detached from the body"
-                )
-    solid.num_tri()
+    if len(parts) <= 1:
+        return solid
+    solid = max(parts, key=lambda m: m.volume())
+    for tooth in prof.teeth:
+        cube = manifold3d.Manifold.cube([tol.tooth_probe] * 3, True).translate(
+            [tooth.centre[0], 0.0, tooth.centre[1]]
+        )
+        if (solid ^ cube).volume() <= 0:
+            raise RuntimeError(f"{side} jaw (3D sweep): tooth {tooth.name} is detached from the body")
     return solid
 
 
