@@ -992,25 +992,11 @@ def _stack_mesh(stack, columns):
     boolean is needed (a union of prisms sharing walls and caps spends most of its time on their
     coincident faces). Returns a Manifold."""
     levels = [stack[0][0]] + [yb for _, yb, _ in stack]
-    rings = []
-    for region, _ in columns:
-        for poly in _polygons(region):
-            rings.append(poly.exterior)
-            rings.extend(poly.interiors)
-    if not rings:
+    faces = _noded_faces(columns)
+    if faces is None:
         return None
-    faces = [orient(f, 1.0) for f in shapely.get_parts(shapely.polygonize_full(
-        [shapely.node(MultiLineString([np.asarray(r.coords) for r in rings]))])[0])]
-    faces = [f for f in faces if f.area > 0]
-    regions = np.array([r for r, _ in columns], dtype=object)
     n_bands = len(stack)
-    flags = np.zeros((len(faces) + 1, n_bands), dtype=bool)  # the last row: outside every face
-    tree = shapely.STRtree(regions)
-    for i, face in enumerate(faces):
-        probe = face.representative_point()
-        hits = [h for h in tree.query(probe) if regions[h].covers(probe)]
-        if hits:
-            flags[i, columns[hits[0]][1]] = True
+    flags = _face_bands(faces, columns, n_bands)
     vid: dict = {}
     verts: list = []
 
@@ -1058,6 +1044,41 @@ def _stack_mesh(stack, columns):
                 tris += [(a0, b1, b0), (a0, a1, b1)]
             else:
                 tris += [(a0, b0, b1), (a0, b1, a1)]
+    return _closed_manifold(verts, tris)
+
+
+def _noded_faces(columns) -> list | None:
+    """The faces (counter-clockwise polygons of positive area, mm) the columns' region boundaries cut the
+    XZ plane into (noded and polygonized), or None when the columns have no region."""
+    rings = []
+    for region, _ in columns:
+        for poly in _polygons(region):
+            rings.append(poly.exterior)
+            rings.extend(poly.interiors)
+    if not rings:
+        return None
+    faces = [orient(f, 1.0) for f in shapely.get_parts(shapely.polygonize_full(
+        [shapely.node(MultiLineString([np.asarray(r.coords) for r in rings]))])[0])]
+    return [f for f in faces if f.area > 0]
+
+
+def _face_bands(faces: list, columns, n_bands: int) -> np.ndarray:
+    """(len(faces) + 1, n_bands) bool: the bands in which each face holds material (that of the column whose
+    region covers the face's representative point); the last row, outside every face, holds none."""
+    regions = np.array([r for r, _ in columns], dtype=object)
+    flags = np.zeros((len(faces) + 1, n_bands), dtype=bool)
+    tree = shapely.STRtree(regions)
+    for i, face in enumerate(faces):
+        probe = face.representative_point()
+        hits = [h for h in tree.query(probe) if regions[h].covers(probe)]
+        if hits:
+            flags[i, columns[hits[0]][1]] = True
+    return flags
+
+
+def _closed_manifold(verts: list, tris: list):
+    """A manifold3d.Manifold of the triangles `tris` (vertex ids) over `verts` (x, y, z mm), or None when
+    they are no closed 2-manifold (an edge not shared by exactly two triangles, or manifold3d rejects it)."""
     if not tris:
         return None
     tri = np.asarray(tris, dtype=np.int64)
