@@ -410,73 +410,100 @@ def robust_offset_range(geometry: Geometry, d_A: float, d_A_prime: float, *,
     com_radius = geometry.com_uncertainty
     com_shifts = np.linspace(-com_radius, com_radius, n_com) if com_radius > 0 else np.array([0.0])
     grid = np.meshgrid(table_grid, tip_grid, com_shifts, indexing="ij")
-    sample_mu_table, sample_mu_tip, sample_shift = (axis.ravel() for axis in grid)
+    samples = _PushSamples(*(axis.ravel() for axis in grid))
     if outlines is None:
         outlines = perturbed_outlines(geometry, geometry.epsilon, n_random, seed)
     geoms = [("nominal", geometry)] + [(label, G) for label, G, _ in outlines]
-    geometries = [G for _, G in geoms]
-    # Every (side, outline) case with a contact, decided in ONE push_modes call over (case, grid sample): the
-    # decisions are per element, so this is exactly the per-outline loop, without its per-call overhead.
-    frames = {side: _push_frames(geometries, h, tip_radius, side) for side, h in (("A", d_A),
-                                                                                  ("A_prime", d_A_prime))}
-    cases = [(side, i) for side in frames for i, frame in enumerate(frames[side]) if frame is not None]
-    ok_at, nominal_modes = {}, {}
-    if cases:
-        case_frames = [frames[s][i] for s, i in cases]
-        points = np.array([f[0] for f in case_frames])
-        normals = np.array([f[1] for f in case_frames])
-        com_x, x_lead, x_trail = (np.array([f[k] for f in case_frames]) for k in (2, 3, 4))
-        mirror = np.array([1.0 if s == "A" else -1.0 for s, _ in cases])
-        size = np.array([geometries[i].size for _, i in cases])
-        # one more sample column: the nominal µ and COM (pushing_side on the nominal part; cx ± 0.0 is cx
-        # exactly)
-        column_mu_table = np.append(sample_mu_table, geometry.mu_table)
-        column_mu_tip = np.append(sample_mu_tip, geometry.mu_tip)
-        column_shift = np.append(sample_shift, 0.0)
-        com_at = com_x[:, None] + mirror[:, None] * column_shift[None, :]
-        modes = push_modes(points[:, None], normals[:, None], com_at, x_lead[:, None], x_trail[:, None],
-                           np.arctan(column_mu_tip)[None, :], np.arctan(column_mu_table)[None, :],
-                           size[:, None])
-        on = np.stack([modes[m][:, :-1] for m in MODES])                                 # (4, cases, samples)
-        ok = on[0] & ~on[1:].any(0)
-        ok_at = {c: (ok[k], {m: modes[m][k, :-1] for m in MODES}) for k, c in enumerate(cases)}
-        nominal_modes = {s: {m: bool(v[k, -1]) for m, v in modes.items()}
-                         for k, (s, i) in enumerate(cases) if i == 0}
-    sides = {}
-    for side, h in (("A", d_A), ("A_prime", d_A_prime)):
-        if side in nominal_modes:         # what pushing_side(geometry, h, side) gives, from the column above
-            out = _outcome(nominal_modes[side])
-            nominal = PushSide(side, float(h), True, None, None, nominal_modes[side], out, out == "slide",
-                               _describe(side, out, nominal_modes[side], fmt, h))
-        else:
-            nominal = pushing_side(geometry, h, side, tip_radius=tip_radius, fmt=fmt)
-        fail, count = None, 0
-        for i, (label, G) in enumerate(geoms):
-            if G is None:
-                fail = fail or (label, "the perturbed outline cannot rest on e1")
-                continue
-            count += len(sample_mu_table)
-            if (side, i) not in ok_at:
-                fail = fail or (label, "the tip does not touch the perturbed part")
-                continue
-            ok, modes = ok_at[(side, i)]
-            if not ok.all() and fail is None:
-                j = int(np.argmin(ok))
-                out = _outcome({m: bool(modes[m][j]) for m in MODES})
-                fail = (label, f"µ_table {sample_mu_table[j]:.4g}, µ_tip {sample_mu_tip[j]:.4g}, "
-                               f"COM {fmt(abs(sample_shift[j]))} "
-                               f"{'right' if sample_shift[j] >= 0 else 'left'}, "
-                               f"vertices {label}: "
-                               + _describe(side, out, {m: bool(modes[m][j]) for m in MODES}, fmt, h))
-        d = nominal.to_dict()
-        d["slides_nominal"] = d["slides"]
-        d["slides"] = bool(nominal.slides and fail is None)
-        d["failing"] = None if fail is None else fail[1]
-        d["checked"] = count
-        sides[side] = d
+    ok_at, nominal_modes = _sample_decisions(geometry, [G for _, G in geoms], d_A, d_A_prime, tip_radius,
+                                             samples)
+    sides = {side: _robust_side(geometry, side, h, geoms, ok_at, nominal_modes.get(side), samples,
+                                tip_radius, fmt)
+             for side, h in (("A", d_A), ("A_prime", d_A_prime))}
     msgs = {s: (sides[s]["failing"] or sides[s]["message"]) for s in sides}
     lo, hi, msg = _range(sides["A"]["slides"], sides["A_prime"]["slides"], opening, msgs, fmt)
     return OffsetRange(lo, hi, sides, msg)
+
+
+@dataclass(frozen=True)
+class _PushSamples:
+    """The friction and COM samples of `robust_offset_range`, one entry per sample (S,): µ_table, µ_tip and
+    the COM's x offset (mm)."""
+    mu_table: np.ndarray
+    mu_tip: np.ndarray
+    com_shift: np.ndarray
+
+
+def _sample_decisions(geometry: Geometry, geometries: list, d_A: float, d_A_prime: float, tip_radius: float,
+                      samples: _PushSamples) -> tuple:
+    """(ok_at {(side, outline index): (ok (S,) bool, {mode: (S,) bool})}, nominal_modes {side: {mode:
+    bool}}): whether each side slides at every sample, for every (side, outline) case with a contact, all
+    decided in ONE push_modes call over (case, sample) (the decisions are per element, so this is exactly
+    the per-outline loop, without its per-call overhead); the nominal modes are those at the nominal µ and
+    COM on geometries[0] (pushing_side on the nominal part)."""
+    frames = {side: _push_frames(geometries, h, tip_radius, side) for side, h in (("A", d_A),
+                                                                                  ("A_prime", d_A_prime))}
+    cases = [(side, i) for side in frames for i, frame in enumerate(frames[side]) if frame is not None]
+    if not cases:
+        return {}, {}
+    case_frames = [frames[s][i] for s, i in cases]
+    points = np.array([f[0] for f in case_frames])
+    normals = np.array([f[1] for f in case_frames])
+    com_x, x_lead, x_trail = (np.array([f[k] for f in case_frames]) for k in (2, 3, 4))
+    mirror = np.array([1.0 if s == "A" else -1.0 for s, _ in cases])
+    size = np.array([geometries[i].size for _, i in cases])
+    # one more sample column: the nominal µ and COM (pushing_side on the nominal part; cx ± 0.0 is cx
+    # exactly)
+    column_mu_table = np.append(samples.mu_table, geometry.mu_table)
+    column_mu_tip = np.append(samples.mu_tip, geometry.mu_tip)
+    column_shift = np.append(samples.com_shift, 0.0)
+    com_at = com_x[:, None] + mirror[:, None] * column_shift[None, :]
+    modes = push_modes(points[:, None], normals[:, None], com_at, x_lead[:, None], x_trail[:, None],
+                       np.arctan(column_mu_tip)[None, :], np.arctan(column_mu_table)[None, :],
+                       size[:, None])
+    on = np.stack([modes[m][:, :-1] for m in MODES])                                 # (4, cases, samples)
+    ok = on[0] & ~on[1:].any(0)
+    ok_at = {c: (ok[k], {m: modes[m][k, :-1] for m in MODES}) for k, c in enumerate(cases)}
+    nominal_modes = {s: {m: bool(v[k, -1]) for m, v in modes.items()}
+                     for k, (s, i) in enumerate(cases) if i == 0}
+    return ok_at, nominal_modes
+
+
+def _robust_side(geometry: Geometry, side: str, h: float, geoms: list, ok_at: dict, nominal_modes,
+                 samples: _PushSamples, tip_radius: float, fmt) -> dict:
+    """One side's entry of `robust_offset_range`: the nominal `pushing_side` (from `nominal_modes` when the
+    batched decisions have them), `slides` only if it slides for every sample on every outline of `geoms`
+    [(label, Geometry or None)], the first failing sample (`failing`) and the number of samples checked."""
+    if nominal_modes is not None:     # what pushing_side(geometry, h, side) gives, from the nominal column
+        out = _outcome(nominal_modes)
+        nominal = PushSide(side, float(h), True, None, None, nominal_modes, out, out == "slide",
+                           _describe(side, out, nominal_modes, fmt, h))
+    else:
+        nominal = pushing_side(geometry, h, side, tip_radius=tip_radius, fmt=fmt)
+    fail, count = None, 0
+    for i, (label, G) in enumerate(geoms):
+        if G is None:
+            fail = fail or (label, "the perturbed outline cannot rest on e1")
+            continue
+        count += len(samples.mu_table)
+        if (side, i) not in ok_at:
+            fail = fail or (label, "the tip does not touch the perturbed part")
+            continue
+        ok, modes = ok_at[(side, i)]
+        if not ok.all() and fail is None:
+            j = int(np.argmin(ok))
+            out = _outcome({m: bool(modes[m][j]) for m in MODES})
+            shift = samples.com_shift[j]
+            fail = (label, f"µ_table {samples.mu_table[j]:.4g}, µ_tip {samples.mu_tip[j]:.4g}, "
+                           f"COM {fmt(abs(shift))} "
+                           f"{'right' if shift >= 0 else 'left'}, "
+                           f"vertices {label}: "
+                           + _describe(side, out, {m: bool(modes[m][j]) for m in MODES}, fmt, h))
+    entry = nominal.to_dict()
+    entry["slides_nominal"] = entry["slides"]
+    entry["slides"] = bool(nominal.slides and fail is None)
+    entry["failing"] = None if fail is None else fail[1]
+    entry["checked"] = count
+    return entry
 
 
 # ------------------------------------------------------------------------------------------------------------
