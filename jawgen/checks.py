@@ -311,9 +311,19 @@ def check_tips(inputs: JawInputs, *, tol: float = TOL, profile: JawProfile | Non
       theta < touches_from - angle_tol;
     * tip_touch: at the grasp pose (theta_d) every tip's |distance| <= tol.
     """
-    spec = inputs.spec
     thetas, polys = _poses(inputs)
     label = _label(profile, inputs)
+    worst_pen, worst_access = _worst_tip_distances(inputs, thetas, polys, tol)
+    return (_tip_penetration(inputs, worst_pen, thetas, label, tol),
+            _tip_access(inputs, worst_access, thetas, polys, label, tol),
+            _tip_touch(inputs, label, tol))
+
+
+def _worst_tip_distances(inputs: JawInputs, thetas, polys, tol: float) -> tuple:
+    """((distance mm, tip, pose index) of the smallest tip-to-pose distance of any tip, (distance, tip, pose
+    index, first touch θ rad or None) of the smallest before touches_from − angle_tol of a tip with
+    touches_from > 0, tip None when there is none): the worst cases of `check_tips`."""
+    angle_tol = inputs.spec.angle_tol
     worst_pen = (math.inf, None, None)
     worst_access = (math.inf, None, None, None)
     for tip in inputs.tips:
@@ -322,7 +332,7 @@ def check_tips(inputs: JawInputs, *, tol: float = TOL, profile: JawProfile | Non
         if dist[k] < worst_pen[0]:
             worst_pen = (float(dist[k]), tip, k)
         if tip.touches_from > 0:
-            early = thetas < tip.touches_from - spec.angle_tol
+            early = thetas < tip.touches_from - angle_tol
             if early.any():
                 idx = np.flatnonzero(early)
                 j = int(idx[np.argmin(dist[idx])])
@@ -330,60 +340,68 @@ def check_tips(inputs: JawInputs, *, tol: float = TOL, profile: JawProfile | Non
                 first = float(np.min(thetas[hit])) if hit.size else None
                 if dist[j] < worst_access[0]:
                     worst_access = (float(dist[j]), tip, j, first)
-    checks = []
-    value, tip, k = worst_pen
+    return worst_pen, worst_access
+
+
+def _tip_penetration(inputs: JawInputs, worst, thetas, label: dict, tol: float) -> Check:
+    """`check_tips`' tip_penetration: the smallest tip-to-part distance `worst` (mm, tip, pose index) is at
+    least −tol."""
+    value, tip, k = worst
     where = {**label, "tip": tip.name, "theta_deg": math.degrees(thetas[k]), "pose_index": k,
              "point": [float(v) for v in tip.centre]}
     ok = at_least(value, -tol)
-    checks.append(
-        Check(
-            "tip_penetration",
-            ok,
-            value,
-            -tol,
-            where,
-            f"{inputs.side} jaw: smallest tip-to-part distance {value:.4f} mm (tip {tip.name}, theta = "
-            f"{math.degrees(thetas[k]):.2f} deg)" + ("" if ok else ": the tip penetrates the part"),
-        )
+    return Check(
+        "tip_penetration",
+        ok,
+        value,
+        -tol,
+        where,
+        f"{inputs.side} jaw: smallest tip-to-part distance {value:.4f} mm (tip {tip.name}, theta = "
+        f"{math.degrees(thetas[k]):.2f} deg)" + ("" if ok else ": the tip penetrates the part"),
     )
-    value, tip, k, first = worst_access
+
+
+def _tip_access(inputs: JawInputs, worst, thetas, polys, label: dict, tol: float) -> Check:
+    """`check_tips`' tip_access: the smallest early distance `worst` (mm, tip, pose index, first touch) of a
+    tip with touches_from > 0 exceeds tol (passes when no tip has touches_from > 0)."""
+    value, tip, k, first = worst
     if tip is None:
-        checks.append(Check("tip_access", True, None, tol, label,
-                            f"{inputs.side} jaw: no tip with touches_from > 0, nothing to check"))
-    else:
-        ok = at_least(value, tol)
-        where = {**label, "tip": tip.name, "theta_deg": math.degrees(thetas[k]), "pose_index": k,
-                 "point": _pt(_ends(shapely.shortest_line(Point(*tip.centre), polys[k]))[1]),
-                 "first_touch_deg": None if first is None else math.degrees(first)}
-        checks.append(
-            Check(
-                "tip_access",
-                ok,
-                value,
-                tol,
-                where,
-                f"{inputs.side} jaw: tip {tip.name} keeps {value:.4f} mm from the part before "
-                "theta_d - angle_tol"
-                + (
-                    ""
-                    if ok
-                    else f"; it first touches at theta = {where['first_touch_deg']:.2f} deg, worst at "
-                    f"{math.degrees(thetas[k]):.2f} deg, part point {where['point']}: it is not accessible, "
-                    "move it"
-                ),
-            )
-        )
+        return Check("tip_access", True, None, tol, label,
+                     f"{inputs.side} jaw: no tip with touches_from > 0, nothing to check")
+    ok = at_least(value, tol)
+    where = {**label, "tip": tip.name, "theta_deg": math.degrees(thetas[k]), "pose_index": k,
+             "point": _pt(_ends(shapely.shortest_line(Point(*tip.centre), polys[k]))[1]),
+             "first_touch_deg": None if first is None else math.degrees(first)}
+    return Check(
+        "tip_access",
+        ok,
+        value,
+        tol,
+        where,
+        f"{inputs.side} jaw: tip {tip.name} keeps {value:.4f} mm from the part before "
+        "theta_d - angle_tol"
+        + (
+            ""
+            if ok
+            else f"; it first touches at theta = {where['first_touch_deg']:.2f} deg, worst at "
+            f"{math.degrees(thetas[k]):.2f} deg, part point {where['point']}: it is not accessible, "
+            "move it"
+        ),
+    )
+
+
+def _tip_touch(inputs: JawInputs, label: dict, tol: float) -> Check:
+    """`check_tips`' tip_touch: at the grasp pose (θd) every tip's |distance| to the part is at most tol."""
     k, theta_d, final = grasp_pose(inputs)
     dists = {t.name: float(tip_distances(t.centre, t.radius, [final])[0]) for t in inputs.tips}
     name = max(dists, key=lambda n: abs(dists[n]))
     ok = at_most(abs(dists[name]), tol)
-    checks.append(Check(
+    return Check(
         "tip_touch", ok, dists[name], tol, {**label, "tip": name, "theta_deg": math.degrees(theta_d),
                                             "pose_index": k, "distances": dists},
         f"{inputs.side} jaw: at theta_d the tips' distances to the part are "
         + ", ".join(f"{n} {d:+.4f}" for n, d in dists.items()) + " mm"
-        + ("" if ok else f"; tip {name} does not touch within {tol} mm")))
-    return tuple(checks)
+        + ("" if ok else f"; tip {name} does not touch within {tol} mm"))
 
 
 def check_teeth_reach(profile: JawProfile, inputs: JawInputs, *, tol: float = TOL) -> Check:
