@@ -224,6 +224,19 @@ def load_mesh_repaired(path: str | os.PathLike, scale: float = 1.0, use_hull: bo
                                 "file)")
     import trimesh
 
+    loaded = _read_mesh_file(path, scale)
+    mesh = trimesh.Trimesh(vertices=np.asarray(loaded.vertices, dtype=np.float64) * scale,
+                           faces=np.asarray(loaded.faces), process=True)
+    mesh, made = _watertight(mesh, path.name, use_hull=use_hull, repair=repair, max_change=max_change)
+    _orient_outward(mesh, path.name)
+    return mesh, made
+
+
+def _read_mesh_file(path: Path, scale: float):
+    """The triangle mesh (a trimesh.Trimesh, file units; a STEP file tessellated at `scale` mm per unit)
+    read from `path`, or a MeshError naming `mesh` that says why it cannot be read and what to give."""
+    import trimesh
+
     try:
         with warnings.catch_warnings(), np.errstate(all="ignore"):   # garbage files: the error below says it
             warnings.simplefilter("ignore")
@@ -252,28 +265,39 @@ def load_mesh_repaired(path: str | os.PathLike, scale: float = 1.0, use_hull: bo
     if len(loaded.faces) == 0 or len(loaded.vertices) < 4:
         raise MeshError("mesh", f"{path.name!r} is empty or unreadable (no triangles); give a closed surface "
                                 "mesh")
+    return loaded
 
-    mesh = trimesh.Trimesh(vertices=np.asarray(loaded.vertices, dtype=np.float64) * scale,
-                           faces=np.asarray(loaded.faces), process=True)
+
+def _watertight(mesh, name: str, *, use_hull: bool, repair: bool, max_change: float) -> tuple:
+    """(mesh, Repair or None): `mesh`'s convex hull with `use_hull`, the mesh repaired (`repair_mesh`) with
+    `repair` when it is not watertight, else the mesh itself, or a MeshError when it is not watertight."""
     made = None
     if use_hull:
         try:
             mesh = _hull_mesh(mesh.vertices)
         except ValueError as exc:
-            raise MeshError("mesh", f"{path.name!r}: {exc}") from exc
+            raise MeshError("mesh", f"{name!r}: {exc}") from exc
     elif not mesh.is_watertight and repair:
-        mesh, made = repair_mesh(mesh, max_change=max_change, name=path.name)
+        mesh, made = repair_mesh(mesh, max_change=max_change, name=name)
     elif not mesh.is_watertight:
         raise MeshError("mesh",
-            f"{path.name!r} is not watertight ({_open_edges(mesh)} open edges); set `repair = true` "
+            f"{name!r} is not watertight ({_open_edges(mesh)} open edges); set `repair = true` "
             "(`--repair` on the command line: pymeshfix closes the holes and reports what it changed), "
             "repair it in CAD, or set `use_hull = true` to use its convex hull"
         )
+    return mesh, made
+
+
+def _orient_outward(mesh, name: str) -> None:
+    """Make `mesh`'s triangles consistently and outward oriented (in place), or raise a MeshError when they
+    cannot be, or when the mesh encloses no volume (a sheet)."""
+    import trimesh
+
     if not mesh.is_winding_consistent:
         # a flipped triangle makes the volume and the COM wrong without any other sign: repair, or refuse
         trimesh.repair.fix_winding(mesh)
         if not mesh.is_winding_consistent:
-            raise MeshError("mesh", f"{path.name!r} has inconsistently oriented triangles that cannot be "
+            raise MeshError("mesh", f"{name!r} has inconsistently oriented triangles that cannot be "
                                     "repaired; "
                              "fix the mesh or set `use_hull = true`")
     if mesh.volume < 0:
@@ -281,9 +305,8 @@ def load_mesh_repaired(path: str | os.PathLike, scale: float = 1.0, use_hull: bo
     diagonal = float(np.linalg.norm(np.ptp(mesh.vertices, axis=0)))
     if not np.isfinite(mesh.volume) or not mesh.volume > 1e-9 * diagonal**3:
         raise MeshError("mesh",
-            f"{path.name!r} encloses no volume ({mesh.volume:.3g} mm^3); give a closed solid, not a sheet"
+            f"{name!r} encloses no volume ({mesh.volume:.3g} mm^3); give a closed solid, not a sheet"
         )
-    return mesh, made
 
 
 @dataclass(frozen=True)
