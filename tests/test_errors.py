@@ -50,7 +50,7 @@ def test_tolerances_are_frozen_and_the_modules_take_theirs_from_them():
 
     with pytest.raises(dataclasses.FrozenInstanceError):
         tol.solid_simplify = 1.0
-    assert solids.SIMPLIFY_TOL == tol.solid_simplify and profiles.SIMPLIFY_TOL == tol.profile_sweep_simplify
-    assert solids.MERGE_TOL == tol.profile_vertex_merge and sweep3d.MERGE_TOL == tol.slab_section_merge
+    assert solids.SIMPLIFY_TOL == tol.solid_simplify and profiles.SWEEP_SIMPLIFY == tol.profile_sweep_simplify
+    assert solids.MERGE_TOL == tol.profile_vertex_merge and sweep3d.SECTION_MERGE == tol.slab_section_merge
     assert tol.slab_section_merge != tol.profile_vertex_merge    # two meanings, two names
     assert 0 < just_before(1.0) < 1.0 and just_before(2.0) == 2.0 * (1 - Tolerances().before_target_rel)

@@ -52,8 +52,9 @@ _HALF_STEP = math.pi / (4 * QUAD_SEGS)
 #: A vertex this close (relative to max(1, r)) to a tooth circle lies on it (buffers
 #: keep disc vertices exact).
 ON_CIRCLE_TOL = tol.on_circle_rel
-#: Conservative simplification of the input sweep: dilate by 2 SIMPLIFY_TOL, simplify by SIMPLIFY_TOL (mm).
-SIMPLIFY_TOL = tol.profile_sweep_simplify
+#: mm, the conservative simplification of the input sweep: dilate by 2 SWEEP_SIMPLIFY, simplify by
+#: SWEEP_SIMPLIFY (solids.SIMPLIFY_TOL simplifies solids)
+SWEEP_SIMPLIFY = tol.profile_sweep_simplify
 STYLES = ("tips", "swept")
 SIDES = ("right", "left")
 
@@ -188,7 +189,7 @@ class JawInputs:
         the spec's clearance and tool radius), made once for both jaw styles."""
         spec = self.spec
         # Conservative simplification: the dilated sweep contains the sweep even after Douglas-Peucker.
-        sweep = shapely.simplify(self.sweep.buffer(2 * SIMPLIFY_TOL, quad_segs=4), SIMPLIFY_TOL)
+        sweep = shapely.simplify(self.sweep.buffer(2 * SWEEP_SIMPLIFY, quad_segs=4), SWEEP_SIMPLIFY)
         return machinable_air(sweep, spec.clearance, spec.tool_radius)
 
 

@@ -53,7 +53,7 @@ from ..grasp.sweep import sweep_angles, swept_region, tree_union
 from ..mechanics.radius import pivot_index
 from ..part import convex_hull_ccw
 from . import profiles
-from .profiles import SIMPLIFY_TOL, JawProfile, closing, disc, machinable_air, tooth_zone_radius
+from .profiles import SWEEP_SIMPLIFY, JawProfile, closing, disc, machinable_air, tooth_zone_radius
 from .solids import cut_key_groove, mount_features
 
 __all__ = ["Piece", "Sweep3D", "canonical_mesh", "planar_mesh", "prism_mesh", "convex_pieces", "jaw_motion",
@@ -71,7 +71,7 @@ GAP_SEARCH = 0.05
 #: Largest number of convex pieces; beyond it the cheapest neighbours (least hull volume added) are merged.
 MAX_PIECES = 16
 #: Slab sections (and neighbouring prisms) this close (Hausdorff, mm) are one prism with the hull of both.
-MERGE_TOL = tol.slab_section_merge
+SECTION_MERGE = tol.slab_section_merge
 #: relative to the mesh's bounding-box diagonal: vertex y-levels this close are one slab boundary (float32
 #: noise, as the mesh's hull tolerance `constants.tol.mesh_hull_rel`)
 _LEVEL_REL = tol.mesh_hull_rel
@@ -254,7 +254,7 @@ def _slab_points(V, edges, ya, yb, tol):
 
 
 def convex_pieces(vertices, faces, *, max_pieces: int = MAX_PIECES, tol: float | None = None,
-                  merge_tol: float = MERGE_TOL) -> tuple:
+                  merge_tol: float = SECTION_MERGE) -> tuple:
     """Convex pieces covering a closed mesh (canonical frame, mm): slabs along Y between consecutive vertex
     levels, each the exact convex hull of the mesh inside it. A slab whose end sections' XZ hulls are within
     `merge_tol` (Hausdorff, mm) is a prism with the hull of both; neighbouring prisms within `merge_tol` of
@@ -548,7 +548,8 @@ def _split_tapers(cuts: np.ndarray, taper: np.ndarray, cover_tol: float, max_cel
 
 
 def mesh_prisms(vertices, faces, *, cover_tol: float = COVER_TOL, max_prisms: int = MAX_PRISMS,
-                merge_tol: float = MERGE_TOL, max_cells: int = MAX_CELLS, tol: float | None = None) -> tuple:
+                merge_tol: float = SECTION_MERGE, max_cells: int = MAX_CELLS,
+                tol: float | None = None) -> tuple:
     """Prisms covering a closed mesh (canonical frame, mm), at most `max_prisms` of them, ordered along +Y:
     what `sweep3d(method="auto")` sweeps. Linear in the mesh size (docs/sweep3d.md, "Prism bands").
 
@@ -1173,7 +1174,7 @@ def _band_airs(sweep: Sweep3D, half: float, spec) -> tuple:
     c, tool, wall = spec.clearance, spec.tool_radius, spec.wall_min
     airs, ranges = [], []
     for piece, region in zip(sweep.pieces, sweep.regions, strict=True):
-        poly = shapely.simplify(region.polygon.buffer(2 * SIMPLIFY_TOL, quad_segs=4), SIMPLIFY_TOL)
+        poly = shapely.simplify(region.polygon.buffer(2 * SWEEP_SIMPLIFY, quad_segs=4), SWEEP_SIMPLIFY)
         airs.append(machinable_air(poly, c, tool))
         ranges.append((piece.y0 - Y_OVERLAP - c, piece.y1 + Y_OVERLAP + c))
     contains = _containment(airs)
