@@ -157,6 +157,37 @@ class Tolerances:
     #: volume than this lie in one plane (no form closure, margin 0)
     closure_flat_rel: float = 1e-9
 
+    #: the norm of a wrench tetrahedron's face normal (wrench units squared) below which the face is flat:
+    #: the tetrahedron spans no volume and the origin's distance to that face counts as 0
+    face_normal_floor: float = 1e-15
+    #: relative to the largest coefficient: in the pushing phase's cone tests a coefficient above −this
+    #: counts as >= 0, and a strict sum above this as > 0 (`pushing._conic_feasible`, `_positive_dependence`)
+    cone_rel: float = 1e-10
+    #: relative to the right-hand side's norm (at least 1): a least-squares residual this small makes a basis
+    #: of fewer than 3 generators an exact solution (`pushing._conic_feasible`)
+    residual_rel: float = 1e-9
+    #: relative to the largest singular value: a singular value above this is nonzero (the rank of a circuit
+    #: of generators, `pushing._positive_dependence`)
+    rank_rel: float = 1e-9
+    #: relative to the largest singular value: a singular value below this is zero (a circuit's null space)
+    null_rel: float = 1e-12
+    #: mm (the tip's lever along the edge, as the slip rate per unit θ̇): a pushing tip's slip this small is
+    #: none, the tip sticks (`pushing.push_modes`)
+    push_slip: float = 1e-12
+    #: mm/mm: a tip's height slope k below this may be exactly zero (`rolling.tip_terms`)
+    zero_slope: float = 1e-20
+    #: a β_j below this may be zero or an underflow: its roots are not trusted (`rolling.height_windows`)
+    underflow_floor: float = 1e-280
+    #: the determinant (wrench units cubed) of the holding balance (C and A''s two friction edges) below which
+    #: A' and C cannot hold the part (`rolling.holding`)
+    holding_det: float = 1e-14
+    #: relative to the part's size (or to the magnitude, at least 1 mm): feasible height pieces this close
+    #: join into one interval, a rolling height this close below the edge's top is at the top (`toppling`)
+    interval_join_rel: float = 1e-12
+    #: relative to the part's size: the paper's A' candidates sit this far (and twice as far) above a vertex
+    #: when the part has ε = 0, so a tip never sits exactly on a vertex (`toppling.candidate_heights`)
+    zero_epsilon_offset_rel: float = 1e-3
+
     # ---- jaw solids and profiles (cad) ---------------------------------------------------------------------
     #: mm, manifold3d simplification of a jaw solid built with booleans: far below every check's tolerance
     solid_simplify: float = 1e-4

@@ -39,7 +39,7 @@ def closure_margin(wrenches) -> np.ndarray:
     e = W[..., 1:, :] - W[..., :1, :]
     volume = np.abs(np.linalg.det(e))
     scale = np.max(np.linalg.norm(e, axis=-1), axis=-1) ** 3
-    flat = volume <= tol.closure_flat_rel * np.maximum(scale, 1e-300)
+    flat = volume <= tol.closure_flat_rel * np.maximum(scale, tol.divisor_floor)
     for opp, face in zip(range(4), _FACES, strict=True):
         a, b, c = (W[..., i, :] for i in face)
         nrm = np.cross(b - a, c - a)
@@ -53,6 +53,6 @@ def closure_margin(wrenches) -> np.ndarray:
         nrm = nrm * np.where(side_opp < 0, 1.0, -1.0)[..., None]
         # > 0 when the origin is inside this face
         dist = -np.sum((0.0 - a) * nrm, axis=-1)
-        dist = np.where(norm > 1e-15, dist, 0.0)                      # a flat tetrahedron spans no volume
+        dist = np.where(norm > tol.face_normal_floor, dist, 0.0)      # a flat tetrahedron spans no volume
         out = np.minimum(out, dist)
     return np.where(flat, 0.0, out)

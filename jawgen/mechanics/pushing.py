@@ -80,7 +80,7 @@ MODES = ("slide", "tip_leading", "tip_trailing", "jam")
 # ------------------------------------------------------------------------------------------------------------
 # exact conic feasibility of small systems (vectorised)
 
-def _conic_feasible(W, rhs, strict, rel_tol=1e-10):
+def _conic_feasible(W, rhs, strict, rel_tol=tol.cone_rel):
     """(...) bool: ∃ x >= 0 with Σ_i x_i W_i = rhs and Σ_{i strict} x_i > 0, for generators W (..., k, 3).
 
     Carathéodory: if such x exists, one exists whose support is linearly independent (a vertex of the feasible
@@ -101,7 +101,7 @@ def _conic_feasible(W, rhs, strict, rel_tol=1e-10):
             if size == 3:
                 det = np.linalg.det(A)
                 colsc = np.prod(np.linalg.norm(A, axis=-2), axis=-1)
-                ok = np.abs(det) > tol.singular_rel * np.maximum(colsc, 1e-300)
+                ok = np.abs(det) > tol.singular_rel * np.maximum(colsc, tol.divisor_floor)
                 x = np.full(shape + (3,), np.nan)
                 if ok.any():
                     x[ok] = np.linalg.solve(A[ok], rhs[ok][..., None])[..., 0]
@@ -109,13 +109,13 @@ def _conic_feasible(W, rhs, strict, rel_tol=1e-10):
                 AtA = np.swapaxes(A, -1, -2) @ A
                 det = np.linalg.det(AtA)
                 diagonal = np.prod(np.diagonal(AtA, axis1=-2, axis2=-1), -1)
-                ok = np.abs(det) > tol.singular_rel * np.maximum(diagonal, 1e-300)
+                ok = np.abs(det) > tol.singular_rel * np.maximum(diagonal, tol.divisor_floor)
                 x = np.full(shape + (size,), np.nan)
                 if ok.any():
                     x[ok] = np.linalg.solve(AtA[ok],
                                             (np.swapaxes(A[ok], -1, -2) @ rhs[ok][..., None]))[..., 0]
                 res = np.linalg.norm((A @ np.where(np.isfinite(x), x, 0.0)[..., None])[..., 0] - rhs, axis=-1)
-                ok &= res <= 1e-9 * np.maximum(scale_b, 1.0)
+                ok &= res <= tol.residual_rel * np.maximum(scale_b, 1.0)
             mx = np.nanmax(np.abs(np.where(np.isfinite(x), x, 0.0)), axis=-1, initial=1.0)
             good = ok & np.all(x >= -rel_tol * mx[..., None], axis=-1) & \
                 (np.sum(np.where(strict[list(sub)], x, 0.0), axis=-1) > rel_tol * mx)
@@ -123,7 +123,7 @@ def _conic_feasible(W, rhs, strict, rel_tol=1e-10):
     return out
 
 
-def _positive_dependence(W, strict, rel_tol=1e-10):
+def _positive_dependence(W, strict, rel_tol=tol.cone_rel):
     """(...) bool: ∃ x >= 0, x ≠ 0 with Σ x_i W_i = 0 and Σ_{i strict} x_i > 0 (generators W (..., k, 3)).
 
     A minimal positive dependence is a circuit: a set of at most 4 generators (in R³) whose null space is one
@@ -138,9 +138,9 @@ def _positive_dependence(W, strict, rel_tol=1e-10):
             A = np.swapaxes(W[..., list(sub), :], -1, -2)                  # (..., 3, s)
             _, s, vh = np.linalg.svd(A)
             null = vh[..., -1, :]                                          # (..., s)
-            top = np.maximum(s[..., 0], 1e-300)
-            rank_ok = s[..., size - 2] > 1e-9 * top                        # null space is exactly one line
-            null_ok = np.ones_like(rank_ok) if size == 4 else s[..., size - 1] <= 1e-12 * top
+            top = np.maximum(s[..., 0], tol.divisor_floor)
+            rank_ok = s[..., size - 2] > tol.rank_rel * top                # null space is exactly one line
+            null_ok = np.ones_like(rank_ok) if size == 4 else s[..., size - 1] <= tol.null_rel * top
             null = null * np.where(np.sum(null, axis=-1, keepdims=True) < 0, -1.0, 1.0)
             strict_sum = np.sum(np.where(strict[list(sub)], null, 0.0), -1)
             pos = np.all(null >= -rel_tol, axis=-1) & (strict_sum > rel_tol)
@@ -185,7 +185,7 @@ def push_modes(point, normal, com_x, x_lead, x_trail, alpha_t, alpha_b, length=1
     out = {}
     out["slide"] = _conic_feasible(np.stack([tip_ccw, tip_cw, corner["lead"][0], corner["trail"][0]], -2),
                                    minus_G, [True, True, False, False])
-    slip_tol = 1e-12
+    slip_tol = tol.push_slip
     for key, sigma in (("lead", 1.0), ("trail", -1.0)):
         xk = xs[key]
         k = p[..., 1] - (p[..., 0] - xk) * n[..., 1] / n[..., 0]

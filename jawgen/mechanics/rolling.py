@@ -259,7 +259,7 @@ def tip_terms(sx, sz, phi, length, alpha_t, nd: int | None = None) -> TipTerms:
     side_lo = np.maximum(side_lo, 0.0)[:, None]
     side_hi = np.minimum(side_hi, length)[:, None]
     # else k·B_j = 0 only where B_j = 0 (no underflow: |B_j| >= 1e-280)
-    zero_slope = bool(np.any(np.abs(k) < 1e-20))
+    zero_slope = bool(np.any(np.abs(k) < tol.zero_slope))
     return TipTerms(ux, uz, k, wm, sz, tz, side_lo, side_hi, zero_slope, bool(np.all(k > 0)))
 
 
@@ -300,7 +300,8 @@ def height_windows(tip: TipTerms, A, B, degenerate):
             Bj = _lead(B[j], nd)
             den = np.multiply(k, Bj, out=tmp)                            # β_j
             root = np.divide(num, den, out=num)
-            exact_zero = tip.zero_slope or np.any(np.abs(B[j]) < 1e-280)   # β_j = 0 (or underflow) possible
+            # β_j = 0 (or underflow) possible
+            exact_zero = tip.zero_slope or np.any(np.abs(B[j]) < tol.underflow_floor)
             if k_positive and not exact_zero:
                 up, down = Bj > 0, Bj < 0
             else:
@@ -419,7 +420,7 @@ def holding(aprime_point, aprime_phi, com, alpha_t, alpha_b) -> np.ndarray:
     rhs[..., 1] = 1.0
     rhs[..., 2] = com[..., 0]
     det = np.linalg.det(M)
-    ok = np.abs(det) > 1e-14
+    ok = np.abs(det) > tol.holding_det
     x = np.full(rhs.shape, -1.0)
     if np.any(ok):
         x[ok] = np.linalg.solve(M[ok], rhs[ok][..., None])[..., 0]
@@ -476,7 +477,7 @@ def solve_balance(W1, W2, W3, com) -> np.ndarray:
     rhs[..., 2] = com[..., 0]
     det = np.linalg.det(M)
     scale = np.prod(np.linalg.norm(M, axis=-2), axis=-1)
-    ok = np.abs(det) > tol.singular_rel * np.maximum(scale, 1e-300)
+    ok = np.abs(det) > tol.singular_rel * np.maximum(scale, tol.divisor_floor)
     x = np.full(rhs.shape, np.nan)
     if np.any(ok):
         x[ok] = np.linalg.solve(M[ok], rhs[ok][..., None])[..., 0]
@@ -509,7 +510,7 @@ def _solve_stacked(W, columns, com_x) -> np.ndarray:
     det = np.linalg.det(M)
     norms = np.sqrt(np.add.reduce(W * W, axis=-1))[columns]            # column norms (S, 3, m)
     scale = (norms[:, 0] * norms[:, 1]) * norms[:, 2]
-    ok = np.abs(det) > tol.singular_rel * np.maximum(scale, 1e-300)
+    ok = np.abs(det) > tol.singular_rel * np.maximum(scale, tol.divisor_floor)
     if ok.all():
         return np.linalg.solve(M, rhs[..., None])[..., 0]
     x = np.full(rhs.shape, np.nan)

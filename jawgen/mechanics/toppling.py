@@ -489,7 +489,7 @@ def toppling_graph_on(geometry: Geometry, d_A_prime: float, frame: GraphFrame) -
     any_valid = valid.any(0)
     H = np.where(any_valid, np.min(np.where(valid, lo, np.inf), 0), np.nan)
     Hhi = np.where(any_valid, np.max(np.where(valid, hi, -np.inf), 0), np.nan)
-    H_top = np.where(Hhi < frame.z1 - 1e-12 * size, Hhi, np.nan)
+    H_top = np.where(Hhi < frame.z1 - tol.interval_join_rel * size, Hhi, np.nan)
     a_lo, a_hi = np.concatenate(pieces_lo), np.concatenate(pieces_hi)          # (2 per table edge, m, r)
     ok_theta = (cP.found & ((slip >= 0) | (geometry.drive != "any")))[:, None]
     keep = right & ok_theta & (a_lo < a_hi)
@@ -590,7 +590,7 @@ def merged_pieces(lo_row: np.ndarray, hi_row: np.ndarray) -> list:
     pieces = sorted(zip(lo_row[keep].tolist(), hi_row[keep].tolist(), strict=True))
     out = []
     for a, b in pieces:
-        if out and a <= out[-1][1] + 1e-12 * max(1.0, abs(a)):
+        if out and a <= out[-1][1] + tol.interval_join_rel * max(1.0, abs(a)):
             out[-1][1] = max(out[-1][1], b)
         else:
             out.append([a, b])
@@ -685,7 +685,7 @@ def helpful_changes(tips: tuple, st: ToppleState, crit: str, i: int, changes) ->
             continue
         trial = evaluate(geometry, st.thetas[i:i + 1], a, ap, mu_table=mu_table, mu_tip=mu, tip_radius=r)
         after = shortfall(trial, crit, 0)
-        if after <= 0 or after < before - 1e-9 * max(1.0, abs(before)):
+        if after <= 0 or after < before - tol.tie_rel * max(1.0, abs(before)):
             kept.append((name, max(after, 0.0)))
     # both ways help (the contact changes edge): the better
     if {"raise A", "lower A"} <= {k for k, _ in kept}:
@@ -860,7 +860,7 @@ def candidate_heights(geometry: Geometry) -> list:
     [(d_A_prime mm, edge index 0-based)].  ε = 0 is replaced by 10⁻³ of the part's
     size so the tip does not sit exactly on a vertex."""
     v = geometry.vertices
-    eps = geometry.epsilon if geometry.epsilon > 0 else 1e-3 * geometry.size
+    eps = geometry.epsilon if geometry.epsilon > 0 else tol.zero_epsilon_offset_rel * geometry.size
     nxt = np.roll(v, -1, axis=0)
     out = []
     for k in range(len(v)):
