@@ -31,6 +31,7 @@ NOT_TOLERANCES = {
     ("jawgen/sim.py", "<module>", 1e-3): "unit: metres per millimetre",
     ("jawgen/sim.py", "_contact_pairs", 1e-4): "physical default: MuJoCo's rolling friction",
     ("jawgen/sim.py", "build_mjcf", 1e-5): "physical default: a jaw's inertia (kg·m²)",
+    ("jawgen/plots.py", "_draw_tips_and_holes", 1e-9): "plot size: a point tip drawn as a circle",
 }
 
 

@@ -65,6 +65,18 @@ class Tolerances:
     #: identically, so any grid far below the chordal tolerance merges exactly them)
     step_node_merge: float = 1e-9
 
+    #: relative to the cube of the mesh's bounding-box diagonal: a mesh enclosing less volume is a sheet, not
+    #: a solid (`mesh.load_mesh`)
+    mesh_volume_rel: float = 1e-9
+    #: mm, the smallest bounding-box diagonal the mesh's hull tolerance is taken of (`mesh.hull_tolerance`)
+    mesh_scale_floor: float = 1e-12
+    #: the sine of the angle between a facet's normal and −Z below which the rotation that turns it to −Z
+    #: has no axis (a half turn about X is used; `mesh`)
+    rotation_degenerate: float = 1e-12
+    #: absolute, on the entries of RᵀR − I: a pose transform whose 3×3 block is farther from orthogonal is
+    #: not rigid (`mesh.posed_mesh`)
+    rotation_orthonormal: float = 1e-9
+
     # ---- the motion (grasp, cad) ---------------------------------------------------------------------------
     #: relative: the last pose of a sweep is taken at θd (1 - this), just before the target, so that the pivot
     #: and contacts are those of the approach and not of the landing that may happen exactly at θd (a few
@@ -289,9 +301,34 @@ class Tolerances:
     #: (such a neck fails the stress check by far)
     neck_width_floor: float = 1e-6
 
+    # ---- re-checking a written folder (folder_check.py, web) ---------------------------------------------
+    #: mm, geometry that moved less than this between the rebuilt and the found surface counts as the same
+    #: (`folder_check.SAME_GEOMETRY_MM`; `web` compares a jaw file with its copy in the assembly so too)
+    folder_same_geometry: float = 1e-4
+    #: mm, tolerance of the folder's contact check: a tip's contact point as far from the found surface as
+    #: from the rebuilt one (`folder_check.CONTACT_TOL_MM`)
+    folder_contact: float = 1e-3
+    #: a 3MF's volume and its STL's agree to this fraction: both round the same solid's vertices (the STL
+    #: to float32, the 3MF to its decimal text), which moves the volume by ~1e-7 of itself (measured on the
+    #: lever: 1.1e-7; `folder_check.SAME_VOLUME_REL`)
+    folder_same_volume_rel: float = 1e-5
+    #: relative to the rebuilt volume (at least 1 mm³): an STL found in the folder with this volume is the
+    #: rebuilt jaw's
+    folder_stl_volume_rel: float = 1e-6
+
     # ---- the report (report.py) ----------------------------------------------------------------------------
     #: relative to the part's diameter: outlines in the grasp pictures are simplified by this (below a pixel)
     draw_simplify_rel: float = 2e-4
+    #: rad, a trajectory break and a landing this close are the same event in the grasp pictures
+    landing_match: float = 1e-6
+    #: relative to θd: the pictures look for what changes at a break this far either side of it (at least
+    #: `landing_side`)
+    break_probe_rel: float = 1e-6
+
+    # ---- the simulation (sim.py) -------------------------------------------------------------------------
+    #: mm, an outline edge rising less than this is horizontal: a tip at a height never crosses it
+    #: (`sim.tip_touch_x`)
+    horizontal_edge: float = 1e-12
 
 
 #: the tolerances jawgen runs with

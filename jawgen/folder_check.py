@@ -26,6 +26,7 @@ from . import checks as chk
 from .cad import profiles, solids, sweep3d
 from .cad.build import jaw_inputs, swept_jaw_3d, trimmed_pair
 from .cad.export import dxf_layers, read_3mf
+from .constants import tol
 from .environment import __version__
 from .grasp.search import design_from_tips
 from .part import part_from_dict
@@ -34,14 +35,14 @@ __all__ = ["CONTACT_TOL_MM", "SAME_GEOMETRY_MM", "SAME_VOLUME_REL", "FolderError
            "hausdorff_mm", "surface_distance"]
 
 #: geometry that moved less than this (mm) between the rebuilt and the found surface counts as the same
-SAME_GEOMETRY_MM = 1e-4
+SAME_GEOMETRY_MM = tol.folder_same_geometry
 #: tolerance (mm) of the contact check: a tip's contact point as far from the found surface as from the
 #: rebuilt one
-CONTACT_TOL_MM = 1e-3
+CONTACT_TOL_MM = tol.folder_contact
 #: a 3MF's volume and its STL's agree to this fraction: both round the same solid's vertices (the STL to
 #: float32, the 3MF to its decimal text), which moves the volume by ~1e-7 of itself (measured on the lever:
 #: 1.1e-7)
-SAME_VOLUME_REL = 1e-5
+SAME_VOLUME_REL = tol.folder_same_volume_rel
 
 
 class FolderError(ValueError):
@@ -72,7 +73,7 @@ def surface_distance(points, vertices, faces) -> np.ndarray:
     for lo in range(0, len(points), 128):                 # blocks keep the (points x triangles) tables small
         blk = np.arange(lo, min(lo + 128, len(points)))
         gap = np.linalg.norm(points[blk, None, :] - centroids[None, :, :], axis=2) - radius[None, :]
-        pi, ti = np.nonzero(gap <= bound[blk, None] + 1e-9)
+        pi, ti = np.nonzero(gap <= bound[blk, None] + tol.coincident)
         pi = blk[pi]
         d = np.linalg.norm(closest_point(tri[ti], points[pi]) - points[pi], axis=1)
         np.minimum.at(out, pi, d)
@@ -281,7 +282,7 @@ def _volume_checks(folder: Path, rebuilt, written) -> list:
         mesh = trimesh.load(stl, force="mesh")
         mesh.merge_vertices()
         vol_file, vol_built = float(mesh.volume), float(solids.to_trimesh(jaw["solid"]).volume)
-        same = abs(vol_file - vol_built) <= 1e-6 * max(vol_built, 1.0)
+        same = abs(vol_file - vol_built) <= tol.folder_stl_volume_rel * max(vol_built, 1.0)
         msg = (f"{stl.name}: watertight {mesh.is_watertight}, winding {mesh.is_winding_consistent}, volume "
                f"{vol_file:.3f} mm³ (rebuilt from design.json: {vol_built:.3f} mm³)")
         if not same and written != __version__:

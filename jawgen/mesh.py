@@ -303,7 +303,7 @@ def _orient_outward(mesh, name: str) -> None:
     if mesh.volume < 0:
         mesh.invert()  # inside-out winding: the solid is still well defined
     diagonal = float(np.linalg.norm(np.ptp(mesh.vertices, axis=0)))
-    if not np.isfinite(mesh.volume) or not mesh.volume > 1e-9 * diagonal**3:
+    if not np.isfinite(mesh.volume) or not mesh.volume > tol.mesh_volume_rel * diagonal**3:
         raise MeshError("mesh",
             f"{name!r} encloses no volume ({mesh.volume:.3g} mm^3); give a closed solid, not a sheet"
         )
@@ -380,7 +380,7 @@ def repair_mesh(mesh: trimesh.Trimesh, max_change: float = 0.05, name: str = "th
         bodies_before=len(bodies), bodies_dropped=dropped, triangles_before=len(mesh.faces),
         triangles_after=len(repaired.faces), volume_before=sum(_open_volume(body) for body in bodies),
         volume_after=abs(float(repaired.volume)) if kept else 0.0)
-    volume_change = abs(made.volume_after - made.volume_before) / max(made.volume_before, 1e-300)
+    volume_change = abs(made.volume_after - made.volume_before) / max(made.volume_before, tol.divisor_floor)
     # holes add
     triangle_change = max(made.triangles_before - made.triangles_after, 0) / made.triangles_before
     if dropped or not kept or volume_change > max_change or triangle_change > max_change:
@@ -439,7 +439,7 @@ def hull_tolerance(vertices: np.ndarray) -> float:
     """Geometric tolerance (mm) used for coplanarity and strict insideness: 1e-6 x the bounding-box
     diagonal."""
     vertices = np.asarray(vertices, dtype=np.float64)
-    return _REL_TOL * max(float(np.linalg.norm(np.ptp(vertices, axis=0))), 1e-12)
+    return _REL_TOL * max(float(np.linalg.norm(np.ptp(vertices, axis=0))), tol.mesh_scale_floor)
 
 
 @dataclass(frozen=True, eq=False)
@@ -638,7 +638,7 @@ def _rotations_to_minus_z(normals: np.ndarray) -> np.ndarray:
     axis = np.column_stack([-normals[:, 1], normals[:, 0], np.zeros(len(normals))])  # normal x (0, 0, -1)
     sin = np.linalg.norm(axis, axis=1)
     cos = -normals[:, 2]
-    degenerate = sin < 1e-12
+    degenerate = sin < tol.rotation_degenerate
     axis[degenerate] = [1.0, 0.0, 0.0]
     axis /= np.where(degenerate, 1.0, sin)[:, None]
     angle = np.arctan2(sin, cos)
@@ -961,7 +961,8 @@ def posed_mesh(mesh: trimesh.Trimesh, transform: np.ndarray) -> trimesh.Trimesh:
     if matrix.shape != (4, 4) or not np.all(np.isfinite(matrix)):
         raise MeshError("transform", f"expected a finite (4, 4) matrix, got shape {matrix.shape}")
     linear = matrix[:3, :3]
-    if not np.allclose(matrix[3], [0, 0, 0, 1]) or not np.allclose(linear.T @ linear, np.eye(3), atol=1e-9):
+    orthogonal = np.allclose(linear.T @ linear, np.eye(3), atol=tol.rotation_orthonormal)
+    if not np.allclose(matrix[3], [0, 0, 0, 1]) or not orthogonal:
         raise MeshError("transform", "not rigid (its 3x3 block must be orthogonal and its last row [0, 0, 0, "
                                      "1]); "
                          "pass PlanarProblem.transform or Pose.transform")

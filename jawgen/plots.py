@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .constants import tol
+
 __all__ = ["TIP_COLOURS", "TIP_LABELS", "Scene", "toppling_graph_figure", "label_boxes", "place_labels",
            "figure_png", "jaw_links", "scene_bounds", "draw_scene", "grasp_strip_figure", "part_figure",
            "jaw_drawing_figure", "interface_notes", "gif_bytes"]
@@ -87,7 +89,7 @@ def _draw_edge_heights(ax, graph, theta_deg, scale: float, colors) -> None:
     for i in range(graph.V.shape[1]):
         h = graph.H[:, i] / scale
         # H_i = V_i (every contact rolls) adds nothing to V_i
-        h = np.where(h > graph.V[:, i] / scale + 1e-9, h, np.nan)
+        h = np.where(h > graph.V[:, i] / scale + tol.coincident, h, np.nan)
         if np.isfinite(h).any():
             ax.plot(theta_deg, h, color=colors[i], lw=1.8, label=f"H{i + 1} (rolling, e{i + 1})", zorder=3)
         settling = (graph.g < 0) & ~graph.holds
@@ -146,7 +148,7 @@ def _mark_pivot_changes(ax, analysis) -> None:
     """Vertical lines where the pivot moves (a landing before θd) and at θt (the COM over the pivot)."""
     toppling_range = analysis.range
     for a, piv in toppling_range.landings:
-        if a <= analysis.theta_d + 1e-9:
+        if a <= analysis.theta_d + tol.angle_tie:
             ax.axvline(np.degrees(a), color="0.3", lw=0.8, ls=(0, (4, 3)))
             ax.annotate(f"pivot → v{piv + 1}", (np.degrees(a), 0), fontsize=7, rotation=90, va="bottom",
                         xytext=(2, 2), textcoords="offset points")

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .constants import tol
 from .grasp.search import design
 from .mechanics.analysis import analyze
 from .mesh import MeshInput, planar_problem, pose_groups, posed_mesh
@@ -63,7 +64,7 @@ def partial_angles(landing_deg: float, step: float = PARTIAL_STEP_DEG) -> list[f
     rounding of it may lie beyond θn and be refused), then every `step` degrees below it, largest first (a
     grasp that tips the part most of the way is the more useful one)."""
     below = [step * k for k in range(int(math.ceil(landing_deg / step)) - 1, 0, -1)]
-    return [float(landing_deg)] + [a for a in below if a < landing_deg - 1e-6]
+    return [float(landing_deg)] + [a for a in below if a < landing_deg - tol.target_snap_deg]
 
 
 def grasp_for_transition(task: dict) -> dict:

@@ -144,13 +144,13 @@ def key_angles(design) -> list:
     out = [(0.0, "first touch")]
     landings = design.analysis.range.landings
     for b in t.breaks:
-        if not (1e-9 < b < td - 1e-9):
+        if not (tol.angle_tie < b < td - tol.angle_tie):
             continue
         what = []
         for a, piv in landings:
-            if abs(a - b) < 1e-6:
+            if abs(a - b) < tol.landing_match:
                 what.append(f"lands: pivot → v{piv + 1}")
-        d = max(1e-7, 1e-6 * td)
+        d = max(tol.landing_side, tol.break_probe_rel * td)
         for name, side, h in (("A", "right", t.d_A), ("A_prime", "left", t.d_A_prime)):
             before = _contact_id(g, b - d, h, t.tip_radius, side)
             after = _contact_id(g, b + d, h, t.tip_radius, side)
@@ -158,7 +158,7 @@ def key_angles(design) -> list:
                 what.append(f"{_NAME[name]}: {before} → {after}")
         out.append((float(b), "; ".join(what) or "break"))
     tt = design.analysis.range.theta_t
-    if tt < td - 1e-9:
+    if tt < td - tol.angle_tie:
         out.append((float(tt), "θt: COM over the pivot"))
     out.append((float(td), "θd: hold (B, B′ touch)"))
     out.sort(key=lambda x: x[0])

@@ -25,6 +25,7 @@ from typing import Mapping
 import numpy as np
 
 from . import errors
+from .constants import tol
 
 __all__ = [
     "DEFAULT_DENSITY",
@@ -202,19 +203,19 @@ class SimSetup:
         outline = _frozen_array(self.outline, "outline", (2,))
         if len(outline) < 3:
             raise ValueError(f"outline needs at least 3 vertices, got {len(outline)}")
-        at_c = np.flatnonzero(np.hypot(outline[:, 0], outline[:, 1]) <= 1e-9)
+        at_c = np.flatnonzero(np.hypot(outline[:, 0], outline[:, 1]) <= tol.coincident)
         if len(at_c) == 1 and at_c[0] != 0:  # start the vertex list at C, keeping the counter-clockwise order
             outline = np.roll(outline, -int(at_c[0]), axis=0)
             outline.setflags(write=False)
-        if np.hypot(*outline[0]) > 1e-9:
+        if np.hypot(*outline[0]) > tol.coincident:
             raise ValueError(f"outline[0] must be the pivot C at (0, 0), got {outline[0].tolist()}; "
                              "translate it")
-        if abs(outline[1, 1]) > 1e-9 or outline[1, 0] <= 0:
+        if abs(outline[1, 1]) > tol.coincident or outline[1, 0] <= 0:
             raise ValueError(
                 "the vertex after C must lie on the table along +X (resting edge v1->v2), got "
                 f"{outline[1].tolist()}; pass the outline counter-clockwise in its resting pose"
             )
-        if outline[:, 1].min() < -1e-9:
+        if outline[:, 1].min() < -tol.coincident:
             raise ValueError("outline must lie on or above the table (z >= 0) in its resting pose")
         edges = np.roll(outline, -1, axis=0) - outline
         cross = edges[:, 0] * np.roll(edges, -1, axis=0)[:, 1] - edges[:, 1] * np.roll(edges, -1,
@@ -431,7 +432,7 @@ def tip_touch_x(outline, theta: float, height, side: str, tip_radius: float) -> 
     with np.errstate(all="ignore"):  # horizontal edges are masked out below
         s = (h - a[:, 1]) / d[:, 1]
         edge_x = a[:, 0] + s * d[:, 0]
-    edge_ok = (np.abs(d[:, 1]) > 1e-12) & (s >= 0) & (s <= 1)
+    edge_ok = (np.abs(d[:, 1]) > tol.horizontal_edge) & (s >= 0) & (s <= 1)
     dz = h - p[:, 1]
     half = np.sqrt(np.clip(r * r - dz * dz, 0.0, None))
     vert_ok = np.abs(dz) <= r

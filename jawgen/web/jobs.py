@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from .._version import __version__
+from ..constants import tol
 from ..mesh import mesh_input, pose_groups
 from ..part import PartError, part_from_dict
 from ..pipeline import run, write_json
@@ -235,7 +236,7 @@ def scene_meshes(out_dir: Path, style: str) -> dict:
 def _same_mesh(a, b) -> bool:
     """Whether b is a (translated) copy of a: the assembly's left jaw is the style's jaw file, shifted."""
     return len(a.faces) == len(b.faces) and bool(
-        (abs((a.bounds[1] - a.bounds[0]) - (b.bounds[1] - b.bounds[0])) < 1e-4).all())
+        (abs((a.bounds[1] - a.bounds[0]) - (b.bounds[1] - b.bounds[0])) < tol.folder_same_geometry).all())
 
 
 def finite_json(value, depth: int = 0) -> bool:
