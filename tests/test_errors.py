@@ -2,8 +2,11 @@
 mesh error carries its field into the part file's PartError.  jawgen.constants: one frozen home of the
 tolerances."""
 import dataclasses
+import importlib.util
+import inspect
 
 import pytest
+from conftest import ROOT
 
 import jawgen
 from jawgen import errors, part
@@ -54,3 +57,31 @@ def test_tolerances_are_frozen_and_the_modules_take_theirs_from_them():
     assert solids.MERGE_TOL == tol.profile_vertex_merge and sweep3d.SECTION_MERGE == tol.slab_section_merge
     assert tol.slab_section_merge != tol.profile_vertex_merge    # two meanings, two names
     assert 0 < just_before(1.0) < 1.0 and just_before(2.0) == 2.0 * (1 - Tolerances().before_target_rel)
+
+
+def _count_tolerances():
+    spec = importlib.util.spec_from_file_location("count_tolerances", ROOT / "ci" / "count_tolerances.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module, ROOT
+
+
+def test_no_inline_tolerance_is_left_but_in_the_step_writer(tmp_path):
+    """ci/count_tolerances.py over the repository: the only inline tolerance-like literals left are
+    cad/step.py's three (the STEP writer, reworked apart); and the counter finds the ones written into a
+    module, so it can fail."""
+    counter, root = _count_tolerances()
+    counted, _ = counter.count(root)
+    assert set(counted) <= {"jawgen/cad/step.py"} and sum(map(len, counted.values())) <= 3, counted
+    (tmp_path / "jawgen").mkdir()
+    (tmp_path / "jawgen" / "m.py").write_text("def f(x):\n    return x < 1e-9 or x * 1e-3 > 2.0\n")
+    found, _ = counter.count(tmp_path)
+    assert [(line, value) for line, value, _ in found["jawgen/m.py"]] == [(2, 1e-9), (2, 1e-3)]
+
+
+def test_every_tolerance_field_says_what_it_bounds():
+    """Each field of constants.Tolerances has a `#:` comment line above it (what it bounds, its unit)."""
+    lines = inspect.getsource(Tolerances).splitlines()
+    for field in dataclasses.fields(Tolerances):
+        at = next(i for i, line in enumerate(lines) if line.strip().startswith(f"{field.name}:"))
+        assert lines[at - 1].strip().startswith("#:"), field.name
