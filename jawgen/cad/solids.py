@@ -174,18 +174,14 @@ def _stepped_mesh(profile: JawProfile):
     polygon = profile.polygon
     if not isinstance(polygon, shapely.Polygon) or polygon.is_empty:
         return None
-    w = float(profile.width)
-    y0, y1 = -w / 2, w / 2
+    width = float(profile.width)
+    y0, y1 = -width / 2, width / 2
     # exterior counter-clockwise, interiors clockwise: material left of every edge
     polygon = orient(polygon, 1.0)
-    raw = [np.asarray(polygon.exterior.coords, dtype=np.float64)[:-1]]
-    raw += [np.asarray(r.coords, dtype=np.float64)[:-1] for r in polygon.interiors]
-    scale = max(float(np.abs(r).max()) for r in raw)
-    tol = max(MERGE_TOL, 4 * float(np.finfo(np.float32).eps) * scale)
-    margin = 10 * tol  # circles stay this far from the profile's edges and from each other
-    rings = [_drop_close(r, tol) for r in raw]
-    if any(len(r) < 3 for r in rings) or not _float32_distinct(np.vstack(rings)):
+    rings, merge = _stl_rings(polygon)
+    if rings is None:
         return None
+    margin = 10 * merge  # circles stay this far from the profile's edges and from each other
     holes = _stepped_holes(profile, polygon, margin)
     if holes is None:
         return None
@@ -226,9 +222,7 @@ def _stepped_mesh(profile: JawProfile):
         walls += [(cb_lo[::-1], cb_step[::-1]), (bolt_step[::-1], bolt_hi[::-1])]
         between(cb, 0.0, bolt, 0.0, [cb_step, bolt_step], False)  # the step annulus faces -Y
         if split:
-            radius = ((hole.cbore_radius + margin) / cos + room - margin) / 2
-            angle = np.pi * (2 * np.arange(_SPLIT_SEGMENTS) + 1) / _SPLIT_SEGMENTS
-            ring = np.column_stack([centre[0] + radius * np.cos(angle), centre[1] + radius * np.sin(angle)])
+            ring = _split_ring(centre, ((hole.cbore_radius + margin) / cos + room - margin) / 2)
             ring_lo, ring_hi = block(ring, y0), block(ring, y1)
             between(ring, np.pi / _SPLIT_SEGMENTS, cb, 0.0, [ring_lo, cb_lo], False)
             between(ring, np.pi / _SPLIT_SEGMENTS, bolt, 0.0, [ring_hi, bolt_hi], True)
@@ -242,9 +236,28 @@ def _stepped_mesh(profile: JawProfile):
     mesh = manifold3d.Mesh64(np.ascontiguousarray(np.vstack(verts)),
                              np.ascontiguousarray(np.vstack(tris), dtype=np.uint64))
     solid = manifold3d.Manifold(mesh)
-    if solid.status() != manifold3d.Error.NoError or solid.is_empty():
-        return None
-    return solid
+    return None if solid.status() != manifold3d.Error.NoError or solid.is_empty() else solid
+
+
+def _split_ring(centre, radius: float) -> np.ndarray:
+    """(_SPLIT_SEGMENTS, 2) the counter-clockwise regular polygon (XZ, mm) about a hole that splits a cap of
+    `_stepped_mesh`, its vertices at odd multiples of π / _SPLIT_SEGMENTS."""
+    angle = np.pi * (2 * np.arange(_SPLIT_SEGMENTS) + 1) / _SPLIT_SEGMENTS
+    return np.column_stack([centre[0] + radius * np.cos(angle), centre[1] + radius * np.sin(angle)])
+
+
+def _stl_rings(polygon) -> tuple:
+    """(rings, merge): the rings (k, 2) of an oriented profile polygon (exterior first, mm) with each vertex
+    within `merge` of the previous one dropped, merge = max(MERGE_TOL, 4 float32 steps of the largest
+    coordinate); (None, merge) when a ring collapses or two vertices would be one float32 point in an STL."""
+    raw = [np.asarray(polygon.exterior.coords, dtype=np.float64)[:-1]]
+    raw += [np.asarray(r.coords, dtype=np.float64)[:-1] for r in polygon.interiors]
+    scale = max(float(np.abs(r).max()) for r in raw)
+    merge = max(MERGE_TOL, 4 * float(np.finfo(np.float32).eps) * scale)
+    rings = [_drop_close(r, merge) for r in raw]
+    if any(len(r) < 3 for r in rings) or not _float32_distinct(np.vstack(rings)):
+        return None, merge
+    return rings, merge
 
 
 @dataclass(frozen=True)
