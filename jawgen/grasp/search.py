@@ -206,7 +206,7 @@ def _r(v, scale):
 
 
 def tips_to_dict(t: TipDesign, part: Part) -> dict:
-    g, sc = part.geometry, part.scale
+    g, scale = part.geometry, part.scale
     sign = -1.0 if g.mirrored else 1.0
     theta = just_before(t.traj.theta_d)
     contacts = {}
@@ -216,18 +216,18 @@ def tips_to_dict(t: TipDesign, part: Part) -> dict:
         contacts[name] = {"point": [float(round(x, 9)) + 0.0 for x in filept],
                           "edge": int(c["edge"]) + 1 if c["edge"] >= 0 else None,
                           "vertex": int(c["vertex"]) + 1 if c["vertex"] >= 0 else None}
-    margins = {k: (None if v is None else float(round(v, 9)) if k == "form_closure" else _r(v, sc))
+    margins = {k: (None if v is None else float(round(v, 9)) if k == "form_closure" else _r(v, scale))
                for k, v in t.margins.items()}
     return {
-        "tips": {"d_A": _r(t.d_A, sc), "d_A_prime": _r(t.d_A_prime, sc), "d_B": _r(t.d_B, sc),
-                 "d_B_prime": _r(t.d_B_prime, sc), "x_AB": _r(sign * t.x_AB, sc),
-                 "x_A_prime_B_prime": _r(sign * t.x_ApBp, sc)},
+        "tips": {"d_A": _r(t.d_A, scale), "d_A_prime": _r(t.d_A_prime, scale), "d_B": _r(t.d_B, scale),
+                 "d_B_prime": _r(t.d_B_prime, scale), "x_AB": _r(sign * t.x_AB, scale),
+                 "x_A_prime_B_prime": _r(sign * t.x_ApBp, scale)},
         "contacts": contacts,
         "contact_edges": {"A": [e + 1 for e in t.edges_A], "A_prime": [e + 1 for e in t.edges_A_prime],
                           "B": contacts["B"]["edge"], "B_prime": contacts["B_prime"]["edge"]},
         "margins": margins,
         "score": float(round(t.score, 9)),
-        "tolerance": _r(t.tolerance, sc),
+        "tolerance": _r(t.tolerance, scale),
     }
 
 
@@ -442,26 +442,26 @@ def _search(
         except InfeasibleGeometry as exc:  # a tip loses the part between the verdict's samples
             log.traj_fail.append(str(exc))
             continue
-        fx = _fixturing(part, traj, opening, grip.angle_tol, per_side, L, side_cache,
+        fixturing = _fixturing(part, traj, opening, grip.angle_tol, per_side, L, side_cache,
                         min_score=kth - constants.tol.score_tie if bounded else None)
-        if fx is None:
+        if fixturing is None:
             log.access_fail.append((dA, ap_centre))
             continue
-        if not fx.pairs:
+        if not fixturing.pairs:
             log.closure_fail += 1
             continue
         # the round tips' own margin (bisection on the exact verdict) only where it can change the ranking
-        if bounded and fx.best_other < kth - constants.tol.score_tie:
+        if bounded and fixturing.best_other < kth - constants.tol.score_tie:
             continue
         topple_margin = (
             margin_pt
             if r == 0
             else min(margin_pt, _disc_margin(g, thetas, dA, ap_centre, r, theta_d, frame=frame))
         )
-        st = toppling.evaluate(g, thetas, dA, ap_centre, tip_radius=r, frame=frame)
-        found = _designs(fx, traj, st, topple_margin, v, L,
+        state = toppling.evaluate(g, thetas, dA, ap_centre, tip_radius=r, frame=frame)
+        found = _designs(fixturing, traj, state, topple_margin, v, L,
                          min_contact_z=grip.table_gap + 2 * nose_radius(grip) if r == 0 else None)
-        if r == 0 and not found and fx.pairs:
+        if r == 0 and not found and fixturing.pairs:
             log.low_noses += 1
         # designs whose jaws would fail their checks are dropped here, before any jaw is built (issue 15, item
         # 6) the trajectory is kept with its cache: a freed one's id could be reused by the next (stale poses)
@@ -812,9 +812,9 @@ def _fixed_drive_push(part: Part, d_A: float, ap_centre: float, memo: dict):
     h = d_A if side == "A" else ap_centre
     key = (side, round(h, 9))
     if key not in memo:
-        sc, u = part.scale, part.units
+        scale, u = part.scale, part.units
         memo[key] = pushing.pushing_side(part.geometry, h, side, tip_radius=part.gripper.tip_radius,
-                                         fmt=lambda x: f"{x / sc:.4g} {u}")
+                                         fmt=lambda x: f"{x / scale:.4g} {u}")
     return memo[key]
 
 
@@ -826,10 +826,11 @@ def _other_drives(part: Part, max_alternatives: int, per_side: int) -> list:
         other = dataclasses.replace(part, gripper=dataclasses.replace(part.gripper, drive=drive))
         d = design(other, max_alternatives=max_alternatives, per_side=per_side)
         if d.feasible:
-            sc, u = part.scale, part.units
+            scale, u = part.scale, part.units
             out.append(
-                f'drive: a gripper with drive = "{drive}" would give a design (dA = {d.best.d_A / sc:.4g} '
-                f"{u}, dA' = {d.best.d_A_prime / sc:.4g} {u}); set [gripper] drive if yours closes that way"
+                f'drive: a gripper with drive = "{drive}" would give a design (dA = {d.best.d_A / scale:.4g} '
+                f"{u}, dA' = {d.best.d_A_prime / scale:.4g} {u}); set [gripper] drive if yours closes that "
+                "way"
             )
     return out
 
@@ -919,8 +920,8 @@ def _fixturing(part, traj, opening, tol, per_side, L, cache=None, min_score=None
     score that much; the branch and bound's cut)."""
     g, r, grip = part.geometry, traj.tip_radius, part.gripper
     th_d = just_before(traj.theta_d)
-    pd = pose(g, [th_d])
-    top = float(pd.heights.max())
+    pose_d = pose(g, [th_d])
+    top = float(pose_d.heights.max())
     # a point tip: its nose
     z0 = grip.table_gap + max(r if r > 0 else nose_radius(grip), constants.tol.point_tip_lift_rel * L)
     heights = np.linspace(z0, top + r, per_side + 2)[1:-1]
@@ -941,8 +942,8 @@ def _fixturing(part, traj, opening, tol, per_side, L, cache=None, min_score=None
         found.append(cache[key])
     cB, cBp = found
     # the first tips at θd
-    cA = disc_contact(pd, traj.d_A, r, "right")
-    cAp = disc_contact(pd, traj.d_A_prime, r, "left")
+    cA = disc_contact(pose_d, traj.d_A, r, "right")
+    cAp = disc_contact(pose_d, traj.d_A_prime, r, "left")
     empty = np.zeros((0, 0))
     if not (cA.found[0] and cAp.found[0]):
         return _Fixturing(cA, cAp, cB, cBp, np.zeros(0, int), np.zeros(0, int), empty, empty, empty, L)
@@ -1056,19 +1057,19 @@ def _furthest_height(part, analysis, cand, n: int = 13):
     part's top, the one whose verdict (point tips, constrained toppling of Section 4.3) fails at the
     largest angle (or the first that holds), and (h, verdict) of the next height tried above it
     (None when there is none or h holds)."""
-    sc, u, g = part.scale, part.units, part.geometry
+    scale, u, g = part.scale, part.units, part.geometry
     top0 = float(np.nanmax(cand.graph.V[0]))
     hs = np.linspace(0.03, 0.97, n) * top0
     thetas = toppling.theta_grid(g, analysis.theta_d)
     frame = toppling.pose_frame(g, thetas)
     # how many samples each height survives (the state alone: cheaper than a verdict with its advice)
     reach = [int(np.argmin(ok)) if not ok.all() else len(thetas) for ok in
-             (toppling.evaluate(g, thetas, float(h), cand.d_A_prime * sc, frame=frame).ok for h in hs)]
+             (toppling.evaluate(g, thetas, float(h), cand.d_A_prime * scale, frame=frame).ok for h in hs)]
     k = int(np.argmax(reach))
 
     def verdict_at(h):
-        return float(h), toppling.verdict(g, float(h), cand.d_A_prime * sc, analysis.theta_d, thetas=thetas,
-                                          frame=frame, fmt=lambda x: f"{x / sc:.4g} {u}")
+        return float(h), toppling.verdict(g, float(h), cand.d_A_prime * scale, analysis.theta_d,
+                                          thetas=thetas, frame=frame, fmt=lambda x: f"{x / scale:.4g} {u}")
     best = verdict_at(hs[k])
     if best[1].ok:
         return best + (None,)
@@ -1077,7 +1078,7 @@ def _furthest_height(part, analysis, cand, n: int = 13):
 
 def _explain(part, analysis, any_topple, access_fail, closure_fail) -> list:
     """Reasons a user can act on, for a part with no design."""
-    sc, u = part.scale, part.units
+    scale, u = part.scale, part.units
     g = part.geometry
     out = []
     if not any(c.feasible_d_A for c in analysis.candidates) or not any_topple:
@@ -1087,7 +1088,7 @@ def _explain(part, analysis, any_topple, access_fail, closure_fail) -> list:
         for cand in analysis.candidates:
             h, v, higher = _furthest_height(part, analysis, cand)
             if any(
-                c == v.criterion and abs(d - cand.d_A_prime) <= DUPLICATE_HEIGHT * g.size / sc
+                c == v.criterion and abs(d - cand.d_A_prime) <= DUPLICATE_HEIGHT * g.size / scale
                 for d, c in said
             ):
                 continue                                # a near-duplicate candidate: the line above says it
@@ -1097,19 +1098,19 @@ def _explain(part, analysis, any_topple, access_fail, closure_fail) -> list:
                 if r > 0:
                     out.append(
                         f"with dA' = {cand.d_A_prime:.4g} {u}: point tips would topple the part, but not "
-                        f"tips of radius {r / sc:.4g} {u}; try a smaller tip_radius"
+                        f"tips of radius {r / scale:.4g} {u}; try a smaller tip_radius"
                     )
             else:
                 how = (
-                    f"every one of the heights tried fails at the start, e.g. dA = {h / sc:.4g} {u}"
+                    f"every one of the heights tried fails at the start, e.g. dA = {h / scale:.4g} {u}"
                     if v.angle_deg < 0.05
-                    else f"of the heights tried, dA = {h / sc:.4g} {u} gets furthest (to "
+                    else f"of the heights tried, dA = {h / scale:.4g} {u} gets furthest (to "
                     f"{v.angle_deg:.1f}°) and fails"
                 )
                 up = (
                     ""
                     if higher is None or "raise A" not in v.message
-                    else f" (the next height tried, dA = {higher[0] / sc:.4g} {u}, fails by "
+                    else f" (the next height tried, dA = {higher[0] / scale:.4g} {u}, fails by "
                     f"{higher[1].criterion} at {higher[1].angle_deg:.1f}°)"
                 )
                 reach = max(reach, v.angle_deg)
@@ -1133,8 +1134,8 @@ def _explain(part, analysis, any_topple, access_fail, closure_fail) -> list:
     if access_fail:
         dA, dAp = access_fail[0]
         out.append(
-            f"accessibility: for every feasible toppling design (e.g. dA = {dA / sc:.4g} {u}, dA' = "
-            f"{dAp / sc:.4g} {u}) no fixturing height on one side of the final pose stays clear of the "
+            f"accessibility: for every feasible toppling design (e.g. dA = {dA / scale:.4g} {u}, dA' = "
+            f"{dAp / scale:.4g} {u}) no fixturing height on one side of the final pose stays clear of the "
             f"part's earlier poses (B or B' would touch before the target); try a target closer to a "
             f"landing, or a smaller tip_radius / angle tolerance"
         )
@@ -1151,19 +1152,19 @@ def check_design(part: Part, d_A: float, d_A_prime: float, d_B: float, d_B_prime
     toppling verdict, whether B and B' are accessible (touch the final pose and no earlier
     one), and the closure margin.  Returns a dict with `ok`, and `toppling`, `B`, `B_prime`,
     `closure` entries each with `ok` and a `message`."""
-    g, sc, u = part.geometry, part.scale, part.units
+    g, scale, u = part.geometry, part.scale, part.units
     grip = part.gripper
     r = grip.tip_radius
     theta_d = analyze(part).theta_d
     v = toppling.verdict(
-        g, d_A * sc, d_A_prime * sc, theta_d, tip_radius=r, fmt=lambda x: f"{x / sc:.4g} {u}"
+        g, d_A * scale, d_A_prime * scale, theta_d, tip_radius=r, fmt=lambda x: f"{x / scale:.4g} {u}"
     )
     out = {"toppling": {"ok": v.ok, "criterion": v.criterion, "angle_deg": v.angle_deg, "message": v.message}}
-    traj = trajectory(g, theta_d, d_A * sc, d_A_prime * sc, r)
+    traj = trajectory(g, theta_d, d_A * scale, d_A_prime * scale, r)
     opening = jaw_opening(part)
     contacts = {}
     for name, side, h in (("B", "right", d_B), ("B_prime", "left", d_B_prime)):
-        c = fixturing_candidates(traj, side, [h * sc], grip.angle_tol, opening)
+        c = fixturing_candidates(traj, side, [h * scale], grip.angle_tol, opening)
         ok = bool(c.accessible[0])
         if not c.found[0]:
             msg = f"{name} at {h:.4g} {u} does not touch the part at the target angle"
@@ -1172,13 +1173,13 @@ def check_design(part: Part, d_A: float, d_A_prime: float, d_B: float, d_B_prime
         else:
             msg = (
                 f"{name} at {h:.4g} {u} is not accessible: it would touch the part "
-                f"{-c.clearance[0] / sc:.3g} {u} deep before θd − {np.degrees(grip.angle_tol):.2g}°"
+                f"{-c.clearance[0] / scale:.3g} {u} deep before θd − {np.degrees(grip.angle_tol):.2g}°"
             )
-        out[name] = {"ok": ok, "clearance": float(c.clearance[0] / sc), "message": msg}
+        out[name] = {"ok": ok, "clearance": float(c.clearance[0] / scale), "message": msg}
         contacts[name] = (c.contact_rel[0], c.normal[0], c.found[0])
-    pd = pose(g, [just_before(theta_d)])
-    cA = disc_contact(pd, d_A * sc, r, "right")
-    cAp = disc_contact(pd, d_A_prime * sc, r, "left")
+    pose_d = pose(g, [just_before(theta_d)])
+    cA = disc_contact(pose_d, d_A * scale, r, "right")
+    cAp = disc_contact(pose_d, d_A_prime * scale, r, "left")
     if cA.found[0] and cAp.found[0] and contacts["B"][2] and contacts["B_prime"][2]:
         P = np.stack([cA.point[0], cAp.point[0], contacts["B"][0], contacts["B_prime"][0]])
         N = np.stack([cA.normal[0], cAp.normal[0], contacts["B"][1], contacts["B_prime"][1]])
@@ -1193,13 +1194,13 @@ def check_design(part: Part, d_A: float, d_A_prime: float, d_B: float, d_B_prime
 def design_from_tips(part: Part, tips: dict) -> Design:
     """A Design holding exactly the given tips (design.json "tips", part units), for
     re-checking written output."""
-    g, sc = part.geometry, part.scale
+    g, scale = part.geometry, part.scale
     r = part.gripper.tip_radius
     analysis = analyze(part)
     theta_d = analysis.theta_d
     sign = -1.0 if g.mirrored else 1.0
-    traj = trajectory(g, theta_d, tips["d_A"] * sc, tips["d_A_prime"] * sc, r)
-    pd = pose(g, [just_before(theta_d)])
+    traj = trajectory(g, theta_d, tips["d_A"] * scale, tips["d_A_prime"] * scale, r)
+    pose_d = pose(g, [just_before(theta_d)])
     centres, contacts = {}, {}
     for name, side, h, base, off in (
         ("A", "right", tips["d_A"], None, 0.0),
@@ -1207,27 +1208,27 @@ def design_from_tips(part: Part, tips: dict) -> Design:
         ("B", "right", tips["d_B"], "A", tips["x_AB"]),
         ("B_prime", "left", tips["d_B_prime"], "A_prime", tips["x_A_prime_B_prime"]),
     ):
-        c = disc_contact(pd, h * sc, r, side)
+        c = disc_contact(pose_d, h * scale, r, side)
         if not c.found[0]:
             raise InfeasibleGeometry(f"tip {name} at {h} {part.units} does not touch the part at the target "
                                      "angle")
-        x = traj.a_x[side] if base is None else centres[base][0] + sign * off * sc
-        centres[name] = np.array([x, h * sc])
+        x = traj.a_x[side] if base is None else centres[base][0] + sign * off * scale
+        centres[name] = np.array([x, h * scale])
         contacts[name] = {"point": c.point[0], "normal": c.normal[0], "edge": int(c.edge[0]),
                           "vertex": int(c.vertex[0])}
-    st = toppling.evaluate(g, toppling.theta_grid(g, theta_d), traj.d_A, traj.d_A_prime, tip_radius=r)
+    state = toppling.evaluate(g, toppling.theta_grid(g, theta_d), traj.d_A, traj.d_A_prime, tip_radius=r)
     t = TipDesign(
         traj.d_A,
         traj.d_A_prime,
-        tips["d_B"] * sc,
-        tips["d_B_prime"] * sc,
-        sign * tips["x_AB"] * sc,
-        sign * tips["x_A_prime_B_prime"] * sc,
+        tips["d_B"] * scale,
+        tips["d_B_prime"] * scale,
+        sign * tips["x_AB"] * scale,
+        sign * tips["x_A_prime_B_prime"] * scale,
         r,
         centres,
         contacts,
-        _edge_sequence(st.edge_A),
-        _edge_sequence(st.edge_A_prime),
+        _edge_sequence(state.edge_A),
+        _edge_sequence(state.edge_A_prime),
         {},
         0.0,
         traj,
