@@ -192,14 +192,14 @@ def _early_ok(ctx: ToleranceContext, side: str, h_first: float, centres, gap, ve
     cols = np.flatnonzero(undecided[ok].any(axis=0)) if ok.any() else np.zeros(0, int)
     if cols.size == 0:
         return ok
-    th = ctx.samples[:gap.shape[1]]
-    lo, hi = th[np.maximum(cols - 1, 0)], th[np.minimum(cols + 1, len(th) - 1)]
+    early_thetas = ctx.samples[:gap.shape[1]]
+    lo, hi = early_thetas[np.maximum(cols - 1, 0)], early_thetas[np.minimum(cols + 1, len(early_thetas) - 1)]
     fine = np.linspace(lo, hi, REFINE, axis=1)                                  # (c, REFINE)
-    cf = disc_contact(pose(ctx.geometry, fine.ravel()), h_first, ctx.tip_radius, side)
-    vf = _jaw_verts(pose(ctx.geometry, fine.ravel()), cf)
-    gf = (_gap(centres, vf) - ctx.tip_radius).reshape(len(centres), len(cols), REFINE)
-    sf = _slack(vf.reshape(len(cols), REFINE, *vf.shape[1:]))
-    resolved = (gf - sf[None] > ctx.min_gap).all(axis=-1) & bool(cf.found.all())
+    fine_contact = disc_contact(pose(ctx.geometry, fine.ravel()), h_first, ctx.tip_radius, side)
+    fine_verts = _jaw_verts(pose(ctx.geometry, fine.ravel()), fine_contact)
+    fine_gaps = (_gap(centres, fine_verts) - ctx.tip_radius).reshape(len(centres), len(cols), REFINE)
+    fine_slack = _slack(fine_verts.reshape(len(cols), REFINE, *fine_verts.shape[1:]))
+    resolved = (fine_gaps - fine_slack[None] > ctx.min_gap).all(axis=-1) & bool(fine_contact.found.all())
     return ok & (resolved | ~undecided[:, cols]).all(axis=1)
 
 
@@ -246,16 +246,17 @@ def _toppling_ok(ctx: ToleranceContext, nums: np.ndarray, offsets: np.ndarray) -
 def _fixturing_ok(ctx: ToleranceContext, nums: np.ndarray, offsets: np.ndarray, fail_fast: bool = False):
     """(k,) early touch, landing and closure at the reached pose of each moved design (module docstring);
     fail_fast: return False (not an array) at the first failing jaw check (for a box's all())."""
-    moved, inv = np.unique(np.round(nums[None] + offsets, 12), axis=0, return_inverse=True)
+    moved, inverse = np.unique(np.round(nums[None] + offsets, 12), axis=0, return_inverse=True)
     k = len(moved)
     early = np.ones(k, bool)
     land = np.zeros((k, 2), int)
-    for col, (side, ih, ib, ix) in enumerate(SIDES):
+    # per jaw: the columns of nums holding its first tip's height, its fixturing tip's height and x offset
+    for col, (side, first_col, height_col, offset_col) in enumerate(SIDES):
         # a jaw's touch depends on its own three numbers only: one check per distinct triple
-        triples, back = np.unique(moved[:, [ih, ix, ib]], axis=0, return_inverse=True)
+        triples, back = np.unique(moved[:, [first_col, offset_col, height_col]], axis=0, return_inverse=True)
         t_ok, t_land = np.ones(len(triples), bool), np.zeros(len(triples), int)
-        hs = np.unique(triples[:, 0])
-        for h in hs[np.argsort(-np.abs(hs - np.median(hs)), kind="stable")]:
+        first_heights = np.unique(triples[:, 0])
+        for h in first_heights[np.argsort(-np.abs(first_heights - np.median(first_heights)), kind="stable")]:
             rows = np.flatnonzero(triples[:, 0] == h)
             t_ok[rows], t_land[rows] = _touch(ctx, side, float(h), triples[rows, 1:])
             if fail_fast and not (t_ok[rows].all() and (t_land[rows] >= 0).all()):
@@ -265,23 +266,24 @@ def _fixturing_ok(ctx: ToleranceContext, nums: np.ndarray, offsets: np.ndarray, 
     ok = early & (land >= 0).all(axis=1)
     rows = np.flatnonzero(ok)
     if rows.size:
-        jr = land[rows].max(axis=1)                               # the later touch: where the part stops
-        verts = ctx.poses.vertices[jr]                            # (k', n, 2) relative to C
-        P = np.zeros((len(rows), 4, 2))
-        N = np.zeros_like(P)
+        stop_pose = land[rows].max(axis=1)                      # the later touch: where the part stops
+        verts = ctx.poses.vertices[stop_pose]                   # (k', n, 2) relative to C
+        points = np.zeros((len(rows), 4, 2))
+        normals = np.zeros_like(points)
         found = np.ones(len(rows), bool)
-        for col, (side, ih, ib, ix) in enumerate(SIDES):
-            for h in np.unique(moved[rows, ih]):
-                sub = np.flatnonzero(moved[rows, ih] == h)
+        for col, (side, first_col, height_col, offset_col) in enumerate(SIDES):
+            for h in np.unique(moved[rows, first_col]):
+                sub = np.flatnonzero(moved[rows, first_col] == h)
                 c = _contact(ctx, side, float(h))
-                j = jr[sub]
-                P[sub, col], N[sub, col] = c.point[j], c.normal[j]
+                j = stop_pose[sub]
+                points[sub, col], normals[sub, col] = c.point[j], c.normal[j]
                 found[sub] &= c.found[j]
-                centre = np.stack([moved[rows[sub], ix] + c.centre[j, 0], moved[rows[sub], ib]], -1)
-                _, P[sub, 2 + col], N[sub, 2 + col] = _signed_distance(centre, verts[sub])
-        q = closure_margin(contact_wrenches(P, N, ctx.geometry.size))
+                centre = np.stack([moved[rows[sub], offset_col] + c.centre[j, 0],
+                                   moved[rows[sub], height_col]], -1)
+                _, points[sub, 2 + col], normals[sub, 2 + col] = _signed_distance(centre, verts[sub])
+        q = closure_margin(contact_wrenches(points, normals, ctx.geometry.size))
         ok[rows] &= found & (q > ctx.min_closure)
-    return ok[inv.reshape(-1)]
+    return ok[inverse.reshape(-1)]
 
 
 def criteria_ok(ctx: ToleranceContext, nums, offsets) -> np.ndarray:
