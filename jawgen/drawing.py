@@ -15,6 +15,7 @@ import hashlib
 import io
 import json
 import os
+import textwrap
 from pathlib import Path
 
 from . import plots, report
@@ -65,16 +66,62 @@ def title_block(design, doc: dict, view: dict, style: str) -> list:
             ("jawgen", __version__), ("design id", _text(doc.get("design_id")))]
 
 
-def _table_axes(fig, rect, rows, col_widths, fontsize, header=None):
-    """A table of strings in an axes at rect (figure fraction) without frame."""
-    ax = fig.add_axes(rect)
-    ax.axis("off")
-    table = ax.table(cellText=rows, colLabels=header, colWidths=col_widths, loc="upper left", cellLoc="left",
-                     colLoc="left")
-    table.auto_set_font_size(False)
-    table.set_fontsize(fontsize)
-    table.scale(1.0, 1.25)
-    return ax
+#: the tables' font: monospaced, so that a table row is one string whose columns line up (a text per row,
+#: not per cell: matplotlib.table's cells were a third of a drawing's time, 360 texts of the lever's 508)
+TABLE_FONT = "DejaVu Sans Mono"
+#: a table's row pitch (multiples of its font size) and the gap between its columns (characters)
+TABLE_LINE_PITCH, TABLE_COLUMN_GAP = 1.55, 2
+
+
+def table_lines(rows, header=None, max_chars: int | None = None) -> tuple:
+    """(lines, rule): the rows (lists of strings, header first when given) as plain-text lines in columns
+    TABLE_COLUMN_GAP characters apart, each column as wide as its widest cell; when that is wider than
+    max_chars (characters), the widest column is narrowed and its cells wrapped onto continuation lines
+    (the other columns blank there). rule: the index of the first line below the header (0 without one).
+    Every line is one table row or a continuation of the row above it."""
+    table = ([list(header)] if header else []) + [list(r) for r in rows]
+    ncols = max(len(r) for r in table)
+    table = [r + [""] * (ncols - len(r)) for r in table]
+    widths = [max(len(r[c]) for r in table) for c in range(ncols)]
+    total = sum(widths) + TABLE_COLUMN_GAP * (ncols - 1)
+    if max_chars is not None and total > max_chars:
+        wide = max(range(ncols), key=lambda c: widths[c])
+        widths[wide] = max(8, widths[wide] - (total - max_chars))
+    lines, rule = [], 0
+    for k, row in enumerate(table):
+        cells = [textwrap.wrap(cell, widths[c]) or [""] for c, cell in enumerate(row)]
+        for m in range(max(len(c) for c in cells)):
+            parts = [(cell[m] if m < len(cell) else "").ljust(widths[c]) for c, cell in enumerate(cells)]
+            lines.append((" " * TABLE_COLUMN_GAP).join(parts).rstrip())
+        if header and k == 0:
+            rule = len(lines)
+    return lines, rule
+
+
+def _table(fig, rect, rows, fontsize, header=None) -> None:
+    """A table of strings drawn into the figure's rect (figure fraction: left, bottom, width, height) from its
+    top left: one monospaced text per line (`table_lines`), TABLE_LINE_PITCH x fontsize apart, rules above
+    the first line, under the header and below the last line."""
+    from matplotlib.collections import LineCollection
+    from matplotlib.font_manager import FontProperties
+    from matplotlib.textpath import text_to_path
+
+    left, bottom, width, height = rect
+    fig_w, fig_h = (72.0 * v for v in fig.get_size_inches())        # points
+    advance = text_to_path.get_text_width_height_descent(
+        "0" * 10, FontProperties(family=TABLE_FONT, size=fontsize), ismath=False)[0] / 10
+    lines, rule = table_lines(rows, header, int(width * fig_w / advance))
+    pitch = TABLE_LINE_PITCH * fontsize / fig_h                      # figure fraction
+    top = bottom + height
+    for k, line in enumerate(lines):
+        fig.text(left, top - (k + 0.5) * pitch, line, fontsize=fontsize, family=TABLE_FONT,
+                 va="center_baseline", ha="left")
+    right = left + min(width, (max(len(x) for x in lines) * advance) / fig_w)
+    rules = [top, top - (len(lines) + 0.1) * pitch]
+    if rule:
+        rules.insert(1, top - (rule + 0.1) * pitch)
+    fig.add_artist(LineCollection([[(left, y), (right, y)] for y in rules], colors="0.3", linewidths=0.5,
+                                  transform=fig.transFigure))
 
 
 def drawing_pdf(design, doc: dict, profile, style: str, strength=()) -> bytes:
@@ -98,11 +145,10 @@ def drawing_pdf(design, doc: dict, profile, style: str, strength=()) -> bytes:
             text.set_position((0.02, 0.02))
         fig.suptitle(f"{part.name}: {view['title']}", fontsize=12, y=0.975, va="top")
         heads, rows = report.jaw_table_rows(profile, view["xsign"], part.scale, part.units, strength)
-        widths = [0.27, 0.1, 0.1, 0.53] if len(heads) == 4 else [0.21, 0.08, 0.08, 0.47, 0.08, 0.08]
-        _table_axes(fig, (0.54, 0.40, 0.45, 0.52), [[str(c) for c in r] for r in rows], widths, 6.5, heads)
+        _table(fig, (0.54, 0.40, 0.45, 0.52), [[str(c) for c in r] for r in rows], 6.5, heads)
         fig.text(0.54, 0.935, "Tip positions and features (from the datum)", fontsize=9, fontweight="bold")
         block = title_block(design, doc, view, style)
-        _table_axes(fig, (0.54, 0.02, 0.45, 0.30), [[k, v] for k, v in block], [0.25, 0.75], 8)
+        _table(fig, (0.54, 0.02, 0.45, 0.30), [[k, v] for k, v in block], 8)
         fig.text(0.54, 0.325, "Title block", fontsize=9, fontweight="bold")
         buffer = io.BytesIO()
         fig.savefig(buffer, format="pdf", metadata=_pdf_metadata(f"{part.name} {view['drawing']}"))

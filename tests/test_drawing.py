@@ -128,3 +128,45 @@ def test_drawing_prints_the_teeth_strength_figures(lever_design_small):
     text = pypdf.PdfReader(__import__("io").BytesIO(pdf)).pages[0].extract_text()
     assert "tooth deflection" in text and "tooth stress" in text and "MPa (limit 355)" in text, text
     assert "under 20 N, steel" in text, text
+
+
+def test_table_lines_keep_every_cell_in_its_column():
+    """The drawing's tables are plain-text lines (`drawing.table_lines`): every cell starts at its column's
+    offset on its row's line, the header is ruled off, and a table wider than max_chars wraps its widest
+    column onto continuation lines without losing a word."""
+    header = ["feature", "x (cm)", "note"]
+    rows = [["tip A centre", "0.083", "R 0.100"], ["hole 1 centre", "-0.340", "⌀ 0.340 thru, c'bore ⌀ 0.650"]]
+    lines, rule = drawing.table_lines(rows, header)
+    assert rule == 1 and len(lines) == 3
+    starts = [0, len("hole 1 centre") + drawing.TABLE_COLUMN_GAP]
+    starts.append(starts[1] + len("-0.340") + drawing.TABLE_COLUMN_GAP)
+    for line, row in zip(lines, [header] + rows, strict=True):
+        for start, cell in zip(starts, row, strict=True):
+            assert line[start:start + len(cell)] == cell, (line, cell)
+    narrow, rule = drawing.table_lines(rows, header, max_chars=40)
+    assert rule == 1 and max(len(x) for x in narrow) <= 40 and len(narrow) > len(lines)
+    assert " ".join(x[starts[2]:] for x in narrow[2:]).split() == rows[1][2].split()
+    assert all(not x[:starts[2]].strip() for x in narrow[3:])       # continuation lines: other columns blank
+    assert drawing.table_lines([["part", "lever"]]) == (["part  lever"], 0)
+
+
+@pytest.mark.slow
+def test_drawing_tables_carry_every_cell_and_the_tolerance(lever_runs):
+    """Every cell of the feature table and of the title block is in the PDF's text, the tolerance's value
+    too (the tables are drawn as monospaced lines, not matplotlib.table)."""
+    one, _, result = lever_runs
+    doc = json.loads((one / "design.json").read_text())
+    design = result.design
+    checks = json.loads((one / "checks.json").read_text())
+    for (side, style), profile in result.jaws.items():
+        view = report.jaw_view(design, profile, style)
+        text = pypdf.PdfReader(one / view["drawing"]).pages[0].extract_text()
+        words = set(text.split())
+        heads, rows = report.jaw_table_rows(profile, view["xsign"], design.part.scale, design.part.units,
+                                            report.strength_checks(checks, side, style))
+        for cell in heads + [c for r in rows for c in r]:
+            assert set(str(cell).split()) <= words, (view["drawing"], cell)
+        block = dict(drawing.title_block(design, doc, view, style))
+        assert block["tolerance"].startswith("± ") and block["tolerance"] in text
+        for field, value in block.items():
+            assert field in text and value in text, (view["drawing"], field, value)
