@@ -286,9 +286,9 @@ def _fitted_spline(points: np.ndarray, fit_tol: float):
     # the curve's samples first: where a fit misses, it is almost always between the points (measured on the
     # lever: 193 of 252 fits, every one caught here), and this test costs a fraction of the projections
     samples = [curve.Value(t) for t in np.linspace(t0, t1, 4 * (len(points) - 1) + 1).tolist()]
-    off = shapely.distance(shapely.points([(q.X(), q.Z()) for q in samples]),
-                           shapely.LineString(points[:, [0, 2]]))
-    if float(off.max()) > fit_tol:
+    polyline = shapely.LineString(points[:, [0, 2]])
+    shapely.prepare(polyline)       # dwithin on a prepared line: an indexed distance, half the time
+    if not shapely.dwithin(polyline, shapely.points([(q.X(), q.Z()) for q in samples]), fit_tol).all():
         return None
     for p in points[1:-1].tolist():
         projection = GeomAPI_ProjectPointOnCurve(gp_Pnt(*p), curve)
