@@ -3,8 +3,8 @@ grasp makes each (onto the neighbour or part-way), computed in parallel (issue 1
 poses")."""
 from __future__ import annotations
 
-import concurrent.futures
 import math
+import multiprocessing
 import sys
 import time
 from pathlib import Path
@@ -17,8 +17,8 @@ from .mesh import MeshInput, planar_problem, pose_groups, posed_mesh
 from .part import Part, PartError
 
 __all__ = ["PARTIAL_STEP_DEG", "CLUSTER_DEG", "PART_FIELDS", "transitions", "transition_task",
-           "partial_angles", "grasp_for_transition", "fill_grasps", "ProgressBar", "pose_rows", "grasp_text",
-           "draw_poses"]
+           "partial_angles", "grasp_for_transition", "not_computed", "fill_grasps", "ProgressBar",
+           "pose_rows", "grasp_text", "draw_poses"]
 
 PARTIAL_STEP_DEG = 5.0      # partial targets tried below a landing angle: every 5° down to 5°
 CLUSTER_DEG = 2.0           # stable poses (and a pose's neighbours) closer than this are listed as one
@@ -26,24 +26,36 @@ PART_FIELDS = ("mu_table", "mu_tip", "epsilon", "com_uncertainty", "gripper", "d
 
 
 def transitions(source: MeshInput, cluster_deg: float = CLUSTER_DEG) -> list[dict]:
-    """For each stable pose, its neighbours across hull edges, those whose normals lie within `cluster_deg` of
-    each other listed as one (the first, lowest index, stands for the rest: on a curved part hundreds of
-    strips border one flat face). Returns dicts: from, to, members (neighbour indices), stable (of `to`)."""
+    """The re-orientations one roll away, per pose group (`pose_groups`: the stable poses a user cannot tell
+    apart), from the group's first pose (the one a part file names) across each of its hull edges. A
+    neighbour in the pose's own group, or whose normal lies within `cluster_deg` of the pose's, is no
+    transition (a roll a user cannot tell from staying put: on a finely tessellated cylinder every strip
+    borders the next, 0.7° away); the neighbours in one other pose group are listed as one, as are unstable
+    neighbours whose normals lie within `cluster_deg` of each other (the first, lowest index, stands for the
+    rest: on a curved part hundreds of strips border one flat face). Members of a group other than its first
+    pose get no transitions of their own (their grasps are the first's, up to a fraction of a degree).
+    Returns dicts, most probable group first: from, to, members (neighbour indices), stable (of `to`)."""
     poses, out = source.poses, []
     cos_limit = math.cos(math.radians(cluster_deg))
-    for pose in poses:
-        if not pose.stable:
-            continue
-        groups: list[list[int]] = []
+    groups = pose_groups(poses, cluster_deg)
+    group_of = {m: g["index"] for g in groups for m in g["members"]}
+    for g in groups:
+        pose = poses[g["index"]]
+        found: list[list[int]] = []
         for other in sorted(set(int(o) for o in pose.neighbours)):
-            for group in groups:
-                if poses[group[0]].normal @ poses[other].normal >= cos_limit:
-                    group.append(other)
+            if group_of.get(other) == g["index"] or poses[other].normal @ pose.normal >= cos_limit:
+                continue
+            for near in found:
+                first = near[0]
+                same = (group_of[other] == group_of.get(first) if other in group_of
+                        else first not in group_of and poses[first].normal @ poses[other].normal >= cos_limit)
+                if same:
+                    near.append(other)
                     break
             else:
-                groups.append([other])
-        out += [{"from": pose.index, "to": g[0], "members": g,
-                 "stable": bool(poses[g[0]].stable)} for g in groups]
+                found.append([other])
+        out += [{"from": pose.index, "to": n[0], "members": n,
+                 "stable": bool(poses[n[0]].stable)} for n in found]
     return out
 
 
@@ -96,20 +108,37 @@ def grasp_for_transition(task: dict) -> dict:
             "seconds": round(time.monotonic() - start, 3)}
 
 
-def fill_grasps(tasks: list[dict], jobs: int, progress) -> list[dict]:
+def not_computed(total_budget_s: float) -> dict:
+    """The result of a transition the overall budget left out (`fill_grasps`)."""
+    return {"grasp": None, "reason": f"not computed: the overall budget of {total_budget_s:g} s ran out "
+                                     f"(--total-budget)", "over_budget": True}
+
+
+def fill_grasps(tasks: list[dict], jobs: int, progress, total_budget_s: float = math.inf) -> list[dict]:
     """Run `grasp_for_transition` over tasks on `jobs` processes (in this process when 1), calling
-    progress(done, total) as each finishes. Results in the order of `tasks`."""
-    results: list[dict | None] = [None] * len(tasks)
+    progress(done, total) as each finishes, until `total_budget_s` seconds have passed: then the transitions
+    not finished are `not_computed` (the worker processes are stopped; in this process a transition started
+    before the deadline runs to its end). Results in the order of `tasks`."""
+    results: list[dict] = [not_computed(total_budget_s)] * len(tasks)
+    deadline = time.monotonic() + total_budget_s
     if jobs <= 1:
         for k, task in enumerate(tasks):
+            if time.monotonic() > deadline:
+                break
             results[k] = grasp_for_transition(task)
             progress(k + 1, len(tasks))
         return results
-    with concurrent.futures.ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures = {pool.submit(grasp_for_transition, task): k for k, task in enumerate(tasks)}
-        for done, future in enumerate(concurrent.futures.as_completed(futures), start=1):
-            results[futures[future]] = future.result()
-            progress(done, len(tasks))
+    with multiprocessing.Pool(jobs) as pool:     # leaving the block terminates the workers still running
+        pending = {k: pool.apply_async(grasp_for_transition, (task,)) for k, task in enumerate(tasks)}
+        done = 0
+        while pending and time.monotonic() <= deadline:
+            finished = [k for k, r in pending.items() if r.ready()]
+            for k in finished:
+                results[k] = pending.pop(k).get()
+                done += 1
+                progress(done, len(tasks))
+            if not finished:
+                time.sleep(0.02)
     return results
 
 
@@ -137,7 +166,8 @@ class ProgressBar:
 
 def pose_rows(source: MeshInput) -> list[dict]:
     """Every hull facet (the JSON contract: index, normal, stable, probability, height and area in part units,
-    rolls_onto, transitions), with `group` (the pose a user cannot tell this one from, when stable)."""
+    rolls_onto, transitions: filled for each group's first pose, `transitions`), with `group` (the first pose
+    of the group a user cannot tell this one from, when stable)."""
     sc, rows = source.scale, []
     group_of = {m: g["index"] for g in pose_groups(source.poses, CLUSTER_DEG) for m in g["members"]}
     for p in source.poses:

@@ -120,7 +120,7 @@ def cmd_poses(args) -> int:
     else:
         tasks = [transition_task(source, data, name, t, args.budget) for t in todo]
         jobs = args.jobs or min(os.cpu_count() or 1, 8)
-        results = fill_grasps(tasks, jobs, ProgressBar(not args.quiet))
+        results = fill_grasps(tasks, jobs, ProgressBar(not args.quiet), args.total_budget)
     for t, result in zip(todo, results, strict=True):  # one result per transition
         normals = source.poses[t["from"]].normal @ source.poses[t["to"]].normal   # the landing angle's cosine
         rows[t["from"]]["transitions"].append(
@@ -136,8 +136,13 @@ def cmd_poses(args) -> int:
         emit_json(rows)
         return 0
     cut = sum(1 for r in results if r.get("cut_short"))
-    log(args, f"  transitions (one roll across a hull edge; neighbours within {CLUSTER_DEG:g}° listed "
-              f"once)" + (f"; {cut} cut short by the {args.budget:g} s budget" if cut else ""), 0)
+    over = sum(1 for r in results if r.get("over_budget"))
+    log(args, f"  transitions (one roll across a hull edge, from each pose group's first pose; neighbours "
+              f"within {CLUSTER_DEG:g}° listed once)" + (f"; {cut} cut short by the {args.budget:g} s budget"
+                                                       if cut else ""), 0)
+    if over:
+        log(args, f"  note: {over} of {len(results)} transitions not computed: the overall budget of "
+                  f"{args.total_budget:g} s ran out (--total-budget to give more, -j for more processes)", 0)
     for r in stable:
         for t in r["transitions"]:
             also = f" (+{len(t['also'])} within {CLUSTER_DEG:g}°)" if t["also"] else ""
@@ -232,6 +237,9 @@ def poses_arguments(p) -> None:
     )
     p.add_argument("--budget", type=float, default=30.0,
                    help="seconds per transition before its partial targets are cut short (default 30)")
+    p.add_argument("--total-budget", dest="total_budget", type=float, default=300.0, metavar="SECONDS",
+                   help="seconds for the whole grasp column; the transitions not finished by then are "
+                        "reported as not computed (default 300)")
     p.add_argument("--pictures", metavar="DIR", help="draw each pose group resting on the table into DIR")
     add_mesh_flags(p)
     add_strict(p)
