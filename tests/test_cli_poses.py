@@ -4,6 +4,7 @@ faces, thousands of triangles, a pivot on a nearly flat turn, open edges, severa
 from __future__ import annotations
 
 import json
+import os
 import re
 import subprocess
 import sys
@@ -95,6 +96,14 @@ def test_nearly_coplanar_resting_faces_are_grouped_with_probabilities_summed():
 # ------------------------------------------------------------------------------------------------------------
 # open meshes and several bodies: repair with pymeshfix
 
+def _needs_pymeshfix():
+    """Skip without pymeshfix (the [mesh] extra), except under CI (CI=true), whose test extra installs it."""
+    if os.environ.get("CI") == "true":
+        import pymeshfix  # noqa: F401  (a missing install step fails here)
+    else:
+        pytest.importorskip("pymeshfix")
+
+
 def _open_two_bodies():
     box = trimesh.creation.box((10, 10, 10))
     other = box.copy()
@@ -103,7 +112,7 @@ def _open_two_bodies():
 
 
 def test_repair_closes_open_edges_body_by_body_and_reports_it(tmp_path):
-    pytest.importorskip("pymeshfix")
+    _needs_pymeshfix()
     mesh = _open_two_bodies()
     assert not mesh.is_watertight
     fixed, made = repair_mesh(mesh)
@@ -121,7 +130,7 @@ def test_repair_closes_open_edges_body_by_body_and_reports_it(tmp_path):
 
 
 def test_a_large_repair_is_refused_with_its_numbers():
-    pytest.importorskip("pymeshfix")
+    _needs_pymeshfix()
     sheet = trimesh.Trimesh([[50, 0, 0], [60, 0, 0], [60, 10, 0], [50, 10, 0]], [[0, 1, 2], [0, 2, 3]])
     mesh = trimesh.util.concatenate([trimesh.creation.box((10, 10, 10)), sheet])
     with pytest.raises(ValueError, match=r"too much to trust \(closed .* dropped 1 of 2 bodies.*volume"):
