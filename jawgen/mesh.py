@@ -763,21 +763,23 @@ def pose_groups(poses: list[Pose], angle_deg: float = 2.0) -> list[dict]:
     """
     cos_limit = math.cos(math.radians(angle_deg))
     groups: list[dict] = []
+    firsts = np.empty((len(poses), 3))       # the groups' first normals, in the order the groups were made
     for pose in poses:
         if not pose.stable:
             continue
-        for group in groups:
-            cos = float(np.clip(group["normal"] @ pose.normal, -1.0, 1.0))
-            if cos >= cos_limit:
-                group["members"].append(pose.index)
-                group["probability"] += pose.probability
-                group["spread_deg"] = max(group["spread_deg"], math.degrees(math.acos(cos)))
-                break
+        near = np.flatnonzero(firsts[:len(groups)] @ pose.normal >= cos_limit)
+        if len(near):
+            group = groups[int(near[0])]     # the first group made that takes it
+            cos = float(np.clip(firsts[int(near[0])] @ pose.normal, -1.0, 1.0))
+            group["members"].append(pose.index)
+            group["probability"] += pose.probability
+            group["spread_deg"] = max(group["spread_deg"], math.degrees(math.acos(cos)))
         else:
+            firsts[len(groups)] = pose.normal
             groups.append({"index": pose.index, "members": [pose.index], "probability": pose.probability,
-                           "spread_deg": 0.0, "normal": pose.normal})
+                           "spread_deg": 0.0})
     groups.sort(key=lambda g: (-round(g["probability"], 12), g["index"]))
-    return [{k: v for k, v in g.items() if k != "normal"} for g in groups]
+    return groups
 
 
 def _edge_clearance(start: np.ndarray, end: np.ndarray, normal: np.ndarray, point: np.ndarray) -> np.ndarray:

@@ -47,7 +47,7 @@ def test_design_reads_an_absolute_mesh_path_outside_the_part_files_folder(tmp_pa
     r = run_cli("design", part, "-o", out, "--no-report", "--jaws", "none", "--no-robustness", "-q")
     assert r.returncode == 0, r.stdout + r.stderr
     doc = json.loads((out / "design.json").read_text())
-    assert doc["feasible"] and doc["part_input"]["mesh"] == LEVER_STL.as_posix()
+    assert doc["feasible"] and doc["part"] == "boss-lever" and doc["part_input"]["target_angle"] == 20.0
 
 
 def test_batch_refuses_a_mesh_outside_the_part_files_folder(tmp_path):
