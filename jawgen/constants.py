@@ -20,6 +20,24 @@ class Tolerances:
     otherwise; `_rel` fields are fractions of a length scale the code names (the part's span, its
     diameter)."""
 
+    # ---- shared numerical guards (every layer) ------------------------------------------------------------
+    #: the smallest divisor: a norm, a scale or a length a code divides by is taken at least this large, so
+    #: that a zero vector divides to 0 instead of NaN (no length of the pipeline is this small; float64's
+    #: smallest normal number is 2.2e-308)
+    divisor_floor: float = 1e-300
+    #: mm: two points, or two lengths computed by different routes, this close are one (a point on a shapely
+    #: geometry, a ring inside its polygon, a tooth contact at its neck's root, a requested d_A′ among the
+    #: candidates); GEOS and numpy err by ~1e-13 mm on the parts' coordinates (< 1e3 mm)
+    coincident: float = 1e-9
+    #: relative to the magnitude (at least 1 mm or 1 rad): two lengths or angles this close are one (the
+    #: nearest edges of a ring to a point, the final pose among a jaw's poses)
+    tie_rel: float = 1e-9
+    #: rad: two angles this close are one (a profile segment at an arc's end)
+    angle_tie: float = 1e-9
+    #: mm, the smallest length scale a relative tolerance is taken of, so that a degenerate (zero-size) mesh
+    #: still gets a positive one
+    length_scale_floor: float = 1e-9
+
     # ---- the part model (part.py) --------------------------------------------------------------------------
     #: mm, smallest extent an outline may have: 1 nm of part is a units mistake, not a part
     outline_min_extent: float = 1e-6
@@ -47,6 +65,18 @@ class Tolerances:
     #: identically, so any grid far below the chordal tolerance merges exactly them)
     step_node_merge: float = 1e-9
 
+    #: relative to the cube of the mesh's bounding-box diagonal: a mesh enclosing less volume is a sheet, not
+    #: a solid (`mesh.load_mesh`)
+    mesh_volume_rel: float = 1e-9
+    #: mm, the smallest bounding-box diagonal the mesh's hull tolerance is taken of (`mesh.hull_tolerance`)
+    mesh_scale_floor: float = 1e-12
+    #: the sine of the angle between a facet's normal and −Z below which the rotation that turns it to −Z
+    #: has no axis (a half turn about X is used; `mesh`)
+    rotation_degenerate: float = 1e-12
+    #: absolute, on the entries of RᵀR − I: a pose transform whose 3×3 block is farther from orthogonal is
+    #: not rigid (`mesh.posed_mesh`)
+    rotation_orthonormal: float = 1e-9
+
     # ---- the motion (grasp, cad) ---------------------------------------------------------------------------
     #: relative: the last pose of a sweep is taken at θd (1 - this), just before the target, so that the pivot
     #: and contacts are those of the approach and not of the landing that may happen exactly at θd (a few
@@ -69,6 +99,19 @@ class Tolerances:
     #: points): well below `sweep_grid_allowance`, which therefore still covers Clipper's rounding plus this
     sweep_cover_slack: float = 1e-9
 
+    #: relative: a sweep's angle steps are sized for the certified error times (1 − this), so that rounding
+    #: never pushes a step bound over it (`grasp.sweep`)
+    step_bound_margin_rel: float = 1e-12
+    #: relative to the outline's largest coordinate: consecutive vertices of a swept outline this close are
+    #: a repeated vertex (`grasp.sweep.swept_region` rejects it)
+    outline_repeat_rel: float = 1e-12
+    #: dimensionless (the sine of the turn, edges' lengths factored out): a swept outline turning clockwise
+    #: by less than this at a vertex is still convex (collinear vertices of a hull)
+    convex_turn: float = 1e-9
+    #: rad: the angle brackets of a tip contact's change are bisected until narrower than this
+    #: (`grasp.trajectory`; 4 rounds from the trajectory's 0.02° samples)
+    contact_change_width: float = 1e-12
+
     # ---- the search (grasp) --------------------------------------------------------------------------------
     #: mm, the certified error of the region of earlier poses the fixturing tips are tested against
     #: (`grasp.accessibility.ACCESS_SWEEP_TOL`)
@@ -82,6 +125,21 @@ class Tolerances:
     #: dimensionless: two scores (or a score and the branch and bound's limit) this close are tied; the
     #: ranking compares scores rounded to 9 decimals
     score_tie: float = 1e-9
+
+    #: mm: a point this close to a convex outline's boundary takes its edge's normal as its outward normal
+    #: (`grasp.tolerance`; its distance is not a direction)
+    on_boundary: float = 1e-12
+    #: relative to the part's size: a tip whose gap to the part at θd is at most this touches it
+    #: (`grasp.tolerance`, the landing of a moved tip)
+    touch_gap_rel: float = 1e-7
+    #: relative to the part's size: the smallest fixturing-box size the tolerance bisection starts from
+    #: (when the design's early-touch clearance is smaller)
+    box_search_start_rel: float = 1e-4
+    #: relative to the part's size: a point tip with no nose is tried at least this high above the table gap
+    point_tip_lift_rel: float = 1e-6
+    #: mm, GEOS's refinement of a maximum inscribed circle (the tool-radius check's depth, the search's tip
+    #: penetration screen): keeps a depth within 2e-4 mm of the truth
+    inscribed_circle: float = 1e-4
 
     # ---- the mechanics (mechanics/) -----------------------------------------------------------------------
     #: relative to the part's size: lengths (mm) and rates (mm/rad) of the mechanics this close are equal —
@@ -110,6 +168,37 @@ class Tolerances:
     #: relative to the cube of the wrench tetrahedron's longest edge: four contact wrenches spanning less
     #: volume than this lie in one plane (no form closure, margin 0)
     closure_flat_rel: float = 1e-9
+
+    #: the norm of a wrench tetrahedron's face normal (wrench units squared) below which the face is flat:
+    #: the tetrahedron spans no volume and the origin's distance to that face counts as 0
+    face_normal_floor: float = 1e-15
+    #: relative to the largest coefficient: in the pushing phase's cone tests a coefficient above −this
+    #: counts as >= 0, and a strict sum above this as > 0 (`pushing._conic_feasible`, `_positive_dependence`)
+    cone_rel: float = 1e-10
+    #: relative to the right-hand side's norm (at least 1): a least-squares residual this small makes a basis
+    #: of fewer than 3 generators an exact solution (`pushing._conic_feasible`)
+    residual_rel: float = 1e-9
+    #: relative to the largest singular value: a singular value above this is nonzero (the rank of a circuit
+    #: of generators, `pushing._positive_dependence`)
+    rank_rel: float = 1e-9
+    #: relative to the largest singular value: a singular value below this is zero (a circuit's null space)
+    null_rel: float = 1e-12
+    #: mm (the tip's lever along the edge, as the slip rate per unit θ̇): a pushing tip's slip this small is
+    #: none, the tip sticks (`pushing.push_modes`)
+    push_slip: float = 1e-12
+    #: mm/mm: a tip's height slope k below this may be exactly zero (`rolling.tip_terms`)
+    zero_slope: float = 1e-20
+    #: a β_j below this may be zero or an underflow: its roots are not trusted (`rolling.height_windows`)
+    underflow_floor: float = 1e-280
+    #: the determinant (wrench units cubed) of the holding balance (C and A''s two friction edges) below which
+    #: A' and C cannot hold the part (`rolling.holding`)
+    holding_det: float = 1e-14
+    #: relative to the part's size (or to the magnitude, at least 1 mm): feasible height pieces this close
+    #: join into one interval, a rolling height this close below the edge's top is at the top (`toppling`)
+    interval_join_rel: float = 1e-12
+    #: relative to the part's size: the paper's A' candidates sit this far (and twice as far) above a vertex
+    #: when the part has ε = 0, so a tip never sits exactly on a vertex (`toppling.candidate_heights`)
+    zero_epsilon_offset_rel: float = 1e-3
 
     # ---- jaw solids and profiles (cad) ---------------------------------------------------------------------
     #: mm, manifold3d simplification of a jaw solid built with booleans: far below every check's tolerance
@@ -146,6 +235,45 @@ class Tolerances:
     #: numerical noise (kept apart, they would make slivers float32 STL coordinates cannot represent)
     band_contain_slack: float = 1e-5
 
+    #: mm, the web's outline is inset by this (mitred corners) in the solid and the STEP, so its edges cross
+    #: a 3D-cut body cleanly instead of leaving vertices 1e-8 mm apart that float32 merges
+    #: (`cad.solids.WEB_INSET`)
+    web_inset: float = 1e-4
+    #: mm², convex pieces of a swept jaw (`--simulate-with jaws`) smaller than this are dropped: MuJoCo
+    #: rejects meshes of tiny volume (`cad.build.convex_pieces`)
+    sim_piece_min_area: float = 1e-4
+    #: mm², triangles of a constrained triangulation with less area than this are slivers, not pieces
+    triangle_min_area: float = 1e-12
+    #: relative to the union's area: two convex pieces whose union's hull exceeds it by less than this merge
+    #: into one convex piece
+    convex_merge_rel: float = 1e-6
+    #: mm, the cut that removes a lobe detached from a jaw's main piece reaches this far beyond the lobe, so
+    #: no sliver of it survives along the cut
+    lobe_cut_margin: float = 1e-3
+    #: mm, the other jaw's slab cut (`cad.profiles`) reaches this far beyond its dilation
+    slab_cut_margin: float = 1e-6
+    #: mm, added to the closing's radial error bound so a vertex exactly at the bound (float64 rounding) is
+    #: snapped back onto its tooth circle too
+    circle_snap_slack: float = 1e-12
+    #: mm, added to twice the measured error of the approach's translation sweep when it is dilated
+    approach_sweep_allowance: float = 1e-6
+    #: relative to the points' magnitude (at least 1 mm): a slab edge point this close to its XZ hull's
+    #: chord lies on it (`cad.sweep3d.prism_cover`)
+    prism_hull_rel: float = 1e-12
+    #: relative: the bisection for the smallest band error of a 3D sweep stops when its bracket is this
+    #: narrow (the error is then within 0.1 % of the smallest that fits)
+    band_bisection_rel: float = 1e-3
+    #: mm, the band bisection's absolute floor of its bracket, and how far above the largest error its upper
+    #: end starts
+    band_bisection_abs: float = 1e-9
+    #: mm, a prism's Y range overlaps a band only when by more than this (ranges that merely touch do not)
+    band_overlap_min: float = 1e-12
+    #: relative to the stacked bands' volume (plus as many mm³): a 3D jaw's solid whose volume differs from
+    #: its bands' profiles by more is a failed union
+    stack_volume_rel: float = 1e-6
+    #: mm, edge of the cube at a tooth's centre that tests whether the tooth is attached to a 3D jaw's body
+    tooth_probe: float = 1e-3
+
     # ---- the jaw checks (checks.py) ------------------------------------------------------------------------
     #: mm, numerical tolerance of contact and clearance (`checks.TOL`; the search's tip penetration screen):
     #: the profile's circles are polygons with a chord sagitta of 1.2e-3 r, the sweep is simplified by 1e-4 mm
@@ -163,9 +291,44 @@ class Tolerances:
     #: by ~1e-15; `checks._min_pose_distance`)
     pose_distance_slack_rel: float = 1e-9
 
+    #: mm, the penetration check's excluded disc about a disc tooth reaches this beyond its radius (the
+    #: polygon's vertices lie on the circle)
+    tooth_disc_margin: float = 1e-6
+    #: relative to wall_min²: pieces of an eroded jaw with less area are erosion remnants of features exactly
+    #: wall_min thick, not islands (`checks.check_wall`)
+    erosion_remnant_rel: float = 1e-6
+    #: mm, a tooth neck's section narrower than this is taken as this wide, so the beam's stress stays finite
+    #: (such a neck fails the stress check by far)
+    neck_width_floor: float = 1e-6
+
+    # ---- re-checking a written folder (folder_check.py, web) ---------------------------------------------
+    #: mm, geometry that moved less than this between the rebuilt and the found surface counts as the same
+    #: (`folder_check.SAME_GEOMETRY_MM`; `web` compares a jaw file with its copy in the assembly so too)
+    folder_same_geometry: float = 1e-4
+    #: mm, tolerance of the folder's contact check: a tip's contact point as far from the found surface as
+    #: from the rebuilt one (`folder_check.CONTACT_TOL_MM`)
+    folder_contact: float = 1e-3
+    #: a 3MF's volume and its STL's agree to this fraction: both round the same solid's vertices (the STL
+    #: to float32, the 3MF to its decimal text), which moves the volume by ~1e-7 of itself (measured on the
+    #: lever: 1.1e-7; `folder_check.SAME_VOLUME_REL`)
+    folder_same_volume_rel: float = 1e-5
+    #: relative to the rebuilt volume (at least 1 mm³): an STL found in the folder with this volume is the
+    #: rebuilt jaw's
+    folder_stl_volume_rel: float = 1e-6
+
     # ---- the report (report.py) ----------------------------------------------------------------------------
     #: relative to the part's diameter: outlines in the grasp pictures are simplified by this (below a pixel)
     draw_simplify_rel: float = 2e-4
+    #: rad, a trajectory break and a landing this close are the same event in the grasp pictures
+    landing_match: float = 1e-6
+    #: relative to θd: the pictures look for what changes at a break this far either side of it (at least
+    #: `landing_side`)
+    break_probe_rel: float = 1e-6
+
+    # ---- the simulation (sim.py) -------------------------------------------------------------------------
+    #: mm, an outline edge rising less than this is horizontal: a tip at a height never crosses it
+    #: (`sim.tip_touch_x`)
+    horizontal_edge: float = 1e-12
 
 
 #: the tolerances jawgen runs with

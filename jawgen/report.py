@@ -144,13 +144,13 @@ def key_angles(design) -> list:
     out = [(0.0, "first touch")]
     landings = design.analysis.range.landings
     for b in t.breaks:
-        if not (1e-9 < b < td - 1e-9):
+        if not (tol.angle_tie < b < td - tol.angle_tie):
             continue
         what = []
         for a, piv in landings:
-            if abs(a - b) < 1e-6:
+            if abs(a - b) < tol.landing_match:
                 what.append(f"lands: pivot → v{piv + 1}")
-        d = max(1e-7, 1e-6 * td)
+        d = max(tol.landing_side, tol.break_probe_rel * td)
         for name, side, h in (("A", "right", t.d_A), ("A_prime", "left", t.d_A_prime)):
             before = _contact_id(g, b - d, h, t.tip_radius, side)
             after = _contact_id(g, b + d, h, t.tip_radius, side)
@@ -158,7 +158,7 @@ def key_angles(design) -> list:
                 what.append(f"{_NAME[name]}: {before} → {after}")
         out.append((float(b), "; ".join(what) or "break"))
     tt = design.analysis.range.theta_t
-    if tt < td - 1e-9:
+    if tt < td - tol.angle_tie:
         out.append((float(tt), "θt: COM over the pivot"))
     out.append((float(td), "θd: hold (B, B′ touch)"))
     out.sort(key=lambda x: x[0])
@@ -171,7 +171,7 @@ def profile_xsign(profile, design) -> float:
     same name."""
     centres = design.best.centres
     err = {1.0: 0.0, -1.0: 0.0}
-    for t in getattr(profile, "teeth", ()):
+    for t in profile.teeth:
         if t.name in centres:
             c = np.asarray(centres[t.name], float)
             for s in err:
@@ -181,7 +181,7 @@ def profile_xsign(profile, design) -> float:
 
 def _profile_side(profile, design) -> str:
     """The canonical jaw ("right" carries A and B) a profile belongs to, from its tooth names."""
-    names = {t.name for t in getattr(profile, "teeth", ())}
+    names = {t.name for t in profile.teeth}
     if names & {"A", "B"}:
         return "right"
     if names & {"A_prime", "B_prime"}:
@@ -207,7 +207,7 @@ def _jaw_rings(profile, xs: float, tol: float = 0.0):
         rings = ([np.asarray(p.exterior.coords)[:-1] * S]
                  + [np.asarray(r.coords)[:-1] * S for r in p.interiors])
         out.append(rings)
-    holes = [(np.asarray(h.centre, float) * S, float(h.diameter)) for h in getattr(profile, "holes", ())]
+    holes = [(np.asarray(h.centre, float) * S, float(h.diameter)) for h in profile.holes]
     return out, holes
 
 
@@ -672,7 +672,7 @@ def jaw_table_rows(profile, xs: float, scale: float, units: str, strength=()) ->
     rows.append(["clearance", "", "", f"{f(profile.clearance)}: jaw to part away from the tips"]
                 + (["", ""] if mm else []))
     # teeth the sweep cuts off, carried by a web (issue 15)
-    if getattr(profile, "carried", ()):
+    if profile.carried:
         face = "−Y" if profile.side == "right" else "+Y"
         wx0, wz0, wx1, wz1 = profile.web.bounds
         wa, wb = sorted((xs * wx0, xs * wx1))
@@ -789,7 +789,7 @@ def report_html(design, checks=None, jaws=None, gif: bytes | None = None, drawin
         head.append('<div class="box bad" id="reasons"><b>No design: this part cannot be re-oriented with '
                     'the given '
                     "inputs.</b><ul>" + "".join(f"<li>{_e(r)}</li>" for r in design.reasons) + "</ul></div>")
-    dropped = int(getattr(design.part.geometry, "dropped_points", 0))
+    dropped = int(design.part.geometry.dropped_points)
     if dropped:
         head.append(f'<div class="box" id="dropped"><b>Note:</b> {dropped} outline point(s) inside the '
                     'convex hull '

@@ -46,13 +46,14 @@ import shapely
 from shapely.geometry import MultiLineString, Polygon, box
 from shapely.geometry.polygon import orient
 
+from .. import constants
 from ..constants import just_before, tol
 from ..grasp.motion import SWEEP_TOL, jaw_motion, jaw_opening
 from ..grasp.sweep import sweep_angles, swept_region, tree_union
 from ..mechanics.radius import pivot_index
 from ..part import convex_hull_ccw
 from . import profiles
-from .profiles import SIMPLIFY_TOL, JawProfile, closing, disc, machinable_air, tooth_zone_radius
+from .profiles import SWEEP_SIMPLIFY, JawProfile, closing, disc, machinable_air, tooth_zone_radius
 from .solids import cut_key_groove, mount_features
 
 __all__ = ["Piece", "Sweep3D", "canonical_mesh", "planar_mesh", "prism_mesh", "convex_pieces", "jaw_motion",
@@ -70,7 +71,7 @@ GAP_SEARCH = 0.05
 #: Largest number of convex pieces; beyond it the cheapest neighbours (least hull volume added) are merged.
 MAX_PIECES = 16
 #: Slab sections (and neighbouring prisms) this close (Hausdorff, mm) are one prism with the hull of both.
-MERGE_TOL = tol.slab_section_merge
+SECTION_MERGE = tol.slab_section_merge
 #: relative to the mesh's bounding-box diagonal: vertex y-levels this close are one slab boundary (float32
 #: noise, as the mesh's hull tolerance `constants.tol.mesh_hull_rel`)
 _LEVEL_REL = tol.mesh_hull_rel
@@ -253,7 +254,7 @@ def _slab_points(V, edges, ya, yb, tol):
 
 
 def convex_pieces(vertices, faces, *, max_pieces: int = MAX_PIECES, tol: float | None = None,
-                  merge_tol: float = MERGE_TOL) -> tuple:
+                  merge_tol: float = SECTION_MERGE) -> tuple:
     """Convex pieces covering a closed mesh (canonical frame, mm): slabs along Y between consecutive vertex
     levels, each the exact convex hull of the mesh inside it. A slab whose end sections' XZ hulls are within
     `merge_tol` (Hausdorff, mm) is a prism with the hull of both; neighbouring prisms within `merge_tol` of
@@ -264,7 +265,7 @@ def convex_pieces(vertices, faces, *, max_pieces: int = MAX_PIECES, tol: float |
     V = np.asarray(vertices, dtype=np.float64)
     F = np.asarray(faces, dtype=np.int64)
     if tol is None:
-        tol = _LEVEL_REL * max(float(np.linalg.norm(np.ptp(V, axis=0))), 1e-9)
+        tol = _LEVEL_REL * max(float(np.linalg.norm(np.ptp(V, axis=0))), constants.tol.length_scale_floor)
     edges = np.unique(np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1), axis=0)
     ys = np.sort(V[:, 1])
     levels = [ys[0]]
@@ -347,7 +348,7 @@ def prism_cover(pieces, *, cover_tol: float = COVER_TOL, max_prisms: int = MAX_P
         hull = manifold3d.Manifold.hull_points(piece.points).to_mesh64()
         V = np.array(hull.vert_properties, dtype=np.float64)[:, :3].copy()
         F = np.asarray(hull.tri_verts, dtype=np.int64)
-        tol = _SNAP_REL * max(float(np.linalg.norm(np.ptp(V, axis=0))), 1e-9)
+        tol = _SNAP_REL * max(float(np.linalg.norm(np.ptp(V, axis=0))), constants.tol.length_scale_floor)
         edges = np.unique(np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1), axis=0)
         levels = np.unique(np.round(V[:, 1] / tol) * tol)
         V[:, 1] = levels[np.argmin(np.abs(V[:, 1][:, None] - levels[None, :]), axis=1)]
@@ -377,7 +378,8 @@ def prism_cover(pieces, *, cover_tol: float = COVER_TOL, max_prisms: int = MAX_P
             for i in range(n):
                 t0, t1 = i / n, (i + 1) / n
                 ends = np.vstack([Pa + t0 * (Pb - Pa), Pa + t1 * (Pb - Pa)])  # edge points move linearly
-                poly = _hull2d(ends[:, [0, 2]], 1e-12 * max(1.0, float(np.abs(ends).max())))
+                on_chord = constants.tol.prism_hull_rel * max(1.0, float(np.abs(ends).max()))
+                poly = _hull2d(ends[:, [0, 2]], on_chord)
                 if poly is None:
                     continue
                 prisms.append(_prism(poly, ya + t0 * (yb - ya), ya + t1 * (yb - ya), d / n))
@@ -494,7 +496,7 @@ def _ring_taper(ring: np.ndarray, run: np.ndarray) -> float:
     prev, nxt = np.roll(ring, 1, axis=0), np.roll(ring, -1, axis=0)
     chord = nxt - prev
     lam = np.clip(np.einsum("ij,ij->i", ring - prev, chord) / np.maximum(np.einsum("ij,ij->i", chord, chord),
-                                                                         1e-300), 0.0, 1.0)
+                                                                         tol.divisor_floor), 0.0, 1.0)
     d = np.hypot(*(ring - prev - lam[:, None] * chord).T)  # distance to the segment prev -> next
     via = d + np.maximum(np.roll(run, 1), np.roll(run, -1))
     return float(np.max(np.minimum(run, via)))
@@ -546,7 +548,8 @@ def _split_tapers(cuts: np.ndarray, taper: np.ndarray, cover_tol: float, max_cel
 
 
 def mesh_prisms(vertices, faces, *, cover_tol: float = COVER_TOL, max_prisms: int = MAX_PRISMS,
-                merge_tol: float = MERGE_TOL, max_cells: int = MAX_CELLS, tol: float | None = None) -> tuple:
+                merge_tol: float = SECTION_MERGE, max_cells: int = MAX_CELLS,
+                tol: float | None = None) -> tuple:
     """Prisms covering a closed mesh (canonical frame, mm), at most `max_prisms` of them, ordered along +Y:
     what `sweep3d(method="auto")` sweeps. Linear in the mesh size (docs/sweep3d.md, "Prism bands").
 
@@ -563,7 +566,7 @@ def mesh_prisms(vertices, faces, *, cover_tol: float = COVER_TOL, max_prisms: in
     V = np.asarray(vertices, dtype=np.float64)
     F = np.asarray(faces, dtype=np.int64)
     if tol is None:
-        tol = _LEVEL_REL * max(float(np.linalg.norm(np.ptp(V, axis=0))), 1e-9)
+        tol = _LEVEL_REL * max(float(np.linalg.norm(np.ptp(V, axis=0))), constants.tol.length_scale_floor)
     edges = np.unique(np.sort(np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]), axis=1), axis=0)
     cuts = _cell_cuts(V, tol, int(max_cells))
     if len(cuts) < 2:
@@ -577,46 +580,10 @@ def mesh_prisms(vertices, faces, *, cover_tol: float = COVER_TOL, max_prisms: in
     dots = coords @ np.vstack([np.cos(angles), np.sin(angles)])
     starts = np.concatenate([[0], np.flatnonzero(np.diff(index)) + 1])
     support = np.maximum.reduceat(dots, starts, axis=0)  # (cells, directions)
-    budget = max(1, int(max_prisms))
-    runs = _greedy_bands(support, taper, merge_tol)
-    if len(runs) > budget:
-        runs = _greedy_bands(support, taper, cover_tol)
-    if len(runs) > budget:  # the smallest error that fits the budget
-        lo_tau = cover_tol
-        hi_tau = float(np.max(support.max(axis=0) - support.min(axis=0)) + taper.max()) + 1e-9
-        for _ in range(40):
-            mid = 0.5 * (lo_tau + hi_tau)
-            lo_tau, hi_tau = (
-                (lo_tau, mid) if len(_greedy_bands(support, taper, mid)) <= budget else (mid, hi_tau)
-            )
-            if hi_tau - lo_tau <= 1e-3 * hi_tau:
-                break
-        runs = _greedy_bands(support, taper, hi_tau)
-    # the smallest error with that many bands (fewer bands only with a larger error)
-    count = len(runs)
-    lo_tau, hi_tau = (
-        0.0,
-        max(
-            float(np.max(support[i:j].max(axis=0) - support[i:j].min(axis=0)) + taper[i:j].max())
-            for i, j in runs
-        ),
-    )
-    for _ in range(30):
-        if hi_tau - lo_tau <= max(1e-3 * hi_tau, 1e-9):
-            break
-        mid = 0.5 * (lo_tau + hi_tau)
-        lo_tau, hi_tau = (lo_tau, mid) if len(_greedy_bands(support, taper, mid)) <= count else (mid, hi_tau)
-    runs = _greedy_bands(support, taper, hi_tau) if hi_tau > 0 else runs
+    runs = _band_runs(support, taper, merge_tol, cover_tol, max(1, int(max_prisms)))
     ends = np.concatenate([starts, [len(coords)]])  # cell c's hull corners: coords[ends[c]:ends[c + 1]]
     bands = [[float(cuts[i]), float(cuts[j]), coords[ends[i]:ends[j]]] for i, j in runs]
-    while len(bands) > 1:  # a band of no area (a tip, an edge) joins its neighbour
-        flat = [k for k, (_, _, pts) in enumerate(bands) if _outer_hull2d(pts, tol) is None]
-        if not flat:
-            break
-        k = flat[0]
-        other = k - 1 if k > 0 else k + 1
-        lo, hi = min(k, other), max(k, other)
-        bands[lo:hi + 1] = [[bands[lo][0], bands[hi][1], np.vstack([bands[lo][2], bands[hi][2]])]]
+    bands = _without_flat_bands(bands, tol)
     out = []
     for y0, y1, pts in bands:
         poly = _outer_hull2d(pts, tol)
@@ -633,6 +600,58 @@ def mesh_prisms(vertices, faces, *, cover_tol: float = COVER_TOL, max_prisms: in
             gaps = np.max(shapely.distance(corners[:, None], cells[None, :]), axis=0)
         out.append(_prism(poly, y0, y1, float(np.max(gaps + taper[inside]))))
     return tuple(out)
+
+
+def _band_runs(support, taper, merge_tol: float, cover_tol: float, budget: int) -> list:
+    """The cell runs [(i, j)] of `mesh_prisms`' bands (cells i..j-1): the fewest whose (sampled) error
+    (`_greedy_bands`; support (cells, directions) and taper (cells,) mm) is at most merge_tol if that is at
+    most `budget` bands, else at most cover_tol if that fits, else the smallest error that fits (bisection);
+    then, within that count, the smallest error (bisection to `tol.band_bisection_rel`)."""
+    runs = _greedy_bands(support, taper, merge_tol)
+    if len(runs) > budget:
+        runs = _greedy_bands(support, taper, cover_tol)
+    if len(runs) > budget:  # the smallest error that fits the budget
+        lo_tau = cover_tol
+        hi_tau = (float(np.max(support.max(axis=0) - support.min(axis=0)) + taper.max())
+                  + tol.band_bisection_abs)
+        for _ in range(40):
+            mid = 0.5 * (lo_tau + hi_tau)
+            lo_tau, hi_tau = (
+                (lo_tau, mid) if len(_greedy_bands(support, taper, mid)) <= budget else (mid, hi_tau)
+            )
+            if hi_tau - lo_tau <= tol.band_bisection_rel * hi_tau:
+                break
+        runs = _greedy_bands(support, taper, hi_tau)
+    # the smallest error with that many bands (fewer bands only with a larger error)
+    count = len(runs)
+    lo_tau, hi_tau = (
+        0.0,
+        max(
+            float(np.max(support[i:j].max(axis=0) - support[i:j].min(axis=0)) + taper[i:j].max())
+            for i, j in runs
+        ),
+    )
+    for _ in range(30):
+        if hi_tau - lo_tau <= max(tol.band_bisection_rel * hi_tau, tol.band_bisection_abs):
+            break
+        mid = 0.5 * (lo_tau + hi_tau)
+        lo_tau, hi_tau = (lo_tau, mid) if len(_greedy_bands(support, taper, mid)) <= count else (mid, hi_tau)
+    runs = _greedy_bands(support, taper, hi_tau) if hi_tau > 0 else runs
+    return runs
+
+
+def _without_flat_bands(bands: list, tol: float) -> list:
+    """`bands` [[y0, y1, points]] with every band of no area (a tip, an edge: no XZ hull beyond `tol` mm)
+    joined to its neighbour (the one below, or above for the first)."""
+    while len(bands) > 1:  # a band of no area (a tip, an edge) joins its neighbour
+        flat = [k for k, (_, _, pts) in enumerate(bands) if _outer_hull2d(pts, tol) is None]
+        if not flat:
+            break
+        k = flat[0]
+        other = k - 1 if k > 0 else k + 1
+        lo, hi = min(k, other), max(k, other)
+        bands[lo:hi + 1] = [[bands[lo][0], bands[hi][1], np.vstack([bands[lo][2], bands[hi][2]])]]
+    return bands
 
 
 # ---------------------------------------------------------------------------------------------- motion
@@ -974,25 +993,11 @@ def _stack_mesh(stack, columns):
     boolean is needed (a union of prisms sharing walls and caps spends most of its time on their
     coincident faces). Returns a Manifold."""
     levels = [stack[0][0]] + [yb for _, yb, _ in stack]
-    rings = []
-    for region, _ in columns:
-        for poly in _polygons(region):
-            rings.append(poly.exterior)
-            rings.extend(poly.interiors)
-    if not rings:
+    faces = _noded_faces(columns)
+    if faces is None:
         return None
-    faces = [orient(f, 1.0) for f in shapely.get_parts(shapely.polygonize_full(
-        [shapely.node(MultiLineString([np.asarray(r.coords) for r in rings]))])[0])]
-    faces = [f for f in faces if f.area > 0]
-    regions = np.array([r for r, _ in columns], dtype=object)
     n_bands = len(stack)
-    flags = np.zeros((len(faces) + 1, n_bands), dtype=bool)  # the last row: outside every face
-    tree = shapely.STRtree(regions)
-    for i, face in enumerate(faces):
-        probe = face.representative_point()
-        hits = [h for h in tree.query(probe) if regions[h].covers(probe)]
-        if hits:
-            flags[i, columns[hits[0]][1]] = True
+    flags = _face_bands(faces, columns, n_bands)
     vid: dict = {}
     verts: list = []
 
@@ -1040,6 +1045,41 @@ def _stack_mesh(stack, columns):
                 tris += [(a0, b1, b0), (a0, a1, b1)]
             else:
                 tris += [(a0, b0, b1), (a0, b1, a1)]
+    return _closed_manifold(verts, tris)
+
+
+def _noded_faces(columns) -> list | None:
+    """The faces (counter-clockwise polygons of positive area, mm) the columns' region boundaries cut the
+    XZ plane into (noded and polygonized), or None when the columns have no region."""
+    rings = []
+    for region, _ in columns:
+        for poly in _polygons(region):
+            rings.append(poly.exterior)
+            rings.extend(poly.interiors)
+    if not rings:
+        return None
+    faces = [orient(f, 1.0) for f in shapely.get_parts(shapely.polygonize_full(
+        [shapely.node(MultiLineString([np.asarray(r.coords) for r in rings]))])[0])]
+    return [f for f in faces if f.area > 0]
+
+
+def _face_bands(faces: list, columns, n_bands: int) -> np.ndarray:
+    """(len(faces) + 1, n_bands) bool: the bands in which each face holds material (that of the column whose
+    region covers the face's representative point); the last row, outside every face, holds none."""
+    regions = np.array([r for r, _ in columns], dtype=object)
+    flags = np.zeros((len(faces) + 1, n_bands), dtype=bool)
+    tree = shapely.STRtree(regions)
+    for i, face in enumerate(faces):
+        probe = face.representative_point()
+        hits = [h for h in tree.query(probe) if regions[h].covers(probe)]
+        if hits:
+            flags[i, columns[hits[0]][1]] = True
+    return flags
+
+
+def _closed_manifold(verts: list, tris: list):
+    """A manifold3d.Manifold of the triangles `tris` (vertex ids) over `verts` (x, y, z mm), or None when
+    they are no closed 2-manifold (an edge not shared by exactly two triangles, or manifold3d rejects it)."""
     if not tris:
         return None
     tri = np.asarray(tris, dtype=np.int64)
@@ -1084,31 +1124,57 @@ def swept3d_jaw(
     connected body is kept (a detached tooth raises).
     bands_out: if a list is given, (y0, y1, shapely material) of every band is appended (for tests and DXF).
     """
-    if not isinstance(profile2d_block, JawProfile):
-        raise ValueError(f"profile2d_block must be a JawProfile, got {type(profile2d_block).__name__}")
+    _check_swept3d_arguments(profile2d_block, sweep, inputs, style)
+    prof = profile2d_block
+    spec = inputs.spec
+    x0, z0, x1, z1 = prof.block
+    block = box(x0, z0, x1, z1)
+    # the teeth as the 2D profile made them: its material in the tooth zones and outside the block (the necks
+    # of the "tips" style cross free space to the block); the bands rebuild the rest
+    teeth2d = prof.polygon.difference(block.difference(tooth_zones(prof.teeth, spec)))
+    airs, bands, actives = _band_airs(sweep, prof.width / 2, spec)
+    stack = _band_materials(bands, actives, airs, block, teeth2d, spec)
+    if bands_out is not None:
+        bands_out.extend(stack)
+    body = _stack_solid(stack)
+    expected = sum((yb - ya) * m.area for ya, yb, m in stack)
+    if not abs(body.volume() - expected) <= tol.stack_volume_rel * expected + tol.stack_volume_rel:
+        raise RuntimeError(
+            f"{inputs.side} jaw (3D sweep): the stacked bands have {body.volume():.6f} mm^3, their "
+            f"profiles {expected:.6f} mm^3 (a failed union; please report this part)"
+        )
+    solid = _main_body(cut_key_groove(mount_features(body, prof), prof, inputs.spec.interface), prof,
+                       inputs.side)
+    solid.num_tri()
+    return solid
+
+
+def _check_swept3d_arguments(prof, sweep, inputs, style: str) -> None:
+    """Raise ValueError unless `swept3d_jaw`'s profile, sweep (of prisms) and inputs are of one jaw and
+    style (a caller's mistake, not the part's)."""
+    if not isinstance(prof, JawProfile):
+        raise ValueError(f"profile2d_block must be a JawProfile, got {type(prof).__name__}")
     if not isinstance(sweep, Sweep3D):
         raise ValueError(f"sweep must be a Sweep3D, got {type(sweep).__name__}")
     if any(region is None for region in sweep.regions):
         raise ValueError("swept3d_jaw needs a sweep of prisms: build it with sweep3d(..., method='auto')")
-    prof = profile2d_block
     if style != prof.style:
         raise ValueError(f"style {style!r} does not match the profile's style {prof.style!r}")
     if prof.side != inputs.side or sweep.side != inputs.side:
         raise ValueError(
             f"profile ({prof.side}), sweep ({sweep.side}) and inputs ({inputs.side}) must be the same jaw"
         )
-    spec = inputs.spec
-    c, tool, wall = spec.clearance, spec.tool_radius, spec.wall_min
-    half = prof.width / 2
-    x0, z0, x1, z1 = prof.block
-    block = box(x0, z0, x1, z1)
-    # the teeth as the 2D profile made them: its material in the tooth zones and outside the block (the necks
-    # of the "tips" style cross free space to the block); the bands rebuild the rest
-    teeth2d = prof.polygon.difference(block.difference(tooth_zones(prof.teeth, spec)))
 
+
+def _band_airs(sweep: Sweep3D, half: float, spec) -> tuple:
+    """(airs, bands, actives) of a 3D jaw of half-width `half` (mm): each prism's machinable 2D air (its
+    sweep ⊕ clearance, `profiles.machinable_air`), the Y bands (y0, y1) the prisms' ranges (grown by the
+    clearance, snapped by `_snap_ranges`) cut [−half, half] into, and per band the indices of the airs
+    present there (only the essential ones; neighbouring bands with the same airs merged)."""
+    c, tool, wall = spec.clearance, spec.tool_radius, spec.wall_min
     airs, ranges = [], []
     for piece, region in zip(sweep.pieces, sweep.regions, strict=True):
-        poly = shapely.simplify(region.polygon.buffer(2 * SIMPLIFY_TOL, quad_segs=4), SIMPLIFY_TOL)
+        poly = shapely.simplify(region.polygon.buffer(2 * SWEEP_SIMPLIFY, quad_segs=4), SWEEP_SIMPLIFY)
         airs.append(machinable_air(poly, c, tool))
         ranges.append((piece.y0 - Y_OVERLAP - c, piece.y1 + Y_OVERLAP + c))
     contains = _containment(airs)
@@ -1116,14 +1182,25 @@ def swept3d_jaw(
     bands, actives = [], []
     for ya, yb in _bands(ranges, half):
         active = _essential(
-            [i for i, (lo, hi) in enumerate(ranges) if lo < yb - 1e-12 and hi > ya + 1e-12], airs, contains
+            [i for i, (lo, hi) in enumerate(ranges)
+             if lo < yb - tol.band_overlap_min and hi > ya + tol.band_overlap_min],
+            airs, contains
         )
         if bands and actives[-1] == active:
             bands[-1] = (bands[-1][0], yb)  # same air: one band (stacked equal prisms only slow the union)
         else:
             bands.append((ya, yb))
             actives.append(active)
-    above = box(-1e9, z0, 1e9, 1e9)
+    return airs, bands, actives
+
+
+def _band_materials(bands, actives, airs, block, teeth2d, spec) -> list:
+    """[(y0, y1, material)] of a 3D jaw: in each band the 2D profile pipeline (the block minus the band's
+    airs, opened by wall_min/2, the 2D profile's teeth `teeth2d` added, closed by the tool radius, nothing
+    below table_gap, the block's bottom); neighbouring bands of the same material (within
+    `_CONTAIN_SLACK`) merged."""
+    wall, tool = spec.wall_min, spec.tool_radius
+    above = box(-1e9, block.bounds[1], 1e9, 1e9)
     stack = []  # (y0, y1, material)
     for (ya, yb), active in zip(bands, actives, strict=True):
         body = block.difference(shapely.union_all([airs[i] for i in active])) if active else block
@@ -1133,28 +1210,22 @@ def swept3d_jaw(
             stack[-1] = (stack[-1][0], yb, stack[-1][2])  # the same material as the band below: one band
         else:
             stack.append((ya, yb, material))
-    if bands_out is not None:
-        bands_out.extend(stack)
-    body = _stack_solid(stack)
-    expected = sum((yb - ya) * m.area for ya, yb, m in stack)
-    if not abs(body.volume() - expected) <= 1e-6 * expected + 1e-6:
-        raise RuntimeError(
-            f"{inputs.side} jaw (3D sweep): the stacked bands have {body.volume():.6f} mm^3, their "
-            f"profiles {expected:.6f} mm^3 (a failed union; please report this part)"
-        )
-    solid = cut_key_groove(mount_features(body, prof), prof, inputs.spec.interface)
+    return stack
+
+
+def _main_body(solid, prof, side: str):
+    """The largest connected body of a 3D jaw `solid` (islands no band connects to the body: the 2D profile
+    drops them too); raise RuntimeError when a tooth of `prof` is not in it."""
     parts = solid.decompose()
-    if len(parts) > 1:  # islands that no band connects to the body (the 2D profile drops them too)
-        solid = max(parts, key=lambda m: m.volume())
-        for tooth in prof.teeth:
-            cube = manifold3d.Manifold.cube([1e-3] * 3, True).translate(
-                [tooth.centre[0], 0.0, tooth.centre[1]]
-            )
-            if (solid ^ cube).volume() <= 0:
-                raise RuntimeError(
-                    f"{inputs.side} jaw (3D sweep): tooth {tooth.name} is detached from the body"
-                )
-    solid.num_tri()
+    if len(parts) <= 1:
+        return solid
+    solid = max(parts, key=lambda m: m.volume())
+    for tooth in prof.teeth:
+        cube = manifold3d.Manifold.cube([tol.tooth_probe] * 3, True).translate(
+            [tooth.centre[0], 0.0, tooth.centre[1]]
+        )
+        if (solid ^ cube).volume() <= 0:
+            raise RuntimeError(f"{side} jaw (3D sweep): tooth {tooth.name} is detached from the body")
     return solid
 
 
