@@ -152,9 +152,6 @@ def drawing_pdf(design, doc: dict, profile, style: str, strength=()) -> bytes:
         fig.text(0.54, 0.325, "Title block", fontsize=9, fontweight="bold")
         buffer = io.BytesIO()
         fig.savefig(buffer, format="pdf", metadata=_pdf_metadata(f"{part.name} {view['drawing']}"))
-    import matplotlib.pyplot as plt  # loaded by plots already (with its backend)
-
-    plt.close(fig)
     return buffer.getvalue()
 
 

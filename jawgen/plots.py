@@ -16,7 +16,7 @@ import numpy as np
 from .constants import tol
 
 __all__ = ["TIP_COLOURS", "TIP_LABELS", "Scene", "toppling_graph_figure", "label_boxes", "place_labels",
-           "close_figure", "figure_png", "jaw_links", "scene_bounds", "draw_scene", "grasp_strip_figure",
+           "new_figure", "figure_png", "jaw_links", "scene_bounds", "draw_scene", "grasp_strip_figure",
            "part_figure", "jaw_drawing_figure", "interface_notes", "gif_bytes"]
 
 #: colours of the four tips (A and A' match the graph's dA and dA' lines)
@@ -26,13 +26,17 @@ PART_FACE, PART_EDGE = "#cfe0f5", "#1f4e89"
 JAW_FACE, JAW_EDGE = "#d9d9d9", "#4d4d4d"
 
 
-def _plt():
-    import matplotlib
+def new_figure(figsize, dpi=None):
+    """A matplotlib Figure of `figsize` (inches) at `dpi`, outside pyplot: pyplot is neither loaded nor told
+    of it, so a notebook's plotting backend stays the user's own and the figure is freed with its last
+    reference (nothing to close). Its canvas is Agg's (matplotlib's object-oriented use: the label layout
+    measures text with its renderer); saving as PDF switches to the PDF backend for that file."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
+    fig = Figure(figsize=figsize, dpi=dpi)
+    FigureCanvasAgg(fig)
+    return fig
 
 
 def toppling_graph_figure(analysis, candidate=None, d_A=None, title=None, figsize=(8.5, 5.2), dpi=110):
@@ -40,7 +44,8 @@ def toppling_graph_figure(analysis, candidate=None, d_A=None, title=None, figsiz
     heights V_ir(θ), the rolling heights H_i(θ) (solid, per edge), the jamming heights J_i(θ) (dashed), the
     height h_s below which closing turns the part back (dotted), the feasible dA band shaded, A' and
     (optionally) the chosen dA drawn as lines.  Heights in part units, θ in degrees."""
-    plt = _plt()
+    from matplotlib import colormaps
+
     part = analysis.part
     scale = part.scale
     if candidate is None:
@@ -49,9 +54,10 @@ def toppling_graph_figure(analysis, candidate=None, d_A=None, title=None, figsiz
                         key=lambda c: sum(hi - lo for lo, hi in c.feasible_d_A) if c.feasible_d_A else -1)
     graph = candidate.graph
     theta_deg = np.degrees(graph.thetas)
-    fig, ax = plt.subplots(figsize=figsize, dpi=dpi)
+    fig = new_figure(figsize, dpi)
+    ax = fig.subplots()
     _draw_vertex_heights(ax, graph, theta_deg, scale)
-    _draw_edge_heights(ax, graph, theta_deg, scale, plt.cm.tab10(np.arange(graph.V.shape[1]) % 10))
+    _draw_edge_heights(ax, graph, theta_deg, scale, colormaps["tab10"](np.arange(graph.V.shape[1]) % 10))
     ax.plot(theta_deg, graph.R / scale, color="k", lw=2.0, label="R (COM height)", zorder=4)
     _shade_allowed_heights(ax, graph, theta_deg, scale)
     _draw_tip_heights(ax, candidate, d_A)
@@ -207,18 +213,10 @@ def place_labels(fig, *, pad: float = 1.0, rings: int = 10) -> None:
 
 
 # ------------------------------------------------------------------------------------------------ output
-def close_figure(fig) -> None:
-    """Release a figure made here once it is saved: pyplot keeps every figure it made until it is closed (a
-    notebook or a long-lived process would hold each one's memory)."""
-    _plt().close(fig)
-
-
 def figure_png(fig) -> bytes:
-    """PNG bytes of a figure (fixed dpi of the figure, no metadata: identical input gives identical bytes);
-    closes the figure."""
+    """PNG bytes of a figure (fixed dpi of the figure, no metadata: identical input gives identical bytes)."""
     buf = io.BytesIO()
     fig.savefig(buf, format="png", metadata={"Software": None})
-    close_figure(fig)
     return buf.getvalue()
 
 
@@ -339,7 +337,6 @@ def grasp_strip_figure(scenes, units: str, *, ncols: int = 4, bounds=None, title
                        dpi: int = 100):
     """A grid of grasp pictures (Scenes) with shared limits, `ncols` per row, part units.  The layout is fixed
     in inches (no tight_layout: it costs more than drawing)."""
-    plt = _plt()
     scenes = list(scenes)
     bounds = bounds or scene_bounds(scenes)
     ncols = max(1, min(ncols, len(scenes)))
@@ -349,7 +346,8 @@ def grasp_strip_figure(scenes, units: str, *, ncols: int = 4, bounds=None, title
     left, right, gap_w, gap_h, bottom, top = 0.55, 0.12, 0.3, 0.62, 0.45, 0.28 + (0.3 if title else 0.0)
     fig_w = left + right + ncols * panel_in + (ncols - 1) * gap_w
     fig_h = bottom + top + nrows * panel_h + (nrows - 1) * gap_h
-    fig, axes = plt.subplots(nrows, ncols, figsize=(fig_w, fig_h), dpi=dpi, squeeze=False)
+    fig = new_figure((fig_w, fig_h), dpi)
+    axes = fig.subplots(nrows, ncols, squeeze=False)
     fig.subplots_adjust(left=left / fig_w, right=1 - right / fig_w, bottom=bottom / fig_h,
                         top=1 - top / fig_h,
                         wspace=gap_w / panel_in, hspace=gap_h / panel_h)
@@ -374,14 +372,14 @@ def part_figure(vertices, com, units: str, *, tips=(), title=None, figsize=(5.6,
     from matplotlib.patches import Circle
     from matplotlib.patches import Polygon as MPolygon
 
-    plt = _plt()
     V = np.asarray(vertices, float)
     com = np.asarray(com, float)
     lo, hi = V.min(axis=0), V.max(axis=0)
     size = float(max(hi - lo))
     aspect = (hi[1] - lo[1] + 0.38 * size) / (hi[0] - lo[0] + 0.3 * size)
     figsize = (figsize[0], float(np.clip(figsize[0] * aspect * 0.95 + 0.7, 2.4, figsize[1] * 1.6)))
-    fig, ax = plt.subplots(figsize=figsize, dpi=dpi)
+    fig = new_figure(figsize, dpi)
+    ax = fig.subplots()
     z_table = float(lo[1])
     ax.axhspan(z_table - 0.08 * size, z_table, color="#eeeeee", zorder=0)
     ax.axhline(z_table, color="0.35", lw=1.0)
@@ -557,7 +555,6 @@ def _jaw_view(profile, scale, units, xsign, open_dir, tolerance) -> _JawView:
 def _drawing_axes(view: _JawView, profile, width_in: float, dpi: int):
     """(figure, axes, figure height in inches): the view's axes at equal aspect, at most 8.5 in tall, with
     room below for the notes (a line per interface hole) and above for the title."""
-    plt = _plt()
     named = sum(1 for h in profile.holes if h.name)           # interface holes: a note line each, plus two
     notes_h, title_h = 0.72 + (0.12 * (named + 1) if named else 0.0), 0.35
     if profile.carried and profile.web is not None:
@@ -568,7 +565,7 @@ def _drawing_axes(view: _JawView, profile, width_in: float, dpi: int):
         ax_w *= 8.5 / ax_h
         ax_h = 8.5
     fig_h = ax_h + notes_h + title_h
-    fig = plt.figure(figsize=(width_in, fig_h), dpi=dpi)
+    fig = new_figure((width_in, fig_h), dpi)
     ax = fig.add_axes(((1 - ax_w / width_in) / 2, notes_h / fig_h, ax_w / width_in, ax_h / fig_h))
     return fig, ax, fig_h
 

@@ -16,6 +16,7 @@ from .grasp.search import design
 from .mechanics.analysis import analyze
 from .mesh import MeshInput, planar_problem, pose_groups, posed_mesh
 from .part import Part, PartError
+from .plots import new_figure
 
 __all__ = ["PARTIAL_STEP_DEG", "CLUSTER_DEG", "PART_FIELDS", "transitions", "transition_task",
            "partial_angles", "grasp_for_transition", "not_computed", "fill_grasps", "ProgressBar",
@@ -200,19 +201,12 @@ def grasp_text(t: dict, units: str) -> str:
 def draw_poses(source: MeshInput, groups: list[dict], folder: Path, name: str) -> None:
     """One PNG per pose group, pose_<index>.png: the part resting on the table in that pose (Pose.transform),
     seen from the side and from above, written into a temporary folder and moved into place."""
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-    except ImportError:
-        raise PartError("pictures", "drawing poses needs matplotlib: pip install matplotlib") from None
     tmp = folder.with_name(folder.name + ".tmp")
     tmp.mkdir(parents=True, exist_ok=True)
     for g in groups:
         pose = source.poses[g["index"]]
         posed = posed_mesh(source.mesh, pose.transform)
-        fig = plt.figure(figsize=(6, 3.2))
+        fig = new_figure((6, 3.2))
         for k, (elev, azim) in enumerate(((8, -60), (60, -60))):
             ax = fig.add_subplot(1, 2, k + 1, projection="3d")
             ax.plot_trisurf(*posed.vertices.T, triangles=posed.faces, color="#8aa6c1", edgecolor="none",
@@ -228,7 +222,6 @@ def draw_poses(source: MeshInput, groups: list[dict], folder: Path, name: str) -
             ax.set_axis_off()
         fig.suptitle(f"{name}: pose {pose.index}, p = {g['probability']:.3f}", fontsize=10)
         fig.savefig(tmp / f"pose_{pose.index}.png", dpi=80)
-        plt.close(fig)
     if folder.exists():
         for old in folder.glob("pose_*.png"):
             old.unlink()

@@ -480,3 +480,25 @@ def test_place_labels_separates_labels_that_collide(lever_design, monkeypatch):
     fig = plots.toppling_graph_figure(lever_design.analysis, cand)
     assert not _intersecting_labels(fig)
     assert {t.get_text() for _, t, _ in plots.label_boxes(fig)} >= {"V3", "V4"}     # moved, not removed
+
+
+def test_plots_leave_pyplot_and_the_users_backend_alone(tmp_path):
+    """A notebook user's backend stays theirs: the report's figures, the drawings and the pose pictures are
+    made outside pyplot (it is never loaded, so no figure waits to be closed)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, matplotlib; matplotlib.use('svg')\n"
+        "import jawgen\n"
+        "from jawgen import plots\n"
+        "from jawgen.mechanics.analysis import analyze\n"
+        f"part = jawgen.load_part(r'{PARTS / 'videotape-lever.toml'}')\n"
+        "png = plots.figure_png(plots.toppling_graph_figure(analyze(part)))\n"
+        f"res = jawgen.run(part, r'{tmp_path / 'out'}', jaws='tips')\n"
+        "print(png[:4] == b'\\x89PNG', res.exit_code, any(f.endswith('.pdf') for f in res.files),\n"
+        "      matplotlib.get_backend(), 'matplotlib.pyplot' in sys.modules)\n"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.split() == ["True", "0", "True", "svg", "False"]

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..mechanics.analysis import analyze
-from ..plots import close_figure, toppling_graph_figure
+from ..plots import toppling_graph_figure
 from ._args import add_strict, load_part_checked
 from ._output import EXIT_NO_DESIGN, EXIT_OK, emit_json, log
 
@@ -71,10 +71,7 @@ def cmd_plot_graph(args) -> int:
     out = Path(args.output)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_name(out.name + ".tmp")
-    try:
-        fig.savefig(tmp, format=out.suffix.lstrip(".") or "png")
-    finally:
-        close_figure(fig)                      # a notebook's or a test's process would keep it otherwise
+    fig.savefig(tmp, format=out.suffix.lstrip(".") or "png")
     tmp.replace(out)
     log(args, f"wrote {out}")
     return EXIT_OK
