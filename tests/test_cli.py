@@ -28,11 +28,13 @@ def test_cli_start_up_loads_no_heavy_library():
     """`jawgen --help` and a bad part file answer at once: importing the CLI loads none of trimesh, scipy,
     ezdxf, matplotlib, mujoco (seconds between them; `jawgen check` had pulled trimesh and scipy in at
     start-up, and with them numpy's f2py, which fails on a malformed SOURCE_DATE_EPOCH before jawgen can name
-    it)."""
+    it), nor the web extra's starlette and uvicorn and the asyncio they run on (~0.06-0.09 s of CPU that
+    `jawgen design` paid through the serve command's module)."""
     import subprocess
     import sys
 
-    heavy = ("trimesh", "scipy", "ezdxf", "matplotlib", "mujoco", "dask", "OCP")
+    heavy = ("trimesh", "scipy", "ezdxf", "matplotlib", "mujoco", "dask", "OCP", "starlette", "uvicorn",
+             "asyncio")
     code = f"import sys, jawgen.cli; print([m for m in {heavy!r} if m in sys.modules])"
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0 and r.stdout.strip() == "[]", r.stdout + r.stderr

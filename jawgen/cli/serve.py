@@ -4,17 +4,9 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from ..errors import MissingExtra
+from ..web.app import Settings, require_web, serve
 from ._output import EXIT_BAD_INPUT, EXIT_OK
-
-try:
-    from ..web.app import Settings, serve
-except ImportError as exc:
-    # only the [web] extra's own libraries may be missing: any other import error (a bug) raises here
-    _missing = {(getattr(e, "name", None) or "").split(".")[0] for e in (exc, exc.__cause__, exc.__context__)}
-    if not {"starlette", "uvicorn"} & _missing:
-        raise
-    Settings = serve = None
-    _WEB_MISSING = str(exc)
 
 DESCRIPTION = ("A local web app: pick, upload or draw a part (or upload a mesh and pick its poses), run the "
                "design, see the report's figures, the jaws in 3D, download the output folder as a zip. Binds "
@@ -22,8 +14,12 @@ DESCRIPTION = ("A local web app: pick, upload or draw a part (or upload a mesh a
 
 
 def cmd_serve(args) -> int:
-    if serve is None:  # the [web] extra is not installed: say how to install it, exit 2
-        print(f"jawgen: error: {_WEB_MISSING}", file=sys.stderr)
+    """Run the server (web.app.serve); exit 2 on a bad flag or without the [web] extra (how to install it).
+    starlette and uvicorn are imported here (`require_web`), not when the CLI starts."""
+    try:
+        require_web()
+    except MissingExtra as exc:  # the [web] extra is not installed: say how to install it
+        print(f"jawgen: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     if args.port < 0 or args.port > 65535 or args.max_upload_mb <= 0 or args.workers < 1:
         print("jawgen: error: --port must be 0..65535, --max-upload-mb > 0, --workers >= 1", file=sys.stderr)

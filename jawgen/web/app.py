@@ -1,5 +1,10 @@
 """The Starlette application of `jawgen serve` (optional extra: pip install -e '.[web]').
 
+starlette, uvicorn and asyncio are imported inside the functions that build and run the app (`create_app`,
+`serve`, the route builders; `require_web` says which extra is missing), not at the top of this module: the
+CLI's command table imports it, and every `jawgen` command would otherwise load a web framework it does not
+use.
+
 Routes (JSON unless noted; every error is a 4xx JSON {"error", "field"?}, never a traceback):
   GET  /                          the page (static/index.html, app.js, app.css: no request leaves the server)
   GET  /api/parts                 the shipped parts;  GET /api/parts/{name}: one part's table
@@ -15,33 +20,25 @@ Routes (JSON unless noted; every error is a 4xx JSON {"error", "field"?}, never 
 """
 from __future__ import annotations
 
-import asyncio
 import base64
 import concurrent.futures
 import contextlib
 import json
-import multiprocessing
 import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..errors import MissingExtra, PartError
-
-try:
-    from starlette.applications import Starlette
-    from starlette.exceptions import HTTPException
-    from starlette.requests import Request
-    from starlette.responses import FileResponse, JSONResponse, Response
-    from starlette.routing import Mount, Route
-    from starlette.staticfiles import StaticFiles
-except ImportError as exc:  # pragma: no cover - the extra is missing
-    raise MissingExtra("`jawgen serve`", "web", "starlette") from exc
-
 from . import jobs as job_model  # the job model and a worker's work (the name `jobs` is the Jobs pool here)
 
-__all__ = ["Settings", "BadRequest", "Jobs", "spec_from", "shipped_parts", "parse_toml", "create_app",
-           "serve"]
+if TYPE_CHECKING:  # annotations only: starlette (the [web] extra) is imported where the app is built
+    from starlette.applications import Starlette
+    from starlette.requests import Request
+
+__all__ = ["Settings", "BadRequest", "Jobs", "require_web", "spec_from", "shipped_parts", "parse_toml",
+           "create_app", "serve"]
 
 STATIC = Path(__file__).parent / "static"
 MB = 1 << 20
@@ -58,18 +55,37 @@ class Settings:
     parts_dir: Path | None = None
 
 
-class BadRequest(HTTPException):
-    """A 4xx with a message (and the part field it concerns, when there is one)."""
+def require_web() -> None:
+    """Import the [web] extra's libraries (starlette, uvicorn), or raise MissingExtra naming the extra.
+
+    They are imported here and in the functions that build and run the app, never when this module is
+    imported: the CLI's command table imports it, and `jawgen design` should not load a web framework and
+    asyncio (~0.06-0.09 s of CPU at every start, issue 19 item 4)."""
+    try:
+        import starlette.applications  # noqa: F401
+    except ImportError as exc:
+        raise MissingExtra("`jawgen serve`", "web", "starlette") from exc
+    try:
+        import uvicorn  # noqa: F401
+    except ImportError as exc:
+        raise MissingExtra("`jawgen serve`", "web", "uvicorn") from exc
+
+
+class BadRequest(Exception):
+    """A 4xx with a message (and the part field it concerns, when there is one): status_code and detail as
+    starlette's HTTPException has them, so that one handler answers both (`create_app`)."""
 
     def __init__(self, message: str, status: int = 400, field: str | None = None):
-        super().__init__(status, message)
-        self.field = field
+        super().__init__(message)
+        self.status_code, self.detail, self.field = status, message, field
 
 
 class Jobs:
     """The server's jobs: a process pool and the futures of the jobs running in it, keyed by job id."""
 
     def __init__(self, settings: Settings):
+        import multiprocessing  # where the pool is made: the CLI's start-up does not load it
+
         self.settings = settings
         self.root = Path(settings.root).resolve()
         (self.root / "jobs").mkdir(parents=True, exist_ok=True)
@@ -85,6 +101,8 @@ class Jobs:
         return self.root / "jobs" / job_id
 
     async def call(self, fn, *args):
+        import asyncio  # the event loop's module: loaded with starlette, only where the app runs
+
         return await asyncio.wrap_future(self.pool.submit(fn, *args))
 
     def submit(self, spec: job_model.JobSpec) -> str:
@@ -212,6 +230,8 @@ def parse_toml(data: bytes) -> dict:
 
 def _part_routes(settings: Settings, limit: int) -> list:
     """The page and the part routes: GET /, GET /api/parts, GET /api/parts/NAME, POST /api/partfile."""
+    from starlette.responses import FileResponse, JSONResponse
+    from starlette.routing import Route
 
     async def index(request):
         return FileResponse(STATIC / "index.html", headers=_NO_OUTSIDE)
@@ -252,6 +272,8 @@ def _part_routes(settings: Settings, limit: int) -> list:
 def _mesh_routes(jobs: Jobs, limit: int) -> list:
     """The mesh routes: POST /api/mesh (an upload, answered with its stable poses), GET
     /api/mesh/HASH/PICTURE (a pose's picture)."""
+    from starlette.responses import FileResponse, JSONResponse
+    from starlette.routing import Route
 
     async def upload_mesh(request):
         name = request.query_params.get("filename", "mesh.stl")
@@ -296,6 +318,8 @@ def _mesh_routes(jobs: Jobs, limit: int) -> list:
 def _job_routes(jobs: Jobs, limit: int) -> list:
     """The job routes: POST /api/validate (check a part without a job), POST /api/jobs (start one), GET
     /api/jobs/ID (its state; with its design, checks and files once done)."""
+    from starlette.responses import JSONResponse
+    from starlette.routing import Route
 
     async def validate(request):
         spec = spec_from(await json_body(request, limit), jobs)
@@ -341,6 +365,10 @@ def _job_routes(jobs: Jobs, limit: int) -> list:
 def _output_routes(jobs: Jobs) -> list:
     """The routes of a finished job's output: GET /api/jobs/ID/files/NAME, .../figure/SECTION (a report
     figure), .../scene/STYLE (the 3D scene's meshes) and .../zip; 409 while the job runs."""
+    import asyncio
+
+    from starlette.responses import FileResponse, JSONResponse, Response
+    from starlette.routing import Route
 
     def done_folder(job_id: str) -> Path:
         out = jobs.folder(job_id) / "out"
@@ -393,24 +421,39 @@ def _output_routes(jobs: Jobs) -> list:
 
 
 async def _http_error(request, exc):
+    """A BadRequest or starlette's own HTTPException (an unknown route, a wrong method) as a 4xx JSON."""
+    from starlette.responses import JSONResponse
+
     status = exc.status_code if 400 <= exc.status_code < 500 else 400
     doc = {"error": exc.detail}
     if getattr(exc, "field", None):
         doc["field"] = exc.field
     return JSONResponse(doc, status_code=status)
 
+
 async def _internal_error(request, exc):   # a bug of ours: said plainly, no traceback to the client
+    from starlette.responses import JSONResponse
+
     print(f"jawgen serve: internal error on {request.url.path}: {type(exc).__name__}: {exc}",
           file=sys.stderr)
     return JSONResponse({"error": f"internal error: {type(exc).__name__} (please report it)"},
                         status_code=500)
 
+
 async def _part_error(request, exc):
+    from starlette.responses import JSONResponse
+
     return JSONResponse({"error": str(exc), "field": exc.field}, status_code=400)
 
 
 def create_app(settings: Settings) -> Starlette:
-    """The application; its jobs live in settings.root (created)."""
+    """The application; its jobs live in settings.root (created). MissingExtra without the [web] extra."""
+    require_web()
+    from starlette.applications import Starlette
+    from starlette.exceptions import HTTPException
+    from starlette.routing import Mount
+    from starlette.staticfiles import StaticFiles
+
     jobs = Jobs(settings)
     limit = settings.max_upload
     routes = [
@@ -426,8 +469,8 @@ def create_app(settings: Settings) -> Starlette:
         yield
         jobs.pool.shutdown(wait=False, cancel_futures=True)
 
-    app = Starlette(routes=routes, exception_handlers={HTTPException: _http_error, PartError: _part_error,
-                                                         Exception: _internal_error},
+    app = Starlette(routes=routes, exception_handlers={HTTPException: _http_error, BadRequest: _http_error,
+                                                         PartError: _part_error, Exception: _internal_error},
                     lifespan=lifespan)
     app.state.jobs = jobs
     return app
@@ -439,7 +482,9 @@ _NO_OUTSIDE = {"Content-Security-Policy": "default-src 'self'; img-src 'self' da
 
 
 def serve(settings: Settings, host: str = "127.0.0.1", port: int = 8765, open_browser: bool = False) -> None:
-    """Run the server until interrupted (uvicorn), printing its address."""
+    """Run the server until interrupted (uvicorn), printing its address. MissingExtra without the [web]
+    extra (before anything is printed)."""
+    require_web()
     import uvicorn
 
     if host not in ("127.0.0.1", "localhost", "::1"):
