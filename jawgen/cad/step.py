@@ -285,11 +285,18 @@ def _fitted_spline(points: np.ndarray, fit_tol: float):
         return None
     # the curve's samples first: where a fit misses, it is almost always between the points (measured on the
     # lever: 193 of 252 fits, every one caught here), and this test costs a fraction of the projections
-    samples = [curve.Value(t) for t in np.linspace(t0, t1, 4 * (len(points) - 1) + 1).tolist()]
+    ts = np.linspace(t0, t1, 4 * (len(points) - 1) + 1)
     polyline = shapely.LineString(points[:, [0, 2]])
     shapely.prepare(polyline)       # dwithin on a prepared line: an indexed distance, half the time
-    if not shapely.dwithin(polyline, shapely.points([(q.X(), q.Z()) for q in samples]), fit_tol).all():
-        return None
+    # every 4th sample (~one a segment) before the others: a fit that misses usually misses there too, and is
+    # then refused after a quarter of the evaluations (the same samples and verdict as testing all at once;
+    # lever: the 252 fits' sample tests 0.11 -> 0.06 s)
+    coarse = np.zeros(len(ts), bool)
+    coarse[2::4] = True
+    for chosen in (coarse, ~coarse):
+        samples = [curve.Value(t) for t in ts[chosen].tolist()]
+        if not shapely.dwithin(polyline, shapely.points([(q.X(), q.Z()) for q in samples]), fit_tol).all():
+            return None
     for p in points[1:-1].tolist():
         projection = GeomAPI_ProjectPointOnCurve(gp_Pnt(*p), curve)
         if projection.NbPoints() == 0 or projection.LowerDistance() > fit_tol:
