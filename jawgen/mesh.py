@@ -224,6 +224,19 @@ def load_mesh_repaired(path: str | os.PathLike, scale: float = 1.0, use_hull: bo
                                 "file)")
     import trimesh
 
+    loaded = _read_mesh_file(path, scale)
+    mesh = trimesh.Trimesh(vertices=np.asarray(loaded.vertices, dtype=np.float64) * scale,
+                           faces=np.asarray(loaded.faces), process=True)
+    mesh, made = _watertight(mesh, path.name, use_hull=use_hull, repair=repair, max_change=max_change)
+    _orient_outward(mesh, path.name)
+    return mesh, made
+
+
+def _read_mesh_file(path: Path, scale: float):
+    """The triangle mesh (a trimesh.Trimesh, file units; a STEP file tessellated at `scale` mm per unit)
+    read from `path`, or a MeshError naming `mesh` that says why it cannot be read and what to give."""
+    import trimesh
+
     try:
         with warnings.catch_warnings(), np.errstate(all="ignore"):   # garbage files: the error below says it
             warnings.simplefilter("ignore")
@@ -252,38 +265,48 @@ def load_mesh_repaired(path: str | os.PathLike, scale: float = 1.0, use_hull: bo
     if len(loaded.faces) == 0 or len(loaded.vertices) < 4:
         raise MeshError("mesh", f"{path.name!r} is empty or unreadable (no triangles); give a closed surface "
                                 "mesh")
+    return loaded
 
-    mesh = trimesh.Trimesh(vertices=np.asarray(loaded.vertices, dtype=np.float64) * scale,
-                           faces=np.asarray(loaded.faces), process=True)
+
+def _watertight(mesh, name: str, *, use_hull: bool, repair: bool, max_change: float) -> tuple:
+    """(mesh, Repair or None): `mesh`'s convex hull with `use_hull`, the mesh repaired (`repair_mesh`) with
+    `repair` when it is not watertight, else the mesh itself, or a MeshError when it is not watertight."""
     made = None
     if use_hull:
         try:
             mesh = _hull_mesh(mesh.vertices)
         except ValueError as exc:
-            raise MeshError("mesh", f"{path.name!r}: {exc}") from exc
+            raise MeshError("mesh", f"{name!r}: {exc}") from exc
     elif not mesh.is_watertight and repair:
-        mesh, made = repair_mesh(mesh, max_change=max_change, name=path.name)
+        mesh, made = repair_mesh(mesh, max_change=max_change, name=name)
     elif not mesh.is_watertight:
         raise MeshError("mesh",
-            f"{path.name!r} is not watertight ({_open_edges(mesh)} open edges); set `repair = true` "
+            f"{name!r} is not watertight ({_open_edges(mesh)} open edges); set `repair = true` "
             "(`--repair` on the command line: pymeshfix closes the holes and reports what it changed), "
             "repair it in CAD, or set `use_hull = true` to use its convex hull"
         )
+    return mesh, made
+
+
+def _orient_outward(mesh, name: str) -> None:
+    """Make `mesh`'s triangles consistently and outward oriented (in place), or raise a MeshError when they
+    cannot be, or when the mesh encloses no volume (a sheet)."""
+    import trimesh
+
     if not mesh.is_winding_consistent:
         # a flipped triangle makes the volume and the COM wrong without any other sign: repair, or refuse
         trimesh.repair.fix_winding(mesh)
         if not mesh.is_winding_consistent:
-            raise MeshError("mesh", f"{path.name!r} has inconsistently oriented triangles that cannot be "
+            raise MeshError("mesh", f"{name!r} has inconsistently oriented triangles that cannot be "
                                     "repaired; "
                              "fix the mesh or set `use_hull = true`")
     if mesh.volume < 0:
         mesh.invert()  # inside-out winding: the solid is still well defined
     diagonal = float(np.linalg.norm(np.ptp(mesh.vertices, axis=0)))
-    if not np.isfinite(mesh.volume) or not mesh.volume > 1e-9 * diagonal**3:
+    if not np.isfinite(mesh.volume) or not mesh.volume > tol.mesh_volume_rel * diagonal**3:
         raise MeshError("mesh",
-            f"{path.name!r} encloses no volume ({mesh.volume:.3g} mm^3); give a closed solid, not a sheet"
+            f"{name!r} encloses no volume ({mesh.volume:.3g} mm^3); give a closed solid, not a sheet"
         )
-    return mesh, made
 
 
 @dataclass(frozen=True)
@@ -357,7 +380,7 @@ def repair_mesh(mesh: trimesh.Trimesh, max_change: float = 0.05, name: str = "th
         bodies_before=len(bodies), bodies_dropped=dropped, triangles_before=len(mesh.faces),
         triangles_after=len(repaired.faces), volume_before=sum(_open_volume(body) for body in bodies),
         volume_after=abs(float(repaired.volume)) if kept else 0.0)
-    volume_change = abs(made.volume_after - made.volume_before) / max(made.volume_before, 1e-300)
+    volume_change = abs(made.volume_after - made.volume_before) / max(made.volume_before, tol.divisor_floor)
     # holes add
     triangle_change = max(made.triangles_before - made.triangles_after, 0) / made.triangles_before
     if dropped or not kept or volume_change > max_change or triangle_change > max_change:
@@ -416,7 +439,7 @@ def hull_tolerance(vertices: np.ndarray) -> float:
     """Geometric tolerance (mm) used for coplanarity and strict insideness: 1e-6 x the bounding-box
     diagonal."""
     vertices = np.asarray(vertices, dtype=np.float64)
-    return _REL_TOL * max(float(np.linalg.norm(np.ptp(vertices, axis=0))), 1e-12)
+    return _REL_TOL * max(float(np.linalg.norm(np.ptp(vertices, axis=0))), tol.mesh_scale_floor)
 
 
 @dataclass(frozen=True, eq=False)
@@ -615,7 +638,7 @@ def _rotations_to_minus_z(normals: np.ndarray) -> np.ndarray:
     axis = np.column_stack([-normals[:, 1], normals[:, 0], np.zeros(len(normals))])  # normal x (0, 0, -1)
     sin = np.linalg.norm(axis, axis=1)
     cos = -normals[:, 2]
-    degenerate = sin < 1e-12
+    degenerate = sin < tol.rotation_degenerate
     axis[degenerate] = [1.0, 0.0, 0.0]
     axis /= np.where(degenerate, 1.0, sin)[:, None]
     angle = np.arctan2(sin, cos)
@@ -763,21 +786,23 @@ def pose_groups(poses: list[Pose], angle_deg: float = 2.0) -> list[dict]:
     """
     cos_limit = math.cos(math.radians(angle_deg))
     groups: list[dict] = []
+    firsts = np.empty((len(poses), 3))       # the groups' first normals, in the order the groups were made
     for pose in poses:
         if not pose.stable:
             continue
-        for group in groups:
-            cos = float(np.clip(group["normal"] @ pose.normal, -1.0, 1.0))
-            if cos >= cos_limit:
-                group["members"].append(pose.index)
-                group["probability"] += pose.probability
-                group["spread_deg"] = max(group["spread_deg"], math.degrees(math.acos(cos)))
-                break
+        near = np.flatnonzero(firsts[:len(groups)] @ pose.normal >= cos_limit)
+        if len(near):
+            group = groups[int(near[0])]     # the first group made that takes it
+            cos = float(np.clip(firsts[int(near[0])] @ pose.normal, -1.0, 1.0))
+            group["members"].append(pose.index)
+            group["probability"] += pose.probability
+            group["spread_deg"] = max(group["spread_deg"], math.degrees(math.acos(cos)))
         else:
+            firsts[len(groups)] = pose.normal
             groups.append({"index": pose.index, "members": [pose.index], "probability": pose.probability,
-                           "spread_deg": 0.0, "normal": pose.normal})
+                           "spread_deg": 0.0})
     groups.sort(key=lambda g: (-round(g["probability"], 12), g["index"]))
-    return [{k: v for k, v in g.items() if k != "normal"} for g in groups]
+    return groups
 
 
 def _edge_clearance(start: np.ndarray, end: np.ndarray, normal: np.ndarray, point: np.ndarray) -> np.ndarray:
@@ -938,7 +963,8 @@ def posed_mesh(mesh: trimesh.Trimesh, transform: np.ndarray) -> trimesh.Trimesh:
     if matrix.shape != (4, 4) or not np.all(np.isfinite(matrix)):
         raise MeshError("transform", f"expected a finite (4, 4) matrix, got shape {matrix.shape}")
     linear = matrix[:3, :3]
-    if not np.allclose(matrix[3], [0, 0, 0, 1]) or not np.allclose(linear.T @ linear, np.eye(3), atol=1e-9):
+    orthogonal = np.allclose(linear.T @ linear, np.eye(3), atol=tol.rotation_orthonormal)
+    if not np.allclose(matrix[3], [0, 0, 0, 1]) or not orthogonal:
         raise MeshError("transform", "not rigid (its 3x3 block must be orthogonal and its last row [0, 0, 0, "
                                      "1]); "
                          "pass PlanarProblem.transform or Pose.transform")

@@ -35,6 +35,7 @@ from shapely.geometry import MultiPolygon, Point, Polygon, box
 from shapely.geometry.polygon import orient
 from shapely.ops import nearest_points
 
+from .. import constants
 from ..constants import tol
 from ..errors import InfeasibleGeometry
 from ..grasp.motion import JAW_GAP
@@ -51,8 +52,9 @@ _HALF_STEP = math.pi / (4 * QUAD_SEGS)
 #: A vertex this close (relative to max(1, r)) to a tooth circle lies on it (buffers
 #: keep disc vertices exact).
 ON_CIRCLE_TOL = tol.on_circle_rel
-#: Conservative simplification of the input sweep: dilate by 2 SIMPLIFY_TOL, simplify by SIMPLIFY_TOL (mm).
-SIMPLIFY_TOL = tol.profile_sweep_simplify
+#: mm, the conservative simplification of the input sweep: dilate by 2 SWEEP_SIMPLIFY, simplify by
+#: SWEEP_SIMPLIFY (solids.SIMPLIFY_TOL simplifies solids)
+SWEEP_SIMPLIFY = tol.profile_sweep_simplify
 STYLES = ("tips", "swept")
 SIDES = ("right", "left")
 
@@ -187,7 +189,7 @@ class JawInputs:
         the spec's clearance and tool radius), made once for both jaw styles."""
         spec = self.spec
         # Conservative simplification: the dilated sweep contains the sweep even after Douglas-Peucker.
-        sweep = shapely.simplify(self.sweep.buffer(2 * SIMPLIFY_TOL, quad_segs=4), SIMPLIFY_TOL)
+        sweep = shapely.simplify(self.sweep.buffer(2 * SWEEP_SIMPLIFY, quad_segs=4), SWEEP_SIMPLIFY)
         return machinable_air(sweep, spec.clearance, spec.tool_radius)
 
 
@@ -383,7 +385,7 @@ def outward_normal(polygon: Polygon, point) -> np.ndarray:
     p = np.asarray(point, dtype=np.float64)
     t = np.clip(np.einsum("ij,ij->i", p - a, edge) / length**2, 0.0, 1.0)
     dist = np.hypot(*(a + t[:, None] * edge - p).T)
-    near = dist <= dist.min() + 1e-9 * max(1.0, float(length.max()))
+    near = dist <= dist.min() + tol.tie_rel * max(1.0, float(length.max()))
     normals = np.column_stack([edge[:, 1], -edge[:, 0]]) / length[:, None]
     n = normals[near].sum(axis=0)
     return n / np.linalg.norm(n)
@@ -393,7 +395,8 @@ def grasp_pose(inputs: JawInputs) -> tuple:
     """(index, theta, polygon) of the pose at theta_d where the tips touch best
     (release poses share theta_d)."""
     thetas = np.array([theta for theta, _ in inputs.poses])
-    final = np.flatnonzero(np.abs(thetas - inputs.final_theta) <= 1e-9 * max(1.0, abs(inputs.final_theta)))
+    same = tol.tie_rel * max(1.0, abs(inputs.final_theta))
+    final = np.flatnonzero(np.abs(thetas - inputs.final_theta) <= same)
     if final.size == 0:
         final = np.array([int(np.argmin(np.abs(thetas - inputs.final_theta)))])
     polys = np.array([inputs.poses[i][1] for i in final], dtype=object)
@@ -530,45 +533,15 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
     messages (a left jaw is built mirrored)."""
     c, tool, wall = spec.clearance, spec.tool_radius, spec.wall_min
     teeth = effective_teeth(inputs, spec)
-    for tooth in teeth:
-        if tooth.contact[1] < spec.table_gap:
-            raise InfeasibleGeometry(
-                f"tip {tooth.name}: contact at z = {tooth.contact[1]:.3f} mm is below gripper.table_gap = "
-                f"{spec.table_gap} mm; raise the tip or lower table_gap")
-        if tooth.centre[1] - tooth.radius < spec.table_gap * (1 - 1e-9) - 1e-9:
-            raise InfeasibleGeometry(
-                f"tip {tooth.name}: its tooth (radius {tooth.radius:.3g} mm, the nose of a point tip) "
-                f"reaches down to z = {tooth.centre[1] - tooth.radius:.3f} mm, below gripper.table_gap = "
-                f"{spec.table_gap} mm; "
-                "raise the tip, lower table_gap or use disc tips (tip_radius > 0)"
-            )
+    _check_teeth_above_table(teeth, spec)
     air = inputs.air
-
-    _, _, final = grasp_pose(inputs)
-    centres = np.array([t.centre for t in teeth])
-    radii = np.array([t.radius for t in teeth])
-    x_split = float(final.centroid.x)
-    # a swept block starts half a jaw gap past the final pose's centroid, so the two jaws' blocks, which
-    # start from the same point, keep JAW_GAP between them at θd (the teeth may still reach across)
-    x_split = x_split + JAW_GAP / 2
-    # the swept block never crosses the split (it would meet the other jaw's block);
-    # teeth beyond it reach back
-    x0 = float(centres[:, 0].max()) if style == "tips" else x_split
-    tab_len, tab_h = mount_size(spec)
-    # the block reaches past everything the part sweeps (and past the teeth) by a wall, so the body behind
-    # every tooth is whole material and the necks have something to join
-    x1 = max(x0 + tab_len, float((centres[:, 0] + radii).max()) + 2 * wall, float(air.bounds[2]) + 2 * wall)
-    z0 = spec.table_gap
-    over = shapely.intersection(air, box(x0, -1e9, x1, 1e9))  # the air over the block
-    part_top = over.bounds[3] if not over.is_empty else -math.inf
-    z_tab = max(part_top, float((centres[:, 1] + radii).max()), z0) + wall
-    z_tab, z1 = mount_heights(spec, z_tab)
-    block = (x0, z0, x1, z1)
-    mount = (x1 - tab_len, z_tab, x1, z1)
+    extent = _block_extent(inputs, style, spec, teeth)
+    x0, z0, x1, z1 = extent.block
+    mount = extent.mount
     holes = mount_holes(spec, mount)
     z_hole = float(np.mean([h.centre[1] for h in holes]))
 
-    body = box(*block).difference(air)
+    body = box(*extent.block).difference(air)
     body = opening(body, wall / 2)  # no material thinner than the minimum wall
     tab = box(*mount)
     pieces = [p for p in _polygons(body) if p.intersects(tab)]
@@ -576,33 +549,7 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
         raise InfeasibleGeometry(f"{side} jaw ({style}): the sweep cuts through the whole block; widen the "
                                  "stroke or move the tips")
     body = max(pieces, key=lambda p: p.area)
-
-    grown = [body]
-    for tooth, r in zip(teeth, radii, strict=True):
-        tip_disc = tooth_disc(tooth)
-        best = None
-        # straight back first; where the sweep wraps round the tip (a corner of the part
-        # passes just above or below it), slanted necks and one straight up to the mount
-        # reach the body through the free air instead
-        for angle in (0.0, 20.0, -20.0, 40.0, -40.0, 60.0, -60.0, 90.0):
-            a = math.radians(angle)
-            h = max(r, 0.55 * wall)  # neck half-width: at least the minimum wall ...
-            reach = max(x0 - tooth.centre[0], 0.0) / max(math.cos(a), 0.3) + r + c + 2 * h
-            if angle == 90.0:
-                reach = max(z1 - tooth.centre[1], 0.0) + h
-            # ... and stiff
-            h = max(h, neck_half_width(reach, inputs.thickness + 2 * spec.finger_margin, spec))
-            back = disc(tooth.centre + reach * np.array([math.cos(a), math.sin(a)]), h)
-            neck = shapely.convex_hull(shapely.union(tip_disc, back)).difference(air)
-            neck = neck.intersection(box(-1e9, z0, x1, z1))  # the neck ends inside the block, never behind it
-            piece = shapely.union(tip_disc, neck)
-            joined = shapely.union(piece, body)
-            if len(_polygons(joined)) == 1:
-                best = piece
-                break
-            if best is None:
-                best = piece
-        grown.append(best)
+    grown = [body] + [_tooth_with_neck(tooth, body, inputs, spec, extent.block) for tooth in teeth]
     material = shapely.union_all(grown)
     material = closing(material, tool)  # tool-radius fillets in every concave corner
     material = material.intersection(box(-1e9, z0, 1e9, 1e9))
@@ -619,9 +566,9 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
     width = inputs.thickness + 2 * spec.finger_margin
     base_width = max(width, spec.mount_base_thickness, spec.mount_cbore_depth + wall)
     dims = {
-        "x_front": x0, "x_back": x1, "x_split": x_split if style == "swept" else None,
+        "x_front": x0, "x_back": x1, "x_split": extent.x_split if style == "swept" else None,
         "z_bottom": z0, "z_top": z1, "mount_z": z_hole, "mount_spacing": spec.mount_spacing,
-        "part_top": part_top, "tips": _tip_dimensions(teeth),
+        "part_top": extent.part_top, "tips": _tip_dimensions(teeth),
     }
     return JawProfile(
         polygon=polygon,
@@ -631,7 +578,7 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
         holes=holes,
         bbox=tuple(polygon.bounds),
         teeth=teeth,
-        block=block,
+        block=extent.block,
         mount=mount,
         width=width,
         base_width=base_width,
@@ -644,6 +591,96 @@ def _right_profile(inputs: JawInputs, style: str, spec: GripperSpec, side: str) 
         web=web,
         web_thickness=web_thickness(inputs.thickness, spec) if web is not None else 0.0,
     )
+
+
+def _check_teeth_above_table(teeth, spec: GripperSpec) -> None:
+    """Raise InfeasibleGeometry when a tooth's contact, or its disc (a point tip's nose), reaches below the
+    gripper's table gap (mm; equal within `tol.limit_rel` passes)."""
+    for tooth in teeth:
+        if tooth.contact[1] < spec.table_gap:
+            raise InfeasibleGeometry(
+                f"tip {tooth.name}: contact at z = {tooth.contact[1]:.3f} mm is below gripper.table_gap = "
+                f"{spec.table_gap} mm; raise the tip or lower table_gap")
+        if tooth.centre[1] - tooth.radius < spec.table_gap * (1 - tol.limit_rel) - tol.limit_rel:
+            raise InfeasibleGeometry(
+                f"tip {tooth.name}: its tooth (radius {tooth.radius:.3g} mm, the nose of a point tip) "
+                f"reaches down to z = {tooth.centre[1] - tooth.radius:.3f} mm, below gripper.table_gap = "
+                f"{spec.table_gap} mm; "
+                "raise the tip, lower table_gap or use disc tips (tip_radius > 0)"
+            )
+
+
+@dataclass(frozen=True)
+class _BlockExtent:
+    """Where a right jaw's block and mount lie (jaw frame, mm): block (x0, z0, x1, z1) the rectangle the
+    body is cut from, mount (x0, z0, x1, z1) the mounting tab at its back top, x_split the x past which the
+    other jaw's block lies, part_top the top of the air the part sweeps over the block (−inf if none)."""
+    block: tuple
+    mount: tuple
+    x_split: float
+    part_top: float
+
+
+def _block_extent(inputs: JawInputs, style: str, spec: GripperSpec, teeth) -> _BlockExtent:
+    """The block and mount of a right jaw of `style` ("tips": the block starts behind the teeth; "swept": at
+    the split between the jaws) for its effective `teeth`: the block reaches past everything the part sweeps
+    and past the teeth by a wall, and up to the mount's heights (`mount_heights`)."""
+    wall = spec.wall_min
+    _, _, final = grasp_pose(inputs)
+    centres = np.array([t.centre for t in teeth])
+    radii = np.array([t.radius for t in teeth])
+    # a swept block starts half a jaw gap past the final pose's centroid, so the two jaws' blocks, which
+    # start from the same point, keep JAW_GAP between them at θd (the teeth may still reach across)
+    x_split = float(final.centroid.x) + JAW_GAP / 2
+    # the swept block never crosses the split (it would meet the other jaw's block);
+    # teeth beyond it reach back
+    x0 = float(centres[:, 0].max()) if style == "tips" else x_split
+    tab_len, tab_h = mount_size(spec)
+    # the block reaches past everything the part sweeps (and past the teeth) by a wall, so the body behind
+    # every tooth is whole material and the necks have something to join
+    air = inputs.air
+    x1 = max(x0 + tab_len, float((centres[:, 0] + radii).max()) + 2 * wall, float(air.bounds[2]) + 2 * wall)
+    z0 = spec.table_gap
+    over = shapely.intersection(air, box(x0, -1e9, x1, 1e9))  # the air over the block
+    part_top = over.bounds[3] if not over.is_empty else -math.inf
+    z_tab = max(part_top, float((centres[:, 1] + radii).max()), z0) + wall
+    z_tab, z1 = mount_heights(spec, z_tab)
+    return _BlockExtent(block=(x0, z0, x1, z1), mount=(x1 - tab_len, z_tab, x1, z1), x_split=x_split,
+                        part_top=part_top)
+
+
+#: degrees, the neck directions tried from a tooth back to the body, in order: straight back first; where the
+#: sweep wraps round the tip (a corner of the part passes just above or below it), slanted necks and one
+#: straight up to the mount reach the body through the free air instead
+_NECK_ANGLES_DEG = (0.0, 20.0, -20.0, 40.0, -40.0, 60.0, -60.0, 90.0)
+
+
+def _tooth_with_neck(tooth, body: Polygon, inputs: JawInputs, spec: GripperSpec, block: tuple):
+    """A tooth's disc and the neck that joins it to the jaw's `body` (mm): the first of `_NECK_ANGLES_DEG`
+    whose neck (a hull of the disc and a disc `reach` back, clear of the air, inside the block (x0, z0, x1,
+    z1)) joins the body, else the straight one.  The neck's half-width is at least 0.55 wall_min and the
+    tooth radius, and stiff enough (`neck_half_width`)."""
+    x0, z0, x1, z1 = block
+    r, c, wall, air = tooth.radius, spec.clearance, spec.wall_min, inputs.air
+    tip_disc = tooth_disc(tooth)
+    best = None
+    for angle in _NECK_ANGLES_DEG:
+        a = math.radians(angle)
+        half_width = max(r, 0.55 * wall)  # neck half-width: at least the minimum wall ...
+        reach = max(x0 - tooth.centre[0], 0.0) / max(math.cos(a), 0.3) + r + c + 2 * half_width
+        if angle == 90.0:
+            reach = max(z1 - tooth.centre[1], 0.0) + half_width
+        # ... and stiff
+        half_width = max(half_width, neck_half_width(reach, inputs.thickness + 2 * spec.finger_margin, spec))
+        back = disc(tooth.centre + reach * np.array([math.cos(a), math.sin(a)]), half_width)
+        neck = shapely.convex_hull(shapely.union(tip_disc, back)).difference(air)
+        neck = neck.intersection(box(-1e9, z0, x1, z1))  # the neck ends inside the block, never behind it
+        piece = shapely.union(tip_disc, neck)
+        if len(_polygons(shapely.union(piece, body))) == 1:
+            return piece
+        if best is None:
+            best = piece
+    return best
 
 
 # ---- the mount: the shorthand `mount_*` keys or the gripper's `[gripper.interface]` (jawgen.part.Interface)
@@ -714,7 +751,7 @@ def check_holes_in_material(holes, polygon: Polygon, air, teeth, wall: float, la
                 raise InfeasibleGeometry(
                     f"{where} cuts the support of tooth {t.name}; raise the interface's `top`"
                 )
-        if not polygon.buffer(1e-9).contains(ring):
+        if not polygon.buffer(tol.coincident).contains(ring):
             raise InfeasibleGeometry(f"{where} has less than the {wall:.4g} mm wall of jaw material round it")
 
 
@@ -748,7 +785,8 @@ def _drop_thin_lobes(material, teeth, wall: float, tool: float):
              and all(p.distance(Point(*t.centre)) > t.radius + wall / 2 for t in teeth)]
     if not lobes:
         return material
-    cut = shapely.union_all(lobes).buffer(circumscribed(max(wall / 2, tool)) + 1e-3, quad_segs=QUAD_SEGS)
+    reach = circumscribed(max(wall / 2, tool)) + tol.lobe_cut_margin
+    cut = shapely.union_all(lobes).buffer(reach, quad_segs=QUAD_SEGS)
     return material.difference(cut)
 
 
@@ -786,7 +824,7 @@ def trim_clear_of(profile: JawProfile, other, gap: float) -> JawProfile:
     kept.  Only material facing the other jaw is removed: the part never comes there at θd (the other jaw
     holds that space), so the guiding surfaces the part touches elsewhere stay; a tooth the cut detaches from
     the body is carried by a web beside the slab (`carrying_web`), as a tooth the sweep cuts off."""
-    reach = circumscribed(max(gap, profile.tool_radius)) + 1e-6
+    reach = circumscribed(max(gap, profile.tool_radius)) + tol.slab_cut_margin
     cut = other.buffer(reach, quad_segs=QUAD_SEGS)
     material = opening(profile.material.difference(cut), profile.wall_min / 2)
     material = shapely.union_all([material] + [tooth_disc(t) for t in profile.teeth])
@@ -832,7 +870,7 @@ def _snap_to_circles(polygon: Polygon, teeth, tool_radius: float, z_min: float =
     buffer step (1.5e-4 mm for R = 0.5); only vertices that close are moved, so fillet vertices stay where
     they are, and none is moved below z_min (mm, the table-gap cut).
     """
-    tol = 1.25 * tool_radius * (1.0 / math.cos(_HALF_STEP) - 1.0) + 1e-12
+    tol = 1.25 * tool_radius * (1.0 / math.cos(_HALF_STEP) - 1.0) + constants.tol.circle_snap_slack
 
     def snap(coords):
         xy = np.array(coords, dtype=np.float64)
@@ -903,7 +941,7 @@ def segment_bulges(polygon: Polygon, arcs) -> np.ndarray:
         a0 = np.arctan2(d0[:, 1], d0[:, 0])
         step = np.mod(np.arctan2(d1[:, 1], d1[:, 0]) - a0, 2 * np.pi)
         rel = np.mod(a0 - arc.start, 2 * np.pi)
-        inside = rel + step <= (arc.end - arc.start) + 1e-9
+        inside = rel + step <= (arc.end - arc.start) + constants.tol.angle_tie
         hit = on & inside & (step > 0) & (step < np.pi / 2)
         bulges[hit] = np.tan(step[hit] / 4)
     return bulges
@@ -986,7 +1024,7 @@ def synthetic_inputs(outline, final_theta: float, tips, *, side: str = "right", 
         ]
     )
     err = float(np.max(shapely.distance(shapely.points(mid_pts), sweep))) if len(mid_pts) else 0.0
-    sweep = sweep.buffer(2 * err + 1e-6, quad_segs=QUAD_SEGS)
+    sweep = sweep.buffer(2 * err + tol.approach_sweep_allowance, quad_segs=QUAD_SEGS)
     steps = [affinity.translate(poses[0], back * f) for f in (1.0, 0.5, 0.1)]
     release = [affinity.translate(final, back * f) for f in (0.1, 0.5, 1.0)]
     pose_list = ([(0.0, p) for p in steps] + [(float(t), p) for t, p in zip(thetas, poses, strict=True)]
