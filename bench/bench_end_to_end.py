@@ -3,7 +3,7 @@
 Measured, each in a fresh process and interleaved over the repeats (medians):
 * `jawgen design LEVER -o TMP --no-report` and `jawgen design LEVER -o TMP` (with the report);
 * the baseline: `python -c "import numpy, scipy.optimize, shapely, trimesh, manifold3d, ezdxf, matplotlib
-  (Agg, pyplot, backend_pdf), OCP (STEPControl, BRepAlgoAPI)"`, the libraries a run writes its files with
+  (figure, backend_agg, backend_pdf), OCP (STEPControl, BRepAlgoAPI)"`, the libraries a run writes with
   (OCP only where it is installed: without it a run writes no STEP file); and, labelled "six-library
   baseline", the same without matplotlib and OCP (the baseline until the shop hand-off, issue 18);
 * `python -c "import jawgen"` and `python -c "pass"` (jawgen's own import time = the difference), and
@@ -43,9 +43,9 @@ ROOT = Path(__file__).resolve().parent.parent
 LEVER = ROOT / "parts" / "videotape-lever.toml"
 #: the six libraries of the baseline until issue 18 (design, meshes, DXF)
 BASELINE_SIX = "import numpy, scipy.optimize, shapely, trimesh, manifold3d, ezdxf"
-#: what a run writes with: those, matplotlib's PDF backend (the drawings) and OCP (the STEP files) when
-#: installed
-BASELINE = (BASELINE_SIX + "; import matplotlib; matplotlib.use('Agg'); import matplotlib.pyplot, "
+#: what a run writes with: those, matplotlib's Figure on its Agg canvas and PDF backend (the drawings; a run
+#: never loads pyplot, plots.new_figure) and OCP (the STEP files) when installed
+BASELINE = (BASELINE_SIX + "; import matplotlib.figure, matplotlib.backends.backend_agg, "
             "matplotlib.backends.backend_pdf"
             + ("; import OCP.STEPControl, OCP.BRepAlgoAPI" if importlib.util.find_spec("OCP") else ""))
 HEAVY = (
