@@ -463,7 +463,6 @@ def _merged_facets(vertices: np.ndarray, flatness_deg: float = 0.0) -> _Facets:
     from scipy.spatial import ConvexHull, QhullError
 
     vertices = np.asarray(vertices, dtype=np.float64)
-    cos_flat = math.cos(math.radians(flatness_deg)) if flatness_deg > 0 else 2.0   # 2: never by angle alone
     tol = hull_tolerance(vertices)
     try:
         hull = ConvexHull(vertices)
@@ -480,36 +479,14 @@ def _merged_facets(vertices: np.ndarray, flatness_deg: float = 0.0) -> _Facets:
     tri_area = 0.5 * np.linalg.norm(np.cross(tri_pts[:, 1] - tri_pts[:, 0], tri_pts[:, 2] - tri_pts[:, 0]),
                                     axis=1)
 
-    # Region growing, largest triangles first: a hull triangle joins its neighbour's facet when its three
-    # vertices lie within tol of the seed triangle's plane. A face of a convex polytope is one supporting
-    # plane's contact, and qhull triangulates it into an edge-connected patch, so growing across shared edges
-    # finds all of it.
-    triangle_facet = np.full(len(triangles), -1)
-    across_edge = hull.neighbors.tolist()
-    tri_list = tri_pts.tolist()
-    n_facets = 0
-    for seed in np.argsort(-tri_area, kind="stable").tolist():
-        if triangle_facet[seed] >= 0:
-            continue
-        nx, ny, nz = tri_normals[seed].tolist()
-        d = nx * tri_list[seed][0][0] + ny * tri_list[seed][0][1] + nz * tri_list[seed][0][2]
-        triangle_facet[seed] = n_facets
-        stack = [seed]
-        while stack:
-            for other in across_edge[stack.pop()]:
-                if triangle_facet[other] >= 0 or tri_normals[other] @ tri_normals[seed] <= 0.0:
-                    continue
-                if tri_normals[other] @ tri_normals[seed] >= cos_flat or all(
-                        abs(nx * x + ny * y + nz * z - d) <= tol for x, y, z in tri_list[other]):
-                    triangle_facet[other] = n_facets
-                    stack.append(other)
-        n_facets += 1
+    triangle_facet = merge_hull_triangles(tri_normals, tri_pts, hull.neighbors, tri_area, tol, flatness_deg)
+    n_facets = int(triangle_facet.max()) + 1
 
     # area-weighted mean normal of each group: the best plane through slightly noisy coplanar points
     weighted = np.zeros((n_facets, 3))
     np.add.at(weighted, triangle_facet, tri_normals * tri_area[:, None])
     normals = weighted / np.linalg.norm(weighted, axis=1, keepdims=True)
-    offsets = (points @ normals.T).max(axis=0)
+    offsets = _support_values(points, normals)
 
     # qhull leaves triangles unoriented: wind each counter-clockwise about its outward normal
     winding = np.einsum("ij,ij->i", np.cross(tri_pts[:, 1] - tri_pts[:, 0], tri_pts[:, 2] - tri_pts[:, 0]),
@@ -518,6 +495,77 @@ def _merged_facets(vertices: np.ndarray, flatness_deg: float = 0.0) -> _Facets:
     polygons, neighbours = _facet_polygons(oriented, triangle_facet, n_facets, points, tol)
     return _Facets(points=points, tol=tol, normals=normals, offsets=offsets, polygons=polygons,
                    neighbours=neighbours, triangles=triangles, triangle_facet=triangle_facet)
+
+
+#: |normal . seed normal| or |that - cos(flatness)| below which merge_hull_triangles recomputes the cosine as
+#: numpy's dot does (its rounding decides there, as it always did); elsewhere a few ulps cannot change a test
+_DOT_GUARD = 1e-12
+
+
+def merge_hull_triangles(normals: np.ndarray, triangle_points: np.ndarray, across_edge: np.ndarray,
+                         area: np.ndarray, tol: float, flatness_deg: float = 0.0) -> np.ndarray:
+    """(t,) int facet label of each convex-hull triangle: coplanar triangles merged into facets.
+
+    normals: (t, 3) unit outward triangle normals; triangle_points: (t, 3, 3) mm, each triangle's corners;
+    across_edge: (t, 3) the triangle across each edge (qhull's `neighbors`); area: (t,) mm^2; tol: mm.
+    Region growing, largest triangles first (ties by index): a triangle joins its neighbour's facet when its
+    normal makes a positive dot with the seed triangle's and its three corners lie within tol of the seed's
+    plane, or (flatness_deg > 0) its normal lies within flatness_deg of the seed's (a face of a CAD export
+    tessellated flat to its chordal error, not to 1e-6 of the part's size). A face of a convex polytope is one
+    supporting plane's contact, and qhull triangulates it into an edge-connected patch, so growing across
+    shared edges finds all of it. Labels count from 0 in seed order.
+
+    The loop runs on Python floats (a numpy scalar costs ~1 us a test: 3.5 s on a 30,000-triangle capsule,
+    now ~0.1 s), with the same arithmetic as the numpy loop it replaced, so the facets are the same
+    (tests/test_mesh.py compares it with that loop on random and curved meshes).
+    """
+    normals = np.asarray(normals, dtype=np.float64)
+    cos_flat = math.cos(math.radians(flatness_deg)) if flatness_deg > 0 else 2.0   # 2: never by angle alone
+    nrm = normals.tolist()
+    corners = np.asarray(triangle_points, dtype=np.float64).tolist()
+    across = np.asarray(across_edge).tolist()
+    label = [-1] * len(nrm)
+    n_facets = 0
+    for seed in np.argsort(-np.asarray(area), kind="stable").tolist():
+        if label[seed] >= 0:
+            continue
+        sx, sy, sz = nrm[seed]
+        (px, py, pz), _, _ = corners[seed]
+        d = sx * px + sy * py + sz * pz
+        label[seed] = n_facets
+        stack = [seed]
+        while stack:
+            for other in across[stack.pop()]:
+                if label[other] >= 0:
+                    continue
+                ox, oy, oz = nrm[other]
+                dot = ox * sx + oy * sy + oz * sz
+                if abs(dot) <= _DOT_GUARD or abs(dot - cos_flat) <= _DOT_GUARD:
+                    dot = float(normals[other] @ normals[seed])
+                if dot <= 0.0:
+                    continue
+                if not dot >= cos_flat:   # (`not`: a NaN fails every test, as in the numpy loop)
+                    (ax, ay, az), (bx, by, bz), (cx, cy, cz) = corners[other]
+                    if not (abs(sx * ax + sy * ay + sz * az - d) <= tol
+                            and abs(sx * bx + sy * by + sz * bz - d) <= tol
+                            and abs(sx * cx + sy * cy + sz * cz - d) <= tol):
+                        continue
+                label[other] = n_facets
+                stack.append(other)
+        n_facets += 1
+    return np.array(label, dtype=np.int64)
+
+
+def _support_values(points: np.ndarray, normals: np.ndarray, rows: int = 8) -> np.ndarray:
+    """(f,) max over the (m, 3) points of points @ normal for each (f, 3) unit normal (mm), `rows` normals a
+    product: the whole (m, f) product at once was 1.8 GB and ~3.7 s on a 30,000-triangle capsule's 15,000
+    points and facets (a GEMM of inner size 3 runs badly on shared cores), blocks of 8 take 0.26 s. The same
+    numbers as the whole product (tests/test_mesh.py checks the heights of generated curved meshes)."""
+    transposed = np.ascontiguousarray(np.asarray(points, dtype=np.float64).T)
+    if not len(normals):
+        return np.zeros(0)
+    return np.concatenate([(normals[i:i + rows] @ transposed).max(axis=1)
+                           for i in range(0, len(normals), rows)])
 
 
 def _facet_polygons(oriented: np.ndarray, triangle_facet: np.ndarray, n_facets: int, points: np.ndarray,
@@ -545,7 +593,7 @@ def _facet_polygons(oriented: np.ndarray, triangle_facet: np.ndarray, n_facets: 
         across = facet_of_edge[(b, a)]
         if across != f:
             loops[f][a] = (b, across)
-    polygons, neighbours = [], []
+    corner_ids, side_ids = [], []
     for loop in loops:
         start = min(loop)
         walk, across = [start], [loop[start][1]]
@@ -555,21 +603,24 @@ def _facet_polygons(oriented: np.ndarray, triangle_facet: np.ndarray, n_facets: 
                 break
             if len(walk) > len(loop):
                 raise MeshError("mesh", "its convex hull has a facet whose boundary is not one loop; repair "
-                                        "or "
-                                 "simplify the mesh")
+                                        "or simplify the mesh")
             walk.append(nxt)
             across.append(loop[nxt][1])
         corner = [j for j in range(len(walk)) if across[j] != across[j - 1]]
         if len(corner) < 3:
             raise MeshError("mesh", "its convex hull has a facet with fewer than 3 neighbours (degenerate "
-                                    "slivers "
-                             "near the tolerance); repair or simplify the mesh")
-        corners = np.array([walk[j] for j in corner], dtype=np.int64)
-        sides = np.array([across[j] for j in corner], dtype=np.int64)
-        key = np.round(points[corners] / (0.1 * tol))
-        first = int(np.lexsort(key.T[::-1])[0])
-        polygons.append(np.roll(corners, -first))
-        neighbours.append(np.roll(sides, -first))
+                                    "slivers near the tolerance); repair or simplify the mesh")
+        corner_ids.append([walk[j] for j in corner])
+        side_ids.append([across[j] for j in corner])
+    # each polygon's lexicographically smallest corner, all facets in one stable sort (first of equal keys)
+    sizes = np.array([len(c) for c in corner_ids], dtype=np.int64)
+    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    key = np.round(points[np.concatenate(corner_ids)] / (0.1 * tol))
+    owner = np.repeat(np.arange(len(sizes)), sizes)
+    order = np.lexsort((key[:, 2], key[:, 1], key[:, 0], owner))
+    firsts = (order[starts] - starts).tolist()
+    polygons = [np.array(c[k:] + c[:k], dtype=np.int64) for c, k in zip(corner_ids, firsts, strict=True)]
+    neighbours = [np.array(c[k:] + c[:k], dtype=np.int64) for c, k in zip(side_ids, firsts, strict=True)]
     return polygons, neighbours
 
 

@@ -4,6 +4,7 @@ problem, and the shipped mesh parts (parts/make_mesh_parts.py)."""
 from __future__ import annotations
 
 import importlib.util
+import math
 import os
 from pathlib import Path
 
@@ -23,6 +24,7 @@ from jawgen.mesh import (
     hull_tolerance,
     load_mesh,
     mass_properties,
+    merge_hull_triangles,
     planar_problem,
     posed_mesh,
     stable_poses,
@@ -111,6 +113,91 @@ def check_against_brute_force(mesh: trimesh.Trimesh, com: np.ndarray):
 def random_convex_mesh(seed: int, count: int) -> trimesh.Trimesh:
     points = np.random.default_rng(seed).uniform(-10, 10, size=(count, 3))
     return trimesh.convex.convex_hull(points)
+
+
+def reference_merge_hull_triangles(normals, triangle_points, across_edge, area, tol, flatness_deg=0.0):
+    """Oracle for merge_hull_triangles: the numpy region-growing loop jawgen.mesh ran before (issue 16.5),
+    verbatim: largest triangles first, a neighbour joins when its normal makes a positive dot with the
+    seed's and its corners lie within tol of the seed's plane, or its normal lies within flatness_deg of the
+    seed's."""
+    cos_flat = math.cos(math.radians(flatness_deg)) if flatness_deg > 0 else 2.0
+    tri_normals = np.asarray(normals, dtype=np.float64)
+    triangle_facet = np.full(len(tri_normals), -1)
+    across = np.asarray(across_edge).tolist()
+    tri_list = np.asarray(triangle_points, dtype=np.float64).tolist()
+    n_facets = 0
+    for seed in np.argsort(-np.asarray(area), kind="stable").tolist():
+        if triangle_facet[seed] >= 0:
+            continue
+        nx, ny, nz = tri_normals[seed].tolist()
+        d = nx * tri_list[seed][0][0] + ny * tri_list[seed][0][1] + nz * tri_list[seed][0][2]
+        triangle_facet[seed] = n_facets
+        stack = [seed]
+        while stack:
+            for other in across[stack.pop()]:
+                if triangle_facet[other] >= 0 or tri_normals[other] @ tri_normals[seed] <= 0.0:
+                    continue
+                if tri_normals[other] @ tri_normals[seed] >= cos_flat or all(
+                        abs(nx * x + ny * y + nz * z - d) <= tol for x, y, z in tri_list[other]):
+                    triangle_facet[other] = n_facets
+                    stack.append(other)
+        n_facets += 1
+    return triangle_facet
+
+
+def hull_triangle_inputs(vertices):
+    """(normals, triangle_points, across_edge, area, tol) of the convex hull of (n, 3) vertices, as
+    jawgen.mesh's merged facets build them from qhull."""
+    vertices = np.asarray(vertices, dtype=np.float64)
+    hull = ConvexHull(vertices)
+    pts = vertices[hull.simplices]
+    area = 0.5 * np.linalg.norm(np.cross(pts[:, 1] - pts[:, 0], pts[:, 2] - pts[:, 0]), axis=1)
+    return hull.equations[:, :3], pts, hull.neighbors, area, hull_tolerance(vertices)
+
+
+def curved_meshes():
+    """Curved parts as CAD exports tessellate them (cylinders, capsules, spheres, a slot), some moved off the
+    axes and jittered by ~tol so the coplanarity test chains across neighbours."""
+    rng = np.random.default_rng(16)
+    slot = trimesh.creation.extrude_polygon(shapely.Point(0, 0).buffer(10, 64).union(
+        shapely.Point(30, 0).buffer(10, 64)).convex_hull, 12.0)
+    meshes = {"cylinder": trimesh.creation.cylinder(radius=10, height=30, sections=300),
+              "capsule": trimesh.creation.capsule(radius=10, height=30, count=[40, 24]),
+              "sphere": trimesh.creation.icosphere(subdivisions=3, radius=15), "slot": slot}
+    for name in list(meshes):
+        moved = meshes[name].copy()
+        moved.apply_transform(trimesh.transformations.random_rotation_matrix(rng.random(3)))
+        moved.vertices += rng.normal(scale=3e-5, size=moved.vertices.shape)   # ~ tol (1e-6 x ~40 mm)
+        meshes[name + "-moved"] = moved
+    return meshes
+
+
+@pytest.mark.parametrize("flatness", [0.0, 0.25, 1.0, 5.0])
+def test_merge_hull_triangles_matches_the_reference_loop(flatness):
+    meshes = curved_meshes()
+    meshes.update({f"random{seed}": random_convex_mesh(seed, 60) for seed in range(6)})
+    # many nearly coplanar points: box faces sampled and pushed off their planes by up to ~tol
+    rng = np.random.default_rng(5)
+    box = trimesh.creation.box([20, 30, 40]).sample(400, seed=5)
+    meshes["noisy-box"] = trimesh.Trimesh(box + rng.uniform(-6e-5, 6e-5, box.shape))
+    merged_any = False
+    for name, mesh in meshes.items():
+        inputs = hull_triangle_inputs(mesh.vertices)
+        expected = reference_merge_hull_triangles(*inputs, flatness_deg=flatness)
+        labels = merge_hull_triangles(*inputs, flatness_deg=flatness)
+        np.testing.assert_array_equal(labels, expected, err_msg=name)
+        merged_any |= labels.max() + 1 < len(labels)
+    assert merged_any   # the comparison saw facets of several triangles
+
+
+def test_heights_of_curved_meshes_are_the_support_values():
+    for name, mesh in curved_meshes().items():
+        com = mass_properties(mesh).com
+        poses = stable_poses(mesh, com)
+        normals = np.array([p.normal for p in poses])
+        support = (np.asarray(mesh.vertices) @ normals.T).max(axis=0)
+        np.testing.assert_allclose([p.height for p in poses], support - normals @ com, rtol=0, atol=1e-12,
+                                   err_msg=name)
 
 
 # ------------------------------------------------------------------------------------------------------------
