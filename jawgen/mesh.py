@@ -582,17 +582,26 @@ def _facet_polygons(oriented: np.ndarray, triangle_facet: np.ndarray, n_facets: 
     pairing). Returns (polygons, neighbours): lists of (k,) int arrays, polygon[j] -> polygon[j + 1] bordering
     neighbours[j]; each polygon starts at its lexicographically smallest corner (rounded to tol / 10).
     """
-    facet_of_edge = {}
-    for (p, q, r), f in zip(oriented.tolist(), triangle_facet.tolist(), strict=True):
-        facet_of_edge[(p, q)] = f
-        facet_of_edge[(q, r)] = f
-        facet_of_edge[(r, p)] = f
+    # every directed edge (p, q), (q, r), (r, p) of the triangles and its facet; the reverse edge (q, p) is
+    # its neighbour's, found by sorting the edges' keys p * n + q
+    oriented = np.asarray(oriented, dtype=np.int64)
+    start, end = oriented.reshape(-1), np.roll(oriented, -1, axis=1).reshape(-1)
+    facet = np.repeat(np.asarray(triangle_facet, dtype=np.int64), 3)
+    n_points = int(oriented.max()) + 1
+    keys = start * n_points + end
+    order = np.argsort(keys, kind="stable")
+    sorted_keys = keys[order]
+    reverse = order[np.minimum(np.searchsorted(sorted_keys, end * n_points + start), len(keys) - 1)]
+    if np.any(sorted_keys[1:] == sorted_keys[:-1]) or np.any(keys[reverse] != end * n_points + start):
+        raise MeshError("mesh", "its convex hull is not a closed manifold of triangles (an edge without or "
+                                "with two twins); repair or simplify the mesh")
+    across_of = facet[reverse]
+    boundary = np.flatnonzero(across_of != facet)
     # per facet: boundary vertex -> (next vertex, facet across)
     loops: list[dict] = [{} for _ in range(n_facets)]
-    for (a, b), f in facet_of_edge.items():
-        across = facet_of_edge[(b, a)]
-        if across != f:
-            loops[f][a] = (b, across)
+    for a, b, f, across in zip(start[boundary].tolist(), end[boundary].tolist(), facet[boundary].tolist(),
+                               across_of[boundary].tolist(), strict=True):
+        loops[f][a] = (b, across)
     corner_ids, side_ids = [], []
     for loop in loops:
         start = min(loop)
@@ -733,9 +742,12 @@ def _stable_probability(stable: np.ndarray, rolls_onto: np.ndarray, share: np.nd
     facet whose roll chain ends on it, an unstable one gets 0 (docs/meshes.md). Heights fall strictly along a
     chain, so a chain that does not end on a stable facet is a bug."""
     n_facets = len(stable)
-    final = rolls_onto.copy()
-    for _ in range(n_facets):
-        final = rolls_onto[final]
+    # each roll's end by pointer doubling: after k squarings final is rolls_onto applied 2^k times, and a
+    # stable facet is its own roll, so 2^k >= n_facets steps reach every chain's end (log2 f passes, not f)
+    final, steps = rolls_onto.copy(), 1
+    while steps <= n_facets:
+        final = final[final]
+        steps *= 2
     if not np.all(stable[final]):
         raise RuntimeError("stable_poses: a rolling chain did not end on a stable facet (please report this "
                            "mesh)")
