@@ -336,13 +336,14 @@ def test_a_target_a_rounding_beyond_theta_n_is_theta_n_and_a_refusal_prints_diff
 
 @pytest.mark.slow   # the grasp column of all 32 transitions (each its landing only: --budget 0)
 def test_the_grasp_column_tries_the_landing_design_runs_for_target_pose(tmp_path):
-    # 9 of boss-lever's 32 landings were refused: "36.163° is beyond ... θn = 36.163°" (2->6, 5->3, 7->8, ...)
+    # 9 of boss-lever's 32 landings were refused: "36.163° is beyond ... θn = 36.163°" (2->6, 5->3, 7->8, ...);
+    # 31 since a roll of less than 2° onto a neighbour (0 -> 15 at 0.49°) is no transition a user can tell
     r = run_cli("poses", LEVER_STL, "--mu-table", ".2", "--mu-tip", ".1", "--json", "--budget", "0",
                 "-j", "1")
     assert r.returncode == 0, r.stderr
     rows = json.loads(r.stdout)
     column = {(p["index"], t["to"]): t for p in rows for t in p["transitions"]}
-    assert len(column) == 32
+    assert len(column) == 31 and (0, 15) not in column
     assert not [k for k, t in column.items() if "beyond" in t["reason"]]
     t = column[(3, 5)]
     assert t["tried_deg"] == [LEVER_3_TO_5]
