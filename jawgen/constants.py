@@ -77,6 +77,11 @@ class Tolerances:
     #: not rigid (`mesh.posed_mesh`)
     rotation_orthonormal: float = 1e-9
 
+    #: dimensionless: a hull triangle's |normal · seed normal|, or its distance from cos(flatness), below
+    #: which `mesh.merge_hull_triangles` recomputes the cosine with numpy's dot (its rounding decides the
+    #: merge there, as it always did; elsewhere a few ulps cannot change the test)
+    facet_dot_guard: float = 1e-12
+
     # ---- the motion (grasp, cad) ---------------------------------------------------------------------------
     #: relative: the last pose of a sweep is taken at θd (1 - this), just before the target, so that the pivot
     #: and contacts are those of the approach and not of the landing that may happen exactly at θd (a few

@@ -70,6 +70,7 @@ __all__ = [
 # Relative tolerance (times the bounding-box diagonal) for coplanarity, collinearity and strict insideness
 # (jawgen.constants, where its value is explained).
 _REL_TOL = tol.mesh_hull_rel
+_DOT_GUARD = tol.facet_dot_guard     # merge_hull_triangles' `tol` argument is the hull's, a length
 
 
 # ------------------------------------------------------------------------------------------------------------
@@ -495,11 +496,6 @@ def _merged_facets(vertices: np.ndarray, flatness_deg: float = 0.0) -> _Facets:
     polygons, neighbours = _facet_polygons(oriented, triangle_facet, n_facets, points, tol)
     return _Facets(points=points, tol=tol, normals=normals, offsets=offsets, polygons=polygons,
                    neighbours=neighbours, triangles=triangles, triangle_facet=triangle_facet)
-
-
-#: |normal . seed normal| or |that - cos(flatness)| below which merge_hull_triangles recomputes the cosine as
-#: numpy's dot does (its rounding decides there, as it always did); elsewhere a few ulps cannot change a test
-_DOT_GUARD = 1e-12
 
 
 def merge_hull_triangles(normals: np.ndarray, triangle_points: np.ndarray, across_edge: np.ndarray,
