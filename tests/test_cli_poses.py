@@ -334,9 +334,9 @@ def test_a_target_a_rounding_beyond_theta_n_is_theta_n_and_a_refusal_prints_diff
     assert given != theta_n and float(bound) <= LEVER_3_TO_5 + 1e-6   # the bound it prints is accepted
 
 
-@pytest.mark.slow   # the grasp column of all 32 transitions (each its landing only: --budget 0)
+@pytest.mark.slow   # the grasp column of all 31 transitions (each its landing only: --budget 0)
 def test_the_grasp_column_tries_the_landing_design_runs_for_target_pose(tmp_path):
-    # 9 of boss-lever's 32 landings were refused: "36.163° is beyond ... θn = 36.163°" (2->6, 5->3, 7->8, ...);
+    # 9 of boss-lever's 32 landings were refused: "36.163° is beyond ... θn = 36.163°" (2->6, 5->3, ...);
     # 31 since a roll of less than 2° onto a neighbour (0 -> 15 at 0.49°) is no transition a user can tell
     r = run_cli("poses", LEVER_STL, "--mu-table", ".2", "--mu-tip", ".1", "--json", "--budget", "0",
                 "-j", "1")
