@@ -482,23 +482,32 @@ def test_place_labels_separates_labels_that_collide(lever_design, monkeypatch):
     assert {t.get_text() for _, t, _ in plots.label_boxes(fig)} >= {"V3", "V4"}     # moved, not removed
 
 
-def test_plots_leave_pyplot_and_the_users_backend_alone(tmp_path):
-    """A notebook user's backend stays theirs: the report's figures, the drawings and the pose pictures are
-    made outside pyplot (it is never loaded, so no figure waits to be closed)."""
+def _backend_after(code: str) -> list:
+    """What a fresh interpreter prints after matplotlib.use('svg') (a notebook user's own backend) and `code`,
+    then the backend and whether pyplot was loaded."""
     import subprocess
     import sys
 
-    code = (
-        "import sys, matplotlib; matplotlib.use('svg')\n"
-        "import jawgen\n"
-        "from jawgen import plots\n"
-        "from jawgen.mechanics.analysis import analyze\n"
-        f"part = jawgen.load_part(r'{PARTS / 'videotape-lever.toml'}')\n"
-        "png = plots.figure_png(plots.toppling_graph_figure(analyze(part)))\n"
-        f"res = jawgen.run(part, r'{tmp_path / 'out'}', jaws='tips')\n"
-        "print(png[:4] == b'\\x89PNG', res.exit_code, any(f.endswith('.pdf') for f in res.files),\n"
-        "      matplotlib.get_backend(), 'matplotlib.pyplot' in sys.modules)\n"
-    )
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    script = ("import sys, matplotlib; matplotlib.use('svg')\nimport jawgen\n" + code
+              + "print(matplotlib.get_backend(), 'matplotlib.pyplot' in sys.modules)\n")
+    res = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, res.stderr
-    assert res.stdout.split() == ["True", "0", "True", "svg", "False"]
+    return res.stdout.split()
+
+
+def test_the_graph_figure_leaves_pyplot_and_the_users_backend_alone():
+    """A notebook user's backend stays theirs: figures are made outside pyplot (never loaded, so no figure
+    waits to be closed)."""
+    code = ("from jawgen import plots\nfrom jawgen.mechanics.analysis import analyze\n"
+            f"part = jawgen.load_part(r'{PARTS / 'videotape-lever.toml'}')\n"
+            "print(plots.figure_png(plots.toppling_graph_figure(analyze(part)))[:4] == b'\\x89PNG')\n")
+    assert _backend_after(code) == ["True", "svg", "False"]
+
+
+@pytest.mark.slow
+def test_a_whole_run_leaves_pyplot_and_the_users_backend_alone(tmp_path):
+    """The same for a whole run: the report's figures and the shop drawings (PDF)."""
+    code = (f"part = jawgen.load_part(r'{PARTS / 'videotape-lever.toml'}')\n"
+            f"res = jawgen.run(part, r'{tmp_path / 'out'}', jaws='tips')\n"
+            "print(res.exit_code, any(f.endswith('.pdf') for f in res.files), 'report.html' in res.files)\n")
+    assert _backend_after(code) == ["0", "True", "True", "svg", "False"]
