@@ -714,8 +714,10 @@ def _exit_edges(facets, com: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nda
     """(stable, exit_edge, rolls_onto), each (f,) over the merged facets: a facet is stable when the COM (3,)
     projected along its normal lies more than `facets.tol` inside every edge; exit_edge is the local index of
     the edge it lies least inside of (farthest beyond), rolls_onto the facet across that edge (itself when
-    stable). Edge j of facet f runs from polygons[f][j] to polygons[f][j + 1]; all edges are checked at
-    once."""
+    stable). A facet whose exit edge leads to a neighbour no lower than itself rests too: the COM lies
+    within `facets.tol` of that edge (marginal), and a roll cannot raise it, so the chain ends there (two
+    such neighbours would otherwise roll onto each other; seen on a jittered slot). Edge j of facet f runs
+    from polygons[f][j] to polygons[f][j + 1]; all edges are checked at once."""
     points, normals = facets.points, facets.normals
     n_facets = len(normals)
     sizes = np.array([len(p) for p in facets.polygons])
@@ -729,6 +731,8 @@ def _exit_edges(facets, com: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nda
     stable = least > facets.tol
     exit_edge = np.minimum.reduceat(np.where(clearance == least[edge_facet], local, sizes.max()), starts)
     across = np.concatenate(facets.neighbours)[starts + exit_edge]
+    height = facets.offsets - normals @ com
+    stable |= height[across] >= height          # a roll from here would not lower the COM: a marginal rest
     rolls_onto = np.where(stable, np.arange(n_facets), across)
     return stable, exit_edge, rolls_onto
 

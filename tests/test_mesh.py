@@ -178,7 +178,10 @@ def test_merge_hull_triangles_matches_the_reference_loop(flatness):
     meshes.update({f"random{seed}": random_convex_mesh(seed, 60) for seed in range(6)})
     # many nearly coplanar points: box faces sampled and pushed off their planes by up to ~tol
     rng = np.random.default_rng(5)
-    box = trimesh.creation.box([20, 30, 40]).sample(400, seed=5)
+    half = np.array([10.0, 15.0, 20.0])
+    box = rng.uniform(-half, half, (400, 3))
+    box[np.arange(400), rng.integers(0, 3, 400)] *= 0    # a face of each point: that coordinate at ±half
+    box += np.where(box == 0, rng.choice([-1.0, 1.0], box.shape) * half, 0.0)
     meshes["noisy-box"] = trimesh.Trimesh(box + rng.uniform(-6e-5, 6e-5, box.shape))
     merged_any = False
     for name, mesh in meshes.items():
