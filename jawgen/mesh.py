@@ -710,9 +710,10 @@ def _rotations_to_minus_z(normals: np.ndarray) -> np.ndarray:
 # stable poses
 
 
-def _exit_edges(facets, com: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _exit_edges(facets, com: np.ndarray, height: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(stable, exit_edge, rolls_onto), each (f,) over the merged facets: a facet is stable when the COM (3,)
-    projected along its normal lies more than `facets.tol` inside every edge; exit_edge is the local index of
+    projected along its normal lies more than `facets.tol` inside every edge (height (f,): each facet's
+    distance below the COM, mm); exit_edge is the local index of
     the edge it lies least inside of (farthest beyond), rolls_onto the facet across that edge (itself when
     stable). A facet whose exit edge leads to a neighbour no lower than itself rests too: the COM lies
     within `facets.tol` of that edge (marginal), and a roll cannot raise it, so the chain ends there (two
@@ -731,7 +732,6 @@ def _exit_edges(facets, com: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nda
     stable = least > facets.tol
     exit_edge = np.minimum.reduceat(np.where(clearance == least[edge_facet], local, sizes.max()), starts)
     across = np.concatenate(facets.neighbours)[starts + exit_edge]
-    height = facets.offsets - normals @ com
     stable |= height[across] >= height          # a roll from here would not lower the COM: a marginal rest
     rolls_onto = np.where(stable, np.arange(n_facets), across)
     return stable, exit_edge, rolls_onto
@@ -813,7 +813,7 @@ def stable_poses(mesh: trimesh.Trimesh, com: np.ndarray, flatness_deg: float = 0
     area = np.bincount(facets.triangle_facet, weights=tri_area, minlength=n_facets)
     height = facets.offsets - normals @ com
 
-    stable, exit_edge, rolls_onto = _exit_edges(facets, com)
+    stable, exit_edge, rolls_onto = _exit_edges(facets, com, height)
     probability = _stable_probability(stable, rolls_onto, share)
     depth = _facet_depths(facets, tri_pts)
     rounded_normals = np.round(normals, 6)
