@@ -11,6 +11,7 @@ set and is left out otherwise (never the clock), so identical inputs give identi
 """
 from __future__ import annotations
 
+import functools
 import hashlib
 import io
 import json
@@ -66,19 +67,21 @@ def title_block(design, doc: dict, view: dict, style: str) -> list:
             ("jawgen", __version__), ("design id", _text(doc.get("design_id")))]
 
 
-#: the tables' font: monospaced, so that a table row is one string whose columns line up (a text per row,
-#: not per cell: matplotlib.table's cells were a third of a drawing's time, 360 texts of the lever's 508)
+#: the tables' font: monospaced, so that the columns of a table line up on a character grid (cells drawn
+#: straight onto the renderer, not matplotlib.table: its cells were a third of a drawing's time)
 TABLE_FONT = "DejaVu Sans Mono"
 #: a table's row pitch (multiples of its font size) and the gap between its columns (characters)
 TABLE_LINE_PITCH, TABLE_COLUMN_GAP = 1.55, 2
 
 
-def table_lines(rows, header=None, max_chars: int | None = None) -> tuple:
-    """(lines, rule): the rows (lists of strings, header first when given) as plain-text lines in columns
-    TABLE_COLUMN_GAP characters apart, each column as wide as its widest cell; when that is wider than
-    max_chars (characters), the widest column is narrowed and its cells wrapped onto continuation lines
-    (the other columns blank there). rule: the index of the first line below the header (0 without one).
-    Every line is one table row or a continuation of the row above it."""
+def table_cells(rows, header=None, max_chars: int | None = None) -> tuple:
+    """(cells, n_lines, rule): the rows (lists of strings, header first when given) laid out on a grid of
+    characters, columns TABLE_COLUMN_GAP characters apart, each as wide as its widest cell; when that is
+    wider than max_chars (characters), the widest column is narrowed and its cells wrapped onto continuation
+    lines (the other columns blank there). cells: [(line, column offset in characters, text)] of every
+    non-blank piece, line by line, left to right; n_lines: the table's lines (every line is one table row
+    or a continuation of the row above it); rule: the index of the first line below the header (0 without
+    one)."""
     table = ([list(header)] if header else []) + [list(r) for r in rows]
     ncols = max(len(r) for r in table)
     table = [r + [""] * (ncols - len(r)) for r in table]
@@ -87,37 +90,91 @@ def table_lines(rows, header=None, max_chars: int | None = None) -> tuple:
     if max_chars is not None and total > max_chars:
         wide = max(range(ncols), key=lambda c: widths[c])
         widths[wide] = max(8, widths[wide] - (total - max_chars))
-    lines, rule = [], 0
+    starts = [sum(widths[:c]) + TABLE_COLUMN_GAP * c for c in range(ncols)]
+    cells, n_lines, rule = [], 0, 0
     for k, row in enumerate(table):
-        cells = [textwrap.wrap(cell, widths[c]) or [""] for c, cell in enumerate(row)]
-        for m in range(max(len(c) for c in cells)):
-            parts = [(cell[m] if m < len(cell) else "").ljust(widths[c]) for c, cell in enumerate(cells)]
-            lines.append((" " * TABLE_COLUMN_GAP).join(parts).rstrip())
+        wrapped = [textwrap.wrap(cell, widths[c]) for c, cell in enumerate(row)]
+        height = max(1, max(len(w) for w in wrapped))
+        cells += [(n_lines + m, starts[c], piece) for m in range(height)
+                  for c, pieces in enumerate(wrapped) if m < len(pieces) for piece in (pieces[m],)]
+        n_lines += height
         if header and k == 0:
-            rule = len(lines)
+            rule = n_lines
+    return cells, n_lines, rule
+
+
+def table_lines(rows, header=None, max_chars: int | None = None) -> tuple:
+    """(lines, rule): the table of `table_cells` as plain-text lines (each cell at its column's offset,
+    padded with spaces, trailing blanks stripped); rule: the index of the first line below the header (0
+    without one)."""
+    cells, n_lines, rule = table_cells(rows, header, max_chars)
+    lines = [""] * n_lines
+    for line, start, text in cells:
+        lines[line] = lines[line].ljust(start) + text
     return lines, rule
+
+
+@functools.cache
+def _cells_artist():
+    """The matplotlib Artist class of a drawing's table (made once, on first use: matplotlib is imported
+    only when a drawing is made). Its draw puts every cell of `table_cells` onto the renderer as one text
+    at its grid position, the baseline half the font's ascent below the line's centre (as matplotlib's
+    va="center_baseline" does): no layout pass (a monospaced cell's place is known) and no padding glyphs."""
+    import matplotlib
+    from matplotlib import font_manager
+    from matplotlib.artist import Artist
+
+    class TableCells(Artist):
+        """cells [(line, column offset in characters, text)] drawn from (left, top) (figure fraction) on a
+        grid of `advance` (figure fraction a character) by `pitch` (figure fraction a line), font prop."""
+
+        def __init__(self, cells, left, top, advance, pitch, prop):
+            super().__init__()
+            self.cells, self.grid, self.prop = cells, (left, top, advance, pitch), prop
+
+        def draw(self, renderer):
+            if not self.get_visible():
+                return
+            left, top, advance, pitch = self.grid
+            font = font_manager.get_font(font_manager.findfont(self.prop))
+            ascent = font.get_sfnt_table("OS/2")["sTypoAscender"] / font.units_per_EM     # em
+            drop = renderer.points_to_pixels(0.5 * ascent * self.prop.get_size_in_points())
+            xy = self.get_figure(root=False).transFigure.transform(
+                [(left + start * advance, top - (line + 0.5) * pitch) for line, start, _ in self.cells])
+            xy[:, 1] -= drop
+            if renderer.flipy():                    # Agg counts y from the top, as Text.draw allows for
+                xy[:, 1] = renderer.get_canvas_width_height()[1] - xy[:, 1]
+            gc = renderer.new_gc()
+            gc.set_foreground(matplotlib.rcParams["text.color"])
+            renderer.open_group("table", gid=self.get_gid())
+            for (x, y), (_, _, text) in zip(xy.tolist(), self.cells, strict=True):
+                renderer.draw_text(gc, x, y, text, self.prop, 0.0)
+            renderer.close_group("table")
+            gc.restore()
+            self.stale = False
+
+    return TableCells
 
 
 def _table(fig, rect, rows, fontsize, header=None) -> None:
     """A table of strings drawn into the figure's rect (figure fraction: left, bottom, width, height) from its
-    top left: one monospaced text per line (`table_lines`), TABLE_LINE_PITCH x fontsize apart, rules above
-    the first line, under the header and below the last line."""
+    top left: its cells (`table_cells`) on a grid of the monospaced font's advance by TABLE_LINE_PITCH x
+    fontsize, rules above the first line, under the header and below the last line."""
     from matplotlib.collections import LineCollection
     from matplotlib.font_manager import FontProperties
     from matplotlib.textpath import text_to_path
 
     left, bottom, width, height = rect
     fig_w, fig_h = (72.0 * v for v in fig.get_size_inches())        # points
-    advance = text_to_path.get_text_width_height_descent(
-        "0" * 10, FontProperties(family=TABLE_FONT, size=fontsize), ismath=False)[0] / 10
-    lines, rule = table_lines(rows, header, int(width * fig_w / advance))
+    prop = FontProperties(family=TABLE_FONT, size=fontsize)
+    advance = text_to_path.get_text_width_height_descent("0" * 10, prop, ismath=False)[0] / 10
+    cells, n_lines, rule = table_cells(rows, header, int(width * fig_w / advance))
     pitch = TABLE_LINE_PITCH * fontsize / fig_h                      # figure fraction
     top = bottom + height
-    for k, line in enumerate(lines):
-        fig.text(left, top - (k + 0.5) * pitch, line, fontsize=fontsize, family=TABLE_FONT,
-                 va="center_baseline", ha="left")
-    right = left + min(width, (max(len(x) for x in lines) * advance) / fig_w)
-    rules = [top, top - (len(lines) + 0.1) * pitch]
+    fig.add_artist(_cells_artist()(cells, left, top, advance / fig_w, pitch, prop))
+    chars = max(start + len(text) for _, start, text in cells)
+    right = left + min(width, chars * advance / fig_w)
+    rules = [top, top - (n_lines + 0.1) * pitch]
     if rule:
         rules.insert(1, top - (rule + 0.1) * pitch)
     fig.add_artist(LineCollection([[(left, y), (right, y)] for y in rules], colors="0.3", linewidths=0.5,

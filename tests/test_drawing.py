@@ -170,3 +170,20 @@ def test_drawing_tables_carry_every_cell_and_the_tolerance(lever_runs):
         assert block["tolerance"].startswith("± ") and block["tolerance"] in text
         for field, value in block.items():
             assert field in text and value in text, (view["drawing"], field, value)
+
+
+def test_table_cells_are_the_lines_without_padding():
+    """The drawing draws `drawing.table_cells` (one text a cell, no padding glyphs): every non-blank piece
+    of `table_lines` is one cell at its column's offset on its line, nothing else."""
+    header = ["feature", "x (cm)", "note"]
+    rows = [["tip A centre", "0.083", "R 0.100"], ["tool radius", "", "R 0.100: every inside corner"]]
+    cells, n_lines, rule = drawing.table_cells(rows, header, max_chars=40)
+    lines, rule_lines = drawing.table_lines(rows, header, max_chars=40)
+    assert (n_lines, rule) == (len(lines), rule_lines) and all(text.strip() == text for _, _, text in cells)
+    for k, line in enumerate(lines):
+        mine = [(start, text) for n, start, text in cells if n == k]
+        rebuilt = ""
+        for start, text in mine:
+            assert not line[len(rebuilt):start].strip() and line[start:start + len(text)] == text
+            rebuilt = line[:start + len(text)]
+        assert rebuilt == line, (line, mine)
