@@ -229,6 +229,14 @@ class Tolerances:
     #: mm, a STEP profile's line segment shorter than this that doubles back (a spike of no area) loses the
     #: vertex at its tip (`cad.step.SPIKE_EDGE`)
     step_spike_edge: float = 1e-4
+    #: relative to max(1 mm, the radius): consecutive arcs of a STEP profile whose centres and radii agree
+    #: this closely lie on one circle and become one arc edge (`cad.step.ring_pieces`; the arcs' centres come
+    #: from their bulges, a few float64 steps apart on the same circle)
+    step_same_circle_rel: float = 1e-6
+    #: mm, a STEP B-spline's ends must be this close to its run's first and last vertices (OCCT's
+    #: interpolation passes through them up to rounding), so neighbouring edges meet
+    #: (`cad.step._fitted_spline`)
+    step_spline_end: float = 1e-9
     #: mm, overlap added at both ends of every extruded prism of the 3D sweep so neighbouring slabs overlap
     #: instead of touching on a shared plane (`cad.sweep3d.Y_OVERLAP`)
     slab_y_overlap: float = 1e-5

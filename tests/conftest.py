@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import gc
 import io
 import logging
 import os
@@ -157,6 +158,7 @@ def _global_state() -> dict:
             "root logger level": logging.getLogger().level,
             "signal handlers": {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)},
             "numpy errstate": np.geterr(),
+            "garbage collector": (gc.isenabled(), gc.get_threshold(), gc.get_freeze_count()),
             "open matplotlib figures": _open_figures()}
 
 

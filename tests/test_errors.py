@@ -66,13 +66,13 @@ def _count_tolerances():
     return module, ROOT
 
 
-def test_no_inline_tolerance_is_left_but_in_the_step_writer(tmp_path):
-    """ci/count_tolerances.py over the repository: the only inline tolerance-like literals left are
-    cad/step.py's three (the STEP writer, reworked apart); and the counter finds the ones written into a
-    module, so it can fail."""
+def test_no_inline_tolerance_is_left(tmp_path):
+    """ci/count_tolerances.py over the repository: no inline tolerance-like literal is left (every one is a
+    documented `constants.tol` field); and the counter finds the ones written into a module, so it can
+    fail."""
     counter, root = _count_tolerances()
     counted, _ = counter.count(root)
-    assert set(counted) <= {"jawgen/cad/step.py"} and sum(map(len, counted.values())) <= 3, counted
+    assert not counted, counted
     (tmp_path / "jawgen").mkdir()
     (tmp_path / "jawgen" / "m.py").write_text("def f(x):\n    return x < 1e-9 or x * 1e-3 > 2.0\n")
     found, _ = counter.count(tmp_path)

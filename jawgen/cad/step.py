@@ -55,6 +55,10 @@ MIN_RUN = 4
 MIN_EDGE = constants.tol.profile_vertex_merge
 #: mm, a line segment shorter than this that doubles back (a spike of no area) loses the vertex at its tip
 SPIKE_EDGE = constants.tol.step_spike_edge
+#: relative (to max(1 mm, radius)): two arcs' centres and radii this close are one circle
+SAME_CIRCLE_REL = constants.tol.step_same_circle_rel
+#: mm, a fitted B-spline's ends are at most this far from its run's end vertices
+SPLINE_END = constants.tol.step_spline_end
 
 
 @dataclass(frozen=True, eq=False)
@@ -208,8 +212,8 @@ def ring_pieces(ring: np.ndarray, bulges: np.ndarray) -> list:
         if kind[a] != kind[b] or kind[b] == 2:
             return False
         if kind[b] == 0:
-            return bool(np.hypot(*(centres[a] - centres[b])) <= 1e-6 * max(1.0, radii[b])
-                        and abs(radii[a] - radii[b]) <= 1e-6 * max(1.0, radii[b])
+            same = SAME_CIRCLE_REL * max(1.0, radii[b])
+            return bool(np.hypot(*(centres[a] - centres[b])) <= same and abs(radii[a] - radii[b]) <= same
                         and np.sign(bulges[a]) == np.sign(bulges[b]))
         return bool(turns[b] <= SMOOTH_TURN)
 
@@ -281,7 +285,7 @@ def _fitted_spline(points: np.ndarray, fit_tol: float):
         return None
     curve = fit.Curve()
     t0, t1 = curve.FirstParameter(), curve.LastParameter()
-    if any(curve.Value(t).Distance(gp_Pnt(*points[k])) > 1e-9 for t, k in ((t0, 0), (t1, -1))):
+    if any(curve.Value(t).Distance(gp_Pnt(*points[k])) > SPLINE_END for t, k in ((t0, 0), (t1, -1))):
         return None
     # the curve's samples first: where a fit misses, it is almost always between the points (measured on the
     # lever: 193 of 252 fits, every one caught here), and this test costs a fraction of the projections
