@@ -883,33 +883,41 @@ def _disc_margin(g, thetas, dA, dAp, r, theta_d, delta_frac=0.02, frame=None):
 class _Fixturing:
     """The accessible fixturing placements of one (dA, dA') and their closure margins (`_fixturing`)."""
 
-    cA: object
-    cAp: object
-    cB: object
-    cBp: object
-    iB: np.ndarray             # (kB,) accessible B indices into cB
-    iBp: np.ndarray            # (kB',) accessible B' indices into cBp
-    q: np.ndarray              # (kB, kB') closure margins
-    accB: np.ndarray           # (kB, 1) access margins (mm)
-    accBp: np.ndarray          # (1, kB')
+    contact_A: object
+    contact_A_prime: object
+    candidates_B: object
+    candidates_B_prime: object
+    index_B: np.ndarray            # (kB,) accessible B indices into candidates_B
+    index_B_prime: np.ndarray      # (kB',) accessible B' indices into candidates_B_prime
+    closure: np.ndarray            # (kB, kB') closure margins
+    access_B: np.ndarray           # (kB, 1) access margins (mm)
+    access_B_prime: np.ndarray     # (1, kB')
     L: float
 
     @property
     def pairs(self) -> bool:
         """Some accessible pair closes the grasp."""
-        return bool((self.q > MIN_CLOSURE).any())
+        return bool((self.closure > MIN_CLOSURE).any())
 
     @cached_property
     def other_scores(self) -> np.ndarray:
         """(kB, kB') the score of each pair without the toppling margin; −inf where it does not close."""
-        s = np.minimum.reduce(
-            [self.accB / self.L * np.ones_like(self.q), self.accBp / self.L * np.ones_like(self.q), self.q]
-        )
-        return np.where((self.q > MIN_CLOSURE) & (s > 0), s, -np.inf)
+        ones = np.ones_like(self.closure)
+        score = np.minimum.reduce([self.access_B / self.L * ones, self.access_B_prime / self.L * ones,
+                                   self.closure])
+        return np.where((self.closure > MIN_CLOSURE) & (score > 0), score, -np.inf)
 
     @property
     def best_other(self) -> float:
-        return float(self.other_scores.max()) if self.q.size else -np.inf
+        return float(self.other_scores.max()) if self.closure.size else -np.inf
+
+
+def _usable(candidates, first_centre, apart) -> np.ndarray:
+    """(k,) bool: the fixturing candidates (FixturingCandidates of one jaw) that are accessible, touch an edge
+    (a vertex contact has no definite normal) and whose disc centre is more than `apart` (mm) from that jaw's
+    first tip centre `first_centre` (2,) (the two discs must not overlap)."""
+    far = np.linalg.norm(candidates.centre - first_centre, axis=1) > apart
+    return candidates.accessible & (candidates.edge >= 0) & far
 
 
 def _fixturing(part, traj, opening, tol, per_side, L, cache=None, min_score=None):
@@ -940,106 +948,116 @@ def _fixturing(part, traj, opening, tol, per_side, L, cache=None, min_score=None
                 continue
             cache[key] = c
         found.append(cache[key])
-    cB, cBp = found
+    candidates_B, candidates_B_prime = found
     # the first tips at θd
-    cA = disc_contact(pose_d, traj.d_A, r, "right")
-    cAp = disc_contact(pose_d, traj.d_A_prime, r, "left")
+    contact_A = disc_contact(pose_d, traj.d_A, r, "right")
+    contact_A_prime = disc_contact(pose_d, traj.d_A_prime, r, "left")
     empty = np.zeros((0, 0))
-    if not (cA.found[0] and cAp.found[0]):
-        return _Fixturing(cA, cAp, cB, cBp, np.zeros(0, int), np.zeros(0, int), empty, empty, empty, L)
+    if not (contact_A.found[0] and contact_A_prime.found[0]):
+        none = np.zeros(0, int)
+        return _Fixturing(contact_A, contact_A_prime, candidates_B, candidates_B_prime, none, none,
+                          empty, empty, empty, L)
     # B must not overlap A on its jaw (disc distance > 2r): both centres are fixed in the jaw frame
     A_centre = np.array([traj.a_x["right"], traj.d_A])
-    Ap_centre = np.array([traj.a_x["left"], traj.d_A_prime])
+    A_prime_centre = np.array([traj.a_x["left"], traj.d_A_prime])
     # fixturing tips sit on an edge (a vertex contact has no definite normal), clear of the first tip's disc
     apart = 2 * r + constants.tol.part_snap_rel * L      # the two discs' centres at least this far apart (mm)
-    okB = cB.accessible & (cB.edge >= 0) & (np.linalg.norm(cB.centre - A_centre, axis=1) > apart)
-    okBp = cBp.accessible & (cBp.edge >= 0) & (np.linalg.norm(cBp.centre - Ap_centre, axis=1) > apart)
-    if not okB.any() or not okBp.any():
+    usable_B = _usable(candidates_B, A_centre, apart)
+    usable_B_prime = _usable(candidates_B_prime, A_prime_centre, apart)
+    if not usable_B.any() or not usable_B_prime.any():
         return None
-    accB_all = access_margin(cB.heights, okB, z0, top + r)
-    accBp_all = access_margin(cBp.heights, okBp, z0, top + r)
-    useB, useBp = okB, okBp
+    access_all_B = access_margin(candidates_B.heights, usable_B, z0, top + r)
+    access_all_B_prime = access_margin(candidates_B_prime.heights, usable_B_prime, z0, top + r)
+    paired_B, paired_B_prime = usable_B, usable_B_prime
     if min_score is not None:
-        useB, useBp = okB & (accB_all / L >= min_score), okBp & (accBp_all / L >= min_score)
-    iB, iBp = np.flatnonzero(useB), np.flatnonzero(useBp)
-    P = np.zeros((len(iB), len(iBp), 4, 2))
-    N = np.zeros_like(P)
-    P[:, :, 0], N[:, :, 0] = cA.point[0], cA.normal[0]
-    P[:, :, 1], N[:, :, 1] = cAp.point[0], cAp.normal[0]
-    P[:, :, 2], N[:, :, 2] = cB.contact_rel[iB][:, None], cB.normal[iB][:, None]
-    P[:, :, 3], N[:, :, 3] = cBp.contact_rel[iBp][None, :], cBp.normal[iBp][None, :]
-    q = closure_margin(contact_wrenches(P, N, L))
-    accB = accB_all[iB][:, None]
-    accBp = accBp_all[iBp][None, :]
-    return _Fixturing(cA, cAp, cB, cBp, iB, iBp, q, accB, accBp, L)
+        paired_B = usable_B & (access_all_B / L >= min_score)
+        paired_B_prime = usable_B_prime & (access_all_B_prime / L >= min_score)
+    index_B, index_B_prime = np.flatnonzero(paired_B), np.flatnonzero(paired_B_prime)
+    points = np.zeros((len(index_B), len(index_B_prime), 4, 2))
+    normals = np.zeros_like(points)
+    points[:, :, 0], normals[:, :, 0] = contact_A.point[0], contact_A.normal[0]
+    points[:, :, 1], normals[:, :, 1] = contact_A_prime.point[0], contact_A_prime.normal[0]
+    points[:, :, 2] = candidates_B.contact_rel[index_B][:, None]
+    normals[:, :, 2] = candidates_B.normal[index_B][:, None]
+    points[:, :, 3] = candidates_B_prime.contact_rel[index_B_prime][None, :]
+    normals[:, :, 3] = candidates_B_prime.normal[index_B_prime][None, :]
+    closure = closure_margin(contact_wrenches(points, normals, L))
+    access_B = access_all_B[index_B][:, None]
+    access_B_prime = access_all_B_prime[index_B_prime][None, :]
+    return _Fixturing(contact_A, contact_A_prime, candidates_B, candidates_B_prime, index_B, index_B_prime,
+                      closure, access_B, access_B_prime, L)
 
 
-def _designs(fx: _Fixturing, traj, st, topple_margin, verdict, L, min_contact_z=None) -> list:
+def _designs(fx: _Fixturing, traj, state, topple_margin, verdict, L, min_contact_z=None) -> list:
     """The up to 5 best-scored designs of one (dA, dA') (score: the module docstring).  min_contact_z (mm):
     for point tips, designs with a contact lower than this are skipped (table_gap + 2 nose radii: the nose
     tangent at the contact then stays above the table gap whatever the contact normal)."""
     r = traj.tip_radius
-    cA, cAp, cB, cBp, iB, iBp, q = fx.cA, fx.cAp, fx.cB, fx.cBp, fx.iB, fx.iBp, fx.q
+    contact_A, contact_A_prime, closure = fx.contact_A, fx.contact_A_prime, fx.closure
+    candidates_B, candidates_B_prime = fx.candidates_B, fx.candidates_B_prime
+    index_B, index_B_prime = fx.index_B, fx.index_B_prime
     A_centre = np.array([traj.a_x["right"], traj.d_A])
-    Ap_centre = np.array([traj.a_x["left"], traj.d_A_prime])
-    clrB = cB.clearance[iB][:, None]
-    clrBp = cBp.clearance[iBp][None, :]
+    A_prime_centre = np.array([traj.a_x["left"], traj.d_A_prime])
+    clearance_B = candidates_B.clearance[index_B][:, None]
+    clearance_B_prime = candidates_B_prime.clearance[index_B_prime][None, :]
     score = np.minimum(topple_margin / L, fx.other_scores)
     score = np.where(score > 0, score, -np.inf)
-    order = np.lexsort((-q.ravel(), -np.round(score, 9).ravel()))[:5]
+    order = np.lexsort((-closure.ravel(), -np.round(score, 9).ravel()))[:5]
     out = []
-    vm = verdict.margins
+    verdict_margins = verdict.margins     # the toppling verdict's rolling, jamming and closing margins
     for flat in order:
         i, j = np.unravel_index(flat, score.shape)
         if not np.isfinite(score[i, j]):
             break
-        b, bp = iB[i], iBp[j]
-        centres = {"A": A_centre, "B": cB.centre[b], "A_prime": Ap_centre, "B_prime": cBp.centre[bp]}
+        b, b_prime = index_B[i], index_B_prime[j]
+        centres = {"A": A_centre, "B": candidates_B.centre[b], "A_prime": A_prime_centre,
+                   "B_prime": candidates_B_prime.centre[b_prime]}
         contacts = {
             "A": {
-                "point": cA.point[0],
-                "normal": cA.normal[0],
-                "edge": int(cA.edge[0]),
-                "vertex": int(cA.vertex[0]),
+                "point": contact_A.point[0],
+                "normal": contact_A.normal[0],
+                "edge": int(contact_A.edge[0]),
+                "vertex": int(contact_A.vertex[0]),
             },
             "A_prime": {
-                "point": cAp.point[0],
-                "normal": cAp.normal[0],
-                "edge": int(cAp.edge[0]),
-                "vertex": int(cAp.vertex[0]),
+                "point": contact_A_prime.point[0],
+                "normal": contact_A_prime.normal[0],
+                "edge": int(contact_A_prime.edge[0]),
+                "vertex": int(contact_A_prime.vertex[0]),
             },
             "B": {
-                "point": cB.contact_rel[b],
-                "normal": cB.normal[b],
-                "edge": int(cB.edge[b]),
-                "vertex": int(cB.vertex[b]),
+                "point": candidates_B.contact_rel[b],
+                "normal": candidates_B.normal[b],
+                "edge": int(candidates_B.edge[b]),
+                "vertex": int(candidates_B.vertex[b]),
             },
             "B_prime": {
-                "point": cBp.contact_rel[bp],
-                "normal": cBp.normal[bp],
-                "edge": int(cBp.edge[bp]),
-                "vertex": int(cBp.vertex[bp]),
+                "point": candidates_B_prime.contact_rel[b_prime],
+                "normal": candidates_B_prime.normal[b_prime],
+                "edge": int(candidates_B_prime.edge[b_prime]),
+                "vertex": int(candidates_B_prime.vertex[b_prime]),
             },
         }
         if min_contact_z is not None and min(float(c["point"][1]) for c in contacts.values()) < min_contact_z:
             continue
-        margins = {"toppling": topple_margin, "rolling": vm.get("rolling"), "jamming": vm.get("jamming"),
-                   "closing": vm.get("closing"), "accessibility": float(min(fx.accB[i, 0], fx.accBp[0, j])),
-                   "early_touch_clearance": float(min(clrB[i, 0], clrBp[0, j])),
-                   "form_closure": float(q[i, j])}
+        margins = {"toppling": topple_margin, "rolling": verdict_margins.get("rolling"),
+                   "jamming": verdict_margins.get("jamming"), "closing": verdict_margins.get("closing"),
+                   "accessibility": float(min(fx.access_B[i, 0], fx.access_B_prime[0, j])),
+                   "early_touch_clearance": float(min(clearance_B[i, 0], clearance_B_prime[0, j])),
+                   "form_closure": float(closure[i, j])}
         out.append(
             TipDesign(
                 d_A=traj.d_A,
                 d_A_prime=traj.d_A_prime,
-                d_B=float(cB.heights[b]),
-                d_B_prime=float(cBp.heights[bp]),
-                x_AB=float(cB.centre[b, 0] - A_centre[0]),
-                x_ApBp=float(cBp.centre[bp, 0] - Ap_centre[0]),
+                d_B=float(candidates_B.heights[b]),
+                d_B_prime=float(candidates_B_prime.heights[b_prime]),
+                x_AB=float(candidates_B.centre[b, 0] - A_centre[0]),
+                x_ApBp=float(candidates_B_prime.centre[b_prime, 0] - A_prime_centre[0]),
                 tip_radius=r,
                 centres=centres,
                 contacts=contacts,
-                edges_A=_edge_sequence(st.edge_A),
-                edges_A_prime=_edge_sequence(st.edge_A_prime),
+                edges_A=_edge_sequence(state.edge_A),
+                edges_A_prime=_edge_sequence(state.edge_A_prime),
                 margins=margins,
                 score=float(score[i, j]),
                 traj=traj,
