@@ -88,29 +88,6 @@ def test_in_process_runs_show_what_a_process_shows_and_leave_no_state(monkeypatc
     assert "JAWGEN_TEST_LEAK" not in os.environ and os.getcwd() == here
 
 
-def test_a_command_runs_with_fewer_collections_and_leaves_the_collector_as_it_was(monkeypatch):
-    """While a command runs, the garbage collector's thresholds are COMMAND_GC_THRESHOLDS and the objects
-    alive at its start are frozen out of the collections (about 8 % of a lever run's CPU went to collections
-    at Python's defaults); after it, thresholds and freeze are as before, also when the command fails."""
-    import gc
-
-    import jawgen.cli
-    import jawgen.cli.parts
-
-    seen = []
-
-    def recording(*args, **kwargs):
-        seen.append((gc.get_threshold(), gc.get_freeze_count() > 0))
-        raise RuntimeError("stop here")
-
-    before = (gc.get_threshold(), gc.get_freeze_count())
-    monkeypatch.setattr(jawgen.cli.parts, "shipped_parts", recording)
-    r = run_cli("parts")                  # run_cli also fails if the collector is left changed
-    assert r.returncode == 3 and "stop here" in r.stderr
-    assert seen == [(jawgen.cli.COMMAND_GC_THRESHOLDS, True)]
-    assert (gc.get_threshold(), gc.get_freeze_count()) == before
-
-
 def test_cli_start_up_loads_no_heavy_library():
     """`jawgen --help` and a bad part file answer at once: importing the CLI loads none of trimesh, scipy,
     ezdxf, matplotlib, mujoco (seconds between them; `jawgen check` had pulled trimesh and scipy in at

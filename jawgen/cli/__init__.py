@@ -10,9 +10,7 @@ its help); each lives in a module of this package that calls the library.  Outpu
 from __future__ import annotations
 
 import argparse
-import contextlib
 import functools
-import gc
 import os
 import sys
 from dataclasses import dataclass
@@ -110,28 +108,6 @@ def _quiet_stdout():
         pass
 
 
-#: the cyclic garbage collector's generation thresholds while a command runs (Python's default: 700, 10, 10).
-#: A run allocates millions of short-lived objects (numpy views, shapely, trimesh and matplotlib objects) and
-#: makes few reference cycles, so at the default the collector ran every 700 allocations and took about 8 % of
-#: the lever's `design --no-report` CPU (bench/README.md, "The garbage collector").
-COMMAND_GC_THRESHOLDS = (10_000, 50, 100)
-
-
-@contextlib.contextmanager
-def _fewer_collections():
-    """For the command's length: the objects alive now (the modules imported so far) frozen out of the
-    collections (gc.freeze) and the thresholds raised to COMMAND_GC_THRESHOLDS; both undone after, so an
-    in-process caller (a test, a notebook) finds its collector as it was."""
-    before = gc.get_threshold()
-    gc.freeze()
-    gc.set_threshold(*COMMAND_GC_THRESHOLDS)
-    try:
-        yield
-    finally:
-        gc.set_threshold(*before)
-        gc.unfreeze()
-
-
 @functools.lru_cache(maxsize=1)
 def _parser() -> argparse.ArgumentParser:
     """The parser, built once per process: building it costs ~10 ms (argparse formats every help string),
@@ -148,8 +124,7 @@ def main(argv=None) -> int:
         return EXIT_BAD_INPUT
     try:
         source_date()  # a malformed SOURCE_DATE_EPOCH is bad input, refused before a library trips on it
-        with _fewer_collections():
-            code = int(args.func(args))
+        code = int(args.func(args))
         sys.stdout.flush()                       # a closed pipe shows here, not in the interpreter's exit
         return code
     except BrokenPipeError:  # the reader closed the pipe (`| head -1`): end quietly, as other Unix tools do
