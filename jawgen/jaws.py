@@ -196,8 +196,9 @@ def _export(design, built: Built, folder: Path, styles) -> None:
             if bands is not None:
                 bands = [(y0, y1, profiles.mirror_x(m)) for y0, y1, m in bands]
         base = f"jaw_{out_side}_{style}"
-        export.write_stl(folder / f"{base}.stl", solid)
-        export.write_3mf(folder / f"{base}.3mf", {base: solid})
+        mesh = export.as_trimesh(solid)                   # converted once for the STL and the 3MF
+        export.write_stl(folder / f"{base}.stl", mesh)
+        export.write_3mf(folder / f"{base}.3mf", {base: mesh})
         layers = export.dxf_layers(prof, design.part.gripper.interface)
         export.write_dxf(folder / f"{base}.dxf", prof, layers=layers)
         built.files += [f"{base}.stl", f"{base}.3mf", f"{base}.dxf"]

@@ -208,12 +208,13 @@ def run(part: Part, out_dir, *, jaws: str = "both", report: bool = True, verify:
         timings["robustness"] = time.perf_counter() - t
     result = RunResult(1, d, timings=timings, out_dir=Path(out_dir))
     with atomic_output(out_dir) as tmp:
-        doc = d.to_dict()
         if d.feasible and jaws != "none":
             t = time.perf_counter()
             styles = ("tips", "swept") if jaws == "both" else (jaws,)
-            d, doc = _build_jaws(d, tmp, result, styles, sweep, max_tries, progress)
+            d, doc = _build_jaws(d, tmp, result, styles, sweep, max_tries, progress)   # the chosen design's
             timings["jaws"] = time.perf_counter() - t
+        else:
+            doc = d.to_dict()
         if robustness is not None:
             _record_robustness(doc, part, d, robustness)
         if d.feasible:

@@ -30,8 +30,9 @@ from .solids import key_groove_box, part_solid, to_trimesh
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 
 
-def _mesh(solid):
-    """A trimesh.Trimesh from a Manifold or a Trimesh."""
+def as_trimesh(solid):
+    """A trimesh.Trimesh from a Manifold (converted: `solids.to_trimesh`) or a Trimesh (itself); a caller
+    writing one solid to several formats converts it once and passes the mesh."""
     if hasattr(solid, "to_mesh64"):
         return to_trimesh(solid)
     if hasattr(solid, "faces") and hasattr(solid, "vertices"):
@@ -50,7 +51,7 @@ def stl_bytes(solid) -> bytes:
     """Binary STL (zero header) of a Manifold or Trimesh, mm."""
     from trimesh.exchange.stl import export_stl
 
-    return export_stl(_mesh(solid))
+    return export_stl(as_trimesh(solid))
 
 
 def write_stl(path, solid) -> Path:
@@ -90,9 +91,10 @@ def _model_xml(meshes: dict) -> bytes:
               'xmlns="http://schemas.microsoft.com/3dmanufacturing/core/2015/02"><resources>')
     for i, (name, mesh) in enumerate(meshes.items(), start=1):
         out.write(f'<object id="{i}" name={_quoteattr(str(name))} type="model"><mesh><vertices>')
-        # repr-exact floats: a file reads back to the same float64 coordinates
-        out.write("".join(f'<vertex x="{x!r}" y="{y!r}" z="{z!r}"/>'
-                          for x, y, z in np.asarray(mesh.vertices, dtype=np.float64).tolist()))
+        # repr-exact floats (%r): a file reads back to the same float64 coordinates; one %-format over the
+        # whole table, as for the triangles
+        vertices = np.asarray(mesh.vertices, dtype=np.float64)
+        out.write(('<vertex x="%r" y="%r" z="%r"/>' * len(vertices)) % tuple(vertices.ravel().tolist()))
         out.write("</vertices><triangles>")
         faces = np.asarray(mesh.faces, dtype=np.int64)
         # one %-format over the whole table: half the time of a format per triangle, the same text
@@ -122,7 +124,7 @@ def threemf_bytes(solids) -> bytes:
     """3MF (3D Manufacturing Format core spec, mm) of one solid or a dict {name: solid}, in that order."""
     if not isinstance(solids, dict):
         solids = {"jaw": solids}
-    meshes = {name: _mesh(s) for name, s in solids.items()}
+    meshes = {name: as_trimesh(s) for name, s in solids.items()}
     return _zip([("[Content_Types].xml", _CONTENT_TYPES.encode()), ("_rels/.rels", _RELS.encode()),
                  ("3D/3dmodel.model", _model_xml(meshes))])
 
@@ -454,10 +456,10 @@ def assembly_meshes(right, left, *, part=None) -> dict:
         part = (affinity.translate(pose0, _pivot_aligned(pose0, final_r)), final_r)
     thickness = inputs_r.thickness
     return {
-        "jaw_right": _mesh(solid_r),
-        "jaw_left": _mesh(solid_l.translate([dx, 0.0, 0.0])),
-        "part_theta0": _mesh(part_solid(part[0], thickness)),
-        "part_thetad": _mesh(part_solid(part[1], thickness)),
+        "jaw_right": as_trimesh(solid_r),
+        "jaw_left": as_trimesh(solid_l.translate([dx, 0.0, 0.0])),
+        "part_theta0": as_trimesh(part_solid(part[0], thickness)),
+        "part_thetad": as_trimesh(part_solid(part[1], thickness)),
     }
 
 

@@ -443,7 +443,9 @@ def mirror_inputs(inputs: JawInputs) -> JawInputs:
         side="right" if inputs.side == "left" else "left",
         tips=tuple(_mirror_tip(t) for t in inputs.tips),
         sweep=mirror_x(inputs.sweep),
-        poses=tuple((theta, mirror_x(p)) for theta, p in inputs.poses),
+        # every pose mirrored in one shapely call
+        poses=tuple(zip((theta for theta, _ in inputs.poses),
+                        mirror_x(np.array([p for _, p in inputs.poses], dtype=object)), strict=True)),
         final_theta=inputs.final_theta,
         thickness=inputs.thickness,
         travel=inputs.travel,

@@ -458,7 +458,7 @@ def _search(
             if r == 0
             else min(margin_pt, _disc_margin(g, thetas, dA, ap_centre, r, theta_d, frame=frame))
         )
-        state = toppling.evaluate(g, thetas, dA, ap_centre, tip_radius=r, frame=frame)
+        state = v.state                  # `toppling.evaluate` of these tips, as the verdict read it
         found = _designs(fixturing, traj, state, topple_margin, v, L,
                          min_contact_z=grip.table_gap + 2 * nose_radius(grip) if r == 0 else None)
         if r == 0 and not found and fixturing.pairs:

@@ -630,6 +630,9 @@ class Verdict:
     angle_deg: float | None = None
     message: str = ""
     margins: dict = field(default_factory=dict)
+    # the `evaluate` result the verdict was read from (None when made otherwise): a caller that needs the
+    # state as well (the design search) takes it from here instead of evaluating the same tips again
+    state: ToppleState | None = field(default=None, repr=False, compare=False)
 
 
 #: how far a suggested change is tried before it is suggested: heights by this fraction of the part's size,
@@ -712,7 +715,7 @@ def verdict(geometry: Geometry, d_A: float, d_A_prime: float, theta_d: float, *,
     margins = _margins(st, d_A)
     if not first:
         return Verdict(True, message=f"A at {fmt(d_A)} with A' at {fmt(d_A_prime)} topples the part to "
-                                     f"{np.degrees(theta_d):.2f}°", margins=margins)
+                                     f"{np.degrees(theta_d):.2f}°", margins=margins, state=st)
     crit = min(first, key=lambda c: (first[c], CRITERIA.index(c)))
     i = first[crit]
     ang = float(np.degrees(st.thetas[i]))
@@ -757,7 +760,7 @@ def verdict(geometry: Geometry, d_A: float, d_A_prime: float, theta_d: float, *,
                f"(ds/dθ = {fmt(st.ds_dtheta[i])}/rad >= 0)"
                + helpful_changes(tips, st, crit, i, ('raise A', 'lower A')))
         edge = edge_A
-    return Verdict(False, crit, edge, ang, msg, margins)
+    return Verdict(False, crit, edge, ang, msg, margins, st)
 
 
 def verdict_ok_many(geometry: Geometry, d_As, d_A_prime: float, theta_d: float, *, thetas=None,
