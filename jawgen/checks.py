@@ -991,20 +991,26 @@ def check_clearance_3d(solid, mesh_planar, traj, side: str, thetas, clearance: f
 
 
 # ----------------------------------------------------------------------------------------------- all
-def check_profile(profile: JawProfile, inputs: JawInputs, *, tol: float = TOL) -> tuple:
-    """All 2D checks of one jaw profile against its inputs (clearance, tips, machinability, stroke)."""
+def check_profile(profile: JawProfile, inputs: JawInputs, *, tol: float = TOL,
+                  quick: CheckReport | None = None) -> tuple:
+    """All 2D checks of one jaw profile against its inputs (clearance, tips, machinability, stroke).
+    quick: this profile's `quick_checks` report (the same inputs and tol), whose checks are taken as they are
+    instead of being made again (the pipeline makes them first, to fail fast)."""
     if profile.side != inputs.side:
         raise ValueError(f"profile.side {profile.side!r} does not match inputs.side {inputs.side!r}")
+    if quick is None:
+        quick = quick_checks(profile, inputs, tol=tol)
+    reach, table_gap, wall, *strength = quick.checks
     checks = [
         check_body_clearance(profile, inputs, tol=tol),
         check_material_penetration(profile, inputs, tol=tol),
         *check_tips(inputs, tol=tol, profile=profile),
-        check_teeth_reach(profile, inputs, tol=tol),
-        check_table_gap(profile, inputs),
-        check_wall(profile, inputs),
+        reach,
+        table_gap,
+        wall,
         check_tool_radius(profile, inputs),
         check_stroke(inputs),
-        *check_tooth_strength(profile, inputs),
+        *strength,
     ]
     nose = check_nose(profile, inputs, tol=tol)
     if nose is not None:
@@ -1021,20 +1027,22 @@ def quick_checks(profile: JawProfile, inputs: JawInputs, *, tol: float = TOL) ->
 
 
 def check_jaw(profile: JawProfile, inputs: JawInputs, solid=None, *, tol: float = TOL,
-              label: str | None = None) -> CheckReport:
+              label: str | None = None, quick: CheckReport | None = None) -> CheckReport:
     """Every check of one jaw: the profile's, and the mesh checks when its solid is given. Each check's
-    where["label"] is label (default "<side> jaw (<style>)"), so merged reports stay readable."""
+    where["label"] is label (default "<side> jaw (<style>)"), so merged reports stay readable.  quick: as in
+    `check_profile`."""
     label = label or f"{inputs.side} jaw ({profile.style})"
-    checks = list(check_profile(profile, inputs, tol=tol)) + list(limit_checks(profile, inputs, solid))
+    checks = (list(check_profile(profile, inputs, tol=tol, quick=quick))
+              + list(limit_checks(profile, inputs, solid)))
     if solid is not None:
         checks += check_mesh(solid, jaw=f"{inputs.side}/{profile.style}")
     return CheckReport.of(dataclasses.replace(c, where={**(c.where or {}), "label": label}) for c in checks)
 
 
 def run_checks(profile: JawProfile, solid, inputs: JawInputs, *, label: str | None = None,
-               tol: float = TOL) -> CheckReport:
+               tol: float = TOL, quick: CheckReport | None = None) -> CheckReport:
     """check_jaw with the pipeline's argument order (profile, solid, inputs)."""
-    return check_jaw(profile, inputs, solid, tol=tol, label=label)
+    return check_jaw(profile, inputs, solid, tol=tol, label=label, quick=quick)
 
 
 def merge_reports(reports) -> CheckReport:

@@ -64,10 +64,11 @@ def build_and_check(design, folder, styles=("tips", "swept"), sweep: str = "2d",
     reports = _build_profiles(built, styles)             # (side, style) -> [CheckReport]
     gaps = _jaw_gaps(design, built, styles, reports)
     early_fail = any(not r.ok for rs in reports.values() for r in rs) or any(not r.ok for r in gaps)
+    quick = {}                                           # (side, style) -> its quick checks, made once
     if fail_fast and not early_fail:
-        early_fail = _quick_checks(built, reports)
+        early_fail = _quick_checks(built, reports, quick)
     if not (fail_fast and early_fail):
-        _build_and_check_solids(design, built, styles, sweep, reports, progress)
+        _build_and_check_solids(design, built, styles, sweep, reports, progress, quick)
     # the order of checks.json: by style, right before left, then the gaps
     ordered = [r for style in styles for side in SIDES for r in reports[(side, style)]] + gaps
     built.checks = chk.merge_reports(ordered)
@@ -128,12 +129,13 @@ def _jaw_gaps(design, built: Built, styles, reports: dict) -> list:
     return gaps
 
 
-def _quick_checks(built: Built, reports: dict) -> bool:
-    """The cheap 2D checks of every profile (`checks.quick_checks`), failures appended to its reports: whether
-    one failed (a candidate failing one is rejected before its meshes and slow checks)."""
+def _quick_checks(built: Built, reports: dict, made: dict) -> bool:
+    """The cheap 2D checks of every profile (`checks.quick_checks`, each report into made[(side, style)]),
+    failures appended to its reports: whether one failed (a candidate failing one is rejected before its
+    meshes and slow checks)."""
     failed = False
     for (side, style), prof in built.profiles.items():
-        quick = chk.quick_checks(prof, built.inputs[side])
+        quick = made[(side, style)] = chk.quick_checks(prof, built.inputs[side])
         if not quick.ok:
             reports[(side, style)].append(chk.CheckReport.of(
                 dataclasses.replace(c, where={**(c.where or {}), "label": f"{side} jaw ({style})"})
@@ -142,10 +144,12 @@ def _quick_checks(built: Built, reports: dict) -> bool:
     return failed
 
 
-def _build_and_check_solids(design, built: Built, styles, sweep: str, reports: dict, progress) -> None:
+def _build_and_check_solids(design, built: Built, styles, sweep: str, reports: dict, progress,
+                            quick: dict) -> None:
     """Each profile's solid into built.solids and its checks (`checks.run_checks`) into reports: extruded in
     2D, or for the swept style with sweep="3d" cut from the part's 3D sweep (`cad.build.swept_jaw_3d`) and
-    checked in 3D too (`checks.check_clearance_3d` at POSES_3D angles and CORRIDOR_3D corridor poses)."""
+    checked in 3D too (`checks.check_clearance_3d` at POSES_3D angles and CORRIDOR_3D corridor poses).
+    quick: {(side, style): `checks.quick_checks` report} already made (taken instead of made again)."""
     inputs, traj = built.inputs, design.best.traj
     n3d = sum(sweep == "3d" and style == "swept" and (side, style) in built.profiles
               for style in styles for side in SIDES)
@@ -173,7 +177,8 @@ def _build_and_check_solids(design, built: Built, styles, sweep: str, reports: d
                 solid, extra = solids.jaw_solid(prof, inputs[side]), []
             built.solids[(side, style)] = solid
             reports[(side, style)].append(chk.run_checks(prof, solid, inputs[side],
-                                                         label=f"{side} jaw ({style})"))
+                                                         label=f"{side} jaw ({style})",
+                                                         quick=quick.get((side, style))))
             if extra:
                 reports[(side, style)].append(chk.CheckReport.of(extra))
 
