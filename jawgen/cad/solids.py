@@ -169,8 +169,6 @@ def _stepped_mesh(profile: JawProfile):
     depth and of each bolt hole over the rest; every vertex is shared between the faces that meet there. A
     counter-clockwise triangle in (x, z) faces -Y (`extrude_xz` maps the section's (u, v) to (x, z)).
     """
-    import manifold3d
-
     polygon = profile.polygon
     if not isinstance(polygon, shapely.Polygon) or polygon.is_empty:
         return None
@@ -233,6 +231,14 @@ def _stepped_mesh(profile: JawProfile):
             holes_hi.append((bolt[::-1], bolt_hi[::-1]))
     tris += _cap_faces(rings, lo, hi, holes_lo, holes_hi, split)
     tris += _wall_faces(walls)
+    return _manifold_of(verts, tris)
+
+
+def _manifold_of(verts: list, tris: list):
+    """The manifold3d.Manifold of vertex blocks [(k, 3)] (mm) and triangle blocks [(t, 3)] of vertex ids into
+    their concatenation; None when manifold3d refuses it (not a closed 2-manifold) or it is empty."""
+    import manifold3d
+
     mesh = manifold3d.Mesh64(np.ascontiguousarray(np.vstack(verts)),
                              np.ascontiguousarray(np.vstack(tris), dtype=np.uint64))
     solid = manifold3d.Manifold(mesh)
