@@ -64,3 +64,16 @@ def test_the_ratchet_fails_on_a_new_violation_and_on_a_stale_entry():
     allowed = ["function-import a -> b", "private-name e -> f:_g", "# a comment", ""]
     new, stale = check_imports.ratchet(found, allowed)
     assert new == ["cycle c, d"] and stale == ["private-name e -> f:_g"]
+
+
+def test_no_function_is_over_80_lines(tmp_path):
+    """ci/longest_functions.py over jawgen/: no function runs over 80 lines (issue 19: long functions split
+    into named steps); and the measure counts a long function written into a module, so it can fail."""
+    spec = importlib.util.spec_from_file_location("longest_functions", ROOT / "ci" / "longest_functions.py")
+    longest = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(longest)
+    assert [row for row in longest.function_lengths() if row[0] > 80] == []
+    (tmp_path / "jawgen").mkdir()
+    body = "".join(f"    x{k} = {k}\n" for k in range(85))
+    (tmp_path / "jawgen" / "m.py").write_text(f"def long():\n{body}    return 0\n")
+    assert longest.function_lengths(tmp_path)[0] == (87, "jawgen/m.py:1", "long")
