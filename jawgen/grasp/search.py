@@ -644,7 +644,11 @@ def jaw_screen(part: Part, t: TipDesign, cache: dict | None = None) -> str | Non
             cache[side] = _screen_poses(traj, side)
         polys = cache[side]
         for name in names:
-            dist = _signed_distances(t.centres[name], polys) - t.tip_radius
+            # the first tips (A, A') are the same for every design of the trajectory: measured once
+            key = ("distances", side, name, tuple(np.asarray(t.centres[name], dtype=float).tolist()))
+            if key not in cache:
+                cache[key] = _signed_distances(t.centres[name], polys)
+            dist = cache[key] - t.tip_radius
             k = int(np.argmin(dist))
             if dist[k] < -PENETRATION_TOL * (1 + constants.tol.limit_rel):
                 return (f"jaws: tip {name} would enter the part by {fmt(-dist[k])} at θ = "
