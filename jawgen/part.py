@@ -594,11 +594,22 @@ class Geometry:
     def n(self) -> int:
         return len(self.vertices)
 
-    @property
+    @cached_property
     def size(self) -> float:
-        """The outline's diameter (mm), the length scale for tolerances."""
+        """The outline's diameter (mm), the length scale for tolerances (computed once: the mechanics read it
+        hundreds of times a run)."""
         v = self.vertices
         return float(np.max(np.linalg.norm(v[:, None, :] - v[None, :, :], axis=-1)))
+
+    @cached_property
+    def edge_directions(self) -> np.ndarray:
+        """ψ_k (n,) rad in [0, 2π): the direction of edge k = v_k → v_(k+1) at θ = 0 (what
+        `mechanics.radius.edge_directions` computes from the vertices), computed once, read-only:
+        `mechanics.heights.pose` reads it at every call."""
+        d = np.roll(self.vertices, -1, axis=0) - self.vertices
+        psi = np.mod(np.arctan2(d[:, 1], d[:, 0]), 2.0 * np.pi)
+        psi.flags.writeable = False
+        return psi
 
     def to_file_frame(self, points) -> np.ndarray:
         """Map canonical points (..., 2) in mm back to the part file's frame and units."""

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..constants import tol
 from ..part import Geometry
-from .radius import edge_directions, landings_from_directions, pivot_from_landings
+from .radius import landings_from_directions, pivot_from_landings
 
 __all__ = ["Pose", "pose", "vertex_heights", "Contact", "tip_contact", "DiscContact",
            "disc_contact", "DiscFrame", "disc_frame", "disc_contact_from_frame"]
@@ -46,7 +46,7 @@ def pose(geometry: Geometry, thetas) -> Pose:
     """Pose of the part at each θ (m,) with the pivot at the origin."""
     thetas = np.atleast_1d(np.asarray(thetas, dtype=float))
     v = geometry.vertices
-    psi = edge_directions(v)                                                # once for the pivots and φ
+    psi = geometry.edge_directions                      # (radius.edge_directions, kept by the geometry)
     piv = pivot_from_landings(landings_from_directions(psi), thetas)
     base = v[piv]                                                           # (m, 2)
     c, s = np.cos(thetas), np.sin(thetas)                                   # `rotate`, sharing cos and sin
