@@ -428,6 +428,15 @@ def _decimals(units: str) -> int:
     return {"mm": 2, "cm": 3, "in": 4, "m": 5}.get(units, 3)
 
 
+def _line(ax, x, y, **kw) -> None:
+    """A Line2D through the points x, y (data coordinates) added to ax as `ax.plot` adds it, but without
+    plot's argument parsing and data-limit update (a drawing sets its limits itself, `jaw_drawing_figure`;
+    the same for its circles, added with add_artist): the same artist, drawn the same."""
+    from matplotlib.lines import Line2D
+
+    ax.add_artist(Line2D(x, y, **kw))
+
+
 def _dim(ax, p0, p1, at: float, text: str, horizontal: bool, ext: tuple = (None, None), fontsize=7,
          color="k"):
     """A dimension between p0 and p1 (display coords): a double arrow at `at` (z for horizontal dims, x for
@@ -438,14 +447,14 @@ def _dim(ax, p0, p1, at: float, text: str, horizontal: bool, ext: tuple = (None,
     if horizontal:
         for x, z, e in ((x0, z0, ext[0]), (x1, z1, ext[1])):
             zf = z if e is None else e
-            ax.plot([x, x], [zf, at], **kw)
+            _line(ax, [x, x], [zf, at], **kw)
         a, b = (x0, at), (x1, at)
         mid = (0.5 * (x0 + x1), at)
         rot, va, ha = 0, "bottom", "center"
     else:
         for x, z, e in ((x0, z0, ext[0]), (x1, z1, ext[1])):
             xf = x if e is None else e
-            ax.plot([xf, at], [z, z], **kw)
+            _line(ax, [xf, at], [z, z], **kw)
         a, b = (at, z0), (at, z1)
         mid = (at, 0.5 * (z0 + z1))
         rot, va, ha = 90, "center", "right"
@@ -580,9 +589,9 @@ def _draw_outline_and_datum(ax, view: _JawView) -> None:
     ax.annotate("table z = 0", (view.xlim[0] if towards < 0 else view.xlim[1], 0.0),
                 xytext=(4 if towards < 0 else -4, 3), textcoords="offset points", fontsize=7, color="0.35",
                 ha="left" if towards < 0 else "right")
-    ax.plot([0, 0], [-0.5 * gap, 0.5 * gap], color="tab:blue", lw=0.8, zorder=5)
-    ax.plot([-0.5 * gap, 0.5 * gap], [0, 0], color="tab:blue", lw=0.8, zorder=5)
-    ax.add_patch(Circle((0, 0), 0.22 * gap, fill=False, ec="tab:blue", lw=0.8, zorder=5))
+    _line(ax, [0, 0], [-0.5 * gap, 0.5 * gap], color="tab:blue", lw=0.8, zorder=5)
+    _line(ax, [-0.5 * gap, 0.5 * gap], [0, 0], color="tab:blue", lw=0.8, zorder=5)
+    ax.add_artist(Circle((0, 0), 0.22 * gap, fill=False, ec="tab:blue", lw=0.8, zorder=5))
     ax.annotate("datum", (0, 0), xytext=(0, -0.5 * gap), textcoords="data", fontsize=7, color="tab:blue",
                 ha="center", va="top")
 
@@ -614,17 +623,17 @@ def _draw_tips_and_holes(ax, view: _JawView, scale: float) -> None:
     for t in view.teeth:
         c, r = view.tr(t.centre), t.radius / scale
         col = TIP_COLOURS.get(t.name, "k")
-        ax.add_patch(Circle(c, max(r, 1e-9), fill=False, ec=col, lw=1.1, zorder=3))
-        ax.plot(*c, "+", color=col, ms=6, zorder=4)
+        ax.add_artist(Circle(c, max(r, 1e-9), fill=False, ec=col, lw=1.1, zorder=3))
+        _line(ax, [c[0]], [c[1]], ls="None", marker="+", color=col, ms=6, zorder=4)
         ax.annotate(f"{TIP_LABELS.get(t.name, t.name)} R{view.fmt(r)}", c, xytext=(8 * towards, 6),
                     textcoords="offset points", fontsize=7.5, color=col, fontweight="bold",
                     ha="left" if towards > 0 else "right", va="bottom",
                     bbox=dict(boxstyle="square,pad=0.1", fc="white", ec="none", alpha=0.85), zorder=6)
     for h in view.holes:
         c = view.tr(h.centre)
-        ax.add_patch(Circle(c, h.diameter / 2 / scale, fill=False, ec="k", lw=0.8, zorder=3))
-        ax.add_patch(Circle(c, h.cbore_diameter / 2 / scale, fill=False, ec="k", lw=0.5, ls="--", zorder=3))
-        ax.plot(*c, "+", color="k", ms=6, zorder=4)
+        ax.add_artist(Circle(c, h.diameter / 2 / scale, fill=False, ec="k", lw=0.8, zorder=3))
+        ax.add_artist(Circle(c, h.cbore_diameter / 2 / scale, fill=False, ec="k", lw=0.5, ls="--", zorder=3))
+        _line(ax, [c[0]], [c[1]], ls="None", marker="+", color="k", ms=6, zorder=4)
 
 
 def _dimension_jaw(ax, view: _JawView, profile) -> None:
