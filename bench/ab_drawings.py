@@ -1,8 +1,10 @@
 """Interleaved A/B of the shop drawings (`drawing.write_drawings` of the lever's four jaws) in one process.
 
 The lever is designed once (this tree's jawgen); then, round after round, the four drawing PDFs are written
-by OLD_TREE's `jawgen/drawing.py` (loaded as the module `jawgen.drawing_old`, its relative imports taken from
-this tree, so only drawing.py differs) and by this tree's, each timed in CPU seconds (`time.process_time`).
+by OLD_TREE's `jawgen/drawing.py` and `jawgen/plots.py` (loaded as the modules `jawgen.drawing_old` and
+`jawgen.plots_old`, the old drawing module drawing with the old plots; their other relative imports taken from
+this tree, so only those two files differ) and by this tree's, each timed in CPU seconds
+(`time.process_time`).
 In one process both see the same load and warm caches, so a change of ~0.1 s in ~1 s is visible where
 whole-run A/Bs (`ab_end_to_end.py`, ~6 s a run) cannot resolve it. Prints the medians; the last line is one
 JSON object.
@@ -32,11 +34,15 @@ def main(argv=None) -> int:
     os.environ.setdefault("SOURCE_DATE_EPOCH", "1766000000")
     from jawgen import drawing, load_part, pipeline
 
-    spec = importlib.util.spec_from_file_location(
-        "jawgen.drawing_old", Path(args.old_tree).resolve() / "jawgen" / "drawing.py")
-    old = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = old
-    spec.loader.exec_module(old)
+    old = {}
+    for name in ("plots", "drawing"):
+        spec = importlib.util.spec_from_file_location(
+            f"jawgen.{name}_old", Path(args.old_tree).resolve() / "jawgen" / f"{name}.py")
+        old[name] = importlib.util.module_from_spec(spec)
+        sys.modules[spec.name] = old[name]
+        spec.loader.exec_module(old[name])
+    old["drawing"].plots = old["plots"]
+    old = old["drawing"]
     out = Path(tempfile.mkdtemp(prefix="jawgen-abdraw-"))
     run = pipeline.run(load_part(LEVER), out / "run", report=False)
     doc = json.loads((out / "run" / "design.json").read_text())

@@ -8,6 +8,7 @@ the table at z = 0) and return a matplotlib Figure; `figure_png` turns one into 
 """
 from __future__ import annotations
 
+import functools
 import io
 from dataclasses import dataclass
 
@@ -428,6 +429,39 @@ def _decimals(units: str) -> int:
     return {"mm": 2, "cm": 3, "in": 4, "m": 5}.get(units, 3)
 
 
+@functools.cache
+def _arrow_artist():
+    """The matplotlib Artist class of a dimension's double arrow (made once, on first use: matplotlib is
+    imported only when a figure is made). It draws what `ax.annotate("", a, xytext=b, arrowprops=...)` draws
+    (a FancyArrowPatch from b to a placed in display pixels when drawn, nothing when a lies outside the
+    axes), without an annotation's text layout and position updates."""
+    from matplotlib.artist import Artist
+    from matplotlib.patches import FancyArrowPatch
+
+    class DimensionArrow(Artist):
+        """A FancyArrowPatch (arrowprops) from data point b to a, at the zorder of an annotation (3)."""
+
+        zorder = 3
+
+        def __init__(self, a, b, **arrowprops):
+            super().__init__()
+            self.ends, self.arrow = (a, b), FancyArrowPatch((0, 0), (1, 1), **arrowprops)
+
+        def draw(self, renderer):
+            if not self.get_visible():
+                return
+            ax = self.axes
+            a, b = ax.transData.transform(self.ends)
+            if ax.contains_point(a):                        # an annotation's clip (annotation_clip)
+                self.arrow.set_positions(tuple(b), tuple(a))
+                if self.arrow.get_figure(root=False) is None:
+                    self.arrow.set_figure(self.get_figure(root=False))
+                self.arrow.draw(renderer)
+            self.stale = False
+
+    return DimensionArrow
+
+
 def _line(ax, x, y, **kw) -> None:
     """A Line2D through the points x, y (data coordinates) added to ax as `ax.plot` adds it, but without
     plot's argument parsing and data-limit update (a drawing sets its limits itself, `jaw_drawing_figure`;
@@ -458,9 +492,8 @@ def _dim(ax, p0, p1, at: float, text: str, horizontal: bool, ext: tuple = (None,
         a, b = (at, z0), (at, z1)
         mid = (at, 0.5 * (z0 + z1))
         rot, va, ha = 90, "center", "right"
-    ax.annotate("", a, xytext=b, arrowprops=dict(arrowstyle="<|-|>", color=color, lw=0.6, shrinkA=0,
-                                                 shrinkB=0,
-                                                 mutation_scale=6))
+    ax.add_artist(_arrow_artist()(a, b, arrowstyle="<|-|>", color=color, lw=0.6, shrinkA=0, shrinkB=0,
+                                  mutation_scale=6))
     off = (0, 1.5) if horizontal else (-1.5, 0)
     ax.annotate(text, mid, xytext=off, textcoords="offset points", rotation=rot, va=va, ha=ha,
                 fontsize=fontsize,
