@@ -431,33 +431,28 @@ def _decimals(units: str) -> int:
 
 @functools.cache
 def _arrow_artist():
-    """The matplotlib Artist class of a dimension's double arrow (made once, on first use: matplotlib is
-    imported only when a figure is made). It draws what `ax.annotate("", a, xytext=b, arrowprops=...)` draws
-    (a FancyArrowPatch from b to a placed in display pixels when drawn, nothing when a lies outside the
-    axes), without an annotation's text layout and position updates."""
-    from matplotlib.artist import Artist
+    """The matplotlib class of a dimension's double arrow (made once, on first use: matplotlib is imported
+    only when a figure is made): a FancyArrowPatch that draws what `ax.annotate("", a, xytext=b,
+    arrowprops=...)` draws (its arrow from b to a placed in display pixels when drawn, unclipped, nothing
+    when a lies outside the axes, at an annotation's zorder 3), without an annotation's text layout and
+    position updates."""
     from matplotlib.patches import FancyArrowPatch
+    from matplotlib.transforms import IdentityTransform
 
-    class DimensionArrow(Artist):
-        """A FancyArrowPatch (arrowprops) from data point b to a, at the zorder of an annotation (3)."""
-
-        zorder = 3
+    class DimensionArrow(FancyArrowPatch):
+        """A FancyArrowPatch (arrowprops) from data point b to a."""
 
         def __init__(self, a, b, **arrowprops):
-            super().__init__()
-            self.ends, self.arrow = (a, b), FancyArrowPatch((0, 0), (1, 1), **arrowprops)
+            super().__init__((0, 0), (1, 1), transform=IdentityTransform(), clip_on=False, zorder=3,
+                             **arrowprops)
+            self.ends = (a, b)
 
         def draw(self, renderer):
-            if not self.get_visible():
-                return
             ax = self.axes
             a, b = ax.transData.transform(self.ends)
-            if ax.contains_point(a):                        # an annotation's clip (annotation_clip)
-                self.arrow.set_positions(tuple(b), tuple(a))
-                if self.arrow.get_figure(root=False) is None:
-                    self.arrow.set_figure(self.get_figure(root=False))
-                self.arrow.draw(renderer)
-            self.stale = False
+            if self.get_visible() and ax.contains_point(a):         # an annotation's clip (annotation_clip)
+                self.set_positions(tuple(b), tuple(a))
+                super().draw(renderer)
 
     return DimensionArrow
 
