@@ -383,7 +383,33 @@ def _slab_solid(slab: Slab, fit_tol: float):
         ring = np.asarray(interior.coords)[:-1]
         maker.Add(_wire(ring, np.zeros(len(ring)), slab.y0, fit_tol))
     face = maker.Face()
-    return BRepPrimAPI_MakePrism(face, gp_Vec(0.0, slab.y1 - slab.y0, 0.0)).Shape()
+    return _with_plane_pcurves(BRepPrimAPI_MakePrism(face, gp_Vec(0.0, slab.y1 - slab.y0, 0.0)).Shape())
+
+
+def _with_plane_pcurves(shape):
+    """The shape, each edge of its planar faces given its stored p-curve (2D curve in the plane's parameters).
+
+    OCCT stores no p-curves on planes: every later `BRep_Tool::CurveOnSurface` (the cut, the validity check)
+    projects the edge's 3D curve onto the plane again. Stored once here they are the same curves those calls
+    computed (`BRepLib::BuildPCurveForEdgeOnPlane` stores `CurveOnPlane`'s), so the solid, its validity and
+    the STEP bytes do not change; on the lever's four jaws the cut and the check take ~0.05 s less CPU."""
+    from OCP.BRep import BRep_Tool
+    from OCP.BRepLib import BRepLib
+    from OCP.Geom import Geom_Plane
+    from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE
+    from OCP.TopExp import TopExp_Explorer
+    from OCP.TopoDS import TopoDS
+
+    faces = TopExp_Explorer(shape, TopAbs_FACE)
+    while faces.More():
+        face = TopoDS.Face(faces.Current())
+        if isinstance(BRep_Tool.Surface_s(face), Geom_Plane):
+            edges = TopExp_Explorer(face, TopAbs_EDGE)
+            while edges.More():
+                BRepLib.BuildPCurveForEdgeOnPlane_s(TopoDS.Edge(edges.Current()), face)
+                edges.Next()
+        faces.Next()
+    return shape
 
 
 def _bore_solid(bore: Bore):
@@ -404,6 +430,10 @@ def _boolean(kind, arguments: list, tools: list):
     for s in tools:
         tls.Append(s)
     op = kind()
+    # the arguments and tools are prisms and cylinders made here, never inverted solids: OCCT's test for
+    # those (a point classified against each whole solid) is skipped; no history is read (same result)
+    op.SetCheckInverted(False)
+    op.SetToFillHistory(False)
     op.SetArguments(args)
     op.SetTools(tls)
     op.Build()
@@ -427,6 +457,7 @@ def _solid(features: JawFeatures, fit_tol):
     if features.bores:
         shape = _boolean(BRepAlgoAPI_Cut, [shape], [_bore_solid(b) for b in features.bores])
     unify = ShapeUpgrade_UnifySameDomain(shape, True, True, False)
+    unify.SetSafeInputMode(False)  # the boolean's result is this function's own: merged in place, not copied
     unify.Build()
     solids = []
     explorer = TopExp_Explorer(unify.Shape(), TopAbs_SOLID)
