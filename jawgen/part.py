@@ -30,8 +30,16 @@ from .constants import tol as TOL
 from .errors import UNITS_MM, PartError
 
 __all__ = ["PartError", "PartWarning", "Gripper", "Part", "Geometry", "load_part", "part_from_dict",
-           "UNITS_MM",
+           "UNITS_MM", "edge_directions",
            "shipped_parts", "part_file"]
+
+
+def edge_directions(vertices) -> np.ndarray:
+    """ψ_k (n,) rad in [0, 2π): the direction of edge k = v_k → v_(k+1) of the outline vertices (n, 2) at
+    θ = 0 (the landing angles of Section 3 follow from them: edge k lands at θ = (−ψ_k) mod 2π;
+    `mechanics.radius` re-exports this function)."""
+    d = np.roll(vertices, -1, axis=0) - vertices
+    return np.mod(np.arctan2(d[:, 1], d[:, 0]), 2.0 * np.pi)
 
 @dataclass(frozen=True)
 class PartWarning:
@@ -603,11 +611,10 @@ class Geometry:
 
     @cached_property
     def edge_directions(self) -> np.ndarray:
-        """ψ_k (n,) rad in [0, 2π): the direction of edge k = v_k → v_(k+1) at θ = 0 (what
-        `mechanics.radius.edge_directions` computes from the vertices), computed once, read-only:
+        """ψ_k (n,) rad in [0, 2π): the direction of edge k = v_k → v_(k+1) at θ = 0 (`edge_directions` of
+        the vertices), computed once, read-only:
         `mechanics.heights.pose` reads it at every call."""
-        d = np.roll(self.vertices, -1, axis=0) - self.vertices
-        psi = np.mod(np.arctan2(d[:, 1], d[:, 0]), 2.0 * np.pi)
+        psi = edge_directions(self.vertices)
         psi.flags.writeable = False
         return psi
 

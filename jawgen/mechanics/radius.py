@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..constants import tol
-from ..part import Geometry, PartError
+from ..part import Geometry, PartError, edge_directions  # edge_directions: re-exported (__all__)
 
 TWO_PI = 2.0 * np.pi
 
@@ -35,12 +35,6 @@ def rotate(points, theta):
     c, s = np.cos(theta), np.sin(theta)
     x, z = points[..., 0], points[..., 1]
     return np.stack([c * x - s * z, s * x + c * z], axis=-1)
-
-
-def edge_directions(vertices) -> np.ndarray:
-    """ψ_k (n,): direction of edge k = v_k → v_(k+1) at θ = 0, in [0, 2π)."""
-    d = np.roll(vertices, -1, axis=0) - vertices
-    return np.mod(np.arctan2(d[:, 1], d[:, 0]), TWO_PI)
 
 
 def landing_angles(vertices) -> tuple[np.ndarray, np.ndarray]:
