@@ -13,34 +13,24 @@ JSON object.
 """
 from __future__ import annotations
 
-import argparse
-import importlib.util
 import json
 import os
-import statistics
 import sys
 import tempfile
 import time
 from pathlib import Path
 
-LEVER = Path(__file__).resolve().parent.parent / "parts" / "videotape-lever.toml"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _ab_in_process import LEVER, arguments, medians, old_module  # noqa: E402  (bench's shared pieces)
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("old_tree")
-    ap.add_argument("--rounds", type=int, default=8)
-    args = ap.parse_args(argv)
+    args = arguments(__doc__, argv)
     os.environ.setdefault("SOURCE_DATE_EPOCH", "1766000000")
     from jawgen import drawing, load_part, pipeline
 
-    old = {}
-    for name in ("plots", "drawing"):
-        spec = importlib.util.spec_from_file_location(
-            f"jawgen.{name}_old", Path(args.old_tree).resolve() / "jawgen" / f"{name}.py")
-        old[name] = importlib.util.module_from_spec(spec)
-        sys.modules[spec.name] = old[name]
-        spec.loader.exec_module(old[name])
+    old = {name: old_module(args.old_tree, f"jawgen/{name}.py", f"jawgen.{name}_old")
+           for name in ("plots", "drawing")}
     old["drawing"].plots = old["plots"]
     old = old["drawing"]
     out = Path(tempfile.mkdtemp(prefix="jawgen-abdraw-"))
@@ -53,7 +43,7 @@ def main(argv=None) -> int:
             module.write_drawings(run.design, tempfile.mkdtemp(dir=out), run.jaws, doc, run.checks)
             cpu[key].append(time.process_time() - t)
         print(f"round {i + 1}: old {cpu['old'][-1]:.3f} s, new {cpu['new'][-1]:.3f} s", flush=True)
-    med = {k: statistics.median(v) for k, v in cpu.items()}
+    med = medians(cpu)
     print(f"median CPU s of the four drawings: old {med['old']:.3f}, new {med['new']:.3f}, "
           f"saved {med['old'] - med['new']:.3f}")
     print(json.dumps({"cpu_s": cpu, "median_cpu_s": {k: round(v, 3) for k, v in med.items()},

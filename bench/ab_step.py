@@ -13,34 +13,25 @@ Prints the medians; the last line is one JSON object.
 """
 from __future__ import annotations
 
-import argparse
-import importlib.util
 import json
 import os
-import statistics
 import sys
 import tempfile
 import time
 from pathlib import Path
 
-LEVER = Path(__file__).resolve().parent.parent / "parts" / "videotape-lever.toml"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _ab_in_process import LEVER, arguments, medians, old_module  # noqa: E402  (bench's shared pieces)
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("old_tree")
-    ap.add_argument("--rounds", type=int, default=8)
-    args = ap.parse_args(argv)
+    args = arguments(__doc__, argv)
     os.environ.setdefault("SOURCE_DATE_EPOCH", "1766000000")
     import jawgen
     from jawgen import jaws, load_part
     from jawgen.cad import profiles, step
 
-    spec = importlib.util.spec_from_file_location(
-        "jawgen.cad.step_old", Path(args.old_tree).resolve() / "jawgen" / "cad" / "step.py")
-    old = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = old
-    spec.loader.exec_module(old)
+    old = old_module(args.old_tree, "jawgen/cad/step.py", "jawgen.cad.step_old")
     out = Path(tempfile.mkdtemp(prefix="jawgen-abstep-"))
     design = jawgen.design(load_part(LEVER))
     (out / "run").mkdir()
@@ -67,7 +58,7 @@ def main(argv=None) -> int:
             written[key] = [(folder / name).read_bytes() for name, _, _ in jobs]
         identical &= written["old"] == written["new"]
         print(f"round {i + 1}: old {cpu['old'][-1]:.3f} s, new {cpu['new'][-1]:.3f} s", flush=True)
-    med = {k: statistics.median(v) for k, v in cpu.items()}
+    med = medians(cpu)
     print(f"median CPU s of the four STEP files: old {med['old']:.3f}, new {med['new']:.3f}, "
           f"saved {med['old'] - med['new']:.3f}; files byte-identical: {identical}")
     print(json.dumps({"cpu_s": cpu, "median_cpu_s": {k: round(v, 3) for k, v in med.items()},
