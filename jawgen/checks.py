@@ -1021,7 +1021,8 @@ def check_profile(profile: JawProfile, inputs: JawInputs, *, tol: float = TOL,
 def quick_checks(profile: JawProfile, inputs: JawInputs, *, tol: float = TOL) -> CheckReport:
     """The cheap 2D checks of one jaw (teeth reach, table gap, wall, tooth strength; tens of ms), which a
     candidate's jaws must pass before their solids and the slow checks are made (issue 15, item 6: failing
-    candidates fail fast).  Each is also part of `check_profile`."""
+    candidates fail fast).  Each is also part of `check_profile`, which takes a report made here by this
+    order (teeth reach, table gap, wall, then the strength checks)."""
     return CheckReport.of([check_teeth_reach(profile, inputs, tol=tol), check_table_gap(profile, inputs),
                            check_wall(profile, inputs), *check_tooth_strength(profile, inputs)])
 
